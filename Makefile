@@ -1,0 +1,33 @@
+# omnihoming — everything installs from nothing but Python >= 3.11 and pip.
+PYTHON ?= python3
+VENV   := .venv
+BIN    := $(VENV)/bin
+STAMP  := $(VENV)/.installed
+
+.PHONY: install test demo fuzz bench clean
+
+install: $(STAMP)
+
+$(STAMP): pyproject.toml
+	$(PYTHON) -m venv $(VENV)
+	$(BIN)/python -m pip install --quiet --upgrade pip
+	$(BIN)/python -m pip install --quiet -e '.[dev]'
+	touch $(STAMP)
+
+# The whole suite, firmware tests under the real MicroPython unix port included.
+test: $(STAMP)
+	$(BIN)/python -m pytest -n 2 -q
+
+demo: $(STAMP)
+	$(BIN)/homing demo
+
+# Long fuzz campaigns (opt-in); a bounded run of each is part of `make test`.
+FUZZ_RUNS ?= 1000000
+fuzz: $(STAMP)
+	$(BIN)/python tools/fuzz_run.py --runs $(FUZZ_RUNS)
+
+bench: $(STAMP)
+	$(BIN)/homing bench
+
+clean:
+	rm -rf $(VENV) build *.egg-info host/*.egg-info .pytest_cache

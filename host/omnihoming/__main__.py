@@ -1,0 +1,3 @@
+from omnihoming.cli import main
+
+raise SystemExit(main())

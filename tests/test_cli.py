@@ -1,0 +1,35 @@
+"""The CLI's contract: help, exit statuses, no tracebacks."""
+
+import subprocess
+import sys
+
+import pytest
+
+from omnihoming.cli import COMMANDS, main
+
+
+def test_no_command_prints_help_and_exits_2(capsys):
+    assert main([]) == 2
+    assert "usage: homing" in capsys.readouterr().err
+
+
+def test_every_contract_command_is_in_the_table():
+    # DESIGN.md "CLI contract": outside checks drive exactly these names.
+    contract = {"board", "flash", "info", "scan", "solve", "record", "where", "go", "route",
+                "pose", "decode", "bench", "demo"}
+    assert contract <= set(COMMANDS)
+
+
+def test_unknown_option_is_exit_2_without_traceback():
+    proc = subprocess.run([sys.executable, "-m", "omnihoming", "decode", "--no-such-option"],
+                          capture_output=True, text=True)
+    assert proc.returncode == 2
+    assert "Traceback" not in proc.stderr
+
+
+@pytest.mark.parametrize("argv", [["--version"]])
+def test_version(argv, capsys):
+    with pytest.raises(SystemExit) as exc:
+        main(argv)
+    assert exc.value.code == 0
+    assert "omnihoming" in capsys.readouterr().out
