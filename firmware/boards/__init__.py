@@ -1,0 +1,1 @@
+"""Board wiring modules: one sub-package per board kind; only its hw module constructs hardware."""

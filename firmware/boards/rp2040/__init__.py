@@ -1,0 +1,1 @@
+"""The RP2040 scanner board: drivers and the one wiring module (hw.py) built from board.json."""
