@@ -1,0 +1,136 @@
+"""The place library: SQLite file, one transaction per write, clear refusals."""
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import textwrap
+import time
+
+import pytest
+
+from omnihoming.errors import BadInput
+from omnihoming.places import PlaceLibrary, check_name
+
+
+def _scan(tag, n=4):
+    return {"format": "omniscan/1", "features": [{"theta_deg": float(i), "r_mm": 1000 + i}
+                                                  for i in range(n)], "meta": {"tag": tag}}
+
+
+def test_put_get_list_delete_round_trip(tmp_path):
+    db = tmp_path / "places.sqlite"
+    with PlaceLibrary(db) as lib:
+        lib.put("kitchen", _scan("k"))
+        lib.put("desk-2", _scan("d"))
+        assert lib.names() == ["desk-2", "kitchen"]
+        assert lib.get("kitchen").scan_dict() == _scan("k")
+        lib.delete("kitchen")
+        assert lib.names() == ["desk-2"]
+    # a second process (a new connection) sees what the first committed
+    with PlaceLibrary(db) as lib:
+        assert lib.get("desk-2").scan_dict()["meta"] == {"tag": "d"}
+
+
+def test_record_twice_needs_replace_and_keeps_creation_time(tmp_path):
+    with PlaceLibrary(tmp_path / "p.sqlite") as lib:
+        first = lib.put("dock", _scan("a"))
+        with pytest.raises(BadInput, match="already exists"):
+            lib.put("dock", _scan("b"))
+        assert lib.get("dock").scan_dict()["meta"]["tag"] == "a"  # refused write changed nothing
+        second = lib.put("dock", _scan("b"), replace=True)
+        assert second.created_s == first.created_s
+        assert second.scan_dict()["meta"]["tag"] == "b"
+
+
+def test_unknown_place_names_the_known_ones(tmp_path):
+    with PlaceLibrary(tmp_path / "p.sqlite") as lib:
+        lib.put("alpha", _scan("a"))
+        with pytest.raises(BadInput, match=r"unknown place 'beta'.*known places: alpha"):
+            lib.get("beta")
+        with pytest.raises(BadInput, match="unknown place"):
+            lib.delete("beta")
+
+
+@pytest.mark.parametrize("name", ["", "-leading-dash", "has space", "semi;colon", "x" * 65, "ü"])
+def test_awkward_names_are_refused(name):
+    with pytest.raises(BadInput, match="invalid place name"):
+        check_name(name)
+
+
+def test_missing_library_without_create_is_bad_input(tmp_path):
+    with pytest.raises(BadInput, match="no place library"):
+        PlaceLibrary(tmp_path / "absent.sqlite", create=False)
+
+
+def test_garbage_file_is_refused_not_overwritten(tmp_path):
+    db = tmp_path / "p.sqlite"
+    garbage = b"this is not a database\n" * 100
+    db.write_bytes(garbage)
+    with pytest.raises(BadInput, match="unreadable or corrupt"):
+        PlaceLibrary(db)
+    assert db.read_bytes() == garbage  # the user's file is left exactly as it was
+
+
+def test_damaged_pages_are_detected(tmp_path):
+    db = tmp_path / "p.sqlite"
+    with PlaceLibrary(db) as lib:
+        for i in range(40):
+            lib.put("p%d" % i, _scan(str(i), n=200))
+    data = bytearray(db.read_bytes())
+    # Page 1 is the header and schema; overwrite the middle of the file (table b-tree pages) with
+    # a pattern no valid page has. quick_check (or the first read) must notice.
+    mid = len(data) // 2
+    data[mid:mid + 4096] = b"\xff" * 4096
+    db.write_bytes(bytes(data))
+    with pytest.raises(BadInput, match="corrupt"):
+        with PlaceLibrary(db) as lib:
+            [lib.get(n) for n in lib.names()]
+
+
+def test_newer_layout_is_refused(tmp_path):
+    import sqlite3
+    db = tmp_path / "p.sqlite"
+    con = sqlite3.connect(db)
+    con.execute("CREATE TABLE places (name TEXT)")
+    con.execute("PRAGMA user_version = 99")
+    con.commit()
+    con.close()
+    with pytest.raises(BadInput, match="layout version 99"):
+        PlaceLibrary(db)
+
+
+_WRITER = textwrap.dedent("""
+    import sys
+    from omnihoming.places import PlaceLibrary
+    lib = PlaceLibrary(sys.argv[1])
+    i = 0
+    sys.stdout.write("ready\\n"); sys.stdout.flush()
+    while True:
+        # large scans so that a write spans many pages and the kill lands inside one
+        scan = {"format": "omniscan/1", "meta": {"version": i},
+                "intensity": {"step_deg": 0.1, "samples": [i % 4096] * 3600}}
+        lib.put("busy", scan, replace=True)
+        lib.put("p%d" % (i % 7), scan, replace=True)
+        i += 1
+""")
+
+
+def test_library_survives_a_process_killed_mid_write(tmp_path):
+    db = tmp_path / "p.sqlite"
+    with PlaceLibrary(db) as lib:
+        lib.put("keep", _scan("keep"))
+    for round_ in range(5):
+        proc = subprocess.Popen([sys.executable, "-c", _WRITER, str(db)], stdout=subprocess.PIPE)
+        assert proc.stdout.readline() == b"ready\n"
+        time.sleep(0.05 + 0.03 * round_)
+        os.kill(proc.pid, signal.SIGKILL)
+        proc.wait()
+        with PlaceLibrary(db) as lib:  # opens, passes quick_check
+            assert lib.get("keep").scan_dict() == _scan("keep")
+            for place in lib.list():
+                scan = json.loads(place.scan_json)  # every stored scan is whole
+                if place.name != "keep":
+                    samples = scan["intensity"]["samples"]
+                    assert len(samples) == 3600 and len(set(samples)) == 1
