@@ -1,0 +1,93 @@
+"""The one place for the homing method's constants (matching, fuzzification, cuts, fusion).
+
+Every constant carries its provenance: the paper (Kim et al., "A sensor fusion method on local
+homing robot navigation...", §2.4, §3.1, §3.4) or a calibration on simulated scenes whose truth is
+known (docs/CALIBRATION.md, with the command that reproduces it). Nothing else in the core defines
+a tuning constant; functions take a ``MethodConfig`` (default ``DEFAULT``).
+"""
+
+import dataclasses
+from dataclasses import dataclass
+
+
+@dataclass(frozen=True)
+class MethodConfig:
+    """Constants of matching (§2.4), fuzzification (§3.1), α-cuts (§3.2) and fusion (§3.4)."""
+
+    # --- matching, §2.4 -------------------------------------------------------------------------
+    #: Step 1: |θ_c − θ_t| ≤ 30° (paper §2.4 step 1; the robot's heading is fixed between scans).
+    match_dtheta_max_deg: float = 30.0
+    #: Steps 1 and 5: r̂ < 10 m, the sonar's maximum (paper §2.4); 0 (no echo) never matches.
+    match_r_max_mm: float = 10000.0
+    #: Step 2: |g_c − g_t| < δ, in σ/deg of the normalised profile. The paper says "chosen
+    #: properly"; calibrated (docs/CALIBRATION.md). Edge sign must agree as well (a dark→bright edge
+    #: never matches a bright→dark one): implied by δ < |g| for real edges, enforced explicitly.
+    match_delta_g: float = 0.6
+    #: Step 3: |Δr|/match_r_scale_mm + |ΔI_l| + |ΔI_r| < ε. The paper adds a range and an intensity
+    #: (units unstated); we express Δr in units of match_r_scale_mm so ε is dimensionless. Both
+    #: sides' mean intensities are compared (paper names I_r only; I_l is the same kind of evidence).
+    #: Calibrated (docs/CALIBRATION.md).
+    match_epsilon: float = 1.6
+    #: Range scale of step 3: a baseline up to 1.5 m changes a range by up to that much.
+    match_r_scale_mm: float = 2000.0
+    #: Beyond the paper: reject pairs whose per-pair vector (eq. 3.1) disagrees with the consensus
+    #: of the others (a mismatch like the paper's (9, 8), off by 79 cm). A pair is kept when its
+    #: vector lies within this distance of the consensus (the median-seeded robust estimate), in mm.
+    #: Calibrated (docs/CALIBRATION.md). 0 disables the check (the paper's matching).
+    match_consensus_tol_mm: float = 150.0
+    #: ... and the check only runs when at least this many pairs exist (with fewer, no consensus).
+    match_consensus_min_pairs: int = 3
+
+    # --- fuzzification, §3.1 (our reading; DESIGN "The method") --------------------------------
+    #: Range spread floor: the sonar's precision (simulated sonar noise, docs/CALIBRATION.md), mm.
+    fz_r_base_mm: float = 12.0
+    #: Range spread growing with the range itself (echo timing, beam footprint), per mm of range.
+    fz_r_rel: float = 0.004
+    #: Extra spread at the border of the constant-range region: border = |w_m| / (w_c/2) in [0, 1];
+    #: spread += fz_r_border_mm · border**fz_r_border_pow, on the *long* side (a wide beam reports
+    #: the nearest echo, so the true range at a border is longer than the reading).
+    fz_r_border_mm: float = 60.0
+    fz_r_border_pow: float = 2.0
+    #: The short side keeps this fraction of the border term (the reading can also be long).
+    fz_r_short_frac: float = 0.25
+    #: Narrow constant-range regions (a corner, a post) are unreliable: below this width the border
+    #: term is applied in full whatever w_m says, degrees.
+    fz_r_min_wc_deg: float = 3.0
+    #: Bearing spread: fz_t_base_deg / (1 + |g| / fz_t_g0), symmetric (a sharp edge locates well).
+    fz_t_base_deg: float = 0.6
+    fz_t_g0: float = 0.5
+    #: Bearing spread floor: the intensity sampling step (0.1°) halved, degrees.
+    fz_t_min_deg: float = 0.05
+    #: Bounded by the gaps to the neighbouring edges: spread ≤ fz_t_gap_frac · min(w_sl, w_sr).
+    fz_t_gap_frac: float = 0.5
+
+    # --- α-cuts and defuzzification, §3.2–3.3 ---------------------------------------------------
+    #: Number of α-levels 0, 1/20, …, 1 (project choice: 21 levels, issue 4).
+    levels: int = 21
+
+    # --- fusion, §3.4 ---------------------------------------------------------------------------
+    #: K_r' (eq. 3.7) = 300 cm (paper §IV).
+    k_r_mm: float = 3000.0
+    #: K_θ' (eq. 3.8) = 20° (paper §IV).
+    k_theta1_deg: float = 20.0
+    #: K_θ'' (eq. 3.8) = 40° (paper §IV).
+    k_theta2_deg: float = 40.0
+
+    # --- robust mode (beyond the paper) ----------------------------------------------------------
+    #: Each pair's vector C − T gets a covariance from its fuzzy spreads (a triangle (m, a, b) is
+    #: treated as σ = (a + b) / (2·√6), the standard deviation of a symmetric triangle of half-width
+    #: (a+b)/2); the fused vector is the generalised-least-squares estimate, iteratively
+    #: reweighted with Tukey's biweight on the Mahalanobis residual, cut-off robust_c (4.685 is
+    #: Tukey's 95%-efficiency constant).
+    robust_c: float = 4.685
+    robust_iters: int = 10
+    #: Floor on each pair's vector σ (mm), so that no single pair dominates through tiny spreads.
+    robust_sigma_floor_mm: float = 3.0
+
+    def replace(self, **changes):
+        """A copy with some constants changed (calibration, tests)."""
+        return dataclasses.replace(self, **changes)
+
+
+#: The calibrated defaults (docs/CALIBRATION.md).
+DEFAULT = MethodConfig()

@@ -1,0 +1,67 @@
+"""Fuzzification (paper §3.1, as DESIGN reads it): triangular numbers (m, a, b) from attributes.
+
+A triangular number (m, a, b) has centre m, left spread a and right spread b (eq. 3.3). The paper's
+rules are garbled in the text we have; our reading, with every constant in ``MethodConfig``:
+
+* range r̃: m = r̂. The spread grows with the sonar's precision (a floor plus a part proportional to
+  the range) and with how close θ̂ sits to the border of its constant-range region,
+  border = |w_m| / (w_c / 2). A wide-beam sonar reports the *nearest* echo in its cone, so near a
+  border the true range is likely longer than the reading: the long (right) side gets the border
+  term, the short side only a fraction of it.
+* bearing θ̃: m = θ̂, symmetric spread that shrinks with |g| (a sharp edge locates well), bounded by
+  the gaps w_sl, w_sr to the neighbouring edges (an edge cannot be where its neighbour is).
+
+Functions take arrays (one entry per feature) and return (m, a, b) arrays.
+"""
+
+import numpy as np
+
+from omnihoming.config import DEFAULT
+
+
+def border_fraction(wc_deg, wm_deg, cfg=DEFAULT):
+    """How close θ̂ is to the border of its constant-range region: 0 at the centre, 1 at the edge.
+
+    Regions narrower than ``fz_r_min_wc_deg`` count as all border (a corner or a thin post: the
+    range there is the beam's nearest echo of something else, as likely as not).
+    """
+    wc = np.asarray(wc_deg, float)
+    wm = np.abs(np.asarray(wm_deg, float))
+    half = np.maximum(wc / 2.0, 1e-9)
+    frac = np.clip(wm / half, 0.0, 1.0)
+    return np.where(wc < cfg.fz_r_min_wc_deg, 1.0, frac)
+
+
+def range_number(r_mm, wc_deg, wm_deg, cfg=DEFAULT):
+    """r̃ = (m, a, b) in mm for each feature (§3.1 range rules, our reading)."""
+    r = np.asarray(r_mm, float)
+    base = cfg.fz_r_base_mm + cfg.fz_r_rel * r
+    border = cfg.fz_r_border_mm * border_fraction(wc_deg, wm_deg, cfg) ** cfg.fz_r_border_pow
+    a = base + cfg.fz_r_short_frac * border  # short side
+    b = base + border  # long side: the nearest-echo bias
+    return r, a, b
+
+
+def bearing_number(theta_deg, g, wsl_deg, wsr_deg, cfg=DEFAULT):
+    """θ̃ = (m, a, b) in degrees for each feature (§3.1 bearing rules, our reading)."""
+    theta = np.asarray(theta_deg, float)
+    spread = cfg.fz_t_base_deg / (1.0 + np.abs(np.asarray(g, float)) / cfg.fz_t_g0)
+    gap = cfg.fz_t_gap_frac * np.minimum(np.asarray(wsl_deg, float), np.asarray(wsr_deg, float))
+    spread = np.maximum(np.minimum(spread, gap), cfg.fz_t_min_deg)
+    return theta, spread, spread.copy()
+
+
+def singleton(number):
+    """The same centres with zero spreads (the paper's 'fuzzy singleton' case)."""
+    m = np.asarray(number[0], float)
+    z = np.zeros_like(m)
+    return m, z, z.copy()
+
+
+def fuzzify_pairs(cur, tgt, ic, it, cfg=DEFAULT):
+    """(r_t, r_c, θ_t, θ_c), each an (m, a, b) tuple of arrays over the matched pairs."""
+    r_t = range_number(tgt["r_mm"][it], tgt["wc_deg"][it], tgt["wm_deg"][it], cfg)
+    r_c = range_number(cur["r_mm"][ic], cur["wc_deg"][ic], cur["wm_deg"][ic], cfg)
+    th_t = bearing_number(tgt["theta_deg"][it], tgt["g"][it], tgt["wsl_deg"][it], tgt["wsr_deg"][it], cfg)
+    th_c = bearing_number(cur["theta_deg"][ic], cur["g"][ic], cur["wsl_deg"][ic], cur["wsr_deg"][ic], cfg)
+    return r_t, r_c, th_t, th_c

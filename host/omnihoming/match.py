@@ -1,0 +1,127 @@
+"""Matching current to target features (paper §2.4), plus a consensus check against mismatches.
+
+The paper's five steps, for each current feature F_ci:
+
+1. candidates F_tj with |θ_ci − θ_tj| ≤ 30° (circular) and r_tj < 10 m;
+2. keep those with |g_ci − g_tj| < δ (and the same edge sign);
+3. keep those with |Δr| / r_scale + |ΔI_l| + |ΔI_r| < ε;
+4. of those, the one with the smallest |Δθ|;
+5. match if r_ci < 10 m (and has an echo).
+
+One target feature per current feature; when two current features pick the same target, the one
+with the smaller |Δθ| keeps it (a landmark is one point). Beyond the paper, an optional consensus
+check drops pairs whose vector C − T (eq. 3.1) is far from the robust consensus of all pairs, and
+then re-runs steps 1–3 guided by that consensus (predicting where each target landmark should
+appear from the current place), which recovers pairs that "nearest θ" got wrong at long baselines.
+"""
+
+import numpy as np
+
+from omnihoming.config import DEFAULT
+
+_FIELDS = ("theta_deg", "r_mm", "g", "i_l", "i_r", "wc_deg", "wm_deg", "wsl_deg", "wsr_deg")
+
+
+def feature_arrays(features):
+    """A dict of float arrays (one per Feature attribute) for a list of Features."""
+    if len(features) == 0:
+        return {name: np.zeros(0) for name in _FIELDS}
+    table = np.array([[getattr(f, name) for name in _FIELDS] for f in features], dtype=float)
+    return {name: table[:, k] for k, name in enumerate(_FIELDS)}
+
+
+def wrap180(x_deg):
+    """Angle difference folded into [−180, 180)."""
+    return (np.asarray(x_deg) + 180.0) % 360.0 - 180.0
+
+
+def pair_vectors_mm(r_t, r_c, theta_t_deg, theta_c_deg):
+    """C − T per pair (eq. 2.1): r_t·u(θ_t) − r_c·u(θ_c), shape (n, 2)."""
+    tt = np.radians(theta_t_deg)
+    tc = np.radians(theta_c_deg)
+    return np.stack([r_t * np.cos(tt) - r_c * np.cos(tc), r_t * np.sin(tt) - r_c * np.sin(tc)], axis=-1)
+
+
+def _admissible(cur, tgt, cfg, theta_pred=None, r_pred=None):
+    """Boolean (n_c, n_t) matrix of steps 1–3 and 5, and the |Δθ| used by step 4."""
+    theta_t = tgt["theta_deg"] if theta_pred is None else theta_pred
+    r_t_cmp = tgt["r_mm"] if r_pred is None else r_pred
+    dtheta = np.abs(wrap180(cur["theta_deg"][:, None] - theta_t[None, :]))
+    ok = dtheta <= cfg.match_dtheta_max_deg  # step 1
+    ok &= ((tgt["r_mm"] > 0) & (tgt["r_mm"] < cfg.match_r_max_mm))[None, :]  # step 1: r_t < 10 m
+    ok &= ((cur["r_mm"] > 0) & (cur["r_mm"] < cfg.match_r_max_mm))[:, None]  # step 5: r_c < 10 m
+    g_c = cur["g"][:, None]
+    g_t = tgt["g"][None, :]
+    ok &= (np.abs(g_c - g_t) < cfg.match_delta_g) & (g_c * g_t > 0)  # step 2
+    cost = (np.abs(cur["r_mm"][:, None] - r_t_cmp[None, :]) / cfg.match_r_scale_mm
+            + np.abs(cur["i_l"][:, None] - tgt["i_l"][None, :])
+            + np.abs(cur["i_r"][:, None] - tgt["i_r"][None, :]))
+    ok &= cost < cfg.match_epsilon  # step 3
+    return ok, dtheta
+
+
+def _pick(ok, dtheta):
+    """Steps 4 and uniqueness: (current index, target index) arrays."""
+    n_c, n_t = ok.shape
+    if n_c == 0 or n_t == 0:
+        return np.zeros(0, int), np.zeros(0, int)
+    score = np.where(ok, dtheta, np.inf)
+    j = np.argmin(score, axis=1)  # step 4: nearest θ
+    best = score[np.arange(n_c), j]
+    i = np.nonzero(np.isfinite(best))[0]
+    j = j[i]
+    best = best[i]
+    # One current feature per target feature: the nearer in θ keeps the target.
+    order = np.lexsort((best, j))
+    j_sorted = j[order]
+    first = np.ones(len(order), bool)
+    first[1:] = j_sorted[1:] != j_sorted[:-1]
+    keep = np.sort(order[first])
+    return i[keep], j[keep]
+
+
+def geometric_median(points, iters=30, tol=1e-3):
+    """Weiszfeld's geometric median of (n, 2) points: a 50%-breakdown consensus vector."""
+    x = np.median(points, axis=0)
+    for _ in range(iters):
+        d = np.hypot(*(points - x).T)
+        d = np.maximum(d, 1e-6)
+        w = 1.0 / d
+        nxt = (points * w[:, None]).sum(axis=0) / w.sum()
+        if np.hypot(*(nxt - x)) < tol:
+            return nxt
+        x = nxt
+    return x
+
+
+def match(current, target, cfg=DEFAULT):
+    """Matched pairs as (current indices, target indices), int arrays of equal length.
+
+    ``current`` and ``target`` are ``feature_arrays`` dicts (or lists of Features).
+    """
+    if not isinstance(current, dict):
+        current = feature_arrays(current)
+    if not isinstance(target, dict):
+        target = feature_arrays(target)
+    ok, dtheta = _admissible(current, target, cfg)
+    ic, it = _pick(ok, dtheta)
+    if cfg.match_consensus_tol_mm <= 0 or len(ic) < cfg.match_consensus_min_pairs:
+        return ic, it
+    vec = pair_vectors_mm(target["r_mm"][it], current["r_mm"][ic],
+                          target["theta_deg"][it], current["theta_deg"][ic])
+    d = geometric_median(vec)
+    # Guided re-match: where each target landmark P = r_t·u(θ_t) appears from C = T + d.
+    tt = np.radians(target["theta_deg"])
+    px = target["r_mm"] * np.cos(tt) - d[0]
+    py = target["r_mm"] * np.sin(tt) - d[1]
+    theta_pred = np.degrees(np.arctan2(py, px)) % 360.0
+    r_pred = np.hypot(px, py)
+    ok2, dpred = _admissible(current, target, cfg, theta_pred=theta_pred, r_pred=r_pred)
+    ic2, it2 = _pick(ok2, dpred)
+    if len(ic2) == 0:
+        return ic2, it2
+    vec2 = pair_vectors_mm(target["r_mm"][it2], current["r_mm"][ic2],
+                           target["theta_deg"][it2], current["theta_deg"][ic2])
+    d2 = geometric_median(vec2)
+    keep = np.hypot(*(vec2 - d2).T) <= cfg.match_consensus_tol_mm
+    return ic2[keep], it2[keep]

@@ -1,0 +1,278 @@
+"""Scan files, format ``omniscan/1`` (JSON): read, check, write (DESIGN "Scan file").
+
+A file holds raw profiles (intensity every ``intensity_step_deg``, sonar range every
+``range_step_deg``), features, or both; when features are absent they are extracted from the raw
+profiles with the firmware's own edge-detection module, so the host and the board agree. A malformed
+file raises ``BadInput`` naming the file and the field; unknown keys are ignored.
+"""
+
+import json
+import math
+from dataclasses import dataclass, field, fields
+
+from omnihoming.errors import BadInput
+
+FORMAT = "omniscan/1"
+
+
+@dataclass(frozen=True)
+class Feature:
+    """One vertical edge seen in a scan, in degrees, mm and σ (normalised-intensity) units."""
+
+    theta_deg: float  # bearing θ̂, [0, 360)
+    r_mm: float  # sonar range at θ̂; 0 = no echo
+    g: float  # signed intensity gradient at the edge, σ per degree
+    i_l: float  # mean normalised intensity between the previous edge and this one, σ
+    i_r: float  # ... between this edge and the next, σ
+    wc_deg: float  # width of the constant-range region containing θ̂
+    wm_deg: float  # θ̂ minus the centre of that region
+    wsl_deg: float  # gap to the previous edge
+    wsr_deg: float  # gap to the next edge
+
+    @classmethod
+    def from_record(cls, record):
+        """Convert an integer record of ``edges.extract`` / the wire (PROTOCOL feature record)."""
+        u = _units()
+        theta_cdeg, r_mm, g_q8, i_l_q8, i_r_q8, wc_ddeg, wm_ddeg, wsl_ddeg, wsr_ddeg = record
+        return cls(
+            theta_deg=theta_cdeg / u["theta"],
+            r_mm=float(r_mm),
+            g=g_q8 / u["q8"],
+            i_l=i_l_q8 / u["q8"],
+            i_r=i_r_q8 / u["q8"],
+            wc_deg=wc_ddeg / u["w"],
+            wm_deg=wm_ddeg / u["w"],
+            wsl_deg=wsl_ddeg / u["w"],
+            wsr_deg=wsr_ddeg / u["w"],
+        )
+
+    def to_dict(self):
+        return {f.name: _round(getattr(self, f.name)) for f in fields(self)}
+
+
+@dataclass
+class Scan:
+    """One 360° scan: raw profiles (or None), features (or None), and free-form metadata."""
+
+    intensity: list | None = None
+    intensity_step_deg: float = 0.1
+    ranges_mm: list | None = None
+    range_step_deg: float = 1.0
+    max_mm: int = 10000
+    features: list | None = None
+    meta: dict = field(default_factory=dict)
+
+    def true_position_mm(self):
+        """(x_mm, y_mm) from ``meta.pose`` when the file carries a true pose (simulation), else None."""
+        pose = self.meta.get("pose") if isinstance(self.meta, dict) else None
+        if isinstance(pose, dict) and _is_number(pose.get("x_mm")) and _is_number(pose.get("y_mm")):
+            return float(pose["x_mm"]), float(pose["y_mm"])
+        return None
+
+
+def _units():
+    """Divisors from the integer record to degrees / σ, taken from the firmware's edges module."""
+    from omnihoming import fw  # noqa: F401  (registers omnihoming_fw)
+    import omnihoming_fw.edges as edges
+
+    return {
+        "theta": getattr(edges, "THETA_PER_DEG", 100),
+        "q8": getattr(edges, "Q8_ONE", 256),
+        "w": getattr(edges, "W_PER_DEG", 10),
+    }
+
+
+def extract_features(scan):
+    """Features from the scan's raw profiles with the firmware's own edge detection."""
+    from omnihoming import fw  # noqa: F401
+    import omnihoming_fw.edges as edges
+
+    records = edges.extract(list(scan.intensity), list(scan.ranges_mm))
+    return [Feature.from_record(tuple(rec)) for rec in records]
+
+
+# --- reading --------------------------------------------------------------------------------------
+
+
+def _is_number(v):
+    return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+
+
+class _Checker:
+    def __init__(self, path):
+        self.path = path
+
+    def fail(self, where, why):
+        raise BadInput("%s: field '%s': %s" % (self.path, where, why))
+
+    def obj(self, value, where):
+        if not isinstance(value, dict):
+            self.fail(where, "expected an object, got %s" % _kind(value))
+        return value
+
+    def number(self, value, where, lo=None, hi=None, integer=False):
+        if not _is_number(value):
+            self.fail(where, "expected a finite number, got %s" % _kind(value))
+        if integer and not (isinstance(value, int) or float(value).is_integer()):
+            self.fail(where, "expected an integer, got %r" % value)
+        if lo is not None and value < lo:
+            self.fail(where, "%r is below %r" % (value, lo))
+        if hi is not None and value > hi:
+            self.fail(where, "%r is above %r" % (value, hi))
+        return int(value) if integer else float(value)
+
+    def step(self, value, where):
+        step = self.number(value, where, lo=1e-6, hi=360.0)
+        n = 360.0 / step
+        if abs(n - round(n)) > 1e-6:
+            self.fail(where, "360 is not a whole multiple of %r" % step)
+        return step, int(round(n))
+
+    def samples(self, value, where, n, lo, hi):
+        if not isinstance(value, list):
+            self.fail(where, "expected a list, got %s" % _kind(value))
+        if len(value) != n:
+            self.fail(where, "expected %d samples (360 / step), got %d" % (n, len(value)))
+        for i, v in enumerate(value):
+            self.number(v, "%s[%d]" % (where, i), lo=lo, hi=hi, integer=True)
+        return [int(v) for v in value]
+
+
+def _kind(value):
+    if value is None:
+        return "null"
+    return {bool: "a boolean", str: "a string", list: "a list", dict: "an object"}.get(
+        type(value), "%s %r" % (type(value).__name__, value))
+
+
+def _parse_feature(chk, raw, where, max_mm):
+    chk.obj(raw, where)
+    bounds = {
+        "theta_deg": (0.0, 360.0), "r_mm": (0.0, max_mm), "g": (None, None),
+        "i_l": (None, None), "i_r": (None, None), "wc_deg": (0.0, 360.0),
+        "wm_deg": (-180.0, 180.0), "wsl_deg": (0.0, 360.0), "wsr_deg": (0.0, 360.0),
+    }
+    values = {}
+    for name, (lo, hi) in bounds.items():
+        if name not in raw:
+            chk.fail("%s.%s" % (where, name), "missing")
+        values[name] = chk.number(raw[name], "%s.%s" % (where, name), lo=lo, hi=hi)
+    if values["theta_deg"] >= 360.0:
+        chk.fail("%s.theta_deg" % where, "must be < 360")
+    return Feature(**values)
+
+
+def parse_scan(doc, path="<scan>"):
+    """A ``Scan`` from a decoded JSON document; ``BadInput`` naming the field when malformed."""
+    chk = _Checker(path)
+    chk.obj(doc, "(top level)")
+    if "format" not in doc:
+        chk.fail("format", "missing (expected %r)" % FORMAT)
+    if doc["format"] != FORMAT:
+        chk.fail("format", "expected %r, got %r" % (FORMAT, doc["format"]))
+    scan = Scan()
+    if "intensity" in doc and doc["intensity"] is not None:
+        block = chk.obj(doc["intensity"], "intensity")
+        if "step_deg" not in block:
+            chk.fail("intensity.step_deg", "missing")
+        scan.intensity_step_deg, n = chk.step(block["step_deg"], "intensity.step_deg")
+        if "samples" not in block:
+            chk.fail("intensity.samples", "missing")
+        scan.intensity = chk.samples(block["samples"], "intensity.samples", n, 0, 65535)
+    if "range" in doc and doc["range"] is not None:
+        block = chk.obj(doc["range"], "range")
+        if "step_deg" not in block:
+            chk.fail("range.step_deg", "missing")
+        scan.range_step_deg, n = chk.step(block["step_deg"], "range.step_deg")
+        scan.max_mm = chk.number(block.get("max_mm", 10000), "range.max_mm", lo=1, hi=65535,
+                                 integer=True)
+        if "samples_mm" not in block:
+            chk.fail("range.samples_mm", "missing")
+        scan.ranges_mm = chk.samples(block["samples_mm"], "range.samples_mm", n, 0, scan.max_mm)
+    if "meta" in doc and doc["meta"] is not None:
+        scan.meta = chk.obj(doc["meta"], "meta")
+        pose = scan.meta.get("pose")
+        if pose is not None:
+            chk.obj(pose, "meta.pose")
+            for key in ("x_mm", "y_mm"):
+                if key in pose:
+                    chk.number(pose[key], "meta.pose.%s" % key)
+    if "features" in doc and doc["features"] is not None:
+        raw = doc["features"]
+        if not isinstance(raw, list):
+            chk.fail("features", "expected a list, got %s" % _kind(raw))
+        scan.features = [_parse_feature(chk, f, "features[%d]" % i, scan.max_mm)
+                         for i, f in enumerate(raw)]
+    else:
+        if scan.intensity is None or scan.ranges_mm is None:
+            chk.fail("features", "missing, and the raw profiles ('intensity' and 'range') needed "
+                     "to extract them are not both present")
+        scan.features = extract_features(scan)
+    return scan
+
+
+def load_scan(path):
+    """Read an ``omniscan/1`` file; ``BadInput`` (naming the file and field) when it is unusable."""
+    try:
+        with open(path, "rb") as fh:
+            text = fh.read()
+    except OSError as exc:
+        raise BadInput("%s: cannot read: %s" % (path, exc.strerror or exc)) from None
+    try:
+        doc = json.loads(text.decode("utf-8"), parse_constant=_reject_constant)
+    except UnicodeDecodeError as exc:
+        raise BadInput("%s: not UTF-8 text (byte %d)" % (path, exc.start)) from None
+    except json.JSONDecodeError as exc:
+        raise BadInput("%s: not JSON: %s (line %d, column %d)"
+                       % (path, exc.msg, exc.lineno, exc.colno)) from None
+    except ValueError as exc:
+        raise BadInput("%s: not JSON: %s" % (path, exc)) from None
+    except RecursionError:
+        raise BadInput("%s: not usable JSON: nested too deeply" % path) from None
+    return parse_scan(doc, str(path))
+
+
+def _reject_constant(name):
+    raise ValueError("%s is not a number JSON allows" % name)
+
+
+# --- writing --------------------------------------------------------------------------------------
+
+
+def _round(v):
+    # Files are for people too: 4 decimals is below every quantity's resolution (0.01° wire).
+    return round(float(v), 4)
+
+
+def scan_to_doc(scan):
+    """The JSON document of a scan (what ``save_scan`` writes)."""
+    doc = {"format": FORMAT}
+    if scan.intensity is not None:
+        doc["intensity"] = {"step_deg": scan.intensity_step_deg,
+                            "samples": [int(v) for v in scan.intensity]}
+    if scan.ranges_mm is not None:
+        doc["range"] = {"step_deg": scan.range_step_deg, "max_mm": int(scan.max_mm),
+                        "samples_mm": [int(v) for v in scan.ranges_mm]}
+    if scan.features is not None:
+        doc["features"] = [f.to_dict() for f in scan.features]
+    doc["meta"] = dict(scan.meta or {})
+    return doc
+
+
+def save_scan(path, scan):
+    """Write ``scan`` as an ``omniscan/1`` file (atomically: a temporary file, then rename)."""
+    import os
+
+    doc = scan_to_doc(scan)
+    tmp = "%s.tmp%d" % (path, os.getpid())
+    try:
+        with open(tmp, "w", encoding="utf-8") as fh:
+            json.dump(doc, fh, separators=(",", ":"))
+            fh.write("\n")
+        os.replace(tmp, path)
+    except OSError as exc:
+        try:
+            os.unlink(tmp)
+        except OSError:
+            pass
+        raise BadInput("%s: cannot write: %s" % (path, exc.strerror or exc)) from None
