@@ -1,0 +1,590 @@
+"""The board's end of the link: board->host frames out, host->board commands in, no allocation.
+
+Spec: ``protocol/PROTOCOL.md``. On the wire every frame is ``COBS(header | payload | CRC-32) | 0x00``;
+the header is ``version u8, fingerprint u8, type u8, seq u16`` (little-endian), the CRC-32 (zlib
+polynomial, the value ``binascii.crc32`` gives) covers header and payload and is stored LE, last.
+
+Sending (``Sender``)::
+
+    tx = Sender(stream_writer(sys.stdout.buffer))   # or any write(buf, n) that writes buf[0:n]
+    tx.ack(T_SCAN, rx.seq, scan_id)
+    tx.features(scan_id, first, records, first * FEATURE_SIZE, count)   # records: packed bytearray
+
+Each method packs the payload with ``struct.pack_into`` into a preallocated frame buffer, computes
+the CRC, COBS-encodes into a second preallocated buffer and calls ``write(buf, n)`` once with the
+whole frame including its 0x00 delimiter. Nothing is allocated per frame (checked under
+``micropython.heap_lock()`` by tests/test_wire_*.py), with one exception: ``log()`` given a ``str``
+encodes it (give it bytes on hot paths). ``tx.seq`` is the sequence number the next frame carries.
+
+The CRC is computed here in two 16-bit halves from two 256-entry tables, not by ``binascii.crc32``:
+on a 32-bit board a 32-bit result is a heap-allocated big int (small ints stop at 2**30), and
+``binascii.crc32`` needs a slice (another allocation) to cover part of a buffer.
+
+Receiving (``Receiver``)::
+
+    rx = Receiver()
+    used = 0
+    while used < n:                       # buf[0:n] just read from the port
+        used += rx.feed(buf, used, n - used)
+        if rx.status == 0:                # a valid command frame
+            code, fields = rx.command()   # code 0 and a tuple of fields, or a NAK_* code and None
+        elif rx.status > 0:               # CRC-valid but refused: answer NAK(rx.type, rx.seq, rx.status)
+            ...
+
+``feed`` decodes COBS byte by byte into a fixed 256-byte buffer and stops right after a frame that
+the caller must act on (``status`` 0 or a NAK code); garbage, CRC failures, runts, oversize frames
+and malformed COBS are counted (``rx.crc_errors`` ...) and skipped silently - the receive path never
+raises and never allocates. ``command()`` (rare; may allocate) range-checks every field.
+
+Feature records (18 bytes, ``FEATURE_FMT``) are packed by ``pack_feature_into(buf, off, rec)`` from
+``(theta_cdeg, r_mm, g_q8, i_l_q8, i_r_q8, wc_ddeg, wm_ddeg, wsl_ddeg, wsr_ddeg)``.
+
+``FINGERPRINT`` is the low byte of the CRC-32 of ``schema_text()``, a canonical text built from the
+format table ``SCHEMA`` below (MAVLink CRC_EXTRA style): changing any packet's code, name, field
+name, field type or order changes it, and the host derives the same byte from its construct schema.
+"""
+
+import struct
+
+try:
+    from micropython import const
+except ImportError:
+    const = lambda x: x  # noqa: E731 - CPython stand-in
+
+PROTO_VERSION = const(1)
+
+# Sizes. A decoded frame is header + payload + CRC <= MAX_FRAME; COBS adds one code byte per
+# started 254-byte block: ceil(256 / 254) = 2, so an encoded frame is <= 258 bytes + delimiter.
+HEADER_SIZE = const(5)
+CRC_SIZE = const(4)
+MAX_FRAME = const(256)
+MAX_PAYLOAD = const(247)  # MAX_FRAME - HEADER_SIZE - CRC_SIZE
+MAX_ENCODED = const(258)
+MIN_FRAME = const(9)  # header + empty payload + CRC
+FEATURE_SIZE = const(18)
+FEATURES_PER_FRAME = const(13)  # 5-byte FEATURES preamble + 13 * 18 = 239 <= 247
+RAW_PER_FRAME = const(120)  # 6-byte RAW preamble + 120 * 2 = 246 <= 247
+MAX_LOG_TEXT = const(240)
+
+# Packet types: 0x01-0x7F host -> board, 0x80-0xFF board -> host.
+T_INFO_REQ = const(0x01)
+T_SCAN = const(0x02)
+T_STOP = const(0x03)
+T_RESEND = const(0x04)
+T_RAW_REQ = const(0x05)
+T_REPL = const(0x06)
+T_POSE_REQ = const(0x07)
+T_INFO = const(0x80)
+T_ACK = const(0x81)
+T_NAK = const(0x82)
+T_PROGRESS = const(0x83)
+T_FEATURES = const(0x84)
+T_SCAN_END = const(0x85)
+T_RAW = const(0x86)
+T_ERROR = const(0x87)
+T_LOG = const(0x88)
+T_POSE = const(0x89)
+
+NAK_BAD_LENGTH = const(1)
+NAK_BAD_FIELD = const(2)
+NAK_UNKNOWN_TYPE = const(3)
+NAK_BUSY = const(4)
+NAK_NO_SUCH_SCAN = const(5)
+NAK_NOT_SUPPORTED = const(6)
+NAK_BAD_VERSION = const(7)
+NAK_BAD_FINGERPRINT = const(8)
+
+ERR_SONAR_TIMEOUT = const(1)
+ERR_INDEX_NOT_FOUND = const(2)
+ERR_LOST_STEPS = const(3)
+ERR_STOPPED = const(4)
+ERR_INTERNAL = const(5)
+
+LOG_DEBUG = const(0)
+LOG_INFO = const(1)
+LOG_WARNING = const(2)
+LOG_ERROR = const(3)
+
+STATUS_SCANNING = const(1)  # INFO.status bit 0
+STATUS_HAS_SCAN = const(2)  # INFO.status bit 1
+
+RAW_INTENSITY = const(0)
+RAW_RANGE = const(1)
+PHASE_TURNING = const(0)
+PHASE_PROCESSING = const(1)
+POSE_GET = const(0)
+POSE_SET = const(1)
+
+HEADER_FMT = "<BBBH"
+FEATURE_FMT = "<HHhhhHhHH"
+FEATURE_FIELDS = "theta r g i_l i_r wc wm wsl wsr"
+
+# The format table: (code, name, struct format of the fixed part, field names, variable tail).
+# The tail is "" or "name:type[count]" / "name:utf8" (the rest of the payload).
+SCHEMA = (
+    (T_INFO_REQ, "INFO_REQ", "<", "", ""),
+    (T_SCAN, "SCAN", "<BHHBH",
+     "flags sonar_step_ddeg edge_threshold_q8 lowpass_half_width progress_every_ddeg", ""),
+    (T_STOP, "STOP", "<", "", ""),
+    (T_RESEND, "RESEND", "<HHH", "scan_id first count", ""),
+    (T_RAW_REQ, "RAW_REQ", "<HBHH", "scan_id kind first count", ""),
+    (T_REPL, "REPL", "<", "", ""),
+    (T_POSE_REQ, "POSE_REQ", "<Bii", "op x_mm y_mm", ""),
+    (T_INFO, "INFO", "<BBBBBBIHHHHHHBH",
+     "proto_version fingerprint fw_major fw_minor fw_patch board_kind motor_steps_per_rev"
+     " samples_per_rev intensity_step_cdeg range_step_cdeg sonar_max_mm max_features max_frame"
+     " status last_scan_id", ""),
+    (T_ACK, "ACK", "<BHH", "acked_type acked_seq value", ""),
+    (T_NAK, "NAK", "<BHB", "acked_type acked_seq code", ""),
+    (T_PROGRESS, "PROGRESS", "<HBHH", "scan_id phase done total", ""),
+    (T_FEATURES, "FEATURES", "<HHB", "scan_id first count", "records:feature[count]"),
+    (T_SCAN_END, "SCAN_END", "<HHIIIIIhHH",
+     "scan_id count set_crc proc_us heap_peak scan_ms tof_limit_ms lost_steps pings_no_echo pings",
+     ""),
+    (T_RAW, "RAW", "<HBHB", "scan_id kind first count", "samples:u16[count]"),
+    (T_ERROR, "ERROR", "<BHi", "code scan_id detail", ""),
+    (T_LOG, "LOG", "<B", "level", "text:utf8"),
+    (T_POSE, "POSE", "<ii", "x_mm y_mm", ""),
+)
+
+_TYPE_NAMES = {"B": "u8", "H": "u16", "I": "u32", "b": "i8", "h": "i16", "i": "i32"}
+
+
+def _fields_text(fmt, names):
+    out = []
+    names = names.split()
+    for k in range(len(names)):
+        out.append(names[k] + ":" + _TYPE_NAMES[fmt[k + 1]])
+    return " ".join(out)
+
+
+def schema_text():
+    """The canonical schema text whose CRC-32 low byte is FINGERPRINT (same text on the host).
+
+    One line per item, ``\\n``-terminated: ``omnihoming-link <version> frame <max>``, the header,
+    the feature record, then every packet in table order as ``<code hex> <NAME> <field:type ...>``.
+    """
+    lines = ["omnihoming-link %d frame %d" % (PROTO_VERSION, MAX_FRAME),
+             "header " + _fields_text(HEADER_FMT, "version fingerprint type seq"),
+             "feature " + _fields_text(FEATURE_FMT, FEATURE_FIELDS)]
+    for code, name, fmt, names, tail in SCHEMA:
+        parts = ["%02x" % code, name]
+        if names:
+            parts.append(_fields_text(fmt, names))
+        if tail:
+            parts.append(tail)
+        lines.append(" ".join(parts))
+    return "\n".join(lines) + "\n"
+
+
+# CRC-32 (reflected polynomial 0xEDB88320, init and final xor 0xFFFFFFFF), table in 16-bit halves.
+def _crc_tables():
+    from array import array
+    lo = array("H", bytes(512))
+    hi = array("H", bytes(512))
+    for i in range(256):
+        c = i
+        for _ in range(8):
+            c = (c >> 1) ^ 0xEDB88320 if c & 1 else c >> 1
+        lo[i] = c & 0xFFFF
+        hi[i] = c >> 16
+    return lo, hi
+
+
+_CRC_LO, _CRC_HI = _crc_tables()
+
+
+class Crc32:
+    """A running CRC-32 kept in two 16-bit halves (no big ints, no allocation), e.g. for
+    SCAN_END's ``set_crc``: ``reset()``, ``update(buf, off, n)`` per record batch, then pass it."""
+
+    def __init__(self):
+        self.lo = 0xFFFF
+        self.hi = 0xFFFF
+
+    def reset(self):
+        self.lo = 0xFFFF
+        self.hi = 0xFFFF
+
+    def update(self, buf, off, n):
+        tlo = _CRC_LO
+        thi = _CRC_HI
+        lo = self.lo
+        hi = self.hi
+        for i in range(off, off + n):
+            x = (lo ^ buf[i]) & 0xFF
+            lo = ((lo >> 8) | ((hi & 0xFF) << 8)) ^ tlo[x]
+            hi = (hi >> 8) ^ thi[x]
+        self.lo = lo
+        self.hi = hi
+
+    def value(self):
+        """The CRC as an int (a big int on a 32-bit board: call it outside hot loops)."""
+        return ((self.hi ^ 0xFFFF) << 16) | (self.lo ^ 0xFFFF)
+
+
+def crc32(buf, off=0, n=None):
+    """CRC-32 of buf[off:off+n] as an int (equals binascii.crc32); allocates on a 32-bit board."""
+    if n is None:
+        n = len(buf) - off
+    c = Crc32()
+    c.update(buf, off, n)
+    return c.value()
+
+
+FINGERPRINT = crc32(schema_text().encode()) & 0xFF
+
+_COMMAND_TYPES = (T_INFO_REQ, T_SCAN, T_STOP, T_RESEND, T_RAW_REQ, T_REPL, T_POSE_REQ)
+
+
+def cobs_encode_into(src, n, dst):
+    """COBS-encode src[0:n] into dst[0:k] (no delimiter); returns k.
+
+    A block that reaches 254 data bytes at the very end of the input gets no extra trailing code
+    byte (the shorter of the two encodings decoders accept; pinned by a vector).
+    dst must hold n + n // 254 + 1 bytes.
+    """
+    code_i = 0
+    o = 1
+    code = 1
+    last = n - 1
+    for i in range(n):
+        b = src[i]
+        if b:
+            dst[o] = b
+            o += 1
+            code += 1
+            if code != 0xFF:
+                continue
+            if i == last:
+                dst[code_i] = 0xFF
+                return o
+        dst[code_i] = code
+        code_i = o
+        o += 1
+        code = 1
+    dst[code_i] = code
+    return o
+
+
+def pack_feature_into(buf, off, rec):
+    """Pack one feature record (any indexable of 9 ints, PROTOCOL.md order) at buf[off:off+18]."""
+    struct.pack_into(FEATURE_FMT, buf, off, rec[0], rec[1], rec[2], rec[3], rec[4],
+                     rec[5], rec[6], rec[7], rec[8])
+
+
+def stream_writer(stream):
+    """A ``write(buf, n)`` for Sender over a stream, looping over short writes.
+
+    MicroPython streams take ``write(buf, off, n)`` (no allocation); CPython ones get a memoryview
+    slice. A ``None`` return (non-blocking stream, no room) is retried.
+    """
+    w = stream.write
+    try:
+        import sys
+        micro = sys.implementation.name == "micropython"
+    except (ImportError, AttributeError):
+        micro = False
+    if micro:
+        def write(buf, n):
+            off = 0
+            while off < n:
+                k = w(buf, off, n - off)
+                if k:
+                    off += k
+    else:
+        def write(buf, n):
+            mv = memoryview(buf)
+            off = 0
+            while off < n:
+                k = w(mv[off:n])
+                off += n - off if k is None else k
+    return write
+
+
+class Sender:
+    """Board -> host frames, built in preallocated buffers and written with ``write(buf, n)``."""
+
+    def __init__(self, write):
+        self._write = write
+        self._raw = bytearray(MAX_FRAME)  # header | payload | CRC
+        self._enc = bytearray(MAX_ENCODED + 1)  # COBS | 0x00
+        self._crc = Crc32()
+        self.seq = 0  # the next frame's sequence number (u16, wraps)
+        self.frames_sent = 0
+        self.bytes_sent = 0
+
+    def _send(self, ptype, n):
+        """Finish and write the frame whose payload (n bytes) is already at raw[5:5+n]."""
+        raw = self._raw
+        struct.pack_into(HEADER_FMT, raw, 0, PROTO_VERSION, FINGERPRINT, ptype, self.seq)
+        self.seq = (self.seq + 1) & 0xFFFF
+        m = HEADER_SIZE + n
+        crc = self._crc
+        crc.reset()
+        crc.update(raw, 0, m)
+        struct.pack_into("<HH", raw, m, crc.lo ^ 0xFFFF, crc.hi ^ 0xFFFF)
+        enc = self._enc
+        k = cobs_encode_into(raw, m + CRC_SIZE, enc)
+        enc[k] = 0
+        self._write(enc, k + 1)
+        self.frames_sent += 1
+        self.bytes_sent += k + 1
+        return k + 1
+
+    def info(self, fw_major, fw_minor, fw_patch, board_kind, motor_steps_per_rev, samples_per_rev,
+             intensity_step_cdeg, range_step_cdeg, sonar_max_mm, max_features, status,
+             last_scan_id):
+        """INFO; proto_version, fingerprint and max_frame are this codec's own."""
+        struct.pack_into("<BBBBBBIHHHHHHBH", self._raw, HEADER_SIZE, PROTO_VERSION, FINGERPRINT,
+                         fw_major, fw_minor, fw_patch, board_kind, motor_steps_per_rev,
+                         samples_per_rev, intensity_step_cdeg, range_step_cdeg, sonar_max_mm,
+                         max_features, MAX_FRAME, status, last_scan_id)
+        return self._send(T_INFO, 25)
+
+    def ack(self, acked_type, acked_seq, value=0):
+        struct.pack_into("<BHH", self._raw, HEADER_SIZE, acked_type, acked_seq, value)
+        return self._send(T_ACK, 5)
+
+    def nak(self, acked_type, acked_seq, code):
+        struct.pack_into("<BHB", self._raw, HEADER_SIZE, acked_type, acked_seq, code)
+        return self._send(T_NAK, 4)
+
+    def progress(self, scan_id, phase, done, total):
+        struct.pack_into("<HBHH", self._raw, HEADER_SIZE, scan_id, phase, done, total)
+        return self._send(T_PROGRESS, 7)
+
+    def features(self, scan_id, first, records, offset, count):
+        """FEATURES for indices [first, first+count): ``count`` packed 18-byte records taken from
+        ``records`` starting at *byte* offset ``offset``; 1 <= count <= 13."""
+        if count < 1 or count > FEATURES_PER_FRAME:
+            raise ValueError("features per frame: %d" % count)
+        raw = self._raw
+        struct.pack_into("<HHB", raw, HEADER_SIZE, scan_id, first, count)
+        o = HEADER_SIZE + 5
+        n = count * FEATURE_SIZE
+        for i in range(n):
+            raw[o + i] = records[offset + i]
+        return self._send(T_FEATURES, 5 + n)
+
+    def scan_end(self, scan_id, count, set_crc, proc_us, heap_peak, scan_ms, tof_limit_ms,
+                 lost_steps, pings_no_echo, pings):
+        """SCAN_END; ``set_crc`` is a Crc32 (no big int) or an int."""
+        raw = self._raw
+        if isinstance(set_crc, Crc32):
+            struct.pack_into("<HHHH", raw, HEADER_SIZE, scan_id, count,
+                             set_crc.lo ^ 0xFFFF, set_crc.hi ^ 0xFFFF)
+        else:
+            struct.pack_into("<HHI", raw, HEADER_SIZE, scan_id, count, set_crc & 0xFFFFFFFF)
+        struct.pack_into("<IIIIhHH", raw, HEADER_SIZE + 8, proc_us, heap_peak, scan_ms,
+                         tof_limit_ms, lost_steps, pings_no_echo, pings)
+        return self._send(T_SCAN_END, 30)
+
+    def raw(self, scan_id, kind, first, samples, offset, count):
+        """RAW: ``count`` u16 samples (1..120) from ``samples`` (array/list of ints) at element
+        ``offset``; ``first`` is the sample index of the first one in the scan."""
+        if count < 1 or count > RAW_PER_FRAME:
+            raise ValueError("raw samples per frame: %d" % count)
+        raw = self._raw
+        struct.pack_into("<HBHB", raw, HEADER_SIZE, scan_id, kind, first, count)
+        o = HEADER_SIZE + 6
+        for i in range(count):
+            struct.pack_into("<H", raw, o + 2 * i, samples[offset + i])
+        return self._send(T_RAW, 6 + 2 * count)
+
+    def error(self, code, scan_id, detail):
+        struct.pack_into("<BHi", self._raw, HEADER_SIZE, code, scan_id, detail)
+        return self._send(T_ERROR, 7)
+
+    def log(self, level, text):
+        """LOG: UTF-8 text cut to 240 bytes at a character boundary. bytes: no allocation."""
+        if isinstance(text, str):
+            text = text.encode()
+        n = len(text)
+        if n > MAX_LOG_TEXT:
+            n = MAX_LOG_TEXT
+            while n > 0 and (text[n] & 0xC0) == 0x80:  # don't split a multi-byte character
+                n -= 1
+        raw = self._raw
+        raw[HEADER_SIZE] = level
+        o = HEADER_SIZE + 1
+        for i in range(n):
+            raw[o + i] = text[i]
+        return self._send(T_LOG, 1 + n)
+
+    def pose(self, x_mm, y_mm):
+        struct.pack_into("<ii", self._raw, HEADER_SIZE, x_mm, y_mm)
+        return self._send(T_POSE, 8)
+
+
+class Receiver:
+    """Host -> board frames from a byte stream: COBS, length, CRC, version, fingerprint checked.
+
+    After ``feed`` returns, ``status`` is -1 (no frame to act on yet), 0 (a valid command:
+    ``type``, ``seq``, payload at ``buf[5:5+length]``) or a NAK code for a CRC-valid frame that
+    must be refused (NAK_BAD_VERSION, NAK_BAD_FINGERPRINT, NAK_UNKNOWN_TYPE; ``type``/``seq`` set).
+    """
+
+    def __init__(self):
+        self.buf = bytearray(MAX_FRAME)
+        self._crc = Crc32()
+        self.status = -1
+        self.type = 0
+        self.seq = 0
+        self.length = 0
+        self._k = 0  # decoded bytes so far
+        self._left = 0  # data bytes still due in the current COBS block
+        self._prev = 0xFF  # previous code byte; 0xFF: no implied zero before the next block
+        self._started = False
+        self._discard = False
+        # counters (bad frames are skipped, never raised)
+        self.frames_ok = 0
+        self.crc_errors = 0
+        self.oversize = 0
+        self.runts = 0
+        self.cobs_errors = 0
+        self.version_mismatch = 0
+        self.fingerprint_mismatch = 0
+        self.unknown_type = 0
+
+    def reset(self):
+        """Drop any partial frame (the next byte starts a new one)."""
+        self._k = 0
+        self._left = 0
+        self._prev = 0xFF
+        self._started = False
+        self._discard = False
+
+    def feed(self, data, off, n):
+        """Consume data[off:off+n] up to and including the first frame to act on; returns the
+        number of bytes consumed (== n unless a frame ended earlier)."""
+        self.status = -1
+        buf = self.buf
+        k = self._k
+        left = self._left
+        prev = self._prev
+        i = off
+        end = off + n
+        while i < end:
+            b = data[i]
+            i += 1
+            if b == 0:
+                self._k = k
+                self._left = left
+                if self._finish():
+                    return i - off
+                k = 0
+                left = 0
+                prev = 0xFF
+                continue
+            self._started = True
+            if self._discard:
+                continue
+            if left == 0:  # a code byte opens the next block
+                if prev != 0xFF:
+                    if k >= MAX_FRAME:
+                        self._overflow()
+                        continue
+                    buf[k] = 0
+                    k += 1
+                prev = b
+                left = b - 1
+            else:
+                if k >= MAX_FRAME:
+                    self._overflow()
+                    continue
+                buf[k] = b
+                k += 1
+                left -= 1
+        self._k = k
+        self._left = left
+        self._prev = prev
+        return n
+
+    def _overflow(self):
+        self.oversize += 1
+        self._discard = True
+
+    def _finish(self):
+        """A delimiter arrived: judge the frame in buf[0:_k]; True if the caller must act."""
+        k = self._k
+        started = self._started
+        discard = self._discard
+        left = self._left
+        self.reset()
+        if not started or discard:  # empty frame (0x00 0x00) or already counted as oversize
+            return False
+        if left:
+            self.cobs_errors += 1  # the last block promised more bytes than arrived
+            return False
+        if k < MIN_FRAME:
+            self.runts += 1
+            return False
+        buf = self.buf
+        m = k - CRC_SIZE
+        crc = self._crc
+        crc.reset()
+        crc.update(buf, 0, m)
+        if ((crc.lo ^ 0xFFFF) != buf[m] | (buf[m + 1] << 8)
+                or (crc.hi ^ 0xFFFF) != buf[m + 2] | (buf[m + 3] << 8)):
+            self.crc_errors += 1
+            return False
+        self.type = buf[2]
+        self.seq = buf[3] | (buf[4] << 8)
+        self.length = k - MIN_FRAME
+        if buf[0] != PROTO_VERSION:
+            self.version_mismatch += 1
+            self.status = NAK_BAD_VERSION
+        elif buf[1] != FINGERPRINT:
+            self.fingerprint_mismatch += 1
+            self.status = NAK_BAD_FINGERPRINT
+        elif self.type not in _COMMAND_TYPES:
+            self.unknown_type += 1
+            self.status = NAK_UNKNOWN_TYPE
+        else:
+            self.frames_ok += 1
+            self.status = 0
+        return True
+
+    def command(self):
+        """Decode the valid frame just received: ``(0, fields)`` or ``(NAK_code, None)``."""
+        return decode_command(self.type, self.buf, HEADER_SIZE, self.length)
+
+
+def decode_command(ptype, buf, off, n):
+    """Range-check and decode a command payload buf[off:off+n].
+
+    Returns ``(0, fields)`` with fields a tuple in PROTOCOL.md order (``()`` for INFO_REQ, STOP,
+    REPL), or ``(NAK_*, None)``. Never raises on any input.
+    """
+    if ptype == T_INFO_REQ or ptype == T_STOP or ptype == T_REPL:
+        return (0, ()) if n == 0 else (NAK_BAD_LENGTH, None)
+    if ptype == T_SCAN:
+        if n != 8:
+            return NAK_BAD_LENGTH, None
+        f = struct.unpack_from("<BHHBH", buf, off)
+        if f[0] != 0 or f[1] > 3600 or f[4] > 3600:
+            return NAK_BAD_FIELD, None
+        return 0, f
+    if ptype == T_RESEND:
+        if n != 6:
+            return NAK_BAD_LENGTH, None
+        f = struct.unpack_from("<HHH", buf, off)
+        if f[2] == 0 or f[1] + f[2] > 0x10000:
+            return NAK_BAD_FIELD, None
+        return 0, f
+    if ptype == T_RAW_REQ:
+        if n != 7:
+            return NAK_BAD_LENGTH, None
+        f = struct.unpack_from("<HBHH", buf, off)
+        if f[1] > RAW_RANGE or f[3] == 0 or f[2] + f[3] > 0x10000:
+            return NAK_BAD_FIELD, None
+        return 0, f
+    if ptype == T_POSE_REQ:
+        if n != 9:
+            return NAK_BAD_LENGTH, None
+        f = struct.unpack_from("<Bii", buf, off)
+        if f[0] > POSE_SET:
+            return NAK_BAD_FIELD, None
+        return 0, f
+    return NAK_UNKNOWN_TYPE, None
