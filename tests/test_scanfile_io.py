@@ -1,0 +1,142 @@
+"""omniscan/1 files: round trip, refusal of malformed files naming the field, unknown keys."""
+
+import copy
+import json
+import subprocess
+import sys
+
+import pytest
+
+from omnihoming.errors import BadInput
+from omnihoming.scanfile import Feature, Scan, load_scan, parse_scan, save_scan
+
+FEATURE = {"theta_deg": 12.3, "r_mm": 3410, "g": -0.82, "i_l": 0.4, "i_r": -1.2,
+           "wc_deg": 24.0, "wm_deg": -3.5, "wsl_deg": 8.1, "wsr_deg": 2.2}
+# DESIGN "Scan file" example, with profiles sized 360/step.
+DOC = {
+    "format": "omniscan/1",
+    "intensity": {"step_deg": 1.0, "samples": [2000 + i for i in range(360)]},
+    "range": {"step_deg": 1.0, "max_mm": 10000, "samples_mm": [3000] * 360},
+    "features": [FEATURE, dict(FEATURE, theta_deg=200.0, g=0.5)],
+    "meta": {"board": "virtual", "scan_id": 7, "pose": {"x_mm": 10, "y_mm": -20}},
+}
+
+
+def test_round_trip_keeps_every_field(tmp_path):
+    scan = parse_scan(copy.deepcopy(DOC))
+    path = tmp_path / "a.json"
+    save_scan(path, scan)
+    again = load_scan(path)
+    assert again.features == scan.features
+    assert again.intensity == DOC["intensity"]["samples"]
+    assert again.ranges_mm == DOC["range"]["samples_mm"]
+    assert again.meta == DOC["meta"]
+    assert again.true_position_mm() == (10.0, -20.0)
+    assert again.features[0] == Feature(**FEATURE)
+
+
+def test_unknown_keys_are_ignored():
+    doc = copy.deepcopy(DOC)
+    doc["future"] = {"x": 1}
+    doc["features"][0]["extra"] = "ignored"
+    doc["range"]["units"] = "mm"
+    assert parse_scan(doc).features[0] == Feature(**FEATURE)
+
+
+def _mutate(path, value):
+    doc = copy.deepcopy(DOC)
+    node = doc
+    for key in path[:-1]:
+        node = node[key]
+    if value is KeyError:
+        del node[path[-1]]
+    else:
+        node[path[-1]] = value
+    return doc
+
+
+# (mutation path, new value or KeyError = delete it, the field name the message must carry)
+MALFORMED = [
+    (("format",), KeyError, "format"),
+    (("format",), "omniscan/2", "format"),
+    (("intensity",), [1, 2], "intensity"),
+    (("intensity", "step_deg"), KeyError, "intensity.step_deg"),
+    (("intensity", "step_deg"), 0.7, "intensity.step_deg"),  # 360/0.7 not whole
+    (("intensity", "step_deg"), -1, "intensity.step_deg"),
+    (("intensity", "samples"), [1, 2, 3], "intensity.samples"),
+    (("intensity", "samples"), "abc", "intensity.samples"),
+    (("range", "step_deg"), "1", "range.step_deg"),
+    (("range", "max_mm"), 0, "range.max_mm"),
+    (("range", "samples_mm"), KeyError, "range.samples_mm"),
+    (("features",), {"a": 1}, "features"),
+    (("features", 0), 5, "features[0]"),
+    (("meta",), [1], "meta"),
+    (("meta", "pose"), "here", "meta.pose"),
+    (("meta", "pose", "x_mm"), "0", "meta.pose.x_mm"),
+] + [(("features", 1, name), KeyError, "features[1].%s" % name) for name in FEATURE] + [
+    (("features", 0, "theta_deg"), 360.0, "features[0].theta_deg"),
+    (("features", 0, "theta_deg"), -0.1, "features[0].theta_deg"),
+    (("features", 0, "r_mm"), -5, "features[0].r_mm"),
+    (("features", 0, "r_mm"), 20000, "features[0].r_mm"),  # above range.max_mm
+    (("features", 0, "g"), None, "features[0].g"),
+    (("features", 0, "g"), True, "features[0].g"),
+    (("features", 0, "wm_deg"), 181, "features[0].wm_deg"),
+    (("features", 0, "wc_deg"), "wide", "features[0].wc_deg"),
+]
+
+
+@pytest.mark.parametrize("path,value,field", MALFORMED,
+                         ids=["%s=%s" % (".".join(map(str, m[0])), "del" if m[1] is KeyError else m[1])
+                              for m in MALFORMED])
+def test_malformed_field_is_refused_by_name(tmp_path, path, value, field):
+    f = tmp_path / "bad.json"
+    f.write_text(json.dumps(_mutate(path, value)))
+    with pytest.raises(BadInput) as info:
+        load_scan(f)
+    msg = str(info.value)
+    assert "'%s'" % field in msg
+    assert str(f) in msg
+
+
+def test_range_samples_value_out_of_range_named_with_index(tmp_path):
+    doc = copy.deepcopy(DOC)
+    doc["range"]["samples_mm"][17] = 10001  # above max_mm 10000
+    f = tmp_path / "bad.json"
+    f.write_text(json.dumps(doc))
+    with pytest.raises(BadInput, match=r"range\.samples_mm\[17\]"):
+        load_scan(f)
+
+
+@pytest.mark.parametrize("content,why", [
+    (b"", "not JSON"), (b"{", "not JSON"), (b"\xff\xfe", "not UTF-8"), (b"[1, 2]", "top level"),
+    (b'{"format": "omniscan/1", "features": [{"theta_deg": NaN}]}', "not JSON"),
+    (b"[" * 100000 + b"]" * 100000, "JSON"),
+])
+def test_not_a_scan_file(tmp_path, content, why):
+    f = tmp_path / "x.json"
+    f.write_bytes(content)
+    with pytest.raises(BadInput, match=why):
+        load_scan(f)
+
+
+def test_missing_file_is_bad_input(tmp_path):
+    with pytest.raises(BadInput, match="cannot read"):
+        load_scan(tmp_path / "nope.json")
+
+
+def test_no_features_and_no_profiles_is_refused():
+    doc = {"format": "omniscan/1", "range": DOC["range"]}
+    with pytest.raises(BadInput, match="'features'"):
+        parse_scan(doc)
+
+
+def test_cli_solve_on_malformed_file_exits_2_without_traceback(tmp_path):
+    bad = tmp_path / "bad.json"
+    bad.write_text(json.dumps(_mutate(("features", 0, "r_mm"), "far")))
+    good = tmp_path / "good.json"
+    good.write_text(json.dumps(DOC))
+    proc = subprocess.run([sys.executable, "-m", "omnihoming", "solve", str(good), str(bad)],
+                          capture_output=True, text=True)
+    assert proc.returncode == 2
+    assert "features[0].r_mm" in proc.stderr
+    assert "Traceback" not in proc.stderr
