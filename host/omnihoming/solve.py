@@ -113,7 +113,8 @@ def fuzzy_pairs(numbers, cfg=DEFAULT):
     """
     from omnihoming import fuzzy
 
-    r_t, r_c, th_t, th_c = numbers
+    # fuzzy.py takes (P, 3) arrays of (m, a, b).
+    r_t, r_c, th_t, th_c = (np.stack(x, axis=1) for x in numbers)
     levels = levels_for(cfg)
     l_lo, l_hi = fuzzy.l_cuts(r_t, r_c, th_t, th_c, levels)
     a_lo, a_hi, a_def = fuzzy.alpha_cuts(r_t, r_c, th_t, th_c, levels)
