@@ -1,0 +1,705 @@
+"""Vertical-edge features from a 360-degree intensity profile and a sonar profile (paper, section 2.3).
+
+Integer arithmetic only, so the board and the host (which imports this very file under CPython) give
+the same features bit for bit. The steps, as DESIGN.md "Features" reads the paper:
+
+1. low-pass: a circular box filter of W = 2h+1 samples (after replacing RP2040 ADC spike codes);
+2. scaling: zero mean / unit deviation of the low-passed profile (mean and sigma in Q4 counts,
+   sigma by integer square root) -- applied to the threshold and to each feature's attributes
+   instead of to every sample, so no normalised working copy of the profile is ever stored;
+3. first-order derivative: D[i] = B[i+h+1] - B[i-h-1], the difference of two adjacent boxes (the
+   derivative of the box-filtered profile over one filter width, i.e. of a triangular low-pass);
+4. features: local maxima of |D| above the threshold, at least ``min_sep`` samples apart, located to
+   a fraction of a step by a parabola through |D| at i-1, i, i+1.
+
+Feature records are tuples in the wire's units (protocol/PROTOCOL.md "Feature record")::
+
+    (theta_cdeg, r_mm, g_q8, i_l_q8, i_r_q8, wc_ddeg, wm_ddeg, wsl_ddeg, wsr_ddeg)
+
+The board uses ``EdgeDetector`` (every buffer preallocated; ``run`` fills ``records``, an
+``array('i')`` of RECORD_LEN ints per feature). The host uses ``extract(...)`` -> list of tuples.
+The per-sample loops have a ``@micropython.viper`` twin used under MicroPython; every value in them
+is bounded well inside 32 bits (see the bounds beside each pass), so viper (64-bit ints on the unix
+port, 32-bit on the board) and the reference give identical results.
+"""
+
+import sys
+from array import array
+
+try:
+    from micropython import const
+except ImportError:  # CPython (the host runs this module on recorded scans)
+    def const(x):
+        return x
+
+_MPY = sys.implementation.name == "micropython"
+if _MPY:
+    import micropython
+
+# --- units of a feature record (the host's scan file converts with these, defined only here) -------
+#: theta_cdeg / THETA_PER_DEG = degrees (0.01 degree units, 0..35999).
+THETA_PER_DEG = const(100)
+#: g_q8, i_l_q8, i_r_q8 / Q8_ONE = sigma units (g: sigma of the low-passed profile per degree).
+Q8_ONE = const(256)
+#: wc/wm/wsl/wsr_ddeg / W_PER_DEG = degrees (0.1 degree units).
+W_PER_DEG = const(10)
+#: r_mm is millimetres, 0 = no echo.
+FIELDS = ("theta_cdeg", "r_mm", "g_q8", "i_l_q8", "i_r_q8", "wc_ddeg", "wm_ddeg", "wsl_ddeg",
+          "wsr_ddeg")
+RECORD_LEN = const(9)
+F_THETA = const(0)
+F_R = const(1)
+F_G = const(2)
+F_IL = const(3)
+F_IR = const(4)
+F_WC = const(5)
+F_WM = const(6)
+F_WSL = const(7)
+F_WSR = const(8)
+
+# --- defaults (the SCAN packet may override threshold and half width) ------------------------------
+#: Low-pass half width h in samples: W = 9 samples = 0.9 degree at 0.1 degree steps. Wide enough
+#: that 12-bit ADC noise (~2 counts rms) gives |D| noise of ~10 counts against ~W*contrast for a
+#: real edge; narrow enough that the derivative spans 1 degree, so edges 1 degree apart resolve.
+DEFAULT_HALF_WIDTH = const(4)
+#: Edge threshold on |dI/dtheta| in Q8 sigma per degree (64 = 0.25 sigma/degree). With W = 9 a
+#: fully resolved step of c sigma gives |g| ~ c sigma/degree, so this keeps steps of >= 0.25 sigma:
+#: on the default world it gives 20-40 features, while shading along walls and ADC noise stay far
+#: below it (tests/test_edges_detect.py checks both).
+DEFAULT_THRESHOLD_Q8 = const(64)
+#: Regions of constant range: a sonar sample belongs to the region of the feature's sample while it
+#: is within max(RCD_TOL_MM, RCD_TOL_PERMILLE of that range) of it: 60 mm is ~4 sigma of the sonar's
+#: range noise at 2 m, and 4 % covers the noise growing with range.
+RCD_TOL_MM = const(60)
+RCD_TOL_PERMILLE = const(40)
+#: A profile whose low-passed deviation is below 4 counts (Q4: 64) has no edges: ADC noise after
+#: the low-pass is < 1 count rms, so normalising such a profile would only amplify noise.
+MIN_SIGMA_Q4 = const(64)
+#: Largest half width (the ring of cleaned samples holds 2W+2 <= 128 samples).
+MAX_HALF_WIDTH = const(31)
+#: Raw samples are 12-bit counts; larger values are clamped (bounds every sum below).
+MAX_COUNT = const(4095)
+DEFAULT_MAX_FEATURES = const(64)
+
+_RING_MASK = const(127)
+# params array layout shared by the reference and the viper passes
+_P_N = const(0)       # samples per revolution
+_P_W = const(1)       # filter width W = 2h+1
+_P_THR = const(2)     # threshold on |D| (raw box-sum units)
+_P_SEP = const(3)     # minimum separation of two features, samples
+_P_CAP = const(4)     # candidate capacity
+_P_CNT = const(5)     # out: candidates found
+_P_OVF = const(6)     # out: 1 if candidates had to be dropped for lack of room
+_P_MU = const(7)      # in: mean of the profile, Q2 counts
+_P_HI = const(8)      # out: sum of squares, high part (units of 2**24)
+_P_LO = const(9)      # out: sum of squares, low part (< 2**24)
+_P_START = const(10)  # in: first position of a sum
+_P_COUNT = const(11)  # in: number of samples of a sum
+_P_SUM = const(12)    # out: the sum
+_P_LEN = const(13)
+
+
+def _clean(raw, n, p):
+    """Sample at circular position p (-n <= p < 2n), clamped to 12 bits, ADC spike codes replaced.
+
+    RP2040 erratum E11: codes 512/1536/2560/3584 ((v & 0x3FF) == 0x200) come out far more often
+    than they should; a lone one would be a step of up to hundreds of counts, i.e. a false edge.
+    Such a sample is replaced by the mean of its neighbours that are not spike codes.
+    """
+    if p < 0:
+        p += n
+    elif p >= n:
+        p -= n
+    v = raw[p]
+    if v > MAX_COUNT:
+        v = MAX_COUNT
+    if (v & 0x3FF) == 0x200:
+        l = raw[p - 1] if p > 0 else raw[n - 1]
+        r = raw[p + 1] if p + 1 < n else raw[0]
+        if l > MAX_COUNT:
+            l = MAX_COUNT
+        if r > MAX_COUNT:
+            r = MAX_COUNT
+        lok = (l & 0x3FF) != 0x200
+        rok = (r & 0x3FF) != 0x200
+        if lok and rok:
+            v = (l + r) >> 1
+        elif lok:
+            v = l
+        elif rok:
+            v = r
+    return v
+
+
+# --- reference passes (pure integer Python; the viper twins below must match them exactly) --------
+
+def _ref_sum(raw, prm):
+    # sum of cleaned samples over [start, start+count): <= 4095 * n, < 2**30 for n <= 262144
+    n = prm[_P_N]
+    s = 0
+    p = prm[_P_START]
+    for _ in range(prm[_P_COUNT]):
+        if p >= n:
+            p -= n
+        s += _clean(raw, n, p)
+        p += 1
+    prm[_P_SUM] = s
+
+
+def _ref_var(raw, ring, prm):
+    # sum over i of (b_q2[i] - mu_q2)**2, b_q2 = box mean in quarter counts (<= 16380, so each
+    # square < 2**28); carried into hi every time lo passes 2**24, so lo < 2**29 always.
+    n = prm[_P_N]
+    w = prm[_P_W]
+    h = w >> 1
+    mu = prm[_P_MU]
+    b = 0
+    for p in range(-h, h + 1):
+        c = _clean(raw, n, p)
+        ring[p & _RING_MASK] = c
+        b += c
+    hi = 0
+    lo = 0
+    for p in range(n):
+        d = (b * 8 + w) // (2 * w) - mu
+        lo += d * d
+        if lo >= 0x1000000:
+            hi += lo >> 24
+            lo &= 0xFFFFFF
+        c = _clean(raw, n, p + 1 + h)
+        b += c - ring[(p - h) & _RING_MASK]
+        ring[(p + 1 + h) & _RING_MASK] = c
+    prm[_P_HI] = hi
+    prm[_P_LO] = lo
+
+
+def _ref_peaks(raw, ring, cand, prm):
+    # D[p] = sum_{k=1..W} c[p+k] - sum_{k=1..W} c[p-k]; |D| <= 4095 * 63 < 2**18.
+    n = prm[_P_N]
+    w = prm[_P_W]
+    thr = prm[_P_THR]
+    sep = prm[_P_SEP]
+    cap = prm[_P_CAP]
+    rs = 0
+    ls = 0
+    for p in range(-1 - w, w):
+        c = _clean(raw, n, p)
+        ring[p & _RING_MASK] = c
+        if p > -1:
+            rs += c
+        elif p < -1:
+            ls += c
+    dm1 = rs - ls          # D at position -1
+    c = _clean(raw, n, w)  # step to position 0
+    ring[w & _RING_MASK] = c
+    rs += c - ring[0]
+    ls += ring[_RING_MASK] - ring[(-1 - w) & _RING_MASK]
+    d0 = rs - ls
+    cnt = 0
+    ovf = 0
+    last_j = 0
+    last = 0
+    for j in range(n):
+        c = _clean(raw, n, j + 1 + w)
+        ring[(j + 1 + w) & _RING_MASK] = c
+        rs += c - ring[(j + 1) & _RING_MASK]
+        ls += ring[j & _RING_MASK] - ring[(j - w) & _RING_MASK]
+        dp1 = rs - ls
+        m = d0 if d0 >= 0 else -d0
+        a = dm1 if dm1 >= 0 else -dm1
+        e = dp1 if dp1 >= 0 else -dp1
+        if m >= thr and m > a and m >= e:
+            slot = -1
+            if cnt > 0 and j - last_j < sep:
+                o = cand[4 * last + 2]
+                if o < 0:
+                    o = -o
+                if m > o:
+                    slot = last
+            elif cnt < cap:
+                slot = cnt
+                cnt += 1
+            else:
+                ovf = 1
+                weakest = 0
+                wm = 0x7FFFFFFF
+                for k in range(cap):
+                    o = cand[4 * k + 2]
+                    if o < 0:
+                        o = -o
+                    if o < wm:
+                        wm = o
+                        weakest = k
+                if m > wm:
+                    slot = weakest
+            if slot >= 0:
+                cand[4 * slot] = j
+                cand[4 * slot + 1] = dm1
+                cand[4 * slot + 2] = d0
+                cand[4 * slot + 3] = dp1
+                last = slot
+                last_j = j
+        dm1 = d0
+        d0 = dp1
+    prm[_P_CNT] = cnt
+    prm[_P_OVF] = ovf
+
+
+# --- viper twins (MicroPython only; identical arithmetic, the spike cleaning inlined) ---------------
+
+if _MPY:
+    @micropython.viper
+    def _vip_clean(raw_obj, n: int, p: int) -> int:
+        raw = ptr16(raw_obj)
+        if p < 0:
+            p += n
+        elif p >= n:
+            p -= n
+        v = raw[p]
+        if v > MAX_COUNT:
+            v = MAX_COUNT
+        if (v & 0x3FF) == 0x200:
+            l = raw[p - 1] if p > 0 else raw[n - 1]
+            r = raw[p + 1] if p + 1 < n else raw[0]
+            if l > MAX_COUNT:
+                l = MAX_COUNT
+            if r > MAX_COUNT:
+                r = MAX_COUNT
+            if (l & 0x3FF) != 0x200:
+                if (r & 0x3FF) != 0x200:
+                    v = (l + r) >> 1
+                else:
+                    v = l
+            elif (r & 0x3FF) != 0x200:
+                v = r
+        return v
+
+    # The loops below inline _vip_clean's fast path (a sample that is not a spike code) and call
+    # it only for spike codes: a call per sample would cost more than the rest of the loop.
+
+    @micropython.viper
+    def _vip_sum(raw_obj, prm_obj):
+        raw = ptr16(raw_obj)
+        prm = ptr32(prm_obj)
+        n = prm[_P_N]
+        s = 0
+        p = prm[_P_START]
+        k = prm[_P_COUNT]
+        while k > 0:
+            k -= 1
+            if p >= n:
+                p -= n
+            v = raw[p]
+            if v > MAX_COUNT or (v & 0x3FF) == 0x200:
+                v = int(_vip_clean(raw_obj, n, p))
+            s += v
+            p += 1
+        prm[_P_SUM] = s
+
+    @micropython.viper
+    def _vip_var(raw_obj, ring_obj, prm_obj):
+        raw = ptr16(raw_obj)
+        ring = ptr32(ring_obj)
+        prm = ptr32(prm_obj)
+        n = prm[_P_N]
+        w = prm[_P_W]
+        h = w >> 1
+        mu = prm[_P_MU]
+        b = 0
+        p = 0 - h
+        while p <= h:
+            c = int(_vip_clean(raw_obj, n, p))
+            ring[p & _RING_MASK] = c
+            b += c
+            p += 1
+        hi = 0
+        lo = 0
+        w2 = 2 * w
+        p = 0
+        while p < n:
+            d = (b * 8 + w) // w2 - mu
+            lo += d * d
+            if lo >= 0x1000000:
+                hi += lo >> 24
+                lo &= 0xFFFFFF
+            q = p + 1 + h
+            if q >= n:
+                q -= n
+            c = raw[q]
+            if c > MAX_COUNT or (c & 0x3FF) == 0x200:
+                c = int(_vip_clean(raw_obj, n, q))
+            b += c - ring[(p - h) & _RING_MASK]
+            ring[(p + 1 + h) & _RING_MASK] = c
+            p += 1
+        prm[_P_HI] = hi
+        prm[_P_LO] = lo
+
+    @micropython.viper
+    def _vip_peaks(raw_obj, ring_obj, cand_obj, prm_obj):
+        raw = ptr16(raw_obj)
+        ring = ptr32(ring_obj)
+        cand = ptr32(cand_obj)
+        prm = ptr32(prm_obj)
+        n = prm[_P_N]
+        w = prm[_P_W]
+        thr = prm[_P_THR]
+        sep = prm[_P_SEP]
+        cap = prm[_P_CAP]
+        rs = 0
+        ls = 0
+        p = -1 - w
+        while p < w:
+            c = int(_vip_clean(raw_obj, n, p))
+            ring[p & _RING_MASK] = c
+            if p > -1:
+                rs += c
+            elif p < -1:
+                ls += c
+            p += 1
+        dm1 = rs - ls
+        c = int(_vip_clean(raw_obj, n, w))
+        ring[w & _RING_MASK] = c
+        rs += c - ring[0]
+        ls += ring[_RING_MASK] - ring[(-1 - w) & _RING_MASK]
+        d0 = rs - ls
+        cnt = 0
+        ovf = 0
+        last_j = 0
+        last = 0
+        j = 0
+        while j < n:
+            q = j + 1 + w
+            if q >= n:
+                q -= n
+            c = raw[q]
+            if c > MAX_COUNT or (c & 0x3FF) == 0x200:
+                c = int(_vip_clean(raw_obj, n, q))
+            ring[(j + 1 + w) & _RING_MASK] = c
+            rs += c - ring[(j + 1) & _RING_MASK]
+            ls += ring[j & _RING_MASK] - ring[(j - w) & _RING_MASK]
+            dp1 = rs - ls
+            m = d0 if d0 >= 0 else 0 - d0
+            a = dm1 if dm1 >= 0 else 0 - dm1
+            e = dp1 if dp1 >= 0 else 0 - dp1
+            if m >= thr and m > a and m >= e:
+                slot = -1
+                if cnt > 0 and j - last_j < sep:
+                    o = cand[4 * last + 2]
+                    if o < 0:
+                        o = 0 - o
+                    if m > o:
+                        slot = last
+                elif cnt < cap:
+                    slot = cnt
+                    cnt += 1
+                else:
+                    ovf = 1
+                    weakest = 0
+                    wm = 0x7FFFFFFF
+                    k = 0
+                    while k < cap:
+                        o = cand[4 * k + 2]
+                        if o < 0:
+                            o = 0 - o
+                        if o < wm:
+                            wm = o
+                            weakest = k
+                        k += 1
+                    if m > wm:
+                        slot = weakest
+                if slot >= 0:
+                    cand[4 * slot] = j
+                    cand[4 * slot + 1] = dm1
+                    cand[4 * slot + 2] = d0
+                    cand[4 * slot + 3] = dp1
+                    last = slot
+                    last_j = j
+            dm1 = d0
+            d0 = dp1
+            j += 1
+        prm[_P_CNT] = cnt
+        prm[_P_OVF] = ovf
+
+
+def isqrt(x):
+    """floor(sqrt(x)) for 0 <= x < 2**31, by bits (no floats, no big ints)."""
+    if x <= 0:
+        return 0
+    r = 0
+    bit = 1 << 30
+    while bit > x:
+        bit >>= 2
+    while bit:
+        if x >= r + bit:
+            x -= r + bit
+            r = (r >> 1) + bit
+        else:
+            r >>= 1
+        bit >>= 2
+    return r
+
+
+def _rdiv(num, den):
+    """num / den rounded half away from zero (den > 0), identical on CPython and MicroPython."""
+    if num >= 0:
+        return (num + den // 2) // den
+    return -((-num + den // 2) // den)
+
+
+def _clamp(v, lo, hi):
+    return lo if v < lo else (hi if v > hi else v)
+
+
+def _gcd(a, b):
+    while b:
+        a, b = b, a % b
+    return a
+
+
+class EdgeDetector:
+    """Preallocated edge detector for ``n_samples`` intensity and ``n_ranges`` sonar samples.
+
+    ``run(intensity, ranges, threshold_q8, half_width)`` returns the feature count and leaves the
+    records in ``records`` (RECORD_LEN ints each, in increasing theta). ``intensity`` and ``ranges``
+    are ``array('H')`` (or any int sequences on the reference path). Apart from a few integers of
+    per-scan set-up, nothing is allocated; the ``viper`` fast path is used under MicroPython unless
+    ``viper=False``.
+    """
+
+    def __init__(self, n_samples=3600, n_ranges=360, max_features=DEFAULT_MAX_FEATURES, viper=None):
+        if n_samples < 16 or n_samples > 65536:
+            raise ValueError("invalid sample count: %d" % n_samples)
+        if n_ranges < 1 or n_ranges > 36000:
+            raise ValueError("invalid range count: %d" % n_ranges)
+        if max_features < 1 or max_features > 4096:
+            raise ValueError("invalid feature capacity: %d" % max_features)
+        self.n_samples = n_samples
+        self.n_ranges = n_ranges
+        self.max_features = max_features
+        self.use_viper = _MPY if viper is None else (bool(viper) and _MPY)
+        self.cap = 2 * max_features
+        self.records = array("i", bytes(4 * RECORD_LEN * max_features))
+        self._cand = array("i", bytes(16 * self.cap))
+        self._gap_q8 = array("i", bytes(4 * self.cap))
+        self._ring = array("i", bytes(4 * (_RING_MASK + 1)))
+        self._prm = array("i", bytes(4 * _P_LEN))
+        g = _gcd(36000, n_samples)
+        self._t_num = 36000 // g   # theta_cdeg = position * t_num / t_den
+        self._t_den = n_samples // g
+        self.count = 0
+        self.sigma_q4 = 0          # sigma of the low-passed profile, Q4 counts (last run)
+        self.mean_q4 = 0           # its mean, Q4 counts
+        self.overflow = False      # more edges than max_features (the weakest were dropped)
+
+    def _sum(self, raw, start, count):
+        prm = self._prm
+        prm[_P_START] = start
+        prm[_P_COUNT] = count
+        if self.use_viper:
+            _vip_sum(raw, prm)
+        else:
+            _ref_sum(raw, prm)
+        return prm[_P_SUM]
+
+    def run(self, intensity, ranges, threshold_q8=DEFAULT_THRESHOLD_Q8,
+            half_width=DEFAULT_HALF_WIDTH, min_sep=0):
+        """Detect the edges of one scan; returns the number of records written to ``records``."""
+        n = self.n_samples
+        if len(intensity) != n:
+            raise ValueError("intensity has %d samples, expected %d" % (len(intensity), n))
+        if len(ranges) != self.n_ranges:
+            raise ValueError("ranges has %d samples, expected %d" % (len(ranges), self.n_ranges))
+        if threshold_q8 <= 0:
+            threshold_q8 = DEFAULT_THRESHOLD_Q8
+        if half_width <= 0:
+            half_width = DEFAULT_HALF_WIDTH
+        if half_width > MAX_HALF_WIDTH or 4 * half_width + 4 > n:
+            raise ValueError("invalid half width: %d" % half_width)
+        w = 2 * half_width + 1
+        if min_sep <= 0:
+            min_sep = w + 1  # the derivative spans W+1 samples: closer edges do not resolve
+        prm = self._prm
+        prm[_P_N] = n
+        prm[_P_W] = w
+        self.count = 0
+        self.overflow = False
+        # 1. mean
+        total = self._sum(intensity, 0, n)             # <= 4095 * n
+        prm[_P_MU] = (8 * total + n) // (2 * n)        # round(4 * total / n), Q2
+        self.mean_q4 = (32 * total + n) // (2 * n)     # Q4, for I_l / I_r
+        # 2. deviation of the low-passed profile
+        if self.use_viper:
+            _vip_var(intensity, self._ring, prm)
+        else:
+            _ref_var(intensity, self._ring, prm)
+        hi = prm[_P_HI]
+        lo = prm[_P_LO]
+        # var (Q4 counts**2) = (hi * 2**24 + lo) // n by long division in 12-bit digits
+        q1, r1 = divmod(hi, n)
+        x = r1 * 4096 + (lo >> 12)
+        q2, r2 = divmod(x, n)
+        q3 = (r2 * 4096 + (lo & 4095)) // n
+        var_q4 = (q1 << 24) + (q2 << 12) + q3
+        sigma_q4 = isqrt(var_q4 << 4) if var_q4 < (1 << 26) else isqrt(var_q4) << 2
+        self.sigma_q4 = sigma_q4
+        if sigma_q4 < MIN_SIGMA_Q4:
+            return 0
+        # 3.-4. derivative and peaks. g (sigma/degree) = D / (W * sigma * (W+1) * 360/n), so
+        # |D| >= thr_q8/256 * W*(W+1)*360*sigma_q4/(16*n)
+        self._g_den = w * (w + 1) * 360 * sigma_q4
+        self._g_num = 4096 * n
+        thr = (threshold_q8 * self._g_den + self._g_num - 1) // self._g_num
+        if thr < 1:
+            thr = 1
+        prm[_P_THR] = thr
+        prm[_P_SEP] = min_sep
+        prm[_P_CAP] = self.cap
+        if self.use_viper:
+            _vip_peaks(intensity, self._ring, self._cand, prm)
+        else:
+            _ref_peaks(intensity, self._ring, self._cand, prm)
+        cnt = prm[_P_CNT]
+        self.overflow = bool(prm[_P_OVF])
+        cnt = self._tidy(cnt, n, min_sep)
+        self._attributes(intensity, ranges, cnt)
+        self.count = cnt
+        return cnt
+
+    # -- post-processing, per feature (plain Python: a few dozen features, not 3600 samples) --------
+
+    def _strength(self, k):
+        v = self._cand[4 * k + 2]
+        return v if v >= 0 else -v
+
+    def _drop(self, k, cnt):
+        cand = self._cand
+        for i in range(4 * k, 4 * (cnt - 1)):
+            cand[i] = cand[i + 4]
+        return cnt - 1
+
+    def _tidy(self, cnt, n, min_sep):
+        cand = self._cand
+        # order by position (only needed after a candidate replaced a weaker one); insertion sort
+        for i in range(1, cnt):
+            k = i
+            while k > 0 and cand[4 * (k - 1)] > cand[4 * k]:
+                for f in range(4):
+                    a = 4 * (k - 1) + f
+                    cand[a], cand[a + 4] = cand[a + 4], cand[a]
+                k -= 1
+        # the separation rule across 0 degrees
+        if cnt >= 2 and cand[0] + n - cand[4 * (cnt - 1)] < min_sep:
+            if self._strength(0) > self._strength(cnt - 1):
+                cnt -= 1
+            else:
+                cnt = self._drop(0, cnt)
+        # keep the strongest max_features
+        while cnt > self.max_features:
+            weakest = 0
+            for k in range(1, cnt):
+                if self._strength(k) < self._strength(weakest):
+                    weakest = k
+            cnt = self._drop(weakest, cnt)
+            self.overflow = True
+        return cnt
+
+    def _attributes(self, intensity, ranges, cnt):
+        n = self.n_samples
+        m = self.n_ranges
+        cand = self._cand
+        rec = self.records
+        gap = self._gap_q8
+        mu = self.mean_q4
+        sig = self.sigma_q4
+        # mean normalised intensity of the samples strictly between feature k and feature k+1
+        for k in range(cnt):
+            j0 = cand[4 * k]
+            j1 = cand[4 * (k + 1)] if k + 1 < cnt else cand[0] + n
+            count = j1 - j0 - 1
+            if count < 1:
+                s = self._sum(intensity, j0, 1)
+                count = 1
+            else:
+                s = self._sum(intensity, j0 + 1, count)
+            gap[k] = _clamp(_rdiv(((16 * s) // count - mu) * 256, sig), -32767, 32767)
+        for k in range(cnt):
+            o = RECORD_LEN * k
+            j = cand[4 * k]
+            a = cand[4 * k + 1]
+            p = cand[4 * k + 2]
+            c = cand[4 * k + 3]
+            if p < 0:
+                a, p, c = -a, -p, -c
+            # vertex of the parabola through (-1, a), (0, p), (1, c), in 1/1024 sample
+            den = a - 2 * p + c
+            x_q10 = 0 if den == 0 else _clamp(((a - c) * 512) // den, -512, 512)
+            theta = (((j * 1024 + x_q10) * self._t_num + self._t_den * 512)
+                     // (self._t_den * 1024)) % 36000
+            rec[o + F_THETA] = theta
+            g = _rdiv(cand[4 * k + 2] * self._g_num, self._g_den)
+            rec[o + F_G] = _clamp(g, -32767, 32767)
+            rec[o + F_IL] = gap[k - 1] if k > 0 else gap[cnt - 1]
+            rec[o + F_IR] = gap[k]
+            if cnt == 1:
+                rec[o + F_WSL] = 3600
+                rec[o + F_WSR] = 3600
+            self._range_attrs(ranges, m, theta, o)
+        for k in range(cnt):
+            o = RECORD_LEN * k
+            if cnt > 1:
+                prev = rec[RECORD_LEN * (k - 1 if k > 0 else cnt - 1) + F_THETA]
+                nxt = rec[RECORD_LEN * (k + 1 if k + 1 < cnt else 0) + F_THETA]
+                t = rec[o + F_THETA]
+                rec[o + F_WSL] = _rdiv((t - prev) % 36000, 10)
+                rec[o + F_WSR] = _rdiv((nxt - t) % 36000, 10)
+
+    def _range_attrs(self, ranges, m, theta, o):
+        """r at theta and the region of constant range (RCD) on the sonar profile containing it."""
+        rec = self.records
+        k = ((theta * m + 18000) // 36000) % m
+        seed = ranges[k]
+        if seed > 65535:
+            seed = 65535
+        rec[o + F_R] = seed
+        tol = (seed * RCD_TOL_PERMILLE) // 1000
+        if tol < RCD_TOL_MM:
+            tol = RCD_TOL_MM
+        left = 0
+        while left < m - 1:
+            v = ranges[(k - left - 1) % m]
+            if (v == 0) != (seed == 0) or (seed and (v - seed > tol or seed - v > tol)):
+                break
+            left += 1
+        right = 0
+        while left + right < m - 1:
+            v = ranges[(k + right + 1) % m]
+            if (v == 0) != (seed == 0) or (seed and (v - seed > tol or seed - v > tol)):
+                break
+            right += 1
+        width = left + right + 1
+        if width >= m:
+            rec[o + F_WC] = 3600
+            rec[o + F_WM] = 0
+            return
+        rec[o + F_WC] = _rdiv(width * 3600, m)
+        # centre of samples k-left .. k+right at angle (k + (right-left)/2) * 360/m
+        centre_cdeg = ((2 * k + right - left) * 18000) // m
+        wm = (theta - centre_cdeg) % 36000
+        if wm >= 18000:
+            wm -= 36000
+        rec[o + F_WM] = _rdiv(wm, 10)
+
+    def record(self, k):
+        """Feature k of the last run, as a tuple (allocates: for the host and for tests)."""
+        o = RECORD_LEN * k
+        return tuple(self.records[o:o + RECORD_LEN])
+
+
+def extract(intensity, ranges_mm, threshold_q8=DEFAULT_THRESHOLD_Q8, half_width=DEFAULT_HALF_WIDTH,
+            max_features=DEFAULT_MAX_FEATURES, min_sep=0, viper=None):
+    """Host convenience: the features of one scan as a list of record tuples (see module doc)."""
+    det = EdgeDetector(len(intensity), len(ranges_mm), max_features, viper)
+    raw = array("H", [_clamp(int(v), 0, 65535) for v in intensity])
+    rng = array("H", [_clamp(int(v), 0, 65535) for v in ranges_mm])
+    cnt = det.run(raw, rng, threshold_q8, half_width, min_sep)
+    return [det.record(k) for k in range(cnt)]
