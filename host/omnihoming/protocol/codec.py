@@ -1,0 +1,279 @@
+"""Frames to packets and back, on the host: ``encode_frame`` for commands, ``decode_frame`` for one
+frame. The layout comes from ``schema`` only; the fast payload parsers here are *derived* from
+its construct definitions (struct formats read off the ``FormatField``s), not a second schema, and
+the tests check them against construct's own compiled parser on every vector.
+"""
+
+import binascii
+import struct
+
+import construct as c
+
+from omnihoming.errors import BadInput
+from omnihoming.protocol import cobs, schema
+from omnihoming.protocol.schema import (CRC_SIZE, FINGERPRINT, HEADER_SIZE, MAX_ENCODED, MAX_FRAME,
+                                        MAX_PAYLOAD, PROTO_VERSION, TYPE_CODES, TYPE_NAMES)
+
+_HEADER = struct.Struct("<BBBH")
+_CRC = struct.Struct("<I")
+
+#: Why a frame was refused (FrameError.reason and the stream decoder's counters).
+REASONS = (
+    "truncated",  # a COBS block runs past the delimiter (a frame cut short)
+    "runt",  # decoded frame shorter than header + CRC (9 bytes)
+    "oversize",  # longer than MAX_FRAME decoded / MAX_ENCODED encoded
+    "crc",  # CRC-32 mismatch: damaged
+    "version",  # CRC-valid, another protocol version
+    "fingerprint",  # CRC-valid, same version, another schema build
+    "unknown_type",  # CRC-valid, a type code this schema does not define
+    "length",  # CRC-valid, payload length wrong for its type
+    "range",  # CRC-valid, a field outside its documented range
+)
+
+
+class FrameError(ValueError):
+    """One frame refused; ``reason`` is one of REASONS."""
+
+    def __init__(self, reason, message):
+        super().__init__(message)
+        self.reason = reason
+
+
+class Packet:
+    """A decoded, valid frame: ``type`` (name), ``seq``, ``fields`` (a plain dict)."""
+
+    __slots__ = ("type", "seq", "fields", "size")
+
+    def __init__(self, type_name, seq, fields, size=0):
+        self.type = type_name
+        self.seq = seq
+        self.fields = fields
+        self.size = size  # bytes on the wire, delimiter included (0 when not from a stream)
+
+    @property
+    def code(self):
+        return TYPE_CODES[self.type]
+
+    def to_json(self):
+        return {"type": self.type, "seq": self.seq, "fields": self.fields}
+
+    def __eq__(self, other):
+        return (isinstance(other, Packet) and self.type == other.type and self.seq == other.seq
+                and self.fields == other.fields)
+
+    def __repr__(self):
+        return "Packet(%s, seq=%d, %r)" % (self.type, self.seq, self.fields)
+
+
+# ---- payload parsers derived from the construct schema -----------------------------------------
+
+_FMT_CHARS = {"<B": "B", "<H": "H", "<L": "I", "<b": "b", "<h": "h", "<l": "i"}
+
+
+def _field_format(sub):
+    while isinstance(sub, (c.Renamed, c.Rebuild)):
+        sub = sub.subcon
+    if isinstance(sub, c.FormatField):
+        return _FMT_CHARS[sub.fmtstr]
+    return None
+
+
+def _fixed_format(struct_con):
+    """(format, names) if every field of the Struct is a plain integer FormatField, else None."""
+    chars, names = [], []
+    for sub in struct_con.subcons:
+        ch = _field_format(sub)
+        if ch is None:
+            return None
+        chars.append(ch)
+        names.append(sub.name)
+    return "<" + "".join(chars), tuple(names)
+
+
+def _derive_parser(payload):
+    """A fast ``parse(bytes) -> dict`` for one payload Struct; raises FrameError("length")."""
+    subs = payload.subcons
+    fixed = _fixed_format(payload)
+    if fixed is not None:
+        st = struct.Struct(fixed[0])
+        names = fixed[1]
+
+        def parse_fixed(data):
+            if len(data) != st.size:
+                raise FrameError("length", "payload is %d bytes, expected %d" % (len(data), st.size))
+            return dict(zip(names, st.unpack(data)))
+        return parse_fixed
+    head = c.Struct(*subs[:-1])
+    head_fmt = _fixed_format(head)
+    tail = subs[-1]
+    if head_fmt is None:
+        raise TypeError("no fast parser for %r" % payload)
+    hst = struct.Struct(head_fmt[0])
+    hnames = head_fmt[1]
+    if isinstance(tail.subcon, c.Array):  # count-prefixed array of fixed records or integers
+        elem = tail.subcon.subcon
+        scalar = _field_format(elem)
+        if scalar is not None:
+            est = struct.Struct("<" + scalar)
+            enames = None
+        else:
+            efmt, enames = _fixed_format(elem)
+            est = struct.Struct(efmt)
+        tname = tail.name
+        count_i = hnames.index("count")
+
+        def parse_array(data):
+            if len(data) < hst.size:
+                raise FrameError("length", "payload is %d bytes, shorter than its %d-byte head"
+                                 % (len(data), hst.size))
+            values = hst.unpack_from(data)
+            want = hst.size + values[count_i] * est.size
+            if len(data) != want:
+                raise FrameError("length", "payload is %d bytes, count %d needs %d"
+                                 % (len(data), values[count_i], want))
+            out = dict(zip(hnames, values))
+            rest = data[hst.size:]
+            if enames is None:
+                out[tname] = [v[0] for v in est.iter_unpack(rest)]
+            else:
+                out[tname] = [dict(zip(enames, v)) for v in est.iter_unpack(rest)]
+            return out
+        return parse_array
+    if isinstance(tail.subcon, c.StringEncoded):  # a text tail: the rest of the payload
+        encoding = tail.subcon.encoding
+        tname = tail.name
+
+        def parse_text(data):
+            if len(data) < hst.size:
+                raise FrameError("length", "payload is %d bytes, shorter than its %d-byte head"
+                                 % (len(data), hst.size))
+            out = dict(zip(hnames, hst.unpack_from(data)))
+            try:
+                out[tname] = data[hst.size:].decode(encoding)
+            except UnicodeDecodeError as exc:
+                raise FrameError("range", "text is not %s: %s" % (encoding, exc)) from None
+            return out
+        return parse_text
+    raise TypeError("no fast parser for %r" % payload)
+
+
+PARSERS = {name: _derive_parser(s) for name, s in schema.PAYLOADS.items()}
+
+
+def check_ranges(type_name, fields):
+    """Raise FrameError("range") if a field is outside PROTOCOL.md's range for it."""
+    for name, (lo, hi) in schema.FIELD_RANGES.get(type_name, {}).items():
+        v = fields[name]
+        if not lo <= v <= hi:
+            raise FrameError("range", "%s.%s = %d outside %d..%d" % (type_name, name, v, lo, hi))
+    if type_name == "FEATURES":
+        for rec in fields["records"]:
+            for name, (lo, hi) in schema.FEATURE_RANGES.items():
+                v = rec[name]
+                if not lo <= v <= hi:
+                    raise FrameError("range", "feature %s = %d outside %d..%d" % (name, v, lo, hi))
+    elif type_name in ("RESEND", "RAW_REQ"):
+        if fields["first"] + fields["count"] > 0x10000:
+            raise FrameError("range", "%s first + count > 65536" % type_name)
+    elif type_name == "LOG":
+        if len(fields["text"].encode()) > schema.MAX_LOG_TEXT:
+            raise FrameError("range", "LOG text longer than %d bytes" % schema.MAX_LOG_TEXT)
+
+
+def parse_raw(raw):
+    """A decoded frame (header + payload + CRC, no COBS) -> Packet; raises FrameError."""
+    n = len(raw)
+    if n > MAX_FRAME:
+        raise FrameError("oversize", "frame is %d bytes decoded, more than %d" % (n, MAX_FRAME))
+    if n < HEADER_SIZE + CRC_SIZE:
+        raise FrameError("runt", "frame is %d bytes, shorter than header + CRC" % n)
+    if binascii.crc32(raw[:-CRC_SIZE]) != _CRC.unpack_from(raw, n - CRC_SIZE)[0]:
+        raise FrameError("crc", "CRC-32 mismatch")
+    version, fingerprint, code, seq = _HEADER.unpack_from(raw)
+    if version != PROTO_VERSION:
+        raise FrameError("version", "protocol version %d, this host speaks %d"
+                         % (version, PROTO_VERSION))
+    if fingerprint != FINGERPRINT:
+        raise FrameError("fingerprint", "schema fingerprint 0x%02x, this host's is 0x%02x"
+                         % (fingerprint, FINGERPRINT))
+    name = TYPE_NAMES.get(code)
+    if name is None:
+        raise FrameError("unknown_type", "unknown packet type 0x%02x" % code)
+    fields = PARSERS[name](raw[HEADER_SIZE:-CRC_SIZE])
+    check_ranges(name, fields)
+    return Packet(name, seq, fields)
+
+
+def decode_frame(frame):
+    """One on-wire frame (COBS bytes, with or without its trailing 0x00) -> Packet.
+
+    Raises FrameError with a reason from REASONS.
+    """
+    frame = bytes(frame)
+    if frame.endswith(b"\x00"):
+        frame = frame[:-1]
+    if len(frame) > MAX_ENCODED:
+        raise FrameError("oversize", "encoded frame is %d bytes, more than %d"
+                         % (len(frame), MAX_ENCODED))
+    try:
+        raw = cobs.decode(frame)
+    except cobs.CobsError as exc:
+        raise FrameError("truncated", str(exc)) from None
+    packet = parse_raw(raw)
+    packet.size = len(frame) + 1
+    return packet
+
+
+def frame_raw(body):
+    """header + payload bytes -> the on-wire frame (CRC appended, COBS, 0x00 delimiter)."""
+    body = bytes(body)
+    return cobs.encode(body + _CRC.pack(binascii.crc32(body))) + b"\x00"
+
+
+def encode_body(type_name, seq, fields, version=PROTO_VERSION, fingerprint=FINGERPRINT):
+    """header + payload bytes for a packet, built by the construct schema; raises BadInput."""
+    if type_name not in TYPE_CODES:
+        raise BadInput("unknown packet type %r" % (type_name,))
+    fields = dict(fields)
+    try:
+        check_ranges(type_name, _with_counts(type_name, fields))
+    except FrameError as exc:
+        raise BadInput(str(exc)) from None
+    except KeyError as exc:
+        raise BadInput("%s needs field %s" % (type_name, exc)) from None
+    try:
+        body = schema.Body.build({
+            "header": {"version": version, "fingerprint": fingerprint, "type": type_name,
+                       "seq": seq & 0xFFFF},
+            "payload": fields,
+        })
+    except (c.ConstructError, KeyError, TypeError, ValueError, struct.error) as exc:
+        raise BadInput("cannot encode %s %r: %s" % (type_name, fields, exc)) from None
+    if len(body) > HEADER_SIZE + MAX_PAYLOAD:
+        raise BadInput("%s payload is %d bytes, more than %d"
+                       % (type_name, len(body) - HEADER_SIZE, MAX_PAYLOAD))
+    return body
+
+
+def _with_counts(type_name, fields):
+    # count is rebuilt from the list by construct; range checks want it too.
+    if type_name == "FEATURES":
+        return dict(fields, count=len(fields.get("records", ())))
+    if type_name == "RAW":
+        return dict(fields, count=len(fields.get("samples", ())))
+    return fields
+
+
+def encode_frame(type_name, seq, **fields):
+    """The complete on-wire frame (COBS + 0x00) for packet ``type_name`` with sequence ``seq``.
+
+    ``fields`` are the payload's fields by PROTOCOL.md name (FEATURES takes ``records``, a list of
+    feature dicts; RAW ``samples``; ``count`` is derived). Raises BadInput on a missing or
+    out-of-range field.
+    """
+    return frame_raw(encode_body(type_name, seq, fields))
+
+
+def encode_packet(packet):
+    """The on-wire frame for a Packet (round trip of decode_frame)."""
+    return frame_raw(encode_body(packet.type, packet.seq, packet.fields))
