@@ -140,3 +140,30 @@ def test_cli_solve_on_malformed_file_exits_2_without_traceback(tmp_path):
     assert proc.returncode == 2
     assert "features[0].r_mm" in proc.stderr
     assert "Traceback" not in proc.stderr
+
+
+def test_from_record_uses_the_wire_units():
+    # PROTOCOL feature record: θ in 0.01°, g/I in Q8 σ, widths in 0.1° (edges.THETA_PER_DEG etc.).
+    f = Feature.from_record((1234, 3410, -210, 102, -307, 240, -35, 81, 22))
+    assert f == Feature(theta_deg=12.34, r_mm=3410.0, g=-210 / 256, i_l=102 / 256, i_r=-307 / 256,
+                        wc_deg=24.0, wm_deg=-3.5, wsl_deg=8.1, wsr_deg=2.2)
+
+
+def test_features_absent_are_extracted_with_the_firmware_edges():
+    # A profile with two albedo steps (dark 90°..180°) and a flat wall: edges near 90° and 180°.
+    intensity = [1000 if 900 <= i < 1800 else 3000 for i in range(3600)]
+    doc = {"format": "omniscan/1", "intensity": {"step_deg": 0.1, "samples": intensity},
+           "range": {"step_deg": 1.0, "max_mm": 10000, "samples_mm": [2500] * 360}}
+    scan = parse_scan(doc)
+    thetas = sorted(round(f.theta_deg) for f in scan.features)
+    assert thetas == [90, 180]
+    signs = {round(f.theta_deg): f.g > 0 for f in scan.features}
+    assert signs == {90: False, 180: True}  # bright→dark at 90°, dark→bright at 180° (CCW)
+    assert all(f.r_mm == 2500 for f in scan.features)
+
+
+def test_profiles_the_edge_detector_refuses_are_bad_input():
+    doc = {"format": "omniscan/1", "intensity": {"step_deg": 60.0, "samples": [1] * 6},
+           "range": {"step_deg": 1.0, "max_mm": 10000, "samples_mm": [2500] * 360}}
+    with pytest.raises(BadInput, match="edge detection"):
+        parse_scan(doc)

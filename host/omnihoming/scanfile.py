@@ -75,11 +75,7 @@ def _units():
     from omnihoming import fw  # noqa: F401  (registers omnihoming_fw)
     import omnihoming_fw.edges as edges
 
-    return {
-        "theta": getattr(edges, "THETA_PER_DEG", 100),
-        "q8": getattr(edges, "Q8_ONE", 256),
-        "w": getattr(edges, "W_PER_DEG", 10),
-    }
+    return {"theta": edges.THETA_PER_DEG, "q8": edges.Q8_ONE, "w": edges.W_PER_DEG}
 
 
 def extract_features(scan):
@@ -87,7 +83,10 @@ def extract_features(scan):
     from omnihoming import fw  # noqa: F401
     import omnihoming_fw.edges as edges
 
-    records = edges.extract(list(scan.intensity), list(scan.ranges_mm))
+    try:
+        records = edges.extract(list(scan.intensity), list(scan.ranges_mm))
+    except ValueError as exc:  # the edge detector refuses the profiles' sizes
+        raise BadInput("raw profiles cannot be used for edge detection: %s" % exc) from None
     return [Feature.from_record(tuple(rec)) for rec in records]
 
 
