@@ -132,11 +132,13 @@ def _sigma(number):
     return (np.asarray(number[1]) + np.asarray(number[2])) / (2.0 * _SQRT6)
 
 
-def solve(target, current, mode="fuzzy", cfg=DEFAULT, pairs=None, details=True):
+def solve(target, current, mode="fuzzy", cfg=DEFAULT, pairs=None, details=True, engine=None):
     """The homing vector from ``target`` to ``current`` (see the module docstring).
 
     ``pairs`` = (current indices, target indices) skips matching (the table compares modes on the
     same pairs); ``details`` false skips building the per-pair JSON lists (the bench's timed path).
+    ``engine(r_t, r_c, theta_t, theta_c, levels) -> (l, alpha)`` (inputs (P, 3) arrays) replaces our
+    exact cuts + COA by a peer's (``omnihoming.peers``), for the bench; it implies ``details`` false.
     """
     if mode not in MODES:
         from omnihoming.errors import BadInput
@@ -154,7 +156,13 @@ def solve(target, current, mode="fuzzy", cfg=DEFAULT, pairs=None, details=True):
         numbers = tuple(fuzzify.singleton(x) for x in numbers)
     r_t, r_c, th_t, th_c = numbers
     cuts = None
-    if mode == "measured":
+    if engine is not None and mode != "measured":
+        details = False
+        l_pair, a_pair = (np.asarray(x, float) for x in engine(
+            *(np.stack(x, axis=1) for x in numbers), levels_for(cfg)))
+        a_pair = a_pair % 360.0
+        l_sig = a_sig = None
+    elif mode == "measured":
         l_pair, a_pair = crisp_pairs(r_t[0], r_c[0], th_t[0], th_c[0])
         l_sig = a_sig = None
     else:

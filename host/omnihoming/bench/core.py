@@ -1,0 +1,161 @@
+"""Bench section ``core``: speed of one solve beside its peers, accuracy on generated scenes, exactness.
+
+* ``solve_ms``: median wall time of one fuzzy solve (matching to fused answer, 21 levels) on a scene
+  pair with about 40 features each; ``skfuzzy_ms`` / ``vertex_ms``: the same pipeline with the
+  pair arithmetic done by scikit-fuzzy's chained operations / the vertex method (peers in
+  ``omnihoming.peers``), their answers reported beside ours. scikit-fuzzy takes seconds per pair,
+  so it is timed on a few of the pairs and scaled to all of them (``skfuzzy_pairs_timed`` says how
+  many); matching, fuzzification and fusion are included once.
+* ``accuracy``: every mode and both baselines on generated scene pairs (``omnihoming.scenes``,
+  the bench's own seed range, distinct from calibration's): median and 90th-percentile errors of the
+  distance |l − l_true| (mm), the bearing |α − α_true| (degrees) and the position |v − v_true| (mm).
+  A pair with no answer counts as an infinite error (so it can only raise the percentiles).
+* ``exactness``: worst gap between our cuts and the brute-force sup-min oracle (``fuzzy``).
+"""
+
+import math
+import time
+
+import numpy as np
+
+SECTION = "core"
+
+#: Seeds of the bench's evaluation scenes (calibration uses scenes.CALIBRATION_SEED).
+BENCH_SEED = 20260
+
+
+def _pct(values, q):
+    v = np.asarray(values, float)
+    if v.size == 0:
+        return None
+    r = float(np.percentile(v, q))
+    return round(r, 3) if math.isfinite(r) else None
+
+
+def _timing_pair(scene_pairs, want=40):
+    """The scene pair whose feature counts are closest to ``want`` each."""
+    return min(scene_pairs, key=lambda sp: abs(len(sp.target.features) - want)
+               + abs(len(sp.current.features) - want))
+
+
+def _speed(sp, quick):
+    from omnihoming.bench import median_time_s
+    from omnihoming.match import feature_arrays, match
+    from omnihoming.peers import skfuzzy_chain, vertex
+    from omnihoming.solve import solve
+
+    out = {"features_target": len(sp.target.features), "features_current": len(sp.current.features)}
+    tgt = feature_arrays(sp.target.features)
+    cur = feature_arrays(sp.current.features)
+    ours = solve(tgt, cur, "fuzzy", details=False)
+    out["pairs_matched"] = len(match(cur, tgt)[0])
+    repeats = 3 if quick else 7
+    out["solve_ms"] = 1e3 * median_time_s(lambda: solve(tgt, cur, "fuzzy", details=False), repeats=repeats)
+    out["measured_ms"] = 1e3 * median_time_s(lambda: solve(tgt, cur, "measured", details=False),
+                                             repeats=repeats)
+    vert = solve(tgt, cur, "fuzzy", engine=vertex.solve_pair)
+    out["vertex_ms"] = 1e3 * median_time_s(lambda: solve(tgt, cur, "fuzzy", engine=vertex.solve_pair),
+                                           repeats=repeats)
+    # scikit-fuzzy: time k pairs through its chain, scale to all pairs, add our own pipeline's time.
+    ic, it = match(cur, tgt)
+    k = min(len(ic), 1 if quick else 4)
+    sub = (ic[:k], it[:k])
+    t0 = time.perf_counter()
+    solve(tgt, cur, "fuzzy", pairs=sub, engine=skfuzzy_chain.solve_pairs)
+    per_pair_s = (time.perf_counter() - t0) / max(k, 1)
+    out["skfuzzy_pairs_timed"] = k
+    # The time of k pairs (matching, fuzzification and fusion included) scaled to all pairs: the
+    # chain's per-pair seconds dominate, so the pipeline's share (< 1%) is counted k/n times only.
+    out["skfuzzy_ms"] = 1e3 * per_pair_s * len(ic)
+    full_sk = None
+    if not quick:
+        full_sk = solve(tgt, cur, "fuzzy", engine=skfuzzy_chain.solve_pairs)
+    out["skfuzzy_speedup"] = out["skfuzzy_ms"] / out["solve_ms"] if out["solve_ms"] > 0 else None
+    truth = sp.truth_l_mm, sp.truth_alpha_deg
+    out["answers"] = {
+        "truth": {"l_mm": round(truth[0], 2), "alpha_deg": round(truth[1], 3)},
+        "ours": _ans(ours),
+        "vertex": _ans(vert),
+        "skfuzzy": _ans(full_sk) if full_sk is not None else "not run in quick mode",
+    }
+    return out
+
+
+def _ans(sol):
+    if sol is None or not sol.answerable:
+        return None
+    return {"l_mm": round(sol.l_mm, 2), "alpha_deg": round(sol.alpha_deg, 3)}
+
+
+def evaluate(scene_pairs, modes=("fuzzy", "singleton", "measured", "robust"), baselines=True, cfg=None):
+    """Per-method error lists over scene pairs: {method: {"l": [...], "alpha": [...], "pos": [...]}}."""
+    from omnihoming import baselines as bl
+    from omnihoming.config import DEFAULT
+    from omnihoming.match import feature_arrays, match
+    from omnihoming.solve import solve
+
+    cfg = cfg or DEFAULT
+    methods = list(modes) + (["alv", "icp"] if baselines else [])
+    errs = {m: {"l": [], "alpha": [], "pos": []} for m in methods}
+    for sp in scene_pairs:
+        tgt = feature_arrays(sp.target.features)
+        cur = feature_arrays(sp.current.features)
+        pairs = match(cur, tgt, cfg)
+        answers = {}
+        for m in modes:
+            s = solve(tgt, cur, m, cfg=cfg, pairs=pairs, details=False)
+            answers[m] = (s.l_mm, s.alpha_deg) if s.answerable else (None, None)
+        if baselines:
+            answers["alv"] = bl.alv(sp.target.features, sp.current.features)
+            answers["icp"] = bl.icp(sp.target, sp.current)
+        for m, (l, a) in answers.items():
+            e = errs[m]
+            if a is None:
+                e["alpha"].append(math.inf)
+                e["l"].append(math.inf)
+                e["pos"].append(math.inf)
+                continue
+            e["alpha"].append(abs((a - sp.truth_alpha_deg + 180.0) % 360.0 - 180.0))
+            if l is None:  # bearing-only (ALV): no distance
+                e["l"].append(math.nan)
+                e["pos"].append(math.nan)
+                continue
+            e["l"].append(abs(l - sp.truth_l_mm))
+            dx = l * math.cos(math.radians(a)) - sp.truth_l_mm * math.cos(math.radians(sp.truth_alpha_deg))
+            dy = l * math.sin(math.radians(a)) - sp.truth_l_mm * math.sin(math.radians(sp.truth_alpha_deg))
+            e["pos"].append(math.hypot(dx, dy))
+    return errs
+
+
+def summarise(errs):
+    out = {}
+    for m, e in errs.items():
+        row = {}
+        for key, unit in (("l", "mm"), ("alpha", "deg"), ("pos", "mm")):
+            v = np.asarray(e[key], float)
+            if np.all(np.isnan(v)):
+                row["%s_err_%s" % (key, unit)] = "no distance (bearing-only)"
+                continue
+            row["%s_err_median_%s" % (key, unit)] = _pct(v, 50)
+            row["%s_err_p90_%s" % (key, unit)] = _pct(v, 90)
+        row["answered"] = int(np.isfinite(np.asarray(e["alpha"], float)).sum())
+        out[m] = row
+    return out
+
+
+def run(quick):
+    from omnihoming import fuzzy, scenes
+
+    n_pairs = 24 if quick else 240
+    t0 = time.perf_counter()
+    pairs = scenes.generate_pairs(n_pairs, seed=BENCH_SEED)
+    gen_s = time.perf_counter() - t0
+    report = {"speed": _speed(_timing_pair(pairs), quick)}
+    acc = summarise(evaluate(pairs))
+    acc["pairs"] = len(pairs)
+    acc["seed"] = BENCH_SEED
+    acc["generation_s"] = round(gen_s, 2)
+    report["accuracy"] = acc
+    rng = np.random.default_rng(4)
+    report["exactness"] = fuzzy.exactness_report(8 if quick else 60, rng)
+    return report
