@@ -1,0 +1,66 @@
+"""Board-side constants: firmware version, scan geometry and cadence, fault limits.
+
+One place for every number the scan sequencer and the link service use. A board's wiring module may
+override some of them with ``FW_CONFIG`` (a dict of the names below); ``get(name)`` applies that.
+Edge-detection defaults are the edge module's own (imported, not redefined here).
+"""
+
+try:
+    from micropython import const
+except ImportError:
+    const = lambda x: x  # noqa: E731 - CPython stand-in
+
+FW_MAJOR = const(0)
+FW_MINOR = const(1)
+FW_PATCH = const(0)
+
+# Sample angle unit of the wire and of SCAN's parameters: 0.1 degree; one revolution = 3600.
+DDEG_PER_REV = const(3600)
+# The sequencer samples the line sensor once per sample step (turntable.samples_per_rev of them).
+SAMPLES_PER_REV = const(3600)
+# Sonar every 1 degree by default; finer than 0.5 degree is refused (the range buffer is sized for
+# it, and 720 pings already take 42 s at 10 m).
+SONAR_STEP_DDEG = const(10)
+SONAR_MIN_STEP_DDEG = const(5)
+SONAR_MAX_MM = const(10000)
+# Speed of sound at 20 degC, for the time-of-flight limit: a round trip to 10 m takes 58309 us.
+SOUND_MM_PER_S = const(343000)
+# A PROGRESS packet at most every this many 0.1 degree, whatever the host asks (bounds the traffic
+# while turning: 360 frames of 21 bytes per revolution at most).
+PROGRESS_MIN_DDEG = const(10)
+# Finding the index mark: give up after this many revolutions' worth of steps.
+INDEX_SEARCH_REVS = const(2)
+# The index must come back within this many sample steps of a full revolution; beyond it the scan
+# is refused (ERROR LOST_STEPS). Within it the count is reported in SCAN_END.lost_steps.
+LOST_STEPS_TOLERANCE = const(1)
+# The index is looked for this many sample steps past a full revolution before INDEX_NOT_FOUND.
+LOST_STEPS_WINDOW = const(36)
+try:  # the edge module's own defaults (firmware/edges.py)
+    from edges import DEFAULT_THRESHOLD_Q8 as EDGE_THRESHOLD_Q8
+    from edges import DEFAULT_HALF_WIDTH as LOWPASS_HALF_WIDTH
+    # features the board keeps per scan (for RESEND); beyond it the detector keeps the strongest
+    from edges import DEFAULT_MAX_FEATURES as MAX_FEATURES
+except ImportError:  # edges.py not in the image: the service refuses SCAN (NAK NOT_SUPPORTED)
+    EDGE_THRESHOLD_Q8 = None
+    LOWPASS_HALF_WIDTH = None
+    MAX_FEATURES = 64
+# The edge detector's viper fast path (False: the bytecode reference; same results).
+EDGE_VIPER = True
+
+_overrides = {}
+
+
+def apply(overrides):
+    """Install a wiring module's FW_CONFIG (unknown names are refused: a typo must not pass)."""
+    g = globals()
+    for name in overrides:
+        if name.startswith("_") or name not in g:
+            raise ValueError("FW_CONFIG: unknown setting %s" % name)
+        _overrides[name] = overrides[name]
+
+
+def get(name):
+    """The value in force: the board's override, else the default above."""
+    if name in _overrides:
+        return _overrides[name]
+    return globals()[name]

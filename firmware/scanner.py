@@ -1,0 +1,378 @@
+"""The scan sequencer (paper 2.2): one revolution in sample steps, line sensor every step, sonar
+every ``sonar_step`` steps, then edge detection and the feature stream.
+
+A scan is ``prepare()`` (checks, buffers, homing; may allocate), ``acquire()`` (the per-step loop:
+allocates nothing), ``process()`` (edge detection into preallocated records) and ``send()``
+(FEATURES + SCAN_END). ``run()`` does all four and reports faults as ERROR packets.
+
+Timing: the sequencer paces itself on the board's clock with deadlines, never with fixed sleeps, so
+stepping overlaps the sonar's flight time: a ping starts no sooner than ``sonar.cycle_us(max_mm)``
+after the previous one (echoes of the last ping must die out), a sample is read no sooner than
+``turntable.step_period_us`` after the step that brought the table there. A scan therefore takes
+max(pings x sonar cycle, steps x step period) plus the slack of the last degree; the time-of-flight
+limit reported beside it is pings x (2 x max range / speed of sound).
+
+Index and lost steps: the table is homed once (the first scan searches for the index mark's rising
+edge, up to INDEX_SEARCH_REVS revolutions; that search is not part of the scan's duration). Every
+revolution starts on the mark and must see its rising edge again after exactly samples_per_rev
+steps; the difference (positive: the motor lost steps, the mark came late) is ``lost_steps``.
+"""
+
+import struct
+import time
+from array import array
+
+import config
+import wire
+
+try:
+    from micropython import const
+except ImportError:
+    const = lambda x: x  # noqa: E731 - CPython stand-in
+
+try:
+    import gc
+
+    _mem_alloc = gc.mem_alloc
+    gc_collect = gc.collect
+except (ImportError, AttributeError):  # CPython: no GC heap figure
+    def _mem_alloc():
+        return 0
+
+    def gc_collect():
+        return None
+
+_U32 = const(0xFFFFFFFF)
+_FEATURE_SIZE = const(18)
+
+
+class ScanFault(Exception):
+    """A scan ended early: ``code`` is an ERROR code (wire.ERR_*), ``detail`` its i32 detail."""
+
+    def __init__(self, code, detail):
+        super().__init__(code, detail)
+        self.code = code
+        self.detail = detail
+
+
+def tof_us(max_mm):
+    """Round-trip time of flight to ``max_mm`` in us at the configured speed of sound."""
+    # 2 * max_mm / (mm/s) in us; ints stay < 2**30 for any u16 range (10 m: 58309 us).
+    return (2 * max_mm * 1000000 + config.SOUND_MM_PER_S // 2) // config.SOUND_MM_PER_S
+
+
+class Scanner:
+    """Owns the scan buffers and the last scan's results (features and raw profiles)."""
+
+    def __init__(self, hw, tx, stop_poll, make_detector=None):
+        self.hw = hw
+        self.tx = tx
+        # stop_poll() -> True when a STOP arrived (the service has already acknowledged it);
+        # it handles any other command itself (BUSY / INFO). Called once per sample step.
+        self.stop_poll = stop_poll
+        tt = hw.turntable
+        self.samples_per_rev = tt.samples_per_rev
+        self.sonar_max_mm = config.get("SONAR_MAX_MM")
+        self.max_features = config.get("MAX_FEATURES")
+        self.intensity = array("H", bytes(2 * self.samples_per_rev))
+        # the range profile and the detector are sized per sonar step (set up when it changes)
+        self.ranges = array("H")
+        self.records = bytearray(_FEATURE_SIZE * self.max_features)
+        self.set_crc = wire.Crc32()
+        # make_detector(n_samples, n_ranges, max_features) -> edges.EdgeDetector (None: no edges)
+        self.make_detector = make_detector
+        self.detector = None
+        self.homed = False
+        # the scan in progress / the last one
+        self.scan_id = 0
+        self.has_scan = False
+        self.scanning = False
+        self.n_ranges = 0
+        self.n_features = 0
+        self.sonar_step = 0  # in sample steps
+        self.range_step_cdeg = 0
+        self.threshold_q8 = 0
+        self.half_width = 0
+        self.progress_every = 0  # in sample steps, 0 = none
+        self.done = 0  # samples acquired
+        # statistics of the last scan (SCAN_END)
+        self.proc_us = 0
+        self.heap_peak = 0
+        self.scan_us = 0
+        self.tof_limit_ms = 0
+        self.lost_steps = 0
+        self.pings = 0
+        self.pings_no_echo = 0
+        self.features_dropped = 0
+
+    # -- parameters ----------------------------------------------------------------------------
+    def check(self, sonar_step_ddeg, threshold_q8, half_width, progress_ddeg):
+        """NAK code for SCAN parameters this board cannot use (0 = fine); stores them if fine."""
+        spr = self.samples_per_rev
+        if sonar_step_ddeg == 0:
+            sonar_step_ddeg = config.get("SONAR_STEP_DDEG")
+        if sonar_step_ddeg < config.get("SONAR_MIN_STEP_DDEG") or sonar_step_ddeg > config.DDEG_PER_REV:
+            return wire.NAK_BAD_FIELD
+        # the sonar step must be a whole number of sample steps that divides the revolution
+        if (sonar_step_ddeg * spr) % config.DDEG_PER_REV:
+            return wire.NAK_BAD_FIELD
+        step = sonar_step_ddeg * spr // config.DDEG_PER_REV
+        if spr % step:
+            return wire.NAK_BAD_FIELD
+        if config.EDGE_THRESHOLD_Q8 is None or self.make_detector is None:
+            return wire.NAK_NOT_SUPPORTED  # no edge module in this image
+        if progress_ddeg:
+            progress_ddeg = max(progress_ddeg, config.get("PROGRESS_MIN_DDEG"))
+            self.progress_every = max(1, progress_ddeg * spr // config.DDEG_PER_REV)
+        else:
+            self.progress_every = 0
+        self.sonar_step = step
+        self.n_ranges = spr // step
+        self.range_step_cdeg = sonar_step_ddeg * 10
+        self.threshold_q8 = threshold_q8 or config.EDGE_THRESHOLD_Q8
+        self.half_width = half_width or config.LOWPASS_HALF_WIDTH
+        return 0
+
+    # -- the phases ----------------------------------------------------------------------------
+    def prepare(self, scan_id):
+        """Start a scan: forget the last one, home the table if needed, let sensors set up."""
+        self.scan_id = scan_id
+        self.has_scan = False
+        self.scanning = True
+        self.n_features = 0
+        self.done = 0
+        self.lost_steps = 0
+        self.pings = 0
+        self.pings_no_echo = 0
+        self.features_dropped = 0
+        self.proc_us = 0
+        self.heap_peak = _mem_alloc()
+        if len(self.ranges) != self.n_ranges or self.detector is None \
+                or self.detector.n_ranges != self.n_ranges:
+            self._allocate()
+        if not self.homed:
+            self._home()
+        begin = getattr(self.hw, "begin_scan", None)
+        if begin is not None:  # virtual sensors precompute this scan's physics here
+            begin()
+        self.heap_peak = max(self.heap_peak, _mem_alloc())
+
+    def _allocate(self):
+        """Buffers for this sonar step: the range profile and a detector of matching size."""
+        self.ranges = None
+        self.detector = None
+        gc_collect()
+        try:
+            self.ranges = array("H", bytes(2 * self.n_ranges))
+            self.detector = self.make_detector(self.samples_per_rev, self.n_ranges,
+                                               self.max_features)
+        except MemoryError:
+            self.ranges = array("H")
+            self.detector = None
+            raise ScanFault(wire.ERR_INTERNAL, self.n_ranges)
+
+    def _home(self):
+        tt = self.hw.turntable
+        clock = self.hw.clock
+        step_us = tt.step_period_us
+        limit = config.get("INDEX_SEARCH_REVS") * self.samples_per_rev
+        # leave the mark first (we may be inside it), then stop on its rising edge
+        prev = tt.at_index()
+        for n in range(limit):
+            tt.advance()
+            clock.sleep_us(step_us)
+            now = tt.at_index()
+            if now and not prev:
+                self.homed = True
+                return
+            prev = now
+        raise ScanFault(wire.ERR_INDEX_NOT_FOUND, limit)
+
+    def acquire(self):
+        """The revolution: every sample step reads the line sensor, every sonar step pings.
+
+        Allocates nothing (tests run it under micropython.heap_lock()). Raises ScanFault.
+        """
+        hw = self.hw
+        tt = hw.turntable
+        advance = tt.advance
+        at_index = tt.at_index
+        read_line = hw.line.read
+        ping = hw.sonar.ping_mm
+        clock = hw.clock
+        ticks_us = clock.ticks_us
+        ticks_diff = clock.ticks_diff
+        sleep_us = clock.sleep_us
+        stop_poll = self.stop_poll
+        progress = self.tx.progress
+        intensity = self.intensity
+        ranges = self.ranges
+        spr = self.samples_per_rev
+        max_mm = self.sonar_max_mm
+        step_us = tt.step_period_us
+        cycle_us = hw.sonar.cycle_us(max_mm)
+        sonar_step = self.sonar_step
+        progress_every = self.progress_every
+        scan_id = self.scan_id
+        pings = 0
+        no_echo = 0
+        index_at = 0  # step count at which the index's rising edge came back (0: not yet)
+        prev_index = at_index()
+        t_start = ticks_us()
+        t_step = t_start  # when the last step began (the table has been here since)
+        t_ping = t_start
+        first_ping = True
+        ping_due = 0  # sample steps until the next ping
+        progress_due = progress_every
+        j = 0
+        for i in range(spr):
+            # the table must have finished the step that brought it to sample i
+            wait = step_us - ticks_diff(ticks_us(), t_step)
+            if i and wait > 0:
+                sleep_us(wait)
+            intensity[i] = read_line()
+            if ping_due == 0:
+                if not first_ping:
+                    wait = cycle_us - ticks_diff(ticks_us(), t_ping)
+                    if wait > 0:
+                        sleep_us(wait)
+                first_ping = False
+                t_ping = ticks_us()
+                r = ping(max_mm)
+                if r < 0:
+                    self.done = i
+                    raise ScanFault(wire.ERR_SONAR_TIMEOUT, i)
+                if r == 0:
+                    no_echo += 1
+                elif r > max_mm:
+                    r = max_mm
+                ranges[j] = r
+                j += 1
+                pings += 1
+                ping_due = sonar_step
+            ping_due -= 1
+            if stop_poll():
+                self.done = i
+                raise ScanFault(wire.ERR_STOPPED, i)
+            if progress_every:
+                progress_due -= 1
+                if progress_due == 0:
+                    progress(scan_id, wire.PHASE_TURNING, i + 1, spr)
+                    progress_due = progress_every
+            advance()
+            t_step = ticks_us()
+            now_index = at_index()
+            if now_index and not prev_index and index_at == 0:
+                index_at = i + 1
+            prev_index = now_index
+        # the last step's motion, then look a little further for a late index
+        wait = step_us - ticks_diff(ticks_us(), t_step)
+        if wait > 0:
+            sleep_us(wait)
+        if index_at == 0:
+            for extra in range(config.get("LOST_STEPS_WINDOW")):
+                advance()
+                sleep_us(step_us)
+                now_index = at_index()
+                if now_index and not prev_index:
+                    index_at = spr + extra + 1
+                    break
+                prev_index = now_index
+        t_end = ticks_us()
+        self.done = spr
+        self.pings = pings
+        self.pings_no_echo = no_echo
+        self.scan_us = ticks_diff(t_end, t_start)
+        # pings x round trip to max range, in ms (int: 3600 pings x 58309 us < 2**30)
+        self.tof_limit_ms = pings * tof_us(max_mm) // 1000
+        if index_at == 0:
+            self.homed = False
+            raise ScanFault(wire.ERR_INDEX_NOT_FOUND, spr + config.get("LOST_STEPS_WINDOW"))
+        lost = index_at - spr
+        self.lost_steps = lost
+        if lost < 0:
+            # the mark came early: the table is past it now; home again before the next scan
+            self.homed = False
+        if lost > config.get("LOST_STEPS_TOLERANCE") or -lost > config.get("LOST_STEPS_TOLERANCE"):
+            raise ScanFault(wire.ERR_LOST_STEPS, lost)
+
+    def process(self):
+        """Edge detection on the acquired profiles into ``records`` (packed 18-byte records)."""
+        t0 = time.ticks_us()
+        self.heap_peak = max(self.heap_peak, _mem_alloc())
+        if self.progress_every:
+            self.tx.progress(self.scan_id, wire.PHASE_PROCESSING, 0, 1)
+        det = self.detector
+        n = det.run(self.intensity, self.ranges, self.threshold_q8, self.half_width)
+        self.heap_peak = max(self.heap_peak, _mem_alloc())
+        # more edges than room: the detector kept the strongest max_features
+        self.features_dropped = 1 if det.overflow else 0
+        rec = det.records
+        out = self.records
+        fmt = wire.FEATURE_FMT
+        for k in range(n):
+            o = 9 * k
+            struct.pack_into(fmt, out, _FEATURE_SIZE * k, rec[o], rec[o + 1], rec[o + 2],
+                             rec[o + 3], rec[o + 4], rec[o + 5], rec[o + 6], rec[o + 7],
+                             rec[o + 8])
+        self.n_features = n
+        crc = self.set_crc
+        crc.reset()
+        crc.update(out, 0, n * _FEATURE_SIZE)
+        # the board's processing time is CPU time (time.ticks_us), not the simulated clock
+        self.proc_us = time.ticks_diff(time.ticks_us(), t0) & _U32
+        if self.progress_every:
+            self.tx.progress(self.scan_id, wire.PHASE_PROCESSING, 1, 1)
+        self.scanning = False
+        self.has_scan = True
+
+    def send_features(self, first, count):
+        """FEATURES for indices [first, first+count) of the last scan, 13 per frame, then SCAN_END."""
+        end = first + count
+        if end > self.n_features:
+            end = self.n_features
+        tx = self.tx
+        i = first
+        while i < end:
+            k = end - i
+            if k > wire.FEATURES_PER_FRAME:
+                k = wire.FEATURES_PER_FRAME
+            tx.features(self.scan_id, i, self.records, i * _FEATURE_SIZE, k)
+            i += k
+        self.send_end()
+
+    def send_end(self):
+        self.tx.scan_end(self.scan_id, self.n_features, self.set_crc, self.proc_us,
+                         self.heap_peak & _U32, (self.scan_us // 1000) & _U32,
+                         self.tof_limit_ms & _U32, self.lost_steps, self.pings_no_echo, self.pings)
+
+    def send_raw(self, kind, first, count):
+        """RAW frames for samples [first, first+count) of the last scan's profile ``kind``."""
+        samples = self.intensity if kind == wire.RAW_INTENSITY else self.ranges
+        end = first + count
+        i = first
+        while i < end:
+            k = end - i
+            if k > wire.RAW_PER_FRAME:
+                k = wire.RAW_PER_FRAME
+            self.tx.raw(self.scan_id, kind, i, samples, i, k)
+            i += k
+
+    def raw_length(self, kind):
+        if kind == wire.RAW_INTENSITY:
+            return self.samples_per_rev
+        return self.n_ranges
+
+    def run(self, scan_id):
+        """A whole scan; faults become an ERROR packet (and the scan is not kept)."""
+        try:
+            self.prepare(scan_id)
+            self.acquire()
+            self.process()
+        except ScanFault as fault:
+            self.scanning = False
+            self.has_scan = False
+            self.tx.error(fault.code, scan_id, fault.detail)
+            return fault.code
+        self.send_features(0, self.n_features)
+        return 0

@@ -1,0 +1,196 @@
+"""The link service: the board's command loop over the USB/pty byte stream.
+
+Every command frame gets an answer: INFO_REQ is answered by INFO and POSE_REQ by POSE (or a NAK);
+every other command first gets ACK (SCAN's ACK carries the new scan id) or NAK with a code, then its
+data: SCAN -> PROGRESS..., FEATURES..., SCAN_END (or ERROR); RESEND -> FEATURES..., SCAN_END;
+RAW_REQ -> RAW...; REPL -> ACK, then the service returns (the caller drops to the REPL); STOP
+while idle -> ACK. While a scan runs, STOP is acknowledged and ends it (ERROR STOPPED follows),
+INFO_REQ is answered (status "scanning") and every other command gets NAK BUSY.
+
+Frames that fail COBS/CRC are dropped by the receiver (counted); CRC-valid frames with the wrong
+version, fingerprint, type, length or a field out of range get NAK. Nothing a host sends can raise
+out of here or make the board run code (no exec).
+
+stdin is read byte by byte after ``select.poll`` says a byte is there (``read(n)`` would block
+until n arrive); Ctrl-C (0x03 is a byte like any other here) is disabled with
+``micropython.kbd_intr(-1)`` while serving and restored on exit. Output is binary frames on
+``sys.stdout.buffer`` only; ``log()`` sends text as LOG frames, never ``print()``.
+"""
+
+import select
+import sys
+
+import config
+import wire
+from scanner import Scanner
+
+try:
+    import micropython
+
+    _kbd_intr = micropython.kbd_intr
+except (ImportError, AttributeError):  # CPython
+    def _kbd_intr(_c):
+        pass
+
+_POLL_IDLE_MS = 1000
+
+# run() results
+EXIT_REPL = 0  # the host asked for the REPL
+EXIT_EOF = 1  # the stream closed (the host side is gone)
+
+
+class Service:
+    """One link session over ``stream_in`` / ``stream_out`` with the board ``hw``."""
+
+    def __init__(self, hw, stream_in=None, stream_out=None, make_detector=None):
+        self.hw = hw
+        if stream_in is None:
+            stream_in = sys.stdin.buffer
+        if stream_out is None:
+            stream_out = sys.stdout.buffer
+        self._in = stream_in
+        self._readinto = stream_in.readinto
+        self._byte = bytearray(1)
+        self._poll = select.poll()
+        self._poll.register(stream_in, select.POLLIN)
+        self._ipoll = self._poll.ipoll
+        for _ in self._ipoll(0):  # the first call allocates the result tuple; do it now
+            break
+        self.tx = wire.Sender(wire.stream_writer(stream_out))
+        self.rx = wire.Receiver()
+        self.scanner = Scanner(hw, self.tx, self._poll_during_scan, make_detector)
+        self.next_scan_id = 1
+        self.eof = False
+        self.repl = False
+        self.board_kind = getattr(hw, "BOARD_KIND", 0)
+        self.is_virtual = self.board_kind == 0 and getattr(hw, "pose", None) is not None
+
+    # -- input -----------------------------------------------------------------------------------
+    def _read_byte(self, timeout_ms):
+        """Feed at most one byte to the receiver; True when a frame is ready to act on."""
+        for _ in self._ipoll(timeout_ms):
+            if not self._readinto(self._byte, 1):
+                self.eof = True  # poll says readable, nothing comes: the stream is closed
+                return False
+            self.rx.feed(self._byte, 0, 1)
+            return self.rx.status >= 0
+        return False
+
+    # -- answers -------------------------------------------------------------------------------
+    def send_info(self):
+        sc = self.scanner
+        tt = self.hw.turntable
+        status = 0
+        if sc.scanning:
+            status |= wire.STATUS_SCANNING
+        if sc.has_scan:
+            status |= wire.STATUS_HAS_SCAN
+        spr = sc.samples_per_rev
+        self.tx.info(config.FW_MAJOR, config.FW_MINOR, config.FW_PATCH, self.board_kind,
+                     tt.motor_steps_per_rev, spr, 36000 // spr,
+                     sc.range_step_cdeg or config.get("SONAR_STEP_DDEG") * 10,
+                     sc.sonar_max_mm, sc.max_features, status, sc.scan_id if sc.has_scan else 0)
+
+    def log(self, level, text):
+        self.tx.log(level, text)
+
+    def _poll_during_scan(self):
+        """Called once per sample step by the scanner: True when STOP arrived (acknowledged)."""
+        if not self._read_byte(0):
+            return False
+        rx = self.rx
+        if rx.status > 0:
+            self.tx.nak(rx.type, rx.seq, rx.status)
+            return False
+        t = rx.type
+        if t == wire.T_STOP:
+            if rx.length:
+                self.tx.nak(t, rx.seq, wire.NAK_BAD_LENGTH)
+                return False
+            self.tx.ack(t, rx.seq, 0)
+            return True
+        if t == wire.T_INFO_REQ and rx.length == 0:
+            self.send_info()
+            return False
+        self.tx.nak(t, rx.seq, wire.NAK_BUSY)
+        return False
+
+    def _handle(self):
+        """Act on the frame the receiver holds (idle)."""
+        rx = self.rx
+        tx = self.tx
+        t = rx.type
+        seq = rx.seq
+        if rx.status > 0:
+            tx.nak(t, seq, rx.status)
+            return
+        code, f = rx.command()
+        if code:
+            tx.nak(t, seq, code)
+            return
+        sc = self.scanner
+        if t == wire.T_INFO_REQ:
+            self.send_info()
+        elif t == wire.T_SCAN:
+            code = sc.check(f[1], f[2], f[3], f[4])
+            if code:
+                tx.nak(t, seq, code)
+                return
+            scan_id = self.next_scan_id
+            self.next_scan_id = scan_id + 1 if scan_id < 0xFFFF else 1
+            tx.ack(t, seq, scan_id)
+            sc.run(scan_id)
+        elif t == wire.T_STOP:
+            tx.ack(t, seq, 0)  # nothing to stop; STOP is always acknowledged
+        elif t == wire.T_RESEND:
+            scan_id, first, count = f
+            if not sc.has_scan or scan_id != sc.scan_id:
+                tx.nak(t, seq, wire.NAK_NO_SUCH_SCAN)
+            elif first > sc.n_features:
+                tx.nak(t, seq, wire.NAK_BAD_FIELD)
+            else:
+                tx.ack(t, seq, 0)
+                sc.send_features(first, count)
+        elif t == wire.T_RAW_REQ:
+            scan_id, kind, first, count = f
+            if not sc.has_scan or scan_id != sc.scan_id:
+                tx.nak(t, seq, wire.NAK_NO_SUCH_SCAN)
+            elif first + count > sc.raw_length(kind):
+                tx.nak(t, seq, wire.NAK_BAD_FIELD)
+            else:
+                tx.ack(t, seq, 0)
+                sc.send_raw(kind, first, count)
+        elif t == wire.T_REPL:
+            tx.ack(t, seq, 0)
+            self.repl = True
+        elif t == wire.T_POSE_REQ:
+            if not self.is_virtual:
+                tx.nak(t, seq, wire.NAK_NOT_SUPPORTED)
+                return
+            op, x_mm, y_mm = f
+            pose = self.hw.pose
+            if op == wire.POSE_SET:
+                pose.set(x_mm, y_mm)
+            x_mm, y_mm = pose.get()
+            tx.pose(int(x_mm), int(y_mm))
+        else:
+            tx.nak(t, seq, wire.NAK_UNKNOWN_TYPE)
+
+    def run(self):
+        """Serve until the REPL command (EXIT_REPL) or the end of the stream (EXIT_EOF)."""
+        _kbd_intr(-1)
+        try:
+            while not self.repl and not self.eof:
+                if self._read_byte(_POLL_IDLE_MS):
+                    try:
+                        self._handle()
+                    except Exception as exc:  # a bug must not kill the board: say so, serve on
+                        self.scanner.scanning = False
+                        try:
+                            self.tx.error(wire.ERR_INTERNAL, self.scanner.scan_id, 0)
+                            self.tx.log(wire.LOG_ERROR, "internal: %r" % (exc,))
+                        except Exception:
+                            pass
+        finally:
+            _kbd_intr(3)
+        return EXIT_REPL if self.repl else EXIT_EOF
