@@ -1,0 +1,330 @@
+"""The board codec (firmware/wire.py) against protocol/vectors, under CPython and the real unix port.
+
+Board->host vectors: the Sender must write exactly ``frame_hex`` (under ``micropython.heap_lock()``
+on the unix port: no allocation per frame). Host->board vectors: the Receiver must deliver the
+command and ``command()`` its fields. Rejection vectors: the Receiver must not deliver them as valid
+commands; CRC-valid refusals give the NAK code the vector names.
+"""
+
+import binascii
+import io
+import json
+import random
+
+import pytest
+
+import omnihoming.fw  # noqa: F401 - makes omnihoming_fw importable
+import omnihoming_fw.wire as wire
+from conftest import VECTORS_DIR, run_micropython
+
+
+def _load(name):
+    return json.loads((VECTORS_DIR / name).read_text())
+
+
+BOARD = _load("board.json")
+COMMANDS = _load("commands.json")
+REJECT = _load("reject.json")
+
+# The host decoder's reason -> the board Receiver's counter for frames that never reach a NAK.
+RX_COUNTER = {"crc": "crc_errors", "truncated": "cobs_errors", "runt": "runts",
+              "oversize": "oversize"}
+
+# Field order of each command's decoded tuple (PROTOCOL.md order).
+COMMAND_FIELDS = {
+    "INFO_REQ": (), "STOP": (), "REPL": (),
+    "SCAN": ("flags", "sonar_step_ddeg", "edge_threshold_q8", "lowpass_half_width",
+             "progress_every_ddeg"),
+    "RESEND": ("scan_id", "first", "count"),
+    "RAW_REQ": ("scan_id", "kind", "first", "count"),
+    "POSE_REQ": ("op", "x_mm", "y_mm"),
+}
+
+
+def _send_call(vec):
+    """(setup code, send code) reproducing a board vector with the Sender, as Python source that
+    both CPython and MicroPython run; the send code allocates nothing."""
+    p = vec["packet"]
+    f = p["fields"]
+    t = p["type"]
+    setup = ""
+    if t == "INFO":
+        call = "tx.info(%d, %d, %d, %d, %d, %d, %d, %d, %d, %d, %d, %d)" % tuple(f[k] for k in (
+            "fw_major", "fw_minor", "fw_patch", "board_kind", "motor_steps_per_rev",
+            "samples_per_rev", "intensity_step_cdeg", "range_step_cdeg", "sonar_max_mm",
+            "max_features", "status", "last_scan_id"))
+    elif t == "ACK":
+        call = "tx.ack(%d, %d, %d)" % (f["acked_type"], f["acked_seq"], f["value"])
+    elif t == "NAK":
+        call = "tx.nak(%d, %d, %d)" % (f["acked_type"], f["acked_seq"], f["code"])
+    elif t == "PROGRESS":
+        call = "tx.progress(%d, %d, %d, %d)" % (f["scan_id"], f["phase"], f["done"], f["total"])
+    elif t == "FEATURES":
+        recs = [tuple(r.values()) for r in f["records"]]
+        # records at byte offset 18 of a larger buffer: offset is honoured
+        setup = ("recs = bytearray(%d)\nfor i, r in enumerate(%r):\n"
+                 "    wire.pack_feature_into(recs, 18 + 18 * i, r)\n") % (18 * (len(recs) + 1), recs)
+        call = "tx.features(%d, %d, recs, 18, %d)" % (f["scan_id"], f["first"], len(recs))
+    elif t == "SCAN_END":
+        full = next(v for v in BOARD if v["name"] == "features_full_batch")
+        recs = [tuple(r.values()) for r in full["packet"]["fields"]["records"]]
+        setup = ("crec = bytearray(%d)\nfor i, r in enumerate(%r):\n"
+                 "    wire.pack_feature_into(crec, 18 * i, r)\ncrc = wire.Crc32()\n"
+                 % (18 * len(recs), recs))
+        call = ("crc.reset()\ncrc.update(crec, 0, %d)\n"
+                "tx.scan_end(%d, %d, crc, %d, %d, %d, %d, %d, %d, %d)" % (
+                    18 * len(recs), f["scan_id"], f["count"], f["proc_us"], f["heap_peak"],
+                    f["scan_ms"], f["tof_limit_ms"], f["lost_steps"], f["pings_no_echo"],
+                    f["pings"]))
+    elif t == "RAW":
+        setup = "from array import array\nsamples = array('H', %r)\n" % ([0, 0] + f["samples"])
+        call = "tx.raw(%d, %d, %d, samples, 2, %d)" % (f["scan_id"], f["kind"], f["first"],
+                                                       len(f["samples"]))
+    elif t == "ERROR":
+        call = "tx.error(%d, %d, %d)" % (f["code"], f["scan_id"], f["detail"])
+    elif t == "LOG":
+        call = "tx.log(%d, %r)" % (f["level"], f["text"].encode())
+    elif t == "POSE":
+        call = "tx.pose(%d, %d)" % (f["x_mm"], f["y_mm"])
+    else:  # pragma: no cover - a new packet type needs a case here
+        raise AssertionError("no Sender call for %s" % t)
+    return setup, "tx.seq = %d\n%s\n" % (p["seq"], call)
+
+
+@pytest.mark.parametrize("vec", BOARD, ids=[v["name"] for v in BOARD])
+def test_sender_matches_board_vector_cpython(vec):
+    out = io.BytesIO()
+    tx = wire.Sender(wire.stream_writer(out))  # noqa: F841 - used by the exec'd code
+    setup, call = _send_call(vec)
+    env = {"wire": wire, "tx": tx}
+    exec(setup + call, env)
+    assert out.getvalue().hex() == vec["frame_hex"]
+    assert tx.seq == (vec["packet"]["seq"] + 1) & 0xFFFF
+
+
+def _feed_all(rx, data, chunk):
+    """Feed data in chunks of ``chunk`` bytes; return the list of (status, type, seq, command)."""
+    events = []
+    pos = 0
+    while pos < len(data):
+        n = min(chunk, len(data) - pos)
+        used = 0
+        while used < n:
+            used += rx.feed(data, pos + used, n - used)
+            if rx.status == 0:
+                events.append((0, rx.type, rx.seq, rx.command()))
+            elif rx.status > 0:
+                events.append((rx.status, rx.type, rx.seq, None))
+        pos += n
+    return events
+
+
+@pytest.mark.parametrize("vec", COMMANDS, ids=[v["name"] for v in COMMANDS])
+@pytest.mark.parametrize("chunk", [1, 7, 1000])
+def test_receiver_decodes_command_vector_cpython(vec, chunk):
+    rx = wire.Receiver()
+    frame = bytes.fromhex(vec["frame_hex"])
+    events = _feed_all(rx, b"\x00" + frame, chunk)  # a leading flush delimiter is harmless
+    p = vec["packet"]
+    want = tuple(p["fields"][k] for k in COMMAND_FIELDS[p["type"]])
+    assert events == [(0, wire.SCHEMA[[s[1] for s in wire.SCHEMA].index(p["type"])][0], p["seq"],
+                       (0, want))]
+
+
+@pytest.mark.parametrize("vec", REJECT, ids=[v["name"] for v in REJECT])
+def test_receiver_refuses_reject_vector_cpython(vec):
+    rx = wire.Receiver()
+    frame = bytes.fromhex(vec["frame_hex"])
+    events = _feed_all(rx, frame, 5)
+    reason = vec["expect_error"]
+    if reason in RX_COUNTER:
+        assert events == []
+        assert getattr(rx, RX_COUNTER[reason]) == 1
+    elif "expect_nak" in vec:
+        # CRC-valid: either refused in the header (status = NAK) or by the command decoder
+        assert len(events) == 1
+        status, _type, seq, cmd = events[0]
+        got = status if status > 0 else cmd[0]
+        assert got == vec["expect_nak"]
+    else:
+        # board->host packets refused by the host (range/length): the board never accepts
+        # board->host types, so it answers UNKNOWN_TYPE.
+        assert events and events[0][0] == wire.NAK_UNKNOWN_TYPE
+
+
+def test_fingerprint_is_derived_and_pinned_by_vectors():
+    # Both sides derive it from their own definitions; every good vector's header byte 1 is it.
+    from omnihoming.protocol import cobs, schema
+    assert wire.schema_text() == schema.schema_text()
+    assert wire.FINGERPRINT == schema.FINGERPRINT == binascii.crc32(
+        wire.schema_text().encode()) & 0xFF
+    for vec in BOARD + COMMANDS:
+        raw = cobs.decode(bytes.fromhex(vec["frame_hex"])[:-1])
+        assert raw[1] == wire.FINGERPRINT
+
+
+def test_crc32_halves_equal_binascii():
+    # The board's table CRC in two 16-bit halves against zlib's, incl. the check value
+    # CRC-32("123456789") = 0xCBF43926 (FIELD-NOTES, "Framing").
+    assert wire.crc32(b"123456789") == 0xCBF43926
+    rng = random.Random(2)
+    for n in (0, 1, 5, 255, 256):
+        data = bytes(rng.randrange(256) for _ in range(n))
+        assert wire.crc32(data) == binascii.crc32(data)
+    c = wire.Crc32()
+    c.update(b"1234", 0, 4)
+    c.update(b"xx56789", 2, 5)  # incremental over pieces == one pass
+    assert c.value() == 0xCBF43926
+
+
+def test_cobs_254_nonzero_bytes_get_no_trailing_code_byte():
+    # 254 non-zero bytes 01..fe: one full block, code ff, and nothing after (Wikipedia's COBS
+    # example 4; FIELD-NOTES says encoders differ here, so we pin it).
+    src = bytes(range(1, 255))
+    dst = bytearray(300)
+    k = wire.cobs_encode_into(src, len(src), dst)
+    assert bytes(dst[:k]) == b"\xff" + src
+    # 255 bytes 01..ff: ff block, then 02 ff
+    src = bytes(range(1, 256))
+    k = wire.cobs_encode_into(src, len(src), dst)
+    assert bytes(dst[:k]) == b"\xff" + bytes(range(1, 255)) + b"\x02\xff"
+
+
+def test_receiver_accepts_both_cobs_forms_of_a_final_full_block():
+    # A 256-byte frame 01 00 x*254 ends in a full 254-byte run; encoders differ in whether a
+    # trailing 01 code byte follows it, so the receiver must take both. Only a fingerprint of 0
+    # puts the zero there: the CRC-valid frame is then refused as BAD_FINGERPRINT, with the
+    # whole 247-byte payload decoded.
+    seq = 0x0101
+    while True:
+        body = bytes([wire.PROTO_VERSION, 0, wire.T_LOG, seq & 0xFF, seq >> 8]) + b"\x41" * 247
+        raw = body + binascii.crc32(body).to_bytes(4, "little")
+        if 0 not in raw[2:]:
+            break
+        seq += 1
+    enc = b"\x02\x01\xff" + raw[2:]  # code 02: [01] + implied zero; code ff: 254 bytes
+    for tail in (b"", b"\x01"):
+        rx = wire.Receiver()
+        frame = enc + tail + b"\x00"
+        rx.feed(frame, 0, len(frame))
+        assert (rx.status, rx.seq, rx.length) == (wire.NAK_BAD_FINGERPRINT, seq, 247)
+        assert bytes(rx.buf) == raw
+
+
+def test_receiver_counts_oversize_and_stays_bounded():
+    rx = wire.Receiver()
+    junk = bytes([0x55]) * 1000 + b"\x00"
+    good = bytes.fromhex(next(v for v in COMMANDS if v["name"] == "stop")["frame_hex"])
+    events = _feed_all(rx, junk + good, 64)
+    assert rx.oversize == 1
+    assert len(rx.buf) == wire.MAX_FRAME
+    assert [e[:3] for e in events] == [(0, wire.T_STOP, 3)]
+
+
+def test_decode_command_never_raises_on_any_length():
+    buf = bytes(range(256))
+    for ptype in range(256):
+        for n in (0, 1, 6, 7, 8, 9, 10, 247):
+            code, fields = wire.decode_command(ptype, buf, 5, n)
+            assert (code == 0) == (fields is not None)
+            assert 0 <= code <= wire.NAK_BAD_FINGERPRINT
+
+
+def test_log_truncates_at_a_character_boundary():
+    out = io.BytesIO()
+    tx = wire.Sender(wire.stream_writer(out))
+    tx.log(1, "\u03b8" * 200)  # 400 bytes of 2-byte characters -> 240 bytes = 120 characters
+    from omnihoming.protocol import decode_frame
+    p = decode_frame(out.getvalue())
+    assert p.fields["text"] == "\u03b8" * 120
+    out = io.BytesIO()
+    tx = wire.Sender(wire.stream_writer(out))
+    tx.log(1, "a" + "\u20ac" * 100)  # 1 + 3*100 bytes; 240 would split the 80th euro sign
+    p = decode_frame(out.getvalue())
+    assert p.fields["text"] == "a" + "\u20ac" * 79  # 1 + 237 = 238 bytes
+
+
+def _mpy_script():
+    """One MicroPython program checking every vector; prints one line per vector."""
+    lines = [
+        "import binascii, micropython, wire",
+        "out = bytearray(300)",
+        "n_out = [0]",
+        "def write(buf, n):",
+        "    for i in range(n):",
+        "        out[i] = buf[i]",
+        "    n_out[0] = n",
+        "tx = wire.Sender(write)",
+        "rx = wire.Receiver()",
+        "def show(name):",
+        "    print(name, binascii.hexlify(memoryview(out)[:n_out[0]]).decode())",
+        "print('FP', wire.FINGERPRINT, wire.crc32(b'123456789'))",
+        "ev_status = bytearray(4)",
+        "def feed_all(rx, data):",
+        "    # feed in 3-byte pieces, recording each frame the caller must act on (no allocation)",
+        "    used = 0",
+        "    ev_n = 0",
+        "    while used < len(data):",
+        "        k = 3 if len(data) - used > 3 else len(data) - used",
+        "        used += rx.feed(data, used, k)",
+        "        if rx.status >= 0 and ev_n < 4:",
+        "            ev_status[ev_n] = rx.status",
+        "            ev_n += 1",
+        "    return ev_n",
+    ]
+    for vec in BOARD:
+        setup, call = _send_call(vec)
+        lines.append(setup)
+        lines.append("micropython.heap_lock()")
+        lines.append(call)
+        lines.append("micropython.heap_unlock()")
+        lines.append("show(%r)" % ("B:" + vec["name"]))
+    for vec in COMMANDS + REJECT:
+        frame = bytes.fromhex(vec["frame_hex"])
+        lines.append("rx = wire.Receiver()")
+        lines.append("data = %r" % frame)
+        # under heap_lock: the receive path; the command decoder (may allocate) runs after
+        lines.append("micropython.heap_lock()")
+        lines.append("ev_n = feed_all(rx, data)")
+        lines.append("micropython.heap_unlock()")
+        lines.append("cmd = rx.command() if ev_n and ev_status[0] == 0 else (-1, ())")
+        lines.append("print(%r + ';' + ','.join([str(x) for x in ev_status[:ev_n]]) + ';%%d;%%d;%%d;'"
+                     " %% (rx.type, rx.seq, cmd[0]) + ','.join([str(x) for x in (cmd[1] or ())])"
+                     " + ';%%d,%%d,%%d,%%d' %% (rx.crc_errors, rx.cobs_errors, rx.runts, rx.oversize))"
+                     % ("R:" + vec["name"]))
+    return "\n".join(lines) + "\n"
+
+
+def test_firmware_codec_under_micropython_matches_every_vector():
+    proc = run_micropython(_mpy_script(), heap="256k")
+    lines = proc.stdout.decode().splitlines()
+    assert lines[0] == "FP %d %d" % (wire.FINGERPRINT, 0xCBF43926)
+    got = {}
+    for line in lines[1:]:
+        if line.startswith("B:"):
+            name, rest = line.split(" ", 1)
+            got[name] = rest
+        else:
+            name, statuses, ptype, seq, code, fields, counters = line.split(";")
+            got[name] = (statuses, int(ptype), int(seq), int(code), fields,
+                         [int(x) for x in counters.split(",")])
+    for vec in BOARD:
+        assert got["B:" + vec["name"]] == vec["frame_hex"], vec["name"]
+    for vec in COMMANDS:
+        p = vec["packet"]
+        want = ",".join(str(p["fields"][k]) for k in COMMAND_FIELDS[p["type"]])
+        statuses, ptype, seq, code, fields, _counters = got["R:" + vec["name"]]
+        assert (statuses, seq, code, fields) == ("0", p["seq"], 0, want), vec["name"]
+    counter_names = ["crc_errors", "cobs_errors", "runts", "oversize"]
+    for vec in REJECT:
+        statuses, _ptype, _seq, code, _fields, counters = got["R:" + vec["name"]]
+        reason = vec["expect_error"]
+        if reason in RX_COUNTER:
+            assert statuses == "", vec["name"]
+            want = [int(name == RX_COUNTER[reason]) for name in counter_names]
+            assert counters == want, vec["name"]
+        elif "expect_nak" in vec:
+            nak = vec["expect_nak"]
+            assert statuses == str(nak) or (statuses == "0" and code == nak), vec["name"]
+        else:  # board->host types reaching the board: UNKNOWN_TYPE
+            assert statuses == str(wire.NAK_UNKNOWN_TYPE), vec["name"]
