@@ -165,46 +165,125 @@ def l_cuts(r_t, r_c, theta_t, theta_c, levels):
 
 
 def _wrap180(x):
-    """x wrapped into [−180, 180) degrees."""
-    return (x + 180.0) % 360.0 - 180.0
+    """x wrapped into [−180, 180] degrees (rint, not mod: several times faster in numpy)."""
+    return x - 360.0 * np.rint(x * (1.0 / 360.0))
 
 
-def _alpha_rel_candidates(cuts, alpha0):
-    """Bearing candidates relative to α₀ (wrapped to [−180, 180)), shape (48, P, K), NaN if absent."""
+def _mod360(x):
+    """x reduced into [0, 360) degrees."""
+    return x - 360.0 * np.floor(x * (1.0 / 360.0))
+
+
+def _vertex_rel(cuts, alpha0):
+    """Bearings of the 16 box corners relative to α₀, degrees in [−180, 180], shape (16, P, K)."""
     (rt_lo, rt_hi), (rc_lo, rc_hi), (tt_lo, tt_hi), (tc_lo, tc_hi) = cuts
     a0 = alpha0[:, None]
-    rts = np.stack([rt_lo, rt_hi])  # (2, P, K)
-    rcs = np.stack([rc_lo, rc_hi])
-    tts = np.stack([tt_lo, tt_hi]) - a0  # bearings in the frame where α₀ is the x axis
-    tcs = np.stack([tc_lo, tc_hi]) - a0
-    ct, st = np.cos(_DEG * tts), np.sin(_DEG * tts)
-    cc, sc = np.cos(_DEG * tcs), np.sin(_DEG * tcs)
-    # 16 vertices: index order (r_t, r_c, θ_t, θ_c).
-    vx = rts[:, None, None, None] * ct[None, None, :, None] - rcs[None, :, None, None] * cc[None, None, None, :]
-    vy = rts[:, None, None, None] * st[None, None, :, None] - rcs[None, :, None, None] * sc[None, None, None, :]
-    vert = np.arctan2(vy, vx).reshape(16, *rt_lo.shape) / _DEG
+    rts = np.stack([rt_lo, rt_hi])[:, None, None, None]  # index order (r_t, r_c, θ_t, θ_c)
+    rcs = np.stack([rc_lo, rc_hi])[None, :, None, None]
+    tts = _DEG * (np.stack([tt_lo, tt_hi]) - a0)  # in the frame where α₀ is the x axis
+    tcs = _DEG * (np.stack([tc_lo, tc_hi]) - a0)
+    vx = rts * np.cos(tts)[None, None, :, None] - rcs * np.cos(tcs)[None, None, None, :]
+    vy = rts * np.sin(tts)[None, None, :, None] - rcs * np.sin(tcs)[None, None, None, :]
+    return np.arctan2(vy, vx).reshape((16,) + rt_lo.shape) * (1.0 / _DEG)
 
-    # Tangencies. θ_t free, θ_c at a bound: r_t = r_c cos Δ, Δ = ±δ, δ = acos(r_t/r_c) (needs r_t ≤ r_c);
-    # θ_t = θ_c + Δ and α = θ_t ± 90° (the sign of Δ).  θ_c free: r_c = r_t cos Δ, θ_c = θ_t − Δ,
-    # α = θ_c ± 90° = θ_t ∓ δ ± 90°.
+
+def _tangent_rel(cuts, alpha0):
+    """Bearings relative to α₀ where a ray from the origin is tangent to an arc: (lo, hi), (P, K).
+
+    θ_t free, θ_c at a bound: v traces a circle of radius r_t about −r_c·u(θ_c); the ray touches
+    it where r_t = r_c·cos Δ, Δ = ±δ, δ = acos(r_t/r_c) (needs r_t ≤ r_c); there θ_t = θ_c + Δ,
+    v ⊥ u(θ_t) and α = θ_t ± 90° (the sign of Δ).  θ_c free: r_c = r_t·cos Δ, δ = acos(r_c/r_t),
+    θ_c = θ_t − Δ, α = θ_c ± 90°.  Per level 32 candidates (2 signs × 4 range corners × 2 bounds ×
+    2 kinds).  A tangency whose point is not in the box is replaced by 0: the core point is in
+    every box with relative bearing 0, so that stand-in never moves [min, max].
+    """
+    (rt_lo, rt_hi), (rc_lo, rc_hi), (tt_lo, tt_hi), (tc_lo, tc_hi) = cuts
+    a0 = alpha0[:, None]
+    rt_ = np.stack([rt_lo, rt_hi])[:, None]  # (2 r_t, 1, P, K)
+    rc_ = np.stack([rc_lo, rc_hi])[None, :]  # (1, 2 r_c, P, K)
+    tts = np.stack([tt_lo, tt_hi]) - a0
+    tcs = np.stack([tc_lo, tc_hi]) - a0
+    big = np.maximum(rt_, rc_)
+    small = np.minimum(rt_, rc_)
     with np.errstate(divide="ignore", invalid="ignore"):
-        ratio_a = rts[:, None] / rcs[None, :]  # (2, 2, P, K): r_t / r_c
-        ratio_b = rcs[None, :] / rts[:, None]  # r_c / r_t
-    delta_a = np.where(ratio_a <= 1.0, np.arccos(np.minimum(ratio_a, 1.0)), np.nan) / _DEG
-    delta_b = np.where(ratio_b <= 1.0, np.arccos(np.minimum(ratio_b, 1.0)), np.nan) / _DEG
-    sign = np.array([1.0, -1.0])[:, None, None, None, None, None]  # (2 signs, 2 r_t, 2 r_c, 2 bound, P, K)
-    tt_w = (tt_hi - tt_lo)[None, None, None, None]
-    tc_w = (tc_hi - tc_lo)[None, None, None, None]
-    # θ_t free
-    tt_cand = tcs[None, None, None] + sign * delta_a[None, :, :, None]
-    ok_a = np.mod(tt_cand - tts[0][None, None, None, None], 360.0) <= tt_w
-    rel_a = np.where(ok_a, tt_cand + sign * 90.0, np.nan)
-    # θ_c free
-    tc_cand = tts[None, None, None] - sign * delta_b[None, :, :, None]
-    ok_b = np.mod(tc_cand - tcs[0][None, None, None, None], 360.0) <= tc_w
-    rel_b = np.where(ok_b, tc_cand + sign * 90.0, np.nan)
-    tang = np.concatenate([rel_a.reshape(16, *rt_lo.shape), rel_b.reshape(16, *rt_lo.shape)])
-    return np.concatenate([vert, _wrap180(tang)])
+        delta = np.arccos(np.where(big > 0, small / big, 1.0)) * (1.0 / _DEG)  # (2, 2, P, K)
+    d4 = delta[:, :, None]  # (r_t, r_c, bound, P, K)
+    lo = np.zeros(rt_lo.shape)
+    hi = np.zeros(rt_lo.shape)
+    for free_lo, free_w, fixed, exists, sgn_t in (
+            (tts[0], tt_hi - tt_lo, tcs, rt_ <= rc_, 1.0),    # θ_t free: θ_t = θ_c + Δ
+            (tcs[0], tc_hi - tc_lo, tts, rc_ <= rt_, -1.0)):  # θ_c free: θ_c = θ_t − Δ
+        ex = exists[:, :, None]
+        for sign in (1.0, -1.0):
+            cand = fixed + (sgn_t * sign) * d4  # the free bearing at the tangency
+            ok = (_mod360(cand - free_lo) <= free_w) & ex
+            # α = free bearing ± 90°: + when sin Δ > 0, i.e. Δ = +δ
+            rel = np.where(ok, _wrap180(cand + sign * 90.0), 0.0).reshape((8,) + lo.shape)
+            np.minimum(lo, rel.min(axis=0), out=lo)
+            np.maximum(hi, rel.max(axis=0), out=hi)
+    return lo, hi
+
+
+def _tangency_possible(cuts):
+    """Pairs (P,) where some level's box may hold a tangency, judged on the widest level.
+
+    A tangency needs r_t − r_c·cos Δ = 0 or r_c − r_t·cos Δ = 0 somewhere in the box; the boxes are
+    nested, so if neither changes sign over the union of the levels' boxes, no level has one.
+    """
+    (rt_lo, rt_hi), (rc_lo, rc_hi), (tt_lo, tt_hi), (tc_lo, tc_hi) = (
+        (lo.min(axis=1), hi.max(axis=1)) for lo, hi in cuts)
+    s_min, s_max = _sin2_half_range(tt_lo - tc_hi, tt_hi - tc_lo)
+    c_lo, c_hi = 1.0 - 2.0 * s_max, 1.0 - 2.0 * s_min  # cos Δ range
+    # ranges ≥ 0: r·cos Δ spans [min(r_lo·c_lo, r_hi·c_lo), max(r_lo·c_hi, r_hi·c_hi)]
+    rc_cos_lo = np.minimum(rc_lo * c_lo, rc_hi * c_lo)
+    rc_cos_hi = np.maximum(rc_lo * c_hi, rc_hi * c_hi)
+    rt_cos_lo = np.minimum(rt_lo * c_lo, rt_hi * c_lo)
+    rt_cos_hi = np.maximum(rt_lo * c_hi, rt_hi * c_hi)
+    a = (rt_lo <= rc_cos_hi) & (rt_hi >= rc_cos_lo)
+    b = (rc_lo <= rt_cos_hi) & (rc_hi >= rt_cos_lo)
+    return a | b
+
+
+def _alpha_rel_range(cuts, alpha0):
+    """[min, max] over the 48 candidates of the bearing relative to α₀, each (P, K)."""
+    vert = _vertex_rel(cuts, alpha0)
+    lo, hi = vert.min(axis=0), vert.max(axis=0)
+    maybe = _tangency_possible(cuts)
+    n = int(np.count_nonzero(maybe))
+    if n == len(maybe):
+        t_lo, t_hi = _tangent_rel(cuts, alpha0)
+        np.minimum(lo, t_lo, out=lo)
+        np.maximum(hi, t_hi, out=hi)
+    elif n:
+        t_lo, t_hi = _tangent_rel([(c[0][maybe], c[1][maybe]) for c in cuts], alpha0[maybe])
+        lo[maybe] = np.minimum(lo[maybe], t_lo)
+        hi[maybe] = np.maximum(hi[maybe], t_hi)
+    return lo, hi
+
+
+def _alpha_rel_all(cuts, alpha0):
+    """All 48 candidates relative to α₀, (48, P, K), for the level-by-level re-unwrapping."""
+    vert = _vertex_rel(cuts, alpha0)
+    out = [vert]
+    (rt_lo, rt_hi), (rc_lo, rc_hi), (tt_lo, tt_hi), (tc_lo, tc_hi) = cuts
+    a0 = alpha0[:, None]
+    rt_ = np.stack([rt_lo, rt_hi])[:, None]
+    rc_ = np.stack([rc_lo, rc_hi])[None, :]
+    tts = np.stack([tt_lo, tt_hi]) - a0
+    tcs = np.stack([tc_lo, tc_hi]) - a0
+    big = np.maximum(rt_, rc_)
+    small = np.minimum(rt_, rc_)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        d4 = (np.arccos(np.where(big > 0, small / big, 1.0)) * (1.0 / _DEG))[:, :, None]
+    for free_lo, free_w, fixed, exists, sgn_t in (
+            (tts[0], tt_hi - tt_lo, tcs, rt_ <= rc_, 1.0),
+            (tcs[0], tc_hi - tc_lo, tts, rc_ <= rt_, -1.0)):
+        for sign in (1.0, -1.0):
+            cand = fixed + (sgn_t * sign) * d4
+            ok = (_mod360(cand - free_lo) <= free_w) & exists[:, :, None]
+            rel = np.where(ok, _wrap180(cand + sign * 90.0), 0.0)
+            out.append(rel.reshape((8,) + rt_lo.shape))
+    return np.concatenate(out)
 
 
 def _core_alpha(tris):
@@ -227,8 +306,8 @@ def _unwrap_by_levels(rel, levels):
     centre = np.zeros(rel.shape[1])
     for k in order:
         r = centre + _wrap180(rel[:, :, k] - centre)
-        lo[:, k] = np.nanmin(r, axis=0)
-        hi[:, k] = np.nanmax(r, axis=0)
+        lo[:, k] = r.min(axis=0)
+        hi[:, k] = r.max(axis=0)
         centre = 0.5 * (lo[:, k] + hi[:, k])
     return lo, hi
 
@@ -260,15 +339,12 @@ def alpha_cuts(r_t, r_c, theta_t, theta_c, levels):
     l_lo, _ = _l_extremes(cuts)
     scale = cuts[0][1] + cuts[1][1]
     defined = l_lo > _ZERO_L_REL * scale
-    rel = _alpha_rel_candidates(cuts, alpha0)
-    with np.errstate(invalid="ignore"):
-        lo = np.nanmin(rel, axis=0)
-        hi = np.nanmax(rel, axis=0)
+    lo, hi = _alpha_rel_range(cuts, alpha0)
     wide = np.any(defined & ((lo < -_WIDE_REL_DEG) | (hi > _WIDE_REL_DEG)), axis=1)
     if np.any(wide):
         # Undefined levels of a wide pair must not steer the chain: give them the core value only.
-        rel_w = np.where(defined[wide][None], rel[:, wide], np.nan)
-        rel_w[0] = np.where(defined[wide], rel_w[0], 0.0)
+        cw = [(c[0][wide], c[1][wide]) for c in cuts]
+        rel_w = np.where(defined[wide][None], _alpha_rel_all(cw, alpha0[wide]), 0.0)
         lo_w, hi_w = _unwrap_by_levels(rel_w, h)
         lo[wide], hi[wide] = lo_w, hi_w
     # A range that wraps onto itself (≥ 360°) is the whole circle too.
@@ -471,38 +547,52 @@ def sup_min_oracle(r_t, r_c, theta_t, theta_c, levels, n=11, zoom_n=7, zooms=8):
     return out
 
 
-def random_pairs(n_pairs, rng):
-    """Random fuzzy pair inputs for exactness checks: half from plausible homing geometry, half harsh.
+def _homing_geometry(n, rng):
+    """Crisp (r_t, r_c, θ_t, θ_c) for target at the origin, current 0.3–1.5 m away, feature 0.5–6 m."""
+    base = rng.uniform(300.0, 1500.0, n)
+    dirn = rng.uniform(0.0, 2 * np.pi, n)
+    cx, cy = base * np.cos(dirn), base * np.sin(dirn)
+    dist = rng.uniform(500.0, 6000.0, n)
+    fdir = rng.uniform(0.0, 2 * np.pi, n)
+    fx, fy = dist * np.cos(fdir), dist * np.sin(fdir)
+    return (np.hypot(fx, fy), np.hypot(fx - cx, fy - cy),
+            np.degrees(np.arctan2(fy, fx)) % 360.0, np.degrees(np.arctan2(fy - cy, fx - cx)) % 360.0)
 
-    Plausible: target at the origin, current 0.3–1.5 m away in any direction, a feature 0.5–6 m from
-    the target; spreads up to 15 % of the range and up to 8° of bearing, asymmetric.  Harsh: the two
-    sightings nearly coincide (r_c ≈ r_t, θ_c ≈ θ_t), where interior extrema and undefined bearings
-    appear.  Returns r_t, r_c, theta_t, theta_c, each (P, 3) as (m, a, b) in mm / degrees.
+
+def random_pairs(n_pairs, rng, kind="mixed"):
+    """Random fuzzy pair inputs (r_t, r_c, θ_t, θ_c), each (P, 3) as (m, a, b) in mm / degrees.
+
+    kind:
+      ``"scene"`` — homing geometry (target at the origin, current 0.3–1.5 m away, feature 0.5–6 m
+      from the target) with spreads like the fuzzifier's (docs/CALIBRATION.md): 10–100 mm of range,
+      0.05–1° of bearing, asymmetric.
+      ``"wide"`` — the same geometry with spreads up to 15 % of the range and 8° of bearing.
+      ``"near"`` — the two sightings nearly coincide (r_c ≈ r_t, θ_c ≈ θ_t) with wide spreads, where
+      interior extrema, tangencies and undefined bearings appear.
+      ``"mixed"`` — a third of each.
     """
     P = int(n_pairs)
-    half = P // 2
-    base = rng.uniform(300.0, 1500.0, half)
-    dirn = rng.uniform(0.0, 2 * np.pi, half)
-    C = np.stack([base * np.cos(dirn), base * np.sin(dirn)], axis=1)
-    dist = rng.uniform(500.0, 6000.0, half)
-    fdir = rng.uniform(0.0, 2 * np.pi, half)
-    F = np.stack([dist * np.cos(fdir), dist * np.sin(fdir)], axis=1)
-    rt_m = np.hypot(*F.T)
-    rc_m = np.hypot(*(F - C).T)
-    tt_m = np.degrees(np.arctan2(F[:, 1], F[:, 0])) % 360.0
-    tc_m = np.degrees(np.arctan2(F[:, 1] - C[:, 1], F[:, 0] - C[:, 0])) % 360.0
-    m = P - half
-    rt2 = rng.uniform(500.0, 6000.0, m)
-    rc2 = rt2 * (1.0 + rng.normal(0.0, 0.03, m))
-    tt2 = rng.uniform(0.0, 360.0, m)
-    tc2 = (tt2 + rng.normal(0.0, 3.0, m)) % 360.0
-    rt_m, rc_m = np.concatenate([rt_m, rt2]), np.concatenate([rc_m, rc2])
-    tt_m, tc_m = np.concatenate([tt_m, tt2]), np.concatenate([tc_m, tc2])
+    if kind == "mixed":
+        n1, n2 = P // 3, P // 3
+        parts = [random_pairs(n1, rng, "scene"), random_pairs(n2, rng, "wide"),
+                 random_pairs(P - n1 - n2, rng, "near")]
+        return tuple(np.concatenate([p[i] for p in parts]) for i in range(4))
+    if kind in ("scene", "wide"):
+        rt_m, rc_m, tt_m, tc_m = _homing_geometry(P, rng)
+    elif kind == "near":
+        rt_m = rng.uniform(500.0, 6000.0, P)
+        rc_m = rt_m * (1.0 + rng.normal(0.0, 0.03, P))
+        tt_m = rng.uniform(0.0, 360.0, P)
+        tc_m = (tt_m + rng.normal(0.0, 3.0, P)) % 360.0
+    else:
+        raise BadInput("unknown kind of random pairs: %r" % (kind,))
 
-    def tri(mv, spread_max):
-        return np.stack([mv, rng.uniform(0.0, 1.0, P) * spread_max, rng.uniform(0.0, 1.0, P) * spread_max], axis=1)
+    def tri(mv, lo, hi):
+        return np.stack([mv, rng.uniform(lo, hi, P), rng.uniform(lo, hi, P)], axis=1)
 
-    return tri(rt_m, 0.15 * rt_m), tri(rc_m, 0.15 * rc_m), tri(tt_m, 8.0), tri(tc_m, 8.0)
+    if kind == "scene":
+        return tri(rt_m, 10.0, 100.0), tri(rc_m, 10.0, 100.0), tri(tt_m, 0.05, 1.0), tri(tc_m, 0.05, 1.0)
+    return tri(rt_m, 0.0, 0.15 * rt_m), tri(rc_m, 0.0, 0.15 * rc_m), tri(tt_m, 0.0, 8.0), tri(tc_m, 0.0, 8.0)
 
 
 def exactness_report(n_random, rng, levels=(0.0, 0.3, 0.6, 0.9)):
@@ -554,3 +644,97 @@ def exactness_report(n_random, rng, levels=(0.0, 0.3, 0.6, 0.9)):
         "alpha_beyond_oracle": int(a_beyond.sum()),
         "defined_disagree": int(disagree.sum()),
     }
+
+
+def _place_delta(delta, tt_lo, tc_lo):
+    """(θ_t, θ_c) in the box with θ_t − θ_c = delta, for delta in [θ_t,lo − θ_c,hi, θ_t,hi − θ_c,lo]."""
+    tt = np.maximum(tt_lo, delta + tc_lo)
+    return tt, tt - delta
+
+
+def cut_points(r_t, r_c, theta_t, theta_c, levels):
+    """Points of the box that attain each cut end: the witnesses that the cuts are not too wide.
+
+    Parameters
+    ----------
+    r_t, r_c, theta_t, theta_c : array_like, shape (P, 3)
+        As for :func:`l_cuts` (mm, degrees).
+    levels : array_like, shape (K,)
+
+    Returns
+    -------
+    dict of ndarray, shape (P, K, 4)
+        ``l_lo``, ``l_hi``, ``alpha_lo``, ``alpha_hi``: for each cut end a point
+        (r_t, r_c, θ_t, θ_c) of that level's box where l (or the bearing, modulo 360°) equals it.
+        For undefined bearing levels the α points are the core point.
+    """
+    tris, cuts = _boxes(r_t, r_c, theta_t, theta_c, levels)
+    (rt_lo, rt_hi), (rc_lo, rc_hi), (tt_lo, tt_hi), (tc_lo, tc_hi) = cuts
+    d_lo, d_hi = tt_lo - tc_hi, tt_hi - tc_lo
+    s_lo, s_hi = np.sin(0.5 * _DEG * d_lo) ** 2, np.sin(0.5 * _DEG * d_hi) ** 2
+    k0 = np.ceil(d_lo / 360.0) * 360.0
+    k180 = np.ceil((d_lo - 180.0) / 360.0) * 360.0 + 180.0
+    d_min = np.where(k0 <= d_hi, k0, np.where(s_lo <= s_hi, d_lo, d_hi))
+    d_max = np.where(k180 <= d_hi, k180, np.where(s_lo >= s_hi, d_lo, d_hi))
+    s_min, s_max = np.sin(0.5 * _DEG * d_min) ** 2, np.sin(0.5 * _DEG * d_max) ** 2
+    out = {}
+    # l max: the best r-corner at d_max.
+    corners = [(rt_lo, rc_lo), (rt_lo, rc_hi), (rt_hi, rc_lo), (rt_hi, rc_hi)]
+    vals = np.stack([_l2(a, b, s_max) for a, b in corners])
+    i = np.argmax(vals, axis=0)
+    rts = np.choose(i, [a for a, _ in corners])
+    rcs = np.choose(i, [b for _, b in corners])
+    tt, tc = _place_delta(d_max, tt_lo, tc_lo)
+    out["l_hi"] = np.stack([rts, rcs, tt, tc], axis=-1)
+    # l min: the best edge projection at d_min.
+    c = 1.0 - 2.0 * s_min
+    edges = [(rt_lo, np.clip(c * rt_lo, rc_lo, rc_hi)), (rt_hi, np.clip(c * rt_hi, rc_lo, rc_hi)),
+             (np.clip(c * rc_lo, rt_lo, rt_hi), rc_lo), (np.clip(c * rc_hi, rt_lo, rt_hi), rc_hi)]
+    vals = np.stack([_l2(a, b, s_min) for a, b in edges])
+    i = np.argmin(vals, axis=0)
+    rts = np.choose(i, [a for a, _ in edges])
+    rcs = np.choose(i, [b for _, b in edges])
+    tt, tc = _place_delta(d_min, tt_lo, tc_lo)
+    out["l_lo"] = np.stack([rts, rcs, tt, tc], axis=-1)
+
+    # α: every candidate's point, then the one whose bearing is the cut end (mod 360°).
+    alpha0, _ = _core_alpha(tris)
+    a_lo, a_hi, defined = alpha_cuts(r_t, r_c, theta_t, theta_c, levels)
+    P, K = rt_lo.shape
+    pts = []
+    for rt in (rt_lo, rt_hi):
+        for rc in (rc_lo, rc_hi):
+            for tt in (tt_lo, tt_hi):
+                for tc in (tc_lo, tc_hi):
+                    pts.append((rt, rc, tt, tc))
+    for kind in ("a", "b"):
+        for sign in (1.0, -1.0):
+            for rt in (rt_lo, rt_hi):
+                for rc in (rc_lo, rc_hi):
+                    for bound in (0, 1):
+                        big, small = np.maximum(rt, rc), np.minimum(rt, rc)
+                        with np.errstate(divide="ignore", invalid="ignore"):
+                            dl = np.arccos(np.where(big > 0, small / big, 1.0)) / _DEG
+                        if kind == "a":  # θ_t free, θ_c at a bound
+                            tc = (tc_lo, tc_hi)[bound]
+                            tt = tt_lo + _mod360(tc + sign * dl - tt_lo)
+                            ok = (tt <= tt_hi) & (rt <= rc)
+                        else:
+                            tt = (tt_lo, tt_hi)[bound]
+                            tc = tc_lo + _mod360(tt - sign * dl - tc_lo)
+                            ok = (tc <= tc_hi) & (rc <= rt)
+                        pts.append(tuple(np.where(ok, x, np.nan) for x in (rt, rc, tt, tc)))
+    pts = np.stack([np.stack(p, axis=-1) for p in pts])  # (48, P, K, 4)
+    vx = pts[..., 0] * np.cos(_DEG * pts[..., 2]) - pts[..., 1] * np.cos(_DEG * pts[..., 3])
+    vy = pts[..., 0] * np.sin(_DEG * pts[..., 2]) - pts[..., 1] * np.sin(_DEG * pts[..., 3])
+    bearing = np.arctan2(vy, vx) / _DEG
+    core = np.stack([np.broadcast_to(np.maximum(t[:, 0, None], 0.0) if j < 2 else t[:, 0, None], (P, K))
+                     for j, t in enumerate(tris)], axis=-1)
+    for key, end in (("alpha_lo", a_lo), ("alpha_hi", a_hi)):
+        miss = np.abs(_wrap180(bearing - end[None]))
+        miss = np.where(np.isnan(miss), np.inf, miss)
+        i = np.argmin(miss, axis=0)
+        best = np.take_along_axis(pts, i[None, ..., None], axis=0)[0]
+        use_core = ~defined | (np.take_along_axis(miss, i[None], axis=0)[0] > 1e-6)
+        out[key] = np.where(use_core[..., None], core, best)
+    return out
