@@ -5,12 +5,14 @@ A scan is ``prepare()`` (checks, buffers, homing; may allocate), ``acquire()`` (
 allocates nothing), ``process()`` (edge detection into preallocated records) and ``send()``
 (FEATURES + SCAN_END). ``run()`` does all four and reports faults as ERROR packets.
 
-Timing: the sequencer paces itself on the board's clock with deadlines, never with fixed sleeps, so
-stepping overlaps the sonar's flight time: a ping starts no sooner than ``sonar.cycle_us(max_mm)``
-after the previous one (echoes of the last ping must die out), a sample is read no sooner than
-``turntable.step_period_us`` after the step that brought the table there. A scan therefore takes
-max(pings x sonar cycle, steps x step period) plus the slack of the last degree; the time-of-flight
-limit reported beside it is pings x (2 x max range / speed of sound).
+Timing: the sequencer paces itself on the board's clock with deadlines, never with fixed sleeps: a
+ping starts no sooner than ``sonar.cycle_us(max_mm)`` after the previous one started (echoes of the
+last ping must die out), a sample is read no sooner than ``turntable.step_period_us`` after the
+step that brought the table there began. Drivers that take their time themselves (the virtual
+board's advance and ping move its clock) leave no wait; drivers that return at once (PIO) get it.
+With a blocking ping, the steps of one sonar interval must fit into the sonar cycle minus the echo
+time for the scan to be paced by the time of flight; the time-of-flight limit reported beside the
+scan's duration is pings x (2 x max range / speed of sound).
 
 Index and lost steps: the table is homed once (the first scan searches for the index mark's rising
 edge, up to INDEX_SEARCH_REVS revolutions; that search is not part of the scan's duration). Every
@@ -146,6 +148,9 @@ class Scanner:
         self.pings_no_echo = 0
         self.features_dropped = 0
         self.proc_us = 0
+        # heap in use at the scan's peaks: collect once now (prepare may allocate), then sample
+        # gc.mem_alloc() after each phase; acquire allocates nothing, process little
+        gc_collect()
         self.heap_peak = _mem_alloc()
         if len(self.ranges) != self.n_ranges or self.detector is None \
                 or self.detector.n_ranges != self.n_ranges:
@@ -179,8 +184,11 @@ class Scanner:
         # leave the mark first (we may be inside it), then stop on its rising edge
         prev = tt.at_index()
         for n in range(limit):
+            t_step = clock.ticks_us()
             tt.advance()
-            clock.sleep_us(step_us)
+            wait = step_us - clock.ticks_diff(clock.ticks_us(), t_step)
+            if wait > 0:  # a driver that returns at once (PIO): the step still takes its time
+                clock.sleep_us(wait)
             now = tt.at_index()
             if now and not prev:
                 self.homed = True
@@ -259,8 +267,8 @@ class Scanner:
                 if progress_due == 0:
                     progress(scan_id, wire.PHASE_TURNING, i + 1, spr)
                     progress_due = progress_every
+            t_step = ticks_us()  # the step begins now; the next sample waits for its end
             advance()
-            t_step = ticks_us()
             now_index = at_index()
             if now_index and not prev_index and index_at == 0:
                 index_at = i + 1
@@ -271,8 +279,11 @@ class Scanner:
             sleep_us(wait)
         if index_at == 0:
             for extra in range(config.get("LOST_STEPS_WINDOW")):
+                t_step = ticks_us()
                 advance()
-                sleep_us(step_us)
+                wait = step_us - ticks_diff(ticks_us(), t_step)
+                if wait > 0:
+                    sleep_us(wait)
                 now_index = at_index()
                 if now_index and not prev_index:
                     index_at = spr + extra + 1

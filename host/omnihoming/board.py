@@ -170,7 +170,8 @@ class VirtualBoard:
     """
 
     def __init__(self, board_dir=None, world=None, pose_mm=None, replay=None, heap=None,
-                 realtime=False, seed=1, factory_reset=False, micropython=None):
+                 realtime=False, seed=1, factory_reset=False, micropython=None,
+                 firmware_dir=FIRMWARE_DIR):
         self.board_dir = Path(board_dir) if board_dir else None
         self._temp = board_dir is None
         self.world = Path(world) if world else default_world()
@@ -181,6 +182,7 @@ class VirtualBoard:
         self.seed = int(seed)
         self.factory_reset = factory_reset
         self.micropython = micropython or micropython_exe()
+        self.firmware_dir = Path(firmware_dir)  # the tree the factory image is built from
         self.device = None
         self.restarts = 0
         self._proc = None
@@ -248,7 +250,7 @@ class VirtualBoard:
         self.board_dir.mkdir(parents=True, exist_ok=True)
         # A board that already holds firmware keeps it (flash memory survives a power cycle).
         if self.factory_reset or not (self.board_dir / "main.py").exists():
-            write_factory_image(self.board_dir)
+            write_factory_image(self.board_dir, self.firmware_dir)
         (self.board_dir / RIG_FILE).write_text(json.dumps(self._rig(), indent=1) + "\n")
 
     def _command(self):

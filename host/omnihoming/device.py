@@ -1,0 +1,354 @@
+"""A session with a scanner board over a serial port (USB CDC, UART, or a virtual board's pty).
+
+``Device(port)`` opens the port and does the INFO handshake, refusing a board whose protocol
+version or schema fingerprint differs from this host's. Commands wait for their ACK (or the INFO /
+POSE answer) with a timeout and are retried; a NAK raises ``DeviceError`` naming its code. ``scan()``
+collects a whole scan: PROGRESS drives a progress bar on stderr, FEATURES are kept by index,
+SCAN_END's count and set checksum are checked and whatever is missing or damaged is fetched again
+with RESEND. ``raw()`` fetches the last scan's raw profiles. A board that stays silent longer than
+``silence_s`` or whose port vanishes raises ``DeviceError``: the session never hangs.
+
+The board answers INFO_REQ with INFO and POSE_REQ with POSE; every other command with ACK (SCAN's
+carries the scan id) or NAK, then its data (firmware/service.py).
+"""
+
+import struct
+import sys
+import time
+import zlib
+
+from omnihoming.errors import DeviceError
+from omnihoming.protocol import (ERROR_CODES, FINGERPRINT, NAK_CODES, PROTO_VERSION,
+                                 StreamDecoder, TYPE_CODES, encode_frame)
+
+_FEATURE_STRUCT = struct.Struct("<HHhhhHhHH")
+_RECORD_KEYS = ("theta_cdeg", "r_mm", "g_q8", "i_l_q8", "i_r_q8", "wc_ddeg", "wm_ddeg",
+                "wsl_ddeg", "wsr_ddeg")
+BOARD_KINDS = {0: "virtual", 1: "rp2040"}
+_RAW_PER_FRAME = 120
+
+
+def record_tuple(rec):
+    """A FEATURES record (dict of PROTOCOL.md fields) as the edges module's integer tuple."""
+    return tuple(int(rec[k]) for k in _RECORD_KEYS)
+
+
+def set_crc(records):
+    """CRC-32 of the feature records packed in index order (SCAN_END.set_crc)."""
+    crc = 0
+    for rec in records:
+        crc = zlib.crc32(_FEATURE_STRUCT.pack(*rec), crc)
+    return crc & 0xFFFFFFFF
+
+
+def _runs(missing):
+    """Sorted indices -> [(first, count)] contiguous runs."""
+    out = []
+    for i in missing:
+        if out and out[-1][0] + out[-1][1] == i:
+            out[-1] = (out[-1][0], out[-1][1] + 1)
+        else:
+            out.append((i, 1))
+    return out
+
+
+class Device:
+    """One link session. Use as a context manager or call ``close()``."""
+
+    def __init__(self, port, silence_s=5.0, ack_timeout_s=1.5, retries=3, progress=True,
+                 handshake=True):
+        import serial
+
+        self.port_name = port
+        self.silence_s = silence_s
+        self.ack_timeout_s = ack_timeout_s
+        self.retries = retries
+        self.progress = progress
+        self.seq = 0
+        self.decoder = StreamDecoder()
+        self.logs = []  # (level, text) of LOG packets received
+        self.info = None
+        self.bytes_in = 0
+        self._queue = []
+        try:
+            self._ser = serial.Serial(port, baudrate=115200, timeout=0.05, exclusive=True)
+        except (serial.SerialException, OSError, ValueError) as exc:
+            raise DeviceError("cannot open %s: %s" % (port, exc)) from None
+        try:
+            self._ser.reset_input_buffer()  # a boot banner or an old session's bytes
+        except (serial.SerialException, OSError):
+            pass
+        if handshake:
+            self.info = self.handshake()
+
+    # -- transport ---------------------------------------------------------------------------
+    def close(self):
+        ser, self._ser = getattr(self, "_ser", None), None
+        if ser is not None:
+            try:
+                ser.close()
+            except Exception:  # closing a vanished port: nothing left to do
+                pass
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+        return False
+
+    def _write(self, frame):
+        import serial
+
+        try:
+            self._ser.write(frame)
+            self._ser.flush()
+        except (serial.SerialException, OSError) as exc:
+            raise DeviceError("%s: write failed, the board is gone (%s)" % (self.port_name, exc)) \
+                from None
+
+    def send(self, type_name, **fields):
+        """Send one command; returns its sequence number."""
+        seq = self.seq
+        self.seq = (seq + 1) & 0xFFFF
+        self._write(encode_frame(type_name, seq, **fields))
+        return seq
+
+    def _read(self):
+        """Packets from what the port has now (waits up to the port timeout for a first byte)."""
+        import serial
+
+        try:
+            n = self._ser.in_waiting
+            data = self._ser.read(n or 1)
+        except (serial.SerialException, OSError, TypeError) as exc:
+            raise DeviceError("%s: read failed, the board is gone (%s)" % (self.port_name, exc)) \
+                from None
+        if not data:
+            return []
+        self.bytes_in += len(data)
+        packets = self.decoder.feed(data)
+        out = []
+        for p in packets:
+            if p.type == "LOG":
+                self.logs.append((p.fields["level"], p.fields["text"]))
+                if p.fields["level"] >= 2:
+                    print("board: %s" % p.fields["text"], file=sys.stderr)
+                continue
+            out.append(p)
+        return out
+
+    def next_packet(self, timeout_s):
+        """The next packet (LOG aside) within ``timeout_s`` of silence, else None."""
+        if self._queue:
+            return self._queue.pop(0)
+        deadline = time.monotonic() + timeout_s
+        while True:
+            packets = self._read()
+            if packets:
+                self._queue.extend(packets[1:])
+                return packets[0]
+            if time.monotonic() >= deadline:
+                return None
+
+    def _mismatch(self):
+        """A clear message when the board's frames were refused for version / fingerprint."""
+        c = self.decoder.counters
+        if c["version"] or c["fingerprint"]:
+            why = self.decoder.last_error[1] if self.decoder.last_error else ""
+            return ("%s speaks another link protocol build (this host: version %d, fingerprint "
+                    "0x%02x; %s). Flash matching firmware (homing flash)."
+                    % (self.port_name, PROTO_VERSION, FINGERPRINT, why))
+        return None
+
+    def _silent(self, what):
+        msg = self._mismatch()
+        if msg:
+            return DeviceError(msg)
+        extra = ""
+        if self.bytes_in and not self.decoder.counters["frames_ok"]:
+            extra = " (it sent %d bytes but no valid frame: is it at the REPL or another program?)" \
+                % self.bytes_in
+        return DeviceError("%s: no answer to %s%s" % (self.port_name, what, extra))
+
+    # -- requests ------------------------------------------------------------------------------
+    def request(self, type_name, answer=("ACK",), **fields):
+        """Send a command and wait for its answer (retried); returns the answer packet.
+
+        ``answer`` names the packet types that answer it (ACK, or INFO / POSE); a NAK for this
+        command raises DeviceError with its code.
+        """
+        code = TYPE_CODES[type_name]
+        for _attempt in range(self.retries):
+            seq = self.send(type_name, **fields)
+            deadline = time.monotonic() + self.ack_timeout_s
+            while True:
+                left = deadline - time.monotonic()
+                p = self.next_packet(max(0.0, left))
+                if p is None:
+                    break
+                if p.type == "NAK" and p.fields["acked_type"] == code and p.fields["acked_seq"] == seq:
+                    name = NAK_CODES.get(p.fields["code"], str(p.fields["code"]))
+                    raise DeviceError("%s: board refused %s: %s" % (self.port_name, type_name, name))
+                if p.type in answer:
+                    if p.type != "ACK" or (p.fields["acked_type"] == code and p.fields["acked_seq"] == seq):
+                        return p
+                # anything else (a late frame of an earlier exchange) is dropped
+        raise self._silent(type_name)
+
+    def handshake(self):
+        """INFO: checks protocol version and fingerprint; returns the INFO fields (a dict)."""
+        p = self.request("INFO_REQ", answer=("INFO",))
+        info = dict(p.fields)
+        if info["proto_version"] != PROTO_VERSION or info["fingerprint"] != FINGERPRINT:
+            raise DeviceError("%s runs link protocol version %d fingerprint 0x%02x; this host "
+                              "speaks version %d fingerprint 0x%02x. Flash matching firmware "
+                              "(homing flash)." % (self.port_name, info["proto_version"],
+                                                   info["fingerprint"], PROTO_VERSION, FINGERPRINT))
+        info["board"] = BOARD_KINDS.get(info["board_kind"], "unknown(%d)" % info["board_kind"])
+        info["firmware"] = "%d.%d.%d" % (info["fw_major"], info["fw_minor"], info["fw_patch"])
+        return info
+
+    def pose(self, set_mm=None):
+        """The virtual robot's position (x_mm, y_mm); with ``set_mm`` moves it first."""
+        op, (x, y) = (0, (0, 0)) if set_mm is None else (1, set_mm)
+        p = self.request("POSE_REQ", answer=("POSE",), op=op, x_mm=int(x), y_mm=int(y))
+        return p.fields["x_mm"], p.fields["y_mm"]
+
+    def stop(self):
+        self.request("STOP")
+
+    def repl(self):
+        """Hand the port back to MicroPython's REPL (mpremote works right after)."""
+        self.request("REPL")
+
+    # -- scan ----------------------------------------------------------------------------------
+    def scan(self, sonar_step_ddeg=0, edge_threshold_q8=0, lowpass_half_width=0,
+             progress_every_ddeg=450):
+        """One scan: ``{"scan_id", "records": [tuple], "end": SCAN_END fields, "wire_bytes"}``.
+
+        PROGRESS every 45 degrees by default: 8 frames of 17 bytes, so that the progress bar does
+        not cost more on the wire than the features themselves (~600 bytes for 28 features).
+        """
+        bytes0 = self.bytes_in
+        ack = self.request("SCAN", flags=0, sonar_step_ddeg=sonar_step_ddeg,
+                           edge_threshold_q8=edge_threshold_q8,
+                           lowpass_half_width=lowpass_half_width,
+                           progress_every_ddeg=progress_every_ddeg)
+        scan_id = ack.fields["value"]
+        records = {}
+        bar = None
+        if self.progress:
+            from tqdm import tqdm
+
+            bar = tqdm(total=100, unit="%", desc="scan", file=sys.stderr, leave=False,
+                       disable=None)
+        try:
+            end = self._collect(scan_id, records, bar)
+            for _round in range(self.retries):
+                missing = [i for i in range(end["count"]) if i not in records]
+                if not missing:
+                    got = [records[i] for i in range(end["count"])]
+                    if set_crc(got) == end["set_crc"]:
+                        break
+                    records.clear()  # damaged beyond the frame CRC: fetch the whole set again
+                    missing = list(range(end["count"]))
+                for first, count in _runs(missing):
+                    self.request("RESEND", scan_id=scan_id, first=first, count=count)
+                    end = self._collect(scan_id, records, None)
+            else:
+                raise DeviceError("%s: scan %d incomplete after %d resend rounds"
+                                  % (self.port_name, scan_id, self.retries))
+        finally:
+            if bar is not None:
+                bar.close()
+        return {"scan_id": scan_id, "records": [records[i] for i in range(end["count"])],
+                "end": end, "wire_bytes": self.bytes_in - bytes0}
+
+    def _collect(self, scan_id, records, bar):
+        """FEATURES into ``records`` until SCAN_END (returned) or ERROR (raised)."""
+        silence = self.silence_s
+        while True:
+            p = self.next_packet(silence)
+            if p is None:
+                raise self._silent("SCAN (scan %d: silent for %.0f s)" % (scan_id, silence))
+            f = p.fields
+            if p.type == "PROGRESS" and f["scan_id"] == scan_id:
+                if bar is not None and f["total"]:
+                    pct = 100 * f["done"] // f["total"] if f["phase"] == 0 else 100
+                    bar.update(pct - bar.n)
+                # processing on a slow board may take longer than turning: wait longer
+                silence = self.silence_s * (4 if f["phase"] == 1 else 1)
+            elif p.type == "FEATURES" and f["scan_id"] == scan_id:
+                for k, rec in enumerate(f["records"]):
+                    records[f["first"] + k] = record_tuple(rec)
+            elif p.type == "SCAN_END" and f["scan_id"] == scan_id:
+                return dict(f)
+            elif p.type == "ERROR":
+                name = ERROR_CODES.get(f["code"], str(f["code"]))
+                raise DeviceError("%s: scan %d failed: %s (detail %d)"
+                                  % (self.port_name, f["scan_id"], name, f["detail"]))
+
+    def raw(self, scan_id, kind, count):
+        """The last scan's raw profile ``kind`` (0 intensity, 1 range): ``count`` samples."""
+        samples = {}
+        for _round in range(self.retries):
+            missing = [i for i in range(count) if i not in samples]
+            if not missing:
+                break
+            for first, n in _runs(missing):
+                self.request("RAW_REQ", scan_id=scan_id, kind=kind, first=first, count=n)
+                expect = set(range(first, first + n, _RAW_PER_FRAME))
+                while expect:
+                    p = self.next_packet(self.silence_s)
+                    if p is None:
+                        break  # a lost RAW frame: asked again in the next round
+                    f = p.fields
+                    if p.type == "RAW" and f["scan_id"] == scan_id and f["kind"] == kind:
+                        for k, v in enumerate(f["samples"]):
+                            samples[f["first"] + k] = int(v)
+                        expect.discard(f["first"])
+        missing = [i for i in range(count) if i not in samples]
+        if missing:
+            raise self._silent("RAW_REQ (%d samples missing)" % len(missing))
+        return [samples[i] for i in range(count)]
+
+
+def open_device(port=None, **board_kw):
+    """``(device, board)``: the board on ``port``, or a fresh virtual board when port is None.
+
+    Call ``close_device(device, board)`` afterwards (it stops a board started here).
+    """
+    board = None
+    if port is None:
+        from omnihoming.board import VirtualBoard
+
+        board = VirtualBoard(**board_kw)
+        port = board.start()
+        try:
+            return _first_contact(port), board
+        except BaseException:
+            board.stop()
+            raise
+    return Device(port), None
+
+
+def _first_contact(port, boot_s=10.0):
+    """A freshly started board needs a moment to boot; keep asking until it answers."""
+    deadline = time.monotonic() + boot_s
+    while True:
+        try:
+            dev = Device(port, ack_timeout_s=0.5, retries=1)
+            dev.ack_timeout_s = 1.5
+            dev.retries = 3
+            return dev
+        except DeviceError:
+            if time.monotonic() >= deadline:
+                raise
+
+
+def close_device(device, board):
+    if device is not None:
+        device.close()
+    if board is not None:
+        board.stop()
