@@ -222,7 +222,7 @@ def _ref_peaks(raw, ring, cand, prm):
             else:
                 ovf = 1
                 weakest = 0
-                wm = 0x7FFFFFFF
+                wm = 0x3FFFFFFF
                 for k in range(cap):
                     o = cand[4 * k + 2]
                     if o < 0:
@@ -395,7 +395,7 @@ if _MPY:
                 else:
                     ovf = 1
                     weakest = 0
-                    wm = 0x7FFFFFFF
+                    wm = 0x3FFFFFFF
                     k = 0
                     while k < cap:
                         o = cand[4 * k + 2]

@@ -1,0 +1,333 @@
+"""Virtual turntable, line sensor, sonar, clock and pose for the virtual board (docs/INTERFACES.md).
+
+A ``Rig`` owns the clean profiles of the current pose (rendered from a ``world.World`` when the pose
+is set: the physics of a scan is precomputed, never per step) and hands out the objects the board's
+wiring module (``boards/virtual/hw.py``) exports: ``rig.turntable``, ``rig.line``, ``rig.sonar``,
+``rig.clock``, ``rig.pose``. Per-step calls (``advance``, ``at_index``, ``read``, ``ping_mm``,
+``ticks_us``...) do integer work only and allocate nothing.
+
+Noise is drawn from one seeded xorshift32 stream per rig, in call order: a fresh rig with the same
+arguments gives the same first scan bit for bit; later scans draw fresh noise. Illumination (gain
+and offset of the line sensor) drifts once per revolution, when the turntable passes the index.
+
+``ReplayRig`` serves a recorded scan's raw samples instead (``--replay``), resampled to the board's
+steps when the recording's step differs.
+"""
+
+from array import array
+
+try:
+    from micropython import const
+except ImportError:
+    def const(x):
+        return x
+
+from . import world as _world
+
+# --- the simulated hardware (defaults; hw.py may pass others) ---------------------------------------
+SAMPLES_PER_REV = const(3600)          # 0.1 degree per sample step
+#: 200 full steps x 16 microsteps x 4.5:1 belt = 14400 microsteps, 4 per 0.1 degree sample
+MOTOR_STEPS_PER_REV = const(14400)
+#: One sample step every 5 ms: a revolution takes 18 s, a little under the 21.7 s that 360 pings of
+#: a 10 m sonar need (see cycle_us), so the scan is paced by the sonar's time of flight.
+STEP_PERIOD_US = const(5000)
+#: Speed of sound 343 m/s: an echo from r mm returns after 2 r / 0.343 us = r * 5831 / 1000 us.
+TOF_US_PER_M = const(5831)
+#: Transducer ring-down and settling between pings (HC-SR04 class: >= 60 ms cycle at 10 m).
+SONAR_SETTLE_US = const(2000)
+#: Line sensor: ADC noise 2.0 counts rms (a 12-bit SAR with a TSL1401 at mid-scale).
+LINE_NOISE_X100 = const(200)
+#: Illumination drift between scans: gain within +-8 %, offset within +-40 counts.
+GAIN_DRIFT_PERMILLE = const(80)
+OFFSET_DRIFT_COUNTS = const(40)
+#: RP2040 ADC erratum E11: readings within this many codes of 512/1536/2560/3584 come out as that code.
+ADC_SPIKE_BAND = const(2)
+#: Sonar range noise: 3 mm + 0.5 % of the range, rms.
+SONAR_NOISE_MM = const(3)
+SONAR_NOISE_PERMILLE = const(5)
+_TICKS_PERIOD = const(1 << 30)          # MicroPython's ticks wrap at 2**30
+_TICKS_MASK = const((1 << 30) - 1)
+_TICKS_HALF = const(1 << 29)
+
+
+class SimClock:
+    """Simulated microseconds: advanced by the physics (steps, pings, sleeps), never by waiting,
+    unless ``realtime`` (then each advance also sleeps for real)."""
+
+    def __init__(self, start_us=0, realtime=False):
+        self.now_us = start_us
+        self.realtime = realtime
+        if realtime:
+            import time
+            self._sleep_us = time.sleep_us if hasattr(time, "sleep_us") else \
+                (lambda us: time.sleep(us / 1e6))
+
+    def advance(self, us):
+        if us > 0:
+            self.now_us += us
+            if self.realtime:
+                self._sleep_us(us)
+
+    def ticks_us(self):
+        return self.now_us & _TICKS_MASK
+
+    def ticks_diff(self, a, b):
+        return ((a - b + _TICKS_HALF) & _TICKS_MASK) - _TICKS_HALF
+
+    def sleep_us(self, n):
+        self.advance(n)
+
+    def ticks_ms(self):
+        return (self.now_us // 1000) & _TICKS_MASK
+
+
+class Turntable:
+    """Steps one sample (0.1 degree) per ``advance``; the index mark is at sample 0."""
+
+    def __init__(self, rig, samples_per_rev, motor_steps_per_rev, step_period_us):
+        self._rig = rig
+        self.samples_per_rev = samples_per_rev
+        self.motor_steps_per_rev = motor_steps_per_rev
+        self.step_period_us = step_period_us
+        self.position = 0            # the true sample position (the firmware counts its own)
+        self.lose_every = 0          # fault injection: every Nth advance does not move (0 = never)
+        self.index_present = True    # fault injection: False = the index sensor never fires
+        self._advances = 0
+
+    def advance(self):
+        self._rig.clock.advance(self.step_period_us)
+        self._advances += 1
+        if self.lose_every and self._advances % self.lose_every == 0:
+            return
+        p = self.position + 1
+        if p >= self.samples_per_rev:
+            p = 0
+            self._rig._new_revolution()
+        self.position = p
+
+    def at_index(self):
+        return self.index_present and self.position == 0
+
+
+class LineSensor:
+    """12-bit counts: clean profile x illumination gain + offset + ADC noise, with the E11 codes."""
+
+    def __init__(self, rig):
+        self._rig = rig
+
+    def read(self):
+        rig = self._rig
+        v = (rig.line_clean[rig.turntable.position] * rig.gain_q12 + 2048) >> 12
+        v += rig.offset_counts + (rig.prng.gauss_x1000() * LINE_NOISE_X100 + 50000) // 100000
+        if v < 0:
+            v = 0
+        elif v > 4095:
+            v = 4095
+        code = (v & ~0x3FF) | 0x200   # the nearest of 512, 1536, 2560, 3584
+        if -ADC_SPIKE_BAND <= v - code <= ADC_SPIKE_BAND:
+            v = code
+        return v
+
+
+class Sonar:
+    """Wide-beam sonar: the nearest echo in its cone at the turntable's angle, 0 = no echo."""
+
+    def __init__(self, rig):
+        self._rig = rig
+        self.dead = False   # fault injection: the sensor never answers
+
+    def cycle_us(self, max_mm):
+        return (max_mm * TOF_US_PER_M) // 1000 + SONAR_SETTLE_US
+
+    def ping_mm(self, max_mm):
+        rig = self._rig
+        if self.dead:
+            rig.clock.advance(self.cycle_us(max_mm))
+            return -1
+        n = len(rig.sonar_clean)
+        spr = rig.turntable.samples_per_rev
+        k = (rig.turntable.position * n * 2 + spr) // (2 * spr)
+        if k >= n:
+            k -= n
+        r = rig.sonar_clean[k]
+        if r:
+            r += (rig.prng.gauss_x1000() * (SONAR_NOISE_MM * 1000 + r * SONAR_NOISE_PERMILLE)) // 1000000
+        if r <= 0 or r > max_mm:
+            rig.clock.advance((max_mm * TOF_US_PER_M) // 1000)
+            return 0
+        rig.clock.advance((r * TOF_US_PER_M) // 1000)
+        return r
+
+
+class Pose:
+    """The virtual robot's position; setting it re-renders the rig's clean profiles."""
+
+    def __init__(self, rig):
+        self._rig = rig
+
+    def get(self):
+        return (self._rig.x_mm, self._rig.y_mm)
+
+    def set(self, x_mm, y_mm):
+        self._rig.set_pose(x_mm, y_mm)
+
+
+class Rig:
+    """The simulated sensors looking into ``world`` (a ``world.World``) from ``pose_mm``."""
+
+    def __init__(self, world, pose_mm=None, seed=1, samples_per_rev=SAMPLES_PER_REV,
+                 motor_steps_per_rev=MOTOR_STEPS_PER_REV, step_period_us=STEP_PERIOD_US,
+                 realtime=False, start_us=0):
+        if samples_per_rev < 360 or samples_per_rev > 36000:
+            raise ValueError("invalid samples per revolution: %d" % samples_per_rev)
+        self.world = world
+        self.prng = _world.Prng(seed)
+        self.clock = SimClock(start_us, realtime)
+        self.turntable = Turntable(self, samples_per_rev, motor_steps_per_rev, step_period_us)
+        self.line = LineSensor(self)
+        self.sonar = Sonar(self)
+        self.pose = Pose(self)
+        self.line_clean = array("H", bytes(2 * samples_per_rev))
+        self.sonar_clean = array("H", bytes(2 * 360 * _world.SONAR_RAYS_PER_DEG))
+        self.gain_q12 = 4096
+        self.offset_counts = 0
+        self.x_mm = 0
+        self.y_mm = 0
+        if pose_mm is None:
+            pose_mm = world.places.get("target", (0, 0)) if world is not None else (0, 0)
+        self._new_revolution()
+        if world is not None:
+            self.set_pose(pose_mm[0], pose_mm[1])
+
+    def set_pose(self, x_mm, y_mm):
+        self.x_mm = int(x_mm)
+        self.y_mm = int(y_mm)
+        self.world.render(float(self.x_mm), float(self.y_mm), self.line_clean, self.sonar_clean)
+
+    def _new_revolution(self):
+        # illumination of the next revolution: integers from the noise stream, no allocation
+        span = 2 * GAIN_DRIFT_PERMILLE + 1
+        self.gain_q12 = 4096 + ((self.prng.next() >> 8) % span - GAIN_DRIFT_PERMILLE) * 4096 // 1000
+        span = 2 * OFFSET_DRIFT_COUNTS + 1
+        self.offset_counts = (self.prng.next() >> 8) % span - OFFSET_DRIFT_COUNTS
+
+
+class ReplayRig(Rig):
+    """Serves a recorded scan's raw samples (no noise): ``intensity`` / ``ranges_mm`` sequences with
+    their steps, resampled to ``samples_per_rev`` (linear for intensity, nearest for range)."""
+
+    def __init__(self, intensity, intensity_step_ddeg, ranges_mm, range_step_ddeg,
+                 samples_per_rev=SAMPLES_PER_REV, **kw):
+        n_i = len(intensity)
+        n_r = len(ranges_mm)
+        if n_i < 1 or n_i * intensity_step_ddeg != 3600:
+            raise ValueError("replay: %d intensity samples at %d ddeg is not one revolution"
+                             % (n_i, intensity_step_ddeg))
+        if n_r < 1 or n_r * range_step_ddeg != 3600:
+            raise ValueError("replay: %d range samples at %d ddeg is not one revolution"
+                             % (n_r, range_step_ddeg))
+        Rig.__init__(self, None, None, samples_per_rev=samples_per_rev, **kw)
+        spr = samples_per_rev
+        out = self.line_clean
+        for i in range(spr):
+            # position in the recording, in 1/1024 of its samples
+            pos = (i * n_i * 1024) // spr
+            k = pos >> 10
+            f = pos & 1023
+            a = intensity[k % n_i]
+            b = intensity[(k + 1) % n_i]
+            out[i] = (a * (1024 - f) + b * f + 512) >> 10
+        self.sonar_clean = array("H", bytes(2 * n_r))
+        for k in range(n_r):
+            self.sonar_clean[k] = ranges_mm[k]
+        self.gain_q12 = 4096
+        self.offset_counts = 0
+
+    def set_pose(self, x_mm, y_mm):
+        self.x_mm = int(x_mm)
+        self.y_mm = int(y_mm)
+
+    def _new_revolution(self):
+        self.gain_q12 = 4096
+        self.offset_counts = 0
+
+
+class _ReplayLine(LineSensor):
+    def read(self):
+        rig = self._rig
+        return rig.line_clean[rig.turntable.position]
+
+
+class _ReplaySonar(Sonar):
+    def ping_mm(self, max_mm):
+        rig = self._rig
+        n = len(rig.sonar_clean)
+        spr = rig.turntable.samples_per_rev
+        k = (rig.turntable.position * n * 2 + spr) // (2 * spr)
+        if k >= n:
+            k -= n
+        r = rig.sonar_clean[k]
+        if r <= 0 or r > max_mm:
+            rig.clock.advance((max_mm * TOF_US_PER_M) // 1000)
+            return 0
+        rig.clock.advance((r * TOF_US_PER_M) // 1000)
+        return r
+
+
+def _replay_objects(rig):
+    rig.line = _ReplayLine(rig)
+    rig.sonar = _ReplaySonar(rig)
+    return rig
+
+
+def replay_rig(intensity, intensity_step_ddeg, ranges_mm, range_step_ddeg, **kw):
+    """A ``ReplayRig`` whose line and sonar return the recording's samples exactly."""
+    return _replay_objects(ReplayRig(intensity, intensity_step_ddeg, ranges_mm, range_step_ddeg, **kw))
+
+
+def load_replay_bin(path, **kw):
+    """A replay rig from the launcher's compact image (host/omnihoming/board.py ``_replay_image``):
+    ``<4sHHHH`` = b"OMRP", intensity count, range count, intensity step ddeg, range step ddeg, then
+    the two little-endian u16 arrays. Read straight into arrays (a 32 KB heap cannot hold JSON)."""
+    import struct
+    with open(path, "rb") as f:
+        head = f.read(12)
+        if len(head) != 12 or head[:4] != b"OMRP":
+            raise ValueError("replay: %s is not a replay image" % path)
+        n_i, n_r, step_i, step_r = struct.unpack("<HHHH", head[4:])
+        intensity = array("H", bytes(2 * n_i))
+        ranges = array("H", bytes(2 * n_r))
+        if f.readinto(intensity) != 2 * n_i or f.readinto(ranges) != 2 * n_r:
+            raise ValueError("replay: %s is truncated" % path)
+    if struct.pack("<H", 1) != b"\x01\x00":   # the image is little-endian; arrays are native
+        intensity.byteswap()
+        ranges.byteswap()
+    return replay_rig(intensity, step_i, ranges, step_r, **kw)
+
+
+def make_rig(world_path=None, pose_mm=None, seed=1, realtime=False, replay=None, **kw):
+    """The rig the virtual board's wiring module constructs (from its ``virtual_rig.json``)."""
+    if replay:
+        return load_replay_bin(replay, seed=seed, realtime=realtime, **kw)
+    w = _world.World.load(world_path)
+    return Rig(w, pose_mm, seed=seed, realtime=realtime, **kw)
+
+
+def simulate_scan(rig, sonar_step_samples=10, max_mm=_world.SONAR_MAX_MM):
+    """One revolution read the way a scanner reads it, from the index: (intensity, ranges) arrays.
+
+    For the host (scene pairs) and for tests; the board's own sequencer lives in firmware/scanner.py.
+    """
+    tt = rig.turntable
+    spr = tt.samples_per_rev
+    while not tt.at_index():
+        tt.advance()
+    intensity = array("H", bytes(2 * spr))
+    ranges = array("H", bytes(2 * (spr // sonar_step_samples)))
+    for i in range(spr):
+        intensity[i] = rig.line.read()
+        if i % sonar_step_samples == 0:
+            r = rig.sonar.ping_mm(max_mm)
+            ranges[i // sonar_step_samples] = r if r > 0 else 0
+        tt.advance()
+    return intensity, ranges

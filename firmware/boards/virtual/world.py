@@ -1,0 +1,478 @@
+"""A 2-D room for the virtual board: textured walls and boxes, ray casting, line-sensor and sonar physics.
+
+Runs under the MicroPython unix port (inside the virtual board, with a heap as small as 32 KB) and
+under CPython (the host generates scenes with it). Floats are used only when a pose's profiles are
+rendered (once per pose, never per turntable step); geometry lives in ``array('f')``, profiles in
+``array('H')``, so a world of a few dozen segments costs a few KB.
+
+World file (JSON, ``"format": "omniworld/1"``)::
+
+    {"format": "omniworld/1", "name": "...",
+     "walls": [{"from": [x, y], "to": [x, y], "albedo": 0.5,
+                "panels": [[length_mm, albedo], ...]}, ...],
+     "boxes": [{"center": [x, y], "size": [w, d], "angle_deg": 0, "albedo": 0.6,
+                "faces": [PANELS, PANELS, PANELS, PANELS]}, ...],
+     "places": {"target": [x, y], "current": [x, y]}}
+
+Coordinates in mm. ``panels`` split a segment, from its ``from`` end, into pieces of the given
+lengths and albedo (0..1); beyond the last piece ``albedo`` holds. A box is four segments; face k
+runs counter-clockwise from corner k. Angles are counter-clockwise from +x (the turntable's index
+direction, DESIGN "Units and conventions").
+"""
+
+import math
+from array import array
+
+try:
+    from micropython import const
+except ImportError:
+    def const(x):
+        return x
+
+# --- physics constants (how they were chosen is beside each) ---------------------------------------
+#: Dark level and span of the line sensor's 12-bit counts: albedo 0 -> ~150, albedo 1 under full
+#: light -> ~3750, leaving headroom for the illumination drift below.
+LINE_BLACK_COUNTS = const(150)
+LINE_SPAN_COUNTS = const(3600)
+#: Shading: a surface seen face-on is brighter than one seen obliquely (diffuse room light):
+#: I = albedo * (SHADE_FLAT + (1 - SHADE_FLAT) * |cos incidence|).
+SHADE_FLAT = 0.7
+#: Sub-rays per line sample: the pixel integrates its angular footprint, so an edge inside a sample
+#: gives an intermediate value (sub-sample edge location survives; 3 gives 0.033 degree steps).
+LINE_SUBRAYS = const(3)
+#: Optical blur: binomial kernel of 7 taps (sigma = 1.22 samples = 0.12 degree at 0.1 degree steps).
+BLUR_KERNEL = (1, 6, 15, 20, 15, 6, 1)
+BLUR_SHIFT = const(6)
+#: Sonar: ~15 degree cone (HC-SR04 class), rays every 0.5 degree; a surface echoes only when hit
+#: within SONAR_MAX_INCIDENCE_DEG of its normal (specular: grazing walls drop out), or within
+#: SONAR_CORNER_MM of a segment end (corners and box edges scatter back).
+SONAR_CONE_DEG = 15.0
+SONAR_RAYS_PER_DEG = const(2)
+SONAR_MAX_INCIDENCE_DEG = 50.0
+SONAR_CORNER_MM = 40.0
+SONAR_MAX_MM = const(10000)
+#: Size limit on worlds (segments), so a world file cannot exhaust the board's heap.
+MAX_SEGMENTS = const(256)
+MAX_PANELS = const(2048)
+
+_TWO_PI = 2.0 * math.pi
+
+
+class WorldError(ValueError):
+    """A world description that cannot be used (the message names the field)."""
+
+
+# --- seeded integer PRNG (xorshift32): identical sequences under CPython and MicroPython ------------
+
+def xorshift32(x):
+    """Next state of Marsaglia's xorshift32 (13, 17, 5); x is a non-zero 32-bit state."""
+    x ^= (x << 13) & 0xFFFFFFFF
+    x ^= x >> 17
+    x ^= (x << 5) & 0xFFFFFFFF
+    return x & 0xFFFFFFFF
+
+
+class Prng:
+    """xorshift32 with a few draws; for world generation (floats allowed) and noise (ints only)."""
+
+    def __init__(self, seed):
+        s = int(seed) & 0xFFFFFFFF
+        # mix the seed so that small seeds (1, 2, 3) start far apart; never 0
+        s = (s * 2654435761 + 0x9E3779B9) & 0xFFFFFFFF
+        self.state = s or 0x6D2B79F5
+        for _ in range(4):
+            self.next()
+
+    def next(self):
+        self.state = xorshift32(self.state)
+        return self.state
+
+    def uniform(self, lo, hi):
+        return lo + (hi - lo) * ((self.next() >> 8) / 16777216.0)
+
+    def randint(self, lo, hi):
+        """Integer in [lo, hi] (inclusive)."""
+        return lo + (self.next() >> 8) % (hi - lo + 1)
+
+    def gauss_x1000(self):
+        """Approximately normal noise in units of 1/1000 sigma (Irwin-Hall of 4 x 12 bits), ints only."""
+        s = 0
+        for _ in range(4):
+            self.state = xorshift32(self.state)
+            s += self.state >> 20
+        # mean 4 * 2047.5 = 8190, sd = sqrt(4 * 4096**2 / 12) = 2364.9
+        return ((s - 8190) * 1000) // 2365
+
+
+# --- the world ---------------------------------------------------------------------------------------
+
+def _num(v, where):
+    if isinstance(v, bool) or not isinstance(v, (int, float)):
+        raise WorldError("%s: expected a number, got %r" % (where, v))
+    v = float(v)
+    if v != v or v in (float("inf"), float("-inf")):
+        raise WorldError("%s: not finite" % where)
+    return v
+
+
+def _point(v, where):
+    if not isinstance(v, (list, tuple)) or len(v) != 2:
+        raise WorldError("%s: expected [x_mm, y_mm]" % where)
+    return _num(v[0], where + "[0]"), _num(v[1], where + "[1]")
+
+
+def _albedo(v, where):
+    a = _num(v, where)
+    if a < 0.0 or a > 1.0:
+        raise WorldError("%s: albedo %r outside 0..1" % (where, a))
+    return a
+
+
+class World:
+    """Segments with piecewise albedo; ``render`` fills a pose's clean line and sonar profiles."""
+
+    def __init__(self, name="world"):
+        self.name = name
+        self.ax = array("f")
+        self.ay = array("f")
+        self.bx = array("f")
+        self.by = array("f")
+        self.albedo = array("f")      # per segment, beyond its panels
+        self.pan_first = array("H")   # per segment: index of its first panel, and count
+        self.pan_count = array("H")
+        self.pan_end = array("f")     # per panel: distance from the segment start where it ends
+        self.pan_albedo = array("f")
+        self.places = {}
+        self.boxes = []               # (cx, cy, half_w, half_d, angle_rad) for free-space tests
+
+    # -- building ----------------------------------------------------------------------------------
+    def add_segment(self, a, b, albedo=0.5, panels=None, where="segment"):
+        if len(self.ax) >= MAX_SEGMENTS:
+            raise WorldError("%s: more than %d segments" % (where, MAX_SEGMENTS))
+        if (a[0] - b[0]) ** 2 + (a[1] - b[1]) ** 2 < 1.0:
+            raise WorldError("%s: zero-length segment" % where)
+        self.ax.append(a[0])
+        self.ay.append(a[1])
+        self.bx.append(b[0])
+        self.by.append(b[1])
+        self.albedo.append(_albedo(albedo, where + ".albedo"))
+        self.pan_first.append(len(self.pan_end))
+        end = 0.0
+        count = 0
+        for k, piece in enumerate(panels or ()):
+            if not isinstance(piece, (list, tuple)) or len(piece) != 2:
+                raise WorldError("%s.panels[%d]: expected [length_mm, albedo]" % (where, k))
+            length = _num(piece[0], "%s.panels[%d][0]" % (where, k))
+            if length <= 0.0:
+                raise WorldError("%s.panels[%d]: length must be > 0" % (where, k))
+            if len(self.pan_end) >= MAX_PANELS:
+                raise WorldError("%s: more than %d panels in the world" % (where, MAX_PANELS))
+            end += length
+            self.pan_end.append(end)
+            self.pan_albedo.append(_albedo(piece[1], "%s.panels[%d][1]" % (where, k)))
+            count += 1
+        self.pan_count.append(count)
+
+    def add_box(self, center, size, angle_deg=0.0, albedo=0.5, faces=None, where="box"):
+        cx, cy = center
+        hw, hd = size[0] / 2.0, size[1] / 2.0
+        if hw <= 0 or hd <= 0:
+            raise WorldError("%s.size: must be > 0" % where)
+        t = math.radians(angle_deg)
+        c, s = math.cos(t), math.sin(t)
+        corners = []
+        for dx, dy in ((-hw, -hd), (hw, -hd), (hw, hd), (-hw, hd)):
+            corners.append((cx + c * dx - s * dy, cy + s * dx + c * dy))
+        if faces is not None and (not isinstance(faces, (list, tuple)) or len(faces) != 4):
+            raise WorldError("%s.faces: expected 4 panel lists" % where)
+        for k in range(4):
+            self.add_segment(corners[k], corners[(k + 1) % 4], albedo,
+                             faces[k] if faces else None, "%s.faces[%d]" % (where, k))
+        self.boxes.append((cx, cy, hw, hd, t))
+
+    @classmethod
+    def from_dict(cls, d):
+        if not isinstance(d, dict):
+            raise WorldError("world: expected a JSON object")
+        fmt = d.get("format", "omniworld/1")
+        if fmt != "omniworld/1":
+            raise WorldError("format: %r is not omniworld/1" % (fmt,))
+        w = cls(str(d.get("name", "world")))
+        walls = d.get("walls", [])
+        boxes = d.get("boxes", [])
+        if not isinstance(walls, list) or not isinstance(boxes, list):
+            raise WorldError("walls/boxes: expected lists")
+        for i, wall in enumerate(walls):
+            where = "walls[%d]" % i
+            if not isinstance(wall, dict):
+                raise WorldError("%s: expected an object" % where)
+            w.add_segment(_point(wall.get("from"), where + ".from"), _point(wall.get("to"), where + ".to"),
+                          wall.get("albedo", 0.5), wall.get("panels"), where)
+        for i, box in enumerate(boxes):
+            where = "boxes[%d]" % i
+            if not isinstance(box, dict):
+                raise WorldError("%s: expected an object" % where)
+            size = _point(box.get("size"), where + ".size")
+            w.add_box(_point(box.get("center"), where + ".center"), size,
+                      _num(box.get("angle_deg", 0.0), where + ".angle_deg"),
+                      box.get("albedo", 0.5), box.get("faces"), where)
+        if not len(w.ax):
+            raise WorldError("world: no walls or boxes")
+        places = d.get("places", {})
+        if not isinstance(places, dict):
+            raise WorldError("places: expected an object")
+        for name in places:
+            w.places[name] = _point(places[name], "places.%s" % name)
+        return w
+
+    @classmethod
+    def load(cls, path):
+        import json
+        try:
+            with open(path) as f:
+                d = json.load(f)
+        except OSError:
+            raise WorldError("%s: cannot read the world file" % path)
+        except ValueError:
+            raise WorldError("%s: not valid JSON" % path)
+        return cls.from_dict(d)
+
+    # -- geometry ----------------------------------------------------------------------------------
+    def _albedo_at(self, i, s_mm):
+        first = self.pan_first[i]
+        for k in range(first, first + self.pan_count[i]):
+            if s_mm < self.pan_end[k]:
+                return self.pan_albedo[k]
+        return self.albedo[i]
+
+    def cast(self, x, y, phi, seg_lo=None, seg_hi=None):
+        """Nearest hit of the ray from (x, y) at angle phi (rad): (t_mm, segment, s_mm, cos_inc) or None."""
+        ux = math.cos(phi)
+        uy = math.sin(phi)
+        return self._cast(x, y, ux, uy, range(len(self.ax)))
+
+    def _cast(self, x, y, ux, uy, segs):
+        best_t = 1e30
+        best = -1
+        best_s = 0.0
+        ax, ay, bx, by = self.ax, self.ay, self.bx, self.by
+        for i in segs:
+            ex = bx[i] - ax[i]
+            ey = by[i] - ay[i]
+            den = ux * ey - uy * ex
+            if -1e-9 < den < 1e-9:
+                continue
+            wx = ax[i] - x
+            wy = ay[i] - y
+            t = (wx * ey - wy * ex) / den
+            if t <= 1.0 or t >= best_t:
+                continue
+            s = (wx * uy - wy * ux) / den
+            if s < 0.0 or s > 1.0:
+                continue
+            best_t = t
+            best = i
+            best_s = s
+        if best < 0:
+            return None
+        i = best
+        ex = bx[i] - ax[i]
+        ey = by[i] - ay[i]
+        length = math.sqrt(ex * ex + ey * ey)
+        cos_inc = (ux * ey - uy * ex) / length
+        if cos_inc < 0:
+            cos_inc = -cos_inc
+        return best_t, i, best_s * length, cos_inc, length
+
+    def _sectors(self, x, y, n_sectors):
+        """For each of n_sectors equal angular sectors around (x, y), the segments that reach into it."""
+        sectors = [[] for _ in range(n_sectors)]
+        width = _TWO_PI / n_sectors
+        for i in range(len(self.ax)):
+            pa = math.atan2(self.ay[i] - y, self.ax[i] - x) % _TWO_PI
+            pb = math.atan2(self.by[i] - y, self.bx[i] - x) % _TWO_PI
+            span = (pb - pa) % _TWO_PI
+            if span > math.pi:          # take the short way round: a segment subtends < 180 degrees
+                pa, span = pb, _TWO_PI - span
+            k0 = int(pa / width)
+            k1 = int((pa + span) / width)
+            for k in range(k0, k1 + 1):
+                sectors[k % n_sectors].append(i)
+        return sectors
+
+    def render(self, x, y, line_out, sonar_out):
+        """Clean (noise-free) profiles seen from (x, y): ``line_out`` (array('H'), one sample per step,
+        counts before illumination drift and noise, blurred) and ``sonar_out`` (array('H'), nearest
+        echo in the cone at SONAR_RAYS_PER_DEG directions per degree, 0 = none, mm)."""
+        n = len(line_out)
+        sectors = self._sectors(x, y, 72)
+        sector_w = 72.0 / _TWO_PI
+        sub = LINE_SUBRAYS
+        step = _TWO_PI / n
+        span = LINE_SPAN_COUNTS / sub
+        for k in range(n):
+            acc = 0.0
+            for j in range(sub):
+                phi = (k + (j + 0.5) / sub - 0.5) * step
+                if phi < 0:
+                    phi += _TWO_PI
+                hit = self._cast(x, y, math.cos(phi), math.sin(phi),
+                                 sectors[int(phi * sector_w) % 72])
+                if hit is not None:
+                    t, i, s_mm, cos_inc, _ = hit
+                    acc += self._albedo_at(i, s_mm) * (SHADE_FLAT + (1.0 - SHADE_FLAT) * cos_inc)
+            line_out[k] = LINE_BLACK_COUNTS + int(acc * span + 0.5)
+        self._blur(line_out)
+        self._render_sonar(x, y, sonar_out, sectors, sector_w)
+
+    @staticmethod
+    def _blur(buf):
+        """Circular binomial blur in place, integers; only the kernel's overwritten inputs are kept."""
+        n = len(buf)
+        k0, k1, k2, k3 = BLUR_KERNEL[0], BLUR_KERNEL[1], BLUR_KERNEL[2], BLUR_KERNEL[3]
+        head = (buf[0], buf[1], buf[2])                   # inputs 0..2, overwritten before the end
+        m3, m2, m1 = buf[n - 3], buf[n - 2], buf[n - 1]   # inputs at i-3, i-2, i-1
+        half = 1 << (BLUR_SHIFT - 1)
+        for i in range(n):
+            c = buf[i]
+            p1 = buf[i + 1] if i + 1 < n else head[i + 1 - n]
+            p2 = buf[i + 2] if i + 2 < n else head[i + 2 - n]
+            p3 = buf[i + 3] if i + 3 < n else head[i + 3 - n]
+            buf[i] = (k0 * (m3 + p3) + k1 * (m2 + p2) + k2 * (m1 + p1) + k3 * c + half) >> BLUR_SHIFT
+            m3, m2, m1 = m2, m1, c
+
+    def _render_sonar(self, x, y, out, sectors, sector_w):
+        m = len(out)
+        step = _TWO_PI / m
+        cos_max = math.cos(math.radians(SONAR_MAX_INCIDENCE_DEG))
+        # echo range per ray direction (0 = no echo), reusing out as the per-ray buffer first
+        for k in range(m):
+            phi = k * step
+            hit = self._cast(x, y, math.cos(phi), math.sin(phi), sectors[int(phi * sector_w) % 72])
+            r = 0
+            if hit is not None:
+                t, i, s_mm, cos_inc, length = hit
+                if t <= SONAR_MAX_MM and (cos_inc >= cos_max or s_mm < SONAR_CORNER_MM
+                                          or length - s_mm < SONAR_CORNER_MM):
+                    r = int(t + 0.5)
+            out[k] = r
+        # nearest echo within the cone: a sliding minimum over +-half cone (ring of raw values)
+        half = int(SONAR_CONE_DEG * m / 720.0 + 0.5)
+        raw = array("H", out)   # once per pose: m <= 720 samples, 1.4 KB
+        for k in range(m):
+            best = 0
+            for d in range(-half, half + 1):
+                r = raw[(k + d) % m]
+                if r and (best == 0 or r < best):
+                    best = r
+            out[k] = best
+
+    # -- free space (for generated scenes and pose checks) -------------------------------------------
+    def clearance_mm(self, x, y):
+        """Distance from (x, y) to the nearest segment, negative inside a box."""
+        best = 1e30
+        for i in range(len(self.ax)):
+            ex = self.bx[i] - self.ax[i]
+            ey = self.by[i] - self.ay[i]
+            l2 = ex * ex + ey * ey
+            t = ((x - self.ax[i]) * ex + (y - self.ay[i]) * ey) / l2
+            t = 0.0 if t < 0.0 else (1.0 if t > 1.0 else t)
+            dx = self.ax[i] + t * ex - x
+            dy = self.ay[i] + t * ey - y
+            d = math.sqrt(dx * dx + dy * dy)
+            if d < best:
+                best = d
+        for cx, cy, hw, hd, a in self.boxes:
+            c, s = math.cos(a), math.sin(a)
+            lx = c * (x - cx) + s * (y - cy)
+            ly = -s * (x - cx) + c * (y - cy)
+            if -hw < lx < hw and -hd < ly < hd:
+                return -best
+        return best
+
+
+# --- generated rooms (for the core engineer's scene pairs) -------------------------------------------
+
+def _panels(rng, length_mm):
+    out = []
+    left = length_mm
+    while left > 0:
+        piece = rng.uniform(250.0, 1400.0)
+        if piece > left:
+            piece = left
+        out.append([round(piece, 1), round(rng.uniform(0.12, 0.92), 3)])
+        left -= piece
+    return out
+
+
+def random_world_dict(seed):
+    """A deterministic varied room from ``seed``: a rectangular-ish room 3-8 m a side (corners
+    jittered by up to 150 mm), textured wall panels, 3-7 textured boxes. Returns the JSON-able dict."""
+    rng = Prng(seed)
+    w = rng.uniform(3000.0, 8000.0)
+    d = rng.uniform(3000.0, 8000.0)
+    corners = []
+    for sx, sy in ((-1, -1), (1, -1), (1, 1), (-1, 1)):
+        corners.append([round(sx * w / 2 + rng.uniform(-150.0, 150.0), 1),
+                        round(sy * d / 2 + rng.uniform(-150.0, 150.0), 1)])
+    walls = []
+    for k in range(4):
+        a, b = corners[k], corners[(k + 1) % 4]
+        length = math.sqrt((a[0] - b[0]) ** 2 + (a[1] - b[1]) ** 2)
+        walls.append({"from": a, "to": b, "albedo": round(rng.uniform(0.3, 0.8), 3),
+                      "panels": _panels(rng, length)})
+    boxes = []
+    want = rng.randint(3, 7)
+    tries = 0
+    while len(boxes) < want and tries < 200:
+        tries += 1
+        bw = rng.uniform(300.0, 1000.0)
+        bd = rng.uniform(300.0, 1000.0)
+        rad = 0.5 * math.sqrt(bw * bw + bd * bd)
+        cx = rng.uniform(-w / 2 + rad + 250, w / 2 - rad - 250)
+        cy = rng.uniform(-d / 2 + rad + 250, d / 2 - rad - 250)
+        if w / 2 - rad - 250 <= -w / 2 + rad + 250 or d / 2 - rad - 250 <= -d / 2 + rad + 250:
+            continue
+        if any((cx - b["center"][0]) ** 2 + (cy - b["center"][1]) ** 2 < (rad + b["_r"] + 400) ** 2
+               for b in boxes):
+            continue
+        faces = [_panels(rng, bw), _panels(rng, bd), _panels(rng, bw), _panels(rng, bd)]
+        boxes.append({"center": [round(cx, 1), round(cy, 1)], "size": [round(bw, 1), round(bd, 1)],
+                      "angle_deg": round(rng.uniform(0.0, 90.0), 2),
+                      "albedo": round(rng.uniform(0.2, 0.9), 3), "faces": faces, "_r": rad})
+    for b in boxes:
+        del b["_r"]
+    return {"format": "omniworld/1", "name": "random-%d" % seed, "walls": walls, "boxes": boxes,
+            "places": {}}
+
+
+def random_scene(seed, n_pairs=4, min_baseline_mm=300.0, max_baseline_mm=1500.0, clearance_mm=350.0):
+    """A generated world and ``n_pairs`` (target, current) place pairs inside its free space.
+
+    Returns ``(world_dict, pairs)`` with pairs ``[((xt, yt), (xc, yc)), ...]`` in mm; baselines are
+    uniform in [min_baseline_mm, max_baseline_mm], both places at least ``clearance_mm`` from every
+    wall and box. Deterministic in ``seed`` (same seed, same scene, on CPython and MicroPython).
+    """
+    d = random_world_dict(seed)
+    world = World.from_dict(d)
+    rng = Prng(seed ^ 0x5A5A5A5A)
+    xs = [c[0] for wall in d["walls"] for c in (wall["from"],)]
+    ys = [c[1] for wall in d["walls"] for c in (wall["from"],)]
+    pairs = []
+    tries = 0
+    while len(pairs) < n_pairs and tries < 2000:
+        tries += 1
+        xt = rng.uniform(min(xs), max(xs))
+        yt = rng.uniform(min(ys), max(ys))
+        if world.clearance_mm(xt, yt) < clearance_mm:
+            continue
+        b = rng.uniform(min_baseline_mm, max_baseline_mm)
+        a = rng.uniform(0.0, _TWO_PI)
+        xc = xt + b * math.cos(a)
+        yc = yt + b * math.sin(a)
+        if world.clearance_mm(xc, yc) < clearance_mm:
+            continue
+        pairs.append(((round(xt, 1), round(yt, 1)), (round(xc, 1), round(yc, 1))))
+    if pairs:
+        d["places"] = {"target": list(pairs[0][0]), "current": list(pairs[0][1])}
+    return d, pairs
