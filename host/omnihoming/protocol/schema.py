@@ -151,8 +151,10 @@ Body = c.Struct(
     c.Terminated,
 )
 
+# A whole decoded frame; parse with ``Frame.parse(raw, frame_len=len(raw))`` (the body is what
+# the CRC does not take).
 Frame = c.Struct(
-    "body" / c.RawCopy(Body),
+    "body" / c.RawCopy(c.FixedSized(c.this._params.frame_len - CRC_SIZE, Body)),
     "crc" / c.Checksum(c.Int32ul, lambda data: binascii.crc32(data), c.this.body.data),
     c.Terminated,
 )

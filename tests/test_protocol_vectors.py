@@ -1,0 +1,114 @@
+"""The host codec (construct schema, derived parsers, COBS) against protocol/vectors/*.json."""
+
+import binascii
+import json
+import subprocess
+import sys
+
+import pytest
+
+from conftest import REPO, VECTORS_DIR
+from omnihoming.errors import BadInput
+from omnihoming.protocol import FrameError, Packet, cobs, decode_frame, encode_frame, schema
+from omnihoming.protocol.codec import PARSERS, encode_packet
+
+
+def _load(name):
+    return json.loads((VECTORS_DIR / name).read_text())
+
+
+GOOD = _load("commands.json") + _load("board.json")
+REJECT = _load("reject.json")
+
+
+def test_vectors_cover_every_packet_type():
+    assert {v["packet"]["type"] for v in GOOD} == set(schema.TYPE_CODES)
+    assert {v["expect_error"] for v in REJECT} >= {"crc", "truncated", "oversize", "version",
+                                                   "fingerprint"}
+
+
+def test_vector_files_are_what_make_vectors_writes():
+    proc = subprocess.run([sys.executable, str(REPO / "protocol" / "make_vectors.py"), "--check"],
+                          capture_output=True, text=True)
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+
+
+@pytest.mark.parametrize("vec", GOOD, ids=[v["name"] for v in GOOD])
+def test_decode_good_vector(vec):
+    frame = bytes.fromhex(vec["frame_hex"])
+    assert frame.endswith(b"\x00") and frame.count(0) == 1  # one delimiter, COBS removed the rest
+    packet = decode_frame(frame)
+    assert packet.to_json() == vec["packet"]
+    assert packet.size == len(frame)
+
+
+@pytest.mark.parametrize("vec", GOOD, ids=[v["name"] for v in GOOD])
+def test_encode_good_vector(vec):
+    p = vec["packet"]
+    assert encode_frame(p["type"], p["seq"], **p["fields"]).hex() == vec["frame_hex"]
+    assert encode_packet(Packet(p["type"], p["seq"], p["fields"])).hex() == vec["frame_hex"]
+
+
+@pytest.mark.parametrize("vec", GOOD, ids=[v["name"] for v in GOOD])
+def test_derived_parser_equals_construct_compiled_and_checksum_frame(vec):
+    # The fast parsers are derived from the construct schema; construct itself must agree, and
+    # the full Frame construct (RawCopy + Checksum) must verify the CRC.
+    raw = cobs.decode(bytes.fromhex(vec["frame_hex"])[:-1])
+    name = vec["packet"]["type"]
+    payload = raw[schema.HEADER_SIZE:-schema.CRC_SIZE]
+    compiled = schema.COMPILED_PAYLOADS[name].parse(payload)
+    fast = PARSERS[name](payload)
+
+    def plain(obj):
+        if isinstance(obj, dict):
+            return {k: plain(v) for k, v in obj.items() if not k.startswith("_")}
+        if isinstance(obj, list):
+            return [plain(x) for x in obj]
+        return obj
+    assert plain(compiled) == fast
+    parsed = schema.Frame.parse(raw, frame_len=len(raw))
+    assert parsed.crc == binascii.crc32(raw[:-4])
+    assert str(parsed.body.value.header.type) == name
+
+
+@pytest.mark.parametrize("vec", REJECT, ids=[v["name"] for v in REJECT])
+def test_reject_vector(vec):
+    with pytest.raises(FrameError) as info:
+        decode_frame(bytes.fromhex(vec["frame_hex"]))
+    assert info.value.reason == vec["expect_error"]
+
+
+def test_stop_frame_by_hand():
+    # STOP, seq 3: header 01 <fp> 03 03 00, no payload. CRC-32 LE follows. COBS: the only zero is
+    # seq's high byte at offset 4 -> first block code 05 (4 data bytes), then the rest.
+    fp = schema.FINGERPRINT
+    body = bytes([0x01, fp, 0x03, 0x03, 0x00])
+    crc = binascii.crc32(body).to_bytes(4, "little")
+    assert 0 not in crc  # true for this CRC; otherwise the block split below would differ
+    want = bytes([0x05, 0x01, fp, 0x03, 0x03, 0x05]) + crc + b"\x00"
+    assert encode_frame("STOP", 3) == want
+
+
+def test_cobs_pinned_forms():
+    # Wikipedia's COBS examples 1-2, 4-5 and the 254/255-run edges (FIELD-NOTES "Framing").
+    assert cobs.encode(b"\x00") == b"\x01\x01"
+    assert cobs.encode(b"\x00\x00") == b"\x01\x01\x01"
+    assert cobs.encode(bytes(range(1, 255))) == b"\xff" + bytes(range(1, 255))
+    assert cobs.encode(bytes(range(0, 255))) == b"\x01\xff" + bytes(range(1, 255))
+    assert cobs.encode(bytes(range(1, 256))) == b"\xff" + bytes(range(1, 255)) + b"\x02\xff"
+    # the other common form of a final full block (trailing 01) decodes the same
+    assert cobs.decode(b"\xff" + bytes(range(1, 255)) + b"\x01") == bytes(range(1, 255))
+    with pytest.raises(cobs.CobsError):
+        cobs.decode(b"\x05\x01\x02")
+
+
+def test_encode_frame_refuses_bad_fields():
+    with pytest.raises(BadInput, match="sonar_step_ddeg"):
+        encode_frame("SCAN", 0, flags=0, sonar_step_ddeg=3601, edge_threshold_q8=0,
+                     lowpass_half_width=0, progress_every_ddeg=0)
+    with pytest.raises(BadInput, match="needs field"):
+        encode_frame("RESEND", 0, scan_id=1, first=0)
+    with pytest.raises(BadInput, match="unknown packet type"):
+        encode_frame("FLY", 0)
+    with pytest.raises(BadInput):
+        encode_frame("POSE_REQ", 0, op=1, x_mm=2**31, y_mm=0)  # beyond i32
