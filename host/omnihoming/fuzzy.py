@@ -358,9 +358,11 @@ def alpha_cuts(r_t, r_c, theta_t, theta_c, levels):
 def coa(levels, lo, hi):
     """Centre of area of fuzzy numbers given by their cuts (layer-cake form, FIELD-NOTES).
 
-    COA = ∫(R² − L²) dh / (2 ∫(R − L) dh), integrated by the trapezoid rule over the given levels
-    (sorted internally).  Where the width integral is zero (crisp numbers), the centre of the highest
-    level's cut is returned — the core value.
+    COA = ∫(R² − L²) dh / (2 ∫(R − L) dh) over the given levels (sorted internally), integrated
+    exactly for cut ends that are linear in h between consecutive levels (∫R² dh over a step is
+    Δh·(R₀² + R₀R₁ + R₁²)/3) — so a triangular number gives its centroid m + (b − a)/3 exactly, where
+    the trapezoid rule would be biased by O(Δh²).  Where the width integral is zero (crisp numbers),
+    the centre of the highest level's cut is returned — the core value.
 
     Parameters
     ----------
@@ -380,10 +382,9 @@ def coa(levels, lo, hi):
     L = np.asarray(lo, dtype=float)[..., order]
     R = np.asarray(hi, dtype=float)[..., order]
     dh = np.diff(h)
-    num = R * R - L * L
-    den = R - L
-    num_i = np.sum(0.5 * (num[..., 1:] + num[..., :-1]) * dh, axis=-1)
-    den_i = np.sum(0.5 * (den[..., 1:] + den[..., :-1]) * dh, axis=-1)
+    R0, R1, L0, L1 = R[..., :-1], R[..., 1:], L[..., :-1], L[..., 1:]
+    num_i = np.sum((R0 * R0 + R0 * R1 + R1 * R1 - L0 * L0 - L0 * L1 - L1 * L1) * dh, axis=-1) / 3.0
+    den_i = np.sum(0.5 * ((R0 - L0) + (R1 - L1)) * dh, axis=-1)
     core = 0.5 * (L[..., -1] + R[..., -1])
     # Relative zero test: widths that vanish against the values' magnitude are crisp.
     tiny = 1e-12 * (np.abs(core) + 1.0)
