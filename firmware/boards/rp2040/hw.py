@@ -1,0 +1,112 @@
+"""Wiring of the RP2040 scanner board: the one module that constructs Pin, ADC and StateMachine.
+
+Reads ``board.json`` beside it (pin map and geometry) and exports what docs/INTERFACES.md's "Board
+wiring interface" names: ``BOARD_KIND``, ``FW_CONFIG``, ``turntable``, ``line``, ``sonar``,
+``clock``, ``pose`` (None: a real board cannot be moved by command). A bad board.json raises
+``BoardConfigError`` naming the key and the value.
+"""
+
+try:
+    from micropython import const
+except ImportError:
+    const = lambda x: x
+
+import json
+import time
+from machine import ADC, Pin
+import rp2
+
+from boards.rp2040.index import HallIndex
+from boards.rp2040.sonar import HCSR04, MaxBotixPW
+from boards.rp2040.stepper import STEP_PULSES, Stepper
+from boards.rp2040.tsl1401 import TSL1401
+from boards.rp2040.turntable import Turntable
+
+BOARD_KIND = const(1)
+
+
+class BoardConfigError(ValueError):
+    pass
+
+
+def config_path():
+    return __file__.rsplit("/", 1)[0] + "/board.json"
+
+
+def load_config(path=None):
+    try:
+        with open(path or config_path()) as f:
+            return json.load(f)
+    except (OSError, ValueError) as e:
+        raise BoardConfigError("board.json unreadable: %s" % e)
+
+
+def _get(cfg, section, key, lo=None, hi=None, default=None):
+    try:
+        v = cfg[section][key]
+    except (KeyError, TypeError):
+        if default is not None:
+            return default
+        raise BoardConfigError("board.json: %s.%s is missing" % (section, key))
+    if lo is not None and (not isinstance(v, int) or not lo <= v <= hi):
+        raise BoardConfigError("board.json: %s.%s = %r is not an integer in %d..%d"
+                               % (section, key, v, lo, hi))
+    return v
+
+
+def _pin(cfg, name, mode, pull=None):
+    return Pin(_get(cfg, "pins", name, 0, 29), mode) if pull is None else \
+        Pin(_get(cfg, "pins", name, 0, 29), mode, pull)
+
+
+def build(cfg, clock=time):
+    """(turntable, line, sonar, fw_config) constructed from a parsed board.json."""
+    gear = _get(cfg, "turntable", "gear")
+    if not (isinstance(gear, list) and len(gear) == 2 and isinstance(gear[0], int)
+            and isinstance(gear[1], int)):
+        raise BoardConfigError("board.json: turntable.gear = %r is not [driven, driving] teeth" % (gear,))
+    try:
+        sm = rp2.StateMachine(_get(cfg, "turntable", "pio_sm", 0, 7), STEP_PULSES,
+                              freq=_get(cfg, "turntable", "pio_freq_hz", 10_000, 10_000_000),
+                              sideset_base=_pin(cfg, "step", Pin.OUT))
+        stepper = Stepper(sm, _pin(cfg, "dir", Pin.OUT),
+                          freq_hz=_get(cfg, "turntable", "pio_freq_hz", 10_000, 10_000_000),
+                          rate_hz=_get(cfg, "turntable", "step_rate_hz", 1, 100_000),
+                          accel=_get(cfg, "turntable", "accel_steps_per_s2", 1, 1_000_000),
+                          forward_level=_get(cfg, "turntable", "forward_level", 0, 1, default=1),
+                          enable_pin=_pin(cfg, "enable", Pin.OUT) if "enable" in cfg["pins"] else None,
+                          clock=clock)
+        index = HallIndex(_pin(cfg, "index", Pin.IN, Pin.PULL_UP), stepper,
+                          active_level=_get(cfg, "index", "active_level", 0, 1))
+        table = Turntable(stepper, index,
+                          steps_per_rev=_get(cfg, "turntable", "steps_per_rev", 1, 100_000),
+                          microsteps=_get(cfg, "turntable", "microsteps", 1, 256),
+                          gear_num=gear[0], gear_den=gear[1],
+                          samples_per_rev=_get(cfg, "turntable", "samples_per_rev", 1, 36_000))
+        kind = _get(cfg, "sonar", "kind")
+        if kind == "hcsr04":
+            sonar = HCSR04(_pin(cfg, "sonar_trigger", Pin.OUT), _pin(cfg, "sonar_echo", Pin.IN),
+                           clock=clock)
+        elif kind == "maxbotix_pw":
+            rx = _pin(cfg, "sonar_rx", Pin.OUT) if "sonar_rx" in cfg["pins"] else None
+            sonar = MaxBotixPW(_pin(cfg, "sonar_pw", Pin.IN), rx, clock=clock)
+        else:
+            raise BoardConfigError("board.json: sonar.kind = %r is not hcsr04 or maxbotix_pw" % (kind,))
+        line = TSL1401(_pin(cfg, "line_si", Pin.OUT), _pin(cfg, "line_clk", Pin.OUT),
+                       ADC(_pin(cfg, "line_ao", Pin.IN)),
+                       pixels_averaged=_get(cfg, "line", "pixels_averaged", 1, 126),
+                       exposure_us=_get(cfg, "line", "exposure_us", 0, 1_000_000), clock=clock)
+    except ValueError as e:
+        if isinstance(e, BoardConfigError):
+            raise
+        raise BoardConfigError("board.json: %s" % e)
+    fw_config = {
+        "SONAR_MAX_MM": _get(cfg, "sonar", "max_mm", 1, 10_000),
+        "SONAR_STEP_DDEG": _get(cfg, "sonar", "step_ddeg", 1, 3600),
+    }
+    return table, line, sonar, fw_config
+
+
+turntable, line, sonar, FW_CONFIG = build(load_config())
+clock = time
+pose = None

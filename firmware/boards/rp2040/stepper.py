@@ -1,0 +1,126 @@
+"""Step/dir stepper driver (A4988, DRV8825, TMC2209 in step/dir mode) stepped by a PIO state machine.
+
+Python never times a step: each word put into the state machine's TX FIFO becomes one step pulse of
+exactly that length, so GC pauses and USB writes cannot jitter the motion (rp2 has only soft timers).
+The words come from a ramp table computed once (``ramp.py``): a move starts from rest up the ramp,
+cruises, and ``stop()`` runs the ramp down again. If the caller falls behind and the machine runs dry,
+the motor has slowed or stopped; the next move resumes from the ramp level matching the real speed.
+"""
+
+try:
+    from micropython import const
+except ImportError:
+    const = lambda x: x
+
+import rp2
+import time
+
+from boards.rp2040 import ramp
+
+_POSITION_MASK = const(0x3FFFFFFF)   # a small int on the board: no big-int allocation, ever
+_LOOP_OVERHEAD = const(5)            # cycles per pulse besides the two delay loops (see below)
+
+
+# One step per FIFO word n: high for n+2 cycles (mov, n+1 jmps), low for n+3 (mov, n+1 jmps, pull),
+# so a period of p cycles is the word (p - 5) >> 1. Waiting on an empty FIFO holds the pin low.
+@rp2.asm_pio(sideset_init=rp2.PIO.OUT_LOW, fifo_join=rp2.PIO.JOIN_TX)
+def STEP_PULSES():
+    pull(block).side(0)
+    mov(x, osr).side(1)
+    label("high")
+    jmp(x_dec, "high").side(1)
+    mov(x, osr).side(0)
+    label("low")
+    jmp(x_dec, "low").side(0)
+
+
+class Stepper:
+    """Steps a motor through ``sm`` (running STEP_PULSES with the step pin as side-set base).
+
+    ``step(n)`` waits until the machine has taken every word of the previous move (its last step is
+    under way), queues n more and returns at once: the motion overlaps the caller's work, and a
+    caller that asks faster than the motor moves is held back instead of piling up a backlog.
+    """
+
+    def __init__(self, sm, dir_pin, *, freq_hz, rate_hz, accel, forward_level=1,
+                 enable_pin=None, clock=time):
+        self._ramp = ramp.ramp_periods(freq_hz, rate_hz, accel)   # checks the three values
+        self._n_ramp = len(self._ramp)
+        self.cruise_cycles = self._ramp[self._n_ramp - 1]
+        self._khz = freq_hz // 1000
+        self.freq_hz = freq_hz
+        self._sm = sm
+        self._enable = enable_pin
+        self._clock = clock
+        self._level = 0          # ramp index of the next step: 0 = from rest
+        self._last_cycles = 0    # period of the last step queued
+        self._t_put = 0          # when the last move was queued ...
+        self._move_us = 0        # ... and how long its steps take
+        self.position = 0        # steps queued, forward, masked to 30 bits
+        self.restarts = 0        # moves that found the motor slowed or stopped (caller too slow)
+        dir_pin.value(1 if forward_level else 0)
+        if enable_pin is not None:
+            enable_pin.value(0)  # A4988/TMC2209 EN is active low: hold torque from the start
+        sm.active(1)
+
+    @property
+    def cruise_period_us(self):
+        return self.cruise_cycles * 1000 // self._khz
+
+    def _handed_off(self):
+        """Wait for the FIFO to drain; then match the ramp level to how fast the motor really is."""
+        sm = self._sm
+        while sm.tx_fifo():
+            pass
+        if self._level == 0:
+            return
+        idle_us = self._clock.ticks_diff(self._clock.ticks_us(), self._t_put) - self._move_us
+        if idle_us <= 0:
+            return               # still on the last step: the next word follows without a gap
+        self.restarts += 1
+        if idle_us >= self._ramp[0] * 1000 // self._khz:
+            self._level = 0      # stopped: start again from rest
+            return
+        actual = self._last_cycles + idle_us * self._khz // 1000
+        level = self._level
+        while level > 0 and self._ramp[level - 1] < actual:
+            level -= 1
+        self._level = level
+
+    def step(self, n):
+        """Queue n steps forward (see the class docstring for when it returns)."""
+        if n <= 0:
+            return
+        self._handed_off()
+        sm = self._sm
+        p = self.cruise_cycles
+        total = 0
+        for _ in range(n):
+            level = self._level
+            if level < self._n_ramp:
+                p = self._ramp[level]
+                self._level = level + 1
+            sm.put((p - _LOOP_OVERHEAD) >> 1)
+            total += p
+            self.position = (self.position + 1) & _POSITION_MASK
+        self._t_put = self._clock.ticks_us()
+        self._move_us = total // self._khz * 1000 + total % self._khz * 1000 // self._khz
+        self._last_cycles = p
+
+    def stop(self):
+        """Decelerate to rest down the ramp (the motor runs on by the ramp's length); returns when
+        the last step has been taken."""
+        self._handed_off()
+        sm = self._sm
+        level = self._level - 1
+        while level > 0:
+            level -= 1
+            sm.put((self._ramp[level] - _LOOP_OVERHEAD) >> 1)
+            self.position = (self.position + 1) & _POSITION_MASK
+        while sm.tx_fifo():
+            pass
+        self._level = 0
+
+    def enable(self, on=True):
+        if self._enable is not None:
+            self._enable.value(0 if on else 1)

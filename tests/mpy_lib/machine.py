@@ -1,0 +1,99 @@
+"""Pin-level fake of MicroPython's ``machine`` module, for tests only (never flashed).
+
+Put on ``MICROPYPATH`` before the built-in, it shadows ``machine`` so board drivers run unchanged
+under the unix port. A pin or ADC channel can have a ``device`` attached (a chip model from
+``fakehw``): the device sees every level the driver writes (``pin_changed``) and answers
+``time_pulse_us`` and ADC reads, so a test drives the driver through its pins, as the real part would.
+Nothing here allocates per call, so drivers can be checked under ``micropython.heap_lock()``.
+"""
+
+
+class Pin:
+    IN = 0
+    OUT = 1
+    OPEN_DRAIN = 2
+    PULL_UP = 1
+    PULL_DOWN = 2
+    # rp2 port values
+    IRQ_FALLING = 4
+    IRQ_RISING = 8
+
+    def __init__(self, id, mode=-1, pull=-1, value=None):
+        self.id = id
+        self.device = None
+        self.writes = 0
+        self._handler = None
+        self._trigger = 0
+        self.hard = False
+        self._level = 0
+        self.init(mode, pull, value)
+
+    def init(self, mode=-1, pull=-1, value=None):
+        if mode != -1:
+            self.mode = mode
+        if pull != -1:
+            self.pull = pull
+            if pull == Pin.PULL_UP:
+                self._level = 1
+        if value is not None:
+            self._level = 1 if value else 0
+
+    def value(self, v=None):
+        if v is None:
+            return self._level
+        v = 1 if v else 0
+        self.writes += 1
+        if v != self._level:
+            self._level = v
+            if self.device is not None:
+                self.device.pin_changed(self, v)
+
+    def __call__(self, v=None):
+        return self.value(v)
+
+    def on(self):
+        self.value(1)
+
+    def off(self):
+        self.value(0)
+
+    def irq(self, handler=None, trigger=12, hard=False):
+        self._handler = handler
+        self._trigger = trigger
+        self.hard = hard
+        return self
+
+    def drive(self, v):
+        """Test side: the outside world sets an input pin's level (edges fire the IRQ handler)."""
+        v = 1 if v else 0
+        old = self._level
+        self._level = v
+        if self._handler is not None and v != old:
+            if (v and self._trigger & Pin.IRQ_RISING) or (not v and self._trigger & Pin.IRQ_FALLING):
+                self._handler(self)
+
+
+class ADC:
+    """12-bit converter; ``read_u16`` scales as the rp2 port does: ``raw << 4 | raw >> 8``."""
+
+    def __init__(self, pin):
+        self.pin = pin
+        self.device = None
+        self.raw = 0
+        self.reads = 0
+
+    def read_u16(self):
+        self.reads += 1
+        raw = self.raw if self.device is None else self.device.adc_raw(self)
+        return (raw << 4) | (raw >> 8)
+
+
+def time_pulse_us(pin, pulse_level, timeout_us=1000000):
+    """Delegates to the pin's device; a pin with nothing attached never sees a pulse start (-2)."""
+    if pin.device is None:
+        return -2
+    return pin.device.pulse_us(pin, pulse_level, timeout_us)
+
+
+def freq():
+    return 125000000

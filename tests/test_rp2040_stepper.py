@@ -1,0 +1,186 @@
+"""RP2040 stepper + turntable under the unix port, against the PIO simulator in tests/mpy_lib/rp2.py.
+
+The PIO program's timing is derived in firmware/boards/rp2040/stepper.py: a word n gives a pulse
+high for n+2 cycles and low for n+3, so a period of p cycles is realised as 2·((p−5)>>1)+5, i.e.
+p or p−1. Ramp values come from ramp.py run under CPython (its own tests check it against the
+closed forms of constant acceleration).
+"""
+
+import json
+
+import pytest
+
+import omnihoming.fw  # noqa: F401 - makes omnihoming_fw importable
+from omnihoming_fw.boards.rp2040 import ramp
+from conftest import run_micropython
+
+PRELUDE = """
+import json, micropython
+from machine import Pin
+from rp2 import StateMachine
+from fakehw import FakeClock
+from boards.rp2040.stepper import STEP_PULSES, Stepper
+from boards.rp2040.turntable import Turntable
+
+class NoIndex:
+    def at_index(self):
+        return False
+
+def make(freq_hz=2000000, rate_hz=4000, accel=20000, clock=None):
+    sm = StateMachine(0, STEP_PULSES, freq=freq_hz, sideset_base=Pin(2, Pin.OUT))
+    d = Pin(3, Pin.OUT)
+    st = Stepper(sm, d, freq_hz=freq_hz, rate_hz=rate_hz, accel=accel, clock=clock or FakeClock())
+    return sm, d, st
+
+def periods(sm):
+    return [sm.rises[k + 1] - sm.rises[k] for k in range(sm.n_rises - 1)]
+"""
+
+
+def mpy_json(body):
+    out = run_micropython(PRELUDE + body).stdout.decode()
+    return json.loads(out.strip().splitlines()[-1])
+
+
+def realised(p):
+    return 2 * ((p - 5) >> 1) + 5
+
+
+def test_pio_word_gives_derived_high_and_low_times():
+    r = mpy_json("""
+sm = StateMachine(0, STEP_PULSES, freq=2000000, sideset_base=Pin(2, Pin.OUT))
+sm.active(1)
+for w in (0, 1, 10, 1000, 0):
+    sm.put(w)
+sm.drain()
+highs = [sm.falls[k] - sm.rises[k] for k in range(4)]
+print(json.dumps({"periods": periods(sm), "highs": highs, "level": sm.side_level}))
+""")
+    words = [0, 1, 10, 1000]
+    assert r["periods"] == [2 * n + 5 for n in words]
+    assert r["highs"] == [n + 2 for n in words]
+    assert r["level"] == 0  # an empty FIFO leaves the step pin low
+
+
+def test_move_accelerates_along_ramp_cruises_and_decelerates():
+    table = list(ramp.ramp_periods(2_000_000, 4000, 20000))
+    r = mpy_json("""
+sm, d, st = make()
+for k in range(400):
+    st.step(3)
+st.stop()
+sm.drain()
+print(json.dumps({"periods": periods(sm), "n": sm.n_rises, "pos": st.position, "dir": d.value(),
+                  "restarts": st.restarts}))
+""")
+    n_ramp = len(table)                       # 399 steps: v²/2a = 4000²/(2·20000) = 400
+    p = r["periods"]
+    assert r["n"] == r["pos"] == 1200 + n_ramp - 1
+    assert p[:n_ramp] == [realised(c) for c in table]
+    cruise = realised(table[-1])
+    assert p[n_ramp:1200] == [cruise] * (1200 - n_ramp)
+    # the decel steps retrace the ramp; the last pulse's period is not observable (no next rise)
+    assert p[1200:] == [realised(c) for c in reversed(table[:-1])][:len(p) - 1200]
+    assert r["dir"] == 1 and r["restarts"] == 0
+
+
+def test_caller_pausing_restarts_the_ramp_from_rest():
+    table = list(ramp.ramp_periods(2_000_000, 4000, 20000))
+    r = mpy_json("""
+clock = FakeClock()
+sm, d, st = make(clock=clock)
+for k in range(200):
+    st.step(3)
+sm.drain()
+mark = sm.n_rises
+clock.sleep_us(500000)             # the motor has long stopped
+for k in range(10):
+    st.step(3)
+sm.drain()
+p = periods(sm)
+print(json.dumps({"after": p[mark:mark + 29], "restarts": st.restarts}))
+""")
+    assert r["restarts"] == 1
+    # periods from the first pulse after the gap on (the simulator counts no cycles while stalled)
+    assert r["after"] == [realised(c) for c in table[:29]]
+
+
+@pytest.mark.parametrize("steps,micro,num,den,revs,expected", [
+    # 200 × 16 × 60/16 = 12000 motor steps per revolution (a 16T pulley on a 60T ring)
+    (200, 16, 60, 16, 1, [12000]),
+    # 200 × 1 × 7/3 = 466.67 per revolution: floor(k·1400/3) after k revolutions, exact after 3
+    (200, 1, 7, 3, 3, [466, 933, 1400]),
+])
+def test_revolutions_are_exact_in_motor_steps(steps, micro, num, den, revs, expected):
+    r = mpy_json("""
+sm, d, st = make(rate_hz=2000, accel=200000)
+tt = Turntable(st, NoIndex(), steps_per_rev=%d, microsteps=%d, gear_num=%d, gear_den=%d)
+per_sample = set()
+counts = []
+for rev in range(%d):
+    for i in range(3600):
+        before = st.position
+        tt.advance()
+        per_sample.add(st.position - before)
+    counts.append(st.position)
+sm.drain()
+print(json.dumps({"counts": counts, "pulses": sm.n_rises, "per_sample": sorted(per_sample),
+                  "msr": tt.motor_steps_per_rev}))
+""" % (steps, micro, num, den, revs))
+    assert r["counts"] == expected
+    assert r["pulses"] == expected[-1]
+    total = steps * micro * num / den
+    assert r["msr"] == int(total)
+    # Bresenham: every sample moves floor or ceil of the mean motor steps per sample
+    mean = total / 3600
+    assert set(r["per_sample"]) <= {int(mean), int(mean) + 1}
+
+
+def test_step_period_us_is_one_sample_at_cruise():
+    r = mpy_json("""
+sm, d, st = make(rate_hz=1000, accel=100000)
+tt = Turntable(st, NoIndex(), steps_per_rev=200, microsteps=16, gear_num=60, gear_den=16)
+print(json.dumps({"us": tt.step_period_us, "spr": tt.samples_per_rev}))
+""")
+    # 12000/3600 motor steps per sample at 1000 steps/s: 3333.3 µs
+    assert r == {"us": 3333, "spr": 3600}
+
+
+def test_advance_allocates_nothing():
+    r = mpy_json("""
+sm, d, st = make(rate_hz=1000, accel=4000)
+tt = Turntable(st, NoIndex(), steps_per_rev=200, microsteps=16, gear_num=60, gear_den=16)
+def revolution():
+    for i in range(3600):
+        tt.advance()
+    tt.stop()
+tt.advance()
+micropython.heap_lock()
+try:
+    revolution()
+    ok = True
+except MemoryError:
+    ok = False
+micropython.heap_unlock()
+print(json.dumps({"ok": ok, "pos": st.position}))
+""")
+    assert r["ok"]
+    # 3601 samples: one revolution (12000) + the first sample of the next (floor(3.33) = 3),
+    # then stop() retraces the ramp but for its cruise entry
+    assert r["pos"] == 12000 + 3 + len(ramp.ramp_periods(2_000_000, 1000, 4000)) - 1
+
+
+@pytest.mark.parametrize("kw,message", [
+    ("rate_hz=0", "invalid step rate: 0"),
+    ("accel=5", "invalid acceleration: 5"),
+    ("freq_hz=2000500", "invalid step clock: 2000500"),
+])
+def test_bad_stepper_settings_name_the_value(kw, message):
+    r = mpy_json("""
+try:
+    make(%s)
+    print(json.dumps({"err": None}))
+except ValueError as e:
+    print(json.dumps({"err": str(e)}))
+""" % kw)
+    assert r["err"] is not None and r["err"].startswith(message)
