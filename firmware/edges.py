@@ -535,10 +535,10 @@ class EdgeDetector:
         hi = prm[_P_HI]
         lo = prm[_P_LO]
         # var (Q4 counts**2) = (hi * 2**24 + lo) // n by long division in 12-bit digits
-        q1, r1 = divmod(hi, n)
-        x = r1 * 4096 + (lo >> 12)
-        q2, r2 = divmod(x, n)
-        q3 = (r2 * 4096 + (lo & 4095)) // n
+        q1 = hi // n
+        x = (hi - q1 * n) * 4096 + (lo >> 12)
+        q2 = x // n
+        q3 = ((x - q2 * n) * 4096 + (lo & 4095)) // n
         var_q4 = (q1 << 24) + (q2 << 12) + q3
         sigma_q4 = isqrt(var_q4 << 4) if var_q4 < (1 << 26) else isqrt(var_q4) << 2
         self.sigma_q4 = sigma_q4
