@@ -80,6 +80,9 @@ class HCSR04:
         self.triggers += 1
         self.armed = True
 
+    def level(self, pin):
+        return pin._level
+
     def pulse_us(self, pin, level, timeout_us):
         clock = self.clock
         if not self.armed or self.echo_us == DEAD:
@@ -132,6 +135,14 @@ class MaxBotixPW:
             self.commands += 1
             self.armed = True
             self._t0 = now
+
+    def level(self, pin):
+        if pin is not self.pw or self.rx is not None or self.pw_us == DEAD:
+            return pin._level
+        if self.pw_us == STUCK_HIGH:
+            return 1
+        phase = self.clock.ticks_diff(self.clock.ticks_us(), self._t0) % self.CYCLE_US
+        return 1 if self.START_US <= phase < self.START_US + self._width() else 0
 
     def _width(self):
         return self.NO_TARGET_US if self.pw_us == NO_TARGET else self.pw_us
@@ -206,6 +217,9 @@ class TSL1401:
             self._index += 1
             if self._index >= self.PIXELS:
                 self._index = -1
+
+    def level(self, pin):
+        return pin._level
 
     def adc_raw(self, adc):
         i = self._index

@@ -2,8 +2,8 @@
 
 Put on ``MICROPYPATH`` before the built-in, it shadows ``machine`` so board drivers run unchanged
 under the unix port. A pin or ADC channel can have a ``device`` attached (a chip model from
-``fakehw``): the device sees every level the driver writes (``pin_changed``) and answers
-``time_pulse_us`` and ADC reads, so a test drives the driver through its pins, as the real part would.
+``fakehw``): the device sees every level the driver writes (``pin_changed``) and answers level
+reads (``level``), ``time_pulse_us`` and ADC reads, so a test drives the driver through its pins, as the real part would.
 Nothing here allocates per call, so drivers can be checked under ``micropython.heap_lock()``.
 """
 
@@ -40,7 +40,7 @@ class Pin:
 
     def value(self, v=None):
         if v is None:
-            return self._level
+            return self._level if self.device is None else self.device.level(self)
         v = 1 if v else 0
         self.writes += 1
         if v != self._level:

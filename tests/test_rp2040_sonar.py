@@ -1,0 +1,149 @@
+"""HC-SR04 and MaxBotix LV-EZ (PW) drivers under the unix port, against the pin-level chip models
+in tests/mpy_lib/fakehw.py (datasheet behaviour: echo widths, no-target pulses, dead lines).
+
+Expected ranges: HC-SR04 µs/58 = cm (datasheet), so 5800 µs → 100 cm = 1000 mm; LV-EZ 147 µs per
+inch, so 100 in = 14700 µs → 2540 mm.
+"""
+
+import json
+
+import pytest
+
+from conftest import run_micropython
+
+PRELUDE = """
+import json, micropython
+from machine import Pin
+import fakehw
+from fakehw import FakeClock, NO_TARGET, DEAD, STUCK_HIGH
+from boards.rp2040.sonar import HCSR04, MaxBotixPW
+
+def hc():
+    clock = FakeClock()
+    trig, echo = Pin(6, Pin.OUT), Pin(7, Pin.IN)
+    chip = fakehw.HCSR04(trig, echo, clock)
+    return chip, HCSR04(trig, echo, clock=clock), clock
+
+def ez(rx=True):
+    clock = FakeClock()
+    pw = Pin(8, Pin.IN)
+    rxp = Pin(9, Pin.OUT) if rx else None
+    chip = fakehw.MaxBotixPW(pw, clock, rxp)
+    return chip, MaxBotixPW(pw, rxp, clock=clock), clock
+"""
+
+
+def mpy_json(body):
+    out = run_micropython(PRELUDE + body).stdout.decode()
+    return json.loads(out.strip().splitlines()[-1])
+
+
+@pytest.mark.parametrize("echo_us,max_mm,expected_mm", [
+    (5800, 4000, 1000),        # 5800 / 58 = 100 cm
+    (1160, 4000, 200),         # 20 cm
+    (17400, 4000, 3000),       # 300 cm
+    (23200, 3000, 0),          # 4000 mm is beyond max_mm 3000: no echo (timeout cuts the pulse)
+    ("NO_TARGET", 4000, 0),    # the chip's own ~38 ms "nothing" pulse: no echo
+    ("DEAD", 4000, -1),        # echo never rises: sensor fault
+])
+def test_hcsr04_echo_width_to_range(echo_us, max_mm, expected_mm):
+    r = mpy_json("""
+chip, s, clock = hc()
+chip.echo_us = %s
+mm = s.ping_mm(%d)
+print(json.dumps({"mm": mm, "trig_us": chip.last_trigger_us, "triggers": chip.triggers,
+                  "faults": s.faults}))
+""" % (echo_us, max_mm))
+    assert r["mm"] == expected_mm
+    assert r["trig_us"] >= 10 and r["triggers"] == 1      # datasheet: trigger >= 10 µs
+    assert r["faults"] == (1 if expected_mm < 0 else 0)
+
+
+def test_hcsr04_never_pings_inside_its_60ms_cycle():
+    r = mpy_json("""
+chip, s, clock = hc()
+for k in range(5):
+    s.ping_mm(4000)
+print(json.dumps({"min_spacing": chip.min_spacing_us, "triggers": chip.triggers,
+                  "cycle": s.cycle_us(4000), "cycle10m": s.cycle_us(10000)}))
+""")
+    assert r["triggers"] == 5
+    assert r["min_spacing"] >= 60000
+    assert r["cycle"] == 60000
+    # 10 m: round trip 58 µs/cm × 1000 cm = 58000 µs, plus 1000 µs for the echo to rise
+    assert r["cycle10m"] == 60000 and r["cycle10m"] >= 58000
+    
+
+@pytest.mark.parametrize("pw_us,rx,expected_mm", [
+    (14700, True, 2540),       # 100 in
+    (882, True, 152),          # 6 in, the sensor's shortest report: 152.4 mm
+    (14700, False, 2540),      # free-running: the driver times a whole pulse
+    ("NO_TARGET", True, 0),    # 37.5 ms: nothing in range
+    ("DEAD", True, -1),        # no pulse in a whole cycle
+    ("STUCK_HIGH", False, -1),
+])
+def test_maxbotix_pulse_width_to_range(pw_us, rx, expected_mm):
+    r = mpy_json("""
+chip, s, clock = ez(%s)
+chip.pw_us = %s
+mm = s.ping_mm(6000)
+print(json.dumps({"mm": mm, "commands": chip.commands}))
+""" % (rx, pw_us))
+    assert r["mm"] == expected_mm
+    if rx and pw_us != "DEAD":
+        assert r["commands"] == 1
+
+
+def test_maxbotix_free_running_mid_pulse_is_not_cut_short():
+    # start looking 5 ms into a 14.7 ms pulse: timing from there would give 9.7 ms = 1676 mm
+    r = mpy_json("""
+chip, s, clock = ez(False)
+chip.pw_us = 14700
+clock.advance(fakehw.MaxBotixPW.START_US + 5000)
+print(json.dumps({"mm": s.ping_mm(6000), "cycle": s.cycle_us(6000)}))
+""")
+    assert r == {"mm": 2540, "cycle": 49000}
+
+
+def test_maxbotix_beyond_max_range_is_no_echo():
+    r = mpy_json("""
+chip, s, clock = ez(True)
+chip.pw_us = 147 * 200          # 200 in = 5080 mm
+print(json.dumps({"mm": s.ping_mm(4000)}))
+""")
+    assert r["mm"] == 0
+
+
+def test_pings_allocate_nothing():
+    r = mpy_json("""
+chip, s, clock = hc()
+chip2, s2, clock2 = ez(True)
+def pings():
+    t = 0
+    for k in range(20):
+        t += s.ping_mm(4000) + s2.ping_mm(4000) + s.cycle_us(4000)
+    return t
+pings()
+micropython.heap_lock()
+try:
+    pings()
+    ok = True
+except MemoryError:
+    ok = False
+micropython.heap_unlock()
+print(json.dumps({"ok": ok}))
+""")
+    assert r["ok"]
+
+
+@pytest.mark.parametrize("max_mm", [0, -5, 10001])
+def test_bad_max_range_names_the_value(max_mm):
+    r = mpy_json("""
+chip, s, clock = hc()
+try:
+    s.ping_mm(%d)
+    print(json.dumps({"err": None}))
+except ValueError as e:
+    print(json.dumps({"err": str(e)}))
+""" % max_mm)
+    assert r["err"] == "invalid max range: %d mm" % max_mm
