@@ -1,0 +1,239 @@
+"""The virtual world and sensors measure what they should (firmware/boards/virtual/{world,sensors}.py)."""
+
+import json
+import math
+import struct
+import sys
+from array import array
+from pathlib import Path
+
+import pytest
+
+REPO = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(REPO / "host"))
+import omnihoming.fw  # noqa: E402,F401
+import omnihoming_fw.edges as edges  # noqa: E402
+from omnihoming_fw.boards.virtual import sensors, world  # noqa: E402
+
+from conftest import run_micropython  # noqa: E402
+
+DEFAULT_WORLD = REPO / "firmware" / "boards" / "virtual" / "worlds" / "default.json"
+
+
+def _box_room(half_mm=2500.0, east_mm=1500.0, panels_east=None):
+    """A square-ish room around the origin; the east wall at x = east_mm runs from south to north."""
+    return world.World.from_dict({
+        "walls": [
+            {"from": [-half_mm, -half_mm], "to": [east_mm, -half_mm], "albedo": 0.5},
+            {"from": [east_mm, -half_mm], "to": [east_mm, half_mm], "albedo": 0.5,
+             "panels": panels_east or []},
+            {"from": [east_mm, half_mm], "to": [-half_mm, half_mm], "albedo": 0.5},
+            {"from": [-half_mm, half_mm], "to": [-half_mm, -half_mm], "albedo": 0.5},
+        ]})
+
+
+def _ping_at(rig, sample, max_mm=10000):
+    tt = rig.turntable
+    while tt.position != sample:
+        tt.advance()
+    return rig.sonar.ping_mm(max_mm)
+
+
+def test_wall_at_a_known_distance_gives_that_range_within_noise():
+    # facing the east wall square on (theta = 0) at 1500 mm: the nearest echo in the cone is the
+    # perpendicular, 1500 mm; noise is 3 mm + 0.5 % = 10.5 mm rms, so 30 pings average within 6 mm
+    # (3 standard errors) and none strays beyond 5 sigma (53 mm)
+    rig = sensors.Rig(_box_room(), (0, 0), seed=5)
+    got = [_ping_at(rig, 0) for _ in range(30)]
+    assert all(abs(r - 1500) <= 53 for r in got)
+    assert abs(sum(got) / len(got) - 1500) <= 6
+    assert len(set(got)) > 3  # there is noise
+
+
+def test_wide_beam_reports_the_nearest_echo_in_its_cone():
+    # at theta = 5 degrees the axis hits the wall at 1500 / cos 5 = 1505.7 mm, but the cone
+    # (+-7.5 degrees) contains the perpendicular: the sonar still says ~1500
+    rig = sensors.Rig(_box_room(), (0, 0), seed=5)
+    assert abs(_ping_at(rig, 50) - 1500) <= 53
+
+
+def test_sonar_drops_out_at_grazing_incidence():
+    # a corridor 600 mm wide and 40 m long: across it (90 degrees) the wall is 300 mm away; at 20
+    # degrees the cone meets the walls 62-78 degrees off their normal (> 50): no echo, and nothing
+    # else lies within 10 m
+    corridor = world.World.from_dict({"walls": [
+        {"from": [-20000, -300], "to": [20000, -300]}, {"from": [20000, 300], "to": [-20000, 300]}]})
+    rig = sensors.Rig(corridor, (0, 0), seed=2)
+    assert abs(_ping_at(rig, 900) - 300) <= 20
+    assert _ping_at(rig, 200) == 0
+    assert rig.sonar.ping_mm(10000) == 0
+
+
+@pytest.mark.parametrize("bearing_deg", [25.0, 37.33])
+def test_albedo_edge_at_a_known_bearing_gives_a_feature_within_0_2_degree(bearing_deg):
+    # the east wall (x = 1500) turns from dark to light at y = 1500 tan(bearing): seen from the
+    # origin that boundary is at exactly bearing_deg; the rest of the room is uniform
+    y_mm = 1500.0 * math.tan(math.radians(bearing_deg))
+    room = _box_room(panels_east=[[2500.0 + y_mm, 0.2], [5000.0, 0.85]])
+    rig = sensors.Rig(room, (0, 0), seed=3)
+    intensity, ranges = sensors.simulate_scan(rig)
+    feats = edges.extract(intensity, ranges)
+    nearest = min(feats, key=lambda f: abs(f[edges.F_THETA] - 100 * bearing_deg))
+    assert abs(nearest[edges.F_THETA] / 100.0 - bearing_deg) <= 0.2
+    assert nearest[edges.F_G] > 0  # dark (lower theta) to light
+    assert abs(nearest[edges.F_R] - 1500 / math.cos(math.radians(bearing_deg))) <= 200
+
+
+def test_default_world_is_laid_out_like_the_paper():
+    # current = target + 670 mm at 244 degrees (paper's experiment), both in free space,
+    # 20-40 features from each place
+    w = world.World.load(str(DEFAULT_WORLD))
+    (xt, yt), (xc, yc) = w.places["target"], w.places["current"]
+    assert math.hypot(xc - xt, yc - yt) == pytest.approx(670.0, abs=0.2)
+    assert math.degrees(math.atan2(yc - yt, xc - xt)) % 360 == pytest.approx(244.0, abs=0.02)
+    for place in ("target", "current"):
+        assert w.clearance_mm(*w.places[place]) > 300
+        intensity, ranges = sensors.simulate_scan(sensors.Rig(w, w.places[place], seed=1))
+        assert 20 <= len(edges.extract(intensity, ranges)) <= 40
+
+
+def test_simulated_clock_follows_the_physics():
+    # one revolution: 3600 steps of step_period_us plus 360 pings, each the echo's flight time
+    # (r * 5.831 us/mm) or, with no echo, the flight time of max_mm
+    rig = sensors.Rig(_box_room(), (0, 0), seed=1, step_period_us=500)
+    t0 = rig.clock.now_us
+    intensity, ranges = sensors.simulate_scan(rig)
+    tof = sum((r if r else 10000) * sensors.TOF_US_PER_M // 1000 for r in ranges)
+    assert rig.clock.now_us - t0 == 3600 * 500 + tof
+    assert rig.turntable.at_index()
+
+
+def test_ticks_diff_across_the_wrap():
+    clock = sensors.SimClock(start_us=(1 << 30) - 100)
+    a = clock.ticks_us()
+    clock.sleep_us(250)
+    b = clock.ticks_us()
+    assert b < a  # wrapped
+    assert clock.ticks_diff(b, a) == 250 and clock.ticks_diff(a, b) == -250
+
+
+def test_same_seed_same_first_scan_later_scans_fresh_noise_under_micropython():
+    code = r"""
+import binascii
+from boards.virtual import world, sensors
+def scan_crcs(seed):
+    w = world.World.load(%r)
+    rig = sensors.Rig(w, None, seed=seed)
+    out = []
+    for _ in range(2):
+        i, r = sensors.simulate_scan(rig)
+        out.append(binascii.crc32(bytes(i)) ^ binascii.crc32(bytes(r)))
+    return out
+print(scan_crcs(1), scan_crcs(2))
+""" % str(DEFAULT_WORLD)
+    first = run_micropython(code).stdout.decode().strip()
+    again = run_micropython(code).stdout.decode().strip()
+    assert first == again                         # fresh board, same arguments: bit for bit
+    (s1a, s1b), (s2a, _) = json.loads("[%s]" % first.replace("] [", "], ["))
+    assert s1a != s1b                             # the second scan draws fresh noise
+    assert s1a != s2a                             # another seed, another scan
+
+
+def test_per_step_sensor_calls_allocate_nothing_under_micropython():
+    code = r"""
+import micropython
+from boards.virtual import world, sensors
+w = world.World.load(%r)
+rig = sensors.Rig(w, None, seed=1)
+def run(tt, line, sonar, clock):
+    acc = 0
+    for i in range(4000):
+        acc += line.read()
+        if i %% 10 == 0:
+            acc += sonar.ping_mm(10000) + sonar.cycle_us(10000)
+        tt.advance()
+        if tt.at_index():
+            acc += 1
+        acc += clock.ticks_diff(clock.ticks_us(), 7)
+        clock.sleep_us(3)
+    return acc
+run(rig.turntable, rig.line, rig.sonar, rig.clock)
+res = 'allocated'   # every global exists before the lock (a new global may grow the dict)
+micropython.heap_lock()
+try:
+    run(rig.turntable, rig.line, rig.sonar, rig.clock)
+    res = 'no allocation'
+except MemoryError:
+    res = 'allocated'
+micropython.heap_unlock()
+print(res)
+""" % str(DEFAULT_WORLD)
+    assert run_micropython(code).stdout.decode().strip() == "no allocation"
+
+
+def test_line_sensor_counts_are_12_bit_and_avoid_the_e11_neighbourhood():
+    # within ADC_SPIKE_BAND of 512/1536/2560/3584 a reading becomes the code itself (erratum E11)
+    rig = sensors.Rig(world.World.load(str(DEFAULT_WORLD)), None, seed=4)
+    intensity, _ = sensors.simulate_scan(rig)
+    assert 0 <= min(intensity) and max(intensity) <= 4095
+    for v in intensity:
+        c = (v & ~0x3FF) | 0x200
+        assert v == c or abs(v - c) > sensors.ADC_SPIKE_BAND
+
+
+def test_replay_rig_returns_the_recording_resampled_to_the_boards_steps():
+    # a recording at 0.2 degree (1800 samples) is interpolated linearly to 3600 steps: board step
+    # 2k is sample k, step 2k+1 the mean of samples k and k+1; ranges are the nearest sample
+    rec = [(k * 37) % 4096 for k in range(1800)]
+    rng = [1000 + k for k in range(360)]
+    rig = sensors.replay_rig(rec, 2, rng, 10)
+    got, ranges = sensors.simulate_scan(rig)
+    for k in (0, 1, 500, 1799):
+        assert got[2 * k] == rec[k]
+        assert got[2 * k + 1] == (rec[k] + rec[(k + 1) % 1800] + 1) // 2
+    assert list(ranges) == rng
+
+
+def test_replay_image_file_is_read_into_arrays(tmp_path):
+    # the launcher's image: <4sHHHH> "OMRP", counts, steps in 0.1 degree, then u16 little-endian
+    rec = [(k * 11) % 4096 for k in range(3600)]
+    rng = [0 if k % 50 == 0 else 2000 + k for k in range(360)]
+    path = tmp_path / "replay.bin"
+    path.write_bytes(struct.pack("<4sHHHH", b"OMRP", 3600, 360, 1, 10)
+                     + struct.pack("<3600H", *rec) + struct.pack("<360H", *rng))
+    rig = sensors.load_replay_bin(str(path))
+    got, ranges = sensors.simulate_scan(rig)
+    assert list(got) == rec and list(ranges) == rng
+    path.write_bytes(b"OMRP\x10\x0e")
+    with pytest.raises(ValueError, match="replay"):
+        sensors.load_replay_bin(str(path))
+
+
+def test_random_scenes_are_deterministic_rooms_with_valid_place_pairs():
+    for seed in range(12):
+        d, pairs = world.random_scene(seed, n_pairs=5)
+        assert world.random_scene(seed, n_pairs=5) == (d, pairs)
+        xs = [wall["from"][0] for wall in d["walls"]]
+        ys = [wall["from"][1] for wall in d["walls"]]
+        assert 2700 <= max(xs) - min(xs) <= 8300 and 2700 <= max(ys) - min(ys) <= 8300
+        assert 3 <= len(d["boxes"]) <= 7 or seed in ()  # a room has several boxes
+        w = world.World.from_dict(d)
+        assert len(pairs) == 5
+        for (xt, yt), (xc, yc) in pairs:
+            assert 300.0 - 0.2 <= math.hypot(xc - xt, yc - yt) <= 1500.0 + 0.2
+            assert w.clearance_mm(xt, yt) >= 349 and w.clearance_mm(xc, yc) >= 349
+    assert world.random_scene(1)[0] != world.random_scene(2)[0]
+
+
+@pytest.mark.parametrize("bad, field", [
+    ({"walls": [{"from": [0, 0], "to": [0, 0]}]}, "zero-length"),
+    ({"walls": [{"from": [0, 0], "to": [1000, "x"]}]}, r"walls\[0\].to\[1\]"),
+    ({"walls": [{"from": [0, 0], "to": [1000, 0], "albedo": 2}]}, "albedo"),
+    ({"walls": [{"from": [0, 0], "to": [1000, 0], "panels": [[-5, 0.5]]}]}, r"panels\[0\]"),
+    ({"boxes": [{"center": [0, 0], "size": [0, 10]}]}, "size"),
+    ({"format": "omniworld/9", "walls": []}, "format"),
+    ({}, "no walls"),
+])
+def test_bad_world_files_are_refused_naming_the_field(bad, field):
+    with pytest.raises(world.WorldError, match=field):
+        world.World.from_dict(bad)
