@@ -187,40 +187,46 @@ def _vertex_rel(cuts, alpha0):
     return np.arctan2(vy, vx).reshape((16,) + rt_lo.shape) * (1.0 / _DEG)
 
 
-def _tangent_rel(cuts, alpha0):
-    """Bearings relative to α₀ where a ray from the origin is tangent to an arc: (lo, hi), (P, K).
+def _tangent_candidates(cuts, alpha0):
+    """Bearings relative to α₀ where a ray from the origin is tangent to an arc.
 
     θ_t free, θ_c at a bound: v traces a circle of radius r_t about −r_c·u(θ_c); the ray touches
     it where r_t = r_c·cos Δ, Δ = ±δ, δ = acos(r_t/r_c) (needs r_t ≤ r_c); there θ_t = θ_c + Δ,
-    v ⊥ u(θ_t) and α = θ_t ± 90° (the sign of Δ).  θ_c free: r_c = r_t·cos Δ, δ = acos(r_c/r_t),
-    θ_c = θ_t − Δ, α = θ_c ± 90°.  Per level 32 candidates (2 signs × 4 range corners × 2 bounds ×
-    2 kinds).  A tangency whose point is not in the box is replaced by 0: the core point is in
-    every box with relative bearing 0, so that stand-in never moves [min, max].
+    v ⊥ u(θ_t) and α = θ_t ± 90° (the sign of Δ, as v·u(θ_t + 90°) = r_c·sin Δ).  θ_c free:
+    r_c = r_t·cos Δ, δ = acos(r_c/r_t), θ_c = θ_t − Δ, α = θ_c ± 90° (v·u(θ_c + 90°) = r_t·sin Δ).
+    Per level 32 candidates (2 kinds × 2 signs × 4 range corners × 2 bounds), yielded as four
+    (8, P, K) arrays.  A tangency whose point is not in the box is replaced by 0: the core point is
+    in every box with relative bearing 0, so that stand-in never moves [min, max].
     """
     (rt_lo, rt_hi), (rc_lo, rc_hi), (tt_lo, tt_hi), (tc_lo, tc_hi) = cuts
+    shape = (8,) + rt_lo.shape
     a0 = alpha0[:, None]
     rt_ = np.stack([rt_lo, rt_hi])[:, None]  # (2 r_t, 1, P, K)
     rc_ = np.stack([rc_lo, rc_hi])[None, :]  # (1, 2 r_c, P, K)
-    tts = np.stack([tt_lo, tt_hi]) - a0
+    tts = np.stack([tt_lo, tt_hi]) - a0  # bearings in the frame where α₀ is the x axis
     tcs = np.stack([tc_lo, tc_hi]) - a0
     big = np.maximum(rt_, rc_)
     small = np.minimum(rt_, rc_)
     with np.errstate(divide="ignore", invalid="ignore"):
         delta = np.arccos(np.where(big > 0, small / big, 1.0)) * (1.0 / _DEG)  # (2, 2, P, K)
     d4 = delta[:, :, None]  # (r_t, r_c, bound, P, K)
-    lo = np.zeros(rt_lo.shape)
-    hi = np.zeros(rt_lo.shape)
     for free_lo, free_w, fixed, exists, sgn_t in (
             (tts[0], tt_hi - tt_lo, tcs, rt_ <= rc_, 1.0),    # θ_t free: θ_t = θ_c + Δ
             (tcs[0], tc_hi - tc_lo, tts, rc_ <= rt_, -1.0)):  # θ_c free: θ_c = θ_t − Δ
         ex = exists[:, :, None]
-        for sign in (1.0, -1.0):
+        for sign in (1.0, -1.0):  # Δ = sign·δ
             cand = fixed + (sgn_t * sign) * d4  # the free bearing at the tangency
             ok = (_mod360(cand - free_lo) <= free_w) & ex
-            # α = free bearing ± 90°: + when sin Δ > 0, i.e. Δ = +δ
-            rel = np.where(ok, _wrap180(cand + sign * 90.0), 0.0).reshape((8,) + lo.shape)
-            np.minimum(lo, rel.min(axis=0), out=lo)
-            np.maximum(hi, rel.max(axis=0), out=hi)
+            yield np.where(ok, _wrap180(cand + sign * 90.0), 0.0).reshape(shape)
+
+
+def _tangent_rel(cuts, alpha0):
+    """[min, max] over the tangency candidates (:func:`_tangent_candidates`), each (P, K)."""
+    lo = np.zeros(cuts[0][0].shape)
+    hi = np.zeros(cuts[0][0].shape)
+    for rel in _tangent_candidates(cuts, alpha0):
+        np.minimum(lo, rel.min(axis=0), out=lo)
+        np.maximum(hi, rel.max(axis=0), out=hi)
     return lo, hi
 
 
@@ -263,27 +269,7 @@ def _alpha_rel_range(cuts, alpha0):
 
 def _alpha_rel_all(cuts, alpha0):
     """All 48 candidates relative to α₀, (48, P, K), for the level-by-level re-unwrapping."""
-    vert = _vertex_rel(cuts, alpha0)
-    out = [vert]
-    (rt_lo, rt_hi), (rc_lo, rc_hi), (tt_lo, tt_hi), (tc_lo, tc_hi) = cuts
-    a0 = alpha0[:, None]
-    rt_ = np.stack([rt_lo, rt_hi])[:, None]
-    rc_ = np.stack([rc_lo, rc_hi])[None, :]
-    tts = np.stack([tt_lo, tt_hi]) - a0
-    tcs = np.stack([tc_lo, tc_hi]) - a0
-    big = np.maximum(rt_, rc_)
-    small = np.minimum(rt_, rc_)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        d4 = (np.arccos(np.where(big > 0, small / big, 1.0)) * (1.0 / _DEG))[:, :, None]
-    for free_lo, free_w, fixed, exists, sgn_t in (
-            (tts[0], tt_hi - tt_lo, tcs, rt_ <= rc_, 1.0),
-            (tcs[0], tc_hi - tc_lo, tts, rc_ <= rt_, -1.0)):
-        for sign in (1.0, -1.0):
-            cand = fixed + (sgn_t * sign) * d4
-            ok = (_mod360(cand - free_lo) <= free_w) & exists[:, :, None]
-            rel = np.where(ok, _wrap180(cand + sign * 90.0), 0.0)
-            out.append(rel.reshape((8,) + rt_lo.shape))
-    return np.concatenate(out)
+    return np.concatenate([_vertex_rel(cuts, alpha0)] + list(_tangent_candidates(cuts, alpha0)))
 
 
 def _core_alpha(tris):
