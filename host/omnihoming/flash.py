@@ -1,0 +1,186 @@
+"""Flashing: compile the firmware with mpy-cross, copy it with mpremote, verify, reset, check INFO.
+
+The same path serves a real RP2040 board and the virtual board (whose filesystem is a directory):
+
+1. identify the board (INFO over the link; ``--board`` when it cannot answer, e.g. a board that only
+   runs MicroPython's REPL yet) and hand the port back to the REPL (the REPL command);
+2. build the image: every firmware module compiled by ``mpy-cross`` for the board's architecture
+   (``main.py`` stays source, as boards run ``main.py``), plus the board's data files
+   (``boards/<kind>/*.json``);
+3. copy it with ``mpremote fs cp``, which skips every file whose SHA-256 already matches and prints
+   ``Up to date`` — so flashing twice is harmless and the second time copies nothing;
+4. verify every file with ``mpremote fs sha256sum`` against the image;
+5. reset the board so that it runs the flashed files, and wait for it to answer INFO.
+"""
+
+import hashlib
+import subprocess
+import sys
+import tempfile
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from omnihoming.errors import BadInput, DeviceError
+from omnihoming.fw import FIRMWARE_DIR
+
+#: mpy-cross architecture for each board kind: native/viper code must match the board's CPU.
+MARCH = {"virtual": "x64", "rp2040": "armv6m"}
+
+#: How each kind is reset so that main.py runs again from the flashed files. The virtual board's
+#: launcher restarts the MicroPython process when it exits (host/omnihoming/board.py); a real board
+#: is hard-reset (a soft reset from the raw REPL would skip main.py).
+_RESET_CODE = {"virtual": "import sys; sys.exit()", "rp2040": "import machine; machine.reset()"}
+
+_MPREMOTE_TIMEOUT_S = 120
+
+
+@dataclass
+class FlashReport:
+    """What a flash did: files updated and up to date, verification, the INFO after the reset."""
+
+    port: str
+    board: str
+    updated: list = field(default_factory=list)
+    up_to_date: list = field(default_factory=list)
+    removed_shadows: list = field(default_factory=list)
+    verified: bool = False
+    info: dict = field(default_factory=dict)
+
+    def as_dict(self):
+        return {"port": self.port, "board": self.board, "updated": self.updated,
+                "up_to_date": self.up_to_date, "removed_shadows": self.removed_shadows,
+                "verified": self.verified, "info": self.info}
+
+
+def build_image(kind, out_dir, firmware_dir=FIRMWARE_DIR):
+    """Compile the firmware for ``kind`` into ``out_dir``; return the image's relative paths."""
+    from omnihoming.board import FACTORY_STAMP, write_factory_image
+
+    if kind not in MARCH:
+        raise BadInput("unknown board kind %r (known: %s)" % (kind, ", ".join(MARCH)))
+    out_dir = Path(out_dir)
+    files = [Path(p) for p in write_factory_image(out_dir, firmware_dir, kind=kind,
+                                                  march=MARCH[kind])]
+    (out_dir / FACTORY_STAMP).unlink(missing_ok=True)  # the stamp is the launcher's, not firmware
+    for data in sorted((Path(firmware_dir) / "boards" / kind).glob("*.json")):
+        rel = data.relative_to(firmware_dir)
+        (out_dir / rel).parent.mkdir(parents=True, exist_ok=True)
+        (out_dir / rel).write_bytes(data.read_bytes())
+        files.append(rel)
+    return sorted(files)
+
+
+def _mpremote(port, args, cwd=None):
+    """Run ``mpremote connect PORT resume ARGS…``; return its stdout lines or raise DeviceError."""
+    cmd = [sys.executable, "-m", "mpremote", "connect", port, "resume"] + list(args)
+    try:
+        proc = subprocess.run(cmd, cwd=cwd, capture_output=True, text=True,
+                              timeout=_MPREMOTE_TIMEOUT_S)
+    except subprocess.TimeoutExpired:
+        raise DeviceError("mpremote did not finish within %d s on %s" % (_MPREMOTE_TIMEOUT_S, port)) from None
+    if proc.returncode != 0:
+        detail = (proc.stderr or proc.stdout).strip().splitlines()
+        raise DeviceError("mpremote failed on %s: %s" % (port, detail[-1] if detail else "exit %d" % proc.returncode))
+    return proc.stdout.splitlines()
+
+
+def _chain(commands):
+    """mpremote runs several commands in one connection when they are joined by '+'."""
+    out = []
+    for i, command in enumerate(commands):
+        if i:
+            out.append("+")
+        out.extend(command)
+    return out
+
+
+def _identify(port, board, say):
+    """Board kind from INFO (then hand the port to the REPL), or from ``board`` when INFO is silent."""
+    from omnihoming.device import BOARD_KINDS, Device
+
+    try:
+        with Device(port, silence_s=2.0, progress=False) as dev:
+            kind = dev.info["board"]
+            dev.repl()
+        say("board answers INFO: %s; port handed to the REPL" % kind)
+        if board and board != kind:
+            raise BadInput("--board %s, but the board says it is %s" % (board, kind))
+        return kind
+    except DeviceError as exc:
+        if not board:
+            raise DeviceError("the board on %s does not answer the link (%s); if it runs only "
+                              "MicroPython's REPL, give --board virtual|rp2040" % (port, exc)) from None
+        say("no link answer (%s); flashing as --board %s through the REPL" % (exc, board))
+        return board
+
+
+def flash(port, board=None, say=lambda msg: None, wait_info_s=15.0, firmware_dir=FIRMWARE_DIR):
+    """Flash the firmware tree ``firmware_dir`` to the board on ``port``; return a FlashReport.
+
+    Raises DeviceError when the board cannot be reached, copied to or verified.
+    """
+    kind = _identify(port, board, say)
+    report = FlashReport(port=port, board=kind)
+    with tempfile.TemporaryDirectory(prefix="omnihoming-image-") as staging:
+        files = build_image(kind, staging, firmware_dir)
+        say("image: %d files compiled for %s (-march=%s)" % (len(files), kind, MARCH[kind]))
+        dirs = sorted({str(p.parent) for p in files if str(p.parent) != "."},
+                      key=lambda d: d.count("/"))
+        # A module.py left on the board would shadow the module.mpy we copy (MicroPython tries .py
+        # first), so an old source install must not survive a flash.
+        shadows = [str(p.with_suffix(".py")) for p in files if p.suffix == ".mpy"]
+        prepare = ("import os\nfor d in %r:\n try:\n  os.mkdir(d)\n except OSError:\n  pass\n"
+                   "removed = []\nfor f in %r:\n try:\n  os.remove(f)\n  removed.append(f)\n"
+                   " except OSError:\n  pass\nprint('removed', removed)\n" % (dirs, shadows))
+        lines = _mpremote(port, _chain([["exec", prepare]] +
+                                       [["fs", "cp", str(p), ":" + str(p)] for p in files]),
+                          cwd=staging)
+        for line in lines:
+            if line.startswith("removed ["):
+                report.removed_shadows = [s.strip(" '") for s in line[9:-1].split(",") if s.strip()]
+        up_to_date = {line.split(":", 1)[1].strip() for line in lines if line.startswith("Up to date:")}
+        for p in files:
+            (report.up_to_date if str(p) in up_to_date else report.updated).append(str(p))
+        for name in report.updated:
+            say("updated     %s" % name)
+        for name in report.up_to_date:
+            say("Up to date  %s" % name)
+
+        # Verify: the board's SHA-256 of every file equals the image's.
+        lines = _mpremote(port, _chain([["fs", "sha256sum", ":" + str(p)] for p in files]))
+        remote = {}
+        current = None
+        for line in lines:
+            if line.startswith("sha256sum :"):
+                current = line[len("sha256sum :"):].strip()
+            elif current is not None and len(line.strip()) == 64:
+                remote[current] = line.strip()
+                current = None
+        bad = [str(p) for p in files
+               if remote.get(str(p)) != hashlib.sha256((Path(staging) / p).read_bytes()).hexdigest()]
+        if bad:
+            raise DeviceError("verification failed for %s: the board's copy differs from the image"
+                              % ", ".join(bad))
+        report.verified = True
+        say("verified %d files (SHA-256)" % len(files))
+
+    _mpremote(port, ["exec", "--no-follow", _RESET_CODE[kind]])
+    say("reset; waiting for the board to answer INFO")
+    report.info = _wait_info(port, wait_info_s)
+    return report
+
+
+def _wait_info(port, timeout_s):
+    from omnihoming.device import Device
+
+    deadline = time.monotonic() + timeout_s
+    last = None
+    while time.monotonic() < deadline:
+        try:
+            with Device(port, silence_s=2.0, progress=False) as dev:
+                return dict(dev.info)
+        except DeviceError as exc:
+            last = exc
+            time.sleep(0.3)
+    raise DeviceError("the board did not answer INFO within %.0f s after flashing (%s)" % (timeout_s, last))

@@ -1,0 +1,73 @@
+"""`homing flash` on a virtual board: mpy-cross + mpremote over the board's pty, for real."""
+
+import hashlib
+import re
+import shutil
+
+import pytest
+
+from omnihoming.board import VirtualBoard
+from omnihoming.device import Device
+from omnihoming.fw import FIRMWARE_DIR
+from omnihoming.flash import build_image, flash
+
+
+@pytest.fixture
+def board(tmp_path):
+    b = VirtualBoard(board_dir=tmp_path / "board")
+    b.start()
+    yield b
+    b.stop()
+
+
+def _firmware_copy(tmp_path, patch):
+    """A copy of the firmware tree whose config reports firmware 0.1.<patch>."""
+    tree = tmp_path / "fw-src"
+    shutil.copytree(FIRMWARE_DIR, tree, ignore=shutil.ignore_patterns("__pycache__"))
+    config = tree / "config.py"
+    text, n = re.subn(r"FW_PATCH = const\(\d+\)", "FW_PATCH = const(%d)" % patch, config.read_text())
+    assert n == 1, "config.py no longer defines FW_PATCH the way this test changes it"
+    config.write_text(text)
+    return tree
+
+
+def test_flash_copies_only_what_changed_and_the_board_runs_it(board, tmp_path):
+    tree = _firmware_copy(tmp_path, patch=42)
+    first = flash(board.device, firmware_dir=tree)
+    # Only config.py differs from the factory image the board booted with.
+    assert first.updated == ["config.mpy"]
+    assert "main.py" in first.up_to_date and first.verified
+    # After the reset the board runs the flashed file, not the source tree.
+    assert first.info["firmware"] == "0.1.42"
+    staged = tmp_path / "stage"
+    build_image("virtual", staged, tree)
+    on_board = (board.board_dir / "config.mpy").read_bytes()
+    assert hashlib.sha256(on_board).digest() == hashlib.sha256((staged / "config.mpy").read_bytes()).digest()
+
+    second = flash(board.device, firmware_dir=tree)
+    assert second.updated == [] and sorted(second.up_to_date) == sorted(first.updated + first.up_to_date)
+    assert second.info["firmware"] == "0.1.42"
+
+
+def test_flash_removes_a_source_module_that_would_shadow_the_image(board, tmp_path):
+    # An old source install: a config.py beside config.mpy is imported instead of the .mpy.
+    old = _firmware_copy(tmp_path, patch=7) / "config.py"
+    shutil.copyfile(old, board.board_dir / "config.py")
+    report = flash(board.device)
+    assert report.removed_shadows == ["config.py"]
+    assert not (board.board_dir / "config.py").exists()
+    # Had the shadow survived, the reset board would report 0.1.7.
+    assert report.info["firmware"] == "0.1.0"
+
+
+def test_rp2040_image_is_armv6m_and_carries_board_json(tmp_path):
+    files = build_image("rp2040", tmp_path)
+    names = {str(p) for p in files}
+    assert "boards/rp2040/board.json" in names and "main.py" in names
+    assert not any(n.startswith("boards/virtual/") for n in names)
+    # .mpy header: byte 0 'M', byte 1 version 6, byte 2 flags, byte 3 small-int bits; the arch
+    # lives in the high nibble of byte 2 (py/persistentcode.h: MP_NATIVE_ARCH_ARMV6M = 4).
+    # Only files with native/viper code record an arch; edges.py has the viper fast path.
+    header = (tmp_path / "edges.mpy").read_bytes()[:4]
+    assert header[0] == ord("M") and header[1] == 6
+    assert header[2] >> 2 == 4
