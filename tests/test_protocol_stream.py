@@ -63,7 +63,9 @@ def _damage(frame, rng):
     elif how == "drop":
         del body[rng.randrange(len(body))]
     else:
-        body.insert(rng.randrange(len(body) + 1), rng.randrange(1, 256))
+        # not at 0: a byte glued in front leaves the intact frame behind it, which the decoder
+        # rightly recovers (test_glued_garbage_before_an_intact_frame_is_recovered)
+        body.insert(rng.randrange(1, len(body) + 1), rng.randrange(1, 256))
     return bytes(body) + b"\x00", how
 
 
@@ -93,6 +95,22 @@ def test_intact_frames_survive_garbage_damage_and_duplicates(seed, cuts):
     assert got == want
     assert counters["frames_ok"] == len(want)
     assert counters["bytes_skipped"] == len(data) - sum(p.size for p in got)
+
+
+@SETTINGS
+@given(st.integers(0, len(FRAMES) - 1), st.binary(max_size=600), st.integers(0, 2))
+def test_glued_garbage_before_an_intact_frame_is_recovered(k, garbage, kind):
+    # garbage / a truncated copy / a long noise run directly in front of a frame, no delimiter
+    # between: the frame still comes out, the bytes in front are skipped.
+    if kind == 1:
+        garbage = FRAMES[(k + 1) % len(FRAMES)][:len(garbage) % 40 + 1]
+    elif kind == 2:
+        garbage = bytes([0x5A]) * (300 + len(garbage))
+    garbage = garbage.replace(b"\x00", b"\x01")
+    got, counters = decode_all(garbage + FRAMES[k] + FRAMES[0])
+    assert got == [PACKETS[k], PACKETS[0]]
+    assert counters["bytes_skipped"] == len(garbage)
+    assert counters["recovered"] == (1 if garbage else 0)
 
 
 def test_every_single_bit_flip_of_every_vector_is_refused():

@@ -9,9 +9,13 @@ Rules (PROTOCOL.md, "Receiving"):
 * 0x00 ends a frame; bytes between delimiters are one candidate frame. A bad candidate costs that
   candidate only: its bytes and its delimiter are counted in ``bytes_skipped`` and its reason in
   the counter of that name (codec.REASONS).
+* A bad candidate may still *end* in an intact frame (garbage, a noise burst or a truncated frame
+  glued in front without a delimiter): the suffixes whose COBS code chain lands exactly on the
+  delimiter are tried, and a CRC-valid one is accepted (counted in ``recovered``; the bytes
+  before it are skipped). A false accept needs a 32-bit CRC collision on one of at most 248 tries.
 * The pending partial frame is bounded by MAX_ENCODED (258) bytes. When more arrive without a
-  delimiter the candidate is dropped as ``oversize`` (counted once) and everything up to the next
-  0x00 is skipped - memory stays bounded whatever the line delivers.
+  delimiter the run is counted once as ``oversize`` and only its last 258 bytes are kept (an
+  intact frame can still end it) - memory stays bounded whatever the line delivers.
 * Sequence numbers are tracked per direction (types < 0x80 host->board, >= 0x80 board->host):
   a jump forward counts one ``seq_gaps`` and adds the frames missed to ``seq_missing``; the same
   or an earlier number (a repeat, a reset) counts ``seq_repeats``. Packets are delivered either way.
@@ -35,13 +39,13 @@ class StreamDecoder:
 
     def __init__(self, check_ranges=True):
         self._pending = b""
-        self._discarding = False
+        self._overflowed = False  # the pending bytes are the tail of an oversize run
         self._check_ranges = check_ranges
         self._last_seq = {}  # direction (0 host->board, 1 board->host) -> last seq seen
         self.last_error = None  # (reason, message) of the latest refused frame
         self.counters = dict.fromkeys(
             ("bytes_in", "bytes_skipped", "frames_ok") + REASONS
-            + ("seq_gaps", "seq_missing", "seq_repeats"), 0)
+            + ("recovered", "seq_gaps", "seq_missing", "seq_repeats"), 0)
 
     def feed(self, data):
         """Decode what ``data`` completes; returns the valid packets in stream order."""
@@ -59,54 +63,104 @@ class StreamDecoder:
             z = find(b"\x00", start)
             if z < 0:
                 break
-            if self._discarding:  # the tail of an oversize run
-                self._discarding = False
-                counters["bytes_skipped"] += z + 1 - start
-            elif z == start:  # an empty frame (a lone delimiter, e.g. a sender's flush)
-                counters["bytes_skipped"] += 1
+            if z == start and not self._overflowed:
+                counters["bytes_skipped"] += 1  # a lone delimiter (a sender's flush)
             else:
-                packet = self._frame(data, start, z)
-                if packet is not None:
-                    out.append(packet)
+                self._candidate(data, start, z, out)
             start = z + 1
         rest = len(data) - start
-        if rest:
-            if self._discarding:
-                counters["bytes_skipped"] += rest
-            elif rest > MAX_ENCODED:
+        if rest > MAX_ENCODED:  # bounded: keep only the last MAX_ENCODED bytes of a long run
+            if not self._overflowed:
                 self._refuse("oversize", "more than %d bytes without a delimiter" % MAX_ENCODED)
-                counters["bytes_skipped"] += rest
-                self._discarding = True
-            else:
-                self._pending = data[start:]
+                self._overflowed = True
+            cut = len(data) - MAX_ENCODED
+            counters["bytes_skipped"] += cut - start
+            start = cut
+        if start < len(data):
+            self._pending = data[start:]
         return out
 
     def _refuse(self, reason, message):
         self.counters[reason] += 1
         self.last_error = (reason, message)
 
-    def _frame(self, data, start, end):
-        """The candidate data[start:end] (delimiter at end) -> Packet or None (counted)."""
+    def _candidate(self, data, start, end, out):
+        """The bytes data[start:end] before a delimiter: accept, recover a frame from, or skip."""
         counters = self.counters
-        n_wire = end + 1 - start
-        if end - start > MAX_ENCODED:
-            self._refuse("oversize", "encoded frame of %d bytes" % (end - start))
-            counters["bytes_skipped"] += n_wire
-            return None
+        overflowed = self._overflowed
+        self._overflowed = False
+        if not overflowed and end - start <= MAX_ENCODED:
+            packet = self._parse(data[start:end], True)
+            if packet is not None:
+                self._accept(packet, end + 1 - start, out)
+                return
+            first = start + 1
+        else:
+            if not overflowed:
+                self._refuse("oversize", "encoded frame of %d bytes" % (end - start))
+            first = max(start, end - MAX_ENCODED)
+        # The candidate is bad. An intact frame may still end it: garbage, a truncated frame or
+        # a noise burst without a delimiter glued in front. Try the suffixes whose COBS block
+        # chain lands exactly on the delimiter (one backward pass finds them).
+        packet, at = self._recover(data, first, end)
+        if packet is None:
+            counters["bytes_skipped"] += end + 1 - start
+            return
+        counters["bytes_skipped"] += at - start
+        counters["recovered"] += 1
+        self._accept(packet, end + 1 - at, out)
+
+    def _recover(self, data, first, end):
+        n = end - first
+        if n < _MIN_FRAME + 1:
+            return None, end
+        lands = bytearray(n + 1)  # lands[i - first]: the chain of code bytes from i reaches end
+        lands[n] = 1
+        for i in range(end - 1, first - 1, -1):
+            j = i + data[i]
+            if j <= end and lands[j - first]:
+                lands[i - first] = 1
+        for i in range(first, end - _MIN_FRAME):
+            if lands[i - first]:
+                packet = self._parse(data[i:end], False)
+                if packet is not None:
+                    return packet, i
+        return None, end
+
+    def _accept(self, packet, n_wire, out):
+        counters = self.counters
+        counters["frames_ok"] += 1
+        packet.size = n_wire
+        direction = 1 if packet.code >= 0x80 else 0
+        last = self._last_seq.get(direction)
+        if last is not None:
+            gap = (packet.seq - last - 1) & 0xFFFF
+            if gap:
+                if gap < 0x8000:
+                    counters["seq_gaps"] += 1
+                    counters["seq_missing"] += gap
+                else:
+                    counters["seq_repeats"] += 1
+        self._last_seq[direction] = packet.seq
+        out.append(packet)
+
+    def _parse(self, enc, count):
+        """One COBS candidate (no delimiter) -> Packet, or None (refusal counted if ``count``)."""
         try:
-            raw = cobs.decode(data[start:end])
+            raw = cobs.decode(enc)
         except cobs.CobsError as exc:
-            self._refuse("truncated", str(exc))
-            counters["bytes_skipped"] += n_wire
+            if count:
+                self._refuse("truncated", str(exc))
             return None
         n = len(raw)
         if n < _MIN_FRAME or n > MAX_FRAME:
-            self._refuse("runt" if n < _MIN_FRAME else "oversize", "decoded frame of %d bytes" % n)
-            counters["bytes_skipped"] += n_wire
+            if count:
+                self._refuse("runt" if n < _MIN_FRAME else "oversize",
+                             "decoded frame of %d bytes" % n)
             return None
         if binascii.crc32(raw[:-CRC_SIZE]) != _CRC.unpack_from(raw, n - CRC_SIZE)[0]:
-            self._refuse("crc", "CRC-32 mismatch")
-            counters["bytes_skipped"] += n_wire
+            if count:
+                self._refuse("crc", "CRC-32 mismatch")
             return None
         version, fingerprint, code, seq = _HEADER.unpack_from(raw)
         try:
@@ -123,30 +177,20 @@ class StreamDecoder:
             if self._check_ranges:
                 check_ranges(name, fields)
         except FrameError as exc:
+            # CRC-valid: a whole frame of another build or a malformed one (counted even when
+            # found as a suffix, since its CRC says it is a real frame)
             self._refuse(exc.reason, str(exc))
-            counters["bytes_skipped"] += n_wire
             return None
-        counters["frames_ok"] += 1
-        direction = 1 if code >= 0x80 else 0
-        last = self._last_seq.get(direction)
-        if last is not None:
-            gap = (seq - last - 1) & 0xFFFF
-            if gap:
-                if gap < 0x8000:
-                    counters["seq_gaps"] += 1
-                    counters["seq_missing"] += gap
-                else:
-                    counters["seq_repeats"] += 1
-        self._last_seq[direction] = seq
-        return Packet(name, seq, fields, n_wire)
+        return Packet(name, seq, fields)
 
     def flush(self):
         """End of input: a pending partial frame is counted as truncated; returns []."""
         if self._pending:
-            self._refuse("truncated", "stream ended inside a frame")
+            if not self._overflowed:
+                self._refuse("truncated", "stream ended inside a frame")
             self.counters["bytes_skipped"] += len(self._pending)
             self._pending = b""
-        self._discarding = False
+        self._overflowed = False
         return []
 
     @property

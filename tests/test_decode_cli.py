@@ -1,0 +1,105 @@
+"""``homing decode CAPTURE [--json]``, driven from outside as a user would (a subprocess).
+
+The issue's "Done when": a capture built from the vectors, mixed with noise bursts, corrupted and
+truncated copies, decodes to exactly the intact frames.
+"""
+
+import json
+import random
+import subprocess
+import sys
+
+import pytest
+
+from conftest import VECTORS_DIR
+
+GOOD = (json.loads((VECTORS_DIR / "commands.json").read_text())
+        + json.loads((VECTORS_DIR / "board.json").read_text()))
+REJECT = json.loads((VECTORS_DIR / "reject.json").read_text())
+
+
+def homing(*args, stdin=None):
+    return subprocess.run([sys.executable, "-m", "omnihoming", *args], capture_output=True,
+                          input=stdin, timeout=120)
+
+
+def build_capture(seed):
+    """(capture bytes, expected packets): every good vector once or twice, in random order, with
+    noise bursts (with and without zeros), bit-flipped and truncated copies glued anywhere, and
+    every rejection vector. Noise and damage never touch the intact frames' own bytes."""
+    rng = random.Random(seed)
+    parts, want = [], []
+    order = list(range(len(GOOD))) * 2
+    rng.shuffle(order)
+    rejects = [bytes.fromhex(v["frame_hex"]) for v in REJECT]
+    for k in order:
+        frame = bytes.fromhex(GOOD[k]["frame_hex"])
+        roll = rng.random()
+        if roll < 0.3:  # a noise burst, maybe without a delimiter (it glues onto the frame)
+            parts.append(bytes(rng.randrange(256) for _ in range(rng.randrange(1, 700))))
+        elif roll < 0.5:  # a truncated copy of some frame, its delimiter lost too
+            other = bytes.fromhex(rng.choice(GOOD)["frame_hex"])
+            parts.append(other[:rng.randrange(1, len(other) - 1)])
+        elif roll < 0.7:  # a corrupted copy: 1-3 bit flips, delimiter kept
+            other = bytearray(bytes.fromhex(rng.choice(GOOD)["frame_hex"]))
+            for _ in range(rng.randrange(1, 4)):
+                i = rng.randrange(len(other) - 1)
+                other[i] ^= 1 << rng.randrange(8)
+            parts.append(bytes(other))
+        elif rejects:
+            parts.append(rejects.pop())
+        parts.append(frame)
+        want.append(GOOD[k]["packet"])
+    parts.append(b"\x07\x01\x02")  # and a frame cut off by the end of the capture
+    return b"".join(parts), want
+
+
+@pytest.mark.parametrize("seed", [1, 2])
+def test_capture_with_noise_and_damage_decodes_to_exactly_the_intact_frames(tmp_path, seed):
+    data, want = build_capture(seed)
+    path = tmp_path / "capture.bin"
+    path.write_bytes(data)
+    proc = homing("decode", str(path), "--json")
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stderr == b""
+    lines = [json.loads(line) for line in proc.stdout.decode().splitlines()]
+    assert lines[:-1] == want
+    summary = lines[-1]["summary"]
+    assert summary["frames_ok"] == len(want)
+    assert summary["bytes_in"] == len(data)
+    # every byte that is not one of the intact frames is counted as skipped
+    wire_bytes = 0
+    for p in want:
+        wire_bytes += len(next(bytes.fromhex(v["frame_hex"]) for v in GOOD if v["packet"] == p))
+    assert summary["bytes_skipped"] == len(data) - wire_bytes
+    assert summary["crc"] + summary["truncated"] + summary["runt"] >= 1
+
+
+def test_table_output_and_stdin(tmp_path):
+    frames = b"".join(bytes.fromhex(v["frame_hex"]) for v in GOOD[:3])
+    proc = homing("decode", "-", stdin=b"\x55\x00" + frames)
+    assert proc.returncode == 0
+    out = proc.stdout.decode()
+    for v in GOOD[:3]:
+        assert v["packet"]["type"] in out
+    assert "-- 3 valid frame(s); 2 of %d bytes skipped" % (len(frames) + 2) in out
+
+
+def test_empty_capture_is_fine(tmp_path):
+    path = tmp_path / "empty.bin"
+    path.write_bytes(b"")
+    proc = homing("decode", str(path), "--json")
+    assert proc.returncode == 0
+    summary = json.loads(proc.stdout)["summary"]
+    assert summary["bytes_in"] == 0 and summary["frames_ok"] == 0
+
+
+@pytest.mark.parametrize("what", ["missing", "directory"])
+def test_unreadable_capture_exits_2_with_a_message(tmp_path, what):
+    path = tmp_path / "nope.bin" if what == "missing" else tmp_path
+    proc = homing("decode", str(path), "--json")
+    assert proc.returncode == 2
+    err = proc.stderr.decode()
+    assert err.startswith("homing: cannot read capture")
+    assert "Traceback" not in err
+    assert proc.stdout == b""
