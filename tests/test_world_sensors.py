@@ -237,3 +237,33 @@ def test_random_scenes_are_deterministic_rooms_with_valid_place_pairs():
 def test_bad_world_files_are_refused_naming_the_field(bad, field):
     with pytest.raises(world.WorldError, match=field):
         world.World.from_dict(bad)
+
+
+def test_sensor_noise_stream_is_the_worlds_xorshift32():
+    # sensors.Noise duplicates world.Prng (so sensors need not import the ray caster): same seeding,
+    # same sequence, same Gaussian draws
+    for seed in (0, 1, 2, 0xFFFFFFFF):
+        a, b = world.Prng(seed), sensors.Noise(seed)
+        assert [a.next() for _ in range(50)] == [b.next() for _ in range(50)]
+        assert [a.gauss_x1000() for _ in range(50)] == [b.gauss_x1000() for _ in range(50)]
+    # xorshift32 (13, 17, 5) from state 1, by hand: 1 ^ 1<<13 = 8193; 8193 >> 17 = 0, so 8193;
+    # 8193 ^ 8193<<5 = 8193 ^ 262176 = 270369
+    assert world.xorshift32(1) == 270369
+    # the top bit survives the 32-bit mask: 0x80000000 ^ (<<13 masked: 0) = 0x80000000;
+    # ^ >>17 = 0x80004000; ^ <<5 (0x00080000, masked) = 0x80084000
+    assert world.xorshift32(0x80000000) == 0x80084000
+
+
+def test_board_rig_drops_the_ray_caster_between_renders_under_micropython():
+    # make_rig (what hw.py calls) renders, then forgets world.py; a pose change loads it again
+    code = r"""
+import sys
+from boards.virtual import sensors
+rig = sensors.make_rig(%r, None, seed=1)
+a = bytes(rig.line_clean)
+gone = 'boards.virtual.world' not in sys.modules
+rig.pose.set(3500, 2500)
+b = bytes(rig.line_clean)
+print(gone, 'boards.virtual.world' not in sys.modules, a != b, rig.pose.get())
+""" % str(DEFAULT_WORLD)
+    assert run_micropython(code).stdout.decode().strip() == "True True True (3500, 2500)"

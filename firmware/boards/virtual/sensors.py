@@ -22,7 +22,41 @@ except ImportError:
     def const(x):
         return x
 
-from . import world as _world
+# world.py (ray casting, JSON) is imported only while a pose is rendered and may be dropped again
+# afterwards (``unload_world``): on a small heap the board keeps only the rendered profiles.
+_SONAR_MAX_MM = const(10000)
+_SONAR_RAYS_PER_DEG = const(2)   # world.SONAR_RAYS_PER_DEG
+
+
+def _xorshift32(x):
+    # the same generator as world.xorshift32 (tests check the sequences agree)
+    x ^= (x << 13) & 0xFFFFFFFF
+    x ^= x >> 17
+    x ^= (x << 5) & 0xFFFFFFFF
+    return x & 0xFFFFFFFF
+
+
+class Noise:
+    """Seeded xorshift32 noise, integers only (so a draw allocates nothing); seeded as world.Prng."""
+
+    def __init__(self, seed):
+        s = (int(seed) & 0xFFFFFFFF) * 2654435761 + 0x9E3779B9
+        self.state = (s & 0xFFFFFFFF) or 0x6D2B79F5
+        for _ in range(4):
+            self.next()
+
+    def next(self):
+        self.state = _xorshift32(self.state)
+        return self.state
+
+    def gauss_x1000(self):
+        """Approximately normal, in 1/1000 sigma: Irwin-Hall sum of 4 x 12 bits, centred and scaled
+        (mean 4 * 2047.5 = 8190, sd sqrt(4 * 4096**2 / 12) = 2364.9)."""
+        s = 0
+        for _ in range(4):
+            self.state = _xorshift32(self.state)
+            s += self.state >> 20
+        return ((s - 8190) * 1000) // 2365
 
 # --- the simulated hardware (defaults; hw.py may pass others) ---------------------------------------
 SAMPLES_PER_REV = const(3600)          # 0.1 degree per sample step
@@ -177,32 +211,49 @@ class Rig:
 
     def __init__(self, world, pose_mm=None, seed=1, samples_per_rev=SAMPLES_PER_REV,
                  motor_steps_per_rev=MOTOR_STEPS_PER_REV, step_period_us=STEP_PERIOD_US,
-                 realtime=False, start_us=0):
+                 realtime=False, start_us=0, unload_world=False):
         if samples_per_rev < 360 or samples_per_rev > 36000:
             raise ValueError("invalid samples per revolution: %d" % samples_per_rev)
+        # world: a world.World, or the path of a world file, loaded for each render; with
+        # unload_world the module and the world are dropped after rendering (board use)
         self.world = world
-        self.prng = _world.Prng(seed)
+        self.unload_world = unload_world
+        self.prng = Noise(seed)
         self.clock = SimClock(start_us, realtime)
         self.turntable = Turntable(self, samples_per_rev, motor_steps_per_rev, step_period_us)
         self.line = LineSensor(self)
         self.sonar = Sonar(self)
         self.pose = Pose(self)
         self.line_clean = array("H", bytes(2 * samples_per_rev))
-        self.sonar_clean = array("H", bytes(2 * 360 * _world.SONAR_RAYS_PER_DEG))
+        self.sonar_clean = array("H", bytes(2 * 360 * _SONAR_RAYS_PER_DEG))
         self.gain_q12 = 4096
         self.offset_counts = 0
         self.x_mm = 0
         self.y_mm = 0
-        if pose_mm is None:
-            pose_mm = world.places.get("target", (0, 0)) if world is not None else (0, 0)
+        self.places = {}
         self._new_revolution()
         if world is not None:
-            self.set_pose(pose_mm[0], pose_mm[1])
+            self._render(pose_mm, True)
 
     def set_pose(self, x_mm, y_mm):
-        self.x_mm = int(x_mm)
-        self.y_mm = int(y_mm)
-        self.world.render(float(self.x_mm), float(self.y_mm), self.line_clean, self.sonar_clean)
+        self._render((x_mm, y_mm), False)
+
+    def _render(self, pose_mm, first):
+        w = self.world
+        if isinstance(w, str):
+            from . import world as world_module
+            w = world_module.World.load(w)
+        if first:
+            self.places = w.places
+            if pose_mm is None:
+                pose_mm = w.places.get("target", (0, 0))
+        self.x_mm = int(pose_mm[0])
+        self.y_mm = int(pose_mm[1])
+        w.render(float(self.x_mm), float(self.y_mm), self.line_clean, self.sonar_clean)
+        if isinstance(self.world, str) and self.unload_world:
+            w = None
+            world_module = None
+            _forget("world")
 
     def _new_revolution(self):
         # illumination of the next revolution: integers from the noise stream, no allocation
@@ -305,15 +356,35 @@ def load_replay_bin(path, **kw):
     return replay_rig(intensity, step_i, ranges, step_r, **kw)
 
 
+def _forget(name):
+    """Drop boards.virtual.<name> from the module table so the GC can free its code."""
+    import sys
+    import gc
+    full = __name__.rsplit(".", 1)[0] + "." + name
+    if full in sys.modules:
+        del sys.modules[full]
+    pkg = sys.modules.get(__name__.rsplit(".", 1)[0])
+    if pkg is not None and hasattr(pkg, name):
+        try:
+            delattr(pkg, name)
+        except (AttributeError, TypeError):
+            pass
+    gc.collect()
+
+
 def make_rig(world_path=None, pose_mm=None, seed=1, realtime=False, replay=None, **kw):
-    """The rig the virtual board's wiring module constructs (from its ``virtual_rig.json``)."""
+    """The rig the virtual board's wiring module constructs (from its ``virtual_rig.json``).
+
+    The world file is loaded for each render and then dropped (``unload_world``), so between
+    renders the board holds only the profiles (about 9 KB), not the ray caster.
+    """
     if replay:
         return load_replay_bin(replay, seed=seed, realtime=realtime, **kw)
-    w = _world.World.load(world_path)
-    return Rig(w, pose_mm, seed=seed, realtime=realtime, **kw)
+    kw.setdefault("unload_world", True)
+    return Rig(str(world_path), pose_mm, seed=seed, realtime=realtime, **kw)
 
 
-def simulate_scan(rig, sonar_step_samples=10, max_mm=_world.SONAR_MAX_MM):
+def simulate_scan(rig, sonar_step_samples=10, max_mm=_SONAR_MAX_MM):
     """One revolution read the way a scanner reads it, from the index: (intensity, ranges) arrays.
 
     For the host (scene pairs) and for tests; the board's own sequencer lives in firmware/scanner.py.
