@@ -25,7 +25,11 @@ LANDMARKS = [
 
 
 def view(pos_mm, landmarks=LANDMARKS, rotate_deg=0.0, scale=1.0):
-    """Features of the landmarks seen from pos_mm (exact geometry), sorted by bearing."""
+    """Features of the landmarks seen from pos_mm (exact geometry), sorted by bearing.
+
+    Exact ranges: no nearest-echo shortfall, so the constant-range region is the whole turn
+    (w_c = 360°), which makes the fuzzification's expected range bias negligible.
+    """
     x0, y0 = pos_mm
     raw = []
     for x, y, g, il, ir in landmarks:
@@ -36,7 +40,7 @@ def view(pos_mm, landmarks=LANDMARKS, rotate_deg=0.0, scale=1.0):
     for k, (th, r, g, il, ir) in enumerate(raw):
         prev = raw[k - 1][0]
         nxt = raw[(k + 1) % len(raw)][0]
-        out.append(Feature(theta_deg=th, r_mm=r, g=g, i_l=il, i_r=ir, wc_deg=20.0, wm_deg=0.0,
+        out.append(Feature(theta_deg=th, r_mm=r, g=g, i_l=il, i_r=ir, wc_deg=360.0, wm_deg=0.0,
                            wsl_deg=(th - prev) % 360.0, wsr_deg=(nxt - th) % 360.0))
     return out
 

@@ -39,22 +39,29 @@ class MethodConfig:
     match_consensus_min_pairs: int = 3
 
     # --- fuzzification, §3.1 (our reading; DESIGN "The method") --------------------------------
-    #: Range spread floor: the sonar's precision (simulated sonar noise, docs/CALIBRATION.md), mm.
+    #: Range: a wide-beam sonar reports the nearest echo in its cone, so the reading at θ̂ is the
+    #: true range about half a cone towards the nearer side: short by about cone × slope, where the
+    #: slope dR/dθ shows in the feature's constant-range region (edges groups sonar samples within
+    #: tol(r̂) = max(RCD_TOL_MM, RCD_TOL_PERMILLE·r̂) of r̂, so the slope is ≈ 2·tol / w_c):
+    #:     bias(r̂, w_c) = fz_r_slope_gain · fz_r_cone_deg · tol(r̂) / max(w_c, fz_r_min_wc_deg)
+    #: Full cone of the sonar, degrees (HC-SR04 class ~15°, as the virtual sonar's SONAR_CONE_DEG).
+    fz_r_cone_deg: float = 15.0
+    #: Fitted on calibration scenes (true range by ray casting; docs/CALIBRATION.md): 0.92, and
+    #: w_c below 4.5° does not make the bias larger (the region is then one or two sonar samples).
+    fz_r_slope_gain: float = 0.92
+    fz_r_min_wc_deg: float = 4.5
+    #: The long (right) spread carries the bias: b = noise + fz_r_bias_gain · bias. A triangle's
+    #: centroid is m + (b − a)/3, so 3 puts the number's centre of area at r̂ + bias (calibrated).
+    fz_r_bias_gain: float = 2.0
+    #: Both spreads: the sonar's noise (floor + proportional; the virtual sonar's is 3 mm + 0.5 %
+    #: rms) widened for what the bias model misses, plus a term growing towards the region's border
+    #: (|w_m| / (w_c/2) → 1: the reading there may belong to the neighbouring surface).
     fz_r_base_mm: float = 12.0
-    #: Range spread growing with the range itself (echo timing, beam footprint), per mm of range.
     fz_r_rel: float = 0.004
-    #: Extra spread at the border of the constant-range region: border = |w_m| / (w_c/2) in [0, 1];
-    #: spread += fz_r_border_mm · border**fz_r_border_pow, on the *long* side (a wide beam reports
-    #: the nearest echo, so the true range at a border is longer than the reading).
-    fz_r_border_mm: float = 60.0
+    fz_r_border_mm: float = 40.0
     fz_r_border_pow: float = 2.0
-    #: The short side keeps this fraction of the border term (the reading can also be long).
-    fz_r_short_frac: float = 0.25
-    #: Narrow constant-range regions (a corner, a post) are unreliable: below this width the border
-    #: term is applied in full whatever w_m says, degrees.
-    fz_r_min_wc_deg: float = 3.0
     #: Bearing spread: fz_t_base_deg / (1 + |g| / fz_t_g0), symmetric (a sharp edge locates well).
-    fz_t_base_deg: float = 0.6
+    fz_t_base_deg: float = 0.3
     fz_t_g0: float = 0.5
     #: Bearing spread floor: the intensity sampling step (0.1°) halved, degrees.
     fz_t_min_deg: float = 0.05
@@ -72,6 +79,11 @@ class MethodConfig:
     k_theta1_deg: float = 20.0
     #: K_θ'' (eq. 3.8) = 40° (paper §IV).
     k_theta2_deg: float = 40.0
+
+    #: Beyond the paper: in ``fuzzy`` mode, scale each pair's K_r·K_θ by 1/σ² of its own fuzzy
+    #: output (σ from the support of l̃, resp. α̃): a pair whose bearing cut is wide (short l against
+    #: its range spreads) says little about α. False gives eq. 3.6 exactly. (docs/CALIBRATION.md)
+    fuse_spread_weights: bool = True
 
     # --- robust mode (beyond the paper) ----------------------------------------------------------
     #: Each pair's vector C − T gets a covariance from its fuzzy spreads (a triangle (m, a, b) is

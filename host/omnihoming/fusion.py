@@ -55,23 +55,32 @@ def _n_eff(w):
     return s * s / s2 if s2 > 0 else 0.0
 
 
-def fuse_paper(l_mm, alpha_deg, weights, l_sigma_mm=None, alpha_sigma_deg=None):
+def fuse_paper(l_mm, alpha_deg, weights, l_sigma_mm=None, alpha_sigma_deg=None, spread_weights=False,
+               sigma_floor_mm=1.0, sigma_floor_deg=0.01):
     """Eq. 3.6 with a circular mean for α; pairs whose α is NaN (undefined) are left out of α.
 
-    ``l_sigma_mm`` / ``alpha_sigma_deg`` are each pair's own spread (from its cuts), used for the
-    uncertainty only. Returns the answer dict (``_answer``), ``None`` fields when not answerable.
+    ``l_sigma_mm`` / ``alpha_sigma_deg`` are each pair's own spread (from its cuts). They enter the
+    uncertainty; with ``spread_weights`` they also scale each pair's weight K_r·K_θ by 1/σ² (l and
+    α separately): the fuzzy output's own width as its reliability. Returns the answer dict
+    (``_answer``), ``None`` fields when not answerable.
     """
     l_mm = np.asarray(l_mm, float)
     alpha_deg = np.asarray(alpha_deg, float)
     w = np.asarray(weights, float)
+    w_a = w
+    if spread_weights and l_sigma_mm is not None and alpha_sigma_deg is not None:
+        w_l = w / np.maximum(np.asarray(l_sigma_mm, float), sigma_floor_mm) ** 2
+        s_a = np.asarray(alpha_sigma_deg, float)
+        w_a = w / np.maximum(np.where(np.isfinite(s_a), s_a, np.inf), sigma_floor_deg) ** 2
+        w = w_l
     ok_l = np.isfinite(l_mm) & (w > 0)
-    ok_a = ok_l & np.isfinite(alpha_deg)
+    ok_a = ok_l & np.isfinite(alpha_deg) & (w_a > 0)
     if not ok_a.any():
         return _answer(None, None, None, None, 0.0, 0, 0.0,
                        "no pair has a defined bearing" if ok_l.any() else "no matched pairs")
     wl = w[ok_l]
     l = float(np.sum(wl * l_mm[ok_l]) / np.sum(wl))  # (3.6), l_R
-    wa = w[ok_a]
+    wa = w_a[ok_a]
     alpha, R = circular_mean_deg(alpha_deg[ok_a], wa)  # (3.6), α_R, circularly
     if alpha is None:
         return _answer(None, None, None, None, 0.0, int(ok_a.sum()), 0.0,

@@ -3,11 +3,12 @@
 A triangular number (m, a, b) has centre m, left spread a and right spread b (eq. 3.3). The paper's
 rules are garbled in the text we have; our reading, with every constant in ``MethodConfig``:
 
-* range r̃: m = r̂. The spread grows with the sonar's precision (a floor plus a part proportional to
-  the range) and with how close θ̂ sits to the border of its constant-range region,
-  border = |w_m| / (w_c / 2). A wide-beam sonar reports the *nearest* echo in its cone, so near a
-  border the true range is likely longer than the reading: the long (right) side gets the border
-  term, the short side only a fraction of it.
+* range r̃: m = r̂. Both spreads grow with the sonar's precision (a floor plus a part proportional
+  to the range) and with how close θ̂ sits to the border of its constant-range region,
+  border = |w_m| / (w_c / 2). A wide-beam sonar reports the *nearest* echo in its cone, so the true
+  range is longer than the reading by about half the cone times the range's slope, and the slope
+  shows in the region's width w_c (narrow region, steep slope): the long (right) side adds that
+  expected shortfall (``range_bias_mm``), calibrated on simulated scenes with known truth.
 * bearing θ̃: m = θ̂, symmetric spread that shrinks with |g| (a sharp edge locates well), bounded by
   the gaps w_sl, w_sr to the neighbouring edges (an edge cannot be where its neighbour is).
 
@@ -19,26 +20,39 @@ import numpy as np
 from omnihoming.config import DEFAULT
 
 
-def border_fraction(wc_deg, wm_deg, cfg=DEFAULT):
-    """How close θ̂ is to the border of its constant-range region: 0 at the centre, 1 at the edge.
-
-    Regions narrower than ``fz_r_min_wc_deg`` count as all border (a corner or a thin post: the
-    range there is the beam's nearest echo of something else, as likely as not).
-    """
+def border_fraction(wc_deg, wm_deg):
+    """How close θ̂ is to the border of its constant-range region: 0 at the centre, 1 at the edge."""
     wc = np.asarray(wc_deg, float)
     wm = np.abs(np.asarray(wm_deg, float))
-    half = np.maximum(wc / 2.0, 1e-9)
-    frac = np.clip(wm / half, 0.0, 1.0)
-    return np.where(wc < cfg.fz_r_min_wc_deg, 1.0, frac)
+    return np.clip(wm / np.maximum(wc / 2.0, 1e-9), 0.0, 1.0)
+
+
+def _rcd_tolerance_mm(r_mm):
+    """The edge detector's constant-range tolerance at r̂ (firmware edges: one definition)."""
+    from omnihoming import fw  # noqa: F401
+    import omnihoming_fw.edges as edges
+
+    return np.maximum(float(edges.RCD_TOL_MM), edges.RCD_TOL_PERMILLE / 1000.0 * r_mm)
+
+
+def range_bias_mm(r_mm, wc_deg, cfg=DEFAULT):
+    """Expected shortfall of a nearest-echo reading: true range ≈ r̂ + this (see MethodConfig)."""
+    r = np.asarray(r_mm, float)
+    wc = np.maximum(np.asarray(wc_deg, float), cfg.fz_r_min_wc_deg)
+    return cfg.fz_r_slope_gain * cfg.fz_r_cone_deg * _rcd_tolerance_mm(r) / wc
 
 
 def range_number(r_mm, wc_deg, wm_deg, cfg=DEFAULT):
-    """r̃ = (m, a, b) in mm for each feature (§3.1 range rules, our reading)."""
+    """r̃ = (m, a, b) in mm for each feature (§3.1 range rules, our reading).
+
+    m = r̂ (rule 1); both spreads = noise (floor + proportional + border term); the long side adds
+    the nearest-echo bias, so the true range sits inside the support and near its centre of area.
+    """
     r = np.asarray(r_mm, float)
-    base = cfg.fz_r_base_mm + cfg.fz_r_rel * r
-    border = cfg.fz_r_border_mm * border_fraction(wc_deg, wm_deg, cfg) ** cfg.fz_r_border_pow
-    a = base + cfg.fz_r_short_frac * border  # short side
-    b = base + border  # long side: the nearest-echo bias
+    noise = (cfg.fz_r_base_mm + cfg.fz_r_rel * r
+             + cfg.fz_r_border_mm * border_fraction(wc_deg, wm_deg) ** cfg.fz_r_border_pow)
+    a = noise
+    b = noise + cfg.fz_r_bias_gain * range_bias_mm(r, wc_deg, cfg)
     return r, a, b
 
 

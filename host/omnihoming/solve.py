@@ -183,7 +183,8 @@ def solve(target, current, mode="fuzzy", cfg=DEFAULT, pairs=None, details=True, 
                                        floor_mm=cfg.robust_sigma_floor_mm)
         ans, weights = fusion.fuse_robust(vec, covs, cfg)
     else:
-        ans = fusion.fuse_paper(l_pair, a_pair, weights, l_sig, a_sig)
+        ans = fusion.fuse_paper(l_pair, a_pair, weights, l_sig, a_sig,
+                                spread_weights=(mode == "fuzzy" and cfg.fuse_spread_weights))
     pair_list = []
     if details:
         for k in range(n):
