@@ -71,7 +71,7 @@ for k in range(400):
 st.stop()
 sm.drain()
 print(json.dumps({"periods": periods(sm), "n": sm.n_rises, "pos": st.position, "dir": d.value(),
-                  "restarts": st.restarts}))
+                  "gaps": st.gaps}))
 """)
     n_ramp = len(table)                       # 399 steps: v²/2a = 4000²/(2·20000) = 400
     p = r["periods"]
@@ -81,7 +81,7 @@ print(json.dumps({"periods": periods(sm), "n": sm.n_rises, "pos": st.position, "
     assert p[n_ramp:1200] == [cruise] * (1200 - n_ramp)
     # the decel steps retrace the ramp; the last pulse's period is not observable (no next rise)
     assert p[1200:] == [realised(c) for c in reversed(table[:-1])][:len(p) - 1200]
-    assert r["dir"] == 1 and r["restarts"] == 0
+    assert r["dir"] == 1 and r["gaps"] == 0
 
 
 def test_caller_pausing_restarts_the_ramp_from_rest():
@@ -98,9 +98,9 @@ for k in range(10):
     st.step(3)
 sm.drain()
 p = periods(sm)
-print(json.dumps({"after": p[mark:mark + 29], "restarts": st.restarts}))
+print(json.dumps({"after": p[mark:mark + 29], "gaps": st.gaps}))
 """)
-    assert r["restarts"] == 1
+    assert r["gaps"] == 1
     # periods from the first pulse after the gap on (the simulator counts no cycles while stalled)
     assert r["after"] == [realised(c) for c in table[:29]]
 

@@ -228,3 +228,36 @@ class TSL1401:
             return 0
         self.reads_per_pixel[i] += 1
         return self.junk if self.frames == 1 else self.pixels[i]
+
+
+class IndexMagnet:
+    """A magnet on the turntable over a hall sensor: counts step pulses (rising edges of the step
+    pin) and holds the index pin low while the mark, ``width`` motor steps wide starting at motor
+    position ``at``, is over the sensor. ``position`` is where the motor really is."""
+
+    def __init__(self, step, index, steps_per_rev, width=20, at=0, lose_every=0):
+        self.index = index
+        self.steps_per_rev = steps_per_rev
+        self.width = width
+        self.at = at
+        self.lose_every = lose_every   # every n-th pulse moves nothing (a stalling motor)
+        self.pulses = 0
+        self.position = 0
+        step.device = self
+        self._update()
+
+    def level(self, pin):
+        return pin._level
+
+    def pin_changed(self, pin, v):
+        if not v:
+            return
+        self.pulses += 1
+        if self.lose_every and self.pulses % self.lose_every == 0:
+            return
+        self.position += 1
+        self._update()
+
+    def _update(self):
+        p = (self.position - self.at) % self.steps_per_rev
+        self.index.drive(0 if p < self.width else 1)

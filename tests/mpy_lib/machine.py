@@ -8,6 +8,10 @@ Nothing here allocates per call, so drivers can be checked under ``micropython.h
 """
 
 
+PINS = {}   # every Pin constructed, by GPIO number: a test finds the wire board.json names
+ADCS = {}   # every ADC, by its pin's GPIO number
+
+
 class Pin:
     IN = 0
     OUT = 1
@@ -27,6 +31,7 @@ class Pin:
         self.hard = False
         self._level = 0
         self.init(mode, pull, value)
+        PINS[id] = self
 
     def init(self, mode=-1, pull=-1, value=None):
         if mode != -1:
@@ -78,6 +83,7 @@ class ADC:
 
     def __init__(self, pin):
         self.pin = pin
+        ADCS[pin.id if isinstance(pin, Pin) else pin] = self
         self.device = None
         self.raw = 0
         self.reads = 0

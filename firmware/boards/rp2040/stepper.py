@@ -57,7 +57,7 @@ class Stepper:
         self._t_put = 0          # when the last move was queued ...
         self._move_us = 0        # ... and how long its steps take
         self.position = 0        # steps queued, forward, masked to 30 bits
-        self.restarts = 0        # moves that found the motor slowed or stopped (caller too slow)
+        self.gaps = 0            # moves that found the motor had run dry (it slowed or stopped)
         dir_pin.value(1 if forward_level else 0)
         if enable_pin is not None:
             enable_pin.value(0)  # A4988/TMC2209 EN is active low: hold torque from the start
@@ -77,7 +77,7 @@ class Stepper:
         idle_us = self._clock.ticks_diff(self._clock.ticks_us(), self._t_put) - self._move_us
         if idle_us <= 0:
             return               # still on the last step: the next word follows without a gap
-        self.restarts += 1
+        self.gaps += 1
         if idle_us >= self._ramp[0] * 1000 // self._khz:
             self._level = 0      # stopped: start again from rest
             return
