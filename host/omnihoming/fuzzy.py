@@ -379,13 +379,20 @@ def coa(levels, lo, hi):
     return np.where(den_i > tiny, c, core)
 
 
+def _mean_expi(a, b):
+    """(1/(b−a))·∫ₐᵇ e^{ix} dx = e^{i(a+b)/2}·sinc((b−a)/2), radians, stable as b → a."""
+    half = 0.5 * (b - a)
+    return np.exp(0.5j * (a + b)) * np.sinc(half / np.pi)
+
+
 def coa_angle(levels, lo, hi, defined):
     """Circular centre of area of fuzzy bearings given by their cuts.
 
-    The first circular moment ∫μ(x)·e^{ix} dx in layer-cake form is
-    ∫ 2·sin(w/2)·e^{i·c} dh over the levels, with w = R − L and c = (R + L)/2 (radians); its argument
-    is the centre.  Undefined levels (the whole circle) add nothing to that moment, so they are left
-    out.  Crisp cuts (w = 0 everywhere) give the core value.
+    The centre is the argument of the first circular moment ∫μ(x)·e^{ix} dx, which in layer-cake
+    form is ∫ (e^{iR(h)} − e^{iL(h)})/i dh.  Between two defined levels the cut ends are taken
+    linear in h and that integral is exact (∫e^{iR(h)} dh = Δh·e^{i(R₀+R₁)/2}·sinc((R₁−R₀)/2));
+    an undefined level (the whole circle) adds nothing to the moment, so a step with one undefined
+    end counts half of its defined end's layer.  Crisp cuts (zero width) give the core value.
 
     Parameters
     ----------
@@ -404,23 +411,28 @@ def coa_angle(levels, lo, hi, defined):
     h = _as_levels(levels)
     order = np.argsort(h, kind="stable")
     h = h[order]
-    L = np.asarray(lo, dtype=float)[..., order]
-    R = np.asarray(hi, dtype=float)[..., order]
+    L = np.asarray(lo, dtype=float)[..., order] * _DEG
+    R = np.asarray(hi, dtype=float)[..., order] * _DEG
     d = np.asarray(defined, dtype=bool)[..., order]
-    w = (R - L) * _DEG
-    c = 0.5 * (R + L) * _DEG
-    mag = np.where(d, 2.0 * np.sin(0.5 * np.minimum(w, 2 * np.pi)), 0.0)
-    zx, zy = mag * np.cos(c), mag * np.sin(c)
     dh = np.diff(h)
-    sx = np.sum(0.5 * (zx[..., 1:] + zx[..., :-1]) * dh, axis=-1)
-    sy = np.sum(0.5 * (zy[..., 1:] + zy[..., :-1]) * dh, axis=-1)
+    both = d[..., 1:] & d[..., :-1]
+    # exact layer moments for steps with both ends defined
+    step = (_mean_expi(R[..., :-1], R[..., 1:]) - _mean_expi(L[..., :-1], L[..., 1:])) * (-1j) * dh
+    # one defined end: half a step of that level's layer, (e^{iR} − e^{iL})/i
+    layer = np.where(d, (np.exp(1j * R) - np.exp(1j * L)) * (-1j), 0.0)
+    half = 0.5 * dh * (layer[..., 1:] + layer[..., :-1])
+    moment = np.sum(np.where(both, step, np.where(d[..., 1:] | d[..., :-1], half, 0.0)), axis=-1)
     # Crisp (zero-width) numbers: the moment vanishes, use the centre of the highest defined level.
     top = np.where(d, np.arange(d.shape[-1]), -1).max(axis=-1)
     any_def = top >= 0
+    c = 0.5 * (L + R)
     top_c = np.take_along_axis(c, np.maximum(top, 0)[..., None], axis=-1)[..., 0]
-    crisp = np.hypot(sx, sy) <= 1e-12
-    ang = np.where(crisp, top_c, np.arctan2(sy, sx)) / _DEG
-    return np.where(any_def, np.mod(ang, 360.0), np.nan)
+    crisp = np.abs(moment) <= 1e-12
+    ang = np.where(crisp, top_c, np.angle(moment)) / _DEG
+    ang = np.mod(ang, 360.0)
+    ang = np.where(ang >= 360.0, 0.0, ang)
+    return np.where(any_def, ang, np.nan)
+
 
 
 def _grid_f(rt, rc, tt, tc):
