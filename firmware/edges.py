@@ -486,6 +486,12 @@ class EdgeDetector:
         g = _gcd(36000, n_samples)
         self._t_num = 36000 // g   # theta_cdeg = position * t_num / t_den
         self._t_den = n_samples // g
+        # g_q8 = u * e_num / (e_den * sigma_q4) where
+        # u = D * 64 / (W (W+1)) (see run); e_num / e_den = 8 n / 45 reduced (640 / 1 at n = 3600)
+        g = _gcd(8 * n_samples, 45)
+        self._e_num = 8 * n_samples // g
+        self._e_den = 45 // g
+        self._k1 = 90
         self.count = 0
         self.sigma_q4 = 0          # sigma of the low-passed profile, Q4 counts (last run)
         self.mean_q4 = 0           # its mean, Q4 counts
@@ -544,11 +550,16 @@ class EdgeDetector:
         self.sigma_q4 = sigma_q4
         if sigma_q4 < MIN_SIGMA_Q4:
             return 0
-        # 3.-4. derivative and peaks. g (sigma/degree) = D / (W * sigma * (W+1) * 360/n), so
-        # |D| >= thr_q8/256 * W*(W+1)*360*sigma_q4/(16*n)
-        self._g_den = w * (w + 1) * 360 * sigma_q4
-        self._g_num = 4096 * n
-        thr = (threshold_q8 * self._g_den + self._g_num - 1) // self._g_num
+        # 3.-4. derivative and peaks. g (sigma/degree) = (D / W) / sigma / ((W+1) * 360 / n):
+        # in Q8 with sigma_q4 = 16 sigma, g_q8 = D * 4096 n / (W (W+1) 360 sigma_q4), computed in
+        # stages that stay small ints on a 32-bit board (n = 3600, W <= 63, |D| < 2**18):
+        # u = D * 64 / (W (W+1)), g_q8 = u * (8n/45) / sigma_q4. The threshold on |D| inverts it:
+        # |D| >= thr_q8 * sigma_q4 / e_num * e_den * W (W+1) / 64 (each step rounded up).
+        self._k1 = w * (w + 1)
+        if threshold_q8 > 8191:
+            threshold_q8 = 8191   # 32 sigma per degree: nothing is steeper (keeps t below 2**28)
+        t = (threshold_q8 * sigma_q4 + self._e_num - 1) // self._e_num
+        thr = (t * self._e_den * self._k1 + 63) // 64
         if thr < 1:
             thr = 1
         prm[_P_THR] = thr
@@ -636,7 +647,8 @@ class EdgeDetector:
             theta = (((j * 1024 + x_q10) * self._t_num + self._t_den * 512)
                      // (self._t_den * 1024)) % 36000
             rec[o + F_THETA] = theta
-            g = _rdiv(cand[4 * k + 2] * self._g_num, self._g_den)
+            u = _rdiv(cand[4 * k + 2] * 64, self._k1)
+            g = _rdiv(u * self._e_num, self._e_den * sig)
             rec[o + F_G] = _clamp(g, -32767, 32767)
             rec[o + F_IL] = gap[k - 1] if k > 0 else gap[cnt - 1]
             rec[o + F_IR] = gap[k]
