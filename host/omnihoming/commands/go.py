@@ -1,0 +1,52 @@
+"""``homing go NAME [--port DEV] [--db FILE] [--tolerance MM] [--max-steps N] [--drive CMD] [--json]``.
+
+Scan, solve, move, repeat until the estimated distance to NAME is within the tolerance. On a virtual
+board the simulated robot moves; on a real robot each move runs ``--drive`` or is printed for a
+person to make. Exit 0 when arrived, 3 when the loop stopped without arriving.
+"""
+
+from omnihoming.commands import _common
+
+EXIT_NOT_ARRIVED = 3
+
+
+def add_arguments(p):
+    p.add_argument("name", metavar="NAME", help="a recorded place")
+    _common.add_port(p)
+    _common.add_db(p)
+    _common.add_virtual_start(p)
+    _common.add_mode(p)
+    _common.add_homing(p)
+    p.add_argument("--json", action="store_true", help="print every step as JSON")
+
+
+def run(args):
+    import json
+
+    from omnihoming.device import close_device
+    from omnihoming.homing import home_to
+
+    with _common.library(args, create=False) as lib:
+        target = _common.target_scan(lib, args.name)
+    dev, board = _common.open_board(args)
+    try:
+        result = home_to(dev, args.name, target, _common.mover_for(args, dev),
+                         tolerance_mm=args.tolerance, max_steps=args.max_steps, mode=args.mode,
+                         say=_common.say)
+    finally:
+        close_device(dev, board)
+    report(result, args.json)
+    return 0 if result.arrived else EXIT_NOT_ARRIVED
+
+
+def report(result, as_json):
+    import json
+
+    if as_json:
+        print(json.dumps(result.as_dict(), sort_keys=True))
+        return
+    verdict = "arrived at" if result.arrived else "did not reach"
+    line = "%s %s after %d step(s): %s" % (verdict, result.place, len(result.steps), result.reason)
+    if result.final_true_distance_mm is not None:
+        line += " (virtual truth: %.0f mm from the place)" % result.final_true_distance_mm
+    print(line)

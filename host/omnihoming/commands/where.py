@@ -1,0 +1,51 @@
+"""``homing where NAME [--port DEV] [--db FILE] [--mode M] [--json]``: the vector to a stored place."""
+
+from omnihoming.commands import _common
+
+
+def add_arguments(p):
+    p.add_argument("name", metavar="NAME", help="a recorded place")
+    _common.add_port(p)
+    _common.add_db(p)
+    _common.add_virtual_start(p)
+    _common.add_mode(p)
+    p.add_argument("--json", action="store_true",
+                   help="print the solution (as 'homing solve --json') with the place's name")
+
+
+def run(args):
+    import json
+
+    from omnihoming.acquire import take_scan
+    from omnihoming.device import close_device
+    from omnihoming.homing import errors_for
+    from omnihoming.solve import solve
+
+    with _common.library(args, create=False) as lib:
+        target = _common.target_scan(lib, args.name)
+    dev, board = _common.open_board(args)
+    try:
+        current, _stats = take_scan(dev)
+    finally:
+        close_device(dev, board)
+    sol = solve(target, current, mode=args.mode)
+    errors = errors_for(sol, target, current)
+    if args.json:
+        out = sol.to_json()
+        out["place"] = args.name
+        if errors is not None:
+            out["true_error"] = {"distance_mm": round(errors[0], 2), "bearing_deg": round(errors[1], 3)}
+        print(json.dumps(out, sort_keys=True))
+        return 0
+    if not sol.answerable:
+        print("%s: no answer (%s)" % (args.name, sol.reason))
+        return 0
+    unc = sol.uncertainty
+    print("%s is %.0f mm away; here is at %.1f deg from it: head %.1f deg to return"
+          % (args.name, sol.l_mm, sol.alpha_deg, sol.home_heading_deg))
+    if unc.get("l_sigma_mm") is not None:
+        print("  uncertainty: +-%.0f mm, +-%.1f deg (%d pairs)"
+              % (unc["l_sigma_mm"], unc.get("alpha_sigma_deg") or 0.0, unc.get("pairs_used", 0)))
+    if errors is not None:
+        print("  against the virtual truth: %.1f mm off, %.2f deg off" % errors)
+    return 0
