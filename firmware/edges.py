@@ -707,11 +707,26 @@ class EdgeDetector:
         return tuple(self.records[o:o + RECORD_LEN])
 
 
+def counts_shift(max_count):
+    """Right shift that brings samples up to ``max_count`` into 12 bits (0 for a 12-bit sensor)."""
+    s = 0
+    while (max_count >> s) > MAX_COUNT:
+        s += 1
+    return s
+
+
 def extract(intensity, ranges_mm, threshold_q8=DEFAULT_THRESHOLD_Q8, half_width=DEFAULT_HALF_WIDTH,
             max_features=DEFAULT_MAX_FEATURES, min_sep=0, viper=None):
-    """Host convenience: the features of one scan as a list of record tuples (see module doc)."""
+    """Host convenience: the features of one scan as a list of record tuples (see module doc).
+
+    Samples are 12-bit counts; a recording with larger values (a 16-bit sensor) is shifted right
+    until it fits (``counts_shift``), as the virtual board's replay does, so both give the same
+    features. Negative values count as 0.
+    """
     det = EdgeDetector(len(intensity), len(ranges_mm), max_features, viper)
-    raw = array("H", [_clamp(int(v), 0, 65535) for v in intensity])
+    ints = [_clamp(int(v), 0, 65535) for v in intensity]
+    shift = counts_shift(max(ints) if ints else 0)
+    raw = array("H", [v >> shift for v in ints])
     rng = array("H", [_clamp(int(v), 0, 65535) for v in ranges_mm])
     cnt = det.run(raw, rng, threshold_q8, half_width, min_sep)
     return [det.record(k) for k in range(cnt)]

@@ -267,3 +267,31 @@ b = bytes(rig.line_clean)
 print(gone, 'boards.virtual.world' not in sys.modules, a != b, rig.pose.get())
 """ % str(DEFAULT_WORLD)
     assert run_micropython(code).stdout.decode().strip() == "True True True (3500, 2500)"
+
+
+def test_replay_of_a_16_bit_recording_matches_the_hosts_extraction():
+    # a 16-bit sensor's recording (values up to 65535) is shifted into 12 bits identically by the
+    # replay rig and by edges.extract: the board's view of it gives the host's features
+    rec = [(60000 if (k // 400) % 2 else 9000) + (k * 13) % 50 for k in range(3600)]
+    rng = [1500 + 10 * (k // 30) for k in range(360)]
+    assert edges.counts_shift(max(rec)) == 4   # 65535 >> 4 = 4095
+    got, ranges = sensors.simulate_scan(sensors.replay_rig(rec, 1, rng, 10))
+    assert max(got) <= 4095
+    host = edges.extract(rec, rng)
+    # steps at 400, 800, ..., 3200 samples (3599 and 0 are both low): 8 edges
+    assert len(host) == 8 and edges.extract(list(got), list(ranges)) == host
+
+
+def test_illumination_drifts_once_per_revolution_within_its_bounds():
+    rig = sensors.Rig(_box_room(), (0, 0), seed=9)
+    seen = set()
+    for _ in range(6):
+        g, o = rig.gain_q12, rig.offset_counts
+        for _ in range(3599):          # within a revolution the light holds still
+            rig.turntable.advance()
+            assert (rig.gain_q12, rig.offset_counts) == (g, o)
+        rig.turntable.advance()          # passing the index: a new revolution, new light
+        seen.add((g, o))
+        assert abs(g - 4096) <= 4096 * sensors.GAIN_DRIFT_PERMILLE // 1000 + 1
+        assert abs(o) <= sensors.OFFSET_DRIFT_COUNTS
+    assert len(seen) == 6

@@ -280,6 +280,15 @@ class ReplayRig(Rig):
         Rig.__init__(self, None, None, samples_per_rev=samples_per_rev, **kw)
         spr = samples_per_rev
         out = self.line_clean
+        # a recording from a sensor with more than 12 bits is shifted into 12 (as edges.extract
+        # does on the host: edges.counts_shift), so board and host see the same counts
+        top = 0
+        for v in intensity:
+            if v > top:
+                top = v
+        shift = 0
+        while (top >> shift) > 4095:
+            shift += 1
         for i in range(spr):
             # position in the recording, in 1/1024 of its samples
             pos = (i * n_i * 1024) // spr
@@ -287,7 +296,7 @@ class ReplayRig(Rig):
             f = pos & 1023
             a = intensity[k % n_i]
             b = intensity[(k + 1) % n_i]
-            out[i] = (a * (1024 - f) + b * f + 512) >> 10
+            out[i] = ((a >> shift) * (1024 - f) + (b >> shift) * f + 512) >> 10
         self.sonar_clean = array("H", bytes(2 * n_r))
         for k in range(n_r):
             self.sonar_clean[k] = ranges_mm[k]
