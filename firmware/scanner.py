@@ -157,6 +157,13 @@ class Scanner:
             self._allocate()
         if not self.homed:
             self._home()
+        # bound methods are objects: make them here, not in the per-step loop
+        hw = self.hw
+        tt = hw.turntable
+        clock = hw.clock
+        self._bound = (tt.advance, tt.at_index, hw.line.read, hw.sonar.ping_mm, clock.ticks_us,
+                       clock.ticks_diff, clock.sleep_us, self.tx.progress)
+        self._cycle_us = hw.sonar.cycle_us(self.sonar_max_mm)
         begin = getattr(self.hw, "begin_scan", None)
         if begin is not None:  # virtual sensors precompute this scan's physics here
             begin()
@@ -201,24 +208,22 @@ class Scanner:
 
         Allocates nothing (tests run it under micropython.heap_lock()). Raises ScanFault.
         """
-        hw = self.hw
-        tt = hw.turntable
-        advance = tt.advance
-        at_index = tt.at_index
-        read_line = hw.line.read
-        ping = hw.sonar.ping_mm
-        clock = hw.clock
-        ticks_us = clock.ticks_us
-        ticks_diff = clock.ticks_diff
-        sleep_us = clock.sleep_us
+        b = self._bound
+        advance = b[0]
+        at_index = b[1]
+        read_line = b[2]
+        ping = b[3]
+        ticks_us = b[4]
+        ticks_diff = b[5]
+        sleep_us = b[6]
+        progress = b[7]
         stop_poll = self.stop_poll
-        progress = self.tx.progress
         intensity = self.intensity
         ranges = self.ranges
         spr = self.samples_per_rev
         max_mm = self.sonar_max_mm
-        step_us = tt.step_period_us
-        cycle_us = hw.sonar.cycle_us(max_mm)
+        step_us = self.hw.turntable.step_period_us
+        cycle_us = self._cycle_us
         sonar_step = self.sonar_step
         progress_every = self.progress_every
         scan_id = self.scan_id
@@ -294,7 +299,8 @@ class Scanner:
         self.pings = pings
         self.pings_no_echo = no_echo
         self.scan_us = ticks_diff(t_end, t_start)
-        # pings x round trip to max range, in ms (int: 3600 pings x 58309 us < 2**30)
+        # pings x round trip to max range, in ms (small int on a 32-bit board: at most 720 pings
+        # (0.5 degree) x 382128 us (65535 mm) = 2.8e8 < 2**30)
         self.tof_limit_ms = pings * tof_us(max_mm) // 1000
         if index_at == 0:
             self.homed = False
@@ -383,6 +389,9 @@ class Scanner:
         except ScanFault as fault:
             self.scanning = False
             self.has_scan = False
+            # stopped or failed part-way: where the table stands relative to the index is not
+            # known any more (a STOP leaves it mid-revolution); home again before the next scan
+            self.homed = False
             self.tx.error(fault.code, scan_id, fault.detail)
             return fault.code
         self.send_features(0, self.n_features)

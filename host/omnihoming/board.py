@@ -276,7 +276,11 @@ class VirtualBoard:
     def start(self):
         """Populate the board directory, open the terminals, start firmware and relay; → device path."""
         self._check_inputs()
-        self._prepare_dir()
+        try:
+            self._prepare_dir()
+        except BaseException:
+            self.stop()  # a temporary directory must not outlive a failed start
+            raise
         self._log = open(self.board_dir / LOG_FILE, "ab")
         self._master_a, self._slave_a = pty.openpty()  # user side
         self._master_b, self._slave_b = pty.openpty()  # firmware side

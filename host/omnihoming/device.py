@@ -28,6 +28,18 @@ BOARD_KINDS = {0: "virtual", 1: "rp2040"}
 _RAW_PER_FRAME = 120
 
 
+class NakError(DeviceError):
+    """The board refused a command: ``code`` is the NAK code, ``attempt`` the try that met it."""
+
+    def __init__(self, message, code, attempt):
+        super().__init__(message)
+        self.code = code
+        self.attempt = attempt
+
+
+_NAK_BUSY = 4
+
+
 def record_tuple(rec):
     """A FEATURES record (dict of PROTOCOL.md fields) as the edges module's integer tuple."""
     return tuple(int(rec[k]) for k in _RECORD_KEYS)
@@ -179,7 +191,7 @@ class Device:
         command raises DeviceError with its code.
         """
         code = TYPE_CODES[type_name]
-        for _attempt in range(self.retries):
+        for attempt in range(self.retries):
             seq = self.send(type_name, **fields)
             deadline = time.monotonic() + self.ack_timeout_s
             while True:
@@ -189,7 +201,8 @@ class Device:
                     break
                 if p.type == "NAK" and p.fields["acked_type"] == code and p.fields["acked_seq"] == seq:
                     name = NAK_CODES.get(p.fields["code"], str(p.fields["code"]))
-                    raise DeviceError("%s: board refused %s: %s" % (self.port_name, type_name, name))
+                    raise NakError("%s: board refused %s: %s" % (self.port_name, type_name, name),
+                                   p.fields["code"], attempt)
                 if p.type in answer:
                     if p.type != "ACK" or (p.fields["acked_type"] == code and p.fields["acked_seq"] == seq):
                         return p
@@ -231,11 +244,18 @@ class Device:
         not cost more on the wire than the features themselves (~600 bytes for 28 features).
         """
         bytes0 = self.bytes_in
-        ack = self.request("SCAN", flags=0, sonar_step_ddeg=sonar_step_ddeg,
-                           edge_threshold_q8=edge_threshold_q8,
-                           lowpass_half_width=lowpass_half_width,
-                           progress_every_ddeg=progress_every_ddeg)
-        scan_id = ack.fields["value"]
+        try:
+            ack = self.request("SCAN", flags=0, sonar_step_ddeg=sonar_step_ddeg,
+                               edge_threshold_q8=edge_threshold_q8,
+                               lowpass_half_width=lowpass_half_width,
+                               progress_every_ddeg=progress_every_ddeg)
+            scan_id = ack.fields["value"]
+        except NakError as exc:
+            # PROTOCOL "Answers": a repeated SCAN whose first ACK was lost meets BUSY while the
+            # first one runs; follow that scan (its id comes with its first packet)
+            if exc.code != _NAK_BUSY or exc.attempt == 0:
+                raise
+            scan_id = None
         records = {}
         bar = None
         if self.progress:
@@ -245,6 +265,7 @@ class Device:
                        disable=None)
         try:
             end = self._collect(scan_id, records, bar)
+            scan_id = end["scan_id"]
             for _round in range(self.retries):
                 missing = [i for i in range(end["count"]) if i not in records]
                 if not missing:
@@ -273,6 +294,8 @@ class Device:
             if p is None:
                 raise self._silent("SCAN (scan %d: silent for %.0f s)" % (scan_id, silence))
             f = p.fields
+            if scan_id is None and p.type in ("PROGRESS", "FEATURES", "SCAN_END"):
+                scan_id = f["scan_id"]
             if p.type == "PROGRESS" and f["scan_id"] == scan_id:
                 if bar is not None and f["total"]:
                     pct = 100 * f["done"] // f["total"] if f["phase"] == 0 else 100

@@ -16,6 +16,8 @@ def add_arguments(p):
     p.add_argument("--factory-reset", action="store_true",
                    help="rewrite the factory image into --dir even if it holds firmware")
     p.add_argument("--seed", type=int, default=1, help="sensor-noise seed (same seed, same first scan)")
+    p.add_argument("--firmware", metavar="DIR", help="build the factory image from this firmware "
+                   "tree (default: the installed one)")
 
 
 def run(args):
@@ -30,7 +32,8 @@ def run(args):
     board = VirtualBoard(board_dir=args.dir, world=args.world,
                          pose_mm=parse_pose(args.pose) if args.pose else None,
                          replay=args.replay, heap=args.heap, realtime=args.realtime,
-                         seed=args.seed, factory_reset=args.factory_reset)
+                         seed=args.seed, factory_reset=args.factory_reset,
+                         **({"firmware_dir": args.firmware} if args.firmware else {}))
     done = threading.Event()
 
     def _on_signal(_signum, _frame):

@@ -1,0 +1,48 @@
+"""``homing info [--port DEV] [--json]``: firmware and protocol version, board geometry, status."""
+
+
+def add_arguments(p):
+    p.add_argument("--port", metavar="DEV", help="the board's serial device (default: start a "
+                   "fresh virtual board for this command)")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+
+
+def describe(info):
+    """The INFO fields plus derived units, as printed by ``--json``."""
+    out = dict(info)
+    out["intensity_step_deg"] = info["intensity_step_cdeg"] / 100.0
+    out["range_step_deg"] = info["range_step_cdeg"] / 100.0
+    out["scanning"] = bool(info["status"] & 1)
+    out["has_scan"] = bool(info["status"] & 2)
+    return out
+
+
+def run(args):
+    import json
+
+    from omnihoming.device import close_device, open_device
+
+    dev, board = open_device(args.port)
+    try:
+        info = describe(dev.info)
+        info["port"] = args.port or board.device
+    finally:
+        close_device(dev, board)
+    if args.json:
+        print(json.dumps(info, sort_keys=True))
+        return 0
+    rows = [
+        ("port", info["port"]),
+        ("board", info["board"]),
+        ("firmware", info["firmware"]),
+        ("protocol", "version %d, fingerprint 0x%02x" % (info["proto_version"], info["fingerprint"])),
+        ("turntable", "%d samples/rev (%.2f deg), %d motor steps/rev"
+         % (info["samples_per_rev"], info["intensity_step_deg"], info["motor_steps_per_rev"])),
+        ("sonar", "every %.2f deg, max %d mm" % (info["range_step_deg"], info["sonar_max_mm"])),
+        ("features", "at most %d per scan; frames up to %d bytes" % (info["max_features"], info["max_frame"])),
+        ("status", ("scanning" if info["scanning"] else "idle")
+         + (", last scan %d" % info["last_scan_id"] if info["has_scan"] else ", no scan yet")),
+    ]
+    for key, value in rows:
+        print("%-10s %s" % (key, value))
+    return 0
