@@ -103,3 +103,33 @@ def time_pulse_us(pin, pulse_level, timeout_us=1000000):
 
 def freq():
     return 125000000
+
+
+# the rest of the built-in unix module's surface, so other firmware under test keeps working
+def idle():
+    pass
+
+
+def unique_id():
+    return b"\xfa\xce\x00\x00\x00\x00\x00\x01"
+
+
+def reset():
+    raise SystemExit("machine.reset()")
+
+
+def soft_reset():
+    raise SystemExit("machine.soft_reset()")
+
+
+class WDT:
+    """Watchdog that never bites: counts feeds (RP2040 maximum timeout 8388 ms)."""
+
+    def __init__(self, id=0, timeout=5000):
+        if not 1 <= timeout <= 8388:
+            raise ValueError("invalid WDT timeout: %d ms" % timeout)
+        self.timeout = timeout
+        self.feeds = 0
+
+    def feed(self):
+        self.feeds += 1
