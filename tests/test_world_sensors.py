@@ -69,7 +69,11 @@ def test_sonar_drops_out_at_grazing_incidence():
     assert rig.sonar.ping_mm(10000) == 0
 
 
-@pytest.mark.parametrize("bearing_deg", [25.0, 37.33])
+def _circ_cdeg(a, b):
+    return abs((a - b + 18000) % 36000 - 18000)
+
+
+@pytest.mark.parametrize("bearing_deg", [25.0, 37.33, -0.3, 0.04])
 def test_albedo_edge_at_a_known_bearing_gives_a_feature_within_0_2_degree(bearing_deg):
     # the east wall (x = 1500) turns from dark to light at y = 1500 tan(bearing): seen from the
     # origin that boundary is at exactly bearing_deg; the rest of the room is uniform
@@ -78,8 +82,9 @@ def test_albedo_edge_at_a_known_bearing_gives_a_feature_within_0_2_degree(bearin
     rig = sensors.Rig(room, (0, 0), seed=3)
     intensity, ranges = sensors.simulate_scan(rig)
     feats = edges.extract(intensity, ranges)
-    nearest = min(feats, key=lambda f: abs(f[edges.F_THETA] - 100 * bearing_deg))
-    assert abs(nearest[edges.F_THETA] / 100.0 - bearing_deg) <= 0.2
+    # (bearings near 0 check the wrap: -0.3 degree is reported as 359.7)
+    nearest = min(feats, key=lambda f: _circ_cdeg(f[edges.F_THETA], 100 * bearing_deg))
+    assert _circ_cdeg(nearest[edges.F_THETA], 100 * bearing_deg) <= 20
     assert nearest[edges.F_G] > 0  # dark (lower theta) to light
     assert abs(nearest[edges.F_R] - 1500 / math.cos(math.radians(bearing_deg))) <= 200
 
