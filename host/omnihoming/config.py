@@ -35,8 +35,14 @@ class MethodConfig:
     #: vector lies within this distance of the consensus (the median-seeded robust estimate), in mm.
     #: Calibrated (docs/CALIBRATION.md). 0 disables the check (the paper's matching).
     match_consensus_tol_mm: float = 150.0
-    #: ... and the check only runs when at least this many pairs exist (with fewer, no consensus).
+    #: With fewer guided pairs than this, the voted vector is the consensus (no median of pairs).
     match_consensus_min_pairs: int = 3
+    #: Vote grid for the consensus vector (match.vote_vector_mm), mm: about the spread of correct
+    #: pairs' vectors (range noise and nearest-echo bias, ~50–100 mm; docs/CALIBRATION.md).
+    match_vote_cell_mm: float = 100.0
+    #: Guided re-match window: a current feature must lie within this of where the consensus
+    #: vector predicts the target landmark, degrees (bearing noise plus the vector's own error).
+    match_guided_dtheta_deg: float = 5.0
 
     # --- fuzzification, §3.1 (our reading; DESIGN "The method") --------------------------------
     #: Range: a wide-beam sonar reports the nearest echo in its cone, so the reading at θ̂ is the

@@ -80,36 +80,69 @@ def _pick(ok, dtheta):
     return i[keep], j[keep]
 
 
-def geometric_median(points, iters=30, tol=1e-3):
-    """Weiszfeld's geometric median of (n, 2) points: a 50%-breakdown consensus vector."""
-    x = np.median(points, axis=0)
+def geometric_median(points, iters=12, tol_mm=0.5):
+    """Weiszfeld's geometric median of (n, 2) points: a 50%-breakdown consensus vector.
+
+    Computed on complex numbers (fewer array operations: the pipeline's budget is ~2 ms).
+    """
+    z = points[:, 0] + 1j * points[:, 1]
+    m = complex(np.median(points[:, 0]), np.median(points[:, 1]))
     for _ in range(iters):
-        d = np.hypot(*(points - x).T)
-        d = np.maximum(d, 1e-6)
-        w = 1.0 / d
-        nxt = (points * w[:, None]).sum(axis=0) / w.sum()
-        if np.hypot(*(nxt - x)) < tol:
-            return nxt
-        x = nxt
-    return x
+        w = 1.0 / np.maximum(np.abs(z - m), 1e-6)
+        nxt = complex(np.dot(z, w) / w.sum())
+        if abs(nxt - m) < tol_mm:
+            m = nxt
+            break
+        m = nxt
+    return np.array([m.real, m.imag])
+
+
+def vote_vector_mm(cur, tgt, ok, cfg=DEFAULT):
+    """The vector C − T supported by the most current features, from every admissible candidate.
+
+    Each candidate pair (steps 1–3) votes for its eq. 3.1 vector on a grid of
+    ``match_vote_cell_mm`` cells (and the 8 neighbouring cells, so a cluster split by a cell border
+    still peaks); a current feature votes at most once per cell. The peak's candidates within one
+    cell of it give the vector (their geometric median). None when there are no candidates.
+    """
+    ci, tj = np.nonzero(ok)
+    if len(ci) == 0:
+        return None
+    vec = pair_vectors_mm(tgt["r_mm"][tj], cur["r_mm"][ci], tgt["theta_deg"][tj], cur["theta_deg"][ci])
+    cell = cfg.match_vote_cell_mm
+    ij = np.floor(vec / cell).astype(np.int64)
+    offs = np.array([(dx, dy) for dx in (-1, 0, 1) for dy in (-1, 0, 1)], dtype=np.int64)
+    cells = (ij[:, None, :] + offs[None, :, :]).reshape(-1, 2)
+    who = np.repeat(ci, len(offs))
+    span = 1 << 20
+    key = ((cells[:, 0] + span // 2) * span + (cells[:, 1] + span // 2)) * 4096 + who
+    key = np.unique(key)
+    cell_key, votes = np.unique(key // 4096, return_counts=True)
+    best = cell_key[np.argmax(votes)]
+    bx = best // span - span // 2
+    by = best % span - span // 2
+    near = (np.abs(ij[:, 0] - bx) <= 1) & (np.abs(ij[:, 1] - by) <= 1)
+    return geometric_median(vec[near])
 
 
 def match(current, target, cfg=DEFAULT):
     """Matched pairs as (current indices, target indices), int arrays of equal length.
 
-    ``current`` and ``target`` are ``feature_arrays`` dicts (or lists of Features).
+    ``current`` and ``target`` are ``feature_arrays`` dicts (or lists of Features). With
+    ``match_consensus_tol_mm`` 0 this is the paper's five steps alone; otherwise the steps run
+    guided by the vector most candidates agree on (``vote_vector_mm``), and pairs far from the
+    consensus of the guided pairs are dropped.
     """
     if not isinstance(current, dict):
         current = feature_arrays(current)
     if not isinstance(target, dict):
         target = feature_arrays(target)
     ok, dtheta = _admissible(current, target, cfg)
-    ic, it = _pick(ok, dtheta)
-    if cfg.match_consensus_tol_mm <= 0 or len(ic) < cfg.match_consensus_min_pairs:
-        return ic, it
-    vec = pair_vectors_mm(target["r_mm"][it], current["r_mm"][ic],
-                          target["theta_deg"][it], current["theta_deg"][ic])
-    d = geometric_median(vec)
+    if cfg.match_consensus_tol_mm <= 0:
+        return _pick(ok, dtheta)
+    d = vote_vector_mm(current, target, ok, cfg)
+    if d is None:
+        return np.zeros(0, int), np.zeros(0, int)
     # Guided re-match: where each target landmark P = r_t·u(θ_t) appears from C = T + d.
     tt = np.radians(target["theta_deg"])
     px = target["r_mm"] * np.cos(tt) - d[0]
@@ -117,11 +150,12 @@ def match(current, target, cfg=DEFAULT):
     theta_pred = np.degrees(np.arctan2(py, px)) % 360.0
     r_pred = np.hypot(px, py)
     ok2, dpred = _admissible(current, target, cfg, theta_pred=theta_pred, r_pred=r_pred)
+    ok2 &= dpred <= cfg.match_guided_dtheta_deg
     ic2, it2 = _pick(ok2, dpred)
     if len(ic2) == 0:
         return ic2, it2
     vec2 = pair_vectors_mm(target["r_mm"][it2], current["r_mm"][ic2],
                            target["theta_deg"][it2], current["theta_deg"][ic2])
-    d2 = geometric_median(vec2)
+    d2 = geometric_median(vec2) if len(ic2) >= cfg.match_consensus_min_pairs else d
     keep = np.hypot(*(vec2 - d2).T) <= cfg.match_consensus_tol_mm
     return ic2[keep], it2[keep]
