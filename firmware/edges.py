@@ -233,10 +233,18 @@ def _ref_peaks(raw, ring, cand, prm):
                 if m > wm:
                     slot = weakest
             if slot >= 0:
-                cand[4 * slot] = j
-                cand[4 * slot + 1] = dm1
-                cand[4 * slot + 2] = d0
-                cand[4 * slot + 3] = dp1
+                # stored oriented by the peak's sign, so that the strength at +2 is never negative
+                # (viper reads ptr32 items zero-extended on 64-bit ports: negatives would compare
+                # as huge); the sign rides in bit 0 of the position
+                if d0 < 0:
+                    cand[4 * slot] = 2 * j + 1
+                    cand[4 * slot + 1] = -dm1
+                    cand[4 * slot + 3] = -dp1
+                else:
+                    cand[4 * slot] = 2 * j
+                    cand[4 * slot + 1] = dm1
+                    cand[4 * slot + 3] = dp1
+                cand[4 * slot + 2] = m
                 last = slot
                 last_j = j
         dm1 = d0
@@ -408,10 +416,15 @@ if _MPY:
                     if m > wm:
                         slot = weakest
                 if slot >= 0:
-                    cand[4 * slot] = j
-                    cand[4 * slot + 1] = dm1
-                    cand[4 * slot + 2] = d0
-                    cand[4 * slot + 3] = dp1
+                    if d0 < 0:
+                        cand[4 * slot] = 2 * j + 1
+                        cand[4 * slot + 1] = 0 - dm1
+                        cand[4 * slot + 3] = 0 - dp1
+                    else:
+                        cand[4 * slot] = 2 * j
+                        cand[4 * slot + 1] = dm1
+                        cand[4 * slot + 3] = dp1
+                    cand[4 * slot + 2] = m
                     last = slot
                     last_j = j
             dm1 = d0
@@ -477,7 +490,7 @@ class EdgeDetector:
         self.n_ranges = n_ranges
         self.max_features = max_features
         self.use_viper = _MPY if viper is None else (bool(viper) and _MPY)
-        self.cap = 2 * max_features
+        self.cap = max_features + 16   # room for candidates that the tidy-up may still drop
         self.records = array("i", bytes(4 * RECORD_LEN * max_features))
         self._cand = array("i", bytes(16 * self.cap))
         self._gap_q8 = array("i", bytes(4 * self.cap))
@@ -579,8 +592,7 @@ class EdgeDetector:
     # -- post-processing, per feature (plain Python: a few dozen features, not 3600 samples) --------
 
     def _strength(self, k):
-        v = self._cand[4 * k + 2]
-        return v if v >= 0 else -v
+        return self._cand[4 * k + 2]
 
     def _drop(self, k, cnt):
         cand = self._cand
@@ -598,8 +610,8 @@ class EdgeDetector:
                     a = 4 * (k - 1) + f
                     cand[a], cand[a + 4] = cand[a + 4], cand[a]
                 k -= 1
-        # the separation rule across 0 degrees
-        if cnt >= 2 and cand[0] + n - cand[4 * (cnt - 1)] < min_sep:
+        # the separation rule across 0 degrees (positions are stored as 2j + sign)
+        if cnt >= 2 and (cand[0] >> 1) + n - (cand[4 * (cnt - 1)] >> 1) < min_sep:
             if self._strength(0) > self._strength(cnt - 1):
                 cnt -= 1
             else:
@@ -624,8 +636,8 @@ class EdgeDetector:
         sig = self.sigma_q4
         # mean normalised intensity of the samples strictly between feature k and feature k+1
         for k in range(cnt):
-            j0 = cand[4 * k]
-            j1 = cand[4 * (k + 1)] if k + 1 < cnt else cand[0] + n
+            j0 = cand[4 * k] >> 1
+            j1 = (cand[4 * (k + 1)] >> 1) if k + 1 < cnt else (cand[0] >> 1) + n
             count = j1 - j0 - 1
             if count < 1:
                 s = self._sum(intensity, j0, 1)
@@ -635,19 +647,18 @@ class EdgeDetector:
             gap[k] = _clamp(_rdiv(((16 * s) // count - mu) * 256, sig), -32767, 32767)
         for k in range(cnt):
             o = RECORD_LEN * k
-            j = cand[4 * k]
-            a = cand[4 * k + 1]
+            j = cand[4 * k] >> 1
+            neg = cand[4 * k] & 1
+            a = cand[4 * k + 1]   # |D| side values, oriented by the peak's sign
             p = cand[4 * k + 2]
             c = cand[4 * k + 3]
-            if p < 0:
-                a, p, c = -a, -p, -c
             # vertex of the parabola through (-1, a), (0, p), (1, c), in 1/1024 sample
             den = a - 2 * p + c
             x_q10 = 0 if den == 0 else _clamp(((a - c) * 512) // den, -512, 512)
             theta = (((j * 1024 + x_q10) * self._t_num + self._t_den * 512)
                      // (self._t_den * 1024)) % 36000
             rec[o + F_THETA] = theta
-            u = _rdiv(cand[4 * k + 2] * 64, self._k1)
+            u = _rdiv((-p if neg else p) * 64, self._k1)
             g = _rdiv(u * self._e_num, self._e_den * sig)
             rec[o + F_G] = _clamp(g, -32767, 32767)
             rec[o + F_IL] = gap[k - 1] if k > 0 else gap[cnt - 1]

@@ -67,6 +67,8 @@ def make_cases():
     # more edges than max_features: 180 steps, only the strongest 64 kept (amplitudes vary)
     many = [2000 + ((i // 20) % 2 * 2 - 1) * (100 + (i // 40) % 9 * 60) + noise[i] for i in range(n)]
     cases.append(("overflow_180_edges", many, [0] * 360, {}))
+    # a tiny capacity: candidates replace weaker ones all the time, rising and falling alike
+    cases.append(("overflow_capacity_8", many, [0] * 360, {"max_features": 8}))
     # ADC spike codes sprinkled into a smooth profile (must give no feature)
     smooth = [int(2000 + 600 * math.sin(2 * math.pi * i / n)) + noise[i] for i in range(n)]
     spiky = list(smooth)
@@ -132,7 +134,7 @@ for v in vecs:
     raw = unhex(v['intensity_hex']); rng = unhex(v['ranges_hex'])
     p = v['params']
     for viper in (False, True):
-        det = edges.EdgeDetector(v['n_samples'], v['n_ranges'], 64, viper)
+        det = edges.EdgeDetector(v['n_samples'], v['n_ranges'], p.get('max_features', 64), viper)
         c = det.run(raw, rng, p.get('threshold_q8', 0), p.get('half_width', 0))
         got = [list(det.records[9 * k:9 * k + 9]) for k in range(c)]
         if got != v['features']:
