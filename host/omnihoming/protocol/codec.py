@@ -42,13 +42,14 @@ class FrameError(ValueError):
 class Packet:
     """A decoded, valid frame: ``type`` (name), ``seq``, ``fields`` (a plain dict)."""
 
-    __slots__ = ("type", "seq", "fields", "size")
+    __slots__ = ("type", "seq", "fields", "size", "offset")
 
-    def __init__(self, type_name, seq, fields, size=0):
+    def __init__(self, type_name, seq, fields, size=0, offset=None):
         self.type = type_name
         self.seq = seq
         self.fields = fields
         self.size = size  # bytes on the wire, delimiter included (0 when not from a stream)
+        self.offset = offset  # where the frame starts in the stream (StreamDecoder), else None
 
     @property
     def code(self):

@@ -11,8 +11,8 @@ Rules (PROTOCOL.md, "Receiving"):
   the counter of that name (codec.REASONS).
 * A bad candidate may still *end* in an intact frame (garbage, a noise burst or a truncated frame
   glued in front without a delimiter): the suffixes whose COBS code chain lands exactly on the
-  delimiter are tried, and a CRC-valid one is accepted (counted in ``recovered``; the bytes
-  before it are skipped). A false accept needs a 32-bit CRC collision on one of at most 248 tries.
+  delimiter and that begin with this build's version and fingerprint are tried, and a CRC-valid
+  one is accepted (counted in ``recovered``; the bytes before it are skipped). A false accept needs a 32-bit CRC collision on one of at most 248 tries.
 * The pending partial frame is bounded by MAX_ENCODED (258) bytes. When more arrive without a
   delimiter the run is counted once as ``oversize`` and only its last 258 bytes are kept (an
   intact frame can still end it) - memory stays bounded whatever the line delivers.
@@ -39,6 +39,7 @@ class StreamDecoder:
 
     def __init__(self, check_ranges=True):
         self._pending = b""
+        self._pos0 = 0
         self._overflowed = False  # the pending bytes are the tail of an oversize run
         self._check_ranges = check_ranges
         self._last_seq = {}  # direction (0 host->board, 1 board->host) -> last seq seen
@@ -51,6 +52,7 @@ class StreamDecoder:
         """Decode what ``data`` completes; returns the valid packets in stream order."""
         out = []
         counters = self.counters
+        self._pos0 = counters["bytes_in"] - len(self._pending)  # stream offset of data[0] below
         counters["bytes_in"] += len(data)
         if self._pending:
             data = self._pending + bytes(data)
@@ -92,7 +94,7 @@ class StreamDecoder:
         if not overflowed and end - start <= MAX_ENCODED:
             packet = self._parse(data[start:end], True)
             if packet is not None:
-                self._accept(packet, end + 1 - start, out)
+                self._accept(packet, start, end + 1 - start, out)
                 return
             first = start + 1
         else:
@@ -108,7 +110,7 @@ class StreamDecoder:
             return
         counters["bytes_skipped"] += at - start
         counters["recovered"] += 1
-        self._accept(packet, end + 1 - at, out)
+        self._accept(packet, at, end + 1 - at, out)
 
     def _recover(self, data, first, end):
         n = end - first
@@ -121,16 +123,20 @@ class StreamDecoder:
             if j <= end and lands[j - first]:
                 lands[i - first] = 1
         for i in range(first, end - _MIN_FRAME):
-            if lands[i - first]:
+            # cheap test first: a frame of ours starts with a code byte >= 3 and then the
+            # version and fingerprint bytes (code 1 or 2 would decode a 0 into one of them)
+            if (lands[i - first] and data[i] >= 3 and data[i + 1] == PROTO_VERSION
+                    and data[i + 2] == FINGERPRINT):
                 packet = self._parse(data[i:end], False)
                 if packet is not None:
                     return packet, i
         return None, end
 
-    def _accept(self, packet, n_wire, out):
+    def _accept(self, packet, at, n_wire, out):
         counters = self.counters
         counters["frames_ok"] += 1
         packet.size = n_wire
+        packet.offset = self._pos0 + at
         direction = 1 if packet.code >= 0x80 else 0
         last = self._last_seq.get(direction)
         if last is not None:
