@@ -1,0 +1,245 @@
+"""The virtual board end to end: ``homing board`` behind a pty, ``homing scan`` / ``homing info``,
+the factory image and flashed files, REPL hand-back with mpremote, and the device session's
+failure modes (silent, vanished, mismatched board)."""
+
+import json
+import os
+import pty
+import signal
+import subprocess
+import sys
+import threading
+import time
+import tty
+from pathlib import Path
+
+import pytest
+
+from conftest import FIRMWARE_DIR
+from omnihoming.board import FACTORY_STAMP, VirtualBoard, image_sources, parse_heap, parse_pose
+from omnihoming.device import Device, _runs, set_crc
+from omnihoming.errors import BadInput, DeviceError
+from omnihoming.protocol import FINGERPRINT, codec
+from omnihoming.scanfile import load_scan
+
+BIN = Path(sys.executable).parent
+DEFAULT_WORLD = FIRMWARE_DIR / "boards" / "virtual" / "worlds" / "default.json"
+
+
+def homing(*args, timeout=120):
+    return subprocess.run([str(BIN / "homing"), *args], capture_output=True, text=True,
+                          timeout=timeout)
+
+
+@pytest.fixture
+def cli_board(tmp_path):
+    """``homing board`` as a user runs it; yields (device path, process)."""
+    proc = subprocess.Popen([str(BIN / "homing"), "board", "--dir", str(tmp_path / "board")],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    device = proc.stdout.readline().strip()
+    try:
+        yield device, proc
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+        proc.wait()
+
+
+def test_homing_board_then_scan_gives_an_omniscan_file_with_the_boards_features(cli_board, tmp_path):
+    device, proc = cli_board
+    assert device.startswith("/dev/")
+    info = homing("info", "--port", device, "--json")
+    assert info.returncode == 0, info.stderr
+    doc = json.loads(info.stdout)
+    assert (doc["board"], doc["samples_per_rev"], doc["fingerprint"]) == ("virtual", 3600, FINGERPRINT)
+    assert doc["has_scan"] is False
+
+    out = tmp_path / "scan.json"
+    r = homing("scan", "--port", device, "-o", str(out), "--json")
+    assert r.returncode == 0, r.stderr
+    stats = json.loads(r.stdout)
+    scan = load_scan(out)
+    assert json.loads(out.read_text())["format"] == "omniscan/1"
+    assert len(scan.features) == stats["features"] >= 10
+    assert scan.intensity is None  # features only, unless --raw
+    # the default world's target place (worlds/default.json "places.target")
+    target = json.loads(DEFAULT_WORLD.read_text())["places"]["target"]
+    assert scan.true_position_mm() == (round(target[0]), round(target[1]))
+    assert all(0 <= f.theta_deg < 360 and 0 <= f.r_mm <= 10000 for f in scan.features)
+    # the time-of-flight bound (issue 3 "Done when"): a scan within 1.1 x the flight time
+    assert stats["scan_ms"] <= 1.1 * stats["tof_limit_ms"]
+
+    raw_out = tmp_path / "raw.json"
+    r = homing("scan", "--port", device, "-o", str(raw_out), "--raw")
+    assert r.returncode == 0, r.stderr
+    raw = load_scan(raw_out)
+    assert len(raw.intensity) == 3600 and len(raw.ranges_mm) == 360
+    # the board's features are those of its own raw profiles (edges.py run on the host)
+    from omnihoming.scanfile import extract_features
+
+    # (compared as written: the file keeps 4 decimals)
+    assert [f.to_dict() for f in extract_features(raw)] == [f.to_dict() for f in raw.features]
+    assert json.loads(homing("info", "--port", device, "--json").stdout)["last_scan_id"] == 2
+
+    proc.send_signal(signal.SIGTERM)
+    _, err = proc.communicate(timeout=10)
+    assert proc.returncode == 0
+    assert "Traceback" not in err
+
+
+def test_embedded_default_board_for_info_and_scan(tmp_path):
+    info = homing("info", "--json")
+    assert info.returncode == 0, info.stderr
+    assert json.loads(info.stdout)["board"] == "virtual"
+    out = tmp_path / "s.json"
+    r = homing("scan", "-o", str(out))
+    assert r.returncode == 0, r.stderr
+    assert len(load_scan(out).features) >= 10
+
+
+def test_factory_image_is_compiled_and_flashed_files_are_what_runs(tmp_path):
+    board_dir = tmp_path / "board"
+    with VirtualBoard(board_dir=board_dir) as board:
+        files = sorted(str(p.relative_to(board_dir)) for p in board_dir.rglob("*")
+                       if p.is_file() and p.suffix in (".py", ".mpy"))
+        # every module compiled except main.py, and no other board's drivers
+        expect = sorted("main.py" if str(p) == "main.py" else str(p.with_suffix(".mpy"))
+                        for p in image_sources())
+        assert files == expect
+        assert "config.mpy" in files and not any("rp2040" in f for f in files)
+        assert (board_dir / FACTORY_STAMP).exists()
+        dev = Device(board.device)
+        assert dev.info["firmware"] == "0.1.0"
+        # hand the port to the REPL, "flash" a config with another patch level, reset
+        dev.repl()
+        dev.close()
+        patched = tmp_path / "config.py"
+        patched.write_text((FIRMWARE_DIR / "config.py").read_text()
+                           .replace("FW_PATCH = const(0)", "FW_PATCH = const(7)"))
+        subprocess.run([str(BIN / "mpy-cross"), "-march=x64", "-o", str(tmp_path / "config.mpy"),
+                        str(patched)], check=True)
+        mp = [str(BIN / "mpremote"), "connect", board.device, "resume"]
+        r = subprocess.run(mp + ["exec", "print(6 * 7)"], capture_output=True, text=True, timeout=30)
+        assert r.stdout.strip() == "42", r.stderr
+        r = subprocess.run(mp + ["cp", str(tmp_path / "config.mpy"), ":config.mpy", "+",
+                                 "exec", "--no-follow", "import sys; sys.exit()"],
+                           capture_output=True, text=True, timeout=30)
+        assert r.returncode == 0, r.stderr
+        deadline = time.monotonic() + 20
+        while board.restarts < 1 and time.monotonic() < deadline:
+            time.sleep(0.05)
+        assert board.restarts == 1
+        with Device(board.device) as dev2:
+            assert dev2.info["firmware"] == "0.1.7"  # the flashed file, not the source tree
+    assert board_dir.exists()  # a --dir board keeps its filesystem
+    # started again, the board keeps what was flashed (no factory image over it)
+    with VirtualBoard(board_dir=board_dir) as board:
+        with Device(board.device) as dev3:
+            assert dev3.info["firmware"] == "0.1.7"
+
+
+@pytest.mark.xfail(reason="on the x64 unix port the firmware's and the simulator's bytecode live in "
+                   "the GC heap: boot + scan need ~106K (measured by bisection, see the runtime "
+                   "report); a board runs .mpy from flash", strict=True)
+def test_scan_with_a_32k_heap():
+    with VirtualBoard(heap="32K") as board:
+        from omnihoming.device import _first_contact
+
+        dev = _first_contact(board.device, boot_s=2)
+        assert len(dev.scan()["records"]) >= 10
+
+
+def test_scan_with_a_128k_heap():
+    with VirtualBoard(heap="128K") as board:
+        from omnihoming.device import _first_contact
+
+        dev = _first_contact(board.device)
+        r = dev.scan()
+        assert len(r["records"]) >= 10
+        assert r["end"]["heap_peak"] < 128 * 1024
+
+
+def test_same_arguments_same_first_scan():
+    # DESIGN: a fresh board started with the same arguments gives the same first scan
+    results = []
+    for _ in range(2):
+        with VirtualBoard(seed=5) as board:
+            from omnihoming.device import _first_contact
+
+            dev = _first_contact(board.device)
+            results.append(dev.scan()["records"])
+            dev.close()
+    assert results[0] == results[1]
+
+
+# --- the device session's failure modes -----------------------------------------------------------
+
+def _pty():
+    master, slave = pty.openpty()
+    tty.setraw(slave)
+    return master, slave, os.ttyname(slave)
+
+
+def test_a_silent_board_is_a_device_error_not_a_hang():
+    master, slave, path = _pty()
+    try:
+        with pytest.raises(DeviceError, match="no answer to INFO_REQ"):
+            Device(path, ack_timeout_s=0.2, retries=2)
+    finally:
+        os.close(master)
+        os.close(slave)
+
+
+def test_a_board_of_another_schema_build_is_refused_by_name():
+    master, slave, path = _pty()
+    stop = threading.Event()
+
+    def answer():  # a board whose frames carry another fingerprint
+        while not stop.is_set():
+            try:
+                os.read(master, 4096)
+            except OSError:
+                return
+            os.write(master, codec.frame_raw(bytes([1, FINGERPRINT ^ 0x55, 0x82, 0, 0, 1, 0, 0, 8])))
+
+    t = threading.Thread(target=answer, daemon=True)
+    t.start()
+    try:
+        with pytest.raises(DeviceError, match="another link protocol build"):
+            Device(path, ack_timeout_s=0.3, retries=2)
+    finally:
+        stop.set()
+        os.close(slave)
+        os.close(master)
+
+
+def test_a_vanished_board_is_a_device_error():
+    board = VirtualBoard()
+    board.start()
+    from omnihoming.device import _first_contact
+
+    dev = _first_contact(board.device)
+    board.stop()
+    with pytest.raises(DeviceError):
+        dev.scan()
+    dev.close()
+
+
+def test_bad_board_arguments_are_bad_input(tmp_path):
+    with pytest.raises(BadInput):
+        parse_heap("32Q")
+    assert parse_heap("32K") == 32768
+    with pytest.raises(BadInput):
+        parse_pose("1,2,3")
+    assert parse_pose("670,-120.4") == (670, -120)
+    r = homing("board", "--world", str(tmp_path / "missing.json"))
+    assert r.returncode == 2 and "no such file" in r.stderr and "Traceback" not in r.stderr
+
+
+def test_resend_runs_and_set_crc():
+    assert _runs([0, 1, 2, 5, 7, 8]) == [(0, 3), (5, 1), (7, 2)]
+    # CRC-32 of no records is 0; of one all-zero 18-byte record it is zlib's value for 18 zeros
+    import zlib
+
+    assert set_crc([]) == 0
+    assert set_crc([(0,) * 9]) == zlib.crc32(bytes(18))
