@@ -90,22 +90,30 @@ def tri_cut(tri, levels):
 
 
 def _boxes(r_t, r_c, theta_t, theta_c, levels):
-    """The four input cuts per pair and level, each (lo, hi) of shape (P, K); ranges clipped at 0."""
+    """The four input cuts per pair and level, each (lo, hi) of shape (P, K); ranges clipped at 0.
+
+    Returns (tris, cuts): tris the four (P, 3) inputs, cuts [(lo, hi)] for r_t, r_c, θ_t, θ_c.
+    """
     h = _as_levels(levels)
-    tris = [_as_tri(x, n) for x, n in ((r_t, "r_t"), (r_c, "r_c"), (theta_t, "theta_t"), (theta_c, "theta_c"))]
-    shape = tris[0].shape
-    if len(shape) != 2 or any(t.shape != shape for t in tris):
+    try:
+        t4 = np.stack([np.asarray(x, dtype=float) for x in (r_t, r_c, theta_t, theta_c)])
+    except ValueError:
         raise BadInput("r_t, r_c, theta_t, theta_c must all have shape (P, 3), got %s"
-                       % [t.shape for t in tris])
+                       % [np.shape(x) for x in (r_t, r_c, theta_t, theta_c)]) from None
+    if t4.ndim != 3 or t4.shape[2] != 3:
+        raise BadInput("r_t, r_c, theta_t, theta_c must all have shape (P, 3), got %s" % (t4.shape[1:],))
+    if not np.isfinite(t4).all():
+        raise BadInput("a fuzzy input has a non-finite value")
+    if (t4[:, :, 1:] < 0).any():
+        raise BadInput("a fuzzy input has a negative spread (a, b must be >= 0)")
     s = 1.0 - h
-    cuts = []
-    for i, t in enumerate(tris):
-        m = t[:, 0, None]
-        lo, hi = m - s * t[:, 1, None], m + s * t[:, 2, None]
-        if i < 2:
-            lo, hi = np.maximum(lo, 0.0), np.maximum(hi, 0.0)
-        cuts.append((lo, hi))
-    return tris, cuts
+    m = t4[:, :, 0, None]
+    lo = m - s * t4[:, :, 1, None]  # (4, P, K)
+    hi = m + s * t4[:, :, 2, None]
+    # ranges are physical: membership 0 below 0 (see the module docstring)
+    np.maximum(lo[:2], 0.0, out=lo[:2])
+    np.maximum(hi[:2], 0.0, out=hi[:2])
+    return list(t4), [(lo[i], hi[i]) for i in range(4)]
 
 
 def _sin2_half_range(d_lo, d_hi):
@@ -320,9 +328,12 @@ def alpha_cuts(r_t, r_c, theta_t, theta_c, levels):
         False where the l-cut contains 0: the box contains v = 0 and says nothing about α.
     """
     tris, cuts = _boxes(r_t, r_c, theta_t, theta_c, levels)
-    h = _as_levels(levels)
-    alpha0, l0 = _core_alpha(tris)
     l_lo, _ = _l_extremes(cuts)
+    return _alpha_from(tris, cuts, _as_levels(levels), l_lo)
+
+
+def _alpha_from(tris, cuts, h, l_lo):
+    alpha0, _ = _core_alpha(tris)
     scale = cuts[0][1] + cuts[1][1]
     defined = l_lo > _ZERO_L_REL * scale
     lo, hi = _alpha_rel_range(cuts, alpha0)
@@ -334,11 +345,25 @@ def alpha_cuts(r_t, r_c, theta_t, theta_c, levels):
         lo_w, hi_w = _unwrap_by_levels(rel_w, h)
         lo[wide], hi[wide] = lo_w, hi_w
     # A range that wraps onto itself (≥ 360°) is the whole circle too.
-    defined = defined & (hi - lo < 360.0)
-    lo = np.where(defined, lo, -180.0)
-    hi = np.where(defined, hi, 180.0)
+    defined &= hi - lo < 360.0
     a0 = alpha0[:, None]
-    return a0 + lo, a0 + hi, defined
+    return np.where(defined, a0 + lo, a0 - 180.0), np.where(defined, a0 + hi, a0 + 180.0), defined
+
+
+def pair_cuts(r_t, r_c, theta_t, theta_c, levels):
+    """:func:`l_cuts` and :func:`alpha_cuts` in one call, sharing the boxes and the l extremes.
+
+    Returns
+    -------
+    l_lo, l_hi, alpha_lo, alpha_hi : ndarray, shape (P, K)
+        As from :func:`l_cuts` (mm) and :func:`alpha_cuts` (degrees, unwrapped around the core).
+    defined : ndarray of bool, shape (P, K)
+        As from :func:`alpha_cuts`.
+    """
+    tris, cuts = _boxes(r_t, r_c, theta_t, theta_c, levels)
+    l_lo, l_hi = _l_extremes(cuts)
+    a_lo, a_hi, defined = _alpha_from(tris, cuts, _as_levels(levels), l_lo)
+    return l_lo, l_hi, a_lo, a_hi, defined
 
 
 def coa(levels, lo, hi):
@@ -379,10 +404,18 @@ def coa(levels, lo, hi):
     return np.where(den_i > tiny, c, core)
 
 
-def _mean_expi(a, b):
-    """(1/(b−a))·∫ₐᵇ e^{ix} dx = e^{i(a+b)/2}·sinc((b−a)/2), radians, stable as b → a."""
-    half = 0.5 * (b - a)
-    return np.exp(0.5j * (a + b)) * np.sinc(half / np.pi)
+def _mean_expi(ca, sa, cb, sb, d):
+    """Mean of e^{ix} over [a, b] (radians) from cos/sin at the ends and d = b − a, as (re, im).
+
+    (e^{ib} − e^{ia})/(i·d); for |d| < 1e-6 the midpoint rule (e^{ia} + e^{ib})/2, whose error
+    O(d²) is below rounding there, avoids dividing a cancelled difference by a tiny d.
+    """
+    small = np.abs(d) < 1e-6
+    with np.errstate(divide="ignore", invalid="ignore"):
+        inv = np.where(small, 0.0, 1.0 / d)
+    re = np.where(small, 0.5 * (ca + cb), (sb - sa) * inv)
+    im = np.where(small, 0.5 * (sa + sb), (ca - cb) * inv)
+    return re, im
 
 
 def coa_angle(levels, lo, hi, defined):
@@ -415,24 +448,29 @@ def coa_angle(levels, lo, hi, defined):
     R = np.asarray(hi, dtype=float)[..., order] * _DEG
     d = np.asarray(defined, dtype=bool)[..., order]
     dh = np.diff(h)
+    cL, sL, cR, sR = np.cos(L), np.sin(L), np.cos(R), np.sin(R)
+    # exact layer moments for steps with both ends defined: Δh·(mean e^{iR} − mean e^{iL})/i
+    rRe, rIm = _mean_expi(cR[..., :-1], sR[..., :-1], cR[..., 1:], sR[..., 1:], R[..., 1:] - R[..., :-1])
+    lRe, lIm = _mean_expi(cL[..., :-1], sL[..., :-1], cL[..., 1:], sL[..., 1:], L[..., 1:] - L[..., :-1])
+    # (x + iy)/i = y − ix
+    step_re, step_im = (rIm - lIm) * dh, -(rRe - lRe) * dh
+    # one defined end: half a step of that level's layer (e^{iR} − e^{iL})/i
+    lay_re = np.where(d, sR - sL, 0.0)
+    lay_im = np.where(d, cL - cR, 0.0)
+    half_re = 0.5 * dh * (lay_re[..., 1:] + lay_re[..., :-1])
+    half_im = 0.5 * dh * (lay_im[..., 1:] + lay_im[..., :-1])
     both = d[..., 1:] & d[..., :-1]
-    # exact layer moments for steps with both ends defined
-    step = (_mean_expi(R[..., :-1], R[..., 1:]) - _mean_expi(L[..., :-1], L[..., 1:])) * (-1j) * dh
-    # one defined end: half a step of that level's layer, (e^{iR} − e^{iL})/i
-    layer = np.where(d, (np.exp(1j * R) - np.exp(1j * L)) * (-1j), 0.0)
-    half = 0.5 * dh * (layer[..., 1:] + layer[..., :-1])
-    moment = np.sum(np.where(both, step, np.where(d[..., 1:] | d[..., :-1], half, 0.0)), axis=-1)
+    m_re = np.sum(np.where(both, step_re, half_re), axis=-1)
+    m_im = np.sum(np.where(both, step_im, half_im), axis=-1)
     # Crisp (zero-width) numbers: the moment vanishes, use the centre of the highest defined level.
     top = np.where(d, np.arange(d.shape[-1]), -1).max(axis=-1)
     any_def = top >= 0
-    c = 0.5 * (L + R)
-    top_c = np.take_along_axis(c, np.maximum(top, 0)[..., None], axis=-1)[..., 0]
-    crisp = np.abs(moment) <= 1e-12
-    ang = np.where(crisp, top_c, np.angle(moment)) / _DEG
+    top_c = 0.5 * np.take_along_axis(L + R, np.maximum(top, 0)[..., None], axis=-1)[..., 0]
+    crisp = np.hypot(m_re, m_im) <= 1e-12
+    ang = np.where(crisp, top_c, np.arctan2(m_im, m_re)) / _DEG
     ang = np.mod(ang, 360.0)
     ang = np.where(ang >= 360.0, 0.0, ang)
     return np.where(any_def, ang, np.nan)
-
 
 
 def _grid_f(rt, rc, tt, tc):
