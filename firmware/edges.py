@@ -475,8 +475,8 @@ class EdgeDetector:
     ``run(intensity, ranges, threshold_q8, half_width)`` returns the feature count and leaves the
     records in ``records`` (RECORD_LEN ints each, in increasing theta). ``intensity`` and ``ranges``
     are ``array('H')`` (or any int sequences on the reference path). ``run`` allocates nothing:
-    every intermediate stays a small int on a 32-bit board for n_samples <= 7200 and half widths up
-    to MAX_HALF_WIDTH (larger boards still compute exactly, with long ints). The ``viper`` fast
+    every intermediate stays a small int on a 32-bit board for n_samples <= 7200, n_ranges <= 3600 and
+    half widths up to MAX_HALF_WIDTH (larger boards still compute exactly, with long ints). The ``viper`` fast
     path is used under MicroPython unless ``viper=False``.
     """
 
@@ -570,8 +570,8 @@ class EdgeDetector:
         # u = D * 64 / (W (W+1)), g_q8 = u * (8n/45) / sigma_q4. The threshold on |D| inverts it:
         # |D| >= thr_q8 * sigma_q4 / e_num * e_den * W (W+1) / 64 (each step rounded up).
         self._k1 = w * (w + 1)
-        if threshold_q8 > 8191:
-            threshold_q8 = 8191   # clamp at 32 sigma/degree (keeps threshold_q8 * sigma_q4 < 2**28)
+        if threshold_q8 > 4095:
+            threshold_q8 = 4095   # clamp at 16 sigma/degree: keeps the products below 2**30
         t = (threshold_q8 * sigma_q4 + self._e_num - 1) // self._e_num
         thr = (t * self._e_den * self._k1 + 63) // 64
         if thr < 1:
