@@ -446,31 +446,44 @@ def random_world_dict(seed):
             "places": {}}
 
 
+def _inside(polygon, x, y):
+    """Even-odd point-in-polygon test ((x, y) vertices in order)."""
+    inside = False
+    n = len(polygon)
+    for k in range(n):
+        (x1, y1), (x2, y2) = polygon[k], polygon[(k + 1) % n]
+        if (y1 > y) != (y2 > y) and x < x1 + (y - y1) * (x2 - x1) / (y2 - y1):
+            inside = not inside
+    return inside
+
+
 def random_scene(seed, n_pairs=4, min_baseline_mm=300.0, max_baseline_mm=1500.0, clearance_mm=350.0):
     """A generated world and ``n_pairs`` (target, current) place pairs inside its free space.
 
     Returns ``(world_dict, pairs)`` with pairs ``[((xt, yt), (xc, yc)), ...]`` in mm; baselines are
-    uniform in [min_baseline_mm, max_baseline_mm], both places at least ``clearance_mm`` from every
-    wall and box. Deterministic in ``seed`` (same seed, same scene, on CPython and MicroPython).
+    uniform in [min_baseline_mm, max_baseline_mm], both places inside the room's walls and at least
+    ``clearance_mm`` from every wall and box. Deterministic in ``seed`` (CPython and MicroPython
+    draw the same numbers; MicroPython's ``round`` may differ in the last digit of a coordinate).
     """
     d = random_world_dict(seed)
     world = World.from_dict(d)
     rng = Prng(seed ^ 0x5A5A5A5A)
-    xs = [c[0] for wall in d["walls"] for c in (wall["from"],)]
-    ys = [c[1] for wall in d["walls"] for c in (wall["from"],)]
+    polygon = [tuple(wall["from"]) for wall in d["walls"]]
+    xs = [c[0] for c in polygon]
+    ys = [c[1] for c in polygon]
     pairs = []
     tries = 0
     while len(pairs) < n_pairs and tries < 2000:
         tries += 1
         xt = rng.uniform(min(xs), max(xs))
         yt = rng.uniform(min(ys), max(ys))
-        if world.clearance_mm(xt, yt) < clearance_mm:
+        if not _inside(polygon, xt, yt) or world.clearance_mm(xt, yt) < clearance_mm:
             continue
         b = rng.uniform(min_baseline_mm, max_baseline_mm)
         a = rng.uniform(0.0, _TWO_PI)
         xc = xt + b * math.cos(a)
         yc = yt + b * math.sin(a)
-        if world.clearance_mm(xc, yc) < clearance_mm:
+        if not _inside(polygon, xc, yc) or world.clearance_mm(xc, yc) < clearance_mm:
             continue
         pairs.append(((round(xt, 1), round(yt, 1)), (round(xc, 1), round(yc, 1))))
     if pairs:
