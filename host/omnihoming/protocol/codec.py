@@ -122,6 +122,7 @@ def _derive_parser(payload):
             est = struct.Struct(efmt)
         tname = tail.name
         count_i = hnames.index("count")
+        run_structs = {}
 
         def parse_array(data):
             if len(data) < hst.size:
@@ -134,8 +135,12 @@ def _derive_parser(payload):
                                  % (len(data), values[count_i], want))
             out = dict(zip(hnames, values))
             rest = data[hst.size:]
-            if enames is None:
-                out[tname] = [v[0] for v in est.iter_unpack(rest)]
+            if enames is None:  # integers: one unpack of the whole run (struct per count, cached)
+                count = values[count_i]
+                st = run_structs.get(count)
+                if st is None:
+                    st = run_structs[count] = struct.Struct("<%d%s" % (count, scalar))
+                out[tname] = list(st.unpack(rest))
             else:
                 out[tname] = [dict(zip(enames, v)) for v in est.iter_unpack(rest)]
             return out
