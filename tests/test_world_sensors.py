@@ -302,3 +302,19 @@ def test_illumination_drifts_once_per_revolution_within_its_bounds():
         assert abs(g - 4096) <= 4096 * sensors.GAIN_DRIFT_PERMILLE // 1000 + 1
         assert abs(o) <= sensors.OFFSET_DRIFT_COUNTS
     assert len(seen) == 6
+
+
+def test_plain_room_gives_edges_only_at_its_corners():
+    # a uniform room (one albedo everywhere) seen off-centre: shading varies smoothly along each
+    # wall (|cos incidence|) and jumps only where two walls meet, so the only features are the four
+    # corners, at the bearings atan2(corner - pose); nothing along the walls passes the threshold
+    room = _box_room(half_mm=2500.0, east_mm=2500.0)
+    pose = (600.0, -400.0)
+    intensity, ranges = sensors.simulate_scan(sensors.Rig(room, pose, seed=8))
+    feats = edges.extract(intensity, ranges)
+    corners = [(2500, -2500), (2500, 2500), (-2500, 2500), (-2500, -2500)]
+    want = sorted(round(math.degrees(math.atan2(cy - pose[1], cx - pose[0])) % 360 * 100)
+                  for cx, cy in corners)
+    assert len(feats) == 4
+    for f, t in zip(feats, want):
+        assert _circ_cdeg(f[edges.F_THETA], t) <= 20
