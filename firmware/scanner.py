@@ -324,6 +324,8 @@ class Scanner:
         self.heap_peak = max(self.heap_peak, _mem_alloc())
         # more edges than room: the detector kept the strongest max_features
         self.features_dropped = 1 if det.overflow else 0
+        if det.overflow:
+            self.tx.log(wire.LOG_WARNING, b"more edges than max_features: kept the strongest")
         rec = det.records
         out = self.records
         fmt = wire.FEATURE_FMT

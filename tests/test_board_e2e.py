@@ -243,3 +243,32 @@ def test_resend_runs_and_set_crc():
 
     assert set_crc([]) == 0
     assert set_crc([(0,) * 9]) == zlib.crc32(bytes(18))
+
+
+def test_replayed_raw_scan_gives_the_hosts_own_features(tmp_path):
+    # A recorded raw scan replayed through the board (--replay): the replay sensors return the
+    # recording's samples exactly (same 0.1 / 1 degree steps), so the board's features must be
+    # the host's extraction from the same file, record for record.
+    from omnihoming.device import _first_contact
+    from omnihoming.scanfile import extract_features
+
+    with VirtualBoard(seed=3) as board:
+        dev = _first_contact(board.device)
+        result = dev.scan()
+        intensity = dev.raw(result["scan_id"], 0, 3600)
+        ranges = dev.raw(result["scan_id"], 1, 360)
+        dev.close()
+    from omnihoming.scanfile import Scan, save_scan
+
+    recorded = tmp_path / "recorded.json"
+    save_scan(recorded, Scan(intensity=intensity, ranges_mm=ranges))
+    with VirtualBoard(replay=recorded) as board:
+        dev = _first_contact(board.device)
+        replayed = dev.scan()
+        assert dev.raw(replayed["scan_id"], 0, 3600) == intensity
+        dev.close()
+    from omnihoming.scanfile import Feature
+
+    host = extract_features(load_scan(recorded))
+    assert [Feature.from_record(r) for r in replayed["records"]] == host
+    assert replayed["records"] == result["records"]  # the same profile, the same features
