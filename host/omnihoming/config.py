@@ -22,19 +22,19 @@ class MethodConfig:
     #: Step 2: |g_c − g_t| < δ, in σ/deg of the normalised profile. The paper says "chosen
     #: properly"; calibrated (docs/CALIBRATION.md). Edge sign must agree as well (a dark→bright edge
     #: never matches a bright→dark one): implied by δ < |g| for real edges, enforced explicitly.
-    match_delta_g: float = 0.6
+    match_delta_g: float = 1.5
     #: Step 3: |Δr|/match_r_scale_mm + |ΔI_l| + |ΔI_r| < ε. The paper adds a range and an intensity
     #: (units unstated); we express Δr in units of match_r_scale_mm so ε is dimensionless. Both
     #: sides' mean intensities are compared (paper names I_r only; I_l is the same kind of evidence).
     #: Calibrated (docs/CALIBRATION.md).
-    match_epsilon: float = 1.6
+    match_epsilon: float = 2.4
     #: Range scale of step 3: a baseline up to 1.5 m changes a range by up to that much.
     match_r_scale_mm: float = 2000.0
     #: Beyond the paper: reject pairs whose per-pair vector (eq. 3.1) disagrees with the consensus
     #: of the others (a mismatch like the paper's (9, 8), off by 79 cm). A pair is kept when its
     #: vector lies within this distance of the consensus (the median-seeded robust estimate), in mm.
     #: Calibrated (docs/CALIBRATION.md). 0 disables the check (the paper's matching).
-    match_consensus_tol_mm: float = 150.0
+    match_consensus_tol_mm: float = 200.0
     #: With fewer guided pairs than this, the voted vector is the consensus (no median of pairs).
     match_consensus_min_pairs: int = 3
     #: Vote grid for the consensus vector (match.vote_vector_mm), mm: about the spread of correct
@@ -52,22 +52,23 @@ class MethodConfig:
     #:     bias(r̂, w_c) = fz_r_slope_gain · fz_r_cone_deg · tol(r̂) / max(w_c, fz_r_min_wc_deg)
     #: Full cone of the sonar, degrees (HC-SR04 class ~15°, as the virtual sonar's SONAR_CONE_DEG).
     fz_r_cone_deg: float = 15.0
-    #: Fitted on calibration scenes (true range by ray casting; docs/CALIBRATION.md): 0.92, and
-    #: w_c below 4.5° does not make the bias larger (the region is then one or two sonar samples).
-    fz_r_slope_gain: float = 0.92
-    fz_r_min_wc_deg: float = 4.5
+    #: Fitted on calibration scenes (true range by ray casting; docs/CALIBRATION.md): 1.1, and
+    #: w_c below 4° does not make the bias larger (the region is then a few sonar samples).
+    fz_r_slope_gain: float = 1.1
+    fz_r_min_wc_deg: float = 4.0
     #: The long (right) spread carries the bias: b = noise + fz_r_bias_gain · bias. A triangle's
-    #: centroid is m + (b − a)/3, so 3 puts the number's centre of area at r̂ + bias (calibrated).
+    #: centroid is m + (b − a)/3, so 3 would put r̃'s centre of area at r̂ + bias; the calibrated 2
+    #: corrects two thirds of it (the bias of the same landmark seen from two places partly cancels).
     fz_r_bias_gain: float = 2.0
     #: Both spreads: the sonar's noise (floor + proportional; the virtual sonar's is 3 mm + 0.5 %
     #: rms) widened for what the bias model misses, plus a term growing towards the region's border
     #: (|w_m| / (w_c/2) → 1: the reading there may belong to the neighbouring surface).
-    fz_r_base_mm: float = 12.0
-    fz_r_rel: float = 0.004
-    fz_r_border_mm: float = 40.0
+    fz_r_base_mm: float = 6.0
+    fz_r_rel: float = 0.0
+    fz_r_border_mm: float = 80.0
     fz_r_border_pow: float = 2.0
     #: Bearing spread: fz_t_base_deg / (1 + |g| / fz_t_g0), symmetric (a sharp edge locates well).
-    fz_t_base_deg: float = 0.3
+    fz_t_base_deg: float = 0.1
     fz_t_g0: float = 0.5
     #: Bearing spread floor: the intensity sampling step (0.1°) halved, degrees.
     fz_t_min_deg: float = 0.05

@@ -117,3 +117,143 @@ def true_range_mm(world_obj, pose_mm, theta_deg):
     """The true distance from ``pose_mm`` to the first surface along ``theta_deg`` (ray cast)."""
     hit = world_obj.cast(float(pose_mm[0]), float(pose_mm[1]), math.radians(theta_deg))
     return None if hit is None else hit[0]
+
+
+# --- calibration (docs/CALIBRATION.md) ----------------------------------------------------------
+
+
+def feature_truth(scene_pairs):
+    """Per feature of every scan: (r̂, true range, w_c, w_m, |g|) as an (n, 5) array.
+
+    The true range is the ray cast from the true place at θ̂ (the nearest of θ̂ and θ̂ ± 0.2°, so a
+    feature on an occluding edge takes the near surface, the landmark itself).
+    """
+    import numpy as np
+
+    rows = []
+    for sp in scene_pairs:
+        for scan in (sp.target, sp.current):
+            pose = (scan.meta["pose"]["x_mm"], scan.meta["pose"]["y_mm"])
+            for f in scan.features:
+                if f.r_mm <= 0:
+                    continue
+                hits = [true_range_mm(sp.world, pose, f.theta_deg + d) for d in (-0.2, 0.0, 0.2)]
+                hits = [h for h in hits if h]
+                if hits:
+                    rows.append((f.r_mm, min(hits), f.wc_deg, f.wm_deg, abs(f.g)))
+    return np.array(rows)
+
+
+def fit_range_bias(table, inlier_mm=400.0):
+    """(fz_r_slope_gain, fz_r_min_wc_deg) minimising the median |truth − r̂ − bias| over inliers.
+
+    Inliers: |truth − r̂| < inlier_mm (beyond that the reading is another object's echo, which
+    no per-feature rule can predict; matching's consensus has to drop those pairs).
+    """
+    import numpy as np
+
+    from omnihoming.config import DEFAULT
+    from omnihoming.fuzzify import range_bias_mm
+
+    r, tr, wc = table[:, 0], table[:, 1], table[:, 2]
+    err = tr - r
+    inl = np.abs(err) < inlier_mm
+    best = None
+    for gain in np.arange(0.5, 1.51, 0.02):
+        for wmin in np.arange(1.0, 10.01, 0.5):
+            cfg = DEFAULT.replace(fz_r_slope_gain=float(gain), fz_r_min_wc_deg=float(wmin))
+            mad = float(np.median(np.abs(err[inl] - range_bias_mm(r[inl], wc[inl], cfg))))
+            if best is None or mad < best[0]:
+                best = (mad, round(float(gain), 2), float(wmin))
+    return {"fz_r_slope_gain": best[1], "fz_r_min_wc_deg": best[2], "residual_mad_mm": round(best[0], 1),
+            "raw_mad_mm": round(float(np.median(np.abs(err[inl]))), 1),
+            "inlier_fraction": round(float(inl.mean()), 3)}
+
+
+def range_coverage(table, cfg):
+    """Fraction of features whose true range lies in the support of r̃, and the median width."""
+    import numpy as np
+
+    from omnihoming.fuzzify import range_number
+
+    r, tr, wc, wm = table[:, 0], table[:, 1], table[:, 2], table[:, 3]
+    m, a, b = range_number(r, wc, wm, cfg)
+    inside = (tr >= m - a) & (tr <= m + b)
+    inl = np.abs(tr - r) < 400.0
+    return {"covered_all": round(float(inside.mean()), 3),
+            "covered_inliers": round(float(inside[inl].mean()), 3),
+            "support_median_mm": round(float(np.median(a + b)), 1)}
+
+
+def _objective(summary):
+    row = summary["fuzzy"]
+    med, p90 = row["pos_err_median_mm"], row["pos_err_p90_mm"]
+    if med is None or p90 is None:
+        return float("inf")
+    return med + 0.3 * p90
+
+
+def calibrate(n_pairs=160, rounds=2, log=None):
+    """Coordinate search of the method's tunable constants on the calibration scenes.
+
+    Objective: fuzzy mode's median + 0.3 × p90 position error (mm). Returns a report dict.
+    """
+    from omnihoming.bench.core import evaluate, summarise
+    from omnihoming.config import DEFAULT
+
+    log = log or (lambda *a: None)
+    pairs = generate_pairs(n_pairs, CALIBRATION_SEED, keep_world=True)
+    table = feature_truth(pairs)
+    fit = fit_range_bias(table)
+    log("range bias fit: %s" % fit)
+    cfg = DEFAULT.replace(fz_r_slope_gain=fit["fz_r_slope_gain"], fz_r_min_wc_deg=fit["fz_r_min_wc_deg"])
+    grid = {
+        "fz_r_bias_gain": [0.0, 1.0, 1.5, 2.0, 2.5, 3.0],
+        "fz_r_base_mm": [6.0, 12.0, 20.0, 30.0],
+        "fz_r_rel": [0.0, 0.004, 0.01],
+        "fz_r_border_mm": [0.0, 20.0, 40.0, 80.0],
+        "fz_t_base_deg": [0.1, 0.3, 0.6],
+        "match_delta_g": [0.3, 0.6, 1.0, 1.5],
+        "match_epsilon": [0.8, 1.2, 1.6, 2.4],
+        "match_consensus_tol_mm": [80.0, 120.0, 150.0, 200.0, 300.0],
+    }
+    score = _objective(summarise(evaluate(pairs, modes=("fuzzy",), baselines=False, cfg=cfg)))
+    log("start: %.2f" % score)
+    for rnd in range(rounds):
+        for name, values in grid.items():
+            results = []
+            for v in values:
+                trial = cfg.replace(**{name: v})
+                results.append((_objective(summarise(evaluate(pairs, modes=("fuzzy",), baselines=False,
+                                                              cfg=trial))), v))
+            s, v = min(results, key=lambda x: x[0])
+            log("round %d %-24s %s -> %s (%.2f)" % (rnd, name, ["%.2f" % x for x, _ in results], v, s))
+            if s < score:
+                score, cfg = s, cfg.replace(**{name: v})
+    final = summarise(evaluate(pairs, baselines=False, cfg=cfg))
+    chosen = {name: getattr(cfg, name) for name in list(grid) + ["fz_r_slope_gain", "fz_r_min_wc_deg"]}
+    return {"pairs": len(pairs), "seed": CALIBRATION_SEED, "range_bias_fit": fit, "chosen": chosen,
+            "objective": round(score, 2), "coverage": range_coverage(table, cfg), "accuracy": final}
+
+
+def main(argv=None):
+    import argparse
+    import json
+    import sys
+
+    p = argparse.ArgumentParser(prog="python -m omnihoming.scenes",
+                                description="calibrate the method's constants on generated scenes")
+    p.add_argument("--calibrate", action="store_true", help="run the calibration of docs/CALIBRATION.md")
+    p.add_argument("--pairs", type=int, default=160, help="calibration scene pairs (default 160)")
+    args = p.parse_args(argv)
+    if not args.calibrate:
+        p.print_help()
+        return 2
+    report = calibrate(args.pairs, log=lambda msg: print(msg, file=sys.stderr))
+    json.dump(report, sys.stdout, indent=1)
+    print()
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
