@@ -6,6 +6,8 @@ import subprocess
 import sys
 
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from conftest import REPO, VECTORS_DIR
 from omnihoming.errors import BadInput
@@ -112,3 +114,13 @@ def test_encode_frame_refuses_bad_fields():
         encode_frame("FLY", 0)
     with pytest.raises(BadInput):
         encode_frame("POSE_REQ", 0, op=1, x_mm=2**31, y_mm=0)  # beyond i32
+
+
+@settings(max_examples=300, deadline=None)
+@given(st.binary(max_size=700))
+def test_cobs_round_trip_and_both_decoders_agree(data):
+    enc = cobs.encode(data)
+    assert 0 not in enc
+    assert len(enc) <= len(data) + len(data) // 254 + 1  # overhead bound (one code per block)
+    assert cobs.decode(enc) == data
+    assert cobs._decode_blocks(enc) == data

@@ -40,8 +40,30 @@ def encode(data):
 def decode(enc):
     """Decode one COBS frame (without its delimiter); raises CobsError if it is not valid COBS."""
     n = len(enc)
-    if n and enc.find(0) >= 0:
+    if not n:
+        return b""
+    if enc.find(0) >= 0:
         raise CobsError("0x00 inside a COBS frame")
+    # Fast path: while no block is a full 0xff block, every code byte but the first stands
+    # exactly where its implied 0x00 goes - zero them in a copy and drop the first byte.
+    out = bytearray(enc)
+    code = enc[0]
+    i = code
+    while i < n:
+        if code == 0xFF:
+            return _decode_blocks(enc)
+        out[i] = 0
+        code = enc[i]
+        i += code
+    if i > n:
+        raise CobsError("COBS block runs %d bytes past the end (truncated)" % (i - n))
+    del out[0]
+    return bytes(out)
+
+
+def _decode_blocks(enc):
+    """The general decoder (any mix of blocks, full 0xff ones included)."""
+    n = len(enc)
     parts = []
     i = 0
     while i < n:

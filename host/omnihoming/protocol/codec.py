@@ -166,6 +166,9 @@ def _derive_parser(payload):
 PARSERS = {name: _derive_parser(s) for name, s in schema.PAYLOADS.items()}
 
 
+_FEATURE_RANGES = tuple((name, lo, hi) for name, (lo, hi) in schema.FEATURE_RANGES.items())
+
+
 def check_ranges(type_name, fields):
     """Raise FrameError("range") if a field is outside PROTOCOL.md's range for it."""
     for name, (lo, hi) in schema.FIELD_RANGES.get(type_name, {}).items():
@@ -173,10 +176,11 @@ def check_ranges(type_name, fields):
         if not lo <= v <= hi:
             raise FrameError("range", "%s.%s = %d outside %d..%d" % (type_name, name, v, lo, hi))
     if type_name == "FEATURES":
+        ranges = _FEATURE_RANGES
         for rec in fields["records"]:
-            for name, (lo, hi) in schema.FEATURE_RANGES.items():
+            for name, lo, hi in ranges:
                 v = rec[name]
-                if not lo <= v <= hi:
+                if v < lo or v > hi:
                     raise FrameError("range", "feature %s = %d outside %d..%d" % (name, v, lo, hi))
     elif type_name in ("RESEND", "RAW_REQ"):
         if fields["first"] + fields["count"] > 0x10000:
