@@ -6,11 +6,17 @@ from one readout to the next, so without the flush a sample taken after a sonar 
 would be many times brighter than its neighbours — and the first frame after power-up, which is
 junk, is never used. Each readout is one SI clock plus 128 clocks: the 129 the datasheet requires.
 
-RP2040-E11: the ADC's bins at codes 512, 1536, 2560 and 3584 are several LSB wide, so readings pile
-up on exactly those codes. A central pixel reading one of them while both its neighbours along the
-array read ordinary codes is replaced by their mean: there the wide bin is an artefact, the
-neighbours (nearly the same scene column) are the better estimate, and the mean keeps its fixed
-denominator. A run of such codes is kept: the light really is there. ``spikes`` counts replacements.
+RP2040-E11: the ADC code next to 512, 1536, 2560 and 3584 is about ten LSB wide, so readings pile
+up there. No per-pixel rule recovers what that wide bin loses, and the rules that alter pixels make
+false edges. On a model fitted to published measurements of five boards (an ~11-LSB code below each
+boundary), with the light ramping across it: rejecting or interpolating the wide-code pixels makes
+the mean of a textured column run backwards for a while (a false edge pair), and linearising the
+codes with a correction table, though it removes the ~10-LSB level error, turns the bin's plateau
+into two half-steps up to 5× steeper than the light in a quiet, even column. The plain mean stays
+monotone and at most ~1.5× as steep as the light, so it never makes an edge the scene lacks; its
+cost, a level error of <= 10 LSB above each boundary (0.25 % of full scale), vanishes in the
+normalisation. So the central pixels are averaged as read. tests/test_rp2040_tsl1401.py checks
+these numbers and that the driver does exactly this.
 """
 
 try:
@@ -22,14 +28,12 @@ import time
 from array import array
 
 _PIXELS = const(128)
-_SPIKE_MASK = const(0x3FF)
-_SPIKE_CODE = const(0x200)     # low 10 bits of 512, 1536, 2560, 3584
 
 
 class TSL1401:
     def __init__(self, si, clk, adc, *, pixels_averaged=16, exposure_us=2000, clock=time):
         """``si``, ``clk``: output Pins; ``adc``: ADC on the AO pin."""
-        if not 1 <= pixels_averaged <= _PIXELS - 2:
+        if not 1 <= pixels_averaged <= _PIXELS:
             raise ValueError("invalid pixels averaged: %d" % pixels_averaged)
         if not 0 <= exposure_us <= 1_000_000:
             raise ValueError("invalid exposure: %d us" % exposure_us)
@@ -40,11 +44,9 @@ class TSL1401:
         self._n = pixels_averaged
         self._exposure_us = exposure_us
         self.first_pixel = (_PIXELS - pixels_averaged) // 2
-        # the window plus one neighbour each side, for the E11 interpolation
-        self._lo = self.first_pixel - 1
-        self._hi = self.first_pixel + pixels_averaged
-        self._buf = array("H", bytes(2 * (pixels_averaged + 2)))
-        self.spikes = 0
+        self._lo = self.first_pixel
+        self._hi = self.first_pixel + pixels_averaged - 1      # inclusive
+        self._buf = array("H", bytes(2 * pixels_averaged))
         si.value(0)
         clk.value(0)
 
@@ -69,13 +71,6 @@ class TSL1401:
         self._readout(True)
         buf = self._buf
         total = 0
-        for k in range(1, self._n + 1):
-            v = buf[k]
-            if (v & _SPIKE_MASK) == _SPIKE_CODE:
-                a = buf[k - 1]
-                b = buf[k + 1]
-                if (a & _SPIKE_MASK) != _SPIKE_CODE and (b & _SPIKE_MASK) != _SPIKE_CODE:
-                    v = (a + b) >> 1
-                    self.spikes += 1
-            total += v
+        for k in range(self._n):
+            total += buf[k]
         return (total + (self._n >> 1)) // self._n
