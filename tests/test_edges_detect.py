@@ -171,6 +171,8 @@ _MPY_NOALLOC = r"""
 import micropython, edges
 from array import array
 raw = array('H', [1000 if (i // 300) % 2 else 2600 for i in range(3600)])
+for i in range(0, 3600, 37):
+    raw[i] = 1536   # spike codes take the cleaning path (a viper call per spike)
 rng = array('H', [1500] * 360)
 def go():
     res = []
@@ -192,7 +194,7 @@ print(go())
 
 
 def test_detector_run_allocates_nothing_under_micropython():
-    # the whole detection of a 3600-sample scan runs with the heap locked (unix port: small ints
-    # are 62-bit, so the per-scan set-up arithmetic stays in small ints too)
+    # the whole detection of a 3600-sample scan (12 edges, ADC spike codes) runs with the heap
+    # locked, on both paths
     out = run_micropython(_MPY_NOALLOC).stdout.decode().strip()
     assert out == "[(12, 1), (12, 1)]"
