@@ -149,6 +149,13 @@ def test_scan_with_a_32k_heap():
         assert len(dev.scan()["records"]) >= 10
 
 
+def test_a_board_that_cannot_boot_says_why():
+    from omnihoming.device import open_device
+
+    with pytest.raises(DeviceError, match="firmware said: MemoryError"):
+        open_device(None, boot_s=1.0, heap="16K")
+
+
 def test_scan_with_a_128k_heap():
     with VirtualBoard(heap="128K") as board:
         from omnihoming.device import _first_contact

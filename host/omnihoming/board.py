@@ -59,6 +59,9 @@ _MAX_PENDING_BYTES = 65536
 _FAST_EXIT_S = 1.0
 _MAX_FAST_EXITS = 5
 _SOFT_REBOOT_BANNER = b"MPY: soft reboot\r\n"
+# The first bytes the firmware writes after each start are copied to the log: the link service is
+# silent until asked, so they are boot messages (a traceback, the REPL banner) worth keeping.
+_BOOT_TEXT_BYTES = 2048
 
 _HEAP_RE = re.compile(r"^(\d+)([KkMm]?)$")
 
@@ -272,6 +275,7 @@ class VirtualBoard:
                                       stderr=self._log, cwd=str(self.board_dir), env=env,
                                       close_fds=True, start_new_session=True)
         self._started_at = time.monotonic()
+        self._boot_left = _BOOT_TEXT_BYTES
 
     def start(self):
         """Populate the board directory, open the terminals, start firmware and relay; → device path."""
@@ -318,6 +322,8 @@ class VirtualBoard:
                     continue
                 queue = to_board if fd == ma else to_host
                 queue += data
+                if fd == mb and self._boot_left > 0:
+                    self._log_boot_text(data)
                 if len(queue) > _MAX_PENDING_BYTES:
                     del queue[:len(queue) - _MAX_PENDING_BYTES]
             for fd in writable:
@@ -348,6 +354,23 @@ class VirtualBoard:
                 with self._proc_lock:
                     if not self._stopping.is_set():
                         self._spawn()
+
+    def _log_boot_text(self, data):
+        data = data[:self._boot_left]
+        self._boot_left -= len(data)
+        if b"\x00" in data:  # frames: the service is up and answering, nothing to keep
+            self._boot_left = 0
+            return
+        self._log.write(data.replace(b"\r\n", b"\n"))
+        self._log.flush()
+
+    def boot_text(self):
+        """What the firmware printed when it last started (from the log), for error messages."""
+        try:
+            text = (self.board_dir / LOG_FILE).read_text(errors="replace")
+        except OSError:
+            return ""
+        return text.rsplit("--- firmware start", 1)[-1].split("\n", 1)[-1].strip()
 
     def _drain(self, fd, queue):
         while True:

@@ -337,7 +337,7 @@ class Device:
         return [samples[i] for i in range(count)]
 
 
-def open_device(port=None, **board_kw):
+def open_device(port=None, boot_s=10.0, **board_kw):
     """``(device, board)``: the board on ``port``, or a fresh virtual board when port is None.
 
     Call ``close_device(device, board)`` afterwards (it stops a board started here).
@@ -349,7 +349,17 @@ def open_device(port=None, **board_kw):
         board = VirtualBoard(**board_kw)
         port = board.start()
         try:
-            return _first_contact(port), board
+            return _first_contact(port, boot_s), board
+        except DeviceError as exc:
+            text = board.boot_text()
+            board.stop()
+            if text:
+                # what it printed before the REPL took over (after that: our frames as "code")
+                lines = text.split("\nMicroPython ", 1)[0].strip().splitlines()
+                errors = [ln for ln in lines if "Error" in ln]
+                said = (errors or lines or ["(nothing)"])[-1].strip()
+                raise DeviceError("%s; the virtual board's firmware said: %s" % (exc, said)) from None
+            raise
         except BaseException:
             board.stop()
             raise
