@@ -45,11 +45,17 @@ name, field type or order changes it, and the host derives the same byte from it
 """
 
 import struct
+import sys
+from array import array
 
 try:
     from micropython import const
 except ImportError:
     const = lambda x: x  # noqa: E731 - CPython stand-in
+
+_MPY = sys.implementation.name == "micropython"
+if _MPY:
+    import micropython
 
 PROTO_VERSION = const(1)
 
@@ -117,7 +123,7 @@ POSE_SET = const(1)
 
 HEADER_FMT = "<BBBH"
 FEATURE_FMT = "<HHhhhHhHH"
-FEATURE_FIELDS = "theta r g i_l i_r wc wm wsl wsr"
+FEATURE_FIELDS = "theta_cdeg r_mm g_q8 i_l_q8 i_r_q8 wc_ddeg wm_ddeg wsl_ddeg wsr_ddeg"
 
 # The format table: (code, name, struct format of the fixed part, field names, variable tail).
 # The tail is "" or "name:type[count]" / "name:utf8" (the rest of the payload).
@@ -179,7 +185,6 @@ def schema_text():
 
 # CRC-32 (reflected polynomial 0xEDB88320, init and final xor 0xFFFFFFFF), table in 16-bit halves.
 def _crc_tables():
-    from array import array
     lo = array("H", bytes(512))
     hi = array("H", bytes(512))
     for i in range(256):
@@ -194,56 +199,21 @@ def _crc_tables():
 _CRC_LO, _CRC_HI = _crc_tables()
 
 
-class Crc32:
-    """A running CRC-32 kept in two 16-bit halves (no big ints, no allocation), e.g. for
-    SCAN_END's ``set_crc``: ``reset()``, ``update(buf, off, n)`` per record batch, then pass it."""
-
-    def __init__(self):
-        self.lo = 0xFFFF
-        self.hi = 0xFFFF
-
-    def reset(self):
-        self.lo = 0xFFFF
-        self.hi = 0xFFFF
-
-    def update(self, buf, off, n):
-        tlo = _CRC_LO
-        thi = _CRC_HI
-        lo = self.lo
-        hi = self.hi
-        for i in range(off, off + n):
-            x = (lo ^ buf[i]) & 0xFF
-            lo = ((lo >> 8) | ((hi & 0xFF) << 8)) ^ tlo[x]
-            hi = (hi >> 8) ^ thi[x]
-        self.lo = lo
-        self.hi = hi
-
-    def value(self):
-        """The CRC as an int (a big int on a 32-bit board: call it outside hot loops)."""
-        return ((self.hi ^ 0xFFFF) << 16) | (self.lo ^ 0xFFFF)
+def _crc_update_py(state, buf, off, n):
+    """CRC-32 over buf[off:off+n] on ``state`` = [lo16, hi16] (before the final xor)."""
+    tlo = _CRC_LO
+    thi = _CRC_HI
+    lo = state[0]
+    hi = state[1]
+    for i in range(off, off + n):
+        x = (lo ^ buf[i]) & 0xFF
+        lo = ((lo >> 8) | ((hi & 0xFF) << 8)) ^ tlo[x]
+        hi = (hi >> 8) ^ thi[x]
+    state[0] = lo
+    state[1] = hi
 
 
-def crc32(buf, off=0, n=None):
-    """CRC-32 of buf[off:off+n] as an int (equals binascii.crc32); allocates on a 32-bit board."""
-    if n is None:
-        n = len(buf) - off
-    c = Crc32()
-    c.update(buf, off, n)
-    return c.value()
-
-
-FINGERPRINT = crc32(schema_text().encode()) & 0xFF
-
-_COMMAND_TYPES = (T_INFO_REQ, T_SCAN, T_STOP, T_RESEND, T_RAW_REQ, T_REPL, T_POSE_REQ)
-
-
-def cobs_encode_into(src, n, dst):
-    """COBS-encode src[0:n] into dst[0:k] (no delimiter); returns k.
-
-    A block that reaches 254 data bytes at the very end of the input gets no extra trailing code
-    byte (the shorter of the two encodings decoders accept; pinned by a vector).
-    dst must hold n + n // 254 + 1 bytes.
-    """
+def _cobs_encode_py(src, n, dst):
     code_i = 0
     o = 1
     code = 1
@@ -267,6 +237,135 @@ def cobs_encode_into(src, n, dst):
     return o
 
 
+def _copy_py(dst, doff, src, soff, n):
+    for i in range(n):
+        dst[doff + i] = src[soff + i]
+
+
+_crc_update = _crc_update_py
+_cobs_encode = _cobs_encode_py
+_copy = _copy_py
+
+if _MPY:
+    # viper twins of the three byte loops (same arithmetic; every value stays below 2**16, so
+    # 32- and 64-bit viper ints agree). tests/test_wire_*.py checks them against the reference.
+    @micropython.viper
+    def _crc_update_v(state, buf, off: int, n: int):
+        st = ptr16(state)
+        b = ptr8(buf)
+        tlo = ptr16(_CRC_LO)
+        thi = ptr16(_CRC_HI)
+        lo = st[0]
+        hi = st[1]
+        i = off
+        end = off + n
+        while i < end:
+            x = (lo ^ b[i]) & 0xFF
+            lo = ((lo >> 8) | ((hi & 0xFF) << 8)) ^ tlo[x]
+            hi = (hi >> 8) ^ thi[x]
+            i += 1
+        st[0] = lo
+        st[1] = hi
+
+    @micropython.viper
+    def _cobs_encode_v(src, n: int, dst) -> int:
+        s = ptr8(src)
+        d = ptr8(dst)
+        code_i = 0
+        o = 1
+        code = 1
+        last = n - 1
+        i = 0
+        while i < n:
+            b = s[i]
+            if b:
+                d[o] = b
+                o += 1
+                code += 1
+                if code == 0xFF:
+                    if i == last:
+                        d[code_i] = 0xFF
+                        return o
+                    d[code_i] = code
+                    code_i = o
+                    o += 1
+                    code = 1
+            else:
+                d[code_i] = code
+                code_i = o
+                o += 1
+                code = 1
+            i += 1
+        d[code_i] = code
+        return o
+
+    @micropython.viper
+    def _copy_v(dst, doff: int, src, soff: int, n: int):
+        d = ptr8(dst)
+        s = ptr8(src)
+        i = 0
+        while i < n:
+            d[doff + i] = s[soff + i]
+            i += 1
+
+    _crc_update = _crc_update_v
+    _cobs_encode = _cobs_encode_v
+    _copy = _copy_v
+
+
+class Crc32:
+    """A running CRC-32 kept in two 16-bit halves (no big ints, no allocation), e.g. for
+    SCAN_END's ``set_crc``: ``reset()``, ``update(buf, off, n)`` per record batch, then pass it.
+    ``lo`` / ``hi``: the halves of the finished CRC's complement (``value()`` is the int)."""
+
+    def __init__(self):
+        self.state = array("H", (0xFFFF, 0xFFFF))
+
+    def reset(self):
+        st = self.state
+        st[0] = 0xFFFF
+        st[1] = 0xFFFF
+
+    def update(self, buf, off, n):
+        _crc_update(self.state, buf, off, n)
+
+    @property
+    def lo(self):
+        return self.state[0]
+
+    @property
+    def hi(self):
+        return self.state[1]
+
+    def value(self):
+        """The CRC as an int (a big int on a 32-bit board: call it outside hot loops)."""
+        return ((self.state[1] ^ 0xFFFF) << 16) | (self.state[0] ^ 0xFFFF)
+
+
+def crc32(buf, off=0, n=None):
+    """CRC-32 of buf[off:off+n] as an int (equals binascii.crc32); allocates on a 32-bit board."""
+    if n is None:
+        n = len(buf) - off
+    c = Crc32()
+    c.update(buf, off, n)
+    return c.value()
+
+
+FINGERPRINT = crc32(schema_text().encode()) & 0xFF
+
+_COMMAND_TYPES = (T_INFO_REQ, T_SCAN, T_STOP, T_RESEND, T_RAW_REQ, T_REPL, T_POSE_REQ)
+
+
+def cobs_encode_into(src, n, dst):
+    """COBS-encode src[0:n] into dst[0:k] (no delimiter); returns k.
+
+    A block that reaches 254 data bytes at the very end of the input gets no extra trailing code
+    byte (the shorter of the two encodings decoders accept; pinned by a vector).
+    dst must hold n + n // 254 + 1 bytes.
+    """
+    return _cobs_encode(src, n, dst)
+
+
 def pack_feature_into(buf, off, rec):
     """Pack one feature record (any indexable of 9 ints, PROTOCOL.md order) at buf[off:off+18]."""
     struct.pack_into(FEATURE_FMT, buf, off, rec[0], rec[1], rec[2], rec[3], rec[4],
@@ -280,12 +379,7 @@ def stream_writer(stream):
     slice. A ``None`` return (non-blocking stream, no room) is retried.
     """
     w = stream.write
-    try:
-        import sys
-        micro = sys.implementation.name == "micropython"
-    except (ImportError, AttributeError):
-        micro = False
-    if micro:
+    if _MPY:
         def write(buf, n):
             off = 0
             while off < n:
@@ -363,8 +457,7 @@ class Sender:
         struct.pack_into("<HHB", raw, HEADER_SIZE, scan_id, first, count)
         o = HEADER_SIZE + 5
         n = count * FEATURE_SIZE
-        for i in range(n):
-            raw[o + i] = records[offset + i]
+        _copy(raw, o, records, offset, n)
         return self._send(T_FEATURES, 5 + n)
 
     def scan_end(self, scan_id, count, set_crc, proc_us, heap_peak, scan_ms, tof_limit_ms,
@@ -407,9 +500,7 @@ class Sender:
                 n -= 1
         raw = self._raw
         raw[HEADER_SIZE] = level
-        o = HEADER_SIZE + 1
-        for i in range(n):
-            raw[o + i] = text[i]
+        _copy(raw, HEADER_SIZE + 1, text, 0, n)
         return self._send(T_LOG, 1 + n)
 
     def pose(self, x_mm, y_mm):

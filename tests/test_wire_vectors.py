@@ -328,3 +328,43 @@ def test_firmware_codec_under_micropython_matches_every_vector():
             assert statuses == str(nak) or (statuses == "0" and code == nak), vec["name"]
         else:  # board->host types reaching the board: UNKNOWN_TYPE
             assert statuses == str(wire.NAK_UNKNOWN_TYPE), vec["name"]
+
+
+def test_viper_twins_equal_the_reference_loops_under_micropython():
+    # Random buffers (bytearray and bytes sources, odd offsets, runs of non-zero bytes for the
+    # 254-byte COBS edge): CRC, COBS and copy of the viper twins == the plain-Python reference.
+    code = """
+import wire
+seed = 12345
+def rnd():
+    global seed
+    seed = (seed * 1103515245 + 12345) & 0x7FFFFFFF
+    return seed >> 8
+ok = 0
+for trial in range(60):
+    n = rnd() % 300
+    nonzero = trial % 3 == 0
+    src = bytearray((rnd() % 255 + 1) if nonzero else (rnd() % 256) for _ in range(n))
+    if trial % 2:
+        src = bytes(src)
+    a = bytearray(320)
+    b = bytearray(320)
+    ka = wire._cobs_encode_py(src, n, a)
+    kb = wire._cobs_encode_v(src, n, b)
+    assert ka == kb and a == b, ("cobs", trial)
+    off = rnd() % (n + 1)
+    sa = wire.array("H", (0xFFFF, 0xFFFF))
+    sb = wire.array("H", (0xFFFF, 0xFFFF))
+    wire._crc_update_py(sa, src, off, n - off)
+    wire._crc_update_v(sb, src, off, n - off)
+    assert sa == sb, ("crc", trial)
+    da = bytearray(320)
+    db = bytearray(320)
+    wire._copy_py(da, 7, src, off, n - off)
+    wire._copy_v(db, 7, src, off, n - off)
+    assert da == db, ("copy", trial)
+    ok += 1
+print(ok, wire._cobs_encode is wire._cobs_encode_v)
+"""
+    proc = run_micropython(code)
+    assert proc.stdout.decode().split() == ["60", "True"]
