@@ -146,11 +146,21 @@ class Tx:
 s = scanner.Scanner(b, Tx(), lambda: False, main.detector_factory())
 out = {"check": s.check(0, 0, 0, 0)}
 s.prepare(1)
+import micropython
+fault = None
+allocated = False
+if LOCK:
+    micropython.heap_lock()      # the per-step loop, drivers and pin fakes included, allocates nothing
 try:
     s.acquire()
-    out["fault"] = None
 except scanner.ScanFault as e:
-    out["fault"] = [e.code, e.detail]
+    fault = e
+except MemoryError:
+    allocated = True
+if LOCK:
+    micropython.heap_unlock()
+out["fault"] = None if fault is None else [fault.code, fault.detail]
+out["allocated"] = allocated
 inten = s.intensity
 out.update({"lost": s.lost_steps, "pings": s.pings, "no_echo": s.pings_no_echo,
             "scan_us": s.scan_us, "ranges": sorted(set(s.ranges)),
@@ -161,7 +171,8 @@ print(json.dumps(out))
 
 
 def test_scan_sequencer_runs_unchanged_on_the_rp2040_wiring():
-    r = mpy_json(SCAN.replace("LOSE", "0"))
+    r = mpy_json(SCAN.replace("LOSE", "0").replace("LOCK", "True"))
+    assert r["allocated"] is False
     assert r["check"] == 0 and r["fault"] is None and r["lost"] == 0
     assert r["pings"] == 360 and r["no_echo"] == 0 and r["ranges"] == [1000]   # 5800 µs / 5.8
     # the panel spans motor positions M/4..M/2 after the mark: samples 900..1799 exactly, so
@@ -174,6 +185,7 @@ def test_scan_sequencer_runs_unchanged_on_the_rp2040_wiring():
 
 def test_lost_motor_steps_show_as_a_late_index():
     # every 1000th pulse lost: 12 steps per revolution = 3.6 samples of 3.33 steps
-    r = mpy_json(SCAN.replace("LOSE", "1000"))
+    # (not under heap_lock: raising the fault allocates the exception, by the sequencer's design)
+    r = mpy_json(SCAN.replace("LOSE", "1000").replace("LOCK", "False"))
     assert r["fault"] is not None and r["fault"][0] == 3      # wire.ERR_LOST_STEPS
     assert r["lost"] in (3, 4)

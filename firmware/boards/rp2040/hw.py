@@ -54,13 +54,20 @@ def _get(cfg, section, key, lo=None, hi=None, default=None):
     return v
 
 
+def _has(cfg, section, key):
+    s = cfg.get(section)
+    return isinstance(s, dict) and key in s
+
+
 def _pin(cfg, name, mode, pull=None):
-    return Pin(_get(cfg, "pins", name, 0, 29), mode) if pull is None else \
-        Pin(_get(cfg, "pins", name, 0, 29), mode, pull)
+    gpio = _get(cfg, "pins", name, 0, 29)
+    return Pin(gpio, mode) if pull is None else Pin(gpio, mode, pull)
 
 
 def build(cfg, clock=time):
     """(turntable, line, sonar, fw_config) constructed from a parsed board.json."""
+    if not isinstance(cfg, dict):
+        raise BoardConfigError("board.json: not an object")
     gear = _get(cfg, "turntable", "gear")
     if not (isinstance(gear, list) and len(gear) == 2 and isinstance(gear[0], int)
             and isinstance(gear[1], int)):
@@ -74,7 +81,7 @@ def build(cfg, clock=time):
                           rate_hz=_get(cfg, "turntable", "step_rate_hz", 1, 100_000),
                           accel=_get(cfg, "turntable", "accel_steps_per_s2", 1, 1_000_000),
                           forward_level=_get(cfg, "turntable", "forward_level", 0, 1, default=1),
-                          enable_pin=_pin(cfg, "enable", Pin.OUT) if "enable" in cfg["pins"] else None,
+                          enable_pin=_pin(cfg, "enable", Pin.OUT) if _has(cfg, "pins", "enable") else None,
                           clock=clock)
         index = HallIndex(_pin(cfg, "index", Pin.IN, Pin.PULL_UP), stepper,
                           active_level=_get(cfg, "index", "active_level", 0, 1))
@@ -88,7 +95,7 @@ def build(cfg, clock=time):
             sonar = HCSR04(_pin(cfg, "sonar_trigger", Pin.OUT), _pin(cfg, "sonar_echo", Pin.IN),
                            clock=clock)
         elif kind == "maxbotix_pw":
-            rx = _pin(cfg, "sonar_rx", Pin.OUT) if "sonar_rx" in cfg["pins"] else None
+            rx = _pin(cfg, "sonar_rx", Pin.OUT) if _has(cfg, "pins", "sonar_rx") else None
             sonar = MaxBotixPW(_pin(cfg, "sonar_pw", Pin.IN), rx, clock=clock)
         else:
             raise BoardConfigError("board.json: sonar.kind = %r is not hcsr04 or maxbotix_pw" % (kind,))
