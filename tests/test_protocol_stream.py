@@ -63,9 +63,7 @@ def _damage(frame, rng):
     elif how == "drop":
         del body[rng.randrange(len(body))]
     else:
-        # not at 0: a byte glued in front leaves the intact frame behind it, which the decoder
-        # rightly recovers (test_glued_garbage_before_an_intact_frame_is_recovered)
-        body.insert(rng.randrange(1, len(body) + 1), rng.randrange(1, 256))
+        body.insert(rng.randrange(len(body) + 1), rng.randrange(1, 256))
     return bytes(body) + b"\x00", how
 
 
@@ -82,6 +80,8 @@ def test_intact_frames_survive_garbage_damage_and_duplicates(seed, cuts):
         elif roll < 0.5:
             damaged, _how = _damage(FRAMES[k], rng)
             parts.append(damaged)
+            if damaged.endswith(FRAMES[k]):  # e.g. 05 inserted after a leading 05: the intact
+                want.append(PACKETS[k])      # frame is on the wire behind one glued byte
         elif roll < 0.6:  # a duplicate: an intact frame twice is two intact frames
             parts += [FRAMES[k], FRAMES[k]]
             want += [PACKETS[k], PACKETS[k]]
