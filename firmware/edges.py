@@ -435,11 +435,11 @@ if _MPY:
 
 
 def isqrt(x):
-    """floor(sqrt(x)) for 0 <= x < 2**31, by bits (no floats, no big ints)."""
+    """floor(sqrt(x)) for 0 <= x < 2**30, by bits (no floats; small ints on a 32-bit board)."""
     if x <= 0:
         return 0
     r = 0
-    bit = 1 << 30
+    bit = 1 << 28   # the largest power of 4 below 2**30
     while bit > x:
         bit >>= 2
     while bit:

@@ -162,8 +162,8 @@ def test_bad_arguments_are_refused_with_a_message():
 
 
 def test_isqrt_is_exact_at_the_boundaries():
-    for x in (0, 1, 2, 3, 4, 15, 16, 17, (1 << 26) - 1, 1 << 26, (1 << 30) - 1, 1 << 30,
-              (1 << 31) - 1):
+    for x in (0, 1, 2, 3, 4, 15, 16, 17, (1 << 26) - 1, 1 << 26, (1 << 28) - 1, 1 << 28,
+              (1 << 30) - 1):
         assert edges.isqrt(x) == math.isqrt(x)
 
 
