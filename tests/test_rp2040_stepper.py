@@ -184,3 +184,14 @@ except ValueError as e:
     print(json.dumps({"err": str(e)}))
 """ % kw)
     assert r["err"] is not None and r["err"].startswith(message)
+
+
+def test_position_wraps_inside_30_bits():
+    # a 32-bit board keeps ints below 2**30 unboxed: the step count wraps there instead of growing
+    r = mpy_json("""
+sm, d, st = make()
+st.position = (1 << 30) - 2
+st.step(5)
+print(json.dumps({"pos": st.position}))
+""")
+    assert r["pos"] == 3          # (2**30 - 2 + 5) mod 2**30

@@ -30,7 +30,11 @@ class BoardConfigError(ValueError):
 
 
 def config_path():
-    return __file__.rsplit("/", 1)[0] + "/board.json"
+    """board.json beside this module (flashed with it); frozen modules have no __file__."""
+    try:
+        return __file__.rsplit("/", 1)[0] + "/board.json"
+    except NameError:
+        return "/boards/rp2040/board.json"
 
 
 def load_config(path=None):
