@@ -40,6 +40,9 @@ class MethodConfig:
     #: Vote grid for the consensus vector (match.vote_vector_mm), mm: about the spread of correct
     #: pairs' vectors (range noise and nearest-echo bias, ~50–100 mm; docs/CALIBRATION.md).
     match_vote_cell_mm: float = 100.0
+    #: ... over vectors up to this long (local homing: baselines up to ~1.5 m, DESIGN; a vector
+    #: beyond it cannot be the consensus), mm.
+    match_vote_reach_mm: float = 3000.0
     #: Guided re-match window: a current feature must lie within this of where the consensus
     #: vector predicts the target landmark, degrees (bearing noise plus the vector's own error).
     match_guided_dtheta_deg: float = 5.0

@@ -98,29 +98,30 @@ def geometric_median(points, iters=12, tol_mm=0.5):
 
 
 def vote_vector_mm(cur, tgt, ok, cfg=DEFAULT):
-    """The vector C − T supported by the most current features, from every admissible candidate.
+    """The vector C − T supported by the most candidate pairs (steps 1–3), or None.
 
-    Each candidate pair (steps 1–3) votes for its eq. 3.1 vector on a grid of
-    ``match_vote_cell_mm`` cells (and the 8 neighbouring cells, so a cluster split by a cell border
-    still peaks); a current feature votes at most once per cell. The peak's candidates within one
-    cell of it give the vector (their geometric median). None when there are no candidates.
+    Each candidate votes for its eq. 3.1 vector on a grid of ``match_vote_cell_mm`` cells over
+    ±``match_vote_reach_mm`` (and for the 8 neighbouring cells, so a cluster split by a cell border
+    still peaks). The candidates within one cell of the peak give the vector (their geometric
+    median).
     """
     ci, tj = np.nonzero(ok)
     if len(ci) == 0:
         return None
     vec = pair_vectors_mm(tgt["r_mm"][tj], cur["r_mm"][ci], tgt["theta_deg"][tj], cur["theta_deg"][ci])
     cell = cfg.match_vote_cell_mm
-    ij = np.floor(vec / cell).astype(np.int64)
-    offs = np.array([(dx, dy) for dx in (-1, 0, 1) for dy in (-1, 0, 1)], dtype=np.int64)
-    cells = (ij[:, None, :] + offs[None, :, :]).reshape(-1, 2)
-    who = np.repeat(ci, len(offs))
-    span = 1 << 20
-    key = ((cells[:, 0] + span // 2) * span + (cells[:, 1] + span // 2)) * 4096 + who
-    key = np.unique(key)
-    cell_key, votes = np.unique(key // 4096, return_counts=True)
-    best = cell_key[np.argmax(votes)]
-    bx = best // span - span // 2
-    by = best % span - span // 2
+    half = int(np.ceil(cfg.match_vote_reach_mm / cell)) + 1
+    side = 2 * half + 1
+    ij = np.floor(vec / cell).astype(np.int64) + half
+    inside = np.all((ij >= 1) & (ij < side - 1), axis=1)
+    if not inside.any():
+        return None
+    flat = ij[inside, 0] * side + ij[inside, 1]
+    votes = np.bincount(flat, minlength=side * side).reshape(side, side)
+    # 3×3 box sum of the votes: each candidate counts for its cell's neighbours too.
+    pad = np.pad(votes, 1)
+    box = sum(pad[1 + dx:1 + dx + side, 1 + dy:1 + dy + side] for dx in (-1, 0, 1) for dy in (-1, 0, 1))
+    bx, by = np.unravel_index(int(np.argmax(box)), box.shape)
     near = (np.abs(ij[:, 0] - bx) <= 1) & (np.abs(ij[:, 1] - by) <= 1)
     return geometric_median(vec[near])
 

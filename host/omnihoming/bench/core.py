@@ -127,6 +127,58 @@ def evaluate(scene_pairs, modes=("fuzzy", "singleton", "measured", "robust"), ba
     return errs
 
 
+def _errors(l, a, sp):
+    if a is None or l is None:
+        return math.inf, math.inf, math.inf
+    dx = l * math.cos(math.radians(a)) - sp.truth_l_mm * math.cos(math.radians(sp.truth_alpha_deg))
+    dy = l * math.sin(math.radians(a)) - sp.truth_l_mm * math.sin(math.radians(sp.truth_alpha_deg))
+    return abs(l - sp.truth_l_mm), abs((a - sp.truth_alpha_deg + 180.0) % 360.0 - 180.0), math.hypot(dx, dy)
+
+
+def mismatch_experiment(scene_pairs, modes=("fuzzy", "robust"), cfg=None):
+    """Modes on pair sets that contain wrong matches, like the paper's (9, 8) (off by 79 cm).
+
+    * ``paper_matching``: the paper's five matching steps alone (no consensus check), which keep
+      whatever wrong pairs "nearest θ" picks;
+    * ``one_injected``: our matched pairs plus one wrong pair: the admissible candidate (steps 1–3)
+      whose vector lies farthest from the truth, among those 0.5–1.5 m off.
+    Returns {experiment: {mode: errors}} in ``evaluate``'s shape.
+    """
+    from omnihoming.config import DEFAULT
+    from omnihoming.match import _admissible, feature_arrays, match, pair_vectors_mm
+    from omnihoming.solve import solve
+
+    cfg = cfg or DEFAULT
+    paper = cfg.replace(match_consensus_tol_mm=0.0)
+    out = {"paper_matching": {m: {"l": [], "alpha": [], "pos": []} for m in modes},
+           "one_injected": {m: {"l": [], "alpha": [], "pos": []} for m in modes}}
+    injected = 0
+    for sp in scene_pairs:
+        tgt = feature_arrays(sp.target.features)
+        cur = feature_arrays(sp.current.features)
+        sets = {"paper_matching": match(cur, tgt, paper)}
+        ic, it = match(cur, tgt, cfg)
+        ok, _ = _admissible(cur, tgt, cfg)
+        ci, tj = np.nonzero(ok)
+        if len(ci) and len(ic):
+            v = pair_vectors_mm(tgt["r_mm"][tj], cur["r_mm"][ci], tgt["theta_deg"][tj], cur["theta_deg"][ci])
+            tx = sp.truth_l_mm * math.cos(math.radians(sp.truth_alpha_deg))
+            ty = sp.truth_l_mm * math.sin(math.radians(sp.truth_alpha_deg))
+            off = np.hypot(v[:, 0] - tx, v[:, 1] - ty)
+            cand = np.nonzero((off >= 500.0) & (off <= 1500.0) & ~np.isin(ci, ic))[0]
+            if len(cand):
+                k = cand[np.argmax(off[cand])]
+                sets["one_injected"] = (np.append(ic, ci[k]), np.append(it, tj[k]))
+                injected += 1
+        for name, pairs in sets.items():
+            for m in modes:
+                s = solve(tgt, cur, m, cfg=cfg, pairs=pairs, details=False)
+                errs = _errors(s.l_mm, s.alpha_deg, sp) if s.answerable else (math.inf,) * 3
+                for key, e in zip(("l", "alpha", "pos"), errs):
+                    out[name][m][key].append(e)
+    return out, injected
+
+
 def summarise(errs):
     out = {}
     for m, e in errs.items():
@@ -156,6 +208,9 @@ def run(quick):
     acc["seed"] = BENCH_SEED
     acc["generation_s"] = round(gen_s, 2)
     report["accuracy"] = acc
+    mis, injected = mismatch_experiment(pairs)
+    report["mismatch"] = {name: summarise(e) for name, e in mis.items()}
+    report["mismatch"]["pairs_with_injected_mismatch"] = injected
     rng = np.random.default_rng(4)
     report["exactness"] = fuzzy.exactness_report(8 if quick else 60, rng)
     return report
