@@ -18,7 +18,10 @@ encodes it (give it bytes on hot paths). ``tx.seq`` is the sequence number the n
 
 The CRC is computed here in two 16-bit halves from two 256-entry tables, not by ``binascii.crc32``:
 on a 32-bit board a 32-bit result is a heap-allocated big int (small ints stop at 2**30), and
-``binascii.crc32`` needs a slice (another allocation) to cover part of a buffer.
+``binascii.crc32`` needs a slice (another allocation) to cover part of a buffer. The three byte
+loops (CRC, COBS encode, copy) have ``@micropython.viper`` twins used under MicroPython (values
+stay below 2**16, so 32- and 64-bit viper ints agree); the plain loops are the reference and run
+under CPython. Viper means the module must be cross-compiled with ``mpy-cross -march=...``.
 
 Receiving (``Receiver``)::
 

@@ -62,7 +62,7 @@ def run(args):
     dec = StreamDecoder()
     out = sys.stdout
     if not args.json:
-        print("%-6s %-9s %s" % ("seq", "type", "fields"), file=out)
+        print("%-8s %-6s %-9s %s" % ("offset", "seq", "type", "fields"), file=out)
     n = 0
     for data in _chunks(args.capture):
         for packet in dec.feed(data):
@@ -70,7 +70,8 @@ def run(args):
             if args.json:
                 out.write(json.dumps(packet.to_json()) + "\n")
             else:
-                print("%-6d %-9s %s" % (packet.seq, packet.type, _brief(packet.fields)), file=out)
+                print("%-8d %-6d %-9s %s" % (packet.offset, packet.seq, packet.type,
+                                             _brief(packet.fields)), file=out)
     dec.flush()
     summary = dict(dec.counters)
     if args.json:

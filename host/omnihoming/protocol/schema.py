@@ -171,7 +171,7 @@ FIELD_RANGES = {
     "RESEND": {"count": (1, 0xFFFF)},
     "RAW_REQ": {"kind": (0, 1), "count": (1, 0xFFFF)},
     "POSE_REQ": {"op": (0, 1)},
-    "INFO": {"board_kind": (0, 1), "max_frame": (MAX_FRAME, MAX_FRAME)},
+    "INFO": {"max_frame": (MAX_FRAME, MAX_FRAME)},  # board_kind unchecked: new kinds are fine
     "PROGRESS": {"phase": (0, 1)},
     "FEATURES": {"count": (1, FEATURES_PER_FRAME)},
     "RAW": {"kind": (0, 1), "count": (1, RAW_PER_FRAME)},
