@@ -2,7 +2,8 @@
 every ``sonar_step`` steps, then edge detection and the feature stream.
 
 A scan is ``prepare()`` (checks, buffers, homing; may allocate), ``acquire()`` (the per-step loop:
-allocates nothing), ``process()`` (edge detection into preallocated records) and ``send()``
+allocates nothing), ``process()`` (edge detection into the detector's preallocated records) and
+``send_features()``
 (FEATURES + SCAN_END). ``run()`` does all four and reports faults as ERROR packets.
 
 Timing: the sequencer paces itself on the board's clock with deadlines, never with fixed sleeps: a
@@ -45,7 +46,8 @@ except (ImportError, AttributeError):  # CPython: no GC heap figure
         return None
 
 _U32 = const(0xFFFFFFFF)
-_FEATURE_SIZE = const(18)
+_FEATURE_SIZE = const(18)  # wire.FEATURE_FMT
+_RECORD_LEN = const(9)  # ints per feature in the detector's records (edges.RECORD_LEN)
 
 
 class ScanFault(Exception):
@@ -79,7 +81,9 @@ class Scanner:
         self.intensity = array("H", bytes(2 * self.samples_per_rev))
         # the range profile and the detector are sized per sonar step (set up when it changes)
         self.ranges = array("H")
-        self.records = bytearray(_FEATURE_SIZE * self.max_features)
+        # one FEATURES frame's records, packed from the detector's ints when sent (the detector
+        # keeps the last scan's records: no second copy of the feature set)
+        self._packed = bytearray(_FEATURE_SIZE * wire.FEATURES_PER_FRAME)
         self.set_crc = wire.Crc32()
         # make_detector(n_samples, n_ranges, max_features) -> edges.EdgeDetector (None: no edges)
         self.make_detector = make_detector
@@ -314,7 +318,7 @@ class Scanner:
             raise ScanFault(wire.ERR_LOST_STEPS, lost)
 
     def process(self):
-        """Edge detection on the acquired profiles into ``records`` (packed 18-byte records)."""
+        """Edge detection on the acquired profiles; the set CRC over the packed records."""
         t0 = time.ticks_us()
         self.heap_peak = max(self.heap_peak, _mem_alloc())
         if self.progress_every:
@@ -326,24 +330,35 @@ class Scanner:
         self.features_dropped = 1 if det.overflow else 0
         if det.overflow:
             self.tx.log(wire.LOG_WARNING, b"more edges than max_features: kept the strongest")
-        rec = det.records
-        out = self.records
-        fmt = wire.FEATURE_FMT
-        for k in range(n):
-            o = 9 * k
-            struct.pack_into(fmt, out, _FEATURE_SIZE * k, rec[o], rec[o + 1], rec[o + 2],
-                             rec[o + 3], rec[o + 4], rec[o + 5], rec[o + 6], rec[o + 7],
-                             rec[o + 8])
         self.n_features = n
         crc = self.set_crc
         crc.reset()
-        crc.update(out, 0, n * _FEATURE_SIZE)
+        i = 0
+        while i < n:
+            k = self._pack(i, n)
+            crc.update(self._packed, 0, k * _FEATURE_SIZE)
+            i += k
         # the board's processing time is CPU time (time.ticks_us), not the simulated clock
         self.proc_us = time.ticks_diff(time.ticks_us(), t0) & _U32
         if self.progress_every:
             self.tx.progress(self.scan_id, wire.PHASE_PROCESSING, 1, 1)
         self.scanning = False
         self.has_scan = True
+
+    def _pack(self, first, end):
+        """Pack records [first, first + up to 13) of the last scan into ``_packed``; → how many."""
+        k = end - first
+        if k > wire.FEATURES_PER_FRAME:
+            k = wire.FEATURES_PER_FRAME
+        rec = self.detector.records
+        out = self._packed
+        fmt = wire.FEATURE_FMT
+        for j in range(k):
+            o = _RECORD_LEN * (first + j)
+            struct.pack_into(fmt, out, _FEATURE_SIZE * j, rec[o], rec[o + 1], rec[o + 2],
+                             rec[o + 3], rec[o + 4], rec[o + 5], rec[o + 6], rec[o + 7],
+                             rec[o + 8])
+        return k
 
     def send_features(self, first, count):
         """FEATURES for indices [first, first+count) of the last scan, 13 per frame, then SCAN_END."""
@@ -353,10 +368,8 @@ class Scanner:
         tx = self.tx
         i = first
         while i < end:
-            k = end - i
-            if k > wire.FEATURES_PER_FRAME:
-                k = wire.FEATURES_PER_FRAME
-            tx.features(self.scan_id, i, self.records, i * _FEATURE_SIZE, k)
+            k = self._pack(i, end)
+            tx.features(self.scan_id, i, self._packed, 0, k)
             i += k
         self.send_end()
 
