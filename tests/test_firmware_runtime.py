@@ -391,3 +391,22 @@ def test_repl_command_acks_then_leaves_the_service(rig):
     packets, _, proc = serve(stdin)
     assert [(p.type, p.fields.get("acked_seq")) for p in packets] == [("ACK", 5)]
     assert proc.returncode == 0  # service.EXIT_REPL; the INFO_REQ after it is not served
+
+
+def test_noise_and_commands_during_a_scan_do_not_disturb_it(rig):
+    # Everything arrives while scan 1 turns: noise (0x03 included), a RESEND (BUSY), an INFO_REQ
+    # (answered, status "scanning"); the scan still completes, with all its features.
+    rng = random.Random(7)
+    noise = bytes(rng.randrange(256) for _ in range(400)) + b"\x03\x03\x00"
+    stdin = (scan_cmd(1) + noise + encode_frame("RESEND", 2, scan_id=1, first=0, count=1)
+             + encode_frame("INFO_REQ", 3))
+    packets, counters, proc = serve(stdin)
+    naks = [(p.fields["acked_type"], p.fields["code"]) for p in of(packets, "NAK")]
+    assert (4, 4) in naks  # RESEND: BUSY
+    info = [p.fields for p in of(packets, "INFO")]
+    assert info and info[-1]["status"] & 1  # answered mid-scan, bit0 "scanning"
+    end = of(packets, "SCAN_END")[0].fields
+    recs = [r for p in of(packets, "FEATURES") for r in p.fields["records"]]
+    assert len(recs) == end["count"] > 0
+    assert zlib.crc32(feature_bytes(recs)) == end["set_crc"]
+    assert proc.returncode == 1
