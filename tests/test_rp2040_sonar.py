@@ -2,7 +2,8 @@
 in tests/mpy_lib/fakehw.py (datasheet behaviour: echo widths, no-target pulses, dead lines).
 
 Expected ranges: HC-SR04 µs/58 = cm (datasheet), so 5800 µs → 100 cm = 1000 mm; LV-EZ 147 µs per
-inch, so 100 in = 14700 µs → 2540 mm.
+inch, so 100 in = 14700 µs → 2540 mm. FakeClock wraps at 2**30 like the board's ticks and starts
+5 ms before a wrap, so the cycle guard's ticks_diff is exercised across it.
 """
 
 import json

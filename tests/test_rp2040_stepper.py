@@ -93,7 +93,7 @@ for k in range(200):
     st.step(3)
 sm.drain()
 mark = sm.n_rises
-clock.sleep_us(500000)             # the motor has long stopped
+clock.sleep_us(500000)             # the motor has long stopped (and the 30-bit ticks wrapped)
 for k in range(10):
     st.step(3)
 sm.drain()
