@@ -141,7 +141,7 @@ class Scanner:
 
     # -- the phases ----------------------------------------------------------------------------
     def prepare(self, scan_id):
-        """Start a scan: forget the last one, home the table if needed, let sensors set up."""
+        """Start a scan: forget the last one, size the buffers, home the table if needed."""
         self.scan_id = scan_id
         self.has_scan = False
         self.scanning = True
@@ -168,9 +168,6 @@ class Scanner:
         self._bound = (tt.advance, tt.at_index, hw.line.read, hw.sonar.ping_mm, clock.ticks_us,
                        clock.ticks_diff, clock.sleep_us, self.tx.progress)
         self._cycle_us = hw.sonar.cycle_us(self.sonar_max_mm)
-        begin = getattr(self.hw, "begin_scan", None)
-        if begin is not None:  # virtual sensors precompute this scan's physics here
-            begin()
         self.heap_peak = max(self.heap_peak, _mem_alloc())
 
     def _allocate(self):
