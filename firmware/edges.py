@@ -676,6 +676,22 @@ class EdgeDetector:
                 t = rec[o + F_THETA]
                 rec[o + F_WSL] = _rdiv((t - prev) % 36000, 10)
                 rec[o + F_WSR] = _rdiv((nxt - t) % 36000, 10)
+        # sub-step interpolation can carry the first edge below 0 (to ~359.9 degrees) or the last
+        # past 360 (to ~0): rotate by one record so that theta increases through the list
+        if cnt > 1:
+            if rec[F_THETA] > rec[RECORD_LEN + F_THETA]:
+                for k in range(cnt - 1):
+                    self._swap_records(k, k + 1)
+            elif rec[RECORD_LEN * (cnt - 1) + F_THETA] < rec[RECORD_LEN * (cnt - 2) + F_THETA]:
+                for k in range(cnt - 1, 0, -1):
+                    self._swap_records(k, k - 1)
+
+    def _swap_records(self, a, b):
+        rec = self.records
+        a *= RECORD_LEN
+        b *= RECORD_LEN
+        for f in range(RECORD_LEN):
+            rec[a + f], rec[b + f] = rec[b + f], rec[a + f]
 
     def _range_attrs(self, ranges, m, theta, o):
         """r at theta and the region of constant range (RCD) on the sonar profile containing it."""

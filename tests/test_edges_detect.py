@@ -198,3 +198,20 @@ def test_detector_run_allocates_nothing_under_micropython():
     # locked, on both paths
     out = run_micropython(_MPY_NOALLOC).stdout.decode().strip()
     assert out == "[(12, 1), (12, 1)]"
+
+
+def test_records_stay_in_increasing_theta_when_an_edge_interpolates_across_zero():
+    # found by hypothesis (tests/test_edges_random.py): on a 100-sample profile the strongest edge
+    # at sample 0 interpolates to -0.41 sample = 358.5 degrees; it must be listed last, with its
+    # gaps and side intensities unchanged by the reordering
+    blocks = [(1, 1), (9, 0), (9, 1), (31, 10)]
+    prof = []
+    while len(prof) < 100:
+        for length, level in blocks:
+            prof.extend([level] * length)
+    feats = edges.extract(prof[:100], [0], threshold_q8=1, max_features=2)
+    thetas = [f[edges.F_THETA] for f in feats]
+    assert thetas == sorted(thetas) and thetas[-1] > 35000
+    a, b = feats
+    assert a[edges.F_WSR] == b[edges.F_WSL] and b[edges.F_WSR] == a[edges.F_WSL]
+    assert a[edges.F_IR] == b[edges.F_IL] and b[edges.F_IR] == a[edges.F_IL]
