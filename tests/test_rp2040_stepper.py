@@ -46,6 +46,18 @@ def realised(p):
     return 2 * ((p - 5) >> 1) + 5
 
 
+def test_pio_program_encodes_as_the_datasheet_says():
+    # RP2040 datasheet §3.4, one side-set bit (not optional) in bit 12:
+    # PULL block = 100 0 0000 1 0 1 00000 = 0x80A0; MOV x, osr = 101 s 0000 001 00 111 = 0xA027 (+
+    # side 1: 0xB027); JMP x--, addr = 000 s 0000 010 aaaaa = 0x0040 | addr (+ side 1: 0x1040)
+    r = mpy_json("""
+print(json.dumps({"words": list(STEP_PULSES[0]), "execctrl": STEP_PULSES[3]}))
+""")
+    assert r["words"] == [0x80A0, 0xB027, 0x1042, 0xA027, 0x0044]
+    # wrap_top (bits 12-16) = 4, wrap_bottom (bits 7-11) = 0: the loop wraps to the pull
+    assert (r["execctrl"] >> 12) & 31 == 4 and (r["execctrl"] >> 7) & 31 == 0
+
+
 def test_pio_word_gives_derived_high_and_low_times():
     r = mpy_json("""
 sm = StateMachine(0, STEP_PULSES, freq=2000000, sideset_base=Pin(2, Pin.OUT))
