@@ -52,6 +52,59 @@ print(json.dumps(out))
 """
 
 
+# Heap in use (after gc.collect) as the board boots and scans, step by step: what each module's code
+# and each part's buffers cost on this port (code lives in the heap on the unix port).
+_HEAP = """
+import gc, json
+out = []
+last = [0]
+def m(tag):
+    gc.collect()
+    a = gc.mem_alloc()
+    out.append((tag, a - last[0]))
+    last[0] = a
+m("interpreter")
+import wire
+m("wire code")
+import edges
+m("edges code")
+import config
+m("config code")
+import scanner, service
+m("scanner+service code")
+import main
+m("main code")
+from boards.virtual import world
+m("world code")
+from boards.virtual import sensors
+m("sensors code")
+from boards.virtual import hw
+m("rig built and rendered")
+svc = service.Service(hw, make_detector=main.detector_factory())
+m("service and scan buffers")
+sc = svc.scanner
+sc.check(0, 0, 0, 0)
+sc.prepare(1)
+m("detector")
+sc.acquire()
+sc.process()
+m("after a scan")
+print(json.dumps(out))
+"""
+
+
+def _heap_breakdown(image_dir):
+    from omnihoming.board import micropython_exe
+
+    env = dict(os.environ, MICROPYPATH=":.frozen",
+               OMNIHOMING_RIG=os.path.join(image_dir, "virtual_rig.json"))
+    proc = subprocess.run([micropython_exe(), "-c", _HEAP], capture_output=True, text=True,
+                          cwd=image_dir, env=env, timeout=120)
+    if proc.returncode:
+        raise RuntimeError("heap breakdown failed: %s%s" % (proc.stdout[-500:], proc.stderr[-500:]))
+    return {tag.replace(" ", "_") + "_bytes": n for tag, n in json.loads(proc.stdout)}
+
+
 def _image():
     from omnihoming.board import write_factory_image
 
@@ -124,6 +177,7 @@ def run(quick):
     image = _image()
     try:
         t = _run_on_board(image, repeats)
+        breakdown = _heap_breakdown(image)
     finally:
         import shutil
 
@@ -147,7 +201,7 @@ def run(quick):
             "board_reported_proc_us": end["proc_us"],
         },
         "revolution_loop_wall_us": statistics.median(t["acquire_us"]),
-        "heap": {"peak_during_scan_bytes": end["heap_peak"]},
+        "heap": {"peak_during_scan_bytes": end["heap_peak"], "breakdown": breakdown},
         "wire_bytes_per_scan": {
             "features_mode": result["wire_bytes"],
             "raw_profiles": raw_bytes,
