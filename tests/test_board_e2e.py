@@ -279,3 +279,18 @@ def test_replayed_raw_scan_gives_the_hosts_own_features(tmp_path):
     host = extract_features(load_scan(recorded))
     assert [Feature.from_record(r) for r in replayed["records"]] == host
     assert replayed["records"] == result["records"]  # the same profile, the same features
+
+
+def test_bench_firmware_figures_meet_the_issue_targets():
+    # issue 3 "Done when": feature-mode wire bytes <= 10 % of the raw profiles; simulated scan
+    # duration <= 1.1 x the time-of-flight limit. Both are counts, not timings.
+    from omnihoming.bench import firmware
+
+    fig = firmware.run(quick=True)
+    assert fig["processing_per_scan"]["same_features"] is True  # bytecode == viper == host
+    assert fig["wire_bytes_per_scan"]["features_over_raw"] <= 0.10
+    # raw profiles: 3600 + 360 u16 samples = 7920 payload bytes at least
+    assert fig["wire_bytes_per_scan"]["raw_profiles"] > 7920
+    assert fig["scan_duration"]["scan_over_tof"] <= 1.1
+    assert fig["scan_duration"]["tof_limit_ms"] == 20991  # 360 x 58309 us (see test_firmware_*)
+    assert fig["heap"]["peak_during_scan_bytes"] > 0
