@@ -245,8 +245,9 @@ class World:
                 return self.pan_albedo[k]
         return self.albedo[i]
 
-    def cast(self, x, y, phi, seg_lo=None, seg_hi=None):
-        """Nearest hit of the ray from (x, y) at angle phi (rad): (t_mm, segment, s_mm, cos_inc) or None."""
+    def cast(self, x, y, phi):
+        """Nearest hit of the ray from (x, y) (mm) at angle phi (rad), or None: a tuple
+        (t_mm distance, segment index, s_mm along the segment, |cos incidence|, segment length mm)."""
         ux = math.cos(phi)
         uy = math.sin(phi)
         return self._cast(x, y, ux, uy, range(len(self.ax)))
