@@ -65,7 +65,7 @@ DEFAULT_HALF_WIDTH = const(4)
 #: Edge threshold on |dI/dtheta| in Q8 sigma per degree (64 = 0.25 sigma/degree). With W = 9 a
 #: fully resolved step of c sigma gives |g| ~ c sigma/degree, so this keeps steps of >= 0.25 sigma:
 #: on the default world it gives 20-40 features, while shading along walls and ADC noise stay far
-#: below it (tests/test_edges_detect.py checks both).
+#: below it (tests/test_world_sensors.py: default world, plain room).
 DEFAULT_THRESHOLD_Q8 = const(64)
 #: Regions of constant range: a sonar sample belongs to the region of the feature's sample while it
 #: is within max(RCD_TOL_MM, RCD_TOL_PERMILLE of that range) of it: 60 mm is ~4 sigma of the sonar's
