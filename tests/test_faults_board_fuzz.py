@@ -1,0 +1,104 @@
+"""The board under hostile input (tools/fuzz_board.py): a bounded campaign against the real
+firmware on the unix port, the oracle's predictions, and proof that the checks can fail."""
+
+import importlib.util
+import json
+import struct
+import subprocess
+import sys
+
+import pytest
+
+from conftest import REPO
+from omnihoming.protocol import Packet, codec, encode_frame
+from omnihoming.protocol.schema import FINGERPRINT, PROTO_VERSION
+
+
+@pytest.fixture(scope="module")
+def fb():
+    spec = importlib.util.spec_from_file_location("fuzz_board", REPO / "tools" / "fuzz_board.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def _frame(ptype, seq, payload=b"", version=PROTO_VERSION, fingerprint=FINGERPRINT):
+    return codec.frame_raw(struct.pack("<BBBH", version, fingerprint, ptype, seq) + payload)
+
+
+def test_bounded_campaign_leaves_the_board_alive_and_answering(tmp_path):
+    # 1500 hostile writes, seed 1, on pipes: a few seconds
+    proc = subprocess.run([sys.executable, str(REPO / "tools" / "fuzz_board.py"), "--inputs",
+                           "1500", "--seed", "1", "--json"], capture_output=True, text=True,
+                          timeout=240)
+    report = json.loads(proc.stdout)
+    assert proc.returncode == 0, report
+    assert report["ok"] and report["violation"] is None
+    assert report["inputs"] == 1500
+    assert report["exit"] == 1  # service.EXIT_EOF: still serving when its stdin closed
+    assert report["answers"] == report["frames_delivered"] > 1500  # floods deliver many
+    assert report["naks"] > 0 and report["last_answer"] == "INFO"
+    assert set(report["kinds"]) == {"random", "flipped", "truncated", "oversize",
+                                    "oversize_decoded", "mutated", "flood", "glued"}
+
+
+def test_oracle_predicts_the_naks_of_protocol_md(fb):
+    stream = b"".join([
+        _frame(0x01, 1, version=2),  # NAK 7 BAD_VERSION
+        _frame(0x01, 2, fingerprint=FINGERPRINT ^ 1),  # NAK 8 BAD_FINGERPRINT
+        _frame(0x7E, 3),  # NAK 3 UNKNOWN_TYPE
+        _frame(0x01, 4, b"\x00"),  # NAK 1 BAD_LENGTH
+        _frame(0x05, 5, struct.pack("<HBHH", 1, 2, 0, 1)),  # RAW_REQ kind 2: NAK 2 BAD_FIELD
+        encode_frame("STOP", 6),  # valid: 0
+        bytearray(encode_frame("STOP", 7))[:-3] + b"\x00",  # truncated: never delivered
+    ])
+    assert fb.expected_answers(bytes(stream)) == [(1, 1, 7), (1, 2, 8), (0x7E, 3, 3), (1, 4, 1),
+                                                  (5, 5, 2), (3, 6, 0)]
+
+
+def test_generator_never_sends_an_intact_repl_or_pose_set(fb):
+    gen = fb.Generator(3)
+    stream = b"".join(gen.one() for _ in range(3000))
+    delivered = fb.expected_answers(stream)
+    assert len(delivered) > 3000
+    assert not [d for d in delivered if d[0] == 0x06 and d[2] == 0]
+    rx_pose_sets = []
+    import omnihoming_fw.wire as wire
+
+    rx = wire.Receiver()
+    used = 0
+    while used < len(stream):
+        used += rx.feed(stream, used, len(stream) - used)
+        if rx.status == 0 and rx.type == 0x07:
+            code, fields = rx.command()
+            if code == 0 and fields[0] == 1:
+                rx_pose_sets.append(rx.seq)
+    assert rx_pose_sets == []
+
+
+def _ack(ptype, seq):
+    return Packet("ACK", 0, {"acked_type": ptype, "acked_seq": seq, "value": 0})
+
+
+def _nak(ptype, seq, code):
+    return Packet("NAK", 0, {"acked_type": ptype, "acked_seq": seq, "code": code})
+
+
+def test_checker_accepts_the_right_answers(fb):
+    expect = [(3, 1, 0), (1, 2, 7), (1, 3, 0)]
+    answers = [_ack(3, 1), _nak(1, 2, 7), Packet("INFO", 0, {"status": 0})]
+    assert fb.check_batch(expect, answers, False) is None
+
+
+@pytest.mark.parametrize("answers,words", [
+    ([_ack(3, 1), _ack(1, 2), Packet("INFO", 0, {"status": 0})], "expected NAK 7"),
+    ([_ack(3, 1), Packet("INFO", 0, {"status": 0})], "expected NAK 7"),
+    ([_nak(1, 2, 7), Packet("INFO", 0, {"status": 0})], "got no answer"),
+    ([_ack(3, 1), _nak(1, 2, 7), _ack(9, 9), Packet("INFO", 0, {"status": 0})], "never sent"),
+    ([_ack(3, 1), _nak(1, 2, 7)], "0 INFO answers"),
+    ([_ack(3, 1), _nak(1, 2, 4), Packet("INFO", 0, {"status": 0})], "BUSY"),
+])
+def test_checker_catches_wrong_missing_and_extra_answers(fb, answers, words):
+    expect = [(3, 1, 0), (1, 2, 7), (1, 3, 0)]
+    why = fb.check_batch(expect, answers, False)
+    assert why is not None and words in why
