@@ -264,7 +264,10 @@ class Device:
             bar = tqdm(total=100, unit="%", desc="scan", file=sys.stderr, leave=False,
                        disable=None)
         try:
-            end = self._collect(scan_id, records, bar)
+            # without PROGRESS the board is silent for the whole revolution (21 s at 10 m in real
+            # time): allow for that instead of calling it gone
+            first_silence = self.silence_s if progress_every_ddeg else max(self.silence_s, 120.0)
+            end = self._collect(scan_id, records, bar, first_silence)
             scan_id = end["scan_id"]
             for _round in range(self.retries):
                 missing = [i for i in range(end["count"]) if i not in records]
@@ -286,9 +289,9 @@ class Device:
         return {"scan_id": scan_id, "records": [records[i] for i in range(end["count"])],
                 "end": end, "wire_bytes": self.bytes_in - bytes0}
 
-    def _collect(self, scan_id, records, bar):
+    def _collect(self, scan_id, records, bar, silence=None):
         """FEATURES into ``records`` until SCAN_END (returned) or ERROR (raised)."""
-        silence = self.silence_s
+        silence = self.silence_s if silence is None else silence
         while True:
             p = self.next_packet(silence)
             if p is None:
