@@ -60,9 +60,10 @@ class MethodConfig:
     fz_r_slope_gain: float = 1.1
     fz_r_min_wc_deg: float = 4.0
     #: The long (right) spread carries the bias: b = noise + fz_r_bias_gain · bias. A triangle's
-    #: centroid is m + (b − a)/3, so 3 would put r̃'s centre of area at r̂ + bias; the calibrated 2
-    #: corrects two thirds of it (the bias of the same landmark seen from two places partly cancels).
-    fz_r_bias_gain: float = 2.0
+    #: centroid is m + (b − a)/3, so 3 would put r̃'s centre of area at r̂ + bias; the calibrated 1.5
+    #: corrects half of it (the shortfalls of one landmark seen from two places partly cancel, and
+    #: a wider long side also widens l̃ and α̃, which lowers the pair's fusion weight).
+    fz_r_bias_gain: float = 1.5
     #: Both spreads: the sonar's noise (floor + proportional; the virtual sonar's is 3 mm + 0.5 %
     #: rms) widened for what the bias model misses, plus a term growing towards the region's border
     #: (|w_m| / (w_c/2) → 1: the reading there may belong to the neighbouring surface).

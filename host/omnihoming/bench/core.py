@@ -96,15 +96,17 @@ def evaluate(scene_pairs, modes=("fuzzy", "singleton", "measured", "robust"), ba
 
     cfg = cfg or DEFAULT
     methods = list(modes) + (["alv", "icp"] if baselines else [])
-    errs = {m: {"l": [], "alpha": [], "pos": []} for m in methods}
+    errs = {m: {"l": [], "alpha": [], "pos": [], "l_z": [], "alpha_z": []} for m in methods}
     for sp in scene_pairs:
         tgt = feature_arrays(sp.target.features)
         cur = feature_arrays(sp.current.features)
         pairs = match(cur, tgt, cfg)
         answers = {}
+        sigmas = {}
         for m in modes:
             s = solve(tgt, cur, m, cfg=cfg, pairs=pairs, details=False)
             answers[m] = (s.l_mm, s.alpha_deg) if s.answerable else (None, None)
+            sigmas[m] = (s.uncertainty["l_sigma_mm"], s.uncertainty["alpha_sigma_deg"])
         if baselines:
             answers["alv"] = bl.alv(sp.target.features, sp.current.features)
             answers["icp"] = bl.icp(sp.target, sp.current)
@@ -121,6 +123,10 @@ def evaluate(scene_pairs, modes=("fuzzy", "singleton", "measured", "robust"), ba
                 e["pos"].append(math.nan)
                 continue
             e["l"].append(abs(l - sp.truth_l_mm))
+            if m in sigmas and sigmas[m][0]:
+                # error in units of the reported σ (a calibrated σ gives |z| ≤ 2 about 95% of the time)
+                e["l_z"].append(e["l"][-1] / sigmas[m][0])
+                e["alpha_z"].append(e["alpha"][-1] / max(sigmas[m][1], 1e-9))
             dx = l * math.cos(math.radians(a)) - sp.truth_l_mm * math.cos(math.radians(sp.truth_alpha_deg))
             dy = l * math.sin(math.radians(a)) - sp.truth_l_mm * math.sin(math.radians(sp.truth_alpha_deg))
             e["pos"].append(math.hypot(dx, dy))
@@ -191,6 +197,10 @@ def summarise(errs):
             row["%s_err_median_%s" % (key, unit)] = _pct(v, 50)
             row["%s_err_p90_%s" % (key, unit)] = _pct(v, 90)
         row["answered"] = int(np.isfinite(np.asarray(e["alpha"], float)).sum())
+        if e.get("l_z"):
+            # How honest the reported uncertainty is: the share of answers within 2 σ of the truth.
+            row["within_2sigma_l"] = round(float(np.mean(np.asarray(e["l_z"]) <= 2.0)), 3)
+            row["within_2sigma_alpha"] = round(float(np.mean(np.asarray(e["alpha_z"]) <= 2.0)), 3)
         out[m] = row
     return out
 
