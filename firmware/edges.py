@@ -61,11 +61,17 @@ F_WSR = const(8)
 #: Low-pass half width h in samples: W = 9 samples = 0.9 degree at 0.1 degree steps. Wide enough
 #: that 12-bit ADC noise (~2 counts rms) gives |D| noise of ~10 counts against ~W*contrast for a
 #: real edge; narrow enough that the derivative spans 1 degree, so edges 1 degree apart resolve.
+#: Homing on 96 generated scene pairs (host omnihoming.scenes.generate_pairs(96, 30000), fuzzy
+#: mode, position error median / 90th percentile): h = 2, 3, 4: 10.8-10.9 / 35-36 mm; h = 6: 12.4 /
+#: 44 mm; h = 8: 11.3 / 41 mm. 4 is the widest (most noise-robust) of the equally good ones.
 DEFAULT_HALF_WIDTH = const(4)
 #: Edge threshold on |dI/dtheta| in Q8 sigma per degree (64 = 0.25 sigma/degree). With W = 9 a
 #: fully resolved step of c sigma gives |g| ~ c sigma/degree, so this keeps steps of >= 0.25 sigma:
 #: on the default world it gives 20-40 features, while shading along walls and ADC noise stay far
-#: below it (tests/test_world_sensors.py: default world, plain room).
+#: below it (tests/test_world_sensors.py: default world, plain room). Homing on the same 96 pairs
+#: as above is flat from 8 to 64 (median 10.1-10.9 mm, p90 35-37 mm) and worse above (48 pairs:
+#: 128 -> p90 60 mm, 256 -> 77 mm): 64 is the highest threshold before accuracy drops, keeping the
+#: fewest features (less to send and match) and the widest margin over noise.
 DEFAULT_THRESHOLD_Q8 = const(64)
 #: Regions of constant range: a sonar sample belongs to the region of the feature's sample while it
 #: is within max(RCD_TOL_MM, RCD_TOL_PERMILLE of that range) of it: 60 mm is ~4 sigma of the sonar's
