@@ -182,102 +182,63 @@ def _mod360(x):
     return x - 360.0 * np.floor(x * (1.0 / 360.0))
 
 
-def _vertex_rel(cuts, alpha0):
-    """Bearings of the 16 box corners relative to α₀, degrees in [−180, 180], shape (16, P, K)."""
-    (rt_lo, rt_hi), (rc_lo, rc_hi), (tt_lo, tt_hi), (tc_lo, tc_hi) = cuts
-    a0 = alpha0[:, None]
-    rts = np.stack([rt_lo, rt_hi])[:, None, None, None]  # index order (r_t, r_c, θ_t, θ_c)
-    rcs = np.stack([rc_lo, rc_hi])[None, :, None, None]
-    tts = _DEG * (np.stack([tt_lo, tt_hi]) - a0)  # in the frame where α₀ is the x axis
-    tcs = _DEG * (np.stack([tc_lo, tc_hi]) - a0)
-    vx = rts * np.cos(tts)[None, None, :, None] - rcs * np.cos(tcs)[None, None, None, :]
-    vy = rts * np.sin(tts)[None, None, :, None] - rcs * np.sin(tcs)[None, None, None, :]
-    return np.arctan2(vy, vx).reshape((16,) + rt_lo.shape) * (1.0 / _DEG)
+def _alpha_candidates(cuts, alpha0):
+    """The bearings, relative to α₀, of the 16 points per level where an extreme can sit: (16, P, K).
 
+    Monotonicity in the ranges: ∂α/∂r_t = −r_c·sin Δ/l² and ∂α/∂r_c = r_t·sin Δ/l², so for fixed
+    bearings α falls with r_t and rises with r_c when sin Δ > 0 (and the reverse when sin Δ < 0).
+    Hence at each of the 4 bearing corners only two range corners matter: (r_t,hi, r_c,lo) for the
+    minimum and (r_t,lo, r_c,hi) for the maximum when sin Δ ≥ 0, swapped otherwise — 8 vertices.
 
-def _tangent_candidates(cuts, alpha0):
-    """Bearings relative to α₀ where a ray from the origin is tangent to an arc.
+    Tangencies.  θ_t free, θ_c at a bound: v traces a circle of radius r_t about −r_c·u(θ_c); a ray
+    from the origin touches it where r_t = r_c·cos Δ, Δ = ±δ, δ = acos(r_t/r_c), there v ⊥ u(θ_t)
+    and α = θ_t ± 90° (v·u(θ_t + 90°) = r_c·sin Δ).  Along θ_t, Δ = +δ is a minimum and Δ = −δ a
+    maximum of α, and with sin Δ of that sign the range monotonicity puts both at (r_t,hi, r_c,lo):
+    so this kind needs r_t,hi ≤ r_c,lo.  θ_c free: r_c = r_t·cos Δ, θ_c = θ_t − Δ,
+    α = θ_c ± 90° (v·u(θ_c + 90°) = r_t·sin Δ); Δ = +δ is a maximum along θ_c, −δ a minimum, both at
+    (r_t,lo, r_c,hi), needing r_c,hi ≤ r_t,lo.  2 kinds × 2 signs × 2 bounds = 8 tangencies.
 
-    θ_t free, θ_c at a bound: v traces a circle of radius r_t about −r_c·u(θ_c); the ray touches
-    it where r_t = r_c·cos Δ, Δ = ±δ, δ = acos(r_t/r_c) (needs r_t ≤ r_c); there θ_t = θ_c + Δ,
-    v ⊥ u(θ_t) and α = θ_t ± 90° (the sign of Δ, as v·u(θ_t + 90°) = r_c·sin Δ).  θ_c free:
-    r_c = r_t·cos Δ, δ = acos(r_c/r_t), θ_c = θ_t − Δ, α = θ_c ± 90° (v·u(θ_c + 90°) = r_t·sin Δ).
-    Per level 32 candidates (2 kinds × 2 signs × 4 range corners × 2 bounds), yielded as four
-    (8, P, K) arrays.  A tangency whose point is not in the box is replaced by 0: the core point is
-    in every box with relative bearing 0, so that stand-in never moves [min, max].
+    A tangency whose point is not in the box is replaced by 0: the core point is in every box with
+    relative bearing 0, so that stand-in never moves [min, max].
     """
     (rt_lo, rt_hi), (rc_lo, rc_hi), (tt_lo, tt_hi), (tc_lo, tc_hi) = cuts
-    shape = (8,) + rt_lo.shape
+    P_K = rt_lo.shape
     a0 = alpha0[:, None]
-    rt_ = np.stack([rt_lo, rt_hi])[:, None]  # (2 r_t, 1, P, K)
-    rc_ = np.stack([rc_lo, rc_hi])[None, :]  # (1, 2 r_c, P, K)
-    tts = np.stack([tt_lo, tt_hi]) - a0  # bearings in the frame where α₀ is the x axis
+    tts = np.stack([tt_lo, tt_hi]) - a0  # degrees, in the frame where α₀ is the x axis
     tcs = np.stack([tc_lo, tc_hi]) - a0
-    big = np.maximum(rt_, rc_)
-    small = np.minimum(rt_, rc_)
+    tr, cr = _DEG * tts, _DEG * tcs
+    ct, st, cc, sc = np.cos(tr), np.sin(tr), np.cos(cr), np.sin(cr)  # (2, P, K)
+    # sin Δ at the 4 bearing corners (θ_t index, θ_c index): sin θ_t cos θ_c − cos θ_t sin θ_c
+    pos = (st[:, None] * cc[None, :] - ct[:, None] * sc[None, :]) >= 0.0  # (2, 2, P, K)
+    r_t = np.stack([np.where(pos, rt_hi, rt_lo), np.where(pos, rt_lo, rt_hi)])  # (min|max, 2, 2, P, K)
+    r_c = np.stack([np.where(pos, rc_lo, rc_hi), np.where(pos, rc_hi, rc_lo)])
+    vx = r_t * ct[None, :, None] - r_c * cc[None, None, :]
+    vy = r_t * st[None, :, None] - r_c * sc[None, None, :]
+    out = np.empty((16,) + P_K)
+    out[:8] = np.arctan2(vy, vx).reshape((8,) + P_K) * (1.0 / _DEG)
+
+    sign = np.array([1.0, -1.0]).reshape(2, 1, 1, 1)  # Δ = sign·δ; (sign, bound, P, K)
     with np.errstate(divide="ignore", invalid="ignore"):
-        delta = np.arccos(np.where(big > 0, small / big, 1.0)) * (1.0 / _DEG)  # (2, 2, P, K)
-    d4 = delta[:, :, None]  # (r_t, r_c, bound, P, K)
-    for free_lo, free_w, fixed, exists, sgn_t in (
-            (tts[0], tt_hi - tt_lo, tcs, rt_ <= rc_, 1.0),    # θ_t free: θ_t = θ_c + Δ
-            (tcs[0], tc_hi - tc_lo, tts, rc_ <= rt_, -1.0)):  # θ_c free: θ_c = θ_t − Δ
-        ex = exists[:, :, None]
-        for sign in (1.0, -1.0):  # Δ = sign·δ
-            cand = fixed + (sgn_t * sign) * d4  # the free bearing at the tangency
-            ok = (_mod360(cand - free_lo) <= free_w) & ex
-            yield np.where(ok, _wrap180(cand + sign * 90.0), 0.0).reshape(shape)
-
-
-def _tangent_rel(cuts, alpha0):
-    """[min, max] over the tangency candidates (:func:`_tangent_candidates`), each (P, K)."""
-    lo = np.zeros(cuts[0][0].shape)
-    hi = np.zeros(cuts[0][0].shape)
-    for rel in _tangent_candidates(cuts, alpha0):
-        np.minimum(lo, rel.min(axis=0), out=lo)
-        np.maximum(hi, rel.max(axis=0), out=hi)
-    return lo, hi
-
-
-def _tangency_possible(cuts):
-    """Pairs (P,) where some level's box may hold a tangency, judged on the widest level.
-
-    A tangency needs r_t − r_c·cos Δ = 0 or r_c − r_t·cos Δ = 0 somewhere in the box; the boxes are
-    nested, so if neither changes sign over the union of the levels' boxes, no level has one.
-    """
-    (rt_lo, rt_hi), (rc_lo, rc_hi), (tt_lo, tt_hi), (tc_lo, tc_hi) = (
-        (lo.min(axis=1), hi.max(axis=1)) for lo, hi in cuts)
-    s_min, s_max = _sin2_half_range(tt_lo - tc_hi, tt_hi - tc_lo)
-    c_lo, c_hi = 1.0 - 2.0 * s_max, 1.0 - 2.0 * s_min  # cos Δ range
-    # ranges ≥ 0: r·cos Δ spans [min(r_lo·c_lo, r_hi·c_lo), max(r_lo·c_hi, r_hi·c_hi)]
-    rc_cos_lo = np.minimum(rc_lo * c_lo, rc_hi * c_lo)
-    rc_cos_hi = np.maximum(rc_lo * c_hi, rc_hi * c_hi)
-    rt_cos_lo = np.minimum(rt_lo * c_lo, rt_hi * c_lo)
-    rt_cos_hi = np.maximum(rt_lo * c_hi, rt_hi * c_hi)
-    a = (rt_lo <= rc_cos_hi) & (rt_hi >= rc_cos_lo)
-    b = (rc_lo <= rt_cos_hi) & (rc_hi >= rt_cos_lo)
-    return a | b
+        d_a = np.arccos(np.where(rc_lo > 0, np.minimum(rt_hi / rc_lo, 1.0), 1.0)) * (1.0 / _DEG)
+        d_b = np.arccos(np.where(rt_lo > 0, np.minimum(rc_hi / rt_lo, 1.0), 1.0)) * (1.0 / _DEG)
+    # θ_t free at (r_t,hi, r_c,lo): θ_t = θ_c + Δ
+    tt_t = tcs[None] + sign * d_a
+    ok = (_mod360(tt_t - tts[0]) <= tt_hi - tt_lo) & (rt_hi <= rc_lo)
+    out[8:12] = np.where(ok, _wrap180(tt_t + sign * 90.0), 0.0).reshape((4,) + P_K)
+    # θ_c free at (r_t,lo, r_c,hi): θ_c = θ_t − Δ
+    tc_t = tts[None] - sign * d_b
+    ok = (_mod360(tc_t - tcs[0]) <= tc_hi - tc_lo) & (rc_hi <= rt_lo)
+    out[12:] = np.where(ok, _wrap180(tc_t + sign * 90.0), 0.0).reshape((4,) + P_K)
+    return out
 
 
 def _alpha_rel_range(cuts, alpha0):
-    """[min, max] over the 48 candidates of the bearing relative to α₀, each (P, K)."""
-    vert = _vertex_rel(cuts, alpha0)
-    lo, hi = vert.min(axis=0), vert.max(axis=0)
-    maybe = _tangency_possible(cuts)
-    n = int(np.count_nonzero(maybe))
-    if n == len(maybe):
-        t_lo, t_hi = _tangent_rel(cuts, alpha0)
-        np.minimum(lo, t_lo, out=lo)
-        np.maximum(hi, t_hi, out=hi)
-    elif n:
-        t_lo, t_hi = _tangent_rel([(c[0][maybe], c[1][maybe]) for c in cuts], alpha0[maybe])
-        lo[maybe] = np.minimum(lo[maybe], t_lo)
-        hi[maybe] = np.maximum(hi[maybe], t_hi)
-    return lo, hi
+    """[min, max] over the candidates of the bearing relative to α₀, each (P, K)."""
+    rel = _alpha_candidates(cuts, alpha0)
+    return rel.min(axis=0), rel.max(axis=0)
 
 
-def _alpha_rel_all(cuts, alpha0):
-    """All 48 candidates relative to α₀, (48, P, K), for the level-by-level re-unwrapping."""
-    return np.concatenate([_vertex_rel(cuts, alpha0)] + list(_tangent_candidates(cuts, alpha0)))
+_alpha_rel_all = _alpha_candidates
 
 
 def _core_alpha(tris):
@@ -505,15 +466,57 @@ def _axes(box, n):
     return [np.linspace(lo, hi, n) for lo, hi in box]
 
 
-def sup_min_oracle(r_t, r_c, theta_t, theta_c, levels, n=11, zoom_n=7, zooms=8):
+def _polish(key, sgn, best, x0, box, alpha0):
+    """Improve one oracle extreme by a bounded local descent from x0; returns the better value.
+
+    The objective is f itself (l, or the bearing lifted next to ``best``) with its plain calculus
+    gradient: ∂v/∂r_t = u(θ_t), ∂v/∂r_c = −u(θ_c), ∂v/∂θ_t = r_t·u(θ_t + 90°), ∂v/∂θ_c =
+    −r_c·u(θ_c + 90°) (per radian); ∂l = v·∂v/l, ∂α = (v × ∂v)/l².
+    """
+    from scipy.optimize import minimize
+
+    lo = np.array([b[0] for b in box])
+    hi = np.array([b[1] for b in box])
+    span = hi - lo
+    if not np.all(span > 0):
+        return best
+
+    def f(u):
+        rt, rc, tt, tc = lo + u * span
+        ct, st = np.cos(_DEG * tt), np.sin(_DEG * tt)
+        cc, sc = np.cos(_DEG * tc), np.sin(_DEG * tc)
+        vx, vy = rt * ct - rc * cc, rt * st - rc * sc
+        dvx = np.array([ct, -cc, -rt * st * _DEG, rc * sc * _DEG]) * span
+        dvy = np.array([st, -sc, rt * ct * _DEG, -rc * cc * _DEG]) * span
+        l2 = vx * vx + vy * vy
+        if key.startswith("l"):
+            ll = np.sqrt(l2)
+            g = (vx * dvx + vy * dvy) / ll if ll > 0 else np.zeros(4)
+            return sgn * ll, sgn * g
+        a = np.arctan2(vy, vx) / _DEG - alpha0
+        val = best + _wrap180(a - best)
+        g = (vx * dvy - vy * dvx) / l2 / _DEG if l2 > 0 else np.zeros(4)
+        return sgn * val, sgn * g
+
+    res = minimize(f, np.clip((np.asarray(x0) - lo) / span, 0.0, 1.0), jac=True,
+                   method="TNC", bounds=[(0.0, 1.0)] * 4, options={"maxfun": 200})
+    val = sgn * f(np.clip(res.x, 0.0, 1.0))[0]
+    return val if sgn * val < sgn * best else best
+
+
+def sup_min_oracle(r_t, r_c, theta_t, theta_c, levels, n=11, zoom_n=7, zooms=8, polish=("l_lo", "l_hi", "alpha_lo", "alpha_hi")):
     """Brute-force extension-principle cuts, to check :func:`l_cuts` and :func:`alpha_cuts`.
 
     By the extension principle (paper eq. 3.4) the output membership at y is the sup over
     f⁻¹(y) of min_i μ_i(x_i); its cut at level h is therefore f over the set {x : min_i μ_i(x_i) ≥ h},
     which for triangular inputs is exactly the box of the four input cuts.  This oracle searches that
     box exhaustively: f on an ``n``⁴ grid (ends included), then ``zooms`` rounds of a ``zoom_n``⁴
-    grid one step around each extreme found.  Every value it reports is f at a point of the box, so
-    its cuts lie inside the exact ones; it knows nothing of tangencies or projections.
+    grid one step around each extreme found, then, for the ends named in ``polish``, a bounded
+    truncated-Newton descent (scipy TNC, analytic gradient) from the best point: the minimum of l
+    can sit in a narrow valley along r_t ≈ r_c·cos Δ that a zooming grid cannot follow (it stalls
+    up to ~0.2 % of the width short).  Every value it
+    reports is f at a point of the box, so its cuts lie inside the exact ones; it knows nothing of
+    tangencies or projections.
 
     Bearings are lifted by continuity over the grid (not by the candidates' rule) and placed so the
     grid point nearest the core lies within ±180° of the core bearing α₀.
@@ -526,6 +529,8 @@ def sup_min_oracle(r_t, r_c, theta_t, theta_c, levels, n=11, zoom_n=7, zooms=8):
         Membership levels in [0, 1].
     n, zoom_n, zooms : int
         Grid sizes and the number of refinement rounds.
+    polish : collection of str
+        Which ends ("l_lo", "l_hi", "alpha_lo", "alpha_hi") to finish with a local descent.
 
     Returns
     -------
@@ -559,12 +564,13 @@ def sup_min_oracle(r_t, r_c, theta_t, theta_c, levels, n=11, zoom_n=7, zooms=8):
                 flat = int(np.argmin(sgn * val))
                 best = val.flat[flat]
                 idx = np.unravel_index(flat, val.shape)
+                best_x = [a[i] for a, i in zip(ax, idx)]
                 sub, sub_n = box, [n] * 4
                 for _ in range(zooms):
                     sub = _zoom(sub, idx, sub_n, None)
                     sub_n = [zoom_n] * 4
-                    zg = np.meshgrid(*_axes(sub, zoom_n), indexing="ij")
-                    zx, zy = _grid_f(*zg)
+                    z_ax = _axes(sub, zoom_n)
+                    zx, zy = _grid_f(*np.meshgrid(*z_ax, indexing="ij"))
                     if key.startswith("l"):
                         zv = np.hypot(zx, zy)
                     else:
@@ -574,6 +580,9 @@ def sup_min_oracle(r_t, r_c, theta_t, theta_c, levels, n=11, zoom_n=7, zooms=8):
                     idx = np.unravel_index(flat, zv.shape)
                     if sgn * zv.flat[flat] < sgn * best:
                         best = zv.flat[flat]
+                        best_x = [a[i] for a, i in zip(z_ax, idx)]
+                if key in polish:
+                    best = _polish(key, sgn, best, best_x, box, u0[p])
                 res[key] = best
             for key in res:
                 out[key][p, k] = res[key]
