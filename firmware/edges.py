@@ -75,7 +75,9 @@ DEFAULT_HALF_WIDTH = const(4)
 DEFAULT_THRESHOLD_Q8 = const(64)
 #: Regions of constant range: a sonar sample belongs to the region of the feature's sample while it
 #: is within max(RCD_TOL_MM, RCD_TOL_PERMILLE of that range) of it: 60 mm is ~4 sigma of the sonar's
-#: range noise at 2 m, and 4 % covers the noise growing with range.
+#: range noise at 2 m, and 4 % covers the noise growing with range. Homing on the 96 pairs above
+#: (median / p90): (30 mm, 2 %) 11.6 / 37 mm; (60, 4 %) 10.9 / 35; (120, 8 %) 12.3 / 38;
+#: (240, 16 %) 14.9 / 37.
 RCD_TOL_MM = const(60)
 RCD_TOL_PERMILLE = const(40)
 #: A profile whose low-passed deviation is below 4 counts (Q4: 64) has no edges: ADC noise after
