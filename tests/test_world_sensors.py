@@ -318,3 +318,19 @@ def test_plain_room_gives_edges_only_at_its_corners():
     assert len(feats) == 4
     for f, t in zip(feats, want):
         assert _circ_cdeg(f[edges.F_THETA], t) <= 20
+
+
+def test_replay_from_an_omniscan_file(tmp_path):
+    # the raw profiles of an omniscan/1 file come back sample for sample; a file without them is
+    # refused naming the replay
+    rec = [(k * 7) % 4000 for k in range(3600)]
+    rng = [1000 + 3 * k for k in range(360)]
+    path = tmp_path / "scan.json"
+    path.write_text(json.dumps({"format": "omniscan/1",
+                                "intensity": {"step_deg": 0.1, "samples": rec},
+                                "range": {"step_deg": 1.0, "max_mm": 10000, "samples_mm": rng}}))
+    got, ranges = sensors.simulate_scan(sensors.load_replay_json(str(path)))
+    assert list(got) == rec and list(ranges) == rng
+    path.write_text(json.dumps({"format": "omniscan/1", "features": []}))
+    with pytest.raises(ValueError, match="replay"):
+        sensors.load_replay_json(str(path))

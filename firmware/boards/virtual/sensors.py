@@ -381,6 +381,24 @@ def _forget(name):
     gc.collect()
 
 
+def load_replay_json(path, **kw):
+    """A replay rig from an ``omniscan/1`` file's raw profiles (needs a heap that holds the parsed
+    JSON: the host, tests, or a large unix-port heap; the launcher's binary image needs none)."""
+    import json
+    try:
+        with open(path) as f:
+            d = json.load(f)
+        inten = d["intensity"]
+        rng = d["range"]
+        step_i = int(inten["step_deg"] * 10 + 0.5)
+        step_r = int(rng["step_deg"] * 10 + 0.5)
+        samples = inten["samples"]
+        ranges = rng["samples_mm"]
+    except (OSError, ValueError, KeyError, TypeError):
+        raise ValueError("replay: %s has no raw intensity and range profiles" % path)
+    return replay_rig(samples, step_i, ranges, step_r, **kw)
+
+
 def make_rig(world_path=None, pose_mm=None, seed=1, realtime=False, replay=None, **kw):
     """The rig the virtual board's wiring module constructs (from its ``virtual_rig.json``).
 
