@@ -407,7 +407,9 @@ def make_rig(world_path=None, pose_mm=None, seed=1, realtime=False, replay=None,
     """
     if replay:
         return load_replay_bin(replay, seed=seed, realtime=realtime, **kw)
-    kw.setdefault("unload_world", True)
+    # only on the board: on the host other modules hold world.py and must keep seeing one copy
+    import sys
+    kw.setdefault("unload_world", sys.implementation.name == "micropython")
     return Rig(str(world_path), pose_mm, seed=seed, realtime=realtime, **kw)
 
 
