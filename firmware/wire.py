@@ -74,6 +74,7 @@ FEATURE_SIZE = const(18)
 FEATURES_PER_FRAME = const(13)  # 5-byte FEATURES preamble + 13 * 18 = 239 <= 247
 RAW_PER_FRAME = const(120)  # 6-byte RAW preamble + 120 * 2 = 246 <= 247
 MAX_LOG_TEXT = const(240)
+_COUNT_MASK = const(0x3FFFFFFF)  # counters wrap at 2**30: small ints on a 32-bit board
 
 # Packet types: 0x01-0x7F host -> board, 0x80-0xFF board -> host.
 T_INFO_REQ = const(0x01)
@@ -425,8 +426,9 @@ class Sender:
         k = cobs_encode_into(raw, m + CRC_SIZE, enc)
         enc[k] = 0
         self._write(enc, k + 1)
-        self.frames_sent += 1
-        self.bytes_sent += k + 1
+        # counters wrap at 2**30 so that they stay small ints (no big int) on a 32-bit board
+        self.frames_sent = (self.frames_sent + 1) & _COUNT_MASK
+        self.bytes_sent = (self.bytes_sent + k + 1) & _COUNT_MASK
         return k + 1
 
     def info(self, fw_major, fw_minor, fw_patch, board_kind, motor_steps_per_rev, samples_per_rev,
@@ -531,7 +533,7 @@ class Receiver:
         self._prev = 0xFF  # previous code byte; 0xFF: no implied zero before the next block
         self._started = False
         self._discard = False
-        # counters (bad frames are skipped, never raised)
+        # counters (bad frames are skipped, never raised); each wraps at 2**30
         self.frames_ok = 0
         self.crc_errors = 0
         self.oversize = 0
@@ -596,7 +598,7 @@ class Receiver:
         return n
 
     def _overflow(self):
-        self.oversize += 1
+        self.oversize = (self.oversize + 1) & _COUNT_MASK
         self._discard = True
 
     def _finish(self):
@@ -609,10 +611,10 @@ class Receiver:
         if not started or discard:  # empty frame (0x00 0x00) or already counted as oversize
             return False
         if left:
-            self.cobs_errors += 1  # the last block promised more bytes than arrived
+            self.cobs_errors = (self.cobs_errors + 1) & _COUNT_MASK  # the last block promised more bytes than arrived
             return False
         if k < MIN_FRAME:
-            self.runts += 1
+            self.runts = (self.runts + 1) & _COUNT_MASK
             return False
         buf = self.buf
         m = k - CRC_SIZE
@@ -621,22 +623,22 @@ class Receiver:
         crc.update(buf, 0, m)
         if ((crc.lo ^ 0xFFFF) != buf[m] | (buf[m + 1] << 8)
                 or (crc.hi ^ 0xFFFF) != buf[m + 2] | (buf[m + 3] << 8)):
-            self.crc_errors += 1
+            self.crc_errors = (self.crc_errors + 1) & _COUNT_MASK
             return False
         self.type = buf[2]
         self.seq = buf[3] | (buf[4] << 8)
         self.length = k - MIN_FRAME
         if buf[0] != PROTO_VERSION:
-            self.version_mismatch += 1
+            self.version_mismatch = (self.version_mismatch + 1) & _COUNT_MASK
             self.status = NAK_BAD_VERSION
         elif buf[1] != FINGERPRINT:
-            self.fingerprint_mismatch += 1
+            self.fingerprint_mismatch = (self.fingerprint_mismatch + 1) & _COUNT_MASK
             self.status = NAK_BAD_FINGERPRINT
         elif self.type not in _COMMAND_TYPES:
-            self.unknown_type += 1
+            self.unknown_type = (self.unknown_type + 1) & _COUNT_MASK
             self.status = NAK_UNKNOWN_TYPE
         else:
-            self.frames_ok += 1
+            self.frames_ok = (self.frames_ok + 1) & _COUNT_MASK
             self.status = 0
         return True
 
