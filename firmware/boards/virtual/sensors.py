@@ -247,9 +247,12 @@ class Rig:
             self.places = w.places
             if pose_mm is None:
                 pose_mm = w.places.get("target", (0, 0))
-        self.x_mm = int(pose_mm[0])
-        self.y_mm = int(pose_mm[1])
-        w.render(float(self.x_mm), float(self.y_mm), self.line_clean, self.sonar_clean)
+        # rendered at the exact pose (generated scenes use 0.1 mm); reported in whole mm
+        x = float(pose_mm[0])
+        y = float(pose_mm[1])
+        w.render(x, y, self.line_clean, self.sonar_clean)
+        self.x_mm = int(round(x))
+        self.y_mm = int(round(y))
         if isinstance(self.world, str) and self.unload_world:
             w = None
             world_module = None
