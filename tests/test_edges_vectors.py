@@ -122,6 +122,12 @@ def test_vectors_cover_the_cases_that_matter():
     assert 20 <= len(by_name["default_world_target"]["features"]) <= 40
 
 
+def test_vector_file_is_what_its_recipe_builds():
+    # the file is reproducible from the recipe in this module (a change to the world's physics or
+    # to the detector shows up here first: regenerate with --write and say why in the commit)
+    assert build_vectors() == json.loads(VECTORS.read_text())
+
+
 _MPY_CHECK = r"""
 import json, binascii, edges
 from array import array
