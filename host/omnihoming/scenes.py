@@ -209,9 +209,9 @@ def calibrate(n_pairs=160, rounds=2, log=None):
     cfg = DEFAULT.replace(fz_r_slope_gain=fit["fz_r_slope_gain"], fz_r_min_wc_deg=fit["fz_r_min_wc_deg"])
     grid = {
         "fz_r_bias_gain": [0.0, 1.0, 1.5, 2.0, 2.5, 3.0],
-        "fz_r_base_mm": [6.0, 12.0, 20.0, 30.0],
+        "fz_r_base_mm": [3.0, 6.0, 12.0, 20.0],
         "fz_r_rel": [0.0, 0.004, 0.01],
-        "fz_r_border_mm": [0.0, 20.0, 40.0, 80.0],
+        "fz_r_border_mm": [0.0, 40.0, 80.0, 120.0, 160.0, 240.0],
         "fz_t_base_deg": [0.1, 0.3, 0.6],
         "match_delta_g": [0.3, 0.6, 1.0, 1.5],
         "match_epsilon": [0.8, 1.2, 1.6, 2.4],
@@ -232,7 +232,8 @@ def calibrate(n_pairs=160, rounds=2, log=None):
                 score, cfg = s, cfg.replace(**{name: v})
     final = summarise(evaluate(pairs, baselines=False, cfg=cfg))
     chosen = {name: getattr(cfg, name) for name in list(grid) + ["fz_r_slope_gain", "fz_r_min_wc_deg"]}
-    return {"pairs": len(pairs), "seed": CALIBRATION_SEED, "range_bias_fit": fit, "chosen": chosen,
+    return {"pairs": len(pairs), "features": len(table), "seed": CALIBRATION_SEED,
+            "range_bias_fit": fit, "chosen": chosen,
             "objective": round(score, 2), "coverage": range_coverage(table, cfg), "accuracy": final}
 
 
