@@ -233,3 +233,21 @@ def test_robust_fusion_ignores_a_79cm_outlier():
     assert_allclose([ans["l_mm"] * math.cos(math.radians(ans["alpha_deg"])),
                      ans["l_mm"] * math.sin(math.radians(ans["alpha_deg"]))],
                     v[:4].mean(axis=0), atol=1.0)
+
+
+def test_robust_mode_shrugs_off_a_forced_mismatch_that_moves_the_paper_fusion():
+    # The true eight pairs plus one forced wrong pair (current feature 0 with the target feature
+    # of another landmark), as the paper's (9, 8): the paper's fusion moves, robust does not.
+    tgt, cur = view(T0), view(C0)
+    ic, it = match(cur, tgt)
+    wrong_t = [j for j in range(len(tgt)) if j != it[list(ic).index(0)]][0]
+    pairs = (list(ic) + [0], list(it) + [wrong_t])
+    l_true, a_true = truth(T0, C0)
+    paper = solve(tgt, cur, "measured", pairs=pairs)
+    robust = solve(tgt, cur, "robust", pairs=pairs)
+    paper_err = math.hypot(paper.l_mm * math.cos(math.radians(paper.alpha_deg)) - C0[0],
+                           paper.l_mm * math.sin(math.radians(paper.alpha_deg)) - C0[1])
+    assert paper_err > 50.0
+    assert robust.l_mm == pytest.approx(l_true, abs=1.0)
+    assert abs(dang(robust.alpha_deg, a_true)) < 0.1
+    assert robust.pairs[-1].weight == 0.0  # the mismatch gets no say
