@@ -4,7 +4,6 @@ import json
 import math
 import struct
 import sys
-from array import array
 from pathlib import Path
 
 import pytest
