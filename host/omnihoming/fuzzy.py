@@ -216,24 +216,34 @@ def _alpha_candidates(cuts, alpha0):
     vy = r_t * st[None, :, None] - r_c * sc[None, None, :]
     out = np.empty((16,) + P_K)
     out[:8] = np.arctan2(vy, vx).reshape((8,) + P_K) * (1.0 / _DEG)
+    out[8:] = _tangent_candidates(rt_lo, rt_hi, rc_lo, rc_hi, tts, tcs, tt_hi - tt_lo, tc_hi - tc_lo)
+    return out
 
-    sign = np.array([1.0, -1.0]).reshape(2, 1, 1, 1)  # Δ = sign·δ; (sign, bound, P, K)
+
+def _tangent_candidates(rt_lo, rt_hi, rc_lo, rc_hi, tts, tcs, tt_w, tc_w):
+    """The 8 tangency bearings (see :func:`_alpha_candidates`), relative to α₀: (8,) + shape.
+
+    tts, tcs: (2,) + shape, the bearing cut ends in the α₀ frame (degrees); tt_w, tc_w their widths.
+    """
+    shape = rt_lo.shape
+    sign = np.array([1.0, -1.0]).reshape((2, 1) + (1,) * len(shape))  # Δ = sign·δ; (sign, bound, ...)
     with np.errstate(divide="ignore", invalid="ignore"):
         d_a = np.arccos(np.where(rc_lo > 0, np.minimum(rt_hi / rc_lo, 1.0), 1.0)) * (1.0 / _DEG)
         d_b = np.arccos(np.where(rt_lo > 0, np.minimum(rc_hi / rt_lo, 1.0), 1.0)) * (1.0 / _DEG)
+    out = np.empty((8,) + shape)
     # θ_t free at (r_t,hi, r_c,lo): θ_t = θ_c + Δ
     tt_t = tcs[None] + sign * d_a
-    ok = (_mod360(tt_t - tts[0]) <= tt_hi - tt_lo) & (rt_hi <= rc_lo)
-    out[8:12] = np.where(ok, _wrap180(tt_t + sign * 90.0), 0.0).reshape((4,) + P_K)
+    ok = (_mod360(tt_t - tts[0]) <= tt_w) & (rt_hi <= rc_lo)
+    out[:4] = np.where(ok, _wrap180(tt_t + sign * 90.0), 0.0).reshape((4,) + shape)
     # θ_c free at (r_t,lo, r_c,hi): θ_c = θ_t − Δ
     tc_t = tts[None] - sign * d_b
-    ok = (_mod360(tc_t - tcs[0]) <= tc_hi - tc_lo) & (rc_hi <= rt_lo)
-    out[12:] = np.where(ok, _wrap180(tc_t + sign * 90.0), 0.0).reshape((4,) + P_K)
+    ok = (_mod360(tc_t - tcs[0]) <= tc_w) & (rc_hi <= rt_lo)
+    out[4:] = np.where(ok, _wrap180(tc_t + sign * 90.0), 0.0).reshape((4,) + shape)
     return out
 
 
 def _alpha_rel_range(cuts, alpha0):
-    """[min, max] over the candidates of the bearing relative to α₀, each (P, K)."""
+    """[min, max] over the 16 candidates of the bearing relative to α₀, each (P, K)."""
     rel = _alpha_candidates(cuts, alpha0)
     return rel.min(axis=0), rel.max(axis=0)
 
