@@ -294,3 +294,28 @@ def test_bench_firmware_figures_meet_the_issue_targets():
     assert fig["scan_duration"]["scan_over_tof"] <= 1.1
     assert fig["scan_duration"]["tof_limit_ms"] == 20991  # 360 x 58309 us (see test_firmware_*)
     assert fig["heap"]["peak_during_scan_bytes"] > 0
+
+
+def test_mpremote_soft_reset_keeps_the_board_at_the_repl_like_a_real_one():
+    # On a board, Ctrl-D at the raw REPL soft-resets without running main.py; the launcher does
+    # the same (a new process straight into the raw REPL). sys.exit() then resets into main.py.
+    from omnihoming.device import _first_contact
+
+    mp = [str(BIN / "mpremote"), "connect"]
+    with VirtualBoard() as board:
+        dev = _first_contact(board.device)
+        dev.repl()
+        dev.close()
+        r = subprocess.run(mp + [board.device, "resume", "soft-reset"], capture_output=True,
+                           text=True, timeout=30)
+        assert r.returncode == 0, r.stderr
+        assert board.restarts == 1
+        r = subprocess.run(mp + [board.device, "resume", "exec", "import sys; print('main' in sys.modules)"],
+                           capture_output=True, text=True, timeout=30)
+        assert r.stdout.strip() == "False"  # a fresh process that did not run main.py
+        r = subprocess.run(mp + [board.device, "resume", "exec", "--no-follow", "import sys; sys.exit()"],
+                           capture_output=True, text=True, timeout=30)
+        assert r.returncode == 0, r.stderr
+        dev = _first_contact(board.device)
+        assert dev.info["board"] == "virtual" and board.restarts == 2
+        dev.close()

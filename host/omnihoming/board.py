@@ -21,6 +21,10 @@ Resets (the defined way back into the link service):
   the new process runs ``main.py`` from the board directory, so freshly flashed files take effect.
   The relay writes ``MPY: soft reboot\\r\\n`` to the device first, as a board does.
   After flashing: ``mpremote connect DEV resume exec --no-follow "import sys; sys.exit()"``.
+* Ctrl-D at an empty *raw* REPL (``mpremote soft-reset``) is a soft reset that, as on a real board,
+  does not run ``main.py``: the launcher restarts MicroPython straight into the raw REPL (the new
+  process's banner is swallowed), so mpremote sees ``soft reboot`` and then the raw-REPL prompt.
+  The board then stays at the REPL until one of the resets above.
 
 The physical set-up of the rig (world, robot pose, replayed scan, noise seed, real-time clock) is not
 firmware: the launcher writes it to ``virtual_rig.json`` in the board directory, which the virtual
@@ -62,6 +66,8 @@ _SOFT_REBOOT_BANNER = b"MPY: soft reboot\r\n"
 # The first bytes the firmware writes after each start are copied to the log: the link service is
 # silent until asked, so they are boot messages (a traceback, the REPL banner) worth keeping.
 _BOOT_TEXT_BYTES = 2048
+_RAW_REPL_BANNER = b"raw REPL; CTRL-B to exit\r\n>"
+_SWALLOW_S = 5.0
 
 _HEAP_RE = re.compile(r"^(\d+)([KkMm]?)$")
 
@@ -256,22 +262,23 @@ class VirtualBoard:
             write_factory_image(self.board_dir, self.firmware_dir)
         (self.board_dir / RIG_FILE).write_text(json.dumps(self._rig(), indent=1) + "\n")
 
-    def _command(self):
+    def _command(self, repl_only=False):
         cmd = [self.micropython]
         if self.heap:
             cmd += ["-X", "heapsize=%d" % parse_heap(self.heap)]
         # -i: when main.py returns (the REPL command) the port becomes MicroPython's REPL.
-        cmd += ["-i", "main.py"]
+        # repl_only: a soft reset from the raw REPL, which does not run main.py.
+        cmd += ["-i", "-c", ""] if repl_only else ["-i", "main.py"]
         return cmd
 
-    def _spawn(self):
+    def _spawn(self, repl_only=False):
         env = dict(os.environ)
         # A board's import path: its filesystem root and /lib (relative to the board directory).
         env["MICROPYPATH"] = ":.frozen:lib"
         env.pop("OMNIHOMING_RIG", None)
         self._log.write(("--- firmware start %s\n" % time.strftime("%H:%M:%S")).encode())
         self._log.flush()
-        self._proc = subprocess.Popen(self._command(), stdin=self._slave_b, stdout=self._slave_b,
+        self._proc = subprocess.Popen(self._command(repl_only), stdin=self._slave_b, stdout=self._slave_b,
                                       stderr=self._log, cwd=str(self.board_dir), env=env,
                                       close_fds=True, start_new_session=True)
         self._started_at = time.monotonic()
@@ -305,6 +312,13 @@ class VirtualBoard:
         to_host = bytearray()
         fast_exits = 0
         ma, mb = self._master_a, self._master_b
+        # raw-REPL soft reset detection: what the host sent at the board's last ">" prompt
+        # (the raw REPL does not echo), and the request the board answered last
+        at_prompt = False
+        since_prompt = bytearray()
+        last_request = None
+        swallow = None  # after a raw soft reset: the new process's output until its raw prompt
+        swallow_until = 0.0
         while not self._stopping.is_set():
             wlist = ([ma] if to_host else []) + ([mb] if to_board else [])
             try:
@@ -320,10 +334,27 @@ class VirtualBoard:
                     data = b""
                 if not data:
                     continue
-                queue = to_board if fd == ma else to_host
-                queue += data
                 if fd == mb and self._boot_left > 0:
                     self._log_boot_text(data)
+                if fd == mb:
+                    if swallow is not None:
+                        swallow += data
+                        i = swallow.find(_RAW_REPL_BANNER)
+                        if i < 0:
+                            continue
+                        data = bytes(swallow[i:])
+                        swallow = None
+                    if since_prompt:
+                        last_request = bytes(since_prompt)
+                        since_prompt.clear()
+                    at_prompt = data.endswith(b">")
+                elif at_prompt:
+                    if len(since_prompt) < 16:
+                        since_prompt += data
+                else:
+                    last_request = None  # typed elsewhere (the friendly REPL, raw paste)
+                queue = to_board if fd == ma else to_host
+                queue += data
                 if len(queue) > _MAX_PENDING_BYTES:
                     del queue[:len(queue) - _MAX_PENDING_BYTES]
             for fd in writable:
@@ -335,6 +366,9 @@ class VirtualBoard:
                 except OSError:
                     n = len(queue)  # nobody to deliver to: drop, as a USB CDC without a host does
                 del queue[:n]
+            if swallow is not None and time.monotonic() > swallow_until:
+                to_host += swallow  # no raw prompt came: show what did
+                swallow = None
             proc = self._proc
             if proc is not None and proc.poll() is not None and not self._stopping.is_set():
                 # Deliver what the process wrote before it exited, then reset.
@@ -349,11 +383,19 @@ class VirtualBoard:
                     self._proc = None
                     continue
                 to_board.clear()  # bytes meant for the old process die with it
+                raw_soft_reset = last_request == b"\x04" or bytes(since_prompt) == b"\x04"
+                at_prompt = False
+                since_prompt.clear()
+                last_request = None
                 to_host += _SOFT_REBOOT_BANNER
                 self.restarts += 1
                 with self._proc_lock:
                     if not self._stopping.is_set():
-                        self._spawn()
+                        self._spawn(repl_only=raw_soft_reset)
+                if raw_soft_reset:
+                    to_board += b"\r\x01"  # into the raw REPL, as the board was
+                    swallow = bytearray()
+                    swallow_until = time.monotonic() + _SWALLOW_S
 
     def _log_boot_text(self, data):
         data = data[:self._boot_left]
