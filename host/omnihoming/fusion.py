@@ -77,7 +77,8 @@ def fuse_paper(l_mm, alpha_deg, weights, l_sigma_mm=None, alpha_sigma_deg=None, 
     ok_a = ok_l & np.isfinite(alpha_deg) & (w_a > 0)
     if not ok_a.any():
         return _answer(None, None, None, None, 0.0, 0, 0.0,
-                       "no pair has a defined bearing" if ok_l.any() else "no matched pairs")
+                       "no pair has a defined bearing (every distance cut reaches 0:"
+                       " the places may coincide)" if ok_l.any() else "no matched pairs")
     wl = w[ok_l]
     l = float(np.sum(wl * l_mm[ok_l]) / np.sum(wl))  # (3.6), l_R
     wa = w_a[ok_a]

@@ -63,23 +63,23 @@ def _table(target, current, out):
             s += " (%+5.1f°)" % _dang(a_deg, truth[1])
         return "%-26s" % s
 
-    head = "%-10s" % "pair (i,j)" + "".join("%-26s" % ("%s: l cm%s, α%s" % (
+    head = "%-11s" % "pair (i,j)" + "".join("%-26s" % ("%s: l cm%s, α%s" % (
         m, " (err)" if truth else "", " (err)" if truth else "")) for m in PAPER_MODES)
     print("Homing vector target → current, per matched pair (i current, j target); "
           "l in cm%s" % (", err = true − l and α − true" if truth else ""), file=out)
     print(head, file=out)
     for k in range(len(pairs[0])):
-        row = "%-10s" % ("(%d, %d)" % (pairs[0][k], pairs[1][k]))
+        row = "%-11s" % ("(%d, %d)" % (pairs[0][k], pairs[1][k]))
         for m in PAPER_MODES:
             p = sols[m].pairs[k]
             row += cell(p.l_mm, p.alpha_deg)
         print(row, file=out)
-    row = "%-10s" % "final"
+    row = "%-11s" % "final"
     for m in PAPER_MODES:
         row += cell(sols[m].l_mm, sols[m].alpha_deg)
     print(row, file=out)
     r = sols["robust"]
-    print("%-10s%s  (beyond the paper: robust vector fusion)" % ("robust", cell(r.l_mm, r.alpha_deg)),
+    print("%-11s%s  (beyond the paper: robust vector fusion)" % ("robust", cell(r.l_mm, r.alpha_deg)),
           file=out)
     if truth:
         print("truth     %7.1f cm %6.1f°" % (truth[0] / 10.0, truth[1]), file=out)
