@@ -81,6 +81,7 @@ class Device:
         self.logs = []  # (level, text) of LOG packets received
         self.info = None
         self.bytes_in = 0
+        self.bytes_by_type = {}  # packet type -> bytes on the wire received (delimiters included)
         self._queue = []
         try:
             self._ser = serial.Serial(port, baudrate=115200, timeout=0.05, exclusive=True)
@@ -142,6 +143,7 @@ class Device:
         packets = self.decoder.feed(data)
         out = []
         for p in packets:
+            self.bytes_by_type[p.type] = self.bytes_by_type.get(p.type, 0) + p.size
             if p.type == "LOG":
                 self.logs.append((p.fields["level"], p.fields["text"]))
                 if p.fields["level"] >= 2:

@@ -136,6 +136,7 @@ def _wire(heap=None, boot_s=10.0):
         dev = _first_contact(board.device, boot_s=boot_s)
         try:
             result = dev.scan()
+            result["progress_bytes"] = dev.bytes_by_type.get("PROGRESS", 0)
             before = dev.bytes_in
             dev.raw(result["scan_id"], 0, 3600)
             dev.raw(result["scan_id"], 1, 360)
@@ -206,6 +207,8 @@ def run(quick):
             "features_mode": result["wire_bytes"],
             "raw_profiles": raw_bytes,
             "features_over_raw": round(result["wire_bytes"] / raw_bytes, 4),
+            # the same without the progress bar's PROGRESS frames (8 at the default 45 degrees)
+            "features_mode_without_progress": result["wire_bytes"] - result["progress_bytes"],
         },
         "scan_duration": {
             "simulated_scan_ms": end["scan_ms"],
