@@ -289,6 +289,10 @@ class VirtualBoard:
         self._check_inputs()
         try:
             self._prepare_dir()
+        except OSError as exc:
+            self.stop()
+            raise BadInput("--dir %s: cannot hold the board's filesystem (%s)"
+                           % (self.board_dir, exc.strerror or exc)) from None
         except BaseException:
             self.stop()  # a temporary directory must not outlive a failed start
             raise
