@@ -91,3 +91,19 @@ def test_on_a_scene_like_pair_vertex_agrees_and_skfuzzy_is_biased():
     assert abs(out["l"] - l_crisp) > 20.0
     assert out["l_hi"][0] - out["l_lo"][0] > 2.0 * (hi[0, 0] - lo[0, 0])
     assert abs((out["alpha_deg"] - a_ours + 180) % 360 - 180) < 3.0  # same direction, roughly
+
+
+def test_bench_figures_report_the_peers_side_by_side():
+    # The figures the bench prints (quick run): no timing is asserted, only what the numbers mean.
+    from omnihoming.peers import figures
+
+    rep = figures.run(quick=True)
+    assert figures.SECTION == "fuzzy"
+    for key in ("cuts_coa_ms", "pair_cuts_coa_ms", "vertex_ms", "skfuzzy_ms_per_pair"):
+        assert rep[key] > 0.0
+    assert rep["pairs"] == 40 and rep["levels"] == 21
+    sep_ours, sep_sk = rep["separated_l_cut0_ours"], rep["separated_l_cut0_skfuzzy"]
+    assert sep_sk[0] < sep_ours[0] and sep_sk[1] > sep_ours[1] + 1.0
+    assert rep["near_l_cut0_vertex"][0] > rep["near_l_cut0_ours"][0] + 0.2
+    assert rep["exactness"]["l_worst_gap_frac"] <= 0.005
+    assert rep["exactness"]["alpha_worst_gap_frac"] <= 0.005
