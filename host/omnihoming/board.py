@@ -16,9 +16,9 @@ Resets (the defined way back into the link service):
 * The REPL command (or a crash) leaves the firmware in MicroPython's REPL (``micropython -i``), where
   ``mpremote connect DEV resume ...`` works. ``import main; main.run()`` at that REPL re-enters the
   link service in the same process (modules already imported stay as they were).
-* Whenever the MicroPython process exits — Ctrl-D at the friendly REPL, ``sys.exit()``, Ctrl-D at an
-  empty raw REPL (what ``mpremote soft-reset`` sends) — the launcher restarts it, like a hard reset:
-  the new process runs ``main.py`` from the board directory, so freshly flashed files take effect.
+* Whenever the MicroPython process exits — Ctrl-D at the friendly REPL, ``sys.exit()``, a crash of
+  the interpreter — the launcher restarts it, like a hard reset: the new process runs ``main.py``
+  from the board directory, so freshly flashed files take effect.
   The relay writes ``MPY: soft reboot\\r\\n`` to the device first, as a board does.
   After flashing: ``mpremote connect DEV resume exec --no-follow "import sys; sys.exit()"``.
 * Ctrl-D at an empty *raw* REPL (``mpremote soft-reset``) is a soft reset that, as on a real board,
@@ -50,9 +50,10 @@ from omnihoming.fw import FIRMWARE_DIR
 
 #: Name of the rig description in the board directory (read by boards/virtual/hw.py).
 RIG_FILE = "virtual_rig.json"
-#: The firmware's stderr (tracebacks, unix-port messages) is appended here, in the board directory.
+#: The firmware's stderr and the text it prints while booting (a traceback, the REPL banner) are
+#: appended here, in the board directory, with a line per start and exit.
 LOG_FILE = "firmware.log"
-#: Marker written after the factory image is complete (a half-written image is rewritten).
+#: Written last by write_factory_image: the list of the image's files (present = image complete).
 FACTORY_STAMP = ".factory_image"
 
 # Bytes queued towards a side that does not read are dropped beyond this (a USB CDC with no host
