@@ -26,10 +26,12 @@ BENCH_SEED = 20260
 
 def _pct(values, q):
     v = np.asarray(values, float)
+    v = v[~np.isnan(v)]
     if v.size == 0:
         return None
-    r = float(np.percentile(v, q))
-    return round(r, 3) if math.isfinite(r) else None
+    # No answer counts as an infinite error; a sentinel keeps the interpolation finite.
+    r = float(np.percentile(np.where(np.isinf(v), 1e15, v), q))
+    return round(r, 3) if r < 1e14 else None
 
 
 def _timing_pair(scene_pairs, want=40):
