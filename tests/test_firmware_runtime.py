@@ -410,3 +410,38 @@ def test_noise_and_commands_during_a_scan_do_not_disturb_it(rig):
     assert len(recs) == end["count"] > 0
     assert zlib.crc32(feature_bytes(recs)) == end["set_crc"]
     assert proc.returncode == 1
+
+
+SERVICE_LOCKED = """
+import sys, micropython, main, service
+from boards.virtual import hw
+svc = service.Service(hw, make_detector=main.detector_factory())
+sc = svc.scanner
+sc.check(0, 0, 0, 10)
+sc.prepare(1)
+def locked():
+    micropython.heap_lock()
+    try:
+        sc.acquire()
+        r = 'no-alloc'
+    except MemoryError:
+        r = 'alloc'
+    micropython.heap_unlock()
+    return r
+print(locked(), sc.done, file=sys.stderr)
+"""
+
+
+def test_per_step_loop_allocates_nothing_while_answering_the_host(rig):
+    # The service's per-step poll reads the stream, answers INFO_REQ (INFO, "scanning") and NAKs
+    # other commands BUSY - all inside the revolution, under heap_lock, on top of the noise.
+    rng = random.Random(11)
+    stdin = (bytes(rng.randrange(256) for _ in range(300)) + b"\x00" + encode_frame("INFO_REQ", 1)
+             + encode_frame("RESEND", 2, scan_id=1, first=0, count=1) + b"\x03\x03")
+    proc = run_micropython(SERVICE_LOCKED, stdin=stdin)
+    assert proc.stderr.decode().split() == ["no-alloc", "3600"]
+    packets, counters = decode_all(proc.stdout)
+    assert counters["crc"] == 0
+    assert [p.fields["status"] for p in of(packets, "INFO")] == [1]
+    assert [(p.fields["acked_type"], p.fields["code"]) for p in of(packets, "NAK")] == [(4, 4)]
+    assert len(of(packets, "PROGRESS")) == 360
