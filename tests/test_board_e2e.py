@@ -241,6 +241,12 @@ def test_bad_board_arguments_are_bad_input(tmp_path):
     assert parse_pose("670,-120.4") == (670, -120)
     r = homing("board", "--world", str(tmp_path / "missing.json"))
     assert r.returncode == 2 and "no such file" in r.stderr and "Traceback" not in r.stderr
+    # a sonar step the board cannot honour (0.3 is finer than 0.5 degree; 7 does not divide 360)
+    for step in ("0.3", "7"):
+        r = homing("scan", "-o", str(tmp_path / "x.json"), "--sonar-step", step)
+        assert r.returncode == 2 and "--sonar-step" in r.stderr
+    r = homing("board", "--dir", str(tmp_path / "missing.json" ), "--heap", "12Q")
+    assert r.returncode == 2 and "--heap" in r.stderr
 
 
 def test_resend_runs_and_set_crc():

@@ -45,8 +45,11 @@ def run(args):
     from omnihoming.scanfile import Feature, Scan, save_scan
 
     sonar_step_ddeg = int(round(args.sonar_step * 10))
-    if args.sonar_step and not 1 <= sonar_step_ddeg <= 3600:
-        raise BadInput("--sonar-step %s: must be between 0.1 and 360 degrees" % args.sonar_step)
+    # the board's rule (firmware/scanner.py check): whole tenths, >= 0.5 degree, dividing 360
+    if args.sonar_step and (abs(sonar_step_ddeg - args.sonar_step * 10) > 1e-6
+                            or not 5 <= sonar_step_ddeg <= 3600 or 3600 % sonar_step_ddeg):
+        raise BadInput("--sonar-step %s: must be a whole number of tenths of a degree, at least "
+                       "0.5, that divides 360 (e.g. 0.5, 1, 2, 5)" % args.sonar_step)
     dev, board = open_device(args.port)
     try:
         info = dev.info
