@@ -245,7 +245,7 @@ def test_bad_board_arguments_are_bad_input(tmp_path):
     for step in ("0.3", "7"):
         r = homing("scan", "-o", str(tmp_path / "x.json"), "--sonar-step", step)
         assert r.returncode == 2 and "--sonar-step" in r.stderr
-    r = homing("board", "--dir", str(tmp_path / "missing.json" ), "--heap", "12Q")
+    r = homing("board", "--dir", str(tmp_path / "b"), "--heap", "12Q")
     assert r.returncode == 2 and "--heap" in r.stderr
 
 
