@@ -301,3 +301,18 @@ def test_alpha_cuts_are_unwrapped_around_the_core():
     assert_allclose(wrap(a0 - 180.0), 0.0, atol=1e-9)
     assert np.all(alo[0] <= a0) and np.all(ahi[0] >= a0)
     assert np.all(ahi[0] - alo[0] < 90.0)
+
+
+def test_bearing_cuts_180_degrees_wide_say_nothing_about_alpha():
+    # θ_t = (10, 100, 100): its cut is 200(1−h)° wide, ≥ 180° for h ≤ 0.1.  There v may wind round
+    # the origin, so those levels are undefined even though l stays > 0; above them the bearing is
+    # defined.  l is exact at every level regardless: at h = 0, r_t ∈ [990, 1010], r_c ∈ [490, 510],
+    # Δ ∈ [−90 − 21, 110 − 19] = [−111°, 91°] contains 0 ⇒ min l = 990 − 510 = 480, and the widest
+    # |Δ| = 111° at the corner (1010, 510) gives max l = √(1010² + 510² − 2·1010·510·cos 111°).
+    args = one((1000, 10, 10), (500, 10, 10), (10, 100, 100), (20, 1, 1))
+    lv = np.array([0.0, 0.1, 0.11, 0.5, 1.0])
+    lo, hi = fuzzy.l_cuts(*args, lv)
+    assert_allclose(lo[0, 0], 480.0, rtol=1e-12)
+    assert_allclose(hi[0, 0], np.sqrt(1010**2 + 510**2 - 2 * 1010 * 510 * np.cos(np.radians(111))), rtol=1e-12)
+    alo, ahi, d = fuzzy.alpha_cuts(*args, lv)
+    assert d[0].tolist() == [False, False, True, True, True]

@@ -27,7 +27,8 @@ evaluating f only at the points where an extremum can sit:
   (v ⊥ u(θ_c), α = θ_c ± 90°).  So the candidates per level are 16 vertices plus 32 tangencies.
 
 α is unwrapped around the core value α₀ (level 1).  A level whose l-cut contains 0 says nothing about
-α: such a cut is marked undefined (the whole circle).
+α: such a cut is marked undefined (the whole circle); so is a level where a bearing cut is 180° wide
+or more (no unwrapping is safe when v may wind round the origin).
 
 Ranges are physical and non-negative: a range cut that reaches below 0 is intersected with [0, ∞)
 (the membership of a negative range is 0).  All functions are pure and vectorised over pairs P and
@@ -45,6 +46,8 @@ _ZERO_L_REL = 1e-9
 # Bearing ranges reaching further than this from the core are re-unwrapped level by level (see
 # _unwrap_by_levels); below it the single unwrap around α₀ is certainly consistent.
 _WIDE_REL_DEG = 90.0
+# Levels where a bearing cut is at least this wide are marked undefined (see _alpha_from).
+_MAX_THETA_WIDTH_DEG = 180.0
 
 
 def _as_levels(levels):
@@ -296,7 +299,16 @@ def alpha_cuts(r_t, r_c, theta_t, theta_c, levels):
         around the core bearing α₀ (so lo ≤ α₀ ≤ hi, and lo may be negative or hi ≥ 360).
         Where ``defined`` is False they are α₀ − 180 and α₀ + 180 (the whole circle).
     defined : ndarray of bool, shape (P, K)
-        False where the l-cut contains 0: the box contains v = 0 and says nothing about α.
+        False where the l-cut contains 0: the box contains v = 0 and says nothing about α.  Also
+        False where the θ_t or θ_c cut is 180° wide or more (the bearing of v can then wind round
+        the origin), and where the bearing range would reach 360°.
+
+    Notes
+    -----
+    The candidates are wrapped around α₀; where a cut reaches beyond ±90° of it they are re-wrapped
+    level by level from the core outwards (each level around the centre of the cut above it), which
+    follows cuts that grow past ±180° of the core; checked against a grid oracle that lifts
+    bearings by continuity (tests/test_fuzzy_oracle.py), for bearing spreads up to 89° a side.
     """
     tris, cuts = _boxes(r_t, r_c, theta_t, theta_c, levels)
     l_lo, _ = _l_extremes(cuts)
@@ -307,6 +319,9 @@ def _alpha_from(tris, cuts, h, l_lo):
     alpha0, _ = _core_alpha(tris)
     scale = cuts[0][1] + cuts[1][1]
     defined = l_lo > _ZERO_L_REL * scale
+    # Bearing cuts 180° wide or more: the set of v can wind around the origin and no unwrapping
+    # rule is safe; such a level says nothing useful about α either.
+    defined &= (cuts[2][1] - cuts[2][0] < _MAX_THETA_WIDTH_DEG) & (cuts[3][1] - cuts[3][0] < _MAX_THETA_WIDTH_DEG)
     lo, hi = _alpha_rel_range(cuts, alpha0)
     wide = np.any(defined & ((lo < -_WIDE_REL_DEG) | (hi > _WIDE_REL_DEG)), axis=1)
     if np.any(wide):
