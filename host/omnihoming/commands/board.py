@@ -45,8 +45,20 @@ def run(args):
         print(device, flush=True)
         print("homing: board: serving on %s (board directory %s; Ctrl-C to stop)"
               % (device, board.board_dir), file=sys.stderr, flush=True)
+        warned = False
+        waited_s = 0.0
         while not done.wait(0.5):
-            pass
+            waited_s += 0.5
+            if not warned and waited_s <= 5.0:
+                # a firmware that cannot boot (e.g. a heap too small) drops to the REPL: say so
+                text = board.boot_text().split("\nMicroPython ", 1)[0]
+                if "Traceback" in text:
+                    errors = [ln.strip() for ln in text.splitlines() if "Error" in ln]
+                    print("homing: board: the firmware did not start: %s (the port is at the REPL; "
+                          "log: %s)" % (errors[-1] if errors else "see the log",
+                                        board.board_dir / "firmware.log"),
+                          file=sys.stderr, flush=True)
+                    warned = True
     finally:
         board.stop()
         for s, handler in previous.items():
