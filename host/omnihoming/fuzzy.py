@@ -251,7 +251,6 @@ def _alpha_rel_range(cuts, alpha0):
     return rel.min(axis=0), rel.max(axis=0)
 
 
-_alpha_rel_all = _alpha_candidates
 
 
 def _core_alpha(tris):
@@ -327,7 +326,7 @@ def _alpha_from(tris, cuts, h, l_lo):
     if np.any(wide):
         # Undefined levels of a wide pair must not steer the chain: give them the core value only.
         cw = [(c[0][wide], c[1][wide]) for c in cuts]
-        rel_w = np.where(defined[wide][None], _alpha_rel_all(cw, alpha0[wide]), 0.0)
+        rel_w = np.where(defined[wide][None], _alpha_candidates(cw, alpha0[wide]), 0.0)
         lo_w, hi_w = _unwrap_by_levels(rel_w, h)
         lo[wide], hi[wide] = lo_w, hi_w
     # A range that wraps onto itself (≥ 360°) is the whole circle too.
@@ -476,7 +475,7 @@ def _lift_grid(rel):
     return np.rad2deg(p)
 
 
-def _zoom(box, idx, n, step_frac):
+def _zoom(box, idx, n):
     """A finer grid around grid index ``idx`` of ``box`` (list of (lo, hi)), one step either side."""
     axes = []
     for (lo, hi), i, nn in zip(box, idx, n):
@@ -592,7 +591,7 @@ def sup_min_oracle(r_t, r_c, theta_t, theta_c, levels, n=11, zoom_n=7, zooms=8, 
                 best_x = [a[i] for a, i in zip(ax, idx)]
                 sub, sub_n = box, [n] * 4
                 for _ in range(zooms):
-                    sub = _zoom(sub, idx, sub_n, None)
+                    sub = _zoom(sub, idx, sub_n)
                     sub_n = [zoom_n] * 4
                     z_ax = _axes(sub, zoom_n)
                     zx, zy = _grid_f(*np.meshgrid(*z_ax, indexing="ij"))
