@@ -186,6 +186,7 @@ class Service:
                         self._handle()
                     except Exception as exc:  # a bug must not kill the board: say so, serve on
                         self.scanner.scanning = False
+                        self.scanner.homed = False  # it may have stopped mid-revolution
                         try:
                             self.tx.error(wire.ERR_INTERNAL, self.scanner.scan_id, 0)
                             self.tx.log(wire.LOG_ERROR, "internal: %r" % (exc,))
