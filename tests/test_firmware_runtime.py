@@ -445,3 +445,34 @@ def test_per_step_loop_allocates_nothing_while_answering_the_host(rig):
     assert [p.fields["status"] for p in of(packets, "INFO")] == [1]
     assert [(p.fields["acked_type"], p.fields["code"]) for p in of(packets, "NAK")] == [(4, 4)]
     assert len(of(packets, "PROGRESS")) == 360
+
+
+BAD_LINE = """
+class _BadLine:
+    n = 0
+    def read(self):
+        _BadLine.n += 1
+        if _BadLine.n == 100:
+            raise ValueError("adc gone")
+        return 1000  # a flat profile afterwards: no edges at all
+hw.line = _BadLine()
+"""
+
+
+def test_an_internal_error_is_reported_and_the_board_serves_on(session):
+    board = session(BAD_LINE)
+    board.send(scan_cmd(1))
+    packets = board.until("ERROR")
+    assert packets[-1].fields["code"] == 5  # INTERNAL
+    board.send(encode_frame("INFO_REQ", 2))
+    packets = board.until("INFO")
+    logs = [p.fields for p in of(packets, "LOG")]
+    assert logs and logs[0]["level"] == 3 and "adc gone" in logs[0]["text"]
+    assert packets[-1].fields["status"] == 0
+    # the next scan runs (re-homed) and a flat profile gives a scan with no features
+    board.send(scan_cmd(3))
+    packets = board.until("SCAN_END")
+    end = packets[-1].fields
+    assert end["count"] == 0 and not of(packets, "FEATURES")
+    assert end["set_crc"] == 0  # CRC-32 of nothing
+    assert board.close() == 1
