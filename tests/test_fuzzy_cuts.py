@@ -316,3 +316,20 @@ def test_bearing_cuts_180_degrees_wide_say_nothing_about_alpha():
     assert_allclose(hi[0, 0], np.sqrt(1010**2 + 510**2 - 2 * 1010 * 510 * np.cos(np.radians(111))), rtol=1e-12)
     alo, ahi, d = fuzzy.alpha_cuts(*args, lv)
     assert d[0].tolist() == [False, False, True, True, True]
+
+
+def test_range_cuts_below_zero_are_clipped_like_a_physical_range():
+    # r_t = (50, 200, 10): its cut reaches −150 mm at h = 0; ranges are ≥ 0, so the cut is [0, 60].
+    # With r_c = 1000 crisp and equal crisp bearings: l = |r_t − r_c| ∈ [940, 1000] and α = 10° + 180°
+    # (v = (r_t − r_c)·u(10°) points backwards), the same as for r_t = (50, 50, 10).
+    clipped = one((50, 200, 10), (1000, 0, 0), (10, 0, 0), (10, 0, 0))
+    lo, hi = fuzzy.l_cuts(*clipped, [0.0])
+    assert_allclose([lo[0, 0], hi[0, 0]], [940.0, 1000.0], rtol=1e-12)
+    alo, ahi, d = fuzzy.alpha_cuts(*clipped, [0.0, 1.0])
+    assert d.all()
+    assert_allclose(wrap(alo[0] - 190.0), 0.0, atol=1e-9)
+    assert_allclose(wrap(ahi[0] - 190.0), 0.0, atol=1e-9)
+    # a negative centre is clipped too: the core point is the origin-side end of the range
+    lo, hi = fuzzy.l_cuts(*one((-20, 0, 30), (1000, 0, 0), (10, 0, 0), (10, 0, 0)), [0.0, 1.0])
+    assert_allclose(lo[0], [990.0, 1000.0])
+    assert_allclose(hi[0], [1000.0, 1000.0])

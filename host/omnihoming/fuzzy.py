@@ -19,12 +19,13 @@ evaluating f only at the points where an extremum can sit:
   So max l sits at an r-corner with sin²(Δ/2) maximal, and min l at the minimum of a convex
   quadratic over the r-box with sin²(Δ/2) minimal: on an edge, at the projection
   r_c = clamp(r_t·cos Δ) (or r_t = clamp(r_c·cos Δ)).  0 when the two annular sectors overlap.
-* α: at an extremum of the bearing over the box, any free range coordinate can be slid to its bound
-  without changing α (∂α/∂r_t ∝ r_c·sin Δ: where it vanishes v is parallel to u(θ_t) and sliding r_t
-  keeps the direction), so r_t, r_c sit at bounds.  With both bearings free the only critical point
-  is v = 0.  With one bearing free the ray from the origin is tangent to the arc that bearing traces:
-  θ_t free ⇒ r_t = r_c·cos Δ (then v ⊥ u(θ_t) and α = θ_t ± 90°); θ_c free ⇒ r_c = r_t·cos Δ
-  (v ⊥ u(θ_c), α = θ_c ± 90°).  So the candidates per level are 16 vertices plus 32 tangencies.
+* α: ∂α/∂r_t = −r_c·sin Δ/l² and ∂α/∂r_c = r_t·sin Δ/l², so for fixed bearings α is monotone in
+  each range, in a direction set by the sign of sin Δ alone: at each of the 4 bearing corners one
+  range corner gives the minimum and one the maximum (8 vertices).  With both bearings free the
+  only critical point is v = 0.  With one bearing free the ray from the origin is tangent to the arc
+  that bearing traces: θ_t free ⇒ r_t = r_c·cos Δ (v ⊥ u(θ_t), α = θ_t ± 90°), θ_c free ⇒
+  r_c = r_t·cos Δ (v ⊥ u(θ_c), α = θ_c ± 90°), and the same monotonicity fixes the range corner of
+  each (8 tangencies).  So 16 candidates per level for α, 8 for l.
 
 α is unwrapped around the core value α₀ (level 1).  A level whose l-cut contains 0 says nothing about
 α: such a cut is marked undefined (the whole circle); so is a level where a bearing cut is 180° wide
@@ -44,7 +45,8 @@ _DEG = np.pi / 180.0
 # pair of sectors is ~1e-16 relative, so 1e-9 keeps "touching" and "just apart" distinguishable.
 _ZERO_L_REL = 1e-9
 # Bearing ranges reaching further than this from the core are re-unwrapped level by level (see
-# _unwrap_by_levels); below it the single unwrap around α₀ is certainly consistent.
+# _unwrap_by_levels); within it, wrapping around α₀ and the level-by-level rule give the same cut
+# (every level's centre lies within ±90° of α₀, so no candidate within ±90° is re-wrapped).
 _WIDE_REL_DEG = 90.0
 # Levels where a bearing cut is at least this wide are marked undefined (see _alpha_from).
 _MAX_THETA_WIDTH_DEG = 180.0
@@ -254,7 +256,9 @@ def _alpha_rel_range(cuts, alpha0):
 
 
 def _core_alpha(tris):
+    """Bearing (degrees) and length of v at the core point (the centres; ranges clipped at 0)."""
     rt, rc, tt, tc = (t[:, 0] for t in tris)
+    rt, rc = np.maximum(rt, 0.0), np.maximum(rc, 0.0)
     vx = rt * np.cos(_DEG * tt) - rc * np.cos(_DEG * tc)
     vy = rt * np.sin(_DEG * tt) - rc * np.sin(_DEG * tc)
     return np.arctan2(vy, vx) / _DEG, np.hypot(vx, vy)
