@@ -325,3 +325,21 @@ def test_mpremote_soft_reset_keeps_the_board_at_the_repl_like_a_real_one():
         dev = _first_contact(board.device)
         assert dev.info["board"] == "virtual" and board.restarts == 2
         dev.close()
+
+
+def test_a_scan_left_running_by_an_earlier_session_is_stopped_for_the_new_one():
+    # realtime: the orphaned scan takes seconds, so it is still turning when the new session asks
+    # (sonar once per revolution keeps this test short: 1.8 s of stepping per revolution)
+    from omnihoming.device import _first_contact
+    from omnihoming.protocol import encode_frame
+
+    with VirtualBoard(realtime=True) as board:
+        dev = _first_contact(board.device)
+        dev._write(encode_frame("SCAN", 900, flags=0, sonar_step_ddeg=3600, edge_threshold_q8=0,
+                                lowpass_half_width=0, progress_every_ddeg=0))
+        dev.close()  # the session ends with its scan running
+        dev = Device(board.device)
+        assert dev.info["status"] & 1  # scanning
+        result = dev.scan(sonar_step_ddeg=3600)
+        assert result["scan_id"] == 2 and result["end"]["pings"] == 1
+        dev.close()

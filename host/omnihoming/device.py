@@ -246,18 +246,23 @@ class Device:
         not cost more on the wire than the features themselves (~600 bytes for 28 features).
         """
         bytes0 = self.bytes_in
+        params = dict(flags=0, sonar_step_ddeg=sonar_step_ddeg,
+                      edge_threshold_q8=edge_threshold_q8, lowpass_half_width=lowpass_half_width,
+                      progress_every_ddeg=progress_every_ddeg)
         try:
-            ack = self.request("SCAN", flags=0, sonar_step_ddeg=sonar_step_ddeg,
-                               edge_threshold_q8=edge_threshold_q8,
-                               lowpass_half_width=lowpass_half_width,
-                               progress_every_ddeg=progress_every_ddeg)
-            scan_id = ack.fields["value"]
+            scan_id = self.request("SCAN", **params).fields["value"]
         except NakError as exc:
-            # PROTOCOL "Answers": a repeated SCAN whose first ACK was lost meets BUSY while the
-            # first one runs; follow that scan (its id comes with its first packet)
-            if exc.code != _NAK_BUSY or exc.attempt == 0:
+            if exc.code != _NAK_BUSY:
                 raise
-            scan_id = None
+            if exc.attempt == 0:
+                # a scan nobody follows (an earlier session ended mid-scan; the port is ours
+                # alone): stop it and start this one
+                self.request("STOP")
+                scan_id = self.request("SCAN", **params).fields["value"]
+            else:
+                # PROTOCOL "Answers": a repeated SCAN whose first ACK was lost meets BUSY while
+                # the first one runs; follow that scan (its id comes with its first packet)
+                scan_id = None
         records = {}
         bar = None
         if self.progress:
@@ -312,7 +317,7 @@ class Device:
                     records[f["first"] + k] = record_tuple(rec)
             elif p.type == "SCAN_END" and f["scan_id"] == scan_id:
                 return dict(f)
-            elif p.type == "ERROR":
+            elif p.type == "ERROR" and scan_id in (None, f["scan_id"]):
                 name = ERROR_CODES.get(f["code"], str(f["code"]))
                 raise DeviceError("%s: scan %d failed: %s (detail %d)"
                                   % (self.port_name, f["scan_id"], name, f["detail"]))
