@@ -167,7 +167,9 @@ class Scanner:
         clock = hw.clock
         self._bound = (tt.advance, tt.at_index, hw.line.read, hw.sonar.ping_mm, clock.ticks_us,
                        clock.ticks_diff, clock.sleep_us, self.tx.progress)
-        self._cycle_us = hw.sonar.cycle_us(self.sonar_max_mm)
+        # pings never closer than the flight time to max range, whatever the driver claims: an
+        # echo of the previous ping arriving late would read as a near object
+        self._cycle_us = max(hw.sonar.cycle_us(self.sonar_max_mm), tof_us(self.sonar_max_mm))
         self.heap_peak = max(self.heap_peak, _mem_alloc())
 
     def _allocate(self):

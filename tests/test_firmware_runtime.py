@@ -476,3 +476,14 @@ def test_an_internal_error_is_reported_and_the_board_serves_on(session):
     assert end["count"] == 0 and not of(packets, "FEATURES")
     assert end["set_crc"] == 0  # CRC-32 of nothing
     assert board.close() == 1
+
+
+def test_ping_cadence_is_bounded_by_the_time_of_flight_even_if_the_driver_says_less(session):
+    # A sonar driver claiming a 1 ms cycle: the sequencer still spaces pings by the flight time to
+    # 10 m (58309 us, config.SOUND_MM_PER_S), so 360 pings take at least 359 x 58.309 ms.
+    board = session("hw.sonar.cycle_us = lambda max_mm: 1000")
+    board.send(scan_cmd(1))
+    end = board.until("SCAN_END")[-1].fields
+    assert end["scan_ms"] >= 359 * 58309 // 1000
+    assert end["scan_ms"] <= 1.1 * end["tof_limit_ms"]
+    assert board.close() == 1
