@@ -7,7 +7,7 @@ of a pair is K_r·K_θ:
     K_r = K_r' / (r_c + r_t)                 if r_c + r_t ≥ K_r', else 1           (3.7)
     K_θ = (|θ_c − θ_t| + K_θ') / K_θ''       if |θ_c − θ_t| < K_θ', else 1         (3.8)
 
-Robust fusion: each pair's vector C − T (from its defuzzified l, α) gets a 2×2 covariance from its
+Robust fusion: each pair's vector C − T (from its inputs' centroids) gets a 2×2 covariance from its
 fuzzy spreads through the Jacobian of eq. 2.1; the fused vector is the generalised least-squares
 estimate, iteratively reweighted with Tukey's biweight on each pair's Mahalanobis residual, so a
 mismatched pair (the paper's (9, 8), off by 79 cm) gets weight 0 instead of pulling the answer.

@@ -12,7 +12,8 @@ Modes:
 * ``measured``  — crisp eq. 3.1 on the measured values, fused by eq. 3.6 (paper Table 1, column 1);
 * ``singleton`` — the fuzzy path with zero spreads (column 2);
 * ``fuzzy``     — the full fuzzy path (column 3);
-* ``robust``    — the fuzzy path per pair, fused as vectors by robust GLS (beyond the paper).
+* ``robust``    — beyond the paper: each pair's vector from the centroids of its fuzzy inputs, with
+  a covariance from their spreads, fused by robust (Tukey-reweighted) generalised least squares.
 """
 
 import math
@@ -101,6 +102,13 @@ def crisp_pairs(r_t, r_c, theta_t_deg, theta_c_deg):
     return l, a
 
 
+def crisp_vectors_mm(r_t, r_c, theta_t_deg, theta_c_deg):
+    """Eq. 2.1 as vectors C − T, shape (n, 2)."""
+    tt = np.radians(theta_t_deg)
+    tc = np.radians(theta_c_deg)
+    return np.stack([r_t * np.cos(tt) - r_c * np.cos(tc), r_t * np.sin(tt) - r_c * np.sin(tc)], axis=-1)
+
+
 def levels_for(cfg):
     return np.linspace(0.0, 1.0, cfg.levels)
 
@@ -174,10 +182,10 @@ def solve(target, current, mode="fuzzy", cfg=DEFAULT, pairs=None, details=True, 
         a_sig = np.where(a_def[:, 0], (a_hi[:, 0] - a_lo[:, 0]) / (2.0 * _SQRT6), np.nan)
     weights = fusion.paper_weights(r_t[0], r_c[0], th_t[0], th_c[0], cfg)
     if mode == "robust":
-        ok = np.isfinite(a_pair)
-        ar = np.radians(a_pair)
-        vec = np.stack([l_pair * np.cos(ar), l_pair * np.sin(ar)], axis=-1)
-        vec[~ok] = np.nan
+        # Each pair's vector from the centroids of its fuzzy inputs (m + (b − a)/3), not from the
+        # COA of l̃ and α̃: |v| ≥ 0 biases the COA of a short l̃ upwards, the centroids are not.
+        cen = [x[0] + (x[2] - x[1]) / 3.0 for x in (r_t, r_c, th_t, th_c)]
+        vec = crisp_vectors_mm(*cen)
         covs = fusion.pair_covariances(r_t[0], r_c[0], th_t[0], th_c[0],
                                        (_sigma(r_t), _sigma(r_c), _sigma(th_t), _sigma(th_c)),
                                        floor_mm=cfg.robust_sigma_floor_mm)
