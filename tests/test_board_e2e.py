@@ -139,8 +139,8 @@ def test_factory_image_is_compiled_and_flashed_files_are_what_runs(tmp_path):
 
 
 @pytest.mark.xfail(reason="on the x64 unix port the firmware's and the simulator's bytecode live in "
-                   "the GC heap: boot + scan need ~106K (measured by bisection, see the runtime "
-                   "report); a board runs .mpy from flash", strict=False)
+                   "the GC heap: boot + scan need about 110K (homing bench: heap.min_heapsize_k_boot_and_scan) "
+                   "- code and simulator; a board runs .mpy from flash", strict=False)
 def test_scan_with_a_32k_heap():
     with VirtualBoard(heap="32K") as board:
         from omnihoming.device import _first_contact
