@@ -95,9 +95,11 @@ def tri_cut(tri, levels):
 
 
 def _boxes(r_t, r_c, theta_t, theta_c, levels):
-    """The four input cuts per pair and level, each (lo, hi) of shape (P, K); ranges clipped at 0.
+    """The four input cuts per pair and level; ranges clipped at 0.
 
-    Returns (tris, cuts): tris the four (P, 3) inputs, cuts [(lo, hi)] for r_t, r_c, θ_t, θ_c.
+    Returns (tris, box): tris the four (P, 3) inputs; box an array (4, 2, P, K) — input (r_t, r_c,
+    θ_t, θ_c) × end (lo, hi) — so ``(rt_lo, rt_hi), (rc_lo, rc_hi), … = box`` unpacks it and
+    ``box[0]`` is the (2, P, K) stack of r_t's ends without a copy.
     """
     h = _as_levels(levels)
     try:
@@ -111,14 +113,11 @@ def _boxes(r_t, r_c, theta_t, theta_c, levels):
         raise BadInput("a fuzzy input has a non-finite value")
     if (t4[:, :, 1:] < 0).any():
         raise BadInput("a fuzzy input has a negative spread (a, b must be >= 0)")
-    s = 1.0 - h
-    m = t4[:, :, 0, None]
-    lo = m - s * t4[:, :, 1, None]  # (4, P, K)
-    hi = m + s * t4[:, :, 2, None]
+    spread = np.stack([-t4[:, :, 1], t4[:, :, 2]], axis=1)[..., None]  # (4, 2, P, 1)
+    box = t4[:, None, :, 0, None] + spread * (1.0 - h)  # (4, 2, P, K)
     # ranges are physical: membership 0 below 0 (see the module docstring)
-    np.maximum(lo[:2], 0.0, out=lo[:2])
-    np.maximum(hi[:2], 0.0, out=hi[:2])
-    return list(t4), [(lo[i], hi[i]) for i in range(4)]
+    np.maximum(box[:2], 0.0, out=box[:2])
+    return list(t4), box
 
 
 def _sin2_half_range(d_lo, d_hi):
@@ -138,20 +137,18 @@ def _l2(rt, rc, s):
     return (rt - rc) ** 2 + 4.0 * rt * rc * s
 
 
-def _l_extremes(cuts):
-    (rt_lo, rt_hi), (rc_lo, rc_hi), (tt_lo, tt_hi), (tc_lo, tc_hi) = cuts
-    s_min, s_max = _sin2_half_range(tt_lo - tc_hi, tt_hi - tc_lo)
+def _l_extremes(box):
+    """Exact (min, max) of l per pair and level from the box (4, 2, P, K)."""
+    rts, rcs = box[0], box[1]  # (2, P, K): (lo, hi)
+    s_min, s_max = _sin2_half_range(box[2, 0] - box[3, 1], box[2, 1] - box[3, 0])
     # max: convex in each range ⇒ an r-corner, at the widest angle.
-    hi2 = np.maximum(np.maximum(_l2(rt_lo, rc_lo, s_max), _l2(rt_lo, rc_hi, s_max)),
-                     np.maximum(_l2(rt_hi, rc_lo, s_max), _l2(rt_hi, rc_hi, s_max)))
+    hi2 = _l2(rts[:, None], rcs[None, :], s_max).reshape((4,) + s_max.shape).max(axis=0)
     # min: convex quadratic over the r-box at the narrowest angle ⇒ on an edge, at the projection
     # of the fixed coordinate onto the other one (cos Δ·r), clamped to the box.
     c = 1.0 - 2.0 * s_min
-    e1 = _l2(rt_lo, np.clip(c * rt_lo, rc_lo, rc_hi), s_min)
-    e2 = _l2(rt_hi, np.clip(c * rt_hi, rc_lo, rc_hi), s_min)
-    e3 = _l2(np.clip(c * rc_lo, rt_lo, rt_hi), rc_lo, s_min)
-    e4 = _l2(np.clip(c * rc_hi, rt_lo, rt_hi), rc_hi, s_min)
-    lo2 = np.minimum(np.minimum(e1, e2), np.minimum(e3, e4))
+    e_rc = _l2(rts, np.clip(c * rts, rcs[0], rcs[1]), s_min)  # r_t at a bound, r_c projected
+    e_rt = _l2(np.clip(c * rcs, rts[0], rts[1]), rcs, s_min)  # r_c at a bound, r_t projected
+    lo2 = np.minimum(e_rc.min(axis=0), e_rt.min(axis=0))
     return np.sqrt(np.maximum(lo2, 0.0)), np.sqrt(hi2)
 
 
@@ -209,8 +206,8 @@ def _alpha_candidates(cuts, alpha0):
     (rt_lo, rt_hi), (rc_lo, rc_hi), (tt_lo, tt_hi), (tc_lo, tc_hi) = cuts
     P_K = rt_lo.shape
     a0 = alpha0[:, None]
-    tts = np.stack([tt_lo, tt_hi]) - a0  # degrees, in the frame where α₀ is the x axis
-    tcs = np.stack([tc_lo, tc_hi]) - a0
+    tts = cuts[2] - a0  # (2, P, K) degrees, in the frame where α₀ is the x axis
+    tcs = cuts[3] - a0
     tr, cr = _DEG * tts, _DEG * tcs
     ct, st, cc, sc = np.cos(tr), np.sin(tr), np.cos(cr), np.sin(cr)  # (2, P, K)
     # sin Δ at the 4 bearing corners (θ_t index, θ_c index): sin θ_t cos θ_c − cos θ_t sin θ_c
@@ -329,7 +326,7 @@ def _alpha_from(tris, cuts, h, l_lo):
     wide = np.any(defined & ((lo < -_WIDE_REL_DEG) | (hi > _WIDE_REL_DEG)), axis=1)
     if np.any(wide):
         # Undefined levels of a wide pair must not steer the chain: give them the core value only.
-        cw = [(c[0][wide], c[1][wide]) for c in cuts]
+        cw = cuts[:, :, wide]
         rel_w = np.where(defined[wide][None], _alpha_candidates(cw, alpha0[wide]), 0.0)
         lo_w, hi_w = _unwrap_by_levels(rel_w, h)
         lo[wide], hi[wide] = lo_w, hi_w
