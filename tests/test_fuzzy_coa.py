@@ -80,3 +80,12 @@ def test_bearing_coa_ignores_undefined_levels_and_is_nan_without_any():
 def test_crisp_bearing_coa_is_the_core_value_in_0_360():
     lo = np.full((1, 21), -30.0)
     assert_allclose(fuzzy.coa_angle(LEVELS, lo, lo, np.ones((1, 21), bool)), [330.0])
+
+
+def test_coa_does_not_depend_on_the_order_of_the_levels():
+    lo, hi = fuzzy.tri_cut([[10.0, 2.0, 5.0], [40.0, 3.0, 1.0]], LEVELS)
+    perm = np.random.default_rng(4).permutation(len(LEVELS))
+    d = np.ones(lo.shape, dtype=bool)
+    assert_allclose(fuzzy.coa(LEVELS[perm], lo[:, perm], hi[:, perm]), fuzzy.coa(LEVELS, lo, hi), rtol=1e-12)
+    assert_allclose(fuzzy.coa_angle(LEVELS[perm], lo[:, perm], hi[:, perm], d[:, perm]),
+                    fuzzy.coa_angle(LEVELS, lo, hi, d), atol=1e-12)

@@ -374,11 +374,12 @@ def coa(levels, lo, hi):
         The centre of area, same unit as the cuts.
     """
     h = _as_levels(levels)
-    order = np.argsort(h, kind="stable")
-    h = h[order]
-    L = np.asarray(lo, dtype=float)[..., order]
-    R = np.asarray(hi, dtype=float)[..., order]
+    L, R = np.asarray(lo, dtype=float), np.asarray(hi, dtype=float)
     dh = np.diff(h)
+    if np.any(dh < 0):  # levels out of order: sort them with their cuts
+        order = np.argsort(h, kind="stable")
+        h, L, R = h[order], L[..., order], R[..., order]
+        dh = np.diff(h)
     R0, R1, L0, L1 = R[..., :-1], R[..., 1:], L[..., :-1], L[..., 1:]
     num_i = np.sum((R0 * R0 + R0 * R1 + R1 * R1 - L0 * L0 - L0 * L1 - L1 * L1) * dh, axis=-1) / 3.0
     den_i = np.sum(0.5 * ((R0 - L0) + (R1 - L1)) * dh, axis=-1)
@@ -428,12 +429,14 @@ def coa_angle(levels, lo, hi, defined):
         The centre in degrees in [0, 360); NaN where no level is defined.
     """
     h = _as_levels(levels)
-    order = np.argsort(h, kind="stable")
-    h = h[order]
-    L = np.asarray(lo, dtype=float)[..., order] * _DEG
-    R = np.asarray(hi, dtype=float)[..., order] * _DEG
-    d = np.asarray(defined, dtype=bool)[..., order]
+    L = np.asarray(lo, dtype=float) * _DEG
+    R = np.asarray(hi, dtype=float) * _DEG
+    d = np.asarray(defined, dtype=bool)
     dh = np.diff(h)
+    if np.any(dh < 0):  # levels out of order: sort them with their cuts
+        order = np.argsort(h, kind="stable")
+        h, L, R, d = h[order], L[..., order], R[..., order], d[..., order]
+        dh = np.diff(h)
     cL, sL, cR, sR = np.cos(L), np.sin(L), np.cos(R), np.sin(R)
     # exact layer moments for steps with both ends defined: Δh·(mean e^{iR} − mean e^{iL})/i
     rRe, rIm = _mean_expi(cR[..., :-1], sR[..., :-1], cR[..., 1:], sR[..., 1:], R[..., 1:] - R[..., :-1])
