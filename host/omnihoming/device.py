@@ -233,6 +233,15 @@ class Device:
     def stop(self):
         self.request("STOP")
 
+    def _stop_after_interrupt(self):
+        """Ctrl-C during a scan: tell the board to STOP (once, briefly) so it is ready for the next."""
+        self.retries, self.ack_timeout_s = 1, 1.0
+        try:
+            self.request("STOP")
+            print("homing: scan stopped", file=sys.stderr)
+        except DeviceError as exc:
+            print("homing: could not stop the scan (%s)" % exc, file=sys.stderr)
+
     def repl(self):
         """Hand the port back to MicroPython's REPL (mpremote works right after)."""
         self.request("REPL")
@@ -274,7 +283,11 @@ class Device:
             # without PROGRESS the board is silent for the whole revolution (21 s at 10 m in real
             # time): allow for that instead of calling it gone
             first_silence = self.silence_s if progress_every_ddeg else max(self.silence_s, 120.0)
-            end = self._collect(scan_id, records, bar, first_silence)
+            try:
+                end = self._collect(scan_id, records, bar, first_silence)
+            except KeyboardInterrupt:
+                self._stop_after_interrupt()
+                raise
             scan_id = end["scan_id"]
             for _round in range(self.retries):
                 missing = [i for i in range(end["count"]) if i not in records]
@@ -347,12 +360,46 @@ class Device:
         return [samples[i] for i in range(count)]
 
 
+#: USB (VID, PID) of MicroPython's own USB CDC: the Raspberry Pi RP2040 port, and the generic
+#: MicroPython ID (pyboard and ports without a vendor ID of their own).
+MICROPYTHON_USB_IDS = {(0x2E8A, 0x0005), (0xF055, 0x9800), (0xF055, 0x9802)}
+
+
+def find_boards():
+    """Serial devices that are MicroPython boards, by USB VID/PID (``serial.tools.list_ports``)."""
+    from serial.tools import list_ports
+
+    return sorted(p.device for p in list_ports.comports()
+                  if p.vid is not None and (p.vid, p.pid) in MICROPYTHON_USB_IDS)
+
+
+def default_port():
+    """The board a command uses when ``--port`` is not given: ``$HOMING_PORT``, else the one
+    MicroPython board plugged in, else None (a fresh virtual board). ``virtual`` forces the latter.
+    """
+    import os
+
+    env = os.environ.get("HOMING_PORT")
+    if env:
+        return None if env == "virtual" else env
+    found = find_boards()
+    if len(found) > 1:
+        raise DeviceError("several MicroPython boards are plugged in (%s): choose one with --port "
+                          "or HOMING_PORT" % ", ".join(found))
+    return found[0] if found else None
+
+
 def open_device(port=None, boot_s=10.0, **board_kw):
-    """``(device, board)``: the board on ``port``, or a fresh virtual board when port is None.
+    """``(device, board)``: the board on ``port``; without one the board ``default_port()`` finds,
+    else a fresh virtual board (``port="virtual"`` forces that).
 
     Call ``close_device(device, board)`` afterwards (it stops a board started here).
     """
     board = None
+    if port is None and not board_kw:
+        port = default_port()
+    if port == "virtual":
+        port = None
     if port is None:
         from omnihoming.board import VirtualBoard
 

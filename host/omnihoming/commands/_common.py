@@ -4,8 +4,10 @@ import sys
 
 
 def add_port(p):
-    p.add_argument("--port", metavar="DEV", help="the board's serial device (default: start a "
-                   "fresh virtual board for this command)")
+    p.add_argument("--port", metavar="DEV",
+                   help="the board's serial device; 'virtual' starts a fresh virtual board "
+                        "(default: $HOMING_PORT, else the one MicroPython board plugged in, "
+                        "else a fresh virtual board)")
 
 
 def add_db(p):

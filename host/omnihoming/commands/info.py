@@ -1,9 +1,10 @@
 """``homing info [--port DEV] [--json]``: firmware and protocol version, board geometry, status."""
 
+from omnihoming.commands import _common
+
 
 def add_arguments(p):
-    p.add_argument("--port", metavar="DEV", help="the board's serial device (default: start a "
-                   "fresh virtual board for this command)")
+    _common.add_port(p)
     p.add_argument("--json", action="store_true", help="print one JSON object")
 
 

@@ -1,0 +1,78 @@
+"""Interrupting and losing a board mid-scan: a clean message, a defined exit, a board ready again.
+
+The board runs with ``--realtime`` so a scan takes real seconds (the default simulated clock makes a
+whole revolution take milliseconds of wall time, too fast to interrupt).
+"""
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import pytest
+
+
+def _start_board(tmp_path):
+    proc = subprocess.Popen([sys.executable, "-m", "omnihoming", "board", "--realtime", "--dir",
+                             str(tmp_path / "board")], stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True)
+    device = proc.stdout.readline().strip()
+    assert device.startswith("/dev/"), proc.stderr.read()
+    return proc, device
+
+
+def _homing(*args, timeout=60):
+    return subprocess.run([sys.executable, "-m", "omnihoming", *map(str, args)],
+                          capture_output=True, text=True, timeout=timeout)
+
+
+def _scan_process(device, out):
+    return subprocess.Popen([sys.executable, "-m", "omnihoming", "scan", "--port", device, "-o",
+                             str(out)], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+
+
+@pytest.fixture
+def realtime_board(tmp_path):
+    proc, device = _start_board(tmp_path)
+    yield proc, device
+    if proc.poll() is None:
+        proc.send_signal(signal.SIGINT)
+        try:
+            proc.wait(timeout=10)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+
+
+def test_ctrl_c_mid_scan_sends_stop_and_the_next_scan_works(realtime_board, tmp_path):
+    _, device = realtime_board
+    scan = _scan_process(device, tmp_path / "never.json")
+    time.sleep(2.0)  # a realtime revolution at 1 degree sonar steps takes about 22 s
+    scan.send_signal(signal.SIGINT)
+    _out, err = scan.communicate(timeout=20)
+    assert scan.returncode == 130
+    assert "scan stopped" in err and "Traceback" not in err
+    assert not (tmp_path / "never.json").exists()  # no partial file
+
+    info = json.loads(_homing("info", "--port", device, "--json").stdout)
+    assert info["scanning"] is False  # the board took the STOP
+    # 10-degree sonar steps: 36 pings, a few seconds in real time
+    done = _homing("scan", "--port", device, "-o", tmp_path / "next.json", "--sonar-step", "10",
+                   "--json")
+    assert done.returncode == 0, done.stderr
+    assert json.loads(done.stdout)["features"] > 0
+    assert json.loads((tmp_path / "next.json").read_text())["format"] == "omniscan/1"
+
+
+def test_board_killed_mid_scan_is_exit_1_with_a_message(realtime_board, tmp_path):
+    proc, device = realtime_board
+    scan = _scan_process(device, tmp_path / "never.json")
+    time.sleep(2.0)
+    t0 = time.monotonic()
+    proc.kill()
+    _out, err = scan.communicate(timeout=30)
+    assert scan.returncode == 1
+    assert err.strip().splitlines()[-1].startswith("homing: ") and "Traceback" not in err
+    assert time.monotonic() - t0 < 15.0  # "within a few seconds": the session's silence limit
+    assert not (tmp_path / "never.json").exists()
