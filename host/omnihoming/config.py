@@ -34,7 +34,7 @@ class MethodConfig:
     #: of the others (a mismatch like the paper's (9, 8), off by 79 cm). A pair is kept when its
     #: vector lies within this distance of the consensus (the median-seeded robust estimate), in mm.
     #: Calibrated (docs/CALIBRATION.md). 0 disables the check (the paper's matching).
-    match_consensus_tol_mm: float = 150.0
+    match_consensus_tol_mm: float = 300.0
     #: With fewer guided pairs than this, the voted vector is the consensus (no median of pairs).
     match_consensus_min_pairs: int = 3
     #: Vote grid for the consensus vector (match.vote_vector_mm), mm: about the spread of correct
@@ -72,7 +72,7 @@ class MethodConfig:
     fz_r_border_mm: float = 160.0
     fz_r_border_pow: float = 2.0
     #: Bearing spread: fz_t_base_deg / (1 + |g| / fz_t_g0), symmetric (a sharp edge locates well).
-    fz_t_base_deg: float = 0.1
+    fz_t_base_deg: float = 0.3
     fz_t_g0: float = 0.5
     #: Bearing spread floor: the intensity sampling step (0.1°) halved, degrees.
     fz_t_min_deg: float = 0.05

@@ -19,7 +19,7 @@ def add_arguments(p):
     p.add_argument("current", metavar="CURRENT", help="omniscan/1 file scanned at the current place")
     p.add_argument("--mode", choices=MODE_CHOICES, default="fuzzy",
                    help="fuzzy (default, paper §3), singleton, measured (crisp eq. 3.1), "
-                        "or robust (fuzzy pairs, robust vector fusion)")
+                        "or robust (fuzzy inputs fused as vectors by robust least squares)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.add_argument("--table", action="store_true",
                    help="print a table like the paper's Table 1 (pairs in the three paper modes)")
