@@ -44,10 +44,6 @@ _DEG = np.pi / 180.0
 # l-cut ends below this fraction of the ranges' scale count as 0: rounding in l² near a touching
 # pair of sectors is ~1e-16 relative, so 1e-9 keeps "touching" and "just apart" distinguishable.
 _ZERO_L_REL = 1e-9
-# Bearing ranges reaching further than this from the core are re-unwrapped level by level (see
-# _unwrap_by_levels); within it, wrapping around α₀ and the level-by-level rule give the same cut
-# (every level's centre lies within ±90° of α₀, so no candidate within ±90° is re-wrapped).
-_WIDE_REL_DEG = 90.0
 # Levels where a bearing cut is at least this wide are marked undefined (see _alpha_from).
 _MAX_THETA_WIDTH_DEG = 180.0
 
@@ -250,8 +246,6 @@ def _alpha_rel_range(cuts, alpha0):
     return rel.min(axis=0), rel.max(axis=0)
 
 
-
-
 def _core_alpha(tris):
     """Bearing (degrees) and length of v at the core point (the centres; ranges clipped at 0)."""
     rt, rc, tt, tc = (t[:, 0] for t in tris)
@@ -305,25 +299,47 @@ def alpha_cuts(r_t, r_c, theta_t, theta_c, levels):
 
     Notes
     -----
-    The candidates are wrapped around α₀; where a cut reaches beyond ±90° of it they are re-wrapped
-    level by level from the core outwards (each level around the centre of the cut above it), which
-    follows cuts that grow past ±180° of the core; checked against a grid oracle that lifts
-    bearings by continuity (tests/test_fuzzy_oracle.py), for bearing spreads up to 89° a side.
+    The candidates are wrapped around α₀.  That is certainly right where the box's set of v lies in
+    a disc about the core vector v₀ that excludes the origin (bound: |r − r₀| + r·|θ − θ₀| per
+    sighting), as in ordinary homing scenes.  A pair with a defined level outside that certificate
+    is re-wrapped level by level from the core outwards (each level around the centre of the cut
+    above it), which follows cuts that grow past ±180° of the core; that rule is checked against a
+    grid oracle lifting bearings by continuity (tests/test_fuzzy_oracle.py), for bearing spreads up
+    to 89° a side.
     """
     tris, cuts = _boxes(r_t, r_c, theta_t, theta_c, levels)
     l_lo, _ = _l_extremes(cuts)
     return _alpha_from(tris, cuts, _as_levels(levels), l_lo)
 
 
+def _core_distance_bound(tris, cuts):
+    """An upper bound on |v − v₀| over each level's box, v₀ the core vector: (P, K).
+
+    For one sighting, |r·u(θ) − r₀·u(θ₀)| ≤ |r − r₀| + r·|θ − θ₀| (radians): the chord is shorter
+    than the arc.  Summed over the target and the current sighting.
+    """
+    bound = 0.0
+    for i in (0, 1):
+        r0 = np.maximum(tris[i][:, 0], 0.0)[:, None]
+        th0 = tris[i + 2][:, 0, None]
+        dr = np.maximum(r0 - cuts[i, 0], cuts[i, 1] - r0)
+        dth = np.maximum(th0 - cuts[i + 2, 0], cuts[i + 2, 1] - th0)
+        bound = bound + dr + cuts[i, 1] * dth * _DEG
+    return bound
+
+
 def _alpha_from(tris, cuts, h, l_lo):
-    alpha0, _ = _core_alpha(tris)
+    alpha0, l0 = _core_alpha(tris)
     scale = cuts[0][1] + cuts[1][1]
     defined = l_lo > _ZERO_L_REL * scale
     # Bearing cuts 180° wide or more: the set of v can wind around the origin and no unwrapping
     # rule is safe; such a level says nothing useful about α either.
     defined &= (cuts[2][1] - cuts[2][0] < _MAX_THETA_WIDTH_DEG) & (cuts[3][1] - cuts[3][0] < _MAX_THETA_WIDTH_DEG)
     lo, hi = _alpha_rel_range(cuts, alpha0)
-    wide = np.any(defined & ((lo < -_WIDE_REL_DEG) | (hi > _WIDE_REL_DEG)), axis=1)
+    # Wrapping around α₀ is certainly right where the whole set of v lies in a disc about the core
+    # vector v₀ that excludes the origin: then every bearing is within 90° of α₀.  Elsewhere the
+    # pair's cuts are re-wrapped level by level from the core outwards.
+    wide = np.any(defined & (_core_distance_bound(tris, cuts) >= l0[:, None]), axis=1)
     if np.any(wide):
         # Undefined levels of a wide pair must not steer the chain: give them the core value only.
         cw = cuts[:, :, wide]
