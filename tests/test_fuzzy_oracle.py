@@ -147,3 +147,26 @@ def test_very_wide_bearing_cuts_are_followed_past_180_degrees_from_the_core():
         assert np.all(w > 180.0)
         assert np.all(np.abs(o["alpha_lo"][0] - alo[i, k]) <= GOAL_FRAC * w)
         assert np.all(np.abs(o["alpha_hi"][0] - ahi[i, k]) <= GOAL_FRAC * w)
+
+
+def test_core_distance_bound_covers_every_point_of_the_box():
+    # The single unwrap around α₀ is trusted where |v − v₀| ≤ bound < |v₀| on the whole box; check
+    # the bound against random points of random boxes (it must never be exceeded).
+    rng = np.random.default_rng(17)
+    args = fuzzy.random_pairs(60, rng)
+    lv = np.array([0.0, 0.4, 0.8])
+    tris, box = fuzzy._boxes(*args, lv)
+    bound = fuzzy._core_distance_bound(tris, box)
+    core = np.stack([np.maximum(args[0][:, 0], 0), np.maximum(args[1][:, 0], 0), args[2][:, 0], args[3][:, 0]], -1)
+    v0 = np.stack(_v(core), -1)[:, None]
+    u = rng.uniform(size=(500,) + box.shape[2:] + (4,))
+    pts = box[:, 0].transpose(1, 2, 0) + u * (box[:, 1] - box[:, 0]).transpose(1, 2, 0)
+    d = np.hypot(*(np.stack(_v(pts), -1) - v0).transpose(3, 0, 1, 2))
+    assert np.all(d <= bound[None] * (1 + 1e-12) + 1e-9)
+    assert np.any(d > 0.5 * bound[None])  # and it is not absurdly loose
+
+
+def _v(points):
+    rt, rc, tt, tc = (points[..., i] for i in range(4))
+    return (rt * np.cos(np.radians(tt)) - rc * np.cos(np.radians(tc)),
+            rt * np.sin(np.radians(tt)) - rc * np.sin(np.radians(tc)))
