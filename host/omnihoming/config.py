@@ -30,10 +30,10 @@ class MethodConfig:
     match_epsilon: float = 2.4
     #: Range scale of step 3: a baseline up to 1.5 m changes a range by up to that much.
     match_r_scale_mm: float = 2000.0
-    #: Beyond the paper: reject pairs whose per-pair vector (eq. 3.1) disagrees with the consensus
-    #: of the others (a mismatch like the paper's (9, 8), off by 79 cm). A pair is kept when its
-    #: vector lies within this distance of the consensus (the median-seeded robust estimate), in mm.
-    #: Calibrated (docs/CALIBRATION.md). 0 disables the check (the paper's matching).
+    #: Beyond the paper: consensus matching (match.py): a pair is kept when its vector (eq. 3.1)
+    #: lies within this distance of the geometric median of the guided pairs (a mismatch like the
+    #: paper's (9, 8) is 790 mm off), mm. Calibrated (docs/CALIBRATION.md). 0 = the paper's five
+    #: steps alone (no vote, no guided re-match, no check).
     match_consensus_tol_mm: float = 300.0
     #: With fewer guided pairs than this, the voted vector is the consensus (no median of pairs).
     match_consensus_min_pairs: int = 3

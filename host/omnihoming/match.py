@@ -9,10 +9,14 @@ The paper's five steps, for each current feature F_ci:
 5. match if r_ci < 10 m (and has an echo).
 
 One target feature per current feature; when two current features pick the same target, the one
-with the smaller |Δθ| keeps it (a landmark is one point). Beyond the paper, an optional consensus
-check drops pairs whose vector C − T (eq. 3.1) is far from the robust consensus of all pairs, and
-then re-runs steps 1–3 guided by that consensus (predicting where each target landmark should
-appear from the current place), which recovers pairs that "nearest θ" got wrong at long baselines.
+with the smaller |Δθ| keeps it (a landmark is one point).
+
+Beyond the paper (on unless ``match_consensus_tol_mm`` is 0): every candidate of steps 1–3 votes
+for its vector C − T (eq. 3.1); the vector most candidates agree on predicts where each target
+landmark appears from the current place, steps 1–4 run again against those predictions (which
+recovers the pairs "nearest θ" gets wrong at long baselines), and pairs whose vector lies farther
+than ``match_consensus_tol_mm`` from the geometric median of the guided pairs are dropped (a
+mismatch like the paper's (9, 8), off by 79 cm).
 """
 
 import numpy as np
