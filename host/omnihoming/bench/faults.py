@@ -1,0 +1,123 @@
+"""Bench section ``faults``: scans through a damaging line (host/omnihoming/faultline.py).
+
+At each damage level - a flip rate f and a drop rate f/2 per byte, both directions, as in issue 6's
+"1 % flips + 0.5 % drops" - every scan is taken by the device session on a *fresh* virtual board
+(same arguments, so its first scan is bit-identical to the clean one) behind the fault line:
+
+* ``completed`` of ``scans``, and ``wrong_features``: records that differ from the clean scan
+  (index by index, plus any count difference) summed over the completed scans - the promise is 0;
+* ``complete_without_repair``, the peer: how many scans the first pass alone (the board's stream,
+  no RESEND, no retry) delivered whole, counted from the same scans;
+* the session's wall time (handshake + scan) and the bytes both ends put on the line, median,
+  and what recovery cost on top of the clean level (``extra_s``, ``extra_line_bytes``);
+* the repair work (RESEND requests, command retries), median, and the first failure's message.
+
+The clean level is measured in the same run. Quick mode: one scan per level.
+"""
+
+import statistics
+import time
+
+SECTION = "faults"
+
+LEVELS = (0.0, 0.001, 0.01, 0.05)
+
+
+def _label(flip):
+    return "%g%%" % (100 * flip)
+
+
+def _one(flip, seed, scan_timeout_s):
+    """One session on a fresh board behind the line: (result or None, error, seconds, counters)."""
+    from omnihoming.board import VirtualBoard
+    from omnihoming.device import Device, _first_contact
+    from omnihoming.errors import DeviceError
+    from omnihoming.faultline import FaultLine, symmetric
+
+    with VirtualBoard() as board:
+        _first_contact(board.device).close()  # booted; the line starts clean for the session
+        to_dev, to_host = symmetric(seed=seed, flip=flip, drop=flip / 2)
+        with FaultLine(board.device, to_dev, to_host) as line:
+            t0 = time.perf_counter()
+            result, error = None, None
+            try:
+                kw = {"scan_timeout_s": scan_timeout_s} if _has_scan_timeout(Device) else {}
+                dev = Device(line.device, progress=False, **kw)
+                try:
+                    result = dev.scan()
+                finally:
+                    dev.close()
+            except DeviceError as exc:
+                error = str(exc)
+            elapsed_s = time.perf_counter() - t0
+            counters = line.counters()
+    return result, error, elapsed_s, counters
+
+
+def _has_scan_timeout(device_class):
+    import inspect
+
+    return "scan_timeout_s" in inspect.signature(device_class).parameters
+
+
+def _wrong(records, reference):
+    n = abs(len(records) - len(reference))
+    return n + sum(1 for a, b in zip(records, reference) if a != b)
+
+
+def _median(values):
+    return statistics.median(values) if values else None
+
+
+def run(quick=False):
+    scans = 1 if quick else 5
+    scan_timeout_s = 10.0 if quick else 60.0
+    reference = None
+    clean_s = clean_bytes = None
+    levels = {}
+    for flip in LEVELS:
+        times, line_bytes, resends, retries = [], [], [], []
+        completed = wrong = wrong_scans = whole_first_pass = 0
+        first_error = None
+        for k in range(scans):
+            result, error, elapsed_s, c = _one(flip, 1 + k, scan_timeout_s)
+            if result is None:
+                first_error = first_error or error
+                continue
+            if reference is None:  # the first clean scan: what every fresh board sees first
+                reference = result["records"]
+            completed += 1
+            bad = _wrong(result["records"], reference)
+            wrong += bad
+            wrong_scans += 1 if bad else 0
+            link = result.get("link")
+            if link is None:  # a session without repair counters: cannot tell
+                whole_first_pass = None
+                link = {}
+            elif whole_first_pass is not None and not link["resend_requests"] \
+                    and not link["set_crc_mismatches"]:
+                whole_first_pass += 1
+            times.append(elapsed_s)
+            line_bytes.append(c["to_host"]["bytes_in"] + c["to_device"]["bytes_in"])
+            resends.append(link.get("resend_requests", 0))
+            retries.append(link.get("command_retries", 0) + link.get("scan_retries", 0))
+        med_s, med_bytes = _median(times), _median(line_bytes)
+        if flip == 0.0:
+            clean_s, clean_bytes = med_s, med_bytes
+        levels[_label(flip)] = {
+            "flip_rate": flip, "drop_rate": flip / 2, "scans": scans, "completed": completed,
+            "wrong_features": wrong, "wrong_scans": wrong_scans,
+            "complete_without_repair": whole_first_pass,
+            "median_s": round(med_s, 3) if med_s is not None else None,
+            "extra_s": round(med_s - clean_s, 3) if None not in (med_s, clean_s) else None,
+            "median_line_bytes": med_bytes,
+            "extra_line_bytes": (med_bytes - clean_bytes) if None not in (med_bytes, clean_bytes)
+            else None,
+            "median_resend_requests": _median(resends),
+            "median_retries": _median(retries),
+            "first_failure": first_error,
+        }
+    return {"damage": "flip rate f and drop rate f/2 per byte, both directions; fresh board per "
+                      "scan, compared with the clean first scan",
+            "reference_features": len(reference) if reference is not None else None,
+            "levels": levels}
