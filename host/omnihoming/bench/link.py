@@ -87,15 +87,18 @@ def scan_stream(wire=None):
 
 
 def _corrupt_frames(frames, rate, rng):
+    """(stream, frames damaged): each frame gets one byte changed with probability ``rate``."""
     out = []
+    damaged = 0
     for f in frames:
         if rng.random() < rate:
             f = bytearray(f)
             i = rng.randrange(len(f) - 1)
             f[i] = (f[i] + rng.randrange(1, 256)) & 0xFF
             f = bytes(f)
+            damaged += 1
         out.append(f)
-    return b"".join(out)
+    return b"".join(out), damaged
 
 
 def _corrupt_bytes(data, rate, rng):
@@ -207,7 +210,7 @@ def run(quick):
     feat_mbps = rate(feat_only)
 
     rng = random.Random(1)
-    frames_1pct = _corrupt_frames(frames * reps, 0.01, rng)
+    frames_1pct, n_damaged = _corrupt_frames(frames * reps, 0.01, rng)
     frames_1pct_mbps = rate(frames_1pct)
     _, c_frames = decode_all(frames_1pct)
     bytes_1pct = _corrupt_bytes(clean, 0.01, rng)
@@ -228,8 +231,9 @@ def run(quick):
         "decode_clean_x_115200_baud": round(clean_mbps * 1e6 / _LINE_BYTES_PER_S),
         "decode_features_part_only_MBps": round(feat_mbps, 2),
         "decode_1pct_frames_corrupted_MBps": round(frames_1pct_mbps, 2),
+        "decode_1pct_frames_corrupted_damaged": n_damaged,
         "decode_1pct_frames_corrupted_ok": c_frames["frames_ok"],
-        "decode_1pct_frames_corrupted_refused": n_frames - c_frames["frames_ok"],
+        "decode_1pct_frames_corrupted_all_intact_out": c_frames["frames_ok"] == n_frames - n_damaged,
         "decode_1pct_bytes_corrupted_MBps": round(bytes_1pct_mbps, 2),
         "decode_1pct_bytes_corrupted_frames_ok": c_bytes["frames_ok"],
         "decode_1pct_bytes_corrupted_recovered": c_bytes["recovered"],
