@@ -52,7 +52,7 @@ def _as_levels(levels):
     h = np.asarray(levels, dtype=float)
     if h.ndim != 1 or h.size == 0:
         raise BadInput("levels must be a non-empty 1-D sequence, got shape %s" % (h.shape,))
-    if not np.all((h >= 0.0) & (h <= 1.0)):
+    if not (h.min() >= 0.0 and h.max() <= 1.0):  # NaN fails both
         raise BadInput("levels must lie in [0, 1], got %s" % (h[(h < 0) | (h > 1) | np.isnan(h)][:3],))
     return h
 
@@ -339,8 +339,8 @@ def _alpha_from(tris, cuts, h, l_lo):
     # Wrapping around α₀ is certainly right where the whole set of v lies in a disc about the core
     # vector v₀ that excludes the origin: then every bearing is within 90° of α₀.  Elsewhere the
     # pair's cuts are re-wrapped level by level from the core outwards.
-    wide = np.any(defined & (_core_distance_bound(tris, cuts) >= l0[:, None]), axis=1)
-    if np.any(wide):
+    wide = (defined & (_core_distance_bound(tris, cuts) >= l0[:, None])).any(axis=1)
+    if wide.any():
         # Undefined levels of a wide pair must not steer the chain: give them the core value only.
         cw = cuts[:, :, wide]
         rel_w = np.where(defined[wide][None], _alpha_candidates(cw, alpha0[wide]), 0.0)
@@ -392,7 +392,7 @@ def coa(levels, lo, hi):
     h = _as_levels(levels)
     L, R = np.asarray(lo, dtype=float), np.asarray(hi, dtype=float)
     dh = np.diff(h)
-    if np.any(dh < 0):  # levels out of order: sort them with their cuts
+    if (dh < 0).any():  # levels out of order: sort them with their cuts
         order = np.argsort(h, kind="stable")
         h, L, R = h[order], L[..., order], R[..., order]
         dh = np.diff(h)
@@ -449,7 +449,7 @@ def coa_angle(levels, lo, hi, defined):
     R = np.asarray(hi, dtype=float) * _DEG
     d = np.asarray(defined, dtype=bool)
     dh = np.diff(h)
-    if np.any(dh < 0):  # levels out of order: sort them with their cuts
+    if (dh < 0).any():  # levels out of order: sort them with their cuts
         order = np.argsort(h, kind="stable")
         h, L, R, d = h[order], L[..., order], R[..., order], d[..., order]
         dh = np.diff(h)
@@ -468,9 +468,12 @@ def coa_angle(levels, lo, hi, defined):
     m_re = np.sum(np.where(both, step_re, half_re), axis=-1)
     m_im = np.sum(np.where(both, step_im, half_im), axis=-1)
     # Crisp (zero-width) numbers: the moment vanishes, use the centre of the highest defined level.
-    top = np.where(d, np.arange(d.shape[-1]), -1).max(axis=-1)
-    any_def = top >= 0
-    top_c = 0.5 * np.take_along_axis(L + R, np.maximum(top, 0)[..., None], axis=-1)[..., 0]
+    # the highest defined level: the last True along the (ascending) levels
+    top = d.shape[-1] - 1 - np.argmax(d[..., ::-1], axis=-1)
+    any_def = d.any(axis=-1)
+    K = d.shape[-1]
+    mid = (0.5 * (L + R)).reshape(-1, K)
+    top_c = mid[np.arange(mid.shape[0]), top.reshape(-1)].reshape(top.shape)
     crisp = np.hypot(m_re, m_im) <= 1e-12
     ang = np.where(crisp, top_c, np.arctan2(m_im, m_re)) / _DEG
     ang = np.mod(ang, 360.0)
