@@ -170,3 +170,29 @@ def _v(points):
     rt, rc, tt, tc = (points[..., i] for i in range(4))
     return (rt * np.cos(np.radians(tt)) - rc * np.cos(np.radians(tc)),
             rt * np.sin(np.radians(tt)) - rc * np.sin(np.radians(tc)))
+
+
+def test_no_point_of_the_support_has_a_value_outside_the_cut_at_its_own_membership():
+    # The extension principle read literally: a point x of the inputs' support has membership
+    # m(x) = min_i μ_i(x_i), so f(x) must lie in the output's cut at level m(x).  Checked on a 9⁴
+    # grid over each pair's support (levels = the grid's memberships, thousands of them).
+    args = fuzzy.random_pairs(9, np.random.default_rng(31))
+    for p in range(9):
+        tri = [a[p] for a in args]
+        axes = [np.linspace(m - a, m + b, 9) for m, a, b in tri]
+        mu = [np.clip(np.where(x < m, 1 - (m - x) / max(a, 1e-300), 1 - (x - m) / max(b, 1e-300)), 0, 1)
+              for x, (m, a, b) in zip(axes, tri)]
+        g = np.meshgrid(*axes, indexing="ij")
+        gm = np.minimum.reduce(np.meshgrid(*mu, indexing="ij"))
+        pts = np.stack([np.maximum(g[0], 0), np.maximum(g[1], 0), g[2], g[3]], -1).reshape(-1, 4)
+        m_x = gm.reshape(-1)
+        levels, inv = np.unique(m_x, return_inverse=True)
+        sub = [a[p:p + 1] for a in args]
+        lo, hi = fuzzy.l_cuts(*sub, levels)
+        alo, ahi, d = fuzzy.alpha_cuts(*sub, levels)
+        ll, aa = bearing_and_l(pts)
+        tol = 1e-9 * (1 + hi[0, inv])
+        assert np.all(ll >= lo[0, inv] - tol) and np.all(ll <= hi[0, inv] + tol)
+        dd = d[0, inv] & (ahi[0, inv] - alo[0, inv] < 359.0)
+        off = (aa - alo[0, inv]) % 360.0
+        assert np.all((off <= ahi[0, inv] - alo[0, inv] + 1e-7)[dd] | (off >= 360 - 1e-7)[dd])
