@@ -13,7 +13,6 @@ time per frame is measured under the MicroPython unix port (``time.ticks_us``), 
 
 import random
 import subprocess
-import time
 
 from omnihoming.bench import median_time_s
 
