@@ -371,7 +371,7 @@ def pair_cuts(r_t, r_c, theta_t, theta_c, levels):
 def coa(levels, lo, hi):
     """Centre of area of fuzzy numbers given by their cuts (layer-cake form, FIELD-NOTES).
 
-    COA = ∫(R² − L²) dh / (2 ∫(R − L) dh) over the given levels (sorted internally), integrated
+    COA = ∫(R² − L²) dh / (2 ∫(R − L) dh) over the given levels (in any order), integrated
     exactly for cut ends that are linear in h between consecutive levels (∫R² dh over a step is
     Δh·(R₀² + R₀R₁ + R₁²)/3) — so a triangular number gives its centroid m + (b − a)/3 exactly, where
     the trapezoid rule would be biased by O(Δh²).  Where the width integral is zero (crisp numbers),
@@ -380,7 +380,8 @@ def coa(levels, lo, hi):
     Parameters
     ----------
     levels : array_like, shape (K,)
-        Membership levels h in [0, 1].
+        Membership levels h in [0, 1]; they should span [0, 1] (e.g. ``np.linspace(0, 1, 21)``),
+        as the integrals run over the levels given.
     lo, hi : array_like, shape (..., K)
         Cut ends at those levels (any unit).
 
