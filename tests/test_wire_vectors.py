@@ -368,3 +368,44 @@ print(ok, wire._cobs_encode is wire._cobs_encode_v)
 """
     proc = run_micropython(code)
     assert proc.stdout.decode().split() == ["60", "True"]
+
+
+def test_receiver_under_heap_lock_survives_random_garbage_on_the_unix_port():
+    # 16 KiB of pseudo-random bytes (zeros included) with every command vector embedded, each
+    # behind a 0x00 flush: under heap_lock the receiver must deliver exactly those commands, in
+    # order, and allocate nothing whatever the garbage does (long runs, runts, bad CRCs).
+    frames = [bytes.fromhex(v["frame_hex"]) for v in COMMANDS]
+    rng = random.Random(9)
+    data = bytearray()
+    for frame in frames * 3:
+        data += bytes(rng.randrange(256) if rng.random() < 0.9 else 0
+                      for _ in range(rng.randrange(0, 600)))
+        data += b"\x00" + frame
+    code = """
+import micropython, wire
+data = %r
+rx = wire.Receiver()
+got = bytearray(64)
+def run():
+    used = 0
+    k = 0
+    n = len(data)
+    while used < n:
+        used += rx.feed(data, used, n - used)
+        if rx.status == 0 and k < 64:
+            got[k] = rx.type
+            k += 1
+    return k
+k = 0  # (a new global under heap_lock would grow the module dict)
+micropython.heap_lock()
+k = run()
+micropython.heap_unlock()
+print(list(got[:k]))
+print(rx.crc_errors + rx.cobs_errors + rx.runts + rx.oversize > 0)
+""" % bytes(data)
+    proc = run_micropython(code)
+    out = proc.stdout.decode().splitlines()
+    want = [bytes.fromhex(v["frame_hex"]) for v in COMMANDS] * 3
+    from omnihoming.protocol import decode_frame, schema
+    assert out[0] == repr([schema.TYPE_CODES[decode_frame(f).type] for f in want])
+    assert out[1] == "True"
