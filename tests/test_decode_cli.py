@@ -40,11 +40,10 @@ def build_capture(seed):
         elif roll < 0.5:  # a truncated copy of some frame, its delimiter lost too
             other = bytes.fromhex(rng.choice(GOOD)["frame_hex"])
             parts.append(other[:rng.randrange(1, len(other) - 1)])
-        elif roll < 0.7:  # a corrupted copy: 1-3 bit flips, delimiter kept
+        elif roll < 0.7:  # a corrupted copy: 1-3 distinct bit flips (so they cannot cancel)
             other = bytearray(bytes.fromhex(rng.choice(GOOD)["frame_hex"]))
-            for _ in range(rng.randrange(1, 4)):
-                i = rng.randrange(len(other) - 1)
-                other[i] ^= 1 << rng.randrange(8)
+            for bit in rng.sample(range(8 * (len(other) - 1)), rng.randrange(1, 4)):
+                other[bit // 8] ^= 1 << (bit % 8)
             parts.append(bytes(other))
         elif rejects:
             parts.append(rejects.pop())
