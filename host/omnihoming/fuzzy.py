@@ -460,19 +460,24 @@ def coa_angle(levels, lo, hi, defined):
     lRe, lIm = _mean_expi(cL[..., :-1], sL[..., :-1], cL[..., 1:], sL[..., 1:], L[..., 1:] - L[..., :-1])
     # (x + iy)/i = y − ix
     step_re, step_im = (rIm - lIm) * dh, -(rRe - lRe) * dh
-    # one defined end: half a step of that level's layer (e^{iR} − e^{iL})/i
-    lay_re = np.where(d, sR - sL, 0.0)
-    lay_im = np.where(d, cL - cR, 0.0)
-    half_re = 0.5 * dh * (lay_re[..., 1:] + lay_re[..., :-1])
-    half_im = 0.5 * dh * (lay_im[..., 1:] + lay_im[..., :-1])
-    both = d[..., 1:] & d[..., :-1]
-    m_re = np.sum(np.where(both, step_re, half_re), axis=-1)
-    m_im = np.sum(np.where(both, step_im, half_im), axis=-1)
-    # Crisp (zero-width) numbers: the moment vanishes, use the centre of the highest defined level.
-    # the highest defined level: the last True along the (ascending) levels
-    top = d.shape[-1] - 1 - np.argmax(d[..., ::-1], axis=-1)
-    any_def = d.any(axis=-1)
     K = d.shape[-1]
+    if d.all():  # the common case: every level carries a bearing
+        m_re, m_im = step_re.sum(axis=-1), step_im.sum(axis=-1)
+        top = np.full(d.shape[:-1], K - 1)
+        any_def = np.ones(d.shape[:-1], dtype=bool)
+    else:
+        # one defined end: half a step of that level's layer (e^{iR} − e^{iL})/i
+        lay_re = np.where(d, sR - sL, 0.0)
+        lay_im = np.where(d, cL - cR, 0.0)
+        half_re = 0.5 * dh * (lay_re[..., 1:] + lay_re[..., :-1])
+        half_im = 0.5 * dh * (lay_im[..., 1:] + lay_im[..., :-1])
+        both = d[..., 1:] & d[..., :-1]
+        m_re = np.sum(np.where(both, step_re, half_re), axis=-1)
+        m_im = np.sum(np.where(both, step_im, half_im), axis=-1)
+        # the highest defined level: the last True along the (ascending) levels
+        top = K - 1 - np.argmax(d[..., ::-1], axis=-1)
+        any_def = d.any(axis=-1)
+    # Crisp (zero-width) numbers: the moment vanishes, use the centre of the highest defined level.
     mid = (0.5 * (L + R)).reshape(-1, K)
     top_c = mid[np.arange(mid.shape[0]), top.reshape(-1)].reshape(top.shape)
     crisp = np.hypot(m_re, m_im) <= 1e-12
