@@ -106,6 +106,11 @@ class MethodConfig:
     robust_iters: int = 10
     #: Floor on each pair's vector σ (mm), so that no single pair dominates through tiny spreads.
     robust_sigma_floor_mm: float = 3.0
+    #: The fused vector's covariance (GLS, scaled by the residuals' χ²) misses errors the pairs
+    #: share (the range-bias model's error is alike for neighbouring landmarks), so it is scaled by
+    #: this factor, calibrated so that 95 % of calibration answers lie within 2σ in l: without
+    #: it the 95th percentile of |l − l_true| / σ_l was 4.6 (docs/CALIBRATION.md).
+    robust_sigma_scale: float = 2.3
 
     def replace(self, **changes):
         """A copy with some constants changed (calibration, tests)."""

@@ -178,7 +178,7 @@ def fuse_robust(vectors_mm, covs, cfg=DEFAULT):
     m2 = np.einsum("ni,nij,nj->n", res, info, res)
     dof = max(float(rw.sum()) - 2.0, 1.0)
     chi2 = float(np.sum(rw * m2)) / dof
-    cov_x = cov_x * max(chi2, 1.0)
+    cov_x = cov_x * max(chi2, 1.0) * cfg.robust_sigma_scale ** 2
     l = float(np.hypot(x[0], x[1]))
     alpha = math.degrees(math.atan2(x[1], x[0])) % 360.0
     # Polar uncertainty: σ_l along the vector, σ_α across it (small-angle, degrees).
