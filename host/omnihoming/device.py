@@ -114,7 +114,10 @@ class Device:
         import serial
 
         try:
-            self._ser.write(frame)
+            # A leading delimiter ends whatever garbage the board may hold before our frame
+            # (line noise, a half-sent frame of a killed host): the board then sees an empty frame,
+            # which it ignores (PROTOCOL.md "Receiving"), instead of a damaged command.
+            self._ser.write(b"\x00" + frame)
             self._ser.flush()
         except (serial.SerialException, OSError) as exc:
             raise DeviceError("%s: write failed, the board is gone (%s)" % (self.port_name, exc)) \
