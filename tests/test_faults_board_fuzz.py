@@ -102,3 +102,22 @@ def test_checker_catches_wrong_missing_and_extra_answers(fb, answers, words):
     expect = [(3, 1, 0), (1, 2, 7), (1, 3, 0)]
     why = fb.check_batch(expect, answers, False)
     assert why is not None and words in why
+
+
+def test_hostile_writes_into_a_virtual_boards_port_leave_it_answering_info(fb):
+    # the Done-when's setting in small: hostile writes into the device of `homing board` (its
+    # pty relay in front of the unix port), then INFO over the same port
+    from omnihoming.board import VirtualBoard
+    from omnihoming.device import _first_contact
+
+    with VirtualBoard() as board:
+        _first_contact(board.device).close()
+        report = fb.campaign(300, seed=5, batch=50, port=board.device)
+        dev = _first_contact(board.device)
+        try:
+            assert dev.info["proto_version"] == PROTO_VERSION
+        finally:
+            dev.close()
+        assert board.restarts == 0  # the firmware process never died
+    assert report["ok"], report["violation"]
+    assert report["inputs"] == 300 and report["last_answer"] == "INFO"
