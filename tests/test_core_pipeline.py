@@ -108,13 +108,16 @@ def test_scaling_ranges_scales_l():
     assert big.alpha_deg == pytest.approx(base.alpha_deg, abs=1e-6)
 
 
+@pytest.mark.parametrize("mode", ["measured", "fuzzy", "robust"])
 @pytest.mark.parametrize("c", [(500.0, -4.0), (500.0, 4.0), (-3.0, 400.0)])
-def test_wrap_around_at_0_and_360(c):
-    # α just below 360° / just above 0°: the fused circular mean must not fall to 180°.
-    sol = solve(view(T0), view(c), "measured")
+def test_wrap_around_at_0_and_360(c, mode):
+    # α just below 360° / just above 0°: the fused circular mean must not fall to 180°. Crisp
+    # inputs are exact; the fuzzy ones have small spreads (≈ 1 mm shift of the COA at most here).
+    sol = solve(view(T0), view(c), mode)
     l_true, a_true = truth(T0, c)
-    assert sol.l_mm == pytest.approx(l_true, abs=1e-6)
-    assert abs(dang(sol.alpha_deg, a_true)) < 1e-6
+    tol_mm, tol_deg = (1e-6, 1e-6) if mode == "measured" else (3.0, 0.3)
+    assert sol.l_mm == pytest.approx(l_true, abs=tol_mm)
+    assert abs(dang(sol.alpha_deg, a_true)) < tol_deg
     assert 0.0 <= sol.alpha_deg < 360.0
 
 
