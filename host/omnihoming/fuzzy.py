@@ -21,11 +21,12 @@ evaluating f only at the points where an extremum can sit:
   r_c = clamp(r_t·cos Δ) (or r_t = clamp(r_c·cos Δ)).  0 when the two annular sectors overlap.
 * α: ∂α/∂r_t = −r_c·sin Δ/l² and ∂α/∂r_c = r_t·sin Δ/l², so for fixed bearings α is monotone in
   each range, in a direction set by the sign of sin Δ alone: at each of the 4 bearing corners one
-  range corner gives the minimum and one the maximum (8 vertices).  With both bearings free the
-  only critical point is v = 0.  With one bearing free the ray from the origin is tangent to the arc
+  range corner gives the minimum and one the maximum (8 of the 16 vertices).  With both bearings
+  free the only critical point is v = 0.  With one bearing free the ray from the origin is tangent to the arc
   that bearing traces: θ_t free ⇒ r_t = r_c·cos Δ (v ⊥ u(θ_t), α = θ_t ± 90°), θ_c free ⇒
   r_c = r_t·cos Δ (v ⊥ u(θ_c), α = θ_c ± 90°), and the same monotonicity fixes the range corner of
-  each (8 tangencies).  So 16 candidates per level for α, 8 for l.
+  each (8 tangencies).  So 8 candidates per level for l, and for α 8 tangencies plus the vertices
+  (all 16 are evaluated: cheaper in numpy than choosing the 8 that matter).
 
 α is unwrapped around the core value α₀ (level 1).  A level whose l-cut contains 0 says nothing about
 α: such a cut is marked undefined (the whole circle); so is a level where a bearing cut is 180° wide
@@ -181,12 +182,13 @@ def _mod360(x):
 
 
 def _alpha_candidates(cuts, alpha0):
-    """The bearings, relative to α₀, of the 16 points per level where an extreme can sit: (16, P, K).
+    """The bearings, relative to α₀, of the points per level where an extreme can sit: (24, P, K).
 
     Monotonicity in the ranges: ∂α/∂r_t = −r_c·sin Δ/l² and ∂α/∂r_c = r_t·sin Δ/l², so for fixed
-    bearings α falls with r_t and rises with r_c when sin Δ > 0 (and the reverse when sin Δ < 0).
-    Hence at each of the 4 bearing corners only two range corners matter: (r_t,hi, r_c,lo) for the
-    minimum and (r_t,lo, r_c,hi) for the maximum when sin Δ ≥ 0, swapped otherwise — 8 vertices.
+    bearings α falls with r_t and rises with r_c when sin Δ > 0 (and the reverse when sin Δ < 0):
+    extremes have both ranges at bounds.  The 16 corners of the box are candidates (of them only
+    (r_t,hi, r_c,lo) and (r_t,lo, r_c,hi) can matter at each bearing corner, but evaluating all 16 is
+    cheaper than choosing).
 
     Tangencies.  θ_t free, θ_c at a bound: v traces a circle of radius r_t about −r_c·u(θ_c); a ray
     from the origin touches it where r_t = r_c·cos Δ, Δ = ±δ, δ = acos(r_t/r_c), there v ⊥ u(θ_t)
@@ -201,20 +203,18 @@ def _alpha_candidates(cuts, alpha0):
     """
     (rt_lo, rt_hi), (rc_lo, rc_hi), (tt_lo, tt_hi), (tc_lo, tc_hi) = cuts
     P_K = rt_lo.shape
-    a0 = alpha0[:, None]
-    tts = cuts[2] - a0  # (2, P, K) degrees, in the frame where α₀ is the x axis
-    tcs = cuts[3] - a0
-    tr, cr = _DEG * tts, _DEG * tcs
-    ct, st, cc, sc = np.cos(tr), np.sin(tr), np.cos(cr), np.sin(cr)  # (2, P, K)
-    # sin Δ at the 4 bearing corners (θ_t index, θ_c index): sin θ_t cos θ_c − cos θ_t sin θ_c
-    pos = (st[:, None] * cc[None, :] - ct[:, None] * sc[None, :]) >= 0.0  # (2, 2, P, K)
-    r_t = np.stack([np.where(pos, rt_hi, rt_lo), np.where(pos, rt_lo, rt_hi)])  # (min|max, 2, 2, P, K)
-    r_c = np.stack([np.where(pos, rc_lo, rc_hi), np.where(pos, rc_hi, rc_lo)])
-    vx = r_t * ct[None, :, None] - r_c * cc[None, None, :]
-    vy = r_t * st[None, :, None] - r_c * sc[None, None, :]
-    out = np.empty((16,) + P_K)
-    out[:8] = np.arctan2(vy, vx).reshape((8,) + P_K) * (1.0 / _DEG)
-    out[8:] = _tangent_candidates(rt_lo, rt_hi, rc_lo, rc_hi, tts, tcs, tt_hi - tt_lo, tc_hi - tc_lo)
+    th = cuts[2:] - alpha0[:, None]  # (θ_t|θ_c, lo|hi, P, K), degrees, in the frame of α₀
+    rad = _DEG * th
+    C, S = np.cos(rad), np.sin(rad)
+    # All 16 corners: cheaper in numpy than selecting the 8 that matter (no where/stack), and a
+    # superset is as exact.  Index order (r_t, r_c, θ_t, θ_c).
+    rts = cuts[0][:, None, None, None]
+    rcs = cuts[1][None, :, None, None]
+    vx = rts * C[0][None, None, :, None] - rcs * C[1][None, None, None, :]
+    vy = rts * S[0][None, None, :, None] - rcs * S[1][None, None, None, :]
+    out = np.empty((24,) + P_K)
+    out[:16] = np.arctan2(vy, vx).reshape((16,) + P_K) * (1.0 / _DEG)
+    out[16:] = _tangent_candidates(rt_lo, rt_hi, rc_lo, rc_hi, th[0], th[1], tt_hi - tt_lo, tc_hi - tc_lo)
     return out
 
 
@@ -241,7 +241,7 @@ def _tangent_candidates(rt_lo, rt_hi, rc_lo, rc_hi, tts, tcs, tt_w, tc_w):
 
 
 def _alpha_rel_range(cuts, alpha0):
-    """[min, max] over the 16 candidates of the bearing relative to α₀, each (P, K)."""
+    """[min, max] over the 24 candidates of the bearing relative to α₀, each (P, K)."""
     rel = _alpha_candidates(cuts, alpha0)
     return rel.min(axis=0), rel.max(axis=0)
 
