@@ -177,9 +177,13 @@ def solve(target, current, mode="fuzzy", cfg=DEFAULT, pairs=None, details=True, 
         cuts = fuzzy_pairs(numbers, cfg)
         l_pair, a_pair = cuts[0], cuts[1] % 360.0
         levels, l_lo, l_hi, a_lo, a_hi, a_def = cuts[2:]
-        # Each pair's own spread, from its support (level 0) as a triangle: σ = width / (2√6).
-        l_sig = (l_hi[:, 0] - l_lo[:, 0]) / (2.0 * _SQRT6)
-        a_sig = np.where(a_def[:, 0], (a_hi[:, 0] - a_lo[:, 0]) / (2.0 * _SQRT6), np.nan)
+        # Each pair's own spread: the support W of the triangle with the same area as the cuts
+        # (W = 2∫width dh), as σ = W / (2√6). A level whose α-cut is undefined (its l-cut holds 0)
+        # counts as the whole circle, so a bearing defined only near the core is weak, not strong.
+        l_sig = 2.0 * np.trapezoid(l_hi - l_lo, levels, axis=1) / (2.0 * _SQRT6)
+        a_width = np.where(a_def, a_hi - a_lo, 360.0)
+        a_sig = np.where(a_def.any(axis=1), 2.0 * np.trapezoid(a_width, levels, axis=1) / (2.0 * _SQRT6),
+                         np.nan)
     weights = fusion.paper_weights(r_t[0], r_c[0], th_t[0], th_c[0], cfg)
     if mode == "robust":
         # Each pair's vector from the centroids of its fuzzy inputs (m + (b − a)/3), not from the
