@@ -35,6 +35,11 @@ or more (no unwrapping is safe when v may wind round the origin).
 Ranges are physical and non-negative: a range cut that reaches below 0 is intersected with [0, ∞)
 (the membership of a negative range is 0).  All functions are pure and vectorised over pairs P and
 levels K; units are whatever the caller uses for ranges (mm in this project) and degrees for angles.
+
+Functions: :func:`tri_cut`; :func:`l_cuts`, :func:`alpha_cuts` and :func:`pair_cuts` (both at once,
+sharing the work — the one to call per solve); :func:`coa`, :func:`coa_angle` (defuzzification,
+paper eq. 3.5 in layer-cake form); :func:`cut_points` (box points attaining each cut end);
+:func:`sup_min_oracle`, :func:`random_pairs` and :func:`exactness_report` (the brute-force check).
 """
 
 import numpy as np
@@ -705,7 +710,8 @@ def exactness_report(n_random, rng, levels=(0.0, 0.3, 0.6, 0.9)):
     ----------
     n_random : int
         Number of random pairs (:func:`random_pairs`).
-    rng : numpy.random.Generator
+    rng : numpy.random.Generator or int
+        The random source (an int seeds a new generator).
     levels : sequence of float
         Levels to compare (level 1 has zero width and is left out by default).
 
@@ -717,6 +723,8 @@ def exactness_report(n_random, rng, levels=(0.0, 0.3, 0.6, 0.9)):
         oracle found a value outside ours: ours too narrow), ``defined_disagree`` (levels where our
         and the oracle's "l-cut contains 0" differ, counted only away from the tolerance band).
     """
+    if not isinstance(rng, np.random.Generator):
+        rng = np.random.default_rng(rng)
     rt, rc, tt, tc = random_pairs(n_random, rng)
     lv = np.asarray(levels, dtype=float)
     llo, lhi = l_cuts(rt, rc, tt, tc, lv)
