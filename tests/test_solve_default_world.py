@@ -100,3 +100,13 @@ def test_baselines_point_the_right_way_on_the_default_world(default_pair):
     assert l_alv is None and abs(dang(a_alv, 244.0)) < 45.0
     l_icp, a_icp = baselines.icp(default_pair.target, default_pair.current)
     assert abs(l_icp - 670.0) < 200.0 and abs(dang(a_icp, 244.0)) < 20.0
+
+
+def test_short_baseline_scenes_and_robust_mode_on_them():
+    # The end of a homing run: 30–300 mm. The robust mode's vectors come from the inputs'
+    # centroids, so they carry no |v| ≥ 0 bias; the paper's fuzzy l̃ does (bench: short_baselines).
+    pairs = scenes.generate_pairs(2, seed=31337, min_baseline_mm=30.0, max_baseline_mm=300.0)
+    for sp in pairs:
+        assert 30.0 <= sp.truth_l_mm <= 300.0
+        sol = solve(sp.target, sp.current, "robust")
+        assert abs(sol.l_mm - sp.truth_l_mm) < 30.0

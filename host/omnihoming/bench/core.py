@@ -10,6 +10,9 @@
   the bench's own seed range, distinct from calibration's): median and 90th-percentile errors of the
   distance |l − l_true| (mm), the bearing |α − α_true| (degrees) and the position |v − v_true| (mm).
   A pair with no answer counts as an infinite error (so it can only raise the percentiles).
+* ``short_baselines``: the same figures at 30–300 mm (the end of a homing run), where the paper's
+  fuzzy distance is biased upwards (the COA of an l̃ whose support reaches 0).
+* ``mismatch``: fuzzy and robust modes on pair sets with wrong matches (``mismatch_experiment``).
 * ``exactness``: worst gap between our cuts and the brute-force sup-min oracle (``fuzzy``).
 """
 
@@ -22,6 +25,8 @@ SECTION = "core"
 
 #: Seeds of the bench's evaluation scenes (calibration uses scenes.CALIBRATION_SEED).
 BENCH_SEED = 20260
+#: ... and of its short-baseline scenes (30–300 mm).
+SHORT_SEED = 30260
 
 
 def _pct(values, q):
@@ -220,6 +225,11 @@ def run(quick):
     acc["seed"] = BENCH_SEED
     acc["generation_s"] = round(gen_s, 2)
     report["accuracy"] = acc
+    # The last approach of a homing run: baselines 30–300 mm (outside the 0.3–1.5 m goal range).
+    short = scenes.generate_pairs(8 if quick else 80, seed=SHORT_SEED, min_baseline_mm=30.0,
+                                  max_baseline_mm=300.0)
+    report["short_baselines"] = summarise(evaluate(short, baselines=False))
+    report["short_baselines"]["pairs"] = len(short)
     mis, injected = mismatch_experiment(pairs)
     report["mismatch"] = {name: summarise(e) for name, e in mis.items()}
     report["mismatch"]["pairs_with_injected_mismatch"] = injected
