@@ -2,8 +2,9 @@
 
 Shaped like a bench section (``SECTION``, ``run(quick) -> dict``) so the bench package can expose
 it as is.  The scene is 40 scene-like pairs (``fuzzy.random_pairs(…, "scene")``) at 21 levels, as
-in one 40-feature solve.  scikit-fuzzy costs 1.5–2 s per pair on a 101-point universe (this machine), so it
-is timed on a few of those pairs and its figure is per pair; every other figure covers all 40.
+in one 40-feature solve.  scikit-fuzzy costs 1.5–2 s per pair on a 101-point universe (measured
+here), so it is timed on a few of those pairs and its figure is per pair; every other figure
+covers all 40.
 """
 
 import numpy as np
