@@ -423,7 +423,8 @@ def campaign(inputs, seed=1, batch=100, port=None, heap=None, timeout_s=60.0, pr
 
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--inputs", type=int, default=100_000, help="hostile writes (default 1e5)")
+    ap.add_argument("--inputs", "--runs", type=int, default=100_000,
+                    help="hostile writes (default 1e5; --runs as for tools/fuzz_run.py)")
     ap.add_argument("--seed", type=int, default=1, help="generator seed (reproducible runs)")
     ap.add_argument("--batch", type=int, default=100, help="inputs between INFO probes")
     ap.add_argument("--port", metavar="DEV", help="write into this board's device instead of "
