@@ -176,61 +176,6 @@ def l_cuts(r_t, r_c, theta_t, theta_c, levels):
     return _l_extremes(cuts)
 
 
-def _trig_range(t_lo, t_hi, phase_deg):
-    """Exact [min, max] of cos(θ − phase) for θ in [t_lo, t_hi] degrees (elementwise).
-
-    cos(θ − φ) is 1 at φ + 360°·n and −1 at φ + 180° + 360°·n; elsewhere the extremes are the ends.
-    ``phase_deg`` 0 gives cos θ, 90 gives sin θ.
-    """
-    c_lo = np.cos(_DEG * (t_lo - phase_deg))
-    c_hi = np.cos(_DEG * (t_hi - phase_deg))
-    has_max = np.ceil((t_lo - phase_deg) / 360.0) * 360.0 + phase_deg <= t_hi
-    has_min = np.ceil((t_lo - phase_deg - 180.0) / 360.0) * 360.0 + phase_deg + 180.0 <= t_hi
-    return (np.where(has_min, -1.0, np.minimum(c_lo, c_hi)),
-            np.where(has_max, 1.0, np.maximum(c_lo, c_hi)))
-
-
-def _polar_component_range(r_lo, r_hi, t_lo, t_hi, phase_deg):
-    """Exact [min, max] of r·cos(θ − phase) over the box [r_lo, r_hi] × [t_lo, t_hi] (r ≥ 0).
-
-    The product is bilinear in (r, c) over the rectangle [r_lo, r_hi] × [c_min, c_max] (c ranges
-    over exactly that interval as θ does), so its extremes are at the rectangle's corners.
-    """
-    c_min, c_max = _trig_range(t_lo, t_hi, phase_deg)
-    corners = np.stack([r_lo * c_min, r_lo * c_max, r_hi * c_min, r_hi * c_max])
-    return corners.min(axis=0), corners.max(axis=0)
-
-
-def xy_cuts(r_t, r_c, theta_t, theta_c, levels):
-    """Exact cuts of the components of the fuzzy vector ṽ = r̃_t·u(θ̃_t) − r̃_c·u(θ̃_c).
-
-    v_x = r_t cos θ_t − r_c cos θ_c and v_y = r_t sin θ_t − r_c sin θ_c.  Each is a difference of
-    two terms in disjoint inputs, so (non-interactive inputs, Nguyen 1978) its cut at a level is the
-    range of the first term minus the range of the second, each range exact (see
-    :func:`_polar_component_range`).  Unlike l̃ = |ṽ|, the components do not fold at 0: near
-    l = 0 their centres of area stay unbiased, where the centre of area of l̃ cannot reach below
-    about a third of its support.
-
-    Parameters
-    ----------
-    r_t, r_c, theta_t, theta_c, levels
-        As :func:`l_cuts` (shapes (P, 3) and (K,); mm and degrees).
-
-    Returns
-    -------
-    x_lo, x_hi, y_lo, y_hi : ndarray, shape (P, K)
-        The exact [min, max] of v_x and of v_y over the box of the input cuts at each level.
-    """
-    _, box = _boxes(r_t, r_c, theta_t, theta_c, levels)
-    (rt_lo, rt_hi), (rc_lo, rc_hi), (tt_lo, tt_hi), (tc_lo, tc_hi) = box
-    out = []
-    for phase in (0.0, 90.0):  # x: cos θ; y: sin θ = cos(θ − 90°)
-        a_lo, a_hi = _polar_component_range(rt_lo, rt_hi, tt_lo, tt_hi, phase)
-        b_lo, b_hi = _polar_component_range(rc_lo, rc_hi, tc_lo, tc_hi, phase)
-        out += [a_lo - b_hi, a_hi - b_lo]
-    return tuple(out)
-
-
 def _wrap180(x):
     """x wrapped into [−180, 180] degrees (rint, not mod: several times faster in numpy)."""
     return x - 360.0 * np.rint(x * (1.0 / 360.0))
