@@ -21,6 +21,13 @@ from omnihoming.acquire import take_scan
 from omnihoming.errors import BadInput, DeviceError
 from omnihoming.solve import errors_vs_truth, solve
 
+#: The solver mode for homing: ``robust`` (fuzzy pairs fused as vectors, outliers down-weighted)
+#: rather than the paper's ``fuzzy``. The paper's distance l̃ has a support that starts at 0 near a
+#: place, so its centre of area cannot come near 0: ``fuzzy`` stalls some 40 mm short of the place
+#: (estimates ~70 mm at 13-40 mm truth on the default world), while ``robust`` converges
+#: (12 mm estimated at 13 mm truth). docs/CALIBRATION.md has the short-baseline figures.
+DEFAULT_MODE = "robust"
+
 
 @dataclass
 class Step:
@@ -121,7 +128,7 @@ class PromptMover:
         sys.stdin.readline()
 
 
-def home_to(dev, name, target_scan, mover, tolerance_mm=20.0, max_steps=8, mode="fuzzy",
+def home_to(dev, name, target_scan, mover, tolerance_mm=20.0, max_steps=8, mode=DEFAULT_MODE,
             say=lambda msg: None):
     """Home to the place ``name`` (its ``target_scan``) from wherever the robot is; → HomingRun."""
     target_xy = target_scan.true_position_mm()

@@ -22,10 +22,14 @@ def add_virtual_start(p):
                    help="start pose (mm) of the virtual board started when --port is not given")
 
 
+
+
 def add_mode(p):
+    from omnihoming.homing import DEFAULT_MODE
     from omnihoming.solve import MODES
 
-    p.add_argument("--mode", choices=MODES, default="fuzzy", help="solver mode (default: fuzzy)")
+    p.add_argument("--mode", choices=MODES, default=DEFAULT_MODE,
+                   help="solver mode (default: %s; the paper's is fuzzy)" % DEFAULT_MODE)
 
 
 def add_homing(p):

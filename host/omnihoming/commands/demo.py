@@ -12,7 +12,8 @@ import sys
 def add_arguments(p):
     p.add_argument("--out", metavar="DIR", default="demo-out",
                    help="where the pictures, scans and the demo's place library go (default: demo-out)")
-    p.add_argument("--mode", default=None, help="solver mode for homing (default: the go default)")
+    p.add_argument("--mode", default=None,
+                   help="solver mode for homing (default: that of 'homing go')")
     p.add_argument("--json", action="store_true", help="print a JSON summary on stdout at the end")
 
 
@@ -31,7 +32,7 @@ def run(args):
     from omnihoming.commands.solve import _table
     from omnihoming.device import Device
     from omnihoming.flash import flash
-    from omnihoming.homing import VirtualMover, home_to
+    from omnihoming.homing import DEFAULT_MODE, VirtualMover, home_to
     from omnihoming.places import PlaceLibrary
     from omnihoming.scanfile import parse_scan, save_scan, scan_to_doc
     from omnihoming.solve import solve
@@ -46,7 +47,7 @@ def run(args):
     # The paper's experiment: the current place is l = 67 cm from the target at α = 244°.
     current_xy = (round(target_xy[0] + 670.0 * math.cos(math.radians(244.0))),
                   round(target_xy[1] + 670.0 * math.sin(math.radians(244.0))))
-    mode = args.mode or "fuzzy"
+    mode = args.mode or DEFAULT_MODE
 
     board = VirtualBoard(world=world_path)
     device = board.start()

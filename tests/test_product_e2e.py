@@ -1,0 +1,113 @@
+"""The product end to end, as a user drives it: `homing board` in one process, the CLI in others.
+
+Everything real: the firmware on the MicroPython unix port behind a pty, pyserial, mpy-cross and
+mpremote for flashing, SQLite for the place library.
+"""
+
+import json
+import math
+import os
+import signal
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from omnihoming.fw import FIRMWARE_DIR
+
+WORLD = json.loads((FIRMWARE_DIR / "boards" / "virtual" / "worlds" / "default.json").read_text())
+TARGET = WORLD["places"]["target"]
+# The paper's experiment (§IV): the current place is 67 cm from the target at α = 244°.
+CURRENT = (TARGET[0] + 670.0 * math.cos(math.radians(244.0)),
+           TARGET[1] + 670.0 * math.sin(math.radians(244.0)))
+
+
+def homing(*args, db=None, check=True, timeout=120):
+    env = dict(os.environ)
+    if db is not None:
+        env["HOMING_DB"] = str(db)
+    proc = subprocess.run([sys.executable, "-m", "omnihoming", *map(str, args)], capture_output=True,
+                          text=True, env=env, timeout=timeout)
+    assert "Traceback" not in proc.stderr, proc.stderr
+    if check:
+        assert proc.returncode == 0, "homing %s -> %d\n%s" % (" ".join(map(str, args)),
+                                                             proc.returncode, proc.stderr)
+    return proc
+
+
+@pytest.fixture
+def board(tmp_path):
+    """A `homing board` process; yields its device path."""
+    proc = subprocess.Popen([sys.executable, "-m", "omnihoming", "board", "--dir",
+                             str(tmp_path / "board")], stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True)
+    device = proc.stdout.readline().strip()
+    assert device.startswith("/dev/"), proc.stderr.read()
+    yield proc, device
+    if proc.poll() is None:
+        proc.send_signal(signal.SIGINT)
+        try:
+            proc.wait(timeout=10)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+
+
+def test_flash_info_scan_record_where_go(board, tmp_path):
+    proc, dev = board
+    db = tmp_path / "places.sqlite"
+
+    first = json.loads(homing("flash", "--port", dev, "--json").stdout)
+    assert first["verified"] and first["info"]["board"] == "virtual"
+    second = json.loads(homing("flash", "--port", dev, "--json").stdout)
+    assert second["updated"] == [] and len(second["up_to_date"]) == len(first["updated"]) + len(first["up_to_date"])
+    assert "0 updated" in homing("flash", "--port", dev).stdout
+
+    info = json.loads(homing("info", "--port", dev, "--json").stdout)
+    assert info["board"] == "virtual" and info["samples_per_rev"] == 3600
+
+    scan_file = tmp_path / "here.json"
+    homing("scan", "--port", dev, "-o", scan_file)
+    doc = json.loads(scan_file.read_text())
+    assert doc["format"] == "omniscan/1" and len(doc["features"]) >= 10
+
+    homing("pose", "--port", dev, "--set", "%d,%d" % tuple(TARGET))
+    homing("record", "target", "--port", dev, db=db)
+    listed = json.loads(homing("places", "--json", db=db).stdout)
+    assert [p["name"] for p in listed["places"]] == ["target"]
+
+    homing("pose", "--port", dev, "--set", "%d,%d" % tuple(round(v) for v in CURRENT))
+    where = json.loads(homing("where", "target", "--port", dev, "--json", db=db).stdout)
+    # Issue 5's bar: within 50 mm and 3 degrees of the true vector (67 cm at 244 degrees).
+    assert where["true_error"]["distance_mm"] <= 50.0
+    assert abs(where["true_error"]["bearing_deg"]) <= 3.0
+    assert abs(where["alpha_deg"] - 244.0) <= 3.0
+
+    go = homing("go", "target", "--port", dev, "--json", db=db, check=False)
+    assert go.returncode == 0, go.stderr
+    result = json.loads(go.stdout)
+    assert result["arrived"] and result["final_true_distance_mm"] <= 50.0
+    pose = json.loads(homing("pose", "--port", dev, "--json").stdout)
+    assert math.dist((pose["x_mm"], pose["y_mm"]), TARGET) <= 50.0
+
+
+def test_vanished_board_is_exit_1_within_seconds(board, tmp_path):
+    proc, dev = board
+    homing("info", "--port", dev)
+    proc.kill()
+    proc.wait()
+    out = homing("info", "--port", dev, check=False, timeout=30)
+    assert out.returncode == 1 and out.stderr.startswith("homing: ")
+
+
+def test_unknown_place_and_missing_library_are_exit_2(tmp_path):
+    db = tmp_path / "none.sqlite"
+    out = homing("where", "nowhere", "--db", db, check=False)
+    assert out.returncode == 2 and "no place library" in out.stderr
+    assert not db.exists()  # asking did not create an empty library
+    homing("places", "--db", db, check=False)
+    bad = tmp_path / "bad.sqlite"
+    bad.write_bytes(b"\x00garbage" * 64)
+    out = homing("places", "--db", bad, check=False)
+    assert out.returncode == 2 and "corrupt" in out.stderr
+    assert bad.read_bytes() == b"\x00garbage" * 64
