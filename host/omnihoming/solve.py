@@ -124,8 +124,7 @@ def fuzzy_pairs(numbers, cfg=DEFAULT):
     # fuzzy.py takes (P, 3) arrays of (m, a, b).
     r_t, r_c, th_t, th_c = (np.stack(x, axis=1) for x in numbers)
     levels = levels_for(cfg)
-    l_lo, l_hi = fuzzy.l_cuts(r_t, r_c, th_t, th_c, levels)
-    a_lo, a_hi, a_def = fuzzy.alpha_cuts(r_t, r_c, th_t, th_c, levels)
+    l_lo, l_hi, a_lo, a_hi, a_def = fuzzy.pair_cuts(r_t, r_c, th_t, th_c, levels)
     l_coa = np.asarray(fuzzy.coa(levels, l_lo, l_hi), float)
     a_coa = np.asarray(fuzzy.coa_angle(levels, a_lo, a_hi, a_def), float)
     return l_coa, a_coa, levels, l_lo, l_hi, a_lo, a_hi, a_def
