@@ -199,6 +199,12 @@ def parse_raw(raw):
         raise FrameError("runt", "frame is %d bytes, shorter than header + CRC" % n)
     if binascii.crc32(raw[:-CRC_SIZE]) != _CRC.unpack_from(raw, n - CRC_SIZE)[0]:
         raise FrameError("crc", "CRC-32 mismatch")
+    return parse_checked(raw)
+
+
+def parse_checked(raw, ranges=True):
+    """A frame whose size and CRC are known good -> Packet: version, fingerprint, type, payload
+    layout and (with ``ranges``) field ranges checked; raises FrameError naming what is wrong."""
     version, fingerprint, code, seq = _HEADER.unpack_from(raw)
     if version != PROTO_VERSION:
         raise FrameError("version", "protocol version %d, this host speaks %d"
@@ -210,7 +216,8 @@ def parse_raw(raw):
     if name is None:
         raise FrameError("unknown_type", "unknown packet type 0x%02x" % code)
     fields = PARSERS[name](raw[HEADER_SIZE:-CRC_SIZE])
-    check_ranges(name, fields)
+    if ranges:
+        check_ranges(name, fields)
     return Packet(name, seq, fields)
 
 

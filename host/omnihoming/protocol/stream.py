@@ -25,11 +25,10 @@ import binascii
 import struct
 
 from omnihoming.protocol import cobs
-from omnihoming.protocol.codec import PARSERS, REASONS, FrameError, Packet, check_ranges
+from omnihoming.protocol.codec import REASONS, FrameError, parse_checked
 from omnihoming.protocol.schema import (CRC_SIZE, FINGERPRINT, HEADER_SIZE, MAX_ENCODED, MAX_FRAME,
-                                        PROTO_VERSION, TYPE_NAMES)
+                                        PROTO_VERSION)
 
-_HEADER = struct.Struct("<BBBH")
 _CRC = struct.Struct("<I")
 _MIN_FRAME = HEADER_SIZE + CRC_SIZE
 
@@ -168,26 +167,13 @@ class StreamDecoder:
             if count:
                 self._refuse("crc", "CRC-32 mismatch")
             return None
-        version, fingerprint, code, seq = _HEADER.unpack_from(raw)
         try:
-            if version != PROTO_VERSION:
-                raise FrameError("version", "protocol version %d, this host speaks %d"
-                                 % (version, PROTO_VERSION))
-            if fingerprint != FINGERPRINT:
-                raise FrameError("fingerprint", "schema fingerprint 0x%02x, this host's is 0x%02x"
-                                 % (fingerprint, FINGERPRINT))
-            name = TYPE_NAMES.get(code)
-            if name is None:
-                raise FrameError("unknown_type", "unknown packet type 0x%02x" % code)
-            fields = PARSERS[name](raw[HEADER_SIZE:-CRC_SIZE])
-            if self._check_ranges:
-                check_ranges(name, fields)
+            return parse_checked(raw, self._check_ranges)
         except FrameError as exc:
             # CRC-valid: a whole frame of another build or a malformed one (counted even when
             # found as a suffix, since its CRC says it is a real frame)
             self._refuse(exc.reason, str(exc))
             return None
-        return Packet(name, seq, fields)
 
     def flush(self):
         """End of input: a pending partial frame is counted as truncated; returns []."""
