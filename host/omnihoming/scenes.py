@@ -54,31 +54,6 @@ def scan_at(world_obj, pose_mm, noise_seed, name=""):
                       "pose": {"x_mm": pose_mm[0], "y_mm": pose_mm[1]}})
 
 
-def _inside(polygon, x, y):
-    """Even-odd point-in-polygon test ((x, y) vertices in order)."""
-    inside = False
-    n = len(polygon)
-    for k in range(n):
-        (x1, y1), (x2, y2) = polygon[k], polygon[(k + 1) % n]
-        if (y1 > y) != (y2 > y) and x < x1 + (y - y1) * (x2 - x1) / (y2 - y1):
-            inside = not inside
-    return inside
-
-
-def room_places(world_mod, room_seed, n_pairs, min_baseline_mm=300.0, max_baseline_mm=1500.0):
-    """(world dict, place pairs) of a generated room, both places of every pair inside the room.
-
-    ``world.random_scene`` checks clearance from every segment but not that a place is inside the
-    walls (a place beyond a wall sees the room's outside: no echoes, few edges); such pairs are
-    dropped here and more are drawn.
-    """
-    d, places = world_mod.random_scene(room_seed, n_pairs=4 * n_pairs, min_baseline_mm=min_baseline_mm,
-                                       max_baseline_mm=max_baseline_mm)
-    polygon = [tuple(w["from"]) for w in d["walls"]]
-    good = [(t, c) for t, c in places if _inside(polygon, *t) and _inside(polygon, *c)]
-    return d, good[:n_pairs]
-
-
 def generate_pairs(n, seed, keep_world=False, min_baseline_mm=300.0, max_baseline_mm=1500.0):
     """``n`` ScenePairs from rooms ``seed``, ``seed + 1``, … (PAIRS_PER_ROOM place pairs each),
     baselines uniform in [min_baseline_mm, max_baseline_mm] (default: DESIGN's 0.3–1.5 m)."""
@@ -86,7 +61,9 @@ def generate_pairs(n, seed, keep_world=False, min_baseline_mm=300.0, max_baselin
     out = []
     room = seed
     while len(out) < n:
-        d, places = room_places(world_mod, room, PAIRS_PER_ROOM, min_baseline_mm, max_baseline_mm)
+        # random_scene keeps both places of a pair inside the walls and clear of every surface
+        d, places = world_mod.random_scene(room, n_pairs=PAIRS_PER_ROOM, min_baseline_mm=min_baseline_mm,
+                                           max_baseline_mm=max_baseline_mm)
         w = world_mod.World.from_dict(d)
         for k, (t, c) in enumerate(places):
             if len(out) >= n:
