@@ -7,10 +7,8 @@ mpremote for flashing, SQLite for the place library.
 import json
 import math
 import os
-import signal
 import subprocess
 import sys
-from pathlib import Path
 
 import pytest
 
@@ -37,20 +35,8 @@ def homing(*args, db=None, check=True, timeout=120):
 
 
 @pytest.fixture
-def board(tmp_path):
-    """A `homing board` process; yields its device path."""
-    proc = subprocess.Popen([sys.executable, "-m", "omnihoming", "board", "--dir",
-                             str(tmp_path / "board")], stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, text=True)
-    device = proc.stdout.readline().strip()
-    assert device.startswith("/dev/"), proc.stderr.read()
-    yield proc, device
-    if proc.poll() is None:
-        proc.send_signal(signal.SIGINT)
-        try:
-            proc.wait(timeout=10)
-        except subprocess.TimeoutExpired:
-            proc.kill()
+def board(start_board):
+    return start_board()
 
 
 def test_flash_info_scan_record_where_go(board, tmp_path):

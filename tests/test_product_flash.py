@@ -7,7 +7,6 @@ import shutil
 import pytest
 
 from omnihoming.board import VirtualBoard
-from omnihoming.device import Device
 from omnihoming.fw import FIRMWARE_DIR
 from omnihoming.flash import build_image, flash
 

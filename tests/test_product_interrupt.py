@@ -5,22 +5,12 @@ whole revolution take milliseconds of wall time, too fast to interrupt).
 """
 
 import json
-import os
 import signal
 import subprocess
 import sys
 import time
 
 import pytest
-
-
-def _start_board(tmp_path):
-    proc = subprocess.Popen([sys.executable, "-m", "omnihoming", "board", "--realtime", "--dir",
-                             str(tmp_path / "board")], stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, text=True)
-    device = proc.stdout.readline().strip()
-    assert device.startswith("/dev/"), proc.stderr.read()
-    return proc, device
 
 
 def _homing(*args, timeout=60):
@@ -34,15 +24,8 @@ def _scan_process(device, out):
 
 
 @pytest.fixture
-def realtime_board(tmp_path):
-    proc, device = _start_board(tmp_path)
-    yield proc, device
-    if proc.poll() is None:
-        proc.send_signal(signal.SIGINT)
-        try:
-            proc.wait(timeout=10)
-        except subprocess.TimeoutExpired:
-            proc.kill()
+def realtime_board(start_board):
+    return start_board("--realtime")
 
 
 def test_ctrl_c_mid_scan_sends_stop_and_the_next_scan_works(realtime_board, tmp_path):

@@ -97,7 +97,7 @@ def _chain(commands):
 
 def _identify(port, board, say):
     """Board kind from INFO (then hand the port to the REPL), or from ``board`` when INFO is silent."""
-    from omnihoming.device import BOARD_KINDS, Device
+    from omnihoming.device import Device
 
     try:
         with Device(port, silence_s=2.0, progress=False) as dev:

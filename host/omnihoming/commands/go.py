@@ -21,8 +21,6 @@ def add_arguments(p):
 
 
 def run(args):
-    import json
-
     from omnihoming.device import close_device
     from omnihoming.homing import home_to
 
