@@ -13,7 +13,8 @@ or a real board). Each *input* is one hostile write, drawn from a seeded generat
 * valid command frames with bit flips, truncated ones, ones glued to garbage without a delimiter;
 * CRC-valid frames with mutated headers and payloads (wrong version, fingerprint, type, length,
   out-of-range fields) - these reach the command decoder, which random bytes never do;
-* floods: up to 40 back-to-back valid commands (INFO_REQ, STOP, POSE get, RESEND, RAW_REQ).
+* floods: up to 40 back-to-back valid commands (INFO_REQ, STOP, POSE get, RESEND, RAW_REQ);
+* now and then (0.5 %) a valid SCAN with hostile input behind it, read while the table turns.
 
 The REPL command is never sent intact (it rightly leaves the link service), nor a well-formed
 POSE set (it would only move the virtual robot). Inputs go in batches; every batch ends with a
@@ -21,7 +22,8 @@ delimiter and an INFO_REQ probe. The expected answers come from the board's own 
 (``firmware/wire.py`` under CPython) run over the same bytes: every frame it delivers must get
 exactly one answer from the board (INFO_REQ -> INFO, POSE_REQ -> POSE or NAK, others ACK or NAK)
 and a malformed one nothing but a NAK with the predicted code (or BUSY while a scan runs); no
-other answers may appear; the board's own frames must all be intact; the process must stay up.
+other answers may appear, nor ERROR INTERNAL (an exception the service caught); the board's own
+frames must all be intact; the process must stay up.
 Exit status 0 when all that held, 1 otherwise (the first violation is printed).
 """
 
@@ -132,7 +134,18 @@ class Generator:
         """One hostile input (bytes) and its kind."""
         r = self.rng
         k = r.randrange(9)
-        if k == 0:
+        if r.random() < 0.005:
+            # a scan, and hostile input while it runs (the per-step poll: STOP, INFO, BUSY)
+            seq = self._next_seq()
+            scan = encode_frame("SCAN", seq, flags=0, sonar_step_ddeg=0, edge_threshold_q8=0,
+                                lowpass_half_width=0, progress_every_ddeg=r.choice([0, 450]))
+            rest = bytearray()
+            for _ in range(r.randrange(1, 6)):
+                part = self.good() if r.random() < 0.5 else bytes(
+                    r.randrange(256) for _ in range(r.randrange(1, 200)))
+                rest += part + b"\x00"
+            kind, data = "during_scan", scan + bytes(rest)
+        elif k == 0:
             kind, data = "random", bytes(r.randrange(256) for _ in range(r.randrange(1, 300)))
         elif k == 1:
             f = bytearray(self.good())
@@ -349,7 +362,7 @@ def campaign(inputs, seed=1, batch=100, port=None, heap=None, timeout_s=60.0, pr
     report = {"inputs": 0, "bytes": 0, "frames_delivered": 0, "naks": 0, "answers": 0,
               "batches": 0, "ok": True, "violation": None}
     t0 = time.perf_counter()
-    seen = 0
+    seen = seen_packets = 0
     try:
         done = 0
         while done < inputs:
@@ -373,6 +386,7 @@ def campaign(inputs, seed=1, batch=100, port=None, heap=None, timeout_s=60.0, pr
             time.sleep(0.01)  # anything extra the board would (wrongly) send
             with reader.lock:
                 batch_packets = reader.packets[:]
+            first_packet, seen_packets = seen_packets, len(batch_packets)
             answers = [p for p in batch_packets if p.type in _ANSWER_TYPES][seen:]
             seen += len(answers)
             scanning = any(p.type in ("PROGRESS", "SCAN_END", "ERROR") for p in batch_packets) or \
@@ -385,6 +399,9 @@ def campaign(inputs, seed=1, batch=100, port=None, heap=None, timeout_s=60.0, pr
                 why = "the firmware process died"
             elif reader.reboots:
                 why = "the board restarted"
+            elif any(p.type == "ERROR" and p.fields["code"] == wire.ERR_INTERNAL
+                     for p in batch_packets[first_packet:]):
+                why = "the firmware hit an internal error (ERROR INTERNAL)"
             elif len(answers) < want:
                 why = "the board went silent: %d of %d answers within %.0f s" % (
                     len(answers), want, timeout_s)
@@ -397,6 +414,11 @@ def campaign(inputs, seed=1, batch=100, port=None, heap=None, timeout_s=60.0, pr
             if progress and report["batches"] % 50 == 0:
                 print("fuzz_board: %d inputs" % done, file=sys.stderr)
         c = reader.decoder.counters
+        with reader.lock:
+            types = {}
+            for p in reader.packets:
+                types[p.type] = types.get(p.type, 0) + 1
+        report["board_packets"] = dict(sorted(types.items()))
         report["board_frames_bad"] = sum(c[k] for k in ("crc", "truncated", "runt", "oversize",
                                                           "length", "range", "unknown_type"))
         if report["ok"] and report["board_frames_bad"]:
