@@ -45,7 +45,9 @@ def test_bounded_campaign_leaves_the_board_alive_and_answering(tmp_path):
     assert report["answers"] == report["frames_delivered"] > 1500  # floods deliver many
     assert report["naks"] > 0 and report["last_answer"] == "INFO"
     assert set(report["kinds"]) == {"random", "flipped", "truncated", "oversize",
-                                    "oversize_decoded", "mutated", "flood", "glued"}
+                                    "oversize_decoded", "mutated", "flood", "glued",
+                                    "during_scan"}
+    assert report["board_packets"]["ERROR"] >= 1  # scans ran (and were stopped by the noise)
 
 
 def test_oracle_predicts_the_naks_of_protocol_md(fb):
