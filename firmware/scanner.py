@@ -204,6 +204,8 @@ class Scanner:
                 self.homed = True
                 return
             prev = now
+            if self.stop_poll():  # up to INDEX_SEARCH_REVS revolutions: STOP must not wait
+                raise ScanFault(wire.ERR_STOPPED, 0)
         raise ScanFault(wire.ERR_INDEX_NOT_FOUND, limit)
 
     def acquire(self):
@@ -241,6 +243,10 @@ class Scanner:
         ping_due = 0  # sample steps until the next ping
         progress_due = progress_every
         j = 0
+        if progress_every:
+            # homed and turning: say so now, so the host's silence timer starts from here and not
+            # from the SCAN command (the index search may have taken most of a revolution)
+            progress(scan_id, wire.PHASE_TURNING, 0, spr)
         for i in range(spr):
             # the table must have finished the step that brought it to sample i
             wait = step_us - ticks_diff(ticks_us(), t_step)

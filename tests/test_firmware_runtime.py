@@ -169,8 +169,9 @@ def test_per_step_loop_allocates_nothing(rig):
     out = run_micropython(ACQUIRE_LOCKED).stdout.decode().split()
     assert out[0] == "0"  # SCAN parameters accepted
     assert out[1] == "no-alloc"
-    # 3600 samples; a ping every 10 samples; PROGRESS every 10 ddeg = 360 frames
-    assert out[2:] == ["3600", "360", "360"]
+    # 3600 samples; a ping every 10 samples; PROGRESS at the start (done 0) and every 10 ddeg
+    # = 1 + 360 frames
+    assert out[2:] == ["3600", "360", "361"]
 
 
 # --- 32-bit fidelity ---------------------------------------------------------------------------
@@ -236,9 +237,10 @@ def test_info_scan_resend_raw_pose(session):
     board.send(scan_cmd(1, progress=900))
     packets = board.until("SCAN_END")
     assert (packets[0].type, packets[0].fields["acked_type"], packets[0].fields["value"]) == ("ACK", 2, 1)
-    # progress every 90 degrees while turning (4), then processing start and end
+    # progress when the homed table starts turning, every 90 degrees while turning (4), then
+    # processing start and end
     prog = [(p.fields["phase"], p.fields["done"]) for p in of(packets, "PROGRESS")]
-    assert prog == [(0, 900), (0, 1800), (0, 2700), (0, 3600), (1, 0), (1, 1)]
+    assert prog == [(0, 0), (0, 900), (0, 1800), (0, 2700), (0, 3600), (1, 0), (1, 1)]
     end = packets[-1].fields
     by_index = {p.fields["first"] + k: r for p in of(packets, "FEATURES")
                 for k, r in enumerate(p.fields["records"])}
@@ -300,6 +302,17 @@ def test_stop_mid_scan_is_acknowledged_and_the_next_scan_works(session):
     assert packets[0].fields["value"] == 2  # the next scan id
     end = packets[-1].fields
     assert end["scan_id"] == 2 and end["count"] > 0 and end["pings"] == 360
+    assert board.close() == 1
+
+
+def test_stop_during_the_index_search_ends_it_at_once(session):
+    # No index mark: the search would run INDEX_SEARCH_REVS revolutions (ERROR INDEX_NOT_FOUND,
+    # detail 7200). A STOP arriving with the SCAN must end it as STOPPED instead.
+    board = session("hw.turntable.index_present = False")
+    board.send(scan_cmd(1) + encode_frame("STOP", 2))
+    packets = board.until("ERROR")
+    assert (packets[-1].fields["code"], packets[-1].fields["detail"]) == (4, 0)
+    assert [p.type for p in packets[:2]] == ["ACK", "ACK"]
     assert board.close() == 1
 
 
@@ -444,7 +457,7 @@ def test_per_step_loop_allocates_nothing_while_answering_the_host(rig):
     assert counters["crc"] == 0
     assert [p.fields["status"] for p in of(packets, "INFO")] == [1]
     assert [(p.fields["acked_type"], p.fields["code"]) for p in of(packets, "NAK")] == [(4, 4)]
-    assert len(of(packets, "PROGRESS")) == 360
+    assert len(of(packets, "PROGRESS")) == 1 + 360  # the start, then every 10 ddeg
 
 
 BAD_LINE = """

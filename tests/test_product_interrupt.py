@@ -18,9 +18,17 @@ def _homing(*args, timeout=60):
                           capture_output=True, text=True, timeout=timeout)
 
 
+def _interruptible():
+    # A shell that starts jobs in the background (as CI may start this suite) hands them SIGINT
+    # ignored, and Python then installs no KeyboardInterrupt handler: give the command the
+    # default disposition a terminal user's Ctrl-C meets.
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def _scan_process(device, out):
     return subprocess.Popen([sys.executable, "-m", "omnihoming", "scan", "--port", device, "-o",
-                             str(out)], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+                             str(out)], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            preexec_fn=_interruptible)
 
 
 @pytest.fixture
