@@ -70,3 +70,30 @@ def test_rp2040_image_is_armv6m_and_carries_board_json(tmp_path):
     header = (tmp_path / "edges.mpy").read_bytes()[:4]
     assert header[0] == ord("M") and header[1] == 6
     assert header[2] >> 2 == 4
+
+
+def test_a_board_running_another_schema_build_is_reflashed_without_a_power_cycle(tmp_path):
+    # Firmware whose schema differs (a renamed INFO field) has another fingerprint: this host and
+    # that board refuse each other's frames. Flashing must still reach its REPL and fix it.
+    tree = tmp_path / "other-build"
+    shutil.copytree(FIRMWARE_DIR, tree, ignore=shutil.ignore_patterns("__pycache__"))
+    wire = tree / "wire.py"
+    text = wire.read_text()
+    assert ' status last_scan_id", ""),' in text, "wire.py's INFO field list changed; update this test"
+    wire.write_text(text.replace(' status last_scan_id", ""),', ' status last_scan", ""),'))
+    board = VirtualBoard(board_dir=tmp_path / "board", firmware_dir=tree)
+    board.start()
+    try:
+        from omnihoming.device import Device
+        from omnihoming.errors import DeviceError
+
+        with pytest.raises(DeviceError, match="another link protocol build"):
+            Device(board.device, silence_s=2.0)
+        said = []
+        report = flash(board.device, say=said.append)
+        assert any("another link build" in line for line in said)
+        assert "wire.mpy" in report.updated and report.verified
+        with Device(board.device) as dev:  # the handshake passes: same build as this host now
+            assert dev.info["board"] == "virtual"
+    finally:
+        board.stop()

@@ -92,7 +92,11 @@ class Device:
         except (serial.SerialException, OSError):
             pass
         if handshake:
-            self.info = self.handshake()
+            try:
+                self.info = self.handshake()
+            except BaseException:
+                self.close()  # no session: let go of the port (an exclusive lock) at once
+                raise
 
     # -- transport ---------------------------------------------------------------------------
     def close(self):
@@ -174,8 +178,8 @@ class Device:
         if c["version"] or c["fingerprint"]:
             why = self.decoder.last_error[1] if self.decoder.last_error else ""
             return ("%s speaks another link protocol build (this host: version %d, fingerprint "
-                    "0x%02x; %s). Flash matching firmware (homing flash)."
-                    % (self.port_name, PROTO_VERSION, FINGERPRINT, why))
+                    "0x%02x; %s). Flash this host's firmware: homing flash --port %s."
+                    % (self.port_name, PROTO_VERSION, FINGERPRINT, why, self.port_name))
         return None
 
     def _silent(self, what):
@@ -220,9 +224,10 @@ class Device:
         info = dict(p.fields)
         if info["proto_version"] != PROTO_VERSION or info["fingerprint"] != FINGERPRINT:
             raise DeviceError("%s runs link protocol version %d fingerprint 0x%02x; this host "
-                              "speaks version %d fingerprint 0x%02x. Flash matching firmware "
-                              "(homing flash)." % (self.port_name, info["proto_version"],
-                                                   info["fingerprint"], PROTO_VERSION, FINGERPRINT))
+                              "speaks version %d fingerprint 0x%02x. Flash this host's firmware: "
+                              "homing flash --port %s." % (self.port_name, info["proto_version"],
+                                                          info["fingerprint"], PROTO_VERSION,
+                                                          FINGERPRINT, self.port_name))
         info["board"] = BOARD_KINDS.get(info["board_kind"], "unknown(%d)" % info["board_kind"])
         info["firmware"] = "%d.%d.%d" % (info["fw_major"], info["fw_minor"], info["fw_patch"])
         return info

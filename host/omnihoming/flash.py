@@ -96,7 +96,12 @@ def _chain(commands):
 
 
 def _identify(port, board, say):
-    """Board kind from INFO (then hand the port to the REPL), or from ``board`` when INFO is silent."""
+    """Board kind from INFO (then hand the port to the REPL), or from ``board`` when INFO is silent.
+
+    A board running firmware of another schema build (another fingerprint, or version) is handed
+    back to the REPL in its own terms (:func:`_hand_back_other_build`), so it can always be
+    reflashed without a power cycle.
+    """
     from omnihoming.device import Device
 
     try:
@@ -104,15 +109,86 @@ def _identify(port, board, say):
             kind = dev.info["board"]
             dev.repl()
         say("board answers INFO: %s; port handed to the REPL" % kind)
-        if board and board != kind:
-            raise BadInput("--board %s, but the board says it is %s" % (board, kind))
-        return kind
     except DeviceError as exc:
-        if not board:
+        other = _hand_back_other_build(port)
+        if other is not None:
+            version, fingerprint, kind = other
+            kind = kind or board
+            say("board runs another link build (version %d, fingerprint 0x%02x); port handed to "
+                "the REPL in its terms" % (version, fingerprint))
+            if kind is None:
+                raise DeviceError("the board on %s runs another link build and did not say what "
+                                  "board it is: give --board virtual|rp2040" % port) from None
+        elif not board:
             raise DeviceError("the board on %s does not answer the link (%s); if it runs only "
                               "MicroPython's REPL, give --board virtual|rp2040" % (port, exc)) from None
-        say("no link answer (%s); flashing as --board %s through the REPL" % (exc, board))
-        return board
+        else:
+            say("no link answer (%s); flashing as --board %s through the REPL" % (exc, board))
+            return board
+    if board and board != kind:
+        raise BadInput("--board %s, but the board says it is %s" % (board, kind))
+    return kind
+
+
+def _frames_from(port, frame, wait_s):
+    """Send ``frame``; the CRC-valid decoded frames the board sends back within ``wait_s``."""
+    import binascii
+
+    import serial
+
+    from omnihoming.protocol import cobs
+
+    out = []
+    try:
+        with serial.Serial(port, baudrate=115200, timeout=0.05, exclusive=True) as ser:
+            ser.reset_input_buffer()
+            ser.write(b"\x00" + frame)
+            data = b""
+            deadline = time.monotonic() + wait_s
+            while time.monotonic() < deadline:
+                data += ser.read(4096)
+                *chunks, data = data.split(b"\x00")
+                for chunk in chunks:
+                    try:
+                        raw = cobs.decode(chunk)
+                    except cobs.CobsError:
+                        continue
+                    if len(raw) >= 9 and binascii.crc32(raw[:-4]) == int.from_bytes(raw[-4:], "little"):
+                        out.append(raw)
+                if out:
+                    return out
+    except (serial.SerialException, OSError):
+        pass
+    return out
+
+
+def _hand_back_other_build(port, wait_s=1.5):
+    """Send REPL to a board whose firmware speaks another schema build; → (version, fingerprint,
+    kind or None), or None when the board sends no CRC-valid frame at all.
+
+    Every build keeps the header layout, the codes and empty payloads of INFO_REQ (0x01) and REPL
+    (0x06), and the first six bytes of INFO (PROTOCOL.md "Versioning"): so the board's version and
+    fingerprint are read off the header of whatever it answers (its NAK of our INFO_REQ), then
+    INFO_REQ and REPL are sent with those, and the board kind is INFO's sixth byte.
+    """
+    import struct
+
+    from omnihoming.device import BOARD_KINDS
+    from omnihoming.protocol.codec import encode_frame, frame_raw
+
+    frames = _frames_from(port, encode_frame("INFO_REQ", 0), wait_s)
+    if not frames:
+        return None
+    version, fingerprint = frames[0][0], frames[0][1]
+    kind = None
+    for raw in _frames_from(port, frame_raw(struct.pack("<BBBH", version, fingerprint, 0x01, 1)), wait_s):
+        if raw[2] == 0x80 and len(raw) >= 5 + 6 + 4:  # INFO: board_kind is payload byte 5
+            kind = BOARD_KINDS.get(raw[5 + 5])
+    acked = _frames_from(port, frame_raw(struct.pack("<BBBH", version, fingerprint, 0x06, 2)), wait_s)
+    if not any(raw[2] == 0x81 for raw in acked):  # ACK
+        raise DeviceError("the board on %s runs another link build (version %d, fingerprint 0x%02x) "
+                          "and did not take the REPL command" % (port, version, fingerprint))
+    return version, fingerprint, kind
 
 
 def flash(port, board=None, say=lambda msg: None, wait_info_s=15.0, firmware_dir=FIRMWARE_DIR):
