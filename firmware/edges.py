@@ -477,6 +477,13 @@ def _gcd(a, b):
     return a
 
 
+def half_width_fits(half_width, n):
+    """Whether a low-pass half width can run on an ``n``-sample profile (``run`` refuses others):
+    at most MAX_HALF_WIDTH (32-bit bounds above), and the filter and derivative span (4h + 4
+    samples) within one revolution."""
+    return 0 < half_width <= MAX_HALF_WIDTH and 4 * half_width + 4 <= n
+
+
 class EdgeDetector:
     """Preallocated edge detector for ``n_samples`` intensity and ``n_ranges`` sonar samples.
 
@@ -541,7 +548,7 @@ class EdgeDetector:
             threshold_q8 = DEFAULT_THRESHOLD_Q8
         if half_width <= 0:
             half_width = DEFAULT_HALF_WIDTH
-        if half_width > MAX_HALF_WIDTH or 4 * half_width + 4 > n:
+        if not half_width_fits(half_width, n):
             raise ValueError("invalid half width: %d" % half_width)
         w = 2 * half_width + 1
         if min_sep <= 0:

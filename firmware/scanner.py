@@ -127,6 +127,11 @@ class Scanner:
             return wire.NAK_BAD_FIELD
         if config.EDGE_THRESHOLD_Q8 is None or self.make_detector is None:
             return wire.NAK_NOT_SUPPORTED  # no edge module in this image
+        if half_width:
+            from edges import half_width_fits
+
+            if not half_width_fits(half_width, spr):  # refused now, not failed after the turn
+                return wire.NAK_BAD_FIELD
         if progress_ddeg:
             progress_ddeg = max(progress_ddeg, config.get("PROGRESS_MIN_DDEG"))
             self.progress_every = max(1, progress_ddeg * spr // config.DDEG_PER_REV)
