@@ -26,12 +26,6 @@ def _frame(ptype, seq, payload=b"", version=PROTO_VERSION, fingerprint=FINGERPRI
     return codec.frame_raw(struct.pack("<BBBH", version, fingerprint, ptype, seq) + payload)
 
 
-_HALF_WIDTH_BUG = ("firmware: a SCAN whose lowpass_half_width exceeds edges.MAX_HALF_WIDTH (31) "
-                   "is ACKed, then fails with ERROR INTERNAL (ValueError in the detector) instead "
-                   "of NAK BAD_FIELD: scanner.check does not range-check it")
-
-
-@pytest.mark.xfail(reason=_HALF_WIDTH_BUG, strict=False)
 def test_bounded_campaign_leaves_the_board_alive_and_answering(tmp_path):
     # 1500 hostile writes, seed 1, on pipes: a few seconds
     proc = subprocess.run([sys.executable, str(REPO / "tools" / "fuzz_board.py"), "--inputs",
@@ -131,9 +125,9 @@ def test_hostile_writes_into_a_virtual_boards_port_leave_it_answering_info(fb):
     assert report["inputs"] == 300 and report["last_answer"] == "INFO"
 
 
-@pytest.mark.xfail(reason=_HALF_WIDTH_BUG, strict=False)
 def test_a_scan_the_detector_cannot_run_is_refused_not_failed(fb):
-    # found by the campaign (seed 1): half width 232 passes the codec (u8) and scanner.check
+    # found by the campaign (seed 1): half width 232 passed the codec (u8) and scanner.check, was
+    # ACKed and then failed in the detector (ERROR INTERNAL); the board must refuse it with a NAK
     stream = encode_frame("SCAN", 1, flags=0, sonar_step_ddeg=0, edge_threshold_q8=0,
                           lowpass_half_width=232, progress_every_ddeg=0) + encode_frame("INFO_REQ", 2)
     proc = fb.ServiceProcess()
