@@ -94,8 +94,8 @@ def run(quick=False):
             if link is None:  # a session without repair counters: cannot tell
                 whole_first_pass = None
                 link = {}
-            elif whole_first_pass is not None and not link["resend_requests"] \
-                    and not link["set_crc_mismatches"]:
+            elif whole_first_pass is not None and not link.get("resend_requests") \
+                    and not link.get("set_crc_mismatches"):
                 whole_first_pass += 1
             times.append(elapsed_s)
             line_bytes.append(c["to_host"]["bytes_in"] + c["to_device"]["bytes_in"])
