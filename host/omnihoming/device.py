@@ -20,12 +20,21 @@ import zlib
 from omnihoming.errors import DeviceError
 from omnihoming.protocol import (ERROR_CODES, FINGERPRINT, NAK_CODES, PROTO_VERSION,
                                  StreamDecoder, TYPE_CODES, encode_frame)
+from omnihoming.protocol.codec import FEATURE_FIELDS, FEATURE_FORMAT
+from omnihoming.protocol.schema import FEATURES_PER_FRAME, RAW_PER_FRAME
 
-_FEATURE_STRUCT = struct.Struct("<HHhhhHhHH")
-_RECORD_KEYS = ("theta_cdeg", "r_mm", "g_q8", "i_l_q8", "i_r_q8", "wc_ddeg", "wm_ddeg",
-                "wsl_ddeg", "wsr_ddeg")
+_FEATURE_STRUCT = struct.Struct(FEATURE_FORMAT)
+_RECORD_KEYS = FEATURE_FIELDS
 BOARD_KINDS = {0: "virtual", 1: "rp2040"}
-_RAW_PER_FRAME = 120
+# A command's answer comes within milliseconds (a USB or pty board) to ~25 ms (a 258-byte frame at
+# 115200 baud); 0.5 s allows for a loaded host. Six tries: a line that loses one short frame in four
+# still gets a command through (1 − 0.44⁶ ≈ 99 %), and a silent board is found in about 3 s.
+_ACK_TIMEOUT_S = 0.5
+_RETRIES = 6
+
+
+class BoardRestarted(DeviceError):
+    """The board forgot a scan in progress: it was reset (or its process restarted)."""
 
 
 class NakError(DeviceError):
@@ -38,6 +47,7 @@ class NakError(DeviceError):
 
 
 _NAK_BUSY = 4
+_NAK_NO_SUCH_SCAN = 5
 
 
 def record_tuple(rec):
@@ -67,15 +77,21 @@ def _runs(missing):
 class Device:
     """One link session. Use as a context manager or call ``close()``."""
 
-    def __init__(self, port, silence_s=5.0, ack_timeout_s=1.5, retries=3, progress=True,
-                 handshake=True):
+    def __init__(self, port, silence_s=5.0, ack_timeout_s=None, retries=None, progress=True,
+                 handshake=True, repair_s=60.0):
         import serial
 
         self.port_name = port
         self.silence_s = silence_s
-        self.ack_timeout_s = ack_timeout_s
-        self.retries = retries
+        self.ack_timeout_s = _ACK_TIMEOUT_S if ack_timeout_s is None else ack_timeout_s
+        self.retries = _RETRIES if retries is None else retries
         self.progress = progress
+        # How long a scan may spend fetching again what a damaged line lost before the command
+        # says the link is too bad (a clean line needs no repair at all).
+        self.repair_s = repair_s
+        # What the session had to repair (reported by `homing scan --json` under "link").
+        self.repairs = {"retries": 0, "resend_requests": 0, "raw_requests": 0, "board_restarts": 0}
+        self._unanswered = 0  # requests in a row that got nothing back (see _try_request)
         self.seq = 0
         self.decoder = StreamDecoder()
         self.logs = []  # (level, text) of LOG packets received
@@ -186,6 +202,12 @@ class Device:
         msg = self._mismatch()
         if msg:
             return DeviceError(msg)
+        if self._damage_count():
+            err = DeviceError("%s: no answer to %s: the link is bad, it damages the frames (%s); "
+                              "check the cable, the port and the baud rate"
+                              % (self.port_name, what, self._damage()))
+            err.damaged = True
+            return err
         extra = ""
         if self.bytes_in and not self.decoder.counters["frames_ok"]:
             extra = " (it sent %d bytes but no valid frame: is it at the REPL or another program?)" \
@@ -197,24 +219,34 @@ class Device:
         """Send a command and wait for its answer (retried); returns the answer packet.
 
         ``answer`` names the packet types that answer it (ACK, or INFO / POSE); a NAK for this
-        command raises DeviceError with its code.
+        command raises DeviceError with its code. An ACK or NAK of any of this request's tries
+        counts (a late answer to the first try is as good as the answer to the second).
         """
         code = TYPE_CODES[type_name]
+        sent = set()
+        deferred = []  # data that overtook a lost ACK: handed to the caller's collection loop
         for attempt in range(self.retries):
-            seq = self.send(type_name, **fields)
+            if attempt:
+                self.repairs["retries"] += 1
+            sent.add(self.send(type_name, **fields))
             deadline = time.monotonic() + self.ack_timeout_s
             while True:
                 left = deadline - time.monotonic()
                 p = self.next_packet(max(0.0, left))
                 if p is None:
                     break
-                if p.type == "NAK" and p.fields["acked_type"] == code and p.fields["acked_seq"] == seq:
+                mine = p.type in ("ACK", "NAK") and p.fields["acked_type"] == code \
+                    and p.fields["acked_seq"] in sent
+                if p.type == "NAK" and mine:
                     name = NAK_CODES.get(p.fields["code"], str(p.fields["code"]))
                     raise NakError("%s: board refused %s: %s" % (self.port_name, type_name, name),
                                    p.fields["code"], attempt)
-                if p.type in answer:
-                    if p.type != "ACK" or (p.fields["acked_type"] == code and p.fields["acked_seq"] == seq):
-                        return p
+                if p.type in answer and (p.type != "ACK" or mine):
+                    self._queue[:0] = deferred
+                    return p
+                if p.type in ("FEATURES", "SCAN_END", "RAW", "PROGRESS", "ERROR") \
+                        and len(deferred) < 1024:
+                    deferred.append(p)
                 # anything else (a late frame of an earlier exchange) is dropped
         raise self._silent(type_name)
 
@@ -257,17 +289,45 @@ class Device:
     # -- scan ----------------------------------------------------------------------------------
     def scan(self, sonar_step_ddeg=0, edge_threshold_q8=0, lowpass_half_width=0,
              progress_every_ddeg=450):
-        """One scan: ``{"scan_id", "records": [tuple], "end": SCAN_END fields, "wire_bytes"}``.
+        """One scan: ``{"scan_id", "records": [tuple], "end": SCAN_END fields, "wire_bytes",
+        "link"}`` — complete and checked, or DeviceError.
 
         PROGRESS every 45 degrees by default: 8 frames of 17 bytes, so that the progress bar does
         not cost more on the wire than the features themselves (~600 bytes for 28 features).
+        Whatever a damaged line loses is fetched again (RESEND, in smaller batches while the line
+        keeps losing them); a board that restarted mid-scan is detected and scanned again once.
+        ``link`` says what had to be repaired.
         """
-        bytes0 = self.bytes_in
         params = dict(flags=0, sonar_step_ddeg=sonar_step_ddeg,
                       edge_threshold_q8=edge_threshold_q8, lowpass_half_width=lowpass_half_width,
                       progress_every_ddeg=progress_every_ddeg)
+        bytes0 = self.bytes_in
+        for attempt in (0, 1):
+            try:
+                result = self._scan_once(params)
+                break
+            except BoardRestarted as exc:
+                self.repairs["board_restarts"] += 1
+                if attempt:
+                    raise DeviceError("%s; it restarted again during the second try" % exc) from None
+                print("homing: %s; scanning again" % exc, file=sys.stderr)
+        result["wire_bytes"] = self.bytes_in - bytes0
+        result["link"] = self.link_report()
+        return result
+
+    def link_report(self):
+        """What the session repaired, and what the decoder threw away, since the port was opened."""
+        c = self.decoder.counters
+        out = dict(self.repairs)
+        out.update({k: c[k] for k in ("bytes_in", "bytes_skipped", "frames_ok", "crc", "truncated",
+                                      "oversize", "runt", "seq_gaps", "seq_missing", "recovered")
+                    if k in c})
+        return out
+
+    def _start(self, params):
+        """Send SCAN; the new scan's id, or None to follow a scan whose first ACK was lost."""
         try:
-            scan_id = self.request("SCAN", **params).fields["value"]
+            return self.request("SCAN", **params).fields["value"]
         except NakError as exc:
             if exc.code != _NAK_BUSY:
                 raise
@@ -275,11 +335,13 @@ class Device:
                 # a scan nobody follows (an earlier session ended mid-scan; the port is ours
                 # alone): stop it and start this one
                 self.request("STOP")
-                scan_id = self.request("SCAN", **params).fields["value"]
-            else:
-                # PROTOCOL "Answers": a repeated SCAN whose first ACK was lost meets BUSY while
-                # the first one runs; follow that scan (its id comes with its first packet)
-                scan_id = None
+                return self.request("SCAN", **params).fields["value"]
+            # PROTOCOL "Answers": a repeated SCAN whose first ACK was lost meets BUSY while
+            # the first one runs; follow that scan (its id comes with its first packet)
+            return None
+
+    def _scan_once(self, params):
+        scan_id = self._start(params)
         records = {}
         bar = None
         if self.progress:
@@ -287,43 +349,136 @@ class Device:
 
             bar = tqdm(total=100, unit="%", desc="scan", file=sys.stderr, leave=False,
                        disable=None)
+        # without PROGRESS the board is silent for the whole revolution (21 s at 10 m in real
+        # time): allow for that instead of calling it gone
+        silence = self.silence_s if params["progress_every_ddeg"] else max(self.silence_s, 120.0)
+        # a revolution takes at most a few tens of seconds of board time; a scan that has not
+        # ended by this deadline is not going to
+        deadline = time.monotonic() + silence + self.repair_s
         try:
-            # without PROGRESS the board is silent for the whole revolution (21 s at 10 m in real
-            # time): allow for that instead of calling it gone
-            first_silence = self.silence_s if progress_every_ddeg else max(self.silence_s, 120.0)
-            try:
-                end = self._collect(scan_id, records, bar, first_silence)
-            except KeyboardInterrupt:
-                self._stop_after_interrupt()
-                raise
-            scan_id = end["scan_id"]
-            for _round in range(self.retries):
-                missing = [i for i in range(end["count"]) if i not in records]
-                if not missing:
-                    got = [records[i] for i in range(end["count"])]
-                    if set_crc(got) == end["set_crc"]:
-                        break
-                    records.clear()  # damaged beyond the frame CRC: fetch the whole set again
-                    missing = list(range(end["count"]))
-                for first, count in _runs(missing):
-                    self.request("RESEND", scan_id=scan_id, first=first, count=count)
-                    end = self._collect(scan_id, records, None)
-            else:
-                raise DeviceError("%s: scan %d incomplete after %d resend rounds"
-                                  % (self.port_name, scan_id, self.retries))
+            while True:
+                try:
+                    scan_id, end = self._collect(scan_id, records, bar, silence)
+                except KeyboardInterrupt:
+                    self._stop_after_interrupt()
+                    raise
+                if end is not None or not self._still_scanning(scan_id):
+                    break
+                if time.monotonic() > deadline:
+                    raise DeviceError("%s: scan %s did not end within %.0f s (%s)"
+                                      % (self.port_name, scan_id, silence + self.repair_s,
+                                         self._damage()))
+            end = self._repair(scan_id, records, end)
         finally:
             if bar is not None:
                 bar.close()
         return {"scan_id": scan_id, "records": [records[i] for i in range(end["count"])],
-                "end": end, "wire_bytes": self.bytes_in - bytes0}
+                "end": end}
+
+    def _still_scanning(self, scan_id):
+        """The board went quiet during a scan: True if it is still turning (or the line ate the
+        answer), False if it holds the finished scan (its SCAN_END was lost); BoardRestarted if it
+        no longer knows the scan; DeviceError if it is silent.
+
+        The probe is RESEND of the first feature (``count`` ≥ 1 is the protocol's rule): a short
+        command with a short answer — ACK (the board has the scan; one FEATURES frame and SCAN_END
+        follow), NAK BUSY (still scanning) or NAK NO_SUCH_SCAN (it lost the scan: reset).
+        """
+        if scan_id is None:  # following a scan we never saw a packet of
+            info = self.request("INFO_REQ", answer=("INFO",)).fields
+            if info["status"] & 1:
+                return True
+            raise BoardRestarted("%s: the scan ended before its first packet reached the host"
+                                 % self.port_name)
+        try:
+            return not self._try_request("RESEND", scan_id=scan_id, first=0, count=1)
+        except NakError as exc:
+            if exc.code == _NAK_BUSY:
+                return True
+            if exc.code == _NAK_NO_SUCH_SCAN:
+                raise BoardRestarted("%s: the board restarted during scan %d (it no longer has it)"
+                                     % (self.port_name, scan_id)) from None
+            raise
+
+    def _repair(self, scan_id, records, end):
+        """RESEND whatever is missing until the set is whole and its checksum right; → SCAN_END."""
+        deadline = time.monotonic() + self.repair_s
+        batch = FEATURES_PER_FRAME
+        while True:
+            if end is not None:
+                missing = [i for i in range(end["count"]) if i not in records]
+                if not missing:
+                    if set_crc([records[i] for i in range(end["count"])]) == end["set_crc"]:
+                        return end
+                    records.clear()  # damaged beyond the frame CRC: fetch the whole set again
+                    missing = list(range(end["count"]))
+                chunks = [(f, min(batch, first + count - f)) for first, count in _runs(missing)
+                          for f in range(first, first + count, batch)]
+            else:
+                missing = []
+                chunks = [(0, 1)]  # the first feature and, what matters, SCAN_END again
+            if time.monotonic() > deadline:
+                raise DeviceError(
+                    "%s: the link is too damaged: scan %d still lacks %s after %.0f s of repair "
+                    "(%d resend requests; %s)" % (
+                        self.port_name, scan_id,
+                        "its end" if end is None else "%d of %d features" % (len(missing), end["count"]),
+                        self.repair_s, self.repairs["resend_requests"], self._damage()))
+            for first, count in chunks:
+                self.repairs["resend_requests"] += 1
+                if not self._try_request("RESEND", scan_id=scan_id, first=first, count=count):
+                    continue
+                _, got = self._collect(scan_id, records, None, self.burst_s())
+                if got is not None:
+                    end = got
+            still = [i for i in missing if i not in records]
+            if missing and 2 * len(still) > len(missing):
+                batch = max(1, batch // 2)  # frames this long rarely survive: ask for shorter ones
+
+    def burst_s(self):
+        """Silence that ends a burst of answer frames: they follow their ACK back to back (a
+        13-record frame is 22 ms at 115200 baud, well under a millisecond on USB or a pty)."""
+        return min(0.25, self.ack_timeout_s)
+
+    def _try_request(self, type_name, **fields):
+        """``request`` that returns False when every try went unanswered on a damaged line; a
+        board that sends nothing, not even damaged frames, through two requests in a row (twice
+        ``retries`` tries) is silent: DeviceError. (On a line that damages 1.5 % of bytes a short
+        command or its ACK is lost about one time in four: six losses in a row happen, twelve
+        practically never.)"""
+        frames0, damage0 = self.decoder.counters["frames_ok"], self._damage_count()
+        try:
+            self.request(type_name, **fields)
+            self._unanswered = 0
+            return True
+        except NakError:
+            raise
+        except DeviceError:
+            if self.decoder.counters["frames_ok"] == frames0 and self._damage_count() == damage0:
+                self._unanswered += 1
+                if self._unanswered >= 2:
+                    raise
+            return False
+
+    def _damage_count(self):
+        c = self.decoder.counters
+        return sum(c.get(k, 0) for k in ("crc", "truncated", "oversize", "runt"))
+
+    def _damage(self):
+        c = self.decoder.counters
+        return "frames refused: %d CRC, %d truncated, %d oversize, %d runt; %d bytes skipped" % (
+            c.get("crc", 0), c.get("truncated", 0), c.get("oversize", 0), c.get("runt", 0),
+            c.get("bytes_skipped", 0))
 
     def _collect(self, scan_id, records, bar, silence=None):
-        """FEATURES into ``records`` until SCAN_END (returned) or ERROR (raised)."""
+        """FEATURES into ``records`` until SCAN_END or silence: → (scan_id, SCAN_END fields or
+        None). ERROR for the scan raises DeviceError. ``scan_id`` None follows the first scan seen.
+        """
         silence = self.silence_s if silence is None else silence
         while True:
             p = self.next_packet(silence)
             if p is None:
-                raise self._silent("SCAN (scan %d: silent for %.0f s)" % (scan_id, silence))
+                return scan_id, None
             f = p.fields
             if scan_id is None and p.type in ("PROGRESS", "FEATURES", "SCAN_END"):
                 scan_id = f["scan_id"]
@@ -331,41 +486,58 @@ class Device:
                 if bar is not None and f["total"]:
                     pct = 100 * f["done"] // f["total"] if f["phase"] == 0 else 100
                     bar.update(pct - bar.n)
-                # processing on a slow board may take longer than turning: wait longer
-                silence = self.silence_s * (4 if f["phase"] == 1 else 1)
+                if f["phase"] == 1 and f["done"] >= f["total"]:
+                    # processed: FEATURES and SCAN_END follow back to back; a lost SCAN_END is
+                    # noticed after a burst's gap, not after the silence limit
+                    silence = self.burst_s()
+                else:
+                    # processing on a slow board may take longer than turning: wait longer
+                    silence = max(silence, self.silence_s * (4 if f["phase"] == 1 else 1))
             elif p.type == "FEATURES" and f["scan_id"] == scan_id:
                 for k, rec in enumerate(f["records"]):
                     records[f["first"] + k] = record_tuple(rec)
+                silence = min(silence, self.silence_s)
             elif p.type == "SCAN_END" and f["scan_id"] == scan_id:
-                return dict(f)
+                return scan_id, dict(f)
             elif p.type == "ERROR" and scan_id in (None, f["scan_id"]):
                 name = ERROR_CODES.get(f["code"], str(f["code"]))
                 raise DeviceError("%s: scan %d failed: %s (detail %d)"
                                   % (self.port_name, f["scan_id"], name, f["detail"]))
 
     def raw(self, scan_id, kind, count):
-        """The last scan's raw profile ``kind`` (0 intensity, 1 range): ``count`` samples."""
+        """The last scan's raw profile ``kind`` (0 intensity, 1 range): ``count`` samples, fetched
+        again in shorter requests while a damaged line keeps losing the long RAW frames."""
         samples = {}
-        for _round in range(self.retries):
+        batch = count
+        deadline = time.monotonic() + self.repair_s
+        while True:
             missing = [i for i in range(count) if i not in samples]
             if not missing:
-                break
+                return [samples[i] for i in range(count)]
+            if time.monotonic() > deadline:
+                raise DeviceError("%s: the link is too damaged: %d of %d raw samples still missing "
+                                  "after %.0f s (%s)" % (self.port_name, len(missing), count,
+                                                         self.repair_s, self._damage()))
             for first, n in _runs(missing):
-                self.request("RAW_REQ", scan_id=scan_id, kind=kind, first=first, count=n)
-                expect = set(range(first, first + n, _RAW_PER_FRAME))
-                while expect:
-                    p = self.next_packet(self.silence_s)
-                    if p is None:
-                        break  # a lost RAW frame: asked again in the next round
-                    f = p.fields
-                    if p.type == "RAW" and f["scan_id"] == scan_id and f["kind"] == kind:
-                        for k, v in enumerate(f["samples"]):
-                            samples[f["first"] + k] = int(v)
-                        expect.discard(f["first"])
-        missing = [i for i in range(count) if i not in samples]
-        if missing:
-            raise self._silent("RAW_REQ (%d samples missing)" % len(missing))
-        return [samples[i] for i in range(count)]
+                for f0 in range(first, first + n, batch):
+                    k = min(batch, first + n - f0)
+                    self.repairs["raw_requests"] += 1
+                    if not self._try_request("RAW_REQ", scan_id=scan_id, kind=kind, first=f0,
+                                             count=k):
+                        continue
+                    expect = set(range(f0, f0 + k, RAW_PER_FRAME))
+                    while expect:
+                        p = self.next_packet(self.burst_s())
+                        if p is None:
+                            break  # a lost RAW frame: asked again in the next round
+                        f = p.fields
+                        if p.type == "RAW" and f["scan_id"] == scan_id and f["kind"] == kind:
+                            for j, v in enumerate(f["samples"]):
+                                samples[f["first"] + j] = int(v)
+                            expect.discard(f["first"])
+            still = sum(1 for i in missing if i not in samples)
+            if 2 * still > len(missing):
+                batch = max(4, min(batch, RAW_PER_FRAME) // 2)
 
 
 #: USB (VID, PID) of MicroPython's own USB CDC: the Raspberry Pi RP2040 port, and the generic
@@ -434,15 +606,18 @@ def open_device(port=None, boot_s=10.0, **board_kw):
 def _first_contact(port, boot_s=10.0):
     """A freshly started board needs a moment to boot; keep asking until it answers."""
     deadline = time.monotonic() + boot_s
+    damaged = None
     while True:
         try:
+            # one quick try per round while it boots, then the session's usual patience
             dev = Device(port, ack_timeout_s=0.5, retries=1)
-            dev.ack_timeout_s = 1.5
-            dev.retries = 3
+            dev.ack_timeout_s, dev.retries = _ACK_TIMEOUT_S, _RETRIES
             return dev
-        except DeviceError:
+        except DeviceError as exc:
+            if getattr(exc, "damaged", False):
+                damaged = exc  # a damaged answer says more than a later silence
             if time.monotonic() >= deadline:
-                raise
+                raise damaged or exc
 
 
 def close_device(device, board):

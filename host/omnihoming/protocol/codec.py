@@ -294,3 +294,8 @@ def encode_frame(type_name, seq, **fields):
 def encode_packet(packet):
     """The on-wire frame for a Packet (round trip of decode_frame)."""
     return frame_raw(encode_body(packet.type, packet.seq, packet.fields))
+
+
+#: The feature record as a ``struct`` format and its field names, derived from ``schema.Feature``
+#: (for code that packs records itself, e.g. SCAN_END's set checksum).
+FEATURE_FORMAT, FEATURE_FIELDS = _fixed_format(schema.Feature)
