@@ -4,6 +4,7 @@ Real parts: the firmware on the unix port behind the launcher's pty, the fault-i
 (host/omnihoming/faultline.py) between it and pyserial.
 """
 
+import threading
 import time
 
 import pytest
@@ -51,3 +52,26 @@ def test_a_line_that_lets_nothing_through_fails_saying_the_link_is_bad():
             with pytest.raises(DeviceError, match="the link is bad"):
                 _scans(line.device, 1)
             assert time.monotonic() - t0 < 30.0
+
+
+def test_a_board_restarting_mid_scan_is_detected_and_scanned_again():
+    # 10-degree sonar steps in real time: a scan of about 2-3 s, long enough to kill mid-way.
+    with VirtualBoard(realtime=True) as board:
+        dev = _first_contact(board.device)
+        dev.progress = False
+        fresh = dev.scan(sonar_step_ddeg=100)["records"]
+        dev.close()
+    with VirtualBoard(realtime=True) as board:
+        dev = _first_contact(board.device)
+        dev.progress = False
+        killer = threading.Timer(1.0, board._proc.kill)  # the launcher restarts it, as a reset
+        killer.start()
+        try:
+            got = dev.scan(sonar_step_ddeg=100)
+        finally:
+            killer.cancel()
+            dev.close()
+        assert board.restarts >= 1
+    assert got["link"]["board_restarts"] == 1
+    # the rescan is the restarted board's first scan: the same as a fresh board's first scan
+    assert got["records"] == fresh
