@@ -60,6 +60,11 @@ class Service:
         self.rx = wire.Receiver()
         self.scanner = Scanner(hw, self.tx, self._poll_during_scan, make_detector)
         self.next_scan_id = 1
+        # the last SCAN started: (seq, scan id). A SCAN repeated with the same seq right after it
+        # is the host retrying because the ACK was lost: ACK it again, do not scan twice.
+        self._last_scan_seq = -1
+        self._last_scan_id = 0
+        self._last_type = -1
         self.eof = False
         self.repl = False
         self.board_kind = getattr(hw, "BOARD_KIND", 0)
@@ -129,15 +134,22 @@ class Service:
             tx.nak(t, seq, code)
             return
         sc = self.scanner
+        repeated = t == self._last_type and t == wire.T_SCAN and seq == self._last_scan_seq
+        self._last_type = t
         if t == wire.T_INFO_REQ:
             self.send_info()
         elif t == wire.T_SCAN:
+            if repeated and sc.has_scan and sc.scan_id == self._last_scan_id:
+                tx.ack(t, seq, self._last_scan_id)  # its data is the host's to RESEND
+                return
             code = sc.check(f[1], f[2], f[3], f[4])
             if code:
                 tx.nak(t, seq, code)
                 return
             scan_id = self.next_scan_id
             self.next_scan_id = scan_id + 1 if scan_id < 0xFFFF else 1
+            self._last_scan_seq = seq
+            self._last_scan_id = scan_id
             tx.ack(t, seq, scan_id)
             sc.run(scan_id)
         elif t == wire.T_STOP:

@@ -305,6 +305,24 @@ def test_stop_mid_scan_is_acknowledged_and_the_next_scan_works(session):
     assert board.close() == 1
 
 
+def test_a_retransmitted_scan_is_acked_again_not_scanned_twice(session):
+    # The host's retry of a SCAN whose ACK was lost carries the same seq: same scan id, one scan.
+    board = session()
+    board.send(scan_cmd(7))
+    first = board.until("SCAN_END")
+    board.send(scan_cmd(7))
+    again = board.until("ACK")
+    assert again[-1].fields["value"] == first[0].fields["value"] == 1
+    board.send(encode_frame("INFO_REQ", 8))
+    packets = board.until("INFO")
+    assert not of(packets, "PROGRESS") and not of(packets, "FEATURES")  # no second revolution
+    assert packets[-1].fields["last_scan_id"] == 1
+    # the same seq after another command is a new SCAN (a new host may reuse a seq)
+    board.send(scan_cmd(7))
+    assert board.until("SCAN_END")[-1].fields["scan_id"] == 2
+    assert board.close() == 1
+
+
 def test_stop_during_the_index_search_ends_it_at_once(session):
     # No index mark: the search would run INDEX_SEARCH_REVS revolutions (ERROR INDEX_NOT_FOUND,
     # detail 7200). A STOP arriving with the SCAN must end it as STOPPED instead.

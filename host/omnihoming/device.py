@@ -12,6 +12,7 @@ The board answers INFO_REQ with INFO and POSE_REQ with POSE; every other command
 carries the scan id) or NAK, then its data (firmware/service.py).
 """
 
+import os
 import struct
 import sys
 import time
@@ -92,7 +93,9 @@ class Device:
         # What the session had to repair (reported by `homing scan --json` under "link").
         self.repairs = {"retries": 0, "resend_requests": 0, "raw_requests": 0, "board_restarts": 0}
         self._unanswered = 0  # requests in a row that got nothing back (see _try_request)
-        self.seq = 0
+        # A session starts its sequence numbers anywhere: a new host must not look like the
+        # previous one retrying (PROTOCOL.md "Answers", repeated SCAN).
+        self.seq = int.from_bytes(os.urandom(2), "little")
         self.decoder = StreamDecoder()
         self.logs = []  # (level, text) of LOG packets received
         self.info = None
@@ -219,16 +222,20 @@ class Device:
         """Send a command and wait for its answer (retried); returns the answer packet.
 
         ``answer`` names the packet types that answer it (ACK, or INFO / POSE); a NAK for this
-        command raises DeviceError with its code. An ACK or NAK of any of this request's tries
-        counts (a late answer to the first try is as good as the answer to the second).
+        command raises DeviceError with its code. The tries share one seq, so a late answer to the
+        first try is as good as the answer to the second.
         """
         code = TYPE_CODES[type_name]
-        sent = set()
+        # Every try is the same frame, same seq: the board knows a repeated SCAN for a
+        # retransmission (its ACK was lost) and does not scan twice (PROTOCOL.md "Answers").
+        seq = self.seq
+        self.seq = (seq + 1) & 0xFFFF
+        frame = encode_frame(type_name, seq, **fields)
         deferred = []  # data that overtook a lost ACK: handed to the caller's collection loop
         for attempt in range(self.retries):
             if attempt:
                 self.repairs["retries"] += 1
-            sent.add(self.send(type_name, **fields))
+            self._write(frame)
             deadline = time.monotonic() + self.ack_timeout_s
             while True:
                 left = deadline - time.monotonic()
@@ -236,7 +243,7 @@ class Device:
                 if p is None:
                     break
                 mine = p.type in ("ACK", "NAK") and p.fields["acked_type"] == code \
-                    and p.fields["acked_seq"] in sent
+                    and p.fields["acked_seq"] == seq
                 if p.type == "NAK" and mine:
                     name = NAK_CODES.get(p.fields["code"], str(p.fields["code"]))
                     raise NakError("%s: board refused %s: %s" % (self.port_name, type_name, name),
@@ -557,8 +564,6 @@ def default_port():
     """The board a command uses when ``--port`` is not given: ``$HOMING_PORT``, else the one
     MicroPython board plugged in, else None (a fresh virtual board). ``virtual`` forces the latter.
     """
-    import os
-
     env = os.environ.get("HOMING_PORT")
     if env:
         return None if env == "virtual" else env
