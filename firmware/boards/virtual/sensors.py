@@ -173,24 +173,33 @@ class Sonar:
     def cycle_us(self, max_mm):
         return (max_mm * TOF_US_PER_M) // 1000 + SONAR_SETTLE_US
 
-    def ping_mm(self, max_mm):
+    def _clean(self):
+        """The noise-free echo range (mm) of the profile sample nearest the turntable's angle."""
         rig = self._rig
-        if self.dead:
-            rig.clock.advance(self.cycle_us(max_mm))
-            return -1
         n = len(rig.sonar_clean)
         spr = rig.turntable.samples_per_rev
         k = (rig.turntable.position * n * 2 + spr) // (2 * spr)
         if k >= n:
             k -= n
-        r = rig.sonar_clean[k]
+        return rig.sonar_clean[k]
+
+    def _echo(self, r, max_mm):
+        """The ping's time of flight on the clock; r in mm, or 0 when no echo comes back."""
+        if r <= 0 or r > max_mm:
+            self._rig.clock.advance((max_mm * TOF_US_PER_M) // 1000)
+            return 0
+        self._rig.clock.advance((r * TOF_US_PER_M) // 1000)
+        return r
+
+    def ping_mm(self, max_mm):
+        rig = self._rig
+        if self.dead:
+            rig.clock.advance(self.cycle_us(max_mm))
+            return -1
+        r = self._clean()
         if r:
             r += (rig.prng.gauss_x1000() * (SONAR_NOISE_MM * 1000 + r * SONAR_NOISE_PERMILLE)) // 1000000
-        if r <= 0 or r > max_mm:
-            rig.clock.advance((max_mm * TOF_US_PER_M) // 1000)
-            return 0
-        rig.clock.advance((r * TOF_US_PER_M) // 1000)
-        return r
+        return self._echo(r, max_mm)
 
 
 class Pose:
@@ -323,18 +332,7 @@ class _ReplayLine(LineSensor):
 
 class _ReplaySonar(Sonar):
     def ping_mm(self, max_mm):
-        rig = self._rig
-        n = len(rig.sonar_clean)
-        spr = rig.turntable.samples_per_rev
-        k = (rig.turntable.position * n * 2 + spr) // (2 * spr)
-        if k >= n:
-            k -= n
-        r = rig.sonar_clean[k]
-        if r <= 0 or r > max_mm:
-            rig.clock.advance((max_mm * TOF_US_PER_M) // 1000)
-            return 0
-        rig.clock.advance((r * TOF_US_PER_M) // 1000)
-        return r
+        return self._echo(self._clean(), max_mm)  # the recording already has its noise
 
 
 def _replay_objects(rig):
