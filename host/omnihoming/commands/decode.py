@@ -19,13 +19,18 @@ def add_arguments(p):
                    help="one JSON object per valid frame, then a summary line")
 
 
-def _chunks(path):
+def _open(path):
     from omnihoming.errors import BadInput
 
     try:
-        stream = sys.stdin.buffer if path == "-" else open(path, "rb")
+        return sys.stdin.buffer if path == "-" else open(path, "rb")
     except OSError as exc:
         raise BadInput("cannot read capture %s: %s" % (path, exc.strerror or exc)) from None
+
+
+def _chunks(stream, path):
+    from omnihoming.errors import BadInput
+
     try:
         while True:
             try:
@@ -61,10 +66,11 @@ def run(args):
 
     dec = StreamDecoder()
     out = sys.stdout
+    stream = _open(args.capture)  # a file that cannot be opened is refused before any output
     if not args.json:
         print("%-8s %-6s %-9s %s" % ("offset", "seq", "type", "fields"), file=out)
     n = 0
-    for data in _chunks(args.capture):
+    for data in _chunks(stream, args.capture):
         for packet in dec.feed(data):
             n += 1
             if args.json:
