@@ -69,8 +69,9 @@ def _median(values):
     return statistics.median(values) if values else None
 
 
-def run(quick=False):
-    scans = 1 if quick else 5
+def run(quick=False, scans=None):
+    if scans is None:
+        scans = 1 if quick else 5
     scan_timeout_s = 10.0 if quick else 60.0
     reference = None
     clean_s = clean_bytes = None
