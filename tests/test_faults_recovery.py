@@ -1,0 +1,343 @@
+"""Nothing lost, nothing wrong: scans through a damaging line arrive complete and identical to a
+clean scan, or the command says the link is bad; lost SCAN / ACK / SCAN_END, board restarts and
+vanished hosts are recovered (host/omnihoming/device.py against the real firmware).
+
+The reference is a clean scan by a fresh virtual board started with the same arguments: the board
+seeds its sensor noise per start, so the first scan of every such board is bit-identical
+(tests/test_board_e2e.py::test_same_arguments_same_first_scan); later scans draw fresh noise and
+are checked against the board's own stored scan instead. Lost frames are made by the fault line
+(host/omnihoming/faultline.py) or, where one particular frame must be lost, by a wrapper around
+the session's reading or writing.
+"""
+
+import json
+import subprocess
+import sys
+
+import pytest
+
+from conftest import REPO
+from omnihoming.board import VirtualBoard
+from omnihoming.device import Device, _first_contact, record_tuple, set_crc
+from omnihoming.faultline import FaultLine, Faults, symmetric
+from omnihoming.protocol import decode_frame
+
+HOMING = [sys.executable, "-m", "omnihoming"]
+_T_SCAN = 0x02
+
+
+@pytest.fixture(scope="module")
+def clean():
+    """The first scan of a fresh default board (seed 1), over a clean line."""
+    with VirtualBoard() as board:
+        dev = _first_contact(board.device)
+        try:
+            r = dev.scan()
+        finally:
+            dev.close()
+    assert r["link"]["crc"] == 0 and r["link"]["resend_requests"] == 0
+    assert len(r["records"]) > 13  # more than one FEATURES frame: the repair has work to do
+    return r
+
+
+def _stored(board, scan_id, count):
+    """The board's own stored scan (a clean RESEND straight to its device): (records, end)."""
+    dev = Device(board.device, progress=False)
+    try:
+        dev.request("RESEND", scan_id=scan_id, first=0, count=max(1, count))
+        records, end = {}, None
+        while end is None:
+            p = dev.next_packet(5.0)
+            assert p is not None, "the board did not resend its stored scan"
+            if p.type == "FEATURES" and p.fields["scan_id"] == scan_id:
+                for k, rec in enumerate(p.fields["records"]):
+                    records[p.fields["first"] + k] = record_tuple(rec)
+            elif p.type == "SCAN_END" and p.fields["scan_id"] == scan_id:
+                end = dict(p.fields)
+        return [records[i] for i in range(end["count"])], end
+    finally:
+        dev.close()
+
+
+_RETRIES_TOO_FEW = ("session: 6 tries x 0.5 s per command fail ~2 % of INFO exchanges at 1 % flips "
+                    "+ 0.5 % drops (0.53**6), and a scan command makes ~5 such requests; more "
+                    "tries, shorter each, follow at 13:40 (device.py)")
+
+
+@pytest.mark.xfail(reason=_RETRIES_TOO_FEW, strict=False)
+def test_five_scans_through_an_outside_relay_are_identical_to_the_clean_scan(tmp_path):
+    # Done-when of issue 6: tools/faultline.py as an outside relay, 1 % flips and 0.5 % drops both
+    # ways, `homing scan --port RELAY`, five times (five boards side by side: the sessions mostly
+    # wait out lost frames, so they share the wall time); every file's features equal the clean
+    # scan's, and every session says what it repaired.
+    ref = tmp_path / "clean.json"
+    proc = subprocess.run(HOMING + ["scan", "-o", str(ref)], capture_output=True, text=True,
+                          timeout=120)
+    assert proc.returncode == 0, proc.stderr
+    clean_features = json.loads(ref.read_text())["features"]
+    boards, relays, scans = [], [], []
+    try:
+        for k in range(1, 6):
+            board = VirtualBoard()
+            boards.append(board)
+            relays.append(subprocess.Popen(
+                [sys.executable, str(REPO / "tools" / "faultline.py"), "--device", board.start(),
+                 "--flip", "0.01", "--drop", "0.005", "--seed", str(k)],
+                stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True))
+        for k, relay in enumerate(relays, 1):
+            port = relay.stdout.readline().strip()
+            scans.append(subprocess.Popen(
+                HOMING + ["scan", "--port", port, "-o", str(tmp_path / ("faulty%d.json" % k)),
+                          "--json"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True))
+        results = [p.communicate(timeout=180) + (p.returncode,) for p in scans]
+    finally:
+        for relay in relays:
+            relay.terminate()
+        damage = [json.loads(r.communicate(timeout=10)[1].strip().splitlines()[-1])
+                  for r in relays]
+        for board in boards:
+            board.stop()
+    for k, (out, err, rc) in enumerate(results, 1):
+        assert rc == 0, err
+        link = json.loads(out)["link"]  # what the session repaired
+        assert link["crc"] + link["truncated"] > 0 and link["resend_requests"] > 0
+        # the line really did damage this scan's bytes
+        c = damage[k - 1]["to_host"]
+        assert c["flipped"] + c["dropped"] > 10
+        assert json.loads((tmp_path / ("faulty%d.json" % k)).read_text())["features"] == \
+            clean_features
+
+
+def test_a_later_scan_matches_the_boards_stored_scan_and_take_scan_reports_repairs(clean):
+    # a board's second scan draws fresh noise: compared record for record with what the board
+    # itself holds (fetched afterwards over the clean line)
+    from omnihoming.acquire import take_scan
+
+    with VirtualBoard() as board:
+        dev = _first_contact(board.device)
+        try:
+            first = dev.scan()  # over the clean line
+        finally:
+            dev.close()
+        assert first["records"] == clean["records"]
+        to_dev, to_host = symmetric(seed=10, flip=0.01, drop=0.005)
+        with FaultLine(board.device, to_dev, to_host) as line:
+            dev = Device(line.device, progress=False)
+            try:
+                scan, stats = take_scan(dev)
+            finally:
+                dev.close()
+            assert line.counters()["to_host"]["flipped"] > 0
+        records, end = _stored(board, stats["scan_id"], stats["features"])
+        assert board.restarts == 0
+    assert stats["scan_id"] == 2 and records != clean["records"]  # fresh noise: another scan
+    assert len(scan.features) == len(records) == end["count"]
+    assert [round(f.theta_deg * 100) for f in scan.features] == [r[0] for r in records]
+    link = stats["link"]  # as `homing scan --json` prints it
+    assert link["crc"] + link["truncated"] > 0 and link["seq_missing"] > 0
+    assert link["resend_requests"] > 0
+
+
+class _Lose:
+    """Lose packets the session reads while ``lose(packet)`` says so (one frame lost in transit)."""
+
+    def __init__(self, dev, lose):
+        self.read, self.lose, self.lost = dev._read, lose, []
+        dev._read = self
+
+    def __call__(self):
+        out = []
+        for p in self.read():
+            if self.lose(p):
+                self.lost.append(p.type)
+            else:
+                out.append(p)
+        return out
+
+
+def _sent_types(dev):
+    """Record the type of every command the session writes (its frames decoded again)."""
+    types = []
+    write = dev._write
+
+    def recording(frame):
+        types.append(decode_frame(bytes(frame).lstrip(b"\x00")).code)
+        write(frame)
+    dev._write = recording
+    return types
+
+
+def test_a_lost_scan_ack_does_not_start_a_second_scan(clean):
+    # the SCAN's ACK and its first pass are lost until the host does something about it (asks,
+    # or repeats the SCAN): a repeated SCAN would start scan 2 with fresh noise
+    with VirtualBoard() as board:
+        dev = _first_contact(board.device)
+        try:
+            sent = _sent_types(dev)
+
+            def lose(p):
+                after_scan = sent[sent.index(_T_SCAN) + 1:] if _T_SCAN in sent else None
+                if after_scan:  # the host has reacted: the line is good again
+                    return False
+                return (p.type == "ACK" and p.fields["acked_type"] == _T_SCAN) or \
+                    p.type in ("PROGRESS", "FEATURES", "SCAN_END")
+            lost = _Lose(dev, lose)
+            r = dev.scan()
+            dev._read = lost.read
+            after = dev.handshake()
+        finally:
+            dev.close()
+    assert "ACK" in lost.lost
+    # (a repeated SCAN may be sent; the board must not scan twice for it)
+    # the board's scan ids go 1, 2, ...: one scan ran, and it is the one the host returned
+    assert r["scan_id"] == 1 and after["last_scan_id"] == 1
+    assert r["records"] == clean["records"]
+
+
+def test_a_lost_scan_command_is_sent_again(clean):
+    with VirtualBoard() as board:
+        dev = _first_contact(board.device)
+        try:
+            write = dev._write
+            lost = []
+
+            def lossy(frame):
+                if not lost and decode_frame(bytes(frame).lstrip(b"\x00")).code == _T_SCAN:
+                    lost.append(frame)  # the first SCAN never reaches the board
+                    return
+                write(frame)
+            dev._write = lossy
+            r = dev.scan()
+        finally:
+            dev.close()
+    assert lost
+    assert r["scan_id"] == 1 and r["records"] == clean["records"]
+
+
+def test_a_lost_scan_end_is_recovered(clean):
+    with VirtualBoard() as board:
+        dev = _first_contact(board.device)
+        try:
+            # the whole first pass of features and its SCAN_END: 3 FEATURES frames + SCAN_END
+            n = [4]
+
+            def lose(p):
+                if p.type in ("SCAN_END", "FEATURES") and n[0]:
+                    n[0] -= 1
+                    return True
+                return False
+            _Lose(dev, lose)
+            r = dev.scan()
+        finally:
+            dev.close()
+    assert r["records"] == clean["records"]
+    assert r["link"]["resend_requests"] >= 1
+
+
+def test_a_board_restart_mid_scan_is_reported_and_scanned_again(clean, capsys):
+    with VirtualBoard() as board:
+        dev = _first_contact(board.device)
+        killed = []
+
+        def kill_on_progress(p):
+            if p.type == "PROGRESS" and not killed:
+                board._proc.kill()  # the launcher restarts the firmware behind the same device
+                board._proc.wait()
+                killed.append(p.fields["done"])
+            return False
+        _Lose(dev, kill_on_progress)
+        try:
+            r = dev.scan()
+        finally:
+            dev.close()
+        restarts = board.restarts
+    assert killed and killed[0] < 3600 and restarts == 1  # it died while turning, once
+    assert "restarted during scan" in capsys.readouterr().err
+    # the restarted board is a fresh board with the same rig: its first scan is the reference
+    assert r["scan_id"] == 1 and r["records"] == clean["records"]
+
+
+def test_a_host_that_vanishes_mid_scan_leaves_the_board_ready(clean):
+    with VirtualBoard() as board:
+        dev = _first_contact(board.device)
+        dev.send("SCAN", flags=0, sonar_step_ddeg=0, edge_threshold_q8=0, lowpass_half_width=0,
+                 progress_every_ddeg=450)
+        dev.close()  # gone without a word, the scan running
+        dev2 = Device(board.device, progress=False)
+        try:
+            r = dev2.scan()
+        finally:
+            dev2.close()
+        assert board.restarts == 0
+    # scan 1 was the vanished host's (stopped, or finished unheard); this host's is scan 2
+    assert r["scan_id"] == 2
+    assert set_crc(r["records"]) == r["end"]["set_crc"] and len(r["records"]) == r["end"]["count"]
+
+
+@pytest.mark.xfail(reason="session: when nothing at all comes back it says only 'no answer', "
+                   "not that the link may be bad; the message follows at 13:40 (device.py)",
+                   strict=False)
+def test_a_line_that_lets_nothing_through_fails_saying_the_link_is_bad():
+    # 30 % of bytes flipped: a 12-byte command arrives whole with 0.7**12 ~ 1 %, a 37-byte INFO
+    # with 0.7**37 ~ 2e-6: nothing gets through
+    with VirtualBoard() as board:
+        _first_contact(board.device).close()
+        to_dev, to_host = symmetric(seed=1, flip=0.3)
+        with FaultLine(board.device, to_dev, to_host) as line:
+            # (the subprocess timeout bounds it: the command must end by itself)
+            proc = subprocess.run(HOMING + ["info", "--port", line.device], capture_output=True,
+                                  text=True, timeout=60)
+    assert proc.returncode == 1  # a device / link failure (errors.EXIT_DEVICE)
+    assert "link is bad" in proc.stderr and "Traceback" not in proc.stderr
+
+
+def test_a_cut_line_mid_scan_is_survived(clean):
+    # the line goes dead for 0.4 s now and then (cuts), pauses (stalls) and stutters (duplicated
+    # bytes): still identical
+    with VirtualBoard() as board:
+        _first_contact(board.device).close()
+        to_dev = Faults(cut=0.002, cut_ms=400, stall=0.005, stall_ms=50, seed=5)
+        to_host = Faults(cut=0.0005, cut_ms=400, stall=0.005, stall_ms=50, dup=0.003, seed=6)
+        with FaultLine(board.device, to_dev, to_host) as line:
+            dev = Device(line.device, progress=False)
+            try:
+                r = dev.scan()
+            finally:
+                dev.close()
+            c = line.counters()
+    assert c["to_host"]["cuts"] + c["to_device"]["cuts"] > 0 and c["to_host"]["duplicated"] > 0
+    assert r["records"] == clean["records"]
+
+
+def test_bench_section_counts_completed_and_wrong_scans(monkeypatch):
+    # the section's bookkeeping on made-up sessions (the real ones are `homing bench`'s job):
+    # level 0 gives the reference; at 1 % one scan is repaired, one has a wrong record (which
+    # must be counted, not hidden), one fails
+    from omnihoming.bench import faults
+
+    ref = [(100 * i,) + (0,) * 8 for i in range(5)]
+    wrong = list(ref)
+    wrong[2] = (201,) + (0,) * 8
+
+    def line(n):
+        return {"to_host": {"bytes_in": n}, "to_device": {"bytes_in": 100}}
+
+    runs = {0.0: [({"records": ref, "link": {"resend_requests": 0}}, None, 0.1, line(900))] * 3,
+            0.01: [({"records": ref, "link": {"resend_requests": 7}}, None, 2.1, line(4000)),
+                   ({"records": wrong, "link": {"resend_requests": 9}}, None, 3.1, line(5000)),
+                   (None, "the link is bad", 5.0, line(300))]}
+
+    def one(flip, seed, _timeout_s):
+        return runs[flip][seed - 1]
+    monkeypatch.setattr(faults, "LEVELS", (0.0, 0.01))
+    monkeypatch.setattr(faults, "_one", one)
+    fig = faults.run(scans=3)
+    clean_level, damaged = fig["levels"]["0%"], fig["levels"]["1%"]
+    assert clean_level["completed"] == clean_level["complete_without_repair"] == 3
+    assert clean_level["extra_line_bytes"] == 0
+    assert damaged["completed"] == 2 and damaged["wrong_features"] == 1
+    assert damaged["wrong_scans"] == 1 and damaged["complete_without_repair"] == 0
+    assert damaged["first_failure"] == "the link is bad"
+    # medians of the two completed: (2.1 + 3.1) / 2 s, (4100 + 5100) / 2 bytes, against 0.1 s, 1000
+    assert damaged["median_s"] == pytest.approx(2.6) and damaged["extra_s"] == pytest.approx(2.5)
+    assert damaged["median_line_bytes"] == 4600 and damaged["extra_line_bytes"] == 3600
