@@ -21,10 +21,13 @@ test: $(STAMP)
 demo: $(STAMP)
 	$(BIN)/homing demo
 
-# Long fuzz campaigns (opt-in); a bounded run of each is part of `make test`.
+# Long fuzz campaigns (opt-in); a bounded run of each is part of `make test`: the host's link
+# decoder under atheris, then the real firmware on the unix port under hostile input.
 FUZZ_RUNS ?= 1000000
+BOARD_FUZZ_RUNS ?= 100000
 fuzz: $(STAMP)
 	$(BIN)/python tools/fuzz_run.py --runs $(FUZZ_RUNS)
+	$(BIN)/python tools/fuzz_board.py --runs $(BOARD_FUZZ_RUNS)
 
 bench: $(STAMP)
 	$(BIN)/homing bench
