@@ -282,12 +282,15 @@ class Device:
 
     def _stop_after_interrupt(self):
         """Ctrl-C during a scan: tell the board to STOP (once, briefly) so it is ready for the next."""
-        self.retries, self.ack_timeout_s = 1, 1.0
+        kept = self.retries, self.ack_timeout_s
+        self.retries, self.ack_timeout_s = 2, 0.5  # the user is waiting: a second at most
         try:
             self.request("STOP")
             print("homing: scan stopped", file=sys.stderr)
         except DeviceError as exc:
             print("homing: could not stop the scan (%s)" % exc, file=sys.stderr)
+        finally:
+            self.retries, self.ack_timeout_s = kept
 
     def repl(self):
         """Hand the port back to MicroPython's REPL (mpremote works right after)."""
