@@ -12,7 +12,7 @@ At each damage level - a flip rate f and a drop rate f/2 per byte, both directio
   and what recovery cost on top of the clean level (``extra_s``, ``extra_line_bytes``);
 * the repair work (RESEND requests, command retries), median, and the first failure's message.
 
-The clean level is measured in the same run. Quick mode: one scan per level.
+The clean level is measured in the same run. Quick mode: one scan per level, and 5 s of repair at most at 5 %.
 """
 
 import statistics
@@ -41,8 +41,7 @@ def _one(flip, seed, scan_timeout_s):
             t0 = time.perf_counter()
             result, error = None, None
             try:
-                kw = {"scan_timeout_s": scan_timeout_s} if _has_scan_timeout(Device) else {}
-                dev = Device(line.device, progress=False, **kw)
+                dev = Device(line.device, progress=False, **_repair_limit(Device, scan_timeout_s))
                 try:
                     result = dev.scan()
                 finally:
@@ -54,10 +53,15 @@ def _one(flip, seed, scan_timeout_s):
     return result, error, elapsed_s, counters
 
 
-def _has_scan_timeout(device_class):
+def _repair_limit(device_class, seconds):
+    """The session's keyword for how long a scan may spend on repair, if it has one."""
     import inspect
 
-    return "scan_timeout_s" in inspect.signature(device_class).parameters
+    params = inspect.signature(device_class).parameters
+    for name in ("repair_s", "scan_timeout_s"):
+        if name in params:
+            return {name: seconds}
+    return {}
 
 
 def _wrong(records, reference):
@@ -72,7 +76,7 @@ def _median(values):
 def run(quick=False, scans=None):
     if scans is None:
         scans = 1 if quick else 5
-    scan_timeout_s = 10.0 if quick else 60.0
+    repair_s = 60.0
     reference = None
     clean_s = clean_bytes = None
     levels = {}
@@ -81,7 +85,9 @@ def run(quick=False, scans=None):
         completed = wrong = wrong_scans = whole_first_pass = 0
         first_error = None
         for k in range(scans):
-            result, error, elapsed_s, c = _one(flip, 1 + k, scan_timeout_s)
+            # quick: the hopeless line (5 %) gives up after 5 s of repair instead of a minute
+            limit_s = 5.0 if quick and flip > 0.01 else repair_s
+            result, error, elapsed_s, c = _one(flip, 1 + k, limit_s)
             if result is None:
                 first_error = first_error or error
                 continue
