@@ -34,14 +34,17 @@ def take_scan(dev, raw=False, sonar_step_ddeg=0):
     meta carries the robot's true pose (``meta.pose``), so answers can be checked against the truth.
     """
     result = dev.scan(sonar_step_ddeg=sonar_step_ddeg)
-    info = dev.info = dev.handshake()  # the geometry in force for this scan (range step)
+    info = dev.info
+    # The scan's own sonar step: one ping per range sample, evenly over the revolution (asking
+    # INFO again would cost a round trip that a damaged line can lose).
+    n_ranges = result["end"]["pings"] or 36000 // info["range_step_cdeg"]
     scan = Scan(features=[Feature.from_record(r) for r in result["records"]],
                 intensity_step_deg=info["intensity_step_cdeg"] / 100.0,
-                range_step_deg=info["range_step_cdeg"] / 100.0,
+                range_step_deg=360.0 / n_ranges,
                 max_mm=info["sonar_max_mm"])
     if raw:
         scan.intensity = dev.raw(result["scan_id"], 0, 36000 // info["intensity_step_cdeg"])
-        scan.ranges_mm = dev.raw(result["scan_id"], 1, 36000 // info["range_step_cdeg"])
+        scan.ranges_mm = dev.raw(result["scan_id"], 1, n_ranges)
     stats = scan_statistics(result, info)
     meta = {"board": info["board"], "firmware": info["firmware"], "scan_id": result["scan_id"],
             "stats": stats}

@@ -211,14 +211,20 @@ class Device:
                               % (self.port_name, what, self._damage()))
             err.damaged = True
             return err
-        extra = ""
         if self.bytes_in and not self.decoder.counters["frames_ok"]:
             extra = " (it sent %d bytes but no valid frame: is it at the REPL or another program?)" \
                 % self.bytes_in
+        elif not self.bytes_in:
+            # Nothing at all: a board that is off, hung or not running this firmware, or a line
+            # that loses everything (the board never answers a command it received damaged).
+            extra = ": the board is silent, or the link is bad (check the cable, the port and " \
+                "the baud rate; is the board running this firmware?)"
+        else:
+            extra = ""
         return DeviceError("%s: no answer to %s%s" % (self.port_name, what, extra))
 
     # -- requests ------------------------------------------------------------------------------
-    def request(self, type_name, answer=("ACK",), **fields):
+    def request(self, type_name, answer=("ACK",), tries=None, **fields):
         """Send a command and wait for its answer (retried); returns the answer packet.
 
         ``answer`` names the packet types that answer it (ACK, or INFO / POSE); a NAK for this
@@ -232,7 +238,7 @@ class Device:
         self.seq = (seq + 1) & 0xFFFF
         frame = encode_frame(type_name, seq, **fields)
         deferred = []  # data that overtook a lost ACK: handed to the caller's collection loop
-        for attempt in range(self.retries):
+        for attempt in range(tries or self.retries):
             if attempt:
                 self.repairs["retries"] += 1
             self._write(frame)
@@ -258,8 +264,12 @@ class Device:
         raise self._silent(type_name)
 
     def handshake(self):
-        """INFO: checks protocol version and fingerprint; returns the INFO fields (a dict)."""
-        p = self.request("INFO_REQ", answer=("INFO",))
+        """INFO: checks protocol version and fingerprint; returns the INFO fields (a dict).
+
+        Twice the usual tries: INFO is the longest answer a command gets (45 bytes on the wire),
+        so a damaged line loses it most often, and every command begins with it.
+        """
+        p = self.request("INFO_REQ", answer=("INFO",), tries=2 * self.retries)
         info = dict(p.fields)
         if info["proto_version"] != PROTO_VERSION or info["fingerprint"] != FINGERPRINT:
             raise DeviceError("%s runs link protocol version %d fingerprint 0x%02x; this host "
