@@ -59,12 +59,6 @@ def _stored(board, scan_id, count):
         dev.close()
 
 
-_RETRIES_TOO_FEW = ("session: 6 tries x 0.5 s per command fail ~2 % of INFO exchanges at 1 % flips "
-                    "+ 0.5 % drops (0.53**6), and a scan command makes ~5 such requests; more "
-                    "tries, shorter each, follow at 13:40 (device.py)")
-
-
-@pytest.mark.xfail(reason=_RETRIES_TOO_FEW, strict=False)
 def test_five_scans_through_an_outside_relay_are_identical_to_the_clean_scan(tmp_path):
     # Done-when of issue 6: tools/faultline.py as an outside relay, 1 % flips and 0.5 % drops both
     # ways, `homing scan --port RELAY`, five times (five boards side by side: the sessions mostly
@@ -274,9 +268,6 @@ def test_a_host_that_vanishes_mid_scan_leaves_the_board_ready(clean):
     assert set_crc(r["records"]) == r["end"]["set_crc"] and len(r["records"]) == r["end"]["count"]
 
 
-@pytest.mark.xfail(reason="session: when nothing at all comes back it says only 'no answer', "
-                   "not that the link may be bad; the message follows at 13:40 (device.py)",
-                   strict=False)
 def test_a_line_that_lets_nothing_through_fails_saying_the_link_is_bad():
     # 30 % of bytes flipped: a 12-byte command arrives whole with 0.7**12 ~ 1 %, a 37-byte INFO
     # with 0.7**37 ~ 2e-6: nothing gets through
