@@ -29,7 +29,7 @@ def run(args):
     from omnihoming import plots
     from omnihoming.acquire import take_scan
     from omnihoming.board import VirtualBoard, default_world
-    from omnihoming.commands.solve import _table
+    from omnihoming.commands.solve import paper_table
     from omnihoming.device import Device
     from omnihoming.flash import flash
     from omnihoming.homing import DEFAULT_MODE, VirtualMover, home_to
@@ -71,7 +71,7 @@ def run(args):
             save_scan(out / "current.json", current)
 
             print("\n== The paper's Table 1, on the virtual board ==")
-            _table(target, current, sys.stdout)
+            paper_table(target, current, sys.stdout)
             sol = solve(target, current, mode="fuzzy")
 
             print("\n== Homing to 'target' (mode %s) ==" % mode)

@@ -42,7 +42,9 @@ def _dang(a, b):
     return (a - b + 180.0) % 360.0 - 180.0
 
 
-def _table(target, current, out):
+def paper_table(target, current, out):
+    """Print a table shaped like the paper's Table 1: every matched pair's l and α in the paper's
+    three modes, the final solutions, robust beside them, and errors when both scans carry a pose."""
     from omnihoming.match import match
     from omnihoming.solve import PAPER_MODES, _as_arrays, solve
 
@@ -94,7 +96,7 @@ def run(args):
     current = load_scan(args.current)
     out = sys.stdout
     if args.table:
-        return _table(target, current, out)
+        return paper_table(target, current, out)
     sol = solve(target, current, args.mode)
     if args.json:
         doc = sol.to_json()
