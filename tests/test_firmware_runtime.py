@@ -131,12 +131,26 @@ def of(packets, type_name):
 
 
 def feature_bytes(records):
-    return b"".join(struct.pack("<HHhhhHhHH", *(r[k] for k in (
-        "theta_cdeg", "r_mm", "g_q8", "i_l_q8", "i_r_q8", "wc_ddeg", "wm_ddeg", "wsl_ddeg",
-        "wsr_ddeg"))) for r in records)
+    """Records packed in the schema's layout (the bytes SCAN_END's set_crc covers)."""
+    return b"".join(struct.pack(codec.FEATURE_FORMAT, *(r[k] for k in codec.FEATURE_FIELDS))
+                    for r in records)
 
 
 # --- the per-step loop ------------------------------------------------------------------------
+
+# MicroPython: run the prepared scanner ``sc``'s revolution with the heap locked (any allocation
+# raises MemoryError) and say which it was.
+_LOCKED_ACQUIRE = """
+def locked():
+    micropython.heap_lock()
+    try:
+        sc.acquire()
+        r = 'no-alloc'
+    except MemoryError:
+        r = 'alloc'
+    micropython.heap_unlock()
+    return r
+"""
 
 ACQUIRE_LOCKED = """
 import micropython, wire, main, scanner
@@ -150,15 +164,7 @@ def no_stop():
 sc = scanner.Scanner(hw, tx, no_stop, main.detector_factory())
 print(sc.check(0, 0, 0, 10))
 sc.prepare(1)
-def locked():
-    micropython.heap_lock()
-    try:
-        sc.acquire()
-        r = 'no-alloc'
-    except MemoryError:
-        r = 'alloc'
-    micropython.heap_unlock()
-    return r
+""" + _LOCKED_ACQUIRE + """
 print(locked(), sc.done, sc.pings, tx.frames_sent)
 """
 
@@ -450,15 +456,7 @@ svc = service.Service(hw, make_detector=main.detector_factory())
 sc = svc.scanner
 sc.check(0, 0, 0, 10)
 sc.prepare(1)
-def locked():
-    micropython.heap_lock()
-    try:
-        sc.acquire()
-        r = 'no-alloc'
-    except MemoryError:
-        r = 'alloc'
-    micropython.heap_unlock()
-    return r
+""" + _LOCKED_ACQUIRE + """
 print(locked(), sc.done, file=sys.stderr)
 """
 
