@@ -134,3 +134,12 @@ def test_library_survives_a_process_killed_mid_write(tmp_path):
                 if place.name != "keep":
                     samples = scan["intensity"]["samples"]
                     assert len(samples) == 3600 and len(set(samples)) == 1
+
+
+def test_check_new_refuses_a_recorded_name_and_accepts_a_new_one(tmp_path):
+    with PlaceLibrary(tmp_path / "p.sqlite") as lib:
+        lib.put("dock", _scan("a"))
+        with pytest.raises(BadInput, match="already exists"):
+            lib.check_new("dock")
+        lib.check_new("kitchen")  # no error, and nothing stored
+        assert lib.names() == ["dock"]

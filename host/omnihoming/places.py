@@ -143,12 +143,21 @@ class PlaceLibrary:
             exists = self._db.execute("SELECT created_s FROM places WHERE name = ?",
                                       (name,)).fetchone()
             if exists and not replace:
-                raise BadInput("place %r already exists in %s (use --replace to record it again)"
-                               % (name, self.path))
+                self._refuse_existing(name)
             created = exists[0] if exists else now
             self._db.execute("INSERT OR REPLACE INTO places (name, created_s, updated_s, scan_json, "
                              "note) VALUES (?, ?, ?, ?, ?)", (name, created, now, text, note))
         return self.get(name)
+
+    def check_new(self, name):
+        """Refuse ``name`` if it is recorded already (before a caller spends a scan on it)."""
+        check_name(name)
+        if self._db.execute("SELECT 1 FROM places WHERE name = ?", (name,)).fetchone():
+            self._refuse_existing(name)
+
+    def _refuse_existing(self, name):
+        raise BadInput("place %r already exists in %s (use --replace to record it again)"
+                       % (name, self.path))
 
     def delete(self, name):
         check_name(name)

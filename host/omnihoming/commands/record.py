@@ -23,8 +23,8 @@ def run(args):
 
     check_name(args.name)
     with _common.library(args) as lib:
-        if args.name in lib.names() and not args.replace:
-            lib.put(args.name, {}, replace=False)  # raises the "already exists" refusal, before scanning
+        if not args.replace:
+            lib.check_new(args.name)  # refused before a scan is spent on it
         dev, board = _common.open_board(args)
         try:
             # Raw profiles too: the place keeps what the board saw, for plots and re-extraction.
