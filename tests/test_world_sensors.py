@@ -333,3 +333,45 @@ def test_replay_from_an_omniscan_file(tmp_path):
     path.write_text(json.dumps({"format": "omniscan/1", "features": []}))
     with pytest.raises(ValueError, match="replay"):
         sensors.load_replay_json(str(path))
+
+
+@pytest.mark.parametrize("heading_deg", [37.5, 359.9])
+def test_a_turned_rig_renders_the_heading_zero_scan_turned_back(heading_deg):
+    # sample k of a rig turned to heading h looks along the world bearing h + k * 0.1 degree, so for
+    # h a whole number of samples (375 / 3599 line samples, 75 / 719.8 sonar rays) the clean profiles
+    # are the heading-0 ones rolled by -h: equal up to the float rounding of the ray angles (one
+    # count of 12 bits, or a ray landing on the other side of a surface's end: rare, few samples)
+    w = world.World.load(str(DEFAULT_WORLD))
+    straight = sensors.Rig(w, (2600, 2700), seed=3)
+    turned = sensors.Rig(w, (2600, 2700), seed=3, heading_cdeg=int(round(heading_deg * 100)))
+    n = len(straight.line_clean)
+    k = int(round(heading_deg * 10))
+    line_diff = [abs(turned.line_clean[i] - straight.line_clean[(i + k) % n]) for i in range(n)]
+    assert sum(d > 1 for d in line_diff) <= 3
+    m = len(straight.sonar_clean)
+    ks = heading_deg * m / 360.0
+    if abs(ks - round(ks)) < 1e-9:
+        ks = int(round(ks))
+        son_diff = [turned.sonar_clean[i] != straight.sonar_clean[(i + ks) % m] for i in range(m)]
+        assert sum(son_diff) <= 2
+
+
+def test_scan_at_a_heading_sees_every_feature_turned_by_minus_the_heading():
+    # a heading that is no whole number of samples (123.45 degrees): every heading-0 feature
+    # appears at theta - h within the detector's own scatter (0.05 degree: sub-ray rendering and
+    # fresh sensor noise); the heading is recorded in the scan's pose
+    from omnihoming.scenes import scan_at
+
+    w = world.World.load(str(DEFAULT_WORLD))
+    h = 123.45
+    s0 = scan_at(w, (2600, 2700), noise_seed=11)
+    sh = scan_at(w, (2600, 2700), noise_seed=11, heading_deg=h)
+    assert sh.meta["pose"]["heading_deg"] == h and s0.meta["pose"]["heading_deg"] == 0.0
+    strong = [f for f in s0.features if abs(f.g) > 1.0]
+    assert len(strong) >= 8
+    hits = 0
+    for f in strong:
+        want = (f.theta_deg - h) % 360.0
+        d = min(abs((g.theta_deg - want + 180.0) % 360.0 - 180.0) for g in sh.features)
+        hits += d <= 0.05
+    assert hits >= 0.9 * len(strong)

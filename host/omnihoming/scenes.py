@@ -39,19 +39,25 @@ def _fw():
     return world, sensors, edges
 
 
-def scan_at(world_obj, pose_mm, noise_seed, name=""):
-    """One simulated 360° scan at ``pose_mm``: raw profiles and the firmware's features."""
+def scan_at(world_obj, pose_mm, noise_seed, name="", heading_deg=0.0):
+    """One simulated 360° scan at ``pose_mm``: raw profiles and the firmware's features.
+
+    ``heading_deg``: the world bearing of the scanner's index mark (ccw), rendered in hundredths of a
+    degree (the rig's unit); ``meta.pose.heading_deg`` records the heading rendered.
+    """
     from omnihoming.scanfile import Feature, Scan
 
     _world, sensors, edges = _fw()
-    rig = sensors.Rig(world_obj, pose_mm, seed=noise_seed)
+    heading_cdeg = int(round(heading_deg * 100.0)) % 36000
+    rig = sensors.Rig(world_obj, pose_mm, seed=noise_seed, heading_cdeg=heading_cdeg)
     intensity, ranges = sensors.simulate_scan(rig)
     records = edges.extract(intensity, ranges)
     return Scan(intensity=list(intensity), intensity_step_deg=0.1, ranges_mm=list(ranges),
                 range_step_deg=360.0 / len(ranges), max_mm=_world.SONAR_MAX_MM,
                 features=[Feature.from_record(r) for r in records],
                 meta={"board": "virtual", "scene": name, "noise_seed": noise_seed,
-                      "pose": {"x_mm": pose_mm[0], "y_mm": pose_mm[1]}})
+                      "pose": {"x_mm": pose_mm[0], "y_mm": pose_mm[1],
+                               "heading_deg": heading_cdeg / 100.0}})
 
 
 def generate_pairs(n, seed, keep_world=False, min_baseline_mm=300.0, max_baseline_mm=1500.0):

@@ -216,11 +216,13 @@ class Pose:
 
 
 class Rig:
-    """The simulated sensors looking into ``world`` (a ``world.World``) from ``pose_mm``."""
+    """The simulated sensors looking into ``world`` (a ``world.World``) from ``pose_mm``, the
+    scanner's index mark facing the world bearing ``heading_cdeg`` (hundredths of a degree, ccw from
+    +x, an int: the heading is applied once per render, never per step)."""
 
     def __init__(self, world, pose_mm=None, seed=1, samples_per_rev=SAMPLES_PER_REV,
                  motor_steps_per_rev=MOTOR_STEPS_PER_REV, step_period_us=STEP_PERIOD_US,
-                 realtime=False, start_us=0, unload_world=False):
+                 realtime=False, start_us=0, unload_world=False, heading_cdeg=0):
         if samples_per_rev < 360 or samples_per_rev > 36000:
             raise ValueError("invalid samples per revolution: %d" % samples_per_rev)
         # world: a world.World, or the path of a world file, loaded for each render; with
@@ -239,12 +241,17 @@ class Rig:
         self.offset_counts = 0
         self.x_mm = 0
         self.y_mm = 0
+        self.heading_cdeg = int(heading_cdeg) % 36000
         self.places = {}
         self._new_revolution()
         if world is not None:
             self._render(pose_mm, True)
 
-    def set_pose(self, x_mm, y_mm):
+    def set_pose(self, x_mm, y_mm, heading_cdeg=None):
+        """Move the robot to (x_mm, y_mm); ``heading_cdeg`` (hundredths of a degree) turns it too,
+        None keeps the heading it has."""
+        if heading_cdeg is not None:
+            self.heading_cdeg = int(heading_cdeg) % 36000
         self._render((x_mm, y_mm), False)
 
     def _render(self, pose_mm, first):
@@ -259,7 +266,7 @@ class Rig:
         # rendered at the exact pose (generated scenes use 0.1 mm); reported in whole mm
         x = float(pose_mm[0])
         y = float(pose_mm[1])
-        w.render(x, y, self.line_clean, self.sonar_clean)
+        w.render(x, y, self.line_clean, self.sonar_clean, self.heading_cdeg * 0.00017453292519943295)
         self.x_mm = int(round(x))
         self.y_mm = int(round(y))
         if isinstance(self.world, str) and self.unload_world:
@@ -315,9 +322,11 @@ class ReplayRig(Rig):
         self.gain_q12 = 4096
         self.offset_counts = 0
 
-    def set_pose(self, x_mm, y_mm):
+    def set_pose(self, x_mm, y_mm, heading_cdeg=None):
         self.x_mm = int(x_mm)
         self.y_mm = int(y_mm)
+        if heading_cdeg is not None:
+            self.heading_cdeg = int(heading_cdeg) % 36000
 
     def _new_revolution(self):
         self.gain_q12 = 4096

@@ -301,11 +301,17 @@ class World:
                 sectors[k % n_sectors].append(i)
         return sectors
 
-    def render(self, x, y, line_out, sonar_out):
+    def render(self, x, y, line_out, sonar_out, heading_rad=0.0):
         """Clean (noise-free) profiles seen from (x, y): ``line_out`` (array('H'), one sample per step,
         counts before illumination drift and noise, blurred) and ``sonar_out`` (array('H'), nearest
-        echo in the cone at SONAR_RAYS_PER_DEG directions per degree, 0 = none, mm)."""
+        echo in the cone at SONAR_RAYS_PER_DEG directions per degree, 0 = none, mm).
+
+        ``heading_rad`` is the world bearing of the scanner's index mark (ccw): sample k looks along
+        the world bearing heading + k * step, so a scan at heading h is the heading-0 scan turned by -h.
+        """
         n = len(line_out)
+        if heading_rad < 0.0 or heading_rad >= _TWO_PI:
+            heading_rad = heading_rad % _TWO_PI
         sectors = self._sectors(x, y, 72)
         sector_w = 72.0 / _TWO_PI
         sub = LINE_SUBRAYS
@@ -314,7 +320,7 @@ class World:
         for k in range(n):
             acc = 0.0
             for j in range(sub):
-                phi = (k + (j + 0.5) / sub - 0.5) * step
+                phi = heading_rad + (k + (j + 0.5) / sub - 0.5) * step
                 if phi < 0:
                     phi += _TWO_PI
                 hit = self._cast(x, y, math.cos(phi), math.sin(phi),
@@ -324,7 +330,7 @@ class World:
                     acc += self._albedo_at(i, s_mm) * (SHADE_FLAT + (1.0 - SHADE_FLAT) * cos_inc)
             line_out[k] = LINE_BLACK_COUNTS + int(acc * span + 0.5)
         self._blur(line_out)
-        self._render_sonar(x, y, sonar_out, sectors, sector_w)
+        self._render_sonar(x, y, sonar_out, sectors, sector_w, heading_rad)
 
     @staticmethod
     def _blur(buf):
@@ -342,13 +348,13 @@ class World:
             buf[i] = (k0 * (m3 + p3) + k1 * (m2 + p2) + k2 * (m1 + p1) + k3 * c + half) >> BLUR_SHIFT
             m3, m2, m1 = m2, m1, c
 
-    def _render_sonar(self, x, y, out, sectors, sector_w):
+    def _render_sonar(self, x, y, out, sectors, sector_w, heading_rad=0.0):
         m = len(out)
         step = _TWO_PI / m
         cos_max = math.cos(math.radians(SONAR_MAX_INCIDENCE_DEG))
         # echo range per ray direction (0 = no echo), reusing out as the per-ray buffer first
         for k in range(m):
-            phi = k * step
+            phi = heading_rad + k * step
             hit = self._cast(x, y, math.cos(phi), math.sin(phi), sectors[int(phi * sector_w) % 72])
             r = 0
             if hit is not None:
