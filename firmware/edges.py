@@ -61,7 +61,7 @@ F_WSR = const(8)
 #: Low-pass half width h in samples: W = 9 samples = 0.9 degree at 0.1 degree steps. Wide enough
 #: that 12-bit ADC noise (~2 counts rms) gives |D| noise of ~10 counts against ~W*contrast for a
 #: real edge; narrow enough that the derivative spans 1 degree, so edges 1 degree apart resolve.
-#: Homing on 96 generated scene pairs (host omnihoming.scenes.generate_pairs(96, 30000), fuzzy
+#: Homing on 96 generated scene pairs (host omnihoming.evaluation.scenes.generate_pairs(96, 30000), fuzzy
 #: mode, position error median / 90th percentile): h = 2, 3, 4: 10.8-10.9 / 35-36 mm; h = 6: 12.4 /
 #: 44 mm; h = 8: 11.3 / 41 mm. 4 is the widest (most noise-robust) of the equally good ones.
 DEFAULT_HALF_WIDTH = const(4)

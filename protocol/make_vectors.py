@@ -5,7 +5,7 @@
 
 Each vector is ``{"name", "frame_hex", "packet", "note"}`` (``packet`` = ``{"type", "seq",
 "fields"}``); rejection cases carry ``"expect_error": "<reason>"`` (a reason of
-``omnihoming.protocol.codec.REASONS``) and, where the board must answer it, ``"expect_nak"`` (the
+``omnihoming.link.codec.REASONS``) and, where the board must answer it, ``"expect_nak"`` (the
 NAK code ``firmware/wire.py`` gives). Every note spells out the frame: header bytes, payload, the
 CRC-32 value and the COBS code bytes, so each byte of ``frame_hex`` can be re-derived by hand
 (``binascii.crc32`` of the header+payload hex gives the CRC).
@@ -18,9 +18,9 @@ import struct
 import sys
 from pathlib import Path
 
-from omnihoming.protocol import cobs
-from omnihoming.protocol.codec import encode_body, frame_raw
-from omnihoming.protocol.schema import FINGERPRINT, PROTO_VERSION, TYPE_CODES
+from omnihoming.link import cobs
+from omnihoming.link.codec import encode_body, frame_raw
+from omnihoming.link.schema import FINGERPRINT, PROTO_VERSION, TYPE_CODES
 
 VECTORS_DIR = Path(__file__).resolve().parent / "vectors"
 

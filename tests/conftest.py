@@ -8,6 +8,9 @@ from pathlib import Path
 
 import pytest
 
+from omnihoming.errors import DeviceError
+from omnihoming.rig.virtual import micropython_exe as product_exe
+
 REPO = Path(__file__).resolve().parents[1]
 FIRMWARE_DIR = REPO / "firmware"
 VECTORS_DIR = REPO / "protocol" / "vectors"
@@ -17,9 +20,6 @@ MPY_TEST_LIB = REPO / "tests" / "mpy_lib"
 
 def micropython_exe():
     """The unix-port ``micropython`` the product runs (the venv's, or one on PATH)."""
-    from omnihoming.board import micropython_exe as product_exe
-    from omnihoming.errors import DeviceError
-
     try:
         return product_exe()
     except DeviceError as exc:

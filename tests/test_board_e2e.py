@@ -16,11 +16,16 @@ from pathlib import Path
 import pytest
 
 from conftest import FIRMWARE_DIR
-from omnihoming.board import FACTORY_STAMP, VirtualBoard, image_sources, parse_heap, parse_pose
-from omnihoming.device import Device, _runs, set_crc
+
+from omnihoming.bench import firmware
 from omnihoming.errors import BadInput, DeviceError
-from omnihoming.protocol import FINGERPRINT, codec
-from omnihoming.scanfile import load_scan
+from omnihoming.link import FINGERPRINT, codec, encode_frame
+from omnihoming.link.ports import first_contact
+from omnihoming.link.session import Device, _runs, set_crc
+from omnihoming.rig.connect import open_device
+from omnihoming.rig.image import FACTORY_STAMP, image_sources
+from omnihoming.rig.virtual import VirtualBoard, parse_heap, parse_pose
+from omnihoming.scanfile import Feature, Scan, extract_features, load_scan, save_scan
 
 BIN = Path(sys.executable).parent
 DEFAULT_WORLD = FIRMWARE_DIR / "boards" / "virtual" / "worlds" / "default.json"
@@ -75,7 +80,6 @@ def test_homing_board_then_scan_gives_an_omniscan_file_with_the_boards_features(
     raw = load_scan(raw_out)
     assert len(raw.intensity) == 3600 and len(raw.ranges_mm) == 360
     # the board's features are those of its own raw profiles (edges.py run on the host)
-    from omnihoming.scanfile import extract_features
 
     # (compared as written: the file keeps 4 decimals)
     assert [f.to_dict() for f in extract_features(raw)] == [f.to_dict() for f in raw.features]
@@ -143,24 +147,18 @@ def test_factory_image_is_compiled_and_flashed_files_are_what_runs(tmp_path):
                    "- code and simulator; a board runs .mpy from flash", strict=False)
 def test_scan_with_a_32k_heap():
     with VirtualBoard(heap="32K") as board:
-        from omnihoming.device import _first_contact
-
-        dev = _first_contact(board.device, boot_s=2)
+        dev = first_contact(board.device, boot_s=2)
         assert len(dev.scan()["records"]) >= 10
 
 
 def test_a_board_that_cannot_boot_says_why():
-    from omnihoming.device import open_device
-
     with pytest.raises(DeviceError, match="firmware said: MemoryError"):
         open_device(None, boot_s=1.0, heap="16K")
 
 
 def test_scan_with_a_128k_heap():
     with VirtualBoard(heap="128K") as board:
-        from omnihoming.device import _first_contact
-
-        dev = _first_contact(board.device)
+        dev = first_contact(board.device)
         r = dev.scan()
         assert len(r["records"]) >= 10
         assert r["end"]["heap_peak"] < 128 * 1024
@@ -171,9 +169,7 @@ def test_same_arguments_same_first_scan():
     results = []
     for _ in range(2):
         with VirtualBoard(seed=5) as board:
-            from omnihoming.device import _first_contact
-
-            dev = _first_contact(board.device)
+            dev = first_contact(board.device)
             results.append(dev.scan()["records"])
             dev.close()
     assert results[0] == results[1]
@@ -223,9 +219,8 @@ def test_a_board_of_another_schema_build_is_refused_by_name():
 def test_a_vanished_board_is_a_device_error():
     board = VirtualBoard()
     board.start()
-    from omnihoming.device import _first_contact
 
-    dev = _first_contact(board.device)
+    dev = first_contact(board.device)
     board.stop()
     with pytest.raises(DeviceError):
         dev.scan()
@@ -262,25 +257,21 @@ def test_replayed_raw_scan_gives_the_hosts_own_features(tmp_path):
     # A recorded raw scan replayed through the board (--replay): the replay sensors return the
     # recording's samples exactly (same 0.1 / 1 degree steps), so the board's features must be
     # the host's extraction from the same file, record for record.
-    from omnihoming.device import _first_contact
-    from omnihoming.scanfile import extract_features
 
     with VirtualBoard(seed=3) as board:
-        dev = _first_contact(board.device)
+        dev = first_contact(board.device)
         result = dev.scan()
         intensity = dev.raw(result["scan_id"], 0, 3600)
         ranges = dev.raw(result["scan_id"], 1, 360)
         dev.close()
-    from omnihoming.scanfile import Scan, save_scan
 
     recorded = tmp_path / "recorded.json"
     save_scan(recorded, Scan(intensity=intensity, ranges_mm=ranges))
     with VirtualBoard(replay=recorded) as board:
-        dev = _first_contact(board.device)
+        dev = first_contact(board.device)
         replayed = dev.scan()
         assert dev.raw(replayed["scan_id"], 0, 3600) == intensity
         dev.close()
-    from omnihoming.scanfile import Feature
 
     host = extract_features(load_scan(recorded))
     assert [Feature.from_record(r) for r in replayed["records"]] == host
@@ -290,7 +281,6 @@ def test_replayed_raw_scan_gives_the_hosts_own_features(tmp_path):
 def test_bench_firmware_figures_meet_the_issue_targets():
     # issue 3 "Done when": feature-mode wire bytes <= 10 % of the raw profiles; simulated scan
     # duration <= 1.1 x the time-of-flight limit. Both are counts, not timings.
-    from omnihoming.bench import firmware
 
     fig = firmware.run(quick=True)
     assert fig["processing_per_scan"]["same_features"] is True  # bytecode == viper == host
@@ -305,11 +295,10 @@ def test_bench_firmware_figures_meet_the_issue_targets():
 def test_mpremote_soft_reset_keeps_the_board_at_the_repl_like_a_real_one():
     # On a board, Ctrl-D at the raw REPL soft-resets without running main.py; the launcher does
     # the same (a new process straight into the raw REPL). sys.exit() then resets into main.py.
-    from omnihoming.device import _first_contact
 
     mp = [str(BIN / "mpremote"), "connect"]
     with VirtualBoard() as board:
-        dev = _first_contact(board.device)
+        dev = first_contact(board.device)
         dev.repl()
         dev.close()
         r = subprocess.run(mp + [board.device, "resume", "soft-reset"], capture_output=True,
@@ -322,7 +311,7 @@ def test_mpremote_soft_reset_keeps_the_board_at_the_repl_like_a_real_one():
         r = subprocess.run(mp + [board.device, "resume", "exec", "--no-follow", "import sys; sys.exit()"],
                            capture_output=True, text=True, timeout=30)
         assert r.returncode == 0, r.stderr
-        dev = _first_contact(board.device)
+        dev = first_contact(board.device)
         assert dev.info["board"] == "virtual" and board.restarts == 2
         dev.close()
 
@@ -330,11 +319,9 @@ def test_mpremote_soft_reset_keeps_the_board_at_the_repl_like_a_real_one():
 def test_a_scan_left_running_by_an_earlier_session_is_stopped_for_the_new_one():
     # realtime: the orphaned scan takes seconds, so it is still turning when the new session asks
     # (sonar once per revolution keeps this test short: 1.8 s of stepping per revolution)
-    from omnihoming.device import _first_contact
-    from omnihoming.protocol import encode_frame
 
     with VirtualBoard(realtime=True) as board:
-        dev = _first_contact(board.device)
+        dev = first_contact(board.device)
         dev._write(encode_frame("SCAN", 900, flags=0, sonar_step_ddeg=3600, edge_threshold_q8=0,
                                 lowpass_half_width=0, progress_every_ddeg=0))
         dev.close()  # the session ends with its scan running

@@ -10,11 +10,12 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
-from omnihoming import fusion
-from omnihoming.config import DEFAULT
-from omnihoming.match import feature_arrays, match
+from omnihoming.method import fusion
+from omnihoming.method.config import DEFAULT
+from omnihoming.method.geometry import pair_polar
+from omnihoming.method.match import feature_arrays, match
+from omnihoming.method.solve import solve
 from omnihoming.scanfile import Feature
-from omnihoming.solve import crisp_pairs, solve
 
 # Landmarks: (x_mm, y_mm, g, i_l, i_r); gradients and intensities distinct enough to match.
 LANDMARKS = [
@@ -61,7 +62,7 @@ def test_crisp_pair_closed_form():
     # P at (3000, 0) from T=(0,0): r_t=3000, θ_t=0; from C=(0,-400): r_c=√(3000²+400²), θ_c=atan2(400,3000)
     r_c = math.hypot(3000, 400)
     th_c = math.degrees(math.atan2(400, 3000))
-    l, a = crisp_pairs(np.array([3000.0]), np.array([r_c]), np.array([0.0]), np.array([th_c]))
+    l, a = pair_polar(np.array([3000.0]), np.array([r_c]), np.array([0.0]), np.array([th_c]))
     assert_allclose(l, [400.0], atol=1e-9)
     assert_allclose(a, [270.0], atol=1e-9)  # C is straight below T
 

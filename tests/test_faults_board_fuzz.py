@@ -10,8 +10,12 @@ import sys
 import pytest
 
 from conftest import REPO
-from omnihoming.protocol import Packet, codec, encode_frame
-from omnihoming.protocol.schema import FINGERPRINT, PROTO_VERSION
+
+from omnihoming.link import Packet, codec, encode_frame
+from omnihoming.link.ports import first_contact
+from omnihoming.link.schema import FINGERPRINT, PROTO_VERSION
+from omnihoming.rig.virtual import VirtualBoard
+import omnihoming_fw.wire as wire
 
 
 @pytest.fixture(scope="module")
@@ -65,7 +69,6 @@ def test_generator_never_sends_an_intact_repl_or_pose_set(fb):
     assert len(delivered) > 3000
     assert not [d for d in delivered if d[0] == 0x06 and d[2] == 0]
     rx_pose_sets = []
-    import omnihoming_fw.wire as wire
 
     rx = wire.Receiver()
     used = 0
@@ -109,13 +112,11 @@ def test_checker_catches_wrong_missing_and_extra_answers(fb, answers, words):
 def test_hostile_writes_into_a_virtual_boards_port_leave_it_answering_info(fb):
     # the Done-when's setting in small: hostile writes into the device of `homing board` (its
     # pty relay in front of the unix port), then INFO over the same port
-    from omnihoming.board import VirtualBoard
-    from omnihoming.device import _first_contact
 
     with VirtualBoard() as board:
-        _first_contact(board.device).close()
+        first_contact(board.device).close()
         report = fb.campaign(300, seed=5, batch=50, port=board.device)
-        dev = _first_contact(board.device)
+        dev = first_contact(board.device)
         try:
             assert dev.info["proto_version"] == PROTO_VERSION
         finally:

@@ -1,4 +1,4 @@
-"""The fault-injecting line (host/omnihoming/faultline.py, tools/faultline.py): what it does to
+"""The fault-injecting line (host/omnihoming/rig/faultline.py, tools/faultline.py): what it does to
 bytes, its counters, and the relay over real pseudo-terminals."""
 
 import json
@@ -14,8 +14,9 @@ import tty
 import pytest
 
 from conftest import REPO
+
 from omnihoming.errors import BadInput
-from omnihoming.faultline import Faults, FaultLine, symmetric
+from omnihoming.rig.faultline import Faults, FaultLine, symmetric
 
 DATA = bytes(range(256)) * 800  # 204800 bytes, every value
 

@@ -1,12 +1,12 @@
 """Nothing lost, nothing wrong: scans through a damaging line arrive complete and identical to a
 clean scan, or the command says the link is bad; lost SCAN / ACK / SCAN_END, board restarts and
-vanished hosts are recovered (host/omnihoming/device.py against the real firmware).
+vanished hosts are recovered (host/omnihoming/link/session.py against the real firmware).
 
 The reference is a clean scan by a fresh virtual board started with the same arguments: the board
 seeds its sensor noise per start, so the first scan of every such board is bit-identical
 (tests/test_board_e2e.py::test_same_arguments_same_first_scan); later scans draw fresh noise and
 are checked against the board's own stored scan instead. Lost frames are made by the fault line
-(host/omnihoming/faultline.py) or, where one particular frame must be lost, by a wrapper around
+(host/omnihoming/rig/faultline.py) or, where one particular frame must be lost, by a wrapper around
 the session's reading or writing.
 """
 
@@ -17,10 +17,14 @@ import sys
 import pytest
 
 from conftest import REPO
-from omnihoming.board import VirtualBoard
-from omnihoming.device import Device, _first_contact, record_tuple, set_crc
-from omnihoming.faultline import FaultLine, Faults, symmetric
-from omnihoming.protocol import decode_frame
+
+from omnihoming.acquire import take_scan
+from omnihoming.bench import faults
+from omnihoming.link import decode_frame
+from omnihoming.link.ports import first_contact
+from omnihoming.link.session import Device, record_tuple, set_crc
+from omnihoming.rig.faultline import FaultLine, Faults, symmetric
+from omnihoming.rig.virtual import VirtualBoard
 
 HOMING = [sys.executable, "-m", "omnihoming"]
 _T_SCAN = 0x02
@@ -30,7 +34,7 @@ _T_SCAN = 0x02
 def clean():
     """The first scan of a fresh default board (seed 1), over a clean line."""
     with VirtualBoard() as board:
-        dev = _first_contact(board.device)
+        dev = first_contact(board.device)
         try:
             r = dev.scan()
         finally:
@@ -105,10 +109,9 @@ def test_five_scans_through_an_outside_relay_are_identical_to_the_clean_scan(tmp
 def test_a_later_scan_matches_the_boards_stored_scan_and_take_scan_reports_repairs(clean):
     # a board's second scan draws fresh noise: compared record for record with what the board
     # itself holds (fetched afterwards over the clean line)
-    from omnihoming.acquire import take_scan
 
     with VirtualBoard() as board:
-        dev = _first_contact(board.device)
+        dev = first_contact(board.device)
         try:
             first = dev.scan()  # over the clean line
         finally:
@@ -165,7 +168,7 @@ def test_a_lost_scan_ack_does_not_start_a_second_scan(clean):
     # the SCAN's ACK and its first pass are lost until the host does something about it (asks,
     # or repeats the SCAN): a repeated SCAN would start scan 2 with fresh noise
     with VirtualBoard() as board:
-        dev = _first_contact(board.device)
+        dev = first_contact(board.device)
         try:
             sent = _sent_types(dev)
 
@@ -190,7 +193,7 @@ def test_a_lost_scan_ack_does_not_start_a_second_scan(clean):
 
 def test_a_lost_scan_command_is_sent_again(clean):
     with VirtualBoard() as board:
-        dev = _first_contact(board.device)
+        dev = first_contact(board.device)
         try:
             write = dev._write
             lost = []
@@ -210,7 +213,7 @@ def test_a_lost_scan_command_is_sent_again(clean):
 
 def test_a_lost_scan_end_is_recovered(clean):
     with VirtualBoard() as board:
-        dev = _first_contact(board.device)
+        dev = first_contact(board.device)
         try:
             # the whole first pass of features and its SCAN_END: 3 FEATURES frames + SCAN_END
             n = [4]
@@ -230,7 +233,7 @@ def test_a_lost_scan_end_is_recovered(clean):
 
 def test_a_board_restart_mid_scan_is_reported_and_scanned_again(clean, capsys):
     with VirtualBoard() as board:
-        dev = _first_contact(board.device)
+        dev = first_contact(board.device)
         killed = []
 
         def kill_on_progress(p):
@@ -253,7 +256,7 @@ def test_a_board_restart_mid_scan_is_reported_and_scanned_again(clean, capsys):
 
 def test_a_host_that_vanishes_mid_scan_leaves_the_board_ready(clean):
     with VirtualBoard() as board:
-        dev = _first_contact(board.device)
+        dev = first_contact(board.device)
         dev.send("SCAN", flags=0, sonar_step_ddeg=0, edge_threshold_q8=0, lowpass_half_width=0,
                  progress_every_ddeg=450)
         dev.close()  # gone without a word, the scan running
@@ -272,7 +275,7 @@ def test_a_line_that_lets_nothing_through_fails_saying_the_link_is_bad():
     # 30 % of bytes flipped: a 12-byte command arrives whole with 0.7**12 ~ 1 %, a 37-byte INFO
     # with 0.7**37 ~ 2e-6: nothing gets through
     with VirtualBoard() as board:
-        _first_contact(board.device).close()
+        first_contact(board.device).close()
         to_dev, to_host = symmetric(seed=1, flip=0.3)
         with FaultLine(board.device, to_dev, to_host) as line:
             # (the subprocess timeout bounds it: the command must end by itself)
@@ -286,7 +289,7 @@ def test_a_cut_line_mid_scan_is_survived(clean):
     # the line goes dead for 0.4 s now and then (cuts), pauses (stalls) and stutters (duplicated
     # bytes): still identical
     with VirtualBoard() as board:
-        _first_contact(board.device).close()
+        first_contact(board.device).close()
         to_dev = Faults(cut=0.002, cut_ms=400, stall=0.005, stall_ms=50, seed=5)
         to_host = Faults(cut=0.0005, cut_ms=400, stall=0.005, stall_ms=50, dup=0.003, seed=6)
         with FaultLine(board.device, to_dev, to_host) as line:
@@ -304,7 +307,6 @@ def test_bench_section_counts_completed_and_wrong_scans(monkeypatch):
     # the section's bookkeeping on made-up sessions (the real ones are `homing bench`'s job):
     # level 0 gives the reference; at 1 % one scan is repaired, one has a wrong record (which
     # must be counted, not hidden), one fails
-    from omnihoming.bench import faults
 
     ref = [(100 * i,) + (0,) * 8 for i in range(5)]
     wrong = list(ref)

@@ -14,8 +14,9 @@ import zlib
 import pytest
 
 from conftest import FIRMWARE_DIR, run_micropython
-from omnihoming.protocol import codec, decode_all, encode_frame
-from omnihoming.protocol.schema import FINGERPRINT, PROTO_VERSION
+
+from omnihoming.link import StreamDecoder, codec, decode_all, encode_frame
+from omnihoming.link.schema import FINGERPRINT, PROTO_VERSION
 
 DEFAULT_WORLD = FIRMWARE_DIR / "boards" / "virtual" / "worlds" / "default.json"
 
@@ -60,7 +61,6 @@ class Session:
         import subprocess
 
         from conftest import MPY_TEST_LIB, micropython_exe
-        from omnihoming.protocol import StreamDecoder
 
         env = dict(os.environ, MICROPYPATH=":".join([str(FIRMWARE_DIR), str(MPY_TEST_LIB), ".frozen"]))
         cmd = [micropython_exe()] + (["-X", "heapsize=%s" % heap] if heap else []) + ["-c", SERVE % setup]

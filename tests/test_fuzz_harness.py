@@ -10,6 +10,8 @@ import pytest
 
 from conftest import REPO, VECTORS_DIR
 
+from omnihoming.link import stream
+
 pytest.importorskip("atheris")
 
 
@@ -49,7 +51,6 @@ def test_harness_passes_every_vector_and_their_concatenation():
 def test_harness_catches_a_decoder_that_miscounts(monkeypatch):
     # A planted bug (accepted frames one byte longer than they are) must trip the harness.
     h = _harness()
-    from omnihoming.protocol import stream
 
     original = stream.StreamDecoder._accept
 

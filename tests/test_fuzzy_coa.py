@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
-from omnihoming import fuzzy
+from omnihoming.method import fuzzy
 
 LEVELS = np.linspace(0.0, 1.0, 21)
 

@@ -1,4 +1,4 @@
-"""Exact α-cuts of l and α (host/omnihoming/fuzzy.py): closed forms, FIELD-NOTES regressions,
+"""Exact α-cuts of l and α (host/omnihoming/method/fuzzy.py): closed forms, FIELD-NOTES regressions,
 metamorphic properties and wrap-around.
 
 Inputs are triangular (m, a, b); levels are membership levels h.  The cut of (m, a, b) at h is
@@ -9,8 +9,9 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
-from omnihoming import fuzzy
 from omnihoming.errors import BadInput
+from omnihoming.evaluation import oracle
+from omnihoming.method import fuzzy
 
 LEVELS = np.linspace(0.0, 1.0, 11)
 
@@ -194,7 +195,7 @@ def test_near_coincident_case_matches_field_notes():
 
 @pytest.fixture(scope="module")
 def pairs():
-    return fuzzy.random_pairs(60, np.random.default_rng(5))
+    return oracle.random_pairs(60, np.random.default_rng(5))
 
 
 def test_rotating_all_bearings_shifts_alpha_and_keeps_l(pairs):

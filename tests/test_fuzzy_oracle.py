@@ -1,7 +1,7 @@
 """Exactness of the cuts against the brute-force extension-principle oracle, and their witnesses.
 
 "Exact" (FIELD-NOTES) means: both ends attained by points of the box (checked with
-``fuzzy.cut_points``), nothing in the box beyond them (the oracle's grid points never fall outside),
+``oracle.cut_points``), nothing in the box beyond them (the oracle's grid points never fall outside),
 cuts nested (test_fuzzy_cuts).  The goal figure: every cut within 0.5 % of its width of the oracle.
 """
 
@@ -10,7 +10,8 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from numpy.testing import assert_allclose
 
-from omnihoming import fuzzy
+from omnihoming.evaluation import oracle
+from omnihoming.method import fuzzy
 
 GOAL_FRAC = 0.005  # issue 4: every cut within 0.5 % of its width
 
@@ -46,7 +47,7 @@ def check_against_oracle(args, levels):
     lv = np.asarray(levels, float)
     lo, hi = fuzzy.l_cuts(*args, lv)
     alo, ahi, d = fuzzy.alpha_cuts(*args, lv)
-    o = fuzzy.sup_min_oracle(*args, lv)
+    o = oracle.sup_min_oracle(*args, lv)
     w = hi - lo
     tol = 1e-9 * (1.0 + hi)
     # nothing in the box beyond our ends
@@ -94,9 +95,9 @@ def test_field_notes_cases_agree_with_the_oracle():
 
 def test_every_cut_end_is_attained_by_a_point_of_the_box():
     rng = np.random.default_rng(21)
-    args = fuzzy.random_pairs(90, rng)
+    args = oracle.random_pairs(90, rng)
     lv = np.linspace(0.0, 1.0, 6)
-    pts = fuzzy.cut_points(*args, lv)
+    pts = oracle.cut_points(*args, lv)
     lo, hi = fuzzy.l_cuts(*args, lv)
     alo, ahi, d = fuzzy.alpha_cuts(*args, lv)
     for key in pts:
@@ -109,7 +110,7 @@ def test_every_cut_end_is_attained_by_a_point_of_the_box():
 
 
 def test_exactness_report_meets_the_goal():
-    rep = fuzzy.exactness_report(24, np.random.default_rng(8))
+    rep = oracle.exactness_report(24, np.random.default_rng(8))
     assert rep["pairs"] == 24 and rep["l_cuts"] == 24 * 4
     assert rep["alpha_cuts"] > 0
     assert rep["l_worst_gap_frac"] <= GOAL_FRAC
@@ -142,7 +143,7 @@ def test_very_wide_bearing_cuts_are_followed_past_180_degrees_from_the_core():
     for i in picked:
         k = np.where(past[i])[0][:2]
         sub = [a[i:i + 1] for a in args]
-        o = fuzzy.sup_min_oracle(*sub, lv[k])
+        o = oracle.sup_min_oracle(*sub, lv[k])
         w = ahi[i, k] - alo[i, k]
         assert np.all(w > 180.0)
         assert np.all(np.abs(o["alpha_lo"][0] - alo[i, k]) <= GOAL_FRAC * w)
@@ -153,7 +154,7 @@ def test_core_distance_bound_covers_every_point_of_the_box():
     # The single unwrap around α₀ is trusted where |v − v₀| ≤ bound < |v₀| on the whole box; check
     # the bound against random points of random boxes (it must never be exceeded).
     rng = np.random.default_rng(17)
-    args = fuzzy.random_pairs(60, rng)
+    args = oracle.random_pairs(60, rng)
     lv = np.array([0.0, 0.4, 0.8])
     tris, box = fuzzy._boxes(*args, lv)
     bound = fuzzy._core_distance_bound(tris, box)
@@ -176,7 +177,7 @@ def test_no_point_of_the_support_has_a_value_outside_the_cut_at_its_own_membersh
     # The extension principle read literally: a point x of the inputs' support has membership
     # m(x) = min_i μ_i(x_i), so f(x) must lie in the output's cut at level m(x).  Checked on a 9⁴
     # grid over each pair's support (levels = the grid's memberships, thousands of them).
-    args = fuzzy.random_pairs(9, np.random.default_rng(31))
+    args = oracle.random_pairs(9, np.random.default_rng(31))
     for p in range(9):
         tri = [a[p] for a in args]
         axes = [np.linspace(m - a, m + b, 9) for m, a, b in tri]

@@ -5,7 +5,8 @@ chained operations are too wide because each variable appears several times."""
 import numpy as np
 from numpy.testing import assert_allclose
 
-from omnihoming import fuzzy
+from omnihoming.evaluation import oracle
+from omnihoming.method import fuzzy
 from omnihoming.peers import skfuzzy_chain, vertex
 
 SEPARATED = [np.array([t], float) for t in ((5, .5, .5), (4, .4, .4), (30, 5, 5), (40, 5, 5))]
@@ -32,7 +33,7 @@ def test_vertex_method_misses_the_tangent_bearing_of_the_separated_case():
 
 def test_vertex_cuts_lie_inside_ours_on_random_pairs():
     # Every corner is a point of the box, so the vertex cuts can never exceed the exact ones.
-    args = fuzzy.random_pairs(60, np.random.default_rng(2))
+    args = oracle.random_pairs(60, np.random.default_rng(2))
     lv = np.linspace(0, 1, 6)
     v = vertex.cuts(*args, lv)
     lo, hi = fuzzy.l_cuts(*args, lv)
@@ -91,19 +92,3 @@ def test_on_a_scene_like_pair_vertex_agrees_and_skfuzzy_is_biased():
     assert abs(out["l"] - l_crisp) > 20.0
     assert out["l_hi"][0] - out["l_lo"][0] > 2.0 * (hi[0, 0] - lo[0, 0])
     assert abs((out["alpha_deg"] - a_ours + 180) % 360 - 180) < 3.0  # same direction, roughly
-
-
-def test_bench_figures_report_the_peers_side_by_side():
-    # The figures the bench prints (quick run): no timing is asserted, only what the numbers mean.
-    from omnihoming.peers import figures
-
-    rep = figures.run(quick=True)
-    assert figures.SECTION == "fuzzy"
-    for key in ("cuts_coa_ms", "pair_cuts_coa_ms", "vertex_ms", "skfuzzy_ms_per_pair"):
-        assert rep[key] > 0.0
-    assert rep["pairs"] == 40 and rep["levels"] == 21
-    sep_ours, sep_sk = rep["separated_l_cut0_ours"], rep["separated_l_cut0_skfuzzy"]
-    assert sep_sk[0] < sep_ours[0] and sep_sk[1] > sep_ours[1] + 1.0
-    assert rep["near_l_cut0_vertex"][0] > rep["near_l_cut0_ours"][0] + 0.2
-    assert rep["exactness"]["l_worst_gap_frac"] <= 0.005
-    assert rep["exactness"]["alpha_worst_gap_frac"] <= 0.005

@@ -6,9 +6,12 @@ import shutil
 
 import pytest
 
-from omnihoming.board import VirtualBoard
+from omnihoming.errors import DeviceError
 from omnihoming.fw import FIRMWARE_DIR
-from omnihoming.flash import build_image, flash
+from omnihoming.link.session import Device
+from omnihoming.rig.flash import flash
+from omnihoming.rig.image import build_image
+from omnihoming.rig.virtual import VirtualBoard
 
 
 @pytest.fixture
@@ -84,9 +87,6 @@ def test_a_board_running_another_schema_build_is_reflashed_without_a_power_cycle
     board = VirtualBoard(board_dir=tmp_path / "board", firmware_dir=tree)
     board.start()
     try:
-        from omnihoming.device import Device
-        from omnihoming.errors import DeviceError
-
         with pytest.raises(DeviceError, match="another link protocol build"):
             Device(board.device, silence_s=2.0)
         said = []

@@ -16,8 +16,10 @@ from hypothesis import strategies as st
 import omnihoming.fw  # noqa: F401
 import omnihoming_fw.wire as wire
 from conftest import VECTORS_DIR
-from omnihoming.protocol import (StreamDecoder, cobs, decode_all, decode_frame, encode_frame,
-                                 schema)
+from omnihoming.link import (StreamDecoder, cobs, decode_all, decode_frame, encode_frame,
+                             schema)
+from omnihoming.link.codec import frame_raw
+from omnihoming.link.stream import LinkProtocol
 
 GOOD = (json.loads((VECTORS_DIR / "commands.json").read_text())
         + json.loads((VECTORS_DIR / "board.json").read_text()))
@@ -174,7 +176,6 @@ def test_mismatched_build_is_counted_loudly():
 
 
 def _frame(body):
-    from omnihoming.protocol.codec import frame_raw
     return frame_raw(body)
 
 
@@ -308,8 +309,6 @@ def test_link_protocol_in_a_pyserial_reader_thread():
 
     import serial
     import serial.threaded
-
-    from omnihoming.protocol.stream import LinkProtocol
 
     got = queue.Queue()
     port = serial.serial_for_url("loop://", timeout=0.05)

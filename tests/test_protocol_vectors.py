@@ -10,9 +10,10 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from conftest import REPO, VECTORS_DIR
+
 from omnihoming.errors import BadInput
-from omnihoming.protocol import FrameError, Packet, cobs, decode_frame, encode_frame, schema
-from omnihoming.protocol.codec import PARSERS, encode_packet
+from omnihoming.link import FrameError, Packet, cobs, decode_frame, encode_frame, schema
+from omnihoming.link.codec import PARSERS, encode_packet
 
 
 def _load(name):

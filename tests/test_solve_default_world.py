@@ -2,7 +2,7 @@
 
 The default world (firmware/boards/virtual/worlds/default.json) puts the current place 670 mm from
 the target at α = 244° (the paper's §IV: l = 67 cm, α = 244°). Scans come from the virtual board's
-sensor physics and the firmware's edge detection (omnihoming.scenes), so this is the product's
+sensor physics and the firmware's edge detection (omnihoming.evaluation.scenes), so this is the product's
 path minus the serial link.
 """
 
@@ -13,9 +13,10 @@ import sys
 
 import pytest
 
-from omnihoming import baselines, scenes
-from omnihoming.scanfile import save_scan
-from omnihoming.solve import solve
+from omnihoming.evaluation import scenes
+from omnihoming.method import baselines
+from omnihoming.method.solve import solve
+from omnihoming.scanfile import load_scan, save_scan
 
 
 def dang(a, b):
@@ -65,8 +66,6 @@ def test_raw_only_files_give_the_same_answer(default_pair, tmp_path):
     # Features absent: load_scan extracts them with the firmware's edges from the raw profiles,
     # which is how the features in memory were made, so the answer is identical.
     import dataclasses
-
-    from omnihoming.scanfile import load_scan
 
     paths = []
     for name, scan in (("t", default_pair.target), ("c", default_pair.current)):

@@ -10,10 +10,10 @@ import sys
 import numpy as np
 import pytest
 
-from omnihoming import fuzzy
-from omnihoming.config import DEFAULT
+from omnihoming.evaluation import oracle
+from omnihoming.method.config import DEFAULT
+from omnihoming.method.solve import solve
 from omnihoming.scanfile import Feature, Scan, save_scan
-from omnihoming.solve import solve
 
 from test_core_pipeline import C0, T0, dang, truth, view
 
@@ -54,12 +54,12 @@ def test_fuzzy_cuts_are_nested_and_hold_the_centre():
 
 
 def test_pipeline_cuts_match_the_sup_min_oracle():
-    # The extension principle by brute force (fuzzy.sup_min_oracle) on two of the pipeline's pairs.
+    # The extension principle by brute force (oracle.sup_min_oracle) on two of the pipeline's pairs.
     sol = solve(noisy(view(T0), 5), noisy(view(C0), 6), "fuzzy")
     for p in sol.pairs[:2]:
         tri = [np.array([p.inputs[k]]) for k in ("r_t", "r_c", "theta_t", "theta_c")]
         levels = [0.0, 0.5]
-        o = fuzzy.sup_min_oracle(*tri, levels, n=7, zoom_n=5, zooms=6)
+        o = oracle.sup_min_oracle(*tri, levels, n=7, zoom_n=5, zooms=6)
         for q, level in enumerate(levels):
             row = [c for c in p.l_cuts if abs(c[0] - level) < 1e-9][0]
             width = row[2] - row[1]

@@ -17,6 +17,8 @@ import omnihoming.fw  # noqa: F401 - makes omnihoming_fw importable
 import omnihoming_fw.wire as wire
 from conftest import VECTORS_DIR, run_micropython
 
+from omnihoming.link import cobs, decode_frame, schema
+
 
 def _load(name):
     return json.loads((VECTORS_DIR / name).read_text())
@@ -154,7 +156,6 @@ def test_receiver_refuses_reject_vector_cpython(vec):
 
 def test_fingerprint_is_derived_and_pinned_by_vectors():
     # Both sides derive it from their own definitions; every good vector's header byte 1 is it.
-    from omnihoming.protocol import cobs, schema
     assert wire.schema_text() == schema.schema_text()
     assert wire.FINGERPRINT == schema.FINGERPRINT == binascii.crc32(
         wire.schema_text().encode()) & 0xFF
@@ -234,7 +235,6 @@ def test_log_truncates_at_a_character_boundary():
     out = io.BytesIO()
     tx = wire.Sender(wire.stream_writer(out))
     tx.log(1, "\u03b8" * 200)  # 400 bytes of 2-byte characters -> 240 bytes = 120 characters
-    from omnihoming.protocol import decode_frame
     p = decode_frame(out.getvalue())
     assert p.fields["text"] == "\u03b8" * 120
     out = io.BytesIO()
@@ -406,6 +406,5 @@ print(rx.crc_errors + rx.cobs_errors + rx.runts + rx.oversize > 0)
     proc = run_micropython(code)
     out = proc.stdout.decode().splitlines()
     want = [bytes.fromhex(v["frame_hex"]) for v in COMMANDS] * 3
-    from omnihoming.protocol import decode_frame, schema
     assert out[0] == repr([schema.TYPE_CODES[decode_frame(f).type] for f in want])
     assert out[1] == "True"

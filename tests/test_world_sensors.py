@@ -11,6 +11,7 @@ import pytest
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO / "host"))
 import omnihoming.fw  # noqa: E402,F401
+from omnihoming.evaluation.scenes import scan_at  # noqa: E402
 import omnihoming_fw.edges as edges  # noqa: E402
 from omnihoming_fw.boards.virtual import sensors, world  # noqa: E402
 
@@ -360,7 +361,6 @@ def test_scan_at_a_heading_sees_every_feature_turned_by_minus_the_heading():
     # a heading that is no whole number of samples (123.45 degrees): every heading-0 feature
     # appears at theta - h within the detector's own scatter (0.05 degree: sub-ray rendering and
     # fresh sensor noise); the heading is recorded in the scan's pose
-    from omnihoming.scenes import scan_at
 
     w = world.World.load(str(DEFAULT_WORLD))
     h = 123.45

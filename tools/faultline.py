@@ -1,4 +1,4 @@
-"""Outside fault-injecting relay for a serial device (see host/omnihoming/faultline.py).
+"""Outside fault-injecting relay for a serial device (see host/omnihoming/rig/faultline.py).
 
     .venv/bin/python tools/faultline.py --device /dev/pts/N --flip 0.01 --drop 0.005 --seed 1
 
@@ -8,7 +8,7 @@ then prints what it did (counters, JSON) on stderr.
 
 import sys
 
-from omnihoming.faultline import main
+from omnihoming.rig.faultline import main
 
 if __name__ == "__main__":
     sys.exit(main())

@@ -43,8 +43,8 @@ sys.path.insert(0, str(REPO / "host"))
 
 import omnihoming.fw  # noqa: E402,F401 - makes omnihoming_fw.* importable
 import omnihoming_fw.wire as wire  # noqa: E402
-from omnihoming.protocol import StreamDecoder, codec, encode_frame  # noqa: E402
-from omnihoming.protocol.schema import FINGERPRINT, PROTO_VERSION  # noqa: E402
+from omnihoming.link import StreamDecoder, codec, encode_frame  # noqa: E402
+from omnihoming.link.schema import FINGERPRINT, PROTO_VERSION  # noqa: E402
 
 SERVE = """
 import sys
@@ -199,7 +199,7 @@ class ServiceProcess:
     """The link service under the unix port on pipes."""
 
     def __init__(self, heap=None):
-        from omnihoming.board import micropython_exe
+        from omnihoming.rig.virtual import micropython_exe
 
         env = dict(os.environ, MICROPYPATH=":".join([str(REPO / "firmware"), ".frozen"]))
         self._rig = None

@@ -28,8 +28,8 @@ import construct  # noqa: F401 - imported first so that only our own modules are
 with atheris.instrument_imports(include=["omnihoming"]):
     import omnihoming.fw  # noqa: F401
     import omnihoming_fw.wire as wire
-    from omnihoming.protocol import (FrameError, Packet, StreamDecoder, decode_frame,
-                                     encode_packet, schema)
+    from omnihoming.link import (FrameError, Packet, StreamDecoder, decode_frame,
+                                 encode_packet, schema)
 
 _COMMAND_FIELDS = {name: [sub.name for sub in schema.PAYLOADS[name].subcons]
                    for name in schema.COMMAND_TYPES}

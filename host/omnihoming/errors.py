@@ -3,6 +3,7 @@
 EXIT_OK = 0
 EXIT_DEVICE = 1  # the board or the link failed: vanished, silent, mismatched, bad line
 EXIT_BAD_INPUT = 2  # the user's input is wrong: a malformed file, an unknown place, a bad option
+EXIT_NOT_ARRIVED = 3  # go / route stopped without arriving
 
 
 class HomingError(Exception):

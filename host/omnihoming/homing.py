@@ -19,7 +19,8 @@ from dataclasses import dataclass, field
 
 from omnihoming.acquire import take_scan
 from omnihoming.errors import BadInput, DeviceError
-from omnihoming.solve import errors_vs_truth, solve
+from omnihoming.method.geometry import errors_vs_places
+from omnihoming.method.solve import solve
 
 #: The solver mode for homing: ``robust`` (fuzzy pairs fused as vectors, outliers down-weighted)
 #: rather than the paper's ``fuzzy``. The paper's distance l̃ has a support that starts at 0 near a
@@ -166,4 +167,7 @@ def _finish(dev, name, arrived, reason, steps, target_xy):
 
 def errors_for(solution, target_scan, current_scan):
     """(distance error mm, bearing error deg) against the scans' true poses, or None."""
-    return errors_vs_truth(solution, target_scan.true_position_mm(), current_scan.true_position_mm())
+    if not solution.answerable:
+        return None
+    return errors_vs_places(solution.l_mm, solution.alpha_deg, target_scan.true_position_mm(),
+                            current_scan.true_position_mm())

@@ -10,7 +10,9 @@ import json
 import math
 from dataclasses import dataclass, field, fields
 
+from omnihoming import fw  # noqa: F401  (registers omnihoming_fw)
 from omnihoming.errors import BadInput
+import omnihoming_fw.edges as edges
 
 FORMAT = "omniscan/1"
 
@@ -72,17 +74,11 @@ class Scan:
 
 def _units():
     """Divisors from the integer record to degrees / σ, taken from the firmware's edges module."""
-    from omnihoming import fw  # noqa: F401  (registers omnihoming_fw)
-    import omnihoming_fw.edges as edges
-
     return {"theta": edges.THETA_PER_DEG, "q8": edges.Q8_ONE, "w": edges.W_PER_DEG}
 
 
 def extract_features(scan):
     """Features from the scan's raw profiles with the firmware's own edge detection."""
-    from omnihoming import fw  # noqa: F401
-    import omnihoming_fw.edges as edges
-
     try:
         records = edges.extract(list(scan.intensity), list(scan.ranges_mm))
     except ValueError as exc:  # the edge detector refuses the profiles' sizes

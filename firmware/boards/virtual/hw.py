@@ -1,6 +1,6 @@
 """Wiring of the virtual board: the only module that constructs its (simulated) hardware.
 
-The rig's physical set-up is not firmware: the launcher (host/omnihoming/board.py) writes it to
+The rig's physical set-up is not firmware: the launcher (host/omnihoming/rig/virtual.py) writes it to
 ``virtual_rig.json`` in the board's directory (the unix port's working directory) — world file,
 robot pose, replayed scan, noise seed, real-time clock. ``OMNIHOMING_RIG`` may name another file
 (tests). Without a file the rig is the shipped default world from its target place, seed 1.

@@ -356,7 +356,7 @@ def replay_rig(intensity, intensity_step_ddeg, ranges_mm, range_step_ddeg, **kw)
 
 
 def load_replay_bin(path, **kw):
-    """A replay rig from the launcher's compact image (host/omnihoming/board.py ``_replay_image``):
+    """A replay rig from the launcher's compact image (host/omnihoming/rig/virtual.py ``_replay_image``):
     ``<4sHHHH`` = b"OMRP", intensity count, range count, intensity step ddeg, range step ddeg, then
     the two little-endian u16 arrays. Read straight into arrays (a 32 KB heap cannot hold JSON)."""
     import struct

@@ -6,20 +6,29 @@
   ``omnihoming.peers``), their answers reported beside ours. scikit-fuzzy takes seconds per pair,
   so it is timed on a few of the pairs and scaled to all of them (``skfuzzy_pairs_timed`` says how
   many); matching, fuzzification and fusion are included once.
-* ``accuracy``: every mode and both baselines on generated scene pairs (``omnihoming.scenes``,
+* ``accuracy``: every mode and both baselines on generated scene pairs (``evaluation.scenes``,
   the bench's own seed range, distinct from calibration's): median and 90th-percentile errors of the
   distance |l − l_true| (mm), the bearing |α − α_true| (degrees) and the position |v − v_true| (mm).
   A pair with no answer counts as an infinite error (so it can only raise the percentiles).
 * ``short_baselines``: the same figures at 30–300 mm (the end of a homing run), where the paper's
   fuzzy distance is biased upwards (the COA of an l̃ whose support reaches 0).
 * ``mismatch``: fuzzy and robust modes on pair sets with wrong matches (``mismatch_experiment``).
-* ``exactness``: worst gap between our cuts and the brute-force sup-min oracle (``fuzzy``).
+* ``exactness``: worst gap between our cuts and the brute-force sup-min oracle (``evaluation.oracle``).
 """
 
 import math
 import time
 
 import numpy as np
+
+from omnihoming.bench import median_time_s
+from omnihoming.evaluation import oracle, scenes
+from omnihoming.evaluation.evaluate import evaluate, summarise
+from omnihoming.method.config import DEFAULT
+from omnihoming.method.geometry import errors_vs_truth, pair_vectors_mm
+from omnihoming.method.match import _admissible, feature_arrays, match
+from omnihoming.method.solve import solve
+from omnihoming.peers import skfuzzy_chain, vertex
 
 SECTION = "core"
 
@@ -29,16 +38,6 @@ BENCH_SEED = 20260
 SHORT_SEED = 30260
 
 
-def _pct(values, q):
-    v = np.asarray(values, float)
-    v = v[~np.isnan(v)]
-    if v.size == 0:
-        return None
-    # No answer counts as an infinite error; a sentinel keeps the interpolation finite.
-    r = float(np.percentile(np.where(np.isinf(v), 1e15, v), q))
-    return round(r, 3) if r < 1e14 else None
-
-
 def _timing_pair(scene_pairs, want=40):
     """The scene pair whose feature counts are closest to ``want`` each."""
     return min(scene_pairs, key=lambda sp: abs(len(sp.target.features) - want)
@@ -46,11 +45,6 @@ def _timing_pair(scene_pairs, want=40):
 
 
 def _speed(sp, quick):
-    from omnihoming.bench import median_time_s
-    from omnihoming.match import feature_arrays, match
-    from omnihoming.peers import skfuzzy_chain, vertex
-    from omnihoming.solve import solve
-
     out = {"features_target": len(sp.target.features), "features_current": len(sp.current.features)}
     tgt = feature_arrays(sp.target.features)
     cur = feature_arrays(sp.current.features)
@@ -94,60 +88,6 @@ def _ans(sol):
     return {"l_mm": round(sol.l_mm, 2), "alpha_deg": round(sol.alpha_deg, 3)}
 
 
-def evaluate(scene_pairs, modes=("fuzzy", "singleton", "measured", "robust"), baselines=True, cfg=None):
-    """Per-method error lists over scene pairs: {method: {"l": [...], "alpha": [...], "pos": [...]}}."""
-    from omnihoming import baselines as bl
-    from omnihoming.config import DEFAULT
-    from omnihoming.match import feature_arrays, match
-    from omnihoming.solve import solve
-
-    cfg = cfg or DEFAULT
-    methods = list(modes) + (["alv", "icp"] if baselines else [])
-    errs = {m: {"l": [], "alpha": [], "pos": [], "l_z": [], "alpha_z": []} for m in methods}
-    for sp in scene_pairs:
-        tgt = feature_arrays(sp.target.features)
-        cur = feature_arrays(sp.current.features)
-        pairs = match(cur, tgt, cfg)
-        answers = {}
-        sigmas = {}
-        for m in modes:
-            s = solve(tgt, cur, m, cfg=cfg, pairs=pairs, details=False)
-            answers[m] = (s.l_mm, s.alpha_deg) if s.answerable else (None, None)
-            sigmas[m] = (s.uncertainty["l_sigma_mm"], s.uncertainty["alpha_sigma_deg"])
-        if baselines:
-            answers["alv"] = bl.alv(sp.target.features, sp.current.features)
-            answers["icp"] = bl.icp(sp.target, sp.current)
-        for m, (l, a) in answers.items():
-            e = errs[m]
-            if a is None:
-                e["alpha"].append(math.inf)
-                e["l"].append(math.inf)
-                e["pos"].append(math.inf)
-                continue
-            e["alpha"].append(abs((a - sp.truth_alpha_deg + 180.0) % 360.0 - 180.0))
-            if l is None:  # bearing-only (ALV): no distance
-                e["l"].append(math.nan)
-                e["pos"].append(math.nan)
-                continue
-            e["l"].append(abs(l - sp.truth_l_mm))
-            if m in sigmas and sigmas[m][0]:
-                # error in units of the reported σ (a calibrated σ gives |z| ≤ 2 about 95% of the time)
-                e["l_z"].append(e["l"][-1] / sigmas[m][0])
-                e["alpha_z"].append(e["alpha"][-1] / max(sigmas[m][1], 1e-9))
-            dx = l * math.cos(math.radians(a)) - sp.truth_l_mm * math.cos(math.radians(sp.truth_alpha_deg))
-            dy = l * math.sin(math.radians(a)) - sp.truth_l_mm * math.sin(math.radians(sp.truth_alpha_deg))
-            e["pos"].append(math.hypot(dx, dy))
-    return errs
-
-
-def _errors(l, a, sp):
-    if a is None or l is None:
-        return math.inf, math.inf, math.inf
-    dx = l * math.cos(math.radians(a)) - sp.truth_l_mm * math.cos(math.radians(sp.truth_alpha_deg))
-    dy = l * math.sin(math.radians(a)) - sp.truth_l_mm * math.sin(math.radians(sp.truth_alpha_deg))
-    return abs(l - sp.truth_l_mm), abs((a - sp.truth_alpha_deg + 180.0) % 360.0 - 180.0), math.hypot(dx, dy)
-
-
 def mismatch_experiment(scene_pairs, modes=("fuzzy", "robust"), cfg=None):
     """Modes on pair sets that contain wrong matches, like the paper's (9, 8) (off by 79 cm).
 
@@ -157,10 +97,6 @@ def mismatch_experiment(scene_pairs, modes=("fuzzy", "robust"), cfg=None):
       whose vector lies farthest from the truth, among those 0.5–1.5 m off.
     Returns {experiment: {mode: errors}} in ``evaluate``'s shape.
     """
-    from omnihoming.config import DEFAULT
-    from omnihoming.match import _admissible, feature_arrays, match, pair_vectors_mm
-    from omnihoming.solve import solve
-
     cfg = cfg or DEFAULT
     paper = cfg.replace(match_consensus_tol_mm=0.0)
     out = {"paper_matching": {m: {"l": [], "alpha": [], "pos": []} for m in modes},
@@ -186,35 +122,14 @@ def mismatch_experiment(scene_pairs, modes=("fuzzy", "robust"), cfg=None):
         for name, pairs in sets.items():
             for m in modes:
                 s = solve(tgt, cur, m, cfg=cfg, pairs=pairs, details=False)
-                errs = _errors(s.l_mm, s.alpha_deg, sp) if s.answerable else (math.inf,) * 3
+                errs = errors_vs_truth(s.l_mm, s.alpha_deg, sp.truth_l_mm, sp.truth_alpha_deg) \
+                    if s.answerable else (math.inf,) * 3
                 for key, e in zip(("l", "alpha", "pos"), errs):
                     out[name][m][key].append(e)
     return out, injected
 
 
-def summarise(errs):
-    out = {}
-    for m, e in errs.items():
-        row = {}
-        for key, unit in (("l", "mm"), ("alpha", "deg"), ("pos", "mm")):
-            v = np.asarray(e[key], float)
-            if np.all(np.isnan(v)):
-                row["%s_err_%s" % (key, unit)] = "no distance (bearing-only)"
-                continue
-            row["%s_err_median_%s" % (key, unit)] = _pct(v, 50)
-            row["%s_err_p90_%s" % (key, unit)] = _pct(v, 90)
-        row["answered"] = int(np.isfinite(np.asarray(e["alpha"], float)).sum())
-        if e.get("l_z"):
-            # How honest the reported uncertainty is: the share of answers within 2 σ of the truth.
-            row["within_2sigma_l"] = round(float(np.mean(np.asarray(e["l_z"]) <= 2.0)), 3)
-            row["within_2sigma_alpha"] = round(float(np.mean(np.asarray(e["alpha_z"]) <= 2.0)), 3)
-        out[m] = row
-    return out
-
-
 def run(quick):
-    from omnihoming import fuzzy, scenes
-
     n_pairs = 24 if quick else 240
     t0 = time.perf_counter()
     pairs = scenes.generate_pairs(n_pairs, seed=BENCH_SEED)
@@ -234,5 +149,5 @@ def run(quick):
     report["mismatch"] = {name: summarise(e) for name, e in mis.items()}
     report["mismatch"]["pairs_with_injected_mismatch"] = injected
     rng = np.random.default_rng(4)
-    report["exactness"] = fuzzy.exactness_report(8 if quick else 60, rng)
+    report["exactness"] = oracle.exactness_report(8 if quick else 60, rng)
     return report

@@ -1,4 +1,4 @@
-"""Bench section ``faults``: scans through a damaging line (host/omnihoming/faultline.py).
+"""Bench section ``faults``: scans through a damaging line (host/omnihoming/rig/faultline.py).
 
 At each damage level - a flip rate f and a drop rate f/2 per byte, both directions, as in issue 6's
 "1 % flips + 0.5 % drops" - every scan is taken by the device session on a *fresh* virtual board
@@ -18,6 +18,12 @@ The clean level is measured in the same run. Quick mode: one scan per level, and
 import statistics
 import time
 
+from omnihoming.errors import DeviceError
+from omnihoming.link.ports import first_contact
+from omnihoming.link.session import Device
+from omnihoming.rig.faultline import FaultLine, symmetric
+from omnihoming.rig.virtual import VirtualBoard
+
 SECTION = "faults"
 
 LEVELS = (0.0, 0.001, 0.01, 0.05)
@@ -29,13 +35,8 @@ def _label(flip):
 
 def _one(flip, seed, scan_timeout_s):
     """One session on a fresh board behind the line: (result or None, error, seconds, counters)."""
-    from omnihoming.board import VirtualBoard
-    from omnihoming.device import Device, _first_contact
-    from omnihoming.errors import DeviceError
-    from omnihoming.faultline import FaultLine, symmetric
-
     with VirtualBoard() as board:
-        _first_contact(board.device).close()  # booted; the line starts clean for the session
+        first_contact(board.device).close()  # booted; the line starts clean for the session
         to_dev, to_host = symmetric(seed=seed, flip=flip, drop=flip / 2)
         with FaultLine(board.device, to_dev, to_host) as line:
             t0 = time.perf_counter()

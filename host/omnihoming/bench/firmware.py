@@ -19,6 +19,14 @@ import statistics
 import subprocess
 import tempfile
 
+from omnihoming import fw  # noqa: F401  (registers omnihoming_fw)
+from omnihoming.bench import median_time_s
+from omnihoming.errors import DeviceError
+from omnihoming.link.ports import first_contact
+from omnihoming.rig.image import write_factory_image
+from omnihoming.rig.virtual import VirtualBoard, default_world, micropython_exe
+import omnihoming_fw.edges as edges
+
 SECTION = "firmware"
 
 _TIMING = """
@@ -94,8 +102,6 @@ print(json.dumps(out))
 
 
 def _heap_breakdown(image_dir):
-    from omnihoming.board import micropython_exe
-
     env = dict(os.environ, MICROPYPATH=":.frozen",
                OMNIHOMING_RIG=os.path.join(image_dir, "virtual_rig.json"))
     proc = subprocess.run([micropython_exe(), "-c", _HEAP], capture_output=True, text=True,
@@ -106,16 +112,12 @@ def _heap_breakdown(image_dir):
 
 
 def _image():
-    from omnihoming.board import write_factory_image
-
     d = tempfile.mkdtemp(prefix="omnihoming-bench-")
     write_factory_image(d)
     return d
 
 
 def _run_on_board(image_dir, repeats):
-    from omnihoming.board import default_world, micropython_exe
-
     rig = os.path.join(image_dir, "virtual_rig.json")
     with open(rig, "w") as fh:
         json.dump({"world": str(default_world()), "seed": 1}, fh)
@@ -129,11 +131,8 @@ def _run_on_board(image_dir, repeats):
 
 def _wire(heap=None, boot_s=10.0):
     """One scan on a fresh virtual board: bytes in features mode and for the raw profiles."""
-    from omnihoming.device import _first_contact
-    from omnihoming.board import VirtualBoard
-
     with VirtualBoard(heap=heap) as board:
-        dev = _first_contact(board.device, boot_s=boot_s)
+        dev = first_contact(board.device, boot_s=boot_s)
         try:
             result = dev.scan()
             result["progress_bytes"] = dev.bytes_by_type.get("PROGRESS", 0)
@@ -147,8 +146,6 @@ def _wire(heap=None, boot_s=10.0):
 
 
 def _boots_and_scans(heap_k):
-    from omnihoming.errors import DeviceError
-
     try:
         _wire("%dK" % heap_k, boot_s=3.0)  # a board short of heap fails while importing
         return True
@@ -170,10 +167,6 @@ def _min_heap_k(lo=32, hi=256):
 
 
 def run(quick):
-    from omnihoming.bench import median_time_s
-    from omnihoming import fw  # noqa: F401  (registers omnihoming_fw)
-    import omnihoming_fw.edges as edges
-
     repeats = 3 if quick else 11
     image = _image()
     try:

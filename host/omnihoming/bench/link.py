@@ -14,26 +14,23 @@ time per frame is measured under the MicroPython unix port (``time.ticks_us``), 
 import random
 import subprocess
 
+from omnihoming import fw  # noqa: F401  (registers omnihoming_fw)
 from omnihoming.bench import median_time_s
+from omnihoming.evaluation import scenes
+from omnihoming.fw import FIRMWARE_DIR
+from omnihoming.link import cobs, decode_all, schema
+import omnihoming_fw.wire as wire
+from omnihoming_fw import edges
 
 SECTION = "link"
 
 _LINE_BYTES_PER_S = 115200 / 10  # 8N1: 10 bits per byte
 
 
-def _fw():
-    from omnihoming import fw  # noqa: F401 - registers omnihoming_fw
-    import omnihoming_fw.wire as wire
-    return wire
-
-
 def typical_scan():
     """(intensity, ranges_mm, records) of the default world's target scan, or a synthetic
     stand-in (28 features) if the virtual world is unavailable."""
     try:
-        from omnihoming import scenes
-        from omnihoming_fw import edges
-
         scan = scenes.default_world_pair().target
         records = edges.extract(scan.intensity, scan.ranges_mm)
         return list(scan.intensity), list(scan.ranges_mm), records, "default world, target place"
@@ -46,12 +43,11 @@ def typical_scan():
         return intensity, ranges, records, "synthetic (virtual world unavailable)"
 
 
-def scan_stream(wire=None):
+def scan_stream():
     """The board's bytes for one scan: (features part, raw part, frame counts, source)."""
     import io
     from array import array
 
-    wire = wire or _fw()
     intensity, ranges, records, source = typical_scan()
     out = io.BytesIO()
     tx = wire.Sender(wire.stream_writer(out))
@@ -113,8 +109,6 @@ def _construct_peer(stream):
     import binascii
     import struct
 
-    from omnihoming.protocol import cobs, schema
-
     parsers = schema.COMPILED_PAYLOADS
     names = schema.TYPE_NAMES
     out = []
@@ -153,7 +147,6 @@ print(bench(lambda: crc.update(recs, 0, 234), N))
 
 
 def _mpy_encode_us(n):
-    from omnihoming.fw import FIRMWARE_DIR
     import os
     import shutil
     import sys
@@ -184,10 +177,7 @@ def _cpython_encode_us(wire):
 
 
 def run(quick):
-    from omnihoming.protocol import decode_all
-
-    wire = _fw()
-    features_part, raw_part, counts, source = scan_stream(wire)
+    features_part, raw_part, counts, source = scan_stream()
     one_scan = features_part + raw_part
     frames = [f + b"\x00" for f in one_scan.split(b"\x00")[:-1]]
     target_bytes = 300_000 if quick else 2_000_000

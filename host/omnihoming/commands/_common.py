@@ -2,6 +2,14 @@
 
 import sys
 
+from omnihoming.errors import BadInput
+from omnihoming.homing import CommandMover, DEFAULT_MODE, PromptMover, VirtualMover
+from omnihoming.method.solve import MODES
+from omnihoming.places import PlaceLibrary
+from omnihoming.rig.connect import open_device
+from omnihoming.rig.virtual import parse_pose
+from omnihoming.scanfile import parse_scan
+
 
 def add_port(p):
     p.add_argument("--port", metavar="DEV",
@@ -25,9 +33,6 @@ def add_virtual_start(p):
 
 
 def add_mode(p):
-    from omnihoming.homing import DEFAULT_MODE
-    from omnihoming.solve import MODES
-
     p.add_argument("--mode", choices=MODES, default=DEFAULT_MODE,
                    help="solver mode (default: %s; the paper's is fuzzy)" % DEFAULT_MODE)
 
@@ -51,9 +56,6 @@ def say(msg):
 
 def open_board(args):
     """(device, board) for the command: the --port board, or a fresh virtual board."""
-    from omnihoming.board import parse_pose
-    from omnihoming.device import open_device
-
     kw = {}
     if getattr(args, "world", None):
         kw["world"] = args.world
@@ -62,29 +64,21 @@ def open_board(args):
     if args.port is None:
         return open_device(None, **kw)
     if kw:
-        from omnihoming.errors import BadInput
-
         raise BadInput("--world and --pose start a virtual board; with --port use 'homing pose --set'")
     return open_device(args.port)
 
 
 def library(args, create=True):
-    from omnihoming.places import PlaceLibrary
-
     return PlaceLibrary(args.db, create=create)
 
 
 def target_scan(lib, name):
     """The stored scan of place ``name`` as a ``Scan`` (refused with the place named if damaged)."""
-    from omnihoming.scanfile import parse_scan
-
     place = lib.get(name)
     return parse_scan(place.scan_dict(), path="place %r in %s" % (name, lib.path))
 
 
 def mover_for(args, dev):
-    from omnihoming.homing import CommandMover, PromptMover, VirtualMover
-
     if dev.info.get("board") == "virtual" and not args.drive:
         return VirtualMover(dev, noise_frac=args.motion_noise)
     if args.drive:

@@ -3,6 +3,9 @@
 import json
 import sys
 
+from omnihoming.bench import sections
+from omnihoming.errors import BadInput
+
 
 def add_arguments(p):
     p.add_argument("--json", action="store_true", help="print one JSON object with every figure")
@@ -30,9 +33,6 @@ def _flatten(obj, prefix=""):
 
 
 def run(args):
-    from omnihoming.bench import sections
-    from omnihoming.errors import BadInput
-
     available = dict(sections())
     wanted = list(available)
     if args.only:

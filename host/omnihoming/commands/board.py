@@ -1,5 +1,7 @@
 """``homing board``: start a virtual board, print its device path first, serve until interrupted."""
 
+from omnihoming.rig.virtual import VirtualBoard, parse_heap, parse_pose
+
 
 def add_arguments(p):
     p.add_argument("--world", metavar="FILE", help="world description (JSON); default: the shipped "
@@ -24,8 +26,6 @@ def run(args):
     import signal
     import sys
     import threading
-
-    from omnihoming.board import VirtualBoard, parse_heap, parse_pose
 
     if args.heap:
         parse_heap(args.heap)  # refuse a bad size before anything starts

@@ -9,6 +9,9 @@ the capture holds, 2 only when the file cannot be read. ``-`` reads standard inp
 import json
 import sys
 
+from omnihoming.errors import BadInput
+from omnihoming.link import StreamDecoder
+
 _CHUNK = 1 << 16
 
 
@@ -20,8 +23,6 @@ def add_arguments(p):
 
 
 def _open(path):
-    from omnihoming.errors import BadInput
-
     try:
         return sys.stdin.buffer if path == "-" else open(path, "rb")
     except OSError as exc:
@@ -29,8 +30,6 @@ def _open(path):
 
 
 def _chunks(stream, path):
-    from omnihoming.errors import BadInput
-
     try:
         while True:
             try:
@@ -62,8 +61,6 @@ def _brief(fields, width=96):
 
 
 def run(args):
-    from omnihoming.protocol import StreamDecoder
-
     dec = StreamDecoder()
     out = sys.stdout
     stream = _open(args.capture)  # a file that cannot be opened is refused before any output

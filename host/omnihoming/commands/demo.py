@@ -8,6 +8,19 @@ and outputs (Figs. 6–7) and the homing path on the world map.
 
 import sys
 
+from omnihoming import fw  # noqa: F401  (registers omnihoming_fw)
+from omnihoming import plots
+from omnihoming.acquire import take_scan
+from omnihoming.homing import DEFAULT_MODE, VirtualMover, home_to
+from omnihoming.link.session import Device
+from omnihoming.method.solve import solve
+from omnihoming.places import PlaceLibrary
+from omnihoming.report import paper_table
+from omnihoming.rig.flash import flash
+from omnihoming.rig.virtual import VirtualBoard, default_world
+from omnihoming.scanfile import parse_scan, save_scan, scan_to_doc
+from omnihoming_fw.boards.virtual.world import World
+
 
 def add_arguments(p):
     p.add_argument("--out", metavar="DIR", default="demo-out",
@@ -25,19 +38,6 @@ def run(args):
     import json
     import math
     from pathlib import Path
-
-    from omnihoming import plots
-    from omnihoming.acquire import take_scan
-    from omnihoming.board import VirtualBoard, default_world
-    from omnihoming.commands.solve import paper_table
-    from omnihoming.device import Device
-    from omnihoming.flash import flash
-    from omnihoming.homing import DEFAULT_MODE, VirtualMover, home_to
-    from omnihoming.places import PlaceLibrary
-    from omnihoming.scanfile import parse_scan, save_scan, scan_to_doc
-    from omnihoming.solve import solve
-    import omnihoming.fw  # noqa: F401  (makes omnihoming_fw importable)
-    from omnihoming_fw.boards.virtual.world import World
 
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)

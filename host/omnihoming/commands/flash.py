@@ -3,6 +3,9 @@
 import json
 import sys
 
+from omnihoming.rig.flash import flash
+from omnihoming.rig.virtual import VirtualBoard
+
 
 def add_arguments(p):
     p.add_argument("--port", metavar="DEV",
@@ -13,16 +16,12 @@ def add_arguments(p):
 
 
 def run(args):
-    from omnihoming.flash import flash
-
     def say(msg):
         print("flash: %s" % msg, file=sys.stderr)
 
     board = None
     port = args.port
     if port is None:
-        from omnihoming.board import VirtualBoard
-
         board = VirtualBoard()
         port = board.start()
         say("no --port: flashing a fresh virtual board on %s" % port)

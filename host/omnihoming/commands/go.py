@@ -6,8 +6,10 @@ person to make. Exit 0 when arrived, 3 when the loop stopped without arriving.
 """
 
 from omnihoming.commands import _common
-
-EXIT_NOT_ARRIVED = 3
+from omnihoming.errors import EXIT_NOT_ARRIVED
+from omnihoming.homing import home_to
+from omnihoming.report import homing_run
+from omnihoming.rig.connect import close_device
 
 
 def add_arguments(p):
@@ -21,9 +23,6 @@ def add_arguments(p):
 
 
 def run(args):
-    from omnihoming.device import close_device
-    from omnihoming.homing import home_to
-
     with _common.library(args, create=False) as lib:
         target = _common.target_scan(lib, args.name)
     dev, board = _common.open_board(args)
@@ -33,18 +32,5 @@ def run(args):
                          say=_common.say)
     finally:
         close_device(dev, board)
-    report(result, args.json)
+    homing_run(result, args.json)
     return 0 if result.arrived else EXIT_NOT_ARRIVED
-
-
-def report(result, as_json):
-    import json
-
-    if as_json:
-        print(json.dumps(result.as_dict(), sort_keys=True))
-        return
-    verdict = "arrived at" if result.arrived else "did not reach"
-    line = "%s %s after %d step(s): %s" % (verdict, result.place, len(result.steps), result.reason)
-    if result.final_true_distance_mm is not None:
-        line += " (virtual truth: %.0f mm from the place)" % result.final_true_distance_mm
-    print(line)

@@ -1,6 +1,7 @@
 """``homing info [--port DEV] [--json]``: firmware and protocol version, board geometry, status."""
 
 from omnihoming.commands import _common
+from omnihoming.rig.connect import close_device, open_device
 
 
 def add_arguments(p):
@@ -20,8 +21,6 @@ def describe(info):
 
 def run(args):
     import json
-
-    from omnihoming.device import close_device, open_device
 
     dev, board = open_device(args.port)
     try:

@@ -1,6 +1,9 @@
 """``homing pose [--port DEV] [--set X,Y] [--json]``: the virtual robot's position, in mm."""
 
 from omnihoming.commands import _common
+from omnihoming.errors import BadInput
+from omnihoming.rig.connect import close_device
+from omnihoming.rig.virtual import parse_pose
 
 
 def add_arguments(p):
@@ -11,10 +14,6 @@ def add_arguments(p):
 
 def run(args):
     import json
-
-    from omnihoming.board import parse_pose
-    from omnihoming.device import close_device
-    from omnihoming.errors import BadInput
 
     target = parse_pose(args.set) if args.set else None
     dev, board = _common.open_board(args)

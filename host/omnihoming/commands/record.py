@@ -1,6 +1,10 @@
 """``homing record NAME [--port DEV] [--db FILE] [--replace] [--json]``: scan here, store as NAME."""
 
+from omnihoming.acquire import take_scan
 from omnihoming.commands import _common
+from omnihoming.places import check_name
+from omnihoming.rig.connect import close_device
+from omnihoming.scanfile import scan_to_doc
 
 
 def add_arguments(p):
@@ -15,11 +19,6 @@ def add_arguments(p):
 
 def run(args):
     import json
-
-    from omnihoming.acquire import take_scan
-    from omnihoming.device import close_device
-    from omnihoming.places import check_name
-    from omnihoming.scanfile import scan_to_doc
 
     check_name(args.name)
     with _common.library(args) as lib:

@@ -1,6 +1,10 @@
 """``homing route A B … [--port DEV] [--db FILE] [...]``: home through places A, B, … in order."""
 
 from omnihoming.commands import _common
+from omnihoming.errors import EXIT_NOT_ARRIVED
+from omnihoming.homing import home_to
+from omnihoming.report import homing_run
+from omnihoming.rig.connect import close_device
 
 
 def add_arguments(p):
@@ -16,10 +20,6 @@ def add_arguments(p):
 def run(args):
     import json
 
-    from omnihoming.commands.go import EXIT_NOT_ARRIVED, report
-    from omnihoming.device import close_device
-    from omnihoming.homing import home_to
-
     with _common.library(args, create=False) as lib:
         targets = [(name, _common.target_scan(lib, name)) for name in args.names]
     dev, board = _common.open_board(args)
@@ -32,7 +32,7 @@ def run(args):
                           max_steps=args.max_steps, mode=args.mode, say=_common.say)
             legs.append(leg)
             if not args.json:
-                report(leg, False)
+                homing_run(leg, False)
             if not leg.arrived:
                 break
     finally:

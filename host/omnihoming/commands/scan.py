@@ -5,7 +5,11 @@ fetched from the board after the scan. ``--json`` prints the board's scan statis
 on stdout. Progress goes to stderr.
 """
 
+from omnihoming.acquire import take_scan
 from omnihoming.commands import _common
+from omnihoming.errors import BadInput
+from omnihoming.rig.connect import close_device, open_device
+from omnihoming.scanfile import save_scan
 
 
 def add_arguments(p):
@@ -20,11 +24,6 @@ def add_arguments(p):
 def run(args):
     import json
     import sys
-
-    from omnihoming.acquire import take_scan
-    from omnihoming.device import close_device, open_device
-    from omnihoming.errors import BadInput
-    from omnihoming.scanfile import save_scan
 
     sonar_step_ddeg = int(round(args.sonar_step * 10))
     # the board's rule (firmware/scanner.py check): whole tenths, >= 0.5 degree, dividing 360

@@ -8,16 +8,17 @@ support an answer is reported as such (exit 0, ``answerable: false``); unusable 
 """
 
 import json
-import math
 import sys
 
-MODE_CHOICES = ("fuzzy", "singleton", "measured", "robust")
+from omnihoming.method.solve import MODES, solve
+from omnihoming.report import paper_table, scan_truth
+from omnihoming.scanfile import load_scan
 
 
 def add_arguments(p):
     p.add_argument("target", metavar="TARGET", help="omniscan/1 file scanned at the target place")
     p.add_argument("current", metavar="CURRENT", help="omniscan/1 file scanned at the current place")
-    p.add_argument("--mode", choices=MODE_CHOICES, default="fuzzy",
+    p.add_argument("--mode", choices=MODES, default="fuzzy",
                    help="fuzzy (default, paper §3), singleton, measured (crisp eq. 3.1), "
                         "or robust (fuzzy inputs fused as vectors by robust least squares)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
@@ -29,69 +30,7 @@ def _fmt(v, spec):
     return "-" if v is None else spec % v
 
 
-def _truth(target, current):
-    t = target.true_position_mm()
-    c = current.true_position_mm()
-    if t is None or c is None:
-        return None
-    dx, dy = c[0] - t[0], c[1] - t[1]
-    return math.hypot(dx, dy), math.degrees(math.atan2(dy, dx)) % 360.0
-
-
-def _dang(a, b):
-    return (a - b + 180.0) % 360.0 - 180.0
-
-
-def paper_table(target, current, out):
-    """Print a table shaped like the paper's Table 1: every matched pair's l and α in the paper's
-    three modes, the final solutions, robust beside them, and errors when both scans carry a pose."""
-    from omnihoming.match import match
-    from omnihoming.solve import PAPER_MODES, _as_arrays, solve
-
-    tgt = _as_arrays(target)
-    cur = _as_arrays(current)
-    pairs = match(cur, tgt)
-    sols = {m: solve(tgt, cur, m, pairs=pairs) for m in PAPER_MODES + ("robust",)}
-    truth = _truth(target, current)
-
-    def cell(l_mm, a_deg):
-        if l_mm is None:
-            return "%-26s" % "no answer"
-        s = "%7.1f" % (l_mm / 10.0)
-        if truth:
-            s += " (%+6.1f)" % ((truth[0] - l_mm) / 10.0)
-        s += " %6.1f°" % a_deg if a_deg is not None else "      -"
-        if truth and a_deg is not None:
-            s += " (%+5.1f°)" % _dang(a_deg, truth[1])
-        return "%-26s" % s
-
-    head = "%-11s" % "pair (i,j)" + "".join("%-26s" % ("%s: l cm%s, α%s" % (
-        m, " (err)" if truth else "", " (err)" if truth else "")) for m in PAPER_MODES)
-    print("Homing vector target → current, per matched pair (i current, j target); "
-          "l in cm%s" % (", err = true − l and α − true" if truth else ""), file=out)
-    print(head, file=out)
-    for k in range(len(pairs[0])):
-        row = "%-11s" % ("(%d, %d)" % (pairs[0][k], pairs[1][k]))
-        for m in PAPER_MODES:
-            p = sols[m].pairs[k]
-            row += cell(p.l_mm, p.alpha_deg)
-        print(row, file=out)
-    row = "%-11s" % "final"
-    for m in PAPER_MODES:
-        row += cell(sols[m].l_mm, sols[m].alpha_deg)
-    print(row, file=out)
-    r = sols["robust"]
-    print("%-11s%s  (beyond the paper: robust vector fusion)" % ("robust", cell(r.l_mm, r.alpha_deg)),
-          file=out)
-    if truth:
-        print("truth     %7.1f cm %6.1f°" % (truth[0] / 10.0, truth[1]), file=out)
-    return 0
-
-
 def run(args):
-    from omnihoming.scanfile import load_scan
-    from omnihoming.solve import solve
-
     target = load_scan(args.target)
     current = load_scan(args.current)
     out = sys.stdout
@@ -100,7 +39,7 @@ def run(args):
     sol = solve(target, current, args.mode)
     if args.json:
         doc = sol.to_json()
-        truth = _truth(target, current)
+        truth = scan_truth(target, current)
         if truth is not None:
             doc["truth"] = {"l_mm": round(truth[0], 4), "alpha_deg": round(truth[1], 4)}
         json.dump(doc, out)

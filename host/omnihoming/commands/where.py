@@ -1,6 +1,10 @@
 """``homing where NAME [--port DEV] [--db FILE] [--mode M] [--json]``: the vector to a stored place."""
 
+from omnihoming.acquire import take_scan
 from omnihoming.commands import _common
+from omnihoming.homing import errors_for
+from omnihoming.method.solve import solve
+from omnihoming.rig.connect import close_device
 
 
 def add_arguments(p):
@@ -15,11 +19,6 @@ def add_arguments(p):
 
 def run(args):
     import json
-
-    from omnihoming.acquire import take_scan
-    from omnihoming.device import close_device
-    from omnihoming.homing import errors_for
-    from omnihoming.solve import solve
 
     with _common.library(args, create=False) as lib:
         target = _common.target_scan(lib, args.name)

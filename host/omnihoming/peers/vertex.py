@@ -1,4 +1,4 @@
-"""Dong & Shah's vertex method (1987) for the fuzzy pair of paper eq. 3.2: a peer of omnihoming.fuzzy.
+"""Dong & Shah's vertex method (1987) for the fuzzy pair of paper eq. 3.2: a peer of omnihoming.method.fuzzy.
 
 At each level, f is evaluated at the 2⁴ = 16 corners of the box of input cuts and the cut is taken
 as [min, max] of those values.  That is exact when f is monotone in each input over the box, and too
@@ -9,7 +9,7 @@ to an arc.  Bearings are unwrapped around the core bearing, as ours are.
 
 import numpy as np
 
-from omnihoming import fuzzy
+from omnihoming.method import fuzzy
 
 _DEG = np.pi / 180.0
 

@@ -18,11 +18,13 @@ import sys
 import time
 import zlib
 
+import serial
+
 from omnihoming.errors import DeviceError
-from omnihoming.protocol import (ERROR_CODES, FINGERPRINT, NAK_CODES, PROTO_VERSION,
-                                 StreamDecoder, TYPE_CODES, encode_frame)
-from omnihoming.protocol.codec import FEATURE_FIELDS, FEATURE_FORMAT
-from omnihoming.protocol.schema import FEATURES_PER_FRAME, RAW_PER_FRAME
+from omnihoming.link.codec import FEATURE_FIELDS, FEATURE_FORMAT, encode_frame
+from omnihoming.link.schema import (ERROR_CODES, FEATURES_PER_FRAME, FINGERPRINT, NAK_CODES,
+                                    PROTO_VERSION, RAW_PER_FRAME, TYPE_CODES)
+from omnihoming.link.stream import StreamDecoder
 
 _FEATURE_STRUCT = struct.Struct(FEATURE_FORMAT)
 _RECORD_KEYS = FEATURE_FIELDS
@@ -30,8 +32,8 @@ BOARD_KINDS = {0: "virtual", 1: "rp2040"}
 # A command's answer comes within milliseconds (a USB or pty board) to ~25 ms (a 258-byte frame at
 # 115200 baud); 0.5 s allows for a loaded host. Six tries: a line that loses one short frame in four
 # still gets a command through (1 − 0.44⁶ ≈ 99 %), and a silent board is found in about 3 s.
-_ACK_TIMEOUT_S = 0.5
-_RETRIES = 6
+ACK_TIMEOUT_S = 0.5
+RETRIES = 6
 
 
 class BoardRestarted(DeviceError):
@@ -80,12 +82,10 @@ class Device:
 
     def __init__(self, port, silence_s=5.0, ack_timeout_s=None, retries=None, progress=True,
                  handshake=True, repair_s=60.0):
-        import serial
-
         self.port_name = port
         self.silence_s = silence_s
-        self.ack_timeout_s = _ACK_TIMEOUT_S if ack_timeout_s is None else ack_timeout_s
-        self.retries = _RETRIES if retries is None else retries
+        self.ack_timeout_s = ACK_TIMEOUT_S if ack_timeout_s is None else ack_timeout_s
+        self.retries = RETRIES if retries is None else retries
         self.progress = progress
         # How long a scan may spend fetching again what a damaged line lost before the command
         # says the link is too bad (a clean line needs no repair at all).
@@ -134,8 +134,6 @@ class Device:
         return False
 
     def _write(self, frame):
-        import serial
-
         try:
             # A leading delimiter ends whatever garbage the board may hold before our frame
             # (line noise, a half-sent frame of a killed host): the board then sees an empty frame,
@@ -155,8 +153,6 @@ class Device:
 
     def _read(self):
         """Packets from what the port has now (waits up to the port timeout for a first byte)."""
-        import serial
-
         try:
             n = self._ser.in_waiting
             data = self._ser.read(n or 1)
@@ -559,87 +555,3 @@ class Device:
             if 2 * still > len(missing):
                 batch = max(4, min(batch, RAW_PER_FRAME) // 2)
 
-
-#: USB (VID, PID) of MicroPython's own USB CDC: the Raspberry Pi RP2040 port, and the generic
-#: MicroPython ID (pyboard and ports without a vendor ID of their own).
-MICROPYTHON_USB_IDS = {(0x2E8A, 0x0005), (0xF055, 0x9800), (0xF055, 0x9802)}
-
-
-def find_boards():
-    """Serial devices that are MicroPython boards, by USB VID/PID (``serial.tools.list_ports``)."""
-    from serial.tools import list_ports
-
-    return sorted(p.device for p in list_ports.comports()
-                  if p.vid is not None and (p.vid, p.pid) in MICROPYTHON_USB_IDS)
-
-
-def default_port():
-    """The board a command uses when ``--port`` is not given: ``$HOMING_PORT``, else the one
-    MicroPython board plugged in, else None (a fresh virtual board). ``virtual`` forces the latter.
-    """
-    env = os.environ.get("HOMING_PORT")
-    if env:
-        return None if env == "virtual" else env
-    found = find_boards()
-    if len(found) > 1:
-        raise DeviceError("several MicroPython boards are plugged in (%s): choose one with --port "
-                          "or HOMING_PORT" % ", ".join(found))
-    return found[0] if found else None
-
-
-def open_device(port=None, boot_s=10.0, **board_kw):
-    """``(device, board)``: the board on ``port``; without one the board ``default_port()`` finds,
-    else a fresh virtual board (``port="virtual"`` forces that).
-
-    Call ``close_device(device, board)`` afterwards (it stops a board started here).
-    """
-    board = None
-    if port is None and not board_kw:
-        port = default_port()
-    if port == "virtual":
-        port = None
-    if port is None:
-        from omnihoming.board import VirtualBoard
-
-        board = VirtualBoard(**board_kw)
-        port = board.start()
-        try:
-            return _first_contact(port, boot_s), board
-        except DeviceError as exc:
-            text = board.boot_text()
-            board.stop()
-            if text:
-                # what it printed before the REPL took over (after that: our frames as "code")
-                lines = text.split("\nMicroPython ", 1)[0].strip().splitlines()
-                errors = [ln for ln in lines if "Error" in ln]
-                said = (errors or lines or ["(nothing)"])[-1].strip()
-                raise DeviceError("%s; the virtual board's firmware said: %s" % (exc, said)) from None
-            raise
-        except BaseException:
-            board.stop()
-            raise
-    return Device(port), None
-
-
-def _first_contact(port, boot_s=10.0):
-    """A freshly started board needs a moment to boot; keep asking until it answers."""
-    deadline = time.monotonic() + boot_s
-    damaged = None
-    while True:
-        try:
-            # one quick try per round while it boots, then the session's usual patience
-            dev = Device(port, ack_timeout_s=0.5, retries=1)
-            dev.ack_timeout_s, dev.retries = _ACK_TIMEOUT_S, _RETRIES
-            return dev
-        except DeviceError as exc:
-            if getattr(exc, "damaged", False):
-                damaged = exc  # a damaged answer says more than a later silence
-            if time.monotonic() >= deadline:
-                raise damaged or exc
-
-
-def close_device(device, board):
-    if device is not None:
-        device.close()
-    if board is not None:
-        board.stop()

@@ -37,6 +37,7 @@ import pty
 import re
 import select
 import shutil
+import struct
 import subprocess
 import sys
 import tempfile
@@ -47,14 +48,14 @@ from pathlib import Path
 
 from omnihoming.errors import BadInput, DeviceError
 from omnihoming.fw import FIRMWARE_DIR
+from omnihoming.rig.image import write_factory_image
+from omnihoming.scanfile import load_scan
 
 #: Name of the rig description in the board directory (read by boards/virtual/hw.py).
 RIG_FILE = "virtual_rig.json"
 #: The firmware's stderr and the text it prints while booting (a traceback, the REPL banner) are
 #: appended here, in the board directory, with a line per start and exit.
 LOG_FILE = "firmware.log"
-#: Written last by write_factory_image: the list of the image's files (present = image complete).
-FACTORY_STAMP = ".factory_image"
 
 # Bytes queued towards a side that does not read are dropped beyond this (a USB CDC with no host
 # reading drops too); 64 KiB holds more than one whole scan's feature stream.
@@ -114,61 +115,6 @@ def default_world():
     return FIRMWARE_DIR / "boards" / "virtual" / "worlds" / "default.json"
 
 
-def image_sources(firmware_dir=FIRMWARE_DIR, kind="virtual"):
-    """The firmware files that make up a board's image, as paths relative to ``firmware_dir``.
-
-    Everything under ``firmware/`` that is a module, except the other boards' wiring packages.
-    """
-    firmware_dir = Path(firmware_dir)
-    out = []
-    for path in sorted(firmware_dir.rglob("*.py")):
-        rel = path.relative_to(firmware_dir)
-        if "__pycache__" in rel.parts or rel.parts[0] == "tests":
-            continue
-        if rel.parts[0] == "boards" and len(rel.parts) > 2 and rel.parts[1] != kind:
-            continue
-        out.append(rel)
-    return out
-
-
-def mpy_cross_exe():
-    import mpy_cross  # the PyPI package ships the binary
-
-    mpy_cross.fix_perms()
-    return mpy_cross.mpy_cross
-
-
-def write_factory_image(board_dir, firmware_dir=FIRMWARE_DIR, kind="virtual", march="x64"):
-    """Populate ``board_dir`` with the firmware compiled by mpy-cross; return the files written.
-
-    ``main.py`` is copied as source (a board runs ``main.py``); every other module becomes ``.mpy``
-    for the unix port's architecture (``-march=x64``, so viper code is native in the image).
-    """
-    board_dir = Path(board_dir)
-    firmware_dir = Path(firmware_dir)
-    written = []
-    stamp = board_dir / FACTORY_STAMP
-    if stamp.exists():
-        stamp.unlink()
-    for rel in image_sources(firmware_dir, kind):
-        src = firmware_dir / rel
-        if rel == Path("main.py"):
-            dst = board_dir / rel
-            dst.parent.mkdir(parents=True, exist_ok=True)
-            shutil.copyfile(src, dst)
-        else:
-            dst = board_dir / rel.with_suffix(".mpy")
-            dst.parent.mkdir(parents=True, exist_ok=True)
-            # -s: the source name recorded in tracebacks is the module's path in the image.
-            proc = subprocess.run([mpy_cross_exe(), "-march=%s" % march, "-s", str(rel),
-                                   "-o", str(dst), str(src)], capture_output=True, text=True)
-            if proc.returncode != 0:
-                raise DeviceError("mpy-cross failed on %s: %s" % (rel, proc.stderr.strip()))
-        written.append(dst.relative_to(board_dir))
-    stamp.write_text("\n".join(str(p) for p in written) + "\n")
-    return written
-
-
 def _set_nonblocking(fd):
     os.set_blocking(fd, False)
 
@@ -215,8 +161,6 @@ class VirtualBoard:
                 raise BadInput("--replay %s: no such file" % self.replay)
             # The full check of the scan's fields is the scan-file loader's; refuse here what the
             # board's replay sensors could not use, before the board starts.
-            from omnihoming.scanfile import load_scan
-
             scan = load_scan(self.replay)
             if not scan.intensity or not scan.ranges_mm:
                 raise BadInput("--replay %s: needs both raw profiles (intensity and range)"
@@ -240,12 +184,8 @@ class VirtualBoard:
         A 3600-sample JSON scan does not fit a 32 KB heap as parsed lists; two little-endian u16
         arrays do, read straight into preallocated arrays.
         """
-        from omnihoming.scanfile import load_scan
-
         scan = load_scan(self.replay)
         out = self.board_dir / "replay.bin"
-        import struct
-
         header = struct.pack("<4sHHHH", b"OMRP", len(scan.intensity), len(scan.ranges_mm),
                              int(round(scan.intensity_step_deg * 10)),
                              int(round(scan.range_step_deg * 10)))

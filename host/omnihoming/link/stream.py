@@ -24,10 +24,10 @@ Rules (PROTOCOL.md, "Receiving"):
 import binascii
 import struct
 
-from omnihoming.protocol import cobs
-from omnihoming.protocol.codec import REASONS, FrameError, parse_checked
-from omnihoming.protocol.schema import (CRC_SIZE, FINGERPRINT, HEADER_SIZE, MAX_ENCODED, MAX_FRAME,
-                                        PROTO_VERSION)
+from omnihoming.link import cobs
+from omnihoming.link.codec import REASONS, FrameError, parse_checked
+from omnihoming.link.schema import (CRC_SIZE, FINGERPRINT, HEADER_SIZE, MAX_ENCODED, MAX_FRAME,
+                                    PROTO_VERSION)
 
 _CRC = struct.Struct("<I")
 _MIN_FRAME = HEADER_SIZE + CRC_SIZE

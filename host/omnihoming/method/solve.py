@@ -21,9 +21,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from omnihoming import fuzzify, fusion
-from omnihoming.config import DEFAULT
-from omnihoming.match import feature_arrays, match
+from omnihoming.errors import BadInput
+from omnihoming.method import fusion, fuzzify, fuzzy
+from omnihoming.method.config import DEFAULT
+from omnihoming.method.geometry import pair_polar, pair_vectors_mm
+from omnihoming.method.match import feature_arrays, match
 
 MODES = ("fuzzy", "singleton", "measured", "robust")
 PAPER_MODES = ("measured", "singleton", "fuzzy")
@@ -84,29 +86,12 @@ def _r(v, nd=4):
     return round(v, nd) if math.isfinite(v) else None
 
 
-def _as_arrays(scan):
+def as_arrays(scan):
+    """A scan (``Scan``, a list of ``Feature`` or ``feature_arrays`` dict) as feature arrays."""
     if isinstance(scan, dict):
         return scan
     features = getattr(scan, "features", scan)
     return feature_arrays(features or [])
-
-
-def crisp_pairs(r_t, r_c, theta_t_deg, theta_c_deg):
-    """Eq. 3.1 on crisp values: (l_mm, α_deg in [0, 360)) arrays; α NaN where l = 0."""
-    tt = np.radians(theta_t_deg)
-    tc = np.radians(theta_c_deg)
-    x = r_t * np.cos(tt) - r_c * np.cos(tc)
-    y = r_t * np.sin(tt) - r_c * np.sin(tc)
-    l = np.hypot(x, y)
-    a = np.where(l > 0, np.degrees(np.arctan2(y, x)) % 360.0, np.nan)
-    return l, a
-
-
-def crisp_vectors_mm(r_t, r_c, theta_t_deg, theta_c_deg):
-    """Eq. 2.1 as vectors C − T, shape (n, 2)."""
-    tt = np.radians(theta_t_deg)
-    tc = np.radians(theta_c_deg)
-    return np.stack([r_t * np.cos(tt) - r_c * np.cos(tc), r_t * np.sin(tt) - r_c * np.sin(tc)], axis=-1)
 
 
 def levels_for(cfg):
@@ -119,8 +104,6 @@ def fuzzy_pairs(numbers, cfg=DEFAULT):
     Returns (l_coa, α_coa (NaN when undefined at every level), levels, l_lo, l_hi, a_lo, a_hi,
     a_defined), the cut arrays of shape (n_pairs, n_levels).
     """
-    from omnihoming import fuzzy
-
     # fuzzy.py takes (P, 3) arrays of (m, a, b).
     r_t, r_c, th_t, th_c = (np.stack(x, axis=1) for x in numbers)
     levels = levels_for(cfg)
@@ -148,11 +131,9 @@ def solve(target, current, mode="fuzzy", cfg=DEFAULT, pairs=None, details=True, 
     exact cuts + COA by a peer's (``omnihoming.peers``), for the bench; it implies ``details`` false.
     """
     if mode not in MODES:
-        from omnihoming.errors import BadInput
-
         raise BadInput("unknown mode %r (choose from %s)" % (mode, ", ".join(MODES)))
-    tgt = _as_arrays(target)
-    cur = _as_arrays(current)
+    tgt = as_arrays(target)
+    cur = as_arrays(current)
     ic, it = match(cur, tgt, cfg) if pairs is None else (np.asarray(pairs[0], int), np.asarray(pairs[1], int))
     n = len(ic)
     if n == 0:
@@ -170,7 +151,7 @@ def solve(target, current, mode="fuzzy", cfg=DEFAULT, pairs=None, details=True, 
         a_pair = a_pair % 360.0
         l_sig = a_sig = None
     elif mode == "measured":
-        l_pair, a_pair = crisp_pairs(r_t[0], r_c[0], th_t[0], th_c[0])
+        l_pair, a_pair = pair_polar(r_t[0], r_c[0], th_t[0], th_c[0])
         l_sig = a_sig = None
     else:
         cuts = fuzzy_pairs(numbers, cfg)
@@ -188,7 +169,7 @@ def solve(target, current, mode="fuzzy", cfg=DEFAULT, pairs=None, details=True, 
         # Each pair's vector from the centroids of its fuzzy inputs (m + (b − a)/3), not from the
         # COA of l̃ and α̃: |v| ≥ 0 biases the COA of a short l̃ upwards, the centroids are not.
         cen = [x[0] + (x[2] - x[1]) / 3.0 for x in (r_t, r_c, th_t, th_c)]
-        vec = crisp_vectors_mm(*cen)
+        vec = pair_vectors_mm(*cen)
         covs = fusion.pair_covariances(r_t[0], r_c[0], th_t[0], th_c[0],
                                        (_sigma(r_t), _sigma(r_c), _sigma(th_t), _sigma(th_c)),
                                        floor_mm=cfg.robust_sigma_floor_mm)
@@ -229,16 +210,3 @@ def _unanswerable(mode, reason, cur, tgt):
     return Solution(mode=mode, l_mm=None, alpha_deg=None, home_heading_deg=None, answerable=False,
                     reason=reason, uncertainty=unc, n_current=len(cur["theta_deg"]),
                     n_target=len(tgt["theta_deg"]))
-
-
-def errors_vs_truth(solution, target_xy_mm, current_xy_mm):
-    """(distance error mm, bearing error deg) of a solution against true positions, or None."""
-    if not solution.answerable or target_xy_mm is None or current_xy_mm is None:
-        return None
-    dx = current_xy_mm[0] - target_xy_mm[0]
-    dy = current_xy_mm[1] - target_xy_mm[1]
-    ex = solution.l_mm * math.cos(math.radians(solution.alpha_deg)) - dx
-    ey = solution.l_mm * math.sin(math.radians(solution.alpha_deg)) - dy
-    true_alpha = math.degrees(math.atan2(dy, dx)) % 360.0
-    da = (solution.alpha_deg - true_alpha + 180.0) % 360.0 - 180.0
-    return math.hypot(ex, ey), da

@@ -17,7 +17,9 @@ Functions take arrays (one entry per feature) and return (m, a, b) arrays.
 
 import numpy as np
 
-from omnihoming.config import DEFAULT
+from omnihoming import fw  # noqa: F401  (registers omnihoming_fw)
+from omnihoming.method.config import DEFAULT
+import omnihoming_fw.edges as edges
 
 
 def border_fraction(wc_deg, wm_deg):
@@ -29,9 +31,6 @@ def border_fraction(wc_deg, wm_deg):
 
 def _rcd_tolerance_mm(r_mm):
     """The edge detector's constant-range tolerance at r̂ (firmware edges: one definition)."""
-    from omnihoming import fw  # noqa: F401
-    import omnihoming_fw.edges as edges
-
     return np.maximum(float(edges.RCD_TOL_MM), edges.RCD_TOL_PERMILLE / 1000.0 * r_mm)
 
 

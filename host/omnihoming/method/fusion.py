@@ -19,11 +19,8 @@ import math
 
 import numpy as np
 
-from omnihoming.config import DEFAULT
-
-
-def wrap360(x_deg):
-    return np.asarray(x_deg, float) % 360.0
+from omnihoming.method.config import DEFAULT
+from omnihoming.method.match import geometric_median
 
 
 def paper_weights(r_t_mm, r_c_mm, theta_t_deg, theta_c_deg, cfg=DEFAULT):
@@ -153,8 +150,6 @@ def fuse_robust(vectors_mm, covs, cfg=DEFAULT):
     v = v[ok]
     info = _inv2(covs[ok])
     # Start from the geometric median (50% breakdown), then reweight.
-    from omnihoming.match import geometric_median
-
     x = geometric_median(v)
     rw = np.ones(n)
     for _ in range(cfg.robust_iters):

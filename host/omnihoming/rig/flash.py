@@ -13,7 +13,9 @@ The same path serves a real RP2040 board and the virtual board (whose filesystem
 5. reset the board so that it runs the flashed files, and wait for it to answer INFO.
 """
 
+import binascii
 import hashlib
+import struct
 import subprocess
 import sys
 import tempfile
@@ -21,14 +23,17 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
+import serial
+
 from omnihoming.errors import BadInput, DeviceError
 from omnihoming.fw import FIRMWARE_DIR
-
-#: mpy-cross architecture for each board kind: native/viper code must match the board's CPU.
-MARCH = {"virtual": "x64", "rp2040": "armv6m"}
+from omnihoming.link import cobs
+from omnihoming.link.codec import encode_frame, frame_raw
+from omnihoming.link.session import BOARD_KINDS, Device
+from omnihoming.rig.image import MARCH, build_image
 
 #: How each kind is reset so that main.py runs again from the flashed files. The virtual board's
-#: launcher restarts the MicroPython process when it exits (host/omnihoming/board.py); a real board
+#: launcher restarts the MicroPython process when it exits (host/omnihoming/rig/virtual.py); a real board
 #: is hard-reset (a soft reset from the raw REPL would skip main.py).
 _RESET_CODE = {"virtual": "import sys; sys.exit()", "rp2040": "import machine; machine.reset()"}
 
@@ -51,24 +56,6 @@ class FlashReport:
         return {"port": self.port, "board": self.board, "updated": self.updated,
                 "up_to_date": self.up_to_date, "removed_shadows": self.removed_shadows,
                 "verified": self.verified, "info": self.info}
-
-
-def build_image(kind, out_dir, firmware_dir=FIRMWARE_DIR):
-    """Compile the firmware for ``kind`` into ``out_dir``; return the image's relative paths."""
-    from omnihoming.board import FACTORY_STAMP, write_factory_image
-
-    if kind not in MARCH:
-        raise BadInput("unknown board kind %r (known: %s)" % (kind, ", ".join(MARCH)))
-    out_dir = Path(out_dir)
-    files = [Path(p) for p in write_factory_image(out_dir, firmware_dir, kind=kind,
-                                                  march=MARCH[kind])]
-    (out_dir / FACTORY_STAMP).unlink(missing_ok=True)  # the stamp is the launcher's, not firmware
-    for data in sorted((Path(firmware_dir) / "boards" / kind).glob("*.json")):
-        rel = data.relative_to(firmware_dir)
-        (out_dir / rel).parent.mkdir(parents=True, exist_ok=True)
-        (out_dir / rel).write_bytes(data.read_bytes())
-        files.append(rel)
-    return sorted(files)
 
 
 def _mpremote(port, args, cwd=None):
@@ -102,8 +89,6 @@ def _identify(port, board, say):
     back to the REPL in its own terms (:func:`_hand_back_other_build`), so it can always be
     reflashed without a power cycle.
     """
-    from omnihoming.device import Device
-
     try:
         with Device(port, silence_s=2.0, progress=False) as dev:
             kind = dev.info["board"]
@@ -132,12 +117,6 @@ def _identify(port, board, say):
 
 def _frames_from(port, frame, wait_s):
     """Send ``frame``; the CRC-valid decoded frames the board sends back within ``wait_s``."""
-    import binascii
-
-    import serial
-
-    from omnihoming.protocol import cobs
-
     out = []
     try:
         with serial.Serial(port, baudrate=115200, timeout=0.05, exclusive=True) as ser:
@@ -171,11 +150,6 @@ def _hand_back_other_build(port, wait_s=1.5):
     fingerprint are read off the header of whatever it answers (its NAK of our INFO_REQ), then
     INFO_REQ and REPL are sent with those, and the board kind is INFO's sixth byte.
     """
-    import struct
-
-    from omnihoming.device import BOARD_KINDS
-    from omnihoming.protocol.codec import encode_frame, frame_raw
-
     frames = _frames_from(port, encode_frame("INFO_REQ", 0), wait_s)
     if not frames:
         return None
@@ -248,8 +222,6 @@ def flash(port, board=None, say=lambda msg: None, wait_info_s=15.0, firmware_dir
 
 
 def _wait_info(port, timeout_s):
-    from omnihoming.device import Device
-
     deadline = time.monotonic() + timeout_s
     last = None
     while time.monotonic() < deadline:

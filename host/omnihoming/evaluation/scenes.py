@@ -7,11 +7,25 @@ nearest-echo sonar with dropouts and range noise) and its features are extracted
 ``edges`` module, exactly what the board would send. Nothing is cached; everything is deterministic
 in the seed. Truth (the places' positions) is in each scan's ``meta.pose``.
 
-``python -m omnihoming.scenes --calibrate`` reruns the calibration of docs/CALIBRATION.md.
+``python -m omnihoming.evaluation.scenes --calibrate`` reruns the calibration of docs/CALIBRATION.md.
 """
 
+import argparse
+import json
 import math
+import sys
 from dataclasses import dataclass
+
+import numpy as np
+
+from omnihoming import fw  # noqa: F401  (registers omnihoming_fw)
+from omnihoming.evaluation.evaluate import evaluate, summarise
+from omnihoming.fw import FIRMWARE_DIR
+from omnihoming.method.config import DEFAULT
+from omnihoming.method.fuzzify import range_bias_mm, range_number
+from omnihoming.scanfile import Feature, Scan
+import omnihoming_fw.edges as edges
+from omnihoming_fw.boards.virtual import sensors, world as world_mod
 
 #: Scenes used to calibrate the method's constants (docs/CALIBRATION.md); the bench evaluates on
 #: ``bench.core.BENCH_SEED`` onwards, a range that never overlaps this one (the two differ by 10⁴
@@ -31,29 +45,18 @@ class ScenePair:
     world: object = None  # the boards.virtual.world.World (for calibration's true ranges)
 
 
-def _fw():
-    from omnihoming import fw  # noqa: F401  (registers omnihoming_fw)
-    from omnihoming_fw.boards.virtual import sensors, world
-    import omnihoming_fw.edges as edges
-
-    return world, sensors, edges
-
-
 def scan_at(world_obj, pose_mm, noise_seed, name="", heading_deg=0.0):
     """One simulated 360° scan at ``pose_mm``: raw profiles and the firmware's features.
 
     ``heading_deg``: the world bearing of the scanner's index mark (ccw), rendered in hundredths of a
     degree (the rig's unit); ``meta.pose.heading_deg`` records the heading rendered.
     """
-    from omnihoming.scanfile import Feature, Scan
-
-    _world, sensors, edges = _fw()
     heading_cdeg = int(round(heading_deg * 100.0)) % 36000
     rig = sensors.Rig(world_obj, pose_mm, seed=noise_seed, heading_cdeg=heading_cdeg)
     intensity, ranges = sensors.simulate_scan(rig)
     records = edges.extract(intensity, ranges)
     return Scan(intensity=list(intensity), intensity_step_deg=0.1, ranges_mm=list(ranges),
-                range_step_deg=360.0 / len(ranges), max_mm=_world.SONAR_MAX_MM,
+                range_step_deg=360.0 / len(ranges), max_mm=world_mod.SONAR_MAX_MM,
                 features=[Feature.from_record(r) for r in records],
                 meta={"board": "virtual", "scene": name, "noise_seed": noise_seed,
                       "pose": {"x_mm": pose_mm[0], "y_mm": pose_mm[1],
@@ -63,7 +66,6 @@ def scan_at(world_obj, pose_mm, noise_seed, name="", heading_deg=0.0):
 def generate_pairs(n, seed, keep_world=False, min_baseline_mm=300.0, max_baseline_mm=1500.0):
     """``n`` ScenePairs from rooms ``seed``, ``seed + 1``, … (PAIRS_PER_ROOM place pairs each),
     baselines uniform in [min_baseline_mm, max_baseline_mm] (default: DESIGN's 0.3–1.5 m)."""
-    world_mod, _sensors, _edges = _fw()
     out = []
     room = seed
     while len(out) < n:
@@ -87,9 +89,6 @@ def generate_pairs(n, seed, keep_world=False, min_baseline_mm=300.0, max_baselin
 
 def default_world_pair(noise_seed=1):
     """The default world's target and current scans (the paper-like experiment, l = 67 cm, α = 244°)."""
-    from omnihoming.fw import FIRMWARE_DIR
-
-    world_mod, _s, _e = _fw()
     w = world_mod.World.load(str(FIRMWARE_DIR / "boards" / "virtual" / "worlds" / "default.json"))
     t, c = w.places["target"], w.places["current"]
     ts = scan_at(w, t, 2 * noise_seed + 1, "default")
@@ -113,8 +112,6 @@ def feature_truth(scene_pairs):
     The true range is the ray cast from the true place at θ̂ (the nearest of θ̂ and θ̂ ± 0.2°, so a
     feature on an occluding edge takes the near surface, the landmark itself).
     """
-    import numpy as np
-
     rows = []
     for sp in scene_pairs:
         for scan in (sp.target, sp.current):
@@ -135,11 +132,6 @@ def fit_range_bias(table, inlier_mm=400.0):
     Inliers: |truth − r̂| < inlier_mm (beyond that the reading is another object's echo, which
     no per-feature rule can predict; matching's consensus has to drop those pairs).
     """
-    import numpy as np
-
-    from omnihoming.config import DEFAULT
-    from omnihoming.fuzzify import range_bias_mm
-
     r, tr, wc = table[:, 0], table[:, 1], table[:, 2]
     err = tr - r
     inl = np.abs(err) < inlier_mm
@@ -157,10 +149,6 @@ def fit_range_bias(table, inlier_mm=400.0):
 
 def range_coverage(table, cfg):
     """Fraction of features whose true range lies in the support of r̃, and the median width."""
-    import numpy as np
-
-    from omnihoming.fuzzify import range_number
-
     r, tr, wc, wm = table[:, 0], table[:, 1], table[:, 2], table[:, 3]
     m, a, b = range_number(r, wc, wm, cfg)
     inside = (tr >= m - a) & (tr <= m + b)
@@ -183,9 +171,6 @@ def calibrate(n_pairs=160, rounds=2, log=None):
 
     Objective: fuzzy mode's median + 0.3 × p90 position error (mm). Returns a report dict.
     """
-    from omnihoming.bench.core import evaluate, summarise
-    from omnihoming.config import DEFAULT
-
     log = log or (lambda *a: None)
     pairs = generate_pairs(n_pairs, CALIBRATION_SEED, keep_world=True)
     table = feature_truth(pairs)
@@ -223,11 +208,7 @@ def calibrate(n_pairs=160, rounds=2, log=None):
 
 
 def main(argv=None):
-    import argparse
-    import json
-    import sys
-
-    p = argparse.ArgumentParser(prog="python -m omnihoming.scenes",
+    p = argparse.ArgumentParser(prog="python -m omnihoming.evaluation.scenes",
                                 description="calibrate the method's constants on generated scenes")
     p.add_argument("--calibrate", action="store_true", help="run the calibration of docs/CALIBRATION.md")
     p.add_argument("--pairs", type=int, default=160, help="calibration scene pairs (default 160)")

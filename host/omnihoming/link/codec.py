@@ -10,9 +10,9 @@ import struct
 import construct as c
 
 from omnihoming.errors import BadInput
-from omnihoming.protocol import cobs, schema
-from omnihoming.protocol.schema import (CRC_SIZE, FINGERPRINT, HEADER_SIZE, MAX_ENCODED, MAX_FRAME,
-                                        MAX_PAYLOAD, PROTO_VERSION, TYPE_CODES, TYPE_NAMES)
+from omnihoming.link import cobs, schema
+from omnihoming.link.schema import (CRC_SIZE, FINGERPRINT, HEADER_SIZE, MAX_ENCODED, MAX_FRAME,
+                                    MAX_PAYLOAD, PROTO_VERSION, TYPE_CODES, TYPE_NAMES)
 
 _HEADER = struct.Struct("<BBBH")
 _CRC = struct.Struct("<I")

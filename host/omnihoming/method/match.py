@@ -21,7 +21,8 @@ mismatch like the paper's (9, 8), off by 79 cm).
 
 import numpy as np
 
-from omnihoming.config import DEFAULT
+from omnihoming.method.config import DEFAULT
+from omnihoming.method.geometry import pair_vectors_mm, wrap180
 
 _FIELDS = ("theta_deg", "r_mm", "g", "i_l", "i_r", "wc_deg", "wm_deg", "wsl_deg", "wsr_deg")
 
@@ -32,18 +33,6 @@ def feature_arrays(features):
         return {name: np.zeros(0) for name in _FIELDS}
     table = np.array([[getattr(f, name) for name in _FIELDS] for f in features], dtype=float)
     return {name: table[:, k] for k, name in enumerate(_FIELDS)}
-
-
-def wrap180(x_deg):
-    """Angle difference folded into [−180, 180)."""
-    return (np.asarray(x_deg) + 180.0) % 360.0 - 180.0
-
-
-def pair_vectors_mm(r_t, r_c, theta_t_deg, theta_c_deg):
-    """C − T per pair (eq. 2.1): r_t·u(θ_t) − r_c·u(θ_c), shape (n, 2)."""
-    tt = np.radians(theta_t_deg)
-    tc = np.radians(theta_c_deg)
-    return np.stack([r_t * np.cos(tt) - r_c * np.cos(tc), r_t * np.sin(tt) - r_c * np.sin(tc)], axis=-1)
 
 
 def _admissible(cur, tgt, cfg, theta_pred=None, r_pred=None):

@@ -1,20 +1,21 @@
-"""The scanner link on the host: schema (construct), frame codec, stream decoder.
+"""The scanner link on the host: schema (construct), frame codec, stream decoder, the session with a
+board (``session``) and finding one (``ports``).
 
 Spec: ``protocol/PROTOCOL.md``; the board's side is ``firmware/wire.py``; both are checked against
 ``protocol/vectors/*.json``.
 
-    from omnihoming.protocol import encode_frame, StreamDecoder
+    from omnihoming.link import encode_frame, StreamDecoder
     port.write(encode_frame("SCAN", seq, flags=0, sonar_step_ddeg=10, edge_threshold_q8=0,
                             lowpass_half_width=0, progress_every_ddeg=0))
     for packet in decoder.feed(port.read(port.in_waiting or 1)):
         packet.type, packet.seq, packet.fields
 """
 
-from omnihoming.protocol.codec import (REASONS, FrameError, Packet, decode_frame, encode_frame,
-                                       encode_packet)
-from omnihoming.protocol.schema import (FINGERPRINT, MAX_FRAME, NAK_CODES, ERROR_CODES,
-                                        PROTO_VERSION, TYPE_CODES, TYPE_NAMES)
-from omnihoming.protocol.stream import StreamDecoder, decode_all
+from omnihoming.link.codec import (REASONS, FrameError, Packet, decode_frame, encode_frame,
+                                   encode_packet)
+from omnihoming.link.schema import (FINGERPRINT, MAX_FRAME, NAK_CODES, ERROR_CODES,
+                                    PROTO_VERSION, TYPE_CODES, TYPE_NAMES)
+from omnihoming.link.stream import StreamDecoder, decode_all
 
 __all__ = ["REASONS", "FrameError", "Packet", "decode_frame", "encode_frame", "encode_packet",
            "FINGERPRINT", "MAX_FRAME", "NAK_CODES", "ERROR_CODES", "PROTO_VERSION", "TYPE_CODES",
