@@ -9,16 +9,15 @@ threshold.
 """
 
 import json
-import sys
 from array import array
 from pathlib import Path
 
 import pytest
 
+from omnihoming import fw  # noqa: F401  (registers omnihoming_fw)
+import omnihoming_fw.edges as edges
+
 REPO = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(REPO / "host"))
-import omnihoming.fw  # noqa: E402,F401
-import omnihoming_fw.edges as edges  # noqa: E402
 
 LIMIT = 1 << 30
 _seen = [0]

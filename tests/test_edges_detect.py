@@ -1,18 +1,15 @@
 """Edge detection (firmware/edges.py) on synthetic profiles whose answers are known in closed form."""
 
 import math
-import sys
 from array import array
-from pathlib import Path
 
 import pytest
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "host"))
-import omnihoming.fw  # noqa: E402,F401
-import omnihoming_fw.edges as edges  # noqa: E402
-from omnihoming_fw.boards.virtual import world  # noqa: E402
+from omnihoming import fw  # noqa: F401  (registers omnihoming_fw)
+import omnihoming_fw.edges as edges
+from omnihoming_fw.boards.virtual import world
 
-from conftest import run_micropython  # noqa: E402
+from conftest import run_micropython
 
 N = 3600
 M = 360

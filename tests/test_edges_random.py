@@ -1,15 +1,12 @@
 """Edge detection on arbitrary profiles: never a crash, always wire-valid records, viper == reference."""
 
-import sys
-from pathlib import Path
 
 from hypothesis import given, settings, strategies as st
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "host"))
-import omnihoming.fw  # noqa: E402,F401
-import omnihoming_fw.edges as edges  # noqa: E402
+from omnihoming import fw  # noqa: F401  (registers omnihoming_fw)
+import omnihoming_fw.edges as edges
 
-from conftest import run_micropython  # noqa: E402
+from conftest import run_micropython
 
 # blocky profiles (runs of a level) make edges; raw lists of any 16-bit value make chaos
 _blocks = st.lists(st.tuples(st.integers(1, 80), st.integers(0, 65535)), min_size=1, max_size=40)

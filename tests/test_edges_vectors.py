@@ -19,13 +19,13 @@ from pathlib import Path
 
 import pytest
 
-REPO = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(REPO / "host"))
-import omnihoming.fw  # noqa: E402,F401  (registers omnihoming_fw)
-import omnihoming_fw.edges as edges  # noqa: E402
-from omnihoming_fw.boards.virtual import sensors, world  # noqa: E402
+from omnihoming import fw  # noqa: F401  (registers omnihoming_fw)
+import omnihoming_fw.edges as edges
+from omnihoming_fw.boards.virtual import sensors, world
 
-from conftest import run_micropython  # noqa: E402
+from conftest import run_micropython
+
+REPO = Path(__file__).resolve().parents[1]
 
 VECTORS = REPO / "tests" / "data" / "edges_vectors.json"
 RECIPE = ("tests/test_edges_vectors.py --write: cases built by make_cases() (seeded xorshift32 "

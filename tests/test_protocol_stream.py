@@ -19,7 +19,6 @@ from conftest import VECTORS_DIR
 from omnihoming.link import (StreamDecoder, cobs, decode_all, decode_frame, encode_frame,
                              schema)
 from omnihoming.link.codec import frame_raw
-from omnihoming.link.stream import LinkProtocol
 
 GOOD = (json.loads((VECTORS_DIR / "commands.json").read_text())
         + json.loads((VECTORS_DIR / "board.json").read_text()))
@@ -300,20 +299,3 @@ def test_fixed_chunk_sizes(chunk):
     got, counters = _feed_chunks(data, list(range(chunk, len(data), chunk)))
     assert got == PACKETS * 3
     assert counters["bytes_skipped"] == 0
-
-
-def test_link_protocol_in_a_pyserial_reader_thread():
-    # pyserial's loop:// port echoes what is written: frames go out and come back through a
-    # ReaderThread driving LinkProtocol, the shape the device session can use on a real port.
-    import queue
-
-    import serial
-    import serial.threaded
-
-    got = queue.Queue()
-    port = serial.serial_for_url("loop://", timeout=0.05)
-    with serial.threaded.ReaderThread(port, lambda: LinkProtocol(got.put)) as proto:
-        proto.transport.write(b"\x99garbage\x00" + b"".join(FRAMES[:5]))
-        packets = [got.get(timeout=5) for _ in range(5)]
-    assert packets == PACKETS[:5]
-    assert proto.decoder.counters["frames_ok"] == 5

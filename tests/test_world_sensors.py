@@ -8,14 +8,14 @@ from pathlib import Path
 
 import pytest
 
-REPO = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(REPO / "host"))
-import omnihoming.fw  # noqa: E402,F401
-from omnihoming.evaluation.scenes import scan_at  # noqa: E402
-import omnihoming_fw.edges as edges  # noqa: E402
-from omnihoming_fw.boards.virtual import sensors, world  # noqa: E402
+from omnihoming import fw  # noqa: F401  (registers omnihoming_fw)
+from omnihoming.evaluation.scenes import scan_at
+import omnihoming_fw.edges as edges
+from omnihoming_fw.boards.virtual import sensors, world
 
-from conftest import run_micropython  # noqa: E402
+from conftest import run_micropython
+
+REPO = Path(__file__).resolve().parents[1]
 
 DEFAULT_WORLD = REPO / "firmware" / "boards" / "virtual" / "worlds" / "default.json"
 

@@ -38,13 +38,13 @@ import threading
 import time
 from pathlib import Path
 
-REPO = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(REPO / "host"))
+from omnihoming import fw  # noqa: F401  (registers omnihoming_fw)
+from omnihoming.link import StreamDecoder, codec, encode_frame
+from omnihoming.link.schema import FINGERPRINT, PROTO_VERSION
+from omnihoming.rig.virtual import micropython_exe
+import omnihoming_fw.wire as wire
 
-import omnihoming.fw  # noqa: E402,F401 - makes omnihoming_fw.* importable
-import omnihoming_fw.wire as wire  # noqa: E402
-from omnihoming.link import StreamDecoder, codec, encode_frame  # noqa: E402
-from omnihoming.link.schema import FINGERPRINT, PROTO_VERSION  # noqa: E402
+REPO = Path(__file__).resolve().parents[1]
 
 SERVE = """
 import sys
@@ -199,8 +199,6 @@ class ServiceProcess:
     """The link service under the unix port on pipes."""
 
     def __init__(self, heap=None):
-        from omnihoming.rig.virtual import micropython_exe
-
         env = dict(os.environ, MICROPYPATH=":".join([str(REPO / "firmware"), ".frozen"]))
         self._rig = None
         if "OMNIHOMING_RIG" not in env:

@@ -81,7 +81,7 @@ class Device:
     """One link session. Use as a context manager or call ``close()``."""
 
     def __init__(self, port, silence_s=5.0, ack_timeout_s=None, retries=None, progress=True,
-                 handshake=True, repair_s=60.0):
+                 repair_s=60.0):
         self.port_name = port
         self.silence_s = silence_s
         self.ack_timeout_s = ACK_TIMEOUT_S if ack_timeout_s is None else ack_timeout_s
@@ -110,12 +110,11 @@ class Device:
             self._ser.reset_input_buffer()  # a boot banner or an old session's bytes
         except (serial.SerialException, OSError):
             pass
-        if handshake:
-            try:
-                self.info = self.handshake()
-            except BaseException:
-                self.close()  # no session: let go of the port (an exclusive lock) at once
-                raise
+        try:
+            self.info = self.handshake()
+        except BaseException:
+            self.close()  # no session: let go of the port (an exclusive lock) at once
+            raise
 
     # -- transport ---------------------------------------------------------------------------
     def close(self):

@@ -2,7 +2,6 @@
 
 Shaped like pyserial's ``serial/threaded`` Packetizer: it is fed what a read returned and never
 opens a port. ``StreamDecoder.feed(data) -> [Packet]``; ``counters`` says what was thrown away.
-``LinkProtocol`` wraps it as a ``serial.threaded.Protocol`` for a ``ReaderThread``.
 
 Rules (PROTOCOL.md, "Receiving"):
 
@@ -196,35 +195,3 @@ def decode_all(data, **kw):
     packets = dec.feed(data)
     dec.flush()
     return packets, dec.counters
-
-
-try:  # the pyserial ReaderThread shape, for the device session
-    import serial.threaded as _threaded
-except ImportError:  # pragma: no cover - pyserial is a pinned dependency
-    _threaded = None
-
-if _threaded is not None:
-    class LinkProtocol(_threaded.Protocol):
-        """``serial.threaded.Protocol``: feeds received bytes to a StreamDecoder and calls
-        ``handle_packet(packet)`` for each valid packet (override it or pass ``on_packet``)."""
-
-        def __init__(self, on_packet=None):
-            self.decoder = StreamDecoder()
-            self.transport = None
-            self._on_packet = on_packet
-
-        def connection_made(self, transport):
-            self.transport = transport
-
-        def data_received(self, data):
-            for packet in self.decoder.feed(data):
-                self.handle_packet(packet)
-
-        def handle_packet(self, packet):
-            if self._on_packet is not None:
-                self._on_packet(packet)
-
-        def connection_lost(self, exc):
-            self.transport = None
-            self.decoder.flush()
-            super().connection_lost(exc)
