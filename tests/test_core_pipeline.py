@@ -12,7 +12,7 @@ from numpy.testing import assert_allclose
 
 from omnihoming.method import fusion
 from omnihoming.method.config import DEFAULT
-from omnihoming.method.geometry import pair_polar
+from omnihoming.method.geometry import pair_polar, wrap180
 from omnihoming.method.match import feature_arrays, match
 from omnihoming.method.solve import solve
 from omnihoming.scanfile import Feature
@@ -52,7 +52,7 @@ def truth(t, c):
 
 
 def dang(a, b):
-    return (a - b + 180.0) % 360.0 - 180.0
+    return wrap180(a - b)
 
 
 T0, C0 = (0.0, 0.0), (-290.0, -600.0)  # |C − T| = 666.4 mm, α = 244.2° (the paper's 67 cm, 244°)

@@ -12,6 +12,7 @@ from numpy.testing import assert_allclose
 from omnihoming.errors import BadInput
 from omnihoming.evaluation import oracle
 from omnihoming.method import fuzzy
+from omnihoming.method.geometry import wrap180
 
 LEVELS = np.linspace(0.0, 1.0, 11)
 
@@ -29,8 +30,6 @@ def crisp_eq21(r_t, r_c, theta_t, theta_c):
     return np.hypot(vx, vy), np.degrees(np.arctan2(vy, vx))
 
 
-def wrap(x):
-    return (np.asarray(x) + 180.0) % 360.0 - 180.0
 
 
 # ---------------------------------------------------------------------------------------------
@@ -76,7 +75,7 @@ def test_crisp_inputs_give_eq_2_1_at_every_level():
     assert_allclose(lo, np.repeat(l_exp[:, None], len(LEVELS), 1), rtol=1e-12)
     assert_allclose(hi, lo, rtol=0, atol=0)
     assert d.all()
-    assert_allclose(wrap(alo - a_exp[:, None]), 0.0, atol=1e-9)
+    assert_allclose(wrap180(alo - a_exp[:, None]), 0.0, atol=1e-9)
     assert_allclose(ahi - alo, 0.0, atol=1e-9)
 
 
@@ -209,7 +208,7 @@ def test_rotating_all_bearings_shifts_alpha_and_keeps_l(pairs):
     alo, ahi, d = fuzzy.alpha_cuts(r_t, r_c, t_t, t_c, LEVELS)
     alo2, ahi2, d2 = fuzzy.alpha_cuts(r_t, r_c, rot(t_t), rot(t_c), LEVELS)
     assert np.array_equal(d, d2)
-    assert_allclose(wrap(alo2 - alo - phi)[d], 0.0, atol=1e-7)
+    assert_allclose(wrap180(alo2 - alo - phi)[d], 0.0, atol=1e-7)
     assert_allclose((ahi2 - alo2)[d], (ahi - alo)[d], atol=1e-7)
 
 
@@ -222,8 +221,8 @@ def test_swapping_target_and_current_adds_180_degrees(pairs):
     alo, ahi, d = fuzzy.alpha_cuts(r_t, r_c, t_t, t_c, LEVELS)
     alo2, ahi2, d2 = fuzzy.alpha_cuts(r_c, r_t, t_c, t_t, LEVELS)
     assert np.array_equal(d, d2)
-    assert_allclose(wrap(alo2 - alo - 180.0)[d], 0.0, atol=1e-7)
-    assert_allclose(wrap(ahi2 - ahi - 180.0)[d], 0.0, atol=1e-7)
+    assert_allclose(wrap180(alo2 - alo - 180.0)[d], 0.0, atol=1e-7)
+    assert_allclose(wrap180(ahi2 - ahi - 180.0)[d], 0.0, atol=1e-7)
 
 
 def test_scaling_ranges_scales_l_and_keeps_alpha(pairs):
@@ -251,7 +250,7 @@ def test_zero_spreads_give_the_crisp_answer_and_match_the_core_level(pairs):
     flo, fhi = fuzzy.l_cuts(r_t, r_c, t_t, t_c, [1.0])
     assert_allclose(flo[:, 0], l_exp, rtol=1e-12)
     alo, _, d = fuzzy.alpha_cuts(r_t, r_c, t_t, t_c, [1.0])
-    assert_allclose(wrap(alo[:, 0] - a_exp)[d[:, 0]], 0.0, atol=1e-9)
+    assert_allclose(wrap180(alo[:, 0] - a_exp)[d[:, 0]], 0.0, atol=1e-9)
 
 
 def test_cuts_are_nested(pairs):
@@ -287,9 +286,9 @@ def test_bearings_straddling_zero_behave_like_shifted_ones():
     a_w, a_s, a_p = (fuzzy.alpha_cuts(*a, LEVELS) for a in (wrapped, shifted, plus360))
     d = a_w[2]
     assert d.any() and np.array_equal(d, a_s[2]) and np.array_equal(d, a_p[2])
-    assert_allclose(wrap(a_s[0] - a_w[0] - 10.0)[d], 0.0, atol=1e-7)
+    assert_allclose(wrap180(a_s[0] - a_w[0] - 10.0)[d], 0.0, atol=1e-7)
     assert_allclose((a_s[1] - a_s[0])[d], (a_w[1] - a_w[0])[d], atol=1e-7)
-    assert_allclose(wrap(a_p[0] - a_w[0])[d], 0.0, atol=1e-7)
+    assert_allclose(wrap180(a_p[0] - a_w[0])[d], 0.0, atol=1e-7)
 
 
 def test_alpha_cuts_are_unwrapped_around_the_core():
@@ -299,7 +298,7 @@ def test_alpha_cuts_are_unwrapped_around_the_core():
     alo, ahi, d = fuzzy.alpha_cuts(*args, LEVELS)
     assert d.all()
     a0 = alo[0, -1]
-    assert_allclose(wrap(a0 - 180.0), 0.0, atol=1e-9)
+    assert_allclose(wrap180(a0 - 180.0), 0.0, atol=1e-9)
     assert np.all(alo[0] <= a0) and np.all(ahi[0] >= a0)
     assert np.all(ahi[0] - alo[0] < 90.0)
 
@@ -328,8 +327,8 @@ def test_range_cuts_below_zero_are_clipped_like_a_physical_range():
     assert_allclose([lo[0, 0], hi[0, 0]], [940.0, 1000.0], rtol=1e-12)
     alo, ahi, d = fuzzy.alpha_cuts(*clipped, [0.0, 1.0])
     assert d.all()
-    assert_allclose(wrap(alo[0] - 190.0), 0.0, atol=1e-9)
-    assert_allclose(wrap(ahi[0] - 190.0), 0.0, atol=1e-9)
+    assert_allclose(wrap180(alo[0] - 190.0), 0.0, atol=1e-9)
+    assert_allclose(wrap180(ahi[0] - 190.0), 0.0, atol=1e-9)
     # a negative centre is clipped too: the core point is the origin-side end of the range
     lo, hi = fuzzy.l_cuts(*one((-20, 0, 30), (1000, 0, 0), (10, 0, 0), (10, 0, 0)), [0.0, 1.0])
     assert_allclose(lo[0], [990.0, 1000.0])

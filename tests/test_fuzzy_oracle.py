@@ -12,6 +12,7 @@ from numpy.testing import assert_allclose
 
 from omnihoming.evaluation import oracle
 from omnihoming.method import fuzzy
+from omnihoming.method.geometry import wrap180
 
 GOAL_FRAC = 0.005  # issue 4: every cut within 0.5 % of its width
 
@@ -24,8 +25,6 @@ def bearing_and_l(points):
     return np.hypot(vx, vy), np.degrees(np.arctan2(vy, vx))
 
 
-def wrap(x):
-    return (np.asarray(x) + 180.0) % 360.0 - 180.0
 
 
 def in_box(points, args, levels):
@@ -106,7 +105,7 @@ def test_every_cut_end_is_attained_by_a_point_of_the_box():
     assert_allclose(bearing_and_l(pts["l_hi"])[0], hi, rtol=1e-9, atol=1e-6)
     assert d.any() and (~d).any()  # the set exercises both kinds of level
     for key, end in (("alpha_lo", alo), ("alpha_hi", ahi)):
-        assert_allclose(wrap(bearing_and_l(pts[key])[1] - end)[d], 0.0, atol=1e-7)
+        assert_allclose(wrap180(bearing_and_l(pts[key])[1] - end)[d], 0.0, atol=1e-7)
 
 
 def test_exactness_report_meets_the_goal():

@@ -15,12 +15,13 @@ import pytest
 
 from omnihoming.evaluation import scenes
 from omnihoming.method import baselines
+from omnihoming.method.geometry import wrap180
 from omnihoming.method.solve import solve
 from omnihoming.scanfile import load_scan, save_scan
 
 
 def dang(a, b):
-    return (a - b + 180.0) % 360.0 - 180.0
+    return wrap180(a - b)
 
 
 @pytest.fixture(scope="module")

@@ -13,6 +13,8 @@ matplotlib.use("Agg")  # files only: no display needed, none used
 import matplotlib.pyplot as plt  # noqa: E402  (after the backend is chosen)
 import numpy as np  # noqa: E402
 
+from omnihoming.method.geometry import polar_to_xy, wrap180  # noqa: E402
+
 
 def _angles(n, step_deg):
     return np.arange(n) * step_deg
@@ -134,7 +136,7 @@ def plot_pair_fuzzy(pair, path, title=""):
     _from_cuts(axes[1, 1], cuts, "tab:purple", "α̃ (exact α-cuts)")
     if pair.get("alpha_deg") is not None and cuts:
         core = (max(cuts)[1] + max(cuts)[2]) / 2.0
-        a = core + ((pair["alpha_deg"] - core + 180.0) % 360.0 - 180.0)
+        a = core + wrap180(pair["alpha_deg"] - core)
         axes[1, 1].axvline(a, color="k", ls="--", lw=0.8, label="COA %.1f°" % pair["alpha_deg"])
     axes[1, 1].set_xlabel("α (degrees)")
     for ax in axes.flat:
@@ -164,8 +166,8 @@ def plot_path(world, target_xy, start_xy, poses, path, estimates=(), zoom_mm=150
             if l_mm is None:
                 continue
             # where this step's estimate puts the target: here − l·u(α)
-            ex = x - l_mm * math.cos(math.radians(a_deg))
-            ey = y - l_mm * math.sin(math.radians(a_deg))
+            vx, vy = polar_to_xy(l_mm, a_deg)
+            ex, ey = x - vx, y - vy
             ax.plot([x, ex], [y, ey], ":", color="tab:red", lw=0.8)
         ax.set_aspect("equal")
         ax.set_xlabel("x (mm)")

@@ -25,7 +25,7 @@ from omnihoming.bench import median_time_s
 from omnihoming.evaluation import oracle, scenes
 from omnihoming.evaluation.evaluate import evaluate, summarise
 from omnihoming.method.config import DEFAULT
-from omnihoming.method.geometry import errors_vs_truth, pair_vectors_mm
+from omnihoming.method.geometry import errors_vs_truth, pair_vectors_mm, polar_to_xy
 from omnihoming.method.match import _admissible, feature_arrays, match
 from omnihoming.method.solve import solve
 from omnihoming.peers import skfuzzy_chain, vertex
@@ -111,8 +111,7 @@ def mismatch_experiment(scene_pairs, modes=("fuzzy", "robust"), cfg=None):
         ci, tj = np.nonzero(ok)
         if len(ci) and len(ic):
             v = pair_vectors_mm(tgt["r_mm"][tj], cur["r_mm"][ci], tgt["theta_deg"][tj], cur["theta_deg"][ci])
-            tx = sp.truth_l_mm * math.cos(math.radians(sp.truth_alpha_deg))
-            ty = sp.truth_l_mm * math.sin(math.radians(sp.truth_alpha_deg))
+            tx, ty = polar_to_xy(sp.truth_l_mm, sp.truth_alpha_deg)
             off = np.hypot(v[:, 0] - tx, v[:, 1] - ty)
             cand = np.nonzero((off >= 500.0) & (off <= 1500.0) & ~np.isin(ci, ic))[0]
             if len(cand):

@@ -23,6 +23,7 @@ from omnihoming.evaluation.evaluate import evaluate, summarise
 from omnihoming.fw import FIRMWARE_DIR
 from omnihoming.method.config import DEFAULT
 from omnihoming.method.fuzzify import range_bias_mm, range_number
+from omnihoming.method.geometry import truth_from_places
 from omnihoming.scanfile import Feature, Scan
 import omnihoming_fw.edges as edges
 from omnihoming_fw.boards.virtual import sensors, world as world_mod
@@ -80,9 +81,7 @@ def generate_pairs(n, seed, keep_world=False, min_baseline_mm=300.0, max_baselin
             # Distinct noise streams per scan (a real sensor draws fresh noise every scan).
             ts = scan_at(w, t, noise_seed=(room * 64 + 2 * k + 1) & 0x7FFFFFFF, name=name)
             cs = scan_at(w, c, noise_seed=(room * 64 + 2 * k + 2) & 0x7FFFFFFF, name=name)
-            dx, dy = c[0] - t[0], c[1] - t[1]
-            out.append(ScenePair(ts, cs, math.hypot(dx, dy), math.degrees(math.atan2(dy, dx)) % 360.0,
-                                 room, w if keep_world else None))
+            out.append(ScenePair(ts, cs, *truth_from_places(t, c), room, w if keep_world else None))
         room += 1
     return out
 
@@ -93,8 +92,7 @@ def default_world_pair(noise_seed=1):
     t, c = w.places["target"], w.places["current"]
     ts = scan_at(w, t, 2 * noise_seed + 1, "default")
     cs = scan_at(w, c, 2 * noise_seed + 2, "default")
-    dx, dy = c[0] - t[0], c[1] - t[1]
-    return ScenePair(ts, cs, math.hypot(dx, dy), math.degrees(math.atan2(dy, dx)) % 360.0, -1, w)
+    return ScenePair(ts, cs, *truth_from_places(t, c), -1, w)
 
 
 def true_range_mm(world_obj, pose_mm, theta_deg):

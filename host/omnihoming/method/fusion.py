@@ -20,6 +20,7 @@ import math
 import numpy as np
 
 from omnihoming.method.config import DEFAULT
+from omnihoming.method.geometry import wrap180
 from omnihoming.method.match import geometric_median
 
 
@@ -27,7 +28,7 @@ def paper_weights(r_t_mm, r_c_mm, theta_t_deg, theta_c_deg, cfg=DEFAULT):
     """K_r·K_θ per pair (eqs. 3.7, 3.8); ranges in mm, angles in degrees."""
     rsum = np.asarray(r_t_mm, float) + np.asarray(r_c_mm, float)
     k_r = np.where(rsum >= cfg.k_r_mm, cfg.k_r_mm / np.maximum(rsum, 1e-9), 1.0)  # (3.7)
-    dth = np.abs((np.asarray(theta_c_deg, float) - np.asarray(theta_t_deg, float) + 180.0) % 360.0 - 180.0)
+    dth = np.abs(wrap180(np.asarray(theta_c_deg, float) - np.asarray(theta_t_deg, float)))
     k_t = np.where(dth < cfg.k_theta1_deg, (dth + cfg.k_theta1_deg) / cfg.k_theta2_deg, 1.0)  # (3.8)
     return k_r * k_t
 
@@ -87,7 +88,7 @@ def fuse_paper(l_mm, alpha_deg, weights, l_sigma_mm=None, alpha_sigma_deg=None, 
     var_l = float(np.sum(wl * (l_mm[ok_l] - l) ** 2) / np.sum(wl))
     if l_sigma_mm is not None:
         var_l += float(np.sum(wl * np.asarray(l_sigma_mm, float)[ok_l] ** 2) / np.sum(wl))
-    dev = (alpha_deg[ok_a] - alpha + 180.0) % 360.0 - 180.0
+    dev = wrap180(alpha_deg[ok_a] - alpha)
     var_a = float(np.sum(wa * dev ** 2) / np.sum(wa))
     if alpha_sigma_deg is not None:
         var_a += float(np.sum(wa * np.asarray(alpha_sigma_deg, float)[ok_a] ** 2) / np.sum(wa))

@@ -19,6 +19,8 @@ stays away from the answer.  Defuzzification is ``skfuzzy.defuzz(x, mf, 'centroi
 
 import numpy as np
 
+from omnihoming.method.geometry import wrap180
+
 
 def _resample(z, mf, n):
     """The upper envelope of membership (z, mf) on n uniform cells spanning z."""
@@ -106,7 +108,7 @@ def pair(r_t, r_c, theta_t, theta_c, levels, n=101):
         r_t[0] * np.cos(theta_t[0] * deg) - r_c[0] * np.cos(theta_c[0] * deg)))
 
     def rel_atan2(y, x):
-        return ref + (np.degrees(np.arctan2(y, x)) - ref + 180.0) % 360.0 - 180.0
+        return ref + wrap180(np.degrees(np.arctan2(y, x)) - ref)
 
     ax, amf = _resample(*fuzzy_op(*vy, *vx, rel_atan2), n)
 
