@@ -203,7 +203,7 @@ def test_a_board_of_another_schema_build_is_refused_by_name():
                 os.read(master, 4096)
             except OSError:
                 return
-            os.write(master, codec.frame_raw(bytes([1, FINGERPRINT ^ 0x55, 0x82, 0, 0, 1, 0, 0, 8])))
+            os.write(master, codec.raw_frame(0x82, 0, bytes([1, 0, 0, 8]), fingerprint=FINGERPRINT ^ 0x55))
 
     t = threading.Thread(target=answer, daemon=True)
     t.start()

@@ -12,6 +12,7 @@ import pytest
 from conftest import REPO
 
 from omnihoming.link import Packet, codec, encode_frame
+from omnihoming.link.codec import raw_frame
 from omnihoming.link.ports import first_contact
 from omnihoming.link.schema import FINGERPRINT, PROTO_VERSION
 from omnihoming.rig.virtual import VirtualBoard
@@ -24,10 +25,6 @@ def fb():
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
     return module
-
-
-def _frame(ptype, seq, payload=b"", version=PROTO_VERSION, fingerprint=FINGERPRINT):
-    return codec.frame_raw(struct.pack("<BBBH", version, fingerprint, ptype, seq) + payload)
 
 
 def test_bounded_campaign_leaves_the_board_alive_and_answering(tmp_path):
@@ -50,11 +47,11 @@ def test_bounded_campaign_leaves_the_board_alive_and_answering(tmp_path):
 
 def test_oracle_predicts_the_naks_of_protocol_md(fb):
     stream = b"".join([
-        _frame(0x01, 1, version=2),  # NAK 7 BAD_VERSION
-        _frame(0x01, 2, fingerprint=FINGERPRINT ^ 1),  # NAK 8 BAD_FINGERPRINT
-        _frame(0x7E, 3),  # NAK 3 UNKNOWN_TYPE
-        _frame(0x01, 4, b"\x00"),  # NAK 1 BAD_LENGTH
-        _frame(0x05, 5, struct.pack("<HBHH", 1, 2, 0, 1)),  # RAW_REQ kind 2: NAK 2 BAD_FIELD
+        raw_frame(0x01, 1, version=2),  # NAK 7 BAD_VERSION
+        raw_frame(0x01, 2, fingerprint=FINGERPRINT ^ 1),  # NAK 8 BAD_FINGERPRINT
+        raw_frame(0x7E, 3),  # NAK 3 UNKNOWN_TYPE
+        raw_frame(0x01, 4, b"\x00"),  # NAK 1 BAD_LENGTH
+        raw_frame(0x05, 5, struct.pack("<HBHH", 1, 2, 0, 1)),  # RAW_REQ kind 2: NAK 2 BAD_FIELD
         encode_frame("STOP", 6),  # valid: 0
         bytearray(encode_frame("STOP", 7))[:-3] + b"\x00",  # truncated: never delivered
     ])

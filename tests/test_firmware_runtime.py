@@ -16,6 +16,7 @@ import pytest
 from conftest import FIRMWARE_DIR, run_micropython
 
 from omnihoming.link import StreamDecoder, codec, decode_all, encode_frame
+from omnihoming.link.codec import raw_frame
 from omnihoming.link.schema import FINGERPRINT, PROTO_VERSION
 
 DEFAULT_WORLD = FIRMWARE_DIR / "boards" / "virtual" / "worlds" / "default.json"
@@ -119,11 +120,6 @@ def session(rig):
 def scan_cmd(seq, sonar_step_ddeg=0, progress=0):
     return encode_frame("SCAN", seq, flags=0, sonar_step_ddeg=sonar_step_ddeg,
                         edge_threshold_q8=0, lowpass_half_width=0, progress_every_ddeg=progress)
-
-
-def body(ptype, seq, payload=b"", version=PROTO_VERSION, fingerprint=FINGERPRINT):
-    """A command frame built byte by byte (for fields the host encoder refuses to build)."""
-    return codec.frame_raw(struct.pack("<BBBH", version, fingerprint, ptype, seq) + payload)
 
 
 def of(packets, type_name):
@@ -361,15 +357,15 @@ def test_sensor_faults_end_the_scan_with_an_error(session, setup, code, detail):
 
 def test_bad_commands_get_naks_and_the_board_keeps_serving(rig):
     stdin = b"".join([
-        body(0x02, 1, struct.pack("<BHHBH", 1, 0, 0, 0, 0)),  # SCAN flags != 0
-        body(0x02, 2, struct.pack("<BHHBH", 0, 3, 0, 0, 0)),  # 0.3 degree: finer than 0.5
-        body(0x02, 3, struct.pack("<BHHBH", 0, 70, 0, 0, 0)),  # 7 degrees does not divide 360
-        body(0x02, 4, b"\x00"),  # SCAN too short
-        body(0x01, 5, b"\x00"),  # INFO_REQ with a payload
-        body(0x7E, 6),  # a type nobody defined
-        body(0x01, 7, version=2),
-        body(0x01, 8, fingerprint=FINGERPRINT ^ 0xFF),
-        body(0x04, 9, struct.pack("<HHH", 1, 0, 1)),  # RESEND before any scan
+        raw_frame(0x02, 1, struct.pack("<BHHBH", 1, 0, 0, 0, 0)),  # SCAN flags != 0
+        raw_frame(0x02, 2, struct.pack("<BHHBH", 0, 3, 0, 0, 0)),  # 0.3 degree: finer than 0.5
+        raw_frame(0x02, 3, struct.pack("<BHHBH", 0, 70, 0, 0, 0)),  # 7 degrees does not divide 360
+        raw_frame(0x02, 4, b"\x00"),  # SCAN too short
+        raw_frame(0x01, 5, b"\x00"),  # INFO_REQ with a payload
+        raw_frame(0x7E, 6),  # a type nobody defined
+        raw_frame(0x01, 7, version=2),
+        raw_frame(0x01, 8, fingerprint=FINGERPRINT ^ 0xFF),
+        raw_frame(0x04, 9, struct.pack("<HHH", 1, 0, 1)),  # RESEND before any scan
         encode_frame("STOP", 10),  # idle STOP: still ACK
         encode_frame("INFO_REQ", 11),
     ])

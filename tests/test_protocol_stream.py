@@ -18,7 +18,7 @@ import omnihoming_fw.wire as wire
 from conftest import VECTORS_DIR
 from omnihoming.link import (StreamDecoder, cobs, decode_all, decode_frame, encode_frame,
                              schema)
-from omnihoming.link.codec import frame_raw
+from omnihoming.link.codec import raw_frame
 
 GOOD = (json.loads((VECTORS_DIR / "commands.json").read_text())
         + json.loads((VECTORS_DIR / "board.json").read_text()))
@@ -164,18 +164,15 @@ def test_sequence_gaps_and_repeats_are_counted_per_direction():
 
 
 def test_mismatched_build_is_counted_loudly():
-    body = bytes([1, (schema.FINGERPRINT + 1) & 0xFF, 0x81, 0, 0, 3, 0, 0, 0, 0])
-    frame = _frame(body)
+    # an ACK (code 0x81, seq 0, payload 3 0 0 0 0) from a build whose fingerprint differs by one
+    frame = raw_frame(schema.TYPE_CODES["ACK"], 0, bytes([3, 0, 0, 0, 0]),
+                      fingerprint=(schema.FINGERPRINT + 1) & 0xFF)
     packets, c = decode_all(frame + FRAMES[0])
     assert packets == [PACKETS[0]]
     assert c["fingerprint"] == 1
     dec = StreamDecoder()
     dec.feed(frame)
     assert dec.last_error[0] == "fingerprint" and "0x%02x" % schema.FINGERPRINT in dec.last_error[1]
-
-
-def _frame(body):
-    return frame_raw(body)
 
 
 # ---- round trips ---------------------------------------------------------------------------

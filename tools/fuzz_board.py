@@ -40,7 +40,8 @@ from pathlib import Path
 
 from omnihoming import fw  # noqa: F401  (registers omnihoming_fw)
 from omnihoming.link import StreamDecoder, codec, encode_frame
-from omnihoming.link.schema import FINGERPRINT, PROTO_VERSION
+from omnihoming.link.codec import raw_frame
+from omnihoming.link.schema import FINGERPRINT, PROTO_VERSION, TYPE_CODES, Nak, Status
 from omnihoming.rig.virtual import micropython_exe
 import omnihoming_fw.wire as wire
 
@@ -53,15 +54,7 @@ from boards.virtual import hw
 sys.exit(service.Service(hw, make_detector=main.detector_factory()).run())
 """
 
-_T_REPL = 0x06
-_T_POSE_REQ = 0x07
-_NAK_BUSY = 4
 _ANSWER_TYPES = ("ACK", "NAK", "INFO", "POSE")
-
-
-def _frame(ptype, seq, payload=b"", version=PROTO_VERSION, fingerprint=FINGERPRINT):
-    return codec.frame_raw(struct.pack("<BBBH", version, fingerprint, ptype, seq & 0xFFFF)
-                           + payload)
 
 
 class Generator:
@@ -109,8 +102,8 @@ class Generator:
             ptype = r.randrange(0x08, 0x100)  # unknown, or a board->host type sent to the board
         else:
             ptype = r.randrange(1, 8)
-        if ptype == _T_REPL and version == PROTO_VERSION and fingerprint == FINGERPRINT:
-            ptype = 0x01  # an intact REPL would rightly end the service
+        if ptype == TYPE_CODES["REPL"] and version == PROTO_VERSION and fingerprint == FINGERPRINT:
+            ptype = TYPE_CODES["INFO_REQ"]  # an intact REPL would rightly end the service
         # payload: the right length with random fields, a wrong length, or random bytes
         lengths = {1: 0, 2: 8, 3: 0, 4: 6, 5: 7, 6: 0, 7: 9}
         n = lengths.get(ptype, r.randrange(0, 20))
@@ -120,15 +113,15 @@ class Generator:
         elif m == 2:
             n = r.randrange(0, wire.MAX_PAYLOAD + 1)
         payload = bytes(r.randrange(256) for _ in range(n))
-        if ptype == _T_POSE_REQ and n == 9 and payload[0] == 1:
+        if ptype == TYPE_CODES["POSE_REQ"] and n == 9 and payload[0] == 1:
             payload = b"\x00" + payload[1:]  # a valid POSE set would only move the robot
-        if ptype == 0x02 and n == 8 and r.random() < 0.5:
+        if ptype == TYPE_CODES["SCAN"] and n == 8 and r.random() < 0.5:
             # a SCAN that is right but for one field: most of them BAD_FIELD, very few run
             f = [0, r.choice([0, 5, 10, 20, 450, 3600, 3601, 7]), r.randrange(65536),
                  r.randrange(256), r.choice([0, 3600, 3601])]
             f[r.randrange(5)] = r.randrange(65536) & (0xFF if r.random() < 0.5 else 0xFFFF)
             payload = struct.pack("<BHHBH", f[0] & 0xFF, f[1], f[2], f[3] & 0xFF, f[4])
-        return _frame(ptype, seq, payload, version, fingerprint)
+        return raw_frame(ptype, seq, payload, version, fingerprint)
 
     def one(self):
         """One hostile input (bytes) and its kind."""
@@ -158,9 +151,9 @@ class Generator:
         elif k == 3:
             kind, data = "oversize", bytes(r.randrange(1, 256) for _ in range(r.randrange(259, 700)))
         elif k == 4:  # COBS-valid, CRC-valid, but longer than the board's 256-byte buffer
-            body = struct.pack("<BBBH", PROTO_VERSION, FINGERPRINT, 0x01, self._next_seq())
-            body += bytes(r.randrange(256) for _ in range(r.randrange(252, 400)))
-            kind, data = "oversize_decoded", codec.frame_raw(body)
+            seq = self._next_seq()
+            payload = bytes(r.randrange(256) for _ in range(r.randrange(252, 400)))
+            kind, data = "oversize_decoded", raw_frame(TYPE_CODES["INFO_REQ"], seq, payload)
         elif k in (5, 6):
             kind, data = "mutated", self.mutated()
         elif k == 7:
@@ -326,16 +319,16 @@ def check_batch(expect, packets, scanning_seen):
     for ptype, seq, code in expect:
         p = by_key.pop((ptype, seq), None)
         if code:
-            if p is None or p.type != "NAK" or p.fields["code"] not in (code, _NAK_BUSY):
+            if p is None or p.type != "NAK" or p.fields["code"] not in (code, Nak.BUSY):
                 return "malformed frame type 0x%02x seq %d: expected NAK %d, got %r" % (
                     ptype, seq, code, p)
-            if p.fields["code"] == _NAK_BUSY and code != _NAK_BUSY and not scanning_seen:
+            if p.fields["code"] == Nak.BUSY and code != Nak.BUSY and not scanning_seen:
                 return "NAK BUSY for type 0x%02x seq %d with no scan running" % (ptype, seq)
-        elif ptype == 0x01:
+        elif ptype == TYPE_CODES["INFO_REQ"]:
             if p is not None:  # INFO_REQ is answered by INFO (or BUSY... never: INFO mid-scan too)
                 return "INFO_REQ seq %d answered by %r" % (seq, p)
             want_infos += 1
-        elif ptype == _T_POSE_REQ:
+        elif ptype == TYPE_CODES["POSE_REQ"]:
             if p is None:
                 want_poses_max += 1
             elif p.type != "NAK":
@@ -388,7 +381,7 @@ def campaign(inputs, seed=1, batch=100, port=None, heap=None, timeout_s=60.0, pr
             answers = [p for p in batch_packets if p.type in _ANSWER_TYPES][seen:]
             seen += len(answers)
             scanning = any(p.type in ("PROGRESS", "SCAN_END", "ERROR") for p in batch_packets) or \
-                any(p.type == "INFO" and p.fields["status"] & 1 for p in answers)
+                any(p.type == "INFO" and p.fields["status"] & Status.SCANNING for p in answers)
             report["answers"] += len(answers)
             report["naks"] += sum(1 for p in answers if p.type == "NAK")
             report["batches"] += 1

@@ -1,6 +1,7 @@
 """``homing info [--port DEV] [--json]``: firmware and protocol version, board geometry, status."""
 
 from omnihoming.commands import _common
+from omnihoming.link.schema import Status
 from omnihoming.rig.connect import close_device, open_device
 
 
@@ -14,8 +15,8 @@ def describe(info):
     out = dict(info)
     out["intensity_step_deg"] = info["intensity_step_cdeg"] / 100.0
     out["range_step_deg"] = info["range_step_cdeg"] / 100.0
-    out["scanning"] = bool(info["status"] & 1)
-    out["has_scan"] = bool(info["status"] & 2)
+    out["scanning"] = bool(info["status"] & Status.SCANNING)
+    out["has_scan"] = bool(info["status"] & Status.HAS_SCAN)
     return out
 
 

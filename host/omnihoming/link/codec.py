@@ -190,14 +190,28 @@ def check_ranges(type_name, fields):
             raise FrameError("range", "LOG text longer than %d bytes" % schema.MAX_LOG_TEXT)
 
 
-def parse_raw(raw):
-    """A decoded frame (header + payload + CRC, no COBS) -> Packet; raises FrameError."""
+def frame_fault(raw):
+    """Why a decoded frame (header + payload + CRC, no COBS) cannot be a frame at all: "oversize",
+    "runt" or "crc"; None when its size and CRC are right (whatever build sent it). The one frame
+    check: the codec, the stream decoder and flashing (which talks to other builds) use it."""
     n = len(raw)
     if n > MAX_FRAME:
-        raise FrameError("oversize", "frame is %d bytes decoded, more than %d" % (n, MAX_FRAME))
+        return "oversize"
     if n < HEADER_SIZE + CRC_SIZE:
-        raise FrameError("runt", "frame is %d bytes, shorter than header + CRC" % n)
+        return "runt"
     if binascii.crc32(raw[:-CRC_SIZE]) != _CRC.unpack_from(raw, n - CRC_SIZE)[0]:
+        return "crc"
+    return None
+
+
+def parse_raw(raw):
+    """A decoded frame (header + payload + CRC, no COBS) -> Packet; raises FrameError."""
+    fault = frame_fault(raw)
+    if fault == "oversize":
+        raise FrameError("oversize", "frame is %d bytes decoded, more than %d" % (len(raw), MAX_FRAME))
+    if fault == "runt":
+        raise FrameError("runt", "frame is %d bytes, shorter than header + CRC" % len(raw))
+    if fault == "crc":
         raise FrameError("crc", "CRC-32 mismatch")
     return parse_checked(raw)
 
@@ -245,6 +259,13 @@ def frame_raw(body):
     """header + payload bytes -> the on-wire frame (CRC appended, COBS, 0x00 delimiter)."""
     body = bytes(body)
     return cobs.encode(body + _CRC.pack(binascii.crc32(body))) + b"\x00"
+
+
+def raw_frame(type_code, seq=0, payload=b"", version=PROTO_VERSION, fingerprint=FINGERPRINT):
+    """The on-wire frame of a header and payload given byte by byte — any version, fingerprint,
+    type code or payload, also those this build's encoder refuses: for talking to a board of
+    another build (flashing) and for tests and fuzzers that send what a host never would."""
+    return frame_raw(_HEADER.pack(version, fingerprint, type_code, seq & 0xFFFF) + bytes(payload))
 
 
 def encode_body(type_name, seq, fields, version=PROTO_VERSION, fingerprint=FINGERPRINT):

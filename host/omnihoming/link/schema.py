@@ -28,6 +28,7 @@ firmware builds from its struct table (``schema_text()``); a test pins both to t
 """
 
 import binascii
+import enum
 
 import construct as c
 
@@ -52,10 +53,48 @@ TYPE_CODES = dict(PacketType.encmapping)  # name -> code
 TYPE_NAMES = {code: name for name, code in TYPE_CODES.items()}  # code -> name
 COMMAND_TYPES = frozenset(name for name, code in TYPE_CODES.items() if code < 0x80)
 
-NAK_CODES = {1: "BAD_LENGTH", 2: "BAD_FIELD", 3: "UNKNOWN_TYPE", 4: "BUSY", 5: "NO_SUCH_SCAN",
-             6: "NOT_SUPPORTED", 7: "BAD_VERSION", 8: "BAD_FINGERPRINT"}
-ERROR_CODES = {1: "SONAR_TIMEOUT", 2: "INDEX_NOT_FOUND", 3: "LOST_STEPS", 4: "STOPPED",
-               5: "INTERNAL"}
+
+
+class Nak(enum.IntEnum):
+    """NAK ``code``: why the board refused a command."""
+
+    BAD_LENGTH = 1
+    BAD_FIELD = 2
+    UNKNOWN_TYPE = 3
+    BUSY = 4
+    NO_SUCH_SCAN = 5
+    NOT_SUPPORTED = 6
+    BAD_VERSION = 7
+    BAD_FINGERPRINT = 8
+
+
+class Error(enum.IntEnum):
+    """ERROR ``code``: why a scan failed."""
+
+    SONAR_TIMEOUT = 1
+    INDEX_NOT_FOUND = 2
+    LOST_STEPS = 3
+    STOPPED = 4
+    INTERNAL = 5
+
+
+class BoardKind(enum.IntEnum):
+    """INFO ``board_kind`` (the host refuses no kind: a new one is reported as unknown)."""
+
+    VIRTUAL = 0
+    RP2040 = 1
+
+
+class Status(enum.IntFlag):
+    """INFO ``status`` bits."""
+
+    SCANNING = 1
+    HAS_SCAN = 2
+
+
+NAK_CODES = {m.value: m.name for m in Nak}  # code -> name
+ERROR_CODES = {m.value: m.name for m in Error}
+BOARD_KINDS = {m.value: m.name.lower() for m in BoardKind}  # 0 "virtual", 1 "rp2040"
 
 Header = c.Struct(
     "version" / c.Int8ul,

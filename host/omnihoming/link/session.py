@@ -22,13 +22,12 @@ import serial
 
 from omnihoming.errors import DeviceError
 from omnihoming.link.codec import FEATURE_FIELDS, FEATURE_FORMAT, encode_frame
-from omnihoming.link.schema import (ERROR_CODES, FEATURES_PER_FRAME, FINGERPRINT, NAK_CODES,
-                                    PROTO_VERSION, RAW_PER_FRAME, TYPE_CODES)
+from omnihoming.link.schema import (BOARD_KINDS, ERROR_CODES, FEATURES_PER_FRAME, FINGERPRINT,
+                                    NAK_CODES, PROTO_VERSION, RAW_PER_FRAME, TYPE_CODES, Nak, Status)
 from omnihoming.link.stream import StreamDecoder
 
 _FEATURE_STRUCT = struct.Struct(FEATURE_FORMAT)
 _RECORD_KEYS = FEATURE_FIELDS
-BOARD_KINDS = {0: "virtual", 1: "rp2040"}
 # A command's answer comes within milliseconds (a USB or pty board) to ~25 ms (a 258-byte frame at
 # 115200 baud); 0.5 s allows for a loaded host. Six tries: a line that loses one short frame in four
 # still gets a command through (1 − 0.44⁶ ≈ 99 %), and a silent board is found in about 3 s.
@@ -47,10 +46,6 @@ class NakError(DeviceError):
         super().__init__(message)
         self.code = code
         self.attempt = attempt
-
-
-_NAK_BUSY = 4
-_NAK_NO_SUCH_SCAN = 5
 
 
 def record_tuple(rec):
@@ -344,7 +339,7 @@ class Device:
         try:
             return self.request("SCAN", **params).fields["value"]
         except NakError as exc:
-            if exc.code != _NAK_BUSY:
+            if exc.code != Nak.BUSY:
                 raise
             if exc.attempt == 0:
                 # a scan nobody follows (an earlier session ended mid-scan; the port is ours
@@ -401,16 +396,16 @@ class Device:
         """
         if scan_id is None:  # following a scan we never saw a packet of
             info = self.request("INFO_REQ", answer=("INFO",)).fields
-            if info["status"] & 1:
+            if info["status"] & Status.SCANNING:
                 return True
             raise BoardRestarted("%s: the scan ended before its first packet reached the host"
                                  % self.port_name)
         try:
             return not self._try_request("RESEND", scan_id=scan_id, first=0, count=1)
         except NakError as exc:
-            if exc.code == _NAK_BUSY:
+            if exc.code == Nak.BUSY:
                 return True
-            if exc.code == _NAK_NO_SUCH_SCAN:
+            if exc.code == Nak.NO_SUCH_SCAN:
                 raise BoardRestarted("%s: the board restarted during scan %d (it no longer has it)"
                                      % (self.port_name, scan_id)) from None
             raise

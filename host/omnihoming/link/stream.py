@@ -20,15 +20,10 @@ Rules (PROTOCOL.md, "Receiving"):
   or an earlier number (a repeat, a reset) counts ``seq_repeats``. Packets are delivered either way.
 """
 
-import binascii
-import struct
-
 from omnihoming.link import cobs
-from omnihoming.link.codec import REASONS, FrameError, parse_checked
-from omnihoming.link.schema import (CRC_SIZE, FINGERPRINT, HEADER_SIZE, MAX_ENCODED, MAX_FRAME,
-                                    PROTO_VERSION)
+from omnihoming.link.codec import REASONS, FrameError, frame_fault, parse_checked
+from omnihoming.link.schema import CRC_SIZE, FINGERPRINT, HEADER_SIZE, MAX_ENCODED, PROTO_VERSION
 
-_CRC = struct.Struct("<I")
 _MIN_FRAME = HEADER_SIZE + CRC_SIZE
 
 
@@ -156,15 +151,11 @@ class StreamDecoder:
             if count:
                 self._refuse("truncated", str(exc))
             return None
-        n = len(raw)
-        if n < _MIN_FRAME or n > MAX_FRAME:
+        fault = frame_fault(raw)
+        if fault is not None:
             if count:
-                self._refuse("runt" if n < _MIN_FRAME else "oversize",
-                             "decoded frame of %d bytes" % n)
-            return None
-        if binascii.crc32(raw[:-CRC_SIZE]) != _CRC.unpack_from(raw, n - CRC_SIZE)[0]:
-            if count:
-                self._refuse("crc", "CRC-32 mismatch")
+                self._refuse(fault, "CRC-32 mismatch" if fault == "crc"
+                             else "decoded frame of %d bytes" % len(raw))
             return None
         try:
             return parse_checked(raw, self._check_ranges)

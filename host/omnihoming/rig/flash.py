@@ -13,9 +13,7 @@ The same path serves a real RP2040 board and the virtual board (whose filesystem
 5. reset the board so that it runs the flashed files, and wait for it to answer INFO.
 """
 
-import binascii
 import hashlib
-import struct
 import subprocess
 import sys
 import tempfile
@@ -28,8 +26,9 @@ import serial
 from omnihoming.errors import BadInput, DeviceError
 from omnihoming.fw import FIRMWARE_DIR
 from omnihoming.link import cobs
-from omnihoming.link.codec import encode_frame, frame_raw
-from omnihoming.link.session import BOARD_KINDS, Device
+from omnihoming.link.codec import encode_frame, frame_fault, raw_frame
+from omnihoming.link.schema import BOARD_KINDS, TYPE_CODES
+from omnihoming.link.session import Device
 from omnihoming.rig.image import MARCH, build_image
 
 #: How each kind is reset so that main.py runs again from the flashed files. The virtual board's
@@ -132,7 +131,7 @@ def _frames_from(port, frame, wait_s):
                         raw = cobs.decode(chunk)
                     except cobs.CobsError:
                         continue
-                    if len(raw) >= 9 and binascii.crc32(raw[:-4]) == int.from_bytes(raw[-4:], "little"):
+                    if frame_fault(raw) is None:
                         out.append(raw)
                 if out:
                     return out
@@ -155,11 +154,11 @@ def _hand_back_other_build(port, wait_s=1.5):
         return None
     version, fingerprint = frames[0][0], frames[0][1]
     kind = None
-    for raw in _frames_from(port, frame_raw(struct.pack("<BBBH", version, fingerprint, 0x01, 1)), wait_s):
-        if raw[2] == 0x80 and len(raw) >= 5 + 6 + 4:  # INFO: board_kind is payload byte 5
+    for raw in _frames_from(port, raw_frame(TYPE_CODES["INFO_REQ"], 1, version=version, fingerprint=fingerprint), wait_s):
+        if raw[2] == TYPE_CODES["INFO"] and len(raw) >= 5 + 6 + 4:  # board_kind: payload byte 5
             kind = BOARD_KINDS.get(raw[5 + 5])
-    acked = _frames_from(port, frame_raw(struct.pack("<BBBH", version, fingerprint, 0x06, 2)), wait_s)
-    if not any(raw[2] == 0x81 for raw in acked):  # ACK
+    acked = _frames_from(port, raw_frame(TYPE_CODES["REPL"], 2, version=version, fingerprint=fingerprint), wait_s)
+    if not any(raw[2] == TYPE_CODES["ACK"] for raw in acked):
         raise DeviceError("the board on %s runs another link build (version %d, fingerprint 0x%02x) "
                           "and did not take the REPL command" % (port, version, fingerprint))
     return version, fingerprint, kind
