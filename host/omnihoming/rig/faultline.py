@@ -34,19 +34,15 @@ prints its counters as one JSON line on stderr.
 
 import json
 import os
-import pty
 import random
-import select
 import sys
 import threading
 import time
-import tty
 
 from omnihoming.errors import BadInput, DeviceError
+from omnihoming.rig.relay import BOARD, HOST, Relay, open_pty, open_raw
 
 _RATES = ("flip", "drop", "dup", "stall", "cut")
-# Bytes waiting for a side that does not read are dropped beyond this, as board.py's relay does.
-_MAX_PENDING_BYTES = 65536
 _REOPEN_S = 0.2  # a vanished device path is tried again this often
 
 
@@ -123,20 +119,14 @@ class Faults:
         return bytes(out)
 
 
-def _open_raw(path):
-    fd = os.open(path, os.O_RDWR | os.O_NOCTTY | os.O_NONBLOCK)
-    try:
-        if os.isatty(fd):
-            tty.setraw(fd)  # binary-clean: no echo, no CR/LF translation, no signals on 0x03
-    except OSError:
-        pass
-    return fd
+class FaultLine(Relay):
+    """The relay (rig/relay.py: our pty is HOST, the board's device BOARD): ``start()`` opens the
+    device and a new pty, returns our device path."""
 
-
-class FaultLine:
-    """The relay: ``start()`` opens the device and a new pty, returns our device path."""
+    thread_name = "faultline"
 
     def __init__(self, device, to_device=None, to_host=None):
+        Relay.__init__(self)
         self.target = device
         self.to_device = to_device or Faults()
         self.to_host = to_host or Faults()
@@ -144,80 +134,46 @@ class FaultLine:
         self.device_reopens = 0
         self._fd_dev = None
         self._master = self._slave = None
-        self._thread = None
-        self._stopping = threading.Event()
+        self._next_reopen = 0.0
 
     def start(self):
         try:
-            self._fd_dev = _open_raw(self.target)
+            self._fd_dev = open_raw(self.target)
         except OSError as exc:
             raise DeviceError("faultline: cannot open %s: %s" % (self.target, exc)) from None
-        self._master, self._slave = pty.openpty()
-        tty.setraw(self._slave)
-        os.set_blocking(self._master, False)
-        self.device = os.ttyname(self._slave)
-        self._thread = threading.Thread(target=self._relay, name="faultline", daemon=True)
-        self._thread.start()
+        self._master, self._slave, self.device = open_pty()
+        self.start_relay()
         return self.device
 
     def counters(self):
         return {"to_device": dict(self.to_device.counters), "to_host": dict(self.to_host.counters),
                 "device_reopens": self.device_reopens}
 
-    def _relay(self):
-        # q[0]: bytes for the device (from the host), q[1]: bytes for the host (from the device)
-        q = [bytearray(), bytearray()]
-        faults = (self.to_device, self.to_host)
-        next_reopen = 0.0
-        while not self._stopping.is_set():
-            m, d = self._master, self._fd_dev
-            now = time.monotonic()
-            if d is None and now >= next_reopen:
-                try:
-                    d = self._fd_dev = _open_raw(self.target)
-                    self.device_reopens += 1
-                except OSError:
-                    next_reopen = now + _REOPEN_S
-            rlist = [m] + ([d] if d is not None else [])
-            wlist = []
-            if q[1] and now >= self.to_host.hold_until:
-                wlist.append(m)
-            if q[0] and d is not None and now >= self.to_device.hold_until:
-                wlist.append(d)
-            hold = [f.hold_until - now for f, qq in zip(faults, q) if qq and f.hold_until > now]
+    # -- relay hooks ----------------------------------------------------------------------------
+    def fd(self, side):
+        return self._master if side == HOST else self._fd_dev
+
+    def received(self, side, data, now):
+        # bytes from the host go to the device through to_device's faults, and the other way
+        return (self.to_device if side == HOST else self.to_host).apply(data, now)
+
+    def hold_until(self, side):
+        return (self.to_host if side == HOST else self.to_device).hold_until
+
+    def closed(self, side, now):
+        if side == BOARD:  # the board's device went away: try it again shortly
+            self._close_dev()
+            self._next_reopen = now + _REOPEN_S
+        else:
+            time.sleep(0.005)  # no host has our pty open: EIO until one does
+
+    def tick(self, now):
+        if self._fd_dev is None and now >= self._next_reopen:
             try:
-                readable, writable, _ = select.select(rlist, wlist, [], min([0.05] + hold))
-            except (OSError, ValueError):
-                break
-            now = time.monotonic()
-            for fd in readable:
-                try:
-                    data = os.read(fd, 4096)
-                except (BlockingIOError, InterruptedError):
-                    continue
-                except OSError:
-                    data = b""
-                if not data:
-                    if fd == d:  # the board's device went away: try it again shortly
-                        self._close_dev()
-                        next_reopen = now + _REOPEN_S
-                    else:
-                        time.sleep(0.005)  # no host has our pty open: EIO until one does
-                    continue
-                k = 0 if fd == m else 1
-                queue = q[k]
-                queue += faults[k].apply(data, now)
-                if len(queue) > _MAX_PENDING_BYTES:
-                    del queue[:len(queue) - _MAX_PENDING_BYTES]
-            for fd in writable:
-                k = 1 if fd == m else 0
-                try:
-                    n = os.write(fd, q[k])
-                except (BlockingIOError, InterruptedError):
-                    continue
-                except OSError:
-                    n = len(q[k])  # nobody to deliver to: lost, as on a real line
-                del q[k][:n]
+                self._fd_dev = open_raw(self.target)
+                self.device_reopens += 1
+            except OSError:
+                self._next_reopen = now + _REOPEN_S
 
     def _close_dev(self):
         fd, self._fd_dev = self._fd_dev, None
@@ -228,10 +184,7 @@ class FaultLine:
                 pass
 
     def stop(self):
-        self._stopping.set()
-        if self._thread is not None:
-            self._thread.join(timeout=2)
-            self._thread = None
+        self.stop_relay()
         self._close_dev()
         for fd in (self._master, self._slave):
             if fd is not None:

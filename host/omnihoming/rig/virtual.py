@@ -8,7 +8,7 @@ port's working directory *is* the board's filesystem) and the board runs the fla
 source tree. A board directory given with ``--dir`` keeps its files across starts, like flash memory.
 
 The user-facing device (``/dev/pts/N``, printed first) belongs to the launcher, not to the MicroPython
-process: a relay copies bytes between two ``pty.openpty()`` masters, the user's and the process's.
+process: a relay (``rig/relay.py``) copies bytes between two pty masters, the user's and the process's.
 So the device path stays valid while the process behind it exits and restarts.
 
 Resets (the defined way back into the link service):
@@ -33,9 +33,7 @@ board's wiring module (``boards/virtual/hw.py``) reads when it constructs the si
 
 import json
 import os
-import pty
 import re
-import select
 import shutil
 import struct
 import subprocess
@@ -43,12 +41,12 @@ import sys
 import tempfile
 import threading
 import time
-import tty
 from pathlib import Path
 
 from omnihoming.errors import BadInput, DeviceError
 from omnihoming.fw import FIRMWARE_DIR
 from omnihoming.rig.image import write_factory_image
+from omnihoming.rig.relay import BOARD, HOST, Relay, open_pty
 from omnihoming.scanfile import load_scan
 
 #: Name of the rig description in the board directory (read by boards/virtual/hw.py).
@@ -57,9 +55,6 @@ RIG_FILE = "virtual_rig.json"
 #: appended here, in the board directory, with a line per start and exit.
 LOG_FILE = "firmware.log"
 
-# Bytes queued towards a side that does not read are dropped beyond this (a USB CDC with no host
-# reading drops too); 64 KiB holds more than one whole scan's feature stream.
-_MAX_PENDING_BYTES = 65536
 # A firmware process that exits this soon after starting, this many times in a row, is not restarted
 # again (a crash loop would spin a core); the device stays open and says why in the log.
 _FAST_EXIT_S = 1.0
@@ -115,11 +110,7 @@ def default_world():
     return FIRMWARE_DIR / "boards" / "virtual" / "worlds" / "default.json"
 
 
-def _set_nonblocking(fd):
-    os.set_blocking(fd, False)
-
-
-class VirtualBoard:
+class VirtualBoard(Relay):
     """A virtual board process behind a stable pseudo-terminal; ``start()`` returns the device path.
 
     Usable as a context manager. ``board_dir=None`` makes a temporary board that is deleted on stop.
@@ -142,8 +133,8 @@ class VirtualBoard:
         self.device = None
         self.restarts = 0
         self._proc = None
-        self._thread = None
-        self._stopping = threading.Event()
+        Relay.__init__(self)
+        self._stopping = self._relay_stopping
         self._fds = []
         self._log = None
         self._proc_lock = threading.Lock()
@@ -238,109 +229,81 @@ class VirtualBoard:
             self.stop()  # a temporary directory must not outlive a failed start
             raise
         self._log = open(self.board_dir / LOG_FILE, "ab")
-        self._master_a, self._slave_a = pty.openpty()  # user side
-        self._master_b, self._slave_b = pty.openpty()  # firmware side
+        self._master_a, self._slave_a, self.device = open_pty()  # user side
+        self._master_b, self._slave_b, _ = open_pty()  # firmware side
         self._fds = [self._master_a, self._slave_a, self._master_b, self._slave_b]
-        for fd in (self._slave_a, self._slave_b):
-            tty.setraw(fd)  # binary-clean: no echo, no CR/LF translation, no signals on 0x03
-        for fd in (self._master_a, self._master_b):
-            _set_nonblocking(fd)
-        self.device = os.ttyname(self._slave_a)
+        # raw-REPL soft reset detection: what the host sent at the board's last ">" prompt (the raw
+        # REPL does not echo), and the request the board answered last
+        self._at_prompt = False
+        self._since_prompt = bytearray()
+        self._last_request = None
+        self._swallow = None  # after a raw soft reset: the new process's output until its raw prompt
+        self._swallow_until = 0.0
+        self._fast_exits = 0
         self._spawn()
-        self._thread = threading.Thread(target=self._relay, name="board-relay", daemon=True)
-        self._thread.start()
+        self.start_relay()
         return self.device
 
-    # -- the relay -----------------------------------------------------------------------------
-    def _relay(self):
-        to_board = bytearray()
-        to_host = bytearray()
-        fast_exits = 0
-        ma, mb = self._master_a, self._master_b
-        # raw-REPL soft reset detection: what the host sent at the board's last ">" prompt
-        # (the raw REPL does not echo), and the request the board answered last
-        at_prompt = False
-        since_prompt = bytearray()
-        last_request = None
-        swallow = None  # after a raw soft reset: the new process's output until its raw prompt
-        swallow_until = 0.0
-        while not self._stopping.is_set():
-            wlist = ([ma] if to_host else []) + ([mb] if to_board else [])
-            try:
-                readable, writable, _ = select.select([ma, mb], wlist, [], 0.05)
-            except (OSError, ValueError):
-                break
-            for fd in readable:
-                try:
-                    data = os.read(fd, 4096)
-                except (BlockingIOError, InterruptedError):
-                    continue
-                except OSError:  # EIO: the other side has no opener right now
-                    data = b""
-                if not data:
-                    continue
-                if fd == mb and self._boot_left > 0:
-                    self._log_boot_text(data)
-                if fd == mb:
-                    if swallow is not None:
-                        swallow += data
-                        i = swallow.find(_RAW_REPL_BANNER)
-                        if i < 0:
-                            continue
-                        data = bytes(swallow[i:])
-                        swallow = None
-                    if since_prompt:
-                        last_request = bytes(since_prompt)
-                        since_prompt.clear()
-                    at_prompt = data.endswith(b">")
-                elif at_prompt:
-                    if len(since_prompt) < 16:
-                        since_prompt += data
-                else:
-                    last_request = None  # typed elsewhere (the friendly REPL, raw paste)
-                queue = to_board if fd == ma else to_host
-                queue += data
-                if len(queue) > _MAX_PENDING_BYTES:
-                    del queue[:len(queue) - _MAX_PENDING_BYTES]
-            for fd in writable:
-                queue = to_host if fd == ma else to_board
-                try:
-                    n = os.write(fd, queue)
-                except (BlockingIOError, InterruptedError):
-                    continue
-                except OSError:
-                    n = len(queue)  # nobody to deliver to: drop, as a USB CDC without a host does
-                del queue[:n]
-            if swallow is not None and time.monotonic() > swallow_until:
-                to_host += swallow  # no raw prompt came: show what did
-                swallow = None
-            proc = self._proc
-            if proc is not None and proc.poll() is not None and not self._stopping.is_set():
-                # Deliver what the process wrote before it exited, then reset.
-                self._drain(mb, to_host)
-                ran_s = time.monotonic() - self._started_at
-                fast_exits = fast_exits + 1 if ran_s < _FAST_EXIT_S else 0
-                self._log.write(("--- firmware exited with status %s after %.1f s\n"
-                                 % (proc.returncode, ran_s)).encode())
-                if fast_exits >= _MAX_FAST_EXITS:
-                    self._log.write(b"--- crash loop: not restarting\n")
-                    self._log.flush()
-                    self._proc = None
-                    continue
-                to_board.clear()  # bytes meant for the old process die with it
-                raw_soft_reset = last_request == b"\x04" or bytes(since_prompt) == b"\x04"
-                at_prompt = False
-                since_prompt.clear()
-                last_request = None
-                to_host += _SOFT_REBOOT_BANNER
-                self.restarts += 1
-                with self._proc_lock:
-                    if not self._stopping.is_set():
-                        self._spawn(repl_only=raw_soft_reset)
-                if raw_soft_reset:
-                    to_board += b"\r\x01"  # into the raw REPL, as the board was
-                    swallow = bytearray()
-                    swallow_until = time.monotonic() + _SWALLOW_S
+    # -- the relay (rig/relay.py): the user's pty is HOST, the firmware process's pty BOARD -------
+    thread_name = "board-relay"
+
+    def fd(self, side):
+        return self._master_a if side == HOST else self._master_b
+
+    def received(self, side, data, now):
+        if side == BOARD:
+            if self._boot_left > 0:
+                self._log_boot_text(data)
+            if self._swallow is not None:
+                self._swallow += data
+                i = self._swallow.find(_RAW_REPL_BANNER)
+                if i < 0:
+                    return None
+                data = bytes(self._swallow[i:])
+                self._swallow = None
+            if self._since_prompt:
+                self._last_request = bytes(self._since_prompt)
+                self._since_prompt.clear()
+            self._at_prompt = data.endswith(b">")
+        elif self._at_prompt:
+            if len(self._since_prompt) < 16:
+                self._since_prompt += data
+        else:
+            self._last_request = None  # typed elsewhere (the friendly REPL, raw paste)
+        return data
+
+    def tick(self, now):
+        if self._swallow is not None and time.monotonic() > self._swallow_until:
+            self.to[HOST] += self._swallow  # no raw prompt came: show what did
+            self._swallow = None
+        proc = self._proc
+        if proc is None or proc.poll() is None or self._stopping.is_set():
+            return
+        # Deliver what the process wrote before it exited, then reset.
+        self._drain(self._master_b, self.to[HOST])
+        ran_s = time.monotonic() - self._started_at
+        self._fast_exits = self._fast_exits + 1 if ran_s < _FAST_EXIT_S else 0
+        self._log.write(("--- firmware exited with status %s after %.1f s\n"
+                         % (proc.returncode, ran_s)).encode())
+        if self._fast_exits >= _MAX_FAST_EXITS:
+            self._log.write(b"--- crash loop: not restarting\n")
+            self._log.flush()
+            self._proc = None
+            return
+        self.to[BOARD].clear()  # bytes meant for the old process die with it
+        raw_soft_reset = self._last_request == b"\x04" or bytes(self._since_prompt) == b"\x04"
+        self._at_prompt = False
+        self._since_prompt.clear()
+        self._last_request = None
+        self.to[HOST] += _SOFT_REBOOT_BANNER
+        self.restarts += 1
+        with self._proc_lock:
+            if not self._stopping.is_set():
+                self._spawn(repl_only=raw_soft_reset)
+        if raw_soft_reset:
+            self.to[BOARD] += b"\r\x01"  # into the raw REPL, as the board was
+            self._swallow = bytearray()
+            self._swallow_until = time.monotonic() + _SWALLOW_S
 
     def _log_boot_text(self, data):
         data = data[:self._boot_left]
@@ -382,9 +345,7 @@ class VirtualBoard:
             except subprocess.TimeoutExpired:
                 proc.kill()
                 proc.wait()
-        if self._thread is not None:
-            self._thread.join(timeout=2)
-            self._thread = None
+        self.stop_relay()
         for fd in self._fds:
             try:
                 os.close(fd)
