@@ -1,5 +1,7 @@
-"""Shared test helpers: running code under the real MicroPython unix port."""
+"""Shared test helpers: the golden link vectors, the ``homing`` command as a user runs it, code
+under the real MicroPython unix port, a ``homing board`` process."""
 
+import json
 import os
 import signal
 import subprocess
@@ -16,6 +18,33 @@ FIRMWARE_DIR = REPO / "firmware"
 VECTORS_DIR = REPO / "protocol" / "vectors"
 # Test-only MicroPython modules (pin fakes, shims) live here, never in the flashed tree.
 MPY_TEST_LIB = REPO / "tests" / "mpy_lib"
+
+
+def load_vectors(*names):
+    """The golden vectors (``protocol/vectors/<name>.json``: dicts with ``name``, ``frame_hex``,
+    ``packet``), the files' lists joined in the order given."""
+    out = []
+    for name in names:
+        out += json.loads((VECTORS_DIR / ("%s.json" % name)).read_text())
+    return out
+
+
+def good_vectors():
+    """Every vector of a valid packet: the host's commands, then the board's answers and data."""
+    return load_vectors("commands", "board")
+
+
+#: The ``homing`` command line in a fresh process of this interpreter (for Popen).
+HOMING = [sys.executable, "-m", "omnihoming"]
+
+
+def run_homing(*args, stdin=None, env=None, text=True, timeout=120):
+    """``homing ARGS…`` in a fresh process of this interpreter (``python -m omnihoming``), as a user
+    runs it: the CompletedProcess with its exit status, stdout and stderr (str, or bytes when
+    ``text`` is false). ``env`` adds to the environment."""
+    return subprocess.run(HOMING + [str(a) for a in args], input=stdin,
+                          capture_output=True, text=text, timeout=timeout,
+                          env=None if env is None else dict(os.environ, **env))
 
 
 def micropython_exe():
@@ -58,8 +87,8 @@ def start_board(tmp_path):
     started = []
 
     def start(*options):
-        proc = subprocess.Popen([sys.executable, "-m", "omnihoming", "board", "--dir",
-                                 str(tmp_path / ("board%d" % len(started))), *options],
+        proc = subprocess.Popen(HOMING + ["board", "--dir", str(tmp_path / ("board%d" % len(started))),
+                                          *options],
                                 stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
         started.append(proc)
         device = proc.stdout.readline().strip()

@@ -15,7 +15,7 @@ from pathlib import Path
 
 import pytest
 
-from conftest import FIRMWARE_DIR
+from conftest import FIRMWARE_DIR, run_homing
 
 from omnihoming.bench import firmware
 from omnihoming.errors import BadInput, DeviceError
@@ -29,11 +29,6 @@ from omnihoming.scanfile import Feature, Scan, extract_features, load_scan, save
 
 BIN = Path(sys.executable).parent
 DEFAULT_WORLD = FIRMWARE_DIR / "boards" / "virtual" / "worlds" / "default.json"
-
-
-def homing(*args, timeout=120):
-    return subprocess.run([str(BIN / "homing"), *args], capture_output=True, text=True,
-                          timeout=timeout)
 
 
 @pytest.fixture
@@ -53,14 +48,14 @@ def cli_board(tmp_path):
 def test_homing_board_then_scan_gives_an_omniscan_file_with_the_boards_features(cli_board, tmp_path):
     device, proc = cli_board
     assert device.startswith("/dev/")
-    info = homing("info", "--port", device, "--json")
+    info = run_homing("info", "--port", device, "--json")
     assert info.returncode == 0, info.stderr
     doc = json.loads(info.stdout)
     assert (doc["board"], doc["samples_per_rev"], doc["fingerprint"]) == ("virtual", 3600, FINGERPRINT)
     assert doc["has_scan"] is False
 
     out = tmp_path / "scan.json"
-    r = homing("scan", "--port", device, "-o", str(out), "--json")
+    r = run_homing("scan", "--port", device, "-o", str(out), "--json")
     assert r.returncode == 0, r.stderr
     stats = json.loads(r.stdout)
     scan = load_scan(out)
@@ -75,7 +70,7 @@ def test_homing_board_then_scan_gives_an_omniscan_file_with_the_boards_features(
     assert stats["scan_ms"] <= 1.1 * stats["tof_limit_ms"]
 
     raw_out = tmp_path / "raw.json"
-    r = homing("scan", "--port", device, "-o", str(raw_out), "--raw")
+    r = run_homing("scan", "--port", device, "-o", str(raw_out), "--raw")
     assert r.returncode == 0, r.stderr
     raw = load_scan(raw_out)
     assert len(raw.intensity) == 3600 and len(raw.ranges_mm) == 360
@@ -83,7 +78,7 @@ def test_homing_board_then_scan_gives_an_omniscan_file_with_the_boards_features(
 
     # (compared as written: the file keeps 4 decimals)
     assert [f.to_dict() for f in extract_features(raw)] == [f.to_dict() for f in raw.features]
-    assert json.loads(homing("info", "--port", device, "--json").stdout)["last_scan_id"] == 2
+    assert json.loads(run_homing("info", "--port", device, "--json").stdout)["last_scan_id"] == 2
 
     proc.send_signal(signal.SIGTERM)
     _, err = proc.communicate(timeout=10)
@@ -92,11 +87,11 @@ def test_homing_board_then_scan_gives_an_omniscan_file_with_the_boards_features(
 
 
 def test_embedded_default_board_for_info_and_scan(tmp_path):
-    info = homing("info", "--json")
+    info = run_homing("info", "--json")
     assert info.returncode == 0, info.stderr
     assert json.loads(info.stdout)["board"] == "virtual"
     out = tmp_path / "s.json"
-    r = homing("scan", "-o", str(out))
+    r = run_homing("scan", "-o", str(out))
     assert r.returncode == 0, r.stderr
     assert len(load_scan(out).features) >= 10
 
@@ -234,13 +229,13 @@ def test_bad_board_arguments_are_bad_input(tmp_path):
     with pytest.raises(BadInput):
         parse_pose("1,2,3")
     assert parse_pose("670,-120.4") == (670, -120)
-    r = homing("board", "--world", str(tmp_path / "missing.json"))
+    r = run_homing("board", "--world", str(tmp_path / "missing.json"))
     assert r.returncode == 2 and "no such file" in r.stderr and "Traceback" not in r.stderr
     # a sonar step the board cannot honour (0.3 is finer than 0.5 degree; 7 does not divide 360)
     for step in ("0.3", "7"):
-        r = homing("scan", "-o", str(tmp_path / "x.json"), "--sonar-step", step)
+        r = run_homing("scan", "-o", str(tmp_path / "x.json"), "--sonar-step", step)
         assert r.returncode == 2 and "--sonar-step" in r.stderr
-    r = homing("board", "--dir", str(tmp_path / "b"), "--heap", "12Q")
+    r = run_homing("board", "--dir", str(tmp_path / "b"), "--heap", "12Q")
     assert r.returncode == 2 and "--heap" in r.stderr
 
 

@@ -1,11 +1,10 @@
 """The CLI's contract: help, exit statuses, no tracebacks."""
 
-import subprocess
-import sys
-
 import pytest
 
 from omnihoming.cli import COMMANDS, main
+
+from conftest import run_homing
 
 
 def test_no_command_prints_help_and_exits_2(capsys):
@@ -21,8 +20,7 @@ def test_every_contract_command_is_in_the_table():
 
 
 def test_unknown_option_is_exit_2_without_traceback():
-    proc = subprocess.run([sys.executable, "-m", "omnihoming", "decode", "--no-such-option"],
-                          capture_output=True, text=True)
+    proc = run_homing("decode", "--no-such-option")
     assert proc.returncode == 2
     assert "Traceback" not in proc.stderr
 

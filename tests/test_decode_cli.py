@@ -6,21 +6,13 @@ truncated copies, decodes to exactly the intact frames.
 
 import json
 import random
-import subprocess
-import sys
 
 import pytest
 
-from conftest import VECTORS_DIR
+from conftest import good_vectors, load_vectors, run_homing
 
-GOOD = (json.loads((VECTORS_DIR / "commands.json").read_text())
-        + json.loads((VECTORS_DIR / "board.json").read_text()))
-REJECT = json.loads((VECTORS_DIR / "reject.json").read_text())
-
-
-def homing(*args, stdin=None):
-    return subprocess.run([sys.executable, "-m", "omnihoming", *args], capture_output=True,
-                          input=stdin, timeout=120)
+GOOD = good_vectors()
+REJECT = load_vectors("reject")
 
 
 def build_capture(seed):
@@ -58,7 +50,7 @@ def test_capture_with_noise_and_damage_decodes_to_exactly_the_intact_frames(tmp_
     data, want = build_capture(seed)
     path = tmp_path / "capture.bin"
     path.write_bytes(data)
-    proc = homing("decode", str(path), "--json")
+    proc = run_homing("decode", str(path), "--json", text=False)
     assert proc.returncode == 0, proc.stderr
     assert proc.stderr == b""
     lines = [json.loads(line) for line in proc.stdout.decode().splitlines()]
@@ -76,7 +68,7 @@ def test_capture_with_noise_and_damage_decodes_to_exactly_the_intact_frames(tmp_
 
 def test_table_output_and_stdin(tmp_path):
     frames = b"".join(bytes.fromhex(v["frame_hex"]) for v in GOOD[:3])
-    proc = homing("decode", "-", stdin=b"\x55\x00" + frames)
+    proc = run_homing("decode", "-", stdin=b"\x55\x00" + frames, text=False)
     assert proc.returncode == 0
     out = proc.stdout.decode()
     for v in GOOD[:3]:
@@ -87,7 +79,7 @@ def test_table_output_and_stdin(tmp_path):
 def test_empty_capture_is_fine(tmp_path):
     path = tmp_path / "empty.bin"
     path.write_bytes(b"")
-    proc = homing("decode", str(path), "--json")
+    proc = run_homing("decode", str(path), "--json", text=False)
     assert proc.returncode == 0
     summary = json.loads(proc.stdout)["summary"]
     assert summary["bytes_in"] == 0 and summary["frames_ok"] == 0
@@ -96,7 +88,7 @@ def test_empty_capture_is_fine(tmp_path):
 @pytest.mark.parametrize("what", ["missing", "directory"])
 def test_unreadable_capture_exits_2_with_a_message(tmp_path, what):
     path = tmp_path / "nope.bin" if what == "missing" else tmp_path
-    proc = homing("decode", str(path), "--json")
+    proc = run_homing("decode", str(path), "--json", text=False)
     assert proc.returncode == 2
     err = proc.stderr.decode()
     assert err.startswith("homing: cannot read capture")

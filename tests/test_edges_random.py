@@ -1,6 +1,5 @@
 """Edge detection on arbitrary profiles: never a crash, always wire-valid records, viper == reference."""
 
-
 from hypothesis import given, settings, strategies as st
 
 from omnihoming import fw  # noqa: F401  (registers omnihoming_fw)

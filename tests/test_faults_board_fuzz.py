@@ -11,7 +11,7 @@ import pytest
 
 from conftest import REPO
 
-from omnihoming.link import Packet, codec, encode_frame
+from omnihoming.link import Packet, encode_frame
 from omnihoming.link.codec import raw_frame
 from omnihoming.link.ports import first_contact
 from omnihoming.link.schema import FINGERPRINT, PROTO_VERSION

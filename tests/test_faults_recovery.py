@@ -16,7 +16,7 @@ import sys
 
 import pytest
 
-from conftest import REPO
+from conftest import HOMING, REPO, run_homing
 
 from omnihoming.acquire import take_scan
 from omnihoming.bench import faults
@@ -26,7 +26,6 @@ from omnihoming.link.session import Device, record_tuple, set_crc
 from omnihoming.rig.faultline import FaultLine, Faults, symmetric
 from omnihoming.rig.virtual import VirtualBoard
 
-HOMING = [sys.executable, "-m", "omnihoming"]
 _T_SCAN = 0x02
 
 
@@ -69,8 +68,7 @@ def test_five_scans_through_an_outside_relay_are_identical_to_the_clean_scan(tmp
     # wait out lost frames, so they share the wall time); every file's features equal the clean
     # scan's, and every session says what it repaired.
     ref = tmp_path / "clean.json"
-    proc = subprocess.run(HOMING + ["scan", "-o", str(ref)], capture_output=True, text=True,
-                          timeout=120)
+    proc = run_homing("scan", "-o", ref)
     assert proc.returncode == 0, proc.stderr
     clean_features = json.loads(ref.read_text())["features"]
     boards, relays, scans = [], [], []
@@ -279,8 +277,7 @@ def test_a_line_that_lets_nothing_through_fails_saying_the_link_is_bad():
         to_dev, to_host = symmetric(seed=1, flip=0.3)
         with FaultLine(board.device, to_dev, to_host) as line:
             # (the subprocess timeout bounds it: the command must end by itself)
-            proc = subprocess.run(HOMING + ["info", "--port", line.device], capture_output=True,
-                                  text=True, timeout=60)
+            proc = run_homing("info", "--port", line.device, timeout=60)
     assert proc.returncode == 1  # a device / link failure (errors.EXIT_DEVICE)
     assert "link is bad" in proc.stderr and "Traceback" not in proc.stderr
 

@@ -17,7 +17,7 @@ from conftest import FIRMWARE_DIR, run_micropython
 
 from omnihoming.link import StreamDecoder, codec, decode_all, encode_frame
 from omnihoming.link.codec import raw_frame
-from omnihoming.link.schema import FINGERPRINT, PROTO_VERSION
+from omnihoming.link.schema import FINGERPRINT
 
 DEFAULT_WORLD = FIRMWARE_DIR / "boards" / "virtual" / "worlds" / "default.json"
 

@@ -8,7 +8,7 @@ import sys
 
 import pytest
 
-from conftest import REPO, VECTORS_DIR
+from conftest import REPO, load_vectors
 
 from omnihoming.link import stream
 
@@ -23,10 +23,7 @@ def _harness():
 
 
 def _frames():
-    out = []
-    for name in ("commands.json", "board.json", "reject.json"):
-        out += [bytes.fromhex(v["frame_hex"]) for v in json.loads((VECTORS_DIR / name).read_text())]
-    return out
+    return [bytes.fromhex(v["frame_hex"]) for v in load_vectors("commands", "board", "reject")]
 
 
 def test_bounded_fuzz_run_has_no_escape():

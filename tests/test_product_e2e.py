@@ -6,13 +6,12 @@ mpremote for flashing, SQLite for the place library.
 
 import json
 import math
-import os
-import subprocess
-import sys
 
 import pytest
 
 from omnihoming.fw import FIRMWARE_DIR
+
+from conftest import run_homing
 
 WORLD = json.loads((FIRMWARE_DIR / "boards" / "virtual" / "worlds" / "default.json").read_text())
 TARGET = WORLD["places"]["target"]
@@ -22,11 +21,7 @@ CURRENT = (TARGET[0] + 670.0 * math.cos(math.radians(244.0)),
 
 
 def homing(*args, db=None, check=True, timeout=120):
-    env = dict(os.environ)
-    if db is not None:
-        env["HOMING_DB"] = str(db)
-    proc = subprocess.run([sys.executable, "-m", "omnihoming", *map(str, args)], capture_output=True,
-                          text=True, env=env, timeout=timeout)
+    proc = run_homing(*args, env=None if db is None else {"HOMING_DB": str(db)}, timeout=timeout)
     assert "Traceback" not in proc.stderr, proc.stderr
     if check:
         assert proc.returncode == 0, "homing %s -> %d\n%s" % (" ".join(map(str, args)),

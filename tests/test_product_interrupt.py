@@ -7,15 +7,11 @@ whole revolution take milliseconds of wall time, too fast to interrupt).
 import json
 import signal
 import subprocess
-import sys
 import time
 
 import pytest
 
-
-def _homing(*args, timeout=60):
-    return subprocess.run([sys.executable, "-m", "omnihoming", *map(str, args)],
-                          capture_output=True, text=True, timeout=timeout)
+from conftest import HOMING, run_homing
 
 
 def _interruptible():
@@ -26,8 +22,8 @@ def _interruptible():
 
 
 def _scan_process(device, out):
-    return subprocess.Popen([sys.executable, "-m", "omnihoming", "scan", "--port", device, "-o",
-                             str(out)], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+    return subprocess.Popen(HOMING + ["scan", "--port", device, "-o", str(out)],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                             preexec_fn=_interruptible)
 
 
@@ -46,10 +42,10 @@ def test_ctrl_c_mid_scan_sends_stop_and_the_next_scan_works(realtime_board, tmp_
     assert "scan stopped" in err and "Traceback" not in err
     assert not (tmp_path / "never.json").exists()  # no partial file
 
-    info = json.loads(_homing("info", "--port", device, "--json").stdout)
+    info = json.loads(run_homing("info", "--port", device, "--json").stdout)
     assert info["scanning"] is False  # the board took the STOP
     # 10-degree sonar steps: 36 pings, a few seconds in real time
-    done = _homing("scan", "--port", device, "-o", tmp_path / "next.json", "--sonar-step", "10",
+    done = run_homing("scan", "--port", device, "-o", tmp_path / "next.json", "--sonar-step", "10",
                    "--json")
     assert done.returncode == 0, done.stderr
     assert json.loads(done.stdout)["features"] > 0

@@ -6,7 +6,6 @@ no exception escapes, and the counters account for every byte.
 
 import binascii
 import io
-import json
 import random
 
 import pytest
@@ -15,13 +14,12 @@ from hypothesis import strategies as st
 
 import omnihoming.fw  # noqa: F401
 import omnihoming_fw.wire as wire
-from conftest import VECTORS_DIR
+from conftest import good_vectors
 from omnihoming.link import (StreamDecoder, cobs, decode_all, decode_frame, encode_frame,
                              schema)
 from omnihoming.link.codec import raw_frame
 
-GOOD = (json.loads((VECTORS_DIR / "commands.json").read_text())
-        + json.loads((VECTORS_DIR / "board.json").read_text()))
+GOOD = good_vectors()
 FRAMES = [bytes.fromhex(v["frame_hex"]) for v in GOOD]
 PACKETS = [decode_frame(f) for f in FRAMES]
 

@@ -1,7 +1,6 @@
 """The host codec (construct schema, derived parsers, COBS) against protocol/vectors/*.json."""
 
 import binascii
-import json
 import subprocess
 import sys
 
@@ -9,19 +8,15 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from conftest import REPO, VECTORS_DIR
+from conftest import REPO, good_vectors, load_vectors
 
 from omnihoming.errors import BadInput
 from omnihoming.link import FrameError, Packet, cobs, decode_frame, encode_frame, schema
 from omnihoming.link.codec import PARSERS, encode_packet
 
 
-def _load(name):
-    return json.loads((VECTORS_DIR / name).read_text())
-
-
-GOOD = _load("commands.json") + _load("board.json")
-REJECT = _load("reject.json")
+GOOD = good_vectors()
+REJECT = load_vectors("reject")
 
 
 def test_vectors_cover_every_packet_type():

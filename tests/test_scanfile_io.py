@@ -2,13 +2,13 @@
 
 import copy
 import json
-import subprocess
-import sys
 
 import pytest
 
 from omnihoming.errors import BadInput
-from omnihoming.scanfile import Feature, Scan, load_scan, parse_scan, save_scan
+from omnihoming.scanfile import Feature, load_scan, parse_scan, save_scan
+
+from conftest import run_homing
 
 FEATURE = {"theta_deg": 12.3, "r_mm": 3410, "g": -0.82, "i_l": 0.4, "i_r": -1.2,
            "wc_deg": 24.0, "wm_deg": -3.5, "wsl_deg": 8.1, "wsr_deg": 2.2}
@@ -135,8 +135,7 @@ def test_cli_solve_on_malformed_file_exits_2_without_traceback(tmp_path):
     bad.write_text(json.dumps(_mutate(("features", 0, "r_mm"), "far")))
     good = tmp_path / "good.json"
     good.write_text(json.dumps(DOC))
-    proc = subprocess.run([sys.executable, "-m", "omnihoming", "solve", str(good), str(bad)],
-                          capture_output=True, text=True)
+    proc = run_homing("solve", good, bad)
     assert proc.returncode == 2
     assert "features[0].r_mm" in proc.stderr
     assert "Traceback" not in proc.stderr

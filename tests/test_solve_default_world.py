@@ -8,8 +8,6 @@ path minus the serial link.
 
 import json
 import math
-import subprocess
-import sys
 
 import pytest
 
@@ -18,6 +16,8 @@ from omnihoming.method import baselines
 from omnihoming.method.geometry import wrap180
 from omnihoming.method.solve import solve
 from omnihoming.scanfile import load_scan, save_scan
+
+from conftest import run_homing
 
 
 def dang(a, b):
@@ -52,13 +52,11 @@ def test_cli_table_on_default_world_files(default_pair, tmp_path):
     t, c = tmp_path / "t.json", tmp_path / "c.json"
     save_scan(t, default_pair.target)
     save_scan(c, default_pair.current)
-    proc = subprocess.run([sys.executable, "-m", "omnihoming", "solve", str(t), str(c), "--table"],
-                          capture_output=True, text=True)
+    proc = run_homing("solve", t, c, "--table")
     assert proc.returncode == 0, proc.stderr
     truth_line = [line for line in proc.stdout.splitlines() if line.startswith("truth")][0]
     assert "67.0 cm" in truth_line and "244.0°" in truth_line
-    doc = json.loads(subprocess.run([sys.executable, "-m", "omnihoming", "solve", str(t), str(c),
-                                     "--json"], capture_output=True, text=True).stdout)
+    doc = json.loads(run_homing("solve", t, c, "--json").stdout)
     assert abs(doc["l_mm"] - 670.0) < 30.0
     assert doc["truth"]["l_mm"] == pytest.approx(670.0, abs=0.5)
 

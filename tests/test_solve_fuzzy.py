@@ -3,9 +3,6 @@ through the cuts, cuts agree with the extension principle, and ``homing solve`` 
 """
 
 import json
-import math
-import subprocess
-import sys
 
 import numpy as np
 import pytest
@@ -15,6 +12,7 @@ from omnihoming.method.config import DEFAULT
 from omnihoming.method.solve import solve
 from omnihoming.scanfile import Feature, Scan, save_scan
 
+from conftest import run_homing
 from test_core_pipeline import C0, T0, dang, truth, view
 
 
@@ -117,13 +115,9 @@ def _write_pair(tmp_path):
     return str(tmp_path / "t.json"), str(tmp_path / "c.json")
 
 
-def _homing(*args):
-    return subprocess.run([sys.executable, "-m", "omnihoming", *args], capture_output=True, text=True)
-
-
 def test_cli_json_contract(tmp_path):
     t, c = _write_pair(tmp_path)
-    proc = _homing("solve", t, c, "--json")
+    proc = run_homing("solve", t, c, "--json")
     assert proc.returncode == 0, proc.stderr
     doc = json.loads(proc.stdout)
     assert doc["mode"] == "fuzzy"
@@ -144,13 +138,13 @@ def test_cli_json_contract(tmp_path):
 @pytest.mark.parametrize("mode", ["measured", "singleton", "robust"])
 def test_cli_modes(tmp_path, mode):
     t, c = _write_pair(tmp_path)
-    doc = json.loads(_homing("solve", t, c, "--json", "--mode", mode).stdout)
+    doc = json.loads(run_homing("solve", t, c, "--json", "--mode", mode).stdout)
     assert doc["mode"] == mode and doc["answerable"]
 
 
 def test_cli_table_has_pairs_final_and_errors(tmp_path):
     t, c = _write_pair(tmp_path)
-    proc = _homing("solve", t, c, "--table")
+    proc = run_homing("solve", t, c, "--table")
     assert proc.returncode == 0, proc.stderr
     lines = proc.stdout.splitlines()
     assert any(line.startswith("final") for line in lines)
@@ -161,5 +155,5 @@ def test_cli_table_has_pairs_final_and_errors(tmp_path):
 
 def test_cli_bad_mode_exits_2(tmp_path):
     t, c = _write_pair(tmp_path)
-    proc = _homing("solve", t, c, "--mode", "magic")
+    proc = run_homing("solve", t, c, "--mode", "magic")
     assert proc.returncode == 2 and "Traceback" not in proc.stderr

@@ -8,25 +8,20 @@ commands; CRC-valid refusals give the NAK code the vector names.
 
 import binascii
 import io
-import json
 import random
 
 import pytest
 
 import omnihoming.fw  # noqa: F401 - makes omnihoming_fw importable
 import omnihoming_fw.wire as wire
-from conftest import VECTORS_DIR, run_micropython
+from conftest import load_vectors, run_micropython
 
 from omnihoming.link import cobs, decode_frame, schema
 
 
-def _load(name):
-    return json.loads((VECTORS_DIR / name).read_text())
-
-
-BOARD = _load("board.json")
-COMMANDS = _load("commands.json")
-REJECT = _load("reject.json")
+BOARD = load_vectors("board")
+COMMANDS = load_vectors("commands")
+REJECT = load_vectors("reject")
 
 # The host decoder's reason -> the board Receiver's counter for frames that never reach a NAK.
 RX_COUNTER = {"crc": "crc_errors", "truncated": "cobs_errors", "runt": "runts",

@@ -39,7 +39,7 @@ import time
 from pathlib import Path
 
 from omnihoming import fw  # noqa: F401  (registers omnihoming_fw)
-from omnihoming.link import StreamDecoder, codec, encode_frame
+from omnihoming.link import StreamDecoder, encode_frame
 from omnihoming.link.codec import raw_frame
 from omnihoming.link.schema import FINGERPRINT, PROTO_VERSION, TYPE_CODES, Nak, Status
 from omnihoming.rig.virtual import micropython_exe
