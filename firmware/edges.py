@@ -68,7 +68,7 @@ DEFAULT_HALF_WIDTH = const(4)
 #: Edge threshold on |dI/dtheta| in Q8 sigma per degree (64 = 0.25 sigma/degree). With W = 9 a
 #: fully resolved step of c sigma gives |g| ~ c sigma/degree, so this keeps steps of >= 0.25 sigma:
 #: on the default world it gives 20-40 features, while shading along walls and ADC noise stay far
-#: below it (tests/test_world_sensors.py: default world, plain room). Homing on the same 96 pairs
+#: below it (tests/test_firmware_virtual_world.py: default world, plain room). Homing on the same 96 pairs
 #: as above is flat from 8 to 64 (median 10.1-10.9 mm, p90 35-37 mm) and worse above (48 pairs:
 #: 128 -> p90 60 mm, 256 -> 77 mm): 64 is the highest threshold before accuracy drops, keeping the
 #: fewest features (less to send and match) and the widest margin over noise.

@@ -13,7 +13,7 @@ Sending (``Sender``)::
 Each method packs the payload with ``struct.pack_into`` into a preallocated frame buffer, computes
 the CRC, COBS-encodes into a second preallocated buffer and calls ``write(buf, n)`` once with the
 whole frame including its 0x00 delimiter. Nothing is allocated per frame (checked under
-``micropython.heap_lock()`` by tests/test_wire_*.py), with one exception: ``log()`` given a ``str``
+``micropython.heap_lock()`` by tests/test_firmware_wire.py), with one exception: ``log()`` given a ``str``
 encodes it (give it bytes on hot paths). ``tx.seq`` is the sequence number the next frame carries.
 
 The CRC is computed here in two 16-bit halves from two 256-entry tables, not by ``binascii.crc32``:
@@ -252,7 +252,7 @@ _copy = _copy_py
 
 if _MPY:
     # viper twins of the three byte loops (same arithmetic; every value stays below 2**16, so
-    # 32- and 64-bit viper ints agree). tests/test_wire_*.py checks them against the reference.
+    # 32- and 64-bit viper ints agree). tests/test_firmware_wire.py checks them against the reference.
     @micropython.viper
     def _crc_update_v(state, buf, off: int, n: int):
         st = ptr16(state)

@@ -1,7 +1,10 @@
 """Shared test helpers: the golden link vectors, the ``homing`` command as a user runs it, code
-under the real MicroPython unix port, a ``homing board`` process."""
+under the real MicroPython unix port, a ``homing board`` process, and the method's geometric
+stand-in world (point landmarks seen exactly from two places, so eq. 2.1 holds exactly and the
+crisp answer is the truth)."""
 
 import json
+import math
 import os
 import signal
 import subprocess
@@ -11,7 +14,9 @@ from pathlib import Path
 import pytest
 
 from omnihoming.errors import DeviceError
+from omnihoming.method.geometry import wrap180
 from omnihoming.rig.virtual import micropython_exe as product_exe
+from omnihoming.scanfile import Feature
 
 REPO = Path(__file__).resolve().parents[1]
 FIRMWARE_DIR = REPO / "firmware"
@@ -103,3 +108,46 @@ def start_board(tmp_path):
                 proc.wait(timeout=10)
             except subprocess.TimeoutExpired:
                 proc.kill()
+
+
+# --- the geometric stand-in world of the method tests ----------------------------------------------
+
+# Landmarks: (x_mm, y_mm, g, i_l, i_r); gradients and intensities distinct enough to match.
+LANDMARKS = [
+    (3000, 500, 1.5, -0.8, 0.9), (2500, 2600, -1.2, 0.7, -0.6), (-400, 3100, 2.0, -1.1, 1.3),
+    (-2800, 1500, -1.8, 1.0, -1.2), (-3000, -1200, 1.1, -0.2, 0.8), (-900, -2900, -1.4, 0.9, -0.4),
+    (1600, -2700, 1.7, -1.3, 0.2), (3300, -1400, -1.0, 0.3, -0.9),
+]
+
+
+def view(pos_mm, landmarks=LANDMARKS, rotate_deg=0.0, scale=1.0):
+    """Features of the landmarks seen from pos_mm (exact geometry), sorted by bearing.
+
+    Exact ranges: no nearest-echo shortfall, so the constant-range region is the whole turn
+    (w_c = 360°), which makes the fuzzification's expected range bias negligible.
+    """
+    x0, y0 = pos_mm
+    raw = []
+    for x, y, g, il, ir in landmarks:
+        dx, dy = x * scale - x0 * scale, y * scale - y0 * scale
+        raw.append(((math.degrees(math.atan2(dy, dx)) + rotate_deg) % 360.0, math.hypot(dx, dy), g, il, ir))
+    raw.sort()
+    out = []
+    for k, (th, r, g, il, ir) in enumerate(raw):
+        prev = raw[k - 1][0]
+        nxt = raw[(k + 1) % len(raw)][0]
+        out.append(Feature(theta_deg=th, r_mm=r, g=g, i_l=il, i_r=ir, wc_deg=360.0, wm_deg=0.0,
+                           wsl_deg=(th - prev) % 360.0, wsr_deg=(nxt - th) % 360.0))
+    return out
+
+
+def truth(t, c):
+    dx, dy = c[0] - t[0], c[1] - t[1]
+    return math.hypot(dx, dy), math.degrees(math.atan2(dy, dx)) % 360.0
+
+
+def dang(a, b):
+    return wrap180(a - b)
+
+
+T0, C0 = (0.0, 0.0), (-290.0, -600.0)  # |C − T| = 666.4 mm, α = 244.2° (the paper's 67 cm, 244°)

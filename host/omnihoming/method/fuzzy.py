@@ -310,7 +310,7 @@ def alpha_cuts(r_t, r_c, theta_t, theta_c, levels):
     sighting), as in ordinary homing scenes.  A pair with a defined level outside that certificate
     is re-wrapped level by level from the core outwards (each level around the centre of the cut
     above it), which follows cuts that grow past ±180° of the core; that rule is checked against a
-    grid oracle lifting bearings by continuity (tests/test_fuzzy_oracle.py), for bearing spreads up
+    grid oracle lifting bearings by continuity (tests/test_evaluation_oracle.py), for bearing spreads up
     to 89° a side.
     """
     tris, cuts = _boxes(r_t, r_c, theta_t, theta_c, levels)

@@ -12,8 +12,7 @@ from omnihoming.method.config import DEFAULT
 from omnihoming.method.solve import solve
 from omnihoming.scanfile import Feature, Scan, save_scan
 
-from conftest import run_homing
-from test_core_pipeline import C0, T0, dang, truth, view
+from conftest import C0, T0, dang, run_homing, truth, view
 
 
 def noisy(features, seed, r_sd_mm=15.0, t_sd_deg=0.1):

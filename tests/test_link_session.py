@@ -4,7 +4,7 @@ vanished hosts are recovered (host/omnihoming/link/session.py against the real f
 
 The reference is a clean scan by a fresh virtual board started with the same arguments: the board
 seeds its sensor noise per start, so the first scan of every such board is bit-identical
-(tests/test_board_e2e.py::test_same_arguments_same_first_scan); later scans draw fresh noise and
+(tests/test_rig_virtual.py::test_same_arguments_same_first_scan); later scans draw fresh noise and
 are checked against the board's own stored scan instead. Lost frames are made by the fault line
 (host/omnihoming/rig/faultline.py) or, where one particular frame must be lost, by a wrapper around
 the session's reading or writing.

@@ -2,7 +2,7 @@
 
 The vectors live in tests/data/edges_vectors.json; regenerate them with
 
-    .venv/bin/python tests/test_edges_vectors.py --write
+    .venv/bin/python tests/test_firmware_edges_vectors.py --write
 
 which rebuilds every case from its recipe below (deterministic: seeded xorshift32 noise, the shipped
 default world) and records the CPython reference's features as the expected output. The file
@@ -28,7 +28,7 @@ from conftest import run_micropython
 REPO = Path(__file__).resolve().parents[1]
 
 VECTORS = REPO / "tests" / "data" / "edges_vectors.json"
-RECIPE = ("tests/test_edges_vectors.py --write: cases built by make_cases() (seeded xorshift32 "
+RECIPE = ("tests/test_firmware_edges_vectors.py --write: cases built by make_cases() (seeded xorshift32 "
           "noise; the default world scanned by boards.virtual.sensors.simulate_scan with seed 1); "
           "expected = edges.extract() under CPython (the pure-integer reference).")
 

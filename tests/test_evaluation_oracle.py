@@ -2,7 +2,7 @@
 
 "Exact" (FIELD-NOTES) means: both ends attained by points of the box (checked with
 ``oracle.cut_points``), nothing in the box beyond them (the oracle's grid points never fall outside),
-cuts nested (test_fuzzy_cuts).  The goal figure: every cut within 0.5 % of its width of the oracle.
+cuts nested (test_method_fuzzy_cuts).  The goal figure: every cut within 0.5 % of its width of the oracle.
 """
 
 import numpy as np

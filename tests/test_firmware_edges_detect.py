@@ -198,7 +198,7 @@ def test_detector_run_allocates_nothing_under_micropython():
 
 
 def test_records_stay_in_increasing_theta_when_an_edge_interpolates_across_zero():
-    # found by hypothesis (tests/test_edges_random.py): on a 100-sample profile the strongest edge
+    # found by hypothesis (tests/test_firmware_edges_random.py): on a 100-sample profile the strongest edge
     # at sample 0 interpolates to -0.41 sample = 358.5 degrees; it must be listed last, with its
     # gaps and side intensities unchanged by the reordering
     blocks = [(1, 1), (9, 0), (9, 1), (31, 10)]
