@@ -70,6 +70,9 @@ _BOOT_TEXT_BYTES = 2048
 _RAW_REPL_BANNER = b"raw REPL; CTRL-B to exit\r\n>"
 _SWALLOW_S = 5.0
 
+#: A pose coordinate beyond this is refused (the link carries 32-bit mm; no room is 1000 km wide).
+POSE_LIMIT_MM = 1_000_000_000
+
 _HEAP_RE = re.compile(r"^(\d+)([KkMm]?)$")
 
 
@@ -95,17 +98,23 @@ def parse_heap(text):
     return n
 
 
-def parse_pose(text):
-    """``"670,-120"`` (mm) → (670, -120)."""
+def parse_pose(text, option="--pose"):
+    """``"670,-120"`` (mm) → (670, -120); refuses what is not two finite numbers in range."""
+    import math
+
     parts = str(text).split(",")
     try:
         if len(parts) != 2:
             raise ValueError
-        x_mm, y_mm = (int(round(float(p))) for p in parts)
+        values = [float(p) for p in parts]
     except ValueError:
-        raise BadInput("--pose %r: expected X,Y in millimetres, e.g. 670,-120" % (text,)) from None
-    if max(abs(x_mm), abs(y_mm)) >= 2**31:
-        raise BadInput("--pose %r: out of range" % (text,))
+        raise BadInput("%s %r: expected X,Y in millimetres, e.g. 670,-120" % (option, text)) from None
+    if not all(math.isfinite(v) for v in values):
+        raise BadInput("%s %r: X and Y must be finite numbers (mm)" % (option, text))
+    if max(abs(v) for v in values) > POSE_LIMIT_MM:
+        raise BadInput("%s %r: out of range (at most %d mm from the origin on each axis)"
+                       % (option, text, POSE_LIMIT_MM))
+    x_mm, y_mm = (int(round(v)) for v in values)
     return x_mm, y_mm
 
 

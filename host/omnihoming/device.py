@@ -34,6 +34,28 @@ _ACK_TIMEOUT_S = 0.5
 _RETRIES = 6
 
 
+class AtRepl(DeviceError):
+    """The board answers as MicroPython's REPL, not the link service (a flash interrupted, the
+    REPL command, a firmware that stopped): ``homing flash`` restarts it."""
+
+
+#: What MicroPython's REPL sends back when it is handed frames: its banner, its prompts (friendly,
+#: paste mode, raw REPL) and the replies of a raw REPL.
+_REPL_SIGNS = (b"\r\n>>> ", b"MicroPython ", b"paste mode; Ctrl-C to cancel", b"\r\n=== ",
+               b"raw REPL; CTRL-B to exit", b"Type \"help()\" for more information")
+_HEARD_TAIL_BYTES = 512
+
+
+def at_repl(heard):
+    """True when ``heard`` (the last bytes a port sent) is MicroPython's REPL talking."""
+    return any(sign in heard for sign in _REPL_SIGNS)
+
+
+def repl_message(port):
+    return ("%s: the board is at MicroPython's REPL, not running the link service (an interrupted "
+            "flash, or its firmware stopped); 'homing flash --port %s' restarts it" % (port, port))
+
+
 class BoardRestarted(DeviceError):
     """The board forgot a scan in progress: it was reset (or its process restarted)."""
 
@@ -100,6 +122,7 @@ class Device:
         self.logs = []  # (level, text) of LOG packets received
         self.info = None
         self.bytes_in = 0
+        self.heard = bytearray()  # the last bytes received, to recognise the REPL (at_repl)
         self.bytes_by_type = {}  # packet type -> bytes on the wire received (delimiters included)
         self._queue = []
         try:
@@ -166,6 +189,8 @@ class Device:
         if not data:
             return []
         self.bytes_in += len(data)
+        self.heard += data
+        del self.heard[:-_HEARD_TAIL_BYTES]
         packets = self.decoder.feed(data)
         out = []
         for p in packets:
@@ -205,6 +230,8 @@ class Device:
         msg = self._mismatch()
         if msg:
             return DeviceError(msg)
+        if not self.decoder.counters["frames_ok"] and at_repl(self.heard):
+            return AtRepl(repl_message(self.port_name))
         if self._damage_count():
             err = DeviceError("%s: no answer to %s: the link is bad, it damages the frames (%s); "
                               "check the cable, the port and the baud rate"

@@ -102,13 +102,23 @@ def _identify(port, board, say):
     back to the REPL in its own terms (:func:`_hand_back_other_build`), so it can always be
     reflashed without a power cycle.
     """
-    from omnihoming.device import Device
+    from omnihoming.device import AtRepl, Device
 
     try:
         with Device(port, silence_s=2.0, progress=False) as dev:
             kind = dev.info["board"]
+            if board and board != kind:  # refused while the board still runs its firmware
+                raise BadInput("--board %s, but the board on %s says it is %s (drop --board)"
+                               % (board, port, kind))
             dev.repl()
         say("board answers INFO: %s; port handed to the REPL" % kind)
+    except AtRepl:
+        kind = _kind_at_repl(port)
+        say("board is at MicroPython's REPL (%s); flashing it through the REPL" % kind)
+        if board and board != kind:
+            raise BadInput("--board %s, but the board on %s runs MicroPython for %s (drop --board)"
+                           % (board, port, kind)) from None
+        return kind
     except DeviceError as exc:
         other = _hand_back_other_build(port)
         if other is not None:
@@ -128,6 +138,22 @@ def _identify(port, board, say):
     if board and board != kind:
         raise BadInput("--board %s, but the board says it is %s" % (board, kind))
     return kind
+
+
+#: ``sys.platform`` of MicroPython on each board kind (the unix port says "linux").
+_PLATFORM_KIND = {"linux": "virtual", "rp2": "rp2040"}
+
+
+def _kind_at_repl(port):
+    """The kind of a board sitting at MicroPython's REPL, from its ``sys.platform``."""
+    lines = _mpremote(port, ["exec", "import sys; print('platform', sys.platform)"])
+    platform = next((ln.split()[1] for ln in lines if ln.startswith("platform ") and
+                     len(ln.split()) > 1), None)
+    if platform not in _PLATFORM_KIND:
+        raise DeviceError("the board on %s is at MicroPython's REPL on platform %r, which this "
+                          "host has no firmware for (known: %s)"
+                          % (port, platform, ", ".join(sorted(_PLATFORM_KIND))))
+    return _PLATFORM_KIND[platform]
 
 
 def _frames_from(port, frame, wait_s):

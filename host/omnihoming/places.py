@@ -21,7 +21,7 @@ from omnihoming.errors import BadInput
 #: Bumped when the table layout changes; a library written by a newer layout is refused, not guessed.
 SCHEMA_VERSION = 1
 
-_NAME_RE = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.:-]{0,63}$")
+_NAME_RE = re.compile(r"[A-Za-z0-9][A-Za-z0-9_.:-]{0,63}")
 
 _SCHEMA = """
 CREATE TABLE places (
@@ -45,7 +45,7 @@ def default_path():
 
 def check_name(name):
     """Refuse names that would be awkward on a command line or in a file name."""
-    if not isinstance(name, str) or not _NAME_RE.match(name):
+    if not isinstance(name, str) or not _NAME_RE.fullmatch(name):  # ("$" would pass a "\n")
         raise BadInput("invalid place name %r: use 1-64 letters, digits, '_', '.', ':' or '-', "
                        "starting with a letter or digit" % (name,))
     return name

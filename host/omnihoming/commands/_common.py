@@ -1,6 +1,68 @@
 """Options and steps shared by the commands that scan and use the place library."""
 
+import argparse
+import math
 import sys
+
+# --- option values: one parser for every numeric option, named in the message -------------------
+
+
+def number(option, lo=None, hi=None, integer=False, lo_open=False, unit=""):
+    """An argparse ``type=`` for a finite number within [lo, hi] (``lo_open``: above lo); a value
+    outside is refused by argparse (exit 2) with ``option`` and the bound named."""
+
+    def parse(text):
+        return check_number(option, text, lo=lo, hi=hi, integer=integer, lo_open=lo_open,
+                            unit=unit, error=argparse.ArgumentTypeError)
+
+    parse.__name__ = "number"  # argparse names the type in its fallback message
+    return parse
+
+
+def check_number(option, text, lo=None, hi=None, integer=False, lo_open=False, unit="",
+                 error=None):
+    """``text`` as a finite number within the bounds, else ``error`` (default BadInput) saying why."""
+    from omnihoming.errors import BadInput
+
+    error = error or BadInput
+    prefix = "" if error is argparse.ArgumentTypeError else "%s: " % option
+    try:
+        value = float(text)
+    except (TypeError, ValueError):
+        raise error("%s%r is not a number" % (prefix, text)) from None
+    if not math.isfinite(value):
+        raise error("%s%r is not a finite number" % (prefix, text))
+    if integer:
+        if not value.is_integer():
+            raise error("%s%r is not a whole number" % (prefix, text))
+        value = int(value)
+    shown = "%s%s" % (text, unit)
+    if lo is not None and (value <= lo if lo_open else value < lo):
+        raise error("%s%s is too small: must be %s %s%s" % (prefix, shown, "above" if lo_open
+                                                           else "at least", _g(lo), unit))
+    if hi is not None and value > hi:
+        raise error("%s%s is too large: must be at most %s%s" % (prefix, shown, _g(hi), unit))
+    return value
+
+
+def _g(v):
+    return "%g" % v
+
+
+def pose(option):
+    """An argparse ``type=`` for ``X,Y`` in mm (see ``board.parse_pose``)."""
+
+    def parse(text):
+        from omnihoming.board import parse_pose
+        from omnihoming.errors import BadInput
+
+        try:
+            return parse_pose(text, option)
+        except BadInput as exc:
+            raise argparse.ArgumentTypeError(str(exc)[len(option):].strip()) from None
+
+    parse.__name__ = "pose"
+    return parse
 
 
 def add_port(p):
@@ -18,7 +80,7 @@ def add_db(p):
 def add_virtual_start(p):
     p.add_argument("--world", metavar="FILE",
                    help="world of the virtual board started when --port is not given")
-    p.add_argument("--pose", metavar="X,Y",
+    p.add_argument("--pose", metavar="X,Y", type=pose("--pose"),
                    help="start pose (mm) of the virtual board started when --port is not given")
 
 
@@ -33,16 +95,20 @@ def add_mode(p):
 
 
 def add_homing(p):
-    p.add_argument("--tolerance", type=float, default=20.0, metavar="MM",
-                   help="arrived when the estimated distance is within MM (default: 20)")
-    p.add_argument("--max-steps", type=int, default=8, metavar="N",
-                   help="give up after N scan-and-move steps (default: 8)")
+    p.add_argument("--tolerance", type=number("--tolerance", lo=0, hi=5000, lo_open=True),
+                   default=20.0, metavar="MM",
+                   help="arrived when the estimated distance is within MM (default: 20; "
+                        "above 0, at most 5000)")
+    p.add_argument("--max-steps", type=number("--max-steps", lo=1, hi=1000, integer=True),
+                   default=8, metavar="N",
+                   help="give up after N scan-and-move steps (default: 8; 1 to 1000)")
     p.add_argument("--drive", metavar="CMD",
                    help="real robot: command run for each move, with {heading_deg} and "
                         "{distance_mm} filled in (default: print the move and wait for Enter)")
-    p.add_argument("--motion-noise", type=float, default=0.03, metavar="FRAC",
+    p.add_argument("--motion-noise", type=number("--motion-noise", lo=0, hi=0.5), default=0.03,
+                   metavar="FRAC",
                    help="virtual robot: odometry error per move, fraction of the distance (1 sigma, "
-                        "default 0.03)")
+                        "default 0.03; 0 to 0.5)")
 
 
 def say(msg):
@@ -50,22 +116,30 @@ def say(msg):
 
 
 def open_board(args):
-    """(device, board) for the command: the --port board, or a fresh virtual board."""
-    from omnihoming.board import parse_pose
+    """(device, board) for the command: the --port board, or a fresh virtual board.
+
+    ``--world``/``--pose`` describe a fresh virtual board, so they are refused when the command
+    would otherwise use a given board (``--port DEV`` or ``$HOMING_PORT``); ``--port virtual``
+    takes them."""
+    import os
+
     from omnihoming.device import open_device
+    from omnihoming.errors import BadInput
 
     kw = {}
     if getattr(args, "world", None):
         kw["world"] = args.world
     if getattr(args, "pose", None):
-        kw["pose_mm"] = parse_pose(args.pose)
-    if args.port is None:
-        return open_device(None, **kw)
-    if kw:
-        from omnihoming.errors import BadInput
-
-        raise BadInput("--world and --pose start a virtual board; with --port use 'homing pose --set'")
-    return open_device(args.port)
+        kw["pose_mm"] = args.pose
+    given = " and ".join(o for o, k in (("--world", "world"), ("--pose", "pose_mm")) if k in kw)
+    env = os.environ.get("HOMING_PORT")
+    if kw and args.port not in (None, "virtual"):
+        raise BadInput("%s start a fresh virtual board, but --port names %s: move that board with "
+                       "'homing pose --set X,Y', or give --port virtual" % (given, args.port))
+    if kw and args.port is None and env and env != "virtual":
+        raise BadInput("%s start a fresh virtual board, but $HOMING_PORT names %s: move that board "
+                       "with 'homing pose --set X,Y', or give --port virtual" % (given, env))
+    return open_device(args.port if args.port != "virtual" or not kw else None, **kw)
 
 
 def library(args, create=True):

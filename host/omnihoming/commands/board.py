@@ -1,10 +1,12 @@
 """``homing board``: start a virtual board, print its device path first, serve until interrupted."""
 
+from omnihoming.commands import _common
+
 
 def add_arguments(p):
     p.add_argument("--world", metavar="FILE", help="world description (JSON); default: the shipped "
                    "world laid out like the paper's experiment")
-    p.add_argument("--pose", metavar="X,Y", help="the robot's starting position in mm (default: the "
+    p.add_argument("--pose", metavar="X,Y", type=_common.pose("--pose"), help="the robot's starting position in mm (default: the "
                    "world's own start)")
     p.add_argument("--replay", metavar="SCAN.json", help="sensors return this recorded scan's raw "
                    "samples instead of looking into the world")
@@ -15,7 +17,8 @@ def add_arguments(p):
                    "with the factory image when it holds no firmware (default: a temporary directory)")
     p.add_argument("--factory-reset", action="store_true",
                    help="rewrite the factory image into --dir even if it holds firmware")
-    p.add_argument("--seed", type=int, default=1, help="sensor-noise seed (same seed, same first scan)")
+    p.add_argument("--seed", type=_common.number("--seed", lo=0, hi=2**31 - 1, integer=True),
+                   default=1, help="sensor-noise seed (same seed, same first scan)")
     p.add_argument("--firmware", metavar="DIR", help="build the factory image from this firmware "
                    "tree (default: the installed one)")
 
@@ -25,12 +28,12 @@ def run(args):
     import sys
     import threading
 
-    from omnihoming.board import VirtualBoard, parse_heap, parse_pose
+    from omnihoming.board import VirtualBoard, parse_heap
 
     if args.heap:
         parse_heap(args.heap)  # refuse a bad size before anything starts
     board = VirtualBoard(board_dir=args.dir, world=args.world,
-                         pose_mm=parse_pose(args.pose) if args.pose else None,
+                         pose_mm=args.pose,
                          replay=args.replay, heap=args.heap, realtime=args.realtime,
                          seed=args.seed, factory_reset=args.factory_reset,
                          **({"firmware_dir": args.firmware} if args.firmware else {}))

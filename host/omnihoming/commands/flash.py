@@ -6,7 +6,8 @@ import sys
 
 def add_arguments(p):
     p.add_argument("--port", metavar="DEV",
-                   help="the board's serial device (default: a fresh virtual board, flashed and stopped)")
+                   help="the board's serial device (default: $HOMING_PORT, else the one MicroPython board "
+                        "plugged in, else a fresh virtual board, flashed and stopped)")
     p.add_argument("--board", choices=("virtual", "rp2040"),
                    help="board kind, when the board cannot say (it runs only MicroPython's REPL)")
     p.add_argument("--json", action="store_true", help="print the flash report as JSON")
@@ -18,8 +19,14 @@ def run(args):
     def say(msg):
         print("flash: %s" % msg, file=sys.stderr)
 
+    from omnihoming.device import default_port
+
     board = None
     port = args.port
+    if port is None:
+        port = default_port()  # $HOMING_PORT, else the one board plugged in
+    if port == "virtual":
+        port = None
     if port is None:
         from omnihoming.board import VirtualBoard
 

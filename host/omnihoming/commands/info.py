@@ -26,7 +26,7 @@ def run(args):
     dev, board = open_device(args.port)
     try:
         info = describe(dev.info)
-        info["port"] = args.port or board.device
+        info["port"] = dev.port_name  # --port, $HOMING_PORT, the plugged board or a fresh one
     finally:
         close_device(dev, board)
     if args.json:

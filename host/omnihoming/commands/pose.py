@@ -5,19 +5,22 @@ from omnihoming.commands import _common
 
 def add_arguments(p):
     _common.add_port(p)
-    p.add_argument("--set", metavar="X,Y", help="move the virtual robot to X,Y (mm) first")
+    p.add_argument("--set", metavar="X,Y", type=_common.pose("--set"), help="move the virtual robot to X,Y (mm) first")
     p.add_argument("--json", action="store_true", help='print {"x_mm": ..., "y_mm": ...}')
 
 
 def run(args):
     import json
 
-    from omnihoming.board import parse_pose
     from omnihoming.device import close_device
     from omnihoming.errors import BadInput
 
-    target = parse_pose(args.set) if args.set else None
+    target = args.set
     dev, board = _common.open_board(args)
+    if board is not None and target is not None:
+        _common.say("warning: no --port or $HOMING_PORT: this moves a fresh virtual board that "
+                    "stops when the command ends; start one with 'homing board' and give its "
+                    "device path")
     try:
         if dev.info.get("board") != "virtual":
             raise BadInput("%s is a %s board: only a virtual board has a settable pose"

@@ -13,8 +13,26 @@ def add_arguments(p):
     p.add_argument("-o", "--output", metavar="FILE", required=True, help="omniscan/1 file to write")
     p.add_argument("--raw", action="store_true", help="also store the raw intensity and range profiles")
     p.add_argument("--json", action="store_true", help="print the board's scan statistics as JSON")
-    p.add_argument("--sonar-step", type=float, default=0.0, metavar="DEG",
-                   help="sonar every DEG degrees (default: the board's, 1 degree)")
+    p.add_argument("--sonar-step", type=sonar_step, default=None, metavar="DEG",
+                   help="sonar every DEG degrees: whole tenths from 0.5 to %g that divide 360 "
+                        "(default: the board's, 1 degree)" % MAX_SONAR_STEP_DEG)
+
+
+#: The widest sonar step: 36 pings a revolution. Fewer leave most edges without a range near them.
+MAX_SONAR_STEP_DEG = 10.0
+
+
+def sonar_step(text):
+    """``--sonar-step`` in tenths of a degree: the board's rule (whole tenths, at least 0.5 degree,
+    dividing 360; firmware/scanner.py) and at most MAX_SONAR_STEP_DEG."""
+    import argparse
+
+    deg = _common.number("--sonar-step", lo=0.5, hi=MAX_SONAR_STEP_DEG, unit=" deg")(text)
+    ddeg = int(round(deg * 10))
+    if abs(ddeg - deg * 10) > 1e-6 or 3600 % ddeg:
+        raise argparse.ArgumentTypeError("%s: must be a whole number of tenths of a degree that "
+                                         "divides 360 (e.g. 0.5, 1, 2, 5)" % text)
+    return ddeg
 
 
 def run(args):
@@ -23,15 +41,9 @@ def run(args):
 
     from omnihoming.acquire import take_scan
     from omnihoming.device import close_device, open_device
-    from omnihoming.errors import BadInput
     from omnihoming.scanfile import save_scan
 
-    sonar_step_ddeg = int(round(args.sonar_step * 10))
-    # the board's rule (firmware/scanner.py check): whole tenths, >= 0.5 degree, dividing 360
-    if args.sonar_step and (abs(sonar_step_ddeg - args.sonar_step * 10) > 1e-6
-                            or not 5 <= sonar_step_ddeg <= 3600 or 3600 % sonar_step_ddeg):
-        raise BadInput("--sonar-step %s: must be a whole number of tenths of a degree, at least "
-                       "0.5, that divides 360 (e.g. 0.5, 1, 2, 5)" % args.sonar_step)
+    sonar_step_ddeg = args.sonar_step or 0  # 0: the board's own step
     dev, board = open_device(args.port)
     try:
         scan, stats = take_scan(dev, raw=args.raw, sonar_step_ddeg=sonar_step_ddeg)
