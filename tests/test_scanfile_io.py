@@ -162,8 +162,9 @@ def test_features_absent_are_extracted_with_the_firmware_edges():
     assert all(f.r_mm == 2500 for f in scan.features)
 
 
-def test_profiles_the_edge_detector_refuses_are_bad_input():
+def test_profiles_too_short_for_the_edge_detector_are_refused_by_field():
+    # 6 samples: below the edge detector's 16 (its low-pass and derivative need a neighbourhood)
     doc = {"format": "omniscan/1", "intensity": {"step_deg": 60.0, "samples": [1] * 6},
            "range": {"step_deg": 1.0, "max_mm": 10000, "samples_mm": [2500] * 360}}
-    with pytest.raises(BadInput, match="edge detection"):
+    with pytest.raises(BadInput, match=r"field 'intensity.step_deg': 60.0 is above 22.5"):
         parse_scan(doc)

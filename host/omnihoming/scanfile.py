@@ -14,6 +14,20 @@ from omnihoming.errors import BadInput
 
 FORMAT = "omniscan/1"
 
+# --- what a scan file may be (refused beyond, naming the limit) --------------------------------
+#: Bytes in a file: a raw scan at the finest steps below with every feature fits in a fraction.
+MAX_FILE_BYTES = 4 * 1024 * 1024
+#: Intensity samples per revolution (a 0.01 degree step) and at least 16 (the edge detector's).
+MAX_INTENSITY_SAMPLES, MIN_INTENSITY_SAMPLES = 36000, 16
+#: Range samples per revolution (a 0.1 degree step).
+MAX_RANGE_SAMPLES = 3600
+#: Features in one scan (the edge detector's largest capacity).
+MAX_FEATURES = 4096
+#: |g|, |i_l|, |i_r| in sigma units: the wire carries them as int16 in 1/256 sigma.
+MAX_SIGMA = 128.0
+#: |meta.pose| coordinates in mm (as for --pose).
+MAX_POSE_MM = 1_000_000_000
+
 
 @dataclass(frozen=True)
 class Feature:
@@ -78,7 +92,7 @@ def _units():
     return {"theta": edges.THETA_PER_DEG, "q8": edges.Q8_ONE, "w": edges.W_PER_DEG}
 
 
-def extract_features(scan):
+def extract_features(scan, path="<scan>"):
     """Features from the scan's raw profiles with the firmware's own edge detection."""
     from omnihoming import fw  # noqa: F401
     import omnihoming_fw.edges as edges
@@ -86,7 +100,8 @@ def extract_features(scan):
     try:
         records = edges.extract(list(scan.intensity), list(scan.ranges_mm))
     except ValueError as exc:  # the edge detector refuses the profiles' sizes
-        raise BadInput("raw profiles cannot be used for edge detection: %s" % exc) from None
+        raise BadInput("%s: fields 'intensity.samples' and 'range.samples_mm' cannot be used for "
+                       "edge detection: %s" % (path, exc)) from None
     return [Feature.from_record(tuple(rec)) for rec in records]
 
 
@@ -94,7 +109,12 @@ def extract_features(scan):
 
 
 def _is_number(v):
-    return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+    if not isinstance(v, (int, float)) or isinstance(v, bool):
+        return False
+    try:
+        return math.isfinite(v)
+    except OverflowError:  # an integer beyond any float
+        return False
 
 
 class _Checker:
@@ -120,8 +140,8 @@ class _Checker:
             self.fail(where, "%r is above %r" % (value, hi))
         return int(value) if integer else float(value)
 
-    def step(self, value, where):
-        step = self.number(value, where, lo=1e-6, hi=360.0)
+    def step(self, value, where, max_n, min_n=1):
+        step = self.number(value, where, lo=360.0 / max_n, hi=360.0 / min_n)
         n = 360.0 / step
         if abs(n - round(n)) > 1e-6:
             self.fail(where, "360 is not a whole multiple of %r" % step)
@@ -140,15 +160,18 @@ class _Checker:
 def _kind(value):
     if value is None:
         return "null"
+    shown = repr(value)
+    if len(shown) > 24:
+        shown = shown[:12] + "..." + shown[-6:] + " (%d characters)" % len(shown)
     return {bool: "a boolean", str: "a string", list: "a list", dict: "an object"}.get(
-        type(value), "%s %r" % (type(value).__name__, value))
+        type(value), "%s %s" % (type(value).__name__, shown))
 
 
 def _parse_feature(chk, raw, where, max_mm):
     chk.obj(raw, where)
     bounds = {
-        "theta_deg": (0.0, 360.0), "r_mm": (0.0, max_mm), "g": (None, None),
-        "i_l": (None, None), "i_r": (None, None), "wc_deg": (0.0, 360.0),
+        "theta_deg": (0.0, 360.0), "r_mm": (0.0, max_mm), "g": (-MAX_SIGMA, MAX_SIGMA),
+        "i_l": (-MAX_SIGMA, MAX_SIGMA), "i_r": (-MAX_SIGMA, MAX_SIGMA), "wc_deg": (0.0, 360.0),
         "wm_deg": (-180.0, 180.0), "wsl_deg": (0.0, 360.0), "wsr_deg": (0.0, 360.0),
     }
     values = {}
@@ -174,7 +197,8 @@ def parse_scan(doc, path="<scan>"):
         block = chk.obj(doc["intensity"], "intensity")
         if "step_deg" not in block:
             chk.fail("intensity.step_deg", "missing")
-        scan.intensity_step_deg, n = chk.step(block["step_deg"], "intensity.step_deg")
+        scan.intensity_step_deg, n = chk.step(block["step_deg"], "intensity.step_deg",
+                                              MAX_INTENSITY_SAMPLES, MIN_INTENSITY_SAMPLES)
         if "samples" not in block:
             chk.fail("intensity.samples", "missing")
         scan.intensity = chk.samples(block["samples"], "intensity.samples", n, 0, 65535)
@@ -182,7 +206,7 @@ def parse_scan(doc, path="<scan>"):
         block = chk.obj(doc["range"], "range")
         if "step_deg" not in block:
             chk.fail("range.step_deg", "missing")
-        scan.range_step_deg, n = chk.step(block["step_deg"], "range.step_deg")
+        scan.range_step_deg, n = chk.step(block["step_deg"], "range.step_deg", MAX_RANGE_SAMPLES)
         scan.max_mm = chk.number(block.get("max_mm", 10000), "range.max_mm", lo=1, hi=65535,
                                  integer=True)
         if "samples_mm" not in block:
@@ -195,30 +219,42 @@ def parse_scan(doc, path="<scan>"):
             chk.obj(pose, "meta.pose")
             for key in ("x_mm", "y_mm"):
                 if key in pose:
-                    chk.number(pose[key], "meta.pose.%s" % key)
+                    chk.number(pose[key], "meta.pose.%s" % key, lo=-MAX_POSE_MM, hi=MAX_POSE_MM)
     if "features" in doc and doc["features"] is not None:
         raw = doc["features"]
         if not isinstance(raw, list):
             chk.fail("features", "expected a list, got %s" % _kind(raw))
+        if len(raw) > MAX_FEATURES:
+            chk.fail("features", "%d features: at most %d allowed" % (len(raw), MAX_FEATURES))
         scan.features = [_parse_feature(chk, f, "features[%d]" % i, scan.max_mm)
                          for i, f in enumerate(raw)]
     else:
         if scan.intensity is None or scan.ranges_mm is None:
             chk.fail("features", "missing, and the raw profiles ('intensity' and 'range') needed "
                      "to extract them are not both present")
-        scan.features = extract_features(scan)
+        scan.features = extract_features(scan, path)
     return scan
 
 
 def load_scan(path):
-    """Read an ``omniscan/1`` file; ``BadInput`` (naming the file and field) when it is unusable."""
+    """Read an ``omniscan/1`` file; ``BadInput`` (naming the file and field) when it is unusable.
+
+    At most ``MAX_FILE_BYTES`` are read: a longer file (or an endless one, /dev/zero) is refused
+    naming the limit, before it is parsed.
+    """
     try:
         with open(path, "rb") as fh:
-            text = fh.read()
+            text = fh.read(MAX_FILE_BYTES + 1)
+    except IsADirectoryError:
+        raise BadInput("%s: cannot read: it is a directory" % path) from None
     except OSError as exc:
         raise BadInput("%s: cannot read: %s" % (path, exc.strerror or exc)) from None
+    if len(text) > MAX_FILE_BYTES:
+        raise BadInput("%s: larger than a scan file may be (%d MiB)"
+                       % (path, MAX_FILE_BYTES // (1024 * 1024)))
     try:
-        doc = json.loads(text.decode("utf-8"), parse_constant=_reject_constant)
+        doc = json.loads(text.decode("utf-8"), parse_constant=_reject_constant,
+                         parse_int=_parse_int)
     except UnicodeDecodeError as exc:
         raise BadInput("%s: not UTF-8 text (byte %d)" % (path, exc.start)) from None
     except json.JSONDecodeError as exc:
@@ -229,6 +265,11 @@ def load_scan(path):
     except RecursionError:
         raise BadInput("%s: not usable JSON: nested too deeply" % path) from None
     return parse_scan(doc, str(path))
+
+
+def _parse_int(digits):
+    # An integer too long for any field is kept as its (infinite) float: refused as not finite.
+    return int(digits) if len(digits) <= 32 else float(digits)
 
 
 def _reject_constant(name):
@@ -258,20 +299,59 @@ def scan_to_doc(scan):
     return doc
 
 
-def save_scan(path, scan):
-    """Write ``scan`` as an ``omniscan/1`` file (atomically: a temporary file, then rename)."""
+def check_output(path, what="output file"):
+    """The file to write for ``path``, checked before any work is spent on it: a symbolic link is
+    written through (its target replaced, the link kept); a directory, FIFO, device or socket is
+    refused, as are a read-only file and a directory that cannot take a new file. → the real path."""
+    import os
+    import stat
+
+    real = os.path.realpath(path)
+    try:
+        st = os.stat(real)
+    except FileNotFoundError:
+        st = None
+    except OSError as exc:
+        raise BadInput("%s %s: %s" % (what, path, exc.strerror or exc)) from None
+    if st is not None:
+        if stat.S_ISDIR(st.st_mode):
+            raise BadInput("%s %s: is a directory" % (what, path))
+        if not stat.S_ISREG(st.st_mode):
+            kind = ("a FIFO" if stat.S_ISFIFO(st.st_mode) else "a socket" if stat.S_ISSOCK(st.st_mode)
+                    else "a device" if stat.S_ISCHR(st.st_mode) or stat.S_ISBLK(st.st_mode)
+                    else "not a regular file")
+            raise BadInput("%s %s: is %s; give a regular file" % (what, path, kind))
+        if not os.access(real, os.W_OK):
+            raise BadInput("%s %s: the file is read-only" % (what, path))
+    parent = os.path.dirname(real) or "."
+    if not os.path.isdir(parent):
+        raise BadInput("%s %s: directory %s does not exist" % (what, path, parent))
+    if not os.access(parent, os.W_OK | os.X_OK):
+        raise BadInput("%s %s: directory %s is not writable" % (what, path, parent))
+    return real
+
+
+def save_scan(path, scan, what="output file"):
+    """Write ``scan`` as an ``omniscan/1`` file (atomically: a temporary file beside the real
+    target, then rename; a symbolic link is written through). A medium that refuses the bytes
+    (disk full, read-only filesystem) is ``OutputError`` (exit 4); a path that cannot be used,
+    ``BadInput``."""
     import os
 
+    from omnihoming.errors import error_for_os_error
+
+    real = check_output(path, what)
     doc = scan_to_doc(scan)
-    tmp = "%s.tmp%d" % (path, os.getpid())
+    tmp = "%s.tmp%d" % (real, os.getpid())
     try:
         with open(tmp, "w", encoding="utf-8") as fh:
             json.dump(doc, fh, separators=(",", ":"))
             fh.write("\n")
-        os.replace(tmp, path)
+        os.replace(tmp, real)
     except OSError as exc:
         try:
             os.unlink(tmp)
         except OSError:
             pass
-        raise BadInput("%s: cannot write: %s" % (path, exc.strerror or exc)) from None
+        exc.filename = str(path)
+        raise error_for_os_error(exc, "cannot write %s" % what) from None

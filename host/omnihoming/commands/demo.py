@@ -21,6 +21,25 @@ def _say(msg):
     print("demo: %s" % msg, file=sys.stderr)
 
 
+def _output_dir(path):
+    """--out as a writable directory (made if missing), refused before the demo starts."""
+    import os
+    from pathlib import Path
+
+    from omnihoming.errors import BadInput, error_for_os_error
+
+    out = Path(path)
+    if out.exists() and not out.is_dir():
+        raise BadInput("--out %s: exists and is not a directory" % out)
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise error_for_os_error(exc, "--out: cannot make the directory") from None
+    if not os.access(out, os.W_OK | os.X_OK):
+        raise BadInput("--out %s: the directory is not writable" % out)
+    return out
+
+
 def run(args):
     import json
     import math
@@ -39,8 +58,7 @@ def run(args):
     import omnihoming.fw  # noqa: F401  (makes omnihoming_fw importable)
     from omnihoming_fw.boards.virtual.world import World
 
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
+    out = _output_dir(args.out)
     world_path = default_world()
     world = World.load(str(world_path))
     target_xy = tuple(world.places["target"])

@@ -41,15 +41,16 @@ def run(args):
 
     from omnihoming.acquire import take_scan
     from omnihoming.device import close_device, open_device
-    from omnihoming.scanfile import save_scan
+    from omnihoming.scanfile import check_output, save_scan
 
+    check_output(args.output, "-o")  # a path that cannot be written wastes no scan
     sonar_step_ddeg = args.sonar_step or 0  # 0: the board's own step
     dev, board = open_device(args.port)
     try:
         scan, stats = take_scan(dev, raw=args.raw, sonar_step_ddeg=sonar_step_ddeg)
     finally:
         close_device(dev, board)
-    save_scan(args.output, scan)
+    save_scan(args.output, scan, "-o")
     if args.json:
         print(json.dumps(stats, sort_keys=True))
     else:
