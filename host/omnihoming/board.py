@@ -213,12 +213,30 @@ class VirtualBoard:
 
     # -- set-up ------------------------------------------------------------------------------
     def _check_inputs(self):
+        """Refuse, before anything starts, what the firmware could not start with."""
+        if self.world.is_dir():
+            raise BadInput("--world %s: is a directory, not a world file" % self.world)
         if not self.world.is_file():
             raise BadInput("--world %s: no such file" % self.world)
         try:
             json.loads(self.world.read_text())
         except (OSError, ValueError, UnicodeDecodeError) as exc:
             raise BadInput("--world %s: not a JSON file (%s)" % (self.world, exc)) from None
+        # The board's own world loader (the same module it runs) says what is wrong inside.
+        import omnihoming.fw  # noqa: F401  (makes omnihoming_fw importable)
+        from omnihoming_fw.boards.virtual.world import World, WorldError
+
+        try:
+            World.load(str(self.world))
+        except WorldError as exc:
+            raise BadInput("--world %s: %s" % (self.world, exc)) from None
+        except (TypeError, ValueError, KeyError, IndexError, AttributeError) as exc:
+            raise BadInput("--world %s: not a usable world (%s: %s)"
+                           % (self.world, type(exc).__name__, exc)) from None
+        if self.heap:
+            parse_heap(self.heap)
+        if not (self.firmware_dir / "main.py").is_file():
+            raise BadInput("--firmware %s: not a firmware tree (no main.py)" % self.firmware_dir)
         if self.replay is not None:
             if not self.replay.is_file():
                 raise BadInput("--replay %s: no such file" % self.replay)
@@ -427,6 +445,25 @@ class VirtualBoard:
         except OSError:
             return ""
         return text.rsplit("--- firmware start", 1)[-1].split("\n", 1)[-1].strip()
+
+    def startup_failure(self):
+        """Why the firmware did not start (its last error line, and where its log is), or None
+        while it may still be starting or is serving."""
+        full = self.boot_text()
+        text = ("\n" + full).split("\nMicroPython ", 1)[0].strip()
+        at_repl = len(text) < len(full)  # main.py returned to the REPL banner before any frame
+        crashed = self._proc is None and not self._stopping.is_set() and self._thread is not None
+        if not (at_repl or crashed or "Traceback" in text):
+            return None
+        errors = [ln.strip() for ln in text.splitlines() if "Error" in ln]
+        why = errors[-1] if errors else (text.strip().splitlines() or ["it exits at once"])[-1]
+        hint = ""
+        if "MemoryError" in why and self.heap:
+            hint = "; --heap %s is too small for this firmware" % self.heap
+        elif not self._temp and not self.factory_reset:
+            hint = "; --factory-reset rewrites the board directory's firmware"
+        return "the virtual board's firmware did not start: %s (log: %s%s)" % (
+            why, self.board_dir / LOG_FILE, hint)
 
     def _drain(self, fd, queue):
         while True:

@@ -18,7 +18,7 @@ import sys
 import time
 import zlib
 
-from omnihoming.errors import DeviceError
+from omnihoming.errors import BadInput, DeviceError
 from omnihoming.protocol import (ERROR_CODES, FINGERPRINT, NAK_CODES, PROTO_VERSION,
                                  StreamDecoder, TYPE_CODES, encode_frame)
 from omnihoming.protocol.codec import FEATURE_FIELDS, FEATURE_FORMAT
@@ -631,7 +631,10 @@ def open_device(port=None, boot_s=10.0, **board_kw):
         board = VirtualBoard(**board_kw)
         port = board.start()
         try:
-            return _first_contact(port, boot_s), board
+            return _first_contact(port, boot_s, failed=board.startup_failure), board
+        except BadInput:
+            board.stop()
+            raise
         except DeviceError as exc:
             text = board.boot_text()
             board.stop()
@@ -648,11 +651,18 @@ def open_device(port=None, boot_s=10.0, **board_kw):
     return Device(port), None
 
 
-def _first_contact(port, boot_s=10.0):
-    """A freshly started board needs a moment to boot; keep asking until it answers."""
+def _first_contact(port, boot_s=10.0, failed=None):
+    """A freshly started board needs a moment to boot; keep asking until it answers.
+
+    ``failed()`` (a virtual board's ``startup_failure``) is asked after every silent try: a reason
+    it gives ends the wait at once as ``BadInput`` (the board's inputs cannot start it).
+    """
     deadline = time.monotonic() + boot_s
     damaged = None
     while True:
+        why = failed() if failed is not None else None
+        if why:
+            raise BadInput(why)
         try:
             # one quick try per round while it boots, then the session's usual patience
             dev = Device(port, ack_timeout_s=0.5, retries=1)

@@ -29,6 +29,8 @@ def run(args):
     import threading
 
     from omnihoming.board import VirtualBoard, parse_heap
+    from omnihoming.device import _first_contact
+    from omnihoming.errors import EXIT_INTERRUPTED
 
     if args.heap:
         parse_heap(args.heap)  # refuse a bad size before anything starts
@@ -42,26 +44,23 @@ def run(args):
     def _on_signal(_signum, _frame):
         done.set()
 
-    previous = {s: signal.signal(s, _on_signal) for s in (signal.SIGINT, signal.SIGTERM)}
+    # SIGHUP: the terminal was closed; like Ctrl-C and SIGTERM, stop cleanly (the temporary board
+    # directory is removed).
+    signals = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
+    previous = {s: signal.signal(s, _on_signal) for s in signals}
     try:
         device = board.start()
+        # The path is printed only once the firmware answers: a board that cannot start says why
+        # and exits instead.
+        dev = _first_contact(device, failed=board.startup_failure)
+        dev.close()
+        if done.is_set():
+            return EXIT_INTERRUPTED
         print(device, flush=True)
         print("homing: board: serving on %s (board directory %s; Ctrl-C to stop)"
               % (device, board.board_dir), file=sys.stderr, flush=True)
-        warned = False
-        waited_s = 0.0
         while not done.wait(0.5):
-            waited_s += 0.5
-            if not warned and waited_s <= 5.0:
-                # a firmware that cannot boot (e.g. a heap too small) drops to the REPL: say so
-                text = board.boot_text().split("\nMicroPython ", 1)[0]
-                if "Traceback" in text:
-                    errors = [ln.strip() for ln in text.splitlines() if "Error" in ln]
-                    print("homing: board: the firmware did not start: %s (the port is at the REPL; "
-                          "log: %s)" % (errors[-1] if errors else "see the log",
-                                        board.board_dir / "firmware.log"),
-                          file=sys.stderr, flush=True)
-                    warned = True
+            pass
     finally:
         board.stop()
         for s, handler in previous.items():
