@@ -12,26 +12,39 @@ import json
 import os
 import re
 import sqlite3
+import sys
 import time
 from dataclasses import dataclass
 from pathlib import Path
 
 from omnihoming.errors import BadInput
 
-#: Bumped when the table layout changes; a library written by a newer layout is refused, not guessed.
-SCHEMA_VERSION = 1
+#: The table layout, one step per version: ``_LAYOUT_STEPS[n]`` takes a library from version n - 1
+#: to n (step 1 creates it). A later layout adds a step; a library is brought up to
+#: ``SCHEMA_VERSION`` in one transaction, and one written by a newer layout is refused, not guessed.
+_LAYOUT_STEPS = {
+    1: ("""CREATE TABLE places (
+            name       TEXT PRIMARY KEY,
+            created_s  REAL NOT NULL,
+            updated_s  REAL NOT NULL,
+            scan_json  TEXT NOT NULL,
+            note       TEXT NOT NULL DEFAULT ''
+        )""",),
+}
+SCHEMA_VERSION = max(_LAYOUT_STEPS)
+#: The tables a library of the current layout has (checked on open).
+_TABLES = ("places",)
+
+#: How long a command waits for a library another process holds locked before saying it is busy
+#: (``$HOMING_DB_WAIT_S`` overrides); the wait is announced after ``_BUSY_NOTICE_S``.
+BUSY_WAIT_S = 30.0
+_BUSY_NOTICE_S = 1.0
+_BUSY_TRY_S = 0.5  # SQLite's own wait per try
 
 _NAME_RE = re.compile(r"[A-Za-z0-9][A-Za-z0-9_.:-]{0,63}")
-
-_SCHEMA = """
-CREATE TABLE places (
-    name       TEXT PRIMARY KEY,
-    created_s  REAL NOT NULL,
-    updated_s  REAL NOT NULL,
-    scan_json  TEXT NOT NULL,
-    note       TEXT NOT NULL DEFAULT ''
-);
-"""
+_COLUMNS = "name, created_s, updated_s, scan_json, note"
+#: Timestamps outside this range (seconds since 1970) are a damaged row, not a date.
+_MAX_TIME_S = 1e11
 
 
 def default_path():
@@ -51,60 +64,219 @@ def check_name(name):
     return name
 
 
+def busy_wait_s():
+    try:
+        value = float(os.environ.get("HOMING_DB_WAIT_S", BUSY_WAIT_S))
+    except ValueError:
+        raise BadInput("$HOMING_DB_WAIT_S=%r: expected seconds" % os.environ["HOMING_DB_WAIT_S"]) \
+            from None
+    if not 0 <= value <= 86400:
+        raise BadInput("$HOMING_DB_WAIT_S=%r: expected 0 to 86400 seconds" % value)
+    return value
+
+
 @dataclass(frozen=True)
 class Place:
-    """One stored place: its name, when it was recorded, and its scan as omniscan/1 JSON text."""
+    """One stored place: its name, when it was recorded, and its scan as omniscan/1 JSON text.
+
+    ``damage`` says what is wrong with a row another tool damaged (its scan not a JSON object,
+    a timestamp that is not a time); such a place is listed, and refused when it is used."""
 
     name: str
     created_s: float
     updated_s: float
     scan_json: str
     note: str = ""
+    damage: str | None = None
+    scan_damaged: bool = False
+
+    @classmethod
+    def from_row(cls, row):
+        name, created_s, updated_s, scan_json, note = row
+        damage = None
+        if not isinstance(scan_json, str):
+            damage = "its scan is %s, not JSON text" % ("NULL" if scan_json is None
+                                                         else type(scan_json).__name__)
+        else:
+            try:
+                doc = json.loads(scan_json)
+                if not isinstance(doc, dict):
+                    damage = "its scan is a JSON %s, not an object" % type(doc).__name__
+            except (ValueError, RecursionError) as exc:
+                damage = "its scan is not JSON (%s)" % (str(exc)[:60],)
+        scan_damaged = damage is not None
+        times = []
+        for label, t in (("created", created_s), ("updated", updated_s)):
+            if not isinstance(t, (int, float)) or not (0 <= t <= _MAX_TIME_S):
+                damage = damage or "its %s time %r is not a time" % (label, t)
+                t = 0.0
+            times.append(float(t))
+        return cls(name=str(name), created_s=times[0], updated_s=times[1],
+                   scan_json=scan_json if isinstance(scan_json, str) else "",
+                   note=note if isinstance(note, str) else "", damage=damage,
+                   scan_damaged=scan_damaged)
 
     def scan_dict(self):
+        """The scan as a dict; a place whose scan is damaged is refused naming it."""
+        if self.scan_damaged:
+            raise BadInput("place %r is damaged: %s; record it again (homing record %s --replace)"
+                           % (self.name, self.damage, self.name))
         return json.loads(self.scan_json)
 
 
 class PlaceLibrary:
-    """A place library file. Use as a context manager; every method is one transaction."""
+    """A place library file. Use as a context manager; every method is one transaction.
 
-    def __init__(self, path=None, create=True):
+    ``create=False`` (the commands that only read) never writes: a missing file is refused and an
+    empty one reads as an empty library. Errors name the real cause: missing, not writable, busy
+    (another process holds it locked; waited for first), corrupt, or of a newer layout.
+    """
+
+    def __init__(self, path=None, create=True, say=None):
         self.path = Path(path) if path is not None else default_path()
+        self._say = say or (lambda msg: print("homing: %s" % msg, file=sys.stderr, flush=True))
+        self._db = None
+        self.version = SCHEMA_VERSION
+        if self.path.is_dir():
+            raise BadInput("place library %s is a directory, not a file" % self.path)
         if not self.path.exists():
             if not create:
                 raise BadInput("no place library at %s (record a place first)" % self.path)
-            self.path.parent.mkdir(parents=True, exist_ok=True)
-        elif self.path.is_dir():
-            raise BadInput("place library %s is a directory, not a file" % self.path)
+            self._make_parent()
         try:
-            self._db = sqlite3.connect(str(self.path), timeout=10.0, isolation_level=None)
-            self._db.execute("PRAGMA foreign_keys = ON")
-            self._check_or_create()
-        except sqlite3.DatabaseError as exc:
-            raise BadInput("place library %s is unreadable or corrupt (%s); "
-                           "move it aside and record the places again" % (self.path, exc)) from None
+            self._db = sqlite3.connect(str(self.path), timeout=_BUSY_TRY_S, isolation_level=None)
+            self._retry(self._check_or_create, create)
+        except sqlite3.Error as exc:
+            self.close()
+            raise self._error(exc, "open") from None
+        except BaseException:
+            self.close()
+            raise
 
-    def _check_or_create(self):
-        version = self._db.execute("PRAGMA user_version").fetchone()[0]
-        tables = {row[0] for row in self._db.execute(
-            "SELECT name FROM sqlite_master WHERE type = 'table'")}
+    def _make_parent(self):
+        parent = self.path.parent
+        try:
+            parent.mkdir(parents=True, exist_ok=True)
+        except (FileExistsError, NotADirectoryError):
+            raise BadInput("cannot create the place library %s: %s is not a directory"
+                           % (self.path, _first_non_dir(parent))) from None
+        except OSError as exc:
+            raise BadInput("cannot create the place library %s: %s"
+                           % (self.path, exc.strerror or exc)) from None
+        why = self._why_not_writable()
+        if why:
+            raise BadInput("cannot create the place library %s: %s" % (self.path, why))
+
+    # --- errors and waiting -----------------------------------------------------------------
+
+    def _error(self, exc, doing):
+        """The BadInput an sqlite3 error stands for, naming the real cause."""
+        text = str(exc)
+        low = text.lower()
+        if "locked" in low or "busy" in low:
+            return BadInput("place library %s is busy: another process has held it locked for "
+                            "more than %.0f s; try again when it has finished"
+                            % (self.path, busy_wait_s()))
+        if "readonly" in low or "read-only" in low or "unable to open" in low \
+                or "permission" in low:
+            return BadInput("place library %s is not writable (%s): %s" % (
+                self.path, text, self._why_not_writable() or "check its permissions"))
+        if "disk is full" in low or "disk i/o" in low:
+            from omnihoming.errors import OutputError
+
+            return OutputError("place library %s: %s" % (self.path, text))
+        return BadInput("place library %s is unreadable or corrupt (%s while trying to %s); "
+                        "move it aside and record the places again" % (self.path, text, doing))
+
+    def _why_not_writable(self):
+        parent = self.path.parent
+        try:
+            if os.statvfs(parent).f_flag & os.ST_RDONLY:
+                return "the filesystem is read-only"
+        except OSError:
+            pass
+        if self.path.exists() and not os.access(self.path, os.W_OK):
+            return "the file is read-only"
+        if not os.access(parent, os.W_OK | os.X_OK):
+            return "directory %s is not writable (SQLite writes its journal beside the file)" % parent
+        return None
+
+    def _retry(self, fn, *args):
+        """``fn(*args)``, tried again while another process holds the library locked, for up to
+        ``busy_wait_s()`` (the wait is announced once)."""
+        deadline = time.monotonic() + busy_wait_s()
+        announced = False
+        started = time.monotonic()
+        while True:
+            try:
+                return fn(*args)
+            except sqlite3.OperationalError as exc:
+                low = str(exc).lower()
+                if ("locked" not in low and "busy" not in low) or time.monotonic() >= deadline:
+                    raise
+                if not announced and time.monotonic() - started >= _BUSY_NOTICE_S:
+                    self._say("place library %s is busy (another process is using it); waiting "
+                              "up to %.0f s" % (self.path, busy_wait_s()))
+                    announced = True
+                time.sleep(0.1)
+
+    def _run(self, doing, fn, *args):
+        try:
+            return self._retry(fn, *args)
+        except sqlite3.Error as exc:
+            raise self._error(exc, doing) from None
+
+    # --- layout ------------------------------------------------------------------------------
+
+    def _layout(self):
+        """(user_version, table names) read in one transaction (a consistent snapshot)."""
+        self._db.execute("BEGIN")
+        try:
+            version = self._db.execute("PRAGMA user_version").fetchone()[0]
+            tables = {row[0] for row in self._db.execute(
+                "SELECT name FROM sqlite_master WHERE type = 'table'")}
+        finally:
+            self._db.execute("COMMIT")
+        return version, tables
+
+    def _check_or_create(self, create):
+        version, tables = self._layout()
         if version == 0 and not tables:
-            with self._transaction():
-                self._db.execute(_SCHEMA.strip().rstrip(";"))
-                self._db.execute("PRAGMA user_version = %d" % SCHEMA_VERSION)
-            return
-        if version != SCHEMA_VERSION or "places" not in tables:
+            if not create:
+                self.version = 0  # an empty file: an empty library, left untouched
+                return
+            with self._transaction():  # under the write lock: another creator may have won
+                version = self._db.execute("PRAGMA user_version").fetchone()[0]
+                self._upgrade(version)
+            version, tables = self._layout()
+        if version > SCHEMA_VERSION or (version == SCHEMA_VERSION
+                                        and not set(_TABLES) <= tables):
             raise BadInput("place library %s has layout version %d (this build reads %d)"
                            % (self.path, version, SCHEMA_VERSION))
+        if version < SCHEMA_VERSION:
+            if not create:
+                raise BadInput("place library %s has the older layout version %d; any command "
+                               "that records brings it up to %d" % (self.path, version, SCHEMA_VERSION))
+            with self._transaction():
+                self._upgrade(self._db.execute("PRAGMA user_version").fetchone()[0])
         problems = self._db.execute("PRAGMA quick_check").fetchall()
         if problems != [("ok",)]:
             raise BadInput("place library %s is corrupt: %s" % (self.path, problems[0][0]))
+
+    def _upgrade(self, version):
+        """Apply the layout steps after ``version`` (inside the caller's write transaction)."""
+        for step in range(version + 1, SCHEMA_VERSION + 1):
+            for sql in _LAYOUT_STEPS[step]:
+                self._db.execute(sql)
+        self._db.execute("PRAGMA user_version = %d" % SCHEMA_VERSION)
 
     def _transaction(self):
         return _Transaction(self._db)
 
     def close(self):
-        self._db.close()
+        if self._db is not None:
+            self._db.close()
+            self._db = None
 
     def __enter__(self):
         return self
@@ -114,45 +286,68 @@ class PlaceLibrary:
 
     # --- queries -----------------------------------------------------------------------------
 
+    def _query(self, sql, args=()):
+        if self.version == 0:  # an empty file opened for reading: no tables yet
+            return []
+        return self._run("read it", lambda: self._db.execute(sql, args).fetchall())
+
     def names(self):
-        return [row[0] for row in self._db.execute("SELECT name FROM places ORDER BY name")]
+        return [row[0] for row in self._query("SELECT name FROM places ORDER BY name")]
 
     def list(self):
-        rows = self._db.execute(
-            "SELECT name, created_s, updated_s, scan_json, note FROM places ORDER BY name")
-        return [Place(*row) for row in rows]
+        """Every place, damaged rows too (``Place.damage`` says what is wrong)."""
+        return [Place.from_row(row) for row in
+                self._query("SELECT %s FROM places ORDER BY name" % _COLUMNS)]
 
     def get(self, name):
         check_name(name)
-        row = self._db.execute("SELECT name, created_s, updated_s, scan_json, note FROM places "
-                               "WHERE name = ?", (name,)).fetchone()
-        if row is None:
-            known = self.names()
+        rows = self._query("SELECT %s FROM places WHERE name = ?" % _COLUMNS, (name,))
+        if not rows:
+            known = [str(n) for n in self.names()]
             hint = ("known places: %s" % ", ".join(known)) if known else "the library is empty"
             raise BadInput("unknown place %r in %s (%s)" % (name, self.path, hint))
-        return Place(*row)
+        return Place.from_row(rows[0])
 
     # --- writes (each one transaction) ---------------------------------------------------------
+
+    def check_writable(self):
+        """Refuse, before a scan is spent, a library this process cannot write: takes the write
+        lock and lets go (busy waits as every write does; read-only file, directory or filesystem
+        are named)."""
+        reason = self._why_not_writable()
+        if reason:
+            raise BadInput("place library %s is not writable: %s" % (self.path, reason))
+
+        def probe():
+            self._db.execute("BEGIN IMMEDIATE")
+            self._db.execute("ROLLBACK")
+
+        self._run("write it", probe)
 
     def put(self, name, scan, note="", replace=False):
         """Store ``scan`` (an omniscan/1 dict) as ``name``; refuses to overwrite unless ``replace``."""
         check_name(name)
         text = json.dumps(scan, separators=(",", ":"), sort_keys=True)
-        now = time.time()
-        with self._transaction():
-            exists = self._db.execute("SELECT created_s FROM places WHERE name = ?",
-                                      (name,)).fetchone()
-            if exists and not replace:
-                self._refuse_existing(name)
-            created = exists[0] if exists else now
-            self._db.execute("INSERT OR REPLACE INTO places (name, created_s, updated_s, scan_json, "
-                             "note) VALUES (?, ?, ?, ?, ?)", (name, created, now, text, note))
+
+        def write():
+            now = time.time()
+            with self._transaction():
+                exists = self._db.execute("SELECT created_s FROM places WHERE name = ?",
+                                          (name,)).fetchone()
+                if exists and not replace:
+                    self._refuse_existing(name)
+                created = exists[0] if exists and isinstance(exists[0], (int, float)) \
+                    and 0 <= exists[0] <= _MAX_TIME_S else now
+                self._db.execute("INSERT OR REPLACE INTO places (%s) VALUES (?, ?, ?, ?, ?)"
+                                 % _COLUMNS, (name, created, now, text, note))
+
+        self._run("write it", write)
         return self.get(name)
 
     def check_new(self, name):
         """Refuse ``name`` if it is recorded already (before a caller spends a scan on it)."""
         check_name(name)
-        if self._db.execute("SELECT 1 FROM places WHERE name = ?", (name,)).fetchone():
+        if self._query("SELECT 1 FROM places WHERE name = ?", (name,)):
             self._refuse_existing(name)
 
     def _refuse_existing(self, name):
@@ -161,10 +356,21 @@ class PlaceLibrary:
 
     def delete(self, name):
         check_name(name)
-        with self._transaction():
-            cur = self._db.execute("DELETE FROM places WHERE name = ?", (name,))
-            if cur.rowcount == 0:
-                raise BadInput("unknown place %r in %s" % (name, self.path))
+
+        def remove():
+            with self._transaction():
+                return self._db.execute("DELETE FROM places WHERE name = ?", (name,)).rowcount
+
+        if self.version == 0 or self._run("write it", remove) == 0:
+            raise BadInput("unknown place %r in %s" % (name, self.path))
+
+
+def _first_non_dir(path):
+    """The first existing component of ``path`` that is not a directory."""
+    for p in reversed([path] + list(path.parents)):
+        if p.exists() and not p.is_dir():
+            return p
+    return path
 
 
 class _Transaction:
@@ -181,5 +387,8 @@ class _Transaction:
         if exc_type is None:
             self._db.execute("COMMIT")
         else:
-            self._db.execute("ROLLBACK")
+            try:
+                self._db.execute("ROLLBACK")
+            except sqlite3.Error:  # the failed statement already ended the transaction
+                pass
         return False

@@ -145,7 +145,28 @@ def open_board(args):
 def library(args, create=True):
     from omnihoming.places import PlaceLibrary
 
-    return PlaceLibrary(args.db, create=create)
+    return PlaceLibrary(args.db, create=create, say=say)
+
+
+def rescue_scan(scan, name):
+    """Save a scan that could not be stored (an omniscan/1 file in the working directory, else
+    the temporary directory); → its path, or None when neither takes it."""
+    import os
+    import tempfile
+    import time
+
+    from omnihoming.errors import HomingError
+    from omnihoming.scanfile import save_scan
+
+    base = "%s-%s.omniscan.json" % (name, time.strftime("%Y%m%d-%H%M%S"))
+    for folder in (os.getcwd(), tempfile.gettempdir()):
+        path = os.path.join(folder, base)
+        try:
+            save_scan(path, scan)
+            return path
+        except (HomingError, OSError):
+            continue
+    return None
 
 
 def target_scan(lib, name):

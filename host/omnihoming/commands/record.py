@@ -18,6 +18,7 @@ def run(args):
 
     from omnihoming.acquire import take_scan
     from omnihoming.device import close_device
+    from omnihoming.errors import HomingError
     from omnihoming.places import check_name
     from omnihoming.scanfile import scan_to_doc
 
@@ -25,13 +26,20 @@ def run(args):
     with _common.library(args) as lib:
         if not args.replace:
             lib.check_new(args.name)  # refused before a scan is spent on it
+        lib.check_writable()  # so is a library this process cannot write
         dev, board = _common.open_board(args)
         try:
             # Raw profiles too: the place keeps what the board saw, for plots and re-extraction.
             scan, stats = take_scan(dev, raw=True)
         finally:
             close_device(dev, board)
-        place = lib.put(args.name, scan_to_doc(scan), note=args.note, replace=args.replace)
+        try:
+            place = lib.put(args.name, scan_to_doc(scan), note=args.note, replace=args.replace)
+        except HomingError as exc:  # the library failed after the scan: keep the scan
+            saved = _common.rescue_scan(scan, args.name)
+            raise type(exc)("%s; the scan just taken is saved in %s" % (exc, saved)
+                            if saved else "%s; the scan could not be saved either" % exc,
+                            exc.status) from None
     out = {"place": place.name, "db": str(lib.path), "features": len(scan.features),
            "pose": scan.meta.get("pose"), "stats": stats}
     if args.json:
