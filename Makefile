@@ -4,19 +4,25 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 
-.PHONY: install test demo fuzz bench clean
+.PHONY: install test wheel-check demo fuzz bench clean
 
 install: $(STAMP)
 
-$(STAMP): pyproject.toml
+$(STAMP): pyproject.toml setup.py
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
 	$(BIN)/python -m pip install --quiet -e '.[dev]'
 	touch $(STAMP)
 
-# The whole suite, firmware tests under the real MicroPython unix port included.
+# The whole suite, firmware tests under the real MicroPython unix port included; then the wheel
+# as a user installs it (a minute: a fresh venv gets every pinned dependency, so it is not a test).
 test: $(STAMP)
 	$(BIN)/python -m pytest -n 2 -q
+	$(MAKE) wheel-check
+
+# A built wheel, installed with its dependencies into a fresh venv, runs `homing demo`.
+wheel-check: $(STAMP)
+	sh tools/wheel_check.sh $(BIN)/python
 
 demo: $(STAMP)
 	$(BIN)/homing demo

@@ -1,0 +1,20 @@
+"""Packaging beyond what pyproject.toml can say statically: the firmware tree ships in the wheel.
+
+``firmware/`` (the tree flashed to a board) is installed as the package ``omnihoming_fw``, with its
+data files (board descriptions, worlds, READMEs), so that an installed ``homing`` can build a
+board's image and run the virtual board. An editable install (``make install``) maps
+``omnihoming_fw`` onto the checkout's ``firmware/`` instead, so a flash takes the working tree.
+Everything else about the project is in pyproject.toml.
+"""
+
+from setuptools import find_packages, setup
+
+FIRMWARE_PACKAGES = ["omnihoming_fw"] + ["omnihoming_fw." + name for name in find_packages("firmware")]
+
+setup(
+    packages=find_packages("host", include=["omnihoming", "omnihoming.*"]) + FIRMWARE_PACKAGES,
+    package_dir={"": "host", "omnihoming_fw": "firmware"},
+    package_data={"omnihoming_fw": ["*.md", "boards/*/*.json", "boards/*/*.md",
+                                    "boards/*/worlds/*.json"]},
+    exclude_package_data={"": ["__pycache__/*", "*.pyc"]},
+)

@@ -1,0 +1,94 @@
+"""A built wheel carries the firmware: installed into a fresh venv, outside the checkout, it builds
+a board's image from its own copy of the tree, runs the virtual board and flashes it.
+
+The fresh venv gets the wheel alone (``--no-deps``) and borrows this venv's installed dependencies
+through a ``.pth`` line, so the test takes seconds; ``make wheel-check`` (run by ``make test``)
+does the full install with every pinned dependency and runs ``homing demo``.
+"""
+
+import json
+import os
+import shutil
+import subprocess
+import sys
+import sysconfig
+import venv
+import zipfile
+from pathlib import Path
+
+import pytest
+
+REPO = Path(__file__).resolve().parents[1]
+
+
+@pytest.fixture(scope="module")
+def installed(tmp_path_factory):
+    work = tmp_path_factory.mktemp("wheel")
+    src = work / "src"
+    src.mkdir()
+    for name in ("pyproject.toml", "setup.py", "README.md"):
+        shutil.copy(REPO / name, src / name)
+    for name in ("host", "firmware"):
+        shutil.copytree(REPO / name, src / name, ignore=shutil.ignore_patterns("__pycache__", "*.pyc",
+                                                                               "*.egg-info"))
+    build = subprocess.run([sys.executable, "-m", "pip", "wheel", "--quiet", "--no-deps",
+                            "--wheel-dir", str(work / "dist"), str(src)],
+                           capture_output=True, text=True, timeout=300)
+    assert build.returncode == 0, build.stderr
+    (wheel,) = (work / "dist").glob("omnihoming-*.whl")
+    env_dir = work / "venv"
+    venv.create(env_dir, with_pip=False)
+    python = env_dir / "bin" / "python"
+    install = subprocess.run([sys.executable, "-m", "pip", "--python", str(python), "install",
+                              "--quiet", "--no-deps", str(wheel)], capture_output=True, text=True,
+                             timeout=300)
+    assert install.returncode == 0, install.stderr
+    site = Path(subprocess.run([str(python), "-c", "import sysconfig; print(sysconfig.get_path('purelib'))"],
+                               capture_output=True, text=True, check=True).stdout.strip())
+    # the dependencies (numpy, pyserial, mpremote, the unix port ...) from this venv, after the
+    # fresh venv's own packages on sys.path; never this venv's editable omnihoming
+    (site / "zz_dependencies.pth").write_text(sysconfig.get_path("purelib") + "\n")
+    for exe in ("micropython", "mpy-cross"):  # console tools the product runs beside its python
+        found = Path(sys.executable).with_name(exe)
+        if found.exists():
+            os.symlink(found, env_dir / "bin" / exe)
+    run_dir = work / "elsewhere"
+    run_dir.mkdir()
+    return wheel, env_dir, site, run_dir
+
+
+def _run(env_dir, run_dir, *args, timeout=120):
+    env = {k: v for k, v in os.environ.items() if k not in ("HOMING_PORT", "PYTHONPATH")}
+    env["HOMING_DB"] = str(run_dir / "places.sqlite")
+    return subprocess.run([str(env_dir / "bin" / "homing"), *args], cwd=run_dir, env=env,
+                          capture_output=True, text=True, timeout=timeout)
+
+
+def test_the_wheel_carries_the_firmware_tree_and_its_data(installed):
+    wheel, _env, _site, _run_dir = installed
+    names = set(zipfile.ZipFile(wheel).namelist())
+    fw_files = {p.relative_to(REPO / "firmware").as_posix()
+                for p in (REPO / "firmware").rglob("*")
+                if p.is_file() and "__pycache__" not in p.parts and p.suffix != ".pyc"}
+    # every file of the flashed tree, modules and data (worlds, board descriptions) alike
+    assert {"omnihoming_fw/" + f for f in fw_files} <= names
+    assert "omnihoming_fw/boards/virtual/worlds/default.json" in names
+
+
+def test_an_installed_wheel_runs_and_flashes_the_virtual_board_from_its_own_tree(installed):
+    _wheel, env_dir, site, run_dir = installed
+    where = subprocess.run([str(env_dir / "bin" / "python"), "-c",
+                            "from omnihoming.fw import FIRMWARE_DIR; print(FIRMWARE_DIR)"],
+                           cwd=run_dir, capture_output=True, text=True, check=True)
+    assert Path(where.stdout.strip()) == (site / "omnihoming_fw").resolve()
+
+    out = _run(env_dir, run_dir, "scan", "--port", "virtual", "-o", "here.json")
+    assert out.returncode == 0, out.stderr
+    doc = json.loads((run_dir / "here.json").read_text())
+    assert doc["format"] == "omniscan/1" and doc["meta"]["board"] == "virtual" and doc["features"]
+
+    flashed = _run(env_dir, run_dir, "flash", "--port", "virtual", "--json")
+    assert flashed.returncode == 0, flashed.stderr
+    report = json.loads(flashed.stdout)
+    assert report["verified"] and report["info"]["board"] == "virtual"
+    assert "Traceback" not in out.stderr + flashed.stderr
