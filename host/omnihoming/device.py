@@ -407,6 +407,9 @@ class Device:
                 try:
                     scan_id, end = self._collect(scan_id, records, bar, silence)
                 except KeyboardInterrupt:
+                    if bar is not None:  # cleared before the messages below, not under them
+                        bar.close()
+                        bar = None
                     self._stop_after_interrupt()
                     raise
                 if end is not None or not self._still_scanning(scan_id):

@@ -35,8 +35,11 @@ def run(args):
 
     available = dict(sections())
     wanted = list(available)
-    if args.only:
+    if args.only is not None:
         wanted = [name.strip() for name in args.only.split(",") if name.strip()]
+        if not wanted:
+            raise BadInput("--only %r names no section; available: %s"
+                           % (args.only, ", ".join(available)))
         unknown = [name for name in wanted if name not in available]
         if unknown:
             raise BadInput("unknown bench section(s) %s; available: %s"

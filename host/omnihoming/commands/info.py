@@ -42,7 +42,9 @@ def run(args):
         ("sonar", "every %.2f deg, max %d mm" % (info["range_step_deg"], info["sonar_max_mm"])),
         ("features", "at most %d per scan; frames up to %d bytes" % (info["max_features"], info["max_frame"])),
         ("status", ("scanning" if info["scanning"] else "idle")
-         + (", last scan %d" % info["last_scan_id"] if info["has_scan"] else ", no scan yet")),
+         + (", last scan %d" % info["last_scan_id"] if info["has_scan"]
+            else ", holds no finished scan (none taken since it started, or the last one was "
+                 "stopped)")),
     ]
     for key, value in rows:
         print("%-10s %s" % (key, value))

@@ -53,19 +53,21 @@ def paper_table(target, current, out):
     pairs = match(cur, tgt)
     sols = {m: solve(tgt, cur, m, pairs=pairs) for m in PAPER_MODES + ("robust",)}
     truth = _truth(target, current)
+    # one column per mode, as wide as its widest cell ("1234.5 (-1234.5)  123.4° (+123.4°)")
+    width = 36 if truth else 18
 
     def cell(l_mm, a_deg):
         if l_mm is None:
-            return "%-26s" % "no answer"
+            return "%-*s" % (width, "no answer")
         s = "%7.1f" % (l_mm / 10.0)
         if truth:
             s += " (%+6.1f)" % ((truth[0] - l_mm) / 10.0)
         s += " %6.1f°" % a_deg if a_deg is not None else "      -"
         if truth and a_deg is not None:
             s += " (%+5.1f°)" % _dang(a_deg, truth[1])
-        return "%-26s" % s
+        return "%-*s" % (width, s)
 
-    head = "%-11s" % "pair (i,j)" + "".join("%-26s" % ("%s: l cm%s, α%s" % (
+    head = "%-11s" % "pair (i,j)" + "".join("%-*s" % (width, "%s: l cm%s, α%s" % (
         m, " (err)" if truth else "", " (err)" if truth else "")) for m in PAPER_MODES)
     print("Homing vector target → current, per matched pair (i current, j target); "
           "l in cm%s" % (", err = true − l and α − true" if truth else ""), file=out)
