@@ -17,9 +17,10 @@ EXIT_INTERRUPTED = 130  # Ctrl-C, SIGTERM or SIGHUP: cleaned up, a scan stopped 
 EXIT_STATUSES = (
     (EXIT_OK, "success"),
     (EXIT_DEVICE, "the board or the link failed (vanished, silent, at the REPL, mismatched "
-                  "firmware, a bad line, a virtual board whose firmware cannot start)"),
+                  "firmware, a bad line)"),
     (EXIT_BAD_INPUT, "bad input (a bad option or number, a malformed or missing file, an unknown "
-                     "place, a place library that is corrupt, busy or not writable)"),
+                     "place, a place library that is corrupt, busy or not writable, a virtual "
+                     "board's world, heap or firmware that it cannot start with)"),
     (EXIT_NOT_ARRIVED, "go/route stopped without arriving"),
     (EXIT_OUTPUT, "a result could not be written (stdout or an output file: disk full, "
                   "read-only, a closed pipe)"),
