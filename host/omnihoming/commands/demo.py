@@ -12,7 +12,9 @@ import sys
 def add_arguments(p):
     p.add_argument("--out", metavar="DIR", default="demo-out",
                    help="where the pictures, scans and the demo's place library go (default: demo-out)")
-    p.add_argument("--mode", default=None,
+    from omnihoming.solve import MODES
+
+    p.add_argument("--mode", default=None, choices=MODES,
                    help="solver mode for homing (default: that of 'homing go')")
     p.add_argument("--json", action="store_true", help="print a JSON summary on stdout at the end")
 

@@ -1,0 +1,327 @@
+"""A user's first hour, as separate processes: the README's walkthrough run literally, and every
+subcommand walked through its error paths, each ending in a documented status with the cause named.
+
+One ``homing board`` serves the module. The error walk runs many short commands, so they go through
+a small fork server: one Python process imports the package once, then forks a child per command
+line that runs the CLI's entry point (``omnihoming.cli.main``) with its own stdout/stderr files,
+working directory and environment, and exits with its status, as the ``homing`` script does.
+"""
+
+import json
+import os
+import re
+import shlex
+import signal
+import sqlite3
+import subprocess
+import sys
+import textwrap
+from pathlib import Path
+
+import pytest
+
+from omnihoming.errors import EXIT_STATUSES, exit_status_text
+
+REPO = Path(__file__).resolve().parents[1]
+DOCUMENTED = {status for status, _ in EXIT_STATUSES}
+
+_SERVER = textwrap.dedent(r"""
+    import json, os, sys, traceback
+    import omnihoming.cli as cli
+    for _name in cli.COMMANDS:  # every handler and its heavy imports, once, before any fork
+        cli._load(_name)
+    import omnihoming.acquire, omnihoming.board, omnihoming.device, omnihoming.homing
+    import omnihoming.places, omnihoming.scanfile, omnihoming.solve
+    for line in sys.stdin:
+        req = json.loads(line)
+        sys.stdout.flush()
+        pid = os.fork()
+        if pid == 0:
+            code = 70
+            try:
+                os.chdir(req["cwd"])
+                os.environ.clear()
+                os.environ.update(req["env"])
+                for fd, path, flags in ((0, req["stdin"], os.O_RDONLY),
+                                        (1, req["out"], os.O_WRONLY | os.O_CREAT | os.O_TRUNC),
+                                        (2, req["err"], os.O_WRONLY | os.O_CREAT | os.O_TRUNC)):
+                    os.dup2(os.open(path, flags, 0o644), fd)
+                try:
+                    code = cli.main(req["argv"])
+                except SystemExit as exc:  # argparse's own exits, as the script's would be
+                    code = exc.code if isinstance(exc.code, int) else (0 if exc.code is None else 1)
+                try:
+                    sys.stdout.flush()
+                except Exception:  # the interpreter's last flush failing: what a user would see
+                    traceback.print_exc()
+                    code = 120
+            except BaseException:
+                traceback.print_exc()
+            finally:
+                try:
+                    sys.stderr.flush()
+                finally:
+                    os._exit(code)
+        _, status = os.waitpid(pid, 0)
+        sys.stdout.write(json.dumps({"status": os.waitstatus_to_exitcode(status)}) + "\n")
+        sys.stdout.flush()
+""")
+
+
+class Cli:
+    """``run(*argv, env=…, cwd=…, stdout=path) -> (status, stdout, stderr)`` through the server."""
+
+    def __init__(self, work):
+        self.work = work
+        self.proc = subprocess.Popen([sys.executable, "-c", _SERVER], stdin=subprocess.PIPE,
+                                     stdout=subprocess.PIPE, text=True)
+        self.n = 0
+
+    def run(self, *argv, env=None, cwd=None, stdout=None, stdin=os.devnull):
+        self.n += 1
+        out = stdout or str(self.work / ("out%d" % self.n))
+        err = str(self.work / ("err%d" % self.n))
+        base = {k: v for k, v in os.environ.items() if k not in ("HOMING_PORT", "HOMING_DB")}
+        base["HOMING_DB"] = str(self.work / "default-library.sqlite")
+        base.update(env or {})
+        req = {"argv": [str(a) for a in argv], "env": base, "cwd": str(cwd or self.work),
+               "out": out, "err": err, "stdin": stdin}
+        self.proc.stdin.write(json.dumps(req) + "\n")
+        self.proc.stdin.flush()
+        status = json.loads(self.proc.stdout.readline())["status"]
+        text = Path(out).read_text(errors="replace") if stdout is None else ""
+        return status, text, Path(err).read_text(errors="replace")
+
+    def close(self):
+        self.proc.stdin.close()
+        self.proc.wait(timeout=10)
+
+
+@pytest.fixture(scope="module")
+def work(tmp_path_factory):
+    return tmp_path_factory.mktemp("first-hour")
+
+
+@pytest.fixture(scope="module")
+def board(work):
+    """One `homing board` for the module, started as a user starts one; its device path."""
+    proc = subprocess.Popen([sys.executable, "-m", "omnihoming", "board", "--dir", str(work / "board")],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    device = proc.stdout.readline().strip()
+    assert device.startswith("/dev/"), proc.stderr.read()
+    yield device
+    proc.send_signal(signal.SIGINT)
+    try:
+        proc.wait(timeout=10)
+    except subprocess.TimeoutExpired:
+        proc.kill()
+
+
+@pytest.fixture(scope="module")
+def cli(work):
+    c = Cli(work)
+    yield c
+    c.close()
+
+
+# --- the README's walkthrough, literally -----------------------------------------------------------
+
+
+def readme_walkthrough():
+    """The command lines of the README's "Using it" block, minus starting the board and exporting
+    its path (the test does both, as the user does in another terminal)."""
+    text = (REPO / "README.md").read_text()
+    section = text.split("\n## Using it\n", 1)[1]
+    block = re.search(r"```sh\n(.*?)```", section, re.S).group(1)
+    lines = [ln[2:] for ln in block.splitlines() if ln.startswith("$ ")]
+    assert lines[0].split()[0].endswith("homing") and lines[0].split()[1] == "board"
+    assert lines[1].startswith("export HOMING_PORT=")
+    return lines[2:]
+
+
+def test_the_readme_walkthrough_runs_clean_as_a_script(board, work):
+    lines = readme_walkthrough()
+    assert any(ln.startswith("homing solve") for ln in lines)
+    here = work / "walkthrough"
+    here.mkdir()
+    script = here / "walkthrough.sh"
+    script.write_text("set -e\n" + "\n".join(lines) + "\n")
+    env = {k: v for k, v in os.environ.items() if k != "HOMING_DB"}
+    env.update(HOMING_PORT=board, HOMING_DB=str(here / "places.sqlite"),
+               PATH=str(Path(sys.executable).parent) + os.pathsep + env.get("PATH", ""))
+    proc = subprocess.run(["bash", "-x", str(script)], cwd=here, env=env, capture_output=True,
+                          text=True, timeout=240)
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    assert "Traceback" not in proc.stderr and "internal error" not in proc.stderr
+    # step by step, what each command is for
+    info = json.loads(next(ln for ln in proc.stdout.splitlines() if ln.startswith("{")))
+    assert info["port"] == board and info["board"] == "virtual"
+    assert "arrived at dock" in proc.stdout
+    assert json.loads((here / "here.json").read_text())["range"]["samples_mm"]
+    there = json.loads((here / "there.json").read_text())["meta"]["pose"]
+    # the second scan is taken away from the dock (the board's start, the world's target)
+    assert (there["x_mm"], there["y_mm"]) == (2900, 2500)
+    assert "final" in proc.stdout and "truth" in proc.stdout  # the --table, with errors
+
+
+def test_readme_and_help_carry_the_one_exit_status_table():
+    text = (REPO / "README.md").read_text()
+    rows = re.findall(r"^\| (\d+) \| (.+?) \|$", text, re.M)
+    assert [(int(s), m) for s, m in rows] == list(EXIT_STATUSES)
+    out = subprocess.run([sys.executable, "-m", "omnihoming", "--help"], capture_output=True,
+                         text=True, check=True).stdout
+    assert exit_status_text() in out
+
+
+# --- every subcommand through its error paths ------------------------------------------------------
+
+
+@pytest.fixture(scope="module")
+def files(work, board, cli):
+    """Inputs a user gets wrong: one good scan (from the board) and variations on it."""
+    d = work / "files"
+    d.mkdir()
+    status, _, err = cli.run("scan", "--port", board, "-o", d / "good.json", "--raw")
+    assert status == 0, err
+    good = json.loads((d / "good.json").read_text())
+    f = {"good": d / "good.json", "missing": d / "missing.json", "dir": d}
+
+    def put(name, text):
+        f[name] = d / name
+        f[name].write_text(text)
+
+    put("notjson", "{not json")
+    put("list", "[1, 2]")
+    big = json.loads(json.dumps(good))
+    big["features"][0]["r_mm"] = "BIG"
+    put("bigint", json.dumps(big).replace('"BIG"', "1" + "0" * 400))  # beyond any float
+    feature_g = json.loads(json.dumps(good))
+    feature_g["features"][0]["g"] = 1e308
+    put("g1e308", json.dumps(feature_g))
+    pose = json.loads(json.dumps(good))
+    pose["meta"]["pose"] = {"x_mm": 1e308, "y_mm": 0}
+    put("pose1e308", json.dumps(pose))
+    count = json.loads(json.dumps(good))
+    count["intensity"] = {"step_deg": 0.00036, "samples": [1] * 10}
+    del count["features"]
+    put("count", json.dumps(count))
+    put("large", '{"format": "omniscan/1", "pad": "%s"}' % ("x" * (5 * 1024 * 1024)))
+    put("badworld", json.dumps({"format": "omniworld/1", "walls": [{"from": [0, 0], "to": [0, 0]}]}))
+    put("listworld", "[1]")
+    put("capture", "")
+    put("afile", "not a directory")
+    os.mkfifo(d / "fifo")
+    f["fifo"] = d / "fifo"
+    os.symlink(d / "link-target.json", d / "link.json")
+    f["link"] = d / "link.json"
+    garbage = d / "garbage.sqlite"
+    garbage.write_bytes(b"\x00garbage" * 64)
+    f["garbage"] = garbage
+    return f
+
+
+def _error_cases(f, board):
+    """(argv, env) of wrong things a user does, over every subcommand."""
+    gone = "/dev/pts/987654"  # a board that has vanished: its device is gone
+    db = ["--db", f["dir"] / "lib.sqlite"]
+    nums = ["nan", "inf", "-inf", "1e300", "-5", "0"]
+    cases = [
+        ([], {}), (["--no-such"], {}), (["nosuchcommand"], {}),
+        (["board", "--world", f["missing"]], {}), (["board", "--world", f["dir"]], {}),
+        (["board", "--world", f["badworld"]], {}), (["board", "--world", f["listworld"]], {}),
+        (["board", "--heap", "8K"], {}), (["board", "--heap", "lots"], {}),
+        (["board", "--firmware", "/nonexistent"], {}), (["board", "--replay", f["notjson"]], {}),
+        (["board", "--pose", "inf,1"], {}), (["board", "--seed", "nan"], {}),
+        (["board", "--dir", f["afile"]], {}),
+        (["flash", "--port", gone], {}), (["flash", "--board", "pdp11"], {}),
+        (["flash", "--port", board, "--board", "rp2040"], {}),
+        (["info", "--port", gone], {}), (["info", "--port", f["good"]], {}),
+        (["info"], {"HOMING_PORT": gone}),
+        (["scan", "-o", f["dir"] / "x.json", "--port", gone], {}),
+        (["scan", "-o", f["fifo"], "--port", board], {}),
+        (["scan", "-o", "/dev/full", "--port", board], {}),
+        (["scan", "-o", f["dir"], "--port", board], {}),
+        (["scan", "-o", f["afile"] / "x.json", "--port", board], {}),
+        (["scan", "-o", "/proc/x/y.json", "--port", board], {}),
+        (["scan"], {}),
+        (["solve", f["good"]], {}),
+        (["record", "has space", *db], {}), (["record", "dock\n", *db], {}),
+        (["record", "x", "--db", f["afile"] / "x.sqlite"], {}),
+        (["record", "x", "--db", f["garbage"]], {}),
+        (["record", "x", "--db", f["dir"]], {}),
+        (["record", "x", *db, "--world", f["badworld"]], {}),
+        (["record", "x", *db, "--world", f["dir"]], {}),
+        (["record", "x", *db, "--pose", "1,2"], {"HOMING_PORT": board}),
+        (["record", "x", *db, "--pose", "1,2", "--port", board], {}),
+        (["where", "dock", "--db", f["dir"] / "none.sqlite"], {}),
+        (["where", "dock", "--db", f["garbage"]], {}),
+        (["where", "nowhere", "--db", f["damaged"]], {}),
+        (["where", "bad", "--db", f["damaged"], "--port", gone], {}),
+        (["go", "dock", *db, "--port", gone], {}),
+        (["route", "a", "b", *db], {}),
+        (["places", "--db", f["dir"] / "none.sqlite"], {}),
+        (["places", "--db", f["garbage"]], {}), (["places", "--db", f["damaged"], "--delete", "no"], {}),
+        (["pose", "--port", gone], {}), (["pose", "--port", board, "--set", "1,2,3"], {}),
+        (["decode", f["missing"]], {}), (["decode", f["dir"]], {}),
+        (["bench", "--only", ""], {}), (["bench", "--only", ",,"], {}), (["bench", "--only", "x"], {}),
+        (["demo", "--out", f["afile"]], {}), (["demo", "--out", "/proc/x"], {}),
+        (["demo", "--mode", "nonsense", "--out", f["dir"] / "demo"], {}),
+    ]
+    for name in ("missing", "dir", "notjson", "list", "bigint", "g1e308", "count", "large"):
+        cases.append((["solve", f[name], f["good"]], {}))
+    cases.append((["solve", "/dev/zero", f["good"]], {}))
+    for opt in ("--tolerance", "--max-steps", "--motion-noise"):
+        for v in nums:
+            cases.append((["go", "dock", *db, opt, v], {}))
+    for v in nums + ["0.3", "7"]:
+        cases.append((["scan", "-o", f["dir"] / "x.json", "--sonar-step", v], {}))
+    for v in ("inf,1", "nan,nan", "1e300,0", "1", "a,b", "1,2,3", ""):
+        cases.append((["where", "dock", *db, "--pose", v], {}))
+        cases.append((["pose", "--set", v], {}))
+    for cmd in (["solve", f["good"], f["good"], "--json"], ["places", "--db", f["damaged"]],
+                ["--help"], ["info", "--port", board, "--json"], ["decode", f["capture"]]):
+        cases.append((cmd + ["STDOUT=/dev/full"], {}))
+    return cases
+
+
+@pytest.fixture(scope="module")
+def damaged_library(work, files):
+    """A library with good rows and rows another tool damaged."""
+    from omnihoming.places import PlaceLibrary
+
+    path = files["dir"] / "damaged.sqlite"
+    good = json.loads(files["good"].read_text())
+    with PlaceLibrary(path) as lib:
+        lib.put("dock", good)
+        lib.put("desk", good)
+    con = sqlite3.connect(path)
+    with con:
+        con.execute("INSERT INTO places VALUES ('bad', 1, 1, 'not json', '')")
+        con.execute("INSERT INTO places VALUES ('alist', 1, 1, '[1, 2]', '')")
+        con.execute("INSERT INTO places VALUES ('nulled', 1, 1, 'null', '')")
+        con.execute("UPDATE places SET updated_s = 1e20 WHERE name = 'desk'")
+    con.close()
+    files["damaged"] = path
+    return path
+
+
+def test_every_subcommand_wrong_input_ends_in_a_documented_status_naming_the_cause(
+        cli, files, board, damaged_library, work):
+    bad = []
+    for argv, env in _error_cases(files, board):
+        stdout = None
+        if argv and argv[-1] == "STDOUT=/dev/full":
+            argv, stdout = argv[:-1], "/dev/full"
+        status, _out, err = cli.run(*argv, env=env, stdout=stdout)
+        said = err.strip().splitlines()[-1] if err.strip() else ""
+        clean = "Traceback" not in err and "internal error" not in err
+        if stdout:  # the result itself cannot be written
+            ok = clean and status == 4 and said.startswith("homing: cannot write standard output")
+        else:
+            ok = clean and status in DOCUMENTED and status not in (0, 70) \
+                and (re.match(r"(homing: |usage: |homing \w+: error: )", said) is not None
+                     or not argv and err.startswith("usage: homing"))
+        if not ok:
+            bad.append("homing %s %s -> %d: %s" % (" ".join(map(shlex.quote, map(str, argv))),
+                                                    env, status, err.strip()[-400:]))
+    assert not bad, "\n".join(bad)
