@@ -157,6 +157,8 @@ def test_the_readme_walkthrough_runs_clean_as_a_script(board, work):
     info = json.loads(next(ln for ln in proc.stdout.splitlines() if ln.startswith("{")))
     assert info["port"] == board and info["board"] == "virtual"
     assert "arrived at dock" in proc.stdout
+    # `homing flash` took $HOMING_PORT's board, not a fresh one
+    assert "%s: " % board in proc.stdout and "fresh virtual board" not in proc.stderr
     assert json.loads((here / "here.json").read_text())["range"]["samples_mm"]
     there = json.loads((here / "there.json").read_text())["meta"]["pose"]
     # the second scan is taken away from the dock (the board's start, the world's target)
@@ -272,9 +274,9 @@ def _error_cases(f, board):
     cases.append((["solve", "/dev/zero", f["good"]], {}))
     for opt in ("--tolerance", "--max-steps", "--motion-noise"):
         for v in nums:
-            cases.append((["go", "dock", *db, opt, v], {}))
+            cases.append((["go", "dock", *db, "%s=%s" % (opt, v)], {}))
     for v in nums + ["0.3", "7"]:
-        cases.append((["scan", "-o", f["dir"] / "x.json", "--sonar-step", v], {}))
+        cases.append((["scan", "-o", f["dir"] / "x.json", "--sonar-step=%s" % v], {}))
     for v in ("inf,1", "nan,nan", "1e300,0", "1", "a,b", "1,2,3", ""):
         cases.append((["where", "dock", *db, "--pose", v], {}))
         cases.append((["pose", "--set", v], {}))
@@ -325,3 +327,244 @@ def test_every_subcommand_wrong_input_ends_in_a_documented_status_naming_the_cau
             bad.append("homing %s %s -> %d: %s" % (" ".join(map(shlex.quote, map(str, argv))),
                                                     env, status, err.strip()[-400:]))
     assert not bad, "\n".join(bad)
+
+
+# --- the items one by one ------------------------------------------------------------------------
+
+
+def test_a_board_at_the_repl_is_named_and_plain_flash_recovers_it(cli, board):
+    # --board that contradicts the board is refused while it still runs its firmware
+    status, _, err = cli.run("flash", "--port", board, "--board", "rp2040")
+    assert status == 2 and "says it is virtual" in err
+    assert cli.run("info", "--port", board)[0] == 0  # not left at the REPL
+    # the board handed to MicroPython's REPL (as an interrupted flash leaves it)
+    subprocess.run([sys.executable, "-c", "from omnihoming.device import Device\n"
+                    "with Device(%r) as d: d.repl()" % board], check=True, timeout=30)
+    status, _, err = cli.run("info", env={"HOMING_PORT": board})
+    assert status == 1 and "at MicroPython's REPL" in err and "homing flash" in err
+    assert "cable" not in err
+    status, out, err = cli.run("flash", "--json", env={"HOMING_PORT": board})
+    assert status == 0, err
+    report = json.loads(out)
+    assert report["port"] == board and report["verified"] and report["info"]["board"] == "virtual"
+    assert "REPL" in err
+    status, out, _ = cli.run("info", "--json", env={"HOMING_PORT": board})
+    assert status == 0 and json.loads(out)["port"] == board
+
+
+def test_a_board_that_cannot_start_says_why_before_any_device_path(cli, files, work):
+    for option, value, why in (("--world", files["badworld"], "zero-length segment"),
+                               ("--heap", "8K", "MemoryError"),
+                               ("--firmware", "/nonexistent", "no main.py")):
+        status, out, err = cli.run("board", option, value)
+        assert status == 2 and out == "" and why in err, (option, out, err)
+    # a command that starts its own board refuses the world first
+    status, _, err = cli.run("record", "x", "--db", work / "startup.sqlite",
+                             "--world", files["badworld"])
+    assert status == 2 and "zero-length segment" in err and "cable" not in err
+
+
+def test_homing_board_closed_by_sighup_removes_its_temporary_directory():
+    proc = subprocess.Popen([sys.executable, "-m", "omnihoming", "board"], stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True)
+    assert proc.stdout.readline().startswith("/dev/")
+    said = proc.stderr.readline()
+    board_dir = Path(re.search(r"board directory (\S+);", said).group(1))
+    assert board_dir.is_dir() and board_dir.name.startswith("omnihoming-board-")
+    proc.send_signal(signal.SIGHUP)
+    assert proc.wait(timeout=20) == 0
+    assert not board_dir.exists()
+
+
+def test_scan_output_is_checked_before_the_scan_and_written_through_links(cli, board, files):
+    def last_scan():
+        status, out, _ = cli.run("info", "--port", board, "--json")
+        assert status == 0
+        return json.loads(out)["last_scan_id"]
+
+    before = last_scan()
+    for target, why in ((files["fifo"], "is a FIFO"), ("/dev/null", "is a device"),
+                        (files["afile"] / "x.json", "Not a directory")):
+        status, _, err = cli.run("scan", "--port", board, "-o", target)
+        assert status == 2 and why in err
+    assert last_scan() == before  # no scan was spent on a path that cannot take it
+    assert files["fifo"].exists() and not files["fifo"].is_file()  # left as it was
+    status, _, err = cli.run("scan", "--port", board, "-o", files["link"])
+    assert status == 0, err
+    assert files["link"].is_symlink()  # the link kept, its target written
+    assert json.loads(files["link"].resolve().read_text())["format"] == "omniscan/1"
+
+
+def test_numbers_and_scan_files_are_refused_naming_the_option_or_the_limit(cli, files, work):
+    for argv, named in ((["go", "x", "--motion-noise", "1e300"], "--motion-noise"),
+                        (["go", "x", "--max-steps", "0"], "--max-steps"),
+                        (["go", "x", "--tolerance", "nan"], "--tolerance"),
+                        (["scan", "-o", "x.json", "--sonar-step", "360"], "at most 10 deg"),
+                        (["pose", "--set", "inf,0"], "--set"),
+                        (["where", "x", "--pose", "inf,1"], "--pose"),
+                        (["solve", files["large"], files["good"]], "4 MiB"),
+                        (["solve", files["g1e308"], files["good"]], "'features[0].g': 1e+308 is above 128"),
+                        (["solve", files["count"], files["good"]], "'intensity.step_deg'"),
+                        (["solve", files["bigint"], files["good"]], "'features[0].r_mm'")):
+        status, _, err = cli.run(*argv)
+        assert status == 2 and named in err and len(err) < 400, (argv, err)
+    status, _, err = cli.run("record", "dock\n", "--db", work / "names.sqlite")
+    assert status == 2 and "invalid place name 'dock\\n'" in err
+
+
+def test_the_table_columns_are_apart(cli, files):
+    status, out, _ = cli.run("solve", files["good"], files["good"], "--table")
+    assert status == 0
+    head = next(ln for ln in out.splitlines() if ln.startswith("pair (i,j)"))
+    assert re.search(r"α \(err\) +singleton:", head) and re.search(r"α \(err\) +fuzzy:", head)
+
+
+def test_pose_options_go_where_the_board_is(cli, board, files, work):
+    status, out, err = cli.run("pose", "--set", "2900,2500")
+    assert status == 0 and out.strip() == "2900,2500" and "fresh virtual board" in err
+    # --port virtual takes --pose and --world: a fresh board of that world at that pose
+    status, out, err = cli.run("record", "spot", "--db", work / "pose.sqlite", "--port", "virtual",
+                               "--pose", "2900,2500", "--json")
+    assert status == 0, err
+    assert json.loads(out)["pose"] == {"x_mm": 2900, "y_mm": 2500}
+
+
+# --- the place library ---------------------------------------------------------------------------
+
+_LOCKER = """
+import sqlite3, sys
+con = sqlite3.connect(sys.argv[1], isolation_level=None)
+con.execute("BEGIN EXCLUSIVE")
+print("locked", flush=True)
+sys.stdin.read()  # held until the test closes our stdin
+"""
+
+
+def _lock(path):
+    proc = subprocess.Popen([sys.executable, "-c", _LOCKER, str(path)], stdin=subprocess.PIPE,
+                            stdout=subprocess.PIPE, text=True)
+    assert proc.stdout.readline() == "locked\n"
+    return proc
+
+
+def _unlock(proc):
+    proc.stdin.close()
+    proc.wait(timeout=10)
+
+
+def _library_with_dock(path, files):
+    from omnihoming.places import PlaceLibrary
+
+    with PlaceLibrary(path) as lib:
+        lib.put("dock", json.loads(files["good"].read_text()))
+
+
+def _last_scan(cli, board):
+    status, out, _ = cli.run("info", "--port", board, "--json")
+    assert status == 0
+    return json.loads(out)["last_scan_id"]
+
+
+def test_a_busy_library_is_waited_for_then_named_busy_not_corrupt(cli, board, files, work):
+    lib = work / "busy.sqlite"
+    _library_with_dock(lib, files)
+    locker = _lock(lib)
+    try:
+        status, _, err = cli.run("places", "--db", lib, env={"HOMING_DB_WAIT_S": "1"})
+        assert status == 2 and "waiting" in err and "is busy" in err and "corrupt" not in err
+        before = _last_scan(cli, board)
+        status, _, err = cli.run("record", "desk", "--db", lib, "--port", board,
+                                 env={"HOMING_DB_WAIT_S": "1"})
+        assert status == 2 and "is busy" in err
+        assert _last_scan(cli, board) == before  # refused before a scan was spent
+    finally:
+        _unlock(locker)
+    status, out, _ = cli.run("places", "--db", lib)
+    assert status == 0 and "dock" in out
+
+
+_CREATOR = """
+import json, sys
+from omnihoming.places import PlaceLibrary
+with PlaceLibrary(sys.argv[1]) as lib:
+    lib.put(sys.argv[2], {"format": "omniscan/1", "features": []})
+"""
+
+
+def test_ten_processes_creating_one_library_all_succeed(work):
+    # The library's own creation path, in ten processes at once (no CLI command creates a library
+    # without a scan, and ten virtual boards would cost more than the race needs).
+    lib = work / "created-at-once.sqlite"
+    procs = [subprocess.Popen([sys.executable, "-c", _CREATOR, str(lib), "p%d" % i],
+                              stderr=subprocess.PIPE, text=True) for i in range(10)]
+    errors = [p.communicate(timeout=60)[1] for p in procs]
+    assert [p.returncode for p in procs] == [0] * 10, errors
+    out = subprocess.run([sys.executable, "-m", "omnihoming", "places", "--db", str(lib), "--json"],
+                         capture_output=True, text=True, check=True).stdout
+    assert sorted(p["name"] for p in json.loads(out)["places"]) == sorted("p%d" % i for i in range(10))
+
+
+@pytest.fixture
+def read_only_dir(work):
+    """A directory on a read-only filesystem (a read-only bind mount), holding a library."""
+    src, mnt = work / "ro-src", work / "ro"
+    src.mkdir(exist_ok=True)
+    mnt.mkdir(exist_ok=True)
+    proc = subprocess.run(["mount", "--bind", "-o", "ro", str(src), str(mnt)], capture_output=True)
+    if proc.returncode != 0:
+        pytest.skip("cannot make a read-only mount here: %s" % proc.stderr.decode().strip())
+    yield src, mnt
+    subprocess.run(["umount", str(mnt)], check=True)
+
+
+def test_a_read_only_library_is_named_before_any_scan(cli, board, files, read_only_dir):
+    src, mnt = read_only_dir
+    _library_with_dock(src / "lib.sqlite", files)
+    before = _last_scan(cli, board)
+    status, _, err = cli.run("record", "desk", "--db", mnt / "lib.sqlite", "--port", board)
+    assert status == 2 and "read-only" in err and "corrupt" not in err
+    status, _, err = cli.run("record", "desk", "--db", mnt / "new.sqlite", "--port", board)
+    assert status == 2 and "cannot create" in err and "read-only" in err
+    assert _last_scan(cli, board) == before
+    status, out, _ = cli.run("places", "--db", mnt / "lib.sqlite")  # reading still works
+    assert status == 0 and "dock" in out
+
+
+def test_a_write_that_fails_after_the_scan_saves_the_scan_and_says_where(cli, board, files, work):
+    lib = work / "refusing.sqlite"
+    _library_with_dock(lib, files)
+    con = sqlite3.connect(lib)
+    with con:  # another tool's trigger: the library opens and locks fine, but refuses the row
+        con.execute("CREATE TRIGGER no_more BEFORE INSERT ON places "
+                    "BEGIN SELECT RAISE(ABORT, 'quota reached'); END")
+    con.close()
+    status, _, err = cli.run("record", "desk", "--db", lib, "--port", board, cwd=work)
+    assert status == 2 and "quota reached" in err, err
+    saved = Path(re.search(r"the scan just taken is saved in (\S+)", err).group(1))
+    assert saved.parent == work and saved.name.startswith("desk-")
+    status, out, _ = cli.run("solve", saved, files["good"], "--json")
+    assert status == 0 and json.loads(out)["features"]["current"] > 0  # a whole, usable scan
+
+
+def test_damaged_rows_are_listed_and_named_and_the_others_stay_usable(cli, board, damaged_library):
+    status, out, err = cli.run("places", "--db", damaged_library)
+    assert status == 0
+    listed = [ln.split()[0] for ln in out.splitlines()[1:]]
+    assert listed == ["alist", "bad", "desk", "dock", "nulled"]
+    for name, why in (("bad", "not JSON"), ("alist", "a JSON list"), ("nulled", "NoneType"),
+                      ("desk", "1e+20 is not a time")):
+        assert re.search(r"place '%s' .* is damaged: .*%s" % (name, re.escape(why)), err), err
+    status, out, err = cli.run("where", "dock", "--db", damaged_library, "--port", board, "--json")
+    assert status == 0 and json.loads(out)["place"] == "dock", err
+    status, _, err = cli.run("where", "alist", "--db", damaged_library, "--port", board)
+    assert status == 2 and "place 'alist' is damaged" in err
+
+
+def test_an_empty_file_reads_as_an_empty_library_and_stays_empty(cli, work):
+    empty = work / "empty.sqlite"
+    empty.write_bytes(b"")
+    status, out, _ = cli.run("places", "--db", empty)
+    assert status == 0 and out.startswith("no places in")
+    status, _, err = cli.run("where", "dock", "--db", empty)
+    assert status == 2 and "the library is empty" in err
+    assert empty.stat().st_size == 0

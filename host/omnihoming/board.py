@@ -235,6 +235,8 @@ class VirtualBoard:
                            % (self.world, type(exc).__name__, exc)) from None
         if self.heap:
             parse_heap(self.heap)
+        if self.board_dir is not None and self.board_dir.exists() and not self.board_dir.is_dir():
+            raise BadInput("--dir %s: is a file, not a directory" % self.board_dir)
         if not (self.firmware_dir / "main.py").is_file():
             raise BadInput("--firmware %s: not a firmware tree (no main.py)" % self.firmware_dir)
         if self.replay is not None:

@@ -288,6 +288,8 @@ class Device:
                         and len(deferred) < 1024:
                     deferred.append(p)
                 # anything else (a late frame of an earlier exchange) is dropped
+            if not self.decoder.counters["frames_ok"] and at_repl(self.heard):
+                break  # MicroPython's REPL answers every try the same way: say so now
         raise self._silent(type_name)
 
     def handshake(self):
