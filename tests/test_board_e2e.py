@@ -152,8 +152,10 @@ def test_scan_with_a_32k_heap():
 def test_a_board_that_cannot_boot_says_why():
     from omnihoming.device import open_device
 
-    with pytest.raises(DeviceError, match="firmware said: MemoryError"):
-        open_device(None, boot_s=1.0, heap="16K")
+    # the firmware's own error, as bad input (the heap given cannot hold it), without waiting out
+    # the boot time
+    with pytest.raises(BadInput, match="firmware did not start: MemoryError.*--heap 16K is too small"):
+        open_device(None, boot_s=30.0, heap="16K")
 
 
 def test_scan_with_a_128k_heap():
