@@ -30,8 +30,8 @@ _SERVER = textwrap.dedent(r"""
     import omnihoming.cli as cli
     for _name in cli.COMMANDS:  # every handler and its heavy imports, once, before any fork
         cli._load(_name)
-    import omnihoming.acquire, omnihoming.board, omnihoming.device, omnihoming.homing
-    import omnihoming.places, omnihoming.scanfile, omnihoming.solve
+    import omnihoming.acquire, omnihoming.homing, omnihoming.rig.connect, omnihoming.rig.flash
+    import omnihoming.places, omnihoming.scanfile, omnihoming.method.solve
     for line in sys.stdin:
         req = json.loads(line)
         sys.stdout.flush()
@@ -338,7 +338,7 @@ def test_a_board_at_the_repl_is_named_and_plain_flash_recovers_it(cli, board):
     assert status == 2 and "says it is virtual" in err
     assert cli.run("info", "--port", board)[0] == 0  # not left at the REPL
     # the board handed to MicroPython's REPL (as an interrupted flash leaves it)
-    subprocess.run([sys.executable, "-c", "from omnihoming.device import Device\n"
+    subprocess.run([sys.executable, "-c", "from omnihoming.link.session import Device\n"
                     "with Device(%r) as d: d.repl()" % board], check=True, timeout=30)
     status, _, err = cli.run("info", env={"HOMING_PORT": board})
     assert status == 1 and "at MicroPython's REPL" in err and "homing flash" in err

@@ -8,9 +8,13 @@ file raises ``BadInput`` naming the file and the field; unknown keys are ignored
 
 import json
 import math
+import os
+import stat
 from dataclasses import dataclass, field, fields
 
-from omnihoming.errors import BadInput
+from omnihoming import fw  # noqa: F401  (registers omnihoming_fw)
+from omnihoming.errors import BadInput, error_for_os_error
+import omnihoming_fw.edges as edges
 
 FORMAT = "omniscan/1"
 
@@ -86,17 +90,11 @@ class Scan:
 
 def _units():
     """Divisors from the integer record to degrees / σ, taken from the firmware's edges module."""
-    from omnihoming import fw  # noqa: F401  (registers omnihoming_fw)
-    import omnihoming_fw.edges as edges
-
     return {"theta": edges.THETA_PER_DEG, "q8": edges.Q8_ONE, "w": edges.W_PER_DEG}
 
 
 def extract_features(scan, path="<scan>"):
     """Features from the scan's raw profiles with the firmware's own edge detection."""
-    from omnihoming import fw  # noqa: F401
-    import omnihoming_fw.edges as edges
-
     try:
         records = edges.extract(list(scan.intensity), list(scan.ranges_mm))
     except ValueError as exc:  # the edge detector refuses the profiles' sizes
@@ -303,9 +301,6 @@ def check_output(path, what="output file"):
     """The file to write for ``path``, checked before any work is spent on it: a symbolic link is
     written through (its target replaced, the link kept); a directory, FIFO, device or socket is
     refused, as are a read-only file and a directory that cannot take a new file. → the real path."""
-    import os
-    import stat
-
     real = os.path.realpath(path)
     try:
         st = os.stat(real)
@@ -336,10 +331,6 @@ def save_scan(path, scan, what="output file"):
     target, then rename; a symbolic link is written through). A medium that refuses the bytes
     (disk full, read-only filesystem) is ``OutputError`` (exit 4); a path that cannot be used,
     ``BadInput``."""
-    import os
-
-    from omnihoming.errors import error_for_os_error
-
     real = check_output(path, what)
     doc = scan_to_doc(scan)
     tmp = "%s.tmp%d" % (real, os.getpid())

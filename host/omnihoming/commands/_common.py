@@ -2,7 +2,19 @@
 
 import argparse
 import math
+import os
 import sys
+import tempfile
+import time
+
+from omnihoming.errors import BadInput, HomingError
+from omnihoming.homing import CommandMover, DEFAULT_MODE, PromptMover, VirtualMover
+from omnihoming.method.solve import MODES
+from omnihoming.places import PlaceLibrary
+from omnihoming.rig.connect import open_device
+from omnihoming.rig.virtual import parse_pose
+from omnihoming.scanfile import parse_scan, save_scan
+
 
 # --- option values: one parser for every numeric option, named in the message -------------------
 
@@ -22,8 +34,6 @@ def number(option, lo=None, hi=None, integer=False, lo_open=False, unit=""):
 def check_number(option, text, lo=None, hi=None, integer=False, lo_open=False, unit="",
                  error=None):
     """``text`` as a finite number within the bounds, else ``error`` (default BadInput) saying why."""
-    from omnihoming.errors import BadInput
-
     error = error or BadInput
     prefix = "" if error is argparse.ArgumentTypeError else "%s: " % option
     try:
@@ -50,12 +60,9 @@ def _g(v):
 
 
 def pose(option):
-    """An argparse ``type=`` for ``X,Y`` in mm (see ``board.parse_pose``)."""
+    """An argparse ``type=`` for ``X,Y`` in mm (see ``rig.virtual.parse_pose``)."""
 
     def parse(text):
-        from omnihoming.board import parse_pose
-        from omnihoming.errors import BadInput
-
         try:
             return parse_pose(text, option)
         except BadInput as exc:
@@ -87,9 +94,6 @@ def add_virtual_start(p):
 
 
 def add_mode(p):
-    from omnihoming.homing import DEFAULT_MODE
-    from omnihoming.solve import MODES
-
     p.add_argument("--mode", choices=MODES, default=DEFAULT_MODE,
                    help="solver mode (default: %s; the paper's is fuzzy)" % DEFAULT_MODE)
 
@@ -121,11 +125,6 @@ def open_board(args):
     ``--world``/``--pose`` describe a fresh virtual board, so they are refused when the command
     would otherwise use a given board (``--port DEV`` or ``$HOMING_PORT``); ``--port virtual``
     takes them."""
-    import os
-
-    from omnihoming.device import open_device
-    from omnihoming.errors import BadInput
-
     kw = {}
     if getattr(args, "world", None):
         kw["world"] = args.world
@@ -143,21 +142,12 @@ def open_board(args):
 
 
 def library(args, create=True):
-    from omnihoming.places import PlaceLibrary
-
     return PlaceLibrary(args.db, create=create, say=say)
 
 
 def rescue_scan(scan, name):
     """Save a scan that could not be stored (an omniscan/1 file in the working directory, else
     the temporary directory); → its path, or None when neither takes it."""
-    import os
-    import tempfile
-    import time
-
-    from omnihoming.errors import HomingError
-    from omnihoming.scanfile import save_scan
-
     base = "%s-%s.omniscan.json" % (name, time.strftime("%Y%m%d-%H%M%S"))
     for folder in (os.getcwd(), tempfile.gettempdir()):
         path = os.path.join(folder, base)
@@ -171,15 +161,11 @@ def rescue_scan(scan, name):
 
 def target_scan(lib, name):
     """The stored scan of place ``name`` as a ``Scan`` (refused with the place named if damaged)."""
-    from omnihoming.scanfile import parse_scan
-
     place = lib.get(name)
     return parse_scan(place.scan_dict(), path="place %r in %s" % (name, lib.path))
 
 
 def mover_for(args, dev):
-    from omnihoming.homing import CommandMover, PromptMover, VirtualMover
-
     if dev.info.get("board") == "virtual" and not args.drive:
         return VirtualMover(dev, noise_frac=args.motion_noise)
     if args.drive:

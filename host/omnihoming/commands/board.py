@@ -1,6 +1,13 @@
 """``homing board``: start a virtual board, print its device path first, serve until interrupted."""
 
+import signal
+import sys
+import threading
+
 from omnihoming.commands import _common
+from omnihoming.errors import EXIT_INTERRUPTED
+from omnihoming.link.ports import first_contact
+from omnihoming.rig.virtual import VirtualBoard, parse_heap
 
 
 def add_arguments(p):
@@ -24,14 +31,6 @@ def add_arguments(p):
 
 
 def run(args):
-    import signal
-    import sys
-    import threading
-
-    from omnihoming.board import VirtualBoard, parse_heap
-    from omnihoming.device import _first_contact
-    from omnihoming.errors import EXIT_INTERRUPTED
-
     if args.heap:
         parse_heap(args.heap)  # refuse a bad size before anything starts
     board = VirtualBoard(board_dir=args.dir, world=args.world,
@@ -52,7 +51,7 @@ def run(args):
         device = board.start()
         # The path is printed only once the firmware answers: a board that cannot start says why
         # and exits instead.
-        dev = _first_contact(device, failed=board.startup_failure)
+        dev = first_contact(device, failed=board.startup_failure)
         dev.close()
         if done.is_set():
             return EXIT_INTERRUPTED

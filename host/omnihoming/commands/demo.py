@@ -8,11 +8,24 @@ and outputs (Figs. 6–7) and the homing path on the world map.
 
 import sys
 
+from omnihoming import fw  # noqa: F401  (registers omnihoming_fw)
+from omnihoming import plots
+from omnihoming.acquire import take_scan
+from omnihoming.errors import BadInput, error_for_os_error
+from omnihoming.homing import DEFAULT_MODE, VirtualMover, home_to
+from omnihoming.link.session import Device
+from omnihoming.method.solve import MODES, solve
+from omnihoming.places import PlaceLibrary
+from omnihoming.report import paper_table
+from omnihoming.rig.flash import flash
+from omnihoming.rig.virtual import VirtualBoard, default_world
+from omnihoming.scanfile import parse_scan, save_scan, scan_to_doc
+from omnihoming_fw.boards.virtual.world import World
+
 
 def add_arguments(p):
     p.add_argument("--out", metavar="DIR", default="demo-out",
                    help="where the pictures, scans and the demo's place library go (default: demo-out)")
-    from omnihoming.solve import MODES
 
     p.add_argument("--mode", default=None, choices=MODES,
                    help="solver mode for homing (default: that of 'homing go')")
@@ -27,8 +40,6 @@ def _output_dir(path):
     """--out as a writable directory (made if missing), refused before the demo starts."""
     import os
     from pathlib import Path
-
-    from omnihoming.errors import BadInput, error_for_os_error
 
     out = Path(path)
     if out.exists() and not out.is_dir():
@@ -46,19 +57,6 @@ def run(args):
     import json
     import math
     from pathlib import Path
-
-    from omnihoming import plots
-    from omnihoming.acquire import take_scan
-    from omnihoming.board import VirtualBoard, default_world
-    from omnihoming.commands.solve import paper_table
-    from omnihoming.device import Device
-    from omnihoming.flash import flash
-    from omnihoming.homing import DEFAULT_MODE, VirtualMover, home_to
-    from omnihoming.places import PlaceLibrary
-    from omnihoming.scanfile import parse_scan, save_scan, scan_to_doc
-    from omnihoming.solve import solve
-    import omnihoming.fw  # noqa: F401  (makes omnihoming_fw importable)
-    from omnihoming_fw.boards.virtual.world import World
 
     out = _output_dir(args.out)
     world_path = default_world()

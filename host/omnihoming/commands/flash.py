@@ -3,6 +3,10 @@
 import json
 import sys
 
+from omnihoming.link.ports import default_port
+from omnihoming.rig.flash import flash
+from omnihoming.rig.virtual import VirtualBoard
+
 
 def add_arguments(p):
     p.add_argument("--port", metavar="DEV",
@@ -14,12 +18,8 @@ def add_arguments(p):
 
 
 def run(args):
-    from omnihoming.flash import flash
-
     def say(msg):
         print("flash: %s" % msg, file=sys.stderr)
-
-    from omnihoming.device import default_port
 
     board = None
     port = args.port
@@ -28,8 +28,6 @@ def run(args):
     if port == "virtual":
         port = None
     if port is None:
-        from omnihoming.board import VirtualBoard
-
         board = VirtualBoard()
         port = board.start()
         say("no --port: flashing a fresh virtual board on %s" % port)

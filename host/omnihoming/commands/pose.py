@@ -1,6 +1,8 @@
 """``homing pose [--port DEV] [--set X,Y] [--json]``: the virtual robot's position, in mm."""
 
 from omnihoming.commands import _common
+from omnihoming.errors import BadInput
+from omnihoming.rig.connect import close_device
 
 
 def add_arguments(p):
@@ -11,9 +13,6 @@ def add_arguments(p):
 
 def run(args):
     import json
-
-    from omnihoming.device import close_device
-    from omnihoming.errors import BadInput
 
     target = args.set
     dev, board = _common.open_board(args)

@@ -5,7 +5,10 @@ fetched from the board after the scan. ``--json`` prints the board's scan statis
 on stdout. Progress goes to stderr.
 """
 
+from omnihoming.acquire import take_scan
 from omnihoming.commands import _common
+from omnihoming.rig.connect import close_device, open_device
+from omnihoming.scanfile import check_output, save_scan
 
 
 def add_arguments(p):
@@ -38,10 +41,6 @@ def sonar_step(text):
 def run(args):
     import json
     import sys
-
-    from omnihoming.acquire import take_scan
-    from omnihoming.device import close_device, open_device
-    from omnihoming.scanfile import check_output, save_scan
 
     check_output(args.output, "-o")  # a path that cannot be written wastes no scan
     sonar_step_ddeg = args.sonar_step or 0  # 0: the board's own step
