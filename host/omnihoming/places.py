@@ -17,7 +17,7 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
-from omnihoming.errors import BadInput
+from omnihoming.errors import BadInput, OutputError
 
 #: The table layout, one step per version: ``_LAYOUT_STEPS[n]`` takes a library from version n - 1
 #: to n (step 1 creates it). A later layout adds a step; a library is brought up to
@@ -182,8 +182,6 @@ class PlaceLibrary:
             return BadInput("place library %s is not writable (%s): %s" % (
                 self.path, text, self._why_not_writable() or "check its permissions"))
         if "disk is full" in low or "disk i/o" in low:
-            from omnihoming.errors import OutputError
-
             return OutputError("place library %s: %s" % (self.path, text))
         return BadInput("place library %s is unreadable or corrupt (%s while trying to %s); "
                         "move it aside and record the places again" % (self.path, text, doing))
