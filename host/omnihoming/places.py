@@ -139,6 +139,8 @@ class PlaceLibrary:
         self.version = SCHEMA_VERSION
         if self.path.is_dir():
             raise BadInput("place library %s is a directory, not a file" % self.path)
+        if self.path.exists() and not self.path.is_file():
+            raise BadInput("place library %s is not a regular file (a device or a FIFO)" % self.path)
         if not self.path.exists():
             if not create:
                 raise BadInput("no place library at %s (record a place first)" % self.path)

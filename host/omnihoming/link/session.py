@@ -36,6 +36,10 @@ ACK_TIMEOUT_S = 0.5
 RETRIES = 6
 
 
+class CannotOpen(DeviceError):
+    """The port itself cannot be opened (absent, not a serial device, taken by another program)."""
+
+
 class AtRepl(DeviceError):
     """The board answers as MicroPython's REPL, not the link service (a flash interrupted, the
     REPL command, a firmware that stopped): ``homing flash`` restarts it."""
@@ -128,7 +132,7 @@ class Device:
         try:
             self._ser = serial.Serial(port, baudrate=115200, timeout=0.05, exclusive=True)
         except (serial.SerialException, OSError, ValueError) as exc:
-            raise DeviceError("cannot open %s: %s" % (port, exc)) from None
+            raise CannotOpen("cannot open %s: %s" % (port, exc)) from None
         try:
             self._ser.reset_input_buffer()  # a boot banner or an old session's bytes
         except (serial.SerialException, OSError):

@@ -29,7 +29,7 @@ from omnihoming.errors import BadInput, DeviceError
 from omnihoming.fw import FIRMWARE_DIR
 from omnihoming.link import cobs
 from omnihoming.link.codec import encode_frame, frame_raw
-from omnihoming.link.session import BOARD_KINDS, AtRepl, Device
+from omnihoming.link.session import BOARD_KINDS, AtRepl, CannotOpen, Device
 from omnihoming.rig.image import MARCH, build_image
 
 #: How each kind is reset so that main.py runs again from the flashed files. The virtual board's
@@ -97,6 +97,8 @@ def _identify(port, board, say):
                                % (board, port, kind))
             dev.repl()
         say("board answers INFO: %s; port handed to the REPL" % kind)
+    except CannotOpen:
+        raise  # nothing to identify or hand back: the message names the port and why
     except AtRepl:
         kind = _kind_at_repl(port)
         say("board is at MicroPython's REPL (%s); flashing it through the REPL" % kind)

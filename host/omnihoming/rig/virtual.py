@@ -120,6 +120,17 @@ def parse_pose(text, option="--pose"):
     return x_mm, y_mm
 
 
+def _input_file(option, path):
+    """Refuse ``path`` unless it is a regular file, saying what it is instead."""
+    if path.is_file():
+        return
+    if path.is_dir():
+        raise BadInput("%s %s: is a directory, not a file" % (option, path))
+    if path.exists():
+        raise BadInput("%s %s: is not a regular file" % (option, path))
+    raise BadInput("%s %s: no such file" % (option, path))
+
+
 def default_world():
     """The world file that ships with the virtual board (laid out like the paper's experiment)."""
     return FIRMWARE_DIR / "boards" / "virtual" / "worlds" / "default.json"
@@ -161,10 +172,7 @@ class VirtualBoard:
     # -- set-up ------------------------------------------------------------------------------
     def _check_inputs(self):
         """Refuse, before anything starts, what the firmware could not start with."""
-        if self.world.is_dir():
-            raise BadInput("--world %s: is a directory, not a world file" % self.world)
-        if not self.world.is_file():
-            raise BadInput("--world %s: no such file" % self.world)
+        _input_file("--world", self.world)
         try:
             json.loads(self.world.read_text())
         except (OSError, ValueError, UnicodeDecodeError) as exc:
@@ -184,8 +192,7 @@ class VirtualBoard:
         if not (self.firmware_dir / "main.py").is_file():
             raise BadInput("--firmware %s: not a firmware tree (no main.py)" % self.firmware_dir)
         if self.replay is not None:
-            if not self.replay.is_file():
-                raise BadInput("--replay %s: no such file" % self.replay)
+            _input_file("--replay", self.replay)
             # The full check of the scan's fields is the scan-file loader's; refuse here what the
             # board's replay sensors could not use, before the board starts.
             scan = load_scan(self.replay)
