@@ -48,6 +48,15 @@ def test_ctrl_c_mid_scan_sends_stop_and_the_next_scan_works(realtime_board, tmp_
 
     info = json.loads(_homing("info", "--port", device, "--json").stdout)
     assert info["scanning"] is False  # the board took the STOP
+    said = _homing("info", "--port", device).stdout
+    assert "holds no finished scan" in said and "the last one was stopped" in said
+
+    # SIGTERM (and SIGHUP) end a command as Ctrl-C does: the scan stopped on the board, exit 130
+    scan = _scan_process(device, tmp_path / "never.json")
+    time.sleep(2.0)  # as above: the scan under way
+    scan.send_signal(signal.SIGTERM)
+    _out, err = scan.communicate(timeout=20)
+    assert scan.returncode == 130 and "interrupted (SIGTERM)" in err and "scan stopped" in err
     # 10-degree sonar steps: 36 pings, a few seconds in real time
     done = _homing("scan", "--port", device, "-o", tmp_path / "next.json", "--sonar-step", "10",
                    "--json")
