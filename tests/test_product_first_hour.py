@@ -271,7 +271,8 @@ def _error_cases(f, board):
         (["demo", "--out", f["afile"]], {}), (["demo", "--out", "/proc/x"], {}),
         (["demo", "--mode", "nonsense", "--out", f["dir"] / "demo"], {}),
     ]
-    for name in ("missing", "dir", "notjson", "list", "bigint", "g1e308", "count", "large"):
+    for name in ("missing", "dir", "notjson", "list", "bigint", "g1e308", "pose1e308", "count",
+                 "large"):
         cases.append((["solve", f[name], f["good"]], {}))
     cases.append((["solve", "/dev/zero", f["good"]], {}))
     for opt in ("--tolerance", "--max-steps", "--motion-noise"):
@@ -407,7 +408,8 @@ def test_numbers_and_scan_files_are_refused_naming_the_option_or_the_limit(cli, 
                         (["solve", files["large"], files["good"]], "4 MiB"),
                         (["solve", files["g1e308"], files["good"]], "'features[0].g': 1e+308 is above 128"),
                         (["solve", files["count"], files["good"]], "'intensity.step_deg'"),
-                        (["solve", files["bigint"], files["good"]], "'features[0].r_mm'")):
+                        (["solve", files["bigint"], files["good"]], "'features[0].r_mm'"),
+                        (["solve", files["pose1e308"], files["good"]], "'meta.pose.x_mm'")):
         status, _, err = cli.run(*argv)
         assert status == 2 and named in err and len(err) < 400, (argv, err)
     status, _, err = cli.run("record", "dock\n", "--db", work / "names.sqlite")
@@ -424,6 +426,10 @@ def test_the_table_columns_are_apart(cli, files):
 def test_pose_options_go_where_the_board_is(cli, board, files, work):
     status, out, err = cli.run("pose", "--set", "2900,2500")
     assert status == 0 and out.strip() == "2900,2500" and "fresh virtual board" in err
+    # --pose describes a fresh virtual board: refused, not ignored, when $HOMING_PORT names one
+    status, _, err = cli.run("record", "spot", "--db", work / "pose.sqlite", "--pose", "2900,2500",
+                             env={"HOMING_PORT": board})
+    assert status == 2 and "$HOMING_PORT names %s" % board in err and "--port virtual" in err
     # --port virtual takes --pose and --world: a fresh board of that world at that pose
     status, out, err = cli.run("record", "spot", "--db", work / "pose.sqlite", "--port", "virtual",
                                "--pose", "2900,2500", "--json")
