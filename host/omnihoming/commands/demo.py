@@ -11,9 +11,10 @@ import sys
 from omnihoming import fw  # noqa: F401  (registers omnihoming_fw)
 from omnihoming import plots
 from omnihoming.acquire import take_scan
+from omnihoming.errors import BadInput, error_for_os_error
 from omnihoming.homing import DEFAULT_MODE, VirtualMover, home_to
 from omnihoming.link.session import Device
-from omnihoming.method.solve import solve
+from omnihoming.method.solve import MODES, solve
 from omnihoming.places import PlaceLibrary
 from omnihoming.report import paper_table
 from omnihoming.rig.flash import flash
@@ -25,7 +26,8 @@ from omnihoming_fw.boards.virtual.world import World
 def add_arguments(p):
     p.add_argument("--out", metavar="DIR", default="demo-out",
                    help="where the pictures, scans and the demo's place library go (default: demo-out)")
-    p.add_argument("--mode", default=None,
+
+    p.add_argument("--mode", default=None, choices=MODES,
                    help="solver mode for homing (default: that of 'homing go')")
     p.add_argument("--json", action="store_true", help="print a JSON summary on stdout at the end")
 
@@ -34,13 +36,29 @@ def _say(msg):
     print("demo: %s" % msg, file=sys.stderr)
 
 
+def _output_dir(path):
+    """--out as a writable directory (made if missing), refused before the demo starts."""
+    import os
+    from pathlib import Path
+
+    out = Path(path)
+    if out.exists() and not out.is_dir():
+        raise BadInput("--out %s: exists and is not a directory" % out)
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise error_for_os_error(exc, "--out: cannot make the directory") from None
+    if not os.access(out, os.W_OK | os.X_OK):
+        raise BadInput("--out %s: the directory is not writable" % out)
+    return out
+
+
 def run(args):
     import json
     import math
     from pathlib import Path
 
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
+    out = _output_dir(args.out)
     world_path = default_world()
     world = World.load(str(world_path))
     target_xy = tuple(world.places["target"])
