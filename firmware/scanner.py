@@ -84,6 +84,8 @@ class Scanner:
         # one FEATURES frame's records, packed from the detector's ints when sent (the detector
         # keeps the last scan's records: no second copy of the feature set)
         self._packed = bytearray(_FEATURE_SIZE * wire.FEATURES_PER_FRAME)
+        # records per FEATURES frame of the first pass (the host's SCAN frame_records, 1..13)
+        self.frame_records = wire.FEATURES_PER_FRAME
         self.set_crc = wire.Crc32()
         # make_detector(n_samples, n_ranges, max_features) -> edges.EdgeDetector (None: no edges)
         self.make_detector = make_detector
@@ -371,17 +373,23 @@ class Scanner:
         return k
 
     def send_features(self, first, count):
-        """FEATURES for indices [first, first+count) of the last scan, 13 per frame, then SCAN_END."""
+        """FEATURES for indices [first, first+count) of the last scan, ``frame_records`` per
+        frame, then SCAN_END."""
         end = first + count
         if end > self.n_features:
             end = self.n_features
-        tx = self.tx
         i = first
         while i < end:
-            k = self._pack(i, end)
-            tx.features(self.scan_id, i, self._packed, 0, k)
-            i += k
+            i += self.send_frame(i, end - i)
         self.send_end()
+
+    def send_frame(self, first, k):
+        """One FEATURES frame: records [first, first + k) (k cut to frame_records); → how many."""
+        if k > self.frame_records:
+            k = self.frame_records
+        k = self._pack(first, first + k)
+        self.tx.features(self.scan_id, first, self._packed, 0, k)
+        return k
 
     def send_end(self):
         self.tx.scan_end(self.scan_id, self.n_features, self.set_crc, self.proc_us,

@@ -2,7 +2,8 @@
 
 Every command frame gets an answer: INFO_REQ is answered by INFO and POSE_REQ by POSE (or a NAK);
 every other command first gets ACK (SCAN's ACK carries the new scan id) or NAK with a code, then its
-data: SCAN -> PROGRESS..., FEATURES..., SCAN_END (or ERROR); RESEND -> FEATURES..., SCAN_END;
+data: SCAN -> PROGRESS..., FEATURES..., SCAN_END (or ERROR); RESEND -> the FEATURES its bitmap
+asks for (each frame ``copies`` times), and SCAN_END when asked;
 RAW_REQ -> RAW...; REPL -> ACK, then the service returns (the caller drops to the REPL); STOP
 while idle -> ACK. While a scan runs, STOP is acknowledged and ends it (ERROR STOPPED follows),
 INFO_REQ is answered (status "scanning") and every other command gets NAK BUSY.
@@ -33,6 +34,7 @@ except (ImportError, AttributeError):  # CPython
         pass
 
 _POLL_IDLE_MS = 1000
+_RESEND_BITS = wire.HEADER_SIZE + wire.layout(wire.T_RESEND)[1]  # where RESEND's bitmap starts
 
 # run() results
 EXIT_REPL = 0  # the host asked for the REPL
@@ -65,6 +67,7 @@ class Service:
         self._last_scan_seq = -1
         self._last_scan_id = 0
         self._last_type = -1
+        self._last_resend_seq = -1  # a RESEND the host sent several copies of is answered once
         self.eof = False
         self.repl = False
         self.board_kind = getattr(hw, "BOARD_KIND", 0)
@@ -151,18 +154,21 @@ class Service:
             self._last_scan_seq = seq
             self._last_scan_id = scan_id
             tx.ack(t, seq, scan_id)
+            sc.frame_records = f[5] or wire.FEATURES_PER_FRAME
             sc.run(scan_id)
         elif t == wire.T_STOP:
             tx.ack(t, seq, 0)  # nothing to stop; STOP is always acknowledged
         elif t == wire.T_RESEND:
-            scan_id, first, count = f
+            scan_id, first = f[0], f[1]
             if not sc.has_scan or scan_id != sc.scan_id:
                 tx.nak(t, seq, wire.NAK_NO_SUCH_SCAN)
             elif first > sc.n_features:
                 tx.nak(t, seq, wire.NAK_BAD_FIELD)
             else:
                 tx.ack(t, seq, 0)
-                sc.send_features(first, count)
+                if seq != self._last_resend_seq:  # not a copy of the RESEND just answered
+                    self._last_resend_seq = seq
+                    self._resend(f, rx.buf, _RESEND_BITS)
         elif t == wire.T_RAW_REQ:
             scan_id, kind, first, count = f
             if not sc.has_scan or scan_id != sc.scan_id:
@@ -187,6 +193,39 @@ class Service:
             tx.pose(int(x_mm), int(y_mm))
         else:
             tx.nak(t, seq, wire.NAK_UNKNOWN_TYPE)
+
+    def _resend(self, f, bits, off):
+        """RESEND's answer: the records its bitmap (bits[off:off+count], bit j of byte b is index
+        first + 8b + j) asks for, runs of consecutive ones in frames of up to ``frame_records``,
+        each frame written ``copies`` times; then SCAN_END (as often) if flags asks for it."""
+        sc = self.scanner
+        tx = self.tx
+        first, per_frame, copies, flags, count = f[1], f[2], f[3], f[4], f[5]
+        sc.frame_records = per_frame or wire.FEATURES_PER_FRAME
+        n = sc.n_features
+        end = first + 8 * count
+        if end > n:
+            end = n
+        i = first
+        while i < end:
+            j = i - first
+            if not bits[off + (j >> 3)] & (1 << (j & 7)):
+                i += 1
+                continue
+            k = 1  # the run of wanted indices from i
+            while i + k < end and k < sc.frame_records:
+                j = i + k - first
+                if not bits[off + (j >> 3)] & (1 << (j & 7)):
+                    break
+                k += 1
+            k = sc.send_frame(i, k)
+            for _ in range(1, copies):
+                tx.again()
+            i += k
+        if flags & wire.RESEND_END:
+            sc.send_end()
+            for _ in range(1, copies):
+                tx.again()
 
     def run(self):
         """Serve until the REPL command (EXIT_REPL) or the end of the stream (EXIT_EOF)."""

@@ -133,10 +133,12 @@ FEATURE_FIELDS = "theta_cdeg r_mm g_q8 i_l_q8 i_r_q8 wc_ddeg wm_ddeg wsl_ddeg ws
 # The tail is "" or "name:type[count]" / "name:utf8" (the rest of the payload).
 SCHEMA = (
     (T_INFO_REQ, "INFO_REQ", "<", "", ""),
-    (T_SCAN, "SCAN", "<BHHBH",
-     "flags sonar_step_ddeg edge_threshold_q8 lowpass_half_width progress_every_ddeg", ""),
+    (T_SCAN, "SCAN", "<BHHBHB",
+     "flags sonar_step_ddeg edge_threshold_q8 lowpass_half_width progress_every_ddeg"
+     " frame_records", ""),
     (T_STOP, "STOP", "<", "", ""),
-    (T_RESEND, "RESEND", "<HHH", "scan_id first count", ""),
+    (T_RESEND, "RESEND", "<HHBBBB", "scan_id first frame_records copies flags count",
+     "bits:u8[count]"),
     (T_RAW_REQ, "RAW_REQ", "<HBHH", "scan_id kind first count", ""),
     (T_REPL, "REPL", "<", "", ""),
     (T_POSE_REQ, "POSE_REQ", "<Bii", "op x_mm y_mm", ""),
@@ -360,6 +362,43 @@ FINGERPRINT = crc32(schema_text().encode()) & 0xFF
 _COMMAND_TYPES = (T_INFO_REQ, T_SCAN, T_STOP, T_RESEND, T_RAW_REQ, T_REPL, T_POSE_REQ)
 
 
+def layout(code):
+    """(struct format, size) of the fixed part of packet ``code``'s payload, from ``SCHEMA``."""
+    for row in SCHEMA:
+        if row[0] == code:
+            return row[2], struct.calcsize(row[2])
+    raise KeyError(code)
+
+
+# Every packet's layout, read off the table once (module constants: nothing per frame).
+_F_SCAN, _N_SCAN = layout(T_SCAN)
+_F_RESEND, _N_RESEND = layout(T_RESEND)
+_F_RAW_REQ, _N_RAW_REQ = layout(T_RAW_REQ)
+_F_POSE_REQ, _N_POSE_REQ = layout(T_POSE_REQ)
+_F_INFO, _N_INFO = layout(T_INFO)
+_F_ACK, _N_ACK = layout(T_ACK)
+_F_NAK, _N_NAK = layout(T_NAK)
+_F_PROGRESS, _N_PROGRESS = layout(T_PROGRESS)
+_F_FEATURES, _N_FEATURES = layout(T_FEATURES)
+_F_SCAN_END, _N_SCAN_END = layout(T_SCAN_END)
+_F_RAW, _N_RAW = layout(T_RAW)
+_F_ERROR, _N_ERROR = layout(T_ERROR)
+_F_LOG, _N_LOG = layout(T_LOG)
+_F_POSE, _N_POSE = layout(T_POSE)
+# SCAN_END split after set_crc (its third field, a u32): the head packed with set_crc as one u32
+# or as two u16 halves (a Crc32's, no big int), the tail after it.
+_F_END_HEAD = _F_SCAN_END[:4]
+_N_END_HEAD = struct.calcsize(_F_END_HEAD)
+_F_END_HEAD_HALVES = _F_SCAN_END[:3] + "HH"
+_F_END_TAIL = "<" + _F_SCAN_END[4:]
+
+# RESEND limits: the bitmap covers 8 * count indices from ``first``; each answer frame is sent
+# ``copies`` times (0 = once); flags bit 0 asks for SCAN_END after the records.
+MAX_RESEND_BITS = const(32)  # bitmap bytes: 256 features per RESEND
+MAX_COPIES = const(16)
+RESEND_END = const(1)
+
+
 def cobs_encode_into(src, n, dst):
     """COBS-encode src[0:n] into dst[0:k] (no delimiter); returns k.
 
@@ -401,7 +440,11 @@ def stream_writer(stream):
 
 
 class Sender:
-    """Board -> host frames, built in preallocated buffers and written with ``write(buf, n)``."""
+    """Board -> host frames, built in preallocated buffers and written with ``write(buf, n)``.
+
+    Every payload is packed with the format ``SCHEMA`` gives its type (``_F_*`` / ``_N_*`` below,
+    derived once at import): the table is the one statement of each layout.
+    """
 
     def __init__(self, write):
         self._write = write
@@ -411,6 +454,7 @@ class Sender:
         self.seq = 0  # the next frame's sequence number (u16, wraps)
         self.frames_sent = 0
         self.bytes_sent = 0
+        self._last_n = 0  # the last frame's length on the wire (for again())
 
     def _send(self, ptype, n):
         """Finish and write the frame whose payload (n bytes) is already at raw[5:5+n]."""
@@ -425,33 +469,43 @@ class Sender:
         enc = self._enc
         k = cobs_encode_into(raw, m + CRC_SIZE, enc)
         enc[k] = 0
+        self._last_n = k + 1
         self._write(enc, k + 1)
         # counters wrap at 2**30 so that they stay small ints (no big int) on a 32-bit board
         self.frames_sent = (self.frames_sent + 1) & _COUNT_MASK
         self.bytes_sent = (self.bytes_sent + k + 1) & _COUNT_MASK
         return k + 1
 
+    def again(self):
+        """Write the last frame once more, byte for byte: a copy (same seq), for a line that loses
+        most frames (RESEND ``copies``)."""
+        n = self._last_n
+        if n:
+            self._write(self._enc, n)
+            self.bytes_sent = (self.bytes_sent + n) & _COUNT_MASK
+        return n
+
     def info(self, fw_major, fw_minor, fw_patch, board_kind, motor_steps_per_rev, samples_per_rev,
              intensity_step_cdeg, range_step_cdeg, sonar_max_mm, max_features, status,
              last_scan_id):
         """INFO; proto_version, fingerprint and max_frame are this codec's own."""
-        struct.pack_into("<BBBBBBIHHHHHHBH", self._raw, HEADER_SIZE, PROTO_VERSION, FINGERPRINT,
+        struct.pack_into(_F_INFO, self._raw, HEADER_SIZE, PROTO_VERSION, FINGERPRINT,
                          fw_major, fw_minor, fw_patch, board_kind, motor_steps_per_rev,
                          samples_per_rev, intensity_step_cdeg, range_step_cdeg, sonar_max_mm,
                          max_features, MAX_FRAME, status, last_scan_id)
-        return self._send(T_INFO, 25)
+        return self._send(T_INFO, _N_INFO)
 
     def ack(self, acked_type, acked_seq, value=0):
-        struct.pack_into("<BHH", self._raw, HEADER_SIZE, acked_type, acked_seq, value)
-        return self._send(T_ACK, 5)
+        struct.pack_into(_F_ACK, self._raw, HEADER_SIZE, acked_type, acked_seq, value)
+        return self._send(T_ACK, _N_ACK)
 
     def nak(self, acked_type, acked_seq, code):
-        struct.pack_into("<BHB", self._raw, HEADER_SIZE, acked_type, acked_seq, code)
-        return self._send(T_NAK, 4)
+        struct.pack_into(_F_NAK, self._raw, HEADER_SIZE, acked_type, acked_seq, code)
+        return self._send(T_NAK, _N_NAK)
 
     def progress(self, scan_id, phase, done, total):
-        struct.pack_into("<HBHH", self._raw, HEADER_SIZE, scan_id, phase, done, total)
-        return self._send(T_PROGRESS, 7)
+        struct.pack_into(_F_PROGRESS, self._raw, HEADER_SIZE, scan_id, phase, done, total)
+        return self._send(T_PROGRESS, _N_PROGRESS)
 
     def features(self, scan_id, first, records, offset, count):
         """FEATURES for indices [first, first+count): ``count`` packed 18-byte records taken from
@@ -459,24 +513,25 @@ class Sender:
         if count < 1 or count > FEATURES_PER_FRAME:
             raise ValueError("features per frame: %d" % count)
         raw = self._raw
-        struct.pack_into("<HHB", raw, HEADER_SIZE, scan_id, first, count)
-        o = HEADER_SIZE + 5
+        struct.pack_into(_F_FEATURES, raw, HEADER_SIZE, scan_id, first, count)
+        o = HEADER_SIZE + _N_FEATURES
         n = count * FEATURE_SIZE
         _copy(raw, o, records, offset, n)
-        return self._send(T_FEATURES, 5 + n)
+        return self._send(T_FEATURES, _N_FEATURES + n)
 
     def scan_end(self, scan_id, count, set_crc, proc_us, heap_peak, scan_ms, tof_limit_ms,
                  lost_steps, pings_no_echo, pings):
         """SCAN_END; ``set_crc`` is a Crc32 (no big int) or an int."""
         raw = self._raw
         if isinstance(set_crc, Crc32):
-            struct.pack_into("<HHHH", raw, HEADER_SIZE, scan_id, count,
+            # the u32 as two u16 halves (LE: low half first), no big int
+            struct.pack_into(_F_END_HEAD_HALVES, raw, HEADER_SIZE, scan_id, count,
                              set_crc.lo ^ 0xFFFF, set_crc.hi ^ 0xFFFF)
         else:
-            struct.pack_into("<HHI", raw, HEADER_SIZE, scan_id, count, set_crc & 0xFFFFFFFF)
-        struct.pack_into("<IIIIhHH", raw, HEADER_SIZE + 8, proc_us, heap_peak, scan_ms,
+            struct.pack_into(_F_END_HEAD, raw, HEADER_SIZE, scan_id, count, set_crc & 0xFFFFFFFF)
+        struct.pack_into(_F_END_TAIL, raw, HEADER_SIZE + _N_END_HEAD, proc_us, heap_peak, scan_ms,
                          tof_limit_ms, lost_steps, pings_no_echo, pings)
-        return self._send(T_SCAN_END, 30)
+        return self._send(T_SCAN_END, _N_SCAN_END)
 
     def raw(self, scan_id, kind, first, samples, offset, count):
         """RAW: ``count`` u16 samples (1..120) from ``samples`` (array/list of ints) at element
@@ -484,15 +539,15 @@ class Sender:
         if count < 1 or count > RAW_PER_FRAME:
             raise ValueError("raw samples per frame: %d" % count)
         raw = self._raw
-        struct.pack_into("<HBHB", raw, HEADER_SIZE, scan_id, kind, first, count)
-        o = HEADER_SIZE + 6
+        struct.pack_into(_F_RAW, raw, HEADER_SIZE, scan_id, kind, first, count)
+        o = HEADER_SIZE + _N_RAW
         for i in range(count):
             struct.pack_into("<H", raw, o + 2 * i, samples[offset + i])
-        return self._send(T_RAW, 6 + 2 * count)
+        return self._send(T_RAW, _N_RAW + 2 * count)
 
     def error(self, code, scan_id, detail):
-        struct.pack_into("<BHi", self._raw, HEADER_SIZE, code, scan_id, detail)
-        return self._send(T_ERROR, 7)
+        struct.pack_into(_F_ERROR, self._raw, HEADER_SIZE, code, scan_id, detail)
+        return self._send(T_ERROR, _N_ERROR)
 
     def log(self, level, text):
         """LOG: UTF-8 text cut to 240 bytes at a character boundary. bytes: no allocation."""
@@ -504,13 +559,13 @@ class Sender:
             while n > 0 and (text[n] & 0xC0) == 0x80:  # don't split a multi-byte character
                 n -= 1
         raw = self._raw
-        raw[HEADER_SIZE] = level
-        _copy(raw, HEADER_SIZE + 1, text, 0, n)
-        return self._send(T_LOG, 1 + n)
+        struct.pack_into(_F_LOG, raw, HEADER_SIZE, level)
+        _copy(raw, HEADER_SIZE + _N_LOG, text, 0, n)
+        return self._send(T_LOG, _N_LOG + n)
 
     def pose(self, x_mm, y_mm):
-        struct.pack_into("<ii", self._raw, HEADER_SIZE, x_mm, y_mm)
-        return self._send(T_POSE, 8)
+        struct.pack_into(_F_POSE, self._raw, HEADER_SIZE, x_mm, y_mm)
+        return self._send(T_POSE, _N_POSE)
 
 
 class Receiver:
@@ -651,35 +706,40 @@ def decode_command(ptype, buf, off, n):
     """Range-check and decode a command payload buf[off:off+n].
 
     Returns ``(0, fields)`` with fields a tuple in PROTOCOL.md order (``()`` for INFO_REQ, STOP,
-    REPL), or ``(NAK_*, None)``. Never raises on any input.
+    REPL; RESEND's bitmap stays in ``buf`` after the fixed part), or ``(NAK_*, None)``. Never
+    raises on any input. Lengths and formats are the ones ``SCHEMA`` gives.
     """
     if ptype == T_INFO_REQ or ptype == T_STOP or ptype == T_REPL:
         return (0, ()) if n == 0 else (NAK_BAD_LENGTH, None)
     if ptype == T_SCAN:
-        if n != 8:
+        if n != _N_SCAN:
             return NAK_BAD_LENGTH, None
-        f = struct.unpack_from("<BHHBH", buf, off)
-        if f[0] != 0 or f[1] > 3600 or f[4] > 3600:
+        f = struct.unpack_from(_F_SCAN, buf, off)
+        if f[0] != 0 or f[1] > 3600 or f[4] > 3600 or f[5] > FEATURES_PER_FRAME:
             return NAK_BAD_FIELD, None
         return 0, f
     if ptype == T_RESEND:
-        if n != 6:
+        if n < _N_RESEND:
             return NAK_BAD_LENGTH, None
-        f = struct.unpack_from("<HHH", buf, off)
-        if f[2] == 0 or f[1] + f[2] > 0x10000:
+        f = struct.unpack_from(_F_RESEND, buf, off)  # scan_id first frame_records copies flags count
+        if n != _N_RESEND + f[5]:
+            return NAK_BAD_LENGTH, None
+        if (f[2] > FEATURES_PER_FRAME or f[3] > MAX_COPIES or f[4] > RESEND_END
+                or f[5] > MAX_RESEND_BITS or (f[5] == 0 and f[4] == 0)
+                or f[1] + 8 * f[5] > 0x10000):
             return NAK_BAD_FIELD, None
         return 0, f
     if ptype == T_RAW_REQ:
-        if n != 7:
+        if n != _N_RAW_REQ:
             return NAK_BAD_LENGTH, None
-        f = struct.unpack_from("<HBHH", buf, off)
+        f = struct.unpack_from(_F_RAW_REQ, buf, off)
         if f[1] > RAW_RANGE or f[3] == 0 or f[2] + f[3] > 0x10000:
             return NAK_BAD_FIELD, None
         return 0, f
     if ptype == T_POSE_REQ:
-        if n != 9:
+        if n != _N_POSE_REQ:
             return NAK_BAD_LENGTH, None
-        f = struct.unpack_from("<Bii", buf, off)
+        f = struct.unpack_from(_F_POSE_REQ, buf, off)
         if f[0] > POSE_SET:
             return NAK_BAD_FIELD, None
         return 0, f

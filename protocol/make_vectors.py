@@ -54,6 +54,9 @@ def good(name, type_name, seq, fields, why=""):
     if type_name == "FEATURES":
         shown = {"scan_id": fields["scan_id"], "first": fields["first"],
                  "count": len(fields["records"]), "records": fields["records"]}
+    elif type_name == "RESEND":
+        shown = {k: fields[k] for k in ("scan_id", "first", "frame_records", "copies", "flags")}
+        shown.update(count=len(fields["bits"]), bits=fields["bits"])
     elif type_name == "RAW":
         shown = {"scan_id": fields["scan_id"], "kind": fields["kind"], "first": fields["first"],
                  "count": len(fields["samples"]), "samples": fields["samples"]}
@@ -89,19 +92,34 @@ def command_vectors():
     v.append(good("info_req", "INFO_REQ", 0, {}, "The first thing a host sends."))
     v.append(good("scan_defaults", "SCAN", 1,
                   {"flags": 0, "sonar_step_ddeg": 0, "edge_threshold_q8": 0,
-                   "lowpass_half_width": 0, "progress_every_ddeg": 0},
+                   "lowpass_half_width": 0, "progress_every_ddeg": 0, "frame_records": 0},
                   "SCAN with every parameter 0 = board default."))
     v.append(good("scan_max_fields_seq_ffff", "SCAN", 0xFFFF,
                   {"flags": 0, "sonar_step_ddeg": 3600, "edge_threshold_q8": 0xFFFF,
-                   "lowpass_half_width": 255, "progress_every_ddeg": 3600},
+                   "lowpass_half_width": 255, "progress_every_ddeg": 3600, "frame_records": 13},
                   "Upper bounds of every SCAN field; seq 65535 (the next frame is seq 0)."))
     v.append(good("scan_typical", "SCAN", 2,
                   {"flags": 0, "sonar_step_ddeg": 10, "edge_threshold_q8": 77,
-                   "lowpass_half_width": 3, "progress_every_ddeg": 900},
+                   "lowpass_half_width": 3, "progress_every_ddeg": 900, "frame_records": 0},
                   "Sonar every 1.0 deg, threshold 0.30 sigma/deg (77/256), PROGRESS every 90 deg."))
     v.append(good("stop", "STOP", 3, {}, "STOP: always ACKed, even mid-scan."))
-    v.append(good("resend", "RESEND", 4, {"scan_id": 7, "first": 13, "count": 26},
-                  "Resend features 13..38 of scan 7 (two FEATURES frames), then SCAN_END."))
+    v.append(good("resend", "RESEND", 4, {"scan_id": 7, "first": 13, "frame_records": 0,
+                                          "copies": 0, "flags": 1, "bits": [0xFF, 0xFF, 0x03]},
+                  "Resend features 13..30 of scan 7 (bitmap ff ff 03: 18 bits from 13; frames of "
+                  "up to 13 records, each once), then SCAN_END (flags bit 0)."))
+    v.append(good("resend_sparse_small_frames", "RESEND", 9,
+                  {"scan_id": 7, "first": 2, "frame_records": 1, "copies": 16, "flags": 0,
+                   "bits": [0x05, 0x80]},
+                  "Resend features 2, 4 and 17 of scan 7 (bitmap 05 80), one record per FEATURES "
+                  "frame, each frame sent 16 times (a line that loses most frames); no SCAN_END."))
+    v.append(good("resend_end_only", "RESEND", 10,
+                  {"scan_id": 7, "first": 0, "frame_records": 0, "copies": 0, "flags": 1,
+                   "bits": []},
+                  "No bitmap, flags bit 0: just SCAN_END again (the probe after a lost end)."))
+    v.append(good("scan_small_frames", "SCAN", 11,
+                  {"flags": 0, "sonar_step_ddeg": 0, "edge_threshold_q8": 0,
+                   "lowpass_half_width": 0, "progress_every_ddeg": 450, "frame_records": 2},
+                  "SCAN asking for FEATURES frames of 2 records (a damaged line)."))
     v.append(good("raw_req_range", "RAW_REQ", 5,
                   {"scan_id": 7, "kind": 1, "first": 240, "count": 120},
                   "Range samples 240..359 of scan 7 (kind 1 = range)."))
@@ -203,7 +221,8 @@ def bad(name, frame, reason, note, nak=None, packet=None):
 def reject_vectors():
     v = []
     scan = encode_body("SCAN", 2, {"flags": 0, "sonar_step_ddeg": 10, "edge_threshold_q8": 77,
-                                   "lowpass_half_width": 3, "progress_every_ddeg": 900})
+                                   "lowpass_half_width": 3, "progress_every_ddeg": 900,
+                                   "frame_records": 0})
     good_scan = frame_raw(scan)
     # bad CRC: the SCAN frame with its sonar_step byte changed 0a -> 0b, CRC kept; re-COBSed so
     # only the CRC can tell.
@@ -252,15 +271,22 @@ def reject_vectors():
     v.append(bad("stop_with_payload", frame_raw(stop_body + b"\x00"), "length",
                  "STOP with a 1-byte payload (00): NAK BAD_LENGTH (1).", nak=1))
     v.append(bad("scan_short", frame_raw(scan[:-1]), "length",
-                 "scan_typical without its last payload byte (7 of 8): NAK BAD_LENGTH (1).", nak=1))
+                 "scan_typical without its last payload byte (8 of 9): NAK BAD_LENGTH (1).", nak=1))
     v.append(bad("scan_flags_reserved", frame_raw(scan[:5] + b"\x01" + scan[6:]), "range",
                  "scan_typical with flags = 1 (reserved, must be 0): NAK BAD_FIELD (2).", nak=2))
     v.append(bad("scan_sonar_step_3601", frame_raw(scan[:6] + struct.pack("<H", 3601) + scan[8:]),
                  "range", "sonar_step_ddeg = 3601 (11 0e), above 3600: NAK BAD_FIELD (2).", nak=2))
-    v.append(bad("resend_count_zero", frame_raw(encode_body("RESEND", 4, {"scan_id": 7, "first": 0,
-                                                                         "count": 1})[:-2]
-                                                + b"\x00\x00"), "range",
-                 "RESEND count 0: NAK BAD_FIELD (2).", nak=2))
+    resend = encode_body("RESEND", 4, {"scan_id": 7, "first": 0, "bits": [1]})
+    # head: scan_id 07 00, first 00 00, frame_records, copies, flags, count (payload bytes 4..7)
+    v.append(bad("resend_asks_nothing", frame_raw(resend[:5 + 7] + b"\x00"), "range",
+                 "RESEND with count 0 and flags 0 (no bitmap, no SCAN_END): NAK BAD_FIELD (2).",
+                 nak=2))
+    v.append(bad("resend_frame_records_14", frame_raw(resend[:5 + 4] + b"\x0e" + resend[5 + 5:]),
+                 "range", "RESEND frame_records = 14, above 13: NAK BAD_FIELD (2).", nak=2))
+    v.append(bad("resend_copies_17", frame_raw(resend[:5 + 5] + b"\x11" + resend[5 + 6:]),
+                 "range", "RESEND copies = 17, above 16: NAK BAD_FIELD (2).", nak=2))
+    v.append(bad("resend_count_past_bitmap", frame_raw(resend[:5 + 7] + b"\x02" + resend[5 + 8:]),
+                 "length", "RESEND count 2 with a 1-byte bitmap: NAK BAD_LENGTH (1).", nak=1))
     feat = encode_body("FEATURES", 6, {"scan_id": 8, "first": 0, "records": [feature(0, 0)]})
     theta36000 = feat[:10] + struct.pack("<H", 36000) + feat[12:]
     v.append(bad("feature_theta_36000", frame_raw(theta36000), "range",

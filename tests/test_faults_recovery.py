@@ -19,8 +19,10 @@ import pytest
 from conftest import REPO
 from omnihoming.board import VirtualBoard
 from omnihoming.device import Device, _first_contact, record_tuple, set_crc
+from omnihoming.errors import DeviceError
 from omnihoming.faultline import FaultLine, Faults, symmetric
 from omnihoming.protocol import decode_frame
+from omnihoming.protocol.codec import resend_fields
 
 HOMING = [sys.executable, "-m", "omnihoming"]
 _T_SCAN = 0x02
@@ -44,7 +46,7 @@ def _stored(board, scan_id, count):
     """The board's own stored scan (a clean RESEND straight to its device): (records, end)."""
     dev = Device(board.device, progress=False)
     try:
-        dev.request("RESEND", scan_id=scan_id, first=0, count=max(1, count))
+        dev.request("RESEND", **resend_fields(scan_id, range(count), end=True))
         records, end = {}, None
         while end is None:
             p = dev.next_packet(5.0)
@@ -269,17 +271,17 @@ def test_a_host_that_vanishes_mid_scan_leaves_the_board_ready(clean):
 
 
 def test_a_line_that_lets_nothing_through_fails_saying_the_link_is_bad():
-    # 30 % of bytes flipped: a 12-byte command arrives whole with 0.7**12 ~ 1 %, a 37-byte INFO
-    # with 0.7**37 ~ 2e-6: nothing gets through
+    # 30 % of bytes flipped: a 12-byte command arrives whole with 0.7**12 ~ 1 %, a 38-byte INFO
+    # with 0.7**38 ~ 1e-6: nothing gets through. The board answers (damaged frames arrive), so
+    # the session keeps asking for its patience (repair_s, 1.5 s here) and then says why.
     with VirtualBoard() as board:
         _first_contact(board.device).close()
         to_dev, to_host = symmetric(seed=1, flip=0.3)
         with FaultLine(board.device, to_dev, to_host) as line:
-            # (the subprocess timeout bounds it: the command must end by itself)
-            proc = subprocess.run(HOMING + ["info", "--port", line.device], capture_output=True,
-                                  text=True, timeout=60)
-    assert proc.returncode == 1  # a device / link failure (errors.EXIT_DEVICE)
-    assert "link is bad" in proc.stderr and "Traceback" not in proc.stderr
+            with pytest.raises(DeviceError, match="no answer to INFO_REQ: the link is bad, it "
+                                                  "damages the frames") as err:
+                Device(line.device, progress=False, repair_s=1.5)
+    assert err.value.status == 1  # a device / link failure (errors.EXIT_DEVICE)
 
 
 def test_a_cut_line_mid_scan_is_survived(clean):

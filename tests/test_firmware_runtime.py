@@ -15,6 +15,7 @@ import pytest
 
 from conftest import FIRMWARE_DIR, run_micropython
 from omnihoming.protocol import codec, decode_all, encode_frame
+from omnihoming.protocol.codec import resend_fields
 from omnihoming.protocol.schema import FINGERPRINT, PROTO_VERSION
 
 DEFAULT_WORLD = FIRMWARE_DIR / "boards" / "virtual" / "worlds" / "default.json"
@@ -253,7 +254,7 @@ def test_info_scan_resend_raw_pose(session):
     assert sorted(by_index) == list(range(end["count"]))
     assert end["count"] >= 10  # the default world has 20-40 edges (edges.py)
 
-    board.send(encode_frame("RESEND", 2, scan_id=1, first=3, count=4))
+    board.send(encode_frame("RESEND", 2, **resend_fields(1, range(3, 7), end=True)))
     packets = board.until("SCAN_END")
     assert packets[0].type == "ACK" and packets[0].fields["acked_seq"] == 2
     resent = {p.fields["first"] + k: r for p in of(packets, "FEATURES")
@@ -262,13 +263,25 @@ def test_info_scan_resend_raw_pose(session):
     assert packets[-1].fields == end
 
     # RESEND beyond the end: the intersection with [0, count), i.e. nothing but SCAN_END
-    board.send(encode_frame("RESEND", 3, scan_id=1, first=end["count"], count=5))
+    board.send(encode_frame("RESEND", 3, **resend_fields(1, range(end["count"], end["count"] + 5),
+                                                         end=True)))
     packets = board.until("SCAN_END")
     assert [p.type for p in packets] == ["ACK", "SCAN_END"]
 
+    # a sparse bitmap (0, 2, 3, 4), at most 2 records per frame, each frame twice, no SCAN_END;
+    # then its copy (same seq: ACK only) and an INFO_REQ to end the exchange
+    sparse = encode_frame("RESEND", 20, **resend_fields(1, [0, 2, 3, 4], frame_records=2, copies=2))
+    board.send(sparse + sparse + encode_frame("INFO_REQ", 21))
+    packets = board.until("INFO")
+    assert [(p.type, p.fields.get("first"), p.fields.get("count")) for p in packets[:-1]] == \
+        [("ACK", None, None)] + [("FEATURES", 0, 1)] * 2 + [("FEATURES", 2, 2)] * 2 \
+        + [("FEATURES", 4, 1)] * 2 + [("ACK", None, None)]
+    assert [r for p in packets[1:-2:2] for r in p.fields["records"]] == \
+        [by_index[i] for i in (0, 2, 3, 4)]
+
     board.send(encode_frame("RAW_REQ", 4, scan_id=1, kind=1, first=0, count=360))
     board.send(encode_frame("RAW_REQ", 5, scan_id=1, kind=0, first=3500, count=100))
-    board.send(encode_frame("RESEND", 6, scan_id=9, first=0, count=1))
+    board.send(encode_frame("RESEND", 6, **resend_fields(9, [0])))
     board.send(encode_frame("RAW_REQ", 7, scan_id=1, kind=1, first=300, count=61))
     board.send(encode_frame("POSE_REQ", 8, op=1, x_mm=1200, y_mm=-300))
     board.send(encode_frame("POSE_REQ", 9, op=0, x_mm=0, y_mm=0))
@@ -361,15 +374,15 @@ def test_sensor_faults_end_the_scan_with_an_error(session, setup, code, detail):
 
 def test_bad_commands_get_naks_and_the_board_keeps_serving(rig):
     stdin = b"".join([
-        body(0x02, 1, struct.pack("<BHHBH", 1, 0, 0, 0, 0)),  # SCAN flags != 0
-        body(0x02, 2, struct.pack("<BHHBH", 0, 3, 0, 0, 0)),  # 0.3 degree: finer than 0.5
-        body(0x02, 3, struct.pack("<BHHBH", 0, 70, 0, 0, 0)),  # 7 degrees does not divide 360
+        body(0x02, 1, struct.pack("<BHHBHB", 1, 0, 0, 0, 0, 0)),  # SCAN flags != 0
+        body(0x02, 2, struct.pack("<BHHBHB", 0, 3, 0, 0, 0, 0)),  # 0.3 degree: finer than 0.5
+        body(0x02, 3, struct.pack("<BHHBHB", 0, 70, 0, 0, 0, 0)),  # 7 degrees does not divide 360
         body(0x02, 4, b"\x00"),  # SCAN too short
         body(0x01, 5, b"\x00"),  # INFO_REQ with a payload
         body(0x7E, 6),  # a type nobody defined
         body(0x01, 7, version=2),
         body(0x01, 8, fingerprint=FINGERPRINT ^ 0xFF),
-        body(0x04, 9, struct.pack("<HHH", 1, 0, 1)),  # RESEND before any scan
+        body(0x04, 9, struct.pack("<HHBBBBB", 1, 0, 0, 0, 0, 1, 1)),  # RESEND before any scan
         encode_frame("STOP", 10),  # idle STOP: still ACK
         encode_frame("INFO_REQ", 11),
     ])
@@ -384,7 +397,7 @@ def test_bad_commands_get_naks_and_the_board_keeps_serving(rig):
 
 def _hostile_stream(rng, n_info):
     good = [encode_frame("INFO_REQ", 0), encode_frame("STOP", 1),
-            encode_frame("RESEND", 2, scan_id=1, first=0, count=3),
+            encode_frame("RESEND", 2, **resend_fields(1, range(3))),
             encode_frame("POSE_REQ", 3, op=0, x_mm=0, y_mm=0),
             encode_frame("RAW_REQ", 4, scan_id=7, kind=0, first=0, count=5)]
     out = bytearray()
@@ -435,7 +448,7 @@ def test_noise_and_commands_during_a_scan_do_not_disturb_it(rig):
     # (answered, status "scanning"); the scan still completes, with all its features.
     rng = random.Random(7)
     noise = bytes(rng.randrange(256) for _ in range(400)) + b"\x03\x03\x00"
-    stdin = (scan_cmd(1) + noise + encode_frame("RESEND", 2, scan_id=1, first=0, count=1)
+    stdin = (scan_cmd(1) + noise + encode_frame("RESEND", 2, **resend_fields(1, [0]))
              + encode_frame("INFO_REQ", 3))
     packets, counters, proc = serve(stdin)
     naks = [(p.fields["acked_type"], p.fields["code"]) for p in of(packets, "NAK")]
@@ -466,7 +479,7 @@ def test_per_step_loop_allocates_nothing_while_answering_the_host(rig):
     # other commands BUSY - all inside the revolution, under heap_lock, on top of the noise.
     rng = random.Random(11)
     stdin = (bytes(rng.randrange(256) for _ in range(300)) + b"\x00" + encode_frame("INFO_REQ", 1)
-             + encode_frame("RESEND", 2, scan_id=1, first=0, count=1) + b"\x03\x03")
+             + encode_frame("RESEND", 2, **resend_fields(1, [0])) + b"\x03\x03")
     proc = run_micropython(SERVICE_LOCKED, stdin=stdin)
     assert proc.stderr.decode().split() == ["no-alloc", "3600"]
     packets, counters = decode_all(proc.stdout)

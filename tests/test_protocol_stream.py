@@ -257,9 +257,13 @@ COMMAND_PACKETS = {
     "INFO_REQ": st.just({}), "STOP": st.just({}), "REPL": st.just({}),
     "SCAN": st.fixed_dictionaries({"flags": st.just(0), "sonar_step_ddeg": st.integers(0, 3600),
                                    "edge_threshold_q8": u16, "lowpass_half_width": u8,
-                                   "progress_every_ddeg": st.integers(0, 3600)}),
+                                   "progress_every_ddeg": st.integers(0, 3600),
+                                   "frame_records": st.integers(0, 13)}),
     "RESEND": st.fixed_dictionaries({"scan_id": u16, "first": st.integers(0, 1000),
-                                     "count": st.integers(1, 1000)}),
+                                     "frame_records": st.integers(0, 13),
+                                     "copies": st.integers(0, 16), "flags": st.just(1),
+                                     "bits": st.lists(u8, max_size=32)}).map(
+        lambda f: dict(f, count=len(f["bits"]))),
     "RAW_REQ": st.fixed_dictionaries({"scan_id": u16, "kind": st.integers(0, 1),
                                       "first": st.integers(0, 3600),
                                       "count": st.integers(1, 3600)}),
@@ -283,7 +287,8 @@ def test_host_command_to_firmware_receiver_round_trip(case, garbage):
         used += rx.feed(data, used, len(data) - used)
         if rx.status >= 0:
             events.append((rx.status, rx.type, rx.seq, rx.command()))
-    want = tuple(f[sub.name] for sub in schema.PAYLOADS[ptype].subcons)
+    # the fixed fields (RESEND's bitmap stays in the receiver's buffer, after them)
+    want = tuple(f[sub.name] for sub in schema.PAYLOADS[ptype].subcons if sub.name != "bits")
     assert events[-1] == (0, schema.TYPE_CODES[ptype], seq, (0, want))
 
 

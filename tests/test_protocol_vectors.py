@@ -109,7 +109,7 @@ def test_encode_frame_refuses_bad_fields():
         encode_frame("SCAN", 0, flags=0, sonar_step_ddeg=3601, edge_threshold_q8=0,
                      lowpass_half_width=0, progress_every_ddeg=0)
     with pytest.raises(BadInput, match="needs field"):
-        encode_frame("RESEND", 0, scan_id=1, first=0)
+        encode_frame("RAW_REQ", 0, scan_id=1, first=0)
     with pytest.raises(BadInput, match="unknown packet type"):
         encode_frame("FLY", 0)
     with pytest.raises(BadInput):

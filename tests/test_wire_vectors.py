@@ -34,8 +34,8 @@ RX_COUNTER = {"crc": "crc_errors", "truncated": "cobs_errors", "runt": "runts",
 COMMAND_FIELDS = {
     "INFO_REQ": (), "STOP": (), "REPL": (),
     "SCAN": ("flags", "sonar_step_ddeg", "edge_threshold_q8", "lowpass_half_width",
-             "progress_every_ddeg"),
-    "RESEND": ("scan_id", "first", "count"),
+             "progress_every_ddeg", "frame_records"),
+    "RESEND": ("scan_id", "first", "frame_records", "copies", "flags", "count"),
     "RAW_REQ": ("scan_id", "kind", "first", "count"),
     "POSE_REQ": ("op", "x_mm", "y_mm"),
 }

@@ -21,8 +21,9 @@ import zlib
 from omnihoming.errors import DeviceError
 from omnihoming.protocol import (ERROR_CODES, FINGERPRINT, NAK_CODES, PROTO_VERSION,
                                  StreamDecoder, TYPE_CODES, encode_frame)
-from omnihoming.protocol.codec import FEATURE_FIELDS, FEATURE_FORMAT
-from omnihoming.protocol.schema import FEATURES_PER_FRAME, RAW_PER_FRAME
+from omnihoming.protocol.codec import FEATURE_FIELDS, FEATURE_FORMAT, resend_fields
+from omnihoming.protocol.schema import (FEATURE_SIZE, FEATURES_PER_FRAME, MAX_COPIES,
+                                        MAX_RESEND_BITS, RAW_PER_FRAME)
 
 _FEATURE_STRUCT = struct.Struct(FEATURE_FORMAT)
 _RECORD_KEYS = FEATURE_FIELDS
@@ -32,6 +33,17 @@ BOARD_KINDS = {0: "virtual", 1: "rp2040"}
 # still gets a command through (1 − 0.44⁶ ≈ 99 %), and a silent board is found in about 3 s.
 _ACK_TIMEOUT_S = 0.5
 _RETRIES = 6
+# Once answers have been timed, a try waits four round trips (at least 50 ms): on a line that
+# loses most short frames the session asks again quickly instead of waiting out 0.5 s each time.
+_MIN_TRY_S = 0.05
+# How long a command or a repair may go on with nothing new getting through before the session
+# says the link is too bad (progress resets the clock).
+_PATIENCE_S = 20.0
+# On-wire bytes of a FEATURES frame beyond its records (header 5, preamble 5, CRC 4, about 2 of
+# COBS and delimiter), and of a RESEND beyond its bitmap (the same, its 8-byte head, the 0x00
+# the host sends first): for sizing frames to the line.
+_FEATURES_OVERHEAD = 16
+_RESEND_OVERHEAD = 23
 
 
 class BoardRestarted(DeviceError):
@@ -64,6 +76,15 @@ def set_crc(records):
     return crc & 0xFFFFFFFF
 
 
+def _copies(p, cap):
+    """How many copies of a frame that arrives with probability ``p`` give a 90 % chance that
+    one does (1 .. cap)."""
+    n = 1
+    while n < cap and (1.0 - p) ** n > 0.1:
+        n += 1
+    return n
+
+
 def _runs(missing):
     """Sorted indices -> [(first, count)] contiguous runs."""
     out = []
@@ -79,7 +100,7 @@ class Device:
     """One link session. Use as a context manager or call ``close()``."""
 
     def __init__(self, port, silence_s=5.0, ack_timeout_s=None, retries=None, progress=True,
-                 handshake=True, repair_s=60.0):
+                 handshake=True, repair_s=_PATIENCE_S):
         import serial
 
         self.port_name = port
@@ -87,11 +108,16 @@ class Device:
         self.ack_timeout_s = _ACK_TIMEOUT_S if ack_timeout_s is None else ack_timeout_s
         self.retries = _RETRIES if retries is None else retries
         self.progress = progress
-        # How long a scan may spend fetching again what a damaged line lost before the command
-        # says the link is too bad (a clean line needs no repair at all).
+        # How long a command or a scan's repair may go on with nothing new getting through before
+        # the session says the link is too bad; whatever gets through starts the clock again.
         self.repair_s = repair_s
         # What the session had to repair (reported by `homing scan --json` under "link").
-        self.repairs = {"retries": 0, "resend_requests": 0, "raw_requests": 0, "board_restarts": 0}
+        self.repairs = {"retries": 0, "resend_requests": 0, "resend_frames": 0, "raw_requests": 0,
+                        "board_restarts": 0, "set_crc_mismatches": 0}
+        self.busy = False  # the last repair round met NAK BUSY (the scan still runs)
+        self._valid_end = 0  # stream offset just past the last valid frame received
+        self._first_rx = None  # when the first bytes after the last command arrived
+        self._rtt = None  # smoothed round trip of answered commands (s); None until one is timed
         self._unanswered = 0  # requests in a row that got nothing back (see _try_request)
         # A session starts its sequence numbers anywhere: a new host must not look like the
         # previous one retrying (PROTOCOL.md "Answers", repeated SCAN).
@@ -165,10 +191,14 @@ class Device:
                 from None
         if not data:
             return []
+        if self._first_rx is None:
+            self._first_rx = time.monotonic()  # times a round trip (see request)
         self.bytes_in += len(data)
         packets = self.decoder.feed(data)
         out = []
         for p in packets:
+            if p.offset is not None:
+                self._valid_end = max(self._valid_end, p.offset + p.size)
             self.bytes_by_type[p.type] = self.bytes_by_type.get(p.type, 0) + p.size
             if p.type == "LOG":
                 self.logs.append((p.fields["level"], p.fields["text"]))
@@ -229,7 +259,11 @@ class Device:
 
         ``answer`` names the packet types that answer it (ACK, or INFO / POSE); a NAK for this
         command raises DeviceError with its code. The tries share one seq, so a late answer to the
-        first try is as good as the answer to the second.
+        first try is as good as the answer to the second. A try waits ``_try_s()`` (REPL: the full
+        ``ack_timeout_s``) and ends at once when a damaged frame arrives (most likely its answer,
+        lost). The command fails when nothing at all comes back for ``tries`` × ``ack_timeout_s``
+        on a line that has damaged nothing (a silent board), or when nothing answers it for
+        ``repair_s`` (a line that damages everything).
         """
         code = TYPE_CODES[type_name]
         # Every try is the same frame, same seq: the board knows a repeated SCAN for a
@@ -237,17 +271,35 @@ class Device:
         seq = self.seq
         self.seq = (seq + 1) & 0xFFFF
         frame = encode_frame(type_name, seq, **fields)
+        # Commands that are safe to receive twice go out in a few copies per try on a damaged
+        # line (the board answers each; a RESEND copy only with ACK). A SCAN copy would meet BUSY
+        # from the scan its first copy started, and a REPL copy would reach the REPL as text.
+        copies = 1 if type_name in ("SCAN", "REPL") else min(3, self.frame_plan()[2])
         deferred = []  # data that overtook a lost ACK: handed to the caller's collection loop
-        for attempt in range(tries or self.retries):
+        attempt = 0
+        start = time.monotonic()
+        # no answer for as long as `tries` full waits would take: a silent board (or one that
+        # speaks another build, or prints text) — unless the line is seen damaging frames
+        quiet_s = (tries or self.retries) * self.ack_timeout_s
+        careful = type_name == "REPL"  # a second REPL would reach the REPL as text: no haste
+        while True:
             if attempt:
                 self.repairs["retries"] += 1
-            self._write(frame)
-            deadline = time.monotonic() + self.ack_timeout_s
+            damage0 = self._line_damage()
+            for _ in range(copies):
+                self._write(frame)
+            sent = time.monotonic()
+            deadline = sent + (self.ack_timeout_s if careful else self._try_s())
+            self._first_rx = None
             while True:
-                left = deadline - time.monotonic()
-                p = self.next_packet(max(0.0, left))
+                now = time.monotonic()
+                p = self.next_packet(max(0.0, min(deadline - now, 0.02)))
                 if p is None:
-                    break
+                    if time.monotonic() >= deadline:
+                        break
+                    if self._line_damage() != damage0 and not self._queue:
+                        break  # a damaged frame: most likely the answer, lost; ask again now
+                    continue
                 mine = p.type in ("ACK", "NAK") and p.fields["acked_type"] == code \
                     and p.fields["acked_seq"] == seq
                 if p.type == "NAK" and mine:
@@ -255,13 +307,59 @@ class Device:
                     raise NakError("%s: board refused %s: %s" % (self.port_name, type_name, name),
                                    p.fields["code"], attempt)
                 if p.type in answer and (p.type != "ACK" or mine):
+                    self._timed((self._first_rx or time.monotonic()) - sent)
                     self._queue[:0] = deferred
                     return p
                 if p.type in ("FEATURES", "SCAN_END", "RAW", "PROGRESS", "ERROR") \
                         and len(deferred) < 1024:
                     deferred.append(p)
                 # anything else (a late frame of an earlier exchange) is dropped
-        raise self._silent(type_name)
+            if self._first_rx is not None:
+                self._timed(self._first_rx - sent)  # a damaged answer times the round trip too
+            attempt += 1
+            now = time.monotonic()
+            if (not self._line_damage() and now - start >= quiet_s) or now - start > self.repair_s:
+                self._queue[:0] = deferred
+                raise self._silent(type_name)
+
+    def _timed(self, rtt):
+        """One round trip seen: the smoothed estimate follows it up fast, down slowly."""
+        old = self._rtt
+        self._rtt = rtt if old is None else (0.5 if rtt > old else 0.8) * old + \
+            (0.5 if rtt > old else 0.2) * rtt
+
+    def _try_s(self):
+        """How long one try of a command waits for its answer before it is sent again: four
+        round trips once they have been timed (at least 50 ms), 0.1 s before. An answer slower
+        than that is not lost: every try has the same seq, and a late answer counts."""
+        if self._rtt is None:
+            return min(self.ack_timeout_s, 2 * _MIN_TRY_S)
+        return min(self.ack_timeout_s, max(_MIN_TRY_S, 4 * self._rtt))
+
+    def byte_survival(self):
+        """The fraction of bytes the line delivers intact, estimated from the frames received so
+        far: a frame of L bytes arrives whole with s**L, so s = (whole / all frames)**(1 / L) at
+        the mean frame length. 1.0 on a clean line (or before anything arrived)."""
+        c = self.decoder.counters
+        whole = c.get("frames_ok", 0)
+        damaged = self._line_damage()
+        if not damaged:
+            return 1.0
+        frames = whole + damaged
+        mean_len = max(10.0, float(self.bytes_in) / frames)
+        return ((whole + 0.5) / (frames + 1.0)) ** (1.0 / mean_len)
+
+    def frame_plan(self):
+        """``(frame_records, copies, command_copies)`` for this line: the most records per
+        FEATURES frame that still arrives whole at least half the time (at least 1); how often
+        the board sends each repair frame, and the host each RESEND, for a 90 % chance that one
+        gets through (capped)."""
+        s = self.byte_survival()
+        k = FEATURES_PER_FRAME
+        while k > 1 and s ** (_FEATURES_OVERHEAD + FEATURE_SIZE * k) < 0.5:
+            k -= 1
+        return (k, _copies(s ** (_FEATURES_OVERHEAD + FEATURE_SIZE * k), MAX_COPIES),
+                _copies(s ** (_RESEND_OVERHEAD + 8), 8))
 
     def handshake(self):
         """INFO: checks protocol version and fingerprint; returns the INFO fields (a dict).
@@ -314,13 +412,17 @@ class Device:
 
         PROGRESS every 45 degrees by default: 8 frames of 17 bytes, so that the progress bar does
         not cost more on the wire than the features themselves (~600 bytes for 28 features).
-        Whatever a damaged line loses is fetched again (RESEND, in smaller batches while the line
-        keeps losing them); a board that restarted mid-scan is detected and scanned again once.
-        ``link`` says what had to be repaired.
+        On a damaged line the board is asked for FEATURES frames short enough to arrive
+        (``frame_plan``), and whatever is still lost is fetched again, all of it in each RESEND;
+        a board that restarted mid-scan is detected and scanned again once. ``link`` says what had
+        to be repaired.
         """
         params = dict(flags=0, sonar_step_ddeg=sonar_step_ddeg,
                       edge_threshold_q8=edge_threshold_q8, lowpass_half_width=lowpass_half_width,
                       progress_every_ddeg=progress_every_ddeg)
+        k = self.frame_plan()[0]
+        if k < FEATURES_PER_FRAME:
+            params["frame_records"] = k
         bytes0 = self.bytes_in
         for attempt in (0, 1):
             try:
@@ -374,7 +476,7 @@ class Device:
         silence = self.silence_s if params["progress_every_ddeg"] else max(self.silence_s, 120.0)
         # a revolution takes at most a few tens of seconds of board time; a scan that has not
         # ended by this deadline is not going to
-        deadline = time.monotonic() + silence + self.repair_s
+        deadline = time.monotonic() + silence + max(self.repair_s, 60.0)
         try:
             while True:
                 try:
@@ -382,13 +484,20 @@ class Device:
                 except KeyboardInterrupt:
                     self._stop_after_interrupt()
                     raise
-                if end is not None or not self._still_scanning(scan_id):
+                # on a damaged line the repair itself asks (and waits while the board is BUSY)
+                if end is not None or (scan_id is not None and self._line_damage()) \
+                        or not self._still_scanning(scan_id):
                     break
                 if time.monotonic() > deadline:
                     raise DeviceError("%s: scan %s did not end within %.0f s (%s)"
-                                      % (self.port_name, scan_id, silence + self.repair_s,
+                                      % (self.port_name, scan_id,
+                                         silence + max(self.repair_s, 60.0),
                                          self._damage()))
-            end = self._repair(scan_id, records, end)
+            try:
+                end = self._repair(scan_id, records, end)
+            except KeyboardInterrupt:
+                self._stop_after_interrupt()
+                raise
         finally:
             if bar is not None:
                 bar.close()
@@ -400,9 +509,9 @@ class Device:
         answer), False if it holds the finished scan (its SCAN_END was lost); BoardRestarted if it
         no longer knows the scan; DeviceError if it is silent.
 
-        The probe is RESEND of the first feature (``count`` ≥ 1 is the protocol's rule): a short
-        command with a short answer — ACK (the board has the scan; one FEATURES frame and SCAN_END
-        follow), NAK BUSY (still scanning) or NAK NO_SUCH_SCAN (it lost the scan: reset).
+        The probe is a RESEND of SCAN_END alone (no bitmap): a short command with a short answer —
+        ACK (the board has the scan; SCAN_END follows), NAK BUSY (still scanning) or NAK
+        NO_SUCH_SCAN (it lost the scan: reset).
         """
         if scan_id is None:  # following a scan we never saw a packet of
             info = self.request("INFO_REQ", answer=("INFO",)).fields
@@ -411,7 +520,7 @@ class Device:
             raise BoardRestarted("%s: the scan ended before its first packet reached the host"
                                  % self.port_name)
         try:
-            return not self._try_request("RESEND", scan_id=scan_id, first=0, count=1)
+            return not self._try_request("RESEND", **resend_fields(scan_id, (), end=True))
         except NakError as exc:
             if exc.code == _NAK_BUSY:
                 return True
@@ -421,39 +530,106 @@ class Device:
             raise
 
     def _repair(self, scan_id, records, end):
-        """RESEND whatever is missing until the set is whole and its checksum right; → SCAN_END."""
-        deadline = time.monotonic() + self.repair_s
-        batch = FEATURES_PER_FRAME
+        """RESEND whatever is missing until the set is whole and its checksum right; → SCAN_END.
+
+        Pipelined: each round is one request naming every missing record (a bitmap) and SCAN_END
+        if it is still unknown; the board answers with just those, in frames sized to the line and
+        repeated as often as the line needs (``frame_plan``); the round ends when the answer's
+        bytes stop. The set checksum is the final word: a whole set that fails it is fetched again.
+        Whatever gets through resets the clock; ``repair_s`` with nothing new fails clearly.
+        """
+        last_progress = time.monotonic()
+        quiet_rounds = 0
+        limit = max(1, min(8 * MAX_RESEND_BITS, (self.info or {}).get("max_features") or 256))
         while True:
             if end is not None:
                 missing = [i for i in range(end["count"]) if i not in records]
                 if not missing:
                     if set_crc([records[i] for i in range(end["count"])]) == end["set_crc"]:
                         return end
-                    records.clear()  # damaged beyond the frame CRC: fetch the whole set again
+                    # damaged beyond the frame CRC: fetch the whole set again
+                    self.repairs["set_crc_mismatches"] += 1
+                    records.clear()
                     missing = list(range(end["count"]))
-                chunks = [(f, min(batch, first + count - f)) for first, count in _runs(missing)
-                          for f in range(first, first + count, batch)]
             else:
-                missing = []
-                chunks = [(0, 1)]  # the first feature and, what matters, SCAN_END again
-            if time.monotonic() > deadline:
+                missing = [i for i in range(limit) if i not in records]
+            if time.monotonic() - last_progress > self.repair_s:
                 raise DeviceError(
-                    "%s: the link is too damaged: scan %d still lacks %s after %.0f s of repair "
-                    "(%d resend requests; %s)" % (
+                    "%s: the link is too damaged: scan %d still lacks %s after %.0f s with nothing "
+                    "new getting through (%d resend requests; %s)" % (
                         self.port_name, scan_id,
                         "its end" if end is None else "%d of %d features" % (len(missing), end["count"]),
                         self.repair_s, self.repairs["resend_requests"], self._damage()))
-            for first, count in chunks:
-                self.repairs["resend_requests"] += 1
-                if not self._try_request("RESEND", scan_id=scan_id, first=first, count=count):
-                    continue
-                _, got = self._collect(scan_id, records, None, self.burst_s())
-                if got is not None:
-                    end = got
-            still = [i for i in missing if i not in records]
-            if missing and 2 * len(still) > len(missing):
-                batch = max(1, batch // 2)  # frames this long rarely survive: ask for shorter ones
+            window = [i for i in missing if i < missing[0] + 8 * MAX_RESEND_BITS] if missing else []
+            k, copies, command_copies = self.frame_plan()
+            seq = self.seq
+            self.seq = (seq + 1) & 0xFFFF
+            frame = encode_frame("RESEND", seq, **resend_fields(
+                scan_id, window, end=end is None, frame_records=k,
+                copies=copies if copies > 1 else 0))
+            self.repairs["resend_requests"] += 1
+            bytes0 = self.bytes_in
+            for _ in range(command_copies):
+                self.repairs["resend_frames"] += 1
+                self._write(frame)
+            had = len(records)
+            self.busy = False
+            got = self._answer(scan_id, seq, records)
+            if got is not None and end is None:
+                end = got
+                last_progress = time.monotonic()
+            if len(records) > had or self.busy:  # something new, or the board still turning
+                last_progress = time.monotonic()
+            quiet_rounds = 0 if self.bytes_in != bytes0 else quiet_rounds + 1
+            if quiet_rounds >= 2 * self.retries and not self._line_damage():
+                raise self._silent("RESEND")
+
+    def _answer(self, scan_id, seq, records):
+        """Collect a RESEND's answer (FEATURES into ``records``) until its bytes stop; → SCAN_END
+        fields or None. NAK of this RESEND: BUSY waits a moment (the scan still runs),
+        NO_SUCH_SCAN raises BoardRestarted, any other raises DeviceError."""
+        code = TYPE_CODES["RESEND"]
+        end = None
+        start = last = time.monotonic()
+        seen = self.bytes_in
+        while True:
+            p = self.next_packet(0.01)
+            now = time.monotonic()
+            if self.bytes_in != seen:
+                seen, last = self.bytes_in, now
+            if p is None:
+                # nothing yet: one try's wait; an answer under way: until its bytes stop
+                if now - last > (self.burst_s() if last > start else self._try_s()):
+                    return end
+                continue
+            f = p.fields
+            if p.type == "NAK" and f["acked_type"] == code and f["acked_seq"] == seq:
+                if f["code"] == _NAK_BUSY:  # still turning: take its first pass meanwhile
+                    busy_until = now + 0.5
+                    while time.monotonic() < busy_until:
+                        q = self.next_packet(0.05)
+                        if q is not None and q.fields.get("scan_id") == scan_id:
+                            if q.type == "FEATURES":
+                                for j, rec in enumerate(q.fields["records"]):
+                                    records[q.fields["first"] + j] = record_tuple(rec)
+                            elif q.type == "SCAN_END":
+                                end = dict(q.fields)
+                    self.busy = True
+                    return end
+                if f["code"] == _NAK_NO_SUCH_SCAN:
+                    raise BoardRestarted("%s: the board restarted during scan %d (it no longer "
+                                         "has it)" % (self.port_name, scan_id))
+                name = NAK_CODES.get(f["code"], str(f["code"]))
+                raise DeviceError("%s: board refused RESEND: %s" % (self.port_name, name))
+            if p.type == "FEATURES" and f["scan_id"] == scan_id:
+                for j, rec in enumerate(f["records"]):
+                    records[f["first"] + j] = record_tuple(rec)
+            elif p.type == "SCAN_END" and f["scan_id"] == scan_id:
+                end = dict(f)
+            elif p.type == "ERROR" and f["scan_id"] == scan_id:
+                name = ERROR_CODES.get(f["code"], str(f["code"]))
+                raise DeviceError("%s: scan %d failed: %s (detail %d)"
+                                  % (self.port_name, scan_id, name, f["detail"]))
 
     def burst_s(self):
         """Silence that ends a burst of answer frames: they follow their ACK back to back (a
@@ -480,6 +656,12 @@ class Device:
                     raise
             return False
 
+    def _line_damage(self):
+        """Frames the line damaged (CRC, cut short, runts): a board that is there, behind a bad
+        line. Text (a REPL, a boot error) runs into ``oversize`` instead and does not count."""
+        c = self.decoder.counters
+        return c.get("crc", 0) + c.get("truncated", 0) + c.get("runt", 0)
+
     def _damage_count(self):
         c = self.decoder.counters
         return sum(c.get(k, 0) for k in ("crc", "truncated", "oversize", "runt"))
@@ -496,7 +678,7 @@ class Device:
         """
         silence = self.silence_s if silence is None else silence
         while True:
-            p = self.next_packet(silence)
+            p = self._next_or_damage(silence)
             if p is None:
                 return scan_id, None
             f = p.fields
@@ -523,6 +705,29 @@ class Device:
                 name = ERROR_CODES.get(f["code"], str(f["code"]))
                 raise DeviceError("%s: scan %d failed: %s (detail %d)"
                                   % (self.port_name, f["scan_id"], name, f["detail"]))
+
+    def _next_or_damage(self, silence):
+        """The next packet within ``silence``; None after it, or sooner — a burst's gap
+        (``burst_s``) — when bytes that made no valid frame arrived after the last valid one and
+        then the bytes stopped (what was lost is asked for again, or the board probed, instead of
+        waiting out the silence)."""
+        if self._queue:
+            return self._queue.pop(0)
+        start = last = time.monotonic()
+        seen = self.bytes_in
+        while True:
+            p = self.next_packet(0.02)
+            if p is not None:
+                return p
+            now = time.monotonic()
+            if self.bytes_in != seen:
+                seen, last = self.bytes_in, now
+            if now - start >= silence:
+                return None
+            # bytes after the last valid frame, and then nothing: what they were is lost
+            if self.decoder.counters["bytes_in"] > self._valid_end + 1 \
+                    and now - last >= self.burst_s():
+                return None
 
     def raw(self, scan_id, kind, count):
         """The last scan's raw profile ``kind`` (0 intensity, 1 range): ``count`` samples, fetched

@@ -72,7 +72,7 @@ _FMT_CHARS = {"<B": "B", "<H": "H", "<L": "I", "<b": "b", "<h": "h", "<l": "i"}
 
 
 def _field_format(sub):
-    while isinstance(sub, (c.Renamed, c.Rebuild)):
+    while isinstance(sub, (c.Renamed, c.Rebuild, c.Default)):
         sub = sub.subcon
     if isinstance(sub, c.FormatField):
         return _FMT_CHARS[sub.fmtstr]
@@ -182,9 +182,14 @@ def check_ranges(type_name, fields):
                 v = rec[name]
                 if v < lo or v > hi:
                     raise FrameError("range", "feature %s = %d outside %d..%d" % (name, v, lo, hi))
-    elif type_name in ("RESEND", "RAW_REQ"):
+    elif type_name == "RAW_REQ":
         if fields["first"] + fields["count"] > 0x10000:
-            raise FrameError("range", "%s first + count > 65536" % type_name)
+            raise FrameError("range", "RAW_REQ first + count > 65536")
+    elif type_name == "RESEND":
+        if fields["first"] + 8 * fields["count"] > 0x10000:
+            raise FrameError("range", "RESEND first + 8 * count > 65536")
+        if not fields["count"] and not fields["flags"] & schema.RESEND_END:
+            raise FrameError("range", "RESEND asks for nothing (no bits, no SCAN_END)")
     elif type_name == "LOG":
         if len(fields["text"].encode()) > schema.MAX_LOG_TEXT:
             raise FrameError("range", "LOG text longer than %d bytes" % schema.MAX_LOG_TEXT)
@@ -278,6 +283,11 @@ def _with_counts(type_name, fields):
         return dict(fields, count=len(fields.get("records", ())))
     if type_name == "RAW":
         return dict(fields, count=len(fields.get("samples", ())))
+    if type_name == "RESEND":
+        return dict({"frame_records": 0, "copies": 0, "flags": 0}, **dict(
+            fields, count=len(fields.get("bits", ()))))
+    if type_name == "SCAN":
+        return dict({"frame_records": 0}, **fields)
     return fields
 
 
@@ -294,6 +304,21 @@ def encode_frame(type_name, seq, **fields):
 def encode_packet(packet):
     """The on-wire frame for a Packet (round trip of decode_frame)."""
     return frame_raw(encode_body(packet.type, packet.seq, packet.fields))
+
+
+def resend_fields(scan_id, indices, end=False, frame_records=0, copies=0):
+    """RESEND's fields asking for the feature ``indices`` (an iterable of ints, each within 256
+    of the smallest) and, with ``end``, SCAN_END: the bitmap from the smallest index."""
+    indices = sorted(set(indices))
+    first = indices[0] if indices else 0
+    bits = [0] * (((indices[-1] - first) // 8 + 1) if indices else 0)
+    for i in indices:
+        bits[(i - first) >> 3] |= 1 << ((i - first) & 7)
+    if len(bits) > schema.MAX_RESEND_BITS:
+        raise BadInput("RESEND covers at most %d indices from its first"
+                       % (8 * schema.MAX_RESEND_BITS))
+    return {"scan_id": scan_id, "first": first, "frame_records": frame_records, "copies": copies,
+            "flags": schema.RESEND_END if end else 0, "bits": bits}
 
 
 #: The feature record as a ``struct`` format and its field names, derived from ``schema.Feature``

@@ -41,6 +41,9 @@ FEATURE_SIZE = 18
 FEATURES_PER_FRAME = 13
 RAW_PER_FRAME = 120
 MAX_LOG_TEXT = 240
+MAX_RESEND_BITS = 32  # RESEND bitmap bytes: 256 features per request
+MAX_COPIES = 16  # RESEND: each answer frame at most this often
+RESEND_END = 1  # RESEND flags bit 0: SCAN_END after the records
 
 PacketType = c.Enum(
     c.Int8ul,
@@ -86,9 +89,20 @@ PAYLOADS = {
         "edge_threshold_q8" / c.Int16ul,
         "lowpass_half_width" / c.Int8ul,
         "progress_every_ddeg" / c.Int16ul,
+        "frame_records" / c.Default(c.Int8ul, 0),  # records per FEATURES frame, 0 = 13
     ),
     "STOP": Empty,
-    "RESEND": c.Struct("scan_id" / c.Int16ul, "first" / c.Int16ul, "count" / c.Int16ul),
+    # bit j of bits[b] (LSB first) asks for feature first + 8b + j; each answer frame is sent
+    # `copies` times (0 = once); flags bit 0 asks for SCAN_END after the records
+    "RESEND": c.Struct(
+        "scan_id" / c.Int16ul,
+        "first" / c.Int16ul,
+        "frame_records" / c.Default(c.Int8ul, 0),
+        "copies" / c.Default(c.Int8ul, 0),
+        "flags" / c.Default(c.Int8ul, 0),
+        "count" / c.Rebuild(c.Int8ul, c.len_(c.this.bits)),
+        "bits" / c.Array(c.this.count, c.Int8ul),
+    ),
     "RAW_REQ": c.Struct("scan_id" / c.Int16ul, "kind" / c.Int8ul, "first" / c.Int16ul,
                         "count" / c.Int16ul),
     "REPL": Empty,
@@ -167,8 +181,10 @@ COMPILED_PAYLOADS = {name: s.compile() for name, s in PAYLOADS.items()}
 FEATURE_RANGES = {"theta_cdeg": (0, 35999), "wc_ddeg": (0, 3600), "wm_ddeg": (-1800, 1800),
                   "wsl_ddeg": (0, 3600), "wsr_ddeg": (0, 3600)}
 FIELD_RANGES = {
-    "SCAN": {"flags": (0, 0), "sonar_step_ddeg": (0, 3600), "progress_every_ddeg": (0, 3600)},
-    "RESEND": {"count": (1, 0xFFFF)},
+    "SCAN": {"flags": (0, 0), "sonar_step_ddeg": (0, 3600), "progress_every_ddeg": (0, 3600),
+             "frame_records": (0, FEATURES_PER_FRAME)},
+    "RESEND": {"frame_records": (0, FEATURES_PER_FRAME), "copies": (0, MAX_COPIES),
+               "flags": (0, RESEND_END), "count": (0, MAX_RESEND_BITS)},
     "RAW_REQ": {"kind": (0, 1), "count": (1, 0xFFFF)},
     "POSE_REQ": {"op": (0, 1)},
     "INFO": {"max_frame": (MAX_FRAME, MAX_FRAME)},  # board_kind unchecked: new kinds are fine
@@ -186,7 +202,7 @@ _FORMAT_TYPES = {"<B": "u8", "<H": "u16", "<L": "u32", "<b": "i8", "<h": "i16", 
 
 def _type_text(sub):
     """The canonical type name of a construct field (u8 ... i32, feature, utf8)."""
-    while isinstance(sub, (c.Renamed, c.Rebuild)):
+    while isinstance(sub, (c.Renamed, c.Rebuild, c.Default)):
         sub = sub.subcon
     if isinstance(sub, c.Enum):
         sub = sub.subcon
