@@ -38,13 +38,14 @@ import threading
 import time
 from pathlib import Path
 
-REPO = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(REPO / "host"))
+from omnihoming import fw  # noqa: F401  (registers omnihoming_fw)
+from omnihoming.link import StreamDecoder, codec, encode_frame
+from omnihoming.link.codec import resend_fields
+from omnihoming.link.schema import FINGERPRINT, PROTO_VERSION
+from omnihoming.rig.virtual import micropython_exe
+import omnihoming_fw.wire as wire
 
-import omnihoming.fw  # noqa: E402,F401 - makes omnihoming_fw.* importable
-import omnihoming_fw.wire as wire  # noqa: E402
-from omnihoming.protocol import StreamDecoder, codec, encode_frame  # noqa: E402
-from omnihoming.protocol.schema import FINGERPRINT, PROTO_VERSION  # noqa: E402
+REPO = Path(__file__).resolve().parents[1]
 
 SERVE = """
 import sys
@@ -89,8 +90,9 @@ class Generator:
         if k == 2:
             return encode_frame("POSE_REQ", seq, op=0, x_mm=0, y_mm=0)
         if k == 3:  # no scan is held by a fresh board: NAK NO_SUCH_SCAN, or a few features
-            return encode_frame("RESEND", seq, scan_id=r.randrange(1, 4), first=r.randrange(30),
-                                count=r.randrange(1, 14))
+            first = r.randrange(30)
+            return encode_frame("RESEND", seq, **resend_fields(
+                r.randrange(1, 4), range(first, first + r.randrange(1, 14)), end=True))
         return encode_frame("RAW_REQ", seq, scan_id=r.randrange(1, 4), kind=r.randrange(2),
                             first=r.randrange(3600), count=r.randrange(1, 5))
 
@@ -199,8 +201,6 @@ class ServiceProcess:
     """The link service under the unix port on pipes."""
 
     def __init__(self, heap=None):
-        from omnihoming.board import micropython_exe
-
         env = dict(os.environ, MICROPYPATH=":".join([str(REPO / "firmware"), ".frozen"]))
         self._rig = None
         if "OMNIHOMING_RIG" not in env:
