@@ -20,8 +20,10 @@ from conftest import HOMING, REPO, run_homing
 
 from omnihoming.acquire import take_scan
 from omnihoming.bench import faults
+from omnihoming.errors import DeviceError
 from omnihoming.link import decode_frame
 from omnihoming.link.ports import first_contact
+from omnihoming.link.codec import resend_fields
 from omnihoming.link.session import Device, record_tuple, set_crc
 from omnihoming.rig.faultline import FaultLine, Faults, symmetric
 from omnihoming.rig.virtual import VirtualBoard
@@ -47,7 +49,7 @@ def _stored(board, scan_id, count):
     """The board's own stored scan (a clean RESEND straight to its device): (records, end)."""
     dev = Device(board.device, progress=False)
     try:
-        dev.request("RESEND", scan_id=scan_id, first=0, count=max(1, count))
+        dev.request("RESEND", **resend_fields(scan_id, range(count), end=True))
         records, end = {}, None
         while end is None:
             p = dev.next_packet(5.0)
@@ -270,16 +272,18 @@ def test_a_host_that_vanishes_mid_scan_leaves_the_board_ready(clean):
 
 
 def test_a_line_that_lets_nothing_through_fails_saying_the_link_is_bad():
-    # 30 % of bytes flipped: a 12-byte command arrives whole with 0.7**12 ~ 1 %, a 37-byte INFO
-    # with 0.7**37 ~ 2e-6: nothing gets through
+    # 30 % of bytes flipped: a 12-byte command arrives whole with 0.7**12 ~ 1 %, a 38-byte INFO
+    # with 0.7**38 ~ 1e-6: nothing gets through. Whether the board's damaged answers are seen
+    # (then the session keeps asking for repair_s) or nothing comes back at all (then it gives up
+    # after its tries' worth of waiting), the command ends by itself and says the link may be bad.
     with VirtualBoard() as board:
         first_contact(board.device).close()
         to_dev, to_host = symmetric(seed=1, flip=0.3)
         with FaultLine(board.device, to_dev, to_host) as line:
-            # (the subprocess timeout bounds it: the command must end by itself)
-            proc = run_homing("info", "--port", line.device, timeout=60)
-    assert proc.returncode == 1  # a device / link failure (errors.EXIT_DEVICE)
-    assert "link is bad" in proc.stderr and "Traceback" not in proc.stderr
+            with pytest.raises(DeviceError, match="no answer to INFO_REQ: .*the link is bad") \
+                    as err:
+                Device(line.device, progress=False, ack_timeout_s=0.2, repair_s=2.0)
+    assert err.value.status == 1  # a device / link failure (errors.EXIT_DEVICE)
 
 
 def test_a_cut_line_mid_scan_is_survived(clean):

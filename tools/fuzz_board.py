@@ -40,7 +40,7 @@ from pathlib import Path
 
 from omnihoming import fw  # noqa: F401  (registers omnihoming_fw)
 from omnihoming.link import StreamDecoder, encode_frame
-from omnihoming.link.codec import raw_frame
+from omnihoming.link.codec import raw_frame, resend_fields
 from omnihoming.link.schema import FINGERPRINT, PROTO_VERSION, TYPE_CODES, Nak, Status
 from omnihoming.rig.virtual import micropython_exe
 import omnihoming_fw.wire as wire
@@ -82,8 +82,9 @@ class Generator:
         if k == 2:
             return encode_frame("POSE_REQ", seq, op=0, x_mm=0, y_mm=0)
         if k == 3:  # no scan is held by a fresh board: NAK NO_SUCH_SCAN, or a few features
-            return encode_frame("RESEND", seq, scan_id=r.randrange(1, 4), first=r.randrange(30),
-                                count=r.randrange(1, 14))
+            first = r.randrange(30)
+            return encode_frame("RESEND", seq, **resend_fields(
+                r.randrange(1, 4), range(first, first + r.randrange(1, 14)), end=True))
         return encode_frame("RAW_REQ", seq, scan_id=r.randrange(1, 4), kind=r.randrange(2),
                             first=r.randrange(3600), count=r.randrange(1, 5))
 

@@ -6,7 +6,7 @@ import time
 
 from serial.tools import list_ports
 
-from omnihoming.errors import DeviceError
+from omnihoming.errors import BadInput, DeviceError
 from omnihoming.link.session import ACK_TIMEOUT_S, RETRIES, Device
 
 #: USB (VID, PID) of MicroPython's own USB CDC: the Raspberry Pi RP2040 port, and the generic
@@ -34,11 +34,18 @@ def default_port():
     return found[0] if found else None
 
 
-def first_contact(port, boot_s=10.0):
-    """A freshly started board needs a moment to boot; keep asking until it answers."""
+def first_contact(port, boot_s=10.0, failed=None):
+    """A freshly started board needs a moment to boot; keep asking until it answers.
+
+    ``failed()`` (a virtual board's ``startup_failure``) is asked before every try: a reason it
+    gives ends the wait at once as ``BadInput`` (the board's inputs cannot start it).
+    """
     deadline = time.monotonic() + boot_s
     damaged = None
     while True:
+        why = failed() if failed is not None else None
+        if why:
+            raise BadInput(why)
         try:
             # one quick try per round while it boots, then the session's usual patience
             dev = Device(port, ack_timeout_s=0.5, retries=1)

@@ -1,7 +1,7 @@
 """The board a command talks to: the port it names, else the MicroPython board plugged in, else a
 fresh virtual board started here (the one place where the link meets the virtual rig)."""
 
-from omnihoming.errors import DeviceError
+from omnihoming.errors import BadInput, DeviceError
 from omnihoming.link.ports import default_port, first_contact
 from omnihoming.link.session import Device
 from omnihoming.rig.virtual import VirtualBoard
@@ -22,7 +22,10 @@ def open_device(port=None, boot_s=10.0, **board_kw):
         board = VirtualBoard(**board_kw)
         port = board.start()
         try:
-            return first_contact(port, boot_s), board
+            return first_contact(port, boot_s, failed=board.startup_failure), board
+        except BadInput:
+            board.stop()
+            raise
         except DeviceError as exc:
             text = board.boot_text()
             board.stop()

@@ -28,7 +28,7 @@ from omnihoming.fw import FIRMWARE_DIR
 from omnihoming.link import cobs
 from omnihoming.link.codec import encode_frame, frame_fault, raw_frame
 from omnihoming.link.schema import BOARD_KINDS, TYPE_CODES
-from omnihoming.link.session import Device
+from omnihoming.link.session import AtRepl, CannotOpen, Device
 from omnihoming.rig.image import MARCH, build_image
 
 #: How each kind is reset so that main.py runs again from the flashed files. The virtual board's
@@ -91,8 +91,20 @@ def _identify(port, board, say):
     try:
         with Device(port, silence_s=2.0, progress=False) as dev:
             kind = dev.info["board"]
+            if board and board != kind:  # refused while the board still runs its firmware
+                raise BadInput("--board %s, but the board on %s says it is %s (drop --board)"
+                               % (board, port, kind))
             dev.repl()
         say("board answers INFO: %s; port handed to the REPL" % kind)
+    except CannotOpen:
+        raise  # nothing to identify or hand back: the message names the port and why
+    except AtRepl:
+        kind = _kind_at_repl(port)
+        say("board is at MicroPython's REPL (%s); flashing it through the REPL" % kind)
+        if board and board != kind:
+            raise BadInput("--board %s, but the board on %s runs MicroPython for %s (drop --board)"
+                           % (board, port, kind)) from None
+        return kind
     except DeviceError as exc:
         other = _hand_back_other_build(port)
         if other is not None:
@@ -112,6 +124,22 @@ def _identify(port, board, say):
     if board and board != kind:
         raise BadInput("--board %s, but the board says it is %s" % (board, kind))
     return kind
+
+
+#: ``sys.platform`` of MicroPython on each board kind (the unix port says "linux").
+_PLATFORM_KIND = {"linux": "virtual", "rp2": "rp2040"}
+
+
+def _kind_at_repl(port):
+    """The kind of a board sitting at MicroPython's REPL, from its ``sys.platform``."""
+    lines = _mpremote(port, ["exec", "import sys; print('platform', sys.platform)"])
+    platform = next((ln.split()[1] for ln in lines if ln.startswith("platform ") and
+                     len(ln.split()) > 1), None)
+    if platform not in _PLATFORM_KIND:
+        raise DeviceError("the board on %s is at MicroPython's REPL on platform %r, which this "
+                          "host has no firmware for (known: %s)"
+                          % (port, platform, ", ".join(sorted(_PLATFORM_KIND))))
+    return _PLATFORM_KIND[platform]
 
 
 def _frames_from(port, frame, wait_s):

@@ -48,6 +48,7 @@ from omnihoming.fw import FIRMWARE_DIR
 from omnihoming.rig.image import write_factory_image
 from omnihoming.rig.relay import BOARD, HOST, Relay, open_pty
 from omnihoming.scanfile import load_scan
+from omnihoming_fw.boards.virtual.world import World, WorldError
 
 #: Name of the rig description in the board directory (read by boards/virtual/hw.py).
 RIG_FILE = "virtual_rig.json"
@@ -65,6 +66,9 @@ _SOFT_REBOOT_BANNER = b"MPY: soft reboot\r\n"
 _BOOT_TEXT_BYTES = 2048
 _RAW_REPL_BANNER = b"raw REPL; CTRL-B to exit\r\n>"
 _SWALLOW_S = 5.0
+
+#: A pose coordinate beyond this is refused (the link carries 32-bit mm; no room is 1000 km wide).
+POSE_LIMIT_MM = 1_000_000_000
 
 _HEAP_RE = re.compile(r"^(\d+)([KkMm]?)$")
 
@@ -91,18 +95,35 @@ def parse_heap(text):
     return n
 
 
-def parse_pose(text):
-    """``"670,-120"`` (mm) → (670, -120)."""
+def parse_pose(text, option="--pose"):
+    """``"670,-120"`` (mm) → (670, -120); refuses what is not two finite numbers in range."""
+    import math
+
     parts = str(text).split(",")
     try:
         if len(parts) != 2:
             raise ValueError
-        x_mm, y_mm = (int(round(float(p))) for p in parts)
+        values = [float(p) for p in parts]
     except ValueError:
-        raise BadInput("--pose %r: expected X,Y in millimetres, e.g. 670,-120" % (text,)) from None
-    if max(abs(x_mm), abs(y_mm)) >= 2**31:
-        raise BadInput("--pose %r: out of range" % (text,))
+        raise BadInput("%s %r: expected X,Y in millimetres, e.g. 670,-120" % (option, text)) from None
+    if not all(math.isfinite(v) for v in values):
+        raise BadInput("%s %r: X and Y must be finite numbers (mm)" % (option, text))
+    if max(abs(v) for v in values) > POSE_LIMIT_MM:
+        raise BadInput("%s %r: out of range (at most %d mm from the origin on each axis)"
+                       % (option, text, POSE_LIMIT_MM))
+    x_mm, y_mm = (int(round(v)) for v in values)
     return x_mm, y_mm
+
+
+def _input_file(option, path):
+    """Refuse ``path`` unless it is a regular file, saying what it is instead."""
+    if path.is_file():
+        return
+    if path.is_dir():
+        raise BadInput("%s %s: is a directory, not a file" % (option, path))
+    if path.exists():
+        raise BadInput("%s %s: is not a regular file" % (option, path))
+    raise BadInput("%s %s: no such file" % (option, path))
 
 
 def default_world():
@@ -141,15 +162,28 @@ class VirtualBoard(Relay):
 
     # -- set-up ------------------------------------------------------------------------------
     def _check_inputs(self):
-        if not self.world.is_file():
-            raise BadInput("--world %s: no such file" % self.world)
+        """Refuse, before anything starts, what the firmware could not start with."""
+        _input_file("--world", self.world)
         try:
             json.loads(self.world.read_text())
         except (OSError, ValueError, UnicodeDecodeError) as exc:
             raise BadInput("--world %s: not a JSON file (%s)" % (self.world, exc)) from None
+        # The board's own world loader (the same module it runs) says what is wrong inside.
+        try:
+            World.load(str(self.world))
+        except WorldError as exc:
+            raise BadInput("--world %s: %s" % (self.world, exc)) from None
+        except (TypeError, ValueError, KeyError, IndexError, AttributeError) as exc:
+            raise BadInput("--world %s: not a usable world (%s: %s)"
+                           % (self.world, type(exc).__name__, exc)) from None
+        if self.heap:
+            parse_heap(self.heap)
+        if self.board_dir is not None and self.board_dir.exists() and not self.board_dir.is_dir():
+            raise BadInput("--dir %s: is a file, not a directory" % self.board_dir)
+        if not (self.firmware_dir / "main.py").is_file():
+            raise BadInput("--firmware %s: not a firmware tree (no main.py)" % self.firmware_dir)
         if self.replay is not None:
-            if not self.replay.is_file():
-                raise BadInput("--replay %s: no such file" % self.replay)
+            _input_file("--replay", self.replay)
             # The full check of the scan's fields is the scan-file loader's; refuse here what the
             # board's replay sensors could not use, before the board starts.
             scan = load_scan(self.replay)
@@ -321,6 +355,25 @@ class VirtualBoard(Relay):
         except OSError:
             return ""
         return text.rsplit("--- firmware start", 1)[-1].split("\n", 1)[-1].strip()
+
+    def startup_failure(self):
+        """Why the firmware did not start (its last error line, and where its log is), or None
+        while it may still be starting or is serving."""
+        full = self.boot_text()
+        text = ("\n" + full).split("\nMicroPython ", 1)[0].strip()
+        at_repl = len(text) < len(full)  # main.py returned to the REPL banner before any frame
+        crashed = self._proc is None and not self._stopping.is_set() and self._thread is not None
+        if not (at_repl or crashed or "Traceback" in text):
+            return None
+        errors = [ln.strip() for ln in text.splitlines() if "Error" in ln]
+        why = errors[-1] if errors else (text.strip().splitlines() or ["it exits at once"])[-1]
+        hint = ""
+        if "MemoryError" in why and self.heap:
+            hint = "; --heap %s is too small for this firmware" % self.heap
+        elif not self._temp and not self.factory_reset:
+            hint = "; --factory-reset rewrites the board directory's firmware"
+        return "the virtual board's firmware did not start: %s (log: %s%s)" % (
+            why, self.board_dir / LOG_FILE, hint)
 
     def _drain(self, fd, queue):
         while True:
