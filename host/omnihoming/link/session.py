@@ -631,7 +631,7 @@ class Device:
                 continue
             f = p.fields
             if p.type == "NAK" and f["acked_type"] == code and f["acked_seq"] == seq:
-                if f["code"] == _NAK_BUSY:  # still turning: take its first pass meanwhile
+                if f["code"] == Nak.BUSY:  # still turning: take its first pass meanwhile
                     busy_until = now + 0.5
                     while time.monotonic() < busy_until:
                         q = self.next_packet(0.05)
@@ -643,7 +643,7 @@ class Device:
                                 end = dict(q.fields)
                     self.busy = True
                     return end
-                if f["code"] == _NAK_NO_SUCH_SCAN:
+                if f["code"] == Nak.NO_SUCH_SCAN:
                     raise BoardRestarted("%s: the board restarted during scan %d (it no longer "
                                          "has it)" % (self.port_name, scan_id))
                 name = NAK_CODES.get(f["code"], str(f["code"]))
