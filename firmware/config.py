@@ -1,7 +1,9 @@
 """Board-side constants: firmware version, scan geometry and cadence, fault limits.
 
-One place for every number the scan sequencer and the link service use. A board's wiring module may
-override some of them with ``FW_CONFIG`` (a dict of the names below); ``get(name)`` applies that.
+One place for every number the scan sequencer and the link service use. The names in ``SETTINGS``
+are the board's settings: a board's wiring module may override any of them with ``FW_CONFIG`` (a
+dict of those names). ``resolve(FW_CONFIG)`` runs once at boot (``main.settings``) and gives the one
+object the scanner and the service read them from; nothing reads a setting from this module directly.
 Edge-detection defaults are the edge module's own (imported, not redefined here).
 """
 
@@ -16,8 +18,6 @@ FW_PATCH = const(0)
 
 # Sample angle unit of the wire and of SCAN's parameters: 0.1 degree; one revolution = 3600.
 DDEG_PER_REV = const(3600)
-# The sequencer samples the line sensor once per sample step (turntable.samples_per_rev of them).
-SAMPLES_PER_REV = const(3600)
 # Sonar every 1 degree by default; finer than 0.5 degree is refused (the range buffer is sized for
 # it, and 720 pings already take 42 s at 10 m).
 SONAR_STEP_DDEG = const(10)
@@ -35,32 +35,37 @@ INDEX_SEARCH_REVS = const(2)
 LOST_STEPS_TOLERANCE = const(1)
 # The index is looked for this many sample steps past a full revolution before INDEX_NOT_FOUND.
 LOST_STEPS_WINDOW = const(36)
-try:  # the edge module's own defaults (firmware/edges.py)
-    from edges import DEFAULT_THRESHOLD_Q8 as EDGE_THRESHOLD_Q8
-    from edges import DEFAULT_HALF_WIDTH as LOWPASS_HALF_WIDTH
-    # features the board keeps per scan (for RESEND); beyond it the detector keeps the strongest
-    from edges import DEFAULT_MAX_FEATURES as MAX_FEATURES
-except ImportError:  # edges.py not in the image: the service refuses SCAN (NAK NOT_SUPPORTED)
-    EDGE_THRESHOLD_Q8 = None
-    LOWPASS_HALF_WIDTH = None
-    MAX_FEATURES = 64
+# the edge module's own defaults (firmware/edges.py)
+from edges import DEFAULT_THRESHOLD_Q8 as EDGE_THRESHOLD_Q8
+from edges import DEFAULT_HALF_WIDTH as LOWPASS_HALF_WIDTH
+# features the board keeps per scan (for RESEND); beyond it the detector keeps the strongest
+from edges import DEFAULT_MAX_FEATURES as MAX_FEATURES
 # The edge detector's viper fast path (False: the bytecode reference; same results).
 EDGE_VIPER = True
 
-_overrides = {}
+# Every setting a board may override (FW_CONFIG); the version and the wire's angle unit are not.
+SETTINGS = ("SONAR_STEP_DDEG", "SONAR_MIN_STEP_DDEG", "SONAR_MAX_MM", "SOUND_MM_PER_S",
+            "PROGRESS_MIN_DDEG", "INDEX_SEARCH_REVS", "LOST_STEPS_TOLERANCE", "LOST_STEPS_WINDOW",
+            "EDGE_THRESHOLD_Q8", "LOWPASS_HALF_WIDTH", "MAX_FEATURES", "EDGE_VIPER")
 
 
-def apply(overrides):
-    """Install a wiring module's FW_CONFIG (unknown names are refused: a typo must not pass)."""
+class Settings:
+    """The settings in force on this board: one attribute per name in SETTINGS."""
+
+
+def resolve(overrides=None):
+    """The defaults above with a wiring module's FW_CONFIG applied (an unknown name or a value that
+    is not an int — a bool for EDGE_VIPER — is refused: a typo must not pass)."""
+    s = Settings()
     g = globals()
-    for name in overrides:
-        if name.startswith("_") or name not in g:
-            raise ValueError("FW_CONFIG: unknown setting %s" % name)
-        _overrides[name] = overrides[name]
-
-
-def get(name):
-    """The value in force: the board's override, else the default above."""
-    if name in _overrides:
-        return _overrides[name]
-    return globals()[name]
+    for name in SETTINGS:
+        setattr(s, name, g[name])
+    if overrides:
+        for name in overrides:
+            if name not in SETTINGS:
+                raise ValueError("FW_CONFIG: unknown setting %s" % name)
+            v = overrides[name]
+            if not isinstance(v, int):
+                raise ValueError("FW_CONFIG: %s = %r is not an integer" % (name, v))
+            setattr(s, name, v)
+    return s

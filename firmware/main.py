@@ -25,15 +25,18 @@ def wiring():
     return hw
 
 
-def detector_factory():
-    """A maker of edge detectors sized for the scan's buffers, or None when edges.py is absent."""
-    try:
-        import edges
-    except ImportError:
-        return None
+def settings(hw):
+    """The board's settings, resolved once: config's defaults with ``hw.FW_CONFIG`` applied."""
     import config
 
-    viper = config.get("EDGE_VIPER")
+    return config.resolve(getattr(hw, "FW_CONFIG", None))
+
+
+def detector_factory(cfg):
+    """A maker of edge detectors sized for the scan's buffers (the viper path as ``cfg`` says)."""
+    import edges
+
+    viper = cfg.EDGE_VIPER
 
     def make(n_samples, n_ranges, max_features):
         return edges.EdgeDetector(n_samples, n_ranges, max_features, viper)
@@ -41,17 +44,17 @@ def detector_factory():
     return make
 
 
-def run():
-    """Serve the link; returns service.EXIT_REPL or service.EXIT_EOF."""
-    hw = wiring()
-    import config
-
-    overrides = getattr(hw, "FW_CONFIG", None)
-    if overrides:
-        config.apply(overrides)
+def make_service(hw, stream_in=None, stream_out=None):
+    """The link service for the board ``hw`` on the given streams (None: stdin / stdout)."""
     import service
 
-    return service.Service(hw, make_detector=detector_factory()).run()
+    cfg = settings(hw)
+    return service.Service(hw, stream_in, stream_out, cfg, detector_factory(cfg))
+
+
+def run():
+    """Serve the link; returns service.EXIT_REPL or service.EXIT_EOF."""
+    return make_service(wiring()).run()
 
 
 if __name__ == "__main__":

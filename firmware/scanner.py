@@ -11,9 +11,11 @@ ping starts no sooner than ``sonar.cycle_us(max_mm)`` after the previous one sta
 last ping must die out), a sample is read no sooner than ``turntable.step_period_us`` after the
 step that brought the table there began. Drivers that take their time themselves (the virtual
 board's advance and ping move its clock) leave no wait; drivers that return at once (PIO) get it.
-With a blocking ping, the steps of one sonar interval must fit into the sonar cycle minus the echo
-time for the scan to be paced by the time of flight; the time-of-flight limit reported beside the
-scan's duration is pings x (2 x max range / speed of sound).
+A ping is ``sonar.fire(max_mm)``; its range is fetched with ``sonar.echo_mm()`` when the next ping is
+due (or after the last step), so a sonar that times its echo in the background (the RP2040's IRQ
+driver) never holds the table up, and one that blocks in ``fire`` (the virtual board) takes its time
+there. The time-of-flight limit reported beside the scan's duration is
+pings x (2 x max range / speed of sound).
 
 Index and lost steps: the table is homed once (the first scan searches for the index mark's rising
 edge, up to INDEX_SEARCH_REVS revolutions; that search is not part of the scan's duration). Every
@@ -21,7 +23,6 @@ revolution starts on the mark and must see its rising edge again after exactly s
 steps; the difference (positive: the motor lost steps, the mark came late) is ``lost_steps``.
 """
 
-import struct
 import time
 from array import array
 
@@ -48,6 +49,7 @@ except (ImportError, AttributeError):  # CPython: no GC heap figure
 _U32 = const(0xFFFFFFFF)
 _FEATURE_SIZE = const(18)  # wire.FEATURE_FMT
 _RECORD_LEN = const(9)  # ints per feature in the detector's records (edges.RECORD_LEN)
+_NO_PING = const(-1)  # no ping in flight
 
 
 class ScanFault(Exception):
@@ -59,33 +61,35 @@ class ScanFault(Exception):
         self.detail = detail
 
 
-def tof_us(max_mm):
-    """Round-trip time of flight to ``max_mm`` in us at the configured speed of sound."""
+def tof_us(max_mm, sound_mm_per_s):
+    """Round-trip time of flight to ``max_mm`` in us at the speed of sound ``sound_mm_per_s``."""
     # 2 * max_mm / (mm/s) in us; ints stay < 2**30 for any u16 range (10 m: 58309 us).
-    return (2 * max_mm * 1000000 + config.SOUND_MM_PER_S // 2) // config.SOUND_MM_PER_S
+    return (2 * max_mm * 1000000 + sound_mm_per_s // 2) // sound_mm_per_s
 
 
 class Scanner:
     """Owns the scan buffers and the last scan's results (features and raw profiles)."""
 
-    def __init__(self, hw, tx, stop_poll, make_detector=None):
+    def __init__(self, hw, tx, stop_poll, cfg, make_detector):
         self.hw = hw
+        self.cfg = cfg  # the board's settings (config.resolve): read here and nowhere else
         self.tx = tx
         # stop_poll() -> True when a STOP arrived (the service has already acknowledged it);
         # it handles any other command itself (BUSY / INFO). Called once per sample step.
         self.stop_poll = stop_poll
         tt = hw.turntable
         self.samples_per_rev = tt.samples_per_rev
-        self.sonar_max_mm = config.get("SONAR_MAX_MM")
-        self.max_features = config.get("MAX_FEATURES")
+        self.sonar_max_mm = cfg.SONAR_MAX_MM
+        self.max_features = cfg.MAX_FEATURES
         self.intensity = array("H", bytes(2 * self.samples_per_rev))
         # the range profile and the detector are sized per sonar step (set up when it changes)
         self.ranges = array("H")
         # one FEATURES frame's records, packed from the detector's ints when sent (the detector
         # keeps the last scan's records: no second copy of the feature set)
         self._packed = bytearray(_FEATURE_SIZE * wire.FEATURES_PER_FRAME)
+        self._record = array("i", bytes(4 * _RECORD_LEN))  # one record, for wire.pack_feature_into
         self.set_crc = wire.Crc32()
-        # make_detector(n_samples, n_ranges, max_features) -> edges.EdgeDetector (None: no edges)
+        # make_detector(n_samples, n_ranges, max_features) -> edges.EdgeDetector
         self.make_detector = make_detector
         self.detector = None
         self.homed = False
@@ -109,15 +113,19 @@ class Scanner:
         self.lost_steps = 0
         self.pings = 0
         self.pings_no_echo = 0
-        self.features_dropped = 0
+
+    def tof_us(self, max_mm):
+        """Round trip to ``max_mm`` at this board's speed of sound (SOUND_MM_PER_S)."""
+        return tof_us(max_mm, self.cfg.SOUND_MM_PER_S)
 
     # -- parameters ----------------------------------------------------------------------------
     def check(self, sonar_step_ddeg, threshold_q8, half_width, progress_ddeg):
         """NAK code for SCAN parameters this board cannot use (0 = fine); stores them if fine."""
         spr = self.samples_per_rev
+        cfg = self.cfg
         if sonar_step_ddeg == 0:
-            sonar_step_ddeg = config.get("SONAR_STEP_DDEG")
-        if sonar_step_ddeg < config.get("SONAR_MIN_STEP_DDEG") or sonar_step_ddeg > config.DDEG_PER_REV:
+            sonar_step_ddeg = cfg.SONAR_STEP_DDEG
+        if sonar_step_ddeg < cfg.SONAR_MIN_STEP_DDEG or sonar_step_ddeg > config.DDEG_PER_REV:
             return wire.NAK_BAD_FIELD
         # the sonar step must be a whole number of sample steps that divides the revolution
         if (sonar_step_ddeg * spr) % config.DDEG_PER_REV:
@@ -125,23 +133,21 @@ class Scanner:
         step = sonar_step_ddeg * spr // config.DDEG_PER_REV
         if spr % step:
             return wire.NAK_BAD_FIELD
-        if config.EDGE_THRESHOLD_Q8 is None or self.make_detector is None:
-            return wire.NAK_NOT_SUPPORTED  # no edge module in this image
         if half_width:
             from edges import half_width_fits
 
             if not half_width_fits(half_width, spr):  # refused now, not failed after the turn
                 return wire.NAK_BAD_FIELD
         if progress_ddeg:
-            progress_ddeg = max(progress_ddeg, config.get("PROGRESS_MIN_DDEG"))
+            progress_ddeg = max(progress_ddeg, cfg.PROGRESS_MIN_DDEG)
             self.progress_every = max(1, progress_ddeg * spr // config.DDEG_PER_REV)
         else:
             self.progress_every = 0
         self.sonar_step = step
         self.n_ranges = spr // step
         self.range_step_cdeg = sonar_step_ddeg * 10
-        self.threshold_q8 = threshold_q8 or config.EDGE_THRESHOLD_Q8
-        self.half_width = half_width or config.LOWPASS_HALF_WIDTH
+        self.threshold_q8 = threshold_q8 or cfg.EDGE_THRESHOLD_Q8
+        self.half_width = half_width or cfg.LOWPASS_HALF_WIDTH
         return 0
 
     # -- the phases ----------------------------------------------------------------------------
@@ -155,7 +161,6 @@ class Scanner:
         self.lost_steps = 0
         self.pings = 0
         self.pings_no_echo = 0
-        self.features_dropped = 0
         self.proc_us = 0
         # heap in use at the scan's peaks: collect once now (prepare may allocate), then sample
         # gc.mem_alloc() after each phase; acquire allocates nothing, process little
@@ -170,11 +175,11 @@ class Scanner:
         hw = self.hw
         tt = hw.turntable
         clock = hw.clock
-        self._bound = (tt.advance, tt.at_index, hw.line.read, hw.sonar.ping_mm, clock.ticks_us,
-                       clock.ticks_diff, clock.sleep_us, self.tx.progress)
+        self._bound = (tt.advance, tt.at_index, hw.line.read, hw.sonar.fire, hw.sonar.echo_mm,
+                       clock.ticks_us, clock.ticks_diff, clock.sleep_us, self.tx.progress)
         # pings never closer than the flight time to max range, whatever the driver claims: an
         # echo of the previous ping arriving late would read as a near object
-        self._cycle_us = max(hw.sonar.cycle_us(self.sonar_max_mm), tof_us(self.sonar_max_mm))
+        self._cycle_us = max(hw.sonar.cycle_us(self.sonar_max_mm), self.tof_us(self.sonar_max_mm))
         self.heap_peak = max(self.heap_peak, _mem_alloc())
 
     def _allocate(self):
@@ -195,7 +200,7 @@ class Scanner:
         tt = self.hw.turntable
         clock = self.hw.clock
         step_us = tt.step_period_us
-        limit = config.get("INDEX_SEARCH_REVS") * self.samples_per_rev
+        limit = self.cfg.INDEX_SEARCH_REVS * self.samples_per_rev
         # leave the mark first (we may be inside it), then stop on its rising edge
         prev = tt.at_index()
         for n in range(limit):
@@ -222,14 +227,14 @@ class Scanner:
         advance = b[0]
         at_index = b[1]
         read_line = b[2]
-        ping = b[3]
-        ticks_us = b[4]
-        ticks_diff = b[5]
-        sleep_us = b[6]
-        progress = b[7]
+        fire = b[3]
+        echo = b[4]
+        ticks_us = b[5]
+        ticks_diff = b[6]
+        sleep_us = b[7]
+        progress = b[8]
         stop_poll = self.stop_poll
         intensity = self.intensity
-        ranges = self.ranges
         spr = self.samples_per_rev
         max_mm = self.sonar_max_mm
         step_us = self.hw.turntable.step_period_us
@@ -237,17 +242,17 @@ class Scanner:
         sonar_step = self.sonar_step
         progress_every = self.progress_every
         scan_id = self.scan_id
-        pings = 0
-        no_echo = 0
+        cfg = self.cfg
+        self.pings = 0
+        self.pings_no_echo = 0
         index_at = 0  # step count at which the index's rising edge came back (0: not yet)
         prev_index = at_index()
         t_start = ticks_us()
         t_step = t_start  # when the last step began (the table has been here since)
         t_ping = t_start
-        first_ping = True
+        in_flight = _NO_PING  # sample index of the ping whose echo is still to be fetched
         ping_due = 0  # sample steps until the next ping
         progress_due = progress_every
-        j = 0
         if progress_every:
             # homed and turning: say so now, so the host's silence timer starts from here and not
             # from the SCAN command (the index search may have taken most of a revolution)
@@ -259,23 +264,14 @@ class Scanner:
                 sleep_us(wait)
             intensity[i] = read_line()
             if ping_due == 0:
-                if not first_ping:
+                if in_flight != _NO_PING:
+                    self._store_range(echo(), in_flight)
                     wait = cycle_us - ticks_diff(ticks_us(), t_ping)
                     if wait > 0:
                         sleep_us(wait)
-                first_ping = False
                 t_ping = ticks_us()
-                r = ping(max_mm)
-                if r < 0:
-                    self.done = i
-                    raise ScanFault(wire.ERR_SONAR_TIMEOUT, i)
-                if r == 0:
-                    no_echo += 1
-                elif r > max_mm:
-                    r = max_mm
-                ranges[j] = r
-                j += 1
-                pings += 1
+                fire(max_mm)
+                in_flight = i
                 ping_due = sonar_step
             ping_due -= 1
             if stop_poll():
@@ -292,12 +288,15 @@ class Scanner:
             if now_index and not prev_index and index_at == 0:
                 index_at = i + 1
             prev_index = now_index
+        if in_flight != _NO_PING:
+            self._store_range(echo(), in_flight)
         # the last step's motion, then look a little further for a late index
         wait = step_us - ticks_diff(ticks_us(), t_step)
         if wait > 0:
             sleep_us(wait)
+        window = cfg.LOST_STEPS_WINDOW
         if index_at == 0:
-            for extra in range(config.get("LOST_STEPS_WINDOW")):
+            for extra in range(window):
                 t_step = ticks_us()
                 advance()
                 wait = step_us - ticks_diff(ticks_us(), t_step)
@@ -310,22 +309,35 @@ class Scanner:
                 prev_index = now_index
         t_end = ticks_us()
         self.done = spr
-        self.pings = pings
-        self.pings_no_echo = no_echo
+        pings = self.pings
         self.scan_us = ticks_diff(t_end, t_start)
         # pings x round trip to max range, in ms (small int on a 32-bit board: at most 720 pings
         # (0.5 degree) x 382128 us (65535 mm) = 2.8e8 < 2**30)
-        self.tof_limit_ms = pings * tof_us(max_mm) // 1000
+        self.tof_limit_ms = pings * self.tof_us(max_mm) // 1000
         if index_at == 0:
             self.homed = False
-            raise ScanFault(wire.ERR_INDEX_NOT_FOUND, spr + config.get("LOST_STEPS_WINDOW"))
+            raise ScanFault(wire.ERR_INDEX_NOT_FOUND, spr + window)
         lost = index_at - spr
         self.lost_steps = lost
         if lost < 0:
             # the mark came early: the table is past it now; home again before the next scan
             self.homed = False
-        if lost > config.get("LOST_STEPS_TOLERANCE") or -lost > config.get("LOST_STEPS_TOLERANCE"):
+        tolerance = cfg.LOST_STEPS_TOLERANCE
+        if lost > tolerance or -lost > tolerance:
             raise ScanFault(wire.ERR_LOST_STEPS, lost)
+
+    def _store_range(self, r, i):
+        """Keep the range of the ping fired at sample i (the next slot of the profile)."""
+        if r < 0:
+            self.done = i
+            raise ScanFault(wire.ERR_SONAR_TIMEOUT, i)
+        max_mm = self.sonar_max_mm
+        if r == 0:
+            self.pings_no_echo += 1
+        elif r > max_mm:
+            r = max_mm
+        self.ranges[self.pings] = r
+        self.pings += 1
 
     def process(self):
         """Edge detection on the acquired profiles; the set CRC over the packed records."""
@@ -337,7 +349,6 @@ class Scanner:
         n = det.run(self.intensity, self.ranges, self.threshold_q8, self.half_width)
         self.heap_peak = max(self.heap_peak, _mem_alloc())
         # more edges than room: the detector kept the strongest max_features
-        self.features_dropped = 1 if det.overflow else 0
         if det.overflow:
             self.tx.log(wire.LOG_WARNING, b"more edges than max_features: kept the strongest")
         self.n_features = n
@@ -361,13 +372,13 @@ class Scanner:
         if k > wire.FEATURES_PER_FRAME:
             k = wire.FEATURES_PER_FRAME
         rec = self.detector.records
+        one = self._record
         out = self._packed
-        fmt = wire.FEATURE_FMT
         for j in range(k):
             o = _RECORD_LEN * (first + j)
-            struct.pack_into(fmt, out, _FEATURE_SIZE * j, rec[o], rec[o + 1], rec[o + 2],
-                             rec[o + 3], rec[o + 4], rec[o + 5], rec[o + 6], rec[o + 7],
-                             rec[o + 8])
+            for f in range(_RECORD_LEN):
+                one[f] = rec[o + f]
+            wire.pack_feature_into(out, _FEATURE_SIZE * j, one)
         return k
 
     def send_features(self, first, count):

@@ -42,8 +42,10 @@ EXIT_EOF = 1  # the stream closed (the host side is gone)
 class Service:
     """One link session over ``stream_in`` / ``stream_out`` with the board ``hw``."""
 
-    def __init__(self, hw, stream_in=None, stream_out=None, make_detector=None):
+    def __init__(self, hw, stream_in, stream_out, cfg, make_detector):
+        """``cfg``: the board's settings (config.resolve); ``make_detector``: see Scanner."""
         self.hw = hw
+        self.cfg = cfg
         if stream_in is None:
             stream_in = sys.stdin.buffer
         if stream_out is None:
@@ -58,7 +60,7 @@ class Service:
             break
         self.tx = wire.Sender(wire.stream_writer(stream_out))
         self.rx = wire.Receiver()
-        self.scanner = Scanner(hw, self.tx, self._poll_during_scan, make_detector)
+        self.scanner = Scanner(hw, self.tx, self._poll_during_scan, cfg, make_detector)
         self.next_scan_id = 1
         # the last SCAN started: (seq, scan id). A SCAN repeated with the same seq right after it
         # is the host retrying because the ACK was lost: ACK it again, do not scan twice.
@@ -93,7 +95,7 @@ class Service:
         spr = sc.samples_per_rev
         self.tx.info(config.FW_MAJOR, config.FW_MINOR, config.FW_PATCH, self.board_kind,
                      tt.motor_steps_per_rev, spr, 36000 // spr,
-                     sc.range_step_cdeg or config.get("SONAR_STEP_DDEG") * 10,
+                     sc.range_step_cdeg or self.cfg.SONAR_STEP_DDEG * 10,
                      sc.sonar_max_mm, sc.max_features, status, sc.scan_id if sc.has_scan else 0)
 
     def log(self, level, text):

@@ -31,7 +31,7 @@ import sys
 import main, service
 from boards.virtual import hw
 %s
-sys.exit(service.Service(hw, make_detector=main.detector_factory()).run())
+sys.exit(main.make_service(hw).run())
 """
 
 
@@ -161,7 +161,8 @@ def write(buf, n):
 tx = wire.Sender(write)
 def no_stop():
     return False
-sc = scanner.Scanner(hw, tx, no_stop, main.detector_factory())
+cfg = main.settings(hw)
+sc = scanner.Scanner(hw, tx, no_stop, cfg, main.detector_factory(cfg))
 print(sc.check(0, 0, 0, 10))
 sc.prepare(1)
 """ + _LOCKED_ACQUIRE + """
@@ -224,7 +225,7 @@ def test_tof_limit_stays_a_small_int_for_the_largest_configuration():
     # A 32-bit board's small ints end at 2**30. The largest product in the statistics is
     # pings x tof_us: at most 720 pings (0.5 degree, SONAR_MIN_STEP_DDEG) x the flight time to
     # 65535 mm (u16): round(2 x 65535 / 343000 s) = 382128 us -> 2.75e8 < 2**30.
-    code = "import scanner, config\nprint(scanner.tof_us(65535), config.DDEG_PER_REV // config.SONAR_MIN_STEP_DDEG)"
+    code = "import scanner, config\nprint(scanner.tof_us(65535, config.SOUND_MM_PER_S), config.DDEG_PER_REV // config.SONAR_MIN_STEP_DDEG)"
     tof, pings = map(int, run_micropython(code).stdout.split())
     assert tof == round(2 * 65535 * 1e6 / 343000)
     assert pings == 720
@@ -452,7 +453,7 @@ def test_noise_and_commands_during_a_scan_do_not_disturb_it(rig):
 SERVICE_LOCKED = """
 import sys, micropython, main, service
 from boards.virtual import hw
-svc = service.Service(hw, make_detector=main.detector_factory())
+svc = main.make_service(hw)
 sc = svc.scanner
 sc.check(0, 0, 0, 10)
 sc.prepare(1)

@@ -2,8 +2,13 @@
 fakes, and the project's own scan sequencer (firmware/scanner.py) running unchanged on it.
 
 Geometry of the shipped board.json: 200 steps/rev × 16 microsteps × 60/16 gear = 12000 motor steps
-per revolution; at 1000 steps/s one 0.1° sample (3.33 steps) takes 3333 µs. The HC-SR04's 60 ms
-cycle then bounds a 1° sonar scan at 360 × 60 ms = 21.6 s.
+per revolution; at 1350 steps/s (the PIO at 2 MHz: 2e6 // 1350 = 1481 cycles, 740.5 µs a step) one
+0.1° sample (3.33 steps) takes 2466 µs, ten of them 24.7 ms: a little more than the HC-SR04's cycle
+at 4 m (round trip 23.2 ms + 1 ms), so the motor never waits for the sonar and a revolution takes
+12000 × 740.5 µs = 8.886 s against the time-of-flight limit of 360 × 23.323 ms = 8.396 s (1.06 ×).
+
+The scan tests run the sequencer over 360 samples of 1° (33.3 motor steps each, one ping per
+sample): the same motion, pings and timing per degree as 3600 samples, a tenth of the simulation.
 """
 
 import json
@@ -22,8 +27,8 @@ def test_exports_the_board_wiring_interface():
     r = mpy_json("""
 import json
 from boards.rp2040 import hw
-import config
-config.apply(hw.FW_CONFIG)          # every override is a name config.py knows
+import main
+cfg = main.settings(hw)          # every override is a name config.py knows
 tt = hw.turntable
 c = hw.clock
 t = c.ticks_us()
@@ -34,14 +39,15 @@ print(json.dumps({
     "index": tt.at_index(), "line": hw.line.read(), "cycle": hw.sonar.cycle_us(4000),
     "dt": c.ticks_diff(c.ticks_us(), t) >= 10,
     "sonar": type(hw.sonar).__name__, "line_kind": type(hw.line).__name__,
-    "max_mm": config.get("SONAR_MAX_MM")}))
+    "max_mm": cfg.SONAR_MAX_MM}))
 """)
     assert r["kind"] == 1 and r["pose"] is None
     assert r["fw"] == {"SONAR_MAX_MM": 4000, "SONAR_STEP_DDEG": 10} and r["max_mm"] == 4000
-    assert (r["spr"], r["msr"], r["step_us"]) == (3600, 12000, 3333)
+    assert (r["spr"], r["msr"], r["step_us"]) == (3600, 12000, 2466)
     assert r["index"] is False          # pull-up, no magnet: active-low sensor idle
     assert r["line"] == 0               # ADC with nothing attached reads 0
-    assert r["cycle"] == 60000 and r["dt"]
+    # board.json's 24 ms cycle, raised to the round trip to 4 m (23200 µs) + 1 ms for the rise
+    assert r["cycle"] == 24200 and r["dt"]
     assert (r["sonar"], r["line_kind"]) == ("HCSR04", "TSL1401")
 
 
@@ -70,6 +76,9 @@ print(json.dumps({"kind": type(sonar).__name__, "mm": sonar.ping_mm(4000), "cycl
     ('cfg["sonar"]["kind"] = "lidar"', "board.json: sonar.kind = 'lidar' is not hcsr04 or maxbotix_pw"),
     ('cfg["pins"]["index"] = 40', "board.json: pins.index = 40 is not an integer in 0..29"),
     ('cfg["turntable"]["step_rate_hz"] = 50000', "board.json: ramp of "),
+    ('cfg["pins"]["line_clk"] = 12', "board.json: pins.line_clk = 12 must be pins.line_si + 1"),
+    ('cfg["line"]["pio_sm"] = 0', "board.json: line.pio_sm and turntable.pio_sm are the same"),
+    ('cfg["line"]["exposure_us"] = 20', "board.json: line.exposure_us = 20 is not an integer in 53.."),
 ])
 def test_bad_board_json_names_key_and_value(edit, message):
     r = mpy_json("""
@@ -108,13 +117,15 @@ print(json.dumps({"seen": seen, "again": again, "edges": idx.edges,
 
 
 SCAN = """
-import json, machine, fakehw
+import json, machine, fakehw, rp2
 from fakehw import FakeClock
 from boards.rp2040 import hw
-import config, scanner, main
+import scanner, main
 
 cfg = hw.load_config()
+cfg["turntable"]["samples_per_rev"] = 360
 clock = FakeClock()
+rp2.attach_clock(clock)          # one simulated time for the state machines, DMA and chip models
 tt, line, sonar, fw = hw.build(cfg, clock=clock)
 P = cfg["pins"]
 M = tt.motor_steps_per_rev
@@ -131,21 +142,25 @@ class Scene(fakehw.TSL1401):
         return 3000 if M // 4 <= p < M // 2 else 1000
 
 chip = Scene(machine.PINS[P["line_si"]], machine.PINS[P["line_clk"]], machine.ADCS[P["line_ao"]])
-config.apply(fw)
 
 class Board:
     pass
 
 b = Board()
 b.turntable, b.line, b.sonar, b.clock, b.pose, b.BOARD_KIND = tt, line, sonar, clock, None, 1
+b.FW_CONFIG = fw
 
 class Tx:
     def progress(self, *a):
         pass
 
-s = scanner.Scanner(b, Tx(), lambda: False, main.detector_factory())
+c = main.settings(b)
+s = scanner.Scanner(b, Tx(), lambda: False, c, main.detector_factory(c))
 out = {"check": s.check(0, 0, 0, 0)}
 s.prepare(1)
+st = tt._stepper
+sm = st._sm
+first_rise = sm.n_rises
 import micropython
 fault = None
 allocated = False
@@ -162,10 +177,14 @@ if LOCK:
 out["fault"] = None if fault is None else [fault.code, fault.detail]
 out["allocated"] = allocated
 inten = s.intensity
+rises = [sm.rises[k] for k in range(first_rise, min(sm.n_rises, len(sm.rises)))]
 out.update({"lost": s.lost_steps, "pings": s.pings, "no_echo": s.pings_no_echo,
-            "scan_us": s.scan_us, "ranges": sorted(set(s.ranges)),
+            "scan_us": s.scan_us, "tof_limit_ms": s.tof_limit_ms, "ranges": sorted(set(s.ranges)),
             "edges": [i for i in range(1, s.samples_per_rev) if inten[i] != inten[i - 1]],
-            "levels": sorted(set(inten)), "violations": chip.violations})
+            "levels": sorted(set(inten)), "violations": chip.violations, "gaps": st.gaps,
+            "cruise": st.cruise_cycles, "periods": [b - a for a, b in zip(rises, rises[1:])],
+            "line_waits": line.waits, "busy": sonar.busy, "ignored": echo.ignored,
+            "min_ping_spacing": echo.min_spacing_us})
 print(json.dumps(out))
 """
 
@@ -175,17 +194,31 @@ def test_scan_sequencer_runs_unchanged_on_the_rp2040_wiring():
     assert r["allocated"] is False
     assert r["check"] == 0 and r["fault"] is None and r["lost"] == 0
     assert r["pings"] == 360 and r["no_echo"] == 0 and r["ranges"] == [1000]   # 5800 µs / 5.8
-    # the panel spans motor positions M/4..M/2 after the mark: samples 900..1799 exactly, so
-    # every sample is read where the table really is
-    assert r["edges"] == [900, 1800]
+    assert r["busy"] == 0 and r["ignored"] == 0
+    # the panel spans motor positions M/4..M/2 after the mark: exactly 90 samples; the profile
+    # trails the table by under two samples (the stepper's 4-word backlog, and each sample is the
+    # frame exposed during the turn from the one before)
+    first, last = r["edges"]
+    assert last - first == 90 and 90 <= first <= 92
     assert r["levels"] == [1000, 3000] and r["violations"] == 0
-    # sonar-bound: 360 pings × 60 ms (HC-SR04 cycle), plus under one sample of slack
-    assert 21_600_000 <= r["scan_us"] <= 21_600_000 + 60_000
+    # the queue never runs dry: no gap, and every step after the ramp at the cruise period
+    # (realised as 2·((1481 − 5) >> 1) + 5 = 1481 cycles; the ramp's first steps are longer)
+    assert r["gaps"] == 0
+    assert r["cruise"] == 1481
+    cruise = [p for p in r["periods"] if p <= 1481]
+    assert set(cruise) == {1481} and max(r["periods"][len(r["periods"]) // 10:]) == 1481
+    # only the first read waited for its frame (the rest were done while the table turned)
+    assert r["line_waits"] == 1
+    # motor-bound: 12000 steps × 740.5 µs = 8.886 s, plus the ramp from rest; within 1.2 × the
+    # time-of-flight limit (360 × 23.323 ms = 8396 ms); pings never closer than the 24.2 ms cycle
+    assert r["tof_limit_ms"] == 8396
+    assert 8_886_000 <= r["scan_us"] <= 1.2 * 8_396_280
+    assert r["min_ping_spacing"] >= 24200
 
 
 def test_lost_motor_steps_show_as_a_late_index():
-    # every 1000th pulse lost: 12 steps per revolution = 3.6 samples of 3.33 steps
+    # every 100th pulse lost: 120 steps per revolution = 3.6 samples of 33.3 steps
     # (not under heap_lock: raising the fault allocates the exception, by the sequencer's design)
-    r = mpy_json(SCAN.replace("LOSE", "1000").replace("LOCK", "False"))
+    r = mpy_json(SCAN.replace("LOSE", "100").replace("LOCK", "False"))
     assert r["fault"] is not None and r["fault"][0] == 3      # wire.ERR_LOST_STEPS
     assert r["lost"] in (3, 4)

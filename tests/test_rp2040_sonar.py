@@ -1,6 +1,9 @@
 """HC-SR04 and MaxBotix LV-EZ (PW) drivers under the unix port, against the pin-level chip models
 in tests/mpy_lib/fakehw.py (datasheet behaviour: echo widths, no-target pulses, dead lines).
 
+The HC-SR04 model changes its echo pin on the simulated clock, so the driver's echo IRQ stamps the
+edges as time passes: ``fire`` returns after the 12 µs trigger and the echo is timed meanwhile.
+
 Expected ranges: HC-SR04 µs/58 = cm (datasheet), so 5800 µs → 100 cm = 1000 mm; LV-EZ 147 µs per
 inch, so 100 in = 14700 µs → 2540 mm. FakeClock wraps at 2**30 like the board's ticks and starts
 5 ms before a wrap, so the cycle guard's ticks_diff is exercised across it.
@@ -19,11 +22,11 @@ import fakehw
 from fakehw import FakeClock, NO_TARGET, DEAD, STUCK_HIGH
 from boards.rp2040.sonar import HCSR04, MaxBotixPW
 
-def hc():
+def hc(cycle_us=60000):
     clock = FakeClock()
     trig, echo = Pin(6, Pin.OUT), Pin(7, Pin.IN)
     chip = fakehw.HCSR04(trig, echo, clock)
-    return chip, HCSR04(trig, echo, clock=clock), clock
+    return chip, HCSR04(trig, echo, clock=clock, cycle_us=cycle_us), clock
 
 def ez(rx=True):
     clock = FakeClock()
@@ -74,6 +77,42 @@ print(json.dumps({"min_spacing": chip.min_spacing_us, "triggers": chip.triggers,
     # 10 m: round trip 58 µs/cm × 1000 cm = 58000 µs, plus 1000 µs for the echo to rise
     assert r["cycle10m"] == 60000 and r["cycle10m"] >= 58000
     
+
+def test_hcsr04_echo_is_timed_in_the_background():
+    # fire returns after the trigger (12 µs); the caller works for 24 ms; echo_mm then has the
+    # range without waiting: the IRQ stamped the rise (460 µs) and the fall (460 + 5800 µs)
+    r = mpy_json("""
+chip, s, clock = hc(24000)
+t0 = clock.elapsed_us
+s.fire(4000)
+t1 = clock.elapsed_us
+clock.sleep_us(24000)
+t2 = clock.elapsed_us
+mm = s.echo_mm()
+print(json.dumps({"fire_us": t1 - t0, "echo_wait": clock.elapsed_us - t2, "mm": mm,
+                  "irqs": s.irqs, "cycle": s.cycle_us(4000)}))
+""")
+    assert r == {"fire_us": 12, "echo_wait": 0, "mm": 1000, "irqs": 2,
+                 # board.json's 24 ms cycle is below the round trip to 4 m (23200 µs) + 1 ms rise
+                 "cycle": 24200}
+
+
+def test_hcsr04_still_reporting_nothing_skips_the_next_ping():
+    # the module's own 38 ms "nothing in range" pulse outlasts a 24.2 ms cycle: the next trigger
+    # would be ignored by the chip, so the driver sends none and reads no echo (not a fault)
+    r = mpy_json("""
+chip, s, clock = hc(24000)
+chip.echo_us = NO_TARGET
+a = s.ping_mm(4000)     # waits out its 24.2 ms limit: 0; the echo stays high until 38.5 ms
+b = s.ping_mm(4000)     # fired at 24.2 ms
+chip.echo_us = 5800
+clock.sleep_us(40000)
+c = s.ping_mm(4000)
+print(json.dumps({"mm": [a, b, c], "busy": s.busy, "faults": s.faults, "ignored": chip.ignored,
+                  "triggers": chip.triggers}))
+""")
+    assert r == {"mm": [0, 0, 1000], "busy": 1, "faults": 0, "ignored": 0, "triggers": 2}
+
 
 @pytest.mark.parametrize("pw_us,rx,expected_mm", [
     (14700, True, 2540),       # 100 in

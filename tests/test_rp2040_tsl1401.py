@@ -1,8 +1,10 @@
-"""TSL1401 line-sensor driver under the unix port, against the pin-level model in fakehw.py.
+"""TSL1401 line-sensor driver under the unix port, against the pin-level model in fakehw.py and
+the PIO/DMA/ADC simulator in tests/mpy_lib/rp2.py (one simulated clock for all of them).
 
 The model follows the datasheet: SI high at a CLK rising edge starts a readout, pixel k is on AO
 after the (k+1)-th rising edge, the 129th clock ends it, and the first frame after power-up is junk
-(the model returns 4095 for all of it). Expected means are computed here from the pixel values.
+(the model returns 4095 for all of it). Expected means are computed here from the pixel values;
+expected timings from the PIO program (firmware/boards/rp2040/tsl1401.py, 5 MHz: 0.2 µs a cycle).
 """
 
 import json
@@ -13,7 +15,7 @@ import pytest
 from conftest import run_micropython
 
 PRELUDE = """
-import json, micropython
+import json, micropython, machine, rp2
 from machine import ADC, Pin
 import fakehw
 from fakehw import FakeClock
@@ -21,15 +23,19 @@ from boards.rp2040.tsl1401 import TSL1401
 
 def make(n=16, exposure_us=2000):
     clock = FakeClock()
-    si, clk = Pin(10, Pin.OUT), Pin(11, Pin.OUT)
+    rp2.attach_clock(clock)
+    si = Pin(10, Pin.OUT)
     adc = ADC(Pin(26))
-    chip = fakehw.TSL1401(si, clk, adc)
-    return chip, TSL1401(si, clk, adc, pixels_averaged=n, exposure_us=exposure_us, clock=clock), clock
+    s = TSL1401(4, si, 26, pixels_averaged=n, exposure_us=exposure_us)
+    chip = fakehw.TSL1401(si, machine.PINS[11], adc)
+    return chip, s, clock
 
 def report(chip, s, values, clock=None):
+    sm = s._sm
+    si = [sm.bit_rises[0][k] for k in range(sm.n_bit_rises[0])]
     return {"values": values, "frames": chip.frames, "violations": chip.violations,
             "floating": chip.floating_reads, "reads": list(chip.reads_per_pixel),
-            "slept": clock.slept_us if clock else 0}
+            "si_gaps": [si[k + 1] - si[k] for k in range(len(si) - 1)]}
 """
 
 
@@ -45,42 +51,94 @@ def test_first_frame_discarded_and_central_pixels_averaged():
 chip, s, clock = make(16)
 for i in range(128):
     chip.pixels[i] = 16 * i + 3     # distinct per pixel: the mean tells which were averaged
+t0 = clock.elapsed_us
 v = s.read()
-print(json.dumps(report(chip, s, [v], clock)))
+r = report(chip, s, [v])
+r["first_read_us"] = clock.elapsed_us - t0
+r["frame_us"] = s.frame_us()
+print(json.dumps(r))
 """)
     # pixels 56..71 (centre 16 of 128): mean of 16i+3 = 16·63.5 + 3 = 1019
     assert r["values"] == [1019]
-    assert r["frames"] == 2                       # the junk frame was read out and thrown away
+    # the flush (the junk frame) and the kept frame; the next frame's flush has started
+    assert r["frames"] == 3
     assert r["violations"] == 0 and r["floating"] == 0   # >= 129 clocks between SI, AO always valid
-    # the ADC is read only for the window (56..71), once each
+    # the ADC converts only the window (56..71), once each
     assert [i for i, n in enumerate(r["reads"]) if n] == list(range(56, 72))
     assert set(n for n in r["reads"] if n) == {1}
-    assert r["slept"] == 2000                     # exposure between the flush and the kept frame
+    # flush SI to readout SI: exactly the exposure, 2000 µs = 10000 cycles
+    assert r["si_gaps"][0] == 10000
+    # the first read waits for a whole frame: 5·2000 + 263 + 17·16 = 10535 cycles = 2107 µs,
+    # polled once a µs
+    assert r["frame_us"] == 2107 and 2107 <= r["first_read_us"] <= 2108
 
 
 def test_every_read_has_the_same_exposure():
     # pixels integrate from one readout to the next: reading after a long pause must not give a
-    # brighter sample, so each read flushes and exposes for exposure_us
+    # brighter sample, so every frame flushes and exposes for exposure_us, timed by the PIO
     r = mpy_json("""
 chip, s, clock = make(16, exposure_us=1500)
 a = s.read()
-clock.sleep_us(60000)          # a sonar ping between two samples
+clock.sleep_us(60000)          # a stall between two samples
 b = s.read()
-print(json.dumps(report(chip, s, [a, b], clock)))
+clock.sleep_us(2000)
+c = s.read()
+r = report(chip, s, [a, b, c])
+r["waits"] = s.waits
+print(json.dumps(r))
 """)
-    assert r["frames"] == 4 and r["violations"] == 0
-    assert r["slept"] == 60000 + 2 * 1500
+    assert r["violations"] == 0
+    # SI edges: flush, readout, flush, readout, ...: every flush→readout gap is 1500 µs (7500
+    # cycles), whatever came between the frames
+    assert r["si_gaps"][0::2] == [7500] * 3         # three frames read, the fourth started
+    assert r["waits"] == 1                      # only the first read waited for its frame
 
 
-@pytest.mark.parametrize("n,first", [(1, 63), (8, 60), (128, 0)])
+def test_pixel_clock_and_sample_instants_match_the_datasheets():
+    r = mpy_json("""
+chip, s, clock = make(16)
+s.read()
+sm = s._sm
+clk = [sm.bit_rises[1][k] for k in range(sm.n_bit_rises[1])]
+clk_low = [sm.bit_falls[1][k] for k in range(sm.n_bit_falls[1])]
+si_hi = [sm.bit_rises[0][k] for k in range(sm.n_bit_rises[0])]
+si_lo = [sm.bit_falls[0][k] for k in range(sm.n_bit_falls[0])]
+pushes = [sm.pushes[k] for k in range(sm.n_pushes)]
+print(json.dumps({"clk": clk, "clk_low": clk_low, "si_hi": si_hi, "si_lo": si_lo,
+                  "pushes": pushes, "conversions": rp2.ADC.conversions}))
+""")
+    clk, pushes = r["clk"], r["pushes"]
+    # two whole readouts (flush + kept), then the next frame has begun
+    assert len(clk) >= 2 * 129
+    kept = clk[129:258]
+    # SI is high one cycle (0.2 µs) before the CLK edge that clocks it in (setup >= 20 ns) and
+    # falls after it (hold >= 0)
+    assert r["si_hi"][1] == kept[0] - 1 and r["si_lo"][1] > kept[0]
+    # plain pixels at 2.5 MHz (2 cycles: 0.4 µs), CLK high 1 cycle (0.2 µs >= 50 ns): <= 8 MHz
+    periods = [b - a for a, b in zip(kept, kept[1:])]
+    assert min(periods) == 2
+    highs = [lo - hi for hi, lo in zip(clk, r["clk_low"])]
+    assert min(highs) >= 1
+    # one conversion per central pixel, started 1.0 µs (5 cycles) after the edge that put the
+    # pixel on AO (the first: 1.4 µs, the pull of the window's count comes between) and held
+    # 2.8 µs (14 cycles) before the next edge: a conversion takes 2 µs
+    assert len(pushes) == 16 and r["conversions"] == 16
+    for k, t in enumerate(pushes):
+        edge = kept[56 + k]                     # edge 0 puts pixel 0 on AO: edge 56 → pixel 56
+        assert t - edge == (7 if k == 0 else 5) and kept[57 + k] - t == 14
+
+
+@pytest.mark.parametrize("n,first", [(1, 63), (8, 60), (126, 1)])
 def test_window_is_centred(n, first):
     r = mpy_json("""
 chip, s, clock = make(%d)
 for i in range(128):
     chip.pixels[i] = 10 * i
-print(json.dumps({"v": s.read(), "first": s.first_pixel}))
+print(json.dumps({"v": s.read(), "first": s.first_pixel, "violations": chip.violations,
+                  "reads": list(chip.reads_per_pixel)}))
 """ % n)
-    assert r["first"] == first
+    assert r["first"] == first and r["violations"] == 0
+    assert [i for i, c in enumerate(r["reads"]) if c] == list(range(first, first + n))
     # mean of 10i over first..first+n-1, rounded half up
     assert r["v"] == (sum(10 * i for i in range(first, first + n)) + n // 2) // n
 
@@ -198,6 +256,7 @@ def reads():
         t += s.read()
     return t
 reads()
+ok = None                  # the global exists before the lock (a new global may grow the dict)
 micropython.heap_lock()
 try:
     reads()
@@ -210,7 +269,7 @@ print(json.dumps({"ok": ok, "violations": chip.violations}))
     assert r == {"ok": True, "violations": 0}
 
 
-@pytest.mark.parametrize("n", [0, 129, 200])
+@pytest.mark.parametrize("n", [0, 127, 200])
 def test_bad_pixel_count_names_the_value(n):
     r = mpy_json("""
 try:

@@ -50,7 +50,7 @@ SERVE = """
 import sys
 import main, service
 from boards.virtual import hw
-sys.exit(service.Service(hw, make_detector=main.detector_factory()).run())
+sys.exit(main.make_service(hw).run())
 """
 
 _T_REPL = 0x06

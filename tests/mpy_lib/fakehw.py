@@ -10,12 +10,27 @@ _TICKS_MASK = _TICKS_PERIOD - 1
 _TICKS_HALF = _TICKS_PERIOD >> 1
 
 
+_EVENTS = 8
+
+
 class FakeClock:
-    """Simulated time with the board's 30-bit tick wrap; starts just before a wrap on purpose."""
+    """Simulated time with the board's 30-bit tick wrap; starts just before a wrap on purpose.
+
+    ``elapsed_us`` counts from construction, unwrapped. ``at(delay_us, fn, arg)`` schedules a chip
+    model's pin change: it runs when the clock passes that time (events in time order, state
+    machines of an attached rp2 fake caught up to each event first). No allocation per call.
+    """
 
     def __init__(self, start_us=_TICKS_PERIOD - 5000):
+        from array import array
+
         self.now_us = start_us & _TICKS_MASK
+        self.elapsed_us = 0
         self.slept_us = 0
+        self.listener = None          # rp2.attach_clock: state machines run as time passes
+        self._ev_t = array("i", [0] * _EVENTS)
+        self._ev_fn = [None] * _EVENTS
+        self._ev_arg = array("i", [0] * _EVENTS)
 
     def ticks_us(self):
         return self.now_us
@@ -28,11 +43,43 @@ class FakeClock:
 
     def sleep_us(self, n):
         if n > 0:
-            self.now_us = (self.now_us + n) & _TICKS_MASK
             self.slept_us += n
+            self.advance(n)
+
+    def at(self, delay_us, fn, arg=0):
+        for k in range(_EVENTS):
+            if self._ev_fn[k] is None:
+                self._ev_t[k] = self.elapsed_us + delay_us
+                self._ev_fn[k] = fn
+                self._ev_arg[k] = arg
+                return
+        raise OSError("fakehw: too many pending events")
+
+    def _to(self, t):
+        self.now_us = (self.now_us + t - self.elapsed_us) & _TICKS_MASK
+        self.elapsed_us = t
+        if self.listener is not None:
+            self.listener(t)
 
     def advance(self, n):
-        self.now_us = (self.now_us + n) & _TICKS_MASK
+        if n <= 0:
+            return
+        target = self.elapsed_us + n
+        while True:
+            k_next = -1
+            for k in range(_EVENTS):
+                if self._ev_fn[k] is not None and self._ev_t[k] <= target and \
+                        (k_next < 0 or self._ev_t[k] < self._ev_t[k_next]):
+                    k_next = k
+            if k_next < 0:
+                break
+            t = self._ev_t[k_next]
+            if t > self.elapsed_us:
+                self._to(t)
+            fn = self._ev_fn[k_next]
+            self._ev_fn[k_next] = None
+            fn(self._ev_arg[k_next])
+        self._to(target)
 
 
 # Scripted echo values besides a width in µs
@@ -42,7 +89,10 @@ STUCK_HIGH = -3  # the echo line never falls
 
 
 class HCSR04:
-    """HC-SR04: a trigger high >= 10 µs starts a burst; echo rises ~460 µs later for the round trip."""
+    """HC-SR04: a trigger high >= 10 µs starts a burst; echo rises ~460 µs later for the round trip.
+
+    The echo pin changes on the clock (``FakeClock.at``), so an IRQ-driven driver sees its edges as
+    time passes. A trigger while the echo is still high is ignored, as the module does."""
 
     ECHO_DELAY_US = 460
     NO_TARGET_US = 38000
@@ -52,13 +102,15 @@ class HCSR04:
         trig.device = self
         echo.device = self
         self.echo_us = 5800          # scripted: width in µs or NO_TARGET / DEAD / STUCK_HIGH
-        self.armed = False
         self.triggers = 0
         self.short_triggers = 0
+        self.ignored = 0             # triggers while the echo was high
         self.last_trigger_us = 0
         self.min_spacing_us = 1 << 29
         self._rise = 0
         self._last_fire = None
+        self._echo_high = self._on_echo_high   # bound once: the clock holds them
+        self._echo_low = self._on_echo_low
 
     def pin_changed(self, pin, v):
         if pin is not self.trig:
@@ -72,35 +124,32 @@ class HCSR04:
         if width < 10:
             self.short_triggers += 1
             return
+        if self.echo._level:
+            self.ignored += 1
+            return
         if self._last_fire is not None:
             spacing = self.clock.ticks_diff(now, self._last_fire)
             if spacing < self.min_spacing_us:
                 self.min_spacing_us = spacing
         self._last_fire = now
         self.triggers += 1
-        self.armed = True
+        w = self.echo_us
+        if w == DEAD:
+            return
+        self.clock.at(self.ECHO_DELAY_US, self._echo_high)
+        if w == NO_TARGET:
+            w = self.NO_TARGET_US
+        if w != STUCK_HIGH:
+            self.clock.at(self.ECHO_DELAY_US + w, self._echo_low)
+
+    def _on_echo_high(self, arg):
+        self.echo.drive(1)
+
+    def _on_echo_low(self, arg):
+        self.echo.drive(0)
 
     def level(self, pin):
         return pin._level
-
-    def pulse_us(self, pin, level, timeout_us):
-        clock = self.clock
-        if not self.armed or self.echo_us == DEAD:
-            clock.advance(timeout_us)
-            return -2
-        self.armed = False
-        if self.ECHO_DELAY_US > timeout_us:
-            clock.advance(timeout_us)
-            return -2
-        clock.advance(self.ECHO_DELAY_US)
-        width = self.echo_us
-        if width == NO_TARGET:
-            width = self.NO_TARGET_US
-        if width == STUCK_HIGH or width > timeout_us:
-            clock.advance(timeout_us)
-            return -1
-        clock.advance(width)
-        return width
 
 
 class MaxBotixPW:

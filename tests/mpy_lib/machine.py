@@ -94,6 +94,27 @@ class ADC:
         return (raw << 4) | (raw >> 8)
 
 
+class _Mem32:
+    """``machine.mem32``: register writes land in ``regs``; ADC CS is the fake converter's (rp2)."""
+
+    def __init__(self):
+        self.regs = {}
+
+    def __getitem__(self, addr):
+        return self.regs.get(addr, 0)
+
+    def __setitem__(self, addr, v):
+        import rp2
+
+        if addr == rp2.ADC_CS:
+            rp2.ADC.write_cs(v)
+        else:
+            self.regs[addr] = v
+
+
+mem32 = _Mem32()
+
+
 def time_pulse_us(pin, pulse_level, timeout_us=1000000):
     """Delegates to the pin's device; a pin with nothing attached never sees a pulse start (-2)."""
     if pin.device is None:

@@ -12,6 +12,8 @@ when the caller waits on it (``put`` into a full FIFO, ``tx_fifo()``, ``drain()`
 
 from array import array
 
+import machine
+
 
 class PIO:
     IN_LOW = 0
@@ -127,6 +129,12 @@ class _Emit:
     def set(self, dest, data):
         return self.word(0xE000 | dest << 5 | data)
 
+    def push(self, a=0, b=0):
+        v = a | b
+        if not v & 1:
+            v |= 0x20
+        return self.word(0x8000 | (v & 0x60))
+
     def _unsupported(self, *a):
         raise PIOASMError("fake PIO: instruction not simulated")
 
@@ -139,6 +147,25 @@ _CONSTS = {
 }
 
 
+_ASM_NAMES = ("wrap_target", "wrap", "label", "word", "nop", "jmp", "out", "pull", "mov", "set",
+              "push")
+
+
+def asm_pio_encode(instr, sideset_count=0, sideset_opt=False):
+    """One instruction (a string, as ``StateMachine.exec`` takes it) as its 16-bit word."""
+    emit = _Emit(sideset_init=None if not sideset_count else (0,) * sideset_count)
+    emit.wrap_used = True
+    emit.start(0)
+    emit.opt = sideset_opt
+    emit.delay_max = 31 >> (sideset_count + (1 if sideset_opt else 0))
+    emit.pass_ = 1
+    env = dict(_CONSTS)
+    for name in _ASM_NAMES:
+        env[name] = getattr(emit, name)
+    eval(instr, env)
+    return emit.prog[0][0]
+
+
 def asm_pio(**kw):
     emit = _Emit(**kw)
 
@@ -147,9 +174,9 @@ def asm_pio(**kw):
         saved = gl.copy()
         gl.clear()
         gl.update(_CONSTS)
-        for name in ("wrap_target", "wrap", "label", "word", "nop", "jmp", "out", "pull", "mov", "set"):
+        for name in _ASM_NAMES:
             gl[name] = getattr(emit, name)
-        for name in ("wait", "in_", "push", "irq"):
+        for name in ("wait", "in_", "irq"):
             gl[name] = emit._unsupported
         try:
             emit.start(0)
@@ -166,12 +193,173 @@ def asm_pio(**kw):
 
 _MASK32 = 0xFFFFFFFF
 
+# -- the simulated chip's clock -------------------------------------------------------------------
+# ``attach_clock(clock)`` (a fakehw.FakeClock) makes simulated time one: every active state machine
+# runs as the clock advances, and a driver's busy-wait on a machine or a DMA channel (polling
+# ``tx_fifo()``, ``DMA.active()``, a ``put`` into a full FIFO) advances the clock 1 µs per poll,
+# about what one poll costs on the chip. Without a clock, machines run only while waited on.
+_SIM = [None]          # the attached clock
+_SMS = []              # every StateMachine constructed
+_DMAS = []             # every DMA channel claimed
+
+
+def attach_clock(clock):
+    _SIM[0] = clock
+    clock.listener = _catch_up
+    for sm in _SMS:
+        sm.cycles = clock.elapsed_us * sm.cyc_per_us
+
+
+def _catch_up(elapsed_us):
+    for sm in _SMS:
+        if sm.running:
+            sm._run(0, elapsed_us * sm.cyc_per_us)
+
+
+def _spin():
+    """One busy-wait poll: 1 µs passes (False when no clock is attached)."""
+    clock = _SIM[0]
+    if clock is None:
+        return False
+    clock.advance(1)
+    return True
+
+
+# -- registers the drivers touch (RP2040 datasheet §4.9.6 ADC, §3.7 PIO, §2.5.7 DMA) --------------
+ADC_CS = 0x4004C000
+ADC_FCS = 0x4004C008
+ADC_FIFO = 0x4004C00C
+DREQ_ADC = 36
+_PIO_BASES = (0x50200000, 0x50300000)
+
+
+def _rxf_address(sm_id):
+    return _PIO_BASES[sm_id >> 2] + 0x20 + 4 * (sm_id & 3)
+
+
+def _dreq_rx(sm_id):
+    return (4, 12)[sm_id >> 2] + (sm_id & 3)
+
+
+class _Adc:
+    """The converter behind ADC CS / FCS / FIFO: a write of START_ONCE to CS converts the selected
+    channel (machine.ADCS[26 + AINSEL]'s device) at once; the result goes to the FIFO when FCS.EN,
+    and on to a DMA channel reading the FIFO with TREQ = DREQ_ADC."""
+
+    def __init__(self):
+        self.fifo = array("H", [0] * 4)
+        self.level = 0
+        self.overflows = 0
+        self.conversions = 0
+
+    def write_cs(self, v):
+        machine.mem32.regs[ADC_CS] = v & ~4
+        if not v & 4 or not v & 1:
+            return
+        adc = machine.ADCS.get(26 + ((v >> 12) & 7))
+        raw = 0 if adc is None else (adc.raw if adc.device is None else adc.device.adc_raw(adc))
+        self.conversions += 1
+        fcs = machine.mem32.regs.get(ADC_FCS, 0)
+        if not fcs & 1:
+            return
+        if fcs & 8:
+            for ch in _DMAS:
+                if ch._active and ch.read == ADC_FIFO and ch.treq == DREQ_ADC:
+                    ch._transfer(raw)
+                    return
+        if self.level < 4:
+            self.fifo[self.level] = raw
+            self.level += 1
+        else:
+            self.overflows += 1
+
+
+ADC = _Adc()
+
+
+def _bus_write(addr, v):
+    if addr == ADC_CS:
+        ADC.write_cs(v)
+    else:
+        machine.mem32.regs[addr] = v
+
+
+class DMA:
+    """A DMA channel: ``config``/``active``/``pack_ctrl`` as the rp2 port has them (CTRL laid out as
+    the datasheet's CH_CTRL_TRIG). Paced channels move one word per event: a push into the RX FIFO
+    their ``read`` names, a conversion for DREQ_ADC; the write side is an address or a buffer."""
+
+    _next = [0]
+
+    def __init__(self):
+        self.channel = DMA._next[0]
+        DMA._next[0] += 1
+        self.read = 0
+        self.write = 0
+        self.count = 0
+        self.ctrl = 0
+        self.treq = 0x3F
+        self._active = False
+        self._index = 0
+        self.transfers = 0
+        _DMAS.append(self)
+
+    def pack_ctrl(self, default=None, *, enable=True, high_pri=False, size=2, inc_read=True,
+                  inc_write=True, ring_size=0, ring_sel=False, chain_to=None, treq_sel=0x3F,
+                  irq_quiet=True, bswap=False, sniff_en=False):
+        chain = self.channel if chain_to is None else chain_to
+        return (int(enable) | int(high_pri) << 1 | size << 2 | int(inc_read) << 4
+                | int(inc_write) << 5 | ring_size << 6 | int(ring_sel) << 10 | chain << 11
+                | treq_sel << 15 | int(irq_quiet) << 21 | int(bswap) << 22 | int(sniff_en) << 23)
+
+    def config(self, read=None, write=None, count=None, ctrl=None, trigger=False):
+        if read is not None:
+            self.read = read
+        if write is not None:
+            self.write = write
+            self._index = 0
+        if count is not None:
+            self.count = count
+        if ctrl is not None:
+            self.ctrl = ctrl
+            self.treq = (ctrl >> 15) & 0x3F
+        if trigger:
+            if self.treq == 0x3F:
+                raise ValueError("fake DMA: unpaced transfers not simulated")
+            self._active = bool(self.ctrl & 1) and self.count > 0
+
+    def active(self, v=None):
+        if v is not None:
+            self._active = bool(v) and self.count > 0
+            return None
+        if self._active and not _spin():
+            for sm in _SMS:              # no clock: run the machines until they wait on a word
+                if sm.running:
+                    sm._run(0)
+        return self._active
+
+    def _transfer(self, v):
+        w = self.write
+        if isinstance(w, int):
+            _bus_write(w, v)
+        else:
+            w[self._index] = v
+            self._index += 1
+        self.transfers += 1
+        self.count -= 1
+        if self.count <= 0:
+            self._active = False
+
+    def close(self):
+        self._active = False
+
 
 class StateMachine:
     def __init__(self, id, prog=None, freq=125000000, *, sideset_base=None, set_base=None,
-                 out_base=None, in_base=None, jmp_pin=None, log_size=30000):
+                 out_base=None, in_base=None, jmp_pin=None, log_size=16384):
         self.id = id
         self.freq = freq
+        self.cyc_per_us = freq // 1000000
         self.prog = prog[0]
         ex = prog[_EXECCTRL]
         self.wrap_bottom = (ex >> 7) & 31
@@ -179,47 +367,111 @@ class StateMachine:
         self.side_opt = (ex >> 30) & 1
         init = prog[_SIDESET_INIT]
         bits = 0 if init is None else (1 if isinstance(init, int) else len(init))
+        self.side_bits = bits
         self.side_total = bits + self.side_opt
         self.delay_mask = 31 >> self.side_total
         self.side_shift = 5 - self.side_total
         self.out_right = (prog[_SHIFTCTRL] >> 19) & 1
         self.depth = 8 if (prog[_SHIFTCTRL] >> 30) & 1 else 4
+        # side-set pins: the base Pin and the next GPIOs (machine.Pin objects, made if missing)
+        self.side_pins = []
+        if sideset_base is not None:
+            for k in range(bits):
+                gpio = sideset_base.id + k
+                pin = machine.PINS.get(gpio)
+                self.side_pins.append(pin if pin is not None else machine.Pin(gpio, machine.Pin.OUT))
         self.sideset_pin = sideset_base
         self.set_pin = set_base
         self.fifo = array("I", [0] * 8)
         self.head = 0
         self.count = 0
-        self.rises = array("I", [0] * log_size)   # cycle number of each side-set rising edge
-        self.n_rises = 0
-        self.falls = array("I", [0] * log_size)   # ... and of each falling edge
-        self.n_falls = 0
+        self.rx = array("I", [0] * 4)
+        self.rx_count = 0
+        self.rx_address = _rxf_address(id)
+        self.rx_dreq = _dreq_rx(id)
+        # cycle of each rising / falling edge, per side-set bit; rises/falls are bit 0's
+        # (bit 0 logs log_size edges, the others 4096: the TSL1401's CLK log holds 15 frames)
+        sizes = [log_size if b == 0 else 4096 for b in range(max(bits, 1))]
+        self.bit_rises = [array("I", bytes(4 * n)) for n in sizes]
+        self.bit_falls = [array("I", bytes(4 * n)) for n in sizes]
+        self.n_bit_rises = array("I", [0] * max(bits, 1))
+        self.n_bit_falls = array("I", [0] * max(bits, 1))
+        self.rises = self.bit_rises[0]
+        self.falls = self.bit_falls[0]
+        self.pushes = array("I", bytes(4 * 4096))   # cycle of each push
+        self.n_pushes = 0
         self.puts = 0
         self.stalls = 0
         self.running = False
+        self.cycles = 0
+        _SMS.append(self)
         self.restart()
+
+    @property
+    def n_rises(self):
+        return self.n_bit_rises[0]
+
+    @property
+    def n_falls(self):
+        return self.n_bit_falls[0]
 
     def restart(self):
         self.pc = 0
         self.x = 0
         self.y = 0
         self.osr = 0
-        self.cycles = 0
+        self.isr = 0
+        if _SIM[0] is None:
+            self.cycles = 0
         self.side_level = 0
         self.stalled = False
 
     def active(self, v=None):
         if v is None:
             return self.running
+        if v and not self.running and _SIM[0] is not None:
+            self.cycles = _SIM[0].elapsed_us * self.cyc_per_us
         self.running = bool(v)
 
+    def exec(self, instr):
+        """Execute one instruction (a string, as the real method takes it) outside the program."""
+        w = asm_pio_encode(instr, self.side_bits, bool(self.side_opt))
+        saved = (self.prog, self.pc, self.wrap_top, self.wrap_bottom, self.cycles)
+        self.prog = array("H", [w])
+        self.pc = self.wrap_top = self.wrap_bottom = 0
+        try:
+            self._run(0, self.cycles + 1)
+        finally:
+            self.prog, self.pc, self.wrap_top, self.wrap_bottom, self.cycles = saved
+
     def tx_fifo(self):
-        """Level of the TX FIFO; polling it lets the machine run until it takes a word or stalls."""
+        """Level of the TX FIFO; polling it lets the machine run: with a clock, to the moment it
+        takes the next word (the other machines catch up to that time)."""
         if self.count and self.running:
-            self._run(1)
+            if _SIM[0] is None:
+                self._run(1)
+            else:
+                self._to_next_pull()
         return self.count
 
+    def _to_next_pull(self):
+        clock = _SIM[0]
+        self._run(1, -1, True)
+        t = (self.cycles + self.cyc_per_us - 1) // self.cyc_per_us
+        clock.advance(t - clock.elapsed_us)
+
     def rx_fifo(self):
-        return 0
+        return self.rx_count
+
+    def get(self, buf=None, shift=0):
+        while not self.rx_count:
+            if not self.running or not _spin():
+                raise OSError("fake PIO: RX FIFO empty and the machine cannot fill it")
+        v = self.rx[0]
+        for k in range(self.rx_count - 1):
+            self.rx[k] = self.rx[k + 1]
+        self.rx_count -= 1
+        return v >> shift
 
     def put(self, value, shift=0):
         if isinstance(value, int):
@@ -230,7 +482,11 @@ class StateMachine:
 
     def _put1(self, v):
         while self.count >= self.depth:
-            if not self.running or not self._run(1):
+            if not self.running:
+                raise OSError("fake PIO: TX FIFO full and the machine cannot take a word")
+            if _SIM[0] is not None:
+                self._to_next_pull()
+            elif not self._run(1):
                 raise OSError("fake PIO: TX FIFO full and the machine cannot take a word")
         self.fifo[(self.head + self.count) & 7] = v & _MASK32
         self.count += 1
@@ -238,29 +494,62 @@ class StateMachine:
 
     def drain(self):
         """Run until the FIFO is empty and the machine waits on it again (end of the pulse train)."""
+        if _SIM[0] is not None:
+            while self.count or not self.stalled:
+                _spin()
+            return
         while self.count and self._run(1):
             pass
         self._run(0)
 
     def _set_side(self, v):
-        if v != self.side_level:
-            self.side_level = v
-            if v:
-                if self.n_rises < len(self.rises):
-                    self.rises[self.n_rises] = self.cycles & _MASK32
-                self.n_rises += 1
-            else:
-                if self.n_falls < len(self.falls):
-                    self.falls[self.n_falls] = self.cycles & _MASK32
-                self.n_falls += 1
-            if self.sideset_pin is not None:
-                self.sideset_pin.value(v)
+        if v == self.side_level:
+            return
+        old = self.side_level
+        self.side_level = v
+        for b in range(self.side_bits):
+            m = 1 << b
+            if (v ^ old) & m:
+                on = 1 if v & m else 0
+                if on:
+                    n = self.n_bit_rises[b]
+                    if n < len(self.bit_rises[b]):
+                        self.bit_rises[b][n] = self.cycles & _MASK32
+                    self.n_bit_rises[b] = n + 1
+                else:
+                    n = self.n_bit_falls[b]
+                    if n < len(self.bit_falls[b]):
+                        self.bit_falls[b][n] = self.cycles & _MASK32
+                    self.n_bit_falls[b] = n + 1
+                if b < len(self.side_pins):
+                    self.side_pins[b].value(on)
 
-    def _run(self, pulls_wanted):
-        """Execute until ``pulls_wanted`` words were pulled (0: until the next stall); False if stalled."""
+    def _push(self, block):
+        v = self.isr
+        self.isr = 0
+        if self.n_pushes < len(self.pushes):
+            self.pushes[self.n_pushes] = self.cycles & _MASK32
+        self.n_pushes += 1
+        for ch in _DMAS:
+            if ch._active and ch.read == self.rx_address and ch.treq == self.rx_dreq:
+                ch._transfer(v)
+                return True
+        if self.rx_count < 4:
+            self.rx[self.rx_count] = v
+            self.rx_count += 1
+            return True
+        if block:
+            raise ValueError("fake PIO: blocking push on a full RX FIFO not simulated")
+        return True                                        # noblock: the word is dropped
+
+    def _run(self, pulls_wanted, limit=-1, after=False):
+        """Execute until ``pulls_wanted`` words were pulled (0: until the next stall; ``after``:
+        return right after that pull, else just before the next one), or, with a ``limit`` (a
+        cycle count: the clock's time), until the machine reaches it — a stall then passes the
+        time until the limit. → False if it stalled."""
         pulled = 0
         prog = self.prog
-        while True:
+        while limit < 0 or self.cycles < limit:
             w = prog[self.pc]
             field = (w >> 8) & 31
             if self.side_total and (not self.side_opt or field & 0x10):
@@ -272,7 +561,15 @@ class StateMachine:
                 cond = (w >> 5) & 7
                 addr = w & 31
                 if cond == 2 and addr == self.pc:                # jmp(x_dec, here): fast-forward
-                    self.cycles += (self.x + 1) * (1 + delay)
+                    per = 1 + delay
+                    need = self.x + 1
+                    if limit >= 0:
+                        avail = (limit - self.cycles + per - 1) // per
+                        if avail < need:
+                            self.x -= avail
+                            self.cycles += avail * per
+                            continue
+                    self.cycles += need * per
                     self.x = _MASK32
                     self.pc = nxt
                     continue
@@ -290,8 +587,11 @@ class StateMachine:
             elif op == 4 and w & 0x80:                           # PULL
                 if self.count == 0:
                     if w & 0x20:
+                        if not self.stalled:
+                            self.stalls += 1
                         self.stalled = True
-                        self.stalls += 1
+                        if limit >= 0:
+                            self.cycles = limit                  # stalled until now
                         return False
                     self.osr = self.x
                 else:
@@ -302,15 +602,24 @@ class StateMachine:
                     self.count -= 1
                     pulled += 1
                     self.stalled = False
+                    if after and pulled >= pulls_wanted:
+                        self.pc = nxt
+                        self.cycles += 1 + delay
+                        return True
+                self.pc = nxt
+            elif op == 4:                                        # PUSH
+                self._push(w & 0x20)
                 self.pc = nxt
             elif op == 5:                                        # MOV
                 dest = (w >> 5) & 7
                 src = w & 7
-                v = 0                                            # pins/null/status/isr read 0
+                v = 0                                            # pins/null/status read 0
                 if src == 1:
                     v = self.x
                 elif src == 2:
                     v = self.y
+                elif src == 6:
+                    v = self.isr
                 elif src == 7:
                     v = self.osr
                 if w & 0x08:
@@ -319,6 +628,8 @@ class StateMachine:
                     self.x = v
                 elif dest == 2:
                     self.y = v
+                elif dest == 6:
+                    self.isr = v
                 elif dest == 7:
                     self.osr = v
                 elif dest == 5:
@@ -358,3 +669,4 @@ class StateMachine:
             else:
                 raise ValueError("fake PIO: instruction %04x not simulated" % w)
             self.cycles += 1 + delay
+        return True

@@ -1,4 +1,4 @@
-"""Wiring of the RP2040 scanner board: the one module that constructs Pin, ADC and StateMachine.
+"""Wiring of the RP2040 scanner board: the one module that constructs Pin, ADC, StateMachine, DMA.
 
 Reads ``board.json`` beside it (pin map and geometry) and exports what docs/INTERFACES.md's "Board
 wiring interface" names: ``BOARD_KIND``, ``FW_CONFIG``, ``turntable``, ``line``, ``sonar``,
@@ -76,6 +76,8 @@ def build(cfg, clock=time):
     if not (isinstance(gear, list) and len(gear) == 2 and isinstance(gear[0], int)
             and isinstance(gear[1], int)):
         raise BoardConfigError("board.json: turntable.gear = %r is not [driven, driving] teeth" % (gear,))
+    if _get(cfg, "line", "pio_sm", 0, 7, default=4) == _get(cfg, "turntable", "pio_sm", 0, 7):
+        raise BoardConfigError("board.json: line.pio_sm and turntable.pio_sm are the same machine")
     try:
         sm = rp2.StateMachine(_get(cfg, "turntable", "pio_sm", 0, 7), STEP_PULSES,
                               freq=_get(cfg, "turntable", "pio_freq_hz", 10_000, 10_000_000),
@@ -97,16 +99,23 @@ def build(cfg, clock=time):
         kind = _get(cfg, "sonar", "kind")
         if kind == "hcsr04":
             sonar = HCSR04(_pin(cfg, "sonar_trigger", Pin.OUT), _pin(cfg, "sonar_echo", Pin.IN),
-                           clock=clock)
+                           clock=clock,
+                           cycle_us=_get(cfg, "sonar", "cycle_us", 1, 1_000_000, default=60_000))
         elif kind == "maxbotix_pw":
             rx = _pin(cfg, "sonar_rx", Pin.OUT) if _has(cfg, "pins", "sonar_rx") else None
             sonar = MaxBotixPW(_pin(cfg, "sonar_pw", Pin.IN), rx, clock=clock)
         else:
             raise BoardConfigError("board.json: sonar.kind = %r is not hcsr04 or maxbotix_pw" % (kind,))
-        line = TSL1401(_pin(cfg, "line_si", Pin.OUT), _pin(cfg, "line_clk", Pin.OUT),
-                       ADC(_pin(cfg, "line_ao", Pin.IN)),
+        si = _get(cfg, "pins", "line_si", 0, 28)
+        if _get(cfg, "pins", "line_clk", 0, 29) != si + 1:
+            raise BoardConfigError("board.json: pins.line_clk = %r must be pins.line_si + 1 (the "
+                                   "state machine drives SI and CLK as one side-set pair)"
+                                   % (cfg["pins"]["line_clk"],))
+        ao = _get(cfg, "pins", "line_ao", 26, 29)
+        ADC(Pin(ao))             # the port sets the pin up as an analogue input
+        line = TSL1401(_get(cfg, "line", "pio_sm", 0, 7, default=4), Pin(si, Pin.OUT), ao,
                        pixels_averaged=_get(cfg, "line", "pixels_averaged", 1, 126),
-                       exposure_us=_get(cfg, "line", "exposure_us", 0, 1_000_000), clock=clock)
+                       exposure_us=_get(cfg, "line", "exposure_us", 53, 1_000_000))
     except ValueError as e:
         if isinstance(e, BoardConfigError):
             raise

@@ -62,11 +62,6 @@ def first_period(freq_hz, accel):
     return t // 46779 * 1000 + (t % 46779) * 1000 // 46779
 
 
-def ramp_length(freq_hz, rate_hz, accel):
-    """Number of table entries (accelerating steps, the last one at the cruise period)."""
-    return _iterate(freq_hz, rate_hz, accel, None)
-
-
 def ramp_periods(freq_hz, rate_hz, accel):
     """array('I') of step periods in cycles from rest up to the cruise period (last entry)."""
     check(freq_hz, rate_hz, accel)

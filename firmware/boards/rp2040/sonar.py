@@ -1,9 +1,22 @@
-"""Ultrasonic rangers read with ``machine.time_pulse_us``: HC-SR04 and MaxBotix LV-EZ (PW output).
+"""Ultrasonic rangers: HC-SR04 (echo timed in the background by a pin IRQ) and MaxBotix LV-EZ (PW).
 
-Both implement the wiring interface's ``sonar``: ``ping_mm(max_mm)`` → mm, 0 = no echo within
-max_mm, negative = the sensor never answered (a fault); ``cycle_us(max_mm)`` → the shortest time
-between pings. Neither fires before its cycle is over: a late echo of the previous ping would read
-as a near target.
+Both implement the wiring interface's ``sonar``: ``fire(max_mm)`` starts a ping, ``echo_mm()`` gives
+its range in mm (0 = no echo within max_mm, negative = the sensor never answered: a fault);
+``ping_mm(max_mm)`` is the two in one; ``cycle_us(max_mm)`` is the shortest time between pings.
+Neither fires before its cycle is over: a late echo of the previous ping would read as a near target.
+
+HC-SR04: ``fire`` raises the trigger for 12 µs and returns; a hard IRQ on both edges of the echo
+pin stamps the rise and the fall with ``ticks_us``, so the echo is timed while the table turns and
+``echo_mm`` (called when the next ping is due) only converts the width. The stamps are taken in the
+handler, so both carry the same interrupt latency and the width does not (its jitter, a few µs on
+the rp2 port, is under 1 mm). The cycle is board.json's ``sonar.cycle_us`` (default 60 ms, the
+datasheet's advice), never shorter than the round trip to max_mm plus the 1 ms before the echo
+rises. A sensor that holds its echo high for "nothing in range" (about 38 ms on many modules) past
+the next trigger ignores that trigger: ``fire`` sees the echo still high, sends nothing and that
+ping reads as no echo (counted in ``busy``).
+
+LV-EZ: read with ``machine.time_pulse_us`` inside ``fire`` (its PW cycle is 49 ms whatever the
+range, so it paces the scan at 360 × 49 ms either way).
 """
 
 try:
@@ -22,6 +35,13 @@ _MAX_MM = const(10_000)
 _HC_TRIGGER_US = const(12)
 _HC_CYCLE_US = const(60_000)
 _HC_RISE_US = const(1_000)
+_POLL_US = const(20)
+# where the HC-SR04's ping stands (set by fire, advanced by the echo IRQ)
+_IDLE = const(0)
+_ARMED = const(1)      # triggered, echo not risen yet
+_RISEN = const(2)      # echo high
+_DONE = const(3)       # echo fell: _width is its length
+_BUSY = const(4)       # the previous echo was still high: this ping was not sent
 # LV-EZ (datasheet): PW = 147 µs per inch, one reading per 49 ms, 37.5 ms pulse when nothing is in
 # range, 254 in (37338 µs) is the longest real report; RX high >= 20 µs commands one reading.
 _EZ_CYCLE_US = const(49_000)
@@ -42,15 +62,42 @@ def _wait_cycle(clock, t_last, cycle_us):
 
 
 class HCSR04:
-    def __init__(self, trigger, echo, clock=time):
+    def __init__(self, trigger, echo, clock=time, cycle_us=_HC_CYCLE_US):
         """``trigger``: output Pin; ``echo``: input Pin (5 V output: divide it down to 3.3 V)."""
+        if not 0 < cycle_us <= 1_000_000:
+            raise ValueError("invalid sonar cycle: %d us" % cycle_us)
         self._trig = trigger
         self._echo = echo
+        self._echo_value = echo.value
         self._clock = clock
+        self._ticks_us = clock.ticks_us
+        self._min_cycle_us = cycle_us
         self._fired = False
         self._t_fire = 0
+        self._limit_us = 0       # wait for the echo's fall this long after the trigger
+        self._max_mm = _MAX_MM
+        self._state = _IDLE
+        self._t_rise = 0
+        self._width = 0
         self.faults = 0
+        self.busy = 0            # pings skipped: the echo of the last one was still high
+        self.irqs = 0
         trigger.value(0)
+        self._handler = self._on_edge     # bound once: taking a bound method allocates
+        echo.irq(handler=self._handler, trigger=echo.IRQ_RISING | echo.IRQ_FALLING, hard=True)
+
+    def _on_edge(self, pin):
+        # hard IRQ: no allocation; stamp the edge the ping is waiting for
+        self.irqs += 1
+        t = self._ticks_us()
+        if self._state == _ARMED:
+            if pin.value():
+                self._t_rise = t
+                self._state = _RISEN
+        elif self._state == _RISEN:
+            if not pin.value():
+                self._width = self._clock.ticks_diff(t, self._t_rise)
+                self._state = _DONE
 
     @staticmethod
     def tof_us(max_mm):
@@ -60,26 +107,50 @@ class HCSR04:
     def cycle_us(self, max_mm):
         _check(max_mm)
         t = self.tof_us(max_mm) + _HC_RISE_US
-        return t if t > _HC_CYCLE_US else _HC_CYCLE_US
+        return t if t > self._min_cycle_us else self._min_cycle_us
 
-    def ping_mm(self, max_mm):
+    def fire(self, max_mm):
+        """Trigger a ping (after the cycle since the last one) and return at once."""
         _check(max_mm)
         clock = self._clock
         if self._fired:
-            _wait_cycle(clock, self._t_fire, _HC_CYCLE_US)
+            _wait_cycle(clock, self._t_fire, self.cycle_us(max_mm))
+        self._t_fire = clock.ticks_us()
+        self._fired = True
+        self._limit_us = self.tof_us(max_mm) + _HC_RISE_US
+        self._max_mm = max_mm
+        if self._echo_value():
+            self.busy += 1
+            self._state = _BUSY
+            return
+        self._state = _ARMED
         self._trig.value(1)
         clock.sleep_us(_HC_TRIGGER_US)
         self._trig.value(0)
-        self._t_fire = clock.ticks_us()
-        self._fired = True
-        width = time_pulse_us(self._echo, 1, self.tof_us(max_mm) + _HC_RISE_US)
-        if width == -2:          # echo never rose: the sensor did not answer
-            self.faults += 1
-            return FAULT
-        if width < 0:            # still high at the timeout: nothing within max_mm
+
+    def echo_mm(self):
+        """The last ping's range; waits for its echo only if it is still due."""
+        clock = self._clock
+        while self._state == _ARMED or self._state == _RISEN:
+            waited = clock.ticks_diff(clock.ticks_us(), self._t_fire)
+            if self._state == _ARMED and waited > _HC_RISE_US + _HC_TRIGGER_US:
+                self._state = _IDLE          # echo never rose: the sensor did not answer
+                self.faults += 1
+                return FAULT
+            if waited > self._limit_us + _HC_TRIGGER_US:
+                self._state = _IDLE          # still high at the limit: nothing within max_mm
+                return 0
+            clock.sleep_us(_POLL_US)
+        if self._state != _DONE:             # skipped (busy) or never fired
+            self._state = _IDLE
             return 0
-        mm = (width * 10 + 29) // 58
-        return mm if mm <= max_mm else 0
+        self._state = _IDLE
+        mm = (self._width * 10 + 29) // 58
+        return mm if mm <= self._max_mm else 0
+
+    def ping_mm(self, max_mm):
+        self.fire(max_mm)
+        return self.echo_mm()
 
 
 class MaxBotixPW:
@@ -91,6 +162,7 @@ class MaxBotixPW:
         self._clock = clock
         self._fired = False
         self._t_fire = 0
+        self._last_mm = 0
         self.faults = 0
         if rx is not None:
             rx.value(0)          # held low, the sensor waits for a command
@@ -98,6 +170,13 @@ class MaxBotixPW:
     def cycle_us(self, max_mm):
         _check(max_mm)
         return _EZ_CYCLE_US      # every reading is a whole cycle, whatever the range
+
+    def fire(self, max_mm):
+        """Range now (the pulse is timed here: up to 49 ms); ``echo_mm()`` gives the result."""
+        self._last_mm = self.ping_mm(max_mm)
+
+    def echo_mm(self):
+        return self._last_mm
 
     def ping_mm(self, max_mm):
         _check(max_mm)

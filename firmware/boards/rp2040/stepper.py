@@ -34,12 +34,17 @@ def STEP_PULSES():
     jmp(x_dec, "low").side(0)
 
 
+_BACKLOG = const(4)                  # words left queued when the next move is put
+
+
 class Stepper:
     """Steps a motor through ``sm`` (running STEP_PULSES with the step pin as side-set base).
 
-    ``step(n)`` waits until the machine has taken every word of the previous move (its last step is
-    under way), queues n more and returns at once: the motion overlaps the caller's work, and a
-    caller that asks faster than the motor moves is held back instead of piling up a backlog.
+    ``step(n)`` waits until at most ``_BACKLOG`` words of earlier moves are still queued, queues n
+    more and returns at once: the motion overlaps the caller's work, the machine always has the next
+    step in hand (a move of 3 steps and one of 4 alternate without the motor ever waiting), and a
+    caller that asks faster than the motor moves is held back instead of piling up a backlog. The
+    table's position therefore trails the steps queued by at most the backlog (4 motor steps).
     """
 
     def __init__(self, sm, dir_pin, *, freq_hz, rate_hz, accel, forward_level=1,
@@ -54,8 +59,7 @@ class Stepper:
         self._clock = clock
         self._level = 0          # ramp index of the next step: 0 = from rest
         self._last_cycles = 0    # period of the last step queued
-        self._t_put = 0          # when the last move was queued ...
-        self._move_us = 0        # ... and how long its steps take
+        self._t_end = clock.ticks_us()  # when the queued steps will be done (if nothing waits)
         self.position = 0        # steps queued, forward, masked to 30 bits
         self.gaps = 0            # moves that found the motor had run dry (it slowed or stopped)
         dir_pin.value(1 if forward_level else 0)
@@ -67,16 +71,17 @@ class Stepper:
     def cruise_period_us(self):
         return self.cruise_cycles * 1000 // self._khz
 
-    def _handed_off(self):
-        """Wait for the FIFO to drain; then match the ramp level to how fast the motor really is."""
+    def _handed_off(self, backlog):
+        """Wait until at most ``backlog`` words are queued; if the machine ran dry meanwhile, match
+        the ramp level to how fast the motor really is."""
         sm = self._sm
-        while sm.tx_fifo():
+        while sm.tx_fifo() > backlog:
             pass
         if self._level == 0:
             return
-        idle_us = self._clock.ticks_diff(self._clock.ticks_us(), self._t_put) - self._move_us
+        idle_us = self._clock.ticks_diff(self._clock.ticks_us(), self._t_end)
         if idle_us <= 0:
-            return               # still on the last step: the next word follows without a gap
+            return               # still stepping: the next word follows without a gap
         self.gaps += 1
         if idle_us >= self._ramp[0] * 1000 // self._khz:
             self._level = 0      # stopped: start again from rest
@@ -91,7 +96,7 @@ class Stepper:
         """Queue n steps forward (see the class docstring for when it returns)."""
         if n <= 0:
             return
-        self._handed_off()
+        self._handed_off(_BACKLOG)
         sm = self._sm
         p = self.cruise_cycles
         total = 0
@@ -103,14 +108,18 @@ class Stepper:
             sm.put((p - _LOOP_OVERHEAD) >> 1)
             total += p
             self.position = (self.position + 1) & _POSITION_MASK
-        self._t_put = self._clock.ticks_us()
-        self._move_us = total // self._khz * 1000 + total % self._khz * 1000 // self._khz
+        clock = self._clock
+        now = clock.ticks_us()
+        if clock.ticks_diff(self._t_end, now) < 0:
+            self._t_end = now    # the machine had nothing left: this move starts now
+        self._t_end = clock.ticks_add(self._t_end, total // self._khz * 1000
+                                      + total % self._khz * 1000 // self._khz)
         self._last_cycles = p
 
     def stop(self):
         """Decelerate to rest down the ramp (the motor runs on by the ramp's length); returns when
         the last step has been taken."""
-        self._handed_off()
+        self._handed_off(0)
         sm = self._sm
         level = self._level - 1
         while level > 0:

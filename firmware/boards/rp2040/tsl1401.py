@@ -1,10 +1,23 @@
-"""TSL1401 128-pixel linear image sensor (SI, CLK, analogue out on an RP2040 ADC input).
+"""TSL1401 128-pixel linear image sensor: SI/CLK from a PIO state machine, the ADC started by DMA.
 
 ``read()`` returns the mean raw 12-bit count of the central pixels (the paper's vertical average).
-Every read flushes the array, waits a fixed exposure, then reads the frame: pixels integrate light
-from one readout to the next, so without the flush a sample taken after a sonar ping (tens of ms)
-would be many times brighter than its neighbours — and the first frame after power-up, which is
-junk, is never used. Each readout is one SI clock plus 128 clocks: the 129 the datasheet requires.
+Python does no per-pixel work: one PIO program (``FRAME``) clocks a whole frame — a flush readout,
+a fixed exposure, the readout that is kept — and at each central pixel pushes the ADC's start word
+into its RX FIFO; one DMA channel (paced by that FIFO) writes the word to the ADC's CS register, so
+the conversion starts at an instant the PIO chose; a second DMA channel (paced by the ADC FIFO)
+moves each result into a buffer. ``read()`` collects the frame started by the previous ``read()``
+(long finished: a frame takes exposure + 160 µs, a sample step longer) and starts the next, so the
+exposure runs while the table turns and the rest of the step's work is done: sample i is the light
+integrated during the turn from sample i−1 to i. The first ``read()`` has no frame in hand and waits
+for one. Every frame flushes the array first, so the exposure is the same whatever the time since
+the last read (a stall, a sonar fault), and the first frame after power-up, which is junk, is never
+used. Each readout is one SI clock plus 128 clocks: the 129 the datasheet requires.
+
+Timing (PIO at 5 MHz, 0.2 µs per cycle; TSL1401 datasheet: clock ≤ 8 MHz, SI setup ≥ 20 ns, output
+settling ≤ 120 ns; RP2040 datasheet §4.9: a conversion takes 96 cycles of the 48 MHz ADC clock,
+2 µs): plain pixels are clocked at 2.5 MHz (high 0.2 µs, low 0.2 µs); a central pixel is on AO for
+1.0 µs before its conversion starts and 2.8 µs after, then the next edge. From the flush's SI edge
+to the readout's SI edge is exactly ``exposure_us`` (≥ 53 µs: the flush's 129 clocks).
 
 RP2040-E11: the ADC code next to 512, 1536, 2560 and 3584 is about ten LSB wide, so readings pile
 up there. No per-pixel rule recovers what that wide bin loses, and the rules that alter pixels make
@@ -21,56 +34,166 @@ these numbers and that the driver does exactly this.
 
 try:
     from micropython import const
-except ImportError:
-    const = lambda x: x
+    import micropython
 
-import time
+    _viper = micropython.viper
+except (ImportError, AttributeError):
+    const = lambda x: x  # noqa: E731
+    _viper = None
+
 from array import array
+from machine import mem32
+import rp2
 
 _PIXELS = const(128)
+PIO_FREQ_HZ = const(5_000_000)
+_CYCLES_PER_US = const(5)
+# cycles from the flush's SI edge to the readout's SI edge besides the exposure loop (see FRAME)
+_FLUSH_CYCLES = const(262)
+# RP2040 datasheet §4.9.6 (ADC registers) and §2.5.3.1 (DREQ numbers), §3.7 (PIO registers)
+_ADC_BASE = const(0x4004C000)
+ADC_CS = const(0x4004C000)
+ADC_FCS = const(0x4004C008)
+ADC_FIFO = const(0x4004C00C)
+_CS_EN = const(1)
+_CS_START_ONCE = const(1 << 2)
+_FCS_EN = const(1)
+_FCS_DREQ_EN = const(1 << 3)
+_FCS_THRESH_1 = const(1 << 24)
+DREQ_ADC = const(36)
+_PIO_BASES = (0x50200000, 0x50300000)
+_RXF0 = const(0x20)
+_DREQ_PIO_RX0 = (4, 12)
+_DMA_SIZE_16 = const(1)
+_DMA_SIZE_32 = const(2)
+_FOREVER = const(0x3FFFFFFF)  # transfers: the trigger channel runs for the board's lifetime
+
+
+# Side-set bit 0 = SI, bit 1 = CLK (adjacent pins, SI first). Words per frame, from ``read()``:
+# 127 (flush clocks), exposure loop count, lo - 1, n - 1, 127 - lo - n; y holds the ADC start word.
+@rp2.asm_pio(sideset_init=(rp2.PIO.OUT_LOW, rp2.PIO.OUT_LOW))
+def FRAME():
+    pull(block).side(0)
+    mov(x, osr).side(1)              # SI high ...
+    nop().side(3)                    # ... at a CLK rising edge: the flush readout starts
+    label("flush")
+    nop().side(0)
+    jmp(x_dec, "flush").side(2)      # 128 more edges: 129 in all
+    pull(block).side(0)
+    mov(x, osr).side(0)
+    label("expose")
+    jmp(x_dec, "expose").side(0)     # the exposure: x + 1 cycles
+    pull(block).side(0)
+    mov(x, osr).side(1)              # SI high ...
+    nop().side(3)                    # ... the kept readout starts: pixel 0 on AO
+    label("head")
+    nop().side(0)
+    jmp(x_dec, "head").side(2)       # lo edges: pixel lo on AO
+    pull(block).side(0)
+    mov(x, osr).side(0)
+    label("sample")
+    mov(isr, y).side(0)[3]           # the pixel has been on AO for 1.0 µs
+    push(noblock).side(0)[7]         # DMA writes the word to ADC CS: the conversion starts
+    nop().side(0)[5]                 # hold the pixel 2.8 µs (the conversion takes 2 µs)
+    jmp(x_dec, "sample").side(2)     # next pixel (after the last: the first tail edge)
+    pull(block).side(0)
+    mov(x, osr).side(0)
+    label("tail")
+    nop().side(0)
+    jmp(x_dec, "tail").side(2)       # the rest of the 129 edges
+
+
+if _viper is not None:
+    @_viper
+    def _sum16(buf, n: int) -> int:
+        p = ptr16(buf)  # noqa: F821 - viper built-in
+        t = 0
+        for k in range(n):
+            t += p[k]
+        return t
+else:
+    def _sum16(buf, n):
+        t = 0
+        for k in range(n):
+            t += buf[k]
+        return t
 
 
 class TSL1401:
-    def __init__(self, si, clk, adc, *, pixels_averaged=16, exposure_us=2000, clock=time):
-        """``si``, ``clk``: output Pins; ``adc``: ADC on the AO pin."""
-        if not 1 <= pixels_averaged <= _PIXELS:
+    def __init__(self, sm_id, si, adc_gpio, *, pixels_averaged=16, exposure_us=2000):
+        """``sm_id``: a free state machine (0..7); ``si``: the SI Pin, with CLK on the next GPIO
+        (one side-set pair, which the state machine drives); ``adc_gpio``: AO's GPIO (26..29)."""
+        if not 1 <= pixels_averaged <= _PIXELS - 2:
             raise ValueError("invalid pixels averaged: %d" % pixels_averaged)
-        if not 0 <= exposure_us <= 1_000_000:
+        if not _FLUSH_CYCLES // _CYCLES_PER_US + 1 <= exposure_us <= 1_000_000:
             raise ValueError("invalid exposure: %d us" % exposure_us)
-        self._si = si
-        self._clk = clk
-        self._adc = adc
-        self._clock = clock
-        self._n = pixels_averaged
-        self._exposure_us = exposure_us
-        self.first_pixel = (_PIXELS - pixels_averaged) // 2
-        self._lo = self.first_pixel
-        self._hi = self.first_pixel + pixels_averaged - 1      # inclusive
-        self._buf = array("H", bytes(2 * pixels_averaged))
-        si.value(0)
-        clk.value(0)
+        if not 26 <= adc_gpio <= 29:
+            raise ValueError("invalid AO pin: GPIO %d is not an ADC input" % adc_gpio)
+        if not 0 <= sm_id <= 7:
+            raise ValueError("invalid state machine: %d" % sm_id)
+        n = pixels_averaged
+        self._n = n
+        self.exposure_us = exposure_us
+        self.first_pixel = lo = (_PIXELS - n) // 2
+        self.frames = 0
+        self.waits = 0                 # reads that found their frame unfinished and waited
+        self._buf = array("H", bytes(2 * n))
+        self._words = array("I", (127, _CYCLES_PER_US * exposure_us - _FLUSH_CYCLES, lo - 1,
+                                  n - 1, 127 - lo - n))
+        self._pending = False
+        # the ADC: FIFO on, DREQ at one sample; the start word selects the AO channel
+        self._start_word = _CS_EN | _CS_START_ONCE | (adc_gpio - 26) << 12
+        mem32[ADC_CS] = _CS_EN | (adc_gpio - 26) << 12
+        mem32[ADC_FCS] = _FCS_EN | _FCS_DREQ_EN | _FCS_THRESH_1
+        pio = sm_id >> 2
+        sm = rp2.StateMachine(sm_id, FRAME, freq=PIO_FREQ_HZ, sideset_base=si)
+        self._sm = sm
+        sm.put(self._start_word)
+        sm.exec("pull()")
+        sm.exec("mov(y, osr)")
+        trig = rp2.DMA()
+        trig.config(read=_PIO_BASES[pio] + _RXF0 + 4 * (sm_id & 3), write=ADC_CS, count=_FOREVER,
+                    ctrl=trig.pack_ctrl(size=_DMA_SIZE_32, inc_read=False, inc_write=False,
+                                        treq_sel=_DREQ_PIO_RX0[pio] + (sm_id & 3)),
+                    trigger=True)
+        out = rp2.DMA()
+        self._out_ctrl = out.pack_ctrl(size=_DMA_SIZE_16, inc_read=False, inc_write=True,
+                                       treq_sel=DREQ_ADC)
+        out.config(read=ADC_FIFO, write=self._buf, count=n, ctrl=self._out_ctrl)
+        self._trig = trig
+        self._out = out
+        self._sm_active = sm.active
+        sm.active(1)
 
-    def _readout(self, keep):
-        si = self._si
-        clk = self._clk
-        si.value(1)
-        clk.value(1)            # SI high at this edge starts the readout: pixel 0 is on AO
-        si.value(0)
-        clk.value(0)
-        lo = self._lo
-        hi = self._hi
-        for i in range(_PIXELS):
-            if keep and lo <= i <= hi:
-                self._buf[i - lo] = self._adc.read_u16() >> 4   # the rp2 port scales 12 → 16 bit
-            clk.value(1)        # the 129th of these edges ends the readout
-            clk.value(0)
+    def _start(self):
+        self._out.config(write=self._buf, count=self._n, trigger=True)
+        self._sm.put(self._words)
+        self._pending = True
+        self.frames += 1
+
+    def _collect(self):
+        out = self._out
+        if out.active():
+            self.waits += 1
+            while out.active():
+                pass
+        n = self._n
+        return (_sum16(self._buf, n) + (n >> 1)) // n
 
     def read(self):
-        self._readout(False)
-        self._clock.sleep_us(self._exposure_us)
-        self._readout(True)
-        buf = self._buf
-        total = 0
-        for k in range(self._n):
-            total += buf[k]
-        return (total + (self._n >> 1)) // self._n
+        """The mean of the central pixels over the last frame; starts the next one."""
+        if not self._pending:
+            self._start()
+        v = self._collect()
+        self._start()
+        return v
+
+    def frame_us(self):
+        """A frame's length in µs, rounded up: 5·exposure + 263 + 17·n cycles (counted in FRAME)."""
+        return (_CYCLES_PER_US * self.exposure_us + 263 + 17 * self._n + _CYCLES_PER_US - 1) \
+            // _CYCLES_PER_US
+
+    def close(self):
+        self._sm.active(0)
+        self._trig.close()
+        self._out.close()

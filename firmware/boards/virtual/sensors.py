@@ -62,9 +62,12 @@ class Noise:
 SAMPLES_PER_REV = const(3600)          # 0.1 degree per sample step
 #: 200 full steps x 16 microsteps x 4.5:1 belt = 14400 microsteps, 4 per 0.1 degree sample
 MOTOR_STEPS_PER_REV = const(14400)
-#: One sample step every 5 ms: a revolution takes 18 s, a little under the 21.7 s that 360 pings of
-#: a 10 m sonar need (see cycle_us), so the scan is paced by the sonar's time of flight.
-STEP_PERIOD_US = const(5000)
+#: One sample step (0.1 degree) every 0.5 ms. The sonar's ping blocks for the echo's flight (up to
+#: 58.3 ms at 10 m) and pings start at most every cycle_us (60.3 ms), so the ten steps of one degree
+#: (5 ms) fit beside the longest echo: 5 + 58.3 < 64.1 ms = 1.1 x the flight time, and the scan is
+#: paced by the sonar's time of flight (1.034 x), not by the motor. A 5 ms step would need
+#: 50 ms + echo per degree: 1.15 x or more.
+STEP_PERIOD_US = const(500)
 #: Speed of sound 343 m/s: an echo from r mm returns after 2 r / 0.343 us = r * 5831 / 1000 us.
 TOF_US_PER_M = const(5831)
 #: Transducer ring-down and settling between pings (HC-SR04 class: >= 60 ms cycle at 10 m).
@@ -110,9 +113,6 @@ class SimClock:
 
     def sleep_us(self, n):
         self.advance(n)
-
-    def ticks_ms(self):
-        return (self.now_us // 1000) & _TICKS_MASK
 
 
 class Turntable:
@@ -169,6 +169,7 @@ class Sonar:
     def __init__(self, rig):
         self._rig = rig
         self.dead = False   # fault injection: the sensor never answers
+        self._last_mm = 0
 
     def cycle_us(self, max_mm):
         return (max_mm * TOF_US_PER_M) // 1000 + SONAR_SETTLE_US
@@ -190,6 +191,13 @@ class Sonar:
             return 0
         self._rig.clock.advance((r * TOF_US_PER_M) // 1000)
         return r
+
+    def fire(self, max_mm):
+        """Ping now (the flight time passes here); ``echo_mm()`` gives its range."""
+        self._last_mm = self.ping_mm(max_mm)
+
+    def echo_mm(self):
+        return self._last_mm
 
     def ping_mm(self, max_mm):
         rig = self._rig

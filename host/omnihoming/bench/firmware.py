@@ -29,7 +29,8 @@ def write(buf, n):
 tx = wire.Sender(write)
 def no_stop():
     return False
-sc = scanner.Scanner(hw, tx, no_stop, main.detector_factory())
+cfg = main.settings(hw)
+sc = scanner.Scanner(hw, tx, no_stop, cfg, main.detector_factory(cfg))
 sc.check(0, 0, 0, 0)
 out = {"acquire_us": [], "bytecode_us": [], "viper_us": []}
 for k in range(%(repeats)d):
@@ -40,10 +41,10 @@ for k in range(%(repeats)d):
     sc.process()
 dets = ((False, "bytecode_us"), (True, "viper_us"))
 for viper, key in dets:
-    det = edges.EdgeDetector(sc.samples_per_rev, sc.n_ranges, config.MAX_FEATURES, viper)
+    det = edges.EdgeDetector(sc.samples_per_rev, sc.n_ranges, cfg.MAX_FEATURES, viper)
     for k in range(%(repeats)d):
         t0 = time.ticks_us()
-        n = det.run(sc.intensity, sc.ranges, config.EDGE_THRESHOLD_Q8, config.LOWPASS_HALF_WIDTH)
+        n = det.run(sc.intensity, sc.ranges, cfg.EDGE_THRESHOLD_Q8, cfg.LOWPASS_HALF_WIDTH)
         out[key].append(time.ticks_diff(time.ticks_us(), t0))
     out[key + "_features"] = [list(det.record(k)) for k in range(n)]
 out["intensity"] = list(sc.intensity)
@@ -80,7 +81,7 @@ from boards.virtual import sensors
 m("sensors code")
 from boards.virtual import hw
 m("rig built and rendered")
-svc = service.Service(hw, make_detector=main.detector_factory())
+svc = main.make_service(hw)
 m("service and scan buffers")
 sc = svc.scanner
 sc.check(0, 0, 0, 0)
