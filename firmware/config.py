@@ -65,7 +65,7 @@ def resolve(overrides=None):
             if name not in SETTINGS:
                 raise ValueError("FW_CONFIG: unknown setting %s" % name)
             v = overrides[name]
-            if not isinstance(v, int):
+            if not isinstance(v, (int, bool)):
                 raise ValueError("FW_CONFIG: %s = %r is not an integer" % (name, v))
             setattr(s, name, v)
     return s
