@@ -6,9 +6,17 @@ constructs hardware; this module only imports it.
 
 ``run()`` returns when the host sends REPL (the port is then MicroPython's REPL, so ``mpremote``
 works) or when the stream closes. From the REPL, ``import main; main.run()`` serves again.
+
+Memory: ``run()`` first reserves the scan's large buffers (``reserve``: the 3600-sample intensity
+profile and the 1° range profile, 7.9 KB) while the heap is still empty, before importing the
+link, the edge detector and the board's drivers, whose many small objects would otherwise leave no
+contiguous block that size; the scanner takes them instead of allocating its own.
 """
 
 import sys
+
+# the scan's large buffers, reserved once per boot (reserve())
+_RESERVED = None
 
 _BOARD_BY_PLATFORM = {"linux": "virtual", "rp2": "rp2040"}
 
@@ -44,16 +52,31 @@ def detector_factory(cfg):
     return make
 
 
+def reserve(n_samples=3600, n_ranges=360):
+    """The scan's profiles — array('H') of n_samples intensities and of n_ranges ranges — allocated
+    once (a board's first call), after a collection, before anything else is imported."""
+    global _RESERVED
+    if _RESERVED is None:
+        import gc
+        from array import array
+
+        gc.collect()
+        _RESERVED = (array("H", bytes(2 * n_samples)), array("H", bytes(2 * n_ranges)))
+        gc.collect()  # the zero bytes the arrays were made from
+    return _RESERVED
+
+
 def make_service(hw, stream_in=None, stream_out=None):
     """The link service for the board ``hw`` on the given streams (None: stdin / stdout)."""
     import service
 
     cfg = settings(hw)
-    return service.Service(hw, stream_in, stream_out, cfg, detector_factory(cfg))
+    return service.Service(hw, stream_in, stream_out, cfg, detector_factory(cfg), _RESERVED)
 
 
 def run():
     """Serve the link; returns service.EXIT_REPL or service.EXIT_EOF."""
+    reserve()
     return make_service(wiring()).run()
 
 

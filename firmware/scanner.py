@@ -70,7 +70,9 @@ def tof_us(max_mm, sound_mm_per_s):
 class Scanner:
     """Owns the scan buffers and the last scan's results (features and raw profiles)."""
 
-    def __init__(self, hw, tx, stop_poll, cfg, make_detector):
+    def __init__(self, hw, tx, stop_poll, cfg, make_detector, buffers=None):
+        """``buffers``: (intensity, ranges) arrays reserved at boot (main.reserve), used when their
+        sizes fit this board; the detector for the default sonar step is made here, at boot."""
         self.hw = hw
         self.cfg = cfg  # the board's settings (config.resolve): read here and nowhere else
         self.tx = tx
@@ -81,9 +83,12 @@ class Scanner:
         self.samples_per_rev = tt.samples_per_rev
         self.sonar_max_mm = cfg.SONAR_MAX_MM
         self.max_features = cfg.MAX_FEATURES
-        self.intensity = array("H", bytes(2 * self.samples_per_rev))
-        # the range profile and the detector are sized per sonar step (set up when it changes)
+        spare = buffers[0] if buffers and len(buffers[0]) == self.samples_per_rev else None
+        self.intensity = spare if spare is not None else array("H", bytes(2 * self.samples_per_rev))
+        # the range profile and the detector are sized per sonar step (the default one now; another
+        # step replaces them at its first scan)
         self.ranges = array("H")
+        self._spare_ranges = buffers[1] if buffers else None
         # one FEATURES frame's records, packed from the detector's ints when sent (the detector
         # keeps the last scan's records: no second copy of the feature set)
         self._packed = bytearray(_FEATURE_SIZE * wire.FEATURES_PER_FRAME)
@@ -105,6 +110,11 @@ class Scanner:
         self.half_width = 0
         self.progress_every = 0  # in sample steps, 0 = none
         self.done = 0  # samples acquired
+        if self.check(0, 0, 0, 0) == 0:  # the default scan's buffers now, while the heap is young
+            try:
+                self._allocate()
+            except ScanFault:
+                pass  # the first scan tries again (and reports it)
         # statistics of the last scan (SCAN_END)
         self.proc_us = 0
         self.heap_peak = 0
@@ -188,7 +198,9 @@ class Scanner:
         self.detector = None
         gc_collect()
         try:
-            self.ranges = array("H", bytes(2 * self.n_ranges))
+            spare = self._spare_ranges
+            self.ranges = spare if spare is not None and len(spare) == self.n_ranges else \
+                array("H", bytes(2 * self.n_ranges))
             self.detector = self.make_detector(self.samples_per_rev, self.n_ranges,
                                                self.max_features)
         except MemoryError:

@@ -42,8 +42,9 @@ EXIT_EOF = 1  # the stream closed (the host side is gone)
 class Service:
     """One link session over ``stream_in`` / ``stream_out`` with the board ``hw``."""
 
-    def __init__(self, hw, stream_in, stream_out, cfg, make_detector):
-        """``cfg``: the board's settings (config.resolve); ``make_detector``: see Scanner."""
+    def __init__(self, hw, stream_in, stream_out, cfg, make_detector, buffers=None):
+        """``cfg``: the board's settings (config.resolve); ``make_detector``, ``buffers``: see
+        Scanner."""
         self.hw = hw
         self.cfg = cfg
         if stream_in is None:
@@ -60,7 +61,7 @@ class Service:
             break
         self.tx = wire.Sender(wire.stream_writer(stream_out))
         self.rx = wire.Receiver()
-        self.scanner = Scanner(hw, self.tx, self._poll_during_scan, cfg, make_detector)
+        self.scanner = Scanner(hw, self.tx, self._poll_during_scan, cfg, make_detector, buffers)
         self.next_scan_id = 1
         # the last SCAN started: (seq, scan id). A SCAN repeated with the same seq right after it
         # is the host retrying because the ACK was lost: ACK it again, do not scan twice.
