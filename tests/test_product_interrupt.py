@@ -44,7 +44,7 @@ def test_ctrl_c_mid_scan_sends_stop_and_the_next_scan_works(realtime_board, tmp_
 
     info = json.loads(run_homing("info", "--port", device, "--json").stdout)
     assert info["scanning"] is False  # the board took the STOP
-    said = _homing("info", "--port", device).stdout
+    said = run_homing("info", "--port", device).stdout
     assert "holds no finished scan" in said and "the last one was stopped" in said
 
     # SIGTERM (and SIGHUP) end a command as Ctrl-C does: the scan stopped on the board, exit 130

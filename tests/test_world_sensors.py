@@ -263,6 +263,7 @@ def test_sensor_noise_stream_is_the_worlds_xorshift32():
 def test_board_rig_drops_the_ray_caster_between_renders_under_micropython():
     # make_rig (what hw.py calls) renders, then forgets world.py; a pose change loads it again
     code = r"""
+import sys
 from boards.virtual import sensors
 rig = sensors.make_rig(%r, None, seed=1)
 a = bytes(rig.line_clean)
