@@ -1,7 +1,7 @@
 """Vertical-edge features from a 360-degree intensity profile and a sonar profile (paper, section 2.3).
 
 Integer arithmetic only, so the board and the host (which imports this very file under CPython) give
-the same features bit for bit. The steps, as DESIGN.md "Features" reads the paper:
+the same features bit for bit. The steps, as docs/METHOD.md ("Features") reads the paper:
 
 1. low-pass: a circular box filter of W = 2h+1 samples (after replacing RP2040 ADC spike codes);
 2. scaling: zero mean / unit deviation of the low-passed profile (mean and sigma in Q4 counts,

@@ -13,7 +13,7 @@ def test_no_command_prints_help_and_exits_2(capsys):
 
 
 def test_every_contract_command_is_in_the_table():
-    # DESIGN.md "CLI contract": outside checks drive exactly these names.
+    # docs/METHOD.md "CLI contract": outside scripts drive exactly these names.
     contract = {"board", "flash", "info", "scan", "solve", "record", "where", "go", "route",
                 "pose", "decode", "bench", "demo"}
     assert contract <= set(COMMANDS)

@@ -1,6 +1,6 @@
 """``homing decode CAPTURE [--json]``, driven from outside as a user would (a subprocess).
 
-The issue's "Done when": a capture built from the vectors, mixed with noise bursts, corrupted and
+The promise: a capture built from the vectors, mixed with noise bursts, corrupted and
 truncated copies, decodes to exactly the intact frames.
 """
 

@@ -1,8 +1,9 @@
 """Exactness of the cuts against the brute-force extension-principle oracle, and their witnesses.
 
-"Exact" (FIELD-NOTES) means: both ends attained by points of the box (checked with
-``oracle.cut_points``), nothing in the box beyond them (the oracle's grid points never fall outside),
-cuts nested (test_method_fuzzy_cuts).  The goal figure: every cut within 0.5 % of its width of the oracle.
+"Exact" (docs/ENGINEERING-NOTES.md, "Fuzzy arithmetic") means: both ends attained by points of
+the box (checked with ``oracle.cut_points``), nothing in the box beyond them (the oracle's grid
+points never fall outside), cuts nested (test_method_fuzzy_cuts). The goal figure: every cut
+within 0.5 % of its width of the oracle.
 """
 
 import numpy as np
@@ -14,7 +15,7 @@ from omnihoming.evaluation import oracle
 from omnihoming.method import fuzzy
 from omnihoming.method.geometry import wrap180
 
-GOAL_FRAC = 0.005  # issue 4: every cut within 0.5 % of its width
+GOAL_FRAC = 0.005  # the project's exactness goal: every cut within 0.5 % of its width
 
 
 def bearing_and_l(points):

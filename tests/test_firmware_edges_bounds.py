@@ -1,7 +1,7 @@
 """Every integer the detector computes stays a small int of a 32-bit board (|v| < 2**30).
 
 On the RP2040, MicroPython's small ints hold 31 bits: anything larger becomes a heap-allocated long
-int in bytecode and wraps in viper (FIELD-NOTES "fidelity gaps"); the unix port (62-bit small ints)
+int in bytecode and wraps in viper (docs/ENGINEERING-NOTES.md, "MicroPython on the host"); the unix port (62-bit small ints)
 cannot show either. So the reference path runs here under CPython on ints that check the magnitude
 of every arithmetic result, on the vectors that push the bounds: full-scale 0/4095 blocks at the
 largest half width, the default world, a tiny capacity (constant replacement) and the largest

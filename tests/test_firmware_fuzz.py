@@ -107,7 +107,7 @@ def test_checker_catches_wrong_missing_and_extra_answers(fb, answers, words):
 
 
 def test_hostile_writes_into_a_virtual_boards_port_leave_it_answering_info(fb):
-    # the Done-when's setting in small: hostile writes into the device of `homing board` (its
+    # the board campaign's setting in small: hostile writes into the device of `homing board` (its
     # pty relay in front of the unix port), then INFO over the same port
 
     with VirtualBoard() as board:

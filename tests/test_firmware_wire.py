@@ -161,7 +161,7 @@ def test_fingerprint_is_derived_and_pinned_by_vectors():
 
 def test_crc32_halves_equal_binascii():
     # The board's table CRC in two 16-bit halves against zlib's, incl. the check value
-    # CRC-32("123456789") = 0xCBF43926 (FIELD-NOTES, "Framing").
+    # CRC-32("123456789") = 0xCBF43926 (docs/ENGINEERING-NOTES.md, "Framing").
     assert wire.crc32(b"123456789") == 0xCBF43926
     rng = random.Random(2)
     for n in (0, 1, 5, 255, 256):
@@ -175,7 +175,7 @@ def test_crc32_halves_equal_binascii():
 
 def test_cobs_254_nonzero_bytes_get_no_trailing_code_byte():
     # 254 non-zero bytes 01..fe: one full block, code ff, and nothing after (Wikipedia's COBS
-    # example 4; FIELD-NOTES says encoders differ here, so we pin it).
+    # example 4; encoders differ here (docs/ENGINEERING-NOTES.md, "Framing"), so we pin it).
     src = bytes(range(1, 255))
     dst = bytearray(300)
     k = wire.cobs_encode_into(src, len(src), dst)

@@ -88,7 +88,7 @@ def test_stop_frame_by_hand():
 
 
 def test_cobs_pinned_forms():
-    # Wikipedia's COBS examples 1-2, 4-5 and the 254/255-run edges (FIELD-NOTES "Framing").
+    # Wikipedia's COBS examples 1-2, 4-5 and the 254/255-run edges (docs/ENGINEERING-NOTES.md, "Framing").
     assert cobs.encode(b"\x00") == b"\x01\x01"
     assert cobs.encode(b"\x00\x00") == b"\x01\x01\x01"
     assert cobs.encode(bytes(range(1, 255))) == b"\xff" + bytes(range(1, 255))

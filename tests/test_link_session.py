@@ -65,7 +65,7 @@ def _stored(board, scan_id, count):
 
 
 def test_five_scans_through_an_outside_relay_are_identical_to_the_clean_scan(tmp_path):
-    # Done-when of issue 6: tools/faultline.py as an outside relay, 1 % flips and 0.5 % drops both
+    # the promised line: tools/faultline.py as an outside relay, 1 % flips and 0.5 % drops both
     # ways, `homing scan --port RELAY`, five times (five boards side by side: the sessions mostly
     # wait out lost frames, so they share the wall time); every file's features equal the clean
     # scan's, and every session says what it repaired.

@@ -1,4 +1,5 @@
-"""Exact α-cuts of l and α (host/omnihoming/method/fuzzy.py): closed forms, FIELD-NOTES regressions,
+"""Exact α-cuts of l and α (host/omnihoming/method/fuzzy.py): closed forms, the regression
+cases of docs/ENGINEERING-NOTES.md,
 metamorphic properties and wrap-around.
 
 Inputs are triangular (m, a, b); levels are membership levels h.  The cut of (m, a, b) at h is
@@ -150,7 +151,7 @@ def test_tangent_ray_gives_interior_bearing_minimum():
 
 
 # ---------------------------------------------------------------------------------------------
-# FIELD-NOTES regression cases (α = 0 cut, i.e. level h = 0)
+# regression cases of docs/ENGINEERING-NOTES.md "Fuzzy arithmetic" (α = 0 cut, i.e. level h = 0)
 
 
 SEPARATED = ((5, .5, .5), (4, .4, .4), (30, 5, 5), (40, 5, 5))
@@ -167,11 +168,11 @@ def test_separated_case_matches_field_notes_and_hand_derivation():
     lo, hi = fuzzy.l_cuts(*one(*SEPARATED), [0.0])
     assert_allclose(lo[0, 0], 0.1, atol=1e-12)
     assert_allclose(hi[0, 0], np.sqrt(5.5**2 + 3.6**2 - 2 * 5.5 * 3.6 * np.cos(np.radians(20))), rtol=1e-12)
-    assert_allclose([lo[0, 0], hi[0, 0]], [0.1000, 2.4491], atol=5e-5)  # FIELD-NOTES, 4 decimals
+    assert_allclose([lo[0, 0], hi[0, 0]], [0.1000, 2.4491], atol=5e-5)  # the notes' 4 decimals
     alo, ahi, d = fuzzy.alpha_cuts(*one(*SEPARATED), [0.0])
     assert d[0, 0]
     assert_allclose(alo[0, 0], 25 + np.degrees(np.arccos(4.4 / 4.5)) - 90, atol=1e-9)
-    assert_allclose([alo[0, 0], ahi[0, 0]], [-52.899, 35.000], atol=5e-4)  # FIELD-NOTES, 3 decimals
+    assert_allclose([alo[0, 0], ahi[0, 0]], [-52.899, 35.000], atol=5e-4)  # the notes' 3 decimals
 
 
 def test_near_coincident_case_matches_field_notes():
@@ -182,7 +183,7 @@ def test_near_coincident_case_matches_field_notes():
     lo, hi = fuzzy.l_cuts(*one(*NEAR), [0.0])
     assert lo[0, 0] == 0.0
     assert_allclose(hi[0, 0], np.sqrt(4.5**2 + 5.7**2 - 2 * 4.5 * 5.7 * np.cos(np.radians(11))), rtol=1e-12)
-    assert_allclose(hi[0, 0], 1.5435, atol=5e-5)  # FIELD-NOTES
+    assert_allclose(hi[0, 0], 1.5435, atol=5e-5)  # the notes' near-coincident case
     alo, ahi, d = fuzzy.alpha_cuts(*one(*NEAR), [0.0])
     assert not d[0, 0]
     assert_allclose(ahi[0, 0] - alo[0, 0], 360.0)

@@ -27,7 +27,7 @@ def noisy(features, seed, r_sd_mm=15.0, t_sd_deg=0.1):
 
 
 def test_singleton_equals_measured_pair_by_pair():
-    # Zero spreads: every cut is the crisp value, so COA is eq. 3.1 exactly (DESIGN "Three modes").
+    # Zero spreads: every cut is the crisp value, so COA is eq. 3.1 exactly (docs/METHOD.md, "Modes").
     tgt, cur = noisy(view(T0), 1), noisy(view(C0), 2)
     m = solve(tgt, cur, "measured")
     s = solve(tgt, cur, "singleton")

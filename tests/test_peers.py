@@ -14,7 +14,7 @@ NEAR = [np.array([t], float) for t in ((5, .5, .5), (5.2, .5, .5), (30, 5, 5), (
 
 
 def test_vertex_method_is_narrower_on_the_near_coincident_case():
-    # FIELD-NOTES: the sectors overlap, so min l = 0 (interior), but no corner of the box gives it:
+    # docs/ENGINEERING-NOTES.md: the sectors overlap, so min l = 0 (interior), but no corner of the box gives it:
     # the vertex method says 0.2155.
     v = vertex.cuts(*NEAR, [0.0])
     lo, hi = fuzzy.l_cuts(*NEAR, [0.0])
@@ -47,7 +47,7 @@ def test_vertex_cuts_lie_inside_ours_on_random_pairs():
 def test_skfuzzy_chain_is_wider_on_the_separated_case():
     # Chained law of cosines with independent operands = naive interval arithmetic at level 0:
     # l² ∈ [4.5² + 3.6² − 2·5.5·4.4·1, 5.5² + 4.4² − 2·4.5·3.6·cos 20°] = [−15.15, 19.17] ⇒ l ∈ [0, 4.378]
-    # (FIELD-NOTES: [0, 4.38]); on a 41-point universe the chain's support ends a little inside that.
+    # (docs/ENGINEERING-NOTES.md: [0, 4.38]); on a 41-point universe the chain's support ends a little inside that.
     naive_hi = np.sqrt(5.5**2 + 4.4**2 - 2 * 4.5 * 3.6 * np.cos(np.radians(20)))
     out = skfuzzy_chain.pair(*(t[0] for t in SEPARATED), [0.0, 0.5], n=41)
     lo, hi = fuzzy.l_cuts(*SEPARATED, [0.0, 0.5])

@@ -12,7 +12,7 @@ from conftest import run_homing
 
 FEATURE = {"theta_deg": 12.3, "r_mm": 3410, "g": -0.82, "i_l": 0.4, "i_r": -1.2,
            "wc_deg": 24.0, "wm_deg": -3.5, "wsl_deg": 8.1, "wsr_deg": 2.2}
-# DESIGN "Scan file" example, with profiles sized 360/step.
+# docs/METHOD.md "Scan file" example, with profiles sized 360/step.
 DOC = {
     "format": "omniscan/1",
     "intensity": {"step_deg": 1.0, "samples": [2000 + i for i in range(360)]},

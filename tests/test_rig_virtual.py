@@ -66,7 +66,7 @@ def test_homing_board_then_scan_gives_an_omniscan_file_with_the_boards_features(
     target = json.loads(DEFAULT_WORLD.read_text())["places"]["target"]
     assert scan.true_position_mm() == (round(target[0]), round(target[1]))
     assert all(0 <= f.theta_deg < 360 and 0 <= f.r_mm <= 10000 for f in scan.features)
-    # the time-of-flight bound (issue 3 "Done when"): a scan within 1.1 x the flight time
+    # the time-of-flight bound (the firmware's promise): a scan within 1.1 x the flight time
     assert stats["scan_ms"] <= 1.1 * stats["tof_limit_ms"]
 
     raw_out = tmp_path / "raw.json"
@@ -162,7 +162,7 @@ def test_scan_with_a_128k_heap():
 
 
 def test_same_arguments_same_first_scan():
-    # DESIGN: a fresh board started with the same arguments gives the same first scan
+    # reproducible rigs: a fresh board started with the same arguments gives the same first scan
     results = []
     for _ in range(2):
         with VirtualBoard(seed=5) as board:
@@ -275,8 +275,8 @@ def test_replayed_raw_scan_gives_the_hosts_own_features(tmp_path):
     assert replayed["records"] == result["records"]  # the same profile, the same features
 
 
-def test_bench_firmware_figures_meet_the_issue_targets():
-    # issue 3 "Done when": feature-mode wire bytes <= 10 % of the raw profiles; simulated scan
+def test_bench_firmware_figures_meet_their_targets():
+    # the firmware's promises: feature-mode wire bytes <= 10 % of the raw profiles; simulated scan
     # duration <= 1.1 x the time-of-flight limit. Both are counts, not timings.
 
     fig = firmware.run(quick=True)

@@ -1,4 +1,4 @@
-"""Scan files, format ``omniscan/1`` (JSON): read, check, write (DESIGN "Scan file").
+"""Scan files, format ``omniscan/1`` (JSON): read, check, write (docs/METHOD.md "Scan file").
 
 A file holds raw profiles (intensity every ``intensity_step_deg``, sonar range every
 ``range_step_deg``), features, or both; when features are absent they are extracted from the raw

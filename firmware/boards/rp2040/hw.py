@@ -1,6 +1,6 @@
 """Wiring of the RP2040 scanner board: the one module that constructs Pin, ADC, StateMachine, DMA.
 
-Reads ``board.json`` beside it (pin map and geometry) and exports what docs/INTERFACES.md's "Board
+Reads ``board.json`` beside it (pin map and geometry) and exports what docs/ARCHITECTURE.md's "Board
 wiring interface" names: ``BOARD_KIND``, ``FW_CONFIG``, ``turntable``, ``line``, ``sonar``,
 ``clock``, ``pose`` (None: a real board cannot be moved by command). A bad board.json raises
 ``BoardConfigError`` naming the key and the value.

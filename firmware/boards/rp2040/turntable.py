@@ -11,7 +11,7 @@ _MAX_PRODUCT = 1 << 30
 
 
 class Turntable:
-    """Implements the board wiring interface's ``turntable`` (docs/INTERFACES.md)."""
+    """Implements the board wiring interface's ``turntable`` (docs/ARCHITECTURE.md)."""
 
     def __init__(self, stepper, index, *, steps_per_rev, microsteps, gear_num=1, gear_den=1,
                  samples_per_rev=3600):

@@ -5,7 +5,7 @@ The rig's physical set-up is not firmware: the launcher (host/omnihoming/rig/vir
 robot pose, replayed scan, noise seed, real-time clock. ``OMNIHOMING_RIG`` may name another file
 (tests). Without a file the rig is the shipped default world from its target place, seed 1.
 
-Exports what the scan sequencer uses (docs/INTERFACES.md "Board wiring interface"): ``turntable``,
+Exports what the scan sequencer uses (docs/ARCHITECTURE.md "Board wiring interface"): ``turntable``,
 ``line``, ``sonar``, ``clock``, ``pose``, plus ``BOARD_KIND`` and ``FW_CONFIG``.
 """
 

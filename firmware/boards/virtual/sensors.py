@@ -1,4 +1,4 @@
-"""Virtual turntable, line sensor, sonar, clock and pose for the virtual board (docs/INTERFACES.md).
+"""Virtual turntable, line sensor, sonar, clock and pose for the virtual board (docs/ARCHITECTURE.md).
 
 A ``Rig`` owns the clean profiles of the current pose (rendered from a ``world.World`` when the pose
 is set: the physics of a scan is precomputed, never per step) and hands out the objects the board's

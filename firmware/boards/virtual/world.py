@@ -17,7 +17,7 @@ World file (JSON, ``"format": "omniworld/1"``)::
 Coordinates in mm. ``panels`` split a segment, from its ``from`` end, into pieces of the given
 lengths and albedo (0..1); beyond the last piece ``albedo`` holds. A box is four segments; face k
 runs counter-clockwise from corner k. Angles are counter-clockwise from +x (the turntable's index
-direction, DESIGN "Units and conventions").
+direction, docs/METHOD.md "Units and conventions").
 """
 
 import math

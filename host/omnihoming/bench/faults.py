@@ -1,7 +1,7 @@
 """Bench section ``faults``: scans through a damaging line (host/omnihoming/rig/faultline.py).
 
-At each damage level - a flip rate f and a drop rate f/2 per byte, both directions, as in issue 6's
-"1 % flips + 0.5 % drops" - every scan is taken by the device session on a *fresh* virtual board
+At each damage level - a flip rate f and a drop rate f/2 per byte, both directions (the promised
+line: "1 % flips + 0.5 % drops") - every scan is taken by the device session on a *fresh* virtual board
 (same arguments, so its first scan is bit-identical to the clean one) behind the fault line:
 
 * ``completed`` of ``scans``, and ``wrong_features``: records that differ from the clean scan

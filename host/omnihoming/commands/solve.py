@@ -1,7 +1,7 @@
 """``homing solve TARGET CURRENT [--mode MODE] [--json] [--table]``: the homing vector of two scans.
 
 Prints the vector from the target place to the current place (l, α), the heading to drive home
-(α + 180°) and its uncertainty. ``--json`` prints one object (DESIGN "CLI contract"); ``--table``
+(α + 180°) and its uncertainty. ``--json`` prints one object (docs/METHOD.md "CLI contract"); ``--table``
 a table shaped like the paper's Table 1 (every matched pair in the three paper modes, the final
 solutions, and errors when both files carry a true pose in ``meta.pose``). A pair set that cannot
 support an answer is reported as such (exit 0, ``answerable: false``); unusable files exit 2.

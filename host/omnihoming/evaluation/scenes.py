@@ -66,7 +66,7 @@ def scan_at(world_obj, pose_mm, noise_seed, name="", heading_deg=0.0):
 
 def generate_pairs(n, seed, keep_world=False, min_baseline_mm=300.0, max_baseline_mm=1500.0):
     """``n`` ScenePairs from rooms ``seed``, ``seed + 1``, … (PAIRS_PER_ROOM place pairs each),
-    baselines uniform in [min_baseline_mm, max_baseline_mm] (default: DESIGN's 0.3–1.5 m)."""
+    baselines uniform in [min_baseline_mm, max_baseline_mm] (default: local homing's 0.3–1.5 m, docs/METHOD.md)."""
     out = []
     room = seed
     while len(out) < n:

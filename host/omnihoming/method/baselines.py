@@ -9,7 +9,7 @@
   answer. A coarse grid search over translations seeds it, because ICP alone needs an initial guess
   within its basin and homing gives none.
 
-Both return (l_mm or None, alpha_deg) for the vector from target to current (DESIGN conventions).
+Both return (l_mm or None, alpha_deg) for the vector from target to current (docs/METHOD.md "Units and conventions").
 """
 
 import math

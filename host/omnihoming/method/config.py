@@ -40,14 +40,14 @@ class MethodConfig:
     #: Vote grid for the consensus vector (match.vote_vector_mm), mm: about the spread of correct
     #: pairs' vectors (range noise and nearest-echo bias, ~50–100 mm; docs/CALIBRATION.md).
     match_vote_cell_mm: float = 100.0
-    #: ... over vectors up to this long (local homing: baselines up to ~1.5 m, DESIGN; a vector
+    #: ... over vectors up to this long (local homing: baselines up to ~1.5 m, docs/METHOD.md; a vector
     #: beyond it cannot be the consensus), mm.
     match_vote_reach_mm: float = 3000.0
     #: Guided re-match window: a current feature must lie within this of where the consensus
     #: vector predicts the target landmark, degrees (bearing noise plus the vector's own error).
     match_guided_dtheta_deg: float = 5.0
 
-    # --- fuzzification, §3.1 (our reading; DESIGN "The method") --------------------------------
+    # --- fuzzification, §3.1 (our reading: docs/METHOD.md) --------------------------------
     #: Range: a wide-beam sonar reports the nearest echo in its cone, so the reading at θ̂ is the
     #: true range about half a cone towards the nearer side: short by about cone × slope, where the
     #: slope dR/dθ shows in the feature's constant-range region (edges groups sonar samples within
@@ -80,7 +80,7 @@ class MethodConfig:
     fz_t_gap_frac: float = 0.5
 
     # --- α-cuts and defuzzification, §3.2–3.3 ---------------------------------------------------
-    #: Number of α-levels 0, 1/20, …, 1 (project choice: 21 levels, issue 4).
+    #: Number of α-levels 0, 1/20, …, 1 (project choice: 21 levels).
     levels: int = 21
 
     # --- fusion, §3.4 ---------------------------------------------------------------------------

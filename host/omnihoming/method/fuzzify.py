@@ -1,4 +1,4 @@
-"""Fuzzification (paper §3.1, as DESIGN reads it): triangular numbers (m, a, b) from attributes.
+"""Fuzzification (paper §3.1, as docs/METHOD.md reads it): triangular numbers (m, a, b) from attributes.
 
 A triangular number (m, a, b) has centre m, left spread a and right spread b (eq. 3.3). The paper's
 rules are garbled in the text we have; our reading, with every constant in ``MethodConfig``:

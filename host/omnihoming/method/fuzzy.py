@@ -1,7 +1,7 @@
 """Exact α-cut arithmetic for the homing vector of one matched feature pair (paper eq. 3.2).
 
 A feature P is seen from the target place T at range r_t, bearing θ_t and from the current place C
-at r_c, θ_c. The vector from target to current is (DESIGN, paper eq. 2.1)::
+at r_c, θ_c. The vector from target to current is (paper eq. 2.1, docs/METHOD.md)::
 
     v = r_t·u(θ_t) − r_c·u(θ_c) = C − T,    u(θ) = (cos θ, sin θ)
     l = |v|,                                α = atan2(v_y, v_x)
@@ -375,7 +375,7 @@ def pair_cuts(r_t, r_c, theta_t, theta_c, levels):
 
 
 def coa(levels, lo, hi):
-    """Centre of area of fuzzy numbers given by their cuts (layer-cake form, FIELD-NOTES).
+    """Centre of area of fuzzy numbers given by their cuts (layer-cake form, docs/ENGINEERING-NOTES.md).
 
     COA = ∫(R² − L²) dh / (2 ∫(R − L) dh) over the given levels (in any order), integrated
     exactly for cut ends that are linear in h between consecutive levels (∫R² dh over a step is
