@@ -4,10 +4,15 @@ The board runs with ``--realtime`` so a scan takes real seconds (the default sim
 whole revolution take milliseconds of wall time, too fast to interrupt).
 """
 
+import fcntl
 import json
+import os
+import pty
 import signal
+import struct
 import subprocess
 import sys
+import termios
 import time
 
 import pytest
@@ -51,12 +56,30 @@ def test_ctrl_c_mid_scan_sends_stop_and_the_next_scan_works(realtime_board, tmp_
     said = _homing("info", "--port", device).stdout
     assert "holds no finished scan" in said and "the last one was stopped" in said
 
-    # SIGTERM (and SIGHUP) end a command as Ctrl-C does: the scan stopped on the board, exit 130
-    scan = _scan_process(device, tmp_path / "never.json")
+    # SIGTERM (and SIGHUP) end a command as Ctrl-C does: the scan stopped on the board, exit 130.
+    # On a terminal the progress bar is cleared before the messages, not left under them.
+    master, slave = pty.openpty()
+    fcntl.ioctl(slave, termios.TIOCSWINSZ, struct.pack("HHHH", 24, 80, 0, 0))  # a terminal's size
+    scan = subprocess.Popen([sys.executable, "-m", "omnihoming", "scan", "--port", device, "-o",
+                             str(tmp_path / "never.json")], stdout=subprocess.DEVNULL, stderr=slave)
+    os.close(slave)
     time.sleep(2.0)  # as above: the scan under way
     scan.send_signal(signal.SIGTERM)
-    _out, err = scan.communicate(timeout=20)
-    assert scan.returncode == 130 and "interrupted (SIGTERM)" in err and "scan stopped" in err
+    assert scan.wait(timeout=20) == 130
+    said = b""
+    while True:
+        try:
+            chunk = os.read(master, 4096)
+        except OSError:  # EIO: the command's end of the terminal is closed
+            break
+        if not chunk:
+            break
+        said += chunk
+    os.close(master)
+    text = said.decode(errors="replace")
+    assert "interrupted (SIGTERM)" in text and "scan stopped" in text
+    before = text[:text.index("homing: scan stopped")]
+    assert "scan:" in before and before.endswith("\r"), repr(text)  # the bar drawn, then cleared
     # 10-degree sonar steps: 36 pings, a few seconds in real time
     done = _homing("scan", "--port", device, "-o", tmp_path / "next.json", "--sonar-step", "10",
                    "--json")
