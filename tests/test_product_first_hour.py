@@ -478,11 +478,11 @@ def test_a_busy_library_is_waited_for_then_named_busy_not_corrupt(cli, board, fi
     _library_with_dock(lib, files)
     locker = _lock(lib)
     try:
-        status, _, err = cli.run("places", "--db", lib, env={"HOMING_DB_WAIT_S": "1"})
+        status, _, err = cli.run("places", "--db", lib, env={"HOMING_DB_WAIT_S": "0.6"})
         assert status == 2 and "waiting" in err and "is busy" in err and "corrupt" not in err
         before = _last_scan(cli, board)
         status, _, err = cli.run("record", "desk", "--db", lib, "--port", board,
-                                 env={"HOMING_DB_WAIT_S": "1"})
+                                 env={"HOMING_DB_WAIT_S": "0.6"})
         assert status == 2 and "is busy" in err
         assert _last_scan(cli, board) == before  # refused before a scan was spent
     finally:

@@ -38,8 +38,8 @@ _TABLES = ("places",)
 #: How long a command waits for a library another process holds locked before saying it is busy
 #: (``$HOMING_DB_WAIT_S`` overrides); the wait is announced after ``_BUSY_NOTICE_S``.
 BUSY_WAIT_S = 30.0
-_BUSY_NOTICE_S = 0.5
-_BUSY_TRY_S = 0.5  # SQLite's own wait per try
+_BUSY_NOTICE_S = 0.25
+_BUSY_TRY_S = 0.2  # SQLite's own wait per try
 
 _NAME_RE = re.compile(r"[A-Za-z0-9][A-Za-z0-9_.:-]{0,63}")
 _COLUMNS = "name, created_s, updated_s, scan_json, note"
