@@ -6,7 +6,6 @@ no exception escapes, and the counters account for every byte.
 
 import binascii
 import io
-import json
 import random
 
 import pytest
@@ -15,13 +14,12 @@ from hypothesis import strategies as st
 
 import omnihoming.fw  # noqa: F401
 import omnihoming_fw.wire as wire
-from conftest import VECTORS_DIR
+from conftest import good_vectors
 from omnihoming.link import (StreamDecoder, cobs, decode_all, decode_frame, encode_frame,
                              schema)
-from omnihoming.link.codec import frame_raw
+from omnihoming.link.codec import raw_frame
 
-GOOD = (json.loads((VECTORS_DIR / "commands.json").read_text())
-        + json.loads((VECTORS_DIR / "board.json").read_text()))
+GOOD = good_vectors()
 FRAMES = [bytes.fromhex(v["frame_hex"]) for v in GOOD]
 PACKETS = [decode_frame(f) for f in FRAMES]
 
@@ -164,18 +162,15 @@ def test_sequence_gaps_and_repeats_are_counted_per_direction():
 
 
 def test_mismatched_build_is_counted_loudly():
-    body = bytes([1, (schema.FINGERPRINT + 1) & 0xFF, 0x81, 0, 0, 3, 0, 0, 0, 0])
-    frame = _frame(body)
+    # an ACK (code 0x81, seq 0, payload 3 0 0 0 0) from a build whose fingerprint differs by one
+    frame = raw_frame(schema.TYPE_CODES["ACK"], 0, bytes([3, 0, 0, 0, 0]),
+                      fingerprint=(schema.FINGERPRINT + 1) & 0xFF)
     packets, c = decode_all(frame + FRAMES[0])
     assert packets == [PACKETS[0]]
     assert c["fingerprint"] == 1
     dec = StreamDecoder()
     dec.feed(frame)
     assert dec.last_error[0] == "fingerprint" and "0x%02x" % schema.FINGERPRINT in dec.last_error[1]
-
-
-def _frame(body):
-    return frame_raw(body)
 
 
 # ---- round trips ---------------------------------------------------------------------------
@@ -257,9 +252,13 @@ COMMAND_PACKETS = {
     "INFO_REQ": st.just({}), "STOP": st.just({}), "REPL": st.just({}),
     "SCAN": st.fixed_dictionaries({"flags": st.just(0), "sonar_step_ddeg": st.integers(0, 3600),
                                    "edge_threshold_q8": u16, "lowpass_half_width": u8,
-                                   "progress_every_ddeg": st.integers(0, 3600)}),
+                                   "progress_every_ddeg": st.integers(0, 3600),
+                                   "frame_records": st.integers(0, 13)}),
     "RESEND": st.fixed_dictionaries({"scan_id": u16, "first": st.integers(0, 1000),
-                                     "count": st.integers(1, 1000)}),
+                                     "frame_records": st.integers(0, 13),
+                                     "copies": st.integers(0, 16), "flags": st.just(1),
+                                     "bits": st.lists(u8, max_size=32)}).map(
+        lambda f: dict(f, count=len(f["bits"]))),
     "RAW_REQ": st.fixed_dictionaries({"scan_id": u16, "kind": st.integers(0, 1),
                                       "first": st.integers(0, 3600),
                                       "count": st.integers(1, 3600)}),
@@ -283,7 +282,8 @@ def test_host_command_to_firmware_receiver_round_trip(case, garbage):
         used += rx.feed(data, used, len(data) - used)
         if rx.status >= 0:
             events.append((rx.status, rx.type, rx.seq, rx.command()))
-    want = tuple(f[sub.name] for sub in schema.PAYLOADS[ptype].subcons)
+    # the fixed fields (RESEND's bitmap stays in the receiver's buffer, after them)
+    want = tuple(f[sub.name] for sub in schema.PAYLOADS[ptype].subcons if sub.name != "bits")
     assert events[-1] == (0, schema.TYPE_CODES[ptype], seq, (0, want))
 
 

@@ -72,7 +72,7 @@ _FMT_CHARS = {"<B": "B", "<H": "H", "<L": "I", "<b": "b", "<h": "h", "<l": "i"}
 
 
 def _field_format(sub):
-    while isinstance(sub, (c.Renamed, c.Rebuild)):
+    while isinstance(sub, (c.Renamed, c.Rebuild, c.Default)):
         sub = sub.subcon
     if isinstance(sub, c.FormatField):
         return _FMT_CHARS[sub.fmtstr]
@@ -182,22 +182,41 @@ def check_ranges(type_name, fields):
                 v = rec[name]
                 if v < lo or v > hi:
                     raise FrameError("range", "feature %s = %d outside %d..%d" % (name, v, lo, hi))
-    elif type_name in ("RESEND", "RAW_REQ"):
+    elif type_name == "RAW_REQ":
         if fields["first"] + fields["count"] > 0x10000:
-            raise FrameError("range", "%s first + count > 65536" % type_name)
+            raise FrameError("range", "RAW_REQ first + count > 65536")
+    elif type_name == "RESEND":
+        if fields["first"] + 8 * fields["count"] > 0x10000:
+            raise FrameError("range", "RESEND first + 8 * count > 65536")
+        if not fields["count"] and not fields["flags"] & schema.RESEND_END:
+            raise FrameError("range", "RESEND asks for nothing (no bits, no SCAN_END)")
     elif type_name == "LOG":
         if len(fields["text"].encode()) > schema.MAX_LOG_TEXT:
             raise FrameError("range", "LOG text longer than %d bytes" % schema.MAX_LOG_TEXT)
 
 
-def parse_raw(raw):
-    """A decoded frame (header + payload + CRC, no COBS) -> Packet; raises FrameError."""
+def frame_fault(raw):
+    """Why a decoded frame (header + payload + CRC, no COBS) cannot be a frame at all: "oversize",
+    "runt" or "crc"; None when its size and CRC are right (whatever build sent it). The one frame
+    check: the codec, the stream decoder and flashing (which talks to other builds) use it."""
     n = len(raw)
     if n > MAX_FRAME:
-        raise FrameError("oversize", "frame is %d bytes decoded, more than %d" % (n, MAX_FRAME))
+        return "oversize"
     if n < HEADER_SIZE + CRC_SIZE:
-        raise FrameError("runt", "frame is %d bytes, shorter than header + CRC" % n)
+        return "runt"
     if binascii.crc32(raw[:-CRC_SIZE]) != _CRC.unpack_from(raw, n - CRC_SIZE)[0]:
+        return "crc"
+    return None
+
+
+def parse_raw(raw):
+    """A decoded frame (header + payload + CRC, no COBS) -> Packet; raises FrameError."""
+    fault = frame_fault(raw)
+    if fault == "oversize":
+        raise FrameError("oversize", "frame is %d bytes decoded, more than %d" % (len(raw), MAX_FRAME))
+    if fault == "runt":
+        raise FrameError("runt", "frame is %d bytes, shorter than header + CRC" % len(raw))
+    if fault == "crc":
         raise FrameError("crc", "CRC-32 mismatch")
     return parse_checked(raw)
 
@@ -247,6 +266,13 @@ def frame_raw(body):
     return cobs.encode(body + _CRC.pack(binascii.crc32(body))) + b"\x00"
 
 
+def raw_frame(type_code, seq=0, payload=b"", version=PROTO_VERSION, fingerprint=FINGERPRINT):
+    """The on-wire frame of a header and payload given byte by byte — any version, fingerprint,
+    type code or payload, also those this build's encoder refuses: for talking to a board of
+    another build (flashing) and for tests and fuzzers that send what a host never would."""
+    return frame_raw(_HEADER.pack(version, fingerprint, type_code, seq & 0xFFFF) + bytes(payload))
+
+
 def encode_body(type_name, seq, fields, version=PROTO_VERSION, fingerprint=FINGERPRINT):
     """header + payload bytes for a packet, built by the construct schema; raises BadInput."""
     if type_name not in TYPE_CODES:
@@ -278,6 +304,11 @@ def _with_counts(type_name, fields):
         return dict(fields, count=len(fields.get("records", ())))
     if type_name == "RAW":
         return dict(fields, count=len(fields.get("samples", ())))
+    if type_name == "RESEND":
+        return dict({"frame_records": 0, "copies": 0, "flags": 0}, **dict(
+            fields, count=len(fields.get("bits", ()))))
+    if type_name == "SCAN":
+        return dict({"frame_records": 0}, **fields)
     return fields
 
 
@@ -294,6 +325,21 @@ def encode_frame(type_name, seq, **fields):
 def encode_packet(packet):
     """The on-wire frame for a Packet (round trip of decode_frame)."""
     return frame_raw(encode_body(packet.type, packet.seq, packet.fields))
+
+
+def resend_fields(scan_id, indices, end=False, frame_records=0, copies=0):
+    """RESEND's fields asking for the feature ``indices`` (an iterable of ints, each within 256
+    of the smallest) and, with ``end``, SCAN_END: the bitmap from the smallest index."""
+    indices = sorted(set(indices))
+    first = indices[0] if indices else 0
+    bits = [0] * (((indices[-1] - first) // 8 + 1) if indices else 0)
+    for i in indices:
+        bits[(i - first) >> 3] |= 1 << ((i - first) & 7)
+    if len(bits) > schema.MAX_RESEND_BITS:
+        raise BadInput("RESEND covers at most %d indices from its first"
+                       % (8 * schema.MAX_RESEND_BITS))
+    return {"scan_id": scan_id, "first": first, "frame_records": frame_records, "copies": copies,
+            "flags": schema.RESEND_END if end else 0, "bits": bits}
 
 
 #: The feature record as a ``struct`` format and its field names, derived from ``schema.Feature``
