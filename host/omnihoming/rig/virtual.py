@@ -154,6 +154,7 @@ class VirtualBoard(Relay):
         self.device = None
         self.restarts = 0
         self._proc = None
+        self._last_exit_status = None
         Relay.__init__(self)
         self._stopping = self._relay_stopping
         self._fds = []
@@ -317,6 +318,7 @@ class VirtualBoard(Relay):
         self._drain(self._master_b, self.to[HOST])
         ran_s = time.monotonic() - self._started_at
         self._fast_exits = self._fast_exits + 1 if ran_s < _FAST_EXIT_S else 0
+        self._last_exit_status = proc.returncode
         self._log.write(("--- firmware exited with status %s after %.1f s\n"
                          % (proc.returncode, ran_s)).encode())
         if self._fast_exits >= _MAX_FAST_EXITS:
@@ -362,18 +364,27 @@ class VirtualBoard(Relay):
         full = self.boot_text()
         text = ("\n" + full).split("\nMicroPython ", 1)[0].strip()
         at_repl = len(text) < len(full)  # main.py returned to the REPL banner before any frame
-        crashed = self._proc is None and not self._stopping.is_set() and self._thread is not None
+        crashed = self._proc is None and not self._stopping.is_set() \
+            and self._relay_thread is not None  # a crash loop: the launcher stopped restarting it
         if not (at_repl or crashed or "Traceback" in text):
             return None
-        errors = [ln.strip() for ln in text.splitlines() if "Error" in ln]
-        why = errors[-1] if errors else (text.strip().splitlines() or ["it exits at once"])[-1]
+        lines = [ln.strip() for ln in text.splitlines() if not ln.startswith("--- ")]
+        errors = [ln for ln in lines if "Error" in ln]
+        if errors or lines:
+            why = (errors or lines)[-1]
+        elif at_repl:
+            why = "main.py ended without an error and without starting the link service"
+        else:
+            why = "it exits at once (status %s, %d times in a row)" % (self._last_exit_status,
+                                                                       _MAX_FAST_EXITS)
         hint = ""
         if "MemoryError" in why and self.heap:
             hint = "; --heap %s is too small for this firmware" % self.heap
         elif not self._temp and not self.factory_reset:
             hint = "; --factory-reset rewrites the board directory's firmware"
-        return "the virtual board's firmware did not start: %s (log: %s%s)" % (
-            why, self.board_dir / LOG_FILE, hint)
+        where = ("give --dir DIR to keep its log" if self._temp
+                 else "log: %s" % (self.board_dir / LOG_FILE))
+        return "the virtual board's firmware did not start: %s (%s%s)" % (why, where, hint)
 
     def _drain(self, fd, queue):
         while True:
