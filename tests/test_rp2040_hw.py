@@ -55,7 +55,7 @@ def test_maxbotix_board_is_built_from_its_kind():
     r = mpy_json("""
 import json, machine, fakehw
 from fakehw import FakeClock
-from boards.rp2040 import hw
+from boards.rp2040 import builder as hw
 cfg = hw.load_config()
 cfg["sonar"]["kind"] = "maxbotix_pw"
 clock = FakeClock()
@@ -83,7 +83,7 @@ print(json.dumps({"kind": type(sonar).__name__, "mm": sonar.ping_mm(4000), "cycl
 def test_bad_board_json_names_key_and_value(edit, message):
     r = mpy_json("""
 import json
-from boards.rp2040 import hw
+from boards.rp2040 import builder as hw
 cfg = hw.load_config()
 %s
 try:
@@ -100,7 +100,7 @@ def test_index_irq_latches_a_mark_narrower_than_a_sample():
 import json, machine
 from boards.rp2040 import hw
 tt = hw.turntable
-pin = machine.PINS[hw.load_config()["pins"]["index"]]
+pin = tt._index._pin            # the hall pin board.json names
 for i in range(7):
     tt.advance()
 pin.drive(0)                     # the magnet passes between two samples ...
@@ -119,7 +119,7 @@ print(json.dumps({"seen": seen, "again": again, "edges": idx.edges,
 SCAN = """
 import json, machine, fakehw, rp2
 from fakehw import FakeClock
-from boards.rp2040 import hw
+from boards.rp2040 import builder as hw
 import scanner, main
 
 cfg = hw.load_config()

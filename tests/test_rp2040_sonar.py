@@ -20,7 +20,8 @@ import json, micropython
 from machine import Pin
 import fakehw
 from fakehw import FakeClock, NO_TARGET, DEAD, STUCK_HIGH
-from boards.rp2040.sonar import HCSR04, MaxBotixPW
+from boards.rp2040.sonar import HCSR04
+from boards.rp2040.maxbotix import MaxBotixPW
 
 def hc(cycle_us=60000):
     clock = FakeClock()

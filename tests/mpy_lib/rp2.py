@@ -199,6 +199,7 @@ _MASK32 = 0xFFFFFFFF
 # ``tx_fifo()``, ``DMA.active()``, a ``put`` into a full FIFO) advances the clock 1 µs per poll,
 # about what one poll costs on the chip. Without a clock, machines run only while waited on.
 _SIM = [None]          # the attached clock
+LOG_SIZE = 16384       # edges logged per state machine (a heap measurement sets it small)
 _SMS = []              # every StateMachine constructed
 _DMAS = []             # every DMA channel claimed
 
@@ -356,7 +357,7 @@ class DMA:
 
 class StateMachine:
     def __init__(self, id, prog=None, freq=125000000, *, sideset_base=None, set_base=None,
-                 out_base=None, in_base=None, jmp_pin=None, log_size=16384):
+                 out_base=None, in_base=None, jmp_pin=None, log_size=None):
         self.id = id
         self.freq = freq
         self.cyc_per_us = freq // 1000000
@@ -391,14 +392,16 @@ class StateMachine:
         self.rx_dreq = _dreq_rx(id)
         # cycle of each rising / falling edge, per side-set bit; rises/falls are bit 0's
         # (bit 0 logs log_size edges, the others 4096: the TSL1401's CLK log holds 15 frames)
-        sizes = [log_size if b == 0 else 4096 for b in range(max(bits, 1))]
+        if log_size is None:
+            log_size = LOG_SIZE
+        sizes = [log_size if b == 0 else min(log_size, 4096) for b in range(max(bits, 1))]
         self.bit_rises = [array("I", bytes(4 * n)) for n in sizes]
         self.bit_falls = [array("I", bytes(4 * n)) for n in sizes]
         self.n_bit_rises = array("I", [0] * max(bits, 1))
         self.n_bit_falls = array("I", [0] * max(bits, 1))
         self.rises = self.bit_rises[0]
         self.falls = self.bit_falls[0]
-        self.pushes = array("I", bytes(4 * 4096))   # cycle of each push
+        self.pushes = array("I", bytes(4 * min(log_size, 4096)))   # cycle of each push
         self.n_pushes = 0
         self.puts = 0
         self.stalls = 0

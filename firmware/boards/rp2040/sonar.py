@@ -15,8 +15,7 @@ rises. A sensor that holds its echo high for "nothing in range" (about 38 ms on 
 the next trigger ignores that trigger: ``fire`` sees the echo still high, sends nothing and that
 ping reads as no echo (counted in ``busy``).
 
-LV-EZ: read with ``machine.time_pulse_us`` inside ``fire`` (its PW cycle is 49 ms whatever the
-range, so it paces the scan at 360 × 49 ms either way).
+The MaxBotix LV-EZ (PW output) is in ``maxbotix.py``, imported only by a board that has one.
 """
 
 try:
@@ -25,7 +24,6 @@ except ImportError:
     const = lambda x: x
 
 import time
-from machine import time_pulse_us
 
 FAULT = const(-1)
 
@@ -42,20 +40,14 @@ _ARMED = const(1)      # triggered, echo not risen yet
 _RISEN = const(2)      # echo high
 _DONE = const(3)       # echo fell: _width is its length
 _BUSY = const(4)       # the previous echo was still high: this ping was not sent
-# LV-EZ (datasheet): PW = 147 µs per inch, one reading per 49 ms, 37.5 ms pulse when nothing is in
-# range, 254 in (37338 µs) is the longest real report; RX high >= 20 µs commands one reading.
-_EZ_CYCLE_US = const(49_000)
-_EZ_TIMEOUT_US = const(50_000)      # covers the wait for the next cycle and the longest pulse
-_EZ_NO_TARGET_US = const(37_338)
-_EZ_RX_US = const(25)
 
 
-def _check(max_mm):
+def check_max_mm(max_mm):
     if not 0 < max_mm <= _MAX_MM:
         raise ValueError("invalid max range: %d mm" % max_mm)
 
 
-def _wait_cycle(clock, t_last, cycle_us):
+def wait_cycle(clock, t_last, cycle_us):
     wait = cycle_us - clock.ticks_diff(clock.ticks_us(), t_last)
     if wait > 0:
         clock.sleep_us(wait)
@@ -105,16 +97,16 @@ class HCSR04:
         return max_mm * 58 // 10
 
     def cycle_us(self, max_mm):
-        _check(max_mm)
+        check_max_mm(max_mm)
         t = self.tof_us(max_mm) + _HC_RISE_US
         return t if t > self._min_cycle_us else self._min_cycle_us
 
     def fire(self, max_mm):
         """Trigger a ping (after the cycle since the last one) and return at once."""
-        _check(max_mm)
+        check_max_mm(max_mm)
         clock = self._clock
         if self._fired:
-            _wait_cycle(clock, self._t_fire, self.cycle_us(max_mm))
+            wait_cycle(clock, self._t_fire, self.cycle_us(max_mm))
         self._t_fire = clock.ticks_us()
         self._fired = True
         self._limit_us = self.tof_us(max_mm) + _HC_RISE_US
@@ -151,52 +143,3 @@ class HCSR04:
     def ping_mm(self, max_mm):
         self.fire(max_mm)
         return self.echo_mm()
-
-
-class MaxBotixPW:
-    def __init__(self, pw, rx=None, clock=time):
-        """``pw``: input Pin on the PW output; ``rx``: output Pin on RX to range on command (else the
-        sensor free-runs and the driver times the next whole pulse)."""
-        self._pw = pw
-        self._rx = rx
-        self._clock = clock
-        self._fired = False
-        self._t_fire = 0
-        self._last_mm = 0
-        self.faults = 0
-        if rx is not None:
-            rx.value(0)          # held low, the sensor waits for a command
-
-    def cycle_us(self, max_mm):
-        _check(max_mm)
-        return _EZ_CYCLE_US      # every reading is a whole cycle, whatever the range
-
-    def fire(self, max_mm):
-        """Range now (the pulse is timed here: up to 49 ms); ``echo_mm()`` gives the result."""
-        self._last_mm = self.ping_mm(max_mm)
-
-    def echo_mm(self):
-        return self._last_mm
-
-    def ping_mm(self, max_mm):
-        _check(max_mm)
-        clock = self._clock
-        if self._rx is not None:
-            if self._fired:
-                _wait_cycle(clock, self._t_fire, _EZ_CYCLE_US)
-            self._rx.value(1)
-            clock.sleep_us(_EZ_RX_US)
-            self._rx.value(0)
-            self._t_fire = clock.ticks_us()
-            self._fired = True
-        elif self._pw.value():
-            # a reading is under way: time_pulse_us would time only its rest; let it pass
-            time_pulse_us(self._pw, 1, _EZ_TIMEOUT_US)
-        width = time_pulse_us(self._pw, 1, _EZ_TIMEOUT_US)
-        if width < 0:            # no pulse in a whole cycle, or PW stuck high
-            self.faults += 1
-            return FAULT
-        if width >= _EZ_NO_TARGET_US:
-            return 0
-        mm = (width * 254 + 735) // 1470     # 147 µs per 25.4 mm
-        return mm if mm <= max_mm else 0

@@ -14,8 +14,7 @@ except ImportError:
 
 import rp2
 import time
-
-from boards.rp2040 import ramp
+from array import array
 
 _POSITION_MASK = const(0x3FFFFFFF)   # a small int on the board: no big-int allocation, ever
 _LOOP_OVERHEAD = const(5)            # cycles per pulse besides the two delay loops (see below)
@@ -35,6 +34,7 @@ def STEP_PULSES():
 
 
 _BACKLOG = const(4)                  # words left queued when the next move is put
+_CRUISE_MAX = const(9)               # cruise moves up to 8 steps are queued from ready arrays
 
 
 class Stepper:
@@ -49,6 +49,8 @@ class Stepper:
 
     def __init__(self, sm, dir_pin, *, freq_hz, rate_hz, accel, forward_level=1,
                  enable_pin=None, clock=time):
+        from boards.rp2040 import ramp  # only while building: the board unloads it after
+
         self._ramp = ramp.ramp_periods(freq_hz, rate_hz, accel)   # checks the three values
         self._n_ramp = len(self._ramp)
         self.cruise_cycles = self._ramp[self._n_ramp - 1]
@@ -57,6 +59,12 @@ class Stepper:
         self._sm = sm
         self._enable = enable_pin
         self._clock = clock
+        # cruise moves of k steps are one put of a ready array of k words (k < _CRUISE_MAX)
+        cw = (self.cruise_cycles - _LOOP_OVERHEAD) >> 1
+        self._cruise_words = tuple(array("I", [cw] * k) for k in range(_CRUISE_MAX))
+        self._cruise_us = tuple(k * self.cruise_cycles // self._khz * 1000
+                                + k * self.cruise_cycles % self._khz * 1000 // self._khz
+                                for k in range(_CRUISE_MAX))
         self._level = 0          # ramp index of the next step: 0 = from rest
         self._last_cycles = 0    # period of the last step queued
         self._t_end = clock.ticks_us()  # when the queued steps will be done (if nothing waits)
@@ -99,6 +107,15 @@ class Stepper:
         self._handed_off(_BACKLOG)
         sm = self._sm
         p = self.cruise_cycles
+        clock = self._clock
+        if self._level >= self._n_ramp and n < _CRUISE_MAX:   # cruising: one put, no loop
+            sm.put(self._cruise_words[n])
+            self.position = (self.position + n) & _POSITION_MASK
+            now = clock.ticks_us()
+            if clock.ticks_diff(self._t_end, now) < 0:
+                self._t_end = now
+            self._t_end = clock.ticks_add(self._t_end, self._cruise_us[n])
+            return
         total = 0
         for _ in range(n):
             level = self._level
@@ -108,7 +125,6 @@ class Stepper:
             sm.put((p - _LOOP_OVERHEAD) >> 1)
             total += p
             self.position = (self.position + 1) & _POSITION_MASK
-        clock = self._clock
         now = clock.ticks_us()
         if clock.ticks_diff(self._t_end, now) < 0:
             self._t_end = now    # the machine had nothing left: this move starts now

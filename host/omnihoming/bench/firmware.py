@@ -15,6 +15,7 @@ Everything runs the factory image (firmware compiled by mpy-cross, as ``homing b
 
 import json
 import os
+import shutil
 import statistics
 import subprocess
 import tempfile
@@ -174,8 +175,6 @@ def run(quick):
         t = _run_on_board(image, repeats)
         breakdown = _heap_breakdown(image)
     finally:
-        import shutil
-
         shutil.rmtree(image, ignore_errors=True)
     bytecode_us = statistics.median(t["bytecode_us"])
     viper_us = statistics.median(t["viper_us"])
@@ -213,4 +212,291 @@ def run(quick):
     }
     if not quick:
         out["heap"]["min_heapsize_k_boot_and_scan"] = _min_heap_k()
+    out["rp2040"] = rp2040(quick)
     return out
+
+
+# --- RP2040 section ---------------------------------------------------------------------------
+# The board's drivers cannot run on the chip here. They run on the pin-level fakes, the PIO/DMA/ADC
+# simulator and the chip models of tests/mpy_lib (one simulated clock), with the shipped board.json:
+#
+# * operations per 0.1° step, in a window of 360 steps of a real scan (36 pings): firmware Python
+#   bytecodes, counted by CPython's opcode trace of the same source (per module; the viper sum of
+#   the line sensor is native on the board and counted as one call), and hardware calls (calls
+#   from firmware code into machine/rp2/time: Pin, StateMachine, DMA, the clock);
+# * a time estimate from those counts, calibrated on the one measurement of this firmware on a
+#   125 MHz RP2040 we have (README "RP2040 budget"): the previous line driver's read() took 12,049 µs
+#   on an emulated RP2040 (MicroPython rp2 port 1.28.0, 125 MHz, no flash wait states) and ran
+#   OLD_READ_OPCODES bytecodes (counted by this same trace on that driver, commit 873ceb9), so one
+#   bytecode with its share of native calls costs about 2.03 µs there; a real Pico ran 13-16x faster
+#   than that emulator, so the chip figure divides by 13 (the slow end);
+# * heap: the firmware's allocation by module and the peak during a scan on the x64 unix port
+#   (.mpy for x64, the fakes loaded first and not counted), scaled to the rp2 port two ways: by the
+#   measured ratio of the same firmware's smallest boot+scan heap, 84 KB (armhf unix port) / 109 KB
+#   (x64) = 0.77; and, calibrated on the chip, by the ratio of the previous firmware's import
+#   allocation on the emulated RP2040 for wire, edges, config, scanner + service and main (35,984
+#   bytes) to the same method's x64 figure for those modules (39,104 bytes, commit 873ceb9) = 0.92
+#   for code and objects, the scan's arrays (intensity, ranges, the detector's records: the same
+#   bytes on any port) at 1:1. The second is the one to trust (the drivers' x64 figure then held
+#   fake objects, so they are left out of the calibration).
+OLD_READ_OPCODES = 5946          # previous TSL1401.read(): 5946 opcodes, 537 hardware calls
+OLD_READ_EMULATED_US = 12049
+EMULATOR_OVER_CHIP = 13          # a real Pico was 13-16x faster than the emulator: the slow end
+HEAP_32_OVER_64 = 84 / 109
+CHIP_OVER_X64_CODE = 35984 / 39104
+# bytes of the scan's arrays (intensity 3600 x 2, ranges 360 x 2, the detector's records 64 x 9 x 4,
+# candidates 80 x 16, gaps 80 x 4, ring 128 x 4, parameters 13 x 4): the same size on any port
+SCAN_ARRAY_BYTES = 7200 + 720 + 2304 + 1280 + 320 + 512 + 52
+RP2040_HEAP_TARGET = 64 * 1024
+
+_RP2040_OPS = r'''
+import json, sys, time
+sys.path[:0] = [%(fw)r, %(lib)r]
+from fakehw import FakeClock
+clock = FakeClock()
+for name in ("ticks_us", "ticks_diff", "ticks_add", "sleep_us"):
+    setattr(time, name, getattr(clock, name))   # CPython's time has no ticks: the board's clock
+import machine, rp2, fakehw
+rp2.attach_clock(clock)
+from boards.rp2040 import builder as hw
+import main, scanner, service, wire
+cfg = hw.load_config()
+tt, line, sonar, fw = hw.build(cfg, clock=clock)
+P = cfg["pins"]
+M = tt.motor_steps_per_rev
+magnet = fakehw.IndexMagnet(machine.PINS[P["step"]], machine.PINS[P["index"]], M, width=20, at=M - 50)
+echo = fakehw.HCSR04(machine.PINS[P["sonar_trigger"]], machine.PINS[P["sonar_echo"]], clock)
+chip = fakehw.TSL1401(machine.PINS[P["line_si"]], machine.PINS[P["line_clk"]],
+                      machine.ADCS[P["line_ao"]])
+class Board:
+    pass
+b = Board()
+b.turntable, b.line, b.sonar, b.clock, b.pose, b.BOARD_KIND, b.FW_CONFIG = tt, line, sonar, clock, None, 1, fw
+svc = service.Service.__new__(service.Service)   # the service's own per-step poll, on an idle line
+svc._ipoll = lambda timeout_ms: ()
+c = main.settings(b)
+tx = wire.Sender(lambda buf, n: None)
+FW = %(fw)r
+LIB = %(lib)r
+START, N = 1000, 360
+ops = {}
+calls = {}
+steps = [-(1 << 30)]                              # counting starts with the revolution
+
+def local(frame, event, arg):
+    if event == "opcode":
+        k = frame.f_code.co_filename[len(FW) + 1:]
+        ops[k] = ops.get(k, 0) + 1
+    return local
+
+def tracer(frame, event, arg):
+    fn = frame.f_code.co_filename
+    caller = frame.f_back.f_code.co_filename if frame.f_back else ""
+    if fn.startswith(FW):
+        if frame.f_code.co_name == "_sum16":     # viper on the board: one native call
+            calls["tsl1401._sum16 (viper)"] = calls.get("tsl1401._sum16 (viper)", 0) + 1
+            return None
+        frame.f_trace_opcodes = True
+        return local
+    if event == "call" and caller.startswith(FW) and fn.startswith(LIB):
+        k = fn[len(LIB) + 1:-3] + "." + frame.f_code.co_qualname
+        calls[k] = calls.get(k, 0) + 1
+    return None
+
+def poll():
+    steps[0] += 1
+    if steps[0] == START:
+        sys.settrace(tracer)
+        f = sys._getframe(1)
+        while f is not None:
+            if f.f_code.co_filename.startswith(FW):
+                f.f_trace = local
+                f.f_trace_opcodes = True
+            f = f.f_back
+    elif steps[0] == START + N:
+        sys.settrace(None)
+        f = sys._getframe(1)
+        while f is not None:
+            f.f_trace = None
+            f = f.f_back
+    return svc._poll_during_scan()
+
+sc = scanner.Scanner(b, tx, poll, c, main.detector_factory(c))
+sc.check(0, 0, 0, 450)
+sc.prepare(1)
+steps[0] = 0                                     # count the revolution's steps, not homing's
+sc.acquire()
+print(json.dumps({"ops": ops, "calls": calls, "steps": N, "step_period_us": tt.step_period_us,
+                  "scan_us": sc.scan_us, "tof_limit_ms": sc.tof_limit_ms, "lost": sc.lost_steps,
+                  "gaps": tt._stepper.gaps, "pings": sc.pings, "line_waits": line.waits,
+                  "frame_us": line.frame_us(), "violations": chip.violations}))
+'''
+
+_RP2040_HEAP = r'''
+import gc, json, sys
+import micropython
+import machine, rp2, fakehw
+from fakehw import FakeClock
+rp2.LOG_SIZE = 8
+clock = FakeClock()
+rp2.attach_clock(clock)
+out = []
+last = [0]
+def m(tag):
+    gc.collect()
+    a = gc.mem_alloc()
+    out.append((tag, a - last[0]))
+    last[0] = a
+m("fakes")
+# the same fake objects the wiring will construct (pins, ADC, 2 state machines, 2 DMA channels):
+# native and static on the chip, Python objects here; their cost is taken off the wiring's figure
+@rp2.asm_pio(sideset_init=rp2.PIO.OUT_LOW)
+def _p():
+    pull(block)
+shadow = [machine.Pin(40 + k, machine.Pin.OUT) for k in range(9)]
+shadow.append(machine.ADC(shadow[0]))
+shadow += [rp2.StateMachine(0, _p, freq=2000000, sideset_base=shadow[1]),
+           rp2.StateMachine(4, _p, freq=5000000, sideset_base=shadow[2]), rp2.DMA(), rp2.DMA()]
+gc.collect()
+m("fake objects like the wiring's")
+import main
+main.reserve()
+m("reserved buffers")
+import wire
+m("wire")
+import edges
+m("edges")
+import config
+m("config")
+import scanner, service
+m("scanner+service")
+from boards.rp2040 import stepper, turntable, index, sonar, tsl1401
+m("rp2040 drivers")
+from boards.rp2040 import hw
+m("rp2040 wiring (hw.py + the board built at import)")
+P = json.load(open("boards/rp2040/board.json"))["pins"]
+M = hw.turntable.motor_steps_per_rev
+magnet = fakehw.IndexMagnet(machine.PINS[P["step"]], machine.PINS[P["index"]], M, width=20, at=M - 50)
+echo = fakehw.HCSR04(machine.PINS[P["sonar_trigger"]], machine.PINS[P["sonar_echo"]], clock)
+chip = fakehw.TSL1401(machine.PINS[P["line_si"]], machine.PINS[P["line_clk"]], machine.ADCS[P["line_ao"]])
+m("fakes")
+hw.clock = clock
+for d in (hw.turntable._stepper, hw.sonar):
+    d._clock = clock
+hw.sonar._ticks_us = clock.ticks_us
+class Null:
+    def write(self, b):
+        return len(b)
+svc = main.make_service(hw, sys.stdin.buffer, Null())
+m("service, scanner, detector")
+sc = svc.scanner
+sc.check(0, 0, 0, 0)
+sc.prepare(1)
+sc.acquire()
+sc.process()
+m("after a scan")
+print(json.dumps({"breakdown": out, "peak": sc.heap_peak, "lost": sc.lost_steps}))
+'''
+
+
+def _mpy_lib():
+    from omnihoming.fw import FIRMWARE_DIR
+
+    lib = FIRMWARE_DIR.parent / "tests" / "mpy_lib"
+    return lib if (lib / "rp2.py").exists() else None
+
+
+def _rp2040_ops(lib):
+    import sys
+    from omnihoming.fw import FIRMWARE_DIR
+
+    script = _RP2040_OPS % {"fw": str(FIRMWARE_DIR), "lib": str(lib)}
+    proc = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=600)
+    if proc.returncode:
+        raise RuntimeError("rp2040 op count failed: %s%s" % (proc.stdout[-500:], proc.stderr[-800:]))
+    return json.loads(proc.stdout)
+
+
+def _rp2040_heap(lib):
+    d = tempfile.mkdtemp(prefix="omnihoming-bench-rp2040-")
+    try:
+        write_factory_image(d, kind="rp2040", march="x64")
+        from omnihoming.fw import FIRMWARE_DIR
+
+        shutil.copyfile(FIRMWARE_DIR / "boards" / "rp2040" / "board.json",
+                        os.path.join(d, "boards", "rp2040", "board.json"))
+        env = dict(os.environ, MICROPYPATH=":".join([d, str(lib), ".frozen"]))
+        proc = subprocess.run([micropython_exe(), "-c", _RP2040_HEAP], capture_output=True,
+                              text=True, cwd=d, env=env, timeout=600, stdin=subprocess.DEVNULL)
+    finally:
+        shutil.rmtree(d, ignore_errors=True)
+    if proc.returncode:
+        raise RuntimeError("rp2040 heap failed: %s%s" % (proc.stdout[-500:], proc.stderr[-800:]))
+    return json.loads(proc.stdout)
+
+
+def rp2040(quick):
+    """The RP2040 section (see the comment above): per-step operations, time and heap estimates."""
+    lib = _mpy_lib()
+    if lib is None:
+        return {"skipped": "needs the source tree's tests/mpy_lib (the pin-level fakes)"}
+    r = _rp2040_ops(lib)
+    n = r["steps"]
+    per_module = {k: round(v / n, 1) for k, v in sorted(r["ops"].items())}
+    opcodes = sum(r["ops"].values()) / n
+    hw_calls = {k: round(v / n, 2) for k, v in sorted(r["calls"].items())}
+    us_per_op = OLD_READ_EMULATED_US / OLD_READ_OPCODES
+    emulated_us = opcodes * us_per_op
+    step_us = r["step_period_us"]
+    heap = _rp2040_heap(lib)
+    steps = dict(heap["breakdown"])
+    shadow = steps.pop("fake objects like the wiring's")
+    wiring = "rp2040 wiring (hw.py + the board built at import)"
+    brk = {tag: n for tag, n in heap["breakdown"] if tag not in ("fakes", "fake objects like the wiring's")}
+    brk[wiring] -= shadow
+    firmware_x64 = sum(brk.values())
+    # the scanner's peak (gc.mem_alloc after each phase) less everything the fakes hold
+    fakes = sum(n for tag, n in heap["breakdown"] if tag == "fakes") + 2 * shadow
+    peak_x64 = heap["peak"] - fakes
+    est = round(peak_x64 * HEAP_32_OVER_64)
+    est_chip = round(SCAN_ARRAY_BYTES + (peak_x64 - SCAN_ARRAY_BYTES) * CHIP_OVER_X64_CODE)
+    return {
+        "per_step": {
+            "window_steps": n,
+            "bytecodes": round(opcodes, 1),
+            "bytecodes_by_module": per_module,
+            "hardware_calls": round(sum(r["calls"].values()) / n, 2),
+            "hardware_calls_by_kind": hw_calls,
+        },
+        "time_estimate": {
+            "us_per_bytecode_emulated": round(us_per_op, 3),
+            "per_step_emulated_us": round(emulated_us),
+            "per_step_chip_us": round(emulated_us / EMULATOR_OVER_CHIP),
+            "step_period_us": step_us,
+            "emulated_within_step_period": emulated_us < step_us,
+            "sources": "calibration: previous line.read() = 12049 us emulated for %d bytecodes; "
+                       "chip = emulated / %d (a real Pico ran 13-16x faster than the emulator)"
+                       % (OLD_READ_OPCODES, EMULATOR_OVER_CHIP),
+        },
+        "scan_on_the_fakes": {
+            "scan_ms": r["scan_us"] // 1000,
+            "tof_limit_ms": r["tof_limit_ms"],
+            "scan_over_tof": round(r["scan_us"] / 1000 / r["tof_limit_ms"], 3),
+            "lost_steps": r["lost"],
+            "stepper_gaps": r["gaps"],
+            "line_reads_that_waited": r["line_waits"],
+            "line_frame_us": r["frame_us"],
+            "tsl1401_violations": r["violations"],
+        },
+        "heap": {
+            "x64_by_module_bytes": brk,
+            "x64_firmware_bytes": firmware_x64,
+            "x64_peak_during_scan_bytes": peak_x64,
+            "rp2040_peak_estimate_bytes": est_chip,
+            "rp2040_peak_estimate_armhf_ratio_bytes": est,
+            "rp2040_target_bytes": RP2040_HEAP_TARGET,
+            "rp2040_within_target": est_chip <= RP2040_HEAP_TARGET,
+            "scale": "arrays 1:1, the rest x 0.92 (previous firmware: chip imports / x64 imports of "
+                     "the same modules); armhf figure: all x 84/109",
+        },
+    }
