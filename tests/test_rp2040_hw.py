@@ -15,6 +15,8 @@ import json
 
 import pytest
 
+import omnihoming.fw  # noqa: F401 - makes omnihoming_fw importable
+from omnihoming_fw.boards.rp2040 import ramp
 from conftest import run_micropython
 
 
@@ -222,3 +224,59 @@ def test_lost_motor_steps_show_as_a_late_index():
     r = mpy_json(SCAN.replace("LOSE", "100").replace("LOCK", "False"))
     assert r["fault"] is not None and r["fault"][0] == 3      # wire.ERR_LOST_STEPS
     assert r["lost"] in (3, 4)
+
+
+SELFTEST = """
+import json, machine, fakehw, rp2
+from fakehw import FakeClock
+from boards.rp2040 import builder
+import selftest
+
+cfg = builder.load_config()
+clock = FakeClock()
+rp2.attach_clock(clock)
+tt, line, sonar, fw = builder.build(cfg, clock=clock)
+P = cfg["pins"]
+M = tt.motor_steps_per_rev
+magnet = fakehw.IndexMagnet(machine.PINS[P["step"]], machine.PINS[P["index"]], M, width=20, at=5)
+chip = fakehw.TSL1401(machine.PINS[P["line_si"]], machine.PINS[P["line_clk"]], machine.ADCS[P["line_ao"]])
+for i in range(128):
+    chip.pixels[i] = 1234
+if ECHO:
+    echo = fakehw.HCSR04(machine.PINS[P["sonar_trigger"]], machine.PINS[P["sonar_echo"]], clock)
+
+class Board:
+    pass
+
+b = Board()
+b.turntable, b.line, b.sonar, b.clock, b.pose, b.BOARD_KIND, b.FW_CONFIG = tt, line, sonar, clock, None, 1, fw
+r = selftest.checks(b)
+r["enable_level"] = machine.PINS[P["enable"]].value()
+r["pulses"] = magnet.pulses
+print(json.dumps(r))
+"""
+
+
+def test_selftest_checks_the_rp2040_drivers_with_the_motor_disabled():
+    r = mpy_json(SELFTEST.replace("ECHO", "True"))
+    checks = {c[0]: c for c in r["checks"]}
+    assert list(checks) == ["heap", "pio", "adc", "line", "index", "motor", "sonar", "timing"]
+    assert all(c[1] == "ok" for c in r["checks"]), r["checks"]
+    f = r["figures"]
+    # the PIO/DMA frames read the chip model's 1234 counts; the direct conversion between frames
+    # finds no pixel on AO (the model reads 0 then)
+    assert f["line_min"] == f["line_max"] == 1234 and f["adc_raw"] == 0
+    # the motor stays disabled (EN is active low: high = outputs off) while its 36 samples are
+    # stepped: 36 × 12000 / 3600 = 120 steps, plus at most the ramp's length on the way down
+    n_ramp = len(ramp.ramp_periods(2_000_000, 1350, 100_000))      # board.json's turntable
+    assert r["enable_level"] == 1
+    assert 120 <= f["motor_steps"] <= 120 + n_ramp and f["motor_gaps"] == 0
+    assert r["pulses"] >= f["motor_steps"]           # every queued step was pulsed
+    assert f["sonar_mm"] == 1000                     # the model's default 5800 µs echo
+    assert r["board"] == "rp2040"
+
+
+def test_selftest_warns_when_no_sonar_answers():
+    r = mpy_json(SELFTEST.replace("ECHO", "False"))
+    sonar = [c for c in r["checks"] if c[0] == "sonar"][0]
+    assert sonar[1] == "warn" and "no sensor answered" in sonar[2]

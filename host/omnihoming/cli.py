@@ -18,6 +18,7 @@ COMMANDS = {
     "board": ("omnihoming.commands.board", "start a virtual board; print its device path"),
     "flash": ("omnihoming.commands.flash", "compile and copy the firmware to the board"),
     "info": ("omnihoming.commands.info", "firmware/protocol version, board geometry, status"),
+    "selftest": ("omnihoming.commands.selftest", "the board checks itself without a rig: a report to paste"),
     "scan": ("omnihoming.commands.scan", "one 360-degree scan into an omniscan/1 file"),
     "solve": ("omnihoming.commands.solve", "homing vector between two scan files"),
     "record": ("omnihoming.commands.record", "scan and store the current place under NAME"),

@@ -83,10 +83,12 @@ class ADC:
 
     def __init__(self, pin):
         self.pin = pin
-        ADCS[pin.id if isinstance(pin, Pin) else pin] = self
-        self.device = None
-        self.raw = 0
+        gpio = pin.id if isinstance(pin, Pin) else pin
+        old = ADCS.get(gpio)            # a second ADC on the same pin sees the same input
+        self.device = None if old is None else old.device
+        self.raw = 0 if old is None else old.raw
         self.reads = 0
+        ADCS[gpio] = self
 
     def read_u16(self):
         self.reads += 1

@@ -127,7 +127,7 @@ def build(cfg, clock=time):
         ADC(Pin(ao))             # the port sets the pin up as an analogue input
         line = TSL1401(_get(cfg, "line", "pio_sm", 0, 7, default=4), Pin(si, Pin.OUT), ao,
                        pixels_averaged=_get(cfg, "line", "pixels_averaged", 1, 126),
-                       exposure_us=_get(cfg, "line", "exposure_us", 53, 1_000_000))
+                       exposure_us=_get(cfg, "line", "exposure_us", 53, 1_000_000), clock=clock)
     except ValueError as e:
         if isinstance(e, BoardConfigError):
             raise

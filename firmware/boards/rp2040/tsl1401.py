@@ -41,6 +41,7 @@ except (ImportError, AttributeError):
     const = lambda x: x  # noqa: E731
     _viper = None
 
+import time
 from array import array
 from machine import mem32
 import rp2
@@ -120,7 +121,7 @@ else:
 
 
 class TSL1401:
-    def __init__(self, sm_id, si, adc_gpio, *, pixels_averaged=16, exposure_us=2000):
+    def __init__(self, sm_id, si, adc_gpio, *, pixels_averaged=16, exposure_us=2000, clock=time):
         """``sm_id``: a free state machine (0..7); ``si``: the SI Pin, with CLK on the next GPIO
         (one side-set pair, which the state machine drives); ``adc_gpio``: AO's GPIO (26..29)."""
         if not 1 <= pixels_averaged <= _PIXELS - 2:
@@ -133,10 +134,13 @@ class TSL1401:
             raise ValueError("invalid state machine: %d" % sm_id)
         n = pixels_averaged
         self._n = n
+        self.adc_gpio = adc_gpio
         self.exposure_us = exposure_us
         self.first_pixel = lo = (_PIXELS - n) // 2
         self.frames = 0
         self.waits = 0                 # reads that found their frame unfinished and waited
+        self.timeouts = 0              # frames that never completed (the DMA or the PIO is stuck)
+        self._clock = clock
         self._buf = array("H", bytes(2 * n))
         self._words = array("I", (127, _CYCLES_PER_US * exposure_us - _FLUSH_CYCLES, lo - 1,
                                   n - 1, 127 - lo - n))
@@ -175,8 +179,14 @@ class TSL1401:
         out = self._out
         if out.active():
             self.waits += 1
+            clock = self._clock
+            t0 = clock.ticks_us()
+            limit = 4 * self.frame_us()
             while out.active():
-                pass
+                if clock.ticks_diff(clock.ticks_us(), t0) > limit:
+                    self.timeouts += 1   # no frame: restart the machine and say so (reads 0)
+                    self._restart()
+                    return 0
         n = self._n
         return (_sum16(self._buf, n) + (n >> 1)) // n
 
@@ -192,6 +202,17 @@ class TSL1401:
         """A frame's length in µs, rounded up: 5·exposure + 263 + 17·n cycles (counted in FRAME)."""
         return (_CYCLES_PER_US * self.exposure_us + 263 + 17 * self._n + _CYCLES_PER_US - 1) \
             // _CYCLES_PER_US
+
+    def _restart(self):
+        sm = self._sm
+        sm.active(0)
+        sm.restart()
+        sm.put(self._start_word)
+        sm.exec("pull()")
+        sm.exec("mov(y, osr)")
+        sm.active(1)
+        self._out.active(0)
+        self._pending = False
 
     def close(self):
         self._sm.active(0)

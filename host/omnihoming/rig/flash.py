@@ -35,7 +35,7 @@ from omnihoming.rig.image import MARCH, build_image
 #: How each kind is reset so that main.py runs again from the flashed files. The virtual board's
 #: launcher restarts the MicroPython process when it exits (host/omnihoming/rig/virtual.py); a real board
 #: is hard-reset (a soft reset from the raw REPL would skip main.py).
-_RESET_CODE = {"virtual": "import sys; sys.exit()", "rp2040": "import machine; machine.reset()"}
+RESET_CODE = {"virtual": "import sys; sys.exit()", "rp2040": "import machine; machine.reset()"}
 
 _MPREMOTE_TIMEOUT_S = 120
 
@@ -58,7 +58,7 @@ class FlashReport:
                 "verified": self.verified, "info": self.info}
 
 
-def _mpremote(port, args, cwd=None):
+def mpremote(port, args, cwd=None):
     """Run ``mpremote connect PORT resume ARGS…``; return its stdout lines or raise DeviceError."""
     cmd = [sys.executable, "-m", "mpremote", "connect", port, "resume"] + list(args)
     try:
@@ -183,7 +183,7 @@ def flash(port, board=None, say=lambda msg: None, wait_info_s=15.0, firmware_dir
         prepare = ("import os\nfor d in %r:\n try:\n  os.mkdir(d)\n except OSError:\n  pass\n"
                    "removed = []\nfor f in %r:\n try:\n  os.remove(f)\n  removed.append(f)\n"
                    " except OSError:\n  pass\nprint('removed', removed)\n" % (dirs, shadows))
-        lines = _mpremote(port, _chain([["exec", prepare]] +
+        lines = mpremote(port, _chain([["exec", prepare]] +
                                        [["fs", "cp", str(p), ":" + str(p)] for p in files]),
                           cwd=staging)
         for line in lines:
@@ -198,7 +198,7 @@ def flash(port, board=None, say=lambda msg: None, wait_info_s=15.0, firmware_dir
             say("Up to date  %s" % name)
 
         # Verify: the board's SHA-256 of every file equals the image's.
-        lines = _mpremote(port, _chain([["fs", "sha256sum", ":" + str(p)] for p in files]))
+        lines = mpremote(port, _chain([["fs", "sha256sum", ":" + str(p)] for p in files]))
         remote = {}
         current = None
         for line in lines:
@@ -215,7 +215,7 @@ def flash(port, board=None, say=lambda msg: None, wait_info_s=15.0, firmware_dir
         report.verified = True
         say("verified %d files (SHA-256)" % len(files))
 
-    _mpremote(port, ["exec", "--no-follow", _RESET_CODE[kind]])
+    mpremote(port, ["exec", "--no-follow", RESET_CODE[kind]])
     say("reset; waiting for the board to answer INFO")
     report.info = _wait_info(port, wait_info_s)
     return report

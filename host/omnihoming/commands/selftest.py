@@ -1,0 +1,79 @@
+"""``homing selftest [--port DEV] [--json]``: the board checks itself, no rig needed.
+
+The board-side test (``firmware/selftest.py``) runs at the board's REPL, reached the way ``homing
+flash`` reaches it: INFO over the link, the REPL command, then ``mpremote exec``; the board is reset
+afterwards, so it serves the link again. Nothing in the wire protocol is involved, so this works on
+any firmware build that has ``selftest`` in its image and needs no schema change.
+
+Prints a report meant to be pasted into an issue (``--json``: one JSON object). Exit status 0 when
+no check failed (warnings are fine), 1 when one did or the board could not be reached.
+"""
+
+import json
+import sys
+
+from omnihoming.commands import _common
+from omnihoming.errors import DeviceError
+from omnihoming.link.session import Device
+from omnihoming.rig.flash import RESET_CODE, mpremote
+from omnihoming.rig.virtual import VirtualBoard
+
+_PREFIX = "SELFTEST "
+
+
+def add_arguments(p):
+    p.add_argument("--port", metavar="DEV",
+                   help="the board's serial device (default: a fresh virtual board)")
+    p.add_argument("--json", action="store_true", help="print the report as one JSON object")
+
+
+def board_report(port):
+    """Run the board's self-test on ``port``; → the report dict (see firmware/selftest.py)."""
+    with Device(port, silence_s=2.0, progress=False) as dev:
+        info = dict(dev.info)
+        dev.repl()
+    lines = mpremote(port, ["exec", "import selftest; selftest.run()"])
+    found = [ln[len(_PREFIX):] for ln in lines if ln.startswith(_PREFIX)]
+    try:
+        if not found:
+            raise DeviceError("the board's self-test printed no report (is selftest.mpy flashed? "
+                              "homing flash --port %s): %s" % (port, " / ".join(lines[-3:])))
+        report = json.loads(found[-1])
+    finally:
+        mpremote(port, ["exec", "--no-follow", RESET_CODE.get(info["board"], RESET_CODE["rp2040"])])
+    report["port"] = port
+    report["protocol"] = "version %d, fingerprint 0x%02x" % (info["proto_version"], info["fingerprint"])
+    return report
+
+
+def format_report(r):
+    """The report as text to paste into an issue."""
+    out = ["omnihoming selftest: board %s on %s, firmware %s, MicroPython %s (%s), protocol %s"
+           % (r["board"], r["port"], r["firmware"], r["micropython"], r["platform"], r["protocol"])]
+    for name, status, detail in r["checks"]:
+        out.append("  %-7s %-4s %s" % (name, status, detail))
+    out.append("  figures: " + ", ".join("%s=%s" % kv for kv in sorted(r["figures"].items())))
+    return "\n".join(out)
+
+
+def run(args):
+    board = None
+    port = args.port
+    if port is None:
+        board = VirtualBoard()
+        port = board.start()
+        print("selftest: no --port: a fresh virtual board on %s" % port, file=sys.stderr)
+    try:
+        if board is not None:
+            from omnihoming.link.ports import first_contact
+
+            first_contact(port).close()  # wait for it to boot
+        report = board_report(port)
+    finally:
+        if board is not None:
+            board.stop()
+    if args.json:
+        print(json.dumps(report, sort_keys=True))
+    else:
+        print(format_report(report))
+    return 1 if any(c[1] == "fail" for c in report["checks"]) else 0
