@@ -179,12 +179,13 @@ class Service:
             if not self.is_virtual:
                 tx.nak(t, seq, wire.NAK_NOT_SUPPORTED)
                 return
-            op, x_mm, y_mm = f
+            op, x_mm, y_mm, heading_cdeg = f
             pose = self.hw.pose
-            if op == wire.POSE_SET:
-                pose.set(x_mm, y_mm)
-            x_mm, y_mm = pose.get()
-            tx.pose(int(x_mm), int(y_mm))
+            blocked = False
+            if op != wire.POSE_GET:  # a set is refused, a move stops, where an obstacle is
+                blocked = pose.set(x_mm, y_mm, heading_cdeg, op == wire.POSE_MOVE)
+            x_mm, y_mm, heading_cdeg = pose.get()
+            tx.pose(int(x_mm), int(y_mm), int(heading_cdeg), wire.POSE_BLOCKED if blocked else 0)
         else:
             tx.nak(t, seq, wire.NAK_UNKNOWN_TYPE)
 

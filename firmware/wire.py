@@ -124,6 +124,8 @@ PHASE_TURNING = const(0)
 PHASE_PROCESSING = const(1)
 POSE_GET = const(0)
 POSE_SET = const(1)
+POSE_MOVE = const(2)
+POSE_BLOCKED = const(1)  # POSE.flags bit 0: the set was refused or the move stopped at an obstacle
 
 HEADER_FMT = "<BBBH"
 FEATURE_FMT = "<HHhhhHhHH"
@@ -139,7 +141,7 @@ SCHEMA = (
     (T_RESEND, "RESEND", "<HHH", "scan_id first count", ""),
     (T_RAW_REQ, "RAW_REQ", "<HBHH", "scan_id kind first count", ""),
     (T_REPL, "REPL", "<", "", ""),
-    (T_POSE_REQ, "POSE_REQ", "<Bii", "op x_mm y_mm", ""),
+    (T_POSE_REQ, "POSE_REQ", "<BiiH", "op x_mm y_mm heading_cdeg", ""),
     (T_INFO, "INFO", "<BBBBBBIHHHHHHBH",
      "proto_version fingerprint fw_major fw_minor fw_patch board_kind motor_steps_per_rev"
      " samples_per_rev intensity_step_cdeg range_step_cdeg sonar_max_mm max_features max_frame"
@@ -154,7 +156,7 @@ SCHEMA = (
     (T_RAW, "RAW", "<HBHB", "scan_id kind first count", "samples:u16[count]"),
     (T_ERROR, "ERROR", "<BHi", "code scan_id detail", ""),
     (T_LOG, "LOG", "<B", "level", "text:utf8"),
-    (T_POSE, "POSE", "<ii", "x_mm y_mm", ""),
+    (T_POSE, "POSE", "<iiHB", "x_mm y_mm heading_cdeg flags", ""),
 )
 
 _TYPE_NAMES = {"B": "u8", "H": "u16", "I": "u32", "b": "i8", "h": "i16", "i": "i32"}
@@ -508,9 +510,9 @@ class Sender:
         _copy(raw, HEADER_SIZE + 1, text, 0, n)
         return self._send(T_LOG, 1 + n)
 
-    def pose(self, x_mm, y_mm):
-        struct.pack_into("<ii", self._raw, HEADER_SIZE, x_mm, y_mm)
-        return self._send(T_POSE, 8)
+    def pose(self, x_mm, y_mm, heading_cdeg, flags):
+        struct.pack_into("<iiHB", self._raw, HEADER_SIZE, x_mm, y_mm, heading_cdeg, flags)
+        return self._send(T_POSE, 11)
 
 
 class Receiver:
@@ -677,10 +679,10 @@ def decode_command(ptype, buf, off, n):
             return NAK_BAD_FIELD, None
         return 0, f
     if ptype == T_POSE_REQ:
-        if n != 9:
+        if n != 11:
             return NAK_BAD_LENGTH, None
-        f = struct.unpack_from("<Bii", buf, off)
-        if f[0] > POSE_SET:
+        f = struct.unpack_from("<BiiH", buf, off)
+        if f[0] > POSE_MOVE or f[3] > 35999:
             return NAK_BAD_FIELD, None
         return 0, f
     return NAK_UNKNOWN_TYPE, None

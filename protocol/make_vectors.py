@@ -106,10 +106,14 @@ def command_vectors():
                   {"scan_id": 7, "kind": 1, "first": 240, "count": 120},
                   "Range samples 240..359 of scan 7 (kind 1 = range)."))
     v.append(good("repl", "REPL", 6, {}, "ACK, then the port is MicroPython's REPL."))
-    v.append(good("pose_get", "POSE_REQ", 7, {"op": 0, "x_mm": 0, "y_mm": 0}, "Read the pose."))
+    v.append(good("pose_get", "POSE_REQ", 7, {"op": 0, "x_mm": 0, "y_mm": 0, "heading_cdeg": 0},
+                  "Read the pose."))
     v.append(good("pose_set_extremes", "POSE_REQ", 8,
-                  {"op": 1, "x_mm": -2**31, "y_mm": 2**31 - 1},
-                  "i32 extremes: x = -2147483648 = 00 00 00 80 LE, y = 2147483647 = ff ff ff 7f."))
+                  {"op": 1, "x_mm": -2**31, "y_mm": 2**31 - 1, "heading_cdeg": 35999},
+                  "i32 extremes: x = -2147483648 = 00 00 00 80 LE, y = 2147483647 = ff ff ff 7f; "
+                  "heading 359.99 deg = 35999 = 9f 8c."))
+    v.append(good("pose_move", "POSE_REQ", 9, {"op": 2, "x_mm": 2306, "y_mm": 2098, "heading_cdeg": 24400},
+                  "Drive straight to (2306, 2098), heading 244.00 deg, stopping at an obstacle."))
     return v
 
 
@@ -187,7 +191,10 @@ def board_vectors():
                   "UTF-8 text: theta = ce b8, degree sign = c2 b0."))
     v.append(good("log_max_text", "LOG", 15, {"level": 3, "text": "x" * 240},
                   "The longest LOG: 240 bytes of text, payload 241 B."))
-    v.append(good("pose", "POSE", 16, {"x_mm": 670, "y_mm": -1234}, "Virtual robot pose."))
+    v.append(good("pose", "POSE", 16, {"x_mm": 670, "y_mm": -1234, "heading_cdeg": 9000, "flags": 0},
+                  "Virtual robot pose, heading 90.00 deg."))
+    v.append(good("pose_blocked", "POSE", 17, {"x_mm": 3050, "y_mm": 2700, "heading_cdeg": 0, "flags": 1},
+                  "The set was refused or the move stopped at an obstacle (flags bit 0)."))
     return v
 
 

@@ -236,9 +236,11 @@ def test_bad_board_arguments_are_bad_input(tmp_path):
     with pytest.raises(BadInput):
         parse_heap("32Q")
     assert parse_heap("32K") == 32768
-    with pytest.raises(BadInput):
-        parse_pose("1,2,3")
-    assert parse_pose("670,-120.4") == (670, -120)
+    for bad in ("1,2,3,4", "1", "inf,0", "1,2,nan"):
+        with pytest.raises(BadInput):
+            parse_pose(bad)
+    assert parse_pose("670,-120.4") == (670, -120, None)
+    assert parse_pose("670,-120,-90") == (670, -120, 270.0)  # headings wrap into [0, 360)
     r = homing("board", "--world", str(tmp_path / "missing.json"))
     assert r.returncode == 2 and "no such file" in r.stderr and "Traceback" not in r.stderr
     # a sonar step the board cannot honour (0.3 is finer than 0.5 degree; 7 does not divide 360)

@@ -73,7 +73,7 @@ def test_generator_never_sends_an_intact_repl_or_pose_set(fb):
         used += rx.feed(stream, used, len(stream) - used)
         if rx.status == 0 and rx.type == 0x07:
             code, fields = rx.command()
-            if code == 0 and fields[0] == 1:
+            if code == 0 and fields[0] in (1, 2):  # set or move
                 rx_pose_sets.append(rx.seq)
     assert rx_pose_sets == []
 

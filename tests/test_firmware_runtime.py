@@ -270,8 +270,8 @@ def test_info_scan_resend_raw_pose(session):
     board.send(encode_frame("RAW_REQ", 5, scan_id=1, kind=0, first=3500, count=100))
     board.send(encode_frame("RESEND", 6, scan_id=9, first=0, count=1))
     board.send(encode_frame("RAW_REQ", 7, scan_id=1, kind=1, first=300, count=61))
-    board.send(encode_frame("POSE_REQ", 8, op=1, x_mm=1200, y_mm=-300))
-    board.send(encode_frame("POSE_REQ", 9, op=0, x_mm=0, y_mm=0))
+    board.send(encode_frame("POSE_REQ", 8, op=1, x_mm=1200, y_mm=2300, heading_cdeg=9000))
+    board.send(encode_frame("POSE_REQ", 9, op=0, x_mm=0, y_mm=0, heading_cdeg=0))
     board.send(encode_frame("INFO_REQ", 10))
     packets = board.until("INFO")
     raws = of(packets, "RAW")
@@ -284,8 +284,9 @@ def test_info_scan_resend_raw_pose(session):
     assert [(p.fields["first"], p.fields["count"]) for p in intens] == [(3500, 100)]
     naks = {p.fields["acked_seq"]: p.fields["code"] for p in of(packets, "NAK")}
     assert naks == {6: 5, 7: 2}  # NO_SUCH_SCAN; 300 + 61 > 360 samples: BAD_FIELD
-    poses = [(p.fields["x_mm"], p.fields["y_mm"]) for p in of(packets, "POSE")]
-    assert poses == [(1200, -300), (1200, -300)]
+    poses = [(p.fields["x_mm"], p.fields["y_mm"], p.fields["heading_cdeg"], p.fields["flags"])
+             for p in of(packets, "POSE")]
+    assert poses == [(1200, 2300, 9000, 0), (1200, 2300, 9000, 0)]
     info = packets[-1].fields
     assert info["status"] == 2 and info["last_scan_id"] == 1  # idle, holds scan 1
     assert board.close() == 1
@@ -385,7 +386,7 @@ def test_bad_commands_get_naks_and_the_board_keeps_serving(rig):
 def _hostile_stream(rng, n_info):
     good = [encode_frame("INFO_REQ", 0), encode_frame("STOP", 1),
             encode_frame("RESEND", 2, scan_id=1, first=0, count=3),
-            encode_frame("POSE_REQ", 3, op=0, x_mm=0, y_mm=0),
+            encode_frame("POSE_REQ", 3, op=0, x_mm=0, y_mm=0, heading_cdeg=0),
             encode_frame("RAW_REQ", 4, scan_id=7, kind=0, first=0, count=5)]
     out = bytearray()
     for k in range(n_info):

@@ -208,7 +208,8 @@ BOARD_PACKETS = {
     "ERROR": st.fixed_dictionaries({"code": u8, "scan_id": u16, "detail": i32}),
     "LOG": st.fixed_dictionaries({"level": st.integers(0, 3),
                                   "text": st.text(max_size=60)}),
-    "POSE": st.fixed_dictionaries({"x_mm": i32, "y_mm": i32}),
+    "POSE": st.fixed_dictionaries({"x_mm": i32, "y_mm": i32, "heading_cdeg": st.integers(0, 35999),
+                                    "flags": st.integers(0, 1)}),
 }
 
 
@@ -245,7 +246,7 @@ def test_firmware_sender_to_host_decoder_round_trip(case):
     elif ptype == "LOG":
         tx.log(f["level"], f["text"])
     elif ptype == "POSE":
-        tx.pose(f["x_mm"], f["y_mm"])
+        tx.pose(f["x_mm"], f["y_mm"], f["heading_cdeg"], f["flags"])
     frame = out.getvalue()
     packet = decode_frame(frame)
     assert (packet.type, packet.seq, packet.fields) == (ptype, seq, f)
@@ -263,7 +264,8 @@ COMMAND_PACKETS = {
     "RAW_REQ": st.fixed_dictionaries({"scan_id": u16, "kind": st.integers(0, 1),
                                       "first": st.integers(0, 3600),
                                       "count": st.integers(1, 3600)}),
-    "POSE_REQ": st.fixed_dictionaries({"op": st.integers(0, 1), "x_mm": i32, "y_mm": i32}),
+    "POSE_REQ": st.fixed_dictionaries({"op": st.integers(0, 2), "x_mm": i32, "y_mm": i32,
+                                        "heading_cdeg": st.integers(0, 35999)}),
 }
 
 

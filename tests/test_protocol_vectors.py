@@ -113,7 +113,7 @@ def test_encode_frame_refuses_bad_fields():
     with pytest.raises(BadInput, match="unknown packet type"):
         encode_frame("FLY", 0)
     with pytest.raises(BadInput):
-        encode_frame("POSE_REQ", 0, op=1, x_mm=2**31, y_mm=0)  # beyond i32
+        encode_frame("POSE_REQ", 0, op=1, x_mm=2**31, y_mm=0, heading_cdeg=0)  # beyond i32
 
 
 @settings(max_examples=300, deadline=None)

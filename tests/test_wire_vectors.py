@@ -37,7 +37,7 @@ COMMAND_FIELDS = {
              "progress_every_ddeg"),
     "RESEND": ("scan_id", "first", "count"),
     "RAW_REQ": ("scan_id", "kind", "first", "count"),
-    "POSE_REQ": ("op", "x_mm", "y_mm"),
+    "POSE_REQ": ("op", "x_mm", "y_mm", "heading_cdeg"),
 }
 
 
@@ -85,7 +85,7 @@ def _send_call(vec):
     elif t == "LOG":
         call = "tx.log(%d, %r)" % (f["level"], f["text"].encode())
     elif t == "POSE":
-        call = "tx.pose(%d, %d)" % (f["x_mm"], f["y_mm"])
+        call = "tx.pose(%d, %d, %d, %d)" % (f["x_mm"], f["y_mm"], f["heading_cdeg"], f["flags"])
     else:  # pragma: no cover - a new packet type needs a case here
         raise AssertionError("no Sender call for %s" % t)
     return setup, "tx.seq = %d\n%s\n" % (p["seq"], call)

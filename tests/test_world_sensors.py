@@ -272,7 +272,7 @@ rig.pose.set(3500, 2500)
 b = bytes(rig.line_clean)
 print(gone, 'boards.virtual.world' not in sys.modules, a != b, rig.pose.get())
 """ % str(DEFAULT_WORLD)
-    assert run_micropython(code).stdout.decode().strip() == "True True True (3500, 2500)"
+    assert run_micropython(code).stdout.decode().strip() == "True True True (3500, 2500, 0)"
 
 
 def test_replay_of_a_16_bit_recording_matches_the_hosts_extraction():

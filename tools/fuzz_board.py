@@ -17,7 +17,7 @@ or a real board). Each *input* is one hostile write, drawn from a seeded generat
 * now and then (0.5 %) a valid SCAN with hostile input behind it, read while the table turns.
 
 The REPL command is never sent intact (it rightly leaves the link service), nor a well-formed
-POSE set (it would only move the virtual robot). Inputs go in batches; every batch ends with a
+POSE set or move (it would only move the virtual robot). Inputs go in batches; every batch ends with a
 delimiter and an INFO_REQ probe. The expected answers come from the board's own receiver
 (``firmware/wire.py`` under CPython) run over the same bytes: every frame it delivers must get
 exactly one answer from the board (INFO_REQ -> INFO, POSE_REQ -> POSE or NAK, others ACK or NAK)
@@ -87,7 +87,7 @@ class Generator:
         if k == 1:
             return encode_frame("STOP", seq)
         if k == 2:
-            return encode_frame("POSE_REQ", seq, op=0, x_mm=0, y_mm=0)
+            return encode_frame("POSE_REQ", seq, op=0, x_mm=0, y_mm=0, heading_cdeg=0)
         if k == 3:  # no scan is held by a fresh board: NAK NO_SUCH_SCAN, or a few features
             return encode_frame("RESEND", seq, scan_id=r.randrange(1, 4), first=r.randrange(30),
                                 count=r.randrange(1, 14))
@@ -112,7 +112,7 @@ class Generator:
         if ptype == _T_REPL and version == PROTO_VERSION and fingerprint == FINGERPRINT:
             ptype = 0x01  # an intact REPL would rightly end the service
         # payload: the right length with random fields, a wrong length, or random bytes
-        lengths = {1: 0, 2: 8, 3: 0, 4: 6, 5: 7, 6: 0, 7: 9}
+        lengths = {1: 0, 2: 8, 3: 0, 4: 6, 5: 7, 6: 0, 7: 11}
         n = lengths.get(ptype, r.randrange(0, 20))
         m = r.randrange(4)
         if m == 1:
@@ -120,8 +120,8 @@ class Generator:
         elif m == 2:
             n = r.randrange(0, wire.MAX_PAYLOAD + 1)
         payload = bytes(r.randrange(256) for _ in range(n))
-        if ptype == _T_POSE_REQ and n == 9 and payload[0] == 1:
-            payload = b"\x00" + payload[1:]  # a valid POSE set would only move the robot
+        if ptype == _T_POSE_REQ and n == 11 and payload[0] in (1, 2):
+            payload = b"\x00" + payload[1:]  # a valid POSE set or move would only move the robot
         if ptype == 0x02 and n == 8 and r.random() < 0.5:
             # a SCAN that is right but for one field: most of them BAD_FIELD, very few run
             f = [0, r.choice([0, 5, 10, 20, 450, 3600, 3601, 7]), r.randrange(65536),

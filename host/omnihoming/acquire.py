@@ -49,7 +49,7 @@ def take_scan(dev, raw=False, sonar_step_ddeg=0):
     meta = {"board": info["board"], "firmware": info["firmware"], "scan_id": result["scan_id"],
             "stats": stats}
     if info["board"] == "virtual":
-        x_mm, y_mm = dev.pose()
-        meta["pose"] = {"x_mm": x_mm, "y_mm": y_mm}
+        (x_mm, y_mm, heading_deg), _ = dev.pose()
+        meta["pose"] = {"x_mm": x_mm, "y_mm": y_mm, "heading_deg": heading_deg}
     scan.meta = meta
     return scan, stats

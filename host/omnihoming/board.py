@@ -32,6 +32,7 @@ board's wiring module (``boards/virtual/hw.py``) reads when it constructs the si
 """
 
 import json
+import math
 import os
 import pty
 import re
@@ -95,18 +96,44 @@ def parse_heap(text):
     return n
 
 
-def parse_pose(text):
-    """``"670,-120"`` (mm) → (670, -120)."""
+def parse_pose(text, option="--pose"):
+    """``"670,-120"`` or ``"670,-120,90"`` → (x_mm, y_mm, heading_deg or None).
+
+    Millimetres, and the heading in degrees counter-clockwise (the world bearing of the scanner's
+    index mark), wrapped into [0, 360); None when not given.
+    """
     parts = str(text).split(",")
     try:
-        if len(parts) != 2:
+        if len(parts) not in (2, 3):
             raise ValueError
-        x_mm, y_mm = (int(round(float(p))) for p in parts)
+        values = [float(p) for p in parts]
     except ValueError:
-        raise BadInput("--pose %r: expected X,Y in millimetres, e.g. 670,-120" % (text,)) from None
-    if max(abs(x_mm), abs(y_mm)) >= 2**31:
-        raise BadInput("--pose %r: out of range" % (text,))
-    return x_mm, y_mm
+        raise BadInput("%s %r: expected X,Y or X,Y,HEADING (mm, mm, degrees), e.g. 670,-120,90"
+                       % (option, text)) from None
+    if not all(math.isfinite(v) for v in values):
+        raise BadInput("%s %r: not a finite number" % (option, text))
+    if max(abs(values[0]), abs(values[1])) >= 2**31:
+        raise BadInput("%s %r: out of range" % (option, text))
+    heading = round(values[2] % 360.0, 2) % 360.0 if len(values) == 3 else None
+    return int(round(values[0])), int(round(values[1])), heading
+
+
+def check_free_pose(world, pose, option="--pose"):
+    """Refuse (BadInput) a pose whose robot footprint is inside an obstacle or outside the room of
+    ``world`` (a world file path); the test is the board's own (``World.free``)."""
+    import omnihoming.fw  # noqa: F401  (registers omnihoming_fw)
+    from omnihoming_fw.boards.virtual.world import ROBOT_RADIUS_MM, World, WorldError
+
+    try:
+        w = World.load(str(world))
+    except WorldError as exc:
+        raise BadInput("--world %s: %s" % (world, exc)) from None
+    x, y = pose[0], pose[1]
+    if not w.in_room(x, y):
+        raise BadInput("%s %d,%d: outside the room of %s" % (option, x, y, w.name))
+    if not w.free(x, y):
+        raise BadInput("%s %d,%d: the robot (radius %.0f mm) would be inside or touching an "
+                       "obstacle of %s" % (option, x, y, ROBOT_RADIUS_MM, w.name))
 
 
 def default_world():
@@ -185,7 +212,7 @@ class VirtualBoard:
         self.board_dir = Path(board_dir) if board_dir else None
         self._temp = board_dir is None
         self.world = Path(world) if world else default_world()
-        self.pose_mm = pose_mm
+        self.pose_mm = pose_mm  # (x_mm, y_mm) or (x_mm, y_mm, heading_deg or None)
         self.replay = Path(replay) if replay else None
         self.heap = heap
         self.realtime = bool(realtime)
@@ -210,6 +237,8 @@ class VirtualBoard:
             json.loads(self.world.read_text())
         except (OSError, ValueError, UnicodeDecodeError) as exc:
             raise BadInput("--world %s: not a JSON file (%s)" % (self.world, exc)) from None
+        if self.pose_mm is not None and self.replay is None:
+            check_free_pose(self.world, self.pose_mm)
         if self.replay is not None:
             if not self.replay.is_file():
                 raise BadInput("--replay %s: no such file" % self.replay)
@@ -229,7 +258,9 @@ class VirtualBoard:
             "realtime": self.realtime,
         }
         if self.pose_mm is not None:
-            rig["pose_mm"] = list(self.pose_mm)
+            rig["pose_mm"] = [self.pose_mm[0], self.pose_mm[1]]
+            if len(self.pose_mm) > 2 and self.pose_mm[2] is not None:
+                rig["heading_cdeg"] = int(round(self.pose_mm[2] * 100.0)) % 36000
         if self.replay is not None:
             rig["replay"] = str(self._replay_image())
         return rig

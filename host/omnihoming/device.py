@@ -281,11 +281,24 @@ class Device:
         info["firmware"] = "%d.%d.%d" % (info["fw_major"], info["fw_minor"], info["fw_patch"])
         return info
 
-    def pose(self, set_mm=None):
-        """The virtual robot's position (x_mm, y_mm); with ``set_mm`` moves it first."""
-        op, (x, y) = (0, (0, 0)) if set_mm is None else (1, set_mm)
-        p = self.request("POSE_REQ", answer=("POSE",), op=op, x_mm=int(x), y_mm=int(y))
-        return p.fields["x_mm"], p.fields["y_mm"]
+    def pose(self, set_to=None, move=False):
+        """The virtual robot's pose ``(x_mm, y_mm, heading_deg)`` and whether the board refused it.
+
+        Returns ``((x_mm, y_mm, heading_deg), blocked)``. With ``set_to`` = ``(x_mm, y_mm[,
+        heading_deg])`` the robot is placed there first (refused, ``blocked`` true and the pose
+        unchanged, inside an obstacle or outside the room); with ``move`` it drives there straight
+        from where it is and stops at the first wall or box it touches (``blocked``: it bumped).
+        Heading: the world bearing of the scanner's index mark, degrees counter-clockwise.
+        """
+        op, x, y, h = 0, 0, 0, 0.0
+        if set_to is not None:
+            op = 2 if move else 1
+            x, y = set_to[0], set_to[1]
+            h = set_to[2] if len(set_to) > 2 else 0.0
+        p = self.request("POSE_REQ", answer=("POSE",), op=op, x_mm=int(round(x)), y_mm=int(round(y)),
+                         heading_cdeg=int(round(float(h) * 100.0)) % 36000)
+        f = p.fields
+        return (f["x_mm"], f["y_mm"], f["heading_cdeg"] / 100.0), bool(f["flags"] & 1)
 
     def stop(self):
         self.request("STOP")

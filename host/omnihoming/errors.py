@@ -3,6 +3,8 @@
 EXIT_OK = 0
 EXIT_DEVICE = 1  # the board or the link failed: vanished, silent, mismatched, bad line
 EXIT_BAD_INPUT = 2  # the user's input is wrong: a malformed file, an unknown place, a bad option
+EXIT_NOT_ARRIVED = 3  # go/route stopped without arriving (step limit, no answer, lost)
+EXIT_DRIVE = 4  # the --drive command failed, could not run, or timed out
 
 
 class HomingError(Exception):
@@ -26,3 +28,9 @@ class DeviceError(HomingError):
     """The board or the link failed; exit status 1."""
 
     status = EXIT_DEVICE
+
+
+class DriveError(HomingError):
+    """The robot's drive command failed, could not be run or timed out; exit status 4."""
+
+    status = EXIT_DRIVE

@@ -148,9 +148,11 @@ def plot_pair_fuzzy(pair, path, title=""):
     plt.close(fig)
 
 
-def plot_path(world, target_xy, start_xy, poses, path, estimates=(), zoom_mm=150.0):
+def plot_path(world, target_xy, start_xy, poses, path, estimates=(), zoom_mm=150.0,
+              title="homing on the virtual board's world"):
     """The world map with the target, the start and the robot's homing path; beside it a zoom of
-    the last ``zoom_mm`` around the target, where the final steps are."""
+    the last ``zoom_mm`` around the target, where the final steps are. Poses are (x, y) or
+    (x, y, heading_deg); a heading is drawn as a short arrow (the scanner's index mark)."""
     fig, axes = plt.subplots(1, 2, figsize=(13, 6.2), gridspec_kw={"width_ratios": [1.15, 1]})
     xs = [p[0] for p in poses]
     ys = [p[1] for p in poses]
@@ -160,7 +162,13 @@ def plot_path(world, target_xy, start_xy, poses, path, estimates=(), zoom_mm=150
         ax.plot(xs, ys, "o-", color="tab:blue", ms=4, lw=1.2, label="robot path (true poses)")
         ax.plot([start_xy[0]], [start_xy[1]], "s", color="tab:orange", ms=8, label="start (current place)")
         ax.plot([target_xy[0]], [target_xy[1]], "*", color="tab:red", ms=14, label="target place")
-        for (x, y), (l_mm, a_deg) in zip(poses, estimates):
+        turned = [p for p in poses if len(p) > 2]
+        if turned:
+            ax.quiver([p[0] for p in turned], [p[1] for p in turned],
+                      [math.cos(math.radians(p[2])) for p in turned],
+                      [math.sin(math.radians(p[2])) for p in turned], color="tab:green",
+                      width=0.004, scale=30, label="heading (index mark)")
+        for (x, y), (l_mm, a_deg) in zip((p[:2] for p in poses), estimates):
             if l_mm is None:
                 continue
             # where this step's estimate puts the target: here − l·u(α)
@@ -171,12 +179,12 @@ def plot_path(world, target_xy, start_xy, poses, path, estimates=(), zoom_mm=150
         ax.set_xlabel("x (mm)")
         ax.set_ylabel("y (mm)")
         ax.grid(alpha=0.3)
-    axes[0].set_title("homing on the virtual board's world", fontsize=10)
+    axes[0].set_title(title, fontsize=10)
     axes[0].legend(fontsize=7, loc="best")
     axes[1].set_xlim(target_xy[0] - zoom_mm, target_xy[0] + zoom_mm)
     axes[1].set_ylim(target_xy[1] - zoom_mm, target_xy[1] + zoom_mm)
-    for i, (x, y) in enumerate(poses):
-        axes[1].annotate(str(i), (x, y), textcoords="offset points", xytext=(4, 4), fontsize=7)
+    for i, p in enumerate(poses):
+        axes[1].annotate(str(i), (p[0], p[1]), textcoords="offset points", xytext=(4, 4), fontsize=7)
     axes[1].set_title("within %.0f mm of the target (dotted: each step's estimate)" % zoom_mm, fontsize=10)
     fig.tight_layout()
     fig.savefig(path, dpi=110)

@@ -193,7 +193,7 @@ def parse_scan(doc, path="<scan>"):
         pose = scan.meta.get("pose")
         if pose is not None:
             chk.obj(pose, "meta.pose")
-            for key in ("x_mm", "y_mm"):
+            for key in ("x_mm", "y_mm", "heading_deg"):
                 if key in pose:
                     chk.number(pose[key], "meta.pose.%s" % key)
     if "features" in doc and doc["features"] is not None:

@@ -2,8 +2,9 @@
 
 The rig's physical set-up is not firmware: the launcher (host/omnihoming/board.py) writes it to
 ``virtual_rig.json`` in the board's directory (the unix port's working directory) — world file,
-robot pose, replayed scan, noise seed, real-time clock. ``OMNIHOMING_RIG`` may name another file
-(tests). Without a file the rig is the shipped default world from its target place, seed 1.
+robot pose (``pose_mm``, ``heading_cdeg``), replayed scan, noise seed, real-time clock.
+``OMNIHOMING_RIG`` may name another file (tests). Without a file the rig is the shipped default
+world from its target place, heading 0, seed 1.
 
 Exports what the scan sequencer uses (docs/INTERFACES.md "Board wiring interface"): ``turntable``,
 ``line``, ``sonar``, ``clock``, ``pose``, plus ``BOARD_KIND`` and ``FW_CONFIG``.
@@ -50,7 +51,8 @@ _cfg = _rig_config()
 rig = sensors.make_rig(world_path=_cfg.get("world") or _default_world(),
                        pose_mm=_cfg.get("pose_mm"), seed=_cfg.get("seed", 1),
                        realtime=bool(_cfg.get("realtime", False)), replay=_cfg.get("replay"),
-                       step_period_us=_cfg.get("step_period_us", STEP_PERIOD_US))
+                       step_period_us=_cfg.get("step_period_us", STEP_PERIOD_US),
+                       heading_cdeg=_cfg.get("heading_cdeg", 0))
 del _cfg
 
 turntable = rig.turntable

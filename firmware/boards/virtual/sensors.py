@@ -203,16 +203,37 @@ class Sonar:
 
 
 class Pose:
-    """The virtual robot's position; setting it re-renders the rig's clean profiles."""
+    """The virtual robot's pose: position (mm) and heading (1/100 degree: the world bearing of the
+    scanner's index mark, counter-clockwise from +x). Setting it checks the robot's footprint
+    against the world (``world.World.free`` / ``move``) and re-renders the rig's clean profiles."""
 
     def __init__(self, rig):
         self._rig = rig
 
     def get(self):
-        return (self._rig.x_mm, self._rig.y_mm)
+        rig = self._rig
+        return (rig.x_mm, rig.y_mm, rig.heading_cdeg)
 
-    def set(self, x_mm, y_mm):
-        self._rig.set_pose(x_mm, y_mm)
+    def set(self, x_mm, y_mm, heading_cdeg=0, move=False):
+        """Place the robot at (x_mm, y_mm), or with ``move`` drive it there straight from where it
+        is, facing ``heading_cdeg``. Returns True when blocked: a place inside an obstacle or
+        outside the room is refused (the pose stays as it was); a move stops where the robot
+        first touches a wall or box (the bump), and the robot is rendered there. A replayed scan
+        has no world: every pose is accepted."""
+        rig = self._rig
+        blocked = False
+        w = rig.world
+        if w is not None:
+            if isinstance(w, str):
+                from . import world as world_module
+                w = world_module.World.load(w)
+            if move:
+                x_mm, y_mm, blocked = w.move(rig.x_mm, rig.y_mm, x_mm, y_mm)
+            elif not w.free(x_mm, y_mm):
+                return True
+            w = None  # the render loads the world again (and drops it on a small heap)
+        rig.set_pose(x_mm, y_mm, heading_cdeg)
+        return blocked
 
 
 class Rig:

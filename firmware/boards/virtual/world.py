@@ -51,6 +51,14 @@ SONAR_RAYS_PER_DEG = const(2)
 SONAR_MAX_INCIDENCE_DEG = 50.0
 SONAR_CORNER_MM = 40.0
 SONAR_MAX_MM = const(10000)
+#: The robot's footprint: a circle of this radius around the scanner's axis. A pose is free when the
+#: circle lies inside the room and touches no wall or box; a move stops where the circle first
+#: touches one (a bump). 100 mm: a small differential-drive base with the scanner at its centre.
+ROBOT_RADIUS_MM = 100.0
+#: A move is checked every MOVE_PROBE_MM along its path (well under the radius, so no wall can slip
+#: between two probes), and the contact point is then refined by bisection to MOVE_REFINE_MM.
+MOVE_PROBE_MM = 10.0
+MOVE_REFINE_MM = 1.0
 #: Size limit on worlds (segments), so a world file cannot exhaust the board's heap.
 MAX_SEGMENTS = const(256)
 MAX_PANELS = const(2048)
@@ -142,15 +150,17 @@ class World:
         self.pan_count = array("H")
         self.pan_end = array("f")     # per panel: distance from the segment start where it ends
         self.pan_albedo = array("f")
+        self.wall = bytearray()       # per segment: 1 for a wall of the room, 0 for a box face
         self.places = {}
         self.boxes = []               # (cx, cy, half_w, half_d, angle_rad) for free-space tests
 
     # -- building ----------------------------------------------------------------------------------
-    def add_segment(self, a, b, albedo=0.5, panels=None, where="segment"):
+    def add_segment(self, a, b, albedo=0.5, panels=None, where="segment", wall=True):
         if len(self.ax) >= MAX_SEGMENTS:
             raise WorldError("%s: more than %d segments" % (where, MAX_SEGMENTS))
         if (a[0] - b[0]) ** 2 + (a[1] - b[1]) ** 2 < 1.0:
             raise WorldError("%s: zero-length segment" % where)
+        self.wall.append(1 if wall else 0)
         self.ax.append(a[0])
         self.ay.append(a[1])
         self.bx.append(b[0])
@@ -187,7 +197,7 @@ class World:
             raise WorldError("%s.faces: expected 4 panel lists" % where)
         for k in range(4):
             self.add_segment(corners[k], corners[(k + 1) % 4], albedo,
-                             faces[k] if faces else None, "%s.faces[%d]" % (where, k))
+                             faces[k] if faces else None, "%s.faces[%d]" % (where, k), wall=False)
         self.boxes.append((cx, cy, hw, hd, t))
 
     @classmethod
@@ -396,6 +406,53 @@ class World:
             if -hw < lx < hw and -hd < ly < hd:
                 return -best
         return best
+
+    def in_room(self, x, y):
+        """True when (x, y) lies inside the room the walls enclose (even-odd rule over the wall
+        segments, a ray towards +x). A world without walls has no room to leave: always True."""
+        inside = False
+        walls = 0
+        ax, ay, bx, by = self.ax, self.ay, self.bx, self.by
+        for i in range(len(ax)):
+            if not self.wall[i]:
+                continue
+            walls += 1
+            y1 = ay[i]
+            y2 = by[i]
+            if (y1 > y) != (y2 > y) and x < ax[i] + (y - y1) * (bx[i] - ax[i]) / (y2 - y1):
+                inside = not inside
+        return inside or walls == 0
+
+    def free(self, x, y, radius_mm=ROBOT_RADIUS_MM):
+        """True when the robot (a circle of ``radius_mm`` around (x, y)) fits: inside the room,
+        outside every box, touching no segment."""
+        return self.clearance_mm(x, y) >= radius_mm and self.in_room(x, y)
+
+    def move(self, x0, y0, x1, y1, radius_mm=ROBOT_RADIUS_MM):
+        """Drive the robot straight from (x0, y0) towards (x1, y1): ``(x, y, bumped)``, where it
+        stops. ``bumped`` is True when it met a wall or box on the way (it stops at the contact,
+        within MOVE_REFINE_MM); from a pose that is not free it does not move at all.
+        Probes every MOVE_PROBE_MM (floats; once per move, never per turntable step)."""
+        if not self.free(x0, y0, radius_mm):
+            return x0, y0, True
+        dx = x1 - x0
+        dy = y1 - y0
+        length = math.sqrt(dx * dx + dy * dy)
+        n = int(length / MOVE_PROBE_MM) + 1
+        good = 0.0                       # fraction of the path known free
+        for k in range(1, n + 1):
+            f = k / n
+            if not self.free(x0 + f * dx, y0 + f * dy, radius_mm):
+                bad = f
+                while (bad - good) * length > MOVE_REFINE_MM:
+                    mid = 0.5 * (good + bad)
+                    if self.free(x0 + mid * dx, y0 + mid * dy, radius_mm):
+                        good = mid
+                    else:
+                        bad = mid
+                return x0 + good * dx, y0 + good * dy, True
+            good = f
+        return x1, y1, False
 
 
 # --- generated rooms (for the core engineer's scene pairs) -------------------------------------------

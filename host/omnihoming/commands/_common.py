@@ -18,8 +18,9 @@ def add_db(p):
 def add_virtual_start(p):
     p.add_argument("--world", metavar="FILE",
                    help="world of the virtual board started when --port is not given")
-    p.add_argument("--pose", metavar="X,Y",
-                   help="start pose (mm) of the virtual board started when --port is not given")
+    p.add_argument("--pose", metavar="X,Y[,HEADING]",
+                   help="start pose (mm, heading in degrees ccw) of the virtual board started when "
+                        "--port is not given")
 
 
 
@@ -38,11 +39,15 @@ def add_homing(p):
     p.add_argument("--max-steps", type=int, default=8, metavar="N",
                    help="give up after N scan-and-move steps (default: 8)")
     p.add_argument("--drive", metavar="CMD",
-                   help="real robot: command run for each move, with {heading_deg} and "
+                   help="real robot: command run for each move, with {turn_deg} (relative turn, ccw "
+                        "positive), {heading_deg} (the direction in the robot's frame) and "
                         "{distance_mm} filled in (default: print the move and wait for Enter)")
-    p.add_argument("--motion-noise", type=float, default=0.03, metavar="FRAC",
-                   help="virtual robot: odometry error per move, fraction of the distance (1 sigma, "
-                        "default 0.03)")
+    p.add_argument("--drive-timeout", type=float, default=None, metavar="S",
+                   help="stop a drive command that runs longer than S seconds (exit 4; default: "
+                        "120)")
+    p.add_argument("--motion-noise", type=float, default=1.0, metavar="SCALE",
+                   help="virtual robot: scale of its motion errors (1 sigma at 1: 1.5 deg per turn, "
+                        "1.5 deg/m heading drift, 3 %% of the distance; 0 moves exactly; default 1)")
 
 
 def say(msg):
@@ -82,11 +87,31 @@ def target_scan(lib, name):
     return parse_scan(place.scan_dict(), path="place %r in %s" % (name, lib.path))
 
 
-def mover_for(args, dev):
-    from omnihoming.homing import CommandMover, PromptMover, VirtualMover
+def drive_mover(args):
+    """The ``--drive`` mover, its template checked (exit 2) before any board is opened or scan
+    taken; None without ``--drive``. ``--motion-noise`` is checked here too."""
+    import math
 
-    if dev.info.get("board") == "virtual" and not args.drive:
-        return VirtualMover(dev, noise_frac=args.motion_noise)
-    if args.drive:
-        return CommandMover(args.drive, say)
+    from omnihoming.errors import BadInput
+    from omnihoming.homing import DRIVE_TIMEOUT_S, CommandMover
+
+    if not (math.isfinite(args.motion_noise) and 0.0 <= args.motion_noise <= 10.0):
+        raise BadInput("--motion-noise %r: expected a scale from 0 to 10" % (args.motion_noise,))
+    if not args.drive:
+        return None
+    timeout = DRIVE_TIMEOUT_S if args.drive_timeout is None else args.drive_timeout
+    if not math.isfinite(timeout) or timeout <= 0:
+        raise BadInput("--drive-timeout %r: expected a number of seconds > 0" % (args.drive_timeout,))
+    return CommandMover(args.drive, say, timeout_s=timeout)
+
+
+def mover_for(args, dev, drive=None):
+    """How the robot moves: ``drive`` (the checked ``--drive`` mover), else the virtual robot on a
+    virtual board, else a person asked at the terminal."""
+    from omnihoming.homing import PromptMover, VirtualMover
+
+    if drive is not None:
+        return drive
+    if dev.info.get("board") == "virtual":
+        return VirtualMover(dev, noise=args.motion_noise)
     return PromptMover(say)

@@ -4,8 +4,9 @@
 def add_arguments(p):
     p.add_argument("--world", metavar="FILE", help="world description (JSON); default: the shipped "
                    "world laid out like the paper's experiment")
-    p.add_argument("--pose", metavar="X,Y", help="the robot's starting position in mm (default: the "
-                   "world's own start)")
+    p.add_argument("--pose", metavar="X,Y[,HEADING]",
+                   help="the robot's starting position in mm and heading in degrees ccw (default: "
+                   "the world's own start, heading 0); refused inside an obstacle or outside the room")
     p.add_argument("--replay", metavar="SCAN.json", help="sensors return this recorded scan's raw "
                    "samples instead of looking into the world")
     p.add_argument("--heap", metavar="SIZE", help="MicroPython heap, e.g. 32K (default: the port's)")

@@ -1,13 +1,14 @@
 """``homing go NAME [--port DEV] [--db FILE] [--tolerance MM] [--max-steps N] [--drive CMD] [--json]``.
 
-Scan, solve, move, repeat until the estimated distance to NAME is within the tolerance. On a virtual
-board the simulated robot moves; on a real robot each move runs ``--drive`` or is printed for a
-person to make. Exit 0 when arrived, 3 when the loop stopped without arriving.
+Scan, solve, move, repeat until the estimated distance to NAME is within the tolerance and the
+scan's match supports it. On a virtual board the simulated robot turns and drives (and bumps into
+what is in its way); on a real robot each move runs ``--drive`` or is printed for a person to make.
+Exit 0 when arrived; 3 when the loop stopped without arriving (step limit, no answer, lost); 4 when
+the drive command failed or timed out.
 """
 
 from omnihoming.commands import _common
-
-EXIT_NOT_ARRIVED = 3
+from omnihoming.errors import EXIT_NOT_ARRIVED
 
 
 def add_arguments(p):
@@ -26,9 +27,10 @@ def run(args):
 
     with _common.library(args, create=False) as lib:
         target = _common.target_scan(lib, args.name)
+    drive = _common.drive_mover(args)  # a bad --drive template is refused before any scan
     dev, board = _common.open_board(args)
     try:
-        result = home_to(dev, args.name, target, _common.mover_for(args, dev),
+        result = home_to(dev, args.name, target, _common.mover_for(args, dev, drive),
                          tolerance_mm=args.tolerance, max_steps=args.max_steps, mode=args.mode,
                          say=_common.say)
     finally:
@@ -43,8 +45,11 @@ def report(result, as_json):
     if as_json:
         print(json.dumps(result.as_dict(), sort_keys=True))
         return
-    verdict = "arrived at" if result.arrived else "did not reach"
-    line = "%s %s after %d step(s): %s" % (verdict, result.place, len(result.steps), result.reason)
+    verdict = "arrived at" if result.arrived else ("lost on the way to" if result.lost
+                                                   else "did not reach")
+    line = "%s %s after %d scan(s): %s" % (verdict, result.place, len(result.steps), result.reason)
+    if result.bumps:
+        line += "; bumped into obstacles %d time(s)" % result.bumps
     if result.final_true_distance_mm is not None:
         line += " (virtual truth: %.0f mm from the place)" % result.final_true_distance_mm
     print(line)

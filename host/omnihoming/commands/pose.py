@@ -1,12 +1,19 @@
-"""``homing pose [--port DEV] [--set X,Y] [--json]``: the virtual robot's position, in mm."""
+"""``homing pose [--port DEV] [--set X,Y[,HEADING]] [--json]``: the virtual robot's pose.
+
+Position in mm, heading in degrees: the world bearing of the scanner's index mark, counter-clockwise
+from the world's +x axis. ``--set`` without a heading keeps the robot's heading. A pose inside an
+obstacle or outside the room is refused (exit 2) and the robot stays where it was.
+"""
 
 from omnihoming.commands import _common
 
 
 def add_arguments(p):
     _common.add_port(p)
-    p.add_argument("--set", metavar="X,Y", help="move the virtual robot to X,Y (mm) first")
-    p.add_argument("--json", action="store_true", help='print {"x_mm": ..., "y_mm": ...}')
+    p.add_argument("--set", metavar="X,Y[,HEADING]",
+                   help="move the virtual robot to X,Y (mm), facing HEADING (degrees ccw) first")
+    p.add_argument("--json", action="store_true",
+                   help='print {"x_mm": ..., "y_mm": ..., "heading_deg": ...}')
 
 
 def run(args):
@@ -16,17 +23,24 @@ def run(args):
     from omnihoming.device import close_device
     from omnihoming.errors import BadInput
 
-    target = parse_pose(args.set) if args.set else None
+    target = parse_pose(args.set, "--set") if args.set else None
     dev, board = _common.open_board(args)
     try:
         if dev.info.get("board") != "virtual":
             raise BadInput("%s is a %s board: only a virtual board has a settable pose"
                            % (dev.port_name, dev.info.get("board")))
-        x_mm, y_mm = dev.pose(set_mm=target)
+        pose, _ = dev.pose()
+        if target is not None:
+            heading = pose[2] if target[2] is None else target[2]
+            pose, blocked = dev.pose(set_to=(target[0], target[1], heading))
+            if blocked:
+                raise BadInput("--set %s: the robot would be inside an obstacle or outside the "
+                               "room; it stays at %d,%d" % (args.set, pose[0], pose[1]))
     finally:
         close_device(dev, board)
+    x_mm, y_mm, heading_deg = pose
     if args.json:
-        print(json.dumps({"x_mm": x_mm, "y_mm": y_mm}))
+        print(json.dumps({"x_mm": x_mm, "y_mm": y_mm, "heading_deg": heading_deg}))
     else:
-        print("%d,%d" % (x_mm, y_mm))
+        print("%d,%d,%g" % (x_mm, y_mm, heading_deg))
     return 0

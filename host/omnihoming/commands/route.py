@@ -22,10 +22,11 @@ def run(args):
 
     with _common.library(args, create=False) as lib:
         targets = [(name, _common.target_scan(lib, name)) for name in args.names]
+    drive = _common.drive_mover(args)  # a bad --drive template is refused before any scan
     dev, board = _common.open_board(args)
     legs = []
     try:
-        mover = _common.mover_for(args, dev)
+        mover = _common.mover_for(args, dev, drive)
         for name, target in targets:
             _common.say("leg %d/%d: to %s" % (len(legs) + 1, len(targets), name))
             leg = home_to(dev, name, target, mover, tolerance_mm=args.tolerance,

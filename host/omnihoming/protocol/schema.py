@@ -92,7 +92,8 @@ PAYLOADS = {
     "RAW_REQ": c.Struct("scan_id" / c.Int16ul, "kind" / c.Int8ul, "first" / c.Int16ul,
                         "count" / c.Int16ul),
     "REPL": Empty,
-    "POSE_REQ": c.Struct("op" / c.Int8ul, "x_mm" / c.Int32sl, "y_mm" / c.Int32sl),
+    "POSE_REQ": c.Struct("op" / c.Int8ul, "x_mm" / c.Int32sl, "y_mm" / c.Int32sl,
+                         "heading_cdeg" / c.Int16ul),
     "INFO": c.Struct(
         "proto_version" / c.Int8ul,
         "fingerprint" / c.Int8ul,
@@ -141,7 +142,8 @@ PAYLOADS = {
     ),
     "ERROR": c.Struct("code" / c.Int8ul, "scan_id" / c.Int16ul, "detail" / c.Int32sl),
     "LOG": c.Struct("level" / c.Int8ul, "text" / c.GreedyString("utf8")),
-    "POSE": c.Struct("x_mm" / c.Int32sl, "y_mm" / c.Int32sl),
+    "POSE": c.Struct("x_mm" / c.Int32sl, "y_mm" / c.Int32sl, "heading_cdeg" / c.Int16ul,
+                     "flags" / c.Int8ul),
 }
 
 # header + payload, exactly (Terminated: trailing bytes make a frame undecodable).
@@ -170,7 +172,8 @@ FIELD_RANGES = {
     "SCAN": {"flags": (0, 0), "sonar_step_ddeg": (0, 3600), "progress_every_ddeg": (0, 3600)},
     "RESEND": {"count": (1, 0xFFFF)},
     "RAW_REQ": {"kind": (0, 1), "count": (1, 0xFFFF)},
-    "POSE_REQ": {"op": (0, 1)},
+    "POSE_REQ": {"op": (0, 2), "heading_cdeg": (0, 35999)},
+    "POSE": {"heading_cdeg": (0, 35999), "flags": (0, 1)},
     "INFO": {"max_frame": (MAX_FRAME, MAX_FRAME)},  # board_kind unchecked: new kinds are fine
     "PROGRESS": {"phase": (0, 1)},
     "FEATURES": {"count": (1, FEATURES_PER_FRAME)},

@@ -1,0 +1,72 @@
+"""The virtual robot's footprint against the world: free poses, bumps, the room's inside
+(firmware/boards/virtual/world.py ``in_room`` / ``free`` / ``move``, sensors.Pose)."""
+
+import sys
+from pathlib import Path
+
+REPO = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(REPO / "host"))
+import omnihoming.fw  # noqa: E402,F401
+from omnihoming_fw.boards.virtual import world  # noqa: E402
+
+from conftest import run_micropython  # noqa: E402
+
+DEFAULT_WORLD = REPO / "firmware" / "boards" / "virtual" / "worlds" / "default.json"
+R = world.ROBOT_RADIUS_MM
+
+
+def _default():
+    return world.World.load(str(DEFAULT_WORLD))
+
+
+def test_free_poses_in_the_default_world():
+    w = _default()
+    # the default room is the rectangle 0..6000 x 0..5000 (its four walls); the box centred at
+    # (3300, 4200), 500 x 400 turned 15 deg, holds (3474, 4434): 174 mm east, 234 mm north of the
+    # centre is (in the box's frame) 0.966*174 + 0.259*234 = 229 < 250 across, -0.259*174 + 0.966*234
+    # = 181 < 200 along: inside
+    assert w.free(2600, 2700)
+    assert not w.free(3474, 4434) and w.in_room(3474, 4434)
+    assert not w.free(6571, 6553) and not w.in_room(6571, 6553)
+    assert not w.free(-5, 100) and not w.in_room(-5, 100)
+    # the west wall is the line x = 0: clearance x, so the footprint fits from x = R on
+    assert not w.free(R - 1, 2500) and w.free(R + 1, 2500)
+
+
+def test_a_world_without_walls_has_no_room_to_leave():
+    w = world.World.from_dict({"boxes": [{"center": [0, 0], "size": [400, 400]}]})
+    assert w.in_room(1e6, -1e6) and w.free(1000, 0) and not w.free(0, 0)
+
+
+def test_an_unobstructed_move_ends_where_it_was_sent():
+    assert _default().move(2600, 2700, 2700, 2800) == (2700, 2800, False)
+
+
+def test_a_move_into_a_wall_stops_at_the_contact():
+    # north from (2600, 2700) nothing stands before the wall y = 5000 (the boxes near x = 2600 end
+    # west of 1700 and east of 3000): the footprint touches it at y = 5000 - R, found to 1 mm
+    x, y, bumped = _default().move(2600, 2700, 2600, 6000)
+    assert bumped and x == 2600 and 5000 - R - world.MOVE_REFINE_MM <= y <= 5000 - R
+
+
+def test_a_move_into_a_box_stops_outside_it_and_a_blocked_start_does_not_move():
+    w = _default()
+    x, y, bumped = w.move(2600, 2700, 3300, 4200)   # aimed at the box's centre
+    assert bumped and w.free(x, y) and not w.free(x + 0.02 * (3300 - x), y + 0.02 * (4200 - y))
+    assert w.move(3474, 4434, 2600, 2700) == (3474, 4434, True)
+
+
+def test_the_board_refuses_a_pose_in_a_box_and_bumps_under_micropython():
+    # the firmware's Pose on the unix port: a refused set leaves the pose as it was; a move into
+    # the north wall stops at y = 5000 - R (rounded to whole mm) facing the heading sent
+    code = r"""
+from boards.virtual import sensors
+rig = sensors.make_rig(%r, (2600, 2700), seed=1)
+print(rig.pose.set(3474, 4434, 9000), rig.pose.get())
+print(rig.pose.set(2600, 6000, 9000, True), rig.pose.get())
+print(rig.pose.set(1200, 2300, 4500), rig.pose.get())
+""" % str(DEFAULT_WORLD)
+    out = run_micropython(code).stdout.decode().split("\n")
+    assert out[0] == "True (2600, 2700, 0)"
+    assert out[1] in ("True (2600, %d, 9000)" % y for y in (4899, 4900))
+    assert out[2] == "False (1200, 2300, 4500)"
