@@ -336,10 +336,13 @@ def home_to(dev, name, target_scan, mover, tolerance_mm=20.0, max_steps=8, mode=
             say("step %d: lost: %s%s" % (i, why, truth_text))
             return _finish(dev, name, False, "lost: %s" % why, steps, target_xy, lost=True)
         step.turn_deg = turn_for(sol.home_heading_deg)
-        say("step %d: %.0f mm at %.1f deg from %s%s; home: turn %.1f deg %s, drive %.0f mm%s" % (
-            i, sol.l_mm, sol.alpha_deg, name,
-            "" if rotation is None else " (turned %.1f deg)" % rotation,
-            abs(step.turn_deg), "left" if step.turn_deg >= 0 else "right", sol.l_mm, truth_text))
+        if rotation is None:
+            home = "drive %.0f mm towards %.1f deg" % (sol.l_mm, sol.home_heading_deg)
+        else:
+            home = "turned %.1f deg; home: turn %.1f deg %s, drive %.0f mm" % (
+                rotation, abs(step.turn_deg), "left" if step.turn_deg >= 0 else "right", sol.l_mm)
+        say("step %d: %.0f mm at %.1f deg from %s; %s%s" % (
+            i, sol.l_mm, sol.alpha_deg, name, home, truth_text))
         if sol.l_mm <= tolerance_mm:
             return _finish(dev, name, True, "within %.0f mm" % tolerance_mm, steps, target_xy)
         # no rotation estimate: the next scan must face the same way, so the robot keeps its heading
