@@ -90,7 +90,7 @@ def test_a_move_into_a_box_bumps_and_stops_at_its_surface(board_dev, tmp_path):
     homing("pose", "--port", dev, "--set", "3600,1900,0")
     assert homing("record", "here", "--port", dev, db=db).returncode == 0
     homing("pose", "--port", dev, "--set", "3600,700,0")
-    go = homing("go", "here", "--port", dev, "--json", "--motion-noise", "0", "--max-steps", "2",
+    go = homing("go", "here", "--port", dev, "--json", "--motion-noise", "0", "--max-steps", "1",
                 db=db)
     assert go.returncode == 3, go.stderr
     result = json.loads(go.stdout)

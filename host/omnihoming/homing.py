@@ -331,21 +331,27 @@ def home_to(dev, name, target_scan, mover, tolerance_mm=20.0, max_steps=8, mode=
         if not sol.answerable:
             say("step %d: no answer (%s)%s" % (i, sol.reason, truth_text))
             return _finish(dev, name, False, "no answer: %s" % sol.reason, steps, target_xy)
-        ok, why = supports(sol, arriving=sol.l_mm <= tolerance_mm)
+        arriving = sol.l_mm <= tolerance_mm
+        ok, why = supports(sol, arriving=arriving)
+        if ok and not arriving and sol.home_heading_deg is None:
+            ok, why = False, "the answer gives no direction (%.0f mm, too close to tell)" % sol.l_mm
         if not ok:
             say("step %d: lost: %s%s" % (i, why, truth_text))
             return _finish(dev, name, False, "lost: %s" % why, steps, target_xy, lost=True)
-        step.turn_deg = turn_for(sol.home_heading_deg)
-        if rotation is None:
+        if sol.home_heading_deg is not None:
+            step.turn_deg = turn_for(sol.home_heading_deg)
+        if sol.home_heading_deg is None:
+            home = "here"
+        elif rotation is None:
             home = "drive %.0f mm towards %.1f deg" % (sol.l_mm, sol.home_heading_deg)
         else:
             home = "turned %.1f deg; home: turn %.1f deg %s, drive %.0f mm" % (
                 rotation, abs(step.turn_deg), "left" if step.turn_deg >= 0 else "right", sol.l_mm)
-        say("step %d: %.0f mm at %.1f deg from %s; %s%s" % (
-            i, sol.l_mm, sol.alpha_deg, name, home, truth_text))
-        if sol.l_mm <= tolerance_mm:
+        say("step %d: %.0f mm%s from %s; %s%s" % (
+            i, sol.l_mm, "" if sol.alpha_deg is None else " at %.1f deg" % sol.alpha_deg, name,
+            home, truth_text))
+        if arriving:
             return _finish(dev, name, True, "within %.0f mm" % tolerance_mm, steps, target_xy)
-        # no rotation estimate: the next scan must face the same way, so the robot keeps its heading
         moved = mover.move(sol.home_heading_deg, sol.l_mm, turn=rotation is not None)
         step.moved_mm = moved.moved_mm
         step.bumped = moved.bumped
