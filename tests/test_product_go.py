@@ -10,7 +10,9 @@ import test_product_e2e as e2e
 
 from omnihoming import homing as homing_module
 from omnihoming.fw import FIRMWARE_DIR
-from omnihoming.solve import Solution
+from omnihoming.method.solve import Solution
+from omnihoming.rig.virtual import VirtualBoard
+from omnihoming_fw.boards.virtual.world import World, random_world_dict
 
 WORLD = json.loads((FIRMWARE_DIR / "boards" / "virtual" / "worlds" / "default.json").read_text())
 TARGET = WORLD["places"]["target"]
@@ -28,8 +30,6 @@ def pose(dev):
 @pytest.fixture(scope="module")
 def board_dev(tmp_path_factory):
     """One virtual board for the module's tests (each places the robot where it needs it)."""
-    from omnihoming.board import VirtualBoard
-
     board = VirtualBoard(board_dir=tmp_path_factory.mktemp("board"))
     yield board.start()
     board.stop()
@@ -126,8 +126,6 @@ def test_a_weak_match_is_lost_never_arrived():
 def test_go_in_another_world_is_lost_or_unanswered_never_arrived(tmp_path):
     # a place recorded in the default world, searched for in a generated room that has nothing of
     # it: whatever the scans match is chance; the loop must not claim arrival
-    from omnihoming_fw.boards.virtual.world import World, random_world_dict
-
     db = tmp_path / "places.sqlite"
     assert homing("record", "home", "--pose", "%d,%d" % tuple(TARGET), db=db).returncode == 0
     other = random_world_dict(5)

@@ -1,16 +1,14 @@
 """The virtual robot's footprint against the world: free poses, bumps, the room's inside
 (firmware/boards/virtual/world.py ``in_room`` / ``free`` / ``move``, sensors.Pose)."""
 
-import sys
 from pathlib import Path
 
+import omnihoming.fw  # noqa: F401
+from omnihoming_fw.boards.virtual import world
+
+from conftest import run_micropython
+
 REPO = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(REPO / "host"))
-import omnihoming.fw  # noqa: E402,F401
-from omnihoming_fw.boards.virtual import world  # noqa: E402
-
-from conftest import run_micropython  # noqa: E402
-
 DEFAULT_WORLD = REPO / "firmware" / "boards" / "virtual" / "worlds" / "default.json"
 R = world.ROBOT_RADIUS_MM
 

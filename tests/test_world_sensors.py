@@ -8,13 +8,14 @@ from pathlib import Path
 
 import pytest
 
-REPO = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(REPO / "host"))
-import omnihoming.fw  # noqa: E402,F401
-import omnihoming_fw.edges as edges  # noqa: E402
-from omnihoming_fw.boards.virtual import sensors, world  # noqa: E402
+from omnihoming import fw  # noqa: F401  (registers omnihoming_fw)
+from omnihoming.evaluation.scenes import scan_at
+import omnihoming_fw.edges as edges
+from omnihoming_fw.boards.virtual import sensors, world
 
-from conftest import run_micropython  # noqa: E402
+from conftest import run_micropython
+
+REPO = Path(__file__).resolve().parents[1]
 
 DEFAULT_WORLD = REPO / "firmware" / "boards" / "virtual" / "worlds" / "default.json"
 
@@ -360,7 +361,6 @@ def test_scan_at_a_heading_sees_every_feature_turned_by_minus_the_heading():
     # a heading that is no whole number of samples (123.45 degrees): every heading-0 feature
     # appears at theta - h within the detector's own scatter (0.05 degree: sub-ray rendering and
     # fresh sensor noise); the heading is recorded in the scan's pose
-    from omnihoming.scenes import scan_at
 
     w = world.World.load(str(DEFAULT_WORLD))
     h = 123.45

@@ -20,15 +20,12 @@ import json
 import math
 import random
 import sys
-from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "host"))
-
-from omnihoming.acquire import take_scan  # noqa: E402
-from omnihoming.board import VirtualBoard, default_world  # noqa: E402
-from omnihoming.device import Device  # noqa: E402
-from omnihoming.homing import DEFAULT_MODE, VirtualMover, home_to  # noqa: E402
-from omnihoming.scanfile import parse_scan, scan_to_doc  # noqa: E402
+from omnihoming.acquire import take_scan
+from omnihoming.rig.virtual import VirtualBoard, default_world
+from omnihoming.link.session import Device
+from omnihoming.homing import DEFAULT_MODE, VirtualMover, home_to
+from omnihoming.scanfile import parse_scan, scan_to_doc
 
 EXPERIMENTS = {"headings": (8, 400.0, 1500.0), "starts": (20, 300.0, 2000.0)}
 

@@ -1,6 +1,15 @@
 """Options and steps shared by the commands that scan and use the place library."""
 
+import math
 import sys
+
+from omnihoming.errors import BadInput
+from omnihoming.homing import DEFAULT_MODE, DRIVE_TIMEOUT_S, CommandMover, PromptMover, VirtualMover
+from omnihoming.method.solve import MODES
+from omnihoming.places import PlaceLibrary
+from omnihoming.rig.connect import open_device
+from omnihoming.rig.virtual import parse_pose
+from omnihoming.scanfile import parse_scan
 
 
 def add_port(p):
@@ -26,9 +35,6 @@ def add_virtual_start(p):
 
 
 def add_mode(p):
-    from omnihoming.homing import DEFAULT_MODE
-    from omnihoming.solve import MODES
-
     p.add_argument("--mode", choices=MODES, default=DEFAULT_MODE,
                    help="solver mode (default: %s; the paper's is fuzzy)" % DEFAULT_MODE)
 
@@ -56,9 +62,6 @@ def say(msg):
 
 def open_board(args):
     """(device, board) for the command: the --port board, or a fresh virtual board."""
-    from omnihoming.board import parse_pose
-    from omnihoming.device import open_device
-
     kw = {}
     if getattr(args, "world", None):
         kw["world"] = args.world
@@ -67,22 +70,16 @@ def open_board(args):
     if args.port is None:
         return open_device(None, **kw)
     if kw:
-        from omnihoming.errors import BadInput
-
         raise BadInput("--world and --pose start a virtual board; with --port use 'homing pose --set'")
     return open_device(args.port)
 
 
 def library(args, create=True):
-    from omnihoming.places import PlaceLibrary
-
     return PlaceLibrary(args.db, create=create)
 
 
 def target_scan(lib, name):
     """The stored scan of place ``name`` as a ``Scan`` (refused with the place named if damaged)."""
-    from omnihoming.scanfile import parse_scan
-
     place = lib.get(name)
     return parse_scan(place.scan_dict(), path="place %r in %s" % (name, lib.path))
 
@@ -90,11 +87,6 @@ def target_scan(lib, name):
 def drive_mover(args):
     """The ``--drive`` mover, its template checked (exit 2) before any board is opened or scan
     taken; None without ``--drive``. ``--motion-noise`` is checked here too."""
-    import math
-
-    from omnihoming.errors import BadInput
-    from omnihoming.homing import DRIVE_TIMEOUT_S, CommandMover
-
     if not (math.isfinite(args.motion_noise) and 0.0 <= args.motion_noise <= 10.0):
         raise BadInput("--motion-noise %r: expected a scale from 0 to 10" % (args.motion_noise,))
     if not args.drive:
@@ -108,8 +100,6 @@ def drive_mover(args):
 def mover_for(args, dev, drive=None):
     """How the robot moves: ``drive`` (the checked ``--drive`` mover), else the virtual robot on a
     virtual board, else a person asked at the terminal."""
-    from omnihoming.homing import PromptMover, VirtualMover
-
     if drive is not None:
         return drive
     if dev.info.get("board") == "virtual":

@@ -6,6 +6,9 @@ obstacle or outside the room is refused (exit 2) and the robot stays where it wa
 """
 
 from omnihoming.commands import _common
+from omnihoming.errors import BadInput
+from omnihoming.rig.connect import close_device
+from omnihoming.rig.virtual import parse_pose
 
 
 def add_arguments(p):
@@ -18,10 +21,6 @@ def add_arguments(p):
 
 def run(args):
     import json
-
-    from omnihoming.board import parse_pose
-    from omnihoming.device import close_device
-    from omnihoming.errors import BadInput
 
     target = parse_pose(args.set, "--set") if args.set else None
     dev, board = _common.open_board(args)
