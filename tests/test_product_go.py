@@ -173,7 +173,7 @@ def test_drive_commands_from_the_cli(recorded, tmp_path):
     assert turn == pytest.approx((heading + 180.0) % 360.0 - 180.0, abs=0.06)
     assert distance == pytest.approx(step["l_mm"], abs=0.5)
     failing = homing("go", "target", "--port", dev, "--drive", "false {turn_deg} {distance_mm}", db=db)
-    assert failing.returncode == 4 and "drive command failed" in failing.stderr
+    assert failing.returncode == 5 and "drive command failed" in failing.stderr
     hung = homing("go", "target", "--port", dev, "--drive", "sleep 30 {turn_deg} {distance_mm}",
                   "--drive-timeout", "0.5", db=db, timeout=20)
-    assert hung.returncode == 4 and "did not finish within 0.5 s" in hung.stderr
+    assert hung.returncode == 5 and "did not finish within 0.5 s" in hung.stderr

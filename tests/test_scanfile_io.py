@@ -2,13 +2,13 @@
 
 import copy
 import json
-import subprocess
-import sys
 
 import pytest
 
 from omnihoming.errors import BadInput
-from omnihoming.scanfile import Feature, Scan, load_scan, parse_scan, save_scan
+from omnihoming.scanfile import Feature, load_scan, parse_scan, save_scan
+
+from conftest import run_homing
 
 FEATURE = {"theta_deg": 12.3, "r_mm": 3410, "g": -0.82, "i_l": 0.4, "i_r": -1.2,
            "wc_deg": 24.0, "wm_deg": -3.5, "wsl_deg": 8.1, "wsr_deg": 2.2}
@@ -135,8 +135,7 @@ def test_cli_solve_on_malformed_file_exits_2_without_traceback(tmp_path):
     bad.write_text(json.dumps(_mutate(("features", 0, "r_mm"), "far")))
     good = tmp_path / "good.json"
     good.write_text(json.dumps(DOC))
-    proc = subprocess.run([sys.executable, "-m", "omnihoming", "solve", str(good), str(bad)],
-                          capture_output=True, text=True)
+    proc = run_homing("solve", good, bad)
     assert proc.returncode == 2
     assert "features[0].r_mm" in proc.stderr
     assert "Traceback" not in proc.stderr
@@ -162,8 +161,9 @@ def test_features_absent_are_extracted_with_the_firmware_edges():
     assert all(f.r_mm == 2500 for f in scan.features)
 
 
-def test_profiles_the_edge_detector_refuses_are_bad_input():
+def test_profiles_too_short_for_the_edge_detector_are_refused_by_field():
+    # 6 samples: below the edge detector's 16 (its low-pass and derivative need a neighbourhood)
     doc = {"format": "omniscan/1", "intensity": {"step_deg": 60.0, "samples": [1] * 6},
            "range": {"step_deg": 1.0, "max_mm": 10000, "samples_mm": [2500] * 360}}
-    with pytest.raises(BadInput, match="edge detection"):
+    with pytest.raises(BadInput, match=r"field 'intensity.step_deg': 60.0 is above 22.5"):
         parse_scan(doc)

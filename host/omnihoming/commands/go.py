@@ -3,7 +3,7 @@
 Scan, solve, move, repeat until the estimated distance to NAME is within the tolerance and the
 scan's match supports it. On a virtual board the simulated robot turns and drives (and bumps into
 what is in its way); on a real robot each move runs ``--drive`` or is printed for a person to make.
-Exit 0 when arrived; 3 when the loop stopped without arriving (step limit, no answer, lost); 4 when
+Exit 0 when arrived; 3 when the loop stopped without arriving (step limit, no answer, lost); 5 when
 the drive command failed or timed out.
 """
 

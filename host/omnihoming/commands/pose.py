@@ -8,12 +8,11 @@ obstacle or outside the room is refused (exit 2) and the robot stays where it wa
 from omnihoming.commands import _common
 from omnihoming.errors import BadInput
 from omnihoming.rig.connect import close_device
-from omnihoming.rig.virtual import parse_pose
 
 
 def add_arguments(p):
     _common.add_port(p)
-    p.add_argument("--set", metavar="X,Y[,HEADING]",
+    p.add_argument("--set", metavar="X,Y[,HEADING]", type=_common.pose("--set"),
                    help="move the virtual robot to X,Y (mm), facing HEADING (degrees ccw) first")
     p.add_argument("--json", action="store_true",
                    help='print {"x_mm": ..., "y_mm": ..., "heading_deg": ...}')
@@ -22,8 +21,12 @@ def add_arguments(p):
 def run(args):
     import json
 
-    target = parse_pose(args.set, "--set") if args.set else None
+    target = args.set
     dev, board = _common.open_board(args)
+    if board is not None and target is not None:
+        _common.say("warning: no --port or $HOMING_PORT: this moves a fresh virtual board that "
+                    "stops when the command ends; start one with 'homing board' and give its "
+                    "device path")
     try:
         if dev.info.get("board") != "virtual":
             raise BadInput("%s is a %s board: only a virtual board has a settable pose"
