@@ -8,7 +8,7 @@ import tempfile
 import time
 
 from omnihoming.errors import BadInput, HomingError
-from omnihoming.homing import CommandMover, DEFAULT_MODE, PromptMover, VirtualMover
+from omnihoming.homing import DEFAULT_MODE, DRIVE_TIMEOUT_S, CommandMover, PromptMover, VirtualMover
 from omnihoming.method.solve import MODES
 from omnihoming.places import PlaceLibrary
 from omnihoming.rig.connect import open_device
@@ -87,8 +87,9 @@ def add_db(p):
 def add_virtual_start(p):
     p.add_argument("--world", metavar="FILE",
                    help="world of the virtual board started when --port is not given")
-    p.add_argument("--pose", metavar="X,Y", type=pose("--pose"),
-                   help="start pose (mm) of the virtual board started when --port is not given")
+    p.add_argument("--pose", metavar="X,Y[,HEADING]", type=pose("--pose"),
+                   help="start pose (mm, heading in degrees ccw) of the virtual board started when "
+                        "--port is not given")
 
 
 
@@ -107,12 +108,18 @@ def add_homing(p):
                    default=8, metavar="N",
                    help="give up after N scan-and-move steps (default: 8; 1 to 1000)")
     p.add_argument("--drive", metavar="CMD",
-                   help="real robot: command run for each move, with {heading_deg} and "
+                   help="real robot: command run for each move, with {turn_deg} (relative turn, ccw "
+                        "positive), {heading_deg} (the direction in the robot's frame) and "
                         "{distance_mm} filled in (default: print the move and wait for Enter)")
-    p.add_argument("--motion-noise", type=number("--motion-noise", lo=0, hi=0.5), default=0.03,
-                   metavar="FRAC",
-                   help="virtual robot: odometry error per move, fraction of the distance (1 sigma, "
-                        "default 0.03; 0 to 0.5)")
+    p.add_argument("--drive-timeout", type=number("--drive-timeout", lo=0, hi=86400, lo_open=True),
+                   default=DRIVE_TIMEOUT_S, metavar="S",
+                   help="stop a drive command that runs longer than S seconds (exit 5; default: "
+                        "%g)" % DRIVE_TIMEOUT_S)
+    p.add_argument("--motion-noise", type=number("--motion-noise", lo=0, hi=10), default=1.0,
+                   metavar="SCALE",
+                   help="virtual robot: scale of its motion errors (1 sigma at 1: 1.5 deg per turn, "
+                        "1.5 deg/m heading drift, 3 %% of the distance; 0 moves exactly; default 1; "
+                        "0 to 10)")
 
 
 def say(msg):
@@ -165,9 +172,19 @@ def target_scan(lib, name):
     return parse_scan(place.scan_dict(), path="place %r in %s" % (name, lib.path))
 
 
-def mover_for(args, dev):
-    if dev.info.get("board") == "virtual" and not args.drive:
-        return VirtualMover(dev, noise_frac=args.motion_noise)
-    if args.drive:
-        return CommandMover(args.drive, say)
+def drive_mover(args):
+    """The ``--drive`` mover, its template checked (exit 2) before any board is opened or scan
+    taken; None without ``--drive``."""
+    if not args.drive:
+        return None
+    return CommandMover(args.drive, say, timeout_s=args.drive_timeout)
+
+
+def mover_for(args, dev, drive=None):
+    """How the robot moves: ``drive`` (the checked ``--drive`` mover), else the virtual robot on a
+    virtual board, else a person asked at the terminal."""
+    if drive is not None:
+        return drive
+    if dev.info.get("board") == "virtual":
+        return VirtualMover(dev, noise=args.motion_noise)
     return PromptMover(say)

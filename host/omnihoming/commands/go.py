@@ -1,8 +1,10 @@
 """``homing go NAME [--port DEV] [--db FILE] [--tolerance MM] [--max-steps N] [--drive CMD] [--json]``.
 
-Scan, solve, move, repeat until the estimated distance to NAME is within the tolerance. On a virtual
-board the simulated robot moves; on a real robot each move runs ``--drive`` or is printed for a
-person to make. Exit 0 when arrived, 3 when the loop stopped without arriving.
+Scan, solve, move, repeat until the estimated distance to NAME is within the tolerance and the
+scan's match supports it. On a virtual board the simulated robot turns and drives (and bumps into
+what is in its way); on a real robot each move runs ``--drive`` or is printed for a person to make.
+Exit 0 when arrived; 3 when the loop stopped without arriving (step limit, no answer, lost); 5 when
+the drive command failed or timed out.
 """
 
 from omnihoming.commands import _common
@@ -25,9 +27,10 @@ def add_arguments(p):
 def run(args):
     with _common.library(args, create=False) as lib:
         target = _common.target_scan(lib, args.name)
+    drive = _common.drive_mover(args)  # a bad --drive template is refused before any scan
     dev, board = _common.open_board(args)
     try:
-        result = home_to(dev, args.name, target, _common.mover_for(args, dev),
+        result = home_to(dev, args.name, target, _common.mover_for(args, dev, drive),
                          tolerance_mm=args.tolerance, max_steps=args.max_steps, mode=args.mode,
                          say=_common.say)
     finally:

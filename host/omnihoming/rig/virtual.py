@@ -32,6 +32,7 @@ board's wiring module (``boards/virtual/hw.py``) reads when it constructs the si
 """
 
 import json
+import math
 import os
 import re
 import shutil
@@ -48,7 +49,7 @@ from omnihoming.fw import FIRMWARE_DIR
 from omnihoming.rig.image import write_factory_image
 from omnihoming.rig.relay import BOARD, HOST, Relay, open_pty
 from omnihoming.scanfile import load_scan
-from omnihoming_fw.boards.virtual.world import World, WorldError
+from omnihoming_fw.boards.virtual.world import ROBOT_RADIUS_MM, World, WorldError
 
 #: Name of the rig description in the board directory (read by boards/virtual/hw.py).
 RIG_FILE = "virtual_rig.json"
@@ -96,23 +97,38 @@ def parse_heap(text):
 
 
 def parse_pose(text, option="--pose"):
-    """``"670,-120"`` (mm) → (670, -120); refuses what is not two finite numbers in range."""
-    import math
+    """``"670,-120"`` or ``"670,-120,90"`` → (x_mm, y_mm, heading_deg or None); refuses what is
+    not two or three finite numbers in range.
 
+    Millimetres, and the heading in degrees counter-clockwise (the world bearing of the scanner's
+    index mark), wrapped into [0, 360); None when not given.
+    """
     parts = str(text).split(",")
     try:
-        if len(parts) != 2:
+        if len(parts) not in (2, 3):
             raise ValueError
         values = [float(p) for p in parts]
     except ValueError:
-        raise BadInput("%s %r: expected X,Y in millimetres, e.g. 670,-120" % (option, text)) from None
+        raise BadInput("%s %r: expected X,Y or X,Y,HEADING (mm, mm, degrees), e.g. 670,-120,90"
+                       % (option, text)) from None
     if not all(math.isfinite(v) for v in values):
-        raise BadInput("%s %r: X and Y must be finite numbers (mm)" % (option, text))
-    if max(abs(v) for v in values) > POSE_LIMIT_MM:
+        raise BadInput("%s %r: X, Y and HEADING must be finite numbers (mm, degrees)" % (option, text))
+    if max(abs(v) for v in values[:2]) > POSE_LIMIT_MM:
         raise BadInput("%s %r: out of range (at most %d mm from the origin on each axis)"
                        % (option, text, POSE_LIMIT_MM))
-    x_mm, y_mm = (int(round(v)) for v in values)
-    return x_mm, y_mm
+    heading = round(values[2] % 360.0, 2) % 360.0 if len(values) == 3 else None
+    return int(round(values[0])), int(round(values[1])), heading
+
+
+def check_free_pose(world, pose, option="--pose"):
+    """Refuse (BadInput) a pose whose robot footprint is inside an obstacle or outside the room of
+    ``world`` (a ``World``); the test is the board's own (``World.free``)."""
+    x, y = pose[0], pose[1]
+    if not world.in_room(x, y):
+        raise BadInput("%s %d,%d: outside the room of %s" % (option, x, y, world.name))
+    if not world.free(x, y):
+        raise BadInput("%s %d,%d: the robot (radius %.0f mm) would be inside or touching an "
+                       "obstacle of %s" % (option, x, y, ROBOT_RADIUS_MM, world.name))
 
 
 def _input_file(option, path):
@@ -143,7 +159,7 @@ class VirtualBoard(Relay):
         self.board_dir = Path(board_dir) if board_dir else None
         self._temp = board_dir is None
         self.world = Path(world) if world else default_world()
-        self.pose_mm = pose_mm
+        self.pose_mm = pose_mm  # (x_mm, y_mm) or (x_mm, y_mm, heading_deg or None)
         self.replay = Path(replay) if replay else None
         self.heap = heap
         self.realtime = bool(realtime)
@@ -171,12 +187,14 @@ class VirtualBoard(Relay):
             raise BadInput("--world %s: not a JSON file (%s)" % (self.world, exc)) from None
         # The board's own world loader (the same module it runs) says what is wrong inside.
         try:
-            World.load(str(self.world))
+            world = World.load(str(self.world))
         except WorldError as exc:
             raise BadInput("--world %s: %s" % (self.world, exc)) from None
         except (TypeError, ValueError, KeyError, IndexError, AttributeError) as exc:
             raise BadInput("--world %s: not a usable world (%s: %s)"
                            % (self.world, type(exc).__name__, exc)) from None
+        if self.pose_mm is not None and self.replay is None:
+            check_free_pose(world, self.pose_mm)
         if self.heap:
             parse_heap(self.heap)
         if self.board_dir is not None and self.board_dir.exists() and not self.board_dir.is_dir():
@@ -199,7 +217,9 @@ class VirtualBoard(Relay):
             "realtime": self.realtime,
         }
         if self.pose_mm is not None:
-            rig["pose_mm"] = list(self.pose_mm)
+            rig["pose_mm"] = [self.pose_mm[0], self.pose_mm[1]]
+            if len(self.pose_mm) > 2 and self.pose_mm[2] is not None:
+                rig["heading_cdeg"] = int(round(self.pose_mm[2] * 100.0)) % 36000
         if self.replay is not None:
             rig["replay"] = str(self._replay_image())
         return rig
