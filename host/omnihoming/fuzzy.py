@@ -245,12 +245,6 @@ def _tangent_candidates(rt_lo, rt_hi, rc_lo, rc_hi, tts, tcs, tt_w, tc_w):
     return out
 
 
-def _alpha_rel_range(cuts, alpha0):
-    """[min, max] over the 24 candidates of the bearing relative to α₀, each (P, K)."""
-    rel = _alpha_candidates(cuts, alpha0)
-    return rel.min(axis=0), rel.max(axis=0)
-
-
 def _core_alpha(tris):
     """Bearing (degrees) and length of v at the core point (the centres; ranges clipped at 0)."""
     rt, rc, tt, tc = (t[:, 0] for t in tris)
@@ -340,17 +334,26 @@ def _alpha_from(tris, cuts, h, l_lo):
     # Bearing cuts 180° wide or more: the set of v can wind around the origin and no unwrapping
     # rule is safe; such a level says nothing useful about α either.
     defined &= (cuts[2][1] - cuts[2][0] < _MAX_THETA_WIDTH_DEG) & (cuts[3][1] - cuts[3][0] < _MAX_THETA_WIDTH_DEG)
-    lo, hi = _alpha_rel_range(cuts, alpha0)
+    rel = _alpha_candidates(cuts, alpha0)
+    lo, hi = rel.min(axis=0), rel.max(axis=0)
     # Wrapping around α₀ is certainly right where the whole set of v lies in a disc about the core
     # vector v₀ that excludes the origin: then every bearing is within 90° of α₀.  Elsewhere the
     # pair's cuts are re-wrapped level by level from the core outwards.
     wide = (defined & (_core_distance_bound(tris, cuts) >= l0[:, None])).any(axis=1)
     if wide.any():
         # Undefined levels of a wide pair must not steer the chain: give them the core value only.
-        cw = cuts[:, :, wide]
-        rel_w = np.where(defined[wide][None], _alpha_candidates(cw, alpha0[wide]), 0.0)
-        lo_w, hi_w = _unwrap_by_levels(rel_w, h)
-        lo[wide], hi[wide] = lo_w, hi_w
+        d_w = defined[wide]
+        lo_w = np.where(d_w, lo[wide], 0.0)
+        hi_w = np.where(d_w, hi[wide], 0.0)
+        # The level-by-level rule moves a candidate only when it lies 180° or more from the centre
+        # of the cut above; every centre lies in [min, max] of the pair's candidates over its
+        # defined levels and 0 (the core, and the stand-in of undefined levels).  So where that
+        # span is below 180° the rule changes nothing and the cuts around α₀ stand as they are.
+        span = np.maximum(hi_w.max(axis=1), 0.0) - np.minimum(lo_w.min(axis=1), 0.0)
+        need = np.nonzero(wide)[0][span >= 180.0]
+        if need.size:
+            rel_w = np.where(defined[need][None], rel[:, need], 0.0)
+            lo[need], hi[need] = _unwrap_by_levels(rel_w, h)
     # A range that wraps onto itself (≥ 360°) is the whole circle too.
     defined &= hi - lo < 360.0
     a0 = alpha0[:, None]

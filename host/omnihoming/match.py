@@ -90,7 +90,8 @@ def geometric_median(points, iters=12, tol_mm=0.5):
     Computed on complex numbers (fewer array operations: the pipeline's budget is ~2 ms).
     """
     z = points[:, 0] + 1j * points[:, 1]
-    m = complex(np.median(points[:, 0]), np.median(points[:, 1]))
+    mx, my = np.median(points, axis=0)
+    m = complex(mx, my)
     for _ in range(iters):
         w = 1.0 / np.maximum(np.abs(z - m), 1e-6)
         nxt = complex(np.dot(z, w) / w.sum())
@@ -99,6 +100,12 @@ def geometric_median(points, iters=12, tol_mm=0.5):
             break
         m = nxt
     return np.array([m.real, m.imag])
+
+
+def _box_offsets(side):
+    """Flat-index offsets of a cell's 3×3 neighbourhood on a ``side``-wide grid, shape (9, 1)."""
+    d = np.array([-1, 0, 1])
+    return (d[:, None] * side + d[None, :]).reshape(9, 1)
 
 
 def vote_vector_mm(cur, tgt, ok, cfg=DEFAULT):
@@ -121,11 +128,10 @@ def vote_vector_mm(cur, tgt, ok, cfg=DEFAULT):
     if not inside.any():
         return None
     flat = ij[inside, 0] * side + ij[inside, 1]
-    votes = np.bincount(flat, minlength=side * side).reshape(side, side)
-    # 3×3 box sum of the votes: each candidate counts for its cell's neighbours too.
-    pad = np.pad(votes, 1)
-    box = sum(pad[1 + dx:1 + dx + side, 1 + dy:1 + dy + side] for dx in (-1, 0, 1) for dy in (-1, 0, 1))
-    bx, by = np.unravel_index(int(np.argmax(box)), box.shape)
+    # 3×3 box sum of the votes: each candidate counts for its cell and its 8 neighbours (all on
+    # the grid: ``inside`` keeps the border ring free), counted in one bincount.
+    box = np.bincount((flat[None, :] + _box_offsets(side)).ravel(), minlength=side * side)
+    bx, by = divmod(int(np.argmax(box)), side)
     near = (np.abs(ij[:, 0] - bx) <= 1) & (np.abs(ij[:, 1] - by) <= 1)
     return geometric_median(vec[near])
 

@@ -4,8 +4,9 @@
   pair with about 40 features each; ``skfuzzy_ms`` / ``vertex_ms``: the same pipeline with the
   pair arithmetic done by scikit-fuzzy's chained operations / the vertex method (peers in
   ``omnihoming.peers``), their answers reported beside ours. scikit-fuzzy takes seconds per pair,
-  so it is timed on a few of the pairs and scaled to all of them (``skfuzzy_pairs_timed`` says how
-  many); matching, fuzzification and fusion are included once.
+  so it is timed on one pair and scaled to all of them (``skfuzzy_pairs_timed`` says how many);
+  matching, fuzzification and fusion are included once. ``homing bench --full-peers`` times it on
+  4 pairs and also runs its whole solve for its answer (about a minute more).
 * ``accuracy``: every mode and both baselines on generated scene pairs (``omnihoming.scenes``,
   the bench's own seed range, distinct from calibration's): median and 90th-percentile errors of the
   distance |l − l_true| (mm), the bearing |α − α_true| (degrees) and the position |v − v_true| (mm).
@@ -45,7 +46,7 @@ def _timing_pair(scene_pairs, want=40):
                + abs(len(sp.current.features) - want))
 
 
-def _speed(sp, quick):
+def _speed(sp, quick, full_peers=False):
     from omnihoming.bench import median_time_s
     from omnihoming.match import feature_arrays, match
     from omnihoming.peers import skfuzzy_chain, vertex
@@ -65,7 +66,7 @@ def _speed(sp, quick):
                                            repeats=repeats)
     # scikit-fuzzy: time k pairs through its chain, scale to all pairs, add our own pipeline's time.
     ic, it = match(cur, tgt)
-    k = min(len(ic), 1 if quick else 4)
+    k = min(len(ic), 4 if full_peers else 1)
     sub = (ic[:k], it[:k])
     t0 = time.perf_counter()
     solve(tgt, cur, "fuzzy", pairs=sub, engine=skfuzzy_chain.solve_pairs)
@@ -75,7 +76,7 @@ def _speed(sp, quick):
     # chain's per-pair seconds dominate, so the pipeline's share (< 1%) is counted k/n times only.
     out["skfuzzy_ms"] = 1e3 * per_pair_s * len(ic)
     full_sk = None
-    if not quick:
+    if full_peers:
         full_sk = solve(tgt, cur, "fuzzy", engine=skfuzzy_chain.solve_pairs)
     out["skfuzzy_speedup"] = out["skfuzzy_ms"] / out["solve_ms"] if out["solve_ms"] > 0 else None
     truth = sp.truth_l_mm, sp.truth_alpha_deg
@@ -83,7 +84,7 @@ def _speed(sp, quick):
         "truth": {"l_mm": round(truth[0], 2), "alpha_deg": round(truth[1], 3)},
         "ours": _ans(ours),
         "vertex": _ans(vert),
-        "skfuzzy": _ans(full_sk) if full_sk is not None else "not run in quick mode",
+        "skfuzzy": _ans(full_sk) if full_sk is not None else "not run (homing bench --full-peers)",
     }
     return out
 
@@ -212,14 +213,14 @@ def summarise(errs):
     return out
 
 
-def run(quick):
+def run(quick, full_peers=False):
     from omnihoming import fuzzy, scenes
 
     n_pairs = 24 if quick else 240
     t0 = time.perf_counter()
     pairs = scenes.generate_pairs(n_pairs, seed=BENCH_SEED)
     gen_s = time.perf_counter() - t0
-    report = {"speed": _speed(_timing_pair(pairs), quick)}
+    report = {"speed": _speed(_timing_pair(pairs), quick, full_peers)}
     acc = summarise(evaluate(pairs))
     acc["pairs"] = len(pairs)
     acc["seed"] = BENCH_SEED

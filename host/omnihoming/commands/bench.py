@@ -1,5 +1,6 @@
-"""``homing bench [--json] [--only SECTION,...] [--quick]``."""
+"""``homing bench [--json] [--only SECTION,...] [--quick] [--full-peers]``."""
 
+import inspect
 import json
 import sys
 
@@ -10,6 +11,9 @@ def add_arguments(p):
                    help="comma-separated section names to run (default: all)")
     p.add_argument("--quick", action="store_true",
                    help="shorter run with fewer repeats (for checks; not the quoted figures)")
+    p.add_argument("--full-peers", action="store_true",
+                   help="time the slow peers (scikit-fuzzy) on more pairs and run their whole solve "
+                        "(about a minute more)")
 
 
 def _print_table(report):
@@ -44,7 +48,11 @@ def run(args):
     report = {}
     for name in wanted:
         print("bench: %s ..." % name, file=sys.stderr)
-        report[name] = available[name].run(quick=args.quick)
+        run_section = available[name].run
+        kw = {}
+        if "full_peers" in inspect.signature(run_section).parameters:
+            kw["full_peers"] = args.full_peers
+        report[name] = run_section(quick=args.quick, **kw)
     if args.json:
         json.dump(report, sys.stdout, indent=2, sort_keys=False)
         print()
