@@ -15,8 +15,11 @@ from omnihoming.places import PlaceLibrary, check_name
 
 
 def _scan(tag, n=4):
-    return {"format": "omniscan/1", "features": [{"theta_deg": float(i), "r_mm": 1000 + i}
-                                                  for i in range(n)], "meta": {"tag": tag}}
+    # every omniscan/1 feature field: the library computes each place's signature from its scan
+    return {"format": "omniscan/1",
+            "features": [{"theta_deg": float(i), "r_mm": 1000 + i, "g": 1.0, "i_l": 0.5, "i_r": -0.5,
+                          "wc_deg": 4.0, "wm_deg": 0.0, "wsl_deg": 1.0, "wsr_deg": 1.0}
+                         for i in range(n)], "meta": {"tag": tag}}
 
 
 def test_put_get_list_delete_round_trip(tmp_path):
@@ -109,7 +112,7 @@ _WRITER = textwrap.dedent("""
     sys.stdout.write("ready\\n"); sys.stdout.flush()
     while True:
         # large scans so that a write spans many pages and the kill lands inside one
-        scan = {"format": "omniscan/1", "meta": {"version": i},
+        scan = {"format": "omniscan/1", "meta": {"version": i}, "features": [],
                 "intensity": {"step_deg": 0.1, "samples": [i % 4096] * 3600}}
         lib.put("busy", scan, replace=True)
         lib.put("p%d" % (i % 7), scan, replace=True)

@@ -24,6 +24,7 @@ COMMANDS = {
     "where": ("omnihoming.commands.where", "scan and report the vector to place NAME"),
     "go": ("omnihoming.commands.go", "scan, solve and move until at place NAME"),
     "route": ("omnihoming.commands.route", "home through a chain of places"),
+    "locate": ("omnihoming.commands.locate", "which recorded place is near here, at any heading"),
     "places": ("omnihoming.commands.places", "list or delete stored places"),
     "pose": ("omnihoming.commands.pose", "read or set the virtual robot's position"),
     "decode": ("omnihoming.commands.decode", "decode a raw byte capture of the link"),

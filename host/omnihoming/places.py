@@ -18,8 +18,9 @@ from pathlib import Path
 
 from omnihoming.errors import BadInput
 
-#: Bumped when the table layout changes; a library written by a newer layout is refused, not guessed.
-SCHEMA_VERSION = 1
+#: Bumped when the table layout changes; a library written by a newer layout is refused, not guessed,
+#: and an older one is brought up to this layout in one transaction (``_upgrade``).
+SCHEMA_VERSION = 2
 
 _NAME_RE = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.:-]{0,63}$")
 
@@ -30,6 +31,19 @@ CREATE TABLE places (
     updated_s  REAL NOT NULL,
     scan_json  TEXT NOT NULL,
     note       TEXT NOT NULL DEFAULT ''
+);
+"""
+
+# Layout 2: what locating needs per place, computed once when it is recorded (``omnihoming.signature``:
+# ``version`` is its VERSION; a row of another version is recomputed from the scan, never compared).
+_SIGNATURES = """
+CREATE TABLE signatures (
+    name       TEXT PRIMARY KEY REFERENCES places (name) ON DELETE CASCADE,
+    version    INTEGER NOT NULL,
+    n_features INTEGER NOT NULL,
+    pose       TEXT,
+    features   BLOB NOT NULL,
+    codes      BLOB NOT NULL
 );
 """
 
@@ -91,14 +105,43 @@ class PlaceLibrary:
         if version == 0 and not tables:
             with self._transaction():
                 self._db.execute(_SCHEMA.strip().rstrip(";"))
+                self._db.execute(_SIGNATURES.strip().rstrip(";"))
                 self._db.execute("PRAGMA user_version = %d" % SCHEMA_VERSION)
             return
+        if version == 1 and "places" in tables:
+            self._upgrade(version)
+            version, tables = SCHEMA_VERSION, tables | {"signatures"}
         if version != SCHEMA_VERSION or "places" not in tables:
             raise BadInput("place library %s has layout version %d (this build reads %d)"
                            % (self.path, version, SCHEMA_VERSION))
         problems = self._db.execute("PRAGMA quick_check").fetchall()
         if problems != [("ok",)]:
             raise BadInput("place library %s is corrupt: %s" % (self.path, problems[0][0]))
+
+    def _upgrade(self, version):
+        """Layout 1 → 2: the signatures table, filled from every stored scan (one transaction)."""
+        if version == 1:
+            try:
+                with self._transaction():
+                    self._db.execute(_SIGNATURES.strip().rstrip(";"))
+                    self._fill_signatures(self._db.execute(
+                        "SELECT name, scan_json FROM places").fetchall())
+                    self._db.execute("PRAGMA user_version = 2")
+            except sqlite3.OperationalError as exc:
+                raise BadInput("place library %s has the older layout version 1; bringing it up to "
+                               "%d needs write access (%s)" % (self.path, SCHEMA_VERSION, exc)) from None
+
+    def _fill_signatures(self, rows):
+        """Compute and store the signature of each (name, scan_json) (inside a transaction)."""
+        from omnihoming.scanfile import parse_scan
+
+        for name, text in rows:
+            try:
+                scan = parse_scan(json.loads(text), path="place %r in %s" % (name, self.path))
+            except (BadInput, ValueError) as exc:
+                raise BadInput("place library %s: cannot compute the signature of place %r (%s); "
+                               "record it again or delete it" % (self.path, name, exc)) from None
+            self._db.execute(_INSERT_SIGNATURE, _signature_row(name, scan))
 
     def _transaction(self):
         return _Transaction(self._db)
@@ -136,18 +179,100 @@ class PlaceLibrary:
 
     def put(self, name, scan, note="", replace=False):
         """Store ``scan`` (an omniscan/1 dict) as ``name``; refuses to overwrite unless ``replace``."""
-        check_name(name)
-        text = json.dumps(scan, separators=(",", ":"), sort_keys=True)
+        self.put_many([(name, scan)], note=note, replace=replace)
+        return self.get(name)
+
+    def put_many(self, items, note="", replace=False):
+        """Store every (name, omniscan/1 dict[, its parsed Scan]) of ``items`` in one transaction:
+        all or nothing.
+
+        Each place's signature (``omnihoming.signature``) is computed here, from the scan as
+        ``scanfile.parse_scan`` reads it (the parsed Scan when the caller has it), so what locating
+        compares is what ``go`` would load.
+        """
+        from omnihoming.scanfile import parse_scan
+
+        rows, sig_rows, seen = [], [], set()
+        for item in items:
+            name, doc = item[0], item[1]
+            check_name(name)
+            if name in seen:
+                raise BadInput("place %r is given twice" % (name,))
+            seen.add(name)
+            scan = item[2] if len(item) > 2 else parse_scan(doc, path="place %r" % (name,))
+            rows.append((name, json.dumps(doc, separators=(",", ":"), sort_keys=True)))
+            sig_rows.append(_signature_row(name, scan))
         now = time.time()
         with self._transaction():
-            exists = self._db.execute("SELECT created_s FROM places WHERE name = ?",
-                                      (name,)).fetchone()
-            if exists and not replace:
-                self._refuse_existing(name)
-            created = exists[0] if exists else now
-            self._db.execute("INSERT OR REPLACE INTO places (name, created_s, updated_s, scan_json, "
-                             "note) VALUES (?, ?, ?, ?, ?)", (name, created, now, text, note))
-        return self.get(name)
+            for (name, text), sig_row in zip(rows, sig_rows):
+                exists = self._db.execute("SELECT created_s FROM places WHERE name = ?",
+                                          (name,)).fetchone()
+                if exists and not replace:
+                    self._refuse_existing(name)
+                created = exists[0] if exists else now
+                self._db.execute("INSERT OR REPLACE INTO places (name, created_s, updated_s, "
+                                 "scan_json, note) VALUES (?, ?, ?, ?, ?)",
+                                 (name, created, now, text, note))
+                self._db.execute(_INSERT_SIGNATURE, sig_row)
+        return len(rows)
+
+    # --- what listing and locating read -----------------------------------------------------
+
+    def count(self):
+        return self._db.execute("SELECT COUNT(*) FROM places").fetchone()[0]
+
+    def summaries(self, limit=None):
+        """[(name, updated_s, note, n_features, pose dict or None)] in name order, at most ``limit``
+        (None: all), without reading any scan."""
+        sql = ("SELECT p.name, p.updated_s, p.note, s.n_features, s.pose FROM places p "
+               "LEFT JOIN signatures s ON s.name = p.name ORDER BY p.name")
+        args = ()
+        if limit is not None:
+            sql += " LIMIT ?"
+            args = (int(limit),)
+        return [(n, u, note, nf, json.loads(pose) if pose else None)
+                for n, u, note, nf, pose in self._db.execute(sql, args)]
+
+    def signatures(self, columns=("codes",)):
+        """(names, {column: [blob, ...]}) of every place's signature, in name order.
+
+        A place whose stored signature is of another ``signature.VERSION`` (or missing) has it
+        recomputed from its scan first, written back in one transaction when the file is writable;
+        so a signature of another definition is never compared.
+        """
+        from omnihoming import signature
+
+        stale = self._db.execute(
+            "SELECT p.name, p.scan_json FROM places p LEFT JOIN signatures s ON s.name = p.name "
+            "WHERE s.version IS NOT ? ", (signature.VERSION,)).fetchall()
+        if stale:
+            try:
+                with self._transaction():
+                    self._fill_signatures(stale)
+            except sqlite3.OperationalError as exc:
+                raise BadInput("place library %s holds %d place(s) without a current signature "
+                               "(version %d) and cannot be updated (%s): open it once with write "
+                               "access (e.g. homing places --db %s)"
+                               % (self.path, len(stale), signature.VERSION, exc, self.path)) from None
+        cols = ", ".join(_SIG_COLUMNS[c] for c in columns)
+        rows = self._db.execute("SELECT name, %s FROM signatures ORDER BY name" % cols).fetchall()
+        names = [r[0] for r in rows]
+        return names, {c: [r[i + 1] for r in rows] for i, c in enumerate(columns)}
+
+    def signature_of(self, names):
+        """{name: signature.Signature} for the given names (one query)."""
+        from omnihoming import signature
+
+        out = {}
+        names = list(names)
+        for k in range(0, len(names), 500):
+            chunk = names[k:k + 500]
+            rows = self._db.execute(
+                "SELECT name, features, codes FROM signatures WHERE name IN (%s)"
+                % ",".join("?" * len(chunk)), chunk).fetchall()
+            for name, f, c in rows:
+                out[name] = signature.Signature.from_blobs(f, c)
+        return out
 
     def check_new(self, name):
         """Refuse ``name`` if it is recorded already (before a caller spends a scan on it)."""
@@ -165,6 +290,22 @@ class PlaceLibrary:
             cur = self._db.execute("DELETE FROM places WHERE name = ?", (name,))
             if cur.rowcount == 0:
                 raise BadInput("unknown place %r in %s" % (name, self.path))
+
+
+_SIG_COLUMNS = {"features": "features", "codes": "codes"}
+_INSERT_SIGNATURE = ("INSERT OR REPLACE INTO signatures (name, version, n_features, pose, features, "
+                     "codes) VALUES (?, ?, ?, ?, ?, ?)")
+
+
+def _signature_row(name, scan):
+    """The signatures row of a parsed ``Scan`` stored as ``name``."""
+    from omnihoming import signature
+
+    sig = signature.Signature.of_scan(scan)
+    pose = (scan.meta or {}).get("pose") if isinstance(scan.meta, dict) else None
+    feats, codes = sig.blobs()
+    return (name, signature.VERSION, len(scan.features or []),
+            json.dumps(pose, sort_keys=True) if isinstance(pose, dict) else None, feats, codes)
 
 
 class _Transaction:

@@ -1,10 +1,18 @@
-"""``homing record NAME [--port DEV] [--db FILE] [--replace] [--json]``: scan here, store as NAME."""
+"""``homing record NAME [--port DEV] [--db FILE] [--replace] [--json]``: scan here, store as NAME.
+
+``homing record NAME --scan FILE`` stores the omniscan/1 file instead of scanning (no board), and
+``homing record --scan FILE...`` stores many at once, each under its file's stem (``dock.json`` →
+``dock``): every file is read and checked first, then all are stored in one transaction, or none.
+"""
 
 from omnihoming.commands import _common
 
 
 def add_arguments(p):
-    p.add_argument("name", metavar="NAME", help="the place's name")
+    p.add_argument("name", metavar="NAME", nargs="?",
+                   help="the place's name (without it, --scan stores each file under its stem)")
+    p.add_argument("--scan", metavar="FILE", nargs="+",
+                   help="store omniscan/1 file(s) instead of scanning with the board")
     _common.add_port(p)
     _common.add_db(p)
     _common.add_virtual_start(p)
@@ -13,12 +21,61 @@ def add_arguments(p):
     p.add_argument("--json", action="store_true", help="print what was stored as JSON")
 
 
+def _from_files(args):
+    """[(name, omniscan/1 dict, Scan)] from --scan, every file checked before any write."""
+    from pathlib import Path
+
+    from omnihoming.errors import BadInput
+    from omnihoming.places import check_name
+    from omnihoming.scanfile import load_scan, scan_to_doc
+
+    if args.name is not None and len(args.scan) != 1:
+        raise BadInput("record NAME --scan takes one file (got %d); without NAME each file is "
+                       "stored under its stem" % len(args.scan))
+    if args.port or args.world or args.pose:
+        raise BadInput("--scan stores files: --port, --world and --pose are for scanning with a board")
+    items, seen = [], {}
+    for path in args.scan:
+        name = args.name if args.name is not None else Path(path).stem
+        try:
+            check_name(name)
+        except BadInput as exc:
+            raise BadInput("%s: %s (name the place: homing record NAME --scan FILE)" % (path, exc)) \
+                from None
+        if name in seen:
+            raise BadInput("%s and %s would both be stored as %r" % (seen[name], path, name))
+        seen[name] = path
+        scan = load_scan(path)
+        items.append((name, scan_to_doc(scan), scan))
+    return items
+
+
 def run(args):
     import json
 
+    from omnihoming.errors import BadInput
+    from omnihoming.places import check_name
+
+    if args.scan:
+        items = _from_files(args)
+        with _common.library(args) as lib:
+            lib.put_many(items, note=args.note, replace=args.replace)
+            path = lib.path
+        out = {"places": [{"place": n, "features": len(sc.features or [])} for n, _, sc in items],
+               "db": str(path)}
+        if args.json:
+            print(json.dumps(out, sort_keys=True))
+        elif len(items) == 1:
+            _common.say("recorded %r: %d features from %s (%s)"
+                        % (items[0][0], len(items[0][2].features or []), args.scan[0], path))
+        else:
+            _common.say("recorded %d places from files (%s)" % (len(items), path))
+        return 0
+    if args.name is None:
+        raise BadInput("record needs NAME (to scan here) or --scan FILE...")
+
     from omnihoming.acquire import take_scan
     from omnihoming.device import close_device
-    from omnihoming.places import check_name
     from omnihoming.scanfile import scan_to_doc
 
     check_name(args.name)

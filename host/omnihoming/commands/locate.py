@@ -1,0 +1,93 @@
+"""``homing locate [--scan FILE] [--top K] [--db FILE] [--json]``: which recorded place am I near?
+
+Scans here (or reads FILE), ranks every recorded place, verifies the best K with the full solve and
+answers with the place the robot can home to from here, at any heading (``omnihoming.locate``).
+"""
+
+from omnihoming.commands import _common
+
+
+def add_arguments(p):
+    p.add_argument("--scan", metavar="FILE", help="an omniscan/1 file instead of scanning here")
+    p.add_argument("--top", metavar="K", type=int, default=None,
+                   help="places verified with the full solve (default: %s)" % _default_top())
+    _common.add_port(p)
+    _common.add_db(p)
+    _common.add_virtual_start(p)
+    p.add_argument("--json", action="store_true",
+                   help='print {"near", "candidates", "searched", "locate_ms"} as JSON')
+
+
+def _default_top():
+    from omnihoming.locate import DEFAULT_TOP
+
+    return DEFAULT_TOP
+
+
+def current_scan(args):
+    """The scan to locate: ``--scan FILE``, or a scan with the board."""
+    from omnihoming.errors import BadInput
+
+    if args.scan:
+        from omnihoming.scanfile import load_scan
+
+        if args.port or args.world or args.pose:
+            raise BadInput("--scan reads a file: --port, --world and --pose are for scanning here")
+        return load_scan(args.scan)
+    from omnihoming.acquire import take_scan
+    from omnihoming.device import close_device
+
+    dev, board = _common.open_board(args)
+    try:
+        scan, _stats = take_scan(dev, raw=True)
+    finally:
+        close_device(dev, board)
+    return scan
+
+
+def turn_phrase(heading_deg):
+    """'turn 40° right' for a heading (ccw from the robot's index mark) of 320°."""
+    h = (heading_deg + 180.0) % 360.0 - 180.0
+    if abs(h) < 0.5:
+        return "straight ahead"
+    return "turn %.0f° %s" % (abs(h), "left" if h > 0 else "right")
+
+
+def sentence(answer):
+    """The one-line answer: "near 'dock': 0.62 m, turn 40° right", or why nothing is near."""
+    if answer["near"] is None:
+        return "no place near: %s" % answer["reason"]
+    best = next(c for c in answer["candidates"] if c["name"] == answer["near"])
+    return "near %r: %.2f m, %s" % (best["name"], best["l_mm"] / 1000.0,
+                                   turn_phrase(best["home_heading_deg"]))
+
+
+def run(args):
+    import json
+
+    from omnihoming.errors import BadInput
+    from omnihoming.locate import DEFAULT_TOP, locate
+
+    top = DEFAULT_TOP if args.top is None else args.top
+    if not 1 <= top <= 100:
+        raise BadInput("--top must be 1 to 100, got %d" % top)
+    with _common.library(args, create=False) as lib:
+        # open the library first: a missing or damaged one is refused before a scan is spent
+        scan = current_scan(args)
+        answer = locate(lib, scan, top=top)
+    if args.json:
+        print(json.dumps(answer, sort_keys=True))
+        return 0
+    if answer["candidates"]:
+        print("%-24s %7s %5s %9s %9s %9s" % ("place", "score", "pairs", "l_mm", "rot_deg", "home_deg"))
+        for c in answer["candidates"]:
+            print("%-24s %7.3f %5d %9s %9s %9s" % (
+                c["name"], c["score"], c["pairs"], _f(c["l_mm"], "%.0f"),
+                _f(c["rotation_deg"], "%.1f"), _f(c["home_heading_deg"], "%.1f")))
+    print("%s (%d places searched in %.0f ms)" % (sentence(answer), answer["searched"],
+                                                  answer["locate_ms"]))
+    return 0
+
+
+def _f(v, fmt):
+    return "-" if v is None else fmt % v

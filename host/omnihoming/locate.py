@@ -1,0 +1,269 @@
+"""Which recorded place am I near? A cheap rotation-invariant ranking, then verification by solve.
+
+``locate(lib, scan)`` answers with the place the robot can home to from here, at any heading:
+
+1. **Bag of edges** (every place, from the library's ``signatures.codes``): a feature's appearance
+   — the sign of its gradient, the normalised intensities either side, its range — does not depend
+   on the heading. A query feature *finds* a place when one of the place's features lies in a
+   neighbouring cell of ``signature.cells``; the score sums, over the query features that find the
+   place, log(N / places that feature finds) (rare appearances weigh more), over √(n_query·n_place).
+   One pass of integer numpy over all the library's features (docs/LOCATE.md: why, and figures).
+2. **Rotation vote** (the best ``SHORTLIST``): pairs alike in appearance vote, over rotations φ in
+   ``HOUGH_STEP_DEG`` steps, for the vector C − T they imply (eq. 2.1); the peak gives φ and the
+   ``votes`` that agree, and a robust least-squares fit on those pairs refines φ.
+3. **Verification** (the best ``top`` by votes): the full solve (``HOMING_MODE``) of the query,
+   turned by φ, against the place (``verify``). A place is held when both counts of consistent pairs
+   — the vote's and the solve's ``pairs_used`` — reach ``NEAR_MIN_PAIRS``; ``near`` is the nearest
+   held place inside the method's working range (``NEAR_MAX_MM``), else null with the reason.
+
+Angles: ``rotation_deg`` is φ (a bearing θ here is θ + φ in the place's frame); ``alpha_deg`` the
+bearing from the place to here in the place's frame; ``home_heading_deg`` = α + 180° − φ the
+heading to drive towards the place, counter-clockwise from the robot's own index mark.
+"""
+
+import math
+import time
+
+import numpy as np
+
+from omnihoming import signature as sg
+from omnihoming.config import DEFAULT
+from omnihoming.match import match
+from omnihoming.solve import solve
+
+#: Places taken from the bag ranking to the rotation vote.
+SHORTLIST = 24
+#: Places verified with the full solve by default (``--top``).
+DEFAULT_TOP = 5
+#: The solver mode of verification (robust: a mismatched pair gets weight 0 instead of pulling).
+HOMING_MODE = "robust"
+#: A place is near with at least this many consistent pairs ...
+NEAR_MIN_PAIRS = 7
+#: ... at most this far (the method's working range, baselines up to 1.5 m).
+NEAR_MAX_MM = 1500.0
+
+
+def bag_scores(q_codes, flat, starts, ends):
+    """Bag-of-edges score of every place (see the module docstring): float array (N,).
+
+    Each query feature owns one bit; every cell near it carries its bit, every library feature
+    picks up the bits of its cell, each place ORs its features' bits, and the popcount is the
+    number of query features that find the place. Queries beyond 64 features take several words.
+    """
+    n_places = len(starts)
+    nq = len(q_codes)
+    if nq == 0 or len(flat) == 0:
+        return np.zeros(n_places)
+    lib_cells = sg.cells(flat)
+    nb = sg.neighbour_cells(q_codes)  # (nq, 27)
+    nonempty = ends > starts
+    found = np.zeros(n_places)
+    for w0 in range(0, nq, 64):
+        part = nb[w0:w0 + 64]
+        bit = np.left_shift(np.uint64(1), np.arange(len(part), dtype=np.uint64))
+        ids = part.reshape(-1)
+        bits = np.repeat(bit, part.shape[1])
+        keep = ids >= 0
+        ids, bits = ids[keep], bits[keep]
+        order = np.argsort(ids, kind="stable")
+        ids, bits = ids[order], bits[order]
+        uniq, first = np.unique(ids, return_index=True)
+        masks = np.bitwise_or.reduceat(bits, first) if len(first) else np.zeros(0, np.uint64)
+        if len(uniq) == 0:
+            continue
+        pos = np.minimum(np.searchsorted(uniq, lib_cells), len(uniq) - 1)
+        got = np.where(uniq[pos] == lib_cells, masks[pos], np.uint64(0))
+        per_place = np.where(nonempty, np.bitwise_or.reduceat(got, np.minimum(starts, len(got) - 1)),
+                             np.uint64(0))
+        # which query features find each place: (N, 64) bits; a feature that finds many places
+        # says little (weight log(N / places found), as inverse document frequency)
+        hits = np.unpackbits(per_place.view(np.uint8).reshape(-1, 8), axis=1, bitorder="little")
+        df = hits.sum(axis=0, dtype=np.float64)[:len(part)]
+        idf = np.log((n_places + 1.0) / (df + 1.0))
+        found += hits[:, :len(part)] @ idf
+    n_p = (ends - starts).astype(float)
+    return found / np.sqrt(nq * np.maximum(n_p, 1.0))
+
+
+#: Rotation-and-vector vote: φ step (degrees), vector cell (mm), reach (mm), and the appearance
+#: tolerance of the pairs that vote (match's step 3 ε, tighter than matching's own).
+HOUGH_STEP_DEG = 2.0
+HOUGH_CELL_MM = 100.0
+HOUGH_REACH_MM = 3000.0
+HOUGH_EPS = 1.2
+
+
+def appearance_pairs(cur, tgt, cfg=DEFAULT, eps=HOUGH_EPS):
+    """(current, target) index arrays of the pairs alike in appearance (match's steps 2–3 and the
+    range limits of steps 1 and 5, with ε = ``eps``), whatever their bearings."""
+    g_c, g_t = cur["g"][:, None], tgt["g"][None, :]
+    ok = (np.abs(g_c - g_t) < cfg.match_delta_g) & (g_c * g_t > 0)
+    ok &= ((cur["r_mm"] > 0) & (cur["r_mm"] < cfg.match_r_max_mm))[:, None]
+    ok &= ((tgt["r_mm"] > 0) & (tgt["r_mm"] < cfg.match_r_max_mm))[None, :]
+    cost = (np.abs(cur["r_mm"][:, None] - tgt["r_mm"][None, :]) / cfg.match_r_scale_mm
+            + np.abs(cur["i_l"][:, None] - tgt["i_l"][None, :])
+            + np.abs(cur["i_r"][:, None] - tgt["i_r"][None, :]))
+    ok &= cost < eps
+    return np.nonzero(ok)
+
+
+def _hough_grid():
+    phis = np.arange(0.0, 360.0, HOUGH_STEP_DEG)
+    half = int(np.ceil(HOUGH_REACH_MM / HOUGH_CELL_MM)) + 1
+    return phis, np.cos(np.radians(phis)), np.sin(np.radians(phis)), half, 2 * half + 1
+
+
+def rotation_vote(cur, tgt, cfg=DEFAULT):
+    """(support, φ) of the rotation and vector C − T that the most pairs alike in appearance agree on.
+
+    Each pair (j, m) says, for a rotation φ, C − T = r_t·u(θ_t,m) − r_c·u(θ_c,j + φ) (eq. 2.1 in
+    the place's frame); over φ in ``HOUGH_STEP_DEG`` steps the pairs vote on a ``HOUGH_CELL_MM`` grid
+    (each for its cell's 3×3 neighbourhood, as ``match.vote_vector_mm``). Parallax does not move
+    the peak, so φ comes out to a step even where the profiles' cross-correlation is off by tens of
+    degrees; ``support`` is the pairs at the peak. (0, 0.0) when no pair is alike.
+    """
+    ci, tj = appearance_pairs(cur, tgt, cfg)
+    if len(ci) == 0:
+        return 0, 0.0
+    phis, cp, sp, half, side = _hough_grid()
+    tt = np.radians(tgt["theta_deg"][tj])
+    tc = np.radians(cur["theta_deg"][ci])
+    px, py = tgt["r_mm"][tj] * np.cos(tt), tgt["r_mm"][tj] * np.sin(tt)
+    qx, qy = cur["r_mm"][ci] * np.cos(tc), cur["r_mm"][ci] * np.sin(tc)
+    ix = np.floor((px[None] - (qx[None] * cp[:, None] - qy[None] * sp[:, None])) / HOUGH_CELL_MM)
+    iy = np.floor((py[None] - (qx[None] * sp[:, None] + qy[None] * cp[:, None])) / HOUGH_CELL_MM)
+    ix = ix.astype(np.int64) + half
+    iy = iy.astype(np.int64) + half
+    inside = (ix >= 1) & (ix < side - 1) & (iy >= 1) & (iy < side - 1)
+    flat = ((np.arange(len(phis))[:, None] * side + ix) * side + iy)[inside]
+    if flat.size == 0:
+        return 0, 0.0
+    offs = (np.array([-1, 0, 1])[:, None] * side + np.array([-1, 0, 1])[None, :]).reshape(9, 1)
+    box = np.bincount((flat[None, :] + offs).ravel(), minlength=len(phis) * side * side)
+    best = int(np.argmax(box))
+    k, cell = divmod(best, side * side)
+    # the pairs that voted for the peak: at its φ, in its cell's 3×3 neighbourhood
+    bx, by = divmod(cell, side)
+    voters = inside[k] & (np.abs(ix[k] - bx) <= 1) & (np.abs(iy[k] - by) <= 1)
+    phi = _fit_rotation(px[voters], py[voters], qx[voters], qy[voters], float(phis[k]))
+    return int(box[best]), phi
+
+
+#: Tukey cut-off (mm) of the rotation fit's residuals.
+_FIT_C_MM = 250.0
+
+
+def _fit_rotation(px, py, qx, qy, phi_deg, iters=4):
+    """φ refined by robust least squares over pairs (P, Q): P − R(φ)·Q = C − T for all pairs.
+
+    Linearised about the current φ: P − R(φ)Q ≈ d + δ·J·R(φ)Q (J: a quarter turn), solved for
+    (d, δ) with Tukey weights on the residuals, a few times."""
+    if len(px) < 3:
+        return phi_deg
+    phi = math.radians(phi_deg)
+    w = np.ones(len(px))
+    for _ in range(iters):
+        c, s = math.cos(phi), math.sin(phi)
+        rqx, rqy = qx * c - qy * s, qx * s + qy * c
+        yx, yy = px - rqx, py - rqy
+        # unknowns (dx, dy, δ): yx = dx − δ·rqy, yy = dy + δ·rqx
+        a = np.zeros((2 * len(px), 3))
+        a[0::2, 0] = 1.0
+        a[1::2, 1] = 1.0
+        a[0::2, 2] = -rqy
+        a[1::2, 2] = rqx
+        y = np.empty(2 * len(px))
+        y[0::2], y[1::2] = yx, yy
+        ww = np.repeat(w, 2)
+        sol, *_ = np.linalg.lstsq(a * ww[:, None], y * ww, rcond=None)
+        phi += float(sol[2])
+        res = np.hypot(yx - sol[0] + sol[2] * rqy, yy - sol[1] - sol[2] * rqx)
+        u = res / _FIT_C_MM
+        w = np.where(u < 1.0, (1.0 - u * u) ** 2, 0.0)
+        if w.sum() < 3:
+            break
+    return math.degrees(phi) % 360.0
+
+
+def _turned(arrays, phi_deg):
+    out = dict(arrays)
+    out["theta_deg"] = (arrays["theta_deg"] + phi_deg) % 360.0
+    return out
+
+
+def verify(place_arrays, query_arrays, phi_deg, cfg=DEFAULT):
+    """The full solve of the query against one place, its features turned by φ into the place's
+    frame: (solution, matched pairs). The one place where locating calls the method: a solve that
+    estimates φ itself replaces the body of this function."""
+    cur = _turned(query_arrays, phi_deg)
+    pairs = match(cur, place_arrays, cfg)
+    return solve(place_arrays, cur, HOMING_MODE, cfg=cfg, pairs=pairs, details=False), pairs
+
+
+def locate(lib, scan, top=DEFAULT_TOP, cfg=DEFAULT):
+    """Rank ``lib``'s places against ``scan`` (a ``scanfile.Scan``) and verify the best ``top``.
+
+    Returns the answer dict of ``homing locate --json`` (see the module docstring); ``reason`` says
+    why ``near`` is null.
+    """
+    t0 = time.perf_counter()
+    q = sg.Signature.of_scan(scan)
+    q_arrays = sg.arrays_from_table(q.features)
+    names, cols = lib.signatures(("codes",))
+    out = {"near": None, "candidates": [], "searched": len(names), "reason": None}
+    if not names:
+        out["reason"] = "the library is empty"
+        out["locate_ms"] = round(1e3 * (time.perf_counter() - t0), 2)
+        return out
+    if len(q_arrays["theta_deg"]) == 0:
+        out["reason"] = "the scan has no features to compare"
+        out["locate_ms"] = round(1e3 * (time.perf_counter() - t0), 2)
+        return out
+    flat, starts, ends = sg.codes_concat(cols["codes"])
+    scores = bag_scores(q.codes, flat, starts, ends)
+    k = min(max(SHORTLIST, top), len(names))
+    short = np.argpartition(-scores, k - 1)[:k] if k < len(names) else np.arange(len(names))
+    short = short[np.argsort(-scores[short], kind="stable")]
+    sigs = lib.signature_of([names[i] for i in short])
+    ranked = []
+    for i in short:
+        name = names[i]
+        p_arrays = sg.arrays_from_table(sigs[name].features)
+        support, phi = rotation_vote(q_arrays, p_arrays, cfg)
+        ranked.append((support, float(scores[i]), name, phi, p_arrays))
+    ranked.sort(key=lambda r: (-r[0], -r[1]))
+    cands = []
+    for votes, score, name, phi, p_arrays in ranked[:top]:
+        sol, _pairs = verify(p_arrays, q_arrays, phi, cfg)
+        used = int(sol.uncertainty["pairs_used"]) if sol.answerable else 0
+        cands.append({
+            "name": name, "score": round(score, 4), "votes": int(votes), "pairs": used,
+            # consistent pairs by both counts: the rotation vote's and the solve's
+            "support": min(int(votes), used),
+            "l_mm": _r(sol.l_mm), "alpha_deg": _r(sol.alpha_deg), "rotation_deg": _r(phi % 360.0),
+            "home_heading_deg": (_r((sol.alpha_deg + 180.0 - phi) % 360.0) if sol.answerable
+                                 else None)})
+    cands.sort(key=lambda c: (-c["support"], -c["score"]))
+    out["candidates"] = cands
+    held = [c for c in cands if c["support"] >= NEAR_MIN_PAIRS]
+    ok = [c for c in held if c["l_mm"] is not None and c["l_mm"] <= NEAR_MAX_MM]
+    if ok:
+        out["near"] = min(ok, key=lambda c: c["l_mm"])["name"]
+    elif held:
+        out["reason"] = ("the best match, %r, is %.2f m away: beyond the method's working range "
+                         "(%.1f m)" % (held[0]["name"], (held[0]["l_mm"] or 0.0) / 1000.0,
+                                       NEAR_MAX_MM / 1000.0))
+    else:
+        best = cands[0] if cands else None
+        out["reason"] = ("no recorded place is near: the best candidate%s has %d consistent pairs "
+                         "(%d needed)" % (" (%r)" % best["name"] if best else "",
+                                          best["support"] if best else 0, NEAR_MIN_PAIRS))
+    out["locate_ms"] = round(1e3 * (time.perf_counter() - t0), 2)
+    return out
+
+
+def _r(v, nd=2):
+    if v is None:
+        return None
+    v = float(v)
+    return round(v, nd) if math.isfinite(v) else None

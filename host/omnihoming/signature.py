@@ -1,0 +1,114 @@
+"""What the place library keeps per place for locating, computed once when the place is recorded.
+
+* ``features`` — the scan's features as a float64 table (n, 9) in ``match.feature_arrays``' field
+  order: rotation vote and verification read this instead of parsing the stored scan's JSON.
+* ``codes`` — each feature's appearance as 4 small integers (int8 on disk): the sign of its
+  gradient g, the normalised intensities either side (``i_l``, ``i_r``, in 1/``CODE_I`` σ) and its
+  range (in ``CODE_R_MM``, offset by −128). None of them depends on the robot's heading, so the
+  bag-of-edges first stage of ``locate`` compares them for every place at once.
+
+``cells`` quantises codes into the first stage's grid (``CELL_I`` and ``CELL_R`` code units a
+cell); a query feature *finds* a place when one of the place's features lies in its cell or a
+neighbouring one (docs/LOCATE.md says why this stage and with what result).
+
+``VERSION`` numbers this definition: the library recomputes a stored signature of another version
+from its scan rather than compare it (``places.PlaceLibrary.signatures``).
+"""
+
+import numpy as np
+
+from omnihoming.match import _FIELDS
+
+#: Bumped whenever anything below changes what a signature holds.
+VERSION = 1
+#: Code units: intensities (σ) × CODE_I and ranges / CODE_R_MM, each into an int8.
+CODE_I = 20.0
+CODE_R_MM = 50.0
+#: First-stage cells, in code units: 0.3 σ of intensity, 500 mm of range.
+CELL_I = 6
+CELL_R = 10
+
+_G, _IL, _IR, _R = (_FIELDS.index(k) for k in ("g", "i_l", "i_r", "r_mm"))
+
+
+def feature_table(scan):
+    """The features of a ``scanfile.Scan`` as a (n, 9) float64 array (``match.feature_arrays``'
+    field order)."""
+    feats = scan.features or []
+    if not feats:
+        return np.zeros((0, len(_FIELDS)))
+    return np.array([[getattr(f, name) for name in _FIELDS] for f in feats], np.float64)
+
+
+def arrays_from_table(table):
+    """``match.feature_arrays``' dict from a ``feature_table``."""
+    t = np.asarray(table, np.float64).reshape(-1, len(_FIELDS))
+    return {name: t[:, k] for k, name in enumerate(_FIELDS)}
+
+
+def feature_codes(table):
+    """int16 (n, 4) codes of a feature table: sign(g), i_l·CODE_I, i_r·CODE_I, r̂/CODE_R_MM − 128."""
+    t = np.asarray(table, np.float64).reshape(-1, len(_FIELDS))
+    out = np.empty((len(t), 4), np.int16)
+    out[:, 0] = np.sign(t[:, _G])
+    out[:, 1] = np.clip(np.rint(t[:, _IL] * CODE_I), -127, 127)
+    out[:, 2] = np.clip(np.rint(t[:, _IR] * CODE_I), -127, 127)
+    out[:, 3] = np.clip(np.rint(t[:, _R] / CODE_R_MM), 0, 255) - 128
+    return out
+
+
+#: Cells along each coordinate (i_l, i_r, r) and the flat id layout (sign × i_l × i_r × r).
+# (one spare cell either side, so a neighbour never wraps into the next coordinate)
+_N_I = 256 // CELL_I + 3
+_N_R = 256 // CELL_R + 3
+
+
+def cells(codes):
+    """Flat first-stage cell id (int64) of each code row; a feature without an echo (r̂ = 0) or
+    with g = 0 gets −1 (it finds nothing and is found by nothing)."""
+    c = np.asarray(codes, np.int64).reshape(-1, 4)
+    ci_l = (c[:, 1] + 128) // CELL_I + 1
+    ci_r = (c[:, 2] + 128) // CELL_I + 1
+    cr = (c[:, 3] + 128) // CELL_R + 1
+    flat = (((c[:, 0] > 0) * _N_I + ci_l) * _N_I + ci_r) * _N_R + cr
+    return np.where((c[:, 0] != 0) & (c[:, 3] > -128), flat, -1)
+
+
+def neighbour_cells(codes):
+    """(n, 27) cell ids of each code row's cell and its 26 neighbours (same sign)."""
+    base = cells(codes)
+    d = np.array([-1, 0, 1])
+    off = ((d[:, None, None] * _N_I + d[None, :, None]) * _N_R + d[None, None, :]).reshape(-1)
+    return np.where(base[:, None] >= 0, base[:, None] + off[None, :], -1)
+
+
+class Signature:
+    """One place's locating data: its feature table and their codes."""
+
+    __slots__ = ("features", "codes")
+
+    def __init__(self, features, codes):
+        self.features = features
+        self.codes = codes
+
+    @classmethod
+    def of_scan(cls, scan):
+        table = feature_table(scan)
+        return cls(table, feature_codes(table))
+
+    def blobs(self):
+        """(features blob, codes blob), little-endian, as the library stores them."""
+        return self.features.astype("<f8").tobytes(), self.codes.astype(np.int8).tobytes()
+
+    @classmethod
+    def from_blobs(cls, features, codes):
+        return cls(np.frombuffer(features, "<f8").reshape(-1, len(_FIELDS)),
+                   np.frombuffer(codes, np.int8).astype(np.int16).reshape(-1, 4))
+
+
+def codes_concat(blobs):
+    """All places' codes as one int16 (M, 4) array and each place's [start, end) row offsets."""
+    lens = np.fromiter((len(b) // 4 for b in blobs), np.int64, count=len(blobs))
+    ends = np.cumsum(lens)
+    flat = np.frombuffer(b"".join(blobs), np.int8).astype(np.int16).reshape(-1, 4)
+    return flat, ends - lens, ends
