@@ -7,9 +7,9 @@ import numpy as np
 import pytest
 
 from omnihoming import locate as L
-from omnihoming import signature as sg
+from omnihoming.method import signature as sg
 from omnihoming.cli import main
-from omnihoming.match import _FIELDS
+from omnihoming.method.match import _FIELDS
 from omnihoming.places import PlaceLibrary
 from omnihoming.scanfile import save_scan
 

@@ -6,7 +6,7 @@ import sqlite3
 import numpy as np
 import pytest
 
-from omnihoming import signature as sg
+from omnihoming.method import signature as sg
 from omnihoming.cli import main
 from omnihoming.errors import BadInput
 from omnihoming.places import SCHEMA_VERSION, PlaceLibrary

@@ -26,10 +26,10 @@ import time
 
 import numpy as np
 
-from omnihoming import signature as sg
-from omnihoming.config import DEFAULT
-from omnihoming.match import match
-from omnihoming.solve import solve
+from omnihoming.method import signature as sg
+from omnihoming.method.config import DEFAULT
+from omnihoming.method.match import match
+from omnihoming.method.solve import solve
 
 #: Places taken from the bag ranking to the rotation vote.
 SHORTLIST = 24

@@ -17,6 +17,8 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from omnihoming.errors import BadInput
+from omnihoming.method import signature
+from omnihoming.scanfile import parse_scan
 
 #: Bumped when the table layout changes; a library written by a newer layout is refused, not guessed,
 #: and an older one is brought up to this layout in one transaction (``_upgrade``).
@@ -34,7 +36,7 @@ CREATE TABLE places (
 );
 """
 
-# Layout 2: what locating needs per place, computed once when it is recorded (``omnihoming.signature``:
+# Layout 2: what locating needs per place, computed once when it is recorded (``method.signature``:
 # ``version`` is its VERSION; a row of another version is recomputed from the scan, never compared).
 _SIGNATURES = """
 CREATE TABLE signatures (
@@ -133,8 +135,6 @@ class PlaceLibrary:
 
     def _fill_signatures(self, rows):
         """Compute and store the signature of each (name, scan_json) (inside a transaction)."""
-        from omnihoming.scanfile import parse_scan
-
         for name, text in rows:
             try:
                 scan = parse_scan(json.loads(text), path="place %r in %s" % (name, self.path))
@@ -186,12 +186,10 @@ class PlaceLibrary:
         """Store every (name, omniscan/1 dict[, its parsed Scan]) of ``items`` in one transaction:
         all or nothing.
 
-        Each place's signature (``omnihoming.signature``) is computed here, from the scan as
+        Each place's signature (``method.signature``) is computed here, from the scan as
         ``scanfile.parse_scan`` reads it (the parsed Scan when the caller has it), so what locating
         compares is what ``go`` would load.
         """
-        from omnihoming.scanfile import parse_scan
-
         rows, sig_rows, seen = [], [], set()
         for item in items:
             name, doc = item[0], item[1]
@@ -240,8 +238,6 @@ class PlaceLibrary:
         recomputed from its scan first, written back in one transaction when the file is writable;
         so a signature of another definition is never compared.
         """
-        from omnihoming import signature
-
         stale = self._db.execute(
             "SELECT p.name, p.scan_json FROM places p LEFT JOIN signatures s ON s.name = p.name "
             "WHERE s.version IS NOT ? ", (signature.VERSION,)).fetchall()
@@ -261,8 +257,6 @@ class PlaceLibrary:
 
     def signature_of(self, names):
         """{name: signature.Signature} for the given names (one query)."""
-        from omnihoming import signature
-
         out = {}
         names = list(names)
         for k in range(0, len(names), 500):
@@ -299,8 +293,6 @@ _INSERT_SIGNATURE = ("INSERT OR REPLACE INTO signatures (name, version, n_featur
 
 def _signature_row(name, scan):
     """The signatures row of a parsed ``Scan`` stored as ``name``."""
-    from omnihoming import signature
-
     sig = signature.Signature.of_scan(scan)
     pose = (scan.meta or {}).get("pose") if isinstance(scan.meta, dict) else None
     feats, codes = sig.blobs()

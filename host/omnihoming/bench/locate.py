@@ -13,6 +13,10 @@ import time
 
 import numpy as np
 
+from omnihoming import fw  # noqa: F401  (registers omnihoming_fw)
+from omnihoming.evaluation.scenes import scan_at
+from omnihoming_fw.boards.virtual import world as world_mod
+
 SECTION = "locate"
 
 #: First room seed of the set (calibration: 10260…, core bench: 20260…, 30260…).
@@ -24,9 +28,6 @@ PLACES_PER_ROOM = 2
 
 def generate_set(n_rooms, n_empty, seed=ROOM_SEED, empty_seed=EMPTY_SEED, places_per_room=PLACES_PER_ROOM):
     """(places, queries): places [(name, Scan)], queries [(Scan, expected name or None)]."""
-    from omnihoming.scenes import _fw, scan_at
-
-    world_mod, _s, _e = _fw()
     rng = np.random.default_rng(seed)
     places, queries = [], []
     for room in range(seed, seed + n_rooms):

@@ -4,13 +4,20 @@ Scans here (or reads FILE), ranks every recorded place, verifies the best K with
 answers with the place the robot can home to from here, at any heading (``omnihoming.locate``).
 """
 
+import json
+
+from omnihoming.acquire import take_scan
 from omnihoming.commands import _common
+from omnihoming.errors import BadInput
+from omnihoming.locate import DEFAULT_TOP, locate
+from omnihoming.rig.connect import close_device
+from omnihoming.scanfile import load_scan
 
 
 def add_arguments(p):
     p.add_argument("--scan", metavar="FILE", help="an omniscan/1 file instead of scanning here")
     p.add_argument("--top", metavar="K", type=int, default=None,
-                   help="places verified with the full solve (default: %s)" % _default_top())
+                   help="places verified with the full solve (default: %d)" % DEFAULT_TOP)
     _common.add_port(p)
     _common.add_db(p)
     _common.add_virtual_start(p)
@@ -18,25 +25,12 @@ def add_arguments(p):
                    help='print {"near", "candidates", "searched", "locate_ms"} as JSON')
 
 
-def _default_top():
-    from omnihoming.locate import DEFAULT_TOP
-
-    return DEFAULT_TOP
-
-
 def current_scan(args):
     """The scan to locate: ``--scan FILE``, or a scan with the board."""
-    from omnihoming.errors import BadInput
-
     if args.scan:
-        from omnihoming.scanfile import load_scan
-
         if args.port or args.world or args.pose:
             raise BadInput("--scan reads a file: --port, --world and --pose are for scanning here")
         return load_scan(args.scan)
-    from omnihoming.acquire import take_scan
-    from omnihoming.device import close_device
-
     dev, board = _common.open_board(args)
     try:
         scan, _stats = take_scan(dev, raw=True)
@@ -63,11 +57,6 @@ def sentence(answer):
 
 
 def run(args):
-    import json
-
-    from omnihoming.errors import BadInput
-    from omnihoming.locate import DEFAULT_TOP, locate
-
     top = DEFAULT_TOP if args.top is None else args.top
     if not 1 <= top <= 100:
         raise BadInput("--top must be 1 to 100, got %d" % top)

@@ -5,7 +5,14 @@
 ``dock``): every file is read and checked first, then all are stored in one transaction, or none.
 """
 
+from pathlib import Path
+
+from omnihoming.acquire import take_scan
 from omnihoming.commands import _common
+from omnihoming.errors import BadInput
+from omnihoming.places import check_name
+from omnihoming.rig.connect import close_device
+from omnihoming.scanfile import load_scan, scan_to_doc
 
 
 def add_arguments(p):
@@ -23,12 +30,6 @@ def add_arguments(p):
 
 def _from_files(args):
     """[(name, omniscan/1 dict, Scan)] from --scan, every file checked before any write."""
-    from pathlib import Path
-
-    from omnihoming.errors import BadInput
-    from omnihoming.places import check_name
-    from omnihoming.scanfile import load_scan, scan_to_doc
-
     if args.name is not None and len(args.scan) != 1:
         raise BadInput("record NAME --scan takes one file (got %d); without NAME each file is "
                        "stored under its stem" % len(args.scan))
@@ -53,9 +54,6 @@ def _from_files(args):
 def run(args):
     import json
 
-    from omnihoming.errors import BadInput
-    from omnihoming.places import check_name
-
     if args.scan:
         items = _from_files(args)
         with _common.library(args) as lib:
@@ -73,10 +71,6 @@ def run(args):
         return 0
     if args.name is None:
         raise BadInput("record needs NAME (to scan here) or --scan FILE...")
-
-    from omnihoming.acquire import take_scan
-    from omnihoming.device import close_device
-    from omnihoming.scanfile import scan_to_doc
 
     check_name(args.name)
     with _common.library(args) as lib:

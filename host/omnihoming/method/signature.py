@@ -17,7 +17,7 @@ from its scan rather than compare it (``places.PlaceLibrary.signatures``).
 
 import numpy as np
 
-from omnihoming.match import _FIELDS
+from omnihoming.method.match import _FIELDS
 
 #: Bumped whenever anything below changes what a signature holds.
 VERSION = 1
