@@ -47,8 +47,8 @@ def test_bag_scores_equal_their_definition_with_many_query_features_and_empty_pl
     lib[5] = lib[5][:0]  # an empty place in the middle ...
     lib[-1] = lib[-1][:0]  # ... and at the end
     q = _random_codes(rng, 70)  # more than one 64-bit word of query features
-    flat, starts, ends = sg.codes_concat([c.astype(np.int8).tobytes() for c in lib])
-    got = L.bag_scores(q, flat, starts, ends)
+    cells, starts, ends = sg.cells_concat([sg.cells(c).astype("<i4").tobytes() for c in lib])
+    got = L.bag_scores(q, cells, starts, ends)
     want = _brute_bag(q, lib)
     assert want.max() > 0  # the draw has hits, so the comparison means something
     np.testing.assert_allclose(got, want, rtol=1e-12, atol=1e-12)

@@ -35,12 +35,12 @@ def test_put_many_is_all_or_nothing(tmp_path):
             lib.put_many([("d", _doc(2)), ("d", _doc(3))])
         assert lib.names() == ["b"]  # nothing of either refused batch was stored
         assert lib.put_many([("a", _doc(2)), ("c", _doc(4))]) == 2
-        names, cols = lib.signatures(("codes",))
+        names, cells = lib.first_stage()
         assert names == ["a", "b", "c"]
-        # the stored codes are the codes of the scan as parse_scan reads it
-        want = sg.Signature.of_scan(parse_scan(_doc(4))).codes
-        got = sg.Signature.from_blobs(*(lib.signature_of(["c"])["c"].blobs())).codes
-        np.testing.assert_array_equal(got, want)
+        # what is stored is computed from the scan as parse_scan reads it
+        table = sg.feature_table(parse_scan(_doc(4)))
+        assert cells[2] == sg.cells_blob(table)
+        np.testing.assert_array_equal(lib.feature_tables(["c"])["c"], table)
 
 
 def test_a_layout_1_library_is_upgraded_with_signatures(tmp_path):
@@ -57,6 +57,7 @@ def test_a_layout_1_library_is_upgraded_with_signatures(tmp_path):
     con = sqlite3.connect(db)
     assert con.execute("PRAGMA user_version").fetchone()[0] == SCHEMA_VERSION
     assert con.execute("SELECT version FROM signatures").fetchall() == [(sg.VERSION,)]
+    assert con.execute("SELECT COUNT(*) FROM place_features").fetchone() == (1,)
     con.close()
 
 
@@ -65,13 +66,12 @@ def test_a_signature_of_another_version_is_recomputed_not_compared(tmp_path):
     with PlaceLibrary(db) as lib:
         lib.put("dock", _doc(3))
     con = sqlite3.connect(db)
-    con.execute("UPDATE signatures SET version = ?, codes = ?", (sg.VERSION + 1, b"\x00" * 8))
+    con.execute("UPDATE signatures SET version = ?, cells = ?", (sg.VERSION + 1, b"\x00" * 8))
     con.commit()
     con.close()
     with PlaceLibrary(db) as lib:
-        _names, cols = lib.signatures(("codes",))
-    want = sg.Signature.of_scan(parse_scan(_doc(3))).codes.astype(np.int8).tobytes()
-    assert cols["codes"] == [want]
+        _names, cells = lib.first_stage()
+    assert cells == [sg.cells_blob(sg.feature_table(parse_scan(_doc(3))))]
 
 
 def test_record_scan_files_under_their_stems_all_or_nothing(tmp_path, capsys):

@@ -2,16 +2,18 @@
 
 ``locate(lib, scan)`` answers with the place the robot can home to from here, at any heading:
 
-1. **Bag of edges** (every place, from the library's ``signatures.codes``): a feature's appearance
+1. **Bag of edges** (every place, from the library's ``signatures.cells``): a feature's appearance
    — the sign of its gradient, the normalised intensities either side, its range — does not depend
    on the heading. A query feature *finds* a place when one of the place's features lies in a
    neighbouring cell of ``signature.cells``; the score sums, over the query features that find the
    place, log(N / places that feature finds) (rare appearances weigh more), over √(n_query·n_place).
    One pass of integer numpy over all the library's features (docs/LOCATE.md: why, and figures).
-2. **Rotation vote** (the best ``SHORTLIST``): pairs alike in appearance vote, over rotations φ in
+2. **Rotation histogram** (the bag's best ``POOL``): the most pairs alike in appearance that share
+   one rotation within ±``TURN_WINDOW_DEG`` (``rotation_histogram``) orders the pool.
+3. **Rotation vote** (the best ``SHORTLIST``): pairs alike in appearance vote, over rotations φ in
    ``HOUGH_STEP_DEG`` steps, for the vector C − T they imply (eq. 2.1); the peak gives φ and the
    ``votes`` that agree, and a robust least-squares fit on those pairs refines φ.
-3. **Verification** (the best ``top`` by votes): the full solve (``HOMING_MODE``) of the query,
+4. **Verification** (the best ``top`` by votes): the full solve (``HOMING_MODE``) of the query,
    turned by φ, against the place (``verify``). A place is held when both counts of consistent pairs
    — the vote's and the solve's ``pairs_used`` — reach ``NEAR_MIN_PAIRS``; ``near`` is the nearest
    held place inside the method's working range (``NEAR_MAX_MM``), else null with the reason.
@@ -31,8 +33,12 @@ from omnihoming.method.config import DEFAULT
 from omnihoming.method.match import match
 from omnihoming.method.solve import solve
 
-#: Places taken from the bag ranking to the rotation vote.
-SHORTLIST = 24
+#: Places taken from the bag ranking to the rotation histogram, and from that to the rotation vote.
+POOL = 100
+SHORTLIST = 16
+#: Half-width (degrees) of the rotation histogram's window: parallax of 0.1–0.8 m moves a
+#: landmark's bearing difference by up to about this much.
+TURN_WINDOW_DEG = 15
 #: Places verified with the full solve by default (``--top``).
 DEFAULT_TOP = 5
 #: The solver mode of verification (robust: a mismatched pair gets weight 0 instead of pulling).
@@ -43,38 +49,33 @@ NEAR_MIN_PAIRS = 7
 NEAR_MAX_MM = 1500.0
 
 
-def bag_scores(q_codes, flat, starts, ends):
+def bag_scores(q_codes, lib_cells, starts, ends):
     """Bag-of-edges score of every place (see the module docstring): float array (N,).
 
-    Each query feature owns one bit; every cell near it carries its bit, every library feature
-    picks up the bits of its cell, each place ORs its features' bits, and the popcount is the
-    number of query features that find the place. Queries beyond 64 features take several words.
+    ``lib_cells``: every library feature's cell (``signature.cells``), place after place, place i
+    at [starts[i], ends[i]). Each query feature owns one bit; every cell near it carries its bit (a
+    lookup table over all cells), every library feature picks up the bits of its cell, each place
+    ORs its features' bits, and the bits set say which query features find the place. Queries
+    beyond 64 features take several words.
     """
     n_places = len(starts)
     nq = len(q_codes)
-    if nq == 0 or len(flat) == 0:
+    if nq == 0 or len(lib_cells) == 0:
         return np.zeros(n_places)
-    lib_cells = sg.cells(flat)
     nb = sg.neighbour_cells(q_codes)  # (nq, 27)
     nonempty = ends > starts
+    seg = np.minimum(starts, len(lib_cells) - 1)
     found = np.zeros(n_places)
+    table = np.zeros(sg.N_CELLS + 1, np.uint64)  # the last entry: cell −1 (no cell) finds nothing
     for w0 in range(0, nq, 64):
         part = nb[w0:w0 + 64]
-        bit = np.left_shift(np.uint64(1), np.arange(len(part), dtype=np.uint64))
-        ids = part.reshape(-1)
-        bits = np.repeat(bit, part.shape[1])
-        keep = ids >= 0
-        ids, bits = ids[keep], bits[keep]
-        order = np.argsort(ids, kind="stable")
-        ids, bits = ids[order], bits[order]
-        uniq, first = np.unique(ids, return_index=True)
-        masks = np.bitwise_or.reduceat(bits, first) if len(first) else np.zeros(0, np.uint64)
-        if len(uniq) == 0:
-            continue
-        pos = np.minimum(np.searchsorted(uniq, lib_cells), len(uniq) - 1)
-        got = np.where(uniq[pos] == lib_cells, masks[pos], np.uint64(0))
-        per_place = np.where(nonempty, np.bitwise_or.reduceat(got, np.minimum(starts, len(got) - 1)),
-                             np.uint64(0))
+        table[:] = 0
+        for j, row in enumerate(part):
+            ids = row[row >= 0]
+            table[ids] |= np.uint64(1) << np.uint64(j)
+        table[-1] = 0
+        got = table[lib_cells]
+        per_place = np.where(nonempty, np.bitwise_or.reduceat(got, seg), np.uint64(0))
         # which query features find each place: (N, 64) bits; a feature that finds many places
         # says little (weight log(N / places found), as inverse document frequency)
         hits = np.unpackbits(per_place.view(np.uint8).reshape(-1, 8), axis=1, bitorder="little")
@@ -89,7 +90,7 @@ def bag_scores(q_codes, flat, starts, ends):
 #: tolerance of the pairs that vote (match's step 3 ε, tighter than matching's own).
 HOUGH_STEP_DEG = 2.0
 HOUGH_CELL_MM = 100.0
-HOUGH_REACH_MM = 3000.0
+HOUGH_REACH_MM = 2000.0
 HOUGH_EPS = 1.2
 
 
@@ -105,6 +106,20 @@ def appearance_pairs(cur, tgt, cfg=DEFAULT, eps=HOUGH_EPS):
             + np.abs(cur["i_r"][:, None] - tgt["i_r"][None, :]))
     ok &= cost < eps
     return np.nonzero(ok)
+
+
+def rotation_histogram(cur, tgt, cfg=DEFAULT):
+    """The most pairs alike in appearance whose bearing differences θ_t − θ_c fall in one window of
+    ±``TURN_WINDOW_DEG`` (circular): a rotation most of them share, whatever the parallax — a
+    cheaper, coarser form of ``rotation_vote`` to order the bag's pool before it."""
+    ci, tj = appearance_pairs(cur, tgt, cfg)
+    if len(ci) == 0:
+        return 0
+    d = np.floor((tgt["theta_deg"][tj] - cur["theta_deg"][ci]) % 360.0).astype(np.int64) % 360
+    h = np.bincount(d, minlength=360)
+    w = TURN_WINDOW_DEG
+    c = np.concatenate([[0], np.cumsum(np.concatenate([h[-w:], h, h[:w]]))])
+    return int((c[2 * w + 1:] - c[:-2 * w - 1]).max())
 
 
 def _hough_grid():
@@ -207,9 +222,9 @@ def locate(lib, scan, top=DEFAULT_TOP, cfg=DEFAULT):
     why ``near`` is null.
     """
     t0 = time.perf_counter()
-    q = sg.Signature.of_scan(scan)
-    q_arrays = sg.arrays_from_table(q.features)
-    names, cols = lib.signatures(("codes",))
+    q_table = sg.feature_table(scan)
+    q_arrays = sg.arrays_from_table(q_table)
+    names, cell_blobs = lib.first_stage()
     out = {"near": None, "candidates": [], "searched": len(names), "reason": None}
     if not names:
         out["reason"] = "the library is empty"
@@ -219,18 +234,19 @@ def locate(lib, scan, top=DEFAULT_TOP, cfg=DEFAULT):
         out["reason"] = "the scan has no features to compare"
         out["locate_ms"] = round(1e3 * (time.perf_counter() - t0), 2)
         return out
-    flat, starts, ends = sg.codes_concat(cols["codes"])
-    scores = bag_scores(q.codes, flat, starts, ends)
-    k = min(max(SHORTLIST, top), len(names))
-    short = np.argpartition(-scores, k - 1)[:k] if k < len(names) else np.arange(len(names))
-    short = short[np.argsort(-scores[short], kind="stable")]
-    sigs = lib.signature_of([names[i] for i in short])
+    lib_cells, starts, ends = sg.cells_concat(cell_blobs)
+    scores = bag_scores(sg.feature_codes(q_table), lib_cells, starts, ends)
+    k = min(max(POOL, top), len(names))
+    pool = np.argpartition(-scores, k - 1)[:k] if k < len(names) else np.arange(len(names))
+    pool = pool[np.argsort(-scores[pool], kind="stable")]
+    tables = lib.feature_tables([names[i] for i in pool])
+    arrays = {i: sg.arrays_from_table(tables[names[i]]) for i in pool}
+    turn = np.array([rotation_histogram(q_arrays, arrays[i], cfg) for i in pool])
+    short = pool[np.argsort(-turn, kind="stable")[:max(SHORTLIST, top)]]
     ranked = []
     for i in short:
-        name = names[i]
-        p_arrays = sg.arrays_from_table(sigs[name].features)
-        support, phi = rotation_vote(q_arrays, p_arrays, cfg)
-        ranked.append((support, float(scores[i]), name, phi, p_arrays))
+        support, phi = rotation_vote(q_arrays, arrays[i], cfg)
+        ranked.append((support, float(scores[i]), names[i], phi, arrays[i]))
     ranked.sort(key=lambda r: (-r[0], -r[1]))
     cands = []
     for votes, score, name, phi, p_arrays in ranked[:top]:

@@ -36,18 +36,24 @@ CREATE TABLE places (
 );
 """
 
-# Layout 2: what locating needs per place, computed once when it is recorded (``method.signature``:
-# ``version`` is its VERSION; a row of another version is recomputed from the scan, never compared).
-_SIGNATURES = """
-CREATE TABLE signatures (
-    name       TEXT PRIMARY KEY REFERENCES places (name) ON DELETE CASCADE,
-    version    INTEGER NOT NULL,
-    n_features INTEGER NOT NULL,
-    pose       TEXT,
-    features   BLOB NOT NULL,
-    codes      BLOB NOT NULL
-);
-"""
+# Layout 2: what locating needs per place, computed once when it is recorded (``method.signature``;
+# ``version`` is its VERSION: a row of another version is recomputed from the scan, never compared).
+# Two tables so that the first stage, which reads every place, reads only narrow rows: ``signatures``
+# (the summary ``homing places`` lists, and the first stage's cells) and ``place_features`` (the
+# feature table verification reads for the few places it verifies).
+_SIGNATURES = (
+    """CREATE TABLE signatures (
+        name       TEXT PRIMARY KEY REFERENCES places (name) ON DELETE CASCADE,
+        version    INTEGER NOT NULL,
+        n_features INTEGER NOT NULL,
+        pose       TEXT,
+        cells      BLOB NOT NULL
+    )""",
+    """CREATE TABLE place_features (
+        name       TEXT PRIMARY KEY REFERENCES places (name) ON DELETE CASCADE,
+        features   BLOB NOT NULL
+    )""",
+)
 
 
 def default_path():
@@ -107,7 +113,8 @@ class PlaceLibrary:
         if version == 0 and not tables:
             with self._transaction():
                 self._db.execute(_SCHEMA.strip().rstrip(";"))
-                self._db.execute(_SIGNATURES.strip().rstrip(";"))
+                for sql in _SIGNATURES:
+                    self._db.execute(sql)
                 self._db.execute("PRAGMA user_version = %d" % SCHEMA_VERSION)
             return
         if version == 1 and "places" in tables:
@@ -125,7 +132,8 @@ class PlaceLibrary:
         if version == 1:
             try:
                 with self._transaction():
-                    self._db.execute(_SIGNATURES.strip().rstrip(";"))
+                    for sql in _SIGNATURES:
+                        self._db.execute(sql)
                     self._fill_signatures(self._db.execute(
                         "SELECT name, scan_json FROM places").fetchall())
                     self._db.execute("PRAGMA user_version = 2")
@@ -141,7 +149,11 @@ class PlaceLibrary:
             except (BadInput, ValueError) as exc:
                 raise BadInput("place library %s: cannot compute the signature of place %r (%s); "
                                "record it again or delete it" % (self.path, name, exc)) from None
-            self._db.execute(_INSERT_SIGNATURE, _signature_row(name, scan))
+            self._store_signature(_signature_rows(name, scan))
+
+    def _store_signature(self, rows):
+        self._db.execute(_INSERT_SIGNATURE, rows[0])
+        self._db.execute(_INSERT_FEATURES, rows[1])
 
     def _transaction(self):
         return _Transaction(self._db)
@@ -199,7 +211,7 @@ class PlaceLibrary:
             seen.add(name)
             scan = item[2] if len(item) > 2 else parse_scan(doc, path="place %r" % (name,))
             rows.append((name, json.dumps(doc, separators=(",", ":"), sort_keys=True)))
-            sig_rows.append(_signature_row(name, scan))
+            sig_rows.append(_signature_rows(name, scan))
         now = time.time()
         with self._transaction():
             for (name, text), sig_row in zip(rows, sig_rows):
@@ -211,7 +223,7 @@ class PlaceLibrary:
                 self._db.execute("INSERT OR REPLACE INTO places (name, created_s, updated_s, "
                                  "scan_json, note) VALUES (?, ?, ?, ?, ?)",
                                  (name, created, now, text, note))
-                self._db.execute(_INSERT_SIGNATURE, sig_row)
+                self._store_signature(sig_row)
         return len(rows)
 
     # --- what listing and locating read -----------------------------------------------------
@@ -231,41 +243,42 @@ class PlaceLibrary:
         return [(n, u, note, nf, json.loads(pose) if pose else None)
                 for n, u, note, nf, pose in self._db.execute(sql, args)]
 
-    def signatures(self, columns=("codes",)):
-        """(names, {column: [blob, ...]}) of every place's signature, in name order.
+    def first_stage(self):
+        """(names, cell blobs) of every place, in name order: what the first stage of locating reads.
 
         A place whose stored signature is of another ``signature.VERSION`` (or missing) has it
-        recomputed from its scan first, written back in one transaction when the file is writable;
-        so a signature of another definition is never compared.
+        recomputed from its scan first, in one transaction; a library that cannot be written is then
+        refused with the reason, so a signature of another definition is never compared.
         """
-        stale = self._db.execute(
-            "SELECT p.name, p.scan_json FROM places p LEFT JOIN signatures s ON s.name = p.name "
-            "WHERE s.version IS NOT ? ", (signature.VERSION,)).fetchall()
-        if stale:
+        n_stale = self._db.execute("SELECT COUNT(*) FROM signatures WHERE version != ?",
+                                   (signature.VERSION,)).fetchone()[0]
+        n_places = self._db.execute("SELECT COUNT(*) FROM places").fetchone()[0]
+        n_sigs = self._db.execute("SELECT COUNT(*) FROM signatures").fetchone()[0]
+        if n_stale or n_sigs != n_places:
+            rows = self._db.execute(
+                "SELECT p.name, p.scan_json FROM places p LEFT JOIN signatures s ON s.name = p.name "
+                "WHERE s.version IS NOT ?", (signature.VERSION,)).fetchall()
             try:
                 with self._transaction():
-                    self._fill_signatures(stale)
+                    self._fill_signatures(rows)
             except sqlite3.OperationalError as exc:
                 raise BadInput("place library %s holds %d place(s) without a current signature "
                                "(version %d) and cannot be updated (%s): open it once with write "
-                               "access (e.g. homing places --db %s)"
-                               % (self.path, len(stale), signature.VERSION, exc, self.path)) from None
-        cols = ", ".join(_SIG_COLUMNS[c] for c in columns)
-        rows = self._db.execute("SELECT name, %s FROM signatures ORDER BY name" % cols).fetchall()
-        names = [r[0] for r in rows]
-        return names, {c: [r[i + 1] for r in rows] for i, c in enumerate(columns)}
+                               "access (e.g. homing record)"
+                               % (self.path, len(rows), signature.VERSION, exc)) from None
+        rows = self._db.execute("SELECT name, cells FROM signatures ORDER BY name").fetchall()
+        return [r[0] for r in rows], [r[1] for r in rows]
 
-    def signature_of(self, names):
-        """{name: signature.Signature} for the given names (one query)."""
+    def feature_tables(self, names):
+        """{name: (n, 9) feature table (``signature.feature_table``)} for the given names."""
         out = {}
         names = list(names)
         for k in range(0, len(names), 500):
             chunk = names[k:k + 500]
-            rows = self._db.execute(
-                "SELECT name, features, codes FROM signatures WHERE name IN (%s)"
-                % ",".join("?" * len(chunk)), chunk).fetchall()
-            for name, f, c in rows:
-                out[name] = signature.Signature.from_blobs(f, c)
+            for name, blob in self._db.execute(
+                    "SELECT name, features FROM place_features WHERE name IN (%s)"
+                    % ",".join("?" * len(chunk)), chunk):
+                out[name] = signature.table_from_blob(blob)
         return out
 
     def check_new(self, name):
@@ -286,18 +299,19 @@ class PlaceLibrary:
                 raise BadInput("unknown place %r in %s" % (name, self.path))
 
 
-_SIG_COLUMNS = {"features": "features", "codes": "codes"}
-_INSERT_SIGNATURE = ("INSERT OR REPLACE INTO signatures (name, version, n_features, pose, features, "
-                     "codes) VALUES (?, ?, ?, ?, ?, ?)")
+_INSERT_SIGNATURE = ("INSERT OR REPLACE INTO signatures (name, version, n_features, pose, cells) "
+                     "VALUES (?, ?, ?, ?, ?)")
+_INSERT_FEATURES = "INSERT OR REPLACE INTO place_features (name, features) VALUES (?, ?)"
 
 
-def _signature_row(name, scan):
-    """The signatures row of a parsed ``Scan`` stored as ``name``."""
-    sig = signature.Signature.of_scan(scan)
+def _signature_rows(name, scan):
+    """The signatures and place_features rows of a parsed ``Scan`` stored as ``name``."""
+    table = signature.feature_table(scan)
     pose = (scan.meta or {}).get("pose") if isinstance(scan.meta, dict) else None
-    feats, codes = sig.blobs()
-    return (name, signature.VERSION, len(scan.features or []),
-            json.dumps(pose, sort_keys=True) if isinstance(pose, dict) else None, feats, codes)
+    return ((name, signature.VERSION, len(table),
+             json.dumps(pose, sort_keys=True) if isinstance(pose, dict) else None,
+             signature.cells_blob(table)),
+            (name, signature.table_blob(table)))
 
 
 class _Transaction:

@@ -9,12 +9,17 @@ expected for a query in a recorded room is its nearest recorded place; in an unr
 """
 
 import math
+import os
 import time
+from dataclasses import replace
 
 import numpy as np
 
 from omnihoming import fw  # noqa: F401  (registers omnihoming_fw)
 from omnihoming.evaluation.scenes import scan_at
+from omnihoming.locate import DEFAULT_TOP, locate
+from omnihoming.places import PlaceLibrary
+from omnihoming.scanfile import Scan, scan_to_doc
 from omnihoming_fw.boards.virtual import world as world_mod
 
 SECTION = "locate"
@@ -31,8 +36,11 @@ def generate_set(n_rooms, n_empty, seed=ROOM_SEED, empty_seed=EMPTY_SEED, places
     rng = np.random.default_rng(seed)
     places, queries = [], []
     for room in range(seed, seed + n_rooms):
-        d, pairs = world_mod.random_scene(room, n_pairs=places_per_room, min_baseline_mm=100.0,
-                                          max_baseline_mm=800.0)
+        try:
+            d, pairs = world_mod.random_scene(room, n_pairs=places_per_room, min_baseline_mm=100.0,
+                                              max_baseline_mm=800.0)
+        except world_mod.WorldError:  # a generated room the world loader refuses: skipped
+            continue
         w = world_mod.World.from_dict(d)
         here = []
         for k, (t, _c) in enumerate(pairs):
@@ -47,10 +55,95 @@ def generate_set(n_rooms, n_empty, seed=ROOM_SEED, empty_seed=EMPTY_SEED, places
             nearest = min(here, key=lambda nt: math.hypot(nt[1][0] - c[0], nt[1][1] - c[1]))
             queries.append((scan, nearest[0]))
     for room in range(empty_seed, empty_seed + n_empty):
-        d, pairs = world_mod.random_scene(room, n_pairs=1)
+        try:
+            d, pairs = world_mod.random_scene(room, n_pairs=1)
+        except world_mod.WorldError:
+            continue
         w = world_mod.World.from_dict(d)
         if pairs:
             scan = scan_at(w, pairs[0][1], noise_seed=(room * 64 + 7) & 0x7FFFFFFF,
                            name="query empty r%d" % room, heading_deg=float(rng.uniform(0.0, 360.0)))
             queries.append((scan, None))
     return places, queries
+
+
+def _padding(places, n, seed):
+    """``n`` distractor places: each as many features as a generated place, every feature drawn
+    from a random generated place's (its appearance and range kept, its bearing random) — the
+    features' statistics without any room's arrangement (they time the search; what they say about
+    accuracy is no more than that random clutter does not crowd the right place out)."""
+    rng = np.random.default_rng(seed)
+    pool = [f for _name, scan in places for f in scan.features]
+    sizes = [len(scan.features) for _name, scan in places]
+    out = []
+    for k in range(n):
+        picks = rng.integers(0, len(pool), sizes[k % len(sizes)])
+        feats = sorted((replace(pool[i], theta_deg=float(rng.uniform(0.0, 359.99))) for i in picks),
+                       key=lambda f: f.theta_deg)
+        out.append(("pad-%05d" % k, Scan(features=feats, meta={})))
+    return out
+
+
+def _library(path, places):
+    lib = PlaceLibrary(path)
+    lib.put_many([(name, scan_to_doc(scan), scan) for name, scan in places])
+    return lib
+
+
+def _accuracy(lib, queries, top):
+    hits = {"near_ok": 0, "top1": 0, "top5": 0, "null_ok": 0, "near_wrong": 0}
+    n_pos = sum(1 for _s, exp in queries if exp is not None)
+    times = []
+    for scan, expected in queries:
+        ans = locate(lib, scan, top=top)
+        times.append(ans["locate_ms"])
+        names = [c["name"] for c in ans["candidates"]]
+        if expected is None:
+            hits["null_ok"] += ans["near"] is None
+            continue
+        hits["near_ok"] += ans["near"] == expected
+        hits["near_wrong"] += ans["near"] not in (None, expected)
+        hits["top1"] += bool(names) and names[0] == expected
+        hits["top5"] += expected in names[:5]
+    n_neg = len(queries) - n_pos
+    return {
+        "queries_near_a_place": n_pos, "queries_in_unrecorded_rooms": n_neg,
+        "near_correct": _frac(hits["near_ok"], n_pos),
+        "near_wrong_place": _frac(hits["near_wrong"], n_pos),
+        "top1": _frac(hits["top1"], n_pos), "top5": _frac(hits["top5"], n_pos),
+        "no_place_near_correct": _frac(hits["null_ok"], n_neg),
+        "locate_ms_median": round(float(np.median(times)), 2),
+    }
+
+
+def _frac(k, n):
+    return round(k / n, 4) if n else None
+
+
+def run(quick):
+    import tempfile
+
+    n_rooms, n_empty, sizes = (6, 3, (100, 1000)) if quick else (30, 12, (100, 1000, 10000))
+    t0 = time.perf_counter()
+    places, queries = generate_set(n_rooms, n_empty)
+    gen_s = time.perf_counter() - t0
+    report = {"rooms": n_rooms, "places": len(places), "generation_s_per_scan":
+              round(gen_s / (len(places) + len(queries)), 4)}
+    with tempfile.TemporaryDirectory(prefix="homing-bench-locate-") as tmp:
+        with _library(os.path.join(tmp, "gen.sqlite"), places) as lib:
+            report["accuracy"] = _accuracy(lib, queries, DEFAULT_TOP)
+        # locate time against library size: the generated places padded with distractors
+        near = [(s, e) for s, e in queries if e is not None][:10 if quick else 20]
+        by_size = {}
+        for size in sizes:
+            path = os.path.join(tmp, "pad%d.sqlite" % size)
+            t1 = time.perf_counter()
+            lib = _library(path, places + _padding(places, max(size - len(places), 0), size))
+            build_s = time.perf_counter() - t1
+            with lib:
+                acc = _accuracy(lib, near, DEFAULT_TOP)
+            by_size[str(size)] = {"locate_ms_median": acc["locate_ms_median"],
+                                  "near_correct": acc["near_correct"],
+                                  "import_s_per_place": round(build_s / max(size, 1), 5)}
+        report["by_library_size"] = by_size
+    return report

@@ -2,14 +2,13 @@
 
 * ``features`` — the scan's features as a float64 table (n, 9) in ``match.feature_arrays``' field
   order: rotation vote and verification read this instead of parsing the stored scan's JSON.
-* ``codes`` — each feature's appearance as 4 small integers (int8 on disk): the sign of its
-  gradient g, the normalised intensities either side (``i_l``, ``i_r``, in 1/``CODE_I`` σ) and its
-  range (in ``CODE_R_MM``, offset by −128). None of them depends on the robot's heading, so the
-  bag-of-edges first stage of ``locate`` compares them for every place at once.
-
-``cells`` quantises codes into the first stage's grid (``CELL_I`` and ``CELL_R`` code units a
-cell); a query feature *finds* a place when one of the place's features lies in its cell or a
-neighbouring one (docs/LOCATE.md says why this stage and with what result).
+* ``cells`` — each feature's appearance, quantised: the sign of its gradient g, the normalised
+  intensities either side (``i_l``, ``i_r``) and its range, first as small integer ``codes``
+  (1/``CODE_I`` σ, ``CODE_R_MM``), then as one cell id (int32 on disk) on a grid of ``CELL_I`` and
+  ``CELL_R`` code units. None of them depends on the robot's heading; the bag-of-edges first stage
+  of ``locate`` reads the cells of every place, and a query feature *finds* a place when one of
+  the place's features lies in its cell or a neighbouring one (docs/LOCATE.md says why this stage
+  and with what result).
 
 ``VERSION`` numbers this definition: the library recomputes a stored signature of another version
 from its scan rather than compare it (``places.PlaceLibrary.signatures``).
@@ -64,8 +63,8 @@ _N_R = 256 // CELL_R + 3
 
 
 def cells(codes):
-    """Flat first-stage cell id (int64) of each code row; a feature without an echo (r̂ = 0) or
-    with g = 0 gets −1 (it finds nothing and is found by nothing)."""
+    """Flat first-stage cell id (int64, in [0, N_CELLS)) of each code row; a feature without an
+    echo (r̂ = 0) or with g = 0 gets −1 (it finds nothing and is found by nothing)."""
     c = np.asarray(codes, np.int64).reshape(-1, 4)
     ci_l = (c[:, 1] + 128) // CELL_I + 1
     ci_r = (c[:, 2] + 128) // CELL_I + 1
@@ -82,33 +81,26 @@ def neighbour_cells(codes):
     return np.where(base[:, None] >= 0, base[:, None] + off[None, :], -1)
 
 
-class Signature:
-    """One place's locating data: its feature table and their codes."""
-
-    __slots__ = ("features", "codes")
-
-    def __init__(self, features, codes):
-        self.features = features
-        self.codes = codes
-
-    @classmethod
-    def of_scan(cls, scan):
-        table = feature_table(scan)
-        return cls(table, feature_codes(table))
-
-    def blobs(self):
-        """(features blob, codes blob), little-endian, as the library stores them."""
-        return self.features.astype("<f8").tobytes(), self.codes.astype(np.int8).tobytes()
-
-    @classmethod
-    def from_blobs(cls, features, codes):
-        return cls(np.frombuffer(features, "<f8").reshape(-1, len(_FIELDS)),
-                   np.frombuffer(codes, np.int8).astype(np.int16).reshape(-1, 4))
+def table_blob(table):
+    """A feature table as stored: little-endian float64, row after row."""
+    return np.asarray(table, "<f8").tobytes()
 
 
-def codes_concat(blobs):
-    """All places' codes as one int16 (M, 4) array and each place's [start, end) row offsets."""
-    lens = np.fromiter((len(b) // 4 for b in blobs), np.int64, count=len(blobs))
+def table_from_blob(blob):
+    return np.frombuffer(blob, "<f8").reshape(-1, len(_FIELDS))
+
+
+def cells_blob(table):
+    """The first-stage cells of a feature table as stored: little-endian int32, one per feature."""
+    return cells(feature_codes(table)).astype("<i4").tobytes()
+
+
+def cells_concat(blobs):
+    """All places' cells as one int32 array and each place's [start, end) offsets into it."""
+    lens = np.array(list(map(len, blobs)), np.int64) // 4
     ends = np.cumsum(lens)
-    flat = np.frombuffer(b"".join(blobs), np.int8).astype(np.int16).reshape(-1, 4)
-    return flat, ends - lens, ends
+    return np.frombuffer(b"".join(blobs), "<i4"), ends - lens, ends
+
+
+#: Number of distinct cell ids (the size of a lookup table over them).
+N_CELLS = 2 * _N_I * _N_I * _N_R
