@@ -53,7 +53,8 @@ def test_a_layout_1_library_is_upgraded_with_signatures(tmp_path):
     con.commit()
     con.close()
     with PlaceLibrary(db) as lib:
-        assert lib.summaries() == [("dock", 2.0, "", 5, {"x_mm": 7, "y_mm": 0})]
+        names, cells = lib.first_stage()
+        assert names == ["dock"] and cells == [sg.cells_blob(sg.feature_table(parse_scan(_doc(7))))]
     con = sqlite3.connect(db)
     assert con.execute("PRAGMA user_version").fetchone()[0] == SCHEMA_VERSION
     assert con.execute("SELECT version FROM signatures").fetchall() == [(sg.VERSION,)]

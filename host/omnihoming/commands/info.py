@@ -1,6 +1,7 @@
 """``homing info [--port DEV] [--json]``: firmware and protocol version, board geometry, status."""
 
 from omnihoming.commands import _common
+from omnihoming.link.schema import Status
 from omnihoming.rig.connect import close_device, open_device
 
 
@@ -14,8 +15,8 @@ def describe(info):
     out = dict(info)
     out["intensity_step_deg"] = info["intensity_step_cdeg"] / 100.0
     out["range_step_deg"] = info["range_step_cdeg"] / 100.0
-    out["scanning"] = bool(info["status"] & 1)
-    out["has_scan"] = bool(info["status"] & 2)
+    out["scanning"] = bool(info["status"] & Status.SCANNING)
+    out["has_scan"] = bool(info["status"] & Status.HAS_SCAN)
     return out
 
 
@@ -25,7 +26,7 @@ def run(args):
     dev, board = open_device(args.port)
     try:
         info = describe(dev.info)
-        info["port"] = args.port or board.device
+        info["port"] = dev.port_name  # --port, $HOMING_PORT, the plugged board or a fresh one
     finally:
         close_device(dev, board)
     if args.json:
@@ -41,7 +42,9 @@ def run(args):
         ("sonar", "every %.2f deg, max %d mm" % (info["range_step_deg"], info["sonar_max_mm"])),
         ("features", "at most %d per scan; frames up to %d bytes" % (info["max_features"], info["max_frame"])),
         ("status", ("scanning" if info["scanning"] else "idle")
-         + (", last scan %d" % info["last_scan_id"] if info["has_scan"] else ", no scan yet")),
+         + (", last scan %d" % info["last_scan_id"] if info["has_scan"]
+            else ", holds no finished scan (none taken since it started, or the last one was "
+                 "stopped)")),
     ]
     for key, value in rows:
         print("%-10s %s" % (key, value))

@@ -9,7 +9,7 @@ from pathlib import Path
 
 from omnihoming.acquire import take_scan
 from omnihoming.commands import _common
-from omnihoming.errors import BadInput
+from omnihoming.errors import BadInput, HomingError
 from omnihoming.places import check_name
 from omnihoming.rig.connect import close_device
 from omnihoming.scanfile import load_scan, scan_to_doc
@@ -51,38 +51,50 @@ def _from_files(args):
     return items
 
 
+def _record_files(args):
+    import json
+
+    items = _from_files(args)
+    with _common.library(args) as lib:
+        lib.put_many(items, note=args.note, replace=args.replace)
+        path = lib.path
+    out = {"places": [{"place": n, "features": len(sc.features or [])} for n, _, sc in items],
+           "db": str(path)}
+    if args.json:
+        print(json.dumps(out, sort_keys=True))
+    elif len(items) == 1:
+        _common.say("recorded %r: %d features from %s (%s)"
+                    % (items[0][0], len(items[0][2].features or []), args.scan[0], path))
+    else:
+        _common.say("recorded %d places from files (%s)" % (len(items), path))
+    return 0
+
+
 def run(args):
     import json
 
     if args.scan:
-        items = _from_files(args)
-        with _common.library(args) as lib:
-            lib.put_many(items, note=args.note, replace=args.replace)
-            path = lib.path
-        out = {"places": [{"place": n, "features": len(sc.features or [])} for n, _, sc in items],
-               "db": str(path)}
-        if args.json:
-            print(json.dumps(out, sort_keys=True))
-        elif len(items) == 1:
-            _common.say("recorded %r: %d features from %s (%s)"
-                        % (items[0][0], len(items[0][2].features or []), args.scan[0], path))
-        else:
-            _common.say("recorded %d places from files (%s)" % (len(items), path))
-        return 0
+        return _record_files(args)
     if args.name is None:
         raise BadInput("record needs NAME (to scan here) or --scan FILE...")
-
     check_name(args.name)
     with _common.library(args) as lib:
         if not args.replace:
             lib.check_new(args.name)  # refused before a scan is spent on it
+        lib.check_writable()  # so is a library this process cannot write
         dev, board = _common.open_board(args)
         try:
             # Raw profiles too: the place keeps what the board saw, for plots and re-extraction.
             scan, stats = take_scan(dev, raw=True)
         finally:
             close_device(dev, board)
-        place = lib.put(args.name, scan_to_doc(scan), note=args.note, replace=args.replace)
+        try:
+            place = lib.put(args.name, scan_to_doc(scan), note=args.note, replace=args.replace)
+        except HomingError as exc:  # the library failed after the scan: keep the scan
+            saved = _common.rescue_scan(scan, args.name)
+            raise type(exc)("%s; the scan just taken is saved in %s" % (exc, saved)
+                            if saved else "%s; the scan could not be saved either" % exc,
+                            exc.status) from None
     out = {"place": place.name, "db": str(lib.path), "features": len(scan.features),
            "pose": scan.meta.get("pose"), "stats": stats}
     if args.json:

@@ -31,9 +31,9 @@ _G, _IL, _IR, _R = (_FIELDS.index(k) for k in ("g", "i_l", "i_r", "r_mm"))
 
 
 def feature_table(scan):
-    """The features of a ``scanfile.Scan`` as a (n, 9) float64 array (``match.feature_arrays``'
-    field order)."""
-    feats = scan.features or []
+    """The features of a ``scanfile.Scan`` (None: none) as a (n, 9) float64 array
+    (``match.feature_arrays``' field order)."""
+    feats = (scan.features or []) if scan is not None else []
     if not feats:
         return np.zeros((0, len(_FIELDS)))
     return np.array([[getattr(f, name) for name in _FIELDS] for f in feats], np.float64)

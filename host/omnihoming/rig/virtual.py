@@ -8,7 +8,7 @@ port's working directory *is* the board's filesystem) and the board runs the fla
 source tree. A board directory given with ``--dir`` keeps its files across starts, like flash memory.
 
 The user-facing device (``/dev/pts/N``, printed first) belongs to the launcher, not to the MicroPython
-process: a relay copies bytes between two ``pty.openpty()`` masters, the user's and the process's.
+process: a relay (``rig/relay.py``) copies bytes between two pty masters, the user's and the process's.
 So the device path stays valid while the process behind it exits and restarts.
 
 Resets (the defined way back into the link service):
@@ -33,9 +33,7 @@ board's wiring module (``boards/virtual/hw.py``) reads when it constructs the si
 
 import json
 import os
-import pty
 import re
-import select
 import shutil
 import struct
 import subprocess
@@ -43,13 +41,14 @@ import sys
 import tempfile
 import threading
 import time
-import tty
 from pathlib import Path
 
 from omnihoming.errors import BadInput, DeviceError
 from omnihoming.fw import FIRMWARE_DIR
 from omnihoming.rig.image import write_factory_image
+from omnihoming.rig.relay import BOARD, HOST, Relay, open_pty
 from omnihoming.scanfile import load_scan
+from omnihoming_fw.boards.virtual.world import World, WorldError
 
 #: Name of the rig description in the board directory (read by boards/virtual/hw.py).
 RIG_FILE = "virtual_rig.json"
@@ -57,9 +56,6 @@ RIG_FILE = "virtual_rig.json"
 #: appended here, in the board directory, with a line per start and exit.
 LOG_FILE = "firmware.log"
 
-# Bytes queued towards a side that does not read are dropped beyond this (a USB CDC with no host
-# reading drops too); 64 KiB holds more than one whole scan's feature stream.
-_MAX_PENDING_BYTES = 65536
 # A firmware process that exits this soon after starting, this many times in a row, is not restarted
 # again (a crash loop would spin a core); the device stays open and says why in the log.
 _FAST_EXIT_S = 1.0
@@ -70,6 +66,9 @@ _SOFT_REBOOT_BANNER = b"MPY: soft reboot\r\n"
 _BOOT_TEXT_BYTES = 2048
 _RAW_REPL_BANNER = b"raw REPL; CTRL-B to exit\r\n>"
 _SWALLOW_S = 5.0
+
+#: A pose coordinate beyond this is refused (the link carries 32-bit mm; no room is 1000 km wide).
+POSE_LIMIT_MM = 1_000_000_000
 
 _HEAP_RE = re.compile(r"^(\d+)([KkMm]?)$")
 
@@ -96,18 +95,35 @@ def parse_heap(text):
     return n
 
 
-def parse_pose(text):
-    """``"670,-120"`` (mm) → (670, -120)."""
+def parse_pose(text, option="--pose"):
+    """``"670,-120"`` (mm) → (670, -120); refuses what is not two finite numbers in range."""
+    import math
+
     parts = str(text).split(",")
     try:
         if len(parts) != 2:
             raise ValueError
-        x_mm, y_mm = (int(round(float(p))) for p in parts)
+        values = [float(p) for p in parts]
     except ValueError:
-        raise BadInput("--pose %r: expected X,Y in millimetres, e.g. 670,-120" % (text,)) from None
-    if max(abs(x_mm), abs(y_mm)) >= 2**31:
-        raise BadInput("--pose %r: out of range" % (text,))
+        raise BadInput("%s %r: expected X,Y in millimetres, e.g. 670,-120" % (option, text)) from None
+    if not all(math.isfinite(v) for v in values):
+        raise BadInput("%s %r: X and Y must be finite numbers (mm)" % (option, text))
+    if max(abs(v) for v in values) > POSE_LIMIT_MM:
+        raise BadInput("%s %r: out of range (at most %d mm from the origin on each axis)"
+                       % (option, text, POSE_LIMIT_MM))
+    x_mm, y_mm = (int(round(v)) for v in values)
     return x_mm, y_mm
+
+
+def _input_file(option, path):
+    """Refuse ``path`` unless it is a regular file, saying what it is instead."""
+    if path.is_file():
+        return
+    if path.is_dir():
+        raise BadInput("%s %s: is a directory, not a file" % (option, path))
+    if path.exists():
+        raise BadInput("%s %s: is not a regular file" % (option, path))
+    raise BadInput("%s %s: no such file" % (option, path))
 
 
 def default_world():
@@ -115,11 +131,7 @@ def default_world():
     return FIRMWARE_DIR / "boards" / "virtual" / "worlds" / "default.json"
 
 
-def _set_nonblocking(fd):
-    os.set_blocking(fd, False)
-
-
-class VirtualBoard:
+class VirtualBoard(Relay):
     """A virtual board process behind a stable pseudo-terminal; ``start()`` returns the device path.
 
     Usable as a context manager. ``board_dir=None`` makes a temporary board that is deleted on stop.
@@ -142,23 +154,36 @@ class VirtualBoard:
         self.device = None
         self.restarts = 0
         self._proc = None
-        self._thread = None
-        self._stopping = threading.Event()
+        Relay.__init__(self)
+        self._stopping = self._relay_stopping
         self._fds = []
         self._log = None
         self._proc_lock = threading.Lock()
 
     # -- set-up ------------------------------------------------------------------------------
     def _check_inputs(self):
-        if not self.world.is_file():
-            raise BadInput("--world %s: no such file" % self.world)
+        """Refuse, before anything starts, what the firmware could not start with."""
+        _input_file("--world", self.world)
         try:
             json.loads(self.world.read_text())
         except (OSError, ValueError, UnicodeDecodeError) as exc:
             raise BadInput("--world %s: not a JSON file (%s)" % (self.world, exc)) from None
+        # The board's own world loader (the same module it runs) says what is wrong inside.
+        try:
+            World.load(str(self.world))
+        except WorldError as exc:
+            raise BadInput("--world %s: %s" % (self.world, exc)) from None
+        except (TypeError, ValueError, KeyError, IndexError, AttributeError) as exc:
+            raise BadInput("--world %s: not a usable world (%s: %s)"
+                           % (self.world, type(exc).__name__, exc)) from None
+        if self.heap:
+            parse_heap(self.heap)
+        if self.board_dir is not None and self.board_dir.exists() and not self.board_dir.is_dir():
+            raise BadInput("--dir %s: is a file, not a directory" % self.board_dir)
+        if not (self.firmware_dir / "main.py").is_file():
+            raise BadInput("--firmware %s: not a firmware tree (no main.py)" % self.firmware_dir)
         if self.replay is not None:
-            if not self.replay.is_file():
-                raise BadInput("--replay %s: no such file" % self.replay)
+            _input_file("--replay", self.replay)
             # The full check of the scan's fields is the scan-file loader's; refuse here what the
             # board's replay sensors could not use, before the board starts.
             scan = load_scan(self.replay)
@@ -238,109 +263,81 @@ class VirtualBoard:
             self.stop()  # a temporary directory must not outlive a failed start
             raise
         self._log = open(self.board_dir / LOG_FILE, "ab")
-        self._master_a, self._slave_a = pty.openpty()  # user side
-        self._master_b, self._slave_b = pty.openpty()  # firmware side
+        self._master_a, self._slave_a, self.device = open_pty()  # user side
+        self._master_b, self._slave_b, _ = open_pty()  # firmware side
         self._fds = [self._master_a, self._slave_a, self._master_b, self._slave_b]
-        for fd in (self._slave_a, self._slave_b):
-            tty.setraw(fd)  # binary-clean: no echo, no CR/LF translation, no signals on 0x03
-        for fd in (self._master_a, self._master_b):
-            _set_nonblocking(fd)
-        self.device = os.ttyname(self._slave_a)
+        # raw-REPL soft reset detection: what the host sent at the board's last ">" prompt (the raw
+        # REPL does not echo), and the request the board answered last
+        self._at_prompt = False
+        self._since_prompt = bytearray()
+        self._last_request = None
+        self._swallow = None  # after a raw soft reset: the new process's output until its raw prompt
+        self._swallow_until = 0.0
+        self._fast_exits = 0
         self._spawn()
-        self._thread = threading.Thread(target=self._relay, name="board-relay", daemon=True)
-        self._thread.start()
+        self.start_relay()
         return self.device
 
-    # -- the relay -----------------------------------------------------------------------------
-    def _relay(self):
-        to_board = bytearray()
-        to_host = bytearray()
-        fast_exits = 0
-        ma, mb = self._master_a, self._master_b
-        # raw-REPL soft reset detection: what the host sent at the board's last ">" prompt
-        # (the raw REPL does not echo), and the request the board answered last
-        at_prompt = False
-        since_prompt = bytearray()
-        last_request = None
-        swallow = None  # after a raw soft reset: the new process's output until its raw prompt
-        swallow_until = 0.0
-        while not self._stopping.is_set():
-            wlist = ([ma] if to_host else []) + ([mb] if to_board else [])
-            try:
-                readable, writable, _ = select.select([ma, mb], wlist, [], 0.05)
-            except (OSError, ValueError):
-                break
-            for fd in readable:
-                try:
-                    data = os.read(fd, 4096)
-                except (BlockingIOError, InterruptedError):
-                    continue
-                except OSError:  # EIO: the other side has no opener right now
-                    data = b""
-                if not data:
-                    continue
-                if fd == mb and self._boot_left > 0:
-                    self._log_boot_text(data)
-                if fd == mb:
-                    if swallow is not None:
-                        swallow += data
-                        i = swallow.find(_RAW_REPL_BANNER)
-                        if i < 0:
-                            continue
-                        data = bytes(swallow[i:])
-                        swallow = None
-                    if since_prompt:
-                        last_request = bytes(since_prompt)
-                        since_prompt.clear()
-                    at_prompt = data.endswith(b">")
-                elif at_prompt:
-                    if len(since_prompt) < 16:
-                        since_prompt += data
-                else:
-                    last_request = None  # typed elsewhere (the friendly REPL, raw paste)
-                queue = to_board if fd == ma else to_host
-                queue += data
-                if len(queue) > _MAX_PENDING_BYTES:
-                    del queue[:len(queue) - _MAX_PENDING_BYTES]
-            for fd in writable:
-                queue = to_host if fd == ma else to_board
-                try:
-                    n = os.write(fd, queue)
-                except (BlockingIOError, InterruptedError):
-                    continue
-                except OSError:
-                    n = len(queue)  # nobody to deliver to: drop, as a USB CDC without a host does
-                del queue[:n]
-            if swallow is not None and time.monotonic() > swallow_until:
-                to_host += swallow  # no raw prompt came: show what did
-                swallow = None
-            proc = self._proc
-            if proc is not None and proc.poll() is not None and not self._stopping.is_set():
-                # Deliver what the process wrote before it exited, then reset.
-                self._drain(mb, to_host)
-                ran_s = time.monotonic() - self._started_at
-                fast_exits = fast_exits + 1 if ran_s < _FAST_EXIT_S else 0
-                self._log.write(("--- firmware exited with status %s after %.1f s\n"
-                                 % (proc.returncode, ran_s)).encode())
-                if fast_exits >= _MAX_FAST_EXITS:
-                    self._log.write(b"--- crash loop: not restarting\n")
-                    self._log.flush()
-                    self._proc = None
-                    continue
-                to_board.clear()  # bytes meant for the old process die with it
-                raw_soft_reset = last_request == b"\x04" or bytes(since_prompt) == b"\x04"
-                at_prompt = False
-                since_prompt.clear()
-                last_request = None
-                to_host += _SOFT_REBOOT_BANNER
-                self.restarts += 1
-                with self._proc_lock:
-                    if not self._stopping.is_set():
-                        self._spawn(repl_only=raw_soft_reset)
-                if raw_soft_reset:
-                    to_board += b"\r\x01"  # into the raw REPL, as the board was
-                    swallow = bytearray()
-                    swallow_until = time.monotonic() + _SWALLOW_S
+    # -- the relay (rig/relay.py): the user's pty is HOST, the firmware process's pty BOARD -------
+    thread_name = "board-relay"
+
+    def fd(self, side):
+        return self._master_a if side == HOST else self._master_b
+
+    def received(self, side, data, now):
+        if side == BOARD:
+            if self._boot_left > 0:
+                self._log_boot_text(data)
+            if self._swallow is not None:
+                self._swallow += data
+                i = self._swallow.find(_RAW_REPL_BANNER)
+                if i < 0:
+                    return None
+                data = bytes(self._swallow[i:])
+                self._swallow = None
+            if self._since_prompt:
+                self._last_request = bytes(self._since_prompt)
+                self._since_prompt.clear()
+            self._at_prompt = data.endswith(b">")
+        elif self._at_prompt:
+            if len(self._since_prompt) < 16:
+                self._since_prompt += data
+        else:
+            self._last_request = None  # typed elsewhere (the friendly REPL, raw paste)
+        return data
+
+    def tick(self, now):
+        if self._swallow is not None and time.monotonic() > self._swallow_until:
+            self.to[HOST] += self._swallow  # no raw prompt came: show what did
+            self._swallow = None
+        proc = self._proc
+        if proc is None or proc.poll() is None or self._stopping.is_set():
+            return
+        # Deliver what the process wrote before it exited, then reset.
+        self._drain(self._master_b, self.to[HOST])
+        ran_s = time.monotonic() - self._started_at
+        self._fast_exits = self._fast_exits + 1 if ran_s < _FAST_EXIT_S else 0
+        self._log.write(("--- firmware exited with status %s after %.1f s\n"
+                         % (proc.returncode, ran_s)).encode())
+        if self._fast_exits >= _MAX_FAST_EXITS:
+            self._log.write(b"--- crash loop: not restarting\n")
+            self._log.flush()
+            self._proc = None
+            return
+        self.to[BOARD].clear()  # bytes meant for the old process die with it
+        raw_soft_reset = self._last_request == b"\x04" or bytes(self._since_prompt) == b"\x04"
+        self._at_prompt = False
+        self._since_prompt.clear()
+        self._last_request = None
+        self.to[HOST] += _SOFT_REBOOT_BANNER
+        self.restarts += 1
+        with self._proc_lock:
+            if not self._stopping.is_set():
+                self._spawn(repl_only=raw_soft_reset)
+        if raw_soft_reset:
+            self.to[BOARD] += b"\r\x01"  # into the raw REPL, as the board was
+            self._swallow = bytearray()
+            self._swallow_until = time.monotonic() + _SWALLOW_S
 
     def _log_boot_text(self, data):
         data = data[:self._boot_left]
@@ -358,6 +355,25 @@ class VirtualBoard:
         except OSError:
             return ""
         return text.rsplit("--- firmware start", 1)[-1].split("\n", 1)[-1].strip()
+
+    def startup_failure(self):
+        """Why the firmware did not start (its last error line, and where its log is), or None
+        while it may still be starting or is serving."""
+        full = self.boot_text()
+        text = ("\n" + full).split("\nMicroPython ", 1)[0].strip()
+        at_repl = len(text) < len(full)  # main.py returned to the REPL banner before any frame
+        crashed = self._proc is None and not self._stopping.is_set() and self._thread is not None
+        if not (at_repl or crashed or "Traceback" in text):
+            return None
+        errors = [ln.strip() for ln in text.splitlines() if "Error" in ln]
+        why = errors[-1] if errors else (text.strip().splitlines() or ["it exits at once"])[-1]
+        hint = ""
+        if "MemoryError" in why and self.heap:
+            hint = "; --heap %s is too small for this firmware" % self.heap
+        elif not self._temp and not self.factory_reset:
+            hint = "; --factory-reset rewrites the board directory's firmware"
+        return "the virtual board's firmware did not start: %s (log: %s%s)" % (
+            why, self.board_dir / LOG_FILE, hint)
 
     def _drain(self, fd, queue):
         while True:
@@ -382,9 +398,7 @@ class VirtualBoard:
             except subprocess.TimeoutExpired:
                 proc.kill()
                 proc.wait()
-        if self._thread is not None:
-            self._thread.join(timeout=2)
-            self._thread = None
+        self.stop_relay()
         for fd in self._fds:
             try:
                 os.close(fd)
