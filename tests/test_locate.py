@@ -17,7 +17,7 @@ from omnihoming.scanfile import save_scan
 def _brute_bag(q_codes, lib_codes):
     """The bag score by its definition: for each place, the query features with a place feature
     in a neighbouring cell (per coordinate ±1 cell, same sign, echo present), each weighted by
-    log((N + 1) / (places it finds + 1)), over √(n_query · n_place)."""
+    log(1 + N / places it finds), over √(n_query · n_place)."""
     def cell3(c):
         return ((c[1] + 128) // sg.CELL_I, (c[2] + 128) // sg.CELL_I, (c[3] + 128) // sg.CELL_R)
 
@@ -28,7 +28,7 @@ def _brute_bag(q_codes, lib_codes):
 
     n = len(lib_codes)
     hit = np.array([[any(finds(qf, pf) for pf in place) for place in lib_codes] for qf in q_codes])
-    idf = np.log((n + 1.0) / (hit.sum(axis=1) + 1.0))
+    idf = np.log(1.0 + n / np.maximum(hit.sum(axis=1), 1))
     sizes = np.array([max(len(p), 1) for p in lib_codes], float)
     return (hit * idf[:, None]).sum(axis=0) / np.sqrt(len(q_codes) * sizes)
 
@@ -135,3 +135,18 @@ def test_turn_phrase():
     assert turn_phrase(320.0) == "turn 40° right"
     assert turn_phrase(90.0) == "turn 90° left"
     assert turn_phrase(0.2) == "straight ahead"
+
+
+def test_go_and_route_refuse_a_place_that_is_not_near_naming_the_one_that_is(rooms):
+    from omnihoming.errors import BadInput, EXIT_NOT_ARRIVED
+
+    _d, db, places, (scan, expected) = rooms
+    other = next(n for n in sorted(places) if n.split("-")[0] != expected.split("-")[0])
+    with PlaceLibrary(db, create=False) as lib:
+        assert L.require_near(lib, scan, expected)["near"] == expected
+        with pytest.raises(L.NotNear, match=r"'%s' is not near here: the robot is near '%s'"
+                           % (other, expected)) as exc:
+            L.require_near(lib, scan, other)
+        assert exc.value.status == EXIT_NOT_ARRIVED
+        with pytest.raises(BadInput, match="unknown place"):
+            L.require_near(lib, scan, "nowhere")

@@ -6,7 +6,7 @@
    — the sign of its gradient, the normalised intensities either side, its range — does not depend
    on the heading. A query feature *finds* a place when one of the place's features lies in a
    neighbouring cell of ``signature.cells``; the score sums, over the query features that find the
-   place, log(N / places that feature finds) (rare appearances weigh more), over √(n_query·n_place).
+   place, log(1 + N / places that feature finds) (rare appearances weigh more), over √(n_query·n_place).
    One pass of integer numpy over all the library's features (docs/LOCATE.md: why, and figures).
 2. **Rotation histogram** (the bag's best ``POOL``): the most pairs alike in appearance that share
    one rotation within ±``TURN_WINDOW_DEG`` (``rotation_histogram``) orders the pool.
@@ -28,6 +28,7 @@ import time
 
 import numpy as np
 
+from omnihoming.errors import EXIT_NOT_ARRIVED, HomingError
 from omnihoming.method import signature as sg
 from omnihoming.method.config import DEFAULT
 from omnihoming.method.match import match
@@ -77,10 +78,10 @@ def bag_scores(q_codes, lib_cells, starts, ends):
         got = table[lib_cells]
         per_place = np.where(nonempty, np.bitwise_or.reduceat(got, seg), np.uint64(0))
         # which query features find each place: (N, 64) bits; a feature that finds many places
-        # says little (weight log(N / places found), as inverse document frequency)
+        # says little (weight log(1 + N / places found), as inverse document frequency)
         hits = np.unpackbits(per_place.view(np.uint8).reshape(-1, 8), axis=1, bitorder="little")
         df = hits.sum(axis=0, dtype=np.float64)[:len(part)]
-        idf = np.log((n_places + 1.0) / (df + 1.0))
+        idf = np.log1p(n_places / np.maximum(df, 1.0))
         found += hits[:, :len(part)] @ idf
     n_p = (ends - starts).astype(float)
     return found / np.sqrt(nq * np.maximum(n_p, 1.0))
@@ -256,9 +257,8 @@ def locate(lib, scan, top=DEFAULT_TOP, cfg=DEFAULT):
             "name": name, "score": round(score, 4), "votes": int(votes), "pairs": used,
             # consistent pairs by both counts: the rotation vote's and the solve's
             "support": min(int(votes), used),
-            "l_mm": _r(sol.l_mm), "alpha_deg": _r(sol.alpha_deg), "rotation_deg": _r(phi % 360.0),
-            "home_heading_deg": (_r((sol.alpha_deg + 180.0 - phi) % 360.0) if sol.answerable
-                                 else None)})
+            "l_mm": _r(sol.l_mm), "alpha_deg": _r(sol.alpha_deg), "rotation_deg": _deg(phi),
+            "home_heading_deg": _deg(sol.alpha_deg + 180.0 - phi) if sol.answerable else None})
     cands.sort(key=lambda c: (-c["support"], -c["score"]))
     out["candidates"] = cands
     held = [c for c in cands if c["support"] >= NEAR_MIN_PAIRS]
@@ -276,6 +276,33 @@ def locate(lib, scan, top=DEFAULT_TOP, cfg=DEFAULT):
                                           best["support"] if best else 0, NEAR_MIN_PAIRS))
     out["locate_ms"] = round(1e3 * (time.perf_counter() - t0), 2)
     return out
+
+
+def _deg(v):
+    """An angle rounded to 0.01° in [0, 360)."""
+    return round(float(v) % 360.0, 2) % 360.0
+
+
+class NotNear(HomingError):
+    """``go`` / ``route`` refused: the place asked for is not near here."""
+
+    status = EXIT_NOT_ARRIVED
+
+
+def require_near(lib, scan, name, top=DEFAULT_TOP):
+    """The locate answer for ``scan`` when ``name`` is near; else ``NotNear`` naming the place that
+    is (or saying that none is)."""
+    lib.get(name)  # an unknown place is bad input, named with the known ones
+    answer = locate(lib, scan, top=top)
+    if answer["near"] == name:
+        return answer
+    if answer["near"] is not None:
+        near = next(c for c in answer["candidates"] if c["name"] == answer["near"])
+        raise NotNear("%r is not near here: the robot is near %r (%.2f m); go there first, or "
+                      "move within %.1f m of %r" % (name, answer["near"], near["l_mm"] / 1000.0,
+                                                   NEAR_MAX_MM / 1000.0, name))
+    raise NotNear("%r is not near here, and no recorded place is (%s); move within %.1f m of %r"
+                  % (name, answer["reason"], NEAR_MAX_MM / 1000.0, name))
 
 
 def _r(v, nd=2):

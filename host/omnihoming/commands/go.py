@@ -2,12 +2,15 @@
 
 Scan, solve, move, repeat until the estimated distance to NAME is within the tolerance. On a virtual
 board the simulated robot moves; on a real robot each move runs ``--drive`` or is printed for a
-person to make. Exit 0 when arrived, 3 when the loop stopped without arriving.
+person to make. Exit 0 when arrived, 3 when the loop stopped without arriving — or when the first
+scan shows NAME is not near (``locate``: the message names the place that is).
 """
 
+from omnihoming.acquire import take_scan
 from omnihoming.commands import _common
 from omnihoming.errors import EXIT_NOT_ARRIVED
 from omnihoming.homing import home_to
+from omnihoming.locate import require_near
 from omnihoming.report import homing_run
 from omnihoming.rig.connect import close_device
 
@@ -27,6 +30,8 @@ def run(args):
         target = _common.target_scan(lib, args.name)
     dev, board = _common.open_board(args)
     try:
+        with _common.library(args, create=False) as lib:
+            require_near(lib, take_scan(dev)[0], args.name)
         result = home_to(dev, args.name, target, _common.mover_for(args, dev),
                          tolerance_mm=args.tolerance, max_steps=args.max_steps, mode=args.mode,
                          say=_common.say)

@@ -1,8 +1,14 @@
-"""``homing route A B … [--port DEV] [--db FILE] [...]``: home through places A, B, … in order."""
+"""``homing route A B … [--port DEV] [--db FILE] [...]``: home through places A, B, … in order.
 
+The route starts from wherever the robot is: a first scan locates it (``locate``), and the route is
+refused (exit 3, naming the place the robot is near) unless A is near.
+"""
+
+from omnihoming.acquire import take_scan
 from omnihoming.commands import _common
 from omnihoming.errors import EXIT_NOT_ARRIVED
 from omnihoming.homing import home_to
+from omnihoming.locate import require_near
 from omnihoming.report import homing_run
 from omnihoming.rig.connect import close_device
 
@@ -25,6 +31,9 @@ def run(args):
     dev, board = _common.open_board(args)
     legs = []
     try:
+        with _common.library(args, create=False) as lib:
+            start = require_near(lib, take_scan(dev)[0], args.names[0])
+        _common.say("starting near %r" % start["near"])
         mover = _common.mover_for(args, dev)
         for name, target in targets:
             _common.say("leg %d/%d: to %s" % (len(legs) + 1, len(targets), name))
