@@ -72,7 +72,12 @@ def test_rotation_vote_recovers_the_rotation_and_counts_the_pairs():
     here = _table(pts, (400.0, -250.0), 137.0, rng)
     for t in (place, here):
         t[:, _FIELDS.index("i_l")], t[:, _FIELDS.index("i_r")] = appearance.T
-    votes, phi = L.rotation_vote(sg.arrays_from_table(here), sg.arrays_from_table(place))
+    cur, tgt = sg.arrays_from_table(here), sg.arrays_from_table(place)
+    (count, centres, pairs), = L.rotation_histograms(cur, [tgt])
+    np.testing.assert_array_equal(np.stack(pairs), np.stack(L.appearance_pairs(cur, tgt)))
+    # parallax of 470 mm turns the nearest landmarks' differences beyond the window: most stay in it
+    assert count >= 12 and abs(centres[0] - 107.0) <= L.TURN_WINDOW_DEG + 1
+    votes, phi = L.rotation_vote(cur, tgt, pairs, centres)
     # φ = h_here − h_place = 107°, exactly, as every pair is exact (the fit refines the 2° grid)
     assert abs((phi - 107.0 + 180.0) % 360.0 - 180.0) < 0.01
     assert votes == 16

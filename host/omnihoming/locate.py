@@ -9,7 +9,7 @@
    place, log(1 + N / places that feature finds) (rare appearances weigh more), over √(n_query·n_place).
    One pass of integer numpy over all the library's features (docs/LOCATE.md: why, and figures).
 2. **Rotation histogram** (the bag's best ``POOL``): the most pairs alike in appearance that share
-   one rotation within ±``TURN_WINDOW_DEG`` (``rotation_histogram``) orders the pool.
+   one rotation within ±``TURN_WINDOW_DEG`` (``rotation_histograms``) orders the pool.
 3. **Rotation vote** (the best ``SHORTLIST``): pairs alike in appearance vote, over rotations φ in
    ``HOUGH_STEP_DEG`` steps, for the vector C − T they imply (eq. 2.1); the peak gives φ and the
    ``votes`` that agree, and a robust least-squares fit on those pairs refines φ.
@@ -109,47 +109,78 @@ def appearance_pairs(cur, tgt, cfg=DEFAULT, eps=HOUGH_EPS):
     return np.nonzero(ok)
 
 
-def rotation_histogram(cur, tgt, cfg=DEFAULT):
-    """The most pairs alike in appearance whose bearing differences θ_t − θ_c fall in one window of
-    ±``TURN_WINDOW_DEG`` (circular): a rotation most of them share, whatever the parallax — a
-    cheaper, coarser form of ``rotation_vote`` to order the bag's pool before it."""
-    ci, tj = appearance_pairs(cur, tgt, cfg)
-    if len(ci) == 0:
-        return 0
-    d = np.floor((tgt["theta_deg"][tj] - cur["theta_deg"][ci]) % 360.0).astype(np.int64) % 360
-    h = np.bincount(d, minlength=360)
-    w = TURN_WINDOW_DEG
-    c = np.concatenate([[0], np.cumsum(np.concatenate([h[-w:], h, h[:w]]))])
-    return int((c[2 * w + 1:] - c[:-2 * w - 1]).max())
+def rotation_histograms(cur, places, cfg=DEFAULT):
+    """For each place (a list of feature-array dicts): (count, centres, pairs).
 
-
-def _hough_grid():
-    phis = np.arange(0.0, 360.0, HOUGH_STEP_DEG)
-    half = int(np.ceil(HOUGH_REACH_MM / HOUGH_CELL_MM)) + 1
-    return phis, np.cos(np.radians(phis)), np.sin(np.radians(phis)), half, 2 * half + 1
-
-
-def rotation_vote(cur, tgt, cfg=DEFAULT):
-    """(support, φ) of the rotation and vector C − T that the most pairs alike in appearance agree on.
-
-    Each pair (j, m) says, for a rotation φ, C − T = r_t·u(θ_t,m) − r_c·u(θ_c,j + φ) (eq. 2.1 in
-    the place's frame); over φ in ``HOUGH_STEP_DEG`` steps the pairs vote on a ``HOUGH_CELL_MM`` grid
-    (each for its cell's 3×3 neighbourhood, as ``match.vote_vector_mm``). Parallax does not move
-    the peak, so φ comes out to a step even where the profiles' cross-correlation is off by tens of
-    degrees; ``support`` is the pairs at the peak. (0, 0.0) when no pair is alike.
+    ``pairs`` are the (current, place) index arrays of the pairs alike in appearance
+    (``appearance_pairs``); ``count`` the most of them whose bearing differences θ_t − θ_c fall in
+    one circular window of ±``TURN_WINDOW_DEG`` — a rotation most of them share, whatever the
+    parallax; ``centres`` the centres (degrees) of the best window and of the best one clear of it.
+    A cheaper, coarser form of ``rotation_vote``: it orders the bag's pool, and its centres are where
+    the vote looks. All places in one numpy pass (their features stacked).
     """
-    ci, tj = appearance_pairs(cur, tgt, cfg)
-    if len(ci) == 0:
+    n = len(places)
+    sizes = np.array([len(p["theta_deg"]) for p in places], np.int64)
+    ends = np.cumsum(sizes)
+    starts = ends - sizes
+    stacked = {k: np.concatenate([p[k] for p in places]) if n else np.zeros(0) for k in
+               ("theta_deg", "r_mm", "g", "i_l", "i_r")}
+    ci, fj = appearance_pairs(cur, stacked, cfg)
+    owner = np.repeat(np.arange(n), sizes)[fj]
+    d = np.floor((stacked["theta_deg"][fj] - cur["theta_deg"][ci]) % 360.0).astype(np.int64) % 360
+    h = np.bincount(owner * 360 + d, minlength=n * 360).reshape(n, 360)
+    w = TURN_WINDOW_DEG
+    c = np.concatenate([np.zeros((n, 1), np.int64),
+                        np.cumsum(np.concatenate([h[:, -w:], h, h[:, :w]], axis=1), axis=1)], axis=1)
+    win = c[:, 2 * w + 1:] - c[:, :-2 * w - 1]  # win[:, k]: pairs within ±w of k + 0.5°
+    k1 = np.argmax(win, axis=1)
+    far = np.abs((np.arange(360)[None, :] - k1[:, None] + 180) % 360 - 180) > 2 * w
+    k2 = np.argmax(np.where(far, win, -1), axis=1)
+    order = np.argsort(owner, kind="stable")
+    bounds = np.searchsorted(owner[order], np.arange(n + 1))
+    out = []
+    for i in range(n):
+        sel = order[bounds[i]:bounds[i + 1]]
+        count = int(win[i, k1[i]])
+        centres = ([k1[i] + 0.5] + ([k2[i] + 0.5] if win[i, k2[i]] > 0 else [])) if count else []
+        out.append((count, centres, (ci[sel], fj[sel] - starts[i])))
+    return out
+
+
+def _hough_phis(centres):
+    """The vote's rotations: ``HOUGH_STEP_DEG`` steps within ±(``TURN_WINDOW_DEG`` + a step) of
+    each centre (degrees, [0, 360), no repeats)."""
+    reach = TURN_WINDOW_DEG + HOUGH_STEP_DEG
+    grid = np.arange(0.0, 360.0, HOUGH_STEP_DEG)
+    near = np.zeros(len(grid), bool)
+    for c in centres:
+        near |= np.abs((grid - c + 180.0) % 360.0 - 180.0) <= reach
+    return grid[near]
+
+
+def rotation_vote(cur, tgt, pairs, centres):
+    """(votes, φ) of the rotation and vector C − T that the most pairs alike in appearance agree on.
+
+    Each pair (j, m) of ``pairs`` says, for a rotation φ, C − T = r_t·u(θ_t,m) − r_c·u(θ_c,j + φ)
+    (eq. 2.1 in the place's frame); over φ in ``HOUGH_STEP_DEG`` steps near the rotation
+    histogram's ``centres`` the pairs vote on a ``HOUGH_CELL_MM`` grid (each for its cell's 3×3
+    neighbourhood, as ``match.vote_vector_mm``). Parallax does not move the peak; ``votes`` is the
+    pairs at the peak, and a robust fit on them refines φ below the step. (0, 0.0) when no pair
+    votes.
+    """
+    ci, tj = pairs
+    phis = _hough_phis(centres)
+    if len(ci) == 0 or len(phis) == 0:
         return 0, 0.0
-    phis, cp, sp, half, side = _hough_grid()
+    half = int(np.ceil(HOUGH_REACH_MM / HOUGH_CELL_MM)) + 1
+    side = 2 * half + 1
+    cp, sp = np.cos(np.radians(phis))[:, None], np.sin(np.radians(phis))[:, None]
     tt = np.radians(tgt["theta_deg"][tj])
     tc = np.radians(cur["theta_deg"][ci])
     px, py = tgt["r_mm"][tj] * np.cos(tt), tgt["r_mm"][tj] * np.sin(tt)
     qx, qy = cur["r_mm"][ci] * np.cos(tc), cur["r_mm"][ci] * np.sin(tc)
-    ix = np.floor((px[None] - (qx[None] * cp[:, None] - qy[None] * sp[:, None])) / HOUGH_CELL_MM)
-    iy = np.floor((py[None] - (qx[None] * sp[:, None] + qy[None] * cp[:, None])) / HOUGH_CELL_MM)
-    ix = ix.astype(np.int64) + half
-    iy = iy.astype(np.int64) + half
+    ix = np.floor((px - (qx * cp - qy * sp)) * (1.0 / HOUGH_CELL_MM)).astype(np.int64) + half
+    iy = np.floor((py - (qx * sp + qy * cp)) * (1.0 / HOUGH_CELL_MM)).astype(np.int64) + half
     inside = (ix >= 1) & (ix < side - 1) & (iy >= 1) & (iy < side - 1)
     flat = ((np.arange(len(phis))[:, None] * side + ix) * side + iy)[inside]
     if flat.size == 0:
@@ -172,29 +203,29 @@ _FIT_C_MM = 250.0
 def _fit_rotation(px, py, qx, qy, phi_deg, iters=4):
     """φ refined by robust least squares over pairs (P, Q): P − R(φ)·Q = C − T for all pairs.
 
-    Linearised about the current φ: P − R(φ)Q ≈ d + δ·J·R(φ)Q (J: a quarter turn), solved for
-    (d, δ) with Tukey weights on the residuals, a few times."""
+    Linearised about the current φ: P − R(φ)Q ≈ d + δ·J·R(φ)Q (J: a quarter turn), i.e.
+    y_x = d_x − δ·q_y, y_y = d_y + δ·q_x with y = P − R(φ)Q, q = R(φ)Q; weighted least squares in
+    closed form (eliminating d: δ = (C + (S_y·Y_x − S_x·Y_y)/W) / (Q − (S_x² + S_y²)/W), sums over
+    the weights W, S = Σw·q, Y = Σw·y, Q = Σw·|q|², C = Σw·(q × y)), Tukey weights, a few rounds."""
     if len(px) < 3:
         return phi_deg
     phi = math.radians(phi_deg)
     w = np.ones(len(px))
     for _ in range(iters):
         c, s = math.cos(phi), math.sin(phi)
-        rqx, rqy = qx * c - qy * s, qx * s + qy * c
-        yx, yy = px - rqx, py - rqy
-        # unknowns (dx, dy, δ): yx = dx − δ·rqy, yy = dy + δ·rqx
-        a = np.zeros((2 * len(px), 3))
-        a[0::2, 0] = 1.0
-        a[1::2, 1] = 1.0
-        a[0::2, 2] = -rqy
-        a[1::2, 2] = rqx
-        y = np.empty(2 * len(px))
-        y[0::2], y[1::2] = yx, yy
-        ww = np.repeat(w, 2)
-        sol, *_ = np.linalg.lstsq(a * ww[:, None], y * ww, rcond=None)
-        phi += float(sol[2])
-        res = np.hypot(yx - sol[0] + sol[2] * rqy, yy - sol[1] - sol[2] * rqx)
-        u = res / _FIT_C_MM
+        qxr, qyr = qx * c - qy * s, qx * s + qy * c
+        yx, yy = px - qxr, py - qyr
+        W, Sx, Sy = w.sum(), w @ qxr, w @ qyr
+        Yx, Yy = w @ yx, w @ yy
+        Q = w @ (qxr * qxr + qyr * qyr)
+        C = w @ (qxr * yy - qyr * yx)
+        den = Q - (Sx * Sx + Sy * Sy) / W
+        if den <= 1e-9:
+            break
+        delta = (C + (Sy * Yx - Sx * Yy) / W) / den
+        dx, dy = (Yx + delta * Sy) / W, (Yy - delta * Sx) / W
+        phi += delta
+        u = np.hypot(yx - dx + delta * qyr, yy - dy - delta * qxr) / _FIT_C_MM
         w = np.where(u < 1.0, (1.0 - u * u) ** 2, 0.0)
         if w.sum() < 3:
             break
@@ -242,11 +273,12 @@ def locate(lib, scan, top=DEFAULT_TOP, cfg=DEFAULT):
     pool = pool[np.argsort(-scores[pool], kind="stable")]
     tables = lib.feature_tables([names[i] for i in pool])
     arrays = {i: sg.arrays_from_table(tables[names[i]]) for i in pool}
-    turn = np.array([rotation_histogram(q_arrays, arrays[i], cfg) for i in pool])
-    short = pool[np.argsort(-turn, kind="stable")[:max(SHORTLIST, top)]]
+    turn = dict(zip(pool, rotation_histograms(q_arrays, [arrays[i] for i in pool], cfg)))
+    short = sorted(pool, key=lambda i: -turn[i][0])[:max(SHORTLIST, top)]
     ranked = []
     for i in short:
-        support, phi = rotation_vote(q_arrays, arrays[i], cfg)
+        count, centres, pairs = turn[i]
+        support, phi = rotation_vote(q_arrays, arrays[i], pairs, centres)
         ranked.append((support, float(scores[i]), names[i], phi, arrays[i]))
     ranked.sort(key=lambda r: (-r[0], -r[1]))
     cands = []
