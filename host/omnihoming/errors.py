@@ -9,8 +9,9 @@ import errno
 EXIT_OK = 0
 EXIT_DEVICE = 1  # the board or the link failed: vanished, silent, mismatched, bad line
 EXIT_BAD_INPUT = 2  # the user's input is wrong: a malformed file, an unknown place, a bad option
-EXIT_NOT_ARRIVED = 3  # go / route stopped without arriving
+EXIT_NOT_ARRIVED = 3  # go / route stopped without arriving (step limit, no answer, lost)
 EXIT_OUTPUT = 4  # a result could not be written: stdout or a file (disk full, read-only, closed pipe)
+EXIT_DRIVE = 5  # the --drive command failed, could not run, or timed out
 EXIT_INTERRUPTED = 130  # Ctrl-C, SIGTERM or SIGHUP: cleaned up, a scan stopped on the board
 
 #: (status, meaning) in the order ``homing --help`` and the README list them.
@@ -21,9 +22,12 @@ EXIT_STATUSES = (
     (EXIT_BAD_INPUT, "bad input (a bad option or number, a malformed or missing file, an unknown "
                      "place, a place library that is corrupt, busy or not writable, a virtual "
                      "board's world, heap or firmware that it cannot start with)"),
-    (EXIT_NOT_ARRIVED, "go/route stopped without arriving"),
+    (EXIT_NOT_ARRIVED, "go/route stopped without arriving (the step limit, no answer, or lost: "
+                       "a scan whose match does not support its answer)"),
     (EXIT_OUTPUT, "a result could not be written (stdout or an output file: disk full, "
                   "read-only, a closed pipe)"),
+    (EXIT_DRIVE, "the go/route --drive command failed, could not run or did not finish within "
+                 "--drive-timeout"),
     (EXIT_INTERRUPTED, "interrupted by Ctrl-C, SIGTERM or SIGHUP (a scan is stopped on the board, "
                        "a temporary virtual board removed)"),
 )
@@ -60,6 +64,12 @@ class DeviceError(HomingError):
     """The board or the link failed; exit status 1."""
 
     status = EXIT_DEVICE
+
+
+class DriveError(HomingError):
+    """The robot's drive command failed, could not be run or timed out; exit status 5."""
+
+    status = EXIT_DRIVE
 
 
 class OutputError(HomingError):

@@ -18,6 +18,8 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from omnihoming.errors import BadInput, OutputError
+from omnihoming.method import signature
+from omnihoming.scanfile import parse_scan
 
 #: The table layout, one step per version: ``_LAYOUT_STEPS[n]`` takes a library from version n - 1
 #: to n (step 1 creates it). A later layout adds a step; a library is brought up to
@@ -30,16 +32,29 @@ _LAYOUT_STEPS = {
             scan_json  TEXT NOT NULL,
             note       TEXT NOT NULL DEFAULT ''
         )""",),
+    # What locating needs per place, computed when it is recorded (``method.signature``; a row's
+    # ``version`` is signature.VERSION: one of another version is recomputed, never compared). Two
+    # tables so that the first stage, which reads every place, reads only narrow rows; step 2 also
+    # fills them from the stored scans (``_upgrade``).
+    2: ("""CREATE TABLE signatures (
+            name       TEXT PRIMARY KEY REFERENCES places (name) ON DELETE CASCADE,
+            version    INTEGER NOT NULL,
+            cells      BLOB NOT NULL
+        )""",
+        """CREATE TABLE place_features (
+            name       TEXT PRIMARY KEY REFERENCES places (name) ON DELETE CASCADE,
+            features   BLOB NOT NULL
+        )"""),
 }
 SCHEMA_VERSION = max(_LAYOUT_STEPS)
 #: The tables a library of the current layout has (checked on open).
-_TABLES = ("places",)
+_TABLES = ("places", "signatures", "place_features")
 
 #: How long a command waits for a library another process holds locked before saying it is busy
 #: (``$HOMING_DB_WAIT_S`` overrides); the wait is announced after ``_BUSY_NOTICE_S``.
 BUSY_WAIT_S = 30.0
-_BUSY_NOTICE_S = 0.5
-_BUSY_TRY_S = 0.5  # SQLite's own wait per try
+_BUSY_NOTICE_S = 0.25
+_BUSY_TRY_S = 0.2  # SQLite's own wait per try
 
 _NAME_RE = re.compile(r"[A-Za-z0-9][A-Za-z0-9_.:-]{0,63}")
 _COLUMNS = "name, created_s, updated_s, scan_json, note"
@@ -268,7 +283,25 @@ class PlaceLibrary:
         for step in range(version + 1, SCHEMA_VERSION + 1):
             for sql in _LAYOUT_STEPS[step]:
                 self._db.execute(sql)
+        if version < 2:  # step 2's tables are filled from the scans already stored
+            self._fill_signatures(self._db.execute("SELECT name, scan_json FROM places").fetchall())
         self._db.execute("PRAGMA user_version = %d" % SCHEMA_VERSION)
+
+    def _fill_signatures(self, rows):
+        """Store the signature of each (name, scan_json) (inside the caller's write transaction).
+        A damaged row gets an empty one: it is never found, and is named when it is used."""
+        for name, text in rows:
+            try:
+                scan = parse_scan(json.loads(text), path="place %r" % (name,))
+            except (BadInput, TypeError, ValueError, RecursionError):
+                scan = None
+            self._store_signature(_signature_rows(name, scan))
+
+    def _store_signature(self, rows):
+        self._db.execute("INSERT OR REPLACE INTO signatures (name, version, cells) VALUES (?, ?, ?)",
+                         rows[0])
+        self._db.execute("INSERT OR REPLACE INTO place_features (name, features) VALUES (?, ?)",
+                         rows[1])
 
     def _transaction(self):
         return _Transaction(self._db)
@@ -294,10 +327,57 @@ class PlaceLibrary:
     def names(self):
         return [row[0] for row in self._query("SELECT name FROM places ORDER BY name")]
 
-    def list(self):
-        """Every place, damaged rows too (``Place.damage`` says what is wrong)."""
-        return [Place.from_row(row) for row in
-                self._query("SELECT %s FROM places ORDER BY name" % _COLUMNS)]
+    def list(self, limit=None):
+        """Every place (the first ``limit`` in name order), damaged rows too (``Place.damage``
+        says what is wrong)."""
+        sql, args = "SELECT %s FROM places ORDER BY name" % _COLUMNS, ()
+        if limit:
+            sql, args = sql + " LIMIT ?", (int(limit),)
+        return [Place.from_row(row) for row in self._query(sql, args)]
+
+    def count(self):
+        rows = self._query("SELECT COUNT(*) FROM places")
+        return rows[0][0] if rows else 0
+
+    def first_stage(self):
+        """(names, cell blobs) of every place, in name order: what the first stage of locating reads.
+
+        A place whose signature is of another ``signature.VERSION`` (or missing) has it recomputed
+        from its scan first, in one transaction; a library that cannot be written is then refused
+        with the reason, so a signature of another definition is never compared.
+        """
+        if self.version == 0:
+            return [], []
+        n_stale = self._query("SELECT COUNT(*) FROM signatures WHERE version != ?",
+                              (signature.VERSION,))[0][0]
+        if n_stale or self._query("SELECT COUNT(*) FROM signatures")[0][0] != self.count():
+            rows = self._query("SELECT p.name, p.scan_json FROM places p LEFT JOIN signatures s "
+                               "ON s.name = p.name WHERE s.version IS NOT ?", (signature.VERSION,))
+            reason = self._why_not_writable()
+            if reason:
+                raise BadInput("place library %s holds %d place(s) without a current signature "
+                               "(version %d) and is not writable (%s): open it once with write "
+                               "access (homing places --db %s)"
+                               % (self.path, len(rows), signature.VERSION, reason, self.path))
+
+            def fill():
+                with self._transaction():
+                    self._fill_signatures(rows)
+
+            self._run("write it", fill)
+        rows = self._query("SELECT name, cells FROM signatures ORDER BY name")
+        return [r[0] for r in rows], [r[1] for r in rows]
+
+    def feature_tables(self, names):
+        """{name: (n, 9) feature table (``signature.feature_table``)} for the given names."""
+        out = {}
+        names = list(names)
+        for k in range(0, len(names), 500):
+            chunk = names[k:k + 500]
+            for name, blob in self._query("SELECT name, features FROM place_features WHERE name IN "
+                                          "(%s)" % ",".join("?" * len(chunk)), chunk):
+                out[name] = signature.table_from_blob(blob)
+        return out
 
     def get(self, name):
         check_name(name)
@@ -326,23 +406,44 @@ class PlaceLibrary:
 
     def put(self, name, scan, note="", replace=False):
         """Store ``scan`` (an omniscan/1 dict) as ``name``; refuses to overwrite unless ``replace``."""
-        check_name(name)
-        text = json.dumps(scan, separators=(",", ":"), sort_keys=True)
+        self.put_many([(name, scan)], note=note, replace=replace)
+        return self.get(name)
+
+    def put_many(self, items, note="", replace=False):
+        """Store every (name, omniscan/1 dict[, its parsed Scan]) of ``items`` in one transaction:
+        all or nothing; refuses to overwrite unless ``replace``.
+
+        Each place's signature (``method.signature``) is computed here, from the scan as
+        ``scanfile.parse_scan`` reads it (the parsed Scan when the caller has it), so what locating
+        compares is what ``go`` would load. Returns the number stored.
+        """
+        rows, seen = [], set()
+        for item in items:
+            name, doc = item[0], item[1]
+            check_name(name)
+            if name in seen:
+                raise BadInput("place %r is given twice" % (name,))
+            seen.add(name)
+            scan = item[2] if len(item) > 2 else parse_scan(doc, path="place %r" % (name,))
+            rows.append((name, json.dumps(doc, separators=(",", ":"), sort_keys=True),
+                         _signature_rows(name, scan)))
 
         def write():
             now = time.time()
             with self._transaction():
-                exists = self._db.execute("SELECT created_s FROM places WHERE name = ?",
-                                          (name,)).fetchone()
-                if exists and not replace:
-                    self._refuse_existing(name)
-                created = exists[0] if exists and isinstance(exists[0], (int, float)) \
-                    and 0 <= exists[0] <= _MAX_TIME_S else now
-                self._db.execute("INSERT OR REPLACE INTO places (%s) VALUES (?, ?, ?, ?, ?)"
-                                 % _COLUMNS, (name, created, now, text, note))
+                for name, text, sig in rows:
+                    exists = self._db.execute("SELECT created_s FROM places WHERE name = ?",
+                                              (name,)).fetchone()
+                    if exists and not replace:
+                        self._refuse_existing(name)
+                    created = exists[0] if exists and isinstance(exists[0], (int, float)) \
+                        and 0 <= exists[0] <= _MAX_TIME_S else now
+                    self._db.execute("INSERT OR REPLACE INTO places (%s) VALUES (?, ?, ?, ?, ?)"
+                                     % _COLUMNS, (name, created, now, text, note))
+                    self._store_signature(sig)
 
         self._run("write it", write)
-        return self.get(name)
+        return len(rows)
 
     def check_new(self, name):
         """Refuse ``name`` if it is recorded already (before a caller spends a scan on it)."""
@@ -363,6 +464,13 @@ class PlaceLibrary:
 
         if self.version == 0 or self._run("write it", remove) == 0:
             raise BadInput("unknown place %r in %s" % (name, self.path))
+
+
+def _signature_rows(name, scan):
+    """The signatures and place_features rows of a parsed ``Scan`` (None: no features) as ``name``."""
+    table = signature.feature_table(scan)
+    return ((name, signature.VERSION, signature.cells_blob(table)),
+            (name, signature.table_blob(table)))
 
 
 def _first_non_dir(path):

@@ -1,4 +1,9 @@
-"""``homing pose [--port DEV] [--set X,Y] [--json]``: the virtual robot's position, in mm."""
+"""``homing pose [--port DEV] [--set X,Y[,HEADING]] [--json]``: the virtual robot's pose.
+
+Position in mm, heading in degrees: the world bearing of the scanner's index mark, counter-clockwise
+from the world's +x axis. ``--set`` without a heading keeps the robot's heading. A pose inside an
+obstacle or outside the room is refused (exit 2) and the robot stays where it was.
+"""
 
 from omnihoming.commands import _common
 from omnihoming.errors import BadInput
@@ -7,8 +12,10 @@ from omnihoming.rig.connect import close_device
 
 def add_arguments(p):
     _common.add_port(p)
-    p.add_argument("--set", metavar="X,Y", type=_common.pose("--set"), help="move the virtual robot to X,Y (mm) first")
-    p.add_argument("--json", action="store_true", help='print {"x_mm": ..., "y_mm": ...}')
+    p.add_argument("--set", metavar="X,Y[,HEADING]", type=_common.pose("--set"),
+                   help="move the virtual robot to X,Y (mm), facing HEADING (degrees ccw) first")
+    p.add_argument("--json", action="store_true",
+                   help='print {"x_mm": ..., "y_mm": ..., "heading_deg": ...}')
 
 
 def run(args):
@@ -24,11 +31,18 @@ def run(args):
         if dev.info.get("board") != "virtual":
             raise BadInput("%s is a %s board: only a virtual board has a settable pose"
                            % (dev.port_name, dev.info.get("board")))
-        x_mm, y_mm = dev.pose(set_mm=target)
+        pose, _ = dev.pose()
+        if target is not None:
+            heading = pose[2] if target[2] is None else target[2]
+            pose, blocked = dev.pose(set_to=(target[0], target[1], heading))
+            if blocked:
+                raise BadInput("--set %s: the robot would be inside an obstacle or outside the "
+                               "room; it stays at %d,%d" % (args.set, pose[0], pose[1]))
     finally:
         close_device(dev, board)
+    x_mm, y_mm, heading_deg = pose
     if args.json:
-        print(json.dumps({"x_mm": x_mm, "y_mm": y_mm}))
+        print(json.dumps({"x_mm": x_mm, "y_mm": y_mm, "heading_deg": heading_deg}))
     else:
-        print("%d,%d" % (x_mm, y_mm))
+        print("%d,%d,%g" % (x_mm, y_mm, heading_deg))
     return 0
