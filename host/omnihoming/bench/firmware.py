@@ -23,6 +23,7 @@ import tempfile
 from omnihoming import fw  # noqa: F401  (registers omnihoming_fw)
 from omnihoming.bench import median_time_s
 from omnihoming.errors import DeviceError
+from omnihoming.fw import FIRMWARE_DIR
 from omnihoming.link.ports import first_contact
 from omnihoming.rig.image import write_factory_image
 from omnihoming.rig.virtual import VirtualBoard, default_world, micropython_exe
@@ -400,15 +401,12 @@ print(json.dumps({"breakdown": out, "peak": sc.heap_peak, "lost": sc.lost_steps}
 
 
 def _mpy_lib():
-    from omnihoming.fw import FIRMWARE_DIR
-
     lib = FIRMWARE_DIR.parent / "tests" / "mpy_lib"
     return lib if (lib / "rp2.py").exists() else None
 
 
 def _rp2040_ops(lib):
     import sys
-    from omnihoming.fw import FIRMWARE_DIR
 
     script = _RP2040_OPS % {"fw": str(FIRMWARE_DIR), "lib": str(lib)}
     proc = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=600)
@@ -421,8 +419,6 @@ def _rp2040_heap(lib):
     d = tempfile.mkdtemp(prefix="omnihoming-bench-rp2040-")
     try:
         write_factory_image(d, kind="rp2040", march="x64")
-        from omnihoming.fw import FIRMWARE_DIR
-
         shutil.copyfile(FIRMWARE_DIR / "boards" / "rp2040" / "board.json",
                         os.path.join(d, "boards", "rp2040", "board.json"))
         env = dict(os.environ, MICROPYPATH=":".join([d, str(lib), ".frozen"]))
