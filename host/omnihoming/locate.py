@@ -322,19 +322,20 @@ class NotNear(HomingError):
 
 
 def require_near(lib, scan, name, top=DEFAULT_TOP):
-    """The locate answer for ``scan`` when ``name`` is near; else ``NotNear`` naming the place that
-    is (or saying that none is)."""
+    """The locate answer for ``scan``, unless another place is near: then ``NotNear`` naming it.
+
+    When no recorded place is recognised as near (``near`` null: e.g. farther than the working
+    range, or a weak match), the answer is returned as it is and the homing loop decides: it says
+    "lost" on a scan whose match does not support an answer, so nothing is claimed either way.
+    """
     lib.get(name)  # an unknown place is bad input, named with the known ones
     answer = locate(lib, scan, top=top)
-    if answer["near"] == name:
+    if answer["near"] is None or answer["near"] == name:
         return answer
-    if answer["near"] is not None:
-        near = next(c for c in answer["candidates"] if c["name"] == answer["near"])
-        raise NotNear("%r is not near here: the robot is near %r (%.2f m); go there first, or "
-                      "move within %.1f m of %r" % (name, answer["near"], near["l_mm"] / 1000.0,
-                                                   NEAR_MAX_MM / 1000.0, name))
-    raise NotNear("%r is not near here, and no recorded place is (%s); move within %.1f m of %r"
-                  % (name, answer["reason"], NEAR_MAX_MM / 1000.0, name))
+    near = next(c for c in answer["candidates"] if c["name"] == answer["near"])
+    raise NotNear("%r is not near here: the robot is near %r (%.2f m); go there first, or "
+                  "move within %.1f m of %r" % (name, answer["near"], near["l_mm"] / 1000.0,
+                                               NEAR_MAX_MM / 1000.0, name))
 
 
 def _r(v, nd=2):

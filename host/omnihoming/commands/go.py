@@ -35,7 +35,10 @@ def run(args):
     try:
         first = take_scan(dev)[0]
         with _common.library(args, create=False) as lib:
-            require_near(lib, first, args.name)
+            start = require_near(lib, first, args.name)
+        if start["near"] is None:
+            _common.say("no recorded place is recognised as near (%s): trying anyway"
+                        % start["reason"])
         result = home_to(dev, args.name, target, _common.mover_for(args, dev, drive),
                          first_scan=first,
                          tolerance_mm=args.tolerance, max_steps=args.max_steps, mode=args.mode,

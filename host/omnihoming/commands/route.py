@@ -35,7 +35,8 @@ def run(args):
         first = take_scan(dev)[0]
         with _common.library(args, create=False) as lib:
             start = require_near(lib, first, args.names[0])
-        _common.say("starting near %r" % start["near"])
+        _common.say("starting near %r" % start["near"] if start["near"] else
+                    "no recorded place is recognised as near (%s): trying anyway" % start["reason"])
         mover = _common.mover_for(args, dev, drive)
         for name, target in targets:
             _common.say("leg %d/%d: to %s" % (len(legs) + 1, len(targets), name))
