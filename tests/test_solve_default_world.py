@@ -40,7 +40,9 @@ def test_paper_experiment_solved_within_a_few_cm_and_degrees(noise_seed):
     assert len(sol.pairs) >= 4  # the paper had 4 matched pairs; our scans give more
     assert abs(sol.l_mm - 670.0) < 30.0
     assert abs(dang(sol.alpha_deg, 244.0)) < 2.0
-    assert sol.home_heading_deg == pytest.approx((sol.alpha_deg + 180.0) % 360.0)
+    # the home heading is in the current scan's frame (α + 180° − φ); these scans are aligned
+    assert abs(dang(sol.rotation_deg, 0.0)) < 0.2
+    assert sol.home_heading_deg == pytest.approx((sol.alpha_deg + 180.0 - sol.rotation_deg) % 360.0)
     # The reported uncertainty is a real spread, not zero or a guess of the whole room.
     assert 0.0 < sol.uncertainty["l_sigma_mm"] < 100.0
     assert 0.0 < sol.uncertainty["alpha_sigma_deg"] < 10.0

@@ -78,9 +78,13 @@ def test_fuzzy_rotation_rotates_alpha_keeps_l(phi_deg):
 
 
 def test_fuzzy_swap_turns_alpha_by_180():
+    # scans known to be aligned (an estimated φ and its σ, added to θ_c only, would make the two
+    # directions differ by the estimate's own noise)
+    from omnihoming.rotation import given
+
     tgt, cur = noisy(view(T0), 9), noisy(view(C0), 10)
-    fwd = solve(tgt, cur, "fuzzy")
-    back = solve(cur, tgt, "fuzzy", pairs=None)
+    fwd = solve(tgt, cur, "fuzzy", rotation=given(0.0))
+    back = solve(cur, tgt, "fuzzy", pairs=None, rotation=given(0.0))
     assert len(back.pairs) == len(fwd.pairs)
     assert back.l_mm == pytest.approx(fwd.l_mm, rel=1e-9)
     assert abs(dang(back.alpha_deg, fwd.alpha_deg + 180.0)) < 1e-6
@@ -91,22 +95,28 @@ def test_fuzzy_scaling_ranges_scales_l_when_spreads_are_relative():
     # the world, so l̃ and its COA scale exactly.
     cfg = DEFAULT.replace(fz_r_base_mm=0.0, fz_r_border_mm=0.0, fz_r_rel=0.01)
     t, c = (0.0, 0.0), (300.0, -250.0)
-    base = solve(noisy(view(t), 11), noisy(view(c), 12), "fuzzy", cfg=cfg)
+    # (the rotation is given: its estimate's σ has a range floor, which does not scale)
+    from omnihoming.rotation import given
+
+    base = solve(noisy(view(t), 11), noisy(view(c), 12), "fuzzy", cfg=cfg, rotation=given(0.0))
     k = 1.5
     scale = lambda fs: [Feature(**dict(f.__dict__, r_mm=f.r_mm * k)) for f in fs]
     big = solve(scale(noisy(view(t), 11)), scale(noisy(view(c), 12)), "fuzzy", cfg=cfg,
-                pairs=([p.current for p in base.pairs], [p.target for p in base.pairs]))
+                pairs=([p.current for p in base.pairs], [p.target for p in base.pairs]),
+                rotation=given(0.0))
     assert big.l_mm == pytest.approx(k * base.l_mm, rel=1e-9)
     assert abs(dang(big.alpha_deg, base.alpha_deg)) < 1e-9
 
 
-def test_same_place_has_no_bearing_so_no_answer():
-    # Identical scans: every pair's l-cut holds 0 at every level, so no pair says anything about α.
+def test_same_place_is_here_with_no_bearing():
+    # Identical scans: every pair's l-cut holds 0 at every level, so no pair says anything about α:
+    # the answer is "here" (distance 0: the fused core of l̃, which is 0 for every pair), no bearing.
     f = view(T0)
-    for mode in ("fuzzy", "measured"):
+    for mode in ("fuzzy", "measured", "robust"):
         sol = solve(f, f, mode)
-        assert not sol.answerable and sol.alpha_deg is None and sol.l_mm is None
-        assert "bearing" in sol.reason
+        assert sol.answerable and sol.here
+        assert sol.alpha_deg is None and sol.home_heading_deg is None
+        assert sol.l_mm == pytest.approx(0.0, abs=1e-6)
 
 
 def _write_pair(tmp_path):
@@ -127,7 +137,9 @@ def test_cli_json_contract(tmp_path):
     assert proc.returncode == 0, proc.stderr
     doc = json.loads(proc.stdout)
     assert doc["mode"] == "fuzzy"
-    assert doc["home_heading_deg"] == pytest.approx((doc["alpha_deg"] + 180.0) % 360.0, abs=1e-3)
+    # the home heading is in the current scan's frame: α + 180° − φ
+    assert doc["home_heading_deg"] == pytest.approx(
+        (doc["alpha_deg"] + 180.0 - doc["rotation_deg"]) % 360.0, abs=2e-3)
     l_true, a_true = truth(T0, C0)
     assert abs(doc["l_mm"] - l_true) < 30.0 and abs(dang(doc["alpha_deg"], a_true)) < 3.0
     assert doc["uncertainty"]["l_sigma_mm"] > 0

@@ -112,6 +112,47 @@ class MethodConfig:
     #: it the 95th percentile of |l − l_true| / σ_l was 4.6 (docs/CALIBRATION.md).
     robust_sigma_scale: float = 2.3
 
+    # --- rotation between the scans (beyond the paper; rotation.py, docs/ROTATION.md) -------------
+    #: Basins: the (φ, C − T) vote's φ grid, degrees (a landmark 3 m away moves 52 mm for half a
+    #: step: within the vote's 3×3 cells of 100 mm)
+    rot_hough_step_deg: float = 2.0
+    #: Basins: peaks kept from each profile correlation (intensity 0.1°, range 1°) ...
+    rot_profile_peaks: int = 3
+    #: ... and from the edge-set histogram of θ_t − θ_c.
+    rot_feature_peaks: int = 4
+    #: Peaks of one correlation closer than this are one basin, degrees (parallax of a 1.5 m
+    #: baseline moves a landmark 2 m away by up to ~40°, but the peak of a whole profile by a few).
+    rot_peak_sep_deg: float = 4.0
+    #: Basins (from different correlations) closer than this are merged, degrees; also the
+    #: distance under which two fitted φ are one answer.
+    rot_merge_deg: float = 1.5
+    #: Basins fitted at most (strongest first).
+    rot_max_basins: int = 6
+    #: Edge-set histogram: bin width and Gaussian smoothing σ, degrees; a feature pair votes when
+    #: edge sign and gradient agree (match_delta_g) and |ΔI_l| + |ΔI_r| < rot_feature_epsilon.
+    rot_hist_bin_deg: float = 0.5
+    rot_hist_smooth_deg: float = 2.0
+    rot_feature_epsilon: float = 1.2
+    #: Match-and-fit rounds per basin (the second matches at the fitted φ).
+    rot_rounds: int = 2
+    #: The joint fit's biweight cut-off starts this many times wider than robust_c (a basin's
+    #: centre is a few degrees off, i.e. centimetres per landmark), then robust_c.
+    rot_anneal: tuple = (8.0, 4.0, 2.0)
+    #: φ is fixed only with at least this many consistent pairs (sum of biweights, each ≤ 1): three
+    #: unknowns (φ, C − T), two equations per pair, so one pair never fixes it; two perfect pairs
+    #: would, in practice it takes three.
+    rot_min_pairs: float = 2.0
+    #: A distinct basin (farther than rot_distinct_deg) with at least this share of the best's
+    #: support makes φ ambiguous: no answer.
+    rot_distinct_deg: float = 5.0
+    rot_ambiguity_ratio: float = 0.9
+    #: σ_φ = this × the joint fit's σ (χ²-scaled); calibrated (docs/ROTATION.md).
+    rot_sigma_scale: float = 1.0
+
+    # --- "here" (beyond the paper) --------------------------------------------------------------
+    #: A fused distance within this many of its σ of 0 is "here": no bearing is given.
+    here_sigmas: float = 2.0
+
     def replace(self, **changes):
         """A copy with some constants changed (calibration, tests)."""
         return dataclasses.replace(self, **changes)

@@ -21,7 +21,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from omnihoming import fuzzify, fusion
+from omnihoming import fuzzify, fusion, rotation as rotation_mod
 from omnihoming.config import DEFAULT
 from omnihoming.match import feature_arrays, match
 
@@ -62,15 +62,28 @@ class Solution:
     pairs: list = field(default_factory=list)
     n_current: int = 0
     n_target: int = 0
+    rotation: object = None  # rotation.Rotation: φ of the current frame against the target's
+    here: bool = False  # the places coincide within the uncertainty: a distance, no bearing
+
+    @property
+    def rotation_deg(self):
+        return None if self.rotation is None else self.rotation.phi_deg
 
     def to_json(self):
+        rot = (self.rotation or rotation_mod.Rotation(None, None, False)).to_json()
         return {
             "l_mm": _r(self.l_mm),
             "alpha_deg": _r(self.alpha_deg),
             "home_heading_deg": _r(self.home_heading_deg),
+            "rotation_deg": rot.pop("rotation_deg"),
+            "rotation_sigma_deg": rot.pop("rotation_sigma_deg"),
+            "rotation_fixed": rot.pop("rotation_fixed"),
+            "rotation_reason": rot.pop("rotation_reason"),
+            "here": self.here,
             "mode": self.mode,
             "answerable": self.answerable,
             "reason": self.reason,
+            "rotation": rot["rotation"],
             "uncertainty": {k: _r(v) if isinstance(v, float) else v for k, v in self.uncertainty.items()},
             "features": {"current": self.n_current, "target": self.n_target},
             "pairs": [p.to_json() for p in self.pairs],
@@ -139,8 +152,23 @@ def _sigma(number):
     return (np.asarray(number[1]) + np.asarray(number[2])) / (2.0 * _SQRT6)
 
 
-def solve(target, current, mode="fuzzy", cfg=DEFAULT, pairs=None, details=True, engine=None):
+def estimate_rotation(target, current, cfg=DEFAULT):
+    """φ of the current scan's frame against the target's (``rotation.estimate``), using the
+    profiles when ``target`` and ``current`` are ``Scan``s that carry them."""
+    return rotation_mod.estimate(_as_arrays(target), _as_arrays(current), cfg,
+                                 target_scan=target if hasattr(target, "intensity") else None,
+                                 current_scan=current if hasattr(current, "intensity") else None)
+
+
+def solve(target, current, mode="fuzzy", cfg=DEFAULT, pairs=None, details=True, engine=None,
+          rotation=None):
     """The homing vector from ``target`` to ``current`` (see the module docstring).
+
+    The current scan may be turned against the target by any angle: ``rotation`` (a
+    ``rotation.Rotation``, e.g. ``rotation.given(0)`` for scans known to be aligned) is estimated
+    from the scans when None; the current features are turned into the target's frame and φ's σ is
+    added to every θ_c's spread. α stays in the target's frame; the home heading is in the current
+    scan's frame (α + 180° − φ).
 
     ``pairs`` = (current indices, target indices) skips matching (the table compares modes on the
     same pairs); ``details`` false skips building the per-pair JSON lists (the bench's timed path).
@@ -151,16 +179,31 @@ def solve(target, current, mode="fuzzy", cfg=DEFAULT, pairs=None, details=True, 
         from omnihoming.errors import BadInput
 
         raise BadInput("unknown mode %r (choose from %s)" % (mode, ", ".join(MODES)))
+    rot = rotation if rotation is not None else estimate_rotation(target, current, cfg)
     tgt = _as_arrays(target)
     cur = _as_arrays(current)
-    ic, it = match(cur, tgt, cfg) if pairs is None else (np.asarray(pairs[0], int), np.asarray(pairs[1], int))
+    if not rot.fixed:
+        sol = _unanswerable(mode, "cannot fix the rotation between the scans: %s" % rot.reason,
+                            cur, tgt)
+        sol.rotation = rot
+        return sol
+    cur = rotation_mod.turn_features(cur, rot.phi_deg)
+    if pairs is None:
+        pairs = rot.pairs if rot.pairs is not None else match(cur, tgt, cfg)
+    ic, it = np.asarray(pairs[0], int), np.asarray(pairs[1], int)
     n = len(ic)
     if n == 0:
-        return _unanswerable(mode, "no feature of the current scan matches the target scan",
-                             cur, tgt)
+        sol = _unanswerable(mode, "no feature of the current scan matches the target scan", cur, tgt)
+        sol.rotation = rot
+        return sol
     numbers = fuzzify.fuzzify_pairs(cur, tgt, ic, it, cfg)
     if mode in ("measured", "singleton"):
         numbers = tuple(fuzzify.singleton(x) for x in numbers)
+    elif rot.sigma_deg:
+        # φ̃'s spread joins each θ_c's (triangles of half-width w: σ = w/√6, added in quadrature)
+        m, a, b = numbers[3]
+        w_phi2 = 6.0 * rot.sigma_deg ** 2
+        numbers = numbers[:3] + ((m, np.sqrt(a * a + w_phi2), np.sqrt(b * b + w_phi2)),)
     r_t, r_c, th_t, th_c = numbers
     cuts = None
     if engine is not None and mode != "measured":
@@ -212,15 +255,55 @@ def solve(target, current, mode="fuzzy", cfg=DEFAULT, pairs=None, details=True, 
                 current=int(ic[k]), target=int(it[k]), l_mm=float(l_pair[k]),
                 alpha_deg=float(a_pair[k]) if np.isfinite(a_pair[k]) else None,
                 weight=float(weights[k]), inputs=inputs, l_cuts=l_c, alpha_cuts=a_c))
-    alpha = ans["alpha_deg"]
     unc = {k: ans[k] for k in ("l_sigma_mm", "alpha_sigma_deg", "agreement", "pairs_used",
                                "pairs_effective")}
     unc["pairs_matched"] = n
+    unc["rotation_sigma_deg"] = rot.sigma_deg
+    l_mm, alpha, answerable, reason = ans["l_mm"], ans["alpha_deg"], ans["answerable"], ans["reason"]
+    here = False
+    if not answerable and any(np.isfinite(l_pair)) and ans["pairs_used"] == 0 and \
+            "coincide" in (reason or ""):
+        # every pair's distance cut reaches 0: the places coincide (the paper's modes). The
+        # distance is the fused core (level 1) of the pairs' l̃: a COA of cuts that reach 0 is
+        # biased upwards by the spreads alone.
+        core = l_pair if cuts is None else 0.5 * (cuts[3][:, -1] + cuts[4][:, -1])
+        l_ok = np.isfinite(core)
+        w = np.asarray(weights, float)[l_ok]
+        l_mm = float(np.sum(w * core[l_ok]) / np.sum(w)) if np.sum(w) > 0 else float(np.mean(core[l_ok]))
+        here, answerable, reason = True, True, None
+    elif answerable and unc["l_sigma_mm"] is not None and l_mm <= cfg.here_sigmas * unc["l_sigma_mm"]:
+        here = True
+    if here:
+        alpha = None
+        unc["alpha_sigma_deg"] = None
     return Solution(
-        mode=mode, l_mm=ans["l_mm"], alpha_deg=alpha,
-        home_heading_deg=None if alpha is None else (alpha + 180.0) % 360.0,
-        answerable=ans["answerable"], reason=ans["reason"], uncertainty=unc, pairs=pair_list,
-        n_current=len(cur["theta_deg"]), n_target=len(tgt["theta_deg"]))
+        mode=mode, l_mm=l_mm, alpha_deg=alpha,
+        home_heading_deg=None if alpha is None else (alpha + 180.0 - rot.phi_deg) % 360.0,
+        answerable=answerable, reason=reason, uncertainty=unc, pairs=pair_list,
+        n_current=len(cur["theta_deg"]), n_target=len(tgt["theta_deg"]), rotation=rot, here=here)
+
+
+def turn_words(turn_deg):
+    """A relative turn in words: positive is counter-clockwise, i.e. left ("turn 35° left")."""
+    t = (turn_deg + 180.0) % 360.0 - 180.0
+    if abs(t) < 0.5:
+        return "no turn"
+    if abs(abs(t) - 180.0) < 0.5:
+        return "turn round (180°)"
+    return "turn %.0f° %s" % (abs(t), "left" if t > 0 else "right")
+
+
+def home_words(solution):
+    """What the robot should do, in words a person can act on: "turn 35° left, then drive 668 mm"
+    (the turn is relative to the current scan's index mark, the robot's forward direction)."""
+    if not solution.answerable:
+        return "no answer: %s" % solution.reason
+    if solution.here:
+        return "here: within %.0f mm of the place (too close to give a direction)" % max(
+            solution.l_mm, 2.0 * (solution.uncertainty.get("l_sigma_mm") or 0.0))
+    turn = turn_words(solution.home_heading_deg)
+    drive = "drive %.0f mm" % solution.l_mm
+    return drive if turn == "no turn" else "%s, then %s" % (turn, drive)
 
 
 def _unanswerable(mode, reason, cur, tgt):
@@ -232,9 +315,12 @@ def _unanswerable(mode, reason, cur, tgt):
 
 
 def errors_vs_truth(solution, target_xy_mm, current_xy_mm):
-    """(distance error mm, bearing error deg) of a solution against true positions, or None."""
+    """(distance error mm, bearing error deg) of a solution against true positions, or None
+    (a "here" answer, which has no bearing, counts its distance as the error along the truth)."""
     if not solution.answerable or target_xy_mm is None or current_xy_mm is None:
         return None
+    if solution.alpha_deg is None:
+        return abs(solution.l_mm - math.dist(target_xy_mm, current_xy_mm)), 0.0
     dx = current_xy_mm[0] - target_xy_mm[0]
     dy = current_xy_mm[1] - target_xy_mm[1]
     ex = solution.l_mm * math.cos(math.radians(solution.alpha_deg)) - dx

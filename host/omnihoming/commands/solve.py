@@ -1,7 +1,9 @@
 """``homing solve TARGET CURRENT [--mode MODE] [--json] [--table]``: the homing vector of two scans.
 
-Prints the vector from the target place to the current place (l, α), the heading to drive home
-(α + 180°) and its uncertainty. ``--json`` prints one object (DESIGN "CLI contract"); ``--table``
+Prints the vector from the target place to the current place (l, α, in the target scan's frame),
+the rotation φ of the current scan against the target's, the heading to drive home in the current
+scan's frame (α + 180° − φ), its uncertainty, and the same in words ("turn 35° left, then drive
+668 mm"). ``--json`` prints one object (DESIGN "CLI contract"); ``--table``
 a table shaped like the paper's Table 1 (every matched pair in the three paper modes, the final
 solutions, and errors when both files carry a true pose in ``meta.pose``). A pair set that cannot
 support an answer is reported as such (exit 0, ``answerable: false``); unusable files exit 2.
@@ -38,6 +40,19 @@ def _truth(target, current):
     return math.hypot(dx, dy), math.degrees(math.atan2(dy, dx)) % 360.0
 
 
+def _true_rotation(target, current):
+    """φ = h_c − h_t from the scans' recorded headings (simulation), or None."""
+    def heading(scan):
+        pose = scan.meta.get("pose") if isinstance(scan.meta, dict) else None
+        h = pose.get("heading_deg", 0.0) if isinstance(pose, dict) else None
+        return float(h) if isinstance(h, (int, float)) and math.isfinite(h) else None
+
+    if target.true_position_mm() is None or current.true_position_mm() is None:
+        return None
+    ht, hc = heading(target), heading(current)
+    return None if ht is None or hc is None else (hc - ht) % 360.0
+
+
 def _dang(a, b):
     return (a - b + 180.0) % 360.0 - 180.0
 
@@ -45,14 +60,22 @@ def _dang(a, b):
 def paper_table(target, current, out):
     """Print a table shaped like the paper's Table 1: every matched pair's l and α in the paper's
     three modes, the final solutions, robust beside them, and errors when both scans carry a pose."""
-    from omnihoming.match import match
-    from omnihoming.solve import PAPER_MODES, _as_arrays, solve
+    from omnihoming.solve import PAPER_MODES, _as_arrays, estimate_rotation, home_words, solve
 
     tgt = _as_arrays(target)
     cur = _as_arrays(current)
-    pairs = match(cur, tgt)
-    sols = {m: solve(tgt, cur, m, pairs=pairs) for m in PAPER_MODES + ("robust",)}
+    rot = estimate_rotation(target, current)
     truth = _truth(target, current)
+    true_rot = _true_rotation(target, current)
+    if not rot.fixed:
+        print("no answer: cannot fix the rotation between the scans: %s" % rot.reason, file=out)
+        return 0
+    line = "rotation of the current scan: %.2f° ± %.2f° (ccw)" % (rot.phi_deg, rot.sigma_deg)
+    if true_rot is not None:
+        line += "  (err %+.2f°)" % _dang(rot.phi_deg, true_rot)
+    print(line, file=out)
+    sols = {m: solve(tgt, cur, m, rotation=rot) for m in PAPER_MODES + ("robust",)}
+    pairs = rot.pairs
 
     def cell(l_mm, a_deg):
         if l_mm is None:
@@ -85,12 +108,14 @@ def paper_table(target, current, out):
           file=out)
     if truth:
         print("truth     %7.1f cm %6.1f°" % (truth[0] / 10.0, truth[1]), file=out)
+    for m in PAPER_MODES + ("robust",):
+        print("%-10s %s" % (m + ":", home_words(sols[m])), file=out)
     return 0
 
 
 def run(args):
     from omnihoming.scanfile import load_scan
-    from omnihoming.solve import solve
+    from omnihoming.solve import home_words, solve
 
     target = load_scan(args.target)
     current = load_scan(args.current)
@@ -101,8 +126,12 @@ def run(args):
     if args.json:
         doc = sol.to_json()
         truth = _truth(target, current)
+        doc["in_words"] = home_words(sol)
         if truth is not None:
             doc["truth"] = {"l_mm": round(truth[0], 4), "alpha_deg": round(truth[1], 4)}
+            true_rot = _true_rotation(target, current)
+            if true_rot is not None:
+                doc["truth"]["rotation_deg"] = round(true_rot, 4)
         json.dump(doc, out)
         out.write("\n")
         return 0
@@ -111,7 +140,16 @@ def run(args):
               % (sol.reason, sol.uncertainty["pairs_matched"], sol.n_current, sol.n_target), file=out)
         return 0
     u = sol.uncertainty
-    print("mode %s: l = %.1f mm ± %s, α = %.2f° ± %s, home heading %.2f°  (%d pairs)"
+    if sol.here:
+        print("mode %s: here, l = %.1f mm ± %s: the places coincide within the uncertainty, no bearing"
+              "  (rotation %.2f° ± %.2f°, %d pairs)"
+              % (sol.mode, sol.l_mm, _fmt(u["l_sigma_mm"], "%.1f"), sol.rotation_deg,
+                 sol.rotation.sigma_deg, u["pairs_matched"]), file=out)
+        return 0
+    print("mode %s: l = %.1f mm ± %s, α = %.2f° ± %s, rotation %.2f° ± %.2f°, home heading %.2f°"
+          "  (%d pairs)"
           % (sol.mode, sol.l_mm, _fmt(u["l_sigma_mm"], "%.1f"), sol.alpha_deg,
-             _fmt(u["alpha_sigma_deg"], "%.2f"), sol.home_heading_deg, u["pairs_matched"]), file=out)
+             _fmt(u["alpha_sigma_deg"], "%.2f"), sol.rotation_deg, sol.rotation.sigma_deg,
+             sol.home_heading_deg, u["pairs_matched"]), file=out)
+    print(home_words(sol), file=out)
     return 0

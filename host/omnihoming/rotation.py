@@ -1,0 +1,377 @@
+"""The rotation φ of the current scan's frame against the target's, from the two scans alone.
+
+A landmark at world bearing β is seen at θ_t = β − h_t from the target and at θ_c = β − h_c from
+here (h: the world bearing of each scan's index mark), so θ_c + φ is its bearing in the target's
+frame, φ = h_c − h_t (counter-clockwise, degrees, [0, 360)). No heading sensor, no odometry, no guess
+(docs/ROTATION.md says why this method and what it costs):
+
+1. **Basins.** Candidate values of φ from three circular cross-correlations, each computed by FFT:
+   the 0.1° intensity profiles, the 1° range profiles (when the files carry them) and the edge sets
+   (every pair of features with the same edge sign, a similar gradient and similar intensities on
+   both sides votes for θ_t − θ_c, smoothed), so a file holding features only still gives basins.
+   The strongest few peaks of each are kept; parallax shifts each peak by a few degrees.
+2. **Joint fit in each basin.** The current features are turned by the candidate, matched as for an
+   aligned pair (``match.match``), and (φ, C − T) are fitted together over the matched pairs:
+   each pair says r_t·u(θ_t) − r_c·u(θ_c + φ) = C − T, with the pair's covariance from its fuzzy
+   spreads (as in robust fusion), iteratively reweighted with Tukey's biweight (cut-off annealed
+   from wide to ``robust_c``). Bearings are precise to ~0.05°, ranges to centimetres: the
+   covariance weighs them so. Then matching and fit run once more at the fitted φ.
+3. **Choice.** The basin whose fit keeps the most consistent pairs (sum of biweights) wins. When a
+   distinct basin (farther than ``rot_distinct_deg``) keeps nearly as many (``rot_ambiguity_ratio``)
+   the scans cannot fix φ (a symmetric corridor seen from its middle): the answer says so and
+   carries no φ. Fewer than ``rot_min_pairs`` consistent pairs cannot fix it either.
+
+φ̃ is a symmetric fuzzy number: centre φ̂, σ from the fit's covariance (scaled by the residuals' χ²
+and ``rot_sigma_scale``); ``solve`` adds it to every θ_c's spread.
+"""
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from omnihoming import fusion, fuzzify
+from omnihoming.config import DEFAULT
+from omnihoming.match import geometric_median, match, wrap180
+
+_SQRT6 = math.sqrt(6.0)
+
+
+@dataclass
+class Rotation:
+    """φ of the current frame against the target's, or why the scans cannot fix it."""
+
+    phi_deg: float | None
+    sigma_deg: float | None
+    fixed: bool
+    reason: str | None = None
+    support: float = 0.0  # consistent pairs of the chosen basin (sum of biweights)
+    alternative_deg: float | None = None  # the best distinct basin
+    alternative_support: float = 0.0
+    candidates: int = 0
+    pairs: tuple | None = None  # (current, target) indices matched at φ̂
+
+    def to_json(self):
+        def r(v, nd=4):
+            return None if v is None else round(float(v), nd)
+
+        return {"rotation_deg": r(self.phi_deg), "rotation_sigma_deg": r(self.sigma_deg),
+                "rotation_fixed": self.fixed, "rotation_reason": self.reason,
+                "rotation": {"support_pairs": r(self.support, 2),
+                             "alternative_deg": r(self.alternative_deg),
+                             "alternative_support_pairs": r(self.alternative_support, 2),
+                             "basins_tried": self.candidates}}
+
+
+def given(phi_deg, sigma_deg=0.0):
+    """A rotation known from elsewhere (a compass, or 0 for scans known to be aligned)."""
+    return Rotation(phi_deg=float(phi_deg) % 360.0, sigma_deg=float(sigma_deg), fixed=True)
+
+
+def turn_features(arrays, phi_deg):
+    """A copy of ``match.feature_arrays`` with every bearing turned by φ (into the target's frame)."""
+    out = dict(arrays)
+    out["theta_deg"] = (np.asarray(arrays["theta_deg"], float) + phi_deg) % 360.0
+    return out
+
+
+# --- 1. basins ---------------------------------------------------------------------------------
+
+
+def circular_xcorr(a, b):
+    """c[s] = Σ_i a[i]·b[i + s] (circular), by FFT; a and b of equal length."""
+    n = len(a)
+    return np.fft.irfft(np.conj(np.fft.rfft(a)) * np.fft.rfft(b), n=n)
+
+
+def _normalised(x):
+    x = np.asarray(x, float)
+    x = x - x.mean()
+    s = x.std()
+    return x / s if s > 0 else None
+
+
+def _peaks(score, step_deg, n_peaks, sep_deg):
+    """The ``n_peaks`` highest local maxima of a circular score, at least ``sep_deg`` apart:
+    [(φ_deg, score / max score)]."""
+    score = np.asarray(score, float)
+    top = float(score.max())
+    if not math.isfinite(top) or top <= 0:
+        return []
+    n = len(score)
+    is_max = (score >= np.roll(score, 1)) & (score >= np.roll(score, -1))
+    idx = np.nonzero(is_max)[0]
+    idx = idx[np.argsort(score[idx])[::-1]]
+    out = []
+    for k in idx:
+        phi = (k * step_deg) % 360.0
+        if all(abs(wrap180(phi - p)) >= sep_deg for p, _ in out):
+            out.append((phi, float(score[k]) / top))
+            if len(out) >= n_peaks:
+                break
+    return out if n else []
+
+
+def compass(target_scan, current_scan):
+    """The visual-compass rotation: the peak of the intensity profiles' circular cross-correlation
+    (degrees, [0, 360)), or None when either scan has no intensity profile."""
+    got = _profile_peaks(target_scan, current_scan, "intensity", 1, 1.0)
+    return got[0][0] if got else None
+
+
+def _profile(scan, kind):
+    if scan is None or isinstance(scan, dict) or not hasattr(scan, "intensity"):
+        return None, None
+    if kind == "intensity":
+        return scan.intensity, scan.intensity_step_deg
+    if scan.ranges_mm is None:
+        return None, None
+    r = np.asarray(scan.ranges_mm, float)
+    # no echo reads as the sonar's maximum; log range weighs near and far structure alike
+    r = np.where(r > 0, r, float(scan.max_mm))
+    return np.log(np.maximum(r, 1.0)), scan.range_step_deg
+
+
+def _profile_peaks(target_scan, current_scan, kind, n_peaks, sep_deg):
+    pt, st = _profile(target_scan, kind)
+    pc, sc = _profile(current_scan, kind)
+    if pt is None or pc is None or len(pt) != len(pc) or abs(st - sc) > 1e-9:
+        return []
+    a = _normalised(pc)
+    b = _normalised(pt)
+    if a is None or b is None:
+        return []
+    return _peaks(circular_xcorr(a, b), st, n_peaks, sep_deg)
+
+
+def _feature_peaks(tgt, cur, cfg):
+    """Basins from the edge sets: like features vote for θ_t − θ_c on a circular histogram."""
+    if len(tgt["theta_deg"]) == 0 or len(cur["theta_deg"]) == 0:
+        return []
+    g_c = cur["g"][:, None]
+    g_t = tgt["g"][None, :]
+    ok = (np.abs(g_c - g_t) < cfg.match_delta_g) & (g_c * g_t > 0)
+    cost = (np.abs(cur["i_l"][:, None] - tgt["i_l"][None, :])
+            + np.abs(cur["i_r"][:, None] - tgt["i_r"][None, :]))
+    ok &= cost < cfg.rot_feature_epsilon
+    ci, tj = np.nonzero(ok)
+    if len(ci) == 0:
+        return []
+    nbins = int(round(360.0 / cfg.rot_hist_bin_deg))
+    delta = (tgt["theta_deg"][tj] - cur["theta_deg"][ci]) % 360.0
+    w = 1.0 - cost[ci, tj] / cfg.rot_feature_epsilon
+    hist = np.bincount((delta / cfg.rot_hist_bin_deg).astype(int) % nbins, weights=w, minlength=nbins)
+    # circular Gaussian smoothing (a product of spectra)
+    k = np.arange(nbins)
+    k = np.minimum(k, nbins - k) * cfg.rot_hist_bin_deg
+    kernel = np.exp(-0.5 * (k / cfg.rot_hist_smooth_deg) ** 2)
+    smooth = np.fft.irfft(np.fft.rfft(hist) * np.fft.rfft(kernel), n=nbins)
+    return _peaks(smooth, cfg.rot_hist_bin_deg, cfg.rot_feature_peaks, cfg.rot_peak_sep_deg)
+
+
+def _hough_peaks(tgt, cur, cfg):
+    """Basins from a vote over (φ, C − T): every pair of alike features (matching's steps 2–3
+    without the bearing window) votes, at each φ of a ``rot_hough_step_deg`` grid, for the vector
+    r_t·u(θ_t) − r_c·u(θ_c + φ) on matching's vote grid; a φ's score is its best 3×3-cell vote
+    (pairs of one landmark agree only near the true φ and C − T: parallax-free)."""
+    r_max = cfg.match_r_max_mm
+    if len(tgt["theta_deg"]) == 0 or len(cur["theta_deg"]) == 0:
+        return []
+    g_c = cur["g"][:, None]
+    g_t = tgt["g"][None, :]
+    ok = (np.abs(g_c - g_t) < cfg.match_delta_g) & (g_c * g_t > 0)
+    ok &= ((tgt["r_mm"] > 0) & (tgt["r_mm"] < r_max))[None, :]
+    ok &= ((cur["r_mm"] > 0) & (cur["r_mm"] < r_max))[:, None]
+    cost = (np.abs(cur["r_mm"][:, None] - tgt["r_mm"][None, :]) / cfg.match_r_scale_mm
+            + np.abs(cur["i_l"][:, None] - tgt["i_l"][None, :])
+            + np.abs(cur["i_r"][:, None] - tgt["i_r"][None, :]))
+    ok &= cost < cfg.match_epsilon
+    ci, tj = np.nonzero(ok)
+    if len(ci) == 0:
+        return []
+    tt = np.radians(tgt["theta_deg"][tj])
+    px = tgt["r_mm"][tj] * np.cos(tt)
+    py = tgt["r_mm"][tj] * np.sin(tt)
+    rc = cur["r_mm"][ci]
+    k_phi = int(round(360.0 / cfg.rot_hough_step_deg))
+    phis = np.arange(k_phi) * (360.0 / k_phi)
+    a = np.radians(cur["theta_deg"][ci])[None, :] + np.radians(phis)[:, None]
+    cell = cfg.match_vote_cell_mm
+    half = int(np.ceil(cfg.match_vote_reach_mm / cell)) + 1
+    side = 2 * half + 1
+    ix = np.floor((px[None, :] - rc[None, :] * np.cos(a)) / cell).astype(np.int64) + half
+    iy = np.floor((py[None, :] - rc[None, :] * np.sin(a)) / cell).astype(np.int64) + half
+    inside = (ix >= 1) & (ix < side - 1) & (iy >= 1) & (iy < side - 1)
+    kk = np.broadcast_to(np.arange(k_phi)[:, None], ix.shape)
+    flat = (kk[inside] * side + ix[inside]) * side + iy[inside]
+    votes = np.bincount(flat, minlength=k_phi * side * side).reshape(k_phi, side, side)
+    box = votes[:, :-2, :] + votes[:, 1:-1, :] + votes[:, 2:, :]
+    box = box[:, :, :-2] + box[:, :, 1:-1] + box[:, :, 2:]
+    score = box.reshape(k_phi, -1).max(axis=1).astype(float)
+    # a landmark's pairs straddle two φ steps: the neighbours' votes count half
+    score = score + 0.5 * (np.roll(score, 1) + np.roll(score, -1))
+    return _peaks(score, 360.0 / k_phi, cfg.rot_max_basins, cfg.rot_peak_sep_deg)
+
+
+def basins(tgt, cur, target_scan=None, current_scan=None, cfg=DEFAULT):
+    """Candidate φ values (degrees), strongest evidence first, duplicates within
+    ``rot_peak_sep_deg`` merged."""
+    found = _hough_peaks(tgt, cur, cfg)
+    if found:
+        return [p for p, _ in found]
+    found += _profile_peaks(target_scan, current_scan, "intensity", cfg.rot_profile_peaks,
+                            cfg.rot_peak_sep_deg)
+    found += _feature_peaks(tgt, cur, cfg)
+    found += _profile_peaks(target_scan, current_scan, "range", cfg.rot_profile_peaks,
+                            cfg.rot_peak_sep_deg)
+    out = []
+    for phi, s in sorted(found, key=lambda x: -x[1]):
+        if all(abs(wrap180(phi - p)) >= cfg.rot_merge_deg for p in out):
+            out.append(phi)
+    return out
+
+
+# --- 2. the joint fit ----------------------------------------------------------------------------
+
+
+def _inputs(tgt, cur_turned, ic, it, cfg):
+    """Per pair: centroids (r_t, r_c, θ_t, θ_c) and σ's of the fuzzy inputs (robust fusion's)."""
+    numbers = fuzzify.fuzzify_pairs(cur_turned, tgt, ic, it, cfg)
+    cen = [x[0] + (x[2] - x[1]) / 3.0 for x in numbers]
+    sig = [(np.asarray(x[1]) + np.asarray(x[2])) / (2.0 * _SQRT6) for x in numbers]
+    return cen, sig
+
+
+def joint_fit(tgt, cur_turned, ic, it, cfg=DEFAULT):
+    """Fit (δφ, C − T) over matched pairs of a turned current scan; → dict or None.
+
+    Returns {"dphi_deg", "d_mm" (2,), "cov" (3×3: φ in degrees², d in mm²), "weights", "support",
+    "chi2"}.
+    """
+    n = len(ic)
+    if n < 2:
+        return None
+    (rt, rc, tt, tc), sig = _inputs(tgt, cur_turned, ic, it, cfg)
+    ttr = np.radians(tt)
+    P = np.stack([rt * np.cos(ttr), rt * np.sin(ttr)], axis=1)
+    delta = 0.0
+    tcr = np.radians(tc)
+    d = geometric_median(P - rc[:, None] * np.stack([np.cos(tcr), np.sin(tcr)], axis=1))
+    schedule = [cfg.robust_c * f for f in cfg.rot_anneal] + [cfg.robust_c] * cfg.robust_iters
+    eye = np.eye(2)
+    rw = np.ones(n)
+    N = None
+    for c in schedule:
+        a = tcr + delta
+        ca, sa = np.cos(a), np.sin(a)
+        v = P - rc[:, None] * np.stack([ca, sa], axis=1)
+        cov = fusion.pair_covariances(rt, rc, tt, np.degrees(a), sig, floor_mm=cfg.robust_sigma_floor_mm)
+        info = fusion._inv2(cov)
+        res = v - d
+        m2 = np.einsum("ni,nij,nj->n", res, info, res)
+        u = np.sqrt(np.maximum(m2, 0.0)) / c
+        rw = np.where(u < 1.0, (1.0 - u * u) ** 2, 0.0)
+        if rw.sum() <= 0:
+            return None
+        # residual e = res + J·Δδ − Δd, J = ∂v/∂δ = r_c·(sin a, −cos a)
+        A = np.empty((n, 2, 3))
+        A[:, :, 0] = rc[:, None] * np.stack([sa, -ca], axis=1)
+        A[:, :, 1:] = -eye
+        AtL = np.einsum("nki,nkj->nij", A, info)  # Aᵀ Λ, (n, 3, 2)
+        N = np.einsum("n,nij,njk->ik", rw, AtL, A)
+        g = -np.einsum("n,nij,nj->i", rw, AtL, res)
+        try:
+            x = np.linalg.solve(N, g)
+        except np.linalg.LinAlgError:
+            return None
+        delta += float(x[0])
+        d = d + x[1:]
+        if abs(x[0]) < 1e-7 and np.hypot(*x[1:]) < 1e-3 and c == cfg.robust_c:
+            break
+    # final weights and residuals at the solution
+    a = tcr + delta
+    v = P - rc[:, None] * np.stack([np.cos(a), np.sin(a)], axis=1)
+    cov = fusion.pair_covariances(rt, rc, tt, np.degrees(a), sig, floor_mm=cfg.robust_sigma_floor_mm)
+    info = fusion._inv2(cov)
+    res = v - d
+    m2 = np.einsum("ni,nij,nj->n", res, info, res)
+    u = np.sqrt(np.maximum(m2, 0.0)) / cfg.robust_c
+    rw = np.where(u < 1.0, (1.0 - u * u) ** 2, 0.0)
+    support = float(rw.sum())
+    dof = max(support - 3.0, 1.0)
+    chi2 = float(np.sum(rw * m2)) / dof
+    try:
+        cov_x = np.linalg.inv(N)
+    except np.linalg.LinAlgError:
+        return None
+    cov_x = cov_x * max(chi2, 1.0)
+    jac = np.diag([math.degrees(1.0), 1.0, 1.0])
+    return {"dphi_deg": math.degrees(delta), "d_mm": d, "cov": jac @ cov_x @ jac, "weights": rw,
+            "support": support, "chi2": chi2}
+
+
+def _basin_fit(tgt, cur, phi0, cfg):
+    """Match at φ0, fit, match again at the fitted φ, fit: (φ, fit, pairs) or None."""
+    phi = phi0
+    best = None
+    for _ in range(cfg.rot_rounds):
+        turned = turn_features(cur, phi)
+        ic, it = match(turned, tgt, cfg)
+        fit = joint_fit(tgt, turned, ic, it, cfg)
+        if fit is None:
+            break
+        phi = (phi + fit["dphi_deg"]) % 360.0
+        best = (phi, fit, (ic, it))
+    return best
+
+
+# --- 3. the choice -------------------------------------------------------------------------------
+
+
+def estimate(target, current, cfg=DEFAULT, target_scan=None, current_scan=None):
+    """φ from two scans' feature arrays (``match.feature_arrays`` dicts); the ``Scan`` objects, when
+    given, add their profiles' evidence. → ``Rotation``."""
+    cands = basins(target, current, target_scan, current_scan, cfg)
+    if not cands:
+        return Rotation(None, None, False, "no feature of the current scan matches any of the target's (edge sign, gradient,"
+                        " intensities)",
+                        candidates=0)
+    fits = []
+    for phi0 in cands[:cfg.rot_max_basins]:
+        got = _basin_fit(target, current, phi0, cfg)
+        if got is None:
+            continue
+        phi, fit, pairs = got
+        # a basin that converged onto one already fitted is the same answer
+        if any(abs(wrap180(phi - f[0])) < cfg.rot_merge_deg for f in fits):
+            k = next(i for i, f in enumerate(fits) if abs(wrap180(phi - f[0])) < cfg.rot_merge_deg)
+            if fit["support"] > fits[k][1]["support"]:
+                fits[k] = (phi, fit, pairs)
+            continue
+        fits.append((phi, fit, pairs))
+    n_tried = min(len(cands), cfg.rot_max_basins)
+    if not fits:
+        return Rotation(None, None, False, "too few matched pairs to fix the rotation",
+                        candidates=n_tried)
+    fits.sort(key=lambda f: (-f[1]["support"], f[1]["chi2"]))
+    phi, fit, pairs = fits[0]
+    alt = next((f for f in fits[1:] if abs(wrap180(f[0] - phi)) > cfg.rot_distinct_deg), None)
+    alt_deg = alt[0] if alt else None
+    alt_support = alt[1]["support"] if alt else 0.0
+    sigma = math.sqrt(max(float(fit["cov"][0, 0]), 0.0)) * cfg.rot_sigma_scale
+    rot = Rotation(phi_deg=phi, sigma_deg=sigma, fixed=True, support=fit["support"],
+                   alternative_deg=alt_deg, alternative_support=alt_support, candidates=n_tried,
+                   pairs=pairs)
+    if fit["support"] < cfg.rot_min_pairs:
+        rot.fixed = False
+        rot.reason = ("only %.1f consistent matched pair(s): too few to fix the rotation"
+                      % fit["support"])
+    elif alt is not None and alt_support >= cfg.rot_ambiguity_ratio * fit["support"]:
+        rot.fixed = False
+        rot.reason = ("two rotations fit about equally well (%.1f° with %.1f pairs, %.1f° with %.1f):"
+                      " the scans cannot fix the rotation (a symmetric place?)"
+                      % (phi, fit["support"], alt_deg, alt_support))
+    if not rot.fixed:
+        rot.phi_deg = rot.sigma_deg = None
+        rot.pairs = None
+    return rot
