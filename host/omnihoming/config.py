@@ -133,11 +133,20 @@ class MethodConfig:
     rot_hist_bin_deg: float = 0.5
     rot_hist_smooth_deg: float = 2.0
     rot_feature_epsilon: float = 1.2
+    #: Only basins whose vote reaches this share of the best basin's are fitted.
+    rot_basin_min_score: float = 0.5
+    #: Each basin is fitted from its centre and from these offsets, degrees: a fit started a grid
+    #: step off the true φ can settle on a wrong set of pairs (a local minimum).
+    rot_basin_offsets_deg: tuple = (0.0, -2.0, 2.0)
     #: Match-and-fit rounds per basin (the second matches at the fitted φ).
     rot_rounds: int = 2
     #: The joint fit's biweight cut-off starts this many times wider than robust_c (a basin's
     #: centre is a few degrees off, i.e. centimetres per landmark), then robust_c.
     rot_anneal: tuple = (8.0, 4.0, 2.0)
+    #: The pairs' covariances (from their fuzzy spreads) understate the scatter of their vectors
+    #: by about robust_sigma_scale; the joint fit's biweight cut-off is robust_c × this, so a pair
+    #: counts as consistent out to robust_c of its real scatter.
+    rot_cov_scale: float = 2.3
     #: φ is fixed only with at least this many consistent pairs (sum of biweights, each ≤ 1): three
     #: unknowns (φ, C − T), two equations per pair, so one pair never fixes it; two perfect pairs
     #: would, in practice it takes three.

@@ -218,7 +218,8 @@ def basins(tgt, cur, target_scan=None, current_scan=None, cfg=DEFAULT):
     ``rot_peak_sep_deg`` merged."""
     found = _hough_peaks(tgt, cur, cfg)
     if found:
-        return [p for p, _ in found]
+        # a basin far weaker than the best cannot end up nearly as good (the ambiguity test)
+        return [p for p, s in found if s >= cfg.rot_basin_min_score]
     found += _profile_peaks(target_scan, current_scan, "intensity", cfg.rot_profile_peaks,
                             cfg.rot_peak_sep_deg)
     found += _feature_peaks(tgt, cur, cfg)
@@ -257,7 +258,8 @@ def joint_fit(tgt, cur_turned, ic, it, cfg=DEFAULT):
     delta = 0.0
     tcr = np.radians(tc)
     d = geometric_median(P - rc[:, None] * np.stack([np.cos(tcr), np.sin(tcr)], axis=1))
-    schedule = [cfg.robust_c * f for f in cfg.rot_anneal] + [cfg.robust_c] * cfg.robust_iters
+    c_final = cfg.robust_c * cfg.rot_cov_scale
+    schedule = [c_final * f for f in cfg.rot_anneal] + [c_final] * cfg.robust_iters
     eye = np.eye(2)
     rw = np.ones(n)
     N = None
@@ -286,7 +288,7 @@ def joint_fit(tgt, cur_turned, ic, it, cfg=DEFAULT):
             return None
         delta += float(x[0])
         d = d + x[1:]
-        if abs(x[0]) < 1e-7 and np.hypot(*x[1:]) < 1e-3 and c == cfg.robust_c:
+        if abs(x[0]) < 1e-7 and np.hypot(*x[1:]) < 1e-3 and c == c_final:
             break
     # final weights and residuals at the solution
     a = tcr + delta
@@ -295,7 +297,7 @@ def joint_fit(tgt, cur_turned, ic, it, cfg=DEFAULT):
     info = fusion._inv2(cov)
     res = v - d
     m2 = np.einsum("ni,nij,nj->n", res, info, res)
-    u = np.sqrt(np.maximum(m2, 0.0)) / cfg.robust_c
+    u = np.sqrt(np.maximum(m2, 0.0)) / c_final
     rw = np.where(u < 1.0, (1.0 - u * u) ** 2, 0.0)
     support = float(rw.sum())
     dof = max(support - 3.0, 1.0)
@@ -310,19 +312,25 @@ def joint_fit(tgt, cur_turned, ic, it, cfg=DEFAULT):
             "support": support, "chi2": chi2}
 
 
-def _basin_fit(tgt, cur, phi0, cfg):
-    """Match at φ0, fit, match again at the fitted φ, fit: (φ, fit, pairs) or None."""
-    phi = phi0
-    best = None
-    for _ in range(cfg.rot_rounds):
-        turned = turn_features(cur, phi)
-        ic, it = match(turned, tgt, cfg)
-        fit = joint_fit(tgt, turned, ic, it, cfg)
-        if fit is None:
-            break
-        phi = (phi + fit["dphi_deg"]) % 360.0
-        best = (phi, fit, (ic, it))
-    return best
+def _fit_at(tgt, cur, phi, cfg):
+    """Match the current features turned by φ, fit: (fitted φ, fit, pairs) or None."""
+    turned = turn_features(cur, phi)
+    ic, it = match(turned, tgt, cfg)
+    fit = joint_fit(tgt, turned, ic, it, cfg)
+    if fit is None:
+        return None
+    return (phi + fit["dphi_deg"]) % 360.0, fit, (ic, it)
+
+
+def _merge(fits, got, cfg):
+    """Add a fit to the list unless one within rot_merge_deg is there (keep the better)."""
+    for k, f in enumerate(fits):
+        if abs(wrap180(got[0] - f[0])) < cfg.rot_merge_deg:
+            if got[1]["support"] > f[1]["support"]:
+                fits[k] = got
+            return False
+    fits.append(got)
+    return True
 
 
 # --- 3. the choice -------------------------------------------------------------------------------
@@ -336,19 +344,21 @@ def estimate(target, current, cfg=DEFAULT, target_scan=None, current_scan=None):
         return Rotation(None, None, False, "no feature of the current scan matches any of the target's (edge sign, gradient,"
                         " intensities)",
                         candidates=0)
+    starts = [(phi0 + off) % 360.0 for phi0 in cands[:cfg.rot_max_basins]
+              for off in cfg.rot_basin_offsets_deg]
     fits = []
-    for phi0 in cands[:cfg.rot_max_basins]:
-        got = _basin_fit(target, current, phi0, cfg)
-        if got is None:
-            continue
-        phi, fit, pairs = got
-        # a basin that converged onto one already fitted is the same answer
-        if any(abs(wrap180(phi - f[0])) < cfg.rot_merge_deg for f in fits):
-            k = next(i for i, f in enumerate(fits) if abs(wrap180(phi - f[0])) < cfg.rot_merge_deg)
-            if fit["support"] > fits[k][1]["support"]:
-                fits[k] = (phi, fit, pairs)
-            continue
-        fits.append((phi, fit, pairs))
+    for phi0 in starts:
+        got = _fit_at(target, current, phi0, cfg)
+        if got is not None:
+            _merge(fits, got, cfg)
+    # further rounds match again at each distinct fitted φ (starts that converged together once)
+    for _ in range(cfg.rot_rounds - 1):
+        again = []
+        for phi, _fit, _pairs in fits:
+            got = _fit_at(target, current, phi, cfg)
+            if got is not None:
+                _merge(again, got, cfg)
+        fits = again
     n_tried = min(len(cands), cfg.rot_max_basins)
     if not fits:
         return Rotation(None, None, False, "too few matched pairs to fix the rotation",

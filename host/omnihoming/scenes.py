@@ -29,6 +29,7 @@ class ScenePair:
     truth_alpha_deg: float
     room_seed: int
     world: object = None  # the boards.virtual.world.World (for calibration's true ranges)
+    truth_rotation_deg: float = 0.0  # φ = current heading − target heading (ccw, degrees)
 
 
 def _fw():
@@ -83,6 +84,47 @@ def generate_pairs(n, seed, keep_world=False, min_baseline_mm=300.0, max_baselin
                                  room, w if keep_world else None))
         room += 1
     return out
+
+
+def turned_pairs(n, seed, heading_seed=None, **kw):
+    """``n`` ScenePairs as ``generate_pairs(n, seed)``, with the robot turned between the scans:
+    the current place is scanned at a heading uniform in [0, 360) (hundredths of a degree, drawn
+    from ``heading_seed``, default ``seed``), rendered by the simulator at that heading; the target
+    at heading 0. Same rooms, places and noise streams as the aligned pairs of that seed."""
+    import random
+
+    rng = random.Random(seed if heading_seed is None else heading_seed)
+    out = []
+    for sp in generate_pairs(n, seed, keep_world=True, **kw):
+        h = rng.randrange(36000) / 100.0
+        meta = sp.current.meta
+        pose = (meta["pose"]["x_mm"], meta["pose"]["y_mm"])
+        cs = scan_at(sp.world, pose, meta["noise_seed"], name=meta["scene"], heading_deg=h)
+        out.append(ScenePair(sp.target, cs, sp.truth_l_mm, sp.truth_alpha_deg, sp.room_seed, None, h))
+    return out
+
+
+def rolled_scan(scan, turn_deg):
+    """The scan a robot turned by ``turn_deg`` (a whole number of degrees) would have recorded,
+    made by rolling the raw profiles (sample k of the result is sample k + turn of the input) and
+    extracting the features again with the firmware's edge code."""
+    from omnihoming.scanfile import Feature, Scan
+
+    _world, _sensors, edges = _fw()
+    from array import array
+
+    k_i = int(round(turn_deg / scan.intensity_step_deg))
+    k_r = int(round(turn_deg / scan.range_step_deg))
+    n_i, n_r = len(scan.intensity), len(scan.ranges_mm)
+    inten = array("H", (scan.intensity[(i + k_i) % n_i] for i in range(n_i)))
+    ranges = array("H", (scan.ranges_mm[(i + k_r) % n_r] for i in range(n_r)))
+    meta = dict(scan.meta)
+    if isinstance(meta.get("pose"), dict):
+        meta["pose"] = dict(meta["pose"], heading_deg=(meta["pose"].get("heading_deg", 0.0)
+                                                       + turn_deg) % 360.0)
+    return Scan(intensity=list(inten), intensity_step_deg=scan.intensity_step_deg,
+                ranges_mm=list(ranges), range_step_deg=scan.range_step_deg, max_mm=scan.max_mm,
+                features=[Feature.from_record(r) for r in edges.extract(inten, ranges)], meta=meta)
 
 
 def default_world_pair(noise_seed=1):

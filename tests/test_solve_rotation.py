@@ -1,0 +1,197 @@
+"""The robot turned between the scans: φ from the scans alone, every answer in the right frame.
+
+Metamorphic: turning the current scan by ψ (its landmarks then appear at θ − ψ) is the same scene
+seen by a robot turned by ψ more, so l and the target-frame α must not change and rotation_deg must
+grow by exactly ψ. The fit uses θ_c only through θ_c + φ, so the turned scan's optimum is the
+original's shifted by ψ; what is left is the fit's convergence (steps below 1e-7 rad, 6e-6°) and
+the arithmetic's rounding: the tolerances below are 10× that (1e-4° in φ and α, 1e-3 mm in l at
+l ≈ 670 mm, i.e. l · 1e-4° in radians ≈ 1.2e-3 mm).
+"""
+
+import json
+import subprocess
+import sys
+
+import pytest
+
+from omnihoming import rotation, scenes
+from omnihoming.scanfile import Feature, Scan, save_scan
+from omnihoming.solve import MODES, solve
+
+from test_core_pipeline import C0, T0, dang, truth, view
+from test_solve_fuzzy import noisy
+
+PHI_TOL_DEG = 1e-4
+L_TOL_MM = 2e-3
+
+
+def _turned(features, psi_deg):
+    """Features of a robot turned by ψ (ccw): every bearing θ − ψ, the gaps unchanged."""
+    return [Feature(**dict(f.__dict__, theta_deg=(f.theta_deg - psi_deg) % 360.0)) for f in features]
+
+
+@pytest.fixture(scope="module")
+def feature_pair():
+    return noisy(view(T0), 21), noisy(view(C0), 22)
+
+
+# across 0/360 both ways, far turns, and bearings that are no multiple of any sample step
+@pytest.mark.parametrize("psi_deg", [0.0137, -0.0513, 90.0, 179.993, 243.21, 359.977])
+def test_turning_the_current_features_shifts_rotation_only(feature_pair, psi_deg):
+    tgt, cur = feature_pair
+    base = {m: solve(tgt, cur, m) for m in ("robust", "fuzzy")}
+    for m in ("robust", "fuzzy"):
+        got = solve(tgt, _turned(cur, psi_deg), m)
+        assert got.answerable and got.rotation.fixed
+        assert abs(dang(got.rotation_deg, base[m].rotation_deg + psi_deg)) < PHI_TOL_DEG
+        assert got.l_mm == pytest.approx(base[m].l_mm, abs=L_TOL_MM)
+        assert abs(dang(got.alpha_deg, base[m].alpha_deg)) < PHI_TOL_DEG
+        # the home heading is in the current frame: it turns by −ψ
+        assert abs(dang(got.home_heading_deg, base[m].home_heading_deg - psi_deg)) < PHI_TOL_DEG
+    assert 0.0 <= got.rotation_deg < 360.0
+
+
+def test_every_mode_answers_a_turned_feature_pair_in_the_targets_frame(feature_pair):
+    # exact-geometry landmarks with 15 mm / 0.1° noise, the current robot turned by 123.4°: each
+    # mode's answer is within the aligned test's bounds of the truth (30 mm, 3°), φ within 0.2°
+    tgt, cur = feature_pair
+    l_true, a_true = truth(T0, C0)
+    for m in MODES:
+        sol = solve(tgt, _turned(cur, 123.4), m)
+        assert sol.answerable, (m, sol.reason)
+        assert abs(dang(sol.rotation_deg, 123.4)) < 0.2
+        assert abs(sol.l_mm - l_true) < 30.0 and abs(dang(sol.alpha_deg, a_true)) < 3.0
+        assert sol.rotation.sigma_deg > 0
+
+
+def test_array_rolled_profiles_shift_rotation_by_the_roll():
+    # Raw profiles rolled by k whole degrees (10k intensity samples, k range samples): the edge code
+    # sees the same circular signal, so its features turn by exactly k and so does φ.
+    sp = scenes.default_world_pair(noise_seed=3)
+    base = solve(sp.target, sp.current, "robust")
+    for k in (1, 200, 359):
+        rolled = scenes.rolled_scan(sp.current, k)
+        got = solve(sp.target, rolled, "robust")
+        assert abs(dang(got.rotation_deg, base.rotation_deg + k)) < PHI_TOL_DEG
+        assert got.l_mm == pytest.approx(base.l_mm, abs=L_TOL_MM)
+        assert abs(dang(got.alpha_deg, base.alpha_deg)) < PHI_TOL_DEG
+
+
+def test_a_scan_rendered_at_a_heading_is_solved_with_that_rotation():
+    # the default world's experiment (67 cm at 244°) with the robot turned by 90° between the scans,
+    # rendered by the simulator at that heading: φ within 0.2°, l and α as the aligned bounds
+    sp = scenes.default_world_pair(noise_seed=1)
+    w = sp.world
+    pose = (sp.current.meta["pose"]["x_mm"], sp.current.meta["pose"]["y_mm"])
+    cur = scenes.scan_at(w, pose, sp.current.meta["noise_seed"], heading_deg=90.0)
+    sol = solve(sp.target, cur, "robust")
+    assert abs(dang(sol.rotation_deg, 90.0)) < 0.2
+    assert abs(sol.l_mm - 670.0) < 30.0 and abs(dang(sol.alpha_deg, 244.0)) < 2.0
+    assert abs(dang(sol.home_heading_deg, 244.0 + 180.0 - 90.0)) < 2.0
+
+
+def _corridor_world():
+    """A 6 × 1.6 m corridor, point-symmetric about its middle (3000, 800): each wall's panels
+    repeat on the opposite wall run the other way, so the view from the middle turned by 180° is
+    the same view."""
+    from omnihoming import fw  # noqa: F401
+    from omnihoming_fw.boards.virtual import world
+
+    long_panels = [[700, 0.2], [500, 0.8], [900, 0.35], [400, 0.9], [1300, 0.15], [600, 0.7]]
+    short_panels = [[500, 0.3], [300, 0.85]]
+    return world.World.from_dict({"walls": [
+        {"from": [0, 0], "to": [6000, 0], "albedo": 0.5, "panels": long_panels},
+        {"from": [6000, 0], "to": [6000, 1600], "albedo": 0.6, "panels": short_panels},
+        {"from": [6000, 1600], "to": [0, 1600], "albedo": 0.5, "panels": long_panels},
+        {"from": [0, 1600], "to": [0, 0], "albedo": 0.6, "panels": short_panels},
+    ]})
+
+
+def _homing(*args):
+    return subprocess.run([sys.executable, "-m", "omnihoming", *args], capture_output=True, text=True)
+
+
+def test_symmetric_corridor_seen_from_its_middle_cannot_fix_rotation(tmp_path):
+    # From the middle the target scan repeats every 180°: "turned by φ, moved by d" and "turned by
+    # φ + 180°, moved by −d" explain the current scan equally well, so no φ may be given.
+    w = _corridor_world()
+    t = scenes.scan_at(w, (3000.0, 800.0), noise_seed=5)
+    c = scenes.scan_at(w, (3400.0, 900.0), noise_seed=6, heading_deg=30.0)
+    save_scan(tmp_path / "t.json", t)
+    save_scan(tmp_path / "c.json", c)
+    proc = _homing("solve", str(tmp_path / "t.json"), str(tmp_path / "c.json"), "--json")
+    assert proc.returncode == 0, proc.stderr
+    doc = json.loads(proc.stdout)
+    assert doc["rotation_fixed"] is False and doc["rotation_deg"] is None
+    assert doc["answerable"] is False and doc["l_mm"] is None and doc["alpha_deg"] is None
+    assert "rotation" in doc["reason"]
+    # the same corridor seen from off its middle is not symmetric: φ is fixed there
+    t2 = scenes.scan_at(w, (1500.0, 500.0), noise_seed=7)
+    c2 = scenes.scan_at(w, (1900.0, 700.0), noise_seed=8, heading_deg=30.0)
+    sol = solve(t2, c2, "robust")
+    assert sol.rotation.fixed and abs(dang(sol.rotation_deg, 30.0)) < 0.5
+
+
+@pytest.fixture(scope="module")
+def default_scans(tmp_path_factory):
+    d = tmp_path_factory.mktemp("scans")
+    sp = scenes.default_world_pair(noise_seed=2)
+    save_scan(d / "t.json", sp.target)
+    # inside a box of the default world: the scan sees the box's inner faces a few cm away
+    save_scan(d / "box.json", scenes.scan_at(sp.world, (3474.0, 4434.0), noise_seed=9))
+    return d, sp
+
+
+def test_identical_scans_say_here_with_no_bearing_through_the_cli(default_scans):
+    d, sp = default_scans
+    proc = _homing("solve", str(d / "t.json"), str(d / "t.json"), "--json", "--mode", "robust")
+    assert proc.returncode == 0, proc.stderr
+    doc = json.loads(proc.stdout)
+    assert doc["answerable"] is True and doc["here"] is True
+    assert doc["alpha_deg"] is None and doc["home_heading_deg"] is None
+    assert doc["l_mm"] == pytest.approx(0.0, abs=1e-6)  # every pair's vector is exactly 0
+    assert doc["in_words"].startswith("here")
+    # the paper's modes too (in process): every pair's l̃ reaches 0, its core is exactly 0
+    for mode in ("fuzzy", "singleton", "measured"):
+        sol = solve(sp.target, sp.target, mode)
+        assert sol.answerable and sol.here and sol.alpha_deg is None
+        assert sol.l_mm == pytest.approx(0.0, abs=1e-6)
+
+
+def test_one_pair_gives_no_answer_through_the_cli(tmp_path):
+    # One landmark in common: two equations for three unknowns (φ, C − T), so no answer.
+    one = [(3000, 500, 1.5, -0.8, 0.9)]
+    for name, pos in (("t", T0), ("c", C0)):
+        save_scan(tmp_path / ("%s.json" % name), Scan(features=view(pos, landmarks=one)))
+    proc = _homing("solve", str(tmp_path / "t.json"), str(tmp_path / "c.json"), "--json")
+    assert proc.returncode == 0, proc.stderr
+    doc = json.loads(proc.stdout)
+    assert doc["answerable"] is False and doc["l_mm"] is None
+    assert doc["rotation_fixed"] is False and "too few" in doc["reason"]
+    for mode in MODES:
+        sol = solve(view(T0, landmarks=one), view(C0, landmarks=one), mode)
+        assert not sol.answerable and sol.l_mm is None
+
+
+def test_a_pose_inside_a_box_gives_no_confident_answer_through_the_cli(default_scans):
+    d, _sp = default_scans
+    proc = _homing("solve", str(d / "t.json"), str(d / "box.json"), "--json", "--mode", "robust")
+    assert proc.returncode == 0, proc.stderr
+    doc = json.loads(proc.stdout)
+    assert doc["answerable"] is False and doc["l_mm"] is None
+
+
+def test_turn_words_follow_the_sign_convention():
+    from omnihoming.solve import turn_words
+
+    assert turn_words(35.2) == "turn 35° left"        # ccw positive = left
+    assert turn_words(-35.2) == "turn 35° right"
+    assert turn_words(324.8) == "turn 35° right"      # 324.8° ccw is 35.2° cw
+    assert turn_words(0.3) == "no turn"
+    assert turn_words(180.2) == "turn round (180°)"
+
+
+def test_compass_baseline_finds_a_pure_turn():
+    # the same scan with its arrays rolled by 37°: no parallax, the correlation peak is the turn
+    sp = scenes.default_world_pair(noise_seed=1)
+    assert rotation.compass(sp.target, scenes.rolled_scan(sp.target, 37)) == pytest.approx(37.0, abs=1e-9)
