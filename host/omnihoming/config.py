@@ -116,23 +116,12 @@ class MethodConfig:
     #: Basins: the (φ, C − T) vote's φ grid, degrees (a landmark 3 m away moves 52 mm for half a
     #: step: within the vote's 3×3 cells of 100 mm)
     rot_hough_step_deg: float = 2.0
-    #: Basins: peaks kept from each profile correlation (intensity 0.1°, range 1°) ...
-    rot_profile_peaks: int = 3
-    #: ... and from the edge-set histogram of θ_t − θ_c.
-    rot_feature_peaks: int = 4
-    #: Peaks of one correlation closer than this are one basin, degrees (parallax of a 1.5 m
-    #: baseline moves a landmark 2 m away by up to ~40°, but the peak of a whole profile by a few).
+    #: Peaks of the vote closer than this are one basin, degrees.
     rot_peak_sep_deg: float = 4.0
-    #: Basins (from different correlations) closer than this are merged, degrees; also the
-    #: distance under which two fitted φ are one answer.
+    #: Two fitted φ closer than this are one answer, degrees.
     rot_merge_deg: float = 1.5
     #: Basins fitted at most (strongest first).
     rot_max_basins: int = 6
-    #: Edge-set histogram: bin width and Gaussian smoothing σ, degrees; a feature pair votes when
-    #: edge sign and gradient agree (match_delta_g) and |ΔI_l| + |ΔI_r| < rot_feature_epsilon.
-    rot_hist_bin_deg: float = 0.5
-    rot_hist_smooth_deg: float = 2.0
-    rot_feature_epsilon: float = 1.2
     #: Only basins whose vote reaches this share of the best basin's are fitted.
     rot_basin_min_score: float = 0.5
     #: Each basin is fitted from its centre and from these offsets, degrees: a fit started a grid
@@ -140,8 +129,8 @@ class MethodConfig:
     rot_basin_offsets_deg: tuple = (0.0, -2.0, 2.0)
     #: Match-and-fit rounds per basin (the second matches at the fitted φ).
     rot_rounds: int = 2
-    #: The joint fit's biweight cut-off starts this many times wider than robust_c (a basin's
-    #: centre is a few degrees off, i.e. centimetres per landmark), then robust_c.
+    #: The joint fit's biweight cut-off starts these many times wider than its final value (a
+    #: basin's centre is up to a degree off: centimetres per landmark), then stays at the final.
     rot_anneal: tuple = (8.0, 4.0, 2.0)
     #: The pairs' covariances (from their fuzzy spreads) understate the scatter of their vectors
     #: by about robust_sigma_scale; the joint fit's biweight cut-off is robust_c × this, so a pair
@@ -155,8 +144,13 @@ class MethodConfig:
     #: support makes φ ambiguous: no answer.
     rot_distinct_deg: float = 5.0
     rot_ambiguity_ratio: float = 0.9
-    #: σ_φ = this × the joint fit's σ (χ²-scaled); calibrated (docs/ROTATION.md).
-    rot_sigma_scale: float = 1.0
+    #: Among near-tied φ, one whose profiles' correlation (intensity + range coefficients, each in
+    #: [−1, 1]) beats every other tied one's by this much is taken; otherwise φ is ambiguous.
+    rot_profile_margin: float = 0.05
+    #: σ_φ = this × the joint fit's σ (χ²-scaled): calibrated so that 95 % of the calibration
+    #: scenes' rotation errors lie within 2σ_φ (at 1.0 the 95th percentile of |error| / σ was 3.4;
+    #: docs/ROTATION.md).
+    rot_sigma_scale: float = 1.7
 
     # --- "here" (beyond the paper) --------------------------------------------------------------
     #: A fused distance within this many of its σ of 0 is "here": no bearing is given.

@@ -145,11 +145,14 @@ def home_to(dev, name, target_scan, mover, tolerance_mm=20.0, max_steps=8, mode=
         if not sol.answerable:
             say("step %d: no answer (%s)" % (i, sol.reason))
             return _finish(dev, name, False, "no answer: %s" % sol.reason, steps, target_xy)
-        say("step %d: %.0f mm at %.1f deg from %s%s" % (
-            i, sol.l_mm, sol.alpha_deg, name,
+        say("step %d: %.0f mm at %s deg from %s%s" % (
+            i, sol.l_mm, "-" if sol.alpha_deg is None else "%.1f" % sol.alpha_deg, name,
             "" if truth is None else " (truth: %.0f mm)" % truth))
         if sol.l_mm <= tolerance_mm:
             return _finish(dev, name, True, "within %.0f mm" % tolerance_mm, steps, target_xy)
+        if sol.home_heading_deg is None:  # "here": closer than the uncertainty, no direction
+            return _finish(dev, name, False, "within the uncertainty of %s (%.0f mm) but no direction"
+                           % (name, sol.l_mm), steps, target_xy)
         mover.move(sol.home_heading_deg, sol.l_mm)
         step.moved_mm = sol.l_mm
     return _finish(dev, name, False, "step limit (%d) reached" % max_steps, steps, target_xy)

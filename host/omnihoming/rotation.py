@@ -5,21 +5,23 @@ here (h: the world bearing of each scan's index mark), so θ_c + φ is its beari
 frame, φ = h_c − h_t (counter-clockwise, degrees, [0, 360)). No heading sensor, no odometry, no guess
 (docs/ROTATION.md says why this method and what it costs):
 
-1. **Basins.** Candidate values of φ from three circular cross-correlations, each computed by FFT:
-   the 0.1° intensity profiles, the 1° range profiles (when the files carry them) and the edge sets
-   (every pair of features with the same edge sign, a similar gradient and similar intensities on
-   both sides votes for θ_t − θ_c, smoothed), so a file holding features only still gives basins.
-   The strongest few peaks of each are kept; parallax shifts each peak by a few degrees.
+1. **Basins.** Candidate values of φ from a vote over (φ, C − T): every pair of alike features
+   (same edge sign, similar gradient, intensities and range: matching's steps 2–3) votes, for each
+   φ on a 2° grid, for the vector r_t·u(θ_t) − r_c·u(θ_c + φ); the pairs of true landmarks agree
+   on one cell only near the true φ and translation, so the vote is not biased by parallax (a
+   compass that correlates the profiles is). Features alone suffice (a file may hold only those).
 2. **Joint fit in each basin.** The current features are turned by the candidate, matched as for an
    aligned pair (``match.match``), and (φ, C − T) are fitted together over the matched pairs:
    each pair says r_t·u(θ_t) − r_c·u(θ_c + φ) = C − T, with the pair's covariance from its fuzzy
    spreads (as in robust fusion), iteratively reweighted with Tukey's biweight (cut-off annealed
    from wide to ``robust_c``). Bearings are precise to ~0.05°, ranges to centimetres: the
    covariance weighs them so. Then matching and fit run once more at the fitted φ.
-3. **Choice.** The basin whose fit keeps the most consistent pairs (sum of biweights) wins. When a
-   distinct basin (farther than ``rot_distinct_deg``) keeps nearly as many (``rot_ambiguity_ratio``)
-   the scans cannot fix φ (a symmetric corridor seen from its middle): the answer says so and
-   carries no φ. Fewer than ``rot_min_pairs`` consistent pairs cannot fix it either.
+3. **Choice.** The basin whose fit keeps the most consistent pairs (sum of biweights) wins. When
+   distinct basins (farther apart than ``rot_distinct_deg``) keep nearly as many
+   (``rot_ambiguity_ratio``), the profiles decide if they can: the tied φ at which the intensity
+   and range profiles correlate clearly best (by ``rot_profile_margin``). Otherwise the scans
+   cannot fix φ (a symmetric corridor seen from its middle): the answer says so and carries no φ.
+   Fewer than ``rot_min_pairs`` consistent pairs cannot fix it either.
 
 φ̃ is a symmetric fuzzy number: centre φ̂, σ from the fit's covariance (scaled by the residuals' χ²
 and ``rot_sigma_scale``); ``solve`` adds it to every θ_c's spread.
@@ -144,29 +146,26 @@ def _profile_peaks(target_scan, current_scan, kind, n_peaks, sep_deg):
     return _peaks(circular_xcorr(a, b), st, n_peaks, sep_deg)
 
 
-def _feature_peaks(tgt, cur, cfg):
-    """Basins from the edge sets: like features vote for θ_t − θ_c on a circular histogram."""
-    if len(tgt["theta_deg"]) == 0 or len(cur["theta_deg"]) == 0:
-        return []
-    g_c = cur["g"][:, None]
-    g_t = tgt["g"][None, :]
-    ok = (np.abs(g_c - g_t) < cfg.match_delta_g) & (g_c * g_t > 0)
-    cost = (np.abs(cur["i_l"][:, None] - tgt["i_l"][None, :])
-            + np.abs(cur["i_r"][:, None] - tgt["i_r"][None, :]))
-    ok &= cost < cfg.rot_feature_epsilon
-    ci, tj = np.nonzero(ok)
-    if len(ci) == 0:
-        return []
-    nbins = int(round(360.0 / cfg.rot_hist_bin_deg))
-    delta = (tgt["theta_deg"][tj] - cur["theta_deg"][ci]) % 360.0
-    w = 1.0 - cost[ci, tj] / cfg.rot_feature_epsilon
-    hist = np.bincount((delta / cfg.rot_hist_bin_deg).astype(int) % nbins, weights=w, minlength=nbins)
-    # circular Gaussian smoothing (a product of spectra)
-    k = np.arange(nbins)
-    k = np.minimum(k, nbins - k) * cfg.rot_hist_bin_deg
-    kernel = np.exp(-0.5 * (k / cfg.rot_hist_smooth_deg) ** 2)
-    smooth = np.fft.irfft(np.fft.rfft(hist) * np.fft.rfft(kernel), n=nbins)
-    return _peaks(smooth, cfg.rot_hist_bin_deg, cfg.rot_feature_peaks, cfg.rot_peak_sep_deg)
+def _profile_evidence(target_scan, current_scan):
+    """φ ↦ the sum of the intensity and range profiles' correlation coefficients at φ (each in
+    [−1, 1]), or None when the scans carry no profiles."""
+    parts = []
+    for kind in ("intensity", "range"):
+        pt, st = _profile(target_scan, kind)
+        pc, sc = _profile(current_scan, kind)
+        if pt is None or pc is None or len(pt) != len(pc) or abs(st - sc) > 1e-9:
+            continue
+        a, b = _normalised(pc), _normalised(pt)
+        if a is None or b is None:
+            continue
+        parts.append((circular_xcorr(a, b) / len(a), st))
+    if not parts:
+        return None
+
+    def at(phi):
+        return sum(float(c[int(round(phi / st)) % len(c)]) for c, st in parts)
+
+    return at
 
 
 def _hough_peaks(tgt, cur, cfg):
@@ -213,23 +212,11 @@ def _hough_peaks(tgt, cur, cfg):
     return _peaks(score, 360.0 / k_phi, cfg.rot_max_basins, cfg.rot_peak_sep_deg)
 
 
-def basins(tgt, cur, target_scan=None, current_scan=None, cfg=DEFAULT):
-    """Candidate φ values (degrees), strongest evidence first, duplicates within
-    ``rot_peak_sep_deg`` merged."""
-    found = _hough_peaks(tgt, cur, cfg)
-    if found:
-        # a basin far weaker than the best cannot end up nearly as good (the ambiguity test)
-        return [p for p, s in found if s >= cfg.rot_basin_min_score]
-    found += _profile_peaks(target_scan, current_scan, "intensity", cfg.rot_profile_peaks,
-                            cfg.rot_peak_sep_deg)
-    found += _feature_peaks(tgt, cur, cfg)
-    found += _profile_peaks(target_scan, current_scan, "range", cfg.rot_profile_peaks,
-                            cfg.rot_peak_sep_deg)
-    out = []
-    for phi, s in sorted(found, key=lambda x: -x[1]):
-        if all(abs(wrap180(phi - p)) >= cfg.rot_merge_deg for p in out):
-            out.append(phi)
-    return out
+def basins(tgt, cur, cfg=DEFAULT):
+    """Candidate φ values (degrees) from the (φ, C − T) vote, strongest first; a basin far weaker
+    than the best (below ``rot_basin_min_score`` of its vote) cannot end up nearly as good, so it
+    is not fitted."""
+    return [p for p, s in _hough_peaks(tgt, cur, cfg) if s >= cfg.rot_basin_min_score]
 
 
 # --- 2. the joint fit ----------------------------------------------------------------------------
@@ -339,7 +326,7 @@ def _merge(fits, got, cfg):
 def estimate(target, current, cfg=DEFAULT, target_scan=None, current_scan=None):
     """φ from two scans' feature arrays (``match.feature_arrays`` dicts); the ``Scan`` objects, when
     given, add their profiles' evidence. → ``Rotation``."""
-    cands = basins(target, current, target_scan, current_scan, cfg)
+    cands = basins(target, current, cfg)
     if not cands:
         return Rotation(None, None, False, "no feature of the current scan matches any of the target's (edge sign, gradient,"
                         " intensities)",
@@ -364,6 +351,18 @@ def estimate(target, current, cfg=DEFAULT, target_scan=None, current_scan=None):
         return Rotation(None, None, False, "too few matched pairs to fix the rotation",
                         candidates=n_tried)
     fits.sort(key=lambda f: (-f[1]["support"], f[1]["chi2"]))
+    # Near-ties in support (weak scenes: three or four pairs fit any of several φ) are broken by the
+    # profiles: the tied φ at which the intensity and range profiles correlate clearly best wins.
+    top = fits[0][1]["support"]
+    tied = [f for f in fits if f[1]["support"] >= cfg.rot_ambiguity_ratio * top]
+    evidence = _profile_evidence(target_scan, current_scan)
+    if len(tied) > 1 and evidence is not None:
+        scored = sorted(tied, key=lambda f: -evidence(f[0]))
+        rest = [f for f in scored[1:] if abs(wrap180(f[0] - scored[0][0])) > cfg.rot_distinct_deg]
+        if all(evidence(scored[0][0]) - evidence(f[0]) >= cfg.rot_profile_margin for f in rest):
+            fits = [scored[0]] + [f for f in fits if f is not scored[0]]
+            fits = [fits[0]] + [f for f in fits[1:] if f[1]["support"] < cfg.rot_ambiguity_ratio * top
+                                or abs(wrap180(f[0] - fits[0][0])) <= cfg.rot_distinct_deg]
     phi, fit, pairs = fits[0]
     alt = next((f for f in fits[1:] if abs(wrap180(f[0] - phi)) > cfg.rot_distinct_deg), None)
     alt_deg = alt[0] if alt else None
@@ -376,7 +375,7 @@ def estimate(target, current, cfg=DEFAULT, target_scan=None, current_scan=None):
         rot.fixed = False
         rot.reason = ("only %.1f consistent matched pair(s): too few to fix the rotation"
                       % fit["support"])
-    elif alt is not None and alt_support >= cfg.rot_ambiguity_ratio * fit["support"]:
+    elif alt is not None and alt_support >= cfg.rot_ambiguity_ratio * top:
         rot.fixed = False
         rot.reason = ("two rotations fit about equally well (%.1f° with %.1f pairs, %.1f° with %.1f):"
                       " the scans cannot fix the rotation (a symmetric place?)"

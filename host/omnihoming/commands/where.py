@@ -19,7 +19,7 @@ def run(args):
     from omnihoming.acquire import take_scan
     from omnihoming.device import close_device
     from omnihoming.homing import errors_for
-    from omnihoming.solve import solve
+    from omnihoming.solve import home_words, solve
 
     with _common.library(args, create=False) as lib:
         target = _common.target_scan(lib, args.name)
@@ -41,8 +41,13 @@ def run(args):
         print("%s: no answer (%s)" % (args.name, sol.reason))
         return 0
     unc = sol.uncertainty
-    print("%s is %.0f mm away; here is at %.1f deg from it: head %.1f deg to return"
-          % (args.name, sol.l_mm, sol.alpha_deg, sol.home_heading_deg))
+    if sol.here:
+        print("%s: %s" % (args.name, home_words(sol)))
+        return 0
+    print("%s is %.0f mm away; here is at %.1f deg from it (in its frame); the robot is turned"
+          " %.1f deg from it: head %.1f deg to return" % (args.name, sol.l_mm, sol.alpha_deg,
+                                                         sol.rotation_deg, sol.home_heading_deg))
+    print("  %s" % home_words(sol))
     if unc.get("l_sigma_mm") is not None:
         print("  uncertainty: +-%.0f mm, +-%.1f deg (%d pairs)"
               % (unc["l_sigma_mm"], unc.get("alpha_sigma_deg") or 0.0, unc.get("pairs_used", 0)))
