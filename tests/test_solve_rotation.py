@@ -14,9 +14,14 @@ import sys
 
 import pytest
 
-from omnihoming import rotation, scenes
+from omnihoming import fw  # noqa: F401  (registers omnihoming_fw)
+from omnihoming.evaluation import scenes
+from omnihoming.method import rotation
+from omnihoming.method.solve import MODES, solve
+from omnihoming.report import turn_words
 from omnihoming.scanfile import Feature, Scan, save_scan
-from omnihoming.solve import MODES, solve
+
+from omnihoming_fw.boards.virtual import world
 
 from test_core_pipeline import C0, T0, dang, truth, view
 from test_solve_fuzzy import noisy
@@ -94,9 +99,6 @@ def _corridor_world():
     """A 6 × 1.6 m corridor, point-symmetric about its middle (3000, 800): each wall's panels
     repeat on the opposite wall run the other way, so the view from the middle turned by 180° is
     the same view."""
-    from omnihoming import fw  # noqa: F401
-    from omnihoming_fw.boards.virtual import world
-
     long_panels = [[700, 0.2], [500, 0.8], [900, 0.35], [400, 0.9], [1300, 0.15], [600, 0.7]]
     short_panels = [[500, 0.3], [300, 0.85]]
     return world.World.from_dict({"walls": [
@@ -182,8 +184,6 @@ def test_a_pose_inside_a_box_gives_no_confident_answer_through_the_cli(default_s
 
 
 def test_turn_words_follow_the_sign_convention():
-    from omnihoming.solve import turn_words
-
     assert turn_words(35.2) == "turn 35° left"        # ccw positive = left
     assert turn_words(-35.2) == "turn 35° right"
     assert turn_words(324.8) == "turn 35° right"      # 324.8° ccw is 35.2° cw

@@ -21,9 +21,12 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from omnihoming import fuzzify, fusion, rotation as rotation_mod
-from omnihoming.config import DEFAULT
-from omnihoming.match import feature_arrays, match
+from omnihoming.errors import BadInput
+from omnihoming.method import fusion, fuzzify, fuzzy
+from omnihoming.method import rotation as rotation_mod
+from omnihoming.method.config import DEFAULT
+from omnihoming.method.geometry import pair_polar, pair_vectors_mm
+from omnihoming.method.match import feature_arrays, match
 
 MODES = ("fuzzy", "singleton", "measured", "robust")
 PAPER_MODES = ("measured", "singleton", "fuzzy")
@@ -97,29 +100,12 @@ def _r(v, nd=4):
     return round(v, nd) if math.isfinite(v) else None
 
 
-def _as_arrays(scan):
+def as_arrays(scan):
+    """A scan (``Scan``, a list of ``Feature`` or ``feature_arrays`` dict) as feature arrays."""
     if isinstance(scan, dict):
         return scan
     features = getattr(scan, "features", scan)
     return feature_arrays(features or [])
-
-
-def crisp_pairs(r_t, r_c, theta_t_deg, theta_c_deg):
-    """Eq. 3.1 on crisp values: (l_mm, α_deg in [0, 360)) arrays; α NaN where l = 0."""
-    tt = np.radians(theta_t_deg)
-    tc = np.radians(theta_c_deg)
-    x = r_t * np.cos(tt) - r_c * np.cos(tc)
-    y = r_t * np.sin(tt) - r_c * np.sin(tc)
-    l = np.hypot(x, y)
-    a = np.where(l > 0, np.degrees(np.arctan2(y, x)) % 360.0, np.nan)
-    return l, a
-
-
-def crisp_vectors_mm(r_t, r_c, theta_t_deg, theta_c_deg):
-    """Eq. 2.1 as vectors C − T, shape (n, 2)."""
-    tt = np.radians(theta_t_deg)
-    tc = np.radians(theta_c_deg)
-    return np.stack([r_t * np.cos(tt) - r_c * np.cos(tc), r_t * np.sin(tt) - r_c * np.sin(tc)], axis=-1)
 
 
 def levels_for(cfg):
@@ -132,8 +118,6 @@ def fuzzy_pairs(numbers, cfg=DEFAULT):
     Returns (l_coa, α_coa (NaN when undefined at every level), levels, l_lo, l_hi, a_lo, a_hi,
     a_defined), the cut arrays of shape (n_pairs, n_levels).
     """
-    from omnihoming import fuzzy
-
     # fuzzy.py takes (P, 3) arrays of (m, a, b).
     r_t, r_c, th_t, th_c = (np.stack(x, axis=1) for x in numbers)
     levels = levels_for(cfg)
@@ -155,7 +139,7 @@ def _sigma(number):
 def estimate_rotation(target, current, cfg=DEFAULT):
     """φ of the current scan's frame against the target's (``rotation.estimate``), using the
     profiles when ``target`` and ``current`` are ``Scan``s that carry them."""
-    return rotation_mod.estimate(_as_arrays(target), _as_arrays(current), cfg,
+    return rotation_mod.estimate(as_arrays(target), as_arrays(current), cfg,
                                  target_scan=target if hasattr(target, "intensity") else None,
                                  current_scan=current if hasattr(current, "intensity") else None)
 
@@ -176,12 +160,10 @@ def solve(target, current, mode="fuzzy", cfg=DEFAULT, pairs=None, details=True, 
     exact cuts + COA by a peer's (``omnihoming.peers``), for the bench; it implies ``details`` false.
     """
     if mode not in MODES:
-        from omnihoming.errors import BadInput
-
         raise BadInput("unknown mode %r (choose from %s)" % (mode, ", ".join(MODES)))
     rot = rotation if rotation is not None else estimate_rotation(target, current, cfg)
-    tgt = _as_arrays(target)
-    cur = _as_arrays(current)
+    tgt = as_arrays(target)
+    cur = as_arrays(current)
     if not rot.fixed:
         sol = _unanswerable(mode, "cannot fix the rotation between the scans: %s" % rot.reason,
                             cur, tgt)
@@ -213,7 +195,7 @@ def solve(target, current, mode="fuzzy", cfg=DEFAULT, pairs=None, details=True, 
         a_pair = a_pair % 360.0
         l_sig = a_sig = None
     elif mode == "measured":
-        l_pair, a_pair = crisp_pairs(r_t[0], r_c[0], th_t[0], th_c[0])
+        l_pair, a_pair = pair_polar(r_t[0], r_c[0], th_t[0], th_c[0])
         l_sig = a_sig = None
     else:
         cuts = fuzzy_pairs(numbers, cfg)
@@ -231,7 +213,7 @@ def solve(target, current, mode="fuzzy", cfg=DEFAULT, pairs=None, details=True, 
         # Each pair's vector from the centroids of its fuzzy inputs (m + (b − a)/3), not from the
         # COA of l̃ and α̃: |v| ≥ 0 biases the COA of a short l̃ upwards, the centroids are not.
         cen = [x[0] + (x[2] - x[1]) / 3.0 for x in (r_t, r_c, th_t, th_c)]
-        vec = crisp_vectors_mm(*cen)
+        vec = pair_vectors_mm(*cen)
         covs = fusion.pair_covariances(r_t[0], r_c[0], th_t[0], th_c[0],
                                        (_sigma(r_t), _sigma(r_c), _sigma(th_t), _sigma(th_c)),
                                        floor_mm=cfg.robust_sigma_floor_mm)
@@ -283,48 +265,9 @@ def solve(target, current, mode="fuzzy", cfg=DEFAULT, pairs=None, details=True, 
         n_current=len(cur["theta_deg"]), n_target=len(tgt["theta_deg"]), rotation=rot, here=here)
 
 
-def turn_words(turn_deg):
-    """A relative turn in words: positive is counter-clockwise, i.e. left ("turn 35° left")."""
-    t = (turn_deg + 180.0) % 360.0 - 180.0
-    if abs(t) < 0.5:
-        return "no turn"
-    if abs(abs(t) - 180.0) < 0.5:
-        return "turn round (180°)"
-    return "turn %.0f° %s" % (abs(t), "left" if t > 0 else "right")
-
-
-def home_words(solution):
-    """What the robot should do, in words a person can act on: "turn 35° left, then drive 668 mm"
-    (the turn is relative to the current scan's index mark, the robot's forward direction)."""
-    if not solution.answerable:
-        return "no answer: %s" % solution.reason
-    if solution.here:
-        return "here: within %.0f mm of the place (too close to give a direction)" % max(
-            solution.l_mm, 2.0 * (solution.uncertainty.get("l_sigma_mm") or 0.0))
-    turn = turn_words(solution.home_heading_deg)
-    drive = "drive %.0f mm" % solution.l_mm
-    return drive if turn == "no turn" else "%s, then %s" % (turn, drive)
-
-
 def _unanswerable(mode, reason, cur, tgt):
     unc = {"l_sigma_mm": None, "alpha_sigma_deg": None, "agreement": 0.0, "pairs_used": 0,
            "pairs_effective": 0.0, "pairs_matched": 0}
     return Solution(mode=mode, l_mm=None, alpha_deg=None, home_heading_deg=None, answerable=False,
                     reason=reason, uncertainty=unc, n_current=len(cur["theta_deg"]),
                     n_target=len(tgt["theta_deg"]))
-
-
-def errors_vs_truth(solution, target_xy_mm, current_xy_mm):
-    """(distance error mm, bearing error deg) of a solution against true positions, or None
-    (a "here" answer, which has no bearing, counts its distance as the error along the truth)."""
-    if not solution.answerable or target_xy_mm is None or current_xy_mm is None:
-        return None
-    if solution.alpha_deg is None:
-        return abs(solution.l_mm - math.dist(target_xy_mm, current_xy_mm)), 0.0
-    dx = current_xy_mm[0] - target_xy_mm[0]
-    dy = current_xy_mm[1] - target_xy_mm[1]
-    ex = solution.l_mm * math.cos(math.radians(solution.alpha_deg)) - dx
-    ey = solution.l_mm * math.sin(math.radians(solution.alpha_deg)) - dy
-    true_alpha = math.degrees(math.atan2(dy, dx)) % 360.0
-    da = (solution.alpha_deg - true_alpha + 180.0) % 360.0 - 180.0
-    return math.hypot(ex, ey), da

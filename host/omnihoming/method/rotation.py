@@ -32,9 +32,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from omnihoming import fusion, fuzzify
-from omnihoming.config import DEFAULT
-from omnihoming.match import geometric_median, match, wrap180
+from omnihoming.method import fusion, fuzzify
+from omnihoming.method.config import DEFAULT
+from omnihoming.method.geometry import wrap180
+from omnihoming.method.match import geometric_median, match
 
 _SQRT6 = math.sqrt(6.0)
 
