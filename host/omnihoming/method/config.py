@@ -152,6 +152,9 @@ class MethodConfig:
     #: docs/ROTATION.md).
     rot_sigma_scale: float = 1.7
 
+    #: The share of σ_φ added to every θ_c's spread (fuzzy and robust modes).
+    rot_spread_share: float = 0.6
+
     # --- "here" (beyond the paper) --------------------------------------------------------------
     #: A fused distance within this many of its σ of 0 is "here": no bearing is given.
     here_sigmas: float = 2.0

@@ -182,9 +182,10 @@ def solve(target, current, mode="fuzzy", cfg=DEFAULT, pairs=None, details=True, 
     if mode in ("measured", "singleton"):
         numbers = tuple(fuzzify.singleton(x) for x in numbers)
     elif rot.sigma_deg:
-        # φ̃'s spread joins each θ_c's (triangles of half-width w: σ = w/√6, added in quadrature)
+        # φ̃'s spread joins each θ_c's (triangles of half-width w: σ = w/√6, added in quadrature),
+        # the share rot_spread_share of it (robust also adds φ's error once to its fused vector)
         m, a, b = numbers[3]
-        w_phi2 = 6.0 * rot.sigma_deg ** 2
+        w_phi2 = 6.0 * (cfg.rot_spread_share * rot.sigma_deg) ** 2
         numbers = numbers[:3] + ((m, np.sqrt(a * a + w_phi2), np.sqrt(b * b + w_phi2)),)
     r_t, r_c, th_t, th_c = numbers
     cuts = None
@@ -218,6 +219,8 @@ def solve(target, current, mode="fuzzy", cfg=DEFAULT, pairs=None, details=True, 
                                        (_sigma(r_t), _sigma(r_c), _sigma(th_t), _sigma(th_c)),
                                        floor_mm=cfg.robust_sigma_floor_mm)
         ans, weights = fusion.fuse_robust(vec, covs, cfg)
+        if rot.sigma_deg and ans["answerable"]:
+            _add_rotation_error(ans, weights, cen[1], cen[3], rot.sigma_deg)
     else:
         ans = fusion.fuse_paper(l_pair, a_pair, weights, l_sig, a_sig,
                                 spread_weights=(mode == "fuzzy" and cfg.fuse_spread_weights))
@@ -263,6 +266,24 @@ def solve(target, current, mode="fuzzy", cfg=DEFAULT, pairs=None, details=True, 
         home_heading_deg=None if alpha is None else (alpha + 180.0 - rot.phi_deg) % 360.0,
         answerable=answerable, reason=reason, uncertainty=unc, pairs=pair_list,
         n_current=len(cur["theta_deg"]), n_target=len(tgt["theta_deg"]), rotation=rot, here=here)
+
+
+def _add_rotation_error(ans, weights, r_c, theta_c_deg, sigma_phi_deg):
+    """Widen a robust answer's σ_l, σ_α by φ's error. φ errs alike for every pair (one turn of the
+    whole current scan), so it is no per-pair spread: turning θ_c by δ moves each pair's vector by
+    δ·r_c·(sin θ_c, −cos θ_c), and the fused vector by the weighted mean of those."""
+    w = np.asarray(weights, float)
+    if w.sum() <= 0:
+        return
+    a = np.radians(theta_c_deg)
+    dd = np.array([np.sum(w * r_c * np.sin(a)), np.sum(w * -r_c * np.cos(a))]) / w.sum()
+    s = math.radians(sigma_phi_deg)
+    l = max(ans["l_mm"], 1e-9)
+    u_r = np.array([math.cos(math.radians(ans["alpha_deg"])), math.sin(math.radians(ans["alpha_deg"]))])
+    u_t = np.array([-u_r[1], u_r[0]])
+    ans["l_sigma_mm"] = math.hypot(ans["l_sigma_mm"], float(u_r @ dd) * s)
+    ans["alpha_sigma_deg"] = min(math.hypot(ans["alpha_sigma_deg"],
+                                            math.degrees(float(u_t @ dd) * s / l)), 180.0)
 
 
 def _unanswerable(mode, reason, cur, tgt):
