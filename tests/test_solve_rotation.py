@@ -113,6 +113,13 @@ def _homing(*args):
     return subprocess.run([sys.executable, "-m", "omnihoming", *args], capture_output=True, text=True)
 
 
+def _solve_json(target, current, *options):
+    """``homing solve TARGET CURRENT --json`` as a separate process: its JSON (exit 0 asserted)."""
+    proc = _homing("solve", str(target), str(current), "--json", *options)
+    assert proc.returncode == 0, proc.stderr
+    return json.loads(proc.stdout)
+
+
 def test_symmetric_corridor_seen_from_its_middle_cannot_fix_rotation(tmp_path):
     # From the middle the target scan repeats every 180°: "turned by φ, moved by d" and "turned by
     # φ + 180°, moved by −d" explain the current scan equally well, so no φ may be given.
@@ -121,9 +128,7 @@ def test_symmetric_corridor_seen_from_its_middle_cannot_fix_rotation(tmp_path):
     c = scenes.scan_at(w, (3400.0, 900.0), noise_seed=6, heading_deg=30.0)
     save_scan(tmp_path / "t.json", t)
     save_scan(tmp_path / "c.json", c)
-    proc = _homing("solve", str(tmp_path / "t.json"), str(tmp_path / "c.json"), "--json")
-    assert proc.returncode == 0, proc.stderr
-    doc = json.loads(proc.stdout)
+    doc = _solve_json(tmp_path / "t.json", tmp_path / "c.json")
     assert doc["rotation_fixed"] is False and doc["rotation_deg"] is None
     assert doc["answerable"] is False and doc["l_mm"] is None and doc["alpha_deg"] is None
     assert "rotation" in doc["reason"]
@@ -146,9 +151,7 @@ def default_scans(tmp_path_factory):
 
 def test_identical_scans_say_here_with_no_bearing_through_the_cli(default_scans):
     d, sp = default_scans
-    proc = _homing("solve", str(d / "t.json"), str(d / "t.json"), "--json", "--mode", "robust")
-    assert proc.returncode == 0, proc.stderr
-    doc = json.loads(proc.stdout)
+    doc = _solve_json(d / "t.json", d / "t.json", "--mode", "robust")
     assert doc["answerable"] is True and doc["here"] is True
     assert doc["alpha_deg"] is None and doc["home_heading_deg"] is None
     assert doc["l_mm"] == pytest.approx(0.0, abs=1e-6)  # every pair's vector is exactly 0
@@ -165,9 +168,7 @@ def test_one_pair_gives_no_answer_through_the_cli(tmp_path):
     one = [(3000, 500, 1.5, -0.8, 0.9)]
     for name, pos in (("t", T0), ("c", C0)):
         save_scan(tmp_path / ("%s.json" % name), Scan(features=view(pos, landmarks=one)))
-    proc = _homing("solve", str(tmp_path / "t.json"), str(tmp_path / "c.json"), "--json")
-    assert proc.returncode == 0, proc.stderr
-    doc = json.loads(proc.stdout)
+    doc = _solve_json(tmp_path / "t.json", tmp_path / "c.json")
     assert doc["answerable"] is False and doc["l_mm"] is None
     assert doc["rotation_fixed"] is False and "too few" in doc["reason"]
     for mode in MODES:
@@ -177,9 +178,7 @@ def test_one_pair_gives_no_answer_through_the_cli(tmp_path):
 
 def test_a_pose_inside_a_box_gives_no_confident_answer_through_the_cli(default_scans):
     d, _sp = default_scans
-    proc = _homing("solve", str(d / "t.json"), str(d / "box.json"), "--json", "--mode", "robust")
-    assert proc.returncode == 0, proc.stderr
-    doc = json.loads(proc.stdout)
+    doc = _solve_json(d / "t.json", d / "box.json", "--mode", "robust")
     assert doc["answerable"] is False and doc["l_mm"] is None
 
 

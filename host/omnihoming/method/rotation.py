@@ -231,6 +231,20 @@ def _inputs(tgt, cur_turned, ic, it, cfg):
     return cen, sig
 
 
+def _biweighted(P, rt, rc, tt, a, d, sig, c, cfg):
+    """Each pair's residual against (φ, d) — its vector P − r_c·u(a) minus d, a = θ_c + φ in
+    radians — with its information matrix, squared Mahalanobis length and Tukey biweight at
+    cut-off c: (cos a, sin a, info, res, m2, weights)."""
+    ca, sa = np.cos(a), np.sin(a)
+    v = P - rc[:, None] * np.stack([ca, sa], axis=1)
+    cov = fusion.pair_covariances(rt, rc, tt, np.degrees(a), sig, floor_mm=cfg.robust_sigma_floor_mm)
+    info = fusion._inv2(cov)
+    res = v - d
+    m2 = np.einsum("ni,nij,nj->n", res, info, res)
+    u = np.sqrt(np.maximum(m2, 0.0)) / c
+    return ca, sa, info, res, m2, np.where(u < 1.0, (1.0 - u * u) ** 2, 0.0)
+
+
 def joint_fit(tgt, cur_turned, ic, it, cfg=DEFAULT):
     """Fit (δφ, C − T) over matched pairs of a turned current scan; → dict or None.
 
@@ -249,18 +263,9 @@ def joint_fit(tgt, cur_turned, ic, it, cfg=DEFAULT):
     c_final = cfg.robust_c * cfg.rot_cov_scale
     schedule = [c_final * f for f in cfg.rot_anneal] + [c_final] * cfg.robust_iters
     eye = np.eye(2)
-    rw = np.ones(n)
     N = None
     for c in schedule:
-        a = tcr + delta
-        ca, sa = np.cos(a), np.sin(a)
-        v = P - rc[:, None] * np.stack([ca, sa], axis=1)
-        cov = fusion.pair_covariances(rt, rc, tt, np.degrees(a), sig, floor_mm=cfg.robust_sigma_floor_mm)
-        info = fusion._inv2(cov)
-        res = v - d
-        m2 = np.einsum("ni,nij,nj->n", res, info, res)
-        u = np.sqrt(np.maximum(m2, 0.0)) / c
-        rw = np.where(u < 1.0, (1.0 - u * u) ** 2, 0.0)
+        ca, sa, info, res, m2, rw = _biweighted(P, rt, rc, tt, tcr + delta, d, sig, c, cfg)
         if rw.sum() <= 0:
             return None
         # residual e = res + J·Δδ − Δd, J = ∂v/∂δ = r_c·(sin a, −cos a)
@@ -279,14 +284,7 @@ def joint_fit(tgt, cur_turned, ic, it, cfg=DEFAULT):
         if abs(x[0]) < 1e-7 and np.hypot(*x[1:]) < 1e-3 and c == c_final:
             break
     # final weights and residuals at the solution
-    a = tcr + delta
-    v = P - rc[:, None] * np.stack([np.cos(a), np.sin(a)], axis=1)
-    cov = fusion.pair_covariances(rt, rc, tt, np.degrees(a), sig, floor_mm=cfg.robust_sigma_floor_mm)
-    info = fusion._inv2(cov)
-    res = v - d
-    m2 = np.einsum("ni,nij,nj->n", res, info, res)
-    u = np.sqrt(np.maximum(m2, 0.0)) / c_final
-    rw = np.where(u < 1.0, (1.0 - u * u) ** 2, 0.0)
+    _ca, _sa, _info, _res, m2, rw = _biweighted(P, rt, rc, tt, tcr + delta, d, sig, c_final, cfg)
     support = float(rw.sum())
     dof = max(support - 3.0, 1.0)
     chi2 = float(np.sum(rw * m2)) / dof
