@@ -1,7 +1,8 @@
 """Bench section ``core``: speed of one solve beside its peers, accuracy on generated scenes, exactness.
 
 * ``solve_ms``: median wall time of one fuzzy solve (matching to fused answer, 21 levels) on a scene
-  pair with about 40 features each; ``skfuzzy_ms`` / ``vertex_ms``: the same pipeline with the
+  pair with about 40 features each, the rotation between the scans estimated beforehand
+  (``rotation_ms``: that estimate's own time; ``solve_with_rotation_ms``: both); ``skfuzzy_ms`` / ``vertex_ms``: the same pipeline with the
   pair arithmetic done by scikit-fuzzy's chained operations / the vertex method (peers in
   ``omnihoming.peers``), their answers reported beside ours. scikit-fuzzy takes seconds per pair,
   so it is timed on a few of the pairs and scaled to all of them (``skfuzzy_pairs_timed`` says how
@@ -59,21 +60,30 @@ def _speed(sp, quick):
     out = {"features_target": len(sp.target.features), "features_current": len(sp.current.features)}
     tgt = feature_arrays(sp.target.features)
     cur = feature_arrays(sp.current.features)
-    ours = solve(tgt, cur, "fuzzy", details=False)
-    out["pairs_matched"] = len(match(cur, tgt)[0])
     repeats = 3 if quick else 7
-    out["solve_ms"] = 1e3 * median_time_s(lambda: solve(tgt, cur, "fuzzy", details=False), repeats=repeats)
-    out["measured_ms"] = 1e3 * median_time_s(lambda: solve(tgt, cur, "measured", details=False),
-                                             repeats=repeats)
-    vert = solve(tgt, cur, "fuzzy", engine=vertex.solve_pair)
-    out["vertex_ms"] = 1e3 * median_time_s(lambda: solve(tgt, cur, "fuzzy", engine=vertex.solve_pair),
-                                           repeats=repeats)
+    # The rotation between the scans, estimated once: its own time, and the whole solve's with it.
+    # The fuzzy pipeline and its peers are then timed on the same rotation (the pair arithmetic is
+    # what they differ in).
+    rot = estimate_rotation(tgt, cur)
+    out["rotation_ms"] = 1e3 * median_time_s(lambda: estimate_rotation(tgt, cur), repeats=repeats)
+    out["solve_with_rotation_ms"] = 1e3 * median_time_s(lambda: solve(tgt, cur, "fuzzy", details=False),
+                                                        repeats=repeats)
+    ours = solve(tgt, cur, "fuzzy", details=False, rotation=rot)
+    turned = rot_mod.turn_features(cur, rot.phi_deg) if rot.fixed else cur
+    out["pairs_matched"] = len(match(turned, tgt)[0])
+    out["solve_ms"] = 1e3 * median_time_s(lambda: solve(tgt, cur, "fuzzy", details=False, rotation=rot),
+                                          repeats=repeats)
+    out["measured_ms"] = 1e3 * median_time_s(lambda: solve(tgt, cur, "measured", details=False,
+                                                           rotation=rot), repeats=repeats)
+    vert = solve(tgt, cur, "fuzzy", engine=vertex.solve_pair, rotation=rot)
+    out["vertex_ms"] = 1e3 * median_time_s(lambda: solve(tgt, cur, "fuzzy", engine=vertex.solve_pair,
+                                                         rotation=rot), repeats=repeats)
     # scikit-fuzzy: time k pairs through its chain, scale to all pairs, add our own pipeline's time.
-    ic, it = match(cur, tgt)
+    ic, it = match(turned, tgt)
     k = min(len(ic), 1 if quick else 4)
     sub = (ic[:k], it[:k])
     t0 = time.perf_counter()
-    solve(tgt, cur, "fuzzy", pairs=sub, engine=skfuzzy_chain.solve_pairs)
+    solve(tgt, cur, "fuzzy", pairs=sub, engine=skfuzzy_chain.solve_pairs, rotation=rot)
     per_pair_s = (time.perf_counter() - t0) / max(k, 1)
     out["skfuzzy_pairs_timed"] = k
     # The time of k pairs (matching, fuzzification and fusion included) scaled to all pairs: the
@@ -81,7 +91,7 @@ def _speed(sp, quick):
     out["skfuzzy_ms"] = 1e3 * per_pair_s * len(ic)
     full_sk = None
     if not quick:
-        full_sk = solve(tgt, cur, "fuzzy", engine=skfuzzy_chain.solve_pairs)
+        full_sk = solve(tgt, cur, "fuzzy", engine=skfuzzy_chain.solve_pairs, rotation=rot)
     out["skfuzzy_speedup"] = out["skfuzzy_ms"] / out["solve_ms"] if out["solve_ms"] > 0 else None
     truth = sp.truth_l_mm, sp.truth_alpha_deg
     out["answers"] = {

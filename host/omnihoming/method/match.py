@@ -119,13 +119,14 @@ def vote_vector_mm(cur, tgt, ok, cfg=DEFAULT):
     return geometric_median(vec[near])
 
 
-def match(current, target, cfg=DEFAULT):
+def match(current, target, cfg=DEFAULT, guide_mm=None):
     """Matched pairs as (current indices, target indices), int arrays of equal length.
 
     ``current`` and ``target`` are ``feature_arrays`` dicts (or lists of Features). With
     ``match_consensus_tol_mm`` 0 this is the paper's five steps alone; otherwise the steps run
-    guided by the vector most candidates agree on (``vote_vector_mm``), and pairs far from the
-    consensus of the guided pairs are dropped.
+    guided by the vector most candidates agree on (``vote_vector_mm``), or by ``guide_mm`` (a
+    vector C − T known from elsewhere: the rotation's joint fit), and pairs far from the consensus
+    of the guided pairs are dropped.
     """
     if not isinstance(current, dict):
         current = feature_arrays(current)
@@ -134,7 +135,7 @@ def match(current, target, cfg=DEFAULT):
     ok, dtheta = _admissible(current, target, cfg)
     if cfg.match_consensus_tol_mm <= 0:
         return _pick(ok, dtheta)
-    d = vote_vector_mm(current, target, ok, cfg)
+    d = vote_vector_mm(current, target, ok, cfg) if guide_mm is None else np.asarray(guide_mm, float)
     if d is None:
         return np.zeros(0, int), np.zeros(0, int)
     # Guided re-match: where each target landmark P = r_t·u(θ_t) appears from C = T + d.

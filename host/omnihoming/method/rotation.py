@@ -15,7 +15,8 @@ frame, φ = h_c − h_t (counter-clockwise, degrees, [0, 360)). No heading senso
    each pair says r_t·u(θ_t) − r_c·u(θ_c + φ) = C − T, with the pair's covariance from its fuzzy
    spreads (as in robust fusion), iteratively reweighted with Tukey's biweight (cut-off annealed
    from wide to ``robust_c``). Bearings are precise to ~0.05°, ranges to centimetres: the
-   covariance weighs them so. Then matching and fit run once more at the fitted φ.
+   covariance weighs them so. Then matching (guided by the fitted C − T) and fit run once more at
+   the fitted φ; the better of the two rounds stays.
 3. **Choice.** The basin whose fit keeps the most consistent pairs (sum of biweights) wins. When
    distinct basins (farther apart than ``rot_distinct_deg``) keep nearly as many
    (``rot_ambiguity_ratio``), the profiles decide if they can: the tied φ at which the intensity
@@ -298,10 +299,11 @@ def joint_fit(tgt, cur_turned, ic, it, cfg=DEFAULT):
             "support": support, "chi2": chi2}
 
 
-def _fit_at(tgt, cur, phi, cfg):
-    """Match the current features turned by φ, fit: (fitted φ, fit, pairs) or None."""
+def _fit_at(tgt, cur, phi, cfg, guide_mm=None):
+    """Match the current features turned by φ (guided by C − T = ``guide_mm`` when given), fit:
+    (fitted φ, fit, pairs) or None."""
     turned = turn_features(cur, phi)
-    ic, it = match(turned, tgt, cfg)
+    ic, it = match(turned, tgt, cfg, guide_mm=guide_mm)
     fit = joint_fit(tgt, turned, ic, it, cfg)
     if fit is None:
         return None
@@ -337,14 +339,14 @@ def estimate(target, current, cfg=DEFAULT, target_scan=None, current_scan=None):
         got = _fit_at(target, current, phi0, cfg)
         if got is not None:
             _merge(fits, got, cfg)
-    # further rounds match again at each distinct fitted φ (starts that converged together once)
+    # further rounds match again at each distinct fitted φ, guided by its fitted C − T (matching's
+    # own vote can flip to another cell when φ moves a little); a round that ends worse than the
+    # one before does not replace it
     for _ in range(cfg.rot_rounds - 1):
-        again = []
-        for phi, _fit, _pairs in fits:
-            got = _fit_at(target, current, phi, cfg)
+        for phi, fit, _pairs in list(fits):
+            got = _fit_at(target, current, phi, cfg, guide_mm=fit["d_mm"])
             if got is not None:
-                _merge(again, got, cfg)
-        fits = again
+                _merge(fits, got, cfg)
     n_tried = min(len(cands), cfg.rot_max_basins)
     if not fits:
         return Rotation(None, None, False, "too few matched pairs to fix the rotation",
