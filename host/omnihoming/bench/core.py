@@ -155,14 +155,38 @@ def mismatch_experiment(scene_pairs, modes=("fuzzy", "robust"), cfg=None):
     return out, injected
 
 
-    if full_peers:
-        full_sk = solve(tgt, cur, "fuzzy", engine=skfuzzy_chain.solve_pairs, rotation=rot)
+def _turned(pairs, quick):
+    """The turned-robot figures (see the module docstring) for the first of ``pairs``."""
+    n_turned = 12 if quick else TURNED_PAIRS
+    t0 = time.perf_counter()
+    turned = scenes.turned_pairs(n_turned, seed=BENCH_SEED)
+    gen_s = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    out = summarise(evaluate(turned, baselines=False, compass=True))
+    out["pairs"] = len(turned)
+    out["generation_s"] = round(gen_s, 2)
+    out["evaluation_s"] = round(time.perf_counter() - t0, 2)
+    out["aligned_same_pairs"] = summarise(evaluate(pairs[:n_turned], modes=("fuzzy", "robust"),
+                                                   baselines=False))
+    # the same pairs' current scans turned by rolling the recorded arrays (whole degrees)
+    rng = np.random.default_rng(BENCH_SEED)
+    rolled = []
+    for sp in pairs[:4 if quick else ROLLED_PAIRS]:
+        k = int(rng.integers(0, 360))
+        rolled.append(scenes.ScenePair(sp.target, scenes.rolled_scan(sp.current, k), sp.truth_l_mm,
+                                       sp.truth_alpha_deg, sp.room_seed, None, float(k)))
+    out["rolled_arrays"] = summarise(evaluate(rolled, modes=("fuzzy", "robust"), baselines=False))
+    out["rolled_arrays"]["pairs"] = len(rolled)
+    return out
+
+
+def run(quick, full_peers=False):
     n_pairs = 24 if quick else 240
     t0 = time.perf_counter()
     pairs = scenes.generate_pairs(n_pairs, seed=BENCH_SEED)
     gen_s = time.perf_counter() - t0
-    if full_peers:
-        full_sk = solve(tgt, cur, "fuzzy", engine=skfuzzy_chain.solve_pairs, rotation=rot)
+    report = {"speed": _speed(_timing_pair(pairs), quick, full_peers)}
+    acc = summarise(evaluate(pairs, compass=True))
     acc["pairs"] = len(pairs)
     acc["seed"] = BENCH_SEED
     acc["generation_s"] = round(gen_s, 2)
