@@ -132,7 +132,7 @@ _PLATFORM_KIND = {"linux": "virtual", "rp2": "rp2040"}
 
 def _kind_at_repl(port):
     """The kind of a board sitting at MicroPython's REPL, from its ``sys.platform``."""
-    lines = _mpremote(port, ["exec", "import sys; print('platform', sys.platform)"])
+    lines = mpremote(port, ["exec", "import sys; print('platform', sys.platform)"])
     platform = next((ln.split()[1] for ln in lines if ln.startswith("platform ") and
                      len(ln.split()) > 1), None)
     if platform not in _PLATFORM_KIND:
