@@ -23,6 +23,7 @@ import numpy as np
 
 from omnihoming.errors import BadInput
 from omnihoming.method import fusion, fuzzify, fuzzy
+from omnihoming.method import rotation as rotation_mod
 from omnihoming.method.config import DEFAULT
 from omnihoming.method.geometry import pair_polar, pair_vectors_mm
 from omnihoming.method.match import feature_arrays, match
@@ -64,15 +65,28 @@ class Solution:
     pairs: list = field(default_factory=list)
     n_current: int = 0
     n_target: int = 0
+    rotation: object = None  # rotation.Rotation: φ of the current frame against the target's
+    here: bool = False  # the places coincide within the uncertainty: a distance, no bearing
+
+    @property
+    def rotation_deg(self):
+        return None if self.rotation is None else self.rotation.phi_deg
 
     def to_json(self):
+        rot = (self.rotation or rotation_mod.Rotation(None, None, False)).to_json()
         return {
             "l_mm": _r(self.l_mm),
             "alpha_deg": _r(self.alpha_deg),
             "home_heading_deg": _r(self.home_heading_deg),
+            "rotation_deg": rot.pop("rotation_deg"),
+            "rotation_sigma_deg": rot.pop("rotation_sigma_deg"),
+            "rotation_fixed": rot.pop("rotation_fixed"),
+            "rotation_reason": rot.pop("rotation_reason"),
+            "here": self.here,
             "mode": self.mode,
             "answerable": self.answerable,
             "reason": self.reason,
+            "rotation": rot["rotation"],
             "uncertainty": {k: _r(v) if isinstance(v, float) else v for k, v in self.uncertainty.items()},
             "features": {"current": self.n_current, "target": self.n_target},
             "pairs": [p.to_json() for p in self.pairs],
@@ -122,8 +136,23 @@ def _sigma(number):
     return (np.asarray(number[1]) + np.asarray(number[2])) / (2.0 * _SQRT6)
 
 
-def solve(target, current, mode="fuzzy", cfg=DEFAULT, pairs=None, details=True, engine=None):
+def estimate_rotation(target, current, cfg=DEFAULT):
+    """φ of the current scan's frame against the target's (``rotation.estimate``), using the
+    profiles when ``target`` and ``current`` are ``Scan``s that carry them."""
+    return rotation_mod.estimate(as_arrays(target), as_arrays(current), cfg,
+                                 target_scan=target if hasattr(target, "intensity") else None,
+                                 current_scan=current if hasattr(current, "intensity") else None)
+
+
+def solve(target, current, mode="fuzzy", cfg=DEFAULT, pairs=None, details=True, engine=None,
+          rotation=None):
     """The homing vector from ``target`` to ``current`` (see the module docstring).
+
+    The current scan may be turned against the target by any angle: ``rotation`` (a
+    ``rotation.Rotation``, e.g. ``rotation.given(0)`` for scans known to be aligned) is estimated
+    from the scans when None; the current features are turned into the target's frame and φ's σ is
+    added to every θ_c's spread. α stays in the target's frame; the home heading is in the current
+    scan's frame (α + 180° − φ).
 
     ``pairs`` = (current indices, target indices) skips matching (the table compares modes on the
     same pairs); ``details`` false skips building the per-pair JSON lists (the bench's timed path).
@@ -132,16 +161,32 @@ def solve(target, current, mode="fuzzy", cfg=DEFAULT, pairs=None, details=True, 
     """
     if mode not in MODES:
         raise BadInput("unknown mode %r (choose from %s)" % (mode, ", ".join(MODES)))
+    rot = rotation if rotation is not None else estimate_rotation(target, current, cfg)
     tgt = as_arrays(target)
     cur = as_arrays(current)
-    ic, it = match(cur, tgt, cfg) if pairs is None else (np.asarray(pairs[0], int), np.asarray(pairs[1], int))
+    if not rot.fixed:
+        sol = _unanswerable(mode, "cannot fix the rotation between the scans: %s" % rot.reason,
+                            cur, tgt)
+        sol.rotation = rot
+        return sol
+    cur = rotation_mod.turn_features(cur, rot.phi_deg)
+    if pairs is None:
+        pairs = rot.pairs if rot.pairs is not None else match(cur, tgt, cfg)
+    ic, it = np.asarray(pairs[0], int), np.asarray(pairs[1], int)
     n = len(ic)
     if n == 0:
-        return _unanswerable(mode, "no feature of the current scan matches the target scan",
-                             cur, tgt)
+        sol = _unanswerable(mode, "no feature of the current scan matches the target scan", cur, tgt)
+        sol.rotation = rot
+        return sol
     numbers = fuzzify.fuzzify_pairs(cur, tgt, ic, it, cfg)
     if mode in ("measured", "singleton"):
         numbers = tuple(fuzzify.singleton(x) for x in numbers)
+    elif rot.sigma_deg:
+        # φ̃'s spread joins each θ_c's (triangles of half-width w: σ = w/√6, added in quadrature),
+        # the share rot_spread_share of it (robust also adds φ's error once to its fused vector)
+        m, a, b = numbers[3]
+        w_phi2 = 6.0 * (cfg.rot_spread_share * rot.sigma_deg) ** 2
+        numbers = numbers[:3] + ((m, np.sqrt(a * a + w_phi2), np.sqrt(b * b + w_phi2)),)
     r_t, r_c, th_t, th_c = numbers
     cuts = None
     if engine is not None and mode != "measured":
@@ -174,6 +219,8 @@ def solve(target, current, mode="fuzzy", cfg=DEFAULT, pairs=None, details=True, 
                                        (_sigma(r_t), _sigma(r_c), _sigma(th_t), _sigma(th_c)),
                                        floor_mm=cfg.robust_sigma_floor_mm)
         ans, weights = fusion.fuse_robust(vec, covs, cfg)
+        if rot.sigma_deg and ans["answerable"]:
+            _add_rotation_error(ans, weights, cen[1], cen[3], rot.sigma_deg)
     else:
         ans = fusion.fuse_paper(l_pair, a_pair, weights, l_sig, a_sig,
                                 spread_weights=(mode == "fuzzy" and cfg.fuse_spread_weights))
@@ -193,15 +240,50 @@ def solve(target, current, mode="fuzzy", cfg=DEFAULT, pairs=None, details=True, 
                 current=int(ic[k]), target=int(it[k]), l_mm=float(l_pair[k]),
                 alpha_deg=float(a_pair[k]) if np.isfinite(a_pair[k]) else None,
                 weight=float(weights[k]), inputs=inputs, l_cuts=l_c, alpha_cuts=a_c))
-    alpha = ans["alpha_deg"]
     unc = {k: ans[k] for k in ("l_sigma_mm", "alpha_sigma_deg", "agreement", "pairs_used",
                                "pairs_effective")}
     unc["pairs_matched"] = n
+    unc["rotation_sigma_deg"] = rot.sigma_deg
+    l_mm, alpha, answerable, reason = ans["l_mm"], ans["alpha_deg"], ans["answerable"], ans["reason"]
+    here = False
+    if not answerable and any(np.isfinite(l_pair)) and ans["pairs_used"] == 0 and \
+            "coincide" in (reason or ""):
+        # every pair's distance cut reaches 0: the places coincide (the paper's modes). The
+        # distance is the fused core (level 1) of the pairs' l̃: a COA of cuts that reach 0 is
+        # biased upwards by the spreads alone.
+        core = l_pair if cuts is None else 0.5 * (cuts[3][:, -1] + cuts[4][:, -1])
+        l_ok = np.isfinite(core)
+        w = np.asarray(weights, float)[l_ok]
+        l_mm = float(np.sum(w * core[l_ok]) / np.sum(w)) if np.sum(w) > 0 else float(np.mean(core[l_ok]))
+        here, answerable, reason = True, True, None
+    elif answerable and unc["l_sigma_mm"] is not None and l_mm <= cfg.here_sigmas * unc["l_sigma_mm"]:
+        here = True
+    if here:
+        alpha = None
+        unc["alpha_sigma_deg"] = None
     return Solution(
-        mode=mode, l_mm=ans["l_mm"], alpha_deg=alpha,
-        home_heading_deg=None if alpha is None else (alpha + 180.0) % 360.0,
-        answerable=ans["answerable"], reason=ans["reason"], uncertainty=unc, pairs=pair_list,
-        n_current=len(cur["theta_deg"]), n_target=len(tgt["theta_deg"]))
+        mode=mode, l_mm=l_mm, alpha_deg=alpha,
+        home_heading_deg=None if alpha is None else (alpha + 180.0 - rot.phi_deg) % 360.0,
+        answerable=answerable, reason=reason, uncertainty=unc, pairs=pair_list,
+        n_current=len(cur["theta_deg"]), n_target=len(tgt["theta_deg"]), rotation=rot, here=here)
+
+
+def _add_rotation_error(ans, weights, r_c, theta_c_deg, sigma_phi_deg):
+    """Widen a robust answer's σ_l, σ_α by φ's error. φ errs alike for every pair (one turn of the
+    whole current scan), so it is no per-pair spread: turning θ_c by δ moves each pair's vector by
+    δ·r_c·(sin θ_c, −cos θ_c), and the fused vector by the weighted mean of those."""
+    w = np.asarray(weights, float)
+    if w.sum() <= 0:
+        return
+    a = np.radians(theta_c_deg)
+    dd = np.array([np.sum(w * r_c * np.sin(a)), np.sum(w * -r_c * np.cos(a))]) / w.sum()
+    s = math.radians(sigma_phi_deg)
+    l = max(ans["l_mm"], 1e-9)
+    u_r = np.array([math.cos(math.radians(ans["alpha_deg"])), math.sin(math.radians(ans["alpha_deg"]))])
+    u_t = np.array([-u_r[1], u_r[0]])
+    ans["l_sigma_mm"] = math.hypot(ans["l_sigma_mm"], float(u_r @ dd) * s)
+    ans["alpha_sigma_deg"] = min(math.hypot(ans["alpha_sigma_deg"],
+                                            math.degrees(float(u_t @ dd) * s / l)), 180.0)
 
 
 def _unanswerable(mode, reason, cur, tgt):
