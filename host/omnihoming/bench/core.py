@@ -37,7 +37,7 @@ from omnihoming.method.geometry import errors_vs_truth, pair_vectors_mm, polar_t
 from omnihoming.method import rotation as rot_mod
 from omnihoming.method.match import _admissible, feature_arrays, match
 from omnihoming.method.solve import estimate_rotation, solve
-from omnihoming.peers import skfuzzy_chain, vertex
+from omnihoming.peers import skfuzzy_chain, solve_with, vertex
 
 SECTION = "core"
 
@@ -76,15 +76,15 @@ def _speed(sp, quick, full_peers=False):
                                           repeats=repeats)
     out["measured_ms"] = 1e3 * median_time_s(lambda: solve(tgt, cur, "measured", details=False,
                                                            rotation=rot), repeats=repeats)
-    vert = solve(tgt, cur, "fuzzy", engine=vertex.solve_pair, rotation=rot)
-    out["vertex_ms"] = 1e3 * median_time_s(lambda: solve(tgt, cur, "fuzzy", engine=vertex.solve_pair,
+    vert = solve_with(vertex.solve_pair, tgt, cur, "fuzzy", rotation=rot)
+    out["vertex_ms"] = 1e3 * median_time_s(lambda: solve_with(vertex.solve_pair, tgt, cur, "fuzzy",
                                                          rotation=rot), repeats=repeats)
     # scikit-fuzzy: time k pairs through its chain, scale to all pairs, add our own pipeline's time.
     ic, it = match(turned, tgt)
     k = min(len(ic), 4 if full_peers else 1)
     sub = (ic[:k], it[:k])
     t0 = time.perf_counter()
-    solve(tgt, cur, "fuzzy", pairs=sub, engine=skfuzzy_chain.solve_pairs, rotation=rot)
+    solve_with(skfuzzy_chain.solve_pairs, tgt, cur, "fuzzy", pairs=sub, rotation=rot)
     per_pair_s = (time.perf_counter() - t0) / max(k, 1)
     out["skfuzzy_pairs_timed"] = k
     # The time of k pairs (matching, fuzzification and fusion included) scaled to all pairs: the
@@ -92,7 +92,7 @@ def _speed(sp, quick, full_peers=False):
     out["skfuzzy_ms"] = 1e3 * per_pair_s * len(ic)
     full_sk = None
     if full_peers:
-        full_sk = solve(tgt, cur, "fuzzy", engine=skfuzzy_chain.solve_pairs, rotation=rot)
+        full_sk = solve_with(skfuzzy_chain.solve_pairs, tgt, cur, "fuzzy", rotation=rot)
     out["skfuzzy_speedup"] = out["skfuzzy_ms"] / out["solve_ms"] if out["solve_ms"] > 0 else None
     truth = sp.truth_l_mm, sp.truth_alpha_deg
     out["answers"] = {

@@ -144,8 +144,22 @@ def estimate_rotation(target, current, cfg=DEFAULT):
                                  current_scan=current if hasattr(current, "intensity") else None)
 
 
-def solve(target, current, mode="fuzzy", cfg=DEFAULT, pairs=None, details=True, engine=None,
-          rotation=None):
+@dataclass
+class PairInputs:
+    """What the per-pair arithmetic starts from: the matched pairs and their fuzzy inputs
+    (``numbers``: r_t, r_c, θ_t, θ_c, each an (m, a, b) triple of arrays), in the target's frame."""
+
+    mode: str
+    cfg: object
+    rotation: object
+    tgt: dict
+    cur: dict
+    ic: np.ndarray
+    it: np.ndarray
+    numbers: tuple
+
+
+def solve(target, current, mode="fuzzy", cfg=DEFAULT, pairs=None, details=True, rotation=None):
     """The homing vector from ``target`` to ``current`` (see the module docstring).
 
     The current scan may be turned against the target by any angle: ``rotation`` (a
@@ -156,9 +170,20 @@ def solve(target, current, mode="fuzzy", cfg=DEFAULT, pairs=None, details=True, 
 
     ``pairs`` = (current indices, target indices) skips matching (the table compares modes on the
     same pairs); ``details`` false skips building the per-pair JSON lists (the bench's timed path).
-    ``engine(r_t, r_c, theta_t, theta_c, levels) -> (l, alpha)`` (inputs (P, 3) arrays) replaces our
-    exact cuts + COA by a peer's (``omnihoming.peers``), for the bench; it implies ``details`` false.
+
+    The three stages — ``pair_inputs`` (matching, fuzzification), ``pair_answers`` (each pair's
+    l and α) and ``fuse`` (fusion, the Solution) — are public so that the bench can put a peer's
+    pair arithmetic in the middle one (``omnihoming.peers.solve_with``).
     """
+    prep = pair_inputs(target, current, mode, cfg, pairs, rotation)
+    if isinstance(prep, Solution):
+        return prep
+    return fuse(prep, *pair_answers(prep), details=details)
+
+
+def pair_inputs(target, current, mode="fuzzy", cfg=DEFAULT, pairs=None, rotation=None):
+    """Rotation, matching and fuzzification: a ``PairInputs``, or the unanswerable ``Solution``
+    when the scans cannot give one (no rotation fixed, no match)."""
     if mode not in MODES:
         raise BadInput("unknown mode %r (choose from %s)" % (mode, ", ".join(MODES)))
     rot = rotation if rotation is not None else estimate_rotation(target, current, cfg)
@@ -187,15 +212,17 @@ def solve(target, current, mode="fuzzy", cfg=DEFAULT, pairs=None, details=True, 
         m, a, b = numbers[3]
         w_phi2 = 6.0 * (cfg.rot_spread_share * rot.sigma_deg) ** 2
         numbers = numbers[:3] + ((m, np.sqrt(a * a + w_phi2), np.sqrt(b * b + w_phi2)),)
+    return PairInputs(mode, cfg, rot, tgt, cur, ic, it, numbers)
+
+
+def pair_answers(prep):
+    """Each pair's (l, α, σ_l, σ_α, cuts): crisp eq. 3.1 in ``measured`` mode (no σ, no cuts), else
+    our exact α-cuts and their centre of area, σ from the cuts' area."""
+    cfg = prep.cfg
+    numbers = prep.numbers
     r_t, r_c, th_t, th_c = numbers
     cuts = None
-    if engine is not None and mode != "measured":
-        details = False
-        l_pair, a_pair = (np.asarray(x, float) for x in engine(
-            *(np.stack(x, axis=1) for x in numbers), levels_for(cfg)))
-        a_pair = a_pair % 360.0
-        l_sig = a_sig = None
-    elif mode == "measured":
+    if prep.mode == "measured":
         l_pair, a_pair = pair_polar(r_t[0], r_c[0], th_t[0], th_c[0])
         l_sig = a_sig = None
     else:
@@ -209,6 +236,18 @@ def solve(target, current, mode="fuzzy", cfg=DEFAULT, pairs=None, details=True, 
         a_width = np.where(a_def, a_hi - a_lo, 360.0)
         a_sig = np.where(a_def.any(axis=1), 2.0 * np.trapezoid(a_width, levels, axis=1) / (2.0 * _SQRT6),
                          np.nan)
+    return l_pair, a_pair, l_sig, a_sig, cuts
+
+
+def fuse(prep, l_pair, a_pair, l_sig, a_sig, cuts, details=True):
+    """Fusion of the pairs' answers (paper or robust, by ``prep.mode``) into the ``Solution``;
+    ``cuts`` None (crisp answers, or a peer's) lists each pair's answer as its only cut."""
+    mode, cfg, rot, tgt, cur, ic, it = (prep.mode, prep.cfg, prep.rotation, prep.tgt, prep.cur,
+                                        prep.ic, prep.it)
+    r_t, r_c, th_t, th_c = prep.numbers
+    n = len(ic)
+    if cuts is not None:
+        levels, l_lo, l_hi, a_lo, a_hi, a_def = cuts[2:]
     weights = fusion.paper_weights(r_t[0], r_c[0], th_t[0], th_c[0], cfg)
     if mode == "robust":
         # Each pair's vector from the centroids of its fuzzy inputs (m + (b − a)/3), not from the
