@@ -86,7 +86,7 @@ def test_generated_scenes_are_deterministic_and_carry_truth():
     b = scenes.generate_pairs(2, seed=777)
     for x, y in zip(a, b):
         assert x.target.features == y.target.features and x.current.features == y.current.features
-        assert 300.0 <= x.truth_l_mm <= 1500.0  # world.random_scene's baseline range
+        assert 300.0 <= x.truth_l_mm <= 1500.0  # worlds.random_scene's baseline range
         t, c = x.target.true_position_mm(), x.current.true_position_mm()
         assert math.hypot(c[0] - t[0], c[1] - t[1]) == pytest.approx(x.truth_l_mm)
         assert len(x.target.features) >= 5

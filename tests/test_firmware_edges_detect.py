@@ -7,7 +7,7 @@ import pytest
 
 from omnihoming import fw  # noqa: F401  (registers omnihoming_fw)
 import omnihoming_fw.edges as edges
-from omnihoming_fw.boards.virtual import world
+from omnihoming_fw.boards.virtual import sensors
 
 from conftest import run_micropython
 
@@ -16,7 +16,7 @@ M = 360
 
 
 def _noise(seed, n, amp):
-    prng = world.Prng(seed)
+    prng = sensors.Noise(seed)
     return [(prng.next() >> 8) % (2 * amp + 1) - amp for _ in range(n)]
 
 
@@ -109,7 +109,7 @@ def test_adc_spike_codes_make_no_edges():
     # outliers one code higher (513, 1537, ...) are ordinary samples and do make edges, which
     # shows that the spikes are large enough to matter and that the cleaning is what removes them.
     prof = [int(2000 + 600 * math.sin(2 * math.pi * i / N)) for i in range(N)]
-    prng = world.Prng(11)
+    prng = sensors.Noise(11)
     spiky, bumpy = list(prof), list(prof)
     for k in range(80):
         i = (prng.next() >> 8) % N

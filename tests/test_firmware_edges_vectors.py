@@ -47,7 +47,7 @@ def _noise(prng, n, amp):
 
 def make_cases():
     """The vector cases: (name, intensity, ranges, kwargs for extract)."""
-    prng = world.Prng(20261213)
+    prng = sensors.Noise(20261213)
     cases = []
     # the shipped default world, seen from both places (what the board really processes)
     w = world.World.load(REPO / "firmware" / "boards" / "virtual" / "worlds" / "default.json")

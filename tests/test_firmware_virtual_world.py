@@ -213,24 +213,6 @@ def test_replay_image_file_is_read_into_arrays(tmp_path):
         sensors.load_replay_bin(str(path))
 
 
-def test_random_scenes_are_deterministic_rooms_with_valid_place_pairs():
-    for seed in range(30):
-        d, pairs = world.random_scene(seed, n_pairs=5)
-        assert world.random_scene(seed, n_pairs=5) == (d, pairs)
-        xs = [wall["from"][0] for wall in d["walls"]]
-        ys = [wall["from"][1] for wall in d["walls"]]
-        assert 2700 <= max(xs) - min(xs) <= 8300 and 2700 <= max(ys) - min(ys) <= 8300
-        assert 3 <= len(d["boxes"]) <= 7  # a room has several boxes
-        w = world.World.from_dict(d)
-        assert len(pairs) == 5
-        for (xt, yt), (xc, yc) in pairs:
-            assert 300.0 - 0.2 <= math.hypot(xc - xt, yc - yt) <= 1500.0 + 0.2
-            assert w.clearance_mm(xt, yt) >= 349 and w.clearance_mm(xc, yc) >= 349
-            polygon = [tuple(wall["from"]) for wall in d["walls"]]
-            assert world._inside(polygon, xt, yt) and world._inside(polygon, xc, yc)
-    assert world.random_scene(1)[0] != world.random_scene(2)[0]
-
-
 @pytest.mark.parametrize("bad, field", [
     ({"walls": [{"from": [0, 0], "to": [0, 0]}]}, "zero-length"),
     ({"walls": [{"from": [0, 0], "to": [1000, "x"]}]}, r"walls\[0\].to\[1\]"),
@@ -245,20 +227,28 @@ def test_bad_world_files_are_refused_naming_the_field(bad, field):
         world.World.from_dict(bad)
 
 
-def test_sensor_noise_stream_is_the_worlds_xorshift32():
-    # sensors.Noise duplicates world.Prng (so sensors need not import the ray caster): same seeding,
-    # same sequence, same Gaussian draws
-    for seed in (0, 1, 2, 0xFFFFFFFF):
-        a, b = world.Prng(seed), sensors.Noise(seed)
-        assert [a.next() for _ in range(50)] == [b.next() for _ in range(50)]
-        assert [a.gauss_x1000() for _ in range(50)] == [b.gauss_x1000() for _ in range(50)]
+def test_the_noise_stream_is_xorshift32_seeded_apart():
     # xorshift32 (13, 17, 5) from state 1, by hand: 1 ^ 1<<13 = 8193; 8193 >> 17 = 0, so 8193;
     # 8193 ^ 8193<<5 = 8193 ^ 262176 = 270369
-    assert world.xorshift32(1) == 270369
+    assert sensors.xorshift32(1) == 270369
     # the top bit survives the 32-bit mask: 0x80000000 ^ (<<13 masked: 0) = 0x80000000;
     # ^ >>17 = 0x80004000; ^ <<5 (0x00080000, masked) = 0x80084000
-    assert world.xorshift32(0x80000000) == 0x80084000
-
+    assert sensors.xorshift32(0x80000000) == 0x80084000
+    # a stream is xorshift32 from its (mixed, never zero) seed, after four warm-up draws
+    for seed in (0, 1, 2, 0xFFFFFFFF):
+        n = sensors.Noise(seed)
+        state = n.state
+        assert state != 0 and [n.next() for _ in range(3)] == [
+            sensors.xorshift32(state), sensors.xorshift32(sensors.xorshift32(state)),
+            sensors.xorshift32(sensors.xorshift32(sensors.xorshift32(state)))]
+    assert sensors.Noise(1).state != sensors.Noise(2).state  # small seeds start far apart
+    # the Gaussian draw: the Irwin-Hall sum of 4 x 12 bits, centred on 8190, in 1/1000 sigma
+    g = [sensors.Noise(7).gauss_x1000() for _ in range(1)] + [
+        x for n in [sensors.Noise(8)] for x in (n.gauss_x1000() for _ in range(4000))]
+    assert all(-3465 <= x <= 3465 for x in g)  # |4 * 4095 - 8190| * 1000 // 2365 = 3463
+    mean = sum(g) / len(g)
+    sd = (sum((x - mean) ** 2 for x in g) / len(g)) ** 0.5
+    assert abs(mean) < 60 and 930 < sd < 1070
 
 def test_board_rig_drops_the_ray_caster_between_renders_under_micropython():
     # make_rig (what hw.py calls) renders, then forgets world.py; a pose change loads it again

@@ -9,10 +9,11 @@ import pytest
 import test_product_e2e as e2e
 
 from omnihoming import homing as homing_module
+from omnihoming.evaluation.worlds import random_world_dict
 from omnihoming.fw import FIRMWARE_DIR
 from omnihoming.method.solve import Solution
 from omnihoming.rig.virtual import VirtualBoard
-from omnihoming_fw.boards.virtual.world import World, random_world_dict
+from omnihoming_fw.boards.virtual.world import World
 
 WORLD = json.loads((FIRMWARE_DIR / "boards" / "virtual" / "worlds" / "default.json").read_text())
 TARGET = WORLD["places"]["target"]

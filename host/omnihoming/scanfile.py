@@ -17,6 +17,8 @@ from omnihoming.errors import BadInput, error_for_os_error
 import omnihoming_fw.edges as edges
 
 FORMAT = "omniscan/1"
+#: ``range.max_mm`` of a file that does not say: the sonar's 10 m (docs/METHOD.md "Units").
+DEFAULT_MAX_MM = 10000
 
 # --- what a scan file may be (refused beyond, naming the limit) --------------------------------
 #: Bytes in a file: a raw scan at the finest steps below with every feature fits in a fraction.
@@ -76,7 +78,7 @@ class Scan:
     intensity_step_deg: float = 0.1
     ranges_mm: list | None = None
     range_step_deg: float = 1.0
-    max_mm: int = 10000
+    max_mm: int = DEFAULT_MAX_MM
     features: list | None = None
     meta: dict = field(default_factory=dict)
 
@@ -205,7 +207,7 @@ def parse_scan(doc, path="<scan>"):
         if "step_deg" not in block:
             chk.fail("range.step_deg", "missing")
         scan.range_step_deg, n = chk.step(block["step_deg"], "range.step_deg", MAX_RANGE_SAMPLES)
-        scan.max_mm = chk.number(block.get("max_mm", 10000), "range.max_mm", lo=1, hi=65535,
+        scan.max_mm = chk.number(block.get("max_mm", DEFAULT_MAX_MM), "range.max_mm", lo=1, hi=65535,
                                  integer=True)
         if "samples_mm" not in block:
             chk.fail("range.samples_mm", "missing")

@@ -24,12 +24,13 @@ except ImportError:
 
 # world.py (ray casting, JSON) is imported only while a pose is rendered and may be dropped again
 # afterwards (``unload_world``): on a small heap the board keeps only the rendered profiles.
-_SONAR_MAX_MM = const(10000)
+#: The virtual sonar's maximum range, mm (the ray caster's too: world.py takes it from here).
+SONAR_MAX_MM = const(10000)
 _SONAR_RAYS_PER_DEG = const(2)   # world.SONAR_RAYS_PER_DEG
 
 
-def _xorshift32(x):
-    # the same generator as world.xorshift32 (tests check the sequences agree)
+def xorshift32(x):
+    """Next state of Marsaglia's xorshift32 (13, 17, 5); x is a non-zero 32-bit state."""
     x ^= (x << 13) & 0xFFFFFFFF
     x ^= x >> 17
     x ^= (x << 5) & 0xFFFFFFFF
@@ -37,7 +38,8 @@ def _xorshift32(x):
 
 
 class Noise:
-    """Seeded xorshift32 noise, integers only (so a draw allocates nothing); seeded as world.Prng."""
+    """The virtual board's seeded xorshift32 stream, integers only (so a draw allocates nothing):
+    the sensors' noise, and the host's generated rooms (``evaluation/worlds.py``)."""
 
     def __init__(self, seed):
         s = (int(seed) & 0xFFFFFFFF) * 2654435761 + 0x9E3779B9
@@ -46,7 +48,7 @@ class Noise:
             self.next()
 
     def next(self):
-        self.state = _xorshift32(self.state)
+        self.state = xorshift32(self.state)
         return self.state
 
     def gauss_x1000(self):
@@ -54,7 +56,7 @@ class Noise:
         (mean 4 * 2047.5 = 8190, sd sqrt(4 * 4096**2 / 12) = 2364.9)."""
         s = 0
         for _ in range(4):
-            self.state = _xorshift32(self.state)
+            self.state = xorshift32(self.state)
             s += self.state >> 20
         return ((s - 8190) * 1000) // 2365
 
@@ -452,7 +454,7 @@ def make_rig(world_path=None, pose_mm=None, seed=1, realtime=False, replay=None,
     return Rig(str(world_path), pose_mm, seed=seed, realtime=realtime, **kw)
 
 
-def simulate_scan(rig, sonar_step_samples=10, max_mm=_SONAR_MAX_MM):
+def simulate_scan(rig, sonar_step_samples=10, max_mm=SONAR_MAX_MM):
     """One revolution read the way a scanner reads it, from the index: (intensity, ranges) arrays.
 
     For the host (scene pairs) and for tests; the board's own sequencer lives in firmware/scanner.py.

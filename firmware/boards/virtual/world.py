@@ -29,6 +29,8 @@ except ImportError:
     def const(x):
         return x
 
+from .sensors import SONAR_MAX_MM  # noqa: E402  (the virtual sonar's range, defined once)
+
 # --- physics constants (how they were chosen is beside each) ---------------------------------------
 #: Dark level and span of the line sensor's 12-bit counts: albedo 0 -> ~150, albedo 1 under full
 #: light -> ~3750, leaving headroom for the illumination drift below.
@@ -50,7 +52,6 @@ SONAR_CONE_DEG = 15.0
 SONAR_RAYS_PER_DEG = const(2)
 SONAR_MAX_INCIDENCE_DEG = 50.0
 SONAR_CORNER_MM = 40.0
-SONAR_MAX_MM = const(10000)
 #: The robot's footprint: a circle of this radius around the scanner's axis. A pose is free when the
 #: circle lies inside the room and touches no wall or box; a move stops where the circle first
 #: touches one (a bump). 100 mm: a small differential-drive base with the scanner at its centre.
@@ -68,48 +69,6 @@ _TWO_PI = 2.0 * math.pi
 
 class WorldError(ValueError):
     """A world description that cannot be used (the message names the field)."""
-
-
-# --- seeded integer PRNG (xorshift32): identical sequences under CPython and MicroPython ------------
-
-def xorshift32(x):
-    """Next state of Marsaglia's xorshift32 (13, 17, 5); x is a non-zero 32-bit state."""
-    x ^= (x << 13) & 0xFFFFFFFF
-    x ^= x >> 17
-    x ^= (x << 5) & 0xFFFFFFFF
-    return x & 0xFFFFFFFF
-
-
-class Prng:
-    """xorshift32 with a few draws; for world generation (floats allowed) and noise (ints only)."""
-
-    def __init__(self, seed):
-        s = int(seed) & 0xFFFFFFFF
-        # mix the seed so that small seeds (1, 2, 3) start far apart; never 0
-        s = (s * 2654435761 + 0x9E3779B9) & 0xFFFFFFFF
-        self.state = s or 0x6D2B79F5
-        for _ in range(4):
-            self.next()
-
-    def next(self):
-        self.state = xorshift32(self.state)
-        return self.state
-
-    def uniform(self, lo, hi):
-        return lo + (hi - lo) * ((self.next() >> 8) / 16777216.0)
-
-    def randint(self, lo, hi):
-        """Integer in [lo, hi] (inclusive)."""
-        return lo + (self.next() >> 8) % (hi - lo + 1)
-
-    def gauss_x1000(self):
-        """Approximately normal noise in units of 1/1000 sigma (Irwin-Hall of 4 x 12 bits), ints only."""
-        s = 0
-        for _ in range(4):
-            self.state = xorshift32(self.state)
-            s += self.state >> 20
-        # mean 4 * 2047.5 = 8190, sd = sqrt(4 * 4096**2 / 12) = 2364.9
-        return ((s - 8190) * 1000) // 2365
 
 
 # --- the world ---------------------------------------------------------------------------------------
@@ -453,103 +412,3 @@ class World:
                 return x0 + good * dx, y0 + good * dy, True
             good = f
         return x1, y1, False
-
-
-# --- generated rooms (for the core engineer's scene pairs) -------------------------------------------
-
-def _panels(rng, length_mm):
-    out = []
-    left = length_mm
-    while left > 0:
-        piece = rng.uniform(250.0, 1400.0)
-        if piece > left:
-            piece = left
-        out.append([round(piece, 1), round(rng.uniform(0.12, 0.92), 3)])
-        left -= piece
-    return out
-
-
-def random_world_dict(seed):
-    """A deterministic varied room from ``seed``: a rectangular-ish room 3-8 m a side (corners
-    jittered by up to 150 mm), textured wall panels, 3-7 textured boxes. Returns the JSON-able dict."""
-    rng = Prng(seed)
-    w = rng.uniform(3000.0, 8000.0)
-    d = rng.uniform(3000.0, 8000.0)
-    corners = []
-    for sx, sy in ((-1, -1), (1, -1), (1, 1), (-1, 1)):
-        corners.append([round(sx * w / 2 + rng.uniform(-150.0, 150.0), 1),
-                        round(sy * d / 2 + rng.uniform(-150.0, 150.0), 1)])
-    walls = []
-    for k in range(4):
-        a, b = corners[k], corners[(k + 1) % 4]
-        length = math.sqrt((a[0] - b[0]) ** 2 + (a[1] - b[1]) ** 2)
-        walls.append({"from": a, "to": b, "albedo": round(rng.uniform(0.3, 0.8), 3),
-                      "panels": _panels(rng, length)})
-    boxes = []
-    want = rng.randint(3, 7)
-    tries = 0
-    while len(boxes) < want and tries < 200:
-        tries += 1
-        bw = rng.uniform(300.0, 1000.0)
-        bd = rng.uniform(300.0, 1000.0)
-        rad = 0.5 * math.sqrt(bw * bw + bd * bd)
-        cx = rng.uniform(-w / 2 + rad + 250, w / 2 - rad - 250)
-        cy = rng.uniform(-d / 2 + rad + 250, d / 2 - rad - 250)
-        if w / 2 - rad - 250 <= -w / 2 + rad + 250 or d / 2 - rad - 250 <= -d / 2 + rad + 250:
-            continue
-        if any((cx - b["center"][0]) ** 2 + (cy - b["center"][1]) ** 2 < (rad + b["_r"] + 400) ** 2
-               for b in boxes):
-            continue
-        faces = [_panels(rng, bw), _panels(rng, bd), _panels(rng, bw), _panels(rng, bd)]
-        boxes.append({"center": [round(cx, 1), round(cy, 1)], "size": [round(bw, 1), round(bd, 1)],
-                      "angle_deg": round(rng.uniform(0.0, 90.0), 2),
-                      "albedo": round(rng.uniform(0.2, 0.9), 3), "faces": faces, "_r": rad})
-    for b in boxes:
-        del b["_r"]
-    return {"format": "omniworld/1", "name": "random-%d" % seed, "walls": walls, "boxes": boxes,
-            "places": {}}
-
-
-def _inside(polygon, x, y):
-    """Even-odd point-in-polygon test ((x, y) vertices in order)."""
-    inside = False
-    n = len(polygon)
-    for k in range(n):
-        (x1, y1), (x2, y2) = polygon[k], polygon[(k + 1) % n]
-        if (y1 > y) != (y2 > y) and x < x1 + (y - y1) * (x2 - x1) / (y2 - y1):
-            inside = not inside
-    return inside
-
-
-def random_scene(seed, n_pairs=4, min_baseline_mm=300.0, max_baseline_mm=1500.0, clearance_mm=350.0):
-    """A generated world and ``n_pairs`` (target, current) place pairs inside its free space.
-
-    Returns ``(world_dict, pairs)`` with pairs ``[((xt, yt), (xc, yc)), ...]`` in mm; baselines are
-    uniform in [min_baseline_mm, max_baseline_mm], both places inside the room's walls and at least
-    ``clearance_mm`` from every wall and box. Deterministic in ``seed`` (CPython and MicroPython
-    draw the same numbers; MicroPython's ``round`` may differ in the last digit of a coordinate).
-    """
-    d = random_world_dict(seed)
-    world = World.from_dict(d)
-    rng = Prng(seed ^ 0x5A5A5A5A)
-    polygon = [tuple(wall["from"]) for wall in d["walls"]]
-    xs = [c[0] for c in polygon]
-    ys = [c[1] for c in polygon]
-    pairs = []
-    tries = 0
-    while len(pairs) < n_pairs and tries < 2000:
-        tries += 1
-        xt = rng.uniform(min(xs), max(xs))
-        yt = rng.uniform(min(ys), max(ys))
-        if not _inside(polygon, xt, yt) or world.clearance_mm(xt, yt) < clearance_mm:
-            continue
-        b = rng.uniform(min_baseline_mm, max_baseline_mm)
-        a = rng.uniform(0.0, _TWO_PI)
-        xc = xt + b * math.cos(a)
-        yc = yt + b * math.sin(a)
-        if not _inside(polygon, xc, yc) or world.clearance_mm(xc, yc) < clearance_mm:
-            continue
-        pairs.append(((round(xt, 1), round(yt, 1)), (round(xc, 1), round(yc, 1))))
-    if pairs:
-        d["places"] = {"target": list(pairs[0][0]), "current": list(pairs[0][1])}
-    return d, pairs

@@ -1,6 +1,6 @@
 """Bench section ``locate``: which place am I near, over a generated multi-room library.
 
-The set (``generate_set``): rooms from ``boards/virtual/world.random_scene`` (seeds of their own,
+The set (``generate_set``): rooms from ``evaluation/worlds.random_scene`` (seeds of their own,
 never calibration's or the core bench's); in each recorded room ``PLACES_PER_ROOM`` places are
 recorded, each at a random heading, and for each place one query is scanned 0.1–0.8 m from it at
 another random heading; queries are also scanned in rooms where no place is recorded. The answer
@@ -17,6 +17,7 @@ import numpy as np
 
 from omnihoming import fw  # noqa: F401  (registers omnihoming_fw)
 from omnihoming.evaluation.scenes import scan_at
+from omnihoming.evaluation.worlds import random_scene
 from omnihoming.locate import DEFAULT_TOP, locate
 from omnihoming.places import PlaceLibrary
 from omnihoming.scanfile import Scan, scan_to_doc
@@ -37,7 +38,7 @@ def generate_set(n_rooms, n_empty, seed=ROOM_SEED, empty_seed=EMPTY_SEED, places
     places, queries = [], []
     for room in range(seed, seed + n_rooms):
         try:
-            d, pairs = world_mod.random_scene(room, n_pairs=places_per_room, min_baseline_mm=100.0,
+            d, pairs = random_scene(room, n_pairs=places_per_room, min_baseline_mm=100.0,
                                               max_baseline_mm=800.0)
         except world_mod.WorldError:  # a generated room the world loader refuses: skipped
             continue
@@ -56,7 +57,7 @@ def generate_set(n_rooms, n_empty, seed=ROOM_SEED, empty_seed=EMPTY_SEED, places
             queries.append((scan, nearest[0]))
     for room in range(empty_seed, empty_seed + n_empty):
         try:
-            d, pairs = world_mod.random_scene(room, n_pairs=1)
+            d, pairs = random_scene(room, n_pairs=1)
         except world_mod.WorldError:
             continue
         w = world_mod.World.from_dict(d)

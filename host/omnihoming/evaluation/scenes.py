@@ -1,6 +1,6 @@
 """Generated scene pairs with known truth, from the virtual board's own world and edge code.
 
-Each scene is a random room from ``boards/virtual/world.random_scene`` (3–8 m rooms, textured walls,
+Each scene is a random room from ``evaluation/worlds.random_scene`` (3–8 m rooms, textured walls,
 3–7 textured boxes) with place pairs 0.3–1.5 m apart. Every place is scanned with the virtual board's
 sensor physics (``boards/virtual/sensors``: blur, illumination drift, ADC noise, wide-beam
 nearest-echo sonar with dropouts and range noise) and its features are extracted by the firmware's
@@ -22,6 +22,7 @@ import numpy as np
 
 from omnihoming import fw  # noqa: F401  (registers omnihoming_fw)
 from omnihoming.evaluation.evaluate import evaluate, summarise
+from omnihoming.evaluation.worlds import random_scene
 from omnihoming.fw import FIRMWARE_DIR
 from omnihoming.method.config import DEFAULT
 from omnihoming.method.fuzzify import range_bias_mm, range_number
@@ -60,7 +61,7 @@ def scan_at(world_obj, pose_mm, noise_seed, name="", heading_deg=0.0):
     intensity, ranges = sensors.simulate_scan(rig)
     records = edges.extract(intensity, ranges)
     return Scan(intensity=list(intensity), intensity_step_deg=0.1, ranges_mm=list(ranges),
-                range_step_deg=360.0 / len(ranges), max_mm=world_mod.SONAR_MAX_MM,
+                range_step_deg=360.0 / len(ranges), max_mm=sensors.SONAR_MAX_MM,
                 features=[Feature.from_record(r) for r in records],
                 meta={"board": "virtual", "scene": name, "noise_seed": noise_seed,
                       "pose": {"x_mm": pose_mm[0], "y_mm": pose_mm[1],
@@ -74,7 +75,7 @@ def generate_pairs(n, seed, keep_world=False, min_baseline_mm=300.0, max_baselin
     room = seed
     while len(out) < n:
         # random_scene keeps both places of a pair inside the walls and clear of every surface
-        d, places = world_mod.random_scene(room, n_pairs=PAIRS_PER_ROOM, min_baseline_mm=min_baseline_mm,
+        d, places = random_scene(room, n_pairs=PAIRS_PER_ROOM, min_baseline_mm=min_baseline_mm,
                                            max_baseline_mm=max_baseline_mm)
         w = world_mod.World.from_dict(d)
         for k, (t, c) in enumerate(places):

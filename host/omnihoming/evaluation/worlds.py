@@ -1,0 +1,120 @@
+"""Generated rooms for the evaluation: varied worlds and place pairs inside their free space.
+
+Host-only (the board never generates a world), so it lives here rather than in the flashed tree. The
+random numbers are the virtual board's own xorshift32 stream (``boards/virtual/sensors.Noise``), so a
+seed gives the same room on every machine; ``World`` (the ray caster that scans them) is the board's.
+"""
+
+import math
+
+from omnihoming import fw  # noqa: F401  (registers omnihoming_fw)
+from omnihoming_fw.boards.virtual.sensors import Noise
+from omnihoming_fw.boards.virtual.world import World
+
+
+def _uniform(rng, lo, hi):
+    """A float in [lo, hi) from the top 24 bits of the next draw."""
+    return lo + (hi - lo) * ((rng.next() >> 8) / 16777216.0)
+
+
+def _randint(rng, lo, hi):
+    """An integer in [lo, hi] (inclusive)."""
+    return lo + (rng.next() >> 8) % (hi - lo + 1)
+
+
+def _panels(rng, length_mm):
+    out = []
+    left = length_mm
+    while left > 0:
+        piece = _uniform(rng, 250.0, 1400.0)
+        if piece > left:
+            piece = left
+        out.append([round(piece, 1), round(_uniform(rng, 0.12, 0.92), 3)])
+        left -= piece
+    return out
+
+
+def random_world_dict(seed):
+    """A deterministic varied room from ``seed``: a rectangular-ish room 3-8 m a side (corners
+    jittered by up to 150 mm), textured wall panels, 3-7 textured boxes. Returns the JSON-able dict."""
+    rng = Noise(seed)
+    w = _uniform(rng, 3000.0, 8000.0)
+    d = _uniform(rng, 3000.0, 8000.0)
+    corners = []
+    for sx, sy in ((-1, -1), (1, -1), (1, 1), (-1, 1)):
+        corners.append([round(sx * w / 2 + _uniform(rng, -150.0, 150.0), 1),
+                        round(sy * d / 2 + _uniform(rng, -150.0, 150.0), 1)])
+    walls = []
+    for k in range(4):
+        a, b = corners[k], corners[(k + 1) % 4]
+        length = math.sqrt((a[0] - b[0]) ** 2 + (a[1] - b[1]) ** 2)
+        walls.append({"from": a, "to": b, "albedo": round(_uniform(rng, 0.3, 0.8), 3),
+                      "panels": _panels(rng, length)})
+    boxes = []
+    want = _randint(rng, 3, 7)
+    tries = 0
+    while len(boxes) < want and tries < 200:
+        tries += 1
+        bw = _uniform(rng, 300.0, 1000.0)
+        bd = _uniform(rng, 300.0, 1000.0)
+        rad = 0.5 * math.sqrt(bw * bw + bd * bd)
+        cx = _uniform(rng, -w / 2 + rad + 250, w / 2 - rad - 250)
+        cy = _uniform(rng, -d / 2 + rad + 250, d / 2 - rad - 250)
+        if w / 2 - rad - 250 <= -w / 2 + rad + 250 or d / 2 - rad - 250 <= -d / 2 + rad + 250:
+            continue
+        if any((cx - b["center"][0]) ** 2 + (cy - b["center"][1]) ** 2 < (rad + b["_r"] + 400) ** 2
+               for b in boxes):
+            continue
+        faces = [_panels(rng, bw), _panels(rng, bd), _panels(rng, bw), _panels(rng, bd)]
+        boxes.append({"center": [round(cx, 1), round(cy, 1)], "size": [round(bw, 1), round(bd, 1)],
+                      "angle_deg": round(_uniform(rng, 0.0, 90.0), 2),
+                      "albedo": round(_uniform(rng, 0.2, 0.9), 3), "faces": faces, "_r": rad})
+    for b in boxes:
+        del b["_r"]
+    return {"format": "omniworld/1", "name": "random-%d" % seed, "walls": walls, "boxes": boxes,
+            "places": {}}
+
+
+def _inside(polygon, x, y):
+    """Even-odd point-in-polygon test ((x, y) vertices in order)."""
+    inside = False
+    n = len(polygon)
+    for k in range(n):
+        (x1, y1), (x2, y2) = polygon[k], polygon[(k + 1) % n]
+        if (y1 > y) != (y2 > y) and x < x1 + (y - y1) * (x2 - x1) / (y2 - y1):
+            inside = not inside
+    return inside
+
+
+def random_scene(seed, n_pairs=4, min_baseline_mm=300.0, max_baseline_mm=1500.0, clearance_mm=350.0):
+    """A generated world and ``n_pairs`` (target, current) place pairs inside its free space.
+
+    Returns ``(world_dict, pairs)`` with pairs ``[((xt, yt), (xc, yc)), ...]`` in mm; baselines are
+    uniform in [min_baseline_mm, max_baseline_mm], both places inside the room's walls and at least
+    ``clearance_mm`` from every wall and box. Deterministic in ``seed`` (CPython and MicroPython
+    draw the same numbers; MicroPython's ``round`` may differ in the last digit of a coordinate).
+    """
+    d = random_world_dict(seed)
+    world = World.from_dict(d)
+    rng = Noise(seed ^ 0x5A5A5A5A)
+    polygon = [tuple(wall["from"]) for wall in d["walls"]]
+    xs = [c[0] for c in polygon]
+    ys = [c[1] for c in polygon]
+    pairs = []
+    tries = 0
+    while len(pairs) < n_pairs and tries < 2000:
+        tries += 1
+        xt = _uniform(rng, min(xs), max(xs))
+        yt = _uniform(rng, min(ys), max(ys))
+        if not _inside(polygon, xt, yt) or world.clearance_mm(xt, yt) < clearance_mm:
+            continue
+        b = _uniform(rng, min_baseline_mm, max_baseline_mm)
+        a = _uniform(rng, 0.0, 2.0 * math.pi)
+        xc = xt + b * math.cos(a)
+        yc = yt + b * math.sin(a)
+        if not _inside(polygon, xc, yc) or world.clearance_mm(xc, yc) < clearance_mm:
+            continue
+        pairs.append(((round(xt, 1), round(yt, 1)), (round(xc, 1), round(yc, 1))))
+    if pairs:
+        d["places"] = {"target": list(pairs[0][0]), "current": list(pairs[0][1])}
+    return d, pairs
