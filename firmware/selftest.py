@@ -128,14 +128,17 @@ def checks(hw):
     _check(out, "sonar", mm >= 0, "no sensor answered (is it wired and powered?)" if mm < 0 else
            ("no echo within %d mm" % max_mm if mm == 0 else "echo at %d mm" % mm), warn=True)
 
-    t0 = time.ticks_us()
+    # CPU time: the board's clock on the RP2040 (it is the time module there), the time module on
+    # the virtual board (whose clock is simulated)
+    cpu = clock if rp2040 else time
+    t0 = cpu.ticks_us()
     for _ in range(_TIMING_STEPS):
         line.read()
         tt.advance()
         tt.at_index()
     if stepper is not None:
         tt.stop()
-    work_us = time.ticks_diff(time.ticks_us(), t0) // _TIMING_STEPS
+    work_us = cpu.ticks_diff(cpu.ticks_us(), t0) // _TIMING_STEPS
     figures["step_work_us"] = work_us
     figures["step_period_us"] = step_us
     # the RP2040's advance() waits for the motor (it cannot outrun it), so there a step takes about

@@ -290,6 +290,18 @@ def test_bench_firmware_figures_meet_the_issue_targets():
     assert fig["scan_duration"]["scan_over_tof"] <= 1.1
     assert fig["scan_duration"]["tof_limit_ms"] == 20991  # 360 x 58309 us (see test_firmware_*)
     assert fig["heap"]["peak_during_scan_bytes"] > 0
+    # the RP2040 section: the per-step Python work is a bounded count (a window of 360 steps of a
+    # scan on the fakes) and its estimate fits the step period (2466 µs at 1350 steps/s)
+    rp = fig["rp2040"]
+    assert rp["per_step"]["window_steps"] == 360
+    assert 0 < rp["per_step"]["bytecodes"] < 600 and rp["per_step"]["hardware_calls"] < 30
+    assert rp["time_estimate"]["step_period_us"] == 2466
+    assert rp["time_estimate"]["emulated_within_step_period"] is True
+    assert rp["scan_on_the_fakes"]["stepper_gaps"] == 0
+    assert rp["scan_on_the_fakes"]["tsl1401_violations"] == 0
+    # the heap by module adds up to the firmware's figure
+    h = rp["heap"]
+    assert sum(h["x64_by_module_bytes"].values()) == h["x64_firmware_bytes"] > 0
 
 
 def test_mpremote_soft_reset_keeps_the_board_at_the_repl_like_a_real_one():

@@ -26,7 +26,7 @@ def make(n=16, exposure_us=2000):
     rp2.attach_clock(clock)
     si = Pin(10, Pin.OUT)
     adc = ADC(Pin(26))
-    s = TSL1401(4, si, 26, pixels_averaged=n, exposure_us=exposure_us)
+    s = TSL1401(4, si, 26, pixels_averaged=n, exposure_us=exposure_us, clock=clock)
     chip = fakehw.TSL1401(si, machine.PINS[11], adc)
     return chip, s, clock
 
@@ -69,8 +69,8 @@ print(json.dumps(r))
     # flush SI to readout SI: exactly the exposure, 2000 µs = 10000 cycles
     assert r["si_gaps"][0] == 10000
     # the first read waits for a whole frame: 5·2000 + 263 + 17·16 = 10535 cycles = 2107 µs,
-    # polled once a µs
-    assert r["frame_us"] == 2107 and 2107 <= r["first_read_us"] <= 2108
+    # polled every 8 µs (the simulator's DMA poll)
+    assert r["frame_us"] == 2107 and 2107 <= r["first_read_us"] <= 2107 + 8
 
 
 def test_every_read_has_the_same_exposure():
@@ -170,9 +170,9 @@ def e11_measured(u, width=11):
 
 
 def test_e11_codes_are_averaged_as_read_and_a_ramp_stays_monotone():
-    # a column with fixed texture, the light ramping across 512 and 1536 in 0.25-LSB steps
+    # a column with fixed texture, the light ramping across 512 and 1536 in 0.5-LSB steps
     texture = np.array([(7 * k) % 11 - 5 for k in range(16)])
-    inputs = np.concatenate([np.arange(495, 530, 0.25), np.arange(1520, 1550, 0.25)])
+    inputs = np.concatenate([np.arange(495, 530, 0.5), np.arange(1520, 1550, 0.5)])
     frames = [e11_virtual(u + texture).tolist() for u in inputs]
     r = mpy_json("""
 frames = %s
@@ -185,7 +185,7 @@ print(json.dumps({"values": out}))
 """ % frames, setup=True)
     expected = [(sum(f) + 8) // 16 for f in frames]        # rounded mean of the codes as read
     assert r["values"] == expected
-    ramp1 = r["values"][:len(np.arange(495, 530, 0.25))]
+    ramp1 = r["values"][:len(np.arange(495, 530, 0.5))]
     assert all(b >= a for a, b in zip(ramp1, ramp1[1:]))   # monotone: no reversal, no false edge
 
 

@@ -197,7 +197,8 @@ _MASK32 = 0xFFFFFFFF
 # ``attach_clock(clock)`` (a fakehw.FakeClock) makes simulated time one: every active state machine
 # runs as the clock advances, and a driver's busy-wait on a machine or a DMA channel (polling
 # ``tx_fifo()``, ``DMA.active()``, a ``put`` into a full FIFO) advances the clock 1 µs per poll,
-# about what one poll costs on the chip. Without a clock, machines run only while waited on.
+# about what one poll costs on the chip (a DMA channel: 8 µs, see DMA_POLL_US). Without a clock,
+# machines run only while waited on.
 _SIM = [None]          # the attached clock
 LOG_SIZE = 16384       # edges logged per state machine (a heap measurement sets it small)
 _SMS = []              # every StateMachine constructed
@@ -217,13 +218,17 @@ def _catch_up(elapsed_us):
             sm._run(0, elapsed_us * sm.cyc_per_us)
 
 
-def _spin():
-    """One busy-wait poll: 1 µs passes (False when no clock is attached)."""
+def _spin(us=1):
+    """One busy-wait poll: ``us`` µs pass (False when no clock is attached)."""
     clock = _SIM[0]
     if clock is None:
         return False
-    clock.advance(1)
+    clock.advance(us)
     return True
+
+
+# a DMA channel is polled every 8 µs of simulated time: a frame-long wait is ~260 polls, not 2100
+DMA_POLL_US = 8
 
 
 # -- registers the drivers touch (RP2040 datasheet §4.9.6 ADC, §3.7 PIO, §2.5.7 DMA) --------------
@@ -333,7 +338,7 @@ class DMA:
         if v is not None:
             self._active = bool(v) and self.count > 0
             return None
-        if self._active and not _spin():
+        if self._active and not _spin(DMA_POLL_US):
             for sm in _SMS:              # no clock: run the machines until they wait on a word
                 if sm.running:
                     sm._run(0)

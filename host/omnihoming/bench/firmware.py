@@ -18,9 +18,11 @@ import os
 import shutil
 import statistics
 import subprocess
+import sys
 import tempfile
 
 from omnihoming import fw  # noqa: F401  (registers omnihoming_fw)
+from omnihoming.fw import FIRMWARE_DIR
 from omnihoming.bench import median_time_s
 from omnihoming.errors import DeviceError
 from omnihoming.link.ports import first_contact
@@ -264,10 +266,11 @@ cfg = hw.load_config()
 tt, line, sonar, fw = hw.build(cfg, clock=clock)
 P = cfg["pins"]
 M = tt.motor_steps_per_rev
-magnet = fakehw.IndexMagnet(machine.PINS[P["step"]], machine.PINS[P["index"]], M, width=20, at=M - 50)
+magnet = fakehw.IndexMagnet(machine.PINS[P["step"]], machine.PINS[P["index"]], M, width=20, at=50)
 echo = fakehw.HCSR04(machine.PINS[P["sonar_trigger"]], machine.PINS[P["sonar_echo"]], clock)
 chip = fakehw.TSL1401(machine.PINS[P["line_si"]], machine.PINS[P["line_clk"]],
                       machine.ADCS[P["line_ao"]])
+FULL = %(full)r         # the whole revolution (else stop after the counted window)
 class Board:
     pass
 b = Board()
@@ -278,7 +281,7 @@ c = main.settings(b)
 tx = wire.Sender(lambda buf, n: None)
 FW = %(fw)r
 LIB = %(lib)r
-START, N = 1000, 360
+START, N = 100, 360
 ops = {}
 calls = {}
 steps = [-(1 << 30)]                              # counting starts with the revolution
@@ -319,14 +322,19 @@ def poll():
         while f is not None:
             f.f_trace = None
             f = f.f_back
+        if not FULL:
+            return True                          # STOP: the window is all we count
     return svc._poll_during_scan()
 
 sc = scanner.Scanner(b, tx, poll, c, main.detector_factory(c))
 sc.check(0, 0, 0, 450)
 sc.prepare(1)
 steps[0] = 0                                     # count the revolution's steps, not homing's
-sc.acquire()
-print(json.dumps({"ops": ops, "calls": calls, "steps": N, "step_period_us": tt.step_period_us,
+try:
+    sc.acquire()
+except scanner.ScanFault:
+    pass
+print(json.dumps({"full": FULL, "ops": ops, "calls": calls, "steps": N, "step_period_us": tt.step_period_us,
                   "scan_us": sc.scan_us, "tof_limit_ms": sc.tof_limit_ms, "lost": sc.lost_steps,
                   "gaps": tt._stepper.gaps, "pings": sc.pings, "line_waits": line.waits,
                   "frame_us": line.frame_us(), "violations": chip.violations}))
@@ -376,7 +384,7 @@ from boards.rp2040 import hw
 m("rp2040 wiring (hw.py + the board built at import)")
 P = json.load(open("boards/rp2040/board.json"))["pins"]
 M = hw.turntable.motor_steps_per_rev
-magnet = fakehw.IndexMagnet(machine.PINS[P["step"]], machine.PINS[P["index"]], M, width=20, at=M - 50)
+magnet = fakehw.IndexMagnet(machine.PINS[P["step"]], machine.PINS[P["index"]], M, width=20, at=50)
 echo = fakehw.HCSR04(machine.PINS[P["sonar_trigger"]], machine.PINS[P["sonar_echo"]], clock)
 chip = fakehw.TSL1401(machine.PINS[P["line_si"]], machine.PINS[P["line_clk"]], machine.ADCS[P["line_ao"]])
 m("fakes")
@@ -392,25 +400,21 @@ m("service, scanner, detector")
 sc = svc.scanner
 sc.check(0, 0, 0, 0)
 sc.prepare(1)
-sc.acquire()
+# the revolution allocates nothing (tests/test_rp2040_hw.py runs it under heap_lock): the peak is
+# after prepare or after processing, on any profile
 sc.process()
 m("after a scan")
-print(json.dumps({"breakdown": out, "peak": sc.heap_peak, "lost": sc.lost_steps}))
+print(json.dumps({"breakdown": out, "peak": sc.heap_peak}))
 '''
 
 
 def _mpy_lib():
-    from omnihoming.fw import FIRMWARE_DIR
-
     lib = FIRMWARE_DIR.parent / "tests" / "mpy_lib"
     return lib if (lib / "rp2.py").exists() else None
 
 
-def _rp2040_ops(lib):
-    import sys
-    from omnihoming.fw import FIRMWARE_DIR
-
-    script = _RP2040_OPS % {"fw": str(FIRMWARE_DIR), "lib": str(lib)}
+def _rp2040_ops(lib, quick):
+    script = _RP2040_OPS % {"fw": str(FIRMWARE_DIR), "lib": str(lib), "full": not quick}
     proc = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=600)
     if proc.returncode:
         raise RuntimeError("rp2040 op count failed: %s%s" % (proc.stdout[-500:], proc.stderr[-800:]))
@@ -421,8 +425,6 @@ def _rp2040_heap(lib):
     d = tempfile.mkdtemp(prefix="omnihoming-bench-rp2040-")
     try:
         write_factory_image(d, kind="rp2040", march="x64")
-        from omnihoming.fw import FIRMWARE_DIR
-
         shutil.copyfile(FIRMWARE_DIR / "boards" / "rp2040" / "board.json",
                         os.path.join(d, "boards", "rp2040", "board.json"))
         env = dict(os.environ, MICROPYPATH=":".join([d, str(lib), ".frozen"]))
@@ -440,7 +442,7 @@ def rp2040(quick):
     lib = _mpy_lib()
     if lib is None:
         return {"skipped": "needs the source tree's tests/mpy_lib (the pin-level fakes)"}
-    r = _rp2040_ops(lib)
+    r = _rp2040_ops(lib, quick)
     n = r["steps"]
     per_module = {k: round(v / n, 1) for k, v in sorted(r["ops"].items())}
     opcodes = sum(r["ops"].values()) / n
@@ -479,10 +481,11 @@ def rp2040(quick):
                        % (OLD_READ_OPCODES, EMULATOR_OVER_CHIP),
         },
         "scan_on_the_fakes": {
-            "scan_ms": r["scan_us"] // 1000,
-            "tof_limit_ms": r["tof_limit_ms"],
-            "scan_over_tof": round(r["scan_us"] / 1000 / r["tof_limit_ms"], 3),
-            "lost_steps": r["lost"],
+            "whole_revolution": r["full"],
+            "scan_ms": r["scan_us"] // 1000 if r["full"] else None,
+            "tof_limit_ms": r["tof_limit_ms"] if r["full"] else None,
+            "scan_over_tof": round(r["scan_us"] / 1000 / r["tof_limit_ms"], 3) if r["full"] else None,
+            "lost_steps": r["lost"] if r["full"] else None,
             "stepper_gaps": r["gaps"],
             "line_reads_that_waited": r["line_waits"],
             "line_frame_us": r["frame_us"],

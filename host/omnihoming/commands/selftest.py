@@ -12,8 +12,8 @@ no check failed (warnings are fine), 1 when one did or the board could not be re
 import json
 import sys
 
-from omnihoming.commands import _common
 from omnihoming.errors import DeviceError
+from omnihoming.link.ports import first_contact
 from omnihoming.link.session import Device
 from omnihoming.rig.flash import RESET_CODE, mpremote
 from omnihoming.rig.virtual import VirtualBoard
@@ -65,8 +65,6 @@ def run(args):
         print("selftest: no --port: a fresh virtual board on %s" % port, file=sys.stderr)
     try:
         if board is not None:
-            from omnihoming.link.ports import first_contact
-
             first_contact(port).close()  # wait for it to boot
         report = board_report(port)
     finally:
