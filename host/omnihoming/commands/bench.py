@@ -1,5 +1,6 @@
-"""``homing bench [--json] [--only SECTION,...] [--quick]``."""
+"""``homing bench [--json] [--only SECTION,...] [--quick] [--full-peers]``."""
 
+import inspect
 import json
 import sys
 
@@ -13,6 +14,9 @@ def add_arguments(p):
                    help="comma-separated section names to run (default: all)")
     p.add_argument("--quick", action="store_true",
                    help="shorter run with fewer repeats (for checks; not the quoted figures)")
+    p.add_argument("--full-peers", action="store_true",
+                   help="time the slow peers (scikit-fuzzy) on more pairs and run their whole solve "
+                        "(about a minute more)")
 
 
 def _print_table(report):
@@ -35,8 +39,11 @@ def _flatten(obj, prefix=""):
 def run(args):
     available = dict(sections())
     wanted = list(available)
-    if args.only:
+    if args.only is not None:
         wanted = [name.strip() for name in args.only.split(",") if name.strip()]
+        if not wanted:
+            raise BadInput("--only %r names no section; available: %s"
+                           % (args.only, ", ".join(available)))
         unknown = [name for name in wanted if name not in available]
         if unknown:
             raise BadInput("unknown bench section(s) %s; available: %s"
@@ -44,7 +51,11 @@ def run(args):
     report = {}
     for name in wanted:
         print("bench: %s ..." % name, file=sys.stderr)
-        report[name] = available[name].run(quick=args.quick)
+        run_section = available[name].run
+        kw = {}
+        if "full_peers" in inspect.signature(run_section).parameters:
+            kw["full_peers"] = args.full_peers
+        report[name] = run_section(quick=args.quick, **kw)
     if args.json:
         json.dump(report, sys.stdout, indent=2, sort_keys=False)
         print()

@@ -1,13 +1,18 @@
 """``homing go NAME [--port DEV] [--db FILE] [--tolerance MM] [--max-steps N] [--drive CMD] [--json]``.
 
-Scan, solve, move, repeat until the estimated distance to NAME is within the tolerance. On a virtual
-board the simulated robot moves; on a real robot each move runs ``--drive`` or is printed for a
-person to make. Exit 0 when arrived, 3 when the loop stopped without arriving.
+Scan, solve, move, repeat until the estimated distance to NAME is within the tolerance and the
+scan's match supports it. The first scan is located first: when NAME is not near, ``go`` refuses
+(exit 3) naming the place that is. On a virtual board the simulated robot turns and drives (and
+bumps into what is in its way); on a real robot each move runs ``--drive`` or is printed for a
+person to make. Exit 0 when arrived; 3 when the loop stopped without arriving (step limit, no
+answer, lost, not near); 5 when the drive command failed or timed out.
 """
 
+from omnihoming.acquire import take_scan
 from omnihoming.commands import _common
 from omnihoming.errors import EXIT_NOT_ARRIVED
 from omnihoming.homing import home_to
+from omnihoming.locate import require_near
 from omnihoming.report import homing_run
 from omnihoming.rig.connect import close_device
 
@@ -25,9 +30,14 @@ def add_arguments(p):
 def run(args):
     with _common.library(args, create=False) as lib:
         target = _common.target_scan(lib, args.name)
+    drive = _common.drive_mover(args)  # a bad --drive template is refused before any scan
     dev, board = _common.open_board(args)
     try:
-        result = home_to(dev, args.name, target, _common.mover_for(args, dev),
+        first = take_scan(dev)[0]
+        with _common.library(args, create=False) as lib:
+            require_near(lib, first, args.name)
+        result = home_to(dev, args.name, target, _common.mover_for(args, dev, drive),
+                         first_scan=first,
                          tolerance_mm=args.tolerance, max_steps=args.max_steps, mode=args.mode,
                          say=_common.say)
     finally:

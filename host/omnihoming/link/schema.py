@@ -28,6 +28,7 @@ firmware builds from its struct table (``schema_text()``); a test pins both to t
 """
 
 import binascii
+import enum
 
 import construct as c
 
@@ -41,6 +42,9 @@ FEATURE_SIZE = 18
 FEATURES_PER_FRAME = 13
 RAW_PER_FRAME = 120
 MAX_LOG_TEXT = 240
+MAX_RESEND_BITS = 32  # RESEND bitmap bytes: 256 features per request
+MAX_COPIES = 16  # RESEND: each answer frame at most this often
+RESEND_END = 1  # RESEND flags bit 0: SCAN_END after the records
 
 PacketType = c.Enum(
     c.Int8ul,
@@ -52,10 +56,48 @@ TYPE_CODES = dict(PacketType.encmapping)  # name -> code
 TYPE_NAMES = {code: name for name, code in TYPE_CODES.items()}  # code -> name
 COMMAND_TYPES = frozenset(name for name, code in TYPE_CODES.items() if code < 0x80)
 
-NAK_CODES = {1: "BAD_LENGTH", 2: "BAD_FIELD", 3: "UNKNOWN_TYPE", 4: "BUSY", 5: "NO_SUCH_SCAN",
-             6: "NOT_SUPPORTED", 7: "BAD_VERSION", 8: "BAD_FINGERPRINT"}
-ERROR_CODES = {1: "SONAR_TIMEOUT", 2: "INDEX_NOT_FOUND", 3: "LOST_STEPS", 4: "STOPPED",
-               5: "INTERNAL"}
+
+
+class Nak(enum.IntEnum):
+    """NAK ``code``: why the board refused a command."""
+
+    BAD_LENGTH = 1
+    BAD_FIELD = 2
+    UNKNOWN_TYPE = 3
+    BUSY = 4
+    NO_SUCH_SCAN = 5
+    NOT_SUPPORTED = 6
+    BAD_VERSION = 7
+    BAD_FINGERPRINT = 8
+
+
+class Error(enum.IntEnum):
+    """ERROR ``code``: why a scan failed."""
+
+    SONAR_TIMEOUT = 1
+    INDEX_NOT_FOUND = 2
+    LOST_STEPS = 3
+    STOPPED = 4
+    INTERNAL = 5
+
+
+class BoardKind(enum.IntEnum):
+    """INFO ``board_kind`` (the host refuses no kind: a new one is reported as unknown)."""
+
+    VIRTUAL = 0
+    RP2040 = 1
+
+
+class Status(enum.IntFlag):
+    """INFO ``status`` bits."""
+
+    SCANNING = 1
+    HAS_SCAN = 2
+
+
+NAK_CODES = {m.value: m.name for m in Nak}  # code -> name
+ERROR_CODES = {m.value: m.name for m in Error}
+BOARD_KINDS = {m.value: m.name.lower() for m in BoardKind}  # 0 "virtual", 1 "rp2040"
 
 Header = c.Struct(
     "version" / c.Int8ul,
@@ -86,13 +128,25 @@ PAYLOADS = {
         "edge_threshold_q8" / c.Int16ul,
         "lowpass_half_width" / c.Int8ul,
         "progress_every_ddeg" / c.Int16ul,
+        "frame_records" / c.Default(c.Int8ul, 0),  # records per FEATURES frame, 0 = 13
     ),
     "STOP": Empty,
-    "RESEND": c.Struct("scan_id" / c.Int16ul, "first" / c.Int16ul, "count" / c.Int16ul),
+    # bit j of bits[b] (LSB first) asks for feature first + 8b + j; each answer frame is sent
+    # `copies` times (0 = once); flags bit 0 asks for SCAN_END after the records
+    "RESEND": c.Struct(
+        "scan_id" / c.Int16ul,
+        "first" / c.Int16ul,
+        "frame_records" / c.Default(c.Int8ul, 0),
+        "copies" / c.Default(c.Int8ul, 0),
+        "flags" / c.Default(c.Int8ul, 0),
+        "count" / c.Rebuild(c.Int8ul, c.len_(c.this.bits)),
+        "bits" / c.Array(c.this.count, c.Int8ul),
+    ),
     "RAW_REQ": c.Struct("scan_id" / c.Int16ul, "kind" / c.Int8ul, "first" / c.Int16ul,
                         "count" / c.Int16ul),
     "REPL": Empty,
-    "POSE_REQ": c.Struct("op" / c.Int8ul, "x_mm" / c.Int32sl, "y_mm" / c.Int32sl),
+    "POSE_REQ": c.Struct("op" / c.Int8ul, "x_mm" / c.Int32sl, "y_mm" / c.Int32sl,
+                         "heading_cdeg" / c.Int16ul),
     "INFO": c.Struct(
         "proto_version" / c.Int8ul,
         "fingerprint" / c.Int8ul,
@@ -141,7 +195,8 @@ PAYLOADS = {
     ),
     "ERROR": c.Struct("code" / c.Int8ul, "scan_id" / c.Int16ul, "detail" / c.Int32sl),
     "LOG": c.Struct("level" / c.Int8ul, "text" / c.GreedyString("utf8")),
-    "POSE": c.Struct("x_mm" / c.Int32sl, "y_mm" / c.Int32sl),
+    "POSE": c.Struct("x_mm" / c.Int32sl, "y_mm" / c.Int32sl, "heading_cdeg" / c.Int16ul,
+                     "flags" / c.Int8ul),
 }
 
 # header + payload, exactly (Terminated: trailing bytes make a frame undecodable).
@@ -167,10 +222,13 @@ COMPILED_PAYLOADS = {name: s.compile() for name, s in PAYLOADS.items()}
 FEATURE_RANGES = {"theta_cdeg": (0, 35999), "wc_ddeg": (0, 3600), "wm_ddeg": (-1800, 1800),
                   "wsl_ddeg": (0, 3600), "wsr_ddeg": (0, 3600)}
 FIELD_RANGES = {
-    "SCAN": {"flags": (0, 0), "sonar_step_ddeg": (0, 3600), "progress_every_ddeg": (0, 3600)},
-    "RESEND": {"count": (1, 0xFFFF)},
+    "SCAN": {"flags": (0, 0), "sonar_step_ddeg": (0, 3600), "progress_every_ddeg": (0, 3600),
+             "frame_records": (0, FEATURES_PER_FRAME)},
+    "RESEND": {"frame_records": (0, FEATURES_PER_FRAME), "copies": (0, MAX_COPIES),
+               "flags": (0, RESEND_END), "count": (0, MAX_RESEND_BITS)},
     "RAW_REQ": {"kind": (0, 1), "count": (1, 0xFFFF)},
-    "POSE_REQ": {"op": (0, 1)},
+    "POSE_REQ": {"op": (0, 2), "heading_cdeg": (0, 35999)},
+    "POSE": {"heading_cdeg": (0, 35999), "flags": (0, 1)},
     "INFO": {"max_frame": (MAX_FRAME, MAX_FRAME)},  # board_kind unchecked: new kinds are fine
     "PROGRESS": {"phase": (0, 1)},
     "FEATURES": {"count": (1, FEATURES_PER_FRAME)},
@@ -186,7 +244,7 @@ _FORMAT_TYPES = {"<B": "u8", "<H": "u16", "<L": "u32", "<b": "i8", "<h": "i16", 
 
 def _type_text(sub):
     """The canonical type name of a construct field (u8 ... i32, feature, utf8)."""
-    while isinstance(sub, (c.Renamed, c.Rebuild)):
+    while isinstance(sub, (c.Renamed, c.Rebuild, c.Default)):
         sub = sub.subcon
     if isinstance(sub, c.Enum):
         sub = sub.subcon

@@ -1,7 +1,6 @@
 """The host codec (construct schema, derived parsers, COBS) against protocol/vectors/*.json."""
 
 import binascii
-import json
 import subprocess
 import sys
 
@@ -9,19 +8,15 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from conftest import REPO, VECTORS_DIR
+from conftest import REPO, good_vectors, load_vectors
 
 from omnihoming.errors import BadInput
 from omnihoming.link import FrameError, Packet, cobs, decode_frame, encode_frame, schema
 from omnihoming.link.codec import PARSERS, encode_packet
 
 
-def _load(name):
-    return json.loads((VECTORS_DIR / name).read_text())
-
-
-GOOD = _load("commands.json") + _load("board.json")
-REJECT = _load("reject.json")
+GOOD = good_vectors()
+REJECT = load_vectors("reject")
 
 
 def test_vectors_cover_every_packet_type():
@@ -110,11 +105,11 @@ def test_encode_frame_refuses_bad_fields():
         encode_frame("SCAN", 0, flags=0, sonar_step_ddeg=3601, edge_threshold_q8=0,
                      lowpass_half_width=0, progress_every_ddeg=0)
     with pytest.raises(BadInput, match="needs field"):
-        encode_frame("RESEND", 0, scan_id=1, first=0)
+        encode_frame("RAW_REQ", 0, scan_id=1, first=0)
     with pytest.raises(BadInput, match="unknown packet type"):
         encode_frame("FLY", 0)
     with pytest.raises(BadInput):
-        encode_frame("POSE_REQ", 0, op=1, x_mm=2**31, y_mm=0)  # beyond i32
+        encode_frame("POSE_REQ", 0, op=1, x_mm=2**31, y_mm=0, heading_cdeg=0)  # beyond i32
 
 
 @settings(max_examples=300, deadline=None)
