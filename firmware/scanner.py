@@ -215,14 +215,18 @@ class Scanner:
         clock = self.hw.clock
         step_us = tt.step_period_us
         limit = self.cfg.INDEX_SEARCH_REVS * self.samples_per_rev
-        # leave the mark first (we may be inside it), then stop on its rising edge
+        # leave the mark first (we may be inside it), then stop on its rising edge. Each step
+        # waits for the last one's time, then advances and looks at the index right away — the
+        # same order as the revolution's loop, so a driver whose table trails the steps queued
+        # (the RP2040's PIO backlog) is seen at the mark at the same lag both times
         prev = tt.at_index()
+        t_step = clock.ticks_us()
         for n in range(limit):
+            wait = step_us - clock.ticks_diff(clock.ticks_us(), t_step)
+            if n and wait > 0:  # a driver that returns at once (PIO): the step still takes its time
+                clock.sleep_us(wait)
             t_step = clock.ticks_us()
             tt.advance()
-            wait = step_us - clock.ticks_diff(clock.ticks_us(), t_step)
-            if wait > 0:  # a driver that returns at once (PIO): the step still takes its time
-                clock.sleep_us(wait)
             now = tt.at_index()
             if now and not prev:
                 self.homed = True
@@ -311,11 +315,12 @@ class Scanner:
         window = cfg.LOST_STEPS_WINDOW
         if index_at == 0:
             for extra in range(window):
+                if extra:
+                    wait = step_us - ticks_diff(ticks_us(), t_step)
+                    if wait > 0:
+                        sleep_us(wait)
                 t_step = ticks_us()
                 advance()
-                wait = step_us - ticks_diff(ticks_us(), t_step)
-                if wait > 0:
-                    sleep_us(wait)
                 now_index = at_index()
                 if now_index and not prev_index:
                     index_at = spr + extra + 1
