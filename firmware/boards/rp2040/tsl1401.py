@@ -32,14 +32,16 @@ normalisation. So the central pixels are averaged as read. tests/test_rp2040_tsl
 these numbers and that the driver does exactly this.
 """
 
+import sys
+
 try:
     from micropython import const
-    import micropython
-
-    _viper = micropython.viper
-except (ImportError, AttributeError):
+except ImportError:
     const = lambda x: x  # noqa: E731
-    _viper = None
+
+_MPY = sys.implementation.name == "micropython"
+if _MPY:
+    import micropython
 
 import time
 from array import array
@@ -104,19 +106,22 @@ def FRAME():
     jmp(x_dec, "tail").side(2)       # the rest of the 129 edges
 
 
-if _viper is not None:
-    @_viper
+def _sum16_ref(buf, n):
+    """Sum of buf[0:n] (the bytecode reference; the board runs the viper twin below)."""
+    t = 0
+    for k in range(n):
+        t += buf[k]
+    return t
+
+
+_sum16 = _sum16_ref
+if _MPY:
+    @micropython.viper
     def _sum16(buf, n: int) -> int:
         p = ptr16(buf)  # noqa: F821 - viper built-in
         t = 0
         for k in range(n):
             t += p[k]
-        return t
-else:
-    def _sum16(buf, n):
-        t = 0
-        for k in range(n):
-            t += buf[k]
         return t
 
 

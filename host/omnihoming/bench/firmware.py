@@ -296,7 +296,7 @@ def tracer(frame, event, arg):
     fn = frame.f_code.co_filename
     caller = frame.f_back.f_code.co_filename if frame.f_back else ""
     if fn.startswith(FW):
-        if frame.f_code.co_name == "_sum16":     # viper on the board: one native call
+        if frame.f_code.co_name == "_sum16_ref":  # its viper twin on the board: one native call
             calls["tsl1401._sum16 (viper)"] = calls.get("tsl1401._sum16 (viper)", 0) + 1
             return None
         frame.f_trace_opcodes = True
