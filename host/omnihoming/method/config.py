@@ -112,6 +112,53 @@ class MethodConfig:
     #: it the 95th percentile of |l − l_true| / σ_l was 4.6 (docs/CALIBRATION.md).
     robust_sigma_scale: float = 2.3
 
+    # --- rotation between the scans (beyond the paper; rotation.py, docs/ROTATION.md) -------------
+    #: Basins: the (φ, C − T) vote's φ grid, degrees (a landmark 3 m away moves 52 mm for half a
+    #: step: within the vote's 3×3 cells of 100 mm)
+    rot_hough_step_deg: float = 2.0
+    #: Peaks of the vote closer than this are one basin, degrees.
+    rot_peak_sep_deg: float = 4.0
+    #: Two fitted φ closer than this are one answer, degrees.
+    rot_merge_deg: float = 1.5
+    #: Basins fitted at most (strongest first).
+    rot_max_basins: int = 6
+    #: Only basins whose vote reaches this share of the best basin's are fitted.
+    rot_basin_min_score: float = 0.5
+    #: Each basin is fitted from its centre and from these offsets, degrees: a fit started a grid
+    #: step off the true φ can settle on a wrong set of pairs (a local minimum).
+    rot_basin_offsets_deg: tuple = (0.0, -2.0, 2.0)
+    #: Match-and-fit rounds per basin (the second matches at the fitted φ).
+    rot_rounds: int = 2
+    #: The joint fit's biweight cut-off starts these many times wider than its final value (a
+    #: basin's centre is up to a degree off: centimetres per landmark), then stays at the final.
+    rot_anneal: tuple = (8.0, 4.0, 2.0)
+    #: The pairs' covariances (from their fuzzy spreads) understate the scatter of their vectors
+    #: by about robust_sigma_scale; the joint fit's biweight cut-off is robust_c × this, so a pair
+    #: counts as consistent out to robust_c of its real scatter.
+    rot_cov_scale: float = 2.3
+    #: φ is fixed only with at least this many consistent pairs (sum of biweights, each ≤ 1): three
+    #: unknowns (φ, C − T), two equations per pair, so one pair never fixes it; two perfect pairs
+    #: would, in practice it takes three.
+    rot_min_pairs: float = 2.0
+    #: A distinct basin (farther than rot_distinct_deg) with at least this share of the best's
+    #: support makes φ ambiguous: no answer.
+    rot_distinct_deg: float = 5.0
+    rot_ambiguity_ratio: float = 0.9
+    #: Among near-tied φ, one whose profiles' correlation (intensity + range coefficients, each in
+    #: [−1, 1]) beats every other tied one's by this much is taken; otherwise φ is ambiguous.
+    rot_profile_margin: float = 0.05
+    #: σ_φ = this × the joint fit's σ (χ²-scaled): calibrated so that 95 % of the calibration
+    #: scenes' rotation errors lie within 2σ_φ (at 1.0 the 95th percentile of |error| / σ was 3.4;
+    #: docs/ROTATION.md).
+    rot_sigma_scale: float = 1.7
+
+    #: The share of σ_φ added to every θ_c's spread (fuzzy and robust modes).
+    rot_spread_share: float = 0.6
+
+    # --- "here" (beyond the paper) --------------------------------------------------------------
+    #: A fused distance within this many of its σ of 0 is "here": no bearing is given.
+    here_sigmas: float = 2.0
+
     def replace(self, **changes):
         """A copy with some constants changed (calibration, tests)."""
         return dataclasses.replace(self, **changes)
