@@ -227,7 +227,7 @@ def run(quick):
 #   the line sensor is native on the board and counted as one call), and hardware calls (calls
 #   from firmware code into machine/rp2/time: Pin, StateMachine, DMA, the clock);
 # * a time estimate from those counts, calibrated on the one measurement of this firmware on a
-#   125 MHz RP2040 we have (README "RP2040 budget"): the previous line driver's read() took 12,049 µs
+#   125 MHz RP2040 we have (README, Figures, "The RP2040"): the previous line driver's read() took 12,049 µs
 #   on an emulated RP2040 (MicroPython rp2 port 1.28.0, 125 MHz, no flash wait states) and ran
 #   OLD_READ_OPCODES bytecodes (counted by this same trace on that driver, commit 873ceb9), so one
 #   bytecode with its share of native calls costs about 2.03 µs there; a real Pico ran 13-16x faster
