@@ -526,3 +526,69 @@ def test_ping_cadence_is_bounded_by_the_time_of_flight_even_if_the_driver_says_l
     assert end["scan_ms"] >= 359 * 58309 // 1000
     assert end["scan_ms"] <= 1.1 * end["tof_limit_ms"]
     assert board.close() == 1
+
+
+LAGGING_TABLE = """
+import json, main, scanner
+from fakehw import FakeClock
+
+class Table:
+    # a table that trails the steps queued: right after advance() it is one sample behind, once the
+    # step's time has passed (a sleep) it is there — as the RP2040's stepper with its backlog
+    samples_per_rev = 360
+    motor_steps_per_rev = 360
+    step_period_us = 100
+    def __init__(self):
+        self.pos = 0
+        self.fresh = False
+    def advance(self):
+        self.pos += 1
+        self.fresh = True
+    def at_index(self):
+        real = self.pos - (1 if self.fresh else 0)
+        return real >= 7 and (real - 7) % 360 == 0     # the mark at sample 7
+
+class Clock(FakeClock):
+    def sleep_us(self, n):
+        if n > 0:
+            b.turntable.fresh = False
+        FakeClock.sleep_us(self, n)
+
+class Line:
+    def read(self):
+        return 1000
+
+class Sonar:
+    def cycle_us(self, max_mm):
+        return 0
+    def fire(self, max_mm):
+        pass
+    def echo_mm(self):
+        return 1000
+
+class Tx:
+    def progress(self, *a):
+        pass
+
+class Board:
+    pass
+
+b = Board()
+b.turntable, b.line, b.sonar, b.clock, b.pose, b.BOARD_KIND, b.FW_CONFIG = Table(), Line(), Sonar(), Clock(), None, 1, {}
+cfg = main.settings(b)
+sc = scanner.Scanner(b, Tx(), lambda: False, cfg, main.detector_factory(cfg))
+sc.check(0, 0, 0, 0)
+sc.prepare(1)
+sc.acquire()
+print(json.dumps({"lost": sc.lost_steps, "homed_at": b.turntable.pos}))
+"""
+
+
+def test_a_table_that_trails_its_steps_meets_the_mark_at_the_same_lag_homing_and_scanning():
+    # homing and the revolution both look at the index right after advancing (after waiting for
+    # the step before): the trailing table is seen at the mark one revolution after homing found
+    # it, so no step is reported lost. (Looking after the wait in one and before it in the other
+    # sees the mark at different lags: a scan reported a lost step, or, with this one-sample mark,
+    # missed its edge: INDEX_NOT_FOUND.) acquire() raising would fail the run here.
+    r = json.loads(run_micropython(LAGGING_TABLE).stdout.decode().strip().splitlines()[-1])
+    assert r["lost"] == 0
