@@ -94,6 +94,14 @@ def add_virtual_start(p):
 
 
 
+def add_board_and_library(p):
+    """--port, --db and the virtual board's --world/--pose: what every command that scans against
+    the place library takes."""
+    add_port(p)
+    add_db(p)
+    add_virtual_start(p)
+
+
 def add_mode(p):
     p.add_argument("--mode", choices=MODES, default=DEFAULT_MODE,
                    help="solver mode (default: %s; the paper's is fuzzy)" % DEFAULT_MODE)

@@ -18,9 +18,7 @@ def add_arguments(p):
     p.add_argument("--scan", metavar="FILE", help="an omniscan/1 file instead of scanning here")
     p.add_argument("--top", metavar="K", type=int, default=None,
                    help="places verified with the full solve (default: %d)" % DEFAULT_TOP)
-    _common.add_port(p)
-    _common.add_db(p)
-    _common.add_virtual_start(p)
+    _common.add_board_and_library(p)
     p.add_argument("--json", action="store_true",
                    help='print {"near", "candidates", "searched", "locate_ms"} as JSON')
 

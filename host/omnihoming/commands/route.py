@@ -15,9 +15,7 @@ from omnihoming.rig.connect import close_device
 
 def add_arguments(p):
     p.add_argument("names", metavar="NAME", nargs="+", help="recorded places, in order")
-    _common.add_port(p)
-    _common.add_db(p)
-    _common.add_virtual_start(p)
+    _common.add_board_and_library(p)
     _common.add_mode(p)
     _common.add_homing(p)
     p.add_argument("--json", action="store_true", help="print every leg as JSON")

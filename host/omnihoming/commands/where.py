@@ -10,9 +10,7 @@ from omnihoming.rig.connect import close_device
 
 def add_arguments(p):
     p.add_argument("name", metavar="NAME", help="a recorded place")
-    _common.add_port(p)
-    _common.add_db(p)
-    _common.add_virtual_start(p)
+    _common.add_board_and_library(p)
     _common.add_mode(p)
     p.add_argument("--json", action="store_true",
                    help="print the solution (as 'homing solve --json') with the place's name")

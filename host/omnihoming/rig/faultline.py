@@ -194,14 +194,6 @@ class FaultLine(Relay):
                     pass
         self._master = self._slave = None
 
-    def __enter__(self):
-        self.start()
-        return self
-
-    def __exit__(self, *exc):
-        self.stop()
-        return False
-
 
 def symmetric(seed=1, **rates):
     """``(to_device, to_host)`` injectors with the same rates, seeded apart."""

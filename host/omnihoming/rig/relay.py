@@ -98,6 +98,15 @@ class Relay:
             self._relay_thread.join(timeout=timeout_s)
             self._relay_thread = None
 
+    # a relay is used as ``with Relay(...) as r:`` — start() and stop() are the subclass's
+    def __enter__(self):
+        self.start()
+        return self
+
+    def __exit__(self, *exc):
+        self.stop()
+        return False
+
     @property
     def relay_stopping(self):
         return self._relay_stopping.is_set()

@@ -445,11 +445,3 @@ class VirtualBoard(Relay):
     @property
     def running(self):
         return self._proc is not None and self._proc.poll() is None
-
-    def __enter__(self):
-        self.start()
-        return self
-
-    def __exit__(self, *exc):
-        self.stop()
-        return False
