@@ -11,6 +11,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from omnihoming.errors import DeviceError
@@ -151,3 +152,14 @@ def dang(a, b):
 
 
 T0, C0 = (0.0, 0.0), (-290.0, -600.0)  # |C − T| = 666.4 mm, α = 244.2° (the paper's 67 cm, 244°)
+
+
+def noisy(features, seed, r_sd_mm=15.0, t_sd_deg=0.1):
+    """Features with range and bearing noise (so pairs disagree and modes differ)."""
+    rng = np.random.default_rng(seed)
+    out = []
+    for f in features:
+        out.append(Feature(**dict(f.__dict__, r_mm=f.r_mm + rng.normal(0, r_sd_mm),
+                                  theta_deg=(f.theta_deg + rng.normal(0, t_sd_deg)) % 360.0,
+                                  wm_deg=rng.uniform(-8, 8))))
+    return out

@@ -12,18 +12,7 @@ from omnihoming.method.config import DEFAULT
 from omnihoming.method.solve import solve
 from omnihoming.scanfile import Feature, Scan, save_scan
 
-from conftest import C0, T0, dang, run_homing, truth, view
-
-
-def noisy(features, seed, r_sd_mm=15.0, t_sd_deg=0.1):
-    """Features with range and bearing noise (so pairs disagree and modes differ)."""
-    rng = np.random.default_rng(seed)
-    out = []
-    for f in features:
-        out.append(Feature(**dict(f.__dict__, r_mm=f.r_mm + rng.normal(0, r_sd_mm),
-                                  theta_deg=(f.theta_deg + rng.normal(0, t_sd_deg)) % 360.0,
-                                  wm_deg=rng.uniform(-8, 8))))
-    return out
+from conftest import C0, T0, dang, noisy, run_homing, truth, view
 
 
 def test_singleton_equals_measured_pair_by_pair():

@@ -64,7 +64,7 @@ def test_go_from_random_headings_gets_home(recorded):
 
 
 def test_poses_in_obstacles_or_outside_the_room_are_refused(board_dev, tmp_path):
-    # the box centred at (3300, 4200) holds (3474, 4434) (tests/test_world_collisions.py works it
+    # the box centred at (3300, 4200) holds (3474, 4434) (tests/test_firmware_virtual_collisions.py works it
     # out); (6571, 6553) is beyond the 6 x 5 m room
     dev = board_dev
     before = pose(dev)

@@ -23,8 +23,7 @@ from omnihoming.scanfile import Feature, Scan, save_scan
 
 from omnihoming_fw.boards.virtual import world
 
-from test_core_pipeline import C0, T0, dang, truth, view
-from test_solve_fuzzy import noisy
+from conftest import C0, T0, dang, noisy, truth, view
 
 PHI_TOL_DEG = 1e-4
 L_TOL_MM = 2e-3
