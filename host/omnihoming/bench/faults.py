@@ -1,7 +1,7 @@
 """Bench section ``faults``: scans through a damaging line (host/omnihoming/rig/faultline.py).
 
-At each damage level - a flip rate f and a drop rate f/2 per byte, both directions, as in issue 6's
-"1 % flips + 0.5 % drops" - every scan is taken by the device session on a *fresh* virtual board
+At each damage level - a flip rate f and a drop rate f/2 per byte, both directions (1 % flips +
+0.5 % drops at f = 1 %) - every scan is taken by the device session on a *fresh* virtual board
 (same arguments, so its first scan is bit-identical to the clean one) behind the fault line:
 
 * ``completed`` of ``scans``, and ``wrong_features``: records that differ from the clean scan
@@ -10,9 +10,13 @@ At each damage level - a flip rate f and a drop rate f/2 per byte, both directio
   no RESEND, no retry) delivered whole, counted from the same scans;
 * the session's wall time (handshake + scan) and the bytes both ends put on the line, median,
   and what recovery cost on top of the clean level (``extra_s``, ``extra_line_bytes``);
-* the repair work (RESEND requests, command retries), median, and the first failure's message.
+* the repair work, median: RESEND requests (each names every missing record), the RESEND frames
+  written (a request goes out in several copies on a bad line), command retries;
+* failures: how many, the slowest one's time (a clear failure must come within a minute), and
+  the first one's message.
 
-The clean level is measured in the same run. Quick mode: one scan per level, and 5 s of repair at most at 5 %.
+The clean level is measured in the same run. Quick mode: one scan per level, and 5 s of patience
+from 5 % up.
 """
 
 import statistics
@@ -26,14 +30,15 @@ from omnihoming.rig.virtual import VirtualBoard
 
 SECTION = "faults"
 
-LEVELS = (0.0, 0.001, 0.01, 0.05)
+LEVELS = (0.0, 0.001, 0.01, 0.02, 0.05, 0.10)
+PATIENCE_S = 20.0  # the session's own default: nothing new for this long is a failure
 
 
 def _label(flip):
     return "%g%%" % (100 * flip)
 
 
-def _one(flip, seed, scan_timeout_s):
+def _one(flip, seed, patience_s):
     """One session on a fresh board behind the line: (result or None, error, seconds, counters)."""
     with VirtualBoard() as board:
         first_contact(board.device).close()  # booted; the line starts clean for the session
@@ -42,7 +47,7 @@ def _one(flip, seed, scan_timeout_s):
             t0 = time.perf_counter()
             result, error = None, None
             try:
-                dev = Device(line.device, progress=False, **_repair_limit(Device, scan_timeout_s))
+                dev = Device(line.device, progress=False, repair_s=patience_s)
                 try:
                     result = dev.scan()
                 finally:
@@ -52,17 +57,6 @@ def _one(flip, seed, scan_timeout_s):
             elapsed_s = time.perf_counter() - t0
             counters = line.counters()
     return result, error, elapsed_s, counters
-
-
-def _repair_limit(device_class, seconds):
-    """The session's keyword for how long a scan may spend on repair, if it has one."""
-    import inspect
-
-    params = inspect.signature(device_class).parameters
-    for name in ("repair_s", "scan_timeout_s"):
-        if name in params:
-            return {name: seconds}
-    return {}
 
 
 def _wrong(records, reference):
@@ -77,20 +71,21 @@ def _median(values):
 def run(quick=False, scans=None):
     if scans is None:
         scans = 1 if quick else 5
-    repair_s = 60.0
     reference = None
     clean_s = clean_bytes = None
     levels = {}
     for flip in LEVELS:
-        times, line_bytes, resends, retries = [], [], [], []
+        times, line_bytes, resends, resend_frames, retries = [], [], [], [], []
+        failure_s = []
         completed = wrong = wrong_scans = whole_first_pass = 0
         first_error = None
         for k in range(scans):
-            # quick: the hopeless line (5 %) gives up after 5 s of repair instead of a minute
-            limit_s = 5.0 if quick and flip > 0.01 else repair_s
-            result, error, elapsed_s, c = _one(flip, 1 + k, limit_s)
+            # quick: the lines that lose most frames give up after 5 s with nothing new
+            patience_s = 5.0 if quick and flip >= 0.05 else PATIENCE_S
+            result, error, elapsed_s, c = _one(flip, 1 + k, patience_s)
             if result is None:
                 first_error = first_error or error
+                failure_s.append(elapsed_s)
                 continue
             if reference is None:  # the first clean scan: what every fresh board sees first
                 reference = result["records"]
@@ -108,7 +103,8 @@ def run(quick=False, scans=None):
             times.append(elapsed_s)
             line_bytes.append(c["to_host"]["bytes_in"] + c["to_device"]["bytes_in"])
             resends.append(link.get("resend_requests", 0))
-            retries.append(link.get("command_retries", 0) + link.get("scan_retries", 0))
+            resend_frames.append(link.get("resend_frames", 0))
+            retries.append(link.get("retries", 0))
         med_s, med_bytes = _median(times), _median(line_bytes)
         if flip == 0.0:
             clean_s, clean_bytes = med_s, med_bytes
@@ -117,15 +113,20 @@ def run(quick=False, scans=None):
             "wrong_features": wrong, "wrong_scans": wrong_scans,
             "complete_without_repair": whole_first_pass,
             "median_s": round(med_s, 3) if med_s is not None else None,
+            "max_s": round(max(times), 3) if times else None,
             "extra_s": round(med_s - clean_s, 3) if None not in (med_s, clean_s) else None,
             "median_line_bytes": med_bytes,
             "extra_line_bytes": (med_bytes - clean_bytes) if None not in (med_bytes, clean_bytes)
             else None,
             "median_resend_requests": _median(resends),
+            "median_resend_frames": _median(resend_frames),
             "median_retries": _median(retries),
+            "failures": scans - completed,
+            "slowest_failure_s": round(max(failure_s), 3) if failure_s else None,
             "first_failure": first_error,
         }
     return {"damage": "flip rate f and drop rate f/2 per byte, both directions; fresh board per "
                       "scan, compared with the clean first scan",
+            "patience_s": PATIENCE_S,
             "reference_features": len(reference) if reference is not None else None,
             "levels": levels}

@@ -44,6 +44,7 @@ _PATIENCE_S = 20.0
 # On-wire bytes of a FEATURES frame beyond its records (header 5, preamble 5, CRC 4, about 2 of
 # COBS and delimiter), and of a RESEND beyond its bitmap (the same, its 8-byte head, the 0x00
 # the host sends first): for sizing frames to the line.
+_GIVE_UP_S = 60.0
 _FEATURES_OVERHEAD = 16
 _RESEND_OVERHEAD = 23
 
@@ -102,7 +103,7 @@ class Device:
     """One link session. Use as a context manager or call ``close()``."""
 
     def __init__(self, port, silence_s=5.0, ack_timeout_s=None, retries=None, progress=True,
-                 repair_s=_PATIENCE_S):
+                 repair_s=_PATIENCE_S, give_up_s=_GIVE_UP_S):
         self.port_name = port
         self.silence_s = silence_s
         self.ack_timeout_s = ACK_TIMEOUT_S if ack_timeout_s is None else ack_timeout_s
@@ -111,9 +112,14 @@ class Device:
         # How long a command or a scan's repair may go on with nothing new getting through before
         # the session says the link is too bad; whatever gets through starts the clock again.
         self.repair_s = repair_s
+        # However much trickles through, opening the session and its first scan (or any later
+        # scan) on a damaged line end within give_up_s: complete, or with the same clear failure.
+        self.give_up_s = give_up_s
+        self._budget_from = time.monotonic()
         # What the session had to repair (reported by `homing scan --json` under "link").
         self.repairs = {"retries": 0, "resend_requests": 0, "resend_frames": 0, "raw_requests": 0,
                         "board_restarts": 0, "set_crc_mismatches": 0}
+        self._scanned = False
         self.busy = False  # the last repair round met NAK BUSY (the scan still runs)
         self._valid_end = 0  # stream offset just past the last valid frame received
         self._first_rx = None  # when the first bytes after the last command arrived
@@ -313,7 +319,8 @@ class Device:
                 self._timed(self._first_rx - sent)  # a damaged answer times the round trip too
             attempt += 1
             now = time.monotonic()
-            if (not self._line_damage() and now - start >= quiet_s) or now - start > self.repair_s:
+            if (not self._line_damage() and now - start >= quiet_s) or now - start > self.repair_s \
+                    or self._over_budget():
                 self._queue[:0] = deferred
                 raise self._silent(type_name)
 
@@ -396,8 +403,55 @@ class Device:
             self.retries, self.ack_timeout_s = kept
 
     def repl(self):
-        """Hand the port back to MicroPython's REPL (mpremote works right after)."""
-        self.request("REPL")
+        """Hand the port back to MicroPython's REPL (mpremote works right after).
+
+        REPL is confirmed before it is sent again: a REPL whose ACK was lost has already left the
+        link service, and a second REPL frame would reach the REPL as typed text. So after a try
+        without ACK the session asks first — a carriage return and a Ctrl-C, noise that the link
+        service drops silently but that the REPL answers with its prompt: bytes back that make no
+        frame mean the board is at the REPL.
+        """
+        code = TYPE_CODES["REPL"]
+        seq = self.seq
+        self.seq = (seq + 1) & 0xFFFF
+        frame = encode_frame("REPL", seq)
+        start = time.monotonic()
+        while True:
+            self._write(frame)
+            deadline = time.monotonic() + self.ack_timeout_s
+            while time.monotonic() < deadline:
+                p = self.next_packet(0.02)
+                if p is None or p.type not in ("ACK", "NAK") or p.fields["acked_type"] != code \
+                        or p.fields["acked_seq"] != seq:
+                    continue
+                if p.type == "ACK":
+                    return
+                name = NAK_CODES.get(p.fields["code"], str(p.fields["code"]))
+                raise NakError("%s: board refused REPL: %s" % (self.port_name, name),
+                               p.fields["code"], 0)
+            if self._at_repl(code, seq):
+                return
+            self.repairs["retries"] += 1
+            limit = self.repair_s if self._line_damage() else self.retries * self.ack_timeout_s
+            if time.monotonic() - start > limit:
+                raise self._silent("REPL")
+
+    def _at_repl(self, code, seq):
+        """After a REPL without ACK: True if the board is at the REPL (see ``repl``)."""
+        frames0, bytes0 = self.decoder.counters["frames_ok"], self.bytes_in
+        try:
+            self._ser.write(b"\r\x03")
+            self._ser.flush()
+        except (serial.SerialException, OSError) as exc:
+            raise DeviceError("%s: write failed, the board is gone (%s)" % (self.port_name, exc)) \
+                from None
+        deadline = time.monotonic() + self.ack_timeout_s
+        while time.monotonic() < deadline:
+            p = self.next_packet(0.02)
+            if p is not None and p.type == "ACK" and p.fields["acked_type"] == code \
+                    and p.fields["acked_seq"] == seq:
+                return True  # the ACK, late
+        return self.bytes_in > bytes0 and self.decoder.counters["frames_ok"] == frames0
 
     # -- scan ----------------------------------------------------------------------------------
     def scan(self, sonar_step_ddeg=0, edge_threshold_q8=0, lowpass_half_width=0,
@@ -419,6 +473,9 @@ class Device:
         if k < FEATURES_PER_FRAME:
             params["frame_records"] = k
         bytes0 = self.bytes_in
+        if self._scanned:  # the first scan shares the budget with opening the session
+            self._budget_from = time.monotonic()
+        self._scanned = True
         for attempt in (0, 1):
             try:
                 result = self._scan_once(params)
@@ -548,13 +605,15 @@ class Device:
                     missing = list(range(end["count"]))
             else:
                 missing = [i for i in range(limit) if i not in records]
-            if time.monotonic() - last_progress > self.repair_s:
+            if time.monotonic() - last_progress > self.repair_s or self._over_budget():
                 raise DeviceError(
-                    "%s: the link is too damaged: scan %d still lacks %s after %.0f s with nothing "
-                    "new getting through (%d resend requests; %s)" % (
+                    "%s: the link is too damaged: scan %d still lacks %s after %s (%d resend "
+                    "requests; %s)" % (
                         self.port_name, scan_id,
                         "its end" if end is None else "%d of %d features" % (len(missing), end["count"]),
-                        self.repair_s, self.repairs["resend_requests"], self._damage()))
+                        "%.0f s in all" % self.give_up_s if self._over_budget() else
+                        "%.0f s with nothing new getting through" % self.repair_s,
+                        self.repairs["resend_requests"], self._damage()))
             window = [i for i in missing if i < missing[0] + 8 * MAX_RESEND_BITS] if missing else []
             k, copies, command_copies = self.frame_plan()
             seq = self.seq
@@ -650,6 +709,10 @@ class Device:
                 if self._unanswered >= 2:
                     raise
             return False
+
+    def _over_budget(self):
+        """True when a damaged line has used up the operation's give_up_s (see __init__)."""
+        return bool(self._line_damage()) and time.monotonic() - self._budget_from > self.give_up_s
 
     def _line_damage(self):
         """Frames the line damaged (CRC, cut short, runts): a board that is there, behind a bad

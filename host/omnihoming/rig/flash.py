@@ -31,6 +31,7 @@ from omnihoming.link import cobs
 from omnihoming.link.codec import encode_frame, frame_raw
 from omnihoming.link.session import BOARD_KINDS, Device
 from omnihoming.rig.image import MARCH, build_image
+from omnihoming.rig.rawline import copy_image
 
 #: How each kind is reset so that main.py runs again from the flashed files. The virtual board's
 #: launcher restarts the MicroPython process when it exits (host/omnihoming/rig/virtual.py); a real board
@@ -82,7 +83,7 @@ def _chain(commands):
     return out
 
 
-def _identify(port, board, say):
+def _identify(port, board, say, seen=None):
     """Board kind from INFO (then hand the port to the REPL), or from ``board`` when INFO is silent.
 
     A board running firmware of another schema build (another fingerprint, or version) is handed
@@ -93,6 +94,9 @@ def _identify(port, board, say):
         with Device(port, silence_s=2.0, progress=False) as dev:
             kind = dev.info["board"]
             dev.repl()
+            if seen is not None:
+                seen["damaged"] = dev.link_report().get("crc", 0) + dev.link_report().get(
+                    "truncated", 0)
         say("board answers INFO: %s; port handed to the REPL" % kind)
     except DeviceError as exc:
         other = _hand_back_other_build(port)
@@ -170,54 +174,98 @@ def flash(port, board=None, say=lambda msg: None, wait_info_s=15.0, firmware_dir
 
     Raises DeviceError when the board cannot be reached, copied to or verified.
     """
-    kind = _identify(port, board, say)
+    seen = {}
+    kind = _identify(port, board, say, seen)
     report = FlashReport(port=port, board=kind)
     with tempfile.TemporaryDirectory(prefix="omnihoming-image-") as staging:
         files = build_image(kind, staging, firmware_dir)
         say("image: %d files compiled for %s (-march=%s)" % (len(files), kind, MARCH[kind]))
-        dirs = sorted({str(p.parent) for p in files if str(p.parent) != "."},
-                      key=lambda d: d.count("/"))
-        # A module.py left on the board would shadow the module.mpy we copy (MicroPython tries .py
-        # first), so an old source install must not survive a flash.
-        shadows = [str(p.with_suffix(".py")) for p in files if p.suffix == ".mpy"]
-        prepare = ("import os\nfor d in %r:\n try:\n  os.mkdir(d)\n except OSError:\n  pass\n"
-                   "removed = []\nfor f in %r:\n try:\n  os.remove(f)\n  removed.append(f)\n"
-                   " except OSError:\n  pass\nprint('removed', removed)\n" % (dirs, shadows))
-        lines = _mpremote(port, _chain([["exec", prepare]] +
-                                       [["fs", "cp", str(p), ":" + str(p)] for p in files]),
-                          cwd=staging)
-        for line in lines:
-            if line.startswith("removed ["):
-                report.removed_shadows = [s.strip(" '") for s in line[9:-1].split(",") if s.strip()]
-        up_to_date = {line.split(":", 1)[1].strip() for line in lines if line.startswith("Up to date:")}
-        for p in files:
-            (report.up_to_date if str(p) in up_to_date else report.updated).append(str(p))
+        if seen.get("damaged"):
+            say("the link damaged %d frames: copying through the raw REPL, every exchange checked"
+                % seen["damaged"])
+            return _flash_checked(port, kind, staging, files, report, say, wait_info_s)
+        try:
+            _copy_and_verify(port, staging, files, report, say)
+        except DeviceError as exc:
+            # mpremote trusts the line; on a damaged one it fails (and may leave a file half
+            # written): copy again, every exchange checked, each file replaced only when whole
+            say("%s; copying again through the raw REPL, every exchange checked" % exc)
+            report.updated, report.up_to_date, report.removed_shadows = [], [], []
+            return _flash_checked(port, kind, staging, files, report, say, wait_info_s)
+
+        try:
+            _mpremote(port, ["exec", "--no-follow", _RESET_CODE[kind]])
+            say("reset; waiting for the board to answer INFO")
+            report.info = _wait_info(port, wait_info_s)
+        except DeviceError as exc:  # the reset or INFO lost on a damaged line: check and reset
+            say("%s; checking the files and resetting through the raw REPL" % exc)
+            return _flash_checked(port, kind, staging, files, report, say, wait_info_s)
+    return report
+
+
+def _copy_and_verify(port, staging, files, report, say):
+    """mpremote: prepare the directories, copy what changed, verify every file's SHA-256."""
+    dirs = sorted({str(p.parent) for p in files if str(p.parent) != "."},
+                  key=lambda d: d.count("/"))
+    # A module.py left on the board would shadow the module.mpy we copy (MicroPython tries .py
+    # first), so an old source install must not survive a flash.
+    shadows = [str(p.with_suffix(".py")) for p in files if p.suffix == ".mpy"]
+    prepare = ("import os\nfor d in %r:\n try:\n  os.mkdir(d)\n except OSError:\n  pass\n"
+               "removed = []\nfor f in %r:\n try:\n  os.remove(f)\n  removed.append(f)\n"
+               " except OSError:\n  pass\nprint('removed', removed)\n" % (dirs, shadows))
+    lines = _mpremote(port, _chain([["exec", prepare]] +
+                                   [["fs", "cp", str(p), ":" + str(p)] for p in files]),
+                      cwd=staging)
+    for line in lines:
+        if line.startswith("removed ["):
+            report.removed_shadows = [s.strip(" '") for s in line[9:-1].split(",") if s.strip()]
+    up_to_date = {line.split(":", 1)[1].strip() for line in lines if line.startswith("Up to date:")}
+    for p in files:
+        (report.up_to_date if str(p) in up_to_date else report.updated).append(str(p))
+    for name in report.updated:
+        say("updated     %s" % name)
+    for name in report.up_to_date:
+        say("Up to date  %s" % name)
+
+    # Verify: the board's SHA-256 of every file equals the image's.
+    lines = _mpremote(port, _chain([["fs", "sha256sum", ":" + str(p)] for p in files]))
+    remote = {}
+    current = None
+    for line in lines:
+        if line.startswith("sha256sum :"):
+            current = line[len("sha256sum :"):].strip()
+        elif current is not None and len(line.strip()) == 64:
+            remote[current] = line.strip()
+            current = None
+    bad = [str(p) for p in files
+           if remote.get(str(p)) != hashlib.sha256((Path(staging) / p).read_bytes()).hexdigest()]
+    if bad:
+        raise DeviceError("verification failed for %s: the board's copy differs from the image"
+                          % ", ".join(bad))
+    report.verified = True
+    say("verified %d files (SHA-256)" % len(files))
+
+
+def _flash_checked(port, kind, staging, files, report, say, wait_info_s):
+    """The copy, verification and reset of ``flash`` for a damaged line (``rig/rawline.py``)."""
+    def hand_back():
+        with Device(port, silence_s=2.0, progress=False) as dev:
+            dev.repl()
+
+    line, report.updated, report.up_to_date = copy_image(port, staging, files, say,
+                                                         hand_back=hand_back)
+    try:
         for name in report.updated:
             say("updated     %s" % name)
         for name in report.up_to_date:
             say("Up to date  %s" % name)
-
-        # Verify: the board's SHA-256 of every file equals the image's.
-        lines = _mpremote(port, _chain([["fs", "sha256sum", ":" + str(p)] for p in files]))
-        remote = {}
-        current = None
-        for line in lines:
-            if line.startswith("sha256sum :"):
-                current = line[len("sha256sum :"):].strip()
-            elif current is not None and len(line.strip()) == 64:
-                remote[current] = line.strip()
-                current = None
-        bad = [str(p) for p in files
-               if remote.get(str(p)) != hashlib.sha256((Path(staging) / p).read_bytes()).hexdigest()]
-        if bad:
-            raise DeviceError("verification failed for %s: the board's copy differs from the image"
-                              % ", ".join(bad))
         report.verified = True
         say("verified %d files (SHA-256)" % len(files))
-
-    _mpremote(port, ["exec", "--no-follow", _RESET_CODE[kind]])
+        line.reset(_RESET_CODE[kind])
+    finally:
+        line.close()
     say("reset; waiting for the board to answer INFO")
-    report.info = _wait_info(port, wait_info_s)
+    report.info = _wait_info(port, max(wait_info_s, 30.0))
     return report
 
 
