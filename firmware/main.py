@@ -6,9 +6,17 @@ constructs hardware; this module only imports it.
 
 ``run()`` returns when the host sends REPL (the port is then MicroPython's REPL, so ``mpremote``
 works) or when the stream closes. From the REPL, ``import main; main.run()`` serves again.
+
+Memory: ``run()`` first reserves the scan's large buffers (``reserve``: the 3600-sample intensity
+profile and the 1° range profile, 7.9 KB) while the heap is still empty, before importing the
+link, the edge detector and the board's drivers, whose many small objects would otherwise leave no
+contiguous block that size; the scanner takes them instead of allocating its own.
 """
 
 import sys
+
+# the scan's large buffers, reserved once per boot (reserve())
+_RESERVED = None
 
 _BOARD_BY_PLATFORM = {"linux": "virtual", "rp2": "rp2040"}
 
@@ -25,15 +33,18 @@ def wiring():
     return hw
 
 
-def detector_factory():
-    """A maker of edge detectors sized for the scan's buffers, or None when edges.py is absent."""
-    try:
-        import edges
-    except ImportError:
-        return None
+def settings(hw):
+    """The board's settings, resolved once: config's defaults with ``hw.FW_CONFIG`` applied."""
     import config
 
-    viper = config.get("EDGE_VIPER")
+    return config.resolve(getattr(hw, "FW_CONFIG", None))
+
+
+def detector_factory(cfg):
+    """A maker of edge detectors sized for the scan's buffers (the viper path as ``cfg`` says)."""
+    import edges
+
+    viper = cfg.EDGE_VIPER
 
     def make(n_samples, n_ranges, max_features):
         return edges.EdgeDetector(n_samples, n_ranges, max_features, viper)
@@ -41,17 +52,32 @@ def detector_factory():
     return make
 
 
-def run():
-    """Serve the link; returns service.EXIT_REPL or service.EXIT_EOF."""
-    hw = wiring()
-    import config
+def reserve(n_samples=3600, n_ranges=360):
+    """The scan's profiles — array('H') of n_samples intensities and of n_ranges ranges — allocated
+    once (a board's first call), after a collection, before anything else is imported."""
+    global _RESERVED
+    if _RESERVED is None:
+        import gc
+        from array import array
 
-    overrides = getattr(hw, "FW_CONFIG", None)
-    if overrides:
-        config.apply(overrides)
+        gc.collect()
+        _RESERVED = (array("H", bytes(2 * n_samples)), array("H", bytes(2 * n_ranges)))
+        gc.collect()  # the zero bytes the arrays were made from
+    return _RESERVED
+
+
+def make_service(hw, stream_in=None, stream_out=None):
+    """The link service for the board ``hw`` on the given streams (None: stdin / stdout)."""
     import service
 
-    return service.Service(hw, make_detector=detector_factory()).run()
+    cfg = settings(hw)
+    return service.Service(hw, stream_in, stream_out, cfg, detector_factory(cfg), _RESERVED)
+
+
+def run():
+    """Serve the link; returns service.EXIT_REPL or service.EXIT_EOF."""
+    reserve()
+    return make_service(wiring()).run()
 
 
 if __name__ == "__main__":

@@ -83,15 +83,38 @@ class ADC:
 
     def __init__(self, pin):
         self.pin = pin
-        ADCS[pin.id if isinstance(pin, Pin) else pin] = self
-        self.device = None
-        self.raw = 0
+        gpio = pin.id if isinstance(pin, Pin) else pin
+        old = ADCS.get(gpio)            # a second ADC on the same pin sees the same input
+        self.device = None if old is None else old.device
+        self.raw = 0 if old is None else old.raw
         self.reads = 0
+        ADCS[gpio] = self
 
     def read_u16(self):
         self.reads += 1
         raw = self.raw if self.device is None else self.device.adc_raw(self)
         return (raw << 4) | (raw >> 8)
+
+
+class _Mem32:
+    """``machine.mem32``: register writes land in ``regs``; ADC CS is the fake converter's (rp2)."""
+
+    def __init__(self):
+        self.regs = {}
+
+    def __getitem__(self, addr):
+        return self.regs.get(addr, 0)
+
+    def __setitem__(self, addr, v):
+        import rp2
+
+        if addr == rp2.ADC_CS:
+            rp2.ADC.write_cs(v)
+        else:
+            self.regs[addr] = v
+
+
+mem32 = _Mem32()
 
 
 def time_pulse_us(pin, pulse_level, timeout_us=1000000):

@@ -22,14 +22,13 @@ import serial
 
 from omnihoming.errors import DeviceError
 from omnihoming.link.codec import FEATURE_FIELDS, FEATURE_FORMAT, encode_frame, resend_fields
-from omnihoming.link.schema import (ERROR_CODES, FEATURE_SIZE, FEATURES_PER_FRAME, FINGERPRINT,
-                                    MAX_COPIES, MAX_RESEND_BITS, NAK_CODES, PROTO_VERSION,
-                                    RAW_PER_FRAME, TYPE_CODES)
+from omnihoming.link.schema import (BOARD_KINDS, ERROR_CODES, FEATURE_SIZE, FEATURES_PER_FRAME,
+                                    FINGERPRINT, MAX_COPIES, MAX_RESEND_BITS, NAK_CODES,
+                                    PROTO_VERSION, RAW_PER_FRAME, TYPE_CODES, Nak, Status)
 from omnihoming.link.stream import StreamDecoder
 
 _FEATURE_STRUCT = struct.Struct(FEATURE_FORMAT)
 _RECORD_KEYS = FEATURE_FIELDS
-BOARD_KINDS = {0: "virtual", 1: "rp2040"}
 # A command's answer comes within milliseconds (a USB or pty board) to ~25 ms (a 258-byte frame at
 # 115200 baud); 0.5 s allows for a loaded host. Six tries: a line that loses one short frame in four
 # still gets a command through (1 − 0.44⁶ ≈ 99 %), and a silent board is found in about 3 s.
@@ -49,6 +48,32 @@ _FEATURES_OVERHEAD = 16
 _RESEND_OVERHEAD = 23
 
 
+class CannotOpen(DeviceError):
+    """The port itself cannot be opened (absent, not a serial device, taken by another program)."""
+
+
+class AtRepl(DeviceError):
+    """The board answers as MicroPython's REPL, not the link service (a flash interrupted, the
+    REPL command, a firmware that stopped): ``homing flash`` restarts it."""
+
+
+#: What MicroPython's REPL sends back when it is handed frames: its banner, its prompts (friendly,
+#: paste mode, raw REPL) and the replies of a raw REPL.
+_REPL_SIGNS = (b"\r\n>>> ", b"MicroPython ", b"paste mode; Ctrl-C to cancel", b"\r\n=== ",
+               b"raw REPL; CTRL-B to exit", b"Type \"help()\" for more information")
+_HEARD_TAIL_BYTES = 512
+
+
+def at_repl(heard):
+    """True when ``heard`` (the last bytes a port sent) is MicroPython's REPL talking."""
+    return any(sign in heard for sign in _REPL_SIGNS)
+
+
+def repl_message(port):
+    return ("%s: the board is at MicroPython's REPL, not running the link service (an interrupted "
+            "flash, or its firmware stopped); 'homing flash --port %s' restarts it" % (port, port))
+
+
 class BoardRestarted(DeviceError):
     """The board forgot a scan in progress: it was reset (or its process restarted)."""
 
@@ -60,10 +85,6 @@ class NakError(DeviceError):
         super().__init__(message)
         self.code = code
         self.attempt = attempt
-
-
-_NAK_BUSY = 4
-_NAK_NO_SUCH_SCAN = 5
 
 
 def record_tuple(rec):
@@ -132,12 +153,13 @@ class Device:
         self.logs = []  # (level, text) of LOG packets received
         self.info = None
         self.bytes_in = 0
+        self.heard = bytearray()  # the last bytes received, to recognise the REPL (at_repl)
         self.bytes_by_type = {}  # packet type -> bytes on the wire received (delimiters included)
         self._queue = []
         try:
             self._ser = serial.Serial(port, baudrate=115200, timeout=0.05, exclusive=True)
         except (serial.SerialException, OSError, ValueError) as exc:
-            raise DeviceError("cannot open %s: %s" % (port, exc)) from None
+            raise CannotOpen("cannot open %s: %s" % (port, exc)) from None
         try:
             self._ser.reset_input_buffer()  # a boot banner or an old session's bytes
         except (serial.SerialException, OSError):
@@ -195,6 +217,8 @@ class Device:
         if self._first_rx is None:
             self._first_rx = time.monotonic()  # times a round trip (see request)
         self.bytes_in += len(data)
+        self.heard += data
+        del self.heard[:-_HEARD_TAIL_BYTES]
         packets = self.decoder.feed(data)
         out = []
         for p in packets:
@@ -236,6 +260,8 @@ class Device:
         msg = self._mismatch()
         if msg:
             return DeviceError(msg)
+        if not self.decoder.counters["frames_ok"] and at_repl(self.heard):
+            return AtRepl(repl_message(self.port_name))
         if self._damage_count():
             err = DeviceError("%s: no answer to %s: the link is bad, it damages the frames (%s); "
                               "check the cable, the port and the baud rate"
@@ -317,6 +343,9 @@ class Device:
                 # anything else (a late frame of an earlier exchange) is dropped
             if self._first_rx is not None:
                 self._timed(self._first_rx - sent)  # a damaged answer times the round trip too
+            if not self.decoder.counters["frames_ok"] and at_repl(self.heard):
+                self._queue[:0] = deferred  # MicroPython's REPL answers every try the same way
+                raise self._silent(type_name)
             attempt += 1
             now = time.monotonic()
             if (not self._line_damage() and now - start >= quiet_s) or now - start > self.repair_s \
@@ -381,11 +410,24 @@ class Device:
         info["firmware"] = "%d.%d.%d" % (info["fw_major"], info["fw_minor"], info["fw_patch"])
         return info
 
-    def pose(self, set_mm=None):
-        """The virtual robot's position (x_mm, y_mm); with ``set_mm`` moves it first."""
-        op, (x, y) = (0, (0, 0)) if set_mm is None else (1, set_mm)
-        p = self.request("POSE_REQ", answer=("POSE",), op=op, x_mm=int(x), y_mm=int(y))
-        return p.fields["x_mm"], p.fields["y_mm"]
+    def pose(self, set_to=None, move=False):
+        """The virtual robot's pose ``(x_mm, y_mm, heading_deg)`` and whether the board refused it.
+
+        Returns ``((x_mm, y_mm, heading_deg), blocked)``. With ``set_to`` = ``(x_mm, y_mm[,
+        heading_deg])`` the robot is placed there first (refused, ``blocked`` true and the pose
+        unchanged, inside an obstacle or outside the room); with ``move`` it drives there straight
+        from where it is and stops at the first wall or box it touches (``blocked``: it bumped).
+        Heading: the world bearing of the scanner's index mark, degrees counter-clockwise.
+        """
+        op, x, y, h = 0, 0, 0, 0.0
+        if set_to is not None:
+            op = 2 if move else 1
+            x, y = set_to[0], set_to[1]
+            h = set_to[2] if len(set_to) > 2 else 0.0
+        p = self.request("POSE_REQ", answer=("POSE",), op=op, x_mm=int(round(x)), y_mm=int(round(y)),
+                         heading_cdeg=int(round(float(h) * 100.0)) % 36000)
+        f = p.fields
+        return (f["x_mm"], f["y_mm"], f["heading_cdeg"] / 100.0), bool(f["flags"] & 1)
 
     def stop(self):
         self.request("STOP")
@@ -503,7 +545,7 @@ class Device:
         try:
             return self.request("SCAN", **params).fields["value"]
         except NakError as exc:
-            if exc.code != _NAK_BUSY:
+            if exc.code != Nak.BUSY:
                 raise
             if exc.attempt == 0:
                 # a scan nobody follows (an earlier session ended mid-scan; the port is ours
@@ -534,6 +576,9 @@ class Device:
                 try:
                     scan_id, end = self._collect(scan_id, records, bar, silence)
                 except KeyboardInterrupt:
+                    if bar is not None:  # cleared before the messages below, not under them
+                        bar.close()
+                        bar = None
                     self._stop_after_interrupt()
                     raise
                 # on a damaged line the repair itself asks (and waits while the board is BUSY)
@@ -567,16 +612,16 @@ class Device:
         """
         if scan_id is None:  # following a scan we never saw a packet of
             info = self.request("INFO_REQ", answer=("INFO",)).fields
-            if info["status"] & 1:
+            if info["status"] & Status.SCANNING:
                 return True
             raise BoardRestarted("%s: the scan ended before its first packet reached the host"
                                  % self.port_name)
         try:
             return not self._try_request("RESEND", **resend_fields(scan_id, (), end=True))
         except NakError as exc:
-            if exc.code == _NAK_BUSY:
+            if exc.code == Nak.BUSY:
                 return True
-            if exc.code == _NAK_NO_SUCH_SCAN:
+            if exc.code == Nak.NO_SUCH_SCAN:
                 raise BoardRestarted("%s: the board restarted during scan %d (it no longer has it)"
                                      % (self.port_name, scan_id)) from None
             raise
@@ -658,7 +703,7 @@ class Device:
                 continue
             f = p.fields
             if p.type == "NAK" and f["acked_type"] == code and f["acked_seq"] == seq:
-                if f["code"] == _NAK_BUSY:  # still turning: take its first pass meanwhile
+                if f["code"] == Nak.BUSY:  # still turning: take its first pass meanwhile
                     busy_until = now + 0.5
                     while time.monotonic() < busy_until:
                         q = self.next_packet(0.05)
@@ -670,7 +715,7 @@ class Device:
                                 end = dict(q.fields)
                     self.busy = True
                     return end
-                if f["code"] == _NAK_NO_SUCH_SCAN:
+                if f["code"] == Nak.NO_SUCH_SCAN:
                     raise BoardRestarted("%s: the board restarted during scan %d (it no longer "
                                          "has it)" % (self.port_name, scan_id))
                 name = NAK_CODES.get(f["code"], str(f["code"]))

@@ -13,9 +13,7 @@ The same path serves a real RP2040 board and the virtual board (whose filesystem
 5. reset the board so that it runs the flashed files, and wait for it to answer INFO.
 """
 
-import binascii
 import hashlib
-import struct
 import subprocess
 import sys
 import tempfile
@@ -28,15 +26,16 @@ import serial
 from omnihoming.errors import BadInput, DeviceError
 from omnihoming.fw import FIRMWARE_DIR
 from omnihoming.link import cobs
-from omnihoming.link.codec import encode_frame, frame_raw
-from omnihoming.link.session import BOARD_KINDS, Device
+from omnihoming.link.codec import encode_frame, frame_fault, raw_frame
+from omnihoming.link.schema import BOARD_KINDS, TYPE_CODES
+from omnihoming.link.session import AtRepl, CannotOpen, Device
 from omnihoming.rig.image import MARCH, build_image
 from omnihoming.rig.rawline import copy_image
 
 #: How each kind is reset so that main.py runs again from the flashed files. The virtual board's
 #: launcher restarts the MicroPython process when it exits (host/omnihoming/rig/virtual.py); a real board
 #: is hard-reset (a soft reset from the raw REPL would skip main.py).
-_RESET_CODE = {"virtual": "import sys; sys.exit()", "rp2040": "import machine; machine.reset()"}
+RESET_CODE = {"virtual": "import sys; sys.exit()", "rp2040": "import machine; machine.reset()"}
 
 _MPREMOTE_TIMEOUT_S = 120
 
@@ -59,7 +58,7 @@ class FlashReport:
                 "verified": self.verified, "info": self.info}
 
 
-def _mpremote(port, args, cwd=None):
+def mpremote(port, args, cwd=None):
     """Run ``mpremote connect PORT resume ARGS…``; return its stdout lines or raise DeviceError."""
     cmd = [sys.executable, "-m", "mpremote", "connect", port, "resume"] + list(args)
     try:
@@ -93,11 +92,23 @@ def _identify(port, board, say, seen=None):
     try:
         with Device(port, silence_s=2.0, progress=False) as dev:
             kind = dev.info["board"]
+            if board and board != kind:  # refused while the board still runs its firmware
+                raise BadInput("--board %s, but the board on %s says it is %s (drop --board)"
+                               % (board, port, kind))
             dev.repl()
             if seen is not None:
                 seen["damaged"] = dev.link_report().get("crc", 0) + dev.link_report().get(
                     "truncated", 0)
         say("board answers INFO: %s; port handed to the REPL" % kind)
+    except CannotOpen:
+        raise  # nothing to identify or hand back: the message names the port and why
+    except AtRepl:
+        kind = _kind_at_repl(port)
+        say("board is at MicroPython's REPL (%s); flashing it through the REPL" % kind)
+        if board and board != kind:
+            raise BadInput("--board %s, but the board on %s runs MicroPython for %s (drop --board)"
+                           % (board, port, kind)) from None
+        return kind
     except DeviceError as exc:
         other = _hand_back_other_build(port)
         if other is not None:
@@ -119,6 +130,22 @@ def _identify(port, board, say, seen=None):
     return kind
 
 
+#: ``sys.platform`` of MicroPython on each board kind (the unix port says "linux").
+_PLATFORM_KIND = {"linux": "virtual", "rp2": "rp2040"}
+
+
+def _kind_at_repl(port):
+    """The kind of a board sitting at MicroPython's REPL, from its ``sys.platform``."""
+    lines = mpremote(port, ["exec", "import sys; print('platform', sys.platform)"])
+    platform = next((ln.split()[1] for ln in lines if ln.startswith("platform ") and
+                     len(ln.split()) > 1), None)
+    if platform not in _PLATFORM_KIND:
+        raise DeviceError("the board on %s is at MicroPython's REPL on platform %r, which this "
+                          "host has no firmware for (known: %s)"
+                          % (port, platform, ", ".join(sorted(_PLATFORM_KIND))))
+    return _PLATFORM_KIND[platform]
+
+
 def _frames_from(port, frame, wait_s):
     """Send ``frame``; the CRC-valid decoded frames the board sends back within ``wait_s``."""
     out = []
@@ -136,7 +163,7 @@ def _frames_from(port, frame, wait_s):
                         raw = cobs.decode(chunk)
                     except cobs.CobsError:
                         continue
-                    if len(raw) >= 9 and binascii.crc32(raw[:-4]) == int.from_bytes(raw[-4:], "little"):
+                    if frame_fault(raw) is None:
                         out.append(raw)
                 if out:
                     return out
@@ -159,11 +186,11 @@ def _hand_back_other_build(port, wait_s=1.5):
         return None
     version, fingerprint = frames[0][0], frames[0][1]
     kind = None
-    for raw in _frames_from(port, frame_raw(struct.pack("<BBBH", version, fingerprint, 0x01, 1)), wait_s):
-        if raw[2] == 0x80 and len(raw) >= 5 + 6 + 4:  # INFO: board_kind is payload byte 5
+    for raw in _frames_from(port, raw_frame(TYPE_CODES["INFO_REQ"], 1, version=version, fingerprint=fingerprint), wait_s):
+        if raw[2] == TYPE_CODES["INFO"] and len(raw) >= 5 + 6 + 4:  # board_kind: payload byte 5
             kind = BOARD_KINDS.get(raw[5 + 5])
-    acked = _frames_from(port, frame_raw(struct.pack("<BBBH", version, fingerprint, 0x06, 2)), wait_s)
-    if not any(raw[2] == 0x81 for raw in acked):  # ACK
+    acked = _frames_from(port, raw_frame(TYPE_CODES["REPL"], 2, version=version, fingerprint=fingerprint), wait_s)
+    if not any(raw[2] == TYPE_CODES["ACK"] for raw in acked):
         raise DeviceError("the board on %s runs another link build (version %d, fingerprint 0x%02x) "
                           "and did not take the REPL command" % (port, version, fingerprint))
     return version, fingerprint, kind
@@ -194,7 +221,7 @@ def flash(port, board=None, say=lambda msg: None, wait_info_s=15.0, firmware_dir
             return _flash_checked(port, kind, staging, files, report, say, wait_info_s)
 
         try:
-            _mpremote(port, ["exec", "--no-follow", _RESET_CODE[kind]])
+            mpremote(port, ["exec", "--no-follow", RESET_CODE[kind]])
             say("reset; waiting for the board to answer INFO")
             report.info = _wait_info(port, wait_info_s)
         except DeviceError as exc:  # the reset or INFO lost on a damaged line: check and reset
@@ -213,7 +240,7 @@ def _copy_and_verify(port, staging, files, report, say):
     prepare = ("import os\nfor d in %r:\n try:\n  os.mkdir(d)\n except OSError:\n  pass\n"
                "removed = []\nfor f in %r:\n try:\n  os.remove(f)\n  removed.append(f)\n"
                " except OSError:\n  pass\nprint('removed', removed)\n" % (dirs, shadows))
-    lines = _mpremote(port, _chain([["exec", prepare]] +
+    lines = mpremote(port, _chain([["exec", prepare]] +
                                    [["fs", "cp", str(p), ":" + str(p)] for p in files]),
                       cwd=staging)
     for line in lines:
@@ -228,7 +255,7 @@ def _copy_and_verify(port, staging, files, report, say):
         say("Up to date  %s" % name)
 
     # Verify: the board's SHA-256 of every file equals the image's.
-    lines = _mpremote(port, _chain([["fs", "sha256sum", ":" + str(p)] for p in files]))
+    lines = mpremote(port, _chain([["fs", "sha256sum", ":" + str(p)] for p in files]))
     remote = {}
     current = None
     for line in lines:
@@ -261,7 +288,7 @@ def _flash_checked(port, kind, staging, files, report, say, wait_info_s):
             say("Up to date  %s" % name)
         report.verified = True
         say("verified %d files (SHA-256)" % len(files))
-        line.reset(_RESET_CODE[kind])
+        line.reset(RESET_CODE[kind])
     finally:
         line.close()
     say("reset; waiting for the board to answer INFO")

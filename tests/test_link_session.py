@@ -4,7 +4,7 @@ vanished hosts are recovered (host/omnihoming/link/session.py against the real f
 
 The reference is a clean scan by a fresh virtual board started with the same arguments: the board
 seeds its sensor noise per start, so the first scan of every such board is bit-identical
-(tests/test_board_e2e.py::test_same_arguments_same_first_scan); later scans draw fresh noise and
+(tests/test_rig_virtual.py::test_same_arguments_same_first_scan); later scans draw fresh noise and
 are checked against the board's own stored scan instead. Lost frames are made by the fault line
 (host/omnihoming/rig/faultline.py) or, where one particular frame must be lost, by a wrapper around
 the session's reading or writing.
@@ -16,7 +16,7 @@ import sys
 
 import pytest
 
-from conftest import REPO
+from conftest import HOMING, REPO, run_homing
 
 from omnihoming.acquire import take_scan
 from omnihoming.bench import faults
@@ -28,7 +28,6 @@ from omnihoming.link.session import Device, record_tuple, set_crc
 from omnihoming.rig.faultline import FaultLine, Faults, symmetric
 from omnihoming.rig.virtual import VirtualBoard
 
-HOMING = [sys.executable, "-m", "omnihoming"]
 _T_SCAN = 0x02
 
 
@@ -71,8 +70,7 @@ def test_five_scans_through_an_outside_relay_are_identical_to_the_clean_scan(tmp
     # wait out lost frames, so they share the wall time); every file's features equal the clean
     # scan's, and every session says what it repaired.
     ref = tmp_path / "clean.json"
-    proc = subprocess.run(HOMING + ["scan", "-o", str(ref)], capture_output=True, text=True,
-                          timeout=120)
+    proc = run_homing("scan", "-o", ref)
     assert proc.returncode == 0, proc.stderr
     clean_features = json.loads(ref.read_text())["features"]
     boards, relays, scans = [], [], []

@@ -8,25 +8,20 @@ commands; CRC-valid refusals give the NAK code the vector names.
 
 import binascii
 import io
-import json
 import random
 
 import pytest
 
 import omnihoming.fw  # noqa: F401 - makes omnihoming_fw importable
 import omnihoming_fw.wire as wire
-from conftest import VECTORS_DIR, run_micropython
+from conftest import load_vectors, run_micropython
 
 from omnihoming.link import cobs, decode_frame, schema
 
 
-def _load(name):
-    return json.loads((VECTORS_DIR / name).read_text())
-
-
-BOARD = _load("board.json")
-COMMANDS = _load("commands.json")
-REJECT = _load("reject.json")
+BOARD = load_vectors("board")
+COMMANDS = load_vectors("commands")
+REJECT = load_vectors("reject")
 
 # The host decoder's reason -> the board Receiver's counter for frames that never reach a NAK.
 RX_COUNTER = {"crc": "crc_errors", "truncated": "cobs_errors", "runt": "runts",
@@ -39,7 +34,7 @@ COMMAND_FIELDS = {
              "progress_every_ddeg", "frame_records"),
     "RESEND": ("scan_id", "first", "frame_records", "copies", "flags", "count"),
     "RAW_REQ": ("scan_id", "kind", "first", "count"),
-    "POSE_REQ": ("op", "x_mm", "y_mm"),
+    "POSE_REQ": ("op", "x_mm", "y_mm", "heading_cdeg"),
 }
 
 
@@ -87,7 +82,7 @@ def _send_call(vec):
     elif t == "LOG":
         call = "tx.log(%d, %r)" % (f["level"], f["text"].encode())
     elif t == "POSE":
-        call = "tx.pose(%d, %d)" % (f["x_mm"], f["y_mm"])
+        call = "tx.pose(%d, %d, %d, %d)" % (f["x_mm"], f["y_mm"], f["heading_cdeg"], f["flags"])
     else:  # pragma: no cover - a new packet type needs a case here
         raise AssertionError("no Sender call for %s" % t)
     return setup, "tx.seq = %d\n%s\n" % (p["seq"], call)
