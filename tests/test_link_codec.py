@@ -48,22 +48,18 @@ def test_encode_good_vector(vec):
 
 
 @pytest.mark.parametrize("vec", GOOD, ids=[v["name"] for v in GOOD])
-def test_derived_parser_equals_construct_compiled_and_checksum_frame(vec):
-    # The fast parsers are derived from the construct schema; construct itself must agree, and
-    # the full Frame construct (RawCopy + Checksum) must verify the CRC.
+def test_payload_parser_is_exact_and_checksum_frame_verifies(vec):
+    # the payload parser (construct's compiled one) takes exactly the payload: one byte more or
+    # one fewer is a length error; the full Frame construct (RawCopy + Checksum) verifies the CRC
     raw = cobs.decode(bytes.fromhex(vec["frame_hex"])[:-1])
     name = vec["packet"]["type"]
     payload = raw[schema.HEADER_SIZE:-schema.CRC_SIZE]
-    compiled = schema.COMPILED_PAYLOADS[name].parse(payload)
-    fast = PARSERS[name](payload)
-
-    def plain(obj):
-        if isinstance(obj, dict):
-            return {k: plain(v) for k, v in obj.items() if not k.startswith("_")}
-        if isinstance(obj, list):
-            return [plain(x) for x in obj]
-        return obj
-    assert plain(compiled) == fast
+    assert PARSERS[name](payload) == vec["packet"]["fields"]
+    if name != "LOG":  # LOG's text is the rest of the payload, whatever its length
+        for wrong in ((payload + b"\x00", payload[:-1]) if payload else (b"\x00",)):
+            with pytest.raises(FrameError) as err:
+                PARSERS[name](wrong)
+            assert err.value.reason == "length"
     parsed = schema.Frame.parse(raw, frame_len=len(raw))
     assert parsed.crc == binascii.crc32(raw[:-4])
     assert str(parsed.body.value.header.type) == name

@@ -152,6 +152,18 @@ class _Lose:
         return out
 
 
+def _sent_frames(dev):
+    """Record every command the session writes, decoded again (Packets)."""
+    frames = []
+    write = dev._write
+
+    def recording(frame):
+        frames.append(decode_frame(bytes(frame).lstrip(b"\x00")))
+        write(frame)
+    dev._write = recording
+    return frames
+
+
 def _sent_types(dev):
     """Record the type of every command the session writes (its frames decoded again)."""
     types = []
@@ -224,11 +236,59 @@ def test_a_lost_scan_end_is_recovered(clean):
                     return True
                 return False
             _Lose(dev, lose)
+            sent = _sent_frames(dev)
             r = dev.scan()
         finally:
             dev.close()
     assert r["records"] == clean["records"]
-    assert r["link"]["resend_requests"] >= 1
+    # pipelined: once SCAN_END was probed for, ONE request named every missing record (all of
+    # them: the first pass was lost whole), and the board answered it without another SCAN_END
+    resends = [p.fields for p in sent if p.type == "RESEND" and p.fields["count"]]
+    assert r["link"]["resend_requests"] == 1 and len(resends) == 1
+    n = len(clean["records"])
+    assert resends[0]["first"] == 0 and resends[0]["flags"] == 0
+    assert sum(bin(b).count("1") for b in resends[0]["bits"]) == n
+
+
+def test_the_line_sets_frame_size_and_copies():
+    # byte_survival: a frame of L bytes arrives whole with s**L, so s = (whole / all)**(1/L) at
+    # the mean frame length; with 3 whole and 1 damaged frames in 160 bytes (L = 40), and the
+    # estimate's +0.5 / +1: s = (3.5 / 5)**(1/40). frame_plan then takes the most records k with
+    # s**(16 + 18k) >= 1/2 and enough copies c for 1 - (1 - s**(16 + 18k))**c >= 0.9.
+    import math
+
+    dev = Device.__new__(Device)
+    dev.bytes_in = 160
+    dev.decoder = type("D", (), {"counters": {"frames_ok": 3, "crc": 1}})()
+    s = (3.5 / 5) ** (1 / 40)
+    assert dev.byte_survival() == pytest.approx(s)
+    k = max(k for k in range(1, 14) if s ** (16 + 18 * k) >= 0.5)
+    p = s ** (16 + 18 * k)
+    copies = math.ceil(math.log(0.1) / math.log(1 - p))
+    assert dev.frame_plan()[:2] == (k, copies)
+    assert 1 < k < 13  # neither the clean line's 13 nor the worst line's 1
+    clean_dev = Device.__new__(Device)
+    clean_dev.bytes_in = 1000
+    clean_dev.decoder = type("D", (), {"counters": {"frames_ok": 20}})()
+    assert clean_dev.frame_plan() == (13, 1, 1)
+
+
+def test_a_repl_whose_ack_is_lost_is_confirmed_not_sent_twice():
+    # the board leaves the link service after its ACK; the ACK is lost: a second REPL frame would
+    # be typed at the REPL. The session asks with a Ctrl-C first, and the REPL's prompt answers.
+    with VirtualBoard() as board:
+        dev = first_contact(board.device)
+        try:
+            _Lose(dev, lambda p: p.type == "ACK" and p.fields["acked_type"] == 0x06)
+            sent = _sent_frames(dev)
+            dev.repl()
+        finally:
+            dev.close()
+        assert [p.type for p in sent] == ["REPL"]
+        proc = subprocess.run([sys.executable, "-m", "mpremote", "connect", board.device,
+                               "resume", "exec", "print(6 * 7)"], capture_output=True, text=True,
+                              timeout=30)
+    assert proc.stdout.strip() == "42"  # at the REPL, nothing typed there
 
 
 def test_a_board_restart_mid_scan_is_reported_and_scanned_again(clean, capsys):

@@ -1,7 +1,8 @@
 """Frames to packets and back, on the host: ``encode_frame`` for commands, ``decode_frame`` for one
-frame. The layout comes from ``schema`` only; the fast payload parsers here are *derived* from
-its construct definitions (struct formats read off the ``FormatField``s), not a second schema, and
-the tests check them against construct's own compiled parser on every vector.
+frame. The layout comes from ``schema`` only: payloads are parsed by construct's compiled parsers
+of its Structs (made exact: a payload with bytes left over or missing is refused), and built by
+construct too. Only the feature record's ``struct`` format is read off the schema, for code that
+packs records itself (SCAN_END's set checksum).
 """
 
 import binascii
@@ -66,7 +67,7 @@ class Packet:
         return "Packet(%s, seq=%d, %r)" % (self.type, self.seq, self.fields)
 
 
-# ---- payload parsers derived from the construct schema -----------------------------------------
+# ---- payload parsers: construct's own, compiled ---------------------------------------------------
 
 _FMT_CHARS = {"<B": "B", "<H": "H", "<L": "I", "<b": "b", "<h": "h", "<l": "i"}
 
@@ -91,79 +92,38 @@ def _fixed_format(struct_con):
     return "<" + "".join(chars), tuple(names)
 
 
-def _derive_parser(payload):
-    """A fast ``parse(bytes) -> dict`` for one payload Struct; raises FrameError("length")."""
-    subs = payload.subcons
-    fixed = _fixed_format(payload)
-    if fixed is not None:
-        st = struct.Struct(fixed[0])
-        names = fixed[1]
+def _compiled_parser(name):
+    """``parse(bytes) -> dict`` for one payload by construct's compiled parser of the schema's
+    Struct, made exact (Terminated); raises FrameError("length") / ("range") for bad text."""
+    compiled = c.Struct(*schema.PAYLOADS[name].subcons, c.Terminated).compile()
+    try:
+        size = schema.PAYLOADS[name].sizeof()  # fixed-size payloads (Terminated skips empty ones)
+    except c.SizeofError:
+        size = None
 
-        def parse_fixed(data):
-            if len(data) != st.size:
-                raise FrameError("length", "payload is %d bytes, expected %d" % (len(data), st.size))
-            return dict(zip(names, st.unpack(data)))
-        return parse_fixed
-    head = c.Struct(*subs[:-1])
-    head_fmt = _fixed_format(head)
-    tail = subs[-1]
-    if head_fmt is None:
-        raise TypeError("no fast parser for %r" % payload)
-    hst = struct.Struct(head_fmt[0])
-    hnames = head_fmt[1]
-    if isinstance(tail.subcon, c.Array):  # count-prefixed array of fixed records or integers
-        elem = tail.subcon.subcon
-        scalar = _field_format(elem)
-        if scalar is not None:
-            est = struct.Struct("<" + scalar)
-            enames = None
-        else:
-            efmt, enames = _fixed_format(elem)
-            est = struct.Struct(efmt)
-        tname = tail.name
-        count_i = hnames.index("count")
-        run_structs = {}
+    def plain(obj):  # construct's Container (a dict with "_io") as a plain dict, lists inside
+        return {k: ([{j: w for j, w in x.items() if j[0] != "_"} for x in v]
+                    if isinstance(v, list) and v and isinstance(v[0], dict)
+                    else list(v) if isinstance(v, list) else v)
+                for k, v in obj.items() if k[0] != "_"}
 
-        def parse_array(data):
-            if len(data) < hst.size:
-                raise FrameError("length", "payload is %d bytes, shorter than its %d-byte head"
-                                 % (len(data), hst.size))
-            values = hst.unpack_from(data)
-            want = hst.size + values[count_i] * est.size
-            if len(data) != want:
-                raise FrameError("length", "payload is %d bytes, count %d needs %d"
-                                 % (len(data), values[count_i], want))
-            out = dict(zip(hnames, values))
-            rest = data[hst.size:]
-            if enames is None:  # integers: one unpack of the whole run (struct per count, cached)
-                count = values[count_i]
-                st = run_structs.get(count)
-                if st is None:
-                    st = run_structs[count] = struct.Struct("<%d%s" % (count, scalar))
-                out[tname] = list(st.unpack(rest))
-            else:
-                out[tname] = [dict(zip(enames, v)) for v in est.iter_unpack(rest)]
-            return out
-        return parse_array
-    if isinstance(tail.subcon, c.StringEncoded):  # a text tail: the rest of the payload
-        encoding = tail.subcon.encoding
-        tname = tail.name
-
-        def parse_text(data):
-            if len(data) < hst.size:
-                raise FrameError("length", "payload is %d bytes, shorter than its %d-byte head"
-                                 % (len(data), hst.size))
-            out = dict(zip(hnames, hst.unpack_from(data)))
-            try:
-                out[tname] = data[hst.size:].decode(encoding)
-            except UnicodeDecodeError as exc:
-                raise FrameError("range", "text is not %s: %s" % (encoding, exc)) from None
-            return out
-        return parse_text
-    raise TypeError("no fast parser for %r" % payload)
+    def parse(data):
+        if size is not None and len(data) != size:
+            raise FrameError("length", "payload is %d bytes, %s has %d" % (len(data), name, size))
+        try:
+            return plain(compiled.parse(data))
+        except (UnicodeDecodeError, c.StringError) as exc:
+            raise FrameError("range", "text is not utf8: %s" % exc) from None
+        except (c.ConstructError, struct.error) as exc:
+            raise FrameError("length", "payload of %d bytes does not fit %s: %s"
+                             % (len(data), name, exc)) from None
+    return parse
 
 
-PARSERS = {name: _derive_parser(s) for name, s in schema.PAYLOADS.items()}
+# construct's compiled parsers decode about 1 MB/s on this machine (COBS, CRC and range checks
+# included; `homing bench --only link`), about ninety times what a 115200-baud line carries: no
+# second, hand-derived parser is needed.
+PARSERS = {name: _compiled_parser(name) for name in schema.PAYLOADS}
 
 
 _FEATURE_RANGES = tuple((name, lo, hi) for name, (lo, hi) in schema.FEATURE_RANGES.items())

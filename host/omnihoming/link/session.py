@@ -582,8 +582,11 @@ class Device:
                     self._stop_after_interrupt()
                     raise
                 # on a damaged line the repair itself asks (and waits while the board is BUSY)
-                if end is not None or (scan_id is not None and self._line_damage()) \
-                        or not self._still_scanning(scan_id):
+                if end is not None or (scan_id is not None and self._line_damage()):
+                    break
+                if not self._still_scanning(scan_id):
+                    # it holds the finished scan: the probe's SCAN_END follows its ACK
+                    scan_id, end = self._collect(scan_id, records, None, self.burst_s())
                     break
                 if time.monotonic() > deadline:
                     raise DeviceError("%s: scan %s did not end within %.0f s (%s)"
@@ -732,8 +735,11 @@ class Device:
 
     def burst_s(self):
         """Silence that ends a burst of answer frames: they follow their ACK back to back (a
-        13-record frame is 22 ms at 115200 baud, well under a millisecond on USB or a pty)."""
-        return min(0.25, self.ack_timeout_s)
+        13-record frame is 22 ms at 115200 baud, well under a millisecond on USB or a pty):
+        0.25 s, or once round trips have been timed two of them, at least 60 ms."""
+        if self._rtt is None:
+            return min(0.25, self.ack_timeout_s)
+        return min(0.25, self.ack_timeout_s, max(0.06, 2 * self._rtt))
 
     def _try_request(self, type_name, **fields):
         """``request`` that returns False when every try went unanswered on a damaged line; a
