@@ -27,6 +27,7 @@ import binascii
 import hashlib
 import time
 import zlib
+from pathlib import Path
 
 import serial
 
@@ -323,8 +324,6 @@ def copy_image(port, staging, files, say, deadline_s=300.0, hand_back=None):
     every exchange checked; → (updated, up_to_date). Raises DeviceError when the line does not let
     it finish by the deadline; the board's files are then the old ones or the new ones, each whole.
     """
-    from pathlib import Path
-
     line = RawLine(port, deadline_s, hand_back=hand_back, say=say).open()
     try:
         line.enter()
