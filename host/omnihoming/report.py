@@ -1,11 +1,12 @@
 """What the commands print for people: the paper's Table 1 shape (``homing solve --table`` and the
-demo) and the outcome of a homing run (``homing go``, each leg of ``homing route``)."""
+demo), the answer in words a person can act on (``home_words``: "turn 35° left, then drive
+668 mm"), and the outcome of a homing run (``homing go``, each leg of ``homing route``)."""
 
 import json
+import math
 
 from omnihoming.method.geometry import truth_from_places, wrap180
-from omnihoming.method.match import match
-from omnihoming.method.solve import PAPER_MODES, as_arrays, solve
+from omnihoming.method.solve import PAPER_MODES, as_arrays, estimate_rotation, solve
 
 
 def scan_truth(target, current):
@@ -13,14 +14,62 @@ def scan_truth(target, current):
     return truth_from_places(target.true_position_mm(), current.true_position_mm())
 
 
+def scan_true_rotation(target, current):
+    """φ = h_c − h_t from two scans' recorded headings (``meta.pose.heading_deg``, 0 when a pose
+    has none: simulation), or None when either scan carries no pose."""
+    def heading(scan):
+        pose = scan.meta.get("pose") if isinstance(scan.meta, dict) else None
+        h = pose.get("heading_deg", 0.0) if isinstance(pose, dict) else None
+        return float(h) if isinstance(h, (int, float)) and math.isfinite(h) else None
+
+    if target.true_position_mm() is None or current.true_position_mm() is None:
+        return None
+    ht, hc = heading(target), heading(current)
+    return None if ht is None or hc is None else (hc - ht) % 360.0
+
+
+def turn_words(turn_deg):
+    """A relative turn in words: positive is counter-clockwise, i.e. left ("turn 35° left")."""
+    t = (turn_deg + 180.0) % 360.0 - 180.0
+    if abs(t) < 0.5:
+        return "no turn"
+    if abs(abs(t) - 180.0) < 0.5:
+        return "turn round (180°)"
+    return "turn %.0f° %s" % (abs(t), "left" if t > 0 else "right")
+
+
+def home_words(solution):
+    """What the robot should do, in words a person can act on: "turn 35° left, then drive 668 mm"
+    (the turn is relative to the current scan's index mark, the robot's forward direction)."""
+    if not solution.answerable:
+        return "no answer: %s" % solution.reason
+    if solution.here:
+        return "here: within %.0f mm of the place (too close to give a direction)" % max(
+            solution.l_mm, 2.0 * (solution.uncertainty.get("l_sigma_mm") or 0.0))
+    turn = turn_words(solution.home_heading_deg)
+    drive = "drive %.0f mm" % solution.l_mm
+    return drive if turn == "no turn" else "%s, then %s" % (turn, drive)
+
+
 def paper_table(target, current, out):
     """Print a table shaped like the paper's Table 1: every matched pair's l and α in the paper's
-    three modes, the final solutions, robust beside them, and errors when both scans carry a pose."""
+    three modes, the final solutions, robust beside them, errors when both scans carry a pose, and
+    each mode's answer in words. The rotation between the scans is estimated first (the pairs are
+    those matched at it), its line above the table."""
     tgt = as_arrays(target)
     cur = as_arrays(current)
-    pairs = match(cur, tgt)
-    sols = {m: solve(tgt, cur, m, pairs=pairs) for m in PAPER_MODES + ("robust",)}
+    rot = estimate_rotation(target, current)
     truth = scan_truth(target, current)
+    true_rot = scan_true_rotation(target, current)
+    if not rot.fixed:
+        print("no answer: cannot fix the rotation between the scans: %s" % rot.reason, file=out)
+        return 0
+    line = "rotation of the current scan: %.2f° ± %.2f° (ccw)" % (rot.phi_deg, rot.sigma_deg)
+    if true_rot is not None:
+        line += "  (err %+.2f°)" % wrap180(rot.phi_deg - true_rot)
+    print(line, file=out)
+    sols = {m: solve(tgt, cur, m, rotation=rot) for m in PAPER_MODES + ("robust",)}
+    pairs = rot.pairs
     # one column per mode, as wide as its widest cell ("1234.5 (-1234.5)  123.4° (+123.4°)")
     width = 36 if truth else 18
 
@@ -55,6 +104,8 @@ def paper_table(target, current, out):
           file=out)
     if truth:
         print("truth     %7.1f cm %6.1f°" % (truth[0] / 10.0, truth[1]), file=out)
+    for m in PAPER_MODES + ("robust",):
+        print("%-10s %s" % (m + ":", home_words(sols[m])), file=out)
     return 0
 
 

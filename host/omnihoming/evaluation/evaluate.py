@@ -2,7 +2,9 @@
 (median and 90th percentile), as ``homing bench`` and the calibration report them.
 
 A pair with no answer counts as an infinite error (so it can only raise the percentiles); a
-bearing-only answer (ALV) has no distance error.
+bearing-only answer (ALV) has no distance error. The rotation between the scans is estimated once
+per pair and every mode solves with it; its error, and that of the home heading in the current
+scan's frame, are reported beside the position errors.
 """
 
 import math
@@ -10,10 +12,10 @@ import math
 import numpy as np
 
 from omnihoming.method import baselines as bl
+from omnihoming.method import rotation as rot_mod
 from omnihoming.method.config import DEFAULT
 from omnihoming.method.geometry import errors_vs_truth, wrap180
-from omnihoming.method.match import feature_arrays, match
-from omnihoming.method.solve import solve
+from omnihoming.method.solve import estimate_rotation, solve
 
 
 def _pct(values, q):
@@ -26,26 +28,50 @@ def _pct(values, q):
     return round(r, 3) if r < 1e14 else None
 
 
-def evaluate(scene_pairs, modes=("fuzzy", "singleton", "measured", "robust"), baselines=True, cfg=None):
-    """Per-method error lists over scene pairs: {method: {"l": [...], "alpha": [...], "pos": [...]}}."""
+def evaluate(scene_pairs, modes=("fuzzy", "singleton", "measured", "robust"), baselines=True, cfg=None,
+             compass=False):
+    """Per-method error lists over scene pairs: {method: {"l": [...], "alpha": [...], "pos": [...],
+    "rot": [...], "home": [...], ...}}.
+
+    ``rot`` is the estimated rotation's error against the pair's true φ and ``home`` the error of
+    the home heading in the current scan's frame (α + 180° − φ), degrees. With ``compass`` the
+    visual-compass baseline runs too (``compass_<mode>`` for robust and fuzzy: φ from the intensity
+    profiles' circular cross-correlation, then the mode with that φ taken as exact).
+    """
     cfg = cfg or DEFAULT
-    methods = list(modes) + (["alv", "icp"] if baselines else [])
-    errs = {m: {"l": [], "alpha": [], "pos": [], "l_z": [], "alpha_z": []} for m in methods}
+    compass_modes = [m for m in ("robust", "fuzzy") if m in modes] if compass else []
+    methods = list(modes) + ["compass_" + m for m in compass_modes] + (["alv", "icp"] if baselines else [])
+    errs = {m: {"l": [], "alpha": [], "pos": [], "l_z": [], "alpha_z": [], "rot": [], "home": [],
+                "rot_z": []} for m in methods}
     for sp in scene_pairs:
-        tgt = feature_arrays(sp.target.features)
-        cur = feature_arrays(sp.current.features)
-        pairs = match(cur, tgt, cfg)
+        rot = estimate_rotation(sp.target, sp.current, cfg)
         answers = {}
         sigmas = {}
+        rots = {}
         for m in modes:
-            s = solve(tgt, cur, m, cfg=cfg, pairs=pairs, details=False)
-            answers[m] = (s.l_mm, s.alpha_deg) if s.answerable else (None, None)
-            sigmas[m] = (s.uncertainty["l_sigma_mm"], s.uncertainty["alpha_sigma_deg"])
+            s = solve(sp.target, sp.current, m, cfg=cfg, rotation=rot, details=False)
+            answers[m] = _answer_of(s, sp)
+            sigmas[m] = (s.uncertainty.get("l_sigma_mm"), s.uncertainty.get("alpha_sigma_deg"))
+            rots[m] = (rot.phi_deg, rot.sigma_deg, s.home_heading_deg if s.answerable else None)
+        if compass_modes:
+            phi_c = rot_mod.compass(sp.target, sp.current)
+            given = rot_mod.given(phi_c if phi_c is not None else 0.0)
+            for m in compass_modes:
+                s = solve(sp.target, sp.current, m, cfg=cfg, rotation=given, details=False)
+                answers["compass_" + m] = _answer_of(s, sp)
+                rots["compass_" + m] = (phi_c, None, s.home_heading_deg if s.answerable else None)
         if baselines:
             answers["alv"] = bl.alv(sp.target.features, sp.current.features)
             answers["icp"] = bl.icp(sp.target, sp.current)
+        true_home = (sp.truth_alpha_deg + 180.0 - sp.truth_rotation_deg) % 360.0
         for m, (l, a) in answers.items():
             e = errs[m]
+            if m in rots:
+                phi, phi_sig, home = rots[m]
+                e["rot"].append(math.inf if phi is None else abs(wrap180(phi - sp.truth_rotation_deg)))
+                if phi is not None and phi_sig:
+                    e["rot_z"].append(e["rot"][-1] / phi_sig)
+                e["home"].append(math.inf if home is None else abs(wrap180(home - true_home)))
             if a is None:
                 e["alpha"].append(math.inf)
                 e["l"].append(math.inf)
@@ -62,9 +88,16 @@ def evaluate(scene_pairs, modes=("fuzzy", "singleton", "measured", "robust"), ba
             if m in sigmas and sigmas[m][0]:
                 # error in units of the reported σ (a calibrated σ gives |z| ≤ 2 about 95% of the time)
                 e["l_z"].append(e["l"][-1] / sigmas[m][0])
-                e["alpha_z"].append(e["alpha"][-1] / max(sigmas[m][1], 1e-9))
+                e["alpha_z"].append(e["alpha"][-1] / max(sigmas[m][1] or 0.0, 1e-9))
             e["pos"].append(pos_err)
     return errs
+
+
+def _answer_of(sol, sp):
+    """(l, α) of a solution; a "here" answer (no bearing) is scored along the true bearing."""
+    if not sol.answerable:
+        return None, None
+    return sol.l_mm, sol.alpha_deg if sol.alpha_deg is not None else sp.truth_alpha_deg
 
 
 def summarise(errs):
@@ -78,7 +111,15 @@ def summarise(errs):
                 continue
             row["%s_err_median_%s" % (key, unit)] = _pct(v, 50)
             row["%s_err_p90_%s" % (key, unit)] = _pct(v, 90)
+        if e.get("rot"):
+            row["rotation_err_median_deg"] = _pct(e["rot"], 50)
+            row["rotation_err_p90_deg"] = _pct(e["rot"], 90)
+            row["home_heading_err_median_deg"] = _pct(e["home"], 50)
+            row["home_heading_err_p90_deg"] = _pct(e["home"], 90)
+        if e.get("rot_z"):
+            row["within_2sigma_rotation"] = round(float(np.mean(np.asarray(e["rot_z"]) <= 2.0)), 3)
         row["answered"] = int(np.isfinite(np.asarray(e["alpha"], float)).sum())
+        row["pairs"] = len(e["alpha"])
         if e.get("l_z"):
             # How honest the reported uncertainty is: the share of answers within 2 σ of the truth.
             row["within_2sigma_l"] = round(float(np.mean(np.asarray(e["l_z"]) <= 2.0)), 3)
