@@ -425,7 +425,7 @@ def test_the_table_columns_are_apart(cli, files):
 
 def test_pose_options_go_where_the_board_is(cli, board, files, work):
     status, out, err = cli.run("pose", "--set", "2900,2500")
-    assert status == 0 and out.strip() == "2900,2500" and "fresh virtual board" in err
+    assert status == 0 and out.strip() == "2900,2500,0" and "fresh virtual board" in err
     # --pose describes a fresh virtual board: refused, not ignored, when $HOMING_PORT names one
     status, _, err = cli.run("record", "spot", "--db", work / "pose.sqlite", "--pose", "2900,2500",
                              env={"HOMING_PORT": board})
@@ -434,7 +434,7 @@ def test_pose_options_go_where_the_board_is(cli, board, files, work):
     status, out, err = cli.run("record", "spot", "--db", work / "pose.sqlite", "--port", "virtual",
                                "--pose", "2900,2500", "--json")
     assert status == 0, err
-    assert json.loads(out)["pose"] == {"x_mm": 2900, "y_mm": 2500}
+    assert json.loads(out)["pose"] == {"x_mm": 2900, "y_mm": 2500, "heading_deg": 0.0}
 
 
 # --- the place library ---------------------------------------------------------------------------
