@@ -20,6 +20,8 @@ from pathlib import Path
 
 import pytest
 
+from conftest import HOMING, run_homing
+
 from omnihoming.errors import EXIT_STATUSES, exit_status_text
 
 REPO = Path(__file__).resolve().parents[1]
@@ -105,7 +107,7 @@ def work(tmp_path_factory):
 @pytest.fixture(scope="module")
 def board(work):
     """One `homing board` for the module, started as a user starts one; its device path."""
-    proc = subprocess.Popen([sys.executable, "-m", "omnihoming", "board", "--dir", str(work / "board")],
+    proc = subprocess.Popen(HOMING + ["board", "--dir", str(work / "board")],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     device = proc.stdout.readline().strip()
     assert device.startswith("/dev/"), proc.stderr.read()
@@ -170,8 +172,7 @@ def test_readme_and_help_carry_the_one_exit_status_table():
     text = (REPO / "README.md").read_text()
     rows = re.findall(r"^\| (\d+) \| (.+?) \|$", text, re.M)
     assert [(int(s), m) for s, m in rows] == list(EXIT_STATUSES)
-    out = subprocess.run([sys.executable, "-m", "omnihoming", "--help"], capture_output=True,
-                         text=True, check=True).stdout
+    out = run_homing("--help").stdout
     assert exit_status_text() in out
 
 
@@ -368,8 +369,8 @@ def test_a_board_that_cannot_start_says_why_before_any_device_path(cli, files, w
 
 
 def test_homing_board_closed_by_sighup_removes_its_temporary_directory():
-    proc = subprocess.Popen([sys.executable, "-m", "omnihoming", "board"], stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, text=True)
+    proc = subprocess.Popen(HOMING + ["board"], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            text=True)
     assert proc.stdout.readline().startswith("/dev/")
     said = proc.stderr.readline()
     board_dir = Path(re.search(r"board directory (\S+);", said).group(1))
@@ -478,11 +479,11 @@ def test_a_busy_library_is_waited_for_then_named_busy_not_corrupt(cli, board, fi
     _library_with_dock(lib, files)
     locker = _lock(lib)
     try:
-        status, _, err = cli.run("places", "--db", lib, env={"HOMING_DB_WAIT_S": "1"})
+        status, _, err = cli.run("places", "--db", lib, env={"HOMING_DB_WAIT_S": "0.6"})
         assert status == 2 and "waiting" in err and "is busy" in err and "corrupt" not in err
         before = _last_scan(cli, board)
         status, _, err = cli.run("record", "desk", "--db", lib, "--port", board,
-                                 env={"HOMING_DB_WAIT_S": "1"})
+                                 env={"HOMING_DB_WAIT_S": "0.6"})
         assert status == 2 and "is busy" in err
         assert _last_scan(cli, board) == before  # refused before a scan was spent
     finally:
@@ -507,8 +508,7 @@ def test_ten_processes_creating_one_library_all_succeed(work):
                               stderr=subprocess.PIPE, text=True) for i in range(10)]
     errors = [p.communicate(timeout=60)[1] for p in procs]
     assert [p.returncode for p in procs] == [0] * 10, errors
-    out = subprocess.run([sys.executable, "-m", "omnihoming", "places", "--db", str(lib), "--json"],
-                         capture_output=True, text=True, check=True).stdout
+    out = run_homing("places", "--db", lib, "--json").stdout
     assert sorted(p["name"] for p in json.loads(out)["places"]) == sorted("p%d" % i for i in range(10))
 
 

@@ -1,0 +1,344 @@
+"""Which recorded place am I near? A cheap rotation-invariant ranking, then verification by solve.
+
+``locate(lib, scan)`` answers with the place the robot can home to from here, at any heading:
+
+1. **Bag of edges** (every place, from the library's ``signatures.cells``): a feature's appearance
+   — the sign of its gradient, the normalised intensities either side, its range — does not depend
+   on the heading. A query feature *finds* a place when one of the place's features lies in a
+   neighbouring cell of ``signature.cells``; the score sums, over the query features that find the
+   place, log(1 + N / places that feature finds) (rare appearances weigh more), over √(n_query·n_place).
+   One pass of integer numpy over all the library's features (docs/LOCATE.md: why, and figures).
+2. **Rotation histogram** (the bag's best ``POOL``): the most pairs alike in appearance that share
+   one rotation within ±``TURN_WINDOW_DEG`` (``rotation_histograms``) orders the pool.
+3. **Rotation vote** (the best ``SHORTLIST``): pairs alike in appearance vote, over rotations φ in
+   ``HOUGH_STEP_DEG`` steps, for the vector C − T they imply (eq. 2.1); the peak gives φ and the
+   ``votes`` that agree, and a robust least-squares fit on those pairs refines φ.
+4. **Verification** (the best ``top`` by votes): the full solve (``HOMING_MODE``) of the query,
+   turned by φ, against the place (``verify``). A place is held when both counts of consistent pairs
+   — the vote's and the solve's ``pairs_used`` — reach ``NEAR_MIN_PAIRS``; ``near`` is the nearest
+   held place inside the method's working range (``NEAR_MAX_MM``), else null with the reason.
+
+Angles: ``rotation_deg`` is φ (a bearing θ here is θ + φ in the place's frame); ``alpha_deg`` the
+bearing from the place to here in the place's frame; ``home_heading_deg`` = α + 180° − φ the
+heading to drive towards the place, counter-clockwise from the robot's own index mark.
+"""
+
+import math
+import time
+
+import numpy as np
+
+from omnihoming.errors import EXIT_NOT_ARRIVED, HomingError
+from omnihoming.method import signature as sg
+from omnihoming.method.config import DEFAULT
+from omnihoming.method.match import match
+from omnihoming.method.solve import solve
+
+#: Places taken from the bag ranking to the rotation histogram, and from that to the rotation vote.
+POOL = 100
+SHORTLIST = 16
+#: Half-width (degrees) of the rotation histogram's window: parallax of 0.1–0.8 m moves a
+#: landmark's bearing difference by up to about this much.
+TURN_WINDOW_DEG = 15
+#: Places verified with the full solve by default (``--top``).
+DEFAULT_TOP = 5
+#: The solver mode of verification (robust: a mismatched pair gets weight 0 instead of pulling).
+HOMING_MODE = "robust"
+#: A place is near with at least this many consistent pairs ...
+NEAR_MIN_PAIRS = 7
+#: ... at most this far (the method's working range, baselines up to 1.5 m).
+NEAR_MAX_MM = 1500.0
+
+
+def bag_scores(q_codes, lib_cells, starts, ends):
+    """Bag-of-edges score of every place (see the module docstring): float array (N,).
+
+    ``lib_cells``: every library feature's cell (``signature.cells``), place after place, place i
+    at [starts[i], ends[i]). Each query feature owns one bit; every cell near it carries its bit (a
+    lookup table over all cells), every library feature picks up the bits of its cell, each place
+    ORs its features' bits, and the bits set say which query features find the place. Queries
+    beyond 64 features take several words.
+    """
+    n_places = len(starts)
+    nq = len(q_codes)
+    if nq == 0 or len(lib_cells) == 0:
+        return np.zeros(n_places)
+    nb = sg.neighbour_cells(q_codes)  # (nq, 27)
+    nonempty = ends > starts
+    seg = np.minimum(starts, len(lib_cells) - 1)
+    found = np.zeros(n_places)
+    table = np.zeros(sg.N_CELLS + 1, np.uint64)  # the last entry: cell −1 (no cell) finds nothing
+    for w0 in range(0, nq, 64):
+        part = nb[w0:w0 + 64]
+        table[:] = 0
+        for j, row in enumerate(part):
+            ids = row[row >= 0]
+            table[ids] |= np.uint64(1) << np.uint64(j)
+        table[-1] = 0
+        got = table[lib_cells]
+        per_place = np.where(nonempty, np.bitwise_or.reduceat(got, seg), np.uint64(0))
+        # which query features find each place: (N, 64) bits; a feature that finds many places
+        # says little (weight log(1 + N / places found), as inverse document frequency)
+        hits = np.unpackbits(per_place.view(np.uint8).reshape(-1, 8), axis=1, bitorder="little")
+        df = hits.sum(axis=0, dtype=np.float64)[:len(part)]
+        idf = np.log1p(n_places / np.maximum(df, 1.0))
+        found += hits[:, :len(part)] @ idf
+    n_p = (ends - starts).astype(float)
+    return found / np.sqrt(nq * np.maximum(n_p, 1.0))
+
+
+#: Rotation-and-vector vote: φ step (degrees), vector cell (mm), reach (mm), and the appearance
+#: tolerance of the pairs that vote (match's step 3 ε, tighter than matching's own).
+HOUGH_STEP_DEG = 2.0
+HOUGH_CELL_MM = 100.0
+HOUGH_REACH_MM = 2000.0
+HOUGH_EPS = 1.2
+
+
+def appearance_pairs(cur, tgt, cfg=DEFAULT, eps=HOUGH_EPS):
+    """(current, target) index arrays of the pairs alike in appearance (match's steps 2–3 and the
+    range limits of steps 1 and 5, with ε = ``eps``), whatever their bearings."""
+    g_c, g_t = cur["g"][:, None], tgt["g"][None, :]
+    ok = (np.abs(g_c - g_t) < cfg.match_delta_g) & (g_c * g_t > 0)
+    ok &= ((cur["r_mm"] > 0) & (cur["r_mm"] < cfg.match_r_max_mm))[:, None]
+    ok &= ((tgt["r_mm"] > 0) & (tgt["r_mm"] < cfg.match_r_max_mm))[None, :]
+    cost = (np.abs(cur["r_mm"][:, None] - tgt["r_mm"][None, :]) / cfg.match_r_scale_mm
+            + np.abs(cur["i_l"][:, None] - tgt["i_l"][None, :])
+            + np.abs(cur["i_r"][:, None] - tgt["i_r"][None, :]))
+    ok &= cost < eps
+    return np.nonzero(ok)
+
+
+def rotation_histograms(cur, places, cfg=DEFAULT):
+    """For each place (a list of feature-array dicts): (count, centres, pairs).
+
+    ``pairs`` are the (current, place) index arrays of the pairs alike in appearance
+    (``appearance_pairs``); ``count`` the most of them whose bearing differences θ_t − θ_c fall in
+    one circular window of ±``TURN_WINDOW_DEG`` — a rotation most of them share, whatever the
+    parallax; ``centres`` the centres (degrees) of the best window and of the best one clear of it.
+    A cheaper, coarser form of ``rotation_vote``: it orders the bag's pool, and its centres are where
+    the vote looks. All places in one numpy pass (their features stacked).
+    """
+    n = len(places)
+    sizes = np.array([len(p["theta_deg"]) for p in places], np.int64)
+    ends = np.cumsum(sizes)
+    starts = ends - sizes
+    stacked = {k: np.concatenate([p[k] for p in places]) if n else np.zeros(0) for k in
+               ("theta_deg", "r_mm", "g", "i_l", "i_r")}
+    ci, fj = appearance_pairs(cur, stacked, cfg)
+    owner = np.repeat(np.arange(n), sizes)[fj]
+    d = np.floor((stacked["theta_deg"][fj] - cur["theta_deg"][ci]) % 360.0).astype(np.int64) % 360
+    h = np.bincount(owner * 360 + d, minlength=n * 360).reshape(n, 360)
+    w = TURN_WINDOW_DEG
+    c = np.concatenate([np.zeros((n, 1), np.int64),
+                        np.cumsum(np.concatenate([h[:, -w:], h, h[:, :w]], axis=1), axis=1)], axis=1)
+    win = c[:, 2 * w + 1:] - c[:, :-2 * w - 1]  # win[:, k]: pairs within ±w of k + 0.5°
+    k1 = np.argmax(win, axis=1)
+    far = np.abs((np.arange(360)[None, :] - k1[:, None] + 180) % 360 - 180) > 2 * w
+    k2 = np.argmax(np.where(far, win, -1), axis=1)
+    order = np.argsort(owner, kind="stable")
+    bounds = np.searchsorted(owner[order], np.arange(n + 1))
+    out = []
+    for i in range(n):
+        sel = order[bounds[i]:bounds[i + 1]]
+        count = int(win[i, k1[i]])
+        centres = ([k1[i] + 0.5] + ([k2[i] + 0.5] if win[i, k2[i]] > 0 else [])) if count else []
+        out.append((count, centres, (ci[sel], fj[sel] - starts[i])))
+    return out
+
+
+def _hough_phis(centres):
+    """The vote's rotations: ``HOUGH_STEP_DEG`` steps within ±(``TURN_WINDOW_DEG`` + a step) of
+    each centre (degrees, [0, 360), no repeats)."""
+    reach = TURN_WINDOW_DEG + HOUGH_STEP_DEG
+    grid = np.arange(0.0, 360.0, HOUGH_STEP_DEG)
+    near = np.zeros(len(grid), bool)
+    for c in centres:
+        near |= np.abs((grid - c + 180.0) % 360.0 - 180.0) <= reach
+    return grid[near]
+
+
+def rotation_vote(cur, tgt, pairs, centres):
+    """(votes, φ) of the rotation and vector C − T that the most pairs alike in appearance agree on.
+
+    Each pair (j, m) of ``pairs`` says, for a rotation φ, C − T = r_t·u(θ_t,m) − r_c·u(θ_c,j + φ)
+    (eq. 2.1 in the place's frame); over φ in ``HOUGH_STEP_DEG`` steps near the rotation
+    histogram's ``centres`` the pairs vote on a ``HOUGH_CELL_MM`` grid (each for its cell's 3×3
+    neighbourhood, as ``match.vote_vector_mm``). Parallax does not move the peak; ``votes`` is the
+    pairs at the peak, and a robust fit on them refines φ below the step. (0, 0.0) when no pair
+    votes.
+    """
+    ci, tj = pairs
+    phis = _hough_phis(centres)
+    if len(ci) == 0 or len(phis) == 0:
+        return 0, 0.0
+    half = int(np.ceil(HOUGH_REACH_MM / HOUGH_CELL_MM)) + 1
+    side = 2 * half + 1
+    cp, sp = np.cos(np.radians(phis))[:, None], np.sin(np.radians(phis))[:, None]
+    tt = np.radians(tgt["theta_deg"][tj])
+    tc = np.radians(cur["theta_deg"][ci])
+    px, py = tgt["r_mm"][tj] * np.cos(tt), tgt["r_mm"][tj] * np.sin(tt)
+    qx, qy = cur["r_mm"][ci] * np.cos(tc), cur["r_mm"][ci] * np.sin(tc)
+    ix = np.floor((px - (qx * cp - qy * sp)) * (1.0 / HOUGH_CELL_MM)).astype(np.int64) + half
+    iy = np.floor((py - (qx * sp + qy * cp)) * (1.0 / HOUGH_CELL_MM)).astype(np.int64) + half
+    inside = (ix >= 1) & (ix < side - 1) & (iy >= 1) & (iy < side - 1)
+    flat = ((np.arange(len(phis))[:, None] * side + ix) * side + iy)[inside]
+    if flat.size == 0:
+        return 0, 0.0
+    offs = (np.array([-1, 0, 1])[:, None] * side + np.array([-1, 0, 1])[None, :]).reshape(9, 1)
+    box = np.bincount((flat[None, :] + offs).ravel(), minlength=len(phis) * side * side)
+    best = int(np.argmax(box))
+    k, cell = divmod(best, side * side)
+    # the pairs that voted for the peak: at its φ, in its cell's 3×3 neighbourhood
+    bx, by = divmod(cell, side)
+    voters = inside[k] & (np.abs(ix[k] - bx) <= 1) & (np.abs(iy[k] - by) <= 1)
+    phi = _fit_rotation(px[voters], py[voters], qx[voters], qy[voters], float(phis[k]))
+    return int(box[best]), phi
+
+
+#: Tukey cut-off (mm) of the rotation fit's residuals.
+_FIT_C_MM = 250.0
+
+
+def _fit_rotation(px, py, qx, qy, phi_deg, iters=4):
+    """φ refined by robust least squares over pairs (P, Q): P − R(φ)·Q = C − T for all pairs.
+
+    Linearised about the current φ: P − R(φ)Q ≈ d + δ·J·R(φ)Q (J: a quarter turn), i.e.
+    y_x = d_x − δ·q_y, y_y = d_y + δ·q_x with y = P − R(φ)Q, q = R(φ)Q; weighted least squares in
+    closed form (eliminating d: δ = (C + (S_y·Y_x − S_x·Y_y)/W) / (Q − (S_x² + S_y²)/W), sums over
+    the weights W, S = Σw·q, Y = Σw·y, Q = Σw·|q|², C = Σw·(q × y)), Tukey weights, a few rounds."""
+    if len(px) < 3:
+        return phi_deg
+    phi = math.radians(phi_deg)
+    w = np.ones(len(px))
+    for _ in range(iters):
+        c, s = math.cos(phi), math.sin(phi)
+        qxr, qyr = qx * c - qy * s, qx * s + qy * c
+        yx, yy = px - qxr, py - qyr
+        W, Sx, Sy = w.sum(), w @ qxr, w @ qyr
+        Yx, Yy = w @ yx, w @ yy
+        Q = w @ (qxr * qxr + qyr * qyr)
+        C = w @ (qxr * yy - qyr * yx)
+        den = Q - (Sx * Sx + Sy * Sy) / W
+        if den <= 1e-9:
+            break
+        delta = (C + (Sy * Yx - Sx * Yy) / W) / den
+        dx, dy = (Yx + delta * Sy) / W, (Yy - delta * Sx) / W
+        phi += delta
+        u = np.hypot(yx - dx + delta * qyr, yy - dy - delta * qxr) / _FIT_C_MM
+        w = np.where(u < 1.0, (1.0 - u * u) ** 2, 0.0)
+        if w.sum() < 3:
+            break
+    return math.degrees(phi) % 360.0
+
+
+def _turned(arrays, phi_deg):
+    out = dict(arrays)
+    out["theta_deg"] = (arrays["theta_deg"] + phi_deg) % 360.0
+    return out
+
+
+def verify(place_arrays, query_arrays, phi_deg, cfg=DEFAULT):
+    """The full solve of the query against one place, its features turned by φ into the place's
+    frame: (solution, matched pairs). The one place where locating calls the method: a solve that
+    estimates φ itself replaces the body of this function."""
+    cur = _turned(query_arrays, phi_deg)
+    pairs = match(cur, place_arrays, cfg)
+    return solve(place_arrays, cur, HOMING_MODE, cfg=cfg, pairs=pairs, details=False), pairs
+
+
+def locate(lib, scan, top=DEFAULT_TOP, cfg=DEFAULT):
+    """Rank ``lib``'s places against ``scan`` (a ``scanfile.Scan``) and verify the best ``top``.
+
+    Returns the answer dict of ``homing locate --json`` (see the module docstring); ``reason`` says
+    why ``near`` is null.
+    """
+    t0 = time.perf_counter()
+    q_table = sg.feature_table(scan)
+    q_arrays = sg.arrays_from_table(q_table)
+    names, cell_blobs = lib.first_stage()
+    out = {"near": None, "candidates": [], "searched": len(names), "reason": None}
+    if not names:
+        out["reason"] = "the library is empty"
+        out["locate_ms"] = round(1e3 * (time.perf_counter() - t0), 2)
+        return out
+    if len(q_arrays["theta_deg"]) == 0:
+        out["reason"] = "the scan has no features to compare"
+        out["locate_ms"] = round(1e3 * (time.perf_counter() - t0), 2)
+        return out
+    lib_cells, starts, ends = sg.cells_concat(cell_blobs)
+    scores = bag_scores(sg.feature_codes(q_table), lib_cells, starts, ends)
+    k = min(max(POOL, top), len(names))
+    pool = np.argpartition(-scores, k - 1)[:k] if k < len(names) else np.arange(len(names))
+    pool = pool[np.argsort(-scores[pool], kind="stable")]
+    tables = lib.feature_tables([names[i] for i in pool])
+    arrays = {i: sg.arrays_from_table(tables[names[i]]) for i in pool}
+    turn = dict(zip(pool, rotation_histograms(q_arrays, [arrays[i] for i in pool], cfg)))
+    short = sorted(pool, key=lambda i: -turn[i][0])[:max(SHORTLIST, top)]
+    ranked = []
+    for i in short:
+        count, centres, pairs = turn[i]
+        support, phi = rotation_vote(q_arrays, arrays[i], pairs, centres)
+        ranked.append((support, float(scores[i]), names[i], phi, arrays[i]))
+    ranked.sort(key=lambda r: (-r[0], -r[1]))
+    cands = []
+    for votes, score, name, phi, p_arrays in ranked[:top]:
+        sol, _pairs = verify(p_arrays, q_arrays, phi, cfg)
+        used = int(sol.uncertainty["pairs_used"]) if sol.answerable else 0
+        cands.append({
+            "name": name, "score": round(score, 4), "votes": int(votes), "pairs": used,
+            # consistent pairs by both counts: the rotation vote's and the solve's
+            "support": min(int(votes), used),
+            "l_mm": _r(sol.l_mm), "alpha_deg": _r(sol.alpha_deg), "rotation_deg": _deg(phi),
+            "home_heading_deg": _deg(sol.alpha_deg + 180.0 - phi) if sol.answerable else None})
+    cands.sort(key=lambda c: (-c["support"], -c["score"]))
+    out["candidates"] = cands
+    held = [c for c in cands if c["support"] >= NEAR_MIN_PAIRS]
+    ok = [c for c in held if c["l_mm"] is not None and c["l_mm"] <= NEAR_MAX_MM]
+    if ok:
+        out["near"] = min(ok, key=lambda c: c["l_mm"])["name"]
+    elif held:
+        out["reason"] = ("the best match, %r, is %.2f m away: beyond the method's working range "
+                         "(%.1f m)" % (held[0]["name"], (held[0]["l_mm"] or 0.0) / 1000.0,
+                                       NEAR_MAX_MM / 1000.0))
+    else:
+        best = cands[0] if cands else None
+        out["reason"] = ("no recorded place is near: the best candidate%s has %d consistent pairs "
+                         "(%d needed)" % (" (%r)" % best["name"] if best else "",
+                                          best["support"] if best else 0, NEAR_MIN_PAIRS))
+    out["locate_ms"] = round(1e3 * (time.perf_counter() - t0), 2)
+    return out
+
+
+def _deg(v):
+    """An angle rounded to 0.01° in [0, 360)."""
+    return round(float(v) % 360.0, 2) % 360.0
+
+
+class NotNear(HomingError):
+    """``go`` / ``route`` refused: the place asked for is not near here."""
+
+    status = EXIT_NOT_ARRIVED
+
+
+def require_near(lib, scan, name, top=DEFAULT_TOP):
+    """The locate answer for ``scan`` when ``name`` is near; else ``NotNear`` naming the place that
+    is (or saying that none is)."""
+    lib.get(name)  # an unknown place is bad input, named with the known ones
+    answer = locate(lib, scan, top=top)
+    if answer["near"] == name:
+        return answer
+    if answer["near"] is not None:
+        near = next(c for c in answer["candidates"] if c["name"] == answer["near"])
+        raise NotNear("%r is not near here: the robot is near %r (%.2f m); go there first, or "
+                      "move within %.1f m of %r" % (name, answer["near"], near["l_mm"] / 1000.0,
+                                                   NEAR_MAX_MM / 1000.0, name))
+    raise NotNear("%r is not near here, and no recorded place is (%s); move within %.1f m of %r"
+                  % (name, answer["reason"], NEAR_MAX_MM / 1000.0, name))
+
+
+def _r(v, nd=2):
+    if v is None:
+        return None
+    v = float(v)
+    return round(v, nd) if math.isfinite(v) else None
