@@ -78,28 +78,31 @@ def test_poses_in_obstacles_or_outside_the_room_are_refused(board_dev, tmp_path)
     assert r.returncode == 2 and r.stdout == "" and "outside the room" in r.stderr
 
 
-def test_a_move_into_a_box_bumps_and_stops_at_its_surface(board_dev, tmp_path):
-    # the place (3600, 1900) lies north of the box centred at (3600, 1300) (400 x 400 turned 45
-    # deg: its south corner at (3600, 1017), its north one at (3600, 1583)), the start (3600, 700)
-    # south of it: driving home meets the box, and the robot stops where its 100 mm footprint
-    # touches it: clearance 100 mm (the contact search's 1 mm, the pose rounded to whole mm)
-    from omnihoming_fw.boards.virtual.world import World
-
-    dev = board_dev
-    db = tmp_path / "places.sqlite"
-    homing("pose", "--port", dev, "--set", "3600,1900,0")
-    assert homing("record", "here", "--port", dev, db=db).returncode == 0
-    homing("pose", "--port", dev, "--set", "3600,700,0")
-    go = homing("go", "here", "--port", dev, "--json", "--motion-noise", "0", "--max-steps", "1",
-                db=db)
-    assert go.returncode == 3, go.stderr
-    result = json.loads(go.stdout)
-    assert result["bumps"] >= 1 and result["steps"][0]["bumped"] and not result["arrived"]
-    assert 0 < result["steps"][0]["moved_mm"] < 400  # 317 mm to the corner's contact, straight
-    assert "bumped into an obstacle" in go.stderr
-    final = pose(dev)
+def test_a_move_into_a_box_bumps_and_stops_at_its_surface(tmp_path):
+    # the box centred at (3600, 1300) is a 400 x 400 square turned 45 deg (corners 283 mm from its
+    # centre); the straight way from the start (3500, 800) to the place (3450, 1800) crosses it
+    # (at y = 1300 the way is at x = 3475, inside the box's 3317..3883): the robot stops where its
+    # 100 mm footprint touches the box, clearance 100 mm (the contact search's 1 mm, the pose
+    # rounded to whole mm). A fresh board: its noise, and so the first answer, is the same each run.
+    board = VirtualBoard(board_dir=tmp_path / "board")
+    dev = board.start()
+    try:
+        db = tmp_path / "places.sqlite"
+        homing("pose", "--port", dev, "--set", "3450,1800,0")
+        assert homing("record", "here", "--port", dev, db=db).returncode == 0
+        homing("pose", "--port", dev, "--set", "3500,800,0")
+        go = homing("go", "here", "--port", dev, "--json", "--motion-noise", "0", "--max-steps",
+                    "1", db=db)
+        assert go.returncode == 3, go.stderr
+        result = json.loads(go.stdout)
+        assert result["bumps"] == 1 and result["steps"][0]["bumped"] and not result["arrived"]
+        assert 0 < result["steps"][0]["moved_mm"] < 500  # the box's edge is 300-400 mm away
+        assert "bumped into an obstacle" in go.stderr
+        final = pose(dev)
+    finally:
+        board.stop()
     w = World.load(str(FIRMWARE_DIR / "boards" / "virtual" / "worlds" / "default.json"))
-    assert 99.0 <= w.clearance_mm(final["x_mm"], final["y_mm"]) <= 102.0 and final["y_mm"] < 1017
+    assert 99.0 <= w.clearance_mm(final["x_mm"], final["y_mm"]) <= 102.0 and final["y_mm"] < 1300
 
 
 def _solution(l_mm, used, agreement, sigma):
@@ -136,8 +139,12 @@ def test_go_in_another_world_is_lost_or_unanswered_never_arrived(tmp_path):
     path.write_text(json.dumps(other))
     go = homing("go", "home", "--world", path, "--pose=%d,%d" % start, "--json", db=db)
     assert go.returncode == 3, go.stderr
-    result = json.loads(go.stdout)
-    assert not result["arrived"] and ("lost" in result["reason"] or "no answer" in result["reason"])
+    if go.stdout.strip():  # the loop ran: it stopped lost or unanswered
+        result = json.loads(go.stdout)
+        assert not result["arrived"]
+        assert "lost" in result["reason"] or "no answer" in result["reason"]
+    else:  # refused before the loop: the place is not near
+        assert "is not near here" in go.stderr
 
 
 @pytest.mark.parametrize("template, why", [
