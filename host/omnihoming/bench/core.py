@@ -1,7 +1,8 @@
 """Bench section ``core``: speed of one solve beside its peers, accuracy on generated scenes, exactness.
 
 * ``solve_ms``: median wall time of one fuzzy solve (matching to fused answer, 21 levels) on a scene
-  pair with about 40 features each; ``skfuzzy_ms`` / ``vertex_ms``: the same pipeline with the
+  pair with about 40 features each, the rotation between the scans estimated beforehand
+  (``rotation_ms``: that estimate's own time; ``solve_with_rotation_ms``: both); ``skfuzzy_ms`` / ``vertex_ms``: the same pipeline with the
   pair arithmetic done by scikit-fuzzy's chained operations / the vertex method (peers in
   ``omnihoming.peers``), their answers reported beside ours. scikit-fuzzy takes seconds per pair,
   so it is timed on one pair and scaled to all of them (``skfuzzy_pairs_timed`` says how many);
@@ -11,6 +12,12 @@
   the bench's own seed range, distinct from calibration's): median and 90th-percentile errors of the
   distance |l − l_true| (mm), the bearing |α − α_true| (degrees) and the position |v − v_true| (mm).
   A pair with no answer counts as an infinite error (so it can only raise the percentiles).
+* ``turned``: the robot turned between the scans: the first ``TURNED_PAIRS`` of the same pairs with
+  the current place scanned again at a random heading (rendered by the simulator at that heading),
+  per mode, with the rotation error and the home heading's error (in the current scan's frame);
+  beside them the same pairs aligned, the visual-compass baseline (φ from the intensity profiles'
+  circular cross-correlation, then the solver) and ``rolled_arrays``: current scans turned by
+  rolling their recorded arrays by whole degrees. ``accuracy`` carries the compass baseline too.
 * ``short_baselines``: the same figures at 30–300 mm (the end of a homing run), where the paper's
   fuzzy distance is biased upwards (the COA of an l̃ whose support reaches 0).
 * ``mismatch``: fuzzy and robust modes on pair sets with wrong matches (``mismatch_experiment``).
@@ -27,8 +34,9 @@ from omnihoming.evaluation import oracle, scenes
 from omnihoming.evaluation.evaluate import evaluate, summarise
 from omnihoming.method.config import DEFAULT
 from omnihoming.method.geometry import errors_vs_truth, pair_vectors_mm, polar_to_xy
+from omnihoming.method import rotation as rot_mod
 from omnihoming.method.match import _admissible, feature_arrays, match
-from omnihoming.method.solve import solve
+from omnihoming.method.solve import estimate_rotation, solve
 from omnihoming.peers import skfuzzy_chain, vertex
 
 SECTION = "core"
@@ -37,6 +45,10 @@ SECTION = "core"
 BENCH_SEED = 20260
 #: ... and of its short-baseline scenes (30–300 mm).
 SHORT_SEED = 30260
+#: Pairs of the turned-robot figures (the first of the bench's pairs, the current scan rendered at
+#: a random heading), and of the array-rolled check.
+TURNED_PAIRS = 120
+ROLLED_PAIRS = 40
 
 
 def _timing_pair(scene_pairs, want=40):
@@ -49,21 +61,30 @@ def _speed(sp, quick, full_peers=False):
     out = {"features_target": len(sp.target.features), "features_current": len(sp.current.features)}
     tgt = feature_arrays(sp.target.features)
     cur = feature_arrays(sp.current.features)
-    ours = solve(tgt, cur, "fuzzy", details=False)
-    out["pairs_matched"] = len(match(cur, tgt)[0])
     repeats = 3 if quick else 7
-    out["solve_ms"] = 1e3 * median_time_s(lambda: solve(tgt, cur, "fuzzy", details=False), repeats=repeats)
-    out["measured_ms"] = 1e3 * median_time_s(lambda: solve(tgt, cur, "measured", details=False),
-                                             repeats=repeats)
-    vert = solve(tgt, cur, "fuzzy", engine=vertex.solve_pair)
-    out["vertex_ms"] = 1e3 * median_time_s(lambda: solve(tgt, cur, "fuzzy", engine=vertex.solve_pair),
-                                           repeats=repeats)
+    # The rotation between the scans, estimated once: its own time, and the whole solve's with it.
+    # The fuzzy pipeline and its peers are then timed on the same rotation (the pair arithmetic is
+    # what they differ in).
+    rot = estimate_rotation(tgt, cur)
+    out["rotation_ms"] = 1e3 * median_time_s(lambda: estimate_rotation(tgt, cur), repeats=repeats)
+    out["solve_with_rotation_ms"] = 1e3 * median_time_s(lambda: solve(tgt, cur, "fuzzy", details=False),
+                                                        repeats=repeats)
+    ours = solve(tgt, cur, "fuzzy", details=False, rotation=rot)
+    turned = rot_mod.turn_features(cur, rot.phi_deg) if rot.fixed else cur
+    out["pairs_matched"] = len(match(turned, tgt)[0])
+    out["solve_ms"] = 1e3 * median_time_s(lambda: solve(tgt, cur, "fuzzy", details=False, rotation=rot),
+                                          repeats=repeats)
+    out["measured_ms"] = 1e3 * median_time_s(lambda: solve(tgt, cur, "measured", details=False,
+                                                           rotation=rot), repeats=repeats)
+    vert = solve(tgt, cur, "fuzzy", engine=vertex.solve_pair, rotation=rot)
+    out["vertex_ms"] = 1e3 * median_time_s(lambda: solve(tgt, cur, "fuzzy", engine=vertex.solve_pair,
+                                                         rotation=rot), repeats=repeats)
     # scikit-fuzzy: time k pairs through its chain, scale to all pairs, add our own pipeline's time.
-    ic, it = match(cur, tgt)
+    ic, it = match(turned, tgt)
     k = min(len(ic), 4 if full_peers else 1)
     sub = (ic[:k], it[:k])
     t0 = time.perf_counter()
-    solve(tgt, cur, "fuzzy", pairs=sub, engine=skfuzzy_chain.solve_pairs)
+    solve(tgt, cur, "fuzzy", pairs=sub, engine=skfuzzy_chain.solve_pairs, rotation=rot)
     per_pair_s = (time.perf_counter() - t0) / max(k, 1)
     out["skfuzzy_pairs_timed"] = k
     # The time of k pairs (matching, fuzzification and fusion included) scaled to all pairs: the
@@ -71,7 +92,7 @@ def _speed(sp, quick, full_peers=False):
     out["skfuzzy_ms"] = 1e3 * per_pair_s * len(ic)
     full_sk = None
     if full_peers:
-        full_sk = solve(tgt, cur, "fuzzy", engine=skfuzzy_chain.solve_pairs)
+        full_sk = solve(tgt, cur, "fuzzy", engine=skfuzzy_chain.solve_pairs, rotation=rot)
     out["skfuzzy_speedup"] = out["skfuzzy_ms"] / out["solve_ms"] if out["solve_ms"] > 0 else None
     truth = sp.truth_l_mm, sp.truth_alpha_deg
     out["answers"] = {
@@ -104,8 +125,12 @@ def mismatch_experiment(scene_pairs, modes=("fuzzy", "robust"), cfg=None):
            "one_injected": {m: {"l": [], "alpha": [], "pos": []} for m in modes}}
     injected = 0
     for sp in scene_pairs:
+        # the rotation is estimated once; the pair sets are matched on the turned current features
+        rot = estimate_rotation(sp.target, sp.current, cfg)
         tgt = feature_arrays(sp.target.features)
         cur = feature_arrays(sp.current.features)
+        if rot.fixed:
+            cur = rot_mod.turn_features(cur, rot.phi_deg)
         sets = {"paper_matching": match(cur, tgt, paper)}
         ic, it = match(cur, tgt, cfg)
         ok, _ = _admissible(cur, tgt, cfg)
@@ -121,12 +146,38 @@ def mismatch_experiment(scene_pairs, modes=("fuzzy", "robust"), cfg=None):
                 injected += 1
         for name, pairs in sets.items():
             for m in modes:
-                s = solve(tgt, cur, m, cfg=cfg, pairs=pairs, details=False)
+                s = solve(tgt, cur, m, cfg=cfg, pairs=pairs, details=False,
+                          rotation=rot_mod.given(0.0) if rot.fixed else rot)
                 errs = errors_vs_truth(s.l_mm, s.alpha_deg, sp.truth_l_mm, sp.truth_alpha_deg) \
                     if s.answerable else (math.inf,) * 3
                 for key, e in zip(("l", "alpha", "pos"), errs):
                     out[name][m][key].append(e)
     return out, injected
+
+
+def _turned(pairs, quick):
+    """The turned-robot figures (see the module docstring) for the first of ``pairs``."""
+    n_turned = 12 if quick else TURNED_PAIRS
+    t0 = time.perf_counter()
+    turned = scenes.turned_pairs(n_turned, seed=BENCH_SEED)
+    gen_s = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    out = summarise(evaluate(turned, baselines=False, compass=True))
+    out["pairs"] = len(turned)
+    out["generation_s"] = round(gen_s, 2)
+    out["evaluation_s"] = round(time.perf_counter() - t0, 2)
+    out["aligned_same_pairs"] = summarise(evaluate(pairs[:n_turned], modes=("fuzzy", "robust"),
+                                                   baselines=False))
+    # the same pairs' current scans turned by rolling the recorded arrays (whole degrees)
+    rng = np.random.default_rng(BENCH_SEED)
+    rolled = []
+    for sp in pairs[:4 if quick else ROLLED_PAIRS]:
+        k = int(rng.integers(0, 360))
+        rolled.append(scenes.ScenePair(sp.target, scenes.rolled_scan(sp.current, k), sp.truth_l_mm,
+                                       sp.truth_alpha_deg, sp.room_seed, None, float(k)))
+    out["rolled_arrays"] = summarise(evaluate(rolled, modes=("fuzzy", "robust"), baselines=False))
+    out["rolled_arrays"]["pairs"] = len(rolled)
+    return out
 
 
 def run(quick, full_peers=False):
@@ -135,11 +186,12 @@ def run(quick, full_peers=False):
     pairs = scenes.generate_pairs(n_pairs, seed=BENCH_SEED)
     gen_s = time.perf_counter() - t0
     report = {"speed": _speed(_timing_pair(pairs), quick, full_peers)}
-    acc = summarise(evaluate(pairs))
+    acc = summarise(evaluate(pairs, compass=True))
     acc["pairs"] = len(pairs)
     acc["seed"] = BENCH_SEED
     acc["generation_s"] = round(gen_s, 2)
     report["accuracy"] = acc
+    report["turned"] = _turned(pairs, quick)
     # The last approach of a homing run: baselines 30–300 mm (outside the 0.3–1.5 m goal range).
     short = scenes.generate_pairs(8 if quick else 80, seed=SHORT_SEED, min_baseline_mm=30.0,
                                   max_baseline_mm=300.0)

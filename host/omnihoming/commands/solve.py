@@ -1,7 +1,9 @@
 """``homing solve TARGET CURRENT [--mode MODE] [--json] [--table]``: the homing vector of two scans.
 
-Prints the vector from the target place to the current place (l, α), the heading to drive home
-(α + 180°) and its uncertainty. ``--json`` prints one object (DESIGN "CLI contract"); ``--table``
+Prints the vector from the target place to the current place (l, α, in the target scan's frame),
+the rotation φ of the current scan against the target's, the heading to drive home in the current
+scan's frame (α + 180° − φ), its uncertainty, and the same in words ("turn 35° left, then drive
+668 mm"). ``--json`` prints one object (DESIGN "CLI contract"); ``--table``
 a table shaped like the paper's Table 1 (every matched pair in the three paper modes, the final
 solutions, and errors when both files carry a true pose in ``meta.pose``). A pair set that cannot
 support an answer is reported as such (exit 0, ``answerable: false``); unusable files exit 2.
@@ -11,7 +13,7 @@ import json
 import sys
 
 from omnihoming.method.solve import MODES, solve
-from omnihoming.report import paper_table, scan_truth
+from omnihoming.report import home_words, paper_table, scan_true_rotation, scan_truth
 from omnihoming.scanfile import load_scan
 
 
@@ -40,8 +42,12 @@ def run(args):
     if args.json:
         doc = sol.to_json()
         truth = scan_truth(target, current)
+        doc["in_words"] = home_words(sol)
         if truth is not None:
             doc["truth"] = {"l_mm": round(truth[0], 4), "alpha_deg": round(truth[1], 4)}
+            true_rot = scan_true_rotation(target, current)
+            if true_rot is not None:
+                doc["truth"]["rotation_deg"] = round(true_rot, 4)
         json.dump(doc, out)
         out.write("\n")
         return 0
@@ -50,7 +56,16 @@ def run(args):
               % (sol.reason, sol.uncertainty["pairs_matched"], sol.n_current, sol.n_target), file=out)
         return 0
     u = sol.uncertainty
-    print("mode %s: l = %.1f mm ± %s, α = %.2f° ± %s, home heading %.2f°  (%d pairs)"
+    if sol.here:
+        print("mode %s: here, l = %.1f mm ± %s: the places coincide within the uncertainty, no bearing"
+              "  (rotation %.2f° ± %.2f°, %d pairs)"
+              % (sol.mode, sol.l_mm, _fmt(u["l_sigma_mm"], "%.1f"), sol.rotation_deg,
+                 sol.rotation.sigma_deg, u["pairs_matched"]), file=out)
+        return 0
+    print("mode %s: l = %.1f mm ± %s, α = %.2f° ± %s, rotation %.2f° ± %.2f°, home heading %.2f°"
+          "  (%d pairs)"
           % (sol.mode, sol.l_mm, _fmt(u["l_sigma_mm"], "%.1f"), sol.alpha_deg,
-             _fmt(u["alpha_sigma_deg"], "%.2f"), sol.home_heading_deg, u["pairs_matched"]), file=out)
+             _fmt(u["alpha_sigma_deg"], "%.2f"), sol.rotation_deg, sol.rotation.sigma_deg,
+             sol.home_heading_deg, u["pairs_matched"]), file=out)
+    print(home_words(sol), file=out)
     return 0
