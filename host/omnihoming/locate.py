@@ -290,7 +290,9 @@ def locate(lib, scan, top=DEFAULT_TOP, cfg=DEFAULT):
             # consistent pairs by both counts: the rotation vote's and the solve's
             "support": min(int(votes), used),
             "l_mm": _r(sol.l_mm), "alpha_deg": _r(sol.alpha_deg), "rotation_deg": _deg(phi),
-            "home_heading_deg": _deg(sol.alpha_deg + 180.0 - phi) if sol.answerable else None})
+            # a "here" answer has a distance but no bearing, so no heading home either
+            "home_heading_deg": (_deg(sol.alpha_deg + 180.0 - phi)
+                                 if sol.answerable and sol.alpha_deg is not None else None)})
     cands.sort(key=lambda c: (-c["support"], -c["score"]))
     out["candidates"] = cands
     held = [c for c in cands if c["support"] >= NEAR_MIN_PAIRS]
