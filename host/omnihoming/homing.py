@@ -347,8 +347,8 @@ def home_to(dev, name, target_scan, mover, tolerance_mm=20.0, max_steps=8, mode=
         elif rotation is None:
             home = "drive %.0f mm towards %.1f deg" % (sol.l_mm, sol.home_heading_deg)
         else:
-            home = "turned %.1f deg; home: turn %.1f deg %s, drive %.0f mm" % (
-                rotation, abs(step.turn_deg), "left" if step.turn_deg >= 0 else "right", sol.l_mm)
+            home = "turned %+.1f deg; home: turn %.1f deg %s, drive %.0f mm" % (
+                turn_for(rotation), abs(step.turn_deg), "left" if step.turn_deg >= 0 else "right", sol.l_mm)
         say("step %d: %.0f mm%s from %s; %s%s" % (
             i, sol.l_mm, "" if sol.alpha_deg is None else " at %.1f deg" % sol.alpha_deg, name,
             home, truth_text))
