@@ -9,14 +9,16 @@
    place, log(1 + N / places that feature finds) (rare appearances weigh more), over √(n_query·n_place).
    One pass of integer numpy over all the library's features (docs/LOCATE.md: why, and figures).
 2. **Rotation histogram** (the bag's best ``POOL``): the most pairs alike in appearance that share
-   one rotation within ±``TURN_WINDOW_DEG`` (``rotation_histograms``) orders the pool.
+   one rotation within ±``TURN_WINDOW_DEG`` (``rotation_histograms``), over √(the place's
+   features), orders the pool.
 3. **Rotation vote** (the best ``SHORTLIST``): pairs alike in appearance vote, over rotations φ in
    ``HOUGH_STEP_DEG`` steps, for the vector C − T they imply (eq. 2.1); the peak gives φ and the
    ``votes`` that agree, and a robust least-squares fit on those pairs refines φ.
 4. **Verification** (the best ``top`` by votes): the full solve (``HOMING_MODE``) of the query,
    turned by φ, against the place (``verify``). A place is held when both counts of consistent pairs
-   — the vote's and the solve's ``pairs_used`` — reach ``NEAR_MIN_PAIRS``; ``near`` is the nearest
-   held place inside the method's working range (``NEAR_MAX_MM``), else null with the reason.
+   — the vote's and the solve's ``pairs_used`` — reach ``NEAR_MIN_PAIRS``; ``near`` is the held
+   place inside the method's working range (``NEAR_MAX_MM``) with the most of them (the nearer on a
+   tie), else null with the reason.
 
 Angles: ``rotation_deg`` is φ (a bearing θ here is θ + φ in the place's frame); ``alpha_deg`` the
 bearing from the place to here in the place's frame; ``home_heading_deg`` = α + 180° − φ the
@@ -35,8 +37,8 @@ from omnihoming.method.match import match
 from omnihoming.method.solve import solve
 
 #: Places taken from the bag ranking to the rotation histogram, and from that to the rotation vote.
-POOL = 100
-SHORTLIST = 16
+POOL = 400
+SHORTLIST = 32
 #: Half-width (degrees) of the rotation histogram's window: parallax of 0.1–0.8 m moves a
 #: landmark's bearing difference by up to about this much.
 TURN_WINDOW_DEG = 15
@@ -44,6 +46,9 @@ TURN_WINDOW_DEG = 15
 DEFAULT_TOP = 5
 #: The solver mode of verification (robust: a mismatched pair gets weight 0 instead of pulling).
 HOMING_MODE = "robust"
+#: Bearing spread floor (degrees) in verification: φ from the vote is good to a few tenths of a
+#: degree, and every bearing of the turned scan carries that error.
+VERIFY_THETA_MIN_DEG = 0.6
 #: A place is near with at least this many consistent pairs ...
 NEAR_MIN_PAIRS = 7
 #: ... at most this far (the method's working range, baselines up to 1.5 m).
@@ -244,7 +249,8 @@ def verify(place_arrays, query_arrays, phi_deg, cfg=DEFAULT):
     estimates φ itself replaces the body of this function."""
     cur = _turned(query_arrays, phi_deg)
     pairs = match(cur, place_arrays, cfg)
-    return solve(place_arrays, cur, HOMING_MODE, cfg=cfg, pairs=pairs, details=False), pairs
+    vcfg = cfg.replace(fz_t_min_deg=max(cfg.fz_t_min_deg, VERIFY_THETA_MIN_DEG))
+    return solve(place_arrays, cur, HOMING_MODE, cfg=vcfg, pairs=pairs, details=False), pairs
 
 
 def locate(lib, scan, top=DEFAULT_TOP, cfg=DEFAULT):
@@ -274,7 +280,9 @@ def locate(lib, scan, top=DEFAULT_TOP, cfg=DEFAULT):
     tables = lib.feature_tables([names[i] for i in pool])
     arrays = {i: sg.arrays_from_table(tables[names[i]]) for i in pool}
     turn = dict(zip(pool, rotation_histograms(q_arrays, [arrays[i] for i in pool], cfg)))
-    short = sorted(pool, key=lambda i: -turn[i][0])[:max(SHORTLIST, top)]
+    # the count over √(place's features): a place with many features gathers more chance pairs
+    rank = {i: turn[i][0] / math.sqrt(max(len(arrays[i]["theta_deg"]), 1)) for i in pool}
+    short = sorted(pool, key=lambda i: -rank[i])[:max(SHORTLIST, top)]
     ranked = []
     for i in short:
         count, centres, pairs = turn[i]
@@ -283,10 +291,11 @@ def locate(lib, scan, top=DEFAULT_TOP, cfg=DEFAULT):
     ranked.sort(key=lambda r: (-r[0], -r[1]))
     cands = []
     for votes, score, name, phi, p_arrays in ranked[:top]:
-        sol, _pairs = verify(p_arrays, q_arrays, phi, cfg)
+        sol, pairs = verify(p_arrays, q_arrays, phi, cfg)
         used = int(sol.uncertainty["pairs_used"]) if sol.answerable else 0
         cands.append({
-            "name": name, "score": round(score, 4), "votes": int(votes), "pairs": used,
+            "name": name, "score": round(score, 4), "votes": int(votes), "matched": len(pairs[0]),
+            "pairs": used,
             # consistent pairs by both counts: the rotation vote's and the solve's
             "support": min(int(votes), used),
             "l_mm": _r(sol.l_mm), "alpha_deg": _r(sol.alpha_deg), "rotation_deg": _deg(phi),
@@ -296,7 +305,7 @@ def locate(lib, scan, top=DEFAULT_TOP, cfg=DEFAULT):
     held = [c for c in cands if c["support"] >= NEAR_MIN_PAIRS]
     ok = [c for c in held if c["l_mm"] is not None and c["l_mm"] <= NEAR_MAX_MM]
     if ok:
-        out["near"] = min(ok, key=lambda c: c["l_mm"])["name"]
+        out["near"] = min(ok, key=lambda c: (-c["support"], c["l_mm"]))["name"]
     elif held:
         out["reason"] = ("the best match, %r, is %.2f m away: beyond the method's working range "
                          "(%.1f m)" % (held[0]["name"], (held[0]["l_mm"] or 0.0) / 1000.0,
