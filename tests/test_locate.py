@@ -129,9 +129,9 @@ def test_locate_in_a_room_with_no_place_says_none_is_near(rooms, capsys):
     capsys.readouterr()
     assert main(["locate", "--scan", str(d / "elsewhere.json"), "--db", str(db), "--json"]) == 0
     out = json.loads(capsys.readouterr().out)
-    assert out["near"] is None and "no recorded place is near" in out["reason"]
+    assert out["near"] is None and "consistent pairs (%d needed)" % L.NEAR_MIN_PAIRS in out["reason"]
     assert main(["locate", "--scan", str(d / "elsewhere.json"), "--db", str(db)]) == 0
-    assert "no place near: no recorded place is near" in capsys.readouterr().out
+    assert "no place near: the best candidate" in capsys.readouterr().out
 
 
 def test_turn_phrase():

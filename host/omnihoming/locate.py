@@ -16,9 +16,9 @@
    ``votes`` that agree, and a robust least-squares fit on those pairs refines φ.
 4. **Verification** (the best ``top`` by votes): the full solve (``HOMING_MODE``) of the query,
    turned by φ, against the place (``verify``). A place is held when both counts of consistent pairs
-   — the vote's and the solve's ``pairs_used`` — reach ``NEAR_MIN_PAIRS``; ``near`` is the held
-   place inside the method's working range (``NEAR_MAX_MM``) with the most of them (the nearer on a
-   tie), else null with the reason.
+   — the vote's and the solve's ``pairs_used`` — reach ``NEAR_MIN_PAIRS``; of the held places
+   inside the method's working range (``NEAR_MAX_MM``) with at least ``NEAR_FIRM_FRACTION`` of the
+   best one's support, ``near`` is the nearest; else null with the reason.
 
 Angles: ``rotation_deg`` is φ (a bearing θ here is θ + φ in the place's frame); ``alpha_deg`` the
 bearing from the place to here in the place's frame; ``home_heading_deg`` = α + 180° − φ the
@@ -33,7 +33,7 @@ import numpy as np
 from omnihoming.errors import EXIT_NOT_ARRIVED, HomingError
 from omnihoming.method import signature as sg
 from omnihoming.method.config import DEFAULT
-from omnihoming.method.match import match
+from omnihoming.method.match import _admissible, match
 from omnihoming.method.solve import solve
 
 #: Places taken from the bag ranking to the rotation histogram, and from that to the rotation vote.
@@ -51,8 +51,10 @@ HOMING_MODE = "robust"
 VERIFY_THETA_MIN_DEG = 0.6
 #: A place is near with at least this many consistent pairs ...
 NEAR_MIN_PAIRS = 7
-#: ... at most this far (the method's working range, baselines up to 1.5 m).
+#: ... at most this far (the method's working range, baselines up to 1.5 m); of the held places
+#: with at least this fraction of the best one's support, the nearest is ``near``.
 NEAR_MAX_MM = 1500.0
+NEAR_FIRM_FRACTION = 0.6
 
 
 def bag_scores(q_codes, lib_cells, starts, ends):
@@ -101,16 +103,10 @@ HOUGH_EPS = 1.2
 
 
 def appearance_pairs(cur, tgt, cfg=DEFAULT, eps=HOUGH_EPS):
-    """(current, target) index arrays of the pairs alike in appearance (match's steps 2–3 and the
-    range limits of steps 1 and 5, with ε = ``eps``), whatever their bearings."""
-    g_c, g_t = cur["g"][:, None], tgt["g"][None, :]
-    ok = (np.abs(g_c - g_t) < cfg.match_delta_g) & (g_c * g_t > 0)
-    ok &= ((cur["r_mm"] > 0) & (cur["r_mm"] < cfg.match_r_max_mm))[:, None]
-    ok &= ((tgt["r_mm"] > 0) & (tgt["r_mm"] < cfg.match_r_max_mm))[None, :]
-    cost = (np.abs(cur["r_mm"][:, None] - tgt["r_mm"][None, :]) / cfg.match_r_scale_mm
-            + np.abs(cur["i_l"][:, None] - tgt["i_l"][None, :])
-            + np.abs(cur["i_r"][:, None] - tgt["i_r"][None, :]))
-    ok &= cost < eps
+    """(current, target) index arrays of the pairs alike in appearance: matching's admissibility
+    (``match._admissible``: steps 2–3 and the range limits of steps 1 and 5) with ε = ``eps`` and
+    bearings ignored (any heading)."""
+    ok, _dtheta = _admissible(cur, tgt, cfg.replace(match_dtheta_max_deg=180.0, match_epsilon=eps))
     return np.nonzero(ok)
 
 
@@ -305,16 +301,18 @@ def locate(lib, scan, top=DEFAULT_TOP, cfg=DEFAULT):
     held = [c for c in cands if c["support"] >= NEAR_MIN_PAIRS]
     ok = [c for c in held if c["l_mm"] is not None and c["l_mm"] <= NEAR_MAX_MM]
     if ok:
-        out["near"] = min(ok, key=lambda c: (-c["support"], c["l_mm"]))["name"]
+        # of the places held about as firmly as the best (two in one room), the nearest
+        firm = [c for c in ok if c["support"] >= NEAR_FIRM_FRACTION * ok[0]["support"]]
+        out["near"] = min(firm, key=lambda c: c["l_mm"])["name"]
     elif held:
         out["reason"] = ("the best match, %r, is %.2f m away: beyond the method's working range "
                          "(%.1f m)" % (held[0]["name"], (held[0]["l_mm"] or 0.0) / 1000.0,
                                        NEAR_MAX_MM / 1000.0))
     else:
         best = cands[0] if cands else None
-        out["reason"] = ("no recorded place is near: the best candidate%s has %d consistent pairs "
-                         "(%d needed)" % (" (%r)" % best["name"] if best else "",
-                                          best["support"] if best else 0, NEAR_MIN_PAIRS))
+        out["reason"] = ("the best candidate%s has %d consistent pairs (%d needed)"
+                         % (" (%r)" % best["name"] if best else "",
+                            best["support"] if best else 0, NEAR_MIN_PAIRS))
     out["locate_ms"] = round(1e3 * (time.perf_counter() - t0), 2)
     return out
 

@@ -410,8 +410,9 @@ class PlaceLibrary:
         return self.get(name)
 
     def put_many(self, items, note="", replace=False):
-        """Store every (name, omniscan/1 dict[, its parsed Scan]) of ``items`` in one transaction:
-        all or nothing; refuses to overwrite unless ``replace``.
+        """Store every (name, omniscan/1 dict[, its parsed Scan]) of ``items`` (any iterable: each
+        is turned into its rows as it comes, so a generator keeps one scan in memory at a time) in
+        one transaction: all or nothing; refuses to overwrite unless ``replace``.
 
         Each place's signature (``method.signature``) is computed here, from the scan as
         ``scanfile.parse_scan`` reads it (the parsed Scan when the caller has it), so what locating

@@ -68,10 +68,11 @@ def run(args):
         print(json.dumps(answer, sort_keys=True))
         return 0
     if answer["candidates"]:
-        print("%-24s %7s %5s %9s %9s %9s" % ("place", "score", "pairs", "l_mm", "rot_deg", "home_deg"))
+        print("%-24s %7s %7s %9s %9s %9s" % ("place", "score", "support", "l_mm", "rot_deg",
+                                              "home_deg"))
         for c in answer["candidates"]:
-            print("%-24s %7.3f %5d %9s %9s %9s" % (
-                c["name"], c["score"], c["pairs"], _f(c["l_mm"], "%.0f"),
+            print("%-24s %7.3f %7d %9s %9s %9s" % (
+                c["name"], c["score"], c["support"], _f(c["l_mm"], "%.0f"),
                 _f(c["rotation_deg"], "%.1f"), _f(c["home_heading_deg"], "%.1f")))
     print("%s (%d places searched in %.0f ms)" % (sentence(answer), answer["searched"],
                                                   answer["locate_ms"]))

@@ -28,14 +28,15 @@ def add_arguments(p):
     p.add_argument("--json", action="store_true", help="print what was stored as JSON")
 
 
-def _from_files(args):
-    """[(name, omniscan/1 dict, Scan)] from --scan, every file checked before any write."""
+def _from_files(args, counts):
+    """(name, omniscan/1 dict, Scan) for each --scan file, read one at a time (the library checks
+    them all before it writes any); ``counts`` gets (name, features) of each."""
     if args.name is not None and len(args.scan) != 1:
         raise BadInput("record NAME --scan takes one file (got %d); without NAME each file is "
                        "stored under its stem" % len(args.scan))
     if args.port or args.world or args.pose:
         raise BadInput("--scan stores files: --port, --world and --pose are for scanning with a board")
-    items, seen = [], {}
+    seen = {}
     for path in args.scan:
         name = args.name if args.name is not None else Path(path).stem
         try:
@@ -47,26 +48,25 @@ def _from_files(args):
             raise BadInput("%s and %s would both be stored as %r" % (seen[name], path, name))
         seen[name] = path
         scan = load_scan(path)
-        items.append((name, scan_to_doc(scan), scan))
-    return items
+        counts.append((name, len(scan.features or [])))
+        yield name, scan_to_doc(scan), scan
 
 
 def _record_files(args):
     import json
 
-    items = _from_files(args)
+    counts = []
     with _common.library(args) as lib:
-        lib.put_many(items, note=args.note, replace=args.replace)
+        lib.put_many(_from_files(args, counts), note=args.note, replace=args.replace)
         path = lib.path
-    out = {"places": [{"place": n, "features": len(sc.features or [])} for n, _, sc in items],
-           "db": str(path)}
+    out = {"places": [{"place": n, "features": k} for n, k in counts], "db": str(path)}
     if args.json:
         print(json.dumps(out, sort_keys=True))
-    elif len(items) == 1:
-        _common.say("recorded %r: %d features from %s (%s)"
-                    % (items[0][0], len(items[0][2].features or []), args.scan[0], path))
+    elif len(counts) == 1:
+        _common.say("recorded %r: %d features from %s (%s)" % (counts[0][0], counts[0][1],
+                                                                args.scan[0], path))
     else:
-        _common.say("recorded %d places from files (%s)" % (len(items), path))
+        _common.say("recorded %d places from files (%s)" % (len(counts), path))
     return 0
 
 
