@@ -13,7 +13,7 @@ Sending (``Sender``)::
 Each method packs the payload with ``struct.pack_into`` into a preallocated frame buffer, computes
 the CRC, COBS-encodes into a second preallocated buffer and calls ``write(buf, n)`` once with the
 whole frame including its 0x00 delimiter. Nothing is allocated per frame (checked under
-``micropython.heap_lock()`` by tests/test_wire_*.py), with one exception: ``log()`` given a ``str``
+``micropython.heap_lock()`` by tests/test_firmware_wire.py), with one exception: ``log()`` given a ``str``
 encodes it (give it bytes on hot paths). ``tx.seq`` is the sequence number the next frame carries.
 
 The CRC is computed here in two 16-bit halves from two 256-entry tables, not by ``binascii.crc32``:
@@ -124,6 +124,8 @@ PHASE_TURNING = const(0)
 PHASE_PROCESSING = const(1)
 POSE_GET = const(0)
 POSE_SET = const(1)
+POSE_MOVE = const(2)
+POSE_BLOCKED = const(1)  # POSE.flags bit 0: the set was refused or the move stopped at an obstacle
 
 HEADER_FMT = "<BBBH"
 FEATURE_FMT = "<HHhhhHhHH"
@@ -141,7 +143,7 @@ SCHEMA = (
      "bits:u8[count]"),
     (T_RAW_REQ, "RAW_REQ", "<HBHH", "scan_id kind first count", ""),
     (T_REPL, "REPL", "<", "", ""),
-    (T_POSE_REQ, "POSE_REQ", "<Bii", "op x_mm y_mm", ""),
+    (T_POSE_REQ, "POSE_REQ", "<BiiH", "op x_mm y_mm heading_cdeg", ""),
     (T_INFO, "INFO", "<BBBBBBIHHHHHHBH",
      "proto_version fingerprint fw_major fw_minor fw_patch board_kind motor_steps_per_rev"
      " samples_per_rev intensity_step_cdeg range_step_cdeg sonar_max_mm max_features max_frame"
@@ -156,7 +158,7 @@ SCHEMA = (
     (T_RAW, "RAW", "<HBHB", "scan_id kind first count", "samples:u16[count]"),
     (T_ERROR, "ERROR", "<BHi", "code scan_id detail", ""),
     (T_LOG, "LOG", "<B", "level", "text:utf8"),
-    (T_POSE, "POSE", "<ii", "x_mm y_mm", ""),
+    (T_POSE, "POSE", "<iiHB", "x_mm y_mm heading_cdeg flags", ""),
 )
 
 _TYPE_NAMES = {"B": "u8", "H": "u16", "I": "u32", "b": "i8", "h": "i16", "i": "i32"}
@@ -254,7 +256,7 @@ _copy = _copy_py
 
 if _MPY:
     # viper twins of the three byte loops (same arithmetic; every value stays below 2**16, so
-    # 32- and 64-bit viper ints agree). tests/test_wire_*.py checks them against the reference.
+    # 32- and 64-bit viper ints agree). tests/test_firmware_wire.py checks them against the reference.
     @micropython.viper
     def _crc_update_v(state, buf, off: int, n: int):
         st = ptr16(state)
@@ -563,8 +565,8 @@ class Sender:
         _copy(raw, HEADER_SIZE + _N_LOG, text, 0, n)
         return self._send(T_LOG, _N_LOG + n)
 
-    def pose(self, x_mm, y_mm):
-        struct.pack_into(_F_POSE, self._raw, HEADER_SIZE, x_mm, y_mm)
+    def pose(self, x_mm, y_mm, heading_cdeg, flags):
+        struct.pack_into(_F_POSE, self._raw, HEADER_SIZE, x_mm, y_mm, heading_cdeg, flags)
         return self._send(T_POSE, _N_POSE)
 
 
@@ -740,7 +742,7 @@ def decode_command(ptype, buf, off, n):
         if n != _N_POSE_REQ:
             return NAK_BAD_LENGTH, None
         f = struct.unpack_from(_F_POSE_REQ, buf, off)
-        if f[0] > POSE_SET:
+        if f[0] > POSE_MOVE or f[3] > 35999:
             return NAK_BAD_FIELD, None
         return 0, f
     return NAK_UNKNOWN_TYPE, None

@@ -63,8 +63,11 @@ def homing_run(result, as_json):
     if as_json:
         print(json.dumps(result.as_dict(), sort_keys=True))
         return
-    verdict = "arrived at" if result.arrived else "did not reach"
-    line = "%s %s after %d step(s): %s" % (verdict, result.place, len(result.steps), result.reason)
+    verdict = "arrived at" if result.arrived else ("lost on the way to" if result.lost
+                                                   else "did not reach")
+    line = "%s %s after %d scan(s): %s" % (verdict, result.place, len(result.steps), result.reason)
+    if result.bumps:
+        line += "; bumped into obstacles %d time(s)" % result.bumps
     if result.final_true_distance_mm is not None:
         line += " (virtual truth: %.0f mm from the place)" % result.final_true_distance_mm
     print(line)

@@ -28,17 +28,21 @@ def run(args):
 
     with _common.library(args, create=False) as lib:
         targets = [(name, _common.target_scan(lib, name)) for name in args.names]
+    drive = _common.drive_mover(args)  # a bad --drive template is refused before any scan
     dev, board = _common.open_board(args)
     legs = []
     try:
+        first = take_scan(dev)[0]
         with _common.library(args, create=False) as lib:
-            start = require_near(lib, take_scan(dev)[0], args.names[0])
-        _common.say("starting near %r" % start["near"])
-        mover = _common.mover_for(args, dev)
+            start = require_near(lib, first, args.names[0])
+        _common.say("starting near %r" % start["near"] if start["near"] else
+                    "no recorded place is recognised as near (%s): trying anyway" % start["reason"])
+        mover = _common.mover_for(args, dev, drive)
         for name, target in targets:
             _common.say("leg %d/%d: to %s" % (len(legs) + 1, len(targets), name))
             leg = home_to(dev, name, target, mover, tolerance_mm=args.tolerance,
-                          max_steps=args.max_steps, mode=args.mode, say=_common.say)
+                          max_steps=args.max_steps, mode=args.mode, say=_common.say,
+                          first_scan=None if legs else first)
             legs.append(leg)
             if not args.json:
                 homing_run(leg, False)
