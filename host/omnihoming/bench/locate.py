@@ -5,7 +5,14 @@ never calibration's or the core bench's); in each recorded room ``PLACES_PER_ROO
 recorded, each at a random heading, and for each place one query is scanned 0.1–0.8 m from it at
 another random heading; queries are also scanned in rooms where no place is recorded. The answer
 expected for a query in a recorded room is its nearest recorded place; in an unrecorded room,
-``near: null``.
+``near: null``. Nothing is cached: the default run scans 20 rooms (40 places, 48 queries) afresh.
+
+Figures: ``accuracy`` — ``near_correct`` (queries near a place whose ``near`` names it), ``top1`` /
+``top5`` (it is the first / among the first five verified candidates), ``no_place_near_correct``
+(queries in unrecorded rooms answered null), the median ``locate_ms``; ``by_library_size`` — the
+same library padded to 10², 10³, 10⁴ places with distractors (``_padding``), the median
+``locate_ms`` of 10 queries and the import time per place. docs/LOCATE.md has the 10⁴-place run on
+real generated rooms.
 """
 
 import math
@@ -123,7 +130,7 @@ def _frac(k, n):
 def run(quick):
     import tempfile
 
-    n_rooms, n_empty, sizes = (6, 3, (100, 1000)) if quick else (30, 12, (100, 1000, 10000))
+    n_rooms, n_empty, sizes = (6, 3, (100, 1000)) if quick else (20, 8, (100, 1000, 10000))
     t0 = time.perf_counter()
     places, queries = generate_set(n_rooms, n_empty)
     gen_s = time.perf_counter() - t0
@@ -133,7 +140,7 @@ def run(quick):
         with _library(os.path.join(tmp, "gen.sqlite"), places) as lib:
             report["accuracy"] = _accuracy(lib, queries, DEFAULT_TOP)
         # locate time against library size: the generated places padded with distractors
-        near = [(s, e) for s, e in queries if e is not None][:10 if quick else 20]
+        near = [(s, e) for s, e in queries if e is not None][:10]
         by_size = {}
         for size in sizes:
             path = os.path.join(tmp, "pad%d.sqlite" % size)
