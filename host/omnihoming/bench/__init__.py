@@ -24,8 +24,9 @@ def sections():
     return sorted(found, key=lambda item: item[0])
 
 
-def median_time_s(fn, repeats=7, min_time_s=0.05):
-    """Median wall time of one call of ``fn()``, in seconds.
+def median_time_s(fn, repeats=7, min_time_s=0.05, clock=time.perf_counter):
+    """Median wall time of one call of ``fn()``, in seconds (``clock=time.process_time``: the
+    process's CPU time instead, which other work on a shared machine does not inflate).
 
     Each repeat runs ``fn`` as many times as it takes to fill ``min_time_s`` (so short calls are not
     lost in timer resolution) and records the mean per call; the median over repeats is returned.
@@ -33,11 +34,11 @@ def median_time_s(fn, repeats=7, min_time_s=0.05):
     per_call = []
     for _ in range(repeats):
         n = 0
-        t0 = time.perf_counter()
+        t0 = clock()
         while True:
             fn()
             n += 1
-            elapsed = time.perf_counter() - t0
+            elapsed = clock() - t0
             if elapsed >= min_time_s:
                 break
         per_call.append(elapsed / n)

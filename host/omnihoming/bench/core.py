@@ -1,7 +1,8 @@
 """Bench section ``core``: speed of one solve beside its peers, accuracy on generated scenes, exactness.
 
 * ``solve_ms``: median wall time of one fuzzy solve (matching to fused answer, 21 levels) on a scene
-  pair with about 40 features each; ``skfuzzy_ms`` / ``vertex_ms``: the same pipeline with the
+  pair with about 40 features each (``solve_cpu_ms``: its CPU time, what other work on a shared
+  machine does not inflate); ``skfuzzy_ms`` / ``vertex_ms``: the same pipeline with the
   pair arithmetic done by scikit-fuzzy's chained operations / the vertex method (peers in
   ``omnihoming.peers``), their answers reported beside ours. scikit-fuzzy takes seconds per pair,
   so it is timed on one pair and scaled to all of them (``skfuzzy_pairs_timed`` says how many);
@@ -53,6 +54,8 @@ def _speed(sp, quick, full_peers=False):
     out["pairs_matched"] = len(match(cur, tgt)[0])
     repeats = 3 if quick else 7
     out["solve_ms"] = 1e3 * median_time_s(lambda: solve(tgt, cur, "fuzzy", details=False), repeats=repeats)
+    out["solve_cpu_ms"] = 1e3 * median_time_s(lambda: solve(tgt, cur, "fuzzy", details=False),
+                                              repeats=repeats, clock=time.process_time)
     out["measured_ms"] = 1e3 * median_time_s(lambda: solve(tgt, cur, "measured", details=False),
                                              repeats=repeats)
     vert = solve(tgt, cur, "fuzzy", engine=vertex.solve_pair)

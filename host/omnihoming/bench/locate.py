@@ -11,7 +11,7 @@ Figures: ``accuracy`` — ``near_correct`` (queries near a place whose ``near`` 
 ``top5`` (it is the first / among the first five verified candidates), ``no_place_near_correct``
 (queries in unrecorded rooms answered null), the median ``locate_ms``; ``by_library_size`` — the
 same library padded to 10², 10³, 10⁴ places with distractors (``_padding``), the median
-``locate_ms`` of 10 queries and the import time per place. docs/LOCATE.md has the 10⁴-place run on
+``locate_ms`` (and CPU ms) of 10 queries and the import time per place. docs/LOCATE.md has the 10⁴-place run on
 real generated rooms.
 """
 
@@ -100,9 +100,11 @@ def _library(path, places):
 def _accuracy(lib, queries, top):
     hits = {"near_ok": 0, "top1": 0, "top5": 0, "null_ok": 0, "near_wrong": 0}
     n_pos = sum(1 for _s, exp in queries if exp is not None)
-    times = []
+    times, cpu = [], []
     for scan, expected in queries:
+        c0 = time.process_time()
         ans = locate(lib, scan, top=top)
+        cpu.append(1e3 * (time.process_time() - c0))
         times.append(ans["locate_ms"])
         names = [c["name"] for c in ans["candidates"]]
         if expected is None:
@@ -120,6 +122,8 @@ def _accuracy(lib, queries, top):
         "top1": _frac(hits["top1"], n_pos), "top5": _frac(hits["top5"], n_pos),
         "no_place_near_correct": _frac(hits["null_ok"], n_neg),
         "locate_ms_median": round(float(np.median(times)), 2),
+        # CPU time: what other work on a shared machine does not inflate
+        "locate_cpu_ms_median": round(float(np.median(cpu)), 2),
     }
 
 
@@ -150,6 +154,7 @@ def run(quick):
             with lib:
                 acc = _accuracy(lib, near, DEFAULT_TOP)
             by_size[str(size)] = {"locate_ms_median": acc["locate_ms_median"],
+                                  "locate_cpu_ms_median": acc["locate_cpu_ms_median"],
                                   "near_correct": acc["near_correct"],
                                   "import_s_per_place": round(build_s / max(size, 1), 5)}
         report["by_library_size"] = by_size
