@@ -134,14 +134,6 @@ def test_locate_in_a_room_with_no_place_says_none_is_near(rooms, capsys):
     assert "no place near: the best candidate" in capsys.readouterr().out
 
 
-def test_turn_phrase():
-    from omnihoming.commands.locate import turn_phrase
-
-    assert turn_phrase(320.0) == "turn 40° right"
-    assert turn_phrase(90.0) == "turn 90° left"
-    assert turn_phrase(0.2) == "straight ahead"
-
-
 def test_go_and_route_refuse_a_place_that_is_not_near_naming_the_one_that_is(rooms):
     from omnihoming.errors import BadInput, EXIT_NOT_ARRIVED
 

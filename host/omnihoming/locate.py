@@ -31,9 +31,10 @@ import time
 import numpy as np
 
 from omnihoming.errors import EXIT_NOT_ARRIVED, HomingError
+from omnihoming.method import rotation
 from omnihoming.method import signature as sg
 from omnihoming.method.config import DEFAULT
-from omnihoming.method.match import _admissible, match
+from omnihoming.method.match import _admissible
 from omnihoming.method.solve import solve
 
 #: Places taken from the bag ranking to the rotation histogram, and from that to the rotation vote.
@@ -46,9 +47,9 @@ TURN_WINDOW_DEG = 15
 DEFAULT_TOP = 5
 #: The solver mode of verification (robust: a mismatched pair gets weight 0 instead of pulling).
 HOMING_MODE = "robust"
-#: Bearing spread floor (degrees) in verification: φ from the vote is good to a few tenths of a
-#: degree, and every bearing of the turned scan carries that error.
-VERIFY_THETA_MIN_DEG = 0.6
+#: σ (degrees) of the vote's φ, given to verification's solve: the fit is good to a few tenths of
+#: a degree, and every bearing of the turned scan carries that error.
+VERIFY_PHI_SIGMA_DEG = 0.5
 #: A place is near with at least this many consistent pairs ...
 NEAR_MIN_PAIRS = 7
 #: ... at most this far (the method's working range, baselines up to 1.5 m); of the held places
@@ -233,20 +234,18 @@ def _fit_rotation(px, py, qx, qy, phi_deg, iters=4):
     return math.degrees(phi) % 360.0
 
 
-def _turned(arrays, phi_deg):
-    out = dict(arrays)
-    out["theta_deg"] = (arrays["theta_deg"] + phi_deg) % 360.0
-    return out
-
-
 def verify(place_arrays, query_arrays, phi_deg, cfg=DEFAULT):
-    """The full solve of the query against one place, its features turned by φ into the place's
-    frame: (solution, matched pairs). The one place where locating calls the method: a solve that
-    estimates φ itself replaces the body of this function."""
-    cur = _turned(query_arrays, phi_deg)
-    pairs = match(cur, place_arrays, cfg)
-    vcfg = cfg.replace(fz_t_min_deg=max(cfg.fz_t_min_deg, VERIFY_THETA_MIN_DEG))
-    return solve(place_arrays, cur, HOMING_MODE, cfg=vcfg, pairs=pairs, details=False), pairs
+    """The full solve of the query against one place at the vote's rotation φ (σ
+    ``VERIFY_PHI_SIGMA_DEG``, which solve adds to the turned bearings' spreads):
+    (solution, matched pairs)."""
+    sol = solve(place_arrays, query_arrays, HOMING_MODE, cfg=cfg, details=False,
+                rotation=rotation.given(phi_deg, VERIFY_PHI_SIGMA_DEG))
+    return sol, _matched(sol)
+
+
+def _matched(sol):
+    """The pair count of a solution (0 without an answer)."""
+    return int(sol.uncertainty.get("pairs_matched") or 0)
 
 
 def locate(lib, scan, top=DEFAULT_TOP, cfg=DEFAULT):
@@ -287,15 +286,15 @@ def locate(lib, scan, top=DEFAULT_TOP, cfg=DEFAULT):
     ranked.sort(key=lambda r: (-r[0], -r[1]))
     cands = []
     for votes, score, name, phi, p_arrays in ranked[:top]:
-        sol, pairs = verify(p_arrays, q_arrays, phi, cfg)
+        sol, matched = verify(p_arrays, q_arrays, phi, cfg)
         used = int(sol.uncertainty["pairs_used"]) if sol.answerable else 0
         cands.append({
-            "name": name, "score": round(score, 4), "votes": int(votes), "matched": len(pairs[0]),
+            "name": name, "score": round(score, 4), "votes": int(votes), "matched": matched,
             "pairs": used,
             # consistent pairs by both counts: the rotation vote's and the solve's
             "support": min(int(votes), used),
             "l_mm": _r(sol.l_mm), "alpha_deg": _r(sol.alpha_deg), "rotation_deg": _deg(phi),
-            "home_heading_deg": _deg(sol.alpha_deg + 180.0 - phi) if sol.answerable else None})
+            "home_heading_deg": _deg(sol.home_heading_deg)})
     cands.sort(key=lambda c: (-c["support"], -c["score"]))
     out["candidates"] = cands
     held = [c for c in cands if c["support"] >= NEAR_MIN_PAIRS]
@@ -318,8 +317,8 @@ def locate(lib, scan, top=DEFAULT_TOP, cfg=DEFAULT):
 
 
 def _deg(v):
-    """An angle rounded to 0.01° in [0, 360)."""
-    return round(float(v) % 360.0, 2) % 360.0
+    """An angle rounded to 0.01° in [0, 360) (None stays None: an answer without a direction)."""
+    return None if v is None else round(float(v) % 360.0, 2) % 360.0
 
 
 class NotNear(HomingError):

@@ -10,6 +10,7 @@ from omnihoming.acquire import take_scan
 from omnihoming.commands import _common
 from omnihoming.errors import BadInput
 from omnihoming.locate import DEFAULT_TOP, locate
+from omnihoming.report import turn_words
 from omnihoming.rig.connect import close_device
 from omnihoming.scanfile import load_scan
 
@@ -39,21 +40,15 @@ def current_scan(args):
     return scan
 
 
-def turn_phrase(heading_deg):
-    """'turn 40° right' for a heading (ccw from the robot's index mark) of 320°."""
-    h = (heading_deg + 180.0) % 360.0 - 180.0
-    if abs(h) < 0.5:
-        return "straight ahead"
-    return "turn %.0f° %s" % (abs(h), "left" if h > 0 else "right")
-
-
 def sentence(answer):
     """The one-line answer: "near 'dock': 0.62 m, turn 40° right", or why nothing is near."""
     if answer["near"] is None:
         return "no place near: %s" % answer["reason"]
     best = next(c for c in answer["candidates"] if c["name"] == answer["near"])
+    if best["home_heading_deg"] is None:  # too close to give a direction
+        return "near %r: %.2f m, here" % (best["name"], best["l_mm"] / 1000.0)
     return "near %r: %.2f m, %s" % (best["name"], best["l_mm"] / 1000.0,
-                                   turn_phrase(best["home_heading_deg"]))
+                                   turn_words(best["home_heading_deg"]))
 
 
 def run(args):
