@@ -2,7 +2,9 @@
 
 * ``solve_ms``: median wall time of one fuzzy solve (matching to fused answer, 21 levels) on a scene
   pair with about 40 features each, the rotation between the scans estimated beforehand
-  (``rotation_ms``: that estimate's own time; ``solve_with_rotation_ms``: both); ``skfuzzy_ms`` / ``vertex_ms``: the same pipeline with the
+  (``rotation_ms``: that estimate's own time; ``solve_with_rotation_ms``: both; ``solve_cpu_ms``:
+  the solve's CPU time, what other work on a shared machine does not inflate); ``skfuzzy_ms`` /
+  ``vertex_ms``: the same pipeline with the
   pair arithmetic done by scikit-fuzzy's chained operations / the vertex method (peers in
   ``omnihoming.peers``), their answers reported beside ours. scikit-fuzzy takes seconds per pair,
   so it is timed on one pair and scaled to all of them (``skfuzzy_pairs_timed`` says how many);
@@ -74,6 +76,9 @@ def _speed(sp, quick, full_peers=False):
     out["pairs_matched"] = len(match(turned, tgt)[0])
     out["solve_ms"] = 1e3 * median_time_s(lambda: solve(tgt, cur, "fuzzy", details=False, rotation=rot),
                                           repeats=repeats)
+    out["solve_cpu_ms"] = 1e3 * median_time_s(
+        lambda: solve(tgt, cur, "fuzzy", details=False, rotation=rot), repeats=repeats,
+        clock=time.process_time)
     out["measured_ms"] = 1e3 * median_time_s(lambda: solve(tgt, cur, "measured", details=False,
                                                            rotation=rot), repeats=repeats)
     vert = solve_with(vertex.solve_pair, tgt, cur, "fuzzy", rotation=rot)

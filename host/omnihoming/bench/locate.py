@@ -5,7 +5,14 @@ never calibration's or the core bench's); in each recorded room ``PLACES_PER_ROO
 recorded, each at a random heading, and for each place one query is scanned 0.1–0.8 m from it at
 another random heading; queries are also scanned in rooms where no place is recorded. The answer
 expected for a query in a recorded room is its nearest recorded place; in an unrecorded room,
-``near: null``.
+``near: null``. Nothing is cached: the default run scans 20 rooms (40 places, 48 queries) afresh.
+
+Figures: ``accuracy`` — ``near_correct`` (queries near a place whose ``near`` names it), ``top1`` /
+``top5`` (it is the first / among the first five verified candidates), ``no_place_near_correct``
+(queries in unrecorded rooms answered null), the median ``locate_ms``; ``by_library_size`` — the
+same library padded to 10², 10³, 10⁴ places with distractors (``_padding``), the median
+``locate_ms`` (and CPU ms) of 10 queries and the import time per place. docs/LOCATE.md has the 10⁴-place run on
+real generated rooms.
 """
 
 import math
@@ -94,9 +101,11 @@ def _library(path, places):
 def _accuracy(lib, queries, top):
     hits = {"near_ok": 0, "top1": 0, "top5": 0, "null_ok": 0, "near_wrong": 0}
     n_pos = sum(1 for _s, exp in queries if exp is not None)
-    times = []
+    times, cpu = [], []
     for scan, expected in queries:
+        c0 = time.process_time()
         ans = locate(lib, scan, top=top)
+        cpu.append(1e3 * (time.process_time() - c0))
         times.append(ans["locate_ms"])
         names = [c["name"] for c in ans["candidates"]]
         if expected is None:
@@ -114,6 +123,8 @@ def _accuracy(lib, queries, top):
         "top1": _frac(hits["top1"], n_pos), "top5": _frac(hits["top5"], n_pos),
         "no_place_near_correct": _frac(hits["null_ok"], n_neg),
         "locate_ms_median": round(float(np.median(times)), 2),
+        # CPU time: what other work on a shared machine does not inflate
+        "locate_cpu_ms_median": round(float(np.median(cpu)), 2),
     }
 
 
@@ -124,7 +135,7 @@ def _frac(k, n):
 def run(quick):
     import tempfile
 
-    n_rooms, n_empty, sizes = (6, 3, (100, 1000)) if quick else (30, 12, (100, 1000, 10000))
+    n_rooms, n_empty, sizes = (6, 3, (100, 1000)) if quick else (20, 8, (100, 1000, 10000))
     t0 = time.perf_counter()
     places, queries = generate_set(n_rooms, n_empty)
     gen_s = time.perf_counter() - t0
@@ -134,7 +145,7 @@ def run(quick):
         with _library(os.path.join(tmp, "gen.sqlite"), places) as lib:
             report["accuracy"] = _accuracy(lib, queries, DEFAULT_TOP)
         # locate time against library size: the generated places padded with distractors
-        near = [(s, e) for s, e in queries if e is not None][:10 if quick else 20]
+        near = [(s, e) for s, e in queries if e is not None][:10]
         by_size = {}
         for size in sizes:
             path = os.path.join(tmp, "pad%d.sqlite" % size)
@@ -144,6 +155,7 @@ def run(quick):
             with lib:
                 acc = _accuracy(lib, near, DEFAULT_TOP)
             by_size[str(size)] = {"locate_ms_median": acc["locate_ms_median"],
+                                  "locate_cpu_ms_median": acc["locate_cpu_ms_median"],
                                   "near_correct": acc["near_correct"],
                                   "import_s_per_place": round(build_s / max(size, 1), 5)}
         report["by_library_size"] = by_size

@@ -10,6 +10,7 @@ from omnihoming.acquire import take_scan
 from omnihoming.commands import _common
 from omnihoming.errors import BadInput
 from omnihoming.locate import DEFAULT_TOP, locate
+from omnihoming.report import turn_words
 from omnihoming.rig.connect import close_device
 from omnihoming.scanfile import load_scan
 
@@ -37,21 +38,15 @@ def current_scan(args):
     return scan
 
 
-def turn_phrase(heading_deg):
-    """'turn 40° right' for a heading (ccw from the robot's index mark) of 320°."""
-    h = (heading_deg + 180.0) % 360.0 - 180.0
-    if abs(h) < 0.5:
-        return "straight ahead"
-    return "turn %.0f° %s" % (abs(h), "left" if h > 0 else "right")
-
-
 def sentence(answer):
     """The one-line answer: "near 'dock': 0.62 m, turn 40° right", or why nothing is near."""
     if answer["near"] is None:
         return "no place near: %s" % answer["reason"]
     best = next(c for c in answer["candidates"] if c["name"] == answer["near"])
+    if best["home_heading_deg"] is None:  # too close to give a direction
+        return "near %r: %.2f m, here" % (best["name"], best["l_mm"] / 1000.0)
     return "near %r: %.2f m, %s" % (best["name"], best["l_mm"] / 1000.0,
-                                   turn_phrase(best["home_heading_deg"]))
+                                   turn_words(best["home_heading_deg"]))
 
 
 def run(args):
@@ -66,10 +61,11 @@ def run(args):
         print(json.dumps(answer, sort_keys=True))
         return 0
     if answer["candidates"]:
-        print("%-24s %7s %5s %9s %9s %9s" % ("place", "score", "pairs", "l_mm", "rot_deg", "home_deg"))
+        print("%-24s %7s %7s %9s %9s %9s" % ("place", "score", "support", "l_mm", "rot_deg",
+                                              "home_deg"))
         for c in answer["candidates"]:
-            print("%-24s %7.3f %5d %9s %9s %9s" % (
-                c["name"], c["score"], c["pairs"], _f(c["l_mm"], "%.0f"),
+            print("%-24s %7.3f %7d %9s %9s %9s" % (
+                c["name"], c["score"], c["support"], _f(c["l_mm"], "%.0f"),
                 _f(c["rotation_deg"], "%.1f"), _f(c["home_heading_deg"], "%.1f")))
     print("%s (%d places searched in %.0f ms)" % (sentence(answer), answer["searched"],
                                                   answer["locate_ms"]))
