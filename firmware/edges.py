@@ -18,7 +18,9 @@ Feature records are tuples in the wire's units (protocol/PROTOCOL.md "Feature re
 
 The board uses ``EdgeDetector`` (every buffer preallocated; ``run`` fills ``records``, an
 ``array('i')`` of RECORD_LEN ints per feature). The host uses ``extract(...)`` -> list of tuples.
-The per-sample loops have a ``@micropython.viper`` twin used under MicroPython; every value in them
+The per-sample loops have a ``@micropython.viper`` twin used under MicroPython beside their bytecode
+reference (``edges_ref.py``, loaded only by a detector that runs without viper, so a board on the
+viper path does not hold it in RAM); every value in them
 is bounded well inside 32 bits (see the bounds beside each pass), so viper (64-bit ints on the unix
 port, 32-bit on the board) and the reference give identical results.
 """
@@ -89,176 +91,22 @@ MAX_HALF_WIDTH = const(31)
 MAX_COUNT = const(4095)
 DEFAULT_MAX_FEATURES = const(64)
 
-_RING_MASK = const(127)
-# params array layout shared by the reference and the viper passes
-_P_N = const(0)       # samples per revolution
-_P_W = const(1)       # filter width W = 2h+1
-_P_THR = const(2)     # threshold on |D| (raw box-sum units)
-_P_SEP = const(3)     # minimum separation of two features, samples
-_P_CAP = const(4)     # candidate capacity
-_P_CNT = const(5)     # out: candidates found
-_P_OVF = const(6)     # out: 1 if candidates had to be dropped for lack of room
-_P_MU = const(7)      # in: mean of the profile, Q2 counts
-_P_HI = const(8)      # out: sum of squares, high part (units of 2**24)
-_P_LO = const(9)      # out: sum of squares, low part (< 2**24)
-_P_START = const(10)  # in: first position of a sum
-_P_COUNT = const(11)  # in: number of samples of a sum
-_P_SUM = const(12)    # out: the sum
+RING_MASK = const(127)
+# params array layout shared by the viper passes and the reference passes (edges_ref.py reads it)
+P_N = const(0)       # samples per revolution
+P_W = const(1)       # filter width W = 2h+1
+P_THR = const(2)     # threshold on |D| (raw box-sum units)
+P_SEP = const(3)     # minimum separation of two features, samples
+P_CAP = const(4)     # candidate capacity
+P_CNT = const(5)     # out: candidates found
+P_OVF = const(6)     # out: 1 if candidates had to be dropped for lack of room
+P_MU = const(7)      # in: mean of the profile, Q2 counts
+P_HI = const(8)      # out: sum of squares, high part (units of 2**24)
+P_LO = const(9)      # out: sum of squares, low part (< 2**24)
+P_START = const(10)  # in: first position of a sum
+P_COUNT = const(11)  # in: number of samples of a sum
+P_SUM = const(12)    # out: the sum
 _P_LEN = const(13)
-
-
-def _clean(raw, n, p):
-    """Sample at circular position p (-n <= p < 2n), clamped to 12 bits, ADC spike codes replaced.
-
-    RP2040 erratum E11: codes 512/1536/2560/3584 ((v & 0x3FF) == 0x200) come out far more often
-    than they should; a lone one would be a step of up to hundreds of counts, i.e. a false edge.
-    Such a sample is replaced by the mean of its neighbours that are not spike codes.
-    """
-    if p < 0:
-        p += n
-    elif p >= n:
-        p -= n
-    v = raw[p]
-    if v > MAX_COUNT:
-        v = MAX_COUNT
-    if (v & 0x3FF) == 0x200:
-        l = raw[p - 1] if p > 0 else raw[n - 1]
-        r = raw[p + 1] if p + 1 < n else raw[0]
-        if l > MAX_COUNT:
-            l = MAX_COUNT
-        if r > MAX_COUNT:
-            r = MAX_COUNT
-        lok = (l & 0x3FF) != 0x200
-        rok = (r & 0x3FF) != 0x200
-        if lok and rok:
-            v = (l + r) >> 1
-        elif lok:
-            v = l
-        elif rok:
-            v = r
-    return v
-
-
-# --- reference passes (pure integer Python; the viper twins below must match them exactly) --------
-
-def _ref_sum(raw, prm):
-    # sum of cleaned samples over [start, start+count): <= 4095 * n, < 2**30 for n <= 262144
-    n = prm[_P_N]
-    s = 0
-    p = prm[_P_START]
-    for _ in range(prm[_P_COUNT]):
-        if p >= n:
-            p -= n
-        s += _clean(raw, n, p)
-        p += 1
-    prm[_P_SUM] = s
-
-
-def _ref_var(raw, ring, prm):
-    # sum over i of (b_q2[i] - mu_q2)**2, b_q2 = box mean in quarter counts (<= 16380, so each
-    # square < 2**28); carried into hi every time lo passes 2**24, so lo < 2**29 always.
-    n = prm[_P_N]
-    w = prm[_P_W]
-    h = w >> 1
-    mu = prm[_P_MU]
-    b = 0
-    for p in range(-h, h + 1):
-        c = _clean(raw, n, p)
-        ring[p & _RING_MASK] = c
-        b += c
-    hi = 0
-    lo = 0
-    for p in range(n):
-        d = (b * 8 + w) // (2 * w) - mu
-        lo += d * d
-        if lo >= 0x1000000:
-            hi += lo >> 24
-            lo &= 0xFFFFFF
-        c = _clean(raw, n, p + 1 + h)
-        b += c - ring[(p - h) & _RING_MASK]
-        ring[(p + 1 + h) & _RING_MASK] = c
-    prm[_P_HI] = hi
-    prm[_P_LO] = lo
-
-
-def _ref_peaks(raw, ring, cand, prm):
-    # D[p] = sum_{k=1..W} c[p+k] - sum_{k=1..W} c[p-k]; |D| <= 4095 * 63 < 2**18.
-    n = prm[_P_N]
-    w = prm[_P_W]
-    thr = prm[_P_THR]
-    sep = prm[_P_SEP]
-    cap = prm[_P_CAP]
-    rs = 0
-    ls = 0
-    for p in range(-1 - w, w):
-        c = _clean(raw, n, p)
-        ring[p & _RING_MASK] = c
-        if p > -1:
-            rs += c
-        elif p < -1:
-            ls += c
-    dm1 = rs - ls          # D at position -1
-    c = _clean(raw, n, w)  # step to position 0
-    ring[w & _RING_MASK] = c
-    rs += c - ring[0]
-    ls += ring[_RING_MASK] - ring[(-1 - w) & _RING_MASK]
-    d0 = rs - ls
-    cnt = 0
-    ovf = 0
-    last_j = 0
-    last = 0
-    for j in range(n):
-        c = _clean(raw, n, j + 1 + w)
-        ring[(j + 1 + w) & _RING_MASK] = c
-        rs += c - ring[(j + 1) & _RING_MASK]
-        ls += ring[j & _RING_MASK] - ring[(j - w) & _RING_MASK]
-        dp1 = rs - ls
-        m = d0 if d0 >= 0 else -d0
-        a = dm1 if dm1 >= 0 else -dm1
-        e = dp1 if dp1 >= 0 else -dp1
-        if m >= thr and m > a and m >= e:
-            slot = -1
-            if cnt > 0 and j - last_j < sep:
-                o = cand[4 * last + 2]
-                if o < 0:
-                    o = -o
-                if m > o:
-                    slot = last
-            elif cnt < cap:
-                slot = cnt
-                cnt += 1
-            else:
-                ovf = 1
-                weakest = 0
-                wm = 0x3FFFFFFF
-                for k in range(cap):
-                    o = cand[4 * k + 2]
-                    if o < 0:
-                        o = -o
-                    if o < wm:
-                        wm = o
-                        weakest = k
-                if m > wm:
-                    slot = weakest
-            if slot >= 0:
-                # stored oriented by the peak's sign, so that the strength at +2 is never negative
-                # (viper reads ptr32 items zero-extended on 64-bit ports: negatives would compare
-                # as huge); the sign rides in bit 0 of the position
-                if d0 < 0:
-                    cand[4 * slot] = 2 * j + 1
-                    cand[4 * slot + 1] = -dm1
-                    cand[4 * slot + 3] = -dp1
-                else:
-                    cand[4 * slot] = 2 * j
-                    cand[4 * slot + 1] = dm1
-                    cand[4 * slot + 3] = dp1
-                cand[4 * slot + 2] = m
-                last = slot
-                last_j = j
-        dm1 = d0
-        d0 = dp1
-    prm[_P_CNT] = cnt
-    prm[_P_OVF] = ovf
 
 
 # --- viper twins (MicroPython only; identical arithmetic, the spike cleaning inlined) ---------------
@@ -297,10 +145,10 @@ if _MPY:
     def _vip_sum(raw_obj, prm_obj):
         raw = ptr16(raw_obj)
         prm = ptr32(prm_obj)
-        n = prm[_P_N]
+        n = prm[P_N]
         s = 0
-        p = prm[_P_START]
-        k = prm[_P_COUNT]
+        p = prm[P_START]
+        k = prm[P_COUNT]
         while k > 0:
             k -= 1
             if p >= n:
@@ -310,22 +158,22 @@ if _MPY:
                 v = int(_vip_clean(raw_obj, n, p))
             s += v
             p += 1
-        prm[_P_SUM] = s
+        prm[P_SUM] = s
 
     @micropython.viper
     def _vip_var(raw_obj, ring_obj, prm_obj):
         raw = ptr16(raw_obj)
         ring = ptr32(ring_obj)
         prm = ptr32(prm_obj)
-        n = prm[_P_N]
-        w = prm[_P_W]
+        n = prm[P_N]
+        w = prm[P_W]
         h = w >> 1
-        mu = prm[_P_MU]
+        mu = prm[P_MU]
         b = 0
         p = 0 - h
         while p <= h:
             c = int(_vip_clean(raw_obj, n, p))
-            ring[p & _RING_MASK] = c
+            ring[p & RING_MASK] = c
             b += c
             p += 1
         hi = 0
@@ -344,11 +192,11 @@ if _MPY:
             c = raw[q]
             if c > MAX_COUNT or (c & 0x3FF) == 0x200:
                 c = int(_vip_clean(raw_obj, n, q))
-            b += c - ring[(p - h) & _RING_MASK]
-            ring[(p + 1 + h) & _RING_MASK] = c
+            b += c - ring[(p - h) & RING_MASK]
+            ring[(p + 1 + h) & RING_MASK] = c
             p += 1
-        prm[_P_HI] = hi
-        prm[_P_LO] = lo
+        prm[P_HI] = hi
+        prm[P_LO] = lo
 
     @micropython.viper
     def _vip_peaks(raw_obj, ring_obj, cand_obj, prm_obj):
@@ -356,17 +204,17 @@ if _MPY:
         ring = ptr32(ring_obj)
         cand = ptr32(cand_obj)
         prm = ptr32(prm_obj)
-        n = prm[_P_N]
-        w = prm[_P_W]
-        thr = prm[_P_THR]
-        sep = prm[_P_SEP]
-        cap = prm[_P_CAP]
+        n = prm[P_N]
+        w = prm[P_W]
+        thr = prm[P_THR]
+        sep = prm[P_SEP]
+        cap = prm[P_CAP]
         rs = 0
         ls = 0
         p = -1 - w
         while p < w:
             c = int(_vip_clean(raw_obj, n, p))
-            ring[p & _RING_MASK] = c
+            ring[p & RING_MASK] = c
             if p > -1:
                 rs += c
             elif p < -1:
@@ -374,9 +222,9 @@ if _MPY:
             p += 1
         dm1 = rs - ls
         c = int(_vip_clean(raw_obj, n, w))
-        ring[w & _RING_MASK] = c
+        ring[w & RING_MASK] = c
         rs += c - ring[0]
-        ls += ring[_RING_MASK] - ring[(-1 - w) & _RING_MASK]
+        ls += ring[RING_MASK] - ring[(-1 - w) & RING_MASK]
         d0 = rs - ls
         cnt = 0
         ovf = 0
@@ -390,9 +238,9 @@ if _MPY:
             c = raw[q]
             if c > MAX_COUNT or (c & 0x3FF) == 0x200:
                 c = int(_vip_clean(raw_obj, n, q))
-            ring[(j + 1 + w) & _RING_MASK] = c
-            rs += c - ring[(j + 1) & _RING_MASK]
-            ls += ring[j & _RING_MASK] - ring[(j - w) & _RING_MASK]
+            ring[(j + 1 + w) & RING_MASK] = c
+            rs += c - ring[(j + 1) & RING_MASK]
+            ls += ring[j & RING_MASK] - ring[(j - w) & RING_MASK]
             dp1 = rs - ls
             m = d0 if d0 >= 0 else 0 - d0
             a = dm1 if dm1 >= 0 else 0 - dm1
@@ -438,8 +286,18 @@ if _MPY:
             dm1 = d0
             d0 = dp1
             j += 1
-        prm[_P_CNT] = cnt
-        prm[_P_OVF] = ovf
+        prm[P_CNT] = cnt
+        prm[P_OVF] = ovf
+
+
+def _reference():
+    """The reference passes (edges_ref.py), imported the first time a detector runs without viper:
+    a board on the viper path never holds their bytecode."""
+    try:
+        import edges_ref
+    except ImportError:  # the host: the firmware tree is the package omnihoming_fw
+        from omnihoming_fw import edges_ref
+    return edges_ref
 
 
 def isqrt(x):
@@ -506,11 +364,12 @@ class EdgeDetector:
         self.n_ranges = n_ranges
         self.max_features = max_features
         self.use_viper = _MPY if viper is None else (bool(viper) and _MPY)
+        self._ref = None if self.use_viper else _reference()
         self.cap = max_features + 16   # room for candidates that the tidy-up may still drop
         self.records = array("i", bytes(4 * RECORD_LEN * max_features))
         self._cand = array("i", bytes(16 * self.cap))
         self._gap_q8 = array("i", bytes(4 * self.cap))
-        self._ring = array("i", bytes(4 * (_RING_MASK + 1)))
+        self._ring = array("i", bytes(4 * (RING_MASK + 1)))
         self._prm = array("i", bytes(4 * _P_LEN))
         g = _gcd(36000, n_samples)
         self._t_num = 36000 // g   # theta_cdeg = position * t_num / t_den
@@ -528,13 +387,13 @@ class EdgeDetector:
 
     def _sum(self, raw, start, count):
         prm = self._prm
-        prm[_P_START] = start
-        prm[_P_COUNT] = count
+        prm[P_START] = start
+        prm[P_COUNT] = count
         if self.use_viper:
             _vip_sum(raw, prm)
         else:
-            _ref_sum(raw, prm)
-        return prm[_P_SUM]
+            self._ref.ref_sum(raw, prm)
+        return prm[P_SUM]
 
     def run(self, intensity, ranges, threshold_q8=DEFAULT_THRESHOLD_Q8,
             half_width=DEFAULT_HALF_WIDTH, min_sep=0):
@@ -554,21 +413,21 @@ class EdgeDetector:
         if min_sep <= 0:
             min_sep = w + 1  # the derivative spans W+1 samples: closer edges do not resolve
         prm = self._prm
-        prm[_P_N] = n
-        prm[_P_W] = w
+        prm[P_N] = n
+        prm[P_W] = w
         self.count = 0
         self.overflow = False
         # 1. mean
         total = self._sum(intensity, 0, n)             # <= 4095 * n
-        prm[_P_MU] = (8 * total + n) // (2 * n)        # round(4 * total / n), Q2
+        prm[P_MU] = (8 * total + n) // (2 * n)        # round(4 * total / n), Q2
         self.mean_q4 = (32 * total + n) // (2 * n)     # Q4, for I_l / I_r
         # 2. deviation of the low-passed profile
         if self.use_viper:
             _vip_var(intensity, self._ring, prm)
         else:
-            _ref_var(intensity, self._ring, prm)
-        hi = prm[_P_HI]
-        lo = prm[_P_LO]
+            self._ref.ref_var(intensity, self._ring, prm)
+        hi = prm[P_HI]
+        lo = prm[P_LO]
         # var (Q4 counts**2) = (hi * 2**24 + lo) // n by long division in 12-bit digits
         q1 = hi // n
         x = (hi - q1 * n) * 4096 + (lo >> 12)
@@ -591,15 +450,15 @@ class EdgeDetector:
         thr = (t * self._e_den * self._k1 + 63) // 64
         if thr < 1:
             thr = 1
-        prm[_P_THR] = thr
-        prm[_P_SEP] = min_sep
-        prm[_P_CAP] = self.cap
+        prm[P_THR] = thr
+        prm[P_SEP] = min_sep
+        prm[P_CAP] = self.cap
         if self.use_viper:
             _vip_peaks(intensity, self._ring, self._cand, prm)
         else:
-            _ref_peaks(intensity, self._ring, self._cand, prm)
-        cnt = prm[_P_CNT]
-        self.overflow = bool(prm[_P_OVF])
+            self._ref.ref_peaks(intensity, self._ring, self._cand, prm)
+        cnt = prm[P_CNT]
+        self.overflow = bool(prm[P_OVF])
         cnt = self._tidy(cnt, n, min_sep)
         self._attributes(intensity, ranges, cnt)
         self.count = cnt
