@@ -23,14 +23,13 @@
 * ``exactness``: worst gap between our cuts and the brute-force sup-min oracle (``evaluation.oracle``).
 """
 
-import math
 import time
 
 import numpy as np
 
 from omnihoming.bench import median_time_s
 from omnihoming.evaluation import oracle, scenes
-from omnihoming.evaluation.evaluate import evaluate, summarise
+from omnihoming.evaluation.evaluate import evaluate, pair_rotation, scored_answer, summarise
 from omnihoming.method.config import DEFAULT
 from omnihoming.method.geometry import errors_vs_truth, pair_vectors_mm, polar_to_xy
 from omnihoming.method import rotation as rot_mod
@@ -125,7 +124,7 @@ def mismatch_experiment(scene_pairs, modes=("fuzzy", "robust"), cfg=None):
     injected = 0
     for sp in scene_pairs:
         # the rotation is estimated once; the pair sets are matched on the turned current features
-        rot = estimate_rotation(sp.target, sp.current, cfg)
+        rot = pair_rotation(sp, cfg)
         tgt = feature_arrays(sp.target.features)
         cur = feature_arrays(sp.current.features)
         if rot.fixed:
@@ -147,8 +146,7 @@ def mismatch_experiment(scene_pairs, modes=("fuzzy", "robust"), cfg=None):
             for m in modes:
                 s = solve(tgt, cur, m, cfg=cfg, pairs=pairs, details=False,
                           rotation=rot_mod.given(0.0) if rot.fixed else rot)
-                errs = errors_vs_truth(s.l_mm, s.alpha_deg, sp.truth_l_mm, sp.truth_alpha_deg) \
-                    if s.answerable else (math.inf,) * 3
+                errs = errors_vs_truth(*scored_answer(s, sp), sp.truth_l_mm, sp.truth_alpha_deg)
                 for key, e in zip(("l", "alpha", "pos"), errs):
                     out[name][m][key].append(e)
     return out, injected

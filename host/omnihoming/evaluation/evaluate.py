@@ -28,6 +28,25 @@ def _pct(values, q):
     return round(r, 3) if r < 1e14 else None
 
 
+def pair_rotation(sp, cfg=DEFAULT):
+    """The rotation estimated for a scene pair, kept on the pair for the next evaluation with the
+    same constants (the bench evaluates the same pairs several ways)."""
+    cached = getattr(sp, "_rotation", None)
+    if cached is not None and cached[0] == cfg:
+        return cached[1]
+    rot = estimate_rotation(sp.target, sp.current, cfg)
+    sp._rotation = (cfg, rot)
+    return rot
+
+
+def scored_answer(sol, sp):
+    """(l, α) of a solution for scoring; a "here" answer (no bearing) is scored along the true
+    bearing, (None, None) when there is no answer."""
+    if not sol.answerable:
+        return None, None
+    return sol.l_mm, sol.alpha_deg if sol.alpha_deg is not None else sp.truth_alpha_deg
+
+
 def evaluate(scene_pairs, modes=("fuzzy", "singleton", "measured", "robust"), baselines=True, cfg=None,
              compass=False):
     """Per-method error lists over scene pairs: {method: {"l": [...], "alpha": [...], "pos": [...],
@@ -44,13 +63,13 @@ def evaluate(scene_pairs, modes=("fuzzy", "singleton", "measured", "robust"), ba
     errs = {m: {"l": [], "alpha": [], "pos": [], "l_z": [], "alpha_z": [], "rot": [], "home": [],
                 "rot_z": []} for m in methods}
     for sp in scene_pairs:
-        rot = estimate_rotation(sp.target, sp.current, cfg)
+        rot = pair_rotation(sp, cfg)
         answers = {}
         sigmas = {}
         rots = {}
         for m in modes:
             s = solve(sp.target, sp.current, m, cfg=cfg, rotation=rot, details=False)
-            answers[m] = _answer_of(s, sp)
+            answers[m] = scored_answer(s, sp)
             sigmas[m] = (s.uncertainty.get("l_sigma_mm"), s.uncertainty.get("alpha_sigma_deg"))
             rots[m] = (rot.phi_deg, rot.sigma_deg, s.home_heading_deg if s.answerable else None)
         if compass_modes:
@@ -58,7 +77,7 @@ def evaluate(scene_pairs, modes=("fuzzy", "singleton", "measured", "robust"), ba
             given = rot_mod.given(phi_c if phi_c is not None else 0.0)
             for m in compass_modes:
                 s = solve(sp.target, sp.current, m, cfg=cfg, rotation=given, details=False)
-                answers["compass_" + m] = _answer_of(s, sp)
+                answers["compass_" + m] = scored_answer(s, sp)
                 rots["compass_" + m] = (phi_c, None, s.home_heading_deg if s.answerable else None)
         if baselines:
             answers["alv"] = bl.alv(sp.target.features, sp.current.features)
@@ -91,13 +110,6 @@ def evaluate(scene_pairs, modes=("fuzzy", "singleton", "measured", "robust"), ba
                 e["alpha_z"].append(e["alpha"][-1] / max(sigmas[m][1] or 0.0, 1e-9))
             e["pos"].append(pos_err)
     return errs
-
-
-def _answer_of(sol, sp):
-    """(l, α) of a solution; a "here" answer (no bearing) is scored along the true bearing."""
-    if not sol.answerable:
-        return None, None
-    return sol.l_mm, sol.alpha_deg if sol.alpha_deg is not None else sp.truth_alpha_deg
 
 
 def summarise(errs):
