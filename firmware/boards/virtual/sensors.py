@@ -62,9 +62,12 @@ class Noise:
 SAMPLES_PER_REV = const(3600)          # 0.1 degree per sample step
 #: 200 full steps x 16 microsteps x 4.5:1 belt = 14400 microsteps, 4 per 0.1 degree sample
 MOTOR_STEPS_PER_REV = const(14400)
-#: One sample step every 5 ms: a revolution takes 18 s, a little under the 21.7 s that 360 pings of
-#: a 10 m sonar need (see cycle_us), so the scan is paced by the sonar's time of flight.
-STEP_PERIOD_US = const(5000)
+#: One sample step (0.1 degree) every 0.5 ms. The sonar's ping blocks for the echo's flight (up to
+#: 58.3 ms at 10 m) and pings start at most every cycle_us (60.3 ms), so the ten steps of one degree
+#: (5 ms) fit beside the longest echo: 5 + 58.3 < 64.1 ms = 1.1 x the flight time, and the scan is
+#: paced by the sonar's time of flight (1.034 x), not by the motor. A 5 ms step would need
+#: 50 ms + echo per degree: 1.15 x or more.
+STEP_PERIOD_US = const(500)
 #: Speed of sound 343 m/s: an echo from r mm returns after 2 r / 0.343 us = r * 5831 / 1000 us.
 TOF_US_PER_M = const(5831)
 #: Transducer ring-down and settling between pings (HC-SR04 class: >= 60 ms cycle at 10 m).
@@ -110,9 +113,6 @@ class SimClock:
 
     def sleep_us(self, n):
         self.advance(n)
-
-    def ticks_ms(self):
-        return (self.now_us // 1000) & _TICKS_MASK
 
 
 class Turntable:
@@ -169,6 +169,7 @@ class Sonar:
     def __init__(self, rig):
         self._rig = rig
         self.dead = False   # fault injection: the sensor never answers
+        self._last_mm = 0
 
     def cycle_us(self, max_mm):
         return (max_mm * TOF_US_PER_M) // 1000 + SONAR_SETTLE_US
@@ -191,6 +192,13 @@ class Sonar:
         self._rig.clock.advance((r * TOF_US_PER_M) // 1000)
         return r
 
+    def fire(self, max_mm):
+        """Ping now (the flight time passes here); ``echo_mm()`` gives its range."""
+        self._last_mm = self.ping_mm(max_mm)
+
+    def echo_mm(self):
+        return self._last_mm
+
     def ping_mm(self, max_mm):
         rig = self._rig
         if self.dead:
@@ -203,16 +211,37 @@ class Sonar:
 
 
 class Pose:
-    """The virtual robot's position; setting it re-renders the rig's clean profiles."""
+    """The virtual robot's pose: position (mm) and heading (1/100 degree: the world bearing of the
+    scanner's index mark, counter-clockwise from +x). Setting it checks the robot's footprint
+    against the world (``world.World.free`` / ``move``) and re-renders the rig's clean profiles."""
 
     def __init__(self, rig):
         self._rig = rig
 
     def get(self):
-        return (self._rig.x_mm, self._rig.y_mm)
+        rig = self._rig
+        return (rig.x_mm, rig.y_mm, rig.heading_cdeg)
 
-    def set(self, x_mm, y_mm):
-        self._rig.set_pose(x_mm, y_mm)
+    def set(self, x_mm, y_mm, heading_cdeg=0, move=False):
+        """Place the robot at (x_mm, y_mm), or with ``move`` drive it there straight from where it
+        is, facing ``heading_cdeg``. Returns True when blocked: a place inside an obstacle or
+        outside the room is refused (the pose stays as it was); a move stops where the robot
+        first touches a wall or box (the bump), and the robot is rendered there. A replayed scan
+        has no world: every pose is accepted."""
+        rig = self._rig
+        blocked = False
+        w = rig.world
+        if w is not None:
+            if isinstance(w, str):
+                from . import world as world_module
+                w = world_module.World.load(w)
+            if move:
+                x_mm, y_mm, blocked = w.move(rig.x_mm, rig.y_mm, x_mm, y_mm)
+            elif not w.free(x_mm, y_mm):
+                return True
+            w = None  # the render loads the world again (and drops it on a small heap)
+        rig.set_pose(x_mm, y_mm, heading_cdeg)
+        return blocked
 
 
 class Rig:

@@ -1,8 +1,14 @@
-"""``homing route A B … [--port DEV] [--db FILE] [...]``: home through places A, B, … in order."""
+"""``homing route A B … [--port DEV] [--db FILE] [...]``: home through places A, B, … in order.
 
+The route starts from wherever the robot is: a first scan locates it (``locate``), and the route is
+refused (exit 3, naming the place the robot is near) unless A is near.
+"""
+
+from omnihoming.acquire import take_scan
 from omnihoming.commands import _common
 from omnihoming.errors import EXIT_NOT_ARRIVED
 from omnihoming.homing import home_to
+from omnihoming.locate import require_near
 from omnihoming.report import homing_run
 from omnihoming.rig.connect import close_device
 
@@ -22,14 +28,21 @@ def run(args):
 
     with _common.library(args, create=False) as lib:
         targets = [(name, _common.target_scan(lib, name)) for name in args.names]
+    drive = _common.drive_mover(args)  # a bad --drive template is refused before any scan
     dev, board = _common.open_board(args)
     legs = []
     try:
-        mover = _common.mover_for(args, dev)
+        first = take_scan(dev)[0]
+        with _common.library(args, create=False) as lib:
+            start = require_near(lib, first, args.names[0])
+        _common.say("starting near %r" % start["near"] if start["near"] else
+                    "no recorded place is recognised as near (%s): trying anyway" % start["reason"])
+        mover = _common.mover_for(args, dev, drive)
         for name, target in targets:
             _common.say("leg %d/%d: to %s" % (len(legs) + 1, len(targets), name))
             leg = home_to(dev, name, target, mover, tolerance_mm=args.tolerance,
-                          max_steps=args.max_steps, mode=args.mode, say=_common.say)
+                          max_steps=args.max_steps, mode=args.mode, say=_common.say,
+                          first_scan=None if legs else first)
             legs.append(leg)
             if not args.json:
                 homing_run(leg, False)

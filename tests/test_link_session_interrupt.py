@@ -4,18 +4,19 @@ The board runs with ``--realtime`` so a scan takes real seconds (the default sim
 whole revolution take milliseconds of wall time, too fast to interrupt).
 """
 
+import fcntl
 import json
+import os
+import pty
 import signal
+import struct
 import subprocess
-import sys
+import termios
 import time
 
 import pytest
 
-
-def _homing(*args, timeout=60):
-    return subprocess.run([sys.executable, "-m", "omnihoming", *map(str, args)],
-                          capture_output=True, text=True, timeout=timeout)
+from conftest import HOMING, run_homing
 
 
 def _interruptible():
@@ -26,8 +27,8 @@ def _interruptible():
 
 
 def _scan_process(device, out):
-    return subprocess.Popen([sys.executable, "-m", "omnihoming", "scan", "--port", device, "-o",
-                             str(out)], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+    return subprocess.Popen(HOMING + ["scan", "--port", device, "-o", str(out)],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                             preexec_fn=_interruptible)
 
 
@@ -46,10 +47,37 @@ def test_ctrl_c_mid_scan_sends_stop_and_the_next_scan_works(realtime_board, tmp_
     assert "scan stopped" in err and "Traceback" not in err
     assert not (tmp_path / "never.json").exists()  # no partial file
 
-    info = json.loads(_homing("info", "--port", device, "--json").stdout)
+    info = json.loads(run_homing("info", "--port", device, "--json").stdout)
     assert info["scanning"] is False  # the board took the STOP
+    said = run_homing("info", "--port", device).stdout
+    assert "holds no finished scan" in said and "the last one was stopped" in said
+
+    # SIGTERM (and SIGHUP) end a command as Ctrl-C does: the scan stopped on the board, exit 130.
+    # On a terminal the progress bar is cleared before the messages, not left under them.
+    master, slave = pty.openpty()
+    fcntl.ioctl(slave, termios.TIOCSWINSZ, struct.pack("HHHH", 24, 80, 0, 0))  # a terminal's size
+    scan = subprocess.Popen(HOMING + ["scan", "--port", device, "-o", str(tmp_path / "never.json")],
+                            stdout=subprocess.DEVNULL, stderr=slave)
+    os.close(slave)
+    time.sleep(2.0)  # as above: the scan under way
+    scan.send_signal(signal.SIGTERM)
+    assert scan.wait(timeout=20) == 130
+    said = b""
+    while True:
+        try:
+            chunk = os.read(master, 4096)
+        except OSError:  # EIO: the command's end of the terminal is closed
+            break
+        if not chunk:
+            break
+        said += chunk
+    os.close(master)
+    text = said.decode(errors="replace")
+    assert "interrupted (SIGTERM)" in text and "scan stopped" in text
+    before = text[:text.index("homing: scan stopped")]
+    assert "scan:" in before and before.endswith("\r"), repr(text)  # the bar drawn, then cleared
     # 10-degree sonar steps: 36 pings, a few seconds in real time
-    done = _homing("scan", "--port", device, "-o", tmp_path / "next.json", "--sonar-step", "10",
+    done = run_homing("scan", "--port", device, "-o", tmp_path / "next.json", "--sonar-step", "10",
                    "--json")
     assert done.returncode == 0, done.stderr
     assert json.loads(done.stdout)["features"] > 0
