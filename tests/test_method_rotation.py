@@ -9,8 +9,6 @@ l ≈ 670 mm, i.e. l · 1e-4° in radians ≈ 1.2e-3 mm).
 """
 
 import json
-import subprocess
-import sys
 
 import pytest
 
@@ -23,8 +21,8 @@ from omnihoming.scanfile import Feature, Scan, save_scan
 
 from omnihoming_fw.boards.virtual import world
 
-from test_core_pipeline import C0, T0, dang, truth, view
-from test_solve_fuzzy import noisy
+from conftest import C0, T0, dang, run_homing, truth, view
+from test_method_solve_fuzzy import noisy
 
 PHI_TOL_DEG = 1e-4
 L_TOL_MM = 2e-3
@@ -109,13 +107,9 @@ def _corridor_world():
     ]})
 
 
-def _homing(*args):
-    return subprocess.run([sys.executable, "-m", "omnihoming", *args], capture_output=True, text=True)
-
-
 def _solve_json(target, current, *options):
     """``homing solve TARGET CURRENT --json`` as a separate process: its JSON (exit 0 asserted)."""
-    proc = _homing("solve", str(target), str(current), "--json", *options)
+    proc = run_homing("solve", target, current, "--json", *options)
     assert proc.returncode == 0, proc.stderr
     return json.loads(proc.stdout)
 
