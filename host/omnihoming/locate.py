@@ -32,6 +32,7 @@ from omnihoming.errors import EXIT_NOT_ARRIVED, HomingError
 from omnihoming.method import signature as sg
 from omnihoming.method.config import DEFAULT
 from omnihoming.method.match import match
+from omnihoming.method.rotation import given
 from omnihoming.method.solve import solve
 
 #: Places taken from the bag ranking to the rotation histogram, and from that to the rotation vote.
@@ -244,7 +245,9 @@ def verify(place_arrays, query_arrays, phi_deg, cfg=DEFAULT):
     estimates φ itself replaces the body of this function."""
     cur = _turned(query_arrays, phi_deg)
     pairs = match(cur, place_arrays, cfg)
-    return solve(place_arrays, cur, HOMING_MODE, cfg=cfg, pairs=pairs, details=False), pairs
+    # the query is already turned into the place's frame: solve takes φ as given (0 from here)
+    return solve(place_arrays, cur, HOMING_MODE, cfg=cfg, pairs=pairs, details=False,
+                 rotation=given(0.0)), pairs
 
 
 def locate(lib, scan, top=DEFAULT_TOP, cfg=DEFAULT):
@@ -290,7 +293,8 @@ def locate(lib, scan, top=DEFAULT_TOP, cfg=DEFAULT):
             # consistent pairs by both counts: the rotation vote's and the solve's
             "support": min(int(votes), used),
             "l_mm": _r(sol.l_mm), "alpha_deg": _r(sol.alpha_deg), "rotation_deg": _deg(phi),
-            "home_heading_deg": _deg(sol.alpha_deg + 180.0 - phi) if sol.answerable else None})
+            "home_heading_deg": _deg(sol.alpha_deg + 180.0 - phi)
+            if sol.answerable and sol.alpha_deg is not None else None})
     cands.sort(key=lambda c: (-c["support"], -c["score"]))
     out["candidates"] = cands
     held = [c for c in cands if c["support"] >= NEAR_MIN_PAIRS]
