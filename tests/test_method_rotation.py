@@ -21,8 +21,7 @@ from omnihoming.scanfile import Feature, Scan, save_scan
 
 from omnihoming_fw.boards.virtual import world
 
-from conftest import C0, T0, dang, run_homing, truth, view
-from test_method_solve_fuzzy import noisy
+from conftest import C0, T0, dang, noisy, run_homing, truth, view
 
 PHI_TOL_DEG = 1e-4
 L_TOL_MM = 2e-3

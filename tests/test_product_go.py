@@ -9,10 +9,11 @@ import pytest
 import test_product_e2e as e2e
 
 from omnihoming import homing as homing_module
+from omnihoming.evaluation.worlds import random_world_dict
 from omnihoming.fw import FIRMWARE_DIR
 from omnihoming.method.solve import Solution
 from omnihoming.rig.virtual import VirtualBoard
-from omnihoming_fw.boards.virtual.world import World, random_world_dict
+from omnihoming_fw.boards.virtual.world import World
 
 WORLD = json.loads((FIRMWARE_DIR / "boards" / "virtual" / "worlds" / "default.json").read_text())
 TARGET = WORLD["places"]["target"]
@@ -63,7 +64,7 @@ def test_go_from_random_headings_gets_home(recorded):
 
 
 def test_poses_in_obstacles_or_outside_the_room_are_refused(board_dev, tmp_path):
-    # the box centred at (3300, 4200) holds (3474, 4434) (tests/test_world_collisions.py works it
+    # the box centred at (3300, 4200) holds (3474, 4434) (tests/test_firmware_virtual_collisions.py works it
     # out); (6571, 6553) is beyond the 6 x 5 m room
     dev = board_dev
     before = pose(dev)

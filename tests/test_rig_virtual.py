@@ -66,7 +66,7 @@ def test_homing_board_then_scan_gives_an_omniscan_file_with_the_boards_features(
     target = json.loads(DEFAULT_WORLD.read_text())["places"]["target"]
     assert scan.true_position_mm() == (round(target[0]), round(target[1]))
     assert all(0 <= f.theta_deg < 360 and 0 <= f.r_mm <= 10000 for f in scan.features)
-    # the time-of-flight bound (issue 3 "Done when"): a scan within 1.1 x the flight time
+    # the time-of-flight bound (the firmware's promise): a scan within 1.1 x the flight time
     assert stats["scan_ms"] <= 1.1 * stats["tof_limit_ms"]
 
     raw_out = tmp_path / "raw.json"
@@ -162,7 +162,7 @@ def test_scan_with_a_128k_heap():
 
 
 def test_same_arguments_same_first_scan():
-    # DESIGN: a fresh board started with the same arguments gives the same first scan
+    # reproducible rigs: a fresh board started with the same arguments gives the same first scan
     results = []
     for _ in range(2):
         with VirtualBoard(seed=5) as board:
@@ -277,8 +277,8 @@ def test_replayed_raw_scan_gives_the_hosts_own_features(tmp_path):
     assert replayed["records"] == result["records"]  # the same profile, the same features
 
 
-def test_bench_firmware_figures_meet_the_issue_targets():
-    # issue 3 "Done when": feature-mode wire bytes <= 10 % of the raw profiles; simulated scan
+def test_bench_firmware_figures_meet_their_targets():
+    # the firmware's promises: feature-mode wire bytes <= 10 % of the raw profiles; simulated scan
     # duration <= 1.1 x the time-of-flight limit. Both are counts, not timings.
 
     fig = firmware.run(quick=True)
@@ -289,6 +289,18 @@ def test_bench_firmware_figures_meet_the_issue_targets():
     assert fig["scan_duration"]["scan_over_tof"] <= 1.1
     assert fig["scan_duration"]["tof_limit_ms"] == 20991  # 360 x 58309 us (see test_firmware_*)
     assert fig["heap"]["peak_during_scan_bytes"] > 0
+    # the RP2040 section: the per-step Python work is a bounded count (a window of 360 steps of a
+    # scan on the fakes) and its estimate fits the step period (2466 µs at 1350 steps/s)
+    rp = fig["rp2040"]
+    assert rp["per_step"]["window_steps"] == 360
+    assert 0 < rp["per_step"]["bytecodes"] < 600 and rp["per_step"]["hardware_calls"] < 30
+    assert rp["time_estimate"]["step_period_us"] == 2466
+    assert rp["time_estimate"]["emulated_within_step_period"] is True
+    assert rp["scan_on_the_fakes"]["stepper_gaps"] == 0
+    assert rp["scan_on_the_fakes"]["tsl1401_violations"] == 0
+    # the heap by module adds up to the firmware's figure
+    h = rp["heap"]
+    assert sum(h["x64_by_module_bytes"].values()) == h["x64_firmware_bytes"] > 0
 
 
 def test_mpremote_soft_reset_keeps_the_board_at_the_repl_like_a_real_one():

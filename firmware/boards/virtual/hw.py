@@ -6,7 +6,7 @@ robot pose (``pose_mm``, ``heading_cdeg``), replayed scan, noise seed, real-time
 ``OMNIHOMING_RIG`` may name another file (tests). Without a file the rig is the shipped default
 world from its target place, heading 0, seed 1.
 
-Exports what the scan sequencer uses (docs/INTERFACES.md "Board wiring interface"): ``turntable``,
+Exports what the scan sequencer uses (docs/ARCHITECTURE.md "Board wiring interface"): ``turntable``,
 ``line``, ``sonar``, ``clock``, ``pose``, plus ``BOARD_KIND`` and ``FW_CONFIG``.
 """
 
