@@ -361,10 +361,12 @@ class Device:
 
     def _try_s(self):
         """How long one try of a command waits for its answer before it is sent again: four
-        round trips once they have been timed (at least 50 ms), 0.1 s before. An answer slower
-        than that is not lost: every try has the same seq, and a late answer counts."""
+        round trips once they have been timed (at least 50 ms), ``ack_timeout_s`` before (a
+        loaded host's first answer may be slow; a hurried second try would be answered twice).
+        An answer slower than that is not lost: every try has the same seq, and a late answer
+        counts."""
         if self._rtt is None:
-            return min(self.ack_timeout_s, 2 * _MIN_TRY_S)
+            return self.ack_timeout_s
         return min(self.ack_timeout_s, max(_MIN_TRY_S, 4 * self._rtt))
 
     def byte_survival(self):
