@@ -95,10 +95,9 @@ def _identify(port, board, say, seen=None):
             if board and board != kind:  # refused while the board still runs its firmware
                 raise BadInput("--board %s, but the board on %s says it is %s (drop --board)"
                                % (board, port, kind))
-            dev.repl()
             if seen is not None:
-                seen["damaged"] = dev.link_report().get("crc", 0) + dev.link_report().get(
-                    "truncated", 0)
+                seen["damaged"] = _line_check(dev)
+            dev.repl()
         say("board answers INFO: %s; port handed to the REPL" % kind)
     except CannotOpen:
         raise  # nothing to identify or hand back: the message names the port and why
@@ -271,6 +270,16 @@ def _copy_and_verify(port, staging, files, report, say):
                           % ", ".join(bad))
     report.verified = True
     say("verified %d files (SHA-256)" % len(files))
+
+
+def _line_check(dev, answers=8):
+    """Frames the line damaged while the board answered INFO ``answers`` more times (about 300
+    bytes back: a line that damages 1 % of bytes shows it all but certainly, a clean one takes
+    milliseconds) — mpremote is only trusted with a line that damaged none."""
+    for _ in range(answers):
+        dev.request("INFO_REQ", answer=("INFO",))
+    report = dev.link_report()
+    return report.get("crc", 0) + report.get("truncated", 0) + report.get("runt", 0)
 
 
 def _flash_checked(port, kind, staging, files, report, say, wait_info_s):
