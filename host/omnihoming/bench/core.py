@@ -26,20 +26,19 @@
 * ``exactness``: worst gap between our cuts and the brute-force sup-min oracle (``evaluation.oracle``).
 """
 
-import math
 import time
 
 import numpy as np
 
 from omnihoming.bench import median_time_s
 from omnihoming.evaluation import oracle, scenes
-from omnihoming.evaluation.evaluate import evaluate, summarise
+from omnihoming.evaluation.evaluate import evaluate, pair_rotation, scored_answer, summarise
 from omnihoming.method.config import DEFAULT
 from omnihoming.method.geometry import errors_vs_truth, pair_vectors_mm, polar_to_xy
 from omnihoming.method import rotation as rot_mod
 from omnihoming.method.match import _admissible, feature_arrays, match
 from omnihoming.method.solve import estimate_rotation, solve
-from omnihoming.peers import skfuzzy_chain, vertex
+from omnihoming.peers import skfuzzy_chain, solve_with, vertex
 
 SECTION = "core"
 
@@ -81,15 +80,15 @@ def _speed(sp, quick, full_peers=False):
         clock=time.process_time)
     out["measured_ms"] = 1e3 * median_time_s(lambda: solve(tgt, cur, "measured", details=False,
                                                            rotation=rot), repeats=repeats)
-    vert = solve(tgt, cur, "fuzzy", engine=vertex.solve_pair, rotation=rot)
-    out["vertex_ms"] = 1e3 * median_time_s(lambda: solve(tgt, cur, "fuzzy", engine=vertex.solve_pair,
+    vert = solve_with(vertex.solve_pair, tgt, cur, "fuzzy", rotation=rot)
+    out["vertex_ms"] = 1e3 * median_time_s(lambda: solve_with(vertex.solve_pair, tgt, cur, "fuzzy",
                                                          rotation=rot), repeats=repeats)
     # scikit-fuzzy: time k pairs through its chain, scale to all pairs, add our own pipeline's time.
     ic, it = match(turned, tgt)
     k = min(len(ic), 4 if full_peers else 1)
     sub = (ic[:k], it[:k])
     t0 = time.perf_counter()
-    solve(tgt, cur, "fuzzy", pairs=sub, engine=skfuzzy_chain.solve_pairs, rotation=rot)
+    solve_with(skfuzzy_chain.solve_pairs, tgt, cur, "fuzzy", pairs=sub, rotation=rot)
     per_pair_s = (time.perf_counter() - t0) / max(k, 1)
     out["skfuzzy_pairs_timed"] = k
     # The time of k pairs (matching, fuzzification and fusion included) scaled to all pairs: the
@@ -97,7 +96,7 @@ def _speed(sp, quick, full_peers=False):
     out["skfuzzy_ms"] = 1e3 * per_pair_s * len(ic)
     full_sk = None
     if full_peers:
-        full_sk = solve(tgt, cur, "fuzzy", engine=skfuzzy_chain.solve_pairs, rotation=rot)
+        full_sk = solve_with(skfuzzy_chain.solve_pairs, tgt, cur, "fuzzy", rotation=rot)
     out["skfuzzy_speedup"] = out["skfuzzy_ms"] / out["solve_ms"] if out["solve_ms"] > 0 else None
     truth = sp.truth_l_mm, sp.truth_alpha_deg
     out["answers"] = {
@@ -131,7 +130,7 @@ def mismatch_experiment(scene_pairs, modes=("fuzzy", "robust"), cfg=None):
     injected = 0
     for sp in scene_pairs:
         # the rotation is estimated once; the pair sets are matched on the turned current features
-        rot = estimate_rotation(sp.target, sp.current, cfg)
+        rot = pair_rotation(sp, cfg)
         tgt = feature_arrays(sp.target.features)
         cur = feature_arrays(sp.current.features)
         if rot.fixed:
@@ -153,8 +152,7 @@ def mismatch_experiment(scene_pairs, modes=("fuzzy", "robust"), cfg=None):
             for m in modes:
                 s = solve(tgt, cur, m, cfg=cfg, pairs=pairs, details=False,
                           rotation=rot_mod.given(0.0) if rot.fixed else rot)
-                errs = errors_vs_truth(s.l_mm, s.alpha_deg, sp.truth_l_mm, sp.truth_alpha_deg) \
-                    if s.answerable else (math.inf,) * 3
+                errs = errors_vs_truth(*scored_answer(s, sp), sp.truth_l_mm, sp.truth_alpha_deg)
                 for key, e in zip(("l", "alpha", "pos"), errs):
                     out[name][m][key].append(e)
     return out, injected

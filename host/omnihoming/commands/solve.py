@@ -3,7 +3,7 @@
 Prints the vector from the target place to the current place (l, α, in the target scan's frame),
 the rotation φ of the current scan against the target's, the heading to drive home in the current
 scan's frame (α + 180° − φ), its uncertainty, and the same in words ("turn 35° left, then drive
-668 mm"). ``--json`` prints one object (DESIGN "CLI contract"); ``--table``
+668 mm"). ``--json`` prints one object (docs/METHOD.md "CLI contract"); ``--table``
 a table shaped like the paper's Table 1 (every matched pair in the three paper modes, the final
 solutions, and errors when both files carry a true pose in ``meta.pose``). A pair set that cannot
 support an answer is reported as such (exit 0, ``answerable: false``); unusable files exit 2.
