@@ -295,8 +295,7 @@ def locate(lib, scan, top=DEFAULT_TOP, cfg=DEFAULT):
             "support": min(int(votes), used),
             "l_mm": _r(sol.l_mm), "alpha_deg": _r(sol.alpha_deg), "rotation_deg": _deg(phi),
             # a "here" answer has a distance but no bearing, so no heading home either
-            "home_heading_deg": (None if sol.home_heading_deg is None
-                                 else _deg(sol.home_heading_deg))})
+            "home_heading_deg": _deg(sol.home_heading_deg)})
     cands.sort(key=lambda c: (-c["support"], -c["score"]))
     out["candidates"] = cands
     held = [c for c in cands if c["support"] >= NEAR_MIN_PAIRS]
