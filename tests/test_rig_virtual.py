@@ -301,6 +301,12 @@ def test_bench_firmware_figures_meet_their_targets():
     # the heap by module adds up to the firmware's figure
     h = rp["heap"]
     assert sum(h["x64_by_module_bytes"].values()) == h["x64_firmware_bytes"] > 0
+    # what a scanning RP2040 holds: the drivers and the link, not the build-time modules (unloaded
+    # after the build) nor the edge detector's bytecode reference passes (loaded only without viper)
+    held = h["armv6m_mpy_bytes_by_module"]
+    assert {"wire", "edges", "scanner", "service", "boards.rp2040.tsl1401"} <= set(held)
+    assert not {"edges_ref", "boards.rp2040.builder", "boards.rp2040.ramp"} & set(held)
+    assert h["armv6m_mpy_bytes"] == sum(held.values())
 
 
 def test_mpremote_soft_reset_keeps_the_board_at_the_repl_like_a_real_one():

@@ -241,7 +241,9 @@ def run(quick):
 #   bytes) to the same method's x64 figure for those modules (39,104 bytes, commit 873ceb9) = 0.92
 #   for code and objects, the scan's arrays (intensity, ranges, the detector's records: the same
 #   bytes on any port) at 1:1. The second is the one to trust (the drivers' x64 figure then held
-#   fake objects, so they are left out of the calibration).
+#   fake objects, so they are left out of the calibration). Beside them, the armv6m .mpy bytes of
+#   the modules a scanning board holds (read off sys.modules at the peak): the code a board on stock
+#   rp2 MicroPython (no ROMFS) loads into its heap, a floor under the estimate.
 OLD_READ_OPCODES = 5946          # previous TSL1401.read(): 5946 opcodes, 537 hardware calls
 OLD_READ_EMULATED_US = 12049
 EMULATOR_OVER_CHIP = 13          # a real Pico was 13-16x faster than the emulator: the slow end
@@ -405,7 +407,9 @@ sc.prepare(1)
 # after prepare or after processing, on any profile
 sc.process()
 m("after a scan")
-print(json.dumps({"breakdown": out, "peak": sc.heap_peak}))
+# the firmware modules a scanning board holds (.mpy: not the fakes; not the unloaded builder)
+mods = sorted(k for k, v in sys.modules.items() if getattr(v, "__file__", "").endswith(".mpy"))
+print(json.dumps({"breakdown": out, "peak": sc.heap_peak, "modules": mods}))
 '''
 
 
@@ -420,6 +424,24 @@ def _rp2040_ops(lib, quick):
     if proc.returncode:
         raise RuntimeError("rp2040 op count failed: %s%s" % (proc.stdout[-500:], proc.stderr[-800:]))
     return json.loads(proc.stdout)
+
+
+def _armv6m_mpy_bytes(modules):
+    """Bytes of each module's .mpy as flashed to the RP2040 (mpy-cross -march=armv6m): the code a
+    board on stock MicroPython loads into its heap at import (bytecode, native code, strings)."""
+    d = tempfile.mkdtemp(prefix="omnihoming-bench-armv6m-")
+    try:
+        write_factory_image(d, kind="rp2040", march="armv6m")
+        out = {}
+        for m in modules:
+            base = os.path.join(d, *m.split("."))
+            path = base + ".mpy"
+            if not os.path.exists(path):  # a package
+                path = os.path.join(base, "__init__.mpy")
+            out[m] = os.path.getsize(path)
+        return out
+    finally:
+        shutil.rmtree(d, ignore_errors=True)
 
 
 def _rp2040_heap(lib):
@@ -463,6 +485,7 @@ def rp2040(quick):
     peak_x64 = heap["peak"] - fakes
     est = round(peak_x64 * HEAP_32_OVER_64)
     est_chip = round(SCAN_ARRAY_BYTES + (peak_x64 - SCAN_ARRAY_BYTES) * CHIP_OVER_X64_CODE)
+    code = _armv6m_mpy_bytes(heap["modules"])
     return {
         "per_step": {
             "window_steps": n,
@@ -496,6 +519,9 @@ def rp2040(quick):
             "x64_by_module_bytes": brk,
             "x64_firmware_bytes": firmware_x64,
             "x64_peak_during_scan_bytes": peak_x64,
+            # the code the chip loads (a check on the estimate: it cannot hold less than this)
+            "armv6m_mpy_bytes_by_module": code,
+            "armv6m_mpy_bytes": sum(code.values()),
             "rp2040_peak_estimate_bytes": est_chip,
             "rp2040_peak_estimate_armhf_ratio_bytes": est,
             "rp2040_target_bytes": RP2040_HEAP_TARGET,
