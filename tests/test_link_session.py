@@ -395,3 +395,21 @@ def test_bench_section_counts_completed_and_wrong_scans(monkeypatch):
     # medians of the two completed: (2.1 + 3.1) / 2 s, (4100 + 5100) / 2 bytes, against 0.1 s, 1000
     assert damaged["median_s"] == pytest.approx(2.6) and damaged["extra_s"] == pytest.approx(2.5)
     assert damaged["median_line_bytes"] == 4600 and damaged["extra_line_bytes"] == 3600
+
+
+def test_faults_bench_gives_the_ten_percent_line_one_scan_unless_full(monkeypatch):
+    # The 10 % line mostly fails after its patience: the default run spends one scan on it (a clear
+    # failure or a complete scan is what it shows), the full run as many as every other level.
+    calls = []
+
+    def one(flip, seed, _timeout_s):
+        calls.append(flip)
+        return None, "the link is bad", 0.1, {"to_host": {"bytes_in": 0}, "to_device": {"bytes_in": 0}}
+    monkeypatch.setattr(faults, "LEVELS", (0.05, 0.10))
+    monkeypatch.setattr(faults, "_one", one)
+    fig = faults.run(scans=3)
+    assert calls == [0.05] * 3 + [0.10]
+    assert fig["levels"]["10%"]["scans"] == 1 and fig["levels"]["10%"]["failures"] == 1
+    calls.clear()
+    faults.run(scans=3, full=True)
+    assert calls == [0.05] * 3 + [0.10] * 3

@@ -8,7 +8,7 @@
   pair arithmetic done by scikit-fuzzy's chained operations / the vertex method (peers in
   ``omnihoming.peers``), their answers reported beside ours. scikit-fuzzy takes seconds per pair,
   so it is timed on one pair and scaled to all of them (``skfuzzy_pairs_timed`` says how many);
-  matching, fuzzification and fusion are included once. ``homing bench --full-peers`` times it on
+  matching, fuzzification and fusion are included once. ``homing bench --full`` times it on
   4 pairs and also runs its whole solve for its answer (about a minute more).
 * ``accuracy``: every mode and both baselines on generated scene pairs (``evaluation.scenes``,
   the bench's own seed range, distinct from calibration's): median and 90th-percentile errors of the
@@ -58,7 +58,7 @@ def _timing_pair(scene_pairs, want=40):
                + abs(len(sp.current.features) - want))
 
 
-def _speed(sp, quick, full_peers=False):
+def _speed(sp, quick, full=False):
     out = {"features_target": len(sp.target.features), "features_current": len(sp.current.features)}
     tgt = feature_arrays(sp.target.features)
     cur = feature_arrays(sp.current.features)
@@ -85,7 +85,7 @@ def _speed(sp, quick, full_peers=False):
                                                          rotation=rot), repeats=repeats)
     # scikit-fuzzy: time k pairs through its chain, scale to all pairs, add our own pipeline's time.
     ic, it = match(turned, tgt)
-    k = min(len(ic), 4 if full_peers else 1)
+    k = min(len(ic), 4 if full else 1)
     sub = (ic[:k], it[:k])
     t0 = time.perf_counter()
     solve_with(skfuzzy_chain.solve_pairs, tgt, cur, "fuzzy", pairs=sub, rotation=rot)
@@ -95,7 +95,7 @@ def _speed(sp, quick, full_peers=False):
     # chain's per-pair seconds dominate, so the pipeline's share (< 1%) is counted k/n times only.
     out["skfuzzy_ms"] = 1e3 * per_pair_s * len(ic)
     full_sk = None
-    if full_peers:
+    if full:
         full_sk = solve_with(skfuzzy_chain.solve_pairs, tgt, cur, "fuzzy", rotation=rot)
     out["skfuzzy_speedup"] = out["skfuzzy_ms"] / out["solve_ms"] if out["solve_ms"] > 0 else None
     truth = sp.truth_l_mm, sp.truth_alpha_deg
@@ -103,7 +103,7 @@ def _speed(sp, quick, full_peers=False):
         "truth": {"l_mm": round(truth[0], 2), "alpha_deg": round(truth[1], 3)},
         "ours": _ans(ours),
         "vertex": _ans(vert),
-        "skfuzzy": _ans(full_sk) if full_sk is not None else "not run (homing bench --full-peers)",
+        "skfuzzy": _ans(full_sk) if full_sk is not None else "not run (homing bench --full)",
     }
     return out
 
@@ -183,12 +183,12 @@ def _turned(pairs, quick):
     return out
 
 
-def run(quick, full_peers=False):
+def run(quick, full=False):
     n_pairs = 24 if quick else 240
     t0 = time.perf_counter()
     pairs = scenes.generate_pairs(n_pairs, seed=BENCH_SEED)
     gen_s = time.perf_counter() - t0
-    report = {"speed": _speed(_timing_pair(pairs), quick, full_peers)}
+    report = {"speed": _speed(_timing_pair(pairs), quick, full)}
     acc = summarise(evaluate(pairs, compass=True))
     acc["pairs"] = len(pairs)
     acc["seed"] = BENCH_SEED

@@ -15,8 +15,8 @@ At each damage level - a flip rate f and a drop rate f/2 per byte, both directio
 * failures: how many, the slowest one's time (a clear failure must come within a minute), and
   the first one's message.
 
-The clean level is measured in the same run. Quick mode: one scan per level, and 5 s of patience
-from 5 % up.
+The clean level is measured in the same run. A plain run takes 3 scans per level and one at 10 %
+(``--full``: 5 everywhere); quick mode one scan per level, and 5 s of patience from 5 % up.
 """
 
 import statistics
@@ -68,18 +68,22 @@ def _median(values):
     return statistics.median(values) if values else None
 
 
-def run(quick=False, scans=None):
+def run(quick=False, scans=None, full=False):
+    """``scans`` per level (default 3, the count the promise is checked with; 5 with ``full``, 1
+    with ``quick``); the 10 % level, which mostly fails after its patience, gets one scan unless
+    ``full`` (a clear failure or a complete scan is what it shows)."""
     if scans is None:
-        scans = 1 if quick else 5
+        scans = 1 if quick else (5 if full else 3)
     reference = None
     clean_s = clean_bytes = None
     levels = {}
     for flip in LEVELS:
+        n_scans = scans if full or flip < 0.10 else 1
         times, line_bytes, resends, resend_frames, retries = [], [], [], [], []
         failure_s = []
         completed = wrong = wrong_scans = whole_first_pass = 0
         first_error = None
-        for k in range(scans):
+        for k in range(n_scans):
             # quick: the lines that lose most frames give up after 5 s with nothing new
             patience_s = 5.0 if quick and flip >= 0.05 else PATIENCE_S
             result, error, elapsed_s, c = _one(flip, 1 + k, patience_s)
@@ -109,7 +113,7 @@ def run(quick=False, scans=None):
         if flip == 0.0:
             clean_s, clean_bytes = med_s, med_bytes
         levels[_label(flip)] = {
-            "flip_rate": flip, "drop_rate": flip / 2, "scans": scans, "completed": completed,
+            "flip_rate": flip, "drop_rate": flip / 2, "scans": n_scans, "completed": completed,
             "wrong_features": wrong, "wrong_scans": wrong_scans,
             "complete_without_repair": whole_first_pass,
             "median_s": round(med_s, 3) if med_s is not None else None,
@@ -121,7 +125,7 @@ def run(quick=False, scans=None):
             "median_resend_requests": _median(resends),
             "median_resend_frames": _median(resend_frames),
             "median_retries": _median(retries),
-            "failures": scans - completed,
+            "failures": n_scans - completed,
             "slowest_failure_s": round(max(failure_s), 3) if failure_s else None,
             "first_failure": first_error,
         }

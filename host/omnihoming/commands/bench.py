@@ -1,4 +1,4 @@
-"""``homing bench [--json] [--only SECTION,...] [--quick] [--full-peers]``."""
+"""``homing bench [--json] [--only SECTION,...] [--quick] [--full]``."""
 
 import inspect
 import json
@@ -14,9 +14,9 @@ def add_arguments(p):
                    help="comma-separated section names to run (default: all)")
     p.add_argument("--quick", action="store_true",
                    help="shorter run with fewer repeats (for checks; not the quoted figures)")
-    p.add_argument("--full-peers", action="store_true",
-                   help="time the slow peers (scikit-fuzzy) on more pairs and run their whole solve "
-                        "(about a minute more)")
+    p.add_argument("--full", "--full-peers", dest="full", action="store_true",
+                   help="every section at its full size: the slow peer (scikit-fuzzy) timed on more "
+                        "pairs with its whole solve, 5 scans per fault level (several minutes more)")
 
 
 def _print_table(report):
@@ -53,8 +53,8 @@ def run(args):
         print("bench: %s ..." % name, file=sys.stderr)
         run_section = available[name].run
         kw = {}
-        if "full_peers" in inspect.signature(run_section).parameters:
-            kw["full_peers"] = args.full_peers
+        if "full" in inspect.signature(run_section).parameters:
+            kw["full"] = args.full
         report[name] = run_section(quick=args.quick, **kw)
     if args.json:
         json.dump(report, sys.stdout, indent=2, sort_keys=False)
