@@ -138,8 +138,9 @@ def test_factory_image_is_compiled_and_flashed_files_are_what_runs(tmp_path):
 
 
 @pytest.mark.xfail(reason="on the x64 unix port the firmware's and the simulator's bytecode live in "
-                   "the GC heap: boot + scan need about 110K (homing bench: heap.min_heapsize_k_boot_and_scan) "
-                   "- code and simulator; a board runs .mpy from flash", strict=False)
+                   "the GC heap: boot + scan need about 102K (homing bench: heap.min_heapsize_k_boot_and_scan) "
+                   "- code and simulator (an RP2040 also loads its .mpy code into RAM: homing bench, "
+                   "section rp2040, heap)", strict=False)
 def test_scan_with_a_32k_heap():
     with VirtualBoard(heap="32K") as board:
         dev = first_contact(board.device, boot_s=2)
