@@ -3,6 +3,7 @@
 import inspect
 import json
 import sys
+import time
 
 from omnihoming.bench import sections
 from omnihoming.errors import BadInput
@@ -55,7 +56,9 @@ def run(args):
         kw = {}
         if "full" in inspect.signature(run_section).parameters:
             kw["full"] = args.full
+        t0 = time.perf_counter()
         report[name] = run_section(quick=args.quick, **kw)
+        print("bench: %s done in %.1f s" % (name, time.perf_counter() - t0), file=sys.stderr)
     if args.json:
         json.dump(report, sys.stdout, indent=2, sort_keys=False)
         print()
