@@ -3,6 +3,7 @@ firmware on the unix port, the oracle's predictions, and proof that the checks c
 
 import importlib.util
 import json
+import os
 import struct
 import subprocess
 import sys
@@ -112,6 +113,14 @@ def test_hostile_writes_into_a_virtual_boards_port_leave_it_answering_info(fb):
 
     with VirtualBoard() as board:
         first_contact(board.device).close()
+        # an earlier opener's requests answered after it let go (first_contact asks again while a
+        # slow board boots): their INFO and ACK arrive once the campaign has the port, and INFO
+        # names no request; counted by arrival they were taken for batch 1's (and its last answer
+        # for batch 2's: "8 INFO answers for 7 INFO_REQ" under load)
+        fd = os.open(board.device, os.O_RDWR | os.O_NOCTTY)
+        os.write(fd, encode_frame("INFO_REQ", 1) + encode_frame("INFO_REQ", 2)
+                 + encode_frame("STOP", 3))
+        os.close(fd)
         report = fb.campaign(300, seed=5, batch=50, port=board.device)
         dev = first_contact(board.device)
         try:

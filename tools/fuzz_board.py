@@ -345,6 +345,31 @@ def check_batch(expect, packets, scanning_seen):
     return None
 
 
+_FENCE_SEQ = 0xFFFF  # before any input: the generator's sequence numbers start at 0
+
+
+def fence(t, reader, timeout_s):
+    """Send STOP with ``_FENCE_SEQ`` and drop everything the board sent up to its ACK; False when
+    it did not come within ``timeout_s``.
+
+    A port may still carry answers to an earlier opener's requests (``first_contact`` asks INFO
+    again while a board boots: a slow boot answers each of them, after that session has closed).
+    INFO and POSE name no request, so counted by arrival they would be taken for this campaign's;
+    the board answers in order, so whatever comes before the ACK of this STOP is not ours.
+    """
+    t.write(b"\x00" + encode_frame("STOP", _FENCE_SEQ))
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline and t.alive():
+        with reader.lock:
+            for i, p in enumerate(reader.packets):
+                if p.type == "ACK" and p.fields["acked_type"] == TYPE_CODES["STOP"] \
+                        and p.fields["acked_seq"] == _FENCE_SEQ:
+                    del reader.packets[:i + 1]
+                    return True
+        time.sleep(0.002)
+    return False
+
+
 def campaign(inputs, seed=1, batch=100, port=None, heap=None, timeout_s=60.0, progress=False):
     """Run ``inputs`` hostile inputs; returns the report (``ok`` and the figures)."""
     gen = Generator(seed)
@@ -355,8 +380,13 @@ def campaign(inputs, seed=1, batch=100, port=None, heap=None, timeout_s=60.0, pr
               "batches": 0, "ok": True, "violation": None}
     t0 = time.perf_counter()
     seen = seen_packets = 0
+    answers = []
     try:
         done = 0
+        if not fence(t, reader, timeout_s):
+            report["ok"] = False
+            report["violation"] = "the board did not acknowledge STOP within %.0f s" % timeout_s
+            done = inputs
         while done < inputs:
             k = min(batch, inputs - done)
             data = b"".join(gen.one() for _ in range(k))
