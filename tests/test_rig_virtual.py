@@ -339,9 +339,17 @@ def test_a_scan_left_running_by_an_earlier_session_is_stopped_for_the_new_one():
     # (sonar once per revolution keeps this test short: 1.8 s of stepping per revolution)
 
     with VirtualBoard(realtime=True) as board:
+        # INFO_REQs in the board's input before it is up, as first_contact's tries leave them
+        # while a loaded machine boots it: answered after first_contact has its INFO, they must
+        # not be taken for the answer to a later INFO_REQ (status: not scanning) - here or in
+        # the next session
+        fd = os.open(board.device, os.O_RDWR | os.O_NOCTTY)
+        os.write(fd, encode_frame("INFO_REQ", 1) + encode_frame("INFO_REQ", 2))
+        os.close(fd)
         dev = first_contact(board.device)
         dev._write(encode_frame("SCAN", 900, flags=0, sonar_step_ddeg=3600, edge_threshold_q8=0,
                                 lowpass_half_width=0, progress_every_ddeg=0))
+        assert dev.handshake()["status"] & 1
         dev.close()  # the session ends with its scan running
         dev = Device(board.device)
         assert dev.info["status"] & 1  # scanning

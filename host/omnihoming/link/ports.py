@@ -39,6 +39,10 @@ def first_contact(port, boot_s=10.0, failed=None):
 
     ``failed()`` (a virtual board's ``startup_failure``) is asked before every try: a reason it
     gives ends the wait at once as ``BadInput`` (the board's inputs cannot start it).
+
+    A board slow to boot answers every INFO_REQ the tries left in its input, after the session
+    has taken the first INFO: the session returned has let them pass (``Device.sync``), so that
+    they are taken neither for the answer to a later INFO_REQ nor counted in its first scan.
     """
     deadline = time.monotonic() + boot_s
     damaged = None
@@ -50,6 +54,11 @@ def first_contact(port, boot_s=10.0, failed=None):
             # one quick try per round while it boots, then the session's usual patience
             dev = Device(port, ack_timeout_s=0.5, retries=1)
             dev.ack_timeout_s, dev.retries = ACK_TIMEOUT_S, RETRIES
+            try:
+                dev.sync()
+            except BaseException:
+                dev.close()
+                raise
             return dev
         except DeviceError as exc:
             if getattr(exc, "damaged", False):

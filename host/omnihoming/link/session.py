@@ -412,6 +412,22 @@ class Device:
         info["firmware"] = "%d.%d.%d" % (info["fw_major"], info["fw_minor"], info["fw_patch"])
         return info
 
+    def sync(self):
+        """Let everything still on its way from before pass: the answers to requests made before
+        this one (an earlier session's, or tries already answered by a copy) are dropped.
+
+        INFO and POSE name no request, so a late one is taken for the answer to the next INFO_REQ
+        or POSE_REQ (its figures stale), and any late frame counts in the next scan's
+        ``wire_bytes``. The board answers in order, so what precedes the answer to a request is
+        older: the request is RAW_REQ of scan 0, which no board holds (ids start at 1), answered
+        NAK NO_SUCH_SCAN (NAK BUSY while a scan runs); it changes nothing on the board.
+        """
+        try:
+            self.request("RAW_REQ", scan_id=0, kind=0, first=0, count=1)
+        except NakError:
+            pass  # the answer: everything before it is gone
+        self._queue.clear()
+
     def pose(self, set_to=None, move=False):
         """The virtual robot's pose ``(x_mm, y_mm, heading_deg)`` and whether the board refused it.
 
