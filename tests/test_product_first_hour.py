@@ -271,6 +271,16 @@ def _error_cases(f, board):
         (["bench", "--only", ""], {}), (["bench", "--only", ",,"], {}), (["bench", "--only", "x"], {}),
         (["demo", "--out", f["afile"]], {}), (["demo", "--out", "/proc/x"], {}),
         (["demo", "--mode", "nonsense", "--out", f["dir"] / "demo"], {}),
+        (["locate", "--scan", f["good"], "--db", f["dir"] / "none.sqlite"], {}),
+        (["locate", "--scan", f["missing"], "--db", f["damaged"]], {}),
+        (["locate", "--scan", f["notjson"], "--db", f["damaged"]], {}),
+        (["locate", "--scan", f["good"], "--db", f["garbage"]], {}),
+        (["locate", "--scan", f["good"], "--db", f["damaged"], "--top", "0"], {}),
+        (["locate", "--db", f["damaged"], "--port", gone], {}),
+        (["record", "--scan", f["missing"], *db], {}), (["record", "--scan", f["notjson"], *db], {}),
+        (["record", "two", "--scan", f["good"], f["good"], *db], {}),
+        (["record", "x", "--scan", f["good"], "--db", f["garbage"]], {}),
+        (["selftest", "--port", gone], {}), (["selftest", "--port", "/dev/null"], {}),
     ]
     for name in ("missing", "dir", "notjson", "list", "bigint", "g1e308", "pose1e308", "count",
                  "large"):
@@ -285,7 +295,8 @@ def _error_cases(f, board):
         cases.append((["where", "dock", *db, "--pose", v], {}))
         cases.append((["pose", "--set", v], {}))
     for cmd in (["solve", f["good"], f["good"], "--json"], ["places", "--db", f["damaged"]],
-                ["--help"], ["info", "--port", board, "--json"], ["decode", f["capture"]]):
+                ["--help"], ["info", "--port", board, "--json"], ["decode", f["capture"]],
+                ["locate", "--scan", f["good"], "--db", f["damaged"], "--json"]):
         cases.append((cmd + ["STDOUT=/dev/full"], {}))
     return cases
 
