@@ -31,6 +31,8 @@ def test_put_get_list_delete_round_trip(tmp_path):
         assert lib.get("kitchen").scan_dict() == _scan("k")
         lib.delete("kitchen")
         assert lib.names() == ["desk-2"]
+        # nor is it searched by locate: its signature and feature table went with it
+        assert lib.first_stage()[0] == ["desk-2"] and lib.feature_tables(["kitchen"]) == {}
     # a second process (a new connection) sees what the first committed
     with PlaceLibrary(db) as lib:
         assert lib.get("desk-2").scan_dict()["meta"] == {"tag": "d"}

@@ -365,7 +365,9 @@ class PlaceLibrary:
                     self._fill_signatures(rows)
 
             self._run("write it", fill)
-        rows = self._query("SELECT name, cells FROM signatures ORDER BY name")
+        # joined with places: a signature left behind by a deletion elsewhere is never searched
+        rows = self._query("SELECT s.name, s.cells FROM signatures s JOIN places p ON p.name = s.name "
+                           "ORDER BY s.name")
         return [r[0] for r in rows], [r[1] for r in rows]
 
     def feature_tables(self, names):
@@ -461,6 +463,10 @@ class PlaceLibrary:
 
         def remove():
             with self._transaction():
+                # the locating tables by hand: SQLite enforces ON DELETE CASCADE only with
+                # PRAGMA foreign_keys on, which a library opened by another tool may not have
+                for table in ("signatures", "place_features"):
+                    self._db.execute("DELETE FROM %s WHERE name = ?" % table, (name,))
                 return self._db.execute("DELETE FROM places WHERE name = ?", (name,)).rowcount
 
         if self.version == 0 or self._run("write it", remove) == 0:
