@@ -66,8 +66,9 @@ def tof_us(max_mm, sound_mm_per_s):
     # round(2 * max_mm * 10**6 / s) in us by long division, so that every intermediate stays a
     # small int (< 2**30) on a 32-bit board for any u16 range and a speed of sound < 10**6 mm/s:
     # 2 * max_mm * 1000 <= 1.4e8 and the remainder times 1000 < 1e9 (10 m at 343 m/s: 58309 us).
-    q, r = divmod(2000 * max_mm, sound_mm_per_s)
-    return q * 1000 + (r * 1000 + sound_mm_per_s // 2) // sound_mm_per_s
+    n = 2000 * max_mm
+    q = n // sound_mm_per_s  # (no divmod: its tuple would allocate in the per-step loop)
+    return q * 1000 + ((n - q * sound_mm_per_s) * 1000 + sound_mm_per_s // 2) // sound_mm_per_s
 
 
 class Scanner:
