@@ -147,3 +147,23 @@ def test_go_and_route_refuse_a_place_that_is_not_near_naming_the_one_that_is(roo
         assert exc.value.status == EXIT_NOT_ARRIVED
         with pytest.raises(BadInput, match="unknown place"):
             L.require_near(lib, scan, "nowhere")
+
+
+def test_go_accepts_any_place_within_reach_even_when_another_is_nearer(rooms, tmp_path):
+    # require_near refuses only a place that is not among the verified candidates within reach:
+    # the expected place recorded a second time as "twin" is exactly as near, whichever of the two
+    # locate names, so go may home to either; a place of the other room is still refused
+    import shutil
+
+    _d, db, places, (scan, expected) = rooms
+    lib_path = tmp_path / "twins.sqlite"
+    shutil.copy(db, lib_path)
+    with PlaceLibrary(lib_path) as lib:
+        lib.put("twin", json.loads((_d / ("%s.json" % expected)).read_text()))
+        answer = L.locate(lib, scan)
+        assert answer["near"] in (expected, "twin")
+        for name in (expected, "twin"):
+            assert L.require_near(lib, scan, name)["near"] == answer["near"]
+        other = next(n for n in sorted(places) if n.split("-")[0] != expected.split("-")[0])
+        with pytest.raises(L.NotNear):
+            L.require_near(lib, scan, other)

@@ -329,7 +329,8 @@ class NotNear(HomingError):
 
 
 def require_near(lib, scan, name, top=DEFAULT_TOP):
-    """The locate answer for ``scan``, unless another place is near: then ``NotNear`` naming it.
+    """The locate answer for ``scan``, unless another place is near and ``name`` is not within
+    reach (among the verified candidates): then ``NotNear`` naming the place that is.
 
     When no recorded place is recognised as near (``near`` null: e.g. farther than the working
     range, or a weak match), the answer is returned as it is and the homing loop decides: it says
@@ -338,6 +339,10 @@ def require_near(lib, scan, name, top=DEFAULT_TOP):
     lib.get(name)  # an unknown place is bad input, named with the known ones
     answer = locate(lib, scan, top=top)
     if answer["near"] is None or answer["near"] == name:
+        return answer
+    # another place is nearer, but the one asked for is in reach too: the robot can home to it
+    if any(c["name"] == name and c["support"] >= NEAR_MIN_PAIRS and c["l_mm"] is not None
+           and c["l_mm"] <= NEAR_MAX_MM for c in answer["candidates"]):
         return answer
     near = next(c for c in answer["candidates"] if c["name"] == answer["near"])
     raise NotNear("%r is not near here: the robot is near %r (%.2f m); go there first, or "
