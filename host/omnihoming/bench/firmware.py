@@ -25,7 +25,6 @@ from omnihoming import fw  # noqa: F401  (registers omnihoming_fw)
 from omnihoming.fw import FIRMWARE_DIR
 from omnihoming.bench import median_time_s
 from omnihoming.errors import DeviceError
-from omnihoming.fw import FIRMWARE_DIR
 from omnihoming.link.ports import first_contact
 from omnihoming.rig.image import write_factory_image
 from omnihoming.rig.virtual import VirtualBoard, default_world, micropython_exe

@@ -37,7 +37,8 @@ def run(args):
             pose, blocked = dev.pose(set_to=(target[0], target[1], heading))
             if blocked:
                 raise BadInput("--set %s: the robot would be inside an obstacle or outside the "
-                               "room; it stays at %d,%d" % (args.set, pose[0], pose[1]))
+                               "room; it stays at %d,%d" % (",".join("%g" % v for v in args.set if v is not None),
+                                              pose[0], pose[1]))
     finally:
         close_device(dev, board)
     x_mm, y_mm, heading_deg = pose

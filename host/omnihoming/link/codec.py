@@ -120,9 +120,9 @@ def _compiled_parser(name):
     return parse
 
 
-# construct's compiled parsers decode about 1 MB/s on this machine (COBS, CRC and range checks
-# included; `homing bench --only link`), about ninety times what a 115200-baud line carries: no
-# second, hand-derived parser is needed.
+# construct's compiled parsers: 7.5 MB/s of recorded scan stream on this machine with COBS, CRC and
+# range checks included (`homing bench --only link`; 2.7 MB/s under heavy load), hundreds of times
+# what a 115200-baud line carries: no second, hand-derived parser is needed.
 PARSERS = {name: _compiled_parser(name) for name in schema.PAYLOADS}
 
 
