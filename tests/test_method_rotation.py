@@ -9,12 +9,16 @@ l ≈ 670 mm, i.e. l · 1e-4° in radians ≈ 1.2e-3 mm).
 """
 
 import json
+import math
+
+import numpy as np
 
 import pytest
 
 from omnihoming import fw  # noqa: F401  (registers omnihoming_fw)
 from omnihoming.evaluation import scenes
 from omnihoming.method import rotation
+from omnihoming.method.match import feature_arrays
 from omnihoming.method.solve import MODES, solve
 from omnihoming.report import turn_words
 from omnihoming.scanfile import Feature, Scan, save_scan
@@ -64,6 +68,19 @@ def test_every_mode_answers_a_turned_feature_pair_in_the_targets_frame(feature_p
         assert abs(dang(sol.rotation_deg, 123.4)) < 0.2
         assert abs(sol.l_mm - l_true) < 30.0 and abs(dang(sol.alpha_deg, a_true)) < 3.0
         assert sol.rotation.sigma_deg > 0
+
+
+def test_the_vote_gives_each_basin_its_translation(feature_pair):
+    # The strongest basin of the (φ, C − T) vote is the true turn (within its 2° grid step) and
+    # carries the vote's C − T, which guides the basin's first match: within one vote cell (100 mm)
+    # of the truth (φ off by ≤ 1° moves a landmark 3 m away by ≤ 52 mm, plus the 15 mm noise).
+    tgt, cur = feature_pair
+    l_true, a_true = truth(T0, C0)
+    d_true = l_true * np.array([math.cos(math.radians(a_true)), math.sin(math.radians(a_true))])
+    got = rotation.basins(feature_arrays(tgt), feature_arrays(_turned(cur, 123.4)))
+    phi, d = got[0]
+    assert abs(dang(phi, 123.4)) <= 1.0
+    assert np.hypot(*(d - d_true)) < 100.0
 
 
 def test_array_rolled_profiles_shift_rotation_by_the_roll():

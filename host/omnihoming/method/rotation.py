@@ -11,8 +11,9 @@ frame, φ = h_c − h_t (counter-clockwise, degrees, [0, 360)). No heading senso
    on one cell only near the true φ and translation, so the vote is not biased by parallax (a
    compass that correlates the profiles is). Features alone suffice (a file may hold only those).
 2. **Joint fit in each basin.** The current features are turned by the candidate, matched as for an
-   aligned pair (``match.match``), and (φ, C − T) are fitted together over the matched pairs:
-   each pair says r_t·u(θ_t) − r_c·u(θ_c + φ) = C − T, with the pair's covariance from its fuzzy
+   aligned pair (``match.match``) but guided by the vote's C − T for that basin, and (φ, C − T)
+   are fitted together over the matched pairs: each pair says
+   r_t·u(θ_t) − r_c·u(θ_c + φ) = C − T, with the pair's covariance from its fuzzy
    spreads (as in robust fusion), iteratively reweighted with Tukey's biweight (cut-off annealed
    from wide to ``robust_c``). Bearings are precise to ~0.05°, ranges to centimetres: the
    covariance weighs them so. Then matching (guided by the fitted C − T) and fit run once more at
@@ -208,17 +209,28 @@ def _hough_peaks(tgt, cur, cfg):
     votes = np.bincount(flat, minlength=k_phi * side * side).reshape(k_phi, side, side)
     box = votes[:, :-2, :] + votes[:, 1:-1, :] + votes[:, 2:, :]
     box = box[:, :, :-2] + box[:, :, 1:-1] + box[:, :, 2:]
-    score = box.reshape(k_phi, -1).max(axis=1).astype(float)
+    flat_box = box.reshape(k_phi, -1)
+    best = flat_box.argmax(axis=1)
+    score = flat_box[np.arange(k_phi), best].astype(float)
     # a landmark's pairs straddle two φ steps: the neighbours' votes count half
     score = score + 0.5 * (np.roll(score, 1) + np.roll(score, -1))
-    return _peaks(score, 360.0 / k_phi, cfg.rot_max_basins, cfg.rot_peak_sep_deg)
+    out = []
+    for phi, s in _peaks(score, 360.0 / k_phi, cfg.rot_max_basins, cfg.rot_peak_sep_deg):
+        # the peak's translation: the geometric median of the votes in its 3×3 cells (box index
+        # b sums the cells b, b + 1, b + 2)
+        k = int(round(phi * k_phi / 360.0)) % k_phi
+        bx, by = divmod(int(best[k]), side - 2)
+        near = (np.abs(ix[k] - bx - 1) <= 1) & (np.abs(iy[k] - by - 1) <= 1) & inside[k]
+        vec = np.stack([px - rc * np.cos(a[k]), py - rc * np.sin(a[k])], axis=1)[near]
+        out.append((phi, s, geometric_median(vec) if len(vec) else None))
+    return out
 
 
 def basins(tgt, cur, cfg=DEFAULT):
-    """Candidate φ values (degrees) from the (φ, C − T) vote, strongest first; a basin far weaker
-    than the best (below ``rot_basin_min_score`` of its vote) cannot end up nearly as good, so it
-    is not fitted."""
-    return [p for p, s in _hough_peaks(tgt, cur, cfg) if s >= cfg.rot_basin_min_score]
+    """Candidate (φ in degrees, C − T in mm) from the (φ, C − T) vote, strongest first; a basin far
+    weaker than the best (below ``rot_basin_min_score`` of its vote) cannot end up nearly as good,
+    so it is not fitted."""
+    return [(p, d) for p, s, d in _hough_peaks(tgt, cur, cfg) if s >= cfg.rot_basin_min_score]
 
 
 # --- 2. the joint fit ----------------------------------------------------------------------------
@@ -332,11 +344,14 @@ def estimate(target, current, cfg=DEFAULT, target_scan=None, current_scan=None):
         return Rotation(None, None, False, "no feature of the current scan matches any of the target's (edge sign, gradient,"
                         " intensities)",
                         candidates=0)
-    starts = [(phi0 + off) % 360.0 for phi0 in cands[:cfg.rot_max_basins]
+    starts = [((phi0 + off) % 360.0, d0) for phi0, d0 in cands[:cfg.rot_max_basins]
               for off in cfg.rot_basin_offsets_deg]
+    # The first match in each basin is guided by the vote's own C − T for it: in a scene with few
+    # common landmarks matching's vote alone can settle on another cell (a wrong pair set, and the
+    # fit then drifts to a wrong φ although the basin was the right one)
     fits = []
-    for phi0 in starts:
-        got = _fit_at(target, current, phi0, cfg)
+    for phi0, d0 in starts:
+        got = _fit_at(target, current, phi0, cfg, guide_mm=d0)
         if got is not None:
             _merge(fits, got, cfg)
     # further rounds match again at each distinct fitted φ, guided by its fitted C − T (matching's
