@@ -109,6 +109,22 @@ def test_a_scan_rendered_at_a_heading_is_solved_with_that_rotation():
     assert abs(dang(sol.home_heading_deg, 244.0 + 180.0 - 90.0)) < 2.0
 
 
+def test_the_pose_check_moves_each_range_profile_into_the_others_pose():
+    # A scan against itself rolled by k whole degrees (its range samples k bins on) at the pose
+    # (φ = k, C − T = 0): every echo lands in its own bin with its own range, so all agree (1, exact);
+    # across the default experiment (67 cm at 244°, current turned by 90°) the true pose explains the
+    # profiles better than the same translation with φ off by 30° or the translation reversed.
+    sp = scenes.default_world_pair(noise_seed=1)
+    for k in (0, 37, 359):
+        same = rotation._pose_evidence(sp.target, scenes.rolled_scan(sp.target, k), rotation.DEFAULT)
+        assert same(float(k), np.zeros(2)) == 1.0
+    pose = (sp.current.meta["pose"]["x_mm"], sp.current.meta["pose"]["y_mm"])
+    cur = scenes.scan_at(sp.world, pose, sp.current.meta["noise_seed"], heading_deg=90.0)
+    at = rotation._pose_evidence(sp.target, cur, rotation.DEFAULT)
+    d = 670.0 * np.array([math.cos(math.radians(244.0)), math.sin(math.radians(244.0))])
+    assert at(90.0, d) > max(at(60.0, d), at(120.0, d), at(90.0, -d))
+
+
 def _corridor_world():
     """A 6 × 1.6 m corridor, point-symmetric about its middle (3000, 800): each wall's panels
     repeat on the opposite wall run the other way, so the view from the middle turned by 180° is

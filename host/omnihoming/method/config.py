@@ -147,6 +147,16 @@ class MethodConfig:
     #: Among near-tied φ, one whose profiles' correlation (intensity + range coefficients, each in
     #: [−1, 1]) beats every other tied one's by this much is taken; otherwise φ is ambiguous.
     rot_profile_margin: float = 0.05
+    #: The pose check (range profiles moved into each other's pose, parallax included): two echoes
+    #: agree within this log-range difference; the vote's peaks beyond the strongest few whose
+    #: pose the profiles confirm best are fitted too, this many; and a distinct fit keeping at
+    #: least rot_pose_support × the best's pairs wins when its agreement is at least
+    #: rot_pose_ratio × the best's + rot_pose_margin (chosen on the calibration seeds).
+    rot_pose_tol: float = 0.1
+    rot_pose_basins: int = 2
+    rot_pose_support: float = 0.5
+    rot_pose_ratio: float = 1.5
+    rot_pose_margin: float = 0.05
     #: σ_φ = this × the joint fit's σ (χ²-scaled): calibrated so that 95 % of the calibration
     #: scenes' rotation errors lie within 2σ_φ (at 1.0 the 95th percentile of |error| / σ was 3.4;
     #: docs/ROTATION.md).

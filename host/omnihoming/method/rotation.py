@@ -29,6 +29,7 @@ frame, φ = h_c − h_t (counter-clockwise, degrees, [0, 360)). No heading senso
 and ``rot_sigma_scale``); ``solve`` adds it to every θ_c's spread.
 """
 
+import dataclasses
 import math
 from dataclasses import dataclass
 
@@ -336,15 +337,72 @@ def _merge(fits, got, cfg):
 # --- 3. the choice -------------------------------------------------------------------------------
 
 
+def _sonar_points(scan):
+    """The scan's sonar echoes: (ranges, points in its own frame (mm), has-echo mask), or None."""
+    if scan is None or getattr(scan, "ranges_mm", None) is None:
+        return None
+    r = np.asarray(scan.ranges_mm, float)
+    th = np.radians(np.arange(len(r)) * scan.range_step_deg)
+    return r, np.stack([r * np.cos(th), r * np.sin(th)], axis=1), (r > 0) & (r < scan.max_mm)
+
+
+def _moved_agreement(src, dst, phi_deg, d_mm, into_current, tol):
+    """Share of ``dst``'s echoes that ``src``'s echoes, moved by the pose (φ, C − T = d) and seen
+    from ``dst``'s place (the nearest per bin: occlusion), predict within ``tol`` in log range."""
+    r_d, _p, ok_d = dst
+    if not ok_d.any():
+        return 0.0
+    c, s_ = math.cos(math.radians(phi_deg)), math.sin(math.radians(phi_deg))
+    p = src[1][src[2]]
+    if into_current:  # target points into the current frame: subtract d, turn by −φ
+        q = p - d_mm
+        q = np.stack([c * q[:, 0] + s_ * q[:, 1], c * q[:, 1] - s_ * q[:, 0]], axis=1)
+    else:  # current points into the target frame: turn by φ, add d
+        q = np.stack([c * p[:, 0] - s_ * p[:, 1], s_ * p[:, 0] + c * p[:, 1]], axis=1) + d_mm
+    n = len(r_d)
+    k = np.round(np.arctan2(q[:, 1], q[:, 0]) * (n / (2.0 * math.pi))).astype(int) % n
+    pred = np.full(n, np.inf)
+    np.minimum.at(pred, k, np.hypot(q[:, 0], q[:, 1]))
+    m = ok_d & np.isfinite(pred)
+    return float(np.sum(np.abs(np.log(pred[m] / r_d[m])) < tol)) / float(ok_d.sum())
+
+
+def _pose_evidence(target_scan, current_scan, cfg):
+    """(φ, C − T) ↦ how well the two range profiles agree once each is moved into the other's pose
+    (parallax included, unlike the profiles' correlation), in [0, 1]; None without profiles."""
+    t, c = _sonar_points(target_scan), _sonar_points(current_scan)
+    if t is None or c is None:
+        return None
+
+    def at(phi, d):
+        if d is None:
+            return 0.0
+        return 0.5 * (_moved_agreement(t, c, phi, d, True, cfg.rot_pose_tol)
+                      + _moved_agreement(c, t, phi, d, False, cfg.rot_pose_tol))
+
+    return at
+
+
 def estimate(target, current, cfg=DEFAULT, target_scan=None, current_scan=None):
     """φ from two scans' feature arrays (``match.feature_arrays`` dicts); the ``Scan`` objects, when
     given, add their profiles' evidence. → ``Rotation``."""
-    cands = basins(target, current, cfg)
+    # one vote, its strongest peaks the basins (``basins``), and for weak scenes — where the true
+    # basin can rank below the strongest few by votes — the other peaks whose pose the range
+    # profiles confirm best
+    pose_ev = _pose_evidence(target_scan, current_scan, cfg)
+    n_more = cfg.rot_max_basins * (6 if pose_ev is not None and cfg.rot_pose_basins > 0 else 1)
+    peaks = _hough_peaks(target, current, dataclasses.replace(cfg, rot_max_basins=n_more))
+    cands = [(p, d) for p, s_, d in peaks[:cfg.rot_max_basins] if s_ >= cfg.rot_basin_min_score]
+    if pose_ev is not None and cands and cfg.rot_pose_basins > 0:
+        rest = [(pose_ev(p, d), p, d) for p, s_, d in peaks[cfg.rot_max_basins:]
+                if all(abs(wrap180(p - q)) >= cfg.rot_peak_sep_deg for q, _d in cands)]
+        rest.sort(key=lambda x: -x[0])
+        cands = cands + [(p, d) for _s, p, d in rest[:cfg.rot_pose_basins]]
     if not cands:
         return Rotation(None, None, False, "no feature of the current scan matches any of the target's (edge sign, gradient,"
                         " intensities)",
                         candidates=0)
-    starts = [((phi0 + off) % 360.0, d0) for phi0, d0 in cands[:cfg.rot_max_basins]
+    starts = [((phi0 + off) % 360.0, d0) for phi0, d0 in cands
               for off in cfg.rot_basin_offsets_deg]
     # The first match in each basin is guided by the vote's own C − T for it: in a scene with few
     # common landmarks matching's vote alone can settle on another cell (a wrong pair set, and the
@@ -362,7 +420,7 @@ def estimate(target, current, cfg=DEFAULT, target_scan=None, current_scan=None):
             got = _fit_at(target, current, phi, cfg, guide_mm=fit["d_mm"])
             if got is not None:
                 _merge(fits, got, cfg)
-    n_tried = min(len(cands), cfg.rot_max_basins)
+    n_tried = len(cands)
     if not fits:
         return Rotation(None, None, False, "too few matched pairs to fix the rotation",
                         candidates=n_tried)
@@ -379,6 +437,17 @@ def estimate(target, current, cfg=DEFAULT, target_scan=None, current_scan=None):
             fits = [scored[0]] + [f for f in fits if f is not scored[0]]
             fits = [fits[0]] + [f for f in fits[1:] if f[1]["support"] < cfg.rot_ambiguity_ratio * top
                                 or abs(wrap180(f[0] - fits[0][0])) <= cfg.rot_distinct_deg]
+    decided = False
+    if pose_ev is not None and len(fits) > 1:
+        score0 = pose_ev(fits[0][0], fits[0][1]["d_mm"])
+        rivals = [(pose_ev(f[0], f[1]["d_mm"]), f) for f in fits[1:]
+                  if f[1]["support"] >= cfg.rot_pose_support * top
+                  and abs(wrap180(f[0] - fits[0][0])) > cfg.rot_distinct_deg]
+        if rivals:
+            best_s, best_f = max(rivals, key=lambda x: x[0])
+            if best_s >= cfg.rot_pose_ratio * score0 + cfg.rot_pose_margin:
+                fits = [best_f] + [f for f in fits if f is not best_f]
+                decided = True
     phi, fit, pairs = fits[0]
     alt = next((f for f in fits[1:] if abs(wrap180(f[0] - phi)) > cfg.rot_distinct_deg), None)
     alt_deg = alt[0] if alt else None
@@ -391,7 +460,7 @@ def estimate(target, current, cfg=DEFAULT, target_scan=None, current_scan=None):
         rot.fixed = False
         rot.reason = ("only %.1f consistent matched pair(s): too few to fix the rotation"
                       % fit["support"])
-    elif alt is not None and alt_support >= cfg.rot_ambiguity_ratio * top:
+    elif not decided and alt is not None and alt_support >= cfg.rot_ambiguity_ratio * top:
         rot.fixed = False
         rot.reason = ("two rotations fit about equally well (%.1f° with %.1f pairs, %.1f° with %.1f):"
                       " the scans cannot fix the rotation (a symmetric place?)"
