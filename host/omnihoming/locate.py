@@ -9,14 +9,16 @@
    place, log(1 + N / places that feature finds) (rare appearances weigh more), over √(n_query·n_place).
    One pass of integer numpy over all the library's features (docs/LOCATE.md: why, and figures).
 2. **Rotation histogram** (the bag's best ``POOL``): the most pairs alike in appearance that share
-   one rotation within ±``TURN_WINDOW_DEG`` (``rotation_histograms``) orders the pool.
+   one rotation within ±``TURN_WINDOW_DEG`` (``rotation_histograms``), over √(the place's
+   features), orders the pool.
 3. **Rotation vote** (the best ``SHORTLIST``): pairs alike in appearance vote, over rotations φ in
    ``HOUGH_STEP_DEG`` steps, for the vector C − T they imply (eq. 2.1); the peak gives φ and the
    ``votes`` that agree, and a robust least-squares fit on those pairs refines φ.
 4. **Verification** (the best ``top`` by votes): the full solve (``HOMING_MODE``) of the query,
    turned by φ, against the place (``verify``). A place is held when both counts of consistent pairs
-   — the vote's and the solve's ``pairs_used`` — reach ``NEAR_MIN_PAIRS``; ``near`` is the nearest
-   held place inside the method's working range (``NEAR_MAX_MM``), else null with the reason.
+   — the vote's and the solve's ``pairs_used`` — reach ``NEAR_MIN_PAIRS``; of the held places
+   inside the method's working range (``NEAR_MAX_MM``) with at least ``NEAR_FIRM_FRACTION`` of the
+   best one's support, ``near`` is the nearest; else null with the reason.
 
 Angles: ``rotation_deg`` is φ (a bearing θ here is θ + φ in the place's frame); ``alpha_deg`` the
 bearing from the place to here in the place's frame; ``home_heading_deg`` = α + 180° − φ the
@@ -29,14 +31,15 @@ import time
 import numpy as np
 
 from omnihoming.errors import EXIT_NOT_ARRIVED, HomingError
+from omnihoming.method import rotation
 from omnihoming.method import signature as sg
 from omnihoming.method.config import DEFAULT
-from omnihoming.method.match import match
+from omnihoming.method.match import _admissible
 from omnihoming.method.solve import solve
 
 #: Places taken from the bag ranking to the rotation histogram, and from that to the rotation vote.
-POOL = 100
-SHORTLIST = 16
+POOL = 400
+SHORTLIST = 32
 #: Half-width (degrees) of the rotation histogram's window: parallax of 0.1–0.8 m moves a
 #: landmark's bearing difference by up to about this much.
 TURN_WINDOW_DEG = 15
@@ -44,10 +47,15 @@ TURN_WINDOW_DEG = 15
 DEFAULT_TOP = 5
 #: The solver mode of verification (robust: a mismatched pair gets weight 0 instead of pulling).
 HOMING_MODE = "robust"
+#: σ (degrees) of the vote's φ, given to verification's solve: the fit is good to a few tenths of
+#: a degree, and every bearing of the turned scan carries that error.
+VERIFY_PHI_SIGMA_DEG = 0.5
 #: A place is near with at least this many consistent pairs ...
 NEAR_MIN_PAIRS = 7
-#: ... at most this far (the method's working range, baselines up to 1.5 m).
+#: ... at most this far (the method's working range, baselines up to 1.5 m); of the held places
+#: with at least this fraction of the best one's support, the nearest is ``near``.
 NEAR_MAX_MM = 1500.0
+NEAR_FIRM_FRACTION = 0.6
 
 
 def bag_scores(q_codes, lib_cells, starts, ends):
@@ -96,16 +104,10 @@ HOUGH_EPS = 1.2
 
 
 def appearance_pairs(cur, tgt, cfg=DEFAULT, eps=HOUGH_EPS):
-    """(current, target) index arrays of the pairs alike in appearance (match's steps 2–3 and the
-    range limits of steps 1 and 5, with ε = ``eps``), whatever their bearings."""
-    g_c, g_t = cur["g"][:, None], tgt["g"][None, :]
-    ok = (np.abs(g_c - g_t) < cfg.match_delta_g) & (g_c * g_t > 0)
-    ok &= ((cur["r_mm"] > 0) & (cur["r_mm"] < cfg.match_r_max_mm))[:, None]
-    ok &= ((tgt["r_mm"] > 0) & (tgt["r_mm"] < cfg.match_r_max_mm))[None, :]
-    cost = (np.abs(cur["r_mm"][:, None] - tgt["r_mm"][None, :]) / cfg.match_r_scale_mm
-            + np.abs(cur["i_l"][:, None] - tgt["i_l"][None, :])
-            + np.abs(cur["i_r"][:, None] - tgt["i_r"][None, :]))
-    ok &= cost < eps
+    """(current, target) index arrays of the pairs alike in appearance: matching's admissibility
+    (``match._admissible``: steps 2–3 and the range limits of steps 1 and 5) with ε = ``eps`` and
+    bearings ignored (any heading)."""
+    ok, _dtheta = _admissible(cur, tgt, cfg.replace(match_dtheta_max_deg=180.0, match_epsilon=eps))
     return np.nonzero(ok)
 
 
@@ -232,19 +234,18 @@ def _fit_rotation(px, py, qx, qy, phi_deg, iters=4):
     return math.degrees(phi) % 360.0
 
 
-def _turned(arrays, phi_deg):
-    out = dict(arrays)
-    out["theta_deg"] = (arrays["theta_deg"] + phi_deg) % 360.0
-    return out
-
-
 def verify(place_arrays, query_arrays, phi_deg, cfg=DEFAULT):
-    """The full solve of the query against one place, its features turned by φ into the place's
-    frame: (solution, matched pairs). The one place where locating calls the method: a solve that
-    estimates φ itself replaces the body of this function."""
-    cur = _turned(query_arrays, phi_deg)
-    pairs = match(cur, place_arrays, cfg)
-    return solve(place_arrays, cur, HOMING_MODE, cfg=cfg, pairs=pairs, details=False), pairs
+    """The full solve of the query against one place at the vote's rotation φ (σ
+    ``VERIFY_PHI_SIGMA_DEG``, which solve adds to the turned bearings' spreads):
+    (solution, matched pairs)."""
+    sol = solve(place_arrays, query_arrays, HOMING_MODE, cfg=cfg, details=False,
+                rotation=rotation.given(phi_deg, VERIFY_PHI_SIGMA_DEG))
+    return sol, _matched(sol)
+
+
+def _matched(sol):
+    """The pair count of a solution (0 without an answer)."""
+    return int(sol.uncertainty.get("pairs_matched") or 0)
 
 
 def locate(lib, scan, top=DEFAULT_TOP, cfg=DEFAULT):
@@ -274,7 +275,9 @@ def locate(lib, scan, top=DEFAULT_TOP, cfg=DEFAULT):
     tables = lib.feature_tables([names[i] for i in pool])
     arrays = {i: sg.arrays_from_table(tables[names[i]]) for i in pool}
     turn = dict(zip(pool, rotation_histograms(q_arrays, [arrays[i] for i in pool], cfg)))
-    short = sorted(pool, key=lambda i: -turn[i][0])[:max(SHORTLIST, top)]
+    # the count over √(place's features): a place with many features gathers more chance pairs
+    rank = {i: turn[i][0] / math.sqrt(max(len(arrays[i]["theta_deg"]), 1)) for i in pool}
+    short = sorted(pool, key=lambda i: -rank[i])[:max(SHORTLIST, top)]
     ranked = []
     for i in short:
         count, centres, pairs = turn[i]
@@ -283,36 +286,40 @@ def locate(lib, scan, top=DEFAULT_TOP, cfg=DEFAULT):
     ranked.sort(key=lambda r: (-r[0], -r[1]))
     cands = []
     for votes, score, name, phi, p_arrays in ranked[:top]:
-        sol, _pairs = verify(p_arrays, q_arrays, phi, cfg)
+        sol, matched = verify(p_arrays, q_arrays, phi, cfg)
         used = int(sol.uncertainty["pairs_used"]) if sol.answerable else 0
         cands.append({
-            "name": name, "score": round(score, 4), "votes": int(votes), "pairs": used,
+            "name": name, "score": round(score, 4), "votes": int(votes), "matched": matched,
+            "pairs": used,
             # consistent pairs by both counts: the rotation vote's and the solve's
             "support": min(int(votes), used),
             "l_mm": _r(sol.l_mm), "alpha_deg": _r(sol.alpha_deg), "rotation_deg": _deg(phi),
-            "home_heading_deg": _deg(sol.alpha_deg + 180.0 - phi) if sol.alpha_deg is not None else None})
+            # a "here" answer has a distance but no bearing, so no heading home either
+            "home_heading_deg": _deg(sol.home_heading_deg)})
     cands.sort(key=lambda c: (-c["support"], -c["score"]))
     out["candidates"] = cands
     held = [c for c in cands if c["support"] >= NEAR_MIN_PAIRS]
     ok = [c for c in held if c["l_mm"] is not None and c["l_mm"] <= NEAR_MAX_MM]
     if ok:
-        out["near"] = min(ok, key=lambda c: c["l_mm"])["name"]
+        # of the places held about as firmly as the best (two in one room), the nearest
+        firm = [c for c in ok if c["support"] >= NEAR_FIRM_FRACTION * ok[0]["support"]]
+        out["near"] = min(firm, key=lambda c: c["l_mm"])["name"]
     elif held:
         out["reason"] = ("the best match, %r, is %.2f m away: beyond the method's working range "
                          "(%.1f m)" % (held[0]["name"], (held[0]["l_mm"] or 0.0) / 1000.0,
                                        NEAR_MAX_MM / 1000.0))
     else:
         best = cands[0] if cands else None
-        out["reason"] = ("no recorded place is near: the best candidate%s has %d consistent pairs "
-                         "(%d needed)" % (" (%r)" % best["name"] if best else "",
-                                          best["support"] if best else 0, NEAR_MIN_PAIRS))
+        out["reason"] = ("the best candidate%s has %d consistent pairs (%d needed)"
+                         % (" (%r)" % best["name"] if best else "",
+                            best["support"] if best else 0, NEAR_MIN_PAIRS))
     out["locate_ms"] = round(1e3 * (time.perf_counter() - t0), 2)
     return out
 
 
 def _deg(v):
-    """An angle rounded to 0.01° in [0, 360)."""
-    return round(float(v) % 360.0, 2) % 360.0
+    """An angle rounded to 0.01° in [0, 360) (None stays None: an answer without a direction)."""
+    return None if v is None else round(float(v) % 360.0, 2) % 360.0
 
 
 class NotNear(HomingError):
