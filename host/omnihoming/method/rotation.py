@@ -397,13 +397,16 @@ def estimate(target, current, cfg=DEFAULT, target_scan=None, current_scan=None):
         rest = [(pose_ev(p, d), p, d) for p, s_, d in peaks[cfg.rot_max_basins:]
                 if all(abs(wrap180(p - q)) >= cfg.rot_peak_sep_deg for q, _d in cands)]
         rest.sort(key=lambda x: -x[0])
-        cands = cands + [(p, d) for _s, p, d in rest[:cfg.rot_pose_basins]]
+        extra = [(p, d) for _s, p, d in rest[:cfg.rot_pose_basins]]
+    else:
+        extra = []
     if not cands:
         return Rotation(None, None, False, "no feature of the current scan matches any of the target's (edge sign, gradient,"
                         " intensities)",
                         candidates=0)
     starts = [((phi0 + off) % 360.0, d0) for phi0, d0 in cands
-              for off in cfg.rot_basin_offsets_deg]
+              for off in cfg.rot_basin_offsets_deg] + extra  # the extra ones from their centre only
+    cands = cands + extra
     # The first match in each basin is guided by the vote's own C − T for it: in a scene with few
     # common landmarks matching's vote alone can settle on another cell (a wrong pair set, and the
     # fit then drifts to a wrong φ although the basin was the right one)
