@@ -18,7 +18,11 @@ frame, φ = h_c − h_t (counter-clockwise, degrees, [0, 360)). No heading senso
    from wide to ``robust_c``). Bearings are precise to ~0.05°, ranges to centimetres: the
    covariance weighs them so. Then matching (guided by the fitted C − T) and fit run once more at
    the fitted φ; the better of the two rounds stays.
-3. **Choice.** The basin whose fit keeps the most consistent pairs (sum of biweights) wins. When
+   Where the scans carry range profiles, a pose check (each sonar profile moved into the other's
+   pose, parallax included) also picks ``rot_pose_basins`` of the vote's weaker peaks to fit.
+3. **Choice.** The basin whose fit keeps the most consistent pairs (sum of biweights) wins, unless
+   a distinct fit with at least ``rot_pose_support`` of its pairs passes the pose check clearly
+   better (``rot_pose_ratio``, ``rot_pose_margin``). When
    distinct basins (farther apart than ``rot_distinct_deg``) keep nearly as many
    (``rot_ambiguity_ratio``), the profiles decide if they can: the tied φ at which the intensity
    and range profiles correlate clearly best (by ``rot_profile_margin``). Otherwise the scans
