@@ -9,12 +9,16 @@ l ≈ 670 mm, i.e. l · 1e-4° in radians ≈ 1.2e-3 mm).
 """
 
 import json
+import math
+
+import numpy as np
 
 import pytest
 
 from omnihoming import fw  # noqa: F401  (registers omnihoming_fw)
 from omnihoming.evaluation import scenes
 from omnihoming.method import rotation
+from omnihoming.method.match import feature_arrays
 from omnihoming.method.solve import MODES, solve
 from omnihoming.report import turn_words
 from omnihoming.scanfile import Feature, Scan, save_scan
@@ -66,6 +70,19 @@ def test_every_mode_answers_a_turned_feature_pair_in_the_targets_frame(feature_p
         assert sol.rotation.sigma_deg > 0
 
 
+def test_the_vote_gives_each_basin_its_translation(feature_pair):
+    # The strongest basin of the (φ, C − T) vote is the true turn (within its 2° grid step) and
+    # carries the vote's C − T, which guides the basin's first match: within one vote cell (100 mm)
+    # of the truth (φ off by ≤ 1° moves a landmark 3 m away by ≤ 52 mm, plus the 15 mm noise).
+    tgt, cur = feature_pair
+    l_true, a_true = truth(T0, C0)
+    d_true = l_true * np.array([math.cos(math.radians(a_true)), math.sin(math.radians(a_true))])
+    got = rotation.basins(feature_arrays(tgt), feature_arrays(_turned(cur, 123.4)))
+    phi, d = got[0]
+    assert abs(dang(phi, 123.4)) <= 1.0
+    assert np.hypot(*(d - d_true)) < 100.0
+
+
 def test_array_rolled_profiles_shift_rotation_by_the_roll():
     # Raw profiles rolled by k whole degrees (10k intensity samples, k range samples): the edge code
     # sees the same circular signal, so its features turn by exactly k and so does φ.
@@ -90,6 +107,22 @@ def test_a_scan_rendered_at_a_heading_is_solved_with_that_rotation():
     assert abs(dang(sol.rotation_deg, 90.0)) < 0.2
     assert abs(sol.l_mm - 670.0) < 30.0 and abs(dang(sol.alpha_deg, 244.0)) < 2.0
     assert abs(dang(sol.home_heading_deg, 244.0 + 180.0 - 90.0)) < 2.0
+
+
+def test_the_pose_check_moves_each_range_profile_into_the_others_pose():
+    # A scan against itself rolled by k whole degrees (its range samples k bins on) at the pose
+    # (φ = k, C − T = 0): every echo lands in its own bin with its own range, so all agree (1, exact);
+    # across the default experiment (67 cm at 244°, current turned by 90°) the true pose explains the
+    # profiles better than the same translation with φ off by 30° or the translation reversed.
+    sp = scenes.default_world_pair(noise_seed=1)
+    for k in (0, 37, 359):
+        same = rotation._pose_evidence(sp.target, scenes.rolled_scan(sp.target, k), rotation.DEFAULT)
+        assert same(float(k), np.zeros(2)) == 1.0
+    pose = (sp.current.meta["pose"]["x_mm"], sp.current.meta["pose"]["y_mm"])
+    cur = scenes.scan_at(sp.world, pose, sp.current.meta["noise_seed"], heading_deg=90.0)
+    at = rotation._pose_evidence(sp.target, cur, rotation.DEFAULT)
+    d = 670.0 * np.array([math.cos(math.radians(244.0)), math.sin(math.radians(244.0))])
+    assert at(90.0, d) > max(at(60.0, d), at(120.0, d), at(90.0, -d))
 
 
 def _corridor_world():

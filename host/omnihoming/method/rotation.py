@@ -11,13 +11,18 @@ frame, φ = h_c − h_t (counter-clockwise, degrees, [0, 360)). No heading senso
    on one cell only near the true φ and translation, so the vote is not biased by parallax (a
    compass that correlates the profiles is). Features alone suffice (a file may hold only those).
 2. **Joint fit in each basin.** The current features are turned by the candidate, matched as for an
-   aligned pair (``match.match``), and (φ, C − T) are fitted together over the matched pairs:
-   each pair says r_t·u(θ_t) − r_c·u(θ_c + φ) = C − T, with the pair's covariance from its fuzzy
+   aligned pair (``match.match``) but guided by the vote's C − T for that basin, and (φ, C − T)
+   are fitted together over the matched pairs: each pair says
+   r_t·u(θ_t) − r_c·u(θ_c + φ) = C − T, with the pair's covariance from its fuzzy
    spreads (as in robust fusion), iteratively reweighted with Tukey's biweight (cut-off annealed
    from wide to ``robust_c``). Bearings are precise to ~0.05°, ranges to centimetres: the
    covariance weighs them so. Then matching (guided by the fitted C − T) and fit run once more at
    the fitted φ; the better of the two rounds stays.
-3. **Choice.** The basin whose fit keeps the most consistent pairs (sum of biweights) wins. When
+   Where the scans carry range profiles, a pose check (each sonar profile moved into the other's
+   pose, parallax included) also picks ``rot_pose_basins`` of the vote's weaker peaks to fit.
+3. **Choice.** The basin whose fit keeps the most consistent pairs (sum of biweights) wins, unless
+   a distinct fit with at least ``rot_pose_support`` of its pairs passes the pose check clearly
+   better (``rot_pose_ratio``, ``rot_pose_margin``). When
    distinct basins (farther apart than ``rot_distinct_deg``) keep nearly as many
    (``rot_ambiguity_ratio``), the profiles decide if they can: the tied φ at which the intensity
    and range profiles correlate clearly best (by ``rot_profile_margin``). Otherwise the scans
@@ -28,6 +33,7 @@ frame, φ = h_c − h_t (counter-clockwise, degrees, [0, 360)). No heading senso
 and ``rot_sigma_scale``); ``solve`` adds it to every θ_c's spread.
 """
 
+import dataclasses
 import math
 from dataclasses import dataclass
 
@@ -208,17 +214,28 @@ def _hough_peaks(tgt, cur, cfg):
     votes = np.bincount(flat, minlength=k_phi * side * side).reshape(k_phi, side, side)
     box = votes[:, :-2, :] + votes[:, 1:-1, :] + votes[:, 2:, :]
     box = box[:, :, :-2] + box[:, :, 1:-1] + box[:, :, 2:]
-    score = box.reshape(k_phi, -1).max(axis=1).astype(float)
+    flat_box = box.reshape(k_phi, -1)
+    best = flat_box.argmax(axis=1)
+    score = flat_box[np.arange(k_phi), best].astype(float)
     # a landmark's pairs straddle two φ steps: the neighbours' votes count half
     score = score + 0.5 * (np.roll(score, 1) + np.roll(score, -1))
-    return _peaks(score, 360.0 / k_phi, cfg.rot_max_basins, cfg.rot_peak_sep_deg)
+    out = []
+    for phi, s in _peaks(score, 360.0 / k_phi, cfg.rot_max_basins, cfg.rot_peak_sep_deg):
+        # the peak's translation: the geometric median of the votes in its 3×3 cells (box index
+        # b sums the cells b, b + 1, b + 2)
+        k = int(round(phi * k_phi / 360.0)) % k_phi
+        bx, by = divmod(int(best[k]), side - 2)
+        near = (np.abs(ix[k] - bx - 1) <= 1) & (np.abs(iy[k] - by - 1) <= 1) & inside[k]
+        vec = np.stack([px - rc * np.cos(a[k]), py - rc * np.sin(a[k])], axis=1)[near]
+        out.append((phi, s, geometric_median(vec) if len(vec) else None))
+    return out
 
 
 def basins(tgt, cur, cfg=DEFAULT):
-    """Candidate φ values (degrees) from the (φ, C − T) vote, strongest first; a basin far weaker
-    than the best (below ``rot_basin_min_score`` of its vote) cannot end up nearly as good, so it
-    is not fitted."""
-    return [p for p, s in _hough_peaks(tgt, cur, cfg) if s >= cfg.rot_basin_min_score]
+    """Candidate (φ in degrees, C − T in mm) from the (φ, C − T) vote, strongest first; a basin far
+    weaker than the best (below ``rot_basin_min_score`` of its vote) cannot end up nearly as good,
+    so it is not fitted."""
+    return [(p, d) for p, s, d in _hough_peaks(tgt, cur, cfg) if s >= cfg.rot_basin_min_score]
 
 
 # --- 2. the joint fit ----------------------------------------------------------------------------
@@ -324,19 +341,82 @@ def _merge(fits, got, cfg):
 # --- 3. the choice -------------------------------------------------------------------------------
 
 
+def _sonar_points(scan):
+    """The scan's sonar echoes: (ranges, points in its own frame (mm), has-echo mask), or None."""
+    if scan is None or getattr(scan, "ranges_mm", None) is None:
+        return None
+    r = np.asarray(scan.ranges_mm, float)
+    th = np.radians(np.arange(len(r)) * scan.range_step_deg)
+    return r, np.stack([r * np.cos(th), r * np.sin(th)], axis=1), (r > 0) & (r < scan.max_mm)
+
+
+def _moved_agreement(src, dst, phi_deg, d_mm, into_current, tol):
+    """Share of ``dst``'s echoes that ``src``'s echoes, moved by the pose (φ, C − T = d) and seen
+    from ``dst``'s place (the nearest per bin: occlusion), predict within ``tol`` in log range."""
+    r_d, _p, ok_d = dst
+    if not ok_d.any():
+        return 0.0
+    c, s_ = math.cos(math.radians(phi_deg)), math.sin(math.radians(phi_deg))
+    p = src[1][src[2]]
+    if into_current:  # target points into the current frame: subtract d, turn by −φ
+        q = p - d_mm
+        q = np.stack([c * q[:, 0] + s_ * q[:, 1], c * q[:, 1] - s_ * q[:, 0]], axis=1)
+    else:  # current points into the target frame: turn by φ, add d
+        q = np.stack([c * p[:, 0] - s_ * p[:, 1], s_ * p[:, 0] + c * p[:, 1]], axis=1) + d_mm
+    n = len(r_d)
+    k = np.round(np.arctan2(q[:, 1], q[:, 0]) * (n / (2.0 * math.pi))).astype(int) % n
+    pred = np.full(n, np.inf)
+    np.minimum.at(pred, k, np.hypot(q[:, 0], q[:, 1]))
+    m = ok_d & np.isfinite(pred)
+    return float(np.sum(np.abs(np.log(pred[m] / r_d[m])) < tol)) / float(ok_d.sum())
+
+
+def _pose_evidence(target_scan, current_scan, cfg):
+    """(φ, C − T) ↦ how well the two range profiles agree once each is moved into the other's pose
+    (parallax included, unlike the profiles' correlation), in [0, 1]; None without profiles."""
+    t, c = _sonar_points(target_scan), _sonar_points(current_scan)
+    if t is None or c is None:
+        return None
+
+    def at(phi, d):
+        if d is None:
+            return 0.0
+        return 0.5 * (_moved_agreement(t, c, phi, d, True, cfg.rot_pose_tol)
+                      + _moved_agreement(c, t, phi, d, False, cfg.rot_pose_tol))
+
+    return at
+
+
 def estimate(target, current, cfg=DEFAULT, target_scan=None, current_scan=None):
     """φ from two scans' feature arrays (``match.feature_arrays`` dicts); the ``Scan`` objects, when
     given, add their profiles' evidence. → ``Rotation``."""
-    cands = basins(target, current, cfg)
+    # one vote, its strongest peaks the basins (``basins``), and for weak scenes — where the true
+    # basin can rank below the strongest few by votes — the other peaks whose pose the range
+    # profiles confirm best
+    pose_ev = _pose_evidence(target_scan, current_scan, cfg)
+    n_more = cfg.rot_max_basins * (6 if pose_ev is not None and cfg.rot_pose_basins > 0 else 1)
+    peaks = _hough_peaks(target, current, dataclasses.replace(cfg, rot_max_basins=n_more))
+    cands = [(p, d) for p, s_, d in peaks[:cfg.rot_max_basins] if s_ >= cfg.rot_basin_min_score]
+    if pose_ev is not None and cands and cfg.rot_pose_basins > 0:
+        rest = [(pose_ev(p, d), p, d) for p, s_, d in peaks[cfg.rot_max_basins:]
+                if all(abs(wrap180(p - q)) >= cfg.rot_peak_sep_deg for q, _d in cands)]
+        rest.sort(key=lambda x: -x[0])
+        extra = [(p, d) for _s, p, d in rest[:cfg.rot_pose_basins]]
+    else:
+        extra = []
     if not cands:
         return Rotation(None, None, False, "no feature of the current scan matches any of the target's (edge sign, gradient,"
                         " intensities)",
                         candidates=0)
-    starts = [(phi0 + off) % 360.0 for phi0 in cands[:cfg.rot_max_basins]
-              for off in cfg.rot_basin_offsets_deg]
+    starts = [((phi0 + off) % 360.0, d0) for phi0, d0 in cands
+              for off in cfg.rot_basin_offsets_deg] + extra  # the extra ones from their centre only
+    cands = cands + extra
+    # The first match in each basin is guided by the vote's own C − T for it: in a scene with few
+    # common landmarks matching's vote alone can settle on another cell (a wrong pair set, and the
+    # fit then drifts to a wrong φ although the basin was the right one)
     fits = []
-    for phi0 in starts:
-        got = _fit_at(target, current, phi0, cfg)
+    for phi0, d0 in starts:
+        got = _fit_at(target, current, phi0, cfg, guide_mm=d0)
         if got is not None:
             _merge(fits, got, cfg)
     # further rounds match again at each distinct fitted φ, guided by its fitted C − T (matching's
@@ -347,7 +427,7 @@ def estimate(target, current, cfg=DEFAULT, target_scan=None, current_scan=None):
             got = _fit_at(target, current, phi, cfg, guide_mm=fit["d_mm"])
             if got is not None:
                 _merge(fits, got, cfg)
-    n_tried = min(len(cands), cfg.rot_max_basins)
+    n_tried = len(cands)
     if not fits:
         return Rotation(None, None, False, "too few matched pairs to fix the rotation",
                         candidates=n_tried)
@@ -364,6 +444,17 @@ def estimate(target, current, cfg=DEFAULT, target_scan=None, current_scan=None):
             fits = [scored[0]] + [f for f in fits if f is not scored[0]]
             fits = [fits[0]] + [f for f in fits[1:] if f[1]["support"] < cfg.rot_ambiguity_ratio * top
                                 or abs(wrap180(f[0] - fits[0][0])) <= cfg.rot_distinct_deg]
+    decided = False
+    if pose_ev is not None and len(fits) > 1:
+        score0 = pose_ev(fits[0][0], fits[0][1]["d_mm"])
+        rivals = [(pose_ev(f[0], f[1]["d_mm"]), f) for f in fits[1:]
+                  if f[1]["support"] >= cfg.rot_pose_support * top
+                  and abs(wrap180(f[0] - fits[0][0])) > cfg.rot_distinct_deg]
+        if rivals:
+            best_s, best_f = max(rivals, key=lambda x: x[0])
+            if best_s >= cfg.rot_pose_ratio * score0 + cfg.rot_pose_margin:
+                fits = [best_f] + [f for f in fits if f is not best_f]
+                decided = True
     phi, fit, pairs = fits[0]
     alt = next((f for f in fits[1:] if abs(wrap180(f[0] - phi)) > cfg.rot_distinct_deg), None)
     alt_deg = alt[0] if alt else None
@@ -376,7 +467,7 @@ def estimate(target, current, cfg=DEFAULT, target_scan=None, current_scan=None):
         rot.fixed = False
         rot.reason = ("only %.1f consistent matched pair(s): too few to fix the rotation"
                       % fit["support"])
-    elif alt is not None and alt_support >= cfg.rot_ambiguity_ratio * top:
+    elif not decided and alt is not None and alt_support >= cfg.rot_ambiguity_ratio * top:
         rot.fixed = False
         rot.reason = ("two rotations fit about equally well (%.1f° with %.1f pairs, %.1f° with %.1f):"
                       " the scans cannot fix the rotation (a symmetric place?)"
