@@ -64,10 +64,9 @@ print(json.dumps(out))
 """
 
 
-# Heap in use (after gc.collect) as the board boots and scans, step by step: what each module's code
-# and each part's buffers cost on this port (code lives in the heap on the unix port).
-_HEAP = """
-import gc, json
+# ``m(tag)`` in a firmware snippet: the heap in use after gc.collect, recorded against the last call
+# (the snippet imports gc and prints ``out``).
+_HEAP_PROBE = """
 out = []
 last = [0]
 def m(tag):
@@ -75,7 +74,13 @@ def m(tag):
     a = gc.mem_alloc()
     out.append((tag, a - last[0]))
     last[0] = a
-m("interpreter")
+"""
+
+# Heap in use (after gc.collect) as the board boots and scans, step by step: what each module's code
+# and each part's buffers cost on this port (code lives in the heap on the unix port).
+_HEAP = """
+import gc, json
+""" + _HEAP_PROBE + """m("interpreter")
 import wire
 m("wire code")
 import edges
@@ -350,14 +355,7 @@ from fakehw import FakeClock
 rp2.LOG_SIZE = 8
 clock = FakeClock()
 rp2.attach_clock(clock)
-out = []
-last = [0]
-def m(tag):
-    gc.collect()
-    a = gc.mem_alloc()
-    out.append((tag, a - last[0]))
-    last[0] = a
-m("fakes")
+''' + _HEAP_PROBE + r'''m("fakes")
 # the same fake objects the wiring will construct (pins, ADC, 2 state machines, 2 DMA channels):
 # native and static on the chip, Python objects here; their cost is taken off the wiring's figure
 @rp2.asm_pio(sideset_init=rp2.PIO.OUT_LOW)
