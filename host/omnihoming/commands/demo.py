@@ -61,7 +61,6 @@ def _output_dir(path):
 def run(args):
     import json
     import math
-    from pathlib import Path
 
     out = _output_dir(args.out)
     world_path = default_world()

@@ -17,8 +17,9 @@ from omnihoming.scanfile import load_scan
 
 def add_arguments(p):
     p.add_argument("--scan", metavar="FILE", help="an omniscan/1 file instead of scanning here")
-    p.add_argument("--top", metavar="K", type=int, default=None,
-                   help="places verified with the full solve (default: %d)" % DEFAULT_TOP)
+    p.add_argument("--top", metavar="K", type=_common.number("--top", lo=1, hi=100, integer=True),
+                   default=DEFAULT_TOP,
+                   help="places verified with the full solve, 1 to 100 (default: %d)" % DEFAULT_TOP)
     _common.add_board_and_library(p)
     p.add_argument("--json", action="store_true",
                    help='print {"near", "candidates", "searched", "locate_ms"} as JSON')
@@ -50,9 +51,7 @@ def sentence(answer):
 
 
 def run(args):
-    top = DEFAULT_TOP if args.top is None else args.top
-    if not 1 <= top <= 100:
-        raise BadInput("--top must be 1 to 100, got %d" % top)
+    top = args.top
     with _common.library(args, create=False) as lib:
         # open the library first: a missing or damaged one is refused before a scan is spent
         scan = current_scan(args)

@@ -5,7 +5,6 @@ so it stays quick with 10⁵ places: only the rows listed are read.
 """
 
 from omnihoming.commands import _common
-from omnihoming.errors import BadInput
 
 DEFAULT_LIMIT = 100
 
@@ -14,7 +13,8 @@ def add_arguments(p):
     _common.add_db(p)
     p.add_argument("--delete", metavar="NAME", action="append", default=[],
                    help="delete place NAME (may be repeated)")
-    p.add_argument("--limit", metavar="N", type=int, default=DEFAULT_LIMIT,
+    p.add_argument("--limit", metavar="N", type=_common.number("--limit", lo=0, integer=True),
+                   default=DEFAULT_LIMIT,
                    help="list at most N places (default: %d; 0: all)" % DEFAULT_LIMIT)
     p.add_argument("--json", action="store_true", help="print the list as JSON")
 
@@ -30,8 +30,6 @@ def _recorded(place):
 def run(args):
     import json
 
-    if args.limit < 0:
-        raise BadInput("--limit must be 0 (all) or a positive count, got %d" % args.limit)
     with _common.library(args, create=False) as lib:
         for name in args.delete:
             lib.delete(name)
