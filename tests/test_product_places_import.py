@@ -110,4 +110,6 @@ def test_places_lists_from_the_summaries_with_a_limit(tmp_path, capsys):
     out = json.loads(capsys.readouterr().out)
     assert out["count"] == 150 and [p["name"] for p in out["places"]] == ["p000", "p001", "p002"]
     assert [p["features"] for p in out["places"]] == [1, 2, 3]
-    assert main(["places", "--db", str(db), "--limit", "-1"]) == 2
+    with pytest.raises(SystemExit) as exit_:  # refused by the option parser, as every number is
+        main(["places", "--db", str(db), "--limit", "-1"])
+    assert exit_.value.code == 2 and "--limit: -1 is too small" in capsys.readouterr().err
