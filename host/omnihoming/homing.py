@@ -30,7 +30,7 @@ from dataclasses import dataclass, field
 
 from omnihoming.acquire import take_scan
 from omnihoming.errors import BadInput, DriveError
-from omnihoming.method.geometry import errors_vs_places
+from omnihoming.method.geometry import errors_vs_places, wrap180
 from omnihoming.method.solve import solve
 
 #: The solver mode for homing: ``robust`` (fuzzy pairs fused as vectors, outliers down-weighted)
@@ -130,7 +130,7 @@ def _pose_dict(pose):
 
 def turn_for(heading_deg):
     """The relative turn (degrees, ccw positive, in (−180, 180]) that faces ``heading_deg``."""
-    t = (float(heading_deg) + 180.0) % 360.0 - 180.0
+    t = wrap180(float(heading_deg))
     return 180.0 if t == -180.0 else t
 
 

@@ -30,7 +30,7 @@ def scan_true_rotation(target, current):
 
 def turn_words(turn_deg):
     """A relative turn in words: positive is counter-clockwise, i.e. left ("turn 35° left")."""
-    t = (turn_deg + 180.0) % 360.0 - 180.0
+    t = wrap180(float(turn_deg))
     if abs(t) < 0.5:
         return "no turn"
     if abs(abs(t) - 180.0) < 0.5:
