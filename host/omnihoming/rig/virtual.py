@@ -364,9 +364,13 @@ class VirtualBoard(Relay):
     def _log_boot_text(self, data):
         data = data[:self._boot_left]
         self._boot_left -= len(data)
-        if b"\x00" in data:  # frames: the service is up and answering, nothing to keep
+        end = data.find(b"\x00")
+        if end >= 0:
+            # frames from here on (the service answering, or the REPL echoing the host's frames):
+            # nothing more to keep, but what came before them in the same read is the boot text
+            # (a traceback and the REPL banner may share a read with the first echo)
             self._boot_left = 0
-            return
+            data = data[:end]
         self._log.write(data.replace(b"\r\n", b"\n"))
         self._log.flush()
 
