@@ -277,6 +277,13 @@ def exactness_report(n_random, rng, levels=(0.0, 0.3, 0.6, 0.9)):
     }
 
 
+def _best_ranges(points, s, pick):
+    """The (r_t, r_c) of ``points`` (per-box arrays) whose l² at sin²(Δ/2) = ``s`` ``pick``
+    (np.argmax / np.argmin) chooses, box by box."""
+    i = pick(np.stack([_l2(a, b, s) for a, b in points]), axis=0)
+    return np.choose(i, [a for a, _ in points]), np.choose(i, [b for _, b in points])
+
+
 def _place_delta(delta, tt_lo, tc_lo):
     """(θ_t, θ_c) in the box with θ_t − θ_c = delta, for delta in [θ_t,lo − θ_c,hi, θ_t,hi − θ_c,lo]."""
     tt = np.maximum(tt_lo, delta + tc_lo)
@@ -311,20 +318,14 @@ def cut_points(r_t, r_c, theta_t, theta_c, levels):
     out = {}
     # l max: the best r-corner at d_max.
     corners = [(rt_lo, rc_lo), (rt_lo, rc_hi), (rt_hi, rc_lo), (rt_hi, rc_hi)]
-    vals = np.stack([_l2(a, b, s_max) for a, b in corners])
-    i = np.argmax(vals, axis=0)
-    rts = np.choose(i, [a for a, _ in corners])
-    rcs = np.choose(i, [b for _, b in corners])
+    rts, rcs = _best_ranges(corners, s_max, np.argmax)
     tt, tc = _place_delta(d_max, tt_lo, tc_lo)
     out["l_hi"] = np.stack([rts, rcs, tt, tc], axis=-1)
     # l min: the best edge projection at d_min.
     c = 1.0 - 2.0 * s_min
     edges = [(rt_lo, np.clip(c * rt_lo, rc_lo, rc_hi)), (rt_hi, np.clip(c * rt_hi, rc_lo, rc_hi)),
              (np.clip(c * rc_lo, rt_lo, rt_hi), rc_lo), (np.clip(c * rc_hi, rt_lo, rt_hi), rc_hi)]
-    vals = np.stack([_l2(a, b, s_min) for a, b in edges])
-    i = np.argmin(vals, axis=0)
-    rts = np.choose(i, [a for a, _ in edges])
-    rcs = np.choose(i, [b for _, b in edges])
+    rts, rcs = _best_ranges(edges, s_min, np.argmin)
     tt, tc = _place_delta(d_min, tt_lo, tc_lo)
     out["l_lo"] = np.stack([rts, rcs, tt, tc], axis=-1)
 
