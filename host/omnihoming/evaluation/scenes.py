@@ -68,26 +68,48 @@ def scan_at(world_obj, pose_mm, noise_seed, name="", heading_deg=0.0):
                                "heading_deg": heading_cdeg / 100.0}})
 
 
+def room_pairs(room, limit=None, keep_world=False, min_baseline_mm=300.0, max_baseline_mm=1500.0):
+    """The ScenePairs of generated room ``room``: its PAIRS_PER_ROOM place pairs (fewer if its free
+    space holds fewer), the first ``limit`` of them if given, baselines uniform in
+    [min_baseline_mm, max_baseline_mm]."""
+    # random_scene keeps both places of a pair inside the walls and clear of every surface
+    d, places = random_scene(room, n_pairs=PAIRS_PER_ROOM, min_baseline_mm=min_baseline_mm,
+                             max_baseline_mm=max_baseline_mm)
+    w = world_mod.World.from_dict(d)
+    out = []
+    for k, (t, c) in enumerate(places[:limit]):
+        name = "room %d pair %d" % (room, k)
+        # Distinct noise streams per scan (a real sensor draws fresh noise every scan).
+        ts = scan_at(w, t, noise_seed=(room * 64 + 2 * k + 1) & 0x7FFFFFFF, name=name)
+        cs = scan_at(w, c, noise_seed=(room * 64 + 2 * k + 2) & 0x7FFFFFFF, name=name)
+        out.append(ScenePair(ts, cs, *truth_from_places(t, c), room, w if keep_world else None))
+    return out
+
+
 def generate_pairs(n, seed, keep_world=False, min_baseline_mm=300.0, max_baseline_mm=1500.0):
-    """``n`` ScenePairs from rooms ``seed``, ``seed + 1``, … (PAIRS_PER_ROOM place pairs each),
+    """``n`` ScenePairs from rooms ``seed``, ``seed + 1``, … (``room_pairs`` of each in turn),
     baselines uniform in [min_baseline_mm, max_baseline_mm] (default: local homing's 0.3–1.5 m, docs/METHOD.md)."""
     out = []
     room = seed
     while len(out) < n:
-        # random_scene keeps both places of a pair inside the walls and clear of every surface
-        d, places = random_scene(room, n_pairs=PAIRS_PER_ROOM, min_baseline_mm=min_baseline_mm,
-                                           max_baseline_mm=max_baseline_mm)
-        w = world_mod.World.from_dict(d)
-        for k, (t, c) in enumerate(places):
-            if len(out) >= n:
-                break
-            name = "room %d pair %d" % (room, k)
-            # Distinct noise streams per scan (a real sensor draws fresh noise every scan).
-            ts = scan_at(w, t, noise_seed=(room * 64 + 2 * k + 1) & 0x7FFFFFFF, name=name)
-            cs = scan_at(w, c, noise_seed=(room * 64 + 2 * k + 2) & 0x7FFFFFFF, name=name)
-            out.append(ScenePair(ts, cs, *truth_from_places(t, c), room, w if keep_world else None))
+        out.extend(room_pairs(room, n - len(out), keep_world, min_baseline_mm, max_baseline_mm))
         room += 1
     return out
+
+
+def turned_headings(n, seed):
+    """The headings (degrees, hundredths, uniform in [0, 360)) of ``turned_pairs(n, seed)``."""
+    rng = random.Random(seed)
+    return [rng.randrange(36000) / 100.0 for _ in range(n)]
+
+
+def turned_pair(sp, heading_deg):
+    """ScenePair ``sp`` (its world kept) with the current place scanned again at ``heading_deg``
+    (same noise stream), rendered by the simulator at that heading; the world is not kept."""
+    meta = sp.current.meta
+    pose = (meta["pose"]["x_mm"], meta["pose"]["y_mm"])
+    cs = scan_at(sp.world, pose, meta["noise_seed"], name=meta["scene"], heading_deg=heading_deg)
+    return ScenePair(sp.target, cs, sp.truth_l_mm, sp.truth_alpha_deg, sp.room_seed, None, heading_deg)
 
 
 def turned_pairs(n, seed, heading_seed=None, **kw):
@@ -95,15 +117,8 @@ def turned_pairs(n, seed, heading_seed=None, **kw):
     the current place is scanned at a heading uniform in [0, 360) (hundredths of a degree, drawn
     from ``heading_seed``, default ``seed``), rendered by the simulator at that heading; the target
     at heading 0. Same rooms, places and noise streams as the aligned pairs of that seed."""
-    rng = random.Random(seed if heading_seed is None else heading_seed)
-    out = []
-    for sp in generate_pairs(n, seed, keep_world=True, **kw):
-        h = rng.randrange(36000) / 100.0
-        meta = sp.current.meta
-        pose = (meta["pose"]["x_mm"], meta["pose"]["y_mm"])
-        cs = scan_at(sp.world, pose, meta["noise_seed"], name=meta["scene"], heading_deg=h)
-        out.append(ScenePair(sp.target, cs, sp.truth_l_mm, sp.truth_alpha_deg, sp.room_seed, None, h))
-    return out
+    headings = turned_headings(n, seed if heading_seed is None else heading_seed)
+    return [turned_pair(sp, h) for sp, h in zip(generate_pairs(n, seed, keep_world=True, **kw), headings)]
 
 
 def rolled_scan(scan, turn_deg):
