@@ -3,13 +3,18 @@
 Every module in this package that defines ``SECTION`` (a name) and ``run(quick) -> dict`` is one
 section of the report. ``quick`` asks for a shorter run (fewer repeats, smaller sets) for tests; the
 figures the README quotes come from a full run. Timings are medians over repeats; ratios are taken
-between figures measured in the same process.
+between figures measured in the same process. A section that also takes ``workers`` may run its
+CPU-bound, untimed work (the accuracy sets) in that many processes (``Pool``); its timings are
+taken when no worker is busy.
 """
 
 import importlib
+import multiprocessing
+import os
 import pkgutil
 import statistics
 import time
+from concurrent.futures import ProcessPoolExecutor
 
 
 def sections():
@@ -43,3 +48,56 @@ def median_time_s(fn, repeats=7, min_time_s=0.05, clock=time.perf_counter):
                 break
         per_call.append(elapsed / n)
     return statistics.median(per_call)
+
+
+def default_workers():
+    """Worker processes for the bench's CPU-bound work: the cores this process may run on."""
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except AttributeError:  # not on Linux
+        return max(1, os.cpu_count() or 1)
+
+
+class _Done:
+    """A call run in this process when its result is asked for (``Pool`` with one worker)."""
+
+    def __init__(self, fn, args):
+        self._call = (fn, args)
+
+    def result(self):
+        if self._call is not None:
+            fn, args = self._call
+            self._value, self._call = fn(*args), None
+        return self._value
+
+
+class Pool:
+    """Independent calls of module-level functions in ``workers`` processes, or in this process
+    when ``workers`` is 1. Results come back per call and in call order, so a computation whose calls
+    are deterministic gives the same figures with any number of workers (the test suite checks
+    the core section's). Leaving the ``with`` block waits for every worker to end."""
+
+    def __init__(self, workers):
+        self.workers = max(1, int(workers))
+        self._ex = None
+        if self.workers > 1:
+            methods = multiprocessing.get_all_start_methods()
+            ctx = multiprocessing.get_context("fork" if "fork" in methods else None)
+            self._ex = ProcessPoolExecutor(max_workers=self.workers, mp_context=ctx)
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        if self._ex is not None:
+            self._ex.shutdown(wait=True)
+        return False
+
+    def submit(self, fn, *args):
+        """A handle whose ``result()`` is ``fn(*args)``."""
+        return self._ex.submit(fn, *args) if self._ex is not None else _Done(fn, args)
+
+    def map(self, fn, items):
+        """``[fn(x) for x in items]``, the calls spread over the workers."""
+        futures = [self.submit(fn, x) for x in items]
+        return [f.result() for f in futures]

@@ -24,13 +24,19 @@
   fuzzy distance is biased upwards (the COA of an l̃ whose support reaches 0).
 * ``mismatch``: fuzzy and robust modes on pair sets with wrong matches (``mismatch_experiment``).
 * ``exactness``: worst gap between our cuts and the brute-force sup-min oracle (``evaluation.oracle``).
+* ``work``: how the figures were made: the accuracy sets are rendered and evaluated in ``workers``
+  processes (``homing bench --workers N``; the figures are the same with any N, as one serial
+  ``evaluate`` per set gives them), each pair rendered once (the turned set reuses the accuracy
+  set's target scans and renders only the turned current ones) and each rotation estimated once per
+  scan pair; ``render_s`` / ``evaluate_s``: the wall time of each stage. The ``speed`` figures are
+  timed afterwards, in this process, with no worker left running (``speed_s``).
 """
 
 import time
 
 import numpy as np
 
-from omnihoming.bench import median_time_s
+from omnihoming.bench import Pool, default_workers, median_time_s
 from omnihoming.evaluation import oracle, scenes
 from omnihoming.evaluation.evaluate import evaluate, pair_rotation, scored_answer, summarise
 from omnihoming.method.config import DEFAULT
@@ -50,6 +56,9 @@ SHORT_SEED = 30260
 #: a random heading), and of the array-rolled check.
 TURNED_PAIRS = 120
 ROLLED_PAIRS = 40
+#: Short-baseline pairs (30–300 mm) and random boxes of the exactness check.
+SHORT_PAIRS = 80
+EXACT_BOXES = 60
 
 
 def _timing_pair(scene_pairs, want=40):
@@ -158,51 +167,144 @@ def mismatch_experiment(scene_pairs, modes=("fuzzy", "robust"), cfg=None):
     return out, injected
 
 
-def _turned(pairs, quick):
-    """The turned-robot figures (see the module docstring) for the first of ``pairs``."""
-    n_turned = 12 if quick else TURNED_PAIRS
-    t0 = time.perf_counter()
-    turned = scenes.turned_pairs(n_turned, seed=BENCH_SEED)
-    gen_s = time.perf_counter() - t0
-    t0 = time.perf_counter()
-    out = summarise(evaluate(turned, baselines=False, compass=True))
-    out["pairs"] = len(turned)
-    out["generation_s"] = round(gen_s, 2)
-    out["evaluation_s"] = round(time.perf_counter() - t0, 2)
-    out["aligned_same_pairs"] = summarise(evaluate(pairs[:n_turned], modes=("fuzzy", "robust"),
-                                                   baselines=False))
-    # the same pairs' current scans turned by rolling the recorded arrays (whole degrees)
-    rng = np.random.default_rng(BENCH_SEED)
-    rolled = []
-    for sp in pairs[:4 if quick else ROLLED_PAIRS]:
-        k = int(rng.integers(0, 360))
-        rolled.append(scenes.ScenePair(sp.target, scenes.rolled_scan(sp.current, k), sp.truth_l_mm,
-                                       sp.truth_alpha_deg, sp.room_seed, None, float(k)))
-    out["rolled_arrays"] = summarise(evaluate(rolled, modes=("fuzzy", "robust"), baselines=False))
-    out["rolled_arrays"]["pairs"] = len(rolled)
+#: Scene pairs per evaluation task: small enough that the workers finish together.
+CHUNK = 4
+
+
+def _concat(parts):
+    """Per-method error lists of several ``evaluate`` (or ``mismatch_experiment``) results, in the
+    parts' order: what one call over all their pairs returns."""
+    out = {}
+    for errs in parts:
+        for m, e in errs.items():
+            row = out.setdefault(m, {key: [] for key in e})
+            for key, values in e.items():
+                row[key].extend(values)
     return out
 
 
-def run(quick, full=False):
-    n_pairs = 24 if quick else 240
+def _rendered(pool, n, seed, min_baseline_mm=300.0, max_baseline_mm=1500.0):
+    """``scenes.generate_pairs(n, seed, keep_world=True, …)``, its rooms rendered by the pool."""
+    out = []
+    room = seed
+    while len(out) < n:
+        rooms = range(room, room + -(-(n - len(out)) // scenes.PAIRS_PER_ROOM))
+        for got in pool.map(_render_room, [(r, min_baseline_mm, max_baseline_mm) for r in rooms]):
+            out.extend(got)
+        room = rooms.stop
+    return out[:n]
+
+
+def _render_room(args):
+    room, min_baseline_mm, max_baseline_mm = args
+    return scenes.room_pairs(room, keep_world=True, min_baseline_mm=min_baseline_mm,
+                             max_baseline_mm=max_baseline_mm)
+
+
+def _task(job):
+    """One evaluation task (run in a worker): (kind, items, n_aligned) -> that kind's error lists.
+
+    An accuracy task also evaluates its first ``n_aligned`` pairs in fuzzy and robust mode alone
+    (the turned figures' aligned twins), on the rotation already estimated for those pairs.
+    """
+    kind, items, n_aligned = job
+    if kind == "accuracy":
+        aligned = evaluate(items[:n_aligned], modes=("fuzzy", "robust"), baselines=False)
+        return evaluate(items, compass=True), mismatch_experiment(items), aligned
+    if kind == "turned":
+        return evaluate([scenes.turned_pair(sp, h) for sp, h in items], baselines=False,
+                        compass=True)
+    if kind == "rolled":
+        rolled = [scenes.ScenePair(sp.target, scenes.rolled_scan(sp.current, k), sp.truth_l_mm,
+                                   sp.truth_alpha_deg, sp.room_seed, None, float(k))
+                  for sp, k in items]
+        return evaluate(rolled, modes=("fuzzy", "robust"), baselines=False)
+    if kind == "short":
+        return evaluate(items, baselines=False)
+    raise ValueError(kind)
+
+
+def _exactness(n, seed):
+    return oracle.exactness_report(n, np.random.default_rng(seed))
+
+
+def _chunks(kind, items, n_aligned=0):
+    """Tasks of ``CHUNK`` items each; ``n_aligned``: how many of the first items are also evaluated
+    as the turned figures' aligned twins."""
+    return [(kind, items[i:i + CHUNK], max(0, min(CHUNK, n_aligned - i)))
+            for i in range(0, len(items), CHUNK)]
+
+
+def _light(sp):
+    """``sp`` without its world (what the parent keeps of a rendered pair)."""
+    return scenes.ScenePair(sp.target, sp.current, sp.truth_l_mm, sp.truth_alpha_deg, sp.room_seed,
+                            None, sp.truth_rotation_deg)
+
+
+def accuracy_figures(n_pairs, n_turned, n_rolled, n_short, n_exact, workers):
+    """Every accuracy figure of the section (everything but ``speed``), and the pairs (worlds
+    dropped) for the speed figures.
+
+    The scene sets are rendered and evaluated in ``workers`` processes: rooms, then chunks of
+    ``CHUNK`` pairs, each a call of its own whose errors depend on its pairs only; the errors are
+    put back together in pair order, so the figures are those of one serial ``evaluate`` per set.
+    """
     t0 = time.perf_counter()
-    pairs = scenes.generate_pairs(n_pairs, seed=BENCH_SEED)
-    gen_s = time.perf_counter() - t0
-    report = {"speed": _speed(_timing_pair(pairs), quick, full)}
-    acc = summarise(evaluate(pairs, compass=True))
+    with Pool(workers) as pool:
+        exact = pool.submit(_exactness, n_exact, 4)
+        pairs = _rendered(pool, n_pairs, BENCH_SEED)
+        short = _rendered(pool, n_short, SHORT_SEED, 30.0, 300.0)
+        render_s = time.perf_counter() - t0
+        headings = scenes.turned_headings(n_turned, BENCH_SEED)
+        rng = np.random.default_rng(BENCH_SEED)
+        rolls = [int(rng.integers(0, 360)) for _ in range(n_rolled)]
+        light = [_light(sp) for sp in pairs]
+        jobs = (_chunks("turned", list(zip(pairs[:n_turned], headings)))
+                + _chunks("accuracy", light, n_turned)
+                + _chunks("rolled", list(zip(light[:n_rolled], rolls)))
+                + _chunks("short", [_light(sp) for sp in short]))
+        results = pool.map(_task, jobs)
+        exactness = exact.result()
+    by_kind = {}
+    for (kind, _items, _n), result in zip(jobs, results):
+        by_kind.setdefault(kind, []).append(result)
+    acc_errs = _concat([errs for errs, _mis, _aligned in by_kind["accuracy"]])
+    report = {}
+    acc = summarise(acc_errs)
     acc["pairs"] = len(pairs)
     acc["seed"] = BENCH_SEED
-    acc["generation_s"] = round(gen_s, 2)
     report["accuracy"] = acc
-    report["turned"] = _turned(pairs, quick)
+    # The turned-robot figures: the first n_turned pairs, the current place scanned at a heading.
+    turned = summarise(_concat(by_kind["turned"]))
+    turned["pairs"] = n_turned
+    # ... beside the same pairs aligned (the accuracy set's first pairs)
+    turned["aligned_same_pairs"] = summarise(_concat([a for _e, _m, a in by_kind["accuracy"]]))
+    # ... and the same pairs' current scans turned by rolling the recorded arrays (whole degrees)
+    turned["rolled_arrays"] = summarise(_concat(by_kind["rolled"]))
+    turned["rolled_arrays"]["pairs"] = n_rolled
+    report["turned"] = turned
     # The last approach of a homing run: baselines 30–300 mm (outside the 0.3–1.5 m goal range).
-    short = scenes.generate_pairs(8 if quick else 80, seed=SHORT_SEED, min_baseline_mm=30.0,
-                                  max_baseline_mm=300.0)
-    report["short_baselines"] = summarise(evaluate(short, baselines=False))
+    report["short_baselines"] = summarise(_concat(by_kind["short"]))
     report["short_baselines"]["pairs"] = len(short)
-    mis, injected = mismatch_experiment(pairs)
-    report["mismatch"] = {name: summarise(e) for name, e in mis.items()}
-    report["mismatch"]["pairs_with_injected_mismatch"] = injected
-    rng = np.random.default_rng(4)
-    report["exactness"] = oracle.exactness_report(8 if quick else 60, rng)
+    mis = [m for _errs, (m, _n), _aligned in by_kind["accuracy"]]
+    report["mismatch"] = {name: summarise(_concat([m[name] for m in mis])) for name in mis[0]}
+    report["mismatch"]["pairs_with_injected_mismatch"] = sum(n for _e, (_m, n), _a in by_kind["accuracy"])
+    report["exactness"] = exactness
+    report["work"] = {"workers": max(1, int(workers)),
+                      "scans_rendered": 2 * (len(pairs) + len(short)) + n_turned,
+                      "render_s": round(render_s, 2),
+                      "evaluate_s": round(time.perf_counter() - t0 - render_s, 2)}
+    return report, light
+
+
+def run(quick, full=False, workers=None):
+    """The section's figures; the accuracy sets in ``workers`` processes (default: one per core),
+    the speed figures afterwards, in this process alone."""
+    workers = default_workers() if workers is None else workers
+    sizes = (24, 12, 4, 8, 8) if quick else (240, TURNED_PAIRS, ROLLED_PAIRS, SHORT_PAIRS, EXACT_BOXES)
+    figures, pairs = accuracy_figures(*sizes, workers=workers)
+    t0 = time.perf_counter()
+    report = {"speed": _speed(_timing_pair(pairs), quick, full)}
+    report.update(figures)
+    report["work"]["speed_s"] = round(time.perf_counter() - t0, 2)
     return report

@@ -1,11 +1,12 @@
-"""``homing bench [--json] [--only SECTION,...] [--quick] [--full]``."""
+"""``homing bench [--json] [--only SECTION,...] [--quick] [--full] [--workers N]``."""
 
 import inspect
 import json
 import sys
 import time
 
-from omnihoming.bench import sections
+from omnihoming.bench import default_workers, sections
+from omnihoming.commands import _common
 from omnihoming.errors import BadInput
 
 
@@ -18,6 +19,10 @@ def add_arguments(p):
     p.add_argument("--full", "--full-peers", dest="full", action="store_true",
                    help="every section at its full size: the slow peer (scikit-fuzzy) timed on more "
                         "pairs with its whole solve, 5 scans per fault level (several minutes more)")
+    p.add_argument("--workers", type=_common.number("--workers", lo=1, hi=64, integer=True),
+                   metavar="N", default=None,
+                   help="processes for the untimed accuracy work (default: one per core, %d here; "
+                        "1: all in this process; the figures are the same)" % default_workers())
 
 
 def _print_table(report):
@@ -54,8 +59,11 @@ def run(args):
         print("bench: %s ..." % name, file=sys.stderr)
         run_section = available[name].run
         kw = {}
-        if "full" in inspect.signature(run_section).parameters:
+        params = inspect.signature(run_section).parameters
+        if "full" in params:
             kw["full"] = args.full
+        if "workers" in params:
+            kw["workers"] = args.workers
         t0 = time.perf_counter()
         report[name] = run_section(quick=args.quick, **kw)
         print("bench: %s done in %.1f s" % (name, time.perf_counter() - t0), file=sys.stderr)
