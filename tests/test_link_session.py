@@ -408,8 +408,36 @@ def test_faults_bench_gives_the_ten_percent_line_one_scan_unless_full(monkeypatc
     monkeypatch.setattr(faults, "LEVELS", (0.05, 0.10))
     monkeypatch.setattr(faults, "_one", one)
     fig = faults.run(scans=3)
-    assert calls == [0.05] * 3 + [0.10]
+    assert sorted(calls) == [0.05] * 3 + [0.10]
     assert fig["levels"]["10%"]["scans"] == 1 and fig["levels"]["10%"]["failures"] == 1
     calls.clear()
     faults.run(scans=3, full=True)
-    assert calls == [0.05] * 3 + [0.10] * 3
+    assert sorted(calls) == [0.05] * 3 + [0.10] * 3
+
+
+def test_faults_bench_runs_clean_sessions_alone_and_damaged_ones_side_by_side(monkeypatch):
+    # The clean level's sessions (the reference scan and the clean times) run with nothing beside
+    # them; the damaged ones three at a time: a barrier of three would break (after 10 s) if they
+    # ran one after the other.
+    import threading
+
+    active, seen = [0], []
+    lock = threading.Lock()
+    barrier = threading.Barrier(3, timeout=10.0)
+
+    def one(flip, seed, _timeout_s):
+        with lock:
+            active[0] += 1
+            seen.append((flip, active[0]))
+        if flip > 0:
+            barrier.wait()
+        with lock:
+            active[0] -= 1
+        return None, "the link is bad", 0.1, {"to_host": {"bytes_in": 0}, "to_device": {"bytes_in": 0}}
+    monkeypatch.setattr(faults, "LEVELS", (0.0, 0.01, 0.02))
+    monkeypatch.setattr(faults, "_one", one)
+    fig = faults.run(scans=3, at_once=3)
+    assert [n for flip, n in seen if flip == 0.0] == [1, 1, 1]
+    assert max(n for flip, n in seen if flip > 0) == 3
+    assert fig["sessions_at_once"] == 3 and fig["sessions"] == 9
+    assert fig["levels"]["1%"]["failures"] == fig["levels"]["2%"]["failures"] == 3

@@ -15,12 +15,17 @@ At each damage level - a flip rate f and a drop rate f/2 per byte, both directio
 * failures: how many, the slowest one's time (a clear failure must come within a minute), and
   the first one's message.
 
-The clean level is measured in the same run. A plain run takes 3 scans per level and one at 10 %
-(``--full``: 5 everywhere); quick mode one scan per level, and 5 s of patience from 5 % up.
+The clean level is measured in the same run, its sessions one at a time with nothing beside them;
+the damaged-line sessions run ``SESSIONS_AT_ONCE`` side by side, the most damaged first (a session
+mostly waits on the line: ``cpu_s`` against ``wall_s`` says how little of the machine they used).
+A plain run takes 3 scans per level and one at 10 % (``--full``: 5 everywhere); quick mode one scan
+per level, and 5 s of patience from 5 % up.
 """
 
+import resource
 import statistics
 import time
+from concurrent.futures import ThreadPoolExecutor
 
 from omnihoming.errors import DeviceError
 from omnihoming.link.ports import first_contact
@@ -32,6 +37,10 @@ SECTION = "faults"
 
 LEVELS = (0.0, 0.001, 0.01, 0.02, 0.05, 0.10)
 PATIENCE_S = 20.0  # the session's own default: nothing new for this long is a failure
+#: Damaged-line sessions run side by side: each mostly waits for the line (a session uses a few
+#: per cent of a core: the ``cpu_s`` of a run against its ``wall_s``), so three share the
+#: machine without slowing each other.
+SESSIONS_AT_ONCE = 3
 
 
 def _label(flip):
@@ -68,25 +77,58 @@ def _median(values):
     return statistics.median(values) if values else None
 
 
-def run(quick=False, scans=None, full=False):
+def _cpu_s():
+    """CPU seconds of this process and its ended children (the boards) so far."""
+    own = resource.getrusage(resource.RUSAGE_SELF)
+    boards = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return own.ru_utime + own.ru_stime + boards.ru_utime + boards.ru_stime
+
+
+def _sessions(scans, quick, full):
+    """Every session of a run: [(flip, seed, patience_s)], level by level."""
+    out = []
+    for flip in LEVELS:
+        n_scans = scans if full or flip < 0.10 else 1
+        # quick: the lines that lose most frames give up after 5 s with nothing new
+        patience_s = 5.0 if quick and flip >= 0.05 else PATIENCE_S
+        out.extend((flip, 1 + k, patience_s) for k in range(n_scans))
+    return out
+
+
+def _run_sessions(sessions, at_once):
+    """{session: _one(*session)}: the clean ones first, one at a time, then the damaged ones
+    ``at_once`` at a time, the most damaged first (they wait longest)."""
+    results = {s: _one(*s) for s in sessions if s[0] == 0.0}
+    damaged = sorted((s for s in sessions if s[0] > 0.0), key=lambda s: -s[0])
+    with ThreadPoolExecutor(max_workers=max(1, at_once)) as ex:
+        for s, r in zip(damaged, ex.map(lambda s: _one(*s), damaged)):
+            results[s] = r
+    return results
+
+
+def run(quick=False, scans=None, full=False, at_once=SESSIONS_AT_ONCE):
     """``scans`` per level (default 3, the count the promise is checked with; 5 with ``full``, 1
     with ``quick``); the 10 % level, which mostly fails after its patience, gets one scan unless
-    ``full`` (a clear failure or a complete scan is what it shows)."""
+    ``full`` (a clear failure or a complete scan is what it shows). ``at_once``: damaged-line
+    sessions run side by side (1: one after the other)."""
     if scans is None:
         scans = 1 if quick else (5 if full else 3)
+    sessions = _sessions(scans, quick, full)
+    cpu0, t0 = _cpu_s(), time.perf_counter()
+    results = _run_sessions(sessions, at_once)
+    wall_s, cpu_s = time.perf_counter() - t0, _cpu_s() - cpu0
     reference = None
     clean_s = clean_bytes = None
     levels = {}
     for flip in LEVELS:
-        n_scans = scans if full or flip < 0.10 else 1
+        mine = [s for s in sessions if s[0] == flip]
+        n_scans = len(mine)
         times, line_bytes, resends, resend_frames, retries = [], [], [], [], []
         failure_s = []
         completed = wrong = wrong_scans = whole_first_pass = 0
         first_error = None
-        for k in range(n_scans):
-            # quick: the lines that lose most frames give up after 5 s with nothing new
-            patience_s = 5.0 if quick and flip >= 0.05 else PATIENCE_S
-            result, error, elapsed_s, c = _one(flip, 1 + k, patience_s)
+        for s in mine:
+            result, error, elapsed_s, c = results[s]
             if result is None:
                 first_error = first_error or error
                 failure_s.append(elapsed_s)
@@ -132,5 +174,9 @@ def run(quick=False, scans=None, full=False):
     return {"damage": "flip rate f and drop rate f/2 per byte, both directions; fresh board per "
                       "scan, compared with the clean first scan",
             "patience_s": PATIENCE_S,
+            "sessions_at_once": max(1, at_once),
+            "sessions": len(sessions),
+            "wall_s": round(wall_s, 2),
+            "cpu_s": round(cpu_s, 2),
             "reference_features": len(reference) if reference is not None else None,
             "levels": levels}
