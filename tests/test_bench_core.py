@@ -9,13 +9,15 @@ from omnihoming.evaluation import oracle, scenes
 from omnihoming.evaluation.evaluate import evaluate, summarise
 
 # 5 pairs: a whole room of 4 and one pair of the next (two accuracy tasks of core.CHUNK = 4 pairs,
-# the second one cut short); 2 of them turned, 1 rolled; 1 short-baseline pair; 1 oracle box.
+# the second one cut short); 2 of them turned, 1 rolled; 1 short-baseline pair; 1 oracle box; the
+# baselines on the first 3 pairs.
 SIZES = (5, 2, 1, 1, 1)
+N_BASE = 3
 
 
 @pytest.fixture(scope="module")
 def parallel():
-    return core.accuracy_figures(*SIZES, workers=2)
+    return core.accuracy_figures(*SIZES, workers=2, n_base=N_BASE)
 
 
 def test_parallel_figures_equal_one_serial_evaluation_per_set(parallel):
@@ -26,8 +28,10 @@ def test_parallel_figures_equal_one_serial_evaluation_per_set(parallel):
     assert [p.room_seed for p in pairs] == [core.BENCH_SEED] * 4 + [core.BENCH_SEED + 1]
 
     acc = dict(report["accuracy"])
-    assert (acc.pop("pairs"), acc.pop("seed")) == (n_pairs, core.BENCH_SEED)
-    assert acc == summarise(evaluate(serial, compass=True))
+    assert (acc.pop("pairs"), acc.pop("seed"), acc.pop("baseline_pairs")) == (n_pairs, core.BENCH_SEED, N_BASE)
+    want = summarise(evaluate(serial, compass=True, baselines=False))
+    want.update(summarise(evaluate(serial[:N_BASE], modes=(), baselines=True)))
+    assert acc == want and acc["icp"]["pairs"] == N_BASE
 
     mis, injected = core.mismatch_experiment(serial)
     want = {name: summarise(e) for name, e in mis.items()}

@@ -10,8 +10,9 @@
   so it is timed on one pair and scaled to all of them (``skfuzzy_pairs_timed`` says how many);
   matching, fuzzification and fusion are included once. ``homing bench --full`` times it on
   4 pairs and also runs its whole solve for its answer (about a minute more).
-* ``accuracy``: every mode and both baselines on generated scene pairs (``evaluation.scenes``,
-  the bench's own seed range, distinct from calibration's): median and 90th-percentile errors of the
+* ``accuracy``: every mode on generated scene pairs (``evaluation.scenes``, the bench's own seed
+  range, distinct from calibration's) and both heading-known baselines (ALV, ICP) on the first
+  ``BASELINE_PAIRS`` of them (``baseline_pairs``): median and 90th-percentile errors of the
   distance |l − l_true| (mm), the bearing |α − α_true| (degrees) and the position |v − v_true| (mm).
   A pair with no answer counts as an infinite error (so it can only raise the percentiles).
 * ``turned``: the robot turned between the scans: the first ``TURNED_PAIRS`` of the same pairs with
@@ -56,6 +57,10 @@ SHORT_SEED = 30260
 #: a random heading), and of the array-rolled check.
 TURNED_PAIRS = 120
 ROLLED_PAIRS = 40
+#: Pairs of the heading-known baselines (ALV, ICP): the first of the bench's pairs. ICP's search
+#: costs a third of the section's CPU time over all 240 (about 100 ms a pair); half of them keep
+#: its figures (4× our errors) well apart from ours.
+BASELINE_PAIRS = 120
 #: Short-baseline pairs (30–300 mm) and random boxes of the exactness check.
 SHORT_PAIRS = 80
 EXACT_BOXES = 60
@@ -202,15 +207,19 @@ def _render_room(args):
 
 
 def _task(job):
-    """One evaluation task (run in a worker): (kind, items, n_aligned) -> that kind's error lists.
+    """One evaluation task (run in a worker): (kind, items, n_aligned, n_base) -> that kind's error
+    lists.
 
-    An accuracy task also evaluates its first ``n_aligned`` pairs in fuzzy and robust mode alone
-    (the turned figures' aligned twins), on the rotation already estimated for those pairs.
+    An accuracy task evaluates every mode and the compass on its pairs, the baselines (ALV, ICP) on
+    its first ``n_base``, and its first ``n_aligned`` in fuzzy and robust mode alone (the turned
+    figures' aligned twins), all on the one rotation estimated per pair.
     """
-    kind, items, n_aligned = job
+    kind, items, n_aligned, n_base = job
     if kind == "accuracy":
+        errs = evaluate(items, compass=True, baselines=False)
+        errs.update(evaluate(items[:n_base], modes=(), baselines=True))
         aligned = evaluate(items[:n_aligned], modes=("fuzzy", "robust"), baselines=False)
-        return evaluate(items, compass=True), mismatch_experiment(items), aligned
+        return errs, mismatch_experiment(items), aligned
     if kind == "turned":
         return evaluate([scenes.turned_pair(sp, h) for sp, h in items], baselines=False,
                         compass=True)
@@ -228,11 +237,11 @@ def _exactness(n, seed):
     return oracle.exactness_report(n, np.random.default_rng(seed))
 
 
-def _chunks(kind, items, n_aligned=0):
-    """Tasks of ``CHUNK`` items each; ``n_aligned``: how many of the first items are also evaluated
-    as the turned figures' aligned twins."""
-    return [(kind, items[i:i + CHUNK], max(0, min(CHUNK, n_aligned - i)))
-            for i in range(0, len(items), CHUNK)]
+def _chunks(kind, items, n_aligned=0, n_base=0):
+    """Tasks of ``CHUNK`` items each; of the first ``n_aligned`` items the aligned twins, of the
+    first ``n_base`` the baselines are evaluated too."""
+    return [(kind, items[i:i + CHUNK], max(0, min(CHUNK, n_aligned - i)),
+             max(0, min(CHUNK, n_base - i))) for i in range(0, len(items), CHUNK)]
 
 
 def _light(sp):
@@ -241,7 +250,7 @@ def _light(sp):
                             None, sp.truth_rotation_deg)
 
 
-def accuracy_figures(n_pairs, n_turned, n_rolled, n_short, n_exact, workers):
+def accuracy_figures(n_pairs, n_turned, n_rolled, n_short, n_exact, workers, n_base=None):
     """Every accuracy figure of the section (everything but ``speed``), and the pairs (worlds
     dropped) for the speed figures.
 
@@ -260,18 +269,19 @@ def accuracy_figures(n_pairs, n_turned, n_rolled, n_short, n_exact, workers):
         rolls = [int(rng.integers(0, 360)) for _ in range(n_rolled)]
         light = [_light(sp) for sp in pairs]
         jobs = (_chunks("turned", list(zip(pairs[:n_turned], headings)))
-                + _chunks("accuracy", light, n_turned)
+                + _chunks("accuracy", light, n_turned, n_pairs if n_base is None else n_base)
                 + _chunks("rolled", list(zip(light[:n_rolled], rolls)))
                 + _chunks("short", [_light(sp) for sp in short]))
         results = pool.map(_task, jobs)
         exactness = exact.result()
     by_kind = {}
-    for (kind, _items, _n), result in zip(jobs, results):
+    for (kind, _items, _n, _b), result in zip(jobs, results):
         by_kind.setdefault(kind, []).append(result)
     acc_errs = _concat([errs for errs, _mis, _aligned in by_kind["accuracy"]])
     report = {}
     acc = summarise(acc_errs)
     acc["pairs"] = len(pairs)
+    acc["baseline_pairs"] = len(acc_errs["icp"]["pos"])
     acc["seed"] = BENCH_SEED
     report["accuracy"] = acc
     # The turned-robot figures: the first n_turned pairs, the current place scanned at a heading.
@@ -302,7 +312,8 @@ def run(quick, full=False, workers=None):
     the speed figures afterwards, in this process alone."""
     workers = default_workers() if workers is None else workers
     sizes = (24, 12, 4, 8, 8) if quick else (240, TURNED_PAIRS, ROLLED_PAIRS, SHORT_PAIRS, EXACT_BOXES)
-    figures, pairs = accuracy_figures(*sizes, workers=workers)
+    figures, pairs = accuracy_figures(*sizes, workers=workers,
+                                      n_base=12 if quick else BASELINE_PAIRS)
     t0 = time.perf_counter()
     report = {"speed": _speed(_timing_pair(pairs), quick, full)}
     report.update(figures)
