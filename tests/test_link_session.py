@@ -399,20 +399,24 @@ def test_bench_section_counts_completed_and_wrong_scans(monkeypatch):
 
 def test_faults_bench_gives_the_ten_percent_line_one_scan_unless_full(monkeypatch):
     # The 10 % line mostly fails after its patience: the default run spends one scan on it (a clear
-    # failure or a complete scan is what it shows), the full run as many as every other level.
+    # failure or a complete scan is what it shows) with a shorter patience, the full run as many as
+    # every other level, all with the session's own patience.
     calls = []
 
-    def one(flip, seed, _timeout_s):
-        calls.append(flip)
+    def one(flip, seed, patience_s):
+        calls.append((flip, patience_s))
         return None, "the link is bad", 0.1, {"to_host": {"bytes_in": 0}, "to_device": {"bytes_in": 0}}
     monkeypatch.setattr(faults, "LEVELS", (0.05, 0.10))
     monkeypatch.setattr(faults, "_one", one)
     fig = faults.run(scans=3)
-    assert sorted(calls) == [0.05] * 3 + [0.10]
+    full, short = faults.PATIENCE_S, faults.TEN_PERCENT_PATIENCE_S
+    assert short < full
+    assert sorted(calls) == [(0.05, full)] * 3 + [(0.10, short)]
     assert fig["levels"]["10%"]["scans"] == 1 and fig["levels"]["10%"]["failures"] == 1
+    assert fig["levels"]["10%"]["patience_s"] == short and fig["levels"]["5%"]["patience_s"] == full
     calls.clear()
     faults.run(scans=3, full=True)
-    assert sorted(calls) == [0.05] * 3 + [0.10] * 3
+    assert sorted(calls) == [(0.05, full)] * 3 + [(0.10, full)] * 3
 
 
 def test_faults_bench_runs_clean_sessions_alone_and_damaged_ones_side_by_side(monkeypatch):

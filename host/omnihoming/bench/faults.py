@@ -18,8 +18,9 @@ At each damage level - a flip rate f and a drop rate f/2 per byte, both directio
 The clean level is measured in the same run, its sessions one at a time with nothing beside them;
 the damaged-line sessions run ``SESSIONS_AT_ONCE`` side by side, the most damaged first (a session
 mostly waits on the line: ``cpu_s`` against ``wall_s`` says how little of the machine they used).
-A plain run takes 3 scans per level and one at 10 % (``--full``: 5 everywhere); quick mode one scan
-per level, and 5 s of patience from 5 % up.
+A plain run takes 3 scans per level and one at 10 % with 10 s of patience (``--full``: 5 everywhere,
+all with the session's own 20 s); quick mode one scan per level, and 5 s of patience from 5 % up.
+Each level reports the patience its sessions had.
 """
 
 import resource
@@ -37,6 +38,9 @@ SECTION = "faults"
 
 LEVELS = (0.0, 0.001, 0.01, 0.02, 0.05, 0.10)
 PATIENCE_S = 20.0  # the session's own default: nothing new for this long is a failure
+#: ... but the plain run's one session on the 10 % line, where next to nothing gets through, gives
+#: up after this long (what it shows is a clear failure; ``--full`` gives its five the default).
+TEN_PERCENT_PATIENCE_S = 10.0
 #: Damaged-line sessions run side by side: each mostly waits for the line (a session uses a few
 #: per cent of a core: the ``cpu_s`` of a run against its ``wall_s``), so three share the
 #: machine without slowing each other.
@@ -90,7 +94,12 @@ def _sessions(scans, quick, full):
     for flip in LEVELS:
         n_scans = scans if full or flip < 0.10 else 1
         # quick: the lines that lose most frames give up after 5 s with nothing new
-        patience_s = 5.0 if quick and flip >= 0.05 else PATIENCE_S
+        if quick and flip >= 0.05:
+            patience_s = 5.0
+        elif flip >= 0.10 and not full:
+            patience_s = TEN_PERCENT_PATIENCE_S
+        else:
+            patience_s = PATIENCE_S
         out.extend((flip, 1 + k, patience_s) for k in range(n_scans))
     return out
 
@@ -156,6 +165,7 @@ def run(quick=False, scans=None, full=False, at_once=SESSIONS_AT_ONCE):
             clean_s, clean_bytes = med_s, med_bytes
         levels[_label(flip)] = {
             "flip_rate": flip, "drop_rate": flip / 2, "scans": n_scans, "completed": completed,
+            "patience_s": mine[0][2] if mine else None,
             "wrong_features": wrong, "wrong_scans": wrong_scans,
             "complete_without_repair": whole_first_pass,
             "median_s": round(med_s, 3) if med_s is not None else None,
