@@ -4,7 +4,7 @@ The "recorded scan stream" is what a board sends for one scan of the default vir
 (target place): ACK, 8 PROGRESS, the FEATURES of the firmware's own edge detector, SCAN_END, then
 the raw profiles as RAW frames (3600 intensity + 360 range samples) - produced by the board codec
 ``firmware/wire.py`` itself, so the bytes are the board's. Throughput is that stream repeated to
-~2 MB, decoded to packets (COBS, CRC, header and range checks, fields as dicts), in MB/s; peers in
+~0.6 MB, decoded to packets (COBS, CRC, header and range checks, fields as dicts), in MB/s; peers in
 the same run: construct's compiled parser for the payloads (instead of the struct formats derived
 from it) and a 115200-baud line. Corruption: 1% of frames with one byte changed, and 1% of all
 bytes changed (most frames then die; every intact frame still comes out). The board's encode
@@ -180,7 +180,7 @@ def run(quick):
     features_part, raw_part, counts, source = scan_stream()
     one_scan = features_part + raw_part
     frames = [f + b"\x00" for f in one_scan.split(b"\x00")[:-1]]
-    target_bytes = 300_000 if quick else 2_000_000
+    target_bytes = 300_000 if quick else 600_000
     reps = max(1, target_bytes // len(one_scan))
     clean = one_scan * reps
     repeats = 3 if quick else 5
