@@ -9,6 +9,7 @@ the same run: construct's compiled parser for the payloads (instead of the struc
 from it) and a 115200-baud line. Corruption: 1% of frames with one byte changed, and 1% of all
 bytes changed (most frames then die; every intact frame still comes out). The board's encode
 time per frame is measured under the MicroPython unix port (``time.ticks_us``), CPython beside it.
+Every throughput is the median of 5 repeats, each at least 0.1 s of decoding.
 """
 
 import random
@@ -187,7 +188,7 @@ def run(quick):
     n_frames = len(frames) * reps
 
     def rate(data):
-        t = median_time_s(lambda: decode_all(data), repeats=repeats, min_time_s=0.2)
+        t = median_time_s(lambda: decode_all(data), repeats=repeats, min_time_s=0.1)
         return len(data) / t / 1e6
 
     clean_mbps = rate(clean)
@@ -207,7 +208,7 @@ def run(quick):
     _, c_bytes = decode_all(bytes_1pct)
 
     peer_data = one_scan * max(1, reps // 4)
-    t_peer = median_time_s(lambda: _construct_peer(peer_data), repeats=repeats, min_time_s=0.2)
+    t_peer = median_time_s(lambda: _construct_peer(peer_data), repeats=repeats, min_time_s=0.1)
     construct_mbps = len(peer_data) / t_peer / 1e6
 
     mpy = _mpy_encode_us(50 if quick else 300)
