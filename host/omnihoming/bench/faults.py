@@ -42,9 +42,9 @@ PATIENCE_S = 20.0  # the session's own default: nothing new for this long is a f
 #: up after this long (what it shows is a clear failure; ``--full`` gives its five the default).
 TEN_PERCENT_PATIENCE_S = 10.0
 #: Damaged-line sessions run side by side: each mostly waits for the line (a session uses a few
-#: per cent of a core: the ``cpu_s`` of a run against its ``wall_s``), so three share the
+#: per cent of a core: the ``cpu_s`` of a run against its ``wall_s``), so four share the
 #: machine without slowing each other.
-SESSIONS_AT_ONCE = 3
+SESSIONS_AT_ONCE = 4
 
 
 def _label(flip):
