@@ -163,6 +163,31 @@ def test_symmetric_corridor_seen_from_its_middle_cannot_fix_rotation(tmp_path):
     c2 = scenes.scan_at(w, (1900.0, 700.0), noise_seed=8, heading_deg=30.0)
     sol = solve(t2, c2, "robust")
     assert sol.rotation.fixed and abs(dang(sol.rotation_deg, 30.0)) < 0.5
+    # a turn known from elsewhere (odometry says 30° ± 5°) leaves one of the two explanations:
+    # φ is fitted within the prior's reach (3σ + a vote step), so the twin 180° away is not tried
+    doc = _solve_json(tmp_path / "t.json", tmp_path / "c.json", "--mode", "robust",
+                      "--rotation", "30,5")
+    assert doc["rotation_fixed"] is True and abs(dang(doc["rotation_deg"], 30.0)) < 0.5
+    assert doc["answerable"] is True
+    truth_l = math.hypot(400.0, 100.0)  # (3000, 800) → (3400, 900)
+    assert abs(doc["l_mm"] - truth_l) < 30.0
+    assert abs(dang(doc["alpha_deg"], math.degrees(math.atan2(100.0, 400.0)))) < 3.0
+
+
+def test_a_known_rotation_is_held_exactly():
+    # --rotation 90 (σ 0): φ is not fitted, so it is exactly the given value with σ 0, and the answer
+    # is the translation fitted with it — the turned default experiment (67 cm at 244°) within the
+    # aligned bounds of the test above
+    sp = scenes.default_world_pair(noise_seed=1)
+    pose = (sp.current.meta["pose"]["x_mm"], sp.current.meta["pose"]["y_mm"])
+    cur = scenes.scan_at(sp.world, pose, sp.current.meta["noise_seed"], heading_deg=90.0)
+    rot = rotation.estimate(feature_arrays(sp.target.features), feature_arrays(cur.features),
+                            prior=(450.0, 0.0))
+    assert rot.fixed and rot.phi_deg == 90.0 and rot.sigma_deg == 0.0
+    sol = solve(sp.target, cur, "robust", rotation=rot)
+    assert sol.rotation_deg == 90.0
+    assert abs(sol.l_mm - 670.0) < 30.0 and abs(dang(sol.alpha_deg, 244.0)) < 2.0
+    assert sol.home_heading_deg == pytest.approx((sol.alpha_deg + 180.0 - 90.0) % 360.0, abs=1e-9)
 
 
 @pytest.fixture(scope="module")
@@ -200,6 +225,25 @@ def test_one_pair_gives_no_answer_through_the_cli(tmp_path):
     for mode in MODES:
         sol = solve(view(T0, landmarks=one), view(C0, landmarks=one), mode)
         assert not sol.answerable and sol.l_mm is None
+    # with the turn known (the robot kept its heading) two unknowns remain: one pair answers, with
+    # the noise-free views the true vector (eq. 2.1 on exact inputs) up to the file's rounding: θ
+    # and r are stored to 1e-4, so each bearing is off by ≤ 5e-5° (≤ 0.003 mm at the landmark's
+    # 3 km), each range by ≤ 5e-5 mm: l within 0.01 mm, α within 0.01 mm / 666 mm ≈ 1e-3°
+    doc = _solve_json(tmp_path / "t.json", tmp_path / "c.json", "--mode", "measured",
+                      "--rotation", "0")
+    assert doc["answerable"] is True and doc["rotation_deg"] == 0.0
+    l_true, a_true = truth(T0, C0)
+    assert doc["l_mm"] == pytest.approx(l_true, abs=0.01)
+    assert abs(dang(doc["alpha_deg"], a_true)) < 1e-3
+
+
+@pytest.mark.parametrize("value, message", [("abc", "not a number"), ("0,-1", "too small"),
+                                             ("0,1,2", "DEG or DEG,SIGMA")])
+def test_a_bad_rotation_option_is_refused_by_name(default_scans, value, message):
+    d, _sp = default_scans
+    proc = run_homing("solve", d / "t.json", d / "t.json", "--rotation", value)
+    assert proc.returncode == 2 and "--rotation" in proc.stderr and message in proc.stderr
+    assert "Traceback" not in proc.stderr
 
 
 def test_a_pose_inside_a_box_gives_no_confident_answer_through_the_cli(default_scans):

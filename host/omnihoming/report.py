@@ -51,14 +51,14 @@ def home_words(solution):
     return drive if turn == "no turn" else "%s, then %s" % (turn, drive)
 
 
-def paper_table(target, current, out):
+def paper_table(target, current, out, rotation=None):
     """Print a table shaped like the paper's Table 1: every matched pair's l and α in the paper's
     three modes, the final solutions, robust beside them, errors when both scans carry a pose, and
     each mode's answer in words. The rotation between the scans is estimated first (the pairs are
-    those matched at it), its line above the table."""
+    those matched at it, or ``rotation`` when given), its line above the table."""
     tgt = as_arrays(target)
     cur = as_arrays(current)
-    rot = estimate_rotation(target, current)
+    rot = rotation if rotation is not None else estimate_rotation(target, current)
     truth = scan_truth(target, current)
     true_rot = scan_true_rotation(target, current)
     if not rot.fixed:

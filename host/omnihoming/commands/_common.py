@@ -72,6 +72,23 @@ def pose(option):
     return parse
 
 
+def known_rotation(option):
+    """An argparse ``type=`` for ``DEG[,SIGMA]``: a turn known from elsewhere (degrees, ccw) and
+    its σ (default 0: exact), each checked by ``check_number``."""
+
+    def parse(text):
+        parts = text.split(",")
+        if len(parts) > 2:
+            raise argparse.ArgumentTypeError("%r: give DEG or DEG,SIGMA" % text)
+        deg = check_number(option, parts[0], error=argparse.ArgumentTypeError)
+        sigma = (check_number(option, parts[1], lo=0.0, hi=180.0, unit="°",
+                              error=argparse.ArgumentTypeError) if len(parts) > 1 else 0.0)
+        return deg % 360.0, sigma
+
+    parse.__name__ = "rotation"
+    return parse
+
+
 def add_port(p):
     p.add_argument("--port", metavar="DEV",
                    help="the board's serial device; 'virtual' starts a fresh virtual board "

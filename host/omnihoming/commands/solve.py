@@ -1,18 +1,21 @@
-"""``homing solve TARGET CURRENT [--mode MODE] [--json] [--table]``: the homing vector of two scans.
+"""``homing solve TARGET CURRENT [--mode MODE] [--rotation DEG[,SIGMA]] [--json] [--table]``: the
+homing vector of two scans.
 
 Prints the vector from the target place to the current place (l, α, in the target scan's frame),
 the rotation φ of the current scan against the target's, the heading to drive home in the current
 scan's frame (α + 180° − φ), its uncertainty, and the same in words ("turn 35° left, then drive
 668 mm"). ``--json`` prints one object (docs/METHOD.md "CLI contract"); ``--table``
 a table shaped like the paper's Table 1 (every matched pair in the three paper modes, the final
-solutions, and errors when both files carry a true pose in ``meta.pose``). A pair set that cannot
+solutions, and errors when both files carry a true pose in ``meta.pose``). ``--rotation`` gives the
+turn when it is known from elsewhere (``0`` for a robot that keeps its heading). A pair set that cannot
 support an answer is reported as such (exit 0, ``answerable: false``); unusable files exit 2.
 """
 
 import json
 import sys
 
-from omnihoming.method.solve import MODES, solve
+from omnihoming.commands._common import known_rotation
+from omnihoming.method.solve import MODES, estimate_rotation, solve
 from omnihoming.report import home_words, paper_table, scan_true_rotation, scan_truth
 from omnihoming.scanfile import load_scan
 
@@ -23,6 +26,10 @@ def add_arguments(p):
     p.add_argument("--mode", choices=MODES, default="fuzzy",
                    help="fuzzy (default, paper §3), singleton, measured (crisp eq. 3.1), "
                         "or robust (fuzzy inputs fused as vectors by robust least squares)")
+    p.add_argument("--rotation", type=known_rotation("--rotation"), metavar="DEG[,SIGMA]",
+                   help="the robot's turn between the scans when it is known from elsewhere "
+                        "(degrees, ccw; SIGMA its σ, default 0 = exact): 0 for a robot that keeps "
+                        "its heading. Default: estimated from the scans alone")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.add_argument("--table", action="store_true",
                    help="print a table like the paper's Table 1 (pairs in the three paper modes)")
@@ -36,9 +43,10 @@ def run(args):
     target = load_scan(args.target)
     current = load_scan(args.current)
     out = sys.stdout
+    rot = estimate_rotation(target, current, prior=args.rotation)
     if args.table:
-        return paper_table(target, current, out)
-    sol = solve(target, current, args.mode)
+        return paper_table(target, current, out, rotation=rot)
+    sol = solve(target, current, args.mode, rotation=rot)
     if args.json:
         doc = sol.to_json()
         truth = scan_truth(target, current)

@@ -263,8 +263,11 @@ def _biweighted(P, rt, rc, tt, a, d, sig, c, cfg):
     return ca, sa, info, res, m2, np.where(u < 1.0, (1.0 - u * u) ** 2, 0.0)
 
 
-def joint_fit(tgt, cur_turned, ic, it, cfg=DEFAULT):
+def joint_fit(tgt, cur_turned, ic, it, cfg=DEFAULT, prior=None):
     """Fit (δφ, C − T) over matched pairs of a turned current scan; → dict or None.
+
+    ``prior`` = (δφ₀, σ₀) in degrees, against the turned frame: the rotation known from elsewhere
+    joins the fit as one more equation δφ = δφ₀ ± σ₀ (σ₀ = 0 holds δφ at δφ₀).
 
     Returns {"dphi_deg", "d_mm" (2,), "cov" (3×3: φ in degrees², d in mm²), "weights", "support",
     "chi2"}.
@@ -275,7 +278,9 @@ def joint_fit(tgt, cur_turned, ic, it, cfg=DEFAULT):
     (rt, rc, tt, tc), sig = _inputs(tgt, cur_turned, ic, it, cfg)
     ttr = np.radians(tt)
     P = np.stack([rt * np.cos(ttr), rt * np.sin(ttr)], axis=1)
-    delta = 0.0
+    fixed = prior is not None and prior[1] <= 0.0
+    delta = math.radians(prior[0]) if fixed else 0.0
+    prior_info = 0.0 if prior is None or fixed else 1.0 / math.radians(prior[1]) ** 2
     tcr = np.radians(tc)
     d = geometric_median(P - rc[:, None] * np.stack([np.cos(tcr), np.sin(tcr)], axis=1))
     c_final = cfg.robust_c * cfg.rot_cov_scale
@@ -293,6 +298,12 @@ def joint_fit(tgt, cur_turned, ic, it, cfg=DEFAULT):
         AtL = np.einsum("nki,nkj->nij", A, info)  # Aᵀ Λ, (n, 3, 2)
         N = np.einsum("n,nij,njk->ik", rw, AtL, A)
         g = -np.einsum("n,nij,nj->i", rw, AtL, res)
+        if prior_info:
+            N[0, 0] += prior_info
+            g[0] += prior_info * (math.radians(prior[0]) - delta)
+        if fixed:  # φ held: the translation alone
+            N[0, :] = N[:, 0] = 0.0
+            N[0, 0], g[0] = 1.0, 0.0
         try:
             x = np.linalg.solve(N, g)
         except np.linalg.LinAlgError:
@@ -311,17 +322,20 @@ def joint_fit(tgt, cur_turned, ic, it, cfg=DEFAULT):
     except np.linalg.LinAlgError:
         return None
     cov_x = cov_x * max(chi2, 1.0)
+    if fixed:
+        cov_x[0, :] = cov_x[:, 0] = 0.0
     jac = np.diag([math.degrees(1.0), 1.0, 1.0])
     return {"dphi_deg": math.degrees(delta), "d_mm": d, "cov": jac @ cov_x @ jac, "weights": rw,
             "support": support, "chi2": chi2}
 
 
-def _fit_at(tgt, cur, phi, cfg, guide_mm=None):
-    """Match the current features turned by φ (guided by C − T = ``guide_mm`` when given), fit:
-    (fitted φ, fit, pairs) or None."""
+def _fit_at(tgt, cur, phi, cfg, guide_mm=None, prior=None):
+    """Match the current features turned by φ (guided by C − T = ``guide_mm`` when given), fit
+    (with the absolute ``prior`` (φ₀, σ₀) when given): (fitted φ, fit, pairs) or None."""
     turned = turn_features(cur, phi)
     ic, it = match(turned, tgt, cfg, guide_mm=guide_mm)
-    fit = joint_fit(tgt, turned, ic, it, cfg)
+    rel = None if prior is None else (wrap180(prior[0] - phi), prior[1])
+    fit = joint_fit(tgt, turned, ic, it, cfg, prior=rel)
     if fit is None:
         return None
     return (phi + fit["dphi_deg"]) % 360.0, fit, (ic, it)
@@ -387,9 +401,17 @@ def _pose_evidence(target_scan, current_scan, cfg):
     return at
 
 
-def estimate(target, current, cfg=DEFAULT, target_scan=None, current_scan=None):
+def estimate(target, current, cfg=DEFAULT, target_scan=None, current_scan=None, prior=None):
     """φ from two scans' feature arrays (``match.feature_arrays`` dicts); the ``Scan`` objects, when
-    given, add their profiles' evidence. → ``Rotation``."""
+    given, add their profiles' evidence. → ``Rotation``.
+
+    ``prior`` = (φ₀, σ₀) degrees: the turn known from elsewhere (odometry, a gyro; (0, 0) for a
+    robot that keeps its heading). φ₀ is one more basin; the fits that end within 3σ₀ (plus a vote
+    step) of it are fitted again with the prior joining the fit, the others dropped. σ₀ = 0 holds φ
+    at φ₀, so only the translation and the pairs are fitted — the scans are then solved as a pair
+    known to be turned by φ₀, with the pairs the guided matching finds."""
+    if prior is not None:
+        prior = (float(prior[0]) % 360.0, max(float(prior[1]), 0.0))
     # one vote, its strongest peaks the basins (``basins``), and for weak scenes — where the true
     # basin can rank below the strongest few by votes — the other peaks whose pose the range
     # profiles confirm best
@@ -397,6 +419,11 @@ def estimate(target, current, cfg=DEFAULT, target_scan=None, current_scan=None):
     n_more = cfg.rot_max_basins * (6 if pose_ev is not None and cfg.rot_pose_basins > 0 else 1)
     peaks = _hough_peaks(target, current, dataclasses.replace(cfg, rot_max_basins=n_more))
     cands = [(p, d) for p, s_, d in peaks[:cfg.rot_max_basins] if s_ >= cfg.rot_basin_min_score]
+    if prior is not None:
+        # φ₀ itself is a basin too, matched both by matching's own vote and guided by the nearest
+        # vote peak's translation (a weak peak's translation can be a wrong cell)
+        near = min(peaks, key=lambda p: abs(wrap180(p[0] - prior[0])), default=None)
+        cands = [(prior[0], None)] + ([(prior[0], near[2])] if near is not None else []) + cands
     if pose_ev is not None and cands and cfg.rot_pose_basins > 0:
         rest = [(pose_ev(p, d), p, d) for p, s_, d in peaks[cfg.rot_max_basins:]
                 if all(abs(wrap180(p - q)) >= cfg.rot_peak_sep_deg for q, _d in cands)]
@@ -419,15 +446,28 @@ def estimate(target, current, cfg=DEFAULT, target_scan=None, current_scan=None):
         got = _fit_at(target, current, phi0, cfg, guide_mm=d0)
         if got is not None:
             _merge(fits, got, cfg)
+    if prior is not None:
+        # the turn known from elsewhere: the fits within its reach (3σ₀ plus a vote step) are
+        # fitted again with it (the pairs the scans alone found, the prior joining the fit)
+        reach = 3.0 * prior[1] + cfg.rot_hough_step_deg
+        fits, allowed = [], [f for f in fits if abs(wrap180(f[0] - prior[0])) <= reach]
+        for phi, fit, _pairs in allowed:
+            got = _fit_at(target, current, phi, cfg, guide_mm=fit["d_mm"], prior=prior)
+            if got is not None:
+                _merge(fits, got, cfg)
     # further rounds match again at each distinct fitted φ, guided by its fitted C − T (matching's
     # own vote can flip to another cell when φ moves a little); a round that ends worse than the
     # one before does not replace it
-    for _ in range(cfg.rot_rounds - 1):
+    for _ in range(cfg.rot_rounds - 1 - (prior is not None)):
         for phi, fit, _pairs in list(fits):
-            got = _fit_at(target, current, phi, cfg, guide_mm=fit["d_mm"])
+            got = _fit_at(target, current, phi, cfg, guide_mm=fit["d_mm"], prior=prior)
             if got is not None:
                 _merge(fits, got, cfg)
     n_tried = len(cands)
+    if prior is not None and (not fits or max(f[1]["support"] for f in fits) < cfg.rot_min_pairs):
+        # the scans alone cannot fix a turn within the prior's reach: the prior stands, and
+        # matching at φ₀ decides the pairs
+        return given(*prior)
     if not fits:
         return Rotation(None, None, False, "too few matched pairs to fix the rotation",
                         candidates=n_tried)
@@ -463,6 +503,8 @@ def estimate(target, current, cfg=DEFAULT, target_scan=None, current_scan=None):
     rot = Rotation(phi_deg=phi, sigma_deg=sigma, fixed=True, support=fit["support"],
                    alternative_deg=alt_deg, alternative_support=alt_support, candidates=n_tried,
                    pairs=pairs)
+    if prior is not None and prior[1] <= 0.0:
+        rot.phi_deg, rot.sigma_deg = prior[0], 0.0  # held, not fitted
     if fit["support"] < cfg.rot_min_pairs:
         rot.fixed = False
         rot.reason = ("only %.1f consistent matched pair(s): too few to fix the rotation"

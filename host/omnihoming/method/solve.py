@@ -136,12 +136,14 @@ def _sigma(number):
     return (np.asarray(number[1]) + np.asarray(number[2])) / (2.0 * _SQRT6)
 
 
-def estimate_rotation(target, current, cfg=DEFAULT):
+def estimate_rotation(target, current, cfg=DEFAULT, prior=None):
     """φ of the current scan's frame against the target's (``rotation.estimate``), using the
-    profiles when ``target`` and ``current`` are ``Scan``s that carry them."""
+    profiles when ``target`` and ``current`` are ``Scan``s that carry them; ``prior`` (φ₀, σ₀) is
+    the turn when it is known from elsewhere (``(0, 0)``: a robot that keeps its heading)."""
     return rotation_mod.estimate(as_arrays(target), as_arrays(current), cfg,
                                  target_scan=target if hasattr(target, "intensity") else None,
-                                 current_scan=current if hasattr(current, "intensity") else None)
+                                 current_scan=current if hasattr(current, "intensity") else None,
+                                 prior=prior)
 
 
 @dataclass
