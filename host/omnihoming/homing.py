@@ -160,23 +160,18 @@ class VirtualMover:
         self.noise = float(noise)
         self.rng = random.Random(seed)
 
-    def move(self, heading_deg, distance_mm, turn=True):
-        """Turn to ``heading_deg`` (the current scan's frame), then drive ``distance_mm``; with
-        ``turn`` false the base keeps its heading and drives that way (a solver without a rotation
-        estimate needs scans taken facing one way)."""
+    def move(self, heading_deg, distance_mm):
+        """Turn to ``heading_deg`` (the current scan's frame), then drive ``distance_mm``."""
         (x, y, h), _ = self.dev.pose()
         s = self.noise
-        if turn:
-            facing = h + turn_for(heading_deg) + self.rng.gauss(0.0, self.TURN_SIGMA_DEG * s)
-        else:
-            facing = h + heading_deg
+        facing = h + turn_for(heading_deg) + self.rng.gauss(0.0, self.TURN_SIGMA_DEG * s)
         d = max(0.0, distance_mm * (1.0 + self.rng.gauss(0.0, self.DISTANCE_SIGMA_FRAC * s)))
         drift = math.radians(self.rng.gauss(0.0, self.DRIFT_SIGMA_DEG_PER_M * s * d / 1000.0))
         # an arc of length d turning by `drift`: its chord leaves at half the drift, 2 R sin(δ/2) long
         chord = d if abs(drift) < 1e-9 else d * math.sin(drift / 2.0) / (drift / 2.0)
         a = math.radians(facing) + drift / 2.0
         want = (x + chord * math.cos(a), y + chord * math.sin(a))
-        end_heading = (facing + math.degrees(drift)) % 360.0 if turn else h
+        end_heading = (facing + math.degrees(drift)) % 360.0
         (nx, ny, _), bumped = self.dev.pose(set_to=(want[0], want[1], end_heading), move=True)
         return Moved(moved_mm=math.dist((x, y), (nx, ny)), bumped=bumped)
 
@@ -247,7 +242,7 @@ class CommandMover:
         self.say = say
         self.timeout_s = float(timeout_s)
 
-    def move(self, heading_deg, distance_mm, turn=True):
+    def move(self, heading_deg, distance_mm):
         argv = drive_argv(self.template, heading_deg, distance_mm)
         self.say("drive: %s" % shlex.join(argv))
         try:
@@ -270,14 +265,10 @@ class PromptMover:
     def __init__(self, say):
         self.say = say
 
-    def move(self, heading_deg, distance_mm, turn=True):
+    def move(self, heading_deg, distance_mm):
         t = turn_for(heading_deg)
-        if turn:
-            self.say("turn the robot %.0f deg %s, then drive it %.0f mm forward; press Enter"
-                     % (abs(t), "left" if t >= 0 else "right", distance_mm))
-        else:
-            self.say("move the robot %.0f mm towards %.1f deg of its scanner's frame, without "
-                     "turning it; press Enter" % (distance_mm, heading_deg % 360.0))
+        self.say("turn the robot %.0f deg %s, then drive it %.0f mm forward; press Enter"
+                 % (abs(t), "left" if t >= 0 else "right", distance_mm))
         if not sys.stdin.isatty():
             raise BadInput("no --drive command and no terminal to ask: cannot move a real robot")
         sys.stdin.readline()
@@ -322,9 +313,9 @@ def home_to(dev, name, target_scan, mover, tolerance_mm=20.0, max_steps=8, mode=
         sol = solve(target_scan, current, mode=mode, details=False)
         pose = _true_pose(current)
         truth = math.dist(pose[:2], target_xy) if pose and target_xy else None
-        # the direction home in the current scan's frame (α + 180° − φ); φ, the rotation of the
-        # current frame against the target's, is 0 when the solver gives none
-        rotation = getattr(sol, "rotation_deg", None)
+        # the direction home in the current scan's frame (α + 180° − φ); φ is the rotation of the
+        # current frame against the target's (None only when there is no answer)
+        rotation = sol.rotation_deg
         step = Step(step=i, answerable=sol.answerable, l_mm=sol.l_mm, alpha_deg=sol.alpha_deg,
                     home_heading_deg=sol.home_heading_deg, uncertainty=dict(sol.uncertainty),
                     rotation_deg=rotation, pose=pose, true_error_mm=truth)
@@ -344,8 +335,6 @@ def home_to(dev, name, target_scan, mover, tolerance_mm=20.0, max_steps=8, mode=
             step.turn_deg = turn_for(sol.home_heading_deg)
         if sol.home_heading_deg is None:
             home = "here"
-        elif rotation is None:
-            home = "drive %.0f mm towards %.1f deg" % (sol.l_mm, sol.home_heading_deg)
         else:
             home = "turned %+.1f deg; home: turn %.1f deg %s, drive %.0f mm" % (
                 turn_for(rotation), abs(step.turn_deg), "left" if step.turn_deg >= 0 else "right", sol.l_mm)
@@ -354,7 +343,7 @@ def home_to(dev, name, target_scan, mover, tolerance_mm=20.0, max_steps=8, mode=
             home, truth_text))
         if arriving:
             return _finish(dev, name, True, "within %.0f mm" % tolerance_mm, steps, target_xy)
-        moved = mover.move(sol.home_heading_deg, sol.l_mm, turn=rotation is not None)
+        moved = mover.move(sol.home_heading_deg, sol.l_mm)
         step.moved_mm = moved.moved_mm
         step.bumped = moved.bumped
         if moved.bumped:
