@@ -1,10 +1,16 @@
 """The core bench's accuracy figures come out the same from worker processes as from one serial
 evaluation of each set (the full-size run is `homing bench`)."""
 
+import argparse
+import json
+import os
+import types
+
 import numpy as np
 import pytest
 
 from omnihoming.bench import Pool, core
+from omnihoming.commands import bench as bench_cmd
 from omnihoming.evaluation import oracle, scenes
 from omnihoming.evaluation.evaluate import evaluate, summarise
 
@@ -71,3 +77,42 @@ def test_pool_returns_results_in_call_order_with_any_number_of_workers():
         with Pool(workers) as pool:
             assert pool.map(_square, items) == [x * x for x in items]
             assert pool.submit(_square, 9).result() == 81
+
+
+def _prepare_in_a_worker(quick, full):
+    return {"pid": os.getpid(), "quick": quick, "full": full}
+
+
+_RAN = []  # what ran in this process, in order
+
+
+def _prepare_over_the_pool(quick, full, pool):
+    _RAN.append("prepare c")
+    return {"squares": pool.map(_square, [1, 2, 3]), "workers": pool.workers}
+
+
+def test_homing_bench_runs_every_prepare_before_any_section_and_hands_its_result_over(monkeypatch, capsys):
+    ran = _RAN
+
+    def section(name, prepare=None):
+        def run(quick, prepared=None):
+            ran.append(name)
+            return {"prepared": prepared}
+        mod = types.SimpleNamespace(SECTION=name, run=run)
+        if prepare is not None:
+            mod.prepare = prepare
+        return name, mod
+    fake = [section("a", _prepare_in_a_worker), section("b"), section("c", _prepare_over_the_pool)]
+    monkeypatch.setattr(bench_cmd, "sections", lambda: fake)
+    for workers in (1, 2):
+        ran.clear()
+        args = argparse.Namespace(json=True, only=None, quick=True, full=False, workers=workers)
+        assert bench_cmd.run(args) == 0
+        report = json.loads(capsys.readouterr().out)
+        assert ran == ["prepare c", "a", "b", "c"]  # the untimed work first, then each section
+        a = report["a"]["prepared"]
+        assert (a["quick"], a["full"]) == (True, False)
+        # one call in a worker process (in this one when there is one worker)
+        assert (a["pid"] == os.getpid()) == (workers == 1)
+        assert report["b"] == {"prepared": None}
+        assert report["c"]["prepared"] == {"squares": [1, 4, 9], "workers": workers}

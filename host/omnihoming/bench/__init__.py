@@ -3,9 +3,14 @@
 Every module in this package that defines ``SECTION`` (a name) and ``run(quick) -> dict`` is one
 section of the report. ``quick`` asks for a shorter run (fewer repeats, smaller sets) for tests; the
 figures the README quotes come from a full run. Timings are medians over repeats; ratios are taken
-between figures measured in the same process. A section that also takes ``workers`` may run its
-CPU-bound, untimed work (the accuracy sets) in that many processes (``Pool``); its timings are
-taken when no worker is busy.
+between figures measured in the same process.
+
+A section may also define ``prepare(quick, full)`` — its CPU-bound, untimed work (generated scenes,
+accuracy sets), returning a picklable value — and take it as ``run(..., prepared=value)``.
+``homing bench`` runs every section's ``prepare`` first, in one ``Pool`` of worker processes (one
+per core; ``--workers N``), and only then the sections' ``run`` one after the other, so no timing
+shares the machine with that work. A ``prepare(quick, full, pool)`` spreads its own calls over the
+pool (the core section's accuracy sets); one without ``pool`` is one call in a worker.
 """
 
 import importlib

@@ -250,30 +250,35 @@ def _light(sp):
                             None, sp.truth_rotation_deg)
 
 
-def accuracy_figures(n_pairs, n_turned, n_rolled, n_short, n_exact, workers, n_base=None):
+def accuracy_figures(n_pairs, n_turned, n_rolled, n_short, n_exact, workers=None, n_base=None,
+                     pool=None):
     """Every accuracy figure of the section (everything but ``speed``), and the pairs (worlds
     dropped) for the speed figures.
 
-    The scene sets are rendered and evaluated in ``workers`` processes: rooms, then chunks of
-    ``CHUNK`` pairs, each a call of its own whose errors depend on its pairs only; the errors are
-    put back together in pair order, so the figures are those of one serial ``evaluate`` per set.
+    The scene sets are rendered and evaluated in ``pool`` (else a ``Pool`` of ``workers``
+    processes, default one per core): rooms, then chunks of ``CHUNK`` pairs, each a call of its own
+    whose errors depend on its pairs only; the errors are put back together in pair order, so the
+    figures are those of one serial ``evaluate`` per set.
     """
+    if pool is None:
+        with Pool(default_workers() if workers is None else workers) as own:
+            return accuracy_figures(n_pairs, n_turned, n_rolled, n_short, n_exact, n_base=n_base,
+                                    pool=own)
     t0 = time.perf_counter()
-    with Pool(workers) as pool:
-        exact = pool.submit(_exactness, n_exact, 4)
-        pairs = _rendered(pool, n_pairs, BENCH_SEED)
-        short = _rendered(pool, n_short, SHORT_SEED, 30.0, 300.0)
-        render_s = time.perf_counter() - t0
-        headings = scenes.turned_headings(n_turned, BENCH_SEED)
-        rng = np.random.default_rng(BENCH_SEED)
-        rolls = [int(rng.integers(0, 360)) for _ in range(n_rolled)]
-        light = [_light(sp) for sp in pairs]
-        jobs = (_chunks("turned", list(zip(pairs[:n_turned], headings)))
-                + _chunks("accuracy", light, n_turned, n_pairs if n_base is None else n_base)
-                + _chunks("rolled", list(zip(light[:n_rolled], rolls)))
-                + _chunks("short", [_light(sp) for sp in short]))
-        results = pool.map(_task, jobs)
-        exactness = exact.result()
+    exact = pool.submit(_exactness, n_exact, 4)
+    pairs = _rendered(pool, n_pairs, BENCH_SEED)
+    short = _rendered(pool, n_short, SHORT_SEED, 30.0, 300.0)
+    render_s = time.perf_counter() - t0
+    headings = scenes.turned_headings(n_turned, BENCH_SEED)
+    rng = np.random.default_rng(BENCH_SEED)
+    rolls = [int(rng.integers(0, 360)) for _ in range(n_rolled)]
+    light = [_light(sp) for sp in pairs]
+    jobs = (_chunks("turned", list(zip(pairs[:n_turned], headings)))
+            + _chunks("accuracy", light, n_turned, n_pairs if n_base is None else n_base)
+            + _chunks("rolled", list(zip(light[:n_rolled], rolls)))
+            + _chunks("short", [_light(sp) for sp in short]))
+    results = pool.map(_task, jobs)
+    exactness = exact.result()
     by_kind = {}
     for (kind, _items, _n, _b), result in zip(jobs, results):
         by_kind.setdefault(kind, []).append(result)
@@ -300,22 +305,29 @@ def accuracy_figures(n_pairs, n_turned, n_rolled, n_short, n_exact, workers, n_b
     report["mismatch"] = {name: summarise(_concat([m[name] for m in mis])) for name in mis[0]}
     report["mismatch"]["pairs_with_injected_mismatch"] = sum(n for _e, (_m, n), _a in by_kind["accuracy"])
     report["exactness"] = exactness
-    report["work"] = {"workers": max(1, int(workers)),
+    report["work"] = {"workers": pool.workers,
                       "scans_rendered": 2 * (len(pairs) + len(short)) + n_turned,
                       "render_s": round(render_s, 2),
                       "evaluate_s": round(time.perf_counter() - t0 - render_s, 2)}
     return report, light
 
 
-def run(quick, full=False, workers=None):
-    """The section's figures; the accuracy sets in ``workers`` processes (default: one per core),
-    the speed figures afterwards, in this process alone."""
-    workers = default_workers() if workers is None else workers
+def prepare(quick, full=False, pool=None):
+    """The section's untimed work: every accuracy figure (``accuracy_figures`` at the section's
+    sizes, in ``pool``, else in one process per core) and the pairs for the speed figures."""
     sizes = (24, 12, 4, 8, 8) if quick else (240, TURNED_PAIRS, ROLLED_PAIRS, SHORT_PAIRS, EXACT_BOXES)
-    figures, pairs = accuracy_figures(*sizes, workers=workers,
-                                      n_base=12 if quick else BASELINE_PAIRS)
+    return accuracy_figures(*sizes, n_base=12 if quick else BASELINE_PAIRS, pool=pool)
+
+
+def run(quick, full=False, workers=None, prepared=None):
+    """The section's figures: ``prepared`` (else ``prepare`` in ``workers`` processes, default one
+    per core), then the speed figures, timed in this process with no worker running."""
+    if prepared is None:
+        with Pool(default_workers() if workers is None else workers) as pool:
+            prepared = prepare(quick, full, pool=pool)
+    figures, pairs = prepared
     t0 = time.perf_counter()
     report = {"speed": _speed(_timing_pair(pairs), quick, full)}
     report.update(figures)
-    report["work"]["speed_s"] = round(time.perf_counter() - t0, 2)
+    report["work"] = dict(report["work"], speed_s=round(time.perf_counter() - t0, 2))
     return report

@@ -5,7 +5,7 @@ import json
 import sys
 import time
 
-from omnihoming.bench import default_workers, sections
+from omnihoming.bench import Pool, default_workers, sections
 from omnihoming.commands import _common
 from omnihoming.errors import BadInput
 
@@ -42,6 +42,33 @@ def _flatten(obj, prefix=""):
         yield prefix, obj
 
 
+def _prepare(available, wanted, args, workers):
+    """{section: what its ``prepare`` returned}: every wanted section's untimed work, in one pool of
+    ``workers`` processes, all of it before any section times anything. A ``prepare(quick, full,
+    pool)`` spreads its own calls over the pool; a ``prepare(quick, full)`` is one call in a worker
+    (submitted first, so the pool's own calls fill in around it)."""
+    names = [n for n in wanted if hasattr(available[n], "prepare")]
+    if not names:
+        return {}
+    print("bench: untimed work of %s in %d process%s ..." % (", ".join(names), workers,
+                                                            "" if workers == 1 else "es"),
+          file=sys.stderr)
+    t0 = time.perf_counter()
+    out, handles = {}, {}
+    with Pool(workers) as pool:
+        spreads = [n for n in names
+                   if "pool" in inspect.signature(available[n].prepare).parameters]
+        for n in names:
+            if n not in spreads:
+                handles[n] = pool.submit(available[n].prepare, args.quick, args.full)
+        for n in spreads:
+            out[n] = available[n].prepare(args.quick, args.full, pool=pool)
+        for n, handle in handles.items():
+            out[n] = handle.result()
+    print("bench: untimed work done in %.1f s" % (time.perf_counter() - t0), file=sys.stderr)
+    return out
+
+
 def run(args):
     available = dict(sections())
     wanted = list(available)
@@ -54,6 +81,9 @@ def run(args):
         if unknown:
             raise BadInput("unknown bench section(s) %s; available: %s"
                            % (", ".join(unknown), ", ".join(available) or "none"))
+    workers = default_workers() if args.workers is None else args.workers
+    t_all = time.perf_counter()
+    prepared = _prepare(available, wanted, args, workers)
     report = {}
     for name in wanted:
         print("bench: %s ..." % name, file=sys.stderr)
@@ -63,10 +93,13 @@ def run(args):
         if "full" in params:
             kw["full"] = args.full
         if "workers" in params:
-            kw["workers"] = args.workers
+            kw["workers"] = workers
+        if name in prepared:
+            kw["prepared"] = prepared[name]
         t0 = time.perf_counter()
         report[name] = run_section(quick=args.quick, **kw)
         print("bench: %s done in %.1f s" % (name, time.perf_counter() - t0), file=sys.stderr)
+    print("bench: all done in %.1f s" % (time.perf_counter() - t_all), file=sys.stderr)
     if args.json:
         json.dump(report, sys.stdout, indent=2, sort_keys=False)
         print()
