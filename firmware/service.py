@@ -34,7 +34,7 @@ except (ImportError, AttributeError):  # CPython
         pass
 
 _POLL_IDLE_MS = 1000
-_RESEND_BITS = wire.HEADER_SIZE + wire.layout(wire.T_RESEND)[1]  # where RESEND's bitmap starts
+_RESEND_BITS = wire.HEADER_SIZE + wire.RESEND_FIXED  # where RESEND's bitmap starts
 
 # run() results
 EXIT_REPL = 0  # the host asked for the REPL

@@ -13,15 +13,17 @@ Sending (``Sender``)::
 Each method packs the payload with ``struct.pack_into`` into a preallocated frame buffer, computes
 the CRC, COBS-encodes into a second preallocated buffer and calls ``write(buf, n)`` once with the
 whole frame including its 0x00 delimiter. Nothing is allocated per frame (checked under
-``micropython.heap_lock()`` by tests/test_firmware_wire.py), with one exception: ``log()`` given a ``str``
-encodes it (give it bytes on hot paths). ``tx.seq`` is the sequence number the next frame carries.
+``micropython.heap_lock()`` by tests/test_firmware_wire.py), with one exception: ``log()`` given a
+``str`` encodes it (give it bytes on hot paths). ``tx.seq`` is the sequence number the next frame
+carries.
 
 The CRC is computed here in two 16-bit halves from two 256-entry tables, not by ``binascii.crc32``:
 on a 32-bit board a 32-bit result is a heap-allocated big int (small ints stop at 2**30), and
 ``binascii.crc32`` needs a slice (another allocation) to cover part of a buffer. The three byte
-loops (CRC, COBS encode, copy) have ``@micropython.viper`` twins used under MicroPython (values
-stay below 2**16, so 32- and 64-bit viper ints agree); the plain loops are the reference and run
-under CPython. Viper means the module must be cross-compiled with ``mpy-cross -march=...``.
+loops (CRC, COBS encode, copy) run as ``@micropython.viper`` code under MicroPython (values stay
+below 2**16, so 32- and 64-bit viper ints agree); their plain-Python reference, run under CPython,
+is ``wire_ref.py``, which a board never loads. Viper means the module must be cross-compiled with
+``mpy-cross -march=...``.
 
 Receiving (``Receiver``)::
 
@@ -39,12 +41,15 @@ the caller must act on (``status`` 0 or a NAK code); garbage, CRC failures, runt
 and malformed COBS are counted (``rx.crc_errors`` ...) and skipped silently - the receive path never
 raises and never allocates. ``command()`` (rare; may allocate) range-checks every field.
 
-Feature records (18 bytes, ``FEATURE_FMT``) are packed by ``pack_feature_into(buf, off, rec)`` from
+Feature records (18 bytes) are packed by ``pack_feature_into(buf, off, rec)`` from
 ``(theta_cdeg, r_mm, g_q8, i_l_q8, i_r_q8, wc_ddeg, wm_ddeg, wsl_ddeg, wsr_ddeg)``.
 
-``FINGERPRINT`` is the low byte of the CRC-32 of ``schema_text()``, a canonical text built from the
-format table ``SCHEMA`` below (MAVLink CRC_EXTRA style): changing any packet's code, name, field
-name, field type or order changes it, and the host derives the same byte from its construct schema.
+The layouts are written here as literal ``struct`` formats and sizes, and ``FINGERPRINT`` as the
+byte the host derives from its schema (the low byte of the CRC-32 of a canonical text of every
+packet's fields, MAVLink CRC_EXTRA style): the one definition of the wire format is the host's
+``link/schema.py``, and tests/test_firmware_wire.py checks each literal here against it. The board
+carries no format table and builds no schema text: that code and its strings would stay in the
+heap of a board that imports ``.mpy`` files into RAM.
 """
 
 import struct
@@ -127,68 +132,46 @@ POSE_SET = const(1)
 POSE_MOVE = const(2)
 POSE_BLOCKED = const(1)  # POSE.flags bit 0: the set was refused or the move stopped at an obstacle
 
-HEADER_FMT = "<BBBH"
-FEATURE_FMT = "<HHhhhHhHH"
-FEATURE_FIELDS = "theta_cdeg r_mm g_q8 i_l_q8 i_r_q8 wc_ddeg wm_ddeg wsl_ddeg wsr_ddeg"
-
-# The format table: (code, name, struct format of the fixed part, field names, variable tail).
-# The tail is "" or "name:type[count]" / "name:utf8" (the rest of the payload).
-SCHEMA = (
-    (T_INFO_REQ, "INFO_REQ", "<", "", ""),
-    (T_SCAN, "SCAN", "<BHHBHB",
-     "flags sonar_step_ddeg edge_threshold_q8 lowpass_half_width progress_every_ddeg"
-     " frame_records", ""),
-    (T_STOP, "STOP", "<", "", ""),
-    (T_RESEND, "RESEND", "<HHBBBB", "scan_id first frame_records copies flags count",
-     "bits:u8[count]"),
-    (T_RAW_REQ, "RAW_REQ", "<HBHH", "scan_id kind first count", ""),
-    (T_REPL, "REPL", "<", "", ""),
-    (T_POSE_REQ, "POSE_REQ", "<BiiH", "op x_mm y_mm heading_cdeg", ""),
-    (T_INFO, "INFO", "<BBBBBBIHHHHHHBH",
-     "proto_version fingerprint fw_major fw_minor fw_patch board_kind motor_steps_per_rev"
-     " samples_per_rev intensity_step_cdeg range_step_cdeg sonar_max_mm max_features max_frame"
-     " status last_scan_id", ""),
-    (T_ACK, "ACK", "<BHH", "acked_type acked_seq value", ""),
-    (T_NAK, "NAK", "<BHB", "acked_type acked_seq code", ""),
-    (T_PROGRESS, "PROGRESS", "<HBHH", "scan_id phase done total", ""),
-    (T_FEATURES, "FEATURES", "<HHB", "scan_id first count", "records:feature[count]"),
-    (T_SCAN_END, "SCAN_END", "<HHIIIIIhHH",
-     "scan_id count set_crc proc_us heap_peak scan_ms tof_limit_ms lost_steps pings_no_echo pings",
-     ""),
-    (T_RAW, "RAW", "<HBHB", "scan_id kind first count", "samples:u16[count]"),
-    (T_ERROR, "ERROR", "<BHi", "code scan_id detail", ""),
-    (T_LOG, "LOG", "<B", "level", "text:utf8"),
-    (T_POSE, "POSE", "<iiHB", "x_mm y_mm heading_cdeg flags", ""),
-)
-
-_TYPE_NAMES = {"B": "u8", "H": "u16", "I": "u32", "b": "i8", "h": "i16", "i": "i32"}
-
-
-def _fields_text(fmt, names):
-    out = []
-    names = names.split()
-    for k in range(len(names)):
-        out.append(names[k] + ":" + _TYPE_NAMES[fmt[k + 1]])
-    return " ".join(out)
-
-
-def schema_text():
-    """The canonical schema text whose CRC-32 low byte is FINGERPRINT (same text on the host).
-
-    One line per item, ``\\n``-terminated: ``omnihoming-link <version> frame <max>``, the header,
-    the feature record, then every packet in table order as ``<code hex> <NAME> <field:type ...>``.
-    """
-    lines = ["omnihoming-link %d frame %d" % (PROTO_VERSION, MAX_FRAME),
-             "header " + _fields_text(HEADER_FMT, "version fingerprint type seq"),
-             "feature " + _fields_text(FEATURE_FMT, FEATURE_FIELDS)]
-    for code, name, fmt, names, tail in SCHEMA:
-        parts = ["%02x" % code, name]
-        if names:
-            parts.append(_fields_text(fmt, names))
-        if tail:
-            parts.append(tail)
-        lines.append(" ".join(parts))
-    return "\n".join(lines) + "\n"
+# The payload layouts as literals (struct formats of each packet's fixed part, and their sizes):
+# the host's construct schema (host/omnihoming/link/schema.py) is the one definition of the wire
+# format; tests/test_firmware_wire.py checks every literal here against it, field by field, and
+# FINGERPRINT against the fingerprint it derives. A board holds no table and builds no schema text.
+FINGERPRINT = const(0x6E)
+_HEADER_FMT = const("<BBBH")  # version fingerprint type seq
+_FEATURE_FMT = const("<HHhhhHhHH")  # PROTOCOL.md's feature record, FEATURE_SIZE bytes
+_F_SCAN = const("<BHHBHB")
+_N_SCAN = const(9)
+_F_RESEND = const("<HHBBBB")  # then bits:u8[count]
+RESEND_FIXED = const(8)  # RESEND's fixed part: its bitmap starts at HEADER_SIZE + RESEND_FIXED
+_F_RAW_REQ = const("<HBHH")
+_N_RAW_REQ = const(7)
+_F_POSE_REQ = const("<BiiH")
+_N_POSE_REQ = const(11)
+_F_INFO = const("<BBBBBBIHHHHHHBH")
+_N_INFO = const(25)
+_F_ACK = const("<BHH")
+_N_ACK = const(5)
+_F_NAK = const("<BHB")
+_N_NAK = const(4)
+_F_PROGRESS = const("<HBHH")
+_N_PROGRESS = const(7)
+_F_FEATURES = const("<HHB")  # then records:feature[count]
+_N_FEATURES = const(5)
+_N_SCAN_END = const(30)  # "<HHIIIIIhHH", packed in two parts:
+# SCAN_END split after set_crc (its third field, a u32): the head packed with set_crc as one u32
+# or as two u16 halves (a Crc32's, no big int), the tail after it.
+_F_END_HEAD = const("<HHI")
+_N_END_HEAD = const(8)
+_F_END_HEAD_HALVES = const("<HHHH")
+_F_END_TAIL = const("<IIIIhHH")
+_F_RAW = const("<HBHB")  # then samples:u16[count]
+_N_RAW = const(6)
+_F_ERROR = const("<BHi")
+_N_ERROR = const(7)
+_F_LOG = const("<B")  # then text:utf8
+_N_LOG = const(1)
+_F_POSE = const("<iiHB")
+_N_POSE = const(11)
 
 
 # CRC-32 (reflected polynomial 0xEDB88320, init and final xor 0xFFFFFFFF), table in 16-bit halves.
@@ -207,56 +190,10 @@ def _crc_tables():
 _CRC_LO, _CRC_HI = _crc_tables()
 
 
-def _crc_update_py(state, buf, off, n):
-    """CRC-32 over buf[off:off+n] on ``state`` = [lo16, hi16] (before the final xor)."""
-    tlo = _CRC_LO
-    thi = _CRC_HI
-    lo = state[0]
-    hi = state[1]
-    for i in range(off, off + n):
-        x = (lo ^ buf[i]) & 0xFF
-        lo = ((lo >> 8) | ((hi & 0xFF) << 8)) ^ tlo[x]
-        hi = (hi >> 8) ^ thi[x]
-    state[0] = lo
-    state[1] = hi
-
-
-def _cobs_encode_py(src, n, dst):
-    code_i = 0
-    o = 1
-    code = 1
-    last = n - 1
-    for i in range(n):
-        b = src[i]
-        if b:
-            dst[o] = b
-            o += 1
-            code += 1
-            if code != 0xFF:
-                continue
-            if i == last:
-                dst[code_i] = 0xFF
-                return o
-        dst[code_i] = code
-        code_i = o
-        o += 1
-        code = 1
-    dst[code_i] = code
-    return o
-
-
-def _copy_py(dst, doff, src, soff, n):
-    for i in range(n):
-        dst[doff + i] = src[soff + i]
-
-
-_crc_update = _crc_update_py
-_cobs_encode = _cobs_encode_py
-_copy = _copy_py
-
 if _MPY:
-    # viper twins of the three byte loops (same arithmetic; every value stays below 2**16, so
-    # 32- and 64-bit viper ints agree). tests/test_firmware_wire.py checks them against the reference.
+    # the three byte loops in viper (the same arithmetic as wire_ref's reference loops; every value
+    # stays below 2**16, so 32- and 64-bit viper ints agree). tests/test_firmware_wire.py checks
+    # them against the reference.
     @micropython.viper
     def _crc_update_v(state, buf, off: int, n: int):
         st = ptr16(state)
@@ -319,6 +256,17 @@ if _MPY:
     _crc_update = _crc_update_v
     _cobs_encode = _cobs_encode_v
     _copy = _copy_v
+else:  # CPython (the host): the reference loops, which a board never loads (wire_ref.py)
+    try:
+        import wire_ref as _ref
+    except ImportError:  # the firmware tree is the package omnihoming_fw
+        from omnihoming_fw import wire_ref as _ref
+
+    def _crc_update(state, buf, off, n):
+        _ref.crc_update(_CRC_LO, _CRC_HI, state, buf, off, n)
+
+    _cobs_encode = _ref.cobs_encode
+    _copy = _ref.copy
 
 
 class Crc32:
@@ -359,40 +307,8 @@ def crc32(buf, off=0, n=None):
     return c.value()
 
 
-FINGERPRINT = crc32(schema_text().encode()) & 0xFF
-
 _COMMAND_TYPES = (T_INFO_REQ, T_SCAN, T_STOP, T_RESEND, T_RAW_REQ, T_REPL, T_POSE_REQ)
 
-
-def layout(code):
-    """(struct format, size) of the fixed part of packet ``code``'s payload, from ``SCHEMA``."""
-    for row in SCHEMA:
-        if row[0] == code:
-            return row[2], struct.calcsize(row[2])
-    raise KeyError(code)
-
-
-# Every packet's layout, read off the table once (module constants: nothing per frame).
-_F_SCAN, _N_SCAN = layout(T_SCAN)
-_F_RESEND, _N_RESEND = layout(T_RESEND)
-_F_RAW_REQ, _N_RAW_REQ = layout(T_RAW_REQ)
-_F_POSE_REQ, _N_POSE_REQ = layout(T_POSE_REQ)
-_F_INFO, _N_INFO = layout(T_INFO)
-_F_ACK, _N_ACK = layout(T_ACK)
-_F_NAK, _N_NAK = layout(T_NAK)
-_F_PROGRESS, _N_PROGRESS = layout(T_PROGRESS)
-_F_FEATURES, _N_FEATURES = layout(T_FEATURES)
-_F_SCAN_END, _N_SCAN_END = layout(T_SCAN_END)
-_F_RAW, _N_RAW = layout(T_RAW)
-_F_ERROR, _N_ERROR = layout(T_ERROR)
-_F_LOG, _N_LOG = layout(T_LOG)
-_F_POSE, _N_POSE = layout(T_POSE)
-# SCAN_END split after set_crc (its third field, a u32): the head packed with set_crc as one u32
-# or as two u16 halves (a Crc32's, no big int), the tail after it.
-_F_END_HEAD = _F_SCAN_END[:4]
-_N_END_HEAD = struct.calcsize(_F_END_HEAD)
-_F_END_HEAD_HALVES = _F_SCAN_END[:3] + "HH"
-_F_END_TAIL = "<" + _F_SCAN_END[4:]
 
 # RESEND limits: the bitmap covers 8 * count indices from ``first``; each answer frame is sent
 # ``copies`` times (0 = once); flags bit 0 asks for SCAN_END after the records.
@@ -413,7 +329,7 @@ def cobs_encode_into(src, n, dst):
 
 def pack_feature_into(buf, off, rec):
     """Pack one feature record (any indexable of 9 ints, PROTOCOL.md order) at buf[off:off+18]."""
-    struct.pack_into(FEATURE_FMT, buf, off, rec[0], rec[1], rec[2], rec[3], rec[4],
+    struct.pack_into(_FEATURE_FMT, buf, off, rec[0], rec[1], rec[2], rec[3], rec[4],
                      rec[5], rec[6], rec[7], rec[8])
 
 
@@ -444,8 +360,8 @@ def stream_writer(stream):
 class Sender:
     """Board -> host frames, built in preallocated buffers and written with ``write(buf, n)``.
 
-    Every payload is packed with the format ``SCHEMA`` gives its type (``_F_*`` / ``_N_*`` below,
-    derived once at import): the table is the one statement of each layout.
+    Every payload is packed with its type's literal format (``_F_*`` / ``_N_*`` above, checked
+    against the host's schema by tests/test_firmware_wire.py).
     """
 
     def __init__(self, write):
@@ -461,7 +377,7 @@ class Sender:
     def _send(self, ptype, n):
         """Finish and write the frame whose payload (n bytes) is already at raw[5:5+n]."""
         raw = self._raw
-        struct.pack_into(HEADER_FMT, raw, 0, PROTO_VERSION, FINGERPRINT, ptype, self.seq)
+        struct.pack_into(_HEADER_FMT, raw, 0, PROTO_VERSION, FINGERPRINT, ptype, self.seq)
         self.seq = (self.seq + 1) & 0xFFFF
         m = HEADER_SIZE + n
         crc = self._crc
@@ -709,7 +625,7 @@ def decode_command(ptype, buf, off, n):
 
     Returns ``(0, fields)`` with fields a tuple in PROTOCOL.md order (``()`` for INFO_REQ, STOP,
     REPL; RESEND's bitmap stays in ``buf`` after the fixed part), or ``(NAK_*, None)``. Never
-    raises on any input. Lengths and formats are the ones ``SCHEMA`` gives.
+    raises on any input. Lengths and formats are the literals above (``_F_*``, ``_N_*``).
     """
     if ptype == T_INFO_REQ or ptype == T_STOP or ptype == T_REPL:
         return (0, ()) if n == 0 else (NAK_BAD_LENGTH, None)
@@ -721,10 +637,10 @@ def decode_command(ptype, buf, off, n):
             return NAK_BAD_FIELD, None
         return 0, f
     if ptype == T_RESEND:
-        if n < _N_RESEND:
+        if n < RESEND_FIXED:
             return NAK_BAD_LENGTH, None
         f = struct.unpack_from(_F_RESEND, buf, off)  # scan_id first frame_records copies flags count
-        if n != _N_RESEND + f[5]:
+        if n != RESEND_FIXED + f[5]:
             return NAK_BAD_LENGTH, None
         if (f[2] > FEATURES_PER_FRAME or f[3] > MAX_COPIES or f[4] > RESEND_END
                 or f[5] > MAX_RESEND_BITS or (f[5] == 0 and f[4] == 0)

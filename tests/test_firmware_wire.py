@@ -9,6 +9,7 @@ commands; CRC-valid refusals give the NAK code the vector names.
 import binascii
 import io
 import random
+import struct
 
 import pytest
 
@@ -124,8 +125,7 @@ def test_receiver_decodes_command_vector_cpython(vec, chunk):
     events = _feed_all(rx, b"\x00" + frame, chunk)  # a leading flush delimiter is harmless
     p = vec["packet"]
     want = tuple(p["fields"][k] for k in COMMAND_FIELDS[p["type"]])
-    assert events == [(0, wire.SCHEMA[[s[1] for s in wire.SCHEMA].index(p["type"])][0], p["seq"],
-                       (0, want))]
+    assert events == [(0, schema.TYPE_CODES[p["type"]], p["seq"], (0, want))]
 
 
 @pytest.mark.parametrize("vec", REJECT, ids=[v["name"] for v in REJECT])
@@ -149,11 +149,58 @@ def test_receiver_refuses_reject_vector_cpython(vec):
         assert events and events[0][0] == wire.NAK_UNKNOWN_TYPE
 
 
-def test_fingerprint_is_derived_and_pinned_by_vectors():
-    # Both sides derive it from their own definitions; every good vector's header byte 1 is it.
-    assert wire.schema_text() == schema.schema_text()
+# The board's literal layouts (firmware/wire.py): packet -> (struct format, its size), the names in
+# wire. SCAN_END is packed in two parts, checked below.
+WIRE_LAYOUTS = {
+    "SCAN": ("_F_SCAN", "_N_SCAN"), "RESEND": ("_F_RESEND", "RESEND_FIXED"),
+    "RAW_REQ": ("_F_RAW_REQ", "_N_RAW_REQ"), "POSE_REQ": ("_F_POSE_REQ", "_N_POSE_REQ"),
+    "INFO": ("_F_INFO", "_N_INFO"), "ACK": ("_F_ACK", "_N_ACK"), "NAK": ("_F_NAK", "_N_NAK"),
+    "PROGRESS": ("_F_PROGRESS", "_N_PROGRESS"), "FEATURES": ("_F_FEATURES", "_N_FEATURES"),
+    "RAW": ("_F_RAW", "_N_RAW"), "ERROR": ("_F_ERROR", "_N_ERROR"), "LOG": ("_F_LOG", "_N_LOG"),
+    "POSE": ("_F_POSE", "_N_POSE"),
+}
+
+
+def test_wire_literals_are_the_host_schema():
+    # The host's construct schema is the one definition of the format; the board writes its
+    # layouts as literals, each checked here against the construct struct it stands for.
+    fmt = schema.struct_format
+    empty = {name for name, s in schema.PAYLOADS.items() if not s.subcons}
+    assert set(WIRE_LAYOUTS) | {"SCAN_END"} | empty == set(schema.PAYLOADS)
+    for name, (f, n) in WIRE_LAYOUTS.items():
+        assert getattr(wire, f) == fmt(schema.PAYLOADS[name]), name
+        assert getattr(wire, n) == struct.calcsize(getattr(wire, f)), name
+    end = fmt(schema.PAYLOADS["SCAN_END"])  # head (to set_crc, a u32) + tail
+    assert wire._F_END_HEAD + wire._F_END_TAIL[1:] == end
+    assert wire._F_END_HEAD.endswith("I") and wire._F_END_HEAD_HALVES == wire._F_END_HEAD[:-1] + "HH"
+    assert (wire._N_END_HEAD, wire._N_SCAN_END) == (struct.calcsize(wire._F_END_HEAD),
+                                                    struct.calcsize(end))
+    assert wire._HEADER_FMT == fmt(schema.Header)
+    assert wire._FEATURE_FMT == fmt(schema.Feature)
+    assert struct.calcsize(wire._HEADER_FMT) == wire.HEADER_SIZE == schema.HEADER_SIZE
+    assert struct.calcsize(wire._FEATURE_FMT) == wire.FEATURE_SIZE == schema.FEATURE_SIZE
+
+
+def test_wire_codes_and_sizes_are_the_host_schema():
+    for name, code in schema.TYPE_CODES.items():
+        assert getattr(wire, "T_" + name, None) == code, name
+    for m in schema.Nak:
+        assert getattr(wire, "NAK_" + m.name) == m.value
+    for m in schema.Error:
+        assert getattr(wire, "ERR_" + m.name) == m.value
+    for m in schema.Status:
+        assert getattr(wire, "STATUS_" + m.name) == m.value
+    for name in ("PROTO_VERSION", "HEADER_SIZE", "CRC_SIZE", "MAX_FRAME", "MAX_PAYLOAD",
+                 "MAX_ENCODED", "FEATURE_SIZE", "FEATURES_PER_FRAME", "RAW_PER_FRAME",
+                 "MAX_LOG_TEXT", "MAX_RESEND_BITS", "MAX_COPIES", "RESEND_END"):
+        assert getattr(wire, name) == getattr(schema, name), name
+
+
+def test_fingerprint_is_the_host_schema_s_and_pinned_by_vectors():
+    # The board carries the byte the host derives from its schema text; every good vector's
+    # header byte 1 is it.
     assert wire.FINGERPRINT == schema.FINGERPRINT == binascii.crc32(
-        wire.schema_text().encode()) & 0xFF
+        schema.schema_text().encode()) & 0xFF
     for vec in BOARD + COMMANDS:
         raw = cobs.decode(bytes.fromhex(vec["frame_hex"])[:-1])
         assert raw[1] == wire.FINGERPRINT
@@ -329,7 +376,7 @@ def test_viper_twins_equal_the_reference_loops_under_micropython():
     # Random buffers (bytearray and bytes sources, odd offsets, runs of non-zero bytes for the
     # 254-byte COBS edge): CRC, COBS and copy of the viper twins == the plain-Python reference.
     code = """
-import wire
+import wire, wire_ref
 seed = 12345
 def rnd():
     global seed
@@ -344,18 +391,18 @@ for trial in range(60):
         src = bytes(src)
     a = bytearray(320)
     b = bytearray(320)
-    ka = wire._cobs_encode_py(src, n, a)
+    ka = wire_ref.cobs_encode(src, n, a)
     kb = wire._cobs_encode_v(src, n, b)
     assert ka == kb and a == b, ("cobs", trial)
     off = rnd() % (n + 1)
     sa = wire.array("H", (0xFFFF, 0xFFFF))
     sb = wire.array("H", (0xFFFF, 0xFFFF))
-    wire._crc_update_py(sa, src, off, n - off)
+    wire_ref.crc_update(wire._CRC_LO, wire._CRC_HI, sa, src, off, n - off)
     wire._crc_update_v(sb, src, off, n - off)
     assert sa == sb, ("crc", trial)
     da = bytearray(320)
     db = bytearray(320)
-    wire._copy_py(da, 7, src, off, n - off)
+    wire_ref.copy(da, 7, src, off, n - off)
     wire._copy_v(db, 7, src, off, n - off)
     assert da == db, ("copy", trial)
     ok += 1

@@ -77,7 +77,7 @@ def check_board(data):
             name = schema.TYPE_NAMES[rx.type]
             p = Packet(name, rx.seq, dict(zip(_COMMAND_FIELDS[name], fields)))
             if name == "RESEND":  # its bitmap stays in the receiver's buffer, after the fields
-                at = wire.HEADER_SIZE + wire.layout(wire.T_RESEND)[1]
+                at = wire.HEADER_SIZE + wire.RESEND_FIXED
                 p.fields["bits"] = list(rx.buf[at:at + p.fields["count"]])
             if decode_frame(encode_packet(p)) != p:
                 raise AssertionError("board accepted %r, host disagrees" % p)

@@ -1,7 +1,9 @@
 """The host-side definition of the link's byte layout, in ``construct`` (spec: protocol/PROTOCOL.md).
 
-This module is the one host-side description of the wire format; the board's ``firmware/wire.py``
-implements the same layout with ``struct`` and both are checked against ``protocol/vectors/``.
+This module is the one description of the wire format. The board's ``firmware/wire.py`` implements
+the same layout with literal ``struct`` formats, checked against this module (``struct_format``,
+``FINGERPRINT``, the codes) by tests/test_firmware_wire.py; both codecs are checked against
+``protocol/vectors/``.
 
 A frame on the wire::
 
@@ -23,8 +25,9 @@ A frame on the wire::
 checksum (``Checksum`` over ``RawCopy``). Decoding never trusts construct with damaged bytes: the
 stream decoder checks COBS and CRC first, then parses the clean body with the compiled parser.
 
-``FINGERPRINT`` is derived here from these construct definitions by the same canonical text the
-firmware builds from its struct table (``schema_text()``); a test pins both to the vectors.
+``FINGERPRINT`` is derived here from these construct definitions by a canonical text
+(``schema_text()``); the board carries the byte as a literal, checked against it, and every vector
+pins it.
 """
 
 import binascii
@@ -267,8 +270,26 @@ def _struct_text(struct):
     return " ".join(parts)
 
 
+_STRUCT_CHARS = {"u8": "B", "u16": "H", "u32": "I", "i8": "b", "i16": "h", "i32": "i"}
+
+
+def struct_format(struct):
+    """The little-endian ``struct`` format of a struct's fixed part: its fields up to the first
+    array or text (the board's ``firmware/wire.py`` writes these as literals; a test checks them)."""
+    out = "<"
+    for sub in struct.subcons:
+        if isinstance(sub.subcon, c.Array):
+            break
+        t = _type_text(sub)
+        if t not in _STRUCT_CHARS:  # the text tail
+            break
+        out += _STRUCT_CHARS[t]
+    return out
+
+
 def schema_text():
-    """The canonical schema text (same as ``firmware/wire.py``'s), built from the structs here."""
+    """The canonical schema text whose CRC-32 low byte is the header's fingerprint (PROTOCOL.md,
+    "Versioning"), built from the structs here."""
     lines = ["omnihoming-link %d frame %d" % (PROTO_VERSION, MAX_FRAME),
              "header " + _struct_text(Header),
              "feature " + _struct_text(Feature)]

@@ -1,0 +1,51 @@
+"""The plain-Python byte loops of ``wire`` (CRC-32 update, COBS encode, copy): the reference its
+viper twins are checked against, kept apart so that a board, which runs the viper twins, never
+loads their bytecode.
+
+``wire`` uses these loops under CPython (the host); under MicroPython only the tests import this
+module, to compare the twins with it (tests/test_firmware_wire.py). The CRC tables are ``wire``'s
+(``_CRC_LO``, ``_CRC_HI``: the CRC-32 table in 16-bit halves), passed in.
+"""
+
+
+def crc_update(tlo, thi, state, buf, off, n):
+    """CRC-32 over buf[off:off+n] on ``state`` = [lo16, hi16] (before the final xor)."""
+    lo = state[0]
+    hi = state[1]
+    for i in range(off, off + n):
+        x = (lo ^ buf[i]) & 0xFF
+        lo = ((lo >> 8) | ((hi & 0xFF) << 8)) ^ tlo[x]
+        hi = (hi >> 8) ^ thi[x]
+    state[0] = lo
+    state[1] = hi
+
+
+def cobs_encode(src, n, dst):
+    """COBS of src[0:n] into dst (no delimiter); returns its length (``wire.cobs_encode_into``)."""
+    code_i = 0
+    o = 1
+    code = 1
+    last = n - 1
+    for i in range(n):
+        b = src[i]
+        if b:
+            dst[o] = b
+            o += 1
+            code += 1
+            if code != 0xFF:
+                continue
+            if i == last:
+                dst[code_i] = 0xFF
+                return o
+        dst[code_i] = code
+        code_i = o
+        o += 1
+        code = 1
+    dst[code_i] = code
+    return o
+
+
+def copy(dst, doff, src, soff, n):
+    """dst[doff:doff+n] = src[soff:soff+n], element by element (no slice)."""
+    for i in range(n):
+        dst[doff + i] = src[soff + i]
