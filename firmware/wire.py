@@ -70,18 +70,19 @@ PROTO_VERSION = const(1)
 # Sizes. A decoded frame is header + payload + CRC <= MAX_FRAME; COBS adds one code byte per
 # started 254-byte block: ceil(256 / 254) = 2, so an encoded frame is <= 258 bytes + delimiter.
 HEADER_SIZE = const(5)
-CRC_SIZE = const(4)
+_CRC_SIZE = const(4)
 MAX_FRAME = const(256)
-MAX_PAYLOAD = const(247)  # MAX_FRAME - HEADER_SIZE - CRC_SIZE
-MAX_ENCODED = const(258)
-MIN_FRAME = const(9)  # header + empty payload + CRC
+MAX_PAYLOAD = const(247)  # MAX_FRAME - HEADER_SIZE - _CRC_SIZE
+_MAX_ENCODED = const(258)
+_MIN_FRAME = const(9)  # header + empty payload + CRC
 FEATURE_SIZE = const(18)
 FEATURES_PER_FRAME = const(13)  # 5-byte FEATURES preamble + 13 * 18 = 239 <= 247
 RAW_PER_FRAME = const(120)  # 6-byte RAW preamble + 120 * 2 = 246 <= 247
-MAX_LOG_TEXT = const(240)
+_MAX_LOG_TEXT = const(240)
 _COUNT_MASK = const(0x3FFFFFFF)  # counters wrap at 2**30: small ints on a 32-bit board
 
-# Packet types: 0x01-0x7F host -> board, 0x80-0xFF board -> host.
+# Packet types: 0x01-0x7F host -> board, 0x80-0xFF board -> host. Names with a leading underscore
+# (here and below) are used only in this module: MicroPython inlines them and keeps no global.
 T_INFO_REQ = const(0x01)
 T_SCAN = const(0x02)
 T_STOP = const(0x03)
@@ -89,16 +90,16 @@ T_RESEND = const(0x04)
 T_RAW_REQ = const(0x05)
 T_REPL = const(0x06)
 T_POSE_REQ = const(0x07)
-T_INFO = const(0x80)
-T_ACK = const(0x81)
-T_NAK = const(0x82)
-T_PROGRESS = const(0x83)
-T_FEATURES = const(0x84)
-T_SCAN_END = const(0x85)
-T_RAW = const(0x86)
-T_ERROR = const(0x87)
-T_LOG = const(0x88)
-T_POSE = const(0x89)
+_T_INFO = const(0x80)
+_T_ACK = const(0x81)
+_T_NAK = const(0x82)
+_T_PROGRESS = const(0x83)
+_T_FEATURES = const(0x84)
+_T_SCAN_END = const(0x85)
+_T_RAW = const(0x86)
+_T_ERROR = const(0x87)
+_T_LOG = const(0x88)
+_T_POSE = const(0x89)
 
 NAK_BAD_LENGTH = const(1)
 NAK_BAD_FIELD = const(2)
@@ -115,8 +116,8 @@ ERR_LOST_STEPS = const(3)
 ERR_STOPPED = const(4)
 ERR_INTERNAL = const(5)
 
-LOG_DEBUG = const(0)
-LOG_INFO = const(1)
+_LOG_DEBUG = const(0)
+_LOG_INFO = const(1)
 LOG_WARNING = const(2)
 LOG_ERROR = const(3)
 
@@ -128,7 +129,7 @@ RAW_RANGE = const(1)
 PHASE_TURNING = const(0)
 PHASE_PROCESSING = const(1)
 POSE_GET = const(0)
-POSE_SET = const(1)
+_POSE_SET = const(1)
 POSE_MOVE = const(2)
 POSE_BLOCKED = const(1)  # POSE.flags bit 0: the set was refused or the move stopped at an obstacle
 
@@ -367,7 +368,7 @@ class Sender:
     def __init__(self, write):
         self._write = write
         self._raw = bytearray(MAX_FRAME)  # header | payload | CRC
-        self._enc = bytearray(MAX_ENCODED + 1)  # COBS | 0x00
+        self._enc = bytearray(_MAX_ENCODED + 1)  # COBS | 0x00
         self._crc = Crc32()
         self.seq = 0  # the next frame's sequence number (u16, wraps)
         self.frames_sent = 0
@@ -385,7 +386,7 @@ class Sender:
         crc.update(raw, 0, m)
         struct.pack_into("<HH", raw, m, crc.lo ^ 0xFFFF, crc.hi ^ 0xFFFF)
         enc = self._enc
-        k = cobs_encode_into(raw, m + CRC_SIZE, enc)
+        k = cobs_encode_into(raw, m + _CRC_SIZE, enc)
         enc[k] = 0
         self._last_n = k + 1
         self._write(enc, k + 1)
@@ -411,19 +412,19 @@ class Sender:
                          fw_major, fw_minor, fw_patch, board_kind, motor_steps_per_rev,
                          samples_per_rev, intensity_step_cdeg, range_step_cdeg, sonar_max_mm,
                          max_features, MAX_FRAME, status, last_scan_id)
-        return self._send(T_INFO, _N_INFO)
+        return self._send(_T_INFO, _N_INFO)
 
     def ack(self, acked_type, acked_seq, value=0):
         struct.pack_into(_F_ACK, self._raw, HEADER_SIZE, acked_type, acked_seq, value)
-        return self._send(T_ACK, _N_ACK)
+        return self._send(_T_ACK, _N_ACK)
 
     def nak(self, acked_type, acked_seq, code):
         struct.pack_into(_F_NAK, self._raw, HEADER_SIZE, acked_type, acked_seq, code)
-        return self._send(T_NAK, _N_NAK)
+        return self._send(_T_NAK, _N_NAK)
 
     def progress(self, scan_id, phase, done, total):
         struct.pack_into(_F_PROGRESS, self._raw, HEADER_SIZE, scan_id, phase, done, total)
-        return self._send(T_PROGRESS, _N_PROGRESS)
+        return self._send(_T_PROGRESS, _N_PROGRESS)
 
     def features(self, scan_id, first, records, offset, count):
         """FEATURES for indices [first, first+count): ``count`` packed 18-byte records taken from
@@ -435,7 +436,7 @@ class Sender:
         o = HEADER_SIZE + _N_FEATURES
         n = count * FEATURE_SIZE
         _copy(raw, o, records, offset, n)
-        return self._send(T_FEATURES, _N_FEATURES + n)
+        return self._send(_T_FEATURES, _N_FEATURES + n)
 
     def scan_end(self, scan_id, count, set_crc, proc_us, heap_peak, scan_ms, tof_limit_ms,
                  lost_steps, pings_no_echo, pings):
@@ -449,7 +450,7 @@ class Sender:
             struct.pack_into(_F_END_HEAD, raw, HEADER_SIZE, scan_id, count, set_crc & 0xFFFFFFFF)
         struct.pack_into(_F_END_TAIL, raw, HEADER_SIZE + _N_END_HEAD, proc_us, heap_peak, scan_ms,
                          tof_limit_ms, lost_steps, pings_no_echo, pings)
-        return self._send(T_SCAN_END, _N_SCAN_END)
+        return self._send(_T_SCAN_END, _N_SCAN_END)
 
     def raw(self, scan_id, kind, first, samples, offset, count):
         """RAW: ``count`` u16 samples (1..120) from ``samples`` (array/list of ints) at element
@@ -461,29 +462,29 @@ class Sender:
         o = HEADER_SIZE + _N_RAW
         for i in range(count):
             struct.pack_into("<H", raw, o + 2 * i, samples[offset + i])
-        return self._send(T_RAW, _N_RAW + 2 * count)
+        return self._send(_T_RAW, _N_RAW + 2 * count)
 
     def error(self, code, scan_id, detail):
         struct.pack_into(_F_ERROR, self._raw, HEADER_SIZE, code, scan_id, detail)
-        return self._send(T_ERROR, _N_ERROR)
+        return self._send(_T_ERROR, _N_ERROR)
 
     def log(self, level, text):
         """LOG: UTF-8 text cut to 240 bytes at a character boundary. bytes: no allocation."""
         if isinstance(text, str):
             text = text.encode()
         n = len(text)
-        if n > MAX_LOG_TEXT:
-            n = MAX_LOG_TEXT
+        if n > _MAX_LOG_TEXT:
+            n = _MAX_LOG_TEXT
             while n > 0 and (text[n] & 0xC0) == 0x80:  # don't split a multi-byte character
                 n -= 1
         raw = self._raw
         struct.pack_into(_F_LOG, raw, HEADER_SIZE, level)
         _copy(raw, HEADER_SIZE + _N_LOG, text, 0, n)
-        return self._send(T_LOG, _N_LOG + n)
+        return self._send(_T_LOG, _N_LOG + n)
 
     def pose(self, x_mm, y_mm, heading_cdeg, flags):
         struct.pack_into(_F_POSE, self._raw, HEADER_SIZE, x_mm, y_mm, heading_cdeg, flags)
-        return self._send(T_POSE, _N_POSE)
+        return self._send(_T_POSE, _N_POSE)
 
 
 class Receiver:
@@ -586,11 +587,11 @@ class Receiver:
         if left:
             self.cobs_errors = (self.cobs_errors + 1) & _COUNT_MASK  # the last block promised more bytes than arrived
             return False
-        if k < MIN_FRAME:
+        if k < _MIN_FRAME:
             self.runts = (self.runts + 1) & _COUNT_MASK
             return False
         buf = self.buf
-        m = k - CRC_SIZE
+        m = k - _CRC_SIZE
         crc = self._crc
         crc.reset()
         crc.update(buf, 0, m)
@@ -600,7 +601,7 @@ class Receiver:
             return False
         self.type = buf[2]
         self.seq = buf[3] | (buf[4] << 8)
-        self.length = k - MIN_FRAME
+        self.length = k - _MIN_FRAME
         if buf[0] != PROTO_VERSION:
             self.version_mismatch = (self.version_mismatch + 1) & _COUNT_MASK
             self.status = NAK_BAD_VERSION

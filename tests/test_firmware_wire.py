@@ -181,19 +181,24 @@ def test_wire_literals_are_the_host_schema():
     assert struct.calcsize(wire._FEATURE_FMT) == wire.FEATURE_SIZE == schema.FEATURE_SIZE
 
 
+def _wire(name):
+    """wire's constant ``name``, public or module-private (``_name``: inlined on the board)."""
+    return getattr(wire, name) if hasattr(wire, name) else getattr(wire, "_" + name)
+
+
 def test_wire_codes_and_sizes_are_the_host_schema():
     for name, code in schema.TYPE_CODES.items():
-        assert getattr(wire, "T_" + name, None) == code, name
+        assert _wire("T_" + name) == code, name
     for m in schema.Nak:
-        assert getattr(wire, "NAK_" + m.name) == m.value
+        assert _wire("NAK_" + m.name) == m.value
     for m in schema.Error:
-        assert getattr(wire, "ERR_" + m.name) == m.value
+        assert _wire("ERR_" + m.name) == m.value
     for m in schema.Status:
-        assert getattr(wire, "STATUS_" + m.name) == m.value
+        assert _wire("STATUS_" + m.name) == m.value
     for name in ("PROTO_VERSION", "HEADER_SIZE", "CRC_SIZE", "MAX_FRAME", "MAX_PAYLOAD",
                  "MAX_ENCODED", "FEATURE_SIZE", "FEATURES_PER_FRAME", "RAW_PER_FRAME",
                  "MAX_LOG_TEXT", "MAX_RESEND_BITS", "MAX_COPIES", "RESEND_END"):
-        assert getattr(wire, name) == getattr(schema, name), name
+        assert _wire(name) == getattr(schema, name), name
 
 
 def test_fingerprint_is_the_host_schema_s_and_pinned_by_vectors():
@@ -240,7 +245,7 @@ def test_receiver_accepts_both_cobs_forms_of_a_final_full_block():
     # whole 247-byte payload decoded.
     seq = 0x0101
     while True:
-        body = bytes([wire.PROTO_VERSION, 0, wire.T_LOG, seq & 0xFF, seq >> 8]) + b"\x41" * 247
+        body = bytes([wire.PROTO_VERSION, 0, schema.TYPE_CODES["LOG"], seq & 0xFF, seq >> 8]) + b"\x41" * 247
         raw = body + binascii.crc32(body).to_bytes(4, "little")
         if 0 not in raw[2:]:
             break
