@@ -23,19 +23,18 @@ try:
 except ImportError:
     const = lambda x: x
 
-import time
 
 FAULT = const(-1)
 
-_MAX_MM = const(10_000)
+MAX_MM = const(10_000)
 # HC-SR04 (datasheet): trigger high >= 10 µs, echo high for the round trip, µs / 58 = cm,
 # measurement cycle >= 60 ms; echo rises ~0.5 ms after the trigger (8-cycle 40 kHz burst).
 _HC_TRIGGER_US = const(12)
-_HC_CYCLE_US = const(60_000)
+HC_CYCLE_US = const(60_000)
 _HC_RISE_US = const(1_000)
 _POLL_US = const(20)
 # where the HC-SR04's ping stands (set by fire, advanced by the echo IRQ)
-_IDLE = const(0)
+IDLE = const(0)
 _ARMED = const(1)      # triggered, echo not risen yet
 _RISEN = const(2)      # echo high
 _DONE = const(3)       # echo fell: _width is its length
@@ -43,7 +42,7 @@ _BUSY = const(4)       # the previous echo was still high: this ping was not sen
 
 
 def check_max_mm(max_mm):
-    if not 0 < max_mm <= _MAX_MM:
+    if not 0 < max_mm <= MAX_MM:
         raise ValueError("invalid max range: %d mm" % max_mm)
 
 
@@ -54,29 +53,12 @@ def wait_cycle(clock, t_last, cycle_us):
 
 
 class HCSR04:
-    def __init__(self, trigger, echo, clock=time, cycle_us=_HC_CYCLE_US):
-        """``trigger``: output Pin; ``echo``: input Pin (5 V output: divide it down to 3.3 V)."""
-        if not 0 < cycle_us <= 1_000_000:
-            raise ValueError("invalid sonar cycle: %d us" % cycle_us)
-        self._trig = trigger
-        self._echo = echo
-        self._echo_value = echo.value
-        self._clock = clock
-        self._ticks_us = clock.ticks_us
-        self._min_cycle_us = cycle_us
-        self._fired = False
-        self._t_fire = 0
-        self._limit_us = 0       # wait for the echo's fall this long after the trigger
-        self._max_mm = _MAX_MM
-        self._state = _IDLE
-        self._t_rise = 0
-        self._width = 0
-        self.faults = 0
-        self.busy = 0            # pings skipped: the echo of the last one was still high
-        self.irqs = 0
-        trigger.value(0)
-        self._handler = self._on_edge     # bound once: taking a bound method allocates
-        echo.irq(handler=self._handler, trigger=echo.IRQ_RISING | echo.IRQ_FALLING, hard=True)
+    def __init__(self, *args, **kw):
+        """``HCSR04(trigger, echo, clock=time, cycle_us=HC_CYCLE_US)``: the set-up is
+        ``builder.setup_hcsr04``."""
+        from boards.rp2040 import builder
+
+        builder.setup_hcsr04(self, *args, **kw)
 
     def _on_edge(self, pin):
         # hard IRQ: no allocation; stamp the edge the ping is waiting for
@@ -126,17 +108,17 @@ class HCSR04:
         while self._state == _ARMED or self._state == _RISEN:
             waited = clock.ticks_diff(clock.ticks_us(), self._t_fire)
             if self._state == _ARMED and waited > _HC_RISE_US + _HC_TRIGGER_US:
-                self._state = _IDLE          # echo never rose: the sensor did not answer
+                self._state = IDLE          # echo never rose: the sensor did not answer
                 self.faults += 1
                 return FAULT
             if waited > self._limit_us + _HC_TRIGGER_US:
-                self._state = _IDLE          # still high at the limit: nothing within max_mm
+                self._state = IDLE          # still high at the limit: nothing within max_mm
                 return 0
             clock.sleep_us(_POLL_US)
         if self._state != _DONE:             # skipped (busy) or never fired
-            self._state = _IDLE
+            self._state = IDLE
             return 0
-        self._state = _IDLE
+        self._state = IDLE
         mm = (self._width * 10 + 29) // 58
         return mm if mm <= self._max_mm else 0
 

@@ -13,11 +13,9 @@ except ImportError:
     const = lambda x: x
 
 import rp2
-import time
-from array import array
 
 _POSITION_MASK = const(0x3FFFFFFF)   # a small int on the board: no big-int allocation, ever
-_LOOP_OVERHEAD = const(5)            # cycles per pulse besides the two delay loops (see below)
+LOOP_OVERHEAD = const(5)             # cycles per pulse besides the two delay loops (see below)
 
 
 # One step per FIFO word n: high for n+2 cycles (mov, n+1 jmps), low for n+3 (mov, n+1 jmps, pull),
@@ -34,7 +32,7 @@ def STEP_PULSES():
 
 
 _BACKLOG = const(4)                  # words left queued when the next move is put
-_CRUISE_MAX = const(9)               # cruise moves up to 8 steps are queued from ready arrays
+CRUISE_MAX = const(9)                # cruise moves up to 8 steps are queued from ready arrays
 
 
 class Stepper:
@@ -47,33 +45,12 @@ class Stepper:
     table's position therefore trails the steps queued by at most the backlog (4 motor steps).
     """
 
-    def __init__(self, sm, dir_pin, *, freq_hz, rate_hz, accel, forward_level=1,
-                 enable_pin=None, clock=time):
-        from boards.rp2040 import ramp  # only while building: the board unloads it after
+    def __init__(self, *args, **kw):
+        """``Stepper(sm, dir_pin, *, freq_hz, rate_hz, accel, forward_level=1, enable_pin=None,
+        clock=time)``: the set-up is ``builder.setup_stepper`` (unloaded once the board is built)."""
+        from boards.rp2040 import builder
 
-        self._ramp = ramp.ramp_periods(freq_hz, rate_hz, accel)   # checks the three values
-        self._n_ramp = len(self._ramp)
-        self.cruise_cycles = self._ramp[self._n_ramp - 1]
-        self._khz = freq_hz // 1000
-        self.freq_hz = freq_hz
-        self._sm = sm
-        self._enable = enable_pin
-        self._clock = clock
-        # cruise moves of k steps are one put of a ready array of k words (k < _CRUISE_MAX)
-        cw = (self.cruise_cycles - _LOOP_OVERHEAD) >> 1
-        self._cruise_words = tuple(array("I", [cw] * k) for k in range(_CRUISE_MAX))
-        self._cruise_us = tuple(k * self.cruise_cycles // self._khz * 1000
-                                + k * self.cruise_cycles % self._khz * 1000 // self._khz
-                                for k in range(_CRUISE_MAX))
-        self._level = 0          # ramp index of the next step: 0 = from rest
-        self._last_cycles = 0    # period of the last step queued
-        self._t_end = clock.ticks_us()  # when the queued steps will be done (if nothing waits)
-        self.position = 0        # steps queued, forward, masked to 30 bits
-        self.gaps = 0            # moves that found the motor had run dry (it slowed or stopped)
-        dir_pin.value(1 if forward_level else 0)
-        if enable_pin is not None:
-            enable_pin.value(0)  # A4988/TMC2209 EN is active low: hold torque from the start
-        sm.active(1)
+        builder.setup_stepper(self, *args, **kw)
 
     @property
     def cruise_period_us(self):
@@ -108,7 +85,7 @@ class Stepper:
         sm = self._sm
         p = self.cruise_cycles
         clock = self._clock
-        if self._level >= self._n_ramp and n < _CRUISE_MAX:   # cruising: one put, no loop
+        if self._level >= self._n_ramp and n < CRUISE_MAX:   # cruising: one put, no loop
             sm.put(self._cruise_words[n])
             self.position = (self.position + n) & _POSITION_MASK
             now = clock.ticks_us()
@@ -122,7 +99,7 @@ class Stepper:
             if level < self._n_ramp:
                 p = self._ramp[level]
                 self._level = level + 1
-            sm.put((p - _LOOP_OVERHEAD) >> 1)
+            sm.put((p - LOOP_OVERHEAD) >> 1)
             total += p
             self.position = (self.position + 1) & _POSITION_MASK
         now = clock.ticks_us()
@@ -140,7 +117,7 @@ class Stepper:
         level = self._level - 1
         while level > 0:
             level -= 1
-            sm.put((self._ramp[level] - _LOOP_OVERHEAD) >> 1)
+            sm.put((self._ramp[level] - LOOP_OVERHEAD) >> 1)
             self.position = (self.position + 1) & _POSITION_MASK
         while sm.tx_fifo():
             pass

@@ -7,38 +7,18 @@ floor(k · steps · microsteps · num / (samples_per_rev · den)) steps — one 
 whenever that product is a whole number, and never drifts by more than one step when it is not.
 """
 
-_MAX_PRODUCT = 1 << 30
+MAX_PRODUCT = 1 << 30  # num and den stay below it: small ints on the board
 
 
 class Turntable:
     """Implements the board wiring interface's ``turntable`` (docs/ARCHITECTURE.md)."""
 
-    def __init__(self, stepper, index, *, steps_per_rev, microsteps, gear_num=1, gear_den=1,
-                 samples_per_rev=3600):
-        if not 0 < steps_per_rev <= 100_000:
-            raise ValueError("invalid steps per revolution: %d" % steps_per_rev)
-        if microsteps not in (1, 2, 4, 8, 16, 32, 64, 128, 256):
-            raise ValueError("invalid microstepping: %d" % microsteps)
-        if not 0 < gear_num <= 10_000 or not 0 < gear_den <= 10_000:
-            raise ValueError("invalid gear ratio: %d:%d" % (gear_num, gear_den))
-        if not 0 < samples_per_rev <= 36_000:
-            raise ValueError("invalid samples per revolution: %d" % samples_per_rev)
-        num = steps_per_rev * microsteps * gear_num
-        den = samples_per_rev * gear_den
-        if num >= _MAX_PRODUCT or den >= _MAX_PRODUCT:
-            raise ValueError("gear ratio %d:%d too large for 31-bit steps" % (gear_num, gear_den))
-        self._stepper = stepper
-        self._index = index
-        self._num = num
-        self._den = den
-        self._acc = 0
-        self.samples_per_rev = samples_per_rev
-        self.motor_steps_per_rev = num // gear_den
-        # time of one sample step at the cruise rate: (num/den) motor steps of cruise_period_us
-        per_step_us = stepper.cruise_period_us
-        if num // den * per_step_us >= _MAX_PRODUCT or den * per_step_us >= _MAX_PRODUCT:
-            raise ValueError("sample step of %d motor steps too slow to time" % (num // den))
-        self.step_period_us = (num // den) * per_step_us + (num % den) * per_step_us // den
+    def __init__(self, *args, **kw):
+        """``Turntable(stepper, index, *, steps_per_rev, microsteps, gear_num=1, gear_den=1,
+        samples_per_rev=3600)``: the set-up is ``builder.setup_turntable``."""
+        from boards.rp2040 import builder
+
+        builder.setup_turntable(self, *args, **kw)
 
     def advance(self):
         """Start one sample step (the motion runs on; ``step_period_us`` later it is done)."""
