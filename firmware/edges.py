@@ -17,7 +17,8 @@ Feature records are tuples in the wire's units (protocol/PROTOCOL.md "Feature re
     (theta_cdeg, r_mm, g_q8, i_l_q8, i_r_q8, wc_ddeg, wm_ddeg, wsl_ddeg, wsr_ddeg)
 
 The board uses ``EdgeDetector`` (every buffer preallocated; ``run`` fills ``records``, an
-``array('i')`` of RECORD_LEN ints per feature). The host uses ``extract(...)`` -> list of tuples.
+``array('i')`` of RECORD_LEN ints per feature). The host uses ``extract(...)`` -> list of tuples
+(defined in ``edges_ref.py`` and exported here under CPython only: a board never holds it).
 The per-sample loops have a ``@micropython.viper`` twin used under MicroPython beside their bytecode
 reference (``edges_ref.py``, loaded only by a detector that runs without viper, so a board on the
 viper path does not hold it in RAM); every value in them
@@ -45,9 +46,7 @@ THETA_PER_DEG = const(100)
 Q8_ONE = const(256)
 #: wc/wm/wsl/wsr_ddeg / W_PER_DEG = degrees (0.1 degree units).
 W_PER_DEG = const(10)
-#: r_mm is millimetres, 0 = no echo.
-FIELDS = ("theta_cdeg", "r_mm", "g_q8", "i_l_q8", "i_r_q8", "wc_ddeg", "wm_ddeg", "wsl_ddeg",
-          "wsr_ddeg")
+#: r_mm is millimetres, 0 = no echo. (The field names: ``FIELDS``, on the host.)
 RECORD_LEN = const(9)
 F_THETA = const(0)
 F_R = const(1)
@@ -163,7 +162,7 @@ if _MPY:
     @micropython.viper
     def _vip_var(raw_obj, ring_obj, prm_obj):
         raw = ptr16(raw_obj)
-        ring = ptr32(ring_obj)
+        ring = ptr16(ring_obj)
         prm = ptr32(prm_obj)
         n = prm[P_N]
         w = prm[P_W]
@@ -201,7 +200,7 @@ if _MPY:
     @micropython.viper
     def _vip_peaks(raw_obj, ring_obj, cand_obj, prm_obj):
         raw = ptr16(raw_obj)
-        ring = ptr32(ring_obj)
+        ring = ptr16(ring_obj)
         cand = ptr32(cand_obj)
         prm = ptr32(prm_obj)
         n = prm[P_N]
@@ -368,8 +367,8 @@ class EdgeDetector:
         self.cap = max_features + 16   # room for candidates that the tidy-up may still drop
         self.records = array("i", bytes(4 * RECORD_LEN * max_features))
         self._cand = array("i", bytes(16 * self.cap))
-        self._gap_q8 = array("i", bytes(4 * self.cap))
-        self._ring = array("i", bytes(4 * (RING_MASK + 1)))
+        self._gap_q8 = array("h", bytes(2 * self.cap))   # clamped to +-32767
+        self._ring = array("H", bytes(2 * (RING_MASK + 1)))   # cleaned samples <= MAX_COUNT
         self._prm = array("i", bytes(4 * _P_LEN))
         g = _gcd(36000, n_samples)
         self._t_num = 36000 // g   # theta_cdeg = position * t_num / t_den
@@ -609,26 +608,10 @@ class EdgeDetector:
         return tuple(self.records[o:o + RECORD_LEN])
 
 
-def counts_shift(max_count):
-    """Right shift that brings samples up to ``max_count`` into 12 bits (0 for a 12-bit sensor)."""
-    s = 0
-    while (max_count >> s) > MAX_COUNT:
-        s += 1
-    return s
-
-
-def extract(intensity, ranges_mm, threshold_q8=DEFAULT_THRESHOLD_Q8, half_width=DEFAULT_HALF_WIDTH,
-            max_features=DEFAULT_MAX_FEATURES, min_sep=0, viper=None):
-    """Host convenience: the features of one scan as a list of record tuples (see module doc).
-
-    Samples are 12-bit counts; a recording with larger values (a 16-bit sensor) is shifted right
-    until it fits (``counts_shift``), as the virtual board's replay does, so both give the same
-    features. Negative values count as 0.
-    """
-    det = EdgeDetector(len(intensity), len(ranges_mm), max_features, viper)
-    ints = [_clamp(int(v), 0, 65535) for v in intensity]
-    shift = counts_shift(max(ints) if ints else 0)
-    raw = array("H", [v >> shift for v in ints])
-    rng = array("H", [_clamp(int(v), 0, 65535) for v in ranges_mm])
-    cnt = det.run(raw, rng, threshold_q8, half_width, min_sep)
-    return [det.record(k) for k in range(cnt)]
+if not _MPY:
+    # the host's conveniences (extract, counts_shift, FIELDS) live with the reference passes in
+    # edges_ref.py, which a board on the viper path never loads
+    _host = _reference()
+    FIELDS = _host.FIELDS
+    counts_shift = _host.counts_shift
+    extract = _host.extract

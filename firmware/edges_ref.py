@@ -6,14 +6,26 @@ always on the host (CPython), on a board only with ``EDGE_VIPER`` off (or the be
 bytecode path). The viper twins in ``edges`` must match these passes exactly (the edges tests run
 both); the parameter block's layout and the bounds are ``edges``' (``P_*``, ``RING_MASK``,
 ``MAX_COUNT``).
+
+The host's conveniences are here as well (``extract``, ``counts_shift``, ``FIELDS``; ``edges``
+exports them under CPython), so that a board does not hold their code either.
 """
 
+from array import array
+
 try:
-    from edges import (MAX_COUNT, P_CAP, P_CNT, P_COUNT, P_HI, P_LO, P_MU, P_N, P_OVF, P_SEP,
-                       P_START, P_SUM, P_THR, P_W, RING_MASK)
+    from edges import (DEFAULT_HALF_WIDTH, DEFAULT_MAX_FEATURES, DEFAULT_THRESHOLD_Q8, MAX_COUNT,
+                       P_CAP, P_CNT, P_COUNT, P_HI, P_LO, P_MU, P_N, P_OVF, P_SEP, P_START, P_SUM,
+                       P_THR, P_W, RING_MASK, EdgeDetector, _clamp)
 except ImportError:  # the host: the firmware tree is the package omnihoming_fw
-    from omnihoming_fw.edges import (MAX_COUNT, P_CAP, P_CNT, P_COUNT, P_HI, P_LO, P_MU, P_N, P_OVF,
-                                     P_SEP, P_START, P_SUM, P_THR, P_W, RING_MASK)
+    from omnihoming_fw.edges import (DEFAULT_HALF_WIDTH, DEFAULT_MAX_FEATURES, DEFAULT_THRESHOLD_Q8,
+                                     MAX_COUNT, P_CAP, P_CNT, P_COUNT, P_HI, P_LO, P_MU, P_N, P_OVF,
+                                     P_SEP, P_START, P_SUM, P_THR, P_W, RING_MASK, EdgeDetector,
+                                     _clamp)
+
+# The feature record's fields in order (protocol/PROTOCOL.md), for the host.
+FIELDS = ("theta_cdeg", "r_mm", "g_q8", "i_l_q8", "i_r_q8", "wc_ddeg", "wm_ddeg", "wsl_ddeg",
+          "wsr_ddeg")
 
 
 def _clean(raw, n, p):
@@ -168,3 +180,30 @@ def ref_peaks(raw, ring, cand, prm):
         d0 = dp1
     prm[P_CNT] = cnt
     prm[P_OVF] = ovf
+
+
+# --- the host's conveniences (edges exports them under CPython) -----------------------------
+
+def counts_shift(max_count):
+    """Right shift that brings samples up to ``max_count`` into 12 bits (0 for a 12-bit sensor)."""
+    s = 0
+    while (max_count >> s) > MAX_COUNT:
+        s += 1
+    return s
+
+
+def extract(intensity, ranges_mm, threshold_q8=DEFAULT_THRESHOLD_Q8, half_width=DEFAULT_HALF_WIDTH,
+            max_features=DEFAULT_MAX_FEATURES, min_sep=0, viper=None):
+    """Host convenience: the features of one scan as a list of record tuples (see module doc).
+
+    Samples are 12-bit counts; a recording with larger values (a 16-bit sensor) is shifted right
+    until it fits (``counts_shift``), as the virtual board's replay does, so both give the same
+    features. Negative values count as 0.
+    """
+    det = EdgeDetector(len(intensity), len(ranges_mm), max_features, viper)
+    ints = [_clamp(int(v), 0, 65535) for v in intensity]
+    shift = counts_shift(max(ints) if ints else 0)
+    raw = array("H", [v >> shift for v in ints])
+    rng = array("H", [_clamp(int(v), 0, 65535) for v in ranges_mm])
+    cnt = det.run(raw, rng, threshold_q8, half_width, min_sep)
+    return [det.record(k) for k in range(cnt)]
