@@ -269,19 +269,19 @@ print(json.dumps({"ok": ok, "violations": chip.violations}))
     assert r == {"ok": True, "violations": 0}
 
 
-def test_the_viper_sum_is_the_reference_sum():
-    # the mean's sum runs as viper on the board; the bytecode reference gives the same, for the
-    # full 12-bit range and the largest window (126 × 4095 = 515970: a small int on a 32-bit board)
+def test_the_viper_sum_is_the_plain_sum():
+    # the mean's sum runs as viper on the board (no bytecode twin is loaded there) and gives the
+    # plain sum, for the full 12-bit range and the largest window (126 × 4095 = 515970: a small int
+    # on a 32-bit board) and part of a buffer
     r = mpy_json("""
 from array import array
 from boards.rp2040 import tsl1401 as t
 cases = [[4095] * 126, list(range(16)), [0], [2048 + (k * 37) % 2000 for k in range(100)]]
-out = [[t._sum16(array("H", c), len(c)), t._sum16_ref(array("H", c), len(c))] for c in cases]
-print(json.dumps({"sums": out, "viper": t._sum16 is not t._sum16_ref}))
+out = [t._sum16(array("H", c), len(c)) for c in cases] + [t._sum16(array("H", [7] * 10), 4)]
+print(json.dumps({"sums": out, "twin": hasattr(t, "_sum16_ref")}))
 """)
-    assert r["viper"] is True
-    assert [a for a, b in r["sums"]] == [b for a, b in r["sums"]] == [
-        126 * 4095, 120, 0, sum(2048 + (k * 37) % 2000 for k in range(100))]
+    assert r["twin"] is False
+    assert r["sums"] == [126 * 4095, 120, 0, sum(2048 + (k * 37) % 2000 for k in range(100)), 28]
 
 
 @pytest.mark.parametrize("n", [0, 127, 200])

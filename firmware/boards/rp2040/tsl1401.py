@@ -86,23 +86,24 @@ def FRAME():
     jmp(x_dec, "tail").side(2)       # the rest of the 129 edges
 
 
-def _sum16_ref(buf, n):
-    """Sum of buf[0:n] (the bytecode reference; the board runs the viper twin below)."""
-    t = 0
-    for k in range(n):
-        t += buf[k]
-    return t
-
-
-_sum16 = _sum16_ref
 if _MPY:
     @micropython.viper
     def _sum16(buf, n: int) -> int:
+        """Sum of buf[0:n] (native code on the board)."""
         p = ptr16(buf)  # noqa: F821 - viper built-in
         t = 0
         for k in range(n):
             t += p[k]
         return t
+else:
+    def _sum16_ref(buf, n):
+        """Sum of buf[0:n]: the viper sum's bytecode twin, for CPython (the bench's op count)."""
+        t = 0
+        for k in range(n):
+            t += buf[k]
+        return t
+
+    _sum16 = _sum16_ref
 
 
 class TSL1401:
