@@ -3,7 +3,8 @@
 One place for every number the scan sequencer and the link service use. The names in ``SETTINGS``
 are the board's settings: a board's wiring module may override any of them with ``FW_CONFIG`` (a
 dict of those names). ``resolve(FW_CONFIG)`` runs once at boot (``main.settings``) and gives the one
-object the scanner and the service read them from; nothing reads a setting from this module directly.
+object the scanner and the service read them from (the version and the angle unit included);
+nothing reads a setting from this module directly, so the board unloads it once resolved.
 Edge-detection defaults are the edge module's own (imported, not redefined here).
 """
 
@@ -43,6 +44,9 @@ from edges import DEFAULT_MAX_FEATURES as MAX_FEATURES
 # The edge detector's viper fast path (False: the bytecode reference; same results).
 EDGE_VIPER = True
 
+# Fixed by the build, not settings: the resolved object carries them too, so that the scanner and
+# the service hold no reference to this module (main.settings unloads it once resolved).
+_FIXED = ("FW_MAJOR", "FW_MINOR", "FW_PATCH", "DDEG_PER_REV")
 # Every setting a board may override (FW_CONFIG); the version and the wire's angle unit are not.
 SETTINGS = ("SONAR_STEP_DDEG", "SONAR_MIN_STEP_DDEG", "SONAR_MAX_MM", "SOUND_MM_PER_S",
             "PROGRESS_MIN_DDEG", "INDEX_SEARCH_REVS", "LOST_STEPS_TOLERANCE", "LOST_STEPS_WINDOW",
@@ -50,7 +54,8 @@ SETTINGS = ("SONAR_STEP_DDEG", "SONAR_MIN_STEP_DDEG", "SONAR_MAX_MM", "SOUND_MM_
 
 
 class Settings:
-    """The settings in force on this board: one attribute per name in SETTINGS."""
+    """The settings in force on this board: one attribute per name in SETTINGS, and the fixed
+    values (firmware version, DDEG_PER_REV)."""
 
 
 def resolve(overrides=None):
@@ -58,7 +63,7 @@ def resolve(overrides=None):
     is not an int — a bool for EDGE_VIPER — is refused: a typo must not pass)."""
     s = Settings()
     g = globals()
-    for name in SETTINGS:
+    for name in _FIXED + SETTINGS:
         setattr(s, name, g[name])
     if overrides:
         for name in overrides:

@@ -34,10 +34,13 @@ def wiring():
 
 
 def settings(hw):
-    """The board's settings, resolved once: config's defaults with ``hw.FW_CONFIG`` applied."""
+    """The board's settings, resolved once: config's defaults with ``hw.FW_CONFIG`` applied. The
+    config module is unloaded after (nothing else reads it: its code need not stay in the heap)."""
     import config
 
-    return config.resolve(getattr(hw, "FW_CONFIG", None))
+    cfg = config.resolve(getattr(hw, "FW_CONFIG", None))
+    sys.modules.pop("config", None)
+    return cfg
 
 
 def detector_factory(cfg):

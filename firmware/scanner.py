@@ -26,7 +26,6 @@ steps; the difference (positive: the motor lost steps, the mark came late) is ``
 import time
 from array import array
 
-import config
 import wire
 
 try:
@@ -141,12 +140,12 @@ class Scanner:
         cfg = self.cfg
         if sonar_step_ddeg == 0:
             sonar_step_ddeg = cfg.SONAR_STEP_DDEG
-        if sonar_step_ddeg < cfg.SONAR_MIN_STEP_DDEG or sonar_step_ddeg > config.DDEG_PER_REV:
+        if sonar_step_ddeg < cfg.SONAR_MIN_STEP_DDEG or sonar_step_ddeg > cfg.DDEG_PER_REV:
             return wire.NAK_BAD_FIELD
         # the sonar step must be a whole number of sample steps that divides the revolution
-        if (sonar_step_ddeg * spr) % config.DDEG_PER_REV:
+        if (sonar_step_ddeg * spr) % cfg.DDEG_PER_REV:
             return wire.NAK_BAD_FIELD
-        step = sonar_step_ddeg * spr // config.DDEG_PER_REV
+        step = sonar_step_ddeg * spr // cfg.DDEG_PER_REV
         if spr % step:
             return wire.NAK_BAD_FIELD
         if half_width:
@@ -156,7 +155,7 @@ class Scanner:
                 return wire.NAK_BAD_FIELD
         if progress_ddeg:
             progress_ddeg = max(progress_ddeg, cfg.PROGRESS_MIN_DDEG)
-            self.progress_every = max(1, progress_ddeg * spr // config.DDEG_PER_REV)
+            self.progress_every = max(1, progress_ddeg * spr // cfg.DDEG_PER_REV)
         else:
             self.progress_every = 0
         self.sonar_step = step

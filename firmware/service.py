@@ -21,7 +21,6 @@ until n arrive); Ctrl-C (0x03 is a byte like any other here) is disabled with
 import select
 import sys
 
-import config
 import wire
 from scanner import Scanner
 
@@ -97,9 +96,10 @@ class Service:
         if sc.has_scan:
             status |= wire.STATUS_HAS_SCAN
         spr = sc.samples_per_rev
-        self.tx.info(config.FW_MAJOR, config.FW_MINOR, config.FW_PATCH, self.board_kind,
+        cfg = self.cfg
+        self.tx.info(cfg.FW_MAJOR, cfg.FW_MINOR, cfg.FW_PATCH, self.board_kind,
                      tt.motor_steps_per_rev, spr, 36000 // spr,
-                     sc.range_step_cdeg or self.cfg.SONAR_STEP_DDEG * 10,
+                     sc.range_step_cdeg or cfg.SONAR_STEP_DDEG * 10,
                      sc.sonar_max_mm, sc.max_features, status, sc.scan_id if sc.has_scan else 0)
 
     def log(self, level, text):

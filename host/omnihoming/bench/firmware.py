@@ -254,8 +254,8 @@ EMULATOR_OVER_CHIP = 13          # a real Pico was 13-16x faster than the emulat
 HEAP_32_OVER_64 = 84 / 109
 CHIP_OVER_X64_CODE = 35984 / 39104
 # bytes of the scan's arrays (intensity 3600 x 2, ranges 360 x 2, the detector's records 64 x 9 x 4,
-# candidates 80 x 16, gaps 80 x 4, ring 128 x 4, parameters 13 x 4): the same size on any port
-SCAN_ARRAY_BYTES = 7200 + 720 + 2304 + 1280 + 320 + 512 + 52
+# candidates 80 x 16, gaps 80 x 2, ring 128 x 2, parameters 13 x 4): the same size on any port
+SCAN_ARRAY_BYTES = 7200 + 720 + 2304 + 1280 + 160 + 256 + 52
 RP2040_HEAP_TARGET = 64 * 1024
 
 _RP2040_OPS = r'''
@@ -376,6 +376,7 @@ import edges
 m("edges")
 import config
 m("config")
+del config                                       # main.settings unloads it: hold no reference here
 import scanner, service
 m("scanner+service")
 from boards.rp2040 import stepper, turntable, index, sonar, tsl1401
@@ -396,7 +397,7 @@ class Null:
     def write(self, b):
         return len(b)
 svc = main.make_service(hw, sys.stdin.buffer, Null())
-m("service, scanner, detector")
+m("service, scanner, detector (config unloaded)")
 sc = svc.scanner
 sc.check(0, 0, 0, 0)
 sc.prepare(1)
