@@ -340,21 +340,16 @@ def stream_writer(stream):
     MicroPython streams take ``write(buf, off, n)`` (no allocation); CPython ones get a memoryview
     slice. A ``None`` return (non-blocking stream, no room) is retried.
     """
+    if not _MPY:
+        return _ref.stream_writer(stream)
     w = stream.write
-    if _MPY:
-        def write(buf, n):
-            off = 0
-            while off < n:
-                k = w(buf, off, n - off)
-                if k:
-                    off += k
-    else:
-        def write(buf, n):
-            mv = memoryview(buf)
-            off = 0
-            while off < n:
-                k = w(mv[off:n])
-                off += n - off if k is None else k
+
+    def write(buf, n):
+        off = 0
+        while off < n:
+            k = w(buf, off, n - off)
+            if k:
+                off += k
     return write
 
 

@@ -1,6 +1,6 @@
 """The plain-Python byte loops of ``wire`` (CRC-32 update, COBS encode, copy): the reference its
 viper twins are checked against, kept apart so that a board, which runs the viper twins, never
-loads their bytecode.
+loads their bytecode; and CPython's ``stream_writer``.
 
 ``wire`` uses these loops under CPython (the host); under MicroPython only the tests import this
 module, to compare the twins with it (tests/test_firmware_wire.py). The CRC tables are ``wire``'s
@@ -49,3 +49,17 @@ def copy(dst, doff, src, soff, n):
     """dst[doff:doff+n] = src[soff:soff+n], element by element (no slice)."""
     for i in range(n):
         dst[doff + i] = src[soff + i]
+
+
+def stream_writer(stream):
+    """``wire.stream_writer`` for a CPython stream: a memoryview slice per write (a MicroPython
+    stream takes ``write(buf, off, n)`` instead)."""
+    w = stream.write
+
+    def write(buf, n):
+        mv = memoryview(buf)
+        off = 0
+        while off < n:
+            k = w(mv[off:n])
+            off += n - off if k is None else k
+    return write
