@@ -18,12 +18,14 @@ import sys
 # the scan's large buffers, reserved once per boot (reserve())
 _RESERVED = None
 
-_BOARD_BY_PLATFORM = {"linux": "virtual", "rp2": "rp2040"}
+# sys.platform of MicroPython on each board kind (the unix port says "linux"); the host's flashing
+# reads it too, to name the kind of a board at the REPL
+BOARD_BY_PLATFORM = {"linux": "virtual", "rp2": "rp2040"}
 
 
 def wiring():
     """This board's wiring module (boards/<kind>/hw.py), imported once."""
-    kind = _BOARD_BY_PLATFORM.get(sys.platform)
+    kind = BOARD_BY_PLATFORM.get(sys.platform)
     if kind == "virtual":
         from boards.virtual import hw
     elif kind == "rp2040":

@@ -31,6 +31,7 @@ from omnihoming.link.schema import BOARD_KINDS, TYPE_CODES
 from omnihoming.link.session import AtRepl, CannotOpen, Device
 from omnihoming.rig.image import MARCH, build_image
 from omnihoming.rig.rawline import copy_image
+from omnihoming_fw.main import BOARD_BY_PLATFORM
 
 #: How each kind is reset so that main.py runs again from the flashed files. The virtual board's
 #: launcher restarts the MicroPython process when it exits (host/omnihoming/rig/virtual.py); a real board
@@ -129,8 +130,8 @@ def _identify(port, board, say, seen=None):
     return kind
 
 
-#: ``sys.platform`` of MicroPython on each board kind (the unix port says "linux").
-_PLATFORM_KIND = {"linux": "virtual", "rp2": "rp2040"}
+#: ``sys.platform`` of MicroPython on each board kind: the firmware's own table (main.py).
+_PLATFORM_KIND = BOARD_BY_PLATFORM
 
 
 def _kind_at_repl(port):
