@@ -8,6 +8,7 @@ import pytest
 
 from omnihoming.errors import DeviceError
 from omnihoming.fw import FIRMWARE_DIR
+from omnihoming.link import schema
 from omnihoming.link.session import Device
 from omnihoming.rig.flash import flash
 from omnihoming.rig.image import build_image
@@ -76,14 +77,15 @@ def test_rp2040_image_is_armv6m_and_carries_board_json(tmp_path):
 
 
 def test_a_board_running_another_schema_build_is_reflashed_without_a_power_cycle(tmp_path):
-    # Firmware whose schema differs (a renamed INFO field) has another fingerprint: this host and
-    # that board refuse each other's frames. Flashing must still reach its REPL and fix it.
+    # Firmware of another schema build carries another fingerprint: this host and that board
+    # refuse each other's frames. Flashing must still reach its REPL and fix it.
     tree = tmp_path / "other-build"
     shutil.copytree(FIRMWARE_DIR, tree, ignore=shutil.ignore_patterns("__pycache__"))
     wire = tree / "wire.py"
     text = wire.read_text()
-    assert ' status last_scan_id", ""),' in text, "wire.py's INFO field list changed; update this test"
-    wire.write_text(text.replace(' status last_scan_id", ""),', ' status last_scan", ""),'))
+    line = "FINGERPRINT = const(0x%02X)" % schema.FINGERPRINT
+    assert line in text, "wire.py's fingerprint line changed; update this test"
+    wire.write_text(text.replace(line, "FINGERPRINT = const(0x%02X)" % (schema.FINGERPRINT ^ 1)))
     board = VirtualBoard(board_dir=tmp_path / "board", firmware_dir=tree)
     board.start()
     try:
