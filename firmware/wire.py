@@ -299,15 +299,6 @@ class Crc32:
         return ((self.state[1] ^ 0xFFFF) << 16) | (self.state[0] ^ 0xFFFF)
 
 
-def crc32(buf, off=0, n=None):
-    """CRC-32 of buf[off:off+n] as an int (equals binascii.crc32); allocates on a 32-bit board."""
-    if n is None:
-        n = len(buf) - off
-    c = Crc32()
-    c.update(buf, off, n)
-    return c.value()
-
-
 _COMMAND_TYPES = (T_INFO_REQ, T_SCAN, T_STOP, T_RESEND, T_RAW_REQ, T_REPL, T_POSE_REQ)
 
 

@@ -211,14 +211,20 @@ def test_fingerprint_is_the_host_schema_s_and_pinned_by_vectors():
         assert raw[1] == wire.FINGERPRINT
 
 
+def _crc32(data):
+    c = wire.Crc32()
+    c.update(data, 0, len(data))
+    return c.value()
+
+
 def test_crc32_halves_equal_binascii():
     # The board's table CRC in two 16-bit halves against zlib's, incl. the check value
     # CRC-32("123456789") = 0xCBF43926 (docs/ENGINEERING-NOTES.md, "Framing").
-    assert wire.crc32(b"123456789") == 0xCBF43926
+    assert _crc32(b"123456789") == 0xCBF43926
     rng = random.Random(2)
     for n in (0, 1, 5, 255, 256):
         data = bytes(rng.randrange(256) for _ in range(n))
-        assert wire.crc32(data) == binascii.crc32(data)
+        assert _crc32(data) == binascii.crc32(data)
     c = wire.Crc32()
     c.update(b"1234", 0, 4)
     c.update(b"xx56789", 2, 5)  # incremental over pieces == one pass
@@ -305,7 +311,9 @@ def _mpy_script():
         "rx = wire.Receiver()",
         "def show(name):",
         "    print(name, binascii.hexlify(memoryview(out)[:n_out[0]]).decode())",
-        "print('FP', wire.FINGERPRINT, wire.crc32(b'123456789'))",
+        "c = wire.Crc32()",
+        "c.update(b'123456789', 0, 9)",
+        "print('FP', wire.FINGERPRINT, c.value())",
         "ev_status = bytearray(4)",
         "def feed_all(rx, data):",
         "    # feed in 3-byte pieces, recording each frame the caller must act on (no allocation)",

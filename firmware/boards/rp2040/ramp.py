@@ -10,13 +10,18 @@ intermediate stays inside 31 bits, as on the board.
 
 from array import array
 
-_MIN_FREQ_HZ = 10_000
-_MAX_FREQ_HZ = 10_000_000
-_MIN_ACCEL = 100            # steps/s²; below this the first period overflows the fixed point
-_MAX_ACCEL = 1_000_000
-_MAX_RATE_HZ = 100_000
-_MAX_RAMP_STEPS = 2000      # 8 KB of table; more is a configuration mistake on a 264 KB part
-_FRAC_BITS = 8
+try:
+    from micropython import const
+except ImportError:
+    const = lambda x: x  # noqa: E731
+
+_MIN_FREQ_HZ = const(10_000)
+_MAX_FREQ_HZ = const(10_000_000)
+_MIN_ACCEL = const(100)          # steps/s²; below this the first period overflows the fixed point
+_MAX_ACCEL = const(1_000_000)
+_MAX_RATE_HZ = const(100_000)
+_MAX_RAMP_STEPS = const(2000)    # 8 KB of table; more is a configuration mistake on a 264 KB part
+_FRAC_BITS = const(8)
 
 
 def isqrt(n):
