@@ -91,21 +91,29 @@ MAX_COUNT = const(4095)
 DEFAULT_MAX_FEATURES = const(64)
 
 RING_MASK = const(127)
-# params array layout shared by the viper passes and the reference passes (edges_ref.py reads it)
-P_N = const(0)       # samples per revolution
-P_W = const(1)       # filter width W = 2h+1
-P_THR = const(2)     # threshold on |D| (raw box-sum units)
-P_SEP = const(3)     # minimum separation of two features, samples
-P_CAP = const(4)     # candidate capacity
-P_CNT = const(5)     # out: candidates found
-P_OVF = const(6)     # out: 1 if candidates had to be dropped for lack of room
-P_MU = const(7)      # in: mean of the profile, Q2 counts
-P_HI = const(8)      # out: sum of squares, high part (units of 2**24)
-P_LO = const(9)      # out: sum of squares, low part (< 2**24)
-P_START = const(10)  # in: first position of a sum
-P_COUNT = const(11)  # in: number of samples of a sum
-P_SUM = const(12)    # out: the sum
+# params array layout shared by the viper passes and the reference passes (edges_ref.py takes it
+# from params_layout(): module-private consts here, so a board keeps no global for them)
+_P_N = const(0)       # samples per revolution
+_P_W = const(1)       # filter width W = 2h+1
+_P_THR = const(2)     # threshold on |D| (raw box-sum units)
+_P_SEP = const(3)     # minimum separation of two features, samples
+_P_CAP = const(4)     # candidate capacity
+_P_CNT = const(5)     # out: candidates found
+_P_OVF = const(6)     # out: 1 if candidates had to be dropped for lack of room
+_P_MU = const(7)      # in: mean of the profile, Q2 counts
+_P_HI = const(8)      # out: sum of squares, high part (units of 2**24)
+_P_LO = const(9)      # out: sum of squares, low part (< 2**24)
+_P_START = const(10)  # in: first position of a sum
+_P_COUNT = const(11)  # in: number of samples of a sum
+_P_SUM = const(12)    # out: the sum
 _P_LEN = const(13)
+
+
+def params_layout():
+    """The parameter block's indices for the reference passes (edges_ref.py), in the order
+    N, W, THR, SEP, CAP, CNT, OVF, MU, HI, LO, START, COUNT, SUM."""
+    return (_P_N, _P_W, _P_THR, _P_SEP, _P_CAP, _P_CNT, _P_OVF, _P_MU, _P_HI, _P_LO, _P_START,
+            _P_COUNT, _P_SUM)
 
 
 # --- viper twins (MicroPython only; identical arithmetic, the spike cleaning inlined) ---------------
@@ -144,10 +152,10 @@ if _MPY:
     def _vip_sum(raw_obj, prm_obj):
         raw = ptr16(raw_obj)
         prm = ptr32(prm_obj)
-        n = prm[P_N]
+        n = prm[_P_N]
         s = 0
-        p = prm[P_START]
-        k = prm[P_COUNT]
+        p = prm[_P_START]
+        k = prm[_P_COUNT]
         while k > 0:
             k -= 1
             if p >= n:
@@ -157,17 +165,17 @@ if _MPY:
                 v = int(_vip_clean(raw_obj, n, p))
             s += v
             p += 1
-        prm[P_SUM] = s
+        prm[_P_SUM] = s
 
     @micropython.viper
     def _vip_var(raw_obj, ring_obj, prm_obj):
         raw = ptr16(raw_obj)
         ring = ptr16(ring_obj)
         prm = ptr32(prm_obj)
-        n = prm[P_N]
-        w = prm[P_W]
+        n = prm[_P_N]
+        w = prm[_P_W]
         h = w >> 1
-        mu = prm[P_MU]
+        mu = prm[_P_MU]
         b = 0
         p = 0 - h
         while p <= h:
@@ -194,8 +202,8 @@ if _MPY:
             b += c - ring[(p - h) & RING_MASK]
             ring[(p + 1 + h) & RING_MASK] = c
             p += 1
-        prm[P_HI] = hi
-        prm[P_LO] = lo
+        prm[_P_HI] = hi
+        prm[_P_LO] = lo
 
     @micropython.viper
     def _vip_peaks(raw_obj, ring_obj, cand_obj, prm_obj):
@@ -203,11 +211,11 @@ if _MPY:
         ring = ptr16(ring_obj)
         cand = ptr32(cand_obj)
         prm = ptr32(prm_obj)
-        n = prm[P_N]
-        w = prm[P_W]
-        thr = prm[P_THR]
-        sep = prm[P_SEP]
-        cap = prm[P_CAP]
+        n = prm[_P_N]
+        w = prm[_P_W]
+        thr = prm[_P_THR]
+        sep = prm[_P_SEP]
+        cap = prm[_P_CAP]
         rs = 0
         ls = 0
         p = -1 - w
@@ -285,8 +293,8 @@ if _MPY:
             dm1 = d0
             d0 = dp1
             j += 1
-        prm[P_CNT] = cnt
-        prm[P_OVF] = ovf
+        prm[_P_CNT] = cnt
+        prm[_P_OVF] = ovf
 
 
 def _reference():
@@ -386,13 +394,13 @@ class EdgeDetector:
 
     def _sum(self, raw, start, count):
         prm = self._prm
-        prm[P_START] = start
-        prm[P_COUNT] = count
+        prm[_P_START] = start
+        prm[_P_COUNT] = count
         if self.use_viper:
             _vip_sum(raw, prm)
         else:
             self._ref.ref_sum(raw, prm)
-        return prm[P_SUM]
+        return prm[_P_SUM]
 
     def run(self, intensity, ranges, threshold_q8=DEFAULT_THRESHOLD_Q8,
             half_width=DEFAULT_HALF_WIDTH, min_sep=0):
@@ -412,21 +420,21 @@ class EdgeDetector:
         if min_sep <= 0:
             min_sep = w + 1  # the derivative spans W+1 samples: closer edges do not resolve
         prm = self._prm
-        prm[P_N] = n
-        prm[P_W] = w
+        prm[_P_N] = n
+        prm[_P_W] = w
         self.count = 0
         self.overflow = False
         # 1. mean
         total = self._sum(intensity, 0, n)             # <= 4095 * n
-        prm[P_MU] = (8 * total + n) // (2 * n)        # round(4 * total / n), Q2
+        prm[_P_MU] = (8 * total + n) // (2 * n)        # round(4 * total / n), Q2
         self.mean_q4 = (32 * total + n) // (2 * n)     # Q4, for I_l / I_r
         # 2. deviation of the low-passed profile
         if self.use_viper:
             _vip_var(intensity, self._ring, prm)
         else:
             self._ref.ref_var(intensity, self._ring, prm)
-        hi = prm[P_HI]
-        lo = prm[P_LO]
+        hi = prm[_P_HI]
+        lo = prm[_P_LO]
         # var (Q4 counts**2) = (hi * 2**24 + lo) // n by long division in 12-bit digits
         q1 = hi // n
         x = (hi - q1 * n) * 4096 + (lo >> 12)
@@ -449,15 +457,15 @@ class EdgeDetector:
         thr = (t * self._e_den * self._k1 + 63) // 64
         if thr < 1:
             thr = 1
-        prm[P_THR] = thr
-        prm[P_SEP] = min_sep
-        prm[P_CAP] = self.cap
+        prm[_P_THR] = thr
+        prm[_P_SEP] = min_sep
+        prm[_P_CAP] = self.cap
         if self.use_viper:
             _vip_peaks(intensity, self._ring, self._cand, prm)
         else:
             self._ref.ref_peaks(intensity, self._ring, self._cand, prm)
-        cnt = prm[P_CNT]
-        self.overflow = bool(prm[P_OVF])
+        cnt = prm[_P_CNT]
+        self.overflow = bool(prm[_P_OVF])
         cnt = self._tidy(cnt, n, min_sep)
         self._attributes(intensity, ranges, cnt)
         self.count = cnt

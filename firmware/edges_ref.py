@@ -4,8 +4,8 @@ the viper passes never loads them.
 ``edges.EdgeDetector`` imports this module the first time a detector takes the reference path:
 always on the host (CPython), on a board only with ``EDGE_VIPER`` off (or the bench's timing of the
 bytecode path). The viper twins in ``edges`` must match these passes exactly (the edges tests run
-both); the parameter block's layout and the bounds are ``edges``' (``P_*``, ``RING_MASK``,
-``MAX_COUNT``).
+both); the parameter block's layout and the bounds are ``edges``' (``params_layout()``,
+``RING_MASK``, ``MAX_COUNT``).
 
 The host's conveniences are here as well (``extract``, ``counts_shift``, ``FIELDS``; ``edges``
 exports them under CPython), so that a board does not hold their code either.
@@ -15,13 +15,14 @@ from array import array
 
 try:
     from edges import (DEFAULT_HALF_WIDTH, DEFAULT_MAX_FEATURES, DEFAULT_THRESHOLD_Q8, MAX_COUNT,
-                       P_CAP, P_CNT, P_COUNT, P_HI, P_LO, P_MU, P_N, P_OVF, P_SEP, P_START, P_SUM,
-                       P_THR, P_W, RING_MASK, EdgeDetector, _clamp)
+                       RING_MASK, EdgeDetector, _clamp, params_layout)
 except ImportError:  # the host: the firmware tree is the package omnihoming_fw
     from omnihoming_fw.edges import (DEFAULT_HALF_WIDTH, DEFAULT_MAX_FEATURES, DEFAULT_THRESHOLD_Q8,
-                                     MAX_COUNT, P_CAP, P_CNT, P_COUNT, P_HI, P_LO, P_MU, P_N, P_OVF,
-                                     P_SEP, P_START, P_SUM, P_THR, P_W, RING_MASK, EdgeDetector,
-                                     _clamp)
+                                     MAX_COUNT, RING_MASK, EdgeDetector, _clamp, params_layout)
+
+# the parameter block's indices (edges' layout)
+(P_N, P_W, P_THR, P_SEP, P_CAP, P_CNT, P_OVF, P_MU, P_HI, P_LO, P_START, P_COUNT,
+ P_SUM) = params_layout()
 
 # The feature record's fields in order (protocol/PROTOCOL.md), for the host.
 FIELDS = ("theta_cdeg", "r_mm", "g_q8", "i_l_q8", "i_r_q8", "wc_ddeg", "wm_ddeg", "wsl_ddeg",
