@@ -102,9 +102,6 @@ class Service:
                      sc.range_step_cdeg or cfg.SONAR_STEP_DDEG * 10,
                      sc.sonar_max_mm, sc.max_features, status, sc.scan_id if sc.has_scan else 0)
 
-    def log(self, level, text):
-        self.tx.log(level, text)
-
     def _poll_during_scan(self):
         """Called once per sample step by the scanner: True when STOP arrived (acknowledged)."""
         if not self._read_byte(0):
