@@ -294,3 +294,29 @@ except ValueError as e:
     print(json.dumps({"err": str(e)}))
 """ % n)
     assert r["err"] == "invalid pixels averaged: %d" % n
+
+
+def test_a_stuck_frame_is_restarted_without_allocating():
+    # A frame that never completes (the state machine stopped mid-frame, words still queued):
+    # read() gives up after 4 frame times, reads 0, counts a timeout and restarts the machine,
+    # dropping the stale words, and the next reads see the light again. It runs in the per-step
+    # loop, so it executes instructions encoded at set-up, never text (which the port assembles
+    # at every exec, allocating; the simulator's exec allocates either way, so no heap_lock here).
+    r = mpy_json("""
+for i in range(128):
+    chip.pixels[i] = 1000
+s.read()
+s.read()                      # a frame is running
+s._sm.active(0)               # ... and stops: its DMA never finishes
+v0 = s.read()
+t = s.timeouts
+texts = getattr(s._sm, "text_execs", 0)
+v1 = s.read()
+v2 = s.read()
+print(json.dumps({"v": [v0, v1, v2], "timeouts": t, "texts": texts, "words": list(s._load_y),
+                  "encoded": [rp2.asm_pio_encode(i, 2) for i in ("pull()", "mov(y, osr)", "pull(noblock)")]}))
+""", setup=True)
+    assert r["v"] == [0, 1000, 1000] and r["timeouts"] == 1 and r["texts"] == 0
+    # pull block = 0x80a0, mov y, osr = 0xa047, pull noblock = 0x8080 (RP2040 datasheet 3.4.7,
+    # 3.4.8), side-set 0
+    assert r["words"] == r["encoded"] == [0x80A0, 0xA047, 0x8080]

@@ -442,8 +442,13 @@ class StateMachine:
         self.running = bool(v)
 
     def exec(self, instr):
-        """Execute one instruction (a string, as the real method takes it) outside the program."""
-        w = asm_pio_encode(instr, self.side_bits, bool(self.side_opt))
+        """Execute one instruction outside the program: a string (assembled, as the real method
+        does, allocating: counted in ``text_execs``) or an encoded word (as it takes too)."""
+        if isinstance(instr, int):
+            w = instr
+        else:
+            self.text_execs = getattr(self, "text_execs", 0) + 1
+            w = asm_pio_encode(instr, self.side_bits, bool(self.side_opt))
         saved = (self.prog, self.pc, self.wrap_top, self.wrap_bottom, self.cycles)
         self.prog = array("H", [w])
         self.pc = self.wrap_top = self.wrap_bottom = 0

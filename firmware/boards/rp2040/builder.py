@@ -305,9 +305,14 @@ def setup_tsl1401(self, sm_id, si, adc_gpio, *, pixels_averaged=16, exposure_us=
     pio = sm_id >> 2
     sm = rp2.StateMachine(sm_id, tsl1401.FRAME, freq=tsl1401.PIO_FREQ_HZ, sideset_base=si)
     self._sm = sm
+    # y := the start word, by two instructions run outside the program; encoded once here (the
+    # port assembles a string at every exec, allocating), for this and for _restart, which also
+    # drops what a stuck frame left in the TX FIFO with pull(noblock)
+    self._load_y = (rp2.asm_pio_encode("pull()", 2), rp2.asm_pio_encode("mov(y, osr)", 2),
+                    rp2.asm_pio_encode("pull(noblock)", 2))
     sm.put(self._start_word)
-    sm.exec("pull()")
-    sm.exec("mov(y, osr)")
+    sm.exec(self._load_y[0])
+    sm.exec(self._load_y[1])
     trig = rp2.DMA()
     trig.config(read=_PIO_BASES[pio] + _RXF0 + 4 * (sm_id & 3), write=ADC_CS, count=_FOREVER,
                 ctrl=trig.pack_ctrl(size=_DMA_SIZE_32, inc_read=False, inc_write=False,

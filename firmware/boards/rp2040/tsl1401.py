@@ -152,9 +152,12 @@ class TSL1401:
         sm = self._sm
         sm.active(0)
         sm.restart()
+        drop = self._load_y[2]
+        for _ in range(4):       # the TX FIFO's depth: the words a stuck frame left are dropped
+            sm.exec(drop)
         sm.put(self._start_word)
-        sm.exec("pull()")
-        sm.exec("mov(y, osr)")
+        sm.exec(self._load_y[0])
+        sm.exec(self._load_y[1])
         sm.active(1)
         self._out.active(0)
         self._pending = False
