@@ -349,6 +349,17 @@ def half_width_fits(half_width, n):
     return 0 < half_width <= MAX_HALF_WIDTH and 4 * half_width + 4 <= n
 
 
+def work_arrays(max_features=DEFAULT_MAX_FEATURES):
+    """A detector's arrays for ``max_features`` features: (records, candidates, gaps, ring,
+    parameters), as ``EdgeDetector(..., arrays=)`` takes them. They do not depend on the profiles'
+    sizes, so a board makes them once at boot, before its heap fragments (main.reserve)."""
+    cap = max_features + 16   # room for candidates that the tidy-up may still drop
+    return (array("i", bytes(4 * RECORD_LEN * max_features)), array("i", bytes(16 * cap)),
+            array("h", bytes(2 * cap)),           # gap means, clamped to +-32767
+            array("H", bytes(2 * (RING_MASK + 1))),   # cleaned samples <= MAX_COUNT
+            array("i", bytes(4 * _P_LEN)))
+
+
 class EdgeDetector:
     """Preallocated edge detector for ``n_samples`` intensity and ``n_ranges`` sonar samples.
 
@@ -357,10 +368,12 @@ class EdgeDetector:
     are ``array('H')`` (or any int sequences on the reference path). ``run`` allocates nothing:
     every intermediate stays a small int on a 32-bit board for n_samples <= 7200, n_ranges <= 3600 and
     half widths up to MAX_HALF_WIDTH (larger boards still compute exactly, with long ints). The ``viper`` fast
-    path is used under MicroPython unless ``viper=False``.
+    path is used under MicroPython unless ``viper=False``. ``arrays``: ``work_arrays(max_features)``
+    made earlier (used by one detector at a time; others are made here).
     """
 
-    def __init__(self, n_samples=3600, n_ranges=360, max_features=DEFAULT_MAX_FEATURES, viper=None):
+    def __init__(self, n_samples=3600, n_ranges=360, max_features=DEFAULT_MAX_FEATURES, viper=None,
+                 arrays=None):
         if n_samples < 16 or n_samples > 65536:
             raise ValueError("invalid sample count: %d" % n_samples)
         if n_ranges < 1 or n_ranges > 36000:
@@ -373,11 +386,9 @@ class EdgeDetector:
         self.use_viper = _MPY if viper is None else (bool(viper) and _MPY)
         self._ref = None if self.use_viper else _reference()
         self.cap = max_features + 16   # room for candidates that the tidy-up may still drop
-        self.records = array("i", bytes(4 * RECORD_LEN * max_features))
-        self._cand = array("i", bytes(16 * self.cap))
-        self._gap_q8 = array("h", bytes(2 * self.cap))   # clamped to +-32767
-        self._ring = array("H", bytes(2 * (RING_MASK + 1)))   # cleaned samples <= MAX_COUNT
-        self._prm = array("i", bytes(4 * _P_LEN))
+        if arrays is None or len(arrays[0]) != RECORD_LEN * max_features:
+            arrays = work_arrays(max_features)
+        self.records, self._cand, self._gap_q8, self._ring, self._prm = arrays
         g = _gcd(36000, n_samples)
         self._t_num = 36000 // g   # theta_cdeg = position * t_num / t_den
         self._t_den = n_samples // g

@@ -8,9 +8,10 @@ constructs hardware; this module only imports it.
 works) or when the stream closes. From the REPL, ``import main; main.run()`` serves again.
 
 Memory: ``run()`` first reserves the scan's large buffers (``reserve``: the 3600-sample intensity
-profile and the 1° range profile, 7.9 KB) while the heap is still empty, before importing the
-link, the edge detector and the board's drivers, whose many small objects would otherwise leave no
-contiguous block that size; the scanner takes them instead of allocating its own.
+profile and the 1° range profile, 7.9 KB, then the edge detector's work arrays, 4 KB) while the
+heap is still empty, before importing the link and the board's drivers, whose many small objects
+would otherwise leave no contiguous block that size; the scanner and its detector take them
+instead of allocating their own.
 """
 
 import sys
@@ -46,28 +47,37 @@ def settings(hw):
 
 
 def detector_factory(cfg):
-    """A maker of edge detectors sized for the scan's buffers (the viper path as ``cfg`` says)."""
+    """A maker of edge detectors sized for the scan's buffers (the viper path as ``cfg`` says); the
+    detector it makes takes the work arrays reserved at boot when they fit (the scanner holds one
+    detector at a time)."""
     import edges
 
     viper = cfg.EDGE_VIPER
 
     def make(n_samples, n_ranges, max_features):
-        return edges.EdgeDetector(n_samples, n_ranges, max_features, viper)
+        spare = _RESERVED[2] if _RESERVED is not None else None
+        return edges.EdgeDetector(n_samples, n_ranges, max_features, viper, spare)
 
     return make
 
 
 def reserve(n_samples=3600, n_ranges=360):
-    """The scan's profiles — array('H') of n_samples intensities and of n_ranges ranges — allocated
-    once (a board's first call), after a collection, before anything else is imported."""
+    """The scan's large buffers, allocated once (a board's first call), after a collection, before
+    anything else but the edge detector is imported: the profiles — array('H') of n_samples
+    intensities and of n_ranges ranges — and the edge detector's work arrays for the default
+    feature capacity (edges.work_arrays)."""
     global _RESERVED
     if _RESERVED is None:
         import gc
         from array import array
 
         gc.collect()
-        _RESERVED = (array("H", bytes(2 * n_samples)), array("H", bytes(2 * n_ranges)))
+        profiles = (array("H", bytes(2 * n_samples)), array("H", bytes(2 * n_ranges)))
         gc.collect()  # the zero bytes the arrays were made from
+        import edges
+
+        _RESERVED = profiles + (edges.work_arrays(),)
+        gc.collect()
     return _RESERVED
 
 
