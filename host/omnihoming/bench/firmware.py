@@ -242,17 +242,28 @@ def run(quick):
 #   measured ratio of the same firmware's smallest boot+scan heap, 84 KB (armhf unix port) / 109 KB
 #   (x64) = 0.77; and, calibrated on the chip, by the ratio of the previous firmware's import
 #   allocation on the emulated RP2040 for wire, edges, config, scanner + service and main (35,984
-#   bytes) to the same method's x64 figure for those modules (39,104 bytes, commit 873ceb9) = 0.92
-#   for code and objects, the scan's arrays (intensity, ranges, the detector's records: the same
-#   bytes on any port) at 1:1. The second is the one to trust (the drivers' x64 figure then held
-#   fake objects, so they are left out of the calibration). Beside them, the armv6m .mpy bytes of
-#   the modules a scanning board holds (read off sys.modules at the peak): the code a board on stock
-#   rp2 MicroPython (no ROMFS) loads into its heap, a floor under the estimate.
+#   bytes; commit 873ceb9) to the same modules' x64 figure measured the way this section measures
+#   today's firmware, for code and objects, the scan's arrays (intensity, ranges, the detector's
+#   arrays: the same bytes on any port) at 1:1. The second is the one to trust (the drivers' x64
+#   figure then held fake objects, so they are left out of the calibration). That x64 figure: the
+#   modules of `git archive 873ceb9 firmware`, compiled by write_factory_image, imported in turn by
+#   this section's probe after the fakes (mpy-cross 1.29.0.post2, unix port 1.28.0.2, as pinned):
+#   wire 16,064, edges 8,832, config 1,184, scanner + service 15,392, main 1,056 = 42,528 bytes
+#   (42,336 in the virtual board's order, without the fakes). A figure of 39,104 was used before;
+#   these tools do not reproduce it, so its ratio (0.92) is kept only as a second, higher estimate.
+#   A check on the one whole-scan figure of the chip: that firmware's scan peaked at 73,440 bytes
+#   there and at 85,248 on x64 by this probe (its own fakes, their edge logs cut to 8 entries,
+#   subtracted as here; homing skipped), so (73,440 - 12,388) / (85,248 - 12,388) = 0.838 for all
+#   but its scan arrays (12,388 bytes then): the same ratio, within 1 %.
+#   Beside them, the armv6m .mpy bytes of the modules a scanning board holds (read off sys.modules
+#   at the peak): the code a board on stock rp2 MicroPython (no ROMFS) loads into its heap, a floor
+#   under the estimate.
 OLD_READ_OPCODES = 5946          # previous TSL1401.read(): 5946 opcodes, 537 hardware calls
 OLD_READ_EMULATED_US = 12049
 EMULATOR_OVER_CHIP = 13          # a real Pico was 13-16x faster than the emulator: the slow end
 HEAP_32_OVER_64 = 84 / 109
-CHIP_OVER_X64_CODE = 35984 / 39104
+CHIP_OVER_X64_CODE = 35984 / 42528      # 0.846 (see above)
+CHIP_OVER_X64_CODE_BEFORE = 35984 / 39104   # 0.92: the x64 figure not reproduced
 # bytes of the scan's arrays (intensity 3600 x 2, ranges 360 x 2, the detector's records 64 x 9 x 4,
 # candidates 80 x 16, gaps 80 x 2, ring 128 x 2, parameters 13 x 4): the same size on any port
 SCAN_ARRAY_BYTES = 7200 + 720 + 2304 + 1280 + 160 + 256 + 52
@@ -483,6 +494,7 @@ def rp2040(quick):
     peak_x64 = heap["peak"] - fakes
     est = round(peak_x64 * HEAP_32_OVER_64)
     est_chip = round(SCAN_ARRAY_BYTES + (peak_x64 - SCAN_ARRAY_BYTES) * CHIP_OVER_X64_CODE)
+    est_before = round(SCAN_ARRAY_BYTES + (peak_x64 - SCAN_ARRAY_BYTES) * CHIP_OVER_X64_CODE_BEFORE)
     code = _armv6m_mpy_bytes(heap["modules"])
     return {
         "per_step": {
@@ -521,10 +533,14 @@ def rp2040(quick):
             "armv6m_mpy_bytes_by_module": code,
             "armv6m_mpy_bytes": sum(code.values()),
             "rp2040_peak_estimate_bytes": est_chip,
+            "rp2040_peak_estimate_at_0_92_bytes": est_before,
             "rp2040_peak_estimate_armhf_ratio_bytes": est,
             "rp2040_target_bytes": RP2040_HEAP_TARGET,
             "rp2040_within_target": est_chip <= RP2040_HEAP_TARGET,
-            "scale": "arrays 1:1, the rest x 0.92 (previous firmware: chip imports / x64 imports of "
-                     "the same modules); armhf figure: all x 84/109",
+            "rp2040_within_target_at_0_92": est_before <= RP2040_HEAP_TARGET,
+            "scale": "arrays 1:1, the rest x %.3f (previous firmware: 35,984 bytes of imports on "
+                     "the chip / 42,528 on x64 for the same modules, measured as today's are); "
+                     "at_0_92: the rest x 0.92, the ratio used before (its x64 figure, 39,104, is "
+                     "not reproduced); armhf figure: all x 84/109" % CHIP_OVER_X64_CODE,
         },
     }
