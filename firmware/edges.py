@@ -17,7 +17,8 @@ Feature records are tuples in the wire's units (protocol/PROTOCOL.md "Feature re
     (theta_cdeg, r_mm, g_q8, i_l_q8, i_r_q8, wc_ddeg, wm_ddeg, wsl_ddeg, wsr_ddeg)
 
 The board uses ``EdgeDetector`` (every buffer preallocated; ``run`` fills ``records``, an
-``array('i')`` of RECORD_LEN ints per feature). The host uses ``extract(...)`` -> list of tuples.
+``array('i')`` of RECORD_LEN ints per feature). The host uses ``extract(...)`` -> list of tuples
+(defined in ``edges_ref.py`` and exported here under CPython only: a board never holds it).
 The per-sample loops have a ``@micropython.viper`` twin used under MicroPython beside their bytecode
 reference (``edges_ref.py``, loaded only by a detector that runs without viper, so a board on the
 viper path does not hold it in RAM); every value in them
@@ -45,9 +46,7 @@ THETA_PER_DEG = const(100)
 Q8_ONE = const(256)
 #: wc/wm/wsl/wsr_ddeg / W_PER_DEG = degrees (0.1 degree units).
 W_PER_DEG = const(10)
-#: r_mm is millimetres, 0 = no echo.
-FIELDS = ("theta_cdeg", "r_mm", "g_q8", "i_l_q8", "i_r_q8", "wc_ddeg", "wm_ddeg", "wsl_ddeg",
-          "wsr_ddeg")
+#: r_mm is millimetres, 0 = no echo. (The field names: ``FIELDS``, on the host.)
 RECORD_LEN = const(9)
 F_THETA = const(0)
 F_R = const(1)
@@ -92,21 +91,29 @@ MAX_COUNT = const(4095)
 DEFAULT_MAX_FEATURES = const(64)
 
 RING_MASK = const(127)
-# params array layout shared by the viper passes and the reference passes (edges_ref.py reads it)
-P_N = const(0)       # samples per revolution
-P_W = const(1)       # filter width W = 2h+1
-P_THR = const(2)     # threshold on |D| (raw box-sum units)
-P_SEP = const(3)     # minimum separation of two features, samples
-P_CAP = const(4)     # candidate capacity
-P_CNT = const(5)     # out: candidates found
-P_OVF = const(6)     # out: 1 if candidates had to be dropped for lack of room
-P_MU = const(7)      # in: mean of the profile, Q2 counts
-P_HI = const(8)      # out: sum of squares, high part (units of 2**24)
-P_LO = const(9)      # out: sum of squares, low part (< 2**24)
-P_START = const(10)  # in: first position of a sum
-P_COUNT = const(11)  # in: number of samples of a sum
-P_SUM = const(12)    # out: the sum
+# params array layout shared by the viper passes and the reference passes (edges_ref.py takes it
+# from params_layout(): module-private consts here, so a board keeps no global for them)
+_P_N = const(0)       # samples per revolution
+_P_W = const(1)       # filter width W = 2h+1
+_P_THR = const(2)     # threshold on |D| (raw box-sum units)
+_P_SEP = const(3)     # minimum separation of two features, samples
+_P_CAP = const(4)     # candidate capacity
+_P_CNT = const(5)     # out: candidates found
+_P_OVF = const(6)     # out: 1 if candidates had to be dropped for lack of room
+_P_MU = const(7)      # in: mean of the profile, Q2 counts
+_P_HI = const(8)      # out: sum of squares, high part (units of 2**24)
+_P_LO = const(9)      # out: sum of squares, low part (< 2**24)
+_P_START = const(10)  # in: first position of a sum
+_P_COUNT = const(11)  # in: number of samples of a sum
+_P_SUM = const(12)    # out: the sum
 _P_LEN = const(13)
+
+
+def params_layout():
+    """The parameter block's indices for the reference passes (edges_ref.py), in the order
+    N, W, THR, SEP, CAP, CNT, OVF, MU, HI, LO, START, COUNT, SUM."""
+    return (_P_N, _P_W, _P_THR, _P_SEP, _P_CAP, _P_CNT, _P_OVF, _P_MU, _P_HI, _P_LO, _P_START,
+            _P_COUNT, _P_SUM)
 
 
 # --- viper twins (MicroPython only; identical arithmetic, the spike cleaning inlined) ---------------
@@ -145,10 +152,10 @@ if _MPY:
     def _vip_sum(raw_obj, prm_obj):
         raw = ptr16(raw_obj)
         prm = ptr32(prm_obj)
-        n = prm[P_N]
+        n = prm[_P_N]
         s = 0
-        p = prm[P_START]
-        k = prm[P_COUNT]
+        p = prm[_P_START]
+        k = prm[_P_COUNT]
         while k > 0:
             k -= 1
             if p >= n:
@@ -158,17 +165,17 @@ if _MPY:
                 v = int(_vip_clean(raw_obj, n, p))
             s += v
             p += 1
-        prm[P_SUM] = s
+        prm[_P_SUM] = s
 
     @micropython.viper
     def _vip_var(raw_obj, ring_obj, prm_obj):
         raw = ptr16(raw_obj)
-        ring = ptr32(ring_obj)
+        ring = ptr16(ring_obj)
         prm = ptr32(prm_obj)
-        n = prm[P_N]
-        w = prm[P_W]
+        n = prm[_P_N]
+        w = prm[_P_W]
         h = w >> 1
-        mu = prm[P_MU]
+        mu = prm[_P_MU]
         b = 0
         p = 0 - h
         while p <= h:
@@ -195,20 +202,20 @@ if _MPY:
             b += c - ring[(p - h) & RING_MASK]
             ring[(p + 1 + h) & RING_MASK] = c
             p += 1
-        prm[P_HI] = hi
-        prm[P_LO] = lo
+        prm[_P_HI] = hi
+        prm[_P_LO] = lo
 
     @micropython.viper
     def _vip_peaks(raw_obj, ring_obj, cand_obj, prm_obj):
         raw = ptr16(raw_obj)
-        ring = ptr32(ring_obj)
+        ring = ptr16(ring_obj)
         cand = ptr32(cand_obj)
         prm = ptr32(prm_obj)
-        n = prm[P_N]
-        w = prm[P_W]
-        thr = prm[P_THR]
-        sep = prm[P_SEP]
-        cap = prm[P_CAP]
+        n = prm[_P_N]
+        w = prm[_P_W]
+        thr = prm[_P_THR]
+        sep = prm[_P_SEP]
+        cap = prm[_P_CAP]
         rs = 0
         ls = 0
         p = -1 - w
@@ -286,8 +293,8 @@ if _MPY:
             dm1 = d0
             d0 = dp1
             j += 1
-        prm[P_CNT] = cnt
-        prm[P_OVF] = ovf
+        prm[_P_CNT] = cnt
+        prm[_P_OVF] = ovf
 
 
 def _reference():
@@ -342,6 +349,17 @@ def half_width_fits(half_width, n):
     return 0 < half_width <= MAX_HALF_WIDTH and 4 * half_width + 4 <= n
 
 
+def work_arrays(max_features=DEFAULT_MAX_FEATURES):
+    """A detector's arrays for ``max_features`` features: (records, candidates, gaps, ring,
+    parameters), as ``EdgeDetector(..., arrays=)`` takes them. They do not depend on the profiles'
+    sizes, so a board makes them once at boot, before its heap fragments (main.reserve)."""
+    cap = max_features + 16   # room for candidates that the tidy-up may still drop
+    return (array("i", bytes(4 * RECORD_LEN * max_features)), array("i", bytes(16 * cap)),
+            array("h", bytes(2 * cap)),           # gap means, clamped to +-32767
+            array("H", bytes(2 * (RING_MASK + 1))),   # cleaned samples <= MAX_COUNT
+            array("i", bytes(4 * _P_LEN)))
+
+
 class EdgeDetector:
     """Preallocated edge detector for ``n_samples`` intensity and ``n_ranges`` sonar samples.
 
@@ -350,10 +368,12 @@ class EdgeDetector:
     are ``array('H')`` (or any int sequences on the reference path). ``run`` allocates nothing:
     every intermediate stays a small int on a 32-bit board for n_samples <= 7200, n_ranges <= 3600 and
     half widths up to MAX_HALF_WIDTH (larger boards still compute exactly, with long ints). The ``viper`` fast
-    path is used under MicroPython unless ``viper=False``.
+    path is used under MicroPython unless ``viper=False``. ``arrays``: ``work_arrays(max_features)``
+    made earlier (used by one detector at a time; others are made here).
     """
 
-    def __init__(self, n_samples=3600, n_ranges=360, max_features=DEFAULT_MAX_FEATURES, viper=None):
+    def __init__(self, n_samples=3600, n_ranges=360, max_features=DEFAULT_MAX_FEATURES, viper=None,
+                 arrays=None):
         if n_samples < 16 or n_samples > 65536:
             raise ValueError("invalid sample count: %d" % n_samples)
         if n_ranges < 1 or n_ranges > 36000:
@@ -366,11 +386,9 @@ class EdgeDetector:
         self.use_viper = _MPY if viper is None else (bool(viper) and _MPY)
         self._ref = None if self.use_viper else _reference()
         self.cap = max_features + 16   # room for candidates that the tidy-up may still drop
-        self.records = array("i", bytes(4 * RECORD_LEN * max_features))
-        self._cand = array("i", bytes(16 * self.cap))
-        self._gap_q8 = array("i", bytes(4 * self.cap))
-        self._ring = array("i", bytes(4 * (RING_MASK + 1)))
-        self._prm = array("i", bytes(4 * _P_LEN))
+        if arrays is None or len(arrays[0]) != RECORD_LEN * max_features:
+            arrays = work_arrays(max_features)
+        self.records, self._cand, self._gap_q8, self._ring, self._prm = arrays
         g = _gcd(36000, n_samples)
         self._t_num = 36000 // g   # theta_cdeg = position * t_num / t_den
         self._t_den = n_samples // g
@@ -387,13 +405,13 @@ class EdgeDetector:
 
     def _sum(self, raw, start, count):
         prm = self._prm
-        prm[P_START] = start
-        prm[P_COUNT] = count
+        prm[_P_START] = start
+        prm[_P_COUNT] = count
         if self.use_viper:
             _vip_sum(raw, prm)
         else:
             self._ref.ref_sum(raw, prm)
-        return prm[P_SUM]
+        return prm[_P_SUM]
 
     def run(self, intensity, ranges, threshold_q8=DEFAULT_THRESHOLD_Q8,
             half_width=DEFAULT_HALF_WIDTH, min_sep=0):
@@ -413,21 +431,21 @@ class EdgeDetector:
         if min_sep <= 0:
             min_sep = w + 1  # the derivative spans W+1 samples: closer edges do not resolve
         prm = self._prm
-        prm[P_N] = n
-        prm[P_W] = w
+        prm[_P_N] = n
+        prm[_P_W] = w
         self.count = 0
         self.overflow = False
         # 1. mean
         total = self._sum(intensity, 0, n)             # <= 4095 * n
-        prm[P_MU] = (8 * total + n) // (2 * n)        # round(4 * total / n), Q2
+        prm[_P_MU] = (8 * total + n) // (2 * n)        # round(4 * total / n), Q2
         self.mean_q4 = (32 * total + n) // (2 * n)     # Q4, for I_l / I_r
         # 2. deviation of the low-passed profile
         if self.use_viper:
             _vip_var(intensity, self._ring, prm)
         else:
             self._ref.ref_var(intensity, self._ring, prm)
-        hi = prm[P_HI]
-        lo = prm[P_LO]
+        hi = prm[_P_HI]
+        lo = prm[_P_LO]
         # var (Q4 counts**2) = (hi * 2**24 + lo) // n by long division in 12-bit digits
         q1 = hi // n
         x = (hi - q1 * n) * 4096 + (lo >> 12)
@@ -450,15 +468,15 @@ class EdgeDetector:
         thr = (t * self._e_den * self._k1 + 63) // 64
         if thr < 1:
             thr = 1
-        prm[P_THR] = thr
-        prm[P_SEP] = min_sep
-        prm[P_CAP] = self.cap
+        prm[_P_THR] = thr
+        prm[_P_SEP] = min_sep
+        prm[_P_CAP] = self.cap
         if self.use_viper:
             _vip_peaks(intensity, self._ring, self._cand, prm)
         else:
             self._ref.ref_peaks(intensity, self._ring, self._cand, prm)
-        cnt = prm[P_CNT]
-        self.overflow = bool(prm[P_OVF])
+        cnt = prm[_P_CNT]
+        self.overflow = bool(prm[_P_OVF])
         cnt = self._tidy(cnt, n, min_sep)
         self._attributes(intensity, ranges, cnt)
         self.count = cnt
@@ -609,26 +627,10 @@ class EdgeDetector:
         return tuple(self.records[o:o + RECORD_LEN])
 
 
-def counts_shift(max_count):
-    """Right shift that brings samples up to ``max_count`` into 12 bits (0 for a 12-bit sensor)."""
-    s = 0
-    while (max_count >> s) > MAX_COUNT:
-        s += 1
-    return s
-
-
-def extract(intensity, ranges_mm, threshold_q8=DEFAULT_THRESHOLD_Q8, half_width=DEFAULT_HALF_WIDTH,
-            max_features=DEFAULT_MAX_FEATURES, min_sep=0, viper=None):
-    """Host convenience: the features of one scan as a list of record tuples (see module doc).
-
-    Samples are 12-bit counts; a recording with larger values (a 16-bit sensor) is shifted right
-    until it fits (``counts_shift``), as the virtual board's replay does, so both give the same
-    features. Negative values count as 0.
-    """
-    det = EdgeDetector(len(intensity), len(ranges_mm), max_features, viper)
-    ints = [_clamp(int(v), 0, 65535) for v in intensity]
-    shift = counts_shift(max(ints) if ints else 0)
-    raw = array("H", [v >> shift for v in ints])
-    rng = array("H", [_clamp(int(v), 0, 65535) for v in ranges_mm])
-    cnt = det.run(raw, rng, threshold_q8, half_width, min_sep)
-    return [det.record(k) for k in range(cnt)]
+if not _MPY:
+    # the host's conveniences (extract, counts_shift, FIELDS) live with the reference passes in
+    # edges_ref.py, which a board on the viper path never loads
+    _host = _reference()
+    FIELDS = _host.FIELDS
+    counts_shift = _host.counts_shift
+    extract = _host.extract

@@ -269,19 +269,19 @@ print(json.dumps({"ok": ok, "violations": chip.violations}))
     assert r == {"ok": True, "violations": 0}
 
 
-def test_the_viper_sum_is_the_reference_sum():
-    # the mean's sum runs as viper on the board; the bytecode reference gives the same, for the
-    # full 12-bit range and the largest window (126 × 4095 = 515970: a small int on a 32-bit board)
+def test_the_viper_sum_is_the_plain_sum():
+    # the mean's sum runs as viper on the board (no bytecode twin is loaded there) and gives the
+    # plain sum, for the full 12-bit range and the largest window (126 × 4095 = 515970: a small int
+    # on a 32-bit board) and part of a buffer
     r = mpy_json("""
 from array import array
 from boards.rp2040 import tsl1401 as t
 cases = [[4095] * 126, list(range(16)), [0], [2048 + (k * 37) % 2000 for k in range(100)]]
-out = [[t._sum16(array("H", c), len(c)), t._sum16_ref(array("H", c), len(c))] for c in cases]
-print(json.dumps({"sums": out, "viper": t._sum16 is not t._sum16_ref}))
+out = [t._sum16(array("H", c), len(c)) for c in cases] + [t._sum16(array("H", [7] * 10), 4)]
+print(json.dumps({"sums": out, "twin": hasattr(t, "_sum16_ref")}))
 """)
-    assert r["viper"] is True
-    assert [a for a, b in r["sums"]] == [b for a, b in r["sums"]] == [
-        126 * 4095, 120, 0, sum(2048 + (k * 37) % 2000 for k in range(100))]
+    assert r["twin"] is False
+    assert r["sums"] == [126 * 4095, 120, 0, sum(2048 + (k * 37) % 2000 for k in range(100)), 28]
 
 
 @pytest.mark.parametrize("n", [0, 127, 200])
@@ -294,3 +294,29 @@ except ValueError as e:
     print(json.dumps({"err": str(e)}))
 """ % n)
     assert r["err"] == "invalid pixels averaged: %d" % n
+
+
+def test_a_stuck_frame_is_restarted_without_allocating():
+    # A frame that never completes (the state machine stopped mid-frame, words still queued):
+    # read() gives up after 4 frame times, reads 0, counts a timeout and restarts the machine,
+    # dropping the stale words, and the next reads see the light again. It runs in the per-step
+    # loop, so it executes instructions encoded at set-up, never text (which the port assembles
+    # at every exec, allocating; the simulator's exec allocates either way, so no heap_lock here).
+    r = mpy_json("""
+for i in range(128):
+    chip.pixels[i] = 1000
+s.read()
+s.read()                      # a frame is running
+s._sm.active(0)               # ... and stops: its DMA never finishes
+v0 = s.read()
+t = s.timeouts
+texts = getattr(s._sm, "text_execs", 0)
+v1 = s.read()
+v2 = s.read()
+print(json.dumps({"v": [v0, v1, v2], "timeouts": t, "texts": texts, "words": list(s._load_y),
+                  "encoded": [rp2.asm_pio_encode(i, 2) for i in ("pull()", "mov(y, osr)", "pull(noblock)")]}))
+""", setup=True)
+    assert r["v"] == [0, 1000, 1000] and r["timeouts"] == 1 and r["texts"] == 0
+    # pull block = 0x80a0, mov y, osr = 0xa047, pull noblock = 0x8080 (RP2040 datasheet 3.4.7,
+    # 3.4.8), side-set 0
+    assert r["words"] == r["encoded"] == [0x80A0, 0xA047, 0x8080]
