@@ -45,7 +45,7 @@ def profile_points(ranges_mm, step_deg, max_mm):
 
 def _nn_dist2(a, b):
     """Squared distance from each point of a to its nearest point of b, and that point's index."""
-    d2 = ((a[:, None, :] - b[None, :, :]) ** 2).sum(axis=-1)
+    d2 = (a[:, 0, None] - b[None, :, 0]) ** 2 + (a[:, 1, None] - b[None, :, 1]) ** 2
     j = np.argmin(d2, axis=1)
     return d2[np.arange(len(a)), j], j
 
@@ -60,13 +60,15 @@ def icp_translation(target_pts, current_pts, search_mm=1600.0, grid_mm=100.0, tr
     g = np.arange(-search_mm, search_mm + 1e-9, grid_mm)
     best, best_d = np.inf, np.zeros(2)
     k = max(3, int(trim * len(sub_c)))
-    for dx in g:
-        shifted_x = sub_c[:, 0] + dx
-        for dy in g:
-            d2 = (shifted_x[:, None] - sub_t[None, :, 0]) ** 2 + (sub_c[:, 1, None] + dy - sub_t[None, :, 1]) ** 2
-            m = np.partition(d2.min(axis=1), k - 1)[:k].mean()
-            if m < best:
-                best, best_d = m, np.array([dx, dy])
+    # one row of the grid (every dy at one dx) per numpy call: (dy, current point, target point)
+    ex2 = (sub_c[:, 0][None, :, None] + g[:, None, None] - sub_t[:, 0][None, None, :]) ** 2
+    ey2 = (sub_c[:, 1][None, :, None] + g[:, None, None] - sub_t[:, 1][None, None, :]) ** 2
+    for ix, dx in enumerate(g):
+        nearest = (ex2[ix][None, :, :] + ey2).min(axis=2)  # (dy, current point)
+        m = np.partition(nearest, k - 1, axis=1)[:, :k].mean(axis=1)
+        iy = int(np.argmin(m))  # the first of equal minima, as a scan over dy would keep
+        if m[iy] < best:
+            best, best_d = float(m[iy]), np.array([dx, g[iy]])
     d = best_d
     k = max(3, int(trim * len(current_pts)))
     for _ in range(iters):
