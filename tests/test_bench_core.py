@@ -49,7 +49,10 @@ def test_parallel_figures_equal_one_serial_evaluation_per_set(parallel):
     assert turned.pop("pairs") == n_turned
     assert turned == summarise(evaluate(scenes.turned_pairs(n_turned, seed=core.BENCH_SEED),
                                         baselines=False, compass=True))
-    assert aligned == summarise(evaluate(serial[:n_turned], modes=("fuzzy", "robust"), baselines=False))
+    assert aligned == summarise(evaluate(serial[:n_turned], modes=("fuzzy", "robust"), baselines=False,
+                                         known=True))
+    # told the turn (0 for these aligned pairs), the solver holds it: no rotation error at all
+    assert aligned["known_robust"]["rotation_err_p90_deg"] == 0.0
     k = int(np.random.default_rng(core.BENCH_SEED).integers(0, 360))
     sp = serial[0]
     one_rolled = scenes.ScenePair(sp.target, scenes.rolled_scan(sp.current, k), sp.truth_l_mm,

@@ -18,8 +18,10 @@
 * ``turned``: the robot turned between the scans: the first ``TURNED_PAIRS`` of the same pairs with
   the current place scanned again at a random heading (rendered by the simulator at that heading),
   per mode, with the rotation error and the home heading's error (in the current scan's frame);
-  beside them the same pairs aligned, the visual-compass baseline (φ from the intensity profiles'
-  circular cross-correlation, then the solver) and ``rolled_arrays``: current scans turned by
+  beside them the same pairs aligned (with ``known_robust``: the aligned pairs solved with the
+  turn told, ``solve --rotation 0``, as a robot that keeps its heading would), the visual-compass
+  baseline (φ from the intensity profiles' circular cross-correlation, then the solver) and
+  ``rolled_arrays``: current scans turned by
   rolling their recorded arrays by whole degrees. ``accuracy`` carries the compass baseline too.
 * ``short_baselines``: the same figures at 30–300 mm (the end of a homing run), where the paper's
   fuzzy distance is biased upwards (the COA of an l̃ whose support reaches 0).
@@ -218,7 +220,7 @@ def _task(job):
     if kind == "accuracy":
         errs = evaluate(items, compass=True, baselines=False)
         errs.update(evaluate(items[:n_base], modes=(), baselines=True))
-        aligned = evaluate(items[:n_aligned], modes=("fuzzy", "robust"), baselines=False)
+        aligned = evaluate(items[:n_aligned], modes=("fuzzy", "robust"), baselines=False, known=True)
         return errs, mismatch_experiment(items), aligned
     if kind == "turned":
         return evaluate([scenes.turned_pair(sp, h) for sp, h in items], baselines=False,

@@ -48,18 +48,22 @@ def scored_answer(sol, sp):
 
 
 def evaluate(scene_pairs, modes=("fuzzy", "singleton", "measured", "robust"), baselines=True, cfg=None,
-             compass=False):
+             compass=False, known=False):
     """Per-method error lists over scene pairs: {method: {"l": [...], "alpha": [...], "pos": [...],
     "rot": [...], "home": [...], ...}}.
 
     ``rot`` is the estimated rotation's error against the pair's true φ and ``home`` the error of
     the home heading in the current scan's frame (α + 180° − φ), degrees. With ``compass`` the
     visual-compass baseline runs too (``compass_<mode>`` for robust and fuzzy: φ from the intensity
-    profiles' circular cross-correlation, then the mode with that φ taken as exact).
+    profiles' circular cross-correlation, then the mode with that φ taken as exact). With ``known``
+    ``known_robust`` runs too: the turn told to the solver (``estimate_rotation(prior=(φ, 0))``, what
+    ``solve --rotation`` does), as for a robot that knows its heading.
     """
     cfg = cfg or DEFAULT
     compass_modes = [m for m in ("robust", "fuzzy") if m in modes] if compass else []
-    methods = list(modes) + ["compass_" + m for m in compass_modes] + (["alv", "icp"] if baselines else [])
+    known_modes = ["robust"] if known and "robust" in modes else []
+    methods = (list(modes) + ["compass_" + m for m in compass_modes] + ["known_" + m for m in known_modes]
+               + (["alv", "icp"] if baselines else []))
     errs = {m: {"l": [], "alpha": [], "pos": [], "l_z": [], "alpha_z": [], "rot": [], "home": [],
                 "rot_z": []} for m in methods}
     for sp in scene_pairs:
@@ -79,6 +83,12 @@ def evaluate(scene_pairs, modes=("fuzzy", "singleton", "measured", "robust"), ba
                 s = solve(sp.target, sp.current, m, cfg=cfg, rotation=given, details=False)
                 answers["compass_" + m] = scored_answer(s, sp)
                 rots["compass_" + m] = (phi_c, None, s.home_heading_deg if s.answerable else None)
+        if known_modes:
+            told = estimate_rotation(sp.target, sp.current, cfg, prior=(sp.truth_rotation_deg, 0.0))
+            for m in known_modes:
+                s = solve(sp.target, sp.current, m, cfg=cfg, rotation=told, details=False)
+                answers["known_" + m] = scored_answer(s, sp)
+                rots["known_" + m] = (told.phi_deg, None, s.home_heading_deg if s.answerable else None)
         if baselines:
             answers["alv"] = bl.alv(sp.target.features, sp.current.features)
             answers["icp"] = bl.icp(sp.target, sp.current)
