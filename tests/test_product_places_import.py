@@ -94,6 +94,10 @@ def test_record_scan_files_under_their_stems_all_or_nothing(tmp_path, capsys):
     assert main(["record", "--scan", a, again, "--db", db, "--replace"]) == 2  # one stem twice
     assert "would both be stored as 'kitchen'" in capsys.readouterr().err
     assert main(["record", "x", "--scan", a, b, "--db", db]) == 2
+    # a file is stored, or read, without a board: the board's options are refused, not ignored
+    for cmd in (["record", "y", "--scan", a], ["locate", "--scan", a]):
+        assert main(cmd + ["--db", db, "--port", "virtual"]) == 2
+        assert "--port, --world and --pose are for scanning with a board" in capsys.readouterr().err
     with PlaceLibrary(db) as lib:
         assert lib.names() == ["dock", "hall", "kitchen"]
 

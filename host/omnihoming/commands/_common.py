@@ -94,6 +94,13 @@ def add_virtual_start(p):
 
 
 
+def refuse_board_options(args, doing):
+    """With ``--scan FILE`` no board is used: refuse ``--port``, ``--world`` and ``--pose``, saying
+    what ``--scan`` does (``doing``: "reads a file", "stores files")."""
+    if args.port or args.world or args.pose:
+        raise BadInput("--scan %s: --port, --world and --pose are for scanning with a board" % doing)
+
+
 def add_board_and_library(p):
     """--port, --db and the virtual board's --world/--pose: what every command that scans against
     the place library takes."""

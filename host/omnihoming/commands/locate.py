@@ -8,7 +8,6 @@ import json
 
 from omnihoming.acquire import take_scan
 from omnihoming.commands import _common
-from omnihoming.errors import BadInput
 from omnihoming.locate import DEFAULT_TOP, locate
 from omnihoming.report import turn_words
 from omnihoming.rig.connect import close_device
@@ -28,8 +27,7 @@ def add_arguments(p):
 def current_scan(args):
     """The scan to locate: ``--scan FILE``, or a scan with the board."""
     if args.scan:
-        if args.port or args.world or args.pose:
-            raise BadInput("--scan reads a file: --port, --world and --pose are for scanning here")
+        _common.refuse_board_options(args, "reads a file")
         return load_scan(args.scan)
     dev, board = _common.open_board(args)
     try:

@@ -20,9 +20,7 @@ def add_arguments(p):
                    help="the place's name (without it, --scan stores each file under its stem)")
     p.add_argument("--scan", metavar="FILE", nargs="+",
                    help="store omniscan/1 file(s) instead of scanning with the board")
-    _common.add_port(p)
-    _common.add_db(p)
-    _common.add_virtual_start(p)
+    _common.add_board_and_library(p)
     p.add_argument("--replace", action="store_true", help="record NAME again if it exists")
     p.add_argument("--note", default="", help="a note stored with the place")
     p.add_argument("--json", action="store_true", help="print what was stored as JSON")
@@ -34,8 +32,7 @@ def _from_files(args, counts):
     if args.name is not None and len(args.scan) != 1:
         raise BadInput("record NAME --scan takes one file (got %d); without NAME each file is "
                        "stored under its stem" % len(args.scan))
-    if args.port or args.world or args.pose:
-        raise BadInput("--scan stores files: --port, --world and --pose are for scanning with a board")
+    _common.refuse_board_options(args, "stores files")
     seen = {}
     for path in args.scan:
         name = args.name if args.name is not None else Path(path).stem
