@@ -2,6 +2,7 @@
 
 import json
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -78,20 +79,39 @@ def test_garbage_file_is_refused_not_overwritten(tmp_path):
     assert db.read_bytes() == garbage  # the user's file is left exactly as it was
 
 
-def test_damaged_pages_are_detected(tmp_path):
+def _read_everything(db):
+    """What the commands read of a library: every place's row and scan, and what locating reads."""
+    with PlaceLibrary(db) as lib:
+        names = lib.names()
+        scans = [lib.get(n).scan_dict() for n in names]
+        first = lib.first_stage()
+        tables = lib.feature_tables(first[0])
+    return names, scans, first, {k: v.tolist() for k, v in tables.items()}
+
+
+def test_a_damaged_page_is_named_wherever_it_is_or_changes_nothing_read(tmp_path):
+    # Damage is found in the pages a command reads (no whole-file check on open): SQLite's own
+    # page checks with cell_size_check, the scans' JSON, the locating rows' values. Each page in
+    # turn is overwritten with a pattern no valid page has (page 1 is the header and schema).
     db = tmp_path / "p.sqlite"
     with PlaceLibrary(db) as lib:
-        for i in range(40):
-            lib.put("p%d" % i, _scan(str(i), n=200))
-    data = bytearray(db.read_bytes())
-    # Page 1 is the header and schema; overwrite the middle of the file (table b-tree pages) with
-    # a pattern no valid page has. quick_check (or the first read) must notice.
-    mid = len(data) // 2
-    data[mid:mid + 4096] = b"\xff" * 4096
-    db.write_bytes(bytes(data))
-    with pytest.raises(BadInput, match="corrupt"):
-        with PlaceLibrary(db) as lib:
-            [lib.get(n) for n in lib.names()]
+        for i in range(12):
+            lib.put("p%d" % i, _scan(str(i), n=100 + 10 * i))
+    good = db.read_bytes()
+    whole = _read_everything(db)
+    named = 0
+    for page in range(len(good) // 4096):
+        data = bytearray(good)
+        data[page * 4096:(page + 1) * 4096] = b"\xff" * 4096
+        db.write_bytes(bytes(data))
+        try:
+            read = _read_everything(db)
+        except BadInput as exc:
+            assert re.search("corrupt|is damaged", str(exc)), exc
+            named += 1
+        else:  # a page nothing reads (free, or a leftover): what is read is what was stored
+            assert read == whole, page
+    assert named >= len(good) // 4096 - 2  # at most a free page or two go unread
 
 
 def test_newer_layout_is_refused(tmp_path):

@@ -117,3 +117,25 @@ def test_places_lists_from_the_summaries_with_a_limit(tmp_path, capsys):
     with pytest.raises(SystemExit) as exit_:  # refused by the option parser, as every number is
         main(["places", "--db", str(db), "--limit", "-1"])
     assert exit_.value.code == 2 and "--limit: -1 is too small" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("table, blob", [
+    ("signatures", sg.cells(np.array([[1, 0, 0, 0]])).astype("<i4").tobytes() + b"\x7f\x7f\x7f\x7f"),
+    ("signatures", b"\x00\x00\x00"),
+    ("place_features", b"\x00" * 71),
+    ("place_features", np.full(9, np.nan).astype("<f8").tobytes())])
+def test_a_damaged_locating_row_is_refused_naming_the_place(tmp_path, capsys, table, blob):
+    # another tool (or a damaged page) wrote a row that is not what the library stores: a cell id
+    # beyond every cell (0x7f7f7f7f), a partial int32, a partial row of 9 float64s, NaNs
+    db = tmp_path / "p.sqlite"
+    scan = _write(tmp_path / "here.json", _doc(3))
+    with PlaceLibrary(db) as lib:
+        lib.put_many([("a", _doc(1)), ("b", _doc(3))])
+    con = sqlite3.connect(db)
+    con.execute("UPDATE %s SET %s = ? WHERE name = 'b'"
+                % (table, "cells" if table == "signatures" else "features"), (blob,))
+    con.commit()
+    con.close()
+    assert main(["locate", "--scan", scan, "--db", str(db)]) == 2
+    err = capsys.readouterr().err
+    assert "is corrupt: place 'b' is damaged" in err and "Traceback" not in err, err

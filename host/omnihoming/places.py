@@ -162,6 +162,12 @@ class PlaceLibrary:
             self._make_parent()
         try:
             self._db = sqlite3.connect(str(self.path), timeout=_BUSY_TRY_S, isolation_level=None)
+            # Damage is found in the pages a command reads, not by reading the whole file on every
+            # open (a full quick_check costs seconds at 10⁵ places): SQLite checks each page's
+            # structure as it reads it, and cell_size_check adds the check of every cell's extent
+            # (so a damaged page is refused before its cells are used or written over); any
+            # "malformed" on the way is named corrupt (``_error``).
+            self._db.execute("PRAGMA cell_size_check = ON")
             self._retry(self._check_or_create, create)
         except sqlite3.Error as exc:
             self.close()
@@ -274,9 +280,6 @@ class PlaceLibrary:
                                "that records brings it up to %d" % (self.path, version, SCHEMA_VERSION))
             with self._transaction():
                 self._upgrade(self._db.execute("PRAGMA user_version").fetchone()[0])
-        problems = self._db.execute("PRAGMA quick_check").fetchall()
-        if problems != [("ok",)]:
-            raise BadInput("place library %s is corrupt: %s" % (self.path, problems[0][0]))
 
     def _upgrade(self, version):
         """Apply the layout steps after ``version`` (inside the caller's write transaction)."""
@@ -368,7 +371,11 @@ class PlaceLibrary:
         # joined with places: a signature left behind by a deletion elsewhere is never searched
         rows = self._query("SELECT s.name, s.cells FROM signatures s JOIN places p ON p.name = s.name "
                            "ORDER BY s.name")
-        return [r[0] for r in rows], [r[1] for r in rows]
+        names, blobs = [r[0] for r in rows], [r[1] for r in rows]
+        damage = signature.cells_damage(blobs)
+        if damage:
+            self._refuse_damaged(names[damage[0]], damage[1])
+        return names, blobs
 
     def feature_tables(self, names):
         """{name: (n, 9) feature table (``signature.feature_table``)} for the given names."""
@@ -378,8 +385,16 @@ class PlaceLibrary:
             chunk = names[k:k + 500]
             for name, blob in self._query("SELECT name, features FROM place_features WHERE name IN "
                                           "(%s)" % ",".join("?" * len(chunk)), chunk):
+                why = signature.table_damage(blob)
+                if why:
+                    self._refuse_damaged(name, why)
                 out[name] = signature.table_from_blob(blob)
         return out
+
+    def _refuse_damaged(self, name, why):
+        """A locating row another tool or a damaged page spoiled: refused, the place named."""
+        raise BadInput("place library %s is corrupt: place %r is damaged (%s); record it again "
+                       "(homing record %s --replace) or --delete it" % (self.path, name, why, name))
 
     def get(self, name):
         check_name(name)

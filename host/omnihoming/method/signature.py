@@ -90,6 +90,29 @@ def table_from_blob(blob):
     return np.frombuffer(blob, "<f8").reshape(-1, len(_FIELDS))
 
 
+def table_damage(blob):
+    """Why a stored feature table is not one (another tool's write, a damaged page), or None."""
+    if not isinstance(blob, bytes) or len(blob) % (8 * len(_FIELDS)):
+        return "its feature table is not rows of %d numbers" % len(_FIELDS)
+    if not np.isfinite(np.frombuffer(blob, "<f8")).all():
+        return "its feature table holds values that are not numbers"
+    return None
+
+
+def cells_damage(blobs):
+    """(index, why) of the first stored cells blob that is not one, or None: a blob of whole
+    int32s, each a cell id or −1 (one pass over all of them; the index only when one is bad)."""
+    for k, blob in enumerate(blobs):
+        if not isinstance(blob, bytes) or len(blob) % 4:
+            return k, "its signature is not whole cell ids"
+    lib_cells, _starts, ends = cells_concat(blobs)
+    bad = (lib_cells < -1) | (lib_cells >= N_CELLS)
+    if bad.any():
+        return int(np.searchsorted(ends, int(np.argmax(bad)), side="right")), \
+            "its signature holds cell ids out of range"
+    return None
+
+
 def cells_blob(table):
     """The first-stage cells of a feature table as stored: little-endian int32, one per feature."""
     return cells(feature_codes(table)).astype("<i4").tobytes()
