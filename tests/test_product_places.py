@@ -152,7 +152,7 @@ def test_library_survives_a_process_killed_mid_write(tmp_path):
         time.sleep(0.05 + 0.03 * round_)
         os.kill(proc.pid, signal.SIGKILL)
         proc.wait()
-        with PlaceLibrary(db) as lib:  # opens, passes quick_check
+        with PlaceLibrary(db) as lib:  # opens, and every page it reads is whole
             assert lib.get("keep").scan_dict() == _scan("keep")
             for place in lib.list():
                 scan = json.loads(place.scan_json)  # every stored scan is whole
