@@ -17,7 +17,8 @@ from omnihoming.scanfile import save_scan
 def _brute_bag(q_codes, lib_codes):
     """The bag score by its definition: for each place, the query features with a place feature
     in a neighbouring cell (per coordinate ±1 cell, same sign, echo present), each weighted by
-    log(1 + N / places it finds), over √(n_query · n_place)."""
+    idf = log(1 + N / places it finds), over n_query; the place's features found, each weighted
+    by the largest idf of the query features finding it, over n_place; the smaller of the two."""
     def cell3(c):
         return ((c[1] + 128) // sg.CELL_I, (c[2] + 128) // sg.CELL_I, (c[3] + 128) // sg.CELL_R)
 
@@ -30,7 +31,10 @@ def _brute_bag(q_codes, lib_codes):
     hit = np.array([[any(finds(qf, pf) for pf in place) for place in lib_codes] for qf in q_codes])
     idf = np.log(1.0 + n / np.maximum(hit.sum(axis=1), 1))
     sizes = np.array([max(len(p), 1) for p in lib_codes], float)
-    return (hit * idf[:, None]).sum(axis=0) / np.sqrt(len(q_codes) * sizes)
+    query_side = (hit * idf[:, None]).sum(axis=0) / len(q_codes)
+    place_side = np.array([sum(max([w for qf, w in zip(q_codes, idf) if finds(qf, pf)], default=0.0)
+                               for pf in place) for place in lib_codes]) / sizes
+    return np.minimum(query_side, place_side)
 
 
 def _random_codes(rng, n):

@@ -5,9 +5,11 @@
 1. **Bag of edges** (every place, from the library's ``signatures.cells``): a feature's appearance
    — the sign of its gradient, the normalised intensities either side, its range — does not depend
    on the heading. A query feature *finds* a place when one of the place's features lies in a
-   neighbouring cell of ``signature.cells``; the score sums, over the query features that find the
-   place, log(1 + N / places that feature finds) (rare appearances weigh more), over √(n_query·n_place).
-   One pass of integer numpy over all the library's features (docs/LOCATE.md: why, and figures).
+   neighbouring cell of ``signature.cells``; the score is the smaller of two shares: the query
+   features that find the place, each weighted by log(1 + N / places that feature finds) (rare
+   appearances weigh more), over n_query; and the place's features found, each weighted by the
+   rarest query feature finding it, over n_place. One pass of integer numpy over all the
+   library's features (docs/LOCATE.md: why, and figures).
 2. **Rotation histogram** (the bag's best ``POOL``): the most pairs alike in appearance that share
    one rotation within ±``TURN_WINDOW_DEG`` (``rotation_histograms``), over √(the place's
    features), orders the pool.
@@ -19,6 +21,11 @@
    — the vote's and the solve's ``pairs_used`` — reach ``NEAR_MIN_PAIRS``; of the held places
    inside the method's working range (``NEAR_MAX_MM``) with at least ``NEAR_FIRM_FRACTION`` of the
    best one's support, ``near`` is the nearest; else null with the reason.
+
+When no place of the bag's first ``POOL`` is held, stages 2–4 run again over the next
+``SECOND_POOL`` places by the bag (a place 0.6–0.8 m away can have most of its features' appearance
+changed beyond the bag's cells; the rotation histogram's tolerance is wider), so the price of the
+second look is paid only by a query that has found nothing yet.
 
 Angles: ``rotation_deg`` is φ (a bearing θ here is θ + φ in the place's frame); ``alpha_deg`` the
 bearing from the place to here in the place's frame; ``home_heading_deg`` = α + 180° − φ the
@@ -40,6 +47,8 @@ from omnihoming.method.solve import solve
 #: Places taken from the bag ranking to the rotation histogram, and from that to the rotation vote.
 POOL = 400
 SHORTLIST = 32
+#: When no place of the pool is held: the next this many places by the bag get stages 2–4 too.
+SECOND_POOL = 800
 #: Half-width (degrees) of the rotation histogram's window: parallax of 0.1–0.8 m moves a
 #: landmark's bearing difference by up to about this much.
 TURN_WINDOW_DEG = 15
@@ -66,6 +75,12 @@ def bag_scores(q_codes, lib_cells, starts, ends):
     lookup table over all cells), every library feature picks up the bits of its cell, each place
     ORs its features' bits, and the bits set say which query features find the place. Queries
     beyond 64 features take several words.
+
+    Both sides count: the query features that find the place, each weighted by
+    idf = log(1 + N / places it finds), over the query's features; and the place's features found,
+    each weighted by the largest idf of the query features that find it, over the place's
+    features. The score is the smaller share: a place that explains the query only with a few of
+    its own many features (or the query with a few of its features) ranks low.
     """
     n_places = len(starts)
     nq = len(q_codes)
@@ -75,14 +90,11 @@ def bag_scores(q_codes, lib_cells, starts, ends):
     nonempty = ends > starts
     seg = np.minimum(starts, len(lib_cells) - 1)
     found = np.zeros(n_places)
+    lib_w = np.zeros(len(lib_cells))  # per library feature: the largest idf that finds it
     table = np.zeros(sg.N_CELLS + 1, np.uint64)  # the last entry: cell −1 (no cell) finds nothing
     for w0 in range(0, nq, 64):
         part = nb[w0:w0 + 64]
-        table[:] = 0
-        for j, row in enumerate(part):
-            ids = row[row >= 0]
-            table[ids] |= np.uint64(1) << np.uint64(j)
-        table[-1] = 0
+        _fill(table, part, range(len(part)))
         got = table[lib_cells]
         per_place = np.where(nonempty, np.bitwise_or.reduceat(got, seg), np.uint64(0))
         # which query features find each place: (N, 64) bits; a feature that finds many places
@@ -91,8 +103,25 @@ def bag_scores(q_codes, lib_cells, starts, ends):
         df = hits.sum(axis=0, dtype=np.float64)[:len(part)]
         idf = np.log1p(n_places / np.maximum(df, 1.0))
         found += hits[:, :len(part)] @ idf
-    n_p = (ends - starts).astype(float)
-    return found / np.sqrt(nq * np.maximum(n_p, 1.0))
+        # the place side: the bits again in order of falling idf, so that a library feature's
+        # lowest bit set is the rarest query feature that finds it
+        order = np.argsort(-idf, kind="stable")
+        _fill(table, part[order], range(len(part)))
+        got = table[lib_cells]
+        low = got & (~got + np.uint64(1))
+        k = np.log2(np.maximum(low, np.uint64(1)).astype(np.float64)).astype(np.int64)
+        lib_w = np.maximum(lib_w, np.where(got != 0, idf[order][k], 0.0))
+    n_p = np.maximum((ends - starts).astype(float), 1.0)
+    found_p = np.where(nonempty, np.add.reduceat(lib_w, seg), 0.0)
+    return np.minimum(found / nq, found_p / n_p)
+
+
+def _fill(table, rows, bits):
+    """``table`` (a word per cell) cleared, then bit k set on every cell of ``rows[k]``."""
+    table[:] = 0
+    for j, row in zip(bits, rows):
+        table[row[row >= 0]] |= np.uint64(1) << np.uint64(j)
+    table[-1] = 0
 
 
 #: Rotation-and-vector vote: φ step (degrees), vector cell (mm), reach (mm), and the appearance
@@ -248,30 +277,11 @@ def _matched(sol):
     return int(sol.uncertainty.get("pairs_matched") or 0)
 
 
-def locate(lib, scan, top=DEFAULT_TOP, cfg=DEFAULT):
-    """Rank ``lib``'s places against ``scan`` (a ``scanfile.Scan``) and verify the best ``top``.
-
-    Returns the answer dict of ``homing locate --json`` (see the module docstring); ``reason`` says
-    why ``near`` is null.
-    """
-    t0 = time.perf_counter()
-    q_table = sg.feature_table(scan)
-    q_arrays = sg.arrays_from_table(q_table)
-    names, cell_blobs = lib.first_stage()
-    out = {"near": None, "candidates": [], "searched": len(names), "reason": None}
-    if not names:
-        out["reason"] = "the library is empty"
-        out["locate_ms"] = round(1e3 * (time.perf_counter() - t0), 2)
-        return out
-    if len(q_arrays["theta_deg"]) == 0:
-        out["reason"] = "the scan has no features to compare"
-        out["locate_ms"] = round(1e3 * (time.perf_counter() - t0), 2)
-        return out
-    lib_cells, starts, ends = sg.cells_concat(cell_blobs)
-    scores = bag_scores(sg.feature_codes(q_table), lib_cells, starts, ends)
-    k = min(max(POOL, top), len(names))
-    pool = np.argpartition(-scores, k - 1)[:k] if k < len(names) else np.arange(len(names))
-    pool = pool[np.argsort(-scores[pool], kind="stable")]
+def _verify_pool(lib, names, scores, pool, q_arrays, top, cfg):
+    """Stages 2–4 over ``pool`` (library indices, best bag score first): the candidate dicts of
+    the ``top`` verified."""
+    if len(pool) == 0:
+        return []
     tables = lib.feature_tables([names[i] for i in pool])
     arrays = {i: sg.arrays_from_table(tables[names[i]]) for i in pool}
     turn = dict(zip(pool, rotation_histograms(q_arrays, [arrays[i] for i in pool], cfg)))
@@ -296,6 +306,37 @@ def locate(lib, scan, top=DEFAULT_TOP, cfg=DEFAULT):
             "l_mm": _r(sol.l_mm), "alpha_deg": _r(sol.alpha_deg), "rotation_deg": _deg(phi),
             # a "here" answer has a distance but no bearing, so no heading home either
             "home_heading_deg": _deg(sol.home_heading_deg)})
+    return cands
+
+
+def locate(lib, scan, top=DEFAULT_TOP, cfg=DEFAULT):
+    """Rank ``lib``'s places against ``scan`` (a ``scanfile.Scan``) and verify the best ``top``.
+
+    Returns the answer dict of ``homing locate --json`` (see the module docstring); ``reason`` says
+    why ``near`` is null.
+    """
+    t0 = time.perf_counter()
+    q_table = sg.feature_table(scan)
+    q_arrays = sg.arrays_from_table(q_table)
+    names, cell_blobs = lib.first_stage()
+    out = {"near": None, "candidates": [], "searched": len(names), "reason": None}
+    if not names:
+        out["reason"] = "the library is empty"
+        out["locate_ms"] = round(1e3 * (time.perf_counter() - t0), 2)
+        return out
+    if len(q_arrays["theta_deg"]) == 0:
+        out["reason"] = "the scan has no features to compare"
+        out["locate_ms"] = round(1e3 * (time.perf_counter() - t0), 2)
+        return out
+    lib_cells, starts, ends = sg.cells_concat(cell_blobs)
+    scores = bag_scores(sg.feature_codes(q_table), lib_cells, starts, ends)
+    ranked = np.argsort(-scores, kind="stable")
+    cands = _verify_pool(lib, names, scores, ranked[:max(POOL, top)], q_arrays, top, cfg)
+    if not any(c["support"] >= NEAR_MIN_PAIRS for c in cands):
+        # nothing held: the place may be one whose features' appearance changed more than the
+        # bag's cells allow (0.6–0.8 m away); the next places by the bag get the same stages
+        cands += _verify_pool(lib, names, scores, ranked[max(POOL, top):max(POOL, top) + SECOND_POOL],
+                              q_arrays, top, cfg)
     cands.sort(key=lambda c: (-c["support"], -c["score"]))
     out["candidates"] = cands
     held = [c for c in cands if c["support"] >= NEAR_MIN_PAIRS]

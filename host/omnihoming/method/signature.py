@@ -101,13 +101,19 @@ def table_damage(blob):
 
 def cells_damage(blobs):
     """(index, why) of the first stored cells blob that is not one, or None: a blob of whole
-    int32s, each a cell id or −1 (one pass over all of them; the index only when one is bad)."""
-    for k, blob in enumerate(blobs):
-        if not isinstance(blob, bytes) or len(blob) % 4:
-            return k, "its signature is not whole cell ids"
-    lib_cells, _starts, ends = cells_concat(blobs)
-    bad = (lib_cells < -1) | (lib_cells >= N_CELLS)
+    int32s, each a cell id or −1 (vectorised over all of them; the index only when one is bad)."""
+    try:
+        lens = np.fromiter(map(len, blobs), np.int64, len(blobs))
+        joined = b"".join(blobs)
+    except TypeError:  # a value that is not a blob (SQLite would hold a number or NULL)
+        return next(k for k, b in enumerate(blobs) if not isinstance(b, bytes)), \
+            "its signature is not a blob"
+    if (lens % 4).any():
+        return int(np.argmax(lens % 4 != 0)), "its signature is not whole cell ids"
+    cells_all = np.frombuffer(joined, "<i4")
+    bad = (cells_all < -1) | (cells_all >= N_CELLS)
     if bad.any():
+        ends = np.cumsum(lens // 4)
         return int(np.searchsorted(ends, int(np.argmax(bad)), side="right")), \
             "its signature holds cell ids out of range"
     return None
