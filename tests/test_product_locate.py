@@ -85,6 +85,13 @@ def test_rotation_vote_recovers_the_rotation_and_counts_the_pairs():
     # φ = h_here − h_place = 107°, exactly, as every pair is exact (the fit refines the 2° grid)
     assert abs((phi - 107.0 + 180.0) % 360.0 - 180.0) < 0.01
     assert votes == 16
+    # three copies of a place feature make more pairs in the window; the count is of features
+    # joined, each once: the fewer of the query's and the place's among the window's pairs
+    copies = sg.arrays_from_table(np.vstack([place, np.repeat(place[:1], 3, axis=0)]))
+    (count_c, centres_c, (ci, fj)), = L.rotation_histograms(cur, [copies])
+    d = np.floor((copies["theta_deg"][fj] - cur["theta_deg"][ci]) % 360.0)
+    inside = np.abs((d + 0.5 - centres_c[0] + 180.0) % 360.0 - 180.0) <= L.TURN_WINDOW_DEG
+    assert count_c == min(len(set(ci[inside])), len(set(fj[inside]))) < inside.sum()
 
 
 @pytest.fixture(scope="module")

@@ -46,9 +46,11 @@ from omnihoming.method.solve import solve
 
 #: Places taken from the bag ranking to the rotation histogram, and from that to the rotation vote.
 POOL = 400
-SHORTLIST = 32
-#: When no place of the pool is held: the next this many places by the bag get stages 2–4 too.
+SHORTLIST = 48
+#: When no place of the pool is held: the next this many places by the bag get stages 2–4 too,
+#: and one of them is held with one consistent pair more (more places looked at, more chance).
 SECOND_POOL = 800
+SECOND_MIN_PAIRS_EXTRA = 1
 #: Half-width (degrees) of the rotation histogram's window: parallax of 0.1–0.8 m moves a
 #: landmark's bearing difference by up to about this much.
 TURN_WINDOW_DEG = 15
@@ -144,9 +146,11 @@ def rotation_histograms(cur, places, cfg=DEFAULT):
     """For each place (a list of feature-array dicts): (count, centres, pairs).
 
     ``pairs`` are the (current, place) index arrays of the pairs alike in appearance
-    (``appearance_pairs``); ``count`` the most of them whose bearing differences θ_t − θ_c fall in
-    one circular window of ±``TURN_WINDOW_DEG`` — a rotation most of them share, whatever the
-    parallax; ``centres`` the centres (degrees) of the best window and of the best one clear of it.
+    (``appearance_pairs``); the best window is the circular one of ±``TURN_WINDOW_DEG`` where the
+    most of their bearing differences θ_t − θ_c fall — a rotation most of them share, whatever the
+    parallax; ``count`` the features those pairs join, the fewer of the query's and the place's
+    (one feature alike in appearance to several counts once); ``centres`` the centres (degrees) of
+    the best window and of the best one clear of it.
     A cheaper, coarser form of ``rotation_vote``: it orders the bag's pool, and its centres are where
     the vote looks. All places in one numpy pass (their features stacked).
     """
@@ -157,7 +161,8 @@ def rotation_histograms(cur, places, cfg=DEFAULT):
     stacked = {k: np.concatenate([p[k] for p in places]) if n else np.zeros(0) for k in
                ("theta_deg", "r_mm", "g", "i_l", "i_r")}
     ci, fj = appearance_pairs(cur, stacked, cfg)
-    owner = np.repeat(np.arange(n), sizes)[fj]
+    feature_owner = np.repeat(np.arange(n), sizes)
+    owner = feature_owner[fj]
     d = np.floor((stacked["theta_deg"][fj] - cur["theta_deg"][ci]) % 360.0).astype(np.int64) % 360
     h = np.bincount(owner * 360 + d, minlength=n * 360).reshape(n, 360)
     w = TURN_WINDOW_DEG
@@ -167,12 +172,18 @@ def rotation_histograms(cur, places, cfg=DEFAULT):
     k1 = np.argmax(win, axis=1)
     far = np.abs((np.arange(360)[None, :] - k1[:, None] + 180) % 360 - 180) > 2 * w
     k2 = np.argmax(np.where(far, win, -1), axis=1)
+    # the distinct features of each side among the pairs in the best window
+    inside = np.abs((d - k1[owner] + 180) % 360 - 180) <= w
+    nq = max(len(cur["theta_deg"]), 1)
+    joined_q = np.bincount(np.unique(owner[inside] * nq + ci[inside]) // nq, minlength=n)
+    joined_p = np.bincount(feature_owner[np.unique(fj[inside])], minlength=n)
+    counts = np.minimum(joined_q, joined_p)
     order = np.argsort(owner, kind="stable")
     bounds = np.searchsorted(owner[order], np.arange(n + 1))
     out = []
     for i in range(n):
         sel = order[bounds[i]:bounds[i + 1]]
-        count = int(win[i, k1[i]])
+        count = int(counts[i]) if win[i, k1[i]] else 0
         centres = ([k1[i] + 0.5] + ([k2[i] + 0.5] if win[i, k2[i]] > 0 else [])) if count else []
         out.append((count, centres, (ci[sel], fj[sel] - starts[i])))
     return out
@@ -277,9 +288,10 @@ def _matched(sol):
     return int(sol.uncertainty.get("pairs_matched") or 0)
 
 
-def _verify_pool(lib, names, scores, pool, q_arrays, top, cfg):
+def _verify_pool(lib, names, scores, pool, q_arrays, top, cfg, needed=None):
     """Stages 2–4 over ``pool`` (library indices, best bag score first): the candidate dicts of
-    the ``top`` verified."""
+    the ``top`` verified, each with the ``needed`` support to be held (``NEAR_MIN_PAIRS``)."""
+    needed = NEAR_MIN_PAIRS if needed is None else needed
     if len(pool) == 0:
         return []
     tables = lib.feature_tables([names[i] for i in pool])
@@ -302,7 +314,7 @@ def _verify_pool(lib, names, scores, pool, q_arrays, top, cfg):
             "name": name, "score": round(score, 4), "votes": int(votes), "matched": matched,
             "pairs": used,
             # consistent pairs by both counts: the rotation vote's and the solve's
-            "support": min(int(votes), used),
+            "support": min(int(votes), used), "needed": needed,
             "l_mm": _r(sol.l_mm), "alpha_deg": _r(sol.alpha_deg), "rotation_deg": _deg(phi),
             # a "here" answer has a distance but no bearing, so no heading home either
             "home_heading_deg": _deg(sol.home_heading_deg)})
@@ -332,14 +344,14 @@ def locate(lib, scan, top=DEFAULT_TOP, cfg=DEFAULT):
     scores = bag_scores(sg.feature_codes(q_table), lib_cells, starts, ends)
     ranked = np.argsort(-scores, kind="stable")
     cands = _verify_pool(lib, names, scores, ranked[:max(POOL, top)], q_arrays, top, cfg)
-    if not any(c["support"] >= NEAR_MIN_PAIRS for c in cands):
+    if not any(c["support"] >= c["needed"] for c in cands):
         # nothing held: the place may be one whose features' appearance changed more than the
         # bag's cells allow (0.6–0.8 m away); the next places by the bag get the same stages
         cands += _verify_pool(lib, names, scores, ranked[max(POOL, top):max(POOL, top) + SECOND_POOL],
-                              q_arrays, top, cfg)
+                              q_arrays, top, cfg, NEAR_MIN_PAIRS + SECOND_MIN_PAIRS_EXTRA)
     cands.sort(key=lambda c: (-c["support"], -c["score"]))
     out["candidates"] = cands
-    held = [c for c in cands if c["support"] >= NEAR_MIN_PAIRS]
+    held = [c for c in cands if c["support"] >= c["needed"]]
     ok = [c for c in held if c["l_mm"] is not None and c["l_mm"] <= NEAR_MAX_MM]
     if ok:
         # of the places held about as firmly as the best (two in one room), the nearest
@@ -353,7 +365,8 @@ def locate(lib, scan, top=DEFAULT_TOP, cfg=DEFAULT):
         best = cands[0] if cands else None
         out["reason"] = ("the best candidate%s has %d consistent pairs (%d needed)"
                          % (" (%r)" % best["name"] if best else "",
-                            best["support"] if best else 0, NEAR_MIN_PAIRS))
+                            best["support"] if best else 0,
+                            best["needed"] if best else NEAR_MIN_PAIRS))
     out["locate_ms"] = round(1e3 * (time.perf_counter() - t0), 2)
     return out
 
@@ -382,7 +395,7 @@ def require_near(lib, scan, name, top=DEFAULT_TOP):
     if answer["near"] is None or answer["near"] == name:
         return answer
     # another place is nearer, but the one asked for is in reach too: the robot can home to it
-    if any(c["name"] == name and c["support"] >= NEAR_MIN_PAIRS and c["l_mm"] is not None
+    if any(c["name"] == name and c["support"] >= c["needed"] and c["l_mm"] is not None
            and c["l_mm"] <= NEAR_MAX_MM for c in answer["candidates"]):
         return answer
     near = next(c for c in answer["candidates"] if c["name"] == answer["near"])
