@@ -18,7 +18,7 @@ real generated rooms.
 import math
 import os
 import time
-from dataclasses import replace
+from dataclasses import astuple
 
 import numpy as np
 
@@ -27,7 +27,7 @@ from omnihoming.evaluation.scenes import scan_at
 from omnihoming.evaluation.worlds import random_scene
 from omnihoming.locate import DEFAULT_TOP, locate
 from omnihoming.places import PlaceLibrary
-from omnihoming.scanfile import Scan, scan_to_doc
+from omnihoming.scanfile import Feature, Scan, scan_to_doc
 from omnihoming_fw.boards.virtual import world as world_mod
 
 SECTION = "locate"
@@ -75,19 +75,24 @@ def generate_set(n_rooms, n_empty, seed=ROOM_SEED, empty_seed=EMPTY_SEED, places
     return places, queries
 
 
-def _padding(places, n, seed):
-    """``n`` distractor places: each as many features as a generated place, every feature drawn
-    from a random generated place's (its appearance and range kept, its bearing random) — the
-    features' statistics without any room's arrangement (they time the search; what they say about
-    accuracy is no more than that random clutter does not crowd the right place out)."""
-    rng = np.random.default_rng(seed)
-    pool = [f for _name, scan in places for f in scan.features]
+#: Seed of the distractor places.
+PAD_SEED = 40961
+
+
+def _padding(places, start, stop, seed=PAD_SEED):
+    """Distractor places ``start`` to ``stop`` − 1: each as many features as a generated place,
+    every feature drawn from a random generated place's (its appearance and range kept, its bearing
+    random) — the features' statistics without any room's arrangement (they time the search; what
+    they say about accuracy is no more than that random clutter does not crowd the right place
+    out). Place k is the same whatever the range asked for, so a library grows by adding more."""
+    pool = [astuple(f)[1:] for _name, scan in places for f in scan.features]
     sizes = [len(scan.features) for _name, scan in places]
     out = []
-    for k in range(n):
+    for k in range(start, stop):
+        rng = np.random.default_rng((seed, k))
         picks = rng.integers(0, len(pool), sizes[k % len(sizes)])
-        feats = sorted((replace(pool[i], theta_deg=float(rng.uniform(0.0, 359.99))) for i in picks),
-                       key=lambda f: f.theta_deg)
+        thetas = np.sort(rng.uniform(0.0, 359.99, len(picks)))
+        feats = [Feature(float(t), *pool[i]) for t, i in zip(thetas, picks)]
         out.append(("pad-%05d" % k, Scan(features=feats, meta={})))
     return out
 
@@ -144,19 +149,22 @@ def run(quick):
     with tempfile.TemporaryDirectory(prefix="homing-bench-locate-") as tmp:
         with _library(os.path.join(tmp, "gen.sqlite"), places) as lib:
             report["accuracy"] = _accuracy(lib, queries, DEFAULT_TOP)
-        # locate time against library size: the generated places padded with distractors
+        # locate time against library size: the generated places padded with distractors, one
+        # library grown from one size to the next
         near = [(s, e) for s, e in queries if e is not None][:10]
         by_size = {}
-        for size in sizes:
-            path = os.path.join(tmp, "pad%d.sqlite" % size)
-            t1 = time.perf_counter()
-            lib = _library(path, places + _padding(places, max(size - len(places), 0), size))
-            build_s = time.perf_counter() - t1
-            with lib:
+        with _library(os.path.join(tmp, "padded.sqlite"), places) as lib:
+            have = len(places)
+            for size in sizes:
+                t1 = time.perf_counter()
+                added = _padding(places, have - len(places), max(size - len(places), 0))
+                lib.put_many([(name, scan_to_doc(scan), scan) for name, scan in added])
+                build_s = time.perf_counter() - t1
+                have += len(added)
                 acc = _accuracy(lib, near, DEFAULT_TOP)
-            by_size[str(size)] = {"locate_ms_median": acc["locate_ms_median"],
-                                  "locate_cpu_ms_median": acc["locate_cpu_ms_median"],
-                                  "near_correct": acc["near_correct"],
-                                  "import_s_per_place": round(build_s / max(size, 1), 5)}
+                by_size[str(size)] = {"locate_ms_median": acc["locate_ms_median"],
+                                      "locate_cpu_ms_median": acc["locate_cpu_ms_median"],
+                                      "near_correct": acc["near_correct"],
+                                      "import_s_per_place": round(build_s / max(len(added), 1), 5)}
         report["by_library_size"] = by_size
     return report
