@@ -289,11 +289,12 @@ def _matched(sol):
 
 
 def _verify_pool(lib, names, scores, pool, q_arrays, top, cfg, needed=None):
-    """Stages 2–4 over ``pool`` (library indices, best bag score first): the candidate dicts of
-    the ``top`` verified, each with the ``needed`` support to be held (``NEAR_MIN_PAIRS``)."""
+    """Stages 2–4 over ``pool`` (library indices, best bag score first): (the candidate dicts of
+    the ``top`` verified, each with the ``needed`` support to be held (``NEAR_MIN_PAIRS``); the
+    indices that went to the vote)."""
     needed = NEAR_MIN_PAIRS if needed is None else needed
     if len(pool) == 0:
-        return []
+        return [], set()
     tables = lib.feature_tables([names[i] for i in pool])
     arrays = {i: sg.arrays_from_table(tables[names[i]]) for i in pool}
     turn = dict(zip(pool, rotation_histograms(q_arrays, [arrays[i] for i in pool], cfg)))
@@ -318,7 +319,7 @@ def _verify_pool(lib, names, scores, pool, q_arrays, top, cfg, needed=None):
             "l_mm": _r(sol.l_mm), "alpha_deg": _r(sol.alpha_deg), "rotation_deg": _deg(phi),
             # a "here" answer has a distance but no bearing, so no heading home either
             "home_heading_deg": _deg(sol.home_heading_deg)})
-    return cands
+    return cands, set(short)
 
 
 def locate(lib, scan, top=DEFAULT_TOP, cfg=DEFAULT):
@@ -343,12 +344,15 @@ def locate(lib, scan, top=DEFAULT_TOP, cfg=DEFAULT):
     lib_cells, starts, ends = sg.cells_concat(cell_blobs)
     scores = bag_scores(sg.feature_codes(q_table), lib_cells, starts, ends)
     ranked = np.argsort(-scores, kind="stable")
-    cands = _verify_pool(lib, names, scores, ranked[:max(POOL, top)], q_arrays, top, cfg)
+    first = max(POOL, top)
+    cands, voted = _verify_pool(lib, names, scores, ranked[:first], q_arrays, top, cfg)
     if not any(c["support"] >= c["needed"] for c in cands):
         # nothing held: the place may be one whose features' appearance changed more than the
-        # bag's cells allow (0.6–0.8 m away); the next places by the bag get the same stages
-        cands += _verify_pool(lib, names, scores, ranked[max(POOL, top):max(POOL, top) + SECOND_POOL],
-                              q_arrays, top, cfg, NEAR_MIN_PAIRS + SECOND_MIN_PAIRS_EXTRA)
+        # bag's cells allow (0.6–0.8 m away), or one the histogram ranked below the shortlist;
+        # the pool and the next places by the bag, less those voted on, get the same stages
+        again = np.array([i for i in ranked[:first + SECOND_POOL] if i not in voted], np.int64)
+        cands += _verify_pool(lib, names, scores, again, q_arrays, top, cfg,
+                              NEAR_MIN_PAIRS + SECOND_MIN_PAIRS_EXTRA)[0]
     cands.sort(key=lambda c: (-c["support"], -c["score"]))
     out["candidates"] = cands
     held = [c for c in cands if c["support"] >= c["needed"]]
