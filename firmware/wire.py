@@ -13,15 +13,17 @@ Sending (``Sender``)::
 Each method packs the payload with ``struct.pack_into`` into a preallocated frame buffer, computes
 the CRC, COBS-encodes into a second preallocated buffer and calls ``write(buf, n)`` once with the
 whole frame including its 0x00 delimiter. Nothing is allocated per frame (checked under
-``micropython.heap_lock()`` by tests/test_firmware_wire.py), with one exception: ``log()`` given a ``str``
-encodes it (give it bytes on hot paths). ``tx.seq`` is the sequence number the next frame carries.
+``micropython.heap_lock()`` by tests/test_firmware_wire.py), with one exception: ``log()`` given a
+``str`` encodes it (give it bytes on hot paths). ``tx.seq`` is the sequence number the next frame
+carries.
 
 The CRC is computed here in two 16-bit halves from two 256-entry tables, not by ``binascii.crc32``:
 on a 32-bit board a 32-bit result is a heap-allocated big int (small ints stop at 2**30), and
 ``binascii.crc32`` needs a slice (another allocation) to cover part of a buffer. The three byte
-loops (CRC, COBS encode, copy) have ``@micropython.viper`` twins used under MicroPython (values
-stay below 2**16, so 32- and 64-bit viper ints agree); the plain loops are the reference and run
-under CPython. Viper means the module must be cross-compiled with ``mpy-cross -march=...``.
+loops (CRC, COBS encode, copy) run as ``@micropython.viper`` code under MicroPython (values stay
+below 2**16, so 32- and 64-bit viper ints agree); their plain-Python reference, run under CPython,
+is ``wire_ref.py``, which a board never loads. Viper means the module must be cross-compiled with
+``mpy-cross -march=...``.
 
 Receiving (``Receiver``)::
 
@@ -39,12 +41,15 @@ the caller must act on (``status`` 0 or a NAK code); garbage, CRC failures, runt
 and malformed COBS are counted (``rx.crc_errors`` ...) and skipped silently - the receive path never
 raises and never allocates. ``command()`` (rare; may allocate) range-checks every field.
 
-Feature records (18 bytes, ``FEATURE_FMT``) are packed by ``pack_feature_into(buf, off, rec)`` from
+Feature records (18 bytes) are packed by ``pack_feature_into(buf, off, rec)`` from
 ``(theta_cdeg, r_mm, g_q8, i_l_q8, i_r_q8, wc_ddeg, wm_ddeg, wsl_ddeg, wsr_ddeg)``.
 
-``FINGERPRINT`` is the low byte of the CRC-32 of ``schema_text()``, a canonical text built from the
-format table ``SCHEMA`` below (MAVLink CRC_EXTRA style): changing any packet's code, name, field
-name, field type or order changes it, and the host derives the same byte from its construct schema.
+The layouts are written here as literal ``struct`` formats and sizes, and ``FINGERPRINT`` as the
+byte the host derives from its schema (the low byte of the CRC-32 of a canonical text of every
+packet's fields, MAVLink CRC_EXTRA style): the one definition of the wire format is the host's
+``link/schema.py``, and tests/test_firmware_wire.py checks each literal here against it. The board
+carries no format table and builds no schema text: that code and its strings would stay in the
+heap of a board that imports ``.mpy`` files into RAM.
 """
 
 import struct
@@ -65,18 +70,19 @@ PROTO_VERSION = const(1)
 # Sizes. A decoded frame is header + payload + CRC <= MAX_FRAME; COBS adds one code byte per
 # started 254-byte block: ceil(256 / 254) = 2, so an encoded frame is <= 258 bytes + delimiter.
 HEADER_SIZE = const(5)
-CRC_SIZE = const(4)
+_CRC_SIZE = const(4)
 MAX_FRAME = const(256)
-MAX_PAYLOAD = const(247)  # MAX_FRAME - HEADER_SIZE - CRC_SIZE
-MAX_ENCODED = const(258)
-MIN_FRAME = const(9)  # header + empty payload + CRC
+MAX_PAYLOAD = const(247)  # MAX_FRAME - HEADER_SIZE - _CRC_SIZE
+_MAX_ENCODED = const(258)
+_MIN_FRAME = const(9)  # header + empty payload + CRC
 FEATURE_SIZE = const(18)
 FEATURES_PER_FRAME = const(13)  # 5-byte FEATURES preamble + 13 * 18 = 239 <= 247
 RAW_PER_FRAME = const(120)  # 6-byte RAW preamble + 120 * 2 = 246 <= 247
-MAX_LOG_TEXT = const(240)
+_MAX_LOG_TEXT = const(240)
 _COUNT_MASK = const(0x3FFFFFFF)  # counters wrap at 2**30: small ints on a 32-bit board
 
-# Packet types: 0x01-0x7F host -> board, 0x80-0xFF board -> host.
+# Packet types: 0x01-0x7F host -> board, 0x80-0xFF board -> host. Names with a leading underscore
+# (here and below) are used only in this module: MicroPython inlines them and keeps no global.
 T_INFO_REQ = const(0x01)
 T_SCAN = const(0x02)
 T_STOP = const(0x03)
@@ -84,16 +90,16 @@ T_RESEND = const(0x04)
 T_RAW_REQ = const(0x05)
 T_REPL = const(0x06)
 T_POSE_REQ = const(0x07)
-T_INFO = const(0x80)
-T_ACK = const(0x81)
-T_NAK = const(0x82)
-T_PROGRESS = const(0x83)
-T_FEATURES = const(0x84)
-T_SCAN_END = const(0x85)
-T_RAW = const(0x86)
-T_ERROR = const(0x87)
-T_LOG = const(0x88)
-T_POSE = const(0x89)
+_T_INFO = const(0x80)
+_T_ACK = const(0x81)
+_T_NAK = const(0x82)
+_T_PROGRESS = const(0x83)
+_T_FEATURES = const(0x84)
+_T_SCAN_END = const(0x85)
+_T_RAW = const(0x86)
+_T_ERROR = const(0x87)
+_T_LOG = const(0x88)
+_T_POSE = const(0x89)
 
 NAK_BAD_LENGTH = const(1)
 NAK_BAD_FIELD = const(2)
@@ -110,8 +116,8 @@ ERR_LOST_STEPS = const(3)
 ERR_STOPPED = const(4)
 ERR_INTERNAL = const(5)
 
-LOG_DEBUG = const(0)
-LOG_INFO = const(1)
+_LOG_DEBUG = const(0)
+_LOG_INFO = const(1)
 LOG_WARNING = const(2)
 LOG_ERROR = const(3)
 
@@ -123,72 +129,50 @@ RAW_RANGE = const(1)
 PHASE_TURNING = const(0)
 PHASE_PROCESSING = const(1)
 POSE_GET = const(0)
-POSE_SET = const(1)
+_POSE_SET = const(1)
 POSE_MOVE = const(2)
 POSE_BLOCKED = const(1)  # POSE.flags bit 0: the set was refused or the move stopped at an obstacle
 
-HEADER_FMT = "<BBBH"
-FEATURE_FMT = "<HHhhhHhHH"
-FEATURE_FIELDS = "theta_cdeg r_mm g_q8 i_l_q8 i_r_q8 wc_ddeg wm_ddeg wsl_ddeg wsr_ddeg"
-
-# The format table: (code, name, struct format of the fixed part, field names, variable tail).
-# The tail is "" or "name:type[count]" / "name:utf8" (the rest of the payload).
-SCHEMA = (
-    (T_INFO_REQ, "INFO_REQ", "<", "", ""),
-    (T_SCAN, "SCAN", "<BHHBHB",
-     "flags sonar_step_ddeg edge_threshold_q8 lowpass_half_width progress_every_ddeg"
-     " frame_records", ""),
-    (T_STOP, "STOP", "<", "", ""),
-    (T_RESEND, "RESEND", "<HHBBBB", "scan_id first frame_records copies flags count",
-     "bits:u8[count]"),
-    (T_RAW_REQ, "RAW_REQ", "<HBHH", "scan_id kind first count", ""),
-    (T_REPL, "REPL", "<", "", ""),
-    (T_POSE_REQ, "POSE_REQ", "<BiiH", "op x_mm y_mm heading_cdeg", ""),
-    (T_INFO, "INFO", "<BBBBBBIHHHHHHBH",
-     "proto_version fingerprint fw_major fw_minor fw_patch board_kind motor_steps_per_rev"
-     " samples_per_rev intensity_step_cdeg range_step_cdeg sonar_max_mm max_features max_frame"
-     " status last_scan_id", ""),
-    (T_ACK, "ACK", "<BHH", "acked_type acked_seq value", ""),
-    (T_NAK, "NAK", "<BHB", "acked_type acked_seq code", ""),
-    (T_PROGRESS, "PROGRESS", "<HBHH", "scan_id phase done total", ""),
-    (T_FEATURES, "FEATURES", "<HHB", "scan_id first count", "records:feature[count]"),
-    (T_SCAN_END, "SCAN_END", "<HHIIIIIhHH",
-     "scan_id count set_crc proc_us heap_peak scan_ms tof_limit_ms lost_steps pings_no_echo pings",
-     ""),
-    (T_RAW, "RAW", "<HBHB", "scan_id kind first count", "samples:u16[count]"),
-    (T_ERROR, "ERROR", "<BHi", "code scan_id detail", ""),
-    (T_LOG, "LOG", "<B", "level", "text:utf8"),
-    (T_POSE, "POSE", "<iiHB", "x_mm y_mm heading_cdeg flags", ""),
-)
-
-_TYPE_NAMES = {"B": "u8", "H": "u16", "I": "u32", "b": "i8", "h": "i16", "i": "i32"}
-
-
-def _fields_text(fmt, names):
-    out = []
-    names = names.split()
-    for k in range(len(names)):
-        out.append(names[k] + ":" + _TYPE_NAMES[fmt[k + 1]])
-    return " ".join(out)
-
-
-def schema_text():
-    """The canonical schema text whose CRC-32 low byte is FINGERPRINT (same text on the host).
-
-    One line per item, ``\\n``-terminated: ``omnihoming-link <version> frame <max>``, the header,
-    the feature record, then every packet in table order as ``<code hex> <NAME> <field:type ...>``.
-    """
-    lines = ["omnihoming-link %d frame %d" % (PROTO_VERSION, MAX_FRAME),
-             "header " + _fields_text(HEADER_FMT, "version fingerprint type seq"),
-             "feature " + _fields_text(FEATURE_FMT, FEATURE_FIELDS)]
-    for code, name, fmt, names, tail in SCHEMA:
-        parts = ["%02x" % code, name]
-        if names:
-            parts.append(_fields_text(fmt, names))
-        if tail:
-            parts.append(tail)
-        lines.append(" ".join(parts))
-    return "\n".join(lines) + "\n"
+# The payload layouts as literals (struct formats of each packet's fixed part, and their sizes):
+# the host's construct schema (host/omnihoming/link/schema.py) is the one definition of the wire
+# format; tests/test_firmware_wire.py checks every literal here against it, field by field, and
+# FINGERPRINT against the fingerprint it derives. A board holds no table and builds no schema text.
+FINGERPRINT = const(0x6E)
+_HEADER_FMT = const("<BBBH")  # version fingerprint type seq
+_FEATURE_FMT = const("<HHhhhHhHH")  # PROTOCOL.md's feature record, FEATURE_SIZE bytes
+_F_SCAN = const("<BHHBHB")
+_N_SCAN = const(9)
+_F_RESEND = const("<HHBBBB")  # then bits:u8[count]
+RESEND_FIXED = const(8)  # RESEND's fixed part: its bitmap starts at HEADER_SIZE + RESEND_FIXED
+_F_RAW_REQ = const("<HBHH")
+_N_RAW_REQ = const(7)
+_F_POSE_REQ = const("<BiiH")
+_N_POSE_REQ = const(11)
+_F_INFO = const("<BBBBBBIHHHHHHBH")
+_N_INFO = const(25)
+_F_ACK = const("<BHH")
+_N_ACK = const(5)
+_F_NAK = const("<BHB")
+_N_NAK = const(4)
+_F_PROGRESS = const("<HBHH")
+_N_PROGRESS = const(7)
+_F_FEATURES = const("<HHB")  # then records:feature[count]
+_N_FEATURES = const(5)
+_N_SCAN_END = const(30)  # "<HHIIIIIhHH", packed in two parts:
+# SCAN_END split after set_crc (its third field, a u32): the head packed with set_crc as one u32
+# or as two u16 halves (a Crc32's, no big int), the tail after it.
+_F_END_HEAD = const("<HHI")
+_N_END_HEAD = const(8)
+_F_END_HEAD_HALVES = const("<HHHH")
+_F_END_TAIL = const("<IIIIhHH")
+_F_RAW = const("<HBHB")  # then samples:u16[count]
+_N_RAW = const(6)
+_F_ERROR = const("<BHi")
+_N_ERROR = const(7)
+_F_LOG = const("<B")  # then text:utf8
+_N_LOG = const(1)
+_F_POSE = const("<iiHB")
+_N_POSE = const(11)
 
 
 # CRC-32 (reflected polynomial 0xEDB88320, init and final xor 0xFFFFFFFF), table in 16-bit halves.
@@ -207,56 +191,10 @@ def _crc_tables():
 _CRC_LO, _CRC_HI = _crc_tables()
 
 
-def _crc_update_py(state, buf, off, n):
-    """CRC-32 over buf[off:off+n] on ``state`` = [lo16, hi16] (before the final xor)."""
-    tlo = _CRC_LO
-    thi = _CRC_HI
-    lo = state[0]
-    hi = state[1]
-    for i in range(off, off + n):
-        x = (lo ^ buf[i]) & 0xFF
-        lo = ((lo >> 8) | ((hi & 0xFF) << 8)) ^ tlo[x]
-        hi = (hi >> 8) ^ thi[x]
-    state[0] = lo
-    state[1] = hi
-
-
-def _cobs_encode_py(src, n, dst):
-    code_i = 0
-    o = 1
-    code = 1
-    last = n - 1
-    for i in range(n):
-        b = src[i]
-        if b:
-            dst[o] = b
-            o += 1
-            code += 1
-            if code != 0xFF:
-                continue
-            if i == last:
-                dst[code_i] = 0xFF
-                return o
-        dst[code_i] = code
-        code_i = o
-        o += 1
-        code = 1
-    dst[code_i] = code
-    return o
-
-
-def _copy_py(dst, doff, src, soff, n):
-    for i in range(n):
-        dst[doff + i] = src[soff + i]
-
-
-_crc_update = _crc_update_py
-_cobs_encode = _cobs_encode_py
-_copy = _copy_py
-
 if _MPY:
-    # viper twins of the three byte loops (same arithmetic; every value stays below 2**16, so
-    # 32- and 64-bit viper ints agree). tests/test_firmware_wire.py checks them against the reference.
+    # the three byte loops in viper (the same arithmetic as wire_ref's reference loops; every value
+    # stays below 2**16, so 32- and 64-bit viper ints agree). tests/test_firmware_wire.py checks
+    # them against the reference.
     @micropython.viper
     def _crc_update_v(state, buf, off: int, n: int):
         st = ptr16(state)
@@ -319,6 +257,17 @@ if _MPY:
     _crc_update = _crc_update_v
     _cobs_encode = _cobs_encode_v
     _copy = _copy_v
+else:  # CPython (the host): the reference loops, which a board never loads (wire_ref.py)
+    try:
+        import wire_ref as _ref
+    except ImportError:  # the firmware tree is the package omnihoming_fw
+        from omnihoming_fw import wire_ref as _ref
+
+    def _crc_update(state, buf, off, n):
+        _ref.crc_update(_CRC_LO, _CRC_HI, state, buf, off, n)
+
+    _cobs_encode = _ref.cobs_encode
+    _copy = _ref.copy
 
 
 class Crc32:
@@ -350,49 +299,8 @@ class Crc32:
         return ((self.state[1] ^ 0xFFFF) << 16) | (self.state[0] ^ 0xFFFF)
 
 
-def crc32(buf, off=0, n=None):
-    """CRC-32 of buf[off:off+n] as an int (equals binascii.crc32); allocates on a 32-bit board."""
-    if n is None:
-        n = len(buf) - off
-    c = Crc32()
-    c.update(buf, off, n)
-    return c.value()
-
-
-FINGERPRINT = crc32(schema_text().encode()) & 0xFF
-
 _COMMAND_TYPES = (T_INFO_REQ, T_SCAN, T_STOP, T_RESEND, T_RAW_REQ, T_REPL, T_POSE_REQ)
 
-
-def layout(code):
-    """(struct format, size) of the fixed part of packet ``code``'s payload, from ``SCHEMA``."""
-    for row in SCHEMA:
-        if row[0] == code:
-            return row[2], struct.calcsize(row[2])
-    raise KeyError(code)
-
-
-# Every packet's layout, read off the table once (module constants: nothing per frame).
-_F_SCAN, _N_SCAN = layout(T_SCAN)
-_F_RESEND, _N_RESEND = layout(T_RESEND)
-_F_RAW_REQ, _N_RAW_REQ = layout(T_RAW_REQ)
-_F_POSE_REQ, _N_POSE_REQ = layout(T_POSE_REQ)
-_F_INFO, _N_INFO = layout(T_INFO)
-_F_ACK, _N_ACK = layout(T_ACK)
-_F_NAK, _N_NAK = layout(T_NAK)
-_F_PROGRESS, _N_PROGRESS = layout(T_PROGRESS)
-_F_FEATURES, _N_FEATURES = layout(T_FEATURES)
-_F_SCAN_END, _N_SCAN_END = layout(T_SCAN_END)
-_F_RAW, _N_RAW = layout(T_RAW)
-_F_ERROR, _N_ERROR = layout(T_ERROR)
-_F_LOG, _N_LOG = layout(T_LOG)
-_F_POSE, _N_POSE = layout(T_POSE)
-# SCAN_END split after set_crc (its third field, a u32): the head packed with set_crc as one u32
-# or as two u16 halves (a Crc32's, no big int), the tail after it.
-_F_END_HEAD = _F_SCAN_END[:4]
-_N_END_HEAD = struct.calcsize(_F_END_HEAD)
-_F_END_HEAD_HALVES = _F_SCAN_END[:3] + "HH"
-_F_END_TAIL = "<" + _F_SCAN_END[4:]
 
 # RESEND limits: the bitmap covers 8 * count indices from ``first``; each answer frame is sent
 # ``copies`` times (0 = once); flags bit 0 asks for SCAN_END after the records.
@@ -413,7 +321,7 @@ def cobs_encode_into(src, n, dst):
 
 def pack_feature_into(buf, off, rec):
     """Pack one feature record (any indexable of 9 ints, PROTOCOL.md order) at buf[off:off+18]."""
-    struct.pack_into(FEATURE_FMT, buf, off, rec[0], rec[1], rec[2], rec[3], rec[4],
+    struct.pack_into(_FEATURE_FMT, buf, off, rec[0], rec[1], rec[2], rec[3], rec[4],
                      rec[5], rec[6], rec[7], rec[8])
 
 
@@ -423,35 +331,30 @@ def stream_writer(stream):
     MicroPython streams take ``write(buf, off, n)`` (no allocation); CPython ones get a memoryview
     slice. A ``None`` return (non-blocking stream, no room) is retried.
     """
+    if not _MPY:
+        return _ref.stream_writer(stream)
     w = stream.write
-    if _MPY:
-        def write(buf, n):
-            off = 0
-            while off < n:
-                k = w(buf, off, n - off)
-                if k:
-                    off += k
-    else:
-        def write(buf, n):
-            mv = memoryview(buf)
-            off = 0
-            while off < n:
-                k = w(mv[off:n])
-                off += n - off if k is None else k
+
+    def write(buf, n):
+        off = 0
+        while off < n:
+            k = w(buf, off, n - off)
+            if k:
+                off += k
     return write
 
 
 class Sender:
     """Board -> host frames, built in preallocated buffers and written with ``write(buf, n)``.
 
-    Every payload is packed with the format ``SCHEMA`` gives its type (``_F_*`` / ``_N_*`` below,
-    derived once at import): the table is the one statement of each layout.
+    Every payload is packed with its type's literal format (``_F_*`` / ``_N_*`` above, checked
+    against the host's schema by tests/test_firmware_wire.py).
     """
 
     def __init__(self, write):
         self._write = write
         self._raw = bytearray(MAX_FRAME)  # header | payload | CRC
-        self._enc = bytearray(MAX_ENCODED + 1)  # COBS | 0x00
+        self._enc = bytearray(_MAX_ENCODED + 1)  # COBS | 0x00
         self._crc = Crc32()
         self.seq = 0  # the next frame's sequence number (u16, wraps)
         self.frames_sent = 0
@@ -461,7 +364,7 @@ class Sender:
     def _send(self, ptype, n):
         """Finish and write the frame whose payload (n bytes) is already at raw[5:5+n]."""
         raw = self._raw
-        struct.pack_into(HEADER_FMT, raw, 0, PROTO_VERSION, FINGERPRINT, ptype, self.seq)
+        struct.pack_into(_HEADER_FMT, raw, 0, PROTO_VERSION, FINGERPRINT, ptype, self.seq)
         self.seq = (self.seq + 1) & 0xFFFF
         m = HEADER_SIZE + n
         crc = self._crc
@@ -469,7 +372,7 @@ class Sender:
         crc.update(raw, 0, m)
         struct.pack_into("<HH", raw, m, crc.lo ^ 0xFFFF, crc.hi ^ 0xFFFF)
         enc = self._enc
-        k = cobs_encode_into(raw, m + CRC_SIZE, enc)
+        k = cobs_encode_into(raw, m + _CRC_SIZE, enc)
         enc[k] = 0
         self._last_n = k + 1
         self._write(enc, k + 1)
@@ -495,19 +398,19 @@ class Sender:
                          fw_major, fw_minor, fw_patch, board_kind, motor_steps_per_rev,
                          samples_per_rev, intensity_step_cdeg, range_step_cdeg, sonar_max_mm,
                          max_features, MAX_FRAME, status, last_scan_id)
-        return self._send(T_INFO, _N_INFO)
+        return self._send(_T_INFO, _N_INFO)
 
     def ack(self, acked_type, acked_seq, value=0):
         struct.pack_into(_F_ACK, self._raw, HEADER_SIZE, acked_type, acked_seq, value)
-        return self._send(T_ACK, _N_ACK)
+        return self._send(_T_ACK, _N_ACK)
 
     def nak(self, acked_type, acked_seq, code):
         struct.pack_into(_F_NAK, self._raw, HEADER_SIZE, acked_type, acked_seq, code)
-        return self._send(T_NAK, _N_NAK)
+        return self._send(_T_NAK, _N_NAK)
 
     def progress(self, scan_id, phase, done, total):
         struct.pack_into(_F_PROGRESS, self._raw, HEADER_SIZE, scan_id, phase, done, total)
-        return self._send(T_PROGRESS, _N_PROGRESS)
+        return self._send(_T_PROGRESS, _N_PROGRESS)
 
     def features(self, scan_id, first, records, offset, count):
         """FEATURES for indices [first, first+count): ``count`` packed 18-byte records taken from
@@ -519,7 +422,7 @@ class Sender:
         o = HEADER_SIZE + _N_FEATURES
         n = count * FEATURE_SIZE
         _copy(raw, o, records, offset, n)
-        return self._send(T_FEATURES, _N_FEATURES + n)
+        return self._send(_T_FEATURES, _N_FEATURES + n)
 
     def scan_end(self, scan_id, count, set_crc, proc_us, heap_peak, scan_ms, tof_limit_ms,
                  lost_steps, pings_no_echo, pings):
@@ -533,7 +436,7 @@ class Sender:
             struct.pack_into(_F_END_HEAD, raw, HEADER_SIZE, scan_id, count, set_crc & 0xFFFFFFFF)
         struct.pack_into(_F_END_TAIL, raw, HEADER_SIZE + _N_END_HEAD, proc_us, heap_peak, scan_ms,
                          tof_limit_ms, lost_steps, pings_no_echo, pings)
-        return self._send(T_SCAN_END, _N_SCAN_END)
+        return self._send(_T_SCAN_END, _N_SCAN_END)
 
     def raw(self, scan_id, kind, first, samples, offset, count):
         """RAW: ``count`` u16 samples (1..120) from ``samples`` (array/list of ints) at element
@@ -545,29 +448,29 @@ class Sender:
         o = HEADER_SIZE + _N_RAW
         for i in range(count):
             struct.pack_into("<H", raw, o + 2 * i, samples[offset + i])
-        return self._send(T_RAW, _N_RAW + 2 * count)
+        return self._send(_T_RAW, _N_RAW + 2 * count)
 
     def error(self, code, scan_id, detail):
         struct.pack_into(_F_ERROR, self._raw, HEADER_SIZE, code, scan_id, detail)
-        return self._send(T_ERROR, _N_ERROR)
+        return self._send(_T_ERROR, _N_ERROR)
 
     def log(self, level, text):
         """LOG: UTF-8 text cut to 240 bytes at a character boundary. bytes: no allocation."""
         if isinstance(text, str):
             text = text.encode()
         n = len(text)
-        if n > MAX_LOG_TEXT:
-            n = MAX_LOG_TEXT
+        if n > _MAX_LOG_TEXT:
+            n = _MAX_LOG_TEXT
             while n > 0 and (text[n] & 0xC0) == 0x80:  # don't split a multi-byte character
                 n -= 1
         raw = self._raw
         struct.pack_into(_F_LOG, raw, HEADER_SIZE, level)
         _copy(raw, HEADER_SIZE + _N_LOG, text, 0, n)
-        return self._send(T_LOG, _N_LOG + n)
+        return self._send(_T_LOG, _N_LOG + n)
 
     def pose(self, x_mm, y_mm, heading_cdeg, flags):
         struct.pack_into(_F_POSE, self._raw, HEADER_SIZE, x_mm, y_mm, heading_cdeg, flags)
-        return self._send(T_POSE, _N_POSE)
+        return self._send(_T_POSE, _N_POSE)
 
 
 class Receiver:
@@ -670,11 +573,11 @@ class Receiver:
         if left:
             self.cobs_errors = (self.cobs_errors + 1) & _COUNT_MASK  # the last block promised more bytes than arrived
             return False
-        if k < MIN_FRAME:
+        if k < _MIN_FRAME:
             self.runts = (self.runts + 1) & _COUNT_MASK
             return False
         buf = self.buf
-        m = k - CRC_SIZE
+        m = k - _CRC_SIZE
         crc = self._crc
         crc.reset()
         crc.update(buf, 0, m)
@@ -684,7 +587,7 @@ class Receiver:
             return False
         self.type = buf[2]
         self.seq = buf[3] | (buf[4] << 8)
-        self.length = k - MIN_FRAME
+        self.length = k - _MIN_FRAME
         if buf[0] != PROTO_VERSION:
             self.version_mismatch = (self.version_mismatch + 1) & _COUNT_MASK
             self.status = NAK_BAD_VERSION
@@ -709,7 +612,7 @@ def decode_command(ptype, buf, off, n):
 
     Returns ``(0, fields)`` with fields a tuple in PROTOCOL.md order (``()`` for INFO_REQ, STOP,
     REPL; RESEND's bitmap stays in ``buf`` after the fixed part), or ``(NAK_*, None)``. Never
-    raises on any input. Lengths and formats are the ones ``SCHEMA`` gives.
+    raises on any input. Lengths and formats are the literals above (``_F_*``, ``_N_*``).
     """
     if ptype == T_INFO_REQ or ptype == T_STOP or ptype == T_REPL:
         return (0, ()) if n == 0 else (NAK_BAD_LENGTH, None)
@@ -721,10 +624,10 @@ def decode_command(ptype, buf, off, n):
             return NAK_BAD_FIELD, None
         return 0, f
     if ptype == T_RESEND:
-        if n < _N_RESEND:
+        if n < RESEND_FIXED:
             return NAK_BAD_LENGTH, None
         f = struct.unpack_from(_F_RESEND, buf, off)  # scan_id first frame_records copies flags count
-        if n != _N_RESEND + f[5]:
+        if n != RESEND_FIXED + f[5]:
             return NAK_BAD_LENGTH, None
         if (f[2] > FEATURES_PER_FRAME or f[3] > MAX_COPIES or f[4] > RESEND_END
                 or f[5] > MAX_RESEND_BITS or (f[5] == 0 and f[4] == 0)
