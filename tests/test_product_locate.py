@@ -145,6 +145,22 @@ def test_locate_in_a_room_with_no_place_says_none_is_near(rooms, capsys):
     assert "no place near: the best candidate" in capsys.readouterr().out
 
 
+def test_a_query_that_holds_nothing_looks_again_at_the_rest_with_a_higher_bar(rooms, monkeypatch):
+    from omnihoming.scanfile import load_scan
+
+    d, db, places, _q = rooms
+    # a pool and a shortlist of one place: the first look verifies the bag's best only; in a room
+    # with no place nothing is held, so the second look takes the other three, less the one voted
+    monkeypatch.setattr(L, "POOL", 1)
+    monkeypatch.setattr(L, "SHORTLIST", 1)
+    with PlaceLibrary(db, create=False) as lib:
+        out = L.locate(lib, load_scan(d / "elsewhere.json"), top=1)
+    assert out["near"] is None and len(places) == 4
+    assert sorted(c["needed"] for c in out["candidates"]) == [L.NEAR_MIN_PAIRS,
+                                                             L.NEAR_MIN_PAIRS + 1]
+    assert len({c["name"] for c in out["candidates"]}) == 2
+
+
 def test_go_and_route_refuse_a_place_that_is_not_near_naming_the_one_that_is(rooms):
     from omnihoming.errors import BadInput, EXIT_NOT_ARRIVED
 
