@@ -17,7 +17,8 @@ from omnihoming.scanfile import save_scan
 def _brute_bag(q_codes, lib_codes):
     """The bag score by its definition: for each place, the query features with a place feature
     in a neighbouring cell (per coordinate ±1 cell, same sign, echo present), each weighted by
-    log(1 + N / places it finds), over √(n_query · n_place)."""
+    idf = log(1 + N / places it finds), over n_query; the place's features found, each weighted
+    by the largest idf of the query features finding it, over n_place; the smaller of the two."""
     def cell3(c):
         return ((c[1] + 128) // sg.CELL_I, (c[2] + 128) // sg.CELL_I, (c[3] + 128) // sg.CELL_R)
 
@@ -30,7 +31,10 @@ def _brute_bag(q_codes, lib_codes):
     hit = np.array([[any(finds(qf, pf) for pf in place) for place in lib_codes] for qf in q_codes])
     idf = np.log(1.0 + n / np.maximum(hit.sum(axis=1), 1))
     sizes = np.array([max(len(p), 1) for p in lib_codes], float)
-    return (hit * idf[:, None]).sum(axis=0) / np.sqrt(len(q_codes) * sizes)
+    query_side = (hit * idf[:, None]).sum(axis=0) / len(q_codes)
+    place_side = np.array([sum(max([w for qf, w in zip(q_codes, idf) if finds(qf, pf)], default=0.0)
+                               for pf in place) for place in lib_codes]) / sizes
+    return np.minimum(query_side, place_side)
 
 
 def _random_codes(rng, n):
@@ -81,6 +85,13 @@ def test_rotation_vote_recovers_the_rotation_and_counts_the_pairs():
     # φ = h_here − h_place = 107°, exactly, as every pair is exact (the fit refines the 2° grid)
     assert abs((phi - 107.0 + 180.0) % 360.0 - 180.0) < 0.01
     assert votes == 16
+    # three copies of a place feature make more pairs in the window; the count is of features
+    # joined, each once: the fewer of the query's and the place's among the window's pairs
+    copies = sg.arrays_from_table(np.vstack([place, np.repeat(place[:1], 3, axis=0)]))
+    (count_c, centres_c, (ci, fj)), = L.rotation_histograms(cur, [copies])
+    d = np.floor((copies["theta_deg"][fj] - cur["theta_deg"][ci]) % 360.0)
+    inside = np.abs((d + 0.5 - centres_c[0] + 180.0) % 360.0 - 180.0) <= L.TURN_WINDOW_DEG
+    assert count_c == min(len(set(ci[inside])), len(set(fj[inside]))) < inside.sum()
 
 
 @pytest.fixture(scope="module")
@@ -132,6 +143,22 @@ def test_locate_in_a_room_with_no_place_says_none_is_near(rooms, capsys):
     assert out["near"] is None and "consistent pairs (%d needed)" % L.NEAR_MIN_PAIRS in out["reason"]
     assert main(["locate", "--scan", str(d / "elsewhere.json"), "--db", str(db)]) == 0
     assert "no place near: the best candidate" in capsys.readouterr().out
+
+
+def test_a_query_that_holds_nothing_looks_again_at_the_rest_with_a_higher_bar(rooms, monkeypatch):
+    from omnihoming.scanfile import load_scan
+
+    d, db, places, _q = rooms
+    # a pool and a shortlist of one place: the first look verifies the bag's best only; in a room
+    # with no place nothing is held, so the second look takes the other three, less the one voted
+    monkeypatch.setattr(L, "POOL", 1)
+    monkeypatch.setattr(L, "SHORTLIST", 1)
+    with PlaceLibrary(db, create=False) as lib:
+        out = L.locate(lib, load_scan(d / "elsewhere.json"), top=1)
+    assert out["near"] is None and len(places) == 4
+    assert sorted(c["needed"] for c in out["candidates"]) == [L.NEAR_MIN_PAIRS,
+                                                             L.NEAR_MIN_PAIRS + 1]
+    assert len({c["name"] for c in out["candidates"]}) == 2
 
 
 def test_go_and_route_refuse_a_place_that_is_not_near_naming_the_one_that_is(rooms):

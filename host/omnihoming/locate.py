@@ -5,9 +5,11 @@
 1. **Bag of edges** (every place, from the library's ``signatures.cells``): a feature's appearance
    — the sign of its gradient, the normalised intensities either side, its range — does not depend
    on the heading. A query feature *finds* a place when one of the place's features lies in a
-   neighbouring cell of ``signature.cells``; the score sums, over the query features that find the
-   place, log(1 + N / places that feature finds) (rare appearances weigh more), over √(n_query·n_place).
-   One pass of integer numpy over all the library's features (docs/LOCATE.md: why, and figures).
+   neighbouring cell of ``signature.cells``; the score is the smaller of two shares: the query
+   features that find the place, each weighted by log(1 + N / places that feature finds) (rare
+   appearances weigh more), over n_query; and the place's features found, each weighted by the
+   rarest query feature finding it, over n_place. One pass of integer numpy over all the
+   library's features (docs/LOCATE.md: why, and figures).
 2. **Rotation histogram** (the bag's best ``POOL``): the most pairs alike in appearance that share
    one rotation within ±``TURN_WINDOW_DEG`` (``rotation_histograms``), over √(the place's
    features), orders the pool.
@@ -19,6 +21,11 @@
    — the vote's and the solve's ``pairs_used`` — reach ``NEAR_MIN_PAIRS``; of the held places
    inside the method's working range (``NEAR_MAX_MM``) with at least ``NEAR_FIRM_FRACTION`` of the
    best one's support, ``near`` is the nearest; else null with the reason.
+
+When no place of the bag's first ``POOL`` is held, stages 2–4 run again over the next
+``SECOND_POOL`` places by the bag (a place 0.6–0.8 m away can have most of its features' appearance
+changed beyond the bag's cells; the rotation histogram's tolerance is wider), so the price of the
+second look is paid only by a query that has found nothing yet.
 
 Angles: ``rotation_deg`` is φ (a bearing θ here is θ + φ in the place's frame); ``alpha_deg`` the
 bearing from the place to here in the place's frame; ``home_heading_deg`` = α + 180° − φ the
@@ -39,7 +46,11 @@ from omnihoming.method.solve import solve
 
 #: Places taken from the bag ranking to the rotation histogram, and from that to the rotation vote.
 POOL = 400
-SHORTLIST = 32
+SHORTLIST = 48
+#: When no place of the pool is held: the next this many places by the bag get stages 2–4 too,
+#: and one of them is held with one consistent pair more (more places looked at, more chance).
+SECOND_POOL = 800
+SECOND_MIN_PAIRS_EXTRA = 1
 #: Half-width (degrees) of the rotation histogram's window: parallax of 0.1–0.8 m moves a
 #: landmark's bearing difference by up to about this much.
 TURN_WINDOW_DEG = 15
@@ -66,6 +77,12 @@ def bag_scores(q_codes, lib_cells, starts, ends):
     lookup table over all cells), every library feature picks up the bits of its cell, each place
     ORs its features' bits, and the bits set say which query features find the place. Queries
     beyond 64 features take several words.
+
+    Both sides count: the query features that find the place, each weighted by
+    idf = log(1 + N / places it finds), over the query's features; and the place's features found,
+    each weighted by the largest idf of the query features that find it, over the place's
+    features. The score is the smaller share: a place that explains the query only with a few of
+    its own many features (or the query with a few of its features) ranks low.
     """
     n_places = len(starts)
     nq = len(q_codes)
@@ -75,14 +92,11 @@ def bag_scores(q_codes, lib_cells, starts, ends):
     nonempty = ends > starts
     seg = np.minimum(starts, len(lib_cells) - 1)
     found = np.zeros(n_places)
+    lib_w = np.zeros(len(lib_cells))  # per library feature: the largest idf that finds it
     table = np.zeros(sg.N_CELLS + 1, np.uint64)  # the last entry: cell −1 (no cell) finds nothing
     for w0 in range(0, nq, 64):
         part = nb[w0:w0 + 64]
-        table[:] = 0
-        for j, row in enumerate(part):
-            ids = row[row >= 0]
-            table[ids] |= np.uint64(1) << np.uint64(j)
-        table[-1] = 0
+        _fill(table, part, range(len(part)))
         got = table[lib_cells]
         per_place = np.where(nonempty, np.bitwise_or.reduceat(got, seg), np.uint64(0))
         # which query features find each place: (N, 64) bits; a feature that finds many places
@@ -91,8 +105,25 @@ def bag_scores(q_codes, lib_cells, starts, ends):
         df = hits.sum(axis=0, dtype=np.float64)[:len(part)]
         idf = np.log1p(n_places / np.maximum(df, 1.0))
         found += hits[:, :len(part)] @ idf
-    n_p = (ends - starts).astype(float)
-    return found / np.sqrt(nq * np.maximum(n_p, 1.0))
+        # the place side: the bits again in order of falling idf, so that a library feature's
+        # lowest bit set is the rarest query feature that finds it
+        order = np.argsort(-idf, kind="stable")
+        _fill(table, part[order], range(len(part)))
+        got = table[lib_cells]
+        low = got & (~got + np.uint64(1))
+        k = np.log2(np.maximum(low, np.uint64(1)).astype(np.float64)).astype(np.int64)
+        lib_w = np.maximum(lib_w, np.where(got != 0, idf[order][k], 0.0))
+    n_p = np.maximum((ends - starts).astype(float), 1.0)
+    found_p = np.where(nonempty, np.add.reduceat(lib_w, seg), 0.0)
+    return np.minimum(found / nq, found_p / n_p)
+
+
+def _fill(table, rows, bits):
+    """``table`` (a word per cell) cleared, then bit k set on every cell of ``rows[k]``."""
+    table[:] = 0
+    for j, row in zip(bits, rows):
+        table[row[row >= 0]] |= np.uint64(1) << np.uint64(j)
+    table[-1] = 0
 
 
 #: Rotation-and-vector vote: φ step (degrees), vector cell (mm), reach (mm), and the appearance
@@ -115,9 +146,11 @@ def rotation_histograms(cur, places, cfg=DEFAULT):
     """For each place (a list of feature-array dicts): (count, centres, pairs).
 
     ``pairs`` are the (current, place) index arrays of the pairs alike in appearance
-    (``appearance_pairs``); ``count`` the most of them whose bearing differences θ_t − θ_c fall in
-    one circular window of ±``TURN_WINDOW_DEG`` — a rotation most of them share, whatever the
-    parallax; ``centres`` the centres (degrees) of the best window and of the best one clear of it.
+    (``appearance_pairs``); the best window is the circular one of ±``TURN_WINDOW_DEG`` where the
+    most of their bearing differences θ_t − θ_c fall — a rotation most of them share, whatever the
+    parallax; ``count`` the features those pairs join, the fewer of the query's and the place's
+    (one feature alike in appearance to several counts once); ``centres`` the centres (degrees) of
+    the best window and of the best one clear of it.
     A cheaper, coarser form of ``rotation_vote``: it orders the bag's pool, and its centres are where
     the vote looks. All places in one numpy pass (their features stacked).
     """
@@ -128,7 +161,8 @@ def rotation_histograms(cur, places, cfg=DEFAULT):
     stacked = {k: np.concatenate([p[k] for p in places]) if n else np.zeros(0) for k in
                ("theta_deg", "r_mm", "g", "i_l", "i_r")}
     ci, fj = appearance_pairs(cur, stacked, cfg)
-    owner = np.repeat(np.arange(n), sizes)[fj]
+    feature_owner = np.repeat(np.arange(n), sizes)
+    owner = feature_owner[fj]
     d = np.floor((stacked["theta_deg"][fj] - cur["theta_deg"][ci]) % 360.0).astype(np.int64) % 360
     h = np.bincount(owner * 360 + d, minlength=n * 360).reshape(n, 360)
     w = TURN_WINDOW_DEG
@@ -138,12 +172,18 @@ def rotation_histograms(cur, places, cfg=DEFAULT):
     k1 = np.argmax(win, axis=1)
     far = np.abs((np.arange(360)[None, :] - k1[:, None] + 180) % 360 - 180) > 2 * w
     k2 = np.argmax(np.where(far, win, -1), axis=1)
+    # the distinct features of each side among the pairs in the best window
+    inside = np.abs((d - k1[owner] + 180) % 360 - 180) <= w
+    nq = max(len(cur["theta_deg"]), 1)
+    joined_q = np.bincount(np.unique(owner[inside] * nq + ci[inside]) // nq, minlength=n)
+    joined_p = np.bincount(feature_owner[np.unique(fj[inside])], minlength=n)
+    counts = np.minimum(joined_q, joined_p)
     order = np.argsort(owner, kind="stable")
     bounds = np.searchsorted(owner[order], np.arange(n + 1))
     out = []
     for i in range(n):
         sel = order[bounds[i]:bounds[i + 1]]
-        count = int(win[i, k1[i]])
+        count = int(counts[i]) if win[i, k1[i]] else 0
         centres = ([k1[i] + 0.5] + ([k2[i] + 0.5] if win[i, k2[i]] > 0 else [])) if count else []
         out.append((count, centres, (ci[sel], fj[sel] - starts[i])))
     return out
@@ -248,6 +288,40 @@ def _matched(sol):
     return int(sol.uncertainty.get("pairs_matched") or 0)
 
 
+def _verify_pool(lib, names, scores, pool, q_arrays, top, cfg, needed=None):
+    """Stages 2–4 over ``pool`` (library indices, best bag score first): (the candidate dicts of
+    the ``top`` verified, each with the ``needed`` support to be held (``NEAR_MIN_PAIRS``); the
+    indices that went to the vote)."""
+    needed = NEAR_MIN_PAIRS if needed is None else needed
+    if len(pool) == 0:
+        return [], set()
+    tables = lib.feature_tables([names[i] for i in pool])
+    arrays = {i: sg.arrays_from_table(tables[names[i]]) for i in pool}
+    turn = dict(zip(pool, rotation_histograms(q_arrays, [arrays[i] for i in pool], cfg)))
+    # the count over √(place's features): a place with many features gathers more chance pairs
+    rank = {i: turn[i][0] / math.sqrt(max(len(arrays[i]["theta_deg"]), 1)) for i in pool}
+    short = sorted(pool, key=lambda i: -rank[i])[:max(SHORTLIST, top)]
+    ranked = []
+    for i in short:
+        count, centres, pairs = turn[i]
+        support, phi = rotation_vote(q_arrays, arrays[i], pairs, centres)
+        ranked.append((support, float(scores[i]), names[i], phi, arrays[i]))
+    ranked.sort(key=lambda r: (-r[0], -r[1]))
+    cands = []
+    for votes, score, name, phi, p_arrays in ranked[:top]:
+        sol, matched = verify(p_arrays, q_arrays, phi, cfg)
+        used = int(sol.uncertainty["pairs_used"]) if sol.answerable else 0
+        cands.append({
+            "name": name, "score": round(score, 4), "votes": int(votes), "matched": matched,
+            "pairs": used,
+            # consistent pairs by both counts: the rotation vote's and the solve's
+            "support": min(int(votes), used), "needed": needed,
+            "l_mm": _r(sol.l_mm), "alpha_deg": _r(sol.alpha_deg), "rotation_deg": _deg(phi),
+            # a "here" answer has a distance but no bearing, so no heading home either
+            "home_heading_deg": _deg(sol.home_heading_deg)})
+    return cands, set(short)
+
+
 def locate(lib, scan, top=DEFAULT_TOP, cfg=DEFAULT):
     """Rank ``lib``'s places against ``scan`` (a ``scanfile.Scan``) and verify the best ``top``.
 
@@ -269,36 +343,19 @@ def locate(lib, scan, top=DEFAULT_TOP, cfg=DEFAULT):
         return out
     lib_cells, starts, ends = sg.cells_concat(cell_blobs)
     scores = bag_scores(sg.feature_codes(q_table), lib_cells, starts, ends)
-    k = min(max(POOL, top), len(names))
-    pool = np.argpartition(-scores, k - 1)[:k] if k < len(names) else np.arange(len(names))
-    pool = pool[np.argsort(-scores[pool], kind="stable")]
-    tables = lib.feature_tables([names[i] for i in pool])
-    arrays = {i: sg.arrays_from_table(tables[names[i]]) for i in pool}
-    turn = dict(zip(pool, rotation_histograms(q_arrays, [arrays[i] for i in pool], cfg)))
-    # the count over √(place's features): a place with many features gathers more chance pairs
-    rank = {i: turn[i][0] / math.sqrt(max(len(arrays[i]["theta_deg"]), 1)) for i in pool}
-    short = sorted(pool, key=lambda i: -rank[i])[:max(SHORTLIST, top)]
-    ranked = []
-    for i in short:
-        count, centres, pairs = turn[i]
-        support, phi = rotation_vote(q_arrays, arrays[i], pairs, centres)
-        ranked.append((support, float(scores[i]), names[i], phi, arrays[i]))
-    ranked.sort(key=lambda r: (-r[0], -r[1]))
-    cands = []
-    for votes, score, name, phi, p_arrays in ranked[:top]:
-        sol, matched = verify(p_arrays, q_arrays, phi, cfg)
-        used = int(sol.uncertainty["pairs_used"]) if sol.answerable else 0
-        cands.append({
-            "name": name, "score": round(score, 4), "votes": int(votes), "matched": matched,
-            "pairs": used,
-            # consistent pairs by both counts: the rotation vote's and the solve's
-            "support": min(int(votes), used),
-            "l_mm": _r(sol.l_mm), "alpha_deg": _r(sol.alpha_deg), "rotation_deg": _deg(phi),
-            # a "here" answer has a distance but no bearing, so no heading home either
-            "home_heading_deg": _deg(sol.home_heading_deg)})
+    ranked = np.argsort(-scores, kind="stable")
+    first = max(POOL, top)
+    cands, voted = _verify_pool(lib, names, scores, ranked[:first], q_arrays, top, cfg)
+    if not any(c["support"] >= c["needed"] for c in cands):
+        # nothing held: the place may be one whose features' appearance changed more than the
+        # bag's cells allow (0.6–0.8 m away), or one the histogram ranked below the shortlist;
+        # the pool and the next places by the bag, less those voted on, get the same stages
+        again = np.array([i for i in ranked[:first + SECOND_POOL] if i not in voted], np.int64)
+        cands += _verify_pool(lib, names, scores, again, q_arrays, top, cfg,
+                              NEAR_MIN_PAIRS + SECOND_MIN_PAIRS_EXTRA)[0]
     cands.sort(key=lambda c: (-c["support"], -c["score"]))
     out["candidates"] = cands
-    held = [c for c in cands if c["support"] >= NEAR_MIN_PAIRS]
+    held = [c for c in cands if c["support"] >= c["needed"]]
     ok = [c for c in held if c["l_mm"] is not None and c["l_mm"] <= NEAR_MAX_MM]
     if ok:
         # of the places held about as firmly as the best (two in one room), the nearest
@@ -312,7 +369,8 @@ def locate(lib, scan, top=DEFAULT_TOP, cfg=DEFAULT):
         best = cands[0] if cands else None
         out["reason"] = ("the best candidate%s has %d consistent pairs (%d needed)"
                          % (" (%r)" % best["name"] if best else "",
-                            best["support"] if best else 0, NEAR_MIN_PAIRS))
+                            best["support"] if best else 0,
+                            best["needed"] if best else NEAR_MIN_PAIRS))
     out["locate_ms"] = round(1e3 * (time.perf_counter() - t0), 2)
     return out
 
@@ -341,7 +399,7 @@ def require_near(lib, scan, name, top=DEFAULT_TOP):
     if answer["near"] is None or answer["near"] == name:
         return answer
     # another place is nearer, but the one asked for is in reach too: the robot can home to it
-    if any(c["name"] == name and c["support"] >= NEAR_MIN_PAIRS and c["l_mm"] is not None
+    if any(c["name"] == name and c["support"] >= c["needed"] and c["l_mm"] is not None
            and c["l_mm"] <= NEAR_MAX_MM for c in answer["candidates"]):
         return answer
     near = next(c for c in answer["candidates"] if c["name"] == answer["near"])
