@@ -12,7 +12,8 @@ Figures: ``accuracy`` — ``near_correct`` (queries near a place whose ``near`` 
 (queries in unrecorded rooms answered null), the median ``locate_ms``; ``by_library_size`` — the
 same library padded to 10², 10³, 10⁴ places with distractors (``_padding``), the median
 ``locate_ms`` (and CPU ms) of 10 queries and the import time per place. docs/LOCATE.md has the 10⁴-place run on
-real generated rooms.
+real generated rooms. ``prepare`` scans the set and draws the distractors (untimed, beside the
+other sections' untimed work); ``run`` times the imports and the locating, alone.
 """
 
 import math
@@ -137,15 +138,35 @@ def _frac(k, n):
     return round(k / n, 4) if n else None
 
 
-def run(quick):
-    import tempfile
+def _sizes(quick):
+    """(recorded rooms, unrecorded rooms, library sizes) of a run."""
+    return (6, 3, (100, 1000)) if quick else (20, 8, (100, 1000, 10000))
 
-    n_rooms, n_empty, sizes = (6, 3, (100, 1000)) if quick else (20, 8, (100, 1000, 10000))
+
+def prepare(quick, full=False):
+    """The section's untimed work: the generated set (``generate_set``, its time per scan) and the
+    distractors of the largest library (``_padding``; place k is the same whatever the size, so
+    each size takes the first of them)."""
+    n_rooms, n_empty, sizes = _sizes(quick)
     t0 = time.perf_counter()
     places, queries = generate_set(n_rooms, n_empty)
     gen_s = time.perf_counter() - t0
+    padding = _padding(places, 0, max(max(sizes) - len(places), 0))
+    return {"places": places, "queries": queries, "generation_s": gen_s, "padding": padding}
+
+
+def run(quick, prepared=None):
+    """The section's figures: ``prepared`` (else ``prepare`` here), then the locate times, the
+    library's import times included (``import_s_per_place``: storing the padding places, not
+    drawing them)."""
+    import tempfile
+
+    n_rooms, _n_empty, sizes = _sizes(quick)
+    if prepared is None:
+        prepared = prepare(quick)
+    places, queries, padding = prepared["places"], prepared["queries"], prepared["padding"]
     report = {"rooms": n_rooms, "places": len(places), "generation_s_per_scan":
-              round(gen_s / (len(places) + len(queries)), 4)}
+              round(prepared["generation_s"] / (len(places) + len(queries)), 4)}
     with tempfile.TemporaryDirectory(prefix="homing-bench-locate-") as tmp:
         with _library(os.path.join(tmp, "gen.sqlite"), places) as lib:
             report["accuracy"] = _accuracy(lib, queries, DEFAULT_TOP)
@@ -157,7 +178,7 @@ def run(quick):
             have = len(places)
             for size in sizes:
                 t1 = time.perf_counter()
-                added = _padding(places, have - len(places), max(size - len(places), 0))
+                added = padding[have - len(places):max(size - len(places), 0)]
                 lib.put_many([(name, scan_to_doc(scan), scan) for name, scan in added])
                 build_s = time.perf_counter() - t1
                 have += len(added)
