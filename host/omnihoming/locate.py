@@ -138,7 +138,7 @@ def appearance_pairs(cur, tgt, cfg=DEFAULT, eps=HOUGH_EPS):
     """(current, target) index arrays of the pairs alike in appearance: matching's admissibility
     (``match._admissible``: steps 2–3 and the range limits of steps 1 and 5) with ε = ``eps`` and
     bearings ignored (any heading)."""
-    ok, _dtheta = _admissible(cur, tgt, cfg.replace(match_dtheta_max_deg=180.0, match_epsilon=eps))
+    ok, _dtheta = _admissible(cur, tgt, cfg.replace(match_epsilon=eps), bearings=False)
     return np.nonzero(ok)
 
 

@@ -35,14 +35,19 @@ def feature_arrays(features):
     return {name: table[:, k] for k, name in enumerate(_FIELDS)}
 
 
-def _admissible(cur, tgt, cfg, theta_pred=None, r_pred=None):
-    """Boolean (n_c, n_t) matrix of steps 1–3 and 5, and the |Δθ| used by step 4."""
+def _admissible(cur, tgt, cfg, theta_pred=None, r_pred=None, bearings=True):
+    """Boolean (n_c, n_t) matrix of steps 1–3 and 5, and the |Δθ| used by step 4.
+
+    ``bearings`` false leaves out step 1's bearing window (pairs alike in appearance at any
+    heading) and returns None for |Δθ|, which is then not computed."""
     theta_t = tgt["theta_deg"] if theta_pred is None else theta_pred
     r_t_cmp = tgt["r_mm"] if r_pred is None else r_pred
-    dtheta = np.abs(wrap180(cur["theta_deg"][:, None] - theta_t[None, :]))
-    ok = dtheta <= cfg.match_dtheta_max_deg  # step 1
-    ok &= ((tgt["r_mm"] > 0) & (tgt["r_mm"] < cfg.match_r_max_mm))[None, :]  # step 1: r_t < 10 m
-    ok &= ((cur["r_mm"] > 0) & (cur["r_mm"] < cfg.match_r_max_mm))[:, None]  # step 5: r_c < 10 m
+    ok = ((tgt["r_mm"] > 0) & (tgt["r_mm"] < cfg.match_r_max_mm))[None, :]  # step 1: r_t < 10 m
+    ok = ok & ((cur["r_mm"] > 0) & (cur["r_mm"] < cfg.match_r_max_mm))[:, None]  # step 5: r_c < 10 m
+    dtheta = None
+    if bearings:
+        dtheta = np.abs(wrap180(cur["theta_deg"][:, None] - theta_t[None, :]))
+        ok = ok & (dtheta <= cfg.match_dtheta_max_deg)  # step 1
     g_c = cur["g"][:, None]
     g_t = tgt["g"][None, :]
     ok &= (np.abs(g_c - g_t) < cfg.match_delta_g) & (g_c * g_t > 0)  # step 2

@@ -42,7 +42,7 @@ import numpy as np
 from omnihoming.method import fusion, fuzzify
 from omnihoming.method.config import DEFAULT
 from omnihoming.method.geometry import wrap180
-from omnihoming.method.match import geometric_median, match
+from omnihoming.method.match import _admissible, geometric_median, match
 
 _SQRT6 = math.sqrt(6.0)
 
@@ -181,18 +181,9 @@ def _hough_peaks(tgt, cur, cfg):
     without the bearing window) votes, at each φ of a ``rot_hough_step_deg`` grid, for the vector
     r_t·u(θ_t) − r_c·u(θ_c + φ) on matching's vote grid; a φ's score is its best 3×3-cell vote
     (pairs of one landmark agree only near the true φ and C − T: parallax-free)."""
-    r_max = cfg.match_r_max_mm
     if len(tgt["theta_deg"]) == 0 or len(cur["theta_deg"]) == 0:
         return []
-    g_c = cur["g"][:, None]
-    g_t = tgt["g"][None, :]
-    ok = (np.abs(g_c - g_t) < cfg.match_delta_g) & (g_c * g_t > 0)
-    ok &= ((tgt["r_mm"] > 0) & (tgt["r_mm"] < r_max))[None, :]
-    ok &= ((cur["r_mm"] > 0) & (cur["r_mm"] < r_max))[:, None]
-    cost = (np.abs(cur["r_mm"][:, None] - tgt["r_mm"][None, :]) / cfg.match_r_scale_mm
-            + np.abs(cur["i_l"][:, None] - tgt["i_l"][None, :])
-            + np.abs(cur["i_r"][:, None] - tgt["i_r"][None, :]))
-    ok &= cost < cfg.match_epsilon
+    ok, _ = _admissible(cur, tgt, cfg, bearings=False)
     ci, tj = np.nonzero(ok)
     if len(ci) == 0:
         return []
