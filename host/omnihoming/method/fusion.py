@@ -108,22 +108,27 @@ def pair_covariances(r_t, r_c, theta_t, theta_c, sigmas, floor_mm=0.0):
     tc = np.radians(theta_c)
     s_rt, s_rc, s_tt, s_tc = (np.asarray(s, float) for s in sigmas)
     # Columns of the Jacobian of d = r_t u(θ_t) − r_c u(θ_c) w.r.t. r_t, r_c, θ_t, θ_c (rad).
+    ct, st, cc, sc = np.cos(tt), np.sin(tt), np.cos(tc), np.sin(tc)
     cols = [
-        (np.cos(tt), np.sin(tt), s_rt),
-        (-np.cos(tc), -np.sin(tc), s_rc),
-        (-r_t * np.sin(tt), r_t * np.cos(tt), np.radians(s_tt)),
-        (r_c * np.sin(tc), -r_c * np.cos(tc), np.radians(s_tc)),
+        (ct, st, s_rt),
+        (-cc, -sc, s_rc),
+        (-r_t * st, r_t * ct, np.radians(s_tt)),
+        (r_c * sc, -r_c * cc, np.radians(s_tc)),
     ]
     n = len(tt)
-    cov = np.zeros((n, 2, 2))
+    # summed on contiguous arrays in the columns' order, then laid out (n, 2, 2)
+    c00, c01, c11 = np.zeros(n), np.zeros(n), np.zeros(n)
     for jx, jy, s in cols:
         v = s * s
-        cov[:, 0, 0] += jx * jx * v
-        cov[:, 0, 1] += jx * jy * v
-        cov[:, 1, 1] += jy * jy * v
-    cov[:, 1, 0] = cov[:, 0, 1]
-    cov[:, 0, 0] += floor_mm ** 2
-    cov[:, 1, 1] += floor_mm ** 2
+        c00 += jx * jx * v
+        c01 += jx * jy * v
+        c11 += jy * jy * v
+    c00 += floor_mm ** 2
+    c11 += floor_mm ** 2
+    cov = np.empty((n, 2, 2))
+    cov[:, 0, 0] = c00
+    cov[:, 0, 1] = cov[:, 1, 0] = c01
+    cov[:, 1, 1] = c11
     return cov
 
 

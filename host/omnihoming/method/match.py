@@ -84,7 +84,15 @@ def geometric_median(points, iters=12, tol_mm=0.5):
     Computed on complex numbers (fewer array operations: the pipeline's budget is ~2 ms).
     """
     z = points[:, 0] + 1j * points[:, 1]
-    mx, my = np.median(points, axis=0)
+    # the coordinate-wise median (as np.median: the middle value, or the mean of the two middle
+    # ones), from one sort (np.median's overhead is most of the cost on a few dozen points)
+    n = len(points)
+    srt = np.sort(points, axis=0)
+    if n == 0 or np.isnan(srt[-1]).any():
+        mx, my = np.median(points, axis=0)
+    else:
+        h = n // 2
+        mx, my = srt[h] if n % 2 else (srt[h - 1] + srt[h]) / 2.0
     m = complex(mx, my)
     for _ in range(iters):
         w = 1.0 / np.maximum(np.abs(z - m), 1e-6)

@@ -42,7 +42,7 @@ import numpy as np
 from omnihoming.method import fusion, fuzzify
 from omnihoming.method.config import DEFAULT
 from omnihoming.method.geometry import wrap180
-from omnihoming.method.match import _admissible, geometric_median, match
+from omnihoming.method.match import _admissible, _box_offsets, geometric_median, match
 
 _SQRT6 = math.sqrt(6.0)
 
@@ -112,11 +112,13 @@ def _peaks(score, step_deg, n_peaks, sep_deg):
     is_max = (score >= np.roll(score, 1)) & (score >= np.roll(score, -1))
     idx = np.nonzero(is_max)[0]
     idx = idx[np.argsort(score[idx])[::-1]]
-    out = []
-    for k in idx:
+    out, chosen = [], []
+    for k in idx.tolist():
         phi = (k * step_deg) % 360.0
-        if all(abs(wrap180(phi - p)) >= sep_deg for p, _ in out):
+        # wrap180 on Python floats, inlined: this loop runs over every local maximum
+        if all(abs((phi - p + 180.0) % 360.0 - 180.0) >= sep_deg for p in chosen):
             out.append((phi, float(score[k]) / top))
+            chosen.append(phi)
             if len(out) >= n_peaks:
                 break
     return out if n else []
@@ -197,17 +199,23 @@ def _hough_peaks(tgt, cur, cfg):
     cell = cfg.match_vote_cell_mm
     half = int(np.ceil(cfg.match_vote_reach_mm / cell)) + 1
     side = 2 * half + 1
-    ix = np.floor((px[None, :] - rc[None, :] * np.cos(a)) / cell).astype(np.int64) + half
-    iy = np.floor((py[None, :] - rc[None, :] * np.sin(a)) / cell).astype(np.int64) + half
+    vx = px[None, :] - rc[None, :] * np.cos(a)
+    vy = py[None, :] - rc[None, :] * np.sin(a)
+    ix = np.floor(vx / cell).astype(np.int64) + half
+    iy = np.floor(vy / cell).astype(np.int64) + half
     inside = (ix >= 1) & (ix < side - 1) & (iy >= 1) & (iy < side - 1)
     kk = np.broadcast_to(np.arange(k_phi)[:, None], ix.shape)
     flat = (kk[inside] * side + ix[inside]) * side + iy[inside]
-    votes = np.bincount(flat, minlength=k_phi * side * side).reshape(k_phi, side, side)
-    box = votes[:, :-2, :] + votes[:, 1:-1, :] + votes[:, 2:, :]
-    box = box[:, :, :-2] + box[:, :, 1:-1] + box[:, :, 2:]
+    # 3×3 box sums of the votes, each vote counted for its cell and its 8 neighbours (as in
+    # matching's vote: few votes on a large grid); cell (k, b + 1, c + 1) holds box (k, b, c), the
+    # border ring (no box) is set below any count so that the first maximum is the box grid's
+    box = np.bincount((flat[None, :] + _box_offsets(side)).ravel(),
+                      minlength=k_phi * side * side).reshape(k_phi, side, side)
+    box[:, 0, :] = box[:, -1, :] = box[:, :, 0] = box[:, :, -1] = -1
     flat_box = box.reshape(k_phi, -1)
-    best = flat_box.argmax(axis=1)
-    score = flat_box[np.arange(k_phi), best].astype(float)
+    best_full = flat_box.argmax(axis=1)
+    score = flat_box[np.arange(k_phi), best_full].astype(float)
+    best = (best_full // side - 1) * (side - 2) + best_full % side - 1  # index on the box grid
     # a landmark's pairs straddle two φ steps: the neighbours' votes count half
     score = score + 0.5 * (np.roll(score, 1) + np.roll(score, -1))
     out = []
@@ -217,7 +225,7 @@ def _hough_peaks(tgt, cur, cfg):
         k = int(round(phi * k_phi / 360.0)) % k_phi
         bx, by = divmod(int(best[k]), side - 2)
         near = (np.abs(ix[k] - bx - 1) <= 1) & (np.abs(iy[k] - by - 1) <= 1) & inside[k]
-        vec = np.stack([px - rc * np.cos(a[k]), py - rc * np.sin(a[k])], axis=1)[near]
+        vec = np.stack([vx[k], vy[k]], axis=1)[near]
         out.append((phi, s, geometric_median(vec) if len(vec) else None))
     return out
 
@@ -347,22 +355,24 @@ def _merge(fits, got, cfg):
 
 
 def _sonar_points(scan):
-    """The scan's sonar echoes: (ranges, points in its own frame (mm), has-echo mask), or None."""
+    """The scan's sonar echoes: (ranges, the echoes' points in its own frame (mm), has-echo mask,
+    echo count), or None."""
     if scan is None or getattr(scan, "ranges_mm", None) is None:
         return None
     r = np.asarray(scan.ranges_mm, float)
     th = np.radians(np.arange(len(r)) * scan.range_step_deg)
-    return r, np.stack([r * np.cos(th), r * np.sin(th)], axis=1), (r > 0) & (r < scan.max_mm)
+    ok = (r > 0) & (r < scan.max_mm)
+    return r, np.stack([r * np.cos(th), r * np.sin(th)], axis=1)[ok], ok, int(ok.sum())
 
 
 def _moved_agreement(src, dst, phi_deg, d_mm, into_current, tol):
     """Share of ``dst``'s echoes that ``src``'s echoes, moved by the pose (φ, C − T = d) and seen
     from ``dst``'s place (the nearest per bin: occlusion), predict within ``tol`` in log range."""
-    r_d, _p, ok_d = dst
-    if not ok_d.any():
+    r_d, _p, ok_d, n_ok = dst
+    if not n_ok:
         return 0.0
     c, s_ = math.cos(math.radians(phi_deg)), math.sin(math.radians(phi_deg))
-    p = src[1][src[2]]
+    p = src[1]
     if into_current:  # target points into the current frame: subtract d, turn by −φ
         q = p - d_mm
         q = np.stack([c * q[:, 0] + s_ * q[:, 1], c * q[:, 1] - s_ * q[:, 0]], axis=1)
@@ -373,7 +383,7 @@ def _moved_agreement(src, dst, phi_deg, d_mm, into_current, tol):
     pred = np.full(n, np.inf)
     np.minimum.at(pred, k, np.hypot(q[:, 0], q[:, 1]))
     m = ok_d & np.isfinite(pred)
-    return float(np.sum(np.abs(np.log(pred[m] / r_d[m])) < tol)) / float(ok_d.sum())
+    return float(np.sum(np.abs(np.log(pred[m] / r_d[m])) < tol)) / float(n_ok)
 
 
 def _pose_evidence(target_scan, current_scan, cfg):
