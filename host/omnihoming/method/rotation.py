@@ -284,16 +284,16 @@ def joint_fit(tgt, cur_turned, ic, it, cfg=DEFAULT, prior=None):
     d = geometric_median(P - rc[:, None] * np.stack([np.cos(tcr), np.sin(tcr)], axis=1))
     c_final = cfg.robust_c * cfg.rot_cov_scale
     schedule = [c_final * f for f in cfg.rot_anneal] + [c_final] * cfg.robust_iters
-    eye = np.eye(2)
+    A = np.empty((n, 2, 3))
+    A[:, :, 1:] = -np.eye(2)
     N = None
     for c in schedule:
         ca, sa, info, res, m2, rw = _biweighted(P, rt, rc, tt, tcr + delta, d, sig, c, cfg)
         if rw.sum() <= 0:
             return None
         # residual e = res + J·Δδ − Δd, J = ∂v/∂δ = r_c·(sin a, −cos a)
-        A = np.empty((n, 2, 3))
-        A[:, :, 0] = rc[:, None] * np.stack([sa, -ca], axis=1)
-        A[:, :, 1:] = -eye
+        A[:, 0, 0] = rc * sa
+        A[:, 1, 0] = rc * -ca
         AtL = np.einsum("nki,nkj->nij", A, info)  # Aᵀ Λ, (n, 3, 2)
         N = np.einsum("n,nij,njk->ik", rw, AtL, A)
         g = -np.einsum("n,nij,nj->i", rw, AtL, res)
