@@ -24,9 +24,11 @@ _RESERVED = None
 BOARD_BY_PLATFORM = {"linux": "virtual", "rp2": "rp2040"}
 
 
-def wiring():
-    """This board's wiring module (boards/<kind>/hw.py), imported once."""
-    kind = BOARD_BY_PLATFORM.get(sys.platform)
+def wiring(kind=None):
+    """This board's wiring module (boards/<kind>/hw.py; kind None: the one of this port), imported
+    once."""
+    if kind is None:
+        kind = BOARD_BY_PLATFORM.get(sys.platform)
     if kind == "virtual":
         from boards.virtual import hw
     elif kind == "rp2040":
@@ -89,10 +91,17 @@ def make_service(hw, stream_in=None, stream_out=None):
     return service.Service(hw, stream_in, stream_out, cfg, detector_factory(cfg), _RESERVED)
 
 
+def boot(kind=None):
+    """The board brought up in its boot order: the scan's buffers reserved, the board wired, the
+    link service made (``kind``: see ``wiring``; the bench boots the RP2040 wiring this way on the
+    pin-level fakes). Returns the service."""
+    reserve()
+    return make_service(wiring(kind))
+
+
 def run():
     """Serve the link; returns service.EXIT_REPL or service.EXIT_EOF."""
-    reserve()
-    return make_service(wiring()).run()
+    return boot().run()
 
 
 if __name__ == "__main__":

@@ -26,7 +26,9 @@ from omnihoming.fw import FIRMWARE_DIR
 from omnihoming.bench import median_time_s
 from omnihoming.errors import DeviceError
 from omnihoming.link.ports import first_contact
-from omnihoming.rig.image import write_factory_image
+from omnihoming.link.codec import encode_frame
+from omnihoming.link.stream import decode_all
+from omnihoming.rig.image import mpy_cross_exe, write_factory_image
 from omnihoming.rig.virtual import VirtualBoard, default_world, micropython_exe
 import omnihoming_fw.edges as edges
 
@@ -469,6 +471,164 @@ def _rp2040_heap(lib):
     return json.loads(proc.stdout)
 
 
+# Boot and a full scan of the RP2040 firmware on the fakes in the board's boot order (main.boot),
+# served over stdin/stdout as on a board: one SCAN frame in, its frames out. The fakes and this probe
+# are imported as .mpy (as the firmware is), so that no parser debris of theirs is left in the heap;
+# the rig's chip models are made before the boot on stand-in pins (GPIO 100+) and moved onto the
+# board's pins after it, so that their objects lie below the firmware's (nothing of theirs is on a
+# chip). On stderr: the scan's outcome, the heap held before the boot (``base``: the fakes, the
+# models, this probe, the interpreter's own), the scan's peak in use and the usable heap.
+_RP2040_BOOT = r"""
+import gc, sys, json
+import machine, rp2, fakehw
+rp2.LOG_SIZE = 8
+clock = fakehw.FakeClock()
+rp2.attach_clock(clock)
+P = json.load(open("boards/rp2040/board.json"))["pins"]
+M = 12000
+def stand_in(k):
+    return machine.Pin(100 + k)
+magnet = fakehw.IndexMagnet(stand_in(0), stand_in(1), M, width=20, at=50)
+echo = fakehw.HCSR04(stand_in(2), stand_in(3), clock)
+class Scene(fakehw.TSL1401):
+    def adc_raw(self, adc):
+        p = (magnet.position - magnet.at) % M
+        return 3000 if M // 4 <= p < M // 2 else 1000
+chip = Scene(stand_in(4), stand_in(5), machine.ADC(stand_in(6)))
+gc.collect()
+base = gc.mem_alloc()
+import main
+svc = main.boot("rp2040")
+hw = main.wiring("rp2040")
+PINS = machine.PINS
+PINS[P["step"]].device = magnet
+magnet.index = PINS[P["index"]]
+magnet._update()
+echo.trig = PINS[P["sonar_trigger"]]
+echo.echo = PINS[P["sonar_echo"]]
+echo.trig.device = echo.echo.device = echo
+chip.si = PINS[P["line_si"]]
+chip.clk = PINS[P["line_clk"]]
+chip.adc = machine.ADCS[P["line_ao"]]
+chip.si.device = chip.clk.device = chip.adc.device = chip
+hw.clock = clock
+for d in (hw.turntable._stepper, hw.sonar):
+    d._clock = clock
+hw.sonar._ticks_us = clock.ticks_us
+svc.run()
+sc = svc.scanner
+sys.stderr.write("RESULT " + json.dumps({
+    "scanned": sc.has_scan, "features": sc.n_features, "peak": sc.heap_peak, "base": base,
+    "usable": gc.mem_alloc() + gc.mem_free(), "lost": sc.lost_steps,
+    "violations": chip.violations}) + "\n")
+"""
+
+
+class _BootProbe:
+    """The RP2040 image, the fakes and the boot probe compiled for x64 in a temporary directory;
+    ``run(heap_k)`` boots and scans there with ``-X heapsize=<heap_k>K``."""
+
+    def __init__(self, lib):
+        self.dir = tempfile.mkdtemp(prefix="omnihoming-bench-rp2040-boot-")
+        d = self.dir
+        write_factory_image(d, kind="rp2040", march="x64")
+        shutil.copyfile(FIRMWARE_DIR / "boards" / "rp2040" / "board.json",
+                        os.path.join(d, "boards", "rp2040", "board.json"))
+        self.lib = os.path.join(d, "_fakes")
+        os.mkdir(self.lib)
+        src = os.path.join(d, "_boot_probe.py")
+        with open(src, "w") as fh:
+            fh.write(_RP2040_BOOT)
+        jobs = [(str(lib / ("%s.py" % m)), os.path.join(self.lib, "%s.mpy" % m))
+                for m in ("machine", "rp2", "fakehw")]
+        for a, b in jobs + [(src, os.path.join(d, "_boot_probe.mpy"))]:
+            subprocess.run([mpy_cross_exe(), "-march=x64", "-o", b, a], check=True,
+                           capture_output=True)
+        os.unlink(src)
+        self.scan = encode_frame("SCAN", 1, flags=0, sonar_step_ddeg=0, edge_threshold_q8=0,
+                                 lowpass_half_width=0, progress_every_ddeg=450)
+
+    def run(self, heap_k):
+        """The probe's figures when the board booted and completed the scan (SCAN_END sent,
+        scan kept), else None."""
+        env = dict(os.environ, MICROPYPATH=":".join([self.dir, self.lib, ".frozen"]))
+        proc = subprocess.run([micropython_exe(), "-X", "heapsize=%dK" % heap_k, "-c",
+                               "import _boot_probe"], input=self.scan, capture_output=True,
+                              cwd=self.dir, env=env, timeout=300)
+        lines = [ln for ln in proc.stderr.decode(errors="replace").splitlines()
+                 if ln.startswith("RESULT ")]
+        if proc.returncode or not lines:
+            return None
+        r = json.loads(lines[-1][7:])
+        packets, _ = decode_all(proc.stdout)
+        if not r["scanned"] or "SCAN_END" not in [p.type for p in packets]:
+            return None
+        return r
+
+    def close(self):
+        shutil.rmtree(self.dir, ignore_errors=True)
+
+
+def _rp2040_min_heap(lib):
+    """Smallest -X heapsize (K) with which the RP2040 firmware boots on the fakes and completes a
+    full scan, by bisection (the heap in use at the scan's peak always fails, 256K works); with the
+    probe's figures at that heap."""
+    probe = _BootProbe(lib)
+    try:
+        hi, at_hi = 256, probe.run(256)
+        if at_hi is None:
+            raise RuntimeError("rp2040 boot and scan failed with a 256K heap")
+        lo = at_hi["peak"] // 1024
+        r = probe.run(lo + 24)                 # it has always fitted within 24K of the peak
+        if r is not None:
+            hi, at_hi = lo + 24, r
+        while hi - lo > 1:
+            mid = (lo + hi) // 2
+            r = probe.run(mid)
+            if r is None:
+                lo = mid
+            else:
+                hi, at_hi = mid, r
+        return hi, at_hi
+    finally:
+        probe.close()
+
+
+def _chip_heap_bytes(usable):
+    """The heap area (as ``-X heapsize`` or the rp2 port's GC area) whose usable part is ``usable``
+    bytes on a 32-bit port: 16-byte blocks, each with 2 bits of allocation table and 1 of finaliser
+    table, so 16 of every 16 + 3/8 bytes hold objects (the x64 port's 32-byte blocks: 32 of 32 + 3/8,
+    as its gc.mem_alloc() + gc.mem_free() shows)."""
+    return round(usable * 524 / 512)
+
+
+def _min_heap_figures(lib, shadow):
+    """The smallest heap that boots and scans on the fakes, the fakes' share taken off, scaled to the
+    chip as the peak is (see rp2040())."""
+    heap_k, r = _rp2040_min_heap(lib)
+    fw = r["usable"] - r["base"] - shadow
+    chip = SCAN_ARRAY_BYTES + (fw - SCAN_ARRAY_BYTES) * CHIP_OVER_X64_CODE
+    before = SCAN_ARRAY_BYTES + (fw - SCAN_ARRAY_BYTES) * CHIP_OVER_X64_CODE_BEFORE
+    return {
+        "x64_heapsize_k_boot_and_full_scan": heap_k,
+        "x64_usable_bytes": r["usable"],
+        "x64_fakes_and_probe_bytes": r["base"] + shadow,
+        "x64_firmware_bytes": fw,
+        "x64_firmware_peak_in_use_bytes": r["peak"] - r["base"] - shadow,
+        "features": r["features"],
+        "rp2040_min_heap_estimate_bytes": _chip_heap_bytes(chip),
+        "rp2040_min_heap_estimate_at_0_92_bytes": _chip_heap_bytes(before),
+        "rp2040_min_heap_within_target": _chip_heap_bytes(chip) <= RP2040_HEAP_TARGET,
+        "derivation": "smallest -X heapsize (1K steps) with which main.boot() on the fakes serves "
+                      "one SCAN to SCAN_END; its usable heap (gc.mem_alloc() + gc.mem_free()) less "
+                      "what is held before the boot (the fakes' modules, the rig's chip models, "
+                      "the probe, the interpreter's own) and the fake objects the wiring makes "
+                      "(pins, ADC, state machines, DMA: static on the chip); arrays 1:1, the rest "
+                      "x %.3f as for the peak; then the 32-bit GC's tables added (x 524/512)"
+                      % CHIP_OVER_X64_CODE,
+    }
+
+
 def rp2040(quick):
     """The RP2040 section (see the comment above): per-step operations, time and heap estimates."""
     lib = _mpy_lib()
@@ -496,6 +656,9 @@ def rp2040(quick):
     est_chip = round(SCAN_ARRAY_BYTES + (peak_x64 - SCAN_ARRAY_BYTES) * CHIP_OVER_X64_CODE)
     est_before = round(SCAN_ARRAY_BYTES + (peak_x64 - SCAN_ARRAY_BYTES) * CHIP_OVER_X64_CODE_BEFORE)
     code = _armv6m_mpy_bytes(heap["modules"])
+    out_heap = {}
+    if not quick:
+        out_heap = _min_heap_figures(lib, shadow)
     return {
         "per_step": {
             "window_steps": n,
@@ -542,5 +705,6 @@ def rp2040(quick):
                      "the chip / 42,528 on x64 for the same modules, measured as today's are); "
                      "at_0_92: the rest x 0.92, the ratio used before (its x64 figure, 39,104, is "
                      "not reproduced); armhf figure: all x 84/109" % CHIP_OVER_X64_CODE,
+            "min_heap": out_heap or {"skipped": "--quick (a bisection of boot + full scan runs)"},
         },
     }
