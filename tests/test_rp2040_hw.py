@@ -53,6 +53,22 @@ print(json.dumps({
     assert (r["sonar"], r["line_kind"]) == ("HCSR04", "TSL1401")
 
 
+def test_boot_wires_the_rp2040_board_around_the_buffers_it_reserved_first():
+    # main.boot is run()'s bring-up (the bench's smallest-heap measurement boots through it): the
+    # scanner takes the profiles reserved before the wiring was imported, not arrays of its own
+    r = mpy_json("""
+import json, main
+svc = main.boot("rp2040")
+sc = svc.scanner
+res = main._RESERVED
+print(json.dumps({"reserved": sc.intensity is res[0] and sc.ranges is res[1],
+                  "sizes": [len(res[0]), len(res[1])], "same_board": main.wiring("rp2040") is svc.hw,
+                  "kind": svc.board_kind, "detector": sc.detector is not None}))
+""")
+    assert r == {"reserved": True, "sizes": [3600, 360], "same_board": True, "kind": 1,
+                 "detector": True}
+
+
 def test_maxbotix_board_is_built_from_its_kind():
     r = mpy_json("""
 import json, machine, fakehw

@@ -15,6 +15,7 @@ Everything runs the factory image (firmware compiled by mpy-cross, as ``homing b
 
 import json
 import os
+import re
 import shutil
 import statistics
 import subprocess
@@ -479,7 +480,7 @@ def _rp2040_heap(lib):
 # chip). On stderr: the scan's outcome, the heap held before the boot (``base``: the fakes, the
 # models, this probe, the interpreter's own), the scan's peak in use and the usable heap.
 _RP2040_BOOT = r"""
-import gc, sys, json
+import gc, sys, json, micropython
 import machine, rp2, fakehw
 rp2.LOG_SIZE = 8
 clock = fakehw.FakeClock()
@@ -495,6 +496,7 @@ class Scene(fakehw.TSL1401):
         p = (magnet.position - magnet.at) % M
         return 3000 if M // 4 <= p < M // 2 else 1000
 chip = Scene(stand_in(4), stand_in(5), machine.ADC(stand_in(6)))
+micropython.qstr_info()           # on stdout before the first frame (the host skips it)
 gc.collect()
 base = gc.mem_alloc()
 import main
@@ -521,6 +523,7 @@ sys.stderr.write("RESULT " + json.dumps({
     "scanned": sc.has_scan, "features": sc.n_features, "peak": sc.heap_peak, "base": base,
     "usable": gc.mem_alloc() + gc.mem_free(), "lost": sc.lost_steps,
     "violations": chip.violations}) + "\n")
+micropython.qstr_info()           # after the last frame
 """
 
 
@@ -563,6 +566,9 @@ class _BootProbe:
         packets, _ = decode_all(proc.stdout)
         if not r["scanned"] or "SCAN_END" not in [p.type for p in packets]:
             return None
+        # interned names before the boot and after the scan (micropython.qstr_info)
+        r["qstr"] = [dict((k.decode(), int(v)) for k, v in re.findall(rb"(n_\w+)=(\d+)", ln))
+                     for ln in re.findall(rb"qstr pool:[^\n]*", proc.stdout)]
         return r
 
     def close(self):
@@ -616,6 +622,13 @@ def _min_heap_figures(lib, shadow):
         "x64_firmware_bytes": fw,
         "x64_firmware_peak_in_use_bytes": r["peak"] - r["base"] - shadow,
         "features": r["features"],
+        # interned names: the fakes' come first on x64, so the firmware's fill later, larger pools
+        # (each holds twice the last's names) than on a chip, where only the firmware's are interned
+        "x64_qstr_before_boot_and_after_scan": {
+            "names": [q["n_qstr"] for q in r["qstr"]],
+            "pools": [q["n_pool"] for q in r["qstr"]],
+            "bytes": [q["n_total_bytes"] for q in r["qstr"]],
+            "name_bytes": [q["n_str_data_bytes"] for q in r["qstr"]]},
         "rp2040_min_heap_estimate_bytes": _chip_heap_bytes(chip),
         "rp2040_min_heap_estimate_at_0_92_bytes": _chip_heap_bytes(before),
         "rp2040_min_heap_within_target": _chip_heap_bytes(chip) <= RP2040_HEAP_TARGET,
