@@ -261,6 +261,14 @@ def run(quick):
 #   Beside them, the armv6m .mpy bytes of the modules a scanning board holds (read off sys.modules
 #   at the peak): the code a board on stock rp2 MicroPython (no ROMFS) loads into its heap, a floor
 #   under the estimate.
+# * the smallest heap (a full run only): the peak is what is in use; a heap must also hold what
+#   fragmentation leaves unusable. The firmware boots through main.boot() on the fakes and serves
+#   one SCAN to SCAN_END under -X heapsize, bisected in 1K steps; its usable heap less what the
+#   fakes, the rig's chip models and the probe hold before the boot and the fake objects the wiring
+#   makes is the firmware's share, scaled as the peak is, plus the 32-bit GC's tables. It carries
+#   one x64-only cost the peak carries too: the fakes intern their names first, so the firmware's
+#   fill a sixth qstr pool (x64_qstr_before_boot_and_after_scan) that a chip interning only the
+#   firmware's names likely does without (see firmware/boards/rp2040/README.md, "Memory").
 OLD_READ_OPCODES = 5946          # previous TSL1401.read(): 5946 opcodes, 537 hardware calls
 OLD_READ_EMULATED_US = 12049
 EMULATOR_OVER_CHIP = 13          # a real Pico was 13-16x faster than the emulator: the slow end
