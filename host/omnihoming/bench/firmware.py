@@ -4,13 +4,15 @@
   reference vs the viper fast path, same scan, same process — beside the host's CPython run of the
   same module on the same profiles (``median_time_s``);
 * the revolution's per-step loop (3600 steps, 360 pings) in wall time on the unix port;
-* heap: the board's reported peak during a scan, and (full run) the smallest ``-X heapsize`` that
+* heap: the board's reported peak during a scan, and (not ``quick``) the smallest ``-X heapsize`` that
   boots and completes a scan, found by bisection;
 * bytes on the wire per scan: features mode (ACK, PROGRESS, FEATURES, SCAN_END) against fetching
   the raw profiles (RAW frames), same scan;
 * the simulated scan duration against the sonar's time-of-flight limit for the configured range.
 
 Everything runs the factory image (firmware compiled by mpy-cross, as ``homing board`` runs it).
+The heap probes and the RP2040 figures are counts, not timings: ``prepare`` makes them (in a worker,
+beside the other sections' untimed work); ``run`` times the rest with nothing else running.
 """
 
 import json
@@ -124,15 +126,16 @@ def _heap_breakdown(image_dir):
 
 
 def _image():
+    """The factory image in a temporary directory, with the rig file (the default world, seed 1)."""
     d = tempfile.mkdtemp(prefix="omnihoming-bench-")
     write_factory_image(d)
+    with open(os.path.join(d, "virtual_rig.json"), "w") as fh:
+        json.dump({"world": str(default_world()), "seed": 1}, fh)
     return d
 
 
 def _run_on_board(image_dir, repeats):
     rig = os.path.join(image_dir, "virtual_rig.json")
-    with open(rig, "w") as fh:
-        json.dump({"world": str(default_world()), "seed": 1}, fh)
     env = dict(os.environ, MICROPYPATH=":.frozen", OMNIHOMING_RIG=rig)
     proc = subprocess.run([micropython_exe(), "-c", _TIMING % {"repeats": repeats}],
                           capture_output=True, text=True, cwd=image_dir, env=env, timeout=300)
@@ -178,12 +181,29 @@ def _min_heap_k(lo=32, hi=256):
     return hi
 
 
-def run(quick):
+def prepare(quick, full=False):
+    """The section's untimed work, for ``run(prepared=...)``: the heap probes (the x64 breakdown;
+    not with ``quick``, the smallest heap of the virtual board, a bisection of boots and scans) and
+    the RP2040 figures (operation counts, heap; the smallest-heap bisection only with ``full``).
+    Nothing here is a timing, so ``homing bench`` runs it in a worker beside the other sections'."""
+    image = _image()
+    try:
+        breakdown = _heap_breakdown(image)
+    finally:
+        shutil.rmtree(image, ignore_errors=True)
+    return {"breakdown": breakdown, "min_heap_k": None if quick else _min_heap_k(),
+            "rp2040": rp2040(quick, full)}
+
+
+def run(quick, full=False, prepared=None):
+    """The section's figures: ``prepared`` (else ``prepare`` here, first), then the timed parts —
+    the board's processing and revolution timings, the host's extract, one scan on the wire."""
+    if prepared is None:
+        prepared = prepare(quick, full)
     repeats = 3 if quick else 11
     image = _image()
     try:
         t = _run_on_board(image, repeats)
-        breakdown = _heap_breakdown(image)
     finally:
         shutil.rmtree(image, ignore_errors=True)
     bytecode_us = statistics.median(t["bytecode_us"])
@@ -205,7 +225,7 @@ def run(quick):
             "board_reported_proc_us": end["proc_us"],
         },
         "revolution_loop_wall_us": statistics.median(t["acquire_us"]),
-        "heap": {"peak_during_scan_bytes": end["heap_peak"], "breakdown": breakdown},
+        "heap": {"peak_during_scan_bytes": end["heap_peak"], "breakdown": prepared["breakdown"]},
         "wire_bytes_per_scan": {
             "features_mode": result["wire_bytes"],
             "raw_profiles": raw_bytes,
@@ -220,9 +240,9 @@ def run(quick):
             "pings": end["pings"],
         },
     }
-    if not quick:
-        out["heap"]["min_heapsize_k_boot_and_scan"] = _min_heap_k()
-    out["rp2040"] = rp2040(quick)
+    if prepared["min_heap_k"] is not None:
+        out["heap"]["min_heapsize_k_boot_and_scan"] = prepared["min_heap_k"]
+    out["rp2040"] = prepared["rp2040"]
     return out
 
 
@@ -261,7 +281,7 @@ def run(quick):
 #   Beside them, the armv6m .mpy bytes of the modules a scanning board holds (read off sys.modules
 #   at the peak): the code a board on stock rp2 MicroPython (no ROMFS) loads into its heap, a floor
 #   under the estimate.
-# * the smallest heap (a full run only): the peak is what is in use; a heap must also hold what
+# * the smallest heap (``--full`` only): the peak is what is in use; a heap must also hold what
 #   fragmentation leaves unusable. The firmware boots through main.boot() on the fakes and serves
 #   one SCAN to SCAN_END under -X heapsize, bisected in 1K steps; its usable heap less what the
 #   fakes, the rig's chip models and the probe hold before the boot and the fake objects the wiring
@@ -279,6 +299,7 @@ CHIP_OVER_X64_CODE_BEFORE = 35984 / 39104   # 0.92: the x64 figure not reproduce
 # candidates 80 x 16, gaps 80 x 2, ring 128 x 2, parameters 13 x 4): the same size on any port
 SCAN_ARRAY_BYTES = 7200 + 720 + 2304 + 1280 + 160 + 256 + 52
 RP2040_HEAP_TARGET = 64 * 1024
+MIN_HEAP_SKIPPED = "--full: a bisection of boot + full scan runs, ~20 s"
 
 _RP2040_OPS = r'''
 import json, sys, time
@@ -650,8 +671,9 @@ def _min_heap_figures(lib, shadow):
     }
 
 
-def rp2040(quick):
-    """The RP2040 section (see the comment above): per-step operations, time and heap estimates."""
+def rp2040(quick, full=False):
+    """The RP2040 section (see the comment above): per-step operations, time and heap estimates;
+    the smallest heap (a bisection of boots and full scans) only with ``full``."""
     lib = _mpy_lib()
     if lib is None:
         return {"skipped": "needs the source tree's tests/mpy_lib (the pin-level fakes)"}
@@ -677,8 +699,8 @@ def rp2040(quick):
     est_chip = round(SCAN_ARRAY_BYTES + (peak_x64 - SCAN_ARRAY_BYTES) * CHIP_OVER_X64_CODE)
     est_before = round(SCAN_ARRAY_BYTES + (peak_x64 - SCAN_ARRAY_BYTES) * CHIP_OVER_X64_CODE_BEFORE)
     code = _armv6m_mpy_bytes(heap["modules"])
-    out_heap = {}
-    if not quick:
+    out_heap = {"skipped": MIN_HEAP_SKIPPED}
+    if full:
         out_heap = _min_heap_figures(lib, shadow)
     return {
         "per_step": {
@@ -726,6 +748,6 @@ def rp2040(quick):
                      "the chip / 42,528 on x64 for the same modules, measured as today's are); "
                      "at_0_92: the rest x 0.92, the ratio used before (its x64 figure, 39,104, is "
                      "not reproduced); armhf figure: all x 84/109" % CHIP_OVER_X64_CODE,
-            "min_heap": out_heap or {"skipped": "--quick (a bisection of boot + full scan runs)"},
+            "min_heap": out_heap,
         },
     }
