@@ -31,6 +31,9 @@ frame, φ = h_c − h_t (counter-clockwise, degrees, [0, 360)). No heading senso
 
 φ̃ is a symmetric fuzzy number: centre φ̂, σ from the fit's covariance (scaled by the residuals' χ²
 and ``rot_sigma_scale``); ``solve`` adds it to every θ_c's spread.
+
+A turn known from elsewhere (``estimate(…, prior=(φ₀, σ₀))``, ``homing solve --rotation``) is one
+more basin and one more equation in each fit within its reach; σ₀ = 0 holds φ at φ₀.
 """
 
 import dataclasses
