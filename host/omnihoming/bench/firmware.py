@@ -4,17 +4,20 @@
   reference vs the viper fast path, same scan, same process — beside the host's CPython run of the
   same module on the same profiles (``median_time_s``);
 * the revolution's per-step loop (3600 steps, 360 pings) in wall time on the unix port;
-* heap: the board's reported peak during a scan, and (full run) the smallest ``-X heapsize`` that
+* heap: the board's reported peak during a scan, and (not ``quick``) the smallest ``-X heapsize`` that
   boots and completes a scan, found by bisection;
 * bytes on the wire per scan: features mode (ACK, PROGRESS, FEATURES, SCAN_END) against fetching
   the raw profiles (RAW frames), same scan;
 * the simulated scan duration against the sonar's time-of-flight limit for the configured range.
 
 Everything runs the factory image (firmware compiled by mpy-cross, as ``homing board`` runs it).
+The heap probes and the RP2040 figures are counts, not timings: ``prepare`` makes them (in a worker,
+beside the other sections' untimed work); ``run`` times the rest with nothing else running.
 """
 
 import json
 import os
+import re
 import shutil
 import statistics
 import subprocess
@@ -26,7 +29,9 @@ from omnihoming.fw import FIRMWARE_DIR
 from omnihoming.bench import median_time_s
 from omnihoming.errors import DeviceError
 from omnihoming.link.ports import first_contact
-from omnihoming.rig.image import write_factory_image
+from omnihoming.link.codec import encode_frame
+from omnihoming.link.stream import decode_all
+from omnihoming.rig.image import mpy_cross_exe, write_factory_image
 from omnihoming.rig.virtual import VirtualBoard, default_world, micropython_exe
 import omnihoming_fw.edges as edges
 
@@ -121,15 +126,16 @@ def _heap_breakdown(image_dir):
 
 
 def _image():
+    """The factory image in a temporary directory, with the rig file (the default world, seed 1)."""
     d = tempfile.mkdtemp(prefix="omnihoming-bench-")
     write_factory_image(d)
+    with open(os.path.join(d, "virtual_rig.json"), "w") as fh:
+        json.dump({"world": str(default_world()), "seed": 1}, fh)
     return d
 
 
 def _run_on_board(image_dir, repeats):
     rig = os.path.join(image_dir, "virtual_rig.json")
-    with open(rig, "w") as fh:
-        json.dump({"world": str(default_world()), "seed": 1}, fh)
     env = dict(os.environ, MICROPYPATH=":.frozen", OMNIHOMING_RIG=rig)
     proc = subprocess.run([micropython_exe(), "-c", _TIMING % {"repeats": repeats}],
                           capture_output=True, text=True, cwd=image_dir, env=env, timeout=300)
@@ -175,12 +181,29 @@ def _min_heap_k(lo=32, hi=256):
     return hi
 
 
-def run(quick):
+def prepare(quick, full=False):
+    """The section's untimed work, for ``run(prepared=...)``: the heap probes (the x64 breakdown;
+    not with ``quick``, the smallest heap of the virtual board, a bisection of boots and scans) and
+    the RP2040 figures (operation counts, heap; the smallest-heap bisection only with ``full``).
+    Nothing here is a timing, so ``homing bench`` runs it in a worker beside the other sections'."""
+    image = _image()
+    try:
+        breakdown = _heap_breakdown(image)
+    finally:
+        shutil.rmtree(image, ignore_errors=True)
+    return {"breakdown": breakdown, "min_heap_k": None if quick else _min_heap_k(),
+            "rp2040": rp2040(quick, full)}
+
+
+def run(quick, full=False, prepared=None):
+    """The section's figures: ``prepared`` (else ``prepare`` here, first), then the timed parts —
+    the board's processing and revolution timings, the host's extract, one scan on the wire."""
+    if prepared is None:
+        prepared = prepare(quick, full)
     repeats = 3 if quick else 11
     image = _image()
     try:
         t = _run_on_board(image, repeats)
-        breakdown = _heap_breakdown(image)
     finally:
         shutil.rmtree(image, ignore_errors=True)
     bytecode_us = statistics.median(t["bytecode_us"])
@@ -202,7 +225,7 @@ def run(quick):
             "board_reported_proc_us": end["proc_us"],
         },
         "revolution_loop_wall_us": statistics.median(t["acquire_us"]),
-        "heap": {"peak_during_scan_bytes": end["heap_peak"], "breakdown": breakdown},
+        "heap": {"peak_during_scan_bytes": end["heap_peak"], "breakdown": prepared["breakdown"]},
         "wire_bytes_per_scan": {
             "features_mode": result["wire_bytes"],
             "raw_profiles": raw_bytes,
@@ -217,9 +240,9 @@ def run(quick):
             "pings": end["pings"],
         },
     }
-    if not quick:
-        out["heap"]["min_heapsize_k_boot_and_scan"] = _min_heap_k()
-    out["rp2040"] = rp2040(quick)
+    if prepared["min_heap_k"] is not None:
+        out["heap"]["min_heapsize_k_boot_and_scan"] = prepared["min_heap_k"]
+    out["rp2040"] = prepared["rp2040"]
     return out
 
 
@@ -258,6 +281,14 @@ def run(quick):
 #   Beside them, the armv6m .mpy bytes of the modules a scanning board holds (read off sys.modules
 #   at the peak): the code a board on stock rp2 MicroPython (no ROMFS) loads into its heap, a floor
 #   under the estimate.
+# * the smallest heap (``--full`` only): the peak is what is in use; a heap must also hold what
+#   fragmentation leaves unusable. The firmware boots through main.boot() on the fakes and serves
+#   one SCAN to SCAN_END under -X heapsize, bisected in 1K steps; its usable heap less what the
+#   fakes, the rig's chip models and the probe hold before the boot and the fake objects the wiring
+#   makes is the firmware's share, scaled as the peak is, plus the 32-bit GC's tables. It carries
+#   one x64-only cost the peak carries too: the fakes intern their names first, so the firmware's
+#   fill a sixth qstr pool (x64_qstr_before_boot_and_after_scan) that a chip interning only the
+#   firmware's names likely does without (see firmware/boards/rp2040/README.md, "Memory").
 OLD_READ_OPCODES = 5946          # previous TSL1401.read(): 5946 opcodes, 537 hardware calls
 OLD_READ_EMULATED_US = 12049
 EMULATOR_OVER_CHIP = 13          # a real Pico was 13-16x faster than the emulator: the slow end
@@ -268,6 +299,7 @@ CHIP_OVER_X64_CODE_BEFORE = 35984 / 39104   # 0.92: the x64 figure not reproduce
 # candidates 80 x 16, gaps 80 x 2, ring 128 x 2, parameters 13 x 4): the same size on any port
 SCAN_ARRAY_BYTES = 7200 + 720 + 2304 + 1280 + 160 + 256 + 52
 RP2040_HEAP_TARGET = 64 * 1024
+MIN_HEAP_SKIPPED = "--full: a bisection of boot + full scan runs, ~20 s"
 
 _RP2040_OPS = r'''
 import json, sys, time
@@ -469,8 +501,179 @@ def _rp2040_heap(lib):
     return json.loads(proc.stdout)
 
 
-def rp2040(quick):
-    """The RP2040 section (see the comment above): per-step operations, time and heap estimates."""
+# Boot and a full scan of the RP2040 firmware on the fakes in the board's boot order (main.boot),
+# served over stdin/stdout as on a board: one SCAN frame in, its frames out. The fakes and this probe
+# are imported as .mpy (as the firmware is), so that no parser debris of theirs is left in the heap;
+# the rig's chip models are made before the boot on stand-in pins (GPIO 100+) and moved onto the
+# board's pins after it, so that their objects lie below the firmware's (nothing of theirs is on a
+# chip). On stderr: the scan's outcome, the heap held before the boot (``base``: the fakes, the
+# models, this probe, the interpreter's own), the scan's peak in use and the usable heap.
+_RP2040_BOOT = r"""
+import gc, sys, json, micropython
+import machine, rp2, fakehw
+rp2.LOG_SIZE = 8
+clock = fakehw.FakeClock()
+rp2.attach_clock(clock)
+P = json.load(open("boards/rp2040/board.json"))["pins"]
+M = 12000
+def stand_in(k):
+    return machine.Pin(100 + k)
+magnet = fakehw.IndexMagnet(stand_in(0), stand_in(1), M, width=20, at=50)
+echo = fakehw.HCSR04(stand_in(2), stand_in(3), clock)
+class Scene(fakehw.TSL1401):
+    def adc_raw(self, adc):
+        p = (magnet.position - magnet.at) % M
+        return 3000 if M // 4 <= p < M // 2 else 1000
+chip = Scene(stand_in(4), stand_in(5), machine.ADC(stand_in(6)))
+micropython.qstr_info()           # on stdout before the first frame (the host skips it)
+gc.collect()
+base = gc.mem_alloc()
+import main
+svc = main.boot("rp2040")
+hw = main.wiring("rp2040")
+PINS = machine.PINS
+PINS[P["step"]].device = magnet
+magnet.index = PINS[P["index"]]
+magnet._update()
+echo.trig = PINS[P["sonar_trigger"]]
+echo.echo = PINS[P["sonar_echo"]]
+echo.trig.device = echo.echo.device = echo
+chip.si = PINS[P["line_si"]]
+chip.clk = PINS[P["line_clk"]]
+chip.adc = machine.ADCS[P["line_ao"]]
+chip.si.device = chip.clk.device = chip.adc.device = chip
+hw.clock = clock
+for d in (hw.turntable._stepper, hw.sonar):
+    d._clock = clock
+hw.sonar._ticks_us = clock.ticks_us
+svc.run()
+sc = svc.scanner
+sys.stderr.write("RESULT " + json.dumps({
+    "scanned": sc.has_scan, "features": sc.n_features, "peak": sc.heap_peak, "base": base,
+    "usable": gc.mem_alloc() + gc.mem_free(), "lost": sc.lost_steps,
+    "violations": chip.violations}) + "\n")
+micropython.qstr_info()           # after the last frame
+"""
+
+
+class _BootProbe:
+    """The RP2040 image, the fakes and the boot probe compiled for x64 in a temporary directory;
+    ``run(heap_k)`` boots and scans there with ``-X heapsize=<heap_k>K``."""
+
+    def __init__(self, lib):
+        self.dir = tempfile.mkdtemp(prefix="omnihoming-bench-rp2040-boot-")
+        d = self.dir
+        write_factory_image(d, kind="rp2040", march="x64")
+        shutil.copyfile(FIRMWARE_DIR / "boards" / "rp2040" / "board.json",
+                        os.path.join(d, "boards", "rp2040", "board.json"))
+        self.lib = os.path.join(d, "_fakes")
+        os.mkdir(self.lib)
+        src = os.path.join(d, "_boot_probe.py")
+        with open(src, "w") as fh:
+            fh.write(_RP2040_BOOT)
+        jobs = [(str(lib / ("%s.py" % m)), os.path.join(self.lib, "%s.mpy" % m))
+                for m in ("machine", "rp2", "fakehw")]
+        for a, b in jobs + [(src, os.path.join(d, "_boot_probe.mpy"))]:
+            subprocess.run([mpy_cross_exe(), "-march=x64", "-o", b, a], check=True,
+                           capture_output=True)
+        os.unlink(src)
+        self.scan = encode_frame("SCAN", 1, flags=0, sonar_step_ddeg=0, edge_threshold_q8=0,
+                                 lowpass_half_width=0, progress_every_ddeg=450)
+
+    def run(self, heap_k):
+        """The probe's figures when the board booted and completed the scan (SCAN_END sent,
+        scan kept), else None."""
+        env = dict(os.environ, MICROPYPATH=":".join([self.dir, self.lib, ".frozen"]))
+        proc = subprocess.run([micropython_exe(), "-X", "heapsize=%dK" % heap_k, "-c",
+                               "import _boot_probe"], input=self.scan, capture_output=True,
+                              cwd=self.dir, env=env, timeout=300)
+        lines = [ln for ln in proc.stderr.decode(errors="replace").splitlines()
+                 if ln.startswith("RESULT ")]
+        if proc.returncode or not lines:
+            return None
+        r = json.loads(lines[-1][7:])
+        packets, _ = decode_all(proc.stdout)
+        if not r["scanned"] or "SCAN_END" not in [p.type for p in packets]:
+            return None
+        # interned names before the boot and after the scan (micropython.qstr_info)
+        r["qstr"] = [dict((k.decode(), int(v)) for k, v in re.findall(rb"(n_\w+)=(\d+)", ln))
+                     for ln in re.findall(rb"qstr pool:[^\n]*", proc.stdout)]
+        return r
+
+    def close(self):
+        shutil.rmtree(self.dir, ignore_errors=True)
+
+
+def _rp2040_min_heap(lib):
+    """Smallest -X heapsize (K) with which the RP2040 firmware boots on the fakes and completes a
+    full scan, by bisection (the heap in use at the scan's peak always fails, 256K works); with the
+    probe's figures at that heap."""
+    probe = _BootProbe(lib)
+    try:
+        hi, at_hi = 256, probe.run(256)
+        if at_hi is None:
+            raise RuntimeError("rp2040 boot and scan failed with a 256K heap")
+        lo = at_hi["peak"] // 1024
+        r = probe.run(lo + 24)                 # it has always fitted within 24K of the peak
+        if r is not None:
+            hi, at_hi = lo + 24, r
+        while hi - lo > 1:
+            mid = (lo + hi) // 2
+            r = probe.run(mid)
+            if r is None:
+                lo = mid
+            else:
+                hi, at_hi = mid, r
+        return hi, at_hi
+    finally:
+        probe.close()
+
+
+def _chip_heap_bytes(usable):
+    """The heap area (as ``-X heapsize`` or the rp2 port's GC area) whose usable part is ``usable``
+    bytes on a 32-bit port: 16-byte blocks, each with 2 bits of allocation table and 1 of finaliser
+    table, so 16 of every 16 + 3/8 bytes hold objects (the x64 port's 32-byte blocks: 32 of 32 + 3/8,
+    as its gc.mem_alloc() + gc.mem_free() shows)."""
+    return round(usable * 524 / 512)
+
+
+def _min_heap_figures(lib, shadow):
+    """The smallest heap that boots and scans on the fakes, the fakes' share taken off, scaled to the
+    chip as the peak is (see rp2040())."""
+    heap_k, r = _rp2040_min_heap(lib)
+    fw = r["usable"] - r["base"] - shadow
+    chip = SCAN_ARRAY_BYTES + (fw - SCAN_ARRAY_BYTES) * CHIP_OVER_X64_CODE
+    before = SCAN_ARRAY_BYTES + (fw - SCAN_ARRAY_BYTES) * CHIP_OVER_X64_CODE_BEFORE
+    return {
+        "x64_heapsize_k_boot_and_full_scan": heap_k,
+        "x64_usable_bytes": r["usable"],
+        "x64_fakes_and_probe_bytes": r["base"] + shadow,
+        "x64_firmware_bytes": fw,
+        "x64_firmware_peak_in_use_bytes": r["peak"] - r["base"] - shadow,
+        "features": r["features"],
+        # interned names: the fakes' come first on x64, so the firmware's fill later, larger pools
+        # (each holds twice the last's names) than on a chip, where only the firmware's are interned
+        "x64_qstr_before_boot_and_after_scan": {
+            "names": [q["n_qstr"] for q in r["qstr"]],
+            "pools": [q["n_pool"] for q in r["qstr"]],
+            "bytes": [q["n_total_bytes"] for q in r["qstr"]],
+            "name_bytes": [q["n_str_data_bytes"] for q in r["qstr"]]},
+        "rp2040_min_heap_estimate_bytes": _chip_heap_bytes(chip),
+        "rp2040_min_heap_estimate_at_0_92_bytes": _chip_heap_bytes(before),
+        "rp2040_min_heap_within_target": _chip_heap_bytes(chip) <= RP2040_HEAP_TARGET,
+        "derivation": "smallest -X heapsize (1K steps) with which main.boot() on the fakes serves "
+                      "one SCAN to SCAN_END; its usable heap (gc.mem_alloc() + gc.mem_free()) less "
+                      "what is held before the boot (the fakes' modules, the rig's chip models, "
+                      "the probe, the interpreter's own) and the fake objects the wiring makes "
+                      "(pins, ADC, state machines, DMA: static on the chip); arrays 1:1, the rest "
+                      "x %.3f as for the peak; then the 32-bit GC's tables added (x 524/512)"
+                      % CHIP_OVER_X64_CODE,
+    }
+
+
+def rp2040(quick, full=False):
+    """The RP2040 section (see the comment above): per-step operations, time and heap estimates;
+    the smallest heap (a bisection of boots and full scans) only with ``full``."""
     lib = _mpy_lib()
     if lib is None:
         return {"skipped": "needs the source tree's tests/mpy_lib (the pin-level fakes)"}
@@ -496,6 +699,9 @@ def rp2040(quick):
     est_chip = round(SCAN_ARRAY_BYTES + (peak_x64 - SCAN_ARRAY_BYTES) * CHIP_OVER_X64_CODE)
     est_before = round(SCAN_ARRAY_BYTES + (peak_x64 - SCAN_ARRAY_BYTES) * CHIP_OVER_X64_CODE_BEFORE)
     code = _armv6m_mpy_bytes(heap["modules"])
+    out_heap = {"skipped": MIN_HEAP_SKIPPED}
+    if full:
+        out_heap = _min_heap_figures(lib, shadow)
     return {
         "per_step": {
             "window_steps": n,
@@ -542,5 +748,6 @@ def rp2040(quick):
                      "the chip / 42,528 on x64 for the same modules, measured as today's are); "
                      "at_0_92: the rest x 0.92, the ratio used before (its x64 figure, 39,104, is "
                      "not reproduced); armhf figure: all x 84/109" % CHIP_OVER_X64_CODE,
+            "min_heap": out_heap,
         },
     }
