@@ -138,7 +138,7 @@ def test_factory_image_is_compiled_and_flashed_files_are_what_runs(tmp_path):
 
 
 @pytest.mark.xfail(reason="on the x64 unix port the firmware's and the simulator's bytecode live in "
-                   "the GC heap: boot + scan need about 84K (homing bench: heap.min_heapsize_k_boot_and_scan) "
+                   "the GC heap: boot + scan need 83K–88K (homing bench: heap.min_heapsize_k_boot_and_scan) "
                    "- code and simulator (an RP2040 also loads its .mpy code into RAM: homing bench, "
                    "section rp2040, heap)", strict=False)
 def test_scan_with_a_32k_heap():
