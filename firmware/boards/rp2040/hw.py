@@ -3,8 +3,9 @@
 Exports what docs/ARCHITECTURE.md's board wiring interface names: ``BOARD_KIND``, ``FW_CONFIG``,
 ``turntable``, ``line``, ``sonar``, ``clock`` (the ``time`` module), ``pose`` (None: a real board
 cannot be moved by command). The builder and the ramp generator are unloaded after the build: their
-code would otherwise stay in the heap for the board's lifetime. A bad board.json raises
-``builder.BoardConfigError`` (here: while importing) naming the key and the value.
+code would otherwise stay in the heap for the board's lifetime. They are imported after the drivers'
+modules, so that the heap they give back is one block below the drivers' objects. A bad
+board.json raises ``builder.BoardConfigError`` (here: while importing) naming the key and the value.
 """
 
 import time
@@ -14,11 +15,16 @@ try:
 except ImportError:
     const = lambda x: x  # noqa: E731
 
-from boards.rp2040 import builder as _builder
+# the drivers' code first, then the build's own (the ramp generator, the builder): what the board
+# keeps lies below what it unloads, so that unloading leaves one hole rather than many between
+# the drivers' objects
+# (by names the modules intern anyway; ``turntable`` and ``sonar`` are rebound to the devices)
+from boards.rp2040 import index, sonar, stepper, tsl1401, turntable, ramp  # noqa: E402,F401
+from boards.rp2040 import builder as _builder  # noqa: E402
 
 BOARD_KIND = const(1)
 turntable, line, sonar, FW_CONFIG = _builder.build(_builder.load_config())
 _builder.unload()
-del _builder
+del _builder, index, stepper, tsl1401, ramp
 clock = time
 pose = None
