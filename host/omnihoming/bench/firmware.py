@@ -168,17 +168,24 @@ def _boots_and_scans(heap_k):
         return False
 
 
+def _bisect_heap_k(attempt, lo, hi, at_hi, within=1):
+    """The smallest heap (K, within ``within``) between ``lo`` (fails) and ``hi`` (works, with
+    ``attempt``'s result ``at_hi``) for which ``attempt(k)`` is not None: (k, its result)."""
+    while hi - lo > within:
+        mid = (lo + hi) // 2
+        r = attempt(mid)
+        if r is None:
+            lo = mid
+        else:
+            hi, at_hi = mid, r
+    return hi, at_hi
+
+
 def _min_heap_k(lo=32, hi=256):
     """Smallest heap (K, within 4K) that boots and completes a scan: lo fails, hi works."""
     if not _boots_and_scans(hi):
         return None
-    while hi - lo > 4:
-        mid = (lo + hi) // 2
-        if _boots_and_scans(mid):
-            hi = mid
-        else:
-            lo = mid
-    return hi
+    return _bisect_heap_k(lambda k: _boots_and_scans(k) or None, lo, hi, True, within=4)[0]
 
 
 def prepare(quick, full=False):
@@ -617,14 +624,7 @@ def _rp2040_min_heap(lib):
         r = probe.run(lo + 24)                 # it has always fitted within 24K of the peak
         if r is not None:
             hi, at_hi = lo + 24, r
-        while hi - lo > 1:
-            mid = (lo + hi) // 2
-            r = probe.run(mid)
-            if r is None:
-                lo = mid
-            else:
-                hi, at_hi = mid, r
-        return hi, at_hi
+        return _bisect_heap_k(probe.run, lo, hi, at_hi)
     finally:
         probe.close()
 
