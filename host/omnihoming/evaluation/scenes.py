@@ -24,6 +24,7 @@ from omnihoming import fw  # noqa: F401  (registers omnihoming_fw)
 from omnihoming.evaluation.evaluate import evaluate, summarise
 from omnihoming.evaluation.worlds import random_scene
 from omnihoming.fw import FIRMWARE_DIR
+from omnihoming.method import fuzzify, solve
 from omnihoming.method.config import DEFAULT
 from omnihoming.method.fuzzify import range_bias_mm, range_number
 from omnihoming.method.geometry import truth_from_places
@@ -198,6 +199,50 @@ def fit_range_bias(table, inlier_mm=400.0):
             "inlier_fraction": round(float(inl.mean()), 3)}
 
 
+def pair_range_errors(scene_pairs, cfg=DEFAULT):
+    """The range errors of both readings of each matched landmark: (e_t, σ_t, e_c, σ_c), (n, 4).
+
+    Pairs are matched with the turn told (``estimate_rotation(prior=(φ, 0))``, so the figure does
+    not depend on the rotation's estimate); e is the centroid of the pair's r̃ (m + (b − a)/3, what
+    robust fusion uses) less the true range ray-cast at its θ̂ as in ``feature_truth``, σ the
+    triangle's (a + b)/(2√6). Needs the pairs' worlds (``keep_world``).
+    """
+    rows = []
+    for sp in scene_pairs:
+        rot = solve.estimate_rotation(sp.target, sp.current, cfg, prior=(sp.truth_rotation_deg or 0.0, 0.0))
+        if not rot.fixed or rot.pairs is None or len(rot.pairs[0]) == 0:
+            continue
+        tgt, cur = solve.as_arrays(sp.target), solve.as_arrays(sp.current)
+        ic, it = (np.asarray(x, int) for x in rot.pairs)
+        r_t, r_c = fuzzify.fuzzify_pairs(cur, tgt, ic, it, cfg, bias_gain=cfg.robust_bias_gain)[:2]
+        truths = []
+        for scan, arrays, idx in ((sp.target, tgt, it), (sp.current, cur, ic)):
+            pose = scan.meta["pose"]
+            at = (pose["x_mm"], pose["y_mm"])
+            heading = pose.get("heading_deg") or 0.0
+            hits = [[h for h in (true_range_mm(sp.world, at, arrays["theta_deg"][k] + heading + d)
+                                 for d in (-0.2, 0.0, 0.2)) if h] for k in idx]
+            truths.append([min(h) if h else np.nan for h in hits])
+        for k in range(len(ic)):
+            rows.append(tuple(
+                v for number, true in ((r_t, truths[0][k]), (r_c, truths[1][k]))
+                for v in (number[0][k] + (number[2][k] - number[1][k]) / 3.0 - true,
+                          (number[1][k] + number[2][k]) / (2.0 * math.sqrt(6.0)))))
+    out = np.array(rows, float).reshape(-1, 4)
+    return out[np.isfinite(out).all(axis=1)]
+
+
+def range_error_correlation(errors, inlier_mm=400.0):
+    """Correlation of the two readings' errors of one landmark, each over its σ (Pearson), over the
+    pairs whose readings both lie within ``inlier_mm`` of the truth (beyond, the echo is another
+    surface's: matching's consensus drops those pairs). ``errors``: ``pair_range_errors``'s rows."""
+    e = np.asarray(errors, float)
+    inl = (np.abs(e[:, 0]) < inlier_mm) & (np.abs(e[:, 2]) < inlier_mm)
+    zt, zc = e[inl, 0] / e[inl, 1], e[inl, 2] / e[inl, 3]
+    return {"corr": round(float(np.corrcoef(zt, zc)[0, 1]), 3), "pairs": int(inl.sum()),
+            "inlier_fraction": round(float(inl.mean()), 3)}
+
+
 def range_coverage(table, cfg):
     """Fraction of features whose true range lies in the support of r̃, and the median width."""
     r, tr, wc, wm = table[:, 0], table[:, 1], table[:, 2], table[:, 3]
@@ -209,8 +254,8 @@ def range_coverage(table, cfg):
             "support_median_mm": round(float(np.median(a + b)), 1)}
 
 
-def _objective(summary):
-    row = summary["fuzzy"]
+def _objective(summary, mode="fuzzy"):
+    row = summary[mode]
     med, p90 = row["pos_err_median_mm"], row["pos_err_p90_mm"]
     if med is None or p90 is None:
         return float("inf")
@@ -238,6 +283,24 @@ def calibrate(n_pairs=160, rounds=2, log=None):
         "match_epsilon": [0.8, 1.2, 1.6, 2.4],
         "match_consensus_tol_mm": [80.0, 120.0, 150.0, 200.0, 300.0],
     }
+    # Step 1b: robust fusion's range inputs. The two readings' error correlation is measured and
+    # taken (to 0.05); its bias gain is searched with robust's objective, the rotation estimated
+    # (the joint fit weighs its pairs as robust fusion does); the objective without the
+    # correlation is reported beside.
+    corr = range_error_correlation(pair_range_errors(pairs, cfg))
+    log("range error correlation: %s" % corr)
+    cfg = cfg.replace(robust_range_corr=round(corr["corr"] * 20.0) / 20.0)
+
+    def robust_objective(trial):
+        return _objective(summarise(evaluate(pairs, modes=("robust",), baselines=False, cfg=trial)),
+                          "robust")
+
+    gain_trials = [(robust_objective(cfg.replace(robust_bias_gain=g)), g) for g in (1.0, 1.5, 2.0, 2.5, 3.0)]
+    robust_score, gain = min(gain_trials, key=lambda x: x[0])
+    cfg = cfg.replace(robust_bias_gain=gain)
+    uncorrelated = robust_objective(cfg.replace(robust_range_corr=0.0))
+    log("robust_bias_gain %s -> %s (%.2f; %.2f with the readings taken as uncorrelated)"
+        % (["%.2f" % x for x, _ in gain_trials], gain, robust_score, uncorrelated))
     score = _objective(summarise(evaluate(pairs, modes=("fuzzy",), baselines=False, cfg=cfg)))
     log("start: %.2f" % score)
     for rnd in range(rounds):
@@ -252,9 +315,12 @@ def calibrate(n_pairs=160, rounds=2, log=None):
             if s < score:
                 score, cfg = s, cfg.replace(**{name: v})
     final = summarise(evaluate(pairs, baselines=False, cfg=cfg))
-    chosen = {name: getattr(cfg, name) for name in list(grid) + ["fz_r_slope_gain", "fz_r_min_wc_deg"]}
+    chosen = {name: getattr(cfg, name) for name in list(grid) + ["fz_r_slope_gain", "fz_r_min_wc_deg",
+                                                                 "robust_range_corr", "robust_bias_gain"]}
     return {"pairs": len(pairs), "features": len(table), "seed": CALIBRATION_SEED,
-            "range_bias_fit": fit, "chosen": chosen,
+            "range_bias_fit": fit, "range_error_correlation": corr,
+            "robust_bias_gain_search": {str(g): round(x, 2) for x, g in gain_trials},
+            "robust_objective_uncorrelated": round(uncorrelated, 2), "chosen": chosen,
             "objective": round(score, 2), "coverage": range_coverage(table, cfg), "accuracy": final}
 
 

@@ -106,11 +106,27 @@ class MethodConfig:
     robust_iters: int = 10
     #: Floor on each pair's vector σ (mm), so that no single pair dominates through tiny spreads.
     robust_sigma_floor_mm: float = 3.0
-    #: The fused vector's covariance (GLS, scaled by the residuals' χ²) misses errors the pairs
-    #: share (the range-bias model's error is alike for neighbouring landmarks), so it is scaled by
-    #: this factor, calibrated so that 95 % of calibration answers lie within 2σ in l: without
-    #: it the 95th percentile of |l − l_true| / σ_l was 4.6 (docs/CALIBRATION.md).
-    robust_sigma_scale: float = 2.3
+    #: Correlation of the two range readings' errors of one landmark (its reading from T and from
+    #: C): the same surface under the same wide beam, so the nearest-echo shortfall the bias model
+    #: leaves is much alike from two places 0.3–1.5 m apart. Measured on the calibration scenes
+    #: (true ranges by ray casting, pairs matched with the turn known, both readings within 400 mm
+    #: of the truth, each error over its σ): 0.585, taken to 0.05 (docs/CALIBRATION.md, step 1b). It
+    #: enters each pair's covariance, so a landmark seen from nearly the same direction from both
+    #: places (its two shortfalls cancel in r_t·u(θ_t) − r_c·u(θ_c)) weighs more along that
+    #: direction than one seen from two sides.
+    robust_range_corr: float = 0.6
+    #: Robust fusion (and the rotation's joint fit, which weighs pairs as it does) reads r̃ with
+    #: this gain on the long side's bias in place of fz_r_bias_gain: its pair vectors start from r̃'s
+    #: centroid, r̂ + gain/3 × bias, so 2 corrects two thirds of the expected shortfall, where the
+    #: fuzzy path's 1.5 corrects half (its α-cuts and weights use the whole triangle). Searched on
+    #: the calibration scenes with the rotation estimated, robust's objective (docs/CALIBRATION.md,
+    #: step 1b): 2.0.
+    robust_bias_gain: float = 2.0
+    #: The fused vector's covariance (GLS, scaled by the residuals' χ²) still misses some of what
+    #: the pairs share, so it is scaled by this factor, calibrated so that 95 % of calibration
+    #: answers lie within 2σ in l: without it the 95th percentile of |l − l_true| / σ_l was 2.34
+    #: (4.6 before the two readings' correlation entered the pairs' covariances; docs/CALIBRATION.md).
+    robust_sigma_scale: float = 1.2
 
     # --- rotation between the scans (beyond the paper; rotation.py, docs/ROTATION.md) -------------
     #: Basins: the (φ, C − T) vote's φ grid, degrees (a landmark 3 m away moves 52 mm for half a
@@ -158,12 +174,13 @@ class MethodConfig:
     rot_pose_ratio: float = 1.5
     rot_pose_margin: float = 0.05
     #: σ_φ = this × the joint fit's σ (χ²-scaled): calibrated so that 95 % of the calibration
-    #: scenes' rotation errors lie within 2σ_φ (at 1.0 the 95th percentile of |error| / σ was 3.4;
-    #: docs/ROTATION.md).
-    rot_sigma_scale: float = 1.7
+    #: scenes' rotation errors lie within 2σ_φ (at 1.0 the 95th percentile of |error| / σ was 2.17
+    #: aligned, 1.97 turned; 3.4 before the readings' correlation entered the fit; docs/ROTATION.md).
+    rot_sigma_scale: float = 1.1
 
-    #: The share of σ_φ added to every θ_c's spread (fuzzy and robust modes).
-    rot_spread_share: float = 0.6
+    #: The share of σ_φ added to every θ_c's spread (fuzzy and robust modes): a sweep chose 0.6 of
+    #: the σ_φ of the time (1.7 × the fit's σ), i.e. 1.02 × the fit's σ, which is 0.93 of today's.
+    rot_spread_share: float = 0.93
 
     # --- "here" (beyond the paper) --------------------------------------------------------------
     #: A fused distance within this many of its σ of 0 is "here": no bearing is given.

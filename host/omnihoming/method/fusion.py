@@ -98,11 +98,12 @@ def fuse_paper(l_mm, alpha_deg, weights, l_sigma_mm=None, alpha_sigma_deg=None, 
                    n_a, None)
 
 
-def pair_covariances(r_t, r_c, theta_t, theta_c, sigmas, floor_mm=0.0):
+def pair_covariances(r_t, r_c, theta_t, theta_c, sigmas, floor_mm=0.0, range_corr=0.0):
     """2×2 covariance of each pair's vector C − T from input σ's (eq. 2.1 linearised).
 
     ``r_*`` in mm, ``theta_*`` in degrees (centres); ``sigmas`` = (σ_rt, σ_rc, σ_θt, σ_θc) arrays in
-    mm and degrees. Returns (n, 2, 2).
+    mm and degrees; ``range_corr`` the correlation ρ of the two range errors (the bearings' are
+    independent). Returns (n, 2, 2).
     """
     tt = np.radians(theta_t)
     tc = np.radians(theta_c)
@@ -123,6 +124,12 @@ def pair_covariances(r_t, r_c, theta_t, theta_c, sigmas, floor_mm=0.0):
         c00 += jx * jx * v
         c01 += jx * jy * v
         c11 += jy * jy * v
+    if range_corr:
+        # the cross term ρ·σ_rt·σ_rc·(J_rt J_rcᵀ + J_rc J_rtᵀ), J_rt = u(θ_t), J_rc = −u(θ_c)
+        v = range_corr * s_rt * s_rc
+        c00 -= 2.0 * ct * cc * v
+        c01 -= (ct * sc + st * cc) * v
+        c11 -= 2.0 * st * sc * v
     c00 += floor_mm ** 2
     c11 += floor_mm ** 2
     cov = np.empty((n, 2, 2))

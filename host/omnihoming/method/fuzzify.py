@@ -41,17 +41,20 @@ def range_bias_mm(r_mm, wc_deg, cfg=DEFAULT):
     return cfg.fz_r_slope_gain * cfg.fz_r_cone_deg * _rcd_tolerance_mm(r) / wc
 
 
-def range_number(r_mm, wc_deg, wm_deg, cfg=DEFAULT):
+def range_number(r_mm, wc_deg, wm_deg, cfg=DEFAULT, bias_gain=None):
     """r̃ = (m, a, b) in mm for each feature (§3.1 range rules, our reading).
 
     m = r̂ (rule 1); both spreads = noise (floor + proportional + border term); the long side adds
-    the nearest-echo bias, so the true range sits inside the support and near its centre of area.
+    the nearest-echo bias × ``bias_gain`` (default ``fz_r_bias_gain``; robust fusion reads r̃ with
+    its own, ``robust_bias_gain``), so the true range sits inside the support and near its centre
+    of area.
     """
+    gain = cfg.fz_r_bias_gain if bias_gain is None else bias_gain
     r = np.asarray(r_mm, float)
     noise = (cfg.fz_r_base_mm + cfg.fz_r_rel * r
              + cfg.fz_r_border_mm * border_fraction(wc_deg, wm_deg) ** cfg.fz_r_border_pow)
     a = noise
-    b = noise + cfg.fz_r_bias_gain * range_bias_mm(r, wc_deg, cfg)
+    b = noise + gain * range_bias_mm(r, wc_deg, cfg)
     return r, a, b
 
 
@@ -71,10 +74,11 @@ def singleton(number):
     return m, z, z.copy()
 
 
-def fuzzify_pairs(cur, tgt, ic, it, cfg=DEFAULT):
-    """(r_t, r_c, θ_t, θ_c), each an (m, a, b) tuple of arrays over the matched pairs."""
-    r_t = range_number(tgt["r_mm"][it], tgt["wc_deg"][it], tgt["wm_deg"][it], cfg)
-    r_c = range_number(cur["r_mm"][ic], cur["wc_deg"][ic], cur["wm_deg"][ic], cfg)
+def fuzzify_pairs(cur, tgt, ic, it, cfg=DEFAULT, bias_gain=None):
+    """(r_t, r_c, θ_t, θ_c), each an (m, a, b) tuple of arrays over the matched pairs (``bias_gain``:
+    as ``range_number``'s)."""
+    r_t = range_number(tgt["r_mm"][it], tgt["wc_deg"][it], tgt["wm_deg"][it], cfg, bias_gain)
+    r_c = range_number(cur["r_mm"][ic], cur["wc_deg"][ic], cur["wm_deg"][ic], cfg, bias_gain)
     th_t = bearing_number(tgt["theta_deg"][it], tgt["g"][it], tgt["wsl_deg"][it], tgt["wsr_deg"][it], cfg)
     th_c = bearing_number(cur["theta_deg"][ic], cur["g"][ic], cur["wsl_deg"][ic], cur["wsr_deg"][ic], cfg)
     return r_t, r_c, th_t, th_c

@@ -245,7 +245,7 @@ def basins(tgt, cur, cfg=DEFAULT):
 
 def _inputs(tgt, cur_turned, ic, it, cfg):
     """Per pair: centroids (r_t, r_c, θ_t, θ_c) and σ's of the fuzzy inputs (robust fusion's)."""
-    numbers = fuzzify.fuzzify_pairs(cur_turned, tgt, ic, it, cfg)
+    numbers = fuzzify.fuzzify_pairs(cur_turned, tgt, ic, it, cfg, bias_gain=cfg.robust_bias_gain)
     cen = [x[0] + (x[2] - x[1]) / 3.0 for x in numbers]
     sig = [(np.asarray(x[1]) + np.asarray(x[2])) / (2.0 * _SQRT6) for x in numbers]
     return cen, sig
@@ -257,7 +257,8 @@ def _biweighted(P, rt, rc, tt, a, d, sig, c, cfg):
     cut-off c: (cos a, sin a, info, res, m2, weights)."""
     ca, sa = np.cos(a), np.sin(a)
     v = P - rc[:, None] * np.stack([ca, sa], axis=1)
-    cov = fusion.pair_covariances(rt, rc, tt, np.degrees(a), sig, floor_mm=cfg.robust_sigma_floor_mm)
+    cov = fusion.pair_covariances(rt, rc, tt, np.degrees(a), sig, floor_mm=cfg.robust_sigma_floor_mm,
+                                  range_corr=cfg.robust_range_corr)
     info = fusion._inv2(cov)
     res = v - d
     m2 = np.einsum("ni,nij,nj->n", res, info, res)

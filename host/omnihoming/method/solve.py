@@ -205,7 +205,8 @@ def pair_inputs(target, current, mode="fuzzy", cfg=DEFAULT, pairs=None, rotation
         sol = _unanswerable(mode, "no feature of the current scan matches the target scan", cur, tgt)
         sol.rotation = rot
         return sol
-    numbers = fuzzify.fuzzify_pairs(cur, tgt, ic, it, cfg)
+    numbers = fuzzify.fuzzify_pairs(cur, tgt, ic, it, cfg,
+                                    bias_gain=cfg.robust_bias_gain if mode == "robust" else None)
     if mode in ("measured", "singleton"):
         numbers = tuple(fuzzify.singleton(x) for x in numbers)
     elif rot.sigma_deg:
@@ -258,7 +259,8 @@ def fuse(prep, l_pair, a_pair, l_sig, a_sig, cuts, details=True):
         vec = pair_vectors_mm(*cen)
         covs = fusion.pair_covariances(r_t[0], r_c[0], th_t[0], th_c[0],
                                        (_sigma(r_t), _sigma(r_c), _sigma(th_t), _sigma(th_c)),
-                                       floor_mm=cfg.robust_sigma_floor_mm)
+                                       floor_mm=cfg.robust_sigma_floor_mm,
+                                       range_corr=cfg.robust_range_corr)
         ans, weights = fusion.fuse_robust(vec, covs, cfg)
         if rot.sigma_deg and ans["answerable"]:
             _add_rotation_error(ans, weights, cen[1], cen[3], rot.sigma_deg)
