@@ -85,9 +85,17 @@ def reserve(n_samples=3600, n_ranges=360):
 
 def make_service(hw, stream_in=None, stream_out=None):
     """The link service for the board ``hw`` on the given streams (None: stdin / stdout)."""
+    import gc
+
+    # a collection before each step, so that what the last one left (the wiring's build, the
+    # loader's temporaries, config's unloaded code) is free before the next allocates: long-lived
+    # objects then go into those holes instead of leaving them among themselves
+    gc.collect()
     import service
 
+    gc.collect()
     cfg = settings(hw)
+    gc.collect()
     return service.Service(hw, stream_in, stream_out, cfg, detector_factory(cfg), _RESERVED)
 
 

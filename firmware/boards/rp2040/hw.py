@@ -20,11 +20,16 @@ except ImportError:
 # the drivers' objects
 # (by names the modules intern anyway; ``turntable`` and ``sonar`` are rebound to the devices)
 from boards.rp2040 import index, sonar, stepper, tsl1401, turntable, ramp  # noqa: E402,F401
+import gc  # noqa: E402
+
+gc.collect()  # the loader's temporaries, free before the builder loads (and after it is unloaded)
 from boards.rp2040 import builder as _builder  # noqa: E402
 
 BOARD_KIND = const(1)
 turntable, line, sonar, FW_CONFIG = _builder.build(_builder.load_config())
 _builder.unload()
 del _builder, index, stepper, tsl1401, ramp
+gc.collect()
+del gc
 clock = time
 pose = None
