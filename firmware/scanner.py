@@ -50,6 +50,40 @@ _FEATURE_SIZE = const(18)  # wire.FEATURE_FMT
 _RECORD_LEN = const(9)  # ints per feature in the detector's records (edges.RECORD_LEN)
 _NO_PING = const(-1)  # no ping in flight
 
+# The scanner's integer state: one array('i') (``Scanner.st``) at these indices, not an attribute
+# each. MicroPython reallocates an instance's attribute table as it fills (to 2, 4, ... 29, 37
+# entries), each step leaving the last table behind as a hole; made last in the boot, where little
+# comes after to fill them. st[0:9] is the one record wire.pack_feature_into packs.
+_SPR = const(9)  # samples per revolution (the turntable's)
+_MAX_MM = const(10)  # the sonar's max range (settings)
+_MAX_FEATURES = const(11)
+_FRAME_RECORDS = const(12)  # records per FEATURES frame of the first pass (SCAN frame_records, 1..13)
+_HOMED = const(13)
+_N_RANGES = const(14)  # range samples of the scan (per sonar step)
+_SONAR_STEP = const(15)  # in sample steps
+_RANGE_STEP_CDEG = const(16)
+_THRESHOLD = const(17)  # the scan's edge threshold, Q8
+_HALF_WIDTH = const(18)  # the scan's low-pass half width
+_PROGRESS_EVERY = const(19)  # in sample steps, 0 = none
+_DONE = const(20)  # samples acquired
+_CYCLE_US = const(21)  # the shortest time between pings
+# statistics of the last scan, in SCAN_END's order
+_PROC_US = const(22)
+_HEAP_PEAK = const(23)
+_SCAN_US = const(24)
+_TOF_LIMIT_MS = const(25)
+_LOST_STEPS = const(26)
+_PINGS_NO_ECHO = const(27)
+_PINGS = const(28)
+_SCANNING = const(29)  # a scan is in progress
+_ST_LEN = const(30)
+# what Scanner._keep holds (set once)
+_K_MAKE = const(0)  # make_detector
+_K_SPARE = const(1)  # the range profile reserved at boot
+_K_PACKED = const(2)  # one FEATURES frame's packed records
+_K_CRC = const(3)  # the feature set's CRC
+_K_STOP = const(4)  # stop_poll
+
 
 class ScanFault(Exception):
     """A scan ended early: ``code`` is an ERROR code (wire.ERR_*), ``detail`` its i32 detail."""
@@ -76,58 +110,60 @@ class Scanner:
     def __init__(self, hw, tx, stop_poll, cfg, make_detector, buffers=None):
         """``buffers``: (intensity, ranges) arrays reserved at boot (main.reserve), used when their
         sizes fit this board; the detector for the default sonar step is made here, at boot."""
+        st = array("i", bytes(4 * _ST_LEN))
+        self.st = st
         self.hw = hw
         self.cfg = cfg  # the board's settings (config.resolve): read here and nowhere else
         self.tx = tx
-        # stop_poll() -> True when a STOP arrived (the service has already acknowledged it);
-        # it handles any other command itself (BUSY / INFO). Called once per sample step.
-        self.stop_poll = stop_poll
-        tt = hw.turntable
-        self.samples_per_rev = tt.samples_per_rev
-        self.sonar_max_mm = cfg.SONAR_MAX_MM
-        self.max_features = cfg.MAX_FEATURES
-        spare = buffers[0] if buffers and len(buffers[0]) == self.samples_per_rev else None
-        self.intensity = spare if spare is not None else array("H", bytes(2 * self.samples_per_rev))
+        spr = hw.turntable.samples_per_rev
+        st[_SPR] = spr
+        st[_MAX_MM] = cfg.SONAR_MAX_MM
+        st[_MAX_FEATURES] = cfg.MAX_FEATURES
+        st[_FRAME_RECORDS] = wire.FEATURES_PER_FRAME
+        spare = buffers[0] if buffers and len(buffers[0]) == spr else None
+        self.intensity = spare if spare is not None else array("H", bytes(2 * spr))
         # the range profile and the detector are sized per sonar step (the default one now; another
         # step replaces them at its first scan)
         self.ranges = array("H")
-        self._spare_ranges = buffers[1] if buffers else None
-        # one FEATURES frame's records, packed from the detector's ints when sent (the detector
-        # keeps the last scan's records: no second copy of the feature set)
-        self._packed = bytearray(_FEATURE_SIZE * wire.FEATURES_PER_FRAME)
-        # records per FEATURES frame of the first pass (the host's SCAN frame_records, 1..13)
-        self.frame_records = wire.FEATURES_PER_FRAME
-        self._record = array("i", bytes(4 * _RECORD_LEN))  # one record, for wire.pack_feature_into
-        self.set_crc = wire.Crc32()
-        # make_detector(n_samples, n_ranges, max_features) -> edges.EdgeDetector
-        self.make_detector = make_detector
         self.detector = None
-        self.homed = False
+        # make_detector(n_samples, n_ranges, max_features) -> edges.EdgeDetector; the reserved
+        # range profile; one FEATURES frame's records, packed from the detector's ints when sent
+        # (the detector keeps the last scan's records: no second copy of the feature set); the
+        # CRC of the feature set (SCAN_END); stop_poll() -> True when a STOP arrived (the service
+        # has already acknowledged it; it handles any other command itself, BUSY / INFO), called
+        # once per sample step
+        self._keep = (make_detector, buffers[1] if buffers else None,
+                      bytearray(_FEATURE_SIZE * wire.FEATURES_PER_FRAME), wire.Crc32(), stop_poll)
         # the scan in progress / the last one
         self.scan_id = 0
         self.has_scan = False
-        self.scanning = False
-        self.n_ranges = 0
         self.n_features = 0
-        self.sonar_step = 0  # in sample steps
-        self.range_step_cdeg = 0
-        self.threshold_q8 = 0
-        self.half_width = 0
-        self.progress_every = 0  # in sample steps, 0 = none
-        self.done = 0  # samples acquired
+        self._bound = None
         if self.check(0, 0, 0, 0) == 0:  # the default scan's buffers now, while the heap is young
             try:
                 self._allocate()
             except ScanFault:
                 pass  # the first scan tries again (and reports it)
-        # statistics of the last scan (SCAN_END)
-        self.proc_us = 0
-        self.heap_peak = 0
-        self.scan_us = 0
-        self.tof_limit_ms = 0
-        self.lost_steps = 0
-        self.pings = 0
-        self.pings_no_echo = 0
+
+    def figures(self):
+        """The last scan's figures by name (SCAN_END's, and the samples acquired): for the host's
+        tests and bench, which read them off a board's scanner."""
+        st = self.st
+        return {"proc_us": st[_PROC_US], "heap_peak": st[_HEAP_PEAK], "scan_us": st[_SCAN_US],
+                "tof_limit_ms": st[_TOF_LIMIT_MS], "lost_steps": st[_LOST_STEPS],
+                "pings_no_echo": st[_PINGS_NO_ECHO], "pings": st[_PINGS], "done": st[_DONE],
+                "n_ranges": st[_N_RANGES], "max_features": st[_MAX_FEATURES]}
+
+    def interrupted(self):
+        """No scan runs any more (a fault or a bug ended it), and where the table stands relative
+        to the index is not known (a STOP leaves it mid-revolution): home before the next scan."""
+        st = self.st
+        st[_SCANNING] = 0
+        st[_HOMED] = 0
+
+    def set_frame_records(self, k):
+        """Records per FEATURES frame (the host's SCAN / RESEND frame_records; 0: the most)."""
+        self.st[_FRAME_RECORDS] = k or wire.FEATURES_PER_FRAME
 
     def tof_us(self, max_mm):
         """Round trip to ``max_mm`` at this board's speed of sound (SOUND_MM_PER_S)."""
@@ -136,7 +172,8 @@ class Scanner:
     # -- parameters ----------------------------------------------------------------------------
     def check(self, sonar_step_ddeg, threshold_q8, half_width, progress_ddeg):
         """NAK code for SCAN parameters this board cannot use (0 = fine); stores them if fine."""
-        spr = self.samples_per_rev
+        st = self.st
+        spr = st[_SPR]
         cfg = self.cfg
         if sonar_step_ddeg == 0:
             sonar_step_ddeg = cfg.SONAR_STEP_DDEG
@@ -155,36 +192,35 @@ class Scanner:
                 return wire.NAK_BAD_FIELD
         if progress_ddeg:
             progress_ddeg = max(progress_ddeg, cfg.PROGRESS_MIN_DDEG)
-            self.progress_every = max(1, progress_ddeg * spr // cfg.DDEG_PER_REV)
+            st[_PROGRESS_EVERY] = max(1, progress_ddeg * spr // cfg.DDEG_PER_REV)
         else:
-            self.progress_every = 0
-        self.sonar_step = step
-        self.n_ranges = spr // step
-        self.range_step_cdeg = sonar_step_ddeg * 10
-        self.threshold_q8 = threshold_q8 or cfg.EDGE_THRESHOLD_Q8
-        self.half_width = half_width or cfg.LOWPASS_HALF_WIDTH
+            st[_PROGRESS_EVERY] = 0
+        st[_SONAR_STEP] = step
+        st[_N_RANGES] = spr // step
+        st[_RANGE_STEP_CDEG] = sonar_step_ddeg * 10
+        st[_THRESHOLD] = threshold_q8 or cfg.EDGE_THRESHOLD_Q8
+        st[_HALF_WIDTH] = half_width or cfg.LOWPASS_HALF_WIDTH
         return 0
 
     # -- the phases ----------------------------------------------------------------------------
     def prepare(self, scan_id):
         """Start a scan: forget the last one, size the buffers, home the table if needed."""
+        st = self.st
         self.scan_id = scan_id
         self.has_scan = False
-        self.scanning = True
         self.n_features = 0
-        self.done = 0
-        self.lost_steps = 0
-        self.pings = 0
-        self.pings_no_echo = 0
-        self.proc_us = 0
+        for k in range(_DONE, _SCANNING):
+            st[k] = 0
+        st[_SCANNING] = 1
         # heap in use at the scan's peaks: collect once now (prepare may allocate), then sample
         # gc.mem_alloc() after each phase; acquire allocates nothing, process little
         gc_collect()
-        self.heap_peak = _mem_alloc()
-        if len(self.ranges) != self.n_ranges or self.detector is None \
-                or self.detector.n_ranges != self.n_ranges:
+        st[_HEAP_PEAK] = _mem_alloc()
+        n_ranges = st[_N_RANGES]
+        if len(self.ranges) != n_ranges or self.detector is None \
+                or self.detector.n_ranges != n_ranges:
             self._allocate()
-        if not self.homed:
+        if not st[_HOMED]:
             self._home()
         # bound methods are objects: make them here, not in the per-step loop
         hw = self.hw
@@ -194,30 +230,32 @@ class Scanner:
                        clock.ticks_us, clock.ticks_diff, clock.sleep_us, self.tx.progress)
         # pings never closer than the flight time to max range, whatever the driver claims: an
         # echo of the previous ping arriving late would read as a near object
-        self._cycle_us = max(hw.sonar.cycle_us(self.sonar_max_mm), self.tof_us(self.sonar_max_mm))
-        self.heap_peak = max(self.heap_peak, _mem_alloc())
+        max_mm = st[_MAX_MM]
+        st[_CYCLE_US] = max(hw.sonar.cycle_us(max_mm), self.tof_us(max_mm))
+        st[_HEAP_PEAK] = max(st[_HEAP_PEAK], _mem_alloc())
 
     def _allocate(self):
         """Buffers for this sonar step: the range profile and a detector of matching size."""
+        st = self.st
+        n_ranges = st[_N_RANGES]
         self.ranges = None
         self.detector = None
         gc_collect()
         try:
-            spare = self._spare_ranges
-            self.ranges = spare if spare is not None and len(spare) == self.n_ranges else \
-                array("H", bytes(2 * self.n_ranges))
-            self.detector = self.make_detector(self.samples_per_rev, self.n_ranges,
-                                               self.max_features)
+            spare = self._keep[_K_SPARE]
+            self.ranges = spare if spare is not None and len(spare) == n_ranges else \
+                array("H", bytes(2 * n_ranges))
+            self.detector = self._keep[_K_MAKE](st[_SPR], n_ranges, st[_MAX_FEATURES])
         except MemoryError:
             self.ranges = array("H")
             self.detector = None
-            raise ScanFault(wire.ERR_INTERNAL, self.n_ranges)
+            raise ScanFault(wire.ERR_INTERNAL, n_ranges)
 
     def _home(self):
         tt = self.hw.turntable
         clock = self.hw.clock
         step_us = tt.step_period_us
-        limit = self.cfg.INDEX_SEARCH_REVS * self.samples_per_rev
+        limit = self.cfg.INDEX_SEARCH_REVS * self.st[_SPR]
         # leave the mark first (we may be inside it), then stop on its rising edge. Each step
         # waits for the last one's time, then advances and looks at the index right away — the
         # same order as the revolution's loop, so a driver whose table trails the steps queued
@@ -232,10 +270,10 @@ class Scanner:
             tt.advance()
             now = tt.at_index()
             if now and not prev:
-                self.homed = True
+                self.st[_HOMED] = 1
                 return
             prev = now
-            if self.stop_poll():  # up to INDEX_SEARCH_REVS revolutions: STOP must not wait
+            if self._keep[_K_STOP]():  # up to INDEX_SEARCH_REVS revolutions: STOP must not wait
                 raise ScanFault(wire.ERR_STOPPED, 0)
         raise ScanFault(wire.ERR_INDEX_NOT_FOUND, limit)
 
@@ -254,18 +292,19 @@ class Scanner:
         ticks_diff = b[6]
         sleep_us = b[7]
         progress = b[8]
-        stop_poll = self.stop_poll
+        st = self.st
+        stop_poll = self._keep[_K_STOP]
         intensity = self.intensity
-        spr = self.samples_per_rev
-        max_mm = self.sonar_max_mm
+        spr = st[_SPR]
+        max_mm = st[_MAX_MM]
         step_us = self.hw.turntable.step_period_us
-        cycle_us = self._cycle_us
-        sonar_step = self.sonar_step
-        progress_every = self.progress_every
+        cycle_us = st[_CYCLE_US]
+        sonar_step = st[_SONAR_STEP]
+        progress_every = st[_PROGRESS_EVERY]
         scan_id = self.scan_id
         cfg = self.cfg
-        self.pings = 0
-        self.pings_no_echo = 0
+        st[_PINGS] = 0
+        st[_PINGS_NO_ECHO] = 0
         index_at = 0  # step count at which the index's rising edge came back (0: not yet)
         prev_index = at_index()
         t_start = ticks_us()
@@ -296,7 +335,7 @@ class Scanner:
                 ping_due = sonar_step
             ping_due -= 1
             if stop_poll():
-                self.done = i
+                st[_DONE] = i
                 raise ScanFault(wire.ERR_STOPPED, i)
             if progress_every:
                 progress_due -= 1
@@ -330,62 +369,65 @@ class Scanner:
                     break
                 prev_index = now_index
         t_end = ticks_us()
-        self.done = spr
-        pings = self.pings
-        self.scan_us = ticks_diff(t_end, t_start)
+        st[_DONE] = spr
+        st[_SCAN_US] = ticks_diff(t_end, t_start)
         # pings x round trip to max range, in ms (small int on a 32-bit board: at most 720 pings
         # (0.5 degree) x 382128 us (65535 mm) = 2.8e8 < 2**30)
-        self.tof_limit_ms = pings * self.tof_us(max_mm) // 1000
+        st[_TOF_LIMIT_MS] = st[_PINGS] * self.tof_us(max_mm) // 1000
         if index_at == 0:
-            self.homed = False
+            st[_HOMED] = 0
             raise ScanFault(wire.ERR_INDEX_NOT_FOUND, spr + window)
         lost = index_at - spr
-        self.lost_steps = lost
+        st[_LOST_STEPS] = lost
         if lost < 0:
             # the mark came early: the table is past it now; home again before the next scan
-            self.homed = False
+            st[_HOMED] = 0
         tolerance = cfg.LOST_STEPS_TOLERANCE
         if lost > tolerance or -lost > tolerance:
             raise ScanFault(wire.ERR_LOST_STEPS, lost)
 
     def _store_range(self, r, i):
         """Keep the range of the ping fired at sample i (the next slot of the profile)."""
+        st = self.st
         if r < 0:
-            self.done = i
+            st[_DONE] = i
             raise ScanFault(wire.ERR_SONAR_TIMEOUT, i)
-        max_mm = self.sonar_max_mm
+        max_mm = st[_MAX_MM]
         if r == 0:
-            self.pings_no_echo += 1
+            st[_PINGS_NO_ECHO] += 1
         elif r > max_mm:
             r = max_mm
-        self.ranges[self.pings] = r
-        self.pings += 1
+        k = st[_PINGS]
+        self.ranges[k] = r
+        st[_PINGS] = k + 1
 
     def process(self):
         """Edge detection on the acquired profiles; the set CRC over the packed records."""
         t0 = time.ticks_us()
-        self.heap_peak = max(self.heap_peak, _mem_alloc())
-        if self.progress_every:
+        st = self.st
+        st[_HEAP_PEAK] = max(st[_HEAP_PEAK], _mem_alloc())
+        if st[_PROGRESS_EVERY]:
             self.tx.progress(self.scan_id, wire.PHASE_PROCESSING, 0, 1)
         det = self.detector
-        n = det.run(self.intensity, self.ranges, self.threshold_q8, self.half_width)
-        self.heap_peak = max(self.heap_peak, _mem_alloc())
+        n = det.run(self.intensity, self.ranges, st[_THRESHOLD], st[_HALF_WIDTH])
+        st[_HEAP_PEAK] = max(st[_HEAP_PEAK], _mem_alloc())
         # more edges than room: the detector kept the strongest max_features
         if det.overflow:
             self.tx.log(wire.LOG_WARNING, b"more edges than max_features: kept the strongest")
         self.n_features = n
-        crc = self.set_crc
+        packed = self._keep[_K_PACKED]
+        crc = self._keep[_K_CRC]
         crc.reset()
         i = 0
         while i < n:
             k = self._pack(i, n)
-            crc.update(self._packed, 0, k * _FEATURE_SIZE)
+            crc.update(packed, 0, k * _FEATURE_SIZE)
             i += k
         # the board's processing time is CPU time (time.ticks_us), not the simulated clock
-        self.proc_us = time.ticks_diff(time.ticks_us(), t0) & _U32
-        if self.progress_every:
+        st[_PROC_US] = time.ticks_diff(time.ticks_us(), t0) & _U32
+        if st[_PROGRESS_EVERY]:
             self.tx.progress(self.scan_id, wire.PHASE_PROCESSING, 1, 1)
-        self.scanning = False
+        st[_SCANNING] = 0
         self.has_scan = True
 
     def _pack(self, first, end):
@@ -394,8 +436,8 @@ class Scanner:
         if k > wire.FEATURES_PER_FRAME:
             k = wire.FEATURES_PER_FRAME
         rec = self.detector.records
-        one = self._record
-        out = self._packed
+        one = self.st  # its first _RECORD_LEN ints
+        out = self._keep[_K_PACKED]
         for j in range(k):
             o = _RECORD_LEN * (first + j)
             for f in range(_RECORD_LEN):
@@ -416,16 +458,33 @@ class Scanner:
 
     def send_frame(self, first, k):
         """One FEATURES frame: records [first, first + k) (k cut to frame_records); → how many."""
-        if k > self.frame_records:
-            k = self.frame_records
+        per_frame = self.st[_FRAME_RECORDS]
+        if k > per_frame:
+            k = per_frame
         k = self._pack(first, first + k)
-        self.tx.features(self.scan_id, first, self._packed, 0, k)
+        self.tx.features(self.scan_id, first, self._keep[_K_PACKED], 0, k)
         return k
 
     def send_end(self):
-        self.tx.scan_end(self.scan_id, self.n_features, self.set_crc, self.proc_us,
-                         self.heap_peak & _U32, (self.scan_us // 1000) & _U32,
-                         self.tof_limit_ms & _U32, self.lost_steps, self.pings_no_echo, self.pings)
+        st = self.st
+        self.tx.scan_end(self.scan_id, self.n_features, self._keep[_K_CRC], st[_PROC_US],
+                         st[_HEAP_PEAK] & _U32, (st[_SCAN_US] // 1000) & _U32,
+                         st[_TOF_LIMIT_MS] & _U32, st[_LOST_STEPS], st[_PINGS_NO_ECHO], st[_PINGS])
+
+    def send_info(self, board_kind):
+        """INFO: the firmware, the board's geometry and this scanner's state."""
+        st = self.st
+        cfg = self.cfg
+        status = 0
+        if st[_SCANNING]:
+            status |= wire.STATUS_SCANNING
+        if self.has_scan:
+            status |= wire.STATUS_HAS_SCAN
+        spr = st[_SPR]
+        self.tx.info(cfg.FW_MAJOR, cfg.FW_MINOR, cfg.FW_PATCH, board_kind,
+                     self.hw.turntable.motor_steps_per_rev, spr, 36000 // spr,
+                     st[_RANGE_STEP_CDEG] or cfg.SONAR_STEP_DDEG * 10, st[_MAX_MM],
+                     st[_MAX_FEATURES], status, self.scan_id if self.has_scan else 0)
 
     def send_raw(self, kind, first, count):
         """RAW frames for samples [first, first+count) of the last scan's profile ``kind``."""
@@ -440,9 +499,7 @@ class Scanner:
             i += k
 
     def raw_length(self, kind):
-        if kind == wire.RAW_INTENSITY:
-            return self.samples_per_rev
-        return self.n_ranges
+        return self.st[_SPR if kind == wire.RAW_INTENSITY else _N_RANGES]
 
     def run(self, scan_id):
         """A whole scan; faults become an ERROR packet (and the scan is not kept)."""
@@ -451,11 +508,8 @@ class Scanner:
             self.acquire()
             self.process()
         except ScanFault as fault:
-            self.scanning = False
             self.has_scan = False
-            # stopped or failed part-way: where the table stands relative to the index is not
-            # known any more (a STOP leaves it mid-revolution); home again before the next scan
-            self.homed = False
+            self.interrupted()  # stopped or failed part-way
             self.tx.error(fault.code, scan_id, fault.detail)
             return fault.code
         self.send_features(0, self.n_features)

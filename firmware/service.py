@@ -20,6 +20,7 @@ until n arrive); Ctrl-C (0x03 is a byte like any other here) is disabled with
 
 import select
 import sys
+from array import array
 
 import wire
 from scanner import Scanner
@@ -28,9 +29,12 @@ try:
     import micropython
 
     _kbd_intr = micropython.kbd_intr
+    from micropython import const
 except (ImportError, AttributeError):  # CPython
     def _kbd_intr(_c):
         pass
+
+    const = lambda x: x  # noqa: E731
 
 _POLL_IDLE_MS = 1000
 _RESEND_BITS = wire.HEADER_SIZE + wire.RESEND_FIXED  # where RESEND's bitmap starts
@@ -39,6 +43,21 @@ _RESEND_BITS = wire.HEADER_SIZE + wire.RESEND_FIXED  # where RESEND's bitmap sta
 EXIT_REPL = 0  # the host asked for the REPL
 EXIT_EOF = 1  # the stream closed (the host side is gone)
 
+# The service's integer state: one array('i') (``Service.st``) at these indices, not an attribute
+# each (an instance's attribute table is reallocated as it fills, leaving the smaller ones behind
+# as holes: see scanner.py)
+_NEXT_SCAN_ID = const(0)
+# the last SCAN started: (seq, scan id). A SCAN repeated with the same seq right after it is the
+# host retrying because the ACK was lost: ACK it again, do not scan twice.
+_LAST_SCAN_SEQ = const(1)
+_LAST_SCAN_ID = const(2)
+_LAST_TYPE = const(3)
+_LAST_RESEND_SEQ = const(4)  # a RESEND the host sent several copies of is answered once
+_EOF = const(5)  # the stream is closed
+_REPL = const(6)  # the host asked for the REPL
+_IS_VIRTUAL = const(7)  # a board the host can move (POSE)
+_ST_LEN = const(8)
+
 
 class Service:
     """One link session over ``stream_in`` / ``stream_out`` with the board ``hw``."""
@@ -46,62 +65,42 @@ class Service:
     def __init__(self, hw, stream_in, stream_out, cfg, make_detector, buffers=None):
         """``cfg``: the board's settings (config.resolve); ``make_detector``, ``buffers``: see
         Scanner."""
+        st = array("i", bytes(4 * _ST_LEN))
+        self.st = st
         self.hw = hw
-        self.cfg = cfg
         if stream_in is None:
             stream_in = sys.stdin.buffer
         if stream_out is None:
             stream_out = sys.stdout.buffer
-        self._in = stream_in
-        self._readinto = stream_in.readinto
+        self._readinto = stream_in.readinto  # (holds the stream)
         self._byte = bytearray(1)
-        self._poll = select.poll()
-        self._poll.register(stream_in, select.POLLIN)
-        self._ipoll = self._poll.ipoll
+        poll = select.poll()
+        poll.register(stream_in, select.POLLIN)
+        self._ipoll = poll.ipoll  # (holds the poll object)
         for _ in self._ipoll(0):  # the first call allocates the result tuple; do it now
             break
         self.tx = wire.Sender(wire.stream_writer(stream_out))
         self.rx = wire.Receiver()
         self.scanner = Scanner(hw, self.tx, self._poll_during_scan, cfg, make_detector, buffers)
-        self.next_scan_id = 1
-        # the last SCAN started: (seq, scan id). A SCAN repeated with the same seq right after it
-        # is the host retrying because the ACK was lost: ACK it again, do not scan twice.
-        self._last_scan_seq = -1
-        self._last_scan_id = 0
-        self._last_type = -1
-        self._last_resend_seq = -1  # a RESEND the host sent several copies of is answered once
-        self.eof = False
-        self.repl = False
+        st[_NEXT_SCAN_ID] = 1
+        st[_LAST_SCAN_SEQ] = -1
+        st[_LAST_TYPE] = -1
+        st[_LAST_RESEND_SEQ] = -1
         self.board_kind = getattr(hw, "BOARD_KIND", 0)
-        self.is_virtual = self.board_kind == 0 and getattr(hw, "pose", None) is not None
+        st[_IS_VIRTUAL] = self.board_kind == 0 and getattr(hw, "pose", None) is not None
 
     # -- input -----------------------------------------------------------------------------------
     def _read_byte(self, timeout_ms):
         """Feed at most one byte to the receiver; True when a frame is ready to act on."""
         for _ in self._ipoll(timeout_ms):
             if not self._readinto(self._byte, 1):
-                self.eof = True  # poll says readable, nothing comes: the stream is closed
+                self.st[_EOF] = 1  # poll says readable, nothing comes: the stream is closed
                 return False
             self.rx.feed(self._byte, 0, 1)
             return self.rx.status >= 0
         return False
 
     # -- answers -------------------------------------------------------------------------------
-    def send_info(self):
-        sc = self.scanner
-        tt = self.hw.turntable
-        status = 0
-        if sc.scanning:
-            status |= wire.STATUS_SCANNING
-        if sc.has_scan:
-            status |= wire.STATUS_HAS_SCAN
-        spr = sc.samples_per_rev
-        cfg = self.cfg
-        self.tx.info(cfg.FW_MAJOR, cfg.FW_MINOR, cfg.FW_PATCH, self.board_kind,
-                     tt.motor_steps_per_rev, spr, 36000 // spr,
-                     sc.range_step_cdeg or cfg.SONAR_STEP_DDEG * 10,
-                     sc.sonar_max_mm, sc.max_features, status, sc.scan_id if sc.has_scan else 0)
-
     def _poll_during_scan(self):
         """Called once per sample step by the scanner: True when STOP arrived (acknowledged)."""
         if not self._read_byte(0):
@@ -118,7 +117,7 @@ class Service:
             self.tx.ack(t, rx.seq, 0)
             return True
         if t == wire.T_INFO_REQ and rx.length == 0:
-            self.send_info()
+            self.scanner.send_info(self.board_kind)
             return False
         self.tx.nak(t, rx.seq, wire.NAK_BUSY)
         return False
@@ -137,24 +136,25 @@ class Service:
             tx.nak(t, seq, code)
             return
         sc = self.scanner
-        repeated = t == self._last_type and t == wire.T_SCAN and seq == self._last_scan_seq
-        self._last_type = t
+        st = self.st
+        repeated = t == st[_LAST_TYPE] and t == wire.T_SCAN and seq == st[_LAST_SCAN_SEQ]
+        st[_LAST_TYPE] = t
         if t == wire.T_INFO_REQ:
-            self.send_info()
+            self.scanner.send_info(self.board_kind)
         elif t == wire.T_SCAN:
-            if repeated and sc.has_scan and sc.scan_id == self._last_scan_id:
-                tx.ack(t, seq, self._last_scan_id)  # its data is the host's to RESEND
+            if repeated and sc.has_scan and sc.scan_id == st[_LAST_SCAN_ID]:
+                tx.ack(t, seq, st[_LAST_SCAN_ID])  # its data is the host's to RESEND
                 return
             code = sc.check(f[1], f[2], f[3], f[4])
             if code:
                 tx.nak(t, seq, code)
                 return
-            scan_id = self.next_scan_id
-            self.next_scan_id = scan_id + 1 if scan_id < 0xFFFF else 1
-            self._last_scan_seq = seq
-            self._last_scan_id = scan_id
+            scan_id = st[_NEXT_SCAN_ID]
+            st[_NEXT_SCAN_ID] = scan_id + 1 if scan_id < 0xFFFF else 1
+            st[_LAST_SCAN_SEQ] = seq
+            st[_LAST_SCAN_ID] = scan_id
             tx.ack(t, seq, scan_id)
-            sc.frame_records = f[5] or wire.FEATURES_PER_FRAME
+            sc.set_frame_records(f[5])
             sc.run(scan_id)
         elif t == wire.T_STOP:
             tx.ack(t, seq, 0)  # nothing to stop; STOP is always acknowledged
@@ -166,8 +166,8 @@ class Service:
                 tx.nak(t, seq, wire.NAK_BAD_FIELD)
             else:
                 tx.ack(t, seq, 0)
-                if seq != self._last_resend_seq:  # not a copy of the RESEND just answered
-                    self._last_resend_seq = seq
+                if seq != st[_LAST_RESEND_SEQ]:  # not a copy of the RESEND just answered
+                    st[_LAST_RESEND_SEQ] = seq
                     self._resend(f, rx.buf, _RESEND_BITS)
         elif t == wire.T_RAW_REQ:
             scan_id, kind, first, count = f
@@ -180,9 +180,9 @@ class Service:
                 sc.send_raw(kind, first, count)
         elif t == wire.T_REPL:
             tx.ack(t, seq, 0)
-            self.repl = True
+            st[_REPL] = 1
         elif t == wire.T_POSE_REQ:
-            if not self.is_virtual:
+            if not st[_IS_VIRTUAL]:
                 tx.nak(t, seq, wire.NAK_NOT_SUPPORTED)
                 return
             op, x_mm, y_mm, heading_cdeg = f
@@ -202,7 +202,8 @@ class Service:
         sc = self.scanner
         tx = self.tx
         first, per_frame, copies, flags, count = f[1], f[2], f[3], f[4], f[5]
-        sc.frame_records = per_frame or wire.FEATURES_PER_FRAME
+        per_frame = per_frame or wire.FEATURES_PER_FRAME
+        sc.set_frame_records(per_frame)
         n = sc.n_features
         end = first + 8 * count
         if end > n:
@@ -214,7 +215,7 @@ class Service:
                 i += 1
                 continue
             k = 1  # the run of wanted indices from i
-            while i + k < end and k < sc.frame_records:
+            while i + k < end and k < per_frame:
                 j = i + k - first
                 if not bits[off + (j >> 3)] & (1 << (j & 7)):
                     break
@@ -232,13 +233,13 @@ class Service:
         """Serve until the REPL command (EXIT_REPL) or the end of the stream (EXIT_EOF)."""
         _kbd_intr(-1)
         try:
-            while not self.repl and not self.eof:
+            st = self.st
+            while not st[_REPL] and not st[_EOF]:
                 if self._read_byte(_POLL_IDLE_MS):
                     try:
                         self._handle()
                     except Exception as exc:  # a bug must not kill the board: say so, serve on
-                        self.scanner.scanning = False
-                        self.scanner.homed = False  # it may have stopped mid-revolution
+                        self.scanner.interrupted()  # it may have stopped mid-revolution
                         try:
                             self.tx.error(wire.ERR_INTERNAL, self.scanner.scan_id, 0)
                             self.tx.log(wire.LOG_ERROR, "internal: %r" % (exc,))
@@ -246,4 +247,4 @@ class Service:
                             pass
         finally:
             _kbd_intr(3)
-        return EXIT_REPL if self.repl else EXIT_EOF
+        return EXIT_REPL if self.st[_REPL] else EXIT_EOF

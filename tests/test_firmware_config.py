@@ -83,9 +83,11 @@ def scan(fw, args=(0, 0, 0, 0), late=0, index=True):
     except scanner.ScanFault as e:
         out["fault"] = [e.code, e.detail]
     det = sc.detector
-    out.update({"pings": sc.pings, "tof_limit_ms": sc.tof_limit_ms, "lost": sc.lost_steps,
-                "progress": tx.progress_frames, "max_mm": b.sonar.max_seen,
-                "features": sc.n_features, "max_features": sc.max_features,
+    fig = sc.figures()
+    out.update({"pings": fig["pings"], "tof_limit_ms": fig["tof_limit_ms"],
+                "lost": fig["lost_steps"], "progress": tx.progress_frames,
+                "max_mm": b.sonar.max_seen, "features": sc.n_features,
+                "max_features": fig["max_features"],
                 "viper": det.use_viper if det else None})
     return out
 

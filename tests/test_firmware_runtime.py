@@ -162,7 +162,7 @@ sc = scanner.Scanner(hw, tx, no_stop, cfg, main.detector_factory(cfg))
 print(sc.check(0, 0, 0, 10))
 sc.prepare(1)
 """ + _LOCKED_ACQUIRE + """
-print(locked(), sc.done, sc.pings, tx.frames_sent)
+print(locked(), sc.figures()["done"], sc.figures()["pings"], tx.frames_sent)
 """
 
 
@@ -467,7 +467,7 @@ sc = svc.scanner
 sc.check(0, 0, 0, 10)
 sc.prepare(1)
 """ + _LOCKED_ACQUIRE + """
-print(locked(), sc.done, file=sys.stderr)
+print(locked(), sc.figures()["done"], file=sys.stderr)
 """
 
 
@@ -580,7 +580,7 @@ sc = scanner.Scanner(b, Tx(), lambda: False, cfg, main.detector_factory(cfg))
 sc.check(0, 0, 0, 0)
 sc.prepare(1)
 sc.acquire()
-print(json.dumps({"lost": sc.lost_steps, "homed_at": b.turntable.pos}))
+print(json.dumps({"lost": sc.figures()["lost_steps"], "homed_at": b.turntable.pos}))
 """
 
 

@@ -196,9 +196,11 @@ out["fault"] = None if fault is None else [fault.code, fault.detail]
 out["allocated"] = allocated
 inten = s.intensity
 rises = [sm.rises[k] for k in range(first_rise, min(sm.n_rises, len(sm.rises)))]
-out.update({"lost": s.lost_steps, "pings": s.pings, "no_echo": s.pings_no_echo,
-            "scan_us": s.scan_us, "tof_limit_ms": s.tof_limit_ms, "ranges": sorted(set(s.ranges)),
-            "edges": [i for i in range(1, s.samples_per_rev) if inten[i] != inten[i - 1]],
+fig = s.figures()
+out.update({"lost": fig["lost_steps"], "pings": fig["pings"], "no_echo": fig["pings_no_echo"],
+            "scan_us": fig["scan_us"], "tof_limit_ms": fig["tof_limit_ms"],
+            "ranges": sorted(set(s.ranges)),
+            "edges": [i for i in range(1, len(inten)) if inten[i] != inten[i - 1]],
             "levels": sorted(set(inten)), "violations": chip.violations, "gaps": st.gaps,
             "cruise": st.cruise_cycles, "periods": [b - a for a, b in zip(rises, rises[1:])],
             "line_waits": line.waits, "busy": sonar.busy, "ignored": echo.ignored,

@@ -57,7 +57,7 @@ for k in range(%(repeats)d):
     sc.process()
 dets = ((False, "bytecode_us"), (True, "viper_us"))
 for viper, key in dets:
-    det = edges.EdgeDetector(sc.samples_per_rev, sc.n_ranges, cfg.MAX_FEATURES, viper)
+    det = edges.EdgeDetector(len(sc.intensity), len(sc.ranges), cfg.MAX_FEATURES, viper)
     for k in range(%(repeats)d):
         t0 = time.ticks_us()
         n = det.run(sc.intensity, sc.ranges, cfg.EDGE_THRESHOLD_Q8, cfg.LOWPASS_HALF_WIDTH)
@@ -391,9 +391,11 @@ try:
     sc.acquire()
 except scanner.ScanFault:
     pass
+fig = sc.figures()
 print(json.dumps({"full": FULL, "ops": ops, "calls": calls, "steps": N, "step_period_us": tt.step_period_us,
-                  "scan_us": sc.scan_us, "tof_limit_ms": sc.tof_limit_ms, "lost": sc.lost_steps,
-                  "gaps": tt._stepper.gaps, "pings": sc.pings, "line_waits": line.waits,
+                  "scan_us": fig["scan_us"], "tof_limit_ms": fig["tof_limit_ms"],
+                  "lost": fig["lost_steps"], "gaps": tt._stepper.gaps, "pings": fig["pings"],
+                  "line_waits": line.waits,
                   "frame_us": line.frame_us(), "violations": chip.violations}))
 '''
 
@@ -457,7 +459,7 @@ sc.process()
 m("after a scan")
 # the firmware modules a scanning board holds (.mpy: not the fakes; not the unloaded builder)
 mods = sorted(k for k, v in sys.modules.items() if getattr(v, "__file__", "").endswith(".mpy"))
-print(json.dumps({"breakdown": out, "peak": sc.heap_peak, "modules": mods}))
+print(json.dumps({"breakdown": out, "peak": sc.figures()["heap_peak"], "modules": mods}))
 '''
 
 
@@ -555,9 +557,10 @@ for d in (hw.turntable._stepper, hw.sonar):
 hw.sonar._ticks_us = clock.ticks_us
 svc.run()
 sc = svc.scanner
+fig = sc.figures()
 sys.stderr.write("RESULT " + json.dumps({
-    "scanned": sc.has_scan, "features": sc.n_features, "peak": sc.heap_peak, "base": base,
-    "usable": gc.mem_alloc() + gc.mem_free(), "lost": sc.lost_steps,
+    "scanned": sc.has_scan, "features": sc.n_features, "peak": fig["heap_peak"], "base": base,
+    "usable": gc.mem_alloc() + gc.mem_free(), "lost": fig["lost_steps"],
     "violations": chip.violations}) + "\n")
 micropython.qstr_info()           # after the last frame
 """
