@@ -160,9 +160,14 @@ def setup_stepper(self, sm, dir_pin, *, freq_hz, rate_hz, accel, forward_level=1
     self._sm = sm
     self._enable = enable_pin
     self._clock = clock
-    # cruise moves of k steps are one put of a ready array of k words (k < CRUISE_MAX)
+    # cruise moves of k steps are one put of k ready words (k < CRUISE_MAX): views of one array
+    # (no array and no list per k: their temporaries would leave holes among the board's objects)
     cw = (self.cruise_cycles - stepper.LOOP_OVERHEAD) >> 1
-    self._cruise_words = tuple(array("I", [cw] * k) for k in range(stepper.CRUISE_MAX))
+    words = array("I", bytes(4 * (stepper.CRUISE_MAX - 1)))
+    for k in range(stepper.CRUISE_MAX - 1):
+        words[k] = cw
+    words = memoryview(words)
+    self._cruise_words = tuple([words[:k] for k in range(stepper.CRUISE_MAX)])
     self._cruise_us = tuple(k * self.cruise_cycles // self._khz * 1000
                             + k * self.cruise_cycles % self._khz * 1000 // self._khz
                             for k in range(stepper.CRUISE_MAX))
