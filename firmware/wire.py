@@ -17,7 +17,8 @@ whole frame including its 0x00 delimiter. Nothing is allocated per frame (checke
 ``str`` encodes it (give it bytes on hot paths). ``tx.seq`` is the sequence number the next frame
 carries.
 
-The CRC is computed here in two 16-bit halves from two 256-entry tables, not by ``binascii.crc32``:
+The CRC is computed here in two 16-bit halves, bit by bit (no table: two 256-entry tables would
+hold 1 KB of the board's heap for a loop that runs once per frame), not by ``binascii.crc32``:
 on a 32-bit board a 32-bit result is a heap-allocated big int (small ints stop at 2**30), and
 ``binascii.crc32`` needs a slice (another allocation) to cover part of a buffer. The three byte
 loops (CRC, COBS encode, copy) run as ``@micropython.viper`` code under MicroPython (values stay
@@ -175,22 +176,9 @@ _F_POSE = const("<iiHB")
 _N_POSE = const(11)
 
 
-# CRC-32 (reflected polynomial 0xEDB88320, init and final xor 0xFFFFFFFF), table in 16-bit halves.
-def _crc_tables():
-    lo = array("H", bytes(512))
-    hi = array("H", bytes(512))
-    for i in range(256):
-        c = i
-        for _ in range(8):
-            c = (c >> 1) ^ 0xEDB88320 if c & 1 else c >> 1
-        lo[i] = c & 0xFFFF
-        hi[i] = c >> 16
-    return lo, hi
-
-
-_CRC_LO, _CRC_HI = _crc_tables()
-
-
+# CRC-32: reflected polynomial 0xEDB88320 (in 16-bit halves: 0xEDB8, 0x8320), init and final xor
+# 0xFFFFFFFF; a byte is xored into the low half, then eight shifts right, each xoring the
+# polynomial in when the bit shifted out was 1.
 if _MPY:
     # the three byte loops in viper (the same arithmetic as wire_ref's reference loops; every value
     # stays below 2**16, so 32- and 64-bit viper ints agree). tests/test_firmware_wire.py checks
@@ -199,16 +187,21 @@ if _MPY:
     def _crc_update_v(state, buf, off: int, n: int):
         st = ptr16(state)
         b = ptr8(buf)
-        tlo = ptr16(_CRC_LO)
-        thi = ptr16(_CRC_HI)
         lo = st[0]
         hi = st[1]
         i = off
         end = off + n
         while i < end:
-            x = (lo ^ b[i]) & 0xFF
-            lo = ((lo >> 8) | ((hi & 0xFF) << 8)) ^ tlo[x]
-            hi = (hi >> 8) ^ thi[x]
+            lo ^= b[i]
+            k = 0
+            while k < 8:
+                if lo & 1:
+                    lo = ((lo >> 1) | ((hi & 1) << 15)) ^ 0x8320
+                    hi = (hi >> 1) ^ 0xEDB8
+                else:
+                    lo = (lo >> 1) | ((hi & 1) << 15)
+                    hi = hi >> 1
+                k += 1
             i += 1
         st[0] = lo
         st[1] = hi
@@ -263,9 +256,7 @@ else:  # CPython (the host): the reference loops, which a board never loads (wir
     except ImportError:  # the firmware tree is the package omnihoming_fw
         from omnihoming_fw import wire_ref as _ref
 
-    def _crc_update(state, buf, off, n):
-        _ref.crc_update(_CRC_LO, _CRC_HI, state, buf, off, n)
-
+    _crc_update = _ref.crc_update
     _cobs_encode = _ref.cobs_encode
     _copy = _ref.copy
 

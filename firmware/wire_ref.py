@@ -3,19 +3,24 @@ viper twins are checked against, kept apart so that a board, which runs the vipe
 loads their bytecode; and CPython's ``stream_writer``.
 
 ``wire`` uses these loops under CPython (the host); under MicroPython only the tests import this
-module, to compare the twins with it (tests/test_firmware_wire.py). The CRC tables are ``wire``'s
-(``_CRC_LO``, ``_CRC_HI``: the CRC-32 table in 16-bit halves), passed in.
+module, to compare the twins with it (tests/test_firmware_wire.py).
 """
 
 
-def crc_update(tlo, thi, state, buf, off, n):
-    """CRC-32 over buf[off:off+n] on ``state`` = [lo16, hi16] (before the final xor)."""
+def crc_update(state, buf, off, n):
+    """CRC-32 over buf[off:off+n] on ``state`` = [lo16, hi16] (before the final xor), bit by bit
+    (reflected polynomial 0xEDB88320 in halves: see ``wire``)."""
     lo = state[0]
     hi = state[1]
     for i in range(off, off + n):
-        x = (lo ^ buf[i]) & 0xFF
-        lo = ((lo >> 8) | ((hi & 0xFF) << 8)) ^ tlo[x]
-        hi = (hi >> 8) ^ thi[x]
+        lo ^= buf[i]
+        for _ in range(8):
+            if lo & 1:
+                lo = ((lo >> 1) | ((hi & 1) << 15)) ^ 0x8320
+                hi = (hi >> 1) ^ 0xEDB8
+            else:
+                lo = (lo >> 1) | ((hi & 1) << 15)
+                hi >>= 1
     state[0] = lo
     state[1] = hi
 

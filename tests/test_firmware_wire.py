@@ -410,7 +410,7 @@ for trial in range(60):
     off = rnd() % (n + 1)
     sa = wire.array("H", (0xFFFF, 0xFFFF))
     sb = wire.array("H", (0xFFFF, 0xFFFF))
-    wire_ref.crc_update(wire._CRC_LO, wire._CRC_HI, sa, src, off, n - off)
+    wire_ref.crc_update(sa, src, off, n - off)
     wire._crc_update_v(sb, src, off, n - off)
     assert sa == sb, ("crc", trial)
     da = bytearray(320)
