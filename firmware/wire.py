@@ -39,7 +39,9 @@ Receiving (``Receiver``)::
 
 ``feed`` decodes COBS byte by byte into a fixed 256-byte buffer and stops right after a frame that
 the caller must act on (``status`` 0 or a NAK code); garbage, CRC failures, runts, oversize frames
-and malformed COBS are counted (``rx.crc_errors`` ...) and skipped silently - the receive path never
+and malformed COBS are counted (``rx.counts``, an ``array('i')`` in the order RX_COUNTS: frames_ok,
+crc_errors, oversize, runts, cobs_errors, version_mismatch, fingerprint_mismatch, unknown_type) and
+skipped silently - the receive path never
 raises and never allocates. ``command()`` (rare; may allocate) range-checks every field.
 
 Feature records (18 bytes) are packed by ``pack_feature_into(buf, off, rec)`` from
@@ -464,6 +466,18 @@ class Sender:
         return self._send(_T_POSE, _N_POSE)
 
 
+# Receiver.counts: frames received, by outcome, in this order (RX_COUNTS in the docstring)
+_RX_FRAMES_OK = const(0)
+_RX_CRC_ERRORS = const(1)
+_RX_OVERSIZE = const(2)
+_RX_RUNTS = const(3)
+_RX_COBS_ERRORS = const(4)
+_RX_VERSION_MISMATCH = const(5)
+_RX_FINGERPRINT_MISMATCH = const(6)
+_RX_UNKNOWN_TYPE = const(7)
+_RX_N = const(8)
+
+
 class Receiver:
     """Host -> board frames from a byte stream: COBS, length, CRC, version, fingerprint checked.
 
@@ -484,15 +498,14 @@ class Receiver:
         self._prev = 0xFF  # previous code byte; 0xFF: no implied zero before the next block
         self._started = False
         self._discard = False
-        # counters (bad frames are skipped, never raised); each wraps at 2**30
-        self.frames_ok = 0
-        self.crc_errors = 0
-        self.oversize = 0
-        self.runts = 0
-        self.cobs_errors = 0
-        self.version_mismatch = 0
-        self.fingerprint_mismatch = 0
-        self.unknown_type = 0
+        # counters (bad frames are skipped, never raised), RX_COUNTS order; each wraps at 2**30.
+        # One array, not an attribute each: an instance's attribute table is reallocated as it
+        # fills (2, 4, ... 17, 23 entries), leaving each smaller one behind as a hole
+        self.counts = array("i", bytes(4 * _RX_N))
+
+    def _count(self, k):
+        c = self.counts
+        c[k] = (c[k] + 1) & _COUNT_MASK
 
     def reset(self):
         """Drop any partial frame (the next byte starts a new one)."""
@@ -549,7 +562,7 @@ class Receiver:
         return n
 
     def _overflow(self):
-        self.oversize = (self.oversize + 1) & _COUNT_MASK
+        self._count(_RX_OVERSIZE)
         self._discard = True
 
     def _finish(self):
@@ -562,10 +575,10 @@ class Receiver:
         if not started or discard:  # empty frame (0x00 0x00) or already counted as oversize
             return False
         if left:
-            self.cobs_errors = (self.cobs_errors + 1) & _COUNT_MASK  # the last block promised more bytes than arrived
+            self._count(_RX_COBS_ERRORS)  # the last block promised more bytes than arrived
             return False
         if k < _MIN_FRAME:
-            self.runts = (self.runts + 1) & _COUNT_MASK
+            self._count(_RX_RUNTS)
             return False
         buf = self.buf
         m = k - _CRC_SIZE
@@ -574,22 +587,22 @@ class Receiver:
         crc.update(buf, 0, m)
         if ((crc.lo ^ 0xFFFF) != buf[m] | (buf[m + 1] << 8)
                 or (crc.hi ^ 0xFFFF) != buf[m + 2] | (buf[m + 3] << 8)):
-            self.crc_errors = (self.crc_errors + 1) & _COUNT_MASK
+            self._count(_RX_CRC_ERRORS)
             return False
         self.type = buf[2]
         self.seq = buf[3] | (buf[4] << 8)
         self.length = k - _MIN_FRAME
         if buf[0] != PROTO_VERSION:
-            self.version_mismatch = (self.version_mismatch + 1) & _COUNT_MASK
+            self._count(_RX_VERSION_MISMATCH)
             self.status = NAK_BAD_VERSION
         elif buf[1] != FINGERPRINT:
-            self.fingerprint_mismatch = (self.fingerprint_mismatch + 1) & _COUNT_MASK
+            self._count(_RX_FINGERPRINT_MISMATCH)
             self.status = NAK_BAD_FINGERPRINT
         elif self.type not in _COMMAND_TYPES:
-            self.unknown_type = (self.unknown_type + 1) & _COUNT_MASK
+            self._count(_RX_UNKNOWN_TYPE)
             self.status = NAK_UNKNOWN_TYPE
         else:
-            self.frames_ok = (self.frames_ok + 1) & _COUNT_MASK
+            self._count(_RX_FRAMES_OK)
             self.status = 0
         return True
 

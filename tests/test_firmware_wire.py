@@ -24,6 +24,15 @@ BOARD = load_vectors("board")
 COMMANDS = load_vectors("commands")
 REJECT = load_vectors("reject")
 
+# wire.Receiver.counts, in the order its docstring gives (RX_COUNTS)
+RX_COUNTS = ["frames_ok", "crc_errors", "oversize", "runts", "cobs_errors", "version_mismatch",
+             "fingerprint_mismatch", "unknown_type"]
+
+
+def counters(rx):
+    return dict(zip(RX_COUNTS, rx.counts))
+
+
 # The host decoder's reason -> the board Receiver's counter for frames that never reach a NAK.
 RX_COUNTER = {"crc": "crc_errors", "truncated": "cobs_errors", "runt": "runts",
               "oversize": "oversize"}
@@ -136,7 +145,7 @@ def test_receiver_refuses_reject_vector_cpython(vec):
     reason = vec["expect_error"]
     if reason in RX_COUNTER:
         assert events == []
-        assert getattr(rx, RX_COUNTER[reason]) == 1
+        assert counters(rx)[RX_COUNTER[reason]] == 1
     elif "expect_nak" in vec:
         # CRC-valid: either refused in the header (status = NAK) or by the command decoder
         assert len(events) == 1
@@ -270,7 +279,7 @@ def test_receiver_counts_oversize_and_stays_bounded():
     junk = bytes([0x55]) * 1000 + b"\x00"
     good = bytes.fromhex(next(v for v in COMMANDS if v["name"] == "stop")["frame_hex"])
     events = _feed_all(rx, junk + good, 64)
-    assert rx.oversize == 1
+    assert counters(rx)["oversize"] == 1
     assert len(rx.buf) == wire.MAX_FRAME
     assert [e[:3] for e in events] == [(0, wire.T_STOP, 3)]
 
@@ -345,7 +354,8 @@ def _mpy_script():
         lines.append("cmd = rx.command() if ev_n and ev_status[0] == 0 else (-1, ())")
         lines.append("print(%r + ';' + ','.join([str(x) for x in ev_status[:ev_n]]) + ';%%d;%%d;%%d;'"
                      " %% (rx.type, rx.seq, cmd[0]) + ','.join([str(x) for x in (cmd[1] or ())])"
-                     " + ';%%d,%%d,%%d,%%d' %% (rx.crc_errors, rx.cobs_errors, rx.runts, rx.oversize))"
+                     " + ';%%d,%%d,%%d,%%d' %% (rx.counts[1], rx.counts[4], rx.counts[3],"
+                     " rx.counts[2]))"  # crc_errors, cobs_errors, runts, oversize (RX_COUNTS)
                      % ("R:" + vec["name"]))
     return "\n".join(lines) + "\n"
 
@@ -456,7 +466,7 @@ micropython.heap_lock()
 k = run()
 micropython.heap_unlock()
 print(list(got[:k]))
-print(rx.crc_errors + rx.cobs_errors + rx.runts + rx.oversize > 0)
+print(sum(rx.counts) - rx.counts[0] > 0)  # the counts but frames_ok (RX_COUNTS)
 """ % bytes(data)
     proc = run_micropython(code)
     out = proc.stdout.decode().splitlines()
