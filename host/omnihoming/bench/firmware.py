@@ -535,6 +535,9 @@ class Scene(fakehw.TSL1401):
         return 3000 if M // 4 <= p < M // 2 else 1000
 chip = Scene(stand_in(4), stand_in(5), machine.ADC(stand_in(6)))
 micropython.qstr_info()           # on stdout before the first frame (the host skips it)
+# every global of this probe bound now, so that its own dictionary does not grow among the
+# firmware's objects
+main = svc = hw = PINS = d = sc = fig = base = None
 gc.collect()
 base = gc.mem_alloc()
 import main
