@@ -3,9 +3,10 @@ StateMachine and DMA objects. ``hw.py`` runs ``build(load_config())`` once at bo
 this module (and ``ramp``): their code is needed only to build. A bad board.json raises
 ``BoardConfigError`` naming the key and the value.
 
-The drivers' constructors are here too (``setup_*``: each driver's ``__init__`` calls its own), so
-that their code — argument checks, register and DMA set-up, tables — is freed with this module
-once the board is built: a board that imports its modules into RAM keeps only what runs.
+The drivers' constructors are here too (``setup_*``: each driver's ``__init__`` calls its own;
+``build`` calls them directly), so that their code — argument checks, register and DMA set-up,
+tables — is freed with this module once the board is built: a board that imports its modules into
+RAM keeps only what runs.
 """
 
 try:
@@ -13,6 +14,7 @@ try:
 except ImportError:
     const = lambda x: x
 
+import gc
 import json
 import time
 from array import array
@@ -92,31 +94,44 @@ def build(cfg, clock=time):
         raise BoardConfigError("board.json: turntable.gear = %r is not [driven, driving] teeth" % (gear,))
     if _get(cfg, "line", "pio_sm", 0, 7, default=4) == _get(cfg, "turntable", "pio_sm", 0, 7):
         raise BoardConfigError("board.json: line.pio_sm and turntable.pio_sm are the same machine")
+    # Each part is made by its set-up on an object made without __init__ (no argument tuple and
+    # keyword dict passed on), after a collection: the garbage of the last part (the set-up's
+    # temporaries) is freed first, so that this part's long-lived objects go into it rather than
+    # above it. Garbage is freed only by a collection: without one, every long-lived object made
+    # after a temporary lies above it, and the board's objects spread over the whole build.
     try:
         sm = rp2.StateMachine(_get(cfg, "turntable", "pio_sm", 0, 7), STEP_PULSES,
                               freq=_get(cfg, "turntable", "pio_freq_hz", 10_000, 10_000_000),
                               sideset_base=_pin(cfg, "step", Pin.OUT))
-        stepper = Stepper(sm, _pin(cfg, "dir", Pin.OUT),
-                          freq_hz=_get(cfg, "turntable", "pio_freq_hz", 10_000, 10_000_000),
-                          rate_hz=_get(cfg, "turntable", "step_rate_hz", 1, 100_000),
-                          accel=_get(cfg, "turntable", "accel_steps_per_s2", 1, 1_000_000),
-                          forward_level=_get(cfg, "turntable", "forward_level", 0, 1, default=1),
-                          enable_pin=_pin(cfg, "enable", Pin.OUT) if _has(cfg, "pins", "enable") else None,
-                          clock=clock)
-        index = HallIndex(_pin(cfg, "index", Pin.IN, Pin.PULL_UP), stepper,
-                          active_level=_get(cfg, "index", "active_level", 0, 1))
-        table = Turntable(stepper, index,
-                          steps_per_rev=_get(cfg, "turntable", "steps_per_rev", 1, 100_000),
-                          microsteps=_get(cfg, "turntable", "microsteps", 1, 256),
-                          gear_num=gear[0], gear_den=gear[1],
-                          samples_per_rev=_get(cfg, "turntable", "samples_per_rev", 1, 36_000))
+        gc.collect()
+        stepper = object.__new__(Stepper)
+        setup_stepper(stepper, sm, _pin(cfg, "dir", Pin.OUT),
+                      freq_hz=_get(cfg, "turntable", "pio_freq_hz", 10_000, 10_000_000),
+                      rate_hz=_get(cfg, "turntable", "step_rate_hz", 1, 100_000),
+                      accel=_get(cfg, "turntable", "accel_steps_per_s2", 1, 1_000_000),
+                      forward_level=_get(cfg, "turntable", "forward_level", 0, 1, default=1),
+                      enable_pin=_pin(cfg, "enable", Pin.OUT) if _has(cfg, "pins", "enable") else None,
+                      clock=clock)
+        gc.collect()
+        index = object.__new__(HallIndex)
+        setup_index(index, _pin(cfg, "index", Pin.IN, Pin.PULL_UP), stepper,
+                    active_level=_get(cfg, "index", "active_level", 0, 1))
+        gc.collect()
+        table = object.__new__(Turntable)
+        setup_turntable(table, stepper, index,
+                        steps_per_rev=_get(cfg, "turntable", "steps_per_rev", 1, 100_000),
+                        microsteps=_get(cfg, "turntable", "microsteps", 1, 256),
+                        gear_num=gear[0], gear_den=gear[1],
+                        samples_per_rev=_get(cfg, "turntable", "samples_per_rev", 1, 36_000))
+        gc.collect()
         kind = _get(cfg, "sonar", "kind")
         if kind == "hcsr04":
             from boards.rp2040.sonar import HCSR04
 
-            sonar = HCSR04(_pin(cfg, "sonar_trigger", Pin.OUT), _pin(cfg, "sonar_echo", Pin.IN),
-                           clock=clock,
-                           cycle_us=_get(cfg, "sonar", "cycle_us", 1, 1_000_000, default=60_000))
+            sonar = object.__new__(HCSR04)
+            setup_hcsr04(sonar, _pin(cfg, "sonar_trigger", Pin.OUT),
+                         _pin(cfg, "sonar_echo", Pin.IN), clock=clock,
+                         cycle_us=_get(cfg, "sonar", "cycle_us", 1, 1_000_000, default=60_000))
         elif kind == "maxbotix_pw":
             from boards.rp2040.maxbotix import MaxBotixPW
 
@@ -124,6 +139,7 @@ def build(cfg, clock=time):
             sonar = MaxBotixPW(_pin(cfg, "sonar_pw", Pin.IN), rx, clock=clock)
         else:
             raise BoardConfigError("board.json: sonar.kind = %r is not hcsr04 or maxbotix_pw" % (kind,))
+        gc.collect()
         si = _get(cfg, "pins", "line_si", 0, 28)
         if _get(cfg, "pins", "line_clk", 0, 29) != si + 1:
             raise BoardConfigError("board.json: pins.line_clk = %r must be pins.line_si + 1 (the "
@@ -131,9 +147,10 @@ def build(cfg, clock=time):
                                    % (cfg["pins"]["line_clk"],))
         ao = _get(cfg, "pins", "line_ao", 26, 29)
         ADC(Pin(ao))             # the port sets the pin up as an analogue input
-        line = TSL1401(_get(cfg, "line", "pio_sm", 0, 7, default=4), Pin(si, Pin.OUT), ao,
-                       pixels_averaged=_get(cfg, "line", "pixels_averaged", 1, 126),
-                       exposure_us=_get(cfg, "line", "exposure_us", 53, 1_000_000), clock=clock)
+        line = object.__new__(TSL1401)
+        setup_tsl1401(line, _get(cfg, "line", "pio_sm", 0, 7, default=4), Pin(si, Pin.OUT), ao,
+                      pixels_averaged=_get(cfg, "line", "pixels_averaged", 1, 126),
+                      exposure_us=_get(cfg, "line", "exposure_us", 53, 1_000_000), clock=clock)
     except ValueError as e:
         if isinstance(e, BoardConfigError):
             raise
@@ -318,6 +335,7 @@ def setup_tsl1401(self, sm_id, si, adc_gpio, *, pixels_averaged=16, exposure_us=
     sm.put(self._start_word)
     sm.exec(self._load_y[0])
     sm.exec(self._load_y[1])
+    gc.collect()  # the assembler's garbage, before the DMA channels (see build)
     trig = rp2.DMA()
     trig.config(read=_PIO_BASES[pio] + _RXF0 + 4 * (sm_id & 3), write=ADC_CS, count=_FOREVER,
                 ctrl=trig.pack_ctrl(size=_DMA_SIZE_32, inc_read=False, inc_write=False,
