@@ -88,8 +88,16 @@ def make_service(hw, stream_in=None, stream_out=None):
     import gc
 
     # a collection before each step, so that what the last one left (the wiring's build, the
-    # loader's temporaries, config's unloaded code) is free before the next allocates: long-lived
-    # objects then go into those holes instead of leaving them among themselves
+    # loader's temporaries, config's unloaded code) is free before the next allocates: garbage is
+    # freed only by a collection, and without one every long-lived object made after it lies
+    # above it. The service's modules are imported one at a time for that (wire, then the
+    # scanner, then the service, each of which imports the ones before).
+    gc.collect()
+    import wire  # noqa: F401
+
+    gc.collect()
+    import scanner  # noqa: F401
+
     gc.collect()
     import service
 
