@@ -108,6 +108,21 @@ _P_COUNT = const(11)  # in: number of samples of a sum
 _P_SUM = const(12)    # out: the sum
 _P_LEN = const(13)
 
+# EdgeDetector's integer state: one array('i') (``_geo``) at these indices, not an attribute each
+# (an instance's attribute table is reallocated as it fills, leaving the smaller ones behind as
+# holes; a board makes its detector late in the boot)
+_G_N = const(0)        # samples per scan
+_G_MAXF = const(1)     # feature capacity
+_G_CAP = const(2)      # candidate capacity: max features + 16 (the tidy-up may still drop some)
+_G_T_NUM = const(3)    # theta_cdeg = position * t_num / t_den
+_G_T_DEN = const(4)
+_G_E_NUM = const(5)    # e_num / e_den = 8 n / 45 reduced (see run)
+_G_E_DEN = const(6)
+_G_K1 = const(7)       # W (W + 1) of the last run
+_G_COUNT = const(8)    # features of the last run
+_G_MEAN = const(9)     # mean of the last run's low-passed profile, Q4 counts
+_G_LEN = const(10)
+
 
 def params_layout():
     """The parameter block's indices for the reference passes (edges_ref.py), in the order
@@ -380,27 +395,27 @@ class EdgeDetector:
             raise ValueError("invalid range count: %d" % n_ranges)
         if max_features < 1 or max_features > 4096:
             raise ValueError("invalid feature capacity: %d" % max_features)
-        self.n_samples = n_samples
+        geo = array("i", bytes(4 * _G_LEN))
+        self._geo = geo
+        geo[_G_N] = n_samples
         self.n_ranges = n_ranges
-        self.max_features = max_features
+        geo[_G_MAXF] = max_features
         self.use_viper = _MPY if viper is None else (bool(viper) and _MPY)
         self._ref = None if self.use_viper else _reference()
-        self.cap = max_features + 16   # room for candidates that the tidy-up may still drop
+        geo[_G_CAP] = max_features + 16   # room for candidates that the tidy-up may still drop
         if arrays is None or len(arrays[0]) != RECORD_LEN * max_features:
             arrays = work_arrays(max_features)
         self.records, self._cand, self._gap_q8, self._ring, self._prm = arrays
         g = _gcd(36000, n_samples)
-        self._t_num = 36000 // g   # theta_cdeg = position * t_num / t_den
-        self._t_den = n_samples // g
+        geo[_G_T_NUM] = 36000 // g   # theta_cdeg = position * t_num / t_den
+        geo[_G_T_DEN] = n_samples // g
         # g_q8 = u * e_num / (e_den * sigma_q4) where
         # u = D * 64 / (W (W+1)) (see run); e_num / e_den = 8 n / 45 reduced (640 / 1 at n = 3600)
         g = _gcd(8 * n_samples, 45)
-        self._e_num = 8 * n_samples // g
-        self._e_den = 45 // g
-        self._k1 = 90
-        self.count = 0
+        geo[_G_E_NUM] = 8 * n_samples // g
+        geo[_G_E_DEN] = 45 // g
+        geo[_G_K1] = 90
         self.sigma_q4 = 0          # sigma of the low-passed profile, Q4 counts (last run)
-        self.mean_q4 = 0           # its mean, Q4 counts
         self.overflow = False      # more edges than max_features (the weakest were dropped)
 
     def _sum(self, raw, start, count):
@@ -416,7 +431,8 @@ class EdgeDetector:
     def run(self, intensity, ranges, threshold_q8=DEFAULT_THRESHOLD_Q8,
             half_width=DEFAULT_HALF_WIDTH, min_sep=0):
         """Detect the edges of one scan; returns the number of records written to ``records``."""
-        n = self.n_samples
+        geo = self._geo
+        n = geo[_G_N]
         if len(intensity) != n:
             raise ValueError("intensity has %d samples, expected %d" % (len(intensity), n))
         if len(ranges) != self.n_ranges:
@@ -433,12 +449,12 @@ class EdgeDetector:
         prm = self._prm
         prm[_P_N] = n
         prm[_P_W] = w
-        self.count = 0
+        geo[_G_COUNT] = 0
         self.overflow = False
         # 1. mean
         total = self._sum(intensity, 0, n)             # <= 4095 * n
         prm[_P_MU] = (8 * total + n) // (2 * n)        # round(4 * total / n), Q2
-        self.mean_q4 = (32 * total + n) // (2 * n)     # Q4, for I_l / I_r
+        geo[_G_MEAN] = (32 * total + n) // (2 * n)     # Q4, for I_l / I_r
         # 2. deviation of the low-passed profile
         if self.use_viper:
             _vip_var(intensity, self._ring, prm)
@@ -461,16 +477,18 @@ class EdgeDetector:
         # stages that stay small ints on a 32-bit board (n = 3600, W <= 63, |D| < 2**18):
         # u = D * 64 / (W (W+1)), g_q8 = u * (8n/45) / sigma_q4. The threshold on |D| inverts it:
         # |D| >= thr_q8 * sigma_q4 / e_num * e_den * W (W+1) / 64 (each step rounded up).
-        self._k1 = w * (w + 1)
+        k1 = w * (w + 1)
+        geo[_G_K1] = k1
         if threshold_q8 > 4095:
             threshold_q8 = 4095   # clamp at 16 sigma/degree: keeps the products below 2**30
-        t = (threshold_q8 * sigma_q4 + self._e_num - 1) // self._e_num
-        thr = (t * self._e_den * self._k1 + 63) // 64
+        e_num = geo[_G_E_NUM]
+        t = (threshold_q8 * sigma_q4 + e_num - 1) // e_num
+        thr = (t * geo[_G_E_DEN] * k1 + 63) // 64
         if thr < 1:
             thr = 1
         prm[_P_THR] = thr
         prm[_P_SEP] = min_sep
-        prm[_P_CAP] = self.cap
+        prm[_P_CAP] = geo[_G_CAP]
         if self.use_viper:
             _vip_peaks(intensity, self._ring, self._cand, prm)
         else:
@@ -479,7 +497,7 @@ class EdgeDetector:
         self.overflow = bool(prm[_P_OVF])
         cnt = self._tidy(cnt, n, min_sep)
         self._attributes(intensity, ranges, cnt)
-        self.count = cnt
+        geo[_G_COUNT] = cnt
         return cnt
 
     # -- post-processing, per feature (plain Python: a few dozen features, not 3600 samples) --------
@@ -510,7 +528,7 @@ class EdgeDetector:
             else:
                 cnt = self._drop(0, cnt)
         # keep the strongest max_features
-        while cnt > self.max_features:
+        while cnt > self._geo[_G_MAXF]:
             weakest = 0
             for k in range(1, cnt):
                 if self._strength(k) < self._strength(weakest):
@@ -520,13 +538,19 @@ class EdgeDetector:
         return cnt
 
     def _attributes(self, intensity, ranges, cnt):
-        n = self.n_samples
+        geo = self._geo
+        n = geo[_G_N]
         m = self.n_ranges
         cand = self._cand
         rec = self.records
         gap = self._gap_q8
-        mu = self.mean_q4
+        mu = geo[_G_MEAN]
         sig = self.sigma_q4
+        t_num = geo[_G_T_NUM]
+        t_den = geo[_G_T_DEN]
+        k1 = geo[_G_K1]
+        e_num = geo[_G_E_NUM]
+        e_den = geo[_G_E_DEN]
         # mean normalised intensity of the samples strictly between feature k and feature k+1
         for k in range(cnt):
             j0 = cand[4 * k] >> 1
@@ -548,11 +572,10 @@ class EdgeDetector:
             # vertex of the parabola through (-1, a), (0, p), (1, c), in 1/1024 sample
             den = a - 2 * p + c
             x_q10 = 0 if den == 0 else _clamp(((a - c) * 512) // den, -512, 512)
-            theta = (((j * 1024 + x_q10) * self._t_num + self._t_den * 512)
-                     // (self._t_den * 1024)) % 36000
+            theta = (((j * 1024 + x_q10) * t_num + t_den * 512) // (t_den * 1024)) % 36000
             rec[o + F_THETA] = theta
-            u = _rdiv((-p if neg else p) * 64, self._k1)
-            g = _rdiv(u * self._e_num, self._e_den * sig)
+            u = _rdiv((-p if neg else p) * 64, k1)
+            g = _rdiv(u * e_num, e_den * sig)
             rec[o + F_G] = _clamp(g, -32767, 32767)
             rec[o + F_IL] = gap[k - 1] if k > 0 else gap[cnt - 1]
             rec[o + F_IR] = gap[k]
