@@ -259,7 +259,8 @@ def run(quick, full=False, prepared=None):
 #
 # * operations per 0.1° step, in a window of 360 steps of a real scan (36 pings): firmware Python
 #   bytecodes, counted by CPython's opcode trace of the same source (per module; the viper sum of
-#   the line sensor is native on the board and counted as one call), and hardware calls (calls
+#   the line sensor and the link's byte loops, whose plain-Python references in wire_ref.py CPython
+#   runs, are native on the board and counted as one call each), and hardware calls (calls
 #   from firmware code into machine/rp2/time: Pin, StateMachine, DMA, the clock);
 # * a time estimate from those counts, calibrated on the one measurement of this firmware on a
 #   125 MHz RP2040 we have (README, Figures, "The RP2040"): the previous line driver's read() took 12,049 µs
@@ -355,6 +356,10 @@ def tracer(frame, event, arg):
     if fn.startswith(FW):
         if frame.f_code.co_name == "_sum16_ref":  # its viper twin on the board: one native call
             calls["tsl1401._sum16 (viper)"] = calls.get("tsl1401._sum16 (viper)", 0) + 1
+            return None
+        if fn.endswith("/wire_ref.py"):  # the CRC, COBS and copy loops: viper on the board
+            k = "wire.%s (viper)" % frame.f_code.co_name
+            calls[k] = calls.get(k, 0) + 1
             return None
         frame.f_trace_opcodes = True
         return local
