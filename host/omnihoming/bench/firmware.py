@@ -358,7 +358,7 @@ def tracer(frame, event, arg):
             calls["tsl1401._sum16 (viper)"] = calls.get("tsl1401._sum16 (viper)", 0) + 1
             return None
         if fn.endswith("/wire_ref.py"):  # the CRC, COBS and copy loops: viper on the board
-            k = "wire.%s (viper)" % frame.f_code.co_name
+            k = "wire." + frame.f_code.co_name + " (viper)"
             calls[k] = calls.get(k, 0) + 1
             return None
         frame.f_trace_opcodes = True
