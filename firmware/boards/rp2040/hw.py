@@ -4,7 +4,8 @@ Exports what docs/ARCHITECTURE.md's board wiring interface names: ``BOARD_KIND``
 ``turntable``, ``line``, ``sonar``, ``clock`` (the ``time`` module), ``pose`` (None: a real board
 cannot be moved by command). The builder and the ramp generator are unloaded after the build: their
 code would otherwise stay in the heap for the board's lifetime. They are imported after the drivers'
-modules, so that the heap they give back is one block below the drivers' objects. A bad
+modules, so that their code lies below the drivers' objects, and the build collects its garbage
+before each part it makes (``builder.build``), so that the objects do not spread above it. A bad
 board.json raises ``builder.BoardConfigError`` (here: while importing) naming the key and the value.
 """
 
@@ -15,9 +16,8 @@ try:
 except ImportError:
     const = lambda x: x  # noqa: E731
 
-# the drivers' code first, then the build's own (the ramp generator, the builder): what the board
-# keeps lies below what it unloads, so that unloading leaves one hole rather than many between
-# the drivers' objects
+# the drivers' code first, then the build's own (the ramp generator, the builder): the code the
+# board keeps lies below the code it unloads
 # (by names the modules intern anyway; ``turntable`` and ``sonar`` are rebound to the devices)
 from boards.rp2040 import index, sonar, stepper, tsl1401, turntable, ramp  # noqa: E402,F401
 import gc  # noqa: E402
