@@ -17,7 +17,8 @@ whole frame including its 0x00 delimiter. Nothing is allocated per frame (checke
 ``str`` encodes it (give it bytes on hot paths). ``tx.seq`` is the sequence number the next frame
 carries.
 
-The CRC is computed here in two 16-bit halves from two 256-entry tables, not by ``binascii.crc32``:
+The CRC is computed here in two 16-bit halves, bit by bit (no table: two 256-entry tables would
+hold 1 KB of the board's heap for a loop that runs once per frame), not by ``binascii.crc32``:
 on a 32-bit board a 32-bit result is a heap-allocated big int (small ints stop at 2**30), and
 ``binascii.crc32`` needs a slice (another allocation) to cover part of a buffer. The three byte
 loops (CRC, COBS encode, copy) run as ``@micropython.viper`` code under MicroPython (values stay
@@ -38,7 +39,9 @@ Receiving (``Receiver``)::
 
 ``feed`` decodes COBS byte by byte into a fixed 256-byte buffer and stops right after a frame that
 the caller must act on (``status`` 0 or a NAK code); garbage, CRC failures, runts, oversize frames
-and malformed COBS are counted (``rx.crc_errors`` ...) and skipped silently - the receive path never
+and malformed COBS are counted (``rx.counts``, an ``array('i')`` in the order RX_COUNTS: frames_ok,
+crc_errors, oversize, runts, cobs_errors, version_mismatch, fingerprint_mismatch, unknown_type) and
+skipped silently - the receive path never
 raises and never allocates. ``command()`` (rare; may allocate) range-checks every field.
 
 Feature records (18 bytes) are packed by ``pack_feature_into(buf, off, rec)`` from
@@ -175,22 +178,9 @@ _F_POSE = const("<iiHB")
 _N_POSE = const(11)
 
 
-# CRC-32 (reflected polynomial 0xEDB88320, init and final xor 0xFFFFFFFF), table in 16-bit halves.
-def _crc_tables():
-    lo = array("H", bytes(512))
-    hi = array("H", bytes(512))
-    for i in range(256):
-        c = i
-        for _ in range(8):
-            c = (c >> 1) ^ 0xEDB88320 if c & 1 else c >> 1
-        lo[i] = c & 0xFFFF
-        hi[i] = c >> 16
-    return lo, hi
-
-
-_CRC_LO, _CRC_HI = _crc_tables()
-
-
+# CRC-32: reflected polynomial 0xEDB88320 (in 16-bit halves: 0xEDB8, 0x8320), init and final xor
+# 0xFFFFFFFF; a byte is xored into the low half, then eight shifts right, each xoring the
+# polynomial in when the bit shifted out was 1.
 if _MPY:
     # the three byte loops in viper (the same arithmetic as wire_ref's reference loops; every value
     # stays below 2**16, so 32- and 64-bit viper ints agree). tests/test_firmware_wire.py checks
@@ -199,16 +189,21 @@ if _MPY:
     def _crc_update_v(state, buf, off: int, n: int):
         st = ptr16(state)
         b = ptr8(buf)
-        tlo = ptr16(_CRC_LO)
-        thi = ptr16(_CRC_HI)
         lo = st[0]
         hi = st[1]
         i = off
         end = off + n
         while i < end:
-            x = (lo ^ b[i]) & 0xFF
-            lo = ((lo >> 8) | ((hi & 0xFF) << 8)) ^ tlo[x]
-            hi = (hi >> 8) ^ thi[x]
+            lo ^= b[i]
+            k = 0
+            while k < 8:
+                if lo & 1:
+                    lo = ((lo >> 1) | ((hi & 1) << 15)) ^ 0x8320
+                    hi = (hi >> 1) ^ 0xEDB8
+                else:
+                    lo = (lo >> 1) | ((hi & 1) << 15)
+                    hi = hi >> 1
+                k += 1
             i += 1
         st[0] = lo
         st[1] = hi
@@ -263,9 +258,7 @@ else:  # CPython (the host): the reference loops, which a board never loads (wir
     except ImportError:  # the firmware tree is the package omnihoming_fw
         from omnihoming_fw import wire_ref as _ref
 
-    def _crc_update(state, buf, off, n):
-        _ref.crc_update(_CRC_LO, _CRC_HI, state, buf, off, n)
-
+    _crc_update = _ref.crc_update
     _cobs_encode = _ref.cobs_encode
     _copy = _ref.copy
 
@@ -473,6 +466,18 @@ class Sender:
         return self._send(_T_POSE, _N_POSE)
 
 
+# Receiver.counts: frames received, by outcome, in this order (RX_COUNTS in the docstring)
+_RX_FRAMES_OK = const(0)
+_RX_CRC_ERRORS = const(1)
+_RX_OVERSIZE = const(2)
+_RX_RUNTS = const(3)
+_RX_COBS_ERRORS = const(4)
+_RX_VERSION_MISMATCH = const(5)
+_RX_FINGERPRINT_MISMATCH = const(6)
+_RX_UNKNOWN_TYPE = const(7)
+_RX_N = const(8)
+
+
 class Receiver:
     """Host -> board frames from a byte stream: COBS, length, CRC, version, fingerprint checked.
 
@@ -493,15 +498,14 @@ class Receiver:
         self._prev = 0xFF  # previous code byte; 0xFF: no implied zero before the next block
         self._started = False
         self._discard = False
-        # counters (bad frames are skipped, never raised); each wraps at 2**30
-        self.frames_ok = 0
-        self.crc_errors = 0
-        self.oversize = 0
-        self.runts = 0
-        self.cobs_errors = 0
-        self.version_mismatch = 0
-        self.fingerprint_mismatch = 0
-        self.unknown_type = 0
+        # counters (bad frames are skipped, never raised), RX_COUNTS order; each wraps at 2**30.
+        # One array, not an attribute each: an instance's attribute table is reallocated as it
+        # fills (2, 4, ... 17, 23 entries), leaving each smaller one behind as a hole
+        self.counts = array("i", bytes(4 * _RX_N))
+
+    def _count(self, k):
+        c = self.counts
+        c[k] = (c[k] + 1) & _COUNT_MASK
 
     def reset(self):
         """Drop any partial frame (the next byte starts a new one)."""
@@ -558,7 +562,7 @@ class Receiver:
         return n
 
     def _overflow(self):
-        self.oversize = (self.oversize + 1) & _COUNT_MASK
+        self._count(_RX_OVERSIZE)
         self._discard = True
 
     def _finish(self):
@@ -571,10 +575,10 @@ class Receiver:
         if not started or discard:  # empty frame (0x00 0x00) or already counted as oversize
             return False
         if left:
-            self.cobs_errors = (self.cobs_errors + 1) & _COUNT_MASK  # the last block promised more bytes than arrived
+            self._count(_RX_COBS_ERRORS)  # the last block promised more bytes than arrived
             return False
         if k < _MIN_FRAME:
-            self.runts = (self.runts + 1) & _COUNT_MASK
+            self._count(_RX_RUNTS)
             return False
         buf = self.buf
         m = k - _CRC_SIZE
@@ -583,22 +587,22 @@ class Receiver:
         crc.update(buf, 0, m)
         if ((crc.lo ^ 0xFFFF) != buf[m] | (buf[m + 1] << 8)
                 or (crc.hi ^ 0xFFFF) != buf[m + 2] | (buf[m + 3] << 8)):
-            self.crc_errors = (self.crc_errors + 1) & _COUNT_MASK
+            self._count(_RX_CRC_ERRORS)
             return False
         self.type = buf[2]
         self.seq = buf[3] | (buf[4] << 8)
         self.length = k - _MIN_FRAME
         if buf[0] != PROTO_VERSION:
-            self.version_mismatch = (self.version_mismatch + 1) & _COUNT_MASK
+            self._count(_RX_VERSION_MISMATCH)
             self.status = NAK_BAD_VERSION
         elif buf[1] != FINGERPRINT:
-            self.fingerprint_mismatch = (self.fingerprint_mismatch + 1) & _COUNT_MASK
+            self._count(_RX_FINGERPRINT_MISMATCH)
             self.status = NAK_BAD_FINGERPRINT
         elif self.type not in _COMMAND_TYPES:
-            self.unknown_type = (self.unknown_type + 1) & _COUNT_MASK
+            self._count(_RX_UNKNOWN_TYPE)
             self.status = NAK_UNKNOWN_TYPE
         else:
-            self.frames_ok = (self.frames_ok + 1) & _COUNT_MASK
+            self._count(_RX_FRAMES_OK)
             self.status = 0
         return True
 

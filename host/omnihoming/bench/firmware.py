@@ -57,7 +57,7 @@ for k in range(%(repeats)d):
     sc.process()
 dets = ((False, "bytecode_us"), (True, "viper_us"))
 for viper, key in dets:
-    det = edges.EdgeDetector(sc.samples_per_rev, sc.n_ranges, cfg.MAX_FEATURES, viper)
+    det = edges.EdgeDetector(len(sc.intensity), len(sc.ranges), cfg.MAX_FEATURES, viper)
     for k in range(%(repeats)d):
         t0 = time.ticks_us()
         n = det.run(sc.intensity, sc.ranges, cfg.EDGE_THRESHOLD_Q8, cfg.LOWPASS_HALF_WIDTH)
@@ -259,7 +259,8 @@ def run(quick, full=False, prepared=None):
 #
 # * operations per 0.1° step, in a window of 360 steps of a real scan (36 pings): firmware Python
 #   bytecodes, counted by CPython's opcode trace of the same source (per module; the viper sum of
-#   the line sensor is native on the board and counted as one call), and hardware calls (calls
+#   the line sensor and the link's byte loops, whose plain-Python references in wire_ref.py CPython
+#   runs, are native on the board and counted as one call each), and hardware calls (calls
 #   from firmware code into machine/rp2/time: Pin, StateMachine, DMA, the clock);
 # * a time estimate from those counts, calibrated on the one measurement of this firmware on a
 #   125 MHz RP2040 we have (README, Figures, "The RP2040"): the previous line driver's read() took 12,049 µs
@@ -356,6 +357,10 @@ def tracer(frame, event, arg):
         if frame.f_code.co_name == "_sum16_ref":  # its viper twin on the board: one native call
             calls["tsl1401._sum16 (viper)"] = calls.get("tsl1401._sum16 (viper)", 0) + 1
             return None
+        if fn.endswith("/wire_ref.py"):  # the CRC, COBS and copy loops: viper on the board
+            k = "wire." + frame.f_code.co_name + " (viper)"
+            calls[k] = calls.get(k, 0) + 1
+            return None
         frame.f_trace_opcodes = True
         return local
     if event == "call" and caller.startswith(FW) and fn.startswith(LIB):
@@ -391,9 +396,11 @@ try:
     sc.acquire()
 except scanner.ScanFault:
     pass
+fig = sc.figures()
 print(json.dumps({"full": FULL, "ops": ops, "calls": calls, "steps": N, "step_period_us": tt.step_period_us,
-                  "scan_us": sc.scan_us, "tof_limit_ms": sc.tof_limit_ms, "lost": sc.lost_steps,
-                  "gaps": tt._stepper.gaps, "pings": sc.pings, "line_waits": line.waits,
+                  "scan_us": fig["scan_us"], "tof_limit_ms": fig["tof_limit_ms"],
+                  "lost": fig["lost_steps"], "gaps": tt._stepper.gaps, "pings": fig["pings"],
+                  "line_waits": line.waits,
                   "frame_us": line.frame_us(), "violations": chip.violations}))
 '''
 
@@ -457,7 +464,7 @@ sc.process()
 m("after a scan")
 # the firmware modules a scanning board holds (.mpy: not the fakes; not the unloaded builder)
 mods = sorted(k for k, v in sys.modules.items() if getattr(v, "__file__", "").endswith(".mpy"))
-print(json.dumps({"breakdown": out, "peak": sc.heap_peak, "modules": mods}))
+print(json.dumps({"breakdown": out, "peak": sc.figures()["heap_peak"], "modules": mods}))
 '''
 
 
@@ -533,6 +540,9 @@ class Scene(fakehw.TSL1401):
         return 3000 if M // 4 <= p < M // 2 else 1000
 chip = Scene(stand_in(4), stand_in(5), machine.ADC(stand_in(6)))
 micropython.qstr_info()           # on stdout before the first frame (the host skips it)
+# every global of this probe bound now, so that its own dictionary does not grow among the
+# firmware's objects
+main = svc = hw = PINS = d = sc = fig = base = None
 gc.collect()
 base = gc.mem_alloc()
 import main
@@ -555,9 +565,10 @@ for d in (hw.turntable._stepper, hw.sonar):
 hw.sonar._ticks_us = clock.ticks_us
 svc.run()
 sc = svc.scanner
+fig = sc.figures()
 sys.stderr.write("RESULT " + json.dumps({
-    "scanned": sc.has_scan, "features": sc.n_features, "peak": sc.heap_peak, "base": base,
-    "usable": gc.mem_alloc() + gc.mem_free(), "lost": sc.lost_steps,
+    "scanned": sc.has_scan, "features": sc.n_features, "peak": fig["heap_peak"], "base": base,
+    "usable": gc.mem_alloc() + gc.mem_free(), "lost": fig["lost_steps"],
     "violations": chip.violations}) + "\n")
 micropython.qstr_info()           # after the last frame
 """
