@@ -111,3 +111,24 @@ def test_robust_mode_shrugs_off_a_forced_mismatch_that_moves_the_paper_fusion():
     assert robust.l_mm == pytest.approx(l_true, abs=1.0)
     assert abs(dang(robust.alpha_deg, a_true)) < 0.1
     assert robust.pairs[-1].weight == 0.0  # the mismatch gets no say
+
+
+def test_robust_reads_the_ranges_with_its_own_bias_gain_and_fuzzy_with_the_papers():
+    # r̃'s long side is noise + gain × bias (fuzzify.range_number): robust's inputs carry
+    # robust_bias_gain, the fuzzy path's fz_r_bias_gain, on the same pairs at the same turn.
+    from omnihoming.method import fuzzify, rotation
+    from omnihoming.method.config import DEFAULT
+    cfg = DEFAULT.replace(robust_bias_gain=2.0, fz_r_bias_gain=1.5)
+    tgt, cur = view(T0), view(C0)
+    at0 = rotation.given(0.0)
+    fz = solve(tgt, cur, "fuzzy", cfg=cfg, rotation=at0)
+    rb = solve(tgt, cur, "robust", cfg=cfg, rotation=at0)
+    arrays = feature_arrays(tgt)
+    assert [p.target for p in fz.pairs] == [p.target for p in rb.pairs]
+    assert min(fuzzify.range_bias_mm(arrays["r_mm"], arrays["wc_deg"], cfg)) > 1.0  # a bias to see
+    for pf, pr in zip(fz.pairs, rb.pairs):
+        bias = float(fuzzify.range_bias_mm(arrays["r_mm"][pf.target], arrays["wc_deg"][pf.target], cfg))
+        m_f, a_f, b_f = pf.inputs["r_t"]
+        m_r, a_r, b_r = pr.inputs["r_t"]
+        assert (m_r, a_r) == (m_f, a_f)
+        assert b_r - b_f == pytest.approx((2.0 - 1.5) * bias, abs=2e-4)  # the JSON rounds to 4 places
