@@ -294,15 +294,27 @@ def test_a_repl_whose_ack_is_lost_is_confirmed_not_sent_twice():
 def test_a_board_restart_mid_scan_is_reported_and_scanned_again(clean, capsys):
     with VirtualBoard() as board:
         dev = first_contact(board.device)
-        killed = []
+        killed, spoke = [], []
 
         def kill_on_progress(p):
             if p.type == "PROGRESS" and not killed:
                 board._proc.kill()  # the launcher restarts the firmware behind the same device
                 board._proc.wait()
                 killed.append(p.fields["done"])
-            return False
+                return False
+            # What the killed process sent before it died and the host had not read yet dies with
+            # it, until the host next speaks (after its wait; the new process answers that): a
+            # host slower than the virtual board would otherwise read the whole scan and never
+            # learn of the restart.
+            return bool(killed) and not spoke
         _Lose(dev, kill_on_progress)
+        write = dev._write
+
+        def speaking(frame):
+            if killed:
+                spoke.append(True)
+            write(frame)
+        dev._write = speaking
         try:
             r = dev.scan()
         finally:
