@@ -45,7 +45,9 @@ except (ImportError, AttributeError):  # CPython: no GC heap figure
     def gc_collect():
         return None
 
-_U32 = const(0xFFFFFFFF)
+# non-negative and within the u32 fields, and a small int on a 32-bit board (0xFFFFFFFF is not:
+# each & with it would allocate there)
+_U30 = const(0x3FFFFFFF)
 _FEATURE_SIZE = const(18)  # wire.FEATURE_FMT
 _RECORD_LEN = const(9)  # ints per feature in the detector's records (edges.RECORD_LEN)
 _NO_PING = const(-1)  # no ping in flight
@@ -424,7 +426,7 @@ class Scanner:
             crc.update(packed, 0, k * _FEATURE_SIZE)
             i += k
         # the board's processing time is CPU time (time.ticks_us), not the simulated clock
-        st[_PROC_US] = time.ticks_diff(time.ticks_us(), t0) & _U32
+        st[_PROC_US] = time.ticks_diff(time.ticks_us(), t0) & _U30
         if st[_PROGRESS_EVERY]:
             self.tx.progress(self.scan_id, wire.PHASE_PROCESSING, 1, 1)
         st[_SCANNING] = 0
@@ -468,8 +470,8 @@ class Scanner:
     def send_end(self):
         st = self.st
         self.tx.scan_end(self.scan_id, self.n_features, self._keep[_K_CRC], st[_PROC_US],
-                         st[_HEAP_PEAK] & _U32, (st[_SCAN_US] // 1000) & _U32,
-                         st[_TOF_LIMIT_MS] & _U32, st[_LOST_STEPS], st[_PINGS_NO_ECHO], st[_PINGS])
+                         st[_HEAP_PEAK] & _U30, (st[_SCAN_US] // 1000) & _U30,
+                         st[_TOF_LIMIT_MS] & _U30, st[_LOST_STEPS], st[_PINGS_NO_ECHO], st[_PINGS])
 
     def send_info(self, board_kind):
         """INFO: the firmware, the board's geometry and this scanner's state."""

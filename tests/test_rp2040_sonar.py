@@ -79,6 +79,23 @@ print(json.dumps({"min_spacing": chip.min_spacing_us, "triggers": chip.triggers,
     assert r["cycle10m"] == 60000 and r["cycle10m"] >= 58000
     
 
+@pytest.mark.parametrize("idle_us", [1_000_000, 600_000_000, 900_000_000])
+def test_hcsr04_after_a_long_idle_pings_at_once(idle_us):
+    # After an idle longer than the 60 ms cycle a ping needs no wait: trigger, echo rise (460 µs)
+    # and a 5.8 ms echo, about 6.3 ms. At 10 and 15 minutes the 30-bit ticks (17.9 min) wrap so
+    # that the time since the last ping comes out negative: no cycle is still to come.
+    r = mpy_json("""
+chip, s, clock = hc()
+chip.echo_us = 5800
+s.ping_mm(4000)
+clock.sleep_us(%d)
+t0 = clock.elapsed_us
+mm = s.ping_mm(4000)
+print(json.dumps({"mm": mm, "us": clock.elapsed_us - t0}))
+""" % idle_us)
+    assert r["mm"] == 1000 and r["us"] < 10_000
+
+
 def test_hcsr04_echo_is_timed_in_the_background():
     # fire returns after the trigger (12 µs); the caller works for 24 ms; echo_mm then has the
     # range without waiting: the IRQ stamped the rise (460 µs) and the fall (460 + 5800 µs)

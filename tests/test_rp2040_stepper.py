@@ -96,7 +96,12 @@ print(json.dumps({"periods": periods(sm), "n": sm.n_rises, "pos": st.position, "
     assert r["dir"] == 1 and r["gaps"] == 0
 
 
-def test_caller_pausing_restarts_the_ramp_from_rest():
+@pytest.mark.parametrize("pause_us", [
+    500_000,
+    # idles of 10 and 15 minutes: the 30-bit ticks (17.9 min) wrap so that the time since the last
+    # move comes out negative (600 s and 900 s are past half the period), as if still stepping
+    600_000_000, 900_000_000])
+def test_caller_pausing_restarts_the_ramp_from_rest(pause_us):
     table = list(ramp.ramp_periods(2_000_000, 4000, 20000))
     r = mpy_json("""
 clock = FakeClock()
@@ -105,13 +110,13 @@ for k in range(200):
     st.step(3)
 sm.drain()
 mark = sm.n_rises
-clock.sleep_us(500000)             # the motor has long stopped (and the 30-bit ticks wrapped)
+clock.sleep_us(%d)             # the motor has long stopped (and the 30-bit ticks wrapped)
 for k in range(10):
     st.step(3)
 sm.drain()
 p = periods(sm)
 print(json.dumps({"after": p[mark:mark + 29], "gaps": st.gaps}))
-""")
+""" % pause_us)
     assert r["gaps"] == 1
     # periods from the first pulse after the gap on (the simulator counts no cycles while stalled)
     assert r["after"] == [realised(c) for c in table[:29]]

@@ -191,6 +191,7 @@ def setup_stepper(self, sm, dir_pin, *, freq_hz, rate_hz, accel, forward_level=1
     self._level = 0          # ramp index of the next step: 0 = from rest
     self._last_cycles = 0    # period of the last step queued
     self._t_end = clock.ticks_us()  # when the queued steps will be done (if nothing waits)
+    self._t_put = self._t_end  # when the last words were queued
     self.position = 0        # steps queued, forward, masked to 30 bits
     self.gaps = 0            # moves that found the motor had run dry (it slowed or stopped)
     dir_pin.value(1 if forward_level else 0)
@@ -213,7 +214,7 @@ def setup_turntable(self, stepper, index, *, steps_per_rev, microsteps, gear_num
     num = steps_per_rev * microsteps * gear_num
     den = samples_per_rev * gear_den
     big = turntable.MAX_PRODUCT
-    if num >= big or den >= big:
+    if num + den >= big:  # turntable.advance adds num to an accumulator below den
         raise ValueError("gear ratio %d:%d too large for 31-bit steps" % (gear_num, gear_den))
     self._stepper = stepper
     self._index = index

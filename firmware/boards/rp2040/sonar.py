@@ -47,9 +47,11 @@ def check_max_mm(max_mm):
 
 
 def wait_cycle(clock, t_last, cycle_us):
-    wait = cycle_us - clock.ticks_diff(clock.ticks_us(), t_last)
-    if wait > 0:
-        clock.sleep_us(wait)
+    # t_last is always past: a negative difference is the tick counter's wrap (2^30 µs on the
+    # rp2 port, 17.9 min) after a long idle, which is a cycle long past, not one still to come
+    since = clock.ticks_diff(clock.ticks_us(), t_last)
+    if 0 <= since < cycle_us:
+        clock.sleep_us(cycle_us - since)
 
 
 class HCSR04:

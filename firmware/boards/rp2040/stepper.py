@@ -62,9 +62,19 @@ class Stepper:
         sm = self._sm
         while sm.tx_fifo() > backlog:
             pass
+        clock = self._clock
+        now = clock.ticks_us()
+        if clock.ticks_diff(now, self._t_put) < 0:
+            # the last put is always past: a negative difference is the tick counter's wrap
+            # (2^30 µs on the rp2 port) after a long idle: the motor has long stopped
+            if self._level:
+                self.gaps += 1
+            self._t_end = now
+            self._level = 0
+            return
         if self._level == 0:
             return
-        idle_us = self._clock.ticks_diff(self._clock.ticks_us(), self._t_end)
+        idle_us = clock.ticks_diff(now, self._t_end)
         if idle_us <= 0:
             return               # still stepping: the next word follows without a gap
         self.gaps += 1
@@ -89,6 +99,7 @@ class Stepper:
             sm.put(self._cruise_words[n])
             self.position = (self.position + n) & _POSITION_MASK
             now = clock.ticks_us()
+            self._t_put = now
             if clock.ticks_diff(self._t_end, now) < 0:
                 self._t_end = now
             self._t_end = clock.ticks_add(self._t_end, self._cruise_us[n])
@@ -103,6 +114,7 @@ class Stepper:
             total += p
             self.position = (self.position + 1) & _POSITION_MASK
         now = clock.ticks_us()
+        self._t_put = now
         if clock.ticks_diff(self._t_end, now) < 0:
             self._t_end = now    # the machine had nothing left: this move starts now
         self._t_end = clock.ticks_add(self._t_end, total // self._khz * 1000
