@@ -158,6 +158,18 @@ def true_range_mm(world_obj, pose_mm, theta_deg):
 # --- calibration (docs/CALIBRATION.md) ----------------------------------------------------------
 
 
+def feature_true_range_mm(world_obj, scan, theta_deg):
+    """The true range of a feature of ``scan`` at θ̂ = ``theta_deg`` (its own frame): the nearest of
+    the ray casts from the scan's true place at θ̂ and θ̂ ± 0.2° (so a feature on an occluding edge
+    takes the near surface, the landmark itself), turned by the scan's heading; None: no hit."""
+    pose = scan.meta["pose"]
+    at = (pose["x_mm"], pose["y_mm"])
+    heading = pose.get("heading_deg") or 0.0
+    hits = [h for h in (true_range_mm(world_obj, at, theta_deg + heading + d) for d in (-0.2, 0.0, 0.2))
+            if h]
+    return min(hits) if hits else None
+
+
 def feature_truth(scene_pairs):
     """Per feature of every scan: (r̂, true range, w_c, w_m, |g|) as an (n, 5) array.
 
@@ -167,14 +179,12 @@ def feature_truth(scene_pairs):
     rows = []
     for sp in scene_pairs:
         for scan in (sp.target, sp.current):
-            pose = (scan.meta["pose"]["x_mm"], scan.meta["pose"]["y_mm"])
             for f in scan.features:
                 if f.r_mm <= 0:
                     continue
-                hits = [true_range_mm(sp.world, pose, f.theta_deg + d) for d in (-0.2, 0.0, 0.2)]
-                hits = [h for h in hits if h]
-                if hits:
-                    rows.append((f.r_mm, min(hits), f.wc_deg, f.wm_deg, abs(f.g)))
+                true = feature_true_range_mm(sp.world, scan, f.theta_deg)
+                if true is not None:
+                    rows.append((f.r_mm, true, f.wc_deg, f.wm_deg, abs(f.g)))
     return np.array(rows)
 
 
@@ -215,20 +225,13 @@ def pair_range_errors(scene_pairs, cfg=DEFAULT):
         tgt, cur = solve.as_arrays(sp.target), solve.as_arrays(sp.current)
         ic, it = (np.asarray(x, int) for x in rot.pairs)
         r_t, r_c = fuzzify.fuzzify_pairs(cur, tgt, ic, it, cfg, bias_gain=cfg.robust_bias_gain)[:2]
-        truths = []
-        for scan, arrays, idx in ((sp.target, tgt, it), (sp.current, cur, ic)):
-            pose = scan.meta["pose"]
-            at = (pose["x_mm"], pose["y_mm"])
-            heading = pose.get("heading_deg") or 0.0
-            hits = [[h for h in (true_range_mm(sp.world, at, arrays["theta_deg"][k] + heading + d)
-                                 for d in (-0.2, 0.0, 0.2)) if h] for k in idx]
-            truths.append([min(h) if h else np.nan for h in hits])
-        for k in range(len(ic)):
-            rows.append(tuple(
-                v for number, true in ((r_t, truths[0][k]), (r_c, truths[1][k]))
-                for v in (number[0][k] + (number[2][k] - number[1][k]) / 3.0 - true,
-                          (number[1][k] + number[2][k]) / (2.0 * math.sqrt(6.0)))))
-    out = np.array(rows, float).reshape(-1, 4)
+        cols = []
+        for number, scan, arrays, idx in ((r_t, sp.target, tgt, it), (r_c, sp.current, cur, ic)):
+            true = [feature_true_range_mm(sp.world, scan, arrays["theta_deg"][k]) for k in idx]
+            cols += [fuzzify.centroid(number) - np.array([np.nan if t is None else t for t in true]),
+                     fuzzify.sigma(number)]
+        rows.append(np.stack(cols, axis=1))
+    out = np.concatenate(rows) if rows else np.zeros((0, 4))
     return out[np.isfinite(out).all(axis=1)]
 
 

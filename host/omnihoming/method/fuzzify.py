@@ -15,11 +15,15 @@ rules are garbled in the text we have; our reading, with every constant in ``Met
 Functions take arrays (one entry per feature) and return (m, a, b) arrays.
 """
 
+import math
+
 import numpy as np
 
 from omnihoming import fw  # noqa: F401  (registers omnihoming_fw)
 from omnihoming.method.config import DEFAULT
 import omnihoming_fw.edges as edges
+
+_SQRT6 = math.sqrt(6.0)
 
 
 def border_fraction(wc_deg, wm_deg):
@@ -65,6 +69,17 @@ def bearing_number(theta_deg, g, wsl_deg, wsr_deg, cfg=DEFAULT):
     gap = cfg.fz_t_gap_frac * np.minimum(np.asarray(wsl_deg, float), np.asarray(wsr_deg, float))
     spread = np.maximum(np.minimum(spread, gap), cfg.fz_t_min_deg)
     return theta, spread, spread.copy()
+
+
+def centroid(number):
+    """The centroid of a triangle (m, a, b): m + (b − a)/3 (robust fusion's point value)."""
+    return number[0] + (number[2] - number[1]) / 3.0
+
+
+def sigma(number):
+    """σ of a triangle (m, a, b), taken as a symmetric triangle of half-width (a + b)/2:
+    (a + b)/(2√6)."""
+    return (np.asarray(number[1]) + np.asarray(number[2])) / (2.0 * _SQRT6)
 
 
 def singleton(number):

@@ -47,8 +47,6 @@ from omnihoming.method.config import DEFAULT
 from omnihoming.method.geometry import wrap180
 from omnihoming.method.match import _admissible, _box_offsets, geometric_median, match
 
-_SQRT6 = math.sqrt(6.0)
-
 
 @dataclass
 class Rotation:
@@ -246,8 +244,8 @@ def basins(tgt, cur, cfg=DEFAULT):
 def _inputs(tgt, cur_turned, ic, it, cfg):
     """Per pair: centroids (r_t, r_c, θ_t, θ_c) and σ's of the fuzzy inputs (robust fusion's)."""
     numbers = fuzzify.fuzzify_pairs(cur_turned, tgt, ic, it, cfg, bias_gain=cfg.robust_bias_gain)
-    cen = [x[0] + (x[2] - x[1]) / 3.0 for x in numbers]
-    sig = [(np.asarray(x[1]) + np.asarray(x[2])) / (2.0 * _SQRT6) for x in numbers]
+    cen = [fuzzify.centroid(x) for x in numbers]
+    sig = [fuzzify.sigma(x) for x in numbers]
     return cen, sig
 
 

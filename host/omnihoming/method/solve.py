@@ -131,11 +131,6 @@ def _tri_list(number, k):
     return [_r(number[0][k]), _r(number[1][k]), _r(number[2][k])]
 
 
-def _sigma(number):
-    """σ of a triangular number, as a symmetric triangle of half-width (a + b)/2."""
-    return (np.asarray(number[1]) + np.asarray(number[2])) / (2.0 * _SQRT6)
-
-
 def estimate_rotation(target, current, cfg=DEFAULT, prior=None):
     """φ of the current scan's frame against the target's (``rotation.estimate``), using the
     profiles when ``target`` and ``current`` are ``Scan``s that carry them; ``prior`` (φ₀, σ₀) is
@@ -255,10 +250,10 @@ def fuse(prep, l_pair, a_pair, l_sig, a_sig, cuts, details=True):
     if mode == "robust":
         # Each pair's vector from the centroids of its fuzzy inputs (m + (b − a)/3), not from the
         # COA of l̃ and α̃: |v| ≥ 0 biases the COA of a short l̃ upwards, the centroids are not.
-        cen = [x[0] + (x[2] - x[1]) / 3.0 for x in (r_t, r_c, th_t, th_c)]
+        cen = [fuzzify.centroid(x) for x in (r_t, r_c, th_t, th_c)]
         vec = pair_vectors_mm(*cen)
         covs = fusion.pair_covariances(r_t[0], r_c[0], th_t[0], th_c[0],
-                                       (_sigma(r_t), _sigma(r_c), _sigma(th_t), _sigma(th_c)),
+                                       tuple(fuzzify.sigma(x) for x in (r_t, r_c, th_t, th_c)),
                                        floor_mm=cfg.robust_sigma_floor_mm,
                                        range_corr=cfg.robust_range_corr)
         ans, weights = fusion.fuse_robust(vec, covs, cfg)
