@@ -132,6 +132,9 @@ class MethodConfig:
     #: Basins: the (φ, C − T) vote's φ grid, degrees (a landmark 3 m away moves 52 mm for half a
     #: step: within the vote's 3×3 cells of 100 mm)
     rot_hough_step_deg: float = 2.0
+    #: ... and its translation cells, mm: a φ's score is its best window of 2×2 cells (300 mm,
+    #: about the spread of a landmark's pairs' vectors: matching's 3×3 cells of 100 mm)
+    rot_vote_cell_mm: float = 150.0
     #: Peaks of the vote closer than this are one basin, degrees.
     rot_peak_sep_deg: float = 4.0
     #: Two fitted φ closer than this are one answer, degrees.
@@ -145,9 +148,15 @@ class MethodConfig:
     rot_basin_offsets_deg: tuple = (0.0, -2.0, 2.0)
     #: Match-and-fit rounds per basin (the second matches at the fitted φ).
     rot_rounds: int = 2
+    #: ... and the fits matched again in each further round: the best this many by support.
+    rot_refine: int = 4
     #: The joint fit's biweight cut-off starts these many times wider than its final value (a
     #: basin's centre is up to a degree off: centimetres per landmark), then stays at the final.
     rot_anneal: tuple = (8.0, 4.0, 2.0)
+    #: A screening fit (every hypothesis but the chosen and its alternative) stops when φ moves
+    #: less than this, radians (0.006°: far below the hypotheses' spacing); the chosen ones
+    #: settle to 1e-7 rad.
+    rot_screen_tol_rad: float = 1e-4
     #: The pairs' covariances (from their fuzzy spreads) understate the scatter of their vectors
     #: by about robust_sigma_scale; the joint fit's biweight cut-off is robust_c × this, so a pair
     #: counts as consistent out to robust_c of its real scatter.
@@ -156,23 +165,26 @@ class MethodConfig:
     #: unknowns (φ, C − T), two equations per pair, so one pair never fixes it; two perfect pairs
     #: would, in practice it takes three.
     rot_min_pairs: float = 2.0
-    #: A distinct basin (farther than rot_distinct_deg) with at least this share of the best's
-    #: support makes φ ambiguous: no answer.
+    #: Two fitted φ farther apart than this are distinct explanations, degrees.
     rot_distinct_deg: float = 5.0
-    rot_ambiguity_ratio: float = 0.9
-    #: Among near-tied φ, one whose profiles' correlation (intensity + range coefficients, each in
-    #: [−1, 1]) beats every other tied one's by this much is taken; otherwise φ is ambiguous.
-    rot_profile_margin: float = 0.05
     #: The pose check (range profiles moved into each other's pose, parallax included): two echoes
     #: agree within this log-range difference; the vote's peaks beyond the strongest few whose
-    #: pose the profiles confirm best are fitted too, this many; and a distinct fit keeping at
-    #: least rot_pose_support × the best's pairs wins when its agreement is at least
-    #: rot_pose_ratio × the best's + rot_pose_margin (chosen on the calibration seeds).
+    #: pose the profiles confirm best are fitted too, this many.
     rot_pose_tol: float = 0.1
     rot_pose_basins: int = 2
-    rot_pose_support: float = 0.5
-    rot_pose_ratio: float = 1.5
-    rot_pose_margin: float = 0.05
+    #: ... chosen among the vote's strongest rot_max_basins × this peaks.
+    rot_pose_pool: int = 4
+    #: A fit's evidence is its support (consistent pairs) + this × its pose check (the share of
+    #: echoes in [0, 1] that agree): on the development scenes a wrong pose collects 3–5 pairs by
+    #: chance with 0.03–0.15 of the echoes, the true one 0.2–0.7 (docs/ROTATION.md).
+    rot_pose_weight: float = 10.0
+    #: ... + this × its edge check (the share of edges an edge of the other scan of the same sign,
+    #: moved into the pose, predicts within rot_edge_tol_deg: positions, not intensities).
+    rot_edge_weight: float = 10.0
+    rot_edge_tol_deg: float = 1.0
+    #: φ is fixed only when the chosen fit's evidence exceeds every distinct alternative's by this
+    #: much; otherwise the scans cannot tell the two apart (docs/ROTATION.md).
+    rot_margin: float = 2.0
     #: σ_φ = this × the joint fit's σ (χ²-scaled): calibrated so that 95 % of the calibration
     #: scenes' rotation errors lie within 2σ_φ (at 1.0 the 95th percentile of |error| / σ was 2.17
     #: aligned, 1.97 turned; 3.4 before the readings' correlation entered the fit; docs/ROTATION.md).

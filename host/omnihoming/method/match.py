@@ -151,10 +151,12 @@ def match(current, target, cfg=DEFAULT, guide_mm=None):
         current = feature_arrays(current)
     if not isinstance(target, dict):
         target = feature_arrays(target)
-    ok, dtheta = _admissible(current, target, cfg)
     if cfg.match_consensus_tol_mm <= 0:
-        return _pick(ok, dtheta)
-    d = vote_vector_mm(current, target, ok, cfg) if guide_mm is None else np.asarray(guide_mm, float)
+        return _pick(*_admissible(current, target, cfg))
+    if guide_mm is None:
+        d = vote_vector_mm(current, target, _admissible(current, target, cfg)[0], cfg)
+    else:
+        d = np.asarray(guide_mm, float)
     if d is None:
         return np.zeros(0, int), np.zeros(0, int)
     # Guided re-match: where each target landmark P = r_t·u(θ_t) appears from C = T + d.

@@ -36,16 +36,15 @@ A turn known from elsewhere (``estimate(…, prior=(φ₀, σ₀))``, ``homing s
 more basin and one more equation in each fit within its reach; σ₀ = 0 holds φ at φ₀.
 """
 
-import dataclasses
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
 from omnihoming.method import fusion, fuzzify
 from omnihoming.method.config import DEFAULT
 from omnihoming.method.geometry import wrap180
-from omnihoming.method.match import _admissible, _box_offsets, geometric_median, match
+from omnihoming.method.match import _admissible, geometric_median, match
 
 
 @dataclass
@@ -56,27 +55,34 @@ class Rotation:
     sigma_deg: float | None
     fixed: bool
     reason: str | None = None
-    support: float = 0.0  # consistent pairs of the chosen basin (sum of biweights)
-    alternative_deg: float | None = None  # the best distinct basin
+    support: float = 0.0  # consistent pairs of the chosen pose (sum of biweights)
+    alternative_deg: float | None = None  # the best distinct pose's φ
     alternative_support: float = 0.0
     candidates: int = 0
-    pairs: tuple | None = None  # (current, target) indices matched at φ̂
+    pairs: tuple | None = None  # (current, target) indices matched at φ̂ and consistent with it
+    rejected: tuple | None = None  # (current, target, off_mm) arrays: matched at φ̂, inconsistent
+    evidence: dict = field(default_factory=dict)  # the choice's figures (``_choose``)
 
     def to_json(self):
         def r(v, nd=4):
             return None if v is None else round(float(v), nd)
 
+        out = {"support_pairs": r(self.support, 2), "alternative_deg": r(self.alternative_deg),
+               "alternative_support_pairs": r(self.alternative_support, 2),
+               "basins_tried": self.candidates}
+        out.update({k: r(v, 3) if isinstance(v, float) else v for k, v in self.evidence.items()})
         return {"rotation_deg": r(self.phi_deg), "rotation_sigma_deg": r(self.sigma_deg),
-                "rotation_fixed": self.fixed, "rotation_reason": self.reason,
-                "rotation": {"support_pairs": r(self.support, 2),
-                             "alternative_deg": r(self.alternative_deg),
-                             "alternative_support_pairs": r(self.alternative_support, 2),
-                             "basins_tried": self.candidates}}
+                "rotation_fixed": self.fixed, "rotation_reason": self.reason, "rotation": out}
 
 
 def given(phi_deg, sigma_deg=0.0):
     """A rotation known from elsewhere (a compass, or 0 for scans known to be aligned)."""
     return Rotation(phi_deg=float(phi_deg) % 360.0, sigma_deg=float(sigma_deg), fixed=True)
+
+
+def unfixed(reason, candidates=0, **kw):
+    """The scans cannot fix φ: no rotation, and ``reason`` in words a user understands."""
+    return Rotation(None, None, False, reason, candidates=candidates, **kw)
 
 
 def turn_features(arrays, phi_deg):
@@ -86,8 +92,7 @@ def turn_features(arrays, phi_deg):
     return out
 
 
-# --- 1. basins ---------------------------------------------------------------------------------
-
+# --- the profiles (compass, correlation) --------------------------------------------------------
 
 def circular_xcorr(a, b):
     """c[s] = Σ_i a[i]·b[i + s] (circular), by FFT; a and b of equal length."""
@@ -157,33 +162,37 @@ def _profile_peaks(target_scan, current_scan, kind, n_peaks, sep_deg):
     return _peaks(circular_xcorr(a, b), st, n_peaks, sep_deg)
 
 
-def _profile_evidence(target_scan, current_scan):
-    """φ ↦ the sum of the intensity and range profiles' correlation coefficients at φ (each in
-    [−1, 1]), or None when the scans carry no profiles."""
-    parts = []
-    for kind in ("intensity", "range"):
-        pt, st = _profile(target_scan, kind)
-        pc, sc = _profile(current_scan, kind)
-        if pt is None or pc is None or len(pt) != len(pc) or abs(st - sc) > 1e-9:
-            continue
-        a, b = _normalised(pc), _normalised(pt)
-        if a is None or b is None:
-            continue
-        parts.append((circular_xcorr(a, b) / len(a), st))
-    if not parts:
-        return None
-
-    def at(phi):
-        return sum(float(c[int(round(phi / st)) % len(c)]) for c, st in parts)
-
-    return at
+# --- 1. hypotheses: a vote over (φ, C − T) --------------------------------------------------------
 
 
-def _hough_peaks(tgt, cur, cfg):
-    """Basins from a vote over (φ, C − T): every pair of alike features (matching's steps 2–3
-    without the bearing window) votes, at each φ of a ``rot_hough_step_deg`` grid, for the vector
-    r_t·u(θ_t) − r_c·u(θ_c + φ) on matching's vote grid; a φ's score is its best 3×3-cell vote
-    (pairs of one landmark agree only near the true φ and C − T: parallax-free)."""
+@dataclass
+class _Peak:
+    """A peak of the (φ, C − T) vote: φ, its score (share of the best), the translation its votes
+    agree on and the candidate pairs that cast them (current, target indices)."""
+
+    phi: float
+    score: float
+    d: np.ndarray | None
+    _voters: tuple | None  # (current, target, vectors) of the votes in the peak's window
+
+    @property
+    def voters(self):
+        """The votes' pairs, one to one (``_one_to_one``), or None for a pose not from the vote."""
+        if self._voters is not None and len(self._voters) == 3:
+            ci, tj, vec = self._voters
+            self._voters = _one_to_one(ci, tj, vec, self.d)
+        return self._voters
+
+
+def _vote(tgt, cur, cfg, n_peaks):
+    """The vote's strongest ``n_peaks`` peaks (``_Peak``), strongest first.
+
+    Every pair of alike features (matching's steps 2–3 without the bearing window) votes, at each φ
+    of a ``rot_hough_step_deg`` grid, for the vector r_t·u(θ_t) − r_c·u(θ_c + φ) on a grid of
+    ``rot_vote_cell_mm`` cells; a φ's score is its best 2×2-cell count (a window twice the cell
+    wide, so a cluster narrower than a cell lies whole in one), half the neighbouring φ's added.
+    The pairs of true landmarks agree on one window only near the true φ and C − T (parallax-free:
+    a compass that correlates the profiles is not)."""
     if len(tgt["theta_deg"]) == 0 or len(cur["theta_deg"]) == 0:
         return []
     ok, _ = _admissible(cur, tgt, cfg, bearings=False)
@@ -191,155 +200,235 @@ def _hough_peaks(tgt, cur, cfg):
     if len(ci) == 0:
         return []
     tt = np.radians(tgt["theta_deg"][tj])
-    px = tgt["r_mm"][tj] * np.cos(tt)
-    py = tgt["r_mm"][tj] * np.sin(tt)
-    rc = cur["r_mm"][ci]
+    px, py = tgt["r_mm"][tj] * np.cos(tt), tgt["r_mm"][tj] * np.sin(tt)
+    tc = np.radians(cur["theta_deg"][ci])
+    qx, qy = cur["r_mm"][ci] * np.cos(tc), cur["r_mm"][ci] * np.sin(tc)
     k_phi = int(round(360.0 / cfg.rot_hough_step_deg))
     phis = np.arange(k_phi) * (360.0 / k_phi)
-    a = np.radians(cur["theta_deg"][ci])[None, :] + np.radians(phis)[:, None]
-    cell = cfg.match_vote_cell_mm
+    cp, sp = np.cos(np.radians(phis))[:, None], np.sin(np.radians(phis))[:, None]
+    # v = P − R(φ)·q, (k_phi, n): u(θ_c + φ) = R(φ)·u(θ_c), no trigonometry per vote
+    vx = px[None, :] - (cp * qx[None, :] - sp * qy[None, :])
+    vy = py[None, :] - (sp * qx[None, :] + cp * qy[None, :])
+    cell = cfg.rot_vote_cell_mm
     half = int(np.ceil(cfg.match_vote_reach_mm / cell)) + 1
     side = 2 * half + 1
-    vx = px[None, :] - rc[None, :] * np.cos(a)
-    vy = py[None, :] - rc[None, :] * np.sin(a)
-    ix = np.floor(vx / cell).astype(np.int64) + half
-    iy = np.floor(vy / cell).astype(np.int64) + half
-    inside = (ix >= 1) & (ix < side - 1) & (iy >= 1) & (iy < side - 1)
-    kk = np.broadcast_to(np.arange(k_phi)[:, None], ix.shape)
-    flat = (kk[inside] * side + ix[inside]) * side + iy[inside]
-    # 3×3 box sums of the votes, each vote counted for its cell and its 8 neighbours (as in
-    # matching's vote: few votes on a large grid); cell (k, b + 1, c + 1) holds box (k, b, c), the
-    # border ring (no box) is set below any count so that the first maximum is the box grid's
-    box = np.bincount((flat[None, :] + _box_offsets(side)).ravel(),
-                      minlength=k_phi * side * side).reshape(k_phi, side, side)
-    box[:, 0, :] = box[:, -1, :] = box[:, :, 0] = box[:, :, -1] = -1
-    flat_box = box.reshape(k_phi, -1)
-    best_full = flat_box.argmax(axis=1)
-    score = flat_box[np.arange(k_phi), best_full].astype(float)
-    best = (best_full // side - 1) * (side - 2) + best_full % side - 1  # index on the box grid
+    # cells 1 … side − 2 span ±reach; a vote beyond is clamped into the ring 0, side − 1. Window
+    # (b, c) holds the cells b − 1, b × c − 1, c, so a vote counts in the four windows b = ix,
+    # ix + 1, c = iy, iy + 1 (one bincount); the windows that hold a ring cell are set to −1.
+    ix = np.clip(np.floor(vx * (1.0 / cell)).astype(np.int64) + half, 0, side - 1)
+    iy = np.clip(np.floor(vy * (1.0 / cell)).astype(np.int64) + half, 0, side - 1)
+    w = side + 1
+    flat = ((np.arange(k_phi)[:, None] * w + ix) * w + iy).ravel()
+    box = np.bincount(np.concatenate([flat, flat + 1, flat + w, flat + w + 1]),
+                      minlength=k_phi * w * w).reshape(k_phi, w, w)
+    box[:, :2, :] = box[:, side - 1:, :] = box[:, :, :2] = box[:, :, side - 1:] = -1
+    box = box.reshape(k_phi, w * w)
+    best = box.argmax(axis=1)
+    score = box[np.arange(k_phi), best].astype(float)
     # a landmark's pairs straddle two φ steps: the neighbours' votes count half
     score = score + 0.5 * (np.roll(score, 1) + np.roll(score, -1))
     out = []
-    for phi, s in _peaks(score, 360.0 / k_phi, cfg.rot_max_basins, cfg.rot_peak_sep_deg):
-        # the peak's translation: the geometric median of the votes in its 3×3 cells (box index
-        # b sums the cells b, b + 1, b + 2)
+    for phi, s in _peaks(score, 360.0 / k_phi, n_peaks, cfg.rot_peak_sep_deg):
         k = int(round(phi * k_phi / 360.0)) % k_phi
-        bx, by = divmod(int(best[k]), side - 2)
-        near = (np.abs(ix[k] - bx - 1) <= 1) & (np.abs(iy[k] - by - 1) <= 1) & inside[k]
-        vec = np.stack([vx[k], vy[k]], axis=1)[near]
-        out.append((phi, s, geometric_median(vec) if len(vec) else None))
+        bx, by = divmod(int(best[k]), w)
+        near = (ix[k] - bx >= -1) & (ix[k] <= bx) & (iy[k] - by >= -1) & (iy[k] <= by)
+        vec = np.stack([vx[k][near], vy[k][near]], axis=1)
+        # the window's mean: the window is 300 mm wide, so no vote lies far from it
+        d = vec.mean(axis=0) if len(vec) else None
+        out.append(_Peak(phi, s, d, (ci[near], tj[near], vec)))
     return out
 
 
+def _one_to_one(ci, tj, vec, d):
+    """Voters as pairs, one target per current feature and one current per target: of several, the
+    one whose vector lies nearest ``d``."""
+    if len(ci) == 0:
+        return ci, tj
+    off = np.hypot(*(vec - d).T)
+    order = np.argsort(off, kind="stable")
+    seen_c, seen_t, keep = set(), set(), []
+    for k in order.tolist():
+        if ci[k] not in seen_c and tj[k] not in seen_t:
+            seen_c.add(ci[k])
+            seen_t.add(tj[k])
+            keep.append(k)
+    keep = np.sort(np.asarray(keep, int))
+    return ci[keep], tj[keep]
+
+
 def basins(tgt, cur, cfg=DEFAULT):
-    """Candidate (φ in degrees, C − T in mm) from the (φ, C − T) vote, strongest first; a basin far
-    weaker than the best (below ``rot_basin_min_score`` of its vote) cannot end up nearly as good,
-    so it is not fitted."""
-    return [(p, d) for p, s, d in _hough_peaks(tgt, cur, cfg) if s >= cfg.rot_basin_min_score]
+    """Candidate (φ in degrees, C − T in mm) from the (φ, C − T) vote, strongest first; a peak far
+    weaker than the best (below ``rot_basin_min_score`` of its vote) is left out."""
+    return [(p.phi, p.d) for p in _vote(tgt, cur, cfg, cfg.rot_max_basins)
+            if p.score >= cfg.rot_basin_min_score]
 
 
 # --- 2. the joint fit ----------------------------------------------------------------------------
 
 
-def _inputs(tgt, cur_turned, ic, it, cfg):
-    """Per pair: centroids (r_t, r_c, θ_t, θ_c) and σ's of the fuzzy inputs (robust fusion's)."""
-    numbers = fuzzify.fuzzify_pairs(cur_turned, tgt, ic, it, cfg, bias_gain=cfg.robust_bias_gain)
-    cen = [fuzzify.centroid(x) for x in numbers]
-    sig = [fuzzify.sigma(x) for x in numbers]
-    return cen, sig
+def _feature_inputs(arrays, cfg):
+    """Per feature: the centroid and σ of its fuzzy range and bearing (robust fusion's reading,
+    ``fuzzify``): (r̃ centroid, σ_r, θ, σ_θ). A bearing's spreads do not depend on θ, so the
+    current scan's serve every turn (θ_c + φ)."""
+    r = fuzzify.range_number(arrays["r_mm"], arrays["wc_deg"], arrays["wm_deg"], cfg,
+                             bias_gain=cfg.robust_bias_gain)
+    th = fuzzify.bearing_number(arrays["theta_deg"], arrays["g"], arrays["wsl_deg"], arrays["wsr_deg"],
+                                cfg)
+    return fuzzify.centroid(r), fuzzify.sigma(r), fuzzify.centroid(th), fuzzify.sigma(th)
 
 
-def _biweighted(P, rt, rc, tt, a, d, sig, c, cfg):
-    """Each pair's residual against (φ, d) — its vector P − r_c·u(a) minus d, a = θ_c + φ in
-    radians — with its information matrix, squared Mahalanobis length and Tukey biweight at
-    cut-off c: (cos a, sin a, info, res, m2, weights)."""
+@dataclass
+class _Scans:
+    """What the stages share: both scans' feature arrays and per-feature fuzzy inputs, and the
+    pose check when the scans carry range profiles."""
+
+    tgt: dict
+    cur: dict
+    ft: tuple
+    fc: tuple
+    pose: object = None
+
+
+def _information(rt, rc, tt_deg, a_rad, sig, cfg):
+    """Each pair's information matrix (the inverse of its vector's covariance, robust fusion's) with
+    the current bearing at a = θ_c + δφ: its entries (l00, l01, l11)."""
+    cov = fusion.pair_covariances(rt, rc, tt_deg, np.degrees(a_rad), sig,
+                                  floor_mm=cfg.robust_sigma_floor_mm, range_corr=cfg.robust_range_corr)
+    det = cov[:, 0, 0] * cov[:, 1, 1] - cov[:, 0, 1] ** 2
+    return cov[:, 1, 1] / det, -cov[:, 0, 1] / det, cov[:, 0, 0] / det
+
+
+def _gauss_newton_step(px, py, rc, a, d, info, c):
+    """One biweighted Gauss–Newton step of (δφ, C − T): (normal matrix N as nested lists, right
+    side g, weights, squared Mahalanobis residuals). Pair residual e = P − r_c·u(a) − d,
+    ∂e/∂δφ = r_c·(sin a, −cos a), ∂e/∂d = −I."""
+    l00, l01, l11 = info
     ca, sa = np.cos(a), np.sin(a)
-    v = P - rc[:, None] * np.stack([ca, sa], axis=1)
-    cov = fusion.pair_covariances(rt, rc, tt, np.degrees(a), sig, floor_mm=cfg.robust_sigma_floor_mm,
-                                  range_corr=cfg.robust_range_corr)
-    info = fusion._inv2(cov)
-    res = v - d
-    m2 = np.einsum("ni,nij,nj->n", res, info, res)
-    u = np.sqrt(np.maximum(m2, 0.0)) / c
-    return ca, sa, info, res, m2, np.where(u < 1.0, (1.0 - u * u) ** 2, 0.0)
+    rx = px - rc * ca - d[0]
+    ry = py - rc * sa - d[1]
+    mx, my = l00 * rx + l01 * ry, l01 * rx + l11 * ry
+    m2 = rx * mx + ry * my
+    u2 = m2 * (1.0 / (c * c))
+    w = np.where(u2 < 1.0, (1.0 - u2) ** 2, 0.0)
+    jx, jy = rc * sa, -rc * ca
+    wkx, wky = w * (l00 * jx + l01 * jy), w * (l01 * jx + l11 * jy)
+    n01, n02 = -float(wkx.sum()), -float(wky.sum())
+    n11, n12, n22 = float(np.dot(w, l00)), float(np.dot(w, l01)), float(np.dot(w, l11))
+    N = [[float(np.dot(wkx, jx) + np.dot(wky, jy)), n01, n02], [n01, n11, n12], [n02, n12, n22]]
+    g = [-float(np.dot(w * mx, jx) + np.dot(w * my, jy)), float(np.dot(w, mx)), float(np.dot(w, my))]
+    return N, g, w, m2
 
 
-def joint_fit(tgt, cur_turned, ic, it, cfg=DEFAULT, prior=None):
+def _solve3(N, g):
+    """x with N·x = g for a symmetric 3×3 N (nested lists), by Cramer's rule; None when singular."""
+    (a, b, c), (_, e, f), (_, _, i) = N
+    c00, c01, c02 = e * i - f * f, c * f - b * i, b * f - c * e
+    det = a * c00 + b * c01 + c * c02
+    if not math.isfinite(det) or abs(det) < 1e-300:
+        return None
+    c11, c12, c22 = a * i - c * c, b * c - a * f, a * e - b * b
+    inv = ((c00, c01, c02), (c01, c11, c12), (c02, c12, c22))
+    return [(r[0] * g[0] + r[1] * g[1] + r[2] * g[2]) / det for r in inv], inv, det
+
+
+def joint_fit(tgt, cur_turned, ic, it, cfg=DEFAULT, prior=None, settle=True):
     """Fit (δφ, C − T) over matched pairs of a turned current scan; → dict or None.
 
     ``prior`` = (δφ₀, σ₀) in degrees, against the turned frame: the rotation known from elsewhere
     joins the fit as one more equation δφ = δφ₀ ± σ₀ (σ₀ = 0 holds δφ at δφ₀).
 
+    Gauss–Newton reweighted with Tukey's biweight, its cut-off annealed (``rot_anneal``) from wide
+    to robust_c × ``rot_cov_scale``; the pairs' covariances are taken at the start while the cut-off
+    anneals, then (``settle``) at each step's φ until the fit settles, so that the result depends on
+    the pairs and the fixed point, not on the start; a screening fit (``settle`` false) stops at
+    ``rot_screen_tol_rad`` with the start's covariances.
+
     Returns {"dphi_deg", "d_mm" (2,), "cov" (3×3: φ in degrees², d in mm²), "weights", "support",
-    "chi2"}.
+    "chi2", "off_mm" (each pair's residual length)}.
     """
-    n = len(ic)
-    if n < 2:
+    return _fit(_feature_inputs(tgt, cfg), _feature_inputs(cur_turned, cfg), ic, it, 0.0, cfg, prior,
+                settle)
+
+
+def _fit(ft, fc, ic, it, phi, cfg, prior=None, settle=True):
+    """``joint_fit`` on per-feature inputs (``_feature_inputs``), the current bearings turned by φ
+    (degrees); δφ and the prior are against φ."""
+    if len(ic) < 2:
         return None
-    (rt, rc, tt, tc), sig = _inputs(tgt, cur_turned, ic, it, cfg)
+    rt, tt = ft[0][it], ft[2][it]
+    rc, tc = fc[0][ic], fc[2][ic] + phi
+    sig = (ft[1][it], fc[1][ic], ft[3][it], fc[3][ic])
     ttr = np.radians(tt)
-    P = np.stack([rt * np.cos(ttr), rt * np.sin(ttr)], axis=1)
+    px, py = rt * np.cos(ttr), rt * np.sin(ttr)
     fixed = prior is not None and prior[1] <= 0.0
     delta = math.radians(prior[0]) if fixed else 0.0
     prior_info = 0.0 if prior is None or fixed else 1.0 / math.radians(prior[1]) ** 2
     tcr = np.radians(tc)
-    d = geometric_median(P - rc[:, None] * np.stack([np.cos(tcr), np.sin(tcr)], axis=1))
+    a = tcr + delta
+    d = geometric_median(np.stack([px - rc * np.cos(a), py - rc * np.sin(a)], axis=1))
     c_final = cfg.robust_c * cfg.rot_cov_scale
-    schedule = [c_final * f for f in cfg.rot_anneal] + [c_final] * cfg.robust_iters
-    A = np.empty((n, 2, 3))
-    A[:, :, 1:] = -np.eye(2)
+    info = _information(rt, rc, tt, a, sig, cfg)
     N = None
-    for c in schedule:
-        ca, sa, info, res, m2, rw = _biweighted(P, rt, rc, tt, tcr + delta, d, sig, c, cfg)
-        if rw.sum() <= 0:
-            return None
-        # residual e = res + J·Δδ − Δd, J = ∂v/∂δ = r_c·(sin a, −cos a)
-        A[:, 0, 0] = rc * sa
-        A[:, 1, 0] = rc * -ca
-        AtL = np.einsum("nki,nkj->nij", A, info)  # Aᵀ Λ, (n, 3, 2)
-        N = np.einsum("n,nij,njk->ik", rw, AtL, A)
-        g = -np.einsum("n,nij,nj->i", rw, AtL, res)
-        if prior_info:
-            N[0, 0] += prior_info
-            g[0] += prior_info * (math.radians(prior[0]) - delta)
-        if fixed:  # φ held: the translation alone
-            N[0, :] = N[:, 0] = 0.0
-            N[0, 0], g[0] = 1.0, 0.0
-        try:
-            x = np.linalg.solve(N, g)
-        except np.linalg.LinAlgError:
-            return None
-        delta += float(x[0])
-        d = d + x[1:]
-        if abs(x[0]) < 1e-7 and np.hypot(*x[1:]) < 1e-3 and c == c_final:
-            break
+    # the cut-off anneals with the covariances of the start; then (``settle``) they follow φ to the
+    # fixed point, at the final cut-off
+    tol = 1e-7 if settle else cfg.rot_screen_tol_rad
+    phases = ([c_final * f for f in cfg.rot_anneal] + [c_final] * cfg.robust_iters,
+              [c_final] * (cfg.robust_iters if settle else 0))
+    for follow, schedule in enumerate(phases):
+        for c in schedule:
+            if follow:
+                info = _information(rt, rc, tt, tcr + delta, sig, cfg)
+            N, g, w, _m2 = _gauss_newton_step(px, py, rc, tcr + delta, d, info, c)
+            if not w.any():
+                return None
+            if prior_info:
+                N[0][0] += prior_info
+                g[0] += prior_info * (math.radians(prior[0]) - delta)
+            if fixed:  # φ held: the translation alone
+                N[0] = [1.0, 0.0, 0.0]
+                N[1][0] = N[2][0] = g[0] = 0.0
+            got = _solve3(N, g)
+            if got is None:
+                return None
+            x = got[0]
+            delta += x[0]
+            d = d + (x[1], x[2])
+            if abs(x[0]) < tol and math.hypot(x[1], x[2]) < 1e4 * tol and c == c_final:
+                break
     # final weights and residuals at the solution
-    _ca, _sa, _info, _res, m2, rw = _biweighted(P, rt, rc, tt, tcr + delta, d, sig, c_final, cfg)
+    _N, _g, rw, m2 = _gauss_newton_step(px, py, rc, tcr + delta, d, info, c_final)
+    a = tcr + delta
+    off = np.hypot(px - rc * np.cos(a) - d[0], py - rc * np.sin(a) - d[1])
     support = float(rw.sum())
     dof = max(support - 3.0, 1.0)
     chi2 = float(np.sum(rw * m2)) / dof
-    try:
-        cov_x = np.linalg.inv(N)
-    except np.linalg.LinAlgError:
+    got = _solve3(N, [0.0, 0.0, 0.0])
+    if got is None:
         return None
-    cov_x = cov_x * max(chi2, 1.0)
+    cov_x = np.array(got[1]) / got[2] * max(chi2, 1.0)
     if fixed:
         cov_x[0, :] = cov_x[:, 0] = 0.0
     jac = np.diag([math.degrees(1.0), 1.0, 1.0])
     return {"dphi_deg": math.degrees(delta), "d_mm": d, "cov": jac @ cov_x @ jac, "weights": rw,
-            "support": support, "chi2": chi2}
+            "support": support, "chi2": chi2, "off_mm": off}
 
 
-def _fit_at(tgt, cur, phi, cfg, guide_mm=None, prior=None):
-    """Match the current features turned by φ (guided by C − T = ``guide_mm`` when given), fit
-    (with the absolute ``prior`` (φ₀, σ₀) when given): (fitted φ, fit, pairs) or None."""
-    turned = turn_features(cur, phi)
-    ic, it = match(turned, tgt, cfg, guide_mm=guide_mm)
+def _fit_pairs(sc, phi, ic, it, cfg, prior=None, settle=False):
+    """The joint fit over given pairs of the current features turned by φ (with the absolute
+    ``prior`` (φ₀, σ₀) when given; a screening fit unless ``settle``): (fitted φ, fit, pairs) or
+    None."""
     rel = None if prior is None else (wrap180(prior[0] - phi), prior[1])
-    fit = joint_fit(tgt, turned, ic, it, cfg, prior=rel)
+    fit = _fit(sc.ft, sc.fc, ic, it, phi, cfg, prior=rel, settle=settle)
     if fit is None:
         return None
     return (phi + fit["dphi_deg"]) % 360.0, fit, (ic, it)
+
+
+def _fit_at(sc, phi, cfg, guide_mm=None, prior=None, settle=False):
+    """Match the current features turned by φ (guided by C − T = ``guide_mm`` when given), fit:
+    (fitted φ, fit, pairs) or None."""
+    ic, it = match(turn_features(sc.cur, phi), sc.tgt, cfg, guide_mm=guide_mm)
+    return _fit_pairs(sc, phi, ic, it, cfg, prior, settle)
 
 
 def _merge(fits, got, cfg):
@@ -367,41 +456,187 @@ def _sonar_points(scan):
     return r, np.stack([r * np.cos(th), r * np.sin(th)], axis=1)[ok], ok, int(ok.sum())
 
 
-def _moved_agreement(src, dst, phi_deg, d_mm, into_current, tol):
-    """Share of ``dst``'s echoes that ``src``'s echoes, moved by the pose (φ, C − T = d) and seen
-    from ``dst``'s place (the nearest per bin: occlusion), predict within ``tol`` in log range."""
+def _moved_agreement(src, dst, phis_deg, ds_mm, into_current, tol):
+    """For each pose (φ_h, C − T = d_h): the share of ``dst``'s echoes that ``src``'s echoes, moved
+    by the pose and seen from ``dst``'s place (the nearest per bin: occlusion), predict within
+    ``tol`` in log range. All poses at once: an (H,) array."""
     r_d, _p, ok_d, n_ok = dst
-    if not n_ok:
-        return 0.0
-    c, s_ = math.cos(math.radians(phi_deg)), math.sin(math.radians(phi_deg))
-    p = src[1]
+    h = len(phis_deg)
+    if not n_ok or h == 0:
+        return np.zeros(h)
+    t = np.radians(np.asarray(phis_deg, float))[:, None]
+    c, s_ = np.cos(t), np.sin(t)
+    d = np.asarray(ds_mm, float)
+    px, py = src[1][:, 0][None, :], src[1][:, 1][None, :]
     if into_current:  # target points into the current frame: subtract d, turn by −φ
-        q = p - d_mm
-        q = np.stack([c * q[:, 0] + s_ * q[:, 1], c * q[:, 1] - s_ * q[:, 0]], axis=1)
+        x, y = px - d[:, :1], py - d[:, 1:]
+        qx, qy = c * x + s_ * y, c * y - s_ * x
     else:  # current points into the target frame: turn by φ, add d
-        q = np.stack([c * p[:, 0] - s_ * p[:, 1], s_ * p[:, 0] + c * p[:, 1]], axis=1) + d_mm
+        qx, qy = c * px - s_ * py + d[:, :1], s_ * px + c * py + d[:, 1:]
     n = len(r_d)
-    k = np.round(np.arctan2(q[:, 1], q[:, 0]) * (n / (2.0 * math.pi))).astype(int) % n
-    pred = np.full(n, np.inf)
-    np.minimum.at(pred, k, np.hypot(q[:, 0], q[:, 1]))
-    m = ok_d & np.isfinite(pred)
-    return float(np.sum(np.abs(np.log(pred[m] / r_d[m])) < tol)) / float(n_ok)
+    k = np.round(np.arctan2(qy, qx) * (n / (2.0 * math.pi))).astype(np.int64) % n
+    pred = np.full(h * n, np.inf)
+    np.minimum.at(pred, (k + n * np.arange(h)[:, None]).ravel(), np.hypot(qx, qy).ravel())
+    pred = pred.reshape(h, n)
+    m = ok_d[None, :] & np.isfinite(pred)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        agree = m & (np.abs(np.log(np.where(m, pred, 1.0) / np.where(ok_d, r_d, 1.0))) < tol)
+    return agree.sum(axis=1) / float(n_ok)
+
+
+class _PoseCheck:
+    """(φ, C − T) ↦ how well the two range profiles agree once each is moved into the other's pose
+    (parallax included, unlike the profiles' correlation), in [0, 1]: the mean of both ways."""
+
+    def __init__(self, t, c, tol):
+        self.t, self.c, self.tol = t, c, tol
+
+    def many(self, phis, ds):
+        """The agreement of several poses at once (an array); a pose without a translation: 0."""
+        ok = [k for k, d in enumerate(ds) if d is not None]
+        out = np.zeros(len(phis))
+        if ok:
+            ph = [phis[k] for k in ok]
+            dd = np.array([ds[k] for k in ok], float).reshape(len(ok), 2)
+            out[ok] = 0.5 * (_moved_agreement(self.t, self.c, ph, dd, True, self.tol)
+                             + _moved_agreement(self.c, self.t, ph, dd, False, self.tol))
+        return out
+
+    def __call__(self, phi, d):
+        return float(self.many([phi], [d])[0])
 
 
 def _pose_evidence(target_scan, current_scan, cfg):
-    """(φ, C − T) ↦ how well the two range profiles agree once each is moved into the other's pose
-    (parallax included, unlike the profiles' correlation), in [0, 1]; None without profiles."""
+    """The pose check of two scans with range profiles (``_PoseCheck``), or None without them."""
     t, c = _sonar_points(target_scan), _sonar_points(current_scan)
     if t is None or c is None:
         return None
+    return _PoseCheck(t, c, cfg.rot_pose_tol)
 
-    def at(phi, d):
-        if d is None:
-            return 0.0
-        return 0.5 * (_moved_agreement(t, c, phi, d, True, cfg.rot_pose_tol)
-                      + _moved_agreement(c, t, phi, d, False, cfg.rot_pose_tol))
 
-    return at
+def _edges_predicted(src, dst, phis_deg, ds_mm, into_current, tol_deg):
+    """For each pose (φ_h, C − T = d_h): the share of ``dst``'s edges that an edge of ``src`` of the
+    same sign, moved by the pose (its bearing and range), predicts within ``tol_deg``: an (H,)
+    array. Edge positions and signs, not intensities: light does not change them."""
+    ok = src["r_mm"] > 0
+    n_d, h = len(dst["theta_deg"]), len(phis_deg)
+    if n_d == 0 or not ok.any() or h == 0:
+        return np.zeros(h)
+    th = np.radians(src["theta_deg"][ok])
+    r = src["r_mm"][ok]
+    x, y = (r * np.cos(th))[None, :], (r * np.sin(th))[None, :]
+    t = np.radians(np.asarray(phis_deg, float))[:, None]
+    c, s_ = np.cos(t), np.sin(t)
+    d = np.asarray(ds_mm, float).reshape(h, 2)
+    if into_current:
+        x, y = x - d[:, :1], y - d[:, 1:]
+        qx, qy = c * x + s_ * y, c * y - s_ * x
+    else:
+        qx, qy = c * x - s_ * y + d[:, :1], s_ * x + c * y + d[:, 1:]
+    bearing = np.degrees(np.arctan2(qy, qx))  # (H, n_src)
+    gap = np.abs((dst["theta_deg"][None, :, None] - bearing[:, None, :] + 180.0) % 360.0 - 180.0)
+    same = (dst["g"][:, None] > 0) == (src["g"][ok][None, :] > 0)
+    return ((gap < tol_deg) & same[None, :, :]).any(axis=2).sum(axis=1) / float(n_d)
+
+
+def _edge_check(tgt, cur, phis, ds, cfg):
+    """(φ, C − T) ↦ the share of edges the other scan's edges predict, the mean of both ways."""
+    return 0.5 * (_edges_predicted(tgt, cur, phis, ds, True, cfg.rot_edge_tol_deg)
+                  + _edges_predicted(cur, tgt, phis, ds, False, cfg.rot_edge_tol_deg))
+
+
+def _hypotheses(sc, cfg, prior):
+    """Stage 1: the poses worth fitting — the vote's strongest peaks; for weak scenes, where the
+    true pose can rank below the strongest few by votes, the ``rot_pose_basins`` other peaks whose
+    pose the range profiles and the edges confirm best (``_checks``); with a prior, φ₀ itself
+    (matched both by matching's own vote and guided by the nearest peak's translation: a weak
+    peak's can be a wrong cell)."""
+    tgt, cur = sc.tgt, sc.cur
+    n_more = cfg.rot_max_basins * (cfg.rot_pose_pool if cfg.rot_pose_basins > 0 else 1)
+    peaks = _vote(tgt, cur, cfg, n_more)
+    strong = [p for p in peaks[:cfg.rot_max_basins] if p.score >= cfg.rot_basin_min_score]
+    extra = []
+    if strong and cfg.rot_pose_basins > 0:
+        rest = [p for p in peaks[cfg.rot_max_basins:] if p.d is not None
+                and all(abs(wrap180(p.phi - q.phi)) >= cfg.rot_peak_sep_deg for q in strong)]
+        pose, edges = _checks(sc, [p.phi for p in rest], [p.d for p in rest], cfg)
+        scores = cfg.rot_pose_weight * pose + cfg.rot_edge_weight * edges
+        extra = [rest[k] for k in np.argsort(-scores, kind="stable")[:cfg.rot_pose_basins]]
+    hyps = strong + extra
+    if prior is not None:
+        near = min(peaks, key=lambda p: abs(wrap180(p.phi - prior[0])), default=None)
+        hyps = ([_Peak(prior[0], 0.0, None, None)]
+                + ([_Peak(prior[0], 0.0, near.d, None)] if near is not None else []) + hyps)
+    return hyps
+
+
+def _fit_hypotheses(sc, hyps, cfg):
+    """Stage 2: each hypothesis fitted (from its voters, else matched at its φ), then the best
+    ``rot_refine`` matched again at their fitted pose — guided by its C − T, as matching's own
+    vote can flip to another cell when φ moves a little — and fitted again (``rot_rounds`` − 1
+    times); a round that ends worse than the one before does not replace it."""
+    fits = []
+    for h in hyps:
+        if h.voters is not None and len(h.voters[0]) >= 2:
+            got = _fit_pairs(sc, h.phi, h.voters[0], h.voters[1], cfg)
+        else:
+            got = _fit_at(sc, h.phi, cfg, guide_mm=h.d)
+        if got is not None:
+            _merge(fits, got, cfg)
+    for _ in range(cfg.rot_rounds - 1):
+        fits.sort(key=lambda f: -f[1]["support"])
+        for phi, fit, _pairs in fits[:cfg.rot_refine]:
+            got = _fit_at(sc, phi, cfg, guide_mm=fit["d_mm"])
+            if got is not None:
+                _merge(fits, got, cfg)
+    return fits
+
+
+def _within_prior(sc, fits, cfg, prior):
+    """The fits within the prior's reach (3σ₀ plus a vote step), fitted again with the prior
+    joining the fit (the pairs the scans alone found); the others are dropped."""
+    reach = 3.0 * prior[1] + cfg.rot_hough_step_deg
+    out = []
+    for phi, fit, _pairs in fits:
+        if abs(wrap180(phi - prior[0])) <= reach:
+            got = _fit_at(sc, phi, cfg, guide_mm=fit["d_mm"], prior=prior)
+            if got is not None:
+                _merge(out, got, cfg)
+    return out
+
+
+def _checks(sc, phis, ds, cfg):
+    """The pose check (zeros without range profiles) and the edge check of several poses."""
+    pose = sc.pose.many(phis, ds) if sc.pose is not None else np.zeros(len(phis))
+    return pose, _edge_check(sc.tgt, sc.cur, phis, ds, cfg)
+
+
+def _choose(sc, fits, cfg):
+    """Stage 3: (chosen fit, best distinct alternative or None, the choice's figures).
+
+    Each fit's evidence is its support (consistent pairs, sum of biweights) plus
+    ``rot_pose_weight`` × its pose check (where the scans carry range profiles: the share of
+    echoes the other profile predicts once moved into the pose) plus ``rot_edge_weight`` × its
+    edge check (the share of edges the other scan's edges predict). Neither check reads an
+    intensity, so light does not change them, and three or four landmarks matched by chance do
+    not move the rest of the room into place. The strongest leads; the best distinct fit (farther
+    than ``rot_distinct_deg``) is its alternative, and the difference of their evidence is the
+    margin ``_result`` asks for."""
+    pose, edges = _checks(sc, [f[0] for f in fits], [f[1]["d_mm"] for f in fits], cfg)
+    evidence = [f[1]["support"] + cfg.rot_pose_weight * float(p) + cfg.rot_edge_weight * float(e)
+                for f, p, e in zip(fits, pose, edges)]
+    order = sorted(range(len(fits)), key=lambda k: (-evidence[k], fits[k][1]["chi2"]))
+    k0 = order[0]
+    k1 = next((k for k in order[1:] if abs(wrap180(fits[k][0] - fits[k0][0])) > cfg.rot_distinct_deg),
+              None)
+    figures = {"evidence": evidence[k0], "edges_agreement": float(edges[k0]),
+               "_fits": [(f[0], f[1]["support"], f[1]["chi2"], float(p), float(e))
+                         for f, p, e in zip(fits, pose, edges)],
+               "alternative_evidence": evidence[k1] if k1 is not None else 0.0}
+    if sc.pose is not None:
+        figures["pose_agreement"] = float(pose[k0])
+        figures["alternative_pose_agreement"] = float(pose[k1]) if k1 is not None else None
+    return fits[k0], (fits[k1] if k1 is not None else None), figures
 
 
 def estimate(target, current, cfg=DEFAULT, target_scan=None, current_scan=None, prior=None):
@@ -415,109 +650,59 @@ def estimate(target, current, cfg=DEFAULT, target_scan=None, current_scan=None, 
     known to be turned by φ₀, with the pairs the guided matching finds."""
     if prior is not None:
         prior = (float(prior[0]) % 360.0, max(float(prior[1]), 0.0))
-    # one vote, its strongest peaks the basins (``basins``), and for weak scenes — where the true
-    # basin can rank below the strongest few by votes — the other peaks whose pose the range
-    # profiles confirm best
-    pose_ev = _pose_evidence(target_scan, current_scan, cfg)
-    n_more = cfg.rot_max_basins * (6 if pose_ev is not None and cfg.rot_pose_basins > 0 else 1)
-    peaks = _hough_peaks(target, current, dataclasses.replace(cfg, rot_max_basins=n_more))
-    cands = [(p, d) for p, s_, d in peaks[:cfg.rot_max_basins] if s_ >= cfg.rot_basin_min_score]
+    sc = _Scans(target, current, _feature_inputs(target, cfg), _feature_inputs(current, cfg),
+                _pose_evidence(target_scan, current_scan, cfg))
+    hyps = _hypotheses(sc, cfg, prior)
+    if not hyps:
+        return unfixed("no feature of the current scan matches any of the target's (edge sign,"
+                       " gradient, intensities)")
+    fits = _fit_hypotheses(sc, hyps, cfg)
     if prior is not None:
-        # φ₀ itself is a basin too, matched both by matching's own vote and guided by the nearest
-        # vote peak's translation (a weak peak's translation can be a wrong cell)
-        near = min(peaks, key=lambda p: abs(wrap180(p[0] - prior[0])), default=None)
-        cands = [(prior[0], None)] + ([(prior[0], near[2])] if near is not None else []) + cands
-    if pose_ev is not None and cands and cfg.rot_pose_basins > 0:
-        rest = [(pose_ev(p, d), p, d) for p, s_, d in peaks[cfg.rot_max_basins:]
-                if all(abs(wrap180(p - q)) >= cfg.rot_peak_sep_deg for q, _d in cands)]
-        rest.sort(key=lambda x: -x[0])
-        extra = [(p, d) for _s, p, d in rest[:cfg.rot_pose_basins]]
-    else:
-        extra = []
-    if not cands:
-        return Rotation(None, None, False, "no feature of the current scan matches any of the target's (edge sign, gradient,"
-                        " intensities)",
-                        candidates=0)
-    starts = [((phi0 + off) % 360.0, d0) for phi0, d0 in cands
-              for off in cfg.rot_basin_offsets_deg] + extra  # the extra ones from their centre only
-    cands = cands + extra
-    # The first match in each basin is guided by the vote's own C − T for it: in a scene with few
-    # common landmarks matching's vote alone can settle on another cell (a wrong pair set, and the
-    # fit then drifts to a wrong φ although the basin was the right one)
-    fits = []
-    for phi0, d0 in starts:
-        got = _fit_at(target, current, phi0, cfg, guide_mm=d0)
-        if got is not None:
-            _merge(fits, got, cfg)
-    if prior is not None:
-        # the turn known from elsewhere: the fits within its reach (3σ₀ plus a vote step) are
-        # fitted again with it (the pairs the scans alone found, the prior joining the fit)
-        reach = 3.0 * prior[1] + cfg.rot_hough_step_deg
-        fits, allowed = [], [f for f in fits if abs(wrap180(f[0] - prior[0])) <= reach]
-        for phi, fit, _pairs in allowed:
-            got = _fit_at(target, current, phi, cfg, guide_mm=fit["d_mm"], prior=prior)
-            if got is not None:
-                _merge(fits, got, cfg)
-    # further rounds match again at each distinct fitted φ, guided by its fitted C − T (matching's
-    # own vote can flip to another cell when φ moves a little); a round that ends worse than the
-    # one before does not replace it
-    for _ in range(cfg.rot_rounds - 1 - (prior is not None)):
-        for phi, fit, _pairs in list(fits):
-            got = _fit_at(target, current, phi, cfg, guide_mm=fit["d_mm"], prior=prior)
-            if got is not None:
-                _merge(fits, got, cfg)
-    n_tried = len(cands)
-    if prior is not None and (not fits or max(f[1]["support"] for f in fits) < cfg.rot_min_pairs):
-        # the scans alone cannot fix a turn within the prior's reach: the prior stands, and
-        # matching at φ₀ decides the pairs
-        return given(*prior)
+        fits = _within_prior(sc, fits, cfg, prior)
+        if not fits or max(f[1]["support"] for f in fits) < cfg.rot_min_pairs:
+            # the scans alone cannot fix a turn within the prior's reach: the prior stands, and
+            # matching at φ₀ decides the pairs
+            return given(*prior)
     if not fits:
-        return Rotation(None, None, False, "too few matched pairs to fix the rotation",
-                        candidates=n_tried)
-    fits.sort(key=lambda f: (-f[1]["support"], f[1]["chi2"]))
-    # Near-ties in support (weak scenes: three or four pairs fit any of several φ) are broken by the
-    # profiles: the tied φ at which the intensity and range profiles correlate clearly best wins.
-    top = fits[0][1]["support"]
-    tied = [f for f in fits if f[1]["support"] >= cfg.rot_ambiguity_ratio * top]
-    evidence = _profile_evidence(target_scan, current_scan)
-    if len(tied) > 1 and evidence is not None:
-        scored = sorted(tied, key=lambda f: -evidence(f[0]))
-        rest = [f for f in scored[1:] if abs(wrap180(f[0] - scored[0][0])) > cfg.rot_distinct_deg]
-        if all(evidence(scored[0][0]) - evidence(f[0]) >= cfg.rot_profile_margin for f in rest):
-            fits = [scored[0]] + [f for f in fits if f is not scored[0]]
-            fits = [fits[0]] + [f for f in fits[1:] if f[1]["support"] < cfg.rot_ambiguity_ratio * top
-                                or abs(wrap180(f[0] - fits[0][0])) <= cfg.rot_distinct_deg]
-    decided = False
-    if pose_ev is not None and len(fits) > 1:
-        score0 = pose_ev(fits[0][0], fits[0][1]["d_mm"])
-        rivals = [(pose_ev(f[0], f[1]["d_mm"]), f) for f in fits[1:]
-                  if f[1]["support"] >= cfg.rot_pose_support * top
-                  and abs(wrap180(f[0] - fits[0][0])) > cfg.rot_distinct_deg]
-        if rivals:
-            best_s, best_f = max(rivals, key=lambda x: x[0])
-            if best_s >= cfg.rot_pose_ratio * score0 + cfg.rot_pose_margin:
-                fits = [best_f] + [f for f in fits if f is not best_f]
-                decided = True
-    phi, fit, pairs = fits[0]
-    alt = next((f for f in fits[1:] if abs(wrap180(f[0] - phi)) > cfg.rot_distinct_deg), None)
+        return unfixed("too few matched pairs to fix the rotation", len(hyps))
+    chosen, alt, figures = _choose(sc, fits, cfg)
+    # the chosen pose matched once more at its fitted pose and fitted to its fixed point
+    final = _fit_at(sc, chosen[0], cfg, guide_mm=chosen[1]["d_mm"], prior=prior, settle=True)
+    if final is None or final[1]["support"] < 0.9 * chosen[1]["support"]:
+        final = _fit_pairs(sc, chosen[0], *chosen[2], cfg, prior=prior, settle=True)
+    return _result(final if final is not None else chosen, alt, figures, cfg, prior, len(hyps))
+
+
+def _result(chosen, alt, figures, cfg, prior, n_tried):
+    """The ``Rotation`` of the chosen fit, or no rotation and the reason: fewer than
+    ``rot_min_pairs`` consistent pairs, or an alternative whose evidence comes within
+    ``rot_margin`` of the chosen's (the better of two weak explanations is no answer)."""
+    phi, fit, (ic, it) = chosen
+    top = fit["support"]
     alt_deg = alt[0] if alt else None
     alt_support = alt[1]["support"] if alt else 0.0
     sigma = math.sqrt(max(float(fit["cov"][0, 0]), 0.0)) * cfg.rot_sigma_scale
-    rot = Rotation(phi_deg=phi, sigma_deg=sigma, fixed=True, support=fit["support"],
-                   alternative_deg=alt_deg, alternative_support=alt_support, candidates=n_tried,
-                   pairs=pairs)
+    keep = fit["weights"] > 0
+    rot = Rotation(phi_deg=phi, sigma_deg=sigma, fixed=True, support=top, alternative_deg=alt_deg,
+                   alternative_support=alt_support, candidates=n_tried, pairs=(ic[keep], it[keep]),
+                   rejected=(ic[~keep], it[~keep], fit["off_mm"][~keep]), evidence=figures)
     if prior is not None and prior[1] <= 0.0:
         rot.phi_deg, rot.sigma_deg = prior[0], 0.0  # held, not fitted
-    if fit["support"] < cfg.rot_min_pairs:
+    margin = figures["evidence"] - figures["alternative_evidence"]
+    if top < cfg.rot_min_pairs:
         rot.fixed = False
-        rot.reason = ("only %.1f consistent matched pair(s): too few to fix the rotation"
-                      % fit["support"])
-    elif not decided and alt is not None and alt_support >= cfg.rot_ambiguity_ratio * top:
+        rot.reason = ("only %.1f consistent matched pair(s): too few to fix the rotation" % top)
+    elif prior is None and alt is not None and margin < cfg.rot_margin:
         rot.fixed = False
-        rot.reason = ("two rotations fit about equally well (%.1f° with %.1f pairs, %.1f° with %.1f):"
-                      " the scans cannot fix the rotation (a symmetric place?)"
-                      % (phi, fit["support"], alt_deg, alt_support))
+        rot.reason = ("two rotations explain the scans about equally well (%.1f° with %.1f consistent"
+                      " pairs, %.1f° with %.1f%s): the scans cannot fix the rotation (too few"
+                      " landmarks in common, or a symmetric place)"
+                      % (phi, top, alt_deg, alt_support,
+                         "" if "pose_agreement" not in figures else
+                         "; %.0f %% and %.0f %% of the range profiles agree"
+                         % (100 * figures["pose_agreement"],
+                            100 * (figures["alternative_pose_agreement"] or 0.0))))
     if not rot.fixed:
         rot.phi_deg = rot.sigma_deg = None
-        rot.pairs = None
+        rot.pairs = rot.rejected = None
     return rot
