@@ -22,7 +22,7 @@ from omnihoming.errors import BadInput, DeviceError
 from omnihoming.link import FINGERPRINT, codec, encode_frame
 from omnihoming.link.ports import first_contact
 from omnihoming.link.session import Device, _runs, set_crc
-from omnihoming.rig.connect import open_device
+from omnihoming.rig import connect
 from omnihoming.rig.image import FACTORY_STAMP, image_sources
 from omnihoming.rig.virtual import VirtualBoard, parse_heap, parse_pose
 from omnihoming.scanfile import Feature, Scan, extract_features, load_scan, save_scan
@@ -151,7 +151,8 @@ def test_a_board_that_cannot_boot_says_why():
     # the firmware's own error, as bad input (the heap given cannot hold it), without waiting out
     # the boot time
     with pytest.raises(BadInput, match="firmware did not start: MemoryError.*--heap 16K is too small"):
-        open_device(None, boot_s=30.0, heap="16K")
+        with connect.board("virtual", boot_s=30.0, heap="16K"):
+            pass
 
 
 def test_scan_with_a_128k_heap():

@@ -11,7 +11,7 @@ from omnihoming.errors import BadInput, HomingError
 from omnihoming.homing import DEFAULT_MODE, DRIVE_TIMEOUT_S, CommandMover, PromptMover, VirtualMover
 from omnihoming.method.solve import MODES
 from omnihoming.places import PlaceLibrary
-from omnihoming.rig.connect import open_device
+from omnihoming.rig import connect
 from omnihoming.rig.virtual import parse_pose
 from omnihoming.scanfile import parse_scan, save_scan
 
@@ -158,26 +158,13 @@ def say(msg):
     print("homing: %s" % msg, file=sys.stderr)
 
 
-def open_board(args):
-    """(device, board) for the command: the --port board, or a fresh virtual board.
-
-    ``--world``/``--pose`` describe a fresh virtual board, so they are refused when the command
-    would otherwise use a given board (``--port DEV`` or ``$HOMING_PORT``); ``--port virtual``
-    takes them."""
-    kw = {}
-    if getattr(args, "world", None):
-        kw["world"] = args.world
-    if getattr(args, "pose", None):
-        kw["pose_mm"] = args.pose
-    given = " and ".join(o for o, k in (("--world", "world"), ("--pose", "pose_mm")) if k in kw)
-    env = os.environ.get("HOMING_PORT")
-    if kw and args.port not in (None, "virtual"):
-        raise BadInput("%s start a fresh virtual board, but --port names %s: move that board with "
-                       "'homing pose --set X,Y', or give --port virtual" % (given, args.port))
-    if kw and args.port is None and env and env != "virtual":
-        raise BadInput("%s start a fresh virtual board, but $HOMING_PORT names %s: move that board "
-                       "with 'homing pose --set X,Y', or give --port virtual" % (given, env))
-    return open_device(args.port if args.port != "virtual" or not kw else None, **kw)
+def board(args, session=True):
+    """The board the command means, as a context manager (``rig.connect.board``): ``--port``,
+    ``$HOMING_PORT``, the board plugged in, else a fresh virtual board of ``--world``/``--pose``
+    (refused when ``--port DEV`` or ``$HOMING_PORT`` names a board); yields a ``connect.Board``
+    (``.device``: the session, ``.port``: the device path)."""
+    return connect.board(getattr(args, "port", None), world=getattr(args, "world", None),
+                         pose_mm=getattr(args, "pose", None), session=session, say=say)
 
 
 def library(args, create=True):

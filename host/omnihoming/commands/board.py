@@ -6,8 +6,8 @@ import threading
 
 from omnihoming.commands import _common
 from omnihoming.errors import EXIT_INTERRUPTED
-from omnihoming.link.ports import first_contact
-from omnihoming.rig.virtual import VirtualBoard, parse_heap
+from omnihoming.rig import connect
+from omnihoming.rig.virtual import parse_heap
 
 
 def add_arguments(p):
@@ -34,11 +34,9 @@ def add_arguments(p):
 def run(args):
     if args.heap:
         parse_heap(args.heap)  # refuse a bad size before anything starts
-    board = VirtualBoard(board_dir=args.dir, world=args.world,
-                         pose_mm=args.pose,
-                         replay=args.replay, heap=args.heap, realtime=args.realtime,
-                         seed=args.seed, factory_reset=args.factory_reset,
-                         **({"firmware_dir": args.firmware} if args.firmware else {}))
+    options = dict(board_dir=args.dir, replay=args.replay, heap=args.heap, realtime=args.realtime,
+                   seed=args.seed, factory_reset=args.factory_reset,
+                   **({"firmware_dir": args.firmware} if args.firmware else {}))
     done = threading.Event()
 
     def _on_signal(_signum, _frame):
@@ -49,20 +47,18 @@ def run(args):
     signals = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
     previous = {s: signal.signal(s, _on_signal) for s in signals}
     try:
-        device = board.start()
         # The path is printed only once the firmware answers: a board that cannot start says why
         # and exits instead.
-        dev = first_contact(device, failed=board.startup_failure)
-        dev.close()
-        if done.is_set():
-            return EXIT_INTERRUPTED
-        print(device, flush=True)
-        print("homing: board: serving on %s (board directory %s; Ctrl-C to stop)"
-              % (device, board.board_dir), file=sys.stderr, flush=True)
-        while not done.wait(0.5):
-            pass
+        with connect.board("virtual", world=args.world, pose_mm=args.pose, session=False,
+                           **options) as b:
+            if done.is_set():
+                return EXIT_INTERRUPTED
+            print(b.port, flush=True)
+            print("homing: board: serving on %s (board directory %s; Ctrl-C to stop)"
+                  % (b.port, b.virtual.board_dir), file=sys.stderr, flush=True)
+            while not done.wait(0.5):
+                pass
     finally:
-        board.stop()
         for s, handler in previous.items():
             signal.signal(s, handler)
     return 0

@@ -3,15 +3,13 @@
 import json
 import sys
 
-from omnihoming.link.ports import default_port
+from omnihoming.commands import _common
 from omnihoming.rig.flash import flash
-from omnihoming.rig.virtual import VirtualBoard
 
 
 def add_arguments(p):
-    p.add_argument("--port", metavar="DEV",
-                   help="the board's serial device (default: $HOMING_PORT, else the one MicroPython board "
-                        "plugged in, else a fresh virtual board, flashed and stopped)")
+    _common.add_port(p)
+    _common.add_virtual_start(p)
     p.add_argument("--board", choices=("virtual", "rp2040"),
                    help="board kind, when the board cannot say (it runs only MicroPython's REPL)")
     p.add_argument("--json", action="store_true", help="print the flash report as JSON")
@@ -21,21 +19,11 @@ def run(args):
     def say(msg):
         print("flash: %s" % msg, file=sys.stderr)
 
-    board = None
-    port = args.port
-    if port is None:
-        port = default_port()  # $HOMING_PORT, else the one board plugged in
-    if port == "virtual":
-        port = None
-    if port is None:
-        board = VirtualBoard()
-        port = board.start()
-        say("no --port: flashing a fresh virtual board on %s" % port)
-    try:
+    # the board is not opened for the link: flash reaches it however it is (the firmware, its
+    # REPL, another build's link)
+    with _common.board(args, session=False) as b:
+        port = b.port
         report = flash(port, board=args.board, say=say)
-    finally:
-        if board is not None:
-            board.stop()
     if args.json:
         print(json.dumps(report.as_dict(), sort_keys=True))
     else:

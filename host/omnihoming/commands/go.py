@@ -14,7 +14,6 @@ from omnihoming.errors import EXIT_NOT_ARRIVED
 from omnihoming.homing import home_to
 from omnihoming.locate import require_near
 from omnihoming.report import homing_run
-from omnihoming.rig.connect import close_device
 
 
 def add_arguments(p):
@@ -29,19 +28,16 @@ def run(args):
     with _common.library(args, create=False) as lib:
         target = _common.target_scan(lib, args.name)
     drive = _common.drive_mover(args)  # a bad --drive template is refused before any scan
-    dev, board = _common.open_board(args)
-    try:
-        first = take_scan(dev)[0]
+    with _common.board(args) as b:
+        first = take_scan(b.device)[0]
         with _common.library(args, create=False) as lib:
             start = require_near(lib, first, args.name)
         if start["near"] is None:
             _common.say("no recorded place is recognised as near (%s): trying anyway"
                         % start["reason"])
-        result = home_to(dev, args.name, target, _common.mover_for(args, dev, drive),
+        result = home_to(b.device, args.name, target, _common.mover_for(args, b.device, drive),
                          first_scan=first,
                          tolerance_mm=args.tolerance, max_steps=args.max_steps, mode=args.mode,
                          say=_common.say)
-    finally:
-        close_device(dev, board)
     homing_run(result, args.json)
     return 0 if result.arrived else EXIT_NOT_ARRIVED

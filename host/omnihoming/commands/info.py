@@ -2,11 +2,11 @@
 
 from omnihoming.commands import _common
 from omnihoming.link.schema import Status
-from omnihoming.rig.connect import close_device, open_device
 
 
 def add_arguments(p):
     _common.add_port(p)
+    _common.add_virtual_start(p)
     p.add_argument("--json", action="store_true", help="print one JSON object")
 
 
@@ -23,12 +23,9 @@ def describe(info):
 def run(args):
     import json
 
-    dev, board = open_device(args.port)
-    try:
-        info = describe(dev.info)
-        info["port"] = dev.port_name  # --port, $HOMING_PORT, the plugged board or a fresh one
-    finally:
-        close_device(dev, board)
+    with _common.board(args) as b:
+        info = describe(b.device.info)
+        info["port"] = b.port  # --port, $HOMING_PORT, the plugged board or a fresh one
     if args.json:
         print(json.dumps(info, sort_keys=True))
         return 0

@@ -10,7 +10,6 @@ from omnihoming.acquire import take_scan
 from omnihoming.commands import _common
 from omnihoming.locate import DEFAULT_TOP, locate
 from omnihoming.report import turn_words
-from omnihoming.rig.connect import close_device
 from omnihoming.scanfile import load_scan
 
 
@@ -29,11 +28,8 @@ def current_scan(args):
     if args.scan:
         _common.refuse_board_options(args, "reads a file")
         return load_scan(args.scan)
-    dev, board = _common.open_board(args)
-    try:
-        scan, _stats = take_scan(dev, raw=True)
-    finally:
-        close_device(dev, board)
+    with _common.board(args) as b:
+        scan, _stats = take_scan(b.device, raw=True)
     return scan
 
 

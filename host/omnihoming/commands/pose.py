@@ -7,11 +7,11 @@ obstacle or outside the room is refused (exit 2) and the robot stays where it wa
 
 from omnihoming.commands import _common
 from omnihoming.errors import BadInput
-from omnihoming.rig.connect import close_device
 
 
 def add_arguments(p):
     _common.add_port(p)
+    _common.add_virtual_start(p)
     p.add_argument("--set", metavar="X,Y[,HEADING]", type=_common.pose("--set"),
                    help="move the virtual robot to X,Y (mm), facing HEADING (degrees ccw) first")
     p.add_argument("--json", action="store_true",
@@ -22,12 +22,11 @@ def run(args):
     import json
 
     target = args.set
-    dev, board = _common.open_board(args)
-    if board is not None and target is not None:
-        _common.say("warning: no --port or $HOMING_PORT: this moves a fresh virtual board that "
-                    "stops when the command ends; start one with 'homing board' and give its "
-                    "device path")
-    try:
+    with _common.board(args) as b:
+        dev = b.device
+        if b.virtual is not None and target is not None:
+            _common.say("warning: this moves a fresh virtual board that stops when the command "
+                        "ends; start one with 'homing board' and give its device path")
         if dev.info.get("board") != "virtual":
             raise BadInput("%s is a %s board: only a virtual board has a settable pose"
                            % (dev.port_name, dev.info.get("board")))
@@ -39,8 +38,6 @@ def run(args):
                 raise BadInput("--set %s: the robot would be inside an obstacle or outside the "
                                "room; it stays at %d,%d" % (",".join("%g" % v for v in args.set if v is not None),
                                               pose[0], pose[1]))
-    finally:
-        close_device(dev, board)
     x_mm, y_mm, heading_deg = pose
     if args.json:
         print(json.dumps({"x_mm": x_mm, "y_mm": y_mm, "heading_deg": heading_deg}))

@@ -11,7 +11,6 @@ from omnihoming.acquire import take_scan
 from omnihoming.commands import _common
 from omnihoming.errors import BadInput, HomingError
 from omnihoming.places import check_name
-from omnihoming.rig.connect import close_device
 from omnihoming.scanfile import load_scan, scan_to_doc
 
 
@@ -79,12 +78,9 @@ def run(args):
         if not args.replace:
             lib.check_new(args.name)  # refused before a scan is spent on it
         lib.check_writable()  # so is a library this process cannot write
-        dev, board = _common.open_board(args)
-        try:
+        with _common.board(args) as b:
             # Raw profiles too: the place keeps what the board saw, for plots and re-extraction.
-            scan, stats = take_scan(dev, raw=True)
-        finally:
-            close_device(dev, board)
+            scan, stats = take_scan(b.device, raw=True)
         try:
             place = lib.put(args.name, scan_to_doc(scan), note=args.note, replace=args.replace)
         except HomingError as exc:  # the library failed after the scan: keep the scan

@@ -10,7 +10,6 @@ from omnihoming.errors import EXIT_NOT_ARRIVED
 from omnihoming.homing import home_to
 from omnihoming.locate import require_near
 from omnihoming.report import homing_run
-from omnihoming.rig.connect import close_device
 
 
 def add_arguments(p):
@@ -27,9 +26,9 @@ def run(args):
     with _common.library(args, create=False) as lib:
         targets = [(name, _common.target_scan(lib, name)) for name in args.names]
     drive = _common.drive_mover(args)  # a bad --drive template is refused before any scan
-    dev, board = _common.open_board(args)
     legs = []
-    try:
+    with _common.board(args) as b:
+        dev = b.device
         first = take_scan(dev)[0]
         with _common.library(args, create=False) as lib:
             start = require_near(lib, first, args.names[0])
@@ -46,8 +45,6 @@ def run(args):
                 homing_run(leg, False)
             if not leg.arrived:
                 break
-    finally:
-        close_device(dev, board)
     arrived = len(legs) == len(targets) and all(leg.arrived for leg in legs)
     if args.json:
         print(json.dumps({"arrived": arrived, "legs": [leg.as_dict() for leg in legs]}, sort_keys=True))

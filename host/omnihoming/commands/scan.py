@@ -7,12 +7,12 @@ on stdout. Progress goes to stderr.
 
 from omnihoming.acquire import take_scan
 from omnihoming.commands import _common
-from omnihoming.rig.connect import close_device, open_device
 from omnihoming.scanfile import check_output, save_scan
 
 
 def add_arguments(p):
     _common.add_port(p)
+    _common.add_virtual_start(p)
     p.add_argument("-o", "--output", metavar="FILE", required=True, help="omniscan/1 file to write")
     p.add_argument("--raw", action="store_true", help="also store the raw intensity and range profiles")
     p.add_argument("--json", action="store_true", help="print the board's scan statistics as JSON")
@@ -44,11 +44,8 @@ def run(args):
 
     check_output(args.output, "-o")  # a path that cannot be written wastes no scan
     sonar_step_ddeg = args.sonar_step or 0  # 0: the board's own step
-    dev, board = open_device(args.port)
-    try:
-        scan, stats = take_scan(dev, raw=args.raw, sonar_step_ddeg=sonar_step_ddeg)
-    finally:
-        close_device(dev, board)
+    with _common.board(args) as b:
+        scan, stats = take_scan(b.device, raw=args.raw, sonar_step_ddeg=sonar_step_ddeg)
     save_scan(args.output, scan, "-o")
     if args.json:
         print(json.dumps(stats, sort_keys=True))

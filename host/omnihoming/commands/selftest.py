@@ -10,20 +10,18 @@ no check failed (warnings are fine), 1 when one did or the board could not be re
 """
 
 import json
-import sys
 
+from omnihoming.commands import _common
 from omnihoming.errors import DeviceError
-from omnihoming.link.ports import first_contact
 from omnihoming.link.session import Device
 from omnihoming.rig.flash import RESET_CODE, mpremote
-from omnihoming.rig.virtual import VirtualBoard
 
 _PREFIX = "SELFTEST "
 
 
 def add_arguments(p):
-    p.add_argument("--port", metavar="DEV",
-                   help="the board's serial device (default: a fresh virtual board)")
+    _common.add_port(p)
+    _common.add_virtual_start(p)
     p.add_argument("--json", action="store_true", help="print the report as one JSON object")
 
 
@@ -57,19 +55,9 @@ def format_report(r):
 
 
 def run(args):
-    board = None
-    port = args.port
-    if port is None:
-        board = VirtualBoard()
-        port = board.start()
-        print("selftest: no --port: a fresh virtual board on %s" % port, file=sys.stderr)
-    try:
-        if board is not None:
-            first_contact(port).close()  # wait for it to boot
-        report = board_report(port)
-    finally:
-        if board is not None:
-            board.stop()
+    # no session held: the self-test reaches the board's REPL (a fresh virtual board is booted)
+    with _common.board(args, session=False) as b:
+        report = board_report(b.port)
     if args.json:
         print(json.dumps(report, sort_keys=True))
     else:

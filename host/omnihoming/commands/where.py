@@ -5,7 +5,6 @@ from omnihoming.commands import _common
 from omnihoming.homing import errors_for
 from omnihoming.method.solve import solve
 from omnihoming.report import home_words
-from omnihoming.rig.connect import close_device
 
 
 def add_arguments(p):
@@ -21,11 +20,8 @@ def run(args):
 
     with _common.library(args, create=False) as lib:
         target = _common.target_scan(lib, args.name)
-    dev, board = _common.open_board(args)
-    try:
-        current, _stats = take_scan(dev)
-    finally:
-        close_device(dev, board)
+    with _common.board(args) as b:
+        current, _stats = take_scan(b.device)
     sol = solve(target, current, mode=args.mode)
     errors = errors_for(sol, target, current)
     if args.json:
