@@ -21,8 +21,8 @@ from omnihoming.acquire import take_scan
 from omnihoming.rig.virtual import VirtualBoard, default_world
 from omnihoming.link.session import Device
 from omnihoming.homing import MIN_PAIRS_USED
-from omnihoming.method.geometry import errors_vs_places
 from omnihoming.method.solve import solve
+from omnihoming.report import truth_errors
 
 
 def draw(draws=300, seed=5, mode="robust"):
@@ -43,7 +43,7 @@ def draw(draws=300, seed=5, mode="robust"):
                 sol = solve(target, cur, mode=mode, details=False)
                 (xc, yc) = cur.true_position_mm()
                 truth = math.dist((xc, yc), (tx, ty))
-                e = errors_vs_places(sol.l_mm, sol.alpha_deg, (tx, ty), (xc, yc)) if sol.answerable else None
+                e = truth_errors(sol, target, cur)
                 u = sol.uncertainty
                 rows.append({"d_mm": truth, "answerable": sol.answerable, "l_mm": sol.l_mm,
                              "err_mm": None if e is None else e[0], "used": u["pairs_used"],

@@ -30,8 +30,9 @@ from dataclasses import dataclass, field
 
 from omnihoming.acquire import take_scan
 from omnihoming.errors import BadInput, DriveError
-from omnihoming.method.geometry import errors_vs_places, wrap180
+from omnihoming.method.geometry import wrap180
 from omnihoming.method.solve import solve
+from omnihoming.report import scan_truth
 
 #: The solver mode for homing: ``robust`` (fuzzy pairs fused as vectors, outliers down-weighted)
 #: rather than the paper's ``fuzzy``. The paper's distance l̃ has a support that starts at 0 near a
@@ -76,6 +77,7 @@ class Step:
     bumped: bool = False
     pose: tuple | None = None  # the true (x_mm, y_mm, heading_deg) before the move (virtual board)
     true_error_mm: float | None = None  # |place - pose| (virtual board)
+    true_alpha_deg: float | None = None  # the true α, in the target scan's frame (virtual board)
 
     @property
     def pose_mm(self):
@@ -89,6 +91,7 @@ class Step:
         if self.pose is not None:
             out["pose"] = _pose_dict(self.pose)
             out["true_distance_mm"] = _r(self.true_error_mm)
+            out["true_alpha_deg"] = _r(self.true_alpha_deg)
         return out
 
 
@@ -311,14 +314,16 @@ def home_to(dev, name, target_scan, mover, tolerance_mm=20.0, max_steps=8, mode=
     for i in range(1, max_steps + 1):
         current = first_scan if i == 1 and first_scan is not None else take_scan(dev)[0]
         sol = solve(target_scan, current, mode=mode, details=False)
-        pose = _true_pose(current)
-        truth = math.dist(pose[:2], target_xy) if pose and target_xy else None
+        pose = current.true_pose()
+        true_vector = scan_truth(target_scan, current)  # in the target scan's frame, as sol's
+        truth = None if true_vector is None else true_vector[0]
         # the direction home in the current scan's frame (α + 180° − φ); φ is the rotation of the
         # current frame against the target's (None only when there is no answer)
         rotation = sol.rotation_deg
         step = Step(step=i, answerable=sol.answerable, l_mm=sol.l_mm, alpha_deg=sol.alpha_deg,
                     home_heading_deg=sol.home_heading_deg, uncertainty=dict(sol.uncertainty),
-                    rotation_deg=rotation, pose=pose, true_error_mm=truth)
+                    rotation_deg=rotation, pose=pose, true_error_mm=truth,
+                    true_alpha_deg=None if true_vector is None else true_vector[1])
         steps.append(step)
         truth_text = "" if truth is None else " (truth: %.0f mm)" % truth
         if not sol.answerable:
@@ -352,15 +357,6 @@ def home_to(dev, name, target_scan, mover, tolerance_mm=20.0, max_steps=8, mode=
     return _finish(dev, name, False, "step limit (%d) reached" % max_steps, steps, target_xy)
 
 
-def _true_pose(scan):
-    """(x_mm, y_mm, heading_deg) from a virtual board's scan (``meta.pose``), else None."""
-    xy = scan.true_position_mm()
-    if xy is None:
-        return None
-    heading = scan.meta["pose"].get("heading_deg")
-    return xy + (float(heading) if isinstance(heading, (int, float)) else 0.0,)
-
-
 def _finish(dev, name, arrived, reason, steps, target_xy, lost=False):
     run = HomingRun(place=name, arrived=arrived, reason=reason, steps=steps, lost=lost)
     if dev.info.get("board") == "virtual":
@@ -368,11 +364,3 @@ def _finish(dev, name, arrived, reason, steps, target_xy, lost=False):
         if target_xy is not None:
             run.final_true_distance_mm = math.dist(run.final_pose[:2], target_xy)
     return run
-
-
-def errors_for(solution, target_scan, current_scan):
-    """(distance error mm, bearing error deg) against the scans' true poses, or None."""
-    if not solution.answerable:
-        return None
-    return errors_vs_places(solution.l_mm, solution.alpha_deg, target_scan.true_position_mm(),
-                            current_scan.true_position_mm())

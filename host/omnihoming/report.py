@@ -5,27 +5,61 @@ demo), the answer in words a person can act on (``home_words``: "turn 35° left,
 import json
 import math
 
-from omnihoming.method.geometry import truth_from_places, wrap180
+from omnihoming.method.geometry import polar_to_xy, truth_from_places, wrap180
 from omnihoming.method.solve import PAPER_MODES, as_arrays, estimate_rotation, solve
 
 
 def scan_truth(target, current):
-    """The true homing vector (l_mm, α_deg) between two scans that carry their pose, or None."""
-    return truth_from_places(target.true_position_mm(), current.true_position_mm())
+    """The true homing vector (l_mm, α_deg in [0, 360)) from the target scan's place to the current
+    one's, **in the target scan's frame** (α measured like the target's θ, from its index mark), as
+    the solver answers it; None unless both scans carry their pose; α is None when the places are
+    one.
+
+    The poses (``meta.pose``) are in the world: the vector's world bearing less the target's
+    heading (the world bearing of its index mark) is its bearing in the target scan's frame. Every
+    comparison of an answer with the truth goes through here (``truth_errors``)."""
+    tp, cp = target.true_pose(), current.true_pose()
+    if tp is None or cp is None:
+        return None
+    l_mm, world_alpha = truth_from_places(tp[:2], cp[:2])
+    return l_mm, (world_alpha - tp[2]) % 360.0 if l_mm > 0 else None  # one place: no bearing
+
+
+def truth_errors(solution, target, current):
+    """(position error mm, signed bearing error degrees in [−180, 180)) of a solution against the
+    scans' true poses (``scan_truth``, the target scan's frame), or None when either scan carries
+    no pose or the solution has no answer. Without a bearing (an answer "here", or one true
+    place) the position error is the distance's, the bearing error None."""
+    truth = scan_truth(target, current)
+    if truth is None or not solution.answerable:
+        return None
+    if solution.alpha_deg is None or truth[1] is None:
+        return abs(solution.l_mm - truth[0]), None
+    x, y = polar_to_xy(solution.l_mm, solution.alpha_deg)
+    tx, ty = polar_to_xy(*truth)
+    return math.hypot(x - tx, y - ty), wrap180(solution.alpha_deg - truth[1])
+
+
+def world_bearing(scan, theta_deg):
+    """A bearing in ``scan``'s frame as a world bearing (its true heading added; the inverse of
+    ``scan_truth``'s turn), for drawing answers on the world map; θ as is without a pose."""
+    pose = scan.true_pose()
+    return (theta_deg + (pose[2] if pose else 0.0)) % 360.0
 
 
 def scan_true_rotation(target, current):
     """φ = h_c − h_t from two scans' recorded headings (``meta.pose.heading_deg``, 0 when a pose
     has none: simulation), or None when either scan carries no pose."""
-    def heading(scan):
-        pose = scan.meta.get("pose") if isinstance(scan.meta, dict) else None
-        h = pose.get("heading_deg", 0.0) if isinstance(pose, dict) else None
-        return float(h) if isinstance(h, (int, float)) and math.isfinite(h) else None
-
-    if target.true_position_mm() is None or current.true_position_mm() is None:
+    tp, cp = target.true_pose(), current.true_pose()
+    if tp is None or cp is None:
         return None
-    ht, hc = heading(target), heading(current)
-    return None if ht is None or hc is None else (hc - ht) % 360.0
+    return (cp[2] - tp[2]) % 360.0
+
+
+def shown_deg(angle_deg, decimals=1):
+    """An angle in [0, 360) as printed with ``decimals``: rounded, then folded, so 359.97 shows as
+    0.0 and never as 360.0 (the convention of every bearing the commands print)."""
+    return round(float(angle_deg), decimals) % 360.0
 
 
 def turn_words(turn_deg):
@@ -44,8 +78,10 @@ def home_words(solution):
     if not solution.answerable:
         return "no answer: %s" % solution.reason
     if solution.here:
-        return "here: within %.0f mm of the place (too close to give a direction)" % max(
-            solution.l_mm, 2.0 * (solution.uncertainty.get("l_sigma_mm") or 0.0))
+        within = max(solution.l_mm, 2.0 * (solution.uncertainty.get("l_sigma_mm") or 0.0))
+        if within < 0.5:
+            return "here: the scans are alike (no direction to give)"
+        return "here: within %.0f mm of the place (too close to give a direction)" % within
     turn = turn_words(solution.home_heading_deg)
     drive = "drive %.0f mm" % solution.l_mm
     return drive if turn == "no turn" else "%s, then %s" % (turn, drive)
@@ -80,7 +116,7 @@ def paper_table(target, current, out, rotation=None):
         if truth:
             s += " (%+6.1f)" % ((truth[0] - l_mm) / 10.0)
         s += " %6.1f°" % a_deg if a_deg is not None else "      -"
-        if truth and a_deg is not None:
+        if truth and a_deg is not None and truth[1] is not None:
             s += " (%+5.1f°)" % wrap180(a_deg - truth[1])
         return "%-*s" % (width, s)
 
@@ -103,7 +139,8 @@ def paper_table(target, current, out, rotation=None):
     print("%-11s%s  (beyond the paper: robust vector fusion)" % ("robust", cell(r.l_mm, r.alpha_deg)),
           file=out)
     if truth:
-        print("truth     %7.1f cm %6.1f°" % (truth[0] / 10.0, truth[1]), file=out)
+        print("truth     %7.1f cm %s" % (truth[0] / 10.0, "      -" if truth[1] is None
+                                             else "%6.1f°" % truth[1]), file=out)
     for m in PAPER_MODES + ("robust",):
         print("%-10s %s" % (m + ":", home_words(sols[m])), file=out)
     return 0

@@ -84,9 +84,17 @@ class Scan:
 
     def true_position_mm(self):
         """(x_mm, y_mm) from ``meta.pose`` when the file carries a true pose (simulation), else None."""
+        pose = self.true_pose()
+        return None if pose is None else pose[:2]
+
+    def true_pose(self):
+        """(x_mm, y_mm, heading_deg) from ``meta.pose`` when the file carries a true pose
+        (simulation), else None. The heading is the world bearing of the scanner's index mark (ccw),
+        0 when the pose has none; so a bearing θ in this scan is θ + heading in the world."""
         pose = self.meta.get("pose") if isinstance(self.meta, dict) else None
         if isinstance(pose, dict) and _is_number(pose.get("x_mm")) and _is_number(pose.get("y_mm")):
-            return float(pose["x_mm"]), float(pose["y_mm"])
+            h = pose.get("heading_deg", 0.0)
+            return float(pose["x_mm"]), float(pose["y_mm"]), float(h) % 360.0 if _is_number(h) else 0.0
         return None
 
 

@@ -9,7 +9,7 @@ import json
 from omnihoming.acquire import take_scan
 from omnihoming.commands import _common
 from omnihoming.locate import DEFAULT_TOP, locate
-from omnihoming.report import turn_words
+from omnihoming.report import shown_deg, turn_words
 from omnihoming.rig.connect import close_device
 from omnihoming.scanfile import load_scan
 
@@ -63,11 +63,14 @@ def run(args):
         for c in answer["candidates"]:
             print("%-24s %7.3f %7d %9s %9s %9s" % (
                 c["name"], c["score"], c["support"], _f(c["l_mm"], "%.0f"),
-                _f(c["rotation_deg"], "%.1f"), _f(c["home_heading_deg"], "%.1f")))
+                _f(c["rotation_deg"]), _f(c["home_heading_deg"])))
     print("%s (%d places searched in %.0f ms)" % (sentence(answer), answer["searched"],
                                                   answer["locate_ms"]))
     return 0
 
 
-def _f(v, fmt):
-    return "-" if v is None else fmt % v
+def _f(v, fmt=None):
+    """A value for the table: "-" when missing; an angle (no ``fmt``) as ``shown_deg`` prints it."""
+    if v is None:
+        return "-"
+    return "%.1f" % shown_deg(v) if fmt is None else fmt % v

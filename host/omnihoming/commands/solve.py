@@ -16,7 +16,7 @@ import sys
 
 from omnihoming.commands._common import known_rotation
 from omnihoming.method.solve import MODES, estimate_rotation, solve
-from omnihoming.report import home_words, paper_table, scan_true_rotation, scan_truth
+from omnihoming.report import home_words, paper_table, scan_true_rotation, scan_truth, shown_deg
 from omnihoming.scanfile import load_scan
 
 
@@ -52,7 +52,8 @@ def run(args):
         truth = scan_truth(target, current)
         doc["in_words"] = home_words(sol)
         if truth is not None:
-            doc["truth"] = {"l_mm": round(truth[0], 4), "alpha_deg": round(truth[1], 4)}
+            doc["truth"] = {"l_mm": round(truth[0], 4),
+                            "alpha_deg": None if truth[1] is None else round(truth[1], 4)}
             true_rot = scan_true_rotation(target, current)
             if true_rot is not None:
                 doc["truth"]["rotation_deg"] = round(true_rot, 4)
@@ -64,16 +65,18 @@ def run(args):
               % (sol.reason, sol.uncertainty["pairs_matched"], sol.n_current, sol.n_target), file=out)
         return 0
     u = sol.uncertainty
+    sigma = "" if u["l_sigma_mm"] is None else " ± %.1f" % u["l_sigma_mm"]
     if sol.here:
-        print("mode %s: here, l = %.1f mm ± %s: the places coincide within the uncertainty, no bearing"
+        print("mode %s: here, l = %.1f mm%s: the places coincide within the uncertainty, no bearing"
               "  (rotation %.2f° ± %.2f°, %d pairs)"
-              % (sol.mode, sol.l_mm, _fmt(u["l_sigma_mm"], "%.1f"), sol.rotation_deg,
-                 sol.rotation.sigma_deg, u["pairs_matched"]), file=out)
+              % (sol.mode, sol.l_mm, sigma, shown_deg(sol.rotation_deg, 2), sol.rotation.sigma_deg,
+                 u["pairs_matched"]), file=out)
         return 0
-    print("mode %s: l = %.1f mm ± %s, α = %.2f° ± %s, rotation %.2f° ± %.2f°, home heading %.2f°"
+    print("mode %s: l = %.1f mm%s, α = %.2f° ± %s, rotation %.2f° ± %.2f°, home heading %.2f°"
           "  (%d pairs)"
-          % (sol.mode, sol.l_mm, _fmt(u["l_sigma_mm"], "%.1f"), sol.alpha_deg,
-             _fmt(u["alpha_sigma_deg"], "%.2f"), sol.rotation_deg, sol.rotation.sigma_deg,
-             sol.home_heading_deg, u["pairs_matched"]), file=out)
+          % (sol.mode, sol.l_mm, sigma, shown_deg(sol.alpha_deg, 2),
+             _fmt(u["alpha_sigma_deg"], "%.2f"), shown_deg(sol.rotation_deg, 2),
+             sol.rotation.sigma_deg, shown_deg(sol.home_heading_deg, 2), u["pairs_matched"]),
+          file=out)
     print(home_words(sol), file=out)
     return 0

@@ -2,9 +2,8 @@
 
 from omnihoming.acquire import take_scan
 from omnihoming.commands import _common
-from omnihoming.homing import errors_for
 from omnihoming.method.solve import solve
-from omnihoming.report import home_words
+from omnihoming.report import home_words, shown_deg, truth_errors
 from omnihoming.rig.connect import close_device
 
 
@@ -27,12 +26,13 @@ def run(args):
     finally:
         close_device(dev, board)
     sol = solve(target, current, mode=args.mode)
-    errors = errors_for(sol, target, current)
+    errors = truth_errors(sol, target, current)
     if args.json:
         out = sol.to_json()
         out["place"] = args.name
         if errors is not None:
-            out["true_error"] = {"distance_mm": round(errors[0], 2), "bearing_deg": round(errors[1], 3)}
+            out["true_error"] = {"distance_mm": round(errors[0], 2),
+                                 "bearing_deg": None if errors[1] is None else round(errors[1], 3)}
         print(json.dumps(out, sort_keys=True))
         return 0
     if not sol.answerable:
@@ -43,12 +43,14 @@ def run(args):
         print("%s: %s" % (args.name, home_words(sol)))
         return 0
     print("%s is %.0f mm away; here is at %.1f deg from it (in its frame); the robot is turned"
-          " %.1f deg from it: head %.1f deg to return" % (args.name, sol.l_mm, sol.alpha_deg,
-                                                         sol.rotation_deg, sol.home_heading_deg))
+          " %.1f deg from it: head %.1f deg to return" % (
+              args.name, sol.l_mm, shown_deg(sol.alpha_deg), shown_deg(sol.rotation_deg),
+              shown_deg(sol.home_heading_deg)))
     print("  %s" % home_words(sol))
     if unc.get("l_sigma_mm") is not None:
         print("  uncertainty: +-%.0f mm, +-%.1f deg (%d pairs)"
               % (unc["l_sigma_mm"], unc.get("alpha_sigma_deg") or 0.0, unc.get("pairs_used", 0)))
     if errors is not None:
-        print("  against the virtual truth: %.1f mm off, %.2f deg off" % errors)
+        print("  against the virtual truth: %.1f mm off, %s deg off"
+              % (errors[0], "-" if errors[1] is None else "%.2f" % errors[1]))
     return 0

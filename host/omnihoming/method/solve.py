@@ -43,7 +43,8 @@ class PairResult:
     weight: float
     inputs: dict  # r_t, r_c, theta_t, theta_c: [m, a, b] (mm, degrees)
     l_cuts: list  # [[level, lo, hi], ...]
-    alpha_cuts: list  # [[level, lo, hi], ...] unwrapped around the core; omitted levels undefined
+    alpha_cuts: list  # [[level, lo, hi], ...] unwrapped around the core, whose middle is in [0, 360)
+    #                   like alpha_deg (so lo may be below 0, hi above 360); omitted levels undefined
 
     def to_json(self):
         return {
@@ -51,6 +52,18 @@ class PairResult:
             "alpha_deg": _r(self.alpha_deg), "weight": _r(self.weight), "inputs": self.inputs,
             "l_cuts": self.l_cuts, "alpha_cuts": self.alpha_cuts,
         }
+
+
+def _alpha_cut_list(levels, lo, hi, defined):
+    """A pair's α-cuts as ``[[level, lo, hi], ...]`` (defined levels only), unwrapped around the
+    core and shifted by whole turns so that the core's middle lies in [0°, 360°), the range of
+    every bearing the solver reports."""
+    qs = [q for q in range(len(levels)) if defined[q]]
+    if not qs:
+        return []
+    top = max(qs, key=lambda q: levels[q])
+    shift = 360.0 * math.floor((lo[top] + hi[top]) / 2.0 / 360.0)
+    return [[_r(levels[q]), _r(lo[q] - shift), _r(hi[q] - shift)] for q in qs]
 
 
 @dataclass
@@ -272,8 +285,7 @@ def fuse(prep, l_pair, a_pair, l_sig, a_sig, cuts, details=True):
                 a_c = [] if not np.isfinite(a_pair[k]) else [[1.0, _r(a_pair[k]), _r(a_pair[k])]]
             else:
                 l_c = [[_r(levels[q]), _r(l_lo[k, q]), _r(l_hi[k, q])] for q in range(len(levels))]
-                a_c = [[_r(levels[q]), _r(a_lo[k, q]), _r(a_hi[k, q])]
-                       for q in range(len(levels)) if a_def[k, q]]
+                a_c = _alpha_cut_list(levels, a_lo[k], a_hi[k], a_def[k])
             pair_list.append(PairResult(
                 current=int(ic[k]), target=int(it[k]), l_mm=float(l_pair[k]),
                 alpha_deg=float(a_pair[k]) if np.isfinite(a_pair[k]) else None,
