@@ -11,6 +11,7 @@ with the real cause named. Only a bug ends in "internal error" (status 70).
 import argparse
 import importlib
 import os
+import re
 import signal
 import sys
 
@@ -38,6 +39,28 @@ COMMANDS = {
     "demo": ("omnihoming.commands.demo", "the whole job on a virtual board, with pictures"),
 }
 
+#: command -> examples shown at the end of its ``--help`` (a test parses every one).
+EXAMPLES = {
+    "board": ["homing board", "homing board --pose 2306,2098,90 --dir ~/.cache/homing-board"],
+    "flash": ["homing flash --port /dev/ttyACM0", "homing flash --port virtual --json"],
+    "info": ["homing info --json", "homing info --port /dev/ttyACM0"],
+    "selftest": ["homing selftest --port /dev/ttyACM0", "homing selftest --port virtual --json"],
+    "scan": ["homing scan -o here.json --raw", "homing scan -o here.json --pose 2306,2098,-45"],
+    "solve": ["homing solve there.json here.json --table",
+              "homing solve there.json here.json --rotation 0 --json"],
+    "record": ["homing record dock", "homing record --scan hall.json desk.json"],
+    "where": ["homing where dock", "homing where dock --rotation 0 --json"],
+    "go": ["homing go dock", "homing go dock --tolerance 30 --drive 'robot-move {turn_deg} "
+                             "{distance_mm}'"],
+    "route": ["homing route hall desk dock --max-steps 12"],
+    "locate": ["homing locate", "homing locate --scan here.json --top 5 --json"],
+    "places": ["homing places", "homing places --delete dock --json"],
+    "pose": ["homing pose --set 2306,2098", "homing pose --set -500,1200,-90 --json"],
+    "decode": ["homing decode capture.bin --json"],
+    "bench": ["homing bench --quick", "homing bench --only core,locate --json"],
+    "demo": ["homing demo", "homing demo -o pictures --json"],
+}
+
 
 def _load(command):
     module_name = COMMANDS[command][0]
@@ -49,8 +72,31 @@ def _load(command):
         raise HomingError("'%s' is not part of this build yet" % command, EXIT_BAD_INPUT) from None
 
 
+class Parser(argparse.ArgumentParser):
+    """argparse, with option values that begin with a minus sign taken as values: a negative
+    number or list of numbers (``--set -5,-5``, ``--pose -5,-5,-90``, ``--rotation -1e1``,
+    ``-inf`` to be refused as not finite) is not an option (no option of ``homing`` looks like
+    one). An option still left without its value is told to use ``=``. An error is one line
+    naming the option and the cause, and where the options are listed (not the whole usage)."""
+
+    #: A minus sign, then a number (digits, a point, an exponent), or a comma-separated list of
+    #: them, or inf/nan: a value, not an option.
+    NEGATIVE_VALUE = re.compile(r"^-(\d|\.\d)[\d.eE+\-,]*$|^-(inf|infinity|nan)(,.*)?$", re.I)
+
+    def __init__(self, *args, **kwargs):
+        super().__init__(*args, **kwargs)
+        self._negative_number_matcher = self.NEGATIVE_VALUE
+
+    def error(self, message):
+        match = re.match(r"argument ([^:/ ]+)(?:/\S+)?: expected one argument$", message)
+        if match:
+            message += (" (a value that begins with '-' goes after '=': %s=VALUE)"
+                        % match.group(1))
+        self.exit(2, "%s: error: %s (see '%s --help')\n" % (self.prog, message, self.prog))
+
+
 def build_parser(command=None):
-    parser = argparse.ArgumentParser(
+    parser = Parser(
         prog="homing",
         description="Local homing with an omnidirectional scanner (sonar + line sensor) and fuzzy fusion.",
         epilog="Run 'homing COMMAND --help' for a command's options.\n\nexit status:\n"
@@ -60,7 +106,10 @@ def build_parser(command=None):
     parser.add_argument("--version", action="version", version="omnihoming %s" % __version__)
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     for name, (_module, help_text) in COMMANDS.items():
-        p = sub.add_parser(name, help=help_text, description=help_text)
+        p = sub.add_parser(name, help=help_text, description=help_text,
+                           epilog="example%s:\n%s" % ("s" if len(EXAMPLES[name]) > 1 else "",
+                                                       "\n".join("  $ " + e for e in EXAMPLES[name])),
+                           formatter_class=argparse.RawDescriptionHelpFormatter)
         if name == command:
             _load(name).add_arguments(p)
     return parser

@@ -300,20 +300,22 @@ def supports(sol, arriving=False):
 
 
 def home_to(dev, name, target_scan, mover, tolerance_mm=20.0, max_steps=8, mode=DEFAULT_MODE,
-            say=lambda msg: None, first_scan=None):
+            say=lambda msg: None, first_scan=None, first_rotation=None):
     """Home to the place ``name`` (its ``target_scan``) from wherever the robot is; → HomingRun.
 
     Arrival needs both an estimated distance within ``tolerance_mm`` and a match that supports it
     (``supports``); a scan whose match does not support its answer stops the loop as "lost",
     whatever distance it claims. A move that bumps into an obstacle is reported and the loop goes on
     from where the robot stopped. ``first_scan``, a scan just taken here (e.g. to locate the
-    robot), is the loop's first scan instead of a new one.
+    robot), is the loop's first scan instead of a new one; ``first_rotation`` (a
+    ``rotation.Rotation``: the turn known from elsewhere) is given to its solve.
     """
     target_xy = target_scan.true_position_mm()
     steps = []
     for i in range(1, max_steps + 1):
         current = first_scan if i == 1 and first_scan is not None else take_scan(dev)[0]
-        sol = solve(target_scan, current, mode=mode, details=False)
+        sol = solve(target_scan, current, mode=mode, details=False,
+                    rotation=first_rotation if i == 1 else None)
         pose = current.true_pose()
         true_vector = scan_truth(target_scan, current)  # in the target scan's frame, as sol's
         truth = None if true_vector is None else true_vector[0]

@@ -9,7 +9,7 @@ import time
 
 from omnihoming.errors import BadInput, HomingError
 from omnihoming.homing import DEFAULT_MODE, DRIVE_TIMEOUT_S, CommandMover, PromptMover, VirtualMover
-from omnihoming.method.solve import MODES
+from omnihoming.method.solve import MODES, estimate_rotation
 from omnihoming.places import PlaceLibrary
 from omnihoming.rig import connect
 from omnihoming.rig.virtual import parse_pose
@@ -59,10 +59,22 @@ def _g(v):
     return "%g" % v
 
 
+#: The range of a heading or a turn given as an option (degrees): one turn either way.
+ANGLE_LIMIT_DEG = 360.0
+
+#: How the help states it.
+ANGLE_RANGE = "-360 to 360"
+
+
 def pose(option):
-    """An argparse ``type=`` for ``X,Y`` in mm (see ``rig.virtual.parse_pose``)."""
+    """An argparse ``type=`` for ``X,Y[,HEADING]`` in mm and degrees (see ``rig.virtual.parse_pose``);
+    HEADING within ANGLE_RANGE."""
 
     def parse(text):
+        parts = str(text).split(",")
+        if len(parts) == 3:
+            check_number(option, parts[2].strip(), lo=-ANGLE_LIMIT_DEG, hi=ANGLE_LIMIT_DEG,
+                         unit=" deg", error=argparse.ArgumentTypeError)
         try:
             return parse_pose(text, option)
         except BadInput as exc:
@@ -80,7 +92,8 @@ def known_rotation(option):
         parts = text.split(",")
         if len(parts) > 2:
             raise argparse.ArgumentTypeError("%r: give DEG or DEG,SIGMA" % text)
-        deg = check_number(option, parts[0], error=argparse.ArgumentTypeError)
+        deg = check_number(option, parts[0], lo=-ANGLE_LIMIT_DEG, hi=ANGLE_LIMIT_DEG, unit=" deg",
+                           error=argparse.ArgumentTypeError)
         sigma = (check_number(option, parts[1], lo=0.0, hi=180.0, unit="°",
                               error=argparse.ArgumentTypeError) if len(parts) > 1 else 0.0)
         return deg % 360.0, sigma
@@ -103,10 +116,12 @@ def add_db(p):
 
 def add_virtual_start(p):
     p.add_argument("--world", metavar="FILE",
-                   help="world of the virtual board started when --port is not given")
+                   help="world of the virtual board started when --port is not given (default: "
+                        "the shipped world, laid out like the paper's experiment)")
     p.add_argument("--pose", metavar="X,Y[,HEADING]", type=pose("--pose"),
-                   help="start pose (mm, heading in degrees ccw) of the virtual board started when "
-                        "--port is not given")
+                   help="start pose of the virtual board started when --port is not given (mm, "
+                        "HEADING in degrees ccw, %s; negative values as they are: "
+                        "--pose -500,-200,-90)" % ANGLE_RANGE)
 
 
 
@@ -124,6 +139,22 @@ def add_board_and_library(p):
     add_port(p)
     add_db(p)
     add_virtual_start(p)
+
+
+def add_rotation(p, when="between the scans"):
+    """``--rotation DEG[,SIGMA]``: the robot's turn ``when`` known from elsewhere, handed to the
+    solve (``solve.estimate_rotation(prior=...)``); default: estimated from the scans."""
+    p.add_argument("--rotation", type=known_rotation("--rotation"), metavar="DEG[,SIGMA]",
+                   help="the robot's turn %s when it is known from elsewhere (degrees ccw, %s; "
+                        "SIGMA its σ, 0 to 180, default 0 = exact): 0 for a robot that keeps its "
+                        "heading. Default: estimated from the scans alone" % (when, ANGLE_RANGE))
+
+
+def rotation_for(args, target, current):
+    """The rotation the solve is given: ``--rotation`` as the prior of the estimate, or None (the
+    solve estimates it)."""
+    prior = getattr(args, "rotation", None)
+    return None if prior is None else estimate_rotation(target, current, prior=prior)
 
 
 def add_mode(p):

@@ -13,7 +13,8 @@ from omnihoming.errors import BadInput
 def add_arguments(p):
     p.add_argument("--json", action="store_true", help="print one JSON object with every figure")
     p.add_argument("--only", metavar="SECTIONS",
-                   help="comma-separated section names to run (default: all)")
+                   help="comma-separated section names to run, of: %s (default: all)"
+                   % ", ".join(name for name, _module in sections()))
     p.add_argument("--quick", action="store_true",
                    help="shorter run with fewer repeats (for checks; not the quoted figures)")
     p.add_argument("--full", "--full-peers", dest="full", action="store_true",
@@ -70,6 +71,9 @@ def _prepare(available, wanted, args, workers):
 
 
 def run(args):
+    if args.quick and args.full:
+        raise BadInput("--quick and --full contradict each other: --quick is the short check run, "
+                       "--full every section at its full size; give one")
     available = dict(sections())
     wanted = list(available)
     if args.only is not None:

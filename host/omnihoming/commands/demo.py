@@ -1,4 +1,4 @@
-"""``homing demo [--out DIR] [--mode M] [--json]``: the whole job on a fresh virtual board.
+"""``homing demo [-o DIR] [--mode M] [--json]``: the whole job on a fresh virtual board.
 
 Flash the board, record the target place (heading 0), move 67 cm at 244° (the paper's experiment,
 §IV), scan, compare the paper's three modes pair by pair (like its Table 1), home step by step, and
@@ -29,7 +29,7 @@ from omnihoming_fw.boards.virtual.world import World
 
 
 def add_arguments(p):
-    p.add_argument("--out", metavar="DIR", default="demo-out",
+    p.add_argument("-o", "--output", "--out", dest="out", metavar="DIR", default="demo-out",
                    help="where the pictures, scans and the demo's place library go (default: demo-out)")
 
     p.add_argument("--mode", default=None, choices=MODES,

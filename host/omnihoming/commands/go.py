@@ -20,6 +20,8 @@ def add_arguments(p):
     p.add_argument("name", metavar="NAME", help="a recorded place")
     _common.add_board_and_library(p)
     _common.add_mode(p)
+    _common.add_rotation(p, "since the place was recorded (the first scan's; the later scans' "
+                            "turns are estimated, the robot turning as it homes)")
     _common.add_homing(p)
     p.add_argument("--json", action="store_true", help="print every step as JSON")
 
@@ -36,7 +38,7 @@ def run(args):
             _common.say("no recorded place is recognised as near (%s): trying anyway"
                         % start["reason"])
         result = home_to(b.device, args.name, target, _common.mover_for(args, b.device, drive),
-                         first_scan=first,
+                         first_scan=first, first_rotation=_common.rotation_for(args, target, first),
                          tolerance_mm=args.tolerance, max_steps=args.max_steps, mode=args.mode,
                          say=_common.say)
     homing_run(result, args.json)

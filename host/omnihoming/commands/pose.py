@@ -13,7 +13,8 @@ def add_arguments(p):
     _common.add_port(p)
     _common.add_virtual_start(p)
     p.add_argument("--set", metavar="X,Y[,HEADING]", type=_common.pose("--set"),
-                   help="move the virtual robot to X,Y (mm), facing HEADING (degrees ccw) first")
+                   help="move the virtual robot to X,Y (mm), facing HEADING (degrees ccw, %s; "
+                        "default: the heading it has)" % _common.ANGLE_RANGE)
     p.add_argument("--json", action="store_true",
                    help='print {"x_mm": ..., "y_mm": ..., "heading_deg": ...}')
 
@@ -25,8 +26,8 @@ def run(args):
     with _common.board(args) as b:
         dev = b.device
         if b.virtual is not None and target is not None:
-            _common.say("warning: this moves a fresh virtual board that stops when the command "
-                        "ends; start one with 'homing board' and give its device path")
+            _common.say("warning: --set moves only this fresh board; to keep a pose between "
+                        "commands, start one with 'homing board' and give its device path")
         if dev.info.get("board") != "virtual":
             raise BadInput("%s is a %s board: only a virtual board has a settable pose"
                            % (dev.port_name, dev.info.get("board")))

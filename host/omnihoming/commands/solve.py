@@ -14,7 +14,7 @@ support an answer is reported as such (exit 0, ``answerable: false``); unusable 
 import json
 import sys
 
-from omnihoming.commands._common import known_rotation
+from omnihoming.commands._common import add_rotation
 from omnihoming.method.solve import MODES, estimate_rotation, solve
 from omnihoming.report import home_words, paper_table, scan_true_rotation, scan_truth, shown_deg
 from omnihoming.scanfile import load_scan
@@ -26,10 +26,7 @@ def add_arguments(p):
     p.add_argument("--mode", choices=MODES, default="fuzzy",
                    help="fuzzy (default, paper §3), singleton, measured (crisp eq. 3.1), "
                         "or robust (fuzzy inputs fused as vectors by robust least squares)")
-    p.add_argument("--rotation", type=known_rotation("--rotation"), metavar="DEG[,SIGMA]",
-                   help="the robot's turn between the scans when it is known from elsewhere "
-                        "(degrees, ccw; SIGMA its σ, default 0 = exact): 0 for a robot that keeps "
-                        "its heading. Default: estimated from the scans alone")
+    add_rotation(p)
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.add_argument("--table", action="store_true",
                    help="print a table like the paper's Table 1 (pairs in the three paper modes)")

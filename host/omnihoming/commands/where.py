@@ -10,6 +10,7 @@ def add_arguments(p):
     p.add_argument("name", metavar="NAME", help="a recorded place")
     _common.add_board_and_library(p)
     _common.add_mode(p)
+    _common.add_rotation(p, "since the place was recorded")
     p.add_argument("--json", action="store_true",
                    help="print the solution (as 'homing solve --json') with the place's name")
 
@@ -21,7 +22,8 @@ def run(args):
         target = _common.target_scan(lib, args.name)
     with _common.board(args) as b:
         current, _stats = take_scan(b.device)
-    sol = solve(target, current, mode=args.mode)
+    sol = solve(target, current, mode=args.mode,
+                rotation=_common.rotation_for(args, target, current))
     errors = truth_errors(sol, target, current)
     if args.json:
         out = sol.to_json()

@@ -40,9 +40,10 @@ class Board:
         return self.device
 
 
-def _fresh_reason(port_source):
+def _fresh_reason(port_source, plugged):
     return {"--port": "--port virtual", "$HOMING_PORT": "$HOMING_PORT=virtual",
-            None: "no --port, no $HOMING_PORT, no board plugged in"}[port_source]
+            None: "no --port, no $HOMING_PORT%s" % (", no board plugged in" if plugged else "")
+            }[port_source]
 
 
 @contextmanager
@@ -79,7 +80,7 @@ def board(port=None, world=None, pose_mm=None, session=True, boot_s=10.0, say=No
             check_port(path, named_by)
         elif say is not None:
             say("a fresh virtual board on %s (%s); it stops when the command ends"
-                % (path, _fresh_reason(named_by)))
+                % (path, _fresh_reason(named_by, not fresh_kw)))
         opened = Board(path, None, virtual, named_by)
         if session or virtual is not None:
             # a fresh board is waited for while it boots (its firmware's own words if it fails)
