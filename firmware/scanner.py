@@ -473,11 +473,11 @@ class Scanner:
                          st[_HEAP_PEAK] & _U30, (st[_SCAN_US] // 1000) & _U30,
                          st[_TOF_LIMIT_MS] & _U30, st[_LOST_STEPS], st[_PINGS_NO_ECHO], st[_PINGS])
 
-    def send_info(self, board_kind):
-        """INFO: the firmware, the board's geometry and this scanner's state."""
+    def send_info(self, board_kind, status=0):
+        """INFO: the firmware, the board's geometry and this scanner's state (``status``: bits
+        the service adds, e.g. scanning while it finishes the board's work before a scan)."""
         st = self.st
         cfg = self.cfg
-        status = 0
         if st[_SCANNING]:
             status |= wire.STATUS_SCANNING
         if self.has_scan:

@@ -56,7 +56,13 @@ _LAST_RESEND_SEQ = const(4)  # a RESEND the host sent several copies of is answe
 _EOF = const(5)  # the stream is closed
 _REPL = const(6)  # the host asked for the REPL
 _IS_VIRTUAL = const(7)  # a board the host can move (POSE)
-_ST_LEN = const(8)
+# the last POSE_REQ answered: its seq and whether it was blocked. A copy with the same seq right
+# after it is the host retrying: answered with the pose as it is, not placed or moved again (each
+# placement is a render: re-doing every copy kept a loaded board rendering for many seconds)
+_LAST_POSE_SEQ = const(8)
+_LAST_POSE_BLOCKED = const(9)
+_WORKING = const(10)  # the board's own work (hw.work) may have more to do
+_ST_LEN = const(11)
 
 
 class Service:
@@ -86,12 +92,16 @@ class Service:
         st[_LAST_SCAN_SEQ] = -1
         st[_LAST_TYPE] = -1
         st[_LAST_RESEND_SEQ] = -1
+        st[_LAST_POSE_SEQ] = -1
+        # the board's own work between commands (the virtual board's render after a pose change)
+        self._work = getattr(hw, "work", None)  # (the boot's render is done: nothing pending)
         self.board_kind = getattr(hw, "BOARD_KIND", 0)
         st[_IS_VIRTUAL] = self.board_kind == 0 and getattr(hw, "pose", None) is not None
 
     # -- input -----------------------------------------------------------------------------------
     def _read_byte(self, timeout_ms):
-        """Feed at most one byte to the receiver; True when a frame is ready to act on."""
+        """Feed at most one byte to the receiver; True when a frame is ready to act on. (Whether
+        a byte came at all: ``_byte_came``.)"""
         for _ in self._ipoll(timeout_ms):
             if not self._readinto(self._byte, 1):
                 self.st[_EOF] = 1  # poll says readable, nothing comes: the stream is closed
@@ -100,11 +110,25 @@ class Service:
             return self.rx.status >= 0
         return False
 
+    def _byte_came(self, timeout_ms):
+        """``_read_byte`` that says whether a byte came: 2 a frame is ready, 1 a byte was fed, 0
+        none (the receiver's status is -1 after every byte it is fed, so a status it cannot have
+        set tells). The per-step poll uses ``_read_byte`` itself: no extra work per step."""
+        rx = self.rx
+        rx.status = -2
+        if self._read_byte(timeout_ms):
+            return 2
+        return 0 if rx.status == -2 else 1
+
     # -- answers -------------------------------------------------------------------------------
     def _poll_during_scan(self):
         """Called once per sample step by the scanner: True when STOP arrived (acknowledged)."""
         if not self._read_byte(0):
             return False
+        return self._answer_during_scan()
+
+    def _answer_during_scan(self):
+        """Answer the frame the receiver holds while a scan runs; True when it was STOP."""
         rx = self.rx
         if rx.status > 0:
             self.tx.nak(rx.type, rx.seq, rx.status)
@@ -117,9 +141,23 @@ class Service:
             self.tx.ack(t, rx.seq, 0)
             return True
         if t == wire.T_INFO_REQ and rx.length == 0:
-            self.scanner.send_info(self.board_kind)
+            self.scanner.send_info(self.board_kind, wire.STATUS_SCANNING)
             return False
         self.tx.nak(t, rx.seq, wire.NAK_BUSY)
+        return False
+
+    def _finish_work(self):
+        """Before a scan reads the sensors: complete the board's own work (the render of a new
+        pose), answering the host between slices as during the scan itself (INFO with status
+        scanning, STOP, BUSY for the rest). True when STOP came."""
+        work = self._work
+        st = self.st
+        if work is not None and st[_WORKING]:
+            while work():
+                while self._byte_came(0):  # every byte waiting, then the next slice
+                    if self.rx.status >= 0 and self._answer_during_scan():
+                        return True
+        st[_WORKING] = 0
         return False
 
     def _handle(self):
@@ -138,9 +176,10 @@ class Service:
         sc = self.scanner
         st = self.st
         repeated = t == st[_LAST_TYPE] and t == wire.T_SCAN and seq == st[_LAST_SCAN_SEQ]
+        repeated_type = st[_LAST_TYPE]
         st[_LAST_TYPE] = t
         if t == wire.T_INFO_REQ:
-            self.scanner.send_info(self.board_kind)
+            self.scanner.send_info(self.board_kind, 0)
         elif t == wire.T_SCAN:
             if repeated and sc.has_scan and sc.scan_id == st[_LAST_SCAN_ID]:
                 tx.ack(t, seq, st[_LAST_SCAN_ID])  # its data is the host's to RESEND
@@ -155,6 +194,11 @@ class Service:
             st[_LAST_SCAN_ID] = scan_id
             tx.ack(t, seq, scan_id)
             sc.set_frame_records(f[5])
+            if self._finish_work():  # STOP while the board finished its own work first
+                sc.has_scan = False
+                sc.interrupted()
+                tx.error(wire.ERR_STOPPED, scan_id, 0)
+                return
             sc.run(scan_id)
         elif t == wire.T_STOP:
             tx.ack(t, seq, 0)  # nothing to stop; STOP is always acknowledged
@@ -188,8 +232,13 @@ class Service:
             op, x_mm, y_mm, heading_cdeg = f
             pose = self.hw.pose
             blocked = False
-            if op != wire.POSE_GET:  # a set is refused, a move stops, where an obstacle is
+            if t == repeated_type and seq == st[_LAST_POSE_SEQ]:
+                blocked = st[_LAST_POSE_BLOCKED]  # a retry of the POSE_REQ just answered
+            elif op != wire.POSE_GET:  # a set is refused, a move stops, where an obstacle is
                 blocked = pose.set(x_mm, y_mm, heading_cdeg, op == wire.POSE_MOVE)
+                st[_WORKING] = 1  # the new pose's render (hw.work)
+            st[_LAST_POSE_SEQ] = seq
+            st[_LAST_POSE_BLOCKED] = 1 if blocked else 0
             x_mm, y_mm, heading_cdeg = pose.get()
             tx.pose(int(x_mm), int(y_mm), int(heading_cdeg), wire.POSE_BLOCKED if blocked else 0)
         else:
@@ -229,22 +278,39 @@ class Service:
             for _ in range(1, copies):
                 tx.again()
 
+    def _internal(self, exc):
+        """A bug must not kill the board: say so (ERROR INTERNAL and a LOG), serve on."""
+        self.scanner.interrupted()  # it may have stopped mid-revolution
+        try:
+            self.tx.error(wire.ERR_INTERNAL, self.scanner.scan_id, 0)
+            self.tx.log(wire.LOG_ERROR, "internal: %r" % (exc,))
+        except Exception:
+            pass
+
     def run(self):
-        """Serve until the REPL command (EXIT_REPL) or the end of the stream (EXIT_EOF)."""
+        """Serve until the REPL command (EXIT_REPL) or the end of the stream (EXIT_EOF).
+
+        Between commands the board does its own work (``hw.work``: the virtual board's render of
+        a new pose) a slice at a time, whenever no byte is waiting, so a command is answered
+        within a slice (a few ms) whatever the board computes."""
         _kbd_intr(-1)
         try:
             st = self.st
+            work = self._work
             while not st[_REPL] and not st[_EOF]:
-                if self._read_byte(_POLL_IDLE_MS):
+                busy = work is not None and st[_WORKING]
+                came = self._byte_came(0 if busy else _POLL_IDLE_MS)
+                if came == 2:
                     try:
                         self._handle()
-                    except Exception as exc:  # a bug must not kill the board: say so, serve on
-                        self.scanner.interrupted()  # it may have stopped mid-revolution
-                        try:
-                            self.tx.error(wire.ERR_INTERNAL, self.scanner.scan_id, 0)
-                            self.tx.log(wire.LOG_ERROR, "internal: %r" % (exc,))
-                        except Exception:
-                            pass
+                    except Exception as exc:
+                        self._internal(exc)
+                elif busy and not came and not st[_EOF]:
+                    try:
+                        st[_WORKING] = 1 if work() else 0
+                    except Exception as exc:
+                        st[_WORKING] = 0
+                        self._internal(exc)
         finally:
             _kbd_intr(3)
         return EXIT_REPL if self.st[_REPL] else EXIT_EOF

@@ -7,7 +7,7 @@ robot pose (``pose_mm``, ``heading_cdeg``), replayed scan, noise seed, real-time
 world from its target place, heading 0, seed 1.
 
 Exports what the scan sequencer uses (docs/ARCHITECTURE.md "Board wiring interface"): ``turntable``,
-``line``, ``sonar``, ``clock``, ``pose``, plus ``BOARD_KIND`` and ``FW_CONFIG``.
+``line``, ``sonar``, ``clock``, ``pose``, ``work``, plus ``BOARD_KIND``, ``BOARD_ID`` and ``FW_CONFIG``.
 """
 
 import json
@@ -45,7 +45,10 @@ rig = sensors.make_rig(world_path=_cfg.get("world") or _default_world(),
                        pose_mm=_cfg.get("pose_mm"), seed=_cfg.get("seed", 1),
                        realtime=bool(_cfg.get("realtime", False)), replay=_cfg.get("replay"),
                        step_period_us=_cfg.get("step_period_us", sensors.STEP_PERIOD_US),
-                       heading_cdeg=_cfg.get("heading_cdeg", 0))
+                       heading_cdeg=_cfg.get("heading_cdeg", 0), lazy=True)
+#: This board's identity in INFO (``board_id``): the launcher draws it once per board directory, so
+#: a restarted board keeps it and another board on the same device path has another one.
+BOARD_ID = int(_cfg.get("board_id", 0)) & 0x3FFFFFFF
 del _cfg
 
 turntable = rig.turntable
@@ -53,3 +56,6 @@ line = rig.line
 sonar = rig.sonar
 clock = rig.clock
 pose = rig.pose
+#: The board's own work between commands: one slice of the render a pose change started (True
+#: while more remains); the service calls it when no byte is waiting, and finishes it before a scan.
+work = rig.work

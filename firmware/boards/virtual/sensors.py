@@ -215,7 +215,8 @@ class Sonar:
 class Pose:
     """The virtual robot's pose: position (mm) and heading (1/100 degree: the world bearing of the
     scanner's index mark, counter-clockwise from +x). Setting it checks the robot's footprint
-    against the world (``world.World.free`` / ``move``) and re-renders the rig's clean profiles."""
+    against the world (``world.World.free`` / ``move``) and re-renders the rig's clean profiles
+    (on a lazy rig, in slices: ``Rig.work``)."""
 
     def __init__(self, rig):
         self._rig = rig
@@ -241,8 +242,7 @@ class Pose:
                 x_mm, y_mm, blocked = w.move(rig.x_mm, rig.y_mm, x_mm, y_mm)
             elif not w.free(x_mm, y_mm):
                 return True
-            w = None  # the render loads the world again (and drops it on a small heap)
-        rig.set_pose(x_mm, y_mm, heading_cdeg)
+        rig.set_pose(x_mm, y_mm, heading_cdeg, w)
         return blocked
 
 
@@ -253,13 +253,17 @@ class Rig:
 
     def __init__(self, world, pose_mm=None, seed=1, samples_per_rev=SAMPLES_PER_REV,
                  motor_steps_per_rev=MOTOR_STEPS_PER_REV, step_period_us=STEP_PERIOD_US,
-                 realtime=False, start_us=0, unload_world=False, heading_cdeg=0):
+                 realtime=False, start_us=0, unload_world=False, heading_cdeg=0, lazy=False):
         if samples_per_rev < 360 or samples_per_rev > 36000:
             raise ValueError("invalid samples per revolution: %d" % samples_per_rev)
         # world: a world.World, or the path of a world file, loaded for each render; with
         # unload_world the module and the world are dropped after rendering (board use)
         self.world = world
         self.unload_world = unload_world
+        # lazy: a pose change only starts the render (``work()`` does it in slices, so the board
+        # answers the host meanwhile); the first render, at construction, is always done at once
+        self.lazy = lazy
+        self._job = None  # the render under way: a world.render_steps generator, or None
         self.prng = Noise(seed)
         self.clock = SimClock(start_us, realtime)
         self.turntable = Turntable(self, samples_per_rev, motor_steps_per_rev, step_period_us)
@@ -278,32 +282,59 @@ class Rig:
         if world is not None:
             self._render(pose_mm, True)
 
-    def set_pose(self, x_mm, y_mm, heading_cdeg=None):
+    def set_pose(self, x_mm, y_mm, heading_cdeg=None, world=None):
         """Move the robot to (x_mm, y_mm); ``heading_cdeg`` (hundredths of a degree) turns it too,
-        None keeps the heading it has."""
+        None keeps the heading it has. ``world``: the world already loaded (else it is loaded).
+        A lazy rig (the board's) only starts the render: ``work()`` does it in slices."""
         if heading_cdeg is not None:
             self.heading_cdeg = int(heading_cdeg) % 36000
-        self._render((x_mm, y_mm), False)
+        self._render((x_mm, y_mm), False, world)
 
-    def _render(self, pose_mm, first):
-        w = self.world
-        if isinstance(w, str):
-            from . import world as world_module
-            w = world_module.World.load(w)
+    def _render(self, pose_mm, first, w=None):
+        if w is None:
+            w = self.world
+            if isinstance(w, str):
+                from . import world as world_module
+                w = world_module.World.load(w)
+                world_module = None
         if first:
             self.places = w.places
             if pose_mm is None:
                 pose_mm = w.places.get("target", (0, 0))
-        # rendered at the exact pose (generated scenes use 0.1 mm); reported in whole mm
+        # rendered at the exact pose (generated scenes use 0.1 mm); reported in whole mm, at once
         x = float(pose_mm[0])
         y = float(pose_mm[1])
-        w.render(x, y, self.line_clean, self.sonar_clean, self.heading_cdeg * 0.00017453292519943295)
         self.x_mm = int(round(x))
         self.y_mm = int(round(y))
+        # a render under way for an earlier pose is dropped: this one overwrites the profiles
+        self._job = w.render_steps(x, y, self.line_clean, self.sonar_clean,
+                                   self.heading_cdeg * 0.00017453292519943295)
+        w = None
+        if first or not self.lazy:
+            self.finish()
+
+    def work(self):
+        """One slice of the render under way (``world.RENDER_CHUNK`` samples); True while more
+        remains, False when the profiles are whole. The board's service loop calls it between
+        the host's bytes, and finishes it before a scan reads the profiles."""
+        job = self._job
+        if job is None:
+            return False
+        try:
+            next(job)
+            return True
+        except StopIteration:
+            pass
+        job = None
+        self._job = None
         if isinstance(self.world, str) and self.unload_world:
-            w = None
-            world_module = None
             _forget("world")
+        return False
+
+    def finish(self):
+        """Complete the render under way (if any): the profiles are then those of the pose."""
+        while self.work():
+            pass
 
     def _new_revolution(self):
         # illumination of the next revolution: integers from the noise stream, no allocation
@@ -353,7 +384,7 @@ class ReplayRig(Rig):
         self.gain_q12 = 4096
         self.offset_counts = 0
 
-    def set_pose(self, x_mm, y_mm, heading_cdeg=None):
+    def set_pose(self, x_mm, y_mm, heading_cdeg=None, world=None):
         self.x_mm = int(x_mm)
         self.y_mm = int(y_mm)
         if heading_cdeg is not None:
@@ -444,7 +475,8 @@ def make_rig(world_path=None, pose_mm=None, seed=1, realtime=False, replay=None,
     """The rig the virtual board's wiring module constructs (from its ``virtual_rig.json``).
 
     The world file is loaded for each render and then dropped (``unload_world``), so between
-    renders the board holds only the profiles (about 9 KB), not the ray caster.
+    renders the board holds only the profiles (about 9 KB), not the ray caster. ``lazy``: see
+    ``Rig``.
     """
     if replay:
         return load_replay_bin(replay, seed=seed, realtime=realtime, **kw)
@@ -459,6 +491,7 @@ def simulate_scan(rig, sonar_step_samples=10, max_mm=SONAR_MAX_MM):
 
     For the host (scene pairs) and for tests; the board's own sequencer lives in firmware/scanner.py.
     """
+    rig.finish()
     tt = rig.turntable
     spr = tt.samples_per_rev
     while not tt.at_index():

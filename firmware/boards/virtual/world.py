@@ -60,6 +60,9 @@ ROBOT_RADIUS_MM = 100.0
 #: between two probes), and the contact point is then refined by bisection to MOVE_REFINE_MM.
 MOVE_PROBE_MM = 10.0
 MOVE_REFINE_MM = 1.0
+#: Line samples (or sonar rays) a render does between two yields of ``render_steps``: 60 samples
+#: are 180 ray casts, ~1.5 ms on the unix port of an idle 2-core machine (a whole render ~0.1 s).
+RENDER_CHUNK = const(60)
 #: Size limit on worlds (segments), so a world file cannot exhaust the board's heap.
 MAX_SEGMENTS = const(256)
 MAX_PANELS = const(2048)
@@ -278,6 +281,14 @@ class World:
         ``heading_rad`` is the world bearing of the scanner's index mark (ccw): sample k looks along
         the world bearing heading + k * step, so a scan at heading h is the heading-0 scan turned by -h.
         """
+        for _ in self.render_steps(x, y, line_out, sonar_out, heading_rad):
+            pass
+
+    def render_steps(self, x, y, line_out, sonar_out, heading_rad=0.0, chunk=RENDER_CHUNK):
+        """``render`` in slices: a generator that yields after every ``chunk`` line samples (and
+        every ``chunk`` sonar rays), so that the board's service loop can answer the host between
+        them (a pose change costs the board ~0.1 s of ray casting, seconds on a loaded host). The
+        profiles are whole only when the generator is exhausted."""
         n = len(line_out)
         if heading_rad < 0.0 or heading_rad >= _TWO_PI:
             heading_rad = heading_rad % _TWO_PI
@@ -298,8 +309,12 @@ class World:
                     t, i, s_mm, cos_inc, _ = hit
                     acc += self._albedo_at(i, s_mm) * (SHADE_FLAT + (1.0 - SHADE_FLAT) * cos_inc)
             line_out[k] = LINE_BLACK_COUNTS + int(acc * span + 0.5)
+            if k % chunk == chunk - 1:
+                yield k
         self._blur(line_out)
-        self._render_sonar(x, y, sonar_out, sectors, sector_w, heading_rad)
+        yield n
+        for _ in self._render_sonar(x, y, sonar_out, sectors, sector_w, heading_rad, chunk):
+            yield n
 
     @staticmethod
     def _blur(buf):
@@ -317,7 +332,8 @@ class World:
             buf[i] = (k0 * (m3 + p3) + k1 * (m2 + p2) + k2 * (m1 + p1) + k3 * c + half) >> BLUR_SHIFT
             m3, m2, m1 = m2, m1, c
 
-    def _render_sonar(self, x, y, out, sectors, sector_w, heading_rad=0.0):
+    def _render_sonar(self, x, y, out, sectors, sector_w, heading_rad=0.0, chunk=RENDER_CHUNK):
+        """The sonar profile (see ``render``); a generator yielding every ``chunk`` rays."""
         m = len(out)
         step = _TWO_PI / m
         cos_max = math.cos(math.radians(SONAR_MAX_INCIDENCE_DEG))
@@ -332,6 +348,8 @@ class World:
                                           or length - s_mm < SONAR_CORNER_MM):
                     r = int(t + 0.5)
             out[k] = r
+            if k % chunk == chunk - 1:
+                yield k
         # nearest echo within the cone: a sliding minimum over +-half cone (ring of raw values)
         half = int(SONAR_CONE_DEG * m / 720.0 + 0.5)
         raw = array("H", out)   # once per pose: m <= 720 samples, 1.4 KB
@@ -342,6 +360,8 @@ class World:
                 if r and (best == 0 or r < best):
                     best = r
             out[k] = best
+            if k % chunk == chunk - 1:
+                yield k
 
     # -- free space (for generated scenes and pose checks) -------------------------------------------
     def clearance_mm(self, x, y):
