@@ -39,7 +39,8 @@ _MPY = sys.implementation.name == "micropython"
 if _MPY:
     import micropython
 
-# --- units of a feature record (the host's scan file converts with these, defined only here) -------
+# --- units of a feature record: the protocol's (PROTOCOL.md "Feature record"). The host defines them
+# in its units module; a board imports no host code, so they are literals here, checked equal to it.
 #: theta_cdeg / THETA_PER_DEG = degrees (0.01 degree units, 0..35999).
 THETA_PER_DEG = const(100)
 #: g_q8, i_l_q8, i_r_q8 / Q8_ONE = sigma units (g: sigma of the low-passed profile per degree).
@@ -74,9 +75,10 @@ DEFAULT_HALF_WIDTH = const(4)
 #: 128 -> p90 60 mm, 256 -> 77 mm): 64 is the highest threshold before accuracy drops, keeping the
 #: fewest features (less to send and match) and the widest margin over noise.
 DEFAULT_THRESHOLD_Q8 = const(64)
-#: Regions of constant range: a sonar sample belongs to the region of the feature's sample while it
-#: is within max(RCD_TOL_MM, RCD_TOL_PERMILLE of that range) of it: 60 mm is ~4 sigma of the sonar's
-#: range noise at 2 m, and 4 % covers the noise growing with range. Homing on the 96 pairs above
+#: Regions of constant range (the protocol's too, as the units above: the tolerance gives w_c its
+#: meaning): a sonar sample belongs to the region of the feature's sample while it is within
+#: max(RCD_TOL_MM, RCD_TOL_PERMILLE of that range) of it: 60 mm is ~4 sigma of the sonar's range
+#: noise at 2 m, and 4 % covers the noise growing with range. Homing on the 96 pairs above
 #: (median / p90): (30 mm, 2 %) 11.6 / 37 mm; (60, 4 %) 10.9 / 35; (120, 8 %) 12.3 / 38;
 #: (240, 16 %) 14.9 / 37.
 RCD_TOL_MM = const(60)
@@ -315,10 +317,10 @@ if _MPY:
 def _reference():
     """The reference passes (edges_ref.py), imported the first time a detector runs without viper:
     a board on the viper path never holds their bytecode."""
-    try:
+    if "." in __name__:  # imported as part of a package (the host imports the tree as one)
+        from . import edges_ref
+    else:  # a board: the firmware's modules are top-level
         import edges_ref
-    except ImportError:  # the host: the firmware tree is the package omnihoming_fw
-        from omnihoming_fw import edges_ref
     return edges_ref
 
 

@@ -13,12 +13,12 @@ exports them under CPython), so that a board does not hold their code either.
 
 from array import array
 
-try:
+if "." in __name__:  # imported as part of a package (the host imports the tree as one)
+    from .edges import (DEFAULT_HALF_WIDTH, DEFAULT_MAX_FEATURES, DEFAULT_THRESHOLD_Q8, MAX_COUNT,
+                        RING_MASK, EdgeDetector, _clamp, params_layout)
+else:  # a board: the firmware's modules are top-level
     from edges import (DEFAULT_HALF_WIDTH, DEFAULT_MAX_FEATURES, DEFAULT_THRESHOLD_Q8, MAX_COUNT,
                        RING_MASK, EdgeDetector, _clamp, params_layout)
-except ImportError:  # the host: the firmware tree is the package omnihoming_fw
-    from omnihoming_fw.edges import (DEFAULT_HALF_WIDTH, DEFAULT_MAX_FEATURES, DEFAULT_THRESHOLD_Q8,
-                                     MAX_COUNT, RING_MASK, EdgeDetector, _clamp, params_layout)
 
 # the parameter block's indices (edges' layout)
 (P_N, P_W, P_THR, P_SEP, P_CAP, P_CNT, P_OVF, P_MU, P_HI, P_LO, P_START, P_COUNT,

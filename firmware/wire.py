@@ -253,10 +253,10 @@ if _MPY:
     _cobs_encode = _cobs_encode_v
     _copy = _copy_v
 else:  # CPython (the host): the reference loops, which a board never loads (wire_ref.py)
-    try:
+    if "." in __name__:  # imported as part of a package (the host imports the tree as one)
+        from . import wire_ref as _ref
+    else:  # the modules top-level, as on a board
         import wire_ref as _ref
-    except ImportError:  # the firmware tree is the package omnihoming_fw
-        from omnihoming_fw import wire_ref as _ref
 
     _crc_update = _ref.crc_update
     _cobs_encode = _ref.cobs_encode

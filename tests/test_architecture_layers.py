@@ -1,28 +1,41 @@
-"""The host package's import graph (docs/ARCHITECTURE.md): layers pointing one way, no circles.
+"""The import graph (docs/ARCHITECTURE.md): host layers pointing one way, one door to the firmware.
 
 Read from the source with ``ast`` (nothing is imported), so a violation names the file and line:
 
-* a module imports only modules of a lower layer, or modules of its own room (``link``, ``method``,
-  the product modules at the top, …);
+* a host module imports only modules of a lower layer, or modules of its own room (``link``,
+  ``method``, the product modules at the top, …);
 * no import circle, inside a room or across rooms;
 * the project's own modules are imported at the top of a module, where the graph can be read (the
   CLI's table loads command modules by name, which is the one exception: it is not an import
   statement);
-* a command imports no other command (shared options live in ``commands/_common``).
+* a command imports no other command (shared options live in ``commands/_common``);
+* the firmware tree is a layer of its own: the host (its modules, the tests, the tools) reaches it
+  only through the gateway ``omnihoming.fw`` — never by the package name the gateway registers,
+  never by a firmware module's own name put on ``sys.path`` — and the firmware imports nothing of
+  the host (a board has no host package);
+* every host module is named in ARCHITECTURE.md's table, in its room's row.
+
+Each check is a function of a module's source text, and the tests at the end feed the checks
+planted modules that break them, so a check that could no longer fail would be noticed.
 """
 
 import ast
+import re
 from pathlib import Path
 
 import pytest
 
-PACKAGE = Path(__file__).resolve().parents[1] / "host" / "omnihoming"
+REPO = Path(__file__).resolve().parents[1]
+PACKAGE = REPO / "host" / "omnihoming"
+FIRMWARE = REPO / "firmware"
+ARCHITECTURE = REPO / "docs" / "ARCHITECTURE.md"
 
 #: room -> layer. A module may import from a lower layer or from its own room.
 LAYERS = {
-    "base": 0,  # errors, fw (the firmware tree as importable modules), the package itself
+    "base": 0,  # errors, units (the feature record's), the package itself
+    "firmware": 1,  # fw: the one door to the firmware tree (edges, wire, the virtual world, …)
     "link": 1,  # the wire: schema, codec, stream decoder, session, ports
-    "method": 1,  # the homing method: pure computation on feature arrays
+    "method": 1,  # the homing method: pure computation on feature arrays (no board)
     "product": 2,  # scanfile, places, acquire, homing, plots, report
     "rig": 3,  # the virtual board, the image, flashing, the fault line, opening a board
     "evaluation": 3,  # scenes with truth, errors, calibration, the fuzzy oracle
@@ -30,8 +43,18 @@ LAYERS = {
     "bench": 4,  # homing bench sections
     "commands": 5,  # the CLI and its command modules
 }
-BASE = {"omnihoming", "omnihoming.errors", "omnihoming.fw"}
+BASE = {"omnihoming", "omnihoming.errors", "omnihoming.units"}
+GATEWAY = "omnihoming.fw"
 CLI = {"omnihoming.cli", "omnihoming.__main__"}
+
+#: The name the gateway registers the firmware tree under (host/omnihoming/fw.py, setup.py).
+FIRMWARE_PACKAGE = "omnihoming_fw"
+#: The host package's top-level names: the firmware may import none of them.
+HOST_NAMES = {"omnihoming", FIRMWARE_PACKAGE}
+#: The firmware's top-level module and package names (what a board imports flat): the host
+#: importing one of them has put the tree on sys.path, a side door.
+FIRMWARE_TOP = {p.stem for p in FIRMWARE.glob("*.py")} | {
+    p.name for p in FIRMWARE.iterdir() if (p / "__init__.py").is_file()}
 
 
 def _modules():
@@ -46,15 +69,26 @@ def _modules():
 
 
 MODULES = _modules()
+#: Python that runs under CPython beside the host package and may use the firmware: the tests and
+#: the tools (the MicroPython-side fakes in tests/mpy_lib run with the firmware, on the board's side).
+HOST_SIDE_FILES = sorted(REPO.glob("tests/*.py")) + sorted(REPO.glob("tools/*.py"))
+#: What runs on a board (or beside the firmware under the unix port): it may not name the host.
+BOARD_SIDE_FILES = sorted(FIRMWARE.rglob("*.py")) + sorted(REPO.glob("tests/mpy_lib/*.py"))
+
+
+def _package(name):
+    return MODULES[name].name == "__init__.py" if name in MODULES else False
 
 
 def room(name):
     if name in BASE:
         return "base"
+    if name == GATEWAY:
+        return "firmware"
     if name in CLI:
         return "commands"
     parts = name.split(".")
-    if len(parts) > 2 or (len(parts) == 2 and MODULES[name].name == "__init__.py"):
+    if len(parts) > 2 or (len(parts) == 2 and _package(name)):
         return parts[1]
     return "product"
 
@@ -64,38 +98,152 @@ def _target(node_module, name):
     return full if full in MODULES else node_module
 
 
-def imports(name):
-    """(target module, line, at top level) for each import of a project module in ``name``."""
-    tree = ast.parse(MODULES[name].read_text(), str(MODULES[name]))
+def _tree(source, filename):
+    return ast.parse(source, filename)
+
+
+def import_statements(tree):
+    """(imported module, names, line, at top level) for every absolute import in a module."""
     top = set(id(n) for n in tree.body)
     out = []
     for node in ast.walk(tree):
-        if isinstance(node, ast.ImportFrom) and node.level == 0 and node.module \
-                and node.module.split(".")[0] == "omnihoming":
-            for alias in node.names:
-                out.append((_target(node.module, alias.name), node.lineno, id(node) in top))
+        if isinstance(node, ast.ImportFrom) and node.level == 0 and node.module:
+            out.append((node.module, [a.name for a in node.names], node.lineno, id(node) in top))
         elif isinstance(node, ast.Import):
             for alias in node.names:
-                if alias.name.split(".")[0] == "omnihoming":
-                    out.append((alias.name, node.lineno, id(node) in top))
+                out.append((alias.name, [], node.lineno, id(node) in top))
     return out
 
+
+def project_imports(tree):
+    """(target module, line, at top level) for each import of a host module in the tree."""
+    out = []
+    for module, names, line, top in import_statements(tree):
+        if module.split(".")[0] != "omnihoming":
+            continue
+        if names:
+            out.extend((_target(module, n), line, top) for n in names)
+        else:
+            out.append((module, line, top))
+    return out
+
+
+def imports(name):
+    return project_imports(_tree(MODULES[name].read_text(), str(MODULES[name])))
+
+
+def _strings(tree):
+    """(text, line) of every string constant that is not a docstring."""
+    docs = set()
+    for node in ast.walk(tree):
+        if isinstance(node, (ast.Module, ast.FunctionDef, ast.AsyncFunctionDef, ast.ClassDef)):
+            body = node.body
+            if body and isinstance(body[0], ast.Expr) and isinstance(body[0].value, ast.Constant):
+                docs.add(id(body[0].value))
+    return [(n.value, n.lineno) for n in ast.walk(tree)
+            if isinstance(n, ast.Constant) and isinstance(n.value, str) and id(n) not in docs]
+
+
+def side_doors(source, filename, by_name=True):
+    """Ways into the firmware tree other than the gateway, in host-side code: an import of the
+    registered package, an import of a firmware module by its flat name (the tree on sys.path), and
+    (``by_name``: the host package's own modules) the package's name in a string (importlib)."""
+    tree = _tree(source, filename)
+    bad = []
+    for module, _names, line, _top in import_statements(tree):
+        top = module.split(".")[0]
+        if top == FIRMWARE_PACKAGE:
+            bad.append("%s:%d imports %s (take it from %s)" % (filename, line, module, GATEWAY))
+        elif top in FIRMWARE_TOP:
+            bad.append("%s:%d imports the firmware's %s by its flat name (take it from %s)"
+                       % (filename, line, module, GATEWAY))
+    if by_name:
+        for text, line in _strings(tree):
+            if text.split(".")[0] == FIRMWARE_PACKAGE:
+                bad.append("%s:%d names the firmware package %r (take it from %s)"
+                           % (filename, line, text, GATEWAY))
+    return bad
+
+
+def host_names_in_firmware(source, filename):
+    """The host's names in board-side code: an import of the host package or of the name the host
+    registers the tree under, or either name in a string."""
+    tree = _tree(source, filename)
+    bad = []
+    for module, _names, line, _top in import_statements(tree):
+        if module.split(".")[0] in HOST_NAMES:
+            bad.append("%s:%d imports %s: the firmware imports nothing of the host" % (filename, line, module))
+    for text, line in _strings(tree):
+        if re.search(r"\bomnihoming", text):
+            bad.append("%s:%d names the host (%r)" % (filename, line, text[:60]))
+    return bad
+
+
+# --- ARCHITECTURE.md's table ------------------------------------------------------------------
+
+def table_rows(text):
+    """room -> the names in backticks of its row's modules cell (parenthesised notes left out),
+    from the table whose header starts ``| room | modules |``."""
+    rows, inside = {}, False
+    for line in text.splitlines():
+        if re.match(r"\|\s*room\s*\|\s*modules\s*\|", line):
+            inside = True
+            continue
+        if not inside:
+            continue
+        if not line.startswith("|"):
+            break
+        cells = [c.strip() for c in line.strip().strip("|").split("|")]
+        if len(cells) < 2 or set(cells[0]) <= set("-: "):
+            continue
+        key = re.sub(r"[`/]", "", cells[0]).split()[0].lower()
+        modules = cells[1]
+        while True:  # leave out the notes in parentheses (innermost first)
+            stripped = re.sub(r"\([^()]*\)", "", modules)
+            if stripped == modules:
+                break
+            modules = stripped
+        rows[key] = set(re.findall(r"`([\w.]+)`", modules))
+    return rows
+
+
+def missing_from_table(modules, text):
+    """The host modules (not packages) the table does not name in their room's row."""
+    rows = table_rows(text)
+    missing = []
+    for name in sorted(modules):
+        if name in modules and modules[name].name == "__init__.py":
+            continue
+        leaf = name.split(".")[-1]
+        here = room(name)
+        if leaf not in rows.get(here, ()):
+            missing.append("%s (room %s)" % (name, here))
+    return missing
+
+
+# --- the host's layers -------------------------------------------------------------------------
 
 def test_the_rooms_cover_every_module():
     assert {room(m) for m in MODULES} <= set(LAYERS)
     assert "omnihoming.link.session" in MODULES and room("omnihoming.link.session") == "link"
     assert room("omnihoming.scanfile") == "product" and room("omnihoming.rig") == "rig"
+    assert room(GATEWAY) == "firmware" and room("omnihoming.units") == "base"
+
+
+def upward(name, targets):
+    here = room(name)
+    bad = []
+    for target, line, _top in targets:
+        there = room(target)
+        if there != here and LAYERS[there] >= LAYERS[here]:
+            bad.append("%s:%d imports %s (%s, layer %d) from %s (layer %d)"
+                       % (name, line, target, there, LAYERS[there], here, LAYERS[here]))
+    return bad
 
 
 @pytest.mark.parametrize("name", sorted(MODULES))
 def test_imports_point_down_or_stay_in_their_room(name):
-    here = room(name)
-    bad = []
-    for target, line, _top in imports(name):
-        there = room(target)
-        if there != here and LAYERS[there] >= LAYERS[here]:
-            bad.append("%s:%d imports %s (%s, layer %d) from %s (layer %d)"
-                       % (MODULES[name].name, line, target, there, LAYERS[there], here, LAYERS[here]))
+    bad = upward(name, imports(name))
     assert not bad, "\n".join(bad)
 
 
@@ -165,3 +313,102 @@ def test_the_cycle_finder_finds_a_circle():
     # the check above can fail: a planted circle a -> b -> c -> a (and a lone d) is reported
     assert _cycles({"a": ["b"], "b": ["c"], "c": ["a"], "d": ["a"]}) == [["a", "b", "c"]]
     assert _cycles({"a": ["b"], "b": []}) == []
+
+
+# --- the firmware as a layer: one door in, nothing of the host out -------------------------------
+
+@pytest.mark.parametrize("name", sorted(set(MODULES) - {GATEWAY}))
+def test_the_host_reaches_the_firmware_only_through_the_gateway(name):
+    bad = side_doors(MODULES[name].read_text(), str(MODULES[name].relative_to(REPO)))
+    assert not bad, "\n".join(bad)
+
+
+@pytest.mark.parametrize("path", HOST_SIDE_FILES, ids=lambda p: str(p.relative_to(REPO)))
+def test_tests_and_tools_reach_the_firmware_only_through_the_gateway(path):
+    # (their strings may name the installed package: the wheel's test looks for it in the wheel)
+    bad = side_doors(path.read_text(), str(path.relative_to(REPO)), by_name=False)
+    assert not bad, "\n".join(bad)
+
+
+@pytest.mark.parametrize("path", BOARD_SIDE_FILES, ids=lambda p: str(p.relative_to(REPO)))
+def test_the_firmware_imports_nothing_of_the_host(path):
+    bad = host_names_in_firmware(path.read_text(), str(path.relative_to(REPO)))
+    assert not bad, "\n".join(bad)
+
+
+def test_the_gateway_is_the_one_module_naming_the_firmware_package():
+    # the rule above exempts exactly one module, and that module does name the package
+    text = MODULES[GATEWAY].read_text()
+    assert side_doors(text, "fw.py"), "the gateway no longer imports the firmware package"
+    assert FIRMWARE_TOP >= {"edges", "wire", "main", "boards"}
+
+
+def test_every_host_module_is_in_the_architecture_table():
+    missing = missing_from_table(MODULES, ARCHITECTURE.read_text())
+    assert not missing, "docs/ARCHITECTURE.md's table does not name: " + ", ".join(missing)
+
+
+# --- the checks fail on planted faults ------------------------------------------------------------
+
+@pytest.mark.parametrize("source", [
+    "import omnihoming_fw.edges as edges\n",
+    "from omnihoming_fw.boards.virtual.world import World\n",
+    "from omnihoming_fw import wire\n",
+    "import sys\nsys.path.insert(0, 'firmware')\nimport edges\n",
+    "from boards.virtual import world\n",
+    "def f():\n    import wire\n",
+    "import importlib\nedges = importlib.import_module('omnihoming_fw.edges')\n",
+])
+def test_a_side_door_into_the_firmware_is_caught(source):
+    assert side_doors(source, "planted.py")
+
+
+@pytest.mark.parametrize("source", [
+    "from omnihoming.fw import edges, world\n",
+    "from omnihoming.fw import FIRMWARE_DIR\nfrom omnihoming.method.config import DEFAULT\n",
+    "import omnihoming.fw\n",
+    '"""A module about omnihoming_fw in its docstring."""\nimport json\n',
+])
+def test_the_gateway_is_no_side_door(source):
+    assert side_doors(source, "planted.py") == []
+
+
+@pytest.mark.parametrize("source", [
+    "from omnihoming_fw import edges_ref\n",
+    "try:\n    import wire_ref\nexcept ImportError:\n    from omnihoming_fw import wire_ref\n",
+    "from omnihoming.units import RCD_TOL_MM\n",
+    "import omnihoming\n",
+    "name = 'omnihoming_fw.edges_ref'\n",
+])
+def test_the_host_named_in_the_firmware_is_caught(source):
+    assert host_names_in_firmware(source, "planted.py")
+
+
+def test_the_firmwares_own_imports_pass():
+    source = ("import edges\nfrom boards.rp2040 import builder\nfrom . import world\n"
+              "if '.' in __name__:\n    from . import edges_ref\nelse:\n    import edges_ref\n")
+    assert host_names_in_firmware(source, "planted.py") == []
+
+
+def test_a_method_module_importing_the_firmware_is_caught():
+    # method (layer 1) and the gateway (layer 1, its own room) are independent: the method has no
+    # board, so the edge detector's constants come to it from ``units`` (layer 0)
+    planted = project_imports(_tree("from omnihoming.fw import edges\nfrom omnihoming import units\n",
+                                    "fuzzify.py"))
+    bad = upward("omnihoming.method.fuzzify", planted)
+    assert len(bad) == 1 and "omnihoming.fw" in bad[0]
+
+
+def test_a_module_missing_from_the_table_is_caught():
+    table = ("| room | modules | what it is |\n|---|---|---|\n"
+             "| `link/` | `schema` (the code enums `cobs`), `codec` | the wire |\n"
+             "| base | `errors`, `units` | |\n\nAfter the table: `stream`.\n")
+    planted = {"omnihoming.link": PACKAGE / "link" / "__init__.py",
+               "omnihoming.link.schema": PACKAGE / "link" / "schema.py",
+               "omnihoming.link.cobs": PACKAGE / "link" / "cobs.py",
+               "omnihoming.link.stream": PACKAGE / "link" / "stream.py",
+               "omnihoming.errors": PACKAGE / "errors.py"}
+    # cobs is named only inside a note and stream only after the table: both missing; the package
+    # itself is not a row entry
+    assert missing_from_table(planted, table) == ["omnihoming.link.cobs (room link)",
+                                                  "omnihoming.link.stream (room link)"]

@@ -4,7 +4,7 @@ free space, the rooms the bench and the calibration scan."""
 import math
 
 from omnihoming.evaluation import worlds
-from omnihoming_fw.boards.virtual import world
+from omnihoming.fw import world
 
 
 def test_random_scenes_are_deterministic_rooms_with_valid_place_pairs():

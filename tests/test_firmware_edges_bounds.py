@@ -14,8 +14,7 @@ from pathlib import Path
 
 import pytest
 
-from omnihoming import fw  # noqa: F401  (registers omnihoming_fw)
-import omnihoming_fw.edges as edges
+from omnihoming.fw import edges
 
 REPO = Path(__file__).resolve().parents[1]
 

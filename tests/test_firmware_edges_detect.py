@@ -5,9 +5,8 @@ from array import array
 
 import pytest
 
-from omnihoming import fw  # noqa: F401  (registers omnihoming_fw)
-import omnihoming_fw.edges as edges
-from omnihoming_fw.boards.virtual import sensors
+from omnihoming import units
+from omnihoming.fw import edges, sensors
 
 from conftest import run_micropython
 
@@ -212,3 +211,27 @@ def test_records_stay_in_increasing_theta_when_an_edge_interpolates_across_zero(
     a, b = feats
     assert a[edges.F_WSR] == b[edges.F_WSL] and b[edges.F_WSR] == a[edges.F_WSL]
     assert a[edges.F_IR] == b[edges.F_IL] and b[edges.F_IR] == a[edges.F_IL]
+
+
+def test_the_boards_record_numbers_are_the_protocols():
+    # The board imports no host code, so edges carries the feature record's units and the
+    # constant-range tolerance as literals; the host's one definition is omnihoming.units.
+    for name in ("THETA_PER_DEG", "Q8_ONE", "W_PER_DEG", "RCD_TOL_MM", "RCD_TOL_PERMILLE"):
+        assert getattr(edges, name) == getattr(units, name), name
+
+
+@pytest.mark.parametrize("r_mm", [1000, 2000])
+def test_the_constant_range_region_ends_just_beyond_the_tolerance(r_mm):
+    # One albedo step at 180° (an edge there), the sonar at r_mm over 90°..270° and r_mm + d
+    # elsewhere. tol = max(RCD_TOL_MM, RCD_TOL_PERMILLE ‰ of r) (units: 60 mm at 1 m, 80 mm at 2 m):
+    # d = tol keeps the whole circle in the 180° edge's region (w_c = 360°), d = tol + 1 ends it
+    # at 90° and 270° (w_c = 180°).
+    tol = max(units.RCD_TOL_MM, units.RCD_TOL_PERMILLE * r_mm // 1000)
+    intensity = [1000 if i < N // 2 else 3000 for i in range(N)]
+    wc = {}
+    for d in (tol, tol + 1):
+        ranges = [r_mm if M // 4 <= k < 3 * M // 4 else r_mm + d for k in range(M)]
+        at_180 = [f for f in edges.extract(intensity, ranges) if abs(f[edges.F_THETA] - 18000) < 50]
+        assert len(at_180) == 1 and at_180[0][edges.F_R] == r_mm
+        wc[d] = at_180[0][edges.F_WC] / units.W_PER_DEG
+    assert wc == {tol: 360.0, tol + 1: 180.0}

@@ -2,8 +2,7 @@
 
 from hypothesis import given, settings, strategies as st
 
-from omnihoming import fw  # noqa: F401  (registers omnihoming_fw)
-import omnihoming_fw.edges as edges
+from omnihoming.fw import edges
 
 from conftest import run_micropython
 

@@ -19,9 +19,7 @@ from pathlib import Path
 
 import pytest
 
-from omnihoming import fw  # noqa: F401  (registers omnihoming_fw)
-import omnihoming_fw.edges as edges
-from omnihoming_fw.boards.virtual import sensors, world
+from omnihoming.fw import edges, sensors, world
 
 from conftest import run_micropython
 

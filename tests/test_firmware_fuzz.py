@@ -17,7 +17,7 @@ from omnihoming.link.codec import raw_frame
 from omnihoming.link.ports import first_contact
 from omnihoming.link.schema import FINGERPRINT, PROTO_VERSION
 from omnihoming.rig.virtual import VirtualBoard
-import omnihoming_fw.wire as wire
+from omnihoming.fw import wire
 
 
 @pytest.fixture(scope="module")

@@ -3,8 +3,7 @@
 
 from pathlib import Path
 
-import omnihoming.fw  # noqa: F401
-from omnihoming_fw.boards.virtual import world
+from omnihoming.fw import world
 
 from conftest import run_micropython
 

@@ -13,8 +13,7 @@ import struct
 
 import pytest
 
-import omnihoming.fw  # noqa: F401 - makes omnihoming_fw importable
-import omnihoming_fw.wire as wire
+from omnihoming.fw import wire
 from conftest import load_vectors, run_micropython
 
 from omnihoming.link import cobs, decode_frame, schema

@@ -12,8 +12,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-import omnihoming.fw  # noqa: F401
-import omnihoming_fw.wire as wire
+from omnihoming.fw import wire
 from conftest import good_vectors
 from omnihoming.link import (StreamDecoder, cobs, decode_all, decode_frame, encode_frame,
                              schema)

@@ -15,7 +15,6 @@ import numpy as np
 
 import pytest
 
-from omnihoming import fw  # noqa: F401  (registers omnihoming_fw)
 from omnihoming.evaluation import scenes
 from omnihoming.method import rotation
 from omnihoming.method.match import feature_arrays
@@ -23,7 +22,7 @@ from omnihoming.method.solve import MODES, solve
 from omnihoming.report import turn_words
 from omnihoming.scanfile import Feature, Scan, save_scan
 
-from omnihoming_fw.boards.virtual import world
+from omnihoming.fw import world
 
 from conftest import C0, T0, dang, noisy, run_homing, truth, view
 

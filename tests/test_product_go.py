@@ -10,10 +10,9 @@ import test_product_e2e as e2e
 
 from omnihoming import homing as homing_module
 from omnihoming.evaluation.worlds import random_world_dict
-from omnihoming.fw import FIRMWARE_DIR
+from omnihoming.fw import FIRMWARE_DIR, World
 from omnihoming.method.solve import Solution
 from omnihoming.rig.virtual import VirtualBoard
-from omnihoming_fw.boards.virtual.world import World
 
 WORLD = json.loads((FIRMWARE_DIR / "boards" / "virtual" / "worlds" / "default.json").read_text())
 TARGET = WORLD["places"]["target"]

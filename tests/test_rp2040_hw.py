@@ -15,8 +15,7 @@ import json
 
 import pytest
 
-import omnihoming.fw  # noqa: F401 - makes omnihoming_fw importable
-from omnihoming_fw.boards.rp2040 import ramp
+from omnihoming.fw import ramp
 from conftest import run_micropython
 
 

@@ -11,8 +11,7 @@ import math
 import pytest
 from hypothesis import given, settings, strategies as st
 
-import omnihoming.fw  # noqa: F401 - makes omnihoming_fw importable
-from omnihoming_fw.boards.rp2040 import ramp
+from omnihoming.fw import ramp
 from conftest import run_micropython
 
 CASES = [  # (PIO clock Hz, cruise steps/s, steps/s²)

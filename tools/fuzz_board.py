@@ -38,12 +38,11 @@ import threading
 import time
 from pathlib import Path
 
-from omnihoming import fw  # noqa: F401  (registers omnihoming_fw)
 from omnihoming.link import StreamDecoder, encode_frame
 from omnihoming.link.codec import raw_frame, resend_fields
 from omnihoming.link.schema import FINGERPRINT, PROTO_VERSION, TYPE_CODES, Nak, Status
 from omnihoming.rig.virtual import micropython_exe
-import omnihoming_fw.wire as wire
+from omnihoming.fw import wire
 
 REPO = Path(__file__).resolve().parents[1]
 

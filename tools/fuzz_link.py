@@ -26,8 +26,7 @@ import construct  # noqa: F401 - imported first so that only our own modules are
 # atheris would halve the input rate, and the host's coverage already steers inputs to valid
 # frames, which are what reach the board's command decoding.
 with atheris.instrument_imports(include=["omnihoming"]):
-    import omnihoming.fw  # noqa: F401
-    import omnihoming_fw.wire as wire
+    from omnihoming.fw import wire
     from omnihoming.link import (FrameError, Packet, StreamDecoder, decode_frame,
                                  encode_packet, schema)
 

@@ -12,9 +12,9 @@ import os
 import stat
 from dataclasses import dataclass, field, fields
 
-from omnihoming import fw  # noqa: F401  (registers omnihoming_fw)
+from omnihoming import units
 from omnihoming.errors import BadInput, error_for_os_error
-import omnihoming_fw.edges as edges
+from omnihoming.fw import edges
 
 FORMAT = "omniscan/1"
 #: ``range.max_mm`` of a file that does not say: the sonar's 10 m (docs/METHOD.md "Units").
@@ -52,18 +52,18 @@ class Feature:
     @classmethod
     def from_record(cls, record):
         """Convert an integer record of ``edges.extract`` / the wire (PROTOCOL feature record)."""
-        u = _units()
         theta_cdeg, r_mm, g_q8, i_l_q8, i_r_q8, wc_ddeg, wm_ddeg, wsl_ddeg, wsr_ddeg = record
+        q8, w = units.Q8_ONE, units.W_PER_DEG
         return cls(
-            theta_deg=theta_cdeg / u["theta"],
+            theta_deg=theta_cdeg / units.THETA_PER_DEG,
             r_mm=float(r_mm),
-            g=g_q8 / u["q8"],
-            i_l=i_l_q8 / u["q8"],
-            i_r=i_r_q8 / u["q8"],
-            wc_deg=wc_ddeg / u["w"],
-            wm_deg=wm_ddeg / u["w"],
-            wsl_deg=wsl_ddeg / u["w"],
-            wsr_deg=wsr_ddeg / u["w"],
+            g=g_q8 / q8,
+            i_l=i_l_q8 / q8,
+            i_r=i_r_q8 / q8,
+            wc_deg=wc_ddeg / w,
+            wm_deg=wm_ddeg / w,
+            wsl_deg=wsl_ddeg / w,
+            wsr_deg=wsr_ddeg / w,
         )
 
     def to_dict(self):
@@ -88,11 +88,6 @@ class Scan:
         if isinstance(pose, dict) and _is_number(pose.get("x_mm")) and _is_number(pose.get("y_mm")):
             return float(pose["x_mm"]), float(pose["y_mm"])
         return None
-
-
-def _units():
-    """Divisors from the integer record to degrees / σ, taken from the firmware's edges module."""
-    return {"theta": edges.THETA_PER_DEG, "q8": edges.Q8_ONE, "w": edges.W_PER_DEG}
 
 
 def extract_features(scan, path="<scan>"):

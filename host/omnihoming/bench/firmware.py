@@ -24,16 +24,14 @@ import subprocess
 import sys
 import tempfile
 
-from omnihoming import fw  # noqa: F401  (registers omnihoming_fw)
-from omnihoming.fw import FIRMWARE_DIR
 from omnihoming.bench import median_time_s
 from omnihoming.errors import DeviceError
+from omnihoming.fw import FIRMWARE_DIR, edges
 from omnihoming.link.ports import first_contact
 from omnihoming.link.codec import encode_frame
 from omnihoming.link.stream import decode_all
 from omnihoming.rig.image import mpy_cross_exe, write_factory_image
 from omnihoming.rig.virtual import VirtualBoard, default_world, micropython_exe
-import omnihoming_fw.edges as edges
 
 SECTION = "firmware"
 

@@ -15,13 +15,10 @@ Every throughput is the median of 5 repeats, each at least 0.1 s of decoding.
 import random
 import subprocess
 
-from omnihoming import fw  # noqa: F401  (registers omnihoming_fw)
 from omnihoming.bench import median_time_s
 from omnihoming.evaluation import scenes
-from omnihoming.fw import FIRMWARE_DIR
+from omnihoming.fw import FIRMWARE_DIR, edges, wire
 from omnihoming.link import cobs, decode_all, schema
-import omnihoming_fw.wire as wire
-from omnihoming_fw import edges
 
 SECTION = "link"
 

@@ -23,13 +23,12 @@ from dataclasses import astuple
 
 import numpy as np
 
-from omnihoming import fw  # noqa: F401  (registers omnihoming_fw)
 from omnihoming.evaluation.scenes import scan_at
 from omnihoming.evaluation.worlds import random_scene
+from omnihoming.fw import world as world_mod
 from omnihoming.locate import DEFAULT_TOP, locate
 from omnihoming.places import PlaceLibrary
 from omnihoming.scanfile import Feature, Scan, scan_to_doc
-from omnihoming_fw.boards.virtual import world as world_mod
 
 SECTION = "locate"
 

@@ -13,10 +13,10 @@ TURNED_DEG = 90.0
 
 import sys
 
-from omnihoming import fw  # noqa: F401  (registers omnihoming_fw)
 from omnihoming import plots
 from omnihoming.acquire import take_scan
 from omnihoming.errors import BadInput, error_for_os_error
+from omnihoming.fw import World
 from omnihoming.homing import DEFAULT_MODE, VirtualMover, home_to
 from omnihoming.link.session import Device
 from omnihoming.method.solve import MODES, solve
@@ -25,7 +25,6 @@ from omnihoming.report import paper_table
 from omnihoming.rig.flash import flash
 from omnihoming.rig.virtual import VirtualBoard, default_world
 from omnihoming.scanfile import parse_scan, save_scan, scan_to_doc
-from omnihoming_fw.boards.virtual.world import World
 
 
 def add_arguments(p):

@@ -20,17 +20,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from omnihoming import fw  # noqa: F401  (registers omnihoming_fw)
 from omnihoming.evaluation.evaluate import evaluate, summarise
 from omnihoming.evaluation.worlds import random_scene
-from omnihoming.fw import FIRMWARE_DIR
+from omnihoming.fw import FIRMWARE_DIR, edges, sensors, world as world_mod
 from omnihoming.method import fuzzify, solve
 from omnihoming.method.config import DEFAULT
 from omnihoming.method.fuzzify import range_bias_mm, range_number
 from omnihoming.method.geometry import truth_from_places
 from omnihoming.scanfile import Feature, Scan
-import omnihoming_fw.edges as edges
-from omnihoming_fw.boards.virtual import sensors, world as world_mod
 
 #: Scenes used to calibrate the method's constants (docs/CALIBRATION.md); the bench evaluates on
 #: ``bench.core.BENCH_SEED`` onwards, a range that never overlaps this one (the two differ by 10⁴

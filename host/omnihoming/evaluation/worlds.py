@@ -7,9 +7,7 @@ seed gives the same room on every machine; ``World`` (the ray caster that scans 
 
 import math
 
-from omnihoming import fw  # noqa: F401  (registers omnihoming_fw)
-from omnihoming_fw.boards.virtual.sensors import Noise
-from omnihoming_fw.boards.virtual.world import World
+from omnihoming.fw import Noise, World
 
 
 def _uniform(rng, lo, hi):

@@ -19,9 +19,8 @@ import math
 
 import numpy as np
 
-from omnihoming import fw  # noqa: F401  (registers omnihoming_fw)
+from omnihoming import units
 from omnihoming.method.config import DEFAULT
-import omnihoming_fw.edges as edges
 
 _SQRT6 = math.sqrt(6.0)
 
@@ -34,8 +33,8 @@ def border_fraction(wc_deg, wm_deg):
 
 
 def _rcd_tolerance_mm(r_mm):
-    """The edge detector's constant-range tolerance at r̂ (firmware edges: one definition)."""
-    return np.maximum(float(edges.RCD_TOL_MM), edges.RCD_TOL_PERMILLE / 1000.0 * r_mm)
+    """The edge detector's constant-range tolerance at r̂ (the feature record's: ``units``)."""
+    return np.maximum(float(units.RCD_TOL_MM), units.RCD_TOL_PERMILLE / 1000.0 * r_mm)
 
 
 def range_bias_mm(r_mm, wc_deg, cfg=DEFAULT):

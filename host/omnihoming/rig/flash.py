@@ -24,14 +24,13 @@ from pathlib import Path
 import serial
 
 from omnihoming.errors import BadInput, DeviceError
-from omnihoming.fw import FIRMWARE_DIR
+from omnihoming.fw import BOARD_BY_PLATFORM, FIRMWARE_DIR
 from omnihoming.link import cobs
 from omnihoming.link.codec import encode_frame, frame_fault, raw_frame
 from omnihoming.link.schema import BOARD_KINDS, TYPE_CODES
 from omnihoming.link.session import AtRepl, CannotOpen, Device
 from omnihoming.rig.image import MARCH, build_image
 from omnihoming.rig.rawline import copy_image
-from omnihoming_fw.main import BOARD_BY_PLATFORM
 
 #: How each kind is reset so that main.py runs again from the flashed files. The virtual board's
 #: launcher restarts the MicroPython process when it exits (host/omnihoming/rig/virtual.py); a real board

@@ -45,11 +45,10 @@ import time
 from pathlib import Path
 
 from omnihoming.errors import BadInput, DeviceError
-from omnihoming.fw import FIRMWARE_DIR
+from omnihoming.fw import FIRMWARE_DIR, ROBOT_RADIUS_MM, World, WorldError
 from omnihoming.rig.image import write_factory_image
 from omnihoming.rig.relay import BOARD, HOST, Relay, open_pty
 from omnihoming.scanfile import load_scan
-from omnihoming_fw.boards.virtual.world import ROBOT_RADIUS_MM, World, WorldError
 
 #: Name of the rig description in the board directory (read by boards/virtual/hw.py).
 RIG_FILE = "virtual_rig.json"
