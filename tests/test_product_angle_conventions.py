@@ -10,11 +10,11 @@ import pytest
 from conftest import run_homing
 
 from omnihoming.evaluation.scenes import scan_at
+from omnihoming.fw import World
 from omnihoming.method.solve import solve
 from omnihoming.report import shown_deg
 from omnihoming.rig.virtual import default_world
 from omnihoming.scanfile import save_scan
-from omnihoming_fw.boards.virtual.world import World
 
 
 def test_shown_deg_rounds_then_folds():

@@ -15,11 +15,11 @@ import pytest
 from conftest import run_homing
 
 from omnihoming.evaluation.scenes import scan_at
+from omnihoming.fw import World
 from omnihoming.method.solve import solve
 from omnihoming.report import scan_true_rotation, scan_truth, truth_errors, world_bearing
 from omnihoming.rig.virtual import default_world
 from omnihoming.scanfile import Scan, save_scan
-from omnihoming_fw.boards.virtual.world import World
 
 TARGET = (2600, 2700)
 CURRENT = (2306, 2098)
