@@ -13,7 +13,9 @@ Read from the source with ``ast`` (nothing is imported), so a violation names th
   only through the gateway ``omnihoming.fw`` — never by the package name the gateway registers,
   never by a firmware module's own name put on ``sys.path`` — and the firmware imports nothing of
   the host (a board has no host package);
-* every host module is named in ARCHITECTURE.md's table, in its room's row.
+* every host module is named in ARCHITECTURE.md's table, in its room's row;
+* a host module uses no other module's private (``_name``) names: what another module needs has a
+  public name (a module such as ``commands/_common`` is private to its room, not a name).
 
 Each check is a function of a module's source text, and the tests at the end feed the checks
 planted modules that break them, so a check that could no longer fail would be noticed.
@@ -176,6 +178,31 @@ def host_names_in_firmware(source, filename):
     for text, line in _strings(tree):
         if re.search(r"\bomnihoming", text):
             bad.append("%s:%d names the host (%r)" % (filename, line, text[:60]))
+    return bad
+
+
+def private_uses(source, filename):
+    """Another host module's ``_name`` imported or read as an attribute of an imported module."""
+    tree = _tree(source, filename)
+    bound, bad = {}, []
+    for node in ast.walk(tree):
+        if isinstance(node, ast.ImportFrom) and node.level == 0 and node.module \
+                and node.module.split(".")[0] == "omnihoming":
+            for alias in node.names:
+                target = "%s.%s" % (node.module, alias.name)
+                if target in MODULES:  # a module: its attributes are checked below
+                    bound[alias.asname or alias.name] = target
+                elif alias.name.startswith("_") and not alias.name.startswith("__"):
+                    bad.append("%s:%d imports %s.%s" % (filename, node.lineno, node.module, alias.name))
+        elif isinstance(node, ast.Import):
+            for alias in node.names:
+                if alias.name.split(".")[0] == "omnihoming" and alias.asname:
+                    bound[alias.asname] = alias.name
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Attribute) and isinstance(node.value, ast.Name) \
+                and node.value.id in bound and node.attr.startswith("_") \
+                and not node.attr.startswith("__") and "%s.%s" % (bound[node.value.id], node.attr) not in MODULES:
+            bad.append("%s:%d reads %s.%s" % (filename, node.lineno, bound[node.value.id], node.attr))
     return bad
 
 
@@ -343,6 +370,12 @@ def test_the_gateway_is_the_one_module_naming_the_firmware_package():
     assert FIRMWARE_TOP >= {"edges", "wire", "main", "boards"}
 
 
+@pytest.mark.parametrize("name", sorted(MODULES))
+def test_no_module_uses_another_modules_private_names(name):
+    bad = private_uses(MODULES[name].read_text(), str(MODULES[name].relative_to(REPO)))
+    assert not bad, "\n".join(bad)
+
+
 def test_every_host_module_is_in_the_architecture_table():
     missing = missing_from_table(MODULES, ARCHITECTURE.read_text())
     assert not missing, "docs/ARCHITECTURE.md's table does not name: " + ", ".join(missing)
@@ -412,3 +445,19 @@ def test_a_module_missing_from_the_table_is_caught():
     # itself is not a row entry
     assert missing_from_table(planted, table) == ["omnihoming.link.cobs (room link)",
                                                   "omnihoming.link.stream (room link)"]
+
+
+@pytest.mark.parametrize("source", [
+    "from omnihoming.method.match import _admissible\n",
+    "from omnihoming.method import fuzzy\nfuzzy._boxes(1, 2, 3, 4, 5)\n",
+    "import omnihoming.method.fusion as fusion\nfusion._inv2(0)\n",
+])
+def test_a_private_name_used_across_modules_is_caught(source):
+    assert private_uses(source, "planted.py")
+
+
+def test_public_names_and_private_modules_pass():
+    source = ("from omnihoming.commands import _common\nfrom omnihoming.method import fuzzy\n"
+              "from omnihoming.method.match import admissible\n_common.add_port(None)\n"
+              "fuzzy.input_boxes(1, 2, 3, 4, 5)\nfuzzy.__name__\n")
+    assert private_uses(source, "planted.py") == []

@@ -156,7 +156,7 @@ def test_core_distance_bound_covers_every_point_of_the_box():
     rng = np.random.default_rng(17)
     args = oracle.random_pairs(60, rng)
     lv = np.array([0.0, 0.4, 0.8])
-    tris, box = fuzzy._boxes(*args, lv)
+    tris, box = fuzzy.input_boxes(*args, lv)
     bound = fuzzy._core_distance_bound(tris, box)
     core = np.stack([np.maximum(args[0][:, 0], 0), np.maximum(args[1][:, 0], 0), args[2][:, 0], args[3][:, 0]], -1)
     v0 = np.stack(_v(core), -1)[:, None]

@@ -9,7 +9,7 @@ import pytest
 from omnihoming import locate as L
 from omnihoming.method import signature as sg
 from omnihoming.cli import main
-from omnihoming.method.match import _FIELDS
+from omnihoming.method.match import FIELDS
 from omnihoming.places import PlaceLibrary
 from omnihoming.scanfile import save_scan
 
@@ -61,10 +61,10 @@ def test_bag_scores_equal_their_definition_with_many_query_features_and_empty_pl
 def _table(points_xy, origin, heading_deg, rng):
     """Feature table of landmarks seen from ``origin`` at ``heading_deg`` (θ = world bearing − h)."""
     d = points_xy - np.asarray(origin)
-    t = np.zeros((len(points_xy), len(_FIELDS)))
-    t[:, _FIELDS.index("theta_deg")] = (np.degrees(np.arctan2(d[:, 1], d[:, 0])) - heading_deg) % 360
-    t[:, _FIELDS.index("r_mm")] = np.hypot(d[:, 0], d[:, 1])
-    t[:, _FIELDS.index("g")] = np.where(np.arange(len(points_xy)) % 2, 2.0, -2.0)
+    t = np.zeros((len(points_xy), len(FIELDS)))
+    t[:, FIELDS.index("theta_deg")] = (np.degrees(np.arctan2(d[:, 1], d[:, 0])) - heading_deg) % 360
+    t[:, FIELDS.index("r_mm")] = np.hypot(d[:, 0], d[:, 1])
+    t[:, FIELDS.index("g")] = np.where(np.arange(len(points_xy)) % 2, 2.0, -2.0)
     return t
 
 
@@ -75,7 +75,7 @@ def test_rotation_vote_recovers_the_rotation_and_counts_the_pairs():
     place = _table(pts, (0.0, 0.0), 30.0, rng)
     here = _table(pts, (400.0, -250.0), 137.0, rng)
     for t in (place, here):
-        t[:, _FIELDS.index("i_l")], t[:, _FIELDS.index("i_r")] = appearance.T
+        t[:, FIELDS.index("i_l")], t[:, FIELDS.index("i_r")] = appearance.T
     cur, tgt = sg.arrays_from_table(here), sg.arrays_from_table(place)
     (count, centres, pairs), = L.rotation_histograms(cur, [tgt])
     np.testing.assert_array_equal(np.stack(pairs), np.stack(L.appearance_pairs(cur, tgt)))

@@ -41,7 +41,7 @@ from omnihoming.errors import EXIT_NOT_ARRIVED, HomingError
 from omnihoming.method import rotation
 from omnihoming.method import signature as sg
 from omnihoming.method.config import DEFAULT
-from omnihoming.method.match import _admissible
+from omnihoming.method.match import admissible
 from omnihoming.method.solve import solve
 
 #: Places taken from the bag ranking to the rotation histogram, and from that to the rotation vote.
@@ -136,9 +136,9 @@ HOUGH_EPS = 1.2
 
 def appearance_pairs(cur, tgt, cfg=DEFAULT, eps=HOUGH_EPS):
     """(current, target) index arrays of the pairs alike in appearance: matching's admissibility
-    (``match._admissible``: steps 2–3 and the range limits of steps 1 and 5) with ε = ``eps`` and
+    (``match.admissible``: steps 2–3 and the range limits of steps 1 and 5) with ε = ``eps`` and
     bearings ignored (any heading)."""
-    ok, _dtheta = _admissible(cur, tgt, cfg.replace(match_epsilon=eps), bearings=False)
+    ok, _dtheta = admissible(cur, tgt, cfg.replace(match_epsilon=eps), bearings=False)
     return np.nonzero(ok)
 
 

@@ -45,7 +45,7 @@ from omnihoming.evaluation.evaluate import evaluate, pair_rotation, scored_answe
 from omnihoming.method.config import DEFAULT
 from omnihoming.method.geometry import errors_vs_truth, pair_vectors_mm, polar_to_xy
 from omnihoming.method import rotation as rot_mod
-from omnihoming.method.match import _admissible, feature_arrays, match
+from omnihoming.method.match import admissible, feature_arrays, match
 from omnihoming.method.solve import estimate_rotation, solve
 from omnihoming.peers import skfuzzy_chain, solve_with, vertex
 
@@ -153,7 +153,7 @@ def mismatch_experiment(scene_pairs, modes=("fuzzy", "robust"), cfg=None):
             cur = rot_mod.turn_features(cur, rot.phi_deg)
         sets = {"paper_matching": match(cur, tgt, paper)}
         ic, it = match(cur, tgt, cfg)
-        ok, _ = _admissible(cur, tgt, cfg)
+        ok, _ = admissible(cur, tgt, cfg)
         ci, tj = np.nonzero(ok)
         if len(ci) and len(ic):
             v = pair_vectors_mm(tgt["r_mm"][tj], cur["r_mm"][ci], tgt["theta_deg"][tj], cur["theta_deg"][ci])

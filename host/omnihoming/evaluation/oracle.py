@@ -12,14 +12,14 @@ import numpy as np
 
 from omnihoming.errors import BadInput
 # fuzzy's own box construction and bearing helpers: the oracle searches the same boxes
-from omnihoming.method.fuzzy import (_DEG, _boxes, _core_alpha, _l2, _mod360, _wrap180, alpha_cuts,
-                                     l_cuts)
+from omnihoming.method.fuzzy import (DEG, alpha_cuts, core_alpha, input_boxes, l_cuts, l_squared, mod360,
+                                     wrap180_rint)
 
 
 def _grid_f(rt, rc, tt, tc):
     """v's components on a broadcast grid of (r_t, r_c, θ_t, θ_c) (degrees)."""
-    vx = rt * np.cos(_DEG * tt) - rc * np.cos(_DEG * tc)
-    vy = rt * np.sin(_DEG * tt) - rc * np.sin(_DEG * tc)
+    vx = rt * np.cos(DEG * tt) - rc * np.cos(DEG * tc)
+    vy = rt * np.sin(DEG * tt) - rc * np.sin(DEG * tc)
     return vx, vy
 
 
@@ -65,19 +65,19 @@ def _polish(key, sgn, best, x0, box, alpha0):
 
     def f(u):
         rt, rc, tt, tc = lo + u * span
-        ct, st = np.cos(_DEG * tt), np.sin(_DEG * tt)
-        cc, sc = np.cos(_DEG * tc), np.sin(_DEG * tc)
+        ct, st = np.cos(DEG * tt), np.sin(DEG * tt)
+        cc, sc = np.cos(DEG * tc), np.sin(DEG * tc)
         vx, vy = rt * ct - rc * cc, rt * st - rc * sc
-        dvx = np.array([ct, -cc, -rt * st * _DEG, rc * sc * _DEG]) * span
-        dvy = np.array([st, -sc, rt * ct * _DEG, -rc * cc * _DEG]) * span
+        dvx = np.array([ct, -cc, -rt * st * DEG, rc * sc * DEG]) * span
+        dvy = np.array([st, -sc, rt * ct * DEG, -rc * cc * DEG]) * span
         l2 = vx * vx + vy * vy
         if key.startswith("l"):
             ll = np.sqrt(l2)
             g = (vx * dvx + vy * dvy) / ll if ll > 0 else np.zeros(4)
             return sgn * ll, sgn * g
-        a = np.arctan2(vy, vx) / _DEG - alpha0
-        val = best + _wrap180(a - best)
-        g = (vx * dvy - vy * dvx) / l2 / _DEG if l2 > 0 else np.zeros(4)
+        a = np.arctan2(vy, vx) / DEG - alpha0
+        val = best + wrap180_rint(a - best)
+        g = (vx * dvy - vy * dvx) / l2 / DEG if l2 > 0 else np.zeros(4)
         return sgn * val, sgn * g
 
     res = minimize(f, np.clip((np.asarray(x0) - lo) / span, 0.0, 1.0), jac=True,
@@ -120,8 +120,8 @@ def sup_min_oracle(r_t, r_c, theta_t, theta_c, levels, n=11, zoom_n=7, zooms=8, 
         ``l_lo``, ``l_hi`` (mm), ``alpha_lo``, ``alpha_hi`` (degrees, unwrapped around α₀),
         ``defined`` (False where the searched l-minimum is 0 within 1e-6 of the ranges' scale).
     """
-    tris, cuts = _boxes(r_t, r_c, theta_t, theta_c, levels)
-    alpha0, _ = _core_alpha(tris)
+    tris, cuts = input_boxes(r_t, r_c, theta_t, theta_c, levels)
+    alpha0, _ = core_alpha(tris)
     P, K = cuts[0][0].shape
     out = {k: np.empty((P, K)) for k in ("l_lo", "l_hi", "alpha_lo", "alpha_hi")}
     out["defined"] = np.empty((P, K), dtype=bool)
@@ -135,8 +135,8 @@ def sup_min_oracle(r_t, r_c, theta_t, theta_c, levels, n=11, zoom_n=7, zooms=8, 
             g = np.meshgrid(*ax, indexing="ij")
             vx, vy = _grid_f(*g)
             ll = np.hypot(vx, vy)
-            rel = np.arctan2(vy * np.cos(_DEG * u0[p]) - vx * np.sin(_DEG * u0[p]),
-                             vx * np.cos(_DEG * u0[p]) + vy * np.sin(_DEG * u0[p])) / _DEG
+            rel = np.arctan2(vy * np.cos(DEG * u0[p]) - vx * np.sin(DEG * u0[p]),
+                             vx * np.cos(DEG * u0[p]) + vy * np.sin(DEG * u0[p])) / DEG
             lifted = _lift_grid(rel)
             near = tuple(int(np.argmin(np.abs(a - c))) for a, c in zip(ax, core))
             lifted -= 360.0 * np.round(lifted[near] / 360.0)
@@ -156,8 +156,8 @@ def sup_min_oracle(r_t, r_c, theta_t, theta_c, levels, n=11, zoom_n=7, zooms=8, 
                     if key.startswith("l"):
                         zv = np.hypot(zx, zy)
                     else:
-                        za = np.arctan2(zy, zx) / _DEG - u0[p]
-                        zv = best + _wrap180(za - best)
+                        za = np.arctan2(zy, zx) / DEG - u0[p]
+                        zv = best + wrap180_rint(za - best)
                     flat = int(np.argmin(sgn * zv))
                     idx = np.unravel_index(flat, zv.shape)
                     if sgn * zv.flat[flat] < sgn * best:
@@ -280,7 +280,7 @@ def exactness_report(n_random, rng, levels=(0.0, 0.3, 0.6, 0.9)):
 def _best_ranges(points, s, pick):
     """The (r_t, r_c) of ``points`` (per-box arrays) whose l² at sin²(Δ/2) = ``s`` ``pick``
     (np.argmax / np.argmin) chooses, box by box."""
-    i = pick(np.stack([_l2(a, b, s) for a, b in points]), axis=0)
+    i = pick(np.stack([l_squared(a, b, s) for a, b in points]), axis=0)
     return np.choose(i, [a for a, _ in points]), np.choose(i, [b for _, b in points])
 
 
@@ -306,15 +306,15 @@ def cut_points(r_t, r_c, theta_t, theta_c, levels):
         (r_t, r_c, θ_t, θ_c) of that level's box where l (or the bearing, modulo 360°) equals it.
         For undefined bearing levels the α points are the core point.
     """
-    tris, cuts = _boxes(r_t, r_c, theta_t, theta_c, levels)
+    tris, cuts = input_boxes(r_t, r_c, theta_t, theta_c, levels)
     (rt_lo, rt_hi), (rc_lo, rc_hi), (tt_lo, tt_hi), (tc_lo, tc_hi) = cuts
     d_lo, d_hi = tt_lo - tc_hi, tt_hi - tc_lo
-    s_lo, s_hi = np.sin(0.5 * _DEG * d_lo) ** 2, np.sin(0.5 * _DEG * d_hi) ** 2
+    s_lo, s_hi = np.sin(0.5 * DEG * d_lo) ** 2, np.sin(0.5 * DEG * d_hi) ** 2
     k0 = np.ceil(d_lo / 360.0) * 360.0
     k180 = np.ceil((d_lo - 180.0) / 360.0) * 360.0 + 180.0
     d_min = np.where(k0 <= d_hi, k0, np.where(s_lo <= s_hi, d_lo, d_hi))
     d_max = np.where(k180 <= d_hi, k180, np.where(s_lo >= s_hi, d_lo, d_hi))
-    s_min, s_max = np.sin(0.5 * _DEG * d_min) ** 2, np.sin(0.5 * _DEG * d_max) ** 2
+    s_min, s_max = np.sin(0.5 * DEG * d_min) ** 2, np.sin(0.5 * DEG * d_max) ** 2
     out = {}
     # l max: the best r-corner at d_max.
     corners = [(rt_lo, rc_lo), (rt_lo, rc_hi), (rt_hi, rc_lo), (rt_hi, rc_hi)]
@@ -330,7 +330,7 @@ def cut_points(r_t, r_c, theta_t, theta_c, levels):
     out["l_lo"] = np.stack([rts, rcs, tt, tc], axis=-1)
 
     # α: every candidate's point, then the one whose bearing is the cut end (mod 360°).
-    alpha0, _ = _core_alpha(tris)
+    alpha0, _ = core_alpha(tris)
     a_lo, a_hi, defined = alpha_cuts(r_t, r_c, theta_t, theta_c, levels)
     P, K = rt_lo.shape
     pts = []
@@ -346,24 +346,24 @@ def cut_points(r_t, r_c, theta_t, theta_c, levels):
                     for bound in (0, 1):
                         big, small = np.maximum(rt, rc), np.minimum(rt, rc)
                         with np.errstate(divide="ignore", invalid="ignore"):
-                            dl = np.arccos(np.where(big > 0, small / big, 1.0)) / _DEG
+                            dl = np.arccos(np.where(big > 0, small / big, 1.0)) / DEG
                         if kind == "a":  # θ_t free, θ_c at a bound
                             tc = (tc_lo, tc_hi)[bound]
-                            tt = tt_lo + _mod360(tc + sign * dl - tt_lo)
+                            tt = tt_lo + mod360(tc + sign * dl - tt_lo)
                             ok = (tt <= tt_hi) & (rt <= rc)
                         else:
                             tt = (tt_lo, tt_hi)[bound]
-                            tc = tc_lo + _mod360(tt - sign * dl - tc_lo)
+                            tc = tc_lo + mod360(tt - sign * dl - tc_lo)
                             ok = (tc <= tc_hi) & (rc <= rt)
                         pts.append(tuple(np.where(ok, x, np.nan) for x in (rt, rc, tt, tc)))
     pts = np.stack([np.stack(p, axis=-1) for p in pts])  # (48, P, K, 4)
-    vx = pts[..., 0] * np.cos(_DEG * pts[..., 2]) - pts[..., 1] * np.cos(_DEG * pts[..., 3])
-    vy = pts[..., 0] * np.sin(_DEG * pts[..., 2]) - pts[..., 1] * np.sin(_DEG * pts[..., 3])
-    bearing = np.arctan2(vy, vx) / _DEG
+    vx = pts[..., 0] * np.cos(DEG * pts[..., 2]) - pts[..., 1] * np.cos(DEG * pts[..., 3])
+    vy = pts[..., 0] * np.sin(DEG * pts[..., 2]) - pts[..., 1] * np.sin(DEG * pts[..., 3])
+    bearing = np.arctan2(vy, vx) / DEG
     core = np.stack([np.broadcast_to(np.maximum(t[:, 0, None], 0.0) if j < 2 else t[:, 0, None], (P, K))
                      for j, t in enumerate(tris)], axis=-1)
     for key, end in (("alpha_lo", a_lo), ("alpha_hi", a_hi)):
-        miss = np.abs(_wrap180(bearing - end[None]))
+        miss = np.abs(wrap180_rint(bearing - end[None]))
         miss = np.where(np.isnan(miss), np.inf, miss)
         i = np.argmin(miss, axis=0)
         best = np.take_along_axis(pts, i[None, ..., None], axis=0)[0]

@@ -139,7 +139,8 @@ def pair_covariances(r_t, r_c, theta_t, theta_c, sigmas, floor_mm=0.0, range_cor
     return cov
 
 
-def _inv2(cov):
+def inverse_2x2(cov):
+    """The inverses of a stack of 2×2 matrices, shape (N, 2, 2), in closed form."""
     det = cov[:, 0, 0] * cov[:, 1, 1] - cov[:, 0, 1] * cov[:, 1, 0]
     inv = np.empty_like(cov)
     inv[:, 0, 0] = cov[:, 1, 1] / det
@@ -161,7 +162,7 @@ def fuse_robust(vectors_mm, covs, cfg=DEFAULT):
     if n == 0:
         return _answer(None, None, None, None, 0.0, 0, 0.0, "no pair has a defined vector"), w_out
     v = v[ok]
-    info = _inv2(covs[ok])
+    info = inverse_2x2(covs[ok])
     # Start from the geometric median (50% breakdown), then reweight.
     x = geometric_median(v)
     rw = np.ones(n)

@@ -47,7 +47,7 @@ import numpy as np
 
 from omnihoming.errors import BadInput
 
-_DEG = np.pi / 180.0
+DEG = np.pi / 180.0
 # l-cut ends below this fraction of the ranges' scale count as 0: rounding in l² near a touching
 # pair of sectors is ~1e-16 relative, so 1e-9 keeps "touching" and "just apart" distinguishable.
 _ZERO_L_REL = 1e-9
@@ -97,7 +97,7 @@ def tri_cut(tri, levels):
     return m - s * t[..., 1, None], m + s * t[..., 2, None]
 
 
-def _boxes(r_t, r_c, theta_t, theta_c, levels):
+def input_boxes(r_t, r_c, theta_t, theta_c, levels):
     """The four input cuts per pair and level; ranges clipped at 0.
 
     Returns (tris, box): tris the four (P, 3) inputs; box an array (4, 2, P, K) — input (r_t, r_c,
@@ -125,8 +125,8 @@ def _boxes(r_t, r_c, theta_t, theta_c, levels):
 
 def _sin2_half_range(d_lo, d_hi):
     """Exact [min, max] of sin²(Δ/2) for Δ in [d_lo, d_hi] degrees (elementwise)."""
-    s_lo = np.sin(0.5 * _DEG * d_lo) ** 2
-    s_hi = np.sin(0.5 * _DEG * d_hi) ** 2
+    s_lo = np.sin(0.5 * DEG * d_lo) ** 2
+    s_hi = np.sin(0.5 * DEG * d_hi) ** 2
     # sin²(Δ/2) is 0 at multiples of 360° and 1 at 180° + multiples of 360°.
     has_0 = np.ceil(d_lo / 360.0) * 360.0 <= d_hi
     has_180 = np.ceil((d_lo - 180.0) / 360.0) * 360.0 + 180.0 <= d_hi
@@ -135,8 +135,9 @@ def _sin2_half_range(d_lo, d_hi):
     return s_min, s_max
 
 
-def _l2(rt, rc, s):
-    # l² = (r_t − r_c)² + 4 r_t r_c sin²(Δ/2): the law of cosines without cancellation near l = 0.
+def l_squared(rt, rc, s):
+    """l² from the ranges and s = sin²(Δ/2): (r_t − r_c)² + 4 r_t r_c s, the law of cosines without
+    cancellation near l = 0."""
     return (rt - rc) ** 2 + 4.0 * rt * rc * s
 
 
@@ -145,12 +146,12 @@ def _l_extremes(box):
     rts, rcs = box[0], box[1]  # (2, P, K): (lo, hi)
     s_min, s_max = _sin2_half_range(box[2, 0] - box[3, 1], box[2, 1] - box[3, 0])
     # max: convex in each range ⇒ an r-corner, at the widest angle.
-    hi2 = _l2(rts[:, None], rcs[None, :], s_max).reshape((4,) + s_max.shape).max(axis=0)
+    hi2 = l_squared(rts[:, None], rcs[None, :], s_max).reshape((4,) + s_max.shape).max(axis=0)
     # min: convex quadratic over the r-box at the narrowest angle ⇒ on an edge, at the projection
     # of the fixed coordinate onto the other one (cos Δ·r), clamped to the box.
     c = 1.0 - 2.0 * s_min
-    e_rc = _l2(rts, np.clip(c * rts, rcs[0], rcs[1]), s_min)  # r_t at a bound, r_c projected
-    e_rt = _l2(np.clip(c * rcs, rts[0], rts[1]), rcs, s_min)  # r_c at a bound, r_t projected
+    e_rc = l_squared(rts, np.clip(c * rts, rcs[0], rcs[1]), s_min)  # r_t at a bound, r_c projected
+    e_rt = l_squared(np.clip(c * rcs, rts[0], rts[1]), rcs, s_min)  # r_c at a bound, r_t projected
     lo2 = np.minimum(e_rc.min(axis=0), e_rt.min(axis=0))
     return np.sqrt(np.maximum(lo2, 0.0)), np.sqrt(hi2)
 
@@ -173,16 +174,16 @@ def l_cuts(r_t, r_c, theta_t, theta_c, levels):
     lo, hi : ndarray, shape (P, K)
         The exact [min, max] of l over the box of the inputs' cuts at each level.
     """
-    _, cuts = _boxes(r_t, r_c, theta_t, theta_c, levels)
+    _, cuts = input_boxes(r_t, r_c, theta_t, theta_c, levels)
     return _l_extremes(cuts)
 
 
-def _wrap180(x):
+def wrap180_rint(x):
     """x wrapped into [−180, 180] degrees (rint, not mod: several times faster in numpy)."""
     return x - 360.0 * np.rint(x * (1.0 / 360.0))
 
 
-def _mod360(x):
+def mod360(x):
     """x reduced into [0, 360) degrees."""
     return x - 360.0 * np.floor(x * (1.0 / 360.0))
 
@@ -210,7 +211,7 @@ def _alpha_candidates(cuts, alpha0):
     (rt_lo, rt_hi), (rc_lo, rc_hi), (tt_lo, tt_hi), (tc_lo, tc_hi) = cuts
     P_K = rt_lo.shape
     th = cuts[2:] - alpha0[:, None]  # (θ_t|θ_c, lo|hi, P, K), degrees, in the frame of α₀
-    rad = _DEG * th
+    rad = DEG * th
     C, S = np.cos(rad), np.sin(rad)
     # All 16 corners: cheaper in numpy than selecting the 8 that matter (no where/stack), and a
     # superset is as exact.  Index order (r_t, r_c, θ_t, θ_c).
@@ -219,7 +220,7 @@ def _alpha_candidates(cuts, alpha0):
     vx = rts * C[0][None, None, :, None] - rcs * C[1][None, None, None, :]
     vy = rts * S[0][None, None, :, None] - rcs * S[1][None, None, None, :]
     out = np.empty((24,) + P_K)
-    out[:16] = np.arctan2(vy, vx).reshape((16,) + P_K) * (1.0 / _DEG)
+    out[:16] = np.arctan2(vy, vx).reshape((16,) + P_K) * (1.0 / DEG)
     out[16:] = _tangent_candidates(rt_lo, rt_hi, rc_lo, rc_hi, th[0], th[1], tt_hi - tt_lo, tc_hi - tc_lo)
     return out
 
@@ -232,27 +233,27 @@ def _tangent_candidates(rt_lo, rt_hi, rc_lo, rc_hi, tts, tcs, tt_w, tc_w):
     shape = rt_lo.shape
     sign = np.array([1.0, -1.0]).reshape((2, 1) + (1,) * len(shape))  # Δ = sign·δ; (sign, bound, ...)
     with np.errstate(divide="ignore", invalid="ignore"):
-        d_a = np.arccos(np.where(rc_lo > 0, np.minimum(rt_hi / rc_lo, 1.0), 1.0)) * (1.0 / _DEG)
-        d_b = np.arccos(np.where(rt_lo > 0, np.minimum(rc_hi / rt_lo, 1.0), 1.0)) * (1.0 / _DEG)
+        d_a = np.arccos(np.where(rc_lo > 0, np.minimum(rt_hi / rc_lo, 1.0), 1.0)) * (1.0 / DEG)
+        d_b = np.arccos(np.where(rt_lo > 0, np.minimum(rc_hi / rt_lo, 1.0), 1.0)) * (1.0 / DEG)
     out = np.empty((8,) + shape)
     # θ_t free at (r_t,hi, r_c,lo): θ_t = θ_c + Δ
     tt_t = tcs[None] + sign * d_a
-    ok = (_mod360(tt_t - tts[0]) <= tt_w) & (rt_hi <= rc_lo)
-    out[:4] = np.where(ok, _wrap180(tt_t + sign * 90.0), 0.0).reshape((4,) + shape)
+    ok = (mod360(tt_t - tts[0]) <= tt_w) & (rt_hi <= rc_lo)
+    out[:4] = np.where(ok, wrap180_rint(tt_t + sign * 90.0), 0.0).reshape((4,) + shape)
     # θ_c free at (r_t,lo, r_c,hi): θ_c = θ_t − Δ
     tc_t = tts[None] - sign * d_b
-    ok = (_mod360(tc_t - tcs[0]) <= tc_w) & (rc_hi <= rt_lo)
-    out[4:] = np.where(ok, _wrap180(tc_t + sign * 90.0), 0.0).reshape((4,) + shape)
+    ok = (mod360(tc_t - tcs[0]) <= tc_w) & (rc_hi <= rt_lo)
+    out[4:] = np.where(ok, wrap180_rint(tc_t + sign * 90.0), 0.0).reshape((4,) + shape)
     return out
 
 
-def _core_alpha(tris):
+def core_alpha(tris):
     """Bearing (degrees) and length of v at the core point (the centres; ranges clipped at 0)."""
     rt, rc, tt, tc = (t[:, 0] for t in tris)
     rt, rc = np.maximum(rt, 0.0), np.maximum(rc, 0.0)
-    vx = rt * np.cos(_DEG * tt) - rc * np.cos(_DEG * tc)
-    vy = rt * np.sin(_DEG * tt) - rc * np.sin(_DEG * tc)
-    return np.arctan2(vy, vx) / _DEG, np.hypot(vx, vy)
+    vx = rt * np.cos(DEG * tt) - rc * np.cos(DEG * tc)
+    vy = rt * np.sin(DEG * tt) - rc * np.sin(DEG * tc)
+    return np.arctan2(vy, vx) / DEG, np.hypot(vx, vy)
 
 
 def _unwrap_by_levels(rel, levels):
@@ -267,7 +268,7 @@ def _unwrap_by_levels(rel, levels):
     hi = np.empty(rel.shape[1:])
     centre = np.zeros(rel.shape[1])
     for k in order:
-        r = centre + _wrap180(rel[:, :, k] - centre)
+        r = centre + wrap180_rint(rel[:, :, k] - centre)
         lo[:, k] = r.min(axis=0)
         hi[:, k] = r.max(axis=0)
         centre = 0.5 * (lo[:, k] + hi[:, k])
@@ -307,7 +308,7 @@ def alpha_cuts(r_t, r_c, theta_t, theta_c, levels):
     grid oracle lifting bearings by continuity (tests/test_evaluation_oracle.py), for bearing spreads up
     to 89° a side.
     """
-    tris, cuts = _boxes(r_t, r_c, theta_t, theta_c, levels)
+    tris, cuts = input_boxes(r_t, r_c, theta_t, theta_c, levels)
     l_lo, _ = _l_extremes(cuts)
     return _alpha_from(tris, cuts, _as_levels(levels), l_lo)
 
@@ -324,12 +325,12 @@ def _core_distance_bound(tris, cuts):
         th0 = tris[i + 2][:, 0, None]
         dr = np.maximum(r0 - cuts[i, 0], cuts[i, 1] - r0)
         dth = np.maximum(th0 - cuts[i + 2, 0], cuts[i + 2, 1] - th0)
-        bound = bound + dr + cuts[i, 1] * dth * _DEG
+        bound = bound + dr + cuts[i, 1] * dth * DEG
     return bound
 
 
 def _alpha_from(tris, cuts, h, l_lo):
-    alpha0, l0 = _core_alpha(tris)
+    alpha0, l0 = core_alpha(tris)
     scale = cuts[0][1] + cuts[1][1]
     defined = l_lo > _ZERO_L_REL * scale
     # Bearing cuts 180° wide or more: the set of v can wind around the origin and no unwrapping
@@ -371,7 +372,7 @@ def pair_cuts(r_t, r_c, theta_t, theta_c, levels):
     defined : ndarray of bool, shape (P, K)
         As from :func:`alpha_cuts`.
     """
-    tris, cuts = _boxes(r_t, r_c, theta_t, theta_c, levels)
+    tris, cuts = input_boxes(r_t, r_c, theta_t, theta_c, levels)
     l_lo, l_hi = _l_extremes(cuts)
     a_lo, a_hi, defined = _alpha_from(tris, cuts, _as_levels(levels), l_lo)
     return l_lo, l_hi, a_lo, a_hi, defined
@@ -455,8 +456,8 @@ def coa_angle(levels, lo, hi, defined):
         The centre in degrees in [0, 360); NaN where no level is defined.
     """
     h = _as_levels(levels)
-    L = np.asarray(lo, dtype=float) * _DEG
-    R = np.asarray(hi, dtype=float) * _DEG
+    L = np.asarray(lo, dtype=float) * DEG
+    R = np.asarray(hi, dtype=float) * DEG
     d = np.asarray(defined, dtype=bool)
     dh = np.diff(h)
     if (dh < 0).any():  # levels out of order: sort them with their cuts
@@ -490,7 +491,7 @@ def coa_angle(levels, lo, hi, defined):
     mid = (0.5 * (L + R)).reshape(-1, K)
     top_c = mid[np.arange(mid.shape[0]), top.reshape(-1)].reshape(top.shape)
     crisp = np.hypot(m_re, m_im) <= 1e-12
-    ang = np.where(crisp, top_c, np.arctan2(m_im, m_re)) / _DEG
+    ang = np.where(crisp, top_c, np.arctan2(m_im, m_re)) / DEG
     ang = np.mod(ang, 360.0)
     ang = np.where(ang >= 360.0, 0.0, ang)
     return np.where(any_def, ang, np.nan)

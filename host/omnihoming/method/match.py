@@ -24,18 +24,18 @@ import numpy as np
 from omnihoming.method.config import DEFAULT
 from omnihoming.method.geometry import pair_vectors_mm, wrap180
 
-_FIELDS = ("theta_deg", "r_mm", "g", "i_l", "i_r", "wc_deg", "wm_deg", "wsl_deg", "wsr_deg")
+FIELDS = ("theta_deg", "r_mm", "g", "i_l", "i_r", "wc_deg", "wm_deg", "wsl_deg", "wsr_deg")
 
 
 def feature_arrays(features):
     """A dict of float arrays (one per Feature attribute) for a list of Features."""
     if len(features) == 0:
-        return {name: np.zeros(0) for name in _FIELDS}
-    table = np.array([[getattr(f, name) for name in _FIELDS] for f in features], dtype=float)
-    return {name: table[:, k] for k, name in enumerate(_FIELDS)}
+        return {name: np.zeros(0) for name in FIELDS}
+    table = np.array([[getattr(f, name) for name in FIELDS] for f in features], dtype=float)
+    return {name: table[:, k] for k, name in enumerate(FIELDS)}
 
 
-def _admissible(cur, tgt, cfg, theta_pred=None, r_pred=None, bearings=True):
+def admissible(cur, tgt, cfg, theta_pred=None, r_pred=None, bearings=True):
     """Boolean (n_c, n_t) matrix of steps 1–3 and 5, and the |Δθ| used by step 4.
 
     ``bearings`` false leaves out step 1's bearing window (pairs alike in appearance at any
@@ -104,7 +104,7 @@ def geometric_median(points, iters=12, tol_mm=0.5):
     return np.array([m.real, m.imag])
 
 
-def _box_offsets(side):
+def box_offsets(side):
     """Flat-index offsets of a cell's 3×3 neighbourhood on a ``side``-wide grid, shape (9, 1)."""
     d = np.array([-1, 0, 1])
     return (d[:, None] * side + d[None, :]).reshape(9, 1)
@@ -132,7 +132,7 @@ def vote_vector_mm(cur, tgt, ok, cfg=DEFAULT):
     flat = ij[inside, 0] * side + ij[inside, 1]
     # 3×3 box sum of the votes: each candidate counts for its cell and its 8 neighbours (all on
     # the grid: ``inside`` keeps the border ring free), counted in one bincount.
-    box = np.bincount((flat[None, :] + _box_offsets(side)).ravel(), minlength=side * side)
+    box = np.bincount((flat[None, :] + box_offsets(side)).ravel(), minlength=side * side)
     bx, by = divmod(int(np.argmax(box)), side)
     near = (np.abs(ij[:, 0] - bx) <= 1) & (np.abs(ij[:, 1] - by) <= 1)
     return geometric_median(vec[near])
@@ -151,7 +151,7 @@ def match(current, target, cfg=DEFAULT, guide_mm=None):
         current = feature_arrays(current)
     if not isinstance(target, dict):
         target = feature_arrays(target)
-    ok, dtheta = _admissible(current, target, cfg)
+    ok, dtheta = admissible(current, target, cfg)
     if cfg.match_consensus_tol_mm <= 0:
         return _pick(ok, dtheta)
     d = vote_vector_mm(current, target, ok, cfg) if guide_mm is None else np.asarray(guide_mm, float)
@@ -163,7 +163,7 @@ def match(current, target, cfg=DEFAULT, guide_mm=None):
     py = target["r_mm"] * np.sin(tt) - d[1]
     theta_pred = np.degrees(np.arctan2(py, px)) % 360.0
     r_pred = np.hypot(px, py)
-    ok2, dpred = _admissible(current, target, cfg, theta_pred=theta_pred, r_pred=r_pred)
+    ok2, dpred = admissible(current, target, cfg, theta_pred=theta_pred, r_pred=r_pred)
     ok2 &= dpred <= cfg.match_guided_dtheta_deg
     ic2, it2 = _pick(ok2, dpred)
     if len(ic2) == 0:

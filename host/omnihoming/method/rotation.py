@@ -45,7 +45,7 @@ import numpy as np
 from omnihoming.method import fusion, fuzzify
 from omnihoming.method.config import DEFAULT
 from omnihoming.method.geometry import wrap180
-from omnihoming.method.match import _admissible, _box_offsets, geometric_median, match
+from omnihoming.method.match import admissible, box_offsets, geometric_median, match
 
 
 @dataclass
@@ -186,7 +186,7 @@ def _hough_peaks(tgt, cur, cfg):
     (pairs of one landmark agree only near the true φ and C − T: parallax-free)."""
     if len(tgt["theta_deg"]) == 0 or len(cur["theta_deg"]) == 0:
         return []
-    ok, _ = _admissible(cur, tgt, cfg, bearings=False)
+    ok, _ = admissible(cur, tgt, cfg, bearings=False)
     ci, tj = np.nonzero(ok)
     if len(ci) == 0:
         return []
@@ -210,7 +210,7 @@ def _hough_peaks(tgt, cur, cfg):
     # 3×3 box sums of the votes, each vote counted for its cell and its 8 neighbours (as in
     # matching's vote: few votes on a large grid); cell (k, b + 1, c + 1) holds box (k, b, c), the
     # border ring (no box) is set below any count so that the first maximum is the box grid's
-    box = np.bincount((flat[None, :] + _box_offsets(side)).ravel(),
+    box = np.bincount((flat[None, :] + box_offsets(side)).ravel(),
                       minlength=k_phi * side * side).reshape(k_phi, side, side)
     box[:, 0, :] = box[:, -1, :] = box[:, :, 0] = box[:, :, -1] = -1
     flat_box = box.reshape(k_phi, -1)
@@ -257,7 +257,7 @@ def _biweighted(P, rt, rc, tt, a, d, sig, c, cfg):
     v = P - rc[:, None] * np.stack([ca, sa], axis=1)
     cov = fusion.pair_covariances(rt, rc, tt, np.degrees(a), sig, floor_mm=cfg.robust_sigma_floor_mm,
                                   range_corr=cfg.robust_range_corr)
-    info = fusion._inv2(cov)
+    info = fusion.inverse_2x2(cov)
     res = v - d
     m2 = np.einsum("ni,nij,nj->n", res, info, res)
     u = np.sqrt(np.maximum(m2, 0.0)) / c

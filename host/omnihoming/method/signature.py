@@ -16,7 +16,7 @@ from its scan rather than compare it (``places.PlaceLibrary.signatures``).
 
 import numpy as np
 
-from omnihoming.method.match import _FIELDS
+from omnihoming.method.match import FIELDS
 
 #: Bumped whenever anything below changes what a signature holds.
 VERSION = 1
@@ -27,7 +27,7 @@ CODE_R_MM = 50.0
 CELL_I = 6
 CELL_R = 10
 
-_G, _IL, _IR, _R = (_FIELDS.index(k) for k in ("g", "i_l", "i_r", "r_mm"))
+_G, _IL, _IR, _R = (FIELDS.index(k) for k in ("g", "i_l", "i_r", "r_mm"))
 
 
 def feature_table(scan):
@@ -35,19 +35,19 @@ def feature_table(scan):
     (``match.feature_arrays``' field order)."""
     feats = (scan.features or []) if scan is not None else []
     if not feats:
-        return np.zeros((0, len(_FIELDS)))
-    return np.array([[getattr(f, name) for name in _FIELDS] for f in feats], np.float64)
+        return np.zeros((0, len(FIELDS)))
+    return np.array([[getattr(f, name) for name in FIELDS] for f in feats], np.float64)
 
 
 def arrays_from_table(table):
     """``match.feature_arrays``' dict from a ``feature_table``."""
-    t = np.asarray(table, np.float64).reshape(-1, len(_FIELDS))
-    return {name: t[:, k] for k, name in enumerate(_FIELDS)}
+    t = np.asarray(table, np.float64).reshape(-1, len(FIELDS))
+    return {name: t[:, k] for k, name in enumerate(FIELDS)}
 
 
 def feature_codes(table):
     """int16 (n, 4) codes of a feature table: sign(g), i_l·CODE_I, i_r·CODE_I, r̂/CODE_R_MM − 128."""
-    t = np.asarray(table, np.float64).reshape(-1, len(_FIELDS))
+    t = np.asarray(table, np.float64).reshape(-1, len(FIELDS))
     out = np.empty((len(t), 4), np.int16)
     out[:, 0] = np.sign(t[:, _G])
     out[:, 1] = np.clip(np.rint(t[:, _IL] * CODE_I), -127, 127)
@@ -87,13 +87,13 @@ def table_blob(table):
 
 
 def table_from_blob(blob):
-    return np.frombuffer(blob, "<f8").reshape(-1, len(_FIELDS))
+    return np.frombuffer(blob, "<f8").reshape(-1, len(FIELDS))
 
 
 def table_damage(blob):
     """Why a stored feature table is not one (another tool's write, a damaged page), or None."""
-    if not isinstance(blob, bytes) or len(blob) % (8 * len(_FIELDS)):
-        return "its feature table is not rows of %d numbers" % len(_FIELDS)
+    if not isinstance(blob, bytes) or len(blob) % (8 * len(FIELDS)):
+        return "its feature table is not rows of %d numbers" % len(FIELDS)
     if not np.isfinite(np.frombuffer(blob, "<f8")).all():
         return "its feature table holds values that are not numbers"
     return None

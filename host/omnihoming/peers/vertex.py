@@ -33,8 +33,8 @@ def cuts(r_t, r_c, theta_t, theta_c, levels):
         bearing); ``defined`` (the vertex method's own view: no corner has l = 0, always True unless
         a corner coincides).
     """
-    tris, box = fuzzy._boxes(r_t, r_c, theta_t, theta_c, levels)
-    alpha0, _ = fuzzy._core_alpha(tris)
+    tris, box = fuzzy.input_boxes(r_t, r_c, theta_t, theta_c, levels)
+    alpha0, _ = fuzzy.core_alpha(tris)
     (rt_lo, rt_hi), (rc_lo, rc_hi), (tt_lo, tt_hi), (tc_lo, tc_hi) = box
     rts = np.stack([rt_lo, rt_hi])[:, None, None, None]
     rcs = np.stack([rc_lo, rc_hi])[None, :, None, None]
