@@ -2,16 +2,15 @@
 
 from omnihoming.acquire import take_scan
 from omnihoming.commands import _common
-from omnihoming.homing import errors_for
 from omnihoming.method.solve import solve
-from omnihoming.report import home_words
-from omnihoming.rig.connect import close_device
+from omnihoming.report import home_words, shown_deg, truth_errors
 
 
 def add_arguments(p):
     p.add_argument("name", metavar="NAME", help="a recorded place")
     _common.add_board_and_library(p)
     _common.add_mode(p)
+    _common.add_rotation(p, "since the place was recorded")
     p.add_argument("--json", action="store_true",
                    help="print the solution (as 'homing solve --json') with the place's name")
 
@@ -21,18 +20,17 @@ def run(args):
 
     with _common.library(args, create=False) as lib:
         target = _common.target_scan(lib, args.name)
-    dev, board = _common.open_board(args)
-    try:
-        current, _stats = take_scan(dev)
-    finally:
-        close_device(dev, board)
-    sol = solve(target, current, mode=args.mode)
-    errors = errors_for(sol, target, current)
+    with _common.board(args) as b:
+        current, _stats = take_scan(b.device)
+    sol = solve(target, current, mode=args.mode,
+                rotation=_common.rotation_for(args, target, current))
+    errors = truth_errors(sol, target, current)
     if args.json:
         out = sol.to_json()
         out["place"] = args.name
         if errors is not None:
-            out["true_error"] = {"distance_mm": round(errors[0], 2), "bearing_deg": round(errors[1], 3)}
+            out["true_error"] = {"distance_mm": round(errors[0], 2),
+                                 "bearing_deg": None if errors[1] is None else round(errors[1], 3)}
         print(json.dumps(out, sort_keys=True))
         return 0
     if not sol.answerable:
@@ -43,12 +41,14 @@ def run(args):
         print("%s: %s" % (args.name, home_words(sol)))
         return 0
     print("%s is %.0f mm away; here is at %.1f deg from it (in its frame); the robot is turned"
-          " %.1f deg from it: head %.1f deg to return" % (args.name, sol.l_mm, sol.alpha_deg,
-                                                         sol.rotation_deg, sol.home_heading_deg))
+          " %.1f deg from it: head %.1f deg to return" % (
+              args.name, sol.l_mm, shown_deg(sol.alpha_deg), shown_deg(sol.rotation_deg),
+              shown_deg(sol.home_heading_deg)))
     print("  %s" % home_words(sol))
     if unc.get("l_sigma_mm") is not None:
         print("  uncertainty: +-%.0f mm, +-%.1f deg (%d pairs)"
               % (unc["l_sigma_mm"], unc.get("alpha_sigma_deg") or 0.0, unc.get("pairs_used", 0)))
     if errors is not None:
-        print("  against the virtual truth: %.1f mm off, %.2f deg off" % errors)
+        print("  against the virtual truth: %.1f mm off, %s deg off"
+              % (errors[0], "-" if errors[1] is None else "%.2f" % errors[1]))
     return 0

@@ -44,7 +44,7 @@ import numpy as np
 from omnihoming.method import fusion, fuzzify
 from omnihoming.method.config import DEFAULT
 from omnihoming.method.geometry import wrap180
-from omnihoming.method.match import _admissible, geometric_median, match
+from omnihoming.method.match import admissible, geometric_median, match
 
 
 @dataclass
@@ -195,7 +195,7 @@ def _vote(tgt, cur, cfg, n_peaks):
     a compass that correlates the profiles is not)."""
     if len(tgt["theta_deg"]) == 0 or len(cur["theta_deg"]) == 0:
         return []
-    ok, _ = _admissible(cur, tgt, cfg, bearings=False)
+    ok, _ = admissible(cur, tgt, cfg, bearings=False)
     ci, tj = np.nonzero(ok)
     if len(ci) == 0:
         return []
