@@ -2,8 +2,11 @@
 
 * ``solve_ms``: median wall time of one fuzzy solve (matching to fused answer, 21 levels) on a scene
   pair with about 40 features each, the rotation between the scans estimated beforehand
-  (``rotation_ms``: that estimate's own time; ``solve_with_rotation_ms``: both; ``solve_cpu_ms``:
-  the solve's CPU time, what other work on a shared machine does not inflate); ``skfuzzy_ms`` /
+  (``rotation_ms``: that estimate's own time; ``solve_with_rotation_ms``: both, and
+  ``estimated_given_ratio`` the one over ``solve_ms``; ``robust_ms`` / ``robust_with_rotation_ms``
+  and their ratio the same for the robust mode, estimated from the scans with their profiles as
+  ``homing solve`` does; ``solve_cpu_ms``: the solve's CPU time, what other work on a shared
+  machine does not inflate); ``skfuzzy_ms`` /
   ``vertex_ms``: the same pipeline with the
   pair arithmetic done by scikit-fuzzy's chained operations / the vertex method (peers in
   ``omnihoming.peers``), their answers reported beside ours. scikit-fuzzy takes seconds per pair,
@@ -82,20 +85,33 @@ def _speed(sp, quick, full=False):
     # The rotation between the scans, estimated once: its own time, and the whole solve's with it.
     # The fuzzy pipeline and its peers are then timed on the same rotation (the pair arithmetic is
     # what they differ in).
-    rot = estimate_rotation(tgt, cur)
-    out["rotation_ms"] = 1e3 * median_time_s(lambda: estimate_rotation(tgt, cur), repeats=repeats)
-    out["solve_with_rotation_ms"] = 1e3 * median_time_s(lambda: solve(tgt, cur, "fuzzy", details=False),
-                                                        repeats=repeats)
+    # The estimate reads the scans' profiles too (the pose check), as ``homing solve`` runs it.
+    rot = estimate_rotation(sp.target, sp.current)
+    out["rotation_ms"] = 1e3 * median_time_s(lambda: estimate_rotation(sp.target, sp.current),
+                                             repeats=repeats)
+    out["solve_with_rotation_ms"] = 1e3 * median_time_s(
+        lambda: solve(sp.target, sp.current, "fuzzy", details=False), repeats=repeats)
     ours = solve(tgt, cur, "fuzzy", details=False, rotation=rot)
     turned = rot_mod.turn_features(cur, rot.phi_deg) if rot.fixed else cur
     out["pairs_matched"] = len(match(turned, tgt)[0])
-    out["solve_ms"] = 1e3 * median_time_s(lambda: solve(tgt, cur, "fuzzy", details=False, rotation=rot),
-                                          repeats=repeats)
+    out["solve_ms"] = 1e3 * median_time_s(
+        lambda: solve(sp.target, sp.current, "fuzzy", details=False, rotation=rot), repeats=repeats)
     out["solve_cpu_ms"] = 1e3 * median_time_s(
         lambda: solve(tgt, cur, "fuzzy", details=False, rotation=rot), repeats=repeats,
         clock=time.process_time)
     out["measured_ms"] = 1e3 * median_time_s(lambda: solve(tgt, cur, "measured", details=False,
                                                            rotation=rot), repeats=repeats)
+    # what not knowing the turn costs: the solve with the rotation estimated over the solve with it
+    # given, fuzzy and robust (robust's from the scans with their profiles, as ``homing solve``
+    # and ``where`` run it: the pose check reads them)
+    out["estimated_given_ratio"] = (out["solve_with_rotation_ms"] / out["solve_ms"]
+                                    if out["solve_ms"] > 0 else None)
+    out["robust_ms"] = 1e3 * median_time_s(
+        lambda: solve(sp.target, sp.current, "robust", details=False, rotation=rot), repeats=repeats)
+    out["robust_with_rotation_ms"] = 1e3 * median_time_s(
+        lambda: solve(sp.target, sp.current, "robust", details=False), repeats=repeats)
+    out["robust_estimated_given_ratio"] = (out["robust_with_rotation_ms"] / out["robust_ms"]
+                                           if out["robust_ms"] > 0 else None)
     vert = solve_with(vertex.solve_pair, tgt, cur, "fuzzy", rotation=rot)
     out["vertex_ms"] = 1e3 * median_time_s(lambda: solve_with(vertex.solve_pair, tgt, cur, "fuzzy",
                                                          rotation=rot), repeats=repeats)

@@ -143,10 +143,8 @@ class MethodConfig:
     rot_max_basins: int = 6
     #: Only basins whose vote reaches this share of the best basin's are fitted.
     rot_basin_min_score: float = 0.5
-    #: Each basin is fitted from its centre and from these offsets, degrees: a fit started a grid
-    #: step off the true φ can settle on a wrong set of pairs (a local minimum).
-    rot_basin_offsets_deg: tuple = (0.0, -2.0, 2.0)
-    #: Match-and-fit rounds per basin (the second matches at the fitted φ).
+    #: Fit rounds per hypothesis: the first from the vote's pairs, each further one matches again
+    #: at the fitted pose.
     rot_rounds: int = 2
     #: ... and the fits matched again in each further round: the best this many by support.
     rot_refine: int = 4

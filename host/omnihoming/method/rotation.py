@@ -5,29 +5,30 @@ here (h: the world bearing of each scan's index mark), so θ_c + φ is its beari
 frame, φ = h_c − h_t (counter-clockwise, degrees, [0, 360)). No heading sensor, no odometry, no guess
 (docs/ROTATION.md says why this method and what it costs):
 
-1. **Basins.** Candidate values of φ from a vote over (φ, C − T): every pair of alike features
-   (same edge sign, similar gradient, intensities and range: matching's steps 2–3) votes, for each
-   φ on a 2° grid, for the vector r_t·u(θ_t) − r_c·u(θ_c + φ); the pairs of true landmarks agree
-   on one cell only near the true φ and translation, so the vote is not biased by parallax (a
-   compass that correlates the profiles is). Features alone suffice (a file may hold only those).
-2. **Joint fit in each basin.** The current features are turned by the candidate, matched as for an
-   aligned pair (``match.match``) but guided by the vote's C − T for that basin, and (φ, C − T)
-   are fitted together over the matched pairs: each pair says
-   r_t·u(θ_t) − r_c·u(θ_c + φ) = C − T, with the pair's covariance from its fuzzy
-   spreads (as in robust fusion), iteratively reweighted with Tukey's biweight (cut-off annealed
-   from wide to ``robust_c``). Bearings are precise to ~0.05°, ranges to centimetres: the
-   covariance weighs them so. Then matching (guided by the fitted C − T) and fit run once more at
-   the fitted φ; the better of the two rounds stays.
-   Where the scans carry range profiles, a pose check (each sonar profile moved into the other's
-   pose, parallax included) also picks ``rot_pose_basins`` of the vote's weaker peaks to fit.
-3. **Choice.** The basin whose fit keeps the most consistent pairs (sum of biweights) wins, unless
-   a distinct fit with at least ``rot_pose_support`` of its pairs passes the pose check clearly
-   better (``rot_pose_ratio``, ``rot_pose_margin``). When
-   distinct basins (farther apart than ``rot_distinct_deg``) keep nearly as many
-   (``rot_ambiguity_ratio``), the profiles decide if they can: the tied φ at which the intensity
-   and range profiles correlate clearly best (by ``rot_profile_margin``). Otherwise the scans
-   cannot fix φ (a symmetric corridor seen from its middle): the answer says so and carries no φ.
-   Fewer than ``rot_min_pairs`` consistent pairs cannot fix it either.
+1. **Hypotheses** (``_hypotheses``). Candidate poses from a vote over (φ, C − T): every pair of
+   alike features (same edge sign, similar gradient, intensities and range: matching's steps 2–3)
+   votes, for each φ on a 2° grid, for the vector r_t·u(θ_t) − r_c·u(θ_c + φ); the pairs of true
+   landmarks agree on one window only near the true φ and translation, so the vote is not biased
+   by parallax (a compass that correlates the profiles is). Its strongest peaks, and the weaker
+   ones the pose and edge checks (below) confirm best, are the hypotheses. Features alone suffice
+   (a file may hold only those).
+2. **Joint fits** (``_fit_hypotheses``). Each hypothesis is fitted from the pairs that voted for
+   it: (φ, C − T) together, each pair saying r_t·u(θ_t) − r_c·u(θ_c + φ) = C − T with the pair's
+   covariance from its fuzzy spreads (as in robust fusion), reweighted with Tukey's biweight
+   (cut-off annealed from wide to ``robust_c`` × ``rot_cov_scale``). Bearings are precise to
+   ~0.05°, ranges to centimetres: the covariance weighs them so. The best few are matched again at
+   their fitted pose (``match.match`` guided by the fitted C − T) and fitted again.
+3. **The choice** (``_choose``, ``_result``). A fit's evidence is its support (consistent pairs,
+   sum of biweights) plus ``rot_pose_weight`` × the pose check (each sonar profile moved into the
+   other's pose, parallax included: the share of echoes that agree) plus ``rot_edge_weight`` × the
+   edge check (the share of edges an edge of the other scan of the same sign, moved into the pose,
+   predicts). Neither check reads an intensity, so a light that changed between the scans does not
+   change them. The strongest fit is chosen — but φ is fixed only when its evidence exceeds the
+   best distinct alternative's (farther than ``rot_distinct_deg``) by ``rot_margin``: the better of
+   two weak explanations is no answer, and the reason names both (a symmetric corridor seen from
+   its middle, or too few landmarks in common). Fewer than ``rot_min_pairs`` consistent pairs never
+   fix φ. The chosen pose is matched once more and fitted to its fixed point; the pairs it gives no
+   weight are set aside (``Rotation.rejected``: a box that moved, a person, a mismatch).
 
 φ̃ is a symmetric fuzzy number: centre φ̂, σ from the fit's covariance (scaled by the residuals' χ²
 and ``rot_sigma_scale``); ``solve`` adds it to every θ_c's spread.
@@ -629,10 +630,9 @@ def _choose(sc, fits, cfg):
     k0 = order[0]
     k1 = next((k for k in order[1:] if abs(wrap180(fits[k][0] - fits[k0][0])) > cfg.rot_distinct_deg),
               None)
-    figures = {"evidence": evidence[k0], "edges_agreement": float(edges[k0]),
-               "_fits": [(f[0], f[1]["support"], f[1]["chi2"], float(p), float(e))
-                         for f, p, e in zip(fits, pose, edges)],
-               "alternative_evidence": evidence[k1] if k1 is not None else 0.0}
+    figures = {"evidence": evidence[k0], "alternative_evidence": evidence[k1] if k1 is not None else 0.0,
+               "edges_agreement": float(edges[k0]),
+               "alternative_edges_agreement": float(edges[k1]) if k1 is not None else None}
     if sc.pose is not None:
         figures["pose_agreement"] = float(pose[k0])
         figures["alternative_pose_agreement"] = float(pose[k1]) if k1 is not None else None
@@ -682,7 +682,9 @@ def _result(chosen, alt, figures, cfg, prior, n_tried):
     alt_deg = alt[0] if alt else None
     alt_support = alt[1]["support"] if alt else 0.0
     sigma = math.sqrt(max(float(fit["cov"][0, 0]), 0.0)) * cfg.rot_sigma_scale
-    keep = fit["weights"] > 0
+    # the pairs the fit gives no weight are set aside (reported as rejected) unless matching is
+    # the paper's steps alone (match_consensus_tol_mm 0: no consensus check of any kind)
+    keep = fit["weights"] > 0 if cfg.match_consensus_tol_mm > 0 else np.ones(len(ic), bool)
     rot = Rotation(phi_deg=phi, sigma_deg=sigma, fixed=True, support=top, alternative_deg=alt_deg,
                    alternative_support=alt_support, candidates=n_tried, pairs=(ic[keep], it[keep]),
                    rejected=(ic[~keep], it[~keep], fit["off_mm"][~keep]), evidence=figures)

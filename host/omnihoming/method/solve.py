@@ -80,6 +80,9 @@ class Solution:
     n_target: int = 0
     rotation: object = None  # rotation.Rotation: φ of the current frame against the target's
     here: bool = False  # the places coincide within the uncertainty: a distance, no bearing
+    #: features matched in appearance and set aside because their vector disagrees with the
+    #: answer (a moved box, a person, a mismatch): [{"current", "target", "off_mm", "by"}]
+    rejected: list = field(default_factory=list)
 
     @property
     def rotation_deg(self):
@@ -103,6 +106,7 @@ class Solution:
             "uncertainty": {k: _r(v) if isinstance(v, float) else v for k, v in self.uncertainty.items()},
             "features": {"current": self.n_current, "target": self.n_target},
             "pairs": [p.to_json() for p in self.pairs],
+            "rejected": self.rejected,
         }
 
 
@@ -260,6 +264,10 @@ def fuse(prep, l_pair, a_pair, l_sig, a_sig, cuts, details=True):
     if cuts is not None:
         levels, l_lo, l_hi, a_lo, a_hi, a_def = cuts[2:]
     weights = fusion.paper_weights(r_t[0], r_c[0], th_t[0], th_c[0], cfg)
+    # the pairs the rotation's joint fit set aside (they are not among the pairs solved), then the
+    # ones robust fusion gives no weight
+    rejected = [] if rot.rejected is None else [_rejected(c, t, o, "rotation")
+                                                 for c, t, o in zip(*rot.rejected)]
     if mode == "robust":
         # Each pair's vector from the centroids of its fuzzy inputs (m + (b − a)/3), not from the
         # COA of l̃ and α̃: |v| ≥ 0 biases the COA of a short l̃ upwards, the centroids are not.
@@ -270,6 +278,11 @@ def fuse(prep, l_pair, a_pair, l_sig, a_sig, cuts, details=True):
                                        floor_mm=cfg.robust_sigma_floor_mm,
                                        range_corr=cfg.robust_range_corr)
         ans, weights = fusion.fuse_robust(vec, covs, cfg)
+        if ans["answerable"]:
+            x = np.array([math.cos(math.radians(ans["alpha_deg"])),
+                          math.sin(math.radians(ans["alpha_deg"]))]) * ans["l_mm"]
+            off = np.hypot(*(vec - x).T)
+            rejected += [_rejected(ic[k], it[k], off[k], "fusion") for k in np.nonzero(weights <= 0)[0]]
         if rot.sigma_deg and ans["answerable"]:
             _add_rotation_error(ans, weights, cen[1], cen[3], rot.sigma_deg)
     else:
@@ -315,7 +328,14 @@ def fuse(prep, l_pair, a_pair, l_sig, a_sig, cuts, details=True):
         mode=mode, l_mm=l_mm, alpha_deg=alpha,
         home_heading_deg=None if alpha is None else (alpha + 180.0 - rot.phi_deg) % 360.0,
         answerable=answerable, reason=reason, uncertainty=unc, pairs=pair_list,
-        n_current=len(cur["theta_deg"]), n_target=len(tgt["theta_deg"]), rotation=rot, here=here)
+        n_current=len(cur["theta_deg"]), n_target=len(tgt["theta_deg"]), rotation=rot, here=here,
+        rejected=rejected)
+
+
+def _rejected(current, target, off_mm, by):
+    """A pair set aside: its features, how far its vector lies from the agreed one, and which
+    stage set it aside (``rotation``: the joint fit of φ and C − T; ``fusion``: robust fusion)."""
+    return {"current": int(current), "target": int(target), "off_mm": _r(off_mm, 1), "by": by}
 
 
 def _add_rotation_error(ans, weights, r_c, theta_c_deg, sigma_phi_deg):
