@@ -110,7 +110,7 @@ def test_a_fresh_board_is_stopped_however_the_block_ends(monkeypatch):
             assert b.device.info["board"] == "virtual" and b.virtual.running
             virtual = b.virtual
             raise RuntimeError("the command failed")
-    assert not virtual.running and b.device._ser is None  # stopped, session closed
+    assert not virtual.running and b.device.pipe is None  # stopped, session closed
     assert len(said) == 1 and b.port in said[0]
 
 

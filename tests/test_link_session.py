@@ -142,9 +142,9 @@ class _Lose:
         self.read, self.lose, self.lost = dev._read, lose, []
         dev._read = self
 
-    def __call__(self):
+    def __call__(self, *wait):
         out = []
-        for p in self.read():
+        for p in self.read(*wait):
             if self.lose(p):
                 self.lost.append(p.type)
             else:
