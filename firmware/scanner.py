@@ -78,7 +78,8 @@ _LOST_STEPS = const(26)
 _PINGS_NO_ECHO = const(27)
 _PINGS = const(28)
 _SCANNING = const(29)  # a scan is in progress
-_ST_LEN = const(30)
+_HOME_LAG = const(30)  # sample steps the table trailed the steps commanded at the home edge
+_ST_LEN = const(31)
 # what Scanner._keep holds (set once)
 _K_MAKE = const(0)  # make_detector
 _K_SPARE = const(1)  # the range profile reserved at boot
@@ -229,7 +230,8 @@ class Scanner:
         tt = hw.turntable
         clock = hw.clock
         self._bound = (tt.advance, tt.at_index, hw.line.read, hw.sonar.fire, hw.sonar.echo_mm,
-                       clock.ticks_us, clock.ticks_diff, clock.sleep_us, self.tx.progress)
+                       clock.ticks_us, clock.ticks_diff, clock.sleep_us, self.tx.progress,
+                       getattr(tt, "index_lag", None))
         # pings never closer than the flight time to max range, whatever the driver claims: an
         # echo of the previous ping arriving late would read as a near object
         max_mm = st[_MAX_MM]
@@ -258,21 +260,25 @@ class Scanner:
         clock = self.hw.clock
         step_us = tt.step_period_us
         limit = self.cfg.INDEX_SEARCH_REVS * self.st[_SPR]
-        # leave the mark first (we may be inside it), then stop on its rising edge. Each step
-        # waits for the last one's time, then advances and looks at the index right away — the
-        # same order as the revolution's loop, so a driver whose table trails the steps queued
-        # (the RP2040's PIO backlog) is seen at the mark at the same lag both times
+        lag = getattr(tt, "index_lag", None)
+        # leave the mark first (we may be inside it), then stop on its rising edge, on the same
+        # schedule as the revolution's loop (a step every step_us, the work inside it); where the
+        # table really was at the edge is the revolution's reference (index_lag: a driver whose
+        # table trails the steps queued, the RP2040's PIO backlog, says by how much)
         prev = tt.at_index()
-        t_step = clock.ticks_us()
+        t0 = clock.ticks_us()
+        due = 0  # when this step is due, in µs from t0
         for n in range(limit):
-            wait = step_us - clock.ticks_diff(clock.ticks_us(), t_step)
-            if n and wait > 0:  # a driver that returns at once (PIO): the step still takes its time
-                clock.sleep_us(wait)
-            t_step = clock.ticks_us()
+            if n:
+                due += step_us
+                wait = due - clock.ticks_diff(clock.ticks_us(), t0)
+                if wait > 0:  # a driver that returns at once (PIO): the step still takes its time
+                    clock.sleep_us(wait)
             tt.advance()
             now = tt.at_index()
             if now and not prev:
                 self.st[_HOMED] = 1
+                self.st[_HOME_LAG] = lag() if lag is not None else 0
                 return
             prev = now
             if self._keep[_K_STOP]():  # up to INDEX_SEARCH_REVS revolutions: STOP must not wait
@@ -282,7 +288,13 @@ class Scanner:
     def acquire(self):
         """The revolution: every sample step reads the line sensor, every sonar step pings.
 
-        Allocates nothing (tests run it under micropython.heap_lock()). Raises ScanFault.
+        Sample i is due ``i * step_period_us`` after the start (an absolute schedule): the line
+        is read, the next step queued at once, then the ping, the STOP poll and the progress run
+        while the table turns, and the wait for the next sample takes what is left. A loop that
+        fell behind (the motor's ramp from rest, a slow ping) skips its waits until it is on time
+        again; a stepper that queues its steps (the RP2040) holds it back in ``advance`` instead,
+        so the motor's queue never runs dry. Allocates nothing (tests run it under
+        micropython.heap_lock()). Raises ScanFault.
         """
         b = self._bound
         advance = b[0]
@@ -294,6 +306,7 @@ class Scanner:
         ticks_diff = b[6]
         sleep_us = b[7]
         progress = b[8]
+        lag = b[9]
         st = self.st
         stop_poll = self._keep[_K_STOP]
         intensity = self.intensity
@@ -307,10 +320,10 @@ class Scanner:
         cfg = self.cfg
         st[_PINGS] = 0
         st[_PINGS_NO_ECHO] = 0
-        index_at = 0  # step count at which the index's rising edge came back (0: not yet)
+        index_at = 0  # sample at which the index's rising edge came back (0: not yet)
         prev_index = at_index()
         t_start = ticks_us()
-        t_step = t_start  # when the last step began (the table has been here since)
+        due = 0  # when sample i is due, in µs from t_start (< 2**29: ticks_diff's range)
         t_ping = t_start
         in_flight = _NO_PING  # sample index of the ping whose echo is still to be fetched
         ping_due = 0  # sample steps until the next ping
@@ -320,11 +333,18 @@ class Scanner:
             # from the SCAN command (the index search may have taken most of a revolution)
             progress(scan_id, wire.PHASE_TURNING, 0, spr)
         for i in range(spr):
-            # the table must have finished the step that brought it to sample i
-            wait = step_us - ticks_diff(ticks_us(), t_step)
-            if i and wait > 0:
-                sleep_us(wait)
+            if i:
+                # the table must have finished the step that brought it to sample i
+                due += step_us
+                wait = due - ticks_diff(ticks_us(), t_start)
+                if wait > 0:
+                    sleep_us(wait)
             intensity[i] = read_line()
+            advance()  # queued now: the motion overlaps the rest of this sample's work
+            now_index = at_index()
+            if now_index and not prev_index and index_at == 0:
+                index_at = i + 1 - (lag() if lag is not None else 0)
+            prev_index = now_index
             if ping_due == 0:
                 if in_flight != _NO_PING:
                     self._store_range(echo(), in_flight)
@@ -344,30 +364,27 @@ class Scanner:
                 if progress_due == 0:
                     progress(scan_id, wire.PHASE_TURNING, i + 1, spr)
                     progress_due = progress_every
-            t_step = ticks_us()  # the step begins now; the next sample waits for its end
-            advance()
-            now_index = at_index()
-            if now_index and not prev_index and index_at == 0:
-                index_at = i + 1
-            prev_index = now_index
         if in_flight != _NO_PING:
             self._store_range(echo(), in_flight)
         # the last step's motion, then look a little further for a late index
-        wait = step_us - ticks_diff(ticks_us(), t_step)
+        due += step_us
+        wait = due - ticks_diff(ticks_us(), t_start)
         if wait > 0:
             sleep_us(wait)
         window = cfg.LOST_STEPS_WINDOW
+        extra_steps = 0
         if index_at == 0:
             for extra in range(window):
                 if extra:
-                    wait = step_us - ticks_diff(ticks_us(), t_step)
+                    due += step_us
+                    wait = due - ticks_diff(ticks_us(), t_start)
                     if wait > 0:
                         sleep_us(wait)
-                t_step = ticks_us()
                 advance()
+                extra_steps = extra + 1
                 now_index = at_index()
                 if now_index and not prev_index:
-                    index_at = spr + extra + 1
+                    index_at = spr + extra + 1 - (lag() if lag is not None else 0)
                     break
                 prev_index = now_index
         t_end = ticks_us()
@@ -379,10 +396,13 @@ class Scanner:
         if index_at == 0:
             st[_HOMED] = 0
             raise ScanFault(wire.ERR_INDEX_NOT_FOUND, spr + window)
-        lost = index_at - spr
+        # where the mark passed, against where it passed at homing (the scan's sample 0 is the
+        # step after the home edge was seen, home_lag steps past where the table met the mark)
+        lost = index_at + st[_HOME_LAG] - spr
         st[_LOST_STEPS] = lost
-        if lost < 0:
-            # the mark came early: the table is past it now; home again before the next scan
+        if lost or extra_steps:
+            # the table does not stand where the next revolution's count begins (the mark came
+            # early or late, or the window stepped past the revolution): home again first
             st[_HOMED] = 0
         tolerance = cfg.LOST_STEPS_TOLERANCE
         if lost > tolerance or -lost > tolerance:

@@ -296,8 +296,13 @@ def test_bench_firmware_figures_meet_their_targets():
     assert rp["per_step"]["window_steps"] == 360
     assert 0 < rp["per_step"]["bytecodes"] < 600 and rp["per_step"]["hardware_calls"] < 30
     assert rp["time_estimate"]["step_period_us"] == 2466
-    assert rp["time_estimate"]["emulated_within_step_period"] is True
+    assert rp["time_estimate"]["work_within_step_period"] is True
     assert rp["scan_on_the_fakes"]["stepper_gaps"] == 0
+    # with the chip's cost of the Python work charged (tests/mpy_lib/chipcost.py): a revolution
+    # within 1.1 x the time-of-flight limit, no lost step, the motor's queue never dry
+    m = rp["scan_modelled"]
+    assert m["scan_over_tof"] <= 1.1 and m["lost_steps"] == 0 and m["fault"] is None
+    assert m["stepper_gaps"] == 0 and m["late_step_intervals"] == 0
     assert rp["scan_on_the_fakes"]["tsl1401_violations"] == 0
     # the heap by module adds up to the firmware's figure
     h = rp["heap"]

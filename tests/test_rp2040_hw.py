@@ -130,7 +130,10 @@ print(json.dumps({"seen": seen, "again": again, "edges": idx.edges,
                   "edge_pos": idx.edge_position, "pos": tt._stepper.position, "hard": pin.hard}))
 """)
     assert r["seen"] is True and r["again"] is False and r["edges"] == 1
-    assert r["edge_pos"] == r["pos"] == 23     # floor(7 × 12000 / 3600) = 23 steps queued
+    assert r["pos"] == 23                      # floor(7 × 12000 / 3600) = 23 steps queued
+    # the steps taken at the edge, not those queued: the queued less the words still in the
+    # state machine's FIFO (joined TX: 8 deep), at least one of which is there still
+    assert 23 - 8 <= r["edge_pos"] < 23
     assert r["hard"] is True
 
 

@@ -310,3 +310,20 @@ class IndexMagnet:
     def _update(self):
         p = (self.position - self.at) % self.steps_per_rev
         self.index.drive(0 if p < self.width else 1)
+
+
+class Poll:
+    """``select.poll`` with MicroPython's ``ipoll`` (CPython has only ``poll``): a probe running the
+    link service under CPython sets ``select.poll = fakehw.Poll``. A call into it is a call into
+    the port, as on the board."""
+
+    def __init__(self):
+        import select
+
+        self._p = getattr(select, "_cpython_poll", select.poll)()
+
+    def register(self, stream, mask):
+        self._p.register(stream, mask)
+
+    def ipoll(self, timeout_ms=-1):
+        return self._p.poll(timeout_ms)

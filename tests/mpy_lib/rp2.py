@@ -203,6 +203,7 @@ _SIM = [None]          # the attached clock
 LOG_SIZE = 16384       # edges logged per state machine (a heap measurement sets it small)
 _SMS = []              # every StateMachine constructed
 _DMAS = []             # every DMA channel claimed
+_RUNNING = [0]         # machines executing (a handler run from inside one must not run them)
 
 
 def attach_clock(clock):
@@ -459,8 +460,10 @@ class StateMachine:
 
     def tx_fifo(self):
         """Level of the TX FIFO; polling it lets the machine run: with a clock, to the moment it
-        takes the next word (the other machines catch up to that time)."""
-        if self.count and self.running:
+        takes the next word (the other machines catch up to that time). From a handler a machine
+        runs (a pin IRQ on its side-set pin), the level as it stands: the chip's read never waits,
+        and a machine cannot run inside its own step."""
+        if self.count and self.running and not _RUNNING[0]:
             if _SIM[0] is None:
                 self._run(1)
             else:
@@ -556,6 +559,13 @@ class StateMachine:
         return True                                        # noblock: the word is dropped
 
     def _run(self, pulls_wanted, limit=-1, after=False):
+        _RUNNING[0] += 1
+        try:
+            return self._execute(pulls_wanted, limit, after)
+        finally:
+            _RUNNING[0] -= 1
+
+    def _execute(self, pulls_wanted, limit=-1, after=False):
         """Execute until ``pulls_wanted`` words were pulled (0: until the next stall; ``after``:
         return right after that pull, else just before the next one), or, with a ``limit`` (a
         cycle count: the clock's time), until the machine reaches it — a stall then passes the

@@ -231,7 +231,7 @@ def setup_turntable(self, stepper, index, *, steps_per_rev, microsteps, gear_num
 
 
 def setup_index(self, pin, counter=None, *, active_level=0):
-    """``HallIndex(...)``: ``pin``: constructed input Pin; ``counter``: object whose ``.position``
+    """``HallIndex(...)``: ``pin``: constructed input Pin; ``counter``: object whose ``taken()``
     is the motor's step count (the Stepper), or None."""
     if active_level not in (0, 1):
         raise ValueError("invalid index active level: %r" % (active_level,))

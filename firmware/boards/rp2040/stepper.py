@@ -52,6 +52,12 @@ class Stepper:
 
         builder.setup_stepper(self, *args, **kw)
 
+    def taken(self):
+        """Steps the motor has taken (begun), masked like ``position``: the steps queued less the
+        words still in the state machine's FIFO (a word is pulled as its pulse begins). Safe in a
+        hard IRQ (no allocation): the index latches it at its edge."""
+        return (self.position - self._sm.tx_fifo()) & _POSITION_MASK
+
     @property
     def cruise_period_us(self):
         return self.cruise_cycles * 1000 // self._khz

@@ -5,9 +5,20 @@ ratio). Each sample step moves floor of the running total, carried in an integer
 (Bresenham), so the rounding never accumulates: after k samples the motor has made exactly
 floor(k · steps · microsteps · num / (samples_per_rev · den)) steps — one revolution is exact
 whenever that product is a whole number, and never drifts by more than one step when it is not.
+
+The motion trails the steps commanded (the stepper's queue, up to its backlog): ``index_lag()``
+says by how many sample steps at the last index edge, from the motor steps really taken there (the
+index latches them), so that the scan sequencer compares where the mark truly passed, not when it
+looked.
 """
 
+try:
+    from micropython import const
+except ImportError:
+    const = lambda x: x  # noqa: E731
+
 MAX_PRODUCT = 1 << 30  # num and den stay below it: small ints on the board
+_MASK = const(0x3FFFFFFF)  # the stepper's position counts wrap here
 
 
 class Turntable:
@@ -30,6 +41,20 @@ class Turntable:
     def at_index(self):
         """True when the index mark is under the sensor or passed it since the last call."""
         return self._index.at_index()
+
+    def index_lag(self):
+        """Sample steps commanded since the one that brought the table to the index mark's last
+        edge (0: the edge came with the last step; the queue's backlog makes it 1..3 at cruise).
+
+        The steps queued past the edge, L = position - edge_position; after k sample steps the
+        motor has floor(k·num/den) steps and the accumulator holds k·num mod den, so the step of
+        the edge was reached at sample ceil((k·num - acc - L·den)/num) = k - floor((acc + L·den)/num).
+        """
+        index = self._index
+        if index.edge_position < 0:
+            return 0
+        behind = (self._stepper.position - index.edge_position) & _MASK
+        return (self._acc + behind * self._den) // self._num
 
     def stop(self):
         """Ramp the motor down to rest (call at the end of a scan; optional)."""

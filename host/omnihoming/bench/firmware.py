@@ -262,12 +262,12 @@ def run(quick, full=False, prepared=None):
 #   the line sensor and the link's byte loops, whose plain-Python references in wire_ref.py CPython
 #   runs, are native on the board and counted as one call each), and hardware calls (calls
 #   from firmware code into machine/rp2/time: Pin, StateMachine, DMA, the clock);
-# * a time estimate from those counts, calibrated on the one measurement of this firmware on a
-#   125 MHz RP2040 we have (README, Figures, "The RP2040"): the previous line driver's read() took 12,049 µs
-#   on an emulated RP2040 (MicroPython rp2 port 1.28.0, 125 MHz, no flash wait states) and ran
-#   OLD_READ_OPCODES bytecodes (counted by this same trace on that driver, commit 873ceb9), so one
-#   bytecode with its share of native calls costs about 2.03 µs there; a real Pico ran 13-16x faster
-#   than that emulator, so the chip figure divides by 13 (the slow end);
+# * the chip's time: the cost model of tests/mpy_lib/chipcost.py (its figures and their sources
+#   are there: chip time measured on an emulated RP2040, MicroPython rp2 port 1.28.0, 125 MHz),
+#   µs per bytecode and per call into the port, applied to the window's counts (the work of a step)
+#   and, charged to the fakes' clock as the firmware runs, to one whole revolution
+#   (tests/mpy_lib/probe_rp2040_scan.py): the modelled scan time beside the time-of-flight limit,
+#   the lost steps, and whether the motor's queue ever ran dry (a ramp back up from a slow step);
 # * heap: the firmware's allocation by module and the peak during a scan on the x64 unix port
 #   (.mpy for x64, the fakes loaded first and not counted), scaled to the rp2 port two ways: by the
 #   measured ratio of the same firmware's smallest boot+scan heap, 84 KB (armhf unix port) / 109 KB
@@ -297,9 +297,6 @@ def run(quick, full=False, prepared=None):
 #   one x64-only cost the peak carries too: the fakes intern their names first, so the firmware's
 #   fill a sixth qstr pool (x64_qstr_before_boot_and_after_scan) that a chip interning only the
 #   firmware's names likely does without (see firmware/boards/rp2040/README.md, "Memory").
-OLD_READ_OPCODES = 5946          # previous TSL1401.read(): 5946 opcodes, 537 hardware calls
-OLD_READ_EMULATED_US = 12049
-EMULATOR_OVER_CHIP = 13          # a real Pico was 13-16x faster than the emulator: the slow end
 HEAP_32_OVER_64 = 84 / 109
 CHIP_OVER_X64_CODE = 35984 / 42528      # 0.846 (see above)
 CHIP_OVER_X64_CODE_BEFORE = 35984 / 39104   # 0.92: the x64 figure not reproduced
@@ -479,6 +476,15 @@ def _rp2040_ops(lib, quick):
     if proc.returncode:
         raise RuntimeError("rp2040 op count failed: %s%s" % (proc.stdout[-500:], proc.stderr[-800:]))
     return json.loads(proc.stdout)
+
+
+def _rp2040_model(lib):
+    """One revolution on the fakes with the chip's cost of the Python work charged (chipcost)."""
+    proc = subprocess.run([sys.executable, str(lib / "probe_rp2040_scan.py"), str(FIRMWARE_DIR),
+                           "{}"], capture_output=True, text=True, timeout=600)
+    if proc.returncode:
+        raise RuntimeError("rp2040 timing model failed: %s%s" % (proc.stdout[-500:], proc.stderr[-800:]))
+    return json.loads(proc.stdout.strip().splitlines()[-1])
 
 
 def _armv6m_mpy_bytes(modules):
@@ -693,8 +699,9 @@ def rp2040(quick, full=False):
     per_module = {k: round(v / n, 1) for k, v in sorted(r["ops"].items())}
     opcodes = sum(r["ops"].values()) / n
     hw_calls = {k: round(v / n, 2) for k, v in sorted(r["calls"].items())}
-    us_per_op = OLD_READ_EMULATED_US / OLD_READ_OPCODES
-    emulated_us = opcodes * us_per_op
+    model = _rp2040_model(lib)
+    calls = sum(r["calls"].values()) / n
+    work_us = opcodes * model["us_per_bytecode"] + calls * model["us_per_hw_call"]
     step_us = r["step_period_us"]
     heap = _rp2040_heap(lib)
     steps = dict(heap["breakdown"])
@@ -722,14 +729,26 @@ def rp2040(quick, full=False):
             "hardware_calls_by_kind": hw_calls,
         },
         "time_estimate": {
-            "us_per_bytecode_emulated": round(us_per_op, 3),
-            "per_step_emulated_us": round(emulated_us),
-            "per_step_chip_us": round(emulated_us / EMULATOR_OVER_CHIP),
+            "us_per_bytecode": model["us_per_bytecode"],
+            "us_per_hw_call": model["us_per_hw_call"],
+            "per_step_work_chip_us": round(work_us),
             "step_period_us": step_us,
-            "emulated_within_step_period": emulated_us < step_us,
-            "sources": "calibration: previous line.read() = 12049 us emulated for %d bytecodes; "
-                       "chip = emulated / %d (a real Pico ran 13-16x faster than the emulator)"
-                       % (OLD_READ_OPCODES, EMULATOR_OVER_CHIP),
+            "work_within_step_period": work_us < step_us,
+            "sources": "tests/mpy_lib/chipcost.py: chip time of line.read() (108 us) and "
+                       "at_index() (37 us) and the previous loop's revolution (9.92 s) on an "
+                       "emulated RP2040 (rp2 port 1.28.0, 125 MHz)",
+        },
+        "scan_modelled": {
+            "scan_ms": model["scan_us"] // 1000,
+            "tof_limit_ms": model["tof_limit_ms"],
+            "scan_over_tof": round(model["scan_us"] / 1000 / model["tof_limit_ms"], 3),
+            "lost_steps": model["lost_steps"],
+            "fault": model["fault"],
+            "stepper_gaps": model["gaps"],
+            "late_step_intervals": model["late_intervals"],
+            "longest_step_interval_us": model["longest_interval_us"],
+            "line_reads_that_waited": model["line_waits"],
+            "chip_us_charged_per_sample": model["charged_us_per_sample"],
         },
         "scan_on_the_fakes": {
             "whole_revolution": r["full"],
