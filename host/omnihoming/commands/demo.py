@@ -1,4 +1,4 @@
-"""``homing demo [--out DIR] [--mode M] [--json]``: the whole job on a fresh virtual board.
+"""``homing demo [-o DIR] [--mode M] [--json]``: the whole job on a fresh virtual board.
 
 Flash the board, record the target place (heading 0), move 67 cm at 244° (the paper's experiment,
 §IV), scan, compare the paper's three modes pair by pair (like its Table 1), home step by step, and
@@ -13,10 +13,10 @@ TURNED_DEG = 90.0
 
 import sys
 
-from omnihoming import fw  # noqa: F401  (registers omnihoming_fw)
 from omnihoming import plots
 from omnihoming.acquire import take_scan
 from omnihoming.errors import BadInput, error_for_os_error
+from omnihoming.fw import World
 from omnihoming.homing import DEFAULT_MODE, VirtualMover, home_to
 from omnihoming.link.session import Device
 from omnihoming.method.solve import MODES, solve
@@ -25,11 +25,10 @@ from omnihoming.report import paper_table
 from omnihoming.rig.flash import flash
 from omnihoming.rig.virtual import VirtualBoard, default_world
 from omnihoming.scanfile import parse_scan, save_scan, scan_to_doc
-from omnihoming_fw.boards.virtual.world import World
 
 
 def add_arguments(p):
-    p.add_argument("--out", metavar="DIR", default="demo-out",
+    p.add_argument("-o", "--output", "--out", dest="out", metavar="DIR", default="demo-out",
                    help="where the pictures, scans and the demo's place library go (default: demo-out)")
 
     p.add_argument("--mode", default=None, choices=MODES,

@@ -14,9 +14,9 @@ support an answer is reported as such (exit 0, ``answerable: false``); unusable 
 import json
 import sys
 
-from omnihoming.commands._common import known_rotation
+from omnihoming.commands._common import add_rotation
 from omnihoming.method.solve import MODES, estimate_rotation, solve
-from omnihoming.report import home_words, paper_table, scan_true_rotation, scan_truth
+from omnihoming.report import home_words, paper_table, scan_true_rotation, scan_truth, shown_deg
 from omnihoming.scanfile import load_scan
 
 
@@ -26,10 +26,7 @@ def add_arguments(p):
     p.add_argument("--mode", choices=MODES, default="fuzzy",
                    help="fuzzy (default, paper §3), singleton, measured (crisp eq. 3.1), "
                         "or robust (fuzzy inputs fused as vectors by robust least squares)")
-    p.add_argument("--rotation", type=known_rotation("--rotation"), metavar="DEG[,SIGMA]",
-                   help="the robot's turn between the scans when it is known from elsewhere "
-                        "(degrees, ccw; SIGMA its σ, default 0 = exact): 0 for a robot that keeps "
-                        "its heading. Default: estimated from the scans alone")
+    add_rotation(p)
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.add_argument("--table", action="store_true",
                    help="print a table like the paper's Table 1 (pairs in the three paper modes)")
@@ -52,7 +49,8 @@ def run(args):
         truth = scan_truth(target, current)
         doc["in_words"] = home_words(sol)
         if truth is not None:
-            doc["truth"] = {"l_mm": round(truth[0], 4), "alpha_deg": round(truth[1], 4)}
+            doc["truth"] = {"l_mm": round(truth[0], 4),
+                            "alpha_deg": None if truth[1] is None else round(truth[1], 4)}
             true_rot = scan_true_rotation(target, current)
             if true_rot is not None:
                 doc["truth"]["rotation_deg"] = round(true_rot, 4)
@@ -64,16 +62,18 @@ def run(args):
               % (sol.reason, sol.uncertainty["pairs_matched"], sol.n_current, sol.n_target), file=out)
         return 0
     u = sol.uncertainty
+    sigma = "" if u["l_sigma_mm"] is None else " ± %.1f" % u["l_sigma_mm"]
     if sol.here:
-        print("mode %s: here, l = %.1f mm ± %s: the places coincide within the uncertainty, no bearing"
+        print("mode %s: here, l = %.1f mm%s: the places coincide within the uncertainty, no bearing"
               "  (rotation %.2f° ± %.2f°, %d pairs)"
-              % (sol.mode, sol.l_mm, _fmt(u["l_sigma_mm"], "%.1f"), sol.rotation_deg,
-                 sol.rotation.sigma_deg, u["pairs_matched"]), file=out)
+              % (sol.mode, sol.l_mm, sigma, shown_deg(sol.rotation_deg, 2), sol.rotation.sigma_deg,
+                 u["pairs_matched"]), file=out)
         return 0
-    print("mode %s: l = %.1f mm ± %s, α = %.2f° ± %s, rotation %.2f° ± %.2f°, home heading %.2f°"
+    print("mode %s: l = %.1f mm%s, α = %.2f° ± %s, rotation %.2f° ± %.2f°, home heading %.2f°"
           "  (%d pairs)"
-          % (sol.mode, sol.l_mm, _fmt(u["l_sigma_mm"], "%.1f"), sol.alpha_deg,
-             _fmt(u["alpha_sigma_deg"], "%.2f"), sol.rotation_deg, sol.rotation.sigma_deg,
-             sol.home_heading_deg, u["pairs_matched"]), file=out)
+          % (sol.mode, sol.l_mm, sigma, shown_deg(sol.alpha_deg, 2),
+             _fmt(u["alpha_sigma_deg"], "%.2f"), shown_deg(sol.rotation_deg, 2),
+             sol.rotation.sigma_deg, shown_deg(sol.home_heading_deg, 2), u["pairs_matched"]),
+          file=out)
     print(home_words(sol), file=out)
     return 0
