@@ -8,8 +8,10 @@ allocates nothing), ``process()`` (edge detection into the detector's preallocat
 
 Timing: the sequencer paces itself on the board's clock with deadlines, never with fixed sleeps: a
 ping starts no sooner than ``sonar.cycle_us(max_mm)`` after the previous one started (echoes of the
-last ping must die out), a sample is read no sooner than ``turntable.step_period_us`` after the
-step that brought the table there began. Drivers that take their time themselves (the virtual
+last ping must die out), and sample i is due ``i * turntable.step_period_us`` after the revolution
+began — an absolute schedule, so that the loop's own work (the read, the ping, the poll, the
+progress) runs inside the step period instead of being added to it; the next step is queued right
+after the read. Drivers that take their time themselves (the virtual
 board's advance and ping move its clock) leave no wait; drivers that return at once (PIO) get it.
 A ping is ``sonar.fire(max_mm)``; its range is fetched with ``sonar.echo_mm()`` when the next ping is
 due (or after the last step), so a sonar that times its echo in the background (the RP2040's IRQ
@@ -20,7 +22,9 @@ pings x (2 x max range / speed of sound).
 Index and lost steps: the table is homed once (the first scan searches for the index mark's rising
 edge, up to INDEX_SEARCH_REVS revolutions; that search is not part of the scan's duration). Every
 revolution starts on the mark and must see its rising edge again after exactly samples_per_rev
-steps; the difference (positive: the motor lost steps, the mark came late) is ``lost_steps``.
+steps; the difference (positive: the motor lost steps, the mark came late) is ``lost_steps``. A
+table that trails the steps commanded (the RP2040's queue) says by how much at each edge
+(``turntable.index_lag()``), so both edges are counted where the table really met the mark.
 """
 
 import time
