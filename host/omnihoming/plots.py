@@ -1,19 +1,77 @@
-"""The demo's pictures (PNG, matplotlib): what the paper's Figs. 3, 4, 6 and 7 show, and the path.
+"""The pictures: what ``homing scan``, ``solve``, ``where``, ``go``, ``route`` and ``locate`` did
+(their ``--plot FILE``) and the demo's figures (the paper's Figs. 3, 4, 6 and 7, and the path).
 
-Each function draws one figure from data it is given and writes it to ``path``; none computes any
-part of the method (that is the homing core's).
+Each function draws one figure from data it is given and writes it to ``path`` (PNG, or SVG when the
+name ends in ``.svg``); none computes any part of the method (that is the homing core's). matplotlib
+is imported when the first picture is drawn, not with this module, so a command that draws nothing
+does not pay for it (and runs where matplotlib is missing: ``check_plot_path`` says so, exit 2,
+before any scan is spent).
 """
 
 import math
+import os
 
-import matplotlib
+import numpy as np
 
-matplotlib.use("Agg")  # files only: no display needed, none used
+from omnihoming.errors import BadInput, error_for_os_error
+from omnihoming.method.geometry import polar_to_xy, wrap180
+from omnihoming.report import scan_truth, world_bearing
+from omnihoming.scanfile import check_output
 
-import matplotlib.pyplot as plt  # noqa: E402  (after the backend is chosen)
-import numpy as np  # noqa: E402
+#: The file types ``--plot`` writes, by the name's ending.
+FORMATS = {".png": "png", ".svg": "svg"}
+#: Resolution of a PNG (dots per inch): a figure of W × H inches is W·DPI × H·DPI pixels.
+DPI = 110
+#: Figure sizes (inches) of the commands' pictures.
+SCAN_SIZE = (11.0, 5.2)
+SOLUTION_SIZE = (15.0, 5.4)
+PATH_SIZE = (13.0, 6.2)
+LOCATE_SIZE = (9.0, 4.8)
 
-from omnihoming.method.geometry import polar_to_xy, wrap180  # noqa: E402
+#: The demo's colours, one meaning each: target green, current blue, matched red, set aside grey.
+TARGET_C, CURRENT_C, PAIR_C, ASIDE_C, TRUTH_C = "tab:green", "tab:blue", "tab:red", "0.6", "k"
+
+
+def _pyplot():
+    """matplotlib's pyplot on the file-only backend (imported on first use)."""
+    try:
+        import matplotlib
+    except ImportError:
+        raise BadInput("--plot needs matplotlib, which is not installed (pip install matplotlib)") \
+            from None
+    matplotlib.use("Agg")  # files only: no display needed, none used
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def check_plot_path(path, option="--plot"):
+    """Refuse (BadInput, exit 2) a ``--plot`` file that could not be written, before any work:
+    an ending other than .png or .svg, a path ``check_output`` refuses, matplotlib missing."""
+    ext = os.path.splitext(str(path))[1].lower()
+    if ext not in FORMATS:
+        raise BadInput("%s %s: give a file ending in %s" % (option, path, " or ".join(FORMATS)))
+    check_output(str(path), option)
+    _pyplot()
+    return path
+
+
+def _save(fig, path):
+    """Write ``fig`` to ``path`` (whole or not at all: a temporary file beside it, then a rename)
+    and close it; a medium that refuses the bytes is OutputError (exit 4)."""
+    plt = _pyplot()
+    real = os.path.realpath(str(path))
+    ext = os.path.splitext(real)[1].lower()
+    tmp = "%s.tmp%d%s" % (real, os.getpid(), ext)
+    try:
+        fig.savefig(tmp, dpi=DPI, format=FORMATS.get(ext, "png"))
+        os.replace(tmp, real)
+    except OSError as exc:
+        raise error_for_os_error(exc, "cannot write the picture %s" % path) from None
+    finally:
+        plt.close(fig)
+        if os.path.exists(tmp):
+            os.unlink(tmp)
 
 
 def _angles(n, step_deg):
@@ -40,7 +98,7 @@ def _sample_at(samples, step_deg):
 
 def plot_profiles(target, current, path):
     """I(θ) and R(θ) at both places with their features marked (paper Figs. 3 and 4)."""
-    fig, axes = plt.subplots(4, 1, figsize=(11, 10), sharex=True)
+    fig, axes = _pyplot().subplots(4, 1, figsize=(11, 10), sharex=True)
     rows = [("I_c(θ), current place", current, "intensity"), ("I_t(θ), target place", target, "intensity"),
             ("R_c(θ), current place", current, "range"), ("R_t(θ), target place", target, "range")]
     for ax, (title, scan, kind) in zip(axes, rows):
@@ -60,13 +118,12 @@ def plot_profiles(target, current, path):
     axes[-1].set_xlabel("θ (degrees, counter-clockwise from the index mark)")
     axes[-1].set_xlim(0, 360)
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    _save(fig, path)
 
 
 def plot_matches(target, current, pairs, path):
     """The matched feature pairs: current features (top) joined to their target features (bottom)."""
-    fig, ax = plt.subplots(figsize=(11, 3.6))
+    fig, ax = _pyplot().subplots(figsize=(11, 3.6))
     for f in current.features:
         ax.plot([f.theta_deg], [1.0], "b|", markersize=12)
     for f in target.features:
@@ -83,8 +140,7 @@ def plot_matches(target, current, pairs, path):
     ax.set_title("%d matched pairs (paper §2.4)" % len(pairs[0]), fontsize=9, loc="left")
     ax.grid(alpha=0.3, axis="x")
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    _save(fig, path)
 
 
 def _triangle(ax, mab, color, label):
@@ -114,7 +170,7 @@ def plot_pair_fuzzy(pair, path, title=""):
     ``pair`` is one entry of ``solve --json``'s ``pairs`` (inputs as [m, a, b]; cuts as
     [[level, lo, hi], ...]).
     """
-    fig, axes = plt.subplots(2, 2, figsize=(10, 6.5))
+    fig, axes = _pyplot().subplots(2, 2, figsize=(10, 6.5))
     inputs = pair["inputs"]
     _triangle(axes[0, 0], inputs["r_t"], "tab:green", "r̃_t (target)")
     _triangle(axes[0, 0], inputs["r_c"], "tab:blue", "r̃_c (current)")
@@ -146,48 +202,310 @@ def plot_pair_fuzzy(pair, path, title=""):
         ax.legend(fontsize=7)
     fig.suptitle(title or "pair (%d, %d)" % (pair["current"], pair["target"]), fontsize=10)
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    _save(fig, path)
 
 
-def plot_path(world, target_xy, start_xy, poses, path, estimates=(), zoom_mm=150.0,
-              title="homing on the virtual board's world"):
-    """The world map with the target, the start and the robot's homing path; beside it a zoom of
-    the last ``zoom_mm`` around the target, where the final steps are. Poses are (x, y) or
-    (x, y, heading_deg); a heading is drawn as a short arrow (the scanner's index mark)."""
-    fig, axes = plt.subplots(1, 2, figsize=(13, 6.2), gridspec_kw={"width_ratios": [1.15, 1]})
-    xs = [p[0] for p in poses]
-    ys = [p[1] for p in poses]
+def _legend(ax, **kw):
+    handles, labels = ax.get_legend_handles_labels()
+    if handles:
+        ax.legend(fontsize=7, **kw)
+
+
+# --- homing scan --plot ---------------------------------------------------------------------------
+
+
+def plot_scan(scan, path, title="scan"):
+    """One scan in polar form, θ counter-clockwise from the index mark (0° to the right): the range
+    profile R(θ) with each feature at (θ̂, r̂), and the intensity profile I(θ) with each feature at
+    its edge. A scan without its raw profiles (``scan`` without ``--raw``) shows the features."""
+    plt = _pyplot()
+    fig = plt.figure(figsize=SCAN_SIZE)
+    feats = scan.features or []
+    th = np.radians([f.theta_deg for f in feats])
+    ax = fig.add_subplot(1, 2, 1, projection="polar")
+    if scan.ranges_mm is not None:
+        n = len(scan.ranges_mm)
+        ang = np.radians(np.arange(n + 1) * scan.range_step_deg)
+        r = np.asarray(list(scan.ranges_mm) + [scan.ranges_mm[0]], float) / 1000.0
+        ax.plot(ang, r, lw=0.8, color="tab:green", label="R(θ), sonar")
+    rr = np.asarray([f.r_mm for f in feats], float) / 1000.0
+    ax.plot(th, rr, "r+", ms=8, mew=1.4, label="features (θ̂, r̂)")
+    for i, (t, r) in enumerate(zip(th, rr)):
+        ax.annotate(str(i), (t, r), textcoords="offset points", xytext=(3, 3), fontsize=6,
+                    color="darkred")
+    ax.set_title("range (m)", fontsize=9)
+    _legend(ax, loc="lower left", bbox_to_anchor=(-0.12, -0.12))
+    ax = fig.add_subplot(1, 2, 2, projection="polar")
+    if scan.intensity is not None:
+        n = len(scan.intensity)
+        ang = np.radians(np.arange(n + 1) * scan.intensity_step_deg)
+        inten = np.asarray(list(scan.intensity) + [scan.intensity[0]], float)
+        ax.plot(ang, inten, lw=0.6, color="tab:blue", label="I(θ), line sensor")
+        at = _sample_at(scan.intensity, scan.intensity_step_deg)
+        ys = [at(f.theta_deg) for f in feats]
+        ax.plot(th, ys, "r+", ms=8, mew=1.4, label="features (edges)")
+        ax.set_title("intensity (counts)", fontsize=9)
+        _legend(ax, loc="lower left", bbox_to_anchor=(-0.12, -0.12))
+    else:
+        ax.set_axis_off()
+        ax.text(0.5, 0.5, "no raw profiles in this scan\n(take it with 'homing scan --raw')",
+                transform=ax.transAxes, ha="center", va="center", fontsize=9)
+    fig.suptitle("%s: %d features, θ counter-clockwise from the index mark (0°)"
+                 % (title, len(feats)), fontsize=10)
+    fig.tight_layout()
+    _save(fig, path)
+
+
+# --- homing solve / where --plot ------------------------------------------------------------------
+
+
+def set_aside(solution):
+    """The indices into ``solution.pairs`` of the matched pairs the answer set aside: those the
+    fusion gave no weight (a robust fit's outliers)."""
+    return [k for k, p in enumerate(solution.pairs) if not p.weight > 0.0]
+
+
+def _uncertainty_outline(l_mm, alpha_deg, l_sigma, alpha_sigma, k=2.0):
+    """The outline (xs, ys) of the region l ± kσ_l, α ± kσ_α around the answer (an annular
+    sector, or a circle of radius kσ_l when there is no bearing)."""
+    if alpha_deg is None or alpha_sigma is None:
+        t = np.linspace(0, 2 * math.pi, 60)
+        return (k * (l_sigma or 0.0)) * np.cos(t), (k * (l_sigma or 0.0)) * np.sin(t)
+    lo, hi = max(0.0, l_mm - k * (l_sigma or 0.0)), l_mm + k * (l_sigma or 0.0)
+    a = np.radians(alpha_deg + np.linspace(-k * alpha_sigma, k * alpha_sigma, 30))
+    xs = np.concatenate([lo * np.cos(a), hi * np.cos(a[::-1]), [lo * math.cos(a[0])]])
+    ys = np.concatenate([lo * np.sin(a), hi * np.sin(a[::-1]), [lo * math.sin(a[0])]])
+    return xs, ys
+
+
+def plot_solution(target, current, solution, path, title="solve"):
+    """What a solve did, in the target scan's frame (x along its index mark): the target place T at
+    the origin, the answer C = l·u(α), the landmark each matched pair puts in the room seen from
+    both places (used: red; set aside: grey) and the truth when both scans carry a pose (left); the
+    answer close up with its 2σ region and the way home (middle); both scans' features by bearing,
+    the current's turned by the estimated rotation φ, joined pair by pair (right)."""
+    plt = _pyplot()
+    fig, (ax, zx, bx) = plt.subplots(1, 3, figsize=SOLUTION_SIZE,
+                                     gridspec_kw={"width_ratios": [1, 0.8, 1.2]})
+    aside = set(set_aside(solution))
+    truth = scan_truth(target, current)
+    tx, ty = (None, None) if truth is None else polar_to_xy(truth[0], truth[1] or 0.0)
+    answered = solution.answerable and solution.l_mm is not None
+    cx, cy = (0.0, 0.0)
+    if answered and solution.alpha_deg is not None:
+        cx, cy = polar_to_xy(solution.l_mm, solution.alpha_deg)
+    u = solution.uncertainty or {}
+    for a in (ax, zx):
+        a.plot([0], [0], "*", color=TARGET_C, ms=15, label="target place T", zorder=5)
+        if answered:
+            a.plot([cx], [cy], "s", color=CURRENT_C, ms=8, label="current place C (answer)",
+                   zorder=5)
+        if truth is not None:
+            a.plot([tx], [ty], "o", mfc="none", mec=TRUTH_C, ms=12, mew=1.4,
+                   label="truth (virtual board)", zorder=6)
+        a.set_aspect("equal", adjustable="datalim")
+        a.grid(alpha=0.3)
+        a.set_xlabel("x (mm, along the target's index mark)")
+    ax.set_ylabel("y (mm)")
+    words = []
+    if answered:
+        for k, p in enumerate(solution.pairs):
+            rt, tt, rc, tc = (p.inputs[n][0] for n in ("r_t", "theta_t", "r_c", "theta_c"))
+            lt = polar_to_xy(rt, tt)
+            lc = polar_to_xy(rc, tc)  # θ_c already turned into the target's frame
+            lc = (cx + lc[0], cy + lc[1])
+            c = ASIDE_C if k in aside else PAIR_C
+            ax.plot([0, lt[0]], [0, lt[1]], "-", color=TARGET_C, lw=0.4, alpha=0.5)
+            ax.plot([cx, lc[0]], [cy, lc[1]], "-", color=CURRENT_C, lw=0.4, alpha=0.5)
+            ax.plot([lt[0], lc[0]], [lt[1], lc[1]], "-", color=c, lw=1.4)
+            ax.plot([lt[0]], [lt[1]], "o", color=c, ms=3)
+        ax.plot([], [], "-o", color=PAIR_C, ms=3, label="a pair's landmark (from T, from C)")
+        if aside:
+            ax.plot([], [], "-o", color=ASIDE_C, ms=3, label="set aside (%d)" % len(aside))
+        xs, ys = _uncertainty_outline(solution.l_mm, solution.alpha_deg, u.get("l_sigma_mm"),
+                                      u.get("alpha_sigma_deg"))
+        if solution.alpha_deg is None:  # no bearing: a circle about C (at T)
+            xs, ys = xs + cx, ys + cy
+        zx.fill(xs, ys, color=CURRENT_C, alpha=0.25, label="2σ of the answer")
+        if solution.alpha_deg is not None:
+            zx.annotate("", xy=(0, 0), xytext=(cx, cy),
+                        arrowprops=dict(arrowstyle="->", color=CURRENT_C, lw=1.6))
+            zx.plot([], [], "-", color=CURRENT_C, label="the way home")
+        words.append("l = %.0f mm ± %s" % (solution.l_mm, "-" if u.get("l_sigma_mm") is None
+                                          else "%.0f" % u["l_sigma_mm"]))
+        if solution.alpha_deg is not None:
+            words.append("α = %.1f° ± %s" % (solution.alpha_deg % 360.0,
+                                             "-" if u.get("alpha_sigma_deg") is None
+                                             else "%.1f°" % u["alpha_sigma_deg"]))
+        elif solution.here:
+            words.append("here: no bearing")
+        span = max(abs(cx), abs(cy), 1.0)
+        pad = max(0.3 * span, 4.0 * (u.get("l_sigma_mm") or 0.0), 40.0)
+        pts_x = [0.0, cx] + ([tx] if tx is not None else [])
+        pts_y = [0.0, cy] + ([ty] if ty is not None else [])
+        mx, my = (min(pts_x) + max(pts_x)) / 2.0, (min(pts_y) + max(pts_y)) / 2.0
+        half = max(max(pts_x) - min(pts_x), max(pts_y) - min(pts_y)) / 2.0 + pad
+        zx.set_aspect("equal", adjustable="box")
+        zx.set_xlim(mx - half, mx + half)
+        zx.set_ylim(my - half, my + half)
+    else:
+        for a in (ax, zx):
+            a.text(0.5, 0.6, "no answer:\n%s" % (solution.reason or "?"), transform=a.transAxes,
+                   ha="center", fontsize=8, wrap=True)
+    ax.set_title("%s: the room in the target scan's frame" % title, fontsize=9, loc="left")
+    zx.set_title(", ".join(words) or "no answer", fontsize=9, loc="left")
+    _legend(ax, loc="lower left")
+    _legend(zx, loc="best")
+    phi = solution.rotation_deg or 0.0
+    for f in current.features or []:
+        bx.plot([(f.theta_deg + phi) % 360.0], [1.0], "|", color=CURRENT_C, ms=12)
+    for f in target.features or []:
+        bx.plot([f.theta_deg], [0.0], "|", color=TARGET_C, ms=12)
+    for k, p in enumerate(solution.pairs):
+        tc = (current.features[p.current].theta_deg + phi) % 360.0
+        tt = target.features[p.target].theta_deg
+        if abs(tc - tt) > 180.0:  # a pair across 0°: draw it to the nearer copy
+            tc += 360.0 if tc < tt else -360.0
+        bx.plot([tc, tt], [1.0, 0.0], "--" if k in aside else "-",
+                color=ASIDE_C if k in aside else PAIR_C, lw=0.9)
+    bx.set_yticks([0, 1], ["target θ", "current\nθ + φ"])
+    bx.set_xlim(0, 360)
+    bx.set_ylim(-0.3, 1.3)
+    bx.set_xlabel("bearing (degrees, the target scan's frame)")
+    bx.grid(alpha=0.3, axis="x")
+    rot = "φ = %.2f°" % (phi % 360.0) if solution.rotation_deg is not None else "φ not fixed"
+    bx.set_title("%d current + %d target features, %d pairs (%d set aside), %s"
+                 % (solution.n_current, solution.n_target, len(solution.pairs), len(aside), rot),
+                 fontsize=9, loc="left")
+    fig.tight_layout()
+    _save(fig, path)
+
+
+# --- homing go / route --plot, the demo's path -----------------------------------------------------
+
+
+def _walls(ax, world):
+    for i in range(len(world.ax)):
+        ax.plot([world.ax[i], world.bx[i]], [world.ay[i], world.by[i]], "-", color="0.25", lw=1.4)
+
+
+def plot_homing(legs, path, world=None, zoom_mm=150.0, title="homing"):
+    """A ``go`` (one leg) or a ``route`` (several): each leg a ``(target_scan, HomingRun)``.
+
+    With the true poses (a virtual board) the picture is the world (its walls when ``world`` is
+    given): the robot's true path with its heading, each target place, and where each step's
+    estimate put the target (dotted, from the pose it was taken at); beside it a zoom of the last
+    ``zoom_mm`` around the last target. Without them (a real robot) each step's estimated position
+    in its target scan's frame, the target at the origin."""
+    plt = _pyplot()
+    posed = all(s.pose is not None for _t, run in legs for s in run.steps)
+    fig, axes = plt.subplots(1, 2 if posed else 1, figsize=PATH_SIZE if posed else (7.5, 6.2),
+                             gridspec_kw={"width_ratios": [1.15, 1]} if posed else None,
+                             squeeze=False)
+    axes = axes[0]
+    colours = ["tab:blue", "tab:purple", "tab:brown", "tab:olive", "tab:cyan"]
+    if not posed:
+        ax = axes[0]
+        ax.plot([0], [0], "*", color=PAIR_C, ms=14, label="target place")
+        for n, (_t, run) in enumerate(legs):
+            pts = [polar_to_xy(s.l_mm, s.alpha_deg) for s in run.steps
+                   if s.l_mm is not None and s.alpha_deg is not None]
+            ax.plot([p[0] for p in pts], [p[1] for p in pts], "o-", color=colours[n % 5], ms=4,
+                    label="%s: each step's estimate" % run.place)
+            for i, p in enumerate(pts):
+                ax.annotate(str(i + 1), p, textcoords="offset points", xytext=(4, 4), fontsize=7)
+        ax.set_aspect("equal", adjustable="datalim")
+        ax.set_xlabel("x (mm, the target scan's frame)")
+        ax.set_ylabel("y (mm)")
+        ax.grid(alpha=0.3)
+        ax.set_title("%s (no true poses: a real board)" % title, fontsize=10)
+        _legend(ax, loc="best")
+        fig.tight_layout()
+        _save(fig, path)
+        return
+    last_target = None
     for ax in axes:
-        for i in range(len(world.ax)):
-            ax.plot([world.ax[i], world.bx[i]], [world.ay[i], world.by[i]], "-", color="0.25", lw=1.4)
-        ax.plot(xs, ys, "o-", color="tab:blue", ms=4, lw=1.2, label="robot path (true poses)")
-        ax.plot([start_xy[0]], [start_xy[1]], "s", color="tab:orange", ms=8, label="start (current place)")
-        ax.plot([target_xy[0]], [target_xy[1]], "*", color="tab:red", ms=14, label="target place")
-        turned = [p for p in poses if len(p) > 2]
-        if turned:
-            ax.quiver([p[0] for p in turned], [p[1] for p in turned],
-                      [math.cos(math.radians(p[2])) for p in turned],
-                      [math.sin(math.radians(p[2])) for p in turned], color="tab:green",
-                      width=0.004, scale=30, label="heading (index mark)")
-        for (x, y), (l_mm, a_deg) in zip((p[:2] for p in poses), estimates):
-            if l_mm is None:
-                continue
-            # where this step's estimate puts the target: here − l·u(α)
-            vx, vy = polar_to_xy(l_mm, a_deg)
-            ex, ey = x - vx, y - vy
-            ax.plot([x, ex], [y, ey], ":", color="tab:red", lw=0.8)
+        if world is not None:
+            _walls(ax, world)
+        for n, (target, run) in enumerate(legs):
+            colour = colours[n % 5]
+            poses = [s.pose for s in run.steps] + ([run.final_pose] if run.final_pose else [])
+            xs = [p[0] for p in poses]
+            ys = [p[1] for p in poses]
+            ax.plot(xs, ys, "o-", color=colour, ms=4, lw=1.2,
+                    label="path to %s (true poses)" % run.place)
+            ax.quiver(xs, ys, [math.cos(math.radians(p[2])) for p in poses],
+                      [math.sin(math.radians(p[2])) for p in poses], color="tab:green",
+                      width=0.004, scale=30, label="heading (index mark)" if n == 0 else None)
+            txy = target.true_position_mm()
+            if txy is not None:
+                ax.plot([txy[0]], [txy[1]], "*", color=PAIR_C, ms=14,
+                        label="target place" if n == 0 else None)
+                ax.annotate(run.place, txy, textcoords="offset points", xytext=(6, -10),
+                            fontsize=7, color=PAIR_C)
+                last_target = txy
+            for s in run.steps:
+                if s.l_mm is None or s.alpha_deg is None:
+                    continue
+                # where this step's estimate puts the target: here − l·u(α), α turned from the
+                # target scan's frame into the world's
+                vx, vy = polar_to_xy(s.l_mm, world_bearing(target, s.alpha_deg))
+                ax.plot([s.pose[0], s.pose[0] - vx], [s.pose[1], s.pose[1] - vy], ":",
+                        color=PAIR_C, lw=0.9)
+        start = legs[0][1].steps[0].pose if legs and legs[0][1].steps else None
+        if start is not None:
+            ax.plot([start[0]], [start[1]], "s", color="tab:orange", ms=8, label="start")
         ax.set_aspect("equal")
         ax.set_xlabel("x (mm)")
         ax.set_ylabel("y (mm)")
         ax.grid(alpha=0.3)
     axes[0].set_title(title, fontsize=10)
-    axes[0].legend(fontsize=7, loc="best")
-    axes[1].set_xlim(target_xy[0] - zoom_mm, target_xy[0] + zoom_mm)
-    axes[1].set_ylim(target_xy[1] - zoom_mm, target_xy[1] + zoom_mm)
+    _legend(axes[0], loc="best")
+    if last_target is not None:
+        axes[1].set_xlim(last_target[0] - zoom_mm, last_target[0] + zoom_mm)
+        axes[1].set_ylim(last_target[1] - zoom_mm, last_target[1] + zoom_mm)
+    run = legs[-1][1]
+    poses = [s.pose for s in run.steps] + ([run.final_pose] if run.final_pose else [])
     for i, p in enumerate(poses):
-        axes[1].annotate(str(i), (p[0], p[1]), textcoords="offset points", xytext=(4, 4), fontsize=7)
-    axes[1].set_title("within %.0f mm of the target (dotted: each step's estimate)" % zoom_mm, fontsize=10)
+        axes[1].annotate(str(i), (p[0], p[1]), textcoords="offset points", xytext=(4, 4),
+                         fontsize=7)
+    end = "" if run.final_true_distance_mm is None else \
+        ", the robot ends %.0f mm from it" % run.final_true_distance_mm
+    axes[1].set_title("within %.0f mm of %s%s (dotted: each step's estimate)"
+                      % (zoom_mm, run.place, end), fontsize=9)
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    _save(fig, path)
+
+
+# --- homing locate --plot --------------------------------------------------------------------------
+
+
+def plot_locate(answer, path, title="locate"):
+    """The places ``locate`` verified (``answer["candidates"]``), each bar its score, labelled with
+    its support, distance and rotation; the place named near in red, "no place near" said."""
+    plt = _pyplot()
+    fig, ax = plt.subplots(figsize=LOCATE_SIZE)
+    cands = list(answer.get("candidates") or [])
+    names = [c["name"] for c in cands][::-1]
+    scores = [c["score"] for c in cands][::-1]
+    colours = [PAIR_C if c["name"] == answer.get("near") else ASIDE_C for c in cands][::-1]
+    ax.barh(range(len(cands)), scores, color=colours)
+    ax.set_yticks(range(len(cands)), names, fontsize=8)
+    for y, c in enumerate(cands[::-1]):
+        text = "support %d" % c["support"]
+        if c.get("l_mm") is not None:
+            text += ", %.2f m" % (c["l_mm"] / 1000.0)
+        if c.get("rotation_deg") is not None:
+            text += ", turned %.0f°" % (round(c["rotation_deg"]) % 360)
+        ax.annotate(text, (c["score"], y), textcoords="offset points", xytext=(4, -3), fontsize=7)
+    if not cands:
+        ax.text(0.5, 0.5, "no candidate", transform=ax.transAxes, ha="center")
+    ax.set_xlim(0, max(scores + [1.0]) * 1.45)
+    ax.set_xlabel("score")
+    ax.grid(alpha=0.3, axis="x")
+    near = answer.get("near")
+    ax.set_title("%s: %s (%d places searched, %d verified)" % (
+        title, "near %r" % near if near else "no place near: %s" % answer.get("reason", ""),
+        answer.get("searched", 0), len(cands)), fontsize=9, loc="left")
+    fig.tight_layout()
+    _save(fig, path)
