@@ -4,7 +4,6 @@ from omnihoming.acquire import take_scan
 from omnihoming.commands import _common
 from omnihoming.method.solve import solve
 from omnihoming.report import home_words, shown_deg, truth_errors
-from omnihoming.rig.connect import close_device
 
 
 def add_arguments(p):
@@ -20,11 +19,8 @@ def run(args):
 
     with _common.library(args, create=False) as lib:
         target = _common.target_scan(lib, args.name)
-    dev, board = _common.open_board(args)
-    try:
-        current, _stats = take_scan(dev)
-    finally:
-        close_device(dev, board)
+    with _common.board(args) as b:
+        current, _stats = take_scan(b.device)
     sol = solve(target, current, mode=args.mode)
     errors = truth_errors(sol, target, current)
     if args.json:
