@@ -13,10 +13,12 @@ import os
 
 import numpy as np
 
+from omnihoming import fw  # noqa: F401  (registers omnihoming_fw: the virtual board's world)
 from omnihoming.errors import BadInput, error_for_os_error
 from omnihoming.method.geometry import polar_to_xy, wrap180
 from omnihoming.report import scan_truth, world_bearing
 from omnihoming.scanfile import check_output
+from omnihoming_fw.boards.virtual.world import World
 
 #: The file types ``--plot`` writes, by the name's ending.
 FORMATS = {".png": "png", ".svg": "svg"}
@@ -26,7 +28,7 @@ DPI = 110
 SCAN_SIZE = (11.0, 5.2)
 SOLUTION_SIZE = (15.0, 5.4)
 PATH_SIZE = (13.0, 6.2)
-LOCATE_SIZE = (9.0, 4.8)
+LOCATE_SIZE = (12.0, 5.0)
 
 #: The demo's colours, one meaning each: target green, current blue, matched red, set aside grey.
 TARGET_C, CURRENT_C, PAIR_C, ASIDE_C, TRUTH_C = "tab:green", "tab:blue", "tab:red", "0.6", "k"
@@ -117,28 +119,6 @@ def plot_profiles(target, current, path):
         ax.grid(alpha=0.3)
     axes[-1].set_xlabel("θ (degrees, counter-clockwise from the index mark)")
     axes[-1].set_xlim(0, 360)
-    fig.tight_layout()
-    _save(fig, path)
-
-
-def plot_matches(target, current, pairs, path):
-    """The matched feature pairs: current features (top) joined to their target features (bottom)."""
-    fig, ax = _pyplot().subplots(figsize=(11, 3.6))
-    for f in current.features:
-        ax.plot([f.theta_deg], [1.0], "b|", markersize=12)
-    for f in target.features:
-        ax.plot([f.theta_deg], [0.0], "g|", markersize=12)
-    for i, j in zip(*pairs):
-        tc, tt = current.features[i].theta_deg, target.features[j].theta_deg
-        ax.plot([tc, tt], [1.0, 0.0], "-", color="tab:red", lw=0.8, alpha=0.8)
-        ax.annotate("(%d,%d)" % (i, j), (tc, 1.0), textcoords="offset points", xytext=(0, 8),
-                    fontsize=6, ha="center")
-    ax.set_yticks([0, 1], ["target F_tj", "current F_ci"])
-    ax.set_xlim(0, 360)
-    ax.set_ylim(-0.4, 1.5)
-    ax.set_xlabel("θ (degrees)")
-    ax.set_title("%d matched pairs (paper §2.4)" % len(pairs[0]), fontsize=9, loc="left")
-    ax.grid(alpha=0.3, axis="x")
     fig.tight_layout()
     _save(fig, path)
 
@@ -389,6 +369,13 @@ def _walls(ax, world):
         ax.plot([world.ax[i], world.bx[i]], [world.ay[i], world.by[i]], "-", color="0.25", lw=1.4)
 
 
+def board_world(opened):
+    """The world of the virtual board a command started (``rig.connect.Board.virtual``), for
+    ``plot_homing``'s walls; None for a board the command was given (its world is not known here)."""
+    virtual = getattr(opened, "virtual", None)
+    return None if virtual is None else World.load(str(virtual.world))
+
+
 def plot_homing(legs, path, world=None, zoom_mm=150.0, title="homing"):
     """A ``go`` (one leg) or a ``route`` (several): each leg a ``(target_scan, HomingRun)``.
 
@@ -465,9 +452,8 @@ def plot_homing(legs, path, world=None, zoom_mm=150.0, title="homing"):
         axes[1].set_xlim(last_target[0] - zoom_mm, last_target[0] + zoom_mm)
         axes[1].set_ylim(last_target[1] - zoom_mm, last_target[1] + zoom_mm)
     run = legs[-1][1]
-    poses = [s.pose for s in run.steps] + ([run.final_pose] if run.final_pose else [])
-    for i, p in enumerate(poses):
-        axes[1].annotate(str(i), (p[0], p[1]), textcoords="offset points", xytext=(4, 4),
+    for s in run.steps:  # each scan's pose by its step number
+        axes[1].annotate(str(s.step), s.pose[:2], textcoords="offset points", xytext=(4, 4),
                          fontsize=7)
     end = "" if run.final_true_distance_mm is None else \
         ", the robot ends %.0f mm from it" % run.final_true_distance_mm
@@ -481,17 +467,30 @@ def plot_homing(legs, path, world=None, zoom_mm=150.0, title="homing"):
 
 
 def plot_locate(answer, path, title="locate"):
-    """The places ``locate`` verified (``answer["candidates"]``), each bar its score, labelled with
-    its support, distance and rotation; the place named near in red, "no place near" said."""
+    """The places ``locate`` verified (``answer["candidates"]``): where each lies from here (left,
+    polar in the current scan's frame: its home heading and distance; none for a place it cannot
+    give a direction to), and each one's score with its support, distance and rotation (right); the
+    place named near in red, the others grey."""
     plt = _pyplot()
-    fig, ax = plt.subplots(figsize=LOCATE_SIZE)
+    fig = plt.figure(figsize=LOCATE_SIZE)
+    px = fig.add_subplot(1, 2, 1, projection="polar")
+    ax = fig.add_subplot(1, 2, 2)
     cands = list(answer.get("candidates") or [])
-    names = [c["name"] for c in cands][::-1]
-    scores = [c["score"] for c in cands][::-1]
-    colours = [PAIR_C if c["name"] == answer.get("near") else ASIDE_C for c in cands][::-1]
-    ax.barh(range(len(cands)), scores, color=colours)
-    ax.set_yticks(range(len(cands)), names, fontsize=8)
-    for y, c in enumerate(cands[::-1]):
+    near = answer.get("near")
+    colour = {c["name"]: PAIR_C if c["name"] == near else ASIDE_C for c in cands}
+    px.plot([0], [0], "s", color=CURRENT_C, ms=8, label="here")
+    for c in cands:
+        if c.get("home_heading_deg") is None or c.get("l_mm") is None:
+            continue
+        px.plot([math.radians(c["home_heading_deg"])], [c["l_mm"] / 1000.0], "*",
+                color=colour[c["name"]], ms=8 + 14 * max(0.0, min(1.0, c["score"])))
+        px.annotate(c["name"], (math.radians(c["home_heading_deg"]), c["l_mm"] / 1000.0),
+                    textcoords="offset points", xytext=(6, 4), fontsize=7)
+    px.set_title("where each candidate is from here (m; θ from the index mark)", fontsize=8)
+    rows = cands[::-1]
+    ax.barh(range(len(rows)), [c["score"] for c in rows], color=[colour[c["name"]] for c in rows])
+    ax.set_yticks(range(len(rows)), [c["name"] for c in rows], fontsize=8)
+    for y, c in enumerate(rows):
         text = "support %d" % c["support"]
         if c.get("l_mm") is not None:
             text += ", %.2f m" % (c["l_mm"] / 1000.0)
@@ -500,12 +499,11 @@ def plot_locate(answer, path, title="locate"):
         ax.annotate(text, (c["score"], y), textcoords="offset points", xytext=(4, -3), fontsize=7)
     if not cands:
         ax.text(0.5, 0.5, "no candidate", transform=ax.transAxes, ha="center")
-    ax.set_xlim(0, max(scores + [1.0]) * 1.45)
+    ax.set_xlim(0, max([c["score"] for c in cands] + [1.0]) * 1.3)
     ax.set_xlabel("score")
     ax.grid(alpha=0.3, axis="x")
-    near = answer.get("near")
-    ax.set_title("%s: %s (%d places searched, %d verified)" % (
-        title, "near %r" % near if near else "no place near: %s" % answer.get("reason", ""),
+    ax.set_title("%s: %s (%d searched, %d verified)" % (
+        title, "near %r (red)" % near if near else "no place near: %s" % answer.get("reason", ""),
         answer.get("searched", 0), len(cands)), fontsize=9, loc="left")
     fig.tight_layout()
     _save(fig, path)

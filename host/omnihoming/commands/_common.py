@@ -10,6 +10,7 @@ import time
 from omnihoming.errors import BadInput, HomingError
 from omnihoming.homing import DEFAULT_MODE, DRIVE_TIMEOUT_S, CommandMover, PromptMover, VirtualMover
 from omnihoming.method.solve import MODES
+from omnihoming import plots
 from omnihoming.places import PlaceLibrary
 from omnihoming.rig import connect
 from omnihoming.rig.virtual import parse_pose
@@ -124,6 +125,25 @@ def add_board_and_library(p):
     add_port(p)
     add_db(p)
     add_virtual_start(p)
+
+
+def add_plot(p, draws):
+    """``--plot FILE``: a picture of what the command did (``draws``), PNG or SVG by the name."""
+    p.add_argument("--plot", metavar="FILE",
+                   help="draw %s into FILE (PNG; SVG when FILE ends in .svg)" % draws)
+
+
+def check_plot(args):
+    """Refuse a ``--plot`` file that could not be written (exit 2) before any scan is spent."""
+    if getattr(args, "plot", None):
+        plots.check_plot_path(args.plot)
+
+
+def draw(args, plot, *data, **kw):
+    """Draw ``plot(*data, path, **kw)`` into ``--plot FILE`` when given, and say where."""
+    if getattr(args, "plot", None):
+        plot(*data, args.plot, **kw)
+        say("picture -> %s" % args.plot)
 
 
 def add_mode(p):

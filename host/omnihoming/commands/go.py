@@ -8,6 +8,7 @@ person to make. Exit 0 when arrived; 3 when the loop stopped without arriving (s
 answer, lost, not near); 5 when the drive command failed or timed out.
 """
 
+from omnihoming import plots
 from omnihoming.acquire import take_scan
 from omnihoming.commands import _common
 from omnihoming.errors import EXIT_NOT_ARRIVED
@@ -22,12 +23,14 @@ def add_arguments(p):
     _common.add_mode(p)
     _common.add_homing(p)
     p.add_argument("--json", action="store_true", help="print every step as JSON")
+    _common.add_plot(p, "the run (the path, each step's estimate, the truth on a virtual board)")
 
 
 def run(args):
     with _common.library(args, create=False) as lib:
         target = _common.target_scan(lib, args.name)
     drive = _common.drive_mover(args)  # a bad --drive template is refused before any scan
+    _common.check_plot(args)
     with _common.board(args) as b:
         first = take_scan(b.device)[0]
         with _common.library(args, create=False) as lib:
@@ -39,5 +42,8 @@ def run(args):
                          first_scan=first,
                          tolerance_mm=args.tolerance, max_steps=args.max_steps, mode=args.mode,
                          say=_common.say)
+        world = plots.board_world(b)
     homing_run(result, args.json)
+    _common.draw(args, plots.plot_homing, [(target, result)], world=world,
+                 title="homing go %s" % args.name)
     return 0 if result.arrived else EXIT_NOT_ARRIVED

@@ -6,6 +6,7 @@ answers with the place the robot can home to from here, at any heading (``omniho
 
 import json
 
+from omnihoming import plots
 from omnihoming.acquire import take_scan
 from omnihoming.commands import _common
 from omnihoming.locate import DEFAULT_TOP, locate
@@ -21,6 +22,7 @@ def add_arguments(p):
     _common.add_board_and_library(p)
     p.add_argument("--json", action="store_true",
                    help='print {"near", "candidates", "searched", "locate_ms"} as JSON')
+    _common.add_plot(p, "the places verified and their scores")
 
 
 def current_scan(args):
@@ -46,13 +48,20 @@ def sentence(answer):
 
 def run(args):
     top = args.top
+    _common.check_plot(args)
     with _common.library(args, create=False) as lib:
         # open the library first: a missing or damaged one is refused before a scan is spent
         scan = current_scan(args)
         answer = locate(lib, scan, top=top)
-    if args.json:
+    _print(answer, args.json)
+    _common.draw(args, plots.plot_locate, answer)
+    return 0
+
+
+def _print(answer, as_json):
+    if as_json:
         print(json.dumps(answer, sort_keys=True))
-        return 0
+        return
     if answer["candidates"]:
         print("%-24s %7s %7s %9s %9s %9s" % ("place", "score", "support", "l_mm", "rot_deg",
                                               "home_deg"))
@@ -62,7 +71,6 @@ def run(args):
                 _f(c["rotation_deg"]), _f(c["home_heading_deg"])))
     print("%s (%d places searched in %.0f ms)" % (sentence(answer), answer["searched"],
                                                   answer["locate_ms"]))
-    return 0
 
 
 def _f(v, fmt=None):

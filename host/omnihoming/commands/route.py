@@ -4,6 +4,7 @@ The route starts from wherever the robot is: a first scan locates it (``locate``
 refused (exit 3, naming the place the robot is near) unless A is near.
 """
 
+from omnihoming import plots
 from omnihoming.acquire import take_scan
 from omnihoming.commands import _common
 from omnihoming.errors import EXIT_NOT_ARRIVED
@@ -18,6 +19,8 @@ def add_arguments(p):
     _common.add_mode(p)
     _common.add_homing(p)
     p.add_argument("--json", action="store_true", help="print every leg as JSON")
+    _common.add_plot(p, "the route (every leg's path, each step's estimate, the truth on a "
+                        "virtual board)")
 
 
 def run(args):
@@ -26,6 +29,7 @@ def run(args):
     with _common.library(args, create=False) as lib:
         targets = [(name, _common.target_scan(lib, name)) for name in args.names]
     drive = _common.drive_mover(args)  # a bad --drive template is refused before any scan
+    _common.check_plot(args)
     legs = []
     with _common.board(args) as b:
         dev = b.device
@@ -45,7 +49,10 @@ def run(args):
                 homing_run(leg, False)
             if not leg.arrived:
                 break
+        world = plots.board_world(b)
     arrived = len(legs) == len(targets) and all(leg.arrived for leg in legs)
     if args.json:
         print(json.dumps({"arrived": arrived, "legs": [leg.as_dict() for leg in legs]}, sort_keys=True))
+    _common.draw(args, plots.plot_homing, [(t, leg) for (_n, t), leg in zip(targets, legs)],
+                 world=world, title="homing route %s" % " ".join(args.names))
     return 0 if arrived else EXIT_NOT_ARRIVED

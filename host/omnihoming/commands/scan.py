@@ -6,6 +6,7 @@ on stdout. Progress goes to stderr.
 """
 
 from omnihoming.acquire import take_scan
+from omnihoming import plots
 from omnihoming.commands import _common
 from omnihoming.scanfile import check_output, save_scan
 
@@ -16,6 +17,7 @@ def add_arguments(p):
     p.add_argument("-o", "--output", metavar="FILE", required=True, help="omniscan/1 file to write")
     p.add_argument("--raw", action="store_true", help="also store the raw intensity and range profiles")
     p.add_argument("--json", action="store_true", help="print the board's scan statistics as JSON")
+    _common.add_plot(p, "the scan (polar range and intensity, the features; the profiles need --raw)")
     p.add_argument("--sonar-step", type=sonar_step, default=None, metavar="DEG",
                    help="sonar every DEG degrees: whole tenths from 0.5 to %g that divide 360 "
                         "(default: the board's, 1 degree)" % MAX_SONAR_STEP_DEG)
@@ -43,6 +45,7 @@ def run(args):
     import sys
 
     check_output(args.output, "-o")  # a path that cannot be written wastes no scan
+    _common.check_plot(args)
     sonar_step_ddeg = args.sonar_step or 0  # 0: the board's own step
     with _common.board(args) as b:
         scan, stats = take_scan(b.device, raw=args.raw, sonar_step_ddeg=sonar_step_ddeg)
@@ -52,4 +55,5 @@ def run(args):
     else:
         print("homing: scan %d: %d features -> %s" % (stats["scan_id"], len(scan.features),
                                                      args.output), file=sys.stderr)
+    _common.draw(args, plots.plot_scan, scan, title="scan %d" % stats["scan_id"])
     return 0

@@ -13,8 +13,10 @@ support an answer is reported as such (exit 0, ``answerable: false``); unusable 
 
 import json
 import sys
+from pathlib import Path
 
-from omnihoming.commands._common import known_rotation
+from omnihoming import plots
+from omnihoming.commands._common import add_plot, check_plot, draw, known_rotation
 from omnihoming.method.solve import MODES, estimate_rotation, solve
 from omnihoming.report import home_words, paper_table, scan_true_rotation, scan_truth, shown_deg
 from omnihoming.scanfile import load_scan
@@ -33,6 +35,8 @@ def add_arguments(p):
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.add_argument("--table", action="store_true",
                    help="print a table like the paper's Table 1 (pairs in the three paper modes)")
+    add_plot(p, "the solve (both scans, the matched pairs, those set aside, the homing vector "
+                "with its uncertainty; the --mode answer)")
 
 
 def _fmt(v, spec):
@@ -40,13 +44,28 @@ def _fmt(v, spec):
 
 
 def run(args):
+    check_plot(args)
     target = load_scan(args.target)
     current = load_scan(args.current)
     out = sys.stdout
     rot = estimate_rotation(target, current, prior=args.rotation)
     if args.table:
-        return paper_table(target, current, out, rotation=rot)
+        paper_table(target, current, out, rotation=rot)
+        if args.plot:
+            _draw(args, target, current, solve(target, current, args.mode, rotation=rot))
+        return 0
     sol = solve(target, current, args.mode, rotation=rot)
+    _print(args, target, current, sol, out)
+    _draw(args, target, current, sol)
+    return 0
+
+
+def _draw(args, target, current, sol):
+    draw(args, plots.plot_solution, target, current, sol,
+         title="solve %s (%s)" % (Path(args.current).name, sol.mode))
+
+
+def _print(args, target, current, sol, out):
     if args.json:
         doc = sol.to_json()
         truth = scan_truth(target, current)
@@ -59,11 +78,11 @@ def run(args):
                 doc["truth"]["rotation_deg"] = round(true_rot, 4)
         json.dump(doc, out)
         out.write("\n")
-        return 0
+        return
     if not sol.answerable:
         print("no answer: %s (%d pairs matched of %d current / %d target features)"
               % (sol.reason, sol.uncertainty["pairs_matched"], sol.n_current, sol.n_target), file=out)
-        return 0
+        return
     u = sol.uncertainty
     sigma = "" if u["l_sigma_mm"] is None else " ± %.1f" % u["l_sigma_mm"]
     if sol.here:
@@ -71,7 +90,7 @@ def run(args):
               "  (rotation %.2f° ± %.2f°, %d pairs)"
               % (sol.mode, sol.l_mm, sigma, shown_deg(sol.rotation_deg, 2), sol.rotation.sigma_deg,
                  u["pairs_matched"]), file=out)
-        return 0
+        return
     print("mode %s: l = %.1f mm%s, α = %.2f° ± %s, rotation %.2f° ± %.2f°, home heading %.2f°"
           "  (%d pairs)"
           % (sol.mode, sol.l_mm, sigma, shown_deg(sol.alpha_deg, 2),
@@ -79,4 +98,3 @@ def run(args):
              sol.rotation.sigma_deg, shown_deg(sol.home_heading_deg, 2), u["pairs_matched"]),
           file=out)
     print(home_words(sol), file=out)
-    return 0
