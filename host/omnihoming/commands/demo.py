@@ -19,10 +19,10 @@ import sys
 from dataclasses import dataclass
 from pathlib import Path
 
-from omnihoming import fw  # noqa: F401  (registers omnihoming_fw)
 from omnihoming import plots
 from omnihoming.acquire import take_scan
 from omnihoming.errors import BadInput, error_for_os_error
+from omnihoming.fw import World
 from omnihoming.homing import DEFAULT_MODE, VirtualMover, home_to
 from omnihoming.method.solve import MODES, solve
 from omnihoming.places import PlaceLibrary
@@ -31,7 +31,6 @@ from omnihoming.rig import connect
 from omnihoming.rig.flash import flash
 from omnihoming.rig.virtual import default_world
 from omnihoming.scanfile import parse_scan, save_scan, scan_to_doc
-from omnihoming_fw.boards.virtual.world import World
 
 #: The robot's heading at the turned experiment's start (degrees ccw; the target was recorded at 0).
 TURNED_DEG = 90.0
