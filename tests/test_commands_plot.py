@@ -7,16 +7,15 @@ blank, or an SVG when the name says so; a file that could not be written is refu
 import json
 import xml.etree.ElementTree as ET
 
-import numpy as np
 import pytest
 
 from conftest import run_homing
 
 from omnihoming import plots
 from omnihoming.evaluation.scenes import scan_at
+from omnihoming.fw import World
 from omnihoming.method.solve import solve
 from omnihoming.rig.virtual import default_world
-from omnihoming_fw.boards.virtual.world import World
 
 DOCK = "2600,2700,90"
 AWAY = "2306,2098,200"  # 67 cm at 244° from the dock, turned 110°

@@ -423,7 +423,8 @@ def test_numbers_and_scan_files_are_refused_naming_the_option_or_the_limit(cli, 
                         (["solve", files["bigint"], files["good"]], "'features[0].r_mm'"),
                         (["solve", files["pose1e308"], files["good"]], "'meta.pose.x_mm'")):
         status, _, err = cli.run(*argv)
-        assert status == 2 and named in err and len(err) < 400, (argv, err)
+        # short: the usage lines and one error line (go's usage is 7 lines, 330 characters)
+        assert status == 2 and named in err and len(err) < 500, (argv, err)
     status, _, err = cli.run("record", "dock\n", "--db", work / "names.sqlite")
     assert status == 2 and "invalid place name 'dock\\n'" in err
 

@@ -13,12 +13,11 @@ import os
 
 import numpy as np
 
-from omnihoming import fw  # noqa: F401  (registers omnihoming_fw: the virtual board's world)
 from omnihoming.errors import BadInput, error_for_os_error
+from omnihoming.fw import World
 from omnihoming.method.geometry import polar_to_xy, wrap180
 from omnihoming.report import scan_truth, world_bearing
 from omnihoming.scanfile import check_output
-from omnihoming_fw.boards.virtual.world import World
 
 #: The file types ``--plot`` writes, by the name's ending.
 FORMATS = {".png": "png", ".svg": "svg"}
