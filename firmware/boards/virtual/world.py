@@ -12,12 +12,32 @@ World file (JSON, ``"format": "omniworld/1"``)::
                 "panels": [[length_mm, albedo], ...]}, ...],
      "boxes": [{"center": [x, y], "size": [w, d], "angle_deg": 0, "albedo": 0.6,
                 "faces": [PANELS, PANELS, PANELS, PANELS]}, ...],
+     "people": [{"at": [x, y], "radius": 220, "albedo": 0.35, "echo_deg": 30,
+                 "walk_to": [x, y]}, ...],
+     "light": {"gain": 1.0,
+               "sides": [{"through": [x, y], "toward_deg": 0, "gain": 1.25, "soft_mm": 1000}, ...],
+               "lamps": [{"at": [x, y], "gain": 0.6, "reach_mm": 1500}, ...]},
      "places": {"target": [x, y], "current": [x, y]}}
 
 Coordinates in mm. ``panels`` split a segment, from its ``from`` end, into pieces of the given
 lengths and albedo (0..1); beyond the last piece ``albedo`` holds. A box is four segments; face k
 runs counter-clockwise from corner k. Angles are counter-clockwise from +x (the turntable's index
 direction, docs/METHOD.md "Units and conventions").
+
+``people`` (optional) are upright cylinders of ``radius`` (a body seen from the scanner's height):
+their own ``albedo`` (clothing), and their own sonar echo — a soft body returns the ping only where
+it is hit within ``echo_deg`` of its surface normal (default 30), elsewhere it swallows it (no echo
+from that direction, and it still hides what is behind it). A person with ``walk_to`` walks
+there from ``at`` during the revolution, at an even pace from the index mark on: the sample at
+angle θ (in the scanner's frame, from the index) sees the person at fraction θ / 360° of the way.
+People block the robot like boxes (``clearance_mm``: the whole path of a walker).
+
+``light`` (optional) scales what the line sensor sees of every surface point p (the albedo, before
+shading): ``gain`` × Π over ``sides`` of (1 + (side gain − 1) × ramp) + Σ over ``lamps`` of
+lamp gain × reach² / (reach² + |p − lamp|²). A side's ramp rises linearly from 0 to 1 across
+``soft_mm`` centred on the line through ``through`` across the direction ``toward_deg``: a room
+lit more (gain > 1) or less (< 1) from that side. A lamp switched on brightens the surfaces near it
+(its gain at its own place, a quarter of it at 1.7 reach away). No light entry: gain 1 everywhere.
 """
 
 import math
@@ -63,6 +83,10 @@ MOVE_REFINE_MM = 1.0
 #: Size limit on worlds (segments), so a world file cannot exhaust the board's heap.
 MAX_SEGMENTS = const(256)
 MAX_PANELS = const(2048)
+MAX_PEOPLE = const(16)
+MAX_LIGHTS = const(8)
+#: A person's sonar echo by default: returned within this angle of the body's surface normal.
+PERSON_ECHO_DEG = 30.0
 
 _TWO_PI = 2.0 * math.pi
 
@@ -112,6 +136,27 @@ class World:
         self.wall = bytearray()       # per segment: 1 for a wall of the room, 0 for a box face
         self.places = {}
         self.boxes = []               # (cx, cy, half_w, half_d, angle_rad) for free-space tests
+        # people: centre at the index mark, walk over one revolution, radius, albedo, cos echo angle
+        self.p_x = array("f")
+        self.p_y = array("f")
+        self.p_dx = array("f")
+        self.p_dy = array("f")
+        self.p_r = array("f")
+        self.p_albedo = array("f")
+        self.p_echo_cos = array("f")
+        # light: overall gain, sides (unit direction, offset of the ramp's centre, width, gain),
+        # lamps (place, reach squared, gain); lit is False while all of it is the identity
+        self.light_gain = 1.0
+        self.s_ux = array("f")
+        self.s_uy = array("f")
+        self.s_c = array("f")
+        self.s_soft = array("f")
+        self.s_gain = array("f")
+        self.m_x = array("f")
+        self.m_y = array("f")
+        self.m_reach2 = array("f")
+        self.m_gain = array("f")
+        self.lit = False
 
     # -- building ----------------------------------------------------------------------------------
     def add_segment(self, a, b, albedo=0.5, panels=None, where="segment", wall=True):
@@ -159,6 +204,93 @@ class World:
                              faces[k] if faces else None, "%s.faces[%d]" % (where, k), wall=False)
         self.boxes.append((cx, cy, hw, hd, t))
 
+    def add_person(self, at, radius_mm=220.0, albedo=0.35, echo_deg=PERSON_ECHO_DEG, walk_to=None,
+                   where="person"):
+        if len(self.p_x) >= MAX_PEOPLE:
+            raise WorldError("%s: more than %d people" % (where, MAX_PEOPLE))
+        if radius_mm <= 0.0 or radius_mm > 2000.0:
+            raise WorldError("%s.radius: %r outside (0, 2000] mm" % (where, radius_mm))
+        if echo_deg < 0.0 or echo_deg > 90.0:
+            raise WorldError("%s.echo_deg: %r outside 0..90" % (where, echo_deg))
+        self.p_x.append(at[0])
+        self.p_y.append(at[1])
+        self.p_dx.append(0.0 if walk_to is None else walk_to[0] - at[0])
+        self.p_dy.append(0.0 if walk_to is None else walk_to[1] - at[1])
+        self.p_r.append(radius_mm)
+        self.p_albedo.append(_albedo(albedo, where + ".albedo"))
+        self.p_echo_cos.append(math.cos(math.radians(echo_deg)))
+
+    def add_side_light(self, through, toward_deg, gain, soft_mm=1000.0, where="light.sides"):
+        if len(self.s_gain) >= MAX_LIGHTS:
+            raise WorldError("%s: more than %d" % (where, MAX_LIGHTS))
+        if gain < 0.0 or gain > 10.0:
+            raise WorldError("%s.gain: %r outside 0..10" % (where, gain))
+        if soft_mm <= 0.0:
+            raise WorldError("%s.soft_mm: must be > 0" % where)
+        t = math.radians(toward_deg)
+        ux, uy = math.cos(t), math.sin(t)
+        self.s_ux.append(ux)
+        self.s_uy.append(uy)
+        self.s_c.append(through[0] * ux + through[1] * uy)
+        self.s_soft.append(soft_mm)
+        self.s_gain.append(gain)
+        self.lit = True
+
+    def add_lamp(self, at, gain, reach_mm=1500.0, where="light.lamps"):
+        if len(self.m_gain) >= MAX_LIGHTS:
+            raise WorldError("%s: more than %d" % (where, MAX_LIGHTS))
+        if gain < 0.0 or gain > 10.0:
+            raise WorldError("%s.gain: %r outside 0..10" % (where, gain))
+        if reach_mm <= 0.0:
+            raise WorldError("%s.reach_mm: must be > 0" % where)
+        self.m_x.append(at[0])
+        self.m_y.append(at[1])
+        self.m_reach2.append(reach_mm * reach_mm)
+        self.m_gain.append(gain)
+        self.lit = True
+
+    def _parse_people(self, people):
+        if not isinstance(people, list):
+            raise WorldError("people: expected a list")
+        for i, p in enumerate(people):
+            where = "people[%d]" % i
+            if not isinstance(p, dict):
+                raise WorldError("%s: expected an object" % where)
+            walk = p.get("walk_to")
+            self.add_person(_point(p.get("at"), where + ".at"),
+                            _num(p.get("radius", 220.0), where + ".radius"),
+                            p.get("albedo", 0.35),
+                            _num(p.get("echo_deg", PERSON_ECHO_DEG), where + ".echo_deg"),
+                            None if walk is None else _point(walk, where + ".walk_to"), where)
+
+    def _parse_light(self, light):
+        if not isinstance(light, dict):
+            raise WorldError("light: expected an object")
+        g = _num(light.get("gain", 1.0), "light.gain")
+        if g < 0.0 or g > 10.0:
+            raise WorldError("light.gain: %r outside 0..10" % g)
+        self.light_gain = g
+        if g != 1.0:
+            self.lit = True
+        sides = light.get("sides", [])
+        lamps = light.get("lamps", [])
+        if not isinstance(sides, list) or not isinstance(lamps, list):
+            raise WorldError("light.sides/lamps: expected lists")
+        for i, side in enumerate(sides):
+            where = "light.sides[%d]" % i
+            if not isinstance(side, dict):
+                raise WorldError("%s: expected an object" % where)
+            self.add_side_light(_point(side.get("through"), where + ".through"),
+                                _num(side.get("toward_deg", 0.0), where + ".toward_deg"),
+                                _num(side.get("gain", 1.0), where + ".gain"),
+                                _num(side.get("soft_mm", 1000.0), where + ".soft_mm"), where)
+        for i, lamp in enumerate(lamps):
+            where = "light.lamps[%d]" % i
+            if not isinstance(lamp, dict):
+                raise WorldError("%s: expected an object" % where)
+            self.add_lamp(_point(lamp.get("at"), where + ".at"), _num(lamp.get("gain", 0.5), where + ".gain"),
+                          _num(lamp.get("reach_mm", 1500.0), where + ".reach_mm"), where)
+
     @classmethod
     def from_dict(cls, d):
         if not isinstance(d, dict):
@@ -187,6 +319,10 @@ class World:
                       box.get("albedo", 0.5), box.get("faces"), where)
         if not len(w.ax):
             raise WorldError("world: no walls or boxes")
+        if "people" in d:
+            w._parse_people(d["people"])
+        if "light" in d:
+            w._parse_light(d["light"])
         places = d.get("places", {})
         if not isinstance(places, dict):
             raise WorldError("places: expected an object")
@@ -286,20 +422,79 @@ class World:
         sub = LINE_SUBRAYS
         step = _TWO_PI / n
         span = LINE_SPAN_COUNTS / sub
+        people = len(self.p_x) > 0
+        lit = self.lit
         for k in range(n):
             acc = 0.0
+            f = (k + 0.5) / n           # how far through the revolution (walking people)
             for j in range(sub):
                 phi = heading_rad + (k + (j + 0.5) / sub - 0.5) * step
                 if phi < 0:
                     phi += _TWO_PI
-                hit = self._cast(x, y, math.cos(phi), math.sin(phi),
-                                 sectors[int(phi * sector_w) % 72])
-                if hit is not None:
+                ux = math.cos(phi)
+                uy = math.sin(phi)
+                hit = self._cast(x, y, ux, uy, sectors[int(phi * sector_w) % 72])
+                body = None
+                if people:
+                    body = self._cast_person(x, y, ux, uy, f, 1e30 if hit is None else hit[0])
+                if body is not None:
+                    t, i, cos_inc = body
+                    v = self.p_albedo[i] * (SHADE_FLAT + (1.0 - SHADE_FLAT) * cos_inc)
+                elif hit is not None:
                     t, i, s_mm, cos_inc, _ = hit
-                    acc += self._albedo_at(i, s_mm) * (SHADE_FLAT + (1.0 - SHADE_FLAT) * cos_inc)
+                    v = self._albedo_at(i, s_mm) * (SHADE_FLAT + (1.0 - SHADE_FLAT) * cos_inc)
+                else:
+                    continue
+                if lit:
+                    v *= self._light_at(x + t * ux, y + t * uy)
+                acc += v
             line_out[k] = LINE_BLACK_COUNTS + int(acc * span + 0.5)
         self._blur(line_out)
         self._render_sonar(x, y, sonar_out, sectors, sector_w, heading_rad)
+
+    def _cast_person(self, x, y, ux, uy, f, best_t):
+        """The nearest person the ray from (x, y) along (ux, uy) meets before ``best_t`` mm, with
+        each walker ``f`` of the way along its walk: (t_mm, person index, |cos incidence|) or None."""
+        best = -1
+        cos_best = 0.0
+        for j in range(len(self.p_x)):
+            cx = self.p_x[j] + f * self.p_dx[j] - x
+            cy = self.p_y[j] + f * self.p_dy[j] - y
+            b = cx * ux + cy * uy
+            if b <= 0.0:
+                continue
+            r = self.p_r[j]
+            d2 = cx * cx + cy * cy - b * b
+            r2 = r * r
+            if d2 >= r2:
+                continue
+            h = math.sqrt(r2 - d2)
+            t = b - h
+            if t <= 1.0 or t >= best_t:
+                continue
+            best_t = t
+            best = j
+            cos_best = h / r
+        if best < 0:
+            return None
+        return best_t, best, cos_best
+
+    def _light_at(self, px, py):
+        """The light's gain on the surface point (px, py) (see the module docstring)."""
+        g = self.light_gain
+        for k in range(len(self.s_gain)):
+            ramp = (px * self.s_ux[k] + py * self.s_uy[k] - self.s_c[k]) / self.s_soft[k] + 0.5
+            if ramp < 0.0:
+                ramp = 0.0
+            elif ramp > 1.0:
+                ramp = 1.0
+            g *= 1.0 + (self.s_gain[k] - 1.0) * ramp
+        for k in range(len(self.m_gain)):
+            dx = px - self.m_x[k]
+            dy = py - self.m_y[k]
+            r2 = self.m_reach2[k]
+            g += self.m_gain[k] * r2 / (r2 + dx * dx + dy * dy)
+        return g
 
     @staticmethod
     def _blur(buf):
@@ -322,11 +517,22 @@ class World:
         step = _TWO_PI / m
         cos_max = math.cos(math.radians(SONAR_MAX_INCIDENCE_DEG))
         # echo range per ray direction (0 = no echo), reusing out as the per-ray buffer first
+        people = len(self.p_x) > 0
         for k in range(m):
             phi = heading_rad + k * step
-            hit = self._cast(x, y, math.cos(phi), math.sin(phi), sectors[int(phi * sector_w) % 72])
+            ux = math.cos(phi)
+            uy = math.sin(phi)
+            hit = self._cast(x, y, ux, uy, sectors[int(phi * sector_w) % 72])
             r = 0
-            if hit is not None:
+            body = None
+            if people:
+                body = self._cast_person(x, y, ux, uy, k / m, 1e30 if hit is None else hit[0])
+            if body is not None:
+                # a soft body: an echo only near its normal; elsewhere the ping is lost on it
+                t, i, cos_inc = body
+                if t <= SONAR_MAX_MM and cos_inc >= self.p_echo_cos[i]:
+                    r = int(t + 0.5)
+            elif hit is not None:
                 t, i, s_mm, cos_inc, length = hit
                 if t <= SONAR_MAX_MM and (cos_inc >= cos_max or s_mm < SONAR_CORNER_MM
                                           or length - s_mm < SONAR_CORNER_MM):
@@ -345,7 +551,7 @@ class World:
 
     # -- free space (for generated scenes and pose checks) -------------------------------------------
     def clearance_mm(self, x, y):
-        """Distance from (x, y) to the nearest segment, negative inside a box."""
+        """Distance from (x, y) to the nearest segment or person, negative inside a box or person."""
         best = 1e30
         for i in range(len(self.ax)):
             ex = self.bx[i] - self.ax[i]
@@ -356,6 +562,19 @@ class World:
             dx = self.ax[i] + t * ex - x
             dy = self.ay[i] + t * ey - y
             d = math.sqrt(dx * dx + dy * dy)
+            if d < best:
+                best = d
+        for j in range(len(self.p_x)):
+            # a person: the distance to the path it walks (a point when standing), less its radius
+            px, py, dx, dy = self.p_x[j], self.p_y[j], self.p_dx[j], self.p_dy[j]
+            l2 = dx * dx + dy * dy
+            t = 0.0 if l2 <= 0.0 else ((x - px) * dx + (y - py) * dy) / l2
+            t = 0.0 if t < 0.0 else (1.0 if t > 1.0 else t)
+            ex = px + t * dx - x
+            ey = py + t * dy - y
+            d = math.sqrt(ex * ex + ey * ey) - self.p_r[j]
+            if d < 0.0:
+                return d
             if d < best:
                 best = d
         for cx, cy, hw, hd, a in self.boxes:

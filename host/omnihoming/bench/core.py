@@ -42,6 +42,7 @@ import numpy as np
 from omnihoming.bench import Pool, default_workers, median_time_s
 from omnihoming.evaluation import oracle, scenes
 from omnihoming.evaluation.evaluate import evaluate, pair_rotation, scored_answer, summarise
+from omnihoming.evaluation.evaluate import concat_errs as _concat
 from omnihoming.method.config import DEFAULT
 from omnihoming.method.geometry import errors_vs_truth, pair_vectors_mm, polar_to_xy
 from omnihoming.method import rotation as rot_mod
@@ -176,18 +177,6 @@ def mismatch_experiment(scene_pairs, modes=("fuzzy", "robust"), cfg=None):
 
 #: Scene pairs per evaluation task: small enough that the workers finish together.
 CHUNK = 4
-
-
-def _concat(parts):
-    """Per-method error lists of several ``evaluate`` (or ``mismatch_experiment``) results, in the
-    parts' order: what one call over all their pairs returns."""
-    out = {}
-    for errs in parts:
-        for m, e in errs.items():
-            row = out.setdefault(m, {key: [] for key in e})
-            for key, values in e.items():
-                row[key].extend(values)
-    return out
 
 
 def _rendered(pool, n, seed, min_baseline_mm=300.0, max_baseline_mm=1500.0):

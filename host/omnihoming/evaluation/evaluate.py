@@ -5,6 +5,22 @@ A pair with no answer counts as an infinite error (so it can only raise the perc
 bearing-only answer (ALV) has no distance error. The rotation between the scans is estimated once
 per pair and every mode solves with it; its error, and that of the home heading in the current
 scan's frame, are reported beside the position errors.
+
+How honest an answer's own uncertainty is, per mode with a σ (``summarise``):
+
+* the answer's position σ is ``position_sigma_mm``: σ_v = √(σ_l² + (l · σ_α)²), with σ_l the
+  answer's ``l_sigma_mm``, σ_α its ``alpha_sigma_deg`` in radians and l its own distance: the
+  position error splits into a part along the bearing (σ_l) and one across it (l · σ_α, the arc a
+  bearing error sweeps at that distance), and σ_v² is the expected squared error of the two
+  together (a "here" answer, which has no bearing, has σ_v = σ_l);
+* ``within_2sigma_pos``: the share of the answers whose position error is at most 2 σ_v. A σ that
+  describes the errors gives 95–98 % (95.4 % when one of the two parts dominates — one Gaussian
+  within 2σ —, 98.2 % when they are equal: a 2-D Gaussian within 2√2 of its per-axis σ);
+* ``confident_wrong``: the answers whose position error exceeds max(``CONFIDENT_WRONG_MIN_MM``,
+  3 σ_v) — wrong by more than a homing step can absorb, and more than the answer allows for;
+  ``confident_wrong_answers`` lists each one's error and σ_v. An answer without a σ cannot be
+  confident: it is not counted;
+* ``unanswered``: the pairs with no answer.
 """
 
 import math
@@ -16,6 +32,28 @@ from omnihoming.method import rotation as rot_mod
 from omnihoming.method.config import DEFAULT
 from omnihoming.method.geometry import errors_vs_truth, wrap180
 from omnihoming.method.solve import estimate_rotation, solve
+
+
+#: An answer off by more than this (and by more than 3 of its own σ) is a confident wrong answer.
+CONFIDENT_WRONG_MIN_MM = 100.0
+#: ... and by more than this many of its own σ (the position σ, ``position_sigma_mm``).
+CONFIDENT_WRONG_SIGMAS = 3.0
+
+
+def position_sigma_mm(l_mm, l_sigma_mm, alpha_sigma_deg):
+    """The σ of an answer's position, mm: √(σ_l² + (l · σ_α)²) (the module docstring); None
+    without a distance σ. ``alpha_sigma_deg`` None (a "here" answer): σ_l alone."""
+    if l_sigma_mm is None or not math.isfinite(l_sigma_mm):
+        return None
+    across = 0.0 if alpha_sigma_deg is None or l_mm is None else l_mm * math.radians(alpha_sigma_deg)
+    return math.hypot(l_sigma_mm, across)
+
+
+def confident_wrong(pos_err_mm, pos_sigma_mm):
+    """True when an answer's position error exceeds max(CONFIDENT_WRONG_MIN_MM, 3 σ_v)."""
+    if pos_sigma_mm is None or not math.isfinite(pos_err_mm):
+        return False
+    return pos_err_mm > max(CONFIDENT_WRONG_MIN_MM, CONFIDENT_WRONG_SIGMAS * pos_sigma_mm)
 
 
 def _pct(values, q):
@@ -65,7 +103,7 @@ def evaluate(scene_pairs, modes=("fuzzy", "singleton", "measured", "robust"), ba
     methods = (list(modes) + ["compass_" + m for m in compass_modes] + ["known_" + m for m in known_modes]
                + (["alv", "icp"] if baselines else []))
     errs = {m: {"l": [], "alpha": [], "pos": [], "l_z": [], "alpha_z": [], "rot": [], "home": [],
-                "rot_z": []} for m in methods}
+                "rot_z": [], "pos_sigma": []} for m in methods}
     for sp in scene_pairs:
         rot = pair_rotation(sp, cfg)
         answers = {}
@@ -74,7 +112,9 @@ def evaluate(scene_pairs, modes=("fuzzy", "singleton", "measured", "robust"), ba
         for m in modes:
             s = solve(sp.target, sp.current, m, cfg=cfg, rotation=rot, details=False)
             answers[m] = scored_answer(s, sp)
-            sigmas[m] = (s.uncertainty.get("l_sigma_mm"), s.uncertainty.get("alpha_sigma_deg"))
+            sigmas[m] = (s.uncertainty.get("l_sigma_mm"), s.uncertainty.get("alpha_sigma_deg"),
+                         position_sigma_mm(s.l_mm, s.uncertainty.get("l_sigma_mm"),
+                                           s.uncertainty.get("alpha_sigma_deg")) if s.answerable else None)
             rots[m] = (rot.phi_deg, rot.sigma_deg, s.home_heading_deg if s.answerable else None)
         if compass_modes:
             phi_c = rot_mod.compass(sp.target, sp.current)
@@ -101,6 +141,10 @@ def evaluate(scene_pairs, modes=("fuzzy", "singleton", "measured", "robust"), ba
                 if phi is not None and phi_sig:
                     e["rot_z"].append(e["rot"][-1] / phi_sig)
                 e["home"].append(math.inf if home is None else abs(wrap180(home - true_home)))
+            if m in sigmas:
+                # the answer's position σ beside its error (nan: no answer, or no σ)
+                sig = sigmas[m][2]
+                e["pos_sigma"].append(math.nan if sig is None or a is None else sig)
             if a is None:
                 e["alpha"].append(math.inf)
                 e["l"].append(math.inf)
@@ -142,9 +186,33 @@ def summarise(errs):
             row["within_2sigma_rotation"] = round(float(np.mean(np.asarray(e["rot_z"]) <= 2.0)), 3)
         row["answered"] = int(np.isfinite(np.asarray(e["alpha"], float)).sum())
         row["pairs"] = len(e["alpha"])
+        if e.get("pos_sigma"):
+            pos = np.asarray(e["pos"], float)
+            sig = np.asarray(e["pos_sigma"], float)
+            answered = np.isfinite(pos)
+            has = answered & np.isfinite(sig)
+            row["unanswered"] = int((~answered & ~np.isnan(pos)).sum())
+            row["within_2sigma_pos"] = round(float(np.mean(pos[has] <= 2.0 * sig[has])), 3) \
+                if has.any() else None
+            wrong = [(float(p), float(q)) for p, q in zip(pos[has], sig[has]) if confident_wrong(p, q)]
+            row["confident_wrong"] = len(wrong)
+            row["confident_wrong_answers"] = [{"pos_err_mm": round(p, 1), "pos_sigma_mm": round(q, 1)}
+                                              for p, q in sorted(wrong, reverse=True)]
         if e.get("l_z"):
             # How honest the reported uncertainty is: the share of answers within 2 σ of the truth.
             row["within_2sigma_l"] = round(float(np.mean(np.asarray(e["l_z"]) <= 2.0)), 3)
             row["within_2sigma_alpha"] = round(float(np.mean(np.asarray(e["alpha_z"]) <= 2.0)), 3)
         out[m] = row
+    return out
+
+
+def concat_errs(parts):
+    """Per-method error lists of several ``evaluate`` (or ``bench.core.mismatch_experiment``)
+    results, in the parts' order: what one call over all their pairs returns."""
+    out = {}
+    for errs in parts:
+        for m, e in errs.items():
+            row = out.setdefault(m, {key: [] for key in e})
+            for key, values in e.items():
+                row[key].extend(values)
     return out

@@ -49,6 +49,8 @@ class ScenePair:
     room_seed: int
     world: object = None  # the boards.virtual.world.World (for calibration's true ranges)
     truth_rotation_deg: float = 0.0  # φ = current heading − target heading (ccw, degrees)
+    kind: str = "unchanged"  # the world's change between the scans (evaluation/changes.KINDS)
+    changes: list = None  # what changed (changes.changed_world's list), None when nothing did
 
 
 def scan_at(world_obj, pose_mm, noise_seed, name="", heading_deg=0.0):

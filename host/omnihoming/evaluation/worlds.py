@@ -75,6 +75,45 @@ def random_world_dict(seed):
             "places": {}}
 
 
+def sparse_world_dict(seed):
+    """A deterministic sparse room from ``seed``: a rectangular-ish room 3-8 m a side (corners
+    jittered by up to 150 mm), plain walls (one albedo each, no panels), 2-4 plain boxes (one albedo,
+    no panels): few features, the evaluation's hard kind of room. Returns the JSON-able dict."""
+    rng = Noise(seed ^ 0x3C3C3C3C)
+    w = _uniform(rng, 3000.0, 8000.0)
+    d = _uniform(rng, 3000.0, 8000.0)
+    corners = []
+    for sx, sy in ((-1, -1), (1, -1), (1, 1), (-1, 1)):
+        corners.append([round(sx * w / 2 + _uniform(rng, -150.0, 150.0), 1),
+                        round(sy * d / 2 + _uniform(rng, -150.0, 150.0), 1)])
+    walls = [{"from": corners[k], "to": corners[(k + 1) % 4], "albedo": round(_uniform(rng, 0.35, 0.75), 3)}
+             for k in range(4)]
+    boxes = []
+    want = _randint(rng, 2, 4)
+    tries = 0
+    while len(boxes) < want and tries < 200:
+        tries += 1
+        bw = _uniform(rng, 300.0, 1000.0)
+        bd = _uniform(rng, 300.0, 1000.0)
+        rad = 0.5 * math.sqrt(bw * bw + bd * bd)
+        if w / 2 - rad - 250 <= -w / 2 + rad + 250 or d / 2 - rad - 250 <= -d / 2 + rad + 250:
+            continue
+        cx = _uniform(rng, -w / 2 + rad + 250, w / 2 - rad - 250)
+        cy = _uniform(rng, -d / 2 + rad + 250, d / 2 - rad - 250)
+        if any((cx - b["center"][0]) ** 2 + (cy - b["center"][1]) ** 2
+               < (rad + 0.5 * math.hypot(*b["size"]) + 400) ** 2 for b in boxes):
+            continue
+        boxes.append({"center": [round(cx, 1), round(cy, 1)], "size": [round(bw, 1), round(bd, 1)],
+                      "angle_deg": round(_uniform(rng, 0.0, 90.0), 2),
+                      "albedo": round(_uniform(rng, 0.1, 0.9), 3)})
+    return {"format": "omniworld/1", "name": "sparse-%d" % seed, "walls": walls, "boxes": boxes,
+            "places": {}}
+
+
+#: The generated kinds of room: the evaluation's (textured walls, 3-7 textured boxes) and sparse.
+ROOM_MAKERS = {"evaluation": random_world_dict, "sparse": sparse_world_dict}
+
+
 def _inside(polygon, x, y):
     """Even-odd point-in-polygon test ((x, y) vertices in order)."""
     inside = False
@@ -86,15 +125,18 @@ def _inside(polygon, x, y):
     return inside
 
 
-def random_scene(seed, n_pairs=4, min_baseline_mm=300.0, max_baseline_mm=1500.0, clearance_mm=350.0):
+def random_scene(seed, n_pairs=4, min_baseline_mm=300.0, max_baseline_mm=1500.0, clearance_mm=350.0,
+                 rooms="evaluation"):
     """A generated world and ``n_pairs`` (target, current) place pairs inside its free space.
+
+    ``rooms``: the kind of room (``ROOM_MAKERS``: ``evaluation`` by default, or ``sparse``).
 
     Returns ``(world_dict, pairs)`` with pairs ``[((xt, yt), (xc, yc)), ...]`` in mm; baselines are
     uniform in [min_baseline_mm, max_baseline_mm], both places inside the room's walls and at least
     ``clearance_mm`` from every wall and box. Deterministic in ``seed`` (CPython and MicroPython
     draw the same numbers; MicroPython's ``round`` may differ in the last digit of a coordinate).
     """
-    d = random_world_dict(seed)
+    d = ROOM_MAKERS[rooms](seed)
     world = World.from_dict(d)
     rng = Noise(seed ^ 0x5A5A5A5A)
     polygon = [tuple(wall["from"]) for wall in d["walls"]]

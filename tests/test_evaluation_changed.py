@@ -1,0 +1,156 @@
+"""Changed-world scene pairs (evaluation/changes.py, evaluation/changed.py) and the figures of an
+answer's honesty (evaluation/evaluate.py: position σ, confident wrong, within 2σ)."""
+
+import copy
+import math
+
+import pytest
+
+from omnihoming.errors import BadInput
+from omnihoming.evaluation import changed, changes, evaluate, scenes, worlds
+from omnihoming.evaluation.evaluate import confident_wrong, position_sigma_mm, summarise
+from omnihoming_fw.boards.virtual import world
+from omnihoming_fw.boards.virtual.world import ROBOT_RADIUS_MM
+
+
+def test_position_sigma_combines_the_distance_and_the_arc_of_the_bearing():
+    # σ_v = √(σ_l² + (l σ_α)²): 30 mm along, 1000 mm × 2.291831° = 40 mm across -> 50 mm
+    assert position_sigma_mm(1000.0, 30.0, math.degrees(0.04)) == pytest.approx(50.0)
+    assert position_sigma_mm(1000.0, 12.0, None) == 12.0          # a "here" answer: σ_l alone
+    assert position_sigma_mm(1000.0, None, 1.0) is None
+
+
+def test_confident_wrong_is_beyond_100_mm_and_beyond_three_sigma():
+    assert confident_wrong(101.0, 10.0)          # 3σ = 30 < 100 < 101
+    assert not confident_wrong(99.0, 1.0)        # under 100 mm: never
+    assert not confident_wrong(290.0, 100.0)     # within 3σ = 300
+    assert confident_wrong(301.0, 100.0)
+    assert not confident_wrong(math.inf, 5.0)    # no answer is not a wrong answer
+    assert not confident_wrong(500.0, None)      # no σ: it claimed nothing
+
+
+def test_summarise_counts_unanswered_confident_wrong_and_within_two_sigma():
+    # five pairs: errors 5, 20, 400 (σ 50: confident wrong), 150 (σ 60: wrong but honest), none
+    errs = {"robust": {"l": [5, 20, 400, 150, math.inf], "alpha": [1, 1, 1, 1, math.inf],
+                       "pos": [5.0, 20.0, 400.0, 150.0, math.inf],
+                       "pos_sigma": [10.0, 5.0, 50.0, 60.0, math.nan],
+                       "l_z": [], "alpha_z": [], "rot": [], "home": [], "rot_z": []}}
+    row = summarise(errs)["robust"]
+    assert row["unanswered"] == 1 and row["answered"] == 4
+    assert row["confident_wrong"] == 1
+    assert row["confident_wrong_answers"] == [{"pos_err_mm": 400.0, "pos_sigma_mm": 50.0}]
+    # within 2σ: 5 ≤ 20 yes, 20 ≤ 10 no, 400 ≤ 100 no, 150 ≤ 120 no -> 1 of 4
+    assert row["within_2sigma_pos"] == 0.25
+
+
+def _room_places():
+    d, pairs = worlds.random_scene(40261, n_pairs=4)
+    return d, pairs
+
+
+@pytest.mark.parametrize("kind", changes.KINDS)
+def test_a_change_is_deterministic_keeps_the_places_free_and_changes_only_its_kind(kind):
+    d, pairs = _room_places()
+    original = copy.deepcopy(d)
+    for k, (t, c) in enumerate(pairs):
+        got, what = changes.changed_world(d, kind, 100 + k, keep_clear=(t, c))
+        assert changes.changed_world(d, kind, 100 + k, keep_clear=(t, c)) == (got, what)
+        assert d == original                                   # the input is left as it was
+        assert what and all("change" in c_ for c_ in what)
+        w = world.World.from_dict(got)
+        for place in (t, c):
+            # the robot fits at both places, with room to spare, and nothing left the room
+            assert w.clearance_mm(*place) >= ROBOT_RADIUS_MM + changes.CLEAR_MM - 1e-6 or \
+                kind == "light"
+            assert w.free(*place)
+        poly = [tuple(wall["from"]) for wall in got["walls"]]
+        for p in got.get("people", []):
+            assert worlds._inside(poly, *p["at"]) and 170 <= p["radius"] <= 260
+        assert got["walls"] == d["walls"]
+        if kind == "people":
+            assert got["boxes"] == d["boxes"] and "light" not in got and 1 <= len(got["people"]) <= 3
+        if kind == "light":
+            assert got["boxes"] == d["boxes"] and "people" not in got and got["light"]
+        if kind == "furniture":
+            assert got["boxes"] != d["boxes"] and "people" not in got and "light" not in got
+        if kind == "all":
+            assert got["boxes"] != d["boxes"] and got["people"] and got["light"]
+
+
+def test_a_changed_light_is_within_the_stated_bounds():
+    d, pairs = _room_places()
+    for seed in range(40):
+        got, what = changes.changed_world(d, "light", seed, keep_clear=pairs[0])
+        (c,) = what
+        if c["change"] == "light on one side":
+            assert 0.15 <= abs(c["gain"] - 1) <= 0.35
+        elif c["change"] == "light in the whole room":
+            assert 0.15 - 1e-3 <= abs(c["gain"] - 1) <= 0.3 + 1e-3
+        else:
+            assert c["change"] == "lamp switched on" and 0.3 <= c["gain"] <= 0.8
+
+
+def test_unknown_kinds_and_sets_are_refused_naming_the_choices():
+    d, pairs = _room_places()
+    with pytest.raises(BadInput, match="people, furniture, light, all"):
+        changes.changed_world(d, "weather", 1)
+    with pytest.raises(BadInput, match="sparse all"):
+        changed.named_set("nope")
+    with pytest.raises(BadInput, match="evaluation, sparse"):
+        changed.changed_scene_pairs("people", 1, rooms="attic")
+
+
+def test_the_sets_hold_every_kind_and_200_pairs_in_rooms_apart_from_calibration_and_bench():
+    from omnihoming.bench.core import BENCH_SEED, SHORT_SEED
+    assert sum(s.pairs for s in changed.SETS) >= 200
+    assert {s.kind for s in changed.SETS} == set(changes.KINDS)
+    assert {s.rooms for s in changed.SETS} == {"evaluation", "sparse"}
+    # the rooms each set renders, against the others' and the calibration's and bench's ranges
+    # (those use fewer than 1000 rooms each: 160, 240 and 80 pairs at up to 4 a room)
+    ranges = []
+    for s in changed.SETS:
+        rooms = [room for room, _ks in changed.room_jobs(s.pairs, s.seed, s.rooms)]
+        ranges.append((rooms[0], rooms[-1] + 1))
+    ranges += [(scenes.CALIBRATION_SEED, scenes.CALIBRATION_SEED + 1000),
+               (BENCH_SEED, BENCH_SEED + 1000), (SHORT_SEED, SHORT_SEED + 1000)]
+    for i, (a0, a1) in enumerate(ranges):
+        for b0, b1 in ranges[i + 1:]:
+            assert a1 <= b0 or b1 <= a0
+
+
+def test_changed_pairs_differ_from_their_twins_by_the_change_alone():
+    both = changed.changed_scene_pairs("people", 3, unchanged=True)
+    assert len(both) == 3
+    for sp, twin in both:
+        assert sp.kind == "people" and sp.changes and twin.kind == "unchanged"
+        assert sp.target is twin.target                        # one target scan, the room as it was
+        assert sp.truth_rotation_deg == twin.truth_rotation_deg == sp.current.meta["pose"]["heading_deg"]
+        assert (sp.truth_l_mm, sp.truth_alpha_deg) == (twin.truth_l_mm, twin.truth_alpha_deg)
+        assert sp.current.meta["noise_seed"] == twin.current.meta["noise_seed"]
+        assert sp.current.intensity != twin.current.intensity
+    # the twin is what scenes makes of the same room and place pair, turned
+    plain = scenes.generate_pairs(1, changed.CHANGED_SEED)[0]
+    assert plain.target.intensity == both[0][1].target.intensity
+    # and the same pairs again, bit for bit
+    again = changed.changed_scene_pairs("people", 3)
+    assert [a.current.intensity for a in again] == [sp.current.intensity for sp, _ in both]
+
+
+def test_sparse_rooms_have_plain_walls_few_boxes_and_few_features():
+    pairs = changed.changed_scene_pairs("unchanged", 6, seed=changed.CHANGED_SEED + 4000, rooms="sparse")
+    counts = [len(sp.target.features) for sp in pairs]
+    assert max(counts) <= 16 and min(counts) >= 1
+    d = worlds.sparse_world_dict(7)
+    assert all("panels" not in w for w in d["walls"]) and 2 <= len(d["boxes"]) <= 4
+
+
+def test_the_table_reports_each_set_beside_its_unchanged_twins():
+    table = changed.changed_table("robust", sets=["light"], n=2)
+    row = table["light"]
+    assert row["changed"]["pairs"] == row["unchanged"]["pairs"] == 2
+    for figs in (row["changed"], row["unchanged"]):
+        assert set(changed.FIGURES) <= set(figs)
+        assert figs["unanswered"] + (figs["pos_err_median_mm"] is not None) >= 1
+    text = changed.format_table(table)
+    assert "light" in text and "all changed sets" in text
+    assert changed.main(["--sets", "nope"]) == 2
