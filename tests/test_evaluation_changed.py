@@ -9,8 +9,7 @@ import pytest
 from omnihoming.errors import BadInput
 from omnihoming.evaluation import changed, changes, evaluate, scenes, worlds
 from omnihoming.evaluation.evaluate import confident_wrong, position_sigma_mm, summarise
-from omnihoming_fw.boards.virtual import world
-from omnihoming_fw.boards.virtual.world import ROBOT_RADIUS_MM
+from omnihoming.fw import ROBOT_RADIUS_MM, world
 
 
 def test_position_sigma_combines_the_distance_and_the_arc_of_the_bearing():
@@ -65,7 +64,7 @@ def test_a_change_is_deterministic_keeps_the_places_free_and_changes_only_its_ki
             assert w.free(*place)
         poly = [tuple(wall["from"]) for wall in got["walls"]]
         for p in got.get("people", []):
-            assert worlds._inside(poly, *p["at"]) and 170 <= p["radius"] <= 260
+            assert worlds.inside(poly, *p["at"]) and 170 <= p["radius"] <= 260
         assert got["walls"] == d["walls"]
         if kind == "people":
             assert got["boxes"] == d["boxes"] and "light" not in got and 1 <= len(got["people"]) <= 3

@@ -6,8 +6,7 @@ import math
 
 import pytest
 
-from omnihoming import fw  # noqa: F401  (registers omnihoming_fw)
-from omnihoming_fw.boards.virtual import world
+from omnihoming.fw import world
 
 from conftest import run_micropython
 

@@ -33,6 +33,7 @@ COMMANDS = {
     "locate": ("omnihoming.commands.locate", "which recorded place is near here, at any heading"),
     "places": ("omnihoming.commands.places", "list or delete stored places"),
     "pose": ("omnihoming.commands.pose", "read or set the virtual robot's position"),
+    "world": ("omnihoming.commands.world", "write a changed copy of a virtual world (people, furniture, light)"),
     "decode": ("omnihoming.commands.decode", "decode a raw byte capture of the link"),
     "bench": ("omnihoming.commands.bench", "performance and accuracy figures, peers in the same run"),
     "demo": ("omnihoming.commands.demo", "the whole job on a virtual board, with pictures"),

@@ -44,16 +44,15 @@ import time
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
 
-from omnihoming import fw  # noqa: F401  (registers omnihoming_fw)
 from omnihoming.errors import BadInput
 from omnihoming.evaluation.changes import KINDS, changed_world
 from omnihoming.evaluation.evaluate import concat_errs, evaluate, summarise
 from omnihoming.evaluation.scenes import PAIRS_PER_ROOM, ScenePair, scan_at
 from omnihoming.evaluation.worlds import ROOM_MAKERS, random_scene
+from omnihoming.fw import world as world_mod
 from omnihoming.method.config import DEFAULT
 from omnihoming.method.geometry import truth_from_places
 from omnihoming.method.solve import MODES
-from omnihoming_fw.boards.virtual import world as world_mod
 
 #: First room of the changed-world sets: 40260 onwards (calibration 10260, bench 20260 and 30260;
 #: every set below has fewer than 10⁴ rooms, so no two ranges meet).

@@ -26,11 +26,9 @@ import os
 import json
 import math
 
-from omnihoming import fw  # noqa: F401  (registers omnihoming_fw)
 from omnihoming.errors import BadInput
-from omnihoming.evaluation.worlds import _inside, _panels, _randint, _uniform
-from omnihoming_fw.boards.virtual.sensors import Noise
-from omnihoming_fw.boards.virtual.world import ROBOT_RADIUS_MM, World, WorldError
+from omnihoming.evaluation.worlds import inside, panels, randint, uniform
+from omnihoming.fw import ROBOT_RADIUS_MM, Noise, World, WorldError
 
 #: The kinds of change, in the order the evaluation reports them.
 KINDS = ("people", "furniture", "light", "all")
@@ -84,7 +82,7 @@ def _box_fits(d, box, others, keep_clear):
     radius + CLEAR_MM of it."""
     poly = _polygon(d)
     corners = _corners(box)
-    if poly and not all(_inside(poly, x, y) for x, y in corners):
+    if poly and not all(inside(poly, x, y) for x, y in corners):
         return False
     walls = World.from_dict({"walls": d["walls"]}) if d.get("walls") else None
     if walls is not None and any(walls.clearance_mm(x, y) < 150.0 for x, y in corners):
@@ -104,22 +102,22 @@ def _box_fits(d, box, others, keep_clear):
 def _add_people(d, rng, keep_clear, changes):
     anchor = keep_clear[-1] if keep_clear else (0.5 * sum(_room_box(d)[:2]), 0.5 * sum(_room_box(d)[2:]))
     poly = _polygon(d)
-    want = _randint(rng, 1, 3)
+    want = randint(rng, 1, 3)
     people = d.setdefault("people", [])
     for _ in range(want):
         for _try in range(TRIES):
-            radius = round(_uniform(rng, 170.0, 260.0), 1)
-            dist = _uniform(rng, 600.0, 2500.0)
-            bearing = _uniform(rng, 0.0, 2.0 * math.pi)
+            radius = round(uniform(rng, 170.0, 260.0), 1)
+            dist = uniform(rng, 600.0, 2500.0)
+            bearing = uniform(rng, 0.0, 2.0 * math.pi)
             at = (round(anchor[0] + dist * math.cos(bearing), 1), round(anchor[1] + dist * math.sin(bearing), 1))
             walk = None
-            if _randint(rng, 0, 2) == 0:
-                w_len = _uniform(rng, 400.0, 1500.0)
-                w_dir = _uniform(rng, 0.0, 2.0 * math.pi)
+            if randint(rng, 0, 2) == 0:
+                w_len = uniform(rng, 400.0, 1500.0)
+                w_dir = uniform(rng, 0.0, 2.0 * math.pi)
                 walk = (round(at[0] + w_len * math.cos(w_dir), 1), round(at[1] + w_len * math.sin(w_dir), 1))
             end = walk or at
             room = World.from_dict(d)
-            ok = (not poly or (_inside(poly, *at) and _inside(poly, *end)))
+            ok = (not poly or (inside(poly, *at) and inside(poly, *end)))
             # the body clear of walls, boxes and the other people along its whole path (5 probes)
             ok = ok and all(room.clearance_mm(at[0] + f * (end[0] - at[0]), at[1] + f * (end[1] - at[1]))
                             >= radius + 50.0 for f in (0.0, 0.25, 0.5, 0.75, 1.0))
@@ -127,8 +125,8 @@ def _add_people(d, rng, keep_clear, changes):
                             >= radius + ROBOT_RADIUS_MM + CLEAR_MM for x, y in keep_clear)
             if not ok:
                 continue
-            person = {"at": list(at), "radius": radius, "albedo": round(_uniform(rng, 0.08, 0.9), 3),
-                      "echo_deg": round(_uniform(rng, 15.0, 45.0), 1)}
+            person = {"at": list(at), "radius": radius, "albedo": round(uniform(rng, 0.08, 0.9), 3),
+                      "echo_deg": round(uniform(rng, 15.0, 45.0), 1)}
             if walk:
                 person["walk_to"] = list(walk)
             people.append(person)
@@ -140,23 +138,23 @@ def _add_people(d, rng, keep_clear, changes):
 
 def _new_box(d, rng):
     x0, x1, y0, y1 = _room_box(d)
-    bw, bd = _uniform(rng, 300.0, 800.0), _uniform(rng, 300.0, 800.0)
-    return {"center": [round(_uniform(rng, x0, x1), 1), round(_uniform(rng, y0, y1), 1)],
-            "size": [round(bw, 1), round(bd, 1)], "angle_deg": round(_uniform(rng, 0.0, 90.0), 2),
-            "albedo": round(_uniform(rng, 0.2, 0.9), 3),
-            "faces": [_panels(rng, bw), _panels(rng, bd), _panels(rng, bw), _panels(rng, bd)]}
+    bw, bd = uniform(rng, 300.0, 800.0), uniform(rng, 300.0, 800.0)
+    return {"center": [round(uniform(rng, x0, x1), 1), round(uniform(rng, y0, y1), 1)],
+            "size": [round(bw, 1), round(bd, 1)], "angle_deg": round(uniform(rng, 0.0, 90.0), 2),
+            "albedo": round(uniform(rng, 0.2, 0.9), 3),
+            "faces": [panels(rng, bw), panels(rng, bd), panels(rng, bw), panels(rng, bd)]}
 
 
 def _change_furniture(d, rng, keep_clear, changes):
     boxes = d.setdefault("boxes", [])
-    for _ in range(_randint(rng, 1, 2)):
-        op = ("move", "turn", "add", "remove")[_randint(rng, 0, 3)]
+    for _ in range(randint(rng, 1, 2)):
+        op = ("move", "turn", "add", "remove")[randint(rng, 0, 3)]
         if op == "remove" and len(boxes) < 2:
             op = "add"
         if op in ("move", "turn") and not boxes:
             op = "add"
         if op == "remove":
-            k = _randint(rng, 0, len(boxes) - 1)
+            k = randint(rng, 0, len(boxes) - 1)
             gone = boxes.pop(k)
             changes.append({"change": "box removed", "box": k, "center": gone["center"]})
             continue
@@ -164,16 +162,16 @@ def _change_furniture(d, rng, keep_clear, changes):
             if op == "add":
                 box, k, others = _new_box(d, rng), len(boxes), boxes
             else:
-                k = _randint(rng, 0, len(boxes) - 1)
+                k = randint(rng, 0, len(boxes) - 1)
                 box = dict(boxes[k])
                 others = boxes[:k] + boxes[k + 1:]
                 if op == "move":
-                    by = _uniform(rng, 300.0, 800.0)
-                    a = _uniform(rng, 0.0, 2.0 * math.pi)
+                    by = uniform(rng, 300.0, 800.0)
+                    a = uniform(rng, 0.0, 2.0 * math.pi)
                     box["center"] = [round(box["center"][0] + by * math.cos(a), 1),
                                      round(box["center"][1] + by * math.sin(a), 1)]
                 else:
-                    turn = _uniform(rng, 15.0, 90.0) * (1 if _randint(rng, 0, 1) else -1)
+                    turn = uniform(rng, 15.0, 90.0) * (1 if randint(rng, 0, 1) else -1)
                     box["angle_deg"] = round(box.get("angle_deg", 0.0) + turn, 2)
             if not _box_fits(d, box, others, keep_clear):
                 continue
@@ -195,25 +193,25 @@ def _change_furniture(d, rng, keep_clear, changes):
 def _change_light(d, rng, changes):
     x0, x1, y0, y1 = _room_box(d)
     light = d.setdefault("light", {})
-    which = _randint(rng, 0, 2)
-    sign = 1.0 if _randint(rng, 0, 1) else -1.0
+    which = randint(rng, 0, 2)
+    sign = 1.0 if randint(rng, 0, 1) else -1.0
     if which == 0:
-        gain = round(1.0 + sign * _uniform(rng, 0.15, 0.35), 3)
+        gain = round(1.0 + sign * uniform(rng, 0.15, 0.35), 3)
         side = {"through": [round(0.5 * (x0 + x1), 1), round(0.5 * (y0 + y1), 1)],
-                "toward_deg": round(_uniform(rng, 0.0, 360.0), 1), "gain": gain,
-                "soft_mm": round(_uniform(rng, 1000.0, 3000.0), 1)}
+                "toward_deg": round(uniform(rng, 0.0, 360.0), 1), "gain": gain,
+                "soft_mm": round(uniform(rng, 1000.0, 3000.0), 1)}
         light.setdefault("sides", []).append(side)
         changes.append(dict(side, change="light on one side"))
     elif which == 1:
-        gain = round(light.get("gain", 1.0) * (1.0 + sign * _uniform(rng, 0.15, 0.3)), 3)
+        gain = round(light.get("gain", 1.0) * (1.0 + sign * uniform(rng, 0.15, 0.3)), 3)
         light["gain"] = gain
         changes.append({"change": "light in the whole room", "gain": gain})
     else:
         # a lamp near a wall: a point 300 mm inside the room from a random point of a random wall
         walls = d.get("walls") or []
         if walls:
-            w = walls[_randint(rng, 0, len(walls) - 1)]
-            f = _uniform(rng, 0.1, 0.9)
+            w = walls[randint(rng, 0, len(walls) - 1)]
+            f = uniform(rng, 0.1, 0.9)
             ax, ay = w["from"]
             bx, by = w["to"]
             px, py = ax + f * (bx - ax), ay + f * (by - ay)
@@ -221,9 +219,9 @@ def _change_light(d, rng, changes):
             n = math.hypot(cx - px, cy - py) or 1.0
             at = [round(px + 300.0 * (cx - px) / n, 1), round(py + 300.0 * (cy - py) / n, 1)]
         else:
-            at = [round(_uniform(rng, x0, x1), 1), round(_uniform(rng, y0, y1), 1)]
-        lamp = {"at": at, "gain": round(_uniform(rng, 0.3, 0.8), 3),
-                "reach_mm": round(_uniform(rng, 800.0, 2000.0), 1)}
+            at = [round(uniform(rng, x0, x1), 1), round(uniform(rng, y0, y1), 1)]
+        lamp = {"at": at, "gain": round(uniform(rng, 0.3, 0.8), 3),
+                "reach_mm": round(uniform(rng, 800.0, 2000.0), 1)}
         light.setdefault("lamps", []).append(lamp)
         changes.append(dict(lamp, change="lamp switched on"))
 
