@@ -57,6 +57,8 @@ EXAMPLES = {
     "locate": ["homing locate", "homing locate --scan here.json --top 5 --json"],
     "places": ["homing places", "homing places --delete dock --json"],
     "pose": ["homing pose --set 2306,2098", "homing pose --set -500,1200,-90 --json"],
+    "world": ["homing world sparse --change people --out sparse-people.json",
+              "homing world my-room.json --change all --seed 7 --json"],
     "decode": ["homing decode capture.bin --json"],
     "bench": ["homing bench --quick", "homing bench --only core,locate --json"],
     "demo": ["homing demo", "homing demo -o pictures --json"],
