@@ -21,5 +21,5 @@ def test_random_scenes_are_deterministic_rooms_with_valid_place_pairs():
             assert 300.0 - 0.2 <= math.hypot(xc - xt, yc - yt) <= 1500.0 + 0.2
             assert w.clearance_mm(xt, yt) >= 349 and w.clearance_mm(xc, yc) >= 349
             polygon = [tuple(wall["from"]) for wall in d["walls"]]
-            assert worlds._inside(polygon, xt, yt) and worlds._inside(polygon, xc, yc)
+            assert worlds.inside(polygon, xt, yt) and worlds.inside(polygon, xc, yc)
     assert worlds.random_scene(1)[0] != worlds.random_scene(2)[0]
