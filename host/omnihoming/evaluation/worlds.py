@@ -10,24 +10,24 @@ import math
 from omnihoming.fw import Noise, World
 
 
-def _uniform(rng, lo, hi):
+def uniform(rng, lo, hi):
     """A float in [lo, hi) from the top 24 bits of the next draw."""
     return lo + (hi - lo) * ((rng.next() >> 8) / 16777216.0)
 
 
-def _randint(rng, lo, hi):
+def randint(rng, lo, hi):
     """An integer in [lo, hi] (inclusive)."""
     return lo + (rng.next() >> 8) % (hi - lo + 1)
 
 
-def _panels(rng, length_mm):
+def panels(rng, length_mm):
     out = []
     left = length_mm
     while left > 0:
-        piece = _uniform(rng, 250.0, 1400.0)
+        piece = uniform(rng, 250.0, 1400.0)
         if piece > left:
             piece = left
-        out.append([round(piece, 1), round(_uniform(rng, 0.12, 0.92), 3)])
+        out.append([round(piece, 1), round(uniform(rng, 0.12, 0.92), 3)])
         left -= piece
     return out
 
@@ -36,63 +36,105 @@ def random_world_dict(seed):
     """A deterministic varied room from ``seed``: a rectangular-ish room 3-8 m a side (corners
     jittered by up to 150 mm), textured wall panels, 3-7 textured boxes. Returns the JSON-able dict."""
     rng = Noise(seed)
-    w = _uniform(rng, 3000.0, 8000.0)
-    d = _uniform(rng, 3000.0, 8000.0)
+    w = uniform(rng, 3000.0, 8000.0)
+    d = uniform(rng, 3000.0, 8000.0)
     corners = []
     for sx, sy in ((-1, -1), (1, -1), (1, 1), (-1, 1)):
-        corners.append([round(sx * w / 2 + _uniform(rng, -150.0, 150.0), 1),
-                        round(sy * d / 2 + _uniform(rng, -150.0, 150.0), 1)])
+        corners.append([round(sx * w / 2 + uniform(rng, -150.0, 150.0), 1),
+                        round(sy * d / 2 + uniform(rng, -150.0, 150.0), 1)])
     walls = []
     for k in range(4):
         a, b = corners[k], corners[(k + 1) % 4]
         length = math.sqrt((a[0] - b[0]) ** 2 + (a[1] - b[1]) ** 2)
-        walls.append({"from": a, "to": b, "albedo": round(_uniform(rng, 0.3, 0.8), 3),
-                      "panels": _panels(rng, length)})
+        walls.append({"from": a, "to": b, "albedo": round(uniform(rng, 0.3, 0.8), 3),
+                      "panels": panels(rng, length)})
     boxes = []
-    want = _randint(rng, 3, 7)
+    want = randint(rng, 3, 7)
     tries = 0
     while len(boxes) < want and tries < 200:
         tries += 1
-        bw = _uniform(rng, 300.0, 1000.0)
-        bd = _uniform(rng, 300.0, 1000.0)
+        bw = uniform(rng, 300.0, 1000.0)
+        bd = uniform(rng, 300.0, 1000.0)
         rad = 0.5 * math.sqrt(bw * bw + bd * bd)
-        cx = _uniform(rng, -w / 2 + rad + 250, w / 2 - rad - 250)
-        cy = _uniform(rng, -d / 2 + rad + 250, d / 2 - rad - 250)
+        cx = uniform(rng, -w / 2 + rad + 250, w / 2 - rad - 250)
+        cy = uniform(rng, -d / 2 + rad + 250, d / 2 - rad - 250)
         if w / 2 - rad - 250 <= -w / 2 + rad + 250 or d / 2 - rad - 250 <= -d / 2 + rad + 250:
             continue
         if any((cx - b["center"][0]) ** 2 + (cy - b["center"][1]) ** 2 < (rad + b["_r"] + 400) ** 2
                for b in boxes):
             continue
-        faces = [_panels(rng, bw), _panels(rng, bd), _panels(rng, bw), _panels(rng, bd)]
+        faces = [panels(rng, bw), panels(rng, bd), panels(rng, bw), panels(rng, bd)]
         boxes.append({"center": [round(cx, 1), round(cy, 1)], "size": [round(bw, 1), round(bd, 1)],
-                      "angle_deg": round(_uniform(rng, 0.0, 90.0), 2),
-                      "albedo": round(_uniform(rng, 0.2, 0.9), 3), "faces": faces, "_r": rad})
+                      "angle_deg": round(uniform(rng, 0.0, 90.0), 2),
+                      "albedo": round(uniform(rng, 0.2, 0.9), 3), "faces": faces, "_r": rad})
     for b in boxes:
         del b["_r"]
     return {"format": "omniworld/1", "name": "random-%d" % seed, "walls": walls, "boxes": boxes,
             "places": {}}
 
 
-def _inside(polygon, x, y):
+def sparse_world_dict(seed):
+    """A deterministic sparse room from ``seed``: a rectangular-ish room 3-8 m a side (corners
+    jittered by up to 150 mm), plain walls (one albedo each, no panels), 2-4 plain boxes (one albedo,
+    no panels): few features, the evaluation's hard kind of room. Returns the JSON-able dict."""
+    rng = Noise(seed ^ 0x3C3C3C3C)
+    w = uniform(rng, 3000.0, 8000.0)
+    d = uniform(rng, 3000.0, 8000.0)
+    corners = []
+    for sx, sy in ((-1, -1), (1, -1), (1, 1), (-1, 1)):
+        corners.append([round(sx * w / 2 + uniform(rng, -150.0, 150.0), 1),
+                        round(sy * d / 2 + uniform(rng, -150.0, 150.0), 1)])
+    walls = [{"from": corners[k], "to": corners[(k + 1) % 4], "albedo": round(uniform(rng, 0.35, 0.75), 3)}
+             for k in range(4)]
+    boxes = []
+    want = randint(rng, 2, 4)
+    tries = 0
+    while len(boxes) < want and tries < 200:
+        tries += 1
+        bw = uniform(rng, 300.0, 1000.0)
+        bd = uniform(rng, 300.0, 1000.0)
+        rad = 0.5 * math.sqrt(bw * bw + bd * bd)
+        if w / 2 - rad - 250 <= -w / 2 + rad + 250 or d / 2 - rad - 250 <= -d / 2 + rad + 250:
+            continue
+        cx = uniform(rng, -w / 2 + rad + 250, w / 2 - rad - 250)
+        cy = uniform(rng, -d / 2 + rad + 250, d / 2 - rad - 250)
+        if any((cx - b["center"][0]) ** 2 + (cy - b["center"][1]) ** 2
+               < (rad + 0.5 * math.hypot(*b["size"]) + 400) ** 2 for b in boxes):
+            continue
+        boxes.append({"center": [round(cx, 1), round(cy, 1)], "size": [round(bw, 1), round(bd, 1)],
+                      "angle_deg": round(uniform(rng, 0.0, 90.0), 2),
+                      "albedo": round(uniform(rng, 0.1, 0.9), 3)})
+    return {"format": "omniworld/1", "name": "sparse-%d" % seed, "walls": walls, "boxes": boxes,
+            "places": {}}
+
+
+#: The generated kinds of room: the evaluation's (textured walls, 3-7 textured boxes) and sparse.
+ROOM_MAKERS = {"evaluation": random_world_dict, "sparse": sparse_world_dict}
+
+
+def inside(polygon, x, y):
     """Even-odd point-in-polygon test ((x, y) vertices in order)."""
-    inside = False
+    hit = False
     n = len(polygon)
     for k in range(n):
         (x1, y1), (x2, y2) = polygon[k], polygon[(k + 1) % n]
         if (y1 > y) != (y2 > y) and x < x1 + (y - y1) * (x2 - x1) / (y2 - y1):
-            inside = not inside
-    return inside
+            hit = not hit
+    return hit
 
 
-def random_scene(seed, n_pairs=4, min_baseline_mm=300.0, max_baseline_mm=1500.0, clearance_mm=350.0):
+def random_scene(seed, n_pairs=4, min_baseline_mm=300.0, max_baseline_mm=1500.0, clearance_mm=350.0,
+                 rooms="evaluation"):
     """A generated world and ``n_pairs`` (target, current) place pairs inside its free space.
+
+    ``rooms``: the kind of room (``ROOM_MAKERS``: ``evaluation`` by default, or ``sparse``).
 
     Returns ``(world_dict, pairs)`` with pairs ``[((xt, yt), (xc, yc)), ...]`` in mm; baselines are
     uniform in [min_baseline_mm, max_baseline_mm], both places inside the room's walls and at least
     ``clearance_mm`` from every wall and box. Deterministic in ``seed`` (CPython and MicroPython
     draw the same numbers; MicroPython's ``round`` may differ in the last digit of a coordinate).
     """
-    d = random_world_dict(seed)
+    d = ROOM_MAKERS[rooms](seed)
     world = World.from_dict(d)
     rng = Noise(seed ^ 0x5A5A5A5A)
     polygon = [tuple(wall["from"]) for wall in d["walls"]]
@@ -102,15 +144,15 @@ def random_scene(seed, n_pairs=4, min_baseline_mm=300.0, max_baseline_mm=1500.0,
     tries = 0
     while len(pairs) < n_pairs and tries < 2000:
         tries += 1
-        xt = _uniform(rng, min(xs), max(xs))
-        yt = _uniform(rng, min(ys), max(ys))
-        if not _inside(polygon, xt, yt) or world.clearance_mm(xt, yt) < clearance_mm:
+        xt = uniform(rng, min(xs), max(xs))
+        yt = uniform(rng, min(ys), max(ys))
+        if not inside(polygon, xt, yt) or world.clearance_mm(xt, yt) < clearance_mm:
             continue
-        b = _uniform(rng, min_baseline_mm, max_baseline_mm)
-        a = _uniform(rng, 0.0, 2.0 * math.pi)
+        b = uniform(rng, min_baseline_mm, max_baseline_mm)
+        a = uniform(rng, 0.0, 2.0 * math.pi)
         xc = xt + b * math.cos(a)
         yc = yt + b * math.sin(a)
-        if not _inside(polygon, xc, yc) or world.clearance_mm(xc, yc) < clearance_mm:
+        if not inside(polygon, xc, yc) or world.clearance_mm(xc, yc) < clearance_mm:
             continue
         pairs.append(((round(xt, 1), round(yt, 1)), (round(xc, 1), round(yc, 1))))
     if pairs:
