@@ -24,7 +24,7 @@ from omnihoming.scanfile import Feature, Scan, save_scan
 
 from omnihoming.fw import world
 
-from conftest import C0, T0, dang, noisy, run_homing, truth, view
+from conftest import C0, LANDMARKS, T0, dang, noisy, run_homing, truth, view
 
 PHI_TOL_DEG = 1e-4
 L_TOL_MM = 2e-3
@@ -263,3 +263,59 @@ def test_compass_baseline_finds_a_pure_turn():
     # the same scan with its arrays rolled by 37°: no parallax, the correlation peak is the turn
     sp = scenes.default_world_pair(noise_seed=1)
     assert rotation.compass(sp.target, scenes.rolled_scan(sp.target, 37)) == pytest.approx(37.0, abs=1e-9)
+
+
+def _moved_radially(features, k, by_mm):
+    """The features with feature k's landmark ``by_mm`` farther along its line of sight (a box
+    pushed away from the robot): the same bearing and look, the range ``by_mm`` longer."""
+    return [Feature(**dict(f.__dict__, r_mm=f.r_mm + by_mm)) if i == k else f
+            for i, f in enumerate(features)]
+
+
+def test_a_moved_landmark_is_set_aside_and_reported():
+    # Exact views of the eight landmarks, the robot turned by 57°; one landmark's range 600 mm
+    # longer in the current view (it moved straight away from the robot). Its pair's vector
+    # r_t·u(θ_t) − r_c·u(θ_c) then lies exactly 600 mm from the other seven's along u(θ_c): it is
+    # matched (same bearing, same look) and set aside, and `rejected` names it with its distance
+    # from the agreed vector (600 mm up to the fitted vector's error, within the aligned test's
+    # 30 mm bound). The answer is the seven others': within the aligned bounds (30 mm, 3°).
+    l_true, a_true = truth(T0, C0)
+    cur = _turned(view(C0), 57.0)
+    k = 2
+    moved = _moved_radially(cur, k, 600.0)
+    for mode in ("robust", "fuzzy"):
+        sol = solve(view(T0), moved, mode)
+        assert sol.answerable, sol.reason
+        assert abs(sol.l_mm - l_true) < 30.0 and abs(dang(sol.alpha_deg, a_true)) < 3.0
+        assert k not in [p.current for p in sol.pairs]
+        doc = sol.to_json()
+        (rej,) = [r for r in doc["rejected"] if r["current"] == k]
+        assert abs(rej["off_mm"] - 600.0) < 30.0 and rej["by"] in ("rotation", "fusion")
+    # unmoved, nothing is set aside
+    assert solve(view(T0), cur, "robust").to_json()["rejected"] == []
+
+
+def _two_groups(n_static):
+    """A current view in which the first ``n_static`` landmarks are where they were, seen from C0,
+    and the others moved together (a set of furniture turned and pushed as one): they are seen
+    as from (600, 300) with the robot turned by −40°, so that they alone explain a second pose as
+    well as the static ones explain the true one."""
+    static, group = LANDMARKS[:n_static], LANDMARKS[n_static:]
+    return sorted(view(C0, static) + view((600.0, 300.0), group, rotate_deg=40.0),
+                  key=lambda f: f.theta_deg)
+
+
+def test_two_poses_explained_alike_give_no_answer_and_a_clear_winner_does():
+    # 4 landmarks say "turned by 0, moved to C0", the other 4 say "turned by −40°, moved to
+    # (600, 300)": each pose keeps 4 consistent pairs and predicts the same share of the edges, so
+    # neither is ahead of the other (no margin) and the better of the two would be a guess: no
+    # rotation, and the reason names both. With 6 against 2 the static landmarks win clearly: the
+    # true pose, within the aligned bounds.
+    sol = solve(view(T0), _two_groups(4), "robust")
+    assert not sol.answerable and not sol.rotation.fixed
+    assert "two rotations" in sol.reason and "equally" in sol.reason
+    l_true, a_true = truth(T0, C0)
+    sol = solve(view(T0), _two_groups(6), "robust")
+    assert sol.answerable and sol.rotation.fixed
+    assert abs(dang(sol.rotation_deg, 0.0)) < 0.2
+    assert abs(sol.l_mm - l_true) < 30.0 and abs(dang(sol.alpha_deg, a_true)) < 3.0

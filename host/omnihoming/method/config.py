@@ -139,15 +139,17 @@ class MethodConfig:
     rot_peak_sep_deg: float = 4.0
     #: Two fitted φ closer than this are one answer, degrees.
     rot_merge_deg: float = 1.5
-    #: Basins fitted at most (strongest first).
-    rot_max_basins: int = 6
+    #: Vote peaks fitted at most (strongest first; 6 gave the same answers on the development
+    #: scenes, docs/ROTATION.md).
+    rot_max_basins: int = 4
     #: Only basins whose vote reaches this share of the best basin's are fitted.
     rot_basin_min_score: float = 0.5
     #: Fit rounds per hypothesis: the first from the vote's pairs, each further one matches again
     #: at the fitted pose.
     rot_rounds: int = 2
-    #: ... and the fits matched again in each further round: the best this many by support.
-    rot_refine: int = 4
+    #: ... and the fits matched again in each further round: the best this many by support (4 gave
+    #: the same answers on the development scenes).
+    rot_refine: int = 2
     #: The joint fit's biweight cut-off starts these many times wider than its final value (a
     #: basin's centre is up to a degree off: centimetres per landmark), then stays at the final.
     rot_anneal: tuple = (8.0, 4.0, 2.0)
@@ -171,7 +173,7 @@ class MethodConfig:
     rot_pose_tol: float = 0.1
     rot_pose_basins: int = 2
     #: ... chosen among the vote's strongest rot_max_basins × this peaks.
-    rot_pose_pool: int = 4
+    rot_pose_pool: int = 6
     #: A fit's evidence is its support (consistent pairs) + this × its pose check (the share of
     #: echoes in [0, 1] that agree): on the development scenes a wrong pose collects 3–5 pairs by
     #: chance with 0.03–0.15 of the echoes, the true one 0.2–0.7 (docs/ROTATION.md).
@@ -183,6 +185,10 @@ class MethodConfig:
     #: φ is fixed only when the chosen fit's evidence exceeds every distinct alternative's by this
     #: much; otherwise the scans cannot tell the two apart (docs/ROTATION.md).
     rot_margin: float = 2.0
+    #: ... and only when its evidence reaches this at all: on the development scenes the two gross
+    #: errors left (33° and 93° off) had 7.1 and 7.8, every answer but one with φ right had more
+    #: than 8.4 (docs/ROTATION.md).
+    rot_min_evidence: float = 8.0
     #: σ_φ = this × the joint fit's σ (χ²-scaled): calibrated so that 95 % of the calibration
     #: scenes' rotation errors lie within 2σ_φ (at 1.0 the 95th percentile of |error| / σ was 2.17
     #: aligned, 1.97 turned; 3.4 before the readings' correlation entered the fit; docs/ROTATION.md).

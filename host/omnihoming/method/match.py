@@ -138,27 +138,38 @@ def vote_vector_mm(cur, tgt, ok, cfg=DEFAULT):
     return geometric_median(vec[near])
 
 
-def match(current, target, cfg=DEFAULT, guide_mm=None):
+def match(current, target, cfg=DEFAULT, guide_mm=None, dropped=False):
     """Matched pairs as (current indices, target indices), int arrays of equal length.
 
     ``current`` and ``target`` are ``feature_arrays`` dicts (or lists of Features). With
     ``match_consensus_tol_mm`` 0 this is the paper's five steps alone; otherwise the steps run
     guided by the vector most candidates agree on (``vote_vector_mm``), or by ``guide_mm`` (a
     vector C − T known from elsewhere: the rotation's joint fit), and pairs far from the consensus
-    of the guided pairs are dropped.
+    of the guided pairs are dropped. With ``dropped`` the answer is ((current, target), (current,
+    target, off_mm)): the pairs, and the guided pairs dropped with how far each one's vector lies
+    from the consensus.
     """
+    none = np.zeros(0, int), np.zeros(0, int)
+    if not dropped:
+        return _match(current, target, cfg, guide_mm)[0]
+    got, drop = _match(current, target, cfg, guide_mm)
+    return got, (drop if drop is not None else none + (np.zeros(0),))
+
+
+def _match(current, target, cfg, guide_mm):
+    """``match``'s pairs and its dropped pairs (current, target, off_mm) or None."""
     if not isinstance(current, dict):
         current = feature_arrays(current)
     if not isinstance(target, dict):
         target = feature_arrays(target)
     if cfg.match_consensus_tol_mm <= 0:
-        return _pick(*admissible(current, target, cfg))
+        return _pick(*admissible(current, target, cfg)), None
     if guide_mm is None:
         d = vote_vector_mm(current, target, admissible(current, target, cfg)[0], cfg)
     else:
         d = np.asarray(guide_mm, float)
     if d is None:
-        return np.zeros(0, int), np.zeros(0, int)
+        return (np.zeros(0, int), np.zeros(0, int)), None
     # Guided re-match: where each target landmark P = r_t·u(θ_t) appears from C = T + d.
     tt = np.radians(target["theta_deg"])
     px = target["r_mm"] * np.cos(tt) - d[0]
@@ -169,9 +180,10 @@ def match(current, target, cfg=DEFAULT, guide_mm=None):
     ok2 &= dpred <= cfg.match_guided_dtheta_deg
     ic2, it2 = _pick(ok2, dpred)
     if len(ic2) == 0:
-        return ic2, it2
+        return (ic2, it2), None
     vec2 = pair_vectors_mm(target["r_mm"][it2], current["r_mm"][ic2],
                            target["theta_deg"][it2], current["theta_deg"][ic2])
     d2 = geometric_median(vec2) if len(ic2) >= cfg.match_consensus_min_pairs else d
-    keep = np.hypot(*(vec2 - d2).T) <= cfg.match_consensus_tol_mm
-    return ic2[keep], it2[keep]
+    off = np.hypot(*(vec2 - d2).T)
+    keep = off <= cfg.match_consensus_tol_mm
+    return (ic2[keep], it2[keep]), (ic2[~keep], it2[~keep], off[~keep])

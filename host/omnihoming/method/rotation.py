@@ -428,8 +428,11 @@ def _fit_pairs(sc, phi, ic, it, cfg, prior=None, settle=False):
 def _fit_at(sc, phi, cfg, guide_mm=None, prior=None, settle=False):
     """Match the current features turned by φ (guided by C − T = ``guide_mm`` when given), fit:
     (fitted φ, fit, pairs) or None."""
-    ic, it = match(turn_features(sc.cur, phi), sc.tgt, cfg, guide_mm=guide_mm)
-    return _fit_pairs(sc, phi, ic, it, cfg, prior, settle)
+    (ic, it), drop = match(turn_features(sc.cur, phi), sc.tgt, cfg, guide_mm=guide_mm, dropped=True)
+    got = _fit_pairs(sc, phi, ic, it, cfg, prior, settle)
+    if got is not None:
+        got[1]["dropped"] = drop  # the pairs matching's consensus check set aside
+    return got
 
 
 def _merge(fits, got, cfg):
@@ -675,8 +678,9 @@ def estimate(target, current, cfg=DEFAULT, target_scan=None, current_scan=None, 
 
 def _result(chosen, alt, figures, cfg, prior, n_tried):
     """The ``Rotation`` of the chosen fit, or no rotation and the reason: fewer than
-    ``rot_min_pairs`` consistent pairs, or an alternative whose evidence comes within
-    ``rot_margin`` of the chosen's (the better of two weak explanations is no answer)."""
+    ``rot_min_pairs`` consistent pairs, evidence below ``rot_min_evidence``, or an alternative whose
+    evidence comes within ``rot_margin`` of the chosen's (the better of two weak explanations is no
+    answer)."""
     phi, fit, (ic, it) = chosen
     top = fit["support"]
     alt_deg = alt[0] if alt else None
@@ -685,15 +689,24 @@ def _result(chosen, alt, figures, cfg, prior, n_tried):
     # the pairs the fit gives no weight are set aside (reported as rejected) unless matching is
     # the paper's steps alone (match_consensus_tol_mm 0: no consensus check of any kind)
     keep = fit["weights"] > 0 if cfg.match_consensus_tol_mm > 0 else np.ones(len(ic), bool)
+    drop = fit.get("dropped") or (np.zeros(0, int), np.zeros(0, int), np.zeros(0))
+    rejected = tuple(np.concatenate([a, b]) for a, b in zip(drop, (ic[~keep], it[~keep],
+                                                                   fit["off_mm"][~keep])))
     rot = Rotation(phi_deg=phi, sigma_deg=sigma, fixed=True, support=top, alternative_deg=alt_deg,
                    alternative_support=alt_support, candidates=n_tried, pairs=(ic[keep], it[keep]),
-                   rejected=(ic[~keep], it[~keep], fit["off_mm"][~keep]), evidence=figures)
+                   rejected=rejected, evidence=figures)
     if prior is not None and prior[1] <= 0.0:
         rot.phi_deg, rot.sigma_deg = prior[0], 0.0  # held, not fitted
     margin = figures["evidence"] - figures["alternative_evidence"]
     if top < cfg.rot_min_pairs:
         rot.fixed = False
         rot.reason = ("only %.1f consistent matched pair(s): too few to fix the rotation" % top)
+    elif prior is None and figures["evidence"] < cfg.rot_min_evidence:
+        rot.fixed = False
+        rot.reason = ("too little in common to fix the rotation: the best explanation (%.1f°) keeps"
+                      " %.1f consistent pairs%s" % (
+                          phi, top, "" if "pose_agreement" not in figures else
+                          " and %.0f %% of the range profiles agree" % (100 * figures["pose_agreement"])))
     elif prior is None and alt is not None and margin < cfg.rot_margin:
         rot.fixed = False
         rot.reason = ("two rotations explain the scans about equally well (%.1f° with %.1f consistent"
