@@ -6,7 +6,8 @@
   ``estimated_given_ratio`` the one over ``solve_ms``; ``robust_ms`` / ``robust_with_rotation_ms``
   and their ratio the same for the robust mode, estimated from the scans with their profiles as
   ``homing solve`` does; ``solve_cpu_ms``: the solve's CPU time, what other work on a shared
-  machine does not inflate); ``skfuzzy_ms`` /
+  machine does not inflate, and ``*_cpu_ms`` / ``estimated_given_cpu_ratio`` the others' in CPU
+  time); ``skfuzzy_ms`` /
   ``vertex_ms``: the same pipeline with the
   pair arithmetic done by scikit-fuzzy's chained operations / the vertex method (peers in
   ``omnihoming.peers``), their answers reported beside ours. scikit-fuzzy takes seconds per pair,
@@ -98,8 +99,10 @@ def _speed(sp, quick, full=False):
     out["solve_ms"] = 1e3 * median_time_s(
         lambda: solve(sp.target, sp.current, "fuzzy", details=False, rotation=rot), repeats=repeats)
     out["solve_cpu_ms"] = 1e3 * median_time_s(
-        lambda: solve(tgt, cur, "fuzzy", details=False, rotation=rot), repeats=repeats,
+        lambda: solve(sp.target, sp.current, "fuzzy", details=False, rotation=rot), repeats=repeats,
         clock=time.process_time)
+    out["rotation_cpu_ms"] = 1e3 * median_time_s(lambda: estimate_rotation(sp.target, sp.current),
+                                                 repeats=repeats, clock=time.process_time)
     out["measured_ms"] = 1e3 * median_time_s(lambda: solve(tgt, cur, "measured", details=False,
                                                            rotation=rot), repeats=repeats)
     # what not knowing the turn costs: the solve with the rotation estimated over the solve with it
@@ -113,6 +116,19 @@ def _speed(sp, quick, full=False):
         lambda: solve(sp.target, sp.current, "robust", details=False), repeats=repeats)
     out["robust_estimated_given_ratio"] = (out["robust_with_rotation_ms"] / out["robust_ms"]
                                            if out["robust_ms"] > 0 else None)
+    # the same in CPU time, which other work on a shared machine does not inflate (a wall-clock
+    # ratio under load charges the longer call with more of the others' time slices)
+    out["solve_with_rotation_cpu_ms"] = 1e3 * median_time_s(
+        lambda: solve(sp.target, sp.current, "fuzzy", details=False), repeats=repeats,
+        clock=time.process_time)
+    out["estimated_given_cpu_ratio"] = (out["solve_with_rotation_cpu_ms"] / out["solve_cpu_ms"]
+                                        if out["solve_cpu_ms"] > 0 else None)
+    out["robust_cpu_ms"] = 1e3 * median_time_s(
+        lambda: solve(sp.target, sp.current, "robust", details=False, rotation=rot), repeats=repeats,
+        clock=time.process_time)
+    out["robust_with_rotation_cpu_ms"] = 1e3 * median_time_s(
+        lambda: solve(sp.target, sp.current, "robust", details=False), repeats=repeats,
+        clock=time.process_time)
     vert = solve_with(vertex.solve_pair, tgt, cur, "fuzzy", rotation=rot)
     out["vertex_ms"] = 1e3 * median_time_s(lambda: solve_with(vertex.solve_pair, tgt, cur, "fuzzy",
                                                          rotation=rot), repeats=repeats)

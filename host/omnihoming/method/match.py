@@ -19,6 +19,8 @@ than ``match_consensus_tol_mm`` from the geometric median of the guided pairs ar
 mismatch like the paper's (9, 8), off by 79 cm).
 """
 
+import operator
+
 import numpy as np
 
 from omnihoming.method.config import DEFAULT
@@ -31,7 +33,8 @@ def feature_arrays(features):
     """A dict of float arrays (one per Feature attribute) for a list of Features."""
     if len(features) == 0:
         return {name: np.zeros(0) for name in FIELDS}
-    table = np.array([[getattr(f, name) for name in FIELDS] for f in features], dtype=float)
+    row = operator.attrgetter(*FIELDS)  # one call per feature (a getattr per field is most of the cost)
+    table = np.array([row(f) for f in features], dtype=float)
     return {name: table[:, k] for k, name in enumerate(FIELDS)}
 
 

@@ -642,6 +642,20 @@ def _choose(sc, fits, cfg):
     return fits[k0], (fits[k1] if k1 is not None else None), figures
 
 
+def candidates(target, current, cfg=DEFAULT, target_scan=None, current_scan=None):
+    """Every fitted hypothesis of ``estimate`` before the choice: [(φ, support, pose check (0
+    without range profiles), edge check)] — what the choice weighs (``tools/rotation_choice.py``
+    replays it with other constants)."""
+    sc = _Scans(target, current, _feature_inputs(target, cfg), _feature_inputs(current, cfg),
+                _pose_evidence(target_scan, current_scan, cfg))
+    hyps = _hypotheses(sc, cfg, None)
+    fits = _fit_hypotheses(sc, hyps, cfg) if hyps else []
+    if not fits:
+        return []
+    pose, edges = _checks(sc, [f[0] for f in fits], [f[1]["d_mm"] for f in fits], cfg)
+    return [(f[0], f[1]["support"], float(p), float(e)) for f, p, e in zip(fits, pose, edges)]
+
+
 def estimate(target, current, cfg=DEFAULT, target_scan=None, current_scan=None, prior=None):
     """φ from two scans' feature arrays (``match.feature_arrays`` dicts); the ``Scan`` objects, when
     given, add their profiles' evidence. → ``Rotation``.
@@ -678,7 +692,8 @@ def estimate(target, current, cfg=DEFAULT, target_scan=None, current_scan=None, 
 
 def _result(chosen, alt, figures, cfg, prior, n_tried):
     """The ``Rotation`` of the chosen fit, or no rotation and the reason: fewer than
-    ``rot_min_pairs`` consistent pairs, evidence below ``rot_min_evidence``, or an alternative whose
+    ``rot_min_pairs`` consistent pairs, evidence below ``rot_min_evidence``, a pose check below
+    ``rot_min_pose`` (where the scans carry range profiles), or an alternative whose
     evidence comes within ``rot_margin`` of the chosen's (the better of two weak explanations is no
     answer)."""
     phi, fit, (ic, it) = chosen
@@ -707,6 +722,11 @@ def _result(chosen, alt, figures, cfg, prior, n_tried):
                       " %.1f consistent pairs%s" % (
                           phi, top, "" if "pose_agreement" not in figures else
                           " and %.0f %% of the range profiles agree" % (100 * figures["pose_agreement"])))
+    elif prior is None and figures.get("pose_agreement", 1.0) < cfg.rot_min_pose:
+        rot.fixed = False
+        rot.reason = ("too little in common to fix the rotation: the best explanation (%.1f°, %.1f"
+                      " consistent pairs) moves only %.0f %% of the range profiles into place"
+                      % (phi, top, 100 * figures["pose_agreement"]))
     elif prior is None and alt is not None and margin < cfg.rot_margin:
         rot.fixed = False
         rot.reason = ("two rotations explain the scans about equally well (%.1f° with %.1f consistent"

@@ -126,7 +126,15 @@ def as_arrays(scan):
 
 
 def levels_for(cfg):
-    return np.linspace(0.0, 1.0, cfg.levels)
+    """The α-levels 0 … 1 (``cfg.levels`` of them), made once per count (read only)."""
+    got = _LEVELS.get(cfg.levels)
+    if got is None:
+        got = _LEVELS[cfg.levels] = np.linspace(0.0, 1.0, cfg.levels)
+        got.flags.writeable = False
+    return got
+
+
+_LEVELS = {}
 
 
 def fuzzy_pairs(numbers, cfg=DEFAULT):
@@ -153,9 +161,13 @@ def estimate_rotation(target, current, cfg=DEFAULT, prior=None):
     profiles when ``target`` and ``current`` are ``Scan``s that carry them; ``prior`` (φ₀, σ₀) is
     the turn when it is known from elsewhere (``(0, 0)``: a robot that keeps its heading)."""
     return rotation_mod.estimate(as_arrays(target), as_arrays(current), cfg,
-                                 target_scan=target if hasattr(target, "intensity") else None,
-                                 current_scan=current if hasattr(current, "intensity") else None,
+                                 target_scan=_with_profiles(target), current_scan=_with_profiles(current),
                                  prior=prior)
+
+
+def _with_profiles(scan):
+    """The ``Scan`` itself when it is one (its profiles serve the estimate's pose check), else None."""
+    return scan if hasattr(scan, "intensity") else None
 
 
 @dataclass
@@ -200,9 +212,12 @@ def pair_inputs(target, current, mode="fuzzy", cfg=DEFAULT, pairs=None, rotation
     when the scans cannot give one (no rotation fixed, no match)."""
     if mode not in MODES:
         raise BadInput("unknown mode %r (choose from %s)" % (mode, ", ".join(MODES)))
-    rot = rotation if rotation is not None else estimate_rotation(target, current, cfg)
     tgt = as_arrays(target)
     cur = as_arrays(current)
+    if rotation is None:  # the scans' features made into arrays once, for the estimate and here
+        rotation = rotation_mod.estimate(tgt, cur, cfg, target_scan=_with_profiles(target),
+                                         current_scan=_with_profiles(current))
+    rot = rotation
     if not rot.fixed:
         sol = _unanswerable(mode, "cannot fix the rotation between the scans: %s" % rot.reason,
                             cur, tgt)

@@ -1,0 +1,102 @@
+"""How the rotation's choice constants were chosen (docs/CALIBRATION.md, "The rotation's choice").
+
+On development scenes — apart from the evaluation's changed-world sets (``evaluation.changed.SETS``,
+rooms 40260 onwards) and the bench's (20260, 30260) — every hypothesis of ``rotation.estimate`` is
+fitted once and its support, pose check and edge check kept; then the choice is replayed for each
+combination of ``rot_pose_weight``, ``rot_edge_weight``, ``rot_margin`` and ``rot_min_evidence``,
+counting the pairs whose φ would be fixed more than 3° from the truth ("wrong") and the pairs left
+without a rotation ("refused"). The constants in ``method/config.py`` are a combination with no
+wrong φ and the fewest refused.
+
+    .venv/bin/python tools/rotation_choice.py            # ~3 minutes on this 2-core machine
+"""
+
+import argparse
+import itertools
+import json
+import os
+import sys
+from concurrent.futures import ProcessPoolExecutor
+
+import numpy as np
+
+from omnihoming.evaluation import changed, scenes
+from omnihoming.method import rotation as R
+from omnihoming.method.config import DEFAULT
+from omnihoming.method.geometry import wrap180
+from omnihoming.method.solve import as_arrays
+
+#: (kind of change, kind of room, pairs, first room): the development sets.
+DEV_SETS = (("people", "evaluation", 30, 80000), ("furniture", "evaluation", 30, 81000),
+            ("light", "evaluation", 30, 82000), ("all", "evaluation", 40, 83000),
+            ("all", "sparse", 50, 84000), ("unchanged", "sparse", 30, 85000))
+#: ... and the calibration rooms with the robot turned (headings of their own seed).
+TURNED = (150, scenes.CALIBRATION_SEED, 4242)
+
+GRID = {"rot_pose_weight": (0.0, 5.0, 10.0, 15.0), "rot_edge_weight": (0.0, 5.0, 10.0, 15.0),
+        "rot_margin": (1.0, 1.5, 2.0, 2.5, 3.0), "rot_min_evidence": (0.0, 6.0, 7.0, 8.0, 9.0)}
+
+
+def fitted(sp, cfg=DEFAULT):
+    """(true φ, [(φ, support, pose check, edge check)]) of every fit of one pair."""
+    return sp.truth_rotation_deg, R.candidates(as_arrays(sp.target), as_arrays(sp.current), cfg,
+                                               sp.target, sp.current)
+
+
+def replay(rows, pose_w, edge_w, margin, floor, cfg=DEFAULT):
+    """(wrong, refused) of the choice with these constants over ``fitted`` rows."""
+    wrong = refused = 0
+    for truth, fits in rows:
+        if not fits:
+            refused += 1
+            continue
+        ev = [s + pose_w * p + edge_w * e for _phi, s, p, e in fits]
+        k = int(np.argmax(ev))
+        alt = max((ev[j] for j, f in enumerate(fits)
+                   if abs(wrap180(f[0] - fits[k][0])) > cfg.rot_distinct_deg), default=0.0)
+        if fits[k][1] < cfg.rot_min_pairs or ev[k] < floor or ev[k] - alt < margin:
+            refused += 1
+        elif abs(wrap180(fits[k][0] - truth)) > 3.0:
+            wrong += 1
+    return wrong, refused
+
+
+def _set_rows(job):
+    kind, rooms, n, seed = job
+    return [fitted(sp) for sp in changed.changed_scene_pairs(kind, n, seed, rooms)]
+
+
+def _turned_rows(_):
+    n, seed, heading_seed = TURNED
+    return [fitted(sp) for sp in scenes.turned_pairs(n, seed, heading_seed=heading_seed)]
+
+
+def main(argv=None):
+    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    p.add_argument("--rows", help="JSON file of the fitted rows: read when it exists, else written")
+    args = p.parse_args(argv)
+    if args.rows and os.path.exists(args.rows):
+        with open(args.rows) as f:
+            rows = [(t, [tuple(x) for x in fits]) for t, fits in json.load(f)]
+    else:
+        with ProcessPoolExecutor(2) as ex:
+            parts = list(ex.map(_set_rows, DEV_SETS))
+            parts.append(ex.submit(_turned_rows, None).result())
+        rows = [r for part in parts for r in part]
+        if args.rows:
+            with open(args.rows, "w") as f:
+                json.dump(rows, f)
+    print("%d development pairs" % len(rows), file=sys.stderr)
+    results = sorted((*replay(rows, *combo), combo) for combo in itertools.product(*GRID.values()))
+    # the fewest refused for each number of wrong φ (the trade-off), three combinations each
+    print("wrong refused  " + "  ".join(GRID))
+    for wrong in range(0, 8):
+        for w, refused, combo in [r for r in results if r[0] == wrong][:3]:
+            print("%5d %7d  %s" % (w, refused, "  ".join("%g" % v for v in combo)))
+    current = tuple(getattr(DEFAULT, k) for k in GRID)
+    print("the configuration's %s: wrong %d, refused %d" % (current, *replay(rows, *current)))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
