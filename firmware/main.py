@@ -7,6 +7,15 @@ constructs hardware; this module only imports it.
 ``run()`` returns when the host sends REPL (the port is then MicroPython's REPL, so ``mpremote``
 works) or when the stream closes. From the REPL, ``import main; main.run()`` serves again.
 
+Ctrl-C: the firmware is a byte stream's program from its first line. Host frames are binary, and
+any of their bytes (a sequence number, a CRC) may be 0x03, which MicroPython's USB console takes
+for Ctrl-C while the interrupt character is on: one such byte during the boot would stop the board
+at the REPL. So the first thing this file does, run as the board's program, is ``micropython.kbd_intr(-1)``, and a Ctrl-C that
+came before that line (while MicroPython compiled this file) and is still pending is taken there
+and dropped. The way to the REPL is the link's REPL command (PROTOCOL.md): the service acknowledges
+it and returns, this file ends, and MicroPython's REPL reads 0x03 as a character again (``mpremote``
+works). A boot that raises (a bad board.json) also ends at the REPL, with its traceback.
+
 Memory: ``run()`` first reserves the scan's large buffers (``reserve``: the 3600-sample intensity
 profile and the 1° range profile, 7.9 KB, then the edge detector's work arrays, 4 KB) while the
 heap is still empty, before importing the link and the board's drivers, whose many small objects
@@ -14,7 +23,23 @@ would otherwise leave no contiguous block that size; the scanner and its detecto
 instead of allocating their own.
 """
 
-import sys
+try:  # first of all, when this file is the board's program: a 0x03 is a byte, not Ctrl-C
+    try:
+        import micropython
+    except ImportError:  # CPython: the host reads BOARD_BY_PLATFORM from this module
+        micropython = None
+    if __name__ == "__main__" and micropython is not None:
+        micropython.kbd_intr(-1)
+    for _ in (0, 1):  # a pending-exception check: a Ctrl-C that came before the line above is
+        pass          # raised here (MicroPython checks at jumps), and dropped below
+except KeyboardInterrupt:
+    if __name__ != "__main__":
+        raise  # imported from the REPL: Ctrl-C is the user's
+    import micropython
+
+    micropython.kbd_intr(-1)
+
+import sys  # noqa: E402
 
 # the scan's large buffers, reserved once per boot (reserve())
 _RESERVED = None

@@ -10,7 +10,8 @@ from omnihoming.errors import DeviceError
 from omnihoming.fw import FIRMWARE_DIR
 from omnihoming.link import schema
 from omnihoming.link.session import Device
-from omnihoming.rig.flash import flash
+from omnihoming.link.codec import encode_frame
+from omnihoming.rig.flash import BootStopped, clean_frame, flash
 from omnihoming.rig.image import build_image
 from omnihoming.rig.virtual import VirtualBoard
 
@@ -99,3 +100,35 @@ def test_a_board_running_another_schema_build_is_reflashed_without_a_power_cycle
             assert dev.info["board"] == "virtual"
     finally:
         board.stop()
+
+
+def test_the_first_frames_after_a_reset_hold_no_ctrl_c_byte():
+    # a frame's CRC and sequence bytes are as good as random: over 300 sequence numbers some
+    # INFO_REQ frames hold a 0x03 (each byte is 0x03 with p = 1/256, ~10 bytes a frame), which a
+    # board that still takes Ctrl-C during its boot would stop at; the one flashing sends has none
+    frames = [encode_frame("INFO_REQ", s) for s in range(1, 301)]
+    assert any(0x03 in f for f in frames)
+    seq, frame = clean_frame(lambda s: encode_frame("INFO_REQ", s))
+    assert 0x03 not in b"\x00" + frame and frame == encode_frame("INFO_REQ", seq)
+    # the first seq with a 0x03, asked as the start: the next clean one is taken
+    bad = next(s for s in range(1, 301) if 0x03 in frames[s - 1])
+    seq2, frame2 = clean_frame(lambda s: encode_frame("INFO_REQ", s), first=bad)
+    assert seq2 > bad and 0x03 not in frame2
+
+
+def test_a_board_whose_boot_stops_is_said_to_be_at_the_repl_not_behind_a_damaged_line(board, tmp_path):
+    # the flashed main.py raises before serving: the board restarts into MicroPython's REPL. The
+    # files were verified over a clean line, so flashing says the boot stopped, and does not copy
+    # everything again through the checked path (which is for a line that damaged frames)
+    tree = _firmware_copy(tmp_path, patch=3)
+    main = tree / "main.py"
+    text = main.read_text()
+    assert 'if __name__ == "__main__":\n    run()' in text
+    main.write_text(text.replace('if __name__ == "__main__":\n    run()',
+                                 'if __name__ == "__main__":\n    raise OSError("stops here")'))
+    said = []
+    with pytest.raises(BootStopped) as caught:
+        flash(board.device, firmware_dir=tree, say=said.append)
+    msg = str(caught.value)
+    assert "REPL" in msg and "boot stopped" in msg and "damaged nothing" in msg
+    assert not any("raw REPL" in s for s in said), said

@@ -57,3 +57,15 @@ def test_a_command_that_arrived_damaged_changes_nothing(line):
     out = line.ask("_w(0,'%s',%d)" % (b"evik".hex(), crc), lambda o: True)
     assert out.strip() == "bad"
     assert line.sha256("u.bin") == hashlib.sha256(b"good bytes").hexdigest()
+
+
+def test_a_command_slower_than_the_quiet_wait_is_not_stopped_by_its_own_retry(line):
+    # the raw REPL says OK at once and answers when the command is done; a command that runs
+    # longer than the 0.12 s of quiet an exchange waits for (a slow board compiling the helpers)
+    # was stopped by the next try's Ctrl-C, every time alike: on a clean line, every exchange
+    # "damaged". Once OK has come the exchange waits for the end
+    before = (line.exchanges, line.unanswered, line.garbled)
+    out = line.ask("import time;time.sleep_ms(500);print(6*7)", lambda o: o.strip() == "42",
+                   tries=3)
+    assert out is not None and out.strip() == "42"
+    assert (line.exchanges, line.unanswered, line.garbled) == (before[0] + 1,) + before[1:]

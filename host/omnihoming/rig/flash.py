@@ -11,6 +11,13 @@ The same path serves a real RP2040 board and the virtual board (whose filesystem
    ``Up to date`` — so flashing twice is harmless and the second time copies nothing;
 4. verify every file with ``mpremote fs sha256sum`` against the image;
 5. reset the board so that it runs the flashed files, and wait for it to answer INFO.
+
+After the reset the host speaks first only in frames that hold no 0x03 byte (their sequence
+numbers chosen for it): a board whose firmware still took Ctrl-C during its boot (one flashed
+before the firmware turned it off from main.py's first line) would stop at the REPL on one. A board
+that restarts into the REPL instead of its firmware is said to have stopped at boot — its files are
+verified and the line clean, so nothing is copied again through the checked path, which is for a
+line that damaged frames.
 """
 
 import hashlib
@@ -28,7 +35,7 @@ from omnihoming.fw import BOARD_BY_PLATFORM, FIRMWARE_DIR
 from omnihoming.link import cobs
 from omnihoming.link.codec import encode_frame, frame_fault, raw_frame
 from omnihoming.link.schema import BOARD_KINDS, TYPE_CODES
-from omnihoming.link.session import AtRepl, CannotOpen, Device
+from omnihoming.link.session import AtRepl, CannotOpen, Device, at_repl
 from omnihoming.rig.image import MARCH, build_image
 from omnihoming.rig.rawline import copy_image
 
@@ -38,6 +45,21 @@ from omnihoming.rig.rawline import copy_image
 RESET_CODE = {"virtual": "import sys; sys.exit()", "rp2040": "import machine; machine.reset()"}
 
 _MPREMOTE_TIMEOUT_S = 120
+
+
+class BootStopped(DeviceError):
+    """The board restarted into MicroPython's REPL, not into its firmware: the boot stopped."""
+
+
+def clean_frame(build, first=1):
+    """``build(seq)`` → the on-wire frame, for the first seq from ``first`` whose bytes (with the
+    leading delimiter) hold no 0x03: the byte a booting board may take for Ctrl-C."""
+    seq = first
+    while True:
+        frame = build(seq)
+        if 0x03 not in frame:
+            return seq, frame
+        seq += 1
 
 
 @dataclass
@@ -145,8 +167,9 @@ def _kind_at_repl(port):
     return _PLATFORM_KIND[platform]
 
 
-def _frames_from(port, frame, wait_s):
-    """Send ``frame``; the CRC-valid decoded frames the board sends back within ``wait_s``."""
+def _frames_from(port, frame, wait_s, heard=None):
+    """Send ``frame``; the CRC-valid decoded frames the board sends back within ``wait_s``
+    (``heard``: a bytearray that gets every byte that came back)."""
     out = []
     try:
         with serial.Serial(port, baudrate=115200, timeout=0.05, exclusive=True) as ser:
@@ -155,7 +178,10 @@ def _frames_from(port, frame, wait_s):
             data = b""
             deadline = time.monotonic() + wait_s
             while time.monotonic() < deadline:
-                data += ser.read(4096)
+                got = ser.read(4096)
+                if heard is not None:
+                    heard += got
+                data += got
                 *chunks, data = data.split(b"\x00")
                 for chunk in chunks:
                     try:
@@ -180,15 +206,19 @@ def _hand_back_other_build(port, wait_s=1.5):
     fingerprint are read off the header of whatever it answers (its NAK of our INFO_REQ), then
     INFO_REQ and REPL are sent with those, and the board kind is INFO's sixth byte.
     """
-    frames = _frames_from(port, encode_frame("INFO_REQ", 0), wait_s)
+    frames = _frames_from(port, clean_frame(lambda s: encode_frame("INFO_REQ", s))[1], wait_s)
     if not frames:
         return None
     version, fingerprint = frames[0][0], frames[0][1]
     kind = None
-    for raw in _frames_from(port, raw_frame(TYPE_CODES["INFO_REQ"], 1, version=version, fingerprint=fingerprint), wait_s):
+    info_req = clean_frame(lambda s: raw_frame(TYPE_CODES["INFO_REQ"], s, version=version,
+                                               fingerprint=fingerprint))[1]
+    for raw in _frames_from(port, info_req, wait_s):
         if raw[2] == TYPE_CODES["INFO"] and len(raw) >= 5 + 6 + 4:  # board_kind: payload byte 5
             kind = BOARD_KINDS.get(raw[5 + 5])
-    acked = _frames_from(port, raw_frame(TYPE_CODES["REPL"], 2, version=version, fingerprint=fingerprint), wait_s)
+    repl = clean_frame(lambda s: raw_frame(TYPE_CODES["REPL"], s, version=version,
+                                           fingerprint=fingerprint))[1]
+    acked = _frames_from(port, repl, wait_s)
     if not any(raw[2] == TYPE_CODES["ACK"] for raw in acked):
         raise DeviceError("the board on %s runs another link build (version %d, fingerprint 0x%02x) "
                           "and did not take the REPL command" % (port, version, fingerprint))
@@ -223,6 +253,8 @@ def flash(port, board=None, say=lambda msg: None, wait_info_s=15.0, firmware_dir
             mpremote(port, ["exec", "--no-follow", RESET_CODE[kind]])
             say("reset; waiting for the board to answer INFO")
             report.info = _wait_info(port, wait_info_s)
+        except BootStopped:
+            raise  # the files are verified, the line clean: copying again would change nothing
         except DeviceError as exc:  # the reset or INFO lost on a damaged line: check and reset
             say("%s; checking the files and resetting through the raw REPL" % exc)
             return _flash_checked(port, kind, staging, files, report, say, wait_info_s)
@@ -306,9 +338,23 @@ def _flash_checked(port, kind, staging, files, report, say, wait_info_s):
 
 
 def _wait_info(port, timeout_s):
+    """INFO from a board that was just reset: first a frame with no 0x03 until the firmware's
+    link answers anything (a NAK will do), then the session's own INFO. Raises BootStopped when the
+    board answers as MicroPython's REPL instead."""
     deadline = time.monotonic() + timeout_s
     last = None
+    probe = clean_frame(lambda s: encode_frame("INFO_REQ", s))[1]
+    heard = bytearray()
     while time.monotonic() < deadline:
+        if not _frames_from(port, probe, 1.0, heard):
+            if at_repl(bytes(heard[-512:])):
+                raise BootStopped(
+                    "%s: the board restarted into MicroPython's REPL instead of its firmware: the "
+                    "boot stopped (the files are verified; the line damaged nothing). See why with "
+                    "mpremote connect %s exec \"import main; main.boot()\"" % (port, port))
+            last = "no frame came back"
+            time.sleep(0.1)  # (the port may be gone while the board restarts)
+            continue
         try:
             with Device(port, silence_s=2.0, progress=False) as dev:
                 return dict(dev.info)

@@ -74,6 +74,9 @@ _SETUP = (
 )
 _UNSAFE = frozenset(b"BD\"$")  # one bit from 0x02 (leave raw mode) or 0x04 (execute, soft reset)
 _MIN_CHUNK, _MAX_CHUNK = 8, 256
+# once the raw REPL said OK, a command may take this long in silence (a slow board compiling and
+# running the helpers; the next exchange's Ctrl-C would stop it)
+_RUNNING_S = 3.0
 # Into the raw REPL from wherever the noise left the board: Ctrl-C twice clears the friendly
 # REPL's line (so the carriage return runs nothing typed there), then Ctrl-A.
 _ENTER = b"\x03\x03\r\x01"
@@ -97,7 +100,9 @@ class RawLine:
         self.hand_back = hand_back
         self.say = say
         self.exchanges = 0
-        self.failed = 0
+        self.failed = 0  # exchanges without the answer wanted: unanswered + garbled
+        self.unanswered = 0  # nothing whole came back (no OK ... 0x04 0x04): a late or busy board
+        self.garbled = 0  # an answer came back whole but not as expected: what a damaged line does
         self._streak = 0  # damaged exchanges in a row
         self._ser = None
 
@@ -116,28 +121,45 @@ class RawLine:
             except Exception:  # a vanished port: nothing left to do
                 pass
 
+    def tally(self):
+        """What the exchanges met, in words: how many went unanswered and how many came back
+        garbled. Only garbled answers are the line's damage; unanswered ones are a board that did
+        not answer in time (busy, reset, or not at the raw REPL)."""
+        return "%d exchanges, %d unanswered, %d garbled" % (self.exchanges, self.unanswered,
+                                                             self.garbled)
+
     def _left(self, what):
         if time.monotonic() > self.deadline:
-            raise DeviceError("%s: flashing through the damaged line did not finish in time: %s "
-                              "(%d of %d exchanges damaged); the board keeps its old files, each "
-                              "whole — flash again on a better line" % (
-                                  self.port, what, self.failed, self.exchanges))
+            if self.garbled:
+                advice = "the line damaged %d answers: flash again on a better line" % self.garbled
+            else:
+                advice = ("no answer came back damaged: the line is clean, the board did not "
+                          "answer (is it running its firmware rather than the REPL?)")
+            raise DeviceError("%s: flashing through the raw REPL did not finish in time: %s (%s); "
+                              "the board keeps its old files, each whole — %s"
+                              % (self.port, what, self.tally(), advice))
 
-    def _io(self, data, until, wait_s):
-        """Write ``data``; what comes back until ``until`` is seen (or ``wait_s`` of quiet)."""
+    def _io(self, data, until, wait_s, running_s=None):
+        """Write ``data``; what comes back until ``until`` is seen (or ``wait_s`` of quiet; once
+        the raw REPL's ``OK`` has come, ``running_s``: the command runs, and the next exchange's
+        Ctrl-C would stop it — on a slow board every retry of a command longer than ``wait_s``
+        would be stopped alike)."""
         try:
             self._ser.reset_input_buffer()
             self._ser.write(data)
             self._ser.flush()
             out = bytearray()
             last = time.monotonic()
-            while time.monotonic() - last < wait_s:
+            quiet = wait_s
+            while time.monotonic() - last < quiet:
                 chunk = self._ser.read(self._ser.in_waiting or 1)
                 if chunk:
                     out += chunk
                     last = time.monotonic()
                     if until in out:
                         break
+                    if running_s is not None and b"OK" in out:
+                        quiet = running_s
             return bytes(out)
         except (serial.SerialException, OSError) as exc:
             raise DeviceError("%s: the board is gone (%s)" % (self.port, exc)) from None
@@ -228,7 +250,7 @@ class RawLine:
     def _once(self, data, want):
         """One exchange: the command's output if it satisfies ``want``, else None."""
         self.exchanges += 1
-        back = self._io(b"\x03" + data + b"\x04", b"\x04>", 0.12)
+        back = self._io(b"\x03" + data + b"\x04", b"\x04>", 0.12, running_s=_RUNNING_S)
         at = back.find(b"OK")
         end = back.find(b"\x04", at + 2) if at >= 0 else -1
         if end >= 0 and back[end + 1:end + 2] == b"\x04":  # no traceback on stderr
@@ -239,6 +261,11 @@ class RawLine:
             if out is not None and want(out):
                 self._streak = 0
                 return out
+            self.garbled += 1
+        elif end >= 0:
+            self.garbled += 1  # a traceback: the command arrived as something else
+        else:
+            self.unanswered += 1
         self.failed += 1
         self._streak += 1
         if self._streak % 5 == 0:  # the noise may have left the raw REPL: back into it
@@ -315,7 +342,7 @@ class RawLine:
             # still answering (a good answer, or text of any kind): not reset
             if not any(self._io(b"\x03" + probe + b"\x04", b"\x04>", 0.15) for _ in range(3)):
                 return
-        raise DeviceError("%s: the board did not take the reset through the damaged line"
+        raise DeviceError("%s: the board did not take the reset through the raw REPL"
                           % self.port)
 
 
@@ -327,7 +354,7 @@ def copy_image(port, staging, files, say, deadline_s=300.0, hand_back=None):
     line = RawLine(port, deadline_s, hand_back=hand_back, say=say).open()
     try:
         line.enter()
-        say("raw REPL reached through the damaged line; every exchange is checked")
+        say("raw REPL reached; every exchange is checked")
         images = {str(p): (Path(staging) / p).read_bytes() for p in files}
         digests = {name: hashlib.sha256(data).hexdigest() for name, data in images.items()}
         dirs = sorted({str(p.parent) for p in files if str(p.parent) != "."},
@@ -347,8 +374,7 @@ def copy_image(port, staging, files, say, deadline_s=300.0, hand_back=None):
             if not line.same(name, digests[name]):
                 raise DeviceError("verification failed for %s: the board's copy differs from the "
                                   "image" % name)
-        say("checked: %d exchanges, %d of them damaged and asked again"
-            % (line.exchanges, line.failed))
+        say("checked: %s (each asked again)" % line.tally())
         return line, updated, up_to_date
     except BaseException:
         line.close()
