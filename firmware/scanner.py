@@ -497,9 +497,10 @@ class Scanner:
                          st[_HEAP_PEAK] & _U30, (st[_SCAN_US] // 1000) & _U30,
                          st[_TOF_LIMIT_MS] & _U30, st[_LOST_STEPS], st[_PINGS_NO_ECHO], st[_PINGS])
 
-    def send_info(self, board_kind, status=0):
+    def send_info(self, board_kind, status=0, board_id=0):
         """INFO: the firmware, the board's geometry and this scanner's state (``status``: bits
-        the service adds, e.g. scanning while it finishes the board's work before a scan)."""
+        the service adds, e.g. scanning while it finishes the board's work before a scan), and
+        the board's identity."""
         st = self.st
         cfg = self.cfg
         if st[_SCANNING]:
@@ -510,7 +511,7 @@ class Scanner:
         self.tx.info(cfg.FW_MAJOR, cfg.FW_MINOR, cfg.FW_PATCH, board_kind,
                      self.hw.turntable.motor_steps_per_rev, spr, 36000 // spr,
                      st[_RANGE_STEP_CDEG] or cfg.SONAR_STEP_DDEG * 10, st[_MAX_MM],
-                     st[_MAX_FEATURES], status, self.scan_id if self.has_scan else 0)
+                     st[_MAX_FEATURES], status, self.scan_id if self.has_scan else 0, board_id)
 
     def send_raw(self, kind, first, count):
         """RAW frames for samples [first, first+count) of the last scan's profile ``kind``."""

@@ -65,6 +65,25 @@ _WORKING = const(10)  # the board's own work (hw.work) may have more to do
 _ST_LEN = const(11)
 
 
+def board_id(hw):
+    """The board's identity in INFO, < 2**30 (a small int on a 32-bit board): ``hw.BOARD_ID``
+    where the wiring sets one (the virtual board: drawn by its launcher), else folded from the
+    chip's unique id (``machine.unique_id()``: the RP2040's flash serial number), else 0."""
+    given = getattr(hw, "BOARD_ID", None)
+    if given is not None:
+        return given & 0x3FFFFFFF
+    try:
+        import machine
+
+        uid = machine.unique_id()
+    except (ImportError, AttributeError, OSError):
+        return 0
+    h = 0
+    for b in uid:
+        h = (h * 31 + b) & 0x3FFFFFFF
+    return h
+
+
 class Service:
     """One link session over ``stream_in`` / ``stream_out`` with the board ``hw``."""
 
@@ -96,6 +115,7 @@ class Service:
         # the board's own work between commands (the virtual board's render after a pose change)
         self._work = getattr(hw, "work", None)  # (the boot's render is done: nothing pending)
         self.board_kind = getattr(hw, "BOARD_KIND", 0)
+        self.board_id = board_id(hw)
         st[_IS_VIRTUAL] = self.board_kind == 0 and getattr(hw, "pose", None) is not None
 
     # -- input -----------------------------------------------------------------------------------
@@ -141,7 +161,7 @@ class Service:
             self.tx.ack(t, rx.seq, 0)
             return True
         if t == wire.T_INFO_REQ and rx.length == 0:
-            self.scanner.send_info(self.board_kind, wire.STATUS_SCANNING)
+            self.scanner.send_info(self.board_kind, wire.STATUS_SCANNING, self.board_id)
             return False
         self.tx.nak(t, rx.seq, wire.NAK_BUSY)
         return False
@@ -179,7 +199,7 @@ class Service:
         repeated_type = st[_LAST_TYPE]
         st[_LAST_TYPE] = t
         if t == wire.T_INFO_REQ:
-            self.scanner.send_info(self.board_kind, 0)
+            self.scanner.send_info(self.board_kind, 0, self.board_id)
         elif t == wire.T_SCAN:
             if repeated and sc.has_scan and sc.scan_id == st[_LAST_SCAN_ID]:
                 tx.ack(t, seq, st[_LAST_SCAN_ID])  # its data is the host's to RESEND

@@ -140,7 +140,7 @@ POSE_BLOCKED = const(1)  # POSE.flags bit 0: the set was refused or the move sto
 # the host's construct schema (host/omnihoming/link/schema.py) is the one definition of the wire
 # format; tests/test_firmware_wire.py checks every literal here against it, field by field, and
 # FINGERPRINT against the fingerprint it derives. A board holds no table and builds no schema text.
-FINGERPRINT = const(0x6E)
+FINGERPRINT = const(0x42)
 _HEADER_FMT = const("<BBBH")  # version fingerprint type seq
 _FEATURE_FMT = const("<HHhhhHhHH")  # PROTOCOL.md's feature record, FEATURE_SIZE bytes
 _F_SCAN = const("<BHHBHB")
@@ -151,8 +151,8 @@ _F_RAW_REQ = const("<HBHH")
 _N_RAW_REQ = const(7)
 _F_POSE_REQ = const("<BiiH")
 _N_POSE_REQ = const(11)
-_F_INFO = const("<BBBBBBIHHHHHHBH")
-_N_INFO = const(25)
+_F_INFO = const("<BBBBBBIHHHHHHBHI")
+_N_INFO = const(29)
 _F_ACK = const("<BHH")
 _N_ACK = const(5)
 _F_NAK = const("<BHB")
@@ -385,12 +385,12 @@ class Sender:
 
     def info(self, fw_major, fw_minor, fw_patch, board_kind, motor_steps_per_rev, samples_per_rev,
              intensity_step_cdeg, range_step_cdeg, sonar_max_mm, max_features, status,
-             last_scan_id):
+             last_scan_id, board_id):
         """INFO; proto_version, fingerprint and max_frame are this codec's own."""
         struct.pack_into(_F_INFO, self._raw, HEADER_SIZE, PROTO_VERSION, FINGERPRINT,
                          fw_major, fw_minor, fw_patch, board_kind, motor_steps_per_rev,
                          samples_per_rev, intensity_step_cdeg, range_step_cdeg, sonar_max_mm,
-                         max_features, MAX_FRAME, status, last_scan_id)
+                         max_features, MAX_FRAME, status, last_scan_id, board_id)
         return self._send(_T_INFO, _N_INFO)
 
     def ack(self, acked_type, acked_seq, value=0):

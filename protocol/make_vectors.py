@@ -142,9 +142,9 @@ def board_vectors():
         "fw_patch": 0, "board_kind": 0, "motor_steps_per_rev": 3600 * 16,
         "samples_per_rev": 3600, "intensity_step_cdeg": 10, "range_step_cdeg": 100,
         "sonar_max_mm": 10000, "max_features": 1000, "max_frame": 256, "status": 2,
-        "last_scan_id": 7},
+        "last_scan_id": 7, "board_id": 0x2A5F01C3},
         "Virtual board: 57600 microsteps/rev, 0.1 deg intensity / 1 deg range steps, 10 m sonar, "
-        "status bit1 = has a last scan (7)."))
+        "status bit1 = has a last scan (7), board id 0x2a5f01c3."))
     v.append(good("ack_scan", "ACK", 1, {"acked_type": 0x02, "acked_seq": 2, "value": 8},
                   "ACK of SCAN seq 2: the new scan id is 8."))
     v.append(good("ack_stop", "ACK", 2, {"acked_type": 0x03, "acked_seq": 3, "value": 0},

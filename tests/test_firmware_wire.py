@@ -55,10 +55,10 @@ def _send_call(vec):
     t = p["type"]
     setup = ""
     if t == "INFO":
-        call = "tx.info(%d, %d, %d, %d, %d, %d, %d, %d, %d, %d, %d, %d)" % tuple(f[k] for k in (
+        call = "tx.info(%d, %d, %d, %d, %d, %d, %d, %d, %d, %d, %d, %d, %d)" % tuple(f[k] for k in (
             "fw_major", "fw_minor", "fw_patch", "board_kind", "motor_steps_per_rev",
             "samples_per_rev", "intensity_step_cdeg", "range_step_cdeg", "sonar_max_mm",
-            "max_features", "status", "last_scan_id"))
+            "max_features", "status", "last_scan_id", "board_id"))
     elif t == "ACK":
         call = "tx.ack(%d, %d, %d)" % (f["acked_type"], f["acked_seq"], f["value"])
     elif t == "NAK":

@@ -6,6 +6,7 @@ mpremote for flashing, SQLite for the place library.
 
 import json
 import math
+import os
 
 import pytest
 
@@ -75,9 +76,16 @@ def test_flash_info_scan_record_where_go(board, tmp_path):
 def test_vanished_board_is_exit_1_within_seconds(board, tmp_path):
     proc, dev = board
     homing("info", "--port", dev)
-    proc.kill()
-    proc.wait()
-    out = homing("info", "--port", dev, check=False, timeout=30)
+    # a pty's number is free for the next terminal once nobody holds it open, and another test's
+    # board may be given it at once (then `info` would find that board and exit 0): holding the
+    # device open keeps the number ours, so what is asked is the vanished board's own device
+    hold = os.open(dev, os.O_RDWR | os.O_NOCTTY | os.O_NONBLOCK)
+    try:
+        proc.kill()
+        proc.wait()
+        out = homing("info", "--port", dev, check=False, timeout=30)
+    finally:
+        os.close(hold)
     assert out.returncode == 1 and out.stderr.startswith("homing: ")
 
 

@@ -362,3 +362,37 @@ def test_a_scan_left_running_by_an_earlier_session_is_stopped_for_the_new_one():
         result = dev.scan(sonar_step_ddeg=3600)
         assert result["scan_id"] == 2 and result["end"]["pings"] == 1
         dev.close()
+
+
+def test_a_board_keeps_its_identity_across_starts_and_another_board_has_another(tmp_path):
+    # INFO's board_id: drawn by the launcher once per board directory (virtual_rig.json), so the
+    # same directory started again is the same board, and a second directory another board
+    ids = []
+    for d in ("one", "one", "two"):
+        with VirtualBoard(board_dir=tmp_path / d) as board:
+            dev = first_contact(board.device)
+            try:
+                ids.append(dev.info["board_id"])
+                assert dev.board_id == dev.info["board_id"]
+            finally:
+                dev.close()
+    assert ids[0] == ids[1] != ids[2]
+    assert all(0 < i < 1 << 30 for i in ids)
+
+
+def test_a_reset_board_is_the_same_board_to_the_session(tmp_path):
+    # the process behind the device restarts (a reset): the session's next INFO is the same board,
+    # so the session goes on; its board_id is the launcher's, not the process's
+    with VirtualBoard() as board:
+        dev = first_contact(board.device)
+        try:
+            before = dev.info["board_id"]
+            board._proc.terminate()  # the launcher starts it again, like a hard reset
+            deadline = time.monotonic() + 60
+            while board.restarts == 0 and time.monotonic() < deadline:
+                time.sleep(0.05)
+            assert board.restarts == 1
+            after = dev.handshake()
+        finally:
+            dev.close()
+    assert after["board_id"] == before

@@ -31,7 +31,7 @@ def run(args):
         return 0
     rows = [
         ("port", info["port"]),
-        ("board", info["board"]),
+        ("board", "%s, id %08x" % (info["board"], info["board_id"])),
         ("firmware", info["firmware"]),
         ("protocol", "version %d, fingerprint 0x%02x" % (info["proto_version"], info["fingerprint"])),
         ("turntable", "%d samples/rev (%.2f deg), %d motor steps/rev"

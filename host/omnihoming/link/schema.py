@@ -166,6 +166,7 @@ PAYLOADS = {
         "max_frame" / c.Int16ul,
         "status" / c.Int8ul,
         "last_scan_id" / c.Int16ul,
+        "board_id" / c.Int32ul,
     ),
     "ACK": c.Struct("acked_type" / c.Int8ul, "acked_seq" / c.Int16ul, "value" / c.Int16ul),
     "NAK": c.Struct("acked_type" / c.Int8ul, "acked_seq" / c.Int16ul, "code" / c.Int8ul),

@@ -26,9 +26,10 @@ Resets (the defined way back into the link service):
   process's banner is swallowed), so mpremote sees ``soft reboot`` and then the raw-REPL prompt.
   The board then stays at the REPL until one of the resets above.
 
-The physical set-up of the rig (world, robot pose, replayed scan, noise seed, real-time clock) is not
-firmware: the launcher writes it to ``virtual_rig.json`` in the board directory, which the virtual
-board's wiring module (``boards/virtual/hw.py``) reads when it constructs the simulated hardware.
+The physical set-up of the rig (world, robot pose, replayed scan, noise seed, real-time clock, and
+the board's identity in INFO, drawn once per board directory) is not firmware: the launcher writes
+it to ``virtual_rig.json`` in the board directory, which the virtual board's wiring module
+(``boards/virtual/hw.py``) reads when it constructs the simulated hardware.
 """
 
 import json
@@ -209,11 +210,23 @@ class VirtualBoard(Relay):
                 raise BadInput("--replay %s: needs both raw profiles (intensity and range)"
                                % self.replay)
 
+    def _board_id(self):
+        """The board's identity (INFO ``board_id``): the one its directory's rig file holds (a
+        board kept with ``--dir`` stays the same board across starts), else a new random one."""
+        try:
+            kept = json.loads((self.board_dir / RIG_FILE).read_text()).get("board_id")
+        except (OSError, ValueError, AttributeError):
+            kept = None
+        if isinstance(kept, int) and 0 < kept < (1 << 30):
+            return kept
+        return (int.from_bytes(os.urandom(4), "little") & 0x3FFFFFFF) or 1
+
     def _rig(self):
         rig = {
             "world": str(self.world.resolve()),
             "seed": self.seed,
             "realtime": self.realtime,
+            "board_id": self._board_id(),
         }
         if self.pose_mm is not None:
             rig["pose_mm"] = [self.pose_mm[0], self.pose_mm[1]]
