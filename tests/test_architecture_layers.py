@@ -45,7 +45,7 @@ LAYERS = {
     "bench": 4,  # homing bench sections
     "commands": 5,  # the CLI and its command modules
 }
-BASE = {"omnihoming", "omnihoming.errors", "omnihoming.units"}
+BASE = {"omnihoming", "omnihoming.errors", "omnihoming.units", "omnihoming.progress"}
 GATEWAY = "omnihoming.fw"
 CLI = {"omnihoming.cli", "omnihoming.__main__"}
 

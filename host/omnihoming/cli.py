@@ -15,7 +15,7 @@ import re
 import signal
 import sys
 
-from omnihoming import __version__
+from omnihoming import __version__, progress
 from omnihoming.errors import (EXIT_BAD_INPUT, EXIT_INTERRUPTED, HomingError, OutputError,
                                describe_os_error, error_for_os_error, exit_status_text)
 
@@ -196,6 +196,7 @@ def main(argv=None):
                 parser.print_help(sys.stderr)
                 return EXIT_BAD_INPUT
             handler = _load(args.command)
+            progress.events(getattr(args, "json", False))  # --json: progress as JSON events
             status = int(handler.run(args) or 0)
             sys.stdout.flush()  # a result that cannot be written is an error, not a success
             return status

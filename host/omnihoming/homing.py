@@ -28,6 +28,7 @@ import subprocess
 import sys
 from dataclasses import dataclass, field
 
+from omnihoming import progress
 from omnihoming.acquire import take_scan
 from omnihoming.errors import BadInput, DriveError
 from omnihoming.method.geometry import wrap180
@@ -313,7 +314,11 @@ def home_to(dev, name, target_scan, mover, tolerance_mm=20.0, max_steps=8, mode=
     target_xy = target_scan.true_position_mm()
     steps = []
     for i in range(1, max_steps + 1):
-        current = first_scan if i == 1 and first_scan is not None else take_scan(dev)[0]
+        if i == 1 and first_scan is not None:
+            current = first_scan
+        else:
+            with progress.stage("step %d" % i):  # its scan's bar: "step 2: scan 25%"
+                current = take_scan(dev)[0]
         sol = solve(target_scan, current, mode=mode, details=False,
                     rotation=first_rotation if i == 1 else None)
         pose = current.true_pose()

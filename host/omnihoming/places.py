@@ -143,7 +143,9 @@ class PlaceLibrary:
     """A place library file. Use as a context manager; every method is one transaction.
 
     ``create=False`` (the commands that only read) never writes: a missing file is refused and an
-    empty one reads as an empty library. Errors name the real cause: missing, not writable, busy
+    empty one reads as an empty library. With ``create`` a missing file is made only when the first
+    place is written (until then it reads as an empty library), so a command refused before it
+    stores anything leaves no new file behind. Errors name the real cause: missing, not writable, busy
     (another process holds it locked; waited for first), corrupt, or of a newer layout.
     """
 
@@ -151,6 +153,7 @@ class PlaceLibrary:
         self.path = Path(path) if path is not None else default_path()
         self._say = say or (lambda msg: print("homing: %s" % msg, file=sys.stderr, flush=True))
         self._db = None
+        self._pending = False  # a new library: the file is made by the first write
         self.version = SCHEMA_VERSION
         if self.path.is_dir():
             raise BadInput("place library %s is a directory, not a file" % self.path)
@@ -160,6 +163,11 @@ class PlaceLibrary:
             if not create:
                 raise BadInput("no place library at %s (record a place first)" % self.path)
             self._make_parent()
+            self._pending, self.version = True, 0
+            return
+        self._connect(create)
+
+    def _connect(self, create):
         try:
             self._db = sqlite3.connect(str(self.path), timeout=_BUSY_TRY_S, isolation_level=None)
             # Damage is found in the pages a command reads, not by reading the whole file on every
@@ -175,6 +183,13 @@ class PlaceLibrary:
         except BaseException:
             self.close()
             raise
+
+    def _made(self):
+        """The file of a new library, made now (a write is about to happen); another process may
+        have made it meanwhile (the layout check takes either)."""
+        if self._pending:
+            self._pending, self.version = False, SCHEMA_VERSION
+            self._connect(True)
 
     def _make_parent(self):
         parent = self.path.parent
@@ -419,7 +434,8 @@ class PlaceLibrary:
             self._db.execute("BEGIN IMMEDIATE")
             self._db.execute("ROLLBACK")
 
-        self._run("write it", probe)
+        if not self._pending:  # a new library's directory was checked above: nothing to lock yet
+            self._run("write it", probe)
 
     def put(self, name, scan, note="", replace=False):
         """Store ``scan`` (an omniscan/1 dict) as ``name``; refuses to overwrite unless ``replace``."""
@@ -460,6 +476,7 @@ class PlaceLibrary:
                                      % _COLUMNS, (name, created, now, text, note))
                     self._store_signature(sig)
 
+        self._made()
         self._run("write it", write)
         return len(rows)
 

@@ -305,7 +305,11 @@ def scan_to_doc(scan):
 def check_output(path, what="output file"):
     """The file to write for ``path``, checked before any work is spent on it: a symbolic link is
     written through (its target replaced, the link kept); a directory, FIFO, device or socket is
-    refused, as are a read-only file and a directory that cannot take a new file. → the real path."""
+    refused, as are an empty name, a read-only file and a directory that cannot take a new file.
+    → the real path."""
+    if not str(path):
+        raise BadInput("%s '': an empty file name; give the file to write, e.g. %s here.json"
+                       % (what, what))
     real = os.path.realpath(path)
     try:
         st = os.stat(real)

@@ -8,6 +8,7 @@ person to make. Exit 0 when arrived; 3 when the loop stopped without arriving (s
 answer, lost, not near); 5 when the drive command failed or timed out.
 """
 
+from omnihoming import progress
 from omnihoming.acquire import take_scan
 from omnihoming.commands import _common
 from omnihoming.errors import EXIT_NOT_ARRIVED
@@ -31,7 +32,8 @@ def run(args):
         target = _common.target_scan(lib, args.name)
     drive = _common.drive_mover(args)  # a bad --drive template is refused before any scan
     with _common.board(args) as b:
-        first = take_scan(b.device)[0]
+        with progress.stage("step 1"):
+            first = take_scan(b.device)[0]
         with _common.library(args, create=False) as lib:
             start = require_near(lib, first, args.name)
         if start["near"] is None:

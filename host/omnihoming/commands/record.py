@@ -7,6 +7,7 @@
 
 from pathlib import Path
 
+from omnihoming import progress
 from omnihoming.acquire import take_scan
 from omnihoming.commands import _common
 from omnihoming.errors import BadInput, HomingError
@@ -33,7 +34,7 @@ def _from_files(args, counts):
                        "stored under its stem" % len(args.scan))
     _common.refuse_board_options(args, "stores files")
     seen = {}
-    for path in args.scan:
+    for path in progress.tracked(args.scan, "reading scan files", "file"):
         name = args.name if args.name is not None else Path(path).stem
         try:
             check_name(name)
@@ -58,11 +59,11 @@ def _record_files(args):
     out = {"places": [{"place": n, "features": k} for n, k in counts], "db": str(path)}
     if args.json:
         print(json.dumps(out, sort_keys=True))
-    elif len(counts) == 1:
-        _common.say("recorded %r: %d features from %s (%s)" % (counts[0][0], counts[0][1],
-                                                                args.scan[0], path))
+    elif len(counts) == 1:  # the result: on stdout, as every command's
+        print("recorded %r: %d features from %s (%s)" % (counts[0][0], counts[0][1],
+                                                          args.scan[0], path))
     else:
-        _common.say("recorded %d places from files (%s)" % (len(counts), path))
+        print("recorded %d places from files (%s)" % (len(counts), path))
     return 0
 
 
@@ -93,5 +94,5 @@ def run(args):
     if args.json:
         print(json.dumps(out, sort_keys=True))
     else:
-        _common.say("recorded %r: %d features (%s)" % (place.name, len(scan.features), lib.path))
+        print("recorded %r: %d features (%s)" % (place.name, len(scan.features), lib.path))
     return 0

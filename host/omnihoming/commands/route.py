@@ -4,6 +4,7 @@ The route starts from wherever the robot is: a first scan locates it (``locate``
 refused (exit 3, naming the place the robot is near) unless A is near.
 """
 
+from omnihoming import progress
 from omnihoming.acquire import take_scan
 from omnihoming.commands import _common
 from omnihoming.errors import EXIT_NOT_ARRIVED
@@ -29,7 +30,8 @@ def run(args):
     legs = []
     with _common.board(args) as b:
         dev = b.device
-        first = take_scan(dev)[0]
+        with progress.stage("leg 1/%d: step 1" % len(targets)):
+            first = take_scan(dev)[0]
         with _common.library(args, create=False) as lib:
             start = require_near(lib, first, args.names[0])
         _common.say("starting near %r" % start["near"] if start["near"] else
@@ -37,9 +39,10 @@ def run(args):
         mover = _common.mover_for(args, dev, drive)
         for name, target in targets:
             _common.say("leg %d/%d: to %s" % (len(legs) + 1, len(targets), name))
-            leg = home_to(dev, name, target, mover, tolerance_mm=args.tolerance,
-                          max_steps=args.max_steps, mode=args.mode, say=_common.say,
-                          first_scan=None if legs else first)
+            with progress.stage("leg %d/%d" % (len(legs) + 1, len(targets))):
+                leg = home_to(dev, name, target, mover, tolerance_mm=args.tolerance,
+                              max_steps=args.max_steps, mode=args.mode, say=_common.say,
+                              first_scan=None if legs else first)
             legs.append(leg)
             if not args.json:
                 homing_run(leg, False)

@@ -20,6 +20,7 @@ import zlib
 
 import serial
 
+from omnihoming import progress
 from omnihoming.errors import DeviceError
 from omnihoming.link.codec import FEATURE_FIELDS, FEATURE_FORMAT, encode_frame, resend_fields
 from omnihoming.link.schema import (BOARD_KINDS, ERROR_CODES, FEATURE_SIZE, FEATURES_PER_FRAME,
@@ -579,10 +580,7 @@ class Device:
         records = {}
         bar = None
         if self.progress:
-            from tqdm import tqdm
-
-            bar = tqdm(total=100, unit="%", desc="scan", file=sys.stderr, leave=False,
-                       disable=None)
+            bar = progress.task("scan", total=100, unit="%")
         # without PROGRESS the board is silent for the whole revolution (21 s at 10 m in real
         # time): allow for that instead of calling it gone
         silence = self.silence_s if params["progress_every_ddeg"] else max(self.silence_s, 120.0)
