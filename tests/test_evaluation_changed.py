@@ -43,7 +43,7 @@ def test_summarise_counts_unanswered_confident_wrong_and_within_two_sigma():
 
 
 def _room_places():
-    d, pairs = worlds.random_scene(40261, n_pairs=4)
+    d, pairs = worlds.random_scene(60261, n_pairs=4)
     return d, pairs
 
 
@@ -101,17 +101,19 @@ def test_unknown_kinds_and_sets_are_refused_naming_the_choices():
 
 def test_the_sets_hold_every_kind_and_200_pairs_in_rooms_apart_from_calibration_and_bench():
     from omnihoming.bench.core import BENCH_SEED, SHORT_SEED
+    from omnihoming.bench.locate import EMPTY_SEED, ROOM_SEED
     assert sum(s.pairs for s in changed.SETS) >= 200
     assert {s.kind for s in changed.SETS} == set(changes.KINDS)
     assert {s.rooms for s in changed.SETS} == {"evaluation", "sparse"}
     # the rooms each set renders, against the others' and the calibration's and bench's ranges
-    # (those use fewer than 1000 rooms each: 160, 240 and 80 pairs at up to 4 a room)
+    # (those use fewer than 1000 rooms each: 160, 240 and 80 pairs at up to 4 a room, 20 + 8 rooms)
     ranges = []
     for s in changed.SETS:
         rooms = [room for room, _ks in changed.room_jobs(s.pairs, s.seed, s.rooms)]
         ranges.append((rooms[0], rooms[-1] + 1))
     ranges += [(scenes.CALIBRATION_SEED, scenes.CALIBRATION_SEED + 1000),
-               (BENCH_SEED, BENCH_SEED + 1000), (SHORT_SEED, SHORT_SEED + 1000)]
+               (BENCH_SEED, BENCH_SEED + 1000), (SHORT_SEED, SHORT_SEED + 1000),
+               (ROOM_SEED, ROOM_SEED + 1000), (EMPTY_SEED, EMPTY_SEED + 1000)]
     for i, (a0, a1) in enumerate(ranges):
         for b0, b1 in ranges[i + 1:]:
             assert a1 <= b0 or b1 <= a0

@@ -10,7 +10,8 @@ place scanned in the room as it was — same heading, same noise stream —, so 
 change alone. Truth: the places (``meta.pose``), the true rotation (``truth_rotation_deg``), and
 what changed (``ScenePair.changes``). Deterministic in the seeds; the seeds (``SETS``, from
 ``CHANGED_SEED``) lie apart from the calibration's (``scenes.CALIBRATION_SEED``) and the bench's
-(``bench.core.BENCH_SEED``, ``SHORT_SEED``): no room is in two of them.
+(``bench.core.BENCH_SEED``, ``SHORT_SEED``, ``bench.locate.ROOM_SEED``, ``EMPTY_SEED``): no room is
+in two of them.
 
 Use::
 
@@ -54,9 +55,9 @@ from omnihoming.method.config import DEFAULT
 from omnihoming.method.geometry import truth_from_places
 from omnihoming.method.solve import MODES
 
-#: First room of the changed-world sets: 40260 onwards (calibration 10260, bench 20260 and 30260;
-#: every set below has fewer than 10⁴ rooms, so no two ranges meet).
-CHANGED_SEED = 40260
+#: First room of the changed-world sets: 60260 onwards (calibration 10260, the core bench 20260 and
+#: 30260, the locate bench 40260 and 90260; the sets below use under 5000 rooms, so no two meet).
+CHANGED_SEED = 60260
 
 
 @dataclass(frozen=True)

@@ -21,13 +21,19 @@ def randint(rng, lo, hi):
 
 
 def panels(rng, length_mm):
+    """[[length_mm, albedo], ...] covering ``length_mm`` with pieces of 250–1400 mm (the last one
+    what is left) of albedo 0.12–0.92. A last piece under 0.05 mm (0 at the file's 0.1 mm) is
+    left out: the segment's own albedo holds there; its albedo is drawn all the same, so the
+    stream, and every other room, is as it was."""
     out = []
     left = length_mm
     while left > 0:
         piece = uniform(rng, 250.0, 1400.0)
         if piece > left:
             piece = left
-        out.append([round(piece, 1), round(uniform(rng, 0.12, 0.92), 3)])
+        albedo = round(uniform(rng, 0.12, 0.92), 3)
+        if round(piece, 1) > 0:
+            out.append([round(piece, 1), albedo])
         left -= piece
     return out
 
