@@ -134,6 +134,7 @@ class Link:
         self._last_rx = None  # when bytes last arrived
         self._rtt = None  # smoothed round trip of answered commands (s); None until one is timed
         self._unanswered = 0  # requests in a row that got nothing back (see try_request)
+        self._late_answers = False  # an INFO / POSE answered after retries: sync before the next
         # A session starts its sequence numbers anywhere: a new host must not look like the
         # previous one retrying (PROTOCOL.md "Answers", repeated SCAN).
         self.seq = int.from_bytes(os.urandom(2), "little")
@@ -294,6 +295,11 @@ class Link:
         """
         clock = self.clock
         code = TYPE_CODES[type_name]
+        if self._late_answers and ("INFO" in answer or "POSE" in answer):
+            # the board answered every try of an earlier INFO_REQ / POSE_REQ, and those answers
+            # name no request: let them pass first, or one would be taken for this one's
+            self._late_answers = False
+            self.sync()
         # Every try is the same frame, same seq: the board knows a repeated SCAN (or POSE_REQ,
         # RESEND) for a retransmission and does not act twice (PROTOCOL.md "Retransmissions").
         seq = self.next_seq()
@@ -334,6 +340,8 @@ class Link:
                 if p.type in answer and (p.type != "ACK" or mine):
                     self._timed((self._first_rx or clock.now()) - sent)
                     self._queue[:0] = deferred
+                    if attempt and p.type in ("INFO", "POSE"):
+                        self._late_answers = True  # the other tries' answers may follow
                     return p
                 if p.type in ("FEATURES", "SCAN_END", "RAW", "PROGRESS", "ERROR") \
                         and len(deferred) < 1024:
