@@ -4,7 +4,7 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 
-.PHONY: install test wheel-check demo fuzz bench clean
+.PHONY: install test test-fast wheel-check demo fuzz bench clean
 
 install: $(STAMP)
 
@@ -19,6 +19,12 @@ $(STAMP): pyproject.toml setup.py
 test: $(STAMP)
 	$(BIN)/python -m pytest -n 2 -q
 	$(MAKE) wheel-check
+
+# The edit-run loop: the suite without the tests marked slow (@pytest.mark.slow: each takes a second
+# or more, most start a board or a `homing` process), under a minute on 2 cores. Not a substitute for
+# `make test` before landing.
+test-fast: $(STAMP)
+	$(BIN)/python -m pytest -n 2 -q -m "not slow"
 
 # A built wheel, installed with its dependencies into a fresh venv, runs `homing demo`.
 wheel-check: $(STAMP)

@@ -26,6 +26,7 @@ def parallel():
     return core.accuracy_figures(*SIZES, workers=2, n_base=N_BASE)
 
 
+@pytest.mark.slow
 def test_parallel_figures_equal_one_serial_evaluation_per_set(parallel):
     report, pairs = parallel
     n_pairs, n_turned, n_rolled, n_short, n_exact = SIZES

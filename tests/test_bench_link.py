@@ -2,7 +2,12 @@
 
 import math
 
+import pytest
+
 from omnihoming.bench import link, sections
+
+#: every test here takes seconds: left out of `make test-fast` (README "Tests")
+pytestmark = pytest.mark.slow
 
 
 def test_link_section_is_registered_and_consistent():

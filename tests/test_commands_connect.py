@@ -26,6 +26,7 @@ def _clean_env(monkeypatch):
     monkeypatch.delenv("HOMING_PORT", raising=False)
 
 
+@pytest.mark.slow
 def test_selftest_honours_homing_port(served):
     out = run_homing("selftest", "--json", env={"HOMING_PORT": served})
     assert out.returncode == 0, out.stderr
@@ -33,6 +34,7 @@ def test_selftest_honours_homing_port(served):
     assert "fresh virtual board" not in out.stderr
 
 
+@pytest.mark.slow
 def test_selftest_and_flash_take_port_virtual(tmp_path):
     out = run_homing("selftest", "--port", "virtual", "--json", env={"HOMING_PORT": ""})
     assert out.returncode == 0, out.stderr
@@ -45,6 +47,7 @@ def test_selftest_and_flash_take_port_virtual(tmp_path):
     assert "no --port" not in out.stderr and "(--port virtual)" in out.stderr
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("command", [["info"], ["scan", "-o", "x.json"], ["flash"], ["selftest"],
                                      ["pose"]])
 def test_a_path_that_is_no_serial_device_is_named_so(command, tmp_path):
@@ -59,6 +62,7 @@ def test_a_path_that_is_no_serial_device_is_named_so(command, tmp_path):
         assert "ioctl" not in out.stderr and "Errno" not in out.stderr
 
 
+@pytest.mark.slow
 def test_homing_port_that_is_no_serial_device_names_the_variable():
     out = run_homing("info", env={"HOMING_PORT": "/dev/null"})
     assert out.returncode == 2
@@ -114,6 +118,7 @@ def test_a_fresh_board_is_stopped_however_the_block_ends(monkeypatch):
     assert len(said) == 1 and b.port in said[0]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("command", [["info", "--json"], ["pose", "--json"],
                                      ["scan", "--json", "-o", "{tmp}/s.json"],
                                      ["selftest", "--json"], ["flash", "--json"]])

@@ -76,6 +76,7 @@ def test_table_output_and_stdin(tmp_path):
     assert "-- 3 valid frame(s); 2 of %d bytes skipped" % (len(frames) + 2) in out
 
 
+@pytest.mark.slow
 def test_empty_capture_is_fine(tmp_path):
     path = tmp_path / "empty.bin"
     path.write_bytes(b"")

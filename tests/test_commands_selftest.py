@@ -7,7 +7,12 @@ import json
 import subprocess
 import sys
 
+import pytest
+
 from omnihoming.link.ports import first_contact
+
+#: every test here takes seconds: left out of `make test-fast` (README "Tests")
+pytestmark = pytest.mark.slow
 
 
 def _selftest(*args):

@@ -50,6 +50,7 @@ def test_paper_experiment_solved_within_a_few_cm_and_degrees(noise_seed):
     assert 0.0 < sol.uncertainty["alpha_sigma_deg"] < 10.0
 
 
+@pytest.mark.slow
 def test_cli_table_on_default_world_files(default_pair, tmp_path):
     t, c = tmp_path / "t.json", tmp_path / "c.json"
     save_scan(t, default_pair.target)
@@ -63,6 +64,7 @@ def test_cli_table_on_default_world_files(default_pair, tmp_path):
     assert doc["truth"]["l_mm"] == pytest.approx(670.0, abs=0.5)
 
 
+@pytest.mark.slow
 def test_raw_only_files_give_the_same_answer(default_pair, tmp_path):
     # Features absent: load_scan extracts them with the firmware's edges from the raw profiles,
     # which is how the features in memory were made, so the answer is identical.
@@ -81,6 +83,7 @@ def test_raw_only_files_give_the_same_answer(default_pair, tmp_path):
     assert abs(dang(a.alpha_deg, b.alpha_deg)) < 0.01
 
 
+@pytest.mark.slow
 def test_generated_scenes_are_deterministic_and_carry_truth():
     a = scenes.generate_pairs(2, seed=777)
     b = scenes.generate_pairs(2, seed=777)
@@ -102,6 +105,7 @@ def test_baselines_point_the_right_way_on_the_default_world(default_pair):
     assert abs(l_icp - 670.0) < 200.0 and abs(dang(a_icp, 244.0)) < 20.0
 
 
+@pytest.mark.slow
 def test_short_baseline_scenes_and_robust_mode_on_them():
     # The end of a homing run: 30–300 mm. The robust mode's vectors come from the inputs'
     # centroids, so they carry no |v| ≥ 0 bias; the paper's fuzzy l̃ does (bench: short_baselines).

@@ -16,6 +16,7 @@ def few_pairs():
     return scenes.generate_pairs(3, seed=core.BENCH_SEED)
 
 
+@pytest.mark.slow
 def test_evaluate_reports_every_mode_and_both_baselines(few_pairs):
     errs = evaluate(few_pairs)
     assert set(errs) == {"fuzzy", "singleton", "measured", "robust", "alv", "icp"}
@@ -64,6 +65,7 @@ def test_range_error_correlation_recovers_a_known_correlation_and_skips_other_ec
     assert mixed["corr"] == got["corr"] and mixed["pairs"] == n
 
 
+@pytest.mark.slow
 def test_pair_range_errors_cast_the_truth_in_each_scans_own_frame():
     # The same pairs with the robot turned by 137° at the current place: the truth must be cast at
     # θ̂ + the scan's heading, or the current readings' errors would be metres, not centimetres.

@@ -10,6 +10,7 @@ import numpy as np
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from numpy.testing import assert_allclose
+import pytest
 
 from omnihoming.evaluation import oracle
 from omnihoming.method import fuzzy
@@ -79,6 +80,7 @@ def fuzzy_pair(draw):
             np.array([tri(t_t, 10.0)]), np.array([tri(t_t + d_theta, 10.0)])]
 
 
+@pytest.mark.slow
 @settings(max_examples=60, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.too_slow])
 @given(fuzzy_pair())
 def test_random_boxes_agree_with_the_sup_min_oracle(args):
@@ -109,6 +111,7 @@ def test_every_cut_end_is_attained_by_a_point_of_the_box():
         assert_allclose(wrap180(bearing_and_l(pts[key])[1] - end)[d], 0.0, atol=1e-7)
 
 
+@pytest.mark.slow
 def test_exactness_report_meets_the_goal():
     rep = oracle.exactness_report(24, np.random.default_rng(8))
     assert rep["pairs"] == 24 and rep["l_cuts"] == 24 * 4
@@ -119,6 +122,7 @@ def test_exactness_report_meets_the_goal():
     assert rep["defined_disagree"] == 0
 
 
+@pytest.mark.slow
 def test_very_wide_bearing_cuts_are_followed_past_180_degrees_from_the_core():
     # With bearing spreads of tens of degrees and ranges of ±50 %, a bearing cut that excludes l = 0
     # can still reach beyond ±180° of the core bearing (the set of v curls around the origin).

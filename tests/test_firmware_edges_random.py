@@ -1,6 +1,7 @@
 """Edge detection on arbitrary profiles: never a crash, always wire-valid records, viper == reference."""
 
 from hypothesis import given, settings, strategies as st
+import pytest
 
 from omnihoming.fw import edges
 
@@ -45,6 +46,7 @@ def test_any_blocky_profile_gives_wire_valid_records(blocks, n, ranges, threshol
     _check_records(feats, max_features)
 
 
+@pytest.mark.slow
 @settings(max_examples=40, deadline=None)
 @given(raw=st.lists(st.integers(-100, 70000), min_size=64, max_size=400),
        ranges=st.lists(st.integers(0, 12000), min_size=1, max_size=40))

@@ -28,6 +28,7 @@ def fb():
     return module
 
 
+@pytest.mark.slow
 def test_bounded_campaign_leaves_the_board_alive_and_answering(tmp_path):
     # 1500 hostile writes, seed 1, on pipes: a few seconds
     proc = subprocess.run([sys.executable, str(REPO / "tools" / "fuzz_board.py"), "--inputs",
@@ -60,6 +61,7 @@ def test_oracle_predicts_the_naks_of_protocol_md(fb):
                                                   (5, 5, 2), (3, 6, 0)]
 
 
+@pytest.mark.slow
 def test_generator_never_sends_an_intact_repl_or_pose_set(fb):
     gen = fb.Generator(3)
     stream = b"".join(gen.one() for _ in range(3000))
@@ -107,6 +109,7 @@ def test_checker_catches_wrong_missing_and_extra_answers(fb, answers, words):
     assert why is not None and words in why
 
 
+@pytest.mark.slow
 def test_hostile_writes_into_a_virtual_boards_port_leave_it_answering_info(fb):
     # the board campaign's setting in small: hostile writes into the device of `homing board` (its
     # pty relay in front of the unix port), then INFO over the same port
@@ -132,6 +135,7 @@ def test_hostile_writes_into_a_virtual_boards_port_leave_it_answering_info(fb):
     assert report["inputs"] == 300 and report["last_answer"] == "INFO"
 
 
+@pytest.mark.slow
 def test_a_scan_the_detector_cannot_run_is_refused_not_failed(fb):
     # found by the campaign (seed 1): half width 232 passed the codec (u8) and scanner.check, was
     # ACKed and then failed in the detector (ERROR INTERNAL); the board must refuse it with a NAK

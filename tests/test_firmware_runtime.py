@@ -166,6 +166,7 @@ print(locked(), sc.figures()["done"], sc.figures()["pings"], tx.frames_sent)
 """
 
 
+@pytest.mark.slow
 def test_per_step_loop_allocates_nothing(rig):
     # heap_lock makes any allocation raise MemoryError: the whole revolution (3600 steps, 360
     # pings, a PROGRESS frame every degree) must run without one.
@@ -179,6 +180,7 @@ def test_per_step_loop_allocates_nothing(rig):
 
 # --- 32-bit fidelity ---------------------------------------------------------------------------
 
+@pytest.mark.slow
 def test_scan_duration_is_the_same_across_a_ticks_wrap(rig):
     # The virtual clock's ticks wrap at 2**30 us (like MicroPython's). The same board (same seed,
     # same noise) once from t = 0 and once starting 10 s before the wrap, so that the scan crosses
@@ -199,6 +201,7 @@ def test_scan_duration_is_the_same_across_a_ticks_wrap(rig):
     assert ends[0]["set_crc"] == ends[1]["set_crc"]  # same noise: the same scan
 
 
+@pytest.mark.slow
 def test_set_crc_above_2_31_matches_zlib(session):
     # SCAN_END.set_crc is built from two 16-bit halves on the board (no big ints on a 32-bit
     # port); whatever its value (half of all CRCs are >= 2**31), it must equal zlib's CRC-32 of
@@ -230,6 +233,7 @@ def test_tof_limit_stays_a_small_int_for_the_largest_configuration():
 
 # --- the command loop ----------------------------------------------------------------------------
 
+@pytest.mark.slow
 def test_info_scan_resend_raw_pose(session):
     board = session()
     board.send(encode_frame("INFO_REQ", 0))
@@ -321,6 +325,7 @@ def test_stop_mid_scan_is_acknowledged_and_the_next_scan_works(session):
     assert board.close() == 1
 
 
+@pytest.mark.slow
 def test_a_retransmitted_scan_is_acked_again_not_scanned_twice(session):
     # The host's retry of a SCAN whose ACK was lost carries the same seq: same scan id, one scan.
     board = session()
@@ -350,6 +355,7 @@ def test_stop_during_the_index_search_ends_it_at_once(session):
     assert board.close() == 1
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("setup, code, detail", [
     # the sonar never answers: the first ping (sample 0) fails
     ("hw.sonar.dead = True", 1, 0),
@@ -498,6 +504,7 @@ hw.line = _BadLine()
 """
 
 
+@pytest.mark.slow
 def test_an_internal_error_is_reported_and_the_board_serves_on(session):
     board = session(BAD_LINE)
     board.send(scan_cmd(1))
@@ -517,6 +524,7 @@ def test_an_internal_error_is_reported_and_the_board_serves_on(session):
     assert board.close() == 1
 
 
+@pytest.mark.slow
 def test_ping_cadence_is_bounded_by_the_time_of_flight_even_if_the_driver_says_less(session):
     # A sonar driver claiming a 1 ms cycle: the sequencer still spaces pings by the flight time to
     # 10 m (58309 us, config.SOUND_MM_PER_S), so 360 pings take at least 359 x 58.309 ms.

@@ -3,6 +3,8 @@
 
 from pathlib import Path
 
+import pytest
+
 from omnihoming.fw import world
 
 from conftest import run_micropython
@@ -53,6 +55,7 @@ def test_a_move_into_a_box_stops_outside_it_and_a_blocked_start_does_not_move():
     assert w.move(3474, 4434, 2600, 2700) == (3474, 4434, True)
 
 
+@pytest.mark.slow
 def test_the_board_refuses_a_pose_in_a_box_and_bumps_under_micropython():
     # the firmware's Pose on the unix port: a refused set leaves the pose as it was; a move into
     # the north wall stops at y = 5000 - R (rounded to whole mm) facing the heading sent

@@ -119,6 +119,7 @@ def test_ticks_diff_across_the_wrap():
     assert clock.ticks_diff(b, a) == 250 and clock.ticks_diff(a, b) == -250
 
 
+@pytest.mark.slow
 def test_same_seed_same_first_scan_later_scans_fresh_noise_under_micropython():
     code = r"""
 import binascii
@@ -141,6 +142,7 @@ print(scan_crcs(1), scan_crcs(2))
     assert s1a != s2a                             # another seed, another scan
 
 
+@pytest.mark.slow
 def test_per_step_sensor_calls_allocate_nothing_under_micropython():
     code = r"""
 import micropython
@@ -248,6 +250,7 @@ def test_the_noise_stream_is_xorshift32_seeded_apart():
     sd = (sum((x - mean) ** 2 for x in g) / len(g)) ** 0.5
     assert abs(mean) < 60 and 930 < sd < 1070
 
+@pytest.mark.slow
 def test_board_rig_drops_the_ray_caster_between_renders_under_micropython():
     # make_rig (what hw.py calls) renders, then forgets world.py; a pose change loads it again
     code = r"""

@@ -25,6 +25,7 @@ def test_vectors_cover_every_packet_type():
                                                    "fingerprint"}
 
 
+@pytest.mark.slow
 def test_vector_files_are_what_make_vectors_writes():
     proc = subprocess.run([sys.executable, str(REPO / "protocol" / "make_vectors.py"), "--check"],
                           capture_output=True, text=True)

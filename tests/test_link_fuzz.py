@@ -26,6 +26,7 @@ def _frames():
     return [bytes.fromhex(v["frame_hex"]) for v in load_vectors("commands", "board", "reject")]
 
 
+@pytest.mark.slow
 def test_bounded_fuzz_run_has_no_escape():
     # 3000 libFuzzer inputs from the vector corpus, fixed seed: a few seconds.
     proc = subprocess.run([sys.executable, str(REPO / "tools" / "fuzz_run.py"), "--runs", "3000",

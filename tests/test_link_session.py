@@ -64,6 +64,7 @@ def _stored(board, scan_id, count):
         dev.close()
 
 
+@pytest.mark.slow
 def test_five_scans_through_an_outside_relay_are_identical_to_the_clean_scan(tmp_path):
     # the promised line: tools/faultline.py as an outside relay, 1 % flips and 0.5 % drops both
     # ways, `homing scan --port RELAY`, five times (five boards side by side: the sessions mostly
@@ -106,6 +107,7 @@ def test_five_scans_through_an_outside_relay_are_identical_to_the_clean_scan(tmp
             clean_features
 
 
+@pytest.mark.slow
 def test_a_later_scan_matches_the_boards_stored_scan_and_take_scan_reports_repairs(clean):
     # a board's second scan draws fresh noise: compared record for record with what the board
     # itself holds (fetched afterwards over the clean line)
@@ -176,6 +178,7 @@ def _sent_types(dev):
     return types
 
 
+@pytest.mark.slow
 def test_a_lost_scan_ack_does_not_start_a_second_scan(clean):
     # the SCAN's ACK and its first pass are lost until the host does something about it (asks,
     # or repeats the SCAN): a repeated SCAN would start scan 2 with fresh noise
@@ -203,6 +206,7 @@ def test_a_lost_scan_ack_does_not_start_a_second_scan(clean):
     assert r["records"] == clean["records"]
 
 
+@pytest.mark.slow
 def test_a_lost_scan_command_is_sent_again(clean):
     with VirtualBoard() as board:
         dev = first_contact(board.device)
@@ -223,6 +227,7 @@ def test_a_lost_scan_command_is_sent_again(clean):
     assert r["scan_id"] == 1 and r["records"] == clean["records"]
 
 
+@pytest.mark.slow
 def test_a_lost_scan_end_is_recovered(clean):
     with VirtualBoard() as board:
         dev = first_contact(board.device)
@@ -273,6 +278,7 @@ def test_the_line_sets_frame_size_and_copies():
     assert clean_dev.frame_plan() == (13, 1, 1)
 
 
+@pytest.mark.slow
 def test_a_repl_whose_ack_is_lost_is_confirmed_not_sent_twice():
     # the board leaves the link service after its ACK; the ACK is lost: a second REPL frame would
     # be typed at the REPL. The session asks with a Ctrl-C first, and the REPL's prompt answers.
@@ -291,6 +297,7 @@ def test_a_repl_whose_ack_is_lost_is_confirmed_not_sent_twice():
     assert proc.stdout.strip() == "42"  # at the REPL, nothing typed there
 
 
+@pytest.mark.slow
 def test_a_board_restart_mid_scan_is_reported_and_scanned_again(clean, capsys):
     with VirtualBoard() as board:
         dev = first_contact(board.device)
@@ -343,6 +350,7 @@ def test_a_host_that_vanishes_mid_scan_leaves_the_board_ready(clean):
     assert set_crc(r["records"]) == r["end"]["set_crc"] and len(r["records"]) == r["end"]["count"]
 
 
+@pytest.mark.slow
 def test_a_line_that_lets_nothing_through_fails_saying_the_link_is_bad():
     # 30 % of bytes flipped: a 12-byte command arrives whole with 0.7**12 ~ 1 %, a 38-byte INFO
     # with 0.7**38 ~ 1e-6: nothing gets through. Whether the board's damaged answers are seen
@@ -358,6 +366,7 @@ def test_a_line_that_lets_nothing_through_fails_saying_the_link_is_bad():
     assert err.value.status == 1  # a device / link failure (errors.EXIT_DEVICE)
 
 
+@pytest.mark.slow
 def test_a_cut_line_mid_scan_is_survived(clean):
     # the line goes dead for 0.4 s now and then (cuts), pauses (stalls) and stutters (duplicated
     # bytes): still identical

@@ -18,6 +18,9 @@ import pytest
 
 from conftest import HOMING, run_homing
 
+#: every test here takes seconds: left out of `make test-fast` (README "Tests")
+pytestmark = pytest.mark.slow
+
 
 def _interruptible():
     # A shell that starts jobs in the background (as CI may start this suite) hands them SIGINT

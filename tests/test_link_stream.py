@@ -111,6 +111,7 @@ def test_glued_garbage_before_an_intact_frame_is_recovered(k, garbage, kind):
     assert counters["recovered"] == (1 if garbage else 0)
 
 
+@pytest.mark.slow
 def test_every_single_bit_flip_of_every_vector_is_refused():
     # CRC-32 detects all 1-bit errors (any burst <= 32 bits), whatever COBS makes of them.
     for frame in FRAMES:

@@ -82,6 +82,7 @@ def test_the_vote_gives_each_basin_its_translation(feature_pair):
     assert np.hypot(*(d - d_true)) < 100.0
 
 
+@pytest.mark.slow
 def test_array_rolled_profiles_shift_rotation_by_the_roll():
     # Raw profiles rolled by k whole degrees (10k intensity samples, k range samples): the edge code
     # sees the same circular signal, so its features turn by exactly k and so does φ.
@@ -95,6 +96,7 @@ def test_array_rolled_profiles_shift_rotation_by_the_roll():
         assert abs(dang(got.alpha_deg, base.alpha_deg)) < PHI_TOL_DEG
 
 
+@pytest.mark.slow
 def test_a_scan_rendered_at_a_heading_is_solved_with_that_rotation():
     # the default world's experiment (67 cm at 244°) with the robot turned by 90° between the scans,
     # rendered by the simulator at that heading: φ within 0.2°, l and α as the aligned bounds
@@ -108,6 +110,7 @@ def test_a_scan_rendered_at_a_heading_is_solved_with_that_rotation():
     assert abs(dang(sol.home_heading_deg, 244.0 + 180.0 - 90.0)) < 2.0
 
 
+@pytest.mark.slow
 def test_the_pose_check_moves_each_range_profile_into_the_others_pose():
     # A scan against itself rolled by k whole degrees (its range samples k bins on) at the pose
     # (φ = k, C − T = 0): every echo lands in its own bin with its own range, so all agree (1, exact);
@@ -145,6 +148,7 @@ def _solve_json(target, current, *options):
     return json.loads(proc.stdout)
 
 
+@pytest.mark.slow
 def test_symmetric_corridor_seen_from_its_middle_cannot_fix_rotation(tmp_path):
     # From the middle the target scan repeats every 180°: "turned by φ, moved by d" and "turned by
     # φ + 180°, moved by −d" explain the current scan equally well, so no φ may be given.
@@ -199,6 +203,7 @@ def default_scans(tmp_path_factory):
     return d, sp
 
 
+@pytest.mark.slow
 def test_identical_scans_say_here_with_no_bearing_through_the_cli(default_scans):
     d, sp = default_scans
     doc = _solve_json(d / "t.json", d / "t.json", "--mode", "robust")
@@ -213,6 +218,7 @@ def test_identical_scans_say_here_with_no_bearing_through_the_cli(default_scans)
         assert sol.l_mm == pytest.approx(0.0, abs=1e-6)
 
 
+@pytest.mark.slow
 def test_one_pair_gives_no_answer_through_the_cli(tmp_path):
     # One landmark in common: two equations for three unknowns (φ, C − T), so no answer.
     one = [(3000, 500, 1.5, -0.8, 0.9)]
@@ -236,6 +242,7 @@ def test_one_pair_gives_no_answer_through_the_cli(tmp_path):
     assert abs(dang(doc["alpha_deg"], a_true)) < 1e-3
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("value, message", [("abc", "not a number"), ("0,-1", "too small"),
                                              ("0,1,2", "DEG or DEG,SIGMA")])
 def test_a_bad_rotation_option_is_refused_by_name(default_scans, value, message):
@@ -245,6 +252,7 @@ def test_a_bad_rotation_option_is_refused_by_name(default_scans, value, message)
     assert "Traceback" not in proc.stderr
 
 
+@pytest.mark.slow
 def test_a_pose_inside_a_box_gives_no_confident_answer_through_the_cli(default_scans):
     d, _sp = default_scans
     doc = _solve_json(d / "t.json", d / "box.json", "--mode", "robust")

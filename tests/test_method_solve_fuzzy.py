@@ -113,6 +113,7 @@ def _write_pair(tmp_path):
     return str(tmp_path / "t.json"), str(tmp_path / "c.json")
 
 
+@pytest.mark.slow
 def test_cli_json_contract(tmp_path):
     t, c = _write_pair(tmp_path)
     proc = run_homing("solve", t, c, "--json")
@@ -135,6 +136,7 @@ def test_cli_json_contract(tmp_path):
     assert all(lo <= hi for _, lo, hi in p["l_cuts"])
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("mode", ["measured", "singleton", "robust"])
 def test_cli_modes(tmp_path, mode):
     t, c = _write_pair(tmp_path)
@@ -142,6 +144,7 @@ def test_cli_modes(tmp_path, mode):
     assert doc["mode"] == mode and doc["answerable"]
 
 
+@pytest.mark.slow
 def test_cli_table_has_pairs_final_and_errors(tmp_path):
     t, c = _write_pair(tmp_path)
     proc = run_homing("solve", t, c, "--table")
@@ -153,6 +156,7 @@ def test_cli_table_has_pairs_final_and_errors(tmp_path):
     assert n_pairs >= 4
 
 
+@pytest.mark.slow
 def test_cli_bad_mode_exits_2(tmp_path):
     t, c = _write_pair(tmp_path)
     proc = run_homing("solve", t, c, "--mode", "magic")

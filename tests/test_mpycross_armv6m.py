@@ -51,6 +51,7 @@ def test_firmware_tree_is_not_empty():
     assert "boards/rp2040/hw.py" in FIRMWARE_FILES and len(FIRMWARE_FILES) >= 7
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("rel", FIRMWARE_FILES)
 def test_firmware_file_compiles_for_armv6m(compiled, rel):
     rc, err, header = compiled[rel]

@@ -4,6 +4,7 @@ chained operations are too wide because each variable appears several times."""
 
 import numpy as np
 from numpy.testing import assert_allclose
+import pytest
 
 from omnihoming.evaluation import oracle
 from omnihoming.method import fuzzy
@@ -44,6 +45,7 @@ def test_vertex_cuts_lie_inside_ours_on_random_pairs():
     assert np.any(v["l_lo"] > lo + 1e-6)  # and it is strictly narrower somewhere
 
 
+@pytest.mark.slow
 def test_skfuzzy_chain_is_wider_on_the_separated_case():
     # Chained law of cosines with independent operands = naive interval arithmetic at level 0:
     # l² ∈ [4.5² + 3.6² − 2·5.5·4.4·1, 5.5² + 4.4² − 2·4.5·3.6·cos 20°] = [−15.15, 19.17] ⇒ l ∈ [0, 4.378]

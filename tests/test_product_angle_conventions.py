@@ -61,6 +61,7 @@ def test_alpha_cuts_lie_around_a_core_in_0_360_like_alpha(scans):
                for p in sol.pairs if p.alpha_cuts)
 
 
+@pytest.mark.slow
 def test_solve_prints_no_360_and_no_empty_uncertainty(scans):
     work, _t, _c = scans
     r = run_homing("solve", work / "t.json", work / "c.json", "--mode", "robust")
@@ -74,6 +75,7 @@ def test_solve_prints_no_360_and_no_empty_uncertainty(scans):
     assert doc["truth"]["l_mm"] == 0.0 and doc["truth"]["alpha_deg"] is None
 
 
+@pytest.mark.slow
 def test_where_and_locate_print_no_360(tmp_path):
     env = {"HOMING_DB": str(tmp_path / "p.sqlite")}
     assert run_homing("record", "dock", "--pose", "2600,2700,0", env=env).returncode == 0

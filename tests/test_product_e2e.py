@@ -13,6 +13,9 @@ from omnihoming.fw import FIRMWARE_DIR
 
 from conftest import run_homing
 
+#: every test here takes seconds: left out of `make test-fast` (README "Tests")
+pytestmark = pytest.mark.slow
+
 WORLD = json.loads((FIRMWARE_DIR / "boards" / "virtual" / "worlds" / "default.json").read_text())
 TARGET = WORLD["places"]["target"]
 # The paper's experiment (§IV): the current place is 67 cm from the target at α = 244°.

@@ -141,6 +141,7 @@ def readme_walkthrough():
     return lines[2:]
 
 
+@pytest.mark.slow
 def test_the_readme_walkthrough_runs_clean_as_a_script(board, work):
     lines = readme_walkthrough()
     assert any(ln.startswith("homing solve") for ln in lines)
@@ -322,6 +323,7 @@ def damaged_library(work, files):
     return path
 
 
+@pytest.mark.slow
 def test_every_subcommand_wrong_input_ends_in_a_documented_status_naming_the_cause(
         cli, files, board, damaged_library, work):
     bad = []
@@ -347,6 +349,7 @@ def test_every_subcommand_wrong_input_ends_in_a_documented_status_naming_the_cau
 # --- the items one by one ------------------------------------------------------------------------
 
 
+@pytest.mark.slow
 def test_a_board_at_the_repl_is_named_and_plain_flash_recovers_it(cli, board):
     # --board that contradicts the board is refused while it still runs its firmware
     status, _, err = cli.run("flash", "--port", board, "--board", "rp2040")
@@ -367,6 +370,7 @@ def test_a_board_at_the_repl_is_named_and_plain_flash_recovers_it(cli, board):
     assert status == 0 and json.loads(out)["port"] == board
 
 
+@pytest.mark.slow
 def test_a_board_that_cannot_start_says_why_before_any_device_path(cli, files, work):
     for option, value, why in (("--world", files["badworld"], "zero-length segment"),
                                ("--heap", "8K", "MemoryError"),
@@ -379,6 +383,7 @@ def test_a_board_that_cannot_start_says_why_before_any_device_path(cli, files, w
     assert status == 2 and "zero-length segment" in err and "cable" not in err
 
 
+@pytest.mark.slow
 def test_homing_board_closed_by_sighup_removes_its_temporary_directory():
     proc = subprocess.Popen(HOMING + ["board"], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                             text=True)
@@ -410,6 +415,7 @@ def test_scan_output_is_checked_before_the_scan_and_written_through_links(cli, b
     assert json.loads(files["link"].resolve().read_text())["format"] == "omniscan/1"
 
 
+@pytest.mark.slow
 def test_numbers_and_scan_files_are_refused_naming_the_option_or_the_limit(cli, files, work):
     for argv, named in ((["go", "x", "--motion-noise", "1e300"], "--motion-noise"),
                         (["go", "x", "--max-steps", "0"], "--max-steps"),
@@ -435,6 +441,7 @@ def test_the_table_columns_are_apart(cli, files):
     assert re.search(r"α \(err\) +singleton:", head) and re.search(r"α \(err\) +fuzzy:", head)
 
 
+@pytest.mark.slow
 def test_pose_options_go_where_the_board_is(cli, board, files, work):
     status, out, err = cli.run("pose", "--set", "2900,2500")
     assert status == 0 and out.strip() == "2900,2500,0" and "fresh virtual board" in err
@@ -485,6 +492,7 @@ def _last_scan(cli, board):
     return json.loads(out)["last_scan_id"]
 
 
+@pytest.mark.slow
 def test_a_busy_library_is_waited_for_then_named_busy_not_corrupt(cli, board, files, work):
     lib = work / "busy.sqlite"
     _library_with_dock(lib, files)
@@ -511,6 +519,7 @@ with PlaceLibrary(sys.argv[1]) as lib:
 """
 
 
+@pytest.mark.slow
 def test_ten_processes_creating_one_library_all_succeed(work):
     # The library's own creation path, in ten processes at once (no CLI command creates a library
     # without a scan, and ten virtual boards would cost more than the race needs).
@@ -549,6 +558,7 @@ def test_a_read_only_library_is_named_before_any_scan(cli, board, files, read_on
     assert status == 0 and "dock" in out
 
 
+@pytest.mark.slow
 def test_a_write_that_fails_after_the_scan_saves_the_scan_and_says_where(cli, board, files, work):
     lib = work / "refusing.sqlite"
     _library_with_dock(lib, files)
@@ -579,6 +589,7 @@ def test_damaged_rows_are_listed_and_named_and_the_others_stay_usable(cli, board
     assert status == 2 and "place 'alist' is damaged" in err
 
 
+@pytest.mark.slow
 def test_an_empty_file_reads_as_an_empty_library_and_stays_empty(cli, work):
     empty = work / "empty.sqlite"
     empty.write_bytes(b"")

@@ -44,8 +44,7 @@ def recorded(board_dev, tmp_path_factory):
     return board_dev, db
 
 
-@pytest.mark.skipif(not hasattr(Solution, "rotation_deg"),
-                    reason="the solver gives no rotation yet: a turned robot cannot home")
+@pytest.mark.slow
 def test_go_from_random_headings_gets_home(recorded):
     dev, db = recorded
     rng = random.Random(11)
@@ -62,6 +61,7 @@ def test_go_from_random_headings_gets_home(recorded):
         assert math.dist((pose(dev)["x_mm"], pose(dev)["y_mm"]), TARGET) <= 50.0
 
 
+@pytest.mark.slow
 def test_poses_in_obstacles_or_outside_the_room_are_refused(board_dev, tmp_path):
     # the box centred at (3300, 4200) holds (3474, 4434) (tests/test_firmware_virtual_collisions.py works it
     # out); (6571, 6553) is beyond the 6 x 5 m room
@@ -78,6 +78,7 @@ def test_poses_in_obstacles_or_outside_the_room_are_refused(board_dev, tmp_path)
     assert r.returncode == 2 and r.stdout == "" and "outside the room" in r.stderr
 
 
+@pytest.mark.slow
 def test_a_move_into_a_box_bumps_and_stops_at_its_surface(tmp_path):
     # the box centred at (3600, 1300) is a 400 x 400 square turned 45 deg (corners 283 mm from its
     # centre); the straight way from the start (3500, 800) to the place (3450, 1800) crosses it
@@ -126,6 +127,7 @@ def test_a_weak_match_is_lost_never_arrived():
     assert not supports(_solution(900.0, 12, 0.9, 460.0))[0]
 
 
+@pytest.mark.slow
 def test_go_in_another_world_is_lost_or_unanswered_never_arrived(tmp_path):
     # a place recorded in the default world, searched for in a generated room that has nothing of
     # it: whatever the scans match is chance; the loop must not claim arrival
@@ -161,6 +163,7 @@ def test_bad_drive_templates_are_refused_before_the_scan(template, why):
     assert why in str(exc.value)
 
 
+@pytest.mark.slow
 def test_drive_commands_from_the_cli(recorded, tmp_path):
     dev, db = recorded
     info = lambda: json.loads(homing("info", "--port", dev, "--json").stdout)  # noqa: E731

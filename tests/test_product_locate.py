@@ -113,6 +113,7 @@ def rooms(tmp_path_factory):
     return d, db, dict(places), near_q
 
 
+@pytest.mark.slow
 def test_locate_names_the_place_near_and_says_how_to_turn(rooms, capsys):
     d, db, places, (scan, expected) = rooms
     capsys.readouterr()

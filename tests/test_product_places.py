@@ -89,6 +89,7 @@ def _read_everything(db):
     return names, scans, first, {k: v.tolist() for k, v in tables.items()}
 
 
+@pytest.mark.slow
 def test_a_damaged_page_is_named_wherever_it_is_or_changes_nothing_read(tmp_path):
     # Damage is found in the pages a command reads (no whole-file check on open): SQLite's own
     # page checks with cell_size_check, the scans' JSON, the locating rows' values. Each page in
@@ -142,6 +143,7 @@ _WRITER = textwrap.dedent("""
 """)
 
 
+@pytest.mark.slow
 def test_library_survives_a_process_killed_mid_write(tmp_path):
     db = tmp_path / "p.sqlite"
     with PlaceLibrary(db) as lib:

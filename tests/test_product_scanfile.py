@@ -130,6 +130,7 @@ def test_no_features_and_no_profiles_is_refused():
         parse_scan(doc)
 
 
+@pytest.mark.slow
 def test_cli_solve_on_malformed_file_exits_2_without_traceback(tmp_path):
     bad = tmp_path / "bad.json"
     bad.write_text(json.dumps(_mutate(("features", 0, "r_mm"), "far")))

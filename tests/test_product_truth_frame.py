@@ -60,6 +60,7 @@ def turned_scans(tmp_path_factory):
     return work, t, c
 
 
+@pytest.mark.slow
 def test_the_answer_at_heading_90_agrees_with_the_truth(turned_scans):
     _work, t, c = turned_scans
     sol = solve(t, c, mode="robust")
@@ -72,6 +73,7 @@ def test_the_answer_at_heading_90_agrees_with_the_truth(turned_scans):
     assert pos_err < 50.0 and abs(bearing_err) < 3.0
 
 
+@pytest.mark.slow
 def test_solve_json_and_table_compare_in_the_target_frame(turned_scans):
     work, _t, _c = turned_scans
     r = run_homing("solve", work / "t90.json", work / "c90.json", "--json")
@@ -88,6 +90,7 @@ def test_solve_json_and_table_compare_in_the_target_frame(turned_scans):
     assert re.search(r"^truth +67\.0 cm +154\.0°$", r.stdout, re.M)
 
 
+@pytest.mark.slow
 def test_where_and_go_report_the_truth_in_the_target_frame(tmp_path):
     db = str(tmp_path / "places.sqlite")
     env = {"HOMING_DB": db}

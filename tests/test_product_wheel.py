@@ -18,6 +18,9 @@ from pathlib import Path
 
 import pytest
 
+#: every test here takes seconds: left out of `make test-fast` (README "Tests")
+pytestmark = pytest.mark.slow
+
 REPO = Path(__file__).resolve().parents[1]
 
 

@@ -34,6 +34,7 @@ def _firmware_copy(tmp_path, patch):
     return tree
 
 
+@pytest.mark.slow
 def test_flash_copies_only_what_changed_and_the_board_runs_it(board, tmp_path):
     tree = _firmware_copy(tmp_path, patch=42)
     first = flash(board.device, firmware_dir=tree)
@@ -52,6 +53,7 @@ def test_flash_copies_only_what_changed_and_the_board_runs_it(board, tmp_path):
     assert second.info["firmware"] == "0.1.42"
 
 
+@pytest.mark.slow
 def test_flash_removes_a_source_module_that_would_shadow_the_image(board, tmp_path):
     # An old source install: a config.py beside config.mpy is imported instead of the .mpy.
     old = _firmware_copy(tmp_path, patch=7) / "config.py"
@@ -76,6 +78,7 @@ def test_rp2040_image_is_armv6m_and_carries_board_json(tmp_path):
     assert header[2] >> 2 == 4
 
 
+@pytest.mark.slow
 def test_a_board_running_another_schema_build_is_reflashed_without_a_power_cycle(tmp_path):
     # Firmware of another schema build carries another fingerprint: this host and that board
     # refuse each other's frames. Flashing must still reach its REPL and fix it.

@@ -37,6 +37,7 @@ def test_nothing_sent_is_one_bit_flip_from_leaving_the_raw_repl_or_executing():
         rawline.RawLine("/dev/null", 1).ask("print(\"x\")", lambda o: True)
 
 
+@pytest.mark.slow
 def test_a_file_arrives_whole_through_new_and_rename_and_renaming_twice_keeps_it(line):
     data = bytes(range(256)) * 3 + b"tail"  # 772 bytes: several chunks
     digest = hashlib.sha256(data).hexdigest()

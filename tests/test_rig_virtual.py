@@ -45,6 +45,7 @@ def cli_board(tmp_path):
         proc.wait()
 
 
+@pytest.mark.slow
 def test_homing_board_then_scan_gives_an_omniscan_file_with_the_boards_features(cli_board, tmp_path):
     device, proc = cli_board
     assert device.startswith("/dev/")
@@ -86,6 +87,7 @@ def test_homing_board_then_scan_gives_an_omniscan_file_with_the_boards_features(
     assert "Traceback" not in err
 
 
+@pytest.mark.slow
 def test_embedded_default_board_for_info_and_scan(tmp_path):
     info = run_homing("info", "--json")
     assert info.returncode == 0, info.stderr
@@ -96,6 +98,7 @@ def test_embedded_default_board_for_info_and_scan(tmp_path):
     assert len(load_scan(out).features) >= 10
 
 
+@pytest.mark.slow
 def test_factory_image_is_compiled_and_flashed_files_are_what_runs(tmp_path):
     board_dir = tmp_path / "board"
     with VirtualBoard(board_dir=board_dir) as board:
@@ -137,24 +140,19 @@ def test_factory_image_is_compiled_and_flashed_files_are_what_runs(tmp_path):
             assert dev3.info["firmware"] == "0.1.7"
 
 
-@pytest.mark.xfail(reason="on the x64 unix port the firmware's and the simulator's bytecode live in "
-                   "the GC heap: boot + scan need 83K–88K (homing bench: heap.min_heapsize_k_boot_and_scan) "
-                   "- code and simulator (an RP2040 also loads its .mpy code into RAM: homing bench, "
-                   "section rp2040, heap)", strict=False)
-def test_scan_with_a_32k_heap():
-    with VirtualBoard(heap="32K") as board:
-        dev = first_contact(board.device, boot_s=2)
-        assert len(dev.scan()["records"]) >= 10
-
-
-def test_a_board_that_cannot_boot_says_why():
+@pytest.mark.parametrize("heap", ["16K", "32K"])
+def test_a_board_that_cannot_boot_says_why(heap):
     # the firmware's own error, as bad input (the heap given cannot hold it), without waiting out
-    # the boot time
-    with pytest.raises(BadInput, match="firmware did not start: MemoryError.*--heap 16K is too small"):
-        with connect.board("virtual", boot_s=30.0, heap="16K"):
+    # the boot time. 32K is an RP2040-class heap, and still too small here: on the x64 unix port the
+    # firmware's and the simulator's bytecode live in the GC heap, so boot + scan need 83K-88K
+    # (homing bench: heap.min_heapsize_k_boot_and_scan; boot alone fails at 64K too). An RP2040
+    # also loads its .mpy code into RAM: homing bench, section rp2040, heap.
+    with pytest.raises(BadInput, match="firmware did not start: MemoryError.*--heap %s is too small" % heap):
+        with connect.board("virtual", boot_s=30.0, heap=heap):
             pass
 
 
+@pytest.mark.slow
 def test_scan_with_a_128k_heap():
     with VirtualBoard(heap="128K") as board:
         dev = first_contact(board.device)
@@ -163,6 +161,7 @@ def test_scan_with_a_128k_heap():
         assert r["end"]["heap_peak"] < 128 * 1024
 
 
+@pytest.mark.slow
 def test_same_arguments_same_first_scan():
     # reproducible rigs: a fresh board started with the same arguments gives the same first scan
     results = []
@@ -192,6 +191,7 @@ def test_a_silent_board_is_a_device_error_not_a_hang():
         os.close(slave)
 
 
+@pytest.mark.slow
 def test_a_board_of_another_schema_build_is_refused_by_name():
     master, slave, path = _pty()
     stop = threading.Event()
@@ -226,6 +226,7 @@ def test_a_vanished_board_is_a_device_error():
     dev.close()
 
 
+@pytest.mark.slow
 def test_bad_board_arguments_are_bad_input(tmp_path):
     with pytest.raises(BadInput):
         parse_heap("32Q")
@@ -254,6 +255,7 @@ def test_resend_runs_and_set_crc():
     assert set_crc([(0,) * 9]) == zlib.crc32(bytes(18))
 
 
+@pytest.mark.slow
 def test_replayed_raw_scan_gives_the_hosts_own_features(tmp_path):
     # A recorded raw scan replayed through the board (--replay): the replay sensors return the
     # recording's samples exactly (same 0.1 / 1 degree steps), so the board's features must be
@@ -279,6 +281,7 @@ def test_replayed_raw_scan_gives_the_hosts_own_features(tmp_path):
     assert replayed["records"] == result["records"]  # the same profile, the same features
 
 
+@pytest.mark.slow
 def test_bench_firmware_figures_meet_their_targets():
     # the firmware's promises: feature-mode wire bytes <= 10 % of the raw profiles; simulated scan
     # duration <= 1.1 x the time-of-flight limit. Both are counts, not timings.
@@ -311,6 +314,7 @@ def test_bench_firmware_figures_meet_their_targets():
     assert h["armv6m_mpy_bytes"] == sum(held.values())
 
 
+@pytest.mark.slow
 def test_mpremote_soft_reset_keeps_the_board_at_the_repl_like_a_real_one():
     # On a board, Ctrl-D at the raw REPL soft-resets without running main.py; the launcher does
     # the same (a new process straight into the raw REPL). sys.exit() then resets into main.py.
@@ -335,6 +339,7 @@ def test_mpremote_soft_reset_keeps_the_board_at_the_repl_like_a_real_one():
         dev.close()
 
 
+@pytest.mark.slow
 def test_a_scan_left_running_by_an_earlier_session_is_stopped_for_the_new_one():
     # realtime: the orphaned scan takes seconds, so it is still turning when the new session asks
     # (sonar once per revolution keeps this test short: 1.8 s of stepping per revolution)

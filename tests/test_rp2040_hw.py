@@ -208,6 +208,7 @@ print(json.dumps(out))
 """
 
 
+@pytest.mark.slow
 def test_scan_sequencer_runs_unchanged_on_the_rp2040_wiring():
     r = mpy_json(SCAN.replace("LOSE", "0").replace("LOCK", "True"))
     assert r["allocated"] is False
@@ -235,6 +236,7 @@ def test_scan_sequencer_runs_unchanged_on_the_rp2040_wiring():
     assert r["min_ping_spacing"] >= 24200
 
 
+@pytest.mark.slow
 def test_lost_motor_steps_show_as_a_late_index():
     # every 100th pulse lost: 120 steps per revolution = 3.6 samples of 33.3 steps
     # (not under heap_lock: raising the fault allocates the exception, by the sequencer's design)

@@ -60,6 +60,7 @@ def test_time_to_cruise_is_v_over_a():
     assert sum(t) / f == pytest.approx(v / a, rel=0.03)
 
 
+@pytest.mark.slow
 @given(st.integers(1, (1 << 31) - 1))
 @settings(max_examples=300, deadline=None)
 def test_isqrt_is_floor_sqrt(n):

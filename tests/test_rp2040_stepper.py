@@ -121,6 +121,7 @@ print(json.dumps({"after": p[mark:mark + 29], "gaps": st.gaps}))
     assert r["after"] == [realised(c) for c in table[:29]]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("steps,micro,num,den,revs,expected", [
     # 200 × 16 × 60/16 = 12000 motor steps per revolution (a 16T pulley on a 60T ring)
     (200, 16, 60, 16, 1, [12000]),
@@ -162,6 +163,7 @@ print(json.dumps({"us": tt.step_period_us, "spr": tt.samples_per_rev}))
     assert r == {"us": 3333, "spr": 3600}
 
 
+@pytest.mark.slow
 def test_advance_allocates_nothing():
     r = mpy_json("""
 sm, d, st = make(rate_hz=1000, accel=4000)

@@ -169,6 +169,7 @@ def e11_measured(u, width=11):
     return c
 
 
+@pytest.mark.slow
 def test_e11_codes_are_averaged_as_read_and_a_ramp_stays_monotone():
     # a column with fixed texture, the light ramping across 512 and 1536 in 0.5-LSB steps
     texture = np.array([(7 * k) % 11 - 5 for k in range(16)])
