@@ -22,6 +22,7 @@ planted modules that break them, so a check that could no longer fail would be n
 """
 
 import ast
+import functools
 import re
 from pathlib import Path
 
@@ -130,8 +131,9 @@ def project_imports(tree):
     return out
 
 
+@functools.lru_cache(maxsize=None)
 def imports(name):
-    return project_imports(_tree(MODULES[name].read_text(), str(MODULES[name])))
+    return tuple(project_imports(_tree(MODULES[name].read_text(), str(MODULES[name]))))
 
 
 def _strings(tree):

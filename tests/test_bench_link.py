@@ -6,7 +6,7 @@ import pytest
 
 from omnihoming.bench import link, sections
 
-#: every test here takes seconds: left out of `make test-fast` (README "Tests")
+#: every test here takes seconds: left out of `make test-fast` (README, under "Layout")
 pytestmark = pytest.mark.slow
 
 

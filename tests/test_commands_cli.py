@@ -19,6 +19,7 @@ def test_every_contract_command_is_in_the_table():
     assert contract <= set(COMMANDS)
 
 
+@pytest.mark.slow
 def test_unknown_option_is_exit_2_without_traceback():
     proc = run_homing("decode", "--no-such-option")
     assert proc.returncode == 2

@@ -45,6 +45,7 @@ def build_capture(seed):
     return b"".join(parts), want
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("seed", [1, 2])
 def test_capture_with_noise_and_damage_decodes_to_exactly_the_intact_frames(tmp_path, seed):
     data, want = build_capture(seed)
@@ -66,6 +67,7 @@ def test_capture_with_noise_and_damage_decodes_to_exactly_the_intact_frames(tmp_
     assert summary["crc"] + summary["truncated"] + summary["runt"] >= 1
 
 
+@pytest.mark.slow
 def test_table_output_and_stdin(tmp_path):
     frames = b"".join(bytes.fromhex(v["frame_hex"]) for v in GOOD[:3])
     proc = run_homing("decode", "-", stdin=b"\x55\x00" + frames, text=False)
@@ -86,6 +88,7 @@ def test_empty_capture_is_fine(tmp_path):
     assert summary["bytes_in"] == 0 and summary["frames_ok"] == 0
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("what", ["missing", "directory"])
 def test_unreadable_capture_exits_2_with_a_message(tmp_path, what):
     path = tmp_path / "nope.bin" if what == "missing" else tmp_path

@@ -40,6 +40,7 @@ def test_a_value_that_still_looks_like_an_option_is_told_to_use_equals(capsys):
     assert _parse("record", "x", "--note=-hello").note == "-hello"
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("argv, said", [
     (["solve", "a", "b", "--rotation", "1e308"], "--rotation: 1e308 deg is too large: must be at most 360 deg"),
     (["solve", "a", "b", "--rotation", "-361"], "--rotation: -361 deg is too small: must be at least -360 deg"),
@@ -55,6 +56,7 @@ def test_angles_outside_the_range_the_help_gives_are_refused(argv, said, capsys)
     assert "-360 to 360" in " ".join(help_text.split())
 
 
+@pytest.mark.slow
 def test_where_and_go_take_a_known_rotation(tmp_path):
     db = tmp_path / "lib.sqlite"
     env = {"HOMING_PORT": ""}
@@ -74,6 +76,7 @@ def test_where_and_go_take_a_known_rotation(tmp_path):
     assert steps[0]["rotation_deg"] == 0.0  # the first scan's solve was told the turn
 
 
+@pytest.mark.slow
 def test_every_subcommand_help_shows_examples_that_parse():
     import shlex
 
@@ -96,6 +99,7 @@ def test_scan_and_demo_spell_their_output_alike():
         assert _parse("demo", spelling, "pics").out == "pics"
 
 
+@pytest.mark.slow
 def test_bench_refuses_quick_with_full_and_lists_its_sections():
     out = run_homing("bench", "--quick", "--full", timeout=60)
     assert out.returncode == 2 and "--quick and --full contradict" in out.stderr

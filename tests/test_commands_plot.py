@@ -45,6 +45,7 @@ def lib(tmp_path_factory):
     return work, env
 
 
+@pytest.mark.slow
 def test_scan_plot_raw_and_features_only(lib):
     work, env = lib
     r = run_homing("scan", "-o", work / "s.json", "--raw", "--pose", AWAY, "--plot",
@@ -61,6 +62,7 @@ def test_scan_plot_raw_and_features_only(lib):
     assert len(root) > 0 and (work / "scan.svg").stat().st_size > 20000
 
 
+@pytest.mark.slow
 def test_solve_where_plots(lib):
     work, env = lib
     for f, pose in (("t.json", DOCK), ("c.json", AWAY)):
@@ -78,6 +80,7 @@ def test_solve_where_plots(lib):
     picture(work / "where.png", plots.SOLUTION_SIZE)
 
 
+@pytest.mark.slow
 def test_go_route_locate_plots(lib):
     work, env = lib
     r = run_homing("go", "dock", "--pose", AWAY, "--plot", work / "go.png", env=env)
@@ -94,6 +97,7 @@ def test_go_route_locate_plots(lib):
     picture(work / "locate2.png", plots.LOCATE_SIZE)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("argv", [
     ["scan", "-o", "{w}/x.json", "--plot", "{w}/x.jpg"],
     ["where", "dock", "--plot", "{w}/nodir/x.png"],

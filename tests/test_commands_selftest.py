@@ -11,7 +11,7 @@ import pytest
 
 from omnihoming.link.ports import first_contact
 
-#: every test here takes seconds: left out of `make test-fast` (README "Tests")
+#: every test here takes seconds: left out of `make test-fast` (README, under "Layout")
 pytestmark = pytest.mark.slow
 
 

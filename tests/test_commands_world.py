@@ -2,6 +2,8 @@
 
 import json
 
+import pytest
+
 from omnihoming.fw import FIRMWARE_DIR, World
 
 from conftest import run_homing
@@ -9,6 +11,7 @@ from conftest import run_homing
 WORLDS = FIRMWARE_DIR / "boards" / "virtual" / "worlds"
 
 
+@pytest.mark.slow
 def test_the_shipped_changed_copies_are_what_the_command_writes(tmp_path):
     # sparse-KIND.json: 'homing world sparse --change KIND --seed 1'; default-all.json likewise
     for src, kind in (("sparse", "people"), ("sparse", "furniture"), ("sparse", "light"),
@@ -21,6 +24,7 @@ def test_the_shipped_changed_copies_are_what_the_command_writes(tmp_path):
         assert json.loads(out.read_text()) == json.loads((WORLDS / out.name).read_text())
 
 
+@pytest.mark.slow
 def test_a_changed_copy_keeps_the_places_and_changes_what_it_says(tmp_path):
     out = tmp_path / "w.json"
     proc = run_homing("world", WORLDS / "sparse.json", "--change", "people", "--seed", 5, "--out", out)
@@ -42,6 +46,7 @@ def test_a_changed_copy_keeps_the_places_and_changes_what_it_says(tmp_path):
     assert other.read_text() != out.read_text()
 
 
+@pytest.mark.slow
 def test_bad_input_is_refused_with_exit_2_naming_the_cause(tmp_path):
     bad = tmp_path / "bad.json"
     bad.write_text("{not json")
@@ -60,6 +65,7 @@ def test_bad_input_is_refused_with_exit_2_naming_the_cause(tmp_path):
     assert proc.returncode == 2 and "invalid choice" in proc.stderr
 
 
+@pytest.mark.slow
 def test_the_board_serves_a_changed_copy(tmp_path, start_board):
     # a person put where the robot would stand: the board refuses that pose in the changed copy
     # and accepts it in the world as it was

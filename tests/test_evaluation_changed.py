@@ -117,6 +117,7 @@ def test_the_sets_hold_every_kind_and_200_pairs_in_rooms_apart_from_calibration_
             assert a1 <= b0 or b1 <= a0
 
 
+@pytest.mark.slow
 def test_changed_pairs_differ_from_their_twins_by_the_change_alone():
     both = changed.changed_scene_pairs("people", 3, unchanged=True)
     assert len(both) == 3
@@ -135,6 +136,7 @@ def test_changed_pairs_differ_from_their_twins_by_the_change_alone():
     assert [a.current.intensity for a in again] == [sp.current.intensity for sp, _ in both]
 
 
+@pytest.mark.slow
 def test_sparse_rooms_have_plain_walls_few_boxes_and_few_features():
     pairs = changed.changed_scene_pairs("unchanged", 6, seed=changed.CHANGED_SEED + 4000, rooms="sparse")
     counts = [len(sp.target.features) for sp in pairs]
@@ -143,6 +145,7 @@ def test_sparse_rooms_have_plain_walls_few_boxes_and_few_features():
     assert all("panels" not in w for w in d["walls"]) and 2 <= len(d["boxes"]) <= 4
 
 
+@pytest.mark.slow
 def test_the_table_reports_each_set_beside_its_unchanged_twins():
     table = changed.changed_table("robust", sets=["light"], n=2)
     row = table["light"]

@@ -39,6 +39,7 @@ def test_summarise_counts_no_answer_as_infinite_error():
     assert s["answered"] == 1
 
 
+@pytest.mark.slow
 def test_mismatch_experiment_injects_wrong_pairs(few_pairs):
     mis, injected = core.mismatch_experiment(few_pairs)
     assert injected >= 1

@@ -87,6 +87,7 @@ def test_random_boxes_agree_with_the_sup_min_oracle(args):
     check_against_oracle(args, [0.0, 0.5])
 
 
+@pytest.mark.slow
 def test_field_notes_cases_agree_with_the_oracle():
     sep = [np.array([t], float) for t in ((5, .5, .5), (4, .4, .4), (30, 5, 5), (40, 5, 5))]
     near = [np.array([t], float) for t in ((5, .5, .5), (5.2, .5, .5), (30, 5, 5), (31, 5, 5))]

@@ -32,6 +32,7 @@ def _check_records(feats, max_features):
         assert 0 <= f[edges.F_WSL] <= 3600 and 0 <= f[edges.F_WSR] <= 3600
 
 
+@pytest.mark.slow
 @settings(max_examples=60, deadline=None)
 @given(blocks=_blocks, n=st.sampled_from([16, 100, 360, 720, 1000]),
        ranges=st.lists(st.integers(0, 65535), min_size=1, max_size=90),
@@ -95,6 +96,7 @@ print(runs, bad)
 """
 
 
+@pytest.mark.slow
 def test_viper_equals_reference_on_random_profiles_under_micropython():
     # 48 pseudo-random blocky profiles with noise, spike codes and saturated samples, random
     # thresholds, half widths and capacities: the viper and bytecode paths agree on every record

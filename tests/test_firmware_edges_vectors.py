@@ -120,6 +120,7 @@ def test_vectors_cover_the_cases_that_matter():
     assert 20 <= len(by_name["default_world_target"]["features"]) <= 40
 
 
+@pytest.mark.slow
 def test_vector_file_is_what_its_recipe_builds():
     # the file is reproducible from the recipe in this module (a change to the world's physics or
     # to the detector shows up here first: regenerate with --write and say why in the commit)
@@ -147,6 +148,7 @@ print('BAD', bad)
 """
 
 
+@pytest.mark.slow
 def test_micropython_bytecode_and_viper_give_the_recorded_features():
     proc = run_micropython(_MPY_CHECK % str(VECTORS))
     assert proc.stdout.decode().strip() == "BAD []"

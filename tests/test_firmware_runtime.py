@@ -305,6 +305,7 @@ def test_info_scan_resend_raw_pose(session):
     assert board.close() == 1
 
 
+@pytest.mark.slow
 def test_stop_mid_scan_is_acknowledged_and_the_next_scan_works(session):
     # SCAN and STOP arrive together: the board reads STOP during the first steps of scan 1.
     board = session()
@@ -344,6 +345,7 @@ def test_a_retransmitted_scan_is_acked_again_not_scanned_twice(session):
     assert board.close() == 1
 
 
+@pytest.mark.slow
 def test_stop_during_the_index_search_ends_it_at_once(session):
     # No index mark: the search would run INDEX_SEARCH_REVS revolutions (ERROR INDEX_NOT_FOUND,
     # detail 7200). A STOP arriving with the SCAN must end it as STOPPED instead.
@@ -375,6 +377,7 @@ def test_sensor_faults_end_the_scan_with_an_error(session, setup, code, detail):
     assert board.close() == 1
 
 
+@pytest.mark.slow
 def test_bad_commands_get_naks_and_the_board_keeps_serving(rig):
     stdin = b"".join([
         raw_frame(0x02, 1, struct.pack("<BHHBHB", 1, 0, 0, 0, 0, 0)),  # SCAN flags != 0
@@ -426,6 +429,7 @@ def _hostile_stream(rng, n_info):
     return bytes(out)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("seed", [1, 2, 3])
 def test_hostile_streams_leave_the_board_answering_info(rig, seed):
     n = 25
@@ -439,6 +443,7 @@ def test_hostile_streams_leave_the_board_answering_info(rig, seed):
     assert all(p.fields["status"] == 0 for p in infos)
 
 
+@pytest.mark.slow
 def test_repl_command_acks_then_leaves_the_service(rig):
     stdin = encode_frame("REPL", 5) + encode_frame("INFO_REQ", 6)
     packets, _, proc = serve(stdin)
@@ -446,6 +451,7 @@ def test_repl_command_acks_then_leaves_the_service(rig):
     assert proc.returncode == 0  # service.EXIT_REPL; the INFO_REQ after it is not served
 
 
+@pytest.mark.slow
 def test_noise_and_commands_during_a_scan_do_not_disturb_it(rig):
     # Everything arrives while scan 1 turns: noise (0x03 included), a RESEND (BUSY), an INFO_REQ
     # (answered, status "scanning"); the scan still completes, with all its features.
@@ -477,6 +483,7 @@ print(locked(), sc.figures()["done"], file=sys.stderr)
 """
 
 
+@pytest.mark.slow
 def test_per_step_loop_allocates_nothing_while_answering_the_host(rig):
     # The service's per-step poll reads the stream, answers INFO_REQ (INFO, "scanning") and NAKs
     # other commands BUSY - all inside the revolution, under heap_lock, on top of the noise.

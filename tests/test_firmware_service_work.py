@@ -76,6 +76,7 @@ def features(packets):
     return [r for p in packets if p.type == "FEATURES" for r in p.fields["records"]]
 
 
+@pytest.mark.slow
 def test_retries_of_one_pose_request_place_the_robot_once(rig):
     # five copies of one POSE_REQ (one seq: the host's tries), then a new one (seq 8): six
     # answers, all with the pose asked for, and two placements, not six
@@ -109,6 +110,7 @@ def test_a_command_waiting_is_answered_before_the_render_goes_on(rig):
     assert log == ["info after 0 slices", "set 1 work 0"]
 
 
+@pytest.mark.slow
 def test_a_scan_right_after_a_pose_change_is_the_scan_of_a_board_started_there(rig):
     # the first scan of a fresh board draws the same noise whatever its pose (seed 1), so a board
     # that booted at POSE (its render done at boot) and one placed there by POSE_REQ with SCAN in

@@ -333,6 +333,7 @@ def test_a_board_restart_mid_scan_is_reported_and_scanned_again(clean, capsys):
     assert r["scan_id"] == 1 and r["records"] == clean["records"]
 
 
+@pytest.mark.slow
 def test_a_host_that_vanishes_mid_scan_leaves_the_board_ready(clean):
     with VirtualBoard() as board:
         dev = first_contact(board.device)

@@ -18,7 +18,7 @@ import pytest
 
 from conftest import HOMING, run_homing
 
-#: every test here takes seconds: left out of `make test-fast` (README "Tests")
+#: every test here takes seconds: left out of `make test-fast` (README, under "Layout")
 pytestmark = pytest.mark.slow
 
 

@@ -65,6 +65,7 @@ def _damage(frame, rng):
     return bytes(body) + b"\x00", how
 
 
+@pytest.mark.slow
 @SETTINGS
 @given(st.integers(0, 2**32 - 1), st.lists(st.integers(0, 10_000), max_size=20))
 def test_intact_frames_survive_garbage_damage_and_duplicates(seed, cuts):
@@ -208,6 +209,7 @@ BOARD_PACKETS = {
 }
 
 
+@pytest.mark.slow
 @SETTINGS
 @given(st.sampled_from(sorted(BOARD_PACKETS)).flatmap(
     lambda t: st.tuples(st.just(t), u16, BOARD_PACKETS[t])))

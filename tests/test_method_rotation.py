@@ -177,6 +177,7 @@ def test_symmetric_corridor_seen_from_its_middle_cannot_fix_rotation(tmp_path):
     assert abs(dang(doc["alpha_deg"], math.degrees(math.atan2(100.0, 400.0)))) < 3.0
 
 
+@pytest.mark.slow
 def test_a_known_rotation_is_held_exactly():
     # --rotation 90 (σ 0): φ is not fitted, so it is exactly the given value with σ 0, and the answer
     # is the translation fitted with it — the turned default experiment (67 cm at 244°) within the
@@ -267,6 +268,7 @@ def test_turn_words_follow_the_sign_convention():
     assert turn_words(180.2) == "turn round (180°)"
 
 
+@pytest.mark.slow
 def test_compass_baseline_finds_a_pure_turn():
     # the same scan with its arrays rolled by 37°: no parallax, the correlation peak is the turn
     sp = scenes.default_world_pair(noise_seed=1)

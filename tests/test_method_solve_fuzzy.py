@@ -39,6 +39,7 @@ def test_fuzzy_cuts_are_nested_and_hold_the_centre():
         assert np.any((a[0, 1] - 1e-9 <= shifted) & (shifted <= a[0, 2] + 1e-9))
 
 
+@pytest.mark.slow
 def test_pipeline_cuts_match_the_sup_min_oracle():
     # The extension principle by brute force (oracle.sup_min_oracle) on two of the pipeline's pairs.
     sol = solve(noisy(view(T0), 5), noisy(view(C0), 6), "fuzzy")

@@ -87,6 +87,7 @@ def test_viper_for_armv6m_is_refused_by_the_x64_port(tmp_path):
     assert b"incompatible .mpy arch" in proc.stdout + proc.stderr   # the unix port prints tracebacks on stdout
 
 
+@pytest.mark.slow
 @pytest.mark.skipif(platform.machine() not in ("x86_64", "AMD64"), reason="control needs an x64 host")
 def test_viper_for_the_host_arch_runs(tmp_path):
     # control: the same source built for x64 imports and computes, so the refusal above is the arch

@@ -71,6 +71,7 @@ def test_skfuzzy_chain_on_a_crisp_pair_gives_eq_2_1():
     assert_allclose(out["alpha_deg"], np.degrees(np.arctan2(vy, vx)) % 360, atol=1e-9)
 
 
+@pytest.mark.slow
 def test_on_a_scene_like_pair_vertex_agrees_and_skfuzzy_is_biased():
     # Narrow, non-overlapping inputs: r_t ∈ [2970, 3050], r_c ∈ [2570, 2650], Δ ∈ [−9°, −7°]; l and α
     # are monotone over the box, so the corners carry the extremes and the vertex method is exact.

@@ -13,7 +13,7 @@ from omnihoming.fw import FIRMWARE_DIR
 
 from conftest import run_homing
 
-#: every test here takes seconds: left out of `make test-fast` (README "Tests")
+#: every test here takes seconds: left out of `make test-fast` (README, under "Layout")
 pytestmark = pytest.mark.slow
 
 WORLD = json.loads((FIRMWARE_DIR / "boards" / "virtual" / "worlds" / "default.json").read_text())

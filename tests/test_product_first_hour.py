@@ -396,6 +396,7 @@ def test_homing_board_closed_by_sighup_removes_its_temporary_directory():
     assert not board_dir.exists()
 
 
+@pytest.mark.slow
 def test_scan_output_is_checked_before_the_scan_and_written_through_links(cli, board, files):
     def last_scan():
         status, out, _ = cli.run("info", "--port", board, "--json")
@@ -576,6 +577,7 @@ def test_a_write_that_fails_after_the_scan_saves_the_scan_and_says_where(cli, bo
     assert status == 0 and json.loads(out)["features"]["current"] > 0  # a whole, usable scan
 
 
+@pytest.mark.slow
 def test_damaged_rows_are_listed_and_named_and_the_others_stay_usable(cli, board, damaged_library):
     status, out, err = cli.run("places", "--db", damaged_library)
     assert status == 0

@@ -136,6 +136,7 @@ def test_locate_names_the_place_near_and_says_how_to_turn(rooms, capsys):
     assert ("near %r: %.2f m" % (expected, best["l_mm"] / 1000.0)) in text
 
 
+@pytest.mark.slow
 def test_locate_in_a_room_with_no_place_says_none_is_near(rooms, capsys):
     d, db, _places, _q = rooms
     capsys.readouterr()

@@ -18,7 +18,7 @@ from pathlib import Path
 
 import pytest
 
-#: every test here takes seconds: left out of `make test-fast` (README "Tests")
+#: every test here takes seconds: left out of `make test-fast` (README, under "Layout")
 pytestmark = pytest.mark.slow
 
 REPO = Path(__file__).resolve().parents[1]

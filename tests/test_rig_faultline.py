@@ -27,6 +27,7 @@ def test_a_clean_line_passes_everything_and_counts_it():
     assert f.counters["bytes_in"] == f.counters["bytes_out"] == len(DATA)
 
 
+@pytest.mark.slow
 def test_a_flip_changes_exactly_one_bit_of_the_byte():
     out = Faults(flip=1.0, seed=3).apply(DATA)
     assert len(out) == len(DATA)

@@ -49,6 +49,7 @@ def test_a_file_arrives_whole_through_new_and_rename_and_renaming_twice_keeps_it
     assert line.sha256("t.bin") == digest and line.sha256("t.bin.new") == ""
 
 
+@pytest.mark.slow
 def test_a_command_that_arrived_damaged_changes_nothing(line):
     # a chunk whose CRC does not match what arrived (as after a flipped data byte) is refused
     line.write("u.bin", b"good bytes")

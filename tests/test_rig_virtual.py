@@ -140,6 +140,7 @@ def test_factory_image_is_compiled_and_flashed_files_are_what_runs(tmp_path):
             assert dev3.info["firmware"] == "0.1.7"
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("heap", ["16K", "32K"])
 def test_a_board_that_cannot_boot_says_why(heap):
     # the firmware's own error, as bad input (the heap given cannot hold it), without waiting out
@@ -181,6 +182,7 @@ def _pty():
     return master, slave, os.ttyname(slave)
 
 
+@pytest.mark.slow
 def test_a_silent_board_is_a_device_error_not_a_hang():
     master, slave, path = _pty()
     try:
@@ -215,6 +217,7 @@ def test_a_board_of_another_schema_build_is_refused_by_name():
         os.close(master)
 
 
+@pytest.mark.slow
 def test_a_vanished_board_is_a_device_error():
     board = VirtualBoard()
     board.start()

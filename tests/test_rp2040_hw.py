@@ -85,6 +85,7 @@ print(json.dumps({"kind": type(sonar).__name__, "mm": sonar.ping_mm(4000), "cycl
     assert r == {"kind": "MaxBotixPW", "mm": 1016, "cycle": 49000}
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("edit,message", [
     ('del cfg["pins"]["step"]', "board.json: pins.step is missing"),
     ('cfg["turntable"]["microsteps"] = 0', "board.json: turntable.microsteps = 0 is not an integer in 1..256"),
@@ -279,6 +280,7 @@ print(json.dumps(r))
 """
 
 
+@pytest.mark.slow
 def test_selftest_checks_the_rp2040_drivers_with_the_motor_disabled():
     r = mpy_json(SELFTEST.replace("ECHO", "True"))
     checks = {c[0]: c for c in r["checks"]}
@@ -298,6 +300,7 @@ def test_selftest_checks_the_rp2040_drivers_with_the_motor_disabled():
     assert r["board"] == "rp2040"
 
 
+@pytest.mark.slow
 def test_selftest_warns_when_no_sonar_answers():
     r = mpy_json(SELFTEST.replace("ECHO", "False"))
     sonar = [c for c in r["checks"] if c[0] == "sonar"][0]

@@ -238,6 +238,7 @@ def test_plain_mean_is_monotone_and_never_much_steeper_than_the_light(sigma, tex
     assert lo >= -0.05 and hi <= 1.5
 
 
+@pytest.mark.slow
 def test_why_not_alter_pixels_at_the_wide_codes():
     # the alternatives the design rejected, on the same model: in a textured column rejecting or
     # interpolating wide-code pixels makes the profile run backwards (slope < 0: a false edge
