@@ -15,6 +15,7 @@ import struct
 import sys
 import zlib
 
+from omnihoming import progress
 from omnihoming.errors import DeviceError
 from omnihoming.link.codec import FEATURE_FIELDS, FEATURE_FORMAT, encode_frame, resend_fields
 from omnihoming.link.policy import BoardRestarted, NakError
@@ -129,10 +130,7 @@ class ScanCollector:
         records = {}
         bar = None
         if self.progress:
-            from tqdm import tqdm
-
-            bar = tqdm(total=100, unit="%", desc="scan", file=sys.stderr, leave=False,
-                       disable=None)
+            bar = progress.task("scan", total=100, unit="%")  # "step 2: scan" inside go's steps
         # without PROGRESS the board is silent for the whole revolution (21 s at 10 m in real
         # time): allow for that instead of calling it gone
         reports = bool(params["progress_every_ddeg"])
