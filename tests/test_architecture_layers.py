@@ -13,7 +13,8 @@ Read from the source with ``ast`` (nothing is imported), so a violation names th
   only through the gateway ``omnihoming.fw`` — never by the package name the gateway registers,
   never by a firmware module's own name put on ``sys.path`` — and the firmware imports nothing of
   the host (a board has no host package);
-* every host module is named in ARCHITECTURE.md's table, in its room's row;
+* every host module is named in ARCHITECTURE.md's table, in its room's row, and every firmware
+  module in the firmware table, in its folder's row;
 * a host module uses no other module's private (``_name``) names: what another module needs has a
   public name (a module such as ``commands/_common`` is private to its room, not a name).
 
@@ -210,12 +211,12 @@ def private_uses(source, filename):
 
 # --- ARCHITECTURE.md's table ------------------------------------------------------------------
 
-def table_rows(text):
-    """room -> the names in backticks of its row's modules cell (parenthesised notes left out),
-    from the table whose header starts ``| room | modules |``."""
+def table_rows(text, first="room"):
+    """First cell -> the names in backticks of the row's modules cell (parenthesised notes left
+    out), from the table whose header starts ``| <first> | modules |``."""
     rows, inside = {}, False
     for line in text.splitlines():
-        if re.match(r"\|\s*room\s*\|\s*modules\s*\|", line):
+        if re.match(r"\|\s*%s\s*\|\s*modules\s*\|" % first, line):
             inside = True
             continue
         if not inside:
@@ -225,20 +226,23 @@ def table_rows(text):
         cells = [c.strip() for c in line.strip().strip("|").split("|")]
         if len(cells) < 2 or set(cells[0]) <= set("-: "):
             continue
-        key = re.sub(r"[`/]", "", cells[0]).split()[0].lower()
         modules = cells[1]
         while True:  # leave out the notes in parentheses (innermost first)
             stripped = re.sub(r"\([^()]*\)", "", modules)
             if stripped == modules:
                 break
             modules = stripped
-        rows[key] = set(re.findall(r"`([\w.]+)`", modules))
+        rows[cells[0].replace("`", "")] = set(re.findall(r"`([\w.]+)`", modules))
     return rows
+
+
+def _room_of_row(cell):
+    return re.sub(r"[/]", "", cell).split()[0].lower()
 
 
 def missing_from_table(modules, text):
     """The host modules (not packages) the table does not name in their room's row."""
-    rows = table_rows(text)
+    rows = {_room_of_row(k): v for k, v in table_rows(text).items()}
     missing = []
     for name in sorted(modules):
         if name in modules and modules[name].name == "__init__.py":
@@ -247,6 +251,21 @@ def missing_from_table(modules, text):
         here = room(name)
         if leaf not in rows.get(here, ()):
             missing.append("%s (room %s)" % (name, here))
+    return missing
+
+
+def firmware_missing_from_table(paths, text):
+    """The firmware files (not packages) the firmware table does not name in their folder's row
+    (``top`` for the tree's own top level, ``boards/<kind>/`` for a board's)."""
+    rows = table_rows(text, first="part")
+    missing = []
+    for path in sorted(paths):
+        rel = path.relative_to(FIRMWARE)
+        if rel.name == "__init__.py":
+            continue
+        row = "top" if rel.parent == Path(".") else rel.parent.as_posix() + "/"
+        if path.stem not in rows.get(row, ()):
+            missing.append("%s (row %s)" % (rel.as_posix(), row))
     return missing
 
 
@@ -383,6 +402,11 @@ def test_every_host_module_is_in_the_architecture_table():
     assert not missing, "docs/ARCHITECTURE.md's table does not name: " + ", ".join(missing)
 
 
+def test_every_firmware_module_is_in_the_architecture_table():
+    missing = firmware_missing_from_table(FIRMWARE.rglob("*.py"), ARCHITECTURE.read_text())
+    assert not missing, "docs/ARCHITECTURE.md's firmware table does not name: " + ", ".join(missing)
+
+
 # --- the checks fail on planted faults ------------------------------------------------------------
 
 @pytest.mark.parametrize("source", [
@@ -463,3 +487,14 @@ def test_public_names_and_private_modules_pass():
               "from omnihoming.method.match import admissible\n_common.add_port(None)\n"
               "fuzzy.input_boxes(1, 2, 3, 4, 5)\nfuzzy.__name__\n")
     assert private_uses(source, "planted.py") == []
+
+
+def test_a_firmware_module_missing_from_its_table_is_caught():
+    table = ("| part | modules | what it is |\n|---|---|---|\n"
+             "| top | `main`, `wire` (and `edges` in a note) | |\n"
+             "| `boards/virtual/` | `hw` | |\n")
+    planted = [FIRMWARE / "main.py", FIRMWARE / "wire.py", FIRMWARE / "edges.py",
+               FIRMWARE / "boards" / "virtual" / "hw.py", FIRMWARE / "boards" / "virtual" / "world.py",
+               FIRMWARE / "boards" / "rp2040" / "__init__.py"]
+    assert firmware_missing_from_table(planted, table) == [
+        "boards/virtual/world.py (row boards/virtual/)", "edges.py (row top)"]

@@ -1,7 +1,9 @@
 """The ``homing`` command line: a table from command to handler module, one error type caught once.
 
-Each handler module defines ``add_arguments(parser)`` and ``run(args) -> int`` and keeps its heavy
-imports inside ``run`` so that ``homing --help`` stays fast. Results go to stdout; progress and
+Each handler module defines ``add_arguments(parser)`` and ``run(args) -> int`` and imports the
+project's modules at its top, like every module (docs/ARCHITECTURE.md; a slow third-party library,
+matplotlib, is imported where it is used). ``homing --help`` stays fast because this table names
+modules and :func:`main` imports only the one whose command runs. Results go to stdout; progress and
 chatter to stderr. Errors are ``homing: message`` with one of the statuses of
 ``errors.EXIT_STATUSES``; :func:`main` is the one guard that turns every failure a user can cause
 (an OSError, a place-library error, an output that cannot be written, a signal) into one of them
