@@ -166,6 +166,7 @@ print(locked(), sc.figures()["done"], sc.figures()["pings"], tx.frames_sent)
 """
 
 
+@pytest.mark.slow
 def test_per_step_loop_allocates_nothing(rig):
     # heap_lock makes any allocation raise MemoryError: the whole revolution (3600 steps, 360
     # pings, a PROGRESS frame every degree) must run without one.
@@ -179,6 +180,7 @@ def test_per_step_loop_allocates_nothing(rig):
 
 # --- 32-bit fidelity ---------------------------------------------------------------------------
 
+@pytest.mark.slow
 def test_scan_duration_is_the_same_across_a_ticks_wrap(rig):
     # The virtual clock's ticks wrap at 2**30 us (like MicroPython's). The same board (same seed,
     # same noise) once from t = 0 and once starting 10 s before the wrap, so that the scan crosses
@@ -199,6 +201,7 @@ def test_scan_duration_is_the_same_across_a_ticks_wrap(rig):
     assert ends[0]["set_crc"] == ends[1]["set_crc"]  # same noise: the same scan
 
 
+@pytest.mark.slow
 def test_set_crc_above_2_31_matches_zlib(session):
     # SCAN_END.set_crc is built from two 16-bit halves on the board (no big ints on a 32-bit
     # port); whatever its value (half of all CRCs are >= 2**31), it must equal zlib's CRC-32 of
@@ -230,6 +233,7 @@ def test_tof_limit_stays_a_small_int_for_the_largest_configuration():
 
 # --- the command loop ----------------------------------------------------------------------------
 
+@pytest.mark.slow
 def test_info_scan_resend_raw_pose(session):
     board = session()
     board.send(encode_frame("INFO_REQ", 0))
@@ -301,6 +305,7 @@ def test_info_scan_resend_raw_pose(session):
     assert board.close() == 1
 
 
+@pytest.mark.slow
 def test_stop_mid_scan_is_acknowledged_and_the_next_scan_works(session):
     # SCAN and STOP arrive together: the board reads STOP during the first steps of scan 1.
     board = session()
@@ -321,6 +326,7 @@ def test_stop_mid_scan_is_acknowledged_and_the_next_scan_works(session):
     assert board.close() == 1
 
 
+@pytest.mark.slow
 def test_a_retransmitted_scan_is_acked_again_not_scanned_twice(session):
     # The host's retry of a SCAN whose ACK was lost carries the same seq: same scan id, one scan.
     board = session()
@@ -339,6 +345,7 @@ def test_a_retransmitted_scan_is_acked_again_not_scanned_twice(session):
     assert board.close() == 1
 
 
+@pytest.mark.slow
 def test_stop_during_the_index_search_ends_it_at_once(session):
     # No index mark: the search would run INDEX_SEARCH_REVS revolutions (ERROR INDEX_NOT_FOUND,
     # detail 7200). A STOP arriving with the SCAN must end it as STOPPED instead.
@@ -350,6 +357,7 @@ def test_stop_during_the_index_search_ends_it_at_once(session):
     assert board.close() == 1
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("setup, code, detail", [
     # the sonar never answers: the first ping (sample 0) fails
     ("hw.sonar.dead = True", 1, 0),
@@ -369,6 +377,7 @@ def test_sensor_faults_end_the_scan_with_an_error(session, setup, code, detail):
     assert board.close() == 1
 
 
+@pytest.mark.slow
 def test_bad_commands_get_naks_and_the_board_keeps_serving(rig):
     stdin = b"".join([
         raw_frame(0x02, 1, struct.pack("<BHHBHB", 1, 0, 0, 0, 0, 0)),  # SCAN flags != 0
@@ -420,6 +429,7 @@ def _hostile_stream(rng, n_info):
     return bytes(out)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("seed", [1, 2, 3])
 def test_hostile_streams_leave_the_board_answering_info(rig, seed):
     n = 25
@@ -433,6 +443,7 @@ def test_hostile_streams_leave_the_board_answering_info(rig, seed):
     assert all(p.fields["status"] == 0 for p in infos)
 
 
+@pytest.mark.slow
 def test_repl_command_acks_then_leaves_the_service(rig):
     stdin = encode_frame("REPL", 5) + encode_frame("INFO_REQ", 6)
     packets, _, proc = serve(stdin)
@@ -440,6 +451,7 @@ def test_repl_command_acks_then_leaves_the_service(rig):
     assert proc.returncode == 0  # service.EXIT_REPL; the INFO_REQ after it is not served
 
 
+@pytest.mark.slow
 def test_noise_and_commands_during_a_scan_do_not_disturb_it(rig):
     # Everything arrives while scan 1 turns: noise (0x03 included), a RESEND (BUSY), an INFO_REQ
     # (answered, status "scanning"); the scan still completes, with all its features.
@@ -471,6 +483,7 @@ print(locked(), sc.figures()["done"], file=sys.stderr)
 """
 
 
+@pytest.mark.slow
 def test_per_step_loop_allocates_nothing_while_answering_the_host(rig):
     # The service's per-step poll reads the stream, answers INFO_REQ (INFO, "scanning") and NAKs
     # other commands BUSY - all inside the revolution, under heap_lock, on top of the noise.
@@ -498,6 +511,7 @@ hw.line = _BadLine()
 """
 
 
+@pytest.mark.slow
 def test_an_internal_error_is_reported_and_the_board_serves_on(session):
     board = session(BAD_LINE)
     board.send(scan_cmd(1))
@@ -517,6 +531,7 @@ def test_an_internal_error_is_reported_and_the_board_serves_on(session):
     assert board.close() == 1
 
 
+@pytest.mark.slow
 def test_ping_cadence_is_bounded_by_the_time_of_flight_even_if_the_driver_says_less(session):
     # A sonar driver claiming a 1 ms cycle: the sequencer still spaces pings by the flight time to
     # 10 m (58309 us, config.SOUND_MM_PER_S), so 360 pings take at least 359 x 58.309 ms.

@@ -65,6 +65,7 @@ def _damage(frame, rng):
     return bytes(body) + b"\x00", how
 
 
+@pytest.mark.slow
 @SETTINGS
 @given(st.integers(0, 2**32 - 1), st.lists(st.integers(0, 10_000), max_size=20))
 def test_intact_frames_survive_garbage_damage_and_duplicates(seed, cuts):
@@ -111,6 +112,7 @@ def test_glued_garbage_before_an_intact_frame_is_recovered(k, garbage, kind):
     assert counters["recovered"] == (1 if garbage else 0)
 
 
+@pytest.mark.slow
 def test_every_single_bit_flip_of_every_vector_is_refused():
     # CRC-32 detects all 1-bit errors (any burst <= 32 bits), whatever COBS makes of them.
     for frame in FRAMES:
@@ -207,6 +209,7 @@ BOARD_PACKETS = {
 }
 
 
+@pytest.mark.slow
 @SETTINGS
 @given(st.sampled_from(sorted(BOARD_PACKETS)).flatmap(
     lambda t: st.tuples(st.just(t), u16, BOARD_PACKETS[t])))

@@ -39,6 +39,7 @@ def test_fuzzy_cuts_are_nested_and_hold_the_centre():
         assert np.any((a[0, 1] - 1e-9 <= shifted) & (shifted <= a[0, 2] + 1e-9))
 
 
+@pytest.mark.slow
 def test_pipeline_cuts_match_the_sup_min_oracle():
     # The extension principle by brute force (oracle.sup_min_oracle) on two of the pipeline's pairs.
     sol = solve(noisy(view(T0), 5), noisy(view(C0), 6), "fuzzy")
@@ -113,6 +114,7 @@ def _write_pair(tmp_path):
     return str(tmp_path / "t.json"), str(tmp_path / "c.json")
 
 
+@pytest.mark.slow
 def test_cli_json_contract(tmp_path):
     t, c = _write_pair(tmp_path)
     proc = run_homing("solve", t, c, "--json")
@@ -135,6 +137,7 @@ def test_cli_json_contract(tmp_path):
     assert all(lo <= hi for _, lo, hi in p["l_cuts"])
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("mode", ["measured", "singleton", "robust"])
 def test_cli_modes(tmp_path, mode):
     t, c = _write_pair(tmp_path)
@@ -142,6 +145,7 @@ def test_cli_modes(tmp_path, mode):
     assert doc["mode"] == mode and doc["answerable"]
 
 
+@pytest.mark.slow
 def test_cli_table_has_pairs_final_and_errors(tmp_path):
     t, c = _write_pair(tmp_path)
     proc = run_homing("solve", t, c, "--table")
@@ -153,6 +157,7 @@ def test_cli_table_has_pairs_final_and_errors(tmp_path):
     assert n_pairs >= 4
 
 
+@pytest.mark.slow
 def test_cli_bad_mode_exits_2(tmp_path):
     t, c = _write_pair(tmp_path)
     proc = run_homing("solve", t, c, "--mode", "magic")

@@ -169,6 +169,7 @@ def e11_measured(u, width=11):
     return c
 
 
+@pytest.mark.slow
 def test_e11_codes_are_averaged_as_read_and_a_ramp_stays_monotone():
     # a column with fixed texture, the light ramping across 512 and 1536 in 0.5-LSB steps
     texture = np.array([(7 * k) % 11 - 5 for k in range(16)])
@@ -237,6 +238,7 @@ def test_plain_mean_is_monotone_and_never_much_steeper_than_the_light(sigma, tex
     assert lo >= -0.05 and hi <= 1.5
 
 
+@pytest.mark.slow
 def test_why_not_alter_pixels_at_the_wide_codes():
     # the alternatives the design rejected, on the same model: in a textured column rejecting or
     # interpolating wide-code pixels makes the profile run backwards (slope < 0: a false edge

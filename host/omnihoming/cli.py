@@ -1,7 +1,9 @@
 """The ``homing`` command line: a table from command to handler module, one error type caught once.
 
-Each handler module defines ``add_arguments(parser)`` and ``run(args) -> int`` and keeps its heavy
-imports inside ``run`` so that ``homing --help`` stays fast. Results go to stdout; progress and
+Each handler module defines ``add_arguments(parser)`` and ``run(args) -> int`` and imports the
+project's modules at its top, like every module (docs/ARCHITECTURE.md; a slow third-party library,
+matplotlib, is imported where it is used). ``homing --help`` stays fast because this table names
+modules and :func:`main` imports only the one whose command runs. Results go to stdout; progress and
 chatter to stderr. Errors are ``homing: message`` with one of the statuses of
 ``errors.EXIT_STATUSES``; :func:`main` is the one guard that turns every failure a user can cause
 (an OSError, a place-library error, an output that cannot be written, a signal) into one of them
@@ -15,7 +17,7 @@ import re
 import signal
 import sys
 
-from omnihoming import __version__
+from omnihoming import __version__, progress
 from omnihoming.errors import (EXIT_BAD_INPUT, EXIT_INTERRUPTED, HomingError, OutputError,
                                describe_os_error, error_for_os_error, exit_status_text)
 
@@ -34,6 +36,7 @@ COMMANDS = {
     "locate": ("omnihoming.commands.locate", "which recorded place is near here, at any heading"),
     "places": ("omnihoming.commands.places", "list or delete stored places"),
     "pose": ("omnihoming.commands.pose", "read or set the virtual robot's position"),
+    "world": ("omnihoming.commands.world", "write a changed copy of a virtual world (people, furniture, light)"),
     "decode": ("omnihoming.commands.decode", "decode a raw byte capture of the link"),
     "bench": ("omnihoming.commands.bench", "performance and accuracy figures, peers in the same run"),
     "demo": ("omnihoming.commands.demo", "the whole job on a virtual board, with pictures"),
@@ -56,6 +59,8 @@ EXAMPLES = {
     "locate": ["homing locate", "homing locate --scan here.json --top 5 --json"],
     "places": ["homing places", "homing places --delete dock --json"],
     "pose": ["homing pose --set 2306,2098", "homing pose --set -500,1200,-90 --json"],
+    "world": ["homing world sparse --change people --out sparse-people.json",
+              "homing world my-room.json --change all --seed 7 --json"],
     "decode": ["homing decode capture.bin --json"],
     "bench": ["homing bench --quick", "homing bench --only core,locate --json"],
     "demo": ["homing demo", "homing demo -o pictures --json"],
@@ -196,6 +201,7 @@ def main(argv=None):
                 parser.print_help(sys.stderr)
                 return EXIT_BAD_INPUT
             handler = _load(args.command)
+            progress.events(getattr(args, "json", False))  # --json: progress as JSON events
             status = int(handler.run(args) or 0)
             sys.stdout.flush()  # a result that cannot be written is an error, not a success
             return status
