@@ -4,7 +4,7 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 
-.PHONY: install test test-fast wheel-check demo fuzz bench clean
+.PHONY: install test test-fast wheel-check demo fuzz bench figures clean
 
 install: $(STAMP)
 
@@ -43,6 +43,13 @@ fuzz: $(STAMP)
 
 bench: $(STAMP)
 	$(BIN)/homing bench
+
+# The figures the docs cite, from one bench run: its report to docs/figures.json (with the machine,
+# its load and the date), then every figure the docs and comments cite rewritten from it
+# (tests/test_bench_figures.py checks they agree). A default run: 1.5-2.5 minutes on 2 cores.
+figures: $(STAMP)
+	$(BIN)/homing bench --write-figures docs/figures.json
+	$(BIN)/python -m omnihoming.bench.figures --update .
 
 clean:
 	rm -rf $(VENV) build *.egg-info host/*.egg-info .pytest_cache

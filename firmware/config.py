@@ -27,7 +27,8 @@ SONAR_MAX_MM = const(10000)
 # Speed of sound at 20 degC, for the time-of-flight limit: a round trip to 10 m takes 58309 us.
 SOUND_MM_PER_S = const(343000)
 # A PROGRESS packet at most every this many 0.1 degree, whatever the host asks (bounds the traffic
-# while turning: 360 frames of 21 bytes per revolution at most).
+# while turning: 360 frames of 18 bytes per revolution at most: 5 header + 7 payload + 4 CRC, one
+# COBS code byte and the delimiter, as protocol/vectors/board.json's PROGRESS vector shows).
 PROGRESS_MIN_DDEG = const(10)
 # Finding the index mark: give up after this many revolutions' worth of steps.
 INDEX_SEARCH_REVS = const(2)

@@ -1,11 +1,12 @@
-"""``homing bench [--json] [--only SECTION,...] [--quick] [--full] [--workers N]``."""
+"""``homing bench [--json] [--only SECTION,...] [--quick] [--full] [--workers N] [--write-figures FILE]``."""
 
 import inspect
 import json
+import os
 import sys
 import time
 
-from omnihoming.bench import Pool, default_workers, sections
+from omnihoming.bench import Pool, default_workers, figures, sections
 from omnihoming.commands import _common
 from omnihoming.errors import BadInput
 
@@ -24,6 +25,9 @@ def add_arguments(p):
                    metavar="N", default=None,
                    help="processes for the untimed accuracy work (default: one per core, %d here; "
                         "1: all in this process; the figures are the same)" % default_workers())
+    p.add_argument("--write-figures", metavar="FILE", default=None,
+                   help="also write the report to FILE with the machine, its load and the date (the "
+                        "figures file the docs cite: 'make figures' writes docs/figures.json)")
 
 
 def _print_table(report):
@@ -41,6 +45,29 @@ def _flatten(obj, prefix=""):
         if isinstance(obj, float):
             obj = "%.4g" % obj
         yield prefix, obj
+
+
+def _check_writable(path):
+    """Refuse, before a minute of bench work, a figures file that could not be written."""
+    directory = os.path.dirname(os.path.abspath(path)) or "."
+    if os.path.isdir(path):
+        raise BadInput("--write-figures %s: is a directory; give a file name" % path)
+    if not os.path.isdir(directory):
+        raise BadInput("--write-figures %s: no directory %s" % (path, directory))
+    if not os.access(directory, os.W_OK) or (os.path.exists(path) and not os.access(path, os.W_OK)):
+        raise BadInput("--write-figures %s: cannot write there (permission denied)" % path)
+
+
+def _command(args, workers):
+    """The run's options as a user would type them (for the figures file's provenance)."""
+    out = ["bench"]
+    if args.only is not None:
+        out += ["--only", args.only]
+    out += ["--quick"] if args.quick else []
+    out += ["--full"] if args.full else []
+    if args.workers is not None:
+        out += ["--workers", str(workers)]
+    return out
 
 
 def _prepare(available, wanted, args, workers):
@@ -86,6 +113,9 @@ def run(args):
             raise BadInput("unknown bench section(s) %s; available: %s"
                            % (", ".join(unknown), ", ".join(available) or "none"))
     workers = default_workers() if args.workers is None else args.workers
+    if args.write_figures is not None:
+        _check_writable(args.write_figures)
+    started, load_before = time.time(), os.getloadavg()[0]
     t_all = time.perf_counter()
     prepared = _prepare(available, wanted, args, workers)
     report = {}
@@ -104,6 +134,10 @@ def run(args):
         report[name] = run_section(quick=args.quick, **kw)
         print("bench: %s done in %.1f s" % (name, time.perf_counter() - t0), file=sys.stderr)
     print("bench: all done in %.1f s" % (time.perf_counter() - t_all), file=sys.stderr)
+    if args.write_figures is not None:
+        figures.write(args.write_figures, report,
+                      figures.provenance(_command(args, workers), started, load_before))
+        print("bench: figures written to %s" % args.write_figures, file=sys.stderr)
     if args.json:
         json.dump(report, sys.stdout, indent=2, sort_keys=False)
         print()
