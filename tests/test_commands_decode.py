@@ -98,3 +98,36 @@ def test_unreadable_capture_exits_2_with_a_message(tmp_path, what):
     assert err.startswith("homing: cannot read capture")
     assert "Traceback" not in err
     assert proc.stdout == b""
+
+
+def test_a_scans_capture_holds_both_directions_and_decodes_to_the_scan(tmp_path):
+    # `homing scan --capture`: the host's commands and the board's answers, each in time order;
+    # the FEATURES in it are the scan file's features, and the board's frames all arrived whole
+    out, cap = tmp_path / "s.json", tmp_path / "link.cap"
+    r = run_homing("scan", "-o", out, "--raw", "--capture", cap)
+    assert r.returncode == 0, r.stderr
+    assert cap.read_bytes().startswith(b"omnicap/1\n")
+    d = run_homing("decode", "--json", cap)
+    assert d.returncode == 0, d.stderr
+    lines = [json.loads(line) for line in d.stdout.splitlines()]
+    frames, summary = lines[:-1], lines[-1]["summary"]
+    assert [f["type"] for f in frames if f["dir"] == "host"][:2] == ["INFO_REQ", "SCAN"]
+    assert "RAW_REQ" in [f["type"] for f in frames if f["dir"] == "host"]
+    board = [f for f in frames if f["dir"] == "board"]
+    assert board[0]["type"] == "INFO" and board[1]["type"] == "ACK"
+    times = [f["t_s"] for f in frames]
+    assert times == sorted(times)
+    thetas = [rec["theta_cdeg"] for f in board if f["type"] == "FEATURES"
+              for rec in f["fields"]["records"]]
+    assert thetas == [round(f["theta_deg"] * 100) for f in json.loads(out.read_text())["features"]]
+    assert summary["board"]["crc"] == 0 and summary["board"]["frames_ok"] == len(board)
+    # a capture cut off mid-record decodes as far as it goes, without an error
+    cut = tmp_path / "cut.cap"
+    cut.write_bytes(cap.read_bytes()[:-7])
+    c = run_homing("decode", cut)
+    assert c.returncode == 0 and "from the board:" in c.stdout
+
+
+def test_scan_refuses_a_capture_path_it_cannot_write(tmp_path):
+    r = run_homing("scan", "-o", tmp_path / "s.json", "--capture", tmp_path)
+    assert r.returncode == 2 and "--capture" in r.stderr and "Traceback" not in r.stderr

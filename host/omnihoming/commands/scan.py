@@ -1,13 +1,17 @@
-"""``homing scan [--port DEV] -o FILE [--raw] [--json]``: one 360-degree scan into an omniscan/1 file.
+"""``homing scan [--port DEV] -o FILE [--raw] [--json] [--capture FILE]``: one 360-degree scan into
+an omniscan/1 file.
 
 The file holds the board's features; ``--raw`` adds the raw profiles (intensity and range samples),
 fetched from the board after the scan. ``--json`` prints the board's scan statistics (SCAN_END)
-on stdout. Progress goes to stderr.
+on stdout. Progress goes to stderr. ``--capture`` writes the link's bytes of the exchange (an INFO,
+the scan, its repairs, the raw profiles) in both directions, with their times, for ``homing
+decode`` (PROTOCOL.md "Captures").
 """
 
 from omnihoming.acquire import take_scan
 from omnihoming import plots
 from omnihoming.commands import _common
+from omnihoming.errors import BadInput
 from omnihoming.scanfile import check_output, save_scan
 
 
@@ -17,6 +21,9 @@ def add_arguments(p):
     p.add_argument("-o", "--output", metavar="FILE", required=True, help="omniscan/1 file to write")
     p.add_argument("--raw", action="store_true", help="also store the raw intensity and range profiles")
     p.add_argument("--json", action="store_true", help="print the board's scan statistics as JSON")
+    p.add_argument("--capture", metavar="FILE",
+                   help="also write the link's bytes, both directions with their times, to FILE "
+                        "(omnicap/1; read it with 'homing decode FILE')")
     _common.add_plot(p, "the scan (polar range and intensity, the features; the profiles need --raw)")
     p.add_argument("--sonar-step", type=sonar_step, default=None, metavar="DEG",
                    help="sonar every DEG degrees: whole tenths from 0.5 to %g that divide 360 "
@@ -47,8 +54,21 @@ def run(args):
     check_output(args.output, "-o")  # a path that cannot be written wastes no scan
     _common.check_plot(args)
     sonar_step_ddeg = args.sonar_step or 0  # 0: the board's own step
-    with _common.board(args) as b:
-        scan, stats = take_scan(b.device, raw=args.raw, sonar_step_ddeg=sonar_step_ddeg)
+    capture = None
+    if args.capture:
+        check_output(args.capture, "--capture")
+        try:
+            capture = open(args.capture, "wb")
+        except OSError as exc:
+            raise BadInput("--capture %s: %s" % (args.capture, exc.strerror or exc)) from None
+    try:
+        with _common.board(args) as b:
+            if capture is not None:
+                b.device.capture_to(capture)
+            scan, stats = take_scan(b.device, raw=args.raw, sonar_step_ddeg=sonar_step_ddeg)
+    finally:
+        if capture is not None:
+            capture.close()
     save_scan(args.output, scan, "-o")
     if args.json:
         print(json.dumps(stats, sort_keys=True))

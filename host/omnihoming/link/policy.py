@@ -30,7 +30,7 @@ from omnihoming.link.codec import encode_frame
 from omnihoming.link.schema import (BOARD_KINDS, FEATURE_SIZE, FEATURES_PER_FRAME, FINGERPRINT,
                                     MAX_COPIES, NAK_CODES, PROTO_VERSION, TYPE_CODES)
 from omnihoming.link.stream import StreamDecoder
-from omnihoming.link.transport import MonotonicClock
+from omnihoming.link.transport import Capture, MonotonicClock
 
 # A command's answer comes within milliseconds (a USB or pty board) to ~25 ms (a 258-byte frame at
 # 115200 baud); the first try waits 0.5 s, which allows for a loaded host.
@@ -159,6 +159,13 @@ class Link:
     def __exit__(self, *exc):
         self.close()
         return False
+
+    def capture_to(self, out):
+        """From now on write the link's bytes, both ways, to ``out`` (a binary file:
+        ``transport.Capture``); the capture begins with an INFO exchange (the board's identity
+        and state, checked again)."""
+        self.pipe = Capture(self._pipe(), out, self.clock)
+        self.info = self.handshake()
 
     def _pipe(self):
         if self.pipe is None:
@@ -500,6 +507,7 @@ class Link:
         older: the request is RAW_REQ of scan 0, which no board holds (ids start at 1), answered
         NAK NO_SUCH_SCAN (NAK BUSY while a scan runs); it changes nothing on the board.
         """
+        self._late_answers = False  # (this is what lets them pass)
         try:
             self.request("RAW_REQ", scan_id=0, kind=0, first=0, count=1)
         except NakError:
