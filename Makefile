@@ -26,6 +26,11 @@ test: $(STAMP)
 test-fast: $(STAMP)
 	$(BIN)/python -m pytest -n 2 -q -m "not slow"
 
+# The same suite beside four busy loops (two per core on the project's 2-core machine): the tests
+# hold on a loaded machine (tools/load_trials.py; it stops the loops when the suite ends).
+test-loaded: $(STAMP)
+	$(BIN)/python tools/load_trials.py --hogs 4 --only test --test 1
+
 # A built wheel, installed with its dependencies into a fresh venv, runs `homing demo`.
 wheel-check: $(STAMP)
 	sh tools/wheel_check.sh $(BIN)/python

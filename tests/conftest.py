@@ -3,12 +3,14 @@ under the real MicroPython unix port, a ``homing board`` process, and the method
 stand-in world (point landmarks seen exactly from two places, so eq. 2.1 holds exactly and the
 crisp answer is the truth)."""
 
+import functools
 import json
 import math
 import os
 import signal
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import numpy as np
@@ -44,13 +46,47 @@ def good_vectors():
 HOMING = [sys.executable, "-m", "omnihoming"]
 
 
+@functools.lru_cache(maxsize=None)
+def slowness():
+    """How many times slower than its own CPU time this machine runs a fixed piece of Python now
+    (>= 1): the wall time of a short pure-Python loop over the CPU time it used, the median of
+    five, measured once per test process. On an idle machine 1; beside busy loops sharing the
+    cores, about (runnable processes) / (cores). Safety timeouts that must exist in the tests
+    (a command that might hang) are multiplied by it, so a loaded machine is not a failure."""
+    ratios = []
+    for _ in range(5):
+        w0, c0 = time.perf_counter(), time.process_time()
+        x = 0
+        for i in range(100000):
+            x += i & 7
+        cpu = max(time.process_time() - c0, 1e-3)
+        ratios.append((time.perf_counter() - w0) / cpu)
+    return max(1.0, sorted(ratios)[2])
+
+
 def run_homing(*args, stdin=None, env=None, text=True, timeout=120):
     """``homing ARGS…`` in a fresh process of this interpreter (``python -m omnihoming``), as a user
     runs it: the CompletedProcess with its exit status, stdout and stderr (str, or bytes when
-    ``text`` is false). ``env`` adds to the environment."""
+    ``text`` is false). ``env`` adds to the environment. ``timeout`` (a hang guard, seconds) is
+    scaled by the machine's ``slowness()``."""
     return subprocess.run(HOMING + [str(a) for a in args], input=stdin,
-                          capture_output=True, text=text, timeout=timeout,
+                          capture_output=True, text=text, timeout=timeout * slowness(),
                           env=None if env is None else dict(os.environ, **env))
+
+
+@pytest.fixture
+def busy_cores():
+    """Every core kept busy while the test runs (one ``while True: pass`` process per core, at the
+    test's own priority): the test holds on a machine whose other work takes the CPU."""
+    hogs = [subprocess.Popen([sys.executable, "-c", "while True: pass"])
+            for _ in range(os.cpu_count() or 2)]
+    try:
+        yield len(hogs)
+    finally:
+        for h in hogs:
+            h.kill()
+        for h in hogs:
+            h.wait()
 
 
 def micropython_exe():

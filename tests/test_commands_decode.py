@@ -100,6 +100,7 @@ def test_unreadable_capture_exits_2_with_a_message(tmp_path, what):
     assert proc.stdout == b""
 
 
+@pytest.mark.slow
 def test_a_scans_capture_holds_both_directions_and_decodes_to_the_scan(tmp_path):
     # `homing scan --capture`: the host's commands and the board's answers, each in time order;
     # the FEATURES in it are the scan file's features, and the board's frames all arrived whole
@@ -128,6 +129,7 @@ def test_a_scans_capture_holds_both_directions_and_decodes_to_the_scan(tmp_path)
     assert c.returncode == 0 and "from the board:" in c.stdout
 
 
+@pytest.mark.slow
 def test_scan_refuses_a_capture_path_it_cannot_write(tmp_path):
     r = run_homing("scan", "-o", tmp_path / "s.json", "--capture", tmp_path)
     assert r.returncode == 2 and "--capture" in r.stderr and "Traceback" not in r.stderr

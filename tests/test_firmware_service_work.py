@@ -17,6 +17,9 @@ from conftest import FIRMWARE_DIR, run_micropython
 from omnihoming.link import decode_all, encode_frame
 
 DEFAULT_WORLD = FIRMWARE_DIR / "boards" / "virtual" / "worlds" / "default.json"
+#: every test here runs the firmware under the unix port (a second or more each)
+pytestmark = pytest.mark.slow
+
 POSE = (3000, 2200, 4500)  # a free place of the default world (x mm, y mm, heading cdeg)
 
 # The service, with hw.pose.set and hw.work counted; the counts go to stderr at the end (stdout is

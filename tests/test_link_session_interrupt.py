@@ -16,7 +16,10 @@ import time
 
 import pytest
 
-from conftest import HOMING, run_homing
+from conftest import HOMING, run_homing, slowness
+
+from omnihoming.link import StreamDecoder
+from omnihoming.link.transport import TO_HOST, read_capture
 
 #: every test here takes seconds: left out of `make test-fast` (README, under "Layout")
 pytestmark = pytest.mark.slow
@@ -29,10 +32,32 @@ def _interruptible():
     signal.signal(signal.SIGINT, signal.SIG_DFL)
 
 
-def _scan_process(device, out):
-    return subprocess.Popen(HOMING + ["scan", "--port", device, "-o", str(out)],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                            preexec_fn=_interruptible)
+def _scan_process(device, out, **kw):
+    kw.setdefault("stdout", subprocess.PIPE)
+    kw.setdefault("stderr", subprocess.PIPE)
+    return subprocess.Popen(HOMING + ["scan", "--port", device, "-o", str(out), "--capture",
+                                      str(out) + ".cap"],
+                            text=True, preexec_fn=_interruptible, **kw)
+
+
+def _under_way(out, scan):
+    """Wait until the scan's capture shows the board turning (a PROGRESS of its scan): on a loaded
+    machine the command may take seconds to start, and a signal sent before it scans tests
+    nothing. Fails if the command ends first, or after a minute (scaled to the machine's speed)."""
+    cap = str(out) + ".cap"
+    deadline = time.monotonic() + 60.0 * slowness()
+    while time.monotonic() < deadline:
+        assert scan.poll() is None, "the scan ended before it was under way"
+        try:
+            with open(cap, "rb") as f:
+                records = read_capture(f.read())
+        except (OSError, ValueError):
+            records = []
+        board = b"".join(b for d, _, b in records if d == TO_HOST)
+        if any(p.type == "PROGRESS" for p in StreamDecoder().feed(board)):
+            return
+        time.sleep(0.05)
+    pytest.fail("no PROGRESS from the board within %.0f s" % (60.0 * slowness()))
 
 
 @pytest.fixture
@@ -43,7 +68,7 @@ def realtime_board(start_board):
 def test_ctrl_c_mid_scan_sends_stop_and_the_next_scan_works(realtime_board, tmp_path):
     _, device = realtime_board
     scan = _scan_process(device, tmp_path / "never.json")
-    time.sleep(2.0)  # a realtime revolution at 1 degree sonar steps takes about 22 s
+    _under_way(tmp_path / "never.json", scan)  # a realtime revolution takes about 22 s
     scan.send_signal(signal.SIGINT)
     _out, err = scan.communicate(timeout=20)
     assert scan.returncode == 130
@@ -59,10 +84,9 @@ def test_ctrl_c_mid_scan_sends_stop_and_the_next_scan_works(realtime_board, tmp_
     # On a terminal the progress bar is cleared before the messages, not left under them.
     master, slave = pty.openpty()
     fcntl.ioctl(slave, termios.TIOCSWINSZ, struct.pack("HHHH", 24, 80, 0, 0))  # a terminal's size
-    scan = subprocess.Popen(HOMING + ["scan", "--port", device, "-o", str(tmp_path / "never.json")],
-                            stdout=subprocess.DEVNULL, stderr=slave)
+    scan = _scan_process(device, tmp_path / "never2.json", stdout=subprocess.DEVNULL, stderr=slave)
     os.close(slave)
-    time.sleep(2.0)  # as above: the scan under way
+    _under_way(tmp_path / "never2.json", scan)
     scan.send_signal(signal.SIGTERM)
     assert scan.wait(timeout=20) == 130
     said = b""
@@ -90,7 +114,7 @@ def test_ctrl_c_mid_scan_sends_stop_and_the_next_scan_works(realtime_board, tmp_
 def test_board_killed_mid_scan_is_exit_1_with_a_message(realtime_board, tmp_path):
     proc, device = realtime_board
     scan = _scan_process(device, tmp_path / "never.json")
-    time.sleep(2.0)
+    _under_way(tmp_path / "never.json", scan)
     t0 = time.monotonic()
     proc.kill()
     _out, err = scan.communicate(timeout=30)

@@ -38,7 +38,8 @@ def board(start_board):
     return start_board()
 
 
-def test_flash_info_scan_record_where_go(board, tmp_path):
+def test_flash_info_scan_record_where_go(board, tmp_path, busy_cores):
+    # every core busy meanwhile (busy_cores): the flow holds on a machine with other work
     proc, dev = board
     db = tmp_path / "places.sqlite"
 
@@ -74,6 +75,25 @@ def test_flash_info_scan_record_where_go(board, tmp_path):
     assert result["arrived"] and result["final_true_distance_mm"] <= 50.0
     pose = json.loads(homing("pose", "--port", dev, "--json").stdout)
     assert math.dist((pose["x_mm"], pose["y_mm"]), TARGET) <= 50.0
+
+
+def test_a_scan_at_once_after_each_pose_change_on_a_busy_machine(start_board, busy_cores,
+                                                                 tmp_path):
+    # every core busy: pose --set and at once scan, three places; then go from a start that
+    # failed before on a loaded host (step 2's SCAN after the move met a board still rendering
+    # each retried POSE_REQ): its second step is scanned, whatever the method makes of it
+    proc, dev = start_board("--pose", "3748,2343,98.1")
+    for x, y, h in ((3000, 2200, 45), (2306, 2098, 180), tuple(TARGET) + (90,)):
+        homing("pose", "--port", dev, "--set=%d,%d,%g" % (x, y, h))
+        scan = homing("scan", "--port", dev, "-o", tmp_path / "s.json", "--json")
+        assert json.loads(scan.stdout)["features"] >= 10
+    db = tmp_path / "places.sqlite"
+    homing("pose", "--port", dev, "--set=2600,2700,0")
+    homing("record", "home", "--port", dev, db=db)
+    homing("pose", "--port", dev, "--set=3748,2343,98.1")
+    go = homing("go", "home", "--port", dev, "--json", db=db, check=False)
+    assert go.returncode in (0, 3), go.stderr
+    assert len(json.loads(go.stdout)["steps"]) >= 2
 
 
 def test_vanished_board_is_exit_1_within_seconds(board, tmp_path):

@@ -372,6 +372,7 @@ def test_a_scan_left_running_by_an_earlier_session_is_stopped_for_the_new_one():
         dev.close()
 
 
+@pytest.mark.slow
 def test_a_board_keeps_its_identity_across_starts_and_another_board_has_another(tmp_path):
     # INFO's board_id: drawn by the launcher once per board directory (virtual_rig.json), so the
     # same directory started again is the same board, and a second directory another board
@@ -388,6 +389,7 @@ def test_a_board_keeps_its_identity_across_starts_and_another_board_has_another(
     assert all(0 < i < 1 << 30 for i in ids)
 
 
+@pytest.mark.slow
 def test_a_reset_board_is_the_same_board_to_the_session(tmp_path):
     # the process behind the device restarts (a reset): the session's next INFO is the same board,
     # so the session goes on; its board_id is the launcher's, not the process's

@@ -117,6 +117,7 @@ class Capture:
         if data and self._out is not None:
             us = int(round((self._clock.now() - self._t0) * 1e6))
             self._out.write(CAPTURE_RECORD.pack(direction, max(0, us), len(data)) + bytes(data))
+            self._out.flush()  # whole records on disk as they happen: a capture can be watched
 
     def break_input(self):
         self._pipe.break_input()
