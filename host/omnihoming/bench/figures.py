@@ -28,11 +28,11 @@ import sys
 import tempfile
 import time
 
-#: ``fig: KEY [/x | *x] [~x]`` in an HTML comment or in parentheses.
-MARKER = re.compile(r"(?:<!--\s*|\()fig:\s*(?P<key>[A-Za-z0-9_.+%\-]+)"
+#: ``fig: KEY [/x | *x] [~x]`` in an HTML comment or in parentheses; a KEY with spaces in "quotes".
+MARKER = re.compile(r"(?:<!--\s*|\()fig:\s*(?:\"(?P<quoted>[^\"]+)\"|(?P<key>[A-Za-z0-9_.+%/\-]+))"
                     r"(?:\s*(?P<op>[*/])\s*(?P<factor>\d+(?:\.\d+)?))?"
                     r"(?:\s*~\s*(?P<step>\d+(?:\.\d+)?))?\s*(?:-->|\))")
-#: A quoted number: 9,952 / 8.6 / 0.041 / −0.3 / 1.4·10⁻⁸ is read as 1.4 (its own marker scales it).
+#: A quoted number: 9,952 / 8.6 / 0.041 / −0.3 / 84K (a power of ten such as 1.4·10⁻⁸ is not one).
 NUMBER = re.compile(r"(?<![\w.])[-−]?(?:\d{1,3}(?:,\d{3})+|\d+)(?:\.\d+)?(?![\d])")
 
 #: The files whose figures are checked, relative to the repository, as glob patterns.
@@ -104,15 +104,24 @@ def citable(doc):
 
 
 def lookup(report, key):
-    """The number at ``key`` (dots between the levels; a list's item by its index)."""
-    node = report
-    for part in key.split("."):
-        if isinstance(node, dict) and part in node:
+    """The number at ``key``: the keys of each level joined by dots, a list's items by their index
+    (a key that holds a dot or a space itself is matched whole, the longest first)."""
+    node, rest = report, key
+    while rest:
+        if isinstance(node, dict):
+            found = [k for k in node if isinstance(k, str) and (rest == k or rest.startswith(k + "."))]
+            if not found:
+                raise FigureError("the figures file has no %r (nothing there for %r)" % (key, rest))
+            part = max(found, key=len)
             node = node[part]
-        elif isinstance(node, list) and part.isdigit() and int(part) < len(node):
+        elif isinstance(node, list):
+            part = rest.split(".", 1)[0]
+            if not (part.isdigit() and int(part) < len(node)):
+                raise FigureError("the figures file has no %r (no item %r)" % (key, part))
             node = node[int(part)]
         else:
-            raise FigureError("the figures file has no %r (no %r there)" % (key, part))
+            raise FigureError("the figures file has no %r (%r is a value)" % (key, rest))
+        rest = rest[len(part) + 1:]
     if isinstance(node, bool) or not isinstance(node, (int, float)):
         raise FigureError("the figures file's %r is not a number: %r" % (key, node))
     return node
@@ -177,11 +186,12 @@ def quotes(text, path="<text>"):
             before = line[prev_end:m.start()]
             numbers = list(NUMBER.finditer(before))
             if not numbers:
-                out.append(Quote(path, lineno, -1, -1, "", m.group("key"), None, None, None))
+                out.append(Quote(path, lineno, -1, -1, "", m.group("key") or m.group("quoted"),
+                                 None, None, None))
             else:
                 n = numbers[-1]
                 out.append(Quote(path, lineno, prev_end + n.start(), prev_end + n.end(), n.group(),
-                                 m.group("key"), m.group("op"),
+                                 m.group("key") or m.group("quoted"), m.group("op"),
                                  float(m.group("factor")) if m.group("factor") else None,
                                  float(m.group("step")) if m.group("step") else None))
             prev_end = m.end()

@@ -268,8 +268,9 @@ def run(quick, full=False, prepared=None):
 #   the lost steps, and whether the motor's queue ever ran dry (a ramp back up from a slow step);
 # * heap: the firmware's allocation by module and the peak during a scan on the x64 unix port
 #   (.mpy for x64, the fakes loaded first and not counted), scaled to the rp2 port two ways: by the
-#   measured ratio of the same firmware's smallest boot+scan heap, 84 KB (armhf unix port) / 109 KB
-#   (x64) = 0.77; and, calibrated on the chip, by the ratio of the previous firmware's import
+#   measured ratio of an earlier firmware's smallest boot+scan heap, 84 KB (armhf unix port) / 109 KB
+#   (x64) = 0.77 (measured once, when that firmware needed 109 KB on x64; the armhf port is not
+#   here to measure today's); and, calibrated on the chip, by the ratio of the previous firmware's import
 #   allocation on the emulated RP2040 for wire, edges, config, scanner + service and main (35,984
 #   bytes; commit 873ceb9) to the same modules' x64 figure measured the way this section measures
 #   today's firmware, for code and objects, the scan's arrays (intensity, ranges, the detector's

@@ -120,9 +120,10 @@ def _compiled_parser(name):
     return parse
 
 
-# construct's compiled parsers: 7.5 MB/s of recorded scan stream on this machine with COBS, CRC and
-# range checks included (`homing bench --only link`; 2.7 MB/s under heavy load), hundreds of times
-# what a 115200-baud line carries: no second, hand-derived parser is needed.
+# construct's compiled parsers: 0.7 MB/s (fig: link.decode_clean_MBps) of recorded scan stream with
+# COBS, CRC and range checks included (`homing bench`, section `link`; the run of docs/figures.json),
+# 57x (fig: link.decode_clean_x_115200_baud) what a 115200-baud line carries: no second,
+# hand-derived parser is needed.
 PARSERS = {name: _compiled_parser(name) for name in schema.PAYLOADS}
 
 
