@@ -24,8 +24,18 @@ DDEG_PER_REV = const(3600)
 SONAR_STEP_DDEG = const(10)
 SONAR_MIN_STEP_DDEG = const(5)
 SONAR_MAX_MM = const(10000)
-# Speed of sound at 20 degC, for the time-of-flight limit: a round trip to 10 m takes 58309 us.
-SOUND_MM_PER_S = const(343000)
+# Air temperature at the scanner in degC (board.json sonar.air_temp_c): the speed of sound follows
+# from it (sound_mm_per_s), for the sonar's conversion of echo time to range and for the
+# time-of-flight limit. At 20 degC, 343 m/s: a round trip to 10 m takes 58309 us.
+AIR_TEMP_C = const(20)
+AIR_TEMP_RANGE_C = (-40, 60)
+
+
+def sound_mm_per_s(temp_c):
+    """The speed of sound in air at ``temp_c`` degC, mm/s, in integers: 343.0 m/s at 20 degC and
+    0.6 m/s per degC (within 0.1 % of 331.3 m/s x sqrt(1 + T / 273.15) from -20 to 40 degC)."""
+    return 343000 + 600 * (temp_c - 20)
+
 # A PROGRESS packet at most every this many 0.1 degree, whatever the host asks (bounds the traffic
 # while turning: 360 frames of 21 bytes per revolution at most).
 PROGRESS_MIN_DDEG = const(10)
@@ -48,14 +58,14 @@ EDGE_VIPER = True
 # the service hold no reference to this module (main.settings unloads it once resolved).
 _FIXED = ("FW_MAJOR", "FW_MINOR", "FW_PATCH", "DDEG_PER_REV")
 # Every setting a board may override (FW_CONFIG); the version and the wire's angle unit are not.
-SETTINGS = ("SONAR_STEP_DDEG", "SONAR_MIN_STEP_DDEG", "SONAR_MAX_MM", "SOUND_MM_PER_S",
+SETTINGS = ("SONAR_STEP_DDEG", "SONAR_MIN_STEP_DDEG", "SONAR_MAX_MM", "AIR_TEMP_C",
             "PROGRESS_MIN_DDEG", "INDEX_SEARCH_REVS", "LOST_STEPS_TOLERANCE", "LOST_STEPS_WINDOW",
             "EDGE_THRESHOLD_Q8", "LOWPASS_HALF_WIDTH", "MAX_FEATURES", "EDGE_VIPER")
 
 
 class Settings:
-    """The settings in force on this board: one attribute per name in SETTINGS, and the fixed
-    values (firmware version, DDEG_PER_REV)."""
+    """The settings in force on this board: one attribute per name in SETTINGS, the fixed values
+    (firmware version, DDEG_PER_REV) and what follows from them (SOUND_MM_PER_S)."""
 
 
 def resolve(overrides=None):
@@ -73,4 +83,8 @@ def resolve(overrides=None):
             if not isinstance(v, (int, bool)):
                 raise ValueError("FW_CONFIG: %s = %r is not an integer" % (name, v))
             setattr(s, name, v)
+    lo, hi = AIR_TEMP_RANGE_C
+    if not lo <= s.AIR_TEMP_C <= hi:
+        raise ValueError("FW_CONFIG: AIR_TEMP_C = %r is not in %d..%d degC" % (s.AIR_TEMP_C, lo, hi))
+    s.SOUND_MM_PER_S = sound_mm_per_s(s.AIR_TEMP_C)
     return s

@@ -146,6 +146,9 @@ class Scanner:
         self.has_scan = False
         self.n_features = 0
         self._bound = None
+        set_speed = getattr(hw.sonar, "set_sound_speed", None)
+        if set_speed is not None:  # a sonar that converts echo time itself takes the setting
+            set_speed(cfg.SOUND_MM_PER_S)
         if self.check(0, 0, 0, 0) == 0:  # the default scan's buffers now, while the heap is young
             try:
                 self._allocate()

@@ -101,7 +101,7 @@ CASES = [
     ({"SONAR_STEP_DDEG": 20}, "pings"),
     ({"SONAR_MIN_STEP_DDEG": 20}, "check", (10, 0, 0, 0)),
     ({"SONAR_MAX_MM": 2000}, "max_mm"),
-    ({"SOUND_MM_PER_S": 171500}, "tof_limit_ms"),
+    ({"AIR_TEMP_C": 40}, "tof_limit_ms"),
     ({"PROGRESS_MIN_DDEG": 90}, "progress", (0, 0, 0, 10)),
     ({"INDEX_SEARCH_REVS": 3}, "fault", (0, 0, 0, 0), 0, False),
     ({"LOST_STEPS_TOLERANCE": 5}, "fault", (0, 0, 0, 0), 3),
@@ -136,8 +136,9 @@ def test_an_override_takes_effect(runs, k):
         # SONAR_MIN_STEP_DDEG 20 refuses a 1° sonar step: NAK BAD_FIELD (2)
         "check": (0, 2),
         "max_mm": (10000, 2000),
-        # half the speed of sound, twice the flight time: 360 × 58309 µs → 360 × 116618 µs
-        "tof_limit_ms": (360 * 58309 // 1000, 360 * 116618 // 1000),
+        # 40 °C: 343 + 0.6 × 20 = 355 m/s, a round trip to 10 m of round(2e7 / 355) = 56338 µs
+        # instead of 58309 (config.sound_mm_per_s)
+        "tof_limit_ms": (360 * 58309 // 1000, 360 * 56338 // 1000),
         # PROGRESS at the start, every max(10 ddeg asked, PROGRESS_MIN_DDEG) — 1 sample of 1°,
         # or 9 with 90 — and the processing phase's two: 1 + 360 + 2 vs 1 + 40 + 2
         "progress": (363, 43),

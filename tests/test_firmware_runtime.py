@@ -224,7 +224,7 @@ def test_tof_limit_stays_a_small_int_for_the_largest_configuration():
     # A 32-bit board's small ints end at 2**30. The largest product in the statistics is
     # pings x tof_us: at most 720 pings (0.5 degree, SONAR_MIN_STEP_DDEG) x the flight time to
     # 65535 mm (u16): round(2 x 65535 / 343000 s) = 382128 us -> 2.75e8 < 2**30.
-    code = "import scanner, config\nprint(scanner.tof_us(65535, config.SOUND_MM_PER_S), config.DDEG_PER_REV // config.SONAR_MIN_STEP_DDEG)"
+    code = "import scanner, config\nprint(scanner.tof_us(65535, config.sound_mm_per_s(config.AIR_TEMP_C)), config.DDEG_PER_REV // config.SONAR_MIN_STEP_DDEG)"
     tof, pings = map(int, run_micropython(code).stdout.split())
     assert tof == round(2 * 65535 * 1e6 / 343000)
     assert pings == 720
@@ -534,7 +534,7 @@ def test_an_internal_error_is_reported_and_the_board_serves_on(session):
 @pytest.mark.slow
 def test_ping_cadence_is_bounded_by_the_time_of_flight_even_if_the_driver_says_less(session):
     # A sonar driver claiming a 1 ms cycle: the sequencer still spaces pings by the flight time to
-    # 10 m (58309 us, config.SOUND_MM_PER_S), so 360 pings take at least 359 x 58.309 ms.
+    # 10 m (58309 us at config.sound_mm_per_s(20)), so 360 pings take at least 359 x 58.309 ms.
     board = session("hw.sonar.cycle_us = lambda max_mm: 1000")
     board.send(scan_cmd(1))
     end = board.until("SCAN_END")[-1].fields
@@ -607,3 +607,26 @@ def test_a_table_that_trails_its_steps_meets_the_mark_at_the_same_lag_homing_and
     # missed its edge: INDEX_NOT_FOUND.) acquire() raising would fail the run here.
     r = json.loads(run_micropython(LAGGING_TABLE).stdout.decode().strip().splitlines()[-1])
     assert r["lost"] == 0
+
+
+SELFTEST_TIMING = """
+import json, selftest
+from boards.virtual import hw
+hw.turntable.step_period_us = PERIOD
+print(json.dumps(selftest.checks(hw)))
+"""
+
+
+@pytest.mark.parametrize("period, status", [(100_000, "ok"), (2, "fail")])
+def test_selftest_timing_fails_when_a_steps_work_outlasts_the_step(rig, period, status):
+    # the virtual board's read + step + index cost tens of µs of CPU on the unix port: far inside
+    # a 100 ms step (its simulated clock makes the long steps instant), far beyond a 2 µs one (the
+    # schedule could not keep up: a fail, not "ok"), whatever the machine's load
+    out = run_micropython(SELFTEST_TIMING.replace("PERIOD", str(period))).stdout.decode()
+    r = json.loads(out.strip().splitlines()[-1])
+    timing = [c for c in r["checks"] if c[0] == "timing"][0]
+    assert timing[1] == status, timing
+    f = r["figures"]
+    assert f["step_period_us"] == period
+    assert (f["step_work_us"] >= period) == (status == "fail")
+    assert "fail at 100 %" in timing[2]

@@ -4,7 +4,7 @@ fakes, and the project's own scan sequencer (firmware/scanner.py) running unchan
 Geometry of the shipped board.json: 200 steps/rev × 16 microsteps × 60/16 gear = 12000 motor steps
 per revolution; at 1350 steps/s (the PIO at 2 MHz: 2e6 // 1350 = 1481 cycles, 740.5 µs a step) one
 0.1° sample (3.33 steps) takes 2466 µs, ten of them 24.7 ms: a little more than the HC-SR04's cycle
-at 4 m (round trip 23.2 ms + 1 ms), so the motor never waits for the sonar and a revolution takes
+at 4 m (round trip 23.3 ms at 343 m/s + 1 ms), so the motor never waits for the sonar and a revolution takes
 12000 × 740.5 µs = 8.886 s against the time-of-flight limit of 360 × 23.323 ms = 8.396 s (1.06 ×).
 
 The scan tests run the sequencer over 360 samples of 1° (33.3 motor steps each, one ping per
@@ -43,12 +43,14 @@ print(json.dumps({
     "max_mm": cfg.SONAR_MAX_MM}))
 """)
     assert r["kind"] == 1 and r["pose"] is None
-    assert r["fw"] == {"SONAR_MAX_MM": 4000, "SONAR_STEP_DDEG": 10} and r["max_mm"] == 4000
+    assert r["fw"] == {"SONAR_MAX_MM": 4000, "SONAR_STEP_DDEG": 10, "AIR_TEMP_C": 20}
+    assert r["max_mm"] == 4000
     assert (r["spr"], r["msr"], r["step_us"]) == (3600, 12000, 2466)
     assert r["index"] is False          # pull-up, no magnet: active-low sensor idle
     assert r["line"] == 0               # ADC with nothing attached reads 0
-    # board.json's 24 ms cycle, raised to the round trip to 4 m (23200 µs) + 1 ms for the rise
-    assert r["cycle"] == 24200 and r["dt"]
+    # board.json's 24 ms cycle, raised to the round trip to 4 m at 343 m/s (23324 µs) + 1 ms for
+    # the rise
+    assert r["cycle"] == 24324 and r["dt"]
     assert (r["sonar"], r["line_kind"]) == ("HCSR04", "TSL1401")
 
 
@@ -97,6 +99,7 @@ print(json.dumps({"kind": type(sonar).__name__, "mm": sonar.ping_mm(4000), "cycl
     ('cfg["pins"]["line_clk"] = 12', "board.json: pins.line_clk = 12 must be pins.line_si + 1"),
     ('cfg["line"]["pio_sm"] = 0', "board.json: line.pio_sm and turntable.pio_sm are the same"),
     ('cfg["line"]["exposure_us"] = 20', "board.json: line.exposure_us = 20 is not an integer in 53.."),
+    ('cfg["sonar"]["air_temp_c"] = 61', "board.json: sonar.air_temp_c = 61 is not an integer in -40..60"),
 ])
 def test_bad_board_json_names_key_and_value(edit, message):
     r = mpy_json("""
@@ -145,6 +148,7 @@ import scanner, main
 
 cfg = hw.load_config()
 cfg["turntable"]["samples_per_rev"] = 360
+cfg["sonar"]["air_temp_c"] = TEMP
 clock = FakeClock()
 rp2.attach_clock(clock)          # one simulated time for the state machines, DMA and chip models
 tt, line, sonar, fw = hw.build(cfg, clock=clock)
@@ -214,10 +218,11 @@ print(json.dumps(out))
 
 @pytest.mark.slow
 def test_scan_sequencer_runs_unchanged_on_the_rp2040_wiring():
-    r = mpy_json(SCAN.replace("LOSE", "0").replace("LOCK", "True"))
+    r = mpy_json(SCAN.replace("LOSE", "0").replace("LOCK", "True").replace("TEMP", "20"))
     assert r["allocated"] is False
     assert r["check"] == 0 and r["fault"] is None and r["lost"] == 0
-    assert r["pings"] == 360 and r["no_echo"] == 0 and r["ranges"] == [1000]   # 5800 µs / 5.8
+    # 5800 µs at 343.0 m/s (20 °C, board.json's air temperature): 994.7 mm
+    assert r["pings"] == 360 and r["no_echo"] == 0 and r["ranges"] == [995]
     assert r["busy"] == 0 and r["ignored"] == 0
     # the panel spans motor positions M/4..M/2 after the mark: exactly 90 samples; the profile
     # trails the table by under two samples (the stepper's 4-word backlog, and each sample is the
@@ -234,19 +239,29 @@ def test_scan_sequencer_runs_unchanged_on_the_rp2040_wiring():
     # only the first read waited for its frame (the rest were done while the table turned)
     assert r["line_waits"] == 1
     # motor-bound: 12000 steps × 740.5 µs = 8.886 s, plus the ramp from rest; within 1.2 × the
-    # time-of-flight limit (360 × 23.323 ms = 8396 ms); pings never closer than the 24.2 ms cycle
+    # time-of-flight limit (360 × 23.323 ms = 8396 ms); pings never closer than the 24.3 ms cycle
     assert r["tof_limit_ms"] == 8396
     assert 8_886_000 <= r["scan_us"] <= 1.2 * 8_396_280
-    assert r["min_ping_spacing"] >= 24200
+    assert r["min_ping_spacing"] >= 24324
 
 
 @pytest.mark.slow
 def test_lost_motor_steps_show_as_a_late_index():
     # every 100th pulse lost: 120 steps per revolution = 3.6 samples of 33.3 steps
     # (not under heap_lock: raising the fault allocates the exception, by the sequencer's design)
-    r = mpy_json(SCAN.replace("LOSE", "100").replace("LOCK", "False"))
+    r = mpy_json(SCAN.replace("LOSE", "100").replace("LOCK", "False").replace("TEMP", "20"))
     assert r["fault"] is not None and r["fault"][0] == 3      # wire.ERR_LOST_STEPS
     assert r["lost"] in (3, 4)
+
+
+@pytest.mark.slow
+def test_the_air_temperature_in_board_json_sets_the_sonars_speed_of_sound():
+    # 40 °C: 343 + 0.6 × 20 = 355 m/s (config.sound_mm_per_s), so the same 5800 µs echo is
+    # 5800 × 0.355 / 2 = 1029.5 → 1030 mm (995 at 20 °C), and the time-of-flight limit shorter:
+    # 360 pings × round(2 × 4000 mm / 355 m/s) = 360 × 22535 µs = 8112 ms (8396 at 20 °C)
+    r = mpy_json(SCAN.replace("LOSE", "0").replace("LOCK", "True").replace("TEMP", "40"))
+    assert r["fault"] is None and r["ranges"] == [1030]
+    assert r["tof_limit_ms"] == 360 * 22535 // 1000
 
 
 SELFTEST = """
@@ -267,6 +282,7 @@ for i in range(128):
     chip.pixels[i] = 1234
 if ECHO:
     echo = fakehw.HCSR04(machine.PINS[P["sonar_trigger"]], machine.PINS[P["sonar_echo"]], clock)
+    echo.echo_us = ECHO_US
 
 class Board:
     pass
@@ -282,7 +298,7 @@ print(json.dumps(r))
 
 @pytest.mark.slow
 def test_selftest_checks_the_rp2040_drivers_with_the_motor_disabled():
-    r = mpy_json(SELFTEST.replace("ECHO", "True"))
+    r = mpy_json(SELFTEST.replace("ECHO_US", "5800").replace("ECHO", "True"))
     checks = {c[0]: c for c in r["checks"]}
     assert list(checks) == ["heap", "pio", "adc", "line", "index", "motor", "sonar", "timing"]
     assert all(c[1] == "ok" for c in r["checks"]), r["checks"]
@@ -296,12 +312,23 @@ def test_selftest_checks_the_rp2040_drivers_with_the_motor_disabled():
     assert r["enable_level"] == 1
     assert 120 <= f["motor_steps"] <= 120 + n_ramp and f["motor_gaps"] == 0
     assert r["pulses"] >= f["motor_steps"]           # every queued step was pulsed
-    assert f["sonar_mm"] == 1000                     # the model's default 5800 µs echo
+    assert f["sonar_mm"] == 995                      # the model's 5800 µs echo at 343 m/s
     assert r["board"] == "rp2040"
+    # the timed steps wait for nothing (their frame ready, the motor's queue with room): on the
+    # fakes' clock, which moves only while a call waits, they take no time at all — a step that
+    # waited for the motor would take its 740 µs a motor step
+    assert f["step_work_us"] < 100 and f["step_period_us"] == 2466
+
+
+@pytest.mark.slow
+def test_selftest_warns_of_an_echo_closer_than_the_sensor_can_range():
+    r = mpy_json(SELFTEST.replace("ECHO_US", "58").replace("ECHO", "True"))   # 58 µs: 10 mm
+    sonar = [c for c in r["checks"] if c[0] == "sonar"][0]
+    assert sonar[1] == "warn" and "echo at 10 mm" in sonar[2] and "20..4000 mm" in sonar[2]
 
 
 @pytest.mark.slow
 def test_selftest_warns_when_no_sonar_answers():
-    r = mpy_json(SELFTEST.replace("ECHO", "False"))
+    r = mpy_json(SELFTEST.replace("ECHO_US", "0").replace("ECHO", "False"))
     sonar = [c for c in r["checks"] if c[0] == "sonar"][0]
     assert sonar[1] == "warn" and "no sensor answered" in sonar[2]

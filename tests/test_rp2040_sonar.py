@@ -4,7 +4,9 @@ in tests/mpy_lib/fakehw.py (datasheet behaviour: echo widths, no-target pulses, 
 The HC-SR04 model changes its echo pin on the simulated clock, so the driver's echo IRQ stamps the
 edges as time passes: ``fire`` returns after the 12 µs trigger and the echo is timed meanwhile.
 
-Expected ranges: HC-SR04 µs/58 = cm (datasheet), so 5800 µs → 100 cm = 1000 mm; LV-EZ 147 µs per
+Expected ranges: HC-SR04 half the round trip at the board's speed of sound, 343.0 m/s at the
+default 20 °C (firmware/config.py), so 5800 µs → 5800 × 0.343 / 2 = 994.7 → 995 mm (the datasheet's
+µs/58 = cm, 1000 mm, is 344.8 m/s); LV-EZ 147 µs per
 inch, so 100 in = 14700 µs → 2540 mm. FakeClock wraps at 2**30 like the board's ticks and starts
 5 ms before a wrap, so the cycle guard's ticks_diff is exercised across it.
 """
@@ -44,10 +46,10 @@ def mpy_json(body):
 
 
 @pytest.mark.parametrize("echo_us,max_mm,expected_mm", [
-    (5800, 4000, 1000),        # 5800 / 58 = 100 cm
-    (1160, 4000, 200),         # 20 cm
-    (17400, 4000, 3000),       # 300 cm
-    (23200, 3000, 0),          # 4000 mm is beyond max_mm 3000: no echo (timeout cuts the pulse)
+    (5800, 4000, 995),         # 5800 × 0.343 / 2 = 994.7 mm
+    (1160, 4000, 199),         # 198.9 mm
+    (17400, 4000, 2984),       # 2984.1 mm
+    (23200, 3000, 0),          # 3979 mm is beyond max_mm 3000: no echo (timeout cuts the pulse)
     ("NO_TARGET", 4000, 0),    # the chip's own ~38 ms "nothing" pulse: no echo
     ("DEAD", 4000, -1),        # echo never rises: sensor fault
 ])
@@ -75,8 +77,8 @@ print(json.dumps({"min_spacing": chip.min_spacing_us, "triggers": chip.triggers,
     assert r["triggers"] == 5
     assert r["min_spacing"] >= 60000
     assert r["cycle"] == 60000
-    # 10 m: round trip 58 µs/cm × 1000 cm = 58000 µs, plus 1000 µs for the echo to rise
-    assert r["cycle10m"] == 60000 and r["cycle10m"] >= 58000
+    # 10 m: round trip 2 × 10 m / 343 m/s = 58309 µs, plus 1000 µs for the echo to rise
+    assert r["cycle10m"] == 60000 and r["cycle10m"] >= 58309 + 1000
     
 
 @pytest.mark.parametrize("idle_us", [1_000_000, 600_000_000, 900_000_000])
@@ -93,7 +95,7 @@ t0 = clock.elapsed_us
 mm = s.ping_mm(4000)
 print(json.dumps({"mm": mm, "us": clock.elapsed_us - t0}))
 """ % idle_us)
-    assert r["mm"] == 1000 and r["us"] < 10_000
+    assert r["mm"] == 995 and r["us"] < 10_000
 
 
 def test_hcsr04_echo_is_timed_in_the_background():
@@ -110,26 +112,27 @@ mm = s.echo_mm()
 print(json.dumps({"fire_us": t1 - t0, "echo_wait": clock.elapsed_us - t2, "mm": mm,
                   "irqs": s.irqs, "cycle": s.cycle_us(4000)}))
 """)
-    assert r == {"fire_us": 12, "echo_wait": 0, "mm": 1000, "irqs": 2,
-                 # board.json's 24 ms cycle is below the round trip to 4 m (23200 µs) + 1 ms rise
-                 "cycle": 24200}
+    assert r == {"fire_us": 12, "echo_wait": 0, "mm": 995, "irqs": 2,
+                 # board.json's 24 ms cycle is below the round trip to 4 m at 343 m/s
+                 # (round(8e6 / 343) = 23324 µs) + 1 ms rise
+                 "cycle": 24324}
 
 
 def test_hcsr04_still_reporting_nothing_skips_the_next_ping():
-    # the module's own 38 ms "nothing in range" pulse outlasts a 24.2 ms cycle: the next trigger
+    # the module's own 38 ms "nothing in range" pulse outlasts a 24.3 ms cycle: the next trigger
     # would be ignored by the chip, so the driver sends none and reads no echo (not a fault)
     r = mpy_json("""
 chip, s, clock = hc(24000)
 chip.echo_us = NO_TARGET
-a = s.ping_mm(4000)     # waits out its 24.2 ms limit: 0; the echo stays high until 38.5 ms
-b = s.ping_mm(4000)     # fired at 24.2 ms
+a = s.ping_mm(4000)     # waits out its 24.3 ms limit: 0; the echo stays high until 38.5 ms
+b = s.ping_mm(4000)     # fired at 24.3 ms
 chip.echo_us = 5800
 clock.sleep_us(40000)
 c = s.ping_mm(4000)
 print(json.dumps({"mm": [a, b, c], "busy": s.busy, "faults": s.faults, "ignored": chip.ignored,
                   "triggers": chip.triggers}))
 """)
-    assert r == {"mm": [0, 0, 1000], "busy": 1, "faults": 0, "ignored": 0, "triggers": 2}
+    assert r == {"mm": [0, 0, 995], "busy": 1, "faults": 0, "ignored": 0, "triggers": 2}
 
 
 @pytest.mark.parametrize("pw_us,rx,expected_mm", [

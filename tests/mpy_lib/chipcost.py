@@ -32,8 +32,9 @@ b136a58, on an emulated RP2040: MicroPython's rp2 port v1.28.0, RPI_PICO, 125 MH
   together: 23 b + h = 37 µs. The call's share is fitted to the third figure from that check, the
   previous per-sample loop's revolution: 9.92 s a revolution (4,907 step intervals longer than
   745 µs, 1.04 s lost in them). ``probe_rp2040_scan.py`` with that loop (``relative_loop.py``)
-  gives 9.87 s (3,620; 0.98 s) at h = 0, 9.90 s at h = 5 and 9.93 s (4,539; 1.04 s) at h = 10,
-  so h = 10 µs and b = 27/23 = 1.17 µs (~150 Cortex-M0+ cycles per CPython-counted bytecode).
+  gives 9.89 s (3,786 intervals; 1.00 s) at h = 0, 9.92 s (4,007; 1.02 s) at h = 5 and 9.93 s
+  (4,553; 1.04 s) at h = 10, so h = 10 µs, which matches the intervals and the time lost best,
+  and b = 27/23 = 1.17 µs (~150 Cortex-M0+ cycles per CPython-counted bytecode).
   read() then costs 71 × 1.17 + 3 × 10 + 4 = 117 µs against the 108 measured (+8 %: the model
   errs slow). The viper sum of 16 pixels: 4 µs (~30 Thumb instructions a pixel and the call, at
   125 MHz; not measured), the link's viper loops likewise estimated from their instruction counts.

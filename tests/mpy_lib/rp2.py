@@ -410,6 +410,7 @@ class StateMachine:
         self.pushes = array("I", bytes(4 * min(log_size, 4096)))   # cycle of each push
         self.n_pushes = 0
         self.puts = 0
+        self._polled_at = -1  # the clock's time of the last tx_fifo() poll
         self.stalls = 0
         self.running = False
         self.cycles = 0
@@ -459,15 +460,19 @@ class StateMachine:
             self.prog, self.pc, self.wrap_top, self.wrap_bottom, self.cycles = saved
 
     def tx_fifo(self):
-        """Level of the TX FIFO; polling it lets the machine run: with a clock, to the moment it
-        takes the next word (the other machines catch up to that time). From a handler a machine
-        runs (a pin IRQ on its side-set pin), the level as it stands: the chip's read never waits,
-        and a machine cannot run inside its own step."""
+        """Level of the TX FIFO. With a clock: the level now, as the chip reads it; polled again
+        with no time passed since (a busy-wait in zero-time Python), the machine runs to the
+        moment it takes the next word (the other machines catch up to that time), so the wait
+        ends. Without one: it runs to its next pull. From a handler a machine runs (a pin IRQ on
+        its side-set pin), the level as it stands: a machine cannot run inside its own step."""
         if self.count and self.running and not _RUNNING[0]:
-            if _SIM[0] is None:
+            clock = _SIM[0]
+            if clock is None:
                 self._run(1)
             else:
-                self._to_next_pull()
+                if self._polled_at == clock.elapsed_us:
+                    self._to_next_pull()
+                self._polled_at = clock.elapsed_us
         return self.count
 
     def _to_next_pull(self):

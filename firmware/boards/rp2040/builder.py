@@ -158,6 +158,7 @@ def build(cfg, clock=time):
     fw_config = {
         "SONAR_MAX_MM": _get(cfg, "sonar", "max_mm", 1, 10_000),
         "SONAR_STEP_DDEG": _get(cfg, "sonar", "step_ddeg", 1, 3600),
+        "AIR_TEMP_C": _get(cfg, "sonar", "air_temp_c", -40, 60, default=20),
     }
     return table, line, sonar, fw_config
 
@@ -265,6 +266,7 @@ def setup_hcsr04(self, trigger, echo, clock=time, cycle_us=None):
     self._t_fire = 0
     self._limit_us = 0       # wait for the echo's fall this long after the trigger
     self._max_mm = sonar.MAX_MM
+    self._c10 = sonar.SOUND_C10_20C  # the speed of sound, 0.1 mm/ms (set_sound_speed)
     self._state = sonar.IDLE
     self._t_rise = 0
     self._width = 0

@@ -7,7 +7,8 @@ Neither fires before its cycle is over: a late echo of the previous ping would r
 
 HC-SR04: ``fire`` raises the trigger for 12 µs and returns; a hard IRQ on both edges of the echo
 pin stamps the rise and the fall with ``ticks_us``, so the echo is timed while the table turns and
-``echo_mm`` (called when the next ping is due) only converts the width. The stamps are taken in the
+``echo_mm`` (called when the next ping is due) only converts the width, at the speed of sound the
+board's settings give (``set_sound_speed``: board.json's air temperature; 343 m/s at 20 °C). The stamps are taken in the
 handler, so both carry the same interrupt latency and the width does not (its jitter, a few µs on
 the rp2 port, is under 1 mm). The cycle is board.json's ``sonar.cycle_us`` (default 60 ms, the
 datasheet's advice), never shorter than the round trip to max_mm plus the 1 ms before the echo
@@ -27,8 +28,10 @@ except ImportError:
 FAULT = const(-1)
 
 MAX_MM = const(10_000)
-# HC-SR04 (datasheet): trigger high >= 10 µs, echo high for the round trip, µs / 58 = cm,
-# measurement cycle >= 60 ms; echo rises ~0.5 ms after the trigger (8-cycle 40 kHz burst).
+# HC-SR04 (datasheet): trigger high >= 10 µs, echo high for the round trip (its "µs / 58 = cm" is
+# 344.8 m/s: the driver converts at the board's own speed of sound instead), measurement cycle
+# >= 60 ms; echo rises ~0.5 ms after the trigger (8-cycle 40 kHz burst).
+SOUND_C10_20C = const(3430)  # 343.0 m/s = 3430 tenths of a mm per ms
 _HC_TRIGGER_US = const(12)
 HC_CYCLE_US = const(60_000)
 _HC_RISE_US = const(1_000)
@@ -75,10 +78,17 @@ class HCSR04:
                 self._width = self._clock.ticks_diff(t, self._t_rise)
                 self._state = _DONE
 
-    @staticmethod
-    def tof_us(max_mm):
-        """Round trip to max_mm: 58 µs per cm, 5.8 µs per mm."""
-        return max_mm * 58 // 10
+    def set_sound_speed(self, mm_per_s):
+        """Convert echoes at ``mm_per_s`` (the scan sequencer passes the board's setting)."""
+        if not 300_000 <= mm_per_s <= 400_000:
+            raise ValueError("invalid speed of sound: %d mm/s" % mm_per_s)
+        self._c10 = mm_per_s // 100
+
+    def tof_us(self, max_mm):
+        """Round trip to max_mm in µs: 2·max_mm / c (max_mm·20000 ≤ 2e8 and c in 0.1 mm/ms:
+        small ints)."""
+        c10 = self._c10
+        return (max_mm * 20000 + c10 // 2) // c10
 
     def cycle_us(self, max_mm):
         check_max_mm(max_mm)
@@ -121,7 +131,9 @@ class HCSR04:
             self._state = IDLE
             return 0
         self._state = IDLE
-        mm = (self._width * 10 + 29) // 58
+        # half the round trip at c: width·c10/20000 mm, rounded (width ≤ 59 ms at 10 m, so
+        # width·c10 < 2.2e8: a small int)
+        mm = (self._width * self._c10 + 10000) // 20000
         return mm if mm <= self._max_mm else 0
 
     def ping_mm(self, max_mm):

@@ -58,6 +58,15 @@ class Stepper:
         hard IRQ (no allocation): the index latches it at its edge."""
         return (self.position - self._sm.tx_fifo()) & _POSITION_MASK
 
+    def running(self):
+        """True while the step state machine runs (the self-test asks)."""
+        return bool(self._sm.active())
+
+    @property
+    def ramp_steps(self):
+        """Steps of the ramp from rest to cruise (a stop runs them down again)."""
+        return self._n_ramp
+
     @property
     def cruise_period_us(self):
         return self.cruise_cycles * 1000 // self._khz

@@ -143,6 +143,10 @@ class TSL1401:
         self._start()
         return v
 
+    def running(self):
+        """True while the frame state machine runs (the self-test asks)."""
+        return bool(self._sm.active())
+
     def frame_us(self):
         """A frame's length in µs, rounded up: 5·exposure + 263 + 17·n cycles (counted in FRAME)."""
         return (CYCLES_PER_US * self.exposure_us + 263 + 17 * self._n + CYCLES_PER_US - 1) \

@@ -31,6 +31,11 @@ class Turntable:
 
         builder.setup_turntable(self, *args, **kw)
 
+    @property
+    def stepper(self):
+        """The motor's driver (``Stepper``): its steps queued, gaps, ramp, enable."""
+        return self._stepper
+
     def advance(self):
         """Start one sample step (the motion runs on; ``step_period_us`` later it is done)."""
         acc = self._acc + self._num

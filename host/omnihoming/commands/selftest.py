@@ -5,8 +5,10 @@ flash`` reaches it: INFO over the link, the REPL command, then ``mpremote exec``
 afterwards, so it serves the link again. Nothing in the wire protocol is involved, so this works on
 any firmware build that has ``selftest`` in its image and needs no schema change.
 
-Prints a report meant to be pasted into an issue (``--json``: one JSON object). Exit status 0 when
-no check failed (warnings are fine), 1 when one did or the board could not be reached.
+Prints a report meant to be pasted into an issue (``--json``: one JSON object): each check with
+its figure and threshold, WARN and FAIL in capitals, and the count of each on the first line. Exit
+status 0 when no check failed (warnings are fine), 1 when one did or the board could not be
+reached.
 """
 
 import json
@@ -44,12 +46,20 @@ def board_report(port):
     return report
 
 
+def tally(checks):
+    """"N ok, N warn, N fail" of a report's checks."""
+    counts = {s: sum(1 for c in checks if c[1] == s) for s in ("ok", "warn", "fail")}
+    return "%(ok)d ok, %(warn)d warn, %(fail)d fail" % counts
+
+
 def format_report(r):
-    """The report as text to paste into an issue."""
-    out = ["omnihoming selftest: board %s on %s, firmware %s, MicroPython %s (%s), protocol %s"
-           % (r["board"], r["port"], r["firmware"], r["micropython"], r["platform"], r["protocol"])]
+    """The report as text to paste into an issue: a check that warns or fails says so in capitals,
+    with the figure and its threshold."""
+    out = ["omnihoming selftest: board %s on %s, firmware %s, MicroPython %s (%s), protocol %s: %s"
+           % (r["board"], r["port"], r["firmware"], r["micropython"], r["platform"], r["protocol"],
+              tally(r["checks"]))]
     for name, status, detail in r["checks"]:
-        out.append("  %-7s %-4s %s" % (name, status, detail))
+        out.append("  %-7s %-4s %s" % (name, status if status == "ok" else status.upper(), detail))
     out.append("  figures: " + ", ".join("%s=%s" % kv for kv in sorted(r["figures"].items())))
     return "\n".join(out)
 
