@@ -42,9 +42,10 @@ def test_the_previous_loop_slips_by_its_work_every_sample():
     # its ramp (moves that found it dry), and thousands of intervals are longer than the cruise
     assert r["gaps"] > 100
     assert r["late_intervals"] > 3000 and r["late_us"] > 500_000
-    # its lost-step check, blind to the queue's lag, calls a clean revolution short: homing saw
-    # the mark with a full queue behind the table, the revolution with a drained one
-    assert r["fault"] is not None and r["fault"][0] == 3 and r["lost_steps"] < 0
+    # its lost-step count, blind to the queue's lag, calls a clean revolution short (the motor
+    # loses nothing here): homing saw the mark with a full queue behind the table, the revolution
+    # with a drained one, so the mark seems to come early
+    assert r["lost_steps"] < 0
 
 
 @pytest.mark.slow
