@@ -173,7 +173,8 @@ def _render_job(job):
 
 
 def evaluate_job(job):
-    """One room of a set, rendered and evaluated (a worker's call): (changed errs, twin errs)."""
+    """Pairs of one room of a set, rendered and evaluated (a worker's call): (changed errs, twin
+    errs)."""
     room, ks, kind, rooms, mode, cfg = job
     both = room_changed_pairs(room, ks, kind, rooms, unchanged=True)
     return (evaluate([c for c, _ in both], modes=(mode,), baselines=False, cfg=cfg),
@@ -190,10 +191,9 @@ def figures(row):
     return {k: row.get(k) for k in FIGURES}
 
 
-def changed_table(mode="robust", sets=None, n=None, cfg=None, map=map):
-    """{set name: {"kind", "rooms", "seed", "changed": figures, "unchanged": figures}, …,
-    "all changed sets": …, "their unchanged twins": …} in ``mode``; ``sets``: names (default all),
-    ``n``: at most this many pairs per set; ``map``: how the rooms are evaluated (a pool's map)."""
+def table_jobs(mode="robust", sets=None, n=None, cfg=None):
+    """The work of ``changed_table``: (the ChangedSets, the jobs — one pair each, for
+    ``evaluate_job`` —, the set name of each job)."""
     if mode not in MODES:
         raise BadInput("unknown mode %r (choose from %s)" % (mode, ", ".join(MODES)))
     cfg = cfg or DEFAULT
@@ -202,9 +202,14 @@ def changed_table(mode="robust", sets=None, n=None, cfg=None, map=map):
     for s in chosen:
         size = s.pairs if n is None else min(int(n), s.pairs)
         for room, ks in room_jobs(size, s.seed, s.rooms):
-            jobs.append((room, ks, s.kind, s.rooms, mode, cfg))
-            owner.append(s.name)
-    results = list(map(evaluate_job, jobs))
+            for k in ks:  # one pair a job: small calls spread evenly over a pool
+                jobs.append((room, [k], s.kind, s.rooms, mode, cfg))
+                owner.append(s.name)
+    return chosen, jobs, owner
+
+
+def assemble_table(chosen, owner, results, mode="robust"):
+    """The table from the results of ``table_jobs``'s jobs (``evaluate_job`` of each, in order)."""
     out = {}
     every_changed, every_twin = [], []
     for s in chosen:
@@ -219,6 +224,14 @@ def changed_table(mode="robust", sets=None, n=None, cfg=None, map=map):
     out["all changed sets"] = {"changed": figures(summarise(concat_errs(every_changed))[mode]),
                                "unchanged": figures(summarise(concat_errs(every_twin))[mode])}
     return out
+
+
+def changed_table(mode="robust", sets=None, n=None, cfg=None, map=map):
+    """{set name: {"kind", "rooms", "seed", "changed": figures, "unchanged": figures}, …,
+    "all changed sets": …} in ``mode``; ``sets``: names (default all), ``n``: at most this many
+    pairs per set; ``map``: how the rooms are evaluated (a pool's map; the table is the same)."""
+    chosen, jobs, owner = table_jobs(mode, sets, n, cfg)
+    return assemble_table(chosen, owner, list(map(evaluate_job, jobs)), mode)
 
 
 def _mm(v):
