@@ -78,12 +78,13 @@ def test_poses_in_obstacles_or_outside_the_room_are_refused(board_dev, tmp_path)
     assert r.returncode == 2 and r.stdout == "" and "outside the room" in r.stderr
 
 
-def test_a_move_into_a_box_bumps_and_stops_at_its_surface(tmp_path):
+def test_go_does_not_drive_into_a_box_in_its_way(tmp_path):
     # the box centred at (3600, 1300) is a 400 x 400 square turned 45 deg (corners 283 mm from its
     # centre); the straight way from the start (3500, 800) to the place (3450, 1800) crosses it
-    # (at y = 1300 the way is at x = 3475, inside the box's 3317..3883): the robot stops where its
-    # 100 mm footprint touches the box, clearance 100 mm (the contact search's 1 mm, the pose
-    # rounded to whole mm). A fresh board: its noise, and so the first answer, is the same each run.
+    # (at y = 1300 the way is at x = 3475, inside the box's 3317..3883). The scan's sonar shows it
+    # in the robot's corridor some 200 mm ahead: with one step allowed, go neither drives into it
+    # nor around it: it stops (exit 3) saying the way is blocked, the robot where it was. A fresh
+    # board: its noise, and so the first answer, is the same each run.
     board = VirtualBoard(board_dir=tmp_path / "board")
     dev = board.start()
     try:
@@ -95,14 +96,13 @@ def test_a_move_into_a_box_bumps_and_stops_at_its_surface(tmp_path):
                     "1", db=db)
         assert go.returncode == 3, go.stderr
         result = json.loads(go.stdout)
-        assert result["bumps"] == 1 and result["steps"][0]["bumped"] and not result["arrived"]
-        assert 0 < result["steps"][0]["moved_mm"] < 500  # the box's edge is 300-400 mm away
-        assert "bumped into an obstacle" in go.stderr
+        assert result["bumps"] == 0 and not result["arrived"] and result["steps"][0]["moved_mm"] == 0
+        assert result["reason"].startswith("blocked: the way home is blocked")
+        assert "blocked" in go.stderr
         final = pose(dev)
     finally:
         board.stop()
-    w = World.load(str(FIRMWARE_DIR / "boards" / "virtual" / "worlds" / "default.json"))
-    assert 99.0 <= w.clearance_mm(final["x_mm"], final["y_mm"]) <= 102.0 and final["y_mm"] < 1300
+    assert (final["x_mm"], final["y_mm"]) == (3500, 800)
 
 
 def _solution(l_mm, used, agreement, sigma):
@@ -128,7 +128,8 @@ def test_a_weak_match_is_lost_never_arrived():
 
 def test_go_in_another_world_is_lost_or_unanswered_never_arrived(tmp_path):
     # a place recorded in the default world, searched for in a generated room that has nothing of
-    # it: whatever the scans match is chance; the loop must not claim arrival
+    # it: whatever the scans match is chance; the loop must not claim arrival (it may explore a
+    # little, then stops lost, unanswered or blocked)
     db = tmp_path / "places.sqlite"
     assert homing("record", "home", "--pose", "%d,%d" % tuple(TARGET), db=db).returncode == 0
     other = random_world_dict(5)
@@ -142,7 +143,7 @@ def test_go_in_another_world_is_lost_or_unanswered_never_arrived(tmp_path):
     if go.stdout.strip():  # the loop ran: it stopped lost or unanswered
         result = json.loads(go.stdout)
         assert not result["arrived"]
-        assert "lost" in result["reason"] or "no answer" in result["reason"]
+        assert any(w in result["reason"] for w in ("lost", "no answer", "blocked"))
     else:  # refused before the loop: the place is not near
         assert "is not near here" in go.stderr
 

@@ -31,6 +31,7 @@ from dataclasses import dataclass, field
 from omnihoming import progress
 from omnihoming.acquire import take_scan
 from omnihoming.errors import BadInput, DriveError
+from omnihoming.method import rotation as rotation_mod
 from omnihoming.method.geometry import wrap180
 from omnihoming.method.solve import solve
 from omnihoming.report import scan_truth
@@ -57,6 +58,48 @@ MAX_SIGMA_FRACTION = 0.5
 ARRIVE_MIN_PAIRS = 8
 ARRIVE_MIN_AGREEMENT = 0.6
 ARRIVE_MAX_L_SIGMA_MM = 10.0
+#: A place recorded with few features (a sparse room: plain walls, a few boxes, 7-9 features) can
+#: never be matched by ARRIVE_MIN_PAIRS pairs, the less so when a box of it has moved: there,
+#: arrival asks ARRIVE_MIN_SHARE of the place's own features, and never fewer than a move does (on
+#: the shipped sparse world 6-7 of its 7 features carry the answer within 10 mm of the place, 4
+#: after a box moved and one was added; the distance σ and agreement limits hold as for any place).
+ARRIVE_MIN_SHARE = 0.5
+ARRIVE_MIN_PAIRS_FEW = MIN_PAIRS_USED
+
+#: Doubtful answers (no answer, or one whose match does not support driving on it: ``supports``).
+#: ``go`` does not drive on one; it makes a short exploratory move — EXPLORE_MM, towards the
+#: doubtful answer's home direction when the scan's sonar shows that way free, else the freest
+#: direction the sonar shows (not back the way the last exploratory move came) — and scans again,
+#: at most EXPLORE_MOVES times in one run (``--explore N``); then, or when no direction is free, it
+#: stops without arriving (exit 3) saying why. A short move changes what the scanner sees (what a
+#: person or a moved box hid, the features a far wall's edges gave too few of) and costs one scan.
+EXPLORE_MOVES = 2
+EXPLORE_MM = 300.0
+#: An exploratory direction is free when every sonar echo within EXPLORE_WINDOW_DEG of it (the
+#: sonar's own cone already takes the nearest echo over ±7.5°) is farther than the move plus
+#: EXPLORE_CLEAR_MM (the robot's radius, 100 mm, and room to spare); directions with no echo at
+#: all say nothing and are not taken.
+EXPLORE_WINDOW_DEG = 15.0
+EXPLORE_CLEAR_MM = 250.0
+#: ... and it is not within EXPLORE_AVOID_DEG of the way back of the last exploratory move.
+EXPLORE_AVOID_DEG = 60.0
+#: When the scans leave two rotations about equally likely (no answer), the answer under each is
+#: solved; if both point home within EXPLORE_AGREE_DEG of each other, the exploratory move goes
+#: between them (at most half the nearer answer's distance): closer to the place whichever is right.
+EXPLORE_AGREE_DEG = 45.0
+#: A move on a supported answer whose way is blocked — a sonar echo inside the corridor the robot
+#: would sweep (closer to the path than the robot's radius plus BLOCKED_MARGIN_MM, before its end),
+#: or the last move bumped into something and home lies ahead again (within BLOCKED_AHEAD_DEG of
+#: where the robot faces) — is not driven into the obstacle: the robot drives up to it when that is
+#: most of the way, else makes a sideways exploratory move (the freer of ±60° from the home
+#: direction). The margin is wide because a sonar echo is the nearest surface in a 15° cone, not
+#: the point of an obstacle nearest the path.
+BLOCKED_MARGIN_MM = 150.0
+BLOCKED_AHEAD_DEG = 60.0
+
+#: The robot's footprint radius (mm): what a blocked way home must leave room for (the virtual
+#: robot's, ``boards/virtual/world.ROBOT_RADIUS_MM``).
+ROBOT_RADIUS_MM = 100.0
 
 #: Seconds a drive command may run before it is stopped (``--drive-timeout``).
 DRIVE_TIMEOUT_S = 120.0
@@ -79,6 +122,8 @@ class Step:
     pose: tuple | None = None  # the true (x_mm, y_mm, heading_deg) before the move (virtual board)
     true_error_mm: float | None = None  # |place - pose| (virtual board)
     true_alpha_deg: float | None = None  # the true α, in the target scan's frame (virtual board)
+    explore: bool = False  # the move was an exploratory one (the answer was doubtful)
+    doubt: str | None = None  # why the answer was not driven on
 
     @property
     def pose_mm(self):
@@ -88,7 +133,8 @@ class Step:
         out = {"step": self.step, "answerable": self.answerable, "l_mm": _r(self.l_mm),
                "alpha_deg": _r(self.alpha_deg), "home_heading_deg": _r(self.home_heading_deg),
                "rotation_deg": _r(self.rotation_deg), "turn_deg": _r(self.turn_deg),
-               "uncertainty": self.uncertainty, "moved_mm": _r(self.moved_mm), "bumped": self.bumped}
+               "uncertainty": self.uncertainty, "moved_mm": _r(self.moved_mm), "bumped": self.bumped,
+               "explore": self.explore, "doubt": self.doubt}
         if self.pose is not None:
             out["pose"] = _pose_dict(self.pose)
             out["true_distance_mm"] = _r(self.true_error_mm)
@@ -114,9 +160,15 @@ class HomingRun:
     def bumps(self):
         return sum(1 for s in self.steps if s.bumped)
 
+    @property
+    def explored(self):
+        """The exploratory moves the run made on doubtful answers."""
+        return sum(1 for s in self.steps if s.explore)
+
     def as_dict(self):
         out = {"place": self.place, "arrived": self.arrived, "lost": self.lost,
                "reason": self.reason, "scans": len(self.steps), "bumps": self.bumps,
+               "explored": self.explored,
                "steps": [s.as_dict() for s in self.steps]}
         if self.final_pose is not None:
             out["final_pose"] = _pose_dict(self.final_pose)
@@ -279,12 +331,21 @@ class PromptMover:
         return Moved(moved_mm=distance_mm)
 
 
+def arrival_pairs(n_target):
+    """The matched pairs arrival needs at a place recorded with ``n_target`` features:
+    ARRIVE_MIN_PAIRS, or for a place with few features ARRIVE_MIN_SHARE of them (at least
+    ARRIVE_MIN_PAIRS_FEW)."""
+    if not n_target:
+        return ARRIVE_MIN_PAIRS
+    return min(ARRIVE_MIN_PAIRS, max(ARRIVE_MIN_PAIRS_FEW, math.ceil(ARRIVE_MIN_SHARE * n_target)))
+
+
 def supports(sol, arriving=False):
     """``(True, None)`` when the solution's match supports moving on its answer (or, ``arriving``,
     ending the loop on it), else ``(False, why)``."""
     unc = sol.uncertainty
     used = unc.get("pairs_used") or 0
-    need = ARRIVE_MIN_PAIRS if arriving else MIN_PAIRS_USED
+    need = arrival_pairs(sol.n_target) if arriving else MIN_PAIRS_USED
     if used < need:
         return False, "only %d matched pair(s) carry the answer (%s needs %d)" % (
             used, "arrival" if arriving else "a move", need)
@@ -300,27 +361,133 @@ def supports(sol, arriving=False):
     return True, None
 
 
+def sonar_clear_mm(scan, heading_deg, window_deg):
+    """The nearest sonar echo of ``scan`` within ``window_deg`` of ``heading_deg`` (its frame), mm;
+    0 when that window has no echo (nothing said) or the scan has no range profile."""
+    ranges = scan.ranges_mm
+    if not ranges:
+        return 0.0
+    n = len(ranges)
+    step = 360.0 / n
+    k0 = int(round((heading_deg % 360.0) / step))
+    half = max(0, int(round(window_deg / step)))
+    echoes = [r for r in (ranges[(k0 + d) % n] for d in range(-half, half + 1)) if r and r > 0]
+    return float(min(echoes)) if echoes else 0.0
+
+
+def blocked_mm(scan, heading_deg, distance_mm):
+    """How far along ``heading_deg`` (the scan's frame) the nearest sonar echo inside the robot's
+    corridor lies (within ROBOT_RADIUS_MM + BLOCKED_MARGIN_MM of the path and before
+    ``distance_mm`` + ROBOT_RADIUS_MM), mm; None when the way looks free."""
+    ranges = scan.ranges_mm
+    if not ranges:
+        return None
+    n = len(ranges)
+    half_width = ROBOT_RADIUS_MM + BLOCKED_MARGIN_MM
+    nearest = None
+    for k, r in enumerate(ranges):
+        if not r or r <= 0:
+            continue
+        d = math.radians(wrap180(k * 360.0 / n - heading_deg))
+        along = r * math.cos(d)
+        if 0.0 < along < distance_mm + ROBOT_RADIUS_MM and abs(r * math.sin(d)) < half_width:
+            nearest = along if nearest is None else min(nearest, along)
+    return nearest
+
+
+def explore_heading(scan, distance_mm=EXPLORE_MM, prefer_deg=None, avoid_deg=None, among=None):
+    """Where a short exploratory move from the place of ``scan`` can go: ``(heading_deg,
+    distance_mm)`` in the scan's frame, or None when the sonar shows no direction free.
+
+    A direction is free for ``distance_mm`` when every echo within EXPLORE_WINDOW_DEG of it is
+    farther than ``distance_mm`` + EXPLORE_CLEAR_MM (a window with no echo says nothing: not taken).
+    ``prefer_deg`` (a doubtful answer's home direction) is taken when free; else the freest of
+    ``among`` (default every 5°), none within EXPLORE_AVOID_DEG of ``avoid_deg``. When no direction
+    is free that far, the freest one and what it leaves room for, if that is at least a third of
+    the move.
+    """
+    if not scan.ranges_mm:
+        return None
+    need = distance_mm + EXPLORE_CLEAR_MM
+    if prefer_deg is not None and sonar_clear_mm(scan, prefer_deg, EXPLORE_WINDOW_DEG) >= need:
+        return float(prefer_deg) % 360.0, float(distance_mm)
+    cands = [(theta % 360.0, sonar_clear_mm(scan, theta, EXPLORE_WINDOW_DEG))
+             for theta in (among if among is not None else [5.0 * k for k in range(72)])
+             if avoid_deg is None or abs(wrap180(theta - avoid_deg)) >= EXPLORE_AVOID_DEG]
+    if not cands:
+        return None
+    top = max(c for _, c in cands)
+    # of the directions as free as the freest, the middle of the longest run of them (the middle
+    # of an opening, not its edge)
+    runs, run = [], []
+    for theta, c in cands + cands[:1]:
+        if c == top and (not run or abs(wrap180(theta - run[-1])) <= 5.0 + 1e-9):
+            run.append(theta)
+        else:
+            if run:
+                runs.append(run)
+            run = [theta] if c == top else []
+    if run:
+        runs.append(run)
+    longest = max(runs, key=len)
+    best = (longest[len(longest) // 2], top)
+    if best[1] <= EXPLORE_CLEAR_MM:
+        return None
+    room = min(float(distance_mm), best[1] - EXPLORE_CLEAR_MM)
+    if room < distance_mm / 3.0:
+        return None
+    return best[0], room
+
+
+def between_rotations(target_scan, current, sol, mode, distance_mm):
+    """For an answer the scans could not give because two rotations explain them about equally
+    well: (heading, distance) between the home directions the two give, when both give one and
+    they agree within EXPLORE_AGREE_DEG (at most half the nearer distance), else None."""
+    rot = sol.rotation
+    if rot is None or rot.alternative_deg is None or rot.evidence.get("chosen_deg") is None:
+        return None
+    homes = []
+    for phi in (rot.evidence["chosen_deg"], rot.alternative_deg):
+        s = solve(target_scan, current, mode=mode, details=False, rotation=rotation_mod.given(phi))
+        if not s.answerable or s.home_heading_deg is None:
+            return None
+        homes.append((s.home_heading_deg, s.l_mm))
+    (h1, l1), (h2, l2) = homes
+    if abs(wrap180(h2 - h1)) > EXPLORE_AGREE_DEG:
+        return None
+    return (h1 + wrap180(h2 - h1) / 2.0) % 360.0, min(distance_mm, 0.5 * min(l1, l2))
+
+
 def home_to(dev, name, target_scan, mover, tolerance_mm=20.0, max_steps=8, mode=DEFAULT_MODE,
-            say=lambda msg: None, first_scan=None, first_rotation=None):
+            say=lambda msg: None, first_scan=None, first_rotation=None, explore_moves=EXPLORE_MOVES,
+            explore_mm=EXPLORE_MM):
     """Home to the place ``name`` (its ``target_scan``) from wherever the robot is; → HomingRun.
 
     Arrival needs both an estimated distance within ``tolerance_mm`` and a match that supports it
-    (``supports``); a scan whose match does not support its answer stops the loop as "lost",
-    whatever distance it claims. A move that bumps into an obstacle is reported and the loop goes on
-    from where the robot stopped. ``first_scan``, a scan just taken here (e.g. to locate the
-    robot), is the loop's first scan instead of a new one; ``first_rotation`` (a
-    ``rotation.Rotation``: the turn known from elsewhere) is given to its solve.
+    (``supports``). A doubtful scan — no answer, or a match that does not support its answer — is
+    never driven on: the robot makes a short exploratory move (``explore_heading``, ``explore_mm``)
+    and scans again, at most ``explore_moves`` times in the run; after that (or with no free
+    direction) the loop stops without arriving: "no answer" or "lost", with the reason. A move that
+    bumps into an obstacle is reported and the loop goes on from where the robot stopped.
+    ``first_scan``, a scan just taken here (e.g. to locate the robot), is the loop's first scan
+    instead of a new one; ``first_rotation`` (a ``rotation.Rotation``: the turn known from
+    elsewhere) is given to its solve.
     """
     target_xy = target_scan.true_position_mm()
     steps = []
+    explored = 0
+    avoid = None  # the way back of the last exploratory move, in the next scan's frame
+    bumped_before = False  # the last move stopped against an obstacle (ahead of the robot now)
+    detour = 0  # the side (+1 left, -1 right of the way home) a blocked way is being rounded on
     for i in range(1, max_steps + 1):
         if i == 1 and first_scan is not None:
             current = first_scan
         else:
             with progress.stage("step %d" % i):  # its scan's bar: "step 2: scan 25%"
-                current = take_scan(dev)[0]
+                current = take_scan(dev, raw=True)[0]
         sol = solve(target_scan, current, mode=mode, details=False,
                     rotation=first_rotation if i == 1 else None)
+        bumped_before = bool(steps) and steps[-1].bumped
         pose = current.true_pose()
         true_vector = scan_truth(target_scan, current)  # in the target scan's frame, as sol's
         truth = None if true_vector is None else true_vector[0]
@@ -333,16 +500,43 @@ def home_to(dev, name, target_scan, mover, tolerance_mm=20.0, max_steps=8, mode=
                     true_alpha_deg=None if true_vector is None else true_vector[1])
         steps.append(step)
         truth_text = "" if truth is None else " (truth: %.0f mm)" % truth
+        arriving = sol.answerable and sol.l_mm <= tolerance_mm
         if not sol.answerable:
-            say("step %d: no answer (%s)%s" % (i, sol.reason, truth_text))
-            return _finish(dev, name, False, "no answer: %s" % sol.reason, steps, target_xy)
-        arriving = sol.l_mm <= tolerance_mm
-        ok, why = supports(sol, arriving=arriving)
-        if ok and not arriving and sol.home_heading_deg is None:
-            ok, why = False, "the answer gives no direction (%.0f mm, too close to tell)" % sol.l_mm
+            ok, why = False, sol.reason
+        else:
+            ok, why = supports(sol, arriving=arriving)
+            if ok and not arriving and sol.home_heading_deg is None:
+                ok, why = False, "the answer gives no direction (%.0f mm, too close to tell)" % sol.l_mm
         if not ok:
-            say("step %d: lost: %s%s" % (i, why, truth_text))
-            return _finish(dev, name, False, "lost: %s" % why, steps, target_xy, lost=True)
+            step.doubt = why
+            what = "no answer" if not sol.answerable else "lost"
+            way = None
+            if explored < explore_moves and i < max_steps:
+                prefer, distance = (sol.home_heading_deg if sol.answerable else None), explore_mm
+                if not sol.answerable:
+                    both = between_rotations(target_scan, current, sol, mode, explore_mm)
+                    if both is not None:
+                        prefer, distance = both
+                way = explore_heading(current, distance, prefer_deg=prefer, avoid_deg=avoid)
+            if way is None:
+                tried = "" if not explored else "; %d exploratory move(s) did not help" % explored
+                if explored < explore_moves and i < max_steps:
+                    tried += "; the sonar shows no free direction to explore"
+                say("step %d: %s: %s%s%s" % (i, what, why, tried, truth_text))
+                return _finish(dev, name, False, "%s: %s%s" % (what, why, tried), steps, target_xy,
+                               lost=sol.answerable)
+            heading, distance = way
+            say("step %d: %s (%s)%s: exploring %.0f mm towards %.0f deg (%d of at most %d), then "
+                "a new scan" % (i, what, why, truth_text, distance, heading, explored + 1, explore_moves))
+            step.explore = True
+            step.turn_deg = turn_for(heading)
+            moved = mover.move(heading, distance)
+            step.moved_mm = moved.moved_mm
+            step.bumped = moved.bumped
+            explored += 1
+            avoid = 180.0  # a robot that turned to drive has the way back behind it
+            continue
+        avoid = None
         if sol.home_heading_deg is not None:
             step.turn_deg = turn_for(sol.home_heading_deg)
         if sol.home_heading_deg is None:
@@ -355,7 +549,43 @@ def home_to(dev, name, target_scan, mover, tolerance_mm=20.0, max_steps=8, mode=
             home, truth_text))
         if arriving:
             return _finish(dev, name, True, "within %.0f mm" % tolerance_mm, steps, target_xy)
-        moved = mover.move(sol.home_heading_deg, sol.l_mm)
+        distance = sol.l_mm
+        wall = blocked_mm(current, sol.home_heading_deg, sol.l_mm)
+        if wall is None and bumped_before and abs(wrap180(sol.home_heading_deg)) < BLOCKED_AHEAD_DEG:
+            wall = 0.0  # the obstacle just bumped into is ahead, whatever the sonar says
+        if wall is not None:
+            # something stands in the way home: up to it when that is most of the way, else around
+            reach = wall - ROBOT_RADIUS_MM - BLOCKED_MARGIN_MM
+            side = None
+            if reach < 0.6 * sol.l_mm and explored < explore_moves and i < max_steps:
+                # round the obstacle on one side: the freer one first, then the same one again
+                sides = [sol.home_heading_deg + 60.0 * k for k in ((detour,) if detour else (1, -1))]
+                side = explore_heading(current, explore_mm, among=sides)
+                if side is not None:
+                    detour = 1 if abs(wrap180(side[0] - sol.home_heading_deg - 60.0)) < 1.0 else -1
+            if side is not None:
+                step.doubt = "the way home is blocked %.0f mm ahead" % wall
+                say("step %d: the way home is blocked %.0f mm ahead: %.0f mm aside towards %.0f deg "
+                    "(%d of at most %d exploratory moves), then a new scan" % (
+                        i, wall, side[1], side[0], explored + 1, explore_moves))
+                step.explore = True
+                step.turn_deg = turn_for(side[0])
+                moved = mover.move(*side)
+                step.moved_mm, step.bumped = moved.moved_mm, moved.bumped
+                explored += 1
+                avoid = 180.0
+                continue
+            if reach <= 0.1 * sol.l_mm:
+                why = "the way home is blocked %.0f mm ahead and %s" % (
+                    wall, "no way around is free" if explored < explore_moves else
+                    "%d exploratory move(s) did not get around it" % explored)
+                step.doubt = why
+                say("step %d: stopped: %s%s" % (i, why, truth_text))
+                return _finish(dev, name, False, "blocked: %s" % why, steps, target_xy)
+            distance = min(distance, reach)
+            say("step %d: the way home is blocked %.0f mm ahead: driving %.0f mm of %.0f" % (
+                i, wall, distance, sol.l_mm))
+        moved = mover.move(sol.home_heading_deg, distance)
         step.moved_mm = moved.moved_mm
         step.bumped = moved.bumped
         if moved.bumped:

@@ -8,7 +8,8 @@ import tempfile
 import time
 
 from omnihoming.errors import BadInput, HomingError
-from omnihoming.homing import DEFAULT_MODE, DRIVE_TIMEOUT_S, CommandMover, PromptMover, VirtualMover
+from omnihoming.homing import (DEFAULT_MODE, DRIVE_TIMEOUT_S, EXPLORE_MM, EXPLORE_MOVES, CommandMover,
+                              PromptMover, VirtualMover)
 from omnihoming import plots
 from omnihoming.method.solve import MODES, estimate_rotation
 from omnihoming.places import PlaceLibrary
@@ -198,6 +199,13 @@ def add_homing(p):
                    default=DRIVE_TIMEOUT_S, metavar="S",
                    help="stop a drive command that runs longer than S seconds (exit 5; default: "
                         "%g)" % DRIVE_TIMEOUT_S)
+    p.add_argument("--explore", type=number("--explore", lo=0, hi=100, integer=True),
+                   default=EXPLORE_MOVES, metavar="N",
+                   help="on a doubtful answer (none, or too uncertain to drive on) or a blocked way, "
+                        "make at most N short exploratory moves in a run, each followed by a new "
+                        "scan, then stop (exit 3); 0: stop at the first (default: %d)" % EXPLORE_MOVES)
+    p.add_argument("--explore-mm", type=number("--explore-mm", lo=50, hi=2000), default=EXPLORE_MM,
+                   metavar="MM", help="length of an exploratory move (default: %g; 50 to 2000)" % EXPLORE_MM)
     p.add_argument("--motion-noise", type=number("--motion-noise", lo=0, hi=10), default=1.0,
                    metavar="SCALE",
                    help="virtual robot: scale of its motion errors (1 sigma at 1: 1.5 deg per turn, "

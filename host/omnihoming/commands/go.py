@@ -4,8 +4,11 @@ Scan, solve, move, repeat until the estimated distance to NAME is within the tol
 scan's match supports it. The first scan is located first: when NAME is not near, ``go`` refuses
 (exit 3) naming the place that is. On a virtual board the simulated robot turns and drives (and
 bumps into what is in its way); on a real robot each move runs ``--drive`` or is printed for a
-person to make. Exit 0 when arrived; 3 when the loop stopped without arriving (step limit, no
-answer, lost, not near); 5 when the drive command failed or timed out.
+person to make. A doubtful answer (none, or too uncertain to drive on) or a blocked way home is
+never driven on: the robot makes a short exploratory move (``--explore-mm``) and scans again, at
+most ``--explore N`` times in the run (docs/CHANGED-WORLDS.md). Exit 0 when arrived; 3 when the
+loop stopped without arriving (step limit, no answer, lost, blocked, not near); 5 when the drive
+command failed or timed out.
 """
 
 from omnihoming import plots, progress
@@ -35,7 +38,7 @@ def run(args):
     _common.check_plot(args)
     with _common.board(args) as b:
         with progress.stage("step 1"):
-            first = take_scan(b.device)[0]
+            first = take_scan(b.device, raw=True)[0]
         with _common.library(args, create=False) as lib:
             start = require_near(lib, first, args.name)
         if start["near"] is None:
@@ -44,7 +47,7 @@ def run(args):
         result = home_to(b.device, args.name, target, _common.mover_for(args, b.device, drive),
                          first_scan=first, first_rotation=_common.rotation_for(args, target, first),
                          tolerance_mm=args.tolerance, max_steps=args.max_steps, mode=args.mode,
-                         say=_common.say)
+                         say=_common.say, explore_moves=args.explore, explore_mm=args.explore_mm)
         world = plots.board_world(b)
     homing_run(result, args.json)
     _common.draw(args, plots.plot_homing, [(target, result)], world=world,

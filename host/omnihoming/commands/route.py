@@ -34,7 +34,7 @@ def run(args):
     with _common.board(args) as b:
         dev = b.device
         with progress.stage("leg 1/%d: step 1" % len(targets)):
-            first = take_scan(dev)[0]
+            first = take_scan(dev, raw=True)[0]
         with _common.library(args, create=False) as lib:
             start = require_near(lib, first, args.names[0])
         _common.say("starting near %r" % start["near"] if start["near"] else
@@ -45,7 +45,8 @@ def run(args):
             with progress.stage("leg %d/%d" % (len(legs) + 1, len(targets))):
                 leg = home_to(dev, name, target, mover, tolerance_mm=args.tolerance,
                               max_steps=args.max_steps, mode=args.mode, say=_common.say,
-                              first_scan=None if legs else first)
+                              first_scan=None if legs else first, explore_moves=args.explore,
+                              explore_mm=args.explore_mm)
             legs.append(leg)
             if not args.json:
                 homing_run(leg, False)

@@ -705,6 +705,7 @@ def _result(chosen, alt, figures, cfg, prior, n_tried):
                          % (100 * figures["pose_agreement"],
                             100 * (figures["alternative_pose_agreement"] or 0.0))))
     if not rot.fixed:
+        figures["chosen_deg"] = phi  # the better of the two (homing explores between them)
         rot.phi_deg = rot.sigma_deg = None
         rot.pairs = rot.rejected = None
     return rot

@@ -1,0 +1,108 @@
+"""`go` in a changed world: home recorded before the change, the robot started in a changed copy
+(people, moved furniture, other light; the sparse world and the default one). Doubtful answers are
+not driven on: a short exploratory move and a new scan, within ``--explore``; a blocked way is
+not driven into; arrival is never claimed away from the place."""
+
+import importlib.util
+import json
+import math
+
+import pytest
+import test_product_e2e as e2e
+
+from omnihoming import homing as homing_module
+from omnihoming.fw import FIRMWARE_DIR
+from omnihoming.scanfile import Scan
+
+WORLDS = FIRMWARE_DIR / "boards" / "virtual" / "worlds"
+TOOLS = FIRMWARE_DIR.parent / "tools"
+
+
+def _go_trials():
+    spec = importlib.util.spec_from_file_location("go_trials", TOOLS / "go_trials.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def _scan(ranges):
+    return Scan(features=[], intensity_step_deg=0.1, range_step_deg=360.0 / len(ranges),
+                ranges_mm=list(ranges), max_mm=10000)
+
+
+def test_arrival_asks_fewer_pairs_only_of_a_place_with_few_features():
+    # min(8, max(4, ⌈n/2⌉)): the sparse world's 7-feature place needs 4, a 12-feature one 6, the
+    # default world's 25-30 the full 8; a place of unknown size the full 8
+    assert [homing_module.arrival_pairs(n) for n in (7, 9, 12, 30, 0)] == [4, 5, 6, 8, 8]
+
+
+def test_an_exploratory_move_goes_where_the_sonar_shows_room():
+    # 360 ranges (1° apart): 500 mm all round (a 300 mm move needs 300 + 250), open towards 90°
+    # (3 m) and 270° (2 m)
+    ranges = [500] * 360
+    for k in range(60, 121):
+        ranges[k] = 3000
+    for k in range(240, 301):
+        ranges[k] = 2000
+    scan = _scan(ranges)
+    assert homing_module.explore_heading(scan) == (90.0, 300.0)
+    assert homing_module.explore_heading(scan, prefer_deg=265.0) == (265.0, 300.0)   # free: taken
+    assert homing_module.explore_heading(scan, prefer_deg=180.0) == (90.0, 300.0)    # not free
+    assert homing_module.explore_heading(scan, avoid_deg=100.0) == (270.0, 300.0)
+    # 320 mm all round leaves 70 mm, under a third of the move: nowhere to go
+    assert homing_module.explore_heading(_scan([320] * 360)) is None
+    # no echo at all says nothing: not taken as room
+    assert homing_module.explore_heading(_scan([0] * 360)) is None
+
+
+def test_a_blocked_way_is_an_echo_inside_the_robots_corridor():
+    ranges = [0] * 360
+    ranges[0] = 800                      # straight ahead, 800 mm
+    assert homing_module.blocked_mm(_scan(ranges), 0.0, 1000.0) == pytest.approx(800.0)
+    assert homing_module.blocked_mm(_scan(ranges), 0.0, 600.0) is None    # beyond the move's end
+    ranges[30] = 400                     # 30° off: 200 mm aside (< 100 + 150), 346 mm along
+    assert homing_module.blocked_mm(_scan(ranges), 0.0, 1000.0) == pytest.approx(400 * math.cos(math.radians(30)))
+    assert homing_module.blocked_mm(_scan(ranges), 90.0, 1000.0) is None  # not on that way
+
+
+def test_go_explores_on_a_doubtful_answer_and_explore_0_stops_at_it(tmp_path):
+    # recorded in the sparse world; started 1.1 m away in its copy with the room's light changed:
+    # the first scan leaves two rotations about equally likely (no answer); go explores between
+    # the two answers' home directions and gets home. With --explore 0 it stops there: exit 3.
+    db = tmp_path / "places.sqlite"
+    rec = e2e.homing("record", "home", "--world", WORLDS / "sparse.json", "--pose", "2300,2000,0",
+                     db=db, check=False)
+    assert rec.returncode == 0, rec.stderr
+    start = ("--world", WORLDS / "sparse-light.json", "--pose", "2019,3100,7.74")
+    go = e2e.homing("go", "home", *start, "--json", db=db, check=False)
+    result = json.loads(go.stdout)
+    assert go.returncode == 0 and result["arrived"], go.stderr
+    first = result["steps"][0]
+    assert not first["answerable"] and first["explore"] and first["doubt"]
+    assert 0 < first["moved_mm"] <= homing_module.EXPLORE_MM * 1.1       # short: 3 % distance noise
+    assert result["explored"] >= 1 and result["final_true_distance_mm"] <= 50
+    assert "exploring" in go.stderr
+    stop = e2e.homing("go", "home", *start, "--explore", "0", "--json", db=db, check=False)
+    assert stop.returncode == 3
+    result = json.loads(stop.stdout)
+    assert not result["arrived"] and result["explored"] == 0 and result["reason"].startswith("no answer")
+    assert result["steps"][0]["moved_mm"] == 0
+
+
+@pytest.mark.slow
+def test_go_in_changed_worlds_never_claims_a_false_arrival_nor_drives_on_a_confident_wrong_answer():
+    # tools/go_trials.py changed: 2 starts 0.4-2.0 m away at random headings in each shipped
+    # changed copy (sparse: people, furniture, light, all; default: all), 10 trials. What must hold
+    # whatever the method gives: no arrival claimed farther than 50 mm from the place, no step
+    # driven on a confident wrong answer (error > max(100 mm, 3σ)), every run that stops says why.
+    # How many arrive within 4 scans is the method's figure (docs/CHANGED-WORLDS.md); at least
+    # half of them here (a floor that catches a homing loop that stopped working).
+    summary = _go_trials().run("changed", trials=2, seed=3, scans=4, say=lambda m: None)
+    assert summary["trials"] == 10
+    assert summary["false_arrivals"] == 0
+    assert summary["steps_driven_on_confident_wrong"] == 0
+    for r in summary["trials_detail"]:
+        assert r["arrived"] or r["reason"]
+        if r["arrived"]:
+            assert r["final_mm"] <= 50
+    assert summary["arrived_within_mm_in_scans"] >= 5
