@@ -37,6 +37,7 @@ def test_nothing_sent_is_one_bit_flip_from_leaving_the_raw_repl_or_executing():
         rawline.RawLine("/dev/null", 1).ask("print(\"x\")", lambda o: True)
 
 
+@pytest.mark.slow
 def test_a_file_arrives_whole_through_new_and_rename_and_renaming_twice_keeps_it(line):
     data = bytes(range(256)) * 3 + b"tail"  # 772 bytes: several chunks
     digest = hashlib.sha256(data).hexdigest()
@@ -48,6 +49,7 @@ def test_a_file_arrives_whole_through_new_and_rename_and_renaming_twice_keeps_it
     assert line.sha256("t.bin") == digest and line.sha256("t.bin.new") == ""
 
 
+@pytest.mark.slow
 def test_a_command_that_arrived_damaged_changes_nothing(line):
     # a chunk whose CRC does not match what arrived (as after a flipped data byte) is refused
     line.write("u.bin", b"good bytes")
@@ -57,3 +59,15 @@ def test_a_command_that_arrived_damaged_changes_nothing(line):
     out = line.ask("_w(0,'%s',%d)" % (b"evik".hex(), crc), lambda o: True)
     assert out.strip() == "bad"
     assert line.sha256("u.bin") == hashlib.sha256(b"good bytes").hexdigest()
+
+
+def test_a_command_slower_than_the_quiet_wait_is_not_stopped_by_its_own_retry(line):
+    # the raw REPL says OK at once and answers when the command is done; a command that runs
+    # longer than the 0.12 s of quiet an exchange waits for (a slow board compiling the helpers)
+    # was stopped by the next try's Ctrl-C, every time alike: on a clean line, every exchange
+    # "damaged". Once OK has come the exchange waits for the end
+    before = (line.exchanges, line.unanswered, line.garbled)
+    out = line.ask("import time;time.sleep_ms(500);print(6*7)", lambda o: o.strip() == "42",
+                   tries=3)
+    assert out is not None and out.strip() == "42"
+    assert (line.exchanges, line.unanswered, line.garbled) == (before[0] + 1,) + before[1:]
