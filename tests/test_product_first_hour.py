@@ -1,5 +1,6 @@
-"""A user's first hour, as separate processes: the README's walkthrough run literally, and every
-subcommand walked through its error paths, each ending in a documented status with the cause named.
+"""A user's first hour, as separate processes (the README run literally is test_product_readme.py):
+every subcommand walked through its error paths, each ending in a documented status with the
+cause named.
 
 One ``homing board`` serves the module. The error walk runs many short commands, so they go through
 a small fork server: one Python process imports the package once, then forks a child per command
@@ -124,48 +125,6 @@ def cli(work):
     c = Cli(work)
     yield c
     c.close()
-
-
-# --- the README's walkthrough, literally -----------------------------------------------------------
-
-
-def readme_walkthrough():
-    """The command lines of the README's "Using it" block, minus starting the board and exporting
-    its path (the test does both, as the user does in another terminal)."""
-    text = (REPO / "README.md").read_text()
-    section = text.split("\n## Using it\n", 1)[1]
-    block = re.search(r"```sh\n(.*?)```", section, re.S).group(1)
-    lines = [ln[2:] for ln in block.splitlines() if ln.startswith("$ ")]
-    assert lines[0].split()[0].endswith("homing") and lines[0].split()[1] == "board"
-    assert lines[1].startswith("export HOMING_PORT=")
-    return lines[2:]
-
-
-def test_the_readme_walkthrough_runs_clean_as_a_script(board, work):
-    lines = readme_walkthrough()
-    assert any(ln.startswith("homing solve") for ln in lines)
-    here = work / "walkthrough"
-    here.mkdir()
-    script = here / "walkthrough.sh"
-    script.write_text("set -e\n" + "\n".join(lines) + "\n")
-    env = {k: v for k, v in os.environ.items() if k != "HOMING_DB"}
-    env.update(HOMING_PORT=board, HOMING_DB=str(here / "places.sqlite"),
-               PATH=str(Path(sys.executable).parent) + os.pathsep + env.get("PATH", ""))
-    proc = subprocess.run(["bash", "-x", str(script)], cwd=here, env=env, capture_output=True,
-                          text=True, timeout=240)
-    assert proc.returncode == 0, proc.stderr[-3000:]
-    assert "Traceback" not in proc.stderr and "internal error" not in proc.stderr
-    # step by step, what each command is for
-    info = json.loads(next(ln for ln in proc.stdout.splitlines() if ln.startswith("{")))
-    assert info["port"] == board and info["board"] == "virtual"
-    assert "arrived at dock" in proc.stdout
-    # `homing flash` took $HOMING_PORT's board, not a fresh one
-    assert "%s: " % board in proc.stdout and "fresh virtual board" not in proc.stderr
-    assert json.loads((here / "here.json").read_text())["range"]["samples_mm"]
-    there = json.loads((here / "there.json").read_text())["meta"]["pose"]
-    # the second scan is taken away from the dock (the board's start, the world's target)
-    assert (there["x_mm"], there["y_mm"]) == (2900, 2500)
-    assert "final" in proc.stdout and "truth" in proc.stdout  # the --table, with errors
 
 
 def test_readme_and_help_carry_the_one_exit_status_table():

@@ -19,7 +19,7 @@ from pathlib import Path
 
 from omnihoming.errors import BadInput, OutputError
 from omnihoming.method import signature
-from omnihoming.scanfile import parse_scan
+from omnihoming.scanfile import parse_scan, scan_to_doc
 
 #: The table layout, one step per version: ``_LAYOUT_STEPS[n]`` takes a library from version n - 1
 #: to n (step 1 creates it). A later layout adds a step; a library is brought up to
@@ -405,7 +405,17 @@ class PlaceLibrary:
             raise BadInput("unknown place %r in %s (%s)" % (name, self.path, hint))
         return Place.from_row(rows[0])
 
+    def scan(self, name):
+        """The stored scan of place ``name`` as a ``scanfile.Scan``, checked as a scan file is
+        (refused with the place named if damaged)."""
+        return parse_scan(self.get(name).scan_dict(), path="place %r in %s" % (name, self.path))
+
     # --- writes (each one transaction) ---------------------------------------------------------
+
+    def record(self, name, scan, note="", replace=False):
+        """Store the ``scanfile.Scan`` ``scan`` as place ``name`` (``put`` with its omniscan/1
+        document); refuses to overwrite unless ``replace``. → the stored ``Place``."""
+        return self.put(name, scan_to_doc(scan), note=note, replace=replace)
 
     def check_writable(self):
         """Refuse, before a scan is spent, a library this process cannot write: takes the write

@@ -14,7 +14,7 @@ from omnihoming.method.solve import MODES, estimate_rotation
 from omnihoming.places import PlaceLibrary
 from omnihoming.rig import connect
 from omnihoming.rig.virtual import parse_pose
-from omnihoming.scanfile import parse_scan, save_scan
+from omnihoming.scanfile import save_scan
 
 
 # --- option values: one parser for every numeric option, named in the message -------------------
@@ -238,8 +238,7 @@ def rescue_scan(scan, name):
 
 def target_scan(lib, name):
     """The stored scan of place ``name`` as a ``Scan`` (refused with the place named if damaged)."""
-    place = lib.get(name)
-    return parse_scan(place.scan_dict(), path="place %r in %s" % (name, lib.path))
+    return lib.scan(name)
 
 
 def drive_mover(args):

@@ -30,7 +30,7 @@ from omnihoming.report import paper_table
 from omnihoming.rig import connect
 from omnihoming.rig.flash import flash
 from omnihoming.rig.virtual import default_world
-from omnihoming.scanfile import parse_scan, save_scan, scan_to_doc
+from omnihoming.scanfile import save_scan
 
 #: The robot's heading at the turned experiment's start (degrees ccw; the target was recorded at 0).
 TURNED_DEG = 90.0
@@ -99,8 +99,8 @@ def record_target(dev, out, target_xy):
     dev.pose(set_to=(target_xy[0], target_xy[1], 0.0))
     target, _ = take_scan(dev, raw=True)
     with PlaceLibrary(out / "demo-places.sqlite") as lib:
-        lib.put("target", scan_to_doc(target), note="homing demo", replace=True)
-        target = parse_scan(lib.get("target").scan_dict(), path="place 'target'")
+        lib.record("target", target, note="homing demo", replace=True)
+        target = lib.scan("target")
     _say("recorded 'target' at %s, heading 0: %d features" % (target_xy, len(target.features)))
     save_scan(out / "target.json", target)
     return target
