@@ -53,6 +53,37 @@ def run_homing(*args, stdin=None, env=None, text=True, timeout=120):
                           env=None if env is None else dict(os.environ, **env))
 
 
+def wheel_venv(src, work, env_dir):
+    """A fresh venv at ``env_dir`` holding the package as a user's wheel: built from the source tree
+    ``src`` (into ``work/dist``), installed alone (``--no-deps``), with this venv's installed
+    dependencies borrowed through a ``.pth`` line after its own packages (so it takes seconds, with
+    no download) and the console tools the product runs beside its python (micropython,
+    mpy-cross) linked in. → (the wheel, the venv's site-packages)."""
+    import sysconfig
+    import venv
+
+    build = subprocess.run([sys.executable, "-m", "pip", "wheel", "--quiet", "--no-deps",
+                            "--wheel-dir", str(work / "dist"), str(src)],
+                           capture_output=True, text=True, timeout=600)
+    assert build.returncode == 0, build.stderr
+    (wheel,) = (work / "dist").glob("omnihoming-*.whl")
+    venv.create(env_dir, with_pip=False)
+    python = env_dir / "bin" / "python"
+    install = subprocess.run([sys.executable, "-m", "pip", "--python", str(python), "install",
+                              "--quiet", "--no-deps", str(wheel)], capture_output=True, text=True,
+                             timeout=600)
+    assert install.returncode == 0, install.stderr
+    site = Path(subprocess.run([str(python), "-c", "import sysconfig; print(sysconfig.get_path('purelib'))"],
+                               capture_output=True, text=True, check=True).stdout.strip())
+    # never this venv's editable omnihoming: only its dependencies (numpy, pyserial, mpremote, …)
+    (site / "zz_dependencies.pth").write_text(sysconfig.get_path("purelib") + "\n")
+    for exe in ("micropython", "mpy-cross"):
+        found = Path(sys.executable).with_name(exe)
+        if found.exists():
+            os.symlink(found, env_dir / "bin" / exe)
+    return wheel, site
+
+
 def micropython_exe():
     """The unix-port ``micropython`` the product runs (the venv's, or one on PATH)."""
     try:

@@ -16,6 +16,7 @@ from omnihoming.evaluation.scenes import scan_at
 from omnihoming.fw import World
 from omnihoming.method.solve import solve
 from omnihoming.rig.virtual import default_world
+from omnihoming.scanfile import save_scan
 
 DOCK = "2600,2700,90"
 AWAY = "2306,2098,200"  # 67 cm at 244° from the dock, turned 110°
@@ -118,3 +119,19 @@ def test_the_solve_picture_sets_aside_what_the_fusion_gave_no_weight():
     assert aside == [k for k, p in enumerate(robust.pairs) if p.weight == 0.0]
     assert 0 < len(aside) < len(robust.pairs)  # the robust fit rejects some pairs here
     assert plots.set_aside(solve(t, c, mode="fuzzy")) == []  # the paper's weights are all > 0
+
+
+def test_without_matplotlib_everything_runs_and_plot_says_what_is_missing(tmp_path):
+    # a matplotlib that cannot be imported (as on a machine without it), first on the path
+    (tmp_path / "shadow").mkdir()
+    (tmp_path / "shadow" / "matplotlib.py").write_text("raise ImportError('No module named matplotlib')\n")
+    w = World.load(str(default_world()))
+    for name, xy, seed in (("t.json", (2600, 2700), 1), ("c.json", (2306, 2098), 2)):
+        save_scan(tmp_path / name, scan_at(w, xy, seed))
+    env = {"PYTHONPATH": str(tmp_path / "shadow")}
+    r = run_homing("solve", tmp_path / "t.json", tmp_path / "c.json", env=env)
+    assert r.returncode == 0 and "mode fuzzy: l = " in r.stdout, r.stderr
+    r = run_homing("solve", tmp_path / "t.json", tmp_path / "c.json", "--plot", tmp_path / "s.png",
+                   env=env)
+    assert r.returncode == 2 and "--plot needs matplotlib" in r.stderr and r.stdout == ""
+    assert not (tmp_path / "s.png").exists()

@@ -53,8 +53,12 @@ def test_each_name_is_its_modules_object(name):
 
 def test_the_documented_names():
     # what the README and the package docstring promise
-    assert {"load_scan", "save_scan", "Scan", "solve", "Solution", "PlaceLibrary", "locate",
-            "open_board", "take_scan", "home_to", "VirtualMover", "HomingError"} <= set(omnihoming.__all__)
+    assert {"load_scan", "save_scan", "Scan", "solve", "Solution", "PlaceLibrary", "open_board",
+            "take_scan", "home_to", "VirtualMover", "HomingError"} <= set(omnihoming.__all__)
+    # no public name is also a submodule's (the first loaded would hide the other)
+    package = Path(omnihoming.__file__).parent
+    assert not {p.stem for p in package.glob("*.py")} & set(omnihoming.__all__)
+    assert not {p.name for p in package.iterdir() if p.is_dir()} & set(omnihoming.__all__)
     from omnihoming import open_board
     from omnihoming.rig.connect import board
     assert open_board is board

@@ -20,12 +20,11 @@ import re
 import shutil
 import signal
 import subprocess
-import sys
-import sysconfig
-import venv
 from pathlib import Path
 
 import pytest
+
+from conftest import wheel_venv
 
 REPO = Path(__file__).resolve().parents[1]
 NOT_RUN = {"make test"}  # the suite this test is part of
@@ -60,26 +59,9 @@ def clone(tmp_path_factory):
         if (REPO / name).is_file():
             (src / name).parent.mkdir(parents=True, exist_ok=True)
             shutil.copy2(REPO / name, src / name)
-    build = subprocess.run([sys.executable, "-m", "pip", "wheel", "--quiet", "--no-deps",
-                            "--wheel-dir", str(work / "dist"), str(src)],
-                           capture_output=True, text=True, timeout=600)
-    assert build.returncode == 0, build.stderr
-    shutil.rmtree(src / "build", ignore_errors=True)
-    (wheel,) = (work / "dist").glob("omnihoming-*.whl")
     env_dir = src / ".venv"
-    venv.create(env_dir, with_pip=False)
-    python = env_dir / "bin" / "python"
-    install = subprocess.run([sys.executable, "-m", "pip", "--python", str(python), "install",
-                              "--quiet", "--no-deps", str(wheel)], capture_output=True, text=True,
-                             timeout=600)
-    assert install.returncode == 0, install.stderr
-    site = Path(subprocess.run([str(python), "-c", "import sysconfig; print(sysconfig.get_path('purelib'))"],
-                               capture_output=True, text=True, check=True).stdout.strip())
-    (site / "zz_dependencies.pth").write_text(sysconfig.get_path("purelib") + "\n")
-    for exe in ("micropython", "mpy-cross"):
-        found = Path(sys.executable).with_name(exe)
-        if found.exists():
-            os.symlink(found, env_dir / "bin" / exe)
+    wheel_venv(src, work, env_dir)
+    shutil.rmtree(src / "build", ignore_errors=True)
     (env_dir / ".installed").touch()  # what `make install` leaves: newer than pyproject/setup.py
     home = work / "home"
     home.mkdir()

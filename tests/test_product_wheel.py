@@ -10,13 +10,12 @@ import json
 import os
 import shutil
 import subprocess
-import sys
-import sysconfig
-import venv
 import zipfile
 from pathlib import Path
 
 import pytest
+
+from conftest import wheel_venv
 
 REPO = Path(__file__).resolve().parents[1]
 
@@ -31,27 +30,8 @@ def installed(tmp_path_factory):
     for name in ("host", "firmware"):
         shutil.copytree(REPO / name, src / name, ignore=shutil.ignore_patterns("__pycache__", "*.pyc",
                                                                                "*.egg-info"))
-    build = subprocess.run([sys.executable, "-m", "pip", "wheel", "--quiet", "--no-deps",
-                            "--wheel-dir", str(work / "dist"), str(src)],
-                           capture_output=True, text=True, timeout=300)
-    assert build.returncode == 0, build.stderr
-    (wheel,) = (work / "dist").glob("omnihoming-*.whl")
     env_dir = work / "venv"
-    venv.create(env_dir, with_pip=False)
-    python = env_dir / "bin" / "python"
-    install = subprocess.run([sys.executable, "-m", "pip", "--python", str(python), "install",
-                              "--quiet", "--no-deps", str(wheel)], capture_output=True, text=True,
-                             timeout=300)
-    assert install.returncode == 0, install.stderr
-    site = Path(subprocess.run([str(python), "-c", "import sysconfig; print(sysconfig.get_path('purelib'))"],
-                               capture_output=True, text=True, check=True).stdout.strip())
-    # the dependencies (numpy, pyserial, mpremote, the unix port ...) from this venv, after the
-    # fresh venv's own packages on sys.path; never this venv's editable omnihoming
-    (site / "zz_dependencies.pth").write_text(sysconfig.get_path("purelib") + "\n")
-    for exe in ("micropython", "mpy-cross"):  # console tools the product runs beside its python
-        found = Path(sys.executable).with_name(exe)
-        if found.exists():
-            os.symlink(found, env_dir / "bin" / exe)
+    wheel, site = wheel_venv(src, work, env_dir)
     run_dir = work / "elsewhere"
     run_dir.mkdir()
     return wheel, env_dir, site, run_dir

@@ -14,8 +14,8 @@ rotation=None)`` → a ``Solution``: ``l_mm`` and ``alpha_deg`` (the vector from
 to here, in the target scan's frame), ``rotation_deg`` (φ, the current scan against the target's),
 ``home_heading_deg`` (the way home in the current scan's frame), ``uncertainty``, ``answerable`` /
 ``reason``, ``here``, ``pairs``, ``to_json()``. Places: ``PlaceLibrary(path)`` (a context
-manager; ``record(name, scan)``, ``scan(name)``, ``names()``, ``delete(name)``) and
-``locate(library, scan)``. A board: ``open_board(port=None, world=None, pose_mm=None)`` (a context
+manager; ``record(name, scan)``, ``scan(name)``, ``names()``, ``delete(name)``; which place is
+near a scan: ``omnihoming.locate.locate(library, scan)``). A board: ``open_board(port=None, world=None, pose_mm=None)`` (a context
 manager yielding the board a command means: ``port``, else ``$HOMING_PORT``, else the one plugged
 in, else a fresh virtual board; ``.device`` is its session), ``take_scan(device, raw=False)`` →
 ``(Scan, statistics)``, and ``home_to(device, name, target_scan, mover)`` with a
@@ -28,6 +28,7 @@ import importlib
 __version__ = "0.1.0"
 
 #: The public names and the module each is loaded from (on first use: PEP 562 ``__getattr__``).
+#: None is a submodule's name: ``omnihoming.locate`` stays the module.
 API = {
     "Scan": "omnihoming.scanfile",
     "load_scan": "omnihoming.scanfile",
@@ -35,7 +36,6 @@ API = {
     "solve": "omnihoming.method.solve",
     "Solution": "omnihoming.method.solve",
     "PlaceLibrary": "omnihoming.places",
-    "locate": "omnihoming.locate",
     "take_scan": "omnihoming.acquire",
     "home_to": "omnihoming.homing",
     "VirtualMover": "omnihoming.homing",
