@@ -46,6 +46,7 @@ def lib(tmp_path_factory):
     return work, env
 
 
+@pytest.mark.slow
 def test_scan_plot_raw_and_features_only(lib):
     work, env = lib
     r = run_homing("scan", "-o", work / "s.json", "--raw", "--pose", AWAY, "--plot",
@@ -62,6 +63,7 @@ def test_scan_plot_raw_and_features_only(lib):
     assert len(root) > 0 and (work / "scan.svg").stat().st_size > 20000
 
 
+@pytest.mark.slow
 def test_solve_where_plots(lib):
     work, env = lib
     for f, pose in (("t.json", DOCK), ("c.json", AWAY)):
@@ -79,6 +81,7 @@ def test_solve_where_plots(lib):
     picture(work / "where.png", plots.SOLUTION_SIZE)
 
 
+@pytest.mark.slow
 def test_go_route_locate_plots(lib):
     work, env = lib
     r = run_homing("go", "dock", "--pose", AWAY, "--plot", work / "go.png", env=env)
@@ -95,6 +98,7 @@ def test_go_route_locate_plots(lib):
     picture(work / "locate2.png", plots.LOCATE_SIZE)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("argv", [
     ["scan", "-o", "{w}/x.json", "--plot", "{w}/x.jpg"],
     ["where", "dock", "--plot", "{w}/nodir/x.png"],
@@ -121,6 +125,7 @@ def test_the_solve_picture_sets_aside_what_the_fusion_gave_no_weight():
     assert plots.set_aside(solve(t, c, mode="fuzzy")) == []  # the paper's weights are all > 0
 
 
+@pytest.mark.slow
 def test_without_matplotlib_everything_runs_and_plot_says_what_is_missing(tmp_path):
     # a matplotlib that cannot be imported (as on a machine without it), first on the path
     (tmp_path / "shadow").mkdir()

@@ -1,6 +1,7 @@
 """Edge detection on arbitrary profiles: never a crash, always wire-valid records, viper == reference."""
 
 from hypothesis import given, settings, strategies as st
+import pytest
 
 from omnihoming.fw import edges
 
@@ -31,6 +32,7 @@ def _check_records(feats, max_features):
         assert 0 <= f[edges.F_WSL] <= 3600 and 0 <= f[edges.F_WSR] <= 3600
 
 
+@pytest.mark.slow
 @settings(max_examples=60, deadline=None)
 @given(blocks=_blocks, n=st.sampled_from([16, 100, 360, 720, 1000]),
        ranges=st.lists(st.integers(0, 65535), min_size=1, max_size=90),
@@ -45,6 +47,7 @@ def test_any_blocky_profile_gives_wire_valid_records(blocks, n, ranges, threshol
     _check_records(feats, max_features)
 
 
+@pytest.mark.slow
 @settings(max_examples=40, deadline=None)
 @given(raw=st.lists(st.integers(-100, 70000), min_size=64, max_size=400),
        ranges=st.lists(st.integers(0, 12000), min_size=1, max_size=40))
@@ -93,6 +96,7 @@ print(runs, bad)
 """
 
 
+@pytest.mark.slow
 def test_viper_equals_reference_on_random_profiles_under_micropython():
     # 48 pseudo-random blocky profiles with noise, spike codes and saturated samples, random
     # thresholds, half widths and capacities: the viper and bytecode paths agree on every record

@@ -27,12 +27,14 @@ def _modules_after(code):
     return set(eval(r.stdout.strip().splitlines()[-1]))  # a list of names printed by repr
 
 
+@pytest.mark.slow
 def test_import_omnihoming_loads_nothing_else():
     mods = _modules_after("import omnihoming")
     assert not [m for m in mods if m.startswith("omnihoming.")]
     assert "numpy" not in mods and "matplotlib" not in mods
 
 
+@pytest.mark.slow
 def test_homing_help_imports_no_method_numpy_or_matplotlib():
     r = subprocess.run([sys.executable, "-X", "importtime", "-m", "omnihoming", "--help"],
                        capture_output=True, text=True, timeout=60)
@@ -72,6 +74,7 @@ def readme_example():
     return re.search(r"```python\n(.*?)```", section, re.S).group(1)
 
 
+@pytest.mark.slow
 def test_the_readme_example_runs(tmp_path):
     w = World.load(str(default_world()))
     save_scan(tmp_path / "there.json", scan_at(w, (2900, 2500), 3))

@@ -11,7 +11,8 @@ new (the default place library is under it); no ``$HOMING_PORT``, no ``$HOMING_D
 
 The README's ``.venv/bin/homing board`` runs as the README says, in a terminal of its own: here a
 process beside the script, whose first line is the device path that the ``export HOMING_PORT=``
-line then takes. The one line not run is ``make test``: it runs this test.
+line then takes. The two lines not run are ``make test`` and ``make test-fast``: they run the suite
+this test is part of.
 """
 
 import json
@@ -26,8 +27,11 @@ import pytest
 
 from conftest import wheel_venv
 
+#: a fresh clone's venv and the whole README: about two minutes, left out of `make test-fast`
+pytestmark = pytest.mark.slow
+
 REPO = Path(__file__).resolve().parents[1]
-NOT_RUN = {"make test"}  # the suite this test is part of
+NOT_RUN = {"make test", "make test-fast"}  # the suite this test is part of (and most of it)
 
 
 def blocks(text):
@@ -83,7 +87,7 @@ def test_the_readme_blocks_are_what_this_test_runs():
     got = blocks((REPO / "README.md").read_text())
     sh = [_command(ln) for kind, lines in got if kind == "sh" for ln in lines]
     assert sh[:3] == ["make install", ". .venv/bin/activate", "homing demo"]
-    assert [c for c in sh if c in NOT_RUN] == ["make test"]
+    assert [c for c in sh if c in NOT_RUN] == ["make test", "make test-fast"]
     assert ".venv/bin/homing board" in sh and any(c.startswith("export HOMING_PORT=") for c in sh)
     assert sum(1 for kind, _ in got if kind == "python") == 1
     # every picture the README shows is in the clone

@@ -17,6 +17,9 @@ import pytest
 
 from conftest import wheel_venv
 
+#: every test here takes seconds: left out of `make test-fast` (README, under "Layout")
+pytestmark = pytest.mark.slow
+
 REPO = Path(__file__).resolve().parents[1]
 
 
