@@ -11,8 +11,8 @@ new (the default place library is under it); no ``$HOMING_PORT``, no ``$HOMING_D
 
 The README's ``.venv/bin/homing board`` runs as the README says, in a terminal of its own: here a
 process beside the script, whose first line is the device path that the ``export HOMING_PORT=``
-line then takes. The two lines not run are ``make test`` and ``make test-fast``: they run the suite
-this test is part of.
+line then takes. The lines not run are ``make test``, ``make test-fast`` and ``make test-loaded``:
+they run the suite this test is part of.
 """
 
 import json
@@ -31,7 +31,7 @@ from conftest import wheel_venv
 pytestmark = pytest.mark.slow
 
 REPO = Path(__file__).resolve().parents[1]
-NOT_RUN = {"make test", "make test-fast"}  # the suite this test is part of (and most of it)
+NOT_RUN = {"make test", "make test-fast", "make test-loaded"}  # the suite this test is part of
 
 
 def blocks(text):
@@ -87,7 +87,7 @@ def test_the_readme_blocks_are_what_this_test_runs():
     got = blocks((REPO / "README.md").read_text())
     sh = [_command(ln) for kind, lines in got if kind == "sh" for ln in lines]
     assert sh[:3] == ["make install", ". .venv/bin/activate", "homing demo"]
-    assert [c for c in sh if c in NOT_RUN] == ["make test", "make test-fast"]
+    assert [c for c in sh if c in NOT_RUN] == ["make test", "make test-fast", "make test-loaded"]
     assert ".venv/bin/homing board" in sh and any(c.startswith("export HOMING_PORT=") for c in sh)
     assert sum(1 for kind, _ in got if kind == "python") == 1
     # every picture the README shows is in the clone
