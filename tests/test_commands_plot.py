@@ -114,6 +114,7 @@ def test_a_plot_that_cannot_be_written_is_refused_before_the_scan(lib, argv):
     assert not (work / "x.json").exists()
 
 
+@pytest.mark.slow
 def test_the_solve_picture_sets_aside_what_the_fusion_gave_no_weight():
     w = World.load(str(default_world()))
     t = scan_at(w, (2600, 2700), 1, heading_deg=90.0)

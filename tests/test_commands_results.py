@@ -26,6 +26,7 @@ def _scan_file(tmp_path, name="good.json"):
     return path
 
 
+@pytest.mark.slow
 def test_a_refused_record_leaves_no_new_library(tmp_path):
     db = tmp_path / "new.sqlite"
     out = run_homing("record", "--scan", tmp_path / "missing.json", "--db", db)
@@ -38,6 +39,7 @@ def test_a_refused_record_leaves_no_new_library(tmp_path):
     assert out.returncode == 2 and "no place library" in out.stderr
 
 
+@pytest.mark.slow
 def test_record_prints_its_result_on_stdout_and_reports_progress_with_json(tmp_path):
     good = _scan_file(tmp_path)
     files = [tmp_path / ("p%d.json" % i) for i in range(5)]
@@ -57,12 +59,14 @@ def test_record_prints_its_result_on_stdout_and_reports_progress_with_json(tmp_p
         "end": True}
 
 
+@pytest.mark.slow
 def test_scan_to_an_empty_name_says_so(tmp_path):
     out = run_homing("scan", "-o", "", "--port", "virtual")
     assert out.returncode == 2 and "-o '': an empty file name" in out.stderr
     assert "directory" not in out.stderr
 
 
+@pytest.mark.slow
 def test_go_reports_each_scan_with_its_step_number(tmp_path):
     db = tmp_path / "lib.sqlite"
     env = {"HOMING_PORT": ""}

@@ -34,6 +34,7 @@ def test_default_world_truth_is_the_papers(default_pair):
     assert default_pair.truth_alpha_deg == pytest.approx(244.0, abs=0.05)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("noise_seed", [1, 2])
 def test_paper_experiment_solved_within_a_few_cm_and_degrees(noise_seed):
     sp = scenes.default_world_pair(noise_seed=noise_seed)

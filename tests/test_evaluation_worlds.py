@@ -7,6 +7,7 @@ from omnihoming.evaluation import worlds
 from omnihoming.fw import world
 
 
+@pytest.mark.slow
 def test_random_scenes_are_deterministic_rooms_with_valid_place_pairs():
     for seed in range(30):
         d, pairs = worlds.random_scene(seed, n_pairs=5)

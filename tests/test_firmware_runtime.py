@@ -617,6 +617,7 @@ print(json.dumps(selftest.checks(hw)))
 """
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("period, status", [(100_000, "ok"), (2, "fail")])
 def test_selftest_timing_fails_when_a_steps_work_outlasts_the_step(rig, period, status):
     # the virtual board's read + step + index cost tens of µs of CPU on the unix port: far inside

@@ -124,6 +124,7 @@ def test_bad_people_and_light_are_refused_naming_the_field(people, light, messag
         world.World.from_dict(_room(**extra))
 
 
+@pytest.mark.slow
 def test_people_and_light_render_the_same_under_micropython(tmp_path):
     # the board renders a changed world itself: the unix port's profiles equal CPython's
     d = _room(people=[{"at": [1000, 0], "radius": 200, "albedo": 0.9, "walk_to": [0, 1000],

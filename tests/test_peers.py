@@ -61,6 +61,7 @@ def test_skfuzzy_chain_is_wider_on_the_separated_case():
     assert out["alpha_lo"][0] < alo[0, 0] and out["alpha_hi"][0] > ahi[0, 0]
 
 
+@pytest.mark.slow
 def test_skfuzzy_chain_on_a_crisp_pair_gives_eq_2_1():
     # Zero spreads: every universe is one point, the chain is plain arithmetic.
     args = ((3000.0, 0, 0), (2500.0, 0, 0), (40.0, 0, 0), (75.0, 0, 0))

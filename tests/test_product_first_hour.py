@@ -394,6 +394,7 @@ def test_numbers_and_scan_files_are_refused_naming_the_option_or_the_limit(cli, 
     assert status == 2 and "invalid place name 'dock\\n'" in err
 
 
+@pytest.mark.slow
 def test_the_table_columns_are_apart(cli, files):
     status, out, _ = cli.run("solve", files["good"], files["good"], "--table")
     assert status == 0
@@ -505,6 +506,7 @@ def read_only_dir(work):
     subprocess.run(["umount", str(mnt)], check=True)
 
 
+@pytest.mark.slow
 def test_a_read_only_library_is_named_before_any_scan(cli, board, files, read_only_dir):
     src, mnt = read_only_dir
     _library_with_dock(src / "lib.sqlite", files)

@@ -147,6 +147,7 @@ def test_locate_in_a_room_with_no_place_says_none_is_near(rooms, capsys):
     assert "no place near: the best candidate" in capsys.readouterr().out
 
 
+@pytest.mark.slow
 def test_a_query_that_holds_nothing_looks_again_at_the_rest_with_a_higher_bar(rooms, monkeypatch):
     from omnihoming.scanfile import load_scan
 
@@ -163,6 +164,7 @@ def test_a_query_that_holds_nothing_looks_again_at_the_rest_with_a_higher_bar(ro
     assert len({c["name"] for c in out["candidates"]}) == 2
 
 
+@pytest.mark.slow
 def test_go_and_route_refuse_a_place_that_is_not_near_naming_the_one_that_is(rooms):
     from omnihoming.errors import BadInput, EXIT_NOT_ARRIVED
 
@@ -178,6 +180,7 @@ def test_go_and_route_refuse_a_place_that_is_not_near_naming_the_one_that_is(roo
             L.require_near(lib, scan, "nowhere")
 
 
+@pytest.mark.slow
 def test_go_accepts_any_place_within_reach_even_when_another_is_nearer(rooms, tmp_path):
     # require_near refuses only a place that is not among the verified candidates within reach:
     # the expected place recorded a second time as "twin" is exactly as near, whichever of the two

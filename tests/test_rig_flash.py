@@ -119,6 +119,7 @@ def test_the_first_frames_after_a_reset_hold_no_ctrl_c_byte():
     assert seq2 > bad and 0x03 not in frame2
 
 
+@pytest.mark.slow
 def test_a_board_whose_boot_stops_is_said_to_be_at_the_repl_not_behind_a_damaged_line(board, tmp_path):
     # the flashed main.py raises before serving: the board restarts into MicroPython's REPL. The
     # files were verified over a clean line, so flashing says the boot stopped, and does not copy

@@ -61,6 +61,7 @@ def test_a_command_that_arrived_damaged_changes_nothing(line):
     assert line.sha256("u.bin") == hashlib.sha256(b"good bytes").hexdigest()
 
 
+@pytest.mark.slow
 def test_a_command_slower_than_the_quiet_wait_is_not_stopped_by_its_own_retry(line):
     # the raw REPL says OK at once and answers when the command is done; a command that runs
     # longer than the 0.12 s of quiet an exchange waits for (a slow board compiling the helpers)

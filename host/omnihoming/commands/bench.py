@@ -113,8 +113,9 @@ def run(args):
             raise BadInput("unknown bench section(s) %s; available: %s"
                            % (", ".join(unknown), ", ".join(available) or "none"))
     workers = default_workers() if args.workers is None else args.workers
-    if args.write_figures is not None:
-        _check_writable(args.write_figures)
+    write_figures = getattr(args, "write_figures", None)  # (a caller's own Namespace may lack it)
+    if write_figures is not None:
+        _check_writable(write_figures)
     started, load_before = time.time(), os.getloadavg()[0]
     t_all = time.perf_counter()
     prepared = _prepare(available, wanted, args, workers)
@@ -134,10 +135,10 @@ def run(args):
         report[name] = run_section(quick=args.quick, **kw)
         print("bench: %s done in %.1f s" % (name, time.perf_counter() - t0), file=sys.stderr)
     print("bench: all done in %.1f s" % (time.perf_counter() - t_all), file=sys.stderr)
-    if args.write_figures is not None:
-        figures.write(args.write_figures, report,
+    if write_figures is not None:
+        figures.write(write_figures, report,
                       figures.provenance(_command(args, workers), started, load_before))
-        print("bench: figures written to %s" % args.write_figures, file=sys.stderr)
+        print("bench: figures written to %s" % write_figures, file=sys.stderr)
     if args.json:
         json.dump(report, sys.stdout, indent=2, sort_keys=False)
         print()
