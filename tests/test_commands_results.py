@@ -4,6 +4,8 @@ on a terminal, quiet when piped, JSON events with --json), no file made by a ref
 import io
 import json
 
+import pytest
+
 from conftest import run_homing
 
 from omnihoming import progress

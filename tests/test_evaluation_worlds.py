@@ -3,6 +3,8 @@ free space, the rooms the bench and the calibration scan."""
 
 import math
 
+import pytest
+
 from omnihoming.evaluation import worlds
 from omnihoming.fw import world
 
