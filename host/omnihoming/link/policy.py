@@ -479,7 +479,7 @@ class Link:
         board later in the session raises OtherBoard.
 
         Twice the usual tries when they are counted: INFO is the longest answer a command gets
-        (45 bytes on the wire), so a damaged line loses it most often, and every command begins
+        (40 bytes on the wire), so a damaged line loses it most often, and every command begins
         with it.
         """
         p = self.request("INFO_REQ", answer=("INFO",),
