@@ -1,5 +1,6 @@
 """The scanner link on the host: schema (construct), frame codec, stream decoder, the session with a
-board (``session``) and finding one (``ports``).
+board (``session``: the byte pipe of ``transport``, the request policy of ``policy``, the scan
+collector of ``collect``) and finding one (``ports``).
 
 Spec: ``protocol/PROTOCOL.md``; the board's side is ``firmware/wire.py``; both are checked against
 ``protocol/vectors/*.json``.
