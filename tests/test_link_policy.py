@@ -61,6 +61,7 @@ class FakeBoard:
         self.delay = {}  # command type -> extra seconds before its answer
         self.gap_s = 0.0  # between the FEATURES frames of a scan's first pass
         self.silent = False  # answers nothing at all
+        self.damage_next = 0  # the next frames it sends arrive damaged (a byte flipped)
         self.received = []  # (time read, command type)
         self.answered_t = 0.0  # commands are answered in order (a late answer holds up the next)
         self.scan_id = 0  # the scan held or running (0: none)
@@ -92,7 +93,11 @@ class FakeBoard:
         t = self._after_stalls(t)
         if self.restart_t is not None and t >= self.restart_t and not self._restarted(t):
             return  # the old process never sends it
-        self.out.append((t, encode_frame(type_name, self.seq, **fields)))
+        frame = encode_frame(type_name, self.seq, **fields)
+        if self.damage_next:
+            self.damage_next -= 1
+            frame = frame[:5] + bytes([frame[5] ^ 0x40]) + frame[6:]  # the CRC fails
+        self.out.append((t, frame))
         self.seq = (self.seq + 1) & 0xFFFF
 
     def _restarted(self, t):
@@ -364,6 +369,26 @@ def test_a_round_trip_twenty_times_slower_on_a_damaged_line_is_retried_not_faile
     board.latency_s = 0.08
     dev.pose(set_to=(1200, 800, 45.0))
     assert board.sent_of("POSE_REQ") >= 2 and board.poses_set == 1
+
+
+def test_answers_lost_to_damage_are_asked_for_again_every_half_second(fake):
+    # the first six INFO answers arrive damaged (CRC): a damaged answer ends its try at once and
+    # the next goes out; on a damaged line the tries never stretch to the clean line's 2 s, so
+    # the seventh answer, whole, comes well within the first 2 s
+    clock, board = fake
+    board.damage_next = 6
+    dev = session(board, clock)
+    assert dev.info["board_id"] == board.board_id
+    assert board.sent_of("INFO_REQ") == 7 and clock.t < 2.0
+    # (the six late answers let pass: they name no request) and then silence on that line: tries
+    # every 0.5 s until the session's patience (20 s) is spent
+    dev.sync()
+    board.silent = True
+    t0, tries0 = clock.t, dev.repairs["retries"]
+    with pytest.raises(DeviceError, match="no answer to INFO_REQ: the link is bad"):
+        dev.handshake()
+    assert 20.0 <= clock.t - t0 <= 21.0
+    assert dev.repairs["retries"] - tries0 >= 38  # 20 s / (0.5 s or four round trips)
 
 
 def test_features_in_bursts_with_long_gaps_are_collected_whole(fake):

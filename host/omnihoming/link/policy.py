@@ -376,13 +376,15 @@ class Link:
     def try_s(self, attempt=0):
         """How long try ``attempt`` (0 first) of a command waits for its answer before it is sent
         again: on a clean line ``ack_timeout_s``, doubling with each try up to MAX_TRY_S; on a
-        line that damages frames, once round trips have been timed, four of them (at least 50
-        ms, at most ``ack_timeout_s``). An answer slower than that is not lost: every try has the
+        line that damages frames ``ack_timeout_s``, and once round trips have been timed four of
+        them (at least 50 ms, at most ``ack_timeout_s``). An answer slower than that is not lost: every try has the
         same seq, and a late answer counts."""
-        if self._rtt is None or not self._line_damage():
+        if not self._line_damage():
             if self.retries is not None:  # counted tries (a quick answer or none): even ones
                 return self.ack_timeout_s
             return max(self.ack_timeout_s, min(MAX_TRY_S, self.ack_timeout_s * 2 ** attempt))
+        if self._rtt is None:  # damaged, nothing timed yet: most silences are a lost frame
+            return self.ack_timeout_s
         return min(self.ack_timeout_s, max(_MIN_TRY_S, 4 * self._rtt))
 
     def try_request(self, type_name, **fields):
