@@ -9,12 +9,17 @@ Everything else about the project is in pyproject.toml.
 
 from setuptools import find_packages, setup
 
-FIRMWARE_PACKAGES = ["omnihoming_fw"] + ["omnihoming_fw." + name for name in find_packages("firmware")]
+#: Folders of the firmware tree that hold only data (no ``__init__.py``): each is listed as a
+#: package of its own with its files as that package's data, as setuptools wants a folder Python
+#: could import (otherwise it warns that the folder "would be ignored").
+FIRMWARE_DATA_FOLDERS = {"boards.virtual.worlds": ["*.json"]}
+FIRMWARE_PACKAGES = (["omnihoming_fw"] + ["omnihoming_fw." + name for name in find_packages("firmware")]
+                     + ["omnihoming_fw." + name for name in FIRMWARE_DATA_FOLDERS])
 
 setup(
     packages=find_packages("host", include=["omnihoming", "omnihoming.*"]) + FIRMWARE_PACKAGES,
     package_dir={"": "host", "omnihoming_fw": "firmware"},
-    package_data={"omnihoming_fw": ["*.md", "boards/*/*.json", "boards/*/*.md",
-                                    "boards/*/worlds/*.json"]},
+    package_data={"omnihoming_fw": ["*.md", "boards/*/*.json", "boards/*/*.md"],
+                  **{"omnihoming_fw." + name: files for name, files in FIRMWARE_DATA_FOLDERS.items()}},
     exclude_package_data={"": ["__pycache__/*", "*.pyc"]},
 )

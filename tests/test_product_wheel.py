@@ -22,6 +22,8 @@ import pytest
 pytestmark = pytest.mark.slow
 
 REPO = Path(__file__).resolve().parents[1]
+#: What building the wheel printed through --quiet (the fixture fills it).
+BUILD_OUTPUT = {}
 
 
 @pytest.fixture(scope="module")
@@ -38,6 +40,7 @@ def installed(tmp_path_factory):
                             "--wheel-dir", str(work / "dist"), str(src)],
                            capture_output=True, text=True, timeout=300)
     assert build.returncode == 0, build.stderr
+    BUILD_OUTPUT["stderr"] = build.stderr + build.stdout
     (wheel,) = (work / "dist").glob("omnihoming-*.whl")
     env_dir = work / "venv"
     venv.create(env_dir, with_pip=False)
@@ -95,3 +98,13 @@ def test_an_installed_wheel_runs_and_flashes_the_virtual_board_from_its_own_tree
     report = json.loads(flashed.stdout)
     assert report["verified"] and report["info"]["board"] == "virtual"
     assert "Traceback" not in out.stderr + flashed.stderr
+
+
+def test_the_build_is_quiet_and_ships_the_worlds(installed):
+    wheel = installed[0]
+    # setuptools' 40-line "Package would be ignored" warning for the worlds folder came through
+    # pip's --quiet while that folder was data of its parent package, not a package of its own
+    assert "would be ignored" not in BUILD_OUTPUT["stderr"], BUILD_OUTPUT["stderr"][-2000:]
+    shipped = {Path(n).name for n in zipfile.ZipFile(wheel).namelist()
+               if n.startswith("omnihoming_fw/boards/virtual/worlds/")}
+    assert shipped == {p.name for p in (REPO / "firmware/boards/virtual/worlds").glob("*.json")}
