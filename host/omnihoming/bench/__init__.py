@@ -17,9 +17,12 @@ import importlib
 import multiprocessing
 import os
 import pkgutil
+import signal
 import statistics
 import time
 from concurrent.futures import ProcessPoolExecutor
+
+from omnihoming import progress
 
 
 def sections():
@@ -76,11 +79,44 @@ class _Done:
         return self._value
 
 
+def _worker_started():
+    """A pool worker's signals: Ctrl-C is the parent's to handle (it stops the workers), and a
+    SIGTERM or SIGHUP ends the worker quietly — inside a call as an exception, so that its
+    ``finally`` blocks run (a virtual board it started is stopped), idle as a plain exit; never
+    with a traceback."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    for sig in (signal.SIGTERM, signal.SIGHUP):
+        signal.signal(sig, _worker_stop)
+
+
+class _Stopped(SystemExit):
+    """A worker told to stop (SIGTERM, SIGHUP)."""
+
+
+def _worker_stop(signum, _frame):
+    raise _Stopped(128 + signum)
+
+
+def _call(fn, args):
+    """``fn(*args)`` in a worker; stopped in the middle, the worker ends once the call's
+    ``finally`` blocks have run (not back to wait for the next call)."""
+    try:
+        return fn(*args)
+    except _Stopped as exc:
+        os._exit(exc.code)
+
+
+#: How long stopped workers get to end (their ``finally`` blocks) before they are killed (s).
+STOP_WAIT_S = 2.0
+
+
 class Pool:
     """Independent calls of module-level functions in ``workers`` processes, or in this process
     when ``workers`` is 1. Results come back per call and in call order, so a computation whose calls
     are deterministic gives the same figures with any number of workers (the test suite checks
-    the core section's). Leaving the ``with`` block waits for every worker to end."""
+    the core section's). Leaving the ``with`` block waits for every worker to end; leaving it by
+    an exception (Ctrl-C, SIGTERM in the parent) drops the calls not started and stops the
+    workers at once (``stop``)."""
 
     def __init__(self, workers):
         self.workers = max(1, int(workers))
@@ -88,21 +124,52 @@ class Pool:
         if self.workers > 1:
             methods = multiprocessing.get_all_start_methods()
             ctx = multiprocessing.get_context("fork" if "fork" in methods else None)
-            self._ex = ProcessPoolExecutor(max_workers=self.workers, mp_context=ctx)
+            self._ex = ProcessPoolExecutor(max_workers=self.workers, mp_context=ctx,
+                                           initializer=_worker_started)
 
     def __enter__(self):
         return self
 
-    def __exit__(self, *exc):
+    def __exit__(self, exc_type, *exc):
         if self._ex is not None:
-            self._ex.shutdown(wait=True)
+            if exc_type is None:
+                self._ex.shutdown(wait=True)
+            else:
+                self.stop()
         return False
+
+    def stop(self):
+        """Drop the calls not started, end every worker (SIGTERM, then SIGKILL after
+        ``STOP_WAIT_S``) and let the executor go without waiting for it."""
+        ex, self._ex = self._ex, None
+        if ex is None:
+            return
+        # the executor's own worker processes (it keeps them in ``_processes``; no public list)
+        procs = list(getattr(ex, "_processes", {}).values())
+        ex.shutdown(wait=False, cancel_futures=True)
+        for proc in procs:
+            if proc.is_alive():
+                proc.terminate()
+        deadline = time.monotonic() + STOP_WAIT_S
+        for proc in procs:
+            proc.join(max(0.0, deadline - time.monotonic()))
+            if proc.is_alive():
+                proc.kill()
+                proc.join(1.0)
 
     def submit(self, fn, *args):
         """A handle whose ``result()`` is ``fn(*args)``."""
-        return self._ex.submit(fn, *args) if self._ex is not None else _Done(fn, args)
+        return self._ex.submit(_call, fn, args) if self._ex is not None else _Done(fn, args)
 
-    def map(self, fn, items):
-        """``[fn(x) for x in items]``, the calls spread over the workers."""
+    def map(self, fn, items, name=None):
+        """``[fn(x) for x in items]``, the calls spread over the workers; ``name``: the progress
+        task that counts them as they finish (``omnihoming.progress``)."""
         futures = [self.submit(fn, x) for x in items]
-        return [f.result() for f in futures]
+        if name is None:
+            return [f.result() for f in futures]
+        out = []
+        with progress.task(name, total=len(futures), unit="call") as t:
+            for f in futures:
+                out.append(f.result())
+                t.update()
+        return out

@@ -1,0 +1,83 @@
+"""A stopped ``homing bench`` ends at once with its workers: SIGTERM (as ``timeout`` sends it) in
+the middle of the untimed work, the pool's workers stopped, their ``finally`` blocks run, no
+traceback, no process left behind."""
+
+import os
+import signal
+import subprocess
+import time
+
+from conftest import HOMING
+
+from omnihoming.bench import Pool
+
+
+def _sleep_then_mark(args):
+    seconds, mark = args
+    try:
+        time.sleep(seconds)
+    finally:  # what a worker's virtual board relies on: stopped when the worker is
+        with open(mark, "w") as fh:
+            fh.write("finally ran")
+
+
+def test_leaving_a_pool_by_an_exception_stops_its_workers_and_runs_their_finally(tmp_path):
+    marks = [tmp_path / "a", tmp_path / "b"]
+    t0 = time.monotonic()
+    try:
+        with Pool(2) as pool:
+            handles = [pool.submit(_sleep_then_mark, (600, m)) for m in marks]
+            procs = list(pool._ex._processes.values())
+            while not all(p.is_alive() for p in procs) or len(procs) < 2:
+                time.sleep(0.05)
+                procs = list(pool._ex._processes.values())
+            time.sleep(0.5)  # both calls under way
+            raise KeyboardInterrupt  # as Ctrl-C or the CLI's SIGTERM handler raises it
+    except KeyboardInterrupt:
+        pass
+    # the calls would sleep 10 minutes: the workers were stopped, not waited for
+    assert time.monotonic() - t0 < 120
+    assert all(not p.is_alive() for p in procs)
+    assert [p.exitcode for p in procs] == [128 + signal.SIGTERM] * 2  # ended by their own stop
+    assert all(m.read_text() == "finally ran" for m in marks)
+    assert all(not h.running() for h in handles)
+
+
+def _children(pid):
+    out = set()
+    for task in os.listdir("/proc/%d/task" % pid):
+        with open("/proc/%d/task/%s/children" % (pid, task)) as fh:
+            out |= {int(c) for c in fh.read().split()}
+    return out
+
+
+def _alive(pid):
+    try:
+        with open("/proc/%d/stat" % pid) as fh:
+            return fh.read().split(")")[-1].split()[0] != "Z"
+    except FileNotFoundError:
+        return False
+
+
+def test_homing_bench_stopped_by_sigterm_ends_with_its_workers_and_no_traceback():
+    proc = subprocess.Popen(HOMING + ["bench", "--json", "--only", "core", "--workers", "2"],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        line = proc.stderr.readline()
+        assert "untimed work" in line, line
+        deadline = time.monotonic() + 120
+        while len(_children(proc.pid)) < 2 and time.monotonic() < deadline:
+            time.sleep(0.1)
+        workers = _children(proc.pid)
+        assert len(workers) >= 2  # the pool is running
+        time.sleep(1.0)
+        proc.send_signal(signal.SIGTERM)
+        out, err = proc.communicate(timeout=60)  # it waited 12 minutes and more before
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+    assert proc.returncode == 130, err
+    assert "homing: interrupted (SIGTERM)" in err and "Traceback" not in err
+    assert out == ""
+    assert not [w for w in workers if _alive(w)]
