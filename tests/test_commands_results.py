@@ -104,3 +104,25 @@ def test_progress_is_a_bar_on_a_terminal_quiet_when_piped_and_json_with_json(mon
     assert got[0] == {"event": "progress", "task": "leg 1/2: step 3: scan", "done": 0,
                       "total": 100, "unit": "%"}
     assert got[-1]["done"] == 100 and got[-1]["end"] is True
+
+
+def test_the_demo_names_its_stage_in_its_progress(capsys):
+    from omnihoming.commands import demo
+
+    assert demo.STAGES[0] == "flash" and demo.STAGES[-1] == "pictures"
+    assert len(demo.STAGES) == 3 + len(demo.EXPERIMENTS)
+    piped = io.StringIO()
+    progress.events(True)
+    try:
+        import sys
+        old, sys.stderr = sys.stderr, piped
+        try:
+            with demo._stage("experiment turned"), progress.stage("step 2"):
+                progress.task("scan", total=100, unit="%").close()
+        finally:
+            sys.stderr = old
+    finally:
+        progress.events(False)
+    n = len(demo.STAGES)
+    assert "demo: demo %d/%d: experiment turned" % (n - 1, n) in piped.getvalue()
+    assert _events(piped.getvalue())[-1]["task"] == "demo %d/%d: step 2: scan" % (n - 1, n)

@@ -11,15 +11,26 @@ accuracy sets), returning a picklable value — and take it as ``run(..., prepar
 per core; ``--workers N``), and only then the sections' ``run`` one after the other, so no timing
 shares the machine with that work. A ``prepare(quick, full, pool)`` spreads its own calls over the
 pool (the core section's accuracy sets); one without ``pool`` is one call in a worker.
+
+Rendered scenes are kept between runs (``cached``): a scene is a function of its seeds and of the
+code that renders it, so the cache is keyed by both (a digest of the renderer's source: the firmware
+tree with its worlds, ``evaluation``, ``method``, the scan file, numpy's and Python's versions); a
+change to any of them renders afresh. ``homing bench --fresh`` (or ``HOMING_BENCH_CACHE=off``)
+renders everything again; the figures are the same either way.
 """
 
+import hashlib
 import importlib
 import multiprocessing
 import os
+import pickle
 import pkgutil
 import signal
 import statistics
+import sys
+import tempfile
 import time
+from pathlib import Path
 from concurrent.futures import ProcessPoolExecutor
 
 from omnihoming import progress
@@ -35,6 +46,81 @@ def sections():
         if hasattr(module, "SECTION") and hasattr(module, "run"):
             found.append((module.SECTION, module))
     return sorted(found, key=lambda item: item[0])
+
+
+#: The code a rendered scene depends on (below the host package and the firmware tree).
+_RENDER_SOURCES = ("evaluation", "method", "scanfile.py", "units.py", "fw.py")
+
+
+def cache_dir():
+    """Where rendered scenes are kept: ``$HOMING_BENCH_CACHE`` (``off``: nowhere), else
+    ``$XDG_CACHE_HOME/omnihoming/bench``, else ``~/.cache/omnihoming/bench``; None when off."""
+    env = os.environ.get("HOMING_BENCH_CACHE")
+    if env:
+        return None if env.lower() in ("off", "0", "no", "none") else Path(env)
+    base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
+    return Path(base) / "omnihoming" / "bench"
+
+
+_digest = []
+
+
+def render_digest():
+    """A digest of everything a rendered scene depends on but its seeds (see the module's doc)."""
+    if not _digest:
+        import numpy
+
+        from omnihoming.fw import FIRMWARE_DIR
+
+        host = Path(__file__).resolve().parents[1]
+        files = sorted(Path(FIRMWARE_DIR).rglob("*.py")) + sorted(Path(FIRMWARE_DIR).rglob("*.json"))
+        for name in _RENDER_SOURCES:
+            p = host / name
+            files += sorted(p.rglob("*.py")) if p.is_dir() else [p]
+        h = hashlib.sha256(("%s %s" % (sys.version, numpy.__version__)).encode())
+        for f in files:
+            if "__pycache__" in f.parts:
+                continue
+            h.update(f.name.encode())
+            h.update(f.read_bytes())
+        _digest.append(h.hexdigest()[:20])
+    return _digest[0]
+
+
+def cached(kind, key, make):
+    """``make()``, kept in the cache under (``kind``, ``key``: a tuple of seeds and sizes) and the
+    renderer's digest; read back on the next run. A cache that cannot be read or written is
+    passed by (``make()`` runs), never an error."""
+    folder = cache_dir()
+    if folder is None:
+        return make()
+    ident = hashlib.sha256(repr((kind, key)).encode()).hexdigest()[:24]
+    path = folder / render_digest() / ("%s-%s.pickle" % (kind, ident))
+    try:
+        with open(path, "rb") as fh:
+            stored_key, value = pickle.load(fh)
+        if stored_key == (kind, key):
+            return value
+    except Exception:  # missing, half-written by a killed run, another layout: render again
+        pass
+    value = make()
+    tmp = None
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=".tmp-")
+        with os.fdopen(fd, "wb") as fh:
+            pickle.dump(((kind, key), value), fh, protocol=pickle.HIGHEST_PROTOCOL)
+        os.replace(tmp, path)  # whole or not at all, whoever else writes it at the same time
+        tmp = None
+    except (OSError, pickle.PicklingError):
+        pass
+    finally:
+        if tmp is not None:
+            try:
+                os.unlink(tmp)
+            except OSError:
+                pass
+    return value
 
 
 def median_time_s(fn, repeats=7, min_time_s=0.05, clock=time.perf_counter):

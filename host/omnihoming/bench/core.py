@@ -42,7 +42,7 @@ import time
 
 import numpy as np
 
-from omnihoming.bench import Pool, default_workers, median_time_s
+from omnihoming.bench import Pool, cached, default_workers, median_time_s
 from omnihoming.evaluation import oracle, scenes
 from omnihoming.evaluation.evaluate import evaluate, pair_rotation, scored_answer, summarise
 from omnihoming.evaluation.evaluate import concat_errs as _concat
@@ -201,7 +201,8 @@ def _rendered(pool, n, seed, min_baseline_mm=300.0, max_baseline_mm=1500.0):
     room = seed
     while len(out) < n:
         rooms = range(room, room + -(-(n - len(out)) // scenes.PAIRS_PER_ROOM))
-        for got in pool.map(_render_room, [(r, min_baseline_mm, max_baseline_mm) for r in rooms]):
+        for got in pool.map(_render_room, [(r, min_baseline_mm, max_baseline_mm) for r in rooms],
+                            name="render %d rooms" % len(rooms)):
             out.extend(got)
         room = rooms.stop
     return out[:n]
@@ -209,8 +210,17 @@ def _rendered(pool, n, seed, min_baseline_mm=300.0, max_baseline_mm=1500.0):
 
 def _render_room(args):
     room, min_baseline_mm, max_baseline_mm = args
-    return scenes.room_pairs(room, keep_world=True, min_baseline_mm=min_baseline_mm,
-                             max_baseline_mm=max_baseline_mm)
+    return cached("room_pairs", (room, min_baseline_mm, max_baseline_mm),
+                  lambda: scenes.room_pairs(room, keep_world=True, min_baseline_mm=min_baseline_mm,
+                                            max_baseline_mm=max_baseline_mm))
+
+
+def _turned_pair(sp, heading_deg):
+    """``scenes.turned_pair`` (its current scan rendered at ``heading_deg``), kept in the cache."""
+    meta = sp.current.meta
+    key = (sp.room_seed, meta["scene"], meta["noise_seed"], meta["pose"]["x_mm"],
+           meta["pose"]["y_mm"], heading_deg)
+    return cached("turned_pair", key, lambda: scenes.turned_pair(sp, heading_deg))
 
 
 def _task(job):
@@ -228,7 +238,7 @@ def _task(job):
         aligned = evaluate(items[:n_aligned], modes=("fuzzy", "robust"), baselines=False, known=True)
         return errs, mismatch_experiment(items), aligned
     if kind == "turned":
-        return evaluate([scenes.turned_pair(sp, h) for sp, h in items], baselines=False,
+        return evaluate([_turned_pair(sp, h) for sp, h in items], baselines=False,
                         compass=True)
     if kind == "rolled":
         rolled = [scenes.ScenePair(sp.target, scenes.rolled_scan(sp.current, k), sp.truth_l_mm,
@@ -284,7 +294,7 @@ def accuracy_figures(n_pairs, n_turned, n_rolled, n_short, n_exact, workers=None
             + _chunks("accuracy", light, n_turned, n_pairs if n_base is None else n_base)
             + _chunks("rolled", list(zip(light[:n_rolled], rolls)))
             + _chunks("short", [_light(sp) for sp in short]))
-    results = pool.map(_task, jobs)
+    results = pool.map(_task, jobs, name="evaluate")
     exactness = exact.result()
     by_kind = {}
     for (kind, _items, _n, _b), result in zip(jobs, results):

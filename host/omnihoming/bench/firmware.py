@@ -25,7 +25,7 @@ import sys
 import tempfile
 
 from omnihoming.bench import median_time_s
-from omnihoming.errors import DeviceError
+from omnihoming.errors import BadInput, DeviceError
 from omnihoming.fw import FIRMWARE_DIR, edges
 from omnihoming.link.ports import first_contact
 from omnihoming.link.codec import encode_frame
@@ -145,7 +145,8 @@ def _run_on_board(image_dir, repeats):
 def _wire(heap=None, boot_s=10.0):
     """One scan on a fresh virtual board: bytes in features mode and for the raw profiles."""
     with VirtualBoard(heap=heap) as board:
-        dev = first_contact(board.device, boot_s=boot_s)
+        # a board that cannot start (short of heap) says so at once, not after boot_s
+        dev = first_contact(board.device, boot_s=boot_s, failed=board.startup_failure)
         try:
             result = dev.scan()
             result["progress_bytes"] = dev.bytes_by_type.get("PROGRESS", 0)
@@ -162,7 +163,7 @@ def _boots_and_scans(heap_k):
     try:
         _wire("%dK" % heap_k, boot_s=3.0)  # a board short of heap fails while importing
         return True
-    except DeviceError:
+    except (DeviceError, BadInput):  # BadInput: its startup failure (a MemoryError) seen at once
         return False
 
 

@@ -5,7 +5,9 @@ never calibration's or the core bench's); in each recorded room ``PLACES_PER_ROO
 recorded, each at a random heading, and for each place one query is scanned 0.1–0.8 m from it at
 another random heading; queries are also scanned in rooms where no place is recorded. The answer
 expected for a query in a recorded room is its nearest recorded place; in an unrecorded room,
-``near: null``. Nothing is cached: the default run scans 20 rooms (40 places, 48 queries) afresh.
+``near: null``. The default run scans 20 rooms (40 places, 48 queries); the set is kept between
+runs (``bench.cached``, with the time its generation took), rendered afresh when the renderer's
+code changes or with ``homing bench --fresh``.
 
 Figures: ``accuracy`` — ``near_correct`` (queries near a place whose ``near`` names it), ``top1`` /
 ``top5`` (it is the first / among the first five verified candidates), ``no_place_near_correct``
@@ -23,6 +25,7 @@ from dataclasses import astuple
 
 import numpy as np
 
+from omnihoming.bench import cached
 from omnihoming.evaluation.scenes import scan_at
 from omnihoming.evaluation.worlds import random_scene
 from omnihoming.fw import world as world_mod
@@ -147,9 +150,15 @@ def prepare(quick, full=False):
     distractors of the largest library (``_padding``; place k is the same whatever the size, so
     each size takes the first of them)."""
     n_rooms, n_empty, sizes = _sizes(quick)
-    t0 = time.perf_counter()
-    places, queries = generate_set(n_rooms, n_empty)
-    gen_s = time.perf_counter() - t0
+
+    def generate():
+        t0 = time.perf_counter()
+        places, queries = generate_set(n_rooms, n_empty)
+        return places, queries, time.perf_counter() - t0
+
+    # kept between runs with the time it took (bench.cached: keyed by the renderer's code)
+    places, queries, gen_s = cached("locate_set", (n_rooms, n_empty, ROOM_SEED, EMPTY_SEED,
+                                                   PLACES_PER_ROOM), generate)
     padding = _padding(places, 0, max(max(sizes) - len(places), 0))
     return {"places": places, "queries": queries, "generation_s": gen_s, "padding": padding}
 

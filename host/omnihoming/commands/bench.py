@@ -5,7 +5,10 @@ import json
 import sys
 import time
 
-from omnihoming.bench import Pool, default_workers, sections
+import os
+
+from omnihoming import progress
+from omnihoming.bench import Pool, cache_dir, default_workers, sections
 from omnihoming.commands import _common
 from omnihoming.errors import BadInput
 
@@ -20,6 +23,10 @@ def add_arguments(p):
     p.add_argument("--full", "--full-peers", dest="full", action="store_true",
                    help="every section at its full size: the slow peer (scikit-fuzzy) timed on more "
                         "pairs with its whole solve, 5 scans per fault level (several minutes more)")
+    p.add_argument("--fresh", action="store_true",
+                   help="render every generated scene again instead of reading the ones kept from "
+                        "an earlier run (kept in %s, keyed by the renderer's code; the figures "
+                        "are the same)" % (cache_dir() or "nowhere: $HOMING_BENCH_CACHE=off"))
     p.add_argument("--workers", type=_common.number("--workers", lo=1, hi=64, integer=True),
                    metavar="N", default=None,
                    help="processes for the untimed accuracy work (default: one per core, %d here; "
@@ -63,9 +70,14 @@ def _prepare(available, wanted, args, workers):
             if n not in spreads:
                 handles[n] = pool.submit(available[n].prepare, args.quick, args.full)
         for n in spreads:
-            out[n] = available[n].prepare(args.quick, args.full, pool=pool)
-        for n, handle in handles.items():
-            out[n] = handle.result()
+            with progress.stage("bench: %s" % n):  # its pool's calls counted: "bench: core: ..."
+                out[n] = available[n].prepare(args.quick, args.full, pool=pool)
+        if handles:
+            with progress.task("bench: untimed work of %s" % ", ".join(handles),
+                               total=len(handles), unit="section") as t:
+                for n, handle in handles.items():
+                    out[n] = handle.result()
+                    t.update()
     print("bench: untimed work done in %.1f s" % (time.perf_counter() - t0), file=sys.stderr)
     return out
 
@@ -86,11 +98,13 @@ def run(args):
             raise BadInput("unknown bench section(s) %s; available: %s"
                            % (", ".join(unknown), ", ".join(available) or "none"))
     workers = default_workers() if args.workers is None else args.workers
+    if args.fresh:
+        os.environ["HOMING_BENCH_CACHE"] = "off"  # the workers (forked) see it too
     t_all = time.perf_counter()
     prepared = _prepare(available, wanted, args, workers)
     report = {}
-    for name in wanted:
-        print("bench: %s ..." % name, file=sys.stderr)
+    for k, name in enumerate(wanted):
+        print("bench: %s (section %d of %d) ..." % (name, k + 1, len(wanted)), file=sys.stderr)
         run_section = available[name].run
         kw = {}
         params = inspect.signature(run_section).parameters
@@ -101,7 +115,8 @@ def run(args):
         if name in prepared:
             kw["prepared"] = prepared[name]
         t0 = time.perf_counter()
-        report[name] = run_section(quick=args.quick, **kw)
+        with progress.stage("bench: %s" % name):  # a section's scans: "bench: link: scan"
+            report[name] = run_section(quick=args.quick, **kw)
         print("bench: %s done in %.1f s" % (name, time.perf_counter() - t0), file=sys.stderr)
     print("bench: all done in %.1f s" % (time.perf_counter() - t_all), file=sys.stderr)
     if args.json:

@@ -19,7 +19,7 @@ import sys
 from dataclasses import dataclass
 from pathlib import Path
 
-from omnihoming import plots
+from omnihoming import plots, progress
 from omnihoming.acquire import take_scan
 from omnihoming.errors import BadInput, error_for_os_error
 from omnihoming.fw import World
@@ -171,6 +171,17 @@ def summary(out, experiments, pictures, as_json):
                           "pictures": {k: str(v) for k, v in pictures.items()}}, sort_keys=True))
 
 
+#: The demo's stages as its progress names them ("demo 3/5: step 2: scan").
+STAGES = ["flash", "record the target"] + ["experiment %s" % e[0] for e in EXPERIMENTS] + ["pictures"]
+
+
+def _stage(name):
+    """Say which stage starts and label its progress (its scans, its homing steps) with it."""
+    label = "demo %d/%d" % (STAGES.index(name) + 1, len(STAGES))
+    _say("%s: %s" % (label, name))
+    return progress.stage(label)
+
+
 def run(args):
     out, made = output_dir(args.out)
     try:
@@ -178,18 +189,24 @@ def run(args):
         mode = args.mode or DEFAULT_MODE
         with connect.board("virtual", world=world_path, session=False) as b:
             _say("virtual board on %s (world %s)" % (b.port, world_path.name))
-            report = flash(b.port, say=lambda m: _say("flash: " + m)
-                           if not m.startswith(("Up to date", "updated")) else None)
+            with _stage("flash"):
+                report = flash(b.port, say=lambda m: _say("flash: " + m)
+                               if not m.startswith(("Up to date", "updated")) else None)
             _say("flashed: %d updated, %d up to date, verified"
                  % (len(report.updated), len(report.up_to_date)))
             dev = b.connect()
-            target = record_target(dev, out, target_xy)
-            experiments = [experiment(dev, out, target, current_xy, key, heading, title, mode)
-                           for key, heading, title in EXPERIMENTS]
+            with _stage("record the target"):
+                target = record_target(dev, out, target_xy)
+            experiments = []
+            for key, heading, title in EXPERIMENTS:
+                with _stage("experiment %s" % key):
+                    experiments.append(experiment(dev, out, target, current_xy, key, heading,
+                                                  title, mode))
     except BaseException:
         if made and out.is_dir() and not any(out.iterdir()):
             out.rmdir()  # a demo that failed before writing anything leaves no empty --out
         raise
-    pictures = draw(out, world, target, experiments)
+    with _stage("pictures"):
+        pictures = draw(out, world, target, experiments)
     summary(out, experiments, pictures, args.json)
     return 0 if all(e.run.arrived for e in experiments) else 3
