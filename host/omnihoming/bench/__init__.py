@@ -34,6 +34,7 @@ from pathlib import Path
 from concurrent.futures import ProcessPoolExecutor
 
 from omnihoming import progress
+from omnihoming.fw import FIRMWARE_DIR
 
 
 def sections():
@@ -69,8 +70,6 @@ def render_digest():
     """A digest of everything a rendered scene depends on but its seeds (see the module's doc)."""
     if not _digest:
         import numpy
-
-        from omnihoming.fw import FIRMWARE_DIR
 
         host = Path(__file__).resolve().parents[1]
         files = sorted(Path(FIRMWARE_DIR).rglob("*.py")) + sorted(Path(FIRMWARE_DIR).rglob("*.json"))

@@ -54,18 +54,19 @@ def _prepare(available, wanted, args, workers):
     """{section: what its ``prepare`` returned}: every wanted section's untimed work, in one pool of
     ``workers`` processes, all of it before any section times anything. A ``prepare(quick, full,
     pool)`` spreads its own calls over the pool; a ``prepare(quick, full)`` is one call in a worker
-    (submitted first, so the pool's own calls fill in around it)."""
+    of its own beside the ``workers`` (submitted first): the firmware's mostly waits for the boards
+    it starts, so it does not hold back the calls spread over the pool."""
     names = [n for n in wanted if hasattr(available[n], "prepare")]
     if not names:
         return {}
-    print("bench: untimed work of %s in %d process%s ..." % (", ".join(names), workers,
-                                                            "" if workers == 1 else "es"),
+    spreads = [n for n in names if "pool" in inspect.signature(available[n].prepare).parameters]
+    processes = workers + len(names) - len(spreads) if workers > 1 else 1
+    print("bench: untimed work of %s in %d process%s ..." % (", ".join(names), processes,
+                                                            "" if processes == 1 else "es"),
           file=sys.stderr)
     t0 = time.perf_counter()
     out, handles = {}, {}
-    with Pool(workers) as pool:
-        spreads = [n for n in names
-                   if "pool" in inspect.signature(available[n].prepare).parameters]
+    with Pool(processes) as pool:
         for n in names:
             if n not in spreads:
                 handles[n] = pool.submit(available[n].prepare, args.quick, args.full)
@@ -98,7 +99,7 @@ def run(args):
             raise BadInput("unknown bench section(s) %s; available: %s"
                            % (", ".join(unknown), ", ".join(available) or "none"))
     workers = default_workers() if args.workers is None else args.workers
-    if args.fresh:
+    if getattr(args, "fresh", False):
         os.environ["HOMING_BENCH_CACHE"] = "off"  # the workers (forked) see it too
     t_all = time.perf_counter()
     prepared = _prepare(available, wanted, args, workers)
