@@ -74,6 +74,10 @@ def run_homing(*args, stdin=None, env=None, text=True, timeout=120):
                           env=None if env is None else dict(os.environ, **env))
 
 
+#: What building each wheel printed through pip's --quiet, by the wheel's path (``wheel_venv``).
+WHEEL_BUILD_OUTPUT = {}
+
+
 def wheel_venv(src, work, env_dir):
     """A fresh venv at ``env_dir`` holding the package as a user's wheel: built from the source tree
     ``src`` (into ``work/dist``), installed alone (``--no-deps``), with this venv's installed
@@ -88,6 +92,7 @@ def wheel_venv(src, work, env_dir):
                            capture_output=True, text=True, timeout=600)
     assert build.returncode == 0, build.stderr
     (wheel,) = (work / "dist").glob("omnihoming-*.whl")
+    WHEEL_BUILD_OUTPUT[str(wheel)] = build.stderr + build.stdout
     venv.create(env_dir, with_pip=False)
     python = env_dir / "bin" / "python"
     install = subprocess.run([sys.executable, "-m", "pip", "--python", str(python), "install",

@@ -15,7 +15,7 @@ from pathlib import Path
 
 import pytest
 
-from conftest import wheel_venv
+from conftest import WHEEL_BUILD_OUTPUT, wheel_venv
 
 #: every test here takes seconds: left out of `make test-fast` (README, under "Layout")
 pytestmark = pytest.mark.slow
@@ -75,3 +75,14 @@ def test_an_installed_wheel_runs_and_flashes_the_virtual_board_from_its_own_tree
     report = json.loads(flashed.stdout)
     assert report["verified"] and report["info"]["board"] == "virtual"
     assert "Traceback" not in out.stderr + flashed.stderr
+
+
+def test_the_build_is_quiet_and_ships_the_worlds(installed):
+    wheel = installed[0]
+    # setuptools' 40-line "Package would be ignored" warning for the worlds folder came through
+    # pip's --quiet while that folder was data of its parent package, not a package of its own
+    said = WHEEL_BUILD_OUTPUT[str(wheel)]
+    assert "would be ignored" not in said, said[-2000:]
+    shipped = {Path(n).name for n in zipfile.ZipFile(wheel).namelist()
+               if n.startswith("omnihoming_fw/boards/virtual/worlds/")}
+    assert shipped == {p.name for p in (REPO / "firmware/boards/virtual/worlds").glob("*.json")}

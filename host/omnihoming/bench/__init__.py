@@ -11,15 +11,30 @@ accuracy sets), returning a picklable value — and take it as ``run(..., prepar
 per core; ``--workers N``), and only then the sections' ``run`` one after the other, so no timing
 shares the machine with that work. A ``prepare(quick, full, pool)`` spreads its own calls over the
 pool (the core section's accuracy sets); one without ``pool`` is one call in a worker.
+
+Rendered scenes are kept between runs (``cached``): a scene is a function of its seeds and of the
+code that renders it, so the cache is keyed by both (a digest of the renderer's source: the firmware
+tree with its worlds, ``evaluation``, ``method``, the scan file, numpy's and Python's versions); a
+change to any of them renders afresh. ``homing bench --fresh`` (or ``HOMING_BENCH_CACHE=off``)
+renders everything again; the figures are the same either way.
 """
 
+import hashlib
 import importlib
 import multiprocessing
 import os
+import pickle
 import pkgutil
+import signal
 import statistics
+import sys
+import tempfile
 import time
+from pathlib import Path
 from concurrent.futures import ProcessPoolExecutor
+
+from omnihoming import progress
+from omnihoming.fw import FIRMWARE_DIR
 
 
 def sections():
@@ -32,6 +47,79 @@ def sections():
         if hasattr(module, "SECTION") and hasattr(module, "run"):
             found.append((module.SECTION, module))
     return sorted(found, key=lambda item: item[0])
+
+
+#: The code a rendered scene depends on (below the host package and the firmware tree).
+_RENDER_SOURCES = ("evaluation", "method", "scanfile.py", "units.py", "fw.py")
+
+
+def cache_dir():
+    """Where rendered scenes are kept: ``$HOMING_BENCH_CACHE`` (``off``: nowhere), else
+    ``$XDG_CACHE_HOME/omnihoming/bench``, else ``~/.cache/omnihoming/bench``; None when off."""
+    env = os.environ.get("HOMING_BENCH_CACHE")
+    if env:
+        return None if env.lower() in ("off", "0", "no", "none") else Path(env)
+    base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
+    return Path(base) / "omnihoming" / "bench"
+
+
+_digest = []
+
+
+def render_digest():
+    """A digest of everything a rendered scene depends on but its seeds (see the module's doc)."""
+    if not _digest:
+        import numpy
+
+        host = Path(__file__).resolve().parents[1]
+        files = sorted(Path(FIRMWARE_DIR).rglob("*.py")) + sorted(Path(FIRMWARE_DIR).rglob("*.json"))
+        for name in _RENDER_SOURCES:
+            p = host / name
+            files += sorted(p.rglob("*.py")) if p.is_dir() else [p]
+        h = hashlib.sha256(("%s %s" % (sys.version, numpy.__version__)).encode())
+        for f in files:
+            if "__pycache__" in f.parts:
+                continue
+            h.update(f.name.encode())
+            h.update(f.read_bytes())
+        _digest.append(h.hexdigest()[:20])
+    return _digest[0]
+
+
+def cached(kind, key, make):
+    """``make()``, kept in the cache under (``kind``, ``key``: a tuple of seeds and sizes) and the
+    renderer's digest; read back on the next run. A cache that cannot be read or written is
+    passed by (``make()`` runs), never an error."""
+    folder = cache_dir()
+    if folder is None:
+        return make()
+    ident = hashlib.sha256(repr((kind, key)).encode()).hexdigest()[:24]
+    path = folder / render_digest() / ("%s-%s.pickle" % (kind, ident))
+    try:
+        with open(path, "rb") as fh:
+            stored_key, value = pickle.load(fh)
+        if stored_key == (kind, key):
+            return value
+    except Exception:  # missing, half-written by a killed run, another layout: render again
+        pass
+    value = make()
+    tmp = None
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=".tmp-")
+        with os.fdopen(fd, "wb") as fh:
+            pickle.dump(((kind, key), value), fh, protocol=pickle.HIGHEST_PROTOCOL)
+        os.replace(tmp, path)  # whole or not at all, whoever else writes it at the same time
+        tmp = None
+    except (OSError, pickle.PicklingError):
+        pass
+    finally:
+        if tmp is not None:
+            try:
+                os.unlink(tmp)
+            except OSError:
+                pass
+    return value
 
 
 def median_time_s(fn, repeats=7, min_time_s=0.05, clock=time.perf_counter):
@@ -76,11 +164,44 @@ class _Done:
         return self._value
 
 
+def _worker_started():
+    """A pool worker's signals: Ctrl-C is the parent's to handle (it stops the workers), and a
+    SIGTERM or SIGHUP ends the worker quietly — inside a call as an exception, so that its
+    ``finally`` blocks run (a virtual board it started is stopped), idle as a plain exit; never
+    with a traceback."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    for sig in (signal.SIGTERM, signal.SIGHUP):
+        signal.signal(sig, _worker_stop)
+
+
+class _Stopped(SystemExit):
+    """A worker told to stop (SIGTERM, SIGHUP)."""
+
+
+def _worker_stop(signum, _frame):
+    raise _Stopped(128 + signum)
+
+
+def _call(fn, args):
+    """``fn(*args)`` in a worker; stopped in the middle, the worker ends once the call's
+    ``finally`` blocks have run (not back to wait for the next call)."""
+    try:
+        return fn(*args)
+    except _Stopped as exc:
+        os._exit(exc.code)
+
+
+#: How long stopped workers get to end (their ``finally`` blocks) before they are killed (s).
+STOP_WAIT_S = 2.0
+
+
 class Pool:
     """Independent calls of module-level functions in ``workers`` processes, or in this process
     when ``workers`` is 1. Results come back per call and in call order, so a computation whose calls
     are deterministic gives the same figures with any number of workers (the test suite checks
-    the core section's). Leaving the ``with`` block waits for every worker to end."""
+    the core section's). Leaving the ``with`` block waits for every worker to end; leaving it by
+    an exception (Ctrl-C, SIGTERM in the parent) drops the calls not started and stops the
+    workers at once (``stop``)."""
 
     def __init__(self, workers):
         self.workers = max(1, int(workers))
@@ -88,21 +209,52 @@ class Pool:
         if self.workers > 1:
             methods = multiprocessing.get_all_start_methods()
             ctx = multiprocessing.get_context("fork" if "fork" in methods else None)
-            self._ex = ProcessPoolExecutor(max_workers=self.workers, mp_context=ctx)
+            self._ex = ProcessPoolExecutor(max_workers=self.workers, mp_context=ctx,
+                                           initializer=_worker_started)
 
     def __enter__(self):
         return self
 
-    def __exit__(self, *exc):
+    def __exit__(self, exc_type, *exc):
         if self._ex is not None:
-            self._ex.shutdown(wait=True)
+            if exc_type is None:
+                self._ex.shutdown(wait=True)
+            else:
+                self.stop()
         return False
+
+    def stop(self):
+        """Drop the calls not started, end every worker (SIGTERM, then SIGKILL after
+        ``STOP_WAIT_S``) and let the executor go without waiting for it."""
+        ex, self._ex = self._ex, None
+        if ex is None:
+            return
+        # the executor's own worker processes (it keeps them in ``_processes``; no public list)
+        procs = list(getattr(ex, "_processes", {}).values())
+        ex.shutdown(wait=False, cancel_futures=True)
+        for proc in procs:
+            if proc.is_alive():
+                proc.terminate()
+        deadline = time.monotonic() + STOP_WAIT_S
+        for proc in procs:
+            proc.join(max(0.0, deadline - time.monotonic()))
+            if proc.is_alive():
+                proc.kill()
+                proc.join(1.0)
 
     def submit(self, fn, *args):
         """A handle whose ``result()`` is ``fn(*args)``."""
-        return self._ex.submit(fn, *args) if self._ex is not None else _Done(fn, args)
+        return self._ex.submit(_call, fn, args) if self._ex is not None else _Done(fn, args)
 
-    def map(self, fn, items):
-        """``[fn(x) for x in items]``, the calls spread over the workers."""
+    def map(self, fn, items, name=None):
+        """``[fn(x) for x in items]``, the calls spread over the workers; ``name``: the progress
+        task that counts them as they finish (``omnihoming.progress``)."""
         futures = [self.submit(fn, x) for x in items]
-        return [f.result() for f in futures]
+        if name is None:
+            return [f.result() for f in futures]
+        out = []
+        with progress.task(name, total=len(futures), unit="call") as t:
+            for f in futures:
+                out.append(f.result())
+                t.update()
+        return out
