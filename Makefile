@@ -4,7 +4,7 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 
-.PHONY: install test wheel-check demo fuzz bench clean
+.PHONY: install test test-fast wheel-check demo fuzz bench figures clean
 
 install: $(STAMP)
 
@@ -19,6 +19,17 @@ $(STAMP): pyproject.toml setup.py
 test: $(STAMP)
 	$(BIN)/python -m pytest -n 2 -q
 	$(MAKE) wheel-check
+
+# The edit-run loop: the suite without the tests marked slow (@pytest.mark.slow: each takes a second
+# or more, most start a board or a `homing` process), under a minute on 2 cores. Not a substitute for
+# `make test` before landing.
+test-fast: $(STAMP)
+	$(BIN)/python -m pytest -n 2 -q -m "not slow"
+
+# The same suite beside four busy loops (two per core on the project's 2-core machine): the tests
+# hold on a loaded machine (tools/load_trials.py; it stops the loops when the suite ends).
+test-loaded: $(STAMP)
+	$(BIN)/python tools/load_trials.py --hogs 4 --only test --test 1
 
 # A built wheel, installed with its dependencies into a fresh venv, runs `homing demo`.
 wheel-check: $(STAMP)
@@ -37,6 +48,13 @@ fuzz: $(STAMP)
 
 bench: $(STAMP)
 	$(BIN)/homing bench
+
+# The figures the docs cite, from one bench run: its report to docs/figures.json (with the machine,
+# its load and the date), then every figure the docs and comments cite rewritten from it
+# (tests/test_bench_figures.py checks they agree). A default run: 1.5-2.5 minutes on 2 cores.
+figures: $(STAMP)
+	$(BIN)/homing bench --write-figures docs/figures.json
+	$(BIN)/python -m omnihoming.bench.figures --update .
 
 clean:
 	rm -rf $(VENV) build *.egg-info host/*.egg-info .pytest_cache

@@ -17,6 +17,9 @@ from conftest import FIRMWARE_DIR, run_micropython
 from omnihoming.link import decode_all, encode_frame
 
 DEFAULT_WORLD = FIRMWARE_DIR / "boards" / "virtual" / "worlds" / "default.json"
+#: every test here runs the firmware under the unix port (a second or more each)
+pytestmark = pytest.mark.slow
+
 POSE = (3000, 2200, 4500)  # a free place of the default world (x mm, y mm, heading cdeg)
 
 # The service, with hw.pose.set and hw.work counted; the counts go to stderr at the end (stdout is
@@ -76,6 +79,7 @@ def features(packets):
     return [r for p in packets if p.type == "FEATURES" for r in p.fields["records"]]
 
 
+@pytest.mark.slow
 def test_retries_of_one_pose_request_place_the_robot_once(rig):
     # five copies of one POSE_REQ (one seq: the host's tries), then a new one (seq 8): six
     # answers, all with the pose asked for, and two placements, not six
@@ -109,6 +113,7 @@ def test_a_command_waiting_is_answered_before_the_render_goes_on(rig):
     assert log == ["info after 0 slices", "set 1 work 0"]
 
 
+@pytest.mark.slow
 def test_a_scan_right_after_a_pose_change_is_the_scan_of_a_board_started_there(rig):
     # the first scan of a fresh board draws the same noise whatever its pose (seed 1), so a board
     # that booted at POSE (its render done at boot) and one placed there by POSE_REQ with SCAN in

@@ -1,5 +1,6 @@
-"""A user's first hour, as separate processes: the README's walkthrough run literally, and every
-subcommand walked through its error paths, each ending in a documented status with the cause named.
+"""A user's first hour, as separate processes (the README run literally is test_product_readme.py):
+every subcommand walked through its error paths, each ending in a documented status with the
+cause named.
 
 One ``homing board`` serves the module. The error walk runs many short commands, so they go through
 a small fork server: one Python process imports the package once, then forks a child per command
@@ -124,48 +125,6 @@ def cli(work):
     c = Cli(work)
     yield c
     c.close()
-
-
-# --- the README's walkthrough, literally -----------------------------------------------------------
-
-
-def readme_walkthrough():
-    """The command lines of the README's "Using it" block, minus starting the board and exporting
-    its path (the test does both, as the user does in another terminal)."""
-    text = (REPO / "README.md").read_text()
-    section = text.split("\n## Using it\n", 1)[1]
-    block = re.search(r"```sh\n(.*?)```", section, re.S).group(1)
-    lines = [ln[2:] for ln in block.splitlines() if ln.startswith("$ ")]
-    assert lines[0].split()[0].endswith("homing") and lines[0].split()[1] == "board"
-    assert lines[1].startswith("export HOMING_PORT=")
-    return lines[2:]
-
-
-def test_the_readme_walkthrough_runs_clean_as_a_script(board, work):
-    lines = readme_walkthrough()
-    assert any(ln.startswith("homing solve") for ln in lines)
-    here = work / "walkthrough"
-    here.mkdir()
-    script = here / "walkthrough.sh"
-    script.write_text("set -e\n" + "\n".join(lines) + "\n")
-    env = {k: v for k, v in os.environ.items() if k != "HOMING_DB"}
-    env.update(HOMING_PORT=board, HOMING_DB=str(here / "places.sqlite"),
-               PATH=str(Path(sys.executable).parent) + os.pathsep + env.get("PATH", ""))
-    proc = subprocess.run(["bash", "-x", str(script)], cwd=here, env=env, capture_output=True,
-                          text=True, timeout=240)
-    assert proc.returncode == 0, proc.stderr[-3000:]
-    assert "Traceback" not in proc.stderr and "internal error" not in proc.stderr
-    # step by step, what each command is for
-    info = json.loads(next(ln for ln in proc.stdout.splitlines() if ln.startswith("{")))
-    assert info["port"] == board and info["board"] == "virtual"
-    assert "arrived at dock" in proc.stdout
-    # `homing flash` took $HOMING_PORT's board, not a fresh one
-    assert "%s: " % board in proc.stdout and "fresh virtual board" not in proc.stderr
-    assert json.loads((here / "here.json").read_text())["range"]["samples_mm"]
-    there = json.loads((here / "there.json").read_text())["meta"]["pose"]
-    # the second scan is taken away from the dock (the board's start, the world's target)
-    assert (there["x_mm"], there["y_mm"]) == (2900, 2500)
-    assert "final" in proc.stdout and "truth" in proc.stdout  # the --table, with errors
 
 
 def test_readme_and_help_carry_the_one_exit_status_table():
@@ -322,6 +281,7 @@ def damaged_library(work, files):
     return path
 
 
+@pytest.mark.slow
 def test_every_subcommand_wrong_input_ends_in_a_documented_status_naming_the_cause(
         cli, files, board, damaged_library, work):
     bad = []
@@ -347,6 +307,7 @@ def test_every_subcommand_wrong_input_ends_in_a_documented_status_naming_the_cau
 # --- the items one by one ------------------------------------------------------------------------
 
 
+@pytest.mark.slow
 def test_a_board_at_the_repl_is_named_and_plain_flash_recovers_it(cli, board):
     # --board that contradicts the board is refused while it still runs its firmware
     status, _, err = cli.run("flash", "--port", board, "--board", "rp2040")
@@ -367,6 +328,7 @@ def test_a_board_at_the_repl_is_named_and_plain_flash_recovers_it(cli, board):
     assert status == 0 and json.loads(out)["port"] == board
 
 
+@pytest.mark.slow
 def test_a_board_that_cannot_start_says_why_before_any_device_path(cli, files, work):
     for option, value, why in (("--world", files["badworld"], "zero-length segment"),
                                ("--heap", "8K", "MemoryError"),
@@ -379,6 +341,7 @@ def test_a_board_that_cannot_start_says_why_before_any_device_path(cli, files, w
     assert status == 2 and "zero-length segment" in err and "cable" not in err
 
 
+@pytest.mark.slow
 def test_homing_board_closed_by_sighup_removes_its_temporary_directory():
     proc = subprocess.Popen(HOMING + ["board"], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                             text=True)
@@ -391,6 +354,7 @@ def test_homing_board_closed_by_sighup_removes_its_temporary_directory():
     assert not board_dir.exists()
 
 
+@pytest.mark.slow
 def test_scan_output_is_checked_before_the_scan_and_written_through_links(cli, board, files):
     def last_scan():
         status, out, _ = cli.run("info", "--port", board, "--json")
@@ -410,6 +374,7 @@ def test_scan_output_is_checked_before_the_scan_and_written_through_links(cli, b
     assert json.loads(files["link"].resolve().read_text())["format"] == "omniscan/1"
 
 
+@pytest.mark.slow
 def test_numbers_and_scan_files_are_refused_naming_the_option_or_the_limit(cli, files, work):
     for argv, named in ((["go", "x", "--motion-noise", "1e300"], "--motion-noise"),
                         (["go", "x", "--max-steps", "0"], "--max-steps"),
@@ -429,6 +394,7 @@ def test_numbers_and_scan_files_are_refused_naming_the_option_or_the_limit(cli, 
     assert status == 2 and "invalid place name 'dock\\n'" in err
 
 
+@pytest.mark.slow
 def test_the_table_columns_are_apart(cli, files):
     status, out, _ = cli.run("solve", files["good"], files["good"], "--table")
     assert status == 0
@@ -436,6 +402,7 @@ def test_the_table_columns_are_apart(cli, files):
     assert re.search(r"α \(err\) +singleton:", head) and re.search(r"α \(err\) +fuzzy:", head)
 
 
+@pytest.mark.slow
 def test_pose_options_go_where_the_board_is(cli, board, files, work):
     status, out, err = cli.run("pose", "--set", "2900,2500")
     assert status == 0 and out.strip() == "2900,2500,0" and "fresh virtual board" in err
@@ -486,6 +453,7 @@ def _last_scan(cli, board):
     return json.loads(out)["last_scan_id"]
 
 
+@pytest.mark.slow
 def test_a_busy_library_is_waited_for_then_named_busy_not_corrupt(cli, board, files, work):
     lib = work / "busy.sqlite"
     _library_with_dock(lib, files)
@@ -512,6 +480,7 @@ with PlaceLibrary(sys.argv[1]) as lib:
 """
 
 
+@pytest.mark.slow
 def test_ten_processes_creating_one_library_all_succeed(work):
     # The library's own creation path, in ten processes at once (no CLI command creates a library
     # without a scan, and ten virtual boards would cost more than the race needs).
@@ -537,6 +506,7 @@ def read_only_dir(work):
     subprocess.run(["umount", str(mnt)], check=True)
 
 
+@pytest.mark.slow
 def test_a_read_only_library_is_named_before_any_scan(cli, board, files, read_only_dir):
     src, mnt = read_only_dir
     _library_with_dock(src / "lib.sqlite", files)
@@ -550,6 +520,7 @@ def test_a_read_only_library_is_named_before_any_scan(cli, board, files, read_on
     assert status == 0 and "dock" in out
 
 
+@pytest.mark.slow
 def test_a_write_that_fails_after_the_scan_saves_the_scan_and_says_where(cli, board, files, work):
     lib = work / "refusing.sqlite"
     _library_with_dock(lib, files)
@@ -566,6 +537,7 @@ def test_a_write_that_fails_after_the_scan_saves_the_scan_and_says_where(cli, bo
     assert status == 0 and json.loads(out)["features"]["current"] > 0  # a whole, usable scan
 
 
+@pytest.mark.slow
 def test_damaged_rows_are_listed_and_named_and_the_others_stay_usable(cli, board, damaged_library):
     status, out, err = cli.run("places", "--db", damaged_library)
     assert status == 0
@@ -580,6 +552,7 @@ def test_damaged_rows_are_listed_and_named_and_the_others_stay_usable(cli, board
     assert status == 2 and "place 'alist' is damaged" in err
 
 
+@pytest.mark.slow
 def test_an_empty_file_reads_as_an_empty_library_and_stays_empty(cli, work):
     empty = work / "empty.sqlite"
     empty.write_bytes(b"")

@@ -10,13 +10,15 @@ import json
 import os
 import shutil
 import subprocess
-import sys
-import sysconfig
-import venv
 import zipfile
 from pathlib import Path
 
 import pytest
+
+from conftest import WHEEL_BUILD_OUTPUT, wheel_venv
+
+#: every test here takes seconds: left out of `make test-fast` (README, under "Layout")
+pytestmark = pytest.mark.slow
 
 REPO = Path(__file__).resolve().parents[1]
 
@@ -31,27 +33,8 @@ def installed(tmp_path_factory):
     for name in ("host", "firmware"):
         shutil.copytree(REPO / name, src / name, ignore=shutil.ignore_patterns("__pycache__", "*.pyc",
                                                                                "*.egg-info"))
-    build = subprocess.run([sys.executable, "-m", "pip", "wheel", "--quiet", "--no-deps",
-                            "--wheel-dir", str(work / "dist"), str(src)],
-                           capture_output=True, text=True, timeout=300)
-    assert build.returncode == 0, build.stderr
-    (wheel,) = (work / "dist").glob("omnihoming-*.whl")
     env_dir = work / "venv"
-    venv.create(env_dir, with_pip=False)
-    python = env_dir / "bin" / "python"
-    install = subprocess.run([sys.executable, "-m", "pip", "--python", str(python), "install",
-                              "--quiet", "--no-deps", str(wheel)], capture_output=True, text=True,
-                             timeout=300)
-    assert install.returncode == 0, install.stderr
-    site = Path(subprocess.run([str(python), "-c", "import sysconfig; print(sysconfig.get_path('purelib'))"],
-                               capture_output=True, text=True, check=True).stdout.strip())
-    # the dependencies (numpy, pyserial, mpremote, the unix port ...) from this venv, after the
-    # fresh venv's own packages on sys.path; never this venv's editable omnihoming
-    (site / "zz_dependencies.pth").write_text(sysconfig.get_path("purelib") + "\n")
-    for exe in ("micropython", "mpy-cross"):  # console tools the product runs beside its python
-        found = Path(sys.executable).with_name(exe)
-        if found.exists():
-            os.symlink(found, env_dir / "bin" / exe)
+    wheel, site = wheel_venv(src, work, env_dir)
     run_dir = work / "elsewhere"
     run_dir.mkdir()
     return wheel, env_dir, site, run_dir
@@ -92,3 +75,14 @@ def test_an_installed_wheel_runs_and_flashes_the_virtual_board_from_its_own_tree
     report = json.loads(flashed.stdout)
     assert report["verified"] and report["info"]["board"] == "virtual"
     assert "Traceback" not in out.stderr + flashed.stderr
+
+
+def test_the_build_is_quiet_and_ships_the_worlds(installed):
+    wheel = installed[0]
+    # setuptools' 40-line "Package would be ignored" warning for the worlds folder came through
+    # pip's --quiet while that folder was data of its parent package, not a package of its own
+    said = WHEEL_BUILD_OUTPUT[str(wheel)]
+    assert "would be ignored" not in said, said[-2000:]
+    shipped = {Path(n).name for n in zipfile.ZipFile(wheel).namelist()
+               if n.startswith("omnihoming_fw/boards/virtual/worlds/")}
+    assert shipped == {p.name for p in (REPO / "firmware/boards/virtual/worlds").glob("*.json")}

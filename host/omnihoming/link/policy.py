@@ -30,7 +30,7 @@ from omnihoming.link.codec import encode_frame
 from omnihoming.link.schema import (BOARD_KINDS, FEATURE_SIZE, FEATURES_PER_FRAME, FINGERPRINT,
                                     MAX_COPIES, NAK_CODES, PROTO_VERSION, TYPE_CODES)
 from omnihoming.link.stream import StreamDecoder
-from omnihoming.link.transport import MonotonicClock
+from omnihoming.link.transport import Capture, MonotonicClock
 
 # A command's answer comes within milliseconds (a USB or pty board) to ~25 ms (a 258-byte frame at
 # 115200 baud); the first try waits 0.5 s, which allows for a loaded host.
@@ -134,6 +134,7 @@ class Link:
         self._last_rx = None  # when bytes last arrived
         self._rtt = None  # smoothed round trip of answered commands (s); None until one is timed
         self._unanswered = 0  # requests in a row that got nothing back (see try_request)
+        self._late_answers = False  # an INFO / POSE answered after retries: sync before the next
         # A session starts its sequence numbers anywhere: a new host must not look like the
         # previous one retrying (PROTOCOL.md "Answers", repeated SCAN).
         self.seq = int.from_bytes(os.urandom(2), "little")
@@ -158,6 +159,13 @@ class Link:
     def __exit__(self, *exc):
         self.close()
         return False
+
+    def capture_to(self, out):
+        """From now on write the link's bytes, both ways, to ``out`` (a binary file:
+        ``transport.Capture``); the capture begins with an INFO exchange (the board's identity
+        and state, checked again)."""
+        self.pipe = Capture(self._pipe(), out, self.clock)
+        self.info = self.handshake()
 
     def _pipe(self):
         if self.pipe is None:
@@ -294,6 +302,11 @@ class Link:
         """
         clock = self.clock
         code = TYPE_CODES[type_name]
+        if self._late_answers and ("INFO" in answer or "POSE" in answer):
+            # the board answered every try of an earlier INFO_REQ / POSE_REQ, and those answers
+            # name no request: let them pass first, or one would be taken for this one's
+            self._late_answers = False
+            self.sync()
         # Every try is the same frame, same seq: the board knows a repeated SCAN (or POSE_REQ,
         # RESEND) for a retransmission and does not act twice (PROTOCOL.md "Retransmissions").
         seq = self.next_seq()
@@ -334,6 +347,8 @@ class Link:
                 if p.type in answer and (p.type != "ACK" or mine):
                     self._timed((self._first_rx or clock.now()) - sent)
                     self._queue[:0] = deferred
+                    if attempt and p.type in ("INFO", "POSE"):
+                        self._late_answers = True  # the other tries' answers may follow
                     return p
                 if p.type in ("FEATURES", "SCAN_END", "RAW", "PROGRESS", "ERROR") \
                         and len(deferred) < 1024:
@@ -361,13 +376,15 @@ class Link:
     def try_s(self, attempt=0):
         """How long try ``attempt`` (0 first) of a command waits for its answer before it is sent
         again: on a clean line ``ack_timeout_s``, doubling with each try up to MAX_TRY_S; on a
-        line that damages frames, once round trips have been timed, four of them (at least 50
-        ms, at most ``ack_timeout_s``). An answer slower than that is not lost: every try has the
+        line that damages frames ``ack_timeout_s``, and once round trips have been timed four of
+        them (at least 50 ms, at most ``ack_timeout_s``). An answer slower than that is not lost: every try has the
         same seq, and a late answer counts."""
-        if self._rtt is None or not self._line_damage():
+        if not self._line_damage():
             if self.retries is not None:  # counted tries (a quick answer or none): even ones
                 return self.ack_timeout_s
             return max(self.ack_timeout_s, min(MAX_TRY_S, self.ack_timeout_s * 2 ** attempt))
+        if self._rtt is None:  # damaged, nothing timed yet: most silences are a lost frame
+            return self.ack_timeout_s
         return min(self.ack_timeout_s, max(_MIN_TRY_S, 4 * self._rtt))
 
     def try_request(self, type_name, **fields):
@@ -464,7 +481,7 @@ class Link:
         board later in the session raises OtherBoard.
 
         Twice the usual tries when they are counted: INFO is the longest answer a command gets
-        (45 bytes on the wire), so a damaged line loses it most often, and every command begins
+        (40 bytes on the wire), so a damaged line loses it most often, and every command begins
         with it.
         """
         p = self.request("INFO_REQ", answer=("INFO",),
@@ -492,6 +509,7 @@ class Link:
         older: the request is RAW_REQ of scan 0, which no board holds (ids start at 1), answered
         NAK NO_SUCH_SCAN (NAK BUSY while a scan runs); it changes nothing on the board.
         """
+        self._late_answers = False  # (this is what lets them pass)
         try:
             self.request("RAW_REQ", scan_id=0, kind=0, first=0, count=1)
         except NakError:
