@@ -148,6 +148,12 @@ def test_the_readme_runs_as_written_from_a_fresh_clone(clone):
     there = json.loads((src / "there.json").read_text())["meta"]["pose"]
     assert (there["x_mm"], there["y_mm"]) == (2900, 2500)
     assert "final" in out and "truth" in out  # the --table, with errors
+    # ... in the target scan's frame: there.json (the target) was scanned after `go dock` turned
+    # the robot (`pose --set X,Y` keeps the heading), the case a world-frame truth got wrong by
+    # that heading; the robust answer's α error is small
+    assert abs((there["heading_deg"] + 180.0) % 360.0 - 180.0) > 5.0
+    m = re.search(r"^robust +\S+ \(\s*[+-][\d.]+\) +[\d.]+° \(\s*([+-][\d.]+)°\)", out, re.M)
+    assert m and abs(float(m.group(1))) < 5.0, out
     for name in ("where", "go", "scan", "solve", "locate", "route"):
         assert (src / ("%s.png" % name)).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n", name
     # the Python example: its answers, and the place it stored beside the walkthrough's
