@@ -95,6 +95,7 @@ def test_the_readme_blocks_are_what_this_test_runs():
         assert (REPO / img).is_file(), img
 
 
+@pytest.mark.timeout(1800)  # the demo and the walkthrough: 95 s here alone, 5+ min at a load of 30
 def test_the_readme_runs_as_written_from_a_fresh_clone(clone):
     src, home = clone
     env = _user_env(home)
