@@ -10,7 +10,8 @@
   ``vertex_ms``: the same pipeline with the
   pair arithmetic done by scikit-fuzzy's chained operations / the vertex method (peers in
   ``omnihoming.peers``), their answers reported beside ours. scikit-fuzzy takes seconds per pair,
-  so it is timed on one pair and scaled to all of them (``skfuzzy_pairs_timed`` says how many);
+  so it is timed on one pair and scaled to all of them (``skfuzzy_pairs_timed`` says how many;
+  none with ``--quick``, whose figures are not quoted);
   matching, fuzzification and fusion are included once. ``homing bench --full`` times it on
   4 pairs and also runs its whole solve for its answer (about a minute more).
 * ``accuracy``: every mode on generated scene pairs (``evaluation.scenes``, the bench's own seed
@@ -116,21 +117,25 @@ def _speed(sp, quick, full=False):
     vert = solve_with(vertex.solve_pair, tgt, cur, "fuzzy", rotation=rot)
     out["vertex_ms"] = 1e3 * median_time_s(lambda: solve_with(vertex.solve_pair, tgt, cur, "fuzzy",
                                                          rotation=rot), repeats=repeats)
-    # scikit-fuzzy: time k pairs through its chain, scale to all pairs, add our own pipeline's time.
+    # scikit-fuzzy: time k pairs through its chain, scale to all pairs, add our own pipeline's time
+    # (none in a quick run: its one pair takes seconds, and a quick run's figures are not quoted).
     ic, it = match(turned, tgt)
-    k = min(len(ic), 4 if full else 1)
-    sub = (ic[:k], it[:k])
-    t0 = time.perf_counter()
-    solve_with(skfuzzy_chain.solve_pairs, tgt, cur, "fuzzy", pairs=sub, rotation=rot)
-    per_pair_s = (time.perf_counter() - t0) / max(k, 1)
+    k = 0 if quick else min(len(ic), 4 if full else 1)
+    per_pair_s = None
+    if k:
+        sub = (ic[:k], it[:k])
+        t0 = time.perf_counter()
+        solve_with(skfuzzy_chain.solve_pairs, tgt, cur, "fuzzy", pairs=sub, rotation=rot)
+        per_pair_s = (time.perf_counter() - t0) / k
     out["skfuzzy_pairs_timed"] = k
     # The time of k pairs (matching, fuzzification and fusion included) scaled to all pairs: the
     # chain's per-pair seconds dominate, so the pipeline's share (< 1%) is counted k/n times only.
-    out["skfuzzy_ms"] = 1e3 * per_pair_s * len(ic)
+    out["skfuzzy_ms"] = 1e3 * per_pair_s * len(ic) if k else None
     full_sk = None
     if full:
         full_sk = solve_with(skfuzzy_chain.solve_pairs, tgt, cur, "fuzzy", rotation=rot)
-    out["skfuzzy_speedup"] = out["skfuzzy_ms"] / out["solve_ms"] if out["solve_ms"] > 0 else None
+    out["skfuzzy_speedup"] = (out["skfuzzy_ms"] / out["solve_ms"]
+                              if k and out["solve_ms"] > 0 else None)
     truth = sp.truth_l_mm, sp.truth_alpha_deg
     out["answers"] = {
         "truth": {"l_mm": round(truth[0], 2), "alpha_deg": round(truth[1], 3)},

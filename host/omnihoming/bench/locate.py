@@ -142,7 +142,7 @@ def _frac(k, n):
 
 def _sizes(quick):
     """(recorded rooms, unrecorded rooms, library sizes) of a run."""
-    return (6, 3, (100, 1000)) if quick else (20, 8, (100, 1000, 10000))
+    return (4, 2, (100,)) if quick else (20, 8, (100, 1000, 10000))
 
 
 def prepare(quick, full=False):
