@@ -145,7 +145,7 @@ def test_factory_image_is_compiled_and_flashed_files_are_what_runs(tmp_path):
 def test_a_board_that_cannot_boot_says_why(heap):
     # the firmware's own error, as bad input (the heap given cannot hold it), without waiting out
     # the boot time. 32K is an RP2040-class heap, and still too small here: on the x64 unix port the
-    # firmware's and the simulator's bytecode live in the GC heap, so boot + scan need 83K-88K
+    # firmware's and the simulator's bytecode live in the GC heap, so boot + scan need 83K-91K
     # (homing bench: heap.min_heapsize_k_boot_and_scan; boot alone fails at 64K too). An RP2040
     # also loads its .mpy code into RAM: homing bench, section rp2040, heap.
     with pytest.raises(BadInput, match="firmware did not start: MemoryError.*--heap %s is too small" % heap):
