@@ -38,10 +38,10 @@ def panels(rng, length_mm):
     return out
 
 
-def random_world_dict(seed):
-    """A deterministic varied room from ``seed``: a rectangular-ish room 3-8 m a side (corners
-    jittered by up to 150 mm), textured wall panels, 3-7 textured boxes. Returns the JSON-able dict."""
-    rng = Noise(seed)
+def _room(rng, name, wall_albedo, n_boxes, box_albedo, textured):
+    """A rectangular-ish room 3-8 m a side (corners jittered by up to 150 mm) with ``n_boxes``
+    (lo, hi) boxes 0.3-1 m a side, drawn from ``rng``; walls and box faces with panels when
+    ``textured``, plain (one albedo each) otherwise. The JSON-able world dict."""
     w = uniform(rng, 3000.0, 8000.0)
     d = uniform(rng, 3000.0, 8000.0)
     corners = []
@@ -51,11 +51,12 @@ def random_world_dict(seed):
     walls = []
     for k in range(4):
         a, b = corners[k], corners[(k + 1) % 4]
-        length = math.sqrt((a[0] - b[0]) ** 2 + (a[1] - b[1]) ** 2)
-        walls.append({"from": a, "to": b, "albedo": round(uniform(rng, 0.3, 0.8), 3),
-                      "panels": panels(rng, length)})
+        wall = {"from": a, "to": b, "albedo": round(uniform(rng, *wall_albedo), 3)}
+        if textured:
+            wall["panels"] = panels(rng, math.sqrt((a[0] - b[0]) ** 2 + (a[1] - b[1]) ** 2))
+        walls.append(wall)
     boxes = []
-    want = randint(rng, 3, 7)
+    want = randint(rng, *n_boxes)
     tries = 0
     while len(boxes) < want and tries < 200:
         tries += 1
@@ -69,49 +70,30 @@ def random_world_dict(seed):
         if any((cx - b["center"][0]) ** 2 + (cy - b["center"][1]) ** 2 < (rad + b["_r"] + 400) ** 2
                for b in boxes):
             continue
-        faces = [panels(rng, bw), panels(rng, bd), panels(rng, bw), panels(rng, bd)]
-        boxes.append({"center": [round(cx, 1), round(cy, 1)], "size": [round(bw, 1), round(bd, 1)],
-                      "angle_deg": round(uniform(rng, 0.0, 90.0), 2),
-                      "albedo": round(uniform(rng, 0.2, 0.9), 3), "faces": faces, "_r": rad})
+        faces = [panels(rng, bw), panels(rng, bd), panels(rng, bw), panels(rng, bd)] if textured else None
+        box = {"center": [round(cx, 1), round(cy, 1)], "size": [round(bw, 1), round(bd, 1)],
+               "angle_deg": round(uniform(rng, 0.0, 90.0), 2),
+               "albedo": round(uniform(rng, *box_albedo), 3)}
+        if faces is not None:
+            box["faces"] = faces
+        box["_r"] = rad
+        boxes.append(box)
     for b in boxes:
         del b["_r"]
-    return {"format": "omniworld/1", "name": "random-%d" % seed, "walls": walls, "boxes": boxes,
-            "places": {}}
+    return {"format": "omniworld/1", "name": name, "walls": walls, "boxes": boxes, "places": {}}
+
+
+def random_world_dict(seed):
+    """A deterministic varied room from ``seed``: a rectangular-ish room 3-8 m a side (corners
+    jittered by up to 150 mm), textured wall panels, 3-7 textured boxes. Returns the JSON-able dict."""
+    return _room(Noise(seed), "random-%d" % seed, (0.3, 0.8), (3, 7), (0.2, 0.9), True)
 
 
 def sparse_world_dict(seed):
     """A deterministic sparse room from ``seed``: a rectangular-ish room 3-8 m a side (corners
     jittered by up to 150 mm), plain walls (one albedo each, no panels), 2-4 plain boxes (one albedo,
     no panels): few features, the evaluation's hard kind of room. Returns the JSON-able dict."""
-    rng = Noise(seed ^ 0x3C3C3C3C)
-    w = uniform(rng, 3000.0, 8000.0)
-    d = uniform(rng, 3000.0, 8000.0)
-    corners = []
-    for sx, sy in ((-1, -1), (1, -1), (1, 1), (-1, 1)):
-        corners.append([round(sx * w / 2 + uniform(rng, -150.0, 150.0), 1),
-                        round(sy * d / 2 + uniform(rng, -150.0, 150.0), 1)])
-    walls = [{"from": corners[k], "to": corners[(k + 1) % 4], "albedo": round(uniform(rng, 0.35, 0.75), 3)}
-             for k in range(4)]
-    boxes = []
-    want = randint(rng, 2, 4)
-    tries = 0
-    while len(boxes) < want and tries < 200:
-        tries += 1
-        bw = uniform(rng, 300.0, 1000.0)
-        bd = uniform(rng, 300.0, 1000.0)
-        rad = 0.5 * math.sqrt(bw * bw + bd * bd)
-        if w / 2 - rad - 250 <= -w / 2 + rad + 250 or d / 2 - rad - 250 <= -d / 2 + rad + 250:
-            continue
-        cx = uniform(rng, -w / 2 + rad + 250, w / 2 - rad - 250)
-        cy = uniform(rng, -d / 2 + rad + 250, d / 2 - rad - 250)
-        if any((cx - b["center"][0]) ** 2 + (cy - b["center"][1]) ** 2
-               < (rad + 0.5 * math.hypot(*b["size"]) + 400) ** 2 for b in boxes):
-            continue
-        boxes.append({"center": [round(cx, 1), round(cy, 1)], "size": [round(bw, 1), round(bd, 1)],
-                      "angle_deg": round(uniform(rng, 0.0, 90.0), 2),
-                      "albedo": round(uniform(rng, 0.1, 0.9), 3)})
-    return {"format": "omniworld/1", "name": "sparse-%d" % seed, "walls": walls, "boxes": boxes,
-            "places": {}}
+    return _room(Noise(seed ^ 0x3C3C3C3C), "sparse-%d" % seed, (0.35, 0.75), (2, 4), (0.1, 0.9), False)
 
 
 #: The generated kinds of room: the evaluation's (textured walls, 3-7 textured boxes) and sparse.
