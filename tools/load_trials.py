@@ -44,7 +44,7 @@ CURRENT = (round(TARGET[0] + 670.0 * math.cos(math.radians(244.0))),
 POSES = [(TARGET[0], TARGET[1], 0), CURRENT + (90,), (3000, 2200, 45), (2306, 2098, 180),
          (3748, 2343, 98.1)]
 COMMAND_TIMEOUT_S = 600
-MAKE_TEST_TIMEOUT_S = 2400  # make test on a loaded 2-core machine: ~10 min
+MAKE_TEST_TIMEOUT_S = 5400  # make test on a 2-core machine at load 30: more than 40 min
 
 
 def load_average():
