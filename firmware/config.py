@@ -37,7 +37,8 @@ def sound_mm_per_s(temp_c):
     return 343000 + 600 * (temp_c - 20)
 
 # A PROGRESS packet at most every this many 0.1 degree, whatever the host asks (bounds the traffic
-# while turning: 360 frames of 21 bytes per revolution at most).
+# while turning: 360 frames of 18 bytes per revolution at most: 5 header + 7 payload + 4 CRC, one
+# COBS code byte and the delimiter, as protocol/vectors/board.json's PROGRESS vector shows).
 PROGRESS_MIN_DDEG = const(10)
 # Finding the index mark: give up after this many revolutions' worth of steps.
 INDEX_SEARCH_REVS = const(2)
