@@ -9,7 +9,7 @@ import errno
 EXIT_OK = 0
 EXIT_DEVICE = 1  # the board or the link failed: vanished, silent, mismatched, bad line
 EXIT_BAD_INPUT = 2  # the user's input is wrong: a malformed file, an unknown place, a bad option
-EXIT_NOT_ARRIVED = 3  # go / route stopped without arriving (step limit, no answer, lost, not near)
+EXIT_NOT_ARRIVED = 3  # go / route stopped without arriving (step limit, no answer, lost, blocked, not near)
 EXIT_OUTPUT = 4  # a result could not be written: stdout or a file (disk full, read-only, closed pipe)
 EXIT_DRIVE = 5  # the --drive command failed, could not run, or timed out
 EXIT_INTERRUPTED = 130  # Ctrl-C, SIGTERM or SIGHUP: cleaned up, a scan stopped on the board
@@ -22,9 +22,10 @@ EXIT_STATUSES = (
     (EXIT_BAD_INPUT, "bad input (a bad option or number, a malformed or missing file, an unknown "
                      "place, a place library that is corrupt, busy or not writable, a virtual "
                      "board's world, heap or firmware that it cannot start with)"),
-    (EXIT_NOT_ARRIVED, "go/route stopped without arriving (the step limit, no answer, or lost: "
-                       "a scan whose match does not support its answer), or refused because "
-                       "another place is near and the one asked for is not"),
+    (EXIT_NOT_ARRIVED, "go/route stopped without arriving (the step limit, no answer, lost: a "
+                       "scan whose match does not support its answer, or blocked: an obstacle "
+                       "in the way home; after at most `--explore N` exploratory moves), or "
+                       "refused because another place is near and the one asked for is not"),
     (EXIT_OUTPUT, "a result could not be written (stdout or an output file: disk full, "
                   "read-only, a closed pipe)"),
     (EXIT_DRIVE, "the go/route --drive command failed, could not run or did not finish within "
