@@ -16,10 +16,16 @@ FIRMWARE_DATA_FOLDERS = {"boards.virtual.worlds": ["*.json"]}
 FIRMWARE_PACKAGES = (["omnihoming_fw"] + ["omnihoming_fw." + name for name in find_packages("firmware")]
                      + ["omnihoming_fw." + name for name in FIRMWARE_DATA_FOLDERS])
 
+#: The MicroPython programs the bench runs on the unix port (real files, not host modules: a folder
+#: without ``__init__.py``, listed like the firmware's data folders, its README as data).
+BENCH_PROBES = "omnihoming.bench.probes"
+
 setup(
-    packages=find_packages("host", include=["omnihoming", "omnihoming.*"]) + FIRMWARE_PACKAGES,
+    packages=(find_packages("host", include=["omnihoming", "omnihoming.*"]) + [BENCH_PROBES]
+              + FIRMWARE_PACKAGES),
     package_dir={"": "host", "omnihoming_fw": "firmware"},
     package_data={"omnihoming_fw": ["*.md", "boards/*/*.json", "boards/*/*.md"],
+                  BENCH_PROBES: ["*.md"],
                   **{"omnihoming_fw." + name: files for name, files in FIRMWARE_DATA_FOLDERS.items()}},
     exclude_package_data={"": ["__pycache__/*", "*.pyc"]},
 )

@@ -133,23 +133,39 @@ def micropython_exe():
         pytest.fail(str(exc))
 
 
-def run_micropython(code, path=(), heap=None, stdin=None, timeout=120, check=True):
-    """Run ``code`` under the unix port with ``MICROPYPATH`` = firmware + test lib + ``path``.
+def run_micropython(code, path=(), heap=None, stdin=None, timeout=120, check=True, args=()):
+    """Run a program under the unix port with ``MICROPYPATH`` = ``path`` + firmware + test lib.
 
-    Returns the CompletedProcess (stdout/stderr as bytes). With ``check`` a non-zero exit fails the
-    test showing MicroPython's stderr.
+    ``code``: a probe of tests/mpy_lib, by module name (run as ``micropython -m NAME ARGS``), or
+    (the tests still to move theirs to files) the program's text, run with ``-c``. Returns the
+    CompletedProcess (stdout/stderr as bytes). With ``check`` a non-zero exit fails the test
+    showing MicroPython's stderr.
     """
     dirs = [str(p) for p in path] + [str(FIRMWARE_DIR), str(MPY_TEST_LIB)]
     env = dict(os.environ, MICROPYPATH=":".join(dirs + [".frozen"]))
     cmd = [micropython_exe()]
     if heap:
         cmd += ["-X", "heapsize=%s" % heap]
-    cmd += ["-c", code]
+    if "\n" not in code and (MPY_TEST_LIB / (code + ".py")).is_file():
+        cmd += ["-m", code] + [str(a) for a in args]
+    else:
+        cmd += ["-c", code]
     proc = subprocess.run(cmd, input=stdin, capture_output=True, env=env, timeout=timeout)
     if check and proc.returncode != 0:
         pytest.fail("micropython exited %d\n--- stdout\n%s\n--- stderr\n%s" % (
             proc.returncode, proc.stdout.decode(errors="replace"), proc.stderr.decode(errors="replace")))
     return proc
+
+
+def run_case(probe, case, heap=None, stdin=None, timeout=120, **params):
+    """One case of a probe of tests/mpy_lib (``cases.main``): the function ``case`` of module
+    ``probe`` called with ``params`` under the unix port; what it returned (from JSON). Large
+    parameters go on stdin (when the case does not read it)."""
+    text = json.dumps(params)
+    if stdin is None and len(text) > 1000:
+        stdin, text = text.encode(), "-"
+    proc = run_micropython(probe, heap=heap, stdin=stdin, timeout=timeout, args=(case, text))
+    return json.loads(proc.stdout.decode().strip().splitlines()[-1])
 
 
 @pytest.fixture

@@ -16,7 +16,11 @@ Read from the source with ``ast`` (nothing is imported), so a violation names th
 * every host module is named in ARCHITECTURE.md's table, in its room's row, and every firmware
   module in the firmware table, in its folder's row;
 * a host module uses no other module's private (``_name``) names: what another module needs has a
-  public name (a module such as ``commands/_common`` is private to its room, not a name).
+  public name (a module such as ``commands/_common`` is private to its room, not a name);
+* no MicroPython program lives in a Python string (host, tests, tools): a program given to an
+  interpreter with ``-c``, or a string that imports the firmware's or the board's modules, is a
+  program no editor or linter sees; it belongs in a ``.py`` file (``tests/mpy_lib/`` for the tests'
+  probes, ``host/omnihoming/bench/probes/`` for the bench's), parameterised by its arguments.
 
 Each check is a function of a module's source text, and the tests at the end feed the checks
 planted modules that break them, so a check that could no longer fail would be noticed.
@@ -61,9 +65,15 @@ FIRMWARE_TOP = {p.stem for p in FIRMWARE.glob("*.py")} | {
     p.name for p in FIRMWARE.iterdir() if (p / "__init__.py").is_file()}
 
 
+#: MicroPython programs the bench runs on the unix port: data of the bench, not host modules.
+BENCH_PROBES = PACKAGE / "bench" / "probes"
+
+
 def _modules():
     out = {}
     for path in sorted(PACKAGE.rglob("*.py")):
+        if BENCH_PROBES in path.parents:
+            continue
         rel = path.relative_to(PACKAGE.parent).with_suffix("")
         parts = list(rel.parts)
         if parts[-1] == "__init__":
@@ -77,7 +87,10 @@ MODULES = _modules()
 #: the tools (the MicroPython-side fakes in tests/mpy_lib run with the firmware, on the board's side).
 HOST_SIDE_FILES = sorted(REPO.glob("tests/*.py")) + sorted(REPO.glob("tools/*.py"))
 #: What runs on a board (or beside the firmware under the unix port): it may not name the host.
-BOARD_SIDE_FILES = sorted(FIRMWARE.rglob("*.py")) + sorted(REPO.glob("tests/mpy_lib/*.py"))
+BOARD_SIDE_FILES = (sorted(FIRMWARE.rglob("*.py")) + sorted(REPO.glob("tests/mpy_lib/*.py"))
+                    + sorted(BENCH_PROBES.glob("*.py")))
+#: Python that may start MicroPython or run the firmware: everything but the board side.
+PROGRAM_CHECKED_FILES = sorted(set(MODULES.values())) + HOST_SIDE_FILES
 
 
 def _package(name):
@@ -207,6 +220,95 @@ def private_uses(source, filename):
                 and not node.attr.startswith("__") and "%s.%s" % (bound[node.value.id], node.attr) not in MODULES:
             bad.append("%s:%d reads %s.%s" % (filename, node.lineno, bound[node.value.id], node.attr))
     return bad
+
+
+# --- MicroPython programs as files, not strings ------------------------------------------------
+
+#: Modules only a board (or the unix port beside the firmware, with the tests' fakes) imports: a
+#: string importing one of them is a program for it.
+BOARD_ONLY = FIRMWARE_TOP | {"micropython", "machine", "rp2", "fakehw", "chipcost", "relative_loop"}
+
+
+def _calls_micropython(node):
+    """An expression naming the unix port: a call or name with ``micropython`` in it."""
+    for n in ast.walk(node):
+        name = n.id if isinstance(n, ast.Name) else n.attr if isinstance(n, ast.Attribute) else None
+        if name and "micropython" in name.lower():
+            return True
+        if isinstance(n, ast.Constant) and isinstance(n.value, str) and n.value.endswith("micropython"):
+            return True
+    return False
+
+
+def _command_parts(node):
+    """The elements of a command built from list displays and ``+`` (in order)."""
+    if isinstance(node, ast.BinOp) and isinstance(node.op, ast.Add):
+        return _command_parts(node.left) + _command_parts(node.right)
+    if isinstance(node, (ast.List, ast.Tuple)):
+        return list(node.elts)
+    return [node]
+
+
+def _imports_board_modules(text):
+    """The string is a program that imports the firmware's or the board's modules (templating
+    such as ``%(n)d`` or ``%s`` read as a number first, so that a template parses)."""
+    code = re.sub(r"%(\([^)]*\))?[-#0 +]*\d*(\.\d+)?[diouxXeEfFgGcrsa]", "0", text)
+    try:
+        tree = ast.parse(code)
+    except SyntaxError:
+        found = re.findall(r"^\s*(?:from|import)\s+([\w.]+)", text, re.M)
+        return sorted({f.split(".")[0] for f in found} & BOARD_ONLY)
+    names = {m.split(".")[0] for m, _n, _l, _t in import_statements(tree)}
+    return sorted(names & BOARD_ONLY)
+
+
+def embedded_programs(source, filename):
+    """MicroPython programs in strings: a command that gives the unix port a program with ``-c``
+    (not an empty one: ``-c ""`` starts its REPL), and any string (docstrings aside) that is a
+    program importing the firmware's or the board's modules, whatever runs it."""
+    tree = _tree(source, filename)
+    bad = []
+    for node in ast.walk(tree):
+        if isinstance(node, (ast.List, ast.BinOp)) and _calls_micropython(node):
+            parts = _command_parts(node)
+            for k, part in enumerate(parts[:-1]):
+                nxt = parts[k + 1]
+                if isinstance(part, ast.Constant) and part.value == "-c" and not (
+                        isinstance(nxt, ast.Constant) and nxt.value == ""):
+                    bad.append("%s:%d gives micropython a program with -c (put it in a .py file)"
+                               % (filename, node.lineno))
+    for text, line in _strings(tree):
+        if "\n" in text.strip():
+            names = _imports_board_modules(text)
+            if names:
+                bad.append("%s:%d a string is a MicroPython program (it imports %s): put it in a "
+                           ".py file" % (filename, line, ", ".join(names)))
+    return sorted(set(bad))
+
+
+#: Test files whose probes are still strings, to be moved into tests/mpy_lib (the list only
+#: shrinks: a file on it that no longer embeds a program fails, so that it is taken off).
+NOT_YET_MOVED = {
+    "tests/test_firmware_boot.py", "tests/test_firmware_config.py",
+    "tests/test_firmware_edges_detect.py", "tests/test_firmware_edges_random.py",
+    "tests/test_firmware_edges_vectors.py", "tests/test_firmware_runtime.py",
+    "tests/test_firmware_service_work.py", "tests/test_firmware_virtual_changes.py",
+    "tests/test_firmware_virtual_collisions.py", "tests/test_firmware_virtual_world.py",
+    "tests/test_firmware_wire.py", "tests/test_mpycross_armv6m.py",
+}
+#: This file: its planted programs (below) are the check's own test cases.
+HERE = Path(__file__).resolve()
+
+
+@pytest.mark.parametrize("path", [p for p in PROGRAM_CHECKED_FILES if p != HERE],
+                         ids=lambda p: str(p.relative_to(REPO)))
+def test_no_micropython_program_lives_in_a_string(path):
+    rel = path.relative_to(REPO).as_posix()
+    bad = embedded_programs(path.read_text(), rel)
+    if rel in NOT_YET_MOVED:
+        assert bad, "%s embeds no program any more: take it off NOT_YET_MOVED" % rel
+    else:
+        assert not bad, "\n".join(bad)
 
 
 # --- ARCHITECTURE.md's table ------------------------------------------------------------------
@@ -498,3 +600,33 @@ def test_a_firmware_module_missing_from_its_table_is_caught():
                FIRMWARE / "boards" / "rp2040" / "__init__.py"]
     assert firmware_missing_from_table(planted, table) == [
         "boards/virtual/world.py (row boards/virtual/)", "edges.py (row top)"]
+
+
+@pytest.mark.parametrize("source", [
+    # the bench's old way: a templated program given to the port with -c
+    'import subprocess\n_T = """\nimport json, main\nfor k in range(%(repeats)d):\n    pass\n"""\n'
+    'subprocess.run([micropython_exe(), "-c", _T % {"repeats": 3}])\n',
+    # a command assembled by concatenation, the program in a variable
+    'cmd = [micropython_exe()] + ["-X", "heapsize=64k"] + ["-c", SERVE % setup]\n',
+    # a program in a string run under CPython: it imports the board's fakes and the firmware
+    'script = """\nimport sys\nfrom fakehw import FakeClock\nfrom boards.rp2040 import builder\n"""\n'
+    'subprocess.run([sys.executable, "-c", script])\n',
+    # a test prelude passed to a helper that writes it to a file
+    'PRELUDE = """\nfrom machine import Pin\nimport fakehw\n"""\nrun(PRELUDE + body)\n',
+    # a program the port reads from a path held in a variable (exe) with -c
+    'exe = shutil.which("micropython")\nsubprocess.run([exe, "-c", "import wire\\nprint(1)"])\n',
+])
+def test_a_micropython_program_in_a_string_is_caught(source):
+    assert embedded_programs(source, "planted.py")
+
+
+@pytest.mark.parametrize("source", [
+    'subprocess.run([micropython_exe(), str(PROBES / "virtual_heap.py")], cwd=d)\n',
+    'cmd += ["-i", "-c", ""] if repl_only else ["-i", "main.py"]\ncmd = [micropython_exe()] + cmd\n',
+    'subprocess.run([micropython_exe(), "-m", "_boot_probe"])\n',
+    'subprocess.run([sys.executable, "-c", "import sys; print(sys.path)"])\n',
+    '"""A docstring that shows a session:\n\n    import main\n    main.run()\n"""\n',
+    'text = "the board imports wire.py and\\nthen edges.py"\n',
+])
+def test_probes_run_from_files_pass(source):
+    assert embedded_programs(source, "planted.py") == []

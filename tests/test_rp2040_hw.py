@@ -11,37 +11,21 @@ The scan tests run the sequencer over 360 samples of 1° (33.3 motor steps each,
 sample): the same motion, pings and timing per degree as 3600 samples, a tenth of the simulation.
 """
 
-import json
-
 import pytest
 
 from omnihoming.fw import ramp
-from conftest import run_micropython
+from conftest import run_case
 
 
-def mpy_json(body, **kw):
-    out = run_micropython(body, **kw).stdout.decode()
-    return json.loads(out.strip().splitlines()[-1])
+PROBE = "cases_rp2040_hw"  # tests/mpy_lib/cases_rp2040_hw.py: the wiring on the pin-level fakes
+
+
+def mpy_json(case, **params):
+    return run_case(PROBE, case, stdin=b"", **params)  # stdin: a closed line
 
 
 def test_exports_the_board_wiring_interface():
-    r = mpy_json("""
-import json
-from boards.rp2040 import hw
-import main
-cfg = main.settings(hw)          # every override is a name config.py knows
-tt = hw.turntable
-c = hw.clock
-t = c.ticks_us()
-c.sleep_us(10)
-print(json.dumps({
-    "kind": hw.BOARD_KIND, "pose": hw.pose, "fw": hw.FW_CONFIG,
-    "spr": tt.samples_per_rev, "msr": tt.motor_steps_per_rev, "step_us": tt.step_period_us,
-    "index": tt.at_index(), "line": hw.line.read(), "cycle": hw.sonar.cycle_us(4000),
-    "dt": c.ticks_diff(c.ticks_us(), t) >= 10,
-    "sonar": type(hw.sonar).__name__, "line_kind": type(hw.line).__name__,
-    "max_mm": cfg.SONAR_MAX_MM}))
-""")
+    r = mpy_json("interface")
     assert r["kind"] == 1 and r["pose"] is None
     assert r["fw"] == {"SONAR_MAX_MM": 4000, "SONAR_STEP_DDEG": 10, "AIR_TEMP_C": 20}
     assert r["max_mm"] == 4000
@@ -57,81 +41,38 @@ print(json.dumps({
 def test_boot_wires_the_rp2040_board_around_the_buffers_it_reserved_first():
     # main.boot is run()'s bring-up (the bench's smallest-heap measurement boots through it): the
     # scanner takes the profiles reserved before the wiring was imported, not arrays of its own
-    r = mpy_json("""
-import json, main
-svc = main.boot("rp2040")
-sc = svc.scanner
-res = main._RESERVED
-print(json.dumps({"reserved": sc.intensity is res[0] and sc.ranges is res[1],
-                  "sizes": [len(res[0]), len(res[1])], "same_board": main.wiring("rp2040") is svc.hw,
-                  "kind": svc.board_kind, "detector": sc.detector is not None}))
-""")
+    r = mpy_json("boot")
     assert r == {"reserved": True, "sizes": [3600, 360], "same_board": True, "kind": 1,
                  "detector": True}
 
 
 def test_maxbotix_board_is_built_from_its_kind():
-    r = mpy_json("""
-import json, machine, fakehw
-from fakehw import FakeClock
-from boards.rp2040 import builder as hw
-cfg = hw.load_config()
-cfg["sonar"]["kind"] = "maxbotix_pw"
-clock = FakeClock()
-tt, line, sonar, fw = hw.build(cfg, clock=clock)
-chip = fakehw.MaxBotixPW(machine.PINS[cfg["pins"]["sonar_pw"]], clock, machine.PINS[cfg["pins"]["sonar_rx"]])
-chip.pw_us = 147 * 40
-print(json.dumps({"kind": type(sonar).__name__, "mm": sonar.ping_mm(4000), "cycle": sonar.cycle_us(4000)}))
-""")
+    r = mpy_json("maxbotix")
     # 40 in = 1016 mm
     assert r == {"kind": "MaxBotixPW", "mm": 1016, "cycle": 49000}
 
 
 @pytest.mark.slow
 @pytest.mark.parametrize("edit,message", [
-    ('del cfg["pins"]["step"]', "board.json: pins.step is missing"),
-    ('cfg["turntable"]["microsteps"] = 0', "board.json: turntable.microsteps = 0 is not an integer in 1..256"),
-    ('cfg["turntable"]["microsteps"] = 12', "board.json: invalid microstepping: 12"),
-    ('cfg["turntable"]["gear"] = 3.75', "board.json: turntable.gear = 3.75 is not [driven, driving] teeth"),
-    ('cfg["sonar"]["kind"] = "lidar"', "board.json: sonar.kind = 'lidar' is not hcsr04 or maxbotix_pw"),
-    ('cfg["pins"]["index"] = 40', "board.json: pins.index = 40 is not an integer in 0..29"),
-    ('cfg["turntable"]["step_rate_hz"] = 50000', "board.json: ramp of "),
-    ('cfg["pins"]["line_clk"] = 12', "board.json: pins.line_clk = 12 must be pins.line_si + 1"),
-    ('cfg["line"]["pio_sm"] = 0', "board.json: line.pio_sm and turntable.pio_sm are the same"),
-    ('cfg["line"]["exposure_us"] = 20', "board.json: line.exposure_us = 20 is not an integer in 53.."),
-    ('cfg["sonar"]["air_temp_c"] = 61', "board.json: sonar.air_temp_c = 61 is not an integer in -40..60"),
+    (["pins", "step"], "board.json: pins.step is missing"),
+    (["turntable", "microsteps", 0], "board.json: turntable.microsteps = 0 is not an integer in 1..256"),
+    (["turntable", "microsteps", 12], "board.json: invalid microstepping: 12"),
+    (["turntable", "gear", 3.75], "board.json: turntable.gear = 3.75 is not [driven, driving] teeth"),
+    (["sonar", "kind", "lidar"], "board.json: sonar.kind = 'lidar' is not hcsr04 or maxbotix_pw"),
+    (["pins", "index", 40], "board.json: pins.index = 40 is not an integer in 0..29"),
+    (["turntable", "step_rate_hz", 50000], "board.json: ramp of "),
+    (["pins", "line_clk", 12], "board.json: pins.line_clk = 12 must be pins.line_si + 1"),
+    (["line", "pio_sm", 0], "board.json: line.pio_sm and turntable.pio_sm are the same"),
+    (["line", "exposure_us", 20], "board.json: line.exposure_us = 20 is not an integer in 53.."),
+    (["sonar", "air_temp_c", 61], "board.json: sonar.air_temp_c = 61 is not an integer in -40..60"),
 ])
 def test_bad_board_json_names_key_and_value(edit, message):
-    r = mpy_json("""
-import json
-from boards.rp2040 import builder as hw
-cfg = hw.load_config()
-%s
-try:
-    hw.build(cfg)
-    print(json.dumps({"err": None}))
-except hw.BoardConfigError as e:
-    print(json.dumps({"err": str(e)}))
-""" % edit)
+    r = mpy_json("bad_board_json", edit=edit)
     assert r["err"] is not None and r["err"].startswith(message), r["err"]
 
 
 def test_index_irq_latches_a_mark_narrower_than_a_sample():
-    r = mpy_json("""
-import json, machine
-from boards.rp2040 import hw
-tt = hw.turntable
-pin = tt._index._pin            # the hall pin board.json names
-for i in range(7):
-    tt.advance()
-pin.drive(0)                     # the magnet passes between two samples ...
-pin.drive(1)
-seen = tt.at_index()             # ... and is still reported once
-again = tt.at_index()
-idx = tt._index
-print(json.dumps({"seen": seen, "again": again, "edges": idx.edges,
-                  "edge_pos": idx.edge_position, "pos": tt._stepper.position, "hard": pin.hard}))
-""")
+    r = mpy_json("index_irq")
     assert r["seen"] is True and r["again"] is False and r["edges"] == 1
     assert r["pos"] == 23                      # floor(7 × 12000 / 3600) = 23 steps queued
     # the steps taken at the edge, not those queued: the queued less the words still in the
@@ -140,85 +81,9 @@ print(json.dumps({"seen": seen, "again": again, "edges": idx.edges,
     assert r["hard"] is True
 
 
-SCAN = """
-import json, machine, fakehw, rp2
-from fakehw import FakeClock
-from boards.rp2040 import builder as hw
-import scanner, main
-
-cfg = hw.load_config()
-cfg["turntable"]["samples_per_rev"] = 360
-cfg["sonar"]["air_temp_c"] = TEMP
-clock = FakeClock()
-rp2.attach_clock(clock)          # one simulated time for the state machines, DMA and chip models
-tt, line, sonar, fw = hw.build(cfg, clock=clock)
-P = cfg["pins"]
-M = tt.motor_steps_per_rev
-# the mark sits 50 motor steps ahead, so homing is short; every LOSE-th pulse moves nothing
-magnet = fakehw.IndexMagnet(machine.PINS[P["step"]], machine.PINS[P["index"]], M, width=20,
-                            at=M - 50, lose_every=LOSE)
-echo = fakehw.HCSR04(machine.PINS[P["sonar_trigger"]], machine.PINS[P["sonar_echo"]], clock)
-echo.echo_us = 5800
-
-class Scene(fakehw.TSL1401):
-    # a bright panel over the second quarter turn after the mark (where the motor really is)
-    def adc_raw(self, adc):
-        p = (magnet.position - magnet.at) % M
-        return 3000 if M // 4 <= p < M // 2 else 1000
-
-chip = Scene(machine.PINS[P["line_si"]], machine.PINS[P["line_clk"]], machine.ADCS[P["line_ao"]])
-
-class Board:
-    pass
-
-b = Board()
-b.turntable, b.line, b.sonar, b.clock, b.pose, b.BOARD_KIND = tt, line, sonar, clock, None, 1
-b.FW_CONFIG = fw
-
-class Tx:
-    def progress(self, *a):
-        pass
-
-c = main.settings(b)
-s = scanner.Scanner(b, Tx(), lambda: False, c, main.detector_factory(c))
-out = {"check": s.check(0, 0, 0, 0)}
-s.prepare(1)
-st = tt._stepper
-sm = st._sm
-first_rise = sm.n_rises
-import micropython
-fault = None
-allocated = False
-if LOCK:
-    micropython.heap_lock()      # the per-step loop, drivers and pin fakes included, allocates nothing
-try:
-    s.acquire()
-except scanner.ScanFault as e:
-    fault = e
-except MemoryError:
-    allocated = True
-if LOCK:
-    micropython.heap_unlock()
-out["fault"] = None if fault is None else [fault.code, fault.detail]
-out["allocated"] = allocated
-inten = s.intensity
-rises = [sm.rises[k] for k in range(first_rise, min(sm.n_rises, len(sm.rises)))]
-fig = s.figures()
-out.update({"lost": fig["lost_steps"], "pings": fig["pings"], "no_echo": fig["pings_no_echo"],
-            "scan_us": fig["scan_us"], "tof_limit_ms": fig["tof_limit_ms"],
-            "ranges": sorted(set(s.ranges)),
-            "edges": [i for i in range(1, len(inten)) if inten[i] != inten[i - 1]],
-            "levels": sorted(set(inten)), "violations": chip.violations, "gaps": st.gaps,
-            "cruise": st.cruise_cycles, "periods": [b - a for a, b in zip(rises, rises[1:])],
-            "line_waits": line.waits, "busy": sonar.busy, "ignored": echo.ignored,
-            "min_ping_spacing": echo.min_spacing_us})
-print(json.dumps(out))
-"""
-
-
 @pytest.mark.slow
 def test_scan_sequencer_runs_unchanged_on_the_rp2040_wiring():
-    r = mpy_json(SCAN.replace("LOSE", "0").replace("LOCK", "True").replace("TEMP", "20"))
+    r = mpy_json("scan", lose=0, lock=True, temp=20)
     assert r["allocated"] is False
     assert r["check"] == 0 and r["fault"] is None and r["lost"] == 0
     # 5800 µs at 343.0 m/s (20 °C, board.json's air temperature): 994.7 mm
@@ -249,7 +114,7 @@ def test_scan_sequencer_runs_unchanged_on_the_rp2040_wiring():
 def test_lost_motor_steps_show_as_a_late_index():
     # every 100th pulse lost: 120 steps per revolution = 3.6 samples of 33.3 steps
     # (not under heap_lock: raising the fault allocates the exception, by the sequencer's design)
-    r = mpy_json(SCAN.replace("LOSE", "100").replace("LOCK", "False").replace("TEMP", "20"))
+    r = mpy_json("scan", lose=100, lock=False, temp=20)
     assert r["fault"] is not None and r["fault"][0] == 3      # wire.ERR_LOST_STEPS
     assert r["lost"] in (3, 4)
 
@@ -259,46 +124,14 @@ def test_the_air_temperature_in_board_json_sets_the_sonars_speed_of_sound():
     # 40 °C: 343 + 0.6 × 20 = 355 m/s (config.sound_mm_per_s), so the same 5800 µs echo is
     # 5800 × 0.355 / 2 = 1029.5 → 1030 mm (995 at 20 °C), and the time-of-flight limit shorter:
     # 360 pings × round(2 × 4000 mm / 355 m/s) = 360 × 22535 µs = 8112 ms (8396 at 20 °C)
-    r = mpy_json(SCAN.replace("LOSE", "0").replace("LOCK", "True").replace("TEMP", "40"))
+    r = mpy_json("scan", lose=0, lock=True, temp=40)
     assert r["fault"] is None and r["ranges"] == [1030]
     assert r["tof_limit_ms"] == 360 * 22535 // 1000
 
 
-SELFTEST = """
-import json, machine, fakehw, rp2
-from fakehw import FakeClock
-from boards.rp2040 import builder
-import selftest
-
-cfg = builder.load_config()
-clock = FakeClock()
-rp2.attach_clock(clock)
-tt, line, sonar, fw = builder.build(cfg, clock=clock)
-P = cfg["pins"]
-M = tt.motor_steps_per_rev
-magnet = fakehw.IndexMagnet(machine.PINS[P["step"]], machine.PINS[P["index"]], M, width=20, at=5)
-chip = fakehw.TSL1401(machine.PINS[P["line_si"]], machine.PINS[P["line_clk"]], machine.ADCS[P["line_ao"]])
-for i in range(128):
-    chip.pixels[i] = 1234
-if ECHO:
-    echo = fakehw.HCSR04(machine.PINS[P["sonar_trigger"]], machine.PINS[P["sonar_echo"]], clock)
-    echo.echo_us = ECHO_US
-
-class Board:
-    pass
-
-b = Board()
-b.turntable, b.line, b.sonar, b.clock, b.pose, b.BOARD_KIND, b.FW_CONFIG = tt, line, sonar, clock, None, 1, fw
-r = selftest.checks(b)
-r["enable_level"] = machine.PINS[P["enable"]].value()
-r["pulses"] = magnet.pulses
-print(json.dumps(r))
-"""
-
-
 @pytest.mark.slow
 def test_selftest_checks_the_rp2040_drivers_with_the_motor_disabled():
-    r = mpy_json(SELFTEST.replace("ECHO_US", "5800").replace("ECHO", "True"))
+    r = mpy_json("selftest_checks", echo_us=5800)
     checks = {c[0]: c for c in r["checks"]}
     assert list(checks) == ["heap", "pio", "adc", "line", "index", "motor", "sonar", "timing"]
     assert all(c[1] == "ok" for c in r["checks"]), r["checks"]
@@ -322,13 +155,13 @@ def test_selftest_checks_the_rp2040_drivers_with_the_motor_disabled():
 
 @pytest.mark.slow
 def test_selftest_warns_of_an_echo_closer_than_the_sensor_can_range():
-    r = mpy_json(SELFTEST.replace("ECHO_US", "58").replace("ECHO", "True"))   # 58 µs: 10 mm
+    r = mpy_json("selftest_checks", echo_us=58)   # 58 µs: 10 mm
     sonar = [c for c in r["checks"] if c[0] == "sonar"][0]
     assert sonar[1] == "warn" and "echo at 10 mm" in sonar[2] and "20..4000 mm" in sonar[2]
 
 
 @pytest.mark.slow
 def test_selftest_warns_when_no_sonar_answers():
-    r = mpy_json(SELFTEST.replace("ECHO_US", "0").replace("ECHO", "False"))
+    r = mpy_json("selftest_checks", echo_us=None)
     sonar = [c for c in r["checks"] if c[0] == "sonar"][0]
     assert sonar[1] == "warn" and "no sensor answered" in sonar[2]

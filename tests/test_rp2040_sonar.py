@@ -11,38 +11,15 @@ inch, so 100 in = 14700 µs → 2540 mm. FakeClock wraps at 2**30 like the board
 5 ms before a wrap, so the cycle guard's ticks_diff is exercised across it.
 """
 
-import json
-
 import pytest
 
-from conftest import run_micropython
+from conftest import run_case
 
-PRELUDE = """
-import json, micropython
-from machine import Pin
-import fakehw
-from fakehw import FakeClock, NO_TARGET, DEAD, STUCK_HIGH
-from boards.rp2040.sonar import HCSR04
-from boards.rp2040.maxbotix import MaxBotixPW
-
-def hc(cycle_us=60000):
-    clock = FakeClock()
-    trig, echo = Pin(6, Pin.OUT), Pin(7, Pin.IN)
-    chip = fakehw.HCSR04(trig, echo, clock)
-    return chip, HCSR04(trig, echo, clock=clock, cycle_us=cycle_us), clock
-
-def ez(rx=True):
-    clock = FakeClock()
-    pw = Pin(8, Pin.IN)
-    rxp = Pin(9, Pin.OUT) if rx else None
-    chip = fakehw.MaxBotixPW(pw, clock, rxp)
-    return chip, MaxBotixPW(pw, rxp, clock=clock), clock
-"""
+PROBE = "cases_rp2040_sonar"  # tests/mpy_lib/cases_rp2040_sonar.py: the drivers on the chip models
 
 
-def mpy_json(body):
-    out = run_micropython(PRELUDE + body).stdout.decode()
-    return json.loads(out.strip().splitlines()[-1])
+def mpy_json(case, **params):
+    return run_case(PROBE, case, **params)
 
 
 @pytest.mark.parametrize("echo_us,max_mm,expected_mm", [
@@ -54,26 +31,14 @@ def mpy_json(body):
     ("DEAD", 4000, -1),        # echo never rises: sensor fault
 ])
 def test_hcsr04_echo_width_to_range(echo_us, max_mm, expected_mm):
-    r = mpy_json("""
-chip, s, clock = hc()
-chip.echo_us = %s
-mm = s.ping_mm(%d)
-print(json.dumps({"mm": mm, "trig_us": chip.last_trigger_us, "triggers": chip.triggers,
-                  "faults": s.faults}))
-""" % (echo_us, max_mm))
+    r = mpy_json("hcsr04_range", echo_us=echo_us, max_mm=max_mm)
     assert r["mm"] == expected_mm
     assert r["trig_us"] >= 10 and r["triggers"] == 1      # datasheet: trigger >= 10 µs
     assert r["faults"] == (1 if expected_mm < 0 else 0)
 
 
 def test_hcsr04_never_pings_inside_its_60ms_cycle():
-    r = mpy_json("""
-chip, s, clock = hc()
-for k in range(5):
-    s.ping_mm(4000)
-print(json.dumps({"min_spacing": chip.min_spacing_us, "triggers": chip.triggers,
-                  "cycle": s.cycle_us(4000), "cycle10m": s.cycle_us(10000)}))
-""")
+    r = mpy_json("hcsr04_cycle")
     assert r["triggers"] == 5
     assert r["min_spacing"] >= 60000
     assert r["cycle"] == 60000
@@ -86,32 +51,14 @@ def test_hcsr04_after_a_long_idle_pings_at_once(idle_us):
     # After an idle longer than the 60 ms cycle a ping needs no wait: trigger, echo rise (460 µs)
     # and a 5.8 ms echo, about 6.3 ms. At 10 and 15 minutes the 30-bit ticks (17.9 min) wrap so
     # that the time since the last ping comes out negative: no cycle is still to come.
-    r = mpy_json("""
-chip, s, clock = hc()
-chip.echo_us = 5800
-s.ping_mm(4000)
-clock.sleep_us(%d)
-t0 = clock.elapsed_us
-mm = s.ping_mm(4000)
-print(json.dumps({"mm": mm, "us": clock.elapsed_us - t0}))
-""" % idle_us)
+    r = mpy_json("hcsr04_after_idle", idle_us=idle_us)
     assert r["mm"] == 995 and r["us"] < 10_000
 
 
 def test_hcsr04_echo_is_timed_in_the_background():
     # fire returns after the trigger (12 µs); the caller works for 24 ms; echo_mm then has the
     # range without waiting: the IRQ stamped the rise (460 µs) and the fall (460 + 5800 µs)
-    r = mpy_json("""
-chip, s, clock = hc(24000)
-t0 = clock.elapsed_us
-s.fire(4000)
-t1 = clock.elapsed_us
-clock.sleep_us(24000)
-t2 = clock.elapsed_us
-mm = s.echo_mm()
-print(json.dumps({"fire_us": t1 - t0, "echo_wait": clock.elapsed_us - t2, "mm": mm,
-                  "irqs": s.irqs, "cycle": s.cycle_us(4000)}))
-""")
+    r = mpy_json("hcsr04_background")
     assert r == {"fire_us": 12, "echo_wait": 0, "mm": 995, "irqs": 2,
                  # board.json's 24 ms cycle is below the round trip to 4 m at 343 m/s
                  # (round(8e6 / 343) = 23324 µs) + 1 ms rise
@@ -121,17 +68,7 @@ print(json.dumps({"fire_us": t1 - t0, "echo_wait": clock.elapsed_us - t2, "mm": 
 def test_hcsr04_still_reporting_nothing_skips_the_next_ping():
     # the module's own 38 ms "nothing in range" pulse outlasts a 24.3 ms cycle: the next trigger
     # would be ignored by the chip, so the driver sends none and reads no echo (not a fault)
-    r = mpy_json("""
-chip, s, clock = hc(24000)
-chip.echo_us = NO_TARGET
-a = s.ping_mm(4000)     # waits out its 24.3 ms limit: 0; the echo stays high until 38.5 ms
-b = s.ping_mm(4000)     # fired at 24.3 ms
-chip.echo_us = 5800
-clock.sleep_us(40000)
-c = s.ping_mm(4000)
-print(json.dumps({"mm": [a, b, c], "busy": s.busy, "faults": s.faults, "ignored": chip.ignored,
-                  "triggers": chip.triggers}))
-""")
+    r = mpy_json("hcsr04_still_reporting")
     assert r == {"mm": [0, 0, 995], "busy": 1, "faults": 0, "ignored": 0, "triggers": 2}
 
 
@@ -144,12 +81,7 @@ print(json.dumps({"mm": [a, b, c], "busy": s.busy, "faults": s.faults, "ignored"
     ("STUCK_HIGH", False, -1),
 ])
 def test_maxbotix_pulse_width_to_range(pw_us, rx, expected_mm):
-    r = mpy_json("""
-chip, s, clock = ez(%s)
-chip.pw_us = %s
-mm = s.ping_mm(6000)
-print(json.dumps({"mm": mm, "commands": chip.commands}))
-""" % (rx, pw_us))
+    r = mpy_json("maxbotix_range", pw_us=pw_us, rx=rx)
     assert r["mm"] == expected_mm
     if rx and pw_us != "DEAD":
         assert r["commands"] == 1
@@ -157,54 +89,21 @@ print(json.dumps({"mm": mm, "commands": chip.commands}))
 
 def test_maxbotix_free_running_mid_pulse_is_not_cut_short():
     # start looking 5 ms into a 14.7 ms pulse: timing from there would give 9.7 ms = 1676 mm
-    r = mpy_json("""
-chip, s, clock = ez(False)
-chip.pw_us = 14700
-clock.advance(fakehw.MaxBotixPW.START_US + 5000)
-print(json.dumps({"mm": s.ping_mm(6000), "cycle": s.cycle_us(6000)}))
-""")
+    r = mpy_json("maxbotix_mid_pulse")
     assert r == {"mm": 2540, "cycle": 49000}
 
 
 def test_maxbotix_beyond_max_range_is_no_echo():
-    r = mpy_json("""
-chip, s, clock = ez(True)
-chip.pw_us = 147 * 200          # 200 in = 5080 mm
-print(json.dumps({"mm": s.ping_mm(4000)}))
-""")
+    r = mpy_json("maxbotix_beyond_range")
     assert r["mm"] == 0
 
 
 def test_pings_allocate_nothing():
-    r = mpy_json("""
-chip, s, clock = hc()
-chip2, s2, clock2 = ez(True)
-def pings():
-    t = 0
-    for k in range(20):
-        t += s.ping_mm(4000) + s2.ping_mm(4000) + s.cycle_us(4000)
-    return t
-pings()
-micropython.heap_lock()
-try:
-    pings()
-    ok = True
-except MemoryError:
-    ok = False
-micropython.heap_unlock()
-print(json.dumps({"ok": ok}))
-""")
+    r = mpy_json("pings_without_allocation")
     assert r["ok"]
 
 
 @pytest.mark.parametrize("max_mm", [0, -5, 10001])
 def test_bad_max_range_names_the_value(max_mm):
-    r = mpy_json("""
-chip, s, clock = hc()
-try:
-    s.ping_mm(%d)
-    print(json.dumps({"err": None}))
-except ValueError as e:
-    print(json.dumps({"err": str(e)}))
-""" % max_mm)
+    r = mpy_json("bad_max_range", max_mm=max_mm)
     assert r["err"] == "invalid max range: %d mm" % max_mm

@@ -6,39 +6,16 @@ p or p−1. Ramp values come from ramp.py run under CPython (its own tests check
 closed forms of constant acceleration).
 """
 
-import json
-
 import pytest
 
 from omnihoming.fw import ramp
-from conftest import run_micropython
+from conftest import run_case
 
-PRELUDE = """
-import json, micropython
-from machine import Pin
-from rp2 import StateMachine
-from fakehw import FakeClock
-from boards.rp2040.stepper import STEP_PULSES, Stepper
-from boards.rp2040.turntable import Turntable
-
-class NoIndex:
-    def at_index(self):
-        return False
-
-def make(freq_hz=2000000, rate_hz=4000, accel=20000, clock=None):
-    sm = StateMachine(0, STEP_PULSES, freq=freq_hz, sideset_base=Pin(2, Pin.OUT))
-    d = Pin(3, Pin.OUT)
-    st = Stepper(sm, d, freq_hz=freq_hz, rate_hz=rate_hz, accel=accel, clock=clock or FakeClock())
-    return sm, d, st
-
-def periods(sm):
-    return [sm.rises[k + 1] - sm.rises[k] for k in range(sm.n_rises - 1)]
-"""
+PROBE = "cases_rp2040_stepper"  # tests/mpy_lib/cases_rp2040_stepper.py: the drivers on the simulator
 
 
-def mpy_json(body):
-    out = run_micropython(PRELUDE + body).stdout.decode()
-    return json.loads(out.strip().splitlines()[-1])
+def mpy_json(case, **params):
+    return run_case(PROBE, case, **params)
 
 
 def realised(p):
@@ -49,24 +26,14 @@ def test_pio_program_encodes_as_the_datasheet_says():
     # RP2040 datasheet §3.4, one side-set bit (not optional) in bit 12:
     # PULL block = 100 0 0000 1 0 1 00000 = 0x80A0; MOV x, osr = 101 s 0000 001 00 111 = 0xA027 (+
     # side 1: 0xB027); JMP x--, addr = 000 s 0000 010 aaaaa = 0x0040 | addr (+ side 1: 0x1040)
-    r = mpy_json("""
-print(json.dumps({"words": list(STEP_PULSES[0]), "execctrl": STEP_PULSES[3]}))
-""")
+    r = mpy_json("program")
     assert r["words"] == [0x80A0, 0xB027, 0x1042, 0xA027, 0x0044]
     # wrap_top (bits 12-16) = 4, wrap_bottom (bits 7-11) = 0: the loop wraps to the pull
     assert (r["execctrl"] >> 12) & 31 == 4 and (r["execctrl"] >> 7) & 31 == 0
 
 
 def test_pio_word_gives_derived_high_and_low_times():
-    r = mpy_json("""
-sm = StateMachine(0, STEP_PULSES, freq=2000000, sideset_base=Pin(2, Pin.OUT))
-sm.active(1)
-for w in (0, 1, 10, 1000, 0):
-    sm.put(w)
-sm.drain()
-highs = [sm.falls[k] - sm.rises[k] for k in range(4)]
-print(json.dumps({"periods": periods(sm), "highs": highs, "level": sm.side_level}))
-""")
+    r = mpy_json("word_times")
     words = [0, 1, 10, 1000]
     assert r["periods"] == [2 * n + 5 for n in words]
     assert r["highs"] == [n + 2 for n in words]
@@ -75,15 +42,7 @@ print(json.dumps({"periods": periods(sm), "highs": highs, "level": sm.side_level
 
 def test_move_accelerates_along_ramp_cruises_and_decelerates():
     table = list(ramp.ramp_periods(2_000_000, 4000, 20000))
-    r = mpy_json("""
-sm, d, st = make()
-for k in range(400):
-    st.step(3)
-st.stop()
-sm.drain()
-print(json.dumps({"periods": periods(sm), "n": sm.n_rises, "pos": st.position, "dir": d.value(),
-                  "gaps": st.gaps}))
-""")
+    r = mpy_json("move")
     n_ramp = len(table)                       # 399 steps: v²/2a = 4000²/(2·20000) = 400
     p = r["periods"]
     assert r["n"] == r["pos"] == 1200 + n_ramp - 1
@@ -102,20 +61,7 @@ print(json.dumps({"periods": periods(sm), "n": sm.n_rises, "pos": st.position, "
     600_000_000, 900_000_000])
 def test_caller_pausing_restarts_the_ramp_from_rest(pause_us):
     table = list(ramp.ramp_periods(2_000_000, 4000, 20000))
-    r = mpy_json("""
-clock = FakeClock()
-sm, d, st = make(clock=clock)
-for k in range(200):
-    st.step(3)
-sm.drain()
-mark = sm.n_rises
-clock.sleep_us(%d)             # the motor has long stopped (and the 30-bit ticks wrapped)
-for k in range(10):
-    st.step(3)
-sm.drain()
-p = periods(sm)
-print(json.dumps({"after": p[mark:mark + 29], "gaps": st.gaps}))
-""" % pause_us)
+    r = mpy_json("pause", pause_us=pause_us)
     assert r["gaps"] == 1
     # periods from the first pulse after the gap on (the simulator counts no cycles while stalled)
     assert r["after"] == [realised(c) for c in table[:29]]
@@ -129,21 +75,7 @@ print(json.dumps({"after": p[mark:mark + 29], "gaps": st.gaps}))
     (200, 1, 7, 3, 3, [466, 933, 1400]),
 ])
 def test_revolutions_are_exact_in_motor_steps(steps, micro, num, den, revs, expected):
-    r = mpy_json("""
-sm, d, st = make(rate_hz=2000, accel=200000)
-tt = Turntable(st, NoIndex(), steps_per_rev=%d, microsteps=%d, gear_num=%d, gear_den=%d)
-per_sample = set()
-counts = []
-for rev in range(%d):
-    for i in range(3600):
-        before = st.position
-        tt.advance()
-        per_sample.add(st.position - before)
-    counts.append(st.position)
-sm.drain()
-print(json.dumps({"counts": counts, "pulses": sm.n_rises, "per_sample": sorted(per_sample),
-                  "msr": tt.motor_steps_per_rev}))
-""" % (steps, micro, num, den, revs))
+    r = mpy_json("revolutions", steps=steps, micro=micro, num=num, den=den, revs=revs)
     assert r["counts"] == expected
     assert r["pulses"] == expected[-1]
     total = steps * micro * num / den
@@ -154,34 +86,14 @@ print(json.dumps({"counts": counts, "pulses": sm.n_rises, "per_sample": sorted(p
 
 
 def test_step_period_us_is_one_sample_at_cruise():
-    r = mpy_json("""
-sm, d, st = make(rate_hz=1000, accel=100000)
-tt = Turntable(st, NoIndex(), steps_per_rev=200, microsteps=16, gear_num=60, gear_den=16)
-print(json.dumps({"us": tt.step_period_us, "spr": tt.samples_per_rev}))
-""")
+    r = mpy_json("step_period")
     # 12000/3600 motor steps per sample at 1000 steps/s: 3333.3 µs
     assert r == {"us": 3333, "spr": 3600}
 
 
 @pytest.mark.slow
 def test_advance_allocates_nothing():
-    r = mpy_json("""
-sm, d, st = make(rate_hz=1000, accel=4000)
-tt = Turntable(st, NoIndex(), steps_per_rev=200, microsteps=16, gear_num=60, gear_den=16)
-def revolution():
-    for i in range(3600):
-        tt.advance()
-    tt.stop()
-tt.advance()
-micropython.heap_lock()
-try:
-    revolution()
-    ok = True
-except MemoryError:
-    ok = False
-micropython.heap_unlock()
-print(json.dumps({"ok": ok, "pos": st.position}))
-""")
+    r = mpy_json("advance_without_allocation")
     assert r["ok"]
     # 3601 samples: one revolution (12000) + the first sample of the next (floor(3.33) = 3),
     # then stop() retraces the ramp but for its cruise entry
@@ -189,27 +101,16 @@ print(json.dumps({"ok": ok, "pos": st.position}))
 
 
 @pytest.mark.parametrize("kw,message", [
-    ("rate_hz=0", "invalid step rate: 0"),
-    ("accel=5", "invalid acceleration: 5"),
-    ("freq_hz=2000500", "invalid step clock: 2000500"),
+    ({"rate_hz": 0}, "invalid step rate: 0"),
+    ({"accel": 5}, "invalid acceleration: 5"),
+    ({"freq_hz": 2000500}, "invalid step clock: 2000500"),
 ])
 def test_bad_stepper_settings_name_the_value(kw, message):
-    r = mpy_json("""
-try:
-    make(%s)
-    print(json.dumps({"err": None}))
-except ValueError as e:
-    print(json.dumps({"err": str(e)}))
-""" % kw)
+    r = mpy_json("bad_settings", kw=kw)
     assert r["err"] is not None and r["err"].startswith(message)
 
 
 def test_position_wraps_inside_30_bits():
     # a 32-bit board keeps ints below 2**30 unboxed: the step count wraps there instead of growing
-    r = mpy_json("""
-sm, d, st = make()
-st.position = (1 << 30) - 2
-st.step(5)
-print(json.dumps({"pos": st.position}))
-""")
+    r = mpy_json("position_wrap")
     assert r["pos"] == 3          # (2**30 - 2 + 5) mod 2**30

@@ -7,57 +7,20 @@ after the (k+1)-th rising edge, the 129th clock ends it, and the first frame aft
 expected timings from the PIO program (firmware/boards/rp2040/tsl1401.py, 5 MHz: 0.2 µs a cycle).
 """
 
-import json
-
 import numpy as np
 import pytest
 
-from conftest import run_micropython
+from conftest import run_case
 
-PRELUDE = """
-import json, micropython, machine, rp2
-from machine import ADC, Pin
-import fakehw
-from fakehw import FakeClock
-from boards.rp2040.tsl1401 import TSL1401
-
-def make(n=16, exposure_us=2000):
-    clock = FakeClock()
-    rp2.attach_clock(clock)
-    si = Pin(10, Pin.OUT)
-    adc = ADC(Pin(26))
-    s = TSL1401(4, si, 26, pixels_averaged=n, exposure_us=exposure_us, clock=clock)
-    chip = fakehw.TSL1401(si, machine.PINS[11], adc)
-    return chip, s, clock
-
-def report(chip, s, values, clock=None):
-    sm = s._sm
-    si = [sm.bit_rises[0][k] for k in range(sm.n_bit_rises[0])]
-    return {"values": values, "frames": chip.frames, "violations": chip.violations,
-            "floating": chip.floating_reads, "reads": list(chip.reads_per_pixel),
-            "si_gaps": [si[k + 1] - si[k] for k in range(len(si) - 1)]}
-"""
+PROBE = "cases_rp2040_tsl1401"  # tests/mpy_lib/cases_rp2040_tsl1401.py: the driver on the model
 
 
-def mpy_json(body, setup=False):
-    if setup:
-        body = "chip, s, clock = make(16)\n" + body
-    out = run_micropython(PRELUDE + body).stdout.decode()
-    return json.loads(out.strip().splitlines()[-1])
+def mpy_json(case, **params):
+    return run_case(PROBE, case, **params)
 
 
 def test_first_frame_discarded_and_central_pixels_averaged():
-    r = mpy_json("""
-chip, s, clock = make(16)
-for i in range(128):
-    chip.pixels[i] = 16 * i + 3     # distinct per pixel: the mean tells which were averaged
-t0 = clock.elapsed_us
-v = s.read()
-r = report(chip, s, [v])
-r["first_read_us"] = clock.elapsed_us - t0
-r["frame_us"] = s.frame_us()
-print(json.dumps(r))
-""")
+    r = mpy_json("first_frame")
     # pixels 56..71 (centre 16 of 128): mean of 16i+3 = 16·63.5 + 3 = 1019
     assert r["values"] == [1019]
     # the flush (the junk frame) and the kept frame; the next frame's flush has started
@@ -76,17 +39,7 @@ print(json.dumps(r))
 def test_every_read_has_the_same_exposure():
     # pixels integrate from one readout to the next: reading after a long pause must not give a
     # brighter sample, so every frame flushes and exposes for exposure_us, timed by the PIO
-    r = mpy_json("""
-chip, s, clock = make(16, exposure_us=1500)
-a = s.read()
-clock.sleep_us(60000)          # a stall between two samples
-b = s.read()
-clock.sleep_us(2000)
-c = s.read()
-r = report(chip, s, [a, b, c])
-r["waits"] = s.waits
-print(json.dumps(r))
-""")
+    r = mpy_json("same_exposure")
     assert r["violations"] == 0
     # SI edges: flush, readout, flush, readout, ...: every flush→readout gap is 1500 µs (7500
     # cycles), whatever came between the frames
@@ -95,18 +48,7 @@ print(json.dumps(r))
 
 
 def test_pixel_clock_and_sample_instants_match_the_datasheets():
-    r = mpy_json("""
-chip, s, clock = make(16)
-s.read()
-sm = s._sm
-clk = [sm.bit_rises[1][k] for k in range(sm.n_bit_rises[1])]
-clk_low = [sm.bit_falls[1][k] for k in range(sm.n_bit_falls[1])]
-si_hi = [sm.bit_rises[0][k] for k in range(sm.n_bit_rises[0])]
-si_lo = [sm.bit_falls[0][k] for k in range(sm.n_bit_falls[0])]
-pushes = [sm.pushes[k] for k in range(sm.n_pushes)]
-print(json.dumps({"clk": clk, "clk_low": clk_low, "si_hi": si_hi, "si_lo": si_lo,
-                  "pushes": pushes, "conversions": rp2.ADC.conversions}))
-""")
+    r = mpy_json("timing")
     clk, pushes = r["clk"], r["pushes"]
     # two whole readouts (flush + kept), then the next frame has begun
     assert len(clk) >= 2 * 129
@@ -130,13 +72,7 @@ print(json.dumps({"clk": clk, "clk_low": clk_low, "si_hi": si_hi, "si_lo": si_lo
 
 @pytest.mark.parametrize("n,first", [(1, 63), (8, 60), (126, 1)])
 def test_window_is_centred(n, first):
-    r = mpy_json("""
-chip, s, clock = make(%d)
-for i in range(128):
-    chip.pixels[i] = 10 * i
-print(json.dumps({"v": s.read(), "first": s.first_pixel, "violations": chip.violations,
-                  "reads": list(chip.reads_per_pixel)}))
-""" % n)
+    r = mpy_json("window", n=n)
     assert r["first"] == first and r["violations"] == 0
     assert [i for i, c in enumerate(r["reads"]) if c] == list(range(first, first + n))
     # mean of 10i over first..first+n-1, rounded half up
@@ -175,15 +111,7 @@ def test_e11_codes_are_averaged_as_read_and_a_ramp_stays_monotone():
     texture = np.array([(7 * k) % 11 - 5 for k in range(16)])
     inputs = np.concatenate([np.arange(495, 530, 0.5), np.arange(1520, 1550, 0.5)])
     frames = [e11_virtual(u + texture).tolist() for u in inputs]
-    r = mpy_json("""
-frames = %s
-out = []
-for f in frames:
-    for k in range(16):
-        chip.pixels[56 + k] = f[k]
-    out.append(s.read())
-print(json.dumps({"values": out}))
-""" % frames, setup=True)
+    r = mpy_json("frames_read", frames=frames)
     expected = [(sum(f) + 8) // 16 for f in frames]        # rounded mean of the codes as read
     assert r["values"] == expected
     ramp1 = r["values"][:len(np.arange(495, 530, 0.5))]
@@ -249,25 +177,7 @@ def test_why_not_alter_pixels_at_the_wide_codes():
 
 
 def test_read_allocates_nothing():
-    r = mpy_json("""
-chip, s, clock = make(16)
-chip.pixels[64] = 2559
-def reads():
-    t = 0
-    for k in range(10):
-        t += s.read()
-    return t
-reads()
-ok = None                  # the global exists before the lock (a new global may grow the dict)
-micropython.heap_lock()
-try:
-    reads()
-    ok = True
-except MemoryError:
-    ok = False
-micropython.heap_unlock()
-print(json.dumps({"ok": ok, "violations": chip.violations}))
-""")
+    r = mpy_json("read_without_allocation")
     assert r == {"ok": True, "violations": 0}
 
 
@@ -275,26 +185,14 @@ def test_the_viper_sum_is_the_plain_sum():
     # the mean's sum runs as viper on the board (no bytecode twin is loaded there) and gives the
     # plain sum, for the full 12-bit range and the largest window (126 × 4095 = 515970: a small int
     # on a 32-bit board) and part of a buffer
-    r = mpy_json("""
-from array import array
-from boards.rp2040 import tsl1401 as t
-cases = [[4095] * 126, list(range(16)), [0], [2048 + (k * 37) % 2000 for k in range(100)]]
-out = [t._sum16(array("H", c), len(c)) for c in cases] + [t._sum16(array("H", [7] * 10), 4)]
-print(json.dumps({"sums": out, "twin": hasattr(t, "_sum16_ref")}))
-""")
+    r = mpy_json("viper_sum")
     assert r["twin"] is False
     assert r["sums"] == [126 * 4095, 120, 0, sum(2048 + (k * 37) % 2000 for k in range(100)), 28]
 
 
 @pytest.mark.parametrize("n", [0, 127, 200])
 def test_bad_pixel_count_names_the_value(n):
-    r = mpy_json("""
-try:
-    make(%d)
-    print(json.dumps({"err": None}))
-except ValueError as e:
-    print(json.dumps({"err": str(e)}))
-""" % n)
+    r = mpy_json("bad_pixels", n=n)
     assert r["err"] == "invalid pixels averaged: %d" % n
 
 
@@ -304,20 +202,7 @@ def test_a_stuck_frame_is_restarted_without_allocating():
     # dropping the stale words, and the next reads see the light again. It runs in the per-step
     # loop, so it executes instructions encoded at set-up, never text (which the port assembles
     # at every exec, allocating; the simulator's exec allocates either way, so no heap_lock here).
-    r = mpy_json("""
-for i in range(128):
-    chip.pixels[i] = 1000
-s.read()
-s.read()                      # a frame is running
-s._sm.active(0)               # ... and stops: its DMA never finishes
-v0 = s.read()
-t = s.timeouts
-texts = getattr(s._sm, "text_execs", 0)
-v1 = s.read()
-v2 = s.read()
-print(json.dumps({"v": [v0, v1, v2], "timeouts": t, "texts": texts, "words": list(s._load_y),
-                  "encoded": [rp2.asm_pio_encode(i, 2) for i in ("pull()", "mov(y, osr)", "pull(noblock)")]}))
-""", setup=True)
+    r = mpy_json("stuck_frame")
     assert r["v"] == [0, 1000, 1000] and r["timeouts"] == 1 and r["texts"] == 0
     # pull block = 0x80a0, mov y, osr = 0xa047, pull noblock = 0x8080 (RP2040 datasheet 3.4.7,
     # 3.4.8), side-set 0

@@ -46,12 +46,8 @@ from omnihoming.fw import wire
 
 REPO = Path(__file__).resolve().parents[1]
 
-SERVE = """
-import sys
-import main, service
-from boards.virtual import hw
-sys.exit(main.make_service(hw).run())
-"""
+#: The service the campaign feeds: the virtual board's, on the process's stdin/stdout.
+SERVE = REPO / "tests" / "mpy_lib" / "serve_virtual.py"
 
 _ANSWER_TYPES = ("ACK", "NAK", "INFO", "POSE")
 
@@ -192,7 +188,7 @@ class ServiceProcess:
     """The link service under the unix port on pipes."""
 
     def __init__(self, heap=None):
-        env = dict(os.environ, MICROPYPATH=":".join([str(REPO / "firmware"), ".frozen"]))
+        env = dict(os.environ, MICROPYPATH=":".join(["", str(REPO / "firmware"), ".frozen"]))
         self._rig = None
         if "OMNIHOMING_RIG" not in env:
             import tempfile
@@ -202,7 +198,7 @@ class ServiceProcess:
             os.write(fd, json.dumps({"world": str(world), "seed": 1}).encode())
             os.close(fd)
             env["OMNIHOMING_RIG"] = self._rig
-        cmd = [micropython_exe()] + (["-X", "heapsize=%s" % heap] if heap else []) + ["-c", SERVE]
+        cmd = [micropython_exe()] + (["-X", "heapsize=%s" % heap] if heap else []) + [str(SERVE)]
         self.proc = subprocess.Popen(cmd, stdin=subprocess.PIPE, stdout=subprocess.PIPE,
                                      stderr=subprocess.PIPE, env=env)
         self.fd_in = self.proc.stdin.fileno()

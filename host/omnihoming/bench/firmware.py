@@ -23,6 +23,7 @@ import statistics
 import subprocess
 import sys
 import tempfile
+from pathlib import Path
 
 from omnihoming.bench import median_time_s
 from omnihoming.errors import BadInput, DeviceError
@@ -35,92 +36,42 @@ from omnihoming.rig.virtual import VirtualBoard, default_world, micropython_exe
 
 SECTION = "firmware"
 
-_TIMING = """
-import json, time, main, scanner, wire, config, edges
-from boards.virtual import hw
-def write(buf, n):
-    pass
-tx = wire.Sender(write)
-def no_stop():
-    return False
-cfg = main.settings(hw)
-sc = scanner.Scanner(hw, tx, no_stop, cfg, main.detector_factory(cfg))
-sc.check(0, 0, 0, 0)
-out = {"acquire_us": [], "bytecode_us": [], "viper_us": []}
-for k in range(%(repeats)d):
-    sc.prepare(k + 1)
-    t0 = time.ticks_us()
-    sc.acquire()
-    out["acquire_us"].append(time.ticks_diff(time.ticks_us(), t0))
-    sc.process()
-dets = ((False, "bytecode_us"), (True, "viper_us"))
-for viper, key in dets:
-    det = edges.EdgeDetector(len(sc.intensity), len(sc.ranges), cfg.MAX_FEATURES, viper)
-    for k in range(%(repeats)d):
-        t0 = time.ticks_us()
-        n = det.run(sc.intensity, sc.ranges, cfg.EDGE_THRESHOLD_Q8, cfg.LOWPASS_HALF_WIDTH)
-        out[key].append(time.ticks_diff(time.ticks_us(), t0))
-    out[key + "_features"] = [list(det.record(k)) for k in range(n)]
-out["intensity"] = list(sc.intensity)
-out["ranges"] = list(sc.ranges)
-print(json.dumps(out))
-"""
+#: The MicroPython programs this section runs on the unix port (see probes/README.md).
+PROBES = Path(__file__).resolve().with_name("probes")
 
 
-# ``m(tag)`` in a firmware snippet: the heap in use after gc.collect, recorded against the last call
-# (the snippet imports gc and prints ``out``).
-_HEAP_PROBE = """
-out = []
-last = [0]
-def m(tag):
-    gc.collect()
-    a = gc.mem_alloc()
-    out.append((tag, a - last[0]))
-    last[0] = a
-"""
-
-# Heap in use (after gc.collect) as the board boots and scans, step by step: what each module's code
-# and each part's buffers cost on this port (code lives in the heap on the unix port).
-_HEAP = """
-import gc, json
-""" + _HEAP_PROBE + """m("interpreter")
-import wire
-m("wire code")
-import edges
-m("edges code")
-import config
-m("config code")
-import scanner, service
-m("scanner+service code")
-import main
-m("main code")
-from boards.virtual import world
-m("world code")
-from boards.virtual import sensors
-m("sensors code")
-from boards.virtual import hw
-m("rig built and rendered")
-svc = main.make_service(hw)
-m("service and scan buffers")
-sc = svc.scanner
-sc.check(0, 0, 0, 0)
-sc.prepare(1)
-m("detector")
-sc.acquire()
-sc.process()
-m("after a scan")
-print(json.dumps(out))
-"""
+def run_probe(probe, args, path, timeout, what, stdin=None, exe=None, cwd=None, env=None):
+    """Run the program ``probe`` (a file) with ``args``; its last stdout line as JSON. Under the
+    unix port it runs as ``micropython -m`` with ``path`` and then the probe's folder on
+    MICROPYPATH (the current directory first, as the port puts it); ``exe``: that interpreter
+    instead, the probe run as a script. ``stdin`` None: an idle line, held open until the probe
+    ends. A failure raises RuntimeError naming ``what``, with the probe's output."""
+    probe = Path(probe)
+    args = [str(a) for a in args]
+    cmd = [exe, str(probe)] + args if exe else [micropython_exe(), "-m", probe.stem] + args
+    env = dict(os.environ, **(env or {}))
+    env["MICROPYPATH"] = ":".join([str(p) for p in path] + [str(probe.parent), ".frozen"])
+    quiet = None
+    if stdin is None:
+        quiet, idle = os.pipe()  # the probe's stdin: nothing comes, nothing closes
+        stdin = quiet
+    try:
+        proc = subprocess.run(cmd, stdin=stdin, capture_output=True, text=True, cwd=cwd, env=env,
+                              timeout=timeout)
+    finally:
+        if quiet is not None:
+            os.close(quiet)
+            os.close(idle)
+    if proc.returncode:
+        raise RuntimeError("%s failed: %s%s" % (what, proc.stdout[-500:], proc.stderr[-800:]))
+    return json.loads(proc.stdout.strip().splitlines()[-1])
 
 
 def _heap_breakdown(image_dir):
-    env = dict(os.environ, MICROPYPATH=":.frozen",
-               OMNIHOMING_RIG=os.path.join(image_dir, "virtual_rig.json"))
-    proc = subprocess.run([micropython_exe(), "-c", _HEAP], capture_output=True, text=True,
-                          cwd=image_dir, env=env, timeout=120)
-    if proc.returncode:
-        raise RuntimeError("heap breakdown failed: %s%s" % (proc.stdout[-500:], proc.stderr[-500:]))
-    return {tag.replace(" ", "_") + "_bytes": n for tag, n in json.loads(proc.stdout)}
+    rig = {"OMNIHOMING_RIG": os.path.join(image_dir, "virtual_rig.json")}
+    steps = run_probe(PROBES / "virtual_heap.py", [], [], 120, "heap breakdown",
+                      cwd=image_dir, env=rig)
+    return {tag.replace(" ", "_") + "_bytes": n for tag, n in steps}
 
 
 def _image():
@@ -133,13 +84,9 @@ def _image():
 
 
 def _run_on_board(image_dir, repeats):
-    rig = os.path.join(image_dir, "virtual_rig.json")
-    env = dict(os.environ, MICROPYPATH=":.frozen", OMNIHOMING_RIG=rig)
-    proc = subprocess.run([micropython_exe(), "-c", _TIMING % {"repeats": repeats}],
-                          capture_output=True, text=True, cwd=image_dir, env=env, timeout=300)
-    if proc.returncode:
-        raise RuntimeError("firmware bench failed: %s%s" % (proc.stdout[-500:], proc.stderr[-500:]))
-    return json.loads(proc.stdout)
+    rig = {"OMNIHOMING_RIG": os.path.join(image_dir, "virtual_rig.json")}
+    return run_probe(PROBES / "virtual_timing.py", [repeats], [], 300, "firmware bench",
+                     cwd=image_dir, env=rig)
 
 
 def _wire(heap=None, boot_s=10.0):
@@ -306,185 +253,20 @@ SCAN_ARRAY_BYTES = 7200 + 720 + 2304 + 1280 + 160 + 256 + 52
 RP2040_HEAP_TARGET = 64 * 1024
 MIN_HEAP_SKIPPED = "--full: a bisection of boot + full scan runs, ~20 s"
 
-_RP2040_OPS = r'''
-import json, sys, time
-sys.path[:0] = [%(fw)r, %(lib)r]
-from fakehw import FakeClock
-clock = FakeClock()
-for name in ("ticks_us", "ticks_diff", "ticks_add", "sleep_us"):
-    setattr(time, name, getattr(clock, name))   # CPython's time has no ticks: the board's clock
-import machine, rp2, fakehw
-rp2.attach_clock(clock)
-from boards.rp2040 import builder as hw
-import main, scanner, service, wire
-cfg = hw.load_config()
-tt, line, sonar, fw = hw.build(cfg, clock=clock)
-P = cfg["pins"]
-M = tt.motor_steps_per_rev
-magnet = fakehw.IndexMagnet(machine.PINS[P["step"]], machine.PINS[P["index"]], M, width=20, at=50)
-echo = fakehw.HCSR04(machine.PINS[P["sonar_trigger"]], machine.PINS[P["sonar_echo"]], clock)
-chip = fakehw.TSL1401(machine.PINS[P["line_si"]], machine.PINS[P["line_clk"]],
-                      machine.ADCS[P["line_ao"]])
-FULL = %(full)r         # the whole revolution (else stop after the counted window)
-class Board:
-    pass
-b = Board()
-b.turntable, b.line, b.sonar, b.clock, b.pose, b.BOARD_KIND, b.FW_CONFIG = tt, line, sonar, clock, None, 1, fw
-svc = service.Service.__new__(service.Service)   # the service's own per-step poll, on an idle line
-svc._ipoll = lambda timeout_ms: ()
-c = main.settings(b)
-tx = wire.Sender(lambda buf, n: None)
-FW = %(fw)r
-LIB = %(lib)r
-START, N = 100, 360
-ops = {}
-calls = {}
-steps = [-(1 << 30)]                              # counting starts with the revolution
-
-def local(frame, event, arg):
-    if event == "opcode":
-        k = frame.f_code.co_filename[len(FW) + 1:]
-        ops[k] = ops.get(k, 0) + 1
-    return local
-
-def tracer(frame, event, arg):
-    fn = frame.f_code.co_filename
-    caller = frame.f_back.f_code.co_filename if frame.f_back else ""
-    if fn.startswith(FW):
-        if frame.f_code.co_name == "_sum16_ref":  # its viper twin on the board: one native call
-            calls["tsl1401._sum16 (viper)"] = calls.get("tsl1401._sum16 (viper)", 0) + 1
-            return None
-        if fn.endswith("/wire_ref.py"):  # the CRC, COBS and copy loops: viper on the board
-            k = "wire." + frame.f_code.co_name + " (viper)"
-            calls[k] = calls.get(k, 0) + 1
-            return None
-        frame.f_trace_opcodes = True
-        return local
-    if event == "call" and caller.startswith(FW) and fn.startswith(LIB):
-        k = fn[len(LIB) + 1:-3] + "." + frame.f_code.co_qualname
-        calls[k] = calls.get(k, 0) + 1
-    return None
-
-def poll():
-    steps[0] += 1
-    if steps[0] == START:
-        sys.settrace(tracer)
-        f = sys._getframe(1)
-        while f is not None:
-            if f.f_code.co_filename.startswith(FW):
-                f.f_trace = local
-                f.f_trace_opcodes = True
-            f = f.f_back
-    elif steps[0] == START + N:
-        sys.settrace(None)
-        f = sys._getframe(1)
-        while f is not None:
-            f.f_trace = None
-            f = f.f_back
-        if not FULL:
-            return True                          # STOP: the window is all we count
-    return svc._poll_during_scan()
-
-sc = scanner.Scanner(b, tx, poll, c, main.detector_factory(c))
-sc.check(0, 0, 0, 450)
-sc.prepare(1)
-steps[0] = 0                                     # count the revolution's steps, not homing's
-try:
-    sc.acquire()
-except scanner.ScanFault:
-    pass
-fig = sc.figures()
-print(json.dumps({"full": FULL, "ops": ops, "calls": calls, "steps": N, "step_period_us": tt.step_period_us,
-                  "scan_us": fig["scan_us"], "tof_limit_ms": fig["tof_limit_ms"],
-                  "lost": fig["lost_steps"], "gaps": tt._stepper.gaps, "pings": fig["pings"],
-                  "line_waits": line.waits,
-                  "frame_us": line.frame_us(), "violations": chip.violations}))
-'''
-
-_RP2040_HEAP = r'''
-import gc, json, sys
-import micropython
-import machine, rp2, fakehw
-from fakehw import FakeClock
-rp2.LOG_SIZE = 8
-clock = FakeClock()
-rp2.attach_clock(clock)
-''' + _HEAP_PROBE + r'''m("fakes")
-# the same fake objects the wiring will construct (pins, ADC, 2 state machines, 2 DMA channels):
-# native and static on the chip, Python objects here; their cost is taken off the wiring's figure
-@rp2.asm_pio(sideset_init=rp2.PIO.OUT_LOW)
-def _p():
-    pull(block)
-shadow = [machine.Pin(40 + k, machine.Pin.OUT) for k in range(9)]
-shadow.append(machine.ADC(shadow[0]))
-shadow += [rp2.StateMachine(0, _p, freq=2000000, sideset_base=shadow[1]),
-           rp2.StateMachine(4, _p, freq=5000000, sideset_base=shadow[2]), rp2.DMA(), rp2.DMA()]
-gc.collect()
-m("fake objects like the wiring's")
-import main
-main.reserve()
-m("reserved buffers")
-import wire
-m("wire")
-import edges
-m("edges")
-import config
-m("config")
-del config                                       # main.settings unloads it: hold no reference here
-import scanner, service
-m("scanner+service")
-from boards.rp2040 import stepper, turntable, index, sonar, tsl1401
-m("rp2040 drivers")
-from boards.rp2040 import hw
-m("rp2040 wiring (hw.py + the board built at import)")
-P = json.load(open("boards/rp2040/board.json"))["pins"]
-M = hw.turntable.motor_steps_per_rev
-magnet = fakehw.IndexMagnet(machine.PINS[P["step"]], machine.PINS[P["index"]], M, width=20, at=50)
-echo = fakehw.HCSR04(machine.PINS[P["sonar_trigger"]], machine.PINS[P["sonar_echo"]], clock)
-chip = fakehw.TSL1401(machine.PINS[P["line_si"]], machine.PINS[P["line_clk"]], machine.ADCS[P["line_ao"]])
-m("fakes")
-hw.clock = clock
-for d in (hw.turntable._stepper, hw.sonar):
-    d._clock = clock
-hw.sonar._ticks_us = clock.ticks_us
-class Null:
-    def write(self, b):
-        return len(b)
-svc = main.make_service(hw, sys.stdin.buffer, Null())
-m("service, scanner, detector (config unloaded)")
-sc = svc.scanner
-sc.check(0, 0, 0, 0)
-sc.prepare(1)
-# the revolution allocates nothing (tests/test_rp2040_hw.py runs it under heap_lock): the peak is
-# after prepare or after processing, on any profile
-sc.process()
-m("after a scan")
-# the firmware modules a scanning board holds (.mpy: not the fakes; not the unloaded builder)
-mods = sorted(k for k, v in sys.modules.items() if getattr(v, "__file__", "").endswith(".mpy"))
-print(json.dumps({"breakdown": out, "peak": sc.figures()["heap_peak"], "modules": mods}))
-'''
-
-
 def _mpy_lib():
     lib = FIRMWARE_DIR.parent / "tests" / "mpy_lib"
     return lib if (lib / "rp2.py").exists() else None
 
 
 def _rp2040_ops(lib, quick):
-    script = _RP2040_OPS % {"fw": str(FIRMWARE_DIR), "lib": str(lib), "full": not quick}
-    proc = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=600)
-    if proc.returncode:
-        raise RuntimeError("rp2040 op count failed: %s%s" % (proc.stdout[-500:], proc.stderr[-800:]))
-    return json.loads(proc.stdout)
+    return run_probe(lib / "probe_rp2040_ops.py", [FIRMWARE_DIR, json.dumps({"full": not quick})],
+                     [], 600, "rp2040 op count", exe=sys.executable)
 
 
 def _rp2040_model(lib):
     """One revolution on the fakes with the chip's cost of the Python work charged (chipcost)."""
-    proc = subprocess.run([sys.executable, str(lib / "probe_rp2040_scan.py"), str(FIRMWARE_DIR),
-                           "{}"], capture_output=True, text=True, timeout=600)
-    if proc.returncode:
-        raise RuntimeError("rp2040 timing model failed: %s%s" % (proc.stdout[-500:], proc.stderr[-800:]))
-    return json.loads(proc.stdout.strip().splitlines()[-1])
+    return run_probe(lib / "probe_rp2040_scan.py", [FIRMWARE_DIR, "{}"], [], 600,
+                     "rp2040 timing model", exe=sys.executable)
 
 
 def _armv6m_mpy_bytes(modules):
@@ -511,73 +293,10 @@ def _rp2040_heap(lib):
         write_factory_image(d, kind="rp2040", march="x64")
         shutil.copyfile(FIRMWARE_DIR / "boards" / "rp2040" / "board.json",
                         os.path.join(d, "boards", "rp2040", "board.json"))
-        env = dict(os.environ, MICROPYPATH=":".join([d, str(lib), ".frozen"]))
-        proc = subprocess.run([micropython_exe(), "-c", _RP2040_HEAP], capture_output=True,
-                              text=True, cwd=d, env=env, timeout=600, stdin=subprocess.DEVNULL)
+        return run_probe(lib / "probe_rp2040_heap.py", [], [d], 600, "rp2040 heap",
+                         stdin=subprocess.DEVNULL, cwd=d)
     finally:
         shutil.rmtree(d, ignore_errors=True)
-    if proc.returncode:
-        raise RuntimeError("rp2040 heap failed: %s%s" % (proc.stdout[-500:], proc.stderr[-800:]))
-    return json.loads(proc.stdout)
-
-
-# Boot and a full scan of the RP2040 firmware on the fakes in the board's boot order (main.boot),
-# served over stdin/stdout as on a board: one SCAN frame in, its frames out. The fakes and this probe
-# are imported as .mpy (as the firmware is), so that no parser debris of theirs is left in the heap;
-# the rig's chip models are made before the boot on stand-in pins (GPIO 100+) and moved onto the
-# board's pins after it, so that their objects lie below the firmware's (nothing of theirs is on a
-# chip). On stderr: the scan's outcome, the heap held before the boot (``base``: the fakes, the
-# models, this probe, the interpreter's own), the scan's peak in use and the usable heap.
-_RP2040_BOOT = r"""
-import gc, sys, json, micropython
-import machine, rp2, fakehw
-rp2.LOG_SIZE = 8
-clock = fakehw.FakeClock()
-rp2.attach_clock(clock)
-P = json.load(open("boards/rp2040/board.json"))["pins"]
-M = 12000
-def stand_in(k):
-    return machine.Pin(100 + k)
-magnet = fakehw.IndexMagnet(stand_in(0), stand_in(1), M, width=20, at=50)
-echo = fakehw.HCSR04(stand_in(2), stand_in(3), clock)
-class Scene(fakehw.TSL1401):
-    def adc_raw(self, adc):
-        p = (magnet.position - magnet.at) % M
-        return 3000 if M // 4 <= p < M // 2 else 1000
-chip = Scene(stand_in(4), stand_in(5), machine.ADC(stand_in(6)))
-micropython.qstr_info()           # on stdout before the first frame (the host skips it)
-# every global of this probe bound now, so that its own dictionary does not grow among the
-# firmware's objects
-main = svc = hw = PINS = d = sc = fig = base = None
-gc.collect()
-base = gc.mem_alloc()
-import main
-svc = main.boot("rp2040")
-hw = main.wiring("rp2040")
-PINS = machine.PINS
-PINS[P["step"]].device = magnet
-magnet.index = PINS[P["index"]]
-magnet._update()
-echo.trig = PINS[P["sonar_trigger"]]
-echo.echo = PINS[P["sonar_echo"]]
-echo.trig.device = echo.echo.device = echo
-chip.si = PINS[P["line_si"]]
-chip.clk = PINS[P["line_clk"]]
-chip.adc = machine.ADCS[P["line_ao"]]
-chip.si.device = chip.clk.device = chip.adc.device = chip
-hw.clock = clock
-for d in (hw.turntable._stepper, hw.sonar):
-    d._clock = clock
-hw.sonar._ticks_us = clock.ticks_us
-svc.run()
-sc = svc.scanner
-fig = sc.figures()
-sys.stderr.write("RESULT " + json.dumps({
-    "scanned": sc.has_scan, "features": sc.n_features, "peak": fig["heap_peak"], "base": base,
-    "usable": gc.mem_alloc() + gc.mem_free(), "lost": fig["lost_steps"],
-    "violations": chip.violations}) + "\n")
-micropython.qstr_info()           # after the last frame
-"""
 
 
 class _BootProbe:
@@ -592,15 +311,12 @@ class _BootProbe:
                         os.path.join(d, "boards", "rp2040", "board.json"))
         self.lib = os.path.join(d, "_fakes")
         os.mkdir(self.lib)
-        src = os.path.join(d, "_boot_probe.py")
-        with open(src, "w") as fh:
-            fh.write(_RP2040_BOOT)
         jobs = [(str(lib / ("%s.py" % m)), os.path.join(self.lib, "%s.mpy" % m))
                 for m in ("machine", "rp2", "fakehw")]
-        for a, b in jobs + [(src, os.path.join(d, "_boot_probe.mpy"))]:
+        # the probe (tests/mpy_lib/probe_rp2040_boot.py) compiled too: no parser debris of its own
+        for a, b in jobs + [(str(lib / "probe_rp2040_boot.py"), os.path.join(d, "_boot_probe.mpy"))]:
             subprocess.run([mpy_cross_exe(), "-march=x64", "-o", b, a], check=True,
                            capture_output=True)
-        os.unlink(src)
         self.scan = encode_frame("SCAN", 1, flags=0, sonar_step_ddeg=0, edge_threshold_q8=0,
                                  lowpass_half_width=0, progress_every_ddeg=450)
 
@@ -608,9 +324,12 @@ class _BootProbe:
         """The probe's figures when the board booted and completed the scan (SCAN_END sent,
         scan kept), else None."""
         env = dict(os.environ, MICROPYPATH=":".join([self.dir, self.lib, ".frozen"]))
-        proc = subprocess.run([micropython_exe(), "-X", "heapsize=%dK" % heap_k, "-c",
-                               "import _boot_probe"], input=self.scan, capture_output=True,
-                              cwd=self.dir, env=env, timeout=300)
+        try:
+            proc = subprocess.run([micropython_exe(), "-X", "heapsize=%dK" % heap_k, "-m",
+                                   "_boot_probe"], input=self.scan, capture_output=True,
+                                  cwd=self.dir, env=env, timeout=300)
+        except subprocess.TimeoutExpired:
+            return None  # a board that hangs short of heap has not completed the scan either
         lines = [ln for ln in proc.stderr.decode(errors="replace").splitlines()
                  if ln.startswith("RESULT ")]
         if proc.returncode or not lines:

@@ -16,6 +16,7 @@ import random
 import subprocess
 
 from omnihoming.bench import median_time_s
+from omnihoming.bench.firmware import PROBES, run_probe
 from omnihoming.evaluation import scenes
 from omnihoming.fw import FIRMWARE_DIR, edges, wire
 from omnihoming.link import cobs, decode_all, schema
@@ -118,34 +119,7 @@ def _construct_peer(stream):
     return out
 
 
-_MPY_ENCODE = """
-import time, wire
-def write(buf, n):
-    pass
-tx = wire.Sender(write)
-recs = bytearray(234)
-for i in range(13):
-    wire.pack_feature_into(recs, 18 * i, (2769 * i, 500 + 731 * i, -40, -300, 280, 120, -60, 277, 277))
-from array import array
-samples = array('H', range(2000, 2120))
-crc = wire.Crc32()
-def bench(fn, n):
-    best = 1 << 30
-    for _ in range(5):
-        t0 = time.ticks_us()
-        for _ in range(n):
-            fn()
-        best = min(best, time.ticks_diff(time.ticks_us(), t0))
-    return best / n
-print(bench(lambda: tx.features(7, 0, recs, 0, 13), N))
-print(bench(lambda: tx.raw(7, 0, 0, samples, 0, 120), N))
-print(bench(lambda: tx.ack(2, 0, 7), N))
-print(bench(lambda: crc.update(recs, 0, 234), N))
-"""
-
-
 def _mpy_encode_us(n):
-    import os
     import shutil
     import sys
     from pathlib import Path
@@ -154,12 +128,11 @@ def _mpy_encode_us(n):
     exe = str(exe) if exe.exists() else shutil.which("micropython")
     if not exe:
         return None
-    env = dict(os.environ, MICROPYPATH=str(FIRMWARE_DIR))
-    proc = subprocess.run([exe, "-c", "N = %d\n" % n + _MPY_ENCODE], capture_output=True,
-                          text=True, env=env, timeout=300)
-    if proc.returncode != 0:
-        return {"error": proc.stderr.strip()[-200:]}
-    feat, raw, ack, crc = (float(x) for x in proc.stdout.split())
+    try:
+        feat, raw, ack, crc = run_probe(PROBES / "wire_encode.py", [n], [FIRMWARE_DIR], 300,
+                                        "wire encode", exe=exe)
+    except RuntimeError as e:
+        return {"error": str(e)[-200:]}
     return {"features_frame_13_us": round(feat, 1), "raw_frame_120_us": round(raw, 1),
             "ack_frame_us": round(ack, 1), "crc32_234_bytes_us": round(crc, 1)}
 
