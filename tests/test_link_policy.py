@@ -22,6 +22,7 @@ from omnihoming.link.policy import MAX_TRY_S, NO_ANSWER_S, OtherBoard
 from omnihoming.link.schema import FINGERPRINT, PROTO_VERSION
 from omnihoming.link.session import Device
 from omnihoming.link.transport import CAPTURE_MAGIC, TO_BOARD, TO_HOST, read_capture
+from omnihoming.rig.faultline import Faults
 
 
 class FakeClock:
@@ -62,6 +63,7 @@ class FakeBoard:
         self.gap_s = 0.0  # between the FEATURES frames of a scan's first pass
         self.silent = False  # answers nothing at all
         self.damage_next = 0  # the next frames it sends arrive damaged (a byte flipped)
+        self.lose = None  # lose(type, fields) true: that frame never arrives (the line ate it)
         self.received = []  # (time read, command type)
         self.answered_t = 0.0  # commands are answered in order (a late answer holds up the next)
         self.scan_id = 0  # the scan held or running (0: none)
@@ -94,6 +96,9 @@ class FakeBoard:
         if self.restart_t is not None and t >= self.restart_t and not self._restarted(t):
             return  # the old process never sends it
         frame = encode_frame(type_name, self.seq, **fields)
+        if self.lose is not None and self.lose(type_name, fields):
+            self.seq = (self.seq + 1) & 0xFFFF
+            return
         if self.damage_next:
             self.damage_next -= 1
             frame = frame[:5] + bytes([frame[5] ^ 0x40]) + frame[6:]  # the CRC fails
@@ -371,15 +376,19 @@ def test_a_round_trip_twenty_times_slower_on_a_damaged_line_is_retried_not_faile
     assert board.sent_of("POSE_REQ") >= 2 and board.poses_set == 1
 
 
-def test_answers_lost_to_damage_are_asked_for_again_every_half_second(fake):
-    # the first six INFO answers arrive damaged (CRC): a damaged answer ends its try at once and
-    # the next goes out; on a damaged line the tries never stretch to the clean line's 2 s, so
-    # the seventh answer, whole, comes well within the first 2 s
+def test_answers_lost_to_damage_are_asked_for_again_at_once_in_copies(fake):
+    # the first six INFO answers arrive damaged (CRC): the damaged answer ends the first try at
+    # once, and the second goes out in 8 copies: after one damaged frame of 39 bytes the line's
+    # byte survival is estimated s = (0.5 / 2)**(1/39) = 0.965, an INFO_REQ (12 bytes) and its
+    # INFO (40) arrive whole with s**52 = 0.157, and a 90 % chance needs 14 copies (0.843**14 <
+    # 0.1), capped at 8. Copies 2-6 are answered damaged, the 7th whole: one retry, 9 INFO_REQs,
+    # 24 ms of fake time (the 20 ms read slice that ended the first try, the 4 ms answer)
     clock, board = fake
     board.damage_next = 6
     dev = session(board, clock)
     assert dev.info["board_id"] == board.board_id
-    assert board.sent_of("INFO_REQ") == 7 and clock.t < 2.0
+    assert board.sent_of("INFO_REQ") == 9 and dev.repairs["retries"] == 1
+    assert clock.t < 0.03
     # (the six late answers let pass: they name no request) and then silence on that line: tries
     # every 0.5 s until the session's patience (20 s) is spent
     dev.sync()
@@ -465,3 +474,98 @@ def test_the_capture_holds_both_directions_with_their_times(fake):
     got = [tuple(rec.values()) for p in to_host if p.type == "FEATURES"
            for rec in p.fields["records"]]
     assert got == r["records"]
+
+
+def test_a_board_still_booting_is_asked_every_half_second_until_it_answers(fake):
+    # the session's first INFO_REQ reaches a board that boots for 3 s (the bytes die with the old
+    # process): nothing has come back yet, so the tries stay 0.5 s apart (at 0, 0.5, ... 3.0 s)
+    # instead of stretching to 1 and 2 s, and the first one after the boot is answered at once
+    clock, board = fake
+    board.restart(0.0, boot_s=3.0)
+    dev = session(board, clock)
+    assert dev.info["board_id"] == board.board_id
+    assert dev.repairs["retries"] == 6 and 3.0 <= clock.t < 3.05
+    assert [t for t, what in board.received] == [3.0]  # the seventh try, the first it read
+    # then the line is known clean and the board alive: a late answer is waited for with the
+    # clean line's doubling (0.5, 1, 2 s), as in test_an_answer_two_seconds_late_...
+    board.delay["POSE_REQ"] = 2.0
+    t0 = clock.t
+    dev.pose(set_to=(1000, 1000))
+    assert board.sent_of("POSE_REQ") == 3 and 2.0 <= clock.t - t0 < 2.1
+
+
+def test_a_scan_whose_acks_are_lost_is_followed_from_its_progress(fake):
+    # every ACK and NAK of the scan's start is lost (what a damaged line does to short frames
+    # often): the scan's own PROGRESS shows the SCAN arrived, and the session follows that scan
+    # at once instead of asking again until its patience (20 s) is spent; the board scanned once
+    clock, board = fake
+    dev = session(board, clock)
+    board.lose = lambda type_name, fields: type_name in ("ACK", "NAK")
+    t0 = clock.t
+    r = dev.scan()
+    assert r["records"] == expected_records() and r["scan_id"] == 1
+    assert board.sent_of("SCAN") == 1 and dev.repairs["retries"] == 0
+    assert clock.t - t0 < 2.5  # the 2 s revolution and its answers
+
+
+def test_a_scan_whose_end_is_lost_is_asked_for_after_a_burst_not_a_silence(fake):
+    # the processed PROGRESS and the first pass's SCAN_END are lost: the FEATURES show the scan
+    # is processed, so the end is asked for (the probe, then RESEND) once their burst stops, not
+    # after the 5 s silence that waits for a board still turning
+    clock, board = fake
+    dev = session(board, clock)
+    lost = {"end": 0}
+
+    def lose(type_name, fields):
+        if type_name == "PROGRESS" and fields["phase"] == 1:
+            return True
+        if type_name == "SCAN_END" and not lost["end"]:
+            lost["end"] = 1
+            return True
+        return False
+
+    board.lose = lose
+    t0 = clock.t
+    r = dev.scan()
+    assert r["records"] == expected_records() and lost["end"] == 1
+    assert clock.t - t0 < 3.0  # 2 s of revolution, a burst's gap (0.25 s at most), the probe
+
+
+class FaultyPipe(FakePipe):
+    """A FakePipe behind the bench's fault model (rig/faultline.Faults, seeded): flip rate f and
+    drop rate f/2 per byte, both directions."""
+
+    def __init__(self, board, flip, seed):
+        super().__init__(board)
+        self.to_board = Faults(flip=flip, drop=flip / 2, seed=2 * seed)
+        self.to_host = Faults(flip=flip, drop=flip / 2, seed=2 * seed + 1)
+
+    def write(self, data):
+        super().write(self.to_board.apply(bytes(data), 0.0))
+
+    def read(self, wait_s):
+        data = super().read(wait_s)
+        return self.to_host.apply(data, 0.0) if data else data
+
+
+def test_the_handshake_through_a_five_percent_line_asks_in_copies(monkeypatch):
+    # 5 % of bytes flipped and 2.5 % dropped, both ways (the bench's 5 % line): a byte survives
+    # with s = 0.925. An INFO_REQ (11 bytes after its leading delimiter) arrives with 0.925**11 =
+    # 0.42 and its INFO (40 bytes) whole with 0.925**40 = 0.044: one copy per try succeeds with
+    # 0.019, 54 tries on average (what the session did when a try sent one copy, and its tries
+    # before the first damaged frame waited 1 and 2 s). Once the line has shown damage a try sends
+    # 8 copies (1 - 0.981**8 = 0.14 a try: 7 tries), after about 1 / 0.42 = 2.4 tries before the
+    # first damaged answer: about 9.5 tries, 8.5 retries a handshake. Over 20 seeded lines the
+    # mean is bounded by 16 (the spread of the mean of 20 is about 1.5 tries), far from 54.
+    monkeypatch.setattr("omnihoming.link.policy.os.urandom", lambda n: bytes(n))  # seq 0: seeded
+    retries, seconds = [], []
+    for seed in range(1, 21):
+        clock = FakeClock()
+        board = FakeBoard(clock)
+        dev = Device(None, pipe=FaultyPipe(board, 0.05, seed), clock=clock, progress=False)
+        assert dev.info["board_id"] == board.board_id
+        retries.append(dev.repairs["retries"])
+        seconds.append(clock.t)
+    assert sum(retries) / len(retries) <= 16.0
+    # tries 50 ms apart once damaged (four 4 ms round trips at least 50 ms), 0.5 s before
+    assert sorted(seconds)[10] < 2.0

@@ -66,6 +66,8 @@ class ScanCollector:
         self.busy = False  # the last repair round met NAK BUSY (the scan still runs)
         self._scanned = False
         self._news = None  # when the scan last showed progress (PROGRESS, FEATURES)
+        self._last_id = None  # the id of the scan this session started or followed last
+        self._unknown = False  # a scan of this session whose id never came (it may still run)
 
     def _now(self):
         return self.link.clock.now()
@@ -108,10 +110,21 @@ class ScanCollector:
         return result
 
     def _start(self, params):
-        """Send SCAN; the new scan's id, or None to follow a scan whose first ACK was lost."""
+        """Send SCAN; the new scan's id, or None to follow a scan whose first ACK was lost.
+
+        A PROGRESS of a new scan answers SCAN as well as its ACK does (on a damaged line the ACK
+        is often lost while the scan's PROGRESS gets through), where that scan can only be this
+        SCAN's: the board was idle when the session began, or the scans since were this
+        session's own (the last one's id is not taken for a new one)."""
         lk = self.link
+        shows = None
+        idle = not (lk.info or {}).get("status", 0) & Status.SCANNING
+        if not self._unknown and (self._last_id is not None or idle):
+            last = self._last_id
+            shows = lambda p: p.type == "PROGRESS" and p.fields["scan_id"] != last  # noqa: E731
         try:
-            return lk.request("SCAN", **params).fields["value"]
+            p = lk.request("SCAN", shows=shows, **params)
+            return p.fields["scan_id"] if p.type == "PROGRESS" else p.fields["value"]
         except NakError as exc:
             if exc.code != Nak.BUSY:
                 raise
@@ -127,6 +140,7 @@ class ScanCollector:
     def _scan_once(self, params):
         lk = self.link
         scan_id = self._start(params)
+        self._last_id, self._unknown = scan_id, scan_id is None
         records = {}
         bar = None
         if self.progress:
@@ -165,6 +179,8 @@ class ScanCollector:
                 self.stop_scan()
                 raise
         finally:
+            if scan_id is not None:
+                self._last_id, self._unknown = scan_id, False
             if bar is not None:
                 bar.close()
         return {"scan_id": scan_id, "records": [records[i] for i in range(end["count"])],
@@ -332,7 +348,9 @@ class ScanCollector:
                 self._news = self._now()
                 for k, rec in enumerate(f["records"]):
                     records[f["first"] + k] = record_tuple(rec)
-                silence = min(silence, lk.silence_s)
+                # the scan is processed (its first pass has begun, back to back, as after the
+                # processed PROGRESS, which a damaged line may have lost): a burst's gap ends it
+                silence = min(silence, lk.burst_s())
             elif p.type == "SCAN_END" and f["scan_id"] == scan_id:
                 return scan_id, dict(f)
             elif p.type == "ERROR" and scan_id in (None, f["scan_id"]):

@@ -9,11 +9,14 @@ sizes frames and paces retries on a damaged line.
 
 Timing (PROTOCOL.md "Answers", README "When the board does not answer"):
 
-* A try waits ``ack_timeout_s`` (0.5 s) for its answer; on a clean line each further try waits
-  twice as long, up to ``MAX_TRY_S`` (2 s): a retry is cheap for the board (a retry of SCAN, POSE
-  or RESEND is recognised by its seq and not acted on twice), but a busy board is not hurried. On
-  a line that has damaged frames, tries follow the round trip learned from answers (four round
-  trips, at least 50 ms), since there most silences are a lost frame, not a slow board.
+* A try waits ``ack_timeout_s`` (0.5 s) for its answer; on a clean line, once the board has
+  answered in this session, each further try waits twice as long, up to ``MAX_TRY_S`` (2 s): a
+  retry is cheap for the board (a retry of SCAN, POSE or RESEND is recognised by its seq and not
+  acted on twice), but a busy board is not hurried. Before anything has come back the tries stay
+  0.5 s apart. On a line that has damaged frames, tries follow the round trip learned from
+  answers (four round trips, at least 50 ms), since there most silences are a lost frame, not a
+  slow board, and a try sends copies (``copies``): an INFO_REQ or POSE_REQ as many as its long
+  answer needs, since any copy's answer will do.
 * A command fails as "no answer" only when the board has sent nothing at all for
   ``NO_ANSWER_S`` (10 s) since it was sent: learned round trips never shorten that. A board that
   keeps sending (a busy board's NAK BUSY, a scan's PROGRESS, answers to something else) is not
@@ -27,8 +30,9 @@ import sys
 
 from omnihoming.errors import DeviceError
 from omnihoming.link.codec import encode_frame
-from omnihoming.link.schema import (BOARD_KINDS, FEATURE_SIZE, FEATURES_PER_FRAME, FINGERPRINT,
-                                    MAX_COPIES, NAK_CODES, PROTO_VERSION, TYPE_CODES)
+from omnihoming.link.schema import (BOARD_KINDS, CRC_SIZE, FEATURE_SIZE, FEATURES_PER_FRAME,
+                                    FINGERPRINT, HEADER_SIZE, MAX_COPIES, NAK_CODES, PAYLOADS,
+                                    PROTO_VERSION, TYPE_CODES)
 from omnihoming.link.stream import StreamDecoder
 from omnihoming.link.transport import Capture, MonotonicClock
 
@@ -57,6 +61,13 @@ GIVE_UP_S = 60.0
 # the host sends first): for sizing frames to the line.
 _FEATURES_OVERHEAD = 16
 _RESEND_OVERHEAD = 23
+#: On-wire bytes of the answers that name no request (header, payload, CRC, COBS's code byte and
+#: the delimiter): INFO 40, POSE 22. Any copy's answer answers the command, so on a damaged line
+#: a try sends copies until one copy and its answer are likely to arrive whole (``copies``).
+_ANSWER_BYTES = {name: HEADER_SIZE + PAYLOADS[name].sizeof() + CRC_SIZE + 2
+                 for name in ("INFO", "POSE")}
+#: The most copies of an INFO_REQ / POSE_REQ one try sends (each is answered; the RESEND cap).
+_MAX_ASKS = 8
 
 
 class AtRepl(DeviceError):
@@ -289,16 +300,20 @@ class Link:
         tries = tries or self.retries
         return NO_ANSWER_S if tries is None else tries * self.ack_timeout_s
 
-    def request(self, type_name, answer=("ACK",), tries=None, **fields):
+    def request(self, type_name, answer=("ACK",), tries=None, shows=None, **fields):
         """Send a command and wait for its answer (retried); returns the answer packet.
 
         ``answer`` names the packet types that answer it (ACK, or INFO / POSE); a NAK for this
         command raises NakError with its code. The tries share one seq, so a late answer to the
         first try is as good as the answer to the second. A try waits ``try_s(attempt)`` (REPL:
-        ``ack_timeout_s``) and ends at once when a damaged frame arrives (most likely its answer,
-        lost). The command fails when the board sends nothing at all for ``patience_s(tries)`` on
+        ``ack_timeout_s``) and ends at once when as many damaged frames as it sent copies have
+        arrived (most likely its answers, lost). The command fails when the board sends nothing at all for ``patience_s(tries)`` on
         a line that has damaged nothing (a silent board), or when nothing answers it for
         ``repair_s`` (a board busy with something else, a line that damages everything).
+
+        ``shows``: a test of other packets that show the command arrived though its answer was
+        lost (a PROGRESS of the scan a SCAN started); such a packet ends the tries as an answer
+        would, and is returned, itself and what came before it queued for the caller.
         """
         clock = self.clock
         code = TYPE_CODES[type_name]
@@ -311,19 +326,19 @@ class Link:
         # RESEND) for a retransmission and does not act twice (PROTOCOL.md "Retransmissions").
         seq = self.next_seq()
         frame = encode_frame(type_name, seq, **fields)
-        # Commands that are safe to receive twice go out in a few copies per try on a damaged
-        # line (the board answers each; a RESEND copy only with ACK). A SCAN copy would meet BUSY
-        # from the scan its first copy started, and a REPL copy would reach the REPL as text.
-        copies = 1 if type_name in ("SCAN", "REPL") else min(3, self.frame_plan()[2])
         deferred = []  # data that overtook a lost ACK: handed to the caller's collection loop
         attempt = 0
         start = clock.now()
         quiet_s = self.patience_s(tries)
         careful = type_name == "REPL"  # a second REPL would reach the REPL as text: no haste
+        answers = False  # more than one answer may come (copies, or tries): see below
         while True:
             if attempt:
                 self.repairs["retries"] += 1
             damage0 = self._line_damage()
+            # sized to the line as it is now: a handshake learns of the damage during its tries
+            copies = self.copies(type_name, answer, len(frame) + 1)
+            answers = answers or attempt > 0 or copies > 1
             for _ in range(copies):
                 self._write(frame)
             sent = clock.now()
@@ -335,8 +350,8 @@ class Link:
                 if p is None:
                     if clock.now() >= deadline:
                         break
-                    if self._line_damage() != damage0 and not self._queue:
-                        break  # a damaged frame: most likely the answer, lost; ask again now
+                    if self._line_damage() - damage0 >= copies and not self._queue:
+                        break  # damaged frames: most likely the answers, lost; ask again now
                     continue
                 mine = p.type in ("ACK", "NAK") and p.fields["acked_type"] == code \
                     and p.fields["acked_seq"] == seq
@@ -347,8 +362,11 @@ class Link:
                 if p.type in answer and (p.type != "ACK" or mine):
                     self._timed((self._first_rx or clock.now()) - sent)
                     self._queue[:0] = deferred
-                    if attempt and p.type in ("INFO", "POSE"):
-                        self._late_answers = True  # the other tries' answers may follow
+                    if answers and p.type in ("INFO", "POSE"):
+                        self._late_answers = True  # the other copies' answers may follow
+                    return p
+                if shows is not None and shows(p):
+                    self._queue[:0] = deferred + [p]  # (no round trip: not an answer's time)
                     return p
                 if p.type in ("FEATURES", "SCAN_END", "RAW", "PROGRESS", "ERROR") \
                         and len(deferred) < 1024:
@@ -375,17 +393,39 @@ class Link:
 
     def try_s(self, attempt=0):
         """How long try ``attempt`` (0 first) of a command waits for its answer before it is sent
-        again: on a clean line ``ack_timeout_s``, doubling with each try up to MAX_TRY_S; on a
-        line that damages frames ``ack_timeout_s``, and once round trips have been timed four of
-        them (at least 50 ms, at most ``ack_timeout_s``). An answer slower than that is not lost: every try has the
-        same seq, and a late answer counts."""
+        again: on a clean line ``ack_timeout_s``, doubling with each try up to MAX_TRY_S once the
+        board has answered in this session; on a line that damages frames ``ack_timeout_s``, and
+        once round trips have been timed four of them (at least 50 ms, at most
+        ``ack_timeout_s``). An answer slower than that is not lost: every try has the same seq,
+        and a late answer counts.
+
+        Before anything has come back whole or damaged (a session's first INFO_REQ) the tries stay
+        ``ack_timeout_s`` apart: a silence then tells a slow board from a lost request no better
+        than later, and a damaged line loses a short command often (one of 12 bytes in about
+        half its tries at 5 % of bytes flipped and 2.5 % dropped): stretched waits there cost
+        seconds before the line shows its damage. The patience is NO_ANSWER_S all the same."""
         if not self._line_damage():
-            if self.retries is not None:  # counted tries (a quick answer or none): even ones
-                return self.ack_timeout_s
+            if self.retries is not None or not self.decoder.counters["frames_ok"]:
+                return self.ack_timeout_s  # counted tries, or no answer yet: even ones
             return max(self.ack_timeout_s, min(MAX_TRY_S, self.ack_timeout_s * 2 ** attempt))
         if self._rtt is None:  # damaged, nothing timed yet: most silences are a lost frame
             return self.ack_timeout_s
         return min(self.ack_timeout_s, max(_MIN_TRY_S, 4 * self._rtt))
+
+    def copies(self, type_name, answer, frame_bytes):
+        """How many copies of a command (``frame_bytes`` on the wire) one try sends: one on a line
+        that has damaged nothing, and always one of SCAN (a copy would meet BUSY from the scan the
+        first one started) and REPL (a copy would reach the REPL as text). On a damaged line an
+        INFO_REQ or POSE_REQ goes out in as many copies (at most 8) as give a 90 % chance that
+        one copy and its answer both arrive whole, since any copy's answer answers it (INFO, the
+        longest answer, arrives whole with s**40 of byte survival s: 4 % at 5 % flipped and 2.5 %
+        dropped); other commands, answered by a short ACK, in up to three."""
+        if type_name in ("SCAN", "REPL") or not self._line_damage():
+            return 1
+        sizes = [_ANSWER_BYTES[a] for a in answer if a in _ANSWER_BYTES]
+        if sizes:
+            return copies_for(self.byte_survival() ** (frame_bytes + max(sizes)), _MAX_ASKS)
+        return min(3, self.frame_plan()[2])
 
     def try_request(self, type_name, **fields):
         """``request`` that returns False when every try went unanswered on a damaged line; a
