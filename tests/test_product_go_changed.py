@@ -11,7 +11,9 @@ import pytest
 import test_product_e2e as e2e
 
 from omnihoming import homing as homing_module
+from omnihoming.evaluation.evaluate import confident_wrong, position_sigma_mm
 from omnihoming.fw import FIRMWARE_DIR
+from omnihoming.method.geometry import polar_to_xy
 from omnihoming.scanfile import Scan
 
 WORLDS = FIRMWARE_DIR / "boards" / "virtual" / "worlds"
@@ -106,3 +108,65 @@ def test_go_in_changed_worlds_never_claims_a_false_arrival_nor_drives_on_a_confi
         if r["arrived"]:
             assert r["final_mm"] <= 50
     assert summary["arrived_within_mm_in_scans"] >= 5
+
+
+def _driven_on_confident_wrong(result):
+    """The steps of a ``go --json`` run that drove on an answer (not an exploratory move) whose
+    error against the truth exceeds max(100 mm, 3 σ_v), σ_v from its own l and α σ."""
+    bad = []
+    for s in result["steps"]:
+        if not s["moved_mm"] or s["explore"] or not s["answerable"] or s["alpha_deg"] is None:
+            continue
+        ax, ay = polar_to_xy(s["l_mm"], s["alpha_deg"])
+        tx, ty = polar_to_xy(s["true_distance_mm"], s["true_alpha_deg"])
+        unc = s["uncertainty"]
+        sigma = position_sigma_mm(s["l_mm"], unc["l_sigma_mm"], unc["alpha_sigma_deg"])
+        if confident_wrong(math.hypot(ax - tx, ay - ty), sigma):
+            bad.append(s["step"])
+    return bad
+
+
+def _go(tmp_path, home_world, home_pose, world, start):
+    db = tmp_path / "places.sqlite"
+    rec = e2e.homing("record", "home", "--world", WORLDS / home_world, "--pose", home_pose, db=db,
+                     check=False, timeout=300)
+    assert rec.returncode == 0, rec.stderr
+    go = e2e.homing("go", "home", "--world", WORLDS / world, "--pose", start, "--json", db=db,
+                    check=False, timeout=600)
+    assert go.returncode in (0, 3), go.stderr
+    return go, json.loads(go.stdout)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("start", ["2653,1497,274.96", "2997,1967,309.58"])
+def test_go_gets_home_in_the_sparse_world_with_everything_changed(tmp_path, start):
+    # recorded in the sparse world (7 features: plain walls, three boxes); started 0.6-0.7 m away
+    # at headings 275° and 310° in its copy with a person standing about, a box moved, one added
+    # and one side's light changed (sparse-all.json). Home within 50 mm of the place in at most
+    # 4 scans, and no step driven on an answer that was confidently wrong. The first start drives
+    # on its first answer and each later answer agrees with where that move must have taken the
+    # robot (dead reckoning); the second has too few pairs at first (an exploratory move), then
+    # an answer it drives on.
+    go, result = _go(tmp_path, "sparse.json", "2300,2000,0", "sparse-all.json", start)
+    assert go.returncode == 0 and result["arrived"], go.stderr
+    assert result["final_true_distance_mm"] <= 50 and result["scans"] <= 4
+    assert _driven_on_confident_wrong(result) == []
+    later = [s["dead_reckoning"] for s in result["steps"][1:] if s["answerable"] and not s["explore"]]
+    assert later and "agrees" in later and "disagrees" not in later
+
+
+@pytest.mark.slow
+def test_go_gets_around_a_person_in_the_way_in_the_changed_default_world(tmp_path):
+    # recorded at the default world's place (2600, 2700); started 1.2 m away at (1576, 2059) in
+    # its copy with people, moved boxes and a wall's light changed (default-all.json): a person
+    # of radius 202 mm stands at (1934, 2589), 585 mm along the straight way home and 259 mm
+    # beside it, where the robot (radius 100 mm) would hit them. go neither drives into them nor
+    # stops: it goes around by the free corridor nearest the way home, then home, within 50 mm
+    # in at most 4 scans, no bump, no step on a confident wrong answer.
+    go, result = _go(tmp_path, "default.json", "2600,2700,0", "default-all.json", "1576,2059,12.43")
+    assert go.returncode == 0 and result["arrived"], go.stderr
+    assert result["final_true_distance_mm"] <= 50 and result["scans"] <= 4
+    assert result["bumps"] == 0
+    first = result["steps"][0]
+    assert first["explore"] and first["doubt"].startswith("the way home is blocked")
+    assert _driven_on_confident_wrong(result) == []

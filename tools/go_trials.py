@@ -26,7 +26,9 @@ arrived / lost / not near / not arrived, the true distance at the end, and the s
 confident wrong answer (error > max(100 mm, 3 σ_v) against the truth, ``evaluation.evaluate``).
 The summary counts arrivals within ``--within`` mm in at most ``--scans`` scans, any arrival
 claimed farther than ``--within`` from the place (a false arrival) and the steps driven on a
-confident wrong answer. Exit status 0 always.
+confident wrong answer, and a table of what became of the trials by world (``outcome``: home,
+late, false arrival, not near, unanswered at the start or later, lost, blocked, step limit; and
+the bumps). Exit status 0 always.
 """
 
 import argparse
@@ -135,6 +137,7 @@ def _trials_in(home_world, start_world, n, lo, hi, rng, seed, noise, tolerance, 
                         require_near(lib, first, "target")
                 except NotNear as exc:
                     row.update(arrived=False, lost=False, not_near=True, scans=1, bumps=0,
+                               answered_any=False,
                                final_mm=row["start_mm"], reason=str(exc))
                 else:
                     result = home_to(dev, "target", target,
@@ -143,6 +146,7 @@ def _trials_in(home_world, start_world, n, lo, hi, rng, seed, noise, tolerance, 
                                      first_scan=first, explore_moves=explore)
                     row.update(arrived=result.arrived, lost=result.lost, scans=len(result.steps),
                                bumps=result.bumps, explored=result.explored,
+                               answered_any=any(st.answerable for st in result.steps),
                                final_mm=round(result.final_true_distance_mm, 1),
                                reason=result.reason,
                                driven_on_confident_wrong=_driven_on_confident_wrong(result))
@@ -161,6 +165,45 @@ def _trials_in(home_world, start_world, n, lo, hi, rng, seed, noise, tolerance, 
         board.stop()
         lib.close()
     return out, refused
+
+
+#: What became of a trial (``outcome``), in the order the summary's table shows them.
+OUTCOMES = ("home", "late", "false arrival", "not near", "unanswered at the start", "unanswered",
+            "lost", "blocked", "step limit")
+
+
+def outcome(row, within, scans):
+    """What became of one trial: home (arrived within ``within`` mm in at most ``scans`` scans),
+    late (arrived so, in more scans), a false arrival (arrival claimed farther than ``within``),
+    not near (the first check refused), unanswered at the start (no answer from the first scan
+    on), unanswered (no answer after some), lost (answers too weak to drive on), blocked, or the
+    step limit."""
+    if row["arrived"]:
+        if row["final_mm"] > within:
+            return "false arrival"
+        return "home" if row["scans"] <= scans else "late"
+    if row["not_near"]:
+        return "not near"
+    reason = row.get("reason") or ""
+    if reason.startswith("no answer"):
+        return "unanswered" if row.get("answered_any") else "unanswered at the start"
+    if row["lost"]:
+        return "lost"
+    if reason.startswith("blocked"):
+        return "blocked"
+    return "step limit"
+
+
+def by_world(rows, within, scans):
+    """{world: {"trials", each outcome's count, "bumps"}} and the same for every world as "all"."""
+    out = {}
+    for r in rows:
+        for key in (r["world"], "all"):
+            w = out.setdefault(key, dict({"trials": 0, "bumps": 0}, **{k: 0 for k in OUTCOMES}))
+            w["trials"] += 1
+            w[outcome(r, within, scans)] += 1
+            w["bumps"] += r["bumps"]
+    return out
 
 
 def run(experiment, trials=None, seed=1, noise=1.0, tolerance=20.0, max_steps=8, within=50.0,
@@ -196,6 +239,7 @@ def run(experiment, trials=None, seed=1, noise=1.0, tolerance=20.0, max_steps=8,
                "explored": sum(r["explored"] for r in out),
                "steps_driven_on_confident_wrong": sum(r["driven_on_confident_wrong"] for r in out),
                "worst_arrival_mm": max([r["final_mm"] for r in out if r["arrived"]], default=None),
+               "by_world": by_world(out, within, scans),
                "trials_detail": out}
     return summary
 
@@ -233,7 +277,20 @@ def main(argv=None):
                   summary["lost"], summary["not_near"], summary["explored"],
                   summary["steps_driven_on_confident_wrong"], summary["refused_starts"],
                   summary["worst_arrival_mm"]))
+        print(world_table(summary))
     return 0
+
+
+def world_table(summary):
+    """The summary's outcomes by world, as a Markdown table (home within the summary's limits)."""
+    table = summary["by_world"]
+    kinds = [k for k in OUTCOMES if k != "home" and any(w[k] for w in table.values())]
+    lines = ["| world | home | %s | bumps |" % " | ".join(kinds),
+             "|---|---|%s---|" % ("---|" * len(kinds))]
+    for name, w in sorted(table.items(), key=lambda kv: (kv[0] == "all", kv[0])):
+        lines.append("| %s | %d/%d | %s | %d |" % (name, w["home"], w["trials"],
+                                                   " | ".join(str(w[k]) for k in kinds), w["bumps"]))
+    return "\n".join(lines)
 
 
 if __name__ == "__main__":

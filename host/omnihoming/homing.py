@@ -5,7 +5,10 @@ solves the vector (l, α) from the place to here and the direction home in the r
 and moves l that way. The loop ends when the estimated distance is within ``tolerance_mm`` and the
 scan's match supports that answer (arrived), when the step limit is reached, when the scans cannot
 support an answer, or when the match is too weak to trust (lost: too few pairs, pairs that disagree,
-a large residual). A route is a chain of such loops through stored places.
+a large residual). Between scans the loop knows how it moved: the answer it drove on, moved by
+that move, predicts the next answer (dead reckoning, ``Guess``); the next scan's rotation is also
+estimated with that prediction as a prior, and an answer that disagrees with it is not driven on.
+A route is a chain of such loops through stored places.
 
 Moving is a ``Mover``: on the virtual board it drives the simulated robot as a differential-drive
 base does (turn in place, then drive straight, with seeded errors on both; the board stops the
@@ -32,8 +35,8 @@ from omnihoming import progress
 from omnihoming.acquire import take_scan
 from omnihoming.errors import BadInput, DriveError
 from omnihoming.method import rotation as rotation_mod
-from omnihoming.method.geometry import wrap180
-from omnihoming.method.solve import solve
+from omnihoming.method.geometry import polar_to_xy, wrap180
+from omnihoming.method.solve import estimate_rotation, solve
 from omnihoming.report import scan_truth
 
 #: The solver mode for homing: ``robust`` (fuzzy pairs fused as vectors, outliers down-weighted)
@@ -91,11 +94,15 @@ EXPLORE_AGREE_DEG = 45.0
 #: would sweep (closer to the path than the robot's radius plus BLOCKED_MARGIN_MM, before its end),
 #: or the last move bumped into something and home lies ahead again (within BLOCKED_AHEAD_DEG of
 #: where the robot faces) — is not driven into the obstacle: the robot drives up to it when that is
-#: most of the way, else makes a sideways exploratory move (the freer of ±60° from the home
-#: direction). The margin is wide because a sonar echo is the nearest surface in a 15° cone, not
-#: the point of an obstacle nearest the path.
+#: most of the way, else makes an exploratory move around it (``detour_heading``: the free way
+#: nearest the home direction). The margin is wide because a sonar echo is the nearest surface in
+#: a 15° cone, not the point of an obstacle nearest the path.
 BLOCKED_MARGIN_MM = 150.0
 BLOCKED_AHEAD_DEG = 60.0
+#: The way around (``detour_heading``): the direction nearest home, DETOUR_STEP_DEG apart and at
+#: most DETOUR_MAX_DEG off it, whose corridor is free for the move.
+DETOUR_STEP_DEG = 15.0
+DETOUR_MAX_DEG = 105.0
 
 #: The robot's footprint radius (mm): what a blocked way home must leave room for (the virtual
 #: robot's, ``boards/virtual/world.ROBOT_RADIUS_MM``).
@@ -124,6 +131,9 @@ class Step:
     true_alpha_deg: float | None = None  # the true α, in the target scan's frame (virtual board)
     explore: bool = False  # the move was an exploratory one (the answer was doubtful)
     doubt: str | None = None  # why the answer was not driven on
+    #: the answer against where the answer driven on before, moved by the moves since, says the
+    #: robot is (``Guess``): "agrees", "disagrees", or None (nothing predicted, or no answer)
+    dead_reckoning: str | None = None
 
     @property
     def pose_mm(self):
@@ -134,7 +144,7 @@ class Step:
                "alpha_deg": _r(self.alpha_deg), "home_heading_deg": _r(self.home_heading_deg),
                "rotation_deg": _r(self.rotation_deg), "turn_deg": _r(self.turn_deg),
                "uncertainty": self.uncertainty, "moved_mm": _r(self.moved_mm), "bumped": self.bumped,
-               "explore": self.explore, "doubt": self.doubt}
+               "explore": self.explore, "doubt": self.doubt, "dead_reckoning": self.dead_reckoning}
         if self.pose is not None:
             out["pose"] = _pose_dict(self.pose)
             out["true_distance_mm"] = _r(self.true_error_mm)
@@ -210,6 +220,7 @@ class VirtualMover:
     TURN_SIGMA_DEG = 1.5
     DRIFT_SIGMA_DEG_PER_M = 1.5
     DISTANCE_SIGMA_FRAC = 0.03
+    turns = True  # the scanner turns with the robot (dead reckoning adds the turn to φ)
 
     def __init__(self, dev, noise=1.0, seed=7):
         self.dev = dev
@@ -295,6 +306,8 @@ class CommandMover:
     def __init__(self, template, say, timeout_s=DRIVE_TIMEOUT_S):
         check_drive_template(template)
         self.template = template
+        # a template without {turn_deg} drives a holonomic base, which does not turn
+        self.turns = any(f == "turn_deg" for _, f, _, _ in string.Formatter().parse(template))
         self.say = say
         self.timeout_s = float(timeout_s)
 
@@ -317,6 +330,8 @@ class CommandMover:
 
 class PromptMover:
     """No drive command on a real robot: print the move and wait for a person to make it."""
+
+    turns = True
 
     def __init__(self, say):
         self.say = say
@@ -439,6 +454,21 @@ def explore_heading(scan, distance_mm=EXPLORE_MM, prefer_deg=None, avoid_deg=Non
     return best[0], room
 
 
+def detour_heading(scan, home_deg, distance_mm, side=0):
+    """Around an obstacle in the way home: ``(heading_deg, distance_mm)``, the direction nearest
+    ``home_deg`` (DETOUR_STEP_DEG apart, at most DETOUR_MAX_DEG off; on ``side`` only, +1 left
+    and −1 right, when not 0) whose corridor is free for ``distance_mm`` (``blocked_mm``) and whose
+    sonar window shows the room an exploratory move needs (``explore_heading``); None when none is."""
+    for k in range(1, int(DETOUR_MAX_DEG // DETOUR_STEP_DEG) + 1):
+        for sign in ((side,) if side else (1, -1)):
+            heading = (home_deg + sign * k * DETOUR_STEP_DEG) % 360.0
+            if blocked_mm(scan, heading, distance_mm) is None:
+                way = explore_heading(scan, distance_mm, among=[heading])
+                if way is not None and way[1] >= distance_mm:
+                    return way
+    return None
+
+
 def between_rotations(target_scan, current, sol, mode, distance_mm):
     """For an answer the scans could not give because two rotations explain them about equally
     well: (heading, distance) between the home directions the two give, when both give one and
@@ -458,6 +488,137 @@ def between_rotations(target_scan, current, sol, mode, distance_mm):
     return (h1 + wrap180(h2 - h1) / 2.0) % 360.0, min(distance_mm, 0.5 * min(l1, l2))
 
 
+#: Dead reckoning between scans. After a move the robot knows roughly where it went: the scanner
+#: turned with the robot (``turn_for`` of the move's heading, when the mover turns), and it drove
+#: ``moved_mm`` along the move's heading. So the answer it drove on, moved so (``Guess``),
+#: predicts the next scan's rotation and homing vector. The next scan's rotation is also estimated
+#: with the predicted one as a prior (``solve.estimate_rotation``'s ``prior``: one more basin, one
+#: more equation in the fit), and an answer is taken only when its match supports it and it agrees
+#: with the prediction (``Guess.agrees``). One that disagrees is doubtful — it, or the answer
+#: driven on before, is wrong —: a short exploratory move and a new scan, which decides alone.
+#: The errors of a move, 1σ (generous against the virtual robot's 1.5°, 1.5°/m and 3 %, for real
+#: bases whose turns slip): the turn, the heading's drift per metre driven, the distance's share.
+DR_TURN_SIGMA_DEG = 5.0
+DR_DRIFT_SIGMA_DEG_PER_M = 4.0
+DR_DISTANCE_SIGMA_FRAC = 0.06
+#: An answer agrees with a prediction when their positions differ by at most DR_AGREE_SIGMAS in
+#: their joint covariance (both answers' σ_l along and l·σ_α across, the move's errors, and
+#: DR_FLOOR_MM each way for what no σ says), or by at most DR_AGREE_MIN_MM; and their rotations by
+#: at most DR_AGREE_SIGMAS of the joint σ plus DR_PHI_FLOOR_DEG.
+DR_AGREE_SIGMAS = 3.0
+DR_AGREE_MIN_MM = 40.0
+DR_FLOOR_MM = 20.0
+DR_PHI_FLOOR_DEG = 3.0
+
+
+@dataclass
+class Guess:
+    """Where the robot is, as an answer says (the target scan's frame): the rotation φ of the
+    scanner against the target's and the position (x, y) of the robot from the place, with a
+    covariance."""
+
+    phi_deg: float
+    phi_sigma_deg: float
+    x_mm: float
+    y_mm: float
+    cov: tuple  # (xx, xy, yy), mm²
+
+    @classmethod
+    def of(cls, sol):
+        """The guess a solved answer makes (None without an answer or its σ)."""
+        if not sol.answerable or sol.rotation_deg is None or sol.l_mm is None:
+            return None
+        unc = sol.uncertainty
+        s_l = unc.get("l_sigma_mm")
+        s_a = unc.get("alpha_sigma_deg")
+        if s_l is None or not math.isfinite(s_l):
+            return None
+        l_mm = float(sol.l_mm)
+        alpha = sol.alpha_deg if sol.alpha_deg is not None else 0.0
+        across = l_mm * math.radians(s_a) if s_a is not None and sol.alpha_deg is not None else s_l
+        x, y = polar_to_xy(l_mm, alpha)
+        return cls(float(sol.rotation_deg) % 360.0, float(sol.rotation.sigma_deg or 0.0), x, y,
+                   _polar_cov(alpha, s_l, across))
+
+    def moved(self, heading_deg, moved_mm, turns=True):
+        """The guess after a move towards ``heading_deg`` (the scan's frame) of ``moved_mm``."""
+        way = math.radians(self.phi_deg + heading_deg)  # the move's direction, target's frame
+        m = float(moved_mm)
+        turn = turn_for(heading_deg) if turns else 0.0
+        s_turn = math.hypot(DR_TURN_SIGMA_DEG if turns else 0.0, DR_DRIFT_SIGMA_DEG_PER_M * m / 1000.0)
+        across = m * math.radians(math.hypot(s_turn, self.phi_sigma_deg))
+        along = DR_DISTANCE_SIGMA_FRAC * m
+        add = _polar_cov(math.degrees(way), along, across)
+        return Guess((self.phi_deg + turn) % 360.0, math.hypot(self.phi_sigma_deg, s_turn),
+                     self.x_mm + m * math.cos(way), self.y_mm + m * math.sin(way),
+                     tuple(a + b for a, b in zip(self.cov, add)))
+
+    def off(self, other):
+        """(position difference mm, its size in joint σ, rotation difference deg, its joint σ)."""
+        dx, dy = other.x_mm - self.x_mm, other.y_mm - self.y_mm
+        f2 = DR_FLOOR_MM ** 2
+        xx, xy, yy = (a + b for a, b in zip(self.cov, other.cov))
+        xx, yy = xx + f2, yy + f2
+        det = xx * yy - xy * xy
+        m2 = (yy * dx * dx - 2.0 * xy * dx * dy + xx * dy * dy) / det if det > 0 else math.inf
+        dphi = abs(wrap180(other.phi_deg - self.phi_deg))
+        return math.hypot(dx, dy), math.sqrt(max(m2, 0.0)), dphi, math.hypot(self.phi_sigma_deg,
+                                                                             other.phi_sigma_deg)
+
+    def agrees(self, other):
+        """True when ``other`` (a guess of the same moment) is where this one says the robot is."""
+        d, sig, dphi, s_phi = self.off(other)
+        return ((d <= DR_AGREE_MIN_MM or sig <= DR_AGREE_SIGMAS)
+                and dphi <= DR_AGREE_SIGMAS * s_phi + DR_PHI_FLOOR_DEG)
+
+
+def _polar_cov(alpha_deg, along, across):
+    """The covariance (xx, xy, yy) of σ ``along`` the direction ``alpha_deg`` and ``across`` it."""
+    a = math.radians(alpha_deg)
+    c, s = math.cos(a), math.sin(a)
+    va, vc = along * along, across * across
+    return (va * c * c + vc * s * s, (va - vc) * c * s, va * s * s + vc * c * c)
+
+
+def _judge(sol, tolerance_mm):
+    """(arriving, supported, why not) of one answer (``supports``; a move needs a direction)."""
+    if not sol.answerable:
+        return False, False, sol.reason
+    arriving = sol.l_mm <= tolerance_mm
+    ok, why = supports(sol, arriving=arriving)
+    if ok and not arriving and sol.home_heading_deg is None:
+        ok, why = False, "the answer gives no direction (%.0f mm, too close to tell)" % sol.l_mm
+    return arriving, ok, why
+
+
+def choose_answer(target_scan, current, free, guess, mode, tolerance_mm):
+    """The answer to act on from one scan: ``(sol, arriving, ok, why, check)``; ``check`` is the
+    answer against ``guess`` ("agrees", "disagrees", or None: nothing to check, or no answer).
+
+    ``free`` is the scan's answer from the scans alone; ``guess`` (a ``Guess``, moved by the moves
+    since) is where the answer driven on last says the robot is, or None. Without a guess, ``free``
+    as ``supports`` judges it. With one, the scan is also solved with the guess's rotation as a
+    prior; of the two answers, the first (the scans alone first) whose match supports it and that
+    agrees with the guess is taken. When neither agrees but the scans alone support their answer,
+    it is doubtful: it disagrees with where the move must have taken the robot."""
+    arriving, ok, why = _judge(free, tolerance_mm)
+    if guess is None:
+        return free, arriving, ok, why, None
+    rot = estimate_rotation(target_scan, current, prior=(guess.phi_deg, guess.phi_sigma_deg))
+    prior = solve(target_scan, current, mode=mode, details=False, rotation=rot)
+    for s, (arr, good, _) in ((free, (arriving, ok, why)), (prior, _judge(prior, tolerance_mm))):
+        mine = Guess.of(s) if good else None
+        if mine is not None and guess.agrees(mine):
+            return s, arr, True, None, "agrees"
+    mine = Guess.of(free) if ok else None
+    if mine is not None:
+        d, sig, dphi, _ = guess.off(mine)
+        return free, arriving, False, (
+            "the answer disagrees with where the last move must have taken the robot (%.0f mm "
+            "and %.0f deg apart, %.1f sigma)" % (d, dphi, sig)), "disagrees"
+    return free, arriving, ok, why, None
+
+
 def home_to(dev, name, target_scan, mover, tolerance_mm=20.0, max_steps=8, mode=DEFAULT_MODE,
             say=lambda msg: None, first_scan=None, first_rotation=None, explore_moves=EXPLORE_MOVES,
             explore_mm=EXPLORE_MM):
@@ -468,25 +629,31 @@ def home_to(dev, name, target_scan, mover, tolerance_mm=20.0, max_steps=8, mode=
     never driven on: the robot makes a short exploratory move (``explore_heading``, ``explore_mm``)
     and scans again, at most ``explore_moves`` times in the run; after that (or with no free
     direction) the loop stops without arriving: "no answer" or "lost", with the reason. A move that
-    bumps into an obstacle is reported and the loop goes on from where the robot stopped.
+    bumps into an obstacle is reported and the loop goes on from where the robot stopped. After a
+    move, the answer driven on predicts the next one (``choose_answer``): an answer that disagrees
+    with where the move must have taken the robot is doubtful too.
     ``first_scan``, a scan just taken here (e.g. to locate the robot), is the loop's first scan
     instead of a new one; ``first_rotation`` (a ``rotation.Rotation``: the turn known from
     elsewhere) is given to its solve.
     """
     target_xy = target_scan.true_position_mm()
+    turns = getattr(mover, "turns", True)  # a holonomic base drives without turning
     steps = []
     explored = 0
     avoid = None  # the way back of the last exploratory move, in the next scan's frame
     bumped_before = False  # the last move stopped against an obstacle (ahead of the robot now)
     detour = 0  # the side (+1 left, -1 right of the way home) a blocked way is being rounded on
+    guess = None  # where the answer driven on last, moved by the moves since, says the robot is
     for i in range(1, max_steps + 1):
         if i == 1 and first_scan is not None:
             current = first_scan
         else:
             with progress.stage("step %d" % i):  # its scan's bar: "step 2: scan 25%"
                 current = take_scan(dev, raw=True)[0]
-        sol = solve(target_scan, current, mode=mode, details=False,
-                    rotation=first_rotation if i == 1 else None)
+        free = solve(target_scan, current, mode=mode, details=False,
+                     rotation=first_rotation if i == 1 else None)
+        sol, arriving, ok, why, check = choose_answer(target_scan, current, free, guess, mode,
+                                                      tolerance_mm)
         bumped_before = bool(steps) and steps[-1].bumped
         pose = current.true_pose()
         true_vector = scan_truth(target_scan, current)  # in the target scan's frame, as sol's
@@ -497,16 +664,10 @@ def home_to(dev, name, target_scan, mover, tolerance_mm=20.0, max_steps=8, mode=
         step = Step(step=i, answerable=sol.answerable, l_mm=sol.l_mm, alpha_deg=sol.alpha_deg,
                     home_heading_deg=sol.home_heading_deg, uncertainty=dict(sol.uncertainty),
                     rotation_deg=rotation, pose=pose, true_error_mm=truth,
-                    true_alpha_deg=None if true_vector is None else true_vector[1])
+                    true_alpha_deg=None if true_vector is None else true_vector[1],
+                    dead_reckoning=check)
         steps.append(step)
         truth_text = "" if truth is None else " (truth: %.0f mm)" % truth
-        arriving = sol.answerable and sol.l_mm <= tolerance_mm
-        if not sol.answerable:
-            ok, why = False, sol.reason
-        else:
-            ok, why = supports(sol, arriving=arriving)
-            if ok and not arriving and sol.home_heading_deg is None:
-                ok, why = False, "the answer gives no direction (%.0f mm, too close to tell)" % sol.l_mm
         if not ok:
             step.doubt = why
             what = "no answer" if not sol.answerable else "lost"
@@ -530,9 +691,14 @@ def home_to(dev, name, target_scan, mover, tolerance_mm=20.0, max_steps=8, mode=
                 "a new scan" % (i, what, why, truth_text, distance, heading, explored + 1, explore_moves))
             step.explore = True
             step.turn_deg = turn_for(heading)
+            # the answer driven on before still says where the robot is, moved by this move too
+            # — unless this scan disagrees with it (one of the two is wrong: the next scan decides
+            # alone)
             moved = mover.move(heading, distance)
             step.moved_mm = moved.moved_mm
             step.bumped = moved.bumped
+            guess = (None if guess is None or check == "disagrees"
+                     else guess.moved(heading, moved.moved_mm, turns))
             explored += 1
             avoid = 180.0  # a robot that turned to drive has the way back behind it
             continue
@@ -549,6 +715,7 @@ def home_to(dev, name, target_scan, mover, tolerance_mm=20.0, max_steps=8, mode=
             home, truth_text))
         if arriving:
             return _finish(dev, name, True, "within %.0f mm" % tolerance_mm, steps, target_xy)
+        mine = Guess.of(sol)
         distance = sol.l_mm
         wall = blocked_mm(current, sol.home_heading_deg, sol.l_mm)
         if wall is None and bumped_before and abs(wrap180(sol.home_heading_deg)) < BLOCKED_AHEAD_DEG:
@@ -558,11 +725,14 @@ def home_to(dev, name, target_scan, mover, tolerance_mm=20.0, max_steps=8, mode=
             reach = wall - ROBOT_RADIUS_MM - BLOCKED_MARGIN_MM
             side = None
             if reach < 0.6 * sol.l_mm and explored < explore_moves and i < max_steps:
-                # round the obstacle on one side: the freer one first, then the same one again
-                sides = [sol.home_heading_deg + 60.0 * k for k in ((detour,) if detour else (1, -1))]
-                side = explore_heading(current, explore_mm, among=sides)
+                # round the obstacle: the way nearest home whose corridor is free (on the side
+                # taken before, once one is)
+                # far enough to pass it when the way there is free, else an exploratory move's
+                past = min(sol.l_mm, max(explore_mm, wall + ROBOT_RADIUS_MM + BLOCKED_MARGIN_MM))
+                side = (detour_heading(current, sol.home_heading_deg, past, detour)
+                        or detour_heading(current, sol.home_heading_deg, explore_mm, detour))
                 if side is not None:
-                    detour = 1 if abs(wrap180(side[0] - sol.home_heading_deg - 60.0)) < 1.0 else -1
+                    detour = 1 if wrap180(side[0] - sol.home_heading_deg) > 0 else -1
             if side is not None:
                 step.doubt = "the way home is blocked %.0f mm ahead" % wall
                 say("step %d: the way home is blocked %.0f mm ahead: %.0f mm aside towards %.0f deg "
@@ -572,6 +742,7 @@ def home_to(dev, name, target_scan, mover, tolerance_mm=20.0, max_steps=8, mode=
                 step.turn_deg = turn_for(side[0])
                 moved = mover.move(*side)
                 step.moved_mm, step.bumped = moved.moved_mm, moved.bumped
+                guess = None if mine is None else mine.moved(side[0], moved.moved_mm, turns)
                 explored += 1
                 avoid = 180.0
                 continue
@@ -588,6 +759,7 @@ def home_to(dev, name, target_scan, mover, tolerance_mm=20.0, max_steps=8, mode=
         moved = mover.move(sol.home_heading_deg, distance)
         step.moved_mm = moved.moved_mm
         step.bumped = moved.bumped
+        guess = None if mine is None else mine.moved(sol.home_heading_deg, moved.moved_mm, turns)
         if moved.bumped:
             say("step %d: bumped into an obstacle after %.0f mm of %.0f mm" % (
                 i, moved.moved_mm, sol.l_mm))
