@@ -207,36 +207,60 @@ def _vote(tgt, cur, cfg, n_peaks):
     k_phi = int(round(360.0 / cfg.rot_hough_step_deg))
     phis = np.arange(k_phi) * (360.0 / k_phi)
     cp, sp = np.cos(np.radians(phis))[:, None], np.sin(np.radians(phis))[:, None]
-    # v = P − R(φ)·q, (k_phi, n): u(θ_c + φ) = R(φ)·u(θ_c), no trigonometry per vote
-    vx = px[None, :] - (cp * qx[None, :] - sp * qy[None, :])
-    vy = py[None, :] - (sp * qx[None, :] + cp * qy[None, :])
     cell = cfg.rot_vote_cell_mm
     half = int(np.ceil(cfg.match_vote_reach_mm / cell)) + 1
-    side = 2 * half + 1
-    # cells 1 … side − 2 span ±reach; a vote beyond is clamped into the ring 0, side − 1. Window
-    # (b, c) holds the cells b − 1, b × c − 1, c, so a vote counts in the four windows b = ix,
-    # ix + 1, c = iy, iy + 1 (one bincount); the windows that hold a ring cell are set to −1.
-    ix = np.clip(np.floor(vx * (1.0 / cell)).astype(np.int64) + half, 0, side - 1)
-    iy = np.clip(np.floor(vy * (1.0 / cell)).astype(np.int64) + half, 0, side - 1)
-    w = side + 1
-    flat = ((np.arange(k_phi)[:, None] * w + ix) * w + iy).ravel()
-    box = np.bincount(np.concatenate([flat, flat + 1, flat + w, flat + w + 1]),
-                      minlength=k_phi * w * w).reshape(k_phi, w, w)
-    box[:, :2, :] = box[:, side - 1:, :] = box[:, :, :2] = box[:, :, side - 1:] = -1
-    box = box.reshape(k_phi, w * w)
-    best = box.argmax(axis=1)
+    # A vote v = P − R(φ)·q, (k_phi, n) (u(θ_c + φ) = R(φ)·u(θ_c): no trigonometry per vote), lies
+    # in the cell (floor(v_x / cell), floor(v_y / cell)); the cells −(half − 1) … half − 1 span
+    # ±reach, and a vote beyond them counts for no window (in a grid clamped at ±half it would
+    # fall in the ring around them, whose windows can never win). Window (b, c) holds the cells
+    # b − 1, b × c − 1, c: one bincount of the cells, then the 2×2 sums. The cells are counted in
+    # cell units shifted by more than any vector's length (both ranges are below match_r_max_mm,
+    # step 1), so that truncation is the floor and one unsigned comparison tests both ends.
+    inv = 1.0 / cell
+    n_cells = 2 * half - 1
+    lift = int(np.ceil(2.0 * cfg.match_r_max_mm * inv)) + 2
+    shift = lift + half - 1
+    qxs, qys = qx * inv, qy * inv
+    ix = ((px * inv + shift) - (cp * qxs - sp * qys)).astype(np.int32)
+    iy = ((py * inv + shift) - (sp * qxs + cp * qys)).astype(np.int32)
+    ix -= lift
+    iy -= lift
+    inside = ix.view(np.uint32) < n_cells
+    inside &= iy.view(np.uint32) < n_cells
+    flat = ix * n_cells
+    flat += iy
+    flat += (np.arange(k_phi, dtype=np.int32) * (n_cells * n_cells))[:, None]
+    cnt = np.bincount(flat[inside], minlength=k_phi * n_cells * n_cells)
+    # a window holds at most one vote per pair: small integers add faster
+    cnt = cnt.astype(np.int16 if len(ci) < 2 ** 15 else np.int32).reshape(k_phi, n_cells, n_cells)
+    rows = cnt[:, :-1, :] + cnt[:, 1:, :]
+    box = (rows[:, :, :-1] + rows[:, :, 1:]).reshape(k_phi, -1)
+    best = box.argmax(axis=1)  # the first best window, in (b, c) order
     score = box[np.arange(k_phi), best].astype(float)
     # a landmark's pairs straddle two φ steps: the neighbours' votes count half
     score = score + 0.5 * (np.roll(score, 1) + np.roll(score, -1))
+    peaks = _peaks(score, 360.0 / k_phi, n_peaks, cfg.rot_peak_sep_deg)
+    if not peaks:
+        return []
+    # each peak's votes: those in its φ's best window (b, c) = cells b, b + 1 × c, c + 1 of the
+    # counted grid, all peaks at once
+    ks = np.array([int(round(phi * k_phi / 360.0)) % k_phi for phi, _s in peaks])
+    bx, by = np.divmod(best[ks], n_cells - 1)
+    near = (((ix[ks] - bx[:, None].astype(np.int32)).view(np.uint32) <= 1)
+            & ((iy[ks] - by[:, None].astype(np.int32)).view(np.uint32) <= 1))
+    h, j = np.nonzero(near)
+    c_h, s_h = cp[ks[h], 0], sp[ks[h], 0]
+    vec = np.stack([px[j] - (c_h * qx[j] - s_h * qy[j]), py[j] - (s_h * qx[j] + c_h * qy[j])], axis=1)
+    n_h = np.bincount(h, minlength=len(ks))
+    sums = np.stack([np.bincount(h, vec[:, 0], len(ks)), np.bincount(h, vec[:, 1], len(ks))], axis=1)
+    # the window's mean: the window is 300 mm wide, so no vote lies far from it
+    means = sums / np.maximum(n_h, 1)[:, None]
+    ends = np.cumsum(n_h).tolist()
     out = []
-    for phi, s in _peaks(score, 360.0 / k_phi, n_peaks, cfg.rot_peak_sep_deg):
-        k = int(round(phi * k_phi / 360.0)) % k_phi
-        bx, by = divmod(int(best[k]), w)
-        near = (ix[k] - bx >= -1) & (ix[k] <= bx) & (iy[k] - by >= -1) & (iy[k] <= by)
-        vec = np.stack([vx[k][near], vy[k][near]], axis=1)
-        # the window's mean: the window is 300 mm wide, so no vote lies far from it
-        d = vec.mean(axis=0) if len(vec) else None
-        out.append(_Peak(phi, s, d, (ci[near], tj[near], vec)))
+    for k, (phi, s) in enumerate(peaks):
+        lo, hi = (ends[k - 1] if k else 0), ends[k]
+        vot = (ci[j[lo:hi]], tj[j[lo:hi]], vec[lo:hi])
+        out.append(_Peak(phi, s, means[k] if hi > lo else None, vot))
     return out
 
 
