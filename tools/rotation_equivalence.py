@@ -10,7 +10,8 @@ covariances) must not change an answer. This tool records, on a fixed set of sce
   220 pairs), each estimated from its scans with their profiles as ``homing solve`` runs it;
 * per pair: φ, σ_φ, fixed, the reason, support, the alternative and its support, the basins tried,
   every figure of the choice (evidence, pose and edge checks), the pairs kept and the pairs set
-  aside; and the ``fuzzy`` and ``robust`` solves on that rotation (answerable, l, α, the home
+  aside (of the first 40 turned pairs also the estimate told the turn: the true φ held, and the
+  true φ + 0.2° ± 0.5°); and the ``fuzzy`` and ``robust`` solves on that rotation (answerable, l, α, the home
   heading, the reason, the uncertainty — σ_l, σ_α and the rest — and the features set aside).
 
 Floats agree when |a − b| ≤ ``ATOL`` + ``RTOL`` × |b| (default 1e-9 and 1e-9: a reordered sum
@@ -41,8 +42,9 @@ import numpy as np
 #: Float tolerance of ``check`` (absolute and relative).
 ATOL = 1e-9
 RTOL = 1e-9
-#: Turned bench pairs compared.
+#: Turned bench pairs compared, and of them those also estimated with a prior.
 TURNED = 120
+PRIORS = 40
 
 
 def _scene_pairs(which):
@@ -94,17 +96,26 @@ def _plain(v):
     return v
 
 
-def answers(sp):
-    """What the estimate and the solves on it answer for one pair (a JSON-able dict)."""
+def _rotation(rot):
+    """Everything a ``Rotation`` answers."""
+    return {"phi_deg": rot.phi_deg, "sigma_deg": rot.sigma_deg, "fixed": rot.fixed,
+            "reason": rot.reason, "support": rot.support, "alternative_deg": rot.alternative_deg,
+            "alternative_support": rot.alternative_support, "candidates": rot.candidates,
+            "pairs": rot.pairs, "rejected": rot.rejected, "evidence": rot.evidence}
+
+
+def answers(sp, priors=False):
+    """What the estimate and the solves on it answer for one pair (a JSON-able dict); with
+    ``priors`` also the estimate told the turn (``prior``: the true φ held, and the true φ + 0.2°
+    ± 0.5°, as ``homing solve --rotation`` passes it)."""
     from omnihoming.method.solve import estimate_rotation, solve
 
     rot = estimate_rotation(sp.target, sp.current)
-    out = {"rotation": {"phi_deg": rot.phi_deg, "sigma_deg": rot.sigma_deg, "fixed": rot.fixed,
-                        "reason": rot.reason, "support": rot.support,
-                        "alternative_deg": rot.alternative_deg,
-                        "alternative_support": rot.alternative_support,
-                        "candidates": rot.candidates, "pairs": rot.pairs, "rejected": rot.rejected,
-                        "evidence": rot.evidence}}
+    out = {"rotation": _rotation(rot)}
+    if priors:
+        truth = sp.truth_rotation_deg
+        out["held"] = _rotation(estimate_rotation(sp.target, sp.current, prior=(truth, 0.0)))
+        out["prior"] = _rotation(estimate_rotation(sp.target, sp.current, prior=(truth + 0.2, 0.5)))
     for mode in ("fuzzy", "robust"):
         s = solve(sp.target, sp.current, mode, details=False, rotation=rot)
         out[mode] = {k: getattr(s, k) for k in ("answerable", "l_mm", "alpha_deg", "home_heading_deg",
@@ -173,9 +184,9 @@ def main(argv=None):
         pairs = [(group, name, sp) for group, name, sp in pairs if group in which]
     t1 = time.perf_counter()
     got, est_s = {}, 0.0
-    for _group, name, sp in pairs:
+    for group, name, sp in pairs:
         t = time.process_time()
-        got[name] = answers(sp)
+        got[name] = answers(sp, priors=group == "turned" and int(name.split()[-1]) < PRIORS)
         est_s += time.process_time() - t
     print("%d pairs (scenes %.0f s, answers %.1f s CPU)" % (len(pairs), t1 - t0, est_s),
           file=sys.stderr)

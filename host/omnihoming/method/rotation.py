@@ -323,39 +323,6 @@ def _information(rt, rc, tt_deg, a_rad, sig, cfg):
     return cov[:, 1, 1] / det, -cov[:, 0, 1] / det, cov[:, 0, 0] / det
 
 
-def _gauss_newton_step(px, py, rc, a, d, info, c):
-    """One biweighted Gauss–Newton step of (δφ, C − T): (normal matrix N as nested lists, right
-    side g, weights, squared Mahalanobis residuals). Pair residual e = P − r_c·u(a) − d,
-    ∂e/∂δφ = r_c·(sin a, −cos a), ∂e/∂d = −I."""
-    l00, l01, l11 = info
-    ca, sa = np.cos(a), np.sin(a)
-    rx = px - rc * ca - d[0]
-    ry = py - rc * sa - d[1]
-    mx, my = l00 * rx + l01 * ry, l01 * rx + l11 * ry
-    m2 = rx * mx + ry * my
-    u2 = m2 * (1.0 / (c * c))
-    w = np.where(u2 < 1.0, (1.0 - u2) ** 2, 0.0)
-    jx, jy = rc * sa, -rc * ca
-    wkx, wky = w * (l00 * jx + l01 * jy), w * (l01 * jx + l11 * jy)
-    n01, n02 = -float(wkx.sum()), -float(wky.sum())
-    n11, n12, n22 = float(np.dot(w, l00)), float(np.dot(w, l01)), float(np.dot(w, l11))
-    N = [[float(np.dot(wkx, jx) + np.dot(wky, jy)), n01, n02], [n01, n11, n12], [n02, n12, n22]]
-    g = [-float(np.dot(w * mx, jx) + np.dot(w * my, jy)), float(np.dot(w, mx)), float(np.dot(w, my))]
-    return N, g, w, m2
-
-
-def _solve3(N, g):
-    """x with N·x = g for a symmetric 3×3 N (nested lists), by Cramer's rule; None when singular."""
-    (a, b, c), (_, e, f), (_, _, i) = N
-    c00, c01, c02 = e * i - f * f, c * f - b * i, b * f - c * e
-    det = a * c00 + b * c01 + c * c02
-    if not math.isfinite(det) or abs(det) < 1e-300:
-        return None
-    c11, c12, c22 = a * i - c * c, b * c - a * f, a * e - b * b
-    inv = ((c00, c01, c02), (c01, c11, c12), (c02, c12, c22))
-    return [(r[0] * g[0] + r[1] * g[1] + r[2] * g[2]) / det for r in inv], inv, det
-
-
 def joint_fit(tgt, cur_turned, ic, it, cfg=DEFAULT, prior=None, settle=True):
     """Fit (δφ, C − T) over matched pairs of a turned current scan; → dict or None.
 
@@ -378,85 +345,215 @@ def joint_fit(tgt, cur_turned, ic, it, cfg=DEFAULT, prior=None, settle=True):
 def _fit(ft, fc, ic, it, phi, cfg, prior=None, settle=True):
     """``joint_fit`` on per-feature inputs (``_feature_inputs``), the current bearings turned by φ
     (degrees); δφ and the prior are against φ."""
-    if len(ic) < 2:
-        return None
+    return _fit_many(ft, fc, [(ic, it, phi, prior)], cfg, settle)[0]
+
+
+def _fit_many(ft, fc, jobs, cfg, settle=True):
+    """``_fit`` of several jobs (ic, it, φ, prior) at once: [fit dict or None], in order.
+
+    The fits are independent; their element-wise steps run side by side as the rows of (fits ×
+    pairs) arrays (padded with pairs of no weight), each fit stopping where it would alone, and
+    each one's sums are taken over its own pairs in the same order as alone: every fit is the one
+    it would be alone, bit for bit, and a few cost little more than one."""
+    out = [None] * len(jobs)
+    rows_of = [k for k, job in enumerate(jobs) if len(job[0]) >= 2]
+    if not rows_of:
+        return out
+    h_n = len(rows_of)
+    ns = [len(jobs[k][0]) for k in rows_of]
+    m = max(ns)
+    ic = np.concatenate([np.asarray(jobs[k][0]) for k in rows_of])
+    it = np.concatenate([np.asarray(jobs[k][1]) for k in rows_of])
+    row = np.repeat(np.arange(h_n), ns)
+    col = np.concatenate([np.arange(n) for n in ns])
     rt, tt = ft[0][it], ft[2][it]
-    rc, tc = fc[0][ic], fc[2][ic] + phi
+    rc, tc = fc[0][ic], fc[2][ic] + np.repeat([float(jobs[k][2]) for k in rows_of], ns)
     sig = (ft[1][it], fc[1][ic], ft[3][it], fc[3][ic])
     ttr = np.radians(tt)
     px, py = rt * np.cos(ttr), rt * np.sin(ttr)
-    fixed = prior is not None and prior[1] <= 0.0
-    delta = math.radians(prior[0]) if fixed else 0.0
-    prior_info = 0.0 if prior is None or fixed else 1.0 / math.radians(prior[1]) ** 2
+    priors = [jobs[k][3] for k in rows_of]
+    fixed = [p is not None and p[1] <= 0.0 for p in priors]
+    prior_rad = [math.radians(p[0]) if p is not None else 0.0 for p in priors]
+    prior_info = [0.0 if p is None or p[1] <= 0.0 else 1.0 / math.radians(p[1]) ** 2 for p in priors]
+    delta = [prior_rad[h] if fixed[h] else 0.0 for h in range(h_n)]
     tcr = np.radians(tc)
-    a = tcr + delta
-    d = geometric_median(np.stack([px - rc * np.cos(a), py - rc * np.sin(a)], axis=1))
+    a = tcr + np.repeat(delta, ns)
+    start = np.stack([px - rc * np.cos(a), py - rc * np.sin(a)], axis=1)
+    ends = np.cumsum(ns).tolist()
+    # the translations (rows) and δφ (a column) of the fits, updated in place
+    d = np.array([geometric_median(start[e - n:e]) for n, e in zip(ns, ends)])
+    dphi = np.array(delta)[:, None]
+    full = min(ns) == m
+
+    def padded(v):
+        if full:
+            return v.reshape(h_n, m)
+        p = np.zeros((h_n, m))
+        p[row, col] = v
+        return p
+
+    PX, PY, RC, TC = padded(px), padded(py), padded(rc), padded(tcr)
+    info = [padded(v) for v in _information(rt, rc, tt, a, sig, cfg)]
     c_final = cfg.robust_c * cfg.rot_cov_scale
-    info = _information(rt, rc, tt, a, sig, cfg)
-    N = None
     # the cut-off anneals with the covariances of the start; then (``settle``) they follow φ to the
     # fixed point, at the final cut-off
     tol = 1e-7 if settle else cfg.rot_screen_tol_rad
     phases = ([c_final * f for f in cfg.rot_anneal] + [c_final] * cfg.robust_iters,
               [c_final] * (cfg.robust_iters if settle else 0))
+    alive = [True] * h_n  # no fit has failed (no weight left, a singular system)
+    N = [None] * h_n
     for follow, schedule in enumerate(phases):
+        run = list(alive)  # still stepping in this phase
         for c in schedule:
-            if follow:
-                info = _information(rt, rc, tt, tcr + delta, sig, cfg)
-            N, g, w, _m2 = _gauss_newton_step(px, py, rc, tcr + delta, d, info, c)
-            if not w.any():
-                return None
-            if prior_info:
-                N[0][0] += prior_info
-                g[0] += prior_info * (math.radians(prior[0]) - delta)
-            if fixed:  # φ held: the translation alone
-                N[0] = [1.0, 0.0, 0.0]
-                N[1][0] = N[2][0] = g[0] = 0.0
-            got = _solve3(N, g)
-            if got is None:
-                return None
-            x = got[0]
-            delta += x[0]
-            d = d + (x[1], x[2])
-            if abs(x[0]) < tol and math.hypot(x[1], x[2]) < 1e4 * tol and c == c_final:
+            if not any(run):
                 break
+            if follow:
+                new = _information(rt, rc, tt, tcr + (delta[0] if h_n == 1 else np.repeat(delta, ns)),
+                                   sig, cfg)
+                if full and all(run):
+                    info = [padded(v) for v in new]
+                else:
+                    for h in range(h_n):
+                        if run[h]:
+                            for k, v in enumerate(new):
+                                info[k][h, :ns[h]] = v[ends[h] - ns[h]:ends[h]]
+            steps = _gauss_newton_many(PX, PY, RC, TC, dphi, d, info, c, ns, run)
+            for h, step in enumerate(steps):
+                if step is None:
+                    continue
+                Nh, g, w = step
+                if not w.any():
+                    alive[h] = run[h] = False
+                    continue
+                if prior_info[h]:
+                    Nh[0][0] += prior_info[h]
+                    g[0] += prior_info[h] * (prior_rad[h] - delta[h])
+                if fixed[h]:  # φ held: the translation alone
+                    Nh[0] = [1.0, 0.0, 0.0]
+                    Nh[1][0] = Nh[2][0] = g[0] = 0.0
+                got = _solve3(Nh, g)
+                if got is None:
+                    alive[h] = run[h] = False
+                    continue
+                N[h] = Nh
+                x = got[0]
+                delta[h] += x[0]
+                dphi[h, 0] = delta[h]
+                d[h] = d[h] + (x[1], x[2])
+                if abs(x[0]) < tol and math.hypot(x[1], x[2]) < 1e4 * tol and c == c_final:
+                    run[h] = False
     # final weights and residuals at the solution
-    _N, _g, rw, m2 = _gauss_newton_step(px, py, rc, tcr + delta, d, info, c_final)
-    a = tcr + delta
-    off = np.hypot(px - rc * np.cos(a) - d[0], py - rc * np.sin(a) - d[1])
-    support = float(rw.sum())
-    dof = max(support - 3.0, 1.0)
-    chi2 = float(np.sum(rw * m2)) / dof
-    got = _solve3(N, [0.0, 0.0, 0.0])
-    if got is None:
-        return None
-    cov_x = np.array(got[1]) / got[2] * max(chi2, 1.0)
-    if fixed:
-        cov_x[0, :] = cov_x[:, 0] = 0.0
+    rw, m2 = _biweights(PX, PY, RC, TC, dphi, d, info, c_final)[:2]
+    aa = TC + dphi
+    off = np.hypot(PX - RC * np.cos(aa) - d[:, :1], PY - RC * np.sin(aa) - d[:, 1:])
     jac = np.diag([math.degrees(1.0), 1.0, 1.0])
-    return {"dphi_deg": math.degrees(delta), "d_mm": d, "cov": jac @ cov_x @ jac, "weights": rw,
-            "support": support, "chi2": chi2, "off_mm": off}
+    for h, k in enumerate(rows_of):
+        if not alive[h]:
+            continue
+        n = ns[h]
+        w_h = rw[h, :n]
+        support = float(w_h.sum())
+        dof = max(support - 3.0, 1.0)
+        chi2 = float(np.sum(w_h * m2[h, :n])) / dof
+        got = _solve3(N[h], [0.0, 0.0, 0.0])
+        if got is None:
+            continue
+        cov_x = np.array(got[1]) / got[2] * max(chi2, 1.0)
+        if fixed[h]:
+            cov_x[0, :] = cov_x[:, 0] = 0.0
+        out[k] = {"dphi_deg": math.degrees(delta[h]), "d_mm": d[h].copy(), "cov": jac @ cov_x @ jac,
+                  "weights": w_h.copy(), "support": support, "chi2": chi2, "off_mm": off[h, :n].copy()}
+    return out
+
+
+def _biweights(px, py, rc, tc, dphi, d, info, c):
+    """Element-wise part of a Gauss–Newton step for each row (a fit) of (fits × pairs) arrays, at
+    δφ = ``dphi`` (a column) and C − T = ``d`` (rows): (biweights, squared Mahalanobis residuals,
+    Mahalanobis residual vectors mx, my, r_c·cos a, r_c·sin a). Pair residual
+    e = P − r_c·u(a) − d, a = θ_c + δφ."""
+    l00, l01, l11 = info
+    a = tc + dphi
+    rcca = rc * np.cos(a)
+    rcsa = rc * np.sin(a)
+    rx = px - rcca - d[:, :1]
+    ry = py - rcsa - d[:, 1:]
+    mx, my = l00 * rx + l01 * ry, l01 * rx + l11 * ry
+    m2 = rx * mx + ry * my
+    u2 = m2 * (1.0 / (c * c))
+    w = np.where(u2 < 1.0, (1.0 - u2) ** 2, 0.0)
+    return w, m2, mx, my, rcca, rcsa
+
+
+def _gauss_newton_many(px, py, rc, tc, dphi, d, info, c, ns, run):
+    """One biweighted Gauss–Newton step of (δφ, C − T) for each fit (row) that ``run`` marks: per
+    fit (normal matrix N as nested lists, right side g, weights over its own pairs), else None.
+    ∂e/∂δφ = r_c·(sin a, −cos a), ∂e/∂d = −I; each fit's sums over its own ``ns`` pairs."""
+    w, _m2, mx, my, rcca, rcsa = _biweights(px, py, rc, tc, dphi, d, info, c)
+    l00, l01, l11 = info
+    jx, jy = rcsa, -rcca
+    kx, ky = l00 * jx + l01 * jy, l01 * jx + l11 * jy
+    out = []
+    for h, n in enumerate(ns):
+        if not run[h]:
+            out.append(None)
+            continue
+        wh, jxh, jyh = w[h, :n], jx[h, :n], jy[h, :n]
+        wkx, wky = wh * kx[h, :n], wh * ky[h, :n]
+        n01, n02 = -float(wkx.sum()), -float(wky.sum())
+        n11, n12, n22 = (float(np.dot(wh, l00[h, :n])), float(np.dot(wh, l01[h, :n])),
+                         float(np.dot(wh, l11[h, :n])))
+        N = [[float(np.dot(wkx, jxh) + np.dot(wky, jyh)), n01, n02], [n01, n11, n12], [n02, n12, n22]]
+        mxh, myh = mx[h, :n], my[h, :n]
+        g = [-float(np.dot(wh * mxh, jxh) + np.dot(wh * myh, jyh)), float(np.dot(wh, mxh)),
+             float(np.dot(wh, myh))]
+        out.append((N, g, wh))
+    return out
+
+
+def _solve3(N, g):
+    """x with N·x = g for a symmetric 3×3 N (nested lists), by Cramer's rule; None when singular."""
+    (a, b, c), (_, e, f), (_, _, i) = N
+    c00, c01, c02 = e * i - f * f, c * f - b * i, b * f - c * e
+    det = a * c00 + b * c01 + c * c02
+    if not math.isfinite(det) or abs(det) < 1e-300:
+        return None
+    c11, c12, c22 = a * i - c * c, b * c - a * f, a * e - b * b
+    inv = ((c00, c01, c02), (c01, c11, c12), (c02, c12, c22))
+    return [(r[0] * g[0] + r[1] * g[1] + r[2] * g[2]) / det for r in inv], inv, det
 
 
 def _fit_pairs(sc, phi, ic, it, cfg, prior=None, settle=False):
     """The joint fit over given pairs of the current features turned by φ (with the absolute
     ``prior`` (φ₀, σ₀) when given; a screening fit unless ``settle``): (fitted φ, fit, pairs) or
     None."""
-    rel = None if prior is None else (wrap180(prior[0] - phi), prior[1])
-    fit = _fit(sc.ft, sc.fc, ic, it, phi, cfg, prior=rel, settle=settle)
-    if fit is None:
-        return None
-    return (phi + fit["dphi_deg"]) % 360.0, fit, (ic, it)
+    return _fit_jobs(sc, [(phi, ic, it, None)], cfg, prior, settle)[0]
+
+
+def _fit_jobs(sc, jobs, cfg, prior=None, settle=False):
+    """``_fit_pairs`` of several (φ, ic, it, matching's dropped pairs or None) at once (``_fit_many``):
+    [(fitted φ, fit, pairs) or None], in order."""
+    rel = [None if prior is None else (wrap180(prior[0] - phi), prior[1]) for phi, *_ in jobs]
+    fits = _fit_many(sc.ft, sc.fc, [(ic, it, phi, r) for (phi, ic, it, _d), r in zip(jobs, rel)],
+                     cfg, settle)
+    out = []
+    for (phi, ic, it, drop), fit in zip(jobs, fits):
+        if fit is not None and drop is not None:
+            fit["dropped"] = drop  # the pairs matching's consensus check set aside
+        out.append(None if fit is None else ((phi + fit["dphi_deg"]) % 360.0, fit, (ic, it)))
+    return out
+
+
+def _matched(sc, phi, cfg, guide_mm=None):
+    """A ``_fit_jobs`` job: the current features turned by φ matched (guided by C − T =
+    ``guide_mm`` when given)."""
+    (ic, it), drop = match(turn_features(sc.cur, phi), sc.tgt, cfg, guide_mm=guide_mm, dropped=True)
+    return phi, ic, it, drop
 
 
 def _fit_at(sc, phi, cfg, guide_mm=None, prior=None, settle=False):
     """Match the current features turned by φ (guided by C − T = ``guide_mm`` when given), fit:
     (fitted φ, fit, pairs) or None."""
-    (ic, it), drop = match(turn_features(sc.cur, phi), sc.tgt, cfg, guide_mm=guide_mm, dropped=True)
-    got = _fit_pairs(sc, phi, ic, it, cfg, prior, settle)
-    if got is not None:
-        got[1]["dropped"] = drop  # the pairs matching's consensus check set aside
-    return got
+    return _fit_jobs(sc, [_matched(sc, phi, cfg, guide_mm)], cfg, prior, settle)[0]
 
 
 def _merge(fits, got, cfg):
@@ -603,18 +700,17 @@ def _fit_hypotheses(sc, hyps, cfg):
     ``rot_refine`` matched again at their fitted pose — guided by its C − T, as matching's own
     vote can flip to another cell when φ moves a little — and fitted again (``rot_rounds`` − 1
     times); a round that ends worse than the one before does not replace it."""
+    jobs = [(h.phi, h.voters[0], h.voters[1], None)
+            if h.voters is not None and len(h.voters[0]) >= 2 else _matched(sc, h.phi, cfg, h.d)
+            for h in hyps]
     fits = []
-    for h in hyps:
-        if h.voters is not None and len(h.voters[0]) >= 2:
-            got = _fit_pairs(sc, h.phi, h.voters[0], h.voters[1], cfg)
-        else:
-            got = _fit_at(sc, h.phi, cfg, guide_mm=h.d)
+    for got in _fit_jobs(sc, jobs, cfg):
         if got is not None:
             _merge(fits, got, cfg)
     for _ in range(cfg.rot_rounds - 1):
         fits.sort(key=lambda f: -f[1]["support"])
-        for phi, fit, _pairs in fits[:cfg.rot_refine]:
-            got = _fit_at(sc, phi, cfg, guide_mm=fit["d_mm"])
+        jobs = [_matched(sc, phi, cfg, fit["d_mm"]) for phi, fit, _pairs in fits[:cfg.rot_refine]]
+        for got in _fit_jobs(sc, jobs, cfg):
             if got is not None:
                 _merge(fits, got, cfg)
     return fits
@@ -624,12 +720,12 @@ def _within_prior(sc, fits, cfg, prior):
     """The fits within the prior's reach (3σ₀ plus a vote step), fitted again with the prior
     joining the fit (the pairs the scans alone found); the others are dropped."""
     reach = 3.0 * prior[1] + cfg.rot_hough_step_deg
+    jobs = [_matched(sc, phi, cfg, fit["d_mm"]) for phi, fit, _pairs in fits
+            if abs(wrap180(phi - prior[0])) <= reach]
     out = []
-    for phi, fit, _pairs in fits:
-        if abs(wrap180(phi - prior[0])) <= reach:
-            got = _fit_at(sc, phi, cfg, guide_mm=fit["d_mm"], prior=prior)
-            if got is not None:
-                _merge(out, got, cfg)
+    for got in _fit_jobs(sc, jobs, cfg, prior):
+        if got is not None:
+            _merge(out, got, cfg)
     return out
 
 
