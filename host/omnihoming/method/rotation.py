@@ -659,9 +659,23 @@ def _edges_predicted(src, dst, phis_deg, ds_mm, into_current, tol_deg):
     else:
         qx, qy = c * x - s_ * y + d[:, :1], s_ * x + c * y + d[:, 1:]
     bearing = np.degrees(np.arctan2(qy, qx))  # (H, n_src)
-    gap = np.abs((dst["theta_deg"][None, :, None] - bearing[:, None, :] + 180.0) % 360.0 - 180.0)
+    th_d = dst["theta_deg"]
     same = (dst["g"][:, None] > 0) == (src["g"][ok][None, :] > 0)
-    return ((gap < tol_deg) & same[None, :, :]).any(axis=2).sum(axis=1) / float(n_d)
+    if not ((th_d >= 0.0) & (th_d < 360.0)).all():
+        gap = np.abs((th_d[None, :, None] - bearing[:, None, :] + 180.0) % 360.0 - 180.0)
+        return ((gap < tol_deg) & same[None, :, :]).any(axis=2).sum(axis=1) / float(n_d)
+    # The circular gap |(θ_d − b + 180) % 360 − 180| < tol is taken only where it can hold: pairs of
+    # the same sign whose x = θ_d − b (in (−180, 540): θ_d in [0, 360), b in [−180, 180]) lies
+    # within tol (plus far more than the formula's rounding) of 0 or 360.
+    pd, ps = np.nonzero(same)
+    x = th_d[pd][None, :] - bearing[:, ps]
+    reach = tol_deg + 1e-6
+    hh, pp = np.nonzero((np.abs(x) < reach) | (np.abs(x - 360.0) < reach))
+    gap = np.abs((th_d[pd[pp]] - bearing[hh, ps[pp]] + 180.0) % 360.0 - 180.0)
+    hit = gap < tol_deg
+    got = np.zeros((h, n_d), bool)
+    got[hh[hit], pd[pp[hit]]] = True
+    return got.sum(axis=1) / float(n_d)
 
 
 def _edge_check(tgt, cur, phis, ds, cfg):
