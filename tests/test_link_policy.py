@@ -64,6 +64,7 @@ class FakeBoard:
         self.silent = False  # answers nothing at all
         self.damage_next = 0  # the next frames it sends arrive damaged (a byte flipped)
         self.lose = None  # lose(type, fields) true: that frame never arrives (the line ate it)
+        self.deaf = 0  # the next commands sent to it never arrive
         self.received = []  # (time read, command type)
         self.answered_t = 0.0  # commands are answered in order (a late answer holds up the next)
         self.scan_id = 0  # the scan held or running (0: none)
@@ -128,6 +129,9 @@ class FakeBoard:
                 return  # booting: the bytes die with the old process
             self._reset_now()
         for p in self.decoder.feed(data):
+            if self.deaf:
+                self.deaf -= 1
+                continue
             self.received.append((t, p.type))
             self.answered_t = max(self.answered_t, t + self.latency_s + self.delay.get(p.type, 0.0))
             self._handle(p, self.answered_t)
@@ -529,6 +533,27 @@ def test_a_scan_whose_end_is_lost_is_asked_for_after_a_burst_not_a_silence(fake)
     r = dev.scan()
     assert r["records"] == expected_records() and lost["end"] == 1
     assert clock.t - t0 < 3.0  # 2 s of revolution, a burst's gap (0.25 s at most), the probe
+
+
+def test_a_lost_scan_is_sent_again_in_copies_on_a_damaged_line(fake):
+    # a line that has damaged one frame of eight (7 whole, 286 bytes: byte survival s =
+    # (7.5 / 9)**(1/35.75) = 0.9949, a 31-byte command arrives with s**31 = 0.854, two copies give
+    # 98 %): the first SCAN is lost; its retry 50 ms later (four 4 ms round trips, at least 50 ms)
+    # goes out in two copies, the first starts the scan, the second meets BUSY for the same seq
+    # (the scan it started runs), and the scan's ACK, ahead of that NAK, gives its id: one scan
+    clock, board = fake
+    dev = session(board, clock)
+    for _ in range(5):
+        dev.handshake()
+    board.out.append((clock.t, b"\x05\x01\x02\x03\x04\x00"))  # a frame the line damaged
+    dev.handshake()
+    assert dev.frame_plan()[2] == 2
+    board.deaf = 1
+    t0, tries0 = clock.t, dev.repairs["retries"]
+    r = dev.scan()
+    assert r["records"] == expected_records() and r["scan_id"] == 1
+    assert [round(t - t0, 3) for t, what in board.received if what == "SCAN"] == [0.05, 0.05]
+    assert dev.repairs["retries"] - tries0 == 1
 
 
 class FaultyPipe(FakePipe):

@@ -337,7 +337,7 @@ class Link:
                 self.repairs["retries"] += 1
             damage0 = self._line_damage()
             # sized to the line as it is now: a handshake learns of the damage during its tries
-            copies = self.copies(type_name, answer, len(frame) + 1)
+            copies = self.copies(type_name, answer, len(frame) + 1, attempt)
             answers = answers or attempt > 0 or copies > 1
             for _ in range(copies):
                 self._write(frame)
@@ -412,15 +412,17 @@ class Link:
             return self.ack_timeout_s
         return min(self.ack_timeout_s, max(_MIN_TRY_S, 4 * self._rtt))
 
-    def copies(self, type_name, answer, frame_bytes):
-        """How many copies of a command (``frame_bytes`` on the wire) one try sends: one on a line
-        that has damaged nothing, and always one of SCAN (a copy would meet BUSY from the scan the
-        first one started) and REPL (a copy would reach the REPL as text). On a damaged line an
+    def copies(self, type_name, answer, frame_bytes, attempt=0):
+        """How many copies of a command (``frame_bytes`` on the wire) try ``attempt`` sends: one on
+        a line that has damaged nothing, and always one of REPL (a copy would reach the REPL as
+        text) and of a SCAN's first try (its copy would meet BUSY from the scan the first copy
+        started, which the first try takes for a scan nobody follows). On a damaged line an
         INFO_REQ or POSE_REQ goes out in as many copies (at most 8) as give a 90 % chance that
         one copy and its answer both arrive whole, since any copy's answer answers it (INFO, the
         longest answer, arrives whole with s**40 of byte survival s: 4 % at 5 % flipped and 2.5 %
-        dropped); other commands, answered by a short ACK, in up to three."""
-        if type_name in ("SCAN", "REPL") or not self._line_damage():
+        dropped); other commands, answered by a short ACK, in up to three: a SCAN's later tries
+        too (there BUSY for its seq means the scan it started runs: it is followed)."""
+        if type_name == "REPL" or not self._line_damage() or (type_name == "SCAN" and not attempt):
             return 1
         sizes = [_ANSWER_BYTES[a] for a in answer if a in _ANSWER_BYTES]
         if sizes:
