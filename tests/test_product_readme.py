@@ -73,9 +73,12 @@ def clone(tmp_path_factory):
 
 
 def _user_env(home):
-    """A new user's environment: no homing on PATH (no venv's bin), a new HOME, no HOMING_*."""
+    """A new user's environment: no homing on PATH (no venv's bin), a new HOME, no HOMING_*, and
+    no outer make's flags (under ``make -s test`` MAKEFLAGS carries ``s`` into the README's own
+    ``make install``, which then prints nothing — not what a user at a shell sees)."""
     env = {k: v for k, v in os.environ.items()
-           if not k.startswith("HOMING_") and k not in ("VIRTUAL_ENV", "PYTHONPATH", "PYTHONHOME")}
+           if not k.startswith("HOMING_") and k not in ("VIRTUAL_ENV", "PYTHONPATH", "PYTHONHOME",
+                                                        "MAKEFLAGS", "MFLAGS", "MAKELEVEL")}
     env["PATH"] = os.pathsep.join(d for d in env.get("PATH", "").split(os.pathsep)
                                   if d and not (Path(d) / "homing").exists()
                                   and not (Path(d) / "activate").exists())
