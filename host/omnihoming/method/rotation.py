@@ -120,11 +120,14 @@ def _peaks(score, step_deg, n_peaks, sep_deg):
     idx = np.nonzero(is_max)[0]
     idx = idx[np.argsort(score[idx])[::-1]]
     out, chosen = [], []
-    for k in idx.tolist():
+    for k, s in zip(idx.tolist(), score[idx].tolist()):
         phi = (k * step_deg) % 360.0
         # wrap180 on Python floats, inlined: this loop runs over every local maximum
-        if all(abs((phi - p + 180.0) % 360.0 - 180.0) >= sep_deg for p in chosen):
-            out.append((phi, float(score[k]) / top))
+        for p in chosen:
+            if abs((phi - p + 180.0) % 360.0 - 180.0) < sep_deg:
+                break
+        else:
+            out.append((phi, s / top))
             chosen.append(phi)
             if len(out) >= n_peaks:
                 break
@@ -484,6 +487,9 @@ def _biweights(px, py, rc, tc, dphi, d, info, c):
     return w, m2, mx, my, rcca, rcsa
 
 
+_add_reduce = np.add.reduce
+
+
 def _gauss_newton_many(px, py, rc, tc, dphi, d, info, c, ns, run):
     """One biweighted Gauss–Newton step of (δφ, C − T) for each fit (row) that ``run`` marks: per
     fit (normal matrix N as nested lists, right side g, weights over its own pairs), else None.
@@ -499,7 +505,7 @@ def _gauss_newton_many(px, py, rc, tc, dphi, d, info, c, ns, run):
             continue
         wh, jxh, jyh = w[h, :n], jx[h, :n], jy[h, :n]
         wkx, wky = wh * kx[h, :n], wh * ky[h, :n]
-        n01, n02 = -float(wkx.sum()), -float(wky.sum())
+        n01, n02 = -float(_add_reduce(wkx)), -float(_add_reduce(wky))  # as .sum(), less overhead
         n11, n12, n22 = (float(np.dot(wh, l00[h, :n])), float(np.dot(wh, l01[h, :n])),
                          float(np.dot(wh, l11[h, :n])))
         N = [[float(np.dot(wkx, jxh) + np.dot(wky, jyh)), n01, n02], [n01, n11, n12], [n02, n12, n22]]
