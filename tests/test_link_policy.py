@@ -61,6 +61,7 @@ class FakeBoard:
         self.stalls = []  # (from, to): neither reading nor sending
         self.delay = {}  # command type -> extra seconds before its answer
         self.gap_s = 0.0  # between the FEATURES frames of a scan's first pass
+        self.raw_gap_s = 0.0  # between the RAW frames of one answer (a slow board builds each)
         self.silent = False  # answers nothing at all
         self.damage_next = 0  # the next frames it sends arrive damaged (a byte flipped)
         self.lose = None  # lose(type, fields) true: that frame never arrives (the line ate it)
@@ -192,10 +193,12 @@ class FakeBoard:
             if f["scan_id"] != self.scan_id or not self.scan_id:
                 return self._send(t, "NAK", acked_type=code, acked_seq=seq, code=5)
             self._send(t, "ACK", acked_type=code, acked_seq=seq, value=0)
-            for first in range(f["first"], f["first"] + f["count"], 120):
+            for m, first in enumerate(range(f["first"], f["first"] + f["count"], 120)):
                 n = min(120, f["first"] + f["count"] - first)
-                self._send(t, "RAW", scan_id=self.scan_id, kind=f["kind"], first=first,
+                self._send(t + (m + 1) * self.raw_gap_s, "RAW", scan_id=self.scan_id,
+                           kind=f["kind"], first=first,
                            samples=[(first + j) % 4096 for j in range(n)])
+            self.answered_t = max(self.answered_t, t + (m + 1) * self.raw_gap_s)
         elif p.type == "POSE_REQ":
             if not (repeated and seq == self.last_pose_seq) and f["op"]:
                 self.poses_set += 1
@@ -554,6 +557,21 @@ def test_a_lost_scan_is_sent_again_in_copies_on_a_damaged_line(fake):
     assert r["records"] == expected_records() and r["scan_id"] == 1
     assert [round(t - t0, 3) for t, what in board.received if what == "SCAN"] == [0.05, 0.05]
     assert dev.repairs["retries"] - tries0 == 1
+
+
+def test_a_slow_boards_raw_profile_is_fetched_with_one_request(fake):
+    # a board that builds each RAW frame in 0.6 s (an emulated board 20 times slower than real
+    # time): the 3600 intensity samples come as 30 frames over 18 s on a clean line. A gap there
+    # is a slow board, not a lost frame: one request, nothing asked twice (the session asked for
+    # the missing samples again after every gap of two learned round trips: 191 requests, 130 s)
+    clock, board = fake
+    dev = session(board, clock)
+    r = dev.scan()
+    board.raw_gap_s = 0.6
+    t0 = clock.t
+    assert dev.raw(r["scan_id"], 0, 3600) == [i % 4096 for i in range(3600)]
+    assert board.sent_of("RAW_REQ") == 1 and dev.repairs["retries"] == 0
+    assert 18.0 <= clock.t - t0 < 18.1
 
 
 class FaultyPipe(FakePipe):

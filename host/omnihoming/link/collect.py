@@ -390,6 +390,11 @@ class ScanCollector:
         samples = {}
         batch = count
         last_new = self._now()
+        # the wait for an answer's next RAW frame: on a damaged line a burst's gap (a frame that
+        # has not come was most likely lost: asked again); on a clean line none is lost, a gap is
+        # a slow board (one emulated 20 times slower builds a frame in a fraction of a second),
+        # waited for as long as the silence before a scan is probed
+        gap_s = lk.burst_s() if lk._line_damage() else max(lk.burst_s(), lk.silence_s)
         while True:
             missing = [i for i in range(count) if i not in samples]
             if not missing:
@@ -407,7 +412,7 @@ class ScanCollector:
                         continue
                     expect = set(range(f0, f0 + k, RAW_PER_FRAME))
                     while expect:
-                        p = lk.next_packet(lk.burst_s())
+                        p = lk.next_packet(gap_s)
                         if p is None:
                             break  # a lost RAW frame: asked again in the next round
                         f = p.fields
