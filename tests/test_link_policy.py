@@ -259,6 +259,17 @@ def session(board, clock, **kw):
     return Device(None, pipe=FakePipe(board), clock=clock, **kw)
 
 
+def damaged_session(board, clock):
+    """A session whose round trips have been timed (5 INFO exchanges, 4 ms each) and whose line
+    then damaged one frame (a runt that fails its CRC) before a sixth INFO."""
+    dev = session(board, clock)
+    for _ in range(5):
+        dev.handshake()
+    board.out.append((clock.t, b"\x05\x01\x02\x03\x04\x00"))  # a frame the line damaged
+    dev.handshake()
+    return dev
+
+
 def expected_records(n=30):
     return [record(i) for i in range(n)]
 
@@ -372,11 +383,7 @@ def test_a_round_trip_twenty_times_slower_on_a_damaged_line_is_retried_not_faile
     # least 50 ms); answers then take 80 ms: POSE_REQ goes out again before its answer, the
     # late answer counts (one seq), and the board places the robot once
     clock, board = fake
-    dev = session(board, clock)
-    for _ in range(5):
-        dev.handshake()
-    board.out.append((clock.t, b"\x05\x01\x02\x03\x04\x00"))  # a frame the line damaged
-    dev.handshake()
+    dev = damaged_session(board, clock)
     assert dev._line_damage() == 1
     board.latency_s = 0.08
     dev.pose(set_to=(1200, 800, 45.0))
@@ -545,11 +552,7 @@ def test_a_lost_scan_is_sent_again_in_copies_on_a_damaged_line(fake):
     # goes out in two copies, the first starts the scan, the second meets BUSY for the same seq
     # (the scan it started runs), and the scan's ACK, ahead of that NAK, gives its id: one scan
     clock, board = fake
-    dev = session(board, clock)
-    for _ in range(5):
-        dev.handshake()
-    board.out.append((clock.t, b"\x05\x01\x02\x03\x04\x00"))  # a frame the line damaged
-    dev.handshake()
+    dev = damaged_session(board, clock)
     assert dev.frame_plan()[2] == 2
     board.deaf = 1
     t0, tries0 = clock.t, dev.repairs["retries"]
