@@ -38,6 +38,18 @@ def test_exports_the_board_wiring_interface():
     assert (r["sonar"], r["line_kind"]) == ("HCSR04", "TSL1401")
 
 
+def test_the_build_drops_the_build_time_code_and_the_drivers_constructors():
+    # a board builds its parts once: after the wiring the builder, the ramp generator and each
+    # driver's constructor are gone (their code freed: firmware/boards/rp2040/README.md, "Memory"),
+    # the drivers' modules and the parts they made stay
+    r = mpy_json("unloaded")
+    assert r["constructors"] == []
+    assert r["modules"] == ["boards.rp2040", "boards.rp2040.hw", "boards.rp2040.index",
+                            "boards.rp2040.sonar", "boards.rp2040.stepper",
+                            "boards.rp2040.tsl1401", "boards.rp2040.turntable"]
+    assert r["built"] == ["Turntable", "TSL1401", "HCSR04"]
+
+
 def test_boot_wires_the_rp2040_board_around_the_buffers_it_reserved_first():
     # main.boot is run()'s bring-up (the bench's smallest-heap measurement boots through it): the
     # scanner takes the profiles reserved before the wiring was imported, not arrays of its own

@@ -49,6 +49,19 @@ def interface():
         "max_mm": cfg.SONAR_MAX_MM}
 
 
+def unloaded():
+    """What the wiring leaves after the build: the build-time modules and the drivers'
+    constructors (each driver's own ``__init__``) gone, the drivers' modules kept."""
+    from boards.rp2040 import hw
+    from boards.rp2040 import index, sonar, stepper, tsl1401, turntable
+
+    classes = (stepper.Stepper, turntable.Turntable, index.HallIndex, sonar.HCSR04,
+               tsl1401.TSL1401)
+    return {"modules": sorted(k for k in sys.modules if k.startswith("boards.rp2040")),
+            "constructors": [c.__name__ for c in classes if "__init__" in c.__dict__],
+            "built": [type(hw.turntable).__name__, type(hw.line).__name__, type(hw.sonar).__name__]}
+
+
 def boot():
     import main
 

@@ -2,8 +2,9 @@
 
 Exports what docs/ARCHITECTURE.md's board wiring interface names: ``BOARD_KIND``, ``FW_CONFIG``,
 ``turntable``, ``line``, ``sonar``, ``clock`` (the ``time`` module), ``pose`` (None: a real board
-cannot be moved by command). The builder and the ramp generator are unloaded after the build: their
-code would otherwise stay in the heap for the board's lifetime. They are imported after the drivers'
+cannot be moved by command). The builder and the ramp generator are unloaded after the build, and
+the drivers' constructors dropped (``builder.unload``): their code would otherwise stay in the heap
+for the board's lifetime. They are imported after the drivers'
 modules, so that their code lies below the drivers' objects, and the build collects its garbage
 before each part it makes (``builder.build``), so that the objects do not spread above it. A bad
 board.json raises ``builder.BoardConfigError`` (here: while importing) naming the key and the value.
@@ -28,6 +29,7 @@ from boards.rp2040 import builder as _builder  # noqa: E402
 BOARD_KIND = const(1)
 turntable, line, sonar, FW_CONFIG = _builder.build(_builder.load_config())
 _builder.unload()
+_builder = index = stepper = tsl1401 = ramp = None  # (overwritten first: see builder.forget)
 del _builder, index, stepper, tsl1401, ramp
 gc.collect()
 del gc

@@ -9,12 +9,21 @@ seen and the turntable can say how far the steps commanded since have run ahead 
 
 
 class HallIndex:
-    def __init__(self, *args, **kw):
-        """``HallIndex(pin, counter=None, *, active_level=0)``: the set-up is
-        ``builder.setup_index``."""
-        from boards.rp2040 import builder
-
-        builder.setup_index(self, *args, **kw)
+    def __init__(self, pin, counter=None, *, active_level=0):
+        """``pin``: constructed input Pin; ``counter``: object whose ``taken()`` is the motor's
+        step count (the Stepper), or None. Run once per board: ``builder.unload`` drops it after the build, so that its code is
+        freed (README.md, "Memory")."""
+        if active_level not in (0, 1):
+            raise ValueError("invalid index active level: %r" % (active_level,))
+        self._pin = pin
+        self._counter = counter
+        self._active = active_level
+        self.seen = False
+        self.edge_position = -1
+        self.edges = 0
+        self._handler = self._on_edge     # bound once: taking a bound method allocates
+        pin.irq(handler=self._handler, hard=True,
+                trigger=pin.IRQ_FALLING if active_level == 0 else pin.IRQ_RISING)
 
     def _on_edge(self, pin):
         # hard IRQ: no allocation, no floats; just record

@@ -58,12 +58,37 @@ def wait_cycle(clock, t_last, cycle_us):
 
 
 class HCSR04:
-    def __init__(self, *args, **kw):
-        """``HCSR04(trigger, echo, clock=time, cycle_us=HC_CYCLE_US)``: the set-up is
-        ``builder.setup_hcsr04``."""
-        from boards.rp2040 import builder
-
-        builder.setup_hcsr04(self, *args, **kw)
+    def __init__(self, trigger, echo, clock=None, cycle_us=None):
+        """``trigger``: output Pin; ``echo``: input Pin (5 V output: divide it down to 3.3 V);
+        ``clock``: the ticks (None: ``time``); ``cycle_us``: the shortest time between pings (None:
+        the datasheet's 60 ms). Run once per board: ``builder.unload`` drops it after the build, so that its code is
+        freed (README.md, "Memory")."""
+        if clock is None:
+            import time as clock
+        if cycle_us is None:
+            cycle_us = HC_CYCLE_US
+        if not 0 < cycle_us <= 1_000_000:
+            raise ValueError("invalid sonar cycle: %d us" % cycle_us)
+        self._trig = trigger
+        self._echo = echo
+        self._echo_value = echo.value
+        self._clock = clock
+        self._ticks_us = clock.ticks_us
+        self._min_cycle_us = cycle_us
+        self._fired = False
+        self._t_fire = 0
+        self._limit_us = 0       # wait for the echo's fall this long after the trigger
+        self._max_mm = MAX_MM
+        self._c10 = SOUND_C10_20C  # the speed of sound, 0.1 mm/ms (set_sound_speed)
+        self._state = IDLE
+        self._t_rise = 0
+        self._width = 0
+        self.faults = 0
+        self.busy = 0            # pings skipped: the echo of the last one was still high
+        self.irqs = 0
+        trigger.value(0)
+        self._handler = self._on_edge     # bound once: taking a bound method allocates
+        echo.irq(handler=self._handler, trigger=echo.IRQ_RISING | echo.IRQ_FALLING, hard=True)
 
     def _on_edge(self, pin):
         # hard IRQ: no allocation; stamp the edge the ping is waiting for

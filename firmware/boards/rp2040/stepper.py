@@ -45,12 +45,46 @@ class Stepper:
     table's position therefore trails the steps queued by at most the backlog (4 motor steps).
     """
 
-    def __init__(self, *args, **kw):
-        """``Stepper(sm, dir_pin, *, freq_hz, rate_hz, accel, forward_level=1, enable_pin=None,
-        clock=time)``: the set-up is ``builder.setup_stepper`` (unloaded once the board is built)."""
-        from boards.rp2040 import builder
+    def __init__(self, sm, dir_pin, *, freq_hz, rate_hz, accel, forward_level=1, enable_pin=None,
+                 clock=None):
+        """``sm`` runs STEP_PULSES with the step pin as side-set base; ``freq_hz`` its clock,
+        ``rate_hz`` the cruise rate, ``accel`` steps/s² (ramp.py checks the three); ``clock`` the
+        ticks (None: ``time``). Run once per board: ``builder.unload`` drops it after the build, so that its code is
+        freed (README.md, "Memory")."""
+        if clock is None:
+            import time as clock
+        from array import array
+        from boards.rp2040 import ramp  # only while building: the board unloads it after
 
-        builder.setup_stepper(self, *args, **kw)
+        self._ramp = ramp.ramp_periods(freq_hz, rate_hz, accel)   # checks the three values
+        self._n_ramp = len(self._ramp)
+        self.cruise_cycles = self._ramp[self._n_ramp - 1]
+        self._khz = freq_hz // 1000
+        self.freq_hz = freq_hz
+        self._sm = sm
+        self._enable = enable_pin
+        self._clock = clock
+        # cruise moves of k steps are one put of k ready words (k < CRUISE_MAX): views of one array
+        # (no array and no list per k: their temporaries would leave holes among the board's objects)
+        cw = (self.cruise_cycles - LOOP_OVERHEAD) >> 1
+        words = array("I", bytes(4 * (CRUISE_MAX - 1)))
+        for k in range(CRUISE_MAX - 1):
+            words[k] = cw
+        words = memoryview(words)
+        self._cruise_words = tuple([words[:k] for k in range(CRUISE_MAX)])
+        self._cruise_us = tuple(k * self.cruise_cycles // self._khz * 1000
+                                + k * self.cruise_cycles % self._khz * 1000 // self._khz
+                                for k in range(CRUISE_MAX))
+        self._level = 0          # ramp index of the next step: 0 = from rest
+        self._last_cycles = 0    # period of the last step queued
+        self._t_end = clock.ticks_us()  # when the queued steps will be done (if nothing waits)
+        self._t_put = self._t_end  # when the last words were queued
+        self.position = 0        # steps queued, forward, masked to 30 bits
+        self.gaps = 0            # moves that found the motor had run dry (it slowed or stopped)
+        dir_pin.value(1 if forward_level else 0)
+        if enable_pin is not None:
+            enable_pin.value(0)  # A4988/TMC2209 EN is active low: hold torque from the start
+        sm.active(1)
 
     def taken(self):
         """Steps the motor has taken (begun), masked like ``position``: the steps queued less the

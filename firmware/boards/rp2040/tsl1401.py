@@ -48,8 +48,27 @@ import rp2
 PIXELS = const(128)
 PIO_FREQ_HZ = const(5_000_000)
 CYCLES_PER_US = const(5)
-# the ADC, the DMA channels and the state machine are set up by builder.setup_tsl1401 (registers,
-# DREQ numbers: there)
+# TSL1401 set-up: RP2040 datasheet §4.9.6 (ADC registers) and §2.5.3.1 (DREQ numbers), §3.7 (PIO
+# registers)
+_ADC_CS = const(0x4004C000)
+_ADC_FCS = const(0x4004C008)
+_ADC_FIFO = const(0x4004C00C)
+_CS_EN = const(1)
+_CS_START_ONCE = const(1 << 2)
+_FCS_EN = const(1)
+_FCS_DREQ_EN = const(1 << 3)
+_FCS_THRESH_1 = const(1 << 24)
+_DREQ_ADC = const(36)
+_PIO0_BASE = const(0x50200000)  # PIO1 0x50300000: one stride on
+_PIO_STRIDE = const(0x100000)
+_RXF0 = const(0x20)
+_DREQ_PIO0_RX0 = const(4)  # PIO1's RX0: 12
+_DREQ_PIO_STRIDE = const(8)
+_DMA_SIZE_16 = const(1)
+_DMA_SIZE_32 = const(2)
+_FOREVER = const(0x3FFFFFFF)  # transfers: the trigger channel runs for the board's lifetime
+# cycles from the flush's SI edge to the readout's SI edge besides the exposure loop (see FRAME)
+_FLUSH_CYCLES = const(262)
 
 
 # Side-set bit 0 = SI, bit 1 = CLK (adjacent pins, SI first). Words per frame, from ``read()``:
@@ -107,12 +126,66 @@ else:
 
 
 class TSL1401:
-    def __init__(self, *args, **kw):
-        """``TSL1401(sm_id, si, adc_gpio, *, pixels_averaged=16, exposure_us=2000, clock=time)``:
-        the set-up is ``builder.setup_tsl1401`` (its code is unloaded once the board is built)."""
-        from boards.rp2040 import builder
-
-        builder.setup_tsl1401(self, *args, **kw)
+    def __init__(self, sm_id, si, adc_gpio, *, pixels_averaged=16, exposure_us=2000, clock=None):
+        """``sm_id``: a free state machine (0..7); ``si``: the SI Pin, with CLK on the next GPIO
+        (one side-set pair, which the state machine drives); ``adc_gpio``: AO's GPIO (26..29);
+        ``clock``: the ticks (None: ``time``). Run once per board: ``builder.unload`` drops it
+        after the build, so that its code is freed (README.md, "Memory")."""
+        if clock is None:
+            import time as clock
+        import gc
+        from array import array
+        from machine import mem32
+        cpu = CYCLES_PER_US
+        if not 1 <= pixels_averaged <= PIXELS - 2:
+            raise ValueError("invalid pixels averaged: %d" % pixels_averaged)
+        if not _FLUSH_CYCLES // cpu + 1 <= exposure_us <= 1_000_000:
+            raise ValueError("invalid exposure: %d us" % exposure_us)
+        if not 26 <= adc_gpio <= 29:
+            raise ValueError("invalid AO pin: GPIO %d is not an ADC input" % adc_gpio)
+        if not 0 <= sm_id <= 7:
+            raise ValueError("invalid state machine: %d" % sm_id)
+        n = pixels_averaged
+        self._n = n
+        self.adc_gpio = adc_gpio
+        self.exposure_us = exposure_us
+        self.first_pixel = lo = (PIXELS - n) // 2
+        self.frames = 0
+        self.waits = 0                 # reads that found their frame unfinished and waited
+        self.timeouts = 0              # frames that never completed (the DMA or the PIO is stuck)
+        self._clock = clock
+        self._buf = array("H", bytes(2 * n))
+        self._words = array("I", (127, cpu * exposure_us - _FLUSH_CYCLES, lo - 1, n - 1, 127 - lo - n))
+        self._pending = False
+        # the ADC: FIFO on, DREQ at one sample; the start word selects the AO channel
+        self._start_word = _CS_EN | _CS_START_ONCE | (adc_gpio - 26) << 12
+        mem32[_ADC_CS] = _CS_EN | (adc_gpio - 26) << 12
+        mem32[_ADC_FCS] = _FCS_EN | _FCS_DREQ_EN | _FCS_THRESH_1
+        pio = sm_id >> 2
+        sm = rp2.StateMachine(sm_id, FRAME, freq=PIO_FREQ_HZ, sideset_base=si)
+        self._sm = sm
+        # y := the start word, by two instructions run outside the program; encoded once here (the
+        # port assembles a string at every exec, allocating), for this and for _restart, which also
+        # drops what a stuck frame left in the TX FIFO with pull(noblock)
+        self._load_y = (rp2.asm_pio_encode("pull()", 2), rp2.asm_pio_encode("mov(y, osr)", 2),
+                        rp2.asm_pio_encode("pull(noblock)", 2))
+        sm.put(self._start_word)
+        sm.exec(self._load_y[0])
+        sm.exec(self._load_y[1])
+        gc.collect()  # the assembler's garbage, before the DMA channels (see builder.build)
+        trig = rp2.DMA()
+        trig.config(read=_PIO0_BASE + pio * _PIO_STRIDE + _RXF0 + 4 * (sm_id & 3), write=_ADC_CS, count=_FOREVER,
+                    ctrl=trig.pack_ctrl(size=_DMA_SIZE_32, inc_read=False, inc_write=False,
+                                        treq_sel=_DREQ_PIO0_RX0 + pio * _DREQ_PIO_STRIDE + (sm_id & 3)),
+                    trigger=True)
+        out = rp2.DMA()
+        self._out_ctrl = out.pack_ctrl(size=_DMA_SIZE_16, inc_read=False, inc_write=True,
+                                       treq_sel=_DREQ_ADC)
+        out.config(read=_ADC_FIFO, write=self._buf, count=n, ctrl=self._out_ctrl)
+        self._trig = trig
+        self._out = out
+        self._sm_active = sm.active
+        sm.active(1)
 
     def _start(self):
         self._out.config(write=self._buf, count=self._n, trigger=True)

@@ -24,12 +24,35 @@ _MASK = const(0x3FFFFFFF)  # the stepper's position counts wrap here
 class Turntable:
     """Implements the board wiring interface's ``turntable`` (docs/ARCHITECTURE.md)."""
 
-    def __init__(self, *args, **kw):
-        """``Turntable(stepper, index, *, steps_per_rev, microsteps, gear_num=1, gear_den=1,
-        samples_per_rev=3600)``: the set-up is ``builder.setup_turntable``."""
-        from boards.rp2040 import builder
-
-        builder.setup_turntable(self, *args, **kw)
+    def __init__(self, stepper, index, *, steps_per_rev, microsteps, gear_num=1, gear_den=1,
+                 samples_per_rev=3600):
+        """steps/rev × microsteps × gear_num/gear_den motor steps a revolution. Run once per board: ``builder.unload`` drops it after the build, so that its code is
+        freed (README.md, "Memory")."""
+        if not 0 < steps_per_rev <= 100_000:
+            raise ValueError("invalid steps per revolution: %d" % steps_per_rev)
+        if microsteps not in (1, 2, 4, 8, 16, 32, 64, 128, 256):
+            raise ValueError("invalid microstepping: %d" % microsteps)
+        if not 0 < gear_num <= 10_000 or not 0 < gear_den <= 10_000:
+            raise ValueError("invalid gear ratio: %d:%d" % (gear_num, gear_den))
+        if not 0 < samples_per_rev <= 36_000:
+            raise ValueError("invalid samples per revolution: %d" % samples_per_rev)
+        num = steps_per_rev * microsteps * gear_num
+        den = samples_per_rev * gear_den
+        big = MAX_PRODUCT
+        if num + den >= big:  # turntable.advance adds num to an accumulator below den
+            raise ValueError("gear ratio %d:%d too large for 31-bit steps" % (gear_num, gear_den))
+        self._stepper = stepper
+        self._index = index
+        self._num = num
+        self._den = den
+        self._acc = 0
+        self.samples_per_rev = samples_per_rev
+        self.motor_steps_per_rev = num // gear_den
+        # time of one sample step at the cruise rate: (num/den) motor steps of cruise_period_us
+        per_step_us = stepper.cruise_period_us
+        if num // den * per_step_us >= big or den * per_step_us >= big:
+            raise ValueError("sample step of %d motor steps too slow to time" % (num // den))
+        self.step_period_us = (num // den) * per_step_us + (num % den) * per_step_us // den
 
     @property
     def stepper(self):
