@@ -10,9 +10,24 @@ reads it from stdin (large parameters: the port takes long arguments badly). A p
 import json
 import sys
 
+import micropython
+
 
 def main(namespace):
     name = sys.argv[1]
     text = sys.argv[2] if len(sys.argv) > 2 else "{}"
     kw = json.loads(sys.stdin.read() if text == "-" else text)
     print(json.dumps(namespace[name](**kw)))
+
+
+def allocates_nothing(fn):
+    """True when ``fn()`` runs under ``micropython.heap_lock()`` (it raises MemoryError if it
+    allocates). Run it once before, so that what its first call sets up is not counted."""
+    micropython.heap_lock()
+    try:
+        fn()
+        return True
+    except MemoryError:
+        return False
+    finally:
+        micropython.heap_unlock()

@@ -1,7 +1,6 @@
 """The cases of tests/test_rp2040_sonar.py: the HC-SR04 and MaxBotix LV-EZ drivers against the
 pin-level chip models (``fakehw``) on the fake clock. Each case returns what the test checks."""
 
-import micropython
 from machine import Pin
 
 import cases
@@ -112,14 +111,7 @@ def pings_without_allocation():
         return t
 
     pings()
-    micropython.heap_lock()
-    try:
-        pings()
-        ok = True
-    except MemoryError:
-        ok = False
-    micropython.heap_unlock()
-    return {"ok": ok}
+    return {"ok": cases.allocates_nothing(pings)}
 
 
 def bad_max_range(max_mm):

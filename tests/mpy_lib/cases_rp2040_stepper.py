@@ -1,7 +1,6 @@
 """The cases of tests/test_rp2040_stepper.py: the stepper and the turntable on the PIO simulator
 (``rp2.py``) and the fake clock. Each case returns what the test checks."""
 
-import micropython
 from machine import Pin
 from rp2 import StateMachine
 
@@ -98,14 +97,7 @@ def advance_without_allocation():
         tt.stop()
 
     tt.advance()
-    micropython.heap_lock()
-    try:
-        revolution()
-        ok = True
-    except MemoryError:
-        ok = False
-    micropython.heap_unlock()
-    return {"ok": ok, "pos": st.position}
+    return {"ok": cases.allocates_nothing(revolution), "pos": st.position}
 
 
 def bad_settings(kw):

@@ -3,7 +3,6 @@
 test checks."""
 
 import machine
-import micropython
 import rp2
 from machine import ADC, Pin
 
@@ -97,15 +96,7 @@ def read_without_allocation():
         return t
 
     reads()
-    ok = None
-    micropython.heap_lock()
-    try:
-        reads()
-        ok = True
-    except MemoryError:
-        ok = False
-    micropython.heap_unlock()
-    return {"ok": ok, "violations": chip.violations}
+    return {"ok": cases.allocates_nothing(reads), "violations": chip.violations}
 
 
 def viper_sum():

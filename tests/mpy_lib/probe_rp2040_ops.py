@@ -17,31 +17,14 @@ call each, not as bytecodes.
 import json
 import os
 import sys
-import time
 
 FW = os.path.abspath(sys.argv[1])
 LIB = os.path.dirname(os.path.abspath(__file__))
 P = json.loads(sys.argv[2]) if len(sys.argv) > 2 else {}
-sys.path[:0] = [FW, LIB]
+sys.path.insert(0, LIB)
+import cpython_board  # noqa: E402
 
-from fakehw import FakeClock  # noqa: E402
-
-clock = FakeClock()
-for _name in ("ticks_us", "ticks_diff", "ticks_add", "sleep_us"):
-    setattr(time, _name, getattr(clock, _name))  # CPython's time has no ticks: the board's clock
-
-import fakehw  # noqa: E402
-import machine  # noqa: E402
-import rp2  # noqa: E402
-
-rp2.attach_clock(clock)
-import select  # noqa: E402
-
-select._cpython_poll = select.poll
-select.poll = fakehw.Poll  # the service's ipoll
-
-from boards.rp2040 import builder  # noqa: E402
-import main  # noqa: E402
+clock = cpython_board.start(FW)
 import scanner  # noqa: E402
 import wire  # noqa: E402
 
@@ -49,34 +32,10 @@ FULL = P.get("full", True)
 START = P.get("start", 100)
 N = P.get("steps", 360)
 THIS = os.path.abspath(__file__)
+BOARD = os.path.abspath(cpython_board.__file__)
 
-cfg = builder.load_config()
-tt, line, sonar, fw = builder.build(cfg, clock=clock)
-pins = cfg["pins"]
-M = tt.motor_steps_per_rev
-magnet = fakehw.IndexMagnet(machine.PINS[pins["step"]], machine.PINS[pins["index"]], M, width=20,
-                            at=50)
-echo = fakehw.HCSR04(machine.PINS[pins["sonar_trigger"]], machine.PINS[pins["sonar_echo"]], clock)
-chip = fakehw.TSL1401(machine.PINS[pins["line_si"]], machine.PINS[pins["line_clk"]],
-                      machine.ADCS[pins["line_ao"]])
-
-
-class Board:
-    """The wiring interface, as boards/rp2040/hw.py exports it (on the fake clock)."""
-
-
-b = Board()
-b.turntable, b.line, b.sonar, b.clock, b.pose, b.BOARD_KIND, b.FW_CONFIG = \
-    tt, line, sonar, clock, None, 1, fw
-
-
-class Null:
-    def write(self, buf):
-        return len(buf)
-
-
-quiet, _host = os.pipe()  # a quiet line: the host writes nothing
-svc = main.make_service(b, os.fdopen(quiet, "rb", buffering=0), Null())
+rig = cpython_board.Rig(clock)
+tt, line, chip, svc = rig.turntable, rig.line, rig.chip, rig.svc
 svc._ipoll = lambda timeout_ms: ()  # nothing came (the board's ipoll is native: not charged)
 sc = svc.scanner
 
@@ -110,7 +69,7 @@ def tracer(frame, event, arg):
             return None
         frame.f_trace_opcodes = True
         return local
-    if event == "call" and caller.startswith(FW) and fn.startswith(LIB) and fn != THIS:
+    if event == "call" and caller.startswith(FW) and fn.startswith(LIB) and fn not in (THIS, BOARD):
         k = fn[len(LIB) + 1:-3] + "." + frame.f_code.co_qualname
         calls[k] = calls.get(k, 0) + 1
     return None

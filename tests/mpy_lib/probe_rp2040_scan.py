@@ -17,63 +17,25 @@ and how many moves found the queue run dry (the stepper's ``gaps``: each is a ra
 import json
 import os
 import sys
-import time
 
 FW = os.path.abspath(sys.argv[1])
 LIB = os.path.dirname(os.path.abspath(__file__))
 P = json.loads(sys.argv[2]) if len(sys.argv) > 2 else {}
-sys.path[:0] = [FW, LIB]
+sys.path.insert(0, LIB)
+import cpython_board  # noqa: E402
 
-from fakehw import FakeClock  # noqa: E402
-
-clock = FakeClock()
-for _name in ("ticks_us", "ticks_diff", "ticks_add", "sleep_us"):
-    setattr(time, _name, getattr(clock, _name))  # CPython's time has no ticks: the board's clock
-
+clock = cpython_board.start(FW)
 import chipcost  # noqa: E402
 import fakehw  # noqa: E402
 import machine  # noqa: E402
 import rp2  # noqa: E402
 
-rp2.attach_clock(clock)
-import select  # noqa: E402
-
-select._cpython_poll = select.poll
-select.poll = fakehw.Poll  # the service's ipoll
 rp2.LOG_SIZE = 1 << 16  # every step edge of a revolution (12000 steps, and homing's)
-
-from boards.rp2040 import builder  # noqa: E402
-import main  # noqa: E402
 import scanner  # noqa: E402
 
-cfg = builder.load_config()
-cfg["turntable"]["samples_per_rev"] = P.get("samples", 3600)
-tt, line, sonar, fw = builder.build(cfg, clock=clock)
-pins = cfg["pins"]
-M = tt.motor_steps_per_rev
-magnet = fakehw.IndexMagnet(machine.PINS[pins["step"]], machine.PINS[pins["index"]], M, width=20,
-                            at=P.get("mark_at", 50), lose_every=P.get("lose_every", 0))
-echo = fakehw.HCSR04(machine.PINS[pins["sonar_trigger"]], machine.PINS[pins["sonar_echo"]], clock)
-chip = fakehw.TSL1401(machine.PINS[pins["line_si"]], machine.PINS[pins["line_clk"]],
-                      machine.ADCS[pins["line_ao"]])
-
-
-class Board:
-    """The wiring interface, as boards/rp2040/hw.py exports it (on the fake clock)."""
-
-
-b = Board()
-b.turntable, b.line, b.sonar, b.clock, b.pose, b.BOARD_KIND, b.FW_CONFIG = \
-    tt, line, sonar, clock, None, 1, fw
-
-
-class Null:
-    def write(self, buf):
-        return len(buf)
-
-
-quiet, _host = os.pipe()  # a quiet line: the host writes nothing
-svc = main.make_service(b, os.fdopen(quiet, "rb", buffering=0), Null())
+rig = cpython_board.Rig(clock, samples=P.get("samples", 3600), mark_at=P.get("mark_at", 50),
+                        lose_every=P.get("lose_every", 0))
+cfg, tt, line, chip, svc = rig.cfg, rig.turntable, rig.line, rig.chip, rig.svc
 sc = svc.scanner
 loop = P.get("loop", "scanner")
 if loop == "relative":
