@@ -8,7 +8,7 @@ import pytest
 
 from omnihoming.fw import world
 
-from conftest import run_micropython
+from conftest import run_case
 
 BLACK, SPAN = world.LINE_BLACK_COUNTS, world.LINE_SPAN_COUNTS
 
@@ -134,16 +134,7 @@ def test_people_and_light_render_the_same_under_micropython(tmp_path):
     path = tmp_path / "w.json"
     path.write_text(json.dumps(d))
     line, sonar = _render(d)
-    code = r"""
-from array import array
-from boards.virtual import world
-w = world.World.load(%r)
-line = array("H", bytes(7200))
-sonar = array("H", bytes(1440))
-w.render(0.0, 0.0, line, sonar)
-print(sum(line), sum(sonar), line[0], line[900], sonar[0])
-""" % str(path)
-    got = [int(v) for v in run_micropython(code).stdout.decode().split()]
+    got = run_case("cases_virtual_world", "render_sums", world_path=str(path))
     want = [sum(line), sum(sonar), line[0], line[900], sonar[0]]
     # the same float arithmetic (doubles on the unix port); a rounding at a .5 may differ by one
     assert abs(got[0] - want[0]) <= 36 and abs(got[1] - want[1]) <= 7 and got[2:] == want[2:]

@@ -7,7 +7,7 @@ import pytest
 
 from omnihoming.fw import world
 
-from conftest import run_micropython
+from conftest import run_case
 
 REPO = Path(__file__).resolve().parents[1]
 DEFAULT_WORLD = REPO / "firmware" / "boards" / "virtual" / "worlds" / "default.json"
@@ -59,14 +59,7 @@ def test_a_move_into_a_box_stops_outside_it_and_a_blocked_start_does_not_move():
 def test_the_board_refuses_a_pose_in_a_box_and_bumps_under_micropython():
     # the firmware's Pose on the unix port: a refused set leaves the pose as it was; a move into
     # the north wall stops at y = 5000 - R (rounded to whole mm) facing the heading sent
-    code = r"""
-from boards.virtual import sensors
-rig = sensors.make_rig(%r, (2600, 2700), seed=1)
-print(rig.pose.set(3474, 4434, 9000), rig.pose.get())
-print(rig.pose.set(2600, 6000, 9000, True), rig.pose.get())
-print(rig.pose.set(1200, 2300, 4500), rig.pose.get())
-""" % str(DEFAULT_WORLD)
-    out = run_micropython(code).stdout.decode().split("\n")
-    assert out[0] == "True (2600, 2700, 0)"
-    assert out[1] in ("True (2600, %d, 9000)" % y for y in (4899, 4900))
-    assert out[2] == "False (1200, 2300, 4500)"
+    out = run_case("cases_virtual_world", "pose_moves", world_path=str(DEFAULT_WORLD))
+    assert out[0] == [True, [2600, 2700, 0]]
+    assert out[1] in ([True, [2600, y, 9000]] for y in (4899, 4900))
+    assert out[2] == [False, [1200, 2300, 4500]]
