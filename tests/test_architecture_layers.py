@@ -293,7 +293,7 @@ NOT_YET_MOVED = {
     "tests/test_firmware_edges_detect.py", "tests/test_firmware_edges_random.py",
     "tests/test_firmware_edges_vectors.py", "tests/test_firmware_runtime.py",
     "tests/test_firmware_service_work.py", "tests/test_firmware_virtual_world.py",
-    "tests/test_firmware_wire.py", "tests/test_mpycross_armv6m.py",
+    "tests/test_firmware_wire.py",
 }
 #: This file: its planted programs (below) are the check's own test cases.
 HERE = Path(__file__).resolve()

@@ -14,7 +14,7 @@ from pathlib import Path
 
 import pytest
 
-from conftest import FIRMWARE_DIR, micropython_exe
+from conftest import FIRMWARE_DIR, MPY_TEST_LIB, micropython_exe
 
 MPY_CROSS = str(Path(sys.executable).with_name("mpy-cross"))
 ARCH_NONE, ARCH_X64, ARCH_ARMV6M = 0, 2, 4
@@ -64,16 +64,14 @@ def test_firmware_file_compiles_for_armv6m(compiled, rel):
         assert arch in (ARCH_NONE, ARCH_ARMV6M)
 
 
-VIPER_SRC = """import micropython
-@micropython.viper
-def add(a: int, b: int) -> int:
-    return a + b
-"""
+#: a viper function (tests/mpy_lib/viper_add.py), compiled as ``vip`` for each architecture
+VIPER_SRC = (MPY_TEST_LIB / "viper_add.py").read_text()
 
 
 def _import_add(mpy_dir):
-    return subprocess.run([micropython_exe(), "-c", "import vip; print(vip.add(2, 3))"],
-                          capture_output=True, timeout=60, env={"MICROPYPATH": str(mpy_dir)})
+    # tests/mpy_lib/probe_vip.py: import vip from mpy_dir, print vip.add(2, 3)
+    return subprocess.run([micropython_exe(), "-m", "probe_vip"], capture_output=True, timeout=60,
+                          env={"MICROPYPATH": "%s:%s" % (mpy_dir, MPY_TEST_LIB)})
 
 
 def test_viper_for_armv6m_is_refused_by_the_x64_port(tmp_path):
