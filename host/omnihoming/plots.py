@@ -97,6 +97,23 @@ def _sample_at(samples, step_deg):
     return at
 
 
+def _quiet_rlabels(ax, bearings_deg, bins=4):
+    """A polar axes' radius labels: about ``bins`` of them, small, along the ray in the middle of
+    the widest gap between ``bearings_deg`` (where the data is: the features, the candidates), so
+    that no label sits on a mark."""
+    from matplotlib.ticker import MaxNLocator
+
+    ax.yaxis.set_major_locator(MaxNLocator(nbins=bins))
+    ax.tick_params(axis="y", labelsize=7, labelcolor="0.35")
+    b = sorted(float(t) % 360.0 for t in bearings_deg)
+    if not b:
+        ax.set_rlabel_position(22.5)
+        return
+    gaps = [((b[(k + 1) % len(b)] - b[k]) % 360.0 or 360.0, b[k]) for k in range(len(b))]
+    width, start = max(gaps)
+    ax.set_rlabel_position((start + width / 2.0) % 360.0)
+
+
 def plot_profiles(target, current, path):
     """I(θ) and R(θ) at both places with their features marked (paper Figs. 3 and 4)."""
     fig, axes = _pyplot().subplots(4, 1, figsize=(11, 10), sharex=True)
@@ -212,6 +229,7 @@ def plot_scan(scan, path, title="scan"):
     for i, (t, r) in enumerate(zip(th, rr)):
         ax.annotate(str(i), (t, r), textcoords="offset points", xytext=(3, 3), fontsize=6,
                     color="darkred")
+    _quiet_rlabels(ax, [f.theta_deg for f in feats])
     ax.set_title("range (m)", fontsize=9)
     _legend(ax, loc="lower left", bbox_to_anchor=(-0.12, -0.12))
     ax = fig.add_subplot(1, 2, 2, projection="polar")
@@ -223,6 +241,7 @@ def plot_scan(scan, path, title="scan"):
         at = _sample_at(scan.intensity, scan.intensity_step_deg)
         ys = [at(f.theta_deg) for f in feats]
         ax.plot(th, ys, "r+", ms=8, mew=1.4, label="features (edges)")
+        _quiet_rlabels(ax, [f.theta_deg for f in feats])
         ax.set_title("intensity (counts)", fontsize=9)
         _legend(ax, loc="lower left", bbox_to_anchor=(-0.12, -0.12))
     else:
@@ -257,6 +276,44 @@ def _uncertainty_outline(l_mm, alpha_deg, l_sigma, alpha_sigma, k=2.0):
     return xs, ys
 
 
+#: The panel's corners (axes fractions of an inset's lower left) and their legend locations.
+_CORNERS = (((0.60, 0.56), "upper right"), ((0.04, 0.56), "upper left"),
+            ((0.04, 0.04), "lower left"), ((0.60, 0.04), "lower right"))
+
+
+def _close_up(zx, xs, ys, answer, truth, span, points_frac):
+    """An inset of ``zx`` close about the answer, when its 2σ region (``xs``, ``ys``) is too small
+    to be seen at the panel's scale (under 8 % of its ``span``): the region, the answer and the
+    truth (if it is near), in the corner farthest from the panel's points (``points_frac``, in axes
+    fractions). → where the panel's legend goes: the next farthest corner ("best" when no inset)."""
+    extent = max(float(np.ptp(xs)), float(np.ptp(ys))) if len(xs) else 0.0
+    if extent >= 0.08 * span:
+        return "best"
+
+    def room(corner):  # distance from the corner's inset box to the nearest point
+        (x0, y0), _ = corner
+        return min(math.hypot(max(x0 - px, 0.0, px - x0 - 0.36), max(y0 - py, 0.0, py - y0 - 0.36))
+                   for px, py in points_frac)
+
+    ranked = sorted(_CORNERS, key=room, reverse=True)
+    ix = zx.inset_axes([ranked[0][0][0], ranked[0][0][1], 0.36, 0.36])
+    ix.fill(xs, ys, color=CURRENT_C, alpha=0.25)
+    ix.plot(xs, ys, "-", color=CURRENT_C, lw=0.8)
+    ix.plot([answer[0]], [answer[1]], "s", color=CURRENT_C, ms=5, zorder=5)
+    half = max(0.75 * extent, 5.0)
+    if truth is not None and math.hypot(truth[0] - answer[0], truth[1] - answer[1]) < 3.0 * half:
+        half = max(half, 1.25 * math.hypot(truth[0] - answer[0], truth[1] - answer[1]))
+        ix.plot([truth[0]], [truth[1]], "o", mfc="none", mec=TRUTH_C, ms=9, mew=1.2, zorder=6)
+    ix.set_xlim(answer[0] - half, answer[0] + half)
+    ix.set_ylim(answer[1] - half, answer[1] + half)
+    ix.set_aspect("equal", adjustable="box")
+    ix.tick_params(labelsize=6)
+    ix.grid(alpha=0.3)
+    ix.set_title("close up: 2σ region", fontsize=7)
+    zx.indicate_inset_zoom(ix, edgecolor="0.5")
+    return ranked[1][1]
+
+
 def plot_solution(target, current, solution, path, title="solve"):
     """What a solve did, in the target scan's frame (x along its index mark): the target place T at
     the origin, the answer C = l·u(α), the landmark each matched pair puts in the room seen from
@@ -286,7 +343,7 @@ def plot_solution(target, current, solution, path, title="solve"):
         a.grid(alpha=0.3)
         a.set_xlabel("x (mm, along the target's index mark)")
     ax.set_ylabel("y (mm)")
-    words = []
+    words, legend_at = [], "best"
     if answered:
         for k, p in enumerate(solution.pairs):
             rt, tt, rc, tc = (p.inputs[n][0] for n in ("r_t", "theta_t", "r_c", "theta_c"))
@@ -327,6 +384,10 @@ def plot_solution(target, current, solution, path, title="solve"):
         zx.set_aspect("equal", adjustable="box")
         zx.set_xlim(mx - half, mx + half)
         zx.set_ylim(my - half, my + half)
+        frac = [((x - mx + half) / (2 * half), (y - my + half) / (2 * half))
+                for x, y in zip(pts_x, pts_y)]
+        legend_at = _close_up(zx, xs, ys, (cx, cy), None if tx is None else (tx, ty), 2 * half,
+                              frac)
     else:
         for a in (ax, zx):
             a.text(0.5, 0.6, "no answer:\n%s" % (solution.reason or "?"), transform=a.transAxes,
@@ -334,7 +395,7 @@ def plot_solution(target, current, solution, path, title="solve"):
     ax.set_title("%s: the room in the target scan's frame" % title, fontsize=9, loc="left")
     zx.set_title(", ".join(words) or "no answer", fontsize=9, loc="left")
     _legend(ax, loc="lower left")
-    _legend(zx, loc="best")
+    _legend(zx, loc=legend_at)
     phi = solution.rotation_deg or 0.0
     for f in current.features or []:
         bx.plot([(f.theta_deg + phi) % 360.0], [1.0], "|", color=CURRENT_C, ms=12)
@@ -485,6 +546,8 @@ def plot_locate(answer, path, title="locate"):
                 color=colour[c["name"]], ms=8 + 14 * max(0.0, min(1.0, c["score"])))
         px.annotate(c["name"], (math.radians(c["home_heading_deg"]), c["l_mm"] / 1000.0),
                     textcoords="offset points", xytext=(6, 4), fontsize=7)
+    _quiet_rlabels(px, [c["home_heading_deg"] for c in cands if c.get("home_heading_deg") is not None
+                        and c.get("l_mm") is not None])
     px.set_title("where each candidate is from here (m; θ from the index mark)", fontsize=8)
     rows = cands[::-1]
     ax.barh(range(len(rows)), [c["score"] for c in rows], color=[colour[c["name"]] for c in rows])

@@ -15,8 +15,10 @@ pool (the core section's accuracy sets); one without ``pool`` is one call in a w
 Rendered scenes are kept between runs (``cached``): a scene is a function of its seeds and of the
 code that renders it, so the cache is keyed by both (a digest of the renderer's source: the firmware
 tree with its worlds, ``evaluation``, ``method``, the scan file, numpy's and Python's versions); a
-change to any of them renders afresh. ``homing bench --fresh`` (or ``HOMING_BENCH_CACHE=off``)
-renders everything again; the figures are the same either way.
+change to any of them renders afresh. The same holds for the firmware section's RP2040 counts (a
+function of the firmware, the pin-level fakes and the probes: ``cached(sources=...)``). ``homing
+bench --fresh`` (or ``HOMING_BENCH_CACHE=off``) renders everything again; the figures are the same
+either way.
 """
 
 import hashlib
@@ -29,6 +31,7 @@ import signal
 import statistics
 import sys
 import tempfile
+import threading
 import time
 from pathlib import Path
 from concurrent.futures import ProcessPoolExecutor
@@ -86,13 +89,31 @@ def render_digest():
     return _digest[0]
 
 
-def cached(kind, key, make):
+def source_digest(paths):
+    """A digest of the files at ``paths`` (a directory: its ``*.py`` and ``*.json`` files, below it
+    too), for a kept value that depends on code beside the renderer's (``cached(sources=...)``)."""
+    h = hashlib.sha256()
+    for p in paths:
+        p = Path(p)
+        files = sorted(list(p.rglob("*.py")) + list(p.rglob("*.json"))) if p.is_dir() else [p]
+        for f in files:
+            if "__pycache__" in f.parts:
+                continue
+            h.update(str(f.relative_to(p) if p.is_dir() else f.name).encode())
+            h.update(f.read_bytes())
+    return h.hexdigest()[:20]
+
+
+def cached(kind, key, make, sources=()):
     """``make()``, kept in the cache under (``kind``, ``key``: a tuple of seeds and sizes) and the
-    renderer's digest; read back on the next run. A cache that cannot be read or written is
-    passed by (``make()`` runs), never an error."""
+    renderer's digest (and ``source_digest(sources)``: any other code the value depends on); read
+    back on the next run. A cache that cannot be read or written is passed by (``make()`` runs),
+    never an error."""
     folder = cache_dir()
     if folder is None:
         return make()
+    if sources:
+        key = (key, source_digest(sources))
     ident = hashlib.sha256(repr((kind, key)).encode()).hexdigest()[:24]
     path = folder / render_digest() / ("%s-%s.pickle" % (kind, ident))
     try:
@@ -154,14 +175,32 @@ def default_workers():
 class _Done:
     """A call run in this process when its result is asked for (``Pool`` with one worker)."""
 
-    def __init__(self, fn, args):
-        self._call = (fn, args)
+    def __init__(self, fn, args, record):
+        self._call, self._record = (fn, args), record
 
     def result(self):
         if self._call is not None:
             fn, args = self._call
-            self._value, self._call = fn(*args), None
+            self._call = None
+            self._value, busy = _call(fn, args)
+            self._record(busy)
         return self._value
+
+
+class _Handle:
+    """A call submitted to the pool's workers: ``result()`` is its value (what the worker's
+    ``_call`` returned less its busy time, which the pool keeps)."""
+
+    def __init__(self, future, record):
+        self._future = future
+        future.add_done_callback(lambda f: record(f.result()[1])
+                                 if not f.cancelled() and f.exception() is None else None)
+
+    def result(self):
+        return self._future.result()[0]
+
+    def done(self):
+        return self._future.done()
 
 
 def _worker_started():
@@ -183,12 +222,17 @@ def _worker_stop(signum, _frame):
 
 
 def _call(fn, args):
-    """``fn(*args)`` in a worker; stopped in the middle, the worker ends once the call's
-    ``finally`` blocks have run (not back to wait for the next call)."""
+    """(``fn(*args)``, its busy time: (the function's name, this process's id, start and end on
+    the wall clock, CPU seconds)) in a worker; stopped in the middle, the worker ends once the
+    call's ``finally`` blocks have run (not back to wait for the next call)."""
+    t0, c0 = time.time(), time.process_time()
     try:
-        return fn(*args)
+        value = fn(*args)
     except _Stopped as exc:
         os._exit(exc.code)
+    name = "%s.%s" % (getattr(fn, "__module__", "?").rsplit(".", 1)[-1],
+                      getattr(fn, "__qualname__", "?"))
+    return value, (name, os.getpid(), t0, time.time(), time.process_time() - c0)
 
 
 #: How long stopped workers get to end (their ``finally`` blocks) before they are killed (s).
@@ -206,6 +250,9 @@ class Pool:
     def __init__(self, workers):
         self.workers = max(1, int(workers))
         self._ex = None
+        #: every finished call's busy time: (name, process id, start, end, CPU seconds) (``busy``)
+        self.calls = []
+        self._lock = threading.Lock()
         if self.workers > 1:
             methods = multiprocessing.get_all_start_methods()
             ctx = multiprocessing.get_context("fork" if "fork" in methods else None)
@@ -244,7 +291,23 @@ class Pool:
 
     def submit(self, fn, *args):
         """A handle whose ``result()`` is ``fn(*args)``."""
-        return self._ex.submit(_call, fn, args) if self._ex is not None else _Done(fn, args)
+        if self._ex is None:
+            return _Done(fn, args, self._record)
+        return _Handle(self._ex.submit(_call, fn, args), self._record)
+
+    def _record(self, busy):
+        with self._lock:  # (called from the executor's thread as calls finish)
+            self.calls.append(busy)
+
+    def busy(self):
+        """[(process id, seconds busy in calls, CPU seconds, calls)] per process, busiest first:
+        how evenly the work was spread (the CPU of the boards a call starts is not counted)."""
+        per = {}
+        with self._lock:
+            for _name, pid, t0, t1, cpu in self.calls:
+                wall, c, n = per.get(pid, (0.0, 0.0, 0))
+                per[pid] = (wall + t1 - t0, c + cpu, n + 1)
+        return sorted(((pid,) + v for pid, v in per.items()), key=lambda r: -r[1])
 
     def map(self, fn, items, name=None):
         """``[fn(x) for x in items]``, the calls spread over the workers; ``name``: the progress

@@ -10,12 +10,13 @@ position error, the pairs with no answer, the confident wrong answers (error > m
 minutes). docs/CHANGED-WORLDS.md has the whole table (``python -m omnihoming.evaluation.changed``).
 
 All of it is untimed work: ``prepare`` puts one call per pair in the bench's pool (rendering the
-target, the changed and the unchanged current scan, solving both pairs) and ``run`` only assembles
-the table.
+target, the changed and the unchanged current scan — kept between runs, ``bench.cached`` —,
+solving both pairs) and ``run`` only assembles the table.
 """
 
 import time
 
+from omnihoming.bench import cached
 from omnihoming.evaluation import changed
 
 SECTION = "changed"
@@ -31,15 +32,23 @@ def _size(quick, full):
     return None if full else (QUICK_PAIRS_PER_SET if quick else PAIRS_PER_SET)
 
 
+def _evaluate(job):
+    """``changed.evaluate_job``, its scans read from the cache when an earlier run rendered them."""
+    room, ks, kind, rooms, mode, cfg = job
+    both = cached("changed_twins", (room, tuple(ks), kind, rooms),
+                  lambda: changed.room_changed_pairs(room, ks, kind, rooms, unchanged=True))
+    return changed.evaluate_twins(both, mode, cfg)
+
+
 def prepare(quick, full=False, pool=None):
     """Submit every pair of the section's sets to ``pool`` (one call each; else evaluate them
     here): → what ``run`` assembles."""
     t0 = time.perf_counter()
     chosen, jobs, owner = changed.table_jobs(MODE, n=_size(quick, full))
     if pool is None:
-        results = [changed.evaluate_job(j) for j in jobs]
+        results = [_evaluate(j) for j in jobs]
     else:
-        results = [pool.submit(changed.evaluate_job, j) for j in jobs]
+        results = [pool.submit(_evaluate, j) for j in jobs]
     return {"chosen": chosen, "owner": owner, "results": results, "t0": t0}
 
 

@@ -216,17 +216,23 @@ def mismatch_experiment(scene_pairs, modes=("fuzzy", "robust"), cfg=None):
 CHUNK = 4
 
 
-def _rendered(pool, n, seed, min_baseline_mm=300.0, max_baseline_mm=1500.0):
-    """``scenes.generate_pairs(n, seed, keep_world=True, …)``, its rooms rendered by the pool."""
-    out = []
-    room = seed
-    while len(out) < n:
-        rooms = range(room, room + -(-(n - len(out)) // scenes.PAIRS_PER_ROOM))
-        for got in pool.map(_render_room, [(r, min_baseline_mm, max_baseline_mm) for r in rooms],
-                            name="render %d rooms" % len(rooms)):
-            out.extend(got)
-        room = rooms.stop
-    return out[:n]
+def _rendered(pool, sets):
+    """``[scenes.generate_pairs(n, seed, keep_world=True, min_baseline_mm=lo,
+    max_baseline_mm=hi) for n, seed, lo, hi in sets]``, the rooms of every set rendered by the
+    pool at once (one wait for them all, not one per set)."""
+    outs = [[] for _ in sets]
+    rooms = [seed for _n, seed, _lo, _hi in sets]
+    while True:
+        batch = []  # (set, room) of every room still needed, each set's in order
+        for k, (n, _seed, lo, hi) in enumerate(sets):
+            more = range(rooms[k], rooms[k] + -(-(n - len(outs[k])) // scenes.PAIRS_PER_ROOM))
+            batch += [(k, (r, lo, hi)) for r in more]
+            rooms[k] = more.stop
+        if not batch:
+            return [out[:n] for out, (n, _seed, _lo, _hi) in zip(outs, sets)]
+        got = pool.map(_render_room, [job for _k, job in batch], name="render %d rooms" % len(batch))
+        for (k, _job), pairs in zip(batch, got):
+            outs[k].extend(pairs)
 
 
 def _render_room(args):
@@ -304,8 +310,8 @@ def accuracy_figures(n_pairs, n_turned, n_rolled, n_short, n_exact, workers=None
                                     pool=own)
     t0 = time.perf_counter()
     exact = pool.submit(_exactness, n_exact, 4)
-    pairs = _rendered(pool, n_pairs, BENCH_SEED)
-    short = _rendered(pool, n_short, SHORT_SEED, 30.0, 300.0)
+    pairs, short = _rendered(pool, [(n_pairs, BENCH_SEED, 300.0, 1500.0),
+                                    (n_short, SHORT_SEED, 30.0, 300.0)])
     render_s = time.perf_counter() - t0
     headings = scenes.turned_headings(n_turned, BENCH_SEED)
     rng = np.random.default_rng(BENCH_SEED)

@@ -19,8 +19,9 @@ The clean level is measured in the same run, its sessions one at a time with not
 the damaged-line sessions run ``SESSIONS_AT_ONCE`` side by side, the most damaged first (a session
 mostly waits on the line: ``cpu_s`` against ``wall_s`` says how little of the machine they used).
 A plain run takes 3 scans per level and one at 10 % with 10 s of patience (``--full``: 5 everywhere,
-all with the session's own 20 s); quick mode one scan per level, and 5 s of patience from 5 % up.
-Each level reports the patience its sessions had.
+all with the session's own 20 s); quick mode one scan per level up to 2 % (``QUICK_LEVELS``: the
+lines that lose most frames take seconds of patience each, and a quick run is a check, not the
+quoted figures). Each level reports the patience its sessions had.
 """
 
 import resource
@@ -37,6 +38,9 @@ from omnihoming.rig.virtual import VirtualBoard
 SECTION = "faults"
 
 LEVELS = (0.0, 0.001, 0.01, 0.02, 0.05, 0.10)
+#: ... of a quick run (one scan each): the clean line and the damaged ones that recover in about a
+#: second (at 5 % a scan takes several seconds, at 10 % it mostly runs out of patience).
+QUICK_LEVELS = (0.0, 0.001, 0.01, 0.02)
 PATIENCE_S = 20.0  # the session's own default: nothing new for this long is a failure
 #: ... but the plain run's one session on the 10 % line, where next to nothing gets through, gives
 #: up after this long (what it shows is a clear failure; ``--full`` gives its five the default).
@@ -91,12 +95,9 @@ def _cpu_s():
 def _sessions(scans, quick, full):
     """Every session of a run: [(flip, seed, patience_s)], level by level."""
     out = []
-    for flip in LEVELS:
+    for flip in QUICK_LEVELS if quick and not full else LEVELS:
         n_scans = scans if full or flip < 0.10 else 1
-        # quick: the lines that lose most frames give up after 5 s with nothing new
-        if quick and flip >= 0.05:
-            patience_s = 5.0
-        elif flip >= 0.10 and not full:
+        if flip >= 0.10 and not full:
             patience_s = TEN_PERCENT_PATIENCE_S
         else:
             patience_s = PATIENCE_S
@@ -129,7 +130,7 @@ def run(quick=False, scans=None, full=False, at_once=SESSIONS_AT_ONCE):
     reference = None
     clean_s = clean_bytes = None
     levels = {}
-    for flip in LEVELS:
+    for flip in (f for f in LEVELS if any(s[0] == f for s in sessions)):
         mine = [s for s in sessions if s[0] == flip]
         n_scans = len(mine)
         times, line_bytes, resends, resend_frames, retries = [], [], [], [], []

@@ -6,8 +6,8 @@ recorded, each at a random heading, and for each place one query is scanned 0.1â
 another random heading; queries are also scanned in rooms where no place is recorded. The answer
 expected for a query in a recorded room is its nearest recorded place; in an unrecorded room,
 ``near: null``. The default run scans 20 rooms (40 places, 48 queries); the set is kept between
-runs (``bench.cached``, with the time its generation took), rendered afresh when the renderer's
-code changes or with ``homing bench --fresh``.
+runs (``bench.cached``, with the time its generation took; the distractors too), rendered afresh
+when the renderer's code changes or with ``homing bench --fresh``.
 
 Figures: ``accuracy`` â€” ``near_correct`` (queries near a place whose ``near`` names it), ``top1`` /
 ``top5`` (it is the first / among the first five verified candidates), ``no_place_near_correct``
@@ -156,10 +156,14 @@ def prepare(quick, full=False):
         places, queries = generate_set(n_rooms, n_empty)
         return places, queries, time.perf_counter() - t0
 
-    # kept between runs with the time it took (bench.cached: keyed by the renderer's code)
+    # kept between runs with the time it took (bench.cached: keyed by the renderer's code and
+    # this module's, where the set is drawn)
     places, queries, gen_s = cached("locate_set", (n_rooms, n_empty, ROOM_SEED, EMPTY_SEED,
-                                                   PLACES_PER_ROOM), generate)
-    padding = _padding(places, 0, max(max(sizes) - len(places), 0))
+                                                   PLACES_PER_ROOM), generate, sources=(__file__,))
+    n_pad = max(max(sizes) - len(places), 0)
+    padding = cached("locate_padding", (n_rooms, n_empty, ROOM_SEED, EMPTY_SEED, PLACES_PER_ROOM,
+                                        PAD_SEED, n_pad), lambda: _padding(places, 0, n_pad),
+                     sources=(__file__,))
     return {"places": places, "queries": queries, "generation_s": gen_s, "padding": padding}
 
 

@@ -76,9 +76,17 @@ def _command(args, workers):
     return out
 
 
-def _prepare(available, wanted, args, workers):
+def _cpu_s():
+    """CPU seconds (user + system) of this process and of its children that have ended (the pool's
+    workers once the pool is closed, the boards and probes they started)."""
+    t = os.times()
+    return t.user + t.system + t.children_user + t.children_system
+
+
+def _prepare(available, wanted, args, workers, timing):
     """{section: what its ``prepare`` returned}: every wanted section's untimed work, in one pool of
-    ``workers`` processes, all of it before any section times anything. A ``prepare(quick, full,
+    ``workers`` processes, all of it before any section times anything (its wall time and each
+    process's time in calls go into ``timing``). A ``prepare(quick, full,
     pool)`` spreads its own calls over the pool; a ``prepare(quick, full)`` is one call in a worker
     of its own beside the ``workers`` (submitted first): the firmware's mostly waits for the boards
     it starts, so it does not hold back the calls spread over the pool."""
@@ -105,7 +113,13 @@ def _prepare(available, wanted, args, workers):
                 for n, handle in handles.items():
                     out[n] = handle.result()
                     t.update()
-    print("bench: untimed work done in %.1f s" % (time.perf_counter() - t0), file=sys.stderr)
+    stage_s = time.perf_counter() - t0
+    busy = pool.busy()
+    print("bench: untimed work done in %.1f s; busy per process (s in calls, of them CPU): %s"
+          % (stage_s, ", ".join("%.1f (%.1f)" % (wall, cpu) for _pid, wall, cpu, _n in busy)
+             or "none"), file=sys.stderr)
+    timing["untimed_s"] = round(stage_s, 1)
+    timing["untimed_busy_s"] = [round(wall, 1) for _pid, wall, _cpu, _n in busy]
     return out
 
 
@@ -131,8 +145,9 @@ def run(args):
     if getattr(args, "fresh", False):
         os.environ["HOMING_BENCH_CACHE"] = "off"  # the workers (forked) see it too
     started, load_before = time.time(), os.getloadavg()[0]
-    t_all = time.perf_counter()
-    prepared = _prepare(available, wanted, args, workers)
+    t_all, cpu0 = time.perf_counter(), _cpu_s()
+    timing = {"sections_s": {}}
+    prepared = _prepare(available, wanted, args, workers, timing)
     report = {}
     for k, name in enumerate(wanted):
         print("bench: %s (section %d of %d) ..." % (name, k + 1, len(wanted)), file=sys.stderr)
@@ -148,11 +163,16 @@ def run(args):
         t0 = time.perf_counter()
         with progress.stage("bench: %s" % name):  # a section's scans: "bench: link: scan"
             report[name] = run_section(quick=args.quick, **kw)
-        print("bench: %s done in %.1f s" % (name, time.perf_counter() - t0), file=sys.stderr)
-    print("bench: all done in %.1f s" % (time.perf_counter() - t_all), file=sys.stderr)
+        section_s = time.perf_counter() - t0
+        timing["sections_s"][name] = round(section_s, 1)
+        print("bench: %s done in %.1f s" % (name, section_s), file=sys.stderr)
+    cpu_s = _cpu_s() - cpu0
+    print("bench: all done in %.1f s, %.1f s of CPU (this process and its workers and boards)"
+          % (time.perf_counter() - t_all, cpu_s), file=sys.stderr)
     if write_figures is not None:
-        figures.write(write_figures, report,
-                      figures.provenance(_command(args, workers), started, load_before))
+        prov = figures.provenance(_command(args, workers), started, load_before)
+        prov.update(cpu_s=round(cpu_s, 1), **timing)
+        figures.write(write_figures, report, prov)
         print("bench: figures written to %s" % write_figures, file=sys.stderr)
     if args.json:
         json.dump(report, sys.stdout, indent=2, sort_keys=False)

@@ -176,7 +176,11 @@ def evaluate_job(job):
     """Pairs of one room of a set, rendered and evaluated (a worker's call): (changed errs, twin
     errs)."""
     room, ks, kind, rooms, mode, cfg = job
-    both = room_changed_pairs(room, ks, kind, rooms, unchanged=True)
+    return evaluate_twins(room_changed_pairs(room, ks, kind, rooms, unchanged=True), mode, cfg)
+
+
+def evaluate_twins(both, mode, cfg=None):
+    """(changed errs, twin errs) of rendered (changed, unchanged twin) pairs in ``mode``."""
     return (evaluate([c for c, _ in both], modes=(mode,), baselines=False, cfg=cfg),
             evaluate([u for _, u in both], modes=(mode,), baselines=False, cfg=cfg))
 
