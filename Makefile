@@ -8,10 +8,13 @@ STAMP  := $(VENV)/.installed
 
 install: $(STAMP)
 
+# setuptools says "Editable installation ... Please be careful with folders in your working directory"
+# for every editable install of a package mapped from a subdirectory (host/, firmware/), through
+# pip's --quiet: nothing to act on, so it is not shown (tests/test_product_wheel.py checks).
 $(STAMP): pyproject.toml setup.py
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
-	$(BIN)/python -m pip install --quiet -e '.[dev]'
+	PYTHONWARNINGS="ignore:Editable installation" $(BIN)/python -m pip install --quiet -e '.[dev]'
 	touch $(STAMP)
 
 # The whole suite, firmware tests under the real MicroPython unix port included; then the wheel

@@ -130,3 +130,34 @@ def test_locate_s_distractors_are_kept_and_read_back_the_same(cache):
     n_rooms, n_empty, sizes = locate._sizes(True)
     want = locate._padding(fresh["places"], 0, max(sizes) - len(fresh["places"]))
     assert [s.features for _n, s in want] == [s.features for _n, s in again["padding"]]
+
+
+def _leave_in_the_pool(quick, full, pool):
+    """A prepare like the changed-world section's: its calls left running, collected by its run."""
+    return [pool.submit(_nap, 0.2) for _ in range(3)]
+
+
+@pytest.mark.parametrize("workers", [1, 2])
+def test_the_untimed_work_a_section_leaves_running_is_counted_in_the_progress(monkeypatch,
+                                                                             capsys, workers):
+    # `homing bench --only changed` was silent until its section collected the calls
+    from omnihoming import progress
+
+    def run(quick, prepared=None):
+        return {"pids": [h.result() for h in prepared]}
+    fake = [("c", types.SimpleNamespace(SECTION="c", run=run, prepare=_leave_in_the_pool))]
+    monkeypatch.setattr(bench_cmd, "sections", lambda: fake)
+    progress.events(True)
+    try:
+        args = argparse.Namespace(json=True, only=None, quick=True, full=False, workers=workers)
+        assert bench_cmd.run(args) == 0
+    finally:
+        progress.events(False)
+    out, err = capsys.readouterr()
+    events = [json.loads(ln) for ln in err.splitlines() if ln.startswith('{"event"')]
+    last = [e for e in events if e["task"] == "bench: untimed work of c" and e.get("end")]
+    assert last and last[0]["done"] == last[0]["total"] == 3, err
+    assert len(json.loads(out)["c"]["pids"]) == 3
+    # every call was done in the untimed stage, before the section ran
+    assert err.index("untimed work done") < err.index("bench: c (section 1 of 1)")
+    assert "busy per process" in err and err.count("busy per process") == 1

@@ -109,3 +109,46 @@ def test_bench_refuses_quick_with_full_and_lists_its_sections():
     help_text = " ".join(run_homing("bench", "--help").stdout.split())
     names = [name for name, _module in sections()]
     assert len(names) >= 5 and "of: %s (default: all)" % ", ".join(names) in help_text
+
+
+#: README spans that name a command in prose rather than show a command line to type.
+README_MENTIONS = {"homing decode", "homing record --scan"}
+
+
+def _readme_commands():
+    import re
+    from pathlib import Path
+
+    text = (Path(__file__).resolve().parents[1] / "README.md").read_text()
+    return sorted({" ".join(span.split()) for span in re.findall(r"`(homing [^`]+)`", text)})
+
+
+def test_every_command_the_readme_shows_in_its_text_parses_as_written():
+    # (the code blocks are run as a script by test_product_readme.py; these are the commands in
+    # the prose and the tables: a usage line's options must be its command's, a command line must
+    # parse, placeholders such as NAME or FILE taken as values)
+    import contextlib
+    import io
+    import re
+    import shlex
+
+    checked = 0
+    for span in _readme_commands():
+        argv = shlex.split(span)[1:]
+        if span in README_MENTIONS or argv[0].startswith("-"):
+            continue
+        parser = cli.build_parser(argv[0])
+        if "[" in span or "|" in span:  # a usage line
+            sub = parser._subparsers._group_actions[0].choices[argv[0]]
+            have = {o for a in sub._actions for o in a.option_strings}
+            assert set(re.findall(r"--[a-z][a-z-]*", span)) <= have, span
+        else:
+            argv = ["x" if re.fullmatch(r"[A-Z][A-Z_]*", t) else t for t in argv]
+            with contextlib.redirect_stderr(io.StringIO()) as err, \
+                    contextlib.redirect_stdout(io.StringIO()):
+                try:
+                    parser.parse_args(argv)
+                except SystemExit as exc:  # --help exits 0; a refused line exits 2
+                    assert exc.code == 0, "%s: %s" % (span, err.getvalue())
+        checked += 1
+    assert checked >= 30  # the README's table and its walkthrough prose

@@ -86,3 +86,39 @@ def test_the_build_is_quiet_and_ships_the_worlds(installed):
     shipped = {Path(n).name for n in zipfile.ZipFile(wheel).namelist()
                if n.startswith("omnihoming_fw/boards/virtual/worlds/")}
     assert shipped == {p.name for p in (REPO / "firmware/boards/virtual/worlds").glob("*.json")}
+
+
+@pytest.mark.timeout(900)  # two builds by pip: a minute here alone, several under load
+def test_make_install_s_editable_install_says_nothing_through_quiet(tmp_path):
+    # The editable install `make install` runs (its recipe as `make -n` prints it for a clone
+    # without .venv, the dependencies left out: this venv has them) into a fresh venv of a copy of
+    # the sources. setuptools' "Editable installation ... Please be careful with folders in your
+    # working directory" came through pip's --quiet on every `make install`.
+    import sys
+    import venv
+
+    src = tmp_path / "src"
+    src.mkdir()
+    for name in ("pyproject.toml", "setup.py", "README.md", "Makefile"):
+        shutil.copy(REPO / name, src / name)
+    for name in ("host", "firmware"):
+        shutil.copytree(REPO / name, src / name, ignore=shutil.ignore_patterns("__pycache__", "*.pyc",
+                                                                               "*.egg-info"))
+    recipe = subprocess.run(["make", "-n", "install"], cwd=src, capture_output=True, text=True,
+                            check=True).stdout.splitlines()
+    (line,) = [ln for ln in recipe if "pip install" in ln and " -e " in ln]
+    env_dir = tmp_path / "editable"
+    venv.create(env_dir, with_pip=False)
+    # this venv's pip (the one `make install` upgrades to), installing into the fresh venv
+    command = line.replace(".venv/bin/python -m pip", "%s -m pip --python %s"
+                           % (sys.executable, env_dir / "bin" / "python"))
+    command = command.replace("'.[dev]'", ". --no-deps")
+    assert command != line and "--no-deps" in command, line
+    done = subprocess.run(["sh", "-c", command], cwd=src, capture_output=True, text=True,
+                          timeout=600)
+    assert done.returncode == 0, done.stderr
+    assert done.stdout + done.stderr == "", (done.stdout + done.stderr)[-2000:]
+    found = subprocess.run([str(env_dir / "bin" / "python"), "-c",
+                            "import omnihoming; print(omnihoming.__file__)"], cwd=tmp_path,
+                           capture_output=True, text=True, check=True).stdout.strip()
+    assert Path(found) == src / "host" / "omnihoming" / "__init__.py"  # the editable mapping

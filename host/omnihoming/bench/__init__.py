@@ -34,7 +34,7 @@ import tempfile
 import threading
 import time
 from pathlib import Path
-from concurrent.futures import ProcessPoolExecutor
+from concurrent.futures import ProcessPoolExecutor, as_completed
 
 from omnihoming import progress
 from omnihoming.fw import FIRMWARE_DIR
@@ -193,6 +193,7 @@ class _Handle:
 
     def __init__(self, future, record):
         self._future = future
+        self.future = future  # (for waiting on many: ``Pool.wait``)
         future.add_done_callback(lambda f: record(f.result()[1])
                                  if not f.cancelled() and f.exception() is None else None)
 
@@ -253,6 +254,7 @@ class Pool:
         #: every finished call's busy time: (name, process id, start, end, CPU seconds) (``busy``)
         self.calls = []
         self._lock = threading.Lock()
+        self._handles = []
         if self.workers > 1:
             methods = multiprocessing.get_all_start_methods()
             ctx = multiprocessing.get_context("fork" if "fork" in methods else None)
@@ -292,8 +294,26 @@ class Pool:
     def submit(self, fn, *args):
         """A handle whose ``result()`` is ``fn(*args)``."""
         if self._ex is None:
-            return _Done(fn, args, self._record)
-        return _Handle(self._ex.submit(_call, fn, args), self._record)
+            handle = _Done(fn, args, self._record)
+        else:
+            handle = _Handle(self._ex.submit(_call, fn, args), self._record)
+        self._handles.append(handle)
+        return handle
+
+    def wait(self, name):
+        """Wait for every call submitted and not yet finished, counting them as they finish (the
+        progress task ``name``; calls run here, one after the other, with one worker)."""
+        if self._ex is None:
+            pending = [h for h in self._handles if h._call is not None]
+            with progress.task(name, total=len(pending), unit="call") as t:
+                for h in pending:
+                    h.result()
+                    t.update()
+            return
+        pending = [h.future for h in self._handles if not h.future.done()]
+        with progress.task(name, total=len(pending), unit="call") as t:
+            for _f in as_completed(pending):
+                t.update()
 
     def _record(self, busy):
         with self._lock:  # (called from the executor's thread as calls finish)

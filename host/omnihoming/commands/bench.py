@@ -107,12 +107,11 @@ def _prepare(available, wanted, args, workers, timing):
         for n in spreads:
             with progress.stage("bench: %s" % n):  # its pool's calls counted: "bench: core: ..."
                 out[n] = available[n].prepare(args.quick, args.full, pool=pool)
-        if handles:
-            with progress.task("bench: untimed work of %s" % ", ".join(handles),
-                               total=len(handles), unit="section") as t:
-                for n, handle in handles.items():
-                    out[n] = handle.result()
-                    t.update()
+        # what is still running: the one-call prepares, and the calls a spreading prepare left
+        # in the pool to be collected by its section (the changed-world pairs)
+        pool.wait("bench: untimed work of %s" % ", ".join(names))
+        for n, handle in handles.items():
+            out[n] = handle.result()
     stage_s = time.perf_counter() - t0
     busy = pool.busy()
     print("bench: untimed work done in %.1f s; busy per process (s in calls, of them CPU): %s"
