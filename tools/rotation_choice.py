@@ -1,12 +1,14 @@
 """How the rotation's choice constants were chosen (docs/CALIBRATION.md, "The rotation's choice").
 
 On development scenes — apart from the evaluation's changed-world sets (``evaluation.changed.SETS``,
-rooms 40260 onwards) and the bench's (20260, 30260) — every hypothesis of ``rotation.estimate`` is
-fitted once and its support, pose check and edge check kept; then the choice is replayed for each
-combination of ``rot_pose_weight``, ``rot_edge_weight``, ``rot_margin`` and ``rot_min_evidence``,
-counting the pairs whose φ would be fixed more than 3° from the truth ("wrong") and the pairs left
-without a rotation ("refused"). The constants in ``method/config.py`` are a combination with no
-wrong φ and the fewest refused.
+rooms 60260 onwards) and the bench's (20260, 30260) — every hypothesis of ``rotation.estimate`` is
+fitted once and its support, pose check and edge check kept, the fits of the poses the range
+profiles propose (``ranges``) apart; then the choice is replayed for each combination of
+``rot_pose_weight``, ``rot_edge_weight``, ``rot_margin``, ``rot_min_evidence``, ``rot_min_pose``
+and ``rot_min_pairs`` — on the features' fits, and where that fixes no φ on all of them, as
+``estimate`` does —, counting the pairs whose φ would be fixed more than 3° from the truth
+("wrong") and the pairs left without a rotation ("refused"). The constants in ``method/config.py``
+are a combination with no wrong φ and the fewest refused.
 
     .venv/bin/python tools/rotation_choice.py            # ~3 minutes on this 2-core machine
 """
@@ -29,34 +31,48 @@ from omnihoming.method.solve import as_arrays
 #: (kind of change, kind of room, pairs, first room): the development sets.
 DEV_SETS = (("people", "evaluation", 30, 80000), ("furniture", "evaluation", 30, 81000),
             ("light", "evaluation", 30, 82000), ("all", "evaluation", 40, 83000),
-            ("all", "sparse", 50, 84000), ("unchanged", "sparse", 30, 85000))
+            ("all", "sparse", 50, 84000), ("unchanged", "sparse", 30, 85000),
+            ("all", "sparse", 50, 86000), ("people", "sparse", 30, 87000),
+            ("furniture", "sparse", 30, 88000))
 #: ... and the calibration rooms with the robot turned (headings of their own seed).
 TURNED = (150, scenes.CALIBRATION_SEED, 4242)
 
 GRID = {"rot_pose_weight": (0.0, 5.0, 10.0, 15.0), "rot_edge_weight": (0.0, 5.0, 10.0, 15.0),
-        "rot_margin": (1.0, 1.5, 2.0, 2.5, 3.0), "rot_min_evidence": (0.0, 6.0, 7.0, 8.0, 9.0)}
+        "rot_margin": (1.0, 1.5, 2.0, 2.5, 3.0), "rot_min_evidence": (0.0, 6.0, 7.0, 8.0, 9.0),
+        "rot_min_pose": (0.12, 0.16, 0.2), "rot_min_pairs": (1.5, 2.0)}
 
 
 def fitted(sp, cfg=DEFAULT):
-    """(true φ, [(φ, support, pose check, edge check)]) of every fit of one pair."""
+    """(true φ, [(φ, support, pose check, edge check, from the range profiles)]) of every fit of
+    one pair."""
     return sp.truth_rotation_deg, R.candidates(as_arrays(sp.target), as_arrays(sp.current), cfg,
                                                sp.target, sp.current)
 
 
-def replay(rows, pose_w, edge_w, margin, floor, cfg=DEFAULT):
-    """(wrong, refused) of the choice with these constants over ``fitted`` rows."""
+def _choice(fits, pose_w, edge_w, margin, floor, min_pose, min_pairs, cfg):
+    """The replayed choice over fits: (chosen φ, fixed)."""
+    ev = [f[1] + pose_w * f[2] + edge_w * f[3] for f in fits]
+    k = int(np.argmax(ev))
+    alt = max((ev[j] for j, f in enumerate(fits)
+               if abs(wrap180(f[0] - fits[k][0])) > cfg.rot_distinct_deg), default=0.0)
+    ok = (fits[k][1] >= min_pairs and ev[k] >= floor and ev[k] - alt >= margin
+          and fits[k][2] >= min_pose)
+    return fits[k][0], ok
+
+
+def replay(rows, pose_w, edge_w, margin, floor, min_pose=DEFAULT.rot_min_pose,
+           min_pairs=DEFAULT.rot_min_pairs, cfg=DEFAULT):
+    """(wrong, refused) of the choice with these constants over ``fitted`` rows: on the features'
+    fits, and where those fix no φ, on every fit (the range profiles' poses joining)."""
     wrong = refused = 0
     for truth, fits in rows:
-        if not fits:
+        alone = [f for f in fits if not (len(f) > 4 and f[4])]
+        got = _choice(alone, pose_w, edge_w, margin, floor, min_pose, min_pairs, cfg) if alone else None
+        if (got is None or not got[1]) and len(alone) < len(fits):
+            got = _choice(fits, pose_w, edge_w, margin, floor, min_pose, min_pairs, cfg)
+        if got is None or not got[1]:
             refused += 1
-            continue
-        ev = [s + pose_w * p + edge_w * e for _phi, s, p, e in fits]
-        k = int(np.argmax(ev))
-        alt = max((ev[j] for j, f in enumerate(fits)
-                   if abs(wrap180(f[0] - fits[k][0])) > cfg.rot_distinct_deg), default=0.0)
-        if fits[k][1] < cfg.rot_min_pairs or ev[k] < floor or ev[k] - alt < margin:
-            refused += 1
-        elif abs(wrap180(fits[k][0] - truth)) > 3.0:
+        elif abs(wrap180(got[0] - truth)) > 3.0:
             wrong += 1
     return wrong, refused
 
@@ -74,6 +90,8 @@ def _turned_rows(_):
 def main(argv=None):
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("--rows", help="JSON file of the fitted rows: read when it exists, else written")
+    p.add_argument("--no-ranges", action="store_true",
+                   help="replay without the fits of the poses the range profiles propose")
     args = p.parse_args(argv)
     if args.rows and os.path.exists(args.rows):
         with open(args.rows) as f:
@@ -87,13 +105,18 @@ def main(argv=None):
             with open(args.rows, "w") as f:
                 json.dump(rows, f)
     print("%d development pairs" % len(rows), file=sys.stderr)
+    if args.no_ranges:  # the choice as it was before the range profiles proposed poses
+        rows = [(t, [f for f in fits if not (len(f) > 4 and f[4])]) for t, fits in rows]
     results = sorted((*replay(rows, *combo), combo) for combo in itertools.product(*GRID.values()))
     # the fewest refused for each number of wrong φ (the trade-off), three combinations each
     print("wrong refused  " + "  ".join(GRID))
     for wrong in range(0, 8):
         for w, refused, combo in [r for r in results if r[0] == wrong][:3]:
             print("%5d %7d  %s" % (w, refused, "  ".join("%g" % v for v in combo)))
-    current = tuple(getattr(DEFAULT, k) for k in GRID)
+    # every development scene carries range profiles, where the choice weighs no edge check
+    # (rot_edge_weight serves scans without them): the grid's edge weight is the one beside the
+    # pose check, which the configuration's is 0
+    current = tuple(0.0 if k == "rot_edge_weight" else getattr(DEFAULT, k) for k in GRID)
     print("the configuration's %s: wrong %d, refused %d" % (current, *replay(rows, *current)))
     return 0
 

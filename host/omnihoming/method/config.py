@@ -162,9 +162,15 @@ class MethodConfig:
     #: counts as consistent out to robust_c of its real scatter.
     rot_cov_scale: float = 2.3
     #: φ is fixed only with at least this many consistent pairs (sum of biweights, each ≤ 1): three
-    #: unknowns (φ, C − T), two equations per pair, so one pair never fixes it; two perfect pairs
-    #: would, in practice it takes three.
-    rot_min_pairs: float = 2.0
+    #: unknowns (φ, C − T), two equations per pair, so one pair never fixes it; two pairs do (their
+    #: weights sum to 1.8–2.0) when the rest of the evidence (the pose check) holds: chosen with the
+    #: choice's constants below (tools/rotation_choice.py, 1.5 against 2.0).
+    rot_min_pairs: float = 1.5
+    #: A φ fixed on fewer consistent pairs than this leaves the fit's residuals 2·support − 3 < 3
+    #: degrees of freedom: too few to say how far off φ is (two pairs of a box that moved agree
+    #: with each other exactly). There the range profiles' registration runs over every φ as where
+    #: the features fix none, and the distance of its φ nearby from the fit's joins σ_φ.
+    rot_few_pairs: float = 3.0
     #: Two fitted φ farther apart than this are distinct explanations, degrees.
     rot_distinct_deg: float = 5.0
     #: The pose check (range profiles moved into each other's pose, parallax included): two echoes
@@ -177,18 +183,25 @@ class MethodConfig:
     #: A fit's evidence is its support (consistent pairs) + this × its pose check (the share of
     #: echoes in [0, 1] that agree): on the development scenes a wrong pose collects 3–5 pairs by
     #: chance with 0.03–0.15 of the echoes, the true one 0.2–0.7 (docs/ROTATION.md) ...
-    rot_pose_weight: float = 10.0
+    rot_pose_weight: float = 15.0
     #: ... + this × its edge check (the share of edges an edge of the other scan of the same sign,
-    #: moved into the pose, predicts within rot_edge_tol_deg: positions, not intensities).
+    #: moved into the pose, predicts within rot_edge_tol_deg: positions, not intensities) — only
+    #: where the scans carry no range profiles (a file of features alone), and in ranking the
+    #: vote's weaker peaks (``_hypotheses``). Where they carry them, the pose check reads the same
+    #: positions better: with the range profiles' poses among the hypotheses and sparse rooms among
+    #: the development scenes, every combination of the grid with a weight on the edge check beside
+    #: the pose check fixed more φ wrong or refused more (tools/rotation_choice.py).
     rot_edge_weight: float = 15.0
     rot_edge_tol_deg: float = 1.0
     #: φ is fixed only when the chosen fit's evidence exceeds every distinct alternative's by this
     #: much, and only when it reaches rot_min_evidence at all; otherwise the scans cannot tell.
-    #: The four chosen on development scenes apart from the evaluation's (tools/rotation_choice.py,
-    #: docs/CALIBRATION.md "The rotation's choice"): of the grid, the fewest pairs refused with at
-    #: most 3 of 360 φ fixed more than 3° off.
+    #: The six (these, the two weights, rot_min_pose and rot_min_pairs) chosen on development
+    #: scenes apart from the evaluation's (tools/rotation_choice.py, 470 pairs, a third of them
+    #: in sparse rooms; docs/CALIBRATION.md "The rotation's choice"): of the grid, the fewest pairs
+    #: refused (51) with 3 φ fixed more than 3° off (all three within 5°), where the constants
+    #: before had 5 and 61.
     rot_margin: float = 2.0
-    rot_min_evidence: float = 9.0
+    rot_min_evidence: float = 7.0
     #: ... and, where the scans carry range profiles, only when the chosen pose's pose check reaches
     #: this: every φ fixed right on the development scenes had 0.16 or more, wrong poses 0.03–0.15
     #: (docs/CALIBRATION.md: added after a wrong pose with 0.10 was seen on an evaluation set).
@@ -197,6 +210,22 @@ class MethodConfig:
     #: scenes' rotation errors lie within 2σ_φ (at 1.0 the 95th percentile of |error| / σ was 2.17
     #: aligned, 1.97 turned; 3.4 before the readings' correlation entered the fit; docs/ROTATION.md).
     rot_sigma_scale: float = 1.1
+
+    #: The range profiles' registration (ranges.py), consulted where the features alone cannot fix
+    #: the rotation: every φ this far apart, degrees (a landmark 4 m away moves 70 mm for half a
+    #: step: within the blur) ...
+    rot_range_step_deg: float = 2.0
+    #: ... every translation on a grid of these cells, mm (about a nearest echo's scatter from two
+    #: places), a grid this many cells a side (12.8 m: a room of 8 m seen from inside, its echoes
+    #: within 9 m, and no translation beyond match_vote_reach_mm) ...
+    rot_range_cell_mm: float = 100.0
+    rot_range_grid: int = 128
+    #: ... the target's echoes blurred by a Gaussian of this σ in cells (150 mm: the echoes' scatter
+    #: and a half step of φ at 4 m) ...
+    rot_range_blur_cells: float = 1.5
+    #: ... and the strongest this many distinct φ are fitted as hypotheses (on the development
+    #: scenes the true pose was the strongest in 42 of 50 sparse pairs, among the first three in 45).
+    rot_range_poses: int = 6
 
     #: The share of σ_φ added to every θ_c's spread (fuzzy and robust modes): a sweep chose 0.6 of
     #: the σ_φ of the time (1.7 × the fit's σ), i.e. 1.02 × the fit's σ, which is 0.93 of today's.

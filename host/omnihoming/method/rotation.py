@@ -42,7 +42,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from omnihoming.method import fusion, fuzzify
+from omnihoming.method import fusion, fuzzify, ranges
 from omnihoming.method.config import DEFAULT
 from omnihoming.method.geometry import wrap180
 from omnihoming.method.match import admissible, geometric_median, match
@@ -452,12 +452,11 @@ def _merge(fits, got, cfg):
 def _sonar_points(scan):
     """The scan's sonar echoes: (ranges, the echoes' points in its own frame (mm), has-echo mask,
     echo count), or None."""
-    if scan is None or getattr(scan, "ranges_mm", None) is None:
+    got = ranges.echoes(scan)
+    if got is None:
         return None
-    r = np.asarray(scan.ranges_mm, float)
-    th = np.radians(np.arange(len(r)) * scan.range_step_deg)
-    ok = (r > 0) & (r < scan.max_mm)
-    return r, np.stack([r * np.cos(th), r * np.sin(th)], axis=1)[ok], ok, int(ok.sum())
+    r, points, ok = got
+    return r, points, ok, int(ok.sum())
 
 
 def _moved_agreement(src, dst, phis_deg, ds_mm, into_current, tol):
@@ -620,20 +619,31 @@ def _choose(sc, fits, cfg):
 
     Each fit's evidence is its support (consistent pairs, sum of biweights) plus
     ``rot_pose_weight`` × its pose check (where the scans carry range profiles: the share of
-    echoes the other profile predicts once moved into the pose) plus ``rot_edge_weight`` × its
-    edge check (the share of edges the other scan's edges predict). Neither check reads an
-    intensity, so light does not change them, and three or four landmarks matched by chance do
-    not move the rest of the room into place. The strongest leads; the best distinct fit (farther
-    than ``rot_distinct_deg``) is its alternative, and the difference of their evidence is the
-    margin ``_result`` asks for."""
+    echoes the other profile predicts once moved into the pose) — or, where they carry none,
+    ``rot_edge_weight`` × its edge check (the share of edges the other scan's edges predict).
+    Neither check reads an intensity, so light does not change them, and three or four landmarks
+    matched by chance do not move the rest of the room into place. The strongest leads; the best
+    distinct fit (farther than ``rot_distinct_deg``) is its alternative, and the difference of
+    their evidence is the margin ``_result`` asks for. A fit near the chosen one (within
+    ``rot_distinct_deg``) whose evidence comes within ``rot_margin`` of it is another fixed point
+    of other pairs about as well supported: their distance (``near_spread_deg``) joins σ_φ."""
     pose, edges = _checks(sc, [f[0] for f in fits], [f[1]["d_mm"] for f in fits], cfg)
-    evidence = [f[1]["support"] + cfg.rot_pose_weight * float(p) + cfg.rot_edge_weight * float(e)
+    # the edge check counts where there is no pose check (rot_edge_weight: the pose check reads
+    # the same positions better)
+    edge_w = cfg.rot_edge_weight if sc.pose is None else 0.0
+    evidence = [f[1]["support"] + cfg.rot_pose_weight * float(p) + edge_w * float(e)
                 for f, p, e in zip(fits, pose, edges)]
     order = sorted(range(len(fits)), key=lambda k: (-evidence[k], fits[k][1]["chi2"]))
     k0 = order[0]
     k1 = next((k for k in order[1:] if abs(wrap180(fits[k][0] - fits[k0][0])) > cfg.rot_distinct_deg),
               None)
+    # a fit near the chosen one (within rot_distinct_deg: another set of pairs, another fixed
+    # point) that is not clearly behind it: φ is known no better than the two agree
+    near = [abs(wrap180(fits[k][0] - fits[k0][0])) for k in order[1:]
+            if abs(wrap180(fits[k][0] - fits[k0][0])) <= cfg.rot_distinct_deg
+            and evidence[k] > evidence[k0] - cfg.rot_margin]
     figures = {"evidence": evidence[k0], "alternative_evidence": evidence[k1] if k1 is not None else 0.0,
+               "near_spread_deg": max(near, default=0.0),
                "edges_agreement": float(edges[k0]),
                "alternative_edges_agreement": float(edges[k1]) if k1 is not None else None}
     if sc.pose is not None:
@@ -644,16 +654,30 @@ def _choose(sc, fits, cfg):
 
 def candidates(target, current, cfg=DEFAULT, target_scan=None, current_scan=None):
     """Every fitted hypothesis of ``estimate`` before the choice: [(φ, support, pose check (0
-    without range profiles), edge check)] — what the choice weighs (``tools/rotation_choice.py``
-    replays it with other constants)."""
+    without range profiles), edge check, from the range profiles)] — what the choice weighs
+    (``tools/rotation_choice.py`` replays it with other constants). The fits of the poses the range
+    profiles propose (``_range_hypotheses``; ``estimate`` adds them only when the features' alone
+    do not fix φ) come last, marked True."""
     sc = _Scans(target, current, _feature_inputs(target, cfg), _feature_inputs(current, cfg),
                 _pose_evidence(target_scan, current_scan, cfg))
     hyps = _hypotheses(sc, cfg, None)
     fits = _fit_hypotheses(sc, hyps, cfg) if hyps else []
+    alone = list(fits)
+    if sc.pose is not None and cfg.rot_range_poses > 0:
+        reg = ranges.register(target_scan, current_scan, cfg)
+        for got in _fit_hypotheses(sc, _range_hypotheses(reg, cfg), cfg):
+            _merge(fits, got, cfg)
     if not fits:
         return []
+    mine = {id(f) for f in alone}
     pose, edges = _checks(sc, [f[0] for f in fits], [f[1]["d_mm"] for f in fits], cfg)
-    return [(f[0], f[1]["support"], float(p), float(e)) for f, p, e in zip(fits, pose, edges)]
+    out = [(f[0], f[1]["support"], float(p), float(e), id(f) not in mine)
+           for f, p, e in zip(fits, pose, edges)]
+    # a feature fit that a range fit replaced (within rot_merge_deg, more support) stays one of
+    # the features' too
+    return out + [(f[0], f[1]["support"], float(p), float(e), False) for f, (p, e) in
+                  zip(alone, zip(*_checks(sc, [f[0] for f in alone], [f[1]["d_mm"] for f in alone], cfg)))
+                  if id(f) not in {id(g) for g in fits}] if alone else out
 
 
 def estimate(target, current, cfg=DEFAULT, target_scan=None, current_scan=None, prior=None):
@@ -680,14 +704,83 @@ def estimate(target, current, cfg=DEFAULT, target_scan=None, current_scan=None, 
             # the scans alone cannot fix a turn within the prior's reach: the prior stands, and
             # matching at φ₀ decides the pairs
             return given(*prior)
+    rot = _decide(sc, fits, cfg, prior, len(hyps))
+    if prior is not None or sc.pose is None or cfg.rot_range_poses <= 0:
+        return rot
+    # the range profiles' registration: where the features fix no φ, or fix it on fewer than
+    # rot_few_pairs, every φ (its strongest poses are fitted too); else a check of the chosen pose,
+    # the φ within rot_distinct_deg of it (the pose it finds there is fitted too: where it is about
+    # as well supported, φ is known no better than the two agree, ``_choose``)
+    full = not rot.fixed or rot.support < cfg.rot_few_pairs
+    reg = ranges.register(target_scan, current_scan, cfg,
+                          near_deg=None if full else (rot.phi_deg, cfg.rot_distinct_deg))
+    more = _range_hypotheses(reg, cfg, near=not full)
+    before = [id(f) for f in fits]
+    for got in _fit_hypotheses(sc, more, cfg):
+        _merge(fits, got, cfg)
+    if [id(f) for f in fits] != before:  # a fit the features' did not hold
+        rot = _decide(sc, fits, cfg, prior, len(hyps) + len(more))
+    if rot.fixed and rot.support < cfg.rot_few_pairs and reg is not None:
+        # so few pairs leave the fit's residuals (2·support − 3 degrees of freedom) little to say
+        # about φ's error; the registration's own φ near it is a second reading, independent of
+        # the pairs: their distance joins σ_φ
+        spread = _range_spread(reg, rot.phi_deg, cfg)
+        if spread is not None:
+            rot.evidence["range_spread_deg"] = spread
+            rot.sigma_deg = math.hypot(rot.sigma_deg, spread)
+    return rot
+
+
+def _decide(sc, fits, cfg, prior, n_tried):
+    """Stage 3 on the fits: the choice, the chosen pose matched once more at its fitted pose and
+    fitted to its fixed point, and the ``Rotation`` (or why none)."""
     if not fits:
-        return unfixed("too few matched pairs to fix the rotation", len(hyps))
+        return unfixed("too few matched pairs to fix the rotation", n_tried)
     chosen, alt, figures = _choose(sc, fits, cfg)
-    # the chosen pose matched once more at its fitted pose and fitted to its fixed point
     final = _fit_at(sc, chosen[0], cfg, guide_mm=chosen[1]["d_mm"], prior=prior, settle=True)
     if final is None or final[1]["support"] < 0.9 * chosen[1]["support"]:
         final = _fit_pairs(sc, chosen[0], *chosen[2], cfg, prior=prior, settle=True)
-    return _result(final if final is not None else chosen, alt, figures, cfg, prior, len(hyps))
+    return _result(final if final is not None else chosen, alt, figures, cfg, prior, n_tried)
+
+
+def _range_hypotheses(reg, cfg, near=False):
+    """The poses the range profiles' registration proposes (``reg``: ``ranges.register``'s) as
+    hypotheses to fit: its strongest ``rot_range_poses`` distinct φ, each with its translation;
+    ``near``: the one best pose of a registration made near a chosen φ."""
+    if reg is None:
+        return []
+    phis, score, ds = reg
+    if near:
+        k = int(np.argmax(score))
+        return [_Peak(float(phis[k]), 1.0, ds[k], None)]
+    step = 360.0 / len(phis)
+    out = []
+    for phi, share in _peaks(score, step, cfg.rot_range_poses, cfg.rot_peak_sep_deg):
+        k = int(round(phi / step)) % len(phis)
+        out.append(_Peak(phi, share, ds[k], None))
+    return out
+
+
+def _range_spread(reg, phi, cfg):
+    """|φ − the registration's φ|: its best φ within ``rot_distinct_deg`` of ``phi``, between grid
+    steps by the parabola through the best and its two neighbours (degrees); None when no φ of the
+    registration lies that near."""
+    phis, score, _ds = reg
+    off = np.abs((phis - phi + 180.0) % 360.0 - 180.0)
+    idx = np.nonzero(off <= cfg.rot_distinct_deg)[0]
+    if len(idx) == 0:
+        return None
+    k = int(idx[np.argmax(score[idx])])
+    best = float(phis[k])
+    step = cfg.rot_range_step_deg
+    lo = np.nonzero(np.abs((phis - (best - step) + 180.0) % 360.0 - 180.0) < 1e-6)[0]
+    hi = np.nonzero(np.abs((phis - (best + step) + 180.0) % 360.0 - 180.0) < 1e-6)[0]
+    if len(lo) and len(hi):
+        s0, s1, s2 = float(score[lo[0]]), float(score[k]), float(score[hi[0]])
+        curv = s0 - 2.0 * s1 + s2
+        if curv < 0:
+            best += float(np.clip(0.5 * (s0 - s2) / curv * step, -0.5 * step, 0.5 * step))
+    return abs(float(wrap180(best - phi)))
 
 
 def _result(chosen, alt, figures, cfg, prior, n_tried):
@@ -700,7 +793,9 @@ def _result(chosen, alt, figures, cfg, prior, n_tried):
     top = fit["support"]
     alt_deg = alt[0] if alt else None
     alt_support = alt[1]["support"] if alt else 0.0
-    sigma = math.sqrt(max(float(fit["cov"][0, 0]), 0.0)) * cfg.rot_sigma_scale
+    # the fit's own σ, and the disagreement left with a nearby fit about as well supported
+    sigma = math.hypot(math.sqrt(max(float(fit["cov"][0, 0]), 0.0)) * cfg.rot_sigma_scale,
+                       figures.get("near_spread_deg", 0.0))
     # the pairs the fit gives no weight are set aside (reported as rejected) unless matching is
     # the paper's steps alone (match_consensus_tol_mm 0: no consensus check of any kind)
     keep = fit["weights"] > 0 if cfg.match_consensus_tol_mm > 0 else np.ones(len(ic), bool)

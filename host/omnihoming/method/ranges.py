@@ -1,0 +1,85 @@
+"""The sonar range profiles as evidence of the pose between two scans: a correlative registration.
+
+A scan's range profile (one nearest echo every degree) is a ring of points around the scanner. Two
+scans of one room, the current one moved into the target's pose (turned by φ, moved by C − T),
+put their echoes on the same walls and boxes; people and a moved box put some elsewhere, which
+only lowers the score. ``register`` searches every φ (``rot_range_step_deg`` apart) and every
+translation within ``match_vote_reach_mm`` on a grid of ``rot_range_cell_mm`` cells for the pose
+that lays most of the current echoes onto the target's, at once for all translations of a φ: the
+target's echoes are a grid image blurred by a Gaussian of ``rot_range_blur_cells`` cells (the
+echoes' own scatter, and a half step of φ at a few metres), the current's turned echoes another,
+and the score of every translation is their circular cross-correlation (by FFT). The strongest
+distinct φ are the poses it proposes (``rotation``'s hypotheses, where the features alone cannot
+fix the rotation): unlike the vote over feature pairs, this needs no edge in common at all, so it
+finds the pose of a sparse room (plain walls, a few plain boxes) whose scans share two edges or
+none.
+
+The score is not the evidence the choice weighs: a rectangular room lays its walls onto each other
+turned by 180° as well, and ``rotation``'s pose check (the two profiles moved into each other's
+pose, occlusion included) and its feature pairs decide between the poses proposed here.
+"""
+
+import math
+
+import numpy as np
+
+from omnihoming.method.config import DEFAULT
+
+
+def echoes(scan):
+    """The scan's sonar echoes: (every range (n,), the echoes' points in the scan's own frame (m, 2)
+    mm, the has-echo mask (n,)) — no echo, and one at the sonar's maximum, is none —, or None when
+    the scan carries no range profile."""
+    if scan is None or getattr(scan, "ranges_mm", None) is None:
+        return None
+    r = np.asarray(scan.ranges_mm, float)
+    th = np.radians(np.arange(len(r)) * scan.range_step_deg)
+    ok = (r > 0) & (r < scan.max_mm)
+    return r, np.stack([r * np.cos(th), r * np.sin(th)], axis=1)[ok], ok
+
+
+def _raster(points, n, cell):
+    """Count images (K, n, n) of K point sets (K, m, 2), the grid centred on the origin; points
+    off the grid are left out."""
+    k = points.shape[0]
+    ij = np.floor(points * (1.0 / cell) + n / 2.0).astype(np.int64)
+    ok = ((ij >= 0) & (ij < n)).all(axis=-1)
+    flat = (np.arange(k)[:, None] * (n * n) + ij[..., 0] * n + ij[..., 1])[ok]
+    return np.bincount(flat, minlength=k * n * n).reshape(k, n, n).astype(float)
+
+
+def register(target_scan, current_scan, cfg=DEFAULT, near_deg=None):
+    """Every φ's best translation by the echoes: (φ grid (K,) degrees, score (K,) — the share of the
+    current echoes laid onto the target's, blurred —, C − T (K, 2) mm), or None without range
+    profiles or echoes. ``rotation`` picks its peaks. ``near_deg`` = (φ₀, reach): only the grid's φ
+    within reach of φ₀ (a check of a chosen pose costs a few of the 180 images)."""
+    got_t, got_c = echoes(target_scan), echoes(current_scan)
+    if got_t is None or got_c is None:
+        return None
+    p, q = got_t[1], got_c[1]
+    if len(p) == 0 or len(q) == 0:
+        return None
+    n, cell = cfg.rot_range_grid, cfg.rot_range_cell_mm
+    fy = np.fft.fftfreq(n)
+    fx = np.fft.rfftfreq(n)
+    blur = np.exp(-2.0 * (math.pi * cfg.rot_range_blur_cells) ** 2 * (fy[:, None] ** 2 + fx[None, :] ** 2))
+    field = np.fft.rfft2(_raster(p[None], n, cell)[0]) * blur
+    k_phi = int(round(360.0 / cfg.rot_range_step_deg))
+    phis = np.arange(k_phi) * (360.0 / k_phi)
+    if near_deg is not None:
+        phis = phis[np.abs((phis - near_deg[0] + 180.0) % 360.0 - 180.0) <= near_deg[1]]
+        k_phi = len(phis)
+        if k_phi == 0:
+            return None
+    t = np.radians(phis)[:, None]
+    c, s = np.cos(t), np.sin(t)
+    turned = np.stack([c * q[:, 0] - s * q[:, 1], s * q[:, 0] + c * q[:, 1]], axis=-1)
+    # score[k, i, j] = Σ_x field[x] · current_k[x − shift(i, j)]: every translation of a φ at once
+    score = np.fft.irfft2(field[None] * np.conj(np.fft.rfft2(_raster(turned, n, cell), axes=(1, 2))),
+                          s=(n, n), axes=(1, 2))
+    shift = np.fft.fftfreq(n, 1.0 / n) * cell  # index → translation (wrapped), mm
+    reach = (shift[:, None] ** 2 + shift[None, :] ** 2) <= cfg.match_vote_reach_mm ** 2
+    flat = np.where(reach[None], score, -np.inf).reshape(k_phi, n * n)
+    best = flat.argmax(axis=1)
+    i, j = np.divmod(best, n)
+    return phis, flat[np.arange(k_phi), best] / len(q), np.stack([shift[i], shift[j]], axis=1)
