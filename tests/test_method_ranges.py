@@ -108,3 +108,38 @@ def test_a_nearby_pose_about_as_well_supported_widens_the_rotations_sigma():
     assert 1.5 < near <= DEFAULT.rot_distinct_deg
     assert rot.sigma_deg == pytest.approx(math.hypot(alone.sigma_deg, near), rel=1e-9)
     assert err < 2.0 * rot.sigma_deg
+
+
+def test_a_turn_fixed_on_few_pairs_takes_the_registrations_disagreement_into_its_sigma():
+    # A development room (84009; tools/rotation_choice.py's rooms): φ fixed on 2.9 consistent pairs
+    # (fewer than rot_few_pairs: 2·2.9 − 3 ≈ 3 degrees of freedom), 0.88° off the truth, four times
+    # the fit's own σ. The registration's φ nearby (between grid steps by its parabola) is a second
+    # reading, independent of the pairs; their distance joins σ_φ in quadrature, and the truth
+    # lies within 2σ. With rot_few_pairs 0 no φ is "few", and the fit's σ stands alone.
+    sp = changed.room_changed_pairs(84009, [1], "all", "sparse")[0]
+    tgt, cur = as_arrays(sp.target), as_arrays(sp.current)
+    rot = rotation.estimate(tgt, cur, DEFAULT, sp.target, sp.current)
+    assert rot.fixed and rot.support < DEFAULT.rot_few_pairs
+    spread = rot.evidence["range_spread_deg"]
+    reg = ranges.register(sp.target, sp.current)
+    assert spread == pytest.approx(rotation._range_spread(reg, rot.phi_deg, DEFAULT), abs=1e-12)
+    assert 0.0 < spread <= DEFAULT.rot_distinct_deg
+    bare = rotation.estimate(tgt, cur, DEFAULT.replace(rot_few_pairs=0.0), sp.target, sp.current)
+    assert bare.fixed and bare.phi_deg == pytest.approx(rot.phi_deg, abs=1e-9)
+    assert "range_spread_deg" not in bare.evidence
+    assert rot.sigma_deg == pytest.approx(math.hypot(bare.sigma_deg, spread), rel=1e-9)
+    err = abs(wrap180(rot.phi_deg - sp.truth_rotation_deg))
+    assert err > 3.0 * bare.sigma_deg and err < 2.0 * rot.sigma_deg
+
+
+def test_the_registrations_phi_lies_between_grid_steps_by_its_parabola():
+    # scores 1, 3, 2 at φ = 8°, 10°, 12°: the parabola's vertex is 10 + ½·(1 − 2)/(1 − 6 + 2)·2
+    # = 10.333°, so a fit at 10° is 1/3° from it; one at 13° (beyond the vertex) 2.667°
+    phis = np.arange(180) * 2.0
+    score = np.zeros(180)
+    score[4:7] = (1.0, 3.0, 2.0)
+    reg = (phis, score, np.zeros((180, 2)))
+    assert rotation._range_spread(reg, 10.0, DEFAULT) == pytest.approx(1.0 / 3.0, abs=1e-12)
+    assert rotation._range_spread(reg, 13.0, DEFAULT) == pytest.approx(13.0 - 10.0 - 1.0 / 3.0, abs=1e-12)
+    # nothing of the registration within rot_distinct_deg of a φ: no second reading
+    assert rotation._range_spread((phis[:10], score[:10], np.zeros((10, 2))), 90.0, DEFAULT) is None
