@@ -61,9 +61,11 @@ class FakeBoard:
         self.stalls = []  # (from, to): neither reading nor sending
         self.delay = {}  # command type -> extra seconds before its answer
         self.gap_s = 0.0  # between the FEATURES frames of a scan's first pass
+        self.raw_gap_s = 0.0  # between the RAW frames of one answer (a slow board builds each)
         self.silent = False  # answers nothing at all
         self.damage_next = 0  # the next frames it sends arrive damaged (a byte flipped)
         self.lose = None  # lose(type, fields) true: that frame never arrives (the line ate it)
+        self.deaf = 0  # the next commands sent to it never arrive
         self.received = []  # (time read, command type)
         self.answered_t = 0.0  # commands are answered in order (a late answer holds up the next)
         self.scan_id = 0  # the scan held or running (0: none)
@@ -128,6 +130,9 @@ class FakeBoard:
                 return  # booting: the bytes die with the old process
             self._reset_now()
         for p in self.decoder.feed(data):
+            if self.deaf:
+                self.deaf -= 1
+                continue
             self.received.append((t, p.type))
             self.answered_t = max(self.answered_t, t + self.latency_s + self.delay.get(p.type, 0.0))
             self._handle(p, self.answered_t)
@@ -188,10 +193,12 @@ class FakeBoard:
             if f["scan_id"] != self.scan_id or not self.scan_id:
                 return self._send(t, "NAK", acked_type=code, acked_seq=seq, code=5)
             self._send(t, "ACK", acked_type=code, acked_seq=seq, value=0)
-            for first in range(f["first"], f["first"] + f["count"], 120):
+            for m, first in enumerate(range(f["first"], f["first"] + f["count"], 120)):
                 n = min(120, f["first"] + f["count"] - first)
-                self._send(t, "RAW", scan_id=self.scan_id, kind=f["kind"], first=first,
+                self._send(t + (m + 1) * self.raw_gap_s, "RAW", scan_id=self.scan_id,
+                           kind=f["kind"], first=first,
                            samples=[(first + j) % 4096 for j in range(n)])
+            self.answered_t = max(self.answered_t, t + (m + 1) * self.raw_gap_s)
         elif p.type == "POSE_REQ":
             if not (repeated and seq == self.last_pose_seq) and f["op"]:
                 self.poses_set += 1
@@ -250,6 +257,17 @@ def fake():
 def session(board, clock, **kw):
     kw.setdefault("progress", False)
     return Device(None, pipe=FakePipe(board), clock=clock, **kw)
+
+
+def damaged_session(board, clock):
+    """A session whose round trips have been timed (5 INFO exchanges, 4 ms each) and whose line
+    then damaged one frame (a runt that fails its CRC) before a sixth INFO."""
+    dev = session(board, clock)
+    for _ in range(5):
+        dev.handshake()
+    board.out.append((clock.t, b"\x05\x01\x02\x03\x04\x00"))  # a frame the line damaged
+    dev.handshake()
+    return dev
 
 
 def expected_records(n=30):
@@ -365,11 +383,7 @@ def test_a_round_trip_twenty_times_slower_on_a_damaged_line_is_retried_not_faile
     # least 50 ms); answers then take 80 ms: POSE_REQ goes out again before its answer, the
     # late answer counts (one seq), and the board places the robot once
     clock, board = fake
-    dev = session(board, clock)
-    for _ in range(5):
-        dev.handshake()
-    board.out.append((clock.t, b"\x05\x01\x02\x03\x04\x00"))  # a frame the line damaged
-    dev.handshake()
+    dev = damaged_session(board, clock)
     assert dev._line_damage() == 1
     board.latency_s = 0.08
     dev.pose(set_to=(1200, 800, 45.0))
@@ -529,6 +543,38 @@ def test_a_scan_whose_end_is_lost_is_asked_for_after_a_burst_not_a_silence(fake)
     r = dev.scan()
     assert r["records"] == expected_records() and lost["end"] == 1
     assert clock.t - t0 < 3.0  # 2 s of revolution, a burst's gap (0.25 s at most), the probe
+
+
+def test_a_lost_scan_is_sent_again_in_copies_on_a_damaged_line(fake):
+    # a line that has damaged one frame of eight (7 whole, 286 bytes: byte survival s =
+    # (7.5 / 9)**(1/35.75) = 0.9949, a 31-byte command arrives with s**31 = 0.854, two copies give
+    # 98 %): the first SCAN is lost; its retry 50 ms later (four 4 ms round trips, at least 50 ms)
+    # goes out in two copies, the first starts the scan, the second meets BUSY for the same seq
+    # (the scan it started runs), and the scan's ACK, ahead of that NAK, gives its id: one scan
+    clock, board = fake
+    dev = damaged_session(board, clock)
+    assert dev.frame_plan()[2] == 2
+    board.deaf = 1
+    t0, tries0 = clock.t, dev.repairs["retries"]
+    r = dev.scan()
+    assert r["records"] == expected_records() and r["scan_id"] == 1
+    assert [round(t - t0, 3) for t, what in board.received if what == "SCAN"] == [0.05, 0.05]
+    assert dev.repairs["retries"] - tries0 == 1
+
+
+def test_a_slow_boards_raw_profile_is_fetched_with_one_request(fake):
+    # a board that builds each RAW frame in 0.6 s (an emulated board 20 times slower than real
+    # time): the 3600 intensity samples come as 30 frames over 18 s on a clean line. A gap there
+    # is a slow board, not a lost frame: one request, nothing asked twice (the session asked for
+    # the missing samples again after every gap of two learned round trips: 191 requests, 130 s)
+    clock, board = fake
+    dev = session(board, clock)
+    r = dev.scan()
+    board.raw_gap_s = 0.6
+    t0 = clock.t
+    assert dev.raw(r["scan_id"], 0, 3600) == [i % 4096 for i in range(3600)]
+    assert board.sent_of("RAW_REQ") == 1 and dev.repairs["retries"] == 0
+    assert 18.0 <= clock.t - t0 < 18.1
 
 
 class FaultyPipe(FakePipe):
