@@ -275,10 +275,11 @@ def _one_to_one(ci, tj, vec, d):
     off = np.hypot(*(vec - d).T)
     order = np.argsort(off, kind="stable")
     seen_c, seen_t, keep = set(), set(), []
+    cl, tl = ci.tolist(), tj.tolist()
     for k in order.tolist():
-        if ci[k] not in seen_c and tj[k] not in seen_t:
-            seen_c.add(ci[k])
-            seen_t.add(tj[k])
+        if cl[k] not in seen_c and tl[k] not in seen_t:
+            seen_c.add(cl[k])
+            seen_t.add(tl[k])
             keep.append(k)
     keep = np.sort(np.asarray(keep, int))
     return ci[keep], tj[keep]
