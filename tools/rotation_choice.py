@@ -10,7 +10,7 @@ and ``rot_min_pairs`` — on the features' fits, and where that fixes no φ on a
 ("wrong") and the pairs left without a rotation ("refused"). The constants in ``method/config.py``
 are a combination with no wrong φ and the fewest refused.
 
-    .venv/bin/python tools/rotation_choice.py            # ~3 minutes on this 2-core machine
+    .venv/bin/python tools/rotation_choice.py            # ~15 minutes on this 2-core machine, busy
 """
 
 import argparse
