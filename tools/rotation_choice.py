@@ -8,8 +8,8 @@ profiles propose (``ranges``) apart; then the choice is replayed for each combin
 and ``rot_min_pairs`` — on the features' fits, and where that fixes no φ on all of them, as
 ``estimate`` does —, counting the pairs whose φ would be fixed more than 3° from the truth
 ("wrong") and the pairs left without a rotation ("refused"). The constants in ``method/config.py``
-are the combination with the fewest refused for 3 wrong — near misses, 3.4–4.8° off, whose σ the
-check of a fixed pose widens (docs/CALIBRATION.md, "The rotation's choice").
+are the combination with the fewest refused for 3 wrong — near misses, 3.4–4.8° off (the σ of one
+of them the check of a fixed pose widens to cover it; docs/CALIBRATION.md, "The rotation's choice").
 
     .venv/bin/python tools/rotation_choice.py            # ~15 minutes on this 2-core machine, busy
 """
