@@ -285,10 +285,11 @@ def test_replayed_raw_scan_gives_the_hosts_own_features(tmp_path):
 
 
 @pytest.mark.slow
-def test_bench_firmware_figures_meet_their_targets():
+def test_bench_firmware_figures_meet_their_targets(monkeypatch):
     # the firmware's promises: feature-mode wire bytes <= 10 % of the raw profiles; simulated scan
     # duration <= 1.1 x the time-of-flight limit. Both are counts, not timings.
 
+    monkeypatch.setenv("HOMING_BENCH_CACHE", "off")  # counted now, not read from an earlier bench
     fig = firmware.run(quick=True)
     assert fig["processing_per_scan"]["same_features"] is True  # bytecode == viper == host
     assert fig["wire_bytes_per_scan"]["features_over_raw"] <= 0.10

@@ -309,11 +309,13 @@ class Pool:
                 for h in pending:
                     h.result()
                     t.update()
+            self._handles = []
             return
         pending = [h.future for h in self._handles if not h.future.done()]
         with progress.task(name, total=len(pending), unit="call") as t:
             for _f in as_completed(pending):
                 t.update()
+        self._handles = []
 
     def _record(self, busy):
         with self._lock:  # (called from the executor's thread as calls finish)
@@ -334,10 +336,13 @@ class Pool:
         task that counts them as they finish (``omnihoming.progress``)."""
         futures = [self.submit(fn, x) for x in items]
         if name is None:
-            return [f.result() for f in futures]
-        out = []
-        with progress.task(name, total=len(futures), unit="call") as t:
-            for f in futures:
-                out.append(f.result())
-                t.update()
+            out = [f.result() for f in futures]
+        else:
+            out = []
+            with progress.task(name, total=len(futures), unit="call") as t:
+                for f in futures:
+                    out.append(f.result())
+                    t.update()
+        mine = set(map(id, futures))  # collected: nothing left for ``wait`` (nor held for it)
+        self._handles = [h for h in self._handles if id(h) not in mine]
         return out
