@@ -23,14 +23,16 @@ import statistics
 import subprocess
 import sys
 import tempfile
+from importlib import metadata
 from pathlib import Path
 
-from omnihoming.bench import median_time_s
+from omnihoming.bench import cached, median_time_s
 from omnihoming.errors import BadInput, DeviceError
 from omnihoming.fw import FIRMWARE_DIR, edges
 from omnihoming.link.ports import first_contact
 from omnihoming.link.codec import encode_frame
 from omnihoming.link.stream import decode_all
+from omnihoming.rig import image as image_builder
 from omnihoming.rig.image import mpy_cross_exe, write_factory_image
 from omnihoming.rig.virtual import VirtualBoard, default_world, micropython_exe
 
@@ -152,10 +154,6 @@ def _rp2040_kept(quick, full):
     """``rp2040(quick, full)``, kept between runs (``bench.cached``): counts on simulated clocks, a
     function of the firmware, the fakes (tests/mpy_lib), this module's probes, the image builder
     and the pinned MicroPython and mpy-cross."""
-    from importlib import metadata
-
-    from omnihoming.bench import cached
-
     lib = _mpy_lib()
     if lib is None:
         return rp2040(quick, full)
@@ -165,10 +163,8 @@ def _rp2040_kept(quick, full):
             tools.append(metadata.version(dist))
         except metadata.PackageNotFoundError:
             tools.append(None)
-    from omnihoming.rig import image  # (how the images are compiled)
-
     return cached("rp2040", (bool(quick), bool(full), tuple(tools)), lambda: rp2040(quick, full),
-                  sources=(lib, __file__, image.__file__))
+                  sources=(lib, __file__, image_builder.__file__))
 
 
 def run(quick, full=False, prepared=None):
