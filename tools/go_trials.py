@@ -7,6 +7,7 @@ where the place was recorded or in a changed copy of it.
     .venv/bin/python tools/go_trials.py starts --heading 0  # every start facing the place's way
     .venv/bin/python tools/go_trials.py changed           # 4 starts 0.4-2 m away in each changed world
     .venv/bin/python tools/go_trials.py changed --trials 10 --generated 8 --json
+    .venv/bin/python tools/go_trials.py changed --generated 10 --world-seed 70300 --seed 11
 
 The place is recorded at its world's target, heading 0. ``headings`` and ``starts`` use the
 default world as it is. ``changed`` records the place in a world and starts the robot in a changed
@@ -44,7 +45,7 @@ from omnihoming.evaluation.changes import KINDS, changed_world
 from omnihoming.evaluation.evaluate import confident_wrong, position_sigma_mm
 from omnihoming.evaluation.worlds import random_scene
 from omnihoming.fw import FIRMWARE_DIR
-from omnihoming.homing import DEFAULT_MODE, EXPLORE_MOVES, VirtualMover, home_to
+from omnihoming.homing import DEFAULT_MODE, EXPLORE_MM, EXPLORE_MOVES, VirtualMover, home_to
 from omnihoming.link.session import Device
 from omnihoming.locate import NotNear, require_near
 from omnihoming.method.geometry import polar_to_xy
@@ -101,7 +102,7 @@ def _driven_on_confident_wrong(result):
 
 
 def _trials_in(home_world, start_world, n, lo, hi, rng, seed, noise, tolerance, max_steps, mode,
-               heading, gate, explore, say, label, first_index):
+               heading, gate, explore, say, label, first_index, explore_mm=EXPLORE_MM):
     from omnihoming.rig.virtual import VirtualBoard
 
     out = []
@@ -143,7 +144,8 @@ def _trials_in(home_world, start_world, n, lo, hi, rng, seed, noise, tolerance, 
                     result = home_to(dev, "target", target,
                                      VirtualMover(dev, noise=noise, seed=seed * 1000 + first_index + k),
                                      tolerance_mm=tolerance, max_steps=max_steps, mode=mode,
-                                     first_scan=first, explore_moves=explore)
+                                     first_scan=first, explore_moves=explore,
+                                     explore_mm=explore_mm)
                     row.update(arrived=result.arrived, lost=result.lost, scans=len(result.steps),
                                bumps=result.bumps, explored=result.explored,
                                answered_any=any(st.answerable for st in result.steps),
@@ -208,7 +210,7 @@ def by_world(rows, within, scans):
 
 def run(experiment, trials=None, seed=1, noise=1.0, tolerance=20.0, max_steps=8, within=50.0,
         scans=3, mode=DEFAULT_MODE, heading=None, gate=True, say=print, worlds=None, generated=0,
-        explore=EXPLORE_MOVES):
+        explore=EXPLORE_MOVES, explore_mm=EXPLORE_MM, world_seed=GENERATED_SEED):
     """The trials of ``experiment`` (``EXPERIMENTS``) and their summary (a dict, ``trials_detail``
     holding every trial). ``worlds``: (home world, start world) file pairs (default: the default
     world as it is; for ``changed`` the shipped ``CHANGED_WORLDS``), ``generated``: that many
@@ -221,17 +223,19 @@ def run(experiment, trials=None, seed=1, noise=1.0, tolerance=20.0, max_steps=8,
                   else [(WORLDS / "default.json", WORLDS / "default.json")])
     out, refused = [], 0
     with tempfile.TemporaryDirectory(prefix="go-trials-worlds-") as tmp:
-        pairs = list(worlds) + (generated_worlds(generated, tmp) if generated else [])
+        pairs = list(worlds) + (generated_worlds(generated, tmp, world_seed) if generated else [])
         for home, start in pairs:
             label = Path(start).stem if Path(start) != Path(home) else Path(home).stem
             got, r = _trials_in(Path(home), Path(start), n, lo, hi, rng, seed, noise, tolerance,
-                                max_steps, mode, heading, gate, explore, say, label, len(out))
+                                max_steps, mode, heading, gate, explore, say, label, len(out),
+                                explore_mm)
             out.extend(got)
             refused += r
     good = sum(1 for r in out if r["arrived"] and r["final_mm"] <= within and r["scans"] <= scans)
     false = sum(1 for r in out if r["arrived"] and r["final_mm"] > within)
     summary = {"experiment": experiment, "trials": len(out), "seed": seed, "motion_noise": noise,
                "heading": heading, "worlds": len(pairs), "explore_moves": explore,
+               "explore_mm": explore_mm, "world_seed": world_seed if generated else None,
                "refused_starts": refused, "arrived": sum(r["arrived"] for r in out),
                "arrived_within_mm_in_scans": good, "within_mm": within, "max_scans": scans,
                "false_arrivals": false, "lost": sum(r["lost"] for r in out),
@@ -256,6 +260,10 @@ def main(argv=None):
                    help="changed: this many generated changed worlds besides the shipped ones")
     p.add_argument("--scans", type=int, default=None,
                    help="count arrivals in at most this many scans (default 3; changed: 4)")
+    p.add_argument("--world-seed", type=int, default=GENERATED_SEED,
+                   help="changed: the first generated room's seed (default %d)" % GENERATED_SEED)
+    p.add_argument("--explore-mm", type=float, default=EXPLORE_MM,
+                   help="length of an exploratory move (default %g)" % EXPLORE_MM)
     p.add_argument("--explore", type=int, default=EXPLORE_MOVES,
                    help="exploratory moves a run may make on doubtful answers (default %d)" % EXPLORE_MOVES)
     p.add_argument("--no-locate", action="store_true",
@@ -265,6 +273,7 @@ def main(argv=None):
     scans = args.scans or (4 if args.experiment == "changed" else 3)
     summary = run(args.experiment, args.trials, args.seed, args.motion_noise, heading=args.heading,
                   gate=not args.no_locate, scans=scans, generated=args.generated, explore=args.explore,
+                  explore_mm=args.explore_mm, world_seed=args.world_seed,
                   say=(lambda m: print(m, file=sys.stderr)) if args.json else print)
     if args.json:
         print(json.dumps(summary, sort_keys=True))
