@@ -23,6 +23,7 @@ import statistics
 import subprocess
 import sys
 import tempfile
+from importlib import metadata
 from pathlib import Path
 
 from omnihoming.bench import cached, median_time_s
@@ -31,7 +32,7 @@ from omnihoming.fw import FIRMWARE_DIR, edges
 from omnihoming.link.ports import first_contact
 from omnihoming.link.codec import encode_frame
 from omnihoming.link.stream import decode_all
-from omnihoming.rig import image  # (how the images are compiled: part of the RP2040 counts' key)
+from omnihoming.rig import image as image_builder
 from omnihoming.rig.image import mpy_cross_exe, write_factory_image
 from omnihoming.rig.virtual import VirtualBoard, default_world, micropython_exe
 
@@ -153,9 +154,6 @@ def _rp2040_kept(quick, full):
     """``rp2040(quick, full)``, kept between runs (``bench.cached``): counts on simulated clocks, a
     function of the firmware, the fakes (tests/mpy_lib), this module's probes, the image builder
     and the pinned MicroPython and mpy-cross."""
-    from importlib import metadata
-
-
     lib = _mpy_lib()
     if lib is None:
         return rp2040(quick, full)
@@ -166,7 +164,7 @@ def _rp2040_kept(quick, full):
         except metadata.PackageNotFoundError:
             tools.append(None)
     return cached("rp2040", (bool(quick), bool(full), tuple(tools)), lambda: rp2040(quick, full),
-                  sources=(lib, __file__, image.__file__))
+                  sources=(lib, __file__, image_builder.__file__))
 
 
 def run(quick, full=False, prepared=None):
