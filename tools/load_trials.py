@@ -44,6 +44,7 @@ CURRENT = (round(TARGET[0] + 670.0 * math.cos(math.radians(244.0))),
 POSES = [(TARGET[0], TARGET[1], 0), CURRENT + (90,), (3000, 2200, 45), (2306, 2098, 180),
          (3748, 2343, 98.1)]
 COMMAND_TIMEOUT_S = 600
+OUTPUT_KEPT = 60000  # characters of a failed run's output kept in --json (pytest's failure report)
 MAKE_TEST_TIMEOUT_S = 5400  # make test on a 2-core machine at load 30: more than 40 min
 
 
@@ -99,14 +100,31 @@ class Load:
 
 
 def run(cmd, env=None, cwd=None, timeout=COMMAND_TIMEOUT_S):
-    """(returncode, stdout, stderr, seconds) of one command."""
+    """(returncode, stdout, stderr, seconds) of one command, in its own process group: a timeout,
+    Ctrl-C or a signal to this script stops the command's whole tree (``make test``'s pytest and
+    its boards too, not only ``make``)."""
     t0 = time.monotonic()
+    p = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env,
+                         cwd=cwd, start_new_session=True)
     try:
-        p = subprocess.run(cmd, capture_output=True, text=True, env=env, cwd=cwd, timeout=timeout)
-        return p.returncode, p.stdout, p.stderr, time.monotonic() - t0
-    except subprocess.TimeoutExpired as exc:
-        out = exc.stdout.decode(errors="replace") if isinstance(exc.stdout, bytes) else ""
-        return -9, out, "timed out after %d s" % timeout, time.monotonic() - t0
+        out, err = p.communicate(timeout=timeout)
+        return p.returncode, out, err, time.monotonic() - t0
+    except subprocess.TimeoutExpired:
+        _kill_tree(p)
+        out, _ = p.communicate()
+        return -9, out or "", "timed out after %d s" % timeout, time.monotonic() - t0
+    except BaseException:
+        _kill_tree(p)
+        p.wait()
+        raise
+
+
+def _kill_tree(p):
+    """SIGKILL to ``p``'s process group (it leads its own session)."""
+    try:
+        os.killpg(p.pid, signal.SIGKILL)
+    except ProcessLookupError:
+        pass
 
 
 class Board:
@@ -176,6 +194,10 @@ def pose_runs(n, work, record):
         board.stop()
 
 
+def _interrupt(signum, frame):
+    raise KeyboardInterrupt
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--hogs", type=int, default=4, help="busy loops to start (default 4)")
@@ -189,14 +211,19 @@ def main(argv=None):
     ap.add_argument("--test", type=int, default=3, help="runs of make test (default 3)")
     ap.add_argument("--json", metavar="FILE", help="write every run's result here")
     args = ap.parse_args(argv)
+    # a SIGTERM (kill, pkill) ends the trials as Ctrl-C does: the running command's tree and the
+    # load are stopped on the way out
+    signal.signal(signal.SIGTERM, _interrupt)
     only = [t for t in args.only.split(",") if t]
     results = []
     started = time.strftime("%Y-%m-%d %H:%M:%S")
 
-    def record(trial, ok, seconds, why=""):
+    def record(trial, ok, seconds, why="", output=None):
         r = {"trial": trial, "ok": ok, "s": round(seconds, 1), "load": round(load_average(), 1)}
         if why:
             r["why"] = why
+        if output and not ok:  # a failed suite's summary and tracebacks, for the --json file
+            r["output"] = output[-OUTPUT_KEPT:]
         results.append(r)
         print("%-5s %-4s %6.1f s  load %4.1f  %s" % (trial, "ok" if ok else "FAIL", seconds,
                                                    r["load"], why), flush=True)
@@ -234,7 +261,7 @@ def main(argv=None):
                                               timeout=MAKE_TEST_TIMEOUT_S)
                         tail = (out.strip().splitlines() or [""])[-1]
                         record("test", rc == 0, s, tail if rc == 0 else
-                               (out + err).strip()[-600:])
+                               (out + err).strip()[-600:], output=out + err)
                 else:
                     ap.error("unknown trial %r" % trial)
     except KeyboardInterrupt:
