@@ -227,6 +227,39 @@ class MethodConfig:
     #: scenes the true pose was the strongest in 42 of 50 sparse pairs, among the first three in 45).
     rot_range_poses: int = 6
 
+    #: The echoes registered point by point (echofit.py), where the features fix no rotation or fix
+    #: it on fewer than rot_few_pairs pairs. Placing each echo on its surface: a neighbouring
+    #: reading is farther when it exceeds r by this many of the sonar's noise (the virtual sonar's:
+    #: 3 mm + 0.5 % of the range rms, boards/virtual/sensors.py) ...
+    echo_plateau_sigmas: float = 2.5
+    echo_noise_mm: float = 3.0
+    echo_noise_rel: float = 0.005
+    #: ... each point's normal from the points within this, mm (a box's side is 300 mm or more) ...
+    echo_normal_mm: float = 150.0
+    #: ... a fit needs this many points paired (and a cloud this many echoes) ...
+    echo_min_points: int = 5
+    #: ... and runs this many Gauss–Newton steps at most, this many at each stage of the annealing:
+    #: a point is paired within reach_mm of its nearest, weighted by the biweight of its residual
+    #: along the normal with cut-off cut_mm (from a start 300 mm off down to the echoes' scatter
+    #: after placing, ~20–40 mm). Tried on development pairs (rooms 84000 onwards) from starts
+    #: 180 mm off the truth: the stages of one fixed reach and cut-off of 100 / 60 mm left 9 of 25
+    #: unconverged, these none.
+    echo_iterations: int = 30
+    echo_stage_iterations: int = 5
+    echo_reach_mm: tuple = (600.0, 400.0, 250.0, 150.0)
+    echo_cut_mm: tuple = (400.0, 250.0, 150.0, 80.0)
+    #: Two fitted poses within rot_distinct_deg whose C − T differ by more than this are distinct
+    #: explanations too (a corridor's: the same walls, slid along), mm.
+    echo_distinct_mm: float = 300.0
+    #: The best fit fixes the pose when it lays at least this share of the current echoes onto the
+    #: target's and leads every distinct fit by this much; σ = this × the fit's own (its residuals
+    #: are correlated along a wall, which the normal equations do not know). Chosen on development
+    #: pairs apart from the evaluation's (tools/rotation_choice.py --echoes; docs/CALIBRATION.md,
+    #: "The echoes' registration").
+    echo_min_inliers: float = 0.5
+    echo_margin: float = 0.1
+    echo_sigma_scale: float = 3.0
+
     #: The share of σ_φ added to every θ_c's spread (fuzzy and robust modes): a sweep chose 0.6 of
     #: the σ_φ of the time (1.7 × the fit's σ), i.e. 1.02 × the fit's σ, which is 0.93 of today's.
     rot_spread_share: float = 0.93

@@ -42,7 +42,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from omnihoming.method import fusion, fuzzify, ranges
+from omnihoming.method import echofit, fusion, fuzzify, ranges
 from omnihoming.method.config import DEFAULT
 from omnihoming.method.geometry import wrap180
 from omnihoming.method.match import admissible, geometric_median, match
@@ -63,6 +63,9 @@ class Rotation:
     pairs: tuple | None = None  # (current, target) indices matched at φ̂ and consistent with it
     rejected: tuple | None = None  # (current, target, off_mm) arrays: matched at φ̂, inconsistent
     evidence: dict = field(default_factory=dict)  # the choice's figures (``_choose``)
+    #: the pose the echoes fixed (``echofit.EchoFit``) where the features were too few, or None;
+    #: robust solving then answers with its C − T
+    echo: object = None
 
     def to_json(self):
         def r(v, nd=4):
@@ -869,7 +872,37 @@ def estimate(target, current, cfg=DEFAULT, target_scan=None, current_scan=None, 
         if spread is not None:
             rot.evidence["range_spread_deg"] = spread
             rot.sigma_deg = math.hypot(rot.sigma_deg, spread)
+    if full and more and cfg.echo_min_inliers > 0:
+        rot = _echo_pose(sc, rot, more, cfg, target_scan, current_scan)
     return rot
+
+
+def _echo_pose(sc, rot, starts, cfg, target_scan, current_scan):
+    """Where the features fix no φ or fix it on few pairs: every pose the registration proposed
+    (``starts``) laid by the echoes point by point (``echofit``). When the best lays enough of them
+    and clearly leads every distinct one, it fixes the pose — φ, and C − T for robust solving —
+    whatever the few pairs said: the features are matched again at it, guided by its C − T, and
+    those that disagree are set aside. Otherwise ``rot`` stands, the echoes' figures added."""
+    tc, cc = echofit.cloud(target_scan, cfg), echofit.cloud(current_scan, cfg)
+    if tc is None or cc is None:
+        return rot
+    chosen, alt = echofit.best(tc, cc, [(h.phi, h.d) for h in starts], cfg)
+    if chosen is None:
+        return rot
+    figures = dict(rot.evidence)
+    figures.update({"echo_inliers": chosen.inliers,
+                    "echo_alternative_inliers": alt.inliers if alt is not None else 0.0,
+                    "echo_deg": chosen.phi_deg})
+    if not echofit.clear(chosen, alt, cfg):
+        rot.evidence = figures
+        return rot
+    figures["features_rotation_deg"] = rot.phi_deg if rot.fixed else None
+    (ic, it), drop = match(turn_features(sc.cur, chosen.phi_deg), sc.tgt, cfg, guide_mm=chosen.d_mm,
+                           dropped=True)
+    return Rotation(phi_deg=chosen.phi_deg, sigma_deg=chosen.sigma_deg(cfg), fixed=True,
+                    support=float(len(ic)), alternative_deg=alt.phi_deg if alt is not None else None,
+                    candidates=rot.candidates, pairs=(ic, it), rejected=drop, evidence=figures,
+                    echo=chosen)
 
 
 def _decide(sc, fits, cfg, prior, n_tried):

@@ -228,6 +228,8 @@ def pair_inputs(target, current, mode="fuzzy", cfg=DEFAULT, pairs=None, rotation
         pairs = rot.pairs if rot.pairs is not None else match(cur, tgt, cfg)
     ic, it = np.asarray(pairs[0], int), np.asarray(pairs[1], int)
     n = len(ic)
+    if n == 0 and mode == "robust" and rot.echo is not None:
+        return _echo_solution(mode, rot, cfg, cur, tgt)
     if n == 0:
         sol = _unanswerable(mode, "no feature of the current scan matches the target scan", cur, tgt)
         sol.rotation = rot
@@ -300,6 +302,11 @@ def fuse(prep, l_pair, a_pair, l_sig, a_sig, cuts, details=True):
             rejected += [_rejected(ic[k], it[k], off[k], "fusion") for k in np.nonzero(weights <= 0)[0]]
         if rot.sigma_deg and ans["answerable"]:
             _add_rotation_error(ans, weights, cen[1], cen[3], rot.sigma_deg)
+        if rot.echo is not None:
+            # the echoes fixed the pose where the features were too few: their C − T is the
+            # answer (its covariance holds φ's error); the pairs matched at it are listed
+            ans = dict(ans, **_echo_answer(rot.echo, cfg))
+            rejected = [r for r in rejected if r["by"] == "rotation"]
     else:
         ans = fusion.fuse_paper(l_pair, a_pair, weights, l_sig, a_sig,
                                 spread_weights=(mode == "fuzzy" and cfg.fuse_spread_weights))
@@ -345,6 +352,40 @@ def fuse(prep, l_pair, a_pair, l_sig, a_sig, cuts, details=True):
         answerable=answerable, reason=reason, uncertainty=unc, pairs=pair_list,
         n_current=len(cur["theta_deg"]), n_target=len(tgt["theta_deg"]), rotation=rot, here=here,
         rejected=rejected)
+
+
+def _echo_answer(echo, cfg):
+    """The homing vector of a pose the echoes fixed (``echofit.EchoFit``): l, α of its C − T and
+    their σ from its covariance (``echo_sigma_scale`` applied)."""
+    d = np.asarray(echo.d_mm, float)
+    cov = echo.d_cov(cfg)
+    l_mm = float(math.hypot(d[0], d[1]))
+    alpha = math.degrees(math.atan2(d[1], d[0])) % 360.0
+    u_r = d / max(l_mm, 1e-9)
+    u_t = np.array([-u_r[1], u_r[0]])
+    s_l = math.sqrt(max(float(u_r @ cov @ u_r), 0.0))
+    s_a = min(math.degrees(math.sqrt(max(float(u_t @ cov @ u_t), 0.0)) / max(l_mm, 1e-9)), 180.0)
+    return {"l_mm": l_mm, "alpha_deg": alpha, "l_sigma_mm": s_l, "alpha_sigma_deg": s_a,
+            "answerable": True, "reason": None}
+
+
+def _echo_solution(mode, rot, cfg, cur, tgt):
+    """The robust answer of a pose the echoes fixed when no feature pair is left at it."""
+    ans = _echo_answer(rot.echo, cfg)
+    unc = {"l_sigma_mm": ans["l_sigma_mm"], "alpha_sigma_deg": ans["alpha_sigma_deg"],
+           "agreement": 0.0, "pairs_used": 0, "pairs_effective": 0.0, "pairs_matched": 0,
+           "rotation_sigma_deg": rot.sigma_deg}
+    here = ans["l_mm"] <= cfg.here_sigmas * ans["l_sigma_mm"]
+    alpha = None if here else ans["alpha_deg"]
+    if here:
+        unc["alpha_sigma_deg"] = None
+    rejected = [] if rot.rejected is None else [_rejected(c, t, o, "rotation")
+                                                 for c, t, o in zip(*rot.rejected)]
+    return Solution(
+        mode=mode, l_mm=ans["l_mm"], alpha_deg=alpha,
+        home_heading_deg=None if alpha is None else (alpha + 180.0 - rot.phi_deg) % 360.0,
+        answerable=True, reason=None, uncertainty=unc, n_current=len(cur["theta_deg"]),
+        n_target=len(tgt["theta_deg"]), rotation=rot, here=here, rejected=rejected)
 
 
 def _rejected(current, target, off_mm, by):

@@ -1,0 +1,201 @@
+"""The sonar range profiles registered point by point: the pose, and how well it is known, where the
+features are too few.
+
+A scan's range profile is one nearest echo every degree. The sonar's cone is wide (``fz_r_cone_deg``,
+15°): the reading at bearing θ is the nearest surface anywhere within θ ± 7.5°, so an echo drawn at
+θ lies inside the wall it came from wherever the wall is seen obliquely (6 % short at 30° from
+its normal). ``cloud`` undoes that first: the nearest surface of a reading r at θ must lie where
+no neighbouring reading within a half cone is farther than r (their cones hold it too), so it
+lies between the nearest farther reading on either side, a half cone in from each — at the
+cone's edge nearest the wall's foot where the profile rises or falls, at the middle of a flat
+stretch (a wall seen square on, a corner). The points so placed lie on the surfaces; each gets
+the normal of the points around it (a wall's, or a corner's best line).
+
+``fit`` then lays the current scan's points onto the target's from a starting pose (φ, C − T):
+each current point, moved into the target's frame, is paired with the nearest target point, its
+residual the distance along that point's normal (a point slides along a wall freely, as the
+sampling of one wall from two places needs), and Gauss–Newton on (φ, C − T) with Tukey's biweight,
+the cut-off and the pairing's reach annealed from far to near so that a start a few hundred
+millimetres off converges. A person, a box that moved, a wall seen from one place only are
+residuals beyond the cut-off: they carry no weight. What it returns: the pose, its covariance
+(the residuals' scatter through the normal equations: a corridor, whose walls all face one way,
+fixes the translation across it and leaves it free along it, and the covariance says so), and
+the share of the current points the pose lays onto the target's — the evidence that decides
+between starting poses (``best``).
+
+Where ``rotation`` uses it: where the features fix no rotation, or fix it on fewer than
+``rot_few_pairs`` consistent pairs (a sparse room: plain walls, a few plain boxes), every pose
+the range profiles' registration proposes (``ranges.register``) is fitted here; the best is taken
+when it lays at least ``echo_min_inliers`` of the points and leads every distinct pose by
+``echo_margin``. ``solve``'s robust mode then answers with its C − T (docs/ROTATION.md,
+"Where the features are too few").
+"""
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from omnihoming.method.config import DEFAULT
+from omnihoming.method.geometry import wrap180
+
+
+@dataclass
+class Cloud:
+    """A scan's echoes placed on their surfaces: points (m, 2) mm in the scan's frame, their unit
+    normals (m, 2), and the squared norms of the points (the pairing's distances use them)."""
+
+    points: np.ndarray
+    normals: np.ndarray
+    norms2: np.ndarray
+
+
+@dataclass
+class EchoFit:
+    """A pose laid by the echoes: φ (degrees, [0, 360)), C − T (mm, the target's frame), the 3 × 3
+    covariance of (φ in radians, C − T), and the share of the current points it lays onto the
+    target's (``inliers``, in [0, 1])."""
+
+    phi_deg: float
+    d_mm: np.ndarray
+    cov: np.ndarray
+    inliers: float
+
+    def sigma_deg(self, cfg=DEFAULT):
+        """σ of φ, degrees (``echo_sigma_scale`` × the fit's)."""
+        return math.degrees(math.sqrt(max(float(self.cov[0, 0]), 0.0))) * cfg.echo_sigma_scale
+
+    def d_cov(self, cfg=DEFAULT):
+        """The 2 × 2 covariance of C − T, mm² (``echo_sigma_scale``² × the fit's)."""
+        return self.cov[1:, 1:] * cfg.echo_sigma_scale ** 2
+
+
+def placed(ranges_mm, step_deg, max_mm, cfg=DEFAULT):
+    """The echoes of one range profile placed on their surfaces (the module's docstring): bearings
+    (degrees) and ranges of the readings that have one; a reading with no echo, at the sonar's
+    maximum, or whose place no bearing satisfies (noise) is left out."""
+    r = np.asarray(ranges_mm, float)
+    n = len(r)
+    ok = (r > 0) & (r < max_mm)
+    half = 0.5 * cfg.fz_r_cone_deg
+    k_max = int(math.ceil(2.0 * half / step_deg)) + 1
+    # farther than r by more than the noise (floor + proportional, echo_plateau_sigmas of it)
+    tol = cfg.echo_plateau_sigmas * (cfg.echo_noise_mm + cfg.echo_noise_rel * r)
+    ks = np.arange(1, k_max + 1)
+    idx = np.arange(n)
+
+    def nearest_farther(sign):  # degrees to the nearest farther (or echo-less) reading that way
+        j = (idx[:, None] + sign * ks[None, :]) % n
+        farther = ~ok[j] | (r[j] > (r + tol)[:, None])
+        return np.where(farther.any(axis=1), farther.argmax(axis=1) + 1, k_max + 1) * step_deg
+
+    lo = np.maximum(-half, half - nearest_farther(-1))
+    hi = np.minimum(half, nearest_farther(1) - half)
+    good = ok & (lo <= hi + step_deg)
+    return (idx * step_deg + 0.5 * (lo + hi))[good], r[good]
+
+
+def cloud(scan, cfg=DEFAULT):
+    """The ``Cloud`` of a scan's range profile, or None without one (or with too few echoes)."""
+    if scan is None or getattr(scan, "ranges_mm", None) is None:
+        return None
+    theta, r = placed(scan.ranges_mm, scan.range_step_deg, scan.max_mm, cfg)
+    if len(r) < cfg.echo_min_points:
+        return None
+    th = np.radians(theta)
+    p = np.stack([r * np.cos(th), r * np.sin(th)], axis=1)
+    # each point's normal: the least-spread direction of the points within echo_normal_mm
+    p2 = (p * p).sum(axis=1)
+    near = (p2[:, None] + p2[None, :] - 2.0 * (p @ p.T)) < cfg.echo_normal_mm ** 2
+    w = near.astype(float)
+    cnt = w.sum(axis=1)
+    mu = (w @ p) / cnt[:, None]
+    sxx = (w @ (p[:, 0] ** 2)) / cnt - mu[:, 0] ** 2
+    syy = (w @ (p[:, 1] ** 2)) / cnt - mu[:, 1] ** 2
+    sxy = (w @ (p[:, 0] * p[:, 1])) / cnt - mu[:, 0] * mu[:, 1]
+    # the smaller eigenvector of [[sxx, sxy], [sxy, syy]]: at angle ½·atan2(2sxy, sxx − syy) + 90°
+    a = 0.5 * np.arctan2(2.0 * sxy, sxx - syy) + 0.5 * math.pi
+    normals = np.stack([np.cos(a), np.sin(a)], axis=1)
+    return Cloud(p, normals, p2)
+
+
+def _pairing(tc, x):
+    """For points ``x`` (k, 2) in the target's frame: the nearest target point of each and the
+    distance to it."""
+    d2 = (x * x).sum(axis=1)[:, None] + tc.norms2[None, :] - 2.0 * (x @ tc.points.T)
+    j = d2.argmin(axis=1)
+    return j, np.sqrt(np.maximum(d2[np.arange(len(x)), j], 0.0))
+
+
+def _system(tc, q, phi, d, reach, cut):
+    """Residuals along the normals, their Jacobian in (φ, C − T) and biweights at one pose."""
+    c, s = math.cos(phi), math.sin(phi)
+    rq = np.stack([c * q[:, 0] - s * q[:, 1], s * q[:, 0] + c * q[:, 1]], axis=1)
+    x = rq + d
+    j, dist = _pairing(tc, x)
+    nrm = tc.normals[j]
+    e = ((x - tc.points[j]) * nrm).sum(axis=1)
+    jac = np.stack([nrm[:, 1] * rq[:, 0] - nrm[:, 0] * rq[:, 1], nrm[:, 0], nrm[:, 1]], axis=1)
+    u = e / cut
+    w = np.where((np.abs(u) < 1.0) & (dist < reach), (1.0 - u * u) ** 2, 0.0)
+    return e, jac, w
+
+
+def fit(tc, cc, phi_deg, d_mm, cfg=DEFAULT):
+    """The current cloud ``cc`` laid onto the target's ``tc`` from the pose (``phi_deg``, C − T =
+    ``d_mm``): an ``EchoFit``, or None when too few points stay paired to fit (the module's
+    docstring)."""
+    phi, d = math.radians(float(phi_deg)), np.array(d_mm, float)
+    q = cc.points
+    stages = len(cfg.echo_reach_mm)
+    for it in range(cfg.echo_iterations):
+        stage = min(it // cfg.echo_stage_iterations, stages - 1)
+        e, jac, w = _system(tc, q, phi, d, cfg.echo_reach_mm[stage], cfg.echo_cut_mm[stage])
+        if w.sum() < cfg.echo_min_points:
+            return None
+        jw = jac * w[:, None]
+        try:
+            step = -np.linalg.solve(jw.T @ jac + 1e-9 * np.eye(3), jw.T @ e)
+        except np.linalg.LinAlgError:
+            return None
+        phi += float(step[0])
+        d = d + step[1:]
+        if stage == stages - 1 and abs(step[0]) < 1e-5 and math.hypot(*step[1:]) < 0.05:
+            break
+    e, jac, w = _system(tc, q, phi, d, cfg.echo_reach_mm[-1], cfg.echo_cut_mm[-1])
+    used = w > 0
+    if w.sum() < cfg.echo_min_points:
+        return None
+    normal = (jac * w[:, None]).T @ jac
+    s2 = float((w * e * e).sum() / max(w.sum() - 3.0, 1.0))
+    try:
+        cov = s2 * np.linalg.inv(normal + 1e-9 * np.eye(3))
+    except np.linalg.LinAlgError:
+        return None
+    return EchoFit(math.degrees(phi) % 360.0, d, cov, float(used.mean()))
+
+
+def distinct(a, b, cfg=DEFAULT):
+    """Two poses are distinct explanations: φ more than ``rot_distinct_deg`` apart, or C − T more
+    than ``echo_distinct_mm``."""
+    return (abs(wrap180(a.phi_deg - b.phi_deg)) > cfg.rot_distinct_deg
+            or math.hypot(*(a.d_mm - b.d_mm)) > cfg.echo_distinct_mm)
+
+
+def best(tc, cc, starts, cfg=DEFAULT):
+    """Every start (φ, C − T) fitted: (the fit laying the most points, the best fit distinct from
+    it or None), or (None, None) when none converges."""
+    fits = [f for f in (fit(tc, cc, phi, d, cfg) for phi, d in starts) if f is not None]
+    if not fits:
+        return None, None
+    fits.sort(key=lambda f: -f.inliers)
+    return fits[0], next((f for f in fits[1:] if distinct(f, fits[0], cfg)), None)
+
+
+def clear(chosen, alternative, cfg=DEFAULT):
+    """The chosen fit lays at least ``echo_min_inliers`` of the points and leads the alternative by
+    ``echo_margin``: the echoes alone fix the pose."""
+    if chosen is None:
+        return False
+    lead = chosen.inliers - (alternative.inliers if alternative is not None else 0.0)
+    return chosen.inliers >= cfg.echo_min_inliers and lead >= cfg.echo_margin
