@@ -257,6 +257,10 @@ class MethodConfig:
     #: pairs apart from the evaluation's (tools/rotation_choice.py --echoes; docs/CALIBRATION.md,
     #: "The echoes' registration").
     echo_min_inliers: float = 0.5
+    #: A pose the features fix on fewer consistent pairs than this (but rot_few_pairs or more) is
+    #: laid by the echoes from there, and their fit, when it lays echo_min_inliers and stays that
+    #: explanation, gives the answer (tools/rotation_choice.py --echoes).
+    echo_refine_pairs: float = 6.0
     echo_margin: float = 0.1
     echo_sigma_scale: float = 3.0
 

@@ -60,14 +60,21 @@ class EchoFit:
     d_mm: np.ndarray
     cov: np.ndarray
     inliers: float
+    #: how far another reading of C − T (the features' fit) lies from this one, mm (2,): it joins
+    #: the covariance along its direction (``d_cov``)
+    disagreement_mm: np.ndarray = None
 
     def sigma_deg(self, cfg=DEFAULT):
         """σ of φ, degrees (``echo_sigma_scale`` × the fit's)."""
         return math.degrees(math.sqrt(max(float(self.cov[0, 0]), 0.0))) * cfg.echo_sigma_scale
 
     def d_cov(self, cfg=DEFAULT):
-        """The 2 × 2 covariance of C − T, mm² (``echo_sigma_scale``² × the fit's)."""
-        return self.cov[1:, 1:] * cfg.echo_sigma_scale ** 2
+        """The 2 × 2 covariance of C − T, mm² (``echo_sigma_scale``² × the fit's, and the
+        disagreement with another reading, when there is one, along its direction)."""
+        cov = self.cov[1:, 1:] * cfg.echo_sigma_scale ** 2
+        if self.disagreement_mm is not None:
+            cov = cov + np.outer(self.disagreement_mm, self.disagreement_mm)
+        return cov
 
 
 def placed(ranges_mm, step_deg, max_mm, cfg=DEFAULT):

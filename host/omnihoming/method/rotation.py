@@ -66,6 +66,8 @@ class Rotation:
     #: the pose the echoes fixed (``echofit.EchoFit``) where the features were too few, or None;
     #: robust solving then answers with its C − T
     echo: object = None
+    #: C − T of the chosen fit (mm, the target's frame), or None
+    translation_mm: object = None
 
     def to_json(self):
         def r(v, nd=4):
@@ -874,7 +876,43 @@ def estimate(target, current, cfg=DEFAULT, target_scan=None, current_scan=None, 
             rot.sigma_deg = math.hypot(rot.sigma_deg, spread)
     if full and more and cfg.echo_min_inliers > 0:
         rot = _echo_pose(sc, rot, more, cfg, target_scan, current_scan)
+    elif rot.fixed and rot.support < cfg.echo_refine_pairs and cfg.echo_min_inliers > 0:
+        rot = _echo_refined(sc, rot, cfg, target_scan, current_scan)
     return rot
+
+
+def _echo_refined(sc, rot, cfg, target_scan, current_scan):
+    """A pose the features fixed on few pairs (fewer than ``echo_refine_pairs``) laid by the echoes
+    from there: where the fit lays at least ``echo_min_inliers`` of them and stays the same
+    explanation (φ within ``rot_distinct_deg``, C − T within ``echo_distinct_mm``), its pose is
+    the answer's, as ``_echo_pose``'s, the two readings' disagreement joining its σ."""
+    tc, cc = echofit.cloud(target_scan, cfg), echofit.cloud(current_scan, cfg)
+    if tc is None or cc is None or rot.translation_mm is None:
+        return rot
+    got = echofit.fit(tc, cc, rot.phi_deg, rot.translation_mm, cfg)
+    if got is None:
+        return rot
+    rot.evidence["echo_inliers"] = got.inliers
+    rot.evidence["echo_deg"] = got.phi_deg
+    start = echofit.EchoFit(rot.phi_deg, rot.translation_mm, got.cov, got.inliers)
+    if got.inliers < cfg.echo_min_inliers or echofit.distinct(got, start, cfg):
+        return rot
+    # the features' fit is a second reading of C − T: what the two disagree by joins the σ
+    got.disagreement_mm = np.asarray(got.d_mm, float) - np.asarray(rot.translation_mm, float)
+    rot.evidence["echo_disagreement_mm"] = float(math.hypot(*got.disagreement_mm))
+    return _echo_rotation(sc, rot, got, None, dict(rot.evidence), cfg)
+
+
+def _echo_rotation(sc, rot, chosen, alt, figures, cfg):
+    """The ``Rotation`` of a pose the echoes fixed: the features matched again at it, guided by
+    its C − T (those that disagree set aside), the features' own φ kept among the figures."""
+    figures["features_rotation_deg"] = rot.phi_deg if rot.fixed else None
+    (ic, it), drop = match(turn_features(sc.cur, chosen.phi_deg), sc.tgt, cfg, guide_mm=chosen.d_mm,
+                           dropped=True)
+    return Rotation(phi_deg=chosen.phi_deg, sigma_deg=chosen.sigma_deg(cfg), fixed=True,
+                    support=float(len(ic)), alternative_deg=alt.phi_deg if alt is not None else None,
+                    candidates=rot.candidates, pairs=(ic, it), rejected=drop, evidence=figures,
+                    echo=chosen, translation_mm=np.asarray(chosen.d_mm, float))
 
 
 def _echo_pose(sc, rot, starts, cfg, target_scan, current_scan):
@@ -896,13 +934,7 @@ def _echo_pose(sc, rot, starts, cfg, target_scan, current_scan):
     if not echofit.clear(chosen, alt, cfg):
         rot.evidence = figures
         return rot
-    figures["features_rotation_deg"] = rot.phi_deg if rot.fixed else None
-    (ic, it), drop = match(turn_features(sc.cur, chosen.phi_deg), sc.tgt, cfg, guide_mm=chosen.d_mm,
-                           dropped=True)
-    return Rotation(phi_deg=chosen.phi_deg, sigma_deg=chosen.sigma_deg(cfg), fixed=True,
-                    support=float(len(ic)), alternative_deg=alt.phi_deg if alt is not None else None,
-                    candidates=rot.candidates, pairs=(ic, it), rejected=drop, evidence=figures,
-                    echo=chosen)
+    return _echo_rotation(sc, rot, chosen, alt, figures, cfg)
 
 
 def _decide(sc, fits, cfg, prior, n_tried):
@@ -978,7 +1010,7 @@ def _result(chosen, alt, figures, cfg, prior, n_tried):
                                                                    fit["off_mm"][~keep])))
     rot = Rotation(phi_deg=phi, sigma_deg=sigma, fixed=True, support=top, alternative_deg=alt_deg,
                    alternative_support=alt_support, candidates=n_tried, pairs=(ic[keep], it[keep]),
-                   rejected=rejected, evidence=figures)
+                   rejected=rejected, evidence=figures, translation_mm=np.asarray(fit["d_mm"], float))
     if prior is not None and prior[1] <= 0.0:
         rot.phi_deg, rot.sigma_deg = prior[0], 0.0  # held, not fitted
     margin = figures["evidence"] - figures["alternative_evidence"]
