@@ -263,6 +263,17 @@ class MethodConfig:
     echo_refine_pairs: float = 6.0
     echo_margin: float = 0.1
     echo_sigma_scale: float = 3.0
+    #: The features' fit at the echoes' pose is a second reading of C − T: where the two differ by
+    #: more than this many of their combined σ, the difference joins the echoes' σ (a slide along
+    #: a wall that people or a moved box pulled the echoes into; the features' own fit of two or
+    #: three pairs is often 100–300 mm off where the echoes are right, and says so in its σ).
+    echo_conflict_sigmas: float = 3.0
+    #: A fit that, slid by each of these (mm) one way along its least-fixed direction, still lays
+    #: this share of the points it lays fixes no position along it (echofit.slides): no answer
+    #: from the echoes. On the development pairs the echoes' right answers kept 0.05–0.8 of their
+    #: points 200–400 mm away (tools/rotation_choice.py --echoes).
+    echo_slide_mm: tuple = (200.0, 300.0, 400.0)
+    echo_slide_share: float = 0.85
 
     #: The share of σ_φ added to every θ_c's spread (fuzzy and robust modes): a sweep chose 0.6 of
     #: the σ_φ of the time (1.7 × the fit's σ), i.e. 1.02 × the fit's σ, which is 0.93 of today's.

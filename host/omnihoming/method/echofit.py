@@ -182,6 +182,29 @@ def fit(tc, cc, phi_deg, d_mm, cfg=DEFAULT):
     return EchoFit(math.degrees(phi) % 360.0, d, cov, float(used.mean()))
 
 
+def slides(tc, cc, f, cfg=DEFAULT):
+    """Does the fit ``f`` stay about as good slid along its least-fixed direction? The share of
+    current points laid at C − T + s·v (v: the covariance's major axis, φ held), at each slide
+    s of ``echo_slide_mm`` one way or the other, against the fit's own: True when on one side every
+    slide keeps ``echo_slide_share`` of it — walls that all run one way (people or a moved box
+    standing in for the cross wall) fix nothing along them, whatever the normal equations say
+    about the points the pose happens to pair."""
+    if f.inliers <= 0:
+        return True
+    _w, vecs = np.linalg.eigh(f.cov[1:, 1:])
+    v = vecs[:, 1]
+    phi = math.radians(f.phi_deg)
+    for sign in (1.0, -1.0):
+        kept = []
+        for s in cfg.echo_slide_mm:
+            _e, _j, w = _system(tc, cc.points, phi, f.d_mm + sign * s * v, cfg.echo_reach_mm[-1],
+                                cfg.echo_cut_mm[-1])
+            kept.append(float((w > 0).mean()) / f.inliers)
+        if min(kept) >= cfg.echo_slide_share:
+            return True
+    return False
+
+
 def distinct(a, b, cfg=DEFAULT):
     """Two poses are distinct explanations: φ more than ``rot_distinct_deg`` apart, or C − T more
     than ``echo_distinct_mm``."""

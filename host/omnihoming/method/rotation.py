@@ -68,6 +68,8 @@ class Rotation:
     echo: object = None
     #: C − T of the chosen fit (mm, the target's frame), or None
     translation_mm: object = None
+    #: the chosen joint fit (its ``d_mm``, ``cov``, ``support``…), or None
+    fit: object = None
 
     def to_json(self):
         def r(v, nd=4):
@@ -875,7 +877,7 @@ def estimate(target, current, cfg=DEFAULT, target_scan=None, current_scan=None, 
             rot.evidence["range_spread_deg"] = spread
             rot.sigma_deg = math.hypot(rot.sigma_deg, spread)
     if full and more and cfg.echo_min_inliers > 0:
-        rot = _echo_pose(sc, rot, more, cfg, target_scan, current_scan)
+        rot = _echo_pose(sc, rot, more, fits, cfg, target_scan, current_scan)
     elif rot.fixed and rot.support < cfg.echo_refine_pairs and cfg.echo_min_inliers > 0:
         rot = _echo_refined(sc, rot, cfg, target_scan, current_scan)
     return rot
@@ -897,9 +899,11 @@ def _echo_refined(sc, rot, cfg, target_scan, current_scan):
     start = echofit.EchoFit(rot.phi_deg, rot.translation_mm, got.cov, got.inliers)
     if got.inliers < cfg.echo_min_inliers or echofit.distinct(got, start, cfg):
         return rot
-    # the features' fit is a second reading of C − T: what the two disagree by joins the σ
-    got.disagreement_mm = np.asarray(got.d_mm, float) - np.asarray(rot.translation_mm, float)
-    rot.evidence["echo_disagreement_mm"] = float(math.hypot(*got.disagreement_mm))
+    if echofit.slides(tc, cc, got, cfg):
+        rot.evidence["echo_slides"] = True
+        return rot
+    # the features' fit is a second reading of C − T: where the two disagree, it joins the σ
+    _disagreement(got, rot.fit, rot.evidence, cfg)
     return _echo_rotation(sc, rot, got, None, dict(rot.evidence), cfg)
 
 
@@ -915,12 +919,15 @@ def _echo_rotation(sc, rot, chosen, alt, figures, cfg):
                     echo=chosen, translation_mm=np.asarray(chosen.d_mm, float))
 
 
-def _echo_pose(sc, rot, starts, cfg, target_scan, current_scan):
+def _echo_pose(sc, rot, starts, fits, cfg, target_scan, current_scan):
     """Where the features fix no φ or fix it on few pairs: every pose the registration proposed
     (``starts``) laid by the echoes point by point (``echofit``). When the best lays enough of them
-    and clearly leads every distinct one, it fixes the pose — φ, and C − T for robust solving —
-    whatever the few pairs said: the features are matched again at it, guided by its C − T, and
-    those that disagree are set aside. Otherwise ``rot`` stands, the echoes' figures added."""
+    and clearly leads every distinct one, and the features do not contradict it — its evidence as
+    the choice weighs it (the features' support at it plus ``rot_pose_weight`` × its pose check)
+    comes within ``rot_margin`` of every distinct fit's of ``fits`` —, it fixes the pose: φ, and
+    C − T for robust solving, the features matched again at it (those that disagree set aside) and
+    their fit's C − T a second reading whose disagreement joins σ. Otherwise ``rot`` stands, the
+    echoes' figures added."""
     tc, cc = echofit.cloud(target_scan, cfg), echofit.cloud(current_scan, cfg)
     if tc is None or cc is None:
         return rot
@@ -931,10 +938,43 @@ def _echo_pose(sc, rot, starts, cfg, target_scan, current_scan):
     figures.update({"echo_inliers": chosen.inliers,
                     "echo_alternative_inliers": alt.inliers if alt is not None else 0.0,
                     "echo_deg": chosen.phi_deg})
+    rot.evidence = figures
     if not echofit.clear(chosen, alt, cfg):
-        rot.evidence = figures
         return rot
+    at = _fit_at(sc, chosen.phi_deg, cfg, guide_mm=chosen.d_mm)
+    pose = float(sc.pose(chosen.phi_deg, chosen.d_mm)) if sc.pose is not None else 0.0
+    mine = (at[1]["support"] if at is not None else 0.0) + cfg.rot_pose_weight * pose
+    others = [f for f in fits if abs(wrap180(f[0] - chosen.phi_deg)) > cfg.rot_distinct_deg]
+    best_other = 0.0
+    if others:
+        p_o, _e = _checks(sc, [f[0] for f in others], [f[1]["d_mm"] for f in others], cfg)
+        best_other = max(f[1]["support"] + cfg.rot_pose_weight * float(q) for f, q in zip(others, p_o))
+    figures["echo_evidence"] = mine
+    figures["echo_best_other_evidence"] = best_other
+    if mine < best_other - cfg.rot_margin:
+        return rot
+    if echofit.slides(tc, cc, chosen, cfg):
+        figures["echo_slides"] = True
+        return rot
+    if at is not None and at[1]["support"] >= cfg.rot_few_pairs:
+        # (a fit of fewer pairs has no residuals to say how far off it is: not a second reading)
+        _disagreement(chosen, at[1], figures, cfg)
     return _echo_rotation(sc, rot, chosen, alt, figures, cfg)
+
+
+def _disagreement(echo, fit, figures, cfg):
+    """The features' fit ``fit`` at the echoes' pose is a second reading of C − T: where the two
+    differ by more than ``echo_conflict_sigmas`` of their combined σ (the echoes' and the fit's
+    own, χ²-scaled), the difference joins the echoes' σ along its direction."""
+    diff = np.asarray(echo.d_mm, float) - np.asarray(fit["d_mm"], float)
+    both = echo.d_cov(cfg) + np.asarray(fit["cov"], float)[1:, 1:] * cfg.rot_sigma_scale ** 2
+    try:
+        chi2 = float(diff @ np.linalg.solve(both, diff))
+    except np.linalg.LinAlgError:
+        chi2 = math.inf
+    figures["echo_disagreement_mm"] = float(math.hypot(*diff))
+    if chi2 > cfg.echo_conflict_sigmas ** 2:
+        echo.disagreement_mm = diff
 
 
 def _decide(sc, fits, cfg, prior, n_tried):
@@ -1010,7 +1050,7 @@ def _result(chosen, alt, figures, cfg, prior, n_tried):
                                                                    fit["off_mm"][~keep])))
     rot = Rotation(phi_deg=phi, sigma_deg=sigma, fixed=True, support=top, alternative_deg=alt_deg,
                    alternative_support=alt_support, candidates=n_tried, pairs=(ic[keep], it[keep]),
-                   rejected=rejected, evidence=figures, translation_mm=np.asarray(fit["d_mm"], float))
+                   rejected=rejected, evidence=figures, translation_mm=np.asarray(fit["d_mm"], float), fit=fit)
     if prior is not None and prior[1] <= 0.0:
         rot.phi_deg, rot.sigma_deg = prior[0], 0.0  # held, not fitted
     margin = figures["evidence"] - figures["alternative_evidence"]

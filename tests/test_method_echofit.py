@@ -1,0 +1,152 @@
+"""The echoes registered point by point (``method.echofit``) and the answers they give where the
+features are too few.
+
+Closed forms first. A straight wall at distance D (the line x = D) seen by a sonar whose reading at
+θ is the nearest surface within θ ± h (h = half the cone): the surface at bearing β lies at
+D / cos β, so the reading is D / cos(max(|θ| − h, 0)) — the cone's edge nearest the wall's foot,
+or the foot itself within h of it. Drawn at θ, the echo lies inside the wall by
+D·(1 − cos θ / cos(|θ| − h)): 6 % of D at 30°. Placed (``echofit.placed``) it lies on the wall,
+up to the half sample step the placing cannot resolve: the bearing is known to within the
+interval [θ − h, θ − h + step] where the profile rises, so the place errs along the wall, and off
+it by at most r·sin β·step/2.
+"""
+
+import math
+
+import numpy as np
+
+import pytest
+
+from omnihoming.evaluation import changed
+from omnihoming.method import echofit, rotation
+from omnihoming.method.config import DEFAULT
+from omnihoming.method.geometry import wrap180
+from omnihoming.method.solve import as_arrays, solve
+
+HALF = DEFAULT.fz_r_cone_deg / 2.0
+#: Noise-free profiles: a neighbour 0.01 ‰ farther is farther (with the sonar's noise, a wall within
+#: a few degrees of its foot is flat to the placing: it places those readings along the wall)
+NOISELESS = DEFAULT.replace(echo_noise_mm=0.0, echo_noise_rel=1e-8)
+
+
+def _wall_profile(d_mm, step_deg=1.0, visible_deg=60.0):
+    """The cone's reading of the wall x = d_mm every ``step_deg`` (the module docstring): the
+    nearest of the wall's points within ±HALF, the wall seen out to ±``visible_deg``; 0 (no echo)
+    elsewhere."""
+    theta = np.arange(0.0, 360.0, step_deg)
+    t = (theta + 180.0) % 360.0 - 180.0
+    reach = np.abs(t) - HALF
+    seen = reach <= visible_deg
+    return np.where(seen, d_mm / np.cos(np.radians(np.clip(reach, 0.0, None))), 0.0), theta
+
+
+def test_echoes_placed_lie_on_the_wall_they_came_from():
+    d = 2000.0
+    r, theta = _wall_profile(d)
+    ok = r > 0
+    raw_off = d - r[ok] * np.cos(np.radians(theta[ok]))  # drawn at θ: inside the wall
+    bearing, rng = echofit.placed(r, 1.0, 10000.0, NOISELESS)
+    off = d - rng * np.cos(np.radians(bearing))
+    # every reading but none is placed (a wall's profile is all rise, fall and one flat foot)
+    assert len(rng) == int(ok.sum())
+    # placed: within r·sin β·(step/2) of the wall (the bearing's half-step resolution) ...
+    bound = rng * np.abs(np.sin(np.radians(bearing))) * math.radians(0.5) + 1e-6
+    assert np.all(np.abs(off) <= bound)
+    # ... where drawn at θ they lie up to D·(1 − cos 67° / cos 59.5°) inside it (the last whole
+    # degree whose cone reaches the wall's visible end at 60°)
+    assert raw_off.max() == pytest.approx(d * (1 - math.cos(math.radians(67.0)) / math.cos(math.radians(59.5))))
+    assert np.abs(off).mean() < 0.2 * raw_off.mean()
+
+
+def test_the_foot_of_a_wall_is_placed_at_the_middle_of_its_flat_stretch():
+    r, _theta = _wall_profile(1500.0)
+    bearing, rng = echofit.placed(r, 1.0, 10000.0, NOISELESS)
+    flat = np.abs(rng - 1500.0) < 1e-6  # the readings within ±HALF of the foot: all 1500 mm
+    assert flat.sum() == 2 * int(HALF) + 1
+    assert np.allclose(wrap180(bearing[flat]), 0.0)
+
+
+def _corridor_cloud(width_mm=2000.0, step_deg=1.0, phase=0):
+    """Two parallel walls y = ±width/2 (a corridor along x) as the cone reads them, placed."""
+    theta = np.arange(0.0, 360.0, step_deg)
+    # bearing β of the wall above: range (w/2)/sin β; the cone's nearest is towards 90° (or 270°)
+    off90 = np.abs(wrap180(theta - 90.0))
+    off270 = np.abs(wrap180(theta - 270.0))
+    near = np.minimum(off90, off270)
+    reach = np.clip(near - HALF, 0.0, None)
+    r = np.where(near <= 60.0 + HALF, 0.5 * width_mm / np.cos(np.radians(reach)), 0.0)
+    # the sonar's noise, deterministic: ±5 mm alternating (the residuals then have a scatter)
+    return r + np.where(r > 0, 5.0 * (-1.0) ** (np.arange(len(r)) + phase), 0.0)
+
+
+def test_a_corridor_fixes_the_translation_across_it_not_along_it():
+    class _Scan:
+        range_step_deg, max_mm = 1.0, 10000
+
+        def __init__(self, phase):
+            self.ranges_mm = _corridor_cloud(phase=phase).tolist()
+
+    # the current scan: the same corridor seen from farther along it, which changes nothing but
+    # the noise
+    tc, cc = echofit.cloud(_Scan(0)), echofit.cloud(_Scan(1))
+    got = echofit.fit(tc, cc, 1.0, (150.0, 40.0))
+    assert got is not None
+    assert abs(got.d_mm[1]) < 1.0  # across: back onto the walls
+    cov = got.cov[1:, 1:]
+    # along: the walls say nothing (the normal equations are near singular that way)
+    assert cov[0, 0] > 100.0 * cov[1, 1]  # σ along over 10× σ across
+
+
+@pytest.fixture(scope="module")
+def sparse():
+    """Development sparse rooms (tools/rotation_choice.py: rooms 84000 onwards, never the
+    evaluation's), all the changes at once: (room 84000 pair 3: no feature pair fixes any
+    rotation; room 84002 pair 1: the features fix it on 3.8 consistent pairs, 39 mm off)."""
+    return [changed.room_changed_pairs(room, [k], "all", "sparse")[0] for room, k in ((84000, 3), (84002, 1))]
+
+
+def _error_and_sigma(sol, sp):
+    tp, cp = sp.target.true_pose(), sp.current.true_pose()
+    a = math.radians(sol.alpha_deg)
+    x = np.array([math.cos(a), math.sin(a)]) * sol.l_mm
+    err = math.hypot(x[0] - (cp[0] - tp[0]), x[1] - (cp[1] - tp[1]))
+    sig = math.hypot(sol.uncertainty["l_sigma_mm"], sol.l_mm * math.radians(sol.uncertainty["alpha_sigma_deg"]))
+    return err, sig
+
+
+def test_the_echoes_fix_a_pose_no_feature_pair_does(sparse):
+    sp = sparse[0]
+    off = DEFAULT.replace(echo_min_inliers=0.0)  # the echoes' registration turned off
+    alone = solve(sp.target, sp.current, "robust", cfg=off)
+    assert not alone.answerable and "rotation" in alone.reason
+    sol = solve(sp.target, sp.current, "robust")
+    assert sol.answerable and sol.rotation.echo is not None
+    assert abs(wrap180(sol.rotation_deg - sp.truth_rotation_deg)) < 1.0
+    err, sig = _error_and_sigma(sol, sp)
+    assert err < 30.0 and err < 3.0 * sig
+    got = sol.to_json()["rotation"]
+    assert got["echo_inliers"] >= DEFAULT.echo_min_inliers
+    assert got["echo_inliers"] - got["echo_alternative_inliers"] >= DEFAULT.echo_margin
+    # the paper's modes answer from feature pairs only: none is left at this pose
+    assert not solve(sp.target, sp.current, "fuzzy").answerable
+
+
+def test_a_pose_fixed_on_few_pairs_is_laid_by_the_echoes_and_its_sigma_keeps_the_disagreement(sparse):
+    sp = sparse[1]
+    off = DEFAULT.replace(echo_min_inliers=0.0)
+    before = solve(sp.target, sp.current, "robust", cfg=off)
+    sol = solve(sp.target, sp.current, "robust")
+    assert before.answerable and sol.answerable and sol.rotation.echo is not None
+    e0, _s0 = _error_and_sigma(before, sp)
+    e1, s1 = _error_and_sigma(sol, sp)
+    assert e1 < 0.5 * e0 and e1 < 2.0 * s1
+    # the σ holds the two readings' disagreement: at least its size
+    dis = sol.rotation.evidence["echo_disagreement_mm"]
+    assert dis > 10.0 and s1 >= dis
+
+
+def test_without_range_profiles_nothing_changes(sparse):
+    sp = sparse[0]
+    rot = rotation.estimate(as_arrays(sp.target), as_arrays(sp.current), DEFAULT)
+    assert rot.echo is None
+    assert echofit.cloud(None) is None
