@@ -131,7 +131,7 @@ def test_the_echoes_fix_a_pose_no_feature_pair_does(sparse):
     assert not solve(sp.target, sp.current, "fuzzy").answerable
 
 
-def test_a_pose_fixed_on_few_pairs_is_laid_by_the_echoes_and_its_sigma_keeps_the_disagreement(sparse):
+def test_a_pose_fixed_on_few_pairs_is_laid_by_the_echoes_and_a_conflict_joins_its_sigma(sparse):
     sp = sparse[1]
     off = DEFAULT.replace(echo_min_inliers=0.0)
     before = solve(sp.target, sp.current, "robust", cfg=off)
@@ -140,9 +140,14 @@ def test_a_pose_fixed_on_few_pairs_is_laid_by_the_echoes_and_its_sigma_keeps_the
     e0, _s0 = _error_and_sigma(before, sp)
     e1, s1 = _error_and_sigma(sol, sp)
     assert e1 < 0.5 * e0 and e1 < 2.0 * s1
-    # the σ holds the two readings' disagreement: at least its size
+    # the features' fit (3.8 pairs) is a second reading 33 mm away, within 3 of the two readings'
+    # combined σ (the fit's own is large): no conflict, the echoes' σ stands; counted a conflict
+    # (echo_conflict_sigmas 0), the disagreement joins σ along its direction
     dis = sol.rotation.evidence["echo_disagreement_mm"]
-    assert dis > 10.0 and s1 >= dis
+    assert dis > 10.0 and s1 < dis and sol.rotation.echo.disagreement_mm is None
+    strict = solve(sp.target, sp.current, "robust", cfg=DEFAULT.replace(echo_conflict_sigmas=0.0))
+    e2, s2 = _error_and_sigma(strict, sp)
+    assert e2 == pytest.approx(e1, abs=1e-6) and s2 >= dis > s1
 
 
 def test_without_range_profiles_nothing_changes(sparse):

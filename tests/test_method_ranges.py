@@ -115,16 +115,18 @@ def test_a_turn_fixed_on_few_pairs_takes_the_registrations_disagreement_into_its
     # (fewer than rot_few_pairs: 2·2.9 − 3 ≈ 3 degrees of freedom), 0.88° off the truth, four times
     # the fit's own σ. The registration's φ nearby (between grid steps by its parabola) is a second
     # reading, independent of the pairs; their distance joins σ_φ in quadrature, and the truth
-    # lies within 2σ. With rot_few_pairs 0 no φ is "few", and the fit's σ stands alone.
+    # lies within 2σ. With rot_few_pairs 0 no φ is "few", and the fit's σ stands alone. (The
+    # echoes' registration, which would take this pose over, is off: tests/test_method_echofit.py.)
     sp = changed.room_changed_pairs(84009, [1], "all", "sparse")[0]
     tgt, cur = as_arrays(sp.target), as_arrays(sp.current)
-    rot = rotation.estimate(tgt, cur, DEFAULT, sp.target, sp.current)
+    cfg = DEFAULT.replace(echo_min_inliers=0.0)
+    rot = rotation.estimate(tgt, cur, cfg, sp.target, sp.current)
     assert rot.fixed and rot.support < DEFAULT.rot_few_pairs
     spread = rot.evidence["range_spread_deg"]
     reg = ranges.register(sp.target, sp.current)
     assert spread == pytest.approx(rotation._range_spread(reg, rot.phi_deg, DEFAULT), abs=1e-12)
     assert 0.0 < spread <= DEFAULT.rot_distinct_deg
-    bare = rotation.estimate(tgt, cur, DEFAULT.replace(rot_few_pairs=0.0), sp.target, sp.current)
+    bare = rotation.estimate(tgt, cur, cfg.replace(rot_few_pairs=0.0), sp.target, sp.current)
     assert bare.fixed and bare.phi_deg == pytest.approx(rot.phi_deg, abs=1e-9)
     assert "range_spread_deg" not in bare.evidence
     assert rot.sigma_deg == pytest.approx(math.hypot(bare.sigma_deg, spread), rel=1e-9)

@@ -12,6 +12,13 @@ are the combination with the fewest refused for 3 wrong — near misses, 3.4–4
 of them the check of a fixed pose widens to cover it; docs/CALIBRATION.md, "The rotation's choice").
 
     .venv/bin/python tools/rotation_choice.py            # ~15 minutes on this 2-core machine, busy
+    .venv/bin/python tools/rotation_choice.py --echoes   # the echoes' registration, ~5 minutes
+
+With ``--echoes``: on the sparse development sets, where the features fix no φ or fix it on fewer
+than ``rot_few_pairs`` pairs, every pose the range profiles propose is laid by the echoes
+(``echofit.fit``) once, and the echoes' choice is replayed over a grid of ``echo_min_inliers`` and
+``echo_margin``, counting answers off by more than max(100 mm, 3σ) ("wrong") and refused, and the
+share within 2σ for σ scales around ``echo_sigma_scale``.
 """
 
 import argparse
@@ -88,12 +95,94 @@ def _turned_rows(_):
     return [fitted(sp) for sp in scenes.turned_pairs(n, seed, heading_seed=heading_seed)]
 
 
+#: The echoes' registration (method/echofit.py): the sparse development sets it serves, and the
+#: grid its choice is replayed over.
+ECHO_SETS = tuple(s for s in DEV_SETS if s[1] == "sparse")
+ECHO_GRID = {"echo_min_inliers": (0.4, 0.45, 0.5, 0.55, 0.6), "echo_margin": (0.05, 0.1, 0.15, 0.2)}
+
+
+def _echo_set_rows(job):
+    """Per pair of one development set where the features fix no φ or fix it on fewer than
+    rot_few_pairs: [(the fits of every pose the registration proposes: (inliers, position error
+    mm, its σ_v at echo_sigma_scale 1))]."""
+    from omnihoming.method import echofit, ranges
+    kind, rooms, n, seed = job
+    out = []
+    for sp in changed.changed_scene_pairs(kind, n, seed, rooms):
+        rot = R.estimate(as_arrays(sp.target), as_arrays(sp.current), DEFAULT.replace(echo_min_inliers=0.0),
+                         sp.target, sp.current)
+        if rot.fixed and rot.support >= DEFAULT.rot_few_pairs:
+            continue
+        tc, cc = echofit.cloud(sp.target), echofit.cloud(sp.current)
+        reg = ranges.register(sp.target, sp.current)
+        if tc is None or cc is None or reg is None:
+            continue
+        (tx, ty, _), (cx, cy, _) = sp.target.true_pose(), sp.current.true_pose()
+        fits = []
+        for h in R._range_hypotheses(reg, DEFAULT):
+            f = echofit.fit(tc, cc, h.phi, h.d)
+            if f is not None:
+                fits.append((f.phi_deg, float(f.d_mm[0]), float(f.d_mm[1]), f.inliers,
+                             float(np.hypot(f.d_mm[0] - (cx - tx), f.d_mm[1] - (cy - ty))),
+                             float(np.sqrt(max(np.trace(f.cov[1:, 1:]), 0.0)))))
+        out.append(fits)
+    return out
+
+
+def echo_replay(rows, min_inliers, margin, scale):
+    """(wrong, refused, answered, share within 2σ) of the echoes' choice with these constants: the
+    fit laying the most points, taken when it lays min_inliers and leads every distinct fit by
+    margin; wrong is off by more than max(100 mm, 3σ) at σ = scale × the fit's own."""
+    wrong = refused = 0
+    within = []
+    for fits in rows:
+        fits = sorted(fits, key=lambda f: -f[3])
+        if not fits:
+            refused += 1
+            continue
+        b = fits[0]
+        alt = next((f for f in fits[1:] if abs(wrap180(f[0] - b[0])) > DEFAULT.rot_distinct_deg
+                    or np.hypot(f[1] - b[1], f[2] - b[2]) > DEFAULT.echo_distinct_mm), None)
+        if b[3] < min_inliers or b[3] - (alt[3] if alt else 0.0) < margin:
+            refused += 1
+            continue
+        wrong += b[4] > max(100.0, 3.0 * scale * b[5])
+        within.append(b[4] <= 2.0 * scale * b[5])
+    return wrong, refused, len(within), float(np.mean(within)) if within else float("nan")
+
+
+def echoes_main(args):
+    """The echoes' constants: the grid's trade-off, and the σ scale that puts 95 % within 2σ."""
+    if args.rows and os.path.exists(args.rows):
+        with open(args.rows) as f:
+            rows = json.load(f)
+    else:
+        with ProcessPoolExecutor(2) as ex:
+            rows = [r for part in ex.map(_echo_set_rows, ECHO_SETS) for r in part]
+        if args.rows:
+            with open(args.rows, "w") as f:
+                json.dump(rows, f)
+    print("%d development pairs the features fix no rotation or few pairs" % len(rows), file=sys.stderr)
+    print("wrong refused answered within2σ  " + "  ".join(ECHO_GRID))
+    for combo in itertools.product(*ECHO_GRID.values()):
+        w, r, a, share = echo_replay(rows, *combo, DEFAULT.echo_sigma_scale)
+        print("%5d %7d %8d %9.3f  %s" % (w, r, a, share, "  ".join("%g" % v for v in combo)))
+    for scale in (1.0, 2.0, 2.5, 3.0, 3.5, 4.0):
+        w, r, a, share = echo_replay(rows, DEFAULT.echo_min_inliers, DEFAULT.echo_margin, scale)
+        print("σ scale %.1f: within 2σ %.3f (wrong %d of %d answered)" % (scale, share, w, a))
+    return 0
+
+
 def main(argv=None):
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("--rows", help="JSON file of the fitted rows: read when it exists, else written")
     p.add_argument("--no-ranges", action="store_true",
                    help="replay without the fits of the poses the range profiles propose")
+    p.add_argument("--echoes", action="store_true",
+                   help="the echoes' registration's constants (method/echofit.py) on the sparse sets")
     args = p.parse_args(argv)
+    if args.echoes:
+        return echoes_main(args)
     if args.rows and os.path.exists(args.rows):
         with open(args.rows) as f:
             rows = [(t, [tuple(x) for x in fits]) for t, fits in json.load(f)]
