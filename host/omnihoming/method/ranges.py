@@ -48,6 +48,10 @@ def _raster(points, n, cell):
     return np.bincount(flat, minlength=k * n * n).reshape(k, n, n).astype(float)
 
 
+#: φ of the registration transformed at once (``register``): a few, so that its arrays stay small.
+_CHUNK = 3
+
+
 def register(target_scan, current_scan, cfg=DEFAULT, near_deg=None):
     """Every φ's best translation by the echoes: (φ grid (K,) degrees, score (K,) — the share of the
     current echoes laid onto the target's, blurred —, C − T (K, 2) mm), or None without range
@@ -74,12 +78,26 @@ def register(target_scan, current_scan, cfg=DEFAULT, near_deg=None):
     t = np.radians(phis)[:, None]
     c, s = np.cos(t), np.sin(t)
     turned = np.stack([c * q[:, 0] - s * q[:, 1], s * q[:, 0] + c * q[:, 1]], axis=-1)
-    # score[k, i, j] = Σ_x field[x] · current_k[x − shift(i, j)]: every translation of a φ at once
-    score = np.fft.irfft2(field[None] * np.conj(np.fft.rfft2(_raster(turned, n, cell), axes=(1, 2))),
-                          s=(n, n), axes=(1, 2))
     shift = np.fft.fftfreq(n, 1.0 / n) * cell  # index → translation (wrapped), mm
     reach = (shift[:, None] ** 2 + shift[None, :] ** 2) <= cfg.match_vote_reach_mm ** 2
-    flat = np.where(reach[None], score, -np.inf).reshape(k_phi, n * n)
-    best = flat.argmax(axis=1)
-    i, j = np.divmod(best, n)
-    return phis, flat[np.arange(k_phi), best] / len(q), np.stack([shift[i], shift[j]], axis=1)
+    # score[k, i, j] = Σ_x field[x] · current_k[x − shift(i, j)]: every translation of a φ at once,
+    # the inverse transform as numpy's irfft2 takes it (the inverse along the rows' axis, then the
+    # real inverse along the last) but the second step only for the rows i that hold a translation
+    # within reach (the same values: each row's transform is its own); the φ a few at a time
+    # (``_CHUNK``: the same values, in arrays the allocator reuses — the whole stack at once, 24 MB
+    # for 180 φ, took some 2,400 fresh pages a call, which cost more than the arithmetic)
+    rows = np.nonzero(reach.any(axis=1))[0]
+    outside = ~reach[rows][None]
+    best = np.empty(k_phi, np.int64)
+    top = np.empty(k_phi)
+    for lo in range(0, k_phi, _CHUNK):
+        k = min(lo + _CHUNK, k_phi) - lo
+        spec = field[None] * np.conj(np.fft.rfft2(_raster(turned[lo:lo + k], n, cell), axes=(1, 2)))
+        score = np.fft.irfft(np.fft.ifft(spec, n, axis=1)[:, rows, :], n, axis=2)
+        score[np.broadcast_to(outside, score.shape)] = -np.inf
+        flat = score.reshape(k, -1)
+        b_k = flat.argmax(axis=1)  # the first best in (i, j) order, as over the whole grid
+        best[lo:lo + k] = b_k
+        top[lo:lo + k] = flat[np.arange(k), b_k]
+    i, j = rows[best // n], best % n
+    return phis, top / len(q), np.stack([shift[i], shift[j]], axis=1)

@@ -188,6 +188,10 @@ class _Peak:
         return self._voters
 
 
+#: φ rows of the vote counted at once (``_vote``).
+_VOTE_CHUNK = 20
+
+
 def _vote(tgt, cur, cfg, n_peaks):
     """The vote's strongest ``n_peaks`` peaks (``_Peak``), strongest first.
 
@@ -224,22 +228,44 @@ def _vote(tgt, cur, cfg, n_peaks):
     lift = int(np.ceil(2.0 * cfg.match_r_max_mm * inv)) + 2
     shift = lift + half - 1
     qxs, qys = qx * inv, qy * inv
-    ix = ((px * inv + shift) - (cp * qxs - sp * qys)).astype(np.int32)
-    iy = ((py * inv + shift) - (sp * qxs + cp * qys)).astype(np.int32)
-    ix -= lift
-    iy -= lift
-    inside = ix.view(np.uint32) < n_cells
-    inside &= iy.view(np.uint32) < n_cells
-    flat = ix * n_cells
-    flat += iy
-    flat += (np.arange(k_phi, dtype=np.int32) * (n_cells * n_cells))[:, None]
-    cnt = np.bincount(flat[inside], minlength=k_phi * n_cells * n_cells)
-    # a window holds at most one vote per pair: small integers add faster
-    cnt = cnt.astype(np.int16 if len(ci) < 2 ** 15 else np.int32).reshape(k_phi, n_cells, n_cells)
-    rows = cnt[:, :-1, :] + cnt[:, 1:, :]
-    box = (rows[:, :, :-1] + rows[:, :, 1:]).reshape(k_phi, -1)
-    best = box.argmax(axis=1)  # the first best window, in (b, c) order
-    score = box[np.arange(k_phi), best].astype(float)
+    pxs, pys = px * inv + shift, py * inv + shift
+
+    def cells(rows):
+        """The votes' cells (ix, iy) (lifted: ``lift`` too high) at the φ rows ``rows``."""
+        c, s = cp[rows], sp[rows]
+        ix = c * qxs
+        ix -= s * qys
+        np.subtract(pxs, ix, out=ix)
+        iy = s * qxs
+        iy += c * qys
+        np.subtract(pys, iy, out=iy)
+        return ix.astype(np.int32), iy.astype(np.int32)
+
+    # counted a few φ at a time (``_VOTE_CHUNK``): the same counts as all at once, in arrays small
+    # enough to stay in the cache and in the allocator's free lists (a (180 × n) array per step
+    # costs more in fresh pages than in arithmetic)
+    n_box = (n_cells - 1) * (n_cells - 1)
+    best = np.empty(k_phi, np.int64)
+    score = np.empty(k_phi)
+    small = np.int16 if len(ci) < 2 ** 15 else np.int32  # a window holds at most one vote per pair
+    for lo in range(0, k_phi, _VOTE_CHUNK):
+        rows = slice(lo, min(lo + _VOTE_CHUNK, k_phi))
+        k = rows.stop - lo
+        ix, iy = cells(rows)
+        ix -= lift
+        iy -= lift
+        inside = ix.view(np.uint32) < n_cells
+        inside &= iy.view(np.uint32) < n_cells
+        ix *= n_cells
+        ix += iy
+        ix += (np.arange(k, dtype=np.int32) * (n_cells * n_cells))[:, None]
+        cnt = np.bincount(ix[inside], minlength=k * n_cells * n_cells).astype(small)
+        cnt = cnt.reshape(k, n_cells, n_cells)
+        win = cnt[:, :-1, :] + cnt[:, 1:, :]
+        box = (win[:, :, :-1] + win[:, :, 1:]).reshape(k, n_box)
+        b_k = box.argmax(axis=1)  # the first best window, in (b, c) order
+        best[rows] = b_k
+        score[rows] = box[np.arange(k), b_k]
     # a landmark's pairs straddle two φ steps: the neighbours' votes count half
     score = score + 0.5 * (np.roll(score, 1) + np.roll(score, -1))
     peaks = _peaks(score, 360.0 / k_phi, n_peaks, cfg.rot_peak_sep_deg)
@@ -249,8 +275,9 @@ def _vote(tgt, cur, cfg, n_peaks):
     # counted grid, all peaks at once
     ks = np.array([int(round(phi * k_phi / 360.0)) % k_phi for phi, _s in peaks])
     bx, by = np.divmod(best[ks], n_cells - 1)
-    near = (((ix[ks] - bx[:, None].astype(np.int32)).view(np.uint32) <= 1)
-            & ((iy[ks] - by[:, None].astype(np.int32)).view(np.uint32) <= 1))
+    ix, iy = cells(ks)
+    near = (((ix - (bx[:, None] + lift).astype(np.int32)).view(np.uint32) <= 1)
+            & ((iy - (by[:, None] + lift).astype(np.int32)).view(np.uint32) <= 1))
     h, j = np.nonzero(near)
     c_h, s_h = cp[ks[h], 0], sp[ks[h], 0]
     vec = np.stack([px[j] - (c_h * qx[j] - s_h * qy[j]), py[j] - (s_h * qx[j] + c_h * qy[j])], axis=1)
@@ -397,7 +424,12 @@ def _fit_many(ft, fc, jobs, cfg, settle=True):
         return p
 
     PX, PY, RC, TC = padded(px), padded(py), padded(rc), padded(tcr)
-    info = [padded(v) for v in _information(rt, rc, tt, a, sig, cfg)]
+    # the pairs' information (l00, l01, l11) and room for each step's residuals
+    # (``_gauss_newton_many``)
+    work = np.zeros((5, h_n, m))
+    info = work[:3]
+    for k, v in enumerate(_information(rt, rc, tt, a, sig, cfg)):
+        info[k][row, col] = v
     c_final = cfg.robust_c * cfg.rot_cov_scale
     # the cut-off anneals with the covariances of the start; then (``settle``) they follow φ to the
     # fixed point, at the final cut-off
@@ -415,13 +447,14 @@ def _fit_many(ft, fc, jobs, cfg, settle=True):
                 new = _information(rt, rc, tt, tcr + (delta[0] if h_n == 1 else np.repeat(delta, ns)),
                                    sig, cfg)
                 if full and all(run):
-                    info = [padded(v) for v in new]
+                    for k, v in enumerate(new):
+                        info[k] = v.reshape(h_n, m)
                 else:
                     for h in range(h_n):
                         if run[h]:
                             for k, v in enumerate(new):
                                 info[k][h, :ns[h]] = v[ends[h] - ns[h]:ends[h]]
-            steps = _gauss_newton_many(PX, PY, RC, TC, dphi, d, info, c, ns, run)
+            steps = _gauss_newton_many(PX, PY, RC, TC, dphi, d, work, c, ns, run)
             for h, step in enumerate(steps):
                 if step is None:
                     continue
@@ -443,7 +476,8 @@ def _fit_many(ft, fc, jobs, cfg, settle=True):
                 x = got[0]
                 delta[h] += x[0]
                 dphi[h, 0] = delta[h]
-                d[h] = d[h] + (x[1], x[2])
+                d[h, 0] += x[1]
+                d[h, 1] += x[2]
                 if abs(x[0]) < tol and math.hypot(x[1], x[2]) < 1e4 * tol and c == c_final:
                     run[h] = False
     # final weights and residuals at the solution
@@ -470,50 +504,88 @@ def _fit_many(ft, fc, jobs, cfg, settle=True):
     return out
 
 
-def _biweights(px, py, rc, tc, dphi, d, info, c):
+def _biweights(px, py, rc, tc, dphi, d, info, c, out=None):
     """Element-wise part of a Gauss–Newton step for each row (a fit) of (fits × pairs) arrays, at
     δφ = ``dphi`` (a column) and C − T = ``d`` (rows): (biweights, squared Mahalanobis residuals,
     Mahalanobis residual vectors mx, my, r_c·cos a, r_c·sin a). Pair residual
-    e = P − r_c·u(a) − d, a = θ_c + δφ."""
+    e = P − r_c·u(a) − d, a = θ_c + δφ. ``out`` = (mx, my, r_c·sin a): arrays to write those
+    into. (Each value as the plain expressions give it, the temporaries reused: this runs at every
+    step of every fit.)"""
     l00, l01, l11 = info
     a = tc + dphi
-    rcca = rc * np.cos(a)
-    rcsa = rc * np.sin(a)
-    rx = px - rcca - d[:, :1]
-    ry = py - rcsa - d[:, 1:]
-    mx, my = l00 * rx + l01 * ry, l01 * rx + l11 * ry
-    m2 = rx * mx + ry * my
-    u2 = m2 * (1.0 / (c * c))
-    w = np.where(u2 < 1.0, (1.0 - u2) ** 2, 0.0)
+    rcca = np.cos(a)
+    rcca *= rc
+    mx_o, my_o, rcsa_o = out if out is not None else (None, None, None)
+    rcsa = np.sin(a, out=a if rcsa_o is None else rcsa_o)
+    rcsa *= rc
+    rx = px - rcca
+    rx -= d[:, :1]
+    ry = py - rcsa
+    ry -= d[:, 1:]
+    mx = np.multiply(l00, rx, out=mx_o)
+    t = l01 * ry
+    mx += t
+    my = np.multiply(l01, rx, out=my_o)
+    np.multiply(l11, ry, out=t)
+    my += t
+    m2 = rx * mx
+    np.multiply(ry, my, out=t)
+    m2 += t
+    # Tukey's biweight (1 − u²)² where u² < 1, else 0: 1 − u² > 0 exactly where u² < 1 (and fmax
+    # takes a NaN, which fails u² < 1, to 0 as well)
+    w = np.multiply(m2, 1.0 / (c * c), out=rx)
+    np.subtract(1.0, w, out=w)
+    np.fmax(w, 0.0, out=w)
+    np.square(w, out=w)
     return w, m2, mx, my, rcca, rcsa
 
 
 _add_reduce = np.add.reduce
 
 
-def _gauss_newton_many(px, py, rc, tc, dphi, d, info, c, ns, run):
+def _gauss_newton_many(px, py, rc, tc, dphi, d, work, c, ns, run):
     """One biweighted Gauss–Newton step of (δφ, C − T) for each fit (row) that ``run`` marks: per
     fit (normal matrix N as nested lists, right side g, weights over its own pairs), else None.
-    ∂e/∂δφ = r_c·(sin a, −cos a), ∂e/∂d = −I; each fit's sums over its own ``ns`` pairs."""
-    w, _m2, mx, my, rcca, rcsa = _biweights(px, py, rc, tc, dphi, d, info, c)
+    ∂e/∂δφ = r_c·(sin a, −cos a), ∂e/∂d = −I; each fit's sums over its own ``ns`` pairs.
+
+    ``work`` (5, fits, pairs): the pairs' information (l00, l01, l11, as ``_information`` gives
+    it), then room for the step's Mahalanobis residuals. Each fit's nine dot products are taken in
+    two ``np.vecdot`` calls, which take each row's product as ``np.dot`` does (the same BLAS
+    ddot): the same sums, bit for bit, as nine ``np.dot`` calls."""
+    h_n, m = px.shape
+    info = work[0], work[1], work[2]
+    jac = np.empty((2, h_n, m))  # ∂e_x/∂δφ, ∂e_y/∂δφ: r_c·sin a, −r_c·cos a
+    w, _m2, mx, my, rcca, _rcsa = _biweights(px, py, rc, tc, dphi, d, info, c,
+                                             out=(work[3], work[4], jac[0]))
     l00, l01, l11 = info
-    jx, jy = rcsa, -rcca
-    kx, ky = l00 * jx + l01 * jy, l01 * jx + l11 * jy
+    jx, jy = jac[0], np.negative(rcca, out=jac[1])
+    # lhs[0] = w·k (k = Λ·∂e/∂δφ), lhs[1] = w·m (m = Λ·e), each against jac below
+    lhs = np.empty((2, 2, h_n, m))
+    kx = np.multiply(l00, jx, out=lhs[0, 0])
+    t = l01 * jy
+    kx += t
+    ky = np.multiply(l01, jx, out=lhs[0, 1])
+    np.multiply(l11, jy, out=t)
+    ky += t
+    kx *= w
+    ky *= w
+    np.multiply(w, mx, out=lhs[1, 0])
+    np.multiply(w, my, out=lhs[1, 1])
+    vecdot, reduce = np.vecdot, _add_reduce
     out = []
     for h, n in enumerate(ns):
         if not run[h]:
             out.append(None)
             continue
-        wh, jxh, jyh = w[h, :n], jx[h, :n], jy[h, :n]
-        wkx, wky = wh * kx[h, :n], wh * ky[h, :n]
-        n01, n02 = -float(_add_reduce(wkx)), -float(_add_reduce(wky))  # as .sum(), less overhead
-        n11, n12, n22 = (float(np.dot(wh, l00[h, :n])), float(np.dot(wh, l01[h, :n])),
-                         float(np.dot(wh, l11[h, :n])))
-        N = [[float(np.dot(wkx, jxh) + np.dot(wky, jyh)), n01, n02], [n01, n11, n12], [n02, n12, n22]]
-        mxh, myh = mx[h, :n], my[h, :n]
-        g = [-float(np.dot(wh * mxh, jxh) + np.dot(wh * myh, jyh)), float(np.dot(wh, mxh)),
-             float(np.dot(wh, myh))]
-        out.append((N, g, wh))
+        wh = w[h, :n]
+        # w·l00, w·l01, w·l11, w·mx, w·my
+        (n11, n12, n22, g1, g2) = vecdot(wh, work[:, h, :n]).tolist()
+        # (w·kx)·jx, (w·ky)·jy; (w·mx)·jx, (w·my)·jy
+        (kjx, kjy), (mjx, mjy) = vecdot(lhs[:, :, h, :n], jac[None, :, h, :n]).tolist()
+        s_kx, s_ky = reduce(lhs[0, :, h, :n], axis=1).tolist()  # Σ w·kx, Σ w·ky
+        n01, n02 = -s_kx, -s_ky
+        out.append(([[kjx + kjy, n01, n02], [n01, n11, n12], [n02, n12, n22]],
+                    [-(mjx + mjy), g1, g2], wh))
     return out
 
 
@@ -526,7 +598,9 @@ def _solve3(N, g):
         return None
     c11, c12, c22 = a * i - c * c, b * c - a * f, a * e - b * b
     inv = ((c00, c01, c02), (c01, c11, c12), (c02, c12, c22))
-    return [(r[0] * g[0] + r[1] * g[1] + r[2] * g[2]) / det for r in inv], inv, det
+    g0, g1, g2 = g
+    return [(c00 * g0 + c01 * g1 + c02 * g2) / det, (c01 * g0 + c11 * g1 + c12 * g2) / det,
+            (c02 * g0 + c12 * g1 + c22 * g2) / det], inv, det
 
 
 def _fit_pairs(sc, phi, ic, it, cfg, prior=None, settle=False):
