@@ -3,7 +3,8 @@
 Each scene is a random room from ``evaluation/worlds.random_scene`` (3–8 m rooms, textured walls,
 3–7 textured boxes) with place pairs 0.3–1.5 m apart. Every place is scanned with the virtual board's
 sensor physics (``boards/virtual/sensors``: blur, illumination drift, ADC noise, wide-beam
-nearest-echo sonar with dropouts and range noise) and its features are extracted by the firmware's
+nearest-echo sonar with dropouts and range noise; computed by ``evaluation/render``, the same
+bytes on numpy) and its features are extracted by the firmware's
 ``edges`` module, exactly what the board would send. Nothing is cached; everything is deterministic
 in the seed. Truth (the places' positions) is in each scan's ``meta.pose``.
 
@@ -20,6 +21,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from omnihoming.evaluation import render
 from omnihoming.evaluation.evaluate import evaluate, summarise
 from omnihoming.evaluation.worlds import random_scene
 from omnihoming.fw import FIRMWARE_DIR, edges, sensors, world as world_mod
@@ -57,8 +59,8 @@ def scan_at(world_obj, pose_mm, noise_seed, name="", heading_deg=0.0):
     degree (the rig's unit); ``meta.pose.heading_deg`` records the heading rendered.
     """
     heading_cdeg = int(round(heading_deg * 100.0)) % 36000
-    rig = sensors.Rig(world_obj, pose_mm, seed=noise_seed, heading_cdeg=heading_cdeg)
-    intensity, ranges = sensors.simulate_scan(rig)
+    # sensors.simulate_scan(sensors.Rig(world_obj, pose_mm, ...)) byte for byte, on numpy
+    intensity, ranges = render.scan(world_obj, pose_mm, seed=noise_seed, heading_cdeg=heading_cdeg)
     records = edges.extract(intensity, ranges)
     return Scan(intensity=list(intensity), intensity_step_deg=0.1, ranges_mm=list(ranges),
                 range_step_deg=360.0 / len(ranges), max_mm=sensors.SONAR_MAX_MM,
