@@ -161,3 +161,69 @@ def test_the_untimed_work_a_section_leaves_running_is_counted_in_the_progress(mo
     # every call was done in the untimed stage, before the section ran
     assert err.index("untimed work done") < err.index("bench: c (section 1 of 1)")
     assert "busy per process" in err and err.count("busy per process") == 1
+
+
+def test_the_sections_prepares_are_called_in_the_order_they_ask_for(monkeypatch, capsys):
+    # the longest calls are queued first (the firmware's) and a prepare that waits for its own
+    # calls (the core section's) comes after the others have queued theirs; then name order
+    called = []
+
+    def section(name, order=None):
+        def prepare(quick, full, pool):
+            called.append(name)
+            return name
+        mod = types.SimpleNamespace(SECTION=name, prepare=prepare,
+                                    run=lambda quick, prepared=None: {"got": prepared})
+        if order is not None:
+            mod.PREPARE_ORDER = order
+        return name, mod
+    fake = [section("a"), section("core", 1), section("firmware", -1), section("m")]
+    monkeypatch.setattr(bench_cmd, "sections", lambda: fake)
+    args = argparse.Namespace(json=True, only=None, quick=True, full=False, workers=1)
+    assert bench_cmd.run(args) == 0
+    assert called == ["firmware", "a", "m", "core"]
+    assert json.loads(capsys.readouterr().out)["core"] == {"got": "core"}
+    from omnihoming.bench import core
+    assert firmware.PREPARE_ORDER < 0 < core.PREPARE_ORDER
+
+
+class _Queue:
+    """A pool that only records what is submitted to it (the function's name); a handle's result
+    is that name."""
+
+    def __init__(self):
+        self.submitted = []
+
+    def submit(self, fn, *args):
+        self.submitted.append(fn.__name__)
+        return types.SimpleNamespace(result=lambda: fn.__name__)
+
+
+def test_the_firmware_s_probes_are_calls_of_their_own_the_longest_first_kept_once_made(
+        cache, monkeypatch):
+    made = []
+    monkeypatch.setattr(firmware, "rp2040", lambda quick, full, probes=None:
+                        made.append(probes) or {"figures from": sorted(probes)})
+    pool = _Queue()
+    prepared = firmware.prepare(False, False, pool=pool)
+    # the RP2040 model's revolution (~10 s of CPU) and the op count first, side by side
+    assert pool.submitted == ["_rp2040_model", "_rp2040_ops", "_rp2040_heap_and_code",
+                              "_breakdown", "_min_heap_k"]
+    got = firmware._rp2040_collect(False, False, prepared["rp2040"])
+    assert got == {"figures from": ["heap", "model", "ops"]} and len(made) == 1
+    assert made[0] == {"ops": "_rp2040_ops", "model": "_rp2040_model",
+                       "heap": "_rp2040_heap_and_code"}
+    # made once: the next run finds the figures kept and submits no probe
+    again = _Queue()
+    prepared = firmware.prepare(False, False, pool=again)
+    assert again.submitted == ["_breakdown", "_min_heap_k"]
+    assert firmware._rp2040_collect(False, False, prepared["rp2040"]) == got and len(made) == 1
+    # ... the same key as the one-call path's (``_rp2040_kept``)
+    assert firmware._rp2040_kept(False, False) == got and len(made) == 1
+    # --full: the smallest-heap bisection is a call of its own too; --quick: no heap bisection
+    full = _Queue()
+    firmware.prepare(False, True, pool=full)
+    assert "_rp2040_min_heap" in full.submitted
+    quick = _Queue()
+    firmware.prepare(True, False, pool=quick)
+    assert "_min_heap_k" not in quick.submitted

@@ -10,7 +10,9 @@ accuracy sets), returning a picklable value — and take it as ``run(..., prepar
 ``homing bench`` runs every section's ``prepare`` first, in one ``Pool`` of worker processes (one
 per core; ``--workers N``), and only then the sections' ``run`` one after the other, so no timing
 shares the machine with that work. A ``prepare(quick, full, pool)`` spreads its own calls over the
-pool (the core section's accuracy sets); one without ``pool`` is one call in a worker.
+pool (the core section's accuracy sets, the firmware section's probes); one without ``pool`` is one
+call in a worker. A section's ``PREPARE_ORDER`` (default 0) says when its ``prepare`` is called
+among the others': the pool takes calls first come, first served, so the longest are queued first.
 
 Rendered scenes are kept between runs (``cached``): a scene is a function of its seeds and of the
 code that renders it, so the cache is keyed by both (a digest of the renderer's source: the firmware
@@ -104,26 +106,40 @@ def source_digest(paths):
     return h.hexdigest()[:20]
 
 
-def cached(kind, key, make, sources=()):
-    """``make()``, kept in the cache under (``kind``, ``key``: a tuple of seeds and sizes) and the
-    renderer's digest (and ``source_digest(sources)``: any other code the value depends on); read
-    back on the next run. A cache that cannot be read or written is passed by (``make()`` runs),
-    never an error."""
+def _kept_path(kind, key, sources):
+    """(the cache file of (``kind``, ``key``), the key as stored), or (None, key) when the cache
+    is off."""
     folder = cache_dir()
     if folder is None:
-        return make()
+        return None, key
     if sources:
         key = (key, source_digest(sources))
     ident = hashlib.sha256(repr((kind, key)).encode()).hexdigest()[:24]
-    path = folder / render_digest() / ("%s-%s.pickle" % (kind, ident))
+    return folder / render_digest() / ("%s-%s.pickle" % (kind, ident)), key
+
+
+def kept(kind, key, sources=()):
+    """(True, the value kept under (``kind``, ``key``)) when an earlier run kept one (see
+    ``cached``), else (False, None)."""
+    path, key = _kept_path(kind, key, sources)
+    if path is None:
+        return False, None
     try:
         with open(path, "rb") as fh:
             stored_key, value = pickle.load(fh)
         if stored_key == (kind, key):
-            return value
+            return True, value
     except Exception:  # missing, half-written by a killed run, another layout: render again
         pass
-    value = make()
+    return False, None
+
+
+def keep(kind, key, value, sources=()):
+    """Keep ``value`` under (``kind``, ``key``) for the next run (see ``cached``); a cache that
+    cannot be written is passed by."""
+    path, key = _kept_path(kind, key, sources)
+    if path is None:
+        return
     tmp = None
     try:
         path.parent.mkdir(parents=True, exist_ok=True)
@@ -140,6 +156,18 @@ def cached(kind, key, make, sources=()):
                 os.unlink(tmp)
             except OSError:
                 pass
+
+
+def cached(kind, key, make, sources=()):
+    """``make()``, kept in the cache under (``kind``, ``key``: a tuple of seeds and sizes) and the
+    renderer's digest (and ``source_digest(sources)``: any other code the value depends on); read
+    back on the next run. A cache that cannot be read or written is passed by (``make()`` runs),
+    never an error. (``kept`` and ``keep``: the two halves, for a value made elsewhere.)"""
+    found, value = kept(kind, key, sources)
+    if found:
+        return value
+    value = make()
+    keep(kind, key, value, sources)
     return value
 
 

@@ -356,6 +356,11 @@ def accuracy_figures(n_pairs, n_turned, n_rolled, n_short, n_exact, workers=None
     return report, light
 
 
+#: ``homing bench`` calls this section's ``prepare`` after the others': it waits for its own calls
+#: (the evaluation needs the rendered rooms), so theirs are queued before it waits.
+PREPARE_ORDER = 1
+
+
 def prepare(quick, full=False, pool=None):
     """The section's untimed work: every accuracy figure (``accuracy_figures`` at the section's
     sizes, in ``pool``, else in one process per core) and the pairs for the speed figures."""

@@ -87,14 +87,19 @@ def _prepare(available, wanted, args, workers, timing):
     """{section: what its ``prepare`` returned}: every wanted section's untimed work, in one pool of
     ``workers`` processes, all of it before any section times anything (its wall time and each
     process's time in calls go into ``timing``). A ``prepare(quick, full,
-    pool)`` spreads its own calls over the pool; a ``prepare(quick, full)`` is one call in a worker
-    of its own beside the ``workers`` (submitted first): the firmware's mostly waits for the boards
-    it starts, so it does not hold back the calls spread over the pool."""
+    pool)`` spreads its own calls over the pool (the sections' ``PREPARE_ORDER`` says in what
+    order they are called); a ``prepare(quick, full)`` is one call (submitted first). One process
+    per worker: a call that waits on a probe or a board it started leaves its core to that
+    process, so more processes than cores would only stretch the longest calls."""
     names = [n for n in wanted if hasattr(available[n], "prepare")]
     if not names:
         return {}
     spreads = [n for n in names if "pool" in inspect.signature(available[n].prepare).parameters]
-    processes = workers + len(names) - len(spreads) if workers > 1 else 1
+    # in the order the sections ask for (``PREPARE_ORDER``, default 0; then by name): the longest
+    # calls queued first, and a prepare that waits for its own calls (core's evaluation needs its
+    # rendered rooms) after the others have queued theirs
+    spreads.sort(key=lambda n: getattr(available[n], "PREPARE_ORDER", 0))
+    processes = workers
     print("bench: untimed work of %s in %d process%s ..." % (", ".join(names), processes,
                                                             "" if processes == 1 else "es"),
           file=sys.stderr)
