@@ -133,23 +133,24 @@ def micropython_exe():
         pytest.fail(str(exc))
 
 
-def run_micropython(code, path=(), heap=None, stdin=None, timeout=120, check=True, args=()):
-    """Run a program under the unix port with ``MICROPYPATH`` = ``path`` + firmware + test lib.
+def micropython_command(probe, heap=None, args=()):
+    """(command, environment) running the probe ``probe`` of tests/mpy_lib — a module name, run as
+    ``micropython -m PROBE ARGS`` — under the unix port with ``MICROPYPATH`` = firmware + test lib.
+    A program is always a file there: anything but the name of one is refused."""
+    if not isinstance(probe, str) or not (MPY_TEST_LIB / (probe + ".py")).is_file():
+        pytest.fail("%r is no probe of tests/mpy_lib: a MicroPython program lives in a .py file "
+                    "there, run by its module name" % (probe,))
+    env = dict(os.environ, MICROPYPATH=":".join([str(FIRMWARE_DIR), str(MPY_TEST_LIB), ".frozen"]))
+    cmd = [micropython_exe()] + (["-X", "heapsize=%s" % heap] if heap else [])
+    return cmd + ["-m", probe] + [str(a) for a in args], env
 
-    ``code``: a probe of tests/mpy_lib, by module name (run as ``micropython -m NAME ARGS``), or
-    (the tests still to move theirs to files) the program's text, run with ``-c``. Returns the
-    CompletedProcess (stdout/stderr as bytes). With ``check`` a non-zero exit fails the test
-    showing MicroPython's stderr.
+
+def run_micropython(probe, heap=None, stdin=None, timeout=120, check=True, args=()):
+    """Run the probe ``probe`` of tests/mpy_lib (its module name) with ``args`` under the unix port
+    (micropython_command). Returns the CompletedProcess (stdout/stderr as bytes). With ``check`` a
+    non-zero exit fails the test showing MicroPython's stderr.
     """
-    dirs = [str(p) for p in path] + [str(FIRMWARE_DIR), str(MPY_TEST_LIB)]
-    env = dict(os.environ, MICROPYPATH=":".join(dirs + [".frozen"]))
-    cmd = [micropython_exe()]
-    if heap:
-        cmd += ["-X", "heapsize=%s" % heap]
-    if "\n" not in code and (MPY_TEST_LIB / (code + ".py")).is_file():
-        cmd += ["-m", code] + [str(a) for a in args]
-    else:
-        cmd += ["-c", code]
+    cmd, env = micropython_command(probe, heap, args)
     proc = subprocess.run(cmd, input=stdin, capture_output=True, env=env, timeout=timeout)
     if check and proc.returncode != 0:
         pytest.fail("micropython exited %d\n--- stdout\n%s\n--- stderr\n%s" % (
@@ -157,21 +158,24 @@ def run_micropython(code, path=(), heap=None, stdin=None, timeout=120, check=Tru
     return proc
 
 
+#: The longest argument the unix port takes: a longer one stops it before the program runs
+#: ("FATAL: uncaught NLR", measured: 255 bytes pass, 256 do not).
+MAX_ARGUMENT = 255
+
+
 def run_case(probe, case, heap=None, stdin=None, timeout=120, **params):
     """One case of a probe of tests/mpy_lib (``cases.main``): the function ``case`` of module
-    ``probe`` called with ``params`` under the unix port; what it returned (from JSON). Large
-    parameters go on stdin (when the case does not read it)."""
+    ``probe`` called with ``params`` under the unix port; what it returned (from JSON). The
+    parameters go on stdin (read to its end: a case finds stdin closed), or, when the case is
+    given its own ``stdin``, on the command line (at most MAX_ARGUMENT bytes)."""
     text = json.dumps(params)
-    if stdin is None and len(text) > 1000:
+    if stdin is None:
         stdin, text = text.encode(), "-"
+    elif len(text.encode()) > MAX_ARGUMENT:
+        pytest.fail("%s.%s: %d bytes of parameters beside its own stdin; the unix port takes "
+                    "arguments of at most %d" % (probe, case, len(text.encode()), MAX_ARGUMENT))
     proc = run_micropython(probe, heap=heap, stdin=stdin, timeout=timeout, args=(case, text))
     return json.loads(proc.stdout.decode().strip().splitlines()[-1])
-
-
-@pytest.fixture
-def mpy():
-    """``mpy(code, **kw)``: run code under the real MicroPython unix port (see run_micropython)."""
-    return run_micropython
 
 
 @pytest.fixture

@@ -249,23 +249,42 @@ def _command_parts(node):
     return [node]
 
 
-def _imports_board_modules(text):
+def _imports_board_modules(text, one_line=False):
     """The string is a program that imports the firmware's or the board's modules (templating
-    such as ``%(n)d`` or ``%s`` read as a number first, so that a template parses)."""
+    such as ``%(n)d`` or ``%s`` read as a number first, so that a template parses). A string of
+    several lines counts when a line of it imports one, parsed or not; a one-line string only with
+    ``one_line`` (a piece of a program being built) and when it parses (``"import wire"`` is code,
+    ``"import edges failed"`` a sentence)."""
+    if "\n" not in text.strip() and not one_line:
+        return []
     code = re.sub(r"%(\([^)]*\))?[-#0 +]*\d*(\.\d+)?[diouxXeEfFgGcrsa]", "0", text)
     try:
         tree = ast.parse(code)
     except SyntaxError:
+        if "\n" not in text.strip():
+            return []
         found = re.findall(r"^\s*(?:from|import)\s+([\w.]+)", text, re.M)
         return sorted({f.split(".")[0] for f in found} & BOARD_ONLY)
     names = {m.split(".")[0] for m, _n, _l, _t in import_statements(tree)}
     return sorted(names & BOARD_ONLY)
 
 
+#: The tests' helpers that run a probe of tests/mpy_lib (tests/conftest.py): their first argument
+#: names the probe's module.
+PROBE_RUNNERS = {"run_micropython", "micropython_command", "run_case"}
+
+
+def _callee(call):
+    f = call.func
+    return f.id if isinstance(f, ast.Name) else f.attr if isinstance(f, ast.Attribute) else None
+
+
 def embedded_programs(source, filename):
     """MicroPython programs in strings: a command that gives the unix port a program with ``-c``
-    (not an empty one: ``-c ""`` starts its REPL), and any string (docstrings aside) that is a
-    program importing the firmware's or the board's modules, whatever runs it."""
+    (not an empty one: ``-c ""`` starts its REPL), a probe runner of the tests given anything but
+    a module's name (a string built by ``+`` or ``%``, a string of code), and any string
+    (docstrings aside) that is a program importing the firmware's or the board's modules, whatever
+    runs it."""
     tree = _tree(source, filename)
     bad = []
     for node in ast.walk(tree):
@@ -277,24 +296,34 @@ def embedded_programs(source, filename):
                         isinstance(nxt, ast.Constant) and nxt.value == ""):
                     bad.append("%s:%d gives micropython a program with -c (put it in a .py file)"
                                % (filename, node.lineno))
+        if isinstance(node, ast.Call) and _callee(node) in PROBE_RUNNERS and node.args:
+            first = node.args[0]
+            if not isinstance(first, (ast.Name, ast.Attribute)) and not (
+                    isinstance(first, ast.Constant) and isinstance(first.value, str)
+                    and re.fullmatch(r"\w+", first.value)):
+                bad.append("%s:%d %s is given a program, not a probe's module name (put it in a "
+                           ".py file of tests/mpy_lib)" % (filename, node.lineno, _callee(node)))
+    # one-line strings that are pieces of a program being built: operands of + or %
+    pieces = {id(side) for node in ast.walk(tree)
+              if isinstance(node, ast.BinOp) and isinstance(node.op, (ast.Add, ast.Mod))
+              for side in (node.left, node.right)}
+    for node in ast.walk(tree):
+        if not (isinstance(node, ast.Constant) and isinstance(node.value, str)):
+            continue
+        if "\n" in node.value.strip() or id(node) not in pieces:
+            continue
+        names = _imports_board_modules(node.value, one_line=True)
+        if names:
+            bad.append("%s:%d a string is a piece of a MicroPython program (it imports %s): put "
+                       "the program in a .py file" % (filename, node.lineno, ", ".join(names)))
     for text, line in _strings(tree):
-        if "\n" in text.strip():
-            names = _imports_board_modules(text)
-            if names:
-                bad.append("%s:%d a string is a MicroPython program (it imports %s): put it in a "
-                           ".py file" % (filename, line, ", ".join(names)))
+        names = _imports_board_modules(text)
+        if names:
+            bad.append("%s:%d a string is a MicroPython program (it imports %s): put it in a "
+                       ".py file" % (filename, line, ", ".join(names)))
     return sorted(set(bad))
 
 
-#: Test files whose probes are still strings, to be moved into tests/mpy_lib (the list only
-#: shrinks: a file on it that no longer embeds a program fails, so that it is taken off).
-NOT_YET_MOVED = {
-    "tests/test_firmware_boot.py", "tests/test_firmware_config.py",
-    "tests/test_firmware_edges_detect.py", "tests/test_firmware_edges_random.py",
-    "tests/test_firmware_edges_vectors.py", "tests/test_firmware_runtime.py",
-    "tests/test_firmware_service_work.py", "tests/test_firmware_virtual_world.py",
-    "tests/test_firmware_wire.py",
-}
 #: This file: its planted programs (below) are the check's own test cases.
 HERE = Path(__file__).resolve()
 
@@ -304,10 +333,7 @@ HERE = Path(__file__).resolve()
 def test_no_micropython_program_lives_in_a_string(path):
     rel = path.relative_to(REPO).as_posix()
     bad = embedded_programs(path.read_text(), rel)
-    if rel in NOT_YET_MOVED:
-        assert bad, "%s embeds no program any more: take it off NOT_YET_MOVED" % rel
-    else:
-        assert not bad, "\n".join(bad)
+    assert not bad, "\n".join(bad)
 
 
 # --- ARCHITECTURE.md's table ------------------------------------------------------------------
@@ -614,6 +640,13 @@ def test_a_firmware_module_missing_from_its_table_is_caught():
     'PRELUDE = """\nfrom machine import Pin\nimport fakehw\n"""\nrun(PRELUDE + body)\n',
     # a program the port reads from a path held in a variable (exe) with -c
     'exe = shutil.which("micropython")\nsubprocess.run([exe, "-c", "import wire\\nprint(1)"])\n',
+    # the tests' runner given a program built from one-line pieces (none of them multi-line)
+    'code = "from boards.rp2040 import ramp\\n" + "".join(lines)\nrun_micropython(code)\n',
+    'run_micropython("from boards.rp2040 import ramp\\n" + "".join(lines))\n',
+    # a one-line program, to any runner
+    'out = run_micropython("import scanner; print(scanner.tof_us(1, 2))")\n',
+    'run_case("print(1)\\nprint(2)", "case")\n',
+    'run_case(PROBE % 3, "case")\n',
 ])
 def test_a_micropython_program_in_a_string_is_caught(source):
     assert embedded_programs(source, "planted.py")
@@ -626,6 +659,12 @@ def test_a_micropython_program_in_a_string_is_caught(source):
     'subprocess.run([sys.executable, "-c", "import sys; print(sys.path)"])\n',
     '"""A docstring that shows a session:\n\n    import main\n    main.run()\n"""\n',
     'text = "the board imports wire.py and\\nthen edges.py"\n',
+    'pytest.fail("import edges failed")\n',
+    # a one-line command for a board's REPL (mpremote exec), not a program kept in the host
+    'mpremote(port, ["exec", "import selftest; selftest.run()"])\n',
+    'run_micropython("serve_virtual", stdin=b"", args=[json.dumps(faults)])\n',
+    'run_case(PROBE, "acquire_locked")\nrun_case("cases_wire", "vectors", heap="256k")\n',
+    'cmd, env = micropython_command(SERVE, heap, [json.dumps(faults or {})])\n',
 ])
 def test_probes_run_from_files_pass(source):
     assert embedded_programs(source, "planted.py") == []

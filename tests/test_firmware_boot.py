@@ -8,8 +8,9 @@ stdin is also a SIGINT if, and only if, the process has its SIGINT handler insta
 (/proc/PID/status, SigCgt) — exactly when the board's console would raise KeyboardInterrupt.
 
 The firmware is the virtual board's factory image (.mpy, main.py as source) in its board directory,
-run as a board runs main.py (as ``__main__``) by a one-line prelude that first says it runs: the
-unix port here lives inside a CPython process, whose own SIGINT handler is in place while it starts.
+run as a board runs main.py (as ``__main__``) by a prelude that first says it runs
+(tests/mpy_lib/boot_as_board.py): the unix port here lives inside a CPython process, whose own
+SIGINT handler is in place while it starts.
 What the unix port cannot show is the few milliseconds while MicroPython compiles main.py before its
 first line: its Ctrl-C is asynchronous (it raises even inside the compiler), where a board's stays
 pending until the first jump of the code, which main.py's first lines take and drop (main.py). So
@@ -26,13 +27,14 @@ import time
 
 import pytest
 
+from conftest import MPY_TEST_LIB
 from omnihoming.link import StreamDecoder, encode_frame
 from omnihoming.rig.virtual import VirtualBoard, micropython_exe
 
 _SIGINT_BIT = 1 << (signal.SIGINT - 1)
 
-
-_PRELUDE = "import sys; sys.stdout.write('R'); exec(open('main.py').read())"
+#: says it runs, then runs the board directory's main.py as __main__ (the board's own path)
+_PRELUDE = MPY_TEST_LIB / "boot_as_board.py"
 
 
 def _catches_sigint(pid):
@@ -62,7 +64,7 @@ def _boot_with_ctrl_c(board_dir, main_py=None, wait_off_s=0.3):
     if main_py is not None:
         (board_dir / "main.py").write_text(main_py)
     env = dict(os.environ, MICROPYPATH=":.frozen:lib")
-    proc = subprocess.Popen([micropython_exe(), "-c", _PRELUDE],
+    proc = subprocess.Popen([micropython_exe(), str(_PRELUDE)],
                             cwd=str(board_dir), env=env,
                             stdin=subprocess.PIPE, stdout=subprocess.PIPE,
                             stderr=subprocess.DEVNULL, start_new_session=True)

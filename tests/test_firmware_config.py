@@ -1,100 +1,15 @@
 """The board's one configuration surface: config.resolve(FW_CONFIG) at boot (main.settings), read
 by the scanner and the service and nowhere else. Every name in config.SETTINGS, overridden by a
 board's FW_CONFIG, must change what the board does; each case below watches one effect on a small
-fake board (360 samples of 1°, a bright panel over samples 90..179, the index at sample 5).
+fake board (360 samples of 1°, a bright panel over samples 90..179, the index at sample 5), scanned
+under the unix port by the Scanner main.make_service builds (tests/mpy_lib/cases_firmware_config.py).
 """
-
-import json
 
 import pytest
 
-from conftest import run_micropython
+from conftest import run_case
 
-BOARD = """
-import json, config, main, scanner, wire
-from fakehw import FakeClock
-
-class TT:
-    def __init__(self, clock, late=0, index=True):
-        self.clock, self.pos, self.late, self.index = clock, 0, late, index
-        self.samples_per_rev = 360
-        self.motor_steps_per_rev = 360
-        self.step_period_us = 100
-    def advance(self):
-        self.pos += 1
-        self.clock.advance(100)
-    def at_index(self):
-        # the mark at sample 5, then (a motor losing steps) `late` samples after each revolution
-        p = self.pos - 5
-        return self.index and (p == 0 or (p >= 360 and (p - self.late) % 360 == 0))
-
-class Line:
-    def __init__(self, tt):
-        self.tt = tt
-    def read(self):
-        p = (self.tt.pos - 5) % 360
-        return 3000 if 90 <= p < 180 else 1000
-
-class Sonar:
-    def __init__(self):
-        self.max_seen = 0
-    def cycle_us(self, max_mm):
-        return 0
-    def fire(self, max_mm):
-        self.max_seen = max_mm
-    def echo_mm(self):
-        return 1000
-
-class Tx:
-    def __init__(self):
-        self.progress_frames = 0
-    def progress(self, *a):
-        self.progress_frames += 1
-    def log(self, *a):
-        pass
-
-class Board:
-    pass
-
-def board(fw, late=0, index=True):
-    b = Board()
-    b.clock = FakeClock()
-    b.turntable = TT(b.clock, late, index)
-    b.line = Line(b.turntable)
-    b.sonar = Sonar()
-    b.pose = None
-    b.BOARD_KIND = 1
-    b.FW_CONFIG = fw
-    return b
-
-def scan(fw, args=(0, 0, 0, 0), late=0, index=True):
-    b = board(fw, late, index)
-    cfg = main.settings(b)
-    tx = Tx()
-    sc = scanner.Scanner(b, tx, lambda: False, cfg, main.detector_factory(cfg))
-    out = {"check": sc.check(*args)}
-    if out["check"]:
-        return out
-    try:
-        sc.prepare(1)
-        sc.acquire()
-        sc.process()
-        out["fault"] = None
-    except scanner.ScanFault as e:
-        out["fault"] = [e.code, e.detail]
-    det = sc.detector
-    fig = sc.figures()
-    out.update({"pings": fig["pings"], "tof_limit_ms": fig["tof_limit_ms"],
-                "lost": fig["lost_steps"], "progress": tx.progress_frames,
-                "max_mm": b.sonar.max_seen, "features": sc.n_features,
-                "max_features": fig["max_features"],
-                "viper": det.use_viper if det else None})
-    return out
-
-CASES = CASES_HERE
-print(json.dumps({"settings": list(config.SETTINGS),
-                  "runs": [[scan({}, *c[2:]), scan(c[0], *c[2:])] for c in CASES]}))
-"""
+PROBE = "cases_firmware_config"
 
 # (FW_CONFIG, what changes, scan args...) — one case per setting, in config.SETTINGS order
 CASES = [
@@ -116,9 +31,7 @@ CASES = [
 @pytest.fixture(scope="module")
 def runs():
     cases = [[c[0], c[1]] + [list(a) if isinstance(a, tuple) else a for a in c[2:]] for c in CASES]
-    out = run_micropython(BOARD.replace("CASES_HERE", json.dumps(cases)
-                                        .replace("false", "False").replace("true", "True")))
-    return json.loads(out.stdout.decode().strip().splitlines()[-1])
+    return run_case(PROBE, "runs", cases=cases)
 
 
 def test_every_setting_has_a_case(runs):
@@ -167,14 +80,7 @@ def test_index_and_lost_step_settings_give_the_documented_faults(runs):
 
 
 def test_unknown_or_non_integer_settings_are_refused():
-    out = run_micropython("""
-import config
-for fw in ({"SONAR_MAX_MM ": 1}, {"FW_MAJOR": 2}, {"SONAR_MAX_MM": "4000"}):
-    try:
-        config.resolve(fw)
-        print("accepted")
-    except ValueError as e:
-        print(e)
-""").stdout.decode().splitlines()
+    out = run_case(PROBE, "refusals",
+                   configs=[{"SONAR_MAX_MM ": 1}, {"FW_MAJOR": 2}, {"SONAR_MAX_MM": "4000"}])
     assert out == ["FW_CONFIG: unknown setting SONAR_MAX_MM ", "FW_CONFIG: unknown setting FW_MAJOR",
                    "FW_CONFIG: SONAR_MAX_MM = '4000' is not an integer"]

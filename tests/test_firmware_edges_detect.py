@@ -8,7 +8,7 @@ import pytest
 from omnihoming import units
 from omnihoming.fw import edges, sensors
 
-from conftest import run_micropython
+from conftest import run_case
 
 N = 3600
 M = 360
@@ -163,37 +163,11 @@ def test_isqrt_is_exact_at_the_boundaries():
         assert edges.isqrt(x) == math.isqrt(x)
 
 
-_MPY_NOALLOC = r"""
-import micropython, edges
-from array import array
-raw = array('H', [1000 if (i // 300) % 2 else 2600 for i in range(3600)])
-for i in range(0, 3600, 37):
-    raw[i] = 1536   # spike codes take the cleaning path (a viper call per spike)
-rng = array('H', [1500] * 360)
-def go():
-    res = []
-    for viper in (True, False):
-        det = edges.EdgeDetector(3600, 360, 64, viper)
-        det.run(raw, rng)
-        micropython.heap_lock()
-        try:
-            c = det.run(raw, rng)
-            ok = 1
-        except MemoryError:
-            c = -1
-            ok = 0
-        micropython.heap_unlock()
-        res.append((c, ok))
-    return res
-print(go())
-"""
-
-
 def test_detector_run_allocates_nothing_under_micropython():
     # the whole detection of a 3600-sample scan (12 edges, ADC spike codes) runs with the heap
     # locked, on both paths
-    out = run_micropython(_MPY_NOALLOC).stdout.decode().strip()
-    assert out == "[(12, 1), (12, 1)]"
+    # (tests/mpy_lib/cases_edges.py noalloc: [features of the locked run, 1 if no allocation])
+    assert run_case("cases_edges", "noalloc") == [[12, 1], [12, 1]]
 
 
 def test_records_stay_in_increasing_theta_when_an_edge_interpolates_across_zero():

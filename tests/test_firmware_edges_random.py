@@ -5,7 +5,7 @@ import pytest
 
 from omnihoming.fw import edges
 
-from conftest import run_micropython
+from conftest import run_case
 
 # blocky profiles (runs of a level) make edges; raw lists of any 16-bit value make chaos
 _blocks = st.lists(st.tuples(st.integers(1, 80), st.integers(0, 65535)), min_size=1, max_size=40)
@@ -55,49 +55,9 @@ def test_any_raw_list_gives_wire_valid_records(raw, ranges):
     _check_records(edges.extract(raw, ranges, max_features=16), 16)
 
 
-_MPY_RANDOM = r"""
-import edges
-from array import array
-s = 2463534242
-def nxt():
-    global s
-    s ^= (s << 13) & 0xFFFFFFFF
-    s ^= s >> 17
-    s ^= (s << 5) & 0xFFFFFFFF
-    return s
-bad = 0
-runs = 0
-for case in range(48):
-    n = (360, 720, 3600)[case % 3]
-    m = (36, 72, 360)[case % 3]
-    raw = array('H', bytes(2 * n))
-    level = nxt() % 4096
-    for i in range(n):
-        r = nxt()
-        if r % 97 == 0:
-            level = nxt() % 4096
-        v = level + (r >> 20) % 9 - 4
-        if r % 211 == 0:
-            v = (512, 1536, 2560, 3584, 65535)[r % 5]
-        raw[i] = 0 if v < 0 else (65535 if v > 65535 else v)
-    rng = array('H', [nxt() % 4000 if nxt() % 7 else 0 for _ in range(m)])
-    thr = nxt() % 400
-    hw = 1 + nxt() % 6
-    cap = 1 + nxt() % 40
-    out = []
-    for viper in (False, True):
-        det = edges.EdgeDetector(n, m, cap, viper)
-        c = det.run(raw, rng, thr, hw)
-        out.append((c, det.overflow, det.sigma_q4, list(det.records[:9 * c])))
-    runs += 1
-    if out[0] != out[1]:
-        bad += 1
-print(runs, bad)
-"""
-
-
 @pytest.mark.slow
 def test_viper_equals_reference_on_random_profiles_under_micropython():
     # 48 pseudo-random blocky profiles with noise, spike codes and saturated samples, random
     # thresholds, half widths and capacities: the viper and bytecode paths agree on every record
-    assert run_micropython(_MPY_RANDOM).stdout.decode().split() == ["48", "0"]
+    # (tests/mpy_lib/cases_edges.py random_agreement: [profiles run, profiles that differ])
+    assert run_case("cases_edges", "random_agreement", n_cases=48, seed=2463534242) == [48, 0]

@@ -21,7 +21,7 @@ import pytest
 
 from omnihoming.fw import edges, sensors, world
 
-from conftest import run_micropython
+from conftest import run_case
 
 REPO = Path(__file__).resolve().parents[1]
 
@@ -127,31 +127,10 @@ def test_vector_file_is_what_its_recipe_builds():
     assert build_vectors() == json.loads(VECTORS.read_text())
 
 
-_MPY_CHECK = r"""
-import json, binascii, edges
-from array import array
-def unhex(t):
-    return array('H', binascii.unhexlify(t))
-with open(%r) as f:
-    vecs = json.load(f)['vectors']
-bad = []
-for v in vecs:
-    raw = unhex(v['intensity_hex']); rng = unhex(v['ranges_hex'])
-    p = v['params']
-    for viper in (False, True):
-        det = edges.EdgeDetector(v['n_samples'], v['n_ranges'], p.get('max_features', 64), viper)
-        c = det.run(raw, rng, p.get('threshold_q8', 0), p.get('half_width', 0))
-        got = [list(det.records[9 * k:9 * k + 9]) for k in range(c)]
-        if got != v['features']:
-            bad.append((v['name'], viper))
-print('BAD', bad)
-"""
-
-
 @pytest.mark.slow
 def test_micropython_bytecode_and_viper_give_the_recorded_features():
-    proc = run_micropython(_MPY_CHECK % str(VECTORS))
-    assert proc.stdout.decode().strip() == "BAD []"
+    # (tests/mpy_lib/cases_edges.py vector_mismatches: [name, viper] of each vector that differs)
+    assert run_case("cases_edges", "vector_mismatches", path=str(VECTORS)) == []
 
 
 if __name__ == "__main__":

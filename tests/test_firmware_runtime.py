@@ -2,8 +2,10 @@
 MicroPython unix port: allocation in the per-step loop, 32-bit fidelity, the command loop against
 hostile input, STOP mid-scan, sensor faults, RESEND / RAW_REQ.
 
-The board runs its link service on stdin/stdout exactly as on the pty; the host side of each test
-builds command frames with the host codec and decodes the board's answers with the host decoder.
+The board runs its link service on stdin/stdout exactly as on the pty (tests/mpy_lib/serve_virtual.py,
+with the faults a test injects given as JSON); the host side of each test builds command frames with
+the host codec and decodes the board's answers with the host decoder. The other programs are the
+cases of tests/mpy_lib/cases_firmware_runtime.py.
 """
 
 import json
@@ -13,7 +15,7 @@ import zlib
 
 import pytest
 
-from conftest import FIRMWARE_DIR, run_micropython
+from conftest import FIRMWARE_DIR, micropython_command, run_case, run_micropython
 
 from omnihoming.link import StreamDecoder, codec, decode_all, encode_frame
 from omnihoming.link.codec import raw_frame, resend_fields
@@ -28,13 +30,8 @@ CYCLE_US = 10000 * 5831 // 1000 + 2000
 # round(2 x 10000 mm / 343000 mm/s) = 58309 us per ping; 360 x 58309 us = 20991 ms.
 TOF_LIMIT_MS = 360 * round(2 * 10000 * 1e6 / 343000) // 1000
 
-SERVE = """
-import sys
-import main, service
-from boards.virtual import hw
-%s
-sys.exit(main.make_service(hw).run())
-"""
+SERVE = "serve_virtual"  # the link service; its argument: the rig's faults (JSON)
+PROBE = "cases_firmware_runtime"
 
 
 @pytest.fixture
@@ -46,9 +43,10 @@ def rig(tmp_path, monkeypatch):
     return path
 
 
-def serve(stdin, setup="", heap=None):
-    """Run the link service on ``stdin`` (bytes) until EOF; returns (packets, counters, rc)."""
-    proc = run_micropython(SERVE % setup, stdin=stdin, heap=heap, check=False)
+def serve(stdin, faults=None, heap=None):
+    """Run the link service (the rig's ``faults``: see serve_virtual.py) on ``stdin`` (bytes)
+    until EOF; returns (packets, counters, rc)."""
+    proc = run_micropython(SERVE, stdin=stdin, heap=heap, check=False, args=[json.dumps(faults or {})])
     packets, counters = decode_all(proc.stdout)
     assert proc.returncode in (0, 1), proc.stderr.decode(errors="replace")
     return packets, counters, proc
@@ -57,14 +55,10 @@ def serve(stdin, setup="", heap=None):
 class Session:
     """The link service under the unix port, driven one exchange at a time over pipes."""
 
-    def __init__(self, setup="", heap=None):
-        import os
+    def __init__(self, faults=None, heap=None):
         import subprocess
 
-        from conftest import MPY_TEST_LIB, micropython_exe
-
-        env = dict(os.environ, MICROPYPATH=":".join([str(FIRMWARE_DIR), str(MPY_TEST_LIB), ".frozen"]))
-        cmd = [micropython_exe()] + (["-X", "heapsize=%s" % heap] if heap else []) + ["-c", SERVE % setup]
+        cmd, env = micropython_command(SERVE, heap, [json.dumps(faults or {})])
         self.proc = subprocess.Popen(cmd, stdin=subprocess.PIPE, stdout=subprocess.PIPE, env=env)
         self.decoder = StreamDecoder()
         self.packets = []
@@ -105,8 +99,8 @@ class Session:
 def session(rig):
     sessions = []
 
-    def start(setup="", heap=None):
-        s = Session(setup, heap)
+    def start(faults=None, heap=None):
+        s = Session(faults, heap)
         sessions.append(s)
         return s
 
@@ -134,48 +128,17 @@ def feature_bytes(records):
 
 # --- the per-step loop ------------------------------------------------------------------------
 
-# MicroPython: run the prepared scanner ``sc``'s revolution with the heap locked (any allocation
-# raises MemoryError) and say which it was.
-_LOCKED_ACQUIRE = """
-def locked():
-    micropython.heap_lock()
-    try:
-        sc.acquire()
-        r = 'no-alloc'
-    except MemoryError:
-        r = 'alloc'
-    micropython.heap_unlock()
-    return r
-"""
-
-ACQUIRE_LOCKED = """
-import micropython, wire, main, scanner
-from boards.virtual import hw
-sent = [0]
-def write(buf, n):
-    pass
-tx = wire.Sender(write)
-def no_stop():
-    return False
-cfg = main.settings(hw)
-sc = scanner.Scanner(hw, tx, no_stop, cfg, main.detector_factory(cfg))
-print(sc.check(0, 0, 0, 10))
-sc.prepare(1)
-""" + _LOCKED_ACQUIRE + """
-print(locked(), sc.figures()["done"], sc.figures()["pings"], tx.frames_sent)
-"""
-
-
 @pytest.mark.slow
 def test_per_step_loop_allocates_nothing(rig):
     # heap_lock makes any allocation raise MemoryError: the whole revolution (3600 steps, 360
     # pings, a PROGRESS frame every degree) must run without one.
-    out = run_micropython(ACQUIRE_LOCKED).stdout.decode().split()
-    assert out[0] == "0"  # SCAN parameters accepted
+    # (cases_firmware_runtime.acquire_locked: [check, locked, done, pings, frames sent])
+    out = run_case(PROBE, "acquire_locked")
+    assert out[0] == 0  # SCAN parameters accepted
     assert out[1] == "no-alloc"
     # 3600 samples; a ping every 10 samples; PROGRESS at the start (done 0) and every 10 ddeg
     # = 1 + 360 frames
-    assert out[2:] == ["3600", "360", "361"]
+    assert out[2:] == [3600, 360, 361]
 
 
 # --- 32-bit fidelity ---------------------------------------------------------------------------
@@ -188,8 +151,8 @@ def test_scan_duration_is_the_same_across_a_ticks_wrap(rig):
     # is paced by the sonar cycle: 359 full cycles, then the last echo and ten 0.5 ms steps, so
     # 359 x 60.31 ms <= scan_ms <= that + 58.31 + 5 + 1 ms.
     ends = []
-    for setup in ("", "hw.clock.now_us = (1 << 30) - 10000000"):
-        packets, _, _ = serve(scan_cmd(1), setup=setup)
+    for faults in ({}, {"clock_now_us": (1 << 30) - 10000000}):
+        packets, _, _ = serve(scan_cmd(1), faults)
         ends.append(of(packets, "SCAN_END")[0].fields)
     lo = 359 * CYCLE_US // 1000
     hi = (359 * CYCLE_US + 58310 + 5000 + 1000) // 1000
@@ -224,8 +187,7 @@ def test_tof_limit_stays_a_small_int_for_the_largest_configuration():
     # A 32-bit board's small ints end at 2**30. The largest product in the statistics is
     # pings x tof_us: at most 720 pings (0.5 degree, SONAR_MIN_STEP_DDEG) x the flight time to
     # 65535 mm (u16): round(2 x 65535 / 343000 s) = 382128 us -> 2.75e8 < 2**30.
-    code = "import scanner, config\nprint(scanner.tof_us(65535, config.sound_mm_per_s(config.AIR_TEMP_C)), config.DDEG_PER_REV // config.SONAR_MIN_STEP_DDEG)"
-    tof, pings = map(int, run_micropython(code).stdout.split())
+    tof, pings = run_case(PROBE, "largest_tof")
     assert tof == round(2 * 65535 * 1e6 / 343000)
     assert pings == 720
     assert pings * tof < 2**30
@@ -349,7 +311,7 @@ def test_a_retransmitted_scan_is_acked_again_not_scanned_twice(session):
 def test_stop_during_the_index_search_ends_it_at_once(session):
     # No index mark: the search would run INDEX_SEARCH_REVS revolutions (ERROR INDEX_NOT_FOUND,
     # detail 7200). A STOP arriving with the SCAN must end it as STOPPED instead.
-    board = session("hw.turntable.index_present = False")
+    board = session({"index_present": False})
     board.send(scan_cmd(1) + encode_frame("STOP", 2))
     packets = board.until("ERROR")
     assert (packets[-1].fields["code"], packets[-1].fields["detail"]) == (4, 0)
@@ -358,16 +320,16 @@ def test_stop_during_the_index_search_ends_it_at_once(session):
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("setup, code, detail", [
+@pytest.mark.parametrize("faults, code, detail", [
     # the sonar never answers: the first ping (sample 0) fails
-    ("hw.sonar.dead = True", 1, 0),
+    ({"sonar_dead": True}, 1, 0),
     # the index sensor never fires: homing gives up after INDEX_SEARCH_REVS x 3600 steps
-    ("hw.turntable.index_present = False", 2, 7200),
+    ({"index_present": False}, 2, 7200),
     # every 200th step is lost: 3600 / 200 = 18 lost steps in the revolution, beyond tolerance 1
-    ("hw.turntable.lose_every = 200", 3, 18),
-])
-def test_sensor_faults_end_the_scan_with_an_error(session, setup, code, detail):
-    board = session(setup)
+    ({"lose_every": 200}, 3, 18),
+], ids=["sonar_dead", "no_index", "lose_every_200"])
+def test_sensor_faults_end_the_scan_with_an_error(session, faults, code, detail):
+    board = session(faults)
     board.send(scan_cmd(1))
     packets = board.until("ERROR")
     assert (packets[-1].fields["code"], packets[-1].fields["detail"]) == (code, detail)
@@ -471,18 +433,6 @@ def test_noise_and_commands_during_a_scan_do_not_disturb_it(rig):
     assert proc.returncode == 1
 
 
-SERVICE_LOCKED = """
-import sys, micropython, main, service
-from boards.virtual import hw
-svc = main.make_service(hw)
-sc = svc.scanner
-sc.check(0, 0, 0, 10)
-sc.prepare(1)
-""" + _LOCKED_ACQUIRE + """
-print(locked(), sc.figures()["done"], file=sys.stderr)
-"""
-
-
 @pytest.mark.slow
 def test_per_step_loop_allocates_nothing_while_answering_the_host(rig):
     # The service's per-step poll reads the stream, answers INFO_REQ (INFO, "scanning") and NAKs
@@ -490,7 +440,7 @@ def test_per_step_loop_allocates_nothing_while_answering_the_host(rig):
     rng = random.Random(11)
     stdin = (bytes(rng.randrange(256) for _ in range(300)) + b"\x00" + encode_frame("INFO_REQ", 1)
              + encode_frame("RESEND", 2, **resend_fields(1, [0])) + b"\x03\x03")
-    proc = run_micropython(SERVICE_LOCKED, stdin=stdin)
+    proc = run_micropython("serve_virtual_locked", stdin=stdin)  # tests/mpy_lib
     assert proc.stderr.decode().split() == ["no-alloc", "3600"]
     packets, counters = decode_all(proc.stdout)
     assert counters["crc"] == 0
@@ -499,21 +449,10 @@ def test_per_step_loop_allocates_nothing_while_answering_the_host(rig):
     assert len(of(packets, "PROGRESS")) == 1 + 360  # the start, then every 10 ddeg
 
 
-BAD_LINE = """
-class _BadLine:
-    n = 0
-    def read(self):
-        _BadLine.n += 1
-        if _BadLine.n == 100:
-            raise ValueError("adc gone")
-        return 1000  # a flat profile afterwards: no edges at all
-hw.line = _BadLine()
-"""
-
-
 @pytest.mark.slow
 def test_an_internal_error_is_reported_and_the_board_serves_on(session):
-    board = session(BAD_LINE)
+    # the line sensor's 100th read raises ValueError("adc gone"); flat at 1000 counts otherwise
+    board = session({"line_fails_at": 100})
     board.send(scan_cmd(1))
     packets = board.until("ERROR")
     assert packets[-1].fields["code"] == 5  # INTERNAL
@@ -535,68 +474,12 @@ def test_an_internal_error_is_reported_and_the_board_serves_on(session):
 def test_ping_cadence_is_bounded_by_the_time_of_flight_even_if_the_driver_says_less(session):
     # A sonar driver claiming a 1 ms cycle: the sequencer still spaces pings by the flight time to
     # 10 m (58309 us at config.sound_mm_per_s(20)), so 360 pings take at least 359 x 58.309 ms.
-    board = session("hw.sonar.cycle_us = lambda max_mm: 1000")
+    board = session({"sonar_cycle_us": 1000})
     board.send(scan_cmd(1))
     end = board.until("SCAN_END")[-1].fields
     assert end["scan_ms"] >= 359 * 58309 // 1000
     assert end["scan_ms"] <= 1.1 * end["tof_limit_ms"]
     assert board.close() == 1
-
-
-LAGGING_TABLE = """
-import json, main, scanner
-from fakehw import FakeClock
-
-class Table:
-    # a table that trails the steps queued: right after advance() it is one sample behind, once the
-    # step's time has passed (a sleep) it is there — as the RP2040's stepper with its backlog
-    samples_per_rev = 360
-    motor_steps_per_rev = 360
-    step_period_us = 100
-    def __init__(self):
-        self.pos = 0
-        self.fresh = False
-    def advance(self):
-        self.pos += 1
-        self.fresh = True
-    def at_index(self):
-        real = self.pos - (1 if self.fresh else 0)
-        return real >= 7 and (real - 7) % 360 == 0     # the mark at sample 7
-
-class Clock(FakeClock):
-    def sleep_us(self, n):
-        if n > 0:
-            b.turntable.fresh = False
-        FakeClock.sleep_us(self, n)
-
-class Line:
-    def read(self):
-        return 1000
-
-class Sonar:
-    def cycle_us(self, max_mm):
-        return 0
-    def fire(self, max_mm):
-        pass
-    def echo_mm(self):
-        return 1000
-
-class Tx:
-    def progress(self, *a):
-        pass
-
-class Board:
-    pass
-
-b = Board()
-b.turntable, b.line, b.sonar, b.clock, b.pose, b.BOARD_KIND, b.FW_CONFIG = Table(), Line(), Sonar(), Clock(), None, 1, {}
-cfg = main.settings(b)
-sc = scanner.Scanner(b, Tx(), lambda: False, cfg, main.detector_factory(cfg))
-sc.check(0, 0, 0, 0)
-sc.prepare(1)
-sc.acquire()
-print(json.dumps({"lost": sc.figures()["lost_steps"], "homed_at": b.turntable.pos}))
-"""
 
 
 def test_a_table_that_trails_its_steps_meets_the_mark_at_the_same_lag_homing_and_scanning():
@@ -605,16 +488,9 @@ def test_a_table_that_trails_its_steps_meets_the_mark_at_the_same_lag_homing_and
     # it, so no step is reported lost. (Looking after the wait in one and before it in the other
     # sees the mark at different lags: a scan reported a lost step, or, with this one-sample mark,
     # missed its edge: INDEX_NOT_FOUND.) acquire() raising would fail the run here.
-    r = json.loads(run_micropython(LAGGING_TABLE).stdout.decode().strip().splitlines()[-1])
+    # (cases_firmware_runtime.lagging_table: the table trails each step until its time has passed)
+    r = run_case(PROBE, "lagging_table")
     assert r["lost"] == 0
-
-
-SELFTEST_TIMING = """
-import json, selftest
-from boards.virtual import hw
-hw.turntable.step_period_us = PERIOD
-print(json.dumps(selftest.checks(hw)))
-"""
 
 
 @pytest.mark.slow
@@ -623,8 +499,7 @@ def test_selftest_timing_fails_when_a_steps_work_outlasts_the_step(rig, period, 
     # the virtual board's read + step + index cost tens of µs of CPU on the unix port: far inside
     # a 100 ms step (its simulated clock makes the long steps instant), far beyond a 2 µs one (the
     # schedule could not keep up: a fail, not "ok"), whatever the machine's load
-    out = run_micropython(SELFTEST_TIMING.replace("PERIOD", str(period))).stdout.decode()
-    r = json.loads(out.strip().splitlines()[-1])
+    r = run_case(PROBE, "selftest_timing", period_us=period)
     timing = [c for c in r["checks"] if c[0] == "timing"][0]
     assert timing[1] == status, timing
     f = r["figures"]

@@ -24,30 +24,7 @@ POSE = (3000, 2200, 4500)  # a free place of the default world (x mm, y mm, head
 
 # The service, with hw.pose.set and hw.work counted; the counts go to stderr at the end (stdout is
 # the binary link), and so does the number of slices done when each INFO was sent.
-SERVE = """
-import sys
-import main
-from boards.virtual import hw
-count = {"set": 0, "work": 0}
-_set, _work = hw.pose.set, hw.work
-def _counted_set(*a):
-    count["set"] += 1
-    return _set(*a)
-def _counted_work():
-    count["work"] += 1
-    return _work()
-hw.pose.set = _counted_set
-hw.work = _counted_work
-svc = main.make_service(hw)
-_info = svc.scanner.send_info
-def _counted_info(*a):
-    sys.stderr.write("info after %d slices\\n" % count["work"])
-    _info(*a)
-svc.scanner.send_info = _counted_info
-rc = svc.run()
-sys.stderr.write("set %d work %d\\n" % (count["set"], count["work"]))
-sys.exit(rc)
-"""
+SERVE = "serve_virtual_counted"  # tests/mpy_lib/serve_virtual_counted.py
 
 
 @pytest.fixture

@@ -10,7 +10,9 @@ import pytest
 from omnihoming.evaluation.scenes import scan_at
 from omnihoming.fw import edges, sensors, world
 
-from conftest import run_micropython
+from conftest import run_case
+
+PROBE = "cases_virtual_world"  # tests/mpy_lib/cases_virtual_world.py
 
 REPO = Path(__file__).resolve().parents[1]
 
@@ -121,58 +123,18 @@ def test_ticks_diff_across_the_wrap():
 
 @pytest.mark.slow
 def test_same_seed_same_first_scan_later_scans_fresh_noise_under_micropython():
-    code = r"""
-import binascii
-from boards.virtual import world, sensors
-def scan_crcs(seed):
-    w = world.World.load(%r)
-    rig = sensors.Rig(w, None, seed=seed)
-    out = []
-    for _ in range(2):
-        i, r = sensors.simulate_scan(rig)
-        out.append(binascii.crc32(bytes(i)) ^ binascii.crc32(bytes(r)))
-    return out
-print(scan_crcs(1), scan_crcs(2))
-""" % str(DEFAULT_WORLD)
-    first = run_micropython(code).stdout.decode().strip()
-    again = run_micropython(code).stdout.decode().strip()
+    # (tests/mpy_lib/cases_virtual_world.py scan_crcs: per seed, the CRCs of two scans)
+    first = run_case(PROBE, "scan_crcs", world_path=str(DEFAULT_WORLD), seeds=[1, 2])
+    again = run_case(PROBE, "scan_crcs", world_path=str(DEFAULT_WORLD), seeds=[1, 2])
     assert first == again                         # fresh board, same arguments: bit for bit
-    (s1a, s1b), (s2a, _) = json.loads("[%s]" % first.replace("] [", "], ["))
+    (s1a, s1b), (s2a, _) = first
     assert s1a != s1b                             # the second scan draws fresh noise
     assert s1a != s2a                             # another seed, another scan
 
 
 @pytest.mark.slow
 def test_per_step_sensor_calls_allocate_nothing_under_micropython():
-    code = r"""
-import micropython
-from boards.virtual import world, sensors
-w = world.World.load(%r)
-rig = sensors.Rig(w, None, seed=1)
-def run(tt, line, sonar, clock):
-    acc = 0
-    for i in range(4000):
-        acc += line.read()
-        if i %% 10 == 0:
-            acc += sonar.ping_mm(10000) + sonar.cycle_us(10000)
-        tt.advance()
-        if tt.at_index():
-            acc += 1
-        acc += clock.ticks_diff(clock.ticks_us(), 7)
-        clock.sleep_us(3)
-    return acc
-run(rig.turntable, rig.line, rig.sonar, rig.clock)
-res = 'allocated'   # every global exists before the lock (a new global may grow the dict)
-micropython.heap_lock()
-try:
-    run(rig.turntable, rig.line, rig.sonar, rig.clock)
-    res = 'no allocation'
-except MemoryError:
-    res = 'allocated'
-micropython.heap_unlock()
-print(res)
-""" % str(DEFAULT_WORLD)
-    assert run_micropython(code).stdout.decode().strip() == "no allocation"
+    assert run_case(PROBE, "sensor_steps_allocation", world_path=str(DEFAULT_WORLD)) == "no allocation"
 
 
 def test_line_sensor_counts_are_12_bit_and_avoid_the_e11_neighbourhood():
@@ -253,17 +215,8 @@ def test_the_noise_stream_is_xorshift32_seeded_apart():
 @pytest.mark.slow
 def test_board_rig_drops_the_ray_caster_between_renders_under_micropython():
     # make_rig (what hw.py calls) renders, then forgets world.py; a pose change loads it again
-    code = r"""
-import sys
-from boards.virtual import sensors
-rig = sensors.make_rig(%r, None, seed=1)
-a = bytes(rig.line_clean)
-gone = 'boards.virtual.world' not in sys.modules
-rig.pose.set(3500, 2500)
-b = bytes(rig.line_clean)
-print(gone, 'boards.virtual.world' not in sys.modules, a != b, rig.pose.get())
-""" % str(DEFAULT_WORLD)
-    assert run_micropython(code).stdout.decode().strip() == "True True True (3500, 2500, 0)"
+    assert run_case(PROBE, "rig_drops_ray_caster", world_path=str(DEFAULT_WORLD)) == \
+        [True, True, True, [3500, 2500, 0]]
 
 
 def test_replay_of_a_16_bit_recording_matches_the_hosts_extraction():

@@ -7,6 +7,7 @@ commands; CRC-valid refusals give the NAK code the vector names.
 """
 
 import binascii
+import importlib.util
 import io
 import random
 import struct
@@ -14,10 +15,21 @@ import struct
 import pytest
 
 from omnihoming.fw import wire
-from conftest import load_vectors, run_micropython
+from conftest import MPY_TEST_LIB, load_vectors, run_case
 
 from omnihoming.link import cobs, decode_frame, schema
 
+
+def _load_wire_send():
+    """tests/mpy_lib/wire_send.py: a board vector's Sender call, the same under CPython and the
+    unix port (it imports no firmware: it is given ``wire``)."""
+    spec = importlib.util.spec_from_file_location("wire_send", MPY_TEST_LIB / "wire_send.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+wire_send = _load_wire_send()
 
 BOARD = load_vectors("board")
 COMMANDS = load_vectors("commands")
@@ -47,63 +59,53 @@ COMMAND_FIELDS = {
 }
 
 
-def _send_call(vec):
-    """(setup code, send code) reproducing a board vector with the Sender, as Python source that
-    both CPython and MicroPython run; the send code allocates nothing."""
+def _send_args(vec):
+    """A board vector as tests/mpy_lib/wire_send.py reproduces it with the Sender, under CPython and
+    MicroPython alike: (type, seq, the call's integers in the Sender's order, what it takes beside
+    them)."""
     p = vec["packet"]
     f = p["fields"]
     t = p["type"]
-    setup = ""
+    extra = None
     if t == "INFO":
-        call = "tx.info(%d, %d, %d, %d, %d, %d, %d, %d, %d, %d, %d, %d, %d)" % tuple(f[k] for k in (
+        args = [f[k] for k in (
             "fw_major", "fw_minor", "fw_patch", "board_kind", "motor_steps_per_rev",
             "samples_per_rev", "intensity_step_cdeg", "range_step_cdeg", "sonar_max_mm",
-            "max_features", "status", "last_scan_id", "board_id"))
-    elif t == "ACK":
-        call = "tx.ack(%d, %d, %d)" % (f["acked_type"], f["acked_seq"], f["value"])
-    elif t == "NAK":
-        call = "tx.nak(%d, %d, %d)" % (f["acked_type"], f["acked_seq"], f["code"])
+            "max_features", "status", "last_scan_id", "board_id")]
+    elif t in ("ACK", "NAK"):
+        args = [f["acked_type"], f["acked_seq"], f["value" if t == "ACK" else "code"]]
     elif t == "PROGRESS":
-        call = "tx.progress(%d, %d, %d, %d)" % (f["scan_id"], f["phase"], f["done"], f["total"])
+        args = [f["scan_id"], f["phase"], f["done"], f["total"]]
     elif t == "FEATURES":
-        recs = [tuple(r.values()) for r in f["records"]]
         # records at byte offset 18 of a larger buffer: offset is honoured
-        setup = ("recs = bytearray(%d)\nfor i, r in enumerate(%r):\n"
-                 "    wire.pack_feature_into(recs, 18 + 18 * i, r)\n") % (18 * (len(recs) + 1), recs)
-        call = "tx.features(%d, %d, recs, 18, %d)" % (f["scan_id"], f["first"], len(recs))
+        extra = [list(r.values()) for r in f["records"]]
+        args = [f["scan_id"], f["first"], len(extra)]
     elif t == "SCAN_END":
         full = next(v for v in BOARD if v["name"] == "features_full_batch")
-        recs = [tuple(r.values()) for r in full["packet"]["fields"]["records"]]
-        setup = ("crec = bytearray(%d)\nfor i, r in enumerate(%r):\n"
-                 "    wire.pack_feature_into(crec, 18 * i, r)\ncrc = wire.Crc32()\n"
-                 % (18 * len(recs), recs))
-        call = ("crc.reset()\ncrc.update(crec, 0, %d)\n"
-                "tx.scan_end(%d, %d, crc, %d, %d, %d, %d, %d, %d, %d)" % (
-                    18 * len(recs), f["scan_id"], f["count"], f["proc_us"], f["heap_peak"],
-                    f["scan_ms"], f["tof_limit_ms"], f["lost_steps"], f["pings_no_echo"],
-                    f["pings"]))
+        extra = [list(r.values()) for r in full["packet"]["fields"]["records"]]
+        args = [f[k] for k in ("scan_id", "count", "proc_us", "heap_peak", "scan_ms",
+                               "tof_limit_ms", "lost_steps", "pings_no_echo", "pings")]
     elif t == "RAW":
-        setup = "from array import array\nsamples = array('H', %r)\n" % ([0, 0] + f["samples"])
-        call = "tx.raw(%d, %d, %d, samples, 2, %d)" % (f["scan_id"], f["kind"], f["first"],
-                                                       len(f["samples"]))
+        extra = f["samples"]
+        args = [f["scan_id"], f["kind"], f["first"], len(extra)]
     elif t == "ERROR":
-        call = "tx.error(%d, %d, %d)" % (f["code"], f["scan_id"], f["detail"])
+        args = [f["code"], f["scan_id"], f["detail"]]
     elif t == "LOG":
-        call = "tx.log(%d, %r)" % (f["level"], f["text"].encode())
+        extra = f["text"]
+        args = [f["level"]]
     elif t == "POSE":
-        call = "tx.pose(%d, %d, %d, %d)" % (f["x_mm"], f["y_mm"], f["heading_cdeg"], f["flags"])
-    else:  # pragma: no cover - a new packet type needs a case here
+        args = [f["x_mm"], f["y_mm"], f["heading_cdeg"], f["flags"]]
+    else:  # pragma: no cover - a new packet type needs a case here and in wire_send
         raise AssertionError("no Sender call for %s" % t)
-    return setup, "tx.seq = %d\n%s\n" % (p["seq"], call)
+    return t, p["seq"], args, extra
 
 
 @pytest.mark.parametrize("vec", BOARD, ids=[v["name"] for v in BOARD])
 def test_sender_matches_board_vector_cpython(vec):
     out = io.BytesIO()
-    tx = wire.Sender(wire.stream_writer(out))  # noqa: F841 - used by the exec'd code
-    setup, call = _send_call(vec)
-    env = {"wire": wire, "tx": tx}
-    exec(setup + call, env)
+    tx = wire.Sender(wire.stream_writer(out))
+    t, seq, args, extra = _send_args(vec)
+    wire_send.send(wire, tx, t, seq, args, wire_send.prepare(wire, t, extra))
     assert out.getvalue().hex() == vec["frame_hex"]
     assert tx.seq == (vec["packet"]["seq"] + 1) & 0xFFFF
 
@@ -305,63 +307,11 @@ def test_log_truncates_at_a_character_boundary():
     assert p.fields["text"] == "a" + "\u20ac" * 79  # 1 + 237 = 238 bytes
 
 
-def _mpy_script():
-    """One MicroPython program checking every vector; prints one line per vector."""
-    lines = [
-        "import binascii, micropython, wire",
-        "out = bytearray(300)",
-        "n_out = [0]",
-        "def write(buf, n):",
-        "    for i in range(n):",
-        "        out[i] = buf[i]",
-        "    n_out[0] = n",
-        "tx = wire.Sender(write)",
-        "rx = wire.Receiver()",
-        "def show(name):",
-        "    print(name, binascii.hexlify(memoryview(out)[:n_out[0]]).decode())",
-        "c = wire.Crc32()",
-        "c.update(b'123456789', 0, 9)",
-        "print('FP', wire.FINGERPRINT, c.value())",
-        "ev_status = bytearray(4)",
-        "def feed_all(rx, data):",
-        "    # feed in 3-byte pieces, recording each frame the caller must act on (no allocation)",
-        "    used = 0",
-        "    ev_n = 0",
-        "    while used < len(data):",
-        "        k = 3 if len(data) - used > 3 else len(data) - used",
-        "        used += rx.feed(data, used, k)",
-        "        if rx.status >= 0 and ev_n < 4:",
-        "            ev_status[ev_n] = rx.status",
-        "            ev_n += 1",
-        "    return ev_n",
-    ]
-    for vec in BOARD:
-        setup, call = _send_call(vec)
-        lines.append(setup)
-        lines.append("micropython.heap_lock()")
-        lines.append(call)
-        lines.append("micropython.heap_unlock()")
-        lines.append("show(%r)" % ("B:" + vec["name"]))
-    for vec in COMMANDS + REJECT:
-        frame = bytes.fromhex(vec["frame_hex"])
-        lines.append("rx = wire.Receiver()")
-        lines.append("data = %r" % frame)
-        # under heap_lock: the receive path; the command decoder (may allocate) runs after
-        lines.append("micropython.heap_lock()")
-        lines.append("ev_n = feed_all(rx, data)")
-        lines.append("micropython.heap_unlock()")
-        lines.append("cmd = rx.command() if ev_n and ev_status[0] == 0 else (-1, ())")
-        lines.append("print(%r + ';' + ','.join([str(x) for x in ev_status[:ev_n]]) + ';%%d;%%d;%%d;'"
-                     " %% (rx.type, rx.seq, cmd[0]) + ','.join([str(x) for x in (cmd[1] or ())])"
-                     " + ';%%d,%%d,%%d,%%d' %% (rx.counts[1], rx.counts[4], rx.counts[3],"
-                     " rx.counts[2]))"  # crc_errors, cobs_errors, runts, oversize (RX_COUNTS)
-                     % ("R:" + vec["name"]))
-    return "\n".join(lines) + "\n"
-
-
 def test_firmware_codec_under_micropython_matches_every_vector():
-    proc = run_micropython(_mpy_script(), heap="256k")
-    lines = proc.stdout.decode().splitlines()
+    # (tests/mpy_lib/cases_wire.py vectors: one line per vector, as its docstring gives them)
+    lines = run_case("cases_wire", "vectors", heap="256k",
+                     board=[["B:" + v["name"]] + list(_send_args(v)) for v in BOARD],
+                     received=[["R:" + v["name"], v["frame_hex"]] for v in COMMANDS + REJECT])
     assert lines[0] == "FP %d %d" % (wire.FINGERPRINT, 0xCBF43926)
     got = {}
     for line in lines[1:]:
@@ -397,41 +347,8 @@ def test_firmware_codec_under_micropython_matches_every_vector():
 def test_viper_twins_equal_the_reference_loops_under_micropython():
     # Random buffers (bytearray and bytes sources, odd offsets, runs of non-zero bytes for the
     # 254-byte COBS edge): CRC, COBS and copy of the viper twins == the plain-Python reference.
-    code = """
-import wire, wire_ref
-seed = 12345
-def rnd():
-    global seed
-    seed = (seed * 1103515245 + 12345) & 0x7FFFFFFF
-    return seed >> 8
-ok = 0
-for trial in range(60):
-    n = rnd() % 300
-    nonzero = trial % 3 == 0
-    src = bytearray((rnd() % 255 + 1) if nonzero else (rnd() % 256) for _ in range(n))
-    if trial % 2:
-        src = bytes(src)
-    a = bytearray(320)
-    b = bytearray(320)
-    ka = wire_ref.cobs_encode(src, n, a)
-    kb = wire._cobs_encode_v(src, n, b)
-    assert ka == kb and a == b, ("cobs", trial)
-    off = rnd() % (n + 1)
-    sa = wire.array("H", (0xFFFF, 0xFFFF))
-    sb = wire.array("H", (0xFFFF, 0xFFFF))
-    wire_ref.crc_update(sa, src, off, n - off)
-    wire._crc_update_v(sb, src, off, n - off)
-    assert sa == sb, ("crc", trial)
-    da = bytearray(320)
-    db = bytearray(320)
-    wire_ref.copy(da, 7, src, off, n - off)
-    wire._copy_v(db, 7, src, off, n - off)
-    assert da == db, ("copy", trial)
-    ok += 1
-print(ok, wire._cobs_encode is wire._cobs_encode_v)
-"""
-    proc = run_micropython(code)
-    assert proc.stdout.decode().split() == ["60", "True"]
+    # (tests/mpy_lib/cases_wire.py viper_twins: [trials that agree, the viper COBS in use])
+    assert run_case("cases_wire", "viper_twins", trials=60, seed=12345) == [60, True]
 
 
 def test_receiver_under_heap_lock_survives_random_garbage_on_the_unix_port():
@@ -445,30 +362,8 @@ def test_receiver_under_heap_lock_survives_random_garbage_on_the_unix_port():
         data += bytes(rng.randrange(256) if rng.random() < 0.9 else 0
                       for _ in range(rng.randrange(0, 600)))
         data += b"\x00" + frame
-    code = """
-import micropython, wire
-data = %r
-rx = wire.Receiver()
-got = bytearray(64)
-def run():
-    used = 0
-    k = 0
-    n = len(data)
-    while used < n:
-        used += rx.feed(data, used, n - used)
-        if rx.status == 0 and k < 64:
-            got[k] = rx.type
-            k += 1
-    return k
-k = 0  # (a new global under heap_lock would grow the module dict)
-micropython.heap_lock()
-k = run()
-micropython.heap_unlock()
-print(list(got[:k]))
-print(sum(rx.counts) - rx.counts[0] > 0)  # the counts but frames_ok (RX_COUNTS)
-""" % bytes(data)
-    proc = run_micropython(code)
-    out = proc.stdout.decode().splitlines()
+    # (tests/mpy_lib/cases_wire.py receive_garbage: [types delivered, a count but frames_ok rose])
+    out = run_case("cases_wire", "receive_garbage", data_hex=bytes(data).hex())
     want = [bytes.fromhex(v["frame_hex"]) for v in COMMANDS] * 3
-    assert out[0] == repr([schema.TYPE_CODES[decode_frame(f).type] for f in want])
-    assert out[1] == "True"
+    assert out[0] == [schema.TYPE_CODES[decode_frame(f).type] for f in want]
+    assert out[1] is True

@@ -12,7 +12,7 @@ import pytest
 from hypothesis import given, settings, strategies as st
 
 from omnihoming.fw import ramp
-from conftest import run_micropython
+from conftest import run_case
 
 CASES = [  # (PIO clock Hz, cruise steps/s, steps/s²)
     (2_000_000, 1000, 4000),      # board.json-like, slow acceleration
@@ -81,11 +81,11 @@ def test_bad_settings_name_the_value(args, message):
 
 def test_micropython_builds_the_same_table():
     # the board's ints are 31-bit: the table must not depend on the host's wider ints
-    code = "from boards.rp2040 import ramp\n" + "".join(
-        "print(list(ramp.ramp_periods(%d, %d, %d)))\n" % c for c in CASES)
-    lines = run_micropython(code).stdout.decode().split("\n")
-    for line, c in zip(lines, CASES):
-        assert line == str(list(ramp.ramp_periods(*c)))
+    # (tests/mpy_lib/cases_rp2040_ramp.py periods: the table for each case)
+    tables = run_case("cases_rp2040_ramp", "periods", settings=[list(c) for c in CASES])
+    assert len(tables) == len(CASES)
+    for table, c in zip(tables, CASES):
+        assert table == list(ramp.ramp_periods(*c))
 
 
 def test_intermediates_fit_31_bits():

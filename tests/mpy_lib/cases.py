@@ -1,7 +1,8 @@
 """One case of a test's MicroPython probe (``cases_*.py`` here): ``micropython -m cases_x CASE
 '{json}'`` calls the probe's function CASE with the JSON object's keys as keyword arguments and
 prints what it returns as one JSON line (tests/conftest.py ``run_case``). A ``-`` for the JSON
-reads it from stdin (large parameters: the port takes long arguments badly). A probe ends with::
+reads it from stdin, to its end (the port stops on an argument longer than 255 bytes). A probe
+ends with::
 
     if __name__ == "__main__":
         cases.main(globals())
