@@ -254,15 +254,18 @@ class MethodConfig:
     #: The best fit fixes the pose when it lays at least this share of the current echoes onto the
     #: target's and leads every distinct fit by this much; σ = this × the fit's own (its residuals
     #: are correlated along a wall, which the normal equations do not know). Chosen on development
-    #: pairs apart from the evaluation's (tools/rotation_choice.py --echoes; docs/CALIBRATION.md,
-    #: "The echoes' registration").
+    #: pairs apart from the evaluation's (tools/rotation_choice.py --echoes, the 78 sparse pairs
+    #: the features fix no φ or few pairs; docs/CALIBRATION.md, "The echoes' registration"): the
+    #: middle of the grid's region with no answer off by more than max(100 mm, 3σ) (0.5–0.55 ×
+    #: 0.1–0.15; 0.45 × 0.1 had 3, 0.5 × 0.05 one), 27 refused; the σ scale the smallest of the
+    #: grid with 95 % of the answers within 2σ (3.0: 94.1 %, 3.5: 96.1 %).
     echo_min_inliers: float = 0.5
     #: A pose the features fix on fewer consistent pairs than this (but rot_few_pairs or more) is
     #: laid by the echoes from there, and their fit, when it lays echo_min_inliers and stays that
     #: explanation, gives the answer (tools/rotation_choice.py --echoes).
     echo_refine_pairs: float = 6.0
     echo_margin: float = 0.1
-    echo_sigma_scale: float = 3.0
+    echo_sigma_scale: float = 3.5
     #: The features' fit at the echoes' pose is a second reading of C − T: where the two differ by
     #: more than this many of their combined σ, the difference joins the echoes' σ (a slide along
     #: a wall that people or a moved box pulled the echoes into; the features' own fit of two or
