@@ -155,3 +155,19 @@ def test_without_range_profiles_nothing_changes(sparse):
     rot = rotation.estimate(as_arrays(sp.target), as_arrays(sp.current), DEFAULT)
     assert rot.echo is None
     assert echofit.cloud(None) is None
+
+
+def test_scans_without_one_feature_alike_are_still_registered_by_their_echoes():
+    # A development sparse room, unchanged (room 85003 pair 1): no feature of the current scan is
+    # alike any of the target's, so the vote over pairs has nothing to count; the echoes alone
+    # fix the pose (0 pairs matched at it), and robust answers from them.
+    sp = changed.room_changed_pairs(85003, [1], "unchanged", "sparse")[0]
+    tgt, cur = as_arrays(sp.target), as_arrays(sp.current)
+    assert rotation._hypotheses(rotation._Scans(tgt, cur, rotation._feature_inputs(tgt, DEFAULT),
+                                                rotation._feature_inputs(cur, DEFAULT)), DEFAULT, None) == []
+    alone = solve(sp.target, sp.current, "robust", cfg=DEFAULT.replace(echo_min_inliers=0.0))
+    assert not alone.answerable and "no feature" in alone.reason
+    sol = solve(sp.target, sp.current, "robust")
+    assert sol.answerable and sol.rotation.echo is not None
+    err, sig = _error_and_sigma(sol, sp)
+    assert err < 30.0 and err < 3.0 * sig

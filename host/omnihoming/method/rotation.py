@@ -916,17 +916,19 @@ def estimate(target, current, cfg=DEFAULT, target_scan=None, current_scan=None, 
     sc = _Scans(target, current, _feature_inputs(target, cfg), _feature_inputs(current, cfg),
                 _pose_evidence(target_scan, current_scan, cfg))
     hyps = _hypotheses(sc, cfg, prior)
-    if not hyps:
-        return unfixed("no feature of the current scan matches any of the target's (edge sign,"
-                       " gradient, intensities)")
-    fits = _fit_hypotheses(sc, hyps, cfg)
+    none = unfixed("no feature of the current scan matches any of the target's (edge sign,"
+                   " gradient, intensities)")
+    if not hyps and (prior is not None or sc.pose is None or cfg.rot_range_poses <= 0):
+        return none
+    fits = _fit_hypotheses(sc, hyps, cfg) if hyps else []
     if prior is not None:
         fits = _within_prior(sc, fits, cfg, prior)
         if not fits or max(f[1]["support"] for f in fits) < cfg.rot_min_pairs:
             # the scans alone cannot fix a turn within the prior's reach: the prior stands, and
             # matching at φ₀ decides the pairs
             return given(*prior)
-    rot = _decide(sc, fits, cfg, prior, len(hyps))
+    # (no feature alike at all: the range profiles may still fix the pose, below)
+    rot = _decide(sc, fits, cfg, prior, len(hyps)) if hyps else none
     if prior is not None or sc.pose is None or cfg.rot_range_poses <= 0:
         return rot
     # the range profiles' registration: where the features fix no φ, or fix it on fewer than
@@ -997,8 +999,9 @@ def _echo_pose(sc, rot, starts, fits, cfg, target_scan, current_scan):
     """Where the features fix no φ or fix it on few pairs: every pose the registration proposed
     (``starts``) laid by the echoes point by point (``echofit``). When the best lays enough of them
     and clearly leads every distinct one, and the features do not contradict it — its evidence as
-    the choice weighs it (the features' support at it plus ``rot_pose_weight`` × its pose check)
-    comes within ``rot_margin`` of every distinct fit's of ``fits`` —, it fixes the pose: φ, and
+    the choice weighs it (the features' support at it plus ``rot_pose_weight`` × its pose check, or
+    a fit of ``fits`` that is the same explanation, if better) comes within ``rot_margin`` of every
+    distinct fit's of ``fits`` —, it fixes the pose: φ, and
     C − T for robust solving, the features matched again at it (those that disagree set aside) and
     their fit's C − T a second reading whose disagreement joins σ. Otherwise ``rot`` stands, the
     echoes' figures added."""
@@ -1018,11 +1021,15 @@ def _echo_pose(sc, rot, starts, fits, cfg, target_scan, current_scan):
     at = _fit_at(sc, chosen.phi_deg, cfg, guide_mm=chosen.d_mm)
     pose = float(sc.pose(chosen.phi_deg, chosen.d_mm)) if sc.pose is not None else 0.0
     mine = (at[1]["support"] if at is not None else 0.0) + cfg.rot_pose_weight * pose
-    others = [f for f in fits if abs(wrap180(f[0] - chosen.phi_deg)) > cfg.rot_distinct_deg]
     best_other = 0.0
-    if others:
-        p_o, _e = _checks(sc, [f[0] for f in others], [f[1]["d_mm"] for f in others], cfg)
-        best_other = max(f[1]["support"] + cfg.rot_pose_weight * float(q) for f, q in zip(others, p_o))
+    if fits:
+        p_f, _e = _checks(sc, [f[0] for f in fits], [f[1]["d_mm"] for f in fits], cfg)
+        for f, q in zip(fits, p_f):
+            ev = f[1]["support"] + cfg.rot_pose_weight * float(q)
+            if abs(wrap180(f[0] - chosen.phi_deg)) > cfg.rot_distinct_deg:
+                best_other = max(best_other, ev)
+            elif math.hypot(*(np.asarray(f[1]["d_mm"], float) - chosen.d_mm)) <= cfg.echo_distinct_mm:
+                mine = max(mine, ev)  # a fit of the features' that is the same explanation
     figures["echo_evidence"] = mine
     figures["echo_best_other_evidence"] = best_other
     if mine < best_other - cfg.rot_margin:
