@@ -97,6 +97,19 @@ def test_a_corridor_fixes_the_translation_across_it_not_along_it():
     assert cov[0, 0] > 100.0 * cov[1, 1]  # σ along over 10× σ across
 
 
+def test_a_fit_that_slides_along_a_corridor_is_found_out():
+    class _Scan:
+        range_step_deg, max_mm = 1.0, 10000
+
+        def __init__(self, phase):
+            self.ranges_mm = _corridor_cloud(phase=phase).tolist()
+
+    tc, cc = echofit.cloud(_Scan(0)), echofit.cloud(_Scan(1))
+    got = echofit.fit(tc, cc, 0.0, (0.0, 0.0))
+    # slid 200–400 mm along the walls every point stays on them (but for the walls' visible ends)
+    assert echofit.slides(tc, cc, got)
+
+
 @pytest.fixture(scope="module")
 def sparse():
     """Development sparse rooms (tools/rotation_choice.py: rooms 84000 onwards, never the
@@ -129,6 +142,8 @@ def test_the_echoes_fix_a_pose_no_feature_pair_does(sparse):
     assert got["echo_inliers"] - got["echo_alternative_inliers"] >= DEFAULT.echo_margin
     # the paper's modes answer from feature pairs only: none is left at this pose
     assert not solve(sp.target, sp.current, "fuzzy").answerable
+    # a room's walls, boxes and corners fix the pose every way: slid, it lays few of the points
+    assert not echofit.slides(echofit.cloud(sp.target), echofit.cloud(sp.current), sol.rotation.echo)
 
 
 def test_a_pose_fixed_on_few_pairs_is_laid_by_the_echoes_and_a_conflict_joins_its_sigma(sparse):
