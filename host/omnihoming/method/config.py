@@ -260,6 +260,9 @@ class MethodConfig:
     #: 0.1–0.15; 0.45 × 0.1 had 3, 0.5 × 0.05 one), 27 refused; the σ scale the smallest of the
     #: grid with 95 % of the answers within 2σ (3.0: 94.1 %, 3.5: 96.1 %).
     echo_min_inliers: float = 0.5
+    #: Besides the registration's poses, the features' this many best-supported fits (with
+    #: rot_min_pairs or more) start a fit of the echoes too (a rectangular room's half turn).
+    echo_feature_starts: int = 3
     #: A pose the features fix on fewer consistent pairs than this (but rot_few_pairs or more) is
     #: laid by the echoes from there, and their fit, when it lays echo_min_inliers and stays that
     #: explanation, gives the answer (tools/rotation_choice.py --echoes).

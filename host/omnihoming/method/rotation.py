@@ -1008,7 +1008,11 @@ def _echo_pose(sc, rot, starts, fits, cfg, target_scan, current_scan):
     tc, cc = echofit.cloud(target_scan, cfg), echofit.cloud(current_scan, cfg)
     if tc is None or cc is None:
         return rot
-    chosen, alt = echofit.best(tc, cc, [(h.phi, h.d) for h in starts], cfg)
+    # the features' best-supported fits start a fit too: the echoes of a rectangular room fit half
+    # a turn about as well as the truth, and the registration's poses may hold only one of the two
+    held = sorted((f for f in fits if f[1]["support"] >= cfg.rot_min_pairs), key=lambda f: -f[1]["support"])
+    chosen, alt = echofit.best(tc, cc, [(h.phi, h.d) for h in starts]
+                               + [(f[0], f[1]["d_mm"]) for f in held[:cfg.echo_feature_starts]], cfg)
     if chosen is None:
         return rot
     figures = dict(rot.evidence)
