@@ -343,6 +343,11 @@ class _Scans:
     ft: tuple
     fc: tuple
     pose: object = None
+    #: within one estimate, per fit (the fit itself kept, so that its id stays its own): the
+    #: choice's checks (fit, pose, edges) and the chosen pose's final fit (fit, prior, final) — a
+    #: second choice, once the range profiles' poses have joined, weighs most fits again
+    checked: list = field(default_factory=list)
+    finals: list = field(default_factory=list)
 
 
 def _information(rt, rc, tt_deg, a_rad, sig, cfg):
@@ -829,6 +834,20 @@ def _checks(sc, phis, ds, cfg):
     return pose, _edge_check(sc.tgt, sc.cur, phis, ds, cfg)
 
 
+def _fit_checks(sc, fits, cfg):
+    """``_checks`` of the fits' poses, each fit's taken once per estimate (``_Scans.checked``): a
+    pose's checks are its own whatever others are checked beside it."""
+    known = {id(f): (p, e) for f, p, e in sc.checked}
+    new = [f for f in fits if id(f) not in known]
+    if new:
+        pose, edges = _checks(sc, [f[0] for f in new], [f[1]["d_mm"] for f in new], cfg)
+        for f, p, e in zip(new, pose.tolist(), edges.tolist()):
+            sc.checked.append((f, p, e))
+            known[id(f)] = (p, e)
+    return (np.array([known[id(f)][0] for f in fits], float),
+            np.array([known[id(f)][1] for f in fits], float))
+
+
 def _choose(sc, fits, cfg):
     """Stage 3: (chosen fit, best distinct alternative or None, the choice's figures).
 
@@ -842,7 +861,7 @@ def _choose(sc, fits, cfg):
     their evidence is the margin ``_result`` asks for. A fit near the chosen one (within
     ``rot_distinct_deg``) whose evidence comes within ``rot_margin`` of it is another fixed point
     of other pairs about as well supported: their distance (``near_spread_deg``) joins σ_φ."""
-    pose, edges = _checks(sc, [f[0] for f in fits], [f[1]["d_mm"] for f in fits], cfg)
+    pose, edges = _fit_checks(sc, fits, cfg)
     # the edge check counts where there is no pose check (rot_edge_weight: the pose check reads
     # the same positions better)
     edge_w = cfg.rot_edge_weight if sc.pose is None else 0.0
@@ -952,9 +971,13 @@ def _decide(sc, fits, cfg, prior, n_tried):
     if not fits:
         return unfixed("too few matched pairs to fix the rotation", n_tried)
     chosen, alt, figures = _choose(sc, fits, cfg)
-    final = _fit_at(sc, chosen[0], cfg, guide_mm=chosen[1]["d_mm"], prior=prior, settle=True)
-    if final is None or final[1]["support"] < 0.9 * chosen[1]["support"]:
-        final = _fit_pairs(sc, chosen[0], *chosen[2], cfg, prior=prior, settle=True)
+    # the same fit chosen again (once the range profiles' poses have joined) has the same final fit
+    final = next((got for f, pr, got in sc.finals if f is chosen and pr == prior), False)
+    if final is False:
+        final = _fit_at(sc, chosen[0], cfg, guide_mm=chosen[1]["d_mm"], prior=prior, settle=True)
+        if final is None or final[1]["support"] < 0.9 * chosen[1]["support"]:
+            final = _fit_pairs(sc, chosen[0], *chosen[2], cfg, prior=prior, settle=True)
+        sc.finals.append((chosen, prior, final))
     return _result(final if final is not None else chosen, alt, figures, cfg, prior, n_tried)
 
 
