@@ -35,6 +35,6 @@ def test_every_probe_compiles_for_the_board(path, tmp_path):
 
 def test_a_probe_that_does_not_compile_is_caught(tmp_path):
     planted = tmp_path / "planted.py"
-    planted.write_text("import wire\ndef run(:\n    pass\n")
+    planted.write_text("x = 1\ndef run(:\n    pass\n")
     said = compile_errors(planted, tmp_path / "planted.mpy")
     assert "SyntaxError" in said and "line 2" in said
