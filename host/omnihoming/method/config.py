@@ -227,6 +227,57 @@ class MethodConfig:
     #: scenes the true pose was the strongest in 42 of 50 sparse pairs, among the first three in 45).
     rot_range_poses: int = 6
 
+    #: The echoes registered point by point (echofit.py), where the features fix no rotation or fix
+    #: it on fewer than rot_few_pairs pairs. Placing each echo on its surface: a neighbouring
+    #: reading is farther when it exceeds r by this many of the sonar's noise (the virtual sonar's:
+    #: 3 mm + 0.5 % of the range rms, boards/virtual/sensors.py) ...
+    echo_plateau_sigmas: float = 2.5
+    echo_noise_mm: float = 3.0
+    echo_noise_rel: float = 0.005
+    #: ... each point's normal from the points within this, mm (a box's side is 300 mm or more) ...
+    echo_normal_mm: float = 150.0
+    #: ... a fit needs this many points paired (and a cloud this many echoes) ...
+    echo_min_points: int = 5
+    #: ... and runs this many Gauss–Newton steps at most, this many at each stage of the annealing:
+    #: a point is paired within reach_mm of its nearest, weighted by the biweight of its residual
+    #: along the normal with cut-off cut_mm (from a start 300 mm off down to the echoes' scatter
+    #: after placing, ~20–40 mm). Tried on development pairs (rooms 84000 onwards) from starts
+    #: 180 mm off the truth: the stages of one fixed reach and cut-off of 100 / 60 mm left 9 of 25
+    #: unconverged, these none.
+    echo_iterations: int = 30
+    echo_stage_iterations: int = 5
+    echo_reach_mm: tuple = (600.0, 400.0, 250.0, 150.0)
+    echo_cut_mm: tuple = (400.0, 250.0, 150.0, 80.0)
+    #: Two fitted poses within rot_distinct_deg whose C − T differ by more than this are distinct
+    #: explanations too (a corridor's: the same walls, slid along), mm.
+    echo_distinct_mm: float = 300.0
+    #: The best fit fixes the pose when it lays at least this share of the current echoes onto the
+    #: target's and leads every distinct fit by this much; σ = this × the fit's own (its residuals
+    #: are correlated along a wall, which the normal equations do not know). Chosen on development
+    #: pairs apart from the evaluation's (tools/rotation_choice.py --echoes, the 78 sparse pairs
+    #: the features fix no φ or few pairs; docs/CALIBRATION.md, "The echoes' registration"): the
+    #: middle of the grid's region with no answer off by more than max(100 mm, 3σ) (0.5–0.55 ×
+    #: 0.1–0.15; 0.45 × 0.1 had 3, 0.5 × 0.05 one), 27 refused; the σ scale the smallest of the
+    #: grid with 95 % of the answers within 2σ (3.0: 94.1 %, 3.5: 96.1 %).
+    echo_min_inliers: float = 0.5
+    #: A pose the features fix on fewer consistent pairs than this (but rot_few_pairs or more) is
+    #: laid by the echoes from there, and their fit, when it lays echo_min_inliers and stays that
+    #: explanation, gives the answer (tools/rotation_choice.py --echoes).
+    echo_refine_pairs: float = 6.0
+    echo_margin: float = 0.1
+    echo_sigma_scale: float = 3.5
+    #: The features' fit at the echoes' pose is a second reading of C − T: where the two differ by
+    #: more than this many of their combined σ, the difference joins the echoes' σ (a slide along
+    #: a wall that people or a moved box pulled the echoes into; the features' own fit of two or
+    #: three pairs is often 100–300 mm off where the echoes are right, and says so in its σ).
+    echo_conflict_sigmas: float = 3.0
+    #: A fit that, slid by each of these (mm) one way along its least-fixed direction, still lays
+    #: this share of the points it lays fixes no position along it (echofit.slides): no answer
+    #: from the echoes. On the development pairs the echoes' right answers kept 0.05–0.8 of their
+    #: points 200–400 mm away (tools/rotation_choice.py --echoes).
+    echo_slide_mm: tuple = (200.0, 300.0, 400.0)
+    echo_slide_share: float = 0.85
+
     #: The share of σ_φ added to every θ_c's spread (fuzzy and robust modes): a sweep chose 0.6 of
     #: the σ_φ of the time (1.7 × the fit's σ), i.e. 1.02 × the fit's σ, which is 0.93 of today's.
     rot_spread_share: float = 0.93

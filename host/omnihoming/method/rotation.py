@@ -42,7 +42,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from omnihoming.method import fusion, fuzzify, ranges
+from omnihoming.method import echofit, fusion, fuzzify, ranges
 from omnihoming.method.config import DEFAULT
 from omnihoming.method.geometry import wrap180
 from omnihoming.method.match import admissible, geometric_median, match
@@ -63,6 +63,13 @@ class Rotation:
     pairs: tuple | None = None  # (current, target) indices matched at φ̂ and consistent with it
     rejected: tuple | None = None  # (current, target, off_mm) arrays: matched at φ̂, inconsistent
     evidence: dict = field(default_factory=dict)  # the choice's figures (``_choose``)
+    #: the pose the echoes fixed (``echofit.EchoFit``) where the features were too few, or None;
+    #: robust solving then answers with its C − T
+    echo: object = None
+    #: C − T of the chosen fit (mm, the target's frame), or None
+    translation_mm: object = None
+    #: the chosen joint fit (its ``d_mm``, ``cov``, ``support``…), or None
+    fit: object = None
 
     def to_json(self):
         def r(v, nd=4):
@@ -962,7 +969,105 @@ def estimate(target, current, cfg=DEFAULT, target_scan=None, current_scan=None, 
         if spread is not None:
             rot.evidence["range_spread_deg"] = spread
             rot.sigma_deg = math.hypot(rot.sigma_deg, spread)
+    if full and more and cfg.echo_min_inliers > 0:
+        rot = _echo_pose(sc, rot, more, fits, cfg, target_scan, current_scan)
+    elif rot.fixed and rot.support < cfg.echo_refine_pairs and cfg.echo_min_inliers > 0:
+        rot = _echo_refined(sc, rot, cfg, target_scan, current_scan)
     return rot
+
+
+def _echo_refined(sc, rot, cfg, target_scan, current_scan):
+    """A pose the features fixed on few pairs (fewer than ``echo_refine_pairs``) laid by the echoes
+    from there: where the fit lays at least ``echo_min_inliers`` of them and stays the same
+    explanation (φ within ``rot_distinct_deg``, C − T within ``echo_distinct_mm``), its pose is
+    the answer's, as ``_echo_pose``'s, the two readings' disagreement joining its σ."""
+    tc, cc = echofit.cloud(target_scan, cfg), echofit.cloud(current_scan, cfg)
+    if tc is None or cc is None or rot.translation_mm is None:
+        return rot
+    got = echofit.fit(tc, cc, rot.phi_deg, rot.translation_mm, cfg)
+    if got is None:
+        return rot
+    rot.evidence["echo_inliers"] = got.inliers
+    rot.evidence["echo_deg"] = got.phi_deg
+    start = echofit.EchoFit(rot.phi_deg, rot.translation_mm, got.cov, got.inliers)
+    if got.inliers < cfg.echo_min_inliers or echofit.distinct(got, start, cfg):
+        return rot
+    if echofit.slides(tc, cc, got, cfg):
+        rot.evidence["echo_slides"] = True
+        return rot
+    # the features' fit is a second reading of C − T: where the two disagree, it joins the σ
+    _disagreement(got, rot.fit, rot.evidence, cfg)
+    return _echo_rotation(sc, rot, got, None, dict(rot.evidence), cfg)
+
+
+def _echo_rotation(sc, rot, chosen, alt, figures, cfg):
+    """The ``Rotation`` of a pose the echoes fixed: the features matched again at it, guided by
+    its C − T (those that disagree set aside), the features' own φ kept among the figures."""
+    figures["features_rotation_deg"] = rot.phi_deg if rot.fixed else None
+    (ic, it), drop = match(turn_features(sc.cur, chosen.phi_deg), sc.tgt, cfg, guide_mm=chosen.d_mm,
+                           dropped=True)
+    return Rotation(phi_deg=chosen.phi_deg, sigma_deg=chosen.sigma_deg(cfg), fixed=True,
+                    support=float(len(ic)), alternative_deg=alt.phi_deg if alt is not None else None,
+                    candidates=rot.candidates, pairs=(ic, it), rejected=drop, evidence=figures,
+                    echo=chosen, translation_mm=np.asarray(chosen.d_mm, float))
+
+
+def _echo_pose(sc, rot, starts, fits, cfg, target_scan, current_scan):
+    """Where the features fix no φ or fix it on few pairs: every pose the registration proposed
+    (``starts``) laid by the echoes point by point (``echofit``). When the best lays enough of them
+    and clearly leads every distinct one, and the features do not contradict it — its evidence as
+    the choice weighs it (the features' support at it plus ``rot_pose_weight`` × its pose check)
+    comes within ``rot_margin`` of every distinct fit's of ``fits`` —, it fixes the pose: φ, and
+    C − T for robust solving, the features matched again at it (those that disagree set aside) and
+    their fit's C − T a second reading whose disagreement joins σ. Otherwise ``rot`` stands, the
+    echoes' figures added."""
+    tc, cc = echofit.cloud(target_scan, cfg), echofit.cloud(current_scan, cfg)
+    if tc is None or cc is None:
+        return rot
+    chosen, alt = echofit.best(tc, cc, [(h.phi, h.d) for h in starts], cfg)
+    if chosen is None:
+        return rot
+    figures = dict(rot.evidence)
+    figures.update({"echo_inliers": chosen.inliers,
+                    "echo_alternative_inliers": alt.inliers if alt is not None else 0.0,
+                    "echo_deg": chosen.phi_deg})
+    rot.evidence = figures
+    if not echofit.clear(chosen, alt, cfg):
+        return rot
+    at = _fit_at(sc, chosen.phi_deg, cfg, guide_mm=chosen.d_mm)
+    pose = float(sc.pose(chosen.phi_deg, chosen.d_mm)) if sc.pose is not None else 0.0
+    mine = (at[1]["support"] if at is not None else 0.0) + cfg.rot_pose_weight * pose
+    others = [f for f in fits if abs(wrap180(f[0] - chosen.phi_deg)) > cfg.rot_distinct_deg]
+    best_other = 0.0
+    if others:
+        p_o, _e = _checks(sc, [f[0] for f in others], [f[1]["d_mm"] for f in others], cfg)
+        best_other = max(f[1]["support"] + cfg.rot_pose_weight * float(q) for f, q in zip(others, p_o))
+    figures["echo_evidence"] = mine
+    figures["echo_best_other_evidence"] = best_other
+    if mine < best_other - cfg.rot_margin:
+        return rot
+    if echofit.slides(tc, cc, chosen, cfg):
+        figures["echo_slides"] = True
+        return rot
+    if at is not None and at[1]["support"] >= cfg.rot_few_pairs:
+        # (a fit of fewer pairs has no residuals to say how far off it is: not a second reading)
+        _disagreement(chosen, at[1], figures, cfg)
+    return _echo_rotation(sc, rot, chosen, alt, figures, cfg)
+
+
+def _disagreement(echo, fit, figures, cfg):
+    """The features' fit ``fit`` at the echoes' pose is a second reading of C − T: where the two
+    differ by more than ``echo_conflict_sigmas`` of their combined σ (the echoes' and the fit's
+    own, χ²-scaled), the difference joins the echoes' σ along its direction."""
+    diff = np.asarray(echo.d_mm, float) - np.asarray(fit["d_mm"], float)
+    both = echo.d_cov(cfg) + np.asarray(fit["cov"], float)[1:, 1:] * cfg.rot_sigma_scale ** 2
+    try:
+        chi2 = float(diff @ np.linalg.solve(both, diff))
+    except np.linalg.LinAlgError:
+        chi2 = math.inf
+    figures["echo_disagreement_mm"] = float(math.hypot(*diff))
+    if chi2 > cfg.echo_conflict_sigmas ** 2:
+        echo.disagreement_mm = diff
 
 
 def _decide(sc, fits, cfg, prior, n_tried):
@@ -1042,7 +1147,7 @@ def _result(chosen, alt, figures, cfg, prior, n_tried):
                                                                    fit["off_mm"][~keep])))
     rot = Rotation(phi_deg=phi, sigma_deg=sigma, fixed=True, support=top, alternative_deg=alt_deg,
                    alternative_support=alt_support, candidates=n_tried, pairs=(ic[keep], it[keep]),
-                   rejected=rejected, evidence=figures)
+                   rejected=rejected, evidence=figures, translation_mm=np.asarray(fit["d_mm"], float), fit=fit)
     if prior is not None and prior[1] <= 0.0:
         rot.phi_deg, rot.sigma_deg = prior[0], 0.0  # held, not fitted
     margin = figures["evidence"] - figures["alternative_evidence"]
