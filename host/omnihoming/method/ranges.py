@@ -45,7 +45,32 @@ def _raster(points, n, cell):
     ij = np.floor(points * (1.0 / cell) + n / 2.0).astype(np.int64)
     ok = ((ij >= 0) & (ij < n)).all(axis=-1)
     flat = (np.arange(k)[:, None] * (n * n) + ij[..., 0] * n + ij[..., 1])[ok]
-    return np.bincount(flat, minlength=k * n * n).reshape(k, n, n).astype(float)
+    # counted in floats (each a sum of ones: the same whole numbers as integer counts, no cast)
+    return np.bincount(flat, np.ones(len(flat)), minlength=k * n * n).reshape(k, n, n)
+
+
+_GRIDS = {}
+
+
+def _grid(n, cell, blur_cells, reach_mm):
+    """What ``register``'s grid holds whatever the scans (computed once per configuration): the
+    blur's transfer function (n, n // 2 + 1), the translation of each index (n,) mm, the rows
+    that hold a translation within reach, and the flat indices (rows × n, increasing) of the
+    translations within reach among them."""
+    key = (n, cell, blur_cells, reach_mm)
+    got = _GRIDS.get(key)
+    if got is None:
+        fy = np.fft.fftfreq(n)
+        fx = np.fft.rfftfreq(n)
+        blur = np.exp(-2.0 * (math.pi * blur_cells) ** 2 * (fy[:, None] ** 2 + fx[None, :] ** 2))
+        shift = np.fft.fftfreq(n, 1.0 / n) * cell  # index → translation (wrapped), mm
+        reach = (shift[:, None] ** 2 + shift[None, :] ** 2) <= reach_mm ** 2
+        rows = np.nonzero(reach.any(axis=1))[0]
+        inside = np.flatnonzero(reach[rows])
+        for a in (blur, shift, rows, inside):
+            a.setflags(write=False)
+        got = _GRIDS[key] = (blur, shift, rows, inside)
+    return got
 
 
 #: φ of the registration transformed at once (``register``): a few, so that its arrays stay small.
@@ -64,9 +89,7 @@ def register(target_scan, current_scan, cfg=DEFAULT, near_deg=None):
     if len(p) == 0 or len(q) == 0:
         return None
     n, cell = cfg.rot_range_grid, cfg.rot_range_cell_mm
-    fy = np.fft.fftfreq(n)
-    fx = np.fft.rfftfreq(n)
-    blur = np.exp(-2.0 * (math.pi * cfg.rot_range_blur_cells) ** 2 * (fy[:, None] ** 2 + fx[None, :] ** 2))
+    blur, shift, rows, inside = _grid(n, cell, cfg.rot_range_blur_cells, cfg.match_vote_reach_mm)
     field = np.fft.rfft2(_raster(p[None], n, cell)[0]) * blur
     k_phi = int(round(360.0 / cfg.rot_range_step_deg))
     phis = np.arange(k_phi) * (360.0 / k_phi)
@@ -78,26 +101,21 @@ def register(target_scan, current_scan, cfg=DEFAULT, near_deg=None):
     t = np.radians(phis)[:, None]
     c, s = np.cos(t), np.sin(t)
     turned = np.stack([c * q[:, 0] - s * q[:, 1], s * q[:, 0] + c * q[:, 1]], axis=-1)
-    shift = np.fft.fftfreq(n, 1.0 / n) * cell  # index → translation (wrapped), mm
-    reach = (shift[:, None] ** 2 + shift[None, :] ** 2) <= cfg.match_vote_reach_mm ** 2
     # score[k, i, j] = Σ_x field[x] · current_k[x − shift(i, j)]: every translation of a φ at once,
     # the inverse transform as numpy's irfft2 takes it (the inverse along the rows' axis, then the
     # real inverse along the last) but the second step only for the rows i that hold a translation
     # within reach (the same values: each row's transform is its own); the φ a few at a time
     # (``_CHUNK``: the same values, in arrays the allocator reuses — the whole stack at once, 24 MB
     # for 180 φ, took some 2,400 fresh pages a call, which cost more than the arithmetic)
-    rows = np.nonzero(reach.any(axis=1))[0]
-    outside = ~reach[rows][None]
     best = np.empty(k_phi, np.int64)
     top = np.empty(k_phi)
     for lo in range(0, k_phi, _CHUNK):
         k = min(lo + _CHUNK, k_phi) - lo
         spec = field[None] * np.conj(np.fft.rfft2(_raster(turned[lo:lo + k], n, cell), axes=(1, 2)))
         score = np.fft.irfft(np.fft.ifft(spec, n, axis=1)[:, rows, :], n, axis=2)
-        score[np.broadcast_to(outside, score.shape)] = -np.inf
-        flat = score.reshape(k, -1)
-        b_k = flat.argmax(axis=1)  # the first best in (i, j) order, as over the whole grid
-        best[lo:lo + k] = b_k
-        top[lo:lo + k] = flat[np.arange(k), b_k]
+        within = score.reshape(k, -1)[:, inside]  # the translations within reach, in (i, j) order
+        b_k = within.argmax(axis=1)  # the first best in (i, j) order, as over the whole grid
+        best[lo:lo + k] = inside[b_k]
+        top[lo:lo + k] = within[np.arange(k), b_k]
     i, j = rows[best // n], best % n
     return phis, top / len(q), np.stack([shift[i], shift[j]], axis=1)
