@@ -48,10 +48,10 @@ LOST_STEPS_TOLERANCE = const(1)
 # The index is looked for this many sample steps past a full revolution before INDEX_NOT_FOUND.
 LOST_STEPS_WINDOW = const(36)
 # the edge module's own defaults (firmware/edges.py)
-from edges import DEFAULT_THRESHOLD_Q8 as EDGE_THRESHOLD_Q8
-from edges import DEFAULT_HALF_WIDTH as LOWPASS_HALF_WIDTH
+from edges import DEFAULT_THRESHOLD_Q8 as EDGE_THRESHOLD_Q8  # noqa: F401 (for config's readers)
+from edges import DEFAULT_HALF_WIDTH as LOWPASS_HALF_WIDTH  # noqa: F401
 # features the board keeps per scan (for RESEND); beyond it the detector keeps the strongest
-from edges import DEFAULT_MAX_FEATURES as MAX_FEATURES
+from edges import DEFAULT_MAX_FEATURES as MAX_FEATURES  # noqa: F401
 # The edge detector's viper fast path (False: the bytecode reference; same results).
 EDGE_VIPER = True
 

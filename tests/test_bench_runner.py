@@ -12,7 +12,6 @@ import types
 
 import pytest
 
-from omnihoming import bench
 from omnihoming.bench import Pool, faults, firmware, locate
 from omnihoming.bench import changed as changed_section
 from omnihoming.commands import bench as bench_cmd

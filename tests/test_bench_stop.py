@@ -28,7 +28,8 @@ def test_leaving_a_pool_by_an_exception_stops_its_workers_and_runs_their_finally
     t0 = time.monotonic()
     try:
         with Pool(2) as pool:
-            handles = [pool.submit(_sleep_then_mark, (600, m)) for m in marks]
+            for m in marks:
+                pool.submit(_sleep_then_mark, (600, m))
             procs = list(pool._ex._processes.values())
             while not all(p.is_alive() for p in procs) or len(procs) < 2:
                 time.sleep(0.05)

@@ -7,7 +7,7 @@ import math
 import pytest
 
 from omnihoming.errors import BadInput
-from omnihoming.evaluation import changed, changes, evaluate, scenes, worlds
+from omnihoming.evaluation import changed, changes, scenes, worlds
 from omnihoming.evaluation.evaluate import confident_wrong, position_sigma_mm, summarise
 from omnihoming.fw import ROBOT_RADIUS_MM, world
 

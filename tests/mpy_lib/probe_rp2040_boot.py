@@ -50,7 +50,7 @@ micropython.qstr_info()           # on stdout before the first frame (the host s
 main = svc = hw = PINS = d = sc = fig = base = None
 gc.collect()
 base = gc.mem_alloc()
-import main  # noqa: E402
+import main  # noqa: E402,F811
 
 svc = main.boot("rp2040")
 hw = main.wiring("rp2040")

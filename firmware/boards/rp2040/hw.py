@@ -27,9 +27,9 @@ gc.collect()  # the loader's temporaries, free before the builder loads (and aft
 from boards.rp2040 import builder as _builder  # noqa: E402
 
 BOARD_KIND = const(1)
-turntable, line, sonar, FW_CONFIG = _builder.build(_builder.load_config())
+turntable, line, sonar, FW_CONFIG = _builder.build(_builder.load_config())  # noqa: F811
 _builder.unload()
-_builder = index = stepper = tsl1401 = ramp = None  # (overwritten first: see builder.forget)
+_builder = index = stepper = tsl1401 = ramp = None  # noqa: F811 (overwritten first: see builder.forget)
 del _builder, index, stepper, tsl1401, ramp
 gc.collect()
 del gc

@@ -13,7 +13,6 @@ Every throughput is the median of 5 repeats, each at least 0.1 s of decoding.
 """
 
 import random
-import subprocess
 
 from omnihoming.bench import median_time_s
 from omnihoming.bench.firmware import PROBES, run_probe

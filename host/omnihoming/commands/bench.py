@@ -36,9 +36,9 @@ def add_arguments(p):
 
 
 def _print_table(report):
-    for section, figures in report.items():
+    for section, section_figures in report.items():
         print("[%s]" % section)
-        for key, value in _flatten(figures):
+        for key, value in _flatten(section_figures):
             print("  %-48s %s" % (key, value))
 
 

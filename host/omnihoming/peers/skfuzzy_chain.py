@@ -40,7 +40,6 @@ def _unary(x, mf, fn, n):
 
 def _tri_universe(tri, n):
     import skfuzzy
-    from skfuzzy.fuzzymath.fuzzy_ops import fuzzy_op
 
     m, a, b = (float(v) for v in tri)
     if a == 0 and b == 0:
