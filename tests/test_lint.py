@@ -26,12 +26,9 @@ def test_the_tree_passes_the_lint():
     assert r.returncode == 0, r.stdout + r.stderr
 
 
-# A viper function as firmware/edges.py writes one, with one misspelt pointer cast.
+# A function with viper's pointer casts, as firmware/edges.py writes them (its decorator left out:
+# the lint reads names, and the text is no program to run), one of them misspelt.
 VIPER = """\
-import micropython
-
-
-@micropython.viper
 def total(buf, n: int) -> int:
     p = ptr16(buf)
     q = ptr17(buf)
@@ -58,6 +55,6 @@ def test_the_host_has_no_micropython_names():
 
 
 def test_an_unused_import_in_a_probe_is_found():
-    r = _ruff("--stdin-filename", "tests/mpy_lib/planted.py", "-", stdin="import gc\nimport wire\ngc.collect()\n")
+    r = _ruff("--stdin-filename", "tests/mpy_lib/planted.py", "-", stdin="import gc\nimport sys\ngc.collect()\n")
     assert r.returncode == 1
-    assert "F401" in r.stdout and "`wire` imported but unused" in r.stdout
+    assert "F401" in r.stdout and "`sys` imported but unused" in r.stdout
