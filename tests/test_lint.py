@@ -6,6 +6,7 @@ plain .py files, so the same lint reads them, with the names MicroPython's compi
 firmware/ruff.toml, which the other two trees extend.
 """
 
+import importlib.util
 import subprocess
 import sys
 from pathlib import Path
@@ -16,6 +17,9 @@ ROOT = Path(__file__).resolve().parents[1]
 
 
 def _ruff(*args, stdin=None):
+    if importlib.util.find_spec("ruff") is None:
+        pytest.fail("ruff is not installed in %s: it is a dev dependency since the lint came "
+                    "(pyproject.toml); run make install" % sys.prefix)
     return subprocess.run([sys.executable, "-m", "ruff", "check", "--no-cache",
                            "--output-format", "concise", *args],
                           cwd=ROOT, input=stdin, capture_output=True, text=True, timeout=300)
