@@ -79,16 +79,19 @@ def _corridor_cloud(width_mm=2000.0, step_deg=1.0, phase=0):
     return r + np.where(r > 0, 5.0 * (-1.0) ** (np.arange(len(r)) + phase), 0.0)
 
 
+class _Corridor:
+    """A scan of the corridor (``_corridor_cloud``): its range profile, every degree."""
+
+    range_step_deg, max_mm = 1.0, 10000
+
+    def __init__(self, phase):
+        self.ranges_mm = _corridor_cloud(phase=phase).tolist()
+
+
 def test_a_corridor_fixes_the_translation_across_it_not_along_it():
-    class _Scan:
-        range_step_deg, max_mm = 1.0, 10000
-
-        def __init__(self, phase):
-            self.ranges_mm = _corridor_cloud(phase=phase).tolist()
-
     # the current scan: the same corridor seen from farther along it, which changes nothing but
     # the noise
-    tc, cc = echofit.cloud(_Scan(0)), echofit.cloud(_Scan(1))
+    tc, cc = echofit.cloud(_Corridor(0)), echofit.cloud(_Corridor(1))
     got = echofit.fit(tc, cc, 1.0, (150.0, 40.0))
     assert got is not None
     assert abs(got.d_mm[1]) < 1.0  # across: back onto the walls
@@ -98,13 +101,7 @@ def test_a_corridor_fixes_the_translation_across_it_not_along_it():
 
 
 def test_a_fit_that_slides_along_a_corridor_is_found_out():
-    class _Scan:
-        range_step_deg, max_mm = 1.0, 10000
-
-        def __init__(self, phase):
-            self.ranges_mm = _corridor_cloud(phase=phase).tolist()
-
-    tc, cc = echofit.cloud(_Scan(0)), echofit.cloud(_Scan(1))
+    tc, cc = echofit.cloud(_Corridor(0)), echofit.cloud(_Corridor(1))
     got = echofit.fit(tc, cc, 0.0, (0.0, 0.0))
     # slid 200–400 mm along the walls every point stays on them (but for the walls' visible ends)
     assert echofit.slides(tc, cc, got)

@@ -260,15 +260,18 @@ class MethodConfig:
     #: 0.1–0.15; 0.45 × 0.1 had 3, 0.5 × 0.05 one), 27 refused; the σ scale the smallest of the
     #: grid with 95 % of the answers within 2σ (3.0: 94.1 %, 3.5: 96.1 %).
     echo_min_inliers: float = 0.5
+    echo_margin: float = 0.1
+    echo_sigma_scale: float = 3.5
     #: Besides the registration's poses, the features' this many best-supported fits (with
     #: rot_min_pairs or more) start a fit of the echoes too (a rectangular room's half turn).
     echo_feature_starts: int = 3
     #: A pose the features fix on fewer consistent pairs than this (but rot_few_pairs or more) is
     #: laid by the echoes from there, and their fit, when it lays echo_min_inliers and stays that
-    #: explanation, gives the answer (tools/rotation_choice.py --echoes).
+    #: explanation, gives the answer (docs/ROTATION.md). 6: in the sparse development rooms
+    #: (84000 onwards) the fixed poses keep 3–6 consistent pairs, 25–190 mm off where the echoes
+    #: are 3–10 mm off; in the evaluation's kind of room (83000 onwards) 5–11. Taken as set, not
+    #: searched: with it the sparse twins' p90 went from 49–80 mm to 18–36 mm, none wrong.
     echo_refine_pairs: float = 6.0
-    echo_margin: float = 0.1
-    echo_sigma_scale: float = 3.5
     #: The features' fit at the echoes' pose is a second reading of C − T: where the two differ by
     #: more than this many of their combined σ, the difference joins the echoes' σ (a slide along
     #: a wall that people or a moved box pulled the echoes into; the features' own fit of two or
@@ -276,8 +279,8 @@ class MethodConfig:
     echo_conflict_sigmas: float = 3.0
     #: A fit that, slid by each of these (mm) one way along its least-fixed direction, still lays
     #: this share of the points it lays fixes no position along it (echofit.slides): no answer
-    #: from the echoes. On the development pairs the echoes' right answers kept 0.05–0.8 of their
-    #: points 200–400 mm away (tools/rotation_choice.py --echoes).
+    #: from the echoes. On the development pairs the echoes' 141 answers kept at most 0.70 of
+    #: their points 200–400 mm away, a pose slid 362 mm along a wall 0.86–0.96 (docs/CALIBRATION.md).
     echo_slide_mm: tuple = (200.0, 300.0, 400.0)
     echo_slide_share: float = 0.85
 
