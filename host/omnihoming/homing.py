@@ -68,6 +68,30 @@ ARRIVE_MAX_L_SIGMA_MM = 10.0
 #: after a box moved and one was added; the distance σ and agreement limits hold as for any place).
 ARRIVE_MIN_SHARE = 0.5
 ARRIVE_MIN_PAIRS_FEW = MIN_PAIRS_USED
+#: An arrival confirmed by dead reckoning — the answer agrees with where the last answer driven on,
+#: moved by the move since, says the robot is: two scans, from two places, say so — asks the pairs
+#: a move does (MIN_PAIRS_USED) and a distance σ of at most ARRIVE_CONFIRMED_MAX_L_SIGMA_MM. Near
+#: a place of a changed sparse room the answers have 3-4 pairs, σ_l 13-34 mm and often no
+#: direction (too close to tell): alone they never arrive, and an exploratory move from there
+#: costs two or three scans to come back.
+ARRIVE_CONFIRMED_MAX_L_SIGMA_MM = 20.0
+
+#: A weak answer: carried by fewer pairs than ``supports`` asks of a move (MIN_PAIRS_USED), but at
+#: least WEAK_MIN_PAIRS and WEAK_MIN_SHARE of the place's own features, with a distance σ within
+#: MAX_SIGMA_FRACTION of the distance, as a move asks. So only a place recorded with few features
+#: (fewer than 16: a sparse room's plain walls and few boxes) has weak answers; that is what its
+#: scans give 0.3-1.3 m from it. Measured on first scans at 240 random starts 0.3-2 m from the
+#: place in 30 changed worlds (the shipped ones and generated ones from 70600 and 70700, apart
+#: from the trials' seeds): 18 weak answers, all in sparse rooms (places of 6-11 features), position
+#: errors 4-167 mm, at most 2.1 σ_v (σ_v = √(σ_l² + (l·σ_α)²)), none confidently wrong; the one
+#: 3-pair answer of a place of 26 features was 302 mm off, and in a trial a 2-pair answer of a
+#: feature-rich place was 2 m off with a σ_v of 53 mm — the share rule leaves both out. A weak
+#: answer is driven on, but only for a short step (``weak_step``): l − σ_v (short of the place
+#: when the answer is right to its σ), at least half of l, at most WEAK_STEP_MAX_MM (the whole of
+#: l within NEAR_MM); then a new scan nearer the place, which matches more pairs.
+WEAK_MIN_PAIRS = 2
+WEAK_MIN_SHARE = 0.2
+WEAK_STEP_MAX_MM = 600.0
 
 #: Doubtful answers (no answer, or one whose match does not support driving on it: ``supports``).
 #: ``go`` does not drive on one; it makes a short exploratory move — EXPLORE_MM, towards the
@@ -78,6 +102,20 @@ ARRIVE_MIN_PAIRS_FEW = MIN_PAIRS_USED
 #: person or a moved box hid, the features a far wall's edges gave too few of) and costs one scan.
 EXPLORE_MOVES = 2
 EXPLORE_MM = 300.0
+#: Near the place (an answer within NEAR_MM) a doubtful answer's exploratory move is
+#: NEAR_EXPLORE_MM: one the length of an exploratory move would leave the place it nearly reached.
+NEAR_MM = 300.0
+NEAR_EXPLORE_MM = 100.0
+#: With no answer, the way explored is the home direction under the rotation that explains the
+#: scans best (``likely_heading``), when the answer under it has WEAK_MIN_PAIRS pairs or more,
+#: else towards the middle of the room the sonar shows (``middle_heading``: the mean of the
+#: echoes, from where more of the room is in view), else the freest direction. Measured on the
+#: first scans with no answer at 120 random starts 1-2 m from the place in 15 changed worlds (the
+#: shipped ones and generated ones from 70800, apart from the trials' seeds; 72 with no answer):
+#: within 30° of the true way home — the freest direction 28 of 72 times, the middle of the room
+#: 35, the best rotation's home direction 19 of the 33 times it has one (the middle 17 of those);
+#: the two together 37 of 72, within 60° 46. (Between the home directions of two equally likely
+#: rotations, when they agree within 45°: 15 of 30, the middle 17 of those.)
 #: An exploratory direction is free when every sonar echo within EXPLORE_WINDOW_DEG of it (the
 #: sonar's own cone already takes the nearest echo over ±7.5°) is farther than the move plus
 #: EXPLORE_CLEAR_MM (the robot's radius, 100 mm, and room to spare); directions with no echo at
@@ -86,10 +124,6 @@ EXPLORE_WINDOW_DEG = 15.0
 EXPLORE_CLEAR_MM = 250.0
 #: ... and it is not within EXPLORE_AVOID_DEG of the way back of the last exploratory move.
 EXPLORE_AVOID_DEG = 60.0
-#: When the scans leave two rotations about equally likely (no answer), the answer under each is
-#: solved; if both point home within EXPLORE_AGREE_DEG of each other, the exploratory move goes
-#: between them (at most half the nearer answer's distance): closer to the place whichever is right.
-EXPLORE_AGREE_DEG = 45.0
 #: A move on a supported answer whose way is blocked — a sonar echo inside the corridor the robot
 #: would sweep (closer to the path than the robot's radius plus BLOCKED_MARGIN_MM, before its end),
 #: or the last move bumped into something and home lies ahead again (within BLOCKED_AHEAD_DEG of
@@ -355,17 +389,22 @@ def arrival_pairs(n_target):
     return min(ARRIVE_MIN_PAIRS, max(ARRIVE_MIN_PAIRS_FEW, math.ceil(ARRIVE_MIN_SHARE * n_target)))
 
 
-def supports(sol, arriving=False):
+def supports(sol, arriving=False, confirmed=False):
     """``(True, None)`` when the solution's match supports moving on its answer (or, ``arriving``,
-    ending the loop on it), else ``(False, why)``."""
+    ending the loop on it), else ``(False, why)``. ``confirmed``: the answer agrees with where the
+    last move must have taken the robot (``Guess.agrees``), so arrival asks the pairs a move does
+    (MIN_PAIRS_USED) rather than ``arrival_pairs`` and a distance σ of at most
+    ARRIVE_CONFIRMED_MAX_L_SIGMA_MM; the agreement limit holds as ever."""
     unc = sol.uncertainty
     used = unc.get("pairs_used") or 0
-    need = arrival_pairs(sol.n_target) if arriving else MIN_PAIRS_USED
+    need = (MIN_PAIRS_USED if confirmed or not arriving
+            else arrival_pairs(sol.n_target))
     if used < need:
         return False, "only %d matched pair(s) carry the answer (%s needs %d)" % (
             used, "arrival" if arriving else "a move", need)
     sigma = unc.get("l_sigma_mm")
-    limit = ARRIVE_MAX_L_SIGMA_MM if arriving else MAX_SIGMA_FRACTION * sol.l_mm
+    limit = ((ARRIVE_CONFIRMED_MAX_L_SIGMA_MM if confirmed else ARRIVE_MAX_L_SIGMA_MM) if arriving
+             else MAX_SIGMA_FRACTION * sol.l_mm)
     if sigma is None or not math.isfinite(sigma) or sigma > limit:
         return False, "the pairs leave a large residual (distance uncertainty %s mm, at most " \
                       "%.0f mm)" % ("?" if sigma is None else "%.0f" % sigma, limit)
@@ -374,6 +413,38 @@ def supports(sol, arriving=False):
         return False, "the matched pairs disagree (agreement %.2f, arrival needs %.2f)" % (
             agreement, ARRIVE_MIN_AGREEMENT)
     return True, None
+
+
+def weak_pairs(n_target):
+    """The pairs a weak answer needs at a place recorded with ``n_target`` features: WEAK_MIN_PAIRS,
+    and WEAK_MIN_SHARE of the place's features (MIN_PAIRS_USED, i.e. no weak answer, when the
+    place's size is unknown)."""
+    if not n_target:
+        return MIN_PAIRS_USED
+    return max(WEAK_MIN_PAIRS, math.ceil(WEAK_MIN_SHARE * n_target))
+
+
+def weak_step(sol):
+    """The step a weak answer is driven on (mm; see WEAK_MIN_PAIRS), or None when ``sol`` is not
+    one: answered with a direction, carried by fewer than MIN_PAIRS_USED pairs but at least
+    ``weak_pairs`` of the place, and a distance σ of at most MAX_SIGMA_FRACTION of the distance.
+    The step is l − σ_v, at least l / 2, at most WEAK_STEP_MAX_MM (σ_v = √(σ_l² + (l·σ_α)²), the
+    answer's position σ); within NEAR_MM of the place the whole of l (halving the way there
+    would cost a scan for each halving)."""
+    if not sol.answerable or sol.l_mm is None or sol.home_heading_deg is None:
+        return None
+    unc = sol.uncertainty
+    used = unc.get("pairs_used") or 0
+    s_l = unc.get("l_sigma_mm")
+    if not weak_pairs(sol.n_target) <= used < MIN_PAIRS_USED or s_l is None or not math.isfinite(s_l):
+        return None
+    l_mm = float(sol.l_mm)
+    if s_l > MAX_SIGMA_FRACTION * l_mm:
+        return None
+    s_a = unc.get("alpha_sigma_deg")
+    across = l_mm * math.radians(s_a) if s_a is not None and math.isfinite(s_a) else 0.0
+    sigma_v = math.hypot(s_l, across)
+    return min(WEAK_STEP_MAX_MM, max(0.5 * l_mm, l_mm - sigma_v, min(l_mm, NEAR_MM)))
 
 
 def sonar_clear_mm(scan, heading_deg, window_deg):
@@ -469,23 +540,42 @@ def detour_heading(scan, home_deg, distance_mm, side=0):
     return None
 
 
-def between_rotations(target_scan, current, sol, mode, distance_mm):
-    """For an answer the scans could not give because two rotations explain them about equally
-    well: (heading, distance) between the home directions the two give, when both give one and
-    they agree within EXPLORE_AGREE_DEG (at most half the nearer distance), else None."""
+def likely_heading(target_scan, current, sol, mode):
+    """For a scan that fixed no rotation: the direction home (the scan's frame, degrees) under the
+    rotation that explains the scans best (the rotation's ``chosen_deg``), when the answer under
+    it has a direction and at least WEAK_MIN_PAIRS pairs; else None. Not an answer to drive on —
+    a way to explore that leads home more often than others (the figures before
+    EXPLORE_WINDOW_DEG)."""
     rot = sol.rotation
-    if rot is None or rot.alternative_deg is None or rot.evidence.get("chosen_deg") is None:
+    phi = None if rot is None else rot.evidence.get("chosen_deg")
+    if phi is None:
         return None
-    homes = []
-    for phi in (rot.evidence["chosen_deg"], rot.alternative_deg):
-        s = solve(target_scan, current, mode=mode, details=False, rotation=rotation_mod.given(phi))
-        if not s.answerable or s.home_heading_deg is None:
-            return None
-        homes.append((s.home_heading_deg, s.l_mm))
-    (h1, l1), (h2, l2) = homes
-    if abs(wrap180(h2 - h1)) > EXPLORE_AGREE_DEG:
+    s = solve(target_scan, current, mode=mode, details=False, rotation=rotation_mod.given(phi))
+    if (not s.answerable or s.home_heading_deg is None
+            or (s.uncertainty.get("pairs_used") or 0) < WEAK_MIN_PAIRS):
         return None
-    return (h1 + wrap180(h2 - h1) / 2.0) % 360.0, min(distance_mm, 0.5 * min(l1, l2))
+    return s.home_heading_deg % 360.0
+
+
+def middle_heading(scan):
+    """The direction (the scan's frame, degrees) of the mean of the sonar's echo points: towards
+    the middle of the room the scanner sees. None without echoes or when the mean lies within
+    ROBOT_RADIUS_MM of the robot (it is in the middle already)."""
+    ranges = scan.ranges_mm
+    if not ranges:
+        return None
+    n = len(ranges)
+    x = y = 0.0
+    k = 0
+    for i, r in enumerate(ranges):
+        if r and r > 0:
+            a = math.radians(i * 360.0 / n)
+            x += r * math.cos(a)
+            y += r * math.sin(a)
+            k += 1
+    if not k or math.hypot(x, y) / k < ROBOT_RADIUS_MM:
+        return None
+    return math.degrees(math.atan2(y, x)) % 360.0
 
 
 #: Dead reckoning between scans. After a move the robot knows roughly where it went: the scanner
@@ -599,24 +689,44 @@ def choose_answer(target_scan, current, free, guess, mode, tolerance_mm):
     since) is where the answer driven on last says the robot is, or None. Without a guess, ``free``
     as ``supports`` judges it. With one, the scan is also solved with the guess's rotation as a
     prior; of the two answers, the first (the scans alone first) whose match supports it and that
-    agrees with the guess is taken. When neither agrees but the scans alone support their answer,
-    it is doubtful: it disagrees with where the move must have taken the robot."""
+    agrees with the guess is taken; an arrival that lacks only pairs (``supports``' ``confirmed``)
+    is taken when it agrees. When neither agrees but the scans alone support their answer,
+    it is doubtful: it disagrees with where the move must have taken the robot. With no supported
+    answer, a weak one (``weak_step``) is checked the same way: one that agrees is returned (not
+    ``ok``, "agrees": a short step may be driven on it), one that disagrees is "disagrees"."""
     arriving, ok, why = _judge(free, tolerance_mm)
     if guess is None:
         return free, arriving, ok, why, None
     rot = estimate_rotation(target_scan, current, prior=(guess.phi_deg, guess.phi_sigma_deg))
     prior = solve(target_scan, current, mode=mode, details=False, rotation=rot)
-    for s, (arr, good, _) in ((free, (arriving, ok, why)), (prior, _judge(prior, tolerance_mm))):
+    judged = ((free, (arriving, ok, why)), (prior, _judge(prior, tolerance_mm)))
+    for s, (arr, good, _) in judged:
         mine = Guess.of(s) if good else None
         if mine is not None and guess.agrees(mine):
             return s, arr, True, None, "agrees"
+    # an arrival that only lacks pairs, where the last move must have taken the robot: arrived
+    for s, (arr, good, _) in judged:
+        mine = Guess.of(s) if arr and not good and supports(s, True, confirmed=True)[0] else None
+        if mine is not None and guess.agrees(mine):
+            return s, True, True, None, "agrees"
     mine = Guess.of(free) if ok else None
     if mine is not None:
-        d, sig, dphi, _ = guess.off(mine)
-        return free, arriving, False, (
-            "the answer disagrees with where the last move must have taken the robot (%.0f mm "
-            "and %.0f deg apart, %.1f sigma)" % (d, dphi, sig)), "disagrees"
+        return free, arriving, False, _disagreement(guess, mine), "disagrees"
+    # no supported answer: a weak one (``weak_step``) is checked against the guess the same way
+    for s, (arr, _, w) in judged:
+        mine = Guess.of(s) if weak_step(s) is not None else None
+        if mine is not None and guess.agrees(mine):
+            return s, arr, False, w, "agrees"
+    mine = Guess.of(free) if weak_step(free) is not None else None
+    if mine is not None:
+        return free, arriving, False, _disagreement(guess, mine), "disagrees"
     return free, arriving, ok, why, None
+
+
+def _disagreement(guess, mine):
+    d, sig, dphi, _ = guess.off(mine)
+    return ("the answer disagrees with where the last move must have taken the robot (%.0f mm "
+            "and %.0f deg apart, %.1f sigma)" % (d, dphi, sig))
 
 
 def home_to(dev, name, target_scan, mover, tolerance_mm=20.0, max_steps=8, mode=DEFAULT_MODE,
@@ -668,16 +778,25 @@ def home_to(dev, name, target_scan, mover, tolerance_mm=20.0, max_steps=8, mode=
                     dead_reckoning=check)
         steps.append(step)
         truth_text = "" if truth is None else " (truth: %.0f mm)" % truth
-        if not ok:
+        weak = None if ok or check == "disagrees" else weak_step(sol)
+        if (weak is None and not ok and arriving and check != "disagrees"
+                and sol.home_heading_deg is not None):
+            # within the tolerance, but not sure enough to arrive: the few mm it says, and a new
+            # scan from there (an exploratory move would leave the place)
+            weak = float(sol.l_mm)
+        if not ok and weak is None:
             step.doubt = why
             what = "no answer" if not sol.answerable else "lost"
             way = None
             if explored < explore_moves and i < max_steps:
                 prefer, distance = (sol.home_heading_deg if sol.answerable else None), explore_mm
+                if sol.answerable and sol.l_mm <= NEAR_MM:
+                    # near the place already: a short move, not one that leaves it
+                    distance = min(explore_mm, NEAR_EXPLORE_MM)
                 if not sol.answerable:
-                    both = between_rotations(target_scan, current, sol, mode, explore_mm)
-                    if both is not None:
-                        prefer, distance = both
+                    prefer = likely_heading(target_scan, current, sol, mode)
+                    if prefer is None:
+                        prefer = middle_heading(current)
                 way = explore_heading(current, distance, prefer_deg=prefer, avoid_deg=avoid)
             if way is None:
                 tried = "" if not explored else "; %d exploratory move(s) did not help" % explored
@@ -708,27 +827,36 @@ def home_to(dev, name, target_scan, mover, tolerance_mm=20.0, max_steps=8, mode=
         if sol.home_heading_deg is None:
             home = "here"
         else:
-            home = "turned %+.1f deg; home: turn %.1f deg %s, drive %.0f mm" % (
-                turn_for(rotation), abs(step.turn_deg), "left" if step.turn_deg >= 0 else "right", sol.l_mm)
+            home = "turned %+.1f deg; home: turn %.1f deg %s, %s %.0f mm" % (
+                turn_for(rotation), abs(step.turn_deg), "left" if step.turn_deg >= 0 else "right",
+                "it says" if weak is not None else "drive", sol.l_mm)
         say("step %d: %.0f mm%s from %s; %s%s" % (
             i, sol.l_mm, "" if sol.alpha_deg is None else " at %.1f deg" % sol.alpha_deg, name,
             home, truth_text))
-        if arriving:
+        if arriving and ok:
             return _finish(dev, name, True, "within %.0f mm" % tolerance_mm, steps, target_xy)
         mine = Guess.of(sol)
         distance = sol.l_mm
-        wall = blocked_mm(current, sol.home_heading_deg, sol.l_mm)
+        if weak is not None:
+            # too few pairs to drive the whole way on, enough for a short step towards it (or
+            # within the tolerance, too uncertain to arrive on: the few mm it says)
+            step.doubt = why
+            distance = weak
+            say("step %d: %s (%s): driving %.0f mm of %.0f, then a new scan" % (
+                i, "not sure enough to arrive" if arriving else "a weak answer", why, distance,
+                sol.l_mm))
+        wall = blocked_mm(current, sol.home_heading_deg, distance)
         if wall is None and bumped_before and abs(wrap180(sol.home_heading_deg)) < BLOCKED_AHEAD_DEG:
             wall = 0.0  # the obstacle just bumped into is ahead, whatever the sonar says
         if wall is not None:
             # something stands in the way home: up to it when that is most of the way, else around
             reach = wall - ROBOT_RADIUS_MM - BLOCKED_MARGIN_MM
             side = None
-            if reach < 0.6 * sol.l_mm and explored < explore_moves and i < max_steps:
+            if reach < 0.6 * distance and explored < explore_moves and i < max_steps:
                 # round the obstacle: the way nearest home whose corridor is free (on the side
                 # taken before, once one is)
                 # far enough to pass it when the way there is free, else an exploratory move's
-                past = min(sol.l_mm, max(explore_mm, wall + ROBOT_RADIUS_MM + BLOCKED_MARGIN_MM))
+                past = min(distance, max(explore_mm, wall + ROBOT_RADIUS_MM + BLOCKED_MARGIN_MM))
                 side = (detour_heading(current, sol.home_heading_deg, past, detour)
                         or detour_heading(current, sol.home_heading_deg, explore_mm, detour))
                 if side is not None:
@@ -746,7 +874,7 @@ def home_to(dev, name, target_scan, mover, tolerance_mm=20.0, max_steps=8, mode=
                 explored += 1
                 avoid = 180.0
                 continue
-            if reach <= 0.1 * sol.l_mm:
+            if reach <= 0.1 * distance:
                 why = "the way home is blocked %.0f mm ahead and %s" % (
                     wall, "no way around is free" if explored < explore_moves else
                     "%d exploratory move(s) did not get around it" % explored)

@@ -1,0 +1,89 @@
+"""What the homing loop does with an answer too weak to drive the whole way on, near the place, and
+with no answer at all: a short step on a weak answer of a place with few features
+(``homing.weak_step``), arrival on fewer pairs when dead reckoning confirms it
+(``homing.supports``' ``confirmed``), and where an exploratory move goes when nothing is answered
+(``homing.middle_heading``)."""
+
+import math
+
+import pytest
+
+from omnihoming import homing
+from omnihoming.method.solve import Solution
+from omnihoming.scanfile import Scan
+
+
+def _answer(l_mm, used, sigma_l, sigma_alpha=None, n_target=7, heading=190.0, agreement=0.9):
+    unc = {"pairs_used": used, "agreement": agreement, "l_sigma_mm": sigma_l,
+           "alpha_sigma_deg": sigma_alpha}
+    return Solution(mode="robust", l_mm=l_mm, alpha_deg=None if heading is None else 10.0,
+                    home_heading_deg=heading, answerable=True, reason=None, uncertainty=unc,
+                    n_target=n_target)
+
+
+def test_a_weak_answer_needs_a_fifth_of_a_place_with_few_features():
+    # max(WEAK_MIN_PAIRS = 2, ⌈0.2 n⌉): a sparse room's places of 6-10 features need 2 pairs, one
+    # of 11-15 needs 3; from 16 features on ⌈0.2 n⌉ = 4 = MIN_PAIRS_USED, so a place with many
+    # features has no weak answers (a move needs MIN_PAIRS_USED as ever); unknown size: none either
+    assert [homing.weak_pairs(n) for n in (6, 7, 10, 11, 15, 16, 30, 0)] == [2, 2, 2, 3, 3, 4, 6, 4]
+
+
+def test_a_weak_answer_is_driven_on_for_a_step_capped_by_its_sigma():
+    # l = 500 mm, σ_l = 100 mm, σ_α = 10°: σ_v = √(100² + (500 · 0.17453)²) = 132.7 mm, so the
+    # step is l − σ_v = 367.3 mm (more than l / 2 = 250 and NEAR_MM = 300)
+    across = 500.0 * math.radians(10.0)
+    assert homing.weak_step(_answer(500.0, 3, 100.0, 10.0)) == pytest.approx(500.0 - math.hypot(100.0, across))
+    # far: l = 1500, σ_l = 150, σ_α = 5° (σ_v = 203.3 mm): l − σ_v = 1297 capped at WEAK_STEP_MAX_MM
+    assert homing.weak_step(_answer(1500.0, 2, 150.0, 5.0)) == homing.WEAK_STEP_MAX_MM
+    # a wide σ: l = 800, σ_l = 390, σ_α = 30° (σ_v = 563 mm): l − σ_v = 237 < l / 2: l / 2 = 400
+    assert homing.weak_step(_answer(800.0, 3, 390.0, 30.0)) == pytest.approx(400.0)
+    # near the place (l = 200 ≤ NEAR_MM): the whole way, whatever σ (l − σ_v = 110, l / 2 = 100)
+    assert homing.weak_step(_answer(200.0, 3, 90.0)) == pytest.approx(200.0)
+
+
+def test_what_is_not_a_weak_answer():
+    assert homing.weak_step(_answer(500.0, 4, 50.0, 5.0)) is None      # supported: the whole way
+    assert homing.weak_step(_answer(500.0, 1, 50.0, 5.0)) is None      # one pair says nothing
+    assert homing.weak_step(_answer(500.0, 3, 260.0, 5.0)) is None     # σ_l > l / 2
+    assert homing.weak_step(_answer(500.0, 3, 50.0, 5.0, n_target=20)) is None  # 3 < ⌈0.2·20⌉
+    assert homing.weak_step(_answer(60.0, 3, 50.0, heading=None)) is None       # no direction
+    assert homing.weak_step(Solution(mode="robust", l_mm=None, alpha_deg=None, home_heading_deg=None,
+                                     answerable=False, reason="no rotation",
+                                     uncertainty={})) is None
+
+
+def test_arrival_on_fewer_pairs_only_where_dead_reckoning_confirms_it():
+    # a place of 30 features: arrival asks 8 pairs (ARRIVE_MIN_PAIRS); 5 pairs at 3 mm with a
+    # 2 mm σ and agreement 0.9 do not arrive alone, but do when the answer agrees with where the
+    # last move must have taken the robot (MIN_PAIRS_USED = 4 then)
+    near = _answer(3.0, 5, 2.0, n_target=30)
+    assert not homing.supports(near, arriving=True)[0]
+    assert homing.supports(near, arriving=True, confirmed=True) == (True, None)
+    assert not homing.supports(_answer(3.0, 3, 2.0, n_target=30), arriving=True, confirmed=True)[0]
+    # σ_l: alone at most ARRIVE_MAX_L_SIGMA_MM (10), confirmed ARRIVE_CONFIRMED_MAX_L_SIGMA_MM (20)
+    # — the sparse world's 18 mm answer with σ_l 15 mm and 4 pairs of 7, 13 mm from the place
+    sparse = _answer(18.0, 4, 15.0, n_target=7)
+    assert not homing.supports(sparse, arriving=True)[0]
+    assert homing.supports(sparse, arriving=True, confirmed=True) == (True, None)
+    assert not homing.supports(_answer(3.0, 5, 25.0, n_target=30), arriving=True, confirmed=True)[0]
+    assert not homing.supports(_answer(3.0, 5, 2.0, n_target=30, agreement=0.4), arriving=True,
+                               confirmed=True)[0]
+
+
+def _scan(ranges):
+    return Scan(features=[], intensity_step_deg=0.1, range_step_deg=360.0 / len(ranges),
+                ranges_mm=list(ranges), max_mm=10000)
+
+
+def test_with_no_answer_the_robot_explores_towards_the_middle_of_the_room():
+    # 1 m all round but 3 m over 60°-120° (symmetric about 90°): the echoes' mean lies along 90°,
+    # (61 × 2000 mm × mean cos over ±30° ≈ 0.955) / 360 = 324 mm away — more than the robot's radius
+    ranges = [1000] * 360
+    for k in range(60, 121):
+        ranges[k] = 3000
+    assert homing.middle_heading(_scan(ranges)) == pytest.approx(90.0, abs=1e-9)
+    # the same opening towards 300°: the mean turns with it
+    assert homing.middle_heading(_scan(ranges[-210:] + ranges[:-210])) == pytest.approx(300.0, abs=1e-9)
+    # the same range all round: the robot is in the middle already; no echo at all: nothing said
+    assert homing.middle_heading(_scan([1500] * 360)) is None
+    assert homing.middle_heading(_scan([0] * 360)) is None
