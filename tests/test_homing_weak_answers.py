@@ -9,16 +9,18 @@ import math
 import pytest
 
 from omnihoming import homing
+from omnihoming.method import rotation
 from omnihoming.method.solve import Solution
 from omnihoming.scanfile import Scan
 
 
-def _answer(l_mm, used, sigma_l, sigma_alpha=None, n_target=7, heading=190.0, agreement=0.9):
+def _answer(l_mm, used, sigma_l, sigma_alpha=None, n_target=7, heading=190.0, agreement=0.9,
+            sigma_phi=2.0):
     unc = {"pairs_used": used, "agreement": agreement, "l_sigma_mm": sigma_l,
            "alpha_sigma_deg": sigma_alpha}
     return Solution(mode="robust", l_mm=l_mm, alpha_deg=None if heading is None else 10.0,
                     home_heading_deg=heading, answerable=True, reason=None, uncertainty=unc,
-                    n_target=n_target)
+                    n_target=n_target, rotation=rotation.given(180.0, sigma_phi))
 
 
 def test_a_weak_answer_needs_a_fifth_of_a_place_with_few_features():
@@ -47,6 +49,9 @@ def test_what_is_not_a_weak_answer():
     assert homing.weak_step(_answer(500.0, 3, 260.0, 5.0)) is None     # σ_l > l / 2
     assert homing.weak_step(_answer(500.0, 3, 50.0, 5.0, n_target=20)) is None  # 3 < ⌈0.2·20⌉
     assert homing.weak_step(_answer(60.0, 3, 50.0, heading=None)) is None       # no direction
+    # a rotation fixed no better than 15° (WEAK_MAX_PHI_SIGMA_DEG is 10°); 10° itself is enough
+    assert homing.weak_step(_answer(500.0, 3, 50.0, 5.0, sigma_phi=15.3)) is None
+    assert homing.weak_step(_answer(500.0, 3, 50.0, 5.0, sigma_phi=10.0)) is not None
     assert homing.weak_step(Solution(mode="robust", l_mm=None, alpha_deg=None, home_heading_deg=None,
                                      answerable=False, reason="no rotation",
                                      uncertainty={})) is None

@@ -89,8 +89,13 @@ ARRIVE_CONFIRMED_MAX_L_SIGMA_MM = 20.0
 #: answer is driven on, but only for a short step (``weak_step``): l − σ_v (short of the place
 #: when the answer is right to its σ), at least half of l, at most WEAK_STEP_MAX_MM (the whole of
 #: l within NEAR_MM); then a new scan nearer the place, which matches more pairs.
+#: And its rotation must be fixed within WEAK_MAX_PHI_SIGMA_DEG (1σ): in a trial (seed 1,
+#: sparse-70261-people) a 3-pair answer whose rotation's σ was 15.3° was 833 mm off with a σ_v of
+#: 199 mm; the weak answers above, and the 9 others driven on in those trials (errors 17-209 mm),
+#: had σ_φ 0.8-13.3°, all but one under 10°.
 WEAK_MIN_PAIRS = 2
 WEAK_MIN_SHARE = 0.2
+WEAK_MAX_PHI_SIGMA_DEG = 10.0
 WEAK_STEP_MAX_MM = 600.0
 
 #: Doubtful answers (no answer, or one whose match does not support driving on it: ``supports``).
@@ -427,7 +432,8 @@ def weak_pairs(n_target):
 def weak_step(sol):
     """The step a weak answer is driven on (mm; see WEAK_MIN_PAIRS), or None when ``sol`` is not
     one: answered with a direction, carried by fewer than MIN_PAIRS_USED pairs but at least
-    ``weak_pairs`` of the place, and a distance σ of at most MAX_SIGMA_FRACTION of the distance.
+    ``weak_pairs`` of the place, a rotation σ of at most WEAK_MAX_PHI_SIGMA_DEG, and a distance σ
+    of at most MAX_SIGMA_FRACTION of the distance.
     The step is l − σ_v, at least l / 2, at most WEAK_STEP_MAX_MM (σ_v = √(σ_l² + (l·σ_α)²), the
     answer's position σ); within NEAR_MM of the place the whole of l (halving the way there
     would cost a scan for each halving)."""
@@ -437,6 +443,9 @@ def weak_step(sol):
     used = unc.get("pairs_used") or 0
     s_l = unc.get("l_sigma_mm")
     if not weak_pairs(sol.n_target) <= used < MIN_PAIRS_USED or s_l is None or not math.isfinite(s_l):
+        return None
+    s_phi = getattr(sol.rotation, "sigma_deg", None)
+    if s_phi is None or s_phi > WEAK_MAX_PHI_SIGMA_DEG:
         return None
     l_mm = float(sol.l_mm)
     if s_l > MAX_SIGMA_FRACTION * l_mm:
