@@ -68,15 +68,15 @@ def test_a_blocked_way_is_an_echo_inside_the_robots_corridor():
 
 
 def test_go_explores_on_a_doubtful_answer_and_explore_0_stops_at_it(tmp_path):
-    # recorded in the sparse world; started 1.37 m away in its copy with the room's light changed:
-    # the first scan gives no answer (two rotations about equally likely); go explores (towards
-    # home under the rotation that explains the scans best, or the middle of the room) and gets
-    # home. With --explore 0 it stops there: exit 3.
+    # recorded in the sparse world; started 2.0 m away in its copy with the room's light changed:
+    # the first scan gives no answer (too little in common from there to fix the rotation); go
+    # explores (towards home under the rotation that explains the scans best, or the middle of the
+    # room) and gets home. With --explore 0 it stops there: exit 3.
     db = tmp_path / "places.sqlite"
     rec = e2e.homing("record", "home", "--world", WORLDS / "sparse.json", "--pose", "2300,2000,0",
                      db=db, check=False)
     assert rec.returncode == 0, rec.stderr
-    start = ("--world", WORLDS / "sparse-light.json", "--pose", "2213,632,332.04")
+    start = ("--world", WORLDS / "sparse-light.json", "--pose", "3687,567,104.15")
     go = e2e.homing("go", "home", *start, "--json", db=db, check=False)
     result = json.loads(go.stdout)
     assert go.returncode == 0 and result["arrived"], go.stderr
