@@ -2,14 +2,17 @@
 with no answer at all: a short step on a weak answer of a place with few features
 (``homing.weak_step``), arrival on fewer pairs when dead reckoning confirms it
 (``homing.supports``' ``confirmed``), and where an exploratory move goes when nothing is answered
-(``homing.middle_heading``)."""
+(``homing.middle_heading``); an answer the sonar's echoes fixed is carried by them
+(``homing.echo_fixed``)."""
 
+import dataclasses
 import math
 
+import numpy as np
 import pytest
 
 from omnihoming import homing
-from omnihoming.method import rotation
+from omnihoming.method import echofit, rotation
 from omnihoming.method.solve import Solution
 from omnihoming.scanfile import Scan
 
@@ -24,10 +27,10 @@ def _answer(l_mm, used, sigma_l, sigma_alpha=None, n_target=7, heading=190.0, ag
 
 
 def test_a_weak_answer_needs_a_fifth_of_a_place_with_few_features():
-    # max(WEAK_MIN_PAIRS = 2, ⌈0.2 n⌉): a sparse room's places of 6-10 features need 2 pairs, one
-    # of 11-15 needs 3; from 16 features on ⌈0.2 n⌉ = 4 = MIN_PAIRS_USED, so a place with many
-    # features has no weak answers (a move needs MIN_PAIRS_USED as ever); unknown size: none either
-    assert [homing.weak_pairs(n) for n in (6, 7, 10, 11, 15, 16, 30, 0)] == [2, 2, 2, 3, 3, 4, 6, 4]
+    # max(WEAK_MIN_PAIRS = 3, ⌈0.2 n⌉): a sparse room's places of 6-15 features need 3 pairs;
+    # from 16 features on ⌈0.2 n⌉ = 4 = MIN_PAIRS_USED, so a place with many features has no weak
+    # answers (a move needs MIN_PAIRS_USED as ever); a place of unknown size none either
+    assert [homing.weak_pairs(n) for n in (6, 7, 10, 11, 15, 16, 30, 0)] == [3, 3, 3, 3, 3, 4, 6, 4]
 
 
 def test_a_weak_answer_is_driven_on_for_a_step_capped_by_its_sigma():
@@ -36,7 +39,7 @@ def test_a_weak_answer_is_driven_on_for_a_step_capped_by_its_sigma():
     across = 500.0 * math.radians(10.0)
     assert homing.weak_step(_answer(500.0, 3, 100.0, 10.0)) == pytest.approx(500.0 - math.hypot(100.0, across))
     # far: l = 1500, σ_l = 150, σ_α = 5° (σ_v = 203.3 mm): l − σ_v = 1297 capped at WEAK_STEP_MAX_MM
-    assert homing.weak_step(_answer(1500.0, 2, 150.0, 5.0)) == homing.WEAK_STEP_MAX_MM
+    assert homing.weak_step(_answer(1500.0, 3, 150.0, 5.0)) == homing.WEAK_STEP_MAX_MM
     # a wide σ: l = 800, σ_l = 390, σ_α = 30° (σ_v = 563 mm): l − σ_v = 237 < l / 2: l / 2 = 400
     assert homing.weak_step(_answer(800.0, 3, 390.0, 30.0)) == pytest.approx(400.0)
     # near the place (l = 200 ≤ NEAR_MM): the whole way, whatever σ (l − σ_v = 110, l / 2 = 100)
@@ -45,7 +48,7 @@ def test_a_weak_answer_is_driven_on_for_a_step_capped_by_its_sigma():
 
 def test_what_is_not_a_weak_answer():
     assert homing.weak_step(_answer(500.0, 4, 50.0, 5.0)) is None      # supported: the whole way
-    assert homing.weak_step(_answer(500.0, 1, 50.0, 5.0)) is None      # one pair says nothing
+    assert homing.weak_step(_answer(500.0, 2, 50.0, 5.0)) is None      # two pairs say little
     assert homing.weak_step(_answer(500.0, 3, 260.0, 5.0)) is None     # σ_l > l / 2
     assert homing.weak_step(_answer(500.0, 3, 50.0, 5.0, n_target=20)) is None  # 3 < ⌈0.2·20⌉
     assert homing.weak_step(_answer(60.0, 3, 50.0, heading=None)) is None       # no direction
@@ -92,3 +95,36 @@ def test_with_no_answer_the_robot_explores_towards_the_middle_of_the_room():
     # the same range all round: the robot is in the middle already; no echo at all: nothing said
     assert homing.middle_heading(_scan([1500] * 360)) is None
     assert homing.middle_heading(_scan([0] * 360)) is None
+
+
+def _echo_answer(l_mm, sigma_l, used=1, agreement=0.0):
+    ans = _answer(l_mm, used, sigma_l, 2.0, n_target=7, agreement=agreement)
+    fit = echofit.EchoFit(phi_deg=180.0, d_mm=np.array([l_mm, 0.0]), cov=np.eye(3), inliers=0.8)
+    ans.rotation = dataclasses.replace(rotation.given(180.0, 0.5), echo=fit)
+    return ans
+
+
+def test_an_answer_the_echoes_fixed_is_carried_by_them_not_by_its_pairs():
+    # one feature pair and no pairs' agreement: a move needs 4 pairs and arrival 4 and an agreement
+    # of 0.6 — but where the sonar's echoes fixed the pose (method.echofit) at a place of few
+    # features they carry the answer; the σ limits hold as for any answer: a move's σ_l ≤ l / 2,
+    # arrival's ≤ 10 mm
+    assert homing.echo_fixed(_echo_answer(600.0, 20.0))
+    assert not homing.echo_fixed(_answer(600.0, 1, 20.0))
+    assert homing.echo_carried(_echo_answer(600.0, 20.0))
+    # not with no feature pair at all (a plain room's walls fit more than one pose), nor at a place
+    # of 16 features or more (few of its pairs left: the view changed too much for the echoes)
+    assert not homing.echo_carried(_echo_answer(600.0, 20.0, used=0))
+    assert not homing.supports(_echo_answer(600.0, 20.0, used=0))[0]
+    many = _echo_answer(600.0, 20.0, used=2)
+    many.n_target = 16
+    assert homing.echo_fixed(many) and not homing.echo_carried(many)
+    assert not homing.supports(many)[0]
+    assert homing.supports(_echo_answer(600.0, 20.0)) == (True, None)
+    assert not homing.supports(_answer(600.0, 1, 20.0))[0]
+    ok, why = homing.supports(_echo_answer(600.0, 320.0))
+    assert not ok and why.startswith("the echoes leave a large residual")
+    assert homing.supports(_echo_answer(8.0, 5.0), arriving=True) == (True, None)
+    assert not homing.supports(_echo_answer(8.0, 15.0), arriving=True)[0]
+    # not weak: supported or not on its σ, never a short step on its pair count
+    assert homing.weak_step(_echo_answer(600.0, 20.0, used=3)) is None

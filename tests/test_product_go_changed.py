@@ -93,29 +93,6 @@ def test_go_explores_on_a_doubtful_answer_and_explore_0_stops_at_it(tmp_path):
     assert result["steps"][0]["moved_mm"] == 0
 
 
-def test_go_drives_a_short_step_on_a_weak_answer(tmp_path):
-    # the same place; started 1.14 m away (2019, 3100) in the light-changed copy: the first scan's
-    # answer (1106 mm) is carried by 2 pairs of the place's 7 — too few to drive the whole way on
-    # (a move needs 4), enough for a weak answer (⌈0.2 × 7⌉ = 2): go drives a step of at most
-    # WEAK_STEP_MAX_MM on it (not an exploratory move: it acts on the answer), scans again
-    # nearer, and gets home within 50 mm in at most 4 scans.
-    db = tmp_path / "places.sqlite"
-    rec = e2e.homing("record", "home", "--world", WORLDS / "sparse.json", "--pose", "2300,2000,0",
-                     db=db, check=False)
-    assert rec.returncode == 0, rec.stderr
-    go = e2e.homing("go", "home", "--world", WORLDS / "sparse-light.json", "--pose", "2019,3100,7.74",
-                    "--json", db=db, check=False)
-    result = json.loads(go.stdout)
-    assert go.returncode == 0 and result["arrived"], go.stderr
-    first = result["steps"][0]
-    assert first["answerable"] and not first["explore"] and first["uncertainty"]["pairs_used"] < 4
-    assert first["doubt"].startswith("only")
-    assert 0 < first["moved_mm"] <= homing_module.WEAK_STEP_MAX_MM * 1.1 < first["l_mm"]
-    assert "a weak answer" in go.stderr
-    assert result["final_true_distance_mm"] <= 50 and result["scans"] <= 4
-    assert _driven_on_confident_wrong(result) == []
-
-
 @pytest.mark.slow
 def test_go_in_changed_worlds_never_claims_a_false_arrival_nor_drives_on_a_confident_wrong_answer():
     # tools/go_trials.py changed: 2 starts 0.4-2.0 m away at random headings in each shipped

@@ -77,26 +77,41 @@ ARRIVE_MIN_PAIRS_FEW = MIN_PAIRS_USED
 ARRIVE_CONFIRMED_MAX_L_SIGMA_MM = 20.0
 
 #: A weak answer: carried by fewer pairs than ``supports`` asks of a move (MIN_PAIRS_USED), but at
-#: least WEAK_MIN_PAIRS and WEAK_MIN_SHARE of the place's own features, with a distance σ within
-#: MAX_SIGMA_FRACTION of the distance, as a move asks. So only a place recorded with few features
-#: (fewer than 16: a sparse room's plain walls and few boxes) has weak answers; that is what its
-#: scans give 0.3-1.3 m from it. Measured on first scans at 240 random starts 0.3-2 m from the
-#: place in 30 changed worlds (the shipped ones and generated ones from 70600 and 70700, apart
-#: from the trials' seeds): 18 weak answers, all in sparse rooms (places of 6-11 features), position
-#: errors 4-167 mm, at most 2.1 σ_v (σ_v = √(σ_l² + (l·σ_α)²)), none confidently wrong; the one
-#: 3-pair answer of a place of 26 features was 302 mm off, and in a trial a 2-pair answer of a
-#: feature-rich place was 2 m off with a σ_v of 53 mm — the share rule leaves both out. A weak
+#: least WEAK_MIN_PAIRS and WEAK_MIN_SHARE of the place's own features, its rotation fixed within
+#: WEAK_MAX_PHI_SIGMA_DEG (1σ) and its distance σ within MAX_SIGMA_FRACTION of the distance, as a
+#: move asks. So only a place recorded with few features (fewer than 16: a sparse room's plain
+#: walls and few boxes) has weak answers: 3 pairs, what its scans give 0.3-1.3 m from it. A weak
 #: answer is driven on, but only for a short step (``weak_step``): l − σ_v (short of the place
-#: when the answer is right to its σ), at least half of l, at most WEAK_STEP_MAX_MM (the whole of
-#: l within NEAR_MM); then a new scan nearer the place, which matches more pairs.
-#: And its rotation must be fixed within WEAK_MAX_PHI_SIGMA_DEG (1σ): in a trial (seed 1,
-#: sparse-70261-people) a 3-pair answer whose rotation's σ was 15.3° was 833 mm off with a σ_v of
-#: 199 mm; the weak answers above, and the 9 others driven on in those trials (errors 17-209 mm),
-#: had σ_φ 0.8-13.3°, all but one under 10°.
-WEAK_MIN_PAIRS = 2
+#: when the answer is right to its σ; σ_v = √(σ_l² + (l·σ_α)²)), at least half of l, at most
+#: WEAK_STEP_MAX_MM (the whole of l within NEAR_MM); then a new scan nearer the place, which
+#: matches more pairs. Measured on first scans at 420 random starts 0.3-2 m from the place in the
+#: 5 shipped changed worlds and 30 generated ones (from 70600, 70700 and 70900, apart from the
+#: trials' seeds; robust mode, the method before the echoes' registration): 36 answers of 2-3
+#: pairs passed the share and σ_l rules, all in sparse rooms (places of 6-13 features), errors
+#: 4-202 mm, none confidently wrong; of the 30 of 3 pairs 3 were off by more than their σ_v, of
+#: the 6 of 2 pairs 3 — a σ from the scatter of two vectors says little, and in the trials a
+#: 2-pair answer was 167 mm off with a σ_v of 51 mm (seed 31, sparse-all: confidently wrong). The
+#: other rules leave out what was not safe: a 3-pair answer of a 26-feature place 302 mm off; in
+#: the trials a 2-pair answer of a feature-rich place 2 m off with a σ_v of 53 mm, and a 3-pair
+#: answer whose rotation's σ was 15.3° 833 mm off with a σ_v of 199 mm (seed 1,
+#: sparse-70261-people), where the 9 other weak answers driven on in those trials (errors 17-209
+#: mm) had σ_φ 0.8-13.3°, all but one under 10°.
+WEAK_MIN_PAIRS = 3
 WEAK_MIN_SHARE = 0.2
 WEAK_MAX_PHI_SIGMA_DEG = 10.0
 WEAK_STEP_MAX_MM = 600.0
+
+#: Where the sonar's echoes, registered point by point, fixed an answer's pose (``echo_fixed``:
+#: the method does so where the features fix no rotation or few pairs), its l, α and σ are the
+#: echoes' and its feature pairs are not what carries it: ``supports`` asks no pair count of it
+#: (``echo_carried``) — at a place with few features (under 16, as weak answers) and with at least
+#: ECHO_MIN_PAIRS feature pair agreeing. Measured in the trials (seed 11, world seed 70300, the
+#: method of main at d001630): 82 echo answers; the 71 with a feature pair at a sparse room's place
+#: were 1-22 mm off (σ_v 3-19 mm); all 6 that were off, by 1.1-1.9 m with σ_v 10-15 mm, had no
+#: feature pair (5: the walls of a plain room fit more than one pose) or were at a place of many
+#: features (1: people about in a textured room, 2 pairs). The rule also leaves out 2 right ones
+#: with no feature pair.
+ECHO_MIN_PAIRS = 1
 
 #: Doubtful answers (no answer, or one whose match does not support driving on it: ``supports``).
 #: ``go`` does not drive on one; it makes a short exploratory move — EXPLORE_MM, towards the
@@ -112,7 +127,7 @@ EXPLORE_MM = 300.0
 NEAR_MM = 300.0
 NEAR_EXPLORE_MM = 100.0
 #: With no answer, the way explored is the home direction under the rotation that explains the
-#: scans best (``likely_heading``), when the answer under it has WEAK_MIN_PAIRS pairs or more,
+#: scans best (``likely_heading``), when the answer under it has LIKELY_MIN_PAIRS pairs or more,
 #: else towards the middle of the room the sonar shows (``middle_heading``: the mean of the
 #: echoes, from where more of the room is in view), else the freest direction. Measured on the
 #: first scans with no answer at 120 random starts 1-2 m from the place in 15 changed worlds (the
@@ -125,6 +140,7 @@ NEAR_EXPLORE_MM = 100.0
 #: sonar's own cone already takes the nearest echo over ±7.5°) is farther than the move plus
 #: EXPLORE_CLEAR_MM (the robot's radius, 100 mm, and room to spare); directions with no echo at
 #: all say nothing and are not taken.
+LIKELY_MIN_PAIRS = 2
 EXPLORE_WINDOW_DEG = 15.0
 EXPLORE_CLEAR_MM = 250.0
 #: ... and it is not within EXPLORE_AVOID_DEG of the way back of the last exploratory move.
@@ -396,28 +412,48 @@ def arrival_pairs(n_target):
 
 def supports(sol, arriving=False, confirmed=False):
     """``(True, None)`` when the solution's match supports moving on its answer (or, ``arriving``,
-    ending the loop on it), else ``(False, why)``. ``confirmed``: the answer agrees with where the
+    ending the loop on it), else ``(False, why)``. An answer the echoes carry (``echo_carried``)
+    is asked no pair count and no pairs' agreement; its σ limits hold as for any answer. ``confirmed``: the answer agrees with where the
     last move must have taken the robot (``Guess.agrees``), so arrival asks the pairs a move does
     (MIN_PAIRS_USED) rather than ``arrival_pairs`` and a distance σ of at most
     ARRIVE_CONFIRMED_MAX_L_SIGMA_MM; the agreement limit holds as ever."""
     unc = sol.uncertainty
+    echoes = echo_carried(sol)
     used = unc.get("pairs_used") or 0
     need = (MIN_PAIRS_USED if confirmed or not arriving
             else arrival_pairs(sol.n_target))
-    if used < need:
+    if used < need and not echoes:
         return False, "only %d matched pair(s) carry the answer (%s needs %d)" % (
             used, "arrival" if arriving else "a move", need)
     sigma = unc.get("l_sigma_mm")
     limit = ((ARRIVE_CONFIRMED_MAX_L_SIGMA_MM if confirmed else ARRIVE_MAX_L_SIGMA_MM) if arriving
              else MAX_SIGMA_FRACTION * sol.l_mm)
     if sigma is None or not math.isfinite(sigma) or sigma > limit:
-        return False, "the pairs leave a large residual (distance uncertainty %s mm, at most " \
-                      "%.0f mm)" % ("?" if sigma is None else "%.0f" % sigma, limit)
+        return False, "the %s leave a large residual (distance uncertainty %s mm, at most " \
+                      "%.0f mm)" % ("echoes" if echoes else "pairs",
+                                    "?" if sigma is None else "%.0f" % sigma, limit)
     agreement = unc.get("agreement") or 0.0
-    if arriving and agreement < ARRIVE_MIN_AGREEMENT:
+    if arriving and agreement < ARRIVE_MIN_AGREEMENT and not echoes:
         return False, "the matched pairs disagree (agreement %.2f, arrival needs %.2f)" % (
             agreement, ARRIVE_MIN_AGREEMENT)
     return True, None
+
+
+def echo_fixed(sol):
+    """True when the sonar's echoes, registered point by point, fixed the answer's pose
+    (``method.echofit``: where the features fix no rotation or too few pairs): its l, α and σ are
+    the echoes'."""
+    rot = getattr(sol, "rotation", None)
+    return rot is not None and getattr(rot, "echo", None) is not None
+
+
+def echo_carried(sol):
+    """True when the echoes carry the answer (``supports`` asks no pair count of it): they fixed
+    its pose (``echo_fixed``), at least ECHO_MIN_PAIRS feature pair agrees with it, and the place
+    has few features (fewer than 16: ``weak_pairs`` below MIN_PAIRS_USED)."""
+    if not echo_fixed(sol) or (sol.uncertainty.get("pairs_used") or 0) < ECHO_MIN_PAIRS:
+        return False
+    return weak_pairs(sol.n_target) < MIN_PAIRS_USED
 
 
 def weak_pairs(n_target):
@@ -437,7 +473,7 @@ def weak_step(sol):
     The step is l − σ_v, at least l / 2, at most WEAK_STEP_MAX_MM (σ_v = √(σ_l² + (l·σ_α)²), the
     answer's position σ); within NEAR_MM of the place the whole of l (halving the way there
     would cost a scan for each halving)."""
-    if not sol.answerable or sol.l_mm is None or sol.home_heading_deg is None:
+    if not sol.answerable or sol.l_mm is None or sol.home_heading_deg is None or echo_fixed(sol):
         return None
     unc = sol.uncertainty
     used = unc.get("pairs_used") or 0
@@ -552,7 +588,7 @@ def detour_heading(scan, home_deg, distance_mm, side=0):
 def likely_heading(target_scan, current, sol, mode):
     """For a scan that fixed no rotation: the direction home (the scan's frame, degrees) under the
     rotation that explains the scans best (the rotation's ``chosen_deg``), when the answer under
-    it has a direction and at least WEAK_MIN_PAIRS pairs; else None. Not an answer to drive on —
+    it has a direction and at least LIKELY_MIN_PAIRS pairs; else None. Not an answer to drive on —
     a way to explore that leads home more often than others (the figures before
     EXPLORE_WINDOW_DEG)."""
     rot = sol.rotation
@@ -561,7 +597,7 @@ def likely_heading(target_scan, current, sol, mode):
         return None
     s = solve(target_scan, current, mode=mode, details=False, rotation=rotation_mod.given(phi))
     if (not s.answerable or s.home_heading_deg is None
-            or (s.uncertainty.get("pairs_used") or 0) < WEAK_MIN_PAIRS):
+            or (s.uncertainty.get("pairs_used") or 0) < LIKELY_MIN_PAIRS):
         return None
     return s.home_heading_deg % 360.0
 
