@@ -105,13 +105,14 @@ WEAK_STEP_MAX_MM = 600.0
 #: the method does so where the features fix no rotation or few pairs), its l, α and σ are the
 #: echoes' and its feature pairs are not what carries it: ``supports`` asks no pair count of it
 #: (``echo_carried``) — at a place with few features (under 16, as weak answers) and with at least
-#: ECHO_MIN_PAIRS feature pair agreeing. Measured in the trials (seed 11, world seed 70300, the
-#: method of main at d001630): 82 echo answers; the 71 with a feature pair at a sparse room's place
-#: were 1-22 mm off (σ_v 3-19 mm); all 6 that were off, by 1.1-1.9 m with σ_v 10-15 mm, had no
-#: feature pair (5: the walls of a plain room fit more than one pose) or were at a place of many
-#: features (1: people about in a textured room, 2 pairs). The rule also leaves out 2 right ones
-#: with no feature pair.
-ECHO_MIN_PAIRS = 1
+#: ECHO_MIN_PAIRS feature pairs agreeing. Measured in three runs of go's trials
+#: (``tools/go_trials.py changed --trials 4 --generated 10``: seed 1 with world seed 70260 once,
+#: seed 11 with 70300 twice, with two versions of the loop; the method of main at d001630), echo
+#: answers at sparse rooms' places: with 2-3 feature pairs 69, none
+#: confidently wrong (errors 1-22 mm); with 1 pair 37, 2 of them 1.1-1.2 m off with a σ_v of
+#: 8-10 mm; with none 18, 12 of them 1.0-2.0 m off so (a plain room's walls fit more than one
+#: pose). At textured places all 4 echo answers with 0-2 pairs were so; the rest had 4 or more.
+ECHO_MIN_PAIRS = 2
 
 #: Doubtful answers (no answer, or one whose match does not support driving on it: ``supports``).
 #: ``go`` does not drive on one; it makes a short exploratory move — EXPLORE_MM, towards the
