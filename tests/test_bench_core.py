@@ -119,6 +119,5 @@ def test_homing_bench_runs_every_prepare_before_any_section_and_hands_its_result
         # one call in a worker process (in this one when there is one worker)
         assert (a["pid"] == os.getpid()) == (workers == 1)
         assert report["b"] == {"prepared": None}
-        # the pool: the --workers, and beside them a process for each one-call prepare (a's)
-        assert report["c"]["prepared"] == {"squares": [1, 4, 9],
-                                           "workers": workers + 1 if workers > 1 else 1}
+        # the pool: one process per worker, a one-call prepare (a's) one of its calls
+        assert report["c"]["prepared"] == {"squares": [1, 4, 9], "workers": workers}
