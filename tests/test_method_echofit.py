@@ -79,22 +79,32 @@ def _corridor_cloud(width_mm=2000.0, step_deg=1.0, phase=0):
     return r + np.where(r > 0, 5.0 * (-1.0) ** (np.arange(len(r)) + phase), 0.0)
 
 
+class _Corridor:
+    """A scan of the corridor (``_corridor_cloud``): its range profile, every degree."""
+
+    range_step_deg, max_mm = 1.0, 10000
+
+    def __init__(self, phase):
+        self.ranges_mm = _corridor_cloud(phase=phase).tolist()
+
+
 def test_a_corridor_fixes_the_translation_across_it_not_along_it():
-    class _Scan:
-        range_step_deg, max_mm = 1.0, 10000
-
-        def __init__(self, phase):
-            self.ranges_mm = _corridor_cloud(phase=phase).tolist()
-
     # the current scan: the same corridor seen from farther along it, which changes nothing but
     # the noise
-    tc, cc = echofit.cloud(_Scan(0)), echofit.cloud(_Scan(1))
+    tc, cc = echofit.cloud(_Corridor(0)), echofit.cloud(_Corridor(1))
     got = echofit.fit(tc, cc, 1.0, (150.0, 40.0))
     assert got is not None
     assert abs(got.d_mm[1]) < 1.0  # across: back onto the walls
     cov = got.cov[1:, 1:]
     # along: the walls say nothing (the normal equations are near singular that way)
     assert cov[0, 0] > 100.0 * cov[1, 1]  # σ along over 10× σ across
+
+
+def test_a_fit_that_slides_along_a_corridor_is_found_out():
+    tc, cc = echofit.cloud(_Corridor(0)), echofit.cloud(_Corridor(1))
+    got = echofit.fit(tc, cc, 0.0, (0.0, 0.0))
+    # slid 200–400 mm along the walls every point stays on them (but for the walls' visible ends)
+    assert echofit.slides(tc, cc, got)
 
 
 @pytest.fixture(scope="module")
@@ -129,6 +139,8 @@ def test_the_echoes_fix_a_pose_no_feature_pair_does(sparse):
     assert got["echo_inliers"] - got["echo_alternative_inliers"] >= DEFAULT.echo_margin
     # the paper's modes answer from feature pairs only: none is left at this pose
     assert not solve(sp.target, sp.current, "fuzzy").answerable
+    # a room's walls, boxes and corners fix the pose every way: slid, it lays few of the points
+    assert not echofit.slides(echofit.cloud(sp.target), echofit.cloud(sp.current), sol.rotation.echo)
 
 
 def test_a_pose_fixed_on_few_pairs_is_laid_by_the_echoes_and_a_conflict_joins_its_sigma(sparse):
@@ -155,3 +167,19 @@ def test_without_range_profiles_nothing_changes(sparse):
     rot = rotation.estimate(as_arrays(sp.target), as_arrays(sp.current), DEFAULT)
     assert rot.echo is None
     assert echofit.cloud(None) is None
+
+
+def test_scans_without_one_feature_alike_are_still_registered_by_their_echoes():
+    # A development sparse room, unchanged (room 85003 pair 1): no feature of the current scan is
+    # alike any of the target's, so the vote over pairs has nothing to count; the echoes alone
+    # fix the pose (0 pairs matched at it), and robust answers from them.
+    sp = changed.room_changed_pairs(85003, [1], "unchanged", "sparse")[0]
+    tgt, cur = as_arrays(sp.target), as_arrays(sp.current)
+    assert rotation._hypotheses(rotation._Scans(tgt, cur, rotation._feature_inputs(tgt, DEFAULT),
+                                                rotation._feature_inputs(cur, DEFAULT)), DEFAULT, None) == []
+    alone = solve(sp.target, sp.current, "robust", cfg=DEFAULT.replace(echo_min_inliers=0.0))
+    assert not alone.answerable and "no feature" in alone.reason
+    sol = solve(sp.target, sp.current, "robust")
+    assert sol.answerable and sol.rotation.echo is not None
+    err, sig = _error_and_sigma(sol, sp)
+    assert err < 30.0 and err < 3.0 * sig

@@ -350,6 +350,11 @@ class _Scans:
     ft: tuple
     fc: tuple
     pose: object = None
+    #: within one estimate, per fit (the fit itself kept, so that its id stays its own): the
+    #: choice's checks (fit, pose, edges) and the chosen pose's final fit (fit, prior, final) — a
+    #: second choice, once the range profiles' poses have joined, weighs most fits again
+    checked: list = field(default_factory=list)
+    finals: list = field(default_factory=list)
 
 
 def _information(rt, rc, tt_deg, a_rad, sig, cfg):
@@ -836,6 +841,20 @@ def _checks(sc, phis, ds, cfg):
     return pose, _edge_check(sc.tgt, sc.cur, phis, ds, cfg)
 
 
+def _fit_checks(sc, fits, cfg):
+    """``_checks`` of the fits' poses, each fit's taken once per estimate (``_Scans.checked``): a
+    pose's checks are its own whatever others are checked beside it."""
+    known = {id(f): (p, e) for f, p, e in sc.checked}
+    new = [f for f in fits if id(f) not in known]
+    if new:
+        pose, edges = _checks(sc, [f[0] for f in new], [f[1]["d_mm"] for f in new], cfg)
+        for f, p, e in zip(new, pose.tolist(), edges.tolist()):
+            sc.checked.append((f, p, e))
+            known[id(f)] = (p, e)
+    return (np.array([known[id(f)][0] for f in fits], float),
+            np.array([known[id(f)][1] for f in fits], float))
+
+
 def _choose(sc, fits, cfg):
     """Stage 3: (chosen fit, best distinct alternative or None, the choice's figures).
 
@@ -849,7 +868,7 @@ def _choose(sc, fits, cfg):
     their evidence is the margin ``_result`` asks for. A fit near the chosen one (within
     ``rot_distinct_deg``) whose evidence comes within ``rot_margin`` of it is another fixed point
     of other pairs about as well supported: their distance (``near_spread_deg``) joins σ_φ."""
-    pose, edges = _checks(sc, [f[0] for f in fits], [f[1]["d_mm"] for f in fits], cfg)
+    pose, edges = _fit_checks(sc, fits, cfg)
     # the edge check counts where there is no pose check (rot_edge_weight: the pose check reads
     # the same positions better)
     edge_w = cfg.rot_edge_weight if sc.pose is None else 0.0
@@ -916,17 +935,19 @@ def estimate(target, current, cfg=DEFAULT, target_scan=None, current_scan=None, 
     sc = _Scans(target, current, _feature_inputs(target, cfg), _feature_inputs(current, cfg),
                 _pose_evidence(target_scan, current_scan, cfg))
     hyps = _hypotheses(sc, cfg, prior)
-    if not hyps:
-        return unfixed("no feature of the current scan matches any of the target's (edge sign,"
-                       " gradient, intensities)")
-    fits = _fit_hypotheses(sc, hyps, cfg)
+    none = unfixed("no feature of the current scan matches any of the target's (edge sign,"
+                   " gradient, intensities)")
+    if not hyps and (prior is not None or sc.pose is None or cfg.rot_range_poses <= 0):
+        return none
+    fits = _fit_hypotheses(sc, hyps, cfg) if hyps else []
     if prior is not None:
         fits = _within_prior(sc, fits, cfg, prior)
         if not fits or max(f[1]["support"] for f in fits) < cfg.rot_min_pairs:
             # the scans alone cannot fix a turn within the prior's reach: the prior stands, and
             # matching at φ₀ decides the pairs
             return given(*prior)
-    rot = _decide(sc, fits, cfg, prior, len(hyps))
+    # (no feature alike at all: the range profiles may still fix the pose, below)
+    rot = _decide(sc, fits, cfg, prior, len(hyps)) if hyps else none
     if prior is not None or sc.pose is None or cfg.rot_range_poses <= 0:
         return rot
     # the range profiles' registration: where the features fix no φ, or fix it on fewer than
@@ -997,15 +1018,20 @@ def _echo_pose(sc, rot, starts, fits, cfg, target_scan, current_scan):
     """Where the features fix no φ or fix it on few pairs: every pose the registration proposed
     (``starts``) laid by the echoes point by point (``echofit``). When the best lays enough of them
     and clearly leads every distinct one, and the features do not contradict it — its evidence as
-    the choice weighs it (the features' support at it plus ``rot_pose_weight`` × its pose check)
-    comes within ``rot_margin`` of every distinct fit's of ``fits`` —, it fixes the pose: φ, and
+    the choice weighs it (the features' support at it plus ``rot_pose_weight`` × its pose check, or
+    a fit of ``fits`` that is the same explanation, if better) comes within ``rot_margin`` of every
+    distinct fit's of ``fits`` —, it fixes the pose: φ, and
     C − T for robust solving, the features matched again at it (those that disagree set aside) and
     their fit's C − T a second reading whose disagreement joins σ. Otherwise ``rot`` stands, the
     echoes' figures added."""
     tc, cc = echofit.cloud(target_scan, cfg), echofit.cloud(current_scan, cfg)
     if tc is None or cc is None:
         return rot
-    chosen, alt = echofit.best(tc, cc, [(h.phi, h.d) for h in starts], cfg)
+    # the features' best-supported fits start a fit too: the echoes of a rectangular room fit half
+    # a turn about as well as the truth, and the registration's poses may hold only one of the two
+    held = sorted((f for f in fits if f[1]["support"] >= cfg.rot_min_pairs), key=lambda f: -f[1]["support"])
+    chosen, alt = echofit.best(tc, cc, [(h.phi, h.d) for h in starts]
+                               + [(f[0], f[1]["d_mm"]) for f in held[:cfg.echo_feature_starts]], cfg)
     if chosen is None:
         return rot
     figures = dict(rot.evidence)
@@ -1018,11 +1044,15 @@ def _echo_pose(sc, rot, starts, fits, cfg, target_scan, current_scan):
     at = _fit_at(sc, chosen.phi_deg, cfg, guide_mm=chosen.d_mm)
     pose = float(sc.pose(chosen.phi_deg, chosen.d_mm)) if sc.pose is not None else 0.0
     mine = (at[1]["support"] if at is not None else 0.0) + cfg.rot_pose_weight * pose
-    others = [f for f in fits if abs(wrap180(f[0] - chosen.phi_deg)) > cfg.rot_distinct_deg]
     best_other = 0.0
-    if others:
-        p_o, _e = _checks(sc, [f[0] for f in others], [f[1]["d_mm"] for f in others], cfg)
-        best_other = max(f[1]["support"] + cfg.rot_pose_weight * float(q) for f, q in zip(others, p_o))
+    if fits:
+        p_f, _e = _checks(sc, [f[0] for f in fits], [f[1]["d_mm"] for f in fits], cfg)
+        for f, q in zip(fits, p_f):
+            ev = f[1]["support"] + cfg.rot_pose_weight * float(q)
+            if abs(wrap180(f[0] - chosen.phi_deg)) > cfg.rot_distinct_deg:
+                best_other = max(best_other, ev)
+            elif math.hypot(*(np.asarray(f[1]["d_mm"], float) - chosen.d_mm)) <= cfg.echo_distinct_mm:
+                mine = max(mine, ev)  # a fit of the features' that is the same explanation
     figures["echo_evidence"] = mine
     figures["echo_best_other_evidence"] = best_other
     if mine < best_other - cfg.rot_margin:
@@ -1057,9 +1087,13 @@ def _decide(sc, fits, cfg, prior, n_tried):
     if not fits:
         return unfixed("too few matched pairs to fix the rotation", n_tried)
     chosen, alt, figures = _choose(sc, fits, cfg)
-    final = _fit_at(sc, chosen[0], cfg, guide_mm=chosen[1]["d_mm"], prior=prior, settle=True)
-    if final is None or final[1]["support"] < 0.9 * chosen[1]["support"]:
-        final = _fit_pairs(sc, chosen[0], *chosen[2], cfg, prior=prior, settle=True)
+    # the same fit chosen again (once the range profiles' poses have joined) has the same final fit
+    final = next((got for f, pr, got in sc.finals if f is chosen and pr == prior), False)
+    if final is False:
+        final = _fit_at(sc, chosen[0], cfg, guide_mm=chosen[1]["d_mm"], prior=prior, settle=True)
+        if final is None or final[1]["support"] < 0.9 * chosen[1]["support"]:
+            final = _fit_pairs(sc, chosen[0], *chosen[2], cfg, prior=prior, settle=True)
+        sc.finals.append((chosen, prior, final))
     return _result(final if final is not None else chosen, alt, figures, cfg, prior, n_tried)
 
 
