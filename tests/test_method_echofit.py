@@ -183,3 +183,62 @@ def test_scans_without_one_feature_alike_are_still_registered_by_their_echoes():
     assert sol.answerable and sol.rotation.echo is not None
     err, sig = _error_and_sigma(sol, sp)
     assert err < 30.0 and err < 3.0 * sig
+
+
+def test_the_edges_chance_agreement_is_its_closed_form():
+    # Target: three rising edges with a range and one falling; current: two of each. A random
+    # bearing lands within tol of a given edge with probability p = 2·tol/360, so an edge with k
+    # edges of its sign on the other side is predicted by chance with 1 − (1 − p)^k: current →
+    # target each way and averaged.
+    p = 2.0 * DEFAULT.rot_edge_tol_deg / 360.0
+    tgt = {"g": np.array([1.0, 2.0, 3.0, -1.0, 4.0]), "r_mm": np.array([900.0, 800.0, 700.0, 600.0, 0.0]),
+           "theta_deg": np.array([10.0, 50.0, 90.0, 130.0, 170.0])}
+    cur = {"g": np.array([1.0, 1.0, -1.0, -1.0]), "r_mm": np.array([500.0, 500.0, 500.0, 500.0]),
+           "theta_deg": np.array([20.0, 60.0, 100.0, 140.0])}
+    def q(k):
+        return 1.0 - (1.0 - p) ** k
+    # the target's edge without a range predicts nothing, but can be predicted: 4 rising, 1 falling
+    into_cur = (q(3) + q(3) + q(1) + q(1)) / 4.0      # current's edges by the target's 3 + 1
+    into_tgt = (q(2) * 4 + q(2)) / 5.0                 # target's edges by the current's 2 + 2
+    assert rotation._edge_chance(tgt, cur, DEFAULT) == pytest.approx(0.5 * (into_cur + into_tgt), rel=1e-12)
+
+
+@pytest.mark.parametrize("room, k, kind", [(130005, 0, "people"), (141006, 1, "furniture")])
+def test_an_echoes_pose_the_features_do_not_confirm_is_refused(room, k, kind):
+    # Development rooms of the diag checks (130000 and 140000 onwards; never the evaluation's or
+    # the held-out check's), the evaluation's kind of room: the features fix no φ, and the echoes
+    # lay more than half the points at a pose 65° (room 130005 pair 0: a person stands in for a
+    # wall) or 94° (room 141006 pair 1) off, 1.1–1.6 m from the truth with σ_v 15 and 7 mm. At that
+    # pose no feature pair is consistent and no edge of either scan predicts one of the other's
+    # (3.6–4.5 % by chance); its evidence (15 × pose check) is 3.1 behind the best distinct
+    # fit's in the first, 2.4 ahead but short of rot_min_evidence (6.4) in the second. (Where the
+    # features have no fit at all and the echoes' pose clears the bar, it stands: room 85003's
+    # test above.)
+    sp = changed.room_changed_pairs(room, [k], kind, "evaluation")[0]
+    before = solve(sp.target, sp.current, "robust", cfg=DEFAULT.replace(echo_edge_chance=0.0))
+    assert before.answerable and before.rotation.echo is not None
+    err, sig = _error_and_sigma(before, sp)
+    assert err > 1000.0 and err > 3.0 * sig  # confidently wrong
+    assert abs(wrap180(before.rotation_deg - sp.truth_rotation_deg)) > 30.0
+    sol = solve(sp.target, sp.current, "robust")
+    assert not sol.answerable and sol.rotation.echo is None
+    got = sol.to_json()["rotation"]
+    assert got["echo_feature_pairs"] < DEFAULT.rot_min_pairs
+    assert got["echo_edges_agreement"] < DEFAULT.echo_edge_chance * got["echo_edges_chance"]
+    assert (got["echo_evidence"] < DEFAULT.rot_min_evidence
+            or got["echo_evidence"] < got["echo_best_other_evidence"] + DEFAULT.rot_margin)
+    assert "do not confirm" in sol.reason
+
+
+def test_an_echoes_pose_on_no_pair_whose_edges_agree_stands():
+    # Rooms 134000 onwards (sparse, everything changed), room 134008 pair 1: the echoes' pose keeps
+    # no consistent feature pair, but its edges predict 16 % of the other scan's (2.7 % by
+    # chance): the answer stands, 6 mm off.
+    sp = changed.room_changed_pairs(134008, [1], "all", "sparse")[0]
+    sol = solve(sp.target, sp.current, "robust")
+    assert sol.answerable and sol.rotation.echo is not None
+    got = sol.to_json()["rotation"]
+    assert got["echo_feature_pairs"] < DEFAULT.rot_min_pairs
+    assert got["echo_edges_agreement"] >= DEFAULT.echo_edge_chance * got["echo_edges_chance"]
+    err, sig = _error_and_sigma(sol, sp)
+    assert err < 30.0 and err < 3.0 * sig

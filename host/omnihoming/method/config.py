@@ -283,6 +283,20 @@ class MethodConfig:
     #: their points 200–400 mm away, a pose slid 362 mm along a wall 0.86–0.96 (docs/CALIBRATION.md).
     echo_slide_mm: tuple = (200.0, 300.0, 400.0)
     echo_slide_share: float = 0.85
+    #: The echoes' pose (where the features fix no φ or few pairs) that the features do not
+    #: confirm — fewer than rot_min_pairs consistent pairs at it, and an edge check
+    #: (rot_edge_tol_deg) below this many times what a pose unrelated to the scans gets by chance
+    #: (rotation._edge_chance) — must pass the choice's own bar (rot_min_evidence, and a lead of
+    #: rot_margin over every distinct fit): the echoes and the pose check read the same range
+    #: profiles, and a room's outline turned by a quarter turn can fit its echoes better than the
+    #: truth. On development rooms 130000 onwards (five sets of 60 pairs, changed and unchanged)
+    #: and 84000–88000 (the echoes' own, 190 pairs), with no feature pair at the echoes' pose:
+    #: right poses had 2.6–64 × chance, a few 0 × (plain boxes whose edges another side shows);
+    #: the wrong one (65° off, 1566 mm, σ_v 15 mm) 0 ×, as the two of the lead's held-out check
+    #: (a quarter turn each, 0 × and 1.6 ×). Twice chance: the round figure between 1.6 and 2.6.
+    #: Checked on rooms 140000 onwards (the same five sets, used for nothing else): its four
+    #: confident wrong answers (quarter turns, 0.7–1.1 m off) refused, one right answer refused.
+    echo_edge_chance: float = 2.0
 
     #: The share of σ_φ added to every θ_c's spread (fuzzy and robust modes): a sweep chose 0.6 of
     #: the σ_φ of the time (1.7 × the fit's σ), i.e. 1.02 × the fit's σ, which is 0.93 of today's.

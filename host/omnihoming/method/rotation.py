@@ -776,6 +776,22 @@ def _edge_check(tgt, cur, phis, ds, cfg):
                   + _edges_predicted(cur, tgt, phis, ds, False, cfg.rot_edge_tol_deg))
 
 
+def _edge_chance(tgt, cur, cfg):
+    """The edge check a pose unrelated to the scans gets by chance: each way, the mean over the
+    other scan's edges of the chance that one of the k edges of the same sign (with a range) lands
+    within ``rot_edge_tol_deg`` of it at a random bearing, 1 − (1 − 2·tol/360)^k."""
+    p = 2.0 * cfg.rot_edge_tol_deg / 360.0
+
+    def one_way(src, dst):
+        if len(dst["g"]) == 0:
+            return 0.0
+        sgn = src["g"][src["r_mm"] > 0] > 0
+        k = np.where(dst["g"] > 0, sgn.sum(), (~sgn).sum())
+        return float(np.mean(1.0 - (1.0 - p) ** k))
+
+    return 0.5 * (one_way(tgt, cur) + one_way(cur, tgt))
+
+
 def _hypotheses(sc, cfg, prior):
     """Stage 1: the poses worth fitting — the vote's strongest peaks; for weak scenes, where the
     true pose can rank below the strongest few by votes, the ``rot_pose_basins`` other peaks whose
@@ -1056,6 +1072,29 @@ def _echo_pose(sc, rot, starts, fits, cfg, target_scan, current_scan):
     figures["echo_evidence"] = mine
     figures["echo_best_other_evidence"] = best_other
     if mine < best_other - cfg.rot_margin:
+        return rot
+    # The echoes and the pose check read the same range profiles, so the features' word is what
+    # can tell a pose that fits the room's outline turned (a quarter turn of a nearly square room)
+    # from the truth: a pose they do not confirm — fewer than rot_min_pairs consistent pairs at it
+    # and its edges predicting the other scan's fewer than echo_edge_chance times as often as a
+    # pose unrelated to the scans (positions and signs: no feature need be alike) — must pass the
+    # choice's own bar: evidence of rot_min_evidence, leading every distinct fit by rot_margin.
+    pairs = at[1]["support"] if at is not None else 0.0
+    edges = float(_edge_check(sc.tgt, sc.cur, [chosen.phi_deg], [chosen.d_mm], cfg)[0])
+    chance = _edge_chance(sc.tgt, sc.cur, cfg)
+    figures["echo_feature_pairs"] = pairs
+    figures["echo_edges_agreement"] = edges
+    figures["echo_edges_chance"] = chance
+    if (pairs < cfg.rot_min_pairs and edges < cfg.echo_edge_chance * chance
+            and (mine < best_other + cfg.rot_margin or mine < cfg.rot_min_evidence)):
+        if not rot.fixed:
+            rot.reason = ("the range profiles fit %.1f° best (%.0f %% of the echoes), but the features"
+                          " do not confirm it (%.1f consistent pairs, %.0f %% of the edges predicted"
+                          " where chance gives %.0f %%), and its evidence (%.1f) does not lead every"
+                          " other rotation's (best %.1f) by %.0f or reach %.0f: the scans cannot fix"
+                          " the rotation"
+                          % (chosen.phi_deg, 100 * chosen.inliers, pairs, 100 * edges, 100 * chance,
+                             mine, best_other, cfg.rot_margin, cfg.rot_min_evidence))
         return rot
     if echofit.slides(tc, cc, chosen, cfg):
         figures["echo_slides"] = True
