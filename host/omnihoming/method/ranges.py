@@ -73,8 +73,8 @@ def _grid(n, cell, blur_cells, reach_mm):
     return got
 
 
-#: φ of the registration transformed at once (``register``): a few, so that its arrays stay small.
-_CHUNK = 3
+#: φ of the registration transformed at once (``register``): one, so that its arrays stay small.
+_CHUNK = 1
 
 
 def register(target_scan, current_scan, cfg=DEFAULT, near_deg=None):
@@ -100,18 +100,20 @@ def register(target_scan, current_scan, cfg=DEFAULT, near_deg=None):
             return None
     t = np.radians(phis)[:, None]
     c, s = np.cos(t), np.sin(t)
-    turned = np.stack([c * q[:, 0] - s * q[:, 1], s * q[:, 0] + c * q[:, 1]], axis=-1)
     # score[k, i, j] = Σ_x field[x] · current_k[x − shift(i, j)]: every translation of a φ at once,
     # the inverse transform as numpy's irfft2 takes it (the inverse along the rows' axis, then the
     # real inverse along the last) but the second step only for the rows i that hold a translation
-    # within reach (the same values: each row's transform is its own); the φ a few at a time
+    # within reach (the same values: each row's transform is its own); the φ one at a time
     # (``_CHUNK``: the same values, in arrays the allocator reuses — the whole stack at once, 24 MB
-    # for 180 φ, took some 2,400 fresh pages a call, which cost more than the arithmetic)
+    # for 180 φ, took some 2,400 fresh pages a call, which cost more than the arithmetic; three at
+    # a time still some 380 a check near a chosen φ where the process's heap is fragmented)
     best = np.empty(k_phi, np.int64)
     top = np.empty(k_phi)
     for lo in range(0, k_phi, _CHUNK):
         k = min(lo + _CHUNK, k_phi) - lo
-        spec = field[None] * np.conj(np.fft.rfft2(_raster(turned[lo:lo + k], n, cell), axes=(1, 2)))
+        ck, sk = c[lo:lo + k], s[lo:lo + k]  # the current echoes turned by these φ
+        turned = np.stack([ck * q[:, 0] - sk * q[:, 1], sk * q[:, 0] + ck * q[:, 1]], axis=-1)
+        spec = field[None] * np.conj(np.fft.rfft2(_raster(turned, n, cell), axes=(1, 2)))
         score = np.fft.irfft(np.fft.ifft(spec, n, axis=1)[:, rows, :], n, axis=2)
         within = score.reshape(k, -1)[:, inside]  # the translations within reach, in (i, j) order
         b_k = within.argmax(axis=1)  # the first best in (i, j) order, as over the whole grid
