@@ -183,3 +183,16 @@ def test_scans_without_one_feature_alike_are_still_registered_by_their_echoes():
     assert sol.answerable and sol.rotation.echo is not None
     err, sig = _error_and_sigma(sol, sp)
     assert err < 30.0 and err < 3.0 * sig
+
+
+def test_when_the_echoes_cannot_tell_either_the_reason_says_so():
+    # A development sparse room, everything changed (room 84005 pair 2): the features keep 2.5
+    # consistent pairs at best, and the echoes fit the pose and its half turn about as well (55 %
+    # and 51 % of them: a margin under echo_margin): no answer, and the reason names both.
+    sp = changed.room_changed_pairs(84005, [2], "all", "sparse")[0]
+    sol = solve(sp.target, sp.current, "robust")
+    assert not sol.answerable and sol.rotation.echo is None
+    ev = sol.rotation.evidence
+    assert DEFAULT.echo_min_inliers <= ev["echo_inliers"] < ev["echo_alternative_inliers"] + DEFAULT.echo_margin
+    assert "the range profiles fit two poses about equally well" in sol.reason
+    assert "%.1f°" % ev["echo_deg"] in sol.reason

@@ -978,6 +978,13 @@ def estimate(target, current, cfg=DEFAULT, target_scan=None, current_scan=None, 
     return rot
 
 
+def _echo_refused(rot, why):
+    """``rot`` with why the echoes fix no pose either added to its reason, when it has one."""
+    if not rot.fixed and rot.reason:
+        rot.reason = "%s; %s" % (rot.reason, why)
+    return rot
+
+
 def _echo_refined(sc, rot, cfg, target_scan, current_scan):
     """A pose the features fixed on few pairs (fewer than ``echo_refine_pairs``) laid by the echoes
     from there: where the fit lays at least ``echo_min_inliers`` of them and stays the same
@@ -1040,7 +1047,12 @@ def _echo_pose(sc, rot, starts, fits, cfg, target_scan, current_scan):
                     "echo_deg": chosen.phi_deg})
     rot.evidence = figures
     if not echofit.clear(chosen, alt, cfg):
-        return rot
+        if chosen.inliers < cfg.echo_min_inliers:
+            return _echo_refused(rot, "the range profiles lay at best %.0f %% of the echoes onto"
+                                 " each other (%.1f°)" % (100 * chosen.inliers, chosen.phi_deg))
+        return _echo_refused(rot, "the range profiles fit two poses about equally well (%.1f° with"
+                             " %.0f %% of the echoes, %.1f° with %.0f %%)" % (
+                                 chosen.phi_deg, 100 * chosen.inliers, alt.phi_deg, 100 * alt.inliers))
     at = _fit_at(sc, chosen.phi_deg, cfg, guide_mm=chosen.d_mm)
     pose = float(sc.pose(chosen.phi_deg, chosen.d_mm)) if sc.pose is not None else 0.0
     mine = (at[1]["support"] if at is not None else 0.0) + cfg.rot_pose_weight * pose
@@ -1056,10 +1068,12 @@ def _echo_pose(sc, rot, starts, fits, cfg, target_scan, current_scan):
     figures["echo_evidence"] = mine
     figures["echo_best_other_evidence"] = best_other
     if mine < best_other - cfg.rot_margin:
-        return rot
+        return _echo_refused(rot, "the range profiles' best pose (%.1f°) is not one the features"
+                             " support" % chosen.phi_deg)
     if echofit.slides(tc, cc, chosen, cfg):
         figures["echo_slides"] = True
-        return rot
+        return _echo_refused(rot, "the range profiles fit their best pose (%.1f°) slid along a wall"
+                             " as well: the position along it is not fixed" % chosen.phi_deg)
     if at is not None and at[1]["support"] >= cfg.rot_few_pairs:
         # (a fit of fewer pairs has no residuals to say how far off it is: not a second reading)
         _disagreement(chosen, at[1], figures, cfg)
