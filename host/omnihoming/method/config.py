@@ -272,6 +272,12 @@ class MethodConfig:
     #: are 3–10 mm off; in the evaluation's kind of room (83000 onwards) 5–11. Taken as set, not
     #: searched: with it the sparse twins' p90 went from 49–80 mm to 18–36 mm, none wrong.
     echo_refine_pairs: float = 6.0
+    #: ... and where the echoes fitted from such a pose lay fewer than this share, the range
+    #: profiles refute it: no answer (the features of three to six pairs matched on things that
+    #: moved). Below every right pose's on the development pairs (0.36 and more; the three right
+    #: answers of this kind there laid 0.37–0.45); a room of the fresh rooms 97000 onwards (seen
+    #: after the choice of the others, docs/CALIBRATION.md) had a pose 0.5 m off with 0.24.
+    echo_confirm_inliers: float = 0.3
     #: The features' fit at the echoes' pose is a second reading of C − T: where the two differ by
     #: more than this many of their combined σ, the difference joins the echoes' σ (a slide along
     #: a wall that people or a moved box pulled the echoes into; the features' own fit of two or

@@ -989,7 +989,8 @@ def _echo_refined(sc, rot, cfg, target_scan, current_scan):
     """A pose the features fixed on few pairs (fewer than ``echo_refine_pairs``) laid by the echoes
     from there: where the fit lays at least ``echo_min_inliers`` of them and stays the same
     explanation (φ within ``rot_distinct_deg``, C − T within ``echo_distinct_mm``), its pose is
-    the answer's, as ``_echo_pose``'s, the two readings' disagreement joining its σ."""
+    the answer's, as ``_echo_pose``'s, the two readings' disagreement joining its σ. Where it lays
+    fewer than ``echo_confirm_inliers``, the range profiles refute the pose: no rotation."""
     tc, cc = echofit.cloud(target_scan, cfg), echofit.cloud(current_scan, cfg)
     if tc is None or cc is None or rot.translation_mm is None:
         return rot
@@ -998,6 +999,15 @@ def _echo_refined(sc, rot, cfg, target_scan, current_scan):
         return rot
     rot.evidence["echo_inliers"] = got.inliers
     rot.evidence["echo_deg"] = got.phi_deg
+    if got.inliers < cfg.echo_confirm_inliers:
+        # the pose of a few pairs that lays so few of the echoes is not the room's: no answer
+        phi = rot.phi_deg
+        rot.fixed, rot.phi_deg, rot.sigma_deg, rot.pairs, rot.rejected = False, None, None, None, None
+        rot.evidence["chosen_deg"] = phi
+        rot.reason = ("the best explanation (%.1f°, %.1f consistent pairs) lays only %.0f %% of the"
+                      " range profiles' echoes onto each other: the features of so few pairs may be"
+                      " of things that moved" % (phi, rot.support, 100 * got.inliers))
+        return rot
     start = echofit.EchoFit(rot.phi_deg, rot.translation_mm, got.cov, got.inliers)
     if got.inliers < cfg.echo_min_inliers or echofit.distinct(got, start, cfg):
         return rot
