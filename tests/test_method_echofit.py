@@ -196,3 +196,19 @@ def test_when_the_echoes_cannot_tell_either_the_reason_says_so():
     assert DEFAULT.echo_min_inliers <= ev["echo_inliers"] < ev["echo_alternative_inliers"] + DEFAULT.echo_margin
     assert "the range profiles fit two poses about equally well" in sol.reason
     assert "%.1f°" % ev["echo_deg"] in sol.reason
+
+
+def test_a_pose_of_few_pairs_the_echoes_refute_gives_no_answer():
+    # A room of the evaluation's kind, everything changed (room 97004 pair 3, apart from every
+    # set the project reports and from the development rooms): the features fix a pose on 3.9
+    # consistent pairs that is 0.78 m off the truth, with σ_v 85 mm — confidently wrong. Fitted
+    # from it, the echoes lay a quarter of each other: under echo_confirm_inliers, no answer.
+    sp = changed.room_changed_pairs(97004, [3], "all", "evaluation")[0]
+    before = solve(sp.target, sp.current, "robust", cfg=DEFAULT.replace(echo_confirm_inliers=0.0))
+    err, sig = _error_and_sigma(before, sp)
+    assert before.answerable and err > max(100.0, 3.0 * sig)
+    assert DEFAULT.rot_few_pairs <= before.rotation.support < DEFAULT.echo_refine_pairs
+    sol = solve(sp.target, sp.current, "robust")
+    assert not sol.answerable
+    assert sol.rotation.evidence["echo_inliers"] < DEFAULT.echo_confirm_inliers
+    assert "range profiles' echoes" in sol.reason
