@@ -24,7 +24,7 @@ setup(
     packages=(find_packages("host", include=["omnihoming", "omnihoming.*"]) + [BENCH_PROBES]
               + FIRMWARE_PACKAGES),
     package_dir={"": "host", "omnihoming_fw": "firmware"},
-    package_data={"omnihoming_fw": ["*.md", "boards/*/*.json", "boards/*/*.md"],
+    package_data={"omnihoming_fw": ["*.md", "ruff.toml", "boards/*/*.json", "boards/*/*.md"],
                   BENCH_PROBES: ["*.md"],
                   **{"omnihoming_fw." + name: files for name, files in FIRMWARE_DATA_FOLDERS.items()}},
     exclude_package_data={"": ["__pycache__/*", "*.pyc"]},
