@@ -188,7 +188,9 @@ def test_scans_without_one_feature_alike_are_still_registered_by_their_echoes():
 def test_when_the_echoes_cannot_tell_either_the_reason_says_so():
     # A development sparse room, everything changed (room 84005 pair 2): the features keep 2.5
     # consistent pairs at best, and the echoes fit the pose and its half turn about as well (55 %
-    # and 51 % of them: a margin under echo_margin): no answer, and the reason names both.
+    # and 51 % of them: a margin under echo_margin): no answer, and the reason names both. The
+    # features' best is the echoes' best, but their runner-up is the same half turn: both readings
+    # doubt the same pose, so together they do not tell either.
     sp = changed.room_changed_pairs(84005, [2], "all", "sparse")[0]
     sol = solve(sp.target, sp.current, "robust")
     assert not sol.answerable and sol.rotation.echo is None
@@ -196,6 +198,8 @@ def test_when_the_echoes_cannot_tell_either_the_reason_says_so():
     assert DEFAULT.echo_min_inliers <= ev["echo_inliers"] < ev["echo_alternative_inliers"] + DEFAULT.echo_margin
     assert "the range profiles fit two poses about equally well" in sol.reason
     assert "%.1f°" % ev["echo_deg"] in sol.reason
+    assert abs(wrap180(ev["chosen_deg"] - ev["echo_deg"])) <= DEFAULT.rot_distinct_deg
+    assert abs(wrap180(sol.rotation.alternative_deg - ev["echo_alternative_deg"])) <= DEFAULT.rot_distinct_deg
 
 
 def test_a_pose_of_few_pairs_the_echoes_refute_gives_no_answer():
@@ -212,3 +216,51 @@ def test_a_pose_of_few_pairs_the_echoes_refute_gives_no_answer():
     assert not sol.answerable
     assert sol.rotation.evidence["echo_inliers"] < DEFAULT.echo_confirm_inliers
     assert "range profiles' echoes" in sol.reason
+
+
+@pytest.mark.parametrize("room, k, kind, rooms", [(144013, 2, "all", "sparse"), (140004, 1, "people", "evaluation")])
+def test_features_and_echoes_that_agree_fix_a_pose_neither_fixes_alone(room, k, kind, rooms):
+    # Development rooms 140000 onwards (apart from every set the project evaluates on). In room
+    # 144013 pair 2 (sparse, all changes) the features' best explanation keeps 2.5 consistent pairs,
+    # its evidence below rot_min_evidence; in room 140004 pair 1 (people) it keeps 5.0 pairs and
+    # leads a distinct alternative by less than rot_margin. In both, the echoes' best fit lays half
+    # their points but leads its own runner-up (a different pose) by less than echo_margin. Each
+    # reading alone refuses; both name one pose, and it is the true one.
+    sp = changed.room_changed_pairs(room, [k], kind, rooms)[0]
+    alone = solve(sp.target, sp.current, "robust", cfg=DEFAULT.replace(echo_corroborate=False))
+    assert not alone.answerable and "rotation" in alone.reason
+    assert "about equally well" in alone.reason  # the echoes' own refusal, added to the features'
+    sol = solve(sp.target, sp.current, "robust")
+    assert sol.answerable and sol.rotation.echo is not None
+    ev = sol.to_json()["rotation"]
+    assert ev["echo_corroborated"] is True
+    assert ev["echo_inliers"] - ev["echo_alternative_inliers"] < DEFAULT.echo_margin
+    assert abs(wrap180(ev["chosen_deg"] - sol.rotation_deg)) <= DEFAULT.rot_distinct_deg
+    assert abs(wrap180(sol.rotation_deg - sp.truth_rotation_deg)) < 3.0
+    err, sig = _error_and_sigma(sol, sp)
+    assert err < 30.0 and err < 3.0 * sig
+
+
+def test_features_that_name_another_pose_than_the_echoes_do_not_corroborate():
+    # A refused rotation whose best explanation lies farther than rot_distinct_deg from the echoes'
+    # best fit (or farther than echo_distinct_mm in C − T, or holds fewer than rot_min_pairs, or a
+    # pose check under rot_min_pose), or whose runner-up is the echoes' runner-up, is no second
+    # reading; the same explanation with different runners-up is.
+    fit = echofit.EchoFit(100.0, np.array([0.0, 0.0]), np.eye(3), 0.6)
+    other = echofit.EchoFit(280.0, np.array([0.0, 0.0]), np.eye(3), 0.55)
+    rot = rotation.unfixed("test", evidence={"chosen_deg": 100.0 + DEFAULT.rot_distinct_deg + 1.0,
+                                              "pose_agreement": 0.3},
+                           support=4.0, translation_mm=np.array([0.0, 0.0]), alternative_deg=200.0)
+    assert not rotation._corroborated(rot, fit, other, DEFAULT)
+    rot.evidence["chosen_deg"] = 101.0
+    assert rotation._corroborated(rot, fit, other, DEFAULT)
+    assert not rotation._corroborated(rot, fit, other, DEFAULT.replace(echo_corroborate=False))
+    rot.alternative_deg = 280.0 + DEFAULT.rot_distinct_deg - 1.0  # both doubt the same pose
+    assert not rotation._corroborated(rot, fit, other, DEFAULT)
+    rot.alternative_deg = 200.0
+    rot.support = DEFAULT.rot_min_pairs - 0.1
+    assert not rotation._corroborated(rot, fit, other, DEFAULT)
+    rot.support, rot.translation_mm = 4.0, np.array([DEFAULT.echo_distinct_mm + 1.0, 0.0])
+    assert not rotation._corroborated(rot, fit, other, DEFAULT)
+    rot.translation_mm, rot.evidence["pose_agreement"] = np.array([0.0, 0.0]), DEFAULT.rot_min_pose - 0.01
+    assert not rotation._corroborated(rot, fit, other, DEFAULT)

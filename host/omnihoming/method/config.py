@@ -289,6 +289,15 @@ class MethodConfig:
     #: their points 200–400 mm away, a pose slid 362 mm along a wall 0.86–0.96 (docs/CALIBRATION.md).
     echo_slide_mm: tuple = (200.0, 300.0, 400.0)
     echo_slide_share: float = 0.85
+    #: Where neither reading fixes the pose alone — the features' best explanation is refused for
+    #: its margin or its evidence (held on rot_min_pairs or more, its pose check rot_min_pose or
+    #: more), the echoes' best lays echo_min_inliers or more but leads its runner-up by less than
+    #: echo_margin — and the two are the same explanation (rotation._corroborated), that pose is
+    #: the answer. Chosen on development rooms apart from every set the project uses (140000
+    #: onwards, 300 changed pairs and their twins; docs/ROTATION.md, "Two readings that agree"):
+    #: of the 23 pairs refused there, 5 had the two agree, all within 3° of the true φ; no pair
+    #: whose features or echoes were wrong had them agree. False: each reading must fix it alone.
+    echo_corroborate: bool = True
 
     #: The share of σ_φ added to every θ_c's spread (fuzzy and robust modes): a sweep chose 0.6 of
     #: the σ_φ of the time (1.7 × the fit's σ), i.e. 1.02 × the fit's σ, which is 0.93 of today's.

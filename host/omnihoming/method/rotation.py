@@ -1054,15 +1054,21 @@ def _echo_pose(sc, rot, starts, fits, cfg, target_scan, current_scan):
     figures = dict(rot.evidence)
     figures.update({"echo_inliers": chosen.inliers,
                     "echo_alternative_inliers": alt.inliers if alt is not None else 0.0,
+                    "echo_alternative_deg": alt.phi_deg if alt is not None else None,
                     "echo_deg": chosen.phi_deg})
     rot.evidence = figures
     if not echofit.clear(chosen, alt, cfg):
         if chosen.inliers < cfg.echo_min_inliers:
             return _echo_refused(rot, "the range profiles lay at best %.0f %% of the echoes onto"
                                  " each other (%.1f°)" % (100 * chosen.inliers, chosen.phi_deg))
-        return _echo_refused(rot, "the range profiles fit two poses about equally well (%.1f° with"
-                             " %.0f %% of the echoes, %.1f° with %.0f %%)" % (
-                                 chosen.phi_deg, 100 * chosen.inliers, alt.phi_deg, 100 * alt.inliers))
+        if not _corroborated(rot, chosen, alt, cfg):
+            return _echo_refused(rot, "the range profiles fit two poses about equally well (%.1f° with"
+                                 " %.0f %% of the echoes, %.1f° with %.0f %%)" % (
+                                     chosen.phi_deg, 100 * chosen.inliers, alt.phi_deg,
+                                     100 * alt.inliers))
+        # the echoes' best pose is the features' best: two readings, each short of its own
+        # margin, agree on one explanation (the checks below still apply)
+        figures["echo_corroborated"] = True
     at = _fit_at(sc, chosen.phi_deg, cfg, guide_mm=chosen.d_mm)
     pose = float(sc.pose(chosen.phi_deg, chosen.d_mm)) if sc.pose is not None else 0.0
     mine = (at[1]["support"] if at is not None else 0.0) + cfg.rot_pose_weight * pose
@@ -1088,6 +1094,31 @@ def _echo_pose(sc, rot, starts, fits, cfg, target_scan, current_scan):
         # (a fit of fewer pairs has no residuals to say how far off it is: not a second reading)
         _disagreement(chosen, at[1], figures, cfg)
     return _echo_rotation(sc, rot, chosen, alt, figures, cfg)
+
+
+def _corroborated(rot, echo, echo_alt, cfg):
+    """The features' best explanation, refused (its lead over a distinct alternative below
+    ``rot_margin``, or its evidence below ``rot_min_evidence``) but held on ``rot_min_pairs`` or more
+    consistent pairs with a pose check of ``rot_min_pose`` or more, is the same explanation as the
+    echoes' best fit ``echo`` (φ within ``rot_distinct_deg``, C − T within ``echo_distinct_mm``),
+    which lays ``echo_min_inliers`` or more of the echoes but leads its runner-up ``echo_alt`` by
+    less than ``echo_margin``; and the two runners-up are different poses (φ farther apart than
+    ``rot_distinct_deg``). The two readings are independent (the features' bearings and
+    intensities, the echoes' surfaces) and each one's doubt lies elsewhere, so together they tell;
+    where both doubt the same pose (a symmetric corridor's half turn) they do not. Only with
+    ``echo_corroborate`` (docs/ROTATION.md)."""
+    if not cfg.echo_corroborate or rot.fixed or rot.translation_mm is None:
+        return False
+    phi = rot.evidence.get("chosen_deg")
+    if phi is None or rot.support < cfg.rot_min_pairs:
+        return False
+    if rot.evidence.get("pose_agreement", 1.0) < cfg.rot_min_pose:
+        return False
+    if (echo_alt is not None and rot.alternative_deg is not None
+            and abs(wrap180(echo_alt.phi_deg - rot.alternative_deg)) <= cfg.rot_distinct_deg):
+        return False  # both readings doubt the same other pose
+    feat = echofit.EchoFit(float(phi), np.asarray(rot.translation_mm, float), echo.cov, echo.inliers)
+    return echo.inliers >= cfg.echo_min_inliers and not echofit.distinct(echo, feat, cfg)
 
 
 def _disagreement(echo, fit, figures, cfg):
