@@ -295,8 +295,12 @@ class MethodConfig:
     #: echo_margin — and the two are the same explanation (rotation._corroborated), that pose is
     #: the answer. Chosen on development rooms apart from every set the project uses (140000
     #: onwards, 300 changed pairs and their twins; docs/ROTATION.md, "Two readings that agree"):
-    #: of the 23 pairs refused there, 5 had the two agree, all within 3° of the true φ; no pair
-    #: whose features or echoes were wrong had them agree. False: each reading must fix it alone.
+    #: of the 23 pairs refused there, 5 had the two agree with different runners-up, all within
+    #: 3° of the true φ (answered 6.5–11.2 mm off); no pair whose features or echoes were wrong
+    #: had them agree. Where the two runners-up are one pose (a half turn both doubt: the
+    #: symmetric corridor's, development room 84005 pair 2's) they do not corroborate. Rooms
+    #: 145000 onwards, seen after: 20 → 19 refused, none wrong added. False: each reading must
+    #: fix the pose alone.
     echo_corroborate: bool = True
 
     #: The share of σ_φ added to every θ_c's spread (fuzzy and robust modes): a sweep chose 0.6 of
