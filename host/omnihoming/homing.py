@@ -414,10 +414,11 @@ def arrival_pairs(n_target):
 def supports(sol, arriving=False, confirmed=False):
     """``(True, None)`` when the solution's match supports moving on its answer (or, ``arriving``,
     ending the loop on it), else ``(False, why)``. An answer the echoes carry (``echo_carried``)
-    is asked no pair count and no pairs' agreement; its σ limits hold as for any answer. ``confirmed``: the answer agrees with where the
-    last move must have taken the robot (``Guess.agrees``), so arrival asks the pairs a move does
-    (MIN_PAIRS_USED) rather than ``arrival_pairs`` and a distance σ of at most
-    ARRIVE_CONFIRMED_MAX_L_SIGMA_MM; the agreement limit holds as ever."""
+    is asked no pair count and no pairs' agreement; its σ limits hold as for any answer.
+    ``confirmed``: the answer agrees with where the last move must have taken the robot
+    (``Guess.agrees``), so arrival asks the pairs a move does (MIN_PAIRS_USED) rather than
+    ``arrival_pairs`` and a distance σ of at most ARRIVE_CONFIRMED_MAX_L_SIGMA_MM; the agreement
+    limit holds as ever."""
     unc = sol.uncertainty
     echoes = echo_carried(sol)
     used = unc.get("pairs_used") or 0
@@ -450,7 +451,7 @@ def echo_fixed(sol):
 
 def echo_carried(sol):
     """True when the echoes carry the answer (``supports`` asks no pair count of it): they fixed
-    its pose (``echo_fixed``), at least ECHO_MIN_PAIRS feature pair agrees with it, and the place
+    its pose (``echo_fixed``), at least ECHO_MIN_PAIRS feature pairs agree with it, and the place
     has few features (fewer than 16: ``weak_pairs`` below MIN_PAIRS_USED)."""
     if not echo_fixed(sol) or (sol.uncertainty.get("pairs_used") or 0) < ECHO_MIN_PAIRS:
         return False
@@ -735,8 +736,8 @@ def choose_answer(target_scan, current, free, guess, mode, tolerance_mm):
     since) is where the answer driven on last says the robot is, or None. Without a guess, ``free``
     as ``supports`` judges it. With one, the scan is also solved with the guess's rotation as a
     prior; of the two answers, the first (the scans alone first) whose match supports it and that
-    agrees with the guess is taken; an arrival that lacks only pairs (``supports``' ``confirmed``)
-    is taken when it agrees. When neither agrees but the scans alone support their answer,
+    agrees with the guess is taken; an arrival that lacks only pairs or has a somewhat larger σ
+    (``supports``' ``confirmed``) is taken when it agrees. When neither agrees but the scans alone support their answer,
     it is doubtful: it disagrees with where the move must have taken the robot. With no supported
     answer, a weak one (``weak_step``) is checked the same way: one that agrees is returned (not
     ``ok``, "agrees": a short step may be driven on it), one that disagrees is "disagrees"."""
@@ -750,7 +751,8 @@ def choose_answer(target_scan, current, free, guess, mode, tolerance_mm):
         mine = Guess.of(s) if good else None
         if mine is not None and guess.agrees(mine):
             return s, arr, True, None, "agrees"
-    # an arrival that only lacks pairs, where the last move must have taken the robot: arrived
+    # an arrival that lacks only pairs (or has a σ_l up to ARRIVE_CONFIRMED_MAX_L_SIGMA_MM), where
+    # the last move must have taken the robot: arrived
     for s, (arr, good, _) in judged:
         mine = Guess.of(s) if arr and not good and supports(s, True, confirmed=True)[0] else None
         if mine is not None and guess.agrees(mine):
