@@ -272,6 +272,12 @@ class MethodConfig:
     #: are 3–10 mm off; in the evaluation's kind of room (83000 onwards) 5–11. Taken as set, not
     #: searched: with it the sparse twins' p90 went from 49–80 mm to 18–36 mm, none wrong.
     echo_refine_pairs: float = 6.0
+    #: ... and where the echoes fitted from such a pose lay fewer than this share, the range
+    #: profiles refute it: no answer (the features of three to six pairs matched on things that
+    #: moved). Below every right pose's on the development pairs (0.36 and more; the three right
+    #: answers of this kind there laid 0.37–0.45); a room of the fresh rooms 97000 onwards (seen
+    #: after the choice of the others, docs/CALIBRATION.md) had a pose 0.5 m off with 0.24.
+    echo_confirm_inliers: float = 0.3
     #: The features' fit at the echoes' pose is a second reading of C − T: where the two differ by
     #: more than this many of their combined σ, the difference joins the echoes' σ (a slide along
     #: a wall that people or a moved box pulled the echoes into; the features' own fit of two or
@@ -294,9 +300,22 @@ class MethodConfig:
     #: right poses had 2.6–64 × chance, a few 0 × (plain boxes whose edges another side shows);
     #: the wrong one (65° off, 1566 mm, σ_v 15 mm) 0 ×, as the two of the lead's held-out check
     #: (a quarter turn each, 0 × and 1.6 ×). Twice chance: the round figure between 1.6 and 2.6.
-    #: Checked on rooms 140000 onwards (the same five sets, used for nothing else): its four
+    #: Checked on rooms 140000 onwards (the same five sets; not used to choose this): its four
     #: confident wrong answers (quarter turns, 0.7–1.1 m off) refused, one right answer refused.
     echo_edge_chance: float = 2.0
+    #: Where neither reading fixes the pose alone — the features' best explanation is refused for
+    #: its margin or its evidence (held on rot_min_pairs or more, its pose check rot_min_pose or
+    #: more), the echoes' best lays echo_min_inliers or more but leads its runner-up by less than
+    #: echo_margin — and the two are the same explanation (rotation._corroborated), that pose is
+    #: the answer. Chosen on development rooms apart from every set the project uses (140000
+    #: onwards, 300 changed pairs and their twins; docs/ROTATION.md, "Two readings that agree"):
+    #: of the 23 pairs refused there, 5 had the two agree with different runners-up, all within
+    #: 3° of the true φ (answered 6.5–11.2 mm off); no pair whose features or echoes were wrong
+    #: had them agree. Where the two runners-up are one pose (a half turn both doubt: the
+    #: symmetric corridor's, development room 84005 pair 2's) they do not corroborate. Rooms
+    #: 145000 onwards, seen after: 20 → 19 refused, none wrong added. False: each reading must
+    #: fix the pose alone.
+    echo_corroborate: bool = True
 
     #: The share of σ_φ added to every θ_c's spread (fuzzy and robust modes): a sweep chose 0.6 of
     #: the σ_φ of the time (1.7 × the fit's σ), i.e. 1.02 × the fit's σ, which is 0.93 of today's.

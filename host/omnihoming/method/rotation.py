@@ -994,11 +994,19 @@ def estimate(target, current, cfg=DEFAULT, target_scan=None, current_scan=None, 
     return rot
 
 
+def _echo_refused(rot, why):
+    """``rot`` with why the echoes fix no pose either added to its reason, when it has one."""
+    if not rot.fixed and rot.reason:
+        rot.reason = "%s; %s" % (rot.reason, why)
+    return rot
+
+
 def _echo_refined(sc, rot, cfg, target_scan, current_scan):
     """A pose the features fixed on few pairs (fewer than ``echo_refine_pairs``) laid by the echoes
     from there: where the fit lays at least ``echo_min_inliers`` of them and stays the same
     explanation (φ within ``rot_distinct_deg``, C − T within ``echo_distinct_mm``), its pose is
-    the answer's, as ``_echo_pose``'s, the two readings' disagreement joining its σ."""
+    the answer's, as ``_echo_pose``'s, the two readings' disagreement joining its σ. Where it lays
+    fewer than ``echo_confirm_inliers``, the range profiles refute the pose: no rotation."""
     tc, cc = echofit.cloud(target_scan, cfg), echofit.cloud(current_scan, cfg)
     if tc is None or cc is None or rot.translation_mm is None:
         return rot
@@ -1007,6 +1015,15 @@ def _echo_refined(sc, rot, cfg, target_scan, current_scan):
         return rot
     rot.evidence["echo_inliers"] = got.inliers
     rot.evidence["echo_deg"] = got.phi_deg
+    if got.inliers < cfg.echo_confirm_inliers:
+        # the pose of a few pairs that lays so few of the echoes is not the room's: no answer
+        phi = rot.phi_deg
+        rot.fixed, rot.phi_deg, rot.sigma_deg, rot.pairs, rot.rejected = False, None, None, None, None
+        rot.evidence["chosen_deg"] = phi
+        rot.reason = ("the best explanation (%.1f°, %.1f consistent pairs) lays only %.0f %% of the"
+                      " range profiles' echoes onto each other: the features of so few pairs may be"
+                      " of things that moved" % (phi, rot.support, 100 * got.inliers))
+        return rot
     start = echofit.EchoFit(rot.phi_deg, rot.translation_mm, got.cov, got.inliers)
     if got.inliers < cfg.echo_min_inliers or echofit.distinct(got, start, cfg):
         return rot
@@ -1053,10 +1070,21 @@ def _echo_pose(sc, rot, starts, fits, cfg, target_scan, current_scan):
     figures = dict(rot.evidence)
     figures.update({"echo_inliers": chosen.inliers,
                     "echo_alternative_inliers": alt.inliers if alt is not None else 0.0,
+                    "echo_alternative_deg": alt.phi_deg if alt is not None else None,
                     "echo_deg": chosen.phi_deg})
     rot.evidence = figures
     if not echofit.clear(chosen, alt, cfg):
-        return rot
+        if chosen.inliers < cfg.echo_min_inliers:
+            return _echo_refused(rot, "the range profiles lay at best %.0f %% of the echoes onto"
+                                 " each other (%.1f°)" % (100 * chosen.inliers, chosen.phi_deg))
+        if not _corroborated(rot, chosen, alt, cfg):
+            return _echo_refused(rot, "the range profiles fit two poses about equally well (%.1f° with"
+                                 " %.0f %% of the echoes, %.1f° with %.0f %%)" % (
+                                     chosen.phi_deg, 100 * chosen.inliers, alt.phi_deg,
+                                     100 * alt.inliers))
+        # the echoes' best pose is the features' best: two readings, each short of its own
+        # margin, agree on one explanation (the checks below still apply)
+        figures["echo_corroborated"] = True
     at = _fit_at(sc, chosen.phi_deg, cfg, guide_mm=chosen.d_mm)
     pose = float(sc.pose(chosen.phi_deg, chosen.d_mm)) if sc.pose is not None else 0.0
     mine = (at[1]["support"] if at is not None else 0.0) + cfg.rot_pose_weight * pose
@@ -1072,7 +1100,8 @@ def _echo_pose(sc, rot, starts, fits, cfg, target_scan, current_scan):
     figures["echo_evidence"] = mine
     figures["echo_best_other_evidence"] = best_other
     if mine < best_other - cfg.rot_margin:
-        return rot
+        return _echo_refused(rot, "the range profiles' best pose (%.1f°) is not one the features"
+                             " support" % chosen.phi_deg)
     # The echoes and the pose check read the same range profiles, so the features' word is what
     # can tell a pose that fits the room's outline turned (a quarter turn of a nearly square room)
     # from the truth: a pose they do not confirm — fewer than rot_min_pairs consistent pairs at it
@@ -1087,22 +1116,45 @@ def _echo_pose(sc, rot, starts, fits, cfg, target_scan, current_scan):
     figures["echo_edges_chance"] = chance
     if (pairs < cfg.rot_min_pairs and edges < cfg.echo_edge_chance * chance
             and (mine < best_other + cfg.rot_margin or mine < cfg.rot_min_evidence)):
-        if not rot.fixed:
-            rot.reason = ("the range profiles fit %.1f° best (%.0f %% of the echoes), but the features"
-                          " do not confirm it (%.1f consistent pairs, %.0f %% of the edges predicted"
-                          " where chance gives %.0f %%), and its evidence (%.1f) does not lead every"
-                          " other rotation's (best %.1f) by %.0f or reach %.0f: the scans cannot fix"
-                          " the rotation"
-                          % (chosen.phi_deg, 100 * chosen.inliers, pairs, 100 * edges, 100 * chance,
-                             mine, best_other, cfg.rot_margin, cfg.rot_min_evidence))
-        return rot
+        return _echo_refused(rot, "the range profiles' best pose (%.1f°, %.0f %% of the echoes) is not"
+                             " one the features confirm (%.1f consistent pairs, %.0f %% of the edges"
+                             " predicted where chance gives %.0f %%) and its evidence (%.1f) does not"
+                             " lead every other rotation's (best %.1f) by %.0f or reach %.0f"
+                             % (chosen.phi_deg, 100 * chosen.inliers, pairs, 100 * edges, 100 * chance,
+                                mine, best_other, cfg.rot_margin, cfg.rot_min_evidence))
     if echofit.slides(tc, cc, chosen, cfg):
         figures["echo_slides"] = True
-        return rot
+        return _echo_refused(rot, "the range profiles fit their best pose (%.1f°) slid along a wall"
+                             " as well: the position along it is not fixed" % chosen.phi_deg)
     if at is not None and at[1]["support"] >= cfg.rot_few_pairs:
         # (a fit of fewer pairs has no residuals to say how far off it is: not a second reading)
         _disagreement(chosen, at[1], figures, cfg)
     return _echo_rotation(sc, rot, chosen, alt, figures, cfg)
+
+
+def _corroborated(rot, echo, echo_alt, cfg):
+    """The features' best explanation, refused (its lead over a distinct alternative below
+    ``rot_margin``, or its evidence below ``rot_min_evidence``) but held on ``rot_min_pairs`` or more
+    consistent pairs with a pose check of ``rot_min_pose`` or more, is the same explanation as the
+    echoes' best fit ``echo`` (φ within ``rot_distinct_deg``, C − T within ``echo_distinct_mm``),
+    which lays ``echo_min_inliers`` or more of the echoes but leads its runner-up ``echo_alt`` by
+    less than ``echo_margin``; and the two runners-up are different poses (φ farther apart than
+    ``rot_distinct_deg``). The two readings are independent (the features' bearings and
+    intensities, the echoes' surfaces) and each one's doubt lies elsewhere, so together they tell;
+    where both doubt the same pose (a symmetric corridor's half turn) they do not. Only with
+    ``echo_corroborate`` (docs/ROTATION.md)."""
+    if not cfg.echo_corroborate or rot.fixed or rot.translation_mm is None:
+        return False
+    phi = rot.evidence.get("chosen_deg")
+    if phi is None or rot.support < cfg.rot_min_pairs:
+        return False
+    if rot.evidence.get("pose_agreement", 1.0) < cfg.rot_min_pose:
+        return False
+    if (echo_alt is not None and rot.alternative_deg is not None
+            and abs(wrap180(echo_alt.phi_deg - rot.alternative_deg)) <= cfg.rot_distinct_deg):
+        return False  # both readings doubt the same other pose
+    feat = echofit.EchoFit(float(phi), np.asarray(rot.translation_mm, float), echo.cov, echo.inliers)
+    return echo.inliers >= cfg.echo_min_inliers and not echofit.distinct(echo, feat, cfg)
 
 
 def _disagreement(echo, fit, figures, cfg):
