@@ -298,8 +298,10 @@ class MethodConfig:
     #: truth. On development rooms 130000 onwards (five sets of 60 pairs, changed and unchanged)
     #: and 84000–88000 (the echoes' own, 190 pairs), with no feature pair at the echoes' pose:
     #: right poses had 2.6–64 × chance, a few 0 × (plain boxes whose edges another side shows);
-    #: the wrong one (65° off, 1566 mm, σ_v 15 mm) 0 ×, as the two of the lead's held-out check
-    #: (a quarter turn each, 0 × and 1.6 ×). Twice chance: the round figure between 1.6 and 2.6.
+    #: the wrong one (65° off, 1566 mm, σ_v 15 mm) 0 ×, as two pairs a held-out check on rooms
+    #: 120000 onwards found (rooms 122000 and 124000: a quarter turn each, 0 × and 1.6 ×; those
+    #: rooms are therefore no longer held out for this constant). Twice chance: the round figure
+    #: between 1.6 and 2.6.
     #: Checked on rooms 140000 onwards (the same five sets; not used to choose this): its four
     #: confident wrong answers (quarter turns, 0.7–1.1 m off) refused, one right answer refused.
     echo_edge_chance: float = 2.0
