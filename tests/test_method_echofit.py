@@ -243,9 +243,9 @@ def test_features_and_echoes_that_agree_fix_a_pose_neither_fixes_alone(room, k, 
 
 def test_features_that_name_another_pose_than_the_echoes_do_not_corroborate():
     # A refused rotation whose best explanation lies farther than rot_distinct_deg from the echoes'
-    # best fit (or farther than echo_distinct_mm in C − T, or holds fewer than rot_min_pairs, or a
-    # pose check under rot_min_pose), or whose runner-up is the echoes' runner-up, is no second
-    # reading; the same explanation with different runners-up is.
+    # best fit (or farther than echo_distinct_mm in C − T, or holds fewer than rot_min_pairs or
+    # fewer than its own runner-up, or a pose check under rot_min_pose), or whose runner-up is the
+    # echoes' runner-up, is no second reading; the same explanation with different runners-up is.
     fit = echofit.EchoFit(100.0, np.array([0.0, 0.0]), np.eye(3), 0.6)
     other = echofit.EchoFit(280.0, np.array([0.0, 0.0]), np.eye(3), 0.55)
     rot = rotation.unfixed("test", evidence={"chosen_deg": 100.0 + DEFAULT.rot_distinct_deg + 1.0,
@@ -258,6 +258,9 @@ def test_features_that_name_another_pose_than_the_echoes_do_not_corroborate():
     rot.alternative_deg = 280.0 + DEFAULT.rot_distinct_deg - 1.0  # both doubt the same pose
     assert not rotation._corroborated(rot, fit, other, DEFAULT)
     rot.alternative_deg = 200.0
+    rot.alternative_support = 4.5  # the features' own runner-up holds more pairs: they are split
+    assert not rotation._corroborated(rot, fit, other, DEFAULT)
+    rot.alternative_support = 3.0
     rot.support = DEFAULT.rot_min_pairs - 0.1
     assert not rotation._corroborated(rot, fit, other, DEFAULT)
     rot.support, rot.translation_mm = 4.0, np.array([DEFAULT.echo_distinct_mm + 1.0, 0.0])

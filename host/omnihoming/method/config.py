@@ -290,8 +290,8 @@ class MethodConfig:
     echo_slide_mm: tuple = (200.0, 300.0, 400.0)
     echo_slide_share: float = 0.85
     #: Where neither reading fixes the pose alone — the features' best explanation is refused for
-    #: its margin or its evidence (held on rot_min_pairs or more, its pose check rot_min_pose or
-    #: more), the echoes' best lays echo_min_inliers or more but leads its runner-up by less than
+    #: its margin or its evidence (held on rot_min_pairs or more and no fewer than its runner-up's,
+    #: its pose check rot_min_pose or more), the echoes' best lays echo_min_inliers or more but leads its runner-up by less than
     #: echo_margin — and the two are the same explanation (rotation._corroborated), that pose is
     #: the answer. Chosen on development rooms apart from every set the project uses (140000
     #: onwards, 300 changed pairs and their twins; docs/ROTATION.md, "Two readings that agree"):

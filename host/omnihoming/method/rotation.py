@@ -1099,7 +1099,8 @@ def _echo_pose(sc, rot, starts, fits, cfg, target_scan, current_scan):
 def _corroborated(rot, echo, echo_alt, cfg):
     """The features' best explanation, refused (its lead over a distinct alternative below
     ``rot_margin``, or its evidence below ``rot_min_evidence``) but held on ``rot_min_pairs`` or more
-    consistent pairs with a pose check of ``rot_min_pose`` or more, is the same explanation as the
+    consistent pairs (no fewer than its runner-up's) with a pose check of ``rot_min_pose`` or more,
+    is the same explanation as the
     echoes' best fit ``echo`` (φ within ``rot_distinct_deg``, C − T within ``echo_distinct_mm``),
     which lays ``echo_min_inliers`` or more of the echoes but leads its runner-up ``echo_alt`` by
     less than ``echo_margin``; and the two runners-up are different poses (φ farther apart than
@@ -1114,6 +1115,8 @@ def _corroborated(rot, echo, echo_alt, cfg):
         return False
     if rot.evidence.get("pose_agreement", 1.0) < cfg.rot_min_pose:
         return False
+    if rot.alternative_deg is not None and rot.alternative_support > rot.support:
+        return False  # the features are split: their runner-up holds more pairs
     if (echo_alt is not None and rot.alternative_deg is not None
             and abs(wrap180(echo_alt.phi_deg - rot.alternative_deg)) <= cfg.rot_distinct_deg):
         return False  # both readings doubt the same other pose
