@@ -52,7 +52,8 @@ def test_the_wheel_carries_the_firmware_tree_and_its_data(installed):
     names = set(zipfile.ZipFile(wheel).namelist())
     fw_files = {p.relative_to(REPO / "firmware").as_posix()
                 for p in (REPO / "firmware").rglob("*")
-                if p.is_file() and "__pycache__" not in p.parts and p.suffix != ".pyc"}
+                if p.is_file() and "__pycache__" not in p.parts and ".ruff_cache" not in p.parts
+                and p.suffix != ".pyc"}
     # every file of the flashed tree, modules and data (worlds, board descriptions) alike
     assert {"omnihoming_fw/" + f for f in fw_files} <= names
     assert "omnihoming_fw/boards/virtual/worlds/default.json" in names
