@@ -472,9 +472,9 @@ def weak_step(sol):
     one: answered with a direction, carried by fewer than MIN_PAIRS_USED pairs but at least
     ``weak_pairs`` of the place, a rotation σ of at most WEAK_MAX_PHI_SIGMA_DEG, and a distance σ
     of at most MAX_SIGMA_FRACTION of the distance.
-    The step is l − σ_v, at least l / 2, at most WEAK_STEP_MAX_MM (σ_v = √(σ_l² + (l·σ_α)²), the
-    answer's position σ); within NEAR_MM of the place the whole of l (halving the way there
-    would cost a scan for each halving)."""
+    The step is l − σ_v, at least l / 2 and at least NEAR_MM, at most WEAK_STEP_MAX_MM (σ_v =
+    √(σ_l² + (l·σ_α)²), the answer's position σ); within NEAR_MM of the place the whole of l
+    (halving the way there would cost a scan for each halving)."""
     if not sol.answerable or sol.l_mm is None or sol.home_heading_deg is None or echo_fixed(sol):
         return None
     unc = sol.uncertainty
