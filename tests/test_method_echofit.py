@@ -205,7 +205,7 @@ def test_the_edges_chance_agreement_is_its_closed_form():
 
 @pytest.mark.parametrize("room, k, kind", [(130005, 0, "people"), (141006, 1, "furniture")])
 def test_an_echoes_pose_the_features_do_not_confirm_is_refused(room, k, kind):
-    # Development rooms of the diag checks (130000 and 140000 onwards; never the evaluation's or
+    # Development rooms 130000 and 140000 onwards (the rule's own check; never the evaluation's or
     # the held-out check's), the evaluation's kind of room: the features fix no φ, and the echoes
     # lay more than half the points at a pose 65° (room 130005 pair 0: a person stands in for a
     # wall) or 94° (room 141006 pair 1) off, 1.1–1.6 m from the truth with σ_v 15 and 7 mm. At that

@@ -276,7 +276,7 @@ class MethodConfig:
     #: profiles refute it: no answer (the features of three to six pairs matched on things that
     #: moved). Below every right pose's on the development pairs (0.36 and more; the three right
     #: answers of this kind there laid 0.37–0.45); a room of the fresh rooms 97000 onwards (seen
-    #: after the choice of the others, docs/CALIBRATION.md) had a pose 0.5 m off with 0.24.
+    #: after the choice of the others, docs/CALIBRATION.md) had a pose 0.78 m off with 0.24.
     echo_confirm_inliers: float = 0.3
     #: The features' fit at the echoes' pose is a second reading of C − T: where the two differ by
     #: more than this many of their combined σ, the difference joins the echoes' σ (a slide along
