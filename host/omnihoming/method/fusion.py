@@ -188,16 +188,23 @@ def fuse_robust(vectors_mm, covs, cfg=DEFAULT):
     dof = max(float(rw.sum()) - 2.0, 1.0)
     chi2 = float(np.sum(rw * m2)) / dof
     cov_x = cov_x * max(chi2, 1.0) * cfg.robust_sigma_scale ** 2
+    l, alpha, s_l, s_a = polar(x, cov_x)
+    w_out[np.nonzero(ok)[0]] = rw
+    return _answer(l, alpha, s_l, s_a, float(rw.sum()) / n, int((rw > 0).sum()),
+                   _n_eff(rw), None), w_out
+
+
+def polar(x, cov):
+    """A homing vector ``x`` (C − T, mm) and its 2×2 covariance as (l mm, α degrees in [0, 360),
+    σ_l mm, σ_α degrees): σ_l along the vector, σ_α across it (small-angle), at most 180°."""
+    x = np.asarray(x, float)
     l = float(np.hypot(x[0], x[1]))
     alpha = math.degrees(math.atan2(x[1], x[0])) % 360.0
-    # Polar uncertainty: σ_l along the vector, σ_α across it (small-angle, degrees).
     u_r = x / max(l, 1e-9)
     u_t = np.array([-u_r[1], u_r[0]])
-    s_l = math.sqrt(max(float(u_r @ cov_x @ u_r), 0.0))
-    s_a = math.degrees(math.sqrt(max(float(u_t @ cov_x @ u_t), 0.0)) / max(l, 1e-9))
-    w_out[np.nonzero(ok)[0]] = rw
-    return _answer(l, alpha, s_l, min(s_a, 180.0), float(rw.sum()) / n, int((rw > 0).sum()),
-                   _n_eff(rw), None), w_out
+    s_l = math.sqrt(max(float(u_r @ cov @ u_r), 0.0))
+    s_a = math.degrees(math.sqrt(max(float(u_t @ cov @ u_t), 0.0)) / max(l, 1e-9))
+    return l, alpha, s_l, min(s_a, 180.0)
 
 
 def _answer(l_mm, alpha_deg, l_sigma_mm, alpha_sigma_deg, agreement, n_used, n_eff, reason):

@@ -1090,7 +1090,7 @@ def _echo_pose(sc, rot, starts, fits, cfg, target_scan, current_scan):
     mine = (at[1]["support"] if at is not None else 0.0) + cfg.rot_pose_weight * pose
     best_other = 0.0
     if fits:
-        p_f, _e = _checks(sc, [f[0] for f in fits], [f[1]["d_mm"] for f in fits], cfg)
+        p_f, _e = _fit_checks(sc, fits, cfg)  # the choice took them already
         for f, q in zip(fits, p_f):
             ev = f[1]["support"] + cfg.rot_pose_weight * float(q)
             if abs(wrap180(f[0] - chosen.phi_deg)) > cfg.rot_distinct_deg:

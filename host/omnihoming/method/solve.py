@@ -357,14 +357,7 @@ def fuse(prep, l_pair, a_pair, l_sig, a_sig, cuts, details=True):
 def _echo_answer(echo, cfg):
     """The homing vector of a pose the echoes fixed (``echofit.EchoFit``): l, α of its C − T and
     their σ from its covariance (``echo_sigma_scale`` applied)."""
-    d = np.asarray(echo.d_mm, float)
-    cov = echo.d_cov(cfg)
-    l_mm = float(math.hypot(d[0], d[1]))
-    alpha = math.degrees(math.atan2(d[1], d[0])) % 360.0
-    u_r = d / max(l_mm, 1e-9)
-    u_t = np.array([-u_r[1], u_r[0]])
-    s_l = math.sqrt(max(float(u_r @ cov @ u_r), 0.0))
-    s_a = min(math.degrees(math.sqrt(max(float(u_t @ cov @ u_t), 0.0)) / max(l_mm, 1e-9)), 180.0)
+    l_mm, alpha, s_l, s_a = fusion.polar(echo.d_mm, echo.d_cov(cfg))
     return {"l_mm": l_mm, "alpha_deg": alpha, "l_sigma_mm": s_l, "alpha_sigma_deg": s_a,
             "answerable": True, "reason": None}
 
