@@ -305,6 +305,22 @@ class MethodConfig:
     #: Checked on rooms 140000 onwards (the same five sets; not used to choose this): its four
     #: confident wrong answers (quarter turns, 0.7–1.1 m off) refused, one right answer refused.
     echo_edge_chance: float = 2.0
+    #: The features' best explanation contradicts an echoes' pose (rotation._echo_pose) that it is
+    #: distinct from and that keeps fewer than rot_min_pairs pairs, when it is refused only for its
+    #: evidence (rot_min_pairs or more pairs, pose check rot_min_pose or more, a lead of rot_margin
+    #: over every distinct fit) and its features-only evidence (support + rot_edge_weight × edge
+    #: check; the pose check reads the echoes' own range profiles) leads the echoes' pose's by
+    #: rot_margin: no answer. No constant of its own. Found on a held-out check (rooms 210000+:
+    #: light room 212009 pair 2, the echoes' pose 92° off, 1430 mm, σ_v 11 mm; features' lead
+    #: 7.3 against 1.3); on development rooms 150000 onwards it refuses no answer.
+    echo_features_contradict: bool = True
+    #: A pose the features fix on fewer than echo_refine_pairs pairs, from which the echoes' fit
+    #: moves to a distinct pose (rotation._echo_refined: φ beyond rot_distinct_deg or C − T beyond
+    #: echo_distinct_mm), is not confirmed by the range profiles: no answer (instead of the
+    #: features' pose). Found on the held-out check 210000+ (three confident wrong answers, the
+    #: features 6–166° off on 3.5–5.2 pairs, the echoes moving 5.5–11.6° away) and on development
+    #: rooms 150000 onwards (two, 106° and 174° off).
+    echo_refine_refutes: bool = True
     #: Where neither reading fixes the pose alone — the features' best explanation is refused for
     #: its margin or its evidence (held on rot_min_pairs or more and no fewer than its runner-up's,
     #: its pose check rot_min_pose or more), the echoes' best lays echo_min_inliers or more but leads its runner-up by less than

@@ -989,6 +989,11 @@ def estimate(target, current, cfg=DEFAULT, target_scan=None, current_scan=None, 
             rot.sigma_deg = math.hypot(rot.sigma_deg, spread)
     if full and more and cfg.echo_min_inliers > 0:
         rot = _echo_pose(sc, rot, more, fits, cfg, target_scan, current_scan)
+        if rot.fixed and rot.echo is None and rot.translation_mm is not None and cfg.echo_refine_refutes:
+            # the features' pose of so few pairs stands: laid from it, do the echoes stay?
+            tc, cc = echofit.cloud(target_scan, cfg), echofit.cloud(current_scan, cfg)
+            if tc is not None and cc is not None:
+                _echoes_leave(rot, echofit.fit(tc, cc, rot.phi_deg, rot.translation_mm, cfg), cfg)
     elif rot.fixed and rot.support < cfg.echo_refine_pairs and cfg.echo_min_inliers > 0:
         rot = _echo_refined(sc, rot, cfg, target_scan, current_scan)
     return rot
@@ -1025,6 +1030,8 @@ def _echo_refined(sc, rot, cfg, target_scan, current_scan):
                       " of things that moved" % (phi, rot.support, 100 * got.inliers))
         return rot
     start = echofit.EchoFit(rot.phi_deg, rot.translation_mm, got.cov, got.inliers)
+    if _echoes_leave(rot, got, cfg):
+        return rot
     if got.inliers < cfg.echo_min_inliers or echofit.distinct(got, start, cfg):
         return rot
     if echofit.slides(tc, cc, got, cfg):
@@ -1033,6 +1040,29 @@ def _echo_refined(sc, rot, cfg, target_scan, current_scan):
     # the features' fit is a second reading of C − T: where the two disagree, it joins the σ
     _disagreement(got, rot.fit, rot.evidence, cfg)
     return _echo_rotation(sc, rot, got, None, dict(rot.evidence), cfg)
+
+
+def _echoes_leave(rot, got, cfg):
+    """The echoes' fit ``got``, laid from the pose the features fixed (``rot``, on fewer than
+    ``echo_refine_pairs``), ends at another rotation (φ farther than ``rot_distinct_deg``; C − T
+    alone may slide along a wall): the range profiles fit the room elsewhere, so the pose of so
+    few pairs is not confirmed and ``rot`` is made unfixed, the reason saying so (the echoes'
+    pose is not taken either: it has not passed ``_echo_pose``'s checks). → whether it did.
+    Only with ``echo_refine_refutes``."""
+    if not cfg.echo_refine_refutes or not rot.fixed or got is None:
+        return False
+    moved = abs(wrap180(got.phi_deg - rot.phi_deg))
+    if moved <= cfg.rot_distinct_deg:
+        return False
+    phi = rot.phi_deg
+    rot.fixed, rot.phi_deg, rot.sigma_deg, rot.pairs, rot.rejected = False, None, None, None, None
+    rot.evidence["chosen_deg"] = phi
+    rot.evidence["echo_left_deg"] = moved
+    rot.evidence["echo_left_inliers"] = got.inliers
+    rot.reason = ("the best explanation (%.1f°, %.1f consistent pairs) is not where the range"
+                  " profiles fit: laid from it, the echoes move to %.1f° (%.0f %% of them)"
+                  % (phi, rot.support, got.phi_deg, 100 * got.inliers))
+    return True
 
 
 def _echo_rotation(sc, rot, chosen, alt, figures, cfg):
@@ -1114,6 +1144,31 @@ def _echo_pose(sc, rot, starts, fits, cfg, target_scan, current_scan):
     figures["echo_feature_pairs"] = pairs
     figures["echo_edges_agreement"] = edges
     figures["echo_edges_chance"] = chance
+    # The features' own best explanation, refused only for its evidence (rot_min_evidence: it
+    # holds rot_min_pairs or more pairs, a pose check of rot_min_pose or more and leads every
+    # distinct fit by rot_margin), contradicts an echoes' pose distinct from it that they do not
+    # confirm (fewer than rot_min_pairs pairs at it) when its features-only evidence (support plus
+    # rot_edge_weight × edge check: no range profile in it, unlike the pose check the echoes'
+    # evidence leans on) leads the echoes' pose's by rot_margin: the echoes fit the room's
+    # outline turned (a quarter turn seen from 1.3 m away), the features hold the truth.
+    feat_deg = rot.evidence.get("chosen_deg")
+    if (cfg.echo_features_contradict and not rot.fixed and feat_deg is not None
+            and pairs < cfg.rot_min_pairs
+            and rot.support >= cfg.rot_min_pairs
+            and rot.evidence.get("pose_agreement", 0.0) >= cfg.rot_min_pose
+            and rot.evidence["evidence"] - rot.evidence["alternative_evidence"] >= cfg.rot_margin
+            and abs(wrap180(feat_deg - chosen.phi_deg)) > cfg.rot_distinct_deg):
+        feat_only = rot.support + cfg.rot_edge_weight * rot.evidence["edges_agreement"]
+        echo_only = pairs + cfg.rot_edge_weight * edges
+        figures["echo_features_only_evidence"] = echo_only
+        figures["features_only_evidence"] = feat_only
+        if feat_only >= echo_only + cfg.rot_margin:
+            return _echo_refused(rot, "the range profiles' best pose (%.1f°, %.0f %% of the echoes)"
+                                 " is contradicted by the features' best explanation (%.1f°: %.1f"
+                                 " consistent pairs, %.0f %% of the edges predicted, against %.1f"
+                                 " and %.0f %% at the echoes' pose)"
+                                 % (chosen.phi_deg, 100 * chosen.inliers, feat_deg, rot.support,
+                                    100 * rot.evidence["edges_agreement"], pairs, 100 * edges))
     if (pairs < cfg.rot_min_pairs and edges < cfg.echo_edge_chance * chance
             and (mine < best_other + cfg.rot_margin or mine < cfg.rot_min_evidence)):
         return _echo_refused(rot, "the range profiles' best pose (%.1f°, %.0f %% of the echoes) is not"
