@@ -345,8 +345,9 @@ def test_a_pose_of_few_pairs_the_echoes_leave_gives_no_answer(room, k, kind, roo
     assert not sol.answerable and sol.rotation.echo is None
     ev = sol.rotation.evidence
     assert ev["echo_left_deg"] > DEFAULT.rot_distinct_deg
-    assert abs(wrap180(ev["echo_deg"] - ev["chosen_deg"])) == pytest.approx(ev["echo_left_deg"])
+    assert abs(wrap180(ev["echo_left_to_deg"] - ev["chosen_deg"])) == pytest.approx(ev["echo_left_deg"])
     assert "not where the range profiles fit" in sol.reason
+    assert "%.1f°" % ev["echo_left_to_deg"] in sol.reason
 
 
 def test_the_features_best_explanation_contradicts_an_echoes_pose_on_no_pair():

@@ -1059,6 +1059,7 @@ def _echoes_leave(rot, got, cfg):
     rot.evidence["chosen_deg"] = phi
     rot.evidence["echo_left_deg"] = moved
     rot.evidence["echo_left_inliers"] = got.inliers
+    rot.evidence["echo_left_to_deg"] = got.phi_deg
     rot.reason = ("the best explanation (%.1f°, %.1f consistent pairs) is not where the range"
                   " profiles fit: laid from it, the echoes move to %.1f° (%.0f %% of them)"
                   % (phi, rot.support, got.phi_deg, 100 * got.inliers))
