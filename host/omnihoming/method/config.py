@@ -315,11 +315,13 @@ class MethodConfig:
     #: 7.3 against 1.3); on development rooms 150000 onwards it refuses no answer.
     echo_features_contradict: bool = True
     #: A pose the features fix on fewer than echo_refine_pairs pairs, from which the echoes' fit
-    #: moves to a distinct pose (rotation._echo_refined: φ beyond rot_distinct_deg or C − T beyond
-    #: echo_distinct_mm), is not confirmed by the range profiles: no answer (instead of the
-    #: features' pose). Found on the held-out check 210000+ (three confident wrong answers, the
-    #: features 6–166° off on 3.5–5.2 pairs, the echoes moving 5.5–11.6° away) and on development
-    #: rooms 150000 onwards (two, 106° and 174° off).
+    #: moves to another rotation (rotation._echoes_leave: φ beyond rot_distinct_deg; C − T alone
+    #: may slide along a wall — counted too, it refused a right twin of the development rooms,
+    #: 3.8 mm off), is not confirmed by the range profiles: no answer (instead of the features'
+    #: pose). Found on a held-out check, rooms 210000 onwards (three confident wrong answers, the
+    #: features 6–166° off on 3.5–5.2 pairs, the echoes moving 5.5–11.6° away); on development
+    #: rooms 150000 onwards it refuses the two confident wrong answers there (106° and 174° off,
+    #: the echoes moving 8.4° and 24.5°) and no right answer; rooms 155000 onwards unchanged.
     echo_refine_refutes: bool = True
     #: Where neither reading fixes the pose alone — the features' best explanation is refused for
     #: its margin or its evidence (held on rot_min_pairs or more and no fewer than its runner-up's,
