@@ -33,6 +33,7 @@ share of the answers within 2 σ_v. From the command line::
 
     python -m omnihoming.evaluation.changed                     # the table, robust mode, all sets
     python -m omnihoming.evaluation.changed --mode fuzzy --sets people,light --pairs 20 --json
+    python -m omnihoming.evaluation.changed --base 220000 --pairs 60  # held out: rooms 220000 on
 """
 
 import argparse
@@ -90,6 +91,18 @@ def named_set(name):
         if s.name == name:
             return s
     raise BadInput("unknown changed-world set %r (choose from %s)" % (name, ", ".join(SET_NAMES)))
+
+
+def rebased(base, pairs=None):
+    """The SETS with their rooms moved to start at ``base`` (each set keeps its offset from
+    CHANGED_SEED, its kind and its kind of room) and, with ``pairs``, that many pairs each: the
+    same table on rooms the method was not chosen on (a held-out check)."""
+    if int(base) < 0:
+        raise BadInput("the first room must be 0 or more (got %d)" % int(base))
+    if pairs is not None and int(pairs) < 1:
+        raise BadInput("--pairs must be at least 1")
+    return tuple(ChangedSet(s.name, s.kind, s.rooms, s.pairs if pairs is None else int(pairs),
+                            int(base) + s.seed - CHANGED_SEED) for s in SETS)
 
 
 def pair_heading_deg(room, k):
@@ -197,11 +210,11 @@ def figures(row):
 
 def table_jobs(mode="robust", sets=None, n=None, cfg=None):
     """The work of ``changed_table``: (the ChangedSets, the jobs — one pair each, for
-    ``evaluate_job`` —, the set name of each job)."""
+    ``evaluate_job`` —, the set name of each job). ``sets``: names of SETS or ChangedSets."""
     if mode not in MODES:
         raise BadInput("unknown mode %r (choose from %s)" % (mode, ", ".join(MODES)))
     cfg = cfg or DEFAULT
-    chosen = [named_set(name) for name in (sets or SET_NAMES)]
+    chosen = [s if isinstance(s, ChangedSet) else named_set(s) for s in (sets or SET_NAMES)]
     jobs, owner = [], []
     for s in chosen:
         size = s.pairs if n is None else min(int(n), s.pairs)
@@ -232,7 +245,8 @@ def assemble_table(chosen, owner, results, mode="robust"):
 
 def changed_table(mode="robust", sets=None, n=None, cfg=None, map=map):
     """{set name: {"kind", "rooms", "seed", "changed": figures, "unchanged": figures}, …,
-    "all changed sets": …} in ``mode``; ``sets``: names (default all), ``n``: at most this many
+    "all changed sets": …} in ``mode``; ``sets``: names or ChangedSets (default all of SETS),
+    ``n``: at most this many
     pairs per set; ``map``: how the rooms are evaluated (a pool's map; the table is the same)."""
     chosen, jobs, owner = table_jobs(mode, sets, n, cfg)
     return assemble_table(chosen, owner, list(map(evaluate_job, jobs)), mode)
@@ -279,6 +293,10 @@ def main(argv=None):
     p.add_argument("--pairs", type=int, help="at most this many pairs per set (default: each set's own)")
     p.add_argument("--workers", type=int, default=None,
                    help="processes (default: one per core; 1: all in this process)")
+    p.add_argument("--base", type=int, metavar="ROOM",
+                   help="a held-out check: the same sets on the rooms from ROOM on (each set keeps "
+                        "its offset: people ROOM, furniture ROOM+1000, ...), --pairs pairs each "
+                        "(default each set's own); choose rooms no other seed of the project uses")
     p.add_argument("--json", action="store_true", help="print the table as JSON")
     args = p.parse_args(argv)
     try:
@@ -287,13 +305,17 @@ def main(argv=None):
             named_set(name)
         if args.pairs is not None and args.pairs < 1:
             raise BadInput("--pairs must be at least 1")
+        n = args.pairs
+        if args.base is not None:
+            moved = {s.name: s for s in rebased(args.base, args.pairs)}
+            sets, n = [moved[name] for name in (sets or SET_NAMES)], None
         workers = args.workers or len(os.sched_getaffinity(0))
         t0 = time.perf_counter()
         if workers > 1:
             with ProcessPoolExecutor(max_workers=workers) as ex:
-                table = changed_table(args.mode, sets, args.pairs, map=ex.map)
+                table = changed_table(args.mode, sets, n, map=ex.map)
         else:
-            table = changed_table(args.mode, sets, args.pairs)
+            table = changed_table(args.mode, sets, n)
     except BadInput as exc:
         print("error: %s" % exc, file=sys.stderr)
         return 2
