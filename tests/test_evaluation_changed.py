@@ -162,25 +162,25 @@ def test_the_table_reports_each_set_beside_its_unchanged_twins():
 
 
 def test_a_held_out_table_moves_every_set_to_other_rooms_keeping_its_kind_and_offset():
-    moved = changed.rebased(230000, pairs=60)
+    moved = changed.rebased(990000, pairs=60)
     assert [s.name for s in moved] == list(changed.SET_NAMES)
     for s, own in zip(moved, changed.SETS):
         assert (s.kind, s.rooms, s.pairs) == (own.kind, own.rooms, 60)
-        assert s.seed - 230000 == own.seed - changed.CHANGED_SEED     # 0, 1000, … 4000
-    assert [s.pairs for s in changed.rebased(230000)] == [s.pairs for s in changed.SETS]
+        assert s.seed - 990000 == own.seed - changed.CHANGED_SEED     # 0, 1000, … 4000
+    assert [s.pairs for s in changed.rebased(990000)] == [s.pairs for s in changed.SETS]
     with pytest.raises(BadInput, match="0 or more"):
         changed.rebased(-1)
     with pytest.raises(BadInput, match="at least 1"):
-        changed.rebased(230000, pairs=0)
+        changed.rebased(990000, pairs=0)
 
 
 def test_the_command_line_runs_a_held_out_table_on_the_rooms_it_names(capsys):
     # --base: the first room of the first set; --pairs: exactly that many pairs (not capped at the
     # set's own, as without --base), here one pair of the sparse set, whose rooms start at +4000
-    assert changed.main(["--base", "230000", "--pairs", "1", "--sets", "sparse all", "--workers",
+    assert changed.main(["--base", "990000", "--pairs", "1", "--sets", "sparse all", "--workers",
                          "1", "--json"]) == 0
     table = json.loads(capsys.readouterr().out)
-    assert table["sparse all"]["seed"] == 234000
+    assert table["sparse all"]["seed"] == 994000
     assert table["sparse all"]["rooms"] == "sparse"
     assert table["sparse all"]["changed"]["pairs"] == 1
     assert changed.main(["--base", "-3"]) == 2
