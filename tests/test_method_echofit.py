@@ -368,3 +368,120 @@ def test_the_features_best_explanation_contradicts_an_echoes_pose_on_no_pair():
     assert ev["features_only_evidence"] >= ev["echo_features_only_evidence"] + DEFAULT.rot_margin
     assert abs(wrap180(ev["chosen_deg"] - sp.truth_rotation_deg)) < 1.0  # the features held the truth
     assert "is contradicted by the features' best explanation" in sol.reason
+
+
+def _stored_fit(phi, x, y, inliers, off_mm, sigma_mm):
+    """A row of ``tools/rotation_choice.py``'s stored fits: C − T's covariance isotropic with
+    σ_mm² / 2 on each axis (trace σ_mm², so σ_v = σ_mm at a σ scale of 1)."""
+    cov = np.diag([1e-6, sigma_mm ** 2 / 2.0, sigma_mm ** 2 / 2.0])
+    return (phi, x, y, inliers, off_mm, [float(v) for v in cov.ravel()])
+
+
+def test_the_echoes_choice_replayed_on_stored_fits_is_echofits_own():
+    """``echofit.ranked`` is ``best``'s choice on fitted poses, and the tool's replay of stored fits
+    goes through it and ``clear``: the most inliers first, the alternative the best distinct fit
+    (one within rot_distinct_deg and echo_distinct_mm is the same explanation, not an
+    alternative)."""
+    import importlib.util
+    from pathlib import Path
+    spec = importlib.util.spec_from_file_location(
+        "rotation_choice", Path(__file__).resolve().parents[1] / "tools" / "rotation_choice.py")
+    tool = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(tool)
+    same = [_stored_fit(10.0, 0.0, 0.0, 0.62, 20.0, 10.0),   # the best, 20 mm off
+            _stored_fit(12.0, 100.0, 0.0, 0.58, 80.0, 10.0)]  # 2° and 100 mm away: the same
+    a = [echofit.EchoFit(f[0], np.array(f[1:3]), np.reshape(f[5], (3, 3)), f[3]) for f in same]
+    chosen, alt = echofit.ranked(a[::-1])
+    assert chosen is a[0] and alt is None
+    # clear at margin 0.1: a distinct runner-up at 0.55 is within 0.1 of 0.62 (refused), at 0.45 not
+    tied = same + [_stored_fit(100.0, 0.0, 0.0, 0.55, 900.0, 10.0)]
+    ahead = same + [_stored_fit(100.0, 0.0, 0.0, 0.45, 900.0, 10.0)]
+    wrong = [_stored_fit(10.0, 0.0, 0.0, 0.7, 500.0, 10.0)]   # clear, 500 mm off with σ_v 10·scale
+    w, refused, answered, share = tool.echo_replay([tied, ahead, wrong], 0.5, 0.1, 2.0)
+    # ahead: 20 mm off, σ_v 20 mm → within 2σ; wrong: 500 > max(100, 3·20) → wrong, not within
+    assert (w, refused, answered, share) == (1, 1, 2, 0.5)
+    # below echo_min_inliers nothing is answered
+    assert tool.echo_replay([ahead, wrong], 0.75, 0.1, 2.0)[:3] == (0, 2, 0)
+
+
+def _confident_wrong(sol, sp):
+    err, sig = _error_and_sigma(sol, sp)
+    return err > max(100.0, 3.0 * sig)
+
+
+@pytest.mark.parametrize("room, k, kind, unchanged", [(242011, 1, "light", False), (161008, 2, "furniture", True)])
+def test_two_pairs_at_an_echoes_pose_do_not_confirm_it_where_its_edges_are_chance(room, k, kind, unchanged):
+    # Development rooms 240000 and 160000 onwards (the first a light pair, the second a furniture
+    # pair's unchanged twin): the echoes' best pose is 54° off (1914 mm) or 1.4 m off at the right
+    # φ (1555 mm), with σ_v of 14–17 mm. The features matched at it, guided by its own C − T, hold
+    # 2.0 pairs, which rot_min_pairs took as a confirmation; their edges predict the other scan's no
+    # more often than a pose unrelated to the scans (1.0–1.7 × chance): the pairs are chance, and
+    # the pose must pass the choice's own bar, which it does not (evidence 5.3–6.4 < 7).
+    got = changed.room_changed_pairs(room, [k], kind, "evaluation", unchanged=unchanged)[0]
+    sp = got[1] if unchanged else got
+    before = solve(sp.target, sp.current, "robust", cfg=DEFAULT.replace(echo_confirm_pairs=DEFAULT.rot_min_pairs))
+    assert before.answerable and before.rotation.echo is not None and _confident_wrong(before, sp)
+    sol = solve(sp.target, sp.current, "robust")
+    assert not sol.answerable and sol.rotation.echo is None
+    ev = sol.rotation.evidence
+    assert DEFAULT.rot_min_pairs <= ev["echo_feature_pairs"] < DEFAULT.echo_confirm_pairs
+    assert ev["echo_edges_agreement"] < DEFAULT.echo_edge_chance * ev["echo_edges_chance"]
+    assert "is not one the features confirm" in sol.reason
+
+
+def test_an_echoes_pose_no_feature_pair_confirms_must_lead_clearly():
+    # Development room 180004 pair 2 (people): the features' best explanation holds 3.6 pairs but
+    # falls short of the bar; the echoes' best pose is a quarter turn (91° off, 1609 mm, σ_v 11 mm)
+    # at which no feature pair is found, laying 53 % of the echoes against the next pose's 37 %:
+    # ahead by echo_margin, not by echo_alone_margin. The edges at it, 2.5 × chance, let it pass
+    # the edge rule. From 1.2 m away a room's outline turned fits its echoes almost as well.
+    sp = changed.room_changed_pairs(180004, [2], "people", "evaluation")[0]
+    before = solve(sp.target, sp.current, "robust", cfg=DEFAULT.replace(echo_alone_margin=0.0))
+    assert before.answerable and before.rotation.echo is not None and _confident_wrong(before, sp)
+    assert abs(wrap180(before.rotation_deg - sp.truth_rotation_deg)) > 80.0
+    sol = solve(sp.target, sp.current, "robust")
+    assert not sol.answerable
+    ev = sol.rotation.evidence
+    lead = ev["echo_inliers"] - ev["echo_alternative_inliers"]
+    assert DEFAULT.echo_margin <= lead < DEFAULT.echo_alone_margin
+    assert ev["echo_feature_pairs"] < DEFAULT.rot_min_pairs
+    assert "no feature pair confirms the range profiles' best pose" in sol.reason
+
+
+def test_a_pose_of_two_pairs_the_echoes_lay_fewer_of_than_another_gives_no_answer():
+    # Development sparse room 184007 pair 3 (everything changed): the features fix a pose 86° off
+    # on 2.0 pairs (1468 mm off, σ_v 46 mm). The echoes' best fit is the truth (58 % of them), the
+    # features' pose, laid from there, 57 %: too close for the echoes to fix either, but two pairs
+    # leave no residual to say the features' pose is the better.
+    sp = changed.room_changed_pairs(184007, [3], "all", "sparse")[0]
+    before = solve(sp.target, sp.current, "robust", cfg=DEFAULT.replace(echo_prefer_best=False))
+    assert before.answerable and before.rotation.echo is None and _confident_wrong(before, sp)
+    sol = solve(sp.target, sp.current, "robust")
+    assert not sol.answerable
+    ev = sol.rotation.evidence
+    assert ev["echo_at_features_inliers"] < ev["echo_inliers"]
+    assert abs(wrap180(ev["echo_deg"] - sp.truth_rotation_deg)) < 2.0  # the echoes' best: the truth
+    assert "too few pairs to tell which is right" in sol.reason
+
+
+def test_the_echoes_reading_of_the_position_joins_a_features_answers_sigma():
+    # Development sparse room 174008 pair 1 (everything changed): the features fix φ right (0.7°
+    # off) on 3.8 pairs, but their position is 335 mm off with σ_v 62 mm. The echoes laid from that
+    # pose keep φ and move C − T 334 mm (beyond echo_distinct_mm: not the same explanation, so not
+    # the answer), to within 8 mm of the truth: a second reading far outside the two σ. Its
+    # difference joins the answer's σ, which then covers the error.
+    sp = changed.room_changed_pairs(174008, [1], "all", "sparse")[0]
+    before = solve(sp.target, sp.current, "robust", cfg=DEFAULT.replace(echo_reading_sigma=False))
+    assert before.answerable and before.rotation.echo is None and _confident_wrong(before, sp)
+    sol = solve(sp.target, sp.current, "robust")
+    assert sol.answerable and sol.rotation.echo is None
+    assert (sol.l_mm, sol.alpha_deg) == (before.l_mm, before.alpha_deg)  # the answer is the same
+    err, sig = _error_and_sigma(sol, sp)
+    _e0, sig0 = _error_and_sigma(before, sp)
+    reading = sol.rotation.evidence["echo_reading_mm"]
+    assert reading > DEFAULT.echo_distinct_mm
+    # the difference added along its direction: σ_v² grows by about |diff|² (closed form of the
+    # added outer product's trace; the answer's own x and the features' C − T differ by little)
+    assert sig >= 0.9 * math.hypot(sig0, reading)
+    assert not _confident_wrong(sol, sp) and err <= 2.0 * sig
+

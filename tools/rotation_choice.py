@@ -24,6 +24,7 @@ share within 2σ for σ scales around ``echo_sigma_scale``.
 import argparse
 import itertools
 import json
+import math
 import os
 import sys
 from concurrent.futures import ProcessPoolExecutor
@@ -103,8 +104,8 @@ ECHO_GRID = {"echo_min_inliers": (0.4, 0.45, 0.5, 0.55, 0.6), "echo_margin": (0.
 
 def _echo_set_rows(job):
     """Per pair of one development set where the features fix no φ or fix it on fewer than
-    rot_few_pairs: [(the fits of every pose the registration proposes: (inliers, position error
-    mm, its σ_v at echo_sigma_scale 1))]."""
+    rot_few_pairs: [(the fits of every pose the registration proposes: (φ, C − T x, y mm,
+    inliers, position error mm, the fit's 3 × 3 covariance as 9 floats))]."""
     from omnihoming.method import echofit, ranges
     kind, rooms, n, seed = job
     out = []
@@ -124,30 +125,30 @@ def _echo_set_rows(job):
             if f is not None:
                 fits.append((f.phi_deg, float(f.d_mm[0]), float(f.d_mm[1]), f.inliers,
                              float(np.hypot(f.d_mm[0] - (cx - tx), f.d_mm[1] - (cy - ty))),
-                             float(np.sqrt(max(np.trace(f.cov[1:, 1:]), 0.0)))))
+                             [float(v) for v in np.asarray(f.cov, float).ravel()]))
         out.append(fits)
     return out
 
 
 def echo_replay(rows, min_inliers, margin, scale):
-    """(wrong, refused, answered, share within 2σ) of the echoes' choice with these constants: the
-    fit laying the most points, taken when it lays min_inliers and leads every distinct fit by
-    margin; wrong is off by more than max(100 mm, 3σ) at σ = scale × the fit's own."""
+    """(wrong, refused, answered, share within 2σ) of the echoes' choice with these constants,
+    made by echofit's own ``ranked`` and ``clear`` on the stored fits; wrong is off by more than
+    max(100 mm, 3σ) with σ_v = √(trace of C − T's covariance) at ``echo_sigma_scale`` = scale."""
+    from omnihoming.method import echofit
+    cfg = DEFAULT.replace(echo_min_inliers=min_inliers, echo_margin=margin, echo_sigma_scale=scale)
     wrong = refused = 0
     within = []
-    for fits in rows:
-        fits = sorted(fits, key=lambda f: -f[3])
-        if not fits:
+    for row in rows:
+        fits = [echofit.EchoFit(f[0], np.array(f[1:3], float), np.reshape(np.asarray(f[5], float), (3, 3)),
+                                f[3]) for f in row]
+        off = {id(ef): f[4] for ef, f in zip(fits, row)}
+        chosen, alt = echofit.ranked(fits, cfg)
+        if not echofit.clear(chosen, alt, cfg):
             refused += 1
             continue
-        b = fits[0]
-        alt = next((f for f in fits[1:] if abs(wrap180(f[0] - b[0])) > DEFAULT.rot_distinct_deg
-                    or np.hypot(f[1] - b[1], f[2] - b[2]) > DEFAULT.echo_distinct_mm), None)
-        if b[3] < min_inliers or b[3] - (alt[3] if alt else 0.0) < margin:
-            refused += 1
-            continue
-        wrong += b[4] > max(100.0, 3.0 * scale * b[5])
-        within.append(b[4] <= 2.0 * scale * b[5])
+        sigma = math.sqrt(max(float(np.trace(chosen.d_cov(cfg))), 0.0))
+        wrong += off[id(chosen)] > max(100.0, 3.0 * sigma)
+        within.append(off[id(chosen)] <= 2.0 * sigma)
     return wrong, refused, len(within), float(np.mean(within)) if within else float("nan")
 
 

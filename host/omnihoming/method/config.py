@@ -248,6 +248,16 @@ class MethodConfig:
     echo_stage_iterations: int = 5
     echo_reach_mm: tuple = (600.0, 400.0, 250.0, 150.0)
     echo_cut_mm: tuple = (400.0, 250.0, 150.0, 80.0)
+    #: ... stopping early, in the last stage, once a step moves φ less than this (radians: 0.0006°,
+    #: 0.04 mm at 4 m) and C − T less than this (mm): far below the echoes' scatter after placing
+    #: (20–40 mm), so a fit that ran on would move its answer by nothing its σ could show. The
+    #: normal equations get this ridge only so that a fit of points all on one line — a single
+    #: wall, singular along it — still solves (against a diagonal of at least the paired points'
+    #: weights in C − T and their Σ r² in φ: five or more points, metres away); the slide check
+    #: (echo_slide_mm) then refuses such a fit. Set with the fit, not searched.
+    echo_converged_rad: float = 1e-5
+    echo_converged_mm: float = 0.05
+    echo_ridge: float = 1e-9
     #: Two fitted poses within rot_distinct_deg whose C − T differ by more than this are distinct
     #: explanations too (a corridor's: the same walls, slid along), mm.
     echo_distinct_mm: float = 300.0
@@ -258,7 +268,9 @@ class MethodConfig:
     #: the features fix no φ or few pairs; docs/CALIBRATION.md, "The echoes' registration"): the
     #: middle of the grid's region with no answer off by more than max(100 mm, 3σ) (0.5–0.55 ×
     #: 0.1–0.15; 0.45 × 0.1 had 3, 0.5 × 0.05 one), 27 refused; the σ scale the smallest of the
-    #: grid with 95 % of the answers within 2σ (3.0: 94.1 %, 3.5: 96.1 %).
+    #: grid with 95 % of the answers within 2σ (3.0: 94.1 %, 3.5: 96.1 %). Tried again with the
+    #: checks added since (echo_confirm_pairs, echo_alone_margin, echo_prefer_best) on the
+    #: development rooms named at echo_confirm_pairs: QQQ_MIN.
     echo_min_inliers: float = 0.5
     echo_margin: float = 0.1
     echo_sigma_scale: float = 3.5
@@ -336,6 +348,32 @@ class MethodConfig:
     #: 145000 onwards, seen after: 20 → 19 refused, none wrong added. False: each reading must
     #: fix the pose alone.
     echo_corroborate: bool = True
+    #: The feature pairs matched at an echoes' pose confirm it (``rotation._echo_pose``: otherwise
+    #: its edges must, or it passes the choice's own bar) only from this many: matched guided by the
+    #: pose's own C − T, two pairs agree with whatever pose the echoes name, and fewer than
+    #: rot_few_pairs leave the fit no residual to say otherwise. Chosen, with the three below, on
+    #: development rooms 160000, 170000, 180000 and 240000 onwards at once (the five changed sets'
+    #: kinds, 60 pairs each from base, base + 1000, … + 4000, and their unchanged twins: 2,400
+    #: scans; CHANGED-WORLDS.md "Used ranges"), then checked on rooms 250000 onwards. On the four
+    #: bases, 10 confident wrong echo answers (changed and twins): 5 had 1.97–2.76 pairs at the pose
+    #: and edges 0.9–1.7 × chance; QQQ_CONFIRM. Before: rot_min_pairs (1.5).
+    echo_confirm_pairs: float = 3.0
+    #: An echoes' pose with fewer than rot_min_pairs feature pairs at it (and not corroborated) must
+    #: lead every distinct fit by this share of the echoes, not echo_margin: from 1.2–1.4 m away a
+    #: room's outline turned by a quarter turn lays its echoes nearly as well as the truth. Twice
+    #: echo_margin, the round figure above the confident wrong ones' leads: on the four bases
+    #: QQQ_ALONE.
+    echo_alone_margin: float = 0.2
+    #: A pose the features fix on fewer than rot_few_pairs that the echoes, laid from it, lay fewer
+    #: of than their own best, a distinct rotation, is not fixed (``rotation._echoes_prefer``): no
+    #: residual of two pairs can say the features' pose is the better. On the four bases QQQ_PREFER.
+    echo_prefer_best: bool = True
+    #: Where the features fix the pose and the echoes, laid from it, stay at its rotation (laying
+    #: echo_confirm_inliers or more) but are not taken (fewer than echo_min_inliers, or C − T more
+    #: than echo_distinct_mm away), their C − T is a second reading: beyond echo_conflict_sigmas
+    #: of the two σ, the difference joins the robust answer's σ (``solve``; no constant of its own).
+    #: On the four bases QQQ_READING.
+    echo_reading_sigma: bool = True
 
     #: The share of σ_φ added to every θ_c's spread (fuzzy and robust modes): a sweep chose 0.6 of
     #: the σ_φ of the time (1.7 × the fit's σ), i.e. 1.02 × the fit's σ, which is 0.93 of today's.

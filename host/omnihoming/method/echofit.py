@@ -162,12 +162,13 @@ def fit(tc, cc, phi_deg, d_mm, cfg=DEFAULT):
             return None
         jw = jac * w[:, None]
         try:
-            step = -np.linalg.solve(jw.T @ jac + 1e-9 * np.eye(3), jw.T @ e)
+            step = -np.linalg.solve(jw.T @ jac + cfg.echo_ridge * np.eye(3), jw.T @ e)
         except np.linalg.LinAlgError:
             return None
         phi += float(step[0])
         d = d + step[1:]
-        if stage == stages - 1 and abs(step[0]) < 1e-5 and math.hypot(*step[1:]) < 0.05:
+        if (stage == stages - 1 and abs(step[0]) < cfg.echo_converged_rad
+                and math.hypot(*step[1:]) < cfg.echo_converged_mm):
             break
     e, jac, w = _system(tc, q, phi, d, cfg.echo_reach_mm[-1], cfg.echo_cut_mm[-1])
     used = w > 0
@@ -176,7 +177,7 @@ def fit(tc, cc, phi_deg, d_mm, cfg=DEFAULT):
     normal = (jac * w[:, None]).T @ jac
     s2 = float((w * e * e).sum() / max(w.sum() - 3.0, 1.0))
     try:
-        cov = s2 * np.linalg.inv(normal + 1e-9 * np.eye(3))
+        cov = s2 * np.linalg.inv(normal + cfg.echo_ridge * np.eye(3))
     except np.linalg.LinAlgError:
         return None
     return EchoFit(math.degrees(phi) % 360.0, d, cov, float(used.mean()))
@@ -215,10 +216,16 @@ def distinct(a, b, cfg=DEFAULT):
 def best(tc, cc, starts, cfg=DEFAULT):
     """Every start (φ, C − T) fitted: (the fit laying the most points, the best fit distinct from
     it or None), or (None, None) when none converges."""
-    fits = [f for f in (fit(tc, cc, phi, d, cfg) for phi, d in starts) if f is not None]
+    return ranked([f for f in (fit(tc, cc, phi, d, cfg) for phi, d in starts) if f is not None], cfg)
+
+
+def ranked(fits, cfg=DEFAULT):
+    """Of fitted poses (``EchoFit``): (the one laying the most points, the best one distinct from
+    it or None), or (None, None) when there are none (``best``'s choice, replayable on stored
+    fits)."""
     if not fits:
         return None, None
-    fits.sort(key=lambda f: -f.inliers)
+    fits = sorted(fits, key=lambda f: -f.inliers)
     return fits[0], next((f for f in fits[1:] if distinct(f, fits[0], cfg)), None)
 
 

@@ -70,6 +70,10 @@ class Rotation:
     translation_mm: object = None
     #: the chosen joint fit (its ``d_mm``, ``cov``, ``support``…), or None
     fit: object = None
+    #: where the features fixed the pose and the echoes, laid from it, read C − T apart from the
+    #: features' answer: that reading (``echofit.EchoFit``), whose disagreement joins the answer's
+    #: σ in robust solving (``solve``), or None
+    echo_reading: object = None
 
     def to_json(self):
         def r(v, nd=4):
@@ -993,7 +997,9 @@ def estimate(target, current, cfg=DEFAULT, target_scan=None, current_scan=None, 
             # the features' pose of so few pairs stands: laid from it, do the echoes stay?
             tc, cc = echofit.cloud(target_scan, cfg), echofit.cloud(current_scan, cfg)
             if tc is not None and cc is not None:
-                _echoes_leave(rot, echofit.fit(tc, cc, rot.phi_deg, rot.translation_mm, cfg), cfg)
+                got = echofit.fit(tc, cc, rot.phi_deg, rot.translation_mm, cfg)
+                if not _echoes_leave(rot, got, cfg) and not _echoes_prefer(rot, got, cfg):
+                    _echo_reading(rot, got, cfg)
     elif rot.fixed and rot.support < cfg.echo_refine_pairs and cfg.echo_min_inliers > 0:
         rot = _echo_refined(sc, rot, cfg, target_scan, current_scan)
     return rot
@@ -1033,6 +1039,7 @@ def _echo_refined(sc, rot, cfg, target_scan, current_scan):
     if _echoes_leave(rot, got, cfg):
         return rot
     if got.inliers < cfg.echo_min_inliers or echofit.distinct(got, start, cfg):
+        _echo_reading(rot, got, cfg)
         return rot
     if echofit.slides(tc, cc, got, cfg):
         rot.evidence["echo_slides"] = True
@@ -1064,6 +1071,44 @@ def _echoes_leave(rot, got, cfg):
                   " profiles fit: laid from it, the echoes move to %.1f° (%.0f %% of them)"
                   % (phi, rot.support, got.phi_deg, 100 * got.inliers))
     return True
+
+
+def _echoes_prefer(rot, got, cfg):
+    """The features' pose of fewer than ``rot_few_pairs`` (``rot``) stands after ``_echo_pose``,
+    whose best fit (``echo_deg``, ``echo_inliers`` among the figures) is another rotation that lays
+    more of the echoes than ``got``, their fit laid from the features' pose: the range profiles
+    prefer another pose, and two pairs leave no residual to tell which is right, so ``rot`` is made
+    unfixed, the reason saying so. → whether it was. Only with ``echo_prefer_best``."""
+    if not cfg.echo_prefer_best or not rot.fixed or got is None or rot.support >= cfg.rot_few_pairs:
+        return False
+    best_deg, best_inl = rot.evidence.get("echo_deg"), rot.evidence.get("echo_inliers")
+    if best_deg is None or best_inl is None or best_inl <= got.inliers:
+        return False
+    if abs(wrap180(best_deg - rot.phi_deg)) <= cfg.rot_distinct_deg:
+        return False
+    phi = rot.phi_deg
+    rot.fixed, rot.phi_deg, rot.sigma_deg, rot.pairs, rot.rejected = False, None, None, None, None
+    rot.evidence["chosen_deg"] = phi
+    rot.evidence["echo_at_features_inliers"] = got.inliers
+    rot.reason = ("the best explanation (%.1f°, %.1f consistent pairs) lays %.0f %% of the range"
+                  " profiles' echoes onto each other, another rotation (%.1f°) %.0f %%: too few pairs"
+                  " to tell which is right" % (phi, rot.support, 100 * got.inliers, best_deg,
+                                               100 * best_inl))
+    return True
+
+
+def _echo_reading(rot, got, cfg):
+    """The echoes laid from the pose the features fixed (``got``, at that rotation: it laid
+    ``echo_confirm_inliers`` or more) are a second reading of C − T beside the features' answer:
+    kept on ``rot`` (``echo_reading``) for robust solving to add their disagreement to σ. Only with
+    ``echo_reading_sigma``."""
+    if (not cfg.echo_reading_sigma or not rot.fixed or got is None
+            or got.inliers < cfg.echo_confirm_inliers
+            or abs(wrap180(got.phi_deg - rot.phi_deg)) > cfg.rot_distinct_deg):
+        return
+    rot.echo_reading = got
+    rot.evidence["echo_reading_mm"] = float(math.hypot(*(np.asarray(got.d_mm, float)
+                                                         - np.asarray(rot.translation_mm, float))))
 
 
 def _echo_rotation(sc, rot, chosen, alt, figures, cfg):
@@ -1170,7 +1215,7 @@ def _echo_pose(sc, rot, starts, fits, cfg, target_scan, current_scan):
                                  " and %.0f %% at the echoes' pose)"
                                  % (chosen.phi_deg, 100 * chosen.inliers, feat_deg, rot.support,
                                     100 * rot.evidence["edges_agreement"], pairs, 100 * edges))
-    if (pairs < cfg.rot_min_pairs and edges < cfg.echo_edge_chance * chance
+    if (pairs < cfg.echo_confirm_pairs and edges < cfg.echo_edge_chance * chance
             and (mine < best_other + cfg.rot_margin or mine < cfg.rot_min_evidence)):
         return _echo_refused(rot, "the range profiles' best pose (%.1f°, %.0f %% of the echoes) is not"
                              " one the features confirm (%.1f consistent pairs, %.0f %% of the edges"
@@ -1178,6 +1223,14 @@ def _echo_pose(sc, rot, starts, fits, cfg, target_scan, current_scan):
                              " lead every other rotation's (best %.1f) by %.0f or reach %.0f"
                              % (chosen.phi_deg, 100 * chosen.inliers, pairs, 100 * edges, 100 * chance,
                                 mine, best_other, cfg.rot_margin, cfg.rot_min_evidence))
+    lead = chosen.inliers - (alt.inliers if alt is not None else 0.0)
+    if (alt is not None and pairs < cfg.rot_min_pairs and lead < cfg.echo_alone_margin
+            and not figures.get("echo_corroborated")):
+        return _echo_refused(rot, "no feature pair confirms the range profiles' best pose (%.1f°, %.0f %%"
+                             " of the echoes), and it does not lead the next pose (%.1f°, %.0f %%) by"
+                             " %.0f %% of the echoes" % (chosen.phi_deg, 100 * chosen.inliers,
+                                                       alt.phi_deg, 100 * alt.inliers,
+                                                       100 * cfg.echo_alone_margin))
     if echofit.slides(tc, cc, chosen, cfg):
         figures["echo_slides"] = True
         return _echo_refused(rot, "the range profiles fit their best pose (%.1f°) slid along a wall"

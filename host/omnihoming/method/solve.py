@@ -302,6 +302,8 @@ def fuse(prep, l_pair, a_pair, l_sig, a_sig, cuts, details=True):
             rejected += [_rejected(ic[k], it[k], off[k], "fusion") for k in np.nonzero(weights <= 0)[0]]
         if rot.sigma_deg and ans["answerable"]:
             _add_rotation_error(ans, weights, cen[1], cen[3], rot.sigma_deg)
+        if rot.echo is None and rot.echo_reading is not None and ans["answerable"]:
+            _add_echo_disagreement(ans, rot.echo_reading, cfg)
         if rot.echo is not None:
             # the echoes fixed the pose where the features were too few: their C − T is the
             # answer (its covariance holds φ's error); the pairs matched at it are listed
@@ -385,6 +387,28 @@ def _rejected(current, target, off_mm, by):
     """A pair set aside: its features, how far its vector lies from the agreed one, and which
     stage set it aside (``rotation``: the joint fit of φ and C − T; ``fusion``: robust fusion)."""
     return {"current": int(current), "target": int(target), "off_mm": _r(off_mm, 1), "by": by}
+
+
+def _add_echo_disagreement(ans, reading, cfg):
+    """Widen a robust answer's σ_l, σ_α by its disagreement with the echoes' reading of C − T
+    (``rotation.Rotation.echo_reading``: the echoes laid from the features' pose): where the two
+    differ by more than ``echo_conflict_sigmas`` of their combined σ, the difference joins the
+    answer's covariance along its direction (as the features' reading joins the echoes' σ,
+    ``rotation._disagreement``)."""
+    if ans.get("l_sigma_mm") is None or ans.get("alpha_sigma_deg") is None or ans.get("alpha_deg") is None:
+        return
+    a = math.radians(ans["alpha_deg"])
+    u_r, u_t = np.array([math.cos(a), math.sin(a)]), np.array([-math.sin(a), math.cos(a)])
+    x = ans["l_mm"] * u_r
+    cov = (ans["l_sigma_mm"] ** 2 * np.outer(u_r, u_r)
+           + (ans["l_mm"] * math.radians(ans["alpha_sigma_deg"])) ** 2 * np.outer(u_t, u_t))
+    diff = x - np.asarray(reading.d_mm, float)
+    try:
+        chi2 = float(diff @ np.linalg.solve(cov + reading.d_cov(cfg), diff))
+    except np.linalg.LinAlgError:
+        chi2 = math.inf
+    if chi2 > cfg.echo_conflict_sigmas ** 2:
+        _l, _a, ans["l_sigma_mm"], ans["alpha_sigma_deg"] = fusion.polar(x, cov + np.outer(diff, diff))
 
 
 def _add_rotation_error(ans, weights, r_c, theta_c_deg, sigma_phi_deg):
