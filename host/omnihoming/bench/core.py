@@ -7,7 +7,11 @@
   and their ratio the same for the robust mode, estimated from the scans with their profiles as
   ``homing solve`` does; ``solve_cpu_ms``: the solve's CPU time, what other work on a shared
   machine does not inflate, and ``*_cpu_ms`` / ``estimated_given_cpu_ratio`` the others' in CPU
-  time); ``skfuzzy_ms`` /
+  time; ``rotation_sparse_ms`` / ``rotation_sparse_cpu_ms``: the estimate on a sparse room's
+  pair, ``sparse_pair``: the first pair of the sparse rooms (``evaluation.changed``'s "sparse
+  all" rooms, unchanged) whose features fix no rotation, so that the range profiles' whole
+  registration and the echoes' fits from every start run — what a ``where`` costs in a room of
+  plain walls and a few plain boxes); ``skfuzzy_ms`` /
   ``vertex_ms``: the same pipeline with the
   pair arithmetic done by scikit-fuzzy's chained operations / the vertex method (peers in
   ``omnihoming.peers``), their answers reported beside ours. scikit-fuzzy takes seconds per pair,
@@ -45,7 +49,7 @@ import time
 import numpy as np
 
 from omnihoming.bench import Pool, cached, default_workers, median_time_s
-from omnihoming.evaluation import oracle, scenes
+from omnihoming.evaluation import changed, oracle, scenes
 from omnihoming.evaluation.evaluate import evaluate, pair_rotation, scored_answer, summarise
 from omnihoming.evaluation.evaluate import concat_errs as _concat
 from omnihoming.method.config import DEFAULT
@@ -78,6 +82,39 @@ def _timing_pair(scene_pairs, want=40):
     """The scene pair whose feature counts are closest to ``want`` each."""
     return min(scene_pairs, key=lambda sp: abs(len(sp.target.features) - want)
                + abs(len(sp.current.features) - want))
+
+
+#: Sparse-room pairs looked through for ``rotation_sparse_ms``'s pair (``_sparse_pair``).
+SPARSE_LOOKED = 8
+
+
+def _sparse_pair():
+    """The pair of ``rotation_sparse_ms`` (the module's docstring), or None: the first of the
+    sparse rooms' first ``SPARSE_LOOKED`` pairs, unchanged, on which the echoes' fits from every
+    start run (the features fix no rotation)."""
+    s = changed.named_set("sparse all")
+    pairs = cached("sparse_timing_pairs", (s.seed, SPARSE_LOOKED),
+                   lambda: changed.changed_scene_pairs("unchanged", SPARSE_LOOKED, s.seed, s.rooms))
+    for k, sp in enumerate(pairs):
+        rot = estimate_rotation(sp.target, sp.current)
+        if "echo_alternative_inliers" in rot.evidence:  # the echoes' fits from every start ran
+            return k, sp
+    return None
+
+
+def _sparse_speed(out, repeats):
+    """``rotation_sparse_ms`` and its twins into ``out``."""
+    got = _sparse_pair()
+    if got is None:
+        out["sparse_pair"] = out["rotation_sparse_ms"] = out["rotation_sparse_cpu_ms"] = None
+        return
+    k, sp = got
+    out["sparse_pair"] = {"room": sp.room_seed, "pair": k, "features_target": len(sp.target.features),
+                          "features_current": len(sp.current.features)}
+    out["rotation_sparse_ms"] = 1e3 * median_time_s(lambda: estimate_rotation(sp.target, sp.current),
+                                                    repeats=repeats)
+    out["rotation_sparse_cpu_ms"] = 1e3 * median_time_s(
+        lambda: estimate_rotation(sp.target, sp.current), repeats=repeats, clock=time.process_time)
 
 
 def _speed(sp, quick, full=False):
@@ -130,6 +167,7 @@ def _speed(sp, quick, full=False):
     out["robust_with_rotation_cpu_ms"] = 1e3 * median_time_s(
         lambda: solve(sp.target, sp.current, "robust", details=False), repeats=repeats,
         clock=time.process_time)
+    _sparse_speed(out, repeats)
     vert = solve_with(vertex.solve_pair, tgt, cur, "fuzzy", rotation=rot)
     out["vertex_ms"] = 1e3 * median_time_s(lambda: solve_with(vertex.solve_pair, tgt, cur, "fuzzy",
                                                          rotation=rot), repeats=repeats)

@@ -32,7 +32,7 @@ when it lays at least ``echo_min_inliers`` of the points and leads every distinc
 """
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -48,6 +48,8 @@ class Cloud:
     points: np.ndarray
     normals: np.ndarray
     norms2: np.ndarray
+    #: (3, m): −2·x, −2·y and the squared norm of each point (``_pairing``), made at its first use
+    lifted: np.ndarray = field(default=None, repr=False)
 
 
 @dataclass
@@ -128,10 +130,19 @@ def cloud(scan, cfg=DEFAULT):
 
 def _pairing(tc, x):
     """For points ``x`` (k, 2) in the target's frame: the nearest target point of each and the
-    distance to it."""
-    d2 = (x * x).sum(axis=1)[:, None] + tc.norms2[None, :] - 2.0 * (x @ tc.points.T)
-    j = d2.argmin(axis=1)
-    return j, np.sqrt(np.maximum(d2[np.arange(len(x)), j], 0.0))
+    distance to it.
+
+    |x − p|² = |x|² + (|p|² − 2 x·p): the bracket, for every pair at once, is one product of
+    (x, y, 1) with the cloud's (−2 p_x, −2 p_y, |p|²) (``Cloud.lifted``), and |x|², the same for
+    every p of a row, does not move its nearest: one pass over the (k × m) distances, not four."""
+    if tc.lifted is None:
+        tc.lifted = np.stack([-2.0 * tc.points[:, 0], -2.0 * tc.points[:, 1], tc.norms2])
+    xs = np.empty((len(x), 3))
+    xs[:, :2] = x
+    xs[:, 2] = 1.0
+    part = xs @ tc.lifted
+    j = part.argmin(axis=1)
+    return j, np.sqrt(np.maximum((x * x).sum(axis=1) + part[np.arange(len(x)), j], 0.0))
 
 
 def _system(tc, q, phi, d, reach, cut):
