@@ -32,3 +32,17 @@ def allocates_nothing(fn):
         return False
     finally:
         micropython.heap_unlock()
+
+
+def locked_acquire(sc):
+    """The prepared scanner ``sc``'s revolution with the heap locked (any allocation raises
+    MemoryError): 'no-alloc' or 'alloc'."""
+    return 'no-alloc' if allocates_nothing(sc.acquire) else 'alloc'
+
+
+class Nowhere:
+    """A board's output stream that keeps nothing: every frame written, none kept (a case's
+    stdout carries its answer)."""
+
+    def write(self, buf, off, n):
+        return n

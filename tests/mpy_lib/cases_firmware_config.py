@@ -51,13 +51,6 @@ class Sonar:
         return 1000
 
 
-class Nowhere:
-    """The board's output stream: every frame written, none kept."""
-
-    def write(self, buf, off, n):
-        return n
-
-
 class Board:
     pass
 
@@ -78,7 +71,7 @@ def scan(fw, args=(0, 0, 0, 0), late=0, index=True):
     """One scan of the fake board with FW_CONFIG ``fw``; the host's line is stdin, which the
     parameters were read from to its end (cases.main): a line that stays quiet."""
     b = board(fw, late, index)
-    svc = main.make_service(b, sys.stdin.buffer, Nowhere())
+    svc = main.make_service(b, sys.stdin.buffer, cases.Nowhere())
     sc = svc.scanner
     progress_frames = [0]
     send_progress = svc.tx.progress

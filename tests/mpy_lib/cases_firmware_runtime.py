@@ -11,29 +11,16 @@ import scanner
 from fakehw import FakeClock
 
 
-class Nowhere:
-    """The board's output stream: every frame written, none kept (stdout carries the answer)."""
-
-    def write(self, buf, off, n):
-        return n
-
-
-def locked_acquire(sc):
-    """The prepared scanner ``sc``'s revolution with the heap locked (any allocation raises
-    MemoryError): 'no-alloc' or 'alloc'."""
-    return 'no-alloc' if cases.allocates_nothing(sc.acquire) else 'alloc'
-
-
 def acquire_locked():
     """The virtual board's revolution (PROGRESS every 10 ddeg) with the heap locked: [the SCAN
     check's code, 'no-alloc' or 'alloc', samples done, pings, frames sent]."""
     from boards.virtual import hw
 
-    svc = main.make_service(hw, sys.stdin.buffer, Nowhere())
+    svc = main.make_service(hw, sys.stdin.buffer, cases.Nowhere())
     sc = svc.scanner
     check = sc.check(0, 0, 0, 10)
     sc.prepare(1)
-    r = locked_acquire(sc)
+    r = cases.locked_acquire(sc)
     return [check, r, sc.figures()["done"], sc.figures()["pings"], svc.tx.frames_sent]
 
 
@@ -104,7 +91,7 @@ def lagging_table():
     b.turntable = Table()
     b.line, b.sonar, b.clock = Line(), Sonar(), Clock(b.turntable)
     b.pose, b.BOARD_KIND, b.FW_CONFIG = None, 1, {}
-    svc = main.make_service(b, sys.stdin.buffer, Nowhere())
+    svc = main.make_service(b, sys.stdin.buffer, cases.Nowhere())
     sc = svc.scanner
     sc.check(0, 0, 0, 0)
     sc.prepare(1)

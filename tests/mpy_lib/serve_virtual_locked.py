@@ -13,5 +13,4 @@ svc = main.make_service(hw)
 sc = svc.scanner
 sc.check(0, 0, 0, 10)
 sc.prepare(1)
-r = 'no-alloc' if cases.allocates_nothing(sc.acquire) else 'alloc'
-print(r, sc.figures()["done"], file=sys.stderr)
+print(cases.locked_acquire(sc), sc.figures()["done"], file=sys.stderr)
