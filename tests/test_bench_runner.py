@@ -108,15 +108,21 @@ def test_the_rp2040_counts_are_kept_until_the_fakes_or_the_probes_change(cache, 
     shutil.copytree(firmware._mpy_lib(), lib)
     monkeypatch.setattr(firmware, "_mpy_lib", lambda: lib)
     made = []
-    monkeypatch.setattr(firmware, "rp2040", lambda quick, full: made.append(1) or {"ops": len(made)})
-    assert firmware._rp2040_kept(True, False) == {"ops": 1}
-    assert firmware._rp2040_kept(True, False) == {"ops": 1} and len(made) == 1
-    assert firmware._rp2040_kept(False, False) == {"ops": 2}  # another size: its own counts
+    monkeypatch.setattr(firmware, "rp2040", lambda quick, full, probes=None:
+                        made.append(1) or {"ops": len(made)})
+
+    def figures(quick):
+        # as the bench makes them: the section's prepare submits, its run collects
+        parts = firmware._rp2040_submit(quick, False, _Queue())
+        return firmware._rp2040_collect(quick, False, parts)
+    assert figures(True) == {"ops": 1}
+    assert figures(True) == {"ops": 1} and len(made) == 1
+    assert figures(False) == {"ops": 2}  # another size: its own counts
     with open(lib / "chipcost.py", "a") as fh:
         fh.write("\n# a changed cost model\n")
-    assert firmware._rp2040_kept(True, False) == {"ops": 3}
+    assert figures(True) == {"ops": 3}
     monkeypatch.setenv("HOMING_BENCH_CACHE", "off")  # homing bench --fresh
-    assert firmware._rp2040_kept(True, False) == {"ops": 4}
+    assert figures(True) == {"ops": 4}
 
 
 def test_locate_s_distractors_are_kept_and_read_back_the_same(cache):
@@ -217,8 +223,6 @@ def test_the_firmware_s_probes_are_calls_of_their_own_the_longest_first_kept_onc
     prepared = firmware.prepare(False, False, pool=again)
     assert again.submitted == ["_breakdown", "_min_heap_k"]
     assert firmware._rp2040_collect(False, False, prepared["rp2040"]) == got and len(made) == 1
-    # ... the same key as the one-call path's (``_rp2040_kept``)
-    assert firmware._rp2040_kept(False, False) == got and len(made) == 1
     # --full: the smallest-heap bisection is a call of its own too; --quick: no heap bisection
     full = _Queue()
     firmware.prepare(False, True, pool=full)
