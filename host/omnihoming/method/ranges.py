@@ -73,10 +73,6 @@ def _grid(n, cell, blur_cells, reach_mm):
     return got
 
 
-#: φ of the registration transformed at once (``register``): one, so that its arrays stay small.
-_CHUNK = 1
-
-
 def register(target_scan, current_scan, cfg=DEFAULT, near_deg=None):
     """Every φ's best translation by the echoes: (φ grid (K,) degrees, score (K,) — the share of the
     current echoes laid onto the target's, blurred —, C − T (K, 2) mm), or None without range
@@ -103,21 +99,20 @@ def register(target_scan, current_scan, cfg=DEFAULT, near_deg=None):
     # score[k, i, j] = Σ_x field[x] · current_k[x − shift(i, j)]: every translation of a φ at once,
     # the inverse transform as numpy's irfft2 takes it (the inverse along the rows' axis, then the
     # real inverse along the last) but the second step only for the rows i that hold a translation
-    # within reach (the same values: each row's transform is its own); the φ one at a time
-    # (``_CHUNK``: the same values, in arrays the allocator reuses — the whole stack at once, 24 MB
-    # for 180 φ, took some 2,400 fresh pages a call, which cost more than the arithmetic; three at
-    # a time still some 380 a check near a chosen φ where the process's heap is fragmented)
+    # within reach (the same values: each row's transform is its own); the φ one at a time (the
+    # same values, in arrays the allocator reuses — the whole stack at once, 24 MB for 180 φ, took
+    # some 2,400 fresh pages a call, which cost more than the arithmetic; three at a time still
+    # some 380 a check near a chosen φ where the process's heap is fragmented)
     best = np.empty(k_phi, np.int64)
     top = np.empty(k_phi)
-    for lo in range(0, k_phi, _CHUNK):
-        k = min(lo + _CHUNK, k_phi) - lo
-        ck, sk = c[lo:lo + k], s[lo:lo + k]  # the current echoes turned by these φ
+    for k in range(k_phi):
+        ck, sk = c[k:k + 1], s[k:k + 1]  # the current echoes turned by this φ (a stack of one)
         turned = np.stack([ck * q[:, 0] - sk * q[:, 1], sk * q[:, 0] + ck * q[:, 1]], axis=-1)
         spec = field[None] * np.conj(np.fft.rfft2(_raster(turned, n, cell), axes=(1, 2)))
         score = np.fft.irfft(np.fft.ifft(spec, n, axis=1)[:, rows, :], n, axis=2)
-        within = score.reshape(k, -1)[:, inside]  # the translations within reach, in (i, j) order
-        b_k = within.argmax(axis=1)  # the first best in (i, j) order, as over the whole grid
-        best[lo:lo + k] = inside[b_k]
-        top[lo:lo + k] = within[np.arange(k), b_k]
+        within = score.reshape(-1)[inside]  # the translations within reach, in (i, j) order
+        b = within.argmax()  # the first best in (i, j) order, as over the whole grid
+        best[k] = inside[b]
+        top[k] = within[b]
     i, j = rows[best // n], best % n
     return phis, top / len(q), np.stack([shift[i], shift[j]], axis=1)
