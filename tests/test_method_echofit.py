@@ -485,3 +485,19 @@ def test_the_echoes_reading_of_the_position_joins_a_features_answers_sigma():
     assert sig >= 0.9 * math.hypot(sig0, reading)
     assert not _confident_wrong(sol, sp) and err <= 2.0 * sig
 
+
+
+def test_a_pose_of_many_pairs_is_refined_by_the_echoes_laid_from_it():
+    # Development room 240009 pair 3 (people): the features fix φ on 9.8 pairs, their position 77 mm
+    # off (σ_v 36 mm): a pair or two of a person pull it. The echoes laid from that pose keep its
+    # rotation, lay 51 % of the echoes, do not slide: their C − T is the answer, 7 mm off.
+    sp = changed.room_changed_pairs(240009, [3], "people", "evaluation")[0]
+    before = solve(sp.target, sp.current, "robust", cfg=DEFAULT.replace(echo_refine_all=False))
+    err0, _sig0 = _error_and_sigma(before, sp)
+    assert before.answerable and before.rotation.echo is None and err0 > 60.0
+    assert before.rotation.support >= DEFAULT.echo_refine_pairs
+    sol = solve(sp.target, sp.current, "robust")
+    assert sol.answerable and sol.rotation.echo is not None
+    assert sol.rotation.evidence["echo_inliers"] >= DEFAULT.echo_min_inliers
+    err, sig = _error_and_sigma(sol, sp)
+    assert err < 15.0 and err <= 2.0 * sig

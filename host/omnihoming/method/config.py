@@ -284,6 +284,13 @@ class MethodConfig:
     #: are 3–10 mm off; in the evaluation's kind of room (83000 onwards) 5–11. Taken as set, not
     #: searched: with it the sparse twins' p90 went from 49–80 mm to 18–36 mm, none wrong.
     echo_refine_pairs: float = 6.0
+    #: ... and a pose fixed on more pairs is laid by the echoes from there too, and their fit,
+    #: when it lays echo_min_inliers, stays that explanation and does not slide, gives the answer
+    #: in the same way (so many pairs are not refuted by the echoes: the refusals below apply under
+    #: echo_refine_pairs only). The features' position errs where a pair or two are of things that
+    #: moved and where parallax is large; the echoes laid from their pose end within millimetres.
+    #: QQQ_ALL
+    echo_refine_all: bool = True
     #: ... and where the echoes fitted from such a pose lay fewer than this share, the range
     #: profiles refute it: no answer (the features of three to six pairs matched on things that
     #: moved). Below every right pose's on the development pairs (0.36 and more; the three right

@@ -1000,7 +1000,7 @@ def estimate(target, current, cfg=DEFAULT, target_scan=None, current_scan=None, 
                 got = echofit.fit(tc, cc, rot.phi_deg, rot.translation_mm, cfg)
                 if not _echoes_leave(rot, got, cfg) and not _echoes_prefer(rot, got, cfg):
                     _echo_reading(rot, got, cfg)
-    elif rot.fixed and rot.support < cfg.echo_refine_pairs and cfg.echo_min_inliers > 0:
+    elif rot.fixed and (rot.support < cfg.echo_refine_pairs or cfg.echo_refine_all) and cfg.echo_min_inliers > 0:
         rot = _echo_refined(sc, rot, cfg, target_scan, current_scan)
     return rot
 
@@ -1026,7 +1026,10 @@ def _echo_refined(sc, rot, cfg, target_scan, current_scan):
         return rot
     rot.evidence["echo_inliers"] = got.inliers
     rot.evidence["echo_deg"] = got.phi_deg
-    if got.inliers < cfg.echo_confirm_inliers:
+    # (a pose of echo_refine_pairs or more is laid by the echoes too, with echo_refine_all, but
+    # they only refine it: so many pairs are not refuted by the range profiles)
+    few = rot.support < cfg.echo_refine_pairs
+    if few and got.inliers < cfg.echo_confirm_inliers:
         # the pose of a few pairs that lays so few of the echoes is not the room's: no answer
         phi = rot.phi_deg
         rot.fixed, rot.phi_deg, rot.sigma_deg, rot.pairs, rot.rejected = False, None, None, None, None
@@ -1036,7 +1039,7 @@ def _echo_refined(sc, rot, cfg, target_scan, current_scan):
                       " of things that moved" % (phi, rot.support, 100 * got.inliers))
         return rot
     start = echofit.EchoFit(rot.phi_deg, rot.translation_mm, got.cov, got.inliers)
-    if _echoes_leave(rot, got, cfg):
+    if few and _echoes_leave(rot, got, cfg):
         return rot
     if got.inliers < cfg.echo_min_inliers or echofit.distinct(got, start, cfg):
         _echo_reading(rot, got, cfg)
@@ -1223,14 +1226,20 @@ def _echo_pose(sc, rot, starts, fits, cfg, target_scan, current_scan):
                              " lead every other rotation's (best %.1f) by %.0f or reach %.0f"
                              % (chosen.phi_deg, 100 * chosen.inliers, pairs, 100 * edges, 100 * chance,
                                 mine, best_other, cfg.rot_margin, cfg.rot_min_evidence))
+    # A pose no feature pair confirms and the features' best explanation does not name either
+    # (its φ farther than rot_distinct_deg) rests on the echoes alone: from 1.2–1.4 m away a
+    # room's outline turned by a quarter turn lays them nearly as well as the truth, so it must
+    # lead the next pose by echo_alone_margin, not echo_margin.
     lead = chosen.inliers - (alt.inliers if alt is not None else 0.0)
-    if (alt is not None and pairs < cfg.rot_min_pairs and lead < cfg.echo_alone_margin
+    best_deg = rot.phi_deg if rot.fixed else feat_deg
+    named = best_deg is not None and abs(wrap180(best_deg - chosen.phi_deg)) <= cfg.rot_distinct_deg
+    if (alt is not None and pairs < cfg.rot_min_pairs and not named and lead < cfg.echo_alone_margin
             and not figures.get("echo_corroborated")):
         return _echo_refused(rot, "no feature pair confirms the range profiles' best pose (%.1f°, %.0f %%"
-                             " of the echoes), and it does not lead the next pose (%.1f°, %.0f %%) by"
-                             " %.0f %% of the echoes" % (chosen.phi_deg, 100 * chosen.inliers,
-                                                       alt.phi_deg, 100 * alt.inliers,
-                                                       100 * cfg.echo_alone_margin))
+                             " of the echoes) nor does the features' best explanation name it, and it"
+                             " does not lead the next pose (%.1f°, %.0f %%) by %.0f %% of the echoes"
+                             % (chosen.phi_deg, 100 * chosen.inliers, alt.phi_deg, 100 * alt.inliers,
+                                100 * cfg.echo_alone_margin))
     if echofit.slides(tc, cc, chosen, cfg):
         figures["echo_slides"] = True
         return _echo_refused(rot, "the range profiles fit their best pose (%.1f°) slid along a wall"
