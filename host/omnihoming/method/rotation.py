@@ -1229,11 +1229,13 @@ def _echo_pose(sc, rot, starts, fits, cfg, target_scan, current_scan):
     # A pose no feature pair confirms and the features' best explanation does not name either
     # (its φ farther than rot_distinct_deg) rests on the echoes alone: from 1.2–1.4 m away a
     # room's outline turned by a quarter turn lays them nearly as well as the truth, so it must
-    # lead the next pose by echo_alone_margin, not echo_margin.
+    # lead the next pose, where that is another rotation, by echo_alone_margin, not echo_margin
+    # (a runner-up at the same rotation slid along a wall is the slide check's).
     lead = chosen.inliers - (alt.inliers if alt is not None else 0.0)
     best_deg = rot.phi_deg if rot.fixed else feat_deg
     named = best_deg is not None and abs(wrap180(best_deg - chosen.phi_deg)) <= cfg.rot_distinct_deg
-    if (alt is not None and pairs < cfg.rot_min_pairs and not named and lead < cfg.echo_alone_margin
+    turned = alt is not None and abs(wrap180(alt.phi_deg - chosen.phi_deg)) > cfg.rot_distinct_deg
+    if (turned and pairs < cfg.rot_min_pairs and not named and lead < cfg.echo_alone_margin
             and not figures.get("echo_corroborated")):
         return _echo_refused(rot, "no feature pair confirms the range profiles' best pose (%.1f°, %.0f %%"
                              " of the echoes) nor does the features' best explanation name it, and it"
