@@ -215,7 +215,9 @@ def test_an_echoes_pose_the_features_do_not_confirm_is_refused(room, k, kind):
     # features have no fit at all and the echoes' pose clears the bar, it stands: room 85003's
     # test above.)
     sp = changed.room_changed_pairs(room, [k], kind, "evaluation")[0]
-    before = solve(sp.target, sp.current, "robust", cfg=DEFAULT.replace(echo_edge_chance=0.0))
+    # (echo_alone_margin off too: it refuses the first as well, no feature pair being at the pose)
+    before = solve(sp.target, sp.current, "robust",
+                   cfg=DEFAULT.replace(echo_edge_chance=0.0, echo_alone_margin=0.0))
     assert before.answerable and before.rotation.echo is not None
     err, sig = _error_and_sigma(before, sp)
     assert err > 1000.0 and err > 3.0 * sig  # confidently wrong
@@ -267,7 +269,9 @@ def test_a_pose_of_few_pairs_the_echoes_refute_gives_no_answer():
     # consistent pairs that is 0.78 m off the truth, with σ_v 85 mm — confidently wrong. Fitted
     # from it, the echoes lay a quarter of each other: under echo_confirm_inliers, no answer.
     sp = changed.room_changed_pairs(97004, [3], "all", "evaluation")[0]
-    before = solve(sp.target, sp.current, "robust", cfg=DEFAULT.replace(echo_confirm_inliers=0.0))
+    # (without the echoes' reading joining σ, echo_reading_sigma, which widens it to 294 mm)
+    before = solve(sp.target, sp.current, "robust",
+                   cfg=DEFAULT.replace(echo_confirm_inliers=0.0, echo_reading_sigma=False))
     err, sig = _error_and_sigma(before, sp)
     assert before.answerable and err > max(100.0, 3.0 * sig)
     assert DEFAULT.rot_few_pairs <= before.rotation.support < DEFAULT.echo_refine_pairs

@@ -97,10 +97,13 @@ def test_a_nearby_pose_about_as_well_supported_widens_the_rotations_sigma():
     # 18σ off. The pose the range profiles find 3.4° from it is fitted too and its evidence comes
     # within rot_margin: φ is known no better than the two agree, so σ_φ = √(0.27² + 3.4²) and
     # the truth lies within 2σ.
+    # (the features' pose as fixed: the echoes' refinement of it, echo_refine_all, off — it moves
+    # φ to 0.1° of the truth here)
     sp = changed.room_changed_pairs(82003, [1], "light", "evaluation")[0]
     tgt, cur = as_arrays(sp.target), as_arrays(sp.current)
-    alone = rotation.estimate(tgt, cur, DEFAULT.replace(rot_range_poses=0), sp.target, sp.current)
-    rot = rotation.estimate(tgt, cur, DEFAULT, sp.target, sp.current)
+    cfg = DEFAULT.replace(echo_refine_all=False)
+    alone = rotation.estimate(tgt, cur, cfg.replace(rot_range_poses=0), sp.target, sp.current)
+    rot = rotation.estimate(tgt, cur, cfg, sp.target, sp.current)
     assert alone.fixed and rot.fixed and rot.phi_deg == alone.phi_deg
     err = abs(wrap180(rot.phi_deg - sp.truth_rotation_deg))
     assert err > 3.0 * alone.sigma_deg  # without the check: confidently wrong

@@ -1049,7 +1049,14 @@ def _echo_refined(sc, rot, cfg, target_scan, current_scan):
         return rot
     # the features' fit is a second reading of C − T: where the two disagree, it joins the σ
     _disagreement(got, rot.fit, rot.evidence, cfg)
-    return _echo_rotation(sc, rot, got, None, dict(rot.evidence), cfg)
+    if few:
+        return _echo_rotation(sc, rot, got, None, dict(rot.evidence), cfg)
+    # a pose of echo_refine_pairs or more: its φ is the features' (their bearings, 0.05° each, fix
+    # it better than the echoes' surfaces), the echoes give C − T
+    kept = echofit.EchoFit(rot.phi_deg, got.d_mm, got.cov, got.inliers, got.disagreement_mm)
+    out = _echo_rotation(sc, rot, kept, None, dict(rot.evidence), cfg)
+    out.sigma_deg = rot.sigma_deg
+    return out
 
 
 def _echoes_leave(rot, got, cfg):
