@@ -270,7 +270,10 @@ class MethodConfig:
     #: 0.1–0.15; 0.45 × 0.1 had 3, 0.5 × 0.05 one), 27 refused; the σ scale the smallest of the
     #: grid with 95 % of the answers within 2σ (3.0: 94.1 %, 3.5: 96.1 %). Tried again with the
     #: checks added since (echo_confirm_pairs, echo_alone_margin, echo_prefer_best) on the
-    #: development rooms named at echo_confirm_pairs: QQQ_MIN.
+    #: development rooms named at echo_confirm_pairs: 0.45 (and 0.35 for two readings that agree)
+    #: answered 12 more of their pairs (7 changed, 5 twins), none wrong, but gave a confident wrong
+    #: answer on the confirmation rooms 250000 onwards (251 mm off, σ_v 14 mm, the echoes laying
+    #: 44 %): kept at 0.5.
     echo_min_inliers: float = 0.5
     echo_margin: float = 0.1
     echo_sigma_scale: float = 3.5
@@ -289,7 +292,12 @@ class MethodConfig:
     #: in the same way (so many pairs are not refuted by the echoes: the refusals below apply under
     #: echo_refine_pairs only). The features' position errs where a pair or two are of things that
     #: moved and where parallax is large; the echoes laid from their pose end within millimetres.
-    #: QQQ_ALL
+    #: There φ stays the features' (their bearings fix it better than the echoes' surfaces: on
+    #: the default world the echoes' φ is 0.3–0.5° off where the features' is within 0.2°), C − T
+    #: is the echoes'. On the four development bases named at echo_confirm_pairs (diag's replay of
+    #: their 1,838 features-carried answers): errors over 40 mm 27 → 6, none new; with the checks
+    #: below, changed median / p90 from 6.6–7.2 / 31–38 mm to 5.6–6.0 / 22–27 mm on each base
+    #: (docs/ROTATION.md, "Chosen on several rooms at once"). Costs one echoes' fit per estimate.
     echo_refine_all: bool = True
     #: ... and where the echoes fitted from such a pose lay fewer than this share, the range
     #: profiles refute it: no answer (the features of three to six pairs matched on things that
@@ -363,23 +371,32 @@ class MethodConfig:
     #: kinds, 60 pairs each from base, base + 1000, … + 4000, and their unchanged twins: 2,400
     #: scans; CHANGED-WORLDS.md "Used ranges"), then checked on rooms 250000 onwards. On the four
     #: bases, 10 confident wrong echo answers (changed and twins): 5 had 1.97–2.76 pairs at the pose
-    #: and edges 0.9–1.7 × chance; QQQ_CONFIRM. Before: rot_min_pairs (1.5).
+    #: and edges 0.9–1.7 × chance, all refused with this (2 on rooms 160000+, 1 on 180000+, 2 on
+    #: 240000+, none on 170000+), no right answer refused on the four (2.1, 2.5 and 3.0 refuse the
+    #: same; diag's table); on the project's sets one right answer (14 mm). Before: rot_min_pairs
+    #: (1.5).
     echo_confirm_pairs: float = 3.0
     #: An echoes' pose with fewer than rot_min_pairs feature pairs at it (and not corroborated) must
     #: lead every distinct fit by this share of the echoes, not echo_margin: from 1.2–1.4 m away a
     #: room's outline turned by a quarter turn lays its echoes nearly as well as the truth. Twice
     #: echo_margin, the round figure above the confident wrong ones' leads: on the four bases
-    #: QQQ_ALONE.
+    #: 4 confident wrong answers refused (170000+ 1, 180000+ 3; leads 0.11–0.16) and 3 right ones
+    #: (174012/2, 244007/3 and 244011/0, leads 0.12–0.19); none either way on 160000+; 1 right one
+    #: on 250000+. Where the runner-up is the same rotation slid (the slide check's), or the
+    #: features' best explanation names the pose, it does not apply.
     echo_alone_margin: float = 0.2
     #: A pose the features fix on fewer than rot_few_pairs that the echoes, laid from it, lay fewer
     #: of than their own best, a distinct rotation, is not fixed (``rotation._echoes_prefer``): no
-    #: residual of two pairs can say the features' pose is the better. On the four bases QQQ_PREFER.
+    #: residual of two pairs can say the features' pose is the better. On the four bases: 1
+    #: confident wrong answer refused (180000+: 86° off, the echoes' best the truth), 1 answer 150 mm
+    #: off with σ_v 244 mm refused (160000+), none on the others.
     echo_prefer_best: bool = True
     #: Where the features fix the pose and the echoes, laid from it, stay at its rotation (laying
     #: echo_confirm_inliers or more) but are not taken (fewer than echo_min_inliers, or C − T more
     #: than echo_distinct_mm away), their C − T is a second reading: beyond echo_conflict_sigmas
     #: of the two σ, the difference joins the robust answer's σ (``solve``; no constant of its own).
-    #: On the four bases QQQ_READING.
+    #: On the four bases: 1 confident wrong answer (170000+: 335 mm off, σ_v 62 mm → 337 mm), and
+    #: σ widened on 3 more answers; none on the others.
     echo_reading_sigma: bool = True
 
     #: The share of σ_φ added to every θ_c's spread (fuzzy and robust modes): a sweep chose 0.6 of
