@@ -13,11 +13,11 @@ start 0.4-2.0 m away, uniform in distance and bearing around the place, at a hea
 [0, 360) -- what ``tools/go_trials.py changed`` drives from, without driving. The worlds are
 ``go_trials``'s own: the shipped pairs ``go_trials.CHANGED_WORLDS`` (the sparse world with people,
 furniture, light and all at once; the default world with all at once) and ``--generated N``
-generated pairs (``go_trials.generated_worlds``: the evaluation's textured rooms and sparse rooms by
-turns, the kinds of change in turn), from room ``--world-seed`` on (default 297500: inside the
-development rooms, apart from every set the project has used; the lead's held-out rooms
-230000-239999 are refused). A start the changed world's board would refuse (the robot does not fit
-there: ``World.free``, as ``pose --set``) is drawn again, as ``go_trials`` does.
+generated pairs (``go_trials.generated_worlds``: the evaluation's textured rooms and sparse rooms
+by turns, the kinds of change in turn), from room ``--world-seed`` on (default 297500: inside the
+development rooms, apart from every set the project has used; the rooms kept for the next held-out
+check, 230000-239999, are refused). A start the changed world's board would refuse (the robot does
+not fit there: ``World.free``, as ``pose --set``) is drawn again, as ``go_trials`` does.
 
 Both scans are rendered by ``evaluation.render`` through ``scenes.scan_at`` (byte for byte the
 virtual board's scan) and round-tripped through the scan file format (``scan_to_doc`` /
@@ -28,19 +28,20 @@ first step solves it: ``--mode`` (default robust) with the rotation estimated fr
 rotation, the target being at heading 0).
 
 Printed by room kind (textured, sparse, shipped sparse, default) and distance band (0.4-0.9,
-0.9-1.3, 1.3-2.0 m): pairs, answered %, the median and 90th percentile of the position error of
-the answers (answered pairs only: the answered share is its own column), the confident wrong
-answers (``evaluate.confident_wrong``: error > max(100 mm, 3 σ_v), σ_v from the answer's own
-``l_sigma_mm`` and ``alpha_sigma_deg``, ``evaluate.position_sigma_mm``) and the share of answers
-within 2 σ_v, and how many of the first scans ``go`` would drive on (``go_action``: a full or
-a weak step, or arrival) and on how many confident wrong answers. ``--json`` prints the summary and every case (truth, answer, rotation reason and
-support, whether the echoes answered). ``--dump DIR`` writes each failing case -- unanswered, a
-confident wrong answer, or an error above ``--fail-mm`` (default 40 mm) -- as
-``DIR/<case>/target.json`` and ``current.json`` (omniscan/1, meta.pose the truth), ``case.json``
-(truth, answer, the command that re-solves it) and ``home-world.json`` / ``changed-world.json``
-(``homing board --world`` serves them). Deterministic in ``--seed`` and ``--world-seed``; the
-noise stream of every scan is its own. ``--workers`` processes (default 1). Exit status 0, 2 on
-bad input.
+0.9-1.3, 1.3-2.0 m): pairs, answered %, the median and 90th percentile of the position error of the
+answers (answered pairs only: the answered share is its own column), the confident wrong answers
+(``evaluate.confident_wrong``: error > max(100 mm, 3 σ_v), σ_v from the answer's own ``l_sigma_mm``
+and ``alpha_sigma_deg``, ``evaluate.position_sigma_mm``) and the share of answers within 2 σ_v, and
+how many of the first scans ``go`` would drive on (``go_action``: a full or a weak step, or
+arrival; ``homing.choose_answer``, as ``home_to``'s first step) and on how many confident wrong
+answers. ``--json`` prints the summary and every case (truth, answer, rotation reason and support,
+the choice's and the echoes' evidence figures, whether the echoes answered). ``--dump DIR`` writes
+each failing case -- a case with no answer, a confident wrong answer, or an error above
+``--fail-mm`` (default 40 mm) -- as ``DIR/<case>/target.json`` and ``current.json`` (omniscan/1,
+meta.pose the truth), ``case.json`` (truth, answer, the command that re-solves it) and
+``home-world.json`` / ``changed-world.json`` (``homing board --world`` serves them). Deterministic
+in ``--seed`` and ``--world-seed``; the noise stream of every scan is its own. ``--workers``
+processes (default 1). Exit status 0, 2 on bad input.
 """
 
 import argparse
@@ -63,7 +64,9 @@ import go_trials  # noqa: E402  (tools/go_trials.py: the worlds go's trials use)
 from omnihoming.evaluation.evaluate import confident_wrong, position_sigma_mm  # noqa: E402
 from omnihoming.evaluation.scenes import scan_at  # noqa: E402
 from omnihoming.fw import world as world_mod  # noqa: E402
-from omnihoming.homing import supports, weak_step  # noqa: E402
+import inspect  # noqa: E402
+
+from omnihoming.homing import choose_answer, home_to, weak_step  # noqa: E402
 from omnihoming.method.geometry import errors_vs_truth, truth_from_places, wrap180  # noqa: E402
 from omnihoming.method.solve import MODES, estimate_rotation, solve  # noqa: E402
 from omnihoming.scanfile import parse_scan, save_scan, scan_to_doc  # noqa: E402
@@ -75,7 +78,7 @@ NEAREST_MM, FARTHEST_MM = BANDS[0][0], BANDS[-1][1]
 ROOM_KINDS = ("textured", "sparse", "shipped sparse", "default")
 #: First generated room (see the module docstring).
 WORLD_SEED = 297500
-#: The lead's held-out rooms: never generated here.
+#: The rooms kept for the next held-out check: never generated here.
 HELD_OUT = (230000, 240000)
 
 
@@ -155,6 +158,9 @@ def world_cases(job):
                              "alternative_deg": rot.alternative_deg,
                              "alternative_support": round(float(rot.alternative_support), 2),
                              "echo": rot.echo is not None,
+                             "evidence": {k: (round(float(v), 3) if isinstance(v, float) else v)
+                                          for k, v in rot.evidence.items()
+                                          if v is None or isinstance(v, (bool, int, float))},
                              "error_deg": None if rot.phi_deg is None
                              else round(abs(wrap180(rot.phi_deg - h)), 2)},
                 "cpu_ms": round(cpu_ms, 1)}
@@ -173,26 +179,28 @@ def world_cases(job):
         else:
             case.update(answer=None, pos_err_mm=None, pos_sigma_mm=None, confident_wrong=False,
                         within_2sigma=None)
-        case["go"] = go_action(sol)
+        case["go"] = go_action(target, current, sol, mode)
         case["_scans"] = (scan_to_doc(target), scan_to_doc(current), home, changed)
         out.append(case)
     return out
 
 
-def go_action(sol, tolerance_mm=20.0):
-    """What ``go``'s first step does with ``sol`` (``homing.home_to`` with no earlier answer to
-    check it against, ``homing.supports`` and ``homing.weak_step``): "arrives", "drives" (the
-    answer's distance), "weak step" (a shortened step) or "explores" (no answer, or one too
-    doubtful to drive on)."""
-    if not sol.answerable:
-        return "explores"
-    arriving = sol.l_mm <= tolerance_mm
-    ok, _ = supports(sol, arriving=arriving)
-    if ok and not arriving and sol.home_heading_deg is None:
-        ok = False
+#: ``go``'s arrival tolerance (``homing.home_to``'s default, what ``homing go`` uses unless told).
+TOLERANCE_MM = inspect.signature(home_to).parameters["tolerance_mm"].default
+
+
+def go_action(target, current, sol, mode, tolerance_mm=TOLERANCE_MM):
+    """What ``go``'s first step does with ``sol``, the first scan's answer: ``homing.choose_answer``
+    with no earlier answer to check it against, then ``home_to``'s step rule on its verdict (a
+    supported answer is driven on, or arrived at; else a weak one, ``homing.weak_step``, gets a
+    short step; else, within the tolerance, the few mm it says; else an exploratory move) —
+    "arrives", "drives", "weak step" or "explores" (no answer, or too doubtful to drive on)."""
+    sol, arriving, ok, _why, _check = choose_answer(target, current, sol, None, mode, tolerance_mm)
     if ok:
         return "arrives" if arriving else "drives"
-    return "weak step" if weak_step(sol) is not None else "explores"
+    if weak_step(sol) is not None or (arriving and sol.home_heading_deg is not None):
+        return "weak step"
+    return "explores"
 
 
 def figures(cases):

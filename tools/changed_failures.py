@@ -1,0 +1,347 @@
+"""Why the method fails where it fails on changed worlds: every unanswered pair and every answer off
+by more than a limit, diagnosed and sorted into classes.
+
+    .venv/bin/python tools/changed_failures.py --base 160000 --pairs 60 --workers 2 --json > f.json
+    .venv/bin/python tools/changed_failures.py --scans /tmp/go-fails    # go_scans.py --dump's cases
+    .venv/bin/python tools/changed_failures.py --classes f.json g.json  # the classes of saved runs
+
+``--base ROOM``: the project's changed-world sets moved to the rooms from ROOM on
+(``evaluation.changed.rebased``; ``--pairs`` each), rendered and evaluated exactly as ``python -m
+omnihoming.evaluation.changed --base ROOM --pairs N`` does (``changed.table_jobs``,
+``evaluate_twins``, ``assemble_table``: the JSON's ``table`` is that command's table), and every
+changed pair that fails -- no answer, or a position error above ``--fail-mm`` (default 40 mm) --
+diagnosed. ``--scans DIR``: the cases ``tools/go_scans.py --dump DIR`` wrote (each directory's
+``target.json``, ``current.json`` and the truth in ``case.json``), diagnosed the same way. The
+rooms kept for the next held-out check, 230000-239999, are refused.
+
+A diagnosis (``diagnose``), all against the truth (the target at heading 0, so C − T is the current
+place less the target's, and φ the current heading):
+
+* the answer as given (robust, the rotation estimated): answered, its error, σ_v
+  (``evaluate.position_sigma_mm``), confident wrong (``evaluate.confident_wrong``), φ's error;
+* what refused, or what answered: the rotation's reason sorted into a class (``reason_class``), the
+  support of the chosen and the alternative rotation, the choice's evidence figures, and the
+  echoes' figures (``echo_inliers``, their alternative's, the feature pairs at the echoes' pose,
+  edges predicted against chance);
+* the true rotation given (``estimate_rotation(prior=(φ_true, 0))``, what ``solve --rotation``
+  does): the pairs that match then (``pairs_matched``, ``pairs_used``), the robust answer's error
+  and σ_v -- whether the features would answer, and honestly, had φ been known;
+* the echoes laid from the true pose (``echofit.fit`` from (φ_true, C − T true)): the share of the
+  echoes laid (``inliers``), where the fit ends (φ and C − T errors), σ_v of its C − T, whether it
+  slides (``echofit.slides``); and the same laid from the pose the method chose, when it chose one
+  (``echo_from_chosen``: where it ends against the truth, how far it moved, whether it is a
+  distinct explanation, ``echofit.distinct``);
+* ``honest``: what an honest answer could have been built from: "features, given φ" (the given-φ
+  answer within ``--fail-mm`` and within 2 σ_v), "echoes" (the echoes from the truth end within
+  ``--fail-mm`` of it, lay at least ``echo_min_inliers`` and do not slide), both, or "none".
+
+The class (``failure_class``) of an unanswered pair is its refusal's class; of a wrong answer, "φ
+wrong" (more than ``rot_distinct_deg`` off) or "position wrong, φ right", each split by what
+answered (the features, or the echoes). ``--classes`` (and the end of every run) counts the
+classes, with how many an honest answer was available for and the median of the figures that tell
+them apart. Exit status 0, 2 on bad input.
+"""
+
+import argparse
+import json
+import math
+import os
+import statistics
+import sys
+from collections import Counter, defaultdict
+from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
+
+import numpy as np
+
+from omnihoming.evaluation import changed
+from omnihoming.evaluation.evaluate import confident_wrong, position_sigma_mm
+from omnihoming.method import echofit
+from omnihoming.method.config import DEFAULT
+from omnihoming.method.geometry import errors_vs_truth, wrap180
+from omnihoming.method.solve import estimate_rotation, solve
+from omnihoming.scanfile import load_scan
+
+HELD_OUT = (230000, 240000)
+FAIL_MM = 40.0
+
+#: (words the rotation's reason holds, class); the first that matches names it. An echoes'
+#: refusal follows the features' after "; " and is classed on its own (``reason_class``).
+_FEATURE_REASONS = (
+    ("no feature of the current scan matches", "no feature alike"),
+    ("too few matched pairs to fix", "too few pairs matched"),
+    ("consistent matched pair(s): too few", "under 1.5 consistent pairs"),
+    ("keeps", "evidence below the bar"),
+    ("moves only", "pose check below the bar"),
+    ("two rotations explain", "two rotations alike"),
+    ("lays only", "few-pair pose: echoes lay under 30 %"),
+    ("is not where the range", "few-pair pose: echoes leave it"),
+)
+_ECHO_REASONS = (
+    ("lay at best", "echoes lay under 50 %"),
+    ("fit two poses about equally", "echoes: two poses alike"),
+    ("is not one the features support", "echoes: features' evidence against"),
+    ("is contradicted by the features", "echoes: features' best contradicts"),
+    ("is not one the features confirm", "echoes: edge rule"),
+    ("slid along a wall", "echoes slide"),
+)
+
+
+def reason_class(reason):
+    """(features' class, echoes' class or None) of a rotation's reason."""
+    if not reason:
+        return None, None
+    head, _, tail = reason.partition("; ")
+    feat = next((c for words, c in _FEATURE_REASONS if words in head), "other: " + head[:60])
+    echo = next((c for words, c in _ECHO_REASONS if words in tail), None) if tail else None
+    return feat, echo
+
+
+def _figs(ev, keys):
+    out = {}
+    for k in keys:
+        v = ev.get(k)
+        out[k] = round(float(v), 3) if isinstance(v, (int, float)) and v is not None else v
+    return out
+
+
+EVIDENCE_KEYS = ("evidence", "alternative_evidence", "pose_agreement", "edges_agreement", "chosen_deg",
+                 "echo_inliers", "echo_alternative_inliers", "echo_deg", "echo_alternative_deg",
+                 "echo_feature_pairs", "echo_edges_agreement", "echo_edges_chance", "echo_evidence",
+                 "echo_best_other_evidence", "echo_left_deg", "echo_slides", "range_spread_deg",
+                 "near_spread_deg", "features_rotation_deg", "echo_corroborated")
+
+
+def _answer(target, current, rot, t_l, t_a, mode="robust", cfg=DEFAULT):
+    sol = solve(target, current, mode, cfg=cfg, rotation=rot, details=False)
+    unc = sol.uncertainty
+    out = {"answerable": bool(sol.answerable), "reason": sol.reason,
+           "pairs_matched": unc.get("pairs_matched"), "pairs_used": unc.get("pairs_used")}
+    if sol.answerable:
+        alpha = sol.alpha_deg if sol.alpha_deg is not None else t_a
+        _, _, err = errors_vs_truth(sol.l_mm, alpha, t_l, t_a)
+        sig = position_sigma_mm(sol.l_mm, unc.get("l_sigma_mm"), unc.get("alpha_sigma_deg"))
+        out.update(err_mm=round(err, 1), sigma_v_mm=None if sig is None else round(sig, 1),
+                   confident_wrong=confident_wrong(err, sig),
+                   within_2sigma=None if sig is None else bool(err <= 2.0 * sig))
+    return out
+
+
+def diagnose(target, current, t_l, t_a, t_phi, fail_mm=FAIL_MM, cfg=DEFAULT):
+    """The diagnosis of one pair (module docstring): a dict."""
+    d_true = np.array([t_l * math.cos(math.radians(t_a)), t_l * math.sin(math.radians(t_a))])
+    rot = estimate_rotation(target, current, cfg)
+    got = _answer(target, current, rot, t_l, t_a, cfg=cfg)
+    feat_cls, echo_cls = reason_class(rot.reason)
+    out = {"answer": got,
+           "rotation": {"fixed": rot.fixed, "phi_err_deg": None if rot.phi_deg is None
+                        else round(abs(wrap180(rot.phi_deg - t_phi)), 2),
+                        "sigma_deg": None if rot.sigma_deg is None else round(rot.sigma_deg, 2),
+                        "support": round(float(rot.support), 2),
+                        "alternative_support": round(float(rot.alternative_support), 2),
+                        "alternative_err_deg": None if rot.alternative_deg is None
+                        else round(abs(wrap180(rot.alternative_deg - t_phi)), 2),
+                        "echo": rot.echo is not None, "reason": rot.reason,
+                        "class": feat_cls, "echo_class": echo_cls,
+                        "evidence": _figs(rot.evidence, EVIDENCE_KEYS)}}
+    chosen = rot.evidence.get("chosen_deg")
+    out["rotation"]["chosen_err_deg"] = None if chosen is None else round(abs(wrap180(chosen - t_phi)), 2)
+    told = estimate_rotation(target, current, cfg, prior=(t_phi, 0.0))
+    out["given_phi"] = _answer(target, current, told, t_l, t_a, cfg=cfg)
+    out["given_phi"]["support"] = round(float(told.support), 2)
+    tc, cc = echofit.cloud(target, cfg), echofit.cloud(current, cfg)
+    echo = None
+    if tc is not None and cc is not None:
+        f = echofit.fit(tc, cc, t_phi, d_true, cfg)
+        if f is not None:
+            cov = f.d_cov(cfg)
+            echo = {"inliers": round(f.inliers, 3),
+                    "phi_err_deg": round(abs(wrap180(f.phi_deg - t_phi)), 2),
+                    "d_err_mm": round(float(np.hypot(*(f.d_mm - d_true))), 1),
+                    "sigma_mm": round(math.sqrt(max(float(np.trace(cov)), 0.0)), 1),
+                    "slides": bool(echofit.slides(tc, cc, f, cfg))}
+        if rot.fixed and rot.translation_mm is not None:
+            g = echofit.fit(tc, cc, rot.phi_deg, rot.translation_mm, cfg)
+            out["echo_at_chosen_inliers"] = None if g is None else round(g.inliers, 3)
+            if g is not None:
+                start = echofit.EchoFit(rot.phi_deg, np.asarray(rot.translation_mm, float), g.cov, g.inliers)
+                out["echo_from_chosen"] = {
+                    "inliers": round(g.inliers, 3), "phi_err_deg": round(abs(wrap180(g.phi_deg - t_phi)), 2),
+                    "d_err_mm": round(float(np.hypot(*(g.d_mm - d_true))), 1),
+                    "moved_mm": round(float(np.hypot(*(g.d_mm - start.d_mm))), 1),
+                    "distinct": bool(echofit.distinct(g, start, cfg)),
+                    "slides": bool(echofit.slides(tc, cc, g, cfg))}
+    out["echo_from_truth"] = echo
+    honest = []
+    gp = out["given_phi"]
+    if gp["answerable"] and gp["err_mm"] <= fail_mm and gp.get("within_2sigma"):
+        honest.append("features, given φ")
+    if (echo is not None and echo["d_err_mm"] <= fail_mm and echo["phi_err_deg"] <= cfg.rot_distinct_deg
+            and echo["inliers"] >= cfg.echo_min_inliers and not echo["slides"]):
+        honest.append("echoes")
+    out["honest"] = " and ".join(honest) or "none"
+    out["class"] = failure_class(out, cfg)
+    return out
+
+
+def failure_class(dg, cfg=DEFAULT):
+    """The class of one diagnosis (module docstring)."""
+    a, r = dg["answer"], dg["rotation"]
+    if not a["answerable"]:
+        if r["fixed"]:
+            return "rotation fixed, solve refused: " + (a["reason"] or "?")[:50]
+        return "unanswered: " + (r["class"] or "?") + (" / " + r["echo_class"] if r["echo_class"] else "")
+    by = "echoes" if r["echo"] else "features"
+    if r["phi_err_deg"] is not None and r["phi_err_deg"] > cfg.rot_distinct_deg:
+        return "wrong: φ wrong (%s)" % by
+    return "wrong: position wrong, φ right (%s)" % by
+
+
+# --- the changed-world sets ---------------------------------------------------------------------
+
+def _job(args):
+    """One table job (``changed.table_jobs``' tuple) with the failing changed pairs diagnosed:
+    (changed errs, twin errs, [diagnosis])."""
+    (room, ks, kind, rooms, mode, cfg), fail_mm, set_name = args
+    both = changed.room_changed_pairs(room, ks, kind, rooms, unchanged=True)
+    ch, tw = changed.evaluate_twins(both, mode, cfg)
+    out = []
+    for i, (sp, _twin) in enumerate(both):
+        err = ch[mode]["pos"][i]
+        if math.isfinite(err) and err <= fail_mm:
+            continue
+        dg = diagnose(sp.target, sp.current, sp.truth_l_mm, sp.truth_alpha_deg, sp.truth_rotation_deg,
+                      fail_mm, cfg)
+        dg.update(set=set_name, room=room, pair=ks[i], kind=kind, rooms=rooms,
+                  twin_err_mm=None if not math.isfinite(tw[mode]["pos"][i]) else round(tw[mode]["pos"][i], 1),
+                  changes=[c.get("change") for c in (sp.changes or ())])
+        out.append(dg)
+    return ch, tw, out
+
+
+def run_base(base, pairs, workers=1, fail_mm=FAIL_MM, mode="robust"):
+    chosen, jobs, owner = changed.table_jobs(mode, changed.rebased(base, pairs))
+    args = [(j, fail_mm, o) for j, o in zip(jobs, owner)]
+    if workers > 1:
+        with ProcessPoolExecutor(max_workers=workers) as ex:
+            results = list(ex.map(_job, args, chunksize=4))
+    else:
+        results = [_job(a) for a in args]
+    table = changed.assemble_table(chosen, owner, [(c, t) for c, t, _ in results], mode)
+    return {"base": base, "pairs": pairs, "mode": mode, "fail_mm": fail_mm, "table": table,
+            "failures": [d for _, _, ds in results for d in ds]}
+
+
+def run_scans(folder, fail_mm=FAIL_MM):
+    out = []
+    for d in sorted(Path(folder).iterdir()):
+        if not (d / "case.json").exists():
+            continue
+        case = json.loads((d / "case.json").read_text())
+        t = case["truth"]
+        dg = diagnose(load_scan(str(d / "target.json")), load_scan(str(d / "current.json")),
+                      t["l_mm"], t["alpha_deg"], t["rotation_deg"], fail_mm)
+        dg.update(case=d.name, world=case.get("world"), room=case.get("room"), band=case.get("band"),
+                  go=case.get("go"))
+        out.append(dg)
+    return {"scans": str(folder), "fail_mm": fail_mm, "failures": out}
+
+
+def _med(values):
+    v = [x for x in values if x is not None]
+    return None if not v else round(statistics.median(v), 2)
+
+
+def classes(failures):
+    """{class: {"n", "honest": Counter, "sets": Counter, medians of the telling figures}}, the
+    biggest first."""
+    groups = defaultdict(list)
+    for d in failures:
+        groups[d["class"]].append(d)
+    out = {}
+    for cls, ds in sorted(groups.items(), key=lambda kv: -len(kv[1])):
+        ev = [d["rotation"]["evidence"] for d in ds]
+        out[cls] = {
+            "n": len(ds),
+            "honest": dict(Counter(d["honest"] for d in ds)),
+            "where": dict(Counter(d.get("set") or "%s %s" % (d.get("room"), d.get("band")) for d in ds)),
+            "support_med": _med([d["rotation"]["support"] for d in ds]),
+            "alt_support_med": _med([d["rotation"]["alternative_support"] for d in ds]),
+            "evidence_med": _med([e.get("evidence") for e in ev]),
+            "alt_evidence_med": _med([e.get("alternative_evidence") for e in ev]),
+            "chosen_err_deg_med": _med([d["rotation"].get("chosen_err_deg") for d in ds]),
+            "echo_inliers_med": _med([e.get("echo_inliers") for e in ev]),
+            "echo_alt_inliers_med": _med([e.get("echo_alternative_inliers") for e in ev]),
+            "given_phi_answered": sum(1 for d in ds if d["given_phi"]["answerable"]),
+            "given_phi_pairs_used_med": _med([d["given_phi"].get("pairs_used") for d in ds]),
+            "given_phi_err_med": _med([d["given_phi"].get("err_mm") for d in ds]),
+            "echo_truth_inliers_med": _med([(d["echo_from_truth"] or {}).get("inliers") for d in ds]),
+            "echo_truth_err_med": _med([(d["echo_from_truth"] or {}).get("d_err_mm") for d in ds]),
+            "echo_truth_slides": sum(1 for d in ds if (d["echo_from_truth"] or {}).get("slides")),
+            "answer_err_med": _med([d["answer"].get("err_mm") for d in ds]),
+            "confident_wrong": sum(1 for d in ds if d["answer"].get("confident_wrong")),
+        }
+    return out
+
+
+def format_classes(cls):
+    lines = ["| class | n | honest answer available | support (alt) | given φ: answered, pairs, err mm "
+             "| echoes from truth: laid, err mm, slides | conf. wrong |", "|---|---|---|---|---|---|---|"]
+    for name, c in cls.items():
+        lines.append("| %s | %d | %s | %s (%s) | %d, %s, %s | %s, %s, %d | %d |" % (
+            name, c["n"], ", ".join("%s %d" % kv for kv in sorted(c["honest"].items())),
+            c["support_med"], c["alt_support_med"], c["given_phi_answered"], c["given_phi_pairs_used_med"],
+            c["given_phi_err_med"], c["echo_truth_inliers_med"], c["echo_truth_err_med"],
+            c["echo_truth_slides"], c["confident_wrong"]))
+    return "\n".join(lines)
+
+
+def main(argv=None):
+    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0],
+                                formatter_class=argparse.RawDescriptionHelpFormatter,
+                                epilog="see the module docstring (tools/changed_failures.py)")
+    g = p.add_mutually_exclusive_group(required=True)
+    g.add_argument("--base", type=int, metavar="ROOM", help="the changed sets from room ROOM on")
+    g.add_argument("--scans", metavar="DIR", help="the cases tools/go_scans.py --dump wrote")
+    g.add_argument("--classes", nargs="+", metavar="JSON", help="count the classes of saved --json runs")
+    p.add_argument("--pairs", type=int, default=60, help="--base: pairs per set (default 60)")
+    p.add_argument("--workers", type=int, default=1, help="processes (default 1)")
+    p.add_argument("--fail-mm", type=float, default=FAIL_MM, help="an answer off by more fails (default 40)")
+    p.add_argument("--json", action="store_true", help="print everything as JSON")
+    args = p.parse_args(argv)
+    if args.classes:
+        fails = []
+        for f in args.classes:
+            try:
+                fails.extend(json.loads(Path(f).read_text())["failures"])
+            except (OSError, ValueError, KeyError) as exc:
+                print("error: %s: not a saved run (%s)" % (f, exc), file=sys.stderr)
+                return 2
+        got = {"failures": fails}
+    elif args.scans:
+        if not os.path.isdir(args.scans):
+            print("error: %s: not a directory" % args.scans, file=sys.stderr)
+            return 2
+        got = run_scans(args.scans, args.fail_mm)
+    else:
+        last = args.base + 4000 + 5 * args.pairs
+        if args.base < HELD_OUT[1] and last >= HELD_OUT[0]:
+            print("error: rooms %d-%d are kept for the next held-out check" % (HELD_OUT[0], HELD_OUT[1] - 1),
+                  file=sys.stderr)
+            return 2
+        if args.pairs < 1 or args.workers < 1:
+            print("error: --pairs and --workers must be at least 1", file=sys.stderr)
+            return 2
+        got = run_base(args.base, args.pairs, args.workers, args.fail_mm)
+    got["classes"] = classes(got["failures"])
+    if args.json:
+        print(json.dumps(got, default=lambda v: None if isinstance(v, float) and math.isinf(v) else v))
+        return 0
+    if "table" in got:
+        print(changed.format_table(got["table"]))
+    print(format_classes(got["classes"]))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
