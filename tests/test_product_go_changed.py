@@ -47,12 +47,15 @@ def test_an_exploratory_move_goes_where_the_sonar_shows_room():
     for k in range(240, 301):
         ranges[k] = 2000
     scan = _scan(ranges)
-    assert homing_module.explore_heading(scan) == (90.0, 300.0)
-    assert homing_module.explore_heading(scan, prefer_deg=265.0) == (265.0, 300.0)   # free: taken
-    assert homing_module.explore_heading(scan, prefer_deg=180.0) == (90.0, 300.0)    # not free
-    assert homing_module.explore_heading(scan, avoid_deg=100.0) == (270.0, 300.0)
+    assert homing_module.explore_heading(scan, 300.0) == (90.0, 300.0)
+    assert homing_module.explore_heading(scan, 300.0, prefer_deg=265.0) == (265.0, 300.0)  # free
+    assert homing_module.explore_heading(scan, 300.0, prefer_deg=180.0) == (90.0, 300.0)   # not
+    assert homing_module.explore_heading(scan, 300.0, avoid_deg=100.0) == (270.0, 300.0)
+    # the default move (EXPLORE_MM, 500 mm) needs 750 mm: towards 90° and 270° too
+    assert homing_module.explore_heading(scan) == (90.0, homing_module.EXPLORE_MM)
+    assert homing_module.explore_heading(scan, prefer_deg=265.0) == (265.0, homing_module.EXPLORE_MM)
     # 320 mm all round leaves 70 mm, under a third of the move: nowhere to go
-    assert homing_module.explore_heading(_scan([320] * 360)) is None
+    assert homing_module.explore_heading(_scan([320] * 360), 300.0) is None
     # no echo at all says nothing: not taken as room
     assert homing_module.explore_heading(_scan([0] * 360)) is None
 

@@ -34,6 +34,7 @@ from dataclasses import dataclass, field
 from omnihoming import progress
 from omnihoming.acquire import take_scan
 from omnihoming.errors import BadInput, DriveError
+from omnihoming.method import ranges
 from omnihoming.method import rotation as rotation_mod
 from omnihoming.method.geometry import polar_to_xy, wrap180
 from omnihoming.method.solve import estimate_rotation, solve
@@ -114,6 +115,31 @@ WEAK_STEP_MAX_MM = 600.0
 #: pose). At textured places all 4 echo answers with 0-2 pairs were so; the rest had 4 or more.
 ECHO_MIN_PAIRS = 2
 
+#: The last move, arrived on by dead reckoning (``final_move``): a supported answer within
+#: FINAL_MAX_MM of the place whose match would support arrival (``supports`` with ``arriving``;
+#: ``confirmed`` when it agrees with dead reckoning) is driven the whole way, and the loop arrives
+#: without another scan when the move did not bump and the robot's position after it is known to
+#: within the tolerance: FINAL_SIGMAS × √(trace of its covariance) — the answer's σ_l along and
+#: l·σ_α across, and the move's own errors as dead reckoning counts them (DR_TURN_SIGMA_DEG…) — at
+#: most ``tolerance_mm``. For a 2-D Gaussian of equal σ each way, √trace = √2 σ, so 2√trace =
+#: 2.83 σ, exceeded with probability e^−4 = 1.8 %. A long drive lands some 20-50 mm off (3 % of
+#: the distance and a turn's 1.5° on the virtual robot); the short move from there, and its scan,
+#: cost one scan each: in go's trials (seed 1, main at b201be3) 3 of the 4 arrivals in 5 scans
+#: had scanned 40-49 mm from the place (σ_l 2-5 mm, 4-10 pairs) one scan before arriving.
+FINAL_MAX_MM = 100.0
+FINAL_SIGMAS = 2.0
+
+#: An answer the echoes fixed on too few feature pairs to be carried by them (fewer than
+#: ECHO_MIN_PAIRS, at least TENTATIVE_MIN_PAIRS; ``tentative``) is not driven on, but it is
+#: remembered: moved by the exploratory moves made since (dead reckoning, ``Guess.moved``), it says
+#: where a later scan should find the robot. The scans' own answer of a later scan that is such an
+#: answer too and agrees with it (``Guess.agrees``) is taken (``confirms``): two scans from two
+#: places, each solved alone, name one pose. A wrong echoes' pose of a plain room (walls that fit
+#: more than one pose) moves as the truth does only where the room looks the same from both places.
+#: Only the scans' own answer counts: one solved with the remembered rotation as a prior would
+#: confirm it whether right or not.
+TENTATIVE_MIN_PAIRS = 1
+
 #: Doubtful answers (no answer, or one whose match does not support driving on it: ``supports``).
 #: ``go`` does not drive on one; it makes a short exploratory move — EXPLORE_MM, towards the
 #: doubtful answer's home direction when the scan's sonar shows that way free, else the freest
@@ -121,8 +147,14 @@ ECHO_MIN_PAIRS = 2
 #: at most EXPLORE_MOVES times in one run (``--explore N``); then, or when no direction is free, it
 #: stops without arriving (exit 3) saying why. A short move changes what the scanner sees (what a
 #: person or a moved box hid, the features a far wall's edges gave too few of) and costs one scan.
+#: 500 mm rather than 300: the doubtful scans are mostly 1.1-2 m from the place, where a longer
+#: move brings more of it into view when it goes the right way. In go's trials
+#: (``tools/go_trials.py changed --trials 4 --generated 10``, 60 starts each, the loop of this
+#: version) 500 mm got 51 of 60 home against 49 with 300 (seed 23, world seed 70400) and, with
+#: the loop before the last move and the remembered answers, 50 against 45 (seed 1); 46 against
+#: 45 (seed 11, world seed 70300).
 EXPLORE_MOVES = 2
-EXPLORE_MM = 300.0
+EXPLORE_MM = 500.0
 #: Near the place (an answer within NEAR_MM) a doubtful answer's exploratory move is
 #: NEAR_EXPLORE_MM: one the length of an exploratory move would leave the place it nearly reached.
 NEAR_MM = 300.0
@@ -190,6 +222,8 @@ class Step:
     #: the answer against where the answer driven on before, moved by the moves since, says the
     #: robot is (``Guess``): "agrees", "disagrees", or None (nothing predicted, or no answer)
     dead_reckoning: str | None = None
+    #: the move was the last, arrived on by dead reckoning (``final_move``): no scan after it
+    final: bool = False
 
     @property
     def pose_mm(self):
@@ -200,7 +234,8 @@ class Step:
                "alpha_deg": _r(self.alpha_deg), "home_heading_deg": _r(self.home_heading_deg),
                "rotation_deg": _r(self.rotation_deg), "turn_deg": _r(self.turn_deg),
                "uncertainty": self.uncertainty, "moved_mm": _r(self.moved_mm), "bumped": self.bumped,
-               "explore": self.explore, "doubt": self.doubt, "dead_reckoning": self.dead_reckoning}
+               "explore": self.explore, "doubt": self.doubt, "dead_reckoning": self.dead_reckoning,
+               "final": self.final}
         if self.pose is not None:
             out["pose"] = _pose_dict(self.pose)
             out["true_distance_mm"] = _r(self.true_error_mm)
@@ -417,10 +452,11 @@ def supports(sol, arriving=False, confirmed=False):
     is asked no pair count and no pairs' agreement; its σ limits hold as for any answer.
     ``confirmed``: the answer agrees with where the last move must have taken the robot
     (``Guess.agrees``), so arrival asks the pairs a move does (MIN_PAIRS_USED) rather than
-    ``arrival_pairs`` and a distance σ of at most ARRIVE_CONFIRMED_MAX_L_SIGMA_MM; the agreement
-    limit holds as ever."""
+    ``arrival_pairs`` and a distance σ of at most ARRIVE_CONFIRMED_MAX_L_SIGMA_MM; a move a σ
+    of at most that or half the distance; the echoes carry it on TENTATIVE_MIN_PAIRS feature
+    pairs (``echo_carried``); the agreement limit holds as ever."""
     unc = sol.uncertainty
-    echoes = echo_carried(sol)
+    echoes = echo_carried(sol, confirmed)
     used = unc.get("pairs_used") or 0
     need = (MIN_PAIRS_USED if confirmed or not arriving
             else arrival_pairs(sol.n_target))
@@ -430,6 +466,9 @@ def supports(sol, arriving=False, confirmed=False):
     sigma = unc.get("l_sigma_mm")
     limit = ((ARRIVE_CONFIRMED_MAX_L_SIGMA_MM if confirmed else ARRIVE_MAX_L_SIGMA_MM) if arriving
              else MAX_SIGMA_FRACTION * sol.l_mm)
+    if confirmed and not arriving:
+        # near the place half the distance is less than a confirmed arrival's σ may be
+        limit = max(limit, ARRIVE_CONFIRMED_MAX_L_SIGMA_MM)
     if sigma is None or not math.isfinite(sigma) or sigma > limit:
         return False, "the %s leave a large residual (distance uncertainty %s mm, at most " \
                       "%.0f mm)" % ("echoes" if echoes else "pairs",
@@ -449,11 +488,13 @@ def echo_fixed(sol):
     return rot is not None and getattr(rot, "echo", None) is not None
 
 
-def echo_carried(sol):
+def echo_carried(sol, confirmed=False):
     """True when the echoes carry the answer (``supports`` asks no pair count of it): they fixed
-    its pose (``echo_fixed``), at least ECHO_MIN_PAIRS feature pairs agree with it, and the place
-    has few features (fewer than 16: ``weak_pairs`` below MIN_PAIRS_USED)."""
-    if not echo_fixed(sol) or (sol.uncertainty.get("pairs_used") or 0) < ECHO_MIN_PAIRS:
+    its pose (``echo_fixed``), at least ECHO_MIN_PAIRS feature pairs agree with it (``confirmed``
+    by dead reckoning: TENTATIVE_MIN_PAIRS), and the place has few features (fewer than 16:
+    ``weak_pairs`` below MIN_PAIRS_USED)."""
+    need = TENTATIVE_MIN_PAIRS if confirmed else ECHO_MIN_PAIRS
+    if not echo_fixed(sol) or (sol.uncertainty.get("pairs_used") or 0) < need:
         return False
     return weak_pairs(sol.n_target) < MIN_PAIRS_USED
 
@@ -605,24 +646,31 @@ def likely_heading(target_scan, current, sol, mode):
 
 
 def middle_heading(scan):
-    """The direction (the scan's frame, degrees) of the mean of the sonar's echo points: towards
-    the middle of the room the scanner sees. None without echoes or when the mean lies within
-    ROBOT_RADIUS_MM of the robot (it is in the middle already)."""
-    ranges = scan.ranges_mm
-    if not ranges:
+    """The direction (the scan's frame, degrees) of the mean of the sonar's echo points
+    (``ranges.echoes``: none at the sonar's maximum): towards the middle of the room the scanner
+    sees. None without echoes or when the mean lies within ROBOT_RADIUS_MM of the robot (it is in
+    the middle already)."""
+    got = ranges.echoes(scan)
+    if got is None or not len(got[1]):
         return None
-    n = len(ranges)
-    x = y = 0.0
-    k = 0
-    for i, r in enumerate(ranges):
-        if r and r > 0:
-            a = math.radians(i * 360.0 / n)
-            x += r * math.cos(a)
-            y += r * math.sin(a)
-            k += 1
-    if not k or math.hypot(x, y) / k < ROBOT_RADIUS_MM:
+    x, y = (float(v) for v in got[1].mean(axis=0))
+    if math.hypot(x, y) < ROBOT_RADIUS_MM:
         return None
     return math.degrees(math.atan2(y, x)) % 360.0
+
+
+def echo_heading(target_scan, current):
+    """For a scan that fixed no pose: the direction home (the scan's frame, degrees) under the
+    pose the echoes lay best (``rotation.echo_poses``' first: φ and C − T, so home lies along
+    −(C − T), turned by −φ into the scan's frame); None without one. Not an answer to drive on
+    (the method refused it): a way to explore. On go's trials' scans with no answer a share of
+    the echoes laid gave no better way (a floor of 0.3, 0.4 or 0.5: 30, 28, 27 of 66 within 30°
+    against 31 with none)."""
+    poses = rotation_mod.echo_poses(target_scan, current)
+    if not poses:
+        return None
+    d = poses[0].d_mm
+    return (math.degrees(math.atan2(-float(d[1]), -float(d[0]))) - poses[0].phi_deg) % 360.0
 
 
 #: Dead reckoning between scans. After a move the robot knows roughly where it went: the scanner
@@ -728,7 +776,7 @@ def _judge(sol, tolerance_mm):
     return arriving, ok, why
 
 
-def choose_answer(target_scan, current, free, guess, mode, tolerance_mm):
+def choose_answer(target_scan, current, free, guess, mode, tolerance_mm, remembered=()):
     """The answer to act on from one scan: ``(sol, arriving, ok, why, check)``; ``check`` is the
     answer against ``guess`` ("agrees", "disagrees", or None: nothing to check, or no answer).
 
@@ -740,9 +788,13 @@ def choose_answer(target_scan, current, free, guess, mode, tolerance_mm):
     (``supports``' ``confirmed``) is taken when it agrees. When neither agrees but the scans alone support their answer,
     it is doubtful: it disagrees with where the move must have taken the robot. With no supported
     answer, a weak one (``weak_step``) is checked the same way: one that agrees is returned (not
-    ``ok``, "agrees": a short step may be driven on it), one that disagrees is "disagrees"."""
+    ``ok``, "agrees": a short step may be driven on it), one that disagrees is "disagrees".
+    Without a guess, ``remembered`` (earlier tentative answers, moved since: ``confirms``) lets a
+    tentative ``free`` answer that agrees with one of them move ("confirms"; not arrive)."""
     arriving, ok, why = _judge(free, tolerance_mm)
     if guess is None:
+        if not ok and not arriving and remembered and confirms(remembered, free):
+            return free, arriving, True, None, "confirms"
         return free, arriving, ok, why, None
     rot = estimate_rotation(target_scan, current, prior=(guess.phi_deg, guess.phi_sigma_deg))
     prior = solve(target_scan, current, mode=mode, details=False, rotation=rot)
@@ -757,6 +809,13 @@ def choose_answer(target_scan, current, free, guess, mode, tolerance_mm):
         mine = Guess.of(s) if arr and not good and supports(s, True, confirmed=True)[0] else None
         if mine is not None and guess.agrees(mine):
             return s, True, True, None, "agrees"
+    # a move the match supports only where the last move must have taken the robot (an answer
+    # the echoes fixed on one feature pair; near the place a σ_l up to a confirmed arrival's)
+    for s, (arr, good, _) in judged:
+        mine = (Guess.of(s) if not arr and not good and s.home_heading_deg is not None
+                and supports(s, False, confirmed=True)[0] else None)
+        if mine is not None and guess.agrees(mine):
+            return s, False, True, None, "agrees"
     mine = Guess.of(free) if ok else None
     if mine is not None:
         return free, arriving, False, _disagreement(guess, mine), "disagrees"
@@ -769,6 +828,49 @@ def choose_answer(target_scan, current, free, guess, mode, tolerance_mm):
     if mine is not None:
         return free, arriving, False, _disagreement(guess, mine), "disagrees"
     return free, arriving, ok, why, None
+
+
+def tentative(sol):
+    """The ``Guess`` of an answer the echoes fixed that ``supports`` refuses only for its pairs
+    (fewer than ECHO_MIN_PAIRS feature pairs, at least TENTATIVE_MIN_PAIRS), at a place with few
+    features, with a direction and a distance σ within MAX_SIGMA_FRACTION of the distance; else
+    None. Remembered, not driven on (``confirms``)."""
+    if (not echo_fixed(sol) or not sol.answerable or sol.home_heading_deg is None
+            or sol.l_mm is None or weak_pairs(sol.n_target) >= MIN_PAIRS_USED):
+        return None
+    used = sol.uncertainty.get("pairs_used") or 0
+    s_l = sol.uncertainty.get("l_sigma_mm")
+    if not TENTATIVE_MIN_PAIRS <= used < ECHO_MIN_PAIRS or s_l is None or not math.isfinite(s_l):
+        return None
+    if s_l > MAX_SIGMA_FRACTION * sol.l_mm:
+        return None
+    return Guess.of(sol)
+
+
+def confirms(remembered, sol):
+    """True when ``sol`` is a ``tentative`` answer that agrees with one of ``remembered`` (the
+    ``Guess``es of earlier tentative answers, moved by the moves since)."""
+    mine = tentative(sol)
+    return mine is not None and any(g.agrees(mine) for g in remembered)
+
+
+def final_move(sol, check, tolerance_mm):
+    """The last move (mm: the whole of l) of a supported answer that arrives by dead reckoning
+    (FINAL_MAX_MM), or None: within FINAL_MAX_MM with a direction, a match that would support
+    arrival (``confirmed`` when ``check`` is "agrees") and a position after the move known within
+    ``tolerance_mm`` (FINAL_SIGMAS × √trace of the moved ``Guess``'s covariance)."""
+    if (not sol.answerable or sol.l_mm is None or sol.home_heading_deg is None
+            or sol.l_mm > FINAL_MAX_MM or sol.l_mm <= tolerance_mm):
+        return None
+    if not supports(sol, arriving=True, confirmed=check == "agrees")[0]:
+        return None
+    mine = Guess.of(sol)
+    if mine is None:
+        return None
+    after = mine.moved(sol.home_heading_deg, sol.l_mm)
+    if FINAL_SIGMAS * math.sqrt(after.cov[0] + after.cov[2]) > tolerance_mm:
+        return None
+    return float(sol.l_mm)
 
 
 def _disagreement(guess, mine):
@@ -802,6 +904,7 @@ def home_to(dev, name, target_scan, mover, tolerance_mm=20.0, max_steps=8, mode=
     bumped_before = False  # the last move stopped against an obstacle (ahead of the robot now)
     detour = 0  # the side (+1 left, -1 right of the way home) a blocked way is being rounded on
     guess = None  # where the answer driven on last, moved by the moves since, says the robot is
+    remembered = []  # tentative answers not driven on, moved by the exploratory moves since
     for i in range(1, max_steps + 1):
         if i == 1 and first_scan is not None:
             current = first_scan
@@ -811,7 +914,7 @@ def home_to(dev, name, target_scan, mover, tolerance_mm=20.0, max_steps=8, mode=
         free = solve(target_scan, current, mode=mode, details=False,
                      rotation=first_rotation if i == 1 else None)
         sol, arriving, ok, why, check = choose_answer(target_scan, current, free, guess, mode,
-                                                      tolerance_mm)
+                                                      tolerance_mm, remembered)
         bumped_before = bool(steps) and steps[-1].bumped
         pose = current.true_pose()
         true_vector = scan_truth(target_scan, current)  # in the target scan's frame, as sol's
@@ -844,6 +947,8 @@ def home_to(dev, name, target_scan, mover, tolerance_mm=20.0, max_steps=8, mode=
                 if not sol.answerable:
                     prefer = likely_heading(target_scan, current, sol, mode)
                     if prefer is None:
+                        prefer = echo_heading(target_scan, current)
+                    if prefer is None:
                         prefer = middle_heading(current)
                 way = explore_heading(current, distance, prefer_deg=prefer, avoid_deg=avoid)
             if way is None:
@@ -866,10 +971,14 @@ def home_to(dev, name, target_scan, mover, tolerance_mm=20.0, max_steps=8, mode=
             step.bumped = moved.bumped
             guess = (None if guess is None or check == "disagrees"
                      else guess.moved(heading, moved.moved_mm, turns))
+            mine = tentative(sol)
+            remembered = [g.moved(heading, moved.moved_mm, turns)
+                          for g in remembered + ([mine] if mine is not None else [])]
             explored += 1
             avoid = 180.0  # a robot that turned to drive has the way back behind it
             continue
         avoid = None
+        remembered = []
         if sol.home_heading_deg is not None:
             step.turn_deg = turn_for(sol.home_heading_deg)
         if sol.home_heading_deg is None:
@@ -932,10 +1041,19 @@ def home_to(dev, name, target_scan, mover, tolerance_mm=20.0, max_steps=8, mode=
             distance = min(distance, reach)
             say("step %d: the way home is blocked %.0f mm ahead: driving %.0f mm of %.0f" % (
                 i, wall, distance, sol.l_mm))
+        last = final_move(sol, check, tolerance_mm) if weak is None and ok else None
+        if last is not None and distance < last:
+            last = None  # driven up to an obstacle: not the whole way
         moved = mover.move(sol.home_heading_deg, distance)
         step.moved_mm = moved.moved_mm
         step.bumped = moved.bumped
         guess = None if mine is None else mine.moved(sol.home_heading_deg, moved.moved_mm, turns)
+        if last is not None and not moved.bumped:
+            say("step %d: arrived by dead reckoning: drove the last %.0f mm (within %.0f mm)" % (
+                i, moved.moved_mm, tolerance_mm))
+            step.final = True
+            return _finish(dev, name, True, "within %.0f mm (the last %.0f mm by dead reckoning)"
+                           % (tolerance_mm, moved.moved_mm), steps, target_xy)
         if moved.bumped:
             say("step %d: bumped into an obstacle after %.0f mm of %.0f mm" % (
                 i, moved.moved_mm, sol.l_mm))

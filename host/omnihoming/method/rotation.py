@@ -1341,3 +1341,23 @@ def _result(chosen, alt, figures, cfg, prior, n_tried):
         rot.phi_deg = rot.sigma_deg = None
         rot.pairs = rot.rejected = None
     return rot
+
+
+def echo_poses(target_scan, current_scan, cfg=DEFAULT):
+    """The poses the echoes lay best where nothing else need be known: the range profiles'
+    registration's strongest ``rot_range_poses`` poses (``ranges.register``), each laid by the
+    echoes point by point (``echofit.fit``); distinct ones only (``echofit.distinct``), the most
+    points laid first. [] without range profiles or echoes. Not an answer — ``estimate`` decides
+    whether one of them fixes the pose —: where nothing does, a way to look (the homing loop
+    explores towards the best one's home direction)."""
+    tc, cc = echofit.cloud(target_scan, cfg), echofit.cloud(current_scan, cfg)
+    if tc is None or cc is None or cfg.rot_range_poses <= 0:
+        return []
+    starts = _range_hypotheses(ranges.register(target_scan, current_scan, cfg), cfg)
+    fits = sorted((f for f in (echofit.fit(tc, cc, h.phi, h.d, cfg) for h in starts) if f is not None),
+                  key=lambda f: -f.inliers)
+    out = []
+    for f in fits:
+        if all(echofit.distinct(f, g, cfg) for g in out):
+            out.append(f)
+    return out

@@ -1,0 +1,166 @@
+"""Two rules of the homing loop that save scans: the last move arrived on by dead reckoning
+(``homing.final_move``: a strong answer a few cm from the place is driven the whole way, and the
+loop arrives without another scan when the position after the move is known within the
+tolerance), and an answer the echoes fixed on a single feature pair, remembered across an
+exploratory move and taken when a later scan's own answer names the same pose
+(``homing.tentative``, ``homing.confirms``)."""
+
+import dataclasses
+import math
+
+import numpy as np
+import pytest
+
+from omnihoming import homing
+from omnihoming.method import echofit, rotation
+from omnihoming.method.solve import Solution
+
+
+def _answer(l_mm, used, sigma_l, sigma_alpha, n_target=7, alpha=10.0, heading=10.0,
+            agreement=0.9, phi=180.0, sigma_phi=1.0):
+    unc = {"pairs_used": used, "agreement": agreement, "l_sigma_mm": sigma_l,
+           "alpha_sigma_deg": sigma_alpha}
+    return Solution(mode="robust", l_mm=l_mm, alpha_deg=alpha, home_heading_deg=heading,
+                    answerable=True, reason=None, uncertainty=unc, n_target=n_target,
+                    rotation=rotation.given(phi, sigma_phi))
+
+
+def _after_sigma(l_mm, sigma_l, sigma_alpha, sigma_phi):
+    """√trace of the position's covariance after driving l (``Guess.moved``), by hand: the answer's
+    σ_l along and l·σ_α across (the direction home is along the answer's α, so the move runs
+    along the same line); the move's DR_DISTANCE_SIGMA_FRAC·l along and l·(turn ⊕ drift ⊕ σ_φ)
+    across."""
+    across_answer = l_mm * math.radians(sigma_alpha)
+    s_turn = math.hypot(homing.DR_TURN_SIGMA_DEG, homing.DR_DRIFT_SIGMA_DEG_PER_M * l_mm / 1000.0)
+    across_move = l_mm * math.radians(math.hypot(s_turn, sigma_phi))
+    along_move = homing.DR_DISTANCE_SIGMA_FRAC * l_mm
+    return math.sqrt(sigma_l ** 2 + across_answer ** 2 + across_move ** 2 + along_move ** 2)
+
+
+def test_a_strong_answer_near_the_place_is_driven_the_whole_way_and_arrived_on():
+    # 45 mm away, σ_l 4.3 mm, σ_α 5.9° (the sparse room's answer one scan before arriving, in the
+    # trials), 4 pairs of a 7-feature place, agreeing with dead reckoning (home α + 180° − φ =
+    # 10° in its frame): √trace after the move = √(4.3² + 4.63² + 4.01² + 2.7²) = 7.96 mm (the
+    # move's across: 45 mm × (5.003° ⊕ 1°) = 45 × 5.10°), and 2 × 7.96 ≤ 20 mm: the last move
+    sol = _answer(45.0, 4, 4.3, 5.9)
+    s = _after_sigma(45.0, 4.3, 5.9, 1.0)
+    assert s == pytest.approx(7.96, abs=0.005)
+    assert homing.FINAL_SIGMAS * s <= 20.0
+    assert homing.final_move(sol, "agrees", 20.0) == pytest.approx(45.0)
+    # with a tolerance of 15 mm 2 × 7.9 is too much: a scan first, as before
+    assert homing.final_move(sol, "agrees", 15.0) is None
+
+
+def test_what_is_not_a_last_move():
+    # without dead reckoning's word a 7-feature place's arrival asks ⌈0.5·7⌉ = 4 pairs and σ_l
+    # ≤ 10 mm: 4 pairs at σ_l 4.3 pass; 15 mm σ_l needs dead reckoning's agreement (≤ 20 mm)
+    assert homing.final_move(_answer(45.0, 4, 4.3, 5.9), None, 20.0) is not None
+    assert homing.final_move(_answer(45.0, 4, 15.0, 1.0), None, 20.0) is None
+    # a place of 30 features: arrival alone asks 8 pairs, 5 are enough only with agreement
+    assert homing.final_move(_answer(45.0, 5, 2.0, 2.0, n_target=30), None, 20.0) is None
+    assert homing.final_move(_answer(45.0, 5, 2.0, 2.0, n_target=30), "agrees", 20.0) is not None
+    # too few pairs for a move; farther than FINAL_MAX_MM (100 mm); within the tolerance already
+    # (that arrives without a move); no direction
+    assert homing.final_move(_answer(45.0, 3, 4.0, 2.0), "agrees", 20.0) is None
+    assert homing.final_move(_answer(120.0, 10, 2.0, 0.5, n_target=30), "agrees", 20.0) is None
+    assert homing.final_move(_answer(15.0, 10, 2.0, 0.5, n_target=30), "agrees", 20.0) is None
+    assert homing.final_move(_answer(45.0, 10, 2.0, None, heading=None, alpha=None,
+                                     n_target=30), "agrees", 20.0) is None
+    # 95 mm at σ_α 6°: across 9.95 mm, the move's 8.48 across and 5.7 along, σ_l 4: √trace 14.8
+    assert homing.FINAL_SIGMAS * _after_sigma(95.0, 4.0, 6.0, 1.0) > 20.0
+    assert homing.final_move(_answer(95.0, 10, 4.0, 6.0, n_target=30), "agrees", 20.0) is None
+    # the same at σ_α 1°: √trace = √(4² + 1.66² + 8.5² + 5.7²) = 11.1 mm: 2 × 11.1 > 20 still
+    assert homing.final_move(_answer(95.0, 10, 4.0, 1.0, n_target=30), "agrees", 20.0) is None
+    # 60 mm at σ_α 1°: √trace = √(4² + 1.05² + 5.35² + 3.6²) = 7.65 mm: the last move
+    assert homing.FINAL_SIGMAS * _after_sigma(60.0, 4.0, 1.0, 1.0) <= 20.0
+    assert homing.final_move(_answer(60.0, 10, 4.0, 1.0, n_target=30), "agrees", 20.0) == 60.0
+
+
+def _echo_answer(l_mm, alpha, phi, used=1, sigma_l=5.0, sigma_alpha=0.5, n_target=7):
+    ans = _answer(l_mm, used, sigma_l, sigma_alpha, n_target=n_target, alpha=alpha,
+                  heading=(alpha + 180.0 - phi) % 360.0, agreement=0.0, phi=phi, sigma_phi=0.5)
+    x, y = l_mm * math.cos(math.radians(alpha)), l_mm * math.sin(math.radians(alpha))
+    fit = echofit.EchoFit(phi_deg=phi, d_mm=np.array([x, y]), cov=np.eye(3), inliers=0.7)
+    ans.rotation = dataclasses.replace(rotation.given(phi, 0.5), echo=fit)
+    return ans
+
+
+def test_an_echoes_answer_on_one_pair_is_remembered_not_driven_on():
+    one = _echo_answer(1500.0, 110.0, 300.0)
+    assert not homing.supports(one)[0]       # ECHO_MIN_PAIRS = 2: not carried
+    g = homing.tentative(one)
+    assert g is not None and (g.x_mm, g.y_mm) == pytest.approx(
+        (1500.0 * math.cos(math.radians(110.0)), 1500.0 * math.sin(math.radians(110.0))))
+    # none with no feature pair (TENTATIVE_MIN_PAIRS = 1: a plain room's walls fit more than one
+    # pose), nor with two (carried: driven on), nor a features' answer, nor at a place of 16
+    # features or more, nor with σ_l over half the distance
+    assert homing.tentative(_echo_answer(1500.0, 110.0, 300.0, used=0)) is None
+    assert homing.tentative(_echo_answer(1500.0, 110.0, 300.0, used=2)) is None
+    assert homing.tentative(_answer(1500.0, 1, 5.0, 0.5)) is None
+    assert homing.tentative(_echo_answer(1500.0, 110.0, 300.0, n_target=16)) is None
+    assert homing.tentative(_echo_answer(1500.0, 110.0, 300.0, sigma_l=800.0)) is None
+
+
+def test_a_later_scan_that_names_the_same_pose_confirms_it():
+    # remembered: the robot 1500 mm from the place at α = 110°, turned φ = 300°; it explored
+    # 500 mm towards its home direction (α + 180° − φ = 350° in its frame, i.e. 290° in the
+    # target's: straight at the place) and turned by turn_for(350°) = −10°: now 1000 mm out at
+    # 110°, φ = 290°
+    first = _echo_answer(1500.0, 110.0, 300.0)
+    moved = homing.tentative(first).moved(first.home_heading_deg, 500.0)
+    assert math.hypot(moved.x_mm, moved.y_mm) == pytest.approx(1000.0)
+    assert moved.phi_deg == pytest.approx(290.0)
+    # the next scan's own answer: 1010 mm at 111°, φ 291°, one pair — the same pose
+    same = _echo_answer(1010.0, 111.0, 291.0)
+    assert homing.confirms([moved], same)
+    sol, arriving, ok, why, check = homing.choose_answer(None, None, same, None, "robust", 20.0,
+                                                         [moved])
+    assert (sol, ok, why, check) == (same, True, None, "confirms") and not arriving
+    # a quarter turn away (φ 20°) or 400 mm away: another pose, not confirmed — the loop explores
+    assert not homing.confirms([moved], _echo_answer(1010.0, 111.0, 21.0))
+    assert not homing.confirms([moved], _echo_answer(1400.0, 110.0, 290.0))
+    assert homing.choose_answer(None, None, _echo_answer(1400.0, 110.0, 290.0), None, "robust",
+                                20.0, [moved])[2:] == (False, homing.supports(same)[1], None)
+    # nothing remembered: as before
+    assert not homing.confirms([], same)
+
+
+def test_where_an_answer_driven_on_predicts_an_echoes_answer_on_one_pair_carries_it():
+    # ECHO_MIN_PAIRS = 2 alone; TENTATIVE_MIN_PAIRS = 1 where dead reckoning confirms the answer
+    # (two readings: the answer driven on, moved, and the echoes'); none without a feature pair
+    one = _echo_answer(600.0, 110.0, 300.0, used=1, sigma_l=20.0)
+    assert not homing.echo_carried(one) and homing.echo_carried(one, confirmed=True)
+    assert not homing.supports(one)[0]
+    assert homing.supports(one, confirmed=True) == (True, None)
+    assert not homing.supports(_echo_answer(600.0, 110.0, 300.0, used=0), confirmed=True)[0]
+    # arrival on it too (σ_l ≤ ARRIVE_CONFIRMED_MAX_L_SIGMA_MM = 20 mm)
+    near = _echo_answer(7.0, 110.0, 300.0, used=1, sigma_l=4.0)
+    assert not homing.supports(near, arriving=True)[0]
+    assert homing.supports(near, arriving=True, confirmed=True) == (True, None)
+
+
+def test_near_the_place_a_confirmed_move_may_have_a_confirmed_arrivals_sigma():
+    # 21.7 mm away (just over a 20 mm tolerance) with 7 pairs and σ_l 16.4 mm (the trials' sparse
+    # room): a move asks σ_l ≤ l / 2 = 10.8 mm; agreeing with dead reckoning, at most
+    # max(l / 2, ARRIVE_CONFIRMED_MAX_L_SIGMA_MM = 20 mm)
+    sol = _answer(21.7, 7, 16.4, 30.0)
+    assert not homing.supports(sol)[0]
+    assert homing.supports(sol, confirmed=True) == (True, None)
+    assert not homing.supports(_answer(21.7, 7, 21.0, 30.0), confirmed=True)[0]
+    # far from the place half the distance is the larger: 600 mm, σ_l 290 passes, 310 does not
+    assert homing.supports(_answer(600.0, 7, 290.0, 5.0), confirmed=True)[0]
+    assert not homing.supports(_answer(600.0, 7, 310.0, 5.0), confirmed=True)[0]
+
+
+def test_with_no_answer_the_loop_explores_towards_home_under_the_echoes_best_pose(monkeypatch):
+    # the echoes' best pose: the robot at C − T = (1000, 500) mm from the place in the target's
+    # frame, turned φ = 90°: home lies along −(C − T), at atan2(−500, −1000) = 206.57° in the
+    # target's frame, 206.57° − 90° = 116.57° in the scan's
+    fit = echofit.EchoFit(phi_deg=90.0, d_mm=np.array([1000.0, 500.0]), cov=np.eye(3), inliers=0.3)
+    other = echofit.EchoFit(phi_deg=270.0, d_mm=np.array([-1000.0, 0.0]), cov=np.eye(3), inliers=0.2)
+    monkeypatch.setattr(rotation, "echo_poses", lambda target, current: [fit, other])
+    want = math.degrees(math.atan2(-500.0, -1000.0)) % 360.0 - 90.0
+    assert want == pytest.approx(116.565, abs=1e-3)
+    assert homing.echo_heading(None, None) == pytest.approx(want)
+    monkeypatch.setattr(rotation, "echo_poses", lambda target, current: [])
+    assert homing.echo_heading(None, None) is None
