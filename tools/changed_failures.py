@@ -105,8 +105,8 @@ def _figs(ev, keys):
     return out
 
 
-EVIDENCE_KEYS = ("evidence", "alternative_evidence", "pose_agreement", "edges_agreement", "chosen_deg",
-                 "echo_inliers", "echo_alternative_inliers", "echo_deg", "echo_alternative_deg",
+EVIDENCE_KEYS = ("evidence", "alternative_evidence", "pose_agreement", "edges_agreement",
+                 "chosen_deg", "echo_inliers", "echo_alternative_inliers", "echo_deg", "echo_alternative_deg",
                  "echo_feature_pairs", "echo_edges_agreement", "echo_edges_chance", "echo_evidence",
                  "echo_best_other_evidence", "echo_left_deg", "echo_slides", "range_spread_deg",
                  "near_spread_deg", "features_rotation_deg", "echo_corroborated")
@@ -145,7 +145,8 @@ def diagnose(target, current, t_l, t_a, t_phi, fail_mm=FAIL_MM, cfg=DEFAULT):
                         "class": feat_cls, "echo_class": echo_cls,
                         "evidence": _figs(rot.evidence, EVIDENCE_KEYS)}}
     chosen = rot.evidence.get("chosen_deg")
-    out["rotation"]["chosen_err_deg"] = None if chosen is None else round(abs(wrap180(chosen - t_phi)), 2)
+    out["rotation"]["chosen_err_deg"] = (None if chosen is None
+                                         else round(abs(wrap180(chosen - t_phi)), 2))
     told = estimate_rotation(target, current, cfg, prior=(t_phi, 0.0))
     out["given_phi"] = _answer(target, current, told, t_l, t_a, cfg=cfg)
     out["given_phi"]["support"] = round(float(told.support), 2)
@@ -164,9 +165,11 @@ def diagnose(target, current, t_l, t_a, t_phi, fail_mm=FAIL_MM, cfg=DEFAULT):
             g = echofit.fit(tc, cc, rot.phi_deg, rot.translation_mm, cfg)
             out["echo_at_chosen_inliers"] = None if g is None else round(g.inliers, 3)
             if g is not None:
-                start = echofit.EchoFit(rot.phi_deg, np.asarray(rot.translation_mm, float), g.cov, g.inliers)
+                start = echofit.EchoFit(rot.phi_deg, np.asarray(rot.translation_mm, float), g.cov,
+                                        g.inliers)
                 out["echo_from_chosen"] = {
-                    "inliers": round(g.inliers, 3), "phi_err_deg": round(abs(wrap180(g.phi_deg - t_phi)), 2),
+                    "inliers": round(g.inliers, 3),
+                    "phi_err_deg": round(abs(wrap180(g.phi_deg - t_phi)), 2),
                     "d_err_mm": round(float(np.hypot(*(g.d_mm - d_true))), 1),
                     "moved_mm": round(float(np.hypot(*(g.d_mm - start.d_mm))), 1),
                     "distinct": bool(echofit.distinct(g, start, cfg)),
@@ -176,7 +179,8 @@ def diagnose(target, current, t_l, t_a, t_phi, fail_mm=FAIL_MM, cfg=DEFAULT):
     gp = out["given_phi"]
     if gp["answerable"] and gp["err_mm"] <= fail_mm and gp.get("within_2sigma"):
         honest.append("features, given φ")
-    if (echo is not None and echo["d_err_mm"] <= fail_mm and echo["phi_err_deg"] <= cfg.rot_distinct_deg
+    if (echo is not None and echo["d_err_mm"] <= fail_mm
+            and echo["phi_err_deg"] <= cfg.rot_distinct_deg
             and echo["inliers"] >= cfg.echo_min_inliers and not echo["slides"]):
         honest.append("echoes")
     out["honest"] = " and ".join(honest) or "none"
@@ -190,7 +194,8 @@ def failure_class(dg, cfg=DEFAULT):
     if not a["answerable"]:
         if r["fixed"]:
             return "rotation fixed, solve refused: " + (a["reason"] or "?")[:50]
-        return "unanswered: " + (r["class"] or "?") + (" / " + r["echo_class"] if r["echo_class"] else "")
+        return ("unanswered: " + (r["class"] or "?")
+                + (" / " + r["echo_class"] if r["echo_class"] else ""))
     by = "echoes" if r["echo"] else "features"
     if r["phi_err_deg"] is not None and r["phi_err_deg"] > cfg.rot_distinct_deg:
         return "wrong: φ wrong (%s)" % by
@@ -210,10 +215,11 @@ def _job(args):
         err = ch[mode]["pos"][i]
         if math.isfinite(err) and err <= fail_mm:
             continue
-        dg = diagnose(sp.target, sp.current, sp.truth_l_mm, sp.truth_alpha_deg, sp.truth_rotation_deg,
-                      fail_mm, cfg)
+        dg = diagnose(sp.target, sp.current, sp.truth_l_mm, sp.truth_alpha_deg,
+                      sp.truth_rotation_deg, fail_mm, cfg)
         dg.update(set=set_name, room=room, pair=ks[i], kind=kind, rooms=rooms,
-                  twin_err_mm=None if not math.isfinite(tw[mode]["pos"][i]) else round(tw[mode]["pos"][i], 1),
+                  twin_err_mm=(None if not math.isfinite(tw[mode]["pos"][i])
+                               else round(tw[mode]["pos"][i], 1)),
                   changes=[c.get("change") for c in (sp.changes or ())])
         out.append(dg)
     return ch, tw, out
@@ -241,8 +247,8 @@ def run_scans(folder, fail_mm=FAIL_MM):
         t = case["truth"]
         dg = diagnose(load_scan(str(d / "target.json")), load_scan(str(d / "current.json")),
                       t["l_mm"], t["alpha_deg"], t["rotation_deg"], fail_mm)
-        dg.update(case=d.name, world=case.get("world"), room=case.get("room"), band=case.get("band"),
-                  go=case.get("go"))
+        dg.update(case=d.name, world=case.get("world"), room=case.get("room"),
+                  band=case.get("band"), go=case.get("go"))
         out.append(dg)
     return {"scans": str(folder), "fail_mm": fail_mm, "failures": out}
 
@@ -264,7 +270,8 @@ def classes(failures):
         out[cls] = {
             "n": len(ds),
             "honest": dict(Counter(d["honest"] for d in ds)),
-            "where": dict(Counter(d.get("set") or "%s %s" % (d.get("room"), d.get("band")) for d in ds)),
+            "where": dict(Counter(d.get("set") or "%s %s" % (d.get("room"), d.get("band"))
+                                  for d in ds)),
             "support_med": _med([d["rotation"]["support"] for d in ds]),
             "alt_support_med": _med([d["rotation"]["alternative_support"] for d in ds]),
             "evidence_med": _med([e.get("evidence") for e in ev]),
@@ -303,10 +310,12 @@ def main(argv=None):
     g = p.add_mutually_exclusive_group(required=True)
     g.add_argument("--base", type=int, metavar="ROOM", help="the changed sets from room ROOM on")
     g.add_argument("--scans", metavar="DIR", help="the cases tools/go_scans.py --dump wrote")
-    g.add_argument("--classes", nargs="+", metavar="JSON", help="count the classes of saved --json runs")
+    g.add_argument("--classes", nargs="+", metavar="JSON",
+                   help="count the classes of saved --json runs")
     p.add_argument("--pairs", type=int, default=60, help="--base: pairs per set (default 60)")
     p.add_argument("--workers", type=int, default=1, help="processes (default 1)")
-    p.add_argument("--fail-mm", type=float, default=FAIL_MM, help="an answer off by more fails (default 40)")
+    p.add_argument("--fail-mm", type=float, default=FAIL_MM,
+                   help="an answer off by more fails (default 40)")
     p.add_argument("--json", action="store_true", help="print everything as JSON")
     args = p.parse_args(argv)
     if args.classes:
@@ -326,8 +335,8 @@ def main(argv=None):
     else:
         last = args.base + 4000 + 5 * args.pairs
         if args.base < HELD_OUT[1] and last >= HELD_OUT[0]:
-            print("error: rooms %d-%d are kept for the next held-out check" % (HELD_OUT[0], HELD_OUT[1] - 1),
-                  file=sys.stderr)
+            print("error: rooms %d-%d are kept for the next held-out check"
+                  % (HELD_OUT[0], HELD_OUT[1] - 1), file=sys.stderr)
             return 2
         if args.pairs < 1 or args.workers < 1:
             print("error: --pairs and --workers must be at least 1", file=sys.stderr)
@@ -335,7 +344,7 @@ def main(argv=None):
         got = run_base(args.base, args.pairs, args.workers, args.fail_mm)
     got["classes"] = classes(got["failures"])
     if args.json:
-        print(json.dumps(got, default=lambda v: None if isinstance(v, float) and math.isinf(v) else v))
+        print(json.dumps(got))
         return 0
     if "table" in got:
         print(changed.format_table(got["table"]))

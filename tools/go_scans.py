@@ -107,7 +107,8 @@ def room_kind(label):
 def world_pairs(generated, world_seed, folder, shipped=True):
     """[(label, home world dict, changed world dict)]: go_trials' shipped pairs (with ``shipped``)
     and ``generated`` generated ones written into ``folder`` by ``go_trials.generated_worlds``."""
-    files = [(go_trials.WORLDS / a, go_trials.WORLDS / b) for a, b in go_trials.CHANGED_WORLDS] if shipped else []
+    files = ([(go_trials.WORLDS / a, go_trials.WORLDS / b) for a, b in go_trials.CHANGED_WORLDS]
+             if shipped else [])
     if generated:
         files += go_trials.generated_worlds(generated, folder, world_seed)
     return [(Path(b).stem, json.loads(Path(a).read_text()), json.loads(Path(b).read_text()))
@@ -151,7 +152,8 @@ def world_cases(job):
         case = {"world": label, "room": room_kind(label), "start": list(start),
                 "start_mm": round(t_l, 1), "band": band_of(t_l), "refused_starts": refused,
                 "truth": {"l_mm": round(t_l, 1), "alpha_deg": round(t_a, 3), "rotation_deg": h},
-                "features": {"target": len(target.features or ()), "current": len(current.features or ())},
+                "features": {"target": len(target.features or ()),
+                             "current": len(current.features or ())},
                 "answerable": bool(sol.answerable), "reason": sol.reason,
                 "rotation": {"phi_deg": rot.phi_deg, "sigma_deg": rot.sigma_deg, "fixed": rot.fixed,
                              "reason": rot.reason, "support": round(float(rot.support), 2),
@@ -165,7 +167,8 @@ def world_cases(job):
                              else round(abs(wrap180(rot.phi_deg - h)), 2)},
                 "cpu_ms": round(cpu_ms, 1)}
         if sol.answerable:
-            alpha = sol.alpha_deg if sol.alpha_deg is not None else t_a  # "here": scored on the true bearing
+            # a "here" answer (no bearing) is scored along the true bearing
+            alpha = sol.alpha_deg if sol.alpha_deg is not None else t_a
             _, _, pos_err = errors_vs_truth(sol.l_mm, alpha, t_l, t_a)
             unc = sol.uncertainty
             sig = position_sigma_mm(sol.l_mm, unc.get("l_sigma_mm"), unc.get("alpha_sigma_deg"))
@@ -267,7 +270,8 @@ def dump(cases, folder, fail_mm, mode):
         (d / "home-world.json").write_text(json.dumps(home, indent=1) + "\n")
         (d / "changed-world.json").write_text(json.dumps(changed, indent=1) + "\n")
         row = {k: v for k, v in c.items() if k != "_scans"}
-        row["resolve"] = "homing solve %s %s --mode %s --json" % (d / "target.json", d / "current.json", mode)
+        row["resolve"] = "homing solve %s %s --mode %s --json" % (d / "target.json", d / "current.json",
+                                                                 mode)
         (d / "case.json").write_text(json.dumps(row, indent=1) + "\n")
         n += 1
     return n
@@ -278,7 +282,8 @@ def run(starts=10, generated=20, seed=1, world_seed=WORLD_SEED, mode="robust", w
     """Every case and the summary table: {"cases": [...], "table": {...}, ...}."""
     with tempfile.TemporaryDirectory(prefix="go-scans-") as tmp:
         pairs = world_pairs(generated, world_seed, tmp, shipped)
-    jobs = [(i, label, home, changed, starts, seed, mode) for i, (label, home, changed) in enumerate(pairs)]
+    jobs = [(i, label, home, changed, starts, seed, mode)
+            for i, (label, home, changed) in enumerate(pairs)]
     cases = []
     if workers > 1:
         with ProcessPoolExecutor(max_workers=workers) as ex:
@@ -300,7 +305,8 @@ def run(starts=10, generated=20, seed=1, world_seed=WORLD_SEED, mode="robust", w
 def main(argv=None):
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0],
                                 formatter_class=argparse.RawDescriptionHelpFormatter,
-                                epilog="see the module docstring (tools/go_scans.py) for what is measured")
+                                epilog="see the module docstring (tools/go_scans.py): what is "
+                                       "measured")
     p.add_argument("--starts", type=int, default=10, help="starts per world (default 10)")
     p.add_argument("--generated", type=int, default=20,
                    help="generated changed world pairs besides the shipped ones (default 20)")
@@ -349,7 +355,8 @@ def main(argv=None):
         print(format_table(got["table"]))
         for c in got["cases"]:
             if c["confident_wrong"]:
-                print("  confident wrong: %s start %s: %.0f mm off, σ_v %.0f mm, φ error %s°, %s; go %s"
+                print("  confident wrong: %s start %s: %.0f mm off, σ_v %.0f mm, φ error %s°, %s; "
+                      "go %s"
                       % (c["world"], c["start"], c["pos_err_mm"], c["pos_sigma_mm"],
                          c["rotation"]["error_deg"], "echoes" if c["rotation"]["echo"] else "features",
                          c["go"]))
