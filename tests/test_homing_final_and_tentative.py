@@ -164,3 +164,17 @@ def test_with_no_answer_the_loop_explores_towards_home_under_the_echoes_best_pos
     assert homing.echo_heading(None, None) == pytest.approx(want)
     monkeypatch.setattr(rotation, "echo_poses", lambda target, current: [])
     assert homing.echo_heading(None, None) is None
+
+
+def test_an_exploratory_move_never_goes_past_half_the_way_a_doubtful_answer_says():
+    none = Solution(mode="robust", l_mm=None, alpha_deg=None, home_heading_deg=None,
+                    answerable=False, reason="no rotation", uncertainty={})
+    assert homing.explore_distance(none) == homing.EXPLORE_MM == 700.0
+    assert homing.explore_distance(none, 300.0) == 300.0
+    # 2000 mm: half is 1000, the move's 700; 900 mm: 450; 500 mm: NEAR_MM (300), not 250;
+    # within NEAR_MM of the place NEAR_EXPLORE_MM (100)
+    assert homing.explore_distance(_answer(2000.0, 1, 5.0, 0.5)) == 700.0
+    assert homing.explore_distance(_answer(900.0, 1, 5.0, 0.5)) == 450.0
+    assert homing.explore_distance(_answer(500.0, 1, 5.0, 0.5)) == homing.NEAR_MM == 300.0
+    assert homing.explore_distance(_answer(250.0, 1, 5.0, 0.5)) == homing.NEAR_EXPLORE_MM == 100.0
+    assert homing.explore_distance(_answer(250.0, 1, 5.0, 0.5), 80.0) == 80.0

@@ -147,14 +147,15 @@ TENTATIVE_MIN_PAIRS = 1
 #: at most EXPLORE_MOVES times in one run (``--explore N``); then, or when no direction is free, it
 #: stops without arriving (exit 3) saying why. A short move changes what the scanner sees (what a
 #: person or a moved box hid, the features a far wall's edges gave too few of) and costs one scan.
-#: 500 mm rather than 300: the doubtful scans are mostly 1.1-2 m from the place, where a longer
-#: move brings more of it into view when it goes the right way. In go's trials
-#: (``tools/go_trials.py changed --trials 4 --generated 10``, 60 starts each, the loop of this
-#: version) 500 mm got 51 of 60 home against 49 with 300 (seed 23, world seed 70400) and, with
-#: the loop before the last move and the remembered answers, 50 against 45 (seed 1); 46 against
-#: 45 (seed 11, world seed 70300).
+#: 700 mm rather than 300: the scans with no answer are mostly 1.1-2 m from the place, where a
+#: longer move brings more of it into view when it goes the right way; towards a doubtful answer
+#: never more than half the distance it says (``explore_distance``). In go's trials
+#: (``tools/go_trials.py changed --trials 4 --generated 10``, 60 starts each; seed 1, seed 11
+#: with world seed 70300, seed 23 with 70400; main at 5572c24): home 51, 50, 51 of 60 with
+#: 500 mm; 53, 51, 53 with 700; 52, -, 53 with 900; with 700 and the half-way cap 53, 52, 53.
+#: With 300 (an earlier cut of the loop) seed 23 got 49 where 500 got 51.
 EXPLORE_MOVES = 2
-EXPLORE_MM = 500.0
+EXPLORE_MM = 700.0
 #: Near the place (an answer within NEAR_MM) a doubtful answer's exploratory move is
 #: NEAR_EXPLORE_MM: one the length of an exploratory move would leave the place it nearly reached.
 NEAR_MM = 300.0
@@ -854,6 +855,18 @@ def confirms(remembered, sol):
     return mine is not None and any(g.agrees(mine) for g in remembered)
 
 
+def explore_distance(sol, explore_mm=EXPLORE_MM):
+    """How far an exploratory move on the doubtful answer ``sol`` goes (mm): ``explore_mm`` with
+    no answer; towards a doubtful answer's home direction at most half the distance it says (at
+    least NEAR_MM: never past half the way on an answer not driven on); within NEAR_MM of the
+    place NEAR_EXPLORE_MM (a full move would leave the place it nearly reached)."""
+    if not sol.answerable or sol.l_mm is None:
+        return float(explore_mm)
+    if sol.l_mm <= NEAR_MM:
+        return float(min(explore_mm, NEAR_EXPLORE_MM))
+    return float(min(explore_mm, max(NEAR_MM, 0.5 * sol.l_mm)))
+
+
 def final_move(sol, check, tolerance_mm):
     """The last move (mm: the whole of l) of a supported answer that arrives by dead reckoning
     (FINAL_MAX_MM), or None: within FINAL_MAX_MM with a direction, a match that would support
@@ -940,10 +953,8 @@ def home_to(dev, name, target_scan, mover, tolerance_mm=20.0, max_steps=8, mode=
             what = "no answer" if not sol.answerable else "lost"
             way = None
             if explored < explore_moves and i < max_steps:
-                prefer, distance = (sol.home_heading_deg if sol.answerable else None), explore_mm
-                if sol.answerable and sol.l_mm <= NEAR_MM:
-                    # near the place already: a short move, not one that leaves it
-                    distance = min(explore_mm, NEAR_EXPLORE_MM)
+                prefer = sol.home_heading_deg if sol.answerable else None
+                distance = explore_distance(sol, explore_mm)
                 if not sol.answerable:
                     prefer = likely_heading(target_scan, current, sol, mode)
                     if prefer is None:
