@@ -413,6 +413,15 @@ def _confident_wrong(sol, sp):
     return err > max(100.0, 3.0 * sig)
 
 
+def _wrong_without(sp, echo_fixed, **rule_off):
+    """(the robust solve with a rule turned off — asserted confidently wrong, its pose the
+    echoes' or not as ``echo_fixed`` says —, the solve with every rule)."""
+    before = solve(sp.target, sp.current, "robust", cfg=DEFAULT.replace(**rule_off))
+    assert before.answerable and (before.rotation.echo is not None) == echo_fixed
+    assert _confident_wrong(before, sp)
+    return before, solve(sp.target, sp.current, "robust")
+
+
 @pytest.mark.parametrize("room, k, kind, unchanged", [(242011, 1, "light", False), (161008, 2, "furniture", True)])
 def test_two_pairs_at_an_echoes_pose_do_not_confirm_it_where_its_edges_are_chance(room, k, kind, unchanged):
     # Development rooms 240000 and 160000 onwards (the first a light pair, the second a furniture
@@ -423,9 +432,7 @@ def test_two_pairs_at_an_echoes_pose_do_not_confirm_it_where_its_edges_are_chanc
     # the pose must pass the choice's own bar, which it does not (evidence 5.3–6.4 < 7).
     got = changed.room_changed_pairs(room, [k], kind, "evaluation", unchanged=unchanged)[0]
     sp = got[1] if unchanged else got
-    before = solve(sp.target, sp.current, "robust", cfg=DEFAULT.replace(echo_confirm_pairs=DEFAULT.rot_min_pairs))
-    assert before.answerable and before.rotation.echo is not None and _confident_wrong(before, sp)
-    sol = solve(sp.target, sp.current, "robust")
+    _before, sol = _wrong_without(sp, True, echo_confirm_pairs=DEFAULT.rot_min_pairs)
     assert not sol.answerable and sol.rotation.echo is None
     ev = sol.rotation.evidence
     assert DEFAULT.rot_min_pairs <= ev["echo_feature_pairs"] < DEFAULT.echo_confirm_pairs
@@ -440,10 +447,8 @@ def test_an_echoes_pose_no_feature_pair_confirms_must_lead_clearly():
     # ahead by echo_margin, not by echo_alone_margin. The edges at it, 2.5 × chance, let it pass
     # the edge rule. From 1.2 m away a room's outline turned fits its echoes almost as well.
     sp = changed.room_changed_pairs(180004, [2], "people", "evaluation")[0]
-    before = solve(sp.target, sp.current, "robust", cfg=DEFAULT.replace(echo_alone_margin=0.0))
-    assert before.answerable and before.rotation.echo is not None and _confident_wrong(before, sp)
+    before, sol = _wrong_without(sp, True, echo_alone_margin=0.0)
     assert abs(wrap180(before.rotation_deg - sp.truth_rotation_deg)) > 80.0
-    sol = solve(sp.target, sp.current, "robust")
     assert not sol.answerable
     ev = sol.rotation.evidence
     lead = ev["echo_inliers"] - ev["echo_alternative_inliers"]
@@ -458,9 +463,7 @@ def test_a_pose_of_two_pairs_the_echoes_lay_fewer_of_than_another_gives_no_answe
     # features' pose, laid from there, 57 %: too close for the echoes to fix either, but two pairs
     # leave no residual to say the features' pose is the better.
     sp = changed.room_changed_pairs(184007, [3], "all", "sparse")[0]
-    before = solve(sp.target, sp.current, "robust", cfg=DEFAULT.replace(echo_prefer_best=False))
-    assert before.answerable and before.rotation.echo is None and _confident_wrong(before, sp)
-    sol = solve(sp.target, sp.current, "robust")
+    _before, sol = _wrong_without(sp, False, echo_prefer_best=False)
     assert not sol.answerable
     ev = sol.rotation.evidence
     assert ev["echo_at_features_inliers"] < ev["echo_inliers"]
@@ -475,9 +478,7 @@ def test_the_echoes_reading_of_the_position_joins_a_features_answers_sigma():
     # the answer), to within 8 mm of the truth: a second reading far outside the two σ. Its
     # difference joins the answer's σ, which then covers the error.
     sp = changed.room_changed_pairs(174008, [1], "all", "sparse")[0]
-    before = solve(sp.target, sp.current, "robust", cfg=DEFAULT.replace(echo_reading_sigma=False))
-    assert before.answerable and before.rotation.echo is None and _confident_wrong(before, sp)
-    sol = solve(sp.target, sp.current, "robust")
+    before, sol = _wrong_without(sp, False, echo_reading_sigma=False)
     assert sol.answerable and sol.rotation.echo is None
     assert (sol.l_mm, sol.alpha_deg) == (before.l_mm, before.alpha_deg)  # the answer is the same
     err, sig = _error_and_sigma(sol, sp)

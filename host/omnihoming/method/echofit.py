@@ -227,7 +227,13 @@ def distinct(a, b, cfg=DEFAULT):
 def best(tc, cc, starts, cfg=DEFAULT):
     """Every start (φ, C − T) fitted: (the fit laying the most points, the best fit distinct from
     it or None), or (None, None) when none converges."""
-    return ranked([f for f in (fit(tc, cc, phi, d, cfg) for phi, d in starts) if f is not None], cfg)
+    return ranked(fitted(tc, cc, starts, cfg), cfg)
+
+
+def fitted(tc, cc, starts, cfg=DEFAULT):
+    """Every start (φ, C − T) fitted (``fit``): those that converge, the most points laid first."""
+    return sorted((f for f in (fit(tc, cc, phi, d, cfg) for phi, d in starts) if f is not None),
+                  key=lambda f: -f.inliers)
 
 
 def ranked(fits, cfg=DEFAULT):

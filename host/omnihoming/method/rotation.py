@@ -1425,8 +1425,7 @@ def echo_poses(target_scan, current_scan, cfg=DEFAULT):
     if tc is None or cc is None or cfg.rot_range_poses <= 0:
         return []
     starts = _range_hypotheses(ranges.register(target_scan, current_scan, cfg), cfg)
-    fits = sorted((f for f in (echofit.fit(tc, cc, h.phi, h.d, cfg) for h in starts) if f is not None),
-                  key=lambda f: -f.inliers)
+    fits = echofit.fitted(tc, cc, [(h.phi, h.d) for h in starts], cfg)
     out = []
     for f in fits:
         if all(echofit.distinct(f, g, cfg) for g in out):
