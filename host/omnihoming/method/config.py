@@ -180,6 +180,15 @@ class MethodConfig:
     rot_pose_basins: int = 2
     #: ... chosen among the vote's strongest rot_max_basins × this peaks.
     rot_pose_pool: int = 6
+    #: A scene whose strongest vote peaks already tell (rotation._decisive) is answered from
+    #: their fits alone: the chosen one holds this many consistent pairs or more, ...
+    rot_decisive_pairs: float = 10.0
+    #: ... a pose check (the edge check without range profiles) of this or more, ...
+    rot_decisive_pose: float = 0.5
+    #: ... leads every distinct one of them by this much evidence, ...
+    rot_decisive_margin: float = 10.0
+    #: ... and every other peak of the vote has less than this share of its votes (0 pairs: off).
+    rot_decisive_score: float = 0.5
     #: A fit's evidence is its support (consistent pairs) + this × its pose check (the share of
     #: echoes in [0, 1] that agree): on the development scenes a wrong pose collects 3–5 pairs by
     #: chance with 0.03–0.15 of the echoes, the true one 0.2–0.7 (docs/ROTATION.md) ...

@@ -183,12 +183,26 @@ class _Peak:
 
     phi: float
     score: float
-    d: np.ndarray | None
+    _d: np.ndarray | None
     _voters: tuple | None  # (current, target, vectors) of the votes in the peak's window
+    #: (the vote's ``_Votes``, the peaks taken with this one) until its window is read
+    _window: tuple | None = None
+
+    def _read(self):
+        if self._window is not None:
+            votes, group = self._window
+            votes.windows(group)
+
+    @property
+    def d(self):
+        """The translation its votes agree on (their mean), or None."""
+        self._read()
+        return self._d
 
     @property
     def voters(self):
         """The votes' pairs, one to one (``_one_to_one``), or None for a pose not from the vote."""
+        self._read()
         if self._voters is not None and len(self._voters) == 3:
             ci, tj, vec = self._voters
             self._voters = _one_to_one(ci, tj, vec, self.d)
@@ -200,20 +214,87 @@ _VOTE_CHUNK = 20
 
 
 def _vote(tgt, cur, cfg, n_peaks):
-    """The vote's strongest ``n_peaks`` peaks (``_Peak``), strongest first.
+    """The vote's strongest ``n_peaks`` peaks (``_Peak``), strongest first (``_Votes``)."""
+    votes = _Votes.count(tgt, cur, cfg)
+    return votes.peaks(n_peaks) if votes is not None else []
+
+
+class _Votes:
+    """The (φ, C − T) vote of two scans' features: each φ's score and best window, and its peaks.
 
     Every pair of alike features (matching's steps 2–3 without the bearing window) votes, at each φ
     of a ``rot_hough_step_deg`` grid, for the vector r_t·u(θ_t) − r_c·u(θ_c + φ) on a grid of
     ``rot_vote_cell_mm`` cells; a φ's score is its best 2×2-cell count (a window twice the cell
     wide, so a cluster narrower than a cell lies whole in one), half the neighbouring φ's added.
     The pairs of true landmarks agree on one window only near the true φ and C − T (parallax-free:
-    a compass that correlates the profiles is not)."""
-    if len(tgt["theta_deg"]) == 0 or len(cur["theta_deg"]) == 0:
-        return []
-    ok, _ = admissible(cur, tgt, cfg, bearings=False)
-    ci, tj = np.nonzero(ok)
-    if len(ci) == 0:
-        return []
+    a compass that correlates the profiles is not).
+
+    A peak's translation and its votes are taken from the vote when first read, for the peaks
+    taken with it at once (``peaks``; the same figures whichever are taken together): a scene the
+    strongest few already decide reads no other peak's."""
+
+    def __init__(self, cfg, score, best, k_phi, cells, lift, n_cells, cp, sp, pairs):
+        self.cfg, self.score, self.best, self.k_phi = cfg, score, best, k_phi
+        self.cells, self.lift, self.n_cells, self.cp, self.sp = cells, lift, n_cells, cp, sp
+        self.pairs = pairs  # (ci, tj, px, py, qx, qy)
+        self._found = {}
+
+    def peaks(self, n_peaks, groups=None):
+        """The ``n_peaks`` strongest peaks (``_Peak``), strongest first; ``groups``: how many of
+        them (the first ones) are read at once, the rest together."""
+        got = self._found.get(n_peaks)
+        if got is None:
+            got = _peaks(self.score, 360.0 / self.k_phi, n_peaks, self.cfg.rot_peak_sep_deg)
+            self._found[n_peaks] = got
+        out = [_Peak(phi, s, None, None) for phi, s in got]
+        cut = len(out) if groups is None else min(groups, len(out))
+        for part in (out[:cut], out[cut:]):
+            for p in part:
+                p._window = (self, part)
+        return out
+
+    def windows(self, group):
+        """Each peak's votes: those in its φ's best window (b, c) = cells b, b + 1 × c, c + 1 of
+        the counted grid, the peaks of ``group`` at once (their translations and votes set)."""
+        group = [p for p in group if p._window is not None]
+        if not group:
+            return
+        k_phi, n_cells, lift, cp, sp = self.k_phi, self.n_cells, self.lift, self.cp, self.sp
+        ci, tj, px, py, qx, qy = self.pairs
+        ks = np.array([int(round(p.phi * k_phi / 360.0)) % k_phi for p in group])
+        bx, by = np.divmod(self.best[ks], n_cells - 1)
+        ix, iy = self.cells(ks)
+        near = (((ix - (bx[:, None] + lift).astype(np.int32)).view(np.uint32) <= 1)
+                & ((iy - (by[:, None] + lift).astype(np.int32)).view(np.uint32) <= 1))
+        h, j = np.nonzero(near)
+        c_h, s_h = cp[ks[h], 0], sp[ks[h], 0]
+        vec = np.stack([px[j] - (c_h * qx[j] - s_h * qy[j]), py[j] - (s_h * qx[j] + c_h * qy[j])],
+                       axis=1)
+        n_h = np.bincount(h, minlength=len(ks))
+        sums = np.stack([np.bincount(h, vec[:, 0], len(ks)), np.bincount(h, vec[:, 1], len(ks))],
+                        axis=1)
+        # the window's mean: the window is 300 mm wide, so no vote lies far from it
+        means = sums / np.maximum(n_h, 1)[:, None]
+        ends = np.cumsum(n_h).tolist()
+        for k, p in enumerate(group):
+            lo, hi = (ends[k - 1] if k else 0), ends[k]
+            p._d = means[k] if hi > lo else None
+            p._voters = (ci[j[lo:hi]], tj[j[lo:hi]], vec[lo:hi])
+            p._window = None
+
+    @classmethod
+    def count(cls, tgt, cur, cfg):
+        """The vote of two scans' feature arrays, or None when no pair of features is alike."""
+        if len(tgt["theta_deg"]) == 0 or len(cur["theta_deg"]) == 0:
+            return None
+        ok, _ = admissible(cur, tgt, cfg, bearings=False)
+        ci, tj = np.nonzero(ok)
+        if len(ci) == 0:
+            return None
+        return _count_votes(tgt, cur, cfg, ci, tj)
+
+def _count_votes(tgt, cur, cfg, ci, tj):
+    """``_Votes.count`` of the alike pairs (``ci``, ``tj``)."""
     tt = np.radians(tgt["theta_deg"][tj])
     px, py = tgt["r_mm"][tj] * np.cos(tt), tgt["r_mm"][tj] * np.sin(tt)
     tc = np.radians(cur["theta_deg"][ci])
@@ -275,30 +356,7 @@ def _vote(tgt, cur, cfg, n_peaks):
         score[rows] = box[np.arange(k), b_k]
     # a landmark's pairs straddle two φ steps: the neighbours' votes count half
     score = score + 0.5 * (np.roll(score, 1) + np.roll(score, -1))
-    peaks = _peaks(score, 360.0 / k_phi, n_peaks, cfg.rot_peak_sep_deg)
-    if not peaks:
-        return []
-    # each peak's votes: those in its φ's best window (b, c) = cells b, b + 1 × c, c + 1 of the
-    # counted grid, all peaks at once
-    ks = np.array([int(round(phi * k_phi / 360.0)) % k_phi for phi, _s in peaks])
-    bx, by = np.divmod(best[ks], n_cells - 1)
-    ix, iy = cells(ks)
-    near = (((ix - (bx[:, None] + lift).astype(np.int32)).view(np.uint32) <= 1)
-            & ((iy - (by[:, None] + lift).astype(np.int32)).view(np.uint32) <= 1))
-    h, j = np.nonzero(near)
-    c_h, s_h = cp[ks[h], 0], sp[ks[h], 0]
-    vec = np.stack([px[j] - (c_h * qx[j] - s_h * qy[j]), py[j] - (s_h * qx[j] + c_h * qy[j])], axis=1)
-    n_h = np.bincount(h, minlength=len(ks))
-    sums = np.stack([np.bincount(h, vec[:, 0], len(ks)), np.bincount(h, vec[:, 1], len(ks))], axis=1)
-    # the window's mean: the window is 300 mm wide, so no vote lies far from it
-    means = sums / np.maximum(n_h, 1)[:, None]
-    ends = np.cumsum(n_h).tolist()
-    out = []
-    for k, (phi, s) in enumerate(peaks):
-        lo, hi = (ends[k - 1] if k else 0), ends[k]
-        vot = (ci[j[lo:hi]], tj[j[lo:hi]], vec[lo:hi])
-        out.append(_Peak(phi, s, means[k] if hi > lo else None, vot))
-    return out
+    return _Votes(cfg, score, best, k_phi, cells, lift, n_cells, cp, sp, (ci, tj, px, py, qx, qy))
 
 
 def _one_to_one(ci, tj, vec, d):
@@ -391,8 +449,13 @@ def _fit(ft, fc, ic, it, phi, cfg, prior=None, settle=True):
     return _fit_many(ft, fc, [(ic, it, phi, prior)], cfg, settle)[0]
 
 
-def _fit_many(ft, fc, jobs, cfg, settle=True):
+def _fit_many(ft, fc, jobs, cfg, settle=True, warm=None):
     """``_fit`` of several jobs (ic, it, φ, prior) at once: [fit dict or None], in order.
+
+    ``warm``: C − T (mm) near the solution for every job, each with δφ = 0 (the current features
+    turned by a fitted φ already): the fits start there, at the final cut-off — no annealing from
+    the pairs' geometric median, and with ``settle`` the covariances follow φ from the first step —
+    and end at the fixed point they reach from there.
 
     The fits are independent; their element-wise steps run side by side as the rows of (fits ×
     pairs) arrays (padded with pairs of no weight), each fit stopping where it would alone, and
@@ -424,7 +487,10 @@ def _fit_many(ft, fc, jobs, cfg, settle=True):
     start = np.stack([px - rc * np.cos(a), py - rc * np.sin(a)], axis=1)
     ends = np.cumsum(ns).tolist()
     # the translations (rows) and δφ (a column) of the fits, updated in place
-    d = np.array([geometric_median(start[e - n:e]) for n, e in zip(ns, ends)])
+    if warm is not None:
+        d = np.array([np.asarray(warm[k], float) for k in rows_of])
+    else:
+        d = np.array([geometric_median(start[e - n:e]) for n, e in zip(ns, ends)])
     dphi = np.array(delta)[:, None]
     full = min(ns) == m
 
@@ -448,6 +514,8 @@ def _fit_many(ft, fc, jobs, cfg, settle=True):
     tol = 1e-7 if settle else cfg.rot_screen_tol_rad
     phases = ([c_final * f for f in cfg.rot_anneal] + [c_final] * cfg.robust_iters,
               [c_final] * (cfg.robust_iters if settle else 0))
+    if warm is not None:  # near the solution already: the last phase alone (``settle``: the second)
+        phases = ([], phases[1]) if settle else ([c_final] * cfg.robust_iters, [])
     alive = [True] * h_n  # no fit has failed (no weight left, a singular system)
     N = [None] * h_n
     for follow, schedule in enumerate(phases):
@@ -622,12 +690,12 @@ def _fit_pairs(sc, phi, ic, it, cfg, prior=None, settle=False):
     return _fit_jobs(sc, [(phi, ic, it, None)], cfg, prior, settle)[0]
 
 
-def _fit_jobs(sc, jobs, cfg, prior=None, settle=False):
+def _fit_jobs(sc, jobs, cfg, prior=None, settle=False, warm=None):
     """``_fit_pairs`` of several (φ, ic, it, matching's dropped pairs or None) at once (``_fit_many``):
     [(fitted φ, fit, pairs) or None], in order."""
     rel = [None if prior is None else (wrap180(prior[0] - phi), prior[1]) for phi, *_ in jobs]
     fits = _fit_many(sc.ft, sc.fc, [(ic, it, phi, r) for (phi, ic, it, _d), r in zip(jobs, rel)],
-                     cfg, settle)
+                     cfg, settle, warm)
     out = []
     for (phi, ic, it, drop), fit in zip(jobs, fits):
         if fit is not None and drop is not None:
@@ -643,10 +711,11 @@ def _matched(sc, phi, cfg, guide_mm=None):
     return phi, ic, it, drop
 
 
-def _fit_at(sc, phi, cfg, guide_mm=None, prior=None, settle=False):
-    """Match the current features turned by φ (guided by C − T = ``guide_mm`` when given), fit:
-    (fitted φ, fit, pairs) or None."""
-    return _fit_jobs(sc, [_matched(sc, phi, cfg, guide_mm)], cfg, prior, settle)[0]
+def _fit_at(sc, phi, cfg, guide_mm=None, prior=None, settle=False, warm=False):
+    """Match the current features turned by φ (guided by C − T = ``guide_mm`` when given), fit
+    (``warm``: from φ and ``guide_mm``, ``_fit_many``): (fitted φ, fit, pairs) or None."""
+    return _fit_jobs(sc, [_matched(sc, phi, cfg, guide_mm)], cfg, prior, settle,
+                     [guide_mm] if warm else None)[0]
 
 
 def _merge(fits, got, cfg):
@@ -792,16 +861,24 @@ def _edge_chance(tgt, cur, cfg):
     return 0.5 * (one_way(tgt, cur) + one_way(cur, tgt))
 
 
-def _hypotheses(sc, cfg, prior):
+def _vote_peaks(cfg):
+    """How many of the vote's peaks the hypotheses are chosen from."""
+    return cfg.rot_max_basins * (cfg.rot_pose_pool if cfg.rot_pose_basins > 0 else 1)
+
+
+def _strong(peaks, cfg):
+    """The vote's strongest peaks (``rot_max_basins``, none below ``rot_basin_min_score``)."""
+    return [p for p in peaks[:cfg.rot_max_basins] if p.score >= cfg.rot_basin_min_score]
+
+
+def _hypotheses(sc, cfg, prior, peaks=None):
     """Stage 1: the poses worth fitting — the vote's strongest peaks; for weak scenes, where the
     true pose can rank below the strongest few by votes, the ``rot_pose_basins`` other peaks whose
     pose the range profiles and the edges confirm best (``_checks``); with a prior, φ₀ itself
     (matched both by matching's own vote and guided by the nearest peak's translation: a weak
     peak's can be a wrong cell)."""
-    tgt, cur = sc.tgt, sc.cur
-    n_more = cfg.rot_max_basins * (cfg.rot_pose_pool if cfg.rot_pose_basins > 0 else 1)
-    peaks = _vote(tgt, cur, cfg, n_more)
-    strong = [p for p in peaks[:cfg.rot_max_basins] if p.score >= cfg.rot_basin_min_score]
+    peaks = _vote(sc.tgt, sc.cur, cfg, _vote_peaks(cfg)) if peaks is None else peaks
+    strong = _strong(peaks, cfg)
     extra = []
     if strong and cfg.rot_pose_basins > 0:
         rest = [p for p in peaks[cfg.rot_max_basins:] if p.d is not None
@@ -817,16 +894,53 @@ def _hypotheses(sc, cfg, prior):
     return hyps
 
 
-def _fit_hypotheses(sc, hyps, cfg):
+def _first_fits(sc, hyps, cfg):
+    """Each hypothesis's first (screening) fit, from its voters, else matched at its φ: [(fitted φ,
+    fit, pairs) or None], in order (each fit its own whatever is fitted beside it)."""
+    jobs = [(h.phi, h.voters[0], h.voters[1], None)
+            if h.voters is not None and len(h.voters[0]) >= 2 else _matched(sc, h.phi, cfg, h.d)
+            for h in hyps]
+    return _fit_jobs(sc, jobs, cfg) if jobs else []
+
+
+def _decisive(sc, peaks, cfg):
+    """A scene whose strongest vote peaks already tell: (``Rotation``, the strong peaks' first
+    fits). The vote's strongest peaks (``_strong``) are fitted first; where the chosen one holds
+    ``rot_decisive_pairs`` consistent pairs or more with a pose check (the edge check, without
+    range profiles) of ``rot_decisive_pose`` or more, leads every distinct one of them by
+    ``rot_decisive_margin`` and every other peak of the vote has less than
+    ``rot_decisive_score`` of its votes, no weaker pose could come near it: its final fit is the
+    answer, without the weaker peaks' fits, the refining round or the range profiles' check
+    (``estimate``). Otherwise (None, the fits): the whole estimate, those fits reused."""
+    strong = _strong(peaks, cfg)
+    first = _first_fits(sc, strong, cfg)
+    if cfg.rot_decisive_pairs <= 0 or not any(f is not None for f in first):
+        return None, first
+    if any(p.score >= cfg.rot_decisive_score for p in peaks[len(strong):]):
+        return None, first
+    fits = []
+    for got in first:
+        if got is not None:
+            _merge(fits, got, cfg)
+    chosen, _alt, figures = _choose(sc, fits, cfg)
+    check = figures.get("pose_agreement", figures["edges_agreement"])
+    if (chosen[1]["support"] < cfg.rot_decisive_pairs or check < cfg.rot_decisive_pose
+            or figures["evidence"] - figures["alternative_evidence"] < cfg.rot_decisive_margin):
+        return None, first
+    rot = _decide(sc, fits, cfg, None, len(strong), warm=True)
+    if not rot.fixed or rot.support < cfg.rot_decisive_pairs:
+        return None, first
+    return rot, first
+
+
+def _fit_hypotheses(sc, hyps, cfg, first=None):
     """Stage 2: each hypothesis fitted (from its voters, else matched at its φ), then the best
     ``rot_refine`` matched again at their fitted pose — guided by its C − T, as matching's own
     vote can flip to another cell when φ moves a little — and fitted again (``rot_rounds`` − 1
     times); a round that ends worse than the one before does not replace it."""
-    jobs = [(h.phi, h.voters[0], h.voters[1], None)
-            if h.voters is not None and len(h.voters[0]) >= 2 else _matched(sc, h.phi, cfg, h.d)
-            for h in hyps]
+    first = first or []  # the first hypotheses' fits, made already (``_first_fits``)
     fits = []
-    for got in _fit_jobs(sc, jobs, cfg):
+    for got in first + _first_fits(sc, hyps[len(first):], cfg):
         if got is not None:
             _merge(fits, got, cfg)
     for _ in range(cfg.rot_rounds - 1):
@@ -950,12 +1064,20 @@ def estimate(target, current, cfg=DEFAULT, target_scan=None, current_scan=None, 
         prior = (float(prior[0]) % 360.0, max(float(prior[1]), 0.0))
     sc = _Scans(target, current, _feature_inputs(target, cfg), _feature_inputs(current, cfg),
                 _pose_evidence(target_scan, current_scan, cfg))
-    hyps = _hypotheses(sc, cfg, prior)
+    peaks, first = None, None
+    if prior is None:
+        votes = _Votes.count(target, current, cfg)
+        if votes is not None:
+            rot, first = _decisive(sc, votes.peaks(cfg.rot_max_basins + 1), cfg)
+            if rot is not None:
+                return rot
+        peaks = votes.peaks(_vote_peaks(cfg), groups=cfg.rot_max_basins) if votes is not None else []
+    hyps = _hypotheses(sc, cfg, prior, peaks)
     none = unfixed("no feature of the current scan matches any of the target's (edge sign,"
                    " gradient, intensities)")
     if not hyps and (prior is not None or sc.pose is None or cfg.rot_range_poses <= 0):
         return none
-    fits = _fit_hypotheses(sc, hyps, cfg) if hyps else []
+    fits = _fit_hypotheses(sc, hyps, cfg, first) if hyps else []
     if prior is not None:
         fits = _within_prior(sc, fits, cfg, prior)
         if not fits or max(f[1]["support"] for f in fits) < cfg.rot_min_pairs:
@@ -1231,7 +1353,7 @@ def _disagreement(echo, fit, figures, cfg):
         echo.disagreement_mm = diff
 
 
-def _decide(sc, fits, cfg, prior, n_tried):
+def _decide(sc, fits, cfg, prior, n_tried, warm=False):
     """Stage 3 on the fits: the choice, the chosen pose matched once more at its fitted pose and
     fitted to its fixed point, and the ``Rotation`` (or why none)."""
     if not fits:
@@ -1240,7 +1362,8 @@ def _decide(sc, fits, cfg, prior, n_tried):
     # the same fit chosen again (once the range profiles' poses have joined) has the same final fit
     final = next((got for f, pr, got in sc.finals if f is chosen and pr == prior), False)
     if final is False:
-        final = _fit_at(sc, chosen[0], cfg, guide_mm=chosen[1]["d_mm"], prior=prior, settle=True)
+        final = _fit_at(sc, chosen[0], cfg, guide_mm=chosen[1]["d_mm"], prior=prior, settle=True,
+                        warm=warm)
         if final is None or final[1]["support"] < 0.9 * chosen[1]["support"]:
             final = _fit_pairs(sc, chosen[0], *chosen[2], cfg, prior=prior, settle=True)
         sc.finals.append((chosen, prior, final))
