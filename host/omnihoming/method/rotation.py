@@ -424,6 +424,53 @@ def _information(rt, rc, tt_deg, a_rad, sig, cfg):
     return cov[:, 1, 1] / det, -cov[:, 0, 1] / det, cov[:, 0, 0] / det
 
 
+class _Information:
+    """``_information`` of one set of pairs at any current bearing a: what does not depend on a
+    (the target's terms of ``fusion.pair_covariances``) taken once; each call then does its
+    arithmetic on the same values in the same order, so that it gives the same numbers, bit for
+    bit, as ``_information`` (the fit's settling phase calls it at every step)."""
+
+    def __init__(self, rt, rc, tt_deg, sig, cfg):
+        tt = np.radians(tt_deg)
+        s_rt, s_rc, s_tt, s_tc = (np.asarray(x, float) for x in sig)
+        ct, st = np.cos(tt), np.sin(tt)
+        v0, v2 = s_rt * s_rt, np.radians(s_tt) ** 2
+        self.v1, self.v3 = s_rc * s_rc, np.radians(s_tc) ** 2
+        # the Jacobian's columns r_t and θ_t (fusion.pair_covariances): their terms of c00, c01, c11
+        self.t0 = (ct * ct * v0, ct * st * v0, st * st * v0)
+        jx, jy = -rt * st, rt * ct
+        self.t2 = (jx * jx * v2, jx * jy * v2, jy * jy * v2)
+        self.rc, self.neg_rc = rc, -rc
+        self.corr = cfg.robust_range_corr
+        if self.corr:
+            self.ct, self.st, self.ct2, self.st2 = ct, st, 2.0 * ct, 2.0 * st
+            self.v_corr = self.corr * s_rt * s_rc
+        self.floor2 = cfg.robust_sigma_floor_mm ** 2
+
+    def __call__(self, a_rad):
+        tc = np.radians(np.degrees(a_rad))
+        cc, sc = np.cos(tc), np.sin(tc)
+        (a00, a01, a11), (b00, b01, b11) = self.t0, self.t2
+        jx, jy, v = -cc, -sc, self.v1  # column r_c
+        c00, c01, c11 = a00 + jx * jx * v, a01 + jx * jy * v, a11 + jy * jy * v
+        c00 += b00
+        c01 += b01
+        c11 += b11
+        jx, jy, v = self.rc * sc, self.neg_rc * cc, self.v3  # column θ_c
+        c00 += jx * jx * v
+        c01 += jx * jy * v
+        c11 += jy * jy * v
+        if self.corr:
+            v = self.v_corr
+            c00 -= self.ct2 * cc * v
+            c01 -= (self.ct * sc + self.st * cc) * v
+            c11 -= self.st2 * sc * v
+        c00 += self.floor2
+        c11 += self.floor2
+        det = c00 * c11 - c01 ** 2
+        return c11 / det, -c01 / det, c00 / det
+
+
 def joint_fit(tgt, cur_turned, ic, it, cfg=DEFAULT, prior=None, settle=True):
     """Fit (δφ, C − T) over matched pairs of a turned current scan; → dict or None.
 
@@ -516,6 +563,7 @@ def _fit_many(ft, fc, jobs, cfg, settle=True, warm=None):
               [c_final] * (cfg.robust_iters if settle else 0))
     if warm is not None:  # near the solution already: the last phase alone (``settle``: the second)
         phases = ([], phases[1]) if settle else ([c_final] * cfg.robust_iters, [])
+    at = None  # the pairs' information at any φ (``_Information``), made when φ starts to move
     alive = [True] * h_n  # no fit has failed (no weight left, a singular system)
     N = [None] * h_n
     for follow, schedule in enumerate(phases):
@@ -524,8 +572,9 @@ def _fit_many(ft, fc, jobs, cfg, settle=True, warm=None):
             if not any(run):
                 break
             if follow:
-                new = _information(rt, rc, tt, tcr + (delta[0] if h_n == 1 else np.repeat(delta, ns)),
-                                   sig, cfg)
+                if at is None:
+                    at = _Information(rt, rc, tt, sig, cfg)
+                new = at(tcr + (delta[0] if h_n == 1 else np.repeat(delta, ns)))
                 if full and all(run):
                     for k, v in enumerate(new):
                         info[k] = v.reshape(h_n, m)

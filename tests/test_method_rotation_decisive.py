@@ -1,0 +1,84 @@
+"""A scene whose strongest vote peaks already tell (``rotation._decisive``) is answered from their
+fits alone — no weaker peaks' fits, refining round or range profiles' check — and gives the answer
+the whole estimate gives; a scene that does not tell goes the whole way, bit for bit as without the
+shortcut."""
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from omnihoming.evaluation import changed, scenes
+from omnihoming.method import ranges, rotation
+from omnihoming.method.config import DEFAULT
+from omnihoming.method.geometry import wrap180
+from omnihoming.method.solve import as_arrays
+
+#: The whole estimate: the shortcut off.
+WHOLE = dataclasses.replace(DEFAULT, rot_decisive_pairs=0.0)
+
+
+def _estimate(sp, cfg, monkeypatch=None, calls=None):
+    if monkeypatch is not None:
+        real = ranges.register
+
+        def counted(*a, **k):
+            calls.append(k.get("near_deg"))
+            return real(*a, **k)
+
+        monkeypatch.setattr(ranges, "register", counted)
+    try:
+        return rotation.estimate(as_arrays(sp.target), as_arrays(sp.current), cfg, sp.target,
+                                 sp.current)
+    finally:
+        if monkeypatch is not None:
+            monkeypatch.setattr(ranges, "register", real)
+
+
+@pytest.fixture(scope="module")
+def turned_default_world():
+    # the default world's experiment (67 cm at 244°), the robot turned by 90° between the scans
+    sp = scenes.default_world_pair(noise_seed=1)
+    pose = (sp.current.meta["pose"]["x_mm"], sp.current.meta["pose"]["y_mm"])
+    cur = scenes.scan_at(sp.world, pose, sp.current.meta["noise_seed"], heading_deg=90.0)
+    return scenes.ScenePair(sp.target, cur, sp.truth_l_mm, sp.truth_alpha_deg, 0, None, 90.0)
+
+
+def test_a_scene_the_strongest_peaks_decide_skips_the_rest_and_keeps_the_answer(
+        turned_default_world, monkeypatch):
+    sp = turned_default_world
+    calls = []
+    short = _estimate(sp, DEFAULT, monkeypatch, calls)
+    assert calls == []  # no registration of the range profiles, not even the check near φ
+    whole_calls = []
+    whole = _estimate(sp, WHOLE, monkeypatch, whole_calls)
+    assert whole_calls == [(whole.phi_deg, DEFAULT.rot_distinct_deg)]  # the check the shortcut skips
+    assert short.fixed and whole.fixed
+    assert short.support >= DEFAULT.rot_decisive_pairs
+    # the same pose to well within the fit's own σ (the final fit starts elsewhere, same fixed point)
+    assert abs(wrap180(short.phi_deg - whole.phi_deg)) < 1e-3 < short.sigma_deg
+    assert abs(short.sigma_deg - whole.sigma_deg) < 1e-3 * whole.sigma_deg
+    np.testing.assert_allclose(short.translation_mm, whole.translation_mm, atol=0.05)
+    assert [a.tolist() for a in short.pairs] == [a.tolist() for a in whole.pairs]
+    assert abs(wrap180(short.phi_deg - 90.0)) < 0.2
+
+
+def test_a_lead_below_the_decisive_margin_goes_the_whole_way(turned_default_world):
+    sp = turned_default_world
+    demanding = dataclasses.replace(DEFAULT, rot_decisive_margin=1e6)
+    a, b = _estimate(sp, demanding), _estimate(sp, WHOLE)
+    assert (a.phi_deg, a.sigma_deg, a.support, a.alternative_deg) == (
+        b.phi_deg, b.sigma_deg, b.support, b.alternative_deg)
+
+
+def test_scenes_that_do_not_decide_give_the_whole_estimates_answer_bit_for_bit():
+    # sparse rooms (few features, the echoes consulted): the shortcut's first fits are reused and
+    # nothing else changes
+    s = changed.named_set("sparse all")
+    pairs = changed.changed_scene_pairs("unchanged", 3, s.seed, s.rooms)
+    for sp in pairs:
+        a, b = _estimate(sp, DEFAULT), _estimate(sp, WHOLE)
+        assert b.support < DEFAULT.rot_decisive_pairs or not b.fixed  # none of them decides
+        assert (a.fixed, a.phi_deg, a.sigma_deg, a.support, a.alternative_deg, a.reason) == (
+            b.fixed, b.phi_deg, b.sigma_deg, b.support, b.alternative_deg, b.reason)
+        assert a.evidence == b.evidence
