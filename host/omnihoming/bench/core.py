@@ -8,10 +8,10 @@
   ``homing solve`` does; ``solve_cpu_ms``: the solve's CPU time, what other work on a shared
   machine does not inflate, and ``*_cpu_ms`` / ``estimated_given_cpu_ratio`` the others' in CPU
   time; ``rotation_sparse_ms`` / ``rotation_sparse_cpu_ms``: the estimate on a sparse room's
-  pair, ``sparse_pair``: the first pair of the sparse rooms (``evaluation.changed``'s "sparse
-  all" rooms, unchanged) whose features fix no rotation, so that the range profiles' whole
-  registration and the echoes' fits from every start run — what a ``where`` costs in a room of
-  plain walls and a few plain boxes); ``skfuzzy_ms`` /
+  pair, ``sparse_pair`` (``SPARSE_TIMING``: a pair of the changed-world sets' sparse rooms,
+  unchanged, whose features fix no rotation, so that the range profiles' whole registration and
+  the echoes' fits from every start run — what a ``where`` costs in a room of plain walls and a
+  few plain boxes); ``skfuzzy_ms`` /
   ``vertex_ms``: the same pipeline with the
   pair arithmetic done by scikit-fuzzy's chained operations / the vertex method (peers in
   ``omnihoming.peers``), their answers reported beside ours. scikit-fuzzy takes seconds per pair,
@@ -84,32 +84,25 @@ def _timing_pair(scene_pairs, want=40):
                + abs(len(sp.current.features) - want))
 
 
-#: Sparse-room pairs looked through for ``rotation_sparse_ms``'s pair (``_sparse_pair``).
-SPARSE_LOOKED = 8
+#: The sparse room's pair of ``rotation_sparse_ms``: (room, pair) of ``evaluation.changed``'s
+#: sparse rooms (the "sparse all" set's first room), unchanged — one whose features fix no
+#: rotation, so that the echoes' fits from every start run (``tests/test_bench_core_sparse.py``
+#: checks that it still is).
+SPARSE_TIMING = (changed.named_set("sparse all").seed, 1)
 
 
 def _sparse_pair():
-    """The pair of ``rotation_sparse_ms`` (the module's docstring), or None: the first of the
-    sparse rooms' first ``SPARSE_LOOKED`` pairs, unchanged, on which the echoes' fits from every
-    start run (the features fix no rotation)."""
-    s = changed.named_set("sparse all")
-    pairs = cached("sparse_timing_pairs", (s.seed, SPARSE_LOOKED),
-                   lambda: changed.changed_scene_pairs("unchanged", SPARSE_LOOKED, s.seed, s.rooms))
-    for k, sp in enumerate(pairs):
-        rot = estimate_rotation(sp.target, sp.current)
-        if "echo_alternative_inliers" in rot.evidence:  # the echoes' fits from every start ran
-            return k, sp
-    return None
+    """The ScenePair of ``SPARSE_TIMING`` (rendered once, then kept in the bench's cache)."""
+    room, k = SPARSE_TIMING
+    return cached("sparse_timing_pair", SPARSE_TIMING,
+                  lambda: changed.room_changed_pairs(room, [k], "unchanged", rooms="sparse")[0])
 
 
 def _sparse_speed(out, repeats):
-    """``rotation_sparse_ms`` and its twins into ``out``."""
-    got = _sparse_pair()
-    if got is None:
-        out["sparse_pair"] = out["rotation_sparse_ms"] = out["rotation_sparse_cpu_ms"] = None
-        return
-    k, sp = got
-    out["sparse_pair"] = {"room": sp.room_seed, "pair": k, "features_target": len(sp.target.features),
+    """``rotation_sparse_ms`` and its CPU twin into ``out``."""
+    sp = _sparse_pair()
+    out["sparse_pair"] = {"room": SPARSE_TIMING[0], "pair": SPARSE_TIMING[1],
+                          "features_target": len(sp.target.features),
                           "features_current": len(sp.current.features)}
     out["rotation_sparse_ms"] = 1e3 * median_time_s(lambda: estimate_rotation(sp.target, sp.current),
                                                     repeats=repeats)
