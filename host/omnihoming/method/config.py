@@ -181,8 +181,13 @@ class MethodConfig:
     #: ... chosen among the vote's strongest rot_max_basins × this peaks.
     rot_pose_pool: int = 6
     #: A scene whose strongest vote peaks already tell (rotation._decisive) is answered from
-    #: their fits alone: the chosen one holds this many consistent pairs or more, ...
-    rot_decisive_pairs: float = 10.0
+    #: their fits alone: the chosen one holds this many consistent pairs or more, ... (Chosen on
+    #: the development rooms 170000+, 180000+, 245000+ and 255000+, 60 pairs a set, 1,920
+    #: pair-scans, against the whole estimate: at 10, 792 took the shortcut and two of them, of
+    #: 11.6 and 12.0 pairs, ended at another fixed point 0.9–1.2° away, 77 and 104 mm off where
+    #: the whole estimate's range-profile check found the right one; at 14, 464 take it, none
+    #: moves φ by more than 0.36° or an answer by more than 3.4 mm.)
+    rot_decisive_pairs: float = 14.0
     #: ... a pose check (the edge check without range profiles) of this or more, ...
     rot_decisive_pose: float = 0.5
     #: ... leads every distinct one of them by this much evidence, ...
