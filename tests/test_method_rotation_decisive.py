@@ -14,8 +14,11 @@ from omnihoming.method.config import DEFAULT
 from omnihoming.method.geometry import wrap180
 from omnihoming.method.solve import as_arrays
 
-#: The whole estimate: the shortcut off.
-WHOLE = dataclasses.replace(DEFAULT, rot_decisive_pairs=0.0)
+#: The features' estimate with its shortcut, and the whole of it: the shortcut off. (The echoes'
+#: refinement of a pose of echo_refine_pairs or more, which runs below rot_decisive_pairs only,
+#: is off in both: it is a stage after the features' estimate, not part of what is compared.)
+SHORT = dataclasses.replace(DEFAULT, echo_refine_all=False)
+WHOLE = dataclasses.replace(SHORT, rot_decisive_pairs=0.0)
 
 
 def _estimate(sp, cfg, monkeypatch=None, calls=None):
@@ -77,7 +80,7 @@ def test_scenes_that_do_not_decide_give_the_whole_estimates_answer_bit_for_bit()
     s = changed.named_set("sparse all")
     pairs = changed.changed_scene_pairs("unchanged", 3, s.seed, s.rooms)
     for sp in pairs:
-        a, b = _estimate(sp, DEFAULT), _estimate(sp, WHOLE)
+        a, b = _estimate(sp, SHORT), _estimate(sp, WHOLE)
         assert b.support < DEFAULT.rot_decisive_pairs or not b.fixed  # none of them decides
         assert (a.fixed, a.phi_deg, a.sigma_deg, a.support, a.alternative_deg, a.reason) == (
             b.fixed, b.phi_deg, b.sigma_deg, b.support, b.alternative_deg, b.reason)

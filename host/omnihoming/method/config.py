@@ -312,6 +312,8 @@ class MethodConfig:
     #: their 1,838 features-carried answers): errors over 40 mm 27 → 6, none new; with the checks
     #: below, changed median / p90 from 6.6–7.2 / 31–38 mm to 5.6–6.0 / 22–27 mm on each base
     #: (docs/ROTATION.md, "Chosen on several rooms at once"). Costs one echoes' fit per estimate.
+    #: Not above rot_decisive_pairs: with 14 pairs or more the features' position had no error
+    #: over 40 mm on any of the five bases, with or without the echoes (median 0.6 mm better).
     echo_refine_all: bool = True
     #: ... and where the echoes fitted from such a pose lay fewer than this share, the range
     #: profiles refute it: no answer (the features of three to six pairs matched on things that

@@ -1171,7 +1171,11 @@ def estimate(target, current, cfg=DEFAULT, target_scan=None, current_scan=None, 
                 got = echofit.fit(tc, cc, rot.phi_deg, rot.translation_mm, cfg)
                 if not _echoes_leave(rot, got, cfg) and not _echoes_prefer(rot, got, cfg):
                     _echo_reading(rot, got, cfg)
-    elif rot.fixed and (rot.support < cfg.echo_refine_pairs or cfg.echo_refine_all) and cfg.echo_min_inliers > 0:
+    elif (rot.fixed and cfg.echo_min_inliers > 0 and (rot.support < cfg.echo_refine_pairs or (
+            cfg.echo_refine_all and rot.support < cfg.rot_decisive_pairs))):
+        # (a pose of rot_decisive_pairs or more: the features' position errs by little there —
+        # on the development rooms none over 40 mm with or without the echoes —, and the
+        # shortcut, ``_decisive``, has answered most of them already)
         rot = _echo_refined(sc, rot, cfg, target_scan, current_scan)
     return rot
 
