@@ -308,9 +308,9 @@ class MethodConfig:
     #: moved and where parallax is large; the echoes laid from their pose end within millimetres.
     #: There φ stays the features' (their bearings fix it better than the echoes' surfaces: on
     #: the default world the echoes' φ is 0.3–0.5° off where the features' is within 0.2°), C − T
-    #: is the echoes'. On the four development bases named at echo_confirm_pairs (diag's replay of
+    #: is the echoes'. On the four development bases named at echo_confirm_pairs (a replay on
     #: their 1,838 features-carried answers): errors over 40 mm 27 → 6, none new; with the checks
-    #: below, changed median / p90 from 6.6–7.2 / 31–38 mm to 5.6–6.0 / 22–27 mm on each base
+    #: below, changed median / p90 from 6.6–7.2 / 31–38 mm to 5.5–6.2 / 25–28 mm on each base
     #: (docs/ROTATION.md, "Chosen on several rooms at once"). Costs one echoes' fit per estimate.
     #: Not above rot_decisive_pairs: with 14 pairs or more the features' position had no error
     #: over 40 mm on any of the five bases, with or without the echoes (median 0.6 mm better).
@@ -389,7 +389,7 @@ class MethodConfig:
     #: bases, 10 confident wrong echo answers (changed and twins): 5 had 1.97–2.76 pairs at the pose
     #: and edges 0.9–1.7 × chance, all refused with this (2 on rooms 160000+, 1 on 180000+, 2 on
     #: 240000+, none on 170000+), no right answer refused on the four (2.1, 2.5 and 3.0 refuse the
-    #: same; diag's table); on the project's sets one right answer (14 mm). Before: rot_min_pairs
+    #: same); on the project's sets one right answer (14 mm). Before: rot_min_pairs
     #: (1.5).
     echo_confirm_pairs: float = 3.0
     #: An echoes' pose with fewer than rot_min_pairs feature pairs at it (and not corroborated) must
