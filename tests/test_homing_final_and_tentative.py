@@ -123,6 +123,13 @@ def test_a_later_scan_that_names_the_same_pose_confirms_it():
                                 20.0, [moved])[2:] == (False, homing.supports(same)[1], None)
     # nothing remembered: as before
     assert not homing.confirms([], same)
+    # a scan from (nearly) where the remembered answer was made is no second reading: an
+    # exploratory move stopped by a bump after 60 mm (< CONFIRM_MIN_TRAVEL_MM = 100) confirms
+    # nothing, whatever it says
+    bumped = homing.tentative(first).moved(first.home_heading_deg, 60.0)
+    assert bumped.travelled_mm == 60.0 and moved.travelled_mm == 500.0
+    assert not homing.confirms([bumped], _echo_answer(1440.0, 110.0, 290.0))
+    assert homing.confirms([bumped.moved(0.0, 100.0)], _echo_answer(1340.0, 110.0, 290.0))
 
 
 def test_where_an_answer_driven_on_predicts_an_echoes_answer_on_one_pair_carries_it():

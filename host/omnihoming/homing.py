@@ -139,6 +139,11 @@ FINAL_SIGMAS = 2.0
 #: Only the scans' own answer counts: one solved with the remembered rotation as a prior would
 #: confirm it whether right or not.
 TENTATIVE_MIN_PAIRS = 1
+#: ... from a scan at least CONFIRM_MIN_TRAVEL_MM (driven, by dead reckoning; the robot's own
+#: size) from the one that gave the remembered answer: in go's trials an exploratory move that
+#: bumped at once left the robot where it was, and its next scan gave the same wrong answer
+#: (1.3 m off) again; a move stopped by a bump after 169 mm gave a right confirmation (seed 11).
+CONFIRM_MIN_TRAVEL_MM = 100.0
 
 #: Doubtful answers (no answer, or one whose match does not support driving on it: ``supports``).
 #: ``go`` does not drive on one; it makes a short exploratory move — EXPLORE_MM, towards the
@@ -708,6 +713,7 @@ class Guess:
     x_mm: float
     y_mm: float
     cov: tuple  # (xx, xy, yy), mm²
+    travelled_mm: float = 0.0  # how far the robot drove since the answer that made it
 
     @classmethod
     def of(cls, sol):
@@ -737,7 +743,7 @@ class Guess:
         add = _polar_cov(math.degrees(way), along, across)
         return Guess((self.phi_deg + turn) % 360.0, math.hypot(self.phi_sigma_deg, s_turn),
                      self.x_mm + m * math.cos(way), self.y_mm + m * math.sin(way),
-                     tuple(a + b for a, b in zip(self.cov, add)))
+                     tuple(a + b for a, b in zip(self.cov, add)), self.travelled_mm + m)
 
     def off(self, other):
         """(position difference mm, its size in joint σ, rotation difference deg, its joint σ)."""
@@ -850,9 +856,12 @@ def tentative(sol):
 
 def confirms(remembered, sol):
     """True when ``sol`` is a ``tentative`` answer that agrees with one of ``remembered`` (the
-    ``Guess``es of earlier tentative answers, moved by the moves since)."""
+    ``Guess``es of earlier tentative answers, moved by the moves since) made at least
+    CONFIRM_MIN_TRAVEL_MM away (a scan from where the robot stood, or nearly, is no second
+    reading: a bump can stop an exploratory move at once)."""
     mine = tentative(sol)
-    return mine is not None and any(g.agrees(mine) for g in remembered)
+    return mine is not None and any(g.travelled_mm >= CONFIRM_MIN_TRAVEL_MM and g.agrees(mine)
+                                    for g in remembered)
 
 
 def explore_distance(sol, explore_mm=EXPLORE_MM):
