@@ -417,6 +417,17 @@ class _Scans:
     #: second choice, once the range profiles' poses have joined, weighs most fits again
     checked: list = field(default_factory=list)
     finals: list = field(default_factory=list)
+    #: both scans' echo clouds (``echofit.cloud``; ``_clouds``), made at their first use
+    clouds: tuple | None = None
+
+
+def _clouds(sc, target_scan, current_scan, cfg):
+    """Both scans' echo clouds (``echofit.cloud``, None without one), each made once per estimate
+    (``_Scans.clouds``): the echoes' pose, their refinement and their check of the features' pose
+    read the same ones."""
+    if sc.clouds is None:
+        sc.clouds = (echofit.cloud(target_scan, cfg), echofit.cloud(current_scan, cfg))
+    return sc.clouds
 
 
 def _information(rt, rc, tt_deg, a_rad, sig, cfg):
@@ -1166,7 +1177,7 @@ def estimate(target, current, cfg=DEFAULT, target_scan=None, current_scan=None, 
         rot = _echo_pose(sc, rot, more, fits, cfg, target_scan, current_scan)
         if rot.fixed and rot.echo is None and rot.translation_mm is not None and cfg.echo_refine_refutes:
             # the features' pose of so few pairs stands: laid from it, do the echoes stay?
-            tc, cc = echofit.cloud(target_scan, cfg), echofit.cloud(current_scan, cfg)
+            tc, cc = _clouds(sc, target_scan, current_scan, cfg)
             if tc is not None and cc is not None:
                 got = echofit.fit(tc, cc, rot.phi_deg, rot.translation_mm, cfg)
                 if not _echoes_leave(rot, got, cfg) and not _echoes_prefer(rot, got, cfg):
@@ -1193,7 +1204,7 @@ def _echo_refined(sc, rot, cfg, target_scan, current_scan):
     explanation (φ within ``rot_distinct_deg``, C − T within ``echo_distinct_mm``), its pose is
     the answer's, as ``_echo_pose``'s, the two readings' disagreement joining its σ. Where it lays
     fewer than ``echo_confirm_inliers``, the range profiles refute the pose: no rotation."""
-    tc, cc = echofit.cloud(target_scan, cfg), echofit.cloud(current_scan, cfg)
+    tc, cc = _clouds(sc, target_scan, current_scan, cfg)
     if tc is None or cc is None or rot.translation_mm is None:
         return rot
     got = echofit.fit(tc, cc, rot.phi_deg, rot.translation_mm, cfg)
@@ -1318,7 +1329,7 @@ def _echo_pose(sc, rot, starts, fits, cfg, target_scan, current_scan):
     C − T for robust solving, the features matched again at it (those that disagree set aside) and
     their fit's C − T a second reading whose disagreement joins σ. Otherwise ``rot`` stands, the
     echoes' figures added."""
-    tc, cc = echofit.cloud(target_scan, cfg), echofit.cloud(current_scan, cfg)
+    tc, cc = _clouds(sc, target_scan, current_scan, cfg)
     if tc is None or cc is None:
         return rot
     # the features' best-supported fits start a fit too: the echoes of a rectangular room fit half

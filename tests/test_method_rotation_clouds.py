@@ -1,0 +1,38 @@
+"""Within one estimate each scan's echo cloud is made once (``rotation._clouds``): the echoes'
+pose, their refinement and their check of the features' pose read the same clouds, and the answer
+is the one that making them anew at every read gives."""
+
+from omnihoming.evaluation import changed
+from omnihoming.method import echofit, rotation
+from omnihoming.method.solve import estimate_rotation
+
+
+def _estimate_counting(monkeypatch, sp):
+    """The estimate of ``sp`` and the scans whose cloud it made, in order."""
+    made, real = [], echofit.cloud
+
+    def cloud(scan, cfg):
+        made.append(scan)
+        return real(scan, cfg)
+
+    monkeypatch.setattr(echofit, "cloud", cloud)
+    return estimate_rotation(sp.target, sp.current), made
+
+
+def test_an_estimate_that_reads_the_echoes_twice_makes_each_scans_cloud_once(monkeypatch):
+    # Room 153012 pair 1 (everything changed; the echoes' tests' development room): the features
+    # fix a pose on 3.5 pairs, so the range profiles' whole registration and the echoes' fits run
+    # (``_echo_pose``), and then the echoes are laid from the features' pose (the check that
+    # refutes it): two reads of both clouds.
+    sp = changed.room_changed_pairs(153012, [1], "all", "evaluation")[0]
+    rot, made = _estimate_counting(monkeypatch, sp)
+    assert [id(s) for s in made] == [id(sp.target), id(sp.current)]
+    assert "echo_left_deg" in rot.evidence  # the second read happened
+    # made anew at every read, the clouds give the same answer, figure for figure
+    monkeypatch.setattr(rotation, "_clouds", lambda sc, t, c, cfg: (echofit.cloud(t, cfg),
+                                                                     echofit.cloud(c, cfg)))
+    again, made_again = _estimate_counting(monkeypatch, sp)
+    assert len(made_again) == 4
+    assert (again.fixed, again.phi_deg, again.sigma_deg, again.reason) == (
+        rot.fixed, rot.phi_deg, rot.sigma_deg, rot.reason)
+    assert again.evidence == rot.evidence
