@@ -173,15 +173,44 @@ def test_with_no_answer_the_loop_explores_towards_home_under_the_echoes_best_pos
     assert homing.echo_heading(None, None) is None
 
 
-def test_an_exploratory_move_never_goes_past_half_the_way_a_doubtful_answer_says():
+def test_an_exploratory_move_goes_half_the_way_a_doubtful_answer_says_at_least_300_mm():
     none = Solution(mode="robust", l_mm=None, alpha_deg=None, home_heading_deg=None,
                     answerable=False, reason="no rotation", uncertainty={})
     assert homing.explore_distance(none) == homing.EXPLORE_MM == 700.0
     assert homing.explore_distance(none, 300.0) == 300.0
-    # 2000 mm: half is 1000, the move's 700; 900 mm: 450; 500 mm: NEAR_MM (300), not 250;
+    # 2000 mm: half is 1000, the move's 700; 900 mm: 450; 500 mm: EXPLORE_MIN_MM (300), not 250;
     # within NEAR_MM of the place NEAR_EXPLORE_MM (100)
     assert homing.explore_distance(_answer(2000.0, 1, 5.0, 0.5)) == 700.0
     assert homing.explore_distance(_answer(900.0, 1, 5.0, 0.5)) == 450.0
-    assert homing.explore_distance(_answer(500.0, 1, 5.0, 0.5)) == homing.NEAR_MM == 300.0
+    assert homing.explore_distance(_answer(500.0, 1, 5.0, 0.5)) == homing.EXPLORE_MIN_MM == 300.0
+    # a shorter --explore-mm caps it: 200 mm on a 900 mm answer
+    assert homing.explore_distance(_answer(900.0, 1, 5.0, 0.5), 200.0) == 200.0
     assert homing.explore_distance(_answer(250.0, 1, 5.0, 0.5)) == homing.NEAR_EXPLORE_MM == 100.0
     assert homing.explore_distance(_answer(250.0, 1, 5.0, 0.5), 80.0) == 80.0
+
+
+def test_the_echoes_poses_of_a_real_pair_and_the_way_home_under_the_best():
+    # a development sparse room (rooms 84000 onwards, never the evaluation's; tests/
+    # test_method_echofit.py's first pair): no feature pair fixes a rotation, the echoes do. Their
+    # poses (rotation.echo_poses) come most points laid first, each distinct from the others; the
+    # best is the truth's (φ within 1°, C − T within 30 mm), so echo_heading points home
+    from omnihoming.evaluation import changed
+    from omnihoming.method.geometry import polar_to_xy, wrap180
+    from omnihoming.report import scan_truth
+
+    sp = changed.room_changed_pairs(84000, [3], "all", "sparse")[0]
+    poses = rotation.echo_poses(sp.target, sp.current)
+    assert poses
+    assert [p.inliers for p in poses] == sorted((p.inliers for p in poses), reverse=True)
+    assert all(echofit.distinct(a, b) for i, a in enumerate(poses) for b in poses[i + 1:])
+    l_true, a_true = scan_truth(sp.target, sp.current)  # C − T in the target's frame
+    assert abs(wrap180(poses[0].phi_deg - sp.truth_rotation_deg)) < 1.0
+    assert math.dist(poses[0].d_mm, polar_to_xy(l_true, a_true)) < 30.0
+    # the true way home in the current scan's frame: the world bearing to the place less the
+    # current scanner's heading
+    (tx, ty, _), (cx, cy, ch) = sp.target.true_pose(), sp.current.true_pose()
+    true_home = math.degrees(math.atan2(ty - cy, tx - cx)) - ch
+    assert abs(wrap180(homing.echo_heading(sp.target, sp.current) - true_home)) < 2.0
+    # no range profile: no pose
+    bare = dataclasses.replace(sp.current, ranges_mm=None)
+    assert rotation.echo_poses(sp.target, bare) == []

@@ -146,25 +146,34 @@ TENTATIVE_MIN_PAIRS = 1
 CONFIRM_MIN_TRAVEL_MM = 100.0
 
 #: Doubtful answers (no answer, or one whose match does not support driving on it: ``supports``).
-#: ``go`` does not drive on one; it makes a short exploratory move — EXPLORE_MM, towards the
+#: ``go`` does not drive on one; it makes an exploratory move — EXPLORE_MM, towards the
 #: doubtful answer's home direction when the scan's sonar shows that way free, else the freest
 #: direction the sonar shows (not back the way the last exploratory move came) — and scans again,
 #: at most EXPLORE_MOVES times in one run (``--explore N``); then, or when no direction is free, it
-#: stops without arriving (exit 3) saying why. A short move changes what the scanner sees (what a
+#: stops without arriving (exit 3) saying why. A move changes what the scanner sees (what a
 #: person or a moved box hid, the features a far wall's edges gave too few of) and costs one scan.
 #: 700 mm rather than 300: the scans with no answer are mostly 1.1-2 m from the place, where a
 #: longer move brings more of it into view when it goes the right way; towards a doubtful answer
-#: never more than half the distance it says (``explore_distance``). In go's trials
-#: (``tools/go_trials.py changed --trials 4 --generated 10``, 60 starts each; seed 1, seed 11
-#: with world seed 70300, seed 23 with 70400; main at 5572c24): home 51, 50, 51 of 60 with
-#: 500 mm; 53, 51, 53 with 700; 52, -, 53 with 900; with 700 and the half-way cap 53, 52, 53.
-#: With 300 (an earlier cut of the loop) seed 23 got 49 where 500 got 51.
+#: half the distance it says, at least EXPLORE_MIN_MM (``explore_distance``). Not a long way on a
+#: doubtful answer: with no answer there is no distance to drive on, only a direction to look
+#: in; the sonar must show the way free for the move and 250 mm more (``explore_heading``), and
+#: a run makes at most EXPLORE_MOVES of them. In go's trials (``tools/go_trials.py changed
+#: --trials 4 --generated 10``, 60 starts each; seed 1, seed 11 with world seed 70300, seed 23
+#: with 70400; this machine, load 5-9 with other work running, 06:35-06:45): with the loop of
+#: main at 5572c24, home 51, 50, 51 of 60 with 500 mm; 53, 51, 53 with 700; 52, -, 53 with 900;
+#: with the loop of 7875bb3 (700 mm and the half-way rule) 53, 52, 53 — docs/CHANGED-WORLDS.md's
+#: table. (With 300 mm, on the loop of fb25e50, seed 23 got 49 where 500 got 51.)
 EXPLORE_MOVES = 2
 EXPLORE_MM = 700.0
 #: Near the place (an answer within NEAR_MM) a doubtful answer's exploratory move is
 #: NEAR_EXPLORE_MM: one the length of an exploratory move would leave the place it nearly reached.
 NEAR_MM = 300.0
 NEAR_EXPLORE_MM = 100.0
+#: Towards a doubtful answer's home direction an exploratory move goes half the distance the answer
+#: says, but at least EXPLORE_MIN_MM (and at most ``explore_mm``): an answer not driven on is never
+#: followed most of the way, and a move much shorter than this changes little of what the scanner
+#: sees (the 300 mm every exploratory move was before the longer ones, ``EXPLORE_MM``).
+EXPLORE_MIN_MM = 300.0
 #: With no answer, the way explored is the home direction under the rotation that explains the
 #: scans best (``likely_heading``), when the answer under it has LIKELY_MIN_PAIRS pairs or more,
 #: else towards the middle of the room the sonar shows (``middle_heading``: the mean of the
@@ -669,9 +678,11 @@ def echo_heading(target_scan, current):
     """For a scan that fixed no pose: the direction home (the scan's frame, degrees) under the
     pose the echoes lay best (``rotation.echo_poses``' first: φ and C − T, so home lies along
     −(C − T), turned by −φ into the scan's frame); None without one. Not an answer to drive on
-    (the method refused it): a way to explore. On go's trials' scans with no answer a share of
-    the echoes laid gave no better way (a floor of 0.3, 0.4 or 0.5: 30, 28, 27 of 66 within 30°
-    against 31 with none)."""
+    (the method refused it): a way to explore. It fits the echoes from the registration's poses
+    again (the estimate did so already and keeps only its figures): some 0.1-0.25 s more for
+    each scan with no answer in a sparse room, beside a scan's seconds. On go's trials' scans
+    with no answer a floor on the share of the echoes laid gave no better way (0.3, 0.4 or 0.5:
+    30, 28, 27 of 66 within 30° of the true way home against 31 with none)."""
     poses = rotation_mod.echo_poses(target_scan, current)
     if not poses:
         return None
@@ -866,14 +877,14 @@ def confirms(remembered, sol):
 
 def explore_distance(sol, explore_mm=EXPLORE_MM):
     """How far an exploratory move on the doubtful answer ``sol`` goes (mm): ``explore_mm`` with
-    no answer; towards a doubtful answer's home direction at most half the distance it says (at
-    least NEAR_MM: never past half the way on an answer not driven on); within NEAR_MM of the
-    place NEAR_EXPLORE_MM (a full move would leave the place it nearly reached)."""
+    no answer; towards a doubtful answer's home direction half the distance it says, but at least
+    EXPLORE_MIN_MM and at most ``explore_mm``; within NEAR_MM of the place NEAR_EXPLORE_MM (a
+    full move would leave the place it nearly reached), or ``explore_mm`` when that is less."""
     if not sol.answerable or sol.l_mm is None:
         return float(explore_mm)
     if sol.l_mm <= NEAR_MM:
         return float(min(explore_mm, NEAR_EXPLORE_MM))
-    return float(min(explore_mm, max(NEAR_MM, 0.5 * sol.l_mm)))
+    return float(min(explore_mm, max(EXPLORE_MIN_MM, 0.5 * sol.l_mm)))
 
 
 def final_move(sol, check, tolerance_mm):
@@ -908,7 +919,7 @@ def home_to(dev, name, target_scan, mover, tolerance_mm=20.0, max_steps=8, mode=
 
     Arrival needs both an estimated distance within ``tolerance_mm`` and a match that supports it
     (``supports``). A doubtful scan — no answer, or a match that does not support its answer — is
-    never driven on: the robot makes a short exploratory move (``explore_heading``, ``explore_mm``)
+    never driven on: the robot makes an exploratory move (``explore_heading``, ``explore_distance``)
     and scans again, at most ``explore_moves`` times in the run; after that (or with no free
     direction) the loop stops without arriving: "no answer" or "lost", with the reason. A move that
     bumps into an obstacle is reported and the loop goes on from where the robot stopped. After a

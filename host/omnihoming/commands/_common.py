@@ -202,12 +202,13 @@ def add_homing(p):
     p.add_argument("--explore", type=number("--explore", lo=0, hi=100, integer=True),
                    default=EXPLORE_MOVES, metavar="N",
                    help="on a doubtful answer (none, or too uncertain to drive on) or a blocked way, "
-                        "make at most N short exploratory moves in a run, each followed by a new "
+                        "make at most N exploratory moves in a run, each followed by a new "
                         "scan, then stop (exit 3); 0: stop at the first (default: %d)" % EXPLORE_MOVES)
     p.add_argument("--explore-mm", type=number("--explore-mm", lo=50, hi=2000), default=EXPLORE_MM,
                    metavar="MM", help="length of an exploratory move (default: %g; 50 to 2000); "
-                                      "towards a doubtful answer at most half the distance it says "
-                                      "(at least 300 mm), 100 mm near the place" % EXPLORE_MM)
+                                      "towards a doubtful answer half the distance it says, at "
+                                      "least 300 mm, never more than MM; 100 mm near the place"
+                                      % EXPLORE_MM)
     p.add_argument("--motion-noise", type=number("--motion-noise", lo=0, hi=10), default=1.0,
                    metavar="SCALE",
                    help="virtual robot: scale of its motion errors (1 sigma at 1: 1.5 deg per turn, "
