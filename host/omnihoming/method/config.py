@@ -262,6 +262,16 @@ class MethodConfig:
     echo_stage_iterations: int = 5
     echo_reach_mm: tuple = (600.0, 400.0, 250.0, 150.0)
     echo_cut_mm: tuple = (400.0, 250.0, 150.0, 80.0)
+    #: ... stopping early, in the last stage, once a step moves φ less than this (radians: 0.0006°,
+    #: 0.04 mm at 4 m) and C − T less than this (mm): far below the echoes' scatter after placing
+    #: (20–40 mm), so a fit that ran on would move its answer by nothing its σ could show. The
+    #: normal equations get this ridge only so that a fit of points all on one line — a single
+    #: wall, singular along it — still solves (against a diagonal of at least the paired points'
+    #: weights in C − T and their Σ r² in φ: five or more points, metres away); the slide check
+    #: (echo_slide_mm) then refuses such a fit. Set with the fit, not searched.
+    echo_converged_rad: float = 1e-5
+    echo_converged_mm: float = 0.05
+    echo_ridge: float = 1e-9
     #: Two fitted poses within rot_distinct_deg whose C − T differ by more than this are distinct
     #: explanations too (a corridor's: the same walls, slid along), mm.
     echo_distinct_mm: float = 300.0
@@ -272,7 +282,12 @@ class MethodConfig:
     #: the features fix no φ or few pairs; docs/CALIBRATION.md, "The echoes' registration"): the
     #: middle of the grid's region with no answer off by more than max(100 mm, 3σ) (0.5–0.55 ×
     #: 0.1–0.15; 0.45 × 0.1 had 3, 0.5 × 0.05 one), 27 refused; the σ scale the smallest of the
-    #: grid with 95 % of the answers within 2σ (3.0: 94.1 %, 3.5: 96.1 %).
+    #: grid with 95 % of the answers within 2σ (3.0: 94.1 %, 3.5: 96.1 %). Tried again with the
+    #: checks added since (echo_confirm_pairs, echo_alone_margin, echo_prefer_best) on the
+    #: development rooms named at echo_confirm_pairs: 0.45 (and 0.35 for two readings that agree)
+    #: answered 12 more of their pairs (7 changed, 5 twins), none wrong, but gave a confident wrong
+    #: answer on the confirmation rooms 250000 onwards (251 mm off, σ_v 14 mm, the echoes laying
+    #: 44 %): kept at 0.5.
     echo_min_inliers: float = 0.5
     echo_margin: float = 0.1
     echo_sigma_scale: float = 3.5
@@ -286,6 +301,20 @@ class MethodConfig:
     #: are 3–10 mm off; in the evaluation's kind of room (83000 onwards) 5–11. Taken as set, not
     #: searched: with it the sparse twins' p90 went from 49–80 mm to 18–36 mm, none wrong.
     echo_refine_pairs: float = 6.0
+    #: ... and a pose fixed on more pairs is laid by the echoes from there too, and their fit,
+    #: when it lays echo_min_inliers, stays that explanation and does not slide, gives the answer
+    #: in the same way (so many pairs are not refuted by the echoes: the refusals below apply under
+    #: echo_refine_pairs only). The features' position errs where a pair or two are of things that
+    #: moved and where parallax is large; the echoes laid from their pose end within millimetres.
+    #: There φ stays the features' (their bearings fix it better than the echoes' surfaces: on
+    #: the default world the echoes' φ is 0.3–0.5° off where the features' is within 0.2°), C − T
+    #: is the echoes'. On the four development bases named at echo_confirm_pairs (a replay on
+    #: their 1,838 features-carried answers): errors over 40 mm 27 → 6, none new; with the checks
+    #: below, changed median / p90 from 6.6–7.2 / 31–38 mm to 5.5–6.2 / 25–28 mm on each base
+    #: (docs/ROTATION.md, "Chosen on several rooms at once"). Costs one echoes' fit per estimate.
+    #: Not above rot_decisive_pairs: with 14 pairs or more the features' position had no error
+    #: over 40 mm on any of the five bases, with or without the echoes (median 0.6 mm better).
+    echo_refine_all: bool = True
     #: ... and where the echoes fitted from such a pose lay fewer than this share, the range
     #: profiles refute it: no answer (the features of three to six pairs matched on things that
     #: moved). Below every right pose's on the development pairs (0.36 and more; the three right
@@ -350,6 +379,41 @@ class MethodConfig:
     #: 145000 onwards, seen after: 20 → 19 refused, none wrong added. False: each reading must
     #: fix the pose alone.
     echo_corroborate: bool = True
+    #: The feature pairs matched at an echoes' pose confirm it (``rotation._echo_pose``: otherwise
+    #: its edges must, or it passes the choice's own bar) only from this many: matched guided by the
+    #: pose's own C − T, two pairs agree with whatever pose the echoes name, and fewer than
+    #: rot_few_pairs leave the fit no residual to say otherwise. Chosen, with the three below, on
+    #: development rooms 160000, 170000, 180000 and 240000 onwards at once (the five changed sets'
+    #: kinds, 60 pairs each from base, base + 1000, … + 4000, and their unchanged twins: 2,400
+    #: scans; CHANGED-WORLDS.md "Used ranges"), then checked on rooms 250000 onwards. On the four
+    #: bases, 10 confident wrong echo answers (changed and twins): 5 had 1.97–2.76 pairs at the pose
+    #: and edges 0.9–1.7 × chance, all refused with this (2 on rooms 160000+, 1 on 180000+, 2 on
+    #: 240000+, none on 170000+), no right answer refused on the four (2.1, 2.5 and 3.0 refuse the
+    #: same); on the project's sets one right answer (14 mm). Before: rot_min_pairs
+    #: (1.5).
+    echo_confirm_pairs: float = 3.0
+    #: An echoes' pose with fewer than rot_min_pairs feature pairs at it (and not corroborated) must
+    #: lead every distinct fit by this share of the echoes, not echo_margin: from 1.2–1.4 m away a
+    #: room's outline turned by a quarter turn lays its echoes nearly as well as the truth. Twice
+    #: echo_margin, the round figure above the confident wrong ones' leads: on the four bases
+    #: 4 confident wrong answers refused (170000+ 1, 180000+ 3; leads 0.11–0.16) and 3 right ones
+    #: (174012/2, 244007/3 and 244011/0, leads 0.12–0.19); none either way on 160000+; 1 right one
+    #: on 250000+. Where the runner-up is the same rotation slid (the slide check's), or the
+    #: features' best explanation names the pose, it does not apply.
+    echo_alone_margin: float = 0.2
+    #: A pose the features fix on fewer than rot_few_pairs that the echoes, laid from it, lay fewer
+    #: of than their own best, a distinct rotation, is not fixed (``rotation._echoes_prefer``): no
+    #: residual of two pairs can say the features' pose is the better. On the four bases: 1
+    #: confident wrong answer refused (180000+: 86° off, the echoes' best the truth), 1 answer 150 mm
+    #: off with σ_v 244 mm refused (160000+), none on the others.
+    echo_prefer_best: bool = True
+    #: Where the features fix the pose and the echoes, laid from it, stay at its rotation (laying
+    #: echo_confirm_inliers or more) but are not taken (fewer than echo_min_inliers, or C − T more
+    #: than echo_distinct_mm away), their C − T is a second reading: beyond echo_conflict_sigmas
+    #: of the two σ, the difference joins the robust answer's σ (``solve``; no constant of its own).
+    #: On the four bases: 1 confident wrong answer (170000+: 335 mm off, σ_v 62 mm → 337 mm), and
+    #: σ widened on 3 more answers; none on the others.
+    echo_reading_sigma: bool = True
 
     #: The share of σ_φ added to every θ_c's spread (fuzzy and robust modes): a sweep chose 0.6 of
     #: the σ_φ of the time (1.7 × the fit's σ), i.e. 1.02 × the fit's σ, which is 0.93 of today's.

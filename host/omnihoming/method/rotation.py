@@ -70,6 +70,10 @@ class Rotation:
     translation_mm: object = None
     #: the chosen joint fit (its ``d_mm``, ``cov``, ``support``…), or None
     fit: object = None
+    #: where the features fixed the pose and the echoes, laid from it, read C − T apart from the
+    #: features' answer: that reading (``echofit.EchoFit``), whose disagreement joins the answer's
+    #: σ in robust solving (``solve``), or None
+    echo_reading: object = None
 
     def to_json(self):
         def r(v, nd=4):
@@ -1164,8 +1168,14 @@ def estimate(target, current, cfg=DEFAULT, target_scan=None, current_scan=None, 
             # the features' pose of so few pairs stands: laid from it, do the echoes stay?
             tc, cc = echofit.cloud(target_scan, cfg), echofit.cloud(current_scan, cfg)
             if tc is not None and cc is not None:
-                _echoes_leave(rot, echofit.fit(tc, cc, rot.phi_deg, rot.translation_mm, cfg), cfg)
-    elif rot.fixed and rot.support < cfg.echo_refine_pairs and cfg.echo_min_inliers > 0:
+                got = echofit.fit(tc, cc, rot.phi_deg, rot.translation_mm, cfg)
+                if not _echoes_leave(rot, got, cfg) and not _echoes_prefer(rot, got, cfg):
+                    _echo_reading(rot, got, cfg)
+    elif (rot.fixed and cfg.echo_min_inliers > 0 and (rot.support < cfg.echo_refine_pairs or (
+            cfg.echo_refine_all and rot.support < cfg.rot_decisive_pairs))):
+        # (a pose of rot_decisive_pairs or more: the features' position errs by little there —
+        # on the development rooms none over 40 mm with or without the echoes —, and the
+        # shortcut, ``_decisive``, has answered most of them already)
         rot = _echo_refined(sc, rot, cfg, target_scan, current_scan)
     return rot
 
@@ -1191,7 +1201,10 @@ def _echo_refined(sc, rot, cfg, target_scan, current_scan):
         return rot
     rot.evidence["echo_inliers"] = got.inliers
     rot.evidence["echo_deg"] = got.phi_deg
-    if got.inliers < cfg.echo_confirm_inliers:
+    # (a pose of echo_refine_pairs or more is laid by the echoes too, with echo_refine_all, but
+    # they only refine it: so many pairs are not refuted by the range profiles)
+    few = rot.support < cfg.echo_refine_pairs
+    if few and got.inliers < cfg.echo_confirm_inliers:
         # the pose of a few pairs that lays so few of the echoes is not the room's: no answer
         phi = rot.phi_deg
         rot.fixed, rot.phi_deg, rot.sigma_deg, rot.pairs, rot.rejected = False, None, None, None, None
@@ -1201,16 +1214,24 @@ def _echo_refined(sc, rot, cfg, target_scan, current_scan):
                       " of things that moved" % (phi, rot.support, 100 * got.inliers))
         return rot
     start = echofit.EchoFit(rot.phi_deg, rot.translation_mm, got.cov, got.inliers)
-    if _echoes_leave(rot, got, cfg):
+    if few and _echoes_leave(rot, got, cfg):
         return rot
     if got.inliers < cfg.echo_min_inliers or echofit.distinct(got, start, cfg):
+        _echo_reading(rot, got, cfg)
         return rot
     if echofit.slides(tc, cc, got, cfg):
         rot.evidence["echo_slides"] = True
         return rot
     # the features' fit is a second reading of C − T: where the two disagree, it joins the σ
     _disagreement(got, rot.fit, rot.evidence, cfg)
-    return _echo_rotation(sc, rot, got, None, dict(rot.evidence), cfg)
+    if few:
+        return _echo_rotation(sc, rot, got, None, dict(rot.evidence), cfg)
+    # a pose of echo_refine_pairs or more: its φ is the features' (their bearings, 0.05° each, fix
+    # it better than the echoes' surfaces), the echoes give C − T
+    kept = echofit.EchoFit(rot.phi_deg, got.d_mm, got.cov, got.inliers, got.disagreement_mm)
+    out = _echo_rotation(sc, rot, kept, None, dict(rot.evidence), cfg)
+    out.sigma_deg = rot.sigma_deg
+    return out
 
 
 def _echoes_leave(rot, got, cfg):
@@ -1235,6 +1256,44 @@ def _echoes_leave(rot, got, cfg):
                   " profiles fit: laid from it, the echoes move to %.1f° (%.0f %% of them)"
                   % (phi, rot.support, got.phi_deg, 100 * got.inliers))
     return True
+
+
+def _echoes_prefer(rot, got, cfg):
+    """The features' pose of fewer than ``rot_few_pairs`` (``rot``) stands after ``_echo_pose``,
+    whose best fit (``echo_deg``, ``echo_inliers`` among the figures) is another rotation that lays
+    more of the echoes than ``got``, their fit laid from the features' pose: the range profiles
+    prefer another pose, and two pairs leave no residual to tell which is right, so ``rot`` is made
+    unfixed, the reason saying so. → whether it was. Only with ``echo_prefer_best``."""
+    if not cfg.echo_prefer_best or not rot.fixed or got is None or rot.support >= cfg.rot_few_pairs:
+        return False
+    best_deg, best_inl = rot.evidence.get("echo_deg"), rot.evidence.get("echo_inliers")
+    if best_deg is None or best_inl is None or best_inl <= got.inliers:
+        return False
+    if abs(wrap180(best_deg - rot.phi_deg)) <= cfg.rot_distinct_deg:
+        return False
+    phi = rot.phi_deg
+    rot.fixed, rot.phi_deg, rot.sigma_deg, rot.pairs, rot.rejected = False, None, None, None, None
+    rot.evidence["chosen_deg"] = phi
+    rot.evidence["echo_at_features_inliers"] = got.inliers
+    rot.reason = ("the best explanation (%.1f°, %.1f consistent pairs) lays %.0f %% of the range"
+                  " profiles' echoes onto each other, another rotation (%.1f°) %.0f %%: too few pairs"
+                  " to tell which is right" % (phi, rot.support, 100 * got.inliers, best_deg,
+                                               100 * best_inl))
+    return True
+
+
+def _echo_reading(rot, got, cfg):
+    """The echoes laid from the pose the features fixed (``got``, at that rotation: it laid
+    ``echo_confirm_inliers`` or more) are a second reading of C − T beside the features' answer:
+    kept on ``rot`` (``echo_reading``) for robust solving to add their disagreement to σ. Only with
+    ``echo_reading_sigma``."""
+    if (not cfg.echo_reading_sigma or not rot.fixed or got is None
+            or got.inliers < cfg.echo_confirm_inliers
+            or abs(wrap180(got.phi_deg - rot.phi_deg)) > cfg.rot_distinct_deg):
+        return
+    rot.echo_reading = got
+    rot.evidence["echo_reading_mm"] = float(math.hypot(*(np.asarray(got.d_mm, float)
+                                                         - np.asarray(rot.translation_mm, float))))
 
 
 def _echo_rotation(sc, rot, chosen, alt, figures, cfg):
@@ -1341,7 +1400,7 @@ def _echo_pose(sc, rot, starts, fits, cfg, target_scan, current_scan):
                                  " and %.0f %% at the echoes' pose)"
                                  % (chosen.phi_deg, 100 * chosen.inliers, feat_deg, rot.support,
                                     100 * rot.evidence["edges_agreement"], pairs, 100 * edges))
-    if (pairs < cfg.rot_min_pairs and edges < cfg.echo_edge_chance * chance
+    if (pairs < cfg.echo_confirm_pairs and edges < cfg.echo_edge_chance * chance
             and (mine < best_other + cfg.rot_margin or mine < cfg.rot_min_evidence)):
         return _echo_refused(rot, "the range profiles' best pose (%.1f°, %.0f %% of the echoes) is not"
                              " one the features confirm (%.1f consistent pairs, %.0f %% of the edges"
@@ -1349,6 +1408,22 @@ def _echo_pose(sc, rot, starts, fits, cfg, target_scan, current_scan):
                              " lead every other rotation's (best %.1f) by %.0f or reach %.0f"
                              % (chosen.phi_deg, 100 * chosen.inliers, pairs, 100 * edges, 100 * chance,
                                 mine, best_other, cfg.rot_margin, cfg.rot_min_evidence))
+    # A pose no feature pair confirms and the features' best explanation does not name either
+    # (its φ farther than rot_distinct_deg) rests on the echoes alone: from 1.2–1.4 m away a
+    # room's outline turned by a quarter turn lays them nearly as well as the truth, so it must
+    # lead the next pose, where that is another rotation, by echo_alone_margin, not echo_margin
+    # (a runner-up at the same rotation slid along a wall is the slide check's).
+    lead = chosen.inliers - (alt.inliers if alt is not None else 0.0)
+    best_deg = rot.phi_deg if rot.fixed else feat_deg
+    named = best_deg is not None and abs(wrap180(best_deg - chosen.phi_deg)) <= cfg.rot_distinct_deg
+    turned = alt is not None and abs(wrap180(alt.phi_deg - chosen.phi_deg)) > cfg.rot_distinct_deg
+    if (turned and pairs < cfg.rot_min_pairs and not named and lead < cfg.echo_alone_margin
+            and not figures.get("echo_corroborated")):
+        return _echo_refused(rot, "no feature pair confirms the range profiles' best pose (%.1f°, %.0f %%"
+                             " of the echoes) nor does the features' best explanation name it, and it"
+                             " does not lead the next pose (%.1f°, %.0f %%) by %.0f %% of the echoes"
+                             % (chosen.phi_deg, 100 * chosen.inliers, alt.phi_deg, 100 * alt.inliers,
+                                100 * cfg.echo_alone_margin))
     if echofit.slides(tc, cc, chosen, cfg):
         figures["echo_slides"] = True
         return _echo_refused(rot, "the range profiles fit their best pose (%.1f°) slid along a wall"
@@ -1526,8 +1601,7 @@ def echo_poses(target_scan, current_scan, cfg=DEFAULT):
     if tc is None or cc is None or cfg.rot_range_poses <= 0:
         return []
     starts = _range_hypotheses(ranges.register(target_scan, current_scan, cfg), cfg)
-    fits = sorted((f for f in (echofit.fit(tc, cc, h.phi, h.d, cfg) for h in starts) if f is not None),
-                  key=lambda f: -f.inliers)
+    fits = echofit.fitted(tc, cc, [(h.phi, h.d) for h in starts], cfg)
     out = []
     for f in fits:
         if all(echofit.distinct(f, g, cfg) for g in out):
