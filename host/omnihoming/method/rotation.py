@@ -297,6 +297,7 @@ class _Votes:
             return None
         return _count_votes(tgt, cur, cfg, ci, tj)
 
+
 def _count_votes(tgt, cur, cfg, ci, tj):
     """``_Votes.count`` of the alike pairs (``ci``, ``tj``)."""
     tt = np.radians(tgt["theta_deg"][tj])
