@@ -193,6 +193,11 @@ class MethodConfig:
     #: ... leads every distinct one of them by this much evidence, ...
     rot_decisive_margin: float = 10.0
     #: ... and every other peak of the vote has less than this share of its votes (0 pairs: off).
+    #: These three were set, not searched, each well past the bar the whole estimate applies, so
+    #: that only the pairs bar above decides how many scenes take the shortcut (it was chosen with
+    #: these held): a pose check of 0.5 is over three times the most any wrong pose reached on the
+    #: development scenes (0.15, rot_min_pose), a lead of 10 five times rot_margin, and a rival peak
+    #: of half the votes is one the vote cannot rank alone.
     rot_decisive_score: float = 0.5
     #: A fit's evidence is its support (consistent pairs) + this × its pose check (the share of
     #: echoes in [0, 1] that agree): on the development scenes a wrong pose collects 3–5 pairs by
