@@ -12,7 +12,7 @@ omnihoming.evaluation.changed --base ROOM --pairs N`` does (``changed.table_jobs
 changed pair that fails -- no answer, or a position error above ``--fail-mm`` (default 40 mm) --
 diagnosed. ``--scans DIR``: the cases ``tools/go_scans.py --dump DIR`` wrote (each directory's
 ``target.json``, ``current.json`` and the truth in ``case.json``), diagnosed the same way. The
-rooms kept for the next held-out check, 230000-239999, are refused.
+rooms kept for the next held-out verdict, ``changed.VERDICT_ROOMS``, are refused.
 
 A diagnosis (``diagnose``), all against the truth (the target at heading 0, so C − T is the current
 place less the target's, and φ the current heading):
@@ -62,7 +62,7 @@ from omnihoming.method.geometry import errors_vs_truth, wrap180
 from omnihoming.method.solve import estimate_rotation, solve
 from omnihoming.scanfile import load_scan
 
-HELD_OUT = (230000, 240000)
+HELD_OUT = changed.VERDICT_ROOMS  # never generated here
 FAIL_MM = 40.0
 
 #: (words the rotation's reason holds, class); the first that matches names it. An echoes'

@@ -15,9 +15,10 @@ start 0.4-2.0 m away, uniform in distance and bearing around the place, at a hea
 furniture, light and all at once; the default world with all at once) and ``--generated N``
 generated pairs (``go_trials.generated_worlds``: the evaluation's textured rooms and sparse rooms
 by turns, the kinds of change in turn), from room ``--world-seed`` on (default 297500: inside the
-development rooms, apart from every set the project has used; the rooms kept for the next held-out
-check, 230000-239999, are refused). A start the changed world's board would refuse (the robot does
-not fit there: ``World.free``, as ``pose --set``) is drawn again, as ``go_trials`` does.
+development rooms, apart from every set the project has used; the rooms kept for the next
+held-out verdict, ``changed.VERDICT_ROOMS``, are refused). A start the changed world's board would
+refuse (the robot does not fit there: ``World.free``, as ``pose --set``) is drawn again, as
+``go_trials`` does.
 
 Both scans are rendered by ``evaluation.render`` through ``scenes.scan_at`` (byte for byte the
 virtual board's scan) and round-tripped through the scan file format (``scan_to_doc`` /
@@ -61,6 +62,7 @@ sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 
 import go_trials  # noqa: E402  (tools/go_trials.py: the worlds go's trials use)
 
+from omnihoming.evaluation import changed  # noqa: E402
 from omnihoming.evaluation.evaluate import confident_wrong, position_sigma_mm  # noqa: E402
 from omnihoming.evaluation.scenes import scan_at  # noqa: E402
 from omnihoming.fw import world as world_mod  # noqa: E402
@@ -78,8 +80,7 @@ NEAREST_MM, FARTHEST_MM = BANDS[0][0], BANDS[-1][1]
 ROOM_KINDS = ("textured", "sparse", "shipped sparse", "default")
 #: First generated room (see the module docstring).
 WORLD_SEED = 297500
-#: The rooms kept for the next held-out check: never generated here.
-HELD_OUT = (230000, 240000)
+HELD_OUT = changed.VERDICT_ROOMS  # never generated here
 
 
 def band_name(lo, hi):

@@ -93,6 +93,11 @@ def named_set(name):
     raise BadInput("unknown changed-world set %r (choose from %s)" % (name, ", ".join(SET_NAMES)))
 
 
+#: The rooms [first, end) kept for the next held-out verdict (docs/CHANGED-WORLDS.md, "Used
+#: ranges"): the development tools refuse to generate them, so nothing is chosen on them before.
+VERDICT_ROOMS = (300000, 310000)
+
+
 def rebased(base, pairs=None):
     """The SETS with their rooms moved to start at ``base`` (each set keeps its offset from
     CHANGED_SEED, its kind and its kind of room) and, with ``pairs``, that many pairs each: the
