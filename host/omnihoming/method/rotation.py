@@ -1480,12 +1480,8 @@ def _disagreement(echo, fit, figures, cfg):
     own, χ²-scaled), the difference joins the echoes' σ along its direction."""
     diff = np.asarray(echo.d_mm, float) - np.asarray(fit["d_mm"], float)
     both = echo.d_cov(cfg) + np.asarray(fit["cov"], float)[1:, 1:] * cfg.rot_sigma_scale ** 2
-    try:
-        chi2 = float(diff @ np.linalg.solve(both, diff))
-    except np.linalg.LinAlgError:
-        chi2 = math.inf
     figures["echo_disagreement_mm"] = float(math.hypot(*diff))
-    if chi2 > cfg.echo_conflict_sigmas ** 2:
+    if echofit.conflict(diff, both, cfg):
         echo.disagreement_mm = diff
 
 

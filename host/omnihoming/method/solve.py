@@ -22,7 +22,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from omnihoming.errors import BadInput
-from omnihoming.method import fusion, fuzzify, fuzzy
+from omnihoming.method import echofit, fusion, fuzzify, fuzzy
 from omnihoming.method import rotation as rotation_mod
 from omnihoming.method.config import DEFAULT
 from omnihoming.method.geometry import pair_polar, pair_vectors_mm
@@ -403,11 +403,7 @@ def _add_echo_disagreement(ans, reading, cfg):
     cov = (ans["l_sigma_mm"] ** 2 * np.outer(u_r, u_r)
            + (ans["l_mm"] * math.radians(ans["alpha_sigma_deg"])) ** 2 * np.outer(u_t, u_t))
     diff = x - np.asarray(reading.d_mm, float)
-    try:
-        chi2 = float(diff @ np.linalg.solve(cov + reading.d_cov(cfg), diff))
-    except np.linalg.LinAlgError:
-        chi2 = math.inf
-    if chi2 > cfg.echo_conflict_sigmas ** 2:
+    if echofit.conflict(diff, cov + reading.d_cov(cfg), cfg):
         _l, _a, ans["l_sigma_mm"], ans["alpha_sigma_deg"] = fusion.polar(x, cov + np.outer(diff, diff))
 
 
