@@ -186,7 +186,8 @@ class MethodConfig:
     #: pair-scans, against the whole estimate: at 10, 792 took the shortcut and two of them, of
     #: 11.6 and 12.0 pairs, ended at another fixed point 0.9–1.2° away, 77 and 104 mm off where
     #: the whole estimate's range-profile check found the right one; at 14, 464 take it, none
-    #: moves φ by more than 0.36° or an answer by more than 3.4 mm.)
+    #: moves φ by more than 0.36° or an answer by more than 3.4 mm; on rooms 250000+, looked at
+    #: after the choice, every figure of the changed-world table came out the same both ways.)
     rot_decisive_pairs: float = 14.0
     #: ... a pose check (the edge check without range profiles) of this or more, ...
     rot_decisive_pose: float = 0.5
