@@ -355,13 +355,25 @@ def _armv6m_mpy_bytes(modules):
         shutil.rmtree(d, ignore_errors=True)
 
 
+#: What the heap probe loads from tests/mpy_lib: the probe and the pin-level fakes.
+HEAP_PROBE_FILES = ("probe_rp2040_heap.py", "machine.py", "rp2.py", "fakehw.py")
+
+
 def _rp2040_heap(lib):
+    """The heap probe's figures, run in a temporary image with the probe and the fakes copied into
+    it: every path on the board's heap (``sys.path``, the modules' file names) is then the same
+    length wherever the checkout lies (the peak grew by 288 bytes from a 20- to a 64-character
+    checkout path when they were read from ``lib`` itself)."""
     d = tempfile.mkdtemp(prefix="omnihoming-bench-rp2040-")
     try:
         write_factory_image(d, kind="rp2040", march="x64")
         shutil.copyfile(FIRMWARE_DIR / "boards" / "rp2040" / "board.json",
                         os.path.join(d, "boards", "rp2040", "board.json"))
-        return run_probe(lib / "probe_rp2040_heap.py", [], [d], 600, "rp2040 heap",
+        fakes = os.path.join(d, "_fakes")
+        os.mkdir(fakes)
+        for name in HEAP_PROBE_FILES:
+            shutil.copyfile(lib / name, os.path.join(fakes, name))
+        return run_probe(Path(fakes) / "probe_rp2040_heap.py", [], [d], 600, "rp2040 heap",
                          stdin=subprocess.DEVNULL, cwd=d)
     finally:
         shutil.rmtree(d, ignore_errors=True)

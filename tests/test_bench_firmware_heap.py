@@ -1,0 +1,48 @@
+"""The RP2040 heap figures the bench cites do not depend on where the checkout lies.
+
+The unix port keeps every ``sys.path`` entry and each imported module's file name on the heap, so
+a probe read from the checkout's tests/mpy_lib measures the checkout's path length too.
+``bench.firmware._rp2040_heap`` runs the probe and its fakes from copies inside its temporary
+image, whose name has a fixed length."""
+
+import shutil
+import subprocess
+import tempfile
+from pathlib import Path
+
+from omnihoming.bench import firmware
+from omnihoming.fw import FIRMWARE_DIR
+from omnihoming.rig.image import write_factory_image
+
+LIB = Path(__file__).resolve().with_name("mpy_lib")
+
+
+def _lib_at(root, depth):
+    """A copy of the probe's files under ``root`` at a path ``depth`` characters longer."""
+    where = Path(root) / ("d" * depth) / "mpy_lib"
+    where.mkdir(parents=True)
+    for name in firmware.HEAP_PROBE_FILES:
+        shutil.copyfile(LIB / name, where / name)
+    return where
+
+
+def _probe_read_from(lib):
+    """The probe run the way it was before: read from ``lib`` itself (its path on MICROPYPATH)."""
+    d = tempfile.mkdtemp(prefix="omnihoming-test-heap-")
+    try:
+        write_factory_image(d, kind="rp2040", march="x64")
+        shutil.copyfile(FIRMWARE_DIR / "boards" / "rp2040" / "board.json",
+                        Path(d) / "boards" / "rp2040" / "board.json")
+        return firmware.run_probe(lib / "probe_rp2040_heap.py", [], [d], 600, "rp2040 heap",
+                                  stdin=subprocess.DEVNULL, cwd=d)
+    finally:
+        shutil.rmtree(d, ignore_errors=True)
+
+
+def test_heap_figures_are_the_same_from_a_short_and_a_long_checkout_path(tmp_path):
+    short, long = _lib_at(tmp_path / "s", 1), _lib_at(tmp_path / "l", 60)
+    a, b = firmware._rp2040_heap(short), firmware._rp2040_heap(long)
+    assert a["peak"] == b["peak"]
+    assert a["breakdown"] == b["breakdown"]
+    # the setup can tell: read from the libraries themselves, the two paths' peaks differ
+    assert _probe_read_from(short)["peak"] != _probe_read_from(long)["peak"]
