@@ -803,8 +803,9 @@ def choose_answer(target_scan, current, free, guess, mode, tolerance_mm, remembe
     as ``supports`` judges it. With one, the scan is also solved with the guess's rotation as a
     prior; of the two answers, the first (the scans alone first) whose match supports it and that
     agrees with the guess is taken; an arrival that lacks only pairs or has a somewhat larger σ
-    (``supports``' ``confirmed``) is taken when it agrees. When neither agrees but the scans alone support their answer,
-    it is doubtful: it disagrees with where the move must have taken the robot. With no supported
+    (``supports``' ``confirmed``) is taken when it agrees. When neither agrees but the scans alone
+    support their answer, it is doubtful: it disagrees with where the move must have taken the
+    robot. With no supported
     answer, a weak one (``weak_step``) is checked the same way: one that agrees is returned (not
     ``ok``, "agrees": a short step may be driven on it), one that disagrees is "disagrees".
     Without a guess, ``remembered`` (earlier tentative answers, moved since: ``confirms``) lets a

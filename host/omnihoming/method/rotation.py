@@ -1563,7 +1563,8 @@ def _result(chosen, alt, figures, cfg, prior, n_tried):
                                                                    fit["off_mm"][~keep])))
     rot = Rotation(phi_deg=phi, sigma_deg=sigma, fixed=True, support=top, alternative_deg=alt_deg,
                    alternative_support=alt_support, candidates=n_tried, pairs=(ic[keep], it[keep]),
-                   rejected=rejected, evidence=figures, translation_mm=np.asarray(fit["d_mm"], float), fit=fit)
+                   rejected=rejected, evidence=figures,
+                   translation_mm=np.asarray(fit["d_mm"], float), fit=fit)
     if prior is not None and prior[1] <= 0.0:
         rot.phi_deg, rot.sigma_deg = prior[0], 0.0  # held, not fitted
     margin = figures["evidence"] - figures["alternative_evidence"]
