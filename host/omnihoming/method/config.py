@@ -420,6 +420,30 @@ class MethodConfig:
     #: On the four bases: 1 confident wrong answer (170000+: 335 mm off, σ_v 62 mm → 337 mm), and
     #: σ widened on 3 more answers; none on the others.
     echo_reading_sigma: bool = True
+    #: An answer's pose must lay as many of the echoes as its own distance l predicts: at least
+    #: echo_near_share − echo_near_share_per_m × l (in metres) of the current scan's echoes onto
+    #: the target's, as it stands (``echofit.laid``), or the rotation is not fixed
+    #: (``rotation._near_check``; 0 switches it off). Two scans taken 100 mm apart see nearly the
+    #: same room: a pose that puts the robot there yet lays under half the echoes is a room that
+    #: repeats along a line, or features of something that moved (3–4 pairs), not the place.
+    #: Chosen on the development bases 165000, 175000, 185000 and 260000 (60 pairs a set, changed
+    #: pairs and twins; see docs/ROTATION.md "Chosen on several rooms at once"): the right answers
+    #: there (errors under 60 mm) lay at least 0.63 at 0.3–0.45 m, 0.56 at 0.45–0.6 m, 0.40 at
+    #: 1–1.2 m, 0.27 at 1.2–1.5 m; the one confident wrong answer below 150 mm (85 mm said,
+    #: 1309 mm true, 44 % laid; and its twin) is refused, no right answer on any base.
+    #: The features' fit at an echoes' pose (``rotation._echo_pose``) is a second reading of C − T
+    #: whose disagreement beyond echo_conflict_sigmas joins the echoes' σ (``rotation._disagreement``)
+    #: from this many consistent pairs on (it was rot_few_pairs, 3: a fit of fewer has few
+    #: residuals, but its covariance still says how well its pairs place C − T). Found on rooms
+    #: 230000 onwards (a verdict's, since used): a sparse answer 100 mm off with σ_v 11.5 mm, the
+    #: echoes pulled by a box turned in place, its two pairs 100 mm from them (3.2 σ) → σ_v ~105 mm.
+    #: On the development bases 165000/175000/185000/260000 (changed and twins, 2,400 scans) it
+    #: answers nothing differently and fixes no confident wrong answer there, but widens σ_v to
+    #: 66–314 mm on 9 right echo answers (2–13 mm off) whose two pairs were the wrong reading: the
+    #: price of a σ that covers both readings when nothing says which one is right.
+    echo_disagreement_pairs: float = 1.5
+    echo_near_share: float = 0.55
+    echo_near_share_per_m: float = 0.35
 
     #: The share of σ_φ added to every θ_c's spread (fuzzy and robust modes): a sweep chose 0.6 of
     #: the σ_φ of the time (1.7 × the fit's σ), i.e. 1.02 × the fit's σ, which is 0.93 of today's.

@@ -194,6 +194,15 @@ def fit(tc, cc, phi_deg, d_mm, cfg=DEFAULT):
     return EchoFit(math.degrees(phi) % 360.0, d, cov, float(used.mean()))
 
 
+def laid(tc, cc, phi_deg, d_mm, cfg=DEFAULT):
+    """The share of the current points that the pose (``phi_deg``, C − T = ``d_mm``) lays onto the
+    target's as it stands, not fitted (the last stage's reach and cut-off, as ``fit``'s
+    ``inliers``)."""
+    _e, _j, w = _system(tc, cc.points, math.radians(float(phi_deg)), np.asarray(d_mm, float),
+                        cfg.echo_reach_mm[-1], cfg.echo_cut_mm[-1])
+    return float((w > 0).mean())
+
+
 def slides(tc, cc, f, cfg=DEFAULT):
     """Does the fit ``f`` stay about as good slid along its least-fixed direction? The share of
     current points laid at C − T + s·v (v: the covariance's major axis, φ held), at each slide
@@ -205,13 +214,9 @@ def slides(tc, cc, f, cfg=DEFAULT):
         return True
     _w, vecs = np.linalg.eigh(f.cov[1:, 1:])
     v = vecs[:, 1]
-    phi = math.radians(f.phi_deg)
+    phi = f.phi_deg
     for sign in (1.0, -1.0):
-        kept = []
-        for s in cfg.echo_slide_mm:
-            _e, _j, w = _system(tc, cc.points, phi, f.d_mm + sign * s * v, cfg.echo_reach_mm[-1],
-                                cfg.echo_cut_mm[-1])
-            kept.append(float((w > 0).mean()) / f.inliers)
+        kept = [laid(tc, cc, phi, f.d_mm + sign * s * v, cfg) / f.inliers for s in cfg.echo_slide_mm]
         if min(kept) >= cfg.echo_slide_share:
             return True
     return False

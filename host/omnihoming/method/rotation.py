@@ -1152,7 +1152,7 @@ def estimate(target, current, cfg=DEFAULT, target_scan=None, current_scan=None, 
     # (no feature alike at all: the range profiles may still fix the pose, below)
     rot = _decide(sc, fits, cfg, prior, len(hyps)) if hyps else none
     if prior is not None or sc.pose is None or cfg.rot_range_poses <= 0:
-        return rot
+        return _near_check(sc, rot, cfg, target_scan, current_scan)
     # the range profiles' registration: where the features fix no φ, or fix it on fewer than
     # rot_few_pairs, every φ (its strongest poses are fitted too); else a check of the chosen pose,
     # the φ within rot_distinct_deg of it (the pose it finds there is fitted too: where it is about
@@ -1189,6 +1189,39 @@ def estimate(target, current, cfg=DEFAULT, target_scan=None, current_scan=None, 
         # on the development rooms none over 40 mm with or without the echoes —, and the
         # shortcut, ``_decisive``, has answered most of them already)
         rot = _echo_refined(sc, rot, cfg, target_scan, current_scan)
+    return _near_check(sc, rot, cfg, target_scan, current_scan)
+
+
+def _near_check(sc, rot, cfg, target_scan, current_scan):
+    """The fixed pose ``rot`` (fewer than ``rot_decisive_pairs``) refused when it lays fewer of the
+    echoes than its own distance predicts: ``echo_near_share`` − ``echo_near_share_per_m`` × l
+    (``echofit.laid`` at its φ and C − T, l = |C − T| in metres). Two scans a few hundred
+    millimetres apart see nearly the same room, so a pose that says so and lays under half the
+    echoes is not the place (a room that repeats along a line, features of things that moved).
+    The share is kept among the figures (``echo_laid_at_answer``)."""
+    if (cfg.echo_near_share <= 0 or not rot.fixed or rot.translation_mm is None
+            or rot.support >= cfg.rot_decisive_pairs):
+        return rot
+    d = np.asarray(rot.translation_mm, float)
+    l_m = math.hypot(*d) / 1000.0
+    bar = cfg.echo_near_share - cfg.echo_near_share_per_m * l_m
+    if bar <= 0:
+        return rot
+    tc, cc = _clouds(sc, target_scan, current_scan, cfg)
+    if tc is None or cc is None:
+        return rot
+    share = echofit.laid(tc, cc, rot.phi_deg, d, cfg)
+    rot.evidence["echo_laid_at_answer"] = share
+    if share >= bar:
+        return rot
+    phi = rot.phi_deg
+    rot.fixed, rot.phi_deg, rot.sigma_deg, rot.pairs, rot.rejected = False, None, None, None, None
+    rot.echo = rot.echo_reading = None
+    rot.evidence["chosen_deg"] = phi
+    rot.reason = ("the best explanation (%.1f°, %.1f consistent pairs) puts the robot %.0f mm from"
+                  " the place, yet lays only %.0f %% of the range profiles' echoes onto each other:"
+                  " from so near they would lay %.0f %% or more (a room that repeats, or features"
+                  " of things that moved)" % (phi, rot.support, 1000.0 * l_m, 100 * share, 100 * bar))
     return rot
 
 
@@ -1440,8 +1473,7 @@ def _echo_pose(sc, rot, starts, fits, cfg, target_scan, current_scan):
         figures["echo_slides"] = True
         return _echo_refused(rot, "the range profiles fit their best pose (%.1f°) slid along a wall"
                              " as well: the position along it is not fixed" % chosen.phi_deg)
-    if at is not None and at[1]["support"] >= cfg.rot_few_pairs:
-        # (a fit of fewer pairs has no residuals to say how far off it is: not a second reading)
+    if at is not None and at[1]["support"] >= cfg.echo_disagreement_pairs:
         _disagreement(chosen, at[1], figures, cfg)
     return _echo_rotation(sc, rot, chosen, alt, figures, cfg)
 

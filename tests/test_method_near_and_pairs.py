@@ -1,0 +1,88 @@
+"""Two checks of an answer against what it rests on: the echoes a pose lays against the distance
+it claims (``rotation._near_check``), and the feature pairs at an echoes' pose as a second reading
+of its C − T (``rotation._disagreement`` from ``echo_disagreement_pairs``)."""
+
+import math
+
+import numpy as np
+
+from omnihoming.evaluation import changed
+from omnihoming.evaluation.evaluate import position_sigma_mm
+from omnihoming.method import echofit
+from omnihoming.method.config import DEFAULT
+from omnihoming.method.geometry import errors_vs_truth
+from omnihoming.method.solve import solve
+
+
+def _error_and_sigma(sol, sp):
+    _dl, _da, err = errors_vs_truth(sol.l_mm, sol.alpha_deg or 0.0, sp.truth_l_mm, sp.truth_alpha_deg)
+    sig = position_sigma_mm(sol.l_mm, sol.uncertainty.get("l_sigma_mm"),
+                            sol.uncertainty.get("alpha_sigma_deg"))
+    return err, sig
+
+
+def _confident_wrong(sol, sp):
+    err, sig = _error_and_sigma(sol, sp)
+    return err > max(100.0, 3.0 * sig)
+
+
+def _square_room_cloud(half_mm=1500.0, step_deg=1.0):
+    """A scan's cloud at the middle of a square room: the nearest wall along every bearing."""
+    from types import SimpleNamespace
+    th = np.radians(np.arange(0.0, 360.0, step_deg))
+    r = half_mm / np.maximum(np.abs(np.cos(th)), np.abs(np.sin(th)))
+    scan = SimpleNamespace(ranges_mm=r, range_step_deg=step_deg, max_mm=6000.0)
+    return echofit.cloud(scan, DEFAULT)
+
+
+def test_the_echoes_laid_at_a_pose_as_it_stands():
+    # A cloud laid on itself at the identity pose: every point on itself (residual 0, within the
+    # last stage's cut-off and reach) → 1. Moved 1 m along x: the points of the two walls across
+    # x lie 1 m off their walls (beyond the 80 mm cut-off), and the walls along x keep their points
+    # only where a target point is within the 150 mm reach (all of them but the 1 m that slid past
+    # the corners) → strictly between 0 and 1; moved 10 m, nothing is within reach → 0.
+    c = _square_room_cloud()
+    assert echofit.laid(c, c, 0.0, [0.0, 0.0]) == 1.0
+    moved = echofit.laid(c, c, 0.0, [1000.0, 0.0])
+    assert 0.0 < moved < 0.75
+    assert echofit.laid(c, c, 0.0, [10000.0, 0.0]) == 0.0
+    # a quarter turn of a square room is the same room
+    assert echofit.laid(c, c, 90.0, [0.0, 0.0]) > 0.95
+
+
+def test_a_pose_that_says_near_yet_lays_few_echoes_is_refused():
+    # Development room 166014 pair 3 (furniture, evaluation's rooms): the features fix φ 3° off on
+    # 3.0 pairs and place the robot 85 mm from the place when it is 1309 mm away (σ_v 45 mm); the
+    # echoes laid at that pose lay 44 % of each other, where two scans 85 mm apart lay 63 % or more
+    # on the development rooms. The bar at 85 mm: 0.55 − 0.35 × 0.085 = 0.520.
+    sp = changed.room_changed_pairs(166014, [3], "furniture", "evaluation")[0]
+    before = solve(sp.target, sp.current, "robust", cfg=DEFAULT.replace(echo_near_share=0.0))
+    assert before.answerable and _confident_wrong(before, sp)
+    sol = solve(sp.target, sp.current, "robust")
+    assert not sol.answerable and sol.rotation.echo is None
+    ev = sol.rotation.evidence
+    bar = DEFAULT.echo_near_share - DEFAULT.echo_near_share_per_m * before.l_mm / 1000.0
+    assert ev["echo_laid_at_answer"] < bar
+    assert "puts the robot" in sol.reason and "from so near" in sol.reason
+
+
+def test_two_pairs_at_an_echoes_pose_join_its_sigma_where_they_disagree():
+    # Room 234007 pair 1 (sparse, everything changed; a verdict room, since used): the echoes fix
+    # φ right (0.4° off) and lay 71 % of each other, but a box turned in place pulls their C − T
+    # 100 mm off with σ_v 11.5 mm. The features' fit at that pose holds 2.0 pairs and reads C − T
+    # about 100 mm from the echoes' — beyond echo_conflict_sigmas of the two σ —; from
+    # echo_disagreement_pairs (1.5) pairs on, not only from rot_few_pairs (3), its difference joins
+    # the answer's σ, which then covers the error. The answer itself (the echoes' C − T) is the same.
+    sp = changed.room_changed_pairs(234007, [1], "all", "sparse")[0]
+    before = solve(sp.target, sp.current, "robust",
+                   cfg=DEFAULT.replace(echo_disagreement_pairs=DEFAULT.rot_few_pairs))
+    assert before.answerable and before.rotation.echo is not None and _confident_wrong(before, sp)
+    sol = solve(sp.target, sp.current, "robust")
+    assert (sol.l_mm, sol.alpha_deg) == (before.l_mm, before.alpha_deg)
+    ev = sol.rotation.evidence
+    assert DEFAULT.echo_disagreement_pairs <= ev["echo_feature_pairs"] < DEFAULT.rot_few_pairs
+    err, sig = _error_and_sigma(sol, sp)
+    _e0, sig0 = _error_and_sigma(before, sp)
+    assert not _confident_wrong(sol, sp) and err <= 2.0 * sig
+    # the difference joined along its direction: σ_v² grows by about |diff|² ≈ (100 mm)²
+    assert sig >= math.hypot(sig0, 0.8 * ev["echo_disagreement_mm"])
