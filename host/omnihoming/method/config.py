@@ -429,8 +429,11 @@ class MethodConfig:
     #: Chosen on the development bases 165000, 175000, 185000 and 260000 (60 pairs a set, changed
     #: pairs and twins; see docs/ROTATION.md "Chosen on several rooms at once"): the right answers
     #: there (errors under 60 mm) lay at least 0.63 at 0.3–0.45 m, 0.56 at 0.45–0.6 m, 0.40 at
-    #: 1–1.2 m, 0.27 at 1.2–1.5 m; the one confident wrong answer below 150 mm (85 mm said,
-    #: 1309 mm true, 44 % laid; and its twin) is refused, no right answer on any base.
+    #: 1–1.2 m, 0.27 at 1.2–1.5 m (its 0.5th percentile; a right answer at 1.27 m laid 20 %,
+    #: which a slope of 0.25 refused); the one confident wrong answer below 150 mm (83 mm said,
+    #: 1309 mm true, 44 % laid; and its twin, the same) is refused, and nothing else on any
+    #: base. On rooms 160000 onwards (used before) it refuses 161009 pair 0 (129 mm said,
+    #: 1387 mm true, 45 % laid; and its twin).
     #: The features' fit at an echoes' pose (``rotation._echo_pose``) is a second reading of C − T
     #: whose disagreement beyond echo_conflict_sigmas joins the echoes' σ (``rotation._disagreement``)
     #: from this many consistent pairs on (it was rot_few_pairs, 3: a fit of fewer has few
