@@ -84,6 +84,7 @@ _ECHO_REASONS = (
     ("is contradicted by the features", "echoes: features' best contradicts"),
     ("is not one the features confirm", "echoes: edge rule"),
     ("slid along a wall", "echoes slide"),
+    ("nor does the features' best explanation name it", "echoes alone: lead under the bar"),
 )
 
 
@@ -93,7 +94,8 @@ def reason_class(reason):
         return None, None
     head, _, tail = reason.partition("; ")
     feat = next((c for words, c in _FEATURE_REASONS if words in head), "other: " + head[:60])
-    echo = next((c for words, c in _ECHO_REASONS if words in tail), None) if tail else None
+    echo = (next((c for words, c in _ECHO_REASONS if words in tail), "other echoes: " + tail[:60])
+            if tail else None)
     return feat, echo
 
 
