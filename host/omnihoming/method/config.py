@@ -155,8 +155,16 @@ class MethodConfig:
     rot_anneal: tuple = (8.0, 4.0, 2.0)
     #: A screening fit (every hypothesis but the chosen and its alternative) stops when φ moves
     #: less than this, radians (0.006°: far below the hypotheses' spacing); the chosen ones
-    #: settle to 1e-7 rad.
+    #: settle to rot_settle_tol_rad.
     rot_screen_tol_rad: float = 1e-4
+    #: The chosen pose's settling fit (its covariances following φ) stops when a step moves φ by
+    #: less than this, radians (6·10⁻⁴ °; C − T by less than 10⁴ × this in mm), or after
+    #: robust_iters steps. Its steps shrink about 0.4× each, so what is left is below 10⁻⁵ rad:
+    #: 1e-7 took 10 steps on the bench's timing pair (the cap), this 7. Not tuned: on the 341
+    #: pairs of tools/rotation_equivalence.py it moves no φ by more than 0.0008° and no answer by
+    #: more than 0.016 mm, and the changed-world tables (the project's sets, rooms 190000 and
+    #: 280000) and the bench's turned figures are the same to the figure they are quoted to.
+    rot_settle_tol_rad: float = 1e-5
     #: The pairs' covariances (from their fuzzy spreads) understate the scatter of their vectors
     #: by about robust_sigma_scale; the joint fit's biweight cut-off is robust_c × this, so a pair
     #: counts as consistent out to robust_c of its real scatter.

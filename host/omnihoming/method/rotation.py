@@ -574,7 +574,7 @@ def _fit_many(ft, fc, jobs, cfg, settle=True, warm=None):
     c_final = cfg.robust_c * cfg.rot_cov_scale
     # the cut-off anneals with the covariances of the start; then (``settle``) they follow φ to the
     # fixed point, at the final cut-off
-    tol = 1e-7 if settle else cfg.rot_screen_tol_rad
+    tol = cfg.rot_settle_tol_rad if settle else cfg.rot_screen_tol_rad
     phases = ([c_final * f for f in cfg.rot_anneal] + [c_final] * cfg.robust_iters,
               [c_final] * (cfg.robust_iters if settle else 0))
     if warm is not None:  # near the solution already: the last phase alone (``settle``: the second)
