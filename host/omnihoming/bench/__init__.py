@@ -192,6 +192,44 @@ def median_time_s(fn, repeats=7, min_time_s=0.05, clock=time.perf_counter):
     return statistics.median(per_call)
 
 
+def interleaved_times(fns, rounds=15, min_time_s=0.05):
+    """Wall and CPU time of one call of each of ``fns`` (a dict: name → callable), taken side by
+    side: ``rounds`` rounds, each running every one in turn (the order rotated from round to
+    round, so that none always runs first or after the same one) as many times as it takes to fill
+    ``min_time_s`` of wall time. → {name: (wall s per call, CPU s per call)}, one of each per
+    round: a round's figures were taken within a fraction of a second of each other, so load that
+    comes and goes falls on all of them alike (``interleaved_ratio``)."""
+    names = list(fns)
+    out = {k: ([], []) for k in names}
+    for r in range(rounds):
+        for k in names[r % len(names):] + names[:r % len(names)]:
+            fn, n = fns[k], 0
+            w0, c0 = time.perf_counter(), time.process_time()
+            while True:
+                fn()
+                n += 1
+                wall = time.perf_counter() - w0
+                if wall >= min_time_s:
+                    break
+            out[k][0].append(wall / n)
+            out[k][1].append((time.process_time() - c0) / n)
+    return out
+
+
+def interleaved_ratio(num, den):
+    """The median over rounds of ``num[r] / den[r]`` (two of ``interleaved_times``' lists), and
+    the rounds' quartiles [25 %, 75 %] of it: each round's two figures share that moment's load,
+    which their ratio cancels, and the median sets aside the rounds where the load changed between
+    them. (None, None) when no round has a figure above 0 to divide by."""
+    ratios = [a / b for a, b in zip(num, den) if b > 0]
+    if not ratios:
+        return None, None
+    if len(ratios) == 1:
+        return ratios[0], [ratios[0], ratios[0]]
+    q1, mid, q3 = statistics.quantiles(ratios, n=4, method="inclusive")
+    return mid, [q1, q3]
+
+
 def default_workers():
     """Worker processes for the bench's CPU-bound work: the cores this process may run on."""
     try:

@@ -7,7 +7,14 @@
   and their ratio the same for the robust mode, estimated from the scans with their profiles as
   ``homing solve`` does; ``solve_cpu_ms``: the solve's CPU time, what other work on a shared
   machine does not inflate, and ``*_cpu_ms`` / ``estimated_given_cpu_ratio`` the others' in CPU
-  time; ``rotation_sparse_ms`` / ``rotation_sparse_cpu_ms``: the estimate on a sparse room's
+  time. These five (``solve``, ``solve_with_rotation``, ``rotation``, ``robust``,
+  ``robust_with_rotation``) are timed side by side, ``SPEED_ROUNDS`` rounds each running every one
+  in turn (``bench.interleaved_times``), wall and CPU time of the same calls: each figure is the
+  median over the rounds, each ratio the median of the rounds' own ratios
+  (``bench.interleaved_ratio``: a round's two times are a fraction of a second apart, so the load
+  of that moment falls on both and cancels; the ratio of two medians taken apart would not), and
+  ``*_ratio_iqr`` the rounds' quartiles of it, how much one run's ratio can vary;
+  ``rotation_sparse_ms`` / ``rotation_sparse_cpu_ms``: the estimate on a sparse room's
   pair, ``sparse_pair`` (``SPARSE_TIMING``: a pair of the changed-world sets' sparse rooms,
   unchanged, whose features fix no rotation, so that the range profiles' whole registration and
   the echoes' fits from every start run — what a ``where`` costs in a room of plain walls and a
@@ -44,11 +51,13 @@
   timed afterwards, in this process, with no worker left running (``speed_s``).
 """
 
+import statistics
 import time
 
 import numpy as np
 
-from omnihoming.bench import Pool, cached, default_workers, median_time_s
+from omnihoming.bench import (Pool, cached, default_workers, interleaved_ratio, interleaved_times,
+                              median_time_s)
 from omnihoming.evaluation import changed, oracle, scenes
 from omnihoming.evaluation.evaluate import evaluate, pair_rotation, scored_answer, summarise
 from omnihoming.evaluation.evaluate import concat_errs as _concat
@@ -76,6 +85,10 @@ BASELINE_PAIRS = 120
 #: Short-baseline pairs (30–300 mm) and random boxes of the exactness check.
 SHORT_PAIRS = 80
 EXACT_BOXES = 60
+#: Rounds of the side-by-side timing of the solve with the rotation given and estimated
+#: (``interleaved_times``; each round about 0.3 s), and of ``--quick``.
+SPEED_ROUNDS = 15
+SPEED_ROUNDS_QUICK = 5
 
 
 def _timing_pair(scene_pairs, want=40):
@@ -115,51 +128,41 @@ def _speed(sp, quick, full=False):
     tgt = feature_arrays(sp.target.features)
     cur = feature_arrays(sp.current.features)
     repeats = 3 if quick else 7
-    # The rotation between the scans, estimated once: its own time, and the whole solve's with it.
-    # The fuzzy pipeline and its peers are then timed on the same rotation (the pair arithmetic is
-    # what they differ in).
+    # The rotation between the scans, estimated once: the fuzzy pipeline and its peers are timed
+    # on it (the pair arithmetic is what they differ in).
     # The estimate reads the scans' profiles too (the pose check), as ``homing solve`` runs it.
     rot = estimate_rotation(sp.target, sp.current)
-    out["rotation_ms"] = 1e3 * median_time_s(lambda: estimate_rotation(sp.target, sp.current),
-                                             repeats=repeats)
-    out["solve_with_rotation_ms"] = 1e3 * median_time_s(
-        lambda: solve(sp.target, sp.current, "fuzzy", details=False), repeats=repeats)
     ours = solve(tgt, cur, "fuzzy", details=False, rotation=rot)
     turned = rot_mod.turn_features(cur, rot.phi_deg) if rot.fixed else cur
     out["pairs_matched"] = len(match(turned, tgt)[0])
-    out["solve_ms"] = 1e3 * median_time_s(
-        lambda: solve(sp.target, sp.current, "fuzzy", details=False, rotation=rot), repeats=repeats)
-    out["solve_cpu_ms"] = 1e3 * median_time_s(
-        lambda: solve(sp.target, sp.current, "fuzzy", details=False, rotation=rot), repeats=repeats,
-        clock=time.process_time)
-    out["rotation_cpu_ms"] = 1e3 * median_time_s(lambda: estimate_rotation(sp.target, sp.current),
-                                                 repeats=repeats, clock=time.process_time)
+    # What not knowing the turn costs: the solve with the rotation estimated beside the solve with
+    # it given, fuzzy and robust (robust's from the scans with their profiles, as ``homing solve``
+    # and ``where`` run it: the pose check reads them), and the estimate alone — timed side by side
+    # (``interleaved_times``: each round runs every one in turn), wall and CPU time of the same
+    # calls. Each figure is the median over the rounds; each ratio the median of the rounds' own
+    # ratios, whose two times were taken a fraction of a second apart under the same load.
+    timed = {
+        "solve": lambda: solve(sp.target, sp.current, "fuzzy", details=False, rotation=rot),
+        "solve_with_rotation": lambda: solve(sp.target, sp.current, "fuzzy", details=False),
+        "rotation": lambda: estimate_rotation(sp.target, sp.current),
+        "robust": lambda: solve(sp.target, sp.current, "robust", details=False, rotation=rot),
+        "robust_with_rotation": lambda: solve(sp.target, sp.current, "robust", details=False),
+    }
+    rounds = SPEED_ROUNDS_QUICK if quick else SPEED_ROUNDS
+    got = interleaved_times(timed, rounds=rounds)
+    out["speed_rounds"] = rounds
+    for name, (wall, cpu) in got.items():
+        out[name + "_ms"] = 1e3 * statistics.median(wall)
+        out[name + "_cpu_ms"] = 1e3 * statistics.median(cpu)
+    for key, num, den in (("estimated_given", "solve_with_rotation", "solve"),
+                          ("robust_estimated_given", "robust_with_rotation", "robust")):
+        for clock, suffix in ((0, ""), (1, "_cpu")):
+            ratio, quartiles = interleaved_ratio(got[num][clock], got[den][clock])
+            out[key + suffix + "_ratio"] = ratio
+            # the rounds' middle half: how far one run's ratio can be trusted
+            out[key + suffix + "_ratio_iqr"] = quartiles
     out["measured_ms"] = 1e3 * median_time_s(lambda: solve(tgt, cur, "measured", details=False,
                                                            rotation=rot), repeats=repeats)
-    # what not knowing the turn costs: the solve with the rotation estimated over the solve with it
-    # given, fuzzy and robust (robust's from the scans with their profiles, as ``homing solve``
-    # and ``where`` run it: the pose check reads them)
-    out["estimated_given_ratio"] = (out["solve_with_rotation_ms"] / out["solve_ms"]
-                                    if out["solve_ms"] > 0 else None)
-    out["robust_ms"] = 1e3 * median_time_s(
-        lambda: solve(sp.target, sp.current, "robust", details=False, rotation=rot), repeats=repeats)
-    out["robust_with_rotation_ms"] = 1e3 * median_time_s(
-        lambda: solve(sp.target, sp.current, "robust", details=False), repeats=repeats)
-    out["robust_estimated_given_ratio"] = (out["robust_with_rotation_ms"] / out["robust_ms"]
-                                           if out["robust_ms"] > 0 else None)
-    # the same in CPU time, which other work on a shared machine does not inflate (a wall-clock
-    # ratio under load charges the longer call with more of the others' time slices)
-    out["solve_with_rotation_cpu_ms"] = 1e3 * median_time_s(
-        lambda: solve(sp.target, sp.current, "fuzzy", details=False), repeats=repeats,
-        clock=time.process_time)
-    out["estimated_given_cpu_ratio"] = (out["solve_with_rotation_cpu_ms"] / out["solve_cpu_ms"]
-                                        if out["solve_cpu_ms"] > 0 else None)
-    out["robust_cpu_ms"] = 1e3 * median_time_s(
-        lambda: solve(sp.target, sp.current, "robust", details=False, rotation=rot), repeats=repeats,
-        clock=time.process_time)
-    out["robust_with_rotation_cpu_ms"] = 1e3 * median_time_s(
-        lambda: solve(sp.target, sp.current, "robust", details=False), repeats=repeats,
-        clock=time.process_time)
     _sparse_speed(out, repeats)
     vert = solve_with(vertex.solve_pair, tgt, cur, "fuzzy", rotation=rot)
     out["vertex_ms"] = 1e3 * median_time_s(lambda: solve_with(vertex.solve_pair, tgt, cur, "fuzzy",
