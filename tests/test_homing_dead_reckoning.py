@@ -63,16 +63,18 @@ def _scan(ranges):
 
 
 def test_the_way_around_an_obstacle_is_the_free_corridor_nearest_home():
-    # 3 m of room all round, an obstacle 400 mm straight ahead spanning ±10°. A heading h is
-    # blocked while an echo of it lies within 250 mm (robot 100 + margin 150) of the path:
-    # at 45° the obstacle's edge at 10° is 400 sin 35° = 229 mm aside (blocked), at 60°
-    # 400 sin 50° = 306 mm (free): the first free one, 15° apart from home, the left side first.
+    # 3 m of room all round, readings of 400 mm straight ahead over ±10°: the sonar's 15° cones
+    # show free all but ±3.25° there (``free_range_mm``: the bearings no 3 m reading's cone holds,
+    # on the 0.5° grid), an obstacle ±2.5° wide. A heading h is blocked while that lies within the
+    # corridor (robot 100 + 20 mm + along·tan 3°): at 15° its edge at 3.25° is 400 sin 11.75° =
+    # 81 mm aside (blocked), at 30° 400 sin 26.75° = 180 mm (> 120 + 357·tan 3° = 139: free): the
+    # first free one, 15° apart from home, the left side first.
     ranges = [3000] * 360
     for k in range(-10, 11):
         ranges[k % 360] = 400
     scan = _scan(ranges)
-    assert homing.detour_heading(scan, 0.0, 300.0) == (60.0, 300.0)
-    assert homing.detour_heading(scan, 0.0, 300.0, side=-1) == (300.0, 300.0)
+    assert homing.detour_heading(scan, 0.0, 300.0) == (30.0, 300.0)
+    assert homing.detour_heading(scan, 0.0, 300.0, side=-1) == (330.0, 300.0)
     # home 90° away from the obstacle: that way is free already at 15° off
     assert homing.detour_heading(scan, 90.0, 300.0) == (105.0, 300.0)
     # walled in 500 mm all round: no way of 300 mm (+ 250 mm clearance) is free

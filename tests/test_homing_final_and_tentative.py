@@ -91,10 +91,10 @@ def test_an_echoes_answer_on_one_pair_is_remembered_not_driven_on():
     g = homing.tentative(one)
     assert g is not None and (g.x_mm, g.y_mm) == pytest.approx(
         (1500.0 * math.cos(math.radians(110.0)), 1500.0 * math.sin(math.radians(110.0))))
-    # none with no feature pair (TENTATIVE_MIN_PAIRS = 1: a plain room's walls fit more than one
-    # pose), nor with two (carried: driven on), nor a features' answer, nor at a place of 16
-    # features or more, nor with σ_l over half the distance
-    assert homing.tentative(_echo_answer(1500.0, 110.0, 300.0, used=0)) is None
+    # remembered with no feature pair too (TENTATIVE_MIN_PAIRS = 0), the pairs kept with it; not
+    # with two (carried: driven on), nor a features' answer, nor at a place of 16 features or
+    # more, nor with σ_l over half the distance
+    assert g.pairs == 1.0 and homing.tentative(_echo_answer(1500.0, 110.0, 300.0, used=0)).pairs == 0.0
     assert homing.tentative(_echo_answer(1500.0, 110.0, 300.0, used=2)) is None
     assert homing.tentative(_answer(1500.0, 1, 5.0, 0.5)) is None
     assert homing.tentative(_echo_answer(1500.0, 110.0, 300.0, n_target=16)) is None
@@ -132,8 +132,23 @@ def test_a_later_scan_that_names_the_same_pose_confirms_it():
     assert homing.confirms([bumped.moved(0.0, 100.0)], _echo_answer(1340.0, 110.0, 290.0))
 
 
+def test_an_answer_with_no_feature_pair_confirms_or_is_confirmed_by_one_with_a_pair_only():
+    # the same poses as above (1500 mm at 110°, φ 300°; 500 mm towards home; then 1010 mm at
+    # 111°, φ 291°): one of the two on CONFIRM_MIN_PAIRS = 1 feature pair or more confirms; two
+    # with none — a plain room's walls fit more than one pose, and a wrong pose moves as the truth
+    # does — do not
+    def remembered(used):
+        first = _echo_answer(1500.0, 110.0, 300.0, used=used)
+        return [homing.tentative(first).moved(first.home_heading_deg, 500.0)]
+    assert homing.confirms(remembered(0), _echo_answer(1010.0, 111.0, 291.0, used=1))
+    assert homing.confirms(remembered(1), _echo_answer(1010.0, 111.0, 291.0, used=0))
+    assert not homing.confirms(remembered(0), _echo_answer(1010.0, 111.0, 291.0, used=0))
+    # the pairs ride along with the moves (a Guess moved keeps the answer's)
+    assert remembered(1)[0].pairs == 1.0 and remembered(1)[0].moved(0.0, 200.0).pairs == 1.0
+
+
 def test_where_an_answer_driven_on_predicts_an_echoes_answer_on_one_pair_carries_it():
-    # ECHO_MIN_PAIRS = 2 alone; TENTATIVE_MIN_PAIRS = 1 where dead reckoning confirms the answer
+    # ECHO_MIN_PAIRS = 2 alone; ECHO_CONFIRMED_MIN_PAIRS = 1 where dead reckoning confirms it
     # (two readings: the answer driven on, moved, and the echoes'); none without a feature pair
     one = _echo_answer(600.0, 110.0, 300.0, used=1, sigma_l=20.0)
     assert not homing.echo_carried(one) and homing.echo_carried(one, confirmed=True)

@@ -60,14 +60,37 @@ def test_an_exploratory_move_goes_where_the_sonar_shows_room():
     assert homing_module.explore_heading(_scan([0] * 360)) is None
 
 
-def test_a_blocked_way_is_an_echo_inside_the_robots_corridor():
+def test_the_sonar_shows_free_what_its_cones_hold_nearer_than_their_readings():
+    # a reading r at θ: the nearest surface anywhere in θ ± 7.5° (half the 15° cone), so a bearing
+    # is free out to the farthest reading whose cone holds it; none with an echo: nothing said (inf)
     ranges = [0] * 360
-    ranges[0] = 800                      # straight ahead, 800 mm
-    assert homing_module.blocked_mm(_scan(ranges), 0.0, 1000.0) == pytest.approx(800.0)
+    ranges[0], ranges[5] = 800, 1200      # cones [-7.5°, 7.5°] and [-2.5°, 12.5°]
+    free = homing_module.free_range_mm(_scan(ranges), [353.75, 2.25, 12.25, 20.0])
+    assert list(free) == [800.0, 1200.0, 1200.0, math.inf]
+    assert homing_module.free_range_mm(Scan(features=[], intensity_step_deg=0.1), [0.0]) is None
+
+
+def test_a_blocked_way_is_where_the_sonar_does_not_show_the_robots_corridor_free():
+    # the corridor: 100 mm radius + 20 mm + a·tan 3° each side, a the distance along the path
+    ranges = [0] * 360
+    ranges[0] = 800                       # straight ahead, 800 mm: its cone holds [-7.5°, 7.5°]
+    # the nearest place not shown free: the cone's last bearing on the 0.5° grid (7.25°), at 800 mm:
+    # 800·sin 7.25° = 101 mm aside (< 120 + 794·tan 3° = 162), 800·cos 7.25° along
+    assert homing_module.blocked_mm(_scan(ranges), 0.0, 1000.0) == pytest.approx(
+        800.0 * math.cos(math.radians(7.25)))
     assert homing_module.blocked_mm(_scan(ranges), 0.0, 600.0) is None    # beyond the move's end
-    ranges[30] = 400                     # 30° off: 200 mm aside (< 100 + 150), 346 mm along
-    assert homing_module.blocked_mm(_scan(ranges), 0.0, 1000.0) == pytest.approx(400 * math.cos(math.radians(30)))
     assert homing_module.blocked_mm(_scan(ranges), 90.0, 1000.0) is None  # not on that way
+    # a wall 170 mm beside the robot (readings 80°-100°): its nearest place towards the path is at
+    # 82.75°, 170·sin 82.75° = 169 mm aside (> 120 + 21·tan 3°): beside the way, not in it
+    side = [0] * 360
+    for k in range(80, 101):
+        side[k] = 170
+    assert homing_module.blocked_mm(_scan(side), 0.0, 1000.0) is None
+    # ... and in the way of a move towards it: its cones hold 72.5°-107.5°, and the bearings
+    # farthest from 90° on the grid, 72.75° and 107.25°, lie 170·sin 17.25° = 50 mm aside and
+    # 170·cos 17.25° along, the nearest
+    assert homing_module.blocked_mm(_scan(side), 90.0, 1000.0) == pytest.approx(
+        170.0 * math.cos(math.radians(17.25)))
 
 
 def test_go_explores_on_a_doubtful_answer_and_explore_0_stops_at_it(tmp_path):

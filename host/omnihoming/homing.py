@@ -31,11 +31,14 @@ import subprocess
 import sys
 from dataclasses import dataclass, field
 
+import numpy as np
+
 from omnihoming import progress
 from omnihoming.acquire import take_scan
 from omnihoming.errors import BadInput, DriveError
 from omnihoming.method import ranges
 from omnihoming.method import rotation as rotation_mod
+from omnihoming.method.config import DEFAULT as DEFAULT_CONFIG
 from omnihoming.method.geometry import polar_to_xy, wrap180
 from omnihoming.method.solve import estimate_rotation, solve
 from omnihoming.report import scan_truth
@@ -137,8 +140,21 @@ FINAL_SIGMAS = 2.0
 #: places, each solved alone, name one pose. A wrong echoes' pose of a plain room (walls that fit
 #: more than one pose) moves as the truth does only where the room looks the same from both places.
 #: Only the scans' own answer counts: one solved with the remembered rotation as a prior would
-#: confirm it whether right or not.
-TENTATIVE_MIN_PAIRS = 1
+#: confirm it whether right or not. Of the two, at least one must have CONFIRM_MIN_PAIRS feature
+#: pairs. Measured on go's trials' answers (``tools/go_trials.py changed --trials 4 --generated
+#: 10``, the six sets of seeds 1, 11, 23, 51, 61 and 71, main at e068ff1): the echoes' answers at
+#: places with few features with no feature pair, 8, all within 10 mm; with 1 pair 38, one of
+#: them 1.7 m off (sparse-71009-people, seed 51; no later answer agreed with it). With the method
+#: of d001630 most answers with no feature pair were wrong (12 of 18; two in a row agreed, both
+#: wrong): TENTATIVE_MIN_PAIRS was 1, and one of two must still have a pair. In seed 61's trials
+#: two runs had a right answer with no pair and a right one with 1 pair in a row, both refused, and
+#: ended "lost".
+TENTATIVE_MIN_PAIRS = 0
+CONFIRM_MIN_PAIRS = 1
+#: An echoes' answer that agrees with where the answer driven on last, moved by the moves since,
+#: says the robot is (``supports``' ``confirmed``) is carried on ECHO_CONFIRMED_MIN_PAIRS feature
+#: pairs (the one scan solved with that answer's rotation as a prior too: it must not carry itself).
+ECHO_CONFIRMED_MIN_PAIRS = 1
 #: ... from a scan at least CONFIRM_MIN_TRAVEL_MM (driven, by dead reckoning; the robot's own
 #: size) from the one that gave the remembered answer: in go's trials an exploratory move that
 #: bumped at once left the robot where it was, and its next scan gave the same wrong answer
@@ -202,6 +218,20 @@ EXPLORE_AVOID_DEG = 60.0
 #: a 15° cone, not the point of an obstacle nearest the path.
 BLOCKED_MARGIN_MM = 150.0
 BLOCKED_AHEAD_DEG = 60.0
+#: The corridor a move sweeps: the robot's radius, CORRIDOR_MARGIN_MM (the sonar's range noise, a
+#: few mm, and room to spare) and, a distance a along the path, a·tan(CORRIDOR_SPREAD_DEG) (how
+#: far the robot's heading errors take it aside by then: the virtual robot's 1.5° turn and
+#: 1.5°/m drift, 3° after a metre, 52 mm), each side of the path. Where a surface may stand is
+#: what the sonar's cones do not show free (``free_range_mm``), not each echo drawn at its
+#: reading's bearing with a wide margin: an echo is the nearest surface anywhere in a 15° cone,
+#: and drawn so, a wall 170-250 mm beside the robot looked like one ahead. In go's trials (seeds
+#: 1, 11, 23, 51, 61 and 71, main at e068ff1) 5 of the 9 runs stopped as blocked had a supported
+#: answer and "no way around": a wall or box 145-250 mm beside the way home, with the old corridor
+#: of 250 mm each side.
+CORRIDOR_MARGIN_MM = 20.0
+CORRIDOR_SPREAD_DEG = 3.0
+#: Half the sonar's cone (degrees): the method's ``fz_r_cone_deg``, the virtual sonar's 15°.
+SONAR_HALF_CONE_DEG = DEFAULT_CONFIG.fz_r_cone_deg / 2.0
 #: The way around (``detour_heading``): the direction nearest home, DETOUR_STEP_DEG apart and at
 #: most DETOUR_MAX_DEG off it, whose corridor is free for the move.
 DETOUR_STEP_DEG = 15.0
@@ -468,7 +498,7 @@ def supports(sol, arriving=False, confirmed=False):
     ``confirmed``: the answer agrees with where the last move must have taken the robot
     (``Guess.agrees``), so arrival asks the pairs a move does (MIN_PAIRS_USED) rather than
     ``arrival_pairs`` and a distance σ of at most ARRIVE_CONFIRMED_MAX_L_SIGMA_MM; a move a σ
-    of at most that or half the distance; the echoes carry it on TENTATIVE_MIN_PAIRS feature
+    of at most that or half the distance; the echoes carry it on ECHO_CONFIRMED_MIN_PAIRS feature
     pairs (``echo_carried``); the agreement limit holds as ever."""
     unc = sol.uncertainty
     echoes = echo_carried(sol, confirmed)
@@ -506,9 +536,9 @@ def echo_fixed(sol):
 def echo_carried(sol, confirmed=False):
     """True when the echoes carry the answer (``supports`` asks no pair count of it): they fixed
     its pose (``echo_fixed``), at least ECHO_MIN_PAIRS feature pairs agree with it (``confirmed``
-    by dead reckoning: TENTATIVE_MIN_PAIRS), and the place has few features (fewer than 16:
+    by dead reckoning: ECHO_CONFIRMED_MIN_PAIRS), and the place has few features (fewer than 16:
     ``weak_pairs`` below MIN_PAIRS_USED)."""
-    need = TENTATIVE_MIN_PAIRS if confirmed else ECHO_MIN_PAIRS
+    need = ECHO_CONFIRMED_MIN_PAIRS if confirmed else ECHO_MIN_PAIRS
     if not echo_fixed(sol) or (sol.uncertainty.get("pairs_used") or 0) < need:
         return False
     return weak_pairs(sol.n_target) < MIN_PAIRS_USED
@@ -564,24 +594,47 @@ def sonar_clear_mm(scan, heading_deg, window_deg):
     return float(min(echoes)) if echoes else 0.0
 
 
-def blocked_mm(scan, heading_deg, distance_mm):
-    """How far along ``heading_deg`` (the scan's frame) the nearest sonar echo inside the robot's
-    corridor lies (within ROBOT_RADIUS_MM + BLOCKED_MARGIN_MM of the path and before
-    ``distance_mm`` + ROBOT_RADIUS_MM), mm; None when the way looks free."""
-    ranges = scan.ranges_mm
-    if not ranges:
+def free_range_mm(scan, bearings_deg):
+    """How far the sonar shows the room free along each of ``bearings_deg`` (the scan's frame):
+    a reading r at θ is the nearest surface anywhere in θ ± half the sonar's cone
+    (``fz_r_cone_deg``), so every point of that cone nearer than r is free, and a bearing is free
+    out to the farthest reading whose cone holds it (the surface that stops it lies there or beyond:
+    several readings' cones overlap each bearing, each clears its own part). A bearing that no
+    reading with an echo holds is free without end (``math.inf``: nothing said, as a window with
+    no echo); one at the sonar's maximum is free to it. An array like ``bearings_deg``; None when
+    the scan has no range profile."""
+    if not scan.ranges_mm:
         return None
-    n = len(ranges)
-    half_width = ROBOT_RADIUS_MM + BLOCKED_MARGIN_MM
-    nearest = None
-    for k, r in enumerate(ranges):
-        if not r or r <= 0:
-            continue
-        d = math.radians(wrap180(k * 360.0 / n - heading_deg))
-        along = r * math.cos(d)
-        if 0.0 < along < distance_mm + ROBOT_RADIUS_MM and abs(r * math.sin(d)) < half_width:
-            nearest = along if nearest is None else min(nearest, along)
-    return nearest
+    r = np.asarray(scan.ranges_mm, float)
+    theta = np.arange(len(r)) * scan.range_step_deg
+    has = r > 0
+    b = np.asarray(bearings_deg, float)
+    inside = np.abs((b[:, None] - theta[None, has] + 180.0) % 360.0 - 180.0) <= SONAR_HALF_CONE_DEG
+    far = np.where(inside, r[None, has], -np.inf).max(axis=1)
+    return np.where(np.isfinite(far), far, np.inf)
+
+
+#: The bearings (degrees, [0, 360)) ``blocked_mm`` looks along: every BLOCKED_BEARING_STEP_DEG,
+#: offset by half a step from the readings' whole degrees (no bearing on a cone's edge).
+BLOCKED_BEARING_STEP_DEG = 0.5
+_BEARINGS = np.arange(0.25, 360.0, BLOCKED_BEARING_STEP_DEG)
+
+
+def blocked_mm(scan, heading_deg, distance_mm):
+    """How far along ``heading_deg`` (the scan's frame) the robot's corridor — within
+    ROBOT_RADIUS_MM + CORRIDOR_MARGIN_MM + a·tan(CORRIDOR_SPREAD_DEG) of the path a distance a
+    along it, up to ``distance_mm`` + ROBOT_RADIUS_MM — meets the first place the sonar does not show free (``free_range_mm``: where a surface may
+    stand), mm; None when the whole corridor is free."""
+    free = free_range_mm(scan, _BEARINGS)
+    if free is None:
+        return None
+    ok = np.isfinite(free)
+    d = np.radians((_BEARINGS[ok] - heading_deg + 180.0) % 360.0 - 180.0)
+    along, across = free[ok] * np.cos(d), free[ok] * np.sin(d)
+    hit = ((along > 0.0) & (along < distance_mm + ROBOT_RADIUS_MM)
+           & (np.abs(across) < ROBOT_RADIUS_MM + CORRIDOR_MARGIN_MM
+              + along * math.tan(math.radians(CORRIDOR_SPREAD_DEG))))
+    return float(along[hit].min()) if hit.any() else None
 
 
 def explore_heading(scan, distance_mm=EXPLORE_MM, prefer_deg=None, avoid_deg=None, among=None):
@@ -725,6 +778,7 @@ class Guess:
     y_mm: float
     cov: tuple  # (xx, xy, yy), mm²
     travelled_mm: float = 0.0  # how far the robot drove since the answer that made it
+    pairs: float = 0.0  # the feature pairs that carry the answer that made it (``pairs_used``)
 
     @classmethod
     def of(cls, sol):
@@ -741,7 +795,7 @@ class Guess:
         across = l_mm * math.radians(s_a) if s_a is not None and sol.alpha_deg is not None else s_l
         x, y = polar_to_xy(l_mm, alpha)
         return cls(float(sol.rotation_deg) % 360.0, float(sol.rotation.sigma_deg or 0.0), x, y,
-                   _polar_cov(alpha, s_l, across))
+                   _polar_cov(alpha, s_l, across), pairs=float(unc.get("pairs_used") or 0))
 
     def moved(self, heading_deg, moved_mm, turns=True):
         """The guess after a move towards ``heading_deg`` (the scan's frame) of ``moved_mm``."""
@@ -754,7 +808,8 @@ class Guess:
         add = _polar_cov(math.degrees(way), along, across)
         return Guess((self.phi_deg + turn) % 360.0, math.hypot(self.phi_sigma_deg, s_turn),
                      self.x_mm + m * math.cos(way), self.y_mm + m * math.sin(way),
-                     tuple(a + b for a, b in zip(self.cov, add)), self.travelled_mm + m)
+                     tuple(a + b for a, b in zip(self.cov, add)), self.travelled_mm + m,
+                     self.pairs)
 
     def off(self, other):
         """(position difference mm, its size in joint σ, rotation difference deg, its joint σ)."""
@@ -870,9 +925,11 @@ def confirms(remembered, sol):
     """True when ``sol`` is a ``tentative`` answer that agrees with one of ``remembered`` (the
     ``Guess``es of earlier tentative answers, moved by the moves since) made at least
     CONFIRM_MIN_TRAVEL_MM away (a scan from where the robot stood, or nearly, is no second
-    reading: a bump can stop an exploratory move at once)."""
+    reading: a bump can stop an exploratory move at once), one of the two on at least
+    CONFIRM_MIN_PAIRS feature pairs."""
     mine = tentative(sol)
     return mine is not None and any(g.travelled_mm >= CONFIRM_MIN_TRAVEL_MM and g.agrees(mine)
+                                    and max(g.pairs, mine.pairs) >= CONFIRM_MIN_PAIRS
                                     for g in remembered)
 
 
