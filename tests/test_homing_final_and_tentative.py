@@ -229,3 +229,15 @@ def test_the_echoes_poses_of_a_real_pair_and_the_way_home_under_the_best():
     # no range profile: no pose
     bare = dataclasses.replace(sp.current, ranges_mm=None)
     assert rotation.echo_poses(sp.target, bare) == []
+
+
+def test_with_no_answer_after_a_move_driven_on_the_loop_explores_where_that_answer_says_home_is():
+    # the answer driven on last, moved since (``Guess``): the robot at (1000, 0) mm from the place
+    # in the target's frame, turned φ = 90°: home along −(x, y), 180° in the target's frame, 90° in
+    # the scan's; half the 1000 mm it says (explore_distance's rule for a doubtful answer)
+    g = homing.Guess(90.0, 1.0, 1000.0, 0.0, (100.0, 0.0, 100.0))
+    assert g.home() == pytest.approx((90.0, 500.0))
+    assert g.home(400.0) == pytest.approx((90.0, 400.0))          # never more than --explore-mm
+    # (−150, −150): 212 mm out, within NEAR_MM: NEAR_EXPLORE_MM; home at 45° − 90° = 315°
+    assert homing.Guess(90.0, 1.0, -150.0, -150.0, (100.0, 0.0, 100.0)).home() == pytest.approx(
+        (315.0, homing.NEAR_EXPLORE_MM))

@@ -811,6 +811,13 @@ class Guess:
                      tuple(a + b for a, b in zip(self.cov, add)), self.travelled_mm + m,
                      self.pairs)
 
+    def home(self, explore_mm=EXPLORE_MM):
+        """An exploratory move towards home as this guess says it lies, for a scan with no answer:
+        ``(heading_deg, distance_mm)`` in the current frame (the direction −(x, y) turned by −φ;
+        as far as ``explore_distance`` goes towards a doubtful answer that says so)."""
+        heading = (math.degrees(math.atan2(-self.y_mm, -self.x_mm)) - self.phi_deg) % 360.0
+        return heading, _towards_mm(math.hypot(self.x_mm, self.y_mm), explore_mm)
+
     def off(self, other):
         """(position difference mm, its size in joint σ, rotation difference deg, its joint σ)."""
         dx, dy = other.x_mm - self.x_mm, other.y_mm - self.y_mm
@@ -940,9 +947,14 @@ def explore_distance(sol, explore_mm=EXPLORE_MM):
     full move would leave the place it nearly reached), or ``explore_mm`` when that is less."""
     if not sol.answerable or sol.l_mm is None:
         return float(explore_mm)
-    if sol.l_mm <= NEAR_MM:
+    return _towards_mm(sol.l_mm, explore_mm)
+
+
+def _towards_mm(l_mm, explore_mm):
+    """An exploratory move towards a home ``l_mm`` away that is not driven on (``explore_distance``)."""
+    if l_mm <= NEAR_MM:
         return float(min(explore_mm, NEAR_EXPLORE_MM))
-    return float(min(explore_mm, max(EXPLORE_MIN_MM, 0.5 * sol.l_mm)))
+    return float(min(explore_mm, max(EXPLORE_MIN_MM, 0.5 * l_mm)))
 
 
 def final_move(sol, check, tolerance_mm):
@@ -1033,7 +1045,11 @@ def home_to(dev, name, target_scan, mover, tolerance_mm=20.0, max_steps=8, mode=
             if explored < explore_moves and i < max_steps:
                 prefer = sol.home_heading_deg if sol.answerable else None
                 distance = explore_distance(sol, explore_mm)
-                if not sol.answerable:
+                if not sol.answerable and guess is not None:
+                    # where the answer driven on last, moved since, says home is: what the loop
+                    # knows best
+                    prefer, distance = guess.home(explore_mm)
+                elif not sol.answerable:
                     prefer = likely_heading(target_scan, current, sol, mode)
                     if prefer is None:
                         prefer = echo_heading(target_scan, current)
