@@ -88,11 +88,17 @@ _ECHO_REASONS = (
 )
 
 
+#: How an echoes' refusal begins (``rotation._echo_refused``'s words); the features' reason before
+#: it may hold "; " itself ("two rotations explain ...; 43 % and 35 % of the range profiles agree").
+_ECHO_OPENERS = ("; the range profiles", "; no feature pair confirms")
+
+
 def reason_class(reason):
     """(features' class, echoes' class or None) of a rotation's reason."""
     if not reason:
         return None, None
-    head, _, tail = reason.partition("; ")
+    cut = min((i for i in (reason.find(o) for o in _ECHO_OPENERS) if i >= 0), default=-1)
+    head, tail = (reason, "") if cut < 0 else (reason[:cut], reason[cut + 2:])
     feat = next((c for words, c in _FEATURE_REASONS if words in head), "other: " + head[:60])
     echo = (next((c for words, c in _ECHO_REASONS if words in tail), "other echoes: " + tail[:60])
             if tail else None)
