@@ -241,3 +241,20 @@ def test_with_no_answer_after_a_move_driven_on_the_loop_explores_where_that_answ
     # (−150, −150): 212 mm out, within NEAR_MM: NEAR_EXPLORE_MM; home at 45° − 90° = 315°
     assert homing.Guess(90.0, 1.0, -150.0, -150.0, (100.0, 0.0, 100.0)).home() == pytest.approx(
         (315.0, homing.NEAR_EXPLORE_MM))
+
+
+def test_the_way_home_under_the_echoes_best_pose_reuses_the_estimates_fits():
+    # a development sparse room's pair (rooms 84000 onwards) whose features fix no pose: the
+    # estimate laid the registration's poses by the echoes already (Rotation.range_poses); they
+    # are the very fits rotation.echo_poses makes again — the same floats, in the same order —, so
+    # echo_heading gives the same way from either
+    from omnihoming.evaluation import changed
+    from omnihoming.method.solve import solve
+
+    sp = changed.room_changed_pairs(84000, [3], "all", "sparse")[0]
+    sol = solve(sp.target, sp.current, mode="robust", details=False)
+    kept = sol.rotation.range_poses
+    again = rotation.echo_poses(sp.target, sp.current)
+    assert kept and [(p.phi_deg, list(p.d_mm), p.inliers) for p in kept] == [
+        (p.phi_deg, list(p.d_mm), p.inliers) for p in again]
+    assert homing.echo_heading(sp.target, sp.current, sol) == homing.echo_heading(sp.target, sp.current)

@@ -727,16 +727,18 @@ def middle_heading(scan):
     return math.degrees(math.atan2(y, x)) % 360.0
 
 
-def echo_heading(target_scan, current):
+def echo_heading(target_scan, current, sol=None):
     """For a scan that fixed no pose: the direction home (the scan's frame, degrees) under the
     pose the echoes lay best (``rotation.echo_poses``' first: φ and C − T, so home lies along
     −(C − T), turned by −φ into the scan's frame); None without one. Not an answer to drive on
-    (the method refused it): a way to explore. It fits the echoes from the registration's poses
-    again (the estimate did so already and keeps only its figures): some 0.1-0.25 s more for
-    each scan with no answer in a sparse room, beside a scan's seconds. On go's trials' scans
-    with no answer a floor on the share of the echoes laid gave no better way (0.3, 0.4 or 0.5:
-    30, 28, 27 of 66 within 30° of the true way home against 31 with none)."""
-    poses = rotation_mod.echo_poses(target_scan, current)
+    (the method refused it): a way to explore. The poses are the ones the estimate of ``sol``
+    (the scan's answer) fitted already, when it did (``Rotation.range_poses``), else fitted here
+    (some 0.1-0.25 s for a scan of a sparse room). On go's trials' scans with no answer a floor
+    on the share of the echoes laid gave no better way (0.3, 0.4 or 0.5: 30, 28, 27 of 66 within
+    30° of the true way home against 31 with none)."""
+    poses = getattr(getattr(sol, "rotation", None), "range_poses", None)
+    if poses is None:
+        poses = rotation_mod.echo_poses(target_scan, current)
     if not poses:
         return None
     d = poses[0].d_mm
@@ -1052,7 +1054,7 @@ def home_to(dev, name, target_scan, mover, tolerance_mm=20.0, max_steps=8, mode=
                 elif not sol.answerable:
                     prefer = likely_heading(target_scan, current, sol, mode)
                     if prefer is None:
-                        prefer = echo_heading(target_scan, current)
+                        prefer = echo_heading(target_scan, current, sol)
                     if prefer is None:
                         prefer = middle_heading(current)
                 way = explore_heading(current, distance, prefer_deg=prefer, avoid_deg=avoid)

@@ -242,8 +242,13 @@ def best(tc, cc, starts, cfg=DEFAULT):
 
 def fitted(tc, cc, starts, cfg=DEFAULT):
     """Every start (φ, C − T) fitted (``fit``): those that converge, the most points laid first."""
-    return sorted((f for f in (fit(tc, cc, phi, d, cfg) for phi, d in starts) if f is not None),
-                  key=lambda f: -f.inliers)
+    return ranked_all(fit(tc, cc, phi, d, cfg) for phi, d in starts)
+
+
+def ranked_all(fits):
+    """Fits (``EchoFit`` or None, as ``fit`` gives them): those that converged, the most points
+    laid first (``fitted``'s order, on fits already made)."""
+    return sorted((f for f in fits if f is not None), key=lambda f: -f.inliers)
 
 
 def ranked(fits, cfg=DEFAULT):

@@ -74,6 +74,10 @@ class Rotation:
     #: features' answer: that reading (``echofit.EchoFit``), whose disagreement joins the answer's
     #: σ in robust solving (``solve``), or None
     echo_reading: object = None
+    #: where the estimate laid the range profiles' registration's poses by the echoes (the features
+    #: fixed no pose, or few pairs): those fits as ``echo_poses`` gives them (distinct, the most
+    #: points laid first), kept so that a caller need not fit them again; None where it did not
+    range_poses: object = None
 
     def to_json(self):
         def r(v, nd=4):
@@ -1317,7 +1321,8 @@ def _echo_rotation(sc, rot, chosen, alt, figures, cfg):
     return Rotation(phi_deg=chosen.phi_deg, sigma_deg=chosen.sigma_deg(cfg), fixed=True,
                     support=float(len(ic)), alternative_deg=alt.phi_deg if alt is not None else None,
                     candidates=rot.candidates, pairs=(ic, it), rejected=drop, evidence=figures,
-                    echo=chosen, translation_mm=np.asarray(chosen.d_mm, float))
+                    echo=chosen, translation_mm=np.asarray(chosen.d_mm, float),
+                    range_poses=rot.range_poses)
 
 
 def _echo_pose(sc, rot, starts, fits, cfg, target_scan, current_scan):
@@ -1336,8 +1341,11 @@ def _echo_pose(sc, rot, starts, fits, cfg, target_scan, current_scan):
     # the features' best-supported fits start a fit too: the echoes of a rectangular room fit half
     # a turn about as well as the truth, and the registration's poses may hold only one of the two
     held = sorted((f for f in fits if f[1]["support"] >= cfg.rot_min_pairs), key=lambda f: -f[1]["support"])
-    chosen, alt = echofit.best(tc, cc, [(h.phi, h.d) for h in starts]
-                               + [(f[0], f[1]["d_mm"]) for f in held[:cfg.echo_feature_starts]], cfg)
+    # (echofit.best's choice, each start's fit kept: the registration's own are ``echo_poses``')
+    each = [echofit.fit(tc, cc, phi, d, cfg) for phi, d in [(h.phi, h.d) for h in starts]
+            + [(f[0], f[1]["d_mm"]) for f in held[:cfg.echo_feature_starts]]]
+    rot.range_poses = _distinct_fits(echofit.ranked_all(each[:len(starts)]), cfg)
+    chosen, alt = echofit.ranked([f for f in each if f is not None], cfg)
     if chosen is None:
         return rot
     figures = dict(rot.evidence)
@@ -1610,7 +1618,11 @@ def echo_poses(target_scan, current_scan, cfg=DEFAULT):
     if tc is None or cc is None or cfg.rot_range_poses <= 0:
         return []
     starts = _range_hypotheses(ranges.register(target_scan, current_scan, cfg), cfg)
-    fits = echofit.fitted(tc, cc, [(h.phi, h.d) for h in starts], cfg)
+    return _distinct_fits(echofit.fitted(tc, cc, [(h.phi, h.d) for h in starts], cfg), cfg)
+
+
+def _distinct_fits(fits, cfg):
+    """Of fits in order, each one distinct (``echofit.distinct``) from every one kept before it."""
     out = []
     for f in fits:
         if all(echofit.distinct(f, g, cfg) for g in out):
