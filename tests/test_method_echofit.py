@@ -269,9 +269,12 @@ def test_a_pose_of_few_pairs_the_echoes_refute_gives_no_answer():
     # consistent pairs that is 0.78 m off the truth, with σ_v 85 mm — confidently wrong. Fitted
     # from it, the echoes lay a quarter of each other: under echo_confirm_inliers, no answer.
     sp = changed.room_changed_pairs(97004, [3], "all", "evaluation")[0]
-    # (without the echoes' reading joining σ, echo_reading_sigma, which widens it to 294 mm)
+    # (without the echoes' reading joining σ, echo_reading_sigma, which widens it to 294 mm, nor
+    # the near check, echo_near_share, which refuses it too: 0.78 m off, it lays fewer echoes
+    # than its distance predicts)
     before = solve(sp.target, sp.current, "robust",
-                   cfg=DEFAULT.replace(echo_confirm_inliers=0.0, echo_reading_sigma=False))
+                   cfg=DEFAULT.replace(echo_confirm_inliers=0.0, echo_reading_sigma=False,
+                                       echo_near_share=0.0))
     err, sig = _error_and_sigma(before, sp)
     assert before.answerable and err > max(100.0, 3.0 * sig)
     assert DEFAULT.rot_few_pairs <= before.rotation.support < DEFAULT.echo_refine_pairs
@@ -341,7 +344,8 @@ def test_a_pose_of_few_pairs_the_echoes_leave_gives_no_answer(room, k, kind, roo
     # features' pose, the echoes move to another (24.5°, 8.4°, 6.4° away: beyond rot_distinct_deg),
     # so the range profiles do not confirm it; before, the features' pose stood, confidently wrong.
     sp = changed.room_changed_pairs(room, [k], kind, rooms)[0]
-    before = solve(sp.target, sp.current, "robust", cfg=DEFAULT.replace(echo_refine_refutes=False))
+    before = solve(sp.target, sp.current, "robust",
+                   cfg=DEFAULT.replace(echo_refine_refutes=False, echo_near_share=0.0))
     err, sig = _error_and_sigma(before, sp)
     assert before.answerable and before.rotation.echo is None and err > max(100.0, 3.0 * sig)
     assert before.rotation.support < DEFAULT.echo_refine_pairs
@@ -416,7 +420,12 @@ def _confident_wrong(sol, sp):
 def _wrong_without(sp, echo_fixed, **rule_off):
     """(the robust solve with a rule turned off — asserted confidently wrong, its pose the
     echoes' or not as ``echo_fixed`` says —, the solve with every rule)."""
-    before = solve(sp.target, sp.current, "robust", cfg=DEFAULT.replace(**rule_off))
+    # (echo_near_share off too, and the features' fit of fewer than rot_few_pairs no second
+    # reading: they refuse, or widen the σ of, some of the same answers — a pose at the wrong
+    # place lays fewer echoes than its distance predicts, its two pairs read C − T elsewhere —,
+    # and each rule is tested alone)
+    alone = DEFAULT.replace(echo_near_share=0.0, echo_disagreement_pairs=DEFAULT.rot_few_pairs)
+    before = solve(sp.target, sp.current, "robust", cfg=alone.replace(**rule_off))
     assert before.answerable and (before.rotation.echo is not None) == echo_fixed
     assert _confident_wrong(before, sp)
     return before, solve(sp.target, sp.current, "robust")

@@ -1202,9 +1202,10 @@ def _near_check(sc, rot, cfg, target_scan, current_scan):
     (``echofit.laid`` at its φ and C − T, l = |C − T| in metres). Two scans a few hundred
     millimetres apart see nearly the same room, so a pose that says so and lays under half the
     echoes is not the place (a room that repeats along a line, features of things that moved).
-    The share is kept among the figures (``echo_laid_at_answer``)."""
-    if (cfg.echo_near_share <= 0 or not rot.fixed or rot.translation_mm is None
-            or rot.support >= cfg.rot_decisive_pairs):
+    The share is kept among the figures (``echo_laid_at_answer``). Off with the echoes
+    (``echo_min_inliers`` 0)."""
+    if (cfg.echo_near_share <= 0 or cfg.echo_min_inliers <= 0 or not rot.fixed
+            or rot.translation_mm is None or rot.support >= cfg.rot_decisive_pairs):
         return rot
     d = np.asarray(rot.translation_mm, float)
     l_m = math.hypot(*d) / 1000.0
