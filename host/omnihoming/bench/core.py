@@ -7,8 +7,12 @@
   and their ratio the same for the robust mode, estimated from the scans with their profiles as
   ``homing solve`` does; ``solve_cpu_ms``: the solve's CPU time, what other work on a shared
   machine does not inflate, and ``*_cpu_ms`` / ``estimated_given_cpu_ratio`` the others' in CPU
-  time. These five (``solve``, ``solve_with_rotation``, ``rotation``, ``robust``,
-  ``robust_with_rotation``) are timed side by side, ``SPEED_ROUNDS`` rounds each running every one
+  time; ``solve_told_ms`` / ``solve_told_cpu_ms``: the fuzzy solve with the turn told instead
+  (``rotation.given`` of the estimate's φ: no estimate's matched pairs to reuse, so it matches the
+  features itself, as a robot that knows its heading solves), and ``estimated_told_ratio`` /
+  ``estimated_told_cpu_ratio`` the estimated solve over it. These six (``solve``,
+  ``solve_with_rotation``, ``solve_told``, ``rotation``, ``robust``, ``robust_with_rotation``)
+  are timed side by side, ``SPEED_ROUNDS`` rounds each running every one
   in turn (``bench.interleaved_times``), wall and CPU time of the same calls: each figure is the
   median over the rounds, each ratio the median of the rounds' own ratios
   (``bench.interleaved_ratio``: a round's two times are a fraction of a second apart, so the load
@@ -141,9 +145,13 @@ def _speed(sp, quick, full=False):
     # (``interleaved_times``: each round runs every one in turn), wall and CPU time of the same
     # calls. Each figure is the median over the rounds; each ratio the median of the rounds' own
     # ratios, whose two times were taken a fraction of a second apart under the same load.
+    told = rot_mod.given(rot.phi_deg if rot.fixed else 0.0)
     timed = {
         "solve": lambda: solve(sp.target, sp.current, "fuzzy", details=False, rotation=rot),
         "solve_with_rotation": lambda: solve(sp.target, sp.current, "fuzzy", details=False),
+        # the turn told (as a robot with a compass, or one that kept its heading, passes it):
+        # ``rotation.given``, so the solve matches the features itself
+        "solve_told": lambda: solve(sp.target, sp.current, "fuzzy", details=False, rotation=told),
         "rotation": lambda: estimate_rotation(sp.target, sp.current),
         "robust": lambda: solve(sp.target, sp.current, "robust", details=False, rotation=rot),
         "robust_with_rotation": lambda: solve(sp.target, sp.current, "robust", details=False),
@@ -155,6 +163,7 @@ def _speed(sp, quick, full=False):
         out[name + "_ms"] = 1e3 * statistics.median(wall)
         out[name + "_cpu_ms"] = 1e3 * statistics.median(cpu)
     for key, num, den in (("estimated_given", "solve_with_rotation", "solve"),
+                          ("estimated_told", "solve_with_rotation", "solve_told"),
                           ("robust_estimated_given", "robust_with_rotation", "robust")):
         for clock, suffix in ((0, ""), (1, "_cpu")):
             ratio, quartiles = interleaved_ratio(got[num][clock], got[den][clock])
