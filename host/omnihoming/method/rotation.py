@@ -573,8 +573,10 @@ def _fit_many(ft, fc, jobs, cfg, settle=True, warm=None):
     # (``_gauss_newton_many``)
     work = np.zeros((5, h_n, m))
     info = work[:3]
-    for k, v in enumerate(_information(rt, rc, tt, a, sig, cfg)):
-        info[k][row, col] = v
+    if warm is None or not settle:
+        # (a warm settling fit takes them at its first step's φ, which is the start's: not here)
+        for k, v in enumerate(_information(rt, rc, tt, a, sig, cfg)):
+            info[k][row, col] = v
     c_final = cfg.robust_c * cfg.rot_cov_scale
     # the cut-off anneals with the covariances of the start; then (``settle``) they follow φ to the
     # fixed point, at the final cut-off
@@ -608,7 +610,9 @@ def _fit_many(ft, fc, jobs, cfg, settle=True, warm=None):
                 if step is None:
                     continue
                 Nh, g, w = step
-                if not w.any():
+                # no weight left: Σ w·l00 is a sum of w ≥ 0 times l00 > 0 (an information, its
+                # covariance floored), so it is 0 exactly where every w is (w.any(), cheaper)
+                if not Nh[1][1] > 0.0:
                     alive[h] = run[h] = False
                     continue
                 if prior_info[h]:
@@ -1137,7 +1141,11 @@ def estimate(target, current, cfg=DEFAULT, target_scan=None, current_scan=None, 
     if prior is None:
         votes = _Votes.count(target, current, cfg)
         if votes is not None:
-            rot, first = _decisive(sc, votes.peaks(cfg.rot_max_basins + 1), cfg)
+            # the strong peaks' windows read together, the others' only if asked for (the same
+            # figures whichever are read together, ``_Votes.peaks``)
+            top = votes.peaks(cfg.rot_max_basins + 1)
+            rot, first = _decisive(sc, votes.peaks(cfg.rot_max_basins + 1,
+                                                   groups=max(1, len(_strong(top, cfg)))), cfg)
             if rot is not None:
                 return rot
         peaks = votes.peaks(_vote_peaks(cfg), groups=cfg.rot_max_basins) if votes is not None else []
