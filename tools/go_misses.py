@@ -1,0 +1,392 @@
+"""Why ``go``'s trials miss: every step and scan of ``tools/go_trials.py changed`` kept, and the
+misses sorted by what would have got home.
+
+    .venv/bin/python tools/go_misses.py capture run.json                  # seed 1, 4 starts x 15 worlds
+    .venv/bin/python tools/go_misses.py capture s11.json --seed 11 --world-seed 70300
+    .venv/bin/python tools/go_misses.py classify run.json s11.json        # the misses of both, by class
+    .venv/bin/python tools/go_misses.py classify run.json --json --workers 2
+
+``capture OUT``: the trials ``tools/go_trials.py changed`` runs (``go_trials.run``: the shipped
+changed worlds and ``--generated`` generated ones, ``--trials`` starts in each, the same seeds,
+the same loop), written to ``OUT`` as go_trials' ``--json`` summary with one more key, ``runs``:
+for each trial, in ``trials_detail``'s order, what ``homing.home_to`` returned
+(``HomingRun.as_dict()``: every step's answer, true pose, move and doubt), the scan of every step
+(``scan_docs``, omniscan/1 documents, the first one the scan ``go``'s first check took) and the
+place's scan (``target``) -- or None for a trial whose first check refused (not near). The scans
+are the boards' own, so every step can be solved again exactly (``homing solve``).
+
+``classify CAPTURE...``: for every trial that did not get home (``go_trials.outcome``, within the
+capture's ``within_mm`` in at most ``max_scans`` scans), a class --
+
+* ``never answered``, split by the exploratory moves' directions against the true way home from
+  where each was made (within 90° of it or farther: ``<=90`` / ``>90`` for the first and second);
+* ``had a right answer``: some scan's answer lay within ``--right-mm`` (default 50 mm) of the
+  truth, with the fewest pairs such an answer had -- answers the loop did not drive home on;
+* ``answers all wrong``: it had answers, none within ``--right-mm``;
+* ``blocked``, ``not near``, ``late``, ``false arrival``, ``step limit``: go_trials' outcomes --
+
+and two tables of where the loop looks when nothing answers. ``first scans``: every trial's first
+scan with no answer, solved again as ``home_to`` solves it, and the directions it could explore
+in against the true way home (the scan's frame): the loop's own choice (``likely_heading``, else
+``echo_heading``, else ``middle_heading``, as ``home_to`` takes them), each of the three alone,
+and the freest direction (``explore_heading`` with no preference). ``second moves``: the trials
+whose first two scans had no answer: the second exploratory move made, the second scan's own
+choice with the way back allowed (``home_to`` keeps a move EXPLORE_AVOID_DEG off the way the last
+one came), whether that choice lay within it, and the way back itself. A direction "within 30°"
+points home; "> 90°" leads away. Both tables count directions, not arrivals: whether a move that
+way then answers needs the scan from there.
+
+Captures written by other scripts in the same form (a go_trials summary plus ``runs``) classify
+the same. ``--workers`` processes for the re-solving (default 1). Exit status 0; 2 on bad input
+(a file that is not a capture, bad numbers).
+"""
+
+import argparse
+import json
+import math
+import os
+import sys
+from collections import Counter
+from concurrent.futures import ProcessPoolExecutor
+from contextlib import contextmanager
+from pathlib import Path
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+
+import go_trials  # noqa: E402  (tools/go_trials.py: the trials themselves)
+
+from omnihoming import homing  # noqa: E402
+from omnihoming.method.geometry import wrap180  # noqa: E402
+from omnihoming.method.solve import solve  # noqa: E402
+from omnihoming.scanfile import parse_scan, scan_to_doc  # noqa: E402
+
+RIGHT_MM = 50.0
+#: The directions' limits of the tables, degrees off the true way home.
+TOWARDS_DEG, AWAY_DEG = 30.0, 90.0
+
+
+class BadCapture(ValueError):
+    pass
+
+
+# --- capture ------------------------------------------------------------------------------------
+
+@contextmanager
+def _kept(runs):
+    """While inside: every ``home_to`` of go_trials keeps its HomingRun, its scans and the place's
+    scan in ``runs`` (the first scan is go_trials' own ``take_scan``; the loop's later ones are
+    ``homing``'s)."""
+    scans = []
+    real_first, real_loop, real_home_to = go_trials.take_scan, homing.take_scan, go_trials.home_to
+
+    def first(dev, **kw):  # the place's scan, or a trial's first: a new list either way
+        got = real_first(dev, **kw)
+        scans[:] = [scan_to_doc(got[0])]
+        return got
+
+    def later(dev, **kw):
+        got = real_loop(dev, **kw)
+        scans.append(scan_to_doc(got[0]))
+        return got
+
+    def kept_home_to(dev, name, target_scan, mover, **kw):
+        run = real_home_to(dev, name, target_scan, mover, **kw)
+        d = run.as_dict()
+        d["scan_docs"] = list(scans[-len(run.steps):]) if run.steps else []
+        d["target"] = scan_to_doc(target_scan)
+        runs.append(d)
+        return run
+
+    go_trials.take_scan, homing.take_scan, go_trials.home_to = first, later, kept_home_to
+    try:
+        yield
+    finally:
+        go_trials.take_scan, homing.take_scan, go_trials.home_to = real_first, real_loop, real_home_to
+
+
+def capture(trials=None, seed=1, generated=10, world_seed=go_trials.GENERATED_SEED,
+            explore=go_trials.EXPLORE_MOVES, explore_mm=go_trials.EXPLORE_MM, scans=4, say=print):
+    """go_trials' ``changed`` summary with ``runs`` (the module docstring)."""
+    runs = []
+    with _kept(runs):
+        summary = go_trials.run("changed", trials, seed, scans=scans, generated=generated,
+                                explore=explore, explore_mm=explore_mm, world_seed=world_seed,
+                                say=say)
+    # a trial's run is the one that started where it started (a trial not near has none)
+    by_start = {}
+    for r in runs:
+        p = r["steps"][0].get("pose") if r["steps"] else None
+        if p is not None:
+            by_start[(round(p["x_mm"]), round(p["y_mm"]))] = r
+    summary["runs"] = [None if row.get("not_near") else by_start.get(tuple(row["start"][:2]))
+                       for row in summary["trials_detail"]]
+    return summary
+
+
+# --- classify -----------------------------------------------------------------------------------
+
+def load_capture(path):
+    try:
+        d = json.loads(Path(path).read_text())
+    except (OSError, ValueError) as exc:
+        raise BadCapture("%s: cannot be read as JSON (%s)" % (path, exc))
+    if not isinstance(d, dict) or "trials_detail" not in d or "runs" not in d:
+        raise BadCapture("%s: not a capture (a go_trials summary with 'runs'; write one with"
+                         " 'tools/go_misses.py capture')" % path)
+    if len(d["runs"]) != len(d["trials_detail"]):
+        raise BadCapture("%s: %d runs for %d trials" % (path, len(d["runs"]), len(d["trials_detail"])))
+    return d
+
+
+def _home_way(step, target_xy):
+    """The true way home from where ``step``'s scan was taken, in that scan's frame (degrees)."""
+    p = step["pose"]
+    return (math.degrees(math.atan2(target_xy[1] - p["y_mm"], target_xy[0] - p["x_mm"]))
+            - p["heading_deg"]) % 360.0
+
+
+def _off(way, home):
+    return None if way is None else abs(wrap180(way - home))
+
+
+def answer_error_mm(step):
+    """The distance between a step's answer and the truth (both C − T in the target's frame)."""
+    if not step["answerable"] or step.get("true_distance_mm") is None:
+        return None
+    if step.get("true_alpha_deg") is None:  # at the place itself
+        return step["l_mm"]
+    t = math.radians(step["true_alpha_deg"])
+    a = math.radians(step["alpha_deg"]) if step["alpha_deg"] is not None else t
+    return math.hypot(step["l_mm"] * math.cos(a) - step["true_distance_mm"] * math.cos(t),
+                      step["l_mm"] * math.sin(a) - step["true_distance_mm"] * math.sin(t))
+
+
+def miss_class(row, run, within, max_scans, right_mm=RIGHT_MM):
+    """(go_trials' outcome, the class of the module docstring or None for a trial that got home)."""
+    got = go_trials.outcome(row, within, max_scans)
+    if got == "home":
+        return got, None
+    if run is None or got in ("blocked", "not near", "late", "false arrival"):
+        return got, got
+    target_xy = _target_xy(run)
+    errs = [(answer_error_mm(s), s["uncertainty"].get("pairs_used")) for s in run["steps"]]
+    errs = [(e, n) for e, n in errs if e is not None]
+    if not errs:
+        offs = [_off(s["turn_deg"] % 360.0, _home_way(s, target_xy)) for s in run["steps"]
+                if s["explore"] and s["turn_deg"] is not None]
+        ways = "/".join("<=90" if o <= AWAY_DEG else ">90" for o in offs[:2]) or "none"
+        return got, "never answered; exploratory moves %s off the way home" % ways
+    right = [n for e, n in errs if e <= right_mm]
+    if right:
+        return got, "had a right answer (fewest pairs: %s), not driven home" % min(
+            (n for n in right if n is not None), default="?")
+    return got, "answers all wrong (> %.0f mm)" % right_mm
+
+
+def _target_xy(run):
+    pose = run["target"].get("meta", {}).get("pose") or {}
+    if "x_mm" not in pose:
+        raise BadCapture("a run's place scan carries no true pose (meta.pose): not a virtual board's")
+    return float(pose["x_mm"]), float(pose["y_mm"])
+
+
+def _scan_ways(job):
+    """The directions a scan with no answer could explore in (a worker's call)."""
+    target_doc, doc, back = job
+    target, current = parse_scan(target_doc, path="target"), parse_scan(doc, path="scan")
+    sol = solve(target, current, mode=homing.DEFAULT_MODE, details=False)
+    if sol.answerable:
+        return None
+    likely = homing.likely_heading(target, current, sol, homing.DEFAULT_MODE)
+    echo = homing.echo_heading(target, current, sol)
+    middle = homing.middle_heading(current)
+    chain = next((w for w in (likely, echo, middle) if w is not None), None)
+    free = homing.explore_heading(current, homing.EXPLORE_MM)
+    out = {"loop's choice": chain, "likely": likely, "echoes": echo, "middle": middle,
+           "freest": None if free is None else free[0]}
+    if back is not None:
+        out["within the way back"] = (chain is not None
+                                      and abs(wrap180(chain - back)) < homing.EXPLORE_AVOID_DEG)
+    return out
+
+
+def classify(captures, workers=1, right_mm=RIGHT_MM):
+    """{"trials", "home", "classes": {class: n}, "misses": [...], "first_scans": table rows,
+    "second_moves": figures} over the captures (dicts as ``load_capture`` gives)."""
+    misses, classes_, n, home = [], Counter(), 0, 0
+    first_jobs, second_jobs = [], []
+    for cap in captures:
+        within, max_scans = cap.get("within_mm", 50.0), cap.get("max_scans", 4)
+        for i, (row, run) in enumerate(zip(cap["trials_detail"], cap["runs"])):
+            n += 1
+            got, cls = miss_class(row, run, within, max_scans, right_mm)
+            if cls is None:
+                home += 1
+            else:
+                classes_[cls] += 1
+            if run is None or not run.get("scan_docs"):
+                if cls is not None:
+                    misses.append({"trial": i, "world": row["world"], "start_mm": row["start_mm"],
+                                   "outcome": got, "class": cls, "steps": []})
+                continue
+            target_xy = _target_xy(run)
+            steps = run["steps"]
+            if cls is not None:
+                misses.append({
+                    "trial": i, "world": row["world"], "start_mm": row["start_mm"], "outcome": got,
+                    "class": cls, "reason": row.get("reason"),
+                    "steps": [{"scan": s["step"], "from_home_mm": s.get("true_distance_mm"),
+                               "answer_error_mm": _r(answer_error_mm(s)),
+                               "pairs": s["uncertainty"].get("pairs_used"),
+                               "explore": s["explore"], "moved_mm": s["moved_mm"],
+                               "move_off_home_deg": _r(_off(None if s["turn_deg"] is None
+                                                            else s["turn_deg"] % 360.0,
+                                                            _home_way(s, target_xy)))}
+                              for s in steps]})
+            home_way = [_home_way(s, target_xy) for s in steps]
+            if not steps[0]["answerable"]:
+                first_jobs.append(((run["target"], run["scan_docs"][0], None), home_way[0],
+                                   cls is None))
+            if (len(steps) >= 2 and len(run["scan_docs"]) >= 2 and not steps[0]["answerable"]
+                    and steps[0]["explore"] and not steps[1]["answerable"]):
+                made = None if steps[1]["turn_deg"] is None else steps[1]["turn_deg"] % 360.0
+                second_jobs.append(((run["target"], run["scan_docs"][1], 180.0), home_way[1],
+                                    cls is None, made))
+    jobs = [j[0] for j in first_jobs] + [j[0] for j in second_jobs]
+    if workers > 1:
+        with ProcessPoolExecutor(max_workers=workers) as ex:
+            ways = list(ex.map(_scan_ways, jobs, chunksize=2))
+    else:
+        ways = [_scan_ways(j) for j in jobs]
+    first_ways, second_ways = ways[:len(first_jobs)], ways[len(first_jobs):]
+    rules = ("loop's choice", "likely", "echoes", "middle", "freest")
+    first = []
+    for rule in rules:
+        offs = [_off(w[rule], way) for w, (_j, way, _h) in zip(first_ways, first_jobs)
+                if w is not None]
+        offs = [o for o in offs if o is not None]
+        first.append({"rule": rule, "scans": sum(1 for w in first_ways if w is not None),
+                      "has_one": len(offs), "towards": sum(o <= TOWARDS_DEG for o in offs),
+                      "within_60": sum(o <= 60.0 for o in offs), "away": sum(o > AWAY_DEG for o in offs)})
+    second = []
+    for w, (_j, way, got_home, made) in zip(second_ways, second_jobs):
+        if w is None:
+            continue
+        second.append({"home": got_home, "made_off": _r(_off(made, way)),
+                       "own_off": _r(_off(w["loop's choice"], way)),
+                       "own_within_way_back": w["within the way back"],
+                       "way_back_off": _r(_off(180.0, way))})
+    return {"trials": n, "home": home, "classes": dict(classes_.most_common()), "misses": misses,
+            "first_scans": first, "second_moves": second}
+
+
+def _r(v, nd=1):
+    return None if v is None else round(float(v), nd)
+
+
+def format_report(got):
+    lines = ["%d trials, %d home; the misses by class:" % (got["trials"], got["home"]),
+             "| class | trials |", "|---|---|"]
+    lines += ["| %s | %d |" % kv for kv in got["classes"].items()]
+    lines += ["", "First scans with no answer (%d): where each rule would explore, against the true"
+              " way home" % (got["first_scans"][0]["scans"] if got["first_scans"] else 0),
+              "| rule | has a direction | within %.0f° | within 60° | more than %.0f° off |"
+              % (TOWARDS_DEG, AWAY_DEG), "|---|---|---|---|---|"]
+    lines += ["| %(rule)s | %(has_one)d | %(towards)d | %(within_60)d | %(away)d |" % r
+              for r in got["first_scans"]]
+    sec = got["second_moves"]
+    lines += ["", "Second moves (first two scans with no answer: %d trials)" % len(sec),
+              "| trials | the move made: within %.0f° / more than %.0f° off | the second scan's own"
+              " choice: within / more than | of which within the way back (within / all) | the way"
+              " back: within %.0f° / 90° |" % (TOWARDS_DEG, AWAY_DEG, TOWARDS_DEG),
+              "|---|---|---|---|---|"]
+    for name, rows in (("missed", [s for s in sec if not s["home"]]),
+                       ("home", [s for s in sec if s["home"]])):
+        def cnt(key, test):
+            return sum(1 for s in rows if s[key] is not None and test(s[key]))
+        lines.append("| %s: %d | %d / %d | %d / %d | %d / %d | %d / %d |" % (
+            name, len(rows), cnt("made_off", lambda o: o <= TOWARDS_DEG),
+            cnt("made_off", lambda o: o > AWAY_DEG), cnt("own_off", lambda o: o <= TOWARDS_DEG),
+            cnt("own_off", lambda o: o > AWAY_DEG),
+            sum(1 for s in rows if s["own_within_way_back"] and s["own_off"] is not None
+                and s["own_off"] <= TOWARDS_DEG),
+            sum(1 for s in rows if s["own_within_way_back"]),
+            cnt("way_back_off", lambda o: o <= TOWARDS_DEG),
+            cnt("way_back_off", lambda o: o <= AWAY_DEG)))
+    lines += ["", "The misses (scan: metres from home, answer's error mm / pairs, the move's angle"
+              " off the way home):"]
+    for m in got["misses"]:
+        trace = "; ".join("%d: %.2f m, %s%s" % (
+            s["scan"], (s["from_home_mm"] or 0.0) / 1000.0,
+            "no answer" if s["answer_error_mm"] is None else "%.0f mm / %s" % (
+                s["answer_error_mm"], s["pairs"]),
+            "" if s["move_off_home_deg"] is None or not s["moved_mm"] else ", %s %.0f mm %.0f°" % (
+                "explored" if s["explore"] else "drove", s["moved_mm"], s["move_off_home_deg"]))
+            for s in m["steps"])
+        lines.append("- %s #%d (%d mm): %s — %s" % (m["world"], m["trial"], m["start_mm"],
+                                                     m["class"], trace))
+    return "\n".join(lines)
+
+
+def main(argv=None):
+    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0],
+                                formatter_class=argparse.RawDescriptionHelpFormatter,
+                                epilog="see the module docstring (tools/go_misses.py)")
+    sub = p.add_subparsers(dest="what", required=True)
+    c = sub.add_parser("capture", help="run go_trials' changed trials, keeping every step and scan")
+    c.add_argument("out", help="the capture file to write (JSON)")
+    c.add_argument("--trials", type=int, default=4, help="starts per world (default 4)")
+    c.add_argument("--generated", type=int, default=10,
+                   help="generated changed worlds besides the shipped ones (default 10)")
+    c.add_argument("--seed", type=int, default=1, help="go_trials' --seed (default 1)")
+    c.add_argument("--world-seed", type=int, default=go_trials.GENERATED_SEED,
+                   help="go_trials' --world-seed (default %d)" % go_trials.GENERATED_SEED)
+    c.add_argument("--explore", type=int, default=go_trials.EXPLORE_MOVES,
+                   help="exploratory moves a run may make (default %d)" % go_trials.EXPLORE_MOVES)
+    c.add_argument("--explore-mm", type=float, default=go_trials.EXPLORE_MM,
+                   help="length of an exploratory move (default %g)" % go_trials.EXPLORE_MM)
+    c.add_argument("--scans", type=int, default=4, help="count arrivals in this many scans (default 4)")
+    k = sub.add_parser("classify", help="the misses of captures, by class, and where the loop looked")
+    k.add_argument("captures", nargs="+", help="capture files (this tool's, or go_trials summaries"
+                   " with 'runs')")
+    k.add_argument("--right-mm", type=float, default=RIGHT_MM,
+                   help="an answer this near the truth is right (default %g)" % RIGHT_MM)
+    k.add_argument("--workers", type=int, default=1, help="processes for re-solving (default 1)")
+    k.add_argument("--json", action="store_true", help="print everything as JSON")
+    args = p.parse_args(argv)
+    if args.what == "capture":
+        if args.trials < 1 or args.generated < 0 or args.explore < 0 or args.explore_mm <= 0 \
+                or args.scans < 1:
+            print("error: --trials and --scans must be at least 1, --generated and --explore 0 or"
+                  " more, --explore-mm above 0", file=sys.stderr)
+            return 2
+        out = Path(args.out)
+        if not out.parent.is_dir():
+            print("error: %s: no such directory" % out.parent, file=sys.stderr)
+            return 2
+        summary = capture(args.trials, args.seed, args.generated, args.world_seed, args.explore,
+                          args.explore_mm, args.scans,
+                          say=lambda m: print(m, file=sys.stderr, flush=True))
+        out.write_text(json.dumps(summary))
+        print("%s: %d/%d home within %.0f mm in <= %d scans; %d runs kept" % (
+            out, summary["arrived_within_mm_in_scans"], summary["trials"], summary["within_mm"],
+            summary["max_scans"], sum(r is not None for r in summary["runs"])))
+        return 0
+    if args.workers < 1 or args.right_mm <= 0:
+        print("error: --workers must be at least 1 and --right-mm above 0", file=sys.stderr)
+        return 2
+    try:
+        got = classify([load_capture(f) for f in args.captures], args.workers, args.right_mm)
+    except BadCapture as exc:
+        print("error: %s" % exc, file=sys.stderr)
+        return 2
+    except (KeyError, TypeError, IndexError, AttributeError) as exc:
+        print("error: a capture's trials or runs are not as go_trials and home_to write them"
+              " (%s: %s)" % (type(exc).__name__, exc), file=sys.stderr)
+        return 2
+    print(json.dumps(got) if args.json else format_report(got))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
