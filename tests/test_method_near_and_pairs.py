@@ -1,6 +1,7 @@
-"""Two checks of an answer against what it rests on: the echoes a pose lays against the distance
-it claims (``rotation._near_check``), and the feature pairs at an echoes' pose as a second reading
-of its C − T (``rotation._disagreement`` from ``echo_disagreement_pairs``)."""
+"""Checks of an answer against what it rests on: the echoes a pose lays against the distance it
+claims (``rotation._near_check``), the feature pairs at an echoes' pose as a second reading of its
+C − T (``rotation._disagreement`` from ``echo_disagreement_pairs``), and two echoes' poses alike
+told apart by the features' edges (``rotation._edges_break_tie``)."""
 
 import math
 
@@ -86,3 +87,24 @@ def test_two_pairs_at_an_echoes_pose_join_its_sigma_where_they_disagree():
     assert not _confident_wrong(sol, sp) and err <= 2.0 * sig
     # the difference joined along its direction: σ_v² grows by about |diff|² ≈ (100 mm)²
     assert sig >= math.hypot(sig0, 0.8 * ev["echo_disagreement_mm"])
+
+
+def test_two_echoes_poses_alike_are_told_apart_by_the_features_edges():
+    # Development sparse room 169012 pair 0 (everything changed): the echoes lay 74 % of each
+    # other at 164.3° and 70 % at its half turn, 344.5° — within echo_margin, so before no
+    # answer (the features too are split: 2.8 pairs against 2.0). At the best, 2.8 consistent
+    # pairs and edges predicted 36 % of the time, 14 × the 2.6 % a pose unrelated to the scans
+    # gets by chance; at the half turn under echo_edge_chance × chance. The features' edges break
+    # the tie: the answer is the best's, 5 mm off, with the truth within 2σ.
+    sp = changed.room_changed_pairs(169012, [0], "all", "sparse")[0]
+    before = solve(sp.target, sp.current, "robust", cfg=DEFAULT.replace(echo_tiebreak_edges=0.0))
+    assert not before.answerable and "fit two poses about equally well" in before.reason
+    sol = solve(sp.target, sp.current, "robust")
+    assert sol.answerable and sol.rotation.echo is not None
+    ev = sol.rotation.evidence
+    assert ev["echo_edges_tiebreak"] is True
+    assert ev["echo_inliers"] - ev["echo_alternative_inliers"] < DEFAULT.echo_margin
+    assert ev["echo_feature_pairs"] >= DEFAULT.rot_min_pairs
+    assert ev["echo_edges_agreement"] >= DEFAULT.echo_tiebreak_edges * ev["echo_edges_chance"]
+    err, sig = _error_and_sigma(sol, sp)
+    assert err < 20.0 and err <= 2.0 * sig

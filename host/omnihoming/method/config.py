@@ -453,6 +453,11 @@ class MethodConfig:
     #: 66–314 mm on 9 right echo answers (2–13 mm off) whose two pairs were the wrong reading: the
     #: price of a σ that covers both readings when nothing says which one is right.
     echo_disagreement_pairs: float = 1.5
+    #: Two echoes' poses about alike (within echo_margin) told apart by the features: the best
+    #: has rot_min_pairs or more consistent pairs and its edges predict the other scan's this many
+    #: times as often as chance, the runner-up's fewer than echo_edge_chance times
+    #: (``rotation._edges_break_tie``; 0 switches it off).
+    echo_tiebreak_edges: float = 3.0
     echo_near_share: float = 0.55
     echo_near_share_per_m: float = 0.35
 

@@ -1396,19 +1396,23 @@ def _echo_pose(sc, rot, starts, fits, cfg, target_scan, current_scan):
                     "echo_alternative_deg": alt.phi_deg if alt is not None else None,
                     "echo_deg": chosen.phi_deg})
     rot.evidence = figures
+    kept = []  # the features' fit at the echoes' best, once made
     if not echofit.clear(chosen, alt, cfg):
         if chosen.inliers < cfg.echo_min_inliers:
             return _echo_refused(rot, "the range profiles lay at best %.0f %% of the echoes onto"
                                  " each other (%.1f°)" % (100 * chosen.inliers, chosen.phi_deg))
-        if not _corroborated(rot, chosen, alt, cfg):
+        if _corroborated(rot, chosen, alt, cfg):
+            # the echoes' best pose is the features' best: two readings, each short of its own
+            # margin, agree on one explanation (the checks below still apply)
+            figures["echo_corroborated"] = True
+        elif _edges_break_tie(sc, chosen, alt, cfg, kept):
+            figures["echo_edges_tiebreak"] = True
+        else:
             return _echo_refused(rot, "the range profiles fit two poses about equally well (%.1f° with"
                                  " %.0f %% of the echoes, %.1f° with %.0f %%)" % (
                                      chosen.phi_deg, 100 * chosen.inliers, alt.phi_deg,
                                      100 * alt.inliers))
-        # the echoes' best pose is the features' best: two readings, each short of its own
-        # margin, agree on one explanation (the checks below still apply)
-        figures["echo_corroborated"] = True
-    at = _fit_at(sc, chosen.phi_deg, cfg, guide_mm=chosen.d_mm)
+    at = kept[0] if kept else _fit_at(sc, chosen.phi_deg, cfg, guide_mm=chosen.d_mm)
     pose = float(sc.pose(chosen.phi_deg, chosen.d_mm)) if sc.pose is not None else 0.0
     mine = (at[1]["support"] if at is not None else 0.0) + cfg.rot_pose_weight * pose
     best_other = 0.0
@@ -1493,6 +1497,26 @@ def _echo_pose(sc, rot, starts, fits, cfg, target_scan, current_scan):
     if at is not None and at[1]["support"] >= cfg.echo_disagreement_pairs:
         _disagreement(chosen, at[1], figures, cfg)
     return _echo_rotation(sc, rot, chosen, alt, figures, cfg)
+
+
+def _edges_break_tie(sc, echo, echo_alt, cfg, kept):
+    """The echoes' best pose ``echo`` and a distinct runner-up ``echo_alt`` lay about as many of
+    them (within ``echo_margin``), but the features tell them apart: at least ``rot_min_pairs``
+    consistent pairs at the best, whose edges predict the other scan's ``echo_tiebreak_edges``
+    times as often as chance (``_edge_chance``) or more, while the runner-up's edges stay below
+    ``echo_edge_chance`` times chance — the runner-up is a half or quarter turn of the room's
+    outline that nothing but the outline supports. The features' fit at the best is appended to
+    ``kept`` for the checks that follow. Only with ``echo_tiebreak_edges`` > 0."""
+    if cfg.echo_tiebreak_edges <= 0 or echo_alt is None:
+        return False
+    at = _fit_at(sc, echo.phi_deg, cfg, guide_mm=echo.d_mm)
+    kept.append(at)
+    if at is None or at[1]["support"] < cfg.rot_min_pairs:
+        return False
+    edges = _edge_check(sc.tgt, sc.cur, [echo.phi_deg, echo_alt.phi_deg], [echo.d_mm, echo_alt.d_mm], cfg)
+    chance = _edge_chance(sc.tgt, sc.cur, cfg)
+    return (float(edges[0]) >= cfg.echo_tiebreak_edges * chance
+            and float(edges[1]) < cfg.echo_edge_chance * chance)
 
 
 def _corroborated(rot, echo, echo_alt, cfg):
