@@ -445,18 +445,28 @@ class MethodConfig:
     #: The features' fit at an echoes' pose (``rotation._echo_pose``) is a second reading of C − T
     #: whose disagreement beyond echo_conflict_sigmas joins the echoes' σ (``rotation._disagreement``)
     #: from this many consistent pairs on (it was rot_few_pairs, 3: a fit of fewer has few
-    #: residuals, but its covariance still says how well its pairs place C − T). Found on rooms
+    #: residuals, but its covariance still says how well its pairs place C − T; below
+    #: rot_few_pairs only where it is the same explanation, C − T within echo_distinct_mm: a fit
+    #: farther off is of chance matches, not a reading of this pose). Found on rooms
     #: 230000 onwards (a verdict's, since used): a sparse answer 100 mm off with σ_v 11.5 mm, the
     #: echoes pulled by a box turned in place, its two pairs 100 mm from them (3.2 σ) → σ_v ~105 mm.
     #: On the development bases 165000/175000/185000/260000 (changed and twins, 2,400 scans) it
     #: answers nothing differently and fixes no confident wrong answer there, but widens σ_v to
-    #: 66–314 mm on 9 right echo answers (2–13 mm off) whose two pairs were the wrong reading: the
-    #: price of a σ that covers both readings when nothing says which one is right.
+    #: 66–233 mm on 8 right echo answers (2–13 mm off) whose two pairs were the wrong reading (4 on
+    #: the confirmation base 270000): the price of a σ that covers both readings when nothing
+    #: says which one is right.
     echo_disagreement_pairs: float = 1.5
     #: Two echoes' poses about alike (within echo_margin) told apart by the features: the best
     #: has rot_min_pairs or more consistent pairs and its edges predict the other scan's this many
     #: times as often as chance, the runner-up's fewer than echo_edge_chance times
-    #: (``rotation._edges_break_tie``; 0 switches it off).
+    #: (``rotation._edges_break_tie``; 0 switches it off). Found by measuring, on the unanswered
+    #: pairs of the development bases 165000/175000/185000/260000, what tells the echoes' right
+    #: best pose from a wrong one: edges at the pose (median 0.18 right, 0.04 wrong), with the
+    #: pairs at it keeping the quarter turns out (two wrong poses of the used bases 170000 and
+    #: 180000, on no pair, had edges 3.1–7 × chance). On the four bases: 3 changed pairs and 1 twin
+    #: answered (6–32 mm off), none wrong; on the used bases 160000–250000 (1,500 changed pairs
+    #: and their twins) none more answered, but 8 answers the features' few pairs had put
+    #: 22–305 mm off are now the echoes' (2–10 mm), none worse, no confident wrong answer.
     echo_tiebreak_edges: float = 3.0
     echo_near_share: float = 0.55
     echo_near_share_per_m: float = 0.35

@@ -1494,7 +1494,11 @@ def _echo_pose(sc, rot, starts, fits, cfg, target_scan, current_scan):
         figures["echo_slides"] = True
         return _echo_refused(rot, "the range profiles fit their best pose (%.1f°) slid along a wall"
                              " as well: the position along it is not fixed" % chosen.phi_deg)
-    if at is not None and at[1]["support"] >= cfg.echo_disagreement_pairs:
+    if at is not None and at[1]["support"] >= cfg.echo_disagreement_pairs and (
+            at[1]["support"] >= cfg.rot_few_pairs
+            or math.hypot(*(np.asarray(at[1]["d_mm"], float) - chosen.d_mm)) <= cfg.echo_distinct_mm):
+        # (a fit of fewer than rot_few_pairs is a reading of this pose only where it is the same
+        # explanation: C − T within echo_distinct_mm; farther, its pairs are chance matches)
         _disagreement(chosen, at[1], figures, cfg)
     return _echo_rotation(sc, rot, chosen, alt, figures, cfg)
 
