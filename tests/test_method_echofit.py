@@ -293,7 +293,10 @@ def test_features_and_echoes_that_agree_fix_a_pose_neither_fixes_alone(room, k, 
     # their points but leads its own runner-up (a different pose) by less than echo_margin. Each
     # reading alone refuses; both name one pose, and it is the true one.
     sp = changed.room_changed_pairs(room, [k], kind, rooms)[0]
-    alone = solve(sp.target, sp.current, "robust", cfg=DEFAULT.replace(echo_corroborate=False))
+    # (the features' edges break the echoes' tie in both too, echo_tiebreak_edges: off, to test
+    # the corroboration alone)
+    alone = solve(sp.target, sp.current, "robust",
+                  cfg=DEFAULT.replace(echo_corroborate=False, echo_tiebreak_edges=0.0))
     assert not alone.answerable and "rotation" in alone.reason
     assert "about equally well" in alone.reason  # the echoes' own refusal, added to the features'
     sol = solve(sp.target, sp.current, "robust")
