@@ -90,8 +90,10 @@ BASELINE_PAIRS = 120
 SHORT_PAIRS = 80
 EXACT_BOXES = 60
 #: Rounds of the side-by-side timing of the solve with the rotation given and estimated
-#: (``interleaved_times``; each round about 0.3 s), and of ``--quick``.
-SPEED_ROUNDS = 15
+#: (``interleaved_times``: six calls, each repeated for 50 ms, about 0.3 s a round), and of
+#: ``--quick``: 66 and 30 blocks of 50 ms, as many as the ten figures' seven (three) repeats each
+#: took when they were timed one after another.
+SPEED_ROUNDS = 11
 SPEED_ROUNDS_QUICK = 5
 
 
@@ -169,7 +171,8 @@ def _speed(sp, quick, full=False):
             ratio, quartiles = interleaved_ratio(got[num][clock], got[den][clock])
             out[key + suffix + "_ratio"] = ratio
             # the rounds' middle half: how far one run's ratio can be trusted
-            out[key + suffix + "_ratio_iqr"] = quartiles
+            out[key + suffix + "_ratio_iqr"] = (None if quartiles is None
+                                                else [round(q, 3) for q in quartiles])
     out["measured_ms"] = 1e3 * median_time_s(lambda: solve(tgt, cur, "measured", details=False,
                                                            rotation=rot), repeats=repeats)
     _sparse_speed(out, repeats)
