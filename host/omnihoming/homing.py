@@ -209,13 +209,15 @@ EXPLORE_WINDOW_DEG = 15.0
 EXPLORE_CLEAR_MM = 250.0
 #: ... and it is not within EXPLORE_AVOID_DEG of the way back of the last exploratory move.
 EXPLORE_AVOID_DEG = 60.0
-#: A move on a supported answer whose way is blocked — a sonar echo inside the corridor the robot
-#: would sweep (closer to the path than the robot's radius plus BLOCKED_MARGIN_MM, before its end),
+#: A move on a supported answer whose way is blocked — a place the sonar does not show free inside
+#: the corridor the robot would sweep, before its end (``blocked_mm``, CORRIDOR_MARGIN_MM below),
 #: or the last move bumped into something and home lies ahead again (within BLOCKED_AHEAD_DEG of
-#: where the robot faces) — is not driven into the obstacle: the robot drives up to it when that is
-#: most of the way, else makes an exploratory move around it (``detour_heading``: the free way
-#: nearest the home direction). The margin is wide because a sonar echo is the nearest surface in
-#: a 15° cone, not the point of an obstacle nearest the path.
+#: where the robot faces) — is not driven into the obstacle: the robot drives up to it, stopping
+#: BLOCKED_MARGIN_MM short (its front that far from where the obstacle may begin: room to turn
+#: away, and the virtual robot's 3 % distance error over a 5 m drive), when that is most of the
+#: way, else makes an exploratory move around it (``detour_heading``: the free way nearest the
+#: home direction), as far as its radius and BLOCKED_MARGIN_MM past where the obstacle may begin
+#: when that way is free.
 BLOCKED_MARGIN_MM = 150.0
 BLOCKED_AHEAD_DEG = 60.0
 #: The corridor a move sweeps: the robot's radius, CORRIDOR_MARGIN_MM (the sonar's range noise, a
@@ -623,8 +625,9 @@ _BEARINGS = np.arange(0.25, 360.0, BLOCKED_BEARING_STEP_DEG)
 def blocked_mm(scan, heading_deg, distance_mm):
     """How far along ``heading_deg`` (the scan's frame) the robot's corridor — within
     ROBOT_RADIUS_MM + CORRIDOR_MARGIN_MM + a·tan(CORRIDOR_SPREAD_DEG) of the path a distance a
-    along it, up to ``distance_mm`` + ROBOT_RADIUS_MM — meets the first place the sonar does not show free (``free_range_mm``: where a surface may
-    stand), mm; None when the whole corridor is free."""
+    along it, up to ``distance_mm`` + ROBOT_RADIUS_MM — meets the first place the sonar does not
+    show free (``free_range_mm``: where a surface may stand), mm; None when the whole corridor is
+    free."""
     free = free_range_mm(scan, _BEARINGS)
     if free is None:
         return None
