@@ -3,7 +3,9 @@
 The unix port keeps every ``sys.path`` entry and each imported module's file name on the heap, so
 a probe read from the checkout's tests/mpy_lib measures the checkout's path length too.
 ``bench.firmware._rp2040_heap`` runs the probe and its fakes from copies inside its temporary
-image, whose name has a fixed length."""
+image, whose name has a fixed length. The smallest-heap probe (``_BootProbe``) runs compiled
+``.mpy`` files, each carrying its source's name: compiled with the bare file name, so that the
+checkout's path is not among what the fakes hold before the boot."""
 
 import shutil
 import subprocess
@@ -46,3 +48,23 @@ def test_heap_figures_are_the_same_from_a_short_and_a_long_checkout_path(tmp_pat
     assert a["breakdown"] == b["breakdown"]
     # the setup can tell: read from the libraries themselves, the two paths' peaks differ
     assert _probe_read_from(short)["peak"] != _probe_read_from(long)["peak"]
+
+
+def _boot_at(lib, heap_k):
+    probe = firmware._BootProbe(lib)
+    try:
+        return probe.run(heap_k)
+    finally:
+        probe.close()
+
+
+def test_the_smallest_heap_figures_are_the_same_from_a_short_and_a_long_checkout_path(tmp_path):
+    short, long = tmp_path / "s" / "mpy_lib", tmp_path / "l" / ("d" * 60) / "mpy_lib"
+    for where in (short, long):
+        shutil.copytree(LIB, where)
+    a, b = _boot_at(short, 256), _boot_at(long, 256)
+    # what the fakes and the probe hold before the boot is subtracted from the usable heap to give
+    # the firmware's share (bench.firmware._min_heap_figures): with the sources' full names
+    # embedded it was 41,120 against 41,376 bytes for a 36- and a 95-character path
+    assert a["scanned"] and b["scanned"]
+    assert (a["base"], a["peak"], a["usable"]) == (b["base"], b["peak"], b["usable"])

@@ -399,10 +399,13 @@ class _BootProbe:
         os.mkdir(self.lib)
         jobs = [(str(lib / ("%s.py" % m)), os.path.join(self.lib, "%s.mpy" % m))
                 for m in ("machine", "rp2", "fakehw")]
-        # the probe (tests/mpy_lib/probe_rp2040_boot.py) compiled too: no parser debris of its own
+        # the probe (tests/mpy_lib/probe_rp2040_boot.py) compiled too: no parser debris of its own.
+        # Each .mpy carries its source's name, interned at import: the bare file name (-s), so
+        # that the checkout's path is not measured with the fakes (it moved the share by 256
+        # bytes from a 36- to a 95-character path)
         for a, b in jobs + [(str(lib / "probe_rp2040_boot.py"), os.path.join(d, "_boot_probe.mpy"))]:
-            subprocess.run([mpy_cross_exe(), "-march=x64", "-o", b, a], check=True,
-                           capture_output=True)
+            subprocess.run([mpy_cross_exe(), "-march=x64", "-s", os.path.basename(a), "-o", b, a],
+                           check=True, capture_output=True)
         self.scan = encode_frame("SCAN", 1, flags=0, sonar_step_ddeg=0, edge_threshold_q8=0,
                                  lowpass_half_width=0, progress_every_ddeg=450)
 
