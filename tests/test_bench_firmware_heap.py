@@ -66,5 +66,7 @@ def test_the_smallest_heap_figures_are_the_same_from_a_short_and_a_long_checkout
     # what the fakes and the probe hold before the boot is subtracted from the usable heap to give
     # the firmware's share (bench.firmware._min_heap_figures): with the sources' full names
     # embedded it was 41,120 against 41,376 bytes for a 36- and a 95-character path
+    # (the scan's peak is not compared: at 256K, where little is collected, it varies from run to
+    # run of one image, 114,720 or 116,032 bytes in five runs, with the garbage a collection finds)
     assert a["scanned"] and b["scanned"]
-    assert (a["base"], a["peak"], a["usable"]) == (b["base"], b["peak"], b["usable"])
+    assert (a["base"], a["usable"]) == (b["base"], b["usable"])
