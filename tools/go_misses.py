@@ -5,6 +5,7 @@ misses sorted by what would have got home.
     .venv/bin/python tools/go_misses.py capture s11.json --seed 11 --world-seed 70300
     .venv/bin/python tools/go_misses.py classify run.json s11.json        # the misses of both, by class
     .venv/bin/python tools/go_misses.py classify run.json --json --workers 2
+    .venv/bin/python tools/go_misses.py classify run.json --diagnose    # each scan of a miss diagnosed
 
 ``capture OUT``: the trials ``tools/go_trials.py changed`` runs (``go_trials.run``: the shipped
 changed worlds and ``--generated`` generated ones, ``--trials`` starts in each, the same seeds,
@@ -35,6 +36,13 @@ choice with the way back allowed (``home_to`` keeps a move EXPLORE_AVOID_DEG off
 one came), whether that choice lay within it, and the way back itself. A direction "within 30°"
 points home; "> 90°" leads away. Both tables count directions, not arrivals: whether a move that
 way then answers needs the scan from there.
+
+Then the exploratory moves made after the run had driven on an answer: the way explored against
+the way that answer, moved by the robot's moves since (the true poses standing in for dead
+reckoning), says home lies. With ``--diagnose`` every scan of a never-answered miss is diagnosed
+as ``tools/changed_failures.py`` diagnoses a failing pair (``diagnose``: its class, and whether
+an honest answer could be built from it -- the features with the true φ given, or the echoes
+laid from the true pose): a run none of whose scans holds one can only be helped by where it goes.
 
 Captures written by other scripts in the same form (a go_trials summary plus ``runs``) classify
 the same. ``--workers`` processes for the re-solving (default 1). Exit status 0; 2 on bad input
@@ -210,11 +218,46 @@ def _scan_ways(job):
     return out
 
 
-def classify(captures, workers=1, right_mm=RIGHT_MM):
+def _after_driven(steps, home_way, got_home):
+    """The exploratory moves a run made after it had driven on an answer: the way explored and the
+    way home that answer gives from there (its home, moved by the robot's moves since: the true
+    poses stand in for dead reckoning), both against the true way home."""
+    out, home_xy = [], None
+    for s, way in zip(steps, home_way):
+        p = s["pose"]
+        if s["explore"] and home_xy is not None and s["turn_deg"] is not None:
+            kept = (math.degrees(math.atan2(home_xy[1] - p["y_mm"], home_xy[0] - p["x_mm"]))
+                    - p["heading_deg"]) % 360.0
+            out.append({"home": got_home, "scan": s["step"], "answered": s["answerable"],
+                        "made_off": _r(_off(s["turn_deg"] % 360.0, way)),
+                        "driven_answer_off": _r(_off(kept, way))})
+        if (s["answerable"] and not s["explore"] and s["moved_mm"]
+                and s["home_heading_deg"] is not None):
+            a = math.radians(p["heading_deg"] + s["home_heading_deg"])
+            home_xy = (p["x_mm"] + s["l_mm"] * math.cos(a), p["y_mm"] + s["l_mm"] * math.sin(a))
+    return out
+
+
+def _diagnosed(job):
+    """``tools/changed_failures.diagnose`` of one scan of a run against its place's scan."""
+    from changed_failures import diagnose
+    from omnihoming.method.geometry import truth_from_places
+
+    target_doc, doc = job
+    target, current = parse_scan(target_doc, path="target"), parse_scan(doc, path="scan")
+    x, y, heading = current.true_pose()
+    l_mm, alpha = truth_from_places(target.true_position_mm(), (x, y))
+    got = diagnose(target, current, l_mm, alpha, heading)
+    return {"class": got["class"], "honest": got["honest"]}
+
+
+def classify(captures, workers=1, right_mm=RIGHT_MM, diagnose_scans=False):
     """{"trials", "home", "classes": {class: n}, "misses": [...], "first_scans": table rows,
-    "second_moves": figures} over the captures (dicts as ``load_capture`` gives)."""
+    "second_moves", "after_driven": figures} over the captures (dicts as ``load_capture``
+    gives); with ``diagnose_scans`` each scan of a never-answered miss diagnosed too (its
+    ``diagnosis``)."""
     misses, classes_, n, home = [], Counter(), 0, 0
-    first_jobs, second_jobs = [], []
+    first_jobs, second_jobs, after, diag_jobs = [], [], [], []
     for cap in captures:
         within, max_scans = cap.get("within_mm", 50.0), cap.get("max_scans", 4)
         for i, (row, run) in enumerate(zip(cap["trials_detail"], cap["runs"])):
@@ -244,6 +287,10 @@ def classify(captures, workers=1, right_mm=RIGHT_MM):
                                                             _home_way(s, target_xy)))}
                               for s in steps]})
             home_way = [_home_way(s, target_xy) for s in steps]
+            after.extend(_after_driven(steps, home_way, cls is None))
+            if diagnose_scans and cls is not None and cls.startswith("never answered"):
+                diag_jobs.extend(((run["target"], doc), (len(misses) - 1, k))
+                                 for k, doc in enumerate(run["scan_docs"]))
             if not steps[0]["answerable"]:
                 first_jobs.append(((run["target"], run["scan_docs"][0], None), home_way[0],
                                    cls is None))
@@ -256,8 +303,12 @@ def classify(captures, workers=1, right_mm=RIGHT_MM):
     if workers > 1:
         with ProcessPoolExecutor(max_workers=workers) as ex:
             ways = list(ex.map(_scan_ways, jobs, chunksize=2))
+            diags = list(ex.map(_diagnosed, [j for j, _ in diag_jobs], chunksize=2))
     else:
         ways = [_scan_ways(j) for j in jobs]
+        diags = [_diagnosed(j) for j, _ in diag_jobs]
+    for got, (_j, (m, k)) in zip(diags, diag_jobs):
+        misses[m]["steps"][k]["diagnosis"] = got
     first_ways, second_ways = ways[:len(first_jobs)], ways[len(first_jobs):]
     rules = ("loop's choice", "likely", "echoes", "middle", "freest")
     first = []
@@ -277,7 +328,7 @@ def classify(captures, workers=1, right_mm=RIGHT_MM):
                        "own_within_way_back": w["within the way back"],
                        "way_back_off": _r(_off(180.0, way))})
     return {"trials": n, "home": home, "classes": dict(classes_.most_common()), "misses": misses,
-            "first_scans": first, "second_moves": second}
+            "first_scans": first, "second_moves": second, "after_driven": after}
 
 
 def _r(v, nd=1):
@@ -313,13 +364,32 @@ def format_report(got):
             sum(1 for s in rows if s["own_within_way_back"]),
             cnt("way_back_off", lambda o: o <= TOWARDS_DEG),
             cnt("way_back_off", lambda o: o <= AWAY_DEG)))
+    aft = got["after_driven"]
+    lines += ["", "Exploratory moves after an answer was driven on: %d (%d in runs that missed)"
+              % (len(aft), sum(1 for a in aft if not a["home"])),
+              "| run | scan | the move made, off the way home | the driven answer's way home, off it |",
+              "|---|---|---|---|"]
+    lines += ["| %s | %d | %s° | %s° |" % ("home" if a["home"] else "missed", a["scan"], a["made_off"],
+                                           a["driven_answer_off"]) for a in aft]
+    diagnosed = [(m, [s.get("diagnosis") for s in m["steps"]]) for m in got["misses"]
+                 if any(s.get("diagnosis") for s in m["steps"])]
+    if diagnosed:
+        honest = Counter(d["honest"] for _m, ds in diagnosed for d in ds if d)
+        lines += ["", "Never-answered misses diagnosed scan by scan (tools/changed_failures.diagnose):"
+                  " %d runs; an honest answer in some scan in %d (from the echoes alone in %d);"
+                  " scans by what an honest answer could be built from: %s" % (
+                      len(diagnosed),
+                      sum(1 for _m, ds in diagnosed if any(d and d["honest"] != "none" for d in ds)),
+                      sum(1 for _m, ds in diagnosed if any(d and "echoes" in d["honest"] for d in ds)),
+                      ", ".join("%s %d" % kv for kv in honest.most_common()))]
     lines += ["", "The misses (scan: metres from home, answer's error mm / pairs, the move's angle"
               " off the way home):"]
     for m in got["misses"]:
         trace = "; ".join("%d: %.2f m, %s%s" % (
             s["scan"], (s["from_home_mm"] or 0.0) / 1000.0,
-            "no answer" if s["answer_error_mm"] is None else "%.0f mm / %s" % (
-                s["answer_error_mm"], s["pairs"]),
+            ("no answer" + ("" if not s.get("diagnosis") else " (honest: %s)"
+                            % s["diagnosis"]["honest"])) if s["answer_error_mm"] is None
+            else "%.0f mm / %s" % (s["answer_error_mm"], s["pairs"]),
             "" if s["move_off_home_deg"] is None or not s["moved_mm"] else ", %s %.0f mm %.0f°" % (
                 "explored" if s["explore"] else "drove", s["moved_mm"], s["move_off_home_deg"]))
             for s in m["steps"])
@@ -352,6 +422,8 @@ def main(argv=None):
     k.add_argument("--right-mm", type=float, default=RIGHT_MM,
                    help="an answer this near the truth is right (default %g)" % RIGHT_MM)
     k.add_argument("--workers", type=int, default=1, help="processes for re-solving (default 1)")
+    k.add_argument("--diagnose", action="store_true",
+                   help="diagnose every scan of the never-answered misses (tools/changed_failures)")
     k.add_argument("--json", action="store_true", help="print everything as JSON")
     args = p.parse_args(argv)
     if args.what == "capture":
@@ -376,7 +448,8 @@ def main(argv=None):
         print("error: --workers must be at least 1 and --right-mm above 0", file=sys.stderr)
         return 2
     try:
-        got = classify([load_capture(f) for f in args.captures], args.workers, args.right_mm)
+        got = classify([load_capture(f) for f in args.captures], args.workers, args.right_mm,
+                       args.diagnose)
     except BadCapture as exc:
         print("error: %s" % exc, file=sys.stderr)
         return 2
