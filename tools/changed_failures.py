@@ -74,6 +74,8 @@ _FEATURE_REASONS = (
     ("keeps", "evidence below the bar"),
     ("moves only", "pose check below the bar"),
     ("two rotations explain", "two rotations alike"),
+    ("from so near they would lay", "near pose: echoes lay under the near share"),
+    ("too few pairs to tell which is right", "few-pair pose: echoes prefer another rotation"),
     ("lays only", "few-pair pose: echoes lay under 30 %"),
     ("is not where the range", "few-pair pose: echoes leave it"),
 )
