@@ -11,20 +11,20 @@ def test_the_sparse_timing_pair_runs_the_whole_registration_and_every_echo_fit(m
     sp = core._sparse_pair()
     assert sp.current.meta["change"] == "unchanged"
     assert len(sp.target.features) < 16 and len(sp.current.features) < 16  # a sparse room
-    regs, starts = [], []
-    real_reg, real_best = ranges.register, echofit.best
+    regs, fits = [], []
+    real_reg, real_fit = ranges.register, echofit.fit
 
     def reg(*a, **k):
         regs.append(k.get("near_deg"))
         return real_reg(*a, **k)
 
-    def best(tc, cc, s, cfg):
-        starts.append(len(s))
-        return real_best(tc, cc, s, cfg)
+    def fit(*a, **k):
+        fits.append(a[2:4])  # (φ, C − T) it starts from
+        return real_fit(*a, **k)
 
     monkeypatch.setattr(ranges, "register", reg)
-    monkeypatch.setattr(echofit, "best", best)
+    monkeypatch.setattr(echofit, "fit", fit)
     rot = estimate_rotation(sp.target, sp.current)
     assert None in regs  # the registration over every φ, not only the check near a fixed one
-    assert starts and starts[0] >= 2  # the echoes laid from several starts
+    assert len(fits) >= 2  # the echoes laid from several starts
     assert "echo_alternative_inliers" in rot.evidence
