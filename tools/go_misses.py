@@ -26,7 +26,7 @@ capture's ``within_mm`` in at most ``max_scans`` scans), a class --
 * ``answers all wrong``: it had answers, none within ``--right-mm``;
 * ``blocked``, ``not near``, ``late``, ``false arrival``, ``step limit``: go_trials' outcomes --
 
-and two tables of where the loop looks when nothing answers. ``first scans``: every trial's first
+the worlds that lose trials (a room where nothing answers loses every start far out), and two tables of where the loop looks when nothing answers. ``first scans``: every trial's first
 scan with no answer, solved again as ``home_to`` solves it, and the directions it could explore
 in against the true way home (the scan's frame): the loop's own choice (``likely_heading``, else
 ``echo_heading``, else ``middle_heading``, as ``home_to`` takes them), each of the three alone,
@@ -257,14 +257,18 @@ def classify(captures, workers=1, right_mm=RIGHT_MM, diagnose_scans=False):
     gives); with ``diagnose_scans`` each scan of a never-answered miss diagnosed too (its
     ``diagnosis``)."""
     misses, classes_, n, home = [], Counter(), 0, 0
+    worlds = {}  # world -> [trials, home]
     first_jobs, second_jobs, after, diag_jobs = [], [], [], []
     for cap in captures:
         within, max_scans = cap.get("within_mm", 50.0), cap.get("max_scans", 4)
         for i, (row, run) in enumerate(zip(cap["trials_detail"], cap["runs"])):
             n += 1
             got, cls = miss_class(row, run, within, max_scans, right_mm)
+            w = worlds.setdefault(row["world"], [0, 0])
+            w[0] += 1
             if cls is None:
                 home += 1
+                w[1] += 1
             else:
                 classes_[cls] += 1
             if run is None or not run.get("scan_docs"):
@@ -328,7 +332,8 @@ def classify(captures, workers=1, right_mm=RIGHT_MM, diagnose_scans=False):
                        "own_within_way_back": w["within the way back"],
                        "way_back_off": _r(_off(180.0, way))})
     return {"trials": n, "home": home, "classes": dict(classes_.most_common()), "misses": misses,
-            "first_scans": first, "second_moves": second, "after_driven": after}
+            "first_scans": first, "second_moves": second, "after_driven": after,
+            "worlds": {k: {"trials": t, "home": h} for k, (t, h) in sorted(worlds.items())}}
 
 
 def _r(v, nd=1):
@@ -339,6 +344,10 @@ def format_report(got):
     lines = ["%d trials, %d home; the misses by class:" % (got["trials"], got["home"]),
              "| class | trials |", "|---|---|"]
     lines += ["| %s | %d |" % kv for kv in got["classes"].items()]
+    losing = sorted(((v["trials"] - v["home"], k, v) for k, v in got["worlds"].items()
+                     if v["trials"] > v["home"]), key=lambda x: (-x[0], x[1]))
+    lines += ["", "The worlds that lose trials: " + ("; ".join(
+        "%s %d of %d" % (k, m, v["trials"]) for m, k, v in losing) or "none")]
     lines += ["", "First scans with no answer (%d): where each rule would explore, against the true"
               " way home" % (got["first_scans"][0]["scans"] if got["first_scans"] else 0),
               "| rule | has a direction | within %.0f° | within 60° | more than %.0f° off |"
