@@ -15,6 +15,7 @@ from pathlib import Path
 from omnihoming.bench import firmware
 from omnihoming.fw import FIRMWARE_DIR
 from omnihoming.rig.image import write_factory_image
+from omnihoming.rig.virtual import default_world
 
 LIB = Path(__file__).resolve().with_name("mpy_lib")
 
@@ -70,3 +71,27 @@ def test_the_smallest_heap_figures_are_the_same_from_a_short_and_a_long_checkout
     # run of one image, 114,720 or 116,032 bytes in five runs, with the garbage a collection finds)
     assert a["scanned"] and b["scanned"]
     assert (a["base"], a["usable"]) == (b["base"], b["usable"])
+
+
+def _virtual_at(monkeypatch, root, depth):
+    """The bench's virtual-board figures with the default world and the bench's probes read from
+    copies under ``root`` at a path ``depth`` characters longer (as from a checkout lying there):
+    (the scan's heap peak, the heap breakdown)."""
+    where = Path(root) / ("d" * depth)
+    shutil.copytree(Path(firmware.PROBES), where / "probes")
+    shutil.copyfile(default_world(), where / "default.json")
+    monkeypatch.setattr(firmware, "PROBES", where / "probes")
+    monkeypatch.setattr(firmware, "default_world", lambda: where / "default.json")
+    result, _raw = firmware._wire()
+    return result["end"]["heap_peak"], firmware._breakdown()
+
+
+def test_the_virtual_boards_heap_figures_are_the_same_from_a_short_and_a_long_checkout_path(
+        tmp_path, monkeypatch):
+    # the board holds its rig file's world path, and the breakdown probe's folder is on its
+    # MICROPYPATH: read from the checkout the peak was 79,360 bytes with a 36-character world path
+    # and 79,424 with a 115-character one
+    short = _virtual_at(monkeypatch, tmp_path / "s", 1)
+    long = _virtual_at(monkeypatch, tmp_path / "l", 80)
+    assert short[0] > 0 and short[1]["interpreter_bytes"] > 0
+    assert short == long

@@ -71,18 +71,33 @@ def run_probe(probe, args, path, timeout, what, stdin=None, exe=None, cwd=None, 
 
 
 def _heap_breakdown(image_dir):
+    """The heap breakdown probe run from a copy in ``image_dir``: its folder is on the board's
+    MICROPYPATH, and every path there is held on the heap it measures (read from the checkout's
+    bench/probes, a longer checkout path moved each step's figure by up to 160 bytes)."""
     rig = {"OMNIHOMING_RIG": os.path.join(image_dir, "virtual_rig.json")}
-    steps = run_probe(PROBES / "virtual_heap.py", [], [], 120, "heap breakdown",
-                      cwd=image_dir, env=rig)
+    probe = os.path.join(image_dir, "virtual_heap.py")
+    shutil.copyfile(PROBES / "virtual_heap.py", probe)
+    steps = run_probe(probe, [], [], 120, "heap breakdown", cwd=image_dir, env=rig)
     return {tag.replace(" ", "_") + "_bytes": n for tag, n in steps}
 
 
+def _world_in(d):
+    """The default world copied into the directory ``d`` (a temporary one, whose name has a fixed
+    length): the board holds its rig file's world path, so a world read from the checkout would
+    measure the checkout's path too (the scan's peak 79,360 bytes from a 36-character path, 79,424
+    from a 115-character one)."""
+    world = os.path.join(d, "world.json")
+    shutil.copyfile(default_world(), world)
+    return world
+
+
 def _image():
-    """The factory image in a temporary directory, with the rig file (the default world, seed 1)."""
+    """The factory image in a temporary directory, with the rig file (the default world, copied
+    in: ``_world_in``; seed 1)."""
     d = tempfile.mkdtemp(prefix="omnihoming-bench-")
     write_factory_image(d)
     with open(os.path.join(d, "virtual_rig.json"), "w") as fh:
-        json.dump({"world": str(default_world()), "seed": 1}, fh)
+        json.dump({"world": _world_in(d), "seed": 1}, fh)
     return d
 
 
@@ -94,18 +109,22 @@ def _run_on_board(image_dir, repeats):
 
 def _wire(heap=None, boot_s=10.0):
     """One scan on a fresh virtual board: bytes in features mode and for the raw profiles."""
-    with VirtualBoard(heap=heap) as board:
-        # a board that cannot start (short of heap) says so at once, not after boot_s
-        dev = first_contact(board.device, boot_s=boot_s, failed=board.startup_failure)
-        try:
-            result = dev.scan()
-            result["progress_bytes"] = dev.bytes_by_type.get("PROGRESS", 0)
-            before = dev.bytes_in
-            dev.raw(result["scan_id"], 0, 3600)
-            dev.raw(result["scan_id"], 1, 360)
-            raw_bytes = dev.bytes_in - before
-        finally:
-            dev.close()
+    d = tempfile.mkdtemp(prefix="omnihoming-bench-world-")
+    try:
+        with VirtualBoard(heap=heap, world=_world_in(d)) as board:
+            # a board that cannot start (short of heap) says so at once, not after boot_s
+            dev = first_contact(board.device, boot_s=boot_s, failed=board.startup_failure)
+            try:
+                result = dev.scan()
+                result["progress_bytes"] = dev.bytes_by_type.get("PROGRESS", 0)
+                before = dev.bytes_in
+                dev.raw(result["scan_id"], 0, 3600)
+                dev.raw(result["scan_id"], 1, 360)
+                raw_bytes = dev.bytes_in - before
+            finally:
+                dev.close()
+    finally:
+        shutil.rmtree(d, ignore_errors=True)
     return result, raw_bytes
 
 
