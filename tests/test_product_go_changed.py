@@ -108,6 +108,11 @@ def test_go_explores_on_a_doubtful_answer_and_explore_0_stops_at_it(tmp_path):
     assert go.returncode == 0 and result["arrived"], go.stderr
     first = result["steps"][0]
     assert first["explore"] and first["doubt"] and not first["answerable"]
+    # no answer driven on before: towards home under the likeliest rotation, the echoes' best pose
+    # or the middle of the room, or where the sonar shows the most room; the message says which
+    assert first["explore_towards"] in homing_module.EXPLORE_TOWARDS[2:6]
+    assert "(%s; 1 of at most" % first["explore_towards"] in go.stderr
+    assert all(s["explore_towards"] is None for s in result["steps"] if not s["explore"])
     assert 0 < first["moved_mm"] <= homing_module.EXPLORE_MM * 1.1       # short: 3 % distance noise
     assert result["explored"] >= 1 and result["final_true_distance_mm"] <= 50
     assert "exploring" in go.stderr
@@ -197,6 +202,7 @@ def test_go_gets_around_a_person_in_the_way_in_the_changed_default_world(tmp_pat
     assert result["bumps"] == 0
     first = result["steps"][0]
     assert first["explore"] and first["doubt"].startswith("the way home is blocked")
+    assert first["explore_towards"] == "around an obstacle"
     assert _driven_on_confident_wrong(result) == []
 
 

@@ -181,6 +181,15 @@ CONFIRM_MIN_TRAVEL_MM = 100.0
 #: table. (With 300 mm, on the loop of fb25e50, seed 23 got 49 where 500 got 51.)
 EXPLORE_MOVES = 2
 EXPLORE_MM = 700.0
+#: What an exploratory move went towards (a step's ``explore_towards`` in ``go --json`` and its
+#: message): home as the answer driven on last, moved since, says (``Guess.home``); a doubtful
+#: answer's home direction; home under the likeliest rotation (``likely_heading``); under the
+#: echoes' best pose (``echo_heading``); the middle of the room (``middle_heading``); where the
+#: sonar shows the most room (the preferred way not free, or none); around an obstacle in the way
+#: home (``detour_heading``).
+EXPLORE_TOWARDS = ("dead reckoning", "the doubtful answer", "the likeliest rotation",
+                   "the echoes' best pose", "the middle of the room", "the most room",
+                   "around an obstacle")
 #: Near the place (an answer within NEAR_MM) a doubtful answer's exploratory move is
 #: NEAR_EXPLORE_MM: one the length of an exploratory move would leave the place it nearly reached.
 NEAR_MM = 300.0
@@ -271,6 +280,8 @@ class Step:
     dead_reckoning: str | None = None
     #: the move was the last, arrived on by dead reckoning (``final_move``): no scan after it
     final: bool = False
+    #: what an exploratory move went towards (``EXPLORE_TOWARDS``), None for any other step
+    explore_towards: str | None = None
 
     @property
     def pose_mm(self):
@@ -282,7 +293,7 @@ class Step:
                "rotation_deg": _r(self.rotation_deg), "turn_deg": _r(self.turn_deg),
                "uncertainty": self.uncertainty, "moved_mm": _r(self.moved_mm), "bumped": self.bumped,
                "explore": self.explore, "doubt": self.doubt, "dead_reckoning": self.dead_reckoning,
-               "final": self.final}
+               "final": self.final, "explore_towards": self.explore_towards}
         if self.pose is not None:
             out["pose"] = _pose_dict(self.pose)
             out["true_distance_mm"] = _r(self.true_error_mm)
@@ -1049,18 +1060,23 @@ def home_to(dev, name, target_scan, mover, tolerance_mm=20.0, max_steps=8, mode=
             way = None
             if explored < explore_moves and i < max_steps:
                 prefer = sol.home_heading_deg if sol.answerable else None
+                source = EXPLORE_TOWARDS[1]
                 distance = explore_distance(sol, explore_mm)
                 if not sol.answerable and guess is not None:
                     # where the answer driven on last, moved since, says home is: what the loop
                     # knows best
                     prefer, distance = guess.home(explore_mm)
+                    source = EXPLORE_TOWARDS[0]
                 elif not sol.answerable:
-                    prefer = likely_heading(target_scan, current, sol, mode)
+                    prefer, source = likely_heading(target_scan, current, sol, mode), EXPLORE_TOWARDS[2]
                     if prefer is None:
-                        prefer = echo_heading(target_scan, current, sol)
+                        prefer, source = echo_heading(target_scan, current, sol), EXPLORE_TOWARDS[3]
                     if prefer is None:
-                        prefer = middle_heading(current)
+                        prefer, source = middle_heading(current), EXPLORE_TOWARDS[4]
                 way = explore_heading(current, distance, prefer_deg=prefer, avoid_deg=avoid)
+                if way is not None:
+                    taken = prefer is not None and abs(wrap180(way[0] - prefer)) < 1e-6
+                    step.explore_towards = source if taken else EXPLORE_TOWARDS[5]
             if way is None:
                 tried = "" if not explored else "; %d exploratory move(s) did not help" % explored
                 if explored < explore_moves and i < max_steps:
@@ -1069,8 +1085,9 @@ def home_to(dev, name, target_scan, mover, tolerance_mm=20.0, max_steps=8, mode=
                 return _finish(dev, name, False, "%s: %s%s" % (what, why, tried), steps, target_xy,
                                lost=sol.answerable)
             heading, distance = way
-            say("step %d: %s (%s)%s: exploring %.0f mm towards %.0f deg (%d of at most %d), then "
-                "a new scan" % (i, what, why, truth_text, distance, heading, explored + 1, explore_moves))
+            say("step %d: %s (%s)%s: exploring %.0f mm towards %.0f deg (%s; %d of at most %d), "
+                "then a new scan" % (i, what, why, truth_text, distance, heading, step.explore_towards,
+                                     explored + 1, explore_moves))
             step.explore = True
             step.turn_deg = turn_for(heading)
             # the answer driven on before still says where the robot is, moved by this move too
@@ -1130,6 +1147,7 @@ def home_to(dev, name, target_scan, mover, tolerance_mm=20.0, max_steps=8, mode=
                     detour = 1 if wrap180(side[0] - sol.home_heading_deg) > 0 else -1
             if side is not None:
                 step.doubt = "the way home is blocked %.0f mm ahead" % wall
+                step.explore_towards = EXPLORE_TOWARDS[6]
                 say("step %d: the way home is blocked %.0f mm ahead: %.0f mm aside towards %.0f deg "
                     "(%d of at most %d exploratory moves), then a new scan" % (
                         i, wall, side[1], side[0], explored + 1, explore_moves))
