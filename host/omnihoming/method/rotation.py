@@ -611,7 +611,9 @@ def _fit_many(ft, fc, jobs, cfg, settle=True, warm=None):
                     continue
                 Nh, g, w = step
                 # no weight left: Σ w·l00 is a sum of w ≥ 0 times l00 > 0 (an information, its
-                # covariance floored), so it is 0 exactly where every w is (w.any(), cheaper)
+                # covariance floored), so it is 0 exactly where every w is (w.any(), cheaper): a
+                # w above 0 is at least (2⁻⁵³)² (1 − u² below 1 by an ulp or more), l00 far above
+                # 10⁻²⁰⁰, so no product underflows to 0; neither is NaN (fmax takes w's to 0)
                 if not Nh[1][1] > 0.0:
                     alive[h] = run[h] = False
                     continue
