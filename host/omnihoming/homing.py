@@ -1074,8 +1074,17 @@ def home_to(dev, name, target_scan, mover, tolerance_mm=20.0, max_steps=8, mode=
                     if prefer is None:
                         prefer, source = middle_heading(current), EXPLORE_TOWARDS[4]
                 way = explore_heading(current, distance, prefer_deg=prefer, avoid_deg=avoid)
+                if (source == EXPLORE_TOWARDS[0] and way is not None
+                        and abs(wrap180(way[0] - prefer)) > 1e-6):
+                    # the way dead reckoning says is not free: round what stands in it (the
+                    # free corridor nearest it) rather than go where the most room is — that
+                    # way is known, not guessed
+                    around = detour_heading(current, prefer, distance)
+                    if around is not None:
+                        way, source = around, EXPLORE_TOWARDS[6]
                 if way is not None:
                     taken = prefer is not None and abs(wrap180(way[0] - prefer)) < 1e-6
+                    taken = taken or source == EXPLORE_TOWARDS[6]
                     step.explore_towards = source if taken else EXPLORE_TOWARDS[5]
             if way is None:
                 tried = "" if not explored else "; %d exploratory move(s) did not help" % explored
