@@ -3,7 +3,8 @@
 loop arrives without another scan when the position after the move is known within the
 tolerance), and an answer the echoes fixed on a single feature pair, remembered across an
 exploratory move and taken when a later scan's own answer names the same pose
-(``homing.tentative``, ``homing.confirms``)."""
+(``homing.tentative``, ``homing.confirms``); and where the loop explores with no answer (the
+moved answer's home, ``Guess.home``, rounded where not free; the echoes' best pose's home)."""
 
 import dataclasses
 import math
@@ -258,3 +259,62 @@ def test_the_way_home_under_the_echoes_best_pose_reuses_the_estimates_fits():
     assert kept and [(p.phi_deg, list(p.d_mm), p.inliers) for p in kept] == [
         (p.phi_deg, list(p.d_mm), p.inliers) for p in again]
     assert homing.echo_heading(sp.target, sp.current, sol) == homing.echo_heading(sp.target, sp.current)
+
+
+class _Mover:
+    """Records each move; reports it driven ``share`` of the way (a drive cut short), no bump."""
+
+    turns = True
+
+    def __init__(self, share=1.0):
+        self.moves, self.share = [], share
+
+    def move(self, heading_deg, distance_mm):
+        self.moves.append((heading_deg, distance_mm))
+        return homing.Moved(self.share * distance_mm if len(self.moves) == 1 else distance_mm)
+
+
+def _room(ranges):
+    from omnihoming.scanfile import Scan
+    return Scan(features=[], intensity_step_deg=0.1, range_step_deg=1.0, ranges_mm=list(ranges),
+                max_mm=10000)
+
+
+def _run_after_a_cut_drive(monkeypatch, second_scan):
+    """The loop's first scan answers 1000 mm at α = 0° turned φ = 0° (8 pairs, σ_l 5 mm): home at
+    α + 180° − φ = 180° in its frame; the drive there stops after 400 mm. The second scan
+    (``second_scan``) gives no answer. → the mover's moves and the run."""
+    first = _answer(1000.0, 8, 5.0, 0.5, n_target=30, alpha=0.0, heading=180.0, phi=0.0)
+    none = Solution(mode="robust", l_mm=None, alpha_deg=None, home_heading_deg=None,
+                    answerable=False, reason="no rotation", uncertainty={})
+    monkeypatch.setattr(homing, "take_scan", lambda dev, raw=True: [second_scan])
+    monkeypatch.setattr(homing, "solve", lambda *a, **k: first if a[1] is not second_scan else none)
+    monkeypatch.setattr(homing, "estimate_rotation", lambda *a, **k: None)
+    dev = type("Dev", (), {"info": {"board": "none"}})()
+    mover = _Mover(share=0.4)
+    run = homing.home_to(dev, "home", _room([3000] * 360), mover, max_steps=3,
+                         first_scan=_room([3000] * 360))
+    return mover.moves, run
+
+
+def test_with_no_answer_the_loop_explores_where_dead_reckoning_says_home_is(monkeypatch):
+    # after the cut drive the answer, moved by it (Guess.moved), puts the robot 1000 − 400 =
+    # 600 mm out, turned by turn_for(180°) = 180°: home straight ahead (0°), and the exploratory
+    # move half of the 600 mm (300 mm, EXPLORE_MIN_MM)
+    moves, run = _run_after_a_cut_drive(monkeypatch, _room([3000] * 360))
+    assert moves[0] == (180.0, 1000.0)
+    assert moves[1] == pytest.approx((0.0, 300.0), abs=1e-6)
+    assert run.steps[1].explore and run.steps[1].explore_towards == "dead reckoning"
+
+
+def test_where_dead_reckonings_way_is_not_free_the_loop_rounds_it(monkeypatch):
+    # the same, but readings of 400 mm over ±10° ahead (test_homing_dead_reckoning's obstacle:
+    # the cones show ±3.25° of it not free): the way ahead is not free for 300 mm + 250, so
+    # around it by the nearest free corridor, 30° (15° blocked: its edge 81 mm aside), rather
+    # than the most room
+    ranges = [3000] * 360
+    for k in range(-10, 11):
+        ranges[k % 360] = 400
+    moves, run = _run_after_a_cut_drive(monkeypatch, _room(ranges))
+    assert moves[1] == pytest.approx((30.0, 300.0), abs=1e-6)
+    assert run.steps[1].explore_towards == "around an obstacle"
