@@ -283,7 +283,9 @@ def _room(ranges):
 def _run_after_a_cut_drive(monkeypatch, second_scan):
     """The loop's first scan answers 1000 mm at α = 0° turned φ = 0° (8 pairs, σ_l 5 mm): home at
     α + 180° − φ = 180° in its frame; the drive there stops after 400 mm. The second scan
-    (``second_scan``) gives no answer. → the mover's moves and the run."""
+    (``second_scan``) gives no answer. → the mover's moves and the run. The solves, the scans and
+    the move are stand-ins (no real pair gives an answer and then none on demand, nor a drive cut
+    short): what is tested is the loop's branch, with expectations derived by hand."""
     first = _answer(1000.0, 8, 5.0, 0.5, n_target=30, alpha=0.0, heading=180.0, phi=0.0)
     none = Solution(mode="robust", l_mm=None, alpha_deg=None, home_heading_deg=None,
                     answerable=False, reason="no rotation", uncertainty={})
