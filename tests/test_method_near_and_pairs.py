@@ -39,13 +39,14 @@ def _square_room_cloud(half_mm=1500.0, step_deg=1.0):
 def test_the_echoes_laid_at_a_pose_as_it_stands():
     # A cloud laid on itself at the identity pose: every point on itself (residual 0, within the
     # last stage's cut-off and reach) → 1. Moved 1 m along x: the points of the two walls across
-    # x lie 1 m off their walls (beyond the 80 mm cut-off), and the walls along x keep their points
-    # only where a target point is within the 150 mm reach (all of them but the 1 m that slid past
-    # the corners) → strictly between 0 and 1; moved 10 m, nothing is within reach → 0.
+    # x — the bearings within 45° of ±x, 180 of the 360, half the cloud — lie 1 m off their walls,
+    # beyond the 80 mm cut-off; only the walls along x can keep theirs (sliding along the wall),
+    # and not those slid past the corner → above 0, at most 0.5. Moved 10 m, nothing is within
+    # the 150 mm reach → 0.
     c = _square_room_cloud()
     assert echofit.laid(c, c, 0.0, [0.0, 0.0]) == 1.0
     moved = echofit.laid(c, c, 0.0, [1000.0, 0.0])
-    assert 0.0 < moved < 0.75
+    assert 0.0 < moved <= 0.5
     assert echofit.laid(c, c, 0.0, [10000.0, 0.0]) == 0.0
     # a quarter turn of a square room is the same room
     assert echofit.laid(c, c, 90.0, [0.0, 0.0]) > 0.95
@@ -53,9 +54,9 @@ def test_the_echoes_laid_at_a_pose_as_it_stands():
 
 def test_a_pose_that_says_near_yet_lays_few_echoes_is_refused():
     # Development room 166014 pair 3 (furniture, evaluation's rooms): the features fix φ 3° off on
-    # 3.0 pairs and place the robot 85 mm from the place when it is 1309 mm away (σ_v 45 mm); the
-    # echoes laid at that pose lay 44 % of each other, where two scans 85 mm apart lay 63 % or more
-    # on the development rooms. The bar at 85 mm: 0.55 − 0.35 × 0.085 = 0.520.
+    # 3.0 pairs and place the robot 83 mm from the place when it is 1309 mm away (σ_v 45 mm); the
+    # echoes laid at that pose lay 44 % of each other, where the right answers of the development
+    # rooms laid 63 % or more already at 0.3–0.45 m. The bar at 83 mm: 0.55 − 0.35 × 0.083 = 0.521.
     sp = changed.room_changed_pairs(166014, [3], "furniture", "evaluation")[0]
     before = solve(sp.target, sp.current, "robust", cfg=DEFAULT.replace(echo_near_share=0.0))
     assert before.answerable and _confident_wrong(before, sp)
