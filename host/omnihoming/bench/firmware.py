@@ -338,7 +338,8 @@ CHIP_OVER_X64_CODE_BEFORE = 35984 / 39104   # 0.92: the x64 figure not reproduce
 # candidates 80 x 16, gaps 80 x 2, ring 128 x 2, parameters 13 x 4): the same size on any port
 SCAN_ARRAY_BYTES = 7200 + 720 + 2304 + 1280 + 160 + 256 + 52
 RP2040_HEAP_TARGET = 64 * 1024
-MIN_HEAP_SKIPPED = "--full: a bisection of boot + full scan runs, ~20 s"
+#: (the bisection: seven boots and full scans, 125 s of CPU in one process at a load of 1)
+MIN_HEAP_SKIPPED = "--full: a bisection of boot + full scan runs, about 2 minutes of CPU"
 
 def _mpy_lib():
     lib = FIRMWARE_DIR.parent / "tests" / "mpy_lib"
