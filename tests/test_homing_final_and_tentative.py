@@ -88,15 +88,18 @@ def _echo_answer(l_mm, alpha, phi, used=1, sigma_l=5.0, sigma_alpha=0.5, n_targe
 
 def test_an_echoes_answer_on_one_pair_is_remembered_not_driven_on():
     one = _echo_answer(1500.0, 110.0, 300.0)
-    assert not homing.supports(one)[0]       # ECHO_MIN_PAIRS = 2: not carried
+    assert not homing.supports(one)[0]       # ECHO_MIN_PAIRS = 3: not carried
     g = homing.tentative(one)
     assert g is not None and (g.x_mm, g.y_mm) == pytest.approx(
         (1500.0 * math.cos(math.radians(110.0)), 1500.0 * math.sin(math.radians(110.0))))
     # remembered with no feature pair too (TENTATIVE_MIN_PAIRS = 0), the pairs kept with it; not
-    # with two (carried: driven on), nor a features' answer, nor at a place of 16 features or
+    # with three (carried: driven on), nor a features' answer, nor at a place of 16 features or
     # more, nor with σ_l over half the distance
     assert g.pairs == 1.0 and homing.tentative(_echo_answer(1500.0, 110.0, 300.0, used=0)).pairs == 0.0
-    assert homing.tentative(_echo_answer(1500.0, 110.0, 300.0, used=2)) is None
+    # two pairs are below ECHO_MIN_PAIRS = 3 too: remembered, not driven on; three are carried
+    assert not homing.supports(_echo_answer(1500.0, 110.0, 300.0, used=2))[0]
+    assert homing.tentative(_echo_answer(1500.0, 110.0, 300.0, used=2)).pairs == 2.0
+    assert homing.tentative(_echo_answer(1500.0, 110.0, 300.0, used=3)) is None
     assert homing.tentative(_answer(1500.0, 1, 5.0, 0.5)) is None
     assert homing.tentative(_echo_answer(1500.0, 110.0, 300.0, n_target=16)) is None
     assert homing.tentative(_echo_answer(1500.0, 110.0, 300.0, sigma_l=800.0)) is None
@@ -149,7 +152,7 @@ def test_an_answer_with_no_feature_pair_confirms_or_is_confirmed_by_one_with_a_p
 
 
 def test_where_an_answer_driven_on_predicts_an_echoes_answer_on_one_pair_carries_it():
-    # ECHO_MIN_PAIRS = 2 alone; ECHO_CONFIRMED_MIN_PAIRS = 1 where dead reckoning confirms it
+    # ECHO_MIN_PAIRS = 3 alone; ECHO_CONFIRMED_MIN_PAIRS = 1 where dead reckoning confirms it
     # (two readings: the answer driven on, moved, and the echoes'); none without a feature pair
     one = _echo_answer(600.0, 110.0, 300.0, used=1, sigma_l=20.0)
     assert not homing.echo_carried(one) and homing.echo_carried(one, confirmed=True)

@@ -97,7 +97,7 @@ def test_with_no_answer_the_robot_explores_towards_the_middle_of_the_room():
     assert homing.middle_heading(_scan([0] * 360)) is None
 
 
-def _echo_answer(l_mm, sigma_l, used=2, agreement=0.0):
+def _echo_answer(l_mm, sigma_l, used=3, agreement=0.0):
     ans = _answer(l_mm, used, sigma_l, 2.0, n_target=7, agreement=agreement)
     fit = echofit.EchoFit(phi_deg=180.0, d_mm=np.array([l_mm, 0.0]), cov=np.eye(3), inliers=0.8)
     ans.rotation = dataclasses.replace(rotation.given(180.0, 0.5), echo=fit)
@@ -105,18 +105,20 @@ def _echo_answer(l_mm, sigma_l, used=2, agreement=0.0):
 
 
 def test_an_answer_the_echoes_fixed_is_carried_by_them_not_by_its_pairs():
-    # two feature pairs and no pairs' agreement: a move needs 4 pairs and arrival 4 and an agreement
+    # three feature pairs and no pairs' agreement: a move needs 4 pairs and arrival 4 and an agreement
     # of 0.6 — but where the sonar's echoes fixed the pose (method.echofit) at a place of few
     # features they carry the answer; the σ limits hold as for any answer: a move's σ_l ≤ l / 2,
     # arrival's ≤ 10 mm
     assert homing.echo_fixed(_echo_answer(600.0, 20.0))
     assert not homing.echo_fixed(_answer(600.0, 1, 20.0))
     assert homing.echo_carried(_echo_answer(600.0, 20.0))
-    # not with fewer than ECHO_MIN_PAIRS = 2 feature pairs (a plain room's walls fit more than one
-    # pose), nor at a place of 16 features or more (the view changed too much for the echoes)
+    # not with fewer than ECHO_MIN_PAIRS = 3 feature pairs (a plain room's walls fit more than one
+    # pose, and two pairs can agree with a wrong one), nor at a place of 16 features or more (the
+    # view changed too much for the echoes)
+    assert not homing.echo_carried(_echo_answer(600.0, 20.0, used=2))
     assert not homing.echo_carried(_echo_answer(600.0, 20.0, used=1))
     assert not homing.supports(_echo_answer(600.0, 20.0, used=0))[0]
-    many = _echo_answer(600.0, 20.0, used=2)
+    many = _echo_answer(600.0, 20.0, used=3)
     many.n_target = 16
     assert homing.echo_fixed(many) and not homing.echo_carried(many)
     assert not homing.supports(many)[0]

@@ -207,22 +207,24 @@ def test_go_gets_around_a_person_in_the_way_in_the_changed_default_world(tmp_pat
 
 
 @pytest.mark.slow
-def test_go_explores_far_from_the_place_and_arrives_on_its_last_move_by_dead_reckoning(tmp_path):
+def test_go_explores_far_from_the_place_and_drives_only_on_a_confirmed_answer(tmp_path):
     # recorded in the sparse world; started 1.62 m away at heading 160° in its copy with a box
     # moved and one added (sparse-furniture.json): the first scan fixes no rotation from there, so
-    # go explores (at most EXPLORE_MM, 700 mm, 3 % distance noise); the next scan answers and go
-    # drives on it; a long drive lands a few cm off, and the answer there — supported, agreeing
-    # with dead reckoning, within FINAL_MAX_MM with a position after the move known within the
-    # 20 mm tolerance (homing.final_move) — is driven the whole way and arrived on without
-    # another scan: 3 scans in all, and truly within the tolerance.
+    # go explores (at most EXPLORE_MM, 700 mm, 3 % distance noise). The next scan's answer is the
+    # echoes' on 2 feature pairs, fewer than ECHO_MIN_PAIRS = 3: not driven on but remembered, and
+    # go explores towards it (half the distance it says). The scan after that agrees, so go drives
+    # on it, and the last scan, agreeing with dead reckoning, arrives: 4 scans, truly within 50 mm,
+    # no step on a confident wrong answer.
     go, result = _go(tmp_path, "sparse.json", "2300,2000,0", "sparse-furniture.json",
                      "3920,2021,160.34")
     assert go.returncode == 0 and result["arrived"], go.stderr
-    first, last = result["steps"][0], result["steps"][-1]
+    assert result["scans"] <= 4 and result["final_true_distance_mm"] <= 50
+    first, second, last = result["steps"][0], result["steps"][1], result["steps"][-1]
     assert first["explore"] and not first["answerable"]
     assert 0 < first["moved_mm"] <= homing_module.EXPLORE_MM * 1.1
-    assert last["final"] and last["dead_reckoning"] == "agrees"
-    assert 0 < last["moved_mm"] <= homing_module.FINAL_MAX_MM * 1.1
-    assert "by dead reckoning" in result["reason"] and "arrived by dead reckoning" in go.stderr
-    assert result["scans"] <= 4 and result["final_true_distance_mm"] <= 20.0
+    assert second["explore"] and second["answerable"]
+    assert second["explore_towards"] == "the doubtful answer"
+    # half the distance the doubtful answer says (3 % distance noise on the move)
+    assert 0 < second["moved_mm"] <= 0.5 * second["l_mm"] * 1.1
+    assert last["dead_reckoning"] == "agrees"
     assert _driven_on_confident_wrong(result) == []

@@ -116,7 +116,14 @@ WEAK_STEP_MAX_MM = 600.0
 #: confidently wrong (errors 1-22 mm); with 1 pair 37, 2 of them 1.1-1.2 m off with a σ_v of
 #: 8-10 mm; with none 18, 12 of them 1.0-2.0 m off so (a plain room's walls fit more than one
 #: pose). At textured places all 4 echo answers with 0-2 pairs were so; the rest had 4 or more.
-ECHO_MIN_PAIRS = 2
+#: ECHO_MIN_PAIRS was 2 on that count; with the method's later checks, in ten trial sets (seeds 1,
+#: 11, 23, 51, 61, 71, 81, 91, 101, 111 with world seeds 70260, 70300, 70400, 71000, 71100,
+#: 71200, 71300, 71400, 71500, 71600; main at bf3202c) an echoes' answer on 2 pairs at a sparse place 1.87 m out said 476 mm
+#: with σ_l 83 mm and was 3.19 m off (seed 111, sparse-71609-people): a step driven on a
+#: confidently wrong answer. At 3 such an answer is ``tentative`` (remembered until a later scan
+#: agrees): the same ten sets then drove no step on a confident wrong answer, and 533 of the 600
+#: starts got home against 537 at 2.
+ECHO_MIN_PAIRS = 3
 
 #: The last move, arrived on by dead reckoning (``final_move``): a supported answer within
 #: FINAL_MAX_MM of the place whose match would support arrival (``supports`` with ``arriving``;
