@@ -21,7 +21,7 @@ residuals beyond the cut-off: they carry no weight. What it returns: the pose, i
 (the residuals' scatter through the normal equations: a corridor, whose walls all face one way,
 fixes the translation across it and leaves it free along it, and the covariance says so), and
 the share of the current points the pose lays onto the target's — the evidence that decides
-between starting poses (``best``).
+between starting poses (``ranked``).
 
 Where ``rotation`` uses it: where the features fix no rotation, or fix it on fewer than
 ``rot_few_pairs`` consistent pairs (a sparse room: plain walls, a few plain boxes), every pose
@@ -239,12 +239,6 @@ def conflict(diff, cov, cfg=DEFAULT):
     return chi2 > cfg.echo_conflict_sigmas ** 2
 
 
-def best(tc, cc, starts, cfg=DEFAULT):
-    """Every start (φ, C − T) fitted: (the fit laying the most points, the best fit distinct from
-    it or None), or (None, None) when none converges."""
-    return ranked(fitted(tc, cc, starts, cfg), cfg)
-
-
 def fitted(tc, cc, starts, cfg=DEFAULT):
     """Every start (φ, C − T) fitted (``fit``): those that converge, the most points laid first."""
     return ranked_all(fit(tc, cc, phi, d, cfg) for phi, d in starts)
@@ -258,8 +252,7 @@ def ranked_all(fits):
 
 def ranked(fits, cfg=DEFAULT):
     """Of fitted poses (``EchoFit``): (the one laying the most points, the best one distinct from
-    it or None), or (None, None) when there are none (``best``'s choice, replayable on stored
-    fits)."""
+    it or None), or (None, None) when there are none (replayable on stored fits)."""
     if not fits:
         return None, None
     fits = sorted(fits, key=lambda f: -f.inliers)

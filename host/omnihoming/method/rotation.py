@@ -1385,7 +1385,7 @@ def _echo_pose(sc, rot, starts, fits, cfg, target_scan, current_scan):
     # the features' best-supported fits start a fit too: the echoes of a rectangular room fit half
     # a turn about as well as the truth, and the registration's poses may hold only one of the two
     held = sorted((f for f in fits if f[1]["support"] >= cfg.rot_min_pairs), key=lambda f: -f[1]["support"])
-    # (echofit.best's choice, each start's fit kept: the registration's own are ``echo_poses``')
+    # (each start's fit kept, chosen by echofit.ranked: the registration's own are ``echo_poses``')
     each = [echofit.fit(tc, cc, phi, d, cfg) for phi, d in [(h.phi, h.d) for h in starts]
             + [(f[0], f[1]["d_mm"]) for f in held[:cfg.echo_feature_starts]]]
     rot.range_poses = _distinct_fits(echofit.ranked_all(each[:len(starts)]), cfg)
