@@ -194,9 +194,10 @@ EXPLORE_MM = 700.0
 #: echoes' best pose (``echo_heading``); the middle of the room (``middle_heading``); where the
 #: sonar shows the most room (the preferred way not free, or none); around an obstacle in the way
 #: home (``detour_heading``).
-EXPLORE_TOWARDS = ("dead reckoning", "the doubtful answer", "the likeliest rotation",
-                   "the echoes' best pose", "the middle of the room", "the most room",
-                   "around an obstacle")
+(TOWARDS_DEAD_RECKONING, TOWARDS_DOUBTFUL, TOWARDS_ROTATION, TOWARDS_ECHOES, TOWARDS_MIDDLE,
+ TOWARDS_ROOM, TOWARDS_AROUND) = EXPLORE_TOWARDS = (
+    "dead reckoning", "the doubtful answer", "the likeliest rotation", "the echoes' best pose",
+    "the middle of the room", "the most room", "around an obstacle")
 #: Near the place (an answer within NEAR_MM) a doubtful answer's exploratory move is
 #: NEAR_EXPLORE_MM: one the length of an exploratory move would leave the place it nearly reached.
 NEAR_MM = 300.0
@@ -1067,32 +1068,32 @@ def home_to(dev, name, target_scan, mover, tolerance_mm=20.0, max_steps=8, mode=
             way = None
             if explored < explore_moves and i < max_steps:
                 prefer = sol.home_heading_deg if sol.answerable else None
-                source = EXPLORE_TOWARDS[1]
+                source = TOWARDS_DOUBTFUL
                 distance = explore_distance(sol, explore_mm)
                 if not sol.answerable and guess is not None:
                     # where the answer driven on last, moved since, says home is: what the loop
                     # knows best
                     prefer, distance = guess.home(explore_mm)
-                    source = EXPLORE_TOWARDS[0]
+                    source = TOWARDS_DEAD_RECKONING
                 elif not sol.answerable:
-                    prefer, source = likely_heading(target_scan, current, sol, mode), EXPLORE_TOWARDS[2]
+                    prefer, source = likely_heading(target_scan, current, sol, mode), TOWARDS_ROTATION
                     if prefer is None:
-                        prefer, source = echo_heading(target_scan, current, sol), EXPLORE_TOWARDS[3]
+                        prefer, source = echo_heading(target_scan, current, sol), TOWARDS_ECHOES
                     if prefer is None:
-                        prefer, source = middle_heading(current), EXPLORE_TOWARDS[4]
+                        prefer, source = middle_heading(current), TOWARDS_MIDDLE
                 way = explore_heading(current, distance, prefer_deg=prefer, avoid_deg=avoid)
-                if (source == EXPLORE_TOWARDS[0] and way is not None
+                if (source == TOWARDS_DEAD_RECKONING and way is not None
                         and abs(wrap180(way[0] - prefer)) > 1e-6):
                     # the way dead reckoning says is not free: round what stands in it (the
                     # free corridor nearest it) rather than go where the most room is — that
                     # way is known, not guessed
                     around = detour_heading(current, prefer, distance)
                     if around is not None:
-                        way, source = around, EXPLORE_TOWARDS[6]
+                        way, source = around, TOWARDS_AROUND
                 if way is not None:
                     taken = prefer is not None and abs(wrap180(way[0] - prefer)) < 1e-6
-                    taken = taken or source == EXPLORE_TOWARDS[6]
-                    step.explore_towards = source if taken else EXPLORE_TOWARDS[5]
+                    taken = taken or source == TOWARDS_AROUND
+                    step.explore_towards = source if taken else TOWARDS_ROOM
             if way is None:
                 tried = "" if not explored else "; %d exploratory move(s) did not help" % explored
                 if explored < explore_moves and i < max_steps:
@@ -1163,7 +1164,7 @@ def home_to(dev, name, target_scan, mover, tolerance_mm=20.0, max_steps=8, mode=
                     detour = 1 if wrap180(side[0] - sol.home_heading_deg) > 0 else -1
             if side is not None:
                 step.doubt = "the way home is blocked %.0f mm ahead" % wall
-                step.explore_towards = EXPLORE_TOWARDS[6]
+                step.explore_towards = TOWARDS_AROUND
                 say("step %d: the way home is blocked %.0f mm ahead: %.0f mm aside towards %.0f deg "
                     "(%d of at most %d exploratory moves), then a new scan" % (
                         i, wall, side[1], side[0], explored + 1, explore_moves))
