@@ -456,6 +456,21 @@ class MethodConfig:
     #: the confirmation base 270000): the price of a σ that covers both readings when nothing
     #: says which one is right.
     echo_disagreement_pairs: float = 1.5
+    #: (being chosen, see docs/ROTATION.md) A pose the features fix on few pairs from which the
+    #: echoes, laid from it, move to another rotation no farther than this (degrees) and lay
+    #: echo_min_inliers or more there, not slid, leading the echoes' distinct runner-up (where one
+    #: was fitted) by echo_margin, gives the echoes' pose (``rotation._echoes_follow``); 0: such a
+    #: pose is refused (``_echoes_leave``).
+    echo_follow_deg: float = 15.0
+    #: (being chosen) An echoes' pose no feature pair confirms and the features' best does not
+    #: name, leading a distinct runner-up by less than echo_alone_margin (but echo_margin or more),
+    #: is taken when its edges predict the other scan's this many times as often as chance and the
+    #: runner-up's fewer than echo_edge_chance times (``rotation._echo_pose``); 0: off.
+    echo_alone_edges: float = 3.0
+    #: (being chosen) An echoes' pose no feature pair confirms and the features' best does not name
+    #: is refused where its distinct runner-up's edges predict the other scan's echo_edge_chance
+    #: times chance or more and no less often than its own (``rotation._echo_pose``).
+    echo_alone_alt_edges: bool = True
     #: Two echoes' poses about alike (within echo_margin) told apart by the features: the best
     #: has rot_min_pairs or more consistent pairs and its edges predict the other scan's this many
     #: times as often as chance, the runner-up's fewer than echo_edge_chance times

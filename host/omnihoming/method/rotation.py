@@ -1195,7 +1195,10 @@ def estimate(target, current, cfg=DEFAULT, target_scan=None, current_scan=None, 
             tc, cc = _clouds(sc, target_scan, current_scan, cfg)
             if tc is not None and cc is not None:
                 got = echofit.fit(tc, cc, rot.phi_deg, rot.translation_mm, cfg)
-                if not _echoes_leave(rot, got, cfg) and not _echoes_prefer(rot, got, cfg):
+                followed = _echoes_follow(sc, rot, got, cfg, tc, cc)
+                if followed is not None:
+                    rot = followed
+                elif not _echoes_leave(rot, got, cfg) and not _echoes_prefer(rot, got, cfg):
                     _echo_reading(rot, got, cfg)
     elif (rot.fixed and cfg.echo_min_inliers > 0 and (rot.support < cfg.echo_refine_pairs or (
             cfg.echo_refine_all and rot.support < cfg.rot_decisive_pairs))):
@@ -1274,6 +1277,10 @@ def _echo_refined(sc, rot, cfg, target_scan, current_scan):
                       " of things that moved" % (phi, rot.support, 100 * got.inliers))
         return rot
     start = echofit.EchoFit(rot.phi_deg, rot.translation_mm, got.cov, got.inliers)
+    if few:
+        followed = _echoes_follow(sc, rot, got, cfg, tc, cc)
+        if followed is not None:
+            return followed
     if few and _echoes_leave(rot, got, cfg):
         return rot
     if got.inliers < cfg.echo_min_inliers or echofit.distinct(got, start, cfg):
@@ -1292,6 +1299,42 @@ def _echo_refined(sc, rot, cfg, target_scan, current_scan):
     out = _echo_rotation(sc, rot, kept, None, dict(rot.evidence), cfg)
     out.sigma_deg = rot.sigma_deg
     return out
+
+
+def _echoes_follow(sc, rot, got, cfg, tc, cc):
+    """The echoes' fit ``got``, laid from the pose the features fixed on few pairs (``rot``: fewer
+    than ``echo_refine_pairs``), ends at another rotation near it — farther than
+    ``rot_distinct_deg``, no farther than ``echo_follow_deg`` — laying ``echo_min_inliers`` or more
+    of the echoes, not slid along a wall, and leading the echoes' own distinct runner-up (where
+    ``_echo_pose`` fitted one: ``echo_alternative_inliers``) by ``echo_margin``: the features
+    named the rotation roughly (a pair or two of things that moved pull a fit of so few), the
+    echoes place it. → the ``Rotation`` of the echoes' pose (as ``_echo_pose``'s: the features
+    matched again at it, their fit there a second reading of C − T), or None (``rot`` untouched).
+    Only with ``echo_follow_deg`` > 0."""
+    if (cfg.echo_follow_deg <= 0 or not rot.fixed or got is None
+            or rot.support >= cfg.echo_refine_pairs or got.inliers < cfg.echo_min_inliers):
+        return None
+    moved = abs(wrap180(got.phi_deg - rot.phi_deg))
+    if moved <= cfg.rot_distinct_deg or moved > cfg.echo_follow_deg:
+        return None
+    alt_inl = rot.evidence.get("echo_alternative_inliers")
+    alt_deg = rot.evidence.get("echo_alternative_deg")
+    if (alt_inl is not None and alt_deg is not None
+            and abs(wrap180(alt_deg - got.phi_deg)) > cfg.rot_distinct_deg
+            and got.inliers - alt_inl < cfg.echo_margin):
+        return None
+    if echofit.slides(tc, cc, got, cfg):
+        return None
+    figures = dict(rot.evidence)
+    figures["echo_followed_from_deg"] = rot.phi_deg
+    figures["echo_inliers"] = got.inliers
+    figures["echo_deg"] = got.phi_deg
+    at = _fit_at(sc, got.phi_deg, cfg, guide_mm=got.d_mm)
+    if at is not None and at[1]["support"] >= cfg.echo_disagreement_pairs and (
+            at[1]["support"] >= cfg.rot_few_pairs
+            or math.hypot(*(np.asarray(at[1]["d_mm"], float) - got.d_mm)) <= cfg.echo_distinct_mm):
+        _disagreement(got, at[1], figures, cfg)
+    return _echo_rotation(sc, rot, got, None, figures, cfg)
 
 
 def _echoes_leave(rot, got, cfg):
@@ -1468,7 +1511,18 @@ def _echo_pose(sc, rot, starts, fits, cfg, target_scan, current_scan):
                                  " and %.0f %% at the echoes' pose)"
                                  % (chosen.phi_deg, 100 * chosen.inliers, feat_deg, rot.support,
                                     100 * rot.evidence["edges_agreement"], pairs, 100 * edges))
-    if (pairs < cfg.echo_confirm_pairs and edges < cfg.echo_edge_chance * chance
+    # A pose no feature pair confirms and the features' best explanation does not name either
+    # (its φ farther than rot_distinct_deg), its runner-up another rotation, rests on the echoes
+    # alone: from 1.2–1.4 m away a room's outline turned by a quarter turn lays them nearly as well
+    # as the truth. Its edges then count as the features' word only from echo_alone_edges times
+    # chance (not echo_edge_chance); below, its evidence must lead as the choice asks.
+    lead = chosen.inliers - (alt.inliers if alt is not None else 0.0)
+    best_deg = rot.phi_deg if rot.fixed else feat_deg
+    named = best_deg is not None and abs(wrap180(best_deg - chosen.phi_deg)) <= cfg.rot_distinct_deg
+    turned = alt is not None and abs(wrap180(alt.phi_deg - chosen.phi_deg)) > cfg.rot_distinct_deg
+    alone = turned and pairs < cfg.rot_min_pairs and not named and not figures.get("echo_corroborated")
+    edge_bar = max(cfg.echo_edge_chance, cfg.echo_alone_edges) if alone else cfg.echo_edge_chance
+    if (pairs < cfg.echo_confirm_pairs and edges < edge_bar * chance
             and (mine < best_other + cfg.rot_margin or mine < cfg.rot_min_evidence)):
         return _echo_refused(rot, "the range profiles' best pose (%.1f°, %.0f %% of the echoes) is not"
                              " one the features confirm (%.1f consistent pairs, %.0f %% of the edges"
@@ -1476,17 +1530,25 @@ def _echo_pose(sc, rot, starts, fits, cfg, target_scan, current_scan):
                              " lead every other rotation's (best %.1f) by %.0f or reach %.0f"
                              % (chosen.phi_deg, 100 * chosen.inliers, pairs, 100 * edges, 100 * chance,
                                 mine, best_other, cfg.rot_margin, cfg.rot_min_evidence))
-    # A pose no feature pair confirms and the features' best explanation does not name either
-    # (its φ farther than rot_distinct_deg) rests on the echoes alone: from 1.2–1.4 m away a
-    # room's outline turned by a quarter turn lays them nearly as well as the truth, so it must
-    # lead the next pose, where that is another rotation, by echo_alone_margin, not echo_margin
-    # (a runner-up at the same rotation slid along a wall is the slide check's).
-    lead = chosen.inliers - (alt.inliers if alt is not None else 0.0)
-    best_deg = rot.phi_deg if rot.fixed else feat_deg
-    named = best_deg is not None and abs(wrap180(best_deg - chosen.phi_deg)) <= cfg.rot_distinct_deg
-    turned = alt is not None and abs(wrap180(alt.phi_deg - chosen.phi_deg)) > cfg.rot_distinct_deg
-    if (turned and pairs < cfg.rot_min_pairs and not named and lead < cfg.echo_alone_margin
-            and not figures.get("echo_corroborated")):
+    # Such a pose must lead the next pose by echo_alone_margin, not echo_margin (a runner-up at
+    # the same rotation slid along a wall is the slide check's) — or by echo_margin with edges far
+    # above chance and the runner-up's not (``_edges_alone``) —, and is refused where the
+    # runner-up moves more of the edges into place than it does, by echo_edge_chance times chance
+    # or more: the echoes' lead is the room's outline, not the place.
+    if alone and cfg.echo_alone_alt_edges:
+        other = figures.get("echo_alternative_edges_agreement")
+        if other is None:
+            other = float(_edge_check(sc.tgt, sc.cur, [alt.phi_deg], [alt.d_mm], cfg)[0])
+            figures["echo_alternative_edges_agreement"] = other
+        if other >= edges + cfg.echo_edge_chance * chance:
+            return _echo_refused(rot, "no feature pair confirms the range profiles' best pose (%.1f°, %.0f %%"
+                                 " of the echoes) nor does the features' best explanation name it, and"
+                                 " the next pose (%.1f°, %.0f %%) moves more of the edges into place"
+                                 " (%.0f %% against %.0f %%)"
+                                 % (chosen.phi_deg, 100 * chosen.inliers, alt.phi_deg, 100 * alt.inliers,
+                                    100 * other, 100 * edges))
+    if (alone and lead < cfg.echo_alone_margin
+            and not _edges_alone(sc, chosen, alt, edges, chance, lead, figures, cfg)):
         return _echo_refused(rot, "no feature pair confirms the range profiles' best pose (%.1f°, %.0f %%"
                              " of the echoes) nor does the features' best explanation name it, and it"
                              " does not lead the next pose (%.1f°, %.0f %%) by %.0f %% of the echoes"
@@ -1503,6 +1565,24 @@ def _echo_pose(sc, rot, starts, fits, cfg, target_scan, current_scan):
         # explanation: C − T within echo_distinct_mm; farther, its pairs are chance matches)
         _disagreement(chosen, at[1], figures, cfg)
     return _echo_rotation(sc, rot, chosen, alt, figures, cfg)
+
+
+def _edges_alone(sc, echo, echo_alt, edges, chance, lead, figures, cfg):
+    """An echoes' pose that nothing but the echoes holds (no pair, not named by the features)
+    leading a distinct runner-up ``echo_alt`` by ``echo_margin`` or more (``lead``) but less than
+    ``echo_alone_margin``: its edges (``edges``) predict the other scan's ``echo_alone_edges``
+    times as often as chance (``chance``) or more, the runner-up's fewer than ``echo_edge_chance``
+    times — the room's outline turned lays the echoes nearly as well, but moves no edge into
+    place. The runner-up's edges kept among the figures. Only with ``echo_alone_edges`` > 0."""
+    if cfg.echo_alone_edges <= 0 or echo_alt is None or lead < cfg.echo_margin:
+        return False
+    if edges < cfg.echo_alone_edges * chance:
+        return False
+    other = figures.get("echo_alternative_edges_agreement")
+    if other is None:
+        other = float(_edge_check(sc.tgt, sc.cur, [echo_alt.phi_deg], [echo_alt.d_mm], cfg)[0])
+        figures["echo_alternative_edges_agreement"] = other
+    return other < cfg.echo_edge_chance * chance
 
 
 def _edges_break_tie(sc, echo, echo_alt, cfg, kept):
