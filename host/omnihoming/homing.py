@@ -40,7 +40,8 @@ from omnihoming.method import ranges
 from omnihoming.method import rotation as rotation_mod
 from omnihoming.method.config import DEFAULT as DEFAULT_CONFIG
 from omnihoming.method.geometry import polar_to_xy, wrap180
-from omnihoming.method.solve import estimate_rotation, solve
+from omnihoming.method import echofit
+from omnihoming.method.solve import as_arrays, estimate_rotation, solve
 from omnihoming.report import scan_truth
 
 #: The solver mode for homing: ``robust`` (fuzzy pairs fused as vectors, outliers down-weighted)
@@ -290,6 +291,9 @@ class Step:
     final: bool = False
     #: what an exploratory move went towards (``EXPLORE_TOWARDS``), None for any other step
     explore_towards: str | None = None
+    #: the answer is the pose this scan's echoes and the scan before's, laid as one, give
+    #: (``joint_answer``): the scan alone had none to drive on
+    joint: bool = False
 
     @property
     def pose_mm(self):
@@ -301,7 +305,7 @@ class Step:
                "rotation_deg": _r(self.rotation_deg), "turn_deg": _r(self.turn_deg),
                "uncertainty": self.uncertainty, "moved_mm": _r(self.moved_mm), "bumped": self.bumped,
                "explore": self.explore, "doubt": self.doubt, "dead_reckoning": self.dead_reckoning,
-               "final": self.final, "explore_towards": self.explore_towards}
+               "final": self.final, "explore_towards": self.explore_towards, "joint": self.joint}
         if self.pose is not None:
             out["pose"] = _pose_dict(self.pose)
             out["true_distance_mm"] = _r(self.true_error_mm)
@@ -935,6 +939,146 @@ def choose_answer(target_scan, current, free, guess, mode, tolerance_mm, remembe
     return free, arriving, ok, why, None
 
 
+#: Evidence from two scans (``joint_pose``). A scan with no answer from 1.1-2 m sees too little of
+#: what the place's scan saw; after an exploratory move the robot knows, by dead reckoning, where
+#: the scan before was against this one (``scan_move``), so the echoes of both can be laid onto the
+#: place's as one cloud (``echofit.joined``): one pose (φ, C − T) of this scan, the other's tied to
+#: it by the move. Its answer is driven on (``joint_answer``) when the joint fit lays at least
+#: JOINT_MIN_SHARE of the points, leads every distinct pose by JOINT_MIN_LEAD of them, does not
+#: slide along a wall (``echofit.slides``), and the features of BOTH scans, each at its own pose,
+#: predict each other's edges (``rotation.edges_at``) at least JOINT_MIN_EDGES of the time and
+#: JOINT_EDGE_CHANCE times as often as a pose unrelated to the scans: the echoes of a plain room
+#: lay its outline turned by a quarter or half turn from two places alike, the features of two
+#: scans from two places do not.
+JOINT_MIN_SHARE = 0.5
+JOINT_MIN_LEAD = 0.1
+JOINT_MIN_EDGES = 0.1
+JOINT_EDGE_CHANCE = 2.0
+
+
+@dataclass
+class Before:
+    """The scan before this one, its answer (``Solution``), and the move from there: towards
+    ``heading_deg`` (that scan's frame), ``moved_mm`` far, turning with it when ``turns``."""
+
+    scan: object
+    sol: object
+    heading_deg: float
+    moved_mm: float
+    turns: bool = True
+
+
+def scan_move(heading_deg, moved_mm, turns=True):
+    """Where the scan after a move towards ``heading_deg`` of ``moved_mm`` (the scan before's
+    frame) stands against the scan before, by dead reckoning: (its turn, degrees ccw; its place,
+    mm (2,), in the scan before's frame) — the scanner turns with the robot (``turn_for``) and
+    drives straight."""
+    a = math.radians(float(heading_deg))
+    return (turn_for(heading_deg) if turns else 0.0,
+            np.array([math.cos(a), math.sin(a)]) * float(moved_mm))
+
+
+def tied(phi_deg, d_mm, turn_deg, origin_mm):
+    """The pose (φ, C − T) of the scan after a move (``scan_move``'s turn and place, in the scan
+    before's frame) from the pose of the scan before: φ + the turn, C − T + R(φ)·the place (as
+    ``Guess.moved`` moves an answer)."""
+    a = math.radians(float(phi_deg))
+    c, s = math.cos(a), math.sin(a)
+    o = np.asarray(origin_mm, float)
+    return ((float(phi_deg) + turn_deg) % 360.0,
+            np.asarray(d_mm, float) + np.array([c * o[0] - s * o[1], s * o[0] + c * o[1]]))
+
+
+@dataclass
+class JointPose:
+    """The pose two scans' echoes laid as one give this scan (``joint_pose``): the fit
+    (``echofit.EchoFit``: φ, C − T, covariance, the share laid), the best distinct one (or None),
+    whether it slides, the pose of the scan before that the move ties to it, and each scan's
+    edge check at its pose against chance (``rotation.edges_at``)."""
+
+    fit: object
+    alternative: object
+    slides: bool
+    before_phi_deg: float
+    before_d_mm: np.ndarray
+    edges: tuple  # (this scan's, the scan before's)
+    chance: tuple
+
+    @property
+    def lead(self):
+        return self.fit.inliers - (self.alternative.inliers if self.alternative is not None else 0.0)
+
+    def accepted(self):
+        """(True, None) when its answer may be driven on (JOINT_MIN_SHARE…), else (False, why)."""
+        if self.fit.inliers < JOINT_MIN_SHARE:
+            return False, "the two scans' echoes lay at best %.0f %% onto the place's" % (
+                100 * self.fit.inliers)
+        if self.lead < JOINT_MIN_LEAD:
+            return False, "the two scans' echoes fit two poses about equally well (%.0f %% and %.0f %%)" % (
+                100 * self.fit.inliers, 100 * self.alternative.inliers)
+        if self.slides:
+            return False, "the two scans' echoes fit their pose slid along a wall as well"
+        for (e, c), which in zip(zip(self.edges, self.chance), ("this scan's", "the scan before's")):
+            if e < JOINT_MIN_EDGES or e < JOINT_EDGE_CHANCE * c:
+                return False, ("the two scans' echoes' pose is not one %s features confirm (%.0f %% "
+                               "of the edges predicted where chance gives %.0f %%)" % (
+                                   which, 100 * e, 100 * c))
+        return True, None
+
+
+def joint_pose(target_scan, current, before, sol=None, cfg=DEFAULT_CONFIG):
+    """The pose of ``current`` that its echoes and those of the scan before (``before``, moved into
+    this scan's frame by ``scan_move``) lay best onto the place's, as one cloud
+    (``echofit.joined``): a ``JointPose``, or None without range profiles or a fit. The fits start
+    from the poses each scan's own registration proposed (``Rotation.range_poses`` of ``sol`` and
+    ``before.sol`` where their estimates made them, else ``rotation.echo_poses``), the scan
+    before's moved by the move: φ + the turn, C − T + R(φ)·the place moved to."""
+    tc, c2, c1 = (echofit.cloud(s, cfg) for s in (target_scan, current, before.scan))
+    if tc is None or c2 is None or c1 is None:
+        return None
+    turn, origin = scan_move(before.heading_deg, before.moved_mm, before.turns)
+    cc = echofit.joined(c2, echofit.moved(c1, turn, origin))
+
+    def poses(scan, s):
+        got = getattr(getattr(s, "rotation", None), "range_poses", None)
+        return got if got is not None else rotation_mod.echo_poses(target_scan, scan, cfg)
+
+    starts = [(f.phi_deg, f.d_mm) for f in poses(current, sol)]
+    starts += [tied(f.phi_deg, f.d_mm, turn, origin) for f in poses(before.scan, before.sol)]
+    best, alt = echofit.ranked(echofit.fitted(tc, cc, starts, cfg), cfg)
+    if best is None:
+        return None
+    phi1 = (best.phi_deg - turn) % 360.0
+    d1 = best.d_mm - (tied(phi1, (0.0, 0.0), turn, origin)[1])
+    tgt = as_arrays(target_scan)
+    e2 = rotation_mod.edges_at(tgt, as_arrays(current), best.phi_deg, best.d_mm, cfg)
+    e1 = rotation_mod.edges_at(tgt, as_arrays(before.scan), phi1, d1, cfg)
+    return JointPose(best, alt, echofit.slides(tc, cc, best, cfg), phi1, d1, (e2[0], e1[0]),
+                     (e2[1], e1[1]))
+
+
+def joint_answer(target_scan, current, before, sol, mode=DEFAULT_MODE):
+    """The answer of the pose two scans' echoes give this scan (``joint_pose``) when it may be
+    driven on (``JointPose.accepted``): ``(Solution, None)`` — solved at that pose, its l, α and
+    σ the joint fit's —, else ``(None, why)``."""
+    got = joint_pose(target_scan, current, before, sol)
+    if got is None:
+        return None, "the two scans' echoes lay no pose onto the place's"
+    ok, why = got.accepted()
+    if not ok:
+        return None, why
+    f = got.fit
+    rot = rotation_mod.Rotation(
+        phi_deg=f.phi_deg, sigma_deg=f.sigma_deg(), fixed=True, echo=f,
+        translation_mm=np.asarray(f.d_mm, float),
+        evidence={"joint_inliers": f.inliers, "joint_lead": got.lead,
+                  "joint_edges_agreement": got.edges[0], "joint_before_edges_agreement": got.edges[1]})
+    joint = solve(target_scan, current, mode=mode, details=False, rotation=rot)
+    if not joint.answerable or joint.l_mm is None:
+        return None, joint.reason
+    return joint, None
+
+
 def tentative(sol):
     """The ``Guess`` of an answer the echoes fixed that ``supports`` refuses only for its pairs
     (fewer than ECHO_MIN_PAIRS feature pairs, at least TENTATIVE_MIN_PAIRS), at a place with few
@@ -1000,6 +1144,15 @@ def final_move(sol, check, tolerance_mm):
     return float(sol.l_mm)
 
 
+def _joint_drivable(sol, tolerance_mm):
+    """A joint answer (``joint_answer``) is driven on when it has a direction, lies beyond the
+    tolerance (it never arrives: a scan from there decides) and its distance σ is within
+    MAX_SIGMA_FRACTION of the distance, as any move asks."""
+    s_l = sol.uncertainty.get("l_sigma_mm")
+    return (sol.home_heading_deg is not None and sol.l_mm > tolerance_mm and s_l is not None
+            and math.isfinite(s_l) and s_l <= MAX_SIGMA_FRACTION * sol.l_mm)
+
+
 def _disagreement(guess, mine):
     d, sig, dphi, _ = guess.off(mine)
     return ("the answer disagrees with where the last move must have taken the robot (%.0f mm "
@@ -1032,6 +1185,7 @@ def home_to(dev, name, target_scan, mover, tolerance_mm=20.0, max_steps=8, mode=
     detour = 0  # the side (+1 left, -1 right of the way home) a blocked way is being rounded on
     guess = None  # where the answer driven on last, moved by the moves since, says the robot is
     remembered = []  # tentative answers not driven on, moved by the exploratory moves since
+    before = None  # the scan before this one and the move since (``Before``), or None
     for i in range(1, max_steps + 1):
         if i == 1 and first_scan is not None:
             current = first_scan
@@ -1042,6 +1196,16 @@ def home_to(dev, name, target_scan, mover, tolerance_mm=20.0, max_steps=8, mode=
                      rotation=first_rotation if i == 1 else None)
         sol, arriving, ok, why, check = choose_answer(target_scan, current, free, guess, mode,
                                                       tolerance_mm, remembered)
+        joint = None
+        if (not ok and guess is None and before is not None and before.moved_mm >= CONFIRM_MIN_TRAVEL_MM
+                and weak_step(sol) is None and not arriving):
+            # nothing here to drive on, and no answer driven on before: this scan's echoes and the
+            # scan before's, laid as one by the move between (``joint_answer``)
+            joint, _why = joint_answer(target_scan, current, before, free, mode)
+            if joint is not None and _joint_drivable(joint, tolerance_mm):
+                sol, arriving, ok, why, check = joint, False, True, None, None
+            else:
+                joint = None
         bumped_before = bool(steps) and steps[-1].bumped
         pose = current.true_pose()
         true_vector = scan_truth(target_scan, current)  # in the target scan's frame, as sol's
@@ -1053,7 +1217,7 @@ def home_to(dev, name, target_scan, mover, tolerance_mm=20.0, max_steps=8, mode=
                     home_heading_deg=sol.home_heading_deg, uncertainty=dict(sol.uncertainty),
                     rotation_deg=rotation, pose=pose, true_error_mm=truth,
                     true_alpha_deg=None if true_vector is None else true_vector[1],
-                    dead_reckoning=check)
+                    dead_reckoning=check, joint=joint is not None)
         steps.append(step)
         truth_text = "" if truth is None else " (truth: %.0f mm)" % truth
         weak = None if ok or check == "disagrees" else weak_step(sol)
@@ -1113,6 +1277,7 @@ def home_to(dev, name, target_scan, mover, tolerance_mm=20.0, max_steps=8, mode=
             moved = mover.move(heading, distance)
             step.moved_mm = moved.moved_mm
             step.bumped = moved.bumped
+            before = Before(current, free, heading, moved.moved_mm, turns)
             guess = (None if guess is None or check == "disagrees"
                      else guess.moved(heading, moved.moved_mm, turns))
             mine = tentative(sol)
@@ -1131,9 +1296,9 @@ def home_to(dev, name, target_scan, mover, tolerance_mm=20.0, max_steps=8, mode=
             home = "turned %+.1f deg; home: turn %.1f deg %s, %s %.0f mm" % (
                 turn_for(rotation), abs(step.turn_deg), "left" if step.turn_deg >= 0 else "right",
                 "it says" if weak is not None else "drive", sol.l_mm)
-        say("step %d: %.0f mm%s from %s; %s%s" % (
+        say("step %d: %.0f mm%s from %s%s; %s%s" % (
             i, sol.l_mm, "" if sol.alpha_deg is None else " at %.1f deg" % sol.alpha_deg, name,
-            home, truth_text))
+            " (this scan and the one before together)" if joint is not None else "", home, truth_text))
         if arriving and ok:
             return _finish(dev, name, True, "within %.0f mm" % tolerance_mm, steps, target_xy)
         mine = Guess.of(sol)
@@ -1172,6 +1337,7 @@ def home_to(dev, name, target_scan, mover, tolerance_mm=20.0, max_steps=8, mode=
                 step.turn_deg = turn_for(side[0])
                 moved = mover.move(*side)
                 step.moved_mm, step.bumped = moved.moved_mm, moved.bumped
+                before = Before(current, free, side[0], moved.moved_mm, turns)
                 guess = None if mine is None else mine.moved(side[0], moved.moved_mm, turns)
                 explored += 1
                 avoid = 180.0
@@ -1192,6 +1358,7 @@ def home_to(dev, name, target_scan, mover, tolerance_mm=20.0, max_steps=8, mode=
         moved = mover.move(sol.home_heading_deg, distance)
         step.moved_mm = moved.moved_mm
         step.bumped = moved.bumped
+        before = Before(current, free, sol.home_heading_deg, moved.moved_mm, turns)
         guess = None if mine is None else mine.moved(sol.home_heading_deg, moved.moved_mm, turns)
         if last is not None and not moved.bumped:
             say("step %d: arrived by dead reckoning: drove the last %.0f mm (within %.0f mm)" % (

@@ -128,6 +128,28 @@ def cloud(scan, cfg=DEFAULT):
     return Cloud(p, normals, p2)
 
 
+def moved(cl, phi_deg, origin_mm):
+    """Another scan's cloud ``cl`` as this scan sees it: a scanner standing at ``origin_mm`` of
+    ``cl``'s own frame and turned by ``phi_deg`` against it (counter-clockwise) sees each point q
+    at R(−φ)·(q − origin), each normal turned by −φ. With the pose of one scan against another
+    known (by dead reckoning, say) the echoes of both can be laid as one (``joined``)."""
+    a = math.radians(float(phi_deg))
+    c, s = math.cos(a), math.sin(a)
+    rot = np.array([[c, s], [-s, c]])  # R(−φ), applied to row vectors as v @ rot.T
+    p = (cl.points - np.asarray(origin_mm, float)) @ rot.T
+    return Cloud(p, cl.normals @ rot.T, (p * p).sum(axis=1))
+
+
+def joined(*clouds):
+    """One cloud of several in one frame (``moved`` into it): their points and normals together;
+    None ones are left out, and None when none is left."""
+    got = [c for c in clouds if c is not None]
+    if not got:
+        return None
+    p = np.concatenate([c.points for c in got])
+    return Cloud(p, np.concatenate([c.normals for c in got]), (p * p).sum(axis=1))
+
+
 def _pairing(tc, x):
     """For points ``x`` (k, 2) in the target's frame: the nearest target point of each and the
     distance to it.

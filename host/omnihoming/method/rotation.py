@@ -936,6 +936,15 @@ def _edge_chance(tgt, cur, cfg):
     return 0.5 * (one_way(tgt, cur) + one_way(cur, tgt))
 
 
+def edges_at(target, current, phi_deg, d_mm, cfg=DEFAULT):
+    """The features' word on one pose (φ, C − T = ``d_mm``) found by other evidence (the echoes of
+    two scans laid as one, ``homing.joint_pose``): (the share of edges the other scan's edges
+    predict at it, the mean of both ways — the pose check's edge part —, and the share a pose
+    unrelated to the scans gets by chance), from the two scans' feature arrays."""
+    got = _edge_check(target, current, [float(phi_deg)], [np.asarray(d_mm, float)], cfg)
+    return float(got[0]), _edge_chance(target, current, cfg)
+
+
 def _vote_peaks(cfg):
     """How many of the vote's peaks the hypotheses are chosen from."""
     return cfg.rot_max_basins * (cfg.rot_pose_pool if cfg.rot_pose_basins > 0 else 1)
