@@ -5,7 +5,10 @@ traceback, no process left behind."""
 import os
 import signal
 import subprocess
+import threading
 import time
+
+import multiprocessing.popen_fork as popen_fork
 
 from conftest import HOMING
 
@@ -24,6 +27,38 @@ def _sleep_then_mark(args):
 
 
 def test_leaving_a_pool_by_an_exception_stops_its_workers_and_runs_their_finally(tmp_path):
+    _stop_two_sleeping_calls(tmp_path)
+
+
+def test_a_stopped_pool_knows_its_workers_ended_when_the_executors_thread_reaped_them(
+        tmp_path, monkeypatch):
+    """The executor's thread also waits for its workers; two waits for one child race, and the
+    loser learns no exit status. Here the race's worst order is made certain: this thread's
+    blocking waits start late, and the executor's thread, having reaped a worker, takes 2 s to
+    record its status (as a thread descheduled on a busy host would). ``stop`` still returns
+    with every worker known ended, by its own signal."""
+    poll = popen_fork.Popen.poll
+
+    def late_poll(self, flag=os.WNOHANG):
+        if threading.current_thread() is threading.main_thread():
+            if flag == 0:
+                time.sleep(0.3)  # this thread's blocking wait comes after the other's
+            return poll(self, flag)
+        if self.returncode is None:
+            try:
+                pid, status = os.waitpid(self.pid, flag)
+            except ChildProcessError:
+                return None
+            if pid == self.pid:
+                time.sleep(2.0)  # reaped, not yet recorded
+                self.returncode = os.waitstatus_to_exitcode(status)
+        return self.returncode
+
+    monkeypatch.setattr(popen_fork.Popen, "poll", late_poll)
+    _stop_two_sleeping_calls(tmp_path)
+
+
+def _stop_two_sleeping_calls(tmp_path):
     marks = [tmp_path / "a", tmp_path / "b"]
     t0 = time.monotonic()
     try:

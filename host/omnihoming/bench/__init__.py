@@ -26,6 +26,7 @@ either way.
 import hashlib
 import importlib
 import multiprocessing
+import multiprocessing.connection
 import os
 import pickle
 import pkgutil
@@ -304,6 +305,24 @@ def _call(fn, args):
 
 #: How long stopped workers get to end (their ``finally`` blocks) before they are killed (s).
 STOP_WAIT_S = 2.0
+#: How long a killed worker, and then the executor's own thread, get to be gone (s): a bound that
+#: only a process the kernel cannot end (stuck in a device) would reach; ``stop`` never hangs.
+GONE_WAIT_S = 10.0
+
+
+def _ended(procs, timeout):
+    """Wait up to ``timeout`` s until every process in ``procs`` has exited, seen through its
+    sentinel (the pipe end the child held, closed when it exits), without reaping it; the
+    processes still running."""
+    deadline = time.monotonic() + timeout
+    left = [p for p in procs if p.exitcode is None]
+    while left:
+        ready = multiprocessing.connection.wait([p.sentinel for p in left],
+                                                max(0.0, deadline - time.monotonic()))
+        left = [p for p in left if p.sentinel not in ready]
+        if time.monotonic() >= deadline:
+            break
+    return left
 
 
 class Pool:
@@ -340,22 +359,30 @@ class Pool:
 
     def stop(self):
         """Drop the calls not started, end every worker (SIGTERM, then SIGKILL after
-        ``STOP_WAIT_S``) and let the executor go without waiting for it."""
+        ``STOP_WAIT_S``) and return once each is gone and reaped.
+
+        The executor's own thread reaps its workers too, as it sees them die. Two threads waiting
+        for one child race: the loser's wait finds no child and learns no exit status, so a
+        worker could still read as alive here for a moment after it was reaped. So the workers'
+        ends are seen through their sentinels (which reap nothing), and the executor's thread is
+        joined before the workers are: after that every exit status is known."""
         ex, self._ex = self._ex, None
         if ex is None:
             return
-        # the executor's own worker processes (it keeps them in ``_processes``; no public list)
-        procs = list(getattr(ex, "_processes", {}).values())
+        # the executor's own worker processes and thread (no public names for either)
+        procs = list((getattr(ex, "_processes", None) or {}).values())
+        manager = getattr(ex, "_executor_manager_thread", None)
         ex.shutdown(wait=False, cancel_futures=True)
         for proc in procs:
             if proc.is_alive():
                 proc.terminate()
-        deadline = time.monotonic() + STOP_WAIT_S
+        for proc in _ended(procs, STOP_WAIT_S):
+            proc.kill()
+        _ended(procs, GONE_WAIT_S)
+        if manager is not None:
+            manager.join(GONE_WAIT_S)
         for proc in procs:
-            proc.join(max(0.0, deadline - time.monotonic()))
-            if proc.is_alive():
-                proc.kill()
-                proc.join(1.0)
+            proc.join(GONE_WAIT_S)
 
     def submit(self, fn, *args):
         """A handle whose ``result()`` is ``fn(*args)``."""
