@@ -24,7 +24,8 @@ refuses — inside an obstacle or outside the room — is counted and drawn agai
 moves on doubtful answers, the same virtual differential-drive mover, motion errors at
 ``--motion-noise``, a fresh noise seed per trial). Per trial: scans, exploratory moves, bumps,
 arrived / lost / not near / not arrived, the true distance at the end, and the steps driven on a
-confident wrong answer (error > max(100 mm, 3 σ_v) against the truth, ``evaluation.evaluate``).
+confident wrong answer (error > max(100 mm, 3 σ_v) against the truth, ``evaluation.evaluate``) and
+the steps driven on the pose two scans gave together (``joint``: ``homing.joint_answer``).
 The summary counts arrivals within ``--within`` mm in at most ``--scans`` scans, any arrival
 claimed farther than ``--within`` from the place (a false arrival) and the steps driven on a
 confident wrong answer, and a table of what became of the trials by world (``outcome``: home,
@@ -132,7 +133,8 @@ def _trials_in(home_world, start_world, n, lo, hi, rng, seed, noise, tolerance, 
                     refused += 1
                 first = take_scan(dev, raw=True)[0]
                 row = {"world": label, "start": start, "start_mm": round(math.dist(start[:2], (tx, ty))),
-                       "not_near": False, "explored": 0, "driven_on_confident_wrong": 0}
+                       "not_near": False, "explored": 0, "driven_on_confident_wrong": 0,
+                       "joint": 0}
                 try:
                     if gate:
                         require_near(lib, first, "target")
@@ -151,7 +153,8 @@ def _trials_in(home_world, start_world, n, lo, hi, rng, seed, noise, tolerance, 
                                answered_any=any(st.answerable for st in result.steps),
                                final_mm=round(result.final_true_distance_mm, 1),
                                reason=result.reason,
-                               driven_on_confident_wrong=_driven_on_confident_wrong(result))
+                               driven_on_confident_wrong=_driven_on_confident_wrong(result),
+                               joint=sum(1 for st in result.steps if st.joint))
                 out.append(row)
                 say("%3d %-28s start %5d,%5d heading %6.2f (%4d mm): %-12s %d scan(s), %d explored, "
                     "%d bump(s), ends %.0f mm from the place%s%s" % (
@@ -242,6 +245,7 @@ def run(experiment, trials=None, seed=1, noise=1.0, tolerance=20.0, max_steps=8,
                "not_near": sum(r["not_near"] for r in out), "locate_gate": gate,
                "explored": sum(r["explored"] for r in out),
                "steps_driven_on_confident_wrong": sum(r["driven_on_confident_wrong"] for r in out),
+               "joint_steps": sum(r["joint"] for r in out),
                "worst_arrival_mm": max([r["final_mm"] for r in out if r["arrived"]], default=None),
                "by_world": by_world(out, within, scans),
                "trials_detail": out}
