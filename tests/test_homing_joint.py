@@ -99,6 +99,29 @@ def test_two_scans_each_seeing_one_wall_fix_the_pose_that_neither_fixes_alone():
     assert not echofit.slides(tc, joint_cloud, joint)
 
 
+def test_the_joint_poses_sigma_holds_how_far_this_scans_own_echoes_move_it():
+    # This scan sees two walls of the place's room and fixes the pose alone. A joint pose 30 mm off
+    # across the wall y = 1500 and 20 mm along x (the scan before's points, placed by a move a
+    # little off, pulled it there): this scan's echoes fitted alone from it return to the truth,
+    # so (−20, −30) mm joins its covariance: d_cov grows by that outer product, a σ of at least
+    # 36 mm along it (the fit's own covariance, scaled, stays near 0 on noiseless points).
+    wa, na = _wall((-2000.0, 1500.0), (2000.0, 1500.0))
+    wb, nb = _wall((2000.0, -1500.0), (2000.0, 1500.0))
+    walls, normals = np.concatenate([wa, wb]), np.concatenate([na, nb])
+    tc = _seen(walls, normals, 0.0, (0.0, 0.0))
+    phi, d = 30.0, np.array([-400.0, 200.0])
+    cc = _seen(walls, normals, phi, d)
+    off = echofit.EchoFit(phi, d + np.array([20.0, 30.0]), np.zeros((3, 3)), 0.9)
+    before = off.d_cov().copy()
+    got = homing.with_own_reading(tc, cc, off)
+    assert got is off
+    assert off.disagreement_mm == pytest.approx([-20.0, -30.0], abs=0.5)
+    grown = off.d_cov() - before
+    assert grown == pytest.approx(np.outer([-20.0, -30.0], [-20.0, -30.0]), abs=40.0)
+    v = np.array([-20.0, -30.0]) / math.hypot(20.0, 30.0)
+    assert math.sqrt(v @ off.d_cov() @ v) >= math.hypot(20.0, 30.0) - 0.5
+
+
 def _fit(share, phi=10.0):
     return echofit.EchoFit(phi, np.array([800.0, 300.0]), np.eye(3), share)
 

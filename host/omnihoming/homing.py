@@ -1026,6 +1026,20 @@ class JointPose:
         return True, None
 
 
+def with_own_reading(tc, cc, joint, cfg=DEFAULT_CONFIG):
+    """Let this scan's own echoes (``cc``), fitted alone from the joint pose ``joint`` (an
+    ``echofit.EchoFit`` of the joined cloud), read C − T a second time: how far they move it joins
+    the joint's covariance along that direction (``EchoFit.disagreement_mm``, as the features' fit
+    joins an echoes' pose's σ). The joint fit's own covariance sees only the residuals of the
+    points it laid, not the move's errors that placed the scan before's points (a turn off by 1.5°
+    puts an echo 2 m away 50 mm aside): where those pull the pose, this scan's echoes pull it back
+    by about as much. Nothing is added when they cannot be fitted alone. → ``joint``."""
+    own = echofit.fit(tc, cc, joint.phi_deg, joint.d_mm, cfg)
+    if own is not None:
+        joint.disagreement_mm = np.asarray(own.d_mm, float) - np.asarray(joint.d_mm, float)
+    return joint
+
+
 def joint_pose(target_scan, current, before, sol=None, cfg=DEFAULT_CONFIG):
     """The pose of ``current`` that its echoes and those of the scan before (``before``, moved into
     this scan's frame by ``scan_move``) lay best onto the place's, as one cloud
@@ -1048,6 +1062,7 @@ def joint_pose(target_scan, current, before, sol=None, cfg=DEFAULT_CONFIG):
     best, alt = echofit.ranked(echofit.fitted(tc, cc, starts, cfg), cfg)
     if best is None:
         return None
+    with_own_reading(tc, c2, best, cfg)
     phi1 = (best.phi_deg - turn) % 360.0
     d1 = best.d_mm - (tied(phi1, (0.0, 0.0), turn, origin)[1])
     tgt = as_arrays(target_scan)

@@ -6,7 +6,9 @@ scan's match supports it. The first scan is located first: when NAME is not near
 bumps into what is in its way); on a real robot each move runs ``--drive`` or is printed for a
 person to make. A doubtful answer (none, or too uncertain to drive on) or a blocked way home is
 never driven on: the robot makes an exploratory move (``--explore-mm``) and scans again, at
-most ``--explore N`` times in the run (docs/CHANGED-WORLDS.md). Exit 0 when arrived; 3 when the
+most ``--explore N`` times in the run (docs/CHANGED-WORLDS.md); a scan after such a move that has
+no answer alone may answer with the scan before, their echoes laid together by the move (a
+``joint`` step). Exit 0 when arrived; 3 when the
 loop stopped without arriving (step limit, no answer, lost, blocked, not near); 5 when the drive
 command failed or timed out.
 """
