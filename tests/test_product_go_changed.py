@@ -254,8 +254,9 @@ def test_go_drives_on_the_pose_two_scans_give_together_when_neither_answers_alon
     # 228.5°. The first scan fixes no rotation; the exploratory move's scan has no answer to drive
     # on either; laid together by that move (homing.joint_pose), their echoes and both scans'
     # features fix the pose, and go drives on it: home within 50 mm in at most 4 scans, no step
-    # on a confident wrong answer. Without the joint pose this start explores twice and does not
-    # arrive within 4 scans (main at eca9d4e: see docs/CHANGED-WORLDS.md).
+    # on a confident wrong answer. Without the joint pose (``homing.joint_answer`` returning none)
+    # this start explores twice and stops "lost" after 3 scans, 1.16 m from the place: its last
+    # answer was the echoes' on one feature pair, which go does not drive on alone.
     go_trials = _go_trials()
     summary = go_trials.run("changed", trials=4, seed=61, scans=4, say=lambda m: None,
                             worlds=[(WORLDS / "sparse.json", WORLDS / "sparse-people.json")])
