@@ -49,24 +49,7 @@ def test_an_exploratory_move_goes_where_the_sonar_shows_room():
     scan = _scan(ranges)
     assert homing_module.explore_heading(scan, 300.0) == (90.0, 300.0)
     assert homing_module.explore_heading(scan, 300.0, prefer_deg=265.0) == (265.0, 300.0)  # free
-    # towards 180° the window's nearest echo (500 mm) is nearer than 300 + 250, but the robot's
-    # corridor (its radius, 20 mm and 3° each side, to 300 mm + its radius) is free: the sonar's
-    # cones show the room free to 500 mm along every bearing (``homing.EXPLORE_BY_CORRIDOR``)
-    assert homing_module.explore_heading(scan, 300.0, prefer_deg=180.0) == (180.0, 300.0)
-    # the full move (700 mm) there meets the ring where the corridor's edge does: a bearing d off
-    # the way, free to 500 mm, is first inside it where 500·sin d = 120 + 500·cos d·tan 3° (the
-    # corridor widening with the distance along), d = 16.87°, at 500·cos d = 478.5 mm along (the
-    # bearings are 0.5° apart); up to BLOCKED_MARGIN_MM and the radius short of it leaves 229 mm,
-    # under EXPLORE_MIN_MM: the most room instead
-    d = math.radians(16.87)
-    assert 500 * math.sin(d) == pytest.approx(120 + 500 * math.cos(d) * math.tan(math.radians(3)),
-                                              abs=0.1)
-    assert homing_module.blocked_mm(scan, 180.0, 700.0) == pytest.approx(500 * math.cos(d), abs=1.5)
-    assert homing_module.explore_heading(scan, 700.0, prefer_deg=180.0) == (90.0, 700.0)
-    # a box 300 mm away towards 170-190°: not free either way
-    boxed = list(ranges)
-    boxed[170:191] = [300] * 21
-    assert homing_module.explore_heading(_scan(boxed), 300.0, prefer_deg=180.0) == (90.0, 300.0)
+    assert homing_module.explore_heading(scan, 300.0, prefer_deg=180.0) == (90.0, 300.0)   # not
     assert homing_module.explore_heading(scan, 300.0, avoid_deg=100.0) == (270.0, 300.0)
     # the default move (EXPLORE_MM, 500 mm) needs 750 mm: towards 90° and 270° too
     assert homing_module.explore_heading(scan) == (90.0, homing_module.EXPLORE_MM)

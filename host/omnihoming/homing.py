@@ -227,15 +227,6 @@ EXPLORE_WINDOW_DEG = 15.0
 EXPLORE_CLEAR_MM = 250.0
 #: ... and it is not within EXPLORE_AVOID_DEG of the way back of the last exploratory move.
 EXPLORE_AVOID_DEG = 60.0
-#: The preferred way (``explore_heading``'s ``prefer_deg``) whose window is not that clear is
-#: still taken where the robot's corridor that way is free (``blocked_mm``: the sonar's cones show
-#: the room the move sweeps, as a move on an answer asks) — the whole move, or up to an obstacle
-#: when that leaves EXPLORE_MIN_MM: a wall 100-250 mm beside the way makes the window's nearest
-#: echo too near, not the way blocked. On the scans with no answer after an exploratory move in
-#: diag's captures of seeds 81 and 101 (main at e234ebb), the preferred way was within 30° of the
-#: true way home in 6 of the 18 moves made and 2 of those moves went that way; 3 of the other 4
-#: had a free corridor (the whole move in 2).
-EXPLORE_BY_CORRIDOR = True
 #: A move on a supported answer whose way is blocked — a place the sonar does not show free inside
 #: the corridor the robot would sweep, before its end (``blocked_mm``, CORRIDOR_MARGIN_MM below),
 #: or the last move bumped into something and home lies ahead again (within BLOCKED_AHEAD_DEG of
@@ -686,18 +677,8 @@ def explore_heading(scan, distance_mm=EXPLORE_MM, prefer_deg=None, avoid_deg=Non
     if not scan.ranges_mm:
         return None
     need = distance_mm + EXPLORE_CLEAR_MM
-    if prefer_deg is not None:
-        clear = sonar_clear_mm(scan, prefer_deg, EXPLORE_WINDOW_DEG)
-        if clear >= need:
-            return float(prefer_deg) % 360.0, float(distance_mm)
-        if EXPLORE_BY_CORRIDOR and clear > 0.0:
-            # the robot's corridor that way (``blocked_mm``, as a move on an answer asks): the
-            # whole move where it is free, else up to BLOCKED_MARGIN_MM short of where a surface
-            # may stand, when that is still an exploratory move (EXPLORE_MIN_MM)
-            wall = blocked_mm(scan, prefer_deg, distance_mm)
-            room = float(distance_mm) if wall is None else wall - ROBOT_RADIUS_MM - BLOCKED_MARGIN_MM
-            if room >= min(float(distance_mm), EXPLORE_MIN_MM):
-                return float(prefer_deg) % 360.0, min(room, float(distance_mm))
+    if prefer_deg is not None and sonar_clear_mm(scan, prefer_deg, EXPLORE_WINDOW_DEG) >= need:
+        return float(prefer_deg) % 360.0, float(distance_mm)
     cands = [(theta % 360.0, sonar_clear_mm(scan, theta, EXPLORE_WINDOW_DEG))
              for theta in (among if among is not None else [5.0 * k for k in range(72)])
              if avoid_deg is None or abs(wrap180(theta - avoid_deg)) >= EXPLORE_AVOID_DEG]
