@@ -4,6 +4,7 @@ by more than a limit, diagnosed and sorted into classes.
     .venv/bin/python tools/changed_failures.py --base 160000 --pairs 60 --workers 2 --json > f.json
     .venv/bin/python tools/changed_failures.py --scans /tmp/go-fails    # go_scans.py --dump's cases
     .venv/bin/python tools/changed_failures.py --classes f.json g.json  # the classes of saved runs
+    .venv/bin/python tools/changed_failures.py --base 300000 --pairs 60 --twins  # and their twins
 
 ``--base ROOM``: the project's changed-world sets moved to the rooms from ROOM on
 (``evaluation.changed.rebased``; ``--pairs`` each), rendered and evaluated exactly as ``python -m
@@ -34,6 +35,12 @@ place less the target's, and φ the current heading):
 * ``honest``: what an honest answer could have been built from: "features, given φ" (the given-φ
   answer within ``--fail-mm`` and within 2 σ_v), "echoes" (the echoes from the truth end within
   ``--fail-mm`` of it, lay at least ``echo_min_inliers`` and do not slide), both, or "none".
+
+``--twins`` (with ``--base``): each failing pair's unchanged twin (the same places, the current
+scan of the room as it was) diagnosed too: its class in short (``twin``: answered, by the
+features or the echoes, or its refusal's class) and what the change took away (``took``, twin
+against changed: the current scan's features, the pairs used with φ given, the share of the echoes
+laid from the truth). The classes table then says how their twins fared.
 
 The class (``failure_class``) of an unanswered pair is its refusal's class; of a wrong answer, "φ
 wrong" (more than ``rot_distinct_deg`` off) or "position wrong, φ right", each split by what
@@ -214,14 +221,40 @@ def failure_class(dg, cfg=DEFAULT):
 
 # --- the changed-world sets ---------------------------------------------------------------------
 
+def _brief(dg):
+    """What a twin's diagnosis says in short: how it answered or refused, and what it matched."""
+    a, r = dg["answer"], dg["rotation"]
+    return {"class": dg["class"] if not a["answerable"] or a.get("err_mm", 0) > FAIL_MM else
+            "answered (%s)" % ("echoes" if r["echo"] else "features"),
+            "answerable": a["answerable"], "err_mm": a.get("err_mm"),
+            "support": r["support"], "echo_inliers": r["evidence"].get("echo_inliers"),
+            "given_phi_pairs_used": dg["given_phi"].get("pairs_used"),
+            "echo_truth_inliers": (dg["echo_from_truth"] or {}).get("inliers"),
+            "honest": dg["honest"]}
+
+
+def took(sp, twin, dg, tdg):
+    """What the change took away between the twin and the changed pair: the current scan's features,
+    the feature pairs used with φ given, the share of the echoes laid from the truth."""
+    def n(scan):
+        f = getattr(scan, "features", None)
+        return None if f is None else len(f)
+    return {"features": [n(twin.current), n(sp.current)],
+            "given_phi_pairs_used": [tdg["given_phi"].get("pairs_used"),
+                                     dg["given_phi"].get("pairs_used")],
+            "echo_truth_inliers": [(tdg["echo_from_truth"] or {}).get("inliers"),
+                                   (dg["echo_from_truth"] or {}).get("inliers")]}
+
+
 def _job(args):
     """One table job (``changed.table_jobs``' tuple) with the failing changed pairs diagnosed:
     (changed errs, twin errs, [diagnosis])."""
-    (room, ks, kind, rooms, mode, cfg), fail_mm, set_name = args
+    (room, ks, kind, rooms, mode, cfg), fail_mm, set_name = args[:3]
+    with_twins = len(args) > 3 and args[3]
     both = changed.room_changed_pairs(room, ks, kind, rooms, unchanged=True)
     ch, tw = changed.evaluate_twins(both, mode, cfg)
     out = []
-    for i, (sp, _twin) in enumerate(both):
+    for i, (sp, twin) in enumerate(both):
         err = ch[mode]["pos"][i]
         if math.isfinite(err) and err <= fail_mm:
             continue
@@ -231,13 +264,18 @@ def _job(args):
                   twin_err_mm=(None if not math.isfinite(tw[mode]["pos"][i])
                                else round(tw[mode]["pos"][i], 1)),
                   changes=[c.get("change") for c in (sp.changes or ())])
+        if with_twins:
+            tdg = diagnose(twin.target, twin.current, twin.truth_l_mm, twin.truth_alpha_deg,
+                           twin.truth_rotation_deg, fail_mm, cfg)
+            dg["twin"] = _brief(tdg)
+            dg["took"] = took(sp, twin, dg, tdg)
         out.append(dg)
     return ch, tw, out
 
 
-def run_base(base, pairs, workers=1, fail_mm=FAIL_MM, mode="robust"):
+def run_base(base, pairs, workers=1, fail_mm=FAIL_MM, mode="robust", twins=False):
     chosen, jobs, owner = changed.table_jobs(mode, changed.rebased(base, pairs))
-    args = [(j, fail_mm, o) for j, o in zip(jobs, owner)]
+    args = [(j, fail_mm, o, twins) for j, o in zip(jobs, owner)]
     if workers > 1:
         with ProcessPoolExecutor(max_workers=workers) as ex:
             results = list(ex.map(_job, args, chunksize=4))
@@ -298,6 +336,8 @@ def classes(failures):
             "answer_err_med": _med([d["answer"].get("err_mm") for d in ds]),
             "confident_wrong": sum(1 for d in ds if d["answer"].get("confident_wrong")),
         }
+        if any("twin" in d for d in ds):
+            out[cls]["twins"] = dict(Counter(d["twin"]["class"] for d in ds if "twin" in d))
     return out
 
 
@@ -310,6 +350,11 @@ def format_classes(cls):
             c["support_med"], c["alt_support_med"], c["given_phi_answered"], c["given_phi_pairs_used_med"],
             c["given_phi_err_med"], c["echo_truth_inliers_med"], c["echo_truth_err_med"],
             c["echo_truth_slides"], c["confident_wrong"]))
+    twins = [(name, c["twins"]) for name, c in cls.items() if "twins" in c]
+    if twins:
+        lines += ["", "| class | the unchanged twins of its pairs |", "|---|---|"]
+        lines += ["| %s | %s |" % (name, ", ".join("%s %d" % kv for kv in sorted(t.items(), key=lambda kv: -kv[1])))
+                  for name, t in twins]
     return "\n".join(lines)
 
 
@@ -326,6 +371,9 @@ def main(argv=None):
     p.add_argument("--workers", type=int, default=1, help="processes (default 1)")
     p.add_argument("--fail-mm", type=float, default=FAIL_MM,
                    help="an answer off by more fails (default 40)")
+    p.add_argument("--twins", action="store_true",
+                   help="--base: diagnose each failing pair's unchanged twin too (its class, and"
+                        " what the change took away: features, pairs with φ given, echoes laid)")
     p.add_argument("--json", action="store_true", help="print everything as JSON")
     args = p.parse_args(argv)
     if args.classes:
@@ -351,7 +399,7 @@ def main(argv=None):
         if args.pairs < 1 or args.workers < 1:
             print("error: --pairs and --workers must be at least 1", file=sys.stderr)
             return 2
-        got = run_base(args.base, args.pairs, args.workers, args.fail_mm)
+        got = run_base(args.base, args.pairs, args.workers, args.fail_mm, twins=args.twins)
     got["classes"] = classes(got["failures"])
     if args.json:
         print(json.dumps(got))
