@@ -106,7 +106,7 @@ def test_an_echoes_pose_alone_refused_where_the_runner_up_moves_the_edges_into_p
     # answer was a quarter turn, 1791 mm off with σ_v 7.3 mm. The runner-up — the truth, 353.25° —
     # moves 39 % of the edges into place against the best's 9 % (chance 2.3 %): refused.
     _c, sp = changed.room_changed_pairs(169006, [0], "all", "sparse", unchanged=True)[0]
-    before = solve(sp.target, sp.current, "robust", cfg=DEFAULT.replace(echo_alone_alt_edges=False))
+    before = solve(sp.target, sp.current, "robust", cfg=DEFAULT.replace(echo_alone_alt_edges=0.0))
     assert before.answerable
     err, sig = _error_and_sigma(before, sp)
     assert err > max(100.0, 3.0 * sig)
@@ -151,3 +151,22 @@ def test_an_echoes_pose_alone_needs_its_edges_well_above_chance():
     assert (DEFAULT.echo_edge_chance * ev["echo_edges_chance"] <= ev["echo_edges_agreement"]
             < DEFAULT.echo_alone_edges * ev["echo_edges_chance"])
     assert "is not one the features confirm" in sol.reason
+
+
+def test_a_confident_wrong_few_pair_pose_whose_echoes_go_to_the_truth_is_answered_from_there():
+    # A held-out check's sparse room 214013 pair 2 (used since): the features fix a pose 6.1° off
+    # on 3.7 pairs, 333 mm from the truth with σ_v 76 mm — confidently wrong while nothing refused
+    # it (echo_refine_refutes off). Laid from it the echoes move 6.4° to the truth and lay 53 %:
+    # refused with the echoes' refusal alone, answered with them followed, within 2σ and 40 mm.
+    sp = changed.room_changed_pairs(214013, [2], "all", "sparse")[0]
+    plain = DEFAULT.replace(echo_refine_refutes=False, echo_near_share=0.0, echo_follow_deg=0.0)
+    before = solve(sp.target, sp.current, "robust", cfg=plain)
+    err, sig = _error_and_sigma(before, sp)
+    assert before.answerable and before.rotation.echo is None and err > max(100.0, 3.0 * sig)
+    refused = solve(sp.target, sp.current, "robust", cfg=DEFAULT.replace(echo_follow_deg=0.0))
+    assert not refused.answerable
+    sol = solve(sp.target, sp.current, "robust")
+    assert sol.answerable and sol.rotation.echo is not None
+    assert "echo_followed_from_deg" in sol.rotation.evidence
+    err, sig = _error_and_sigma(sol, sp)
+    assert err <= 2.0 * sig and err < 40.0

@@ -217,7 +217,7 @@ def test_an_echoes_pose_the_features_do_not_confirm_is_refused(room, k, kind):
     sp = changed.room_changed_pairs(room, [k], kind, "evaluation")[0]
     # (echo_alone_margin off too: it refuses the first as well, no feature pair being at the pose)
     before = solve(sp.target, sp.current, "robust",
-                   cfg=DEFAULT.replace(echo_edge_chance=0.0, echo_alone_margin=0.0))
+                   cfg=DEFAULT.replace(echo_edge_chance=0.0, echo_alone_margin=0.0, echo_alone_edges=0.0))
     assert before.answerable and before.rotation.echo is not None
     err, sig = _error_and_sigma(before, sp)
     assert err > 1000.0 and err > 3.0 * sig  # confidently wrong
@@ -338,17 +338,19 @@ def test_features_that_name_another_pose_than_the_echoes_do_not_corroborate():
     assert not rotation._corroborated(rot, fit, other, DEFAULT)
 
 
-@pytest.mark.parametrize("room, k, kind, rooms", [(153012, 1, "all", "evaluation"), (153012, 2, "all", "evaluation"),
-                                                  (214013, 2, "all", "sparse")])
+@pytest.mark.parametrize("room, k, kind, rooms", [(153012, 1, "all", "evaluation"), (153012, 2, "all", "evaluation")])
 def test_a_pose_of_few_pairs_the_echoes_leave_gives_no_answer(room, k, kind, rooms):
     # Development rooms 150000 onwards (room 153012 pairs 1 and 2, everything changed: the
-    # features fix a pose 174° and 106° off on 3.5 and 3.6 pairs) and a held-out check's sparse
-    # room 214013 pair 2 (features 6.1° off on 3.7 pairs, 333 mm, σ_v 76 mm). Laid from the
-    # features' pose, the echoes move to another (24.5°, 8.4°, 6.4° away: beyond rot_distinct_deg),
-    # so the range profiles do not confirm it; before, the features' pose stood, confidently wrong.
+    # features fix a pose 174° and 106° off on 3.5 and 3.6 pairs). Laid from the features' pose,
+    # the echoes move to another (24.5° and 8.4° away: beyond rot_distinct_deg), so the range
+    # profiles do not confirm it; before, the features' pose stood, confidently wrong. (The
+    # echoes' own end is not taken: 24.5° is beyond echo_follow_deg, and at 8.4° they lay fewer
+    # than echo_min_inliers; a held-out check's room 214013 pair 2, whose echoes went to the
+    # truth, is now answered from there: tests/test_method_echoes_follow.py.)
     sp = changed.room_changed_pairs(room, [k], kind, rooms)[0]
     before = solve(sp.target, sp.current, "robust",
-                   cfg=DEFAULT.replace(echo_refine_refutes=False, echo_near_share=0.0))
+                   cfg=DEFAULT.replace(echo_refine_refutes=False, echo_near_share=0.0,
+                                       echo_follow_deg=0.0))
     err, sig = _error_and_sigma(before, sp)
     assert before.answerable and before.rotation.echo is None and err > max(100.0, 3.0 * sig)
     assert before.rotation.support < DEFAULT.echo_refine_pairs
@@ -426,8 +428,9 @@ def _wrong_without(sp, echo_fixed, **rule_off):
     # (echo_near_share off too, and the features' fit of fewer than rot_few_pairs no second
     # reading: they refuse, or widen the σ of, some of the same answers — a pose at the wrong
     # place lays fewer echoes than its distance predicts, its two pairs read C − T elsewhere —,
-    # and each rule is tested alone)
-    alone = DEFAULT.replace(echo_near_share=0.0, echo_disagreement_pairs=DEFAULT.rot_few_pairs)
+    # and each rule is tested alone; so is the edge bar of an echoes' pose alone, echo_alone_edges)
+    alone = DEFAULT.replace(echo_near_share=0.0, echo_disagreement_pairs=DEFAULT.rot_few_pairs,
+                            echo_alone_edges=0.0)
     before = solve(sp.target, sp.current, "robust", cfg=alone.replace(**rule_off))
     assert before.answerable and (before.rotation.echo is not None) == echo_fixed
     assert _confident_wrong(before, sp)
@@ -466,7 +469,12 @@ def test_an_echoes_pose_no_feature_pair_confirms_must_lead_clearly():
     lead = ev["echo_inliers"] - ev["echo_alternative_inliers"]
     assert DEFAULT.echo_margin <= lead < DEFAULT.echo_alone_margin
     assert ev["echo_feature_pairs"] < DEFAULT.rot_min_pairs
-    assert "no feature pair confirms the range profiles' best pose" in sol.reason
+    # (its edges, 2.5 × chance, are under echo_alone_edges too: that bar, checked first, refuses
+    # it as unconfirmed; with it off the lead's rule does)
+    assert "is not one the features confirm" in sol.reason
+    off = solve(sp.target, sp.current, "robust", cfg=DEFAULT.replace(echo_alone_edges=0.0))
+    assert not off.answerable
+    assert "no feature pair confirms the range profiles' best pose" in off.reason
 
 
 def test_a_pose_of_two_pairs_the_echoes_lay_fewer_of_than_another_gives_no_answer():

@@ -456,21 +456,46 @@ class MethodConfig:
     #: the confirmation base 270000): the price of a σ that covers both readings when nothing
     #: says which one is right.
     echo_disagreement_pairs: float = 1.5
-    #: (being chosen, see docs/ROTATION.md) A pose the features fix on few pairs from which the
-    #: echoes, laid from it, move to another rotation no farther than this (degrees) and lay
-    #: echo_min_inliers or more there, not slid, leading the echoes' distinct runner-up (where one
-    #: was fitted) by echo_margin, gives the echoes' pose (``rotation._echoes_follow``); 0: such a
-    #: pose is refused (``_echoes_leave``).
+    #: A pose the features fix on fewer than echo_refine_pairs pairs from which the echoes, laid
+    #: from it, move to another rotation (beyond rot_distinct_deg) no farther than this (degrees)
+    #: and lay echo_min_inliers or more there, not slid, leading the echoes' own distinct runner-up
+    #: (where ``_echo_pose`` fitted one) by echo_margin, gives the echoes' pose
+    #: (``rotation._echoes_follow``; before, ``_echoes_leave`` refused it); 0: refused. The features
+    #: name the rotation roughly — a pair or two of things that moved pull a fit of so few —, the
+    #: echoes place it. Chosen on the development bases 205000, 265000, 275000 and 285000 with
+    #: rooms 300000 (a verdict's, studied after it was used) — 60 pairs a set, changed and twins,
+    #: 3,000 scans: every such refusal there whose echoes laid 0.5 or more went to the truth
+    #: (0.1–0.2° off; moved 6.2–10.5°): 3 answers (2.3–6.0 mm; a fourth, 209006/2, is taken by
+    #: echo_alone_edges first), and 2 on the used rooms 210000 (9–12 mm, moved 5.5–6.4°, laying
+    #: 0.53–0.66); none on 150000 and the ten used ranges 160000–185000, 240000–270000; never a
+    #: wrong one. The three refusals under 0.5 stay (one a quarter turn at 0.44).
     echo_follow_deg: float = 15.0
-    #: (being chosen) An echoes' pose no feature pair confirms and the features' best does not
-    #: name, leading a distinct runner-up by less than echo_alone_margin (but echo_margin or more),
-    #: is taken when its edges predict the other scan's this many times as often as chance and the
-    #: runner-up's fewer than echo_edge_chance times (``rotation._echo_pose``); 0: off.
+    #: An echoes' pose alone — no feature pair at it (fewer than rot_min_pairs), the features' best
+    #: not naming it, its runner-up another rotation — counts its edges as the features' word only
+    #: from this many times chance (``rotation._edge_chance``), not echo_edge_chance; below, its
+    #: evidence must lead as the choice asks. And leading the runner-up by echo_margin or more but
+    #: less than echo_alone_margin, it is taken when its edges reach this many times chance and the
+    #: runner-up's stay under echo_edge_chance times (``rotation._edges_alone``): the room's
+    #: outline turned lays the echoes nearly as well but moves no edge into place. On the 15 ranges
+    #: above (9,000 scans) every right answer of such a pose had edges 3.6× chance or more (or an
+    #: evidence that led); the one confident wrong answer of them (room 285007 pair 0, people: a
+    #: quarter turn 1647 mm off, σ_v 7 mm) 2.6×: refused, and one right answer with it (189009/1,
+    #: 2.9×). The lead's exception answered 15 pairs of the 17 ranges with 150000 and 210000
+    #: (0.7–21 mm, each within 2σ; leads 0.13–0.20, edges 4.4–23× chance, the runner-ups' 0–1.8×),
+    #: none wrong; it kept 2 right ones refused (runner-ups' edges 2.7× and 3.5× chance).
+    #: 0: off (echo_edge_chance for every pose, echo_alone_margin for every lead).
     echo_alone_edges: float = 3.0
-    #: (being chosen) An echoes' pose no feature pair confirms and the features' best does not name
-    #: is refused where its distinct runner-up's edges predict the other scan's echo_edge_chance
-    #: times chance or more and no less often than its own (``rotation._echo_pose``).
-    echo_alone_alt_edges: bool = True
+    #: An echoes' pose alone (as above) is refused where its runner-up's edges predict the other
+    #: scan's more often than its own by this many times chance or more (``rotation._echo_pose``):
+    #: the runner-up is the place, the best the room's outline turned; 0: off. On the 18 ranges
+    #: (the 15 above, 150000, 210000 and the confirmation 320000) it refuses one confident wrong
+    #: answer, twin 169006/0 (a quarter turn; the runner-up the truth, 39 % of the edges against
+    #: 9 %, chance 2.3 %: 13× chance more) and nothing else. Set above the one right answer such a
+    #: rule met, on the project's own sparse set (room 64260: the echoes' best the truth, edges
+    #: 2.8 % against the runner-up's 12.7 %, chance 3.5 %: 2.8× chance more), between the two at a
+    #: round 5: one case either side, so it stops only a runner-up far ahead on the edges. A
+    #: runner-up with as many edges (a tie of few: 13 of 84 alike) is no such evidence.
+    echo_alone_alt_edges: float = 5.0
     #: Two echoes' poses about alike (within echo_margin) told apart by the features: the best
     #: has rot_min_pairs or more consistent pairs and its edges predict the other scan's this many
     #: times as often as chance, the runner-up's fewer than echo_edge_chance times

@@ -1542,14 +1542,14 @@ def _echo_pose(sc, rot, starts, fits, cfg, target_scan, current_scan):
     # Such a pose must lead the next pose by echo_alone_margin, not echo_margin (a runner-up at
     # the same rotation slid along a wall is the slide check's) — or by echo_margin with edges far
     # above chance and the runner-up's not (``_edges_alone``) —, and is refused where the
-    # runner-up moves more of the edges into place than it does, by echo_edge_chance times chance
-    # or more: the echoes' lead is the room's outline, not the place.
-    if alone and cfg.echo_alone_alt_edges:
+    # runner-up moves more of the edges into place than it does, by echo_alone_alt_edges times
+    # chance or more: the echoes' lead is the room's outline, not the place.
+    if alone and cfg.echo_alone_alt_edges > 0:
         other = figures.get("echo_alternative_edges_agreement")
         if other is None:
             other = float(_edge_check(sc.tgt, sc.cur, [alt.phi_deg], [alt.d_mm], cfg)[0])
             figures["echo_alternative_edges_agreement"] = other
-        if other >= edges + cfg.echo_edge_chance * chance:
+        if other >= edges + cfg.echo_alone_alt_edges * chance:
             return _echo_refused(rot, "no feature pair confirms the range profiles' best pose (%.1f°, %.0f %%"
                                  " of the echoes) nor does the features' best explanation name it, and"
                                  " the next pose (%.1f°, %.0f %%) moves more of the edges into place"
