@@ -376,6 +376,10 @@ def main(argv=None):
                         " what the change took away: features, pairs with φ given, echoes laid)")
     p.add_argument("--json", action="store_true", help="print everything as JSON")
     args = p.parse_args(argv)
+    if args.twins and args.base is None:
+        print("error: --twins needs --base (the twins are rendered with the changed sets)",
+              file=sys.stderr)
+        return 2
     if args.classes:
         fails = []
         for f in args.classes:
