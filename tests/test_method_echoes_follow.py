@@ -21,6 +21,36 @@ def _error_and_sigma(sol, sp):
     return err, sig
 
 
+def _right_echoes_answer(sol, sp, followed=False):
+    """The solve answers from an echoes' pose (followed from the features' one, where asked),
+    within 2σ and 40 mm of the truth."""
+    assert sol.answerable and sol.rotation.echo is not None
+    assert ("echo_followed_from_deg" in sol.rotation.evidence) == followed
+    err, sig = _error_and_sigma(sol, sp)
+    assert err <= 2.0 * sig and err < 40.0
+
+
+def _refused_without(sp, words, **rule_off):
+    """The solve with a rule switched off (``rule_off``) refused with ``words`` in its reason
+    (None: any); → the solve with every rule."""
+    before = solve(sp.target, sp.current, "robust", cfg=DEFAULT.replace(**rule_off))
+    assert not before.answerable
+    assert words is None or words in before.reason
+    return solve(sp.target, sp.current, "robust")
+
+
+def _wrong_then_refused(sp, **rule_off):
+    """The solve with a rule switched off is confidently wrong (error beyond max(100 mm, 3σ_v));
+    with every rule it is refused: → that refused solve."""
+    before = solve(sp.target, sp.current, "robust", cfg=DEFAULT.replace(**rule_off))
+    assert before.answerable
+    err, sig = _error_and_sigma(before, sp)
+    assert err > max(100.0, 3.0 * sig)
+    sol = solve(sp.target, sp.current, "robust")
+    assert not sol.answerable
+    return sol
+
+
 def test_echoes_that_move_a_few_degrees_from_a_few_pair_pose_give_the_answer():
     # Room 209009 pair 3: the features fix φ 6.0° off on 3.1 pairs (110.4° against a true
     # 104.4°). Laid from there, the echoes move 6.2° (beyond rot_distinct_deg, 5°) to 104.2° and
@@ -28,18 +58,12 @@ def test_echoes_that_move_a_few_degrees_from_a_few_pair_pose_give_the_answer():
     # fit"); now the echoes' pose is the answer, its φ within 0.5° of the truth and its position
     # within 2σ of it.
     sp = changed.room_changed_pairs(209009, [3], "all", "sparse")[0]
-    before = solve(sp.target, sp.current, "robust", cfg=DEFAULT.replace(echo_follow_deg=0.0))
-    assert not before.answerable
-    assert "is not where the range profiles fit" in before.reason
-    sol = solve(sp.target, sp.current, "robust")
-    assert sol.answerable
+    sol = _refused_without(sp, "is not where the range profiles fit", echo_follow_deg=0.0)
+    _right_echoes_answer(sol, sp, followed=True)
     rot = sol.rotation
-    assert rot.echo is not None
     moved = abs(wrap180(rot.phi_deg - rot.evidence["echo_followed_from_deg"]))
     assert DEFAULT.rot_distinct_deg < moved <= DEFAULT.echo_follow_deg
     assert abs(wrap180(rot.phi_deg - sp.truth_rotation_deg)) < 0.5
-    err, sig = _error_and_sigma(sol, sp)
-    assert err <= 2.0 * sig and err < 40.0
 
 
 def test_echoes_followed_from_the_features_pose_where_no_pair_confirms_their_own():
@@ -49,14 +73,9 @@ def test_echoes_followed_from_the_features_pose_where_no_pair_confirms_their_own
     # pose after it. Laid from the features' pose the echoes go to that same pose: followed, the
     # answer is within 2σ and 40 mm of the truth.
     sp = changed.room_changed_pairs(279003, [0], "all", "sparse")[0]
-    before = solve(sp.target, sp.current, "robust", cfg=DEFAULT.replace(echo_follow_deg=0.0))
-    assert not before.answerable
-    sol = solve(sp.target, sp.current, "robust")
-    assert sol.answerable and sol.rotation.echo is not None
-    assert "echo_followed_from_deg" in sol.rotation.evidence
+    sol = _refused_without(sp, None, echo_follow_deg=0.0)
+    _right_echoes_answer(sol, sp, followed=True)
     assert abs(wrap180(sol.rotation.phi_deg - sp.truth_rotation_deg)) < 1.0
-    err, sig = _error_and_sigma(sol, sp)
-    assert err <= 2.0 * sig and err < 40.0
 
 
 def test_no_follow_beyond_its_reach():
@@ -74,17 +93,12 @@ def test_an_echoes_pose_alone_whose_edges_are_far_above_chance_and_the_runner_up
     # the time where chance gives 2.0 % (8×, over echo_alone_edges); the runner-up's predict none
     # (under echo_edge_chance × chance): the quarter turn moves no edge into place.
     sp = changed.room_changed_pairs(209007, [2], "all", "sparse")[0]
-    before = solve(sp.target, sp.current, "robust", cfg=DEFAULT.replace(echo_alone_edges=0.0))
-    assert not before.answerable
-    assert "does not lead the next pose" in before.reason
-    sol = solve(sp.target, sp.current, "robust")
-    assert sol.answerable and sol.rotation.echo is not None
+    sol = _refused_without(sp, "does not lead the next pose", echo_alone_edges=0.0)
+    _right_echoes_answer(sol, sp)
     ev = sol.rotation.evidence
     assert ev["echo_edges_agreement"] >= DEFAULT.echo_alone_edges * ev["echo_edges_chance"]
     assert ev["echo_alternative_edges_agreement"] < DEFAULT.echo_edge_chance * ev["echo_edges_chance"]
     assert ev["echo_inliers"] - ev["echo_alternative_inliers"] < DEFAULT.echo_alone_margin
-    err, sig = _error_and_sigma(sol, sp)
-    assert err <= 2.0 * sig and err < 40.0
 
 
 def test_a_runner_up_whose_edges_stand_too_keeps_the_refusal():
@@ -106,12 +120,7 @@ def test_an_echoes_pose_alone_refused_where_the_runner_up_moves_the_edges_into_p
     # answer was a quarter turn, 1791 mm off with σ_v 7.3 mm. The runner-up — the truth, 353.25° —
     # moves 39 % of the edges into place against the best's 9 % (chance 2.3 %): refused.
     _c, sp = changed.room_changed_pairs(169006, [0], "all", "sparse", unchanged=True)[0]
-    before = solve(sp.target, sp.current, "robust", cfg=DEFAULT.replace(echo_alone_alt_edges=0.0))
-    assert before.answerable
-    err, sig = _error_and_sigma(before, sp)
-    assert err > max(100.0, 3.0 * sig)
-    sol = solve(sp.target, sp.current, "robust")
-    assert not sol.answerable
+    sol = _wrong_then_refused(sp, echo_alone_alt_edges=0.0)
     ev = sol.rotation.evidence
     assert ev["echo_alternative_edges_agreement"] >= ev["echo_edges_agreement"]
     assert abs(wrap180(ev["echo_alternative_deg"] - sp.truth_rotation_deg)) < 1.0
@@ -124,11 +133,9 @@ def test_a_runner_up_with_as_many_edges_does_not_refuse():
     # chance 1.8 %): a tie is no evidence for the runner-up, and the answer stands.
     sp = changed.room_changed_pairs(209007, [0], "all", "sparse")[0]
     sol = solve(sp.target, sp.current, "robust")
-    assert sol.answerable
+    _right_echoes_answer(sol, sp)
     ev = sol.rotation.evidence
     assert abs(ev["echo_alternative_edges_agreement"] - ev["echo_edges_agreement"]) < 1e-9
-    err, sig = _error_and_sigma(sol, sp)
-    assert err <= 2.0 * sig and err < 40.0
 
 
 def test_an_echoes_pose_alone_needs_its_edges_well_above_chance():
@@ -141,12 +148,7 @@ def test_an_echoes_pose_alone_needs_its_edges_well_above_chance():
     # rot_margin). A pose alone now needs echo_alone_edges (3) × chance, else its evidence must
     # lead: refused.
     sp = changed.room_changed_pairs(285007, [0], "people", "evaluation")[0]
-    before = solve(sp.target, sp.current, "robust", cfg=DEFAULT.replace(echo_alone_edges=0.0))
-    assert before.answerable
-    err, sig = _error_and_sigma(before, sp)
-    assert err > max(100.0, 3.0 * sig)
-    sol = solve(sp.target, sp.current, "robust")
-    assert not sol.answerable
+    sol = _wrong_then_refused(sp, echo_alone_edges=0.0)
     ev = sol.rotation.evidence
     assert (DEFAULT.echo_edge_chance * ev["echo_edges_chance"] <= ev["echo_edges_agreement"]
             < DEFAULT.echo_alone_edges * ev["echo_edges_chance"])
@@ -166,7 +168,4 @@ def test_a_confident_wrong_few_pair_pose_whose_echoes_go_to_the_truth_is_answere
     refused = solve(sp.target, sp.current, "robust", cfg=DEFAULT.replace(echo_follow_deg=0.0))
     assert not refused.answerable
     sol = solve(sp.target, sp.current, "robust")
-    assert sol.answerable and sol.rotation.echo is not None
-    assert "echo_followed_from_deg" in sol.rotation.evidence
-    err, sig = _error_and_sigma(sol, sp)
-    assert err <= 2.0 * sig and err < 40.0
+    _right_echoes_answer(sol, sp, followed=True)
