@@ -154,3 +154,10 @@ def test_a_joint_pose_is_driven_on_only_when_it_leads_does_not_slide_and_both_sc
     ok, why = _joint(edges=(0.3, 0.15), chance=(0.03, 0.08)).accepted()
     assert not ok and "where chance gives 8 %" in why
     assert _joint(edges=(0.3, 0.17), chance=(0.03, 0.08)).accepted()[0]
+    # the better of the two must reach JOINT_STRONG_EDGES: the quarter turn of go's trials (seed
+    # 111) had 0.15 and 0.14 where chance gave 0.03, every other rule passed
+    assert homing.JOINT_STRONG_EDGES == 0.2
+    ok, why = _joint(share=0.504, alt=0.384, edges=(0.153, 0.144), chance=(0.029, 0.033)).accepted()
+    assert not ok and "only weakly (15 % and 14 %" in why
+    assert _joint(edges=(0.2, 0.1)).accepted()[0] and _joint(edges=(0.1, 0.2)).accepted()[0]
+    assert not _joint(edges=(0.199, 0.199)).accepted()[0]

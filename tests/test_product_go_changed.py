@@ -232,19 +232,18 @@ def test_go_explores_far_from_the_place_and_drives_only_on_a_confirmed_answer(tm
 
 @pytest.mark.slow
 def test_go_drives_on_the_pose_two_scans_give_together_when_neither_answers_alone():
-    # tools/go_trials.py changed --seed 61, the first world (sparse.json recorded, started in
-    # sparse-people.json, people standing about): its 4th start, 1.83 m from the place at heading
-    # 228.5°. The first scan fixes no rotation; the exploratory move's scan has no answer to drive
-    # on either; laid together by that move (homing.joint_pose), their echoes and both scans'
-    # features fix the pose, and go drives on it: home within 50 mm in at most 4 scans, no step
-    # on a confident wrong answer. Without the joint pose (``homing.joint_answer`` returning none)
-    # this start explores twice and stops "lost" after 3 scans, 1.16 m from the place: its last
-    # answer was the echoes' on one feature pair, which go does not drive on alone.
+    # tools/go_trials.py changed --seed 81, the first world (sparse.json recorded, started in
+    # sparse-people.json, people standing about): its 3rd start, 1.85 m from the place at heading
+    # 128.8°. The first scan fixes no rotation; the exploratory move's scan has no answer either;
+    # laid together by that move (homing.joint_pose), their echoes and both scans' features fix
+    # the pose, and go drives on it: home within 50 mm in at most 4 scans, no step on a confident
+    # wrong answer. Without the joint pose (``homing.joint_answer`` returning none) this start
+    # explores twice and stops with no answer after 3 scans, 1.90 m from the place.
     go_trials = _go_trials()
-    summary = go_trials.run("changed", trials=4, seed=61, scans=4, say=lambda m: None,
+    summary = go_trials.run("changed", trials=3, seed=81, scans=4, say=lambda m: None,
                             worlds=[(WORLDS / "sparse.json", WORLDS / "sparse-people.json")])
-    row = summary["trials_detail"][3]
-    assert tuple(row["start"]) == (1614, 304, 228.52)
+    row = summary["trials_detail"][2]
+    assert tuple(row["start"]) == (1855, 3795, 128.84)
     assert summary["false_arrivals"] == 0 and summary["steps_driven_on_confident_wrong"] == 0
     assert row["joint"] >= 1
     assert row["arrived"] and row["final_mm"] <= 50 and row["scans"] <= 4

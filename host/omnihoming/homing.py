@@ -947,13 +947,21 @@ def choose_answer(target_scan, current, free, guess, mode, tolerance_mm, remembe
 #: JOINT_MIN_SHARE of the points, leads every distinct pose by JOINT_MIN_LEAD of them, does not
 #: slide along a wall (``echofit.slides``), and the features of BOTH scans, each at its own pose,
 #: predict each other's edges (``rotation.edges_at``) at least JOINT_MIN_EDGES of the time and
-#: JOINT_EDGE_CHANCE times as often as a pose unrelated to the scans: the echoes of a plain room
-#: lay its outline turned by a quarter or half turn from two places alike, the features of two
-#: scans from two places do not.
+#: JOINT_EDGE_CHANCE times as often as a pose unrelated to the scans, one of the two at least
+#: JOINT_STRONG_EDGES (below): the echoes of a plain room lay its outline turned by a quarter or
+#: half turn from two places alike; the features of two scans lay so less often than at the truth.
+#: The better of the two scans' edge checks must reach JOINT_STRONG_EDGES: in go's trials
+#: (``tools/go_trials.py changed --trials 4 --generated 10``, seeds 1, 11, 61, 71, 81, 91, 101, 111)
+#: the rule without it drove on 19 joint poses, 18 within 14 mm; the 19th (seed 111,
+#: sparse-71609-people, 1.87 m out) was a quarter turn 3.2 m off that laid 0.50 of the points with
+#: a lead of 0.12, both scans' edges 0.15 and 0.14 (5 times chance): a room's outline turned lays
+#: the edges of two scans too, less often than the truth. The right ones' better check was 0.14 in
+#: 1 and 0.19 in 1, at least 0.20 in the other 16.
 JOINT_MIN_SHARE = 0.5
 JOINT_MIN_LEAD = 0.1
 JOINT_MIN_EDGES = 0.1
 JOINT_EDGE_CHANCE = 2.0
+JOINT_STRONG_EDGES = 0.2
 
 
 @dataclass
@@ -1023,6 +1031,10 @@ class JointPose:
                 return False, ("the two scans' echoes' pose is not one %s features confirm (%.0f %% "
                                "of the edges predicted where chance gives %.0f %%)" % (
                                    which, 100 * e, 100 * c))
+        if max(self.edges) < JOINT_STRONG_EDGES:
+            return False, ("the two scans' features confirm the echoes' pose only weakly (%.0f %% and "
+                           "%.0f %% of the edges predicted, at best %.0f %% asked)" % (
+                               100 * self.edges[0], 100 * self.edges[1], 100 * JOINT_STRONG_EDGES))
         return True, None
 
 
