@@ -139,7 +139,7 @@ def test_a_joint_pose_is_driven_on_only_when_it_leads_does_not_slide_and_both_sc
                   homing.JOINT_EDGE_CHANCE)
     assert _joint(share=s, alt=s - m - 1e-9).accepted()[0]
     ok, why = _joint(share=s - 0.01, alt=0.0).accepted()
-    assert not ok and "lay at best 49 %" in why
+    assert s == 0.55 and not ok and "lay at best 54 %" in why
     ok, why = _joint(share=0.6, alt=0.6 - m + 0.01).accepted()
     assert not ok and "two poses about equally well" in why
     ok, why = _joint(slides=True).accepted()
@@ -154,10 +154,87 @@ def test_a_joint_pose_is_driven_on_only_when_it_leads_does_not_slide_and_both_sc
     ok, why = _joint(edges=(0.3, 0.15), chance=(0.03, 0.08)).accepted()
     assert not ok and "where chance gives 8 %" in why
     assert _joint(edges=(0.3, 0.17), chance=(0.03, 0.08)).accepted()[0]
-    # the better of the two must reach JOINT_STRONG_EDGES: the quarter turn of go's trials (seed
-    # 111) had 0.15 and 0.14 where chance gave 0.03, every other rule passed
+    # the quarter turn of go's trials (seed 111, sparse-71609-people, 3.2 m off): it laid 0.504 of
+    # the points with a lead of 0.12, edges 0.153 and 0.144 where chance gave 0.029 and 0.033 —
+    # every rule of the first rule set passed it. Two bars refuse it now, each alone: the share
+    # (JOINT_MIN_SHARE 0.55) and the better edge check (JOINT_STRONG_EDGES 0.2)
+    quarter = dict(share=0.504, alt=0.384, edges=(0.153, 0.144), chance=(0.029, 0.033))
+    ok, why = _joint(**quarter).accepted()
+    assert not ok and "lay at best 50 %" in why
     assert homing.JOINT_STRONG_EDGES == 0.2
-    ok, why = _joint(share=0.504, alt=0.384, edges=(0.153, 0.144), chance=(0.029, 0.033)).accepted()
+    ok, why = _joint(**dict(quarter, share=0.604, alt=0.484)).accepted()
     assert not ok and "only weakly (15 % and 14 %" in why
     assert _joint(edges=(0.2, 0.1)).accepted()[0] and _joint(edges=(0.1, 0.2)).accepted()[0]
     assert not _joint(edges=(0.199, 0.199)).accepted()[0]
+
+
+class _Mover:
+    """Records each move (heading, distance) and drives it all, no bump."""
+
+    turns = True
+
+    def __init__(self):
+        self.moves = []
+
+    def move(self, heading_deg, distance_mm):
+        self.moves.append((heading_deg, distance_mm))
+        return homing.Moved(distance_mm)
+
+
+def _scan():
+    from omnihoming.scanfile import Scan
+    return Scan(features=[], intensity_step_deg=0.1, range_step_deg=1.0, ranges_mm=[3000] * 360,
+                max_mm=10000)
+
+
+def _near_answer():
+    """An answer 60 mm out, α = 0°, turned φ = 0° (home at 180° in the scan's frame), carried by
+    10 pairs with σ_l 2 mm and agreement 0.9: one ``final_move`` drives the whole way (within
+    FINAL_MAX_MM, it supports arrival, and 2√trace after the move is 2·√(2² + (60·0.5°)² + the
+    move's (6 %·60)² along and (60·(5° ⊕ 0.24° ⊕ 0.5°))² across) = 2·√(4 + 0.27 + 12.96 + 27.8)
+    = 13.4 mm, within the 20 mm tolerance)."""
+    from omnihoming.method import rotation
+    from omnihoming.method.solve import Solution
+    unc = {"pairs_used": 10, "agreement": 0.9, "l_sigma_mm": 2.0, "alpha_sigma_deg": 0.5}
+    return Solution(mode="robust", l_mm=60.0, alpha_deg=0.0, home_heading_deg=180.0,
+                    answerable=True, reason=None, uncertainty=unc, n_target=30,
+                    rotation=rotation.given(0.0, 0.5))
+
+
+def _two_scans(monkeypatch, joint):
+    """The loop's first scan has no answer (an exploratory move), the second none alone either;
+    ``joint`` is what the two together give (``joint_answer``, a stand-in: no pair of real scans
+    gives a 60 mm joint answer on demand). → the mover's moves and the run."""
+    from omnihoming.method.solve import Solution
+    none = Solution(mode="robust", l_mm=None, alpha_deg=None, home_heading_deg=None,
+                    answerable=False, reason="no rotation", uncertainty={})
+    monkeypatch.setattr(homing, "take_scan", lambda dev, raw=True: [_scan()])
+    monkeypatch.setattr(homing, "solve", lambda *a, **k: none)
+    monkeypatch.setattr(homing, "likely_heading", lambda *a, **k: None)
+    monkeypatch.setattr(homing, "echo_heading", lambda *a, **k: None)
+    monkeypatch.setattr(homing, "joint_answer", lambda *a, **k: (joint, None if joint else "no"))
+    dev = type("Dev", (), {"info": {"board": "none"}})()
+    mover = _Mover()
+    run = homing.home_to(dev, "home", _scan(), mover, max_steps=3, first_scan=_scan())
+    return mover.moves, run
+
+
+def test_a_joint_answer_is_driven_on_but_never_arrived_on_without_a_scan_from_there(monkeypatch):
+    sol = _near_answer()
+    after = homing.Guess.of(sol).moved(180.0, 60.0)
+    assert 2.0 * math.sqrt(after.cov[0] + after.cov[2]) == pytest.approx(13.4, abs=0.1)
+    assert homing.final_move(sol, None, 20.0) == 60.0  # a scan's own answer would arrive so
+    moves, run = _two_scans(monkeypatch, sol)
+    # the first scan: an exploratory move (the middle of a round room is none: the most room);
+    # the second: the joint answer, driven the whole 60 mm towards 180° — and a third scan, not
+    # an arrival by dead reckoning (that scan has no answer, the last step allowed: stopped)
+    assert len(moves) == 2 and moves[1] == (180.0, 60.0)
+    second = run.steps[1]
+    assert second.joint and not second.final and not second.explore
+    assert len(run.steps) == 3 and not run.arrived
+
+
+def test_a_refused_joint_says_why_beside_the_scans_own_reason(monkeypatch):
+    moves, run = _two_scans(monkeypatch, None)
+    second = run.steps[1]
+    assert not second.joint and second.doubt == "no rotation; with the scan before: no"

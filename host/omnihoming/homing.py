@@ -36,11 +36,10 @@ import numpy as np
 from omnihoming import progress
 from omnihoming.acquire import take_scan
 from omnihoming.errors import BadInput, DriveError
-from omnihoming.method import ranges
+from omnihoming.method import echofit, ranges
 from omnihoming.method import rotation as rotation_mod
 from omnihoming.method.config import DEFAULT as DEFAULT_CONFIG
 from omnihoming.method.geometry import polar_to_xy, wrap180
-from omnihoming.method import echofit
 from omnihoming.method.solve import as_arrays, estimate_rotation, solve
 from omnihoming.report import scan_truth
 
@@ -957,7 +956,12 @@ def choose_answer(target_scan, current, free, guess, mode, tolerance_mm, remembe
 #: a lead of 0.12, both scans' edges 0.15 and 0.14 (5 times chance): a room's outline turned lays
 #: the edges of two scans too, less often than the truth. The right ones' better check was 0.14 in
 #: 1 and 0.19 in 1, at least 0.20 in the other 16.
-JOINT_MIN_SHARE = 0.5
+#: The share was 0.5 (the echoes' own ``echo_min_inliers``) for those trials; the quarter turn laid
+#: 0.504, the right ones 0.52-0.81 (diag's replay of the rule on the captures of seeds 81, 91,
+#: 101 and 111: 0.58-0.75), so JOINT_MIN_SHARE 0.55 refuses it on a second axis. These bars are
+#: go's own, chosen on go's captures and trials (docs/CHANGED-WORLDS.md, "Evidence from two
+#: scans"), not the method's for one scan.
+JOINT_MIN_SHARE = 0.55
 JOINT_MIN_LEAD = 0.1
 JOINT_MIN_EDGES = 0.1
 JOINT_EDGE_CHANCE = 2.0
@@ -1223,12 +1227,12 @@ def home_to(dev, name, target_scan, mover, tolerance_mm=20.0, max_steps=8, mode=
                      rotation=first_rotation if i == 1 else None)
         sol, arriving, ok, why, check = choose_answer(target_scan, current, free, guess, mode,
                                                       tolerance_mm, remembered)
-        joint = None
+        joint = joint_why = None
         if (not ok and guess is None and before is not None and before.moved_mm >= CONFIRM_MIN_TRAVEL_MM
                 and weak_step(sol) is None and not arriving):
             # nothing here to drive on, and no answer driven on before: this scan's echoes and the
             # scan before's, laid as one by the move between (``joint_answer``)
-            joint, _why = joint_answer(target_scan, current, before, free, mode)
+            joint, joint_why = joint_answer(target_scan, current, before, free, mode)
             if joint is not None and _joint_drivable(joint, tolerance_mm):
                 sol, arriving, ok, why, check = joint, False, True, None, None
             else:
@@ -1254,7 +1258,7 @@ def home_to(dev, name, target_scan, mover, tolerance_mm=20.0, max_steps=8, mode=
             # scan from there (an exploratory move would leave the place)
             weak = float(sol.l_mm)
         if not ok and weak is None:
-            step.doubt = why
+            step.doubt = why if joint_why is None else "%s; with the scan before: %s" % (why, joint_why)
             what = "no answer" if not sol.answerable else "lost"
             way = None
             if explored < explore_moves and i < max_steps:
@@ -1379,7 +1383,9 @@ def home_to(dev, name, target_scan, mover, tolerance_mm=20.0, max_steps=8, mode=
             distance = min(distance, reach)
             say("step %d: the way home is blocked %.0f mm ahead: driving %.0f mm of %.0f" % (
                 i, wall, distance, sol.l_mm))
-        last = final_move(sol, check, tolerance_mm) if weak is None and ok else None
+        # (a joint answer never arrives without a scan from where it leads: the last move by dead
+        # reckoning is a scan's own answer's)
+        last = final_move(sol, check, tolerance_mm) if weak is None and ok and joint is None else None
         if last is not None and distance < last:
             last = None  # driven up to an obstacle: not the whole way
         moved = mover.move(sol.home_heading_deg, distance)
