@@ -6,6 +6,8 @@ misses sorted by what would have got home.
     .venv/bin/python tools/go_misses.py classify run.json s11.json        # the misses of both, by class
     .venv/bin/python tools/go_misses.py classify run.json --json --workers 2
     .venv/bin/python tools/go_misses.py classify run.json --diagnose    # each scan of a miss diagnosed
+    .venv/bin/python tools/go_misses.py compare before.json after.json  # runs whose outcome changed
+    .venv/bin/python tools/go_misses.py joint run.json s11.json --workers 2  # two-scan answers replayed
 
 ``capture OUT``: the trials ``tools/go_trials.py changed`` runs (``go_trials.run``: the shipped
 changed worlds and ``--generated`` generated ones, ``--trials`` starts in each, the same seeds,
@@ -44,6 +46,19 @@ as ``tools/changed_failures.py`` diagnoses a failing pair (``diagnose``: its cla
 an honest answer could be built from it -- the features with the true φ given, or the echoes
 laid from the true pose): a run none of whose scans holds one can only be helped by where it goes.
 
+``compare A B``: two captures of the same trials (the same seeds, another loop): every trial
+whose outcome or class changed, with each step of both runs side by side (answer, its true
+distance, pairs, the move and what it went towards), and the arrivals of each.
+
+``joint CAPTURE...``: the loop's evidence from two scans (``homing.joint_pose``,
+``JointPose.accepted``, ``joint_answer``) replayed on every scan where ``home_to`` would try it --
+the scan before it was an exploratory move of at least CONFIRM_MIN_TRAVEL_MM, no answer had been
+driven on before, and the scan alone gives nothing to act on (``choose_answer`` refuses it with no
+guess, not arriving, no ``weak_step``) -- with what it says against the truth: accepted right
+(within ``--right-mm``), accepted wrong (beyond 100 mm: a step the loop would drive on a
+confident wrong answer when its σ is small), and the refusals by reason. The replay uses the
+installed ``homing``: run it on the loop whose rule is to be checked.
+
 Captures written by other scripts in the same form (a go_trials summary plus ``runs``) classify
 the same. ``--workers`` processes for the re-solving (default 1). Exit status 0; 2 on bad input
 (a file that is not a capture, bad numbers).
@@ -66,6 +81,7 @@ import go_trials  # noqa: E402  (tools/go_trials.py: the trials themselves)
 from omnihoming import homing  # noqa: E402
 from omnihoming.method.geometry import wrap180  # noqa: E402
 from omnihoming.method.solve import solve  # noqa: E402
+from omnihoming.report import scan_truth  # noqa: E402
 from omnihoming.scanfile import parse_scan, scan_to_doc  # noqa: E402
 
 RIGHT_MM = 50.0
@@ -129,6 +145,134 @@ def capture(trials=None, seed=1, generated=10, world_seed=go_trials.GENERATED_SE
     summary["runs"] = [None if row.get("not_near") else by_start.get(tuple(row["start"][:2]))
                        for row in summary["trials_detail"]]
     return summary
+
+
+# --- compare and joint ------------------------------------------------------------------------------
+
+def _step_text(s):
+    if s is None:
+        return "-"
+    return "%s, %s pairs, truth %s mm; %s" % (
+        "no answer" if not s["answerable"] else "says %.0f mm" % s["l_mm"],
+        s["uncertainty"].get("pairs_used"), s.get("true_distance_mm"),
+        "stays" if not s["moved_mm"] else "%s %.0f mm at %s°%s" % (
+            "explored" if s["explore"] else "drove", s["moved_mm"], s["turn_deg"],
+            "" if not s.get("explore_towards") else " towards " + s["explore_towards"]))
+
+
+def compare(a, b):
+    """The trials whose outcome or class differs between captures ``a`` and ``b`` (dicts as
+    ``load_capture`` gives) of the same trials: [{"trial", "world", "start_mm", "a", "b",
+    "steps": [(a's, b's)]}], and the arrivals of each."""
+    if len(a["trials_detail"]) != len(b["trials_detail"]):
+        raise BadCapture("the captures hold %d and %d trials: not the same trials"
+                         % (len(a["trials_detail"]), len(b["trials_detail"])))
+    out = []
+    home = [0, 0]
+    for i, (ta, tb, ra, rb) in enumerate(zip(a["trials_detail"], b["trials_detail"], a["runs"],
+                                             b["runs"])):
+        if ta["start"] != tb["start"]:
+            raise BadCapture("trial %d starts at %s in one and %s in the other: not the same trials"
+                             % (i + 1, ta["start"], tb["start"]))
+        got = [miss_class(ta, ra, a["within_mm"], a["max_scans"]),
+               miss_class(tb, rb, b["within_mm"], b["max_scans"])]
+        home[0] += got[0][0] == "home"
+        home[1] += got[1][0] == "home"
+        if got[0] == got[1]:
+            continue
+        sa, sb = (ra or {}).get("steps", []), (rb or {}).get("steps", [])
+        out.append({"trial": i + 1, "world": ta["world"], "start_mm": ta["start_mm"],
+                    "a": got[0][1] or "home", "b": got[1][1] or "home",
+                    "steps": [(_step_text(sa[k] if k < len(sa) else None),
+                               _step_text(sb[k] if k < len(sb) else None))
+                              for k in range(max(len(sa), len(sb)))]})
+    return {"home": home, "trials": len(a["trials_detail"]), "changed": out}
+
+
+def format_compare(got):
+    lines = ["%d trials: home %d in the first capture, %d in the second; %d changed" % (
+        got["trials"], got["home"][0], got["home"][1], len(got["changed"]))]
+    for c in got["changed"]:
+        lines.append("- #%d %s (%d mm): %s -> %s" % (c["trial"], c["world"], c["start_mm"], c["a"],
+                                                    c["b"]))
+        for k, (x, y) in enumerate(c["steps"]):
+            lines.append("    scan %d: %s\n            %s" % (k + 1, x, y))
+    return "\n".join(lines)
+
+
+def _joint_job(job):
+    """``homing.joint_pose`` of one scan and the scan before it, against the truth (a worker's call)."""
+    target_doc, before_doc, doc, heading, moved = job
+    target = parse_scan(target_doc, path="target")
+    s1, s2 = parse_scan(before_doc, path="scan before"), parse_scan(doc, path="scan")
+    sol2 = solve(target, s2, mode=homing.DEFAULT_MODE, details=False)
+    _sol, arriving, ok, _why, _check = homing.choose_answer(target, s2, sol2, None,
+                                                            homing.DEFAULT_MODE, 20.0)
+    if ok or arriving or homing.weak_step(sol2) is not None:
+        return None  # the scan alone gives the loop something to act on
+    sol1 = solve(target, s1, mode=homing.DEFAULT_MODE, details=False)
+    before = homing.Before(s1, sol1, heading, moved, True)
+    got = homing.joint_pose(target, s2, before, sol2)
+    if got is None:
+        return {"accepted": False, "why": "no joint pose"}
+    accepted, why = got.accepted()
+    out = {"accepted": bool(accepted), "why": why, "share": _r(got.fit.inliers, 3),
+           "lead": _r(got.lead, 3), "edges": [_r(e, 3) for e in got.edges]}
+    if accepted:
+        ans, why = homing.joint_answer(target, s2, before, sol2)
+        if ans is None:
+            out.update(accepted=False, why=why)
+            return out
+        step = {"answerable": True, "l_mm": ans.l_mm, "alpha_deg": ans.alpha_deg}
+        truth = scan_truth(target, s2)
+        step["true_distance_mm"], step["true_alpha_deg"] = truth
+        out.update(l_mm=_r(ans.l_mm, 1), error_mm=_r(answer_error_mm(step), 1),
+                   l_sigma_mm=_r(ans.uncertainty.get("l_sigma_mm"), 1))
+    return out
+
+
+def joint(captures, workers=1, right_mm=RIGHT_MM):
+    """The two-scan evidence replayed where the loop would try it (the module docstring):
+    {"scans": n tried, "accepted", "right", "wrong", "refused": {reason: n}, "cases": [...]}."""
+    jobs, where = [], []
+    for cap in captures:
+        for i, (row, run) in enumerate(zip(cap["trials_detail"], cap["runs"])):
+            if run is None:
+                continue
+            st, docs = run["steps"], run.get("scan_docs") or []
+            for k in range(min(len(st), len(docs)) - 1):
+                s = st[k]
+                driven = any(not p["explore"] and p["moved_mm"] for p in st[:k + 1])
+                if (not s["explore"] or s["turn_deg"] is None or driven
+                        or (s["moved_mm"] or 0.0) < homing.CONFIRM_MIN_TRAVEL_MM):
+                    continue
+                jobs.append((run["target"], docs[k], docs[k + 1], s["turn_deg"], s["moved_mm"]))
+                where.append({"world": row["world"], "trial": i + 1, "scan": k + 2,
+                              "outcome": miss_class(row, run, cap["within_mm"], cap["max_scans"])[0]})
+    if workers > 1:
+        with ProcessPoolExecutor(max_workers=workers) as ex:
+            got = list(ex.map(_joint_job, jobs, chunksize=1))
+    else:
+        got = [_joint_job(j) for j in jobs]
+    cases = [dict(w, **g) for w, g in zip(where, got) if g is not None]
+    acc = [c for c in cases if c["accepted"]]
+    refused = Counter((c["why"] or "").split(" (")[0] for c in cases if not c["accepted"])
+    return {"scans": len(cases), "accepted": len(acc),
+            "right": sum(1 for c in acc if c["error_mm"] is not None and c["error_mm"] <= right_mm),
+            "wrong": sum(1 for c in acc if c["error_mm"] is not None and c["error_mm"] > 100.0),
+            "refused": dict(refused.most_common()), "cases": acc}
+
+
+def format_joint(got):
+    lines = ["Two-scan evidence where the loop would try it: %d scans, %d accepted: %d right, %d wrong"
+             " (> 100 mm)" % (got["scans"], got["accepted"], got["right"], got["wrong"])]
+    for c in got["cases"]:
+        lines.append("- %s #%d scan %d (%s): says %s mm, %s mm off, σ_l %s; share %s, lead %s,"
+                     " edges %s" % (c["world"], c["trial"], c["scan"], c["outcome"], c["l_mm"],
+                                    c["error_mm"], c["l_sigma_mm"], c["share"], c["lead"],
+                                    "/".join(str(e) for e in c["edges"])))
+    lines += ["Refused: " + "; ".join("%s %d" % kv for kv in got["refused"].items())]
+    return "\n".join(lines)
 
 
 # --- classify -----------------------------------------------------------------------------------
@@ -434,7 +578,29 @@ def main(argv=None):
     k.add_argument("--diagnose", action="store_true",
                    help="diagnose every scan of the never-answered misses (tools/changed_failures)")
     k.add_argument("--json", action="store_true", help="print everything as JSON")
+    m = sub.add_parser("compare", help="the trials whose outcome changed between two captures")
+    m.add_argument("first")
+    m.add_argument("second")
+    m.add_argument("--json", action="store_true", help="print everything as JSON")
+    j = sub.add_parser("joint", help="the loop's two-scan evidence replayed on captured scans")
+    j.add_argument("captures", nargs="+", help="capture files")
+    j.add_argument("--right-mm", type=float, default=RIGHT_MM,
+                   help="an answer this near the truth is right (default %g)" % RIGHT_MM)
+    j.add_argument("--workers", type=int, default=1, help="processes (default 1)")
+    j.add_argument("--json", action="store_true", help="print everything as JSON")
     args = p.parse_args(argv)
+    if args.what == "compare":
+        try:
+            got = compare(load_capture(args.first), load_capture(args.second))
+        except BadCapture as exc:
+            print("error: %s" % exc, file=sys.stderr)
+            return 2
+        except (KeyError, TypeError, IndexError, AttributeError) as exc:
+            print("error: a capture's trials or runs are not as go_trials and home_to write them"
+                  " (%s: %s)" % (type(exc).__name__, exc), file=sys.stderr)
+            return 2
+        print(json.dumps(got) if args.json else format_compare(got))
+        return 0
     if args.what == "capture":
         if args.trials < 1 or args.generated < 0 or args.explore < 0 or args.explore_mm <= 0 \
                 or args.scans < 1:
@@ -457,8 +623,12 @@ def main(argv=None):
         print("error: --workers must be at least 1 and --right-mm above 0", file=sys.stderr)
         return 2
     try:
-        got = classify([load_capture(f) for f in args.captures], args.workers, args.right_mm,
-                       args.diagnose)
+        caps = [load_capture(f) for f in args.captures]
+        if args.what == "joint":
+            got = joint(caps, args.workers, args.right_mm)
+            print(json.dumps(got) if args.json else format_joint(got))
+            return 0
+        got = classify(caps, args.workers, args.right_mm, args.diagnose)
     except BadCapture as exc:
         print("error: %s" % exc, file=sys.stderr)
         return 2
