@@ -68,6 +68,7 @@ import argparse
 import json
 import math
 import os
+import re
 import sys
 from collections import Counter
 from concurrent.futures import ProcessPoolExecutor
@@ -256,7 +257,9 @@ def joint(captures, workers=1, right_mm=RIGHT_MM):
         got = [_joint_job(j) for j in jobs]
     cases = [dict(w, **g) for w, g in zip(where, got) if g is not None]
     acc = [c for c in cases if c["accepted"]]
-    refused = Counter((c["why"] or "").split(" (")[0] for c in cases if not c["accepted"])
+    # the reasons' words, their figures left out ("lay at best 44 %" and "… 49 %" are one reason)
+    refused = Counter(re.sub(r"[\d.]+", "N", (c["why"] or "").split(" (")[0])
+                      for c in cases if not c["accepted"])
     return {"scans": len(cases), "accepted": len(acc),
             "right": sum(1 for c in acc if c["error_mm"] is not None and c["error_mm"] <= right_mm),
             "wrong": sum(1 for c in acc if c["error_mm"] is not None and c["error_mm"] > 100.0),
