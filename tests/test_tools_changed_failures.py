@@ -1,10 +1,12 @@
 """tools/changed_failures.py names a refusal by the words of the rotation's reason: the words it
 looks for must be words the rotation writes (a reworded reason would otherwise fall silently into
-"other …")."""
+"other …"); and its ``--twins`` brief of each failing pair's unchanged twin says what answered
+or refused, and what the change took away, twin first."""
 
 import ast
 import importlib.util
 from pathlib import Path
+from types import SimpleNamespace
 
 import omnihoming.method.rotation as rotation
 
@@ -41,3 +43,43 @@ def test_an_echoes_refusal_after_a_reason_that_holds_a_semicolon():
     tail = "the range profiles lay at best 40 % of the echoes onto each other (3.0°)"
     assert changed_failures.reason_class(head + "; " + tail) == ("two rotations alike",
                                                                   "echoes lay under 50 %")
+
+
+# --- --twins: each failing pair's unchanged twin, in short ------------------------------------
+# The diagnoses are written by hand in the form ``diagnose`` returns ("answer", "rotation",
+# "given_phi", "echo_from_truth", "honest", "class"), so each expected value is read off the
+# dict itself.
+def _diag(answerable, err_mm=None, echo=False, cls="unanswered: evidence below the bar",
+          pairs_used=2, truth_inliers=0.75):
+    return {"answer": {"answerable": answerable, "err_mm": err_mm},
+            "rotation": {"echo": echo, "support": 3.0, "evidence": {"echo_inliers": 0.7}},
+            "given_phi": {"pairs_used": pairs_used},
+            "echo_from_truth": None if truth_inliers is None else {"inliers": truth_inliers},
+            "honest": "echoes", "class": cls}
+
+
+def test_a_twin_that_answered_is_named_by_what_answered():
+    assert changed_failures._brief(_diag(True, 5.0, echo=True))["class"] == "answered (echoes)"
+    assert changed_failures._brief(_diag(True, 5.0, echo=False))["class"] == "answered (features)"
+
+
+def test_a_twin_that_refused_or_answered_wrong_keeps_its_class():
+    refused = _diag(False, cls="unanswered: two rotations alike")
+    assert changed_failures._brief(refused)["class"] == "unanswered: two rotations alike"
+    # an answer beyond FAIL_MM (40 mm) is a failure of the twin too, not "answered"
+    wrong = _diag(True, changed_failures.FAIL_MM + 1.0, echo=True, cls="wrong: φ wrong (echoes)")
+    assert changed_failures._brief(wrong)["class"] == "wrong: φ wrong (echoes)"
+
+
+def test_took_reads_twin_then_changed():
+    twin = SimpleNamespace(current=SimpleNamespace(features=[1] * 10))
+    sp = SimpleNamespace(current=SimpleNamespace(features=[1] * 18))
+    got = changed_failures.took(sp, twin, _diag(False, pairs_used=1, truth_inliers=0.49),
+                                _diag(True, 5.0, pairs_used=2, truth_inliers=0.92))
+    assert got == {"features": [10, 18], "given_phi_pairs_used": [2, 1],
+                   "echo_truth_inliers": [0.92, 0.49]}
+
+
+def test_twins_need_a_base(capsys):
+    assert changed_failures.main(["--scans", ".", "--twins"]) == 2
+    assert "--twins needs --base" in capsys.readouterr().err
