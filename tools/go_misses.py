@@ -592,18 +592,6 @@ def main(argv=None):
     j.add_argument("--workers", type=int, default=1, help="processes (default 1)")
     j.add_argument("--json", action="store_true", help="print everything as JSON")
     args = p.parse_args(argv)
-    if args.what == "compare":
-        try:
-            got = compare(load_capture(args.first), load_capture(args.second))
-        except BadCapture as exc:
-            print("error: %s" % exc, file=sys.stderr)
-            return 2
-        except (KeyError, TypeError, IndexError, AttributeError) as exc:
-            print("error: a capture's trials or runs are not as go_trials and home_to write them"
-                  " (%s: %s)" % (type(exc).__name__, exc), file=sys.stderr)
-            return 2
-        print(json.dumps(got) if args.json else format_compare(got))
-        return 0
     if args.what == "capture":
         if args.trials < 1 or args.generated < 0 or args.explore < 0 or args.explore_mm <= 0 \
                 or args.scans < 1:
@@ -622,16 +610,19 @@ def main(argv=None):
             out, summary["arrived_within_mm_in_scans"], summary["trials"], summary["within_mm"],
             summary["max_scans"], sum(r is not None for r in summary["runs"])))
         return 0
-    if args.workers < 1 or args.right_mm <= 0:
+    if args.what != "compare" and (args.workers < 1 or args.right_mm <= 0):
         print("error: --workers must be at least 1 and --right-mm above 0", file=sys.stderr)
         return 2
     try:
-        caps = [load_capture(f) for f in args.captures]
-        if args.what == "joint":
-            got = joint(caps, args.workers, args.right_mm)
-            print(json.dumps(got) if args.json else format_joint(got))
-            return 0
-        got = classify(caps, args.workers, args.right_mm, args.diagnose)
+        if args.what == "compare":
+            got, text = compare(load_capture(args.first), load_capture(args.second)), format_compare
+        elif args.what == "joint":
+            got = joint([load_capture(f) for f in args.captures], args.workers, args.right_mm)
+            text = format_joint
+        else:
+            got = classify([load_capture(f) for f in args.captures], args.workers, args.right_mm,
+                           args.diagnose)
+            text = format_report
     except BadCapture as exc:
         print("error: %s" % exc, file=sys.stderr)
         return 2
@@ -639,7 +630,7 @@ def main(argv=None):
         print("error: a capture's trials or runs are not as go_trials and home_to write them"
               " (%s: %s)" % (type(exc).__name__, exc), file=sys.stderr)
         return 2
-    print(json.dumps(got) if args.json else format_report(got))
+    print(json.dumps(got) if args.json else text(got))
     return 0
 
 
