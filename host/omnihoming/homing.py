@@ -36,11 +36,10 @@ import numpy as np
 from omnihoming import progress
 from omnihoming.acquire import take_scan
 from omnihoming.errors import BadInput, DriveError
-from omnihoming.method import ranges
+from omnihoming.method import echofit, ranges
 from omnihoming.method import rotation as rotation_mod
 from omnihoming.method.config import DEFAULT as DEFAULT_CONFIG
 from omnihoming.method.geometry import polar_to_xy, wrap180
-from omnihoming.method import echofit
 from omnihoming.method.solve import as_arrays, estimate_rotation, solve
 from omnihoming.report import scan_truth
 
@@ -947,13 +946,26 @@ def choose_answer(target_scan, current, free, guess, mode, tolerance_mm, remembe
 #: JOINT_MIN_SHARE of the points, leads every distinct pose by JOINT_MIN_LEAD of them, does not
 #: slide along a wall (``echofit.slides``), and the features of BOTH scans, each at its own pose,
 #: predict each other's edges (``rotation.edges_at``) at least JOINT_MIN_EDGES of the time and
-#: JOINT_EDGE_CHANCE times as often as a pose unrelated to the scans: the echoes of a plain room
-#: lay its outline turned by a quarter or half turn from two places alike, the features of two
-#: scans from two places do not.
-JOINT_MIN_SHARE = 0.5
+#: JOINT_EDGE_CHANCE times as often as a pose unrelated to the scans, one of the two at least
+#: JOINT_STRONG_EDGES (below): the echoes of a plain room lay its outline turned by a quarter or
+#: half turn from two places alike; the features of two scans lay so less often than at the truth.
+#: The better of the two scans' edge checks must reach JOINT_STRONG_EDGES: in go's trials
+#: (``tools/go_trials.py changed --trials 4 --generated 10``, seeds 1, 11, 61, 71, 81, 91, 101, 111)
+#: the rule without it drove on 19 joint poses, 18 within 14 mm; the 19th (seed 111,
+#: sparse-71609-people, 1.87 m out) was a quarter turn 3.2 m off that laid 0.50 of the points with
+#: a lead of 0.12, both scans' edges 0.15 and 0.14 (5 times chance): a room's outline turned lays
+#: the edges of two scans too, less often than the truth. The right ones' better check was 0.14 in
+#: 1 and 0.19 in 1, at least 0.20 in the other 16.
+#: The share was 0.5 (the echoes' own ``echo_min_inliers``) for those trials; the quarter turn laid
+#: 0.504, the right ones 0.52-0.81 (diag's replay of the rule on the captures of seeds 81, 91,
+#: 101 and 111: 0.58-0.75), so JOINT_MIN_SHARE 0.55 refuses it on a second axis. These bars are
+#: go's own, chosen on go's captures and trials (docs/CHANGED-WORLDS.md, "Evidence from two
+#: scans"), not the method's for one scan.
+JOINT_MIN_SHARE = 0.55
 JOINT_MIN_LEAD = 0.1
 JOINT_MIN_EDGES = 0.1
 JOINT_EDGE_CHANCE = 2.0
+JOINT_STRONG_EDGES = 0.2
 
 
 @dataclass
@@ -1023,6 +1035,10 @@ class JointPose:
                 return False, ("the two scans' echoes' pose is not one %s features confirm (%.0f %% "
                                "of the edges predicted where chance gives %.0f %%)" % (
                                    which, 100 * e, 100 * c))
+        if max(self.edges) < JOINT_STRONG_EDGES:
+            return False, ("the two scans' features confirm the echoes' pose only weakly (%.0f %% and "
+                           "%.0f %% of the edges predicted, at best %.0f %% asked)" % (
+                               100 * self.edges[0], 100 * self.edges[1], 100 * JOINT_STRONG_EDGES))
         return True, None
 
 
@@ -1211,12 +1227,12 @@ def home_to(dev, name, target_scan, mover, tolerance_mm=20.0, max_steps=8, mode=
                      rotation=first_rotation if i == 1 else None)
         sol, arriving, ok, why, check = choose_answer(target_scan, current, free, guess, mode,
                                                       tolerance_mm, remembered)
-        joint = None
+        joint = joint_why = None
         if (not ok and guess is None and before is not None and before.moved_mm >= CONFIRM_MIN_TRAVEL_MM
                 and weak_step(sol) is None and not arriving):
             # nothing here to drive on, and no answer driven on before: this scan's echoes and the
             # scan before's, laid as one by the move between (``joint_answer``)
-            joint, _why = joint_answer(target_scan, current, before, free, mode)
+            joint, joint_why = joint_answer(target_scan, current, before, free, mode)
             if joint is not None and _joint_drivable(joint, tolerance_mm):
                 sol, arriving, ok, why, check = joint, False, True, None, None
             else:
@@ -1242,7 +1258,7 @@ def home_to(dev, name, target_scan, mover, tolerance_mm=20.0, max_steps=8, mode=
             # scan from there (an exploratory move would leave the place)
             weak = float(sol.l_mm)
         if not ok and weak is None:
-            step.doubt = why
+            step.doubt = why if joint_why is None else "%s; with the scan before: %s" % (why, joint_why)
             what = "no answer" if not sol.answerable else "lost"
             way = None
             if explored < explore_moves and i < max_steps:
@@ -1367,7 +1383,9 @@ def home_to(dev, name, target_scan, mover, tolerance_mm=20.0, max_steps=8, mode=
             distance = min(distance, reach)
             say("step %d: the way home is blocked %.0f mm ahead: driving %.0f mm of %.0f" % (
                 i, wall, distance, sol.l_mm))
-        last = final_move(sol, check, tolerance_mm) if weak is None and ok else None
+        # (a joint answer never arrives without a scan from where it leads: the last move by dead
+        # reckoning is a scan's own answer's)
+        last = final_move(sol, check, tolerance_mm) if weak is None and ok and joint is None else None
         if last is not None and distance < last:
             last = None  # driven up to an obstacle: not the whole way
         moved = mover.move(sol.home_heading_deg, distance)
