@@ -1,5 +1,6 @@
 """Checks of an answer against what it rests on: the echoes a pose lays against the distance it
-claims (``rotation._near_check``), the feature pairs at an echoes' pose as a second reading of its
+claims (``rotation._near_check``), the features' edges at an echoes' pose that claims to be near
+(``rotation._near_edges``), the feature pairs at an echoes' pose as a second reading of its
 C − T (``rotation._disagreement`` from ``echo_disagreement_pairs``), and two echoes' poses alike
 told apart by the features' edges (``rotation._edges_break_tie``)."""
 
@@ -109,3 +110,50 @@ def test_two_echoes_poses_alike_are_told_apart_by_the_features_edges():
     assert ev["echo_edges_agreement"] >= DEFAULT.echo_tiebreak_edges * ev["echo_edges_chance"]
     err, sig = _error_and_sigma(sol, sp)
     assert err < 20.0 and err <= 2.0 * sig
+
+
+def _edges_times_chance(ev):
+    return ev["echo_near_edges"] / ev["echo_near_edges_chance"]
+
+
+def test_an_echoes_pose_that_says_near_yet_moves_no_edge_into_place_is_refused():
+    # Development room 320001 pair 0 (people; the same in its unchanged twin): the echoes lay
+    # 63 % of each other best at a turn that puts the robot 135 mm from the place, when it is
+    # 1173 mm away — a 1038 mm error with σ_v 159 mm. The near check passes it (0.55 − 0.35 ×
+    # 0.135 = 0.50 < 0.63), but at that pose the features' edges predict each other's not once
+    # (chance: 4.8 %): from 135 mm the things that stayed would line up.
+    sp = changed.room_changed_pairs(320001, [0], "people", "evaluation")[0]
+    before = solve(sp.target, sp.current, "robust", cfg=DEFAULT.replace(echo_near_edges=0.0))
+    assert before.answerable and before.rotation.echo is not None and _confident_wrong(before, sp)
+    assert before.l_mm < DEFAULT.echo_near_edges_mm
+    sol = solve(sp.target, sp.current, "robust")
+    assert not sol.answerable and sol.rotation.echo is None
+    assert _edges_times_chance(sol.rotation.evidence) < DEFAULT.echo_near_edges
+    assert "the features' edges line up only" in sol.reason and "from so near" in sol.reason
+
+
+def test_the_near_edges_bar_holds_just_under_its_multiple():
+    # Room 320007 pair 3 (people): the echoes' pose says 304 mm, truth 1245 mm (1431 mm off);
+    # its edges line up 2.6 × chance — the nearest of the wrong near poses to the bar of 3 —
+    # where every right echoes' answer under 320 mm on the twelve ranges measured had 5.3 × or
+    # more. A bar at 2.5 lets it through; at 3 it is refused.
+    sp = changed.room_changed_pairs(320007, [3], "people", "evaluation")[0]
+    sol = solve(sp.target, sp.current, "robust")
+    assert not sol.answerable
+    ratio = _edges_times_chance(sol.rotation.evidence)
+    assert 2.5 < ratio < DEFAULT.echo_near_edges
+    lower = solve(sp.target, sp.current, "robust", cfg=DEFAULT.replace(echo_near_edges=2.5))
+    assert lower.answerable and _confident_wrong(lower, sp)
+
+
+def test_a_right_near_echoes_answer_keeps_its_edges_above_the_bar():
+    # The other side: the near check of the edges must not refuse a right near answer. Room
+    # 303005 pair 2 (people): the echoes' answer says 298 mm and is 10.7 mm off, its edges 5.3 ×
+    # chance — the lowest of the right ones under 320 mm on the ranges measured.
+    sp = changed.room_changed_pairs(303005, [2], "people", "evaluation")[0]
+    sol = solve(sp.target, sp.current, "robust")
+    assert sol.answerable and sol.rotation.echo is not None
+    assert sol.l_mm < DEFAULT.echo_near_edges_mm
+    assert _edges_times_chance(sol.rotation.evidence) >= DEFAULT.echo_near_edges
+    err, sig = _error_and_sigma(sol, sp)
+    assert err < 40.0 and err <= 2.0 * sig

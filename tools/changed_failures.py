@@ -82,6 +82,7 @@ _FEATURE_REASONS = (
     ("moves only", "pose check below the bar"),
     ("two rotations explain", "two rotations alike"),
     ("from so near they would lay", "near pose: echoes lay under the near share"),
+    ("the features' edges line up only", "near echoes' pose: edges under the near bar"),
     ("too few pairs to tell which is right", "few-pair pose: echoes prefer another rotation"),
     ("lays only", "few-pair pose: echoes lay under 30 %"),
     ("is not where the range", "few-pair pose: echoes leave it"),
@@ -126,7 +127,8 @@ EVIDENCE_KEYS = ("evidence", "alternative_evidence", "pose_agreement", "edges_ag
                  "chosen_deg", "echo_inliers", "echo_alternative_inliers", "echo_deg", "echo_alternative_deg",
                  "echo_feature_pairs", "echo_edges_agreement", "echo_edges_chance", "echo_evidence",
                  "echo_best_other_evidence", "echo_left_deg", "echo_slides", "range_spread_deg",
-                 "near_spread_deg", "features_rotation_deg", "echo_corroborated")
+                 "near_spread_deg", "features_rotation_deg", "echo_corroborated", "echo_near_edges",
+                 "echo_near_edges_chance")
 
 
 def _answer(target, current, rot, t_l, t_a, mode="robust", cfg=DEFAULT):

@@ -511,6 +511,22 @@ class MethodConfig:
     echo_tiebreak_edges: float = 3.0
     echo_near_share: float = 0.55
     echo_near_share_per_m: float = 0.35
+    #: An echoes' pose (``Rotation.echo``) that puts the robot within echo_near_edges_mm of the
+    #: place must move the features' edges into place: at the pose they must predict each
+    #: other's at least echo_near_edges times as often as a pose unrelated to the scans does by
+    #: chance (``rotation._near_edges``), or the rotation is not fixed; 0: off. From so near, what
+    #: stayed in place lines up; the room's outline turned (a rectangle's half turn, a square's
+    #: quarter turn) lays the echoes as well and moves no edge. Measured on the echoes' answers
+    #: of 12 development ranges at once (160000–185000, 205000, 265000, 275000, 285000, 300000 and
+    #: 320000, 60 pairs a set, changed pairs and twins: 4,946 answers): the 113 that say under
+    #: 320 mm hold every confident wrong answer of the echoes there — four, 320001/0 and its
+    #: twin, 320007/3 and twin 285013/0: 67–304 mm said, 1.0–1.4 m true, 55–63 % of the echoes
+    #: laid, so the near check above passes them — with edges 0, 0, 0.6 and 2.6 times chance;
+    #: the 109 right ones 5.3 times or more. Between 320 and 350 mm one right answer of 173 is
+    #: refused with them (183005/2, 2.0 times). So the bar sits at 3 (echo_alone_edges' multiple
+    #: for an echoes' pose alone) out to 350 mm.
+    echo_near_edges: float = 3.0
+    echo_near_edges_mm: float = 350.0
 
     #: The share of σ_φ added to every θ_c's spread (fuzzy and robust modes): a sweep chose 0.6 of
     #: the σ_φ of the time (1.7 × the fit's σ), i.e. 1.02 × the fit's σ, which is 0.93 of today's.

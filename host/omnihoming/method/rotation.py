@@ -1226,6 +1226,7 @@ def _near_check(sc, rot, cfg, target_scan, current_scan):
     echoes is not the place (a room that repeats along a line, features of things that moved).
     The share is kept among the figures (``echo_laid_at_answer``). Off with the echoes
     (``echo_min_inliers`` 0)."""
+    rot = _near_edges(sc, rot, cfg)
     if (cfg.echo_near_share <= 0 or cfg.echo_min_inliers <= 0 or not rot.fixed
             or rot.translation_mm is None or rot.support >= cfg.rot_decisive_pairs):
         return rot
@@ -1249,6 +1250,39 @@ def _near_check(sc, rot, cfg, target_scan, current_scan):
                   " the place, yet lays only %.0f %% of the range profiles' echoes onto each other:"
                   " from so near they would lay %.0f %% or more (a room that repeats, or features"
                   " of things that moved)" % (phi, rot.support, 1000.0 * l_m, 100 * share, 100 * bar))
+    return rot
+
+
+def _near_edges(sc, rot, cfg):
+    """An echoes' pose that puts the robot within ``echo_near_edges_mm`` of the place refused
+    when the features' edges, at that pose, predict each other's fewer than ``echo_near_edges``
+    times as often as chance (``_edge_check``, ``_edge_chance``). From a few hundred millimetres
+    the room looks nearly as it did: what stayed in place lines up, and right answers so near
+    move many edges into place. The room's outline turned lays the echoes as well — a
+    rectangle's half turn, a square's quarter turn — but moves no edge. The check's figures
+    are kept (``echo_near_edges``, ``echo_near_edges_chance``)."""
+    if (cfg.echo_near_edges <= 0 or not rot.fixed or rot.echo is None
+            or rot.translation_mm is None):
+        return rot
+    d = np.asarray(rot.translation_mm, float)
+    l_mm = math.hypot(*d)
+    if l_mm >= cfg.echo_near_edges_mm:
+        return rot
+    edges = float(_edge_check(sc.tgt, sc.cur, [float(rot.phi_deg)], [d], cfg)[0])
+    chance = _edge_chance(sc.tgt, sc.cur, cfg)
+    rot.evidence["echo_near_edges"] = edges
+    rot.evidence["echo_near_edges_chance"] = chance
+    if edges >= cfg.echo_near_edges * chance:
+        return rot
+    phi = rot.phi_deg
+    rot.fixed, rot.phi_deg, rot.sigma_deg, rot.pairs, rot.rejected = False, None, None, None, None
+    rot.echo = rot.echo_reading = None
+    rot.evidence["chosen_deg"] = phi
+    rot.reason = ("the range profiles' echoes lay best at %.1f°, which puts the robot %.0f mm from"
+                  " the place, yet there the features' edges line up only %.1f times as often as"
+                  " by chance: from so near they would line up %.0f times or more (the room's"
+                  " outline fits turned, the features do not)"
+                  % (phi, l_mm, edges / chance if chance > 0 else 0.0, cfg.echo_near_edges))
     return rot
 
 
