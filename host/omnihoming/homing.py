@@ -955,7 +955,7 @@ def choose_answer(target_scan, current, free, guess, mode, tolerance_mm, remembe
 #: sparse-71609-people, 1.87 m out) was a quarter turn 3.2 m off that laid 0.50 of the points with
 #: a lead of 0.12, both scans' edges 0.15 and 0.14 (5 times chance): a room's outline turned lays
 #: the edges of two scans too, less often than the truth. The right ones' better check was 0.14 in
-#: 1 and 0.19 in 1, at least 0.20 in the other 16.
+#: 2, 0.17 in 1 and 0.19 in 1, at least 0.20 in the other 14.
 #: The share was 0.5 (the echoes' own ``echo_min_inliers``) for those trials; the quarter turn laid
 #: 0.504, the right ones 0.52-0.81 (diag's replay of the rule on the captures of seeds 81, 91,
 #: 101 and 111: 0.58-0.75), so JOINT_MIN_SHARE 0.55 refuses it on a second axis. These bars are
