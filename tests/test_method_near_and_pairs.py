@@ -157,3 +157,24 @@ def test_a_right_near_echoes_answer_keeps_its_edges_above_the_bar():
     assert _edges_times_chance(sol.rotation.evidence) >= DEFAULT.echo_near_edges
     err, sig = _error_and_sigma(sol, sp)
     assert err < 40.0 and err <= 2.0 * sig
+
+
+def test_an_echoes_pose_the_features_outvote_needs_its_edges_well_above_chance():
+    # Verdict room 315014 pair 1 (people; used since): the echoes lay a half turn of the room
+    # best, 61 % against 39 %, with 2.0 consistent pairs at it and its edges predicting 12.4 %
+    # where chance gives 4.8 % (2.6 ×): above echo_edge_chance (2), so it passed as confirmed —
+    # 1611 mm off with σ_v 10 mm —, though the features' evidence at it (7.5) is below their own
+    # fit 174° away (8.0, 12° from the truth). Outvoted by the features, such a pose counts its
+    # edges only from echo_alone_edges (3) × chance, as a pose with no pair at all does: refused.
+    sp = changed.room_changed_pairs(315014, [1], "people", "evaluation")[0]
+    before = solve(sp.target, sp.current, "robust", cfg=DEFAULT.replace(echo_outvoted_edges=False))
+    assert before.answerable and before.rotation.echo is not None and _confident_wrong(before, sp)
+    sol = solve(sp.target, sp.current, "robust")
+    assert not sol.answerable and sol.rotation.echo is None
+    ev = sol.rotation.evidence
+    assert ev["echo_outvoted"] is True
+    assert ev["echo_evidence"] < ev["echo_best_other_evidence"]
+    assert DEFAULT.rot_min_pairs <= ev["echo_feature_pairs"] < DEFAULT.rot_few_pairs
+    ratio = ev["echo_edges_agreement"] / ev["echo_edges_chance"]
+    assert DEFAULT.echo_edge_chance <= ratio < DEFAULT.echo_alone_edges
+    assert "is not one the features confirm" in sol.reason

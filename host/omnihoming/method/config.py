@@ -486,6 +486,17 @@ class MethodConfig:
     #: none wrong; it kept 2 right ones refused (runner-ups' edges 2.7× and 3.5× chance).
     #: 0: off (echo_edge_chance for every pose, echo_alone_margin for every lead).
     echo_alone_edges: float = 3.0
+    #: An echoes' pose with fewer than rot_few_pairs consistent pairs at it whose features'
+    #: evidence is below a distinct fit of the features' (``echo_evidence`` < ``echo_best_other_
+    #: evidence``) counts its edges as the features' word only from echo_alone_edges times chance
+    #: too, not echo_edge_chance (``rotation._echo_pose``); False: echo_edge_chance. Found on the
+    #: verdict rooms 315000 onwards (used since): a people pair, 315014/1, whose echoes laid a
+    #: half turn of the room 61 % against 39 %, 2.0 pairs at it and edges 2.6 × chance, the
+    #: features' tied best 12° from the truth: 1611 mm off with σ_v 10 mm. On 15 development ranges
+    #: (160000–185000, 205000, 240000–285000, 300000: 9,000 scans) 9 echoes' answers were of this
+    #: kind, all right; the three with 1.5–3 pairs had edges 4.3–18 × chance; the others, under
+    #: 2 × chance, pass the bar by their evidence as before — so nothing there moves.
+    echo_outvoted_edges: bool = True
     #: An echoes' pose alone (as above) is refused where its runner-up's edges predict the other
     #: scan's more often than its own by this many times chance or more (``rotation._echo_pose``):
     #: the runner-up is the place, the best the room's outline turned; 0: off. On the 18 ranges

@@ -1564,7 +1564,13 @@ def _echo_pose(sc, rot, starts, fits, cfg, target_scan, current_scan):
     named = best_deg is not None and abs(wrap180(best_deg - chosen.phi_deg)) <= cfg.rot_distinct_deg
     turned = alt is not None and abs(wrap180(alt.phi_deg - chosen.phi_deg)) > cfg.rot_distinct_deg
     alone = turned and pairs < cfg.rot_min_pairs and not named and not figures.get("echo_corroborated")
-    edge_bar = max(cfg.echo_edge_chance, cfg.echo_alone_edges) if alone else cfg.echo_edge_chance
+    # So does a pose of fewer than rot_few_pairs pairs that the features' evidence puts below a
+    # distinct fit of theirs (``echo_outvoted_edges``): the features prefer another rotation, and
+    # a pair or two at the echoes' pose is what chance gives a half turn of the room's outline.
+    outvoted = cfg.echo_outvoted_edges and pairs < cfg.rot_few_pairs and mine < best_other
+    figures["echo_outvoted"] = bool(outvoted)
+    edge_bar = (max(cfg.echo_edge_chance, cfg.echo_alone_edges) if alone or outvoted
+                else cfg.echo_edge_chance)
     if (pairs < cfg.echo_confirm_pairs and edges < edge_bar * chance
             and (mine < best_other + cfg.rot_margin or mine < cfg.rot_min_evidence)):
         return _echo_refused(rot, "the range profiles' best pose (%.1f°, %.0f %% of the echoes) is not"
