@@ -45,6 +45,44 @@ def test_an_echoes_refusal_after_a_reason_that_holds_a_semicolon():
                                                                   "echoes lay under 50 %")
 
 
+
+def _reasons():
+    """The rotation's reason templates (rotation.py's source): (the features' — assigned to a
+    ``.reason`` or passed to ``unfixed`` —, the echoes' — passed to ``_echo_refused``), each the
+    format string before its ``%`` arguments."""
+    feature, echo = [], []
+    for n in ast.walk(ast.parse(Path(rotation.__file__).read_text())):
+        if isinstance(n, ast.Assign) and any(isinstance(t, ast.Attribute) and t.attr == "reason"
+                                             for t in n.targets):
+            v = n.value.left if isinstance(n.value, ast.BinOp) else n.value
+            if isinstance(v, ast.Constant) and isinstance(v.value, str) and v.value != "%s; %s":
+                feature.append(v.value)  # ("%s; %s" joins the two kinds: rotation._echo_refused)
+        if (isinstance(n, ast.Call) and isinstance(n.func, ast.Name)
+                and n.func.id in ("unfixed", "_echo_refused")):
+            for a in n.args:
+                v = a.left if isinstance(a, ast.BinOp) else a
+                if isinstance(v, ast.Constant) and isinstance(v.value, str):
+                    (echo if n.func.id == "_echo_refused" else feature).append(v.value)
+    return feature, echo
+
+
+def _first_class(text, table):
+    return next((c for words, c in table if words in text), None)
+
+
+def test_every_reason_the_rotation_writes_has_a_class_of_its_own():
+    # a new refusal would otherwise be counted as "other …", or — where it shares an older one's
+    # words — inside the older one's class (the tool takes the first class whose words it holds)
+    feature, echo = _reasons()
+    assert len(feature) >= 8 and len(echo) >= 6  # the parse found the reasons (10 and 8 today)
+    for texts, table in ((feature, changed_failures._FEATURE_REASONS),
+                         (echo, changed_failures._ECHO_REASONS)):
+        classes = {t: _first_class(t, table) for t in texts}
+        assert None not in classes.values(), [t for t, c in classes.items() if c is None]
+        shared = [(c, [t[-80:] for t in texts if classes[t] == c]) for c in set(classes.values())
+                  if sum(1 for t in texts if classes[t] == c) > 1]
+        assert not shared, shared
+
 # --- --twins: each failing pair's unchanged twin, in short ------------------------------------
 # The diagnoses are written by hand in the form ``diagnose`` returns ("answer", "rotation",
 # "given_phi", "echo_from_truth", "honest", "class"), so each expected value is read off the
