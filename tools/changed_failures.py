@@ -93,6 +93,7 @@ _ECHO_REASONS = (
     ("is contradicted by the features", "echoes: features' best contradicts"),
     ("is not one the features confirm", "echoes: edge rule"),
     ("slid along a wall", "echoes slide"),
+    ("moves more of the edges into place", "echoes alone: runner-up's edges ahead"),
     ("nor does the features' best explanation name it", "echoes alone: lead under the bar"),
 )
 
