@@ -1242,14 +1242,20 @@ def _near_check(sc, rot, cfg, target_scan, current_scan):
     rot.evidence["echo_laid_at_answer"] = share
     if share >= bar:
         return rot
-    phi = rot.phi_deg
+    return _unfixed_near(rot, (
+        "the best explanation (%.1f°, %.1f consistent pairs) puts the robot %.0f mm from the place,"
+        " yet lays only %.0f %% of the range profiles' echoes onto each other: from so near they"
+        " would lay %.0f %% or more (a room that repeats, or features of things that moved)"
+        % (rot.phi_deg, rot.support, 1000.0 * l_m, 100 * share, 100 * bar)))
+
+
+def _unfixed_near(rot, reason):
+    """``rot`` no longer fixed — a near check refused its pose —, with ``reason``; its φ kept among
+    the figures (``chosen_deg``)."""
+    rot.evidence["chosen_deg"] = rot.phi_deg
     rot.fixed, rot.phi_deg, rot.sigma_deg, rot.pairs, rot.rejected = False, None, None, None, None
     rot.echo = rot.echo_reading = None
-    rot.evidence["chosen_deg"] = phi
-    rot.reason = ("the best explanation (%.1f°, %.1f consistent pairs) puts the robot %.0f mm from"
-                  " the place, yet lays only %.0f %% of the range profiles' echoes onto each other:"
-                  " from so near they would lay %.0f %% or more (a room that repeats, or features"
-                  " of things that moved)" % (phi, rot.support, 1000.0 * l_m, 100 * share, 100 * bar))
+    rot.reason = reason
     return rot
 
 
@@ -1274,16 +1280,11 @@ def _near_edges(sc, rot, cfg):
     rot.evidence["echo_near_edges_chance"] = chance
     if edges >= cfg.echo_near_edges * chance:
         return rot
-    phi = rot.phi_deg
-    rot.fixed, rot.phi_deg, rot.sigma_deg, rot.pairs, rot.rejected = False, None, None, None, None
-    rot.echo = rot.echo_reading = None
-    rot.evidence["chosen_deg"] = phi
-    rot.reason = ("the range profiles' echoes lay best at %.1f°, which puts the robot %.0f mm from"
-                  " the place, yet there the features' edges line up only %.1f times as often as"
-                  " by chance: from so near they would line up %.0f times or more (the room's"
-                  " outline fits turned, the features do not)"
-                  % (phi, l_mm, edges / chance if chance > 0 else 0.0, cfg.echo_near_edges))
-    return rot
+    return _unfixed_near(rot, (
+        "the range profiles' echoes lay best at %.1f°, which puts the robot %.0f mm from the place,"
+        " yet there the features' edges line up only %.1f times as often as by chance: from so near"
+        " they would line up %.0f times or more (the room's outline fits turned, the features do"
+        " not)" % (rot.phi_deg, l_mm, edges / chance if chance > 0 else 0.0, cfg.echo_near_edges)))
 
 
 def _echo_refused(rot, why):
