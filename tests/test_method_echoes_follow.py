@@ -5,8 +5,6 @@ by less than ``echo_alone_margin`` but whose edges, unlike the runner-up's, are 
 (``rotation._edges_alone``, ``echo_alone_edges``). Each case is a development room (rooms 205000
 and 275000 onwards, sparse, everything changed); "before" is the rule switched off."""
 
-import math
-
 from omnihoming.evaluation import changed
 from omnihoming.evaluation.evaluate import position_sigma_mm
 from omnihoming.method.config import DEFAULT
@@ -110,7 +108,8 @@ def test_a_runner_up_whose_edges_stand_too_keeps_the_refusal():
     assert not sol.answerable
     ev = sol.rotation.evidence
     assert ev["echo_alternative_edges_agreement"] >= DEFAULT.echo_edge_chance * ev["echo_edges_chance"]
-    assert math.isfinite(ev["echo_edges_agreement"])
+    assert ev["echo_edges_agreement"] >= DEFAULT.echo_alone_edges * ev["echo_edges_chance"]
+    assert "does not lead the next pose" in sol.reason
 
 
 def test_an_echoes_pose_alone_refused_where_the_runner_up_moves_the_edges_into_place():

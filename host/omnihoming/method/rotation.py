@@ -1225,7 +1225,8 @@ def _near_check(sc, rot, cfg, target_scan, current_scan):
     millimetres apart see nearly the same room, so a pose that says so and lays under half the
     echoes is not the place (a room that repeats along a line, features of things that moved).
     The share is kept among the figures (``echo_laid_at_answer``). Off with the echoes
-    (``echo_min_inliers`` 0)."""
+    (``echo_min_inliers`` 0). An echoes' pose is first asked the edges' near check
+    (``_near_edges``)."""
     rot = _near_edges(sc, rot, cfg)
     if (cfg.echo_near_share <= 0 or cfg.echo_min_inliers <= 0 or not rot.fixed
             or rot.translation_mm is None or rot.support >= cfg.rot_decisive_pairs):
@@ -1586,10 +1587,7 @@ def _echo_pose(sc, rot, starts, fits, cfg, target_scan, current_scan):
     # runner-up moves more of the edges into place than it does, by echo_alone_alt_edges times
     # chance or more: the echoes' lead is the room's outline, not the place.
     if alone and cfg.echo_alone_alt_edges > 0:
-        other = figures.get("echo_alternative_edges_agreement")
-        if other is None:
-            other = float(_edge_check(sc.tgt, sc.cur, [alt.phi_deg], [alt.d_mm], cfg)[0])
-            figures["echo_alternative_edges_agreement"] = other
+        other = _alt_edges(sc, alt, figures, cfg)
         if other >= edges + cfg.echo_alone_alt_edges * chance:
             return _echo_refused(rot, "no feature pair confirms the range profiles' best pose (%.1f°, %.0f %%"
                                  " of the echoes) nor does the features' best explanation name it, and"
@@ -1628,11 +1626,17 @@ def _edges_alone(sc, echo, echo_alt, edges, chance, lead, figures, cfg):
         return False
     if edges < cfg.echo_alone_edges * chance:
         return False
+    return _alt_edges(sc, echo_alt, figures, cfg) < cfg.echo_edge_chance * chance
+
+
+def _alt_edges(sc, alt, figures, cfg):
+    """The edge check at the echoes' runner-up pose ``alt``, computed once and kept among the
+    figures (``echo_alternative_edges_agreement``)."""
     other = figures.get("echo_alternative_edges_agreement")
     if other is None:
-        other = float(_edge_check(sc.tgt, sc.cur, [echo_alt.phi_deg], [echo_alt.d_mm], cfg)[0])
+        other = float(_edge_check(sc.tgt, sc.cur, [alt.phi_deg], [alt.d_mm], cfg)[0])
         figures["echo_alternative_edges_agreement"] = other
-    return other < cfg.echo_edge_chance * chance
+    return other
 
 
 def _edges_break_tie(sc, echo, echo_alt, cfg, kept):
