@@ -181,6 +181,13 @@ class MethodConfig:
     rot_few_pairs: float = 3.0
     #: Two fitted φ farther apart than this are distinct explanations, degrees.
     rot_distinct_deg: float = 5.0
+    #: …and a fit farther than rot_distinct_deg but within rot_near_deg of the chosen one whose
+    #: C − T lies within rot_near_mm of the chosen's is the same explanation fitted to another
+    #: fixed point of other pairs (``rotation._choose``): not the alternative that must be
+    #: outvoted, but a neighbour whose distance joins σ_φ (``near_spread_deg``) where its evidence
+    #: comes within rot_margin. rot_near_deg = rot_distinct_deg: off.
+    rot_near_deg: float = 7.0
+    rot_near_mm: float = 250.0
     #: The pose check (range profiles moved into each other's pose, parallax included): two echoes
     #: agree within this log-range difference; the vote's peaks beyond the strongest few whose
     #: pose the profiles confirm best are fitted too, this many.
@@ -520,6 +527,11 @@ class MethodConfig:
     #: and their twins) none more answered, but 8 answers the features' few pairs had put
     #: 22–305 mm off are now the echoes' (2–10 mm), none worse, no confident wrong answer.
     echo_tiebreak_edges: float = 3.0
+    #: An echoes' best pose laying fewer than echo_min_inliers of the echoes but this share or
+    #: more is taken where the features at it confirm it as they would any echoes' pose:
+    #: echo_confirm_pairs consistent pairs or more, edges echo_alone_edges times chance or more
+    #: (``rotation._pooled``; the checks after the echoes' margin still apply); 0: off.
+    echo_pooled_inliers: float = 0.4
     echo_near_share: float = 0.55
     echo_near_share_per_m: float = 0.35
     #: An echoes' pose (``Rotation.echo``) that puts the robot within echo_near_edges_mm of the

@@ -1090,13 +1090,21 @@ def _choose(sc, fits, cfg):
                 for f, p, e in zip(fits, pose, edges)]
     order = sorted(range(len(fits)), key=lambda k: (-evidence[k], fits[k][1]["chi2"]))
     k0 = order[0]
-    k1 = next((k for k in order[1:] if abs(wrap180(fits[k][0] - fits[k0][0])) > cfg.rot_distinct_deg),
-              None)
-    # a fit near the chosen one (within rot_distinct_deg: another set of pairs, another fixed
-    # point) that is not clearly behind it: φ is known no better than the two agree
+    d0 = np.asarray(fits[k0][1]["d_mm"], float)
+
+    def nearby(k):
+        # within rot_distinct_deg of the chosen fit; or within rot_near_deg with C − T within
+        # rot_near_mm: the same explanation, fitted to another fixed point of other pairs
+        dphi = abs(wrap180(fits[k][0] - fits[k0][0]))
+        return dphi <= cfg.rot_distinct_deg or (
+            dphi <= cfg.rot_near_deg
+            and math.hypot(*(np.asarray(fits[k][1]["d_mm"], float) - d0)) <= cfg.rot_near_mm)
+
+    k1 = next((k for k in order[1:] if not nearby(k)), None)
+    # a fit near the chosen one (another set of pairs, another fixed point) that is not clearly
+    # behind it: φ is known no better than the two agree
     near = [abs(wrap180(fits[k][0] - fits[k0][0])) for k in order[1:]
-            if abs(wrap180(fits[k][0] - fits[k0][0])) <= cfg.rot_distinct_deg
-            and evidence[k] > evidence[k0] - cfg.rot_margin]
+            if nearby(k) and evidence[k] > evidence[k0] - cfg.rot_margin]
     figures = {"evidence": evidence[k0], "alternative_evidence": evidence[k1] if k1 is not None else 0.0,
                "near_spread_deg": max(near, default=0.0),
                "edges_agreement": float(edges[k0]),
@@ -1489,9 +1497,13 @@ def _echo_pose(sc, rot, starts, fits, cfg, target_scan, current_scan):
     kept = []  # the features' fit at the echoes' best, once made
     if not echofit.clear(chosen, alt, cfg):
         if chosen.inliers < cfg.echo_min_inliers:
-            return _echo_refused(rot, "the range profiles lay at best %.0f %% of the echoes onto"
-                                 " each other (%.1f°)" % (100 * chosen.inliers, chosen.phi_deg))
-        if _corroborated(rot, chosen, alt, cfg):
+            if not _pooled(sc, chosen, cfg, kept, figures):
+                return _echo_refused(rot, "the range profiles lay at best %.0f %% of the echoes onto"
+                                     " each other (%.1f°)" % (100 * chosen.inliers, chosen.phi_deg))
+            # the echoes' best pose, short of echo_min_inliers, and the features at it, each of
+            # which alone would confirm it, together fix it (the checks below still apply)
+            figures["echo_pooled"] = True
+        elif _corroborated(rot, chosen, alt, cfg):
             # the echoes' best pose is the features' best: two readings, each short of its own
             # margin, agree on one explanation (the checks below still apply)
             figures["echo_corroborated"] = True
@@ -1613,6 +1625,26 @@ def _echo_pose(sc, rot, starts, fits, cfg, target_scan, current_scan):
         # explanation: C − T within echo_distinct_mm; farther, its pairs are chance matches)
         _disagreement(chosen, at[1], figures, cfg)
     return _echo_rotation(sc, rot, chosen, alt, figures, cfg)
+
+
+def _pooled(sc, echo, cfg, kept, figures):
+    """The echoes' best pose ``echo`` lays fewer than ``echo_min_inliers`` of them but
+    ``echo_pooled_inliers`` or more, and the features at it confirm it as they would any echoes'
+    pose: ``echo_confirm_pairs`` or more consistent pairs matched at it, and its edges predicting
+    the other scan's ``echo_alone_edges`` times as often as chance (``_edge_chance``) or more.
+    People and a moved box take a quarter of the echoes a sparse room's pose lays; the features
+    that stayed still say where it is. The features' fit at the pose is appended to ``kept`` for
+    the checks that follow, the edge check kept among the figures (``echo_pooled_edges``). Only
+    with ``echo_pooled_inliers`` > 0."""
+    if cfg.echo_pooled_inliers <= 0 or echo.inliers < cfg.echo_pooled_inliers:
+        return False
+    at = _fit_at(sc, echo.phi_deg, cfg, guide_mm=echo.d_mm)
+    kept.append(at)
+    if at is None or at[1]["support"] < cfg.echo_confirm_pairs:
+        return False
+    edges = float(_edge_check(sc.tgt, sc.cur, [echo.phi_deg], [echo.d_mm], cfg)[0])
+    figures["echo_pooled_edges"] = edges
+    return edges >= cfg.echo_alone_edges * _edge_chance(sc.tgt, sc.cur, cfg)
 
 
 def _edges_alone(sc, echo, echo_alt, edges, chance, lead, figures, cfg):
