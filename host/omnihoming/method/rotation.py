@@ -218,7 +218,7 @@ class _Peak:
 
 
 #: φ rows of the vote counted at once (``_vote``).
-_VOTE_CHUNK = 20
+_VOTE_CHUNK = 36
 
 
 def _vote(tgt, cur, cfg, n_peaks):
@@ -319,7 +319,7 @@ def _count_votes(tgt, cur, cfg, ci, tj):
     # fall in the ring around them, whose windows can never win). Window (b, c) holds the cells
     # b − 1, b × c − 1, c: one bincount of the cells, then the 2×2 sums. The cells are counted in
     # cell units shifted by more than any vector's length (both ranges are below match_r_max_mm,
-    # step 1), so that truncation is the floor and one unsigned comparison tests both ends.
+    # step 1), so that truncation is the floor and one unsigned comparison (or clamp) tests both ends.
     inv = 1.0 / cell
     n_cells = 2 * half - 1
     lift = int(np.ceil(2.0 * cfg.match_r_max_mm * inv)) + 2
@@ -340,31 +340,76 @@ def _count_votes(tgt, cur, cfg, ci, tj):
 
     # counted a few φ at a time (``_VOTE_CHUNK``): the same counts as all at once, in arrays small
     # enough to stay in the cache and in the allocator's free lists (a (180 × n) array per step
-    # costs more in fresh pages than in arithmetic)
-    n_box = (n_cells - 1) * (n_cells - 1)
+    # costs more in fresh pages than in arithmetic). The cells are counted on a grid one cell wider
+    # each way, W = n_cells + 1: a vote outside the n_cells × n_cells grid is clamped into that last
+    # row or column (one ``minimum`` per axis: the unsigned lifted index of a vote below the grid
+    # wraps above it), so every vote is counted and none is picked out; the windows (b, c) are the
+    # 2×2 sums taken along the flattened grid (cell j + cell j + 1, then that + the same W on), and a
+    # window that reaches the extra row or column, or wraps past a row's end, is multiplied by 0
+    # (``valid``): every count is ≥ 0, so it wins no argmax a true window does not win first, and
+    # where every window is empty the first true window, (0, 0), is first in both orders.
+    w_g = n_cells + 1
+    n_grid = w_g * w_g
     best = np.empty(k_phi, np.int64)
     score = np.empty(k_phi)
     small = np.int16 if len(ci) < 2 ** 15 else np.int32  # a window holds at most one vote per pair
+    rows_max = min(_VOTE_CHUNK, k_phi)
+    # the lanes of the cell indices: unsigned, 16 bits where every lifted cell and every flat index
+    # of a chunk's grids fits (it does for the default grid: lifted cells < 300, 36 × 42² < 2¹⁶)
+    top = max(int(np.ceil(shift + 2.0 * cfg.match_r_max_mm * inv)) + 1, rows_max * n_grid)
+    lane = np.uint16 if top < 2 ** 16 else np.uint32
+    offsets = (np.arange(rows_max, dtype=lane) * lane(n_grid))[:, None]
+    valid = np.zeros((rows_max, w_g, w_g), small)
+    valid[:, :n_cells - 1, :n_cells - 1] = 1
+    valid = valid.ravel()
+    n_q = len(ci)
+    f_a, f_b = np.empty((rows_max, n_q)), np.empty((rows_max, n_q))
+    box_all = np.empty(rows_max * n_grid, small)
     for lo in range(0, k_phi, _VOTE_CHUNK):
-        rows = slice(lo, min(lo + _VOTE_CHUNK, k_phi))
-        k = rows.stop - lo
-        ix, iy = cells(rows)
-        ix -= lift
-        iy -= lift
-        inside = ix.view(np.uint32) < n_cells
-        inside &= iy.view(np.uint32) < n_cells
-        ix *= n_cells
+        hi = min(lo + _VOTE_CHUNK, k_phi)
+        k = hi - lo
+        # ``cells``' arithmetic, in buffers made once
+        c, s = cp[lo:hi], sp[lo:hi]
+        a, b = f_a[:k], f_b[:k]
+        np.multiply(c, qxs, out=a)
+        np.multiply(s, qys, out=b)
+        a -= b
+        np.subtract(pxs, a, out=a)
+        ix = a.astype(lane)
+        np.multiply(s, qxs, out=a)
+        np.multiply(c, qys, out=b)
+        a += b
+        np.subtract(pys, a, out=a)
+        iy = a.astype(lane)
+        ix -= lane(lift)
+        iy -= lane(lift)
+        np.minimum(ix, lane(n_cells), out=ix)
+        np.minimum(iy, lane(n_cells), out=iy)
+        ix *= lane(w_g)
         ix += iy
-        ix += (np.arange(k, dtype=np.int32) * (n_cells * n_cells))[:, None]
-        cnt = np.bincount(ix[inside], minlength=k * n_cells * n_cells).astype(small)
-        cnt = cnt.reshape(k, n_cells, n_cells)
-        win = cnt[:, :-1, :] + cnt[:, 1:, :]
-        box = (win[:, :, :-1] + win[:, :, 1:]).reshape(k, n_box)
-        b_k = box.argmax(axis=1)  # the first best window, in (b, c) order
-        best[rows] = b_k
-        score[rows] = box[np.arange(k), b_k]
-    # a landmark's pairs straddle two φ steps: the neighbours' votes count half
-    score = score + 0.5 * (np.roll(score, 1) + np.roll(score, -1))
+        ix += offsets[:k]
+        n_flat = k * n_grid
+        cnt = np.bincount(ix.ravel(), minlength=n_flat).astype(small)
+        pair = cnt[:-1] + cnt[1:]
+        box = box_all[:n_flat]
+        np.add(pair[:-w_g], pair[w_g:], out=box[:n_flat - 1 - w_g])
+        box[n_flat - 1 - w_g:] = 0
+        box *= valid[:n_flat]
+        box = box.reshape(k, n_grid)
+        j = box.argmax(axis=1)  # the first best window, in (b, c) order
+        score[lo:hi] = box[np.arange(k), j]
+        b_w, c_w = np.divmod(j, w_g)
+        best[lo:hi] = b_w * (n_cells - 1) + c_w
+    # a landmark's pairs straddle two φ steps: the neighbours' votes count half (score[k − 1] +
+    # score[k + 1], circularly)
+    if k_phi >= 3:
+        side = np.empty(k_phi)
+        side[1:-1] = score[:-2] + score[2:]
+        side[0] = score[-1] + score[1]
+        side[-1] = score[-2] + score[0]
+    else:
+        side = np.roll(score, 1) + np.roll(score, -1)
+    score = score + 0.5 * side
     return _Votes(cfg, score, best, k_phi, cells, lift, n_cells, cp, sp, (ci, tj, px, py, qx, qy))
 
 
