@@ -69,11 +69,20 @@ def test_echoes_followed_from_the_features_pose_where_no_pair_confirms_their_own
     # too few pairs to stand; the echoes' own best, at 198.1° (75 % laid, runner-up 42 %), has no
     # feature pair and no edge predicted, so it was refused as unconfirmed, and the features'
     # pose after it. Laid from the features' pose the echoes go to that same pose: followed, the
-    # answer is within 2σ and 40 mm of the truth.
+    # answer is within 2σ and 40 mm of the truth. It says 646 mm, and there no edge of either
+    # scan lines up with the other's: the floor of the edges within echo_floor_edges_mm (1 ×
+    # chance) refuses it now — the one right echoes' answer of 4,101 measured it costs (config.py)
+    # —, so the follow is shown with the floor off.
     sp = changed.room_changed_pairs(279003, [0], "all", "sparse")[0]
-    sol = _refused_without(sp, None, echo_follow_deg=0.0)
+    floor_off = DEFAULT.replace(echo_floor_edges=0.0)
+    before = solve(sp.target, sp.current, "robust", cfg=floor_off.replace(echo_follow_deg=0.0))
+    assert not before.answerable
+    sol = solve(sp.target, sp.current, "robust", cfg=floor_off)
     _right_echoes_answer(sol, sp, followed=True)
     assert abs(wrap180(sol.rotation.phi_deg - sp.truth_rotation_deg)) < 1.0
+    assert DEFAULT.echo_near_edges_mm <= sol.l_mm < DEFAULT.echo_floor_edges_mm
+    floored = solve(sp.target, sp.current, "robust")
+    assert not floored.answerable and "the features' edges line up only 0.0 times" in floored.reason
 
 
 def test_no_follow_beyond_its_reach():

@@ -123,7 +123,8 @@ def test_an_echoes_pose_that_says_near_yet_moves_no_edge_into_place_is_refused()
     # 0.135 = 0.50 < 0.63), but at that pose the features' edges predict each other's not once
     # (chance: 4.8 %): from 135 mm the things that stayed would line up.
     sp = changed.room_changed_pairs(320001, [0], "people", "evaluation")[0]
-    before = solve(sp.target, sp.current, "robust", cfg=DEFAULT.replace(echo_near_edges=0.0))
+    before = solve(sp.target, sp.current, "robust",
+                   cfg=DEFAULT.replace(echo_near_edges=0.0, echo_floor_edges=0.0))
     assert before.answerable and before.rotation.echo is not None and _confident_wrong(before, sp)
     assert before.l_mm < DEFAULT.echo_near_edges_mm
     sol = solve(sp.target, sp.current, "robust")
@@ -178,3 +179,81 @@ def test_an_echoes_pose_the_features_outvote_needs_its_edges_well_above_chance()
     ratio = ev["echo_edges_agreement"] / ev["echo_edges_chance"]
     assert DEFAULT.echo_edge_chance <= ratio < DEFAULT.echo_alone_edges
     assert "is not one the features confirm" in sol.reason
+
+
+def test_an_echoes_pose_under_a_metre_whose_edges_line_up_less_than_by_chance_is_refused():
+    # Verdict room 353010 pair 3 (everything changed; used since): the features fix a half turn
+    # on 6 pairs and the echoes, laid from it, refine it to a pose 401 mm from the place, when the
+    # truth is 1078 mm away — 727 mm off with σ_v 14 mm. It says more than echo_near_edges_mm
+    # (350), so the near bar of 3 × chance does not ask; at that pose the features' edges line up
+    # 0.5 × as often as at a pose unrelated to the scans: under echo_floor_edges (1) within
+    # echo_floor_edges_mm (800). Its unchanged twin is answered right at the true turn.
+    both = changed.room_changed_pairs(353010, [3], "all", "evaluation", unchanged=True)[0]
+    sp, twin = both
+    before = solve(sp.target, sp.current, "robust", cfg=DEFAULT.replace(echo_floor_edges=0.0))
+    assert before.answerable and before.rotation.echo is not None and _confident_wrong(before, sp)
+    assert DEFAULT.echo_near_edges_mm <= before.l_mm < DEFAULT.echo_floor_edges_mm
+    sol = solve(sp.target, sp.current, "robust")
+    assert not sol.answerable and sol.rotation.echo is None
+    assert _edges_times_chance(sol.rotation.evidence) < DEFAULT.echo_floor_edges
+    assert "the features' edges line up only" in sol.reason and "from under 800 mm" in sol.reason
+    right = solve(twin.target, twin.current, "robust")
+    assert right.answerable and not _confident_wrong(right, twin)
+
+
+def test_a_right_echoes_answer_under_a_metre_with_few_edges_in_place_stands():
+    # The other side of the floor: room 175014 pair 1 (people): the echoes' answer says 451 mm
+    # and is 4 mm off; its edges line up 1.45 × chance — above the floor of 1 (a bar of 1.5 out
+    # to 600 mm would have refused it, and one other right answer of the 4,101 measured).
+    sp = changed.room_changed_pairs(175014, [1], "people", "evaluation")[0]
+    sol = solve(sp.target, sp.current, "robust")
+    assert sol.answerable and sol.rotation.echo is not None
+    assert DEFAULT.echo_near_edges_mm <= sol.l_mm < DEFAULT.echo_floor_edges_mm
+    ratio = _edges_times_chance(sol.rotation.evidence)
+    assert DEFAULT.echo_floor_edges <= ratio < 1.5
+    err, sig = _error_and_sigma(sol, sp)
+    assert err < 40.0 and err <= 2.0 * sig
+
+
+def test_two_positions_of_one_turn_the_edges_chose_between_join_the_sigma_along_their_line():
+    # Closed form: the chosen pose at C − T (800, −600) mm, the runner-up of the same turn at
+    # (−200, −600): the difference (1000, 0) joins the covariance as its outer product, so σ_x
+    # grows from the fit's 2 mm to √(2² + 1000²) and σ_y stays 3 mm. A smaller second reading
+    # already there (the features' pairs, 100 mm) gives way to the larger; a larger one stays.
+    from omnihoming.method import rotation
+    cov = np.diag([1e-6, 4.0, 9.0])
+    scale = DEFAULT.echo_sigma_scale ** 2
+    chosen = echofit.EchoFit(10.0, np.array([800.0, -600.0]), cov, 0.54,
+                             disagreement_mm=np.array([0.0, 100.0]))
+    alt = echofit.EchoFit(10.4, np.array([-200.0, -600.0]), cov, 0.50)
+    rotation._tie_spread(chosen, alt)
+    got = chosen.d_cov(DEFAULT)
+    assert got[0, 0] == 4.0 * scale + 1000.0 ** 2 and got[1, 1] == 9.0 * scale
+    assert got[0, 1] == 0.0
+    wide = echofit.EchoFit(10.0, np.array([800.0, -600.0]), cov, 0.54,
+                           disagreement_mm=np.array([0.0, 1500.0]))
+    rotation._tie_spread(wide, alt)
+    assert list(wide.disagreement_mm) == [0.0, 1500.0]
+
+
+def test_the_bench_pair_whose_edges_chose_between_two_positions_of_one_turn_says_how_wide():
+    # The bench's aligned pairs, room 20308 pair 1 (not turned; truth 1374 mm at 332.5°): the
+    # echoes lay 54 % at 0.7° and 50 % at 1.1°, their C − T 1 m apart along a wall; the edges
+    # line up 4 × chance at the first and under 1 × at the second, so they broke the tie, and
+    # the answer (1035 mm) was 401 mm off with σ_v 5 mm — the truth lies 400 mm beyond it along
+    # the same wall. With the two positions' difference in σ the answer stands, within 2σ.
+    from omnihoming.bench import core
+    sp = core._light(core._render_room((20308, 300.0, 1500.0))[1])
+    before = solve(sp.target, sp.current, "robust", cfg=DEFAULT.replace(echo_tie_spread=False))
+    assert before.answerable and before.rotation.evidence.get("echo_edges_tiebreak") is True
+    assert _confident_wrong(before, sp)
+    sol = solve(sp.target, sp.current, "robust")
+    assert sol.answerable and sol.l_mm == before.l_mm
+    ev = sol.rotation.evidence
+    assert abs(ev["echo_deg"] - ev["echo_alternative_deg"]) <= DEFAULT.rot_distinct_deg
+    assert ev["echo_tie_spread_mm"] > DEFAULT.echo_distinct_mm
+    l, a = sp.truth_l_mm, math.radians(sp.truth_alpha_deg)
+    truth = np.array([l * math.cos(a), l * math.sin(a)])
+    # the error along the two positions' line is within 2σ of the answer's C − T covariance
+    d = np.asarray(sol.rotation.echo.d_mm, float) - truth
+    assert float(d @ np.linalg.solve(sol.rotation.echo.d_cov(DEFAULT), d)) <= 4.0

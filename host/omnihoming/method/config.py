@@ -520,6 +520,16 @@ class MethodConfig:
     #: and their twins) none more answered, but 8 answers the features' few pairs had put
     #: 22–305 mm off are now the echoes' (2–10 mm), none worse, no confident wrong answer.
     echo_tiebreak_edges: float = 3.0
+    #: Where the edges break the tie between two echoes' poses of the same turn (within
+    #: rot_distinct_deg) whose C − T lie apart, their difference joins the answer's σ along its
+    #: direction (``rotation._tie_spread``); False: off. The echoes then hold the turn, not the
+    #: position along the line between the two. Found on the bench's own aligned pairs (room
+    #: 20308 pair 1, not turned: the echoes lay 54 % at 0.7° and 50 % at 1.1° with C − T 1 m
+    #: apart along a wall; the edges chose the first, 401 mm from the truth with σ_v 5 mm, the truth
+    #: 400 mm beyond it). On 10 development ranges (160000–185000, 205000, 265000, 275000,
+    #: 300000; 12,000 scans) the edges broke 11 ties, two of them of one turn (175005/0 and
+    #: 209012/0, both right, 5–11 mm off): they keep their answers, with the wider σ.
+    echo_tie_spread: bool = True
     echo_near_share: float = 0.55
     echo_near_share_per_m: float = 0.35
     #: An echoes' pose (``Rotation.echo``) that puts the robot within echo_near_edges_mm of the
@@ -538,6 +548,17 @@ class MethodConfig:
     #: for an echoes' pose alone) out to 350 mm.
     echo_near_edges: float = 3.0
     echo_near_edges_mm: float = 350.0
+    #: Beyond echo_near_edges_mm and within echo_floor_edges_mm, an echoes' pose whose edges line
+    #: up less often than echo_floor_edges times chance is refused the same way; 0: off. Found
+    #: on a held-out verdict (rooms 350000–354999, 353010/3): an echoes' half turn refined from 6
+    #: pairs, saying 401 mm where the truth is 1.08 m away (727 mm off, σ 14 mm), with its edges
+    #: at 0.53 times chance. Measured on the echoes' answers of 10 development ranges (160000–
+    #: 185000, 205000, 265000, 275000 and 300000, 60 pairs a set, changed pairs and twins: 4,101
+    #: right answers): between 350 and 800 mm one right answer has its edges below chance
+    #: (279003/0, 646 mm, 0 times); a bar of 1.5 out to 600 mm would refuse two, and a bar falling
+    #: from 3 at 350 mm to 1 at 700 mm five.
+    echo_floor_edges: float = 1.0
+    echo_floor_edges_mm: float = 800.0
 
     #: The share of σ_φ added to every θ_c's spread (fuzzy and robust modes): a sweep chose 0.6 of
     #: the σ_φ of the time (1.7 × the fit's σ), i.e. 1.02 × the fit's σ, which is 0.93 of today's.

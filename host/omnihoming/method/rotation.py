@@ -1308,29 +1308,38 @@ def _unfixed_near(rot, reason):
 def _near_edges(sc, rot, cfg):
     """An echoes' pose that puts the robot within ``echo_near_edges_mm`` of the place refused
     when the features' edges, at that pose, predict each other's fewer than ``echo_near_edges``
-    times as often as chance (``_edge_check``, ``_edge_chance``). From a few hundred millimetres
-    the room looks nearly as it did: what stayed in place lines up, and right answers so near
-    move many edges into place. The room's outline turned lays the echoes as well — a
-    rectangle's half turn, a square's quarter turn — but moves no edge. The check's figures
-    are kept (``echo_near_edges``, ``echo_near_edges_chance``)."""
-    if (cfg.echo_near_edges <= 0 or not rot.fixed or rot.echo is None
-            or rot.translation_mm is None):
+    times as often as chance (``_edge_check``, ``_edge_chance``); one within
+    ``echo_floor_edges_mm``, when they predict each other's less often than
+    ``echo_floor_edges`` times chance. From a few hundred millimetres the room looks nearly as
+    it did: what stayed in place lines up, and right answers so near move many edges into place;
+    from under a metre, right answers still move more of them than a pose unrelated to the scans.
+    The room's outline turned lays the echoes as well — a rectangle's half turn, a square's
+    quarter turn — but moves no edge. The check's figures are kept (``echo_near_edges``,
+    ``echo_near_edges_chance``)."""
+    if (cfg.echo_near_edges <= 0 and cfg.echo_floor_edges <= 0) or not rot.fixed \
+            or rot.echo is None or rot.translation_mm is None:
         return rot
     d = np.asarray(rot.translation_mm, float)
     l_mm = math.hypot(*d)
-    if l_mm >= cfg.echo_near_edges_mm:
+    if l_mm < cfg.echo_near_edges_mm and cfg.echo_near_edges > 0:
+        bar, why = cfg.echo_near_edges, "from so near they would line up %.0f times or more" % (
+            cfg.echo_near_edges)
+    elif l_mm < cfg.echo_floor_edges_mm and cfg.echo_floor_edges > 0:
+        bar, why = cfg.echo_floor_edges, ("from under %.0f mm what stayed in place lines up more"
+                                          " often than that" % cfg.echo_floor_edges_mm)
+    else:
         return rot
     edges = float(_edge_check(sc.tgt, sc.cur, [float(rot.phi_deg)], [d], cfg)[0])
     chance = _edge_chance(sc.tgt, sc.cur, cfg)
     rot.evidence["echo_near_edges"] = edges
     rot.evidence["echo_near_edges_chance"] = chance
-    if edges >= cfg.echo_near_edges * chance:
+    if edges >= bar * chance:
         return rot
     return _unfixed_near(rot, (
         "the range profiles' echoes lay best at %.1f°, which puts the robot %.0f mm from the place,"
-        " yet there the features' edges line up only %.1f times as often as by chance: from so near"
-        " they would line up %.0f times or more (the room's outline fits turned, the features do"
-        " not)" % (rot.phi_deg, l_mm, edges / chance if chance > 0 else 0.0, cfg.echo_near_edges)))
+        " yet there the features' edges line up only %.1f times as often as by chance: %s (the"
+        " room's outline fits turned, the features do not)"
+        % (rot.phi_deg, l_mm, edges / chance if chance > 0 else 0.0, why)))
 
 
 def _echo_refused(rot, why):
@@ -1542,6 +1551,11 @@ def _echo_pose(sc, rot, starts, fits, cfg, target_scan, current_scan):
             figures["echo_corroborated"] = True
         elif _edges_break_tie(sc, chosen, alt, cfg, kept):
             figures["echo_edges_tiebreak"] = True
+            if cfg.echo_tie_spread and abs(wrap180(alt.phi_deg - chosen.phi_deg)) <= cfg.rot_distinct_deg:
+                # the runner-up is the same turn with C − T elsewhere: the edges chose between
+                # two positions along one line, which the echoes do not fix (``_tie_spread``)
+                tie = np.asarray(chosen.d_mm, float) - np.asarray(alt.d_mm, float)
+                figures["echo_tie_spread_mm"] = float(math.hypot(*tie))
         else:
             return _echo_refused(rot, "the range profiles fit two poses about equally well (%.1f° with"
                                  " %.0f %% of the echoes, %.1f° with %.0f %%)" % (
@@ -1657,7 +1671,23 @@ def _echo_pose(sc, rot, starts, fits, cfg, target_scan, current_scan):
         # (a fit of fewer than rot_few_pairs is a reading of this pose only where it is the same
         # explanation: C − T within echo_distinct_mm; farther, its pairs are chance matches)
         _disagreement(chosen, at[1], figures, cfg)
+    if "echo_tie_spread_mm" in figures:
+        _tie_spread(chosen, alt)
     return _echo_rotation(sc, rot, chosen, alt, figures, cfg)
+
+
+def _tie_spread(chosen, alt):
+    """An echoes' pose chosen over a runner-up of the same turn (within ``rot_distinct_deg``)
+    whose C − T lies elsewhere, the two laying about as many echoes (``_edges_break_tie``): the
+    echoes hold the turn but not the position along the line between the two — a room that
+    repeats along a wall lays its echoes from anywhere along it, and the truth may lie beyond
+    either. Their difference joins the chosen pose's σ along its direction, as a second reading
+    does (``EchoFit.disagreement_mm``; the larger of the two where the features' pairs gave one
+    already), so the answer says how far along that line it is known."""
+    tie = np.asarray(chosen.d_mm, float) - np.asarray(alt.d_mm, float)
+    have = chosen.disagreement_mm
+    if have is None or math.hypot(*tie) > math.hypot(*np.asarray(have, float)):
+        chosen.disagreement_mm = tie
 
 
 def _edges_alone(sc, echo, echo_alt, edges, chance, lead, figures, cfg):
