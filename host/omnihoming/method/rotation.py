@@ -37,6 +37,7 @@ A turn known from elsewhere (``estimate(…, prior=(φ₀, σ₀))``, ``homing s
 more basin and one more equation in each fit within its reach; σ₀ = 0 holds φ at φ₀.
 """
 
+import itertools
 import math
 from dataclasses import dataclass, field
 
@@ -580,12 +581,19 @@ def _fit_many(ft, fc, jobs, cfg, settle=True, warm=None):
     h_n = len(rows_of)
     ns = [len(jobs[k][0]) for k in rows_of]
     m = max(ns)
-    ic = np.concatenate([np.asarray(jobs[k][0]) for k in rows_of])
-    it = np.concatenate([np.asarray(jobs[k][1]) for k in rows_of])
-    row = np.repeat(np.arange(h_n), ns)
-    col = np.concatenate([np.arange(n) for n in ns])
+    one = h_n == 1  # one fit: a scalar added to every pair is the same sum as a repeated one
+    if one:
+        ic, it = np.asarray(jobs[rows_of[0]][0]), np.asarray(jobs[rows_of[0]][1])
+        row = col = None
+    else:
+        ic = np.concatenate([np.asarray(jobs[k][0]) for k in rows_of])
+        it = np.concatenate([np.asarray(jobs[k][1]) for k in rows_of])
+        row = np.repeat(np.arange(h_n), ns)
+        col = np.concatenate([np.arange(n) for n in ns])
     rt, tt = ft[0][it], ft[2][it]
-    rc, tc = fc[0][ic], fc[2][ic] + np.repeat([float(jobs[k][2]) for k in rows_of], ns)
+    rc = fc[0][ic]
+    tc = fc[2][ic] + (float(jobs[rows_of[0]][2]) if one
+                      else np.repeat([float(jobs[k][2]) for k in rows_of], ns))
     sig = (ft[1][it], fc[1][ic], ft[3][it], fc[3][ic])
     ttr = np.radians(tt)
     px, py = rt * np.cos(ttr), rt * np.sin(ttr)
@@ -595,13 +603,15 @@ def _fit_many(ft, fc, jobs, cfg, settle=True, warm=None):
     prior_info = [0.0 if p is None or p[1] <= 0.0 else 1.0 / math.radians(p[1]) ** 2 for p in priors]
     delta = [prior_rad[h] if fixed[h] else 0.0 for h in range(h_n)]
     tcr = np.radians(tc)
-    a = tcr + np.repeat(delta, ns)
-    start = np.stack([px - rc * np.cos(a), py - rc * np.sin(a)], axis=1)
-    ends = np.cumsum(ns).tolist()
+    # the current bearings at the start (the start's vectors and the pairs' information take them;
+    # a warm settling fit needs neither)
+    a = None if warm is not None and settle else tcr + (delta[0] if one else np.repeat(delta, ns))
+    ends = list(itertools.accumulate(ns))
     # the translations (rows) and δφ (a column) of the fits, updated in place
     if warm is not None:
         d = np.array([np.asarray(warm[k], float) for k in rows_of])
     else:
+        start = np.stack([px - rc * np.cos(a), py - rc * np.sin(a)], axis=1)
         d = np.array([geometric_median(start[e - n:e]) for n, e in zip(ns, ends)])
     dphi = np.array(delta)[:, None]
     full = min(ns) == m
@@ -621,7 +631,10 @@ def _fit_many(ft, fc, jobs, cfg, settle=True, warm=None):
     if warm is None or not settle:
         # (a warm settling fit takes them at its first step's φ, which is the start's: not here)
         for k, v in enumerate(_information(rt, rc, tt, a, sig, cfg)):
-            info[k][row, col] = v
+            if one:
+                info[k] = v
+            else:
+                info[k][row, col] = v
     c_final = cfg.robust_c * cfg.rot_cov_scale
     # the cut-off anneals with the covariances of the start; then (``settle``) they follow φ to the
     # fixed point, at the final cut-off
@@ -681,10 +694,10 @@ def _fit_many(ft, fc, jobs, cfg, settle=True, warm=None):
                 if abs(x[0]) < tol and math.hypot(x[1], x[2]) < 1e4 * tol and c == c_final:
                     run[h] = False
     # final weights and residuals at the solution
-    rw, m2 = _biweights(PX, PY, RC, TC, dphi, d, info, c_final)[:2]
-    aa = TC + dphi
-    off = np.hypot(PX - RC * np.cos(aa) - d[:, :1], PY - RC * np.sin(aa) - d[:, 1:])
-    jac = np.diag([math.degrees(1.0), 1.0, 1.0])
+    rw, m2, _mx, _my, rcca, rcsa = _biweights(PX, PY, RC, TC, dphi, d, info, c_final)
+    # (r_c·cos a, r_c·sin a at the solution, as the residuals' own: the same products)
+    off = np.hypot(PX - rcca - d[:, :1], PY - rcsa - d[:, 1:])
+    jac = _DEG_JAC
     for h, k in enumerate(rows_of):
         if not alive[h]:
             continue
@@ -702,6 +715,11 @@ def _fit_many(ft, fc, jobs, cfg, settle=True, warm=None):
         out[k] = {"dphi_deg": math.degrees(delta[h]), "d_mm": d[h].copy(), "cov": jac @ cov_x @ jac,
                   "weights": w_h.copy(), "support": support, "chi2": chi2, "off_mm": off[h, :n].copy()}
     return out
+
+
+#: (δφ, d) → (δφ in degrees, d): the fit's covariance in the units it reports
+_DEG_JAC = np.diag([math.degrees(1.0), 1.0, 1.0])
+_DEG_JAC.flags.writeable = False
 
 
 def _biweights(px, py, rc, tc, dphi, d, info, c, out=None):
