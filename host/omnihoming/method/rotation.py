@@ -218,8 +218,11 @@ class _Peak:
         return self._voters
 
 
-#: φ rows of the vote counted at once (``_vote``).
-_VOTE_CHUNK = 36
+#: φ rows of the vote counted at once (``_vote``). More rows a chunk are fewer numpy calls, but
+#: past 20 the chunk's cell counts (bincount's int64, 20 × 42² × 8 bytes = 282 kB) outgrow what
+#: the allocator hands back from its free lists in a process that holds many scenes (the bench's):
+#: at 24–36 rows an estimate of the bench's timing pair took 130–350 fresh pages, 1–2 ms.
+_VOTE_CHUNK = 20
 
 
 def _vote(tgt, cur, cfg, n_peaks):
@@ -356,7 +359,7 @@ def _count_votes(tgt, cur, cfg, ci, tj):
     small = np.int16 if len(ci) < 2 ** 15 else np.int32  # a window holds at most one vote per pair
     rows_max = min(_VOTE_CHUNK, k_phi)
     # the lanes of the cell indices: unsigned, 16 bits where every lifted cell and every flat index
-    # of a chunk's grids fits (it does for the default grid: lifted cells < 300, 36 × 42² < 2¹⁶)
+    # of a chunk's grids fits (it does for the default grid: lifted cells < 300, 20 × 42² < 2¹⁶)
     top = max(int(np.ceil(shift + 2.0 * cfg.match_r_max_mm * inv)) + 1, rows_max * n_grid)
     lane = np.uint16 if top < 2 ** 16 else np.uint32
     offsets = (np.arange(rows_max, dtype=lane) * lane(n_grid))[:, None]
