@@ -121,3 +121,44 @@ def test_took_reads_twin_then_changed():
 def test_twins_need_a_base(capsys):
     assert changed_failures.main(["--scans", ".", "--twins"]) == 2
     assert "--twins needs --base" in capsys.readouterr().err
+
+
+# --- which way the pose was fixed: the markers rotation.estimate leaves among its figures ------
+def _rot(echo=False, phi=10.0, **evidence):
+    return rotation.Rotation(phi_deg=phi, sigma_deg=0.2, fixed=True, support=4.0,
+                             evidence=evidence, echo=object() if echo else None)
+
+
+def test_answered_by_names_each_way_the_rotation_fixes_a_pose():
+    by = changed_failures.answered_by
+    assert by(rotation.unfixed("too few matched pairs to fix the rotation")) is None
+    assert by(_rot()) == "features"
+    # rotation._echo_reading keeps the echoes' reading of C − T beside the features' answer
+    assert by(_rot(echo_reading_mm=12.0)) == "features + echoes' reading"
+    # rotation._echoes_follow marks the features' φ it followed from
+    assert by(_rot(echo=True, echo_followed_from_deg=3.0, echo_evidence=5.0)) == "echoes followed"
+    # rotation._echo_refined weighs no registration's pose (no echo_evidence): the echoes' φ for
+    # a pose of few pairs, the features' own φ (kept exactly) for one of echo_refine_pairs or more
+    assert by(_rot(echo=True, phi=12.5, features_rotation_deg=10.0)) == "echoes refined"
+    assert by(_rot(echo=True, phi=10.0, features_rotation_deg=10.0)) == "echoes' C − T at the features' φ"
+    # rotation._echo_pose: echo_evidence always; corroborated, a tie the edges broke, or the pairs
+    # the features hold at it against rot_min_pairs
+    assert by(_rot(echo=True, echo_evidence=5.0, echo_corroborated=True)) == "echoes' pose, corroborated"
+    assert by(_rot(echo=True, echo_evidence=5.0, echo_edges_tiebreak=True)) == "echoes' pose, edges broke a tie"
+    bar = changed_failures.DEFAULT.rot_min_pairs
+    assert by(_rot(echo=True, echo_evidence=5.0, echo_feature_pairs=bar)) == "echoes' pose, with pairs"
+    assert by(_rot(echo=True, echo_evidence=5.0, echo_feature_pairs=bar - 0.1)) == "echoes' pose, no pair"
+
+
+def test_answered_by_reads_markers_the_rotation_writes():
+    # the figures' names it reads are names rotation.py writes (a renamed marker would make every
+    # answer "features" silently)
+    texts = set(_texts())
+    for key in ("echo_reading_mm", "echo_followed_from_deg", "echo_evidence", "features_rotation_deg",
+                "echo_corroborated", "echo_edges_tiebreak", "echo_feature_pairs"):
+        assert key in texts, key
+
+
+def test_twin_failures_need_a_base(capsys):
+    assert changed_failures.main(["--scans", ".", "--twin-failures"]) == 2
+    assert "--twin-failures needs --base" in capsys.readouterr().err

@@ -5,6 +5,7 @@ by more than a limit, diagnosed and sorted into classes.
     .venv/bin/python tools/changed_failures.py --scans /tmp/go-fails    # go_scans.py --dump's cases
     .venv/bin/python tools/changed_failures.py --classes f.json g.json  # the classes of saved runs
     .venv/bin/python tools/changed_failures.py --base 300000 --pairs 60 --twins  # and their twins
+    .venv/bin/python tools/changed_failures.py --base 385000 --fail-mm 100 --twin-failures  # twins' own
 
 ``--base ROOM``: the project's changed-world sets moved to the rooms from ROOM on
 (``evaluation.changed.rebased``; ``--pairs`` each), rendered and evaluated exactly as ``python -m
@@ -42,6 +43,19 @@ features or the echoes, or its refusal's class) and what the change took away (`
 against changed: the current scan's features, the pairs used with φ given, the share of the echoes
 laid from the truth). The classes table then says how their twins fared.
 
+``--twin-failures`` (with ``--base``): the unchanged twins that fail on their own -- the
+evaluation's unchanged column has confident wrong answers too -- diagnosed as the changed pairs
+are, each failure marked with its ``side`` ("changed" or "twin").
+
+Every diagnosis of an answer also says which way the pose was fixed (``answered_by``, from the
+markers the rotation leaves among its figures: the features alone, or with the echoes' reading of
+C − T; the echoes refining the features' pose (or, on many pairs, giving only C − T at the
+features' φ), following it to a nearby rotation, or fixing their own pose -- with feature pairs at it or none, corroborated by the features' best, or a tie the
+edges broke) and what the answer rests on at the pose it claims (``at_claim``: the features'
+edges there against chance, ``rotation.edges_at``, and the share of the echoes laid there,
+``echofit.laid``): the figures that tell a class of wrong answers from the right answers of
+the same way.
+
 The class (``failure_class``) of an unanswered pair is its refusal's class; of a wrong answer, "φ
 wrong" (more than ``rot_distinct_deg`` off) or "position wrong, φ right", each split by what
 answered (the features, or the echoes). ``--classes`` (and the end of every run) counts the
@@ -64,9 +78,10 @@ import numpy as np
 from omnihoming.evaluation import changed
 from omnihoming.evaluation.evaluate import confident_wrong, position_sigma_mm
 from omnihoming.method import echofit
+from omnihoming.method import rotation as rotation_mod
 from omnihoming.method.config import DEFAULT
 from omnihoming.method.geometry import errors_vs_truth, wrap180
-from omnihoming.method.solve import estimate_rotation, solve
+from omnihoming.method.solve import as_arrays, estimate_rotation, solve
 from omnihoming.scanfile import load_scan
 
 HELD_OUT = changed.VERDICT_ROOMS  # never generated here
@@ -132,6 +147,44 @@ EVIDENCE_KEYS = ("evidence", "alternative_evidence", "pose_agreement", "edges_ag
                  "echo_near_edges_chance")
 
 
+def answered_by(rot, cfg=DEFAULT):
+    """Which way a fixed rotation's pose was fixed, from the markers ``rotation.estimate`` leaves
+    among its figures (None when it fixed none)."""
+    ev = rot.evidence
+    if not rot.fixed:
+        return None
+    if rot.echo is None:
+        return "features" + (" + echoes' reading" if ev.get("echo_reading_mm") is not None else "")
+    if ev.get("echo_followed_from_deg") is not None:
+        return "echoes followed"
+    if "echo_evidence" not in ev:  # (``_echo_refined``: no registration's poses weighed)
+        feat = ev.get("features_rotation_deg")
+        if feat is not None and rot.phi_deg is not None and abs(wrap180(rot.phi_deg - feat)) < 1e-9:
+            return "echoes' C − T at the features' φ"  # (a pose of echo_refine_pairs or more)
+        return "echoes refined"
+    if ev.get("echo_corroborated"):
+        return "echoes' pose, corroborated"
+    if ev.get("echo_edges_tiebreak"):
+        return "echoes' pose, edges broke a tie"
+    pairs = ev.get("echo_feature_pairs") or 0.0
+    return "echoes' pose, %s" % ("with pairs" if pairs >= cfg.rot_min_pairs else "no pair")
+
+
+def at_claim(target, current, rot, cfg=DEFAULT):
+    """What the pose a fixed rotation claims rests on: the features' edges there against chance
+    and the share of the echoes laid there (None without a claimed C − T)."""
+    if not rot.fixed or rot.translation_mm is None:
+        return None
+    d = np.asarray(rot.translation_mm, float)
+    edges, chance = rotation_mod.edges_at(as_arrays(target), as_arrays(current), rot.phi_deg, d, cfg)
+    tc, cc = echofit.cloud(target, cfg), echofit.cloud(current, cfg)
+    return {"claim_mm": round(float(np.hypot(*d)), 1), "edges": round(edges, 4),
+            "edges_chance": round(chance, 4),
+            "edges_x_chance": None if chance <= 0 else round(edges / chance, 2),
+            "echoes_laid": (None if tc is None or cc is None
+                            else round(float(echofit.laid(tc, cc, rot.phi_deg, d, cfg)), 3))}
+
+
 def _answer(target, current, rot, t_l, t_a, mode="robust", cfg=DEFAULT):
     sol = solve(target, current, mode, cfg=cfg, rotation=rot, details=False)
     unc = sol.uncertainty
@@ -162,8 +215,10 @@ def diagnose(target, current, t_l, t_a, t_phi, fail_mm=FAIL_MM, cfg=DEFAULT):
                         "alternative_err_deg": None if rot.alternative_deg is None
                         else round(abs(wrap180(rot.alternative_deg - t_phi)), 2),
                         "echo": rot.echo is not None, "reason": rot.reason,
+                        "answered_by": answered_by(rot, cfg),
                         "class": feat_cls, "echo_class": echo_cls,
                         "evidence": _figs(rot.evidence, EVIDENCE_KEYS)}}
+    out["at_claim"] = at_claim(target, current, rot, cfg) if got["answerable"] else None
     chosen = rot.evidence.get("chosen_deg")
     out["rotation"]["chosen_err_deg"] = (None if chosen is None
                                          else round(abs(wrap180(chosen - t_phi)), 2))
@@ -254,16 +309,25 @@ def _job(args):
     (changed errs, twin errs, [diagnosis])."""
     (room, ks, kind, rooms, mode, cfg), fail_mm, set_name = args[:3]
     with_twins = len(args) > 3 and args[3]
+    twin_failures = len(args) > 4 and args[4]
     both = changed.room_changed_pairs(room, ks, kind, rooms, unchanged=True)
     ch, tw = changed.evaluate_twins(both, mode, cfg)
     out = []
     for i, (sp, twin) in enumerate(both):
+        t_err = tw[mode]["pos"][i]
+        if twin_failures and not (math.isfinite(t_err) and t_err <= fail_mm):
+            tdg = diagnose(twin.target, twin.current, twin.truth_l_mm, twin.truth_alpha_deg,
+                           twin.truth_rotation_deg, fail_mm, cfg)
+            tdg.update(side="twin", set=set_name, room=room, pair=ks[i], kind=kind, rooms=rooms,
+                       changed_err_mm=(None if not math.isfinite(ch[mode]["pos"][i])
+                                       else round(ch[mode]["pos"][i], 1)))
+            out.append(tdg)
         err = ch[mode]["pos"][i]
         if math.isfinite(err) and err <= fail_mm:
             continue
         dg = diagnose(sp.target, sp.current, sp.truth_l_mm, sp.truth_alpha_deg,
                       sp.truth_rotation_deg, fail_mm, cfg)
-        dg.update(set=set_name, room=room, pair=ks[i], kind=kind, rooms=rooms,
+        dg.update(side="changed", set=set_name, room=room, pair=ks[i], kind=kind, rooms=rooms,
                   twin_err_mm=(None if not math.isfinite(tw[mode]["pos"][i])
                                else round(tw[mode]["pos"][i], 1)),
                   changes=[c.get("change") for c in (sp.changes or ())])
@@ -276,9 +340,10 @@ def _job(args):
     return ch, tw, out
 
 
-def run_base(base, pairs, workers=1, fail_mm=FAIL_MM, mode="robust", twins=False):
+def run_base(base, pairs, workers=1, fail_mm=FAIL_MM, mode="robust", twins=False,
+             twin_failures=False):
     chosen, jobs, owner = changed.table_jobs(mode, changed.rebased(base, pairs))
-    args = [(j, fail_mm, o, twins) for j, o in zip(jobs, owner)]
+    args = [(j, fail_mm, o, twins, twin_failures) for j, o in zip(jobs, owner)]
     if workers > 1:
         with ProcessPoolExecutor(max_workers=workers) as ex:
             results = list(ex.map(_job, args, chunksize=4))
@@ -321,8 +386,8 @@ def classes(failures):
         out[cls] = {
             "n": len(ds),
             "honest": dict(Counter(d["honest"] for d in ds)),
-            "where": dict(Counter(d.get("set") or "%s %s" % (d.get("room"), d.get("band"))
-                                  for d in ds)),
+            "where": dict(Counter((d.get("set") or "%s %s" % (d.get("room"), d.get("band")))
+                                  + (" (twin)" if d.get("side") == "twin" else "") for d in ds)),
             "support_med": _med([d["rotation"]["support"] for d in ds]),
             "alt_support_med": _med([d["rotation"]["alternative_support"] for d in ds]),
             "evidence_med": _med([e.get("evidence") for e in ev]),
@@ -377,12 +442,15 @@ def main(argv=None):
     p.add_argument("--twins", action="store_true",
                    help="--base: diagnose each failing pair's unchanged twin too (its class, and"
                         " what the change took away: features, pairs with φ given, echoes laid)")
+    p.add_argument("--twin-failures", action="store_true",
+                   help="--base: diagnose the unchanged twins that fail on their own too")
     p.add_argument("--json", action="store_true", help="print everything as JSON")
     args = p.parse_args(argv)
-    if args.twins and args.base is None:
-        print("error: --twins needs --base (the twins are rendered with the changed sets)",
-              file=sys.stderr)
-        return 2
+    for flag, on in (("--twins", args.twins), ("--twin-failures", args.twin_failures)):
+        if on and args.base is None:
+            print("error: %s needs --base (the twins are rendered with the changed sets)" % flag,
+                  file=sys.stderr)
+            return 2
     if args.classes:
         fails = []
         for f in args.classes:
@@ -406,7 +474,8 @@ def main(argv=None):
         if args.pairs < 1 or args.workers < 1:
             print("error: --pairs and --workers must be at least 1", file=sys.stderr)
             return 2
-        got = run_base(args.base, args.pairs, args.workers, args.fail_mm, twins=args.twins)
+        got = run_base(args.base, args.pairs, args.workers, args.fail_mm, twins=args.twins,
+                       twin_failures=args.twin_failures)
     got["classes"] = classes(got["failures"])
     if args.json:
         print(json.dumps(got))
