@@ -37,6 +37,7 @@ A turn known from elsewhere (``estimate(…, prior=(φ₀, σ₀))``, ``homing s
 more basin and one more equation in each fit within its reach; σ₀ = 0 holds φ at φ₀.
 """
 
+import itertools
 import math
 from dataclasses import dataclass, field
 
@@ -217,7 +218,10 @@ class _Peak:
         return self._voters
 
 
-#: φ rows of the vote counted at once (``_vote``).
+#: φ rows of the vote counted at once (``_vote``). More rows a chunk are fewer numpy calls, but
+#: past 20 the chunk's cell counts (bincount's int64, 20 × 42² × 8 bytes = 282 kB) outgrow what
+#: the allocator hands back from its free lists in a process that holds many scenes (the bench's):
+#: at 24–36 rows an estimate of the bench's timing pair took 130–350 fresh pages, 1–2 ms.
 _VOTE_CHUNK = 20
 
 
@@ -319,7 +323,7 @@ def _count_votes(tgt, cur, cfg, ci, tj):
     # fall in the ring around them, whose windows can never win). Window (b, c) holds the cells
     # b − 1, b × c − 1, c: one bincount of the cells, then the 2×2 sums. The cells are counted in
     # cell units shifted by more than any vector's length (both ranges are below match_r_max_mm,
-    # step 1), so that truncation is the floor and one unsigned comparison tests both ends.
+    # step 1), so that truncation is the floor and one unsigned comparison (or clamp) tests both ends.
     inv = 1.0 / cell
     n_cells = 2 * half - 1
     lift = int(np.ceil(2.0 * cfg.match_r_max_mm * inv)) + 2
@@ -340,31 +344,76 @@ def _count_votes(tgt, cur, cfg, ci, tj):
 
     # counted a few φ at a time (``_VOTE_CHUNK``): the same counts as all at once, in arrays small
     # enough to stay in the cache and in the allocator's free lists (a (180 × n) array per step
-    # costs more in fresh pages than in arithmetic)
-    n_box = (n_cells - 1) * (n_cells - 1)
+    # costs more in fresh pages than in arithmetic). The cells are counted on a grid one cell wider
+    # each way, W = n_cells + 1: a vote outside the n_cells × n_cells grid is clamped into that last
+    # row or column (one ``minimum`` per axis: the unsigned lifted index of a vote below the grid
+    # wraps above it), so every vote is counted and none is picked out; the windows (b, c) are the
+    # 2×2 sums taken along the flattened grid (cell j + cell j + 1, then that + the same W on), and a
+    # window that reaches the extra row or column, or wraps past a row's end, is multiplied by 0
+    # (``valid``): every count is ≥ 0, so it wins no argmax a true window does not win first, and
+    # where every window is empty the first true window, (0, 0), is first in both orders.
+    w_g = n_cells + 1
+    n_grid = w_g * w_g
     best = np.empty(k_phi, np.int64)
     score = np.empty(k_phi)
     small = np.int16 if len(ci) < 2 ** 15 else np.int32  # a window holds at most one vote per pair
+    rows_max = min(_VOTE_CHUNK, k_phi)
+    # the lanes of the cell indices: unsigned, 16 bits where every lifted cell and every flat index
+    # of a chunk's grids fits (it does for the default grid: lifted cells < 300, 20 × 42² < 2¹⁶)
+    top = max(int(np.ceil(shift + 2.0 * cfg.match_r_max_mm * inv)) + 1, rows_max * n_grid)
+    lane = np.uint16 if top < 2 ** 16 else np.uint32
+    offsets = (np.arange(rows_max, dtype=lane) * lane(n_grid))[:, None]
+    valid = np.zeros((rows_max, w_g, w_g), small)
+    valid[:, :n_cells - 1, :n_cells - 1] = 1
+    valid = valid.ravel()
+    n_q = len(ci)
+    f_a, f_b = np.empty((rows_max, n_q)), np.empty((rows_max, n_q))
+    box_all = np.empty(rows_max * n_grid, small)
     for lo in range(0, k_phi, _VOTE_CHUNK):
-        rows = slice(lo, min(lo + _VOTE_CHUNK, k_phi))
-        k = rows.stop - lo
-        ix, iy = cells(rows)
-        ix -= lift
-        iy -= lift
-        inside = ix.view(np.uint32) < n_cells
-        inside &= iy.view(np.uint32) < n_cells
-        ix *= n_cells
+        hi = min(lo + _VOTE_CHUNK, k_phi)
+        k = hi - lo
+        # ``cells``' arithmetic, in buffers made once
+        c, s = cp[lo:hi], sp[lo:hi]
+        a, b = f_a[:k], f_b[:k]
+        np.multiply(c, qxs, out=a)
+        np.multiply(s, qys, out=b)
+        a -= b
+        np.subtract(pxs, a, out=a)
+        ix = a.astype(lane)
+        np.multiply(s, qxs, out=a)
+        np.multiply(c, qys, out=b)
+        a += b
+        np.subtract(pys, a, out=a)
+        iy = a.astype(lane)
+        ix -= lane(lift)
+        iy -= lane(lift)
+        np.minimum(ix, lane(n_cells), out=ix)
+        np.minimum(iy, lane(n_cells), out=iy)
+        ix *= lane(w_g)
         ix += iy
-        ix += (np.arange(k, dtype=np.int32) * (n_cells * n_cells))[:, None]
-        cnt = np.bincount(ix[inside], minlength=k * n_cells * n_cells).astype(small)
-        cnt = cnt.reshape(k, n_cells, n_cells)
-        win = cnt[:, :-1, :] + cnt[:, 1:, :]
-        box = (win[:, :, :-1] + win[:, :, 1:]).reshape(k, n_box)
-        b_k = box.argmax(axis=1)  # the first best window, in (b, c) order
-        best[rows] = b_k
-        score[rows] = box[np.arange(k), b_k]
-    # a landmark's pairs straddle two φ steps: the neighbours' votes count half
-    score = score + 0.5 * (np.roll(score, 1) + np.roll(score, -1))
+        ix += offsets[:k]
+        n_flat = k * n_grid
+        cnt = np.bincount(ix.ravel(), minlength=n_flat).astype(small)
+        pair = cnt[:-1] + cnt[1:]
+        box = box_all[:n_flat]
+        np.add(pair[:-w_g], pair[w_g:], out=box[:n_flat - 1 - w_g])
+        box[n_flat - 1 - w_g:] = 0
+        box *= valid[:n_flat]
+        box = box.reshape(k, n_grid)
+        j = box.argmax(axis=1)  # the first best window, in (b, c) order
+        score[lo:hi] = box[np.arange(k), j]
+        b_w, c_w = np.divmod(j, w_g)
+        best[lo:hi] = b_w * (n_cells - 1) + c_w
+    # a landmark's pairs straddle two φ steps: the neighbours' votes count half (score[k − 1] +
+    # score[k + 1], circularly)
+    if k_phi >= 3:
+        side = np.empty(k_phi)
+        side[1:-1] = score[:-2] + score[2:]
+        side[0] = score[-1] + score[1]
+        side[-1] = score[-2] + score[0]
+    else:
+        side = np.roll(score, 1) + np.roll(score, -1)
+    score = score + 0.5 * side
     return _Votes(cfg, score, best, k_phi, cells, lift, n_cells, cp, sp, (ci, tj, px, py, qx, qy))
 
 
@@ -535,12 +584,19 @@ def _fit_many(ft, fc, jobs, cfg, settle=True, warm=None):
     h_n = len(rows_of)
     ns = [len(jobs[k][0]) for k in rows_of]
     m = max(ns)
-    ic = np.concatenate([np.asarray(jobs[k][0]) for k in rows_of])
-    it = np.concatenate([np.asarray(jobs[k][1]) for k in rows_of])
-    row = np.repeat(np.arange(h_n), ns)
-    col = np.concatenate([np.arange(n) for n in ns])
+    one = h_n == 1  # one fit: a scalar added to every pair is the same sum as a repeated one
+    if one:
+        ic, it = np.asarray(jobs[rows_of[0]][0]), np.asarray(jobs[rows_of[0]][1])
+        row = col = None
+    else:
+        ic = np.concatenate([np.asarray(jobs[k][0]) for k in rows_of])
+        it = np.concatenate([np.asarray(jobs[k][1]) for k in rows_of])
+        row = np.repeat(np.arange(h_n), ns)
+        col = np.concatenate([np.arange(n) for n in ns])
     rt, tt = ft[0][it], ft[2][it]
-    rc, tc = fc[0][ic], fc[2][ic] + np.repeat([float(jobs[k][2]) for k in rows_of], ns)
+    rc = fc[0][ic]
+    tc = fc[2][ic] + (float(jobs[rows_of[0]][2]) if one
+                      else np.repeat([float(jobs[k][2]) for k in rows_of], ns))
     sig = (ft[1][it], fc[1][ic], ft[3][it], fc[3][ic])
     ttr = np.radians(tt)
     px, py = rt * np.cos(ttr), rt * np.sin(ttr)
@@ -550,13 +606,15 @@ def _fit_many(ft, fc, jobs, cfg, settle=True, warm=None):
     prior_info = [0.0 if p is None or p[1] <= 0.0 else 1.0 / math.radians(p[1]) ** 2 for p in priors]
     delta = [prior_rad[h] if fixed[h] else 0.0 for h in range(h_n)]
     tcr = np.radians(tc)
-    a = tcr + np.repeat(delta, ns)
-    start = np.stack([px - rc * np.cos(a), py - rc * np.sin(a)], axis=1)
-    ends = np.cumsum(ns).tolist()
+    # the current bearings at the start (the start's vectors and the pairs' information take them;
+    # a warm settling fit needs neither)
+    a = None if warm is not None and settle else tcr + (delta[0] if one else np.repeat(delta, ns))
+    ends = list(itertools.accumulate(ns))
     # the translations (rows) and δφ (a column) of the fits, updated in place
     if warm is not None:
         d = np.array([np.asarray(warm[k], float) for k in rows_of])
     else:
+        start = np.stack([px - rc * np.cos(a), py - rc * np.sin(a)], axis=1)
         d = np.array([geometric_median(start[e - n:e]) for n, e in zip(ns, ends)])
     dphi = np.array(delta)[:, None]
     full = min(ns) == m
@@ -576,7 +634,10 @@ def _fit_many(ft, fc, jobs, cfg, settle=True, warm=None):
     if warm is None or not settle:
         # (a warm settling fit takes them at its first step's φ, which is the start's: not here)
         for k, v in enumerate(_information(rt, rc, tt, a, sig, cfg)):
-            info[k][row, col] = v
+            if one:
+                info[k] = v
+            else:
+                info[k][row, col] = v
     c_final = cfg.robust_c * cfg.rot_cov_scale
     # the cut-off anneals with the covariances of the start; then (``settle``) they follow φ to the
     # fixed point, at the final cut-off
@@ -636,10 +697,10 @@ def _fit_many(ft, fc, jobs, cfg, settle=True, warm=None):
                 if abs(x[0]) < tol and math.hypot(x[1], x[2]) < 1e4 * tol and c == c_final:
                     run[h] = False
     # final weights and residuals at the solution
-    rw, m2 = _biweights(PX, PY, RC, TC, dphi, d, info, c_final)[:2]
-    aa = TC + dphi
-    off = np.hypot(PX - RC * np.cos(aa) - d[:, :1], PY - RC * np.sin(aa) - d[:, 1:])
-    jac = np.diag([math.degrees(1.0), 1.0, 1.0])
+    rw, m2, _mx, _my, rcca, rcsa = _biweights(PX, PY, RC, TC, dphi, d, info, c_final)
+    # (r_c·cos a, r_c·sin a at the solution, as the residuals' own: the same products)
+    off = np.hypot(PX - rcca - d[:, :1], PY - rcsa - d[:, 1:])
+    jac = _DEG_JAC
     for h, k in enumerate(rows_of):
         if not alive[h]:
             continue
@@ -657,6 +718,11 @@ def _fit_many(ft, fc, jobs, cfg, settle=True, warm=None):
         out[k] = {"dphi_deg": math.degrees(delta[h]), "d_mm": d[h].copy(), "cov": jac @ cov_x @ jac,
                   "weights": w_h.copy(), "support": support, "chi2": chi2, "off_mm": off[h, :n].copy()}
     return out
+
+
+#: (δφ, d) → (δφ in degrees, d): the fit's covariance in the units it reports
+_DEG_JAC = np.diag([math.degrees(1.0), 1.0, 1.0])
+_DEG_JAC.flags.writeable = False
 
 
 def _biweights(px, py, rc, tc, dphi, d, info, c, out=None):
@@ -1271,29 +1337,38 @@ def _unfixed_near(rot, reason):
 def _near_edges(sc, rot, cfg):
     """An echoes' pose that puts the robot within ``echo_near_edges_mm`` of the place refused
     when the features' edges, at that pose, predict each other's fewer than ``echo_near_edges``
-    times as often as chance (``_edge_check``, ``_edge_chance``). From a few hundred millimetres
-    the room looks nearly as it did: what stayed in place lines up, and right answers so near
-    move many edges into place. The room's outline turned lays the echoes as well — a
-    rectangle's half turn, a square's quarter turn — but moves no edge. The check's figures
-    are kept (``echo_near_edges``, ``echo_near_edges_chance``)."""
-    if (cfg.echo_near_edges <= 0 or not rot.fixed or rot.echo is None
-            or rot.translation_mm is None):
+    times as often as chance (``_edge_check``, ``_edge_chance``); one within
+    ``echo_floor_edges_mm``, when they predict each other's less often than
+    ``echo_floor_edges`` times chance. From a few hundred millimetres the room looks nearly as
+    it did: what stayed in place lines up, and right answers so near move many edges into place;
+    from under a metre, right answers still move more of them than a pose unrelated to the scans.
+    The room's outline turned lays the echoes as well — a rectangle's half turn, a square's
+    quarter turn — but moves no edge. The check's figures are kept (``echo_near_edges``,
+    ``echo_near_edges_chance``)."""
+    if (cfg.echo_near_edges <= 0 and cfg.echo_floor_edges <= 0) or not rot.fixed \
+            or rot.echo is None or rot.translation_mm is None:
         return rot
     d = np.asarray(rot.translation_mm, float)
     l_mm = math.hypot(*d)
-    if l_mm >= cfg.echo_near_edges_mm:
+    if l_mm < cfg.echo_near_edges_mm and cfg.echo_near_edges > 0:
+        bar, why = cfg.echo_near_edges, "from so near they would line up %.0f times or more" % (
+            cfg.echo_near_edges)
+    elif l_mm < cfg.echo_floor_edges_mm and cfg.echo_floor_edges > 0:
+        bar, why = cfg.echo_floor_edges, ("from under %.0f mm what stayed in place lines up more"
+                                          " often than that" % cfg.echo_floor_edges_mm)
+    else:
         return rot
     edges = float(_edge_check(sc.tgt, sc.cur, [float(rot.phi_deg)], [d], cfg)[0])
     chance = _edge_chance(sc.tgt, sc.cur, cfg)
     rot.evidence["echo_near_edges"] = edges
     rot.evidence["echo_near_edges_chance"] = chance
-    if edges >= cfg.echo_near_edges * chance:
+    if edges >= bar * chance:
         return rot
     return _unfixed_near(rot, (
         "the range profiles' echoes lay best at %.1f°, which puts the robot %.0f mm from the place,"
-        " yet there the features' edges line up only %.1f times as often as by chance: from so near"
-        " they would line up %.0f times or more (the room's outline fits turned, the features do"
-        " not)" % (rot.phi_deg, l_mm, edges / chance if chance > 0 else 0.0, cfg.echo_near_edges)))
+        " yet there the features' edges line up only %.1f times as often as by chance: %s (the"
+        " room's outline fits turned, the features do not)"
+        % (rot.phi_deg, l_mm, edges / chance if chance > 0 else 0.0, why)))
 
 
 def _echo_refused(rot, why):
@@ -1509,6 +1584,11 @@ def _echo_pose(sc, rot, starts, fits, cfg, target_scan, current_scan):
             figures["echo_corroborated"] = True
         elif _edges_break_tie(sc, chosen, alt, cfg, kept):
             figures["echo_edges_tiebreak"] = True
+            if cfg.echo_tie_spread and abs(wrap180(alt.phi_deg - chosen.phi_deg)) <= cfg.rot_distinct_deg:
+                # the runner-up is the same turn with C − T elsewhere: the edges chose between
+                # two positions along one line, which the echoes do not fix (``_tie_spread``)
+                tie = np.asarray(chosen.d_mm, float) - np.asarray(alt.d_mm, float)
+                figures["echo_tie_spread_mm"] = float(math.hypot(*tie))
         else:
             return _echo_refused(rot, "the range profiles fit two poses about equally well (%.1f° with"
                                  " %.0f %% of the echoes, %.1f° with %.0f %%)" % (
@@ -1624,6 +1704,8 @@ def _echo_pose(sc, rot, starts, fits, cfg, target_scan, current_scan):
         # (a fit of fewer than rot_few_pairs is a reading of this pose only where it is the same
         # explanation: C − T within echo_distinct_mm; farther, its pairs are chance matches)
         _disagreement(chosen, at[1], figures, cfg)
+    if "echo_tie_spread_mm" in figures:
+        _tie_spread(chosen, alt)
     return _echo_rotation(sc, rot, chosen, alt, figures, cfg)
 
 
@@ -1645,6 +1727,20 @@ def _pooled(sc, echo, cfg, kept, figures):
     edges = float(_edge_check(sc.tgt, sc.cur, [echo.phi_deg], [echo.d_mm], cfg)[0])
     figures["echo_pooled_edges"] = edges
     return edges >= cfg.echo_alone_edges * _edge_chance(sc.tgt, sc.cur, cfg)
+
+
+def _tie_spread(chosen, alt):
+    """An echoes' pose chosen over a runner-up of the same turn (within ``rot_distinct_deg``)
+    whose C − T lies elsewhere, the two laying about as many echoes (``_edges_break_tie``): the
+    echoes hold the turn but not the position along the line between the two — a room that
+    repeats along a wall lays its echoes from anywhere along it, and the truth may lie beyond
+    either. Their difference joins the chosen pose's σ along its direction, as a second reading
+    does (``EchoFit.disagreement_mm``; the larger of the two where the features' pairs gave one
+    already), so the answer says how far along that line it is known."""
+    tie = np.asarray(chosen.d_mm, float) - np.asarray(alt.d_mm, float)
+    have = chosen.disagreement_mm
+    if have is None or math.hypot(*tie) > math.hypot(*np.asarray(have, float)):
+        chosen.disagreement_mm = tie
 
 
 def _edges_alone(sc, echo, echo_alt, edges, chance, lead, figures, cfg):
