@@ -181,13 +181,6 @@ class MethodConfig:
     rot_few_pairs: float = 3.0
     #: Two fitted φ farther apart than this are distinct explanations, degrees.
     rot_distinct_deg: float = 5.0
-    #: …and a fit farther than rot_distinct_deg but within rot_near_deg of the chosen one whose
-    #: C − T lies within rot_near_mm of the chosen's is the same explanation fitted to another
-    #: fixed point of other pairs (``rotation._choose``): not the alternative that must be
-    #: outvoted, but a neighbour whose distance joins σ_φ (``near_spread_deg``) where its evidence
-    #: comes within rot_margin. rot_near_deg = rot_distinct_deg: off.
-    rot_near_deg: float = 7.0
-    rot_near_mm: float = 250.0
     #: The pose check (range profiles moved into each other's pose, parallax included): two echoes
     #: agree within this log-range difference; the vote's peaks beyond the strongest few whose
     #: pose the profiles confirm best are fitted too, this many.
@@ -530,8 +523,24 @@ class MethodConfig:
     #: An echoes' best pose laying fewer than echo_min_inliers of the echoes but this share or
     #: more is taken where the features at it confirm it as they would any echoes' pose:
     #: echo_confirm_pairs consistent pairs or more, edges echo_alone_edges times chance or more
-    #: (``rotation._pooled``; the checks after the echoes' margin still apply); 0: off.
+    #: (``rotation._pooled``; the checks after the echoes' margin still apply); 0: off. People and
+    #: a moved box take a share of the echoes a sparse room's pose lays (diag: 0.75 → 0.49 at the
+    #: median from the truth). Chosen on the fresh development rooms 325000, 335000, 345000 and
+    #: 355000 onwards at once (60 pairs a set, changed and twins: 2,400 scans) with the 15 used
+    #: ranges 160000–185000, 205000, 240000–285000, 300000 (9,000 scans): of the pairs refused for
+    #: "lay at best", every one whose best pose laid 0.40 or more with 3 pairs and 3 × chance at it
+    #: was right (34 on all of them, 0 wrong; 0.35 takes no more; without the pairs, ≥ 2 wrong).
+    #: Answers it adds: 325000 0, 335000 0 (one answer 18.5 → 7.3 mm), 345000 1 pair and its
+    #: twin (9.2 mm), 355000 1 (10.1 mm); 24 on the used ranges (6.4–30 mm), none wrong; rooms
+    #: 370000 onwards, the confirmation: none.
     echo_pooled_inliers: float = 0.4
+    #: Of two echoes' poses laid about alike (within echo_margin), the one the features confirm
+    #: (echo_confirm_pairs pairs, edges echo_alone_edges times chance) where the other has fewer
+    #: than echo_confirm_pairs pairs (``rotation._confirmed_of_two``; the runner-up too, where it
+    #: lays echo_min_inliers); False: no answer. On the bases above: 335000 1 answer (337002/1,
+    #: the runner-up, 32.5 mm with σ_v 15.8), the used ranges 2 (165007/1 and 173010/0 twins,
+    #: 10.4 and 7.8 mm), none wrong; the others and 370000 none.
+    echo_confirm_of_two: bool = True
     #: Where the edges break the tie between two echoes' poses of the same turn (within
     #: rot_distinct_deg) whose C − T lie apart, their difference joins the answer's σ along its
     #: direction (``rotation._tie_spread``); False: off. The echoes then hold the turn, not the

@@ -1156,21 +1156,13 @@ def _choose(sc, fits, cfg):
                 for f, p, e in zip(fits, pose, edges)]
     order = sorted(range(len(fits)), key=lambda k: (-evidence[k], fits[k][1]["chi2"]))
     k0 = order[0]
-    d0 = np.asarray(fits[k0][1]["d_mm"], float)
-
-    def nearby(k):
-        # within rot_distinct_deg of the chosen fit; or within rot_near_deg with C − T within
-        # rot_near_mm: the same explanation, fitted to another fixed point of other pairs
-        dphi = abs(wrap180(fits[k][0] - fits[k0][0]))
-        return dphi <= cfg.rot_distinct_deg or (
-            dphi <= cfg.rot_near_deg
-            and math.hypot(*(np.asarray(fits[k][1]["d_mm"], float) - d0)) <= cfg.rot_near_mm)
-
-    k1 = next((k for k in order[1:] if not nearby(k)), None)
-    # a fit near the chosen one (another set of pairs, another fixed point) that is not clearly
-    # behind it: φ is known no better than the two agree
+    k1 = next((k for k in order[1:] if abs(wrap180(fits[k][0] - fits[k0][0])) > cfg.rot_distinct_deg),
+              None)
+    # a fit near the chosen one (within rot_distinct_deg: another set of pairs, another fixed
+    # point) that is not clearly behind it: φ is known no better than the two agree
     near = [abs(wrap180(fits[k][0] - fits[k0][0])) for k in order[1:]
-            if nearby(k) and evidence[k] > evidence[k0] - cfg.rot_margin]
+            if abs(wrap180(fits[k][0] - fits[k0][0])) <= cfg.rot_distinct_deg
+            and evidence[k] > evidence[k0] - cfg.rot_margin]
     figures = {"evidence": evidence[k0], "alternative_evidence": evidence[k1] if k1 is not None else 0.0,
                "near_spread_deg": max(near, default=0.0),
                "edges_agreement": float(edges[k0]),
@@ -1590,10 +1582,21 @@ def _echo_pose(sc, rot, starts, fits, cfg, target_scan, current_scan):
                 tie = np.asarray(chosen.d_mm, float) - np.asarray(alt.d_mm, float)
                 figures["echo_tie_spread_mm"] = float(math.hypot(*tie))
         else:
-            return _echo_refused(rot, "the range profiles fit two poses about equally well (%.1f° with"
-                                 " %.0f %% of the echoes, %.1f° with %.0f %%)" % (
-                                     chosen.phi_deg, 100 * chosen.inliers, alt.phi_deg,
-                                     100 * alt.inliers))
+            one = _confirmed_of_two(sc, chosen, alt, cfg, kept, figures)
+            if one is None:
+                return _echo_refused(rot, "the range profiles fit two poses about equally well (%.1f° with"
+                                     " %.0f %% of the echoes, %.1f° with %.0f %%)" % (
+                                         chosen.phi_deg, 100 * chosen.inliers, alt.phi_deg,
+                                         100 * alt.inliers))
+            # of two poses the echoes lay alike, the features confirm one and not the other
+            figures["echo_confirmed_of_two"] = True
+            if one is alt:
+                chosen, alt = alt, chosen
+                figures.update({"echo_inliers": chosen.inliers, "echo_alternative_inliers": alt.inliers,
+                                "echo_alternative_deg": alt.phi_deg, "echo_deg": chosen.phi_deg})
+            if cfg.echo_tie_spread and abs(wrap180(alt.phi_deg - chosen.phi_deg)) <= cfg.rot_distinct_deg:
+                tie = np.asarray(chosen.d_mm, float) - np.asarray(alt.d_mm, float)
+                figures["echo_tie_spread_mm"] = float(math.hypot(*tie))
     at = kept[0] if kept else _fit_at(sc, chosen.phi_deg, cfg, guide_mm=chosen.d_mm)
     pose = float(sc.pose(chosen.phi_deg, chosen.d_mm)) if sc.pose is not None else 0.0
     mine = (at[1]["support"] if at is not None else 0.0) + cfg.rot_pose_weight * pose
@@ -1727,6 +1730,31 @@ def _pooled(sc, echo, cfg, kept, figures):
     edges = float(_edge_check(sc.tgt, sc.cur, [echo.phi_deg], [echo.d_mm], cfg)[0])
     figures["echo_pooled_edges"] = edges
     return edges >= cfg.echo_alone_edges * _edge_chance(sc.tgt, sc.cur, cfg)
+
+
+def _confirmed_of_two(sc, echo, echo_alt, cfg, kept, figures):
+    """Of the echoes' best pose ``echo`` and a distinct runner-up ``echo_alt`` that lay about as
+    many of them (within ``echo_margin``; both ``echo_min_inliers`` or more), the one the features
+    confirm — ``echo_confirm_pairs`` or more consistent pairs matched at it and its edges
+    predicting the other scan's ``echo_alone_edges`` times as often as chance or more — where the
+    other has fewer than ``echo_confirm_pairs`` pairs at it: → that pose, or None. The features'
+    fit at the pose returned is put first in ``kept`` for the checks that follow; both poses'
+    pairs are kept among the figures (``echo_two_pairs``). Only with ``echo_confirm_of_two``."""
+    if not cfg.echo_confirm_of_two or echo_alt is None or echo_alt.inliers < cfg.echo_min_inliers:
+        return None
+    at_b = kept[0] if kept else _fit_at(sc, echo.phi_deg, cfg, guide_mm=echo.d_mm)
+    at_a = _fit_at(sc, echo_alt.phi_deg, cfg, guide_mm=echo_alt.d_mm)
+    pb = at_b[1]["support"] if at_b is not None else 0.0
+    pa = at_a[1]["support"] if at_a is not None else 0.0
+    figures["echo_two_pairs"] = (pb, pa)
+    edges = _edge_check(sc.tgt, sc.cur, [echo.phi_deg, echo_alt.phi_deg], [echo.d_mm, echo_alt.d_mm], cfg)
+    bar = cfg.echo_alone_edges * _edge_chance(sc.tgt, sc.cur, cfg)
+    for mine, other, at, pose in ((pb, pa, at_b, echo), (pa, pb, at_a, echo_alt)):
+        k = 0 if pose is echo else 1
+        if mine >= cfg.echo_confirm_pairs and float(edges[k]) >= bar and other < cfg.echo_confirm_pairs:
+            kept[:] = [at]
+            return pose
+    return None
 
 
 def _tie_spread(chosen, alt):
