@@ -165,6 +165,28 @@ def test_where_an_answer_driven_on_predicts_an_echoes_answer_on_one_pair_carries
     assert homing.supports(near, arriving=True, confirmed=True) == (True, None)
 
 
+def test_a_pair_counts_for_a_confirmation_only_where_it_is_consistent_with_the_echoes_pose():
+    # the same poses again, each answer with one pair used by the solve at its φ. Where the
+    # estimate counted the feature pairs consistent with the echoes' pose itself
+    # (``echo_feature_pairs``) those are what corroborate it (``corroborating_pairs``): none in
+    # either scan — a room's quarter turn, say, whose pose moves as the truth does — does not
+    # confirm (go's trials, seed 171: 2.56 m off, driven on before this rule); 1.9 in one does
+    def answer(l_mm, alpha, phi, consistent):
+        ans = _echo_answer(l_mm, alpha, phi, used=1)
+        ans.rotation.evidence["echo_feature_pairs"] = consistent
+        return ans
+
+    def remembered(consistent):
+        first = answer(1500.0, 110.0, 300.0, consistent)
+        return [homing.tentative(first).moved(first.home_heading_deg, 500.0)]
+    assert homing.corroborating_pairs(answer(1010.0, 111.0, 291.0, 0.0)) == 0.0
+    assert homing.corroborating_pairs(_echo_answer(1010.0, 111.0, 291.0, used=1)) == 1.0  # not counted
+    assert not homing.confirms(remembered(0.0), answer(1010.0, 111.0, 291.0, 0.0))
+    assert homing.confirms(remembered(1.9), answer(1010.0, 111.0, 291.0, 0.0))
+    assert homing.confirms(remembered(0.0), answer(1010.0, 111.0, 291.0, 1.9))
+    assert not homing.confirms(remembered(0.0), answer(1010.0, 111.0, 291.0, 0.9))  # under 1
+
+
 def test_near_the_place_a_confirmed_move_may_have_a_confirmed_arrivals_sigma():
     # 21.7 mm away (just over a 20 mm tolerance) with 7 pairs and σ_l 16.4 mm (the trials' sparse
     # room): a move asks σ_l ≤ l / 2 = 10.8 mm; agreeing with dead reckoning, at most
@@ -198,13 +220,14 @@ def test_an_exploratory_move_goes_half_the_way_a_doubtful_answer_says_at_least_3
     assert homing.explore_distance(none) == homing.EXPLORE_MM == 700.0
     assert homing.explore_distance(none, 300.0) == 300.0
     # 2000 mm: half is 1000, the move's 700; 900 mm: 450; 500 mm: EXPLORE_MIN_MM (300), not 250;
-    # within NEAR_MM of the place NEAR_EXPLORE_MM (100)
+    # within NEAR_MM of the place NEAR_EXPLORE_MM (120: past the 100 mm a confirmation asks)
     assert homing.explore_distance(_answer(2000.0, 1, 5.0, 0.5)) == 700.0
     assert homing.explore_distance(_answer(900.0, 1, 5.0, 0.5)) == 450.0
     assert homing.explore_distance(_answer(500.0, 1, 5.0, 0.5)) == homing.EXPLORE_MIN_MM == 300.0
     # a shorter --explore-mm caps it: 200 mm on a 900 mm answer
     assert homing.explore_distance(_answer(900.0, 1, 5.0, 0.5), 200.0) == 200.0
-    assert homing.explore_distance(_answer(250.0, 1, 5.0, 0.5)) == homing.NEAR_EXPLORE_MM == 100.0
+    assert homing.explore_distance(_answer(250.0, 1, 5.0, 0.5)) == homing.NEAR_EXPLORE_MM == 120.0
+    assert homing.NEAR_EXPLORE_MM * (1.0 - 5 * 0.03) > homing.CONFIRM_MIN_TRAVEL_MM  # 5 σ short
     assert homing.explore_distance(_answer(250.0, 1, 5.0, 0.5), 80.0) == 80.0
 
 

@@ -200,8 +200,15 @@ EXPLORE_MM = 700.0
     "the middle of the room", "the most room", "around an obstacle")
 #: Near the place (an answer within NEAR_MM) a doubtful answer's exploratory move is
 #: NEAR_EXPLORE_MM: one the length of an exploratory move would leave the place it nearly reached.
+#: It is longer than the CONFIRM_MIN_TRAVEL_MM (100 mm) a later scan's answer must have travelled
+#: from a remembered one to confirm it (``confirms``), by 20 mm, some 7 σ of the virtual robot's 3 %
+#: distance error: at 100 mm, as it was, the move came up short of it about half the time. In go's
+#: trial captures (``tools/go_misses.py capture``; seeds 61, 81-151, main at e234ebb-7c63ecd) 3
+#: such moves were made; 2 travelled 93.6 and 93.8 mm, and the next scan's answer (the echoes', on
+#: 2 feature pairs; 3 and 1 mm from the truth) agreed with the remembered one but could not confirm
+#: it: both runs ended "lost" (seed 101, sparse-71507-all; seed 61, sparse-71103-furniture).
 NEAR_MM = 300.0
-NEAR_EXPLORE_MM = 100.0
+NEAR_EXPLORE_MM = 120.0
 #: Towards a doubtful answer's home direction an exploratory move goes half the distance the answer
 #: says, but at least EXPLORE_MIN_MM (and at most ``explore_mm``): an answer not driven on is never
 #: followed most of the way, and a move much shorter than this changes little of what the scanner
@@ -1124,15 +1131,33 @@ def tentative(sol):
         return None
     if s_l > MAX_SIGMA_FRACTION * sol.l_mm:
         return None
-    return Guess.of(sol)
+    got = Guess.of(sol)
+    if got is not None:
+        got.pairs = corroborating_pairs(sol)
+    return got
+
+
+def corroborating_pairs(sol):
+    """The feature pairs that corroborate an answer the echoes fixed: those consistent with the
+    echoes' pose itself (the rotation's ``echo_feature_pairs``), not a pair the solve at its φ
+    matched elsewhere; the answer's ``pairs_used`` when the estimate did not count them. In a
+    room that looks alike turned by a quarter turn, an echoes' pose so turned moves as the truth
+    does, and a later scan's answer agrees with it (``confirms``) as with the truth: only the
+    features can tell them apart. In go's trials (seed 171, world seed 72200, main at 1a79d00;
+    sparse-72201-people, 1.93 m out) two such answers, each with one pair used and none
+    consistent with the pose, agreed and were driven on: 2.56 m off with σ_l 3-5 mm. Of the 58
+    confirmations in go's trial captures (seeds 1-171) that one alone was wrong; 4 right ones had
+    no corroborating pair in either scan either (each laid 0.72-0.92 of the echoes)."""
+    pairs = getattr(getattr(sol, "rotation", None), "evidence", {}).get("echo_feature_pairs")
+    return float(sol.uncertainty.get("pairs_used") or 0) if pairs is None else float(pairs)
 
 
 def confirms(remembered, sol):
     """True when ``sol`` is a ``tentative`` answer that agrees with one of ``remembered`` (the
     ``Guess``es of earlier tentative answers, moved by the moves since) made at least
     CONFIRM_MIN_TRAVEL_MM away (a scan from where the robot stood, or nearly, is no second
-    reading: a bump can stop an exploratory move at once), one of the two on at least
-    CONFIRM_MIN_PAIRS feature pairs."""
+    reading: a bump can stop an exploratory move at once), one of the two corroborated by at least
+    CONFIRM_MIN_PAIRS feature pairs (``corroborating_pairs``)."""
     mine = tentative(sol)
     return mine is not None and any(g.travelled_mm >= CONFIRM_MIN_TRAVEL_MM and g.agrees(mine)
                                     and max(g.pairs, mine.pairs) >= CONFIRM_MIN_PAIRS

@@ -209,7 +209,7 @@ def add_homing(p):
     p.add_argument("--explore-mm", type=number("--explore-mm", lo=50, hi=2000), default=EXPLORE_MM,
                    metavar="MM", help="length of an exploratory move (default: %g; 50 to 2000); "
                                       "towards a doubtful answer half the distance it says, at "
-                                      "least 300 mm, never more than MM; 100 mm near the place"
+                                      "least 300 mm, never more than MM; 120 mm near the place"
                                       % EXPLORE_MM)
     p.add_argument("--motion-noise", type=number("--motion-noise", lo=0, hi=10), default=1.0,
                    metavar="SCALE",
