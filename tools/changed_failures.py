@@ -50,11 +50,13 @@ are, each failure marked with its ``side`` ("changed" or "twin").
 Every diagnosis of an answer also says which way the pose was fixed (``answered_by``, from the
 markers the rotation leaves among its figures: the features alone, or with the echoes' reading of
 C − T; the echoes refining the features' pose (or, on many pairs, giving only C − T at the
-features' φ), following it to a nearby rotation, or fixing their own pose -- with feature pairs at it or none, corroborated by the features' best, or a tie the
-edges broke) and what the answer rests on at the pose it claims (``at_claim``: the features'
-edges there against chance, ``rotation.edges_at``, and the share of the echoes laid there,
-``echofit.laid``): the figures that tell a class of wrong answers from the right answers of
-the same way.
+features' φ), following it to a nearby rotation, or fixing their own pose -- "with pairs" where
+the features hold ``rot_min_pairs`` or more there (the bar below which the rotation counts a pose
+as resting on the echoes alone, not ``echo_confirm_pairs``, which confirms one), else "no pair";
+corroborated by the features' best, or a tie the edges broke) and what the answer rests on at
+the pose it claims (``at_claim``: the features' edges there against chance,
+``rotation.edges_at``, and the share of the echoes laid there, ``echofit.laid``): the figures
+that tell a class of wrong answers from the right answers of the same way.
 
 The class (``failure_class``) of an unanswered pair is its refusal's class; of a wrong answer, "φ
 wrong" (more than ``rot_distinct_deg`` off) or "position wrong, φ right", each split by what
