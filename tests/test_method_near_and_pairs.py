@@ -257,3 +257,87 @@ def test_the_bench_pair_whose_edges_chose_between_two_positions_of_one_turn_says
     # the error along the two positions' line is within 2σ of the answer's C − T covariance
     d = np.asarray(sol.rotation.echo.d_mm, float) - truth
     assert float(d @ np.linalg.solve(sol.rotation.echo.d_cov(DEFAULT), d)) <= 4.0
+
+
+def test_a_few_pair_turn_fixed_only_to_a_few_degrees_is_refused():
+    # Verdict room 351013 pair 0 (furniture; used since): the features fix a quarter turn of the
+    # room on 3.5 pairs, with other pairs' fixed point about as well supported 4° away, so σ_φ is
+    # 4.4°; the echoes laid from it stay (43 %), and the answer was 1262 mm off with σ_v 109 mm.
+    # At rot_max_sigma_few_deg (3.5°) or more such a pose is refused; every right features'
+    # answer of few pairs on the ranges measured had σ_φ 3.1° at most.
+    sp = changed.room_changed_pairs(351013, [0], "furniture", "evaluation")[0]
+    before = solve(sp.target, sp.current, "robust", cfg=DEFAULT.replace(rot_max_sigma_few_deg=0.0))
+    assert before.answerable and before.rotation.echo is None and _confident_wrong(before, sp)
+    assert before.rotation.support < DEFAULT.rot_decisive_pairs
+    assert before.rotation.sigma_deg >= DEFAULT.rot_max_sigma_few_deg
+    sol = solve(sp.target, sp.current, "robust")
+    assert not sol.answerable
+    assert "fixes the rotation only to" in sol.reason
+
+
+def test_an_echoes_pose_that_says_near_asks_more_of_its_fitted_share():
+    # Development room 389005 pair 1 (sparse, everything changed): an echoes' pose with no pair
+    # says 119 mm when the truth is 314 mm away — 201 mm off with σ_v 9 mm. Its fitted share,
+    # 0.514, clears the near check's bar for a pose as it stands, 0.55 − 0.35 × 0.119 = 0.508, by
+    # 0.006; an echoes' pose's bar is echo_near_share_fitted (0.05) higher.
+    sp = changed.room_changed_pairs(389005, [1], "all", "sparse")[0]
+    before = solve(sp.target, sp.current, "robust", cfg=DEFAULT.replace(echo_near_share_fitted=0.0))
+    assert before.answerable and before.rotation.echo is not None and _confident_wrong(before, sp)
+    l_m = before.l_mm / 1000.0
+    bar = DEFAULT.echo_near_share - DEFAULT.echo_near_share_per_m * l_m
+    laid = before.rotation.evidence["echo_laid_at_answer"]
+    assert bar <= laid < bar + DEFAULT.echo_near_share_fitted
+    sol = solve(sp.target, sp.current, "robust")
+    assert not sol.answerable and "from so near they would lay" in sol.reason
+
+
+def test_a_corroborated_echoes_pose_whose_runner_up_lines_up_more_edges_is_refused():
+    # Development room 398000 pair 1, unchanged twin (everything-changed set): the echoes lay a
+    # quarter turn of the room best, 51 % against 43 % at the truth (within echo_margin), and the
+    # features' refused best explanation (307.4°) agrees with it: corroborated, it was answered
+    # 1703 mm off with σ_v 8 mm. At it the features' edges line up 2.1 × chance, at the runner-up
+    # — the truth — 6.3 ×: over echo_tiebreak_edges (3) and more than the best's, so the edges
+    # would break the tie the other way; refused.
+    sp = changed.room_changed_pairs(398000, [1], "all", "evaluation", unchanged=True)[0][1]
+    before = solve(sp.target, sp.current, "robust",
+                   cfg=DEFAULT.replace(echo_runner_up_edges=False))
+    assert before.answerable and before.rotation.evidence.get("echo_corroborated") is True
+    assert _confident_wrong(before, sp)
+    sol = solve(sp.target, sp.current, "robust")
+    assert not sol.answerable and "lines up more of the features' edges" in sol.reason
+    from omnihoming.method import rotation
+    from omnihoming.method.solve import as_arrays
+    ev = sol.rotation.evidence
+    _e, chance = rotation.edges_at(as_arrays(sp.target), as_arrays(sp.current), 0.0, [0.0, 0.0], DEFAULT)
+    other, mine = ev["echo_alternative_edges_agreement"], ev["echo_edges_agreement"]
+    assert mine < DEFAULT.echo_tiebreak_edges * chance <= other
+
+
+def test_an_echoes_pose_barely_ahead_of_another_turn_that_lines_up_more_edges_is_refused():
+    # Development room 401007 pair 0 (furniture; the same in its twin): the echoes lay a quarter
+    # turn of the room at 55 % and the truth at 43 % — a lead of 0.13, under echo_alone_margin —
+    # with the features' edges 2.3 × chance at the quarter turn and 3.2 × at the truth. It was
+    # answered 851 mm off with σ_v 15 mm.
+    sp = changed.room_changed_pairs(401007, [0], "furniture", "evaluation")[0]
+    before = solve(sp.target, sp.current, "robust",
+                   cfg=DEFAULT.replace(echo_runner_up_edges=False))
+    assert before.answerable and before.rotation.echo is not None and _confident_wrong(before, sp)
+    sol = solve(sp.target, sp.current, "robust")
+    assert not sol.answerable and "the next lines up more of the features' edges" in sol.reason
+    ev = sol.rotation.evidence
+    assert ev["echo_inliers"] - ev["echo_alternative_inliers"] < DEFAULT.echo_alone_margin
+    assert ev["echo_alternative_edges_agreement"] > ev["echo_edges_agreement"]
+
+
+def test_an_echoes_pose_well_ahead_of_its_runner_up_stands_whatever_the_runner_ups_edges():
+    # The project's sparse set, pair 3: the echoes lay 68 % at the answer and 47 % at a turn
+    # 90° away — a lead of 0.22, over echo_alone_margin (0.2) —, and the runner-up lines up more
+    # of the features' edges (0.127 against 0.028). So clear a lead stands: the answer is 6 mm off.
+    sp = changed.set_pairs("sparse all")[3]
+    sol = solve(sp.target, sp.current, "robust")
+    assert sol.answerable and sol.rotation.echo is not None
+    ev = sol.rotation.evidence
+    assert ev["echo_inliers"] - ev["echo_alternative_inliers"] >= DEFAULT.echo_alone_margin
+    assert ev["echo_alternative_edges_agreement"] > ev["echo_edges_agreement"]
+    err, sig = _error_and_sigma(sol, sp)
+    assert err < 40.0 and err <= 2.0 * sig

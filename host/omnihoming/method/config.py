@@ -179,6 +179,13 @@ class MethodConfig:
     #: with each other exactly). There the range profiles' registration runs over every φ as where
     #: the features fix none, and the distance of its φ nearby from the fit's joins σ_φ.
     rot_few_pairs: float = 3.0
+    #: A features' pose (no echoes' pose) of fewer than rot_decisive_pairs whose σ_φ is this
+    #: many degrees or more is refused (``rotation._loose_turn``); 0: off. Found on the verdict
+    #: rooms 350000 onwards (351013/0, furniture: a quarter turn on 3.5 pairs, σ_φ 4.4°, 1262 mm
+    #: off with σ_v 109 mm). On the features' answers of ten ranges (325000, 335000, 340000–355000,
+    #: 370000–385000; changed pairs and twins, 6,000 scans) the four with σ_φ of 3.5° or more
+    #: were all wrong (82–1262 mm off); the right ones (≤ 40 mm) had 3.1° at most.
+    rot_max_sigma_few_deg: float = 3.5
     #: Two fitted φ farther apart than this are distinct explanations, degrees.
     rot_distinct_deg: float = 5.0
     #: The pose check (range profiles moved into each other's pose, parallax included): two echoes
@@ -520,6 +527,19 @@ class MethodConfig:
     #: and their twins) none more answered, but 8 answers the features' few pairs had put
     #: 22–305 mm off are now the echoes' (2–10 mm), none worse, no confident wrong answer.
     echo_tiebreak_edges: float = 3.0
+    #: An echoes' pose is refused where their runner-up — another turn (beyond rot_distinct_deg)
+    #: laid nearly as well (within echo_alone_margin) — lines up more of the features' edges than
+    #: it does and echo_tiebreak_edges × chance or more (``rotation._alt_edges_lead``); False: off.
+    #: Found on the development rooms 395000 onwards (398000/1's unchanged twin: the echoes'
+    #: quarter turn, 51 % against 43 % for the truth, corroborated by the features' refused best,
+    #: its edges 2.1 × chance against the truth's 6.3 × — 1703 mm off with σ_v 8 mm) and, in the
+    #: form without the features' corroboration, on 400000 onwards (401007/0 and its twin: a
+    #: quarter turn leading the truth 55 % to 43 %, edges 2.3 × against 3.2 ×, 851 mm off with
+    #: σ_v 15 mm); checked after on 410000 onwards. Without the two limits (another
+    #: turn, a lead under echo_alone_margin) it refused two right answers of the project's sparse
+    #: set (a lead of 0.22; a runner-up of the same turn); with them, on rooms 160000, 175000,
+    #: 205000 and 300000 onwards (2,400 scans) it refuses no answer within 40 mm.
+    echo_runner_up_edges: bool = True
     #: Where the edges break the tie between two echoes' poses of the same turn (within
     #: rot_distinct_deg) whose C − T lie apart, their difference joins the answer's σ along its
     #: direction (``rotation._tie_spread``); False: off. The echoes then hold the turn, not the
@@ -532,6 +552,14 @@ class MethodConfig:
     echo_tie_spread: bool = True
     echo_near_share: float = 0.55
     echo_near_share_per_m: float = 0.35
+    #: For an echoes' pose the near check's bar is this much higher: its share is what the fit
+    #: that placed it laid at best, where a features' pose's is laid as it stands. Found on
+    #: fresh development rooms 385000 onwards (389005/1, sparse, everything changed: an echoes'
+    #: pose with no pair saying 119 mm when the truth is 314 mm away, 201 mm off with σ_v 9 mm,
+    #: laying 0.514 against a bar of 0.508). Over the echoes' answers of twenty ranges (325000,
+    #: 335000, 340000–355000, 370000–385000 and the ten of echo_floor_edges: 6,525 answers) every
+    #: other one laid 0.071 or more above the bar.
+    echo_near_share_fitted: float = 0.05
     #: An echoes' pose (``Rotation.echo``) that puts the robot within echo_near_edges_mm of the
     #: place must move the features' edges into place: at the pose they must predict each
     #: other's at least echo_near_edges times as often as a pose unrelated to the scans does by

@@ -1291,12 +1291,17 @@ def _near_check(sc, rot, cfg, target_scan, current_scan):
     (``echo_min_inliers`` 0). An echoes' pose is first asked the edges' near check
     (``_near_edges``)."""
     rot = _near_edges(sc, rot, cfg)
+    rot = _loose_turn(rot, cfg)
     if (cfg.echo_near_share <= 0 or cfg.echo_min_inliers <= 0 or not rot.fixed
             or rot.translation_mm is None or rot.support >= cfg.rot_decisive_pairs):
         return rot
     d = np.asarray(rot.translation_mm, float)
     l_m = math.hypot(*d) / 1000.0
     bar = cfg.echo_near_share - cfg.echo_near_share_per_m * l_m
+    if rot.echo is not None and bar > 0:
+        # an echoes' pose was fitted to lay them: its share is its fit's best, not a pose's
+        # share as it stands
+        bar += cfg.echo_near_share_fitted
     if bar <= 0:
         return rot
     tc, cc = _clouds(sc, target_scan, current_scan, cfg)
@@ -1311,6 +1316,21 @@ def _near_check(sc, rot, cfg, target_scan, current_scan):
         " yet lays only %.0f %% of the range profiles' echoes onto each other: from so near they"
         " would lay %.0f %% or more (a room that repeats, or features of things that moved)"
         % (rot.phi_deg, rot.support, 1000.0 * l_m, 100 * share, 100 * bar)))
+
+
+def _loose_turn(rot, cfg):
+    """A features' pose (no echoes' pose) of fewer than ``rot_decisive_pairs`` whose σ_φ is
+    ``rot_max_sigma_few_deg`` or more refused: so loose a turn — other pairs' fixed points about
+    as well supported some degrees away (``near_spread_deg``), the range profiles' φ apart —
+    says the few pairs do not agree on one explanation."""
+    if (cfg.rot_max_sigma_few_deg <= 0 or not rot.fixed or rot.echo is not None
+            or rot.sigma_deg is None or rot.support >= cfg.rot_decisive_pairs
+            or rot.sigma_deg < cfg.rot_max_sigma_few_deg):
+        return rot
+    return _unfixed_near(rot, (
+        "the best explanation (%.1f°, %.1f consistent pairs) fixes the rotation only to ±%.1f°:"
+        " so few pairs that do not agree on one turn may be chance matches or things that moved"
+        % (rot.phi_deg, rot.support, rot.sigma_deg)))
 
 
 def _unfixed_near(rot, reason):
@@ -1579,6 +1599,11 @@ def _echo_pose(sc, rot, starts, fits, cfg, target_scan, current_scan):
                                  " %.0f %% of the echoes, %.1f° with %.0f %%)" % (
                                      chosen.phi_deg, 100 * chosen.inliers, alt.phi_deg,
                                      100 * alt.inliers))
+    if _alt_edges_lead(sc, chosen, alt, figures, cfg):
+        return _echo_refused(rot, "the range profiles lay their best pose (%.1f°, %.0f %% of the"
+                             " echoes) ahead of the next (%.1f°, %.0f %%), but the next lines up"
+                             " more of the features' edges" % (chosen.phi_deg, 100 * chosen.inliers,
+                                                               alt.phi_deg, 100 * alt.inliers))
     at = kept[0] if kept else _fit_at(sc, chosen.phi_deg, cfg, guide_mm=chosen.d_mm)
     pose = float(sc.pose(chosen.phi_deg, chosen.d_mm)) if sc.pose is not None else 0.0
     mine = (at[1]["support"] if at is not None else 0.0) + cfg.rot_pose_weight * pose
@@ -1720,6 +1745,24 @@ def _edges_alone(sc, echo, echo_alt, edges, chance, lead, figures, cfg):
     if edges < cfg.echo_alone_edges * chance:
         return False
     return _alt_edges(sc, echo_alt, figures, cfg) < cfg.echo_edge_chance * chance
+
+
+def _alt_edges_lead(sc, chosen, alt, figures, cfg):
+    """True where the echoes' runner-up ``alt`` — another turn (farther than
+    ``rot_distinct_deg``) that they lay nearly as well as their best ``chosen`` (within
+    ``echo_alone_margin``) — moves more of the features' edges into place than the best does, and
+    at least ``echo_tiebreak_edges`` times as often as chance: the edges would break the tie for
+    it. Neither the best's small lead nor two weak readings agreeing on it (``_corroborated``)
+    outweigh that. Only with ``echo_runner_up_edges``; both edge checks kept among the
+    figures."""
+    if (not cfg.echo_runner_up_edges or alt is None
+            or abs(wrap180(alt.phi_deg - chosen.phi_deg)) <= cfg.rot_distinct_deg
+            or chosen.inliers - alt.inliers >= cfg.echo_alone_margin):
+        return False
+    other = _alt_edges(sc, alt, figures, cfg)
+    mine = float(_edge_check(sc.tgt, sc.cur, [chosen.phi_deg], [chosen.d_mm], cfg)[0])
+    figures["echo_edges_agreement"] = mine
+    return other > mine and other >= cfg.echo_tiebreak_edges * _edge_chance(sc.tgt, sc.cur, cfg)
 
 
 def _alt_edges(sc, alt, figures, cfg):
