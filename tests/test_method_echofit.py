@@ -215,10 +215,12 @@ def test_an_echoes_pose_the_features_do_not_confirm_is_refused(room, k, kind):
     # features have no fit at all and the echoes' pose clears the bar, it stands: room 85003's
     # test above.)
     sp = changed.room_changed_pairs(room, [k], kind, "evaluation")[0]
-    # (echo_alone_margin off too: it refuses the first as well, no feature pair being at the pose)
+    # (echo_alone_margin off too: it refuses the first as well, no feature pair being at the pose;
+    # and echo_near_share_fitted: the first says 248 mm and lays 50 %, under the fitted bar)
     before = solve(sp.target, sp.current, "robust",
                    cfg=DEFAULT.replace(echo_edge_chance=0.0, echo_alone_margin=0.0, echo_alone_edges=0.0,
-                                       echo_near_edges=0.0, echo_floor_edges=0.0))
+                                       echo_near_edges=0.0, echo_floor_edges=0.0,
+                                       echo_near_share_fitted=0.0))
     assert before.answerable and before.rotation.echo is not None
     err, sig = _error_and_sigma(before, sp)
     assert err > 1000.0 and err > 3.0 * sig  # confidently wrong
@@ -272,10 +274,11 @@ def test_a_pose_of_few_pairs_the_echoes_refute_gives_no_answer():
     sp = changed.room_changed_pairs(97004, [3], "all", "evaluation")[0]
     # (without the echoes' reading joining σ, echo_reading_sigma, which widens it to 294 mm, nor
     # the near check, echo_near_share, which refuses it too: 0.78 m off, it lays fewer echoes
-    # than its distance predicts)
+    # than its distance predicts; nor the bar on a loose turn, rot_max_sigma_few_deg: the same
+    # widening puts σ_φ over it)
     before = solve(sp.target, sp.current, "robust",
                    cfg=DEFAULT.replace(echo_confirm_inliers=0.0, echo_reading_sigma=False,
-                                       echo_near_share=0.0))
+                                       echo_near_share=0.0, rot_max_sigma_few_deg=0.0))
     err, sig = _error_and_sigma(before, sp)
     assert before.answerable and err > max(100.0, 3.0 * sig)
     assert DEFAULT.rot_few_pairs <= before.rotation.support < DEFAULT.echo_refine_pairs
