@@ -185,6 +185,11 @@ def test_a_pair_counts_for_a_confirmation_only_where_it_is_consistent_with_the_e
     assert homing.confirms(remembered(1.9), answer(1010.0, 111.0, 291.0, 0.0))
     assert homing.confirms(remembered(0.0), answer(1010.0, 111.0, 291.0, 1.9))
     assert not homing.confirms(remembered(0.0), answer(1010.0, 111.0, 291.0, 0.9))  # under 1
+    # an answer the echoes followed from a features' pose (``echo_followed_from_deg``): the pairs
+    # counted at the echoes' own best pose are another pose's; its own pairs used count
+    followed = answer(1010.0, 111.0, 291.0, 0.0)
+    followed.rotation.evidence["echo_followed_from_deg"] = 290.0
+    assert homing.corroborating_pairs(followed) == 1.0
 
 
 def test_near_the_place_a_confirmed_move_may_have_a_confirmed_arrivals_sigma():
@@ -227,7 +232,9 @@ def test_an_exploratory_move_goes_half_the_way_a_doubtful_answer_says_at_least_3
     # a shorter --explore-mm caps it: 200 mm on a 900 mm answer
     assert homing.explore_distance(_answer(900.0, 1, 5.0, 0.5), 200.0) == 200.0
     assert homing.explore_distance(_answer(250.0, 1, 5.0, 0.5)) == homing.NEAR_EXPLORE_MM == 120.0
-    assert homing.NEAR_EXPLORE_MM * (1.0 - 5 * 0.03) > homing.CONFIRM_MIN_TRAVEL_MM  # 5 σ short
+    # 20 mm past CONFIRM_MIN_TRAVEL_MM: 5.6 σ of the virtual robot's 3 % distance error (3.6 mm)
+    assert (homing.NEAR_EXPLORE_MM - homing.CONFIRM_MIN_TRAVEL_MM) / (0.03 * homing.NEAR_EXPLORE_MM) \
+        == pytest.approx(5.56, abs=0.01)
     assert homing.explore_distance(_answer(250.0, 1, 5.0, 0.5), 80.0) == 80.0
 
 

@@ -201,8 +201,8 @@ EXPLORE_MM = 700.0
 #: Near the place (an answer within NEAR_MM) a doubtful answer's exploratory move is
 #: NEAR_EXPLORE_MM: one the length of an exploratory move would leave the place it nearly reached.
 #: It is longer than the CONFIRM_MIN_TRAVEL_MM (100 mm) a later scan's answer must have travelled
-#: from a remembered one to confirm it (``confirms``), by 20 mm, some 7 σ of the virtual robot's 3 %
-#: distance error: at 100 mm, as it was, the move came up short of it about half the time. In go's
+#: from a remembered one to confirm it (``confirms``), by 20 mm, 5.6 σ of the virtual robot's 3 %
+#: distance error (3.6 mm): at 100 mm, as it was, the move came up short of it about half the time. In go's
 #: trial captures (``tools/go_misses.py capture``; seeds 61, 81-151, main at e234ebb-7c63ecd) 3
 #: such moves were made; 2 travelled 93.6 and 93.8 mm, and the next scan's answer (the echoes', on
 #: 2 feature pairs; 3 and 1 mm from the truth) agreed with the remembered one but could not confirm
@@ -1148,8 +1148,13 @@ def corroborating_pairs(sol):
     consistent with the pose, agreed and were driven on: 2.56 m off with σ_l 3-5 mm. Of the 58
     confirmations in go's trial captures (seeds 1-171) that one alone was wrong; 4 right ones had
     no corroborating pair in either scan either (each laid 0.72-0.92 of the echoes)."""
-    pairs = getattr(getattr(sol, "rotation", None), "evidence", {}).get("echo_feature_pairs")
-    return float(sol.uncertainty.get("pairs_used") or 0) if pairs is None else float(pairs)
+    evidence = getattr(getattr(sol, "rotation", None), "evidence", None) or {}
+    pairs = evidence.get("echo_feature_pairs")
+    if pairs is None or "echo_followed_from_deg" in evidence:
+        # not counted, or counted at the echoes' own best pose while the answer's is the one the
+        # echoes followed from a features' pose (its pairs are those features')
+        return float(sol.uncertainty.get("pairs_used") or 0)
+    return float(pairs)
 
 
 def confirms(remembered, sol):
