@@ -7,8 +7,8 @@ v = P − R(φ)·q, its cell floor(v / cell) and keeps the cells −(half − 1)
 documented ±reach), counts each window (b, c) — cells b, b + 1 × c, c + 1 of that grid — in plain
 Python, and takes the first best in (b, c) order; then each φ's score adds half of its two
 neighbours'. Both must give the same scores and the same best windows at every φ, for any number
-of rows counted at once (1, a number that does not divide the grid, the default, all 180 at once:
-the last takes the wider index lanes, since 180 grids of 42² cells exceed 16 bits).
+of rows counted at once (1, a number that does not divide the 180 rows, the default, all 180 at
+once: the last takes the wider index lanes, since 180 grids of 42² cells exceed 16 bits).
 """
 
 import math
