@@ -341,3 +341,21 @@ def test_an_echoes_pose_well_ahead_of_its_runner_up_stands_whatever_the_runner_u
     assert ev["echo_alternative_edges_agreement"] > ev["echo_edges_agreement"]
     err, sig = _error_and_sigma(sol, sp)
     assert err < 40.0 and err <= 2.0 * sig
+
+
+def test_echoes_that_turn_a_few_degrees_from_a_few_pair_pose_and_lay_more_widen_its_sigma():
+    # Development room 338005 pair 1 (everything changed): the features hold φ 4° off on 6.5
+    # pairs, and the answer was 101 mm off with σ_v 34 mm — just past 3σ. Laid from it, the echoes
+    # turn 6° (beyond rot_distinct_deg, so no reading was kept) and move 107 mm, laying more than
+    # the features' pose does as it stands: kept as a second reading, their difference joins σ.
+    # The answer itself is the same.
+    sp = changed.room_changed_pairs(338005, [1], "all", "evaluation")[0]
+    before = solve(sp.target, sp.current, "robust", cfg=DEFAULT.replace(echo_reading_turned=False))
+    assert before.answerable and before.rotation.echo is None and _confident_wrong(before, sp)
+    sol = solve(sp.target, sp.current, "robust")
+    assert (sol.l_mm, sol.alpha_deg) == (before.l_mm, before.alpha_deg)
+    ev = sol.rotation.evidence
+    assert DEFAULT.rot_distinct_deg < ev["echo_reading_turned_deg"] <= DEFAULT.echo_follow_deg
+    err, sig = _error_and_sigma(sol, sp)
+    assert not _confident_wrong(sol, sp) and err <= 2.0 * sig
+    assert sig >= 0.8 * ev["echo_reading_mm"]

@@ -435,6 +435,14 @@ class MethodConfig:
     #: On the four bases: 1 confident wrong answer (170000+: 335 mm off, σ_v 62 mm → 337 mm), and
     #: σ widened on 3 more answers; none on the others.
     echo_reading_sigma: bool = True
+    #: The echoes' reading is kept also where, laid from the features' pose, they turn by more
+    #: than rot_distinct_deg (up to echo_follow_deg) and lay more there than at the features' pose
+    #: as it stands (``rotation._echo_reading``); False: off. Found on fresh development rooms
+    #: (338005/1: the features' 6.5 pairs hold φ 4° off, 101 mm off with σ_v 34 mm; laid from
+    #: there the echoes turn 6° and move 107 mm towards the truth, laying 0.15 more). Widens σ
+    #: only; on five ranges (325000–355000, 380000; 91 features' answers of fewer than 14 pairs)
+    #: every wrong one's echoes moved 57–407 mm and laid more, the rights' 21 mm at the median.
+    echo_reading_turned: bool = True
     #: An answer's pose must lay as many of the echoes as its own distance l predicts: at least
     #: echo_near_share − echo_near_share_per_m × l (in metres) of the current scan's echoes onto
     #: the target's, as it stands (``echofit.laid``), or the rotation is not fixed

@@ -1274,7 +1274,7 @@ def estimate(target, current, cfg=DEFAULT, target_scan=None, current_scan=None, 
                 if followed is not None:
                     rot = followed
                 elif not _echoes_leave(rot, got, cfg) and not _echoes_prefer(rot, got, cfg):
-                    _echo_reading(rot, got, cfg)
+                    _echo_reading(rot, got, cfg, tc, cc)
     elif (rot.fixed and cfg.echo_min_inliers > 0 and (rot.support < cfg.echo_refine_pairs or (
             cfg.echo_refine_all and rot.support < cfg.rot_decisive_pairs))):
         # (a pose of rot_decisive_pairs or more: the features' position errs by little there —
@@ -1424,7 +1424,7 @@ def _echo_refined(sc, rot, cfg, target_scan, current_scan):
     if few and _echoes_leave(rot, got, cfg):
         return rot
     if got.inliers < cfg.echo_min_inliers or echofit.distinct(got, start, cfg):
-        _echo_reading(rot, got, cfg)
+        _echo_reading(rot, got, cfg, tc, cc)
         return rot
     if echofit.slides(tc, cc, got, cfg):
         rot.evidence["echo_slides"] = True
@@ -1525,15 +1525,26 @@ def _echoes_prefer(rot, got, cfg):
     return True
 
 
-def _echo_reading(rot, got, cfg):
-    """The echoes laid from the pose the features fixed (``got``, at that rotation: it laid
-    ``echo_confirm_inliers`` or more) are a second reading of C − T beside the features' answer:
-    kept on ``rot`` (``echo_reading``) for robust solving to add their disagreement to σ. Only with
-    ``echo_reading_sigma``."""
+def _echo_reading(rot, got, cfg, tc=None, cc=None):
+    """The echoes laid from the pose the features fixed (``got``: it laid ``echo_confirm_inliers``
+    or more) are a second reading of C − T beside the features' answer: kept on ``rot``
+    (``echo_reading``) for robust solving to add their disagreement to σ. At the features'
+    rotation (within ``rot_distinct_deg``); or, with ``echo_reading_turned`` and the clouds
+    ``tc``, ``cc`` given, turned by up to ``echo_follow_deg`` where they lay more there than at
+    the features' pose as it stands — the features' few pairs then hold φ a few degrees off, and
+    their C − T with it. Only with ``echo_reading_sigma``."""
     if (not cfg.echo_reading_sigma or not rot.fixed or got is None
-            or got.inliers < cfg.echo_confirm_inliers
-            or abs(wrap180(got.phi_deg - rot.phi_deg)) > cfg.rot_distinct_deg):
+            or got.inliers < cfg.echo_confirm_inliers):
         return
+    turn = abs(wrap180(got.phi_deg - rot.phi_deg))
+    if turn > cfg.rot_distinct_deg:
+        if (not cfg.echo_reading_turned or tc is None or cc is None or turn > cfg.echo_follow_deg
+                or rot.translation_mm is None):
+            return
+        here = echofit.laid(tc, cc, rot.phi_deg, np.asarray(rot.translation_mm, float), cfg)
+        if got.inliers <= here:
+            return
+        rot.evidence["echo_reading_turned_deg"] = turn
     rot.echo_reading = got
     rot.evidence["echo_reading_mm"] = float(math.hypot(*(np.asarray(got.d_mm, float)
                                                          - np.asarray(rot.translation_mm, float))))
