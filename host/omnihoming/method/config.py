@@ -544,7 +544,8 @@ class MethodConfig:
     #: 355000 onwards at once (60 pairs a set, changed and twins: 2,400 scans) with the 15 used
     #: ranges 160000–185000, 205000, 240000–285000, 300000 (9,000 scans): of the pairs refused for
     #: "lay at best", every one whose best pose laid 0.40 or more with 3 pairs and 3 × chance at it
-    #: was right (34 on all of them, 0 wrong; 0.35 takes no more; without the pairs, ≥ 2 wrong).
+    #: was right (27, none wrong; 0.35 takes 4 more there, all right, kept out for the margin);
+    #: without the pairs, 13 of 71 so taken were wrong (quarter turns of the room's outline).
     #: Answers it adds: 325000 0, 335000 0 (one answer 18.5 → 7.3 mm), 345000 1 pair and its
     #: twin (9.2 mm), 355000 1 (10.1 mm); 24 on the used ranges (6.4–30 mm), none wrong; rooms
     #: 370000 onwards, the confirmation: none.

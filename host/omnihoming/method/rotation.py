@@ -1652,10 +1652,11 @@ def _echo_pose(sc, rot, starts, fits, cfg, target_scan, current_scan):
                              " support" % chosen.phi_deg)
     # The echoes and the pose check read the same range profiles, so the features' word is what
     # can tell a pose that fits the room's outline turned (a quarter turn of a nearly square room)
-    # from the truth: a pose they do not confirm — fewer than rot_min_pairs consistent pairs at it
-    # and its edges predicting the other scan's fewer than echo_edge_chance times as often as a
-    # pose unrelated to the scans (positions and signs: no feature need be alike) — must pass the
-    # choice's own bar: evidence of rot_min_evidence, leading every distinct fit by rot_margin.
+    # from the truth: a pose they do not confirm — fewer than echo_confirm_pairs consistent pairs
+    # at it and its edges predicting the other scan's fewer than echo_edge_chance times as often
+    # as a pose unrelated to the scans (positions and signs: no feature need be alike), or
+    # echo_alone_edges times where it is alone or outvoted (below) — must pass the choice's own
+    # bar: evidence of rot_min_evidence, leading every distinct fit by rot_margin.
     pairs = at[1]["support"] if at is not None else 0.0
     edges = float(_edge_check(sc.tgt, sc.cur, [chosen.phi_deg], [chosen.d_mm], cfg)[0])
     chance = _edge_chance(sc.tgt, sc.cur, cfg)
