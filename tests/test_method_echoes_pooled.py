@@ -15,22 +15,34 @@ from omnihoming.method.geometry import errors_vs_truth, wrap180
 from omnihoming.method.solve import solve
 
 
+def _error_and_sigma(sol, sp):
+    """(position error, σ_v) of an answer against the pair's truth, mm."""
+    _dl, _da, err = errors_vs_truth(sol.l_mm, sol.alpha_deg, sp.truth_l_mm, sp.truth_alpha_deg)
+    return err, position_sigma_mm(sol.l_mm, sol.uncertainty.get("l_sigma_mm"),
+                                  sol.uncertainty.get("alpha_sigma_deg"))
+
+
+def _refused_then_answered(sp, off, words):
+    """Refused with the rule off (``off``: the config's change), the reason saying ``words``;
+    answered with it from an echoes' pose: → the solve."""
+    before = solve(sp.target, sp.current, "robust", cfg=DEFAULT.replace(**off))
+    assert not before.answerable
+    assert words in before.reason
+    sol = solve(sp.target, sp.current, "robust")
+    assert sol.answerable and sol.rotation.echo is not None
+    return sol
+
+
 def _pooled_answer(sp):
     """Refused with the rule off ("lay at best …"), answered with it from the echoes' pose,
     within 2σ_v and 40 mm of the truth: → the solve."""
-    before = solve(sp.target, sp.current, "robust", cfg=DEFAULT.replace(echo_pooled_inliers=0.0))
-    assert not before.answerable
-    assert "lay at best" in before.reason
-    sol = solve(sp.target, sp.current, "robust")
-    assert sol.answerable and sol.rotation.echo is not None
+    sol = _refused_then_answered(sp, {"echo_pooled_inliers": 0.0}, "lay at best")
     ev = sol.rotation.evidence
     assert ev["echo_pooled"] is True
     assert DEFAULT.echo_pooled_inliers <= ev["echo_inliers"] < DEFAULT.echo_min_inliers
     assert ev["echo_feature_pairs"] >= DEFAULT.echo_confirm_pairs
     assert ev["echo_pooled_edges"] >= DEFAULT.echo_alone_edges * ev["echo_edges_chance"]
-    _dl, _da, err = errors_vs_truth(sol.l_mm, sol.alpha_deg, sp.truth_l_mm, sp.truth_alpha_deg)
-    sig = position_sigma_mm(sol.l_mm, sol.uncertainty.get("l_sigma_mm"),
-                            sol.uncertainty.get("alpha_sigma_deg"))
+    err, sig = _error_and_sigma(sol, sp)
     assert err < 40.0 and err <= 2.0 * sig
     assert abs(wrap180(sol.rotation.phi_deg - sp.truth_rotation_deg)) < 1.0
     return sol
@@ -71,11 +83,7 @@ def test_an_echoes_pose_under_the_bar_with_no_pair_at_it_stays_refused():
 def _two_poses_refused_then(sp):
     """Refused with the rule off ("fit two poses about equally well"), answered with it from
     the pose the features confirm: → the solve."""
-    before = solve(sp.target, sp.current, "robust", cfg=DEFAULT.replace(echo_confirm_of_two=False))
-    assert not before.answerable
-    assert "fit two poses about equally well" in before.reason
-    sol = solve(sp.target, sp.current, "robust")
-    assert sol.answerable and sol.rotation.echo is not None
+    sol = _refused_then_answered(sp, {"echo_confirm_of_two": False}, "fit two poses about equally well")
     ev = sol.rotation.evidence
     assert ev["echo_confirmed_of_two"] is True
     assert ev["echo_feature_pairs"] >= DEFAULT.echo_confirm_pairs
@@ -91,9 +99,7 @@ def test_of_two_poses_the_echoes_lay_alike_the_one_the_features_confirm():
     # within 2σ.
     _c, sp = changed.room_changed_pairs(173010, [0], "all", "evaluation", unchanged=True)[0]
     sol = _two_poses_refused_then(sp)
-    _dl, _da, err = errors_vs_truth(sol.l_mm, sol.alpha_deg, sp.truth_l_mm, sp.truth_alpha_deg)
-    sig = position_sigma_mm(sol.l_mm, sol.uncertainty.get("l_sigma_mm"),
-                            sol.uncertainty.get("alpha_sigma_deg"))
+    err, sig = _error_and_sigma(sol, sp)
     assert err < 40.0 and err <= 2.0 * sig
 
 
@@ -106,7 +112,5 @@ def test_the_runner_up_the_features_confirm_is_taken_over_the_best_they_do_not()
     sol = _two_poses_refused_then(sp)
     ev = sol.rotation.evidence
     assert ev["echo_inliers"] < ev["echo_alternative_inliers"]
-    _dl, _da, err = errors_vs_truth(sol.l_mm, sol.alpha_deg, sp.truth_l_mm, sp.truth_alpha_deg)
-    sig = position_sigma_mm(sol.l_mm, sol.uncertainty.get("l_sigma_mm"),
-                            sol.uncertainty.get("alpha_sigma_deg"))
+    err, sig = _error_and_sigma(sol, sp)
     assert err < 40.0 and err <= 3.0 * sig
