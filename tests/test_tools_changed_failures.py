@@ -58,7 +58,7 @@ def _reasons():
             if isinstance(v, ast.Constant) and isinstance(v.value, str) and v.value != "%s; %s":
                 feature.append(v.value)  # ("%s; %s" joins the two kinds: rotation._echo_refused)
         if (isinstance(n, ast.Call) and isinstance(n.func, ast.Name)
-                and n.func.id in ("unfixed", "_echo_refused")):
+                and n.func.id in ("unfixed", "_echo_refused", "_unfixed_near")):
             for a in n.args:
                 v = a.left if isinstance(a, ast.BinOp) else a
                 if isinstance(v, ast.Constant) and isinstance(v.value, str):
