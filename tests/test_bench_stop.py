@@ -8,10 +8,12 @@ import subprocess
 import threading
 import time
 
+import multiprocessing
 import multiprocessing.popen_fork as popen_fork
 
 from conftest import HOMING
 
+from omnihoming import bench
 from omnihoming.bench import Pool
 
 
@@ -56,6 +58,34 @@ def test_a_stopped_pool_knows_its_workers_ended_when_the_executors_thread_reaped
 
     monkeypatch.setattr(popen_fork.Popen, "poll", late_poll)
     _stop_two_sleeping_calls(tmp_path)
+
+
+def _stopped_twice(mark):
+    """A pool worker's call told to stop, then told again while its ``finally`` runs — what the
+    executor's thread does (``terminate_broken``: every worker it still sees, once one has ended),
+    which under a busy host lands in the other worker's ``finally`` (it cut one short there). The
+    signals are sent by the worker to itself, so their order is certain."""
+    bench._worker_started()
+    try:
+        try:
+            os.kill(os.getpid(), signal.SIGTERM)
+            time.sleep(60)  # (the handler raises before this ends)
+        finally:
+            os.kill(os.getpid(), signal.SIGTERM)
+            with open(mark, "w") as fh:
+                fh.write("finally ran")
+    except bench._Stopped as exc:
+        os._exit(exc.code)
+    os._exit(0)
+
+
+def test_a_second_stop_signal_does_not_cut_a_workers_finally_short(tmp_path):
+    mark = tmp_path / "twice"
+    proc = multiprocessing.get_context("fork").Process(target=_stopped_twice, args=(str(mark),))
+    proc.start()
+    proc.join(60)
+    assert proc.exitcode == 128 + signal.SIGTERM  # ended by the first signal, as a stopped call
+    assert mark.read_text() == "finally ran"
 
 
 def _stop_two_sleeping_calls(tmp_path):

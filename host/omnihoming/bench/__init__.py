@@ -286,6 +286,12 @@ class _Stopped(SystemExit):
 
 
 def _worker_stop(signum, _frame):
+    # once told to stop, a worker ignores the next stop signals, so that they cannot cut its
+    # ``finally`` blocks short: once one worker has ended, the executor's own thread terminates
+    # every worker it still sees (``terminate_broken``), a second SIGTERM to one already running
+    # its ``finally``; SIGKILL after ``STOP_WAIT_S`` still bounds them
+    for sig in (signal.SIGTERM, signal.SIGHUP):
+        signal.signal(sig, signal.SIG_IGN)
     raise _Stopped(128 + signum)
 
 
