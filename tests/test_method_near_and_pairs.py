@@ -359,3 +359,17 @@ def test_echoes_that_turn_a_few_degrees_from_a_few_pair_pose_and_lay_more_widen_
     err, sig = _error_and_sigma(sol, sp)
     assert not _confident_wrong(sol, sp) and err <= 2.0 * sig
     assert sig >= 0.8 * ev["echo_reading_mm"]
+
+
+def test_the_loose_turn_bar_asks_nothing_of_a_turn_known_from_elsewhere():
+    # A features' pose of 3 pairs with σ_φ 4° is refused by the bar (3.5°) on the scans alone;
+    # with a prior turn (odometry's φ₀, σ₀) joining the fit the prior's σ holds φ, and the bar —
+    # measured on estimates without one — does not apply.
+    from omnihoming.method import rotation
+    def pose():
+        return rotation.Rotation(phi_deg=30.0, sigma_deg=4.0, fixed=True, support=3.0,
+                                 translation_mm=np.array([500.0, 0.0]))
+    refused = rotation._loose_turn(pose(), DEFAULT)
+    assert not refused.fixed and "fixes the rotation only to ±4.0°" in refused.reason
+    kept = rotation._loose_turn(pose(), DEFAULT, prior=(30.0, 5.0))
+    assert kept.fixed and kept.sigma_deg == 4.0

@@ -1241,7 +1241,7 @@ def estimate(target, current, cfg=DEFAULT, target_scan=None, current_scan=None, 
     # (no feature alike at all: the range profiles may still fix the pose, below)
     rot = _decide(sc, fits, cfg, prior, len(hyps)) if hyps else none
     if prior is not None or sc.pose is None or cfg.rot_range_poses <= 0:
-        return _near_check(sc, rot, cfg, target_scan, current_scan)
+        return _near_check(sc, rot, cfg, target_scan, current_scan, prior)
     # the range profiles' registration: where the features fix no φ, or fix it on fewer than
     # rot_few_pairs, every φ (its strongest poses are fitted too); else a check of the chosen pose,
     # the φ within rot_distinct_deg of it (the pose it finds there is fitted too: where it is about
@@ -1284,7 +1284,7 @@ def estimate(target, current, cfg=DEFAULT, target_scan=None, current_scan=None, 
     return _near_check(sc, rot, cfg, target_scan, current_scan)
 
 
-def _near_check(sc, rot, cfg, target_scan, current_scan):
+def _near_check(sc, rot, cfg, target_scan, current_scan, prior=None):
     """The fixed pose ``rot`` (fewer than ``rot_decisive_pairs``) refused when it lays fewer of the
     echoes than its own distance predicts: ``echo_near_share`` − ``echo_near_share_per_m`` × l
     (``echofit.laid`` at its φ and C − T, l = |C − T| in metres). Two scans a few hundred
@@ -1294,7 +1294,7 @@ def _near_check(sc, rot, cfg, target_scan, current_scan):
     (``echo_min_inliers`` 0). An echoes' pose is first asked the edges' near check
     (``_near_edges``)."""
     rot = _near_edges(sc, rot, cfg)
-    rot = _loose_turn(rot, cfg)
+    rot = _loose_turn(rot, cfg, prior)
     if (cfg.echo_near_share <= 0 or cfg.echo_min_inliers <= 0 or not rot.fixed
             or rot.translation_mm is None or rot.support >= cfg.rot_decisive_pairs):
         return rot
@@ -1321,12 +1321,13 @@ def _near_check(sc, rot, cfg, target_scan, current_scan):
         % (rot.phi_deg, rot.support, 1000.0 * l_m, 100 * share, 100 * bar)))
 
 
-def _loose_turn(rot, cfg):
+def _loose_turn(rot, cfg, prior=None):
     """A features' pose (no echoes' pose) of fewer than ``rot_decisive_pairs`` whose σ_φ is
     ``rot_max_sigma_few_deg`` or more refused: so loose a turn — other pairs' fixed points about
     as well supported some degrees away (``near_spread_deg``), the range profiles' φ apart —
-    says the few pairs do not agree on one explanation."""
-    if (cfg.rot_max_sigma_few_deg <= 0 or not rot.fixed or rot.echo is not None
+    says the few pairs do not agree on one explanation. Not where a ``prior`` turn joined the
+    fit: its own σ₀ then holds φ, and the bar was measured without one."""
+    if (cfg.rot_max_sigma_few_deg <= 0 or prior is not None or not rot.fixed or rot.echo is not None
             or rot.sigma_deg is None or rot.support >= cfg.rot_decisive_pairs
             or rot.sigma_deg < cfg.rot_max_sigma_few_deg):
         return rot
