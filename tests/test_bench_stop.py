@@ -3,6 +3,7 @@ the middle of the untimed work, the pool's workers stopped, their ``finally`` bl
 traceback, no process left behind."""
 
 import os
+import sys
 import signal
 import subprocess
 import threading
@@ -152,3 +153,35 @@ def test_homing_bench_stopped_by_sigterm_ends_with_its_workers_and_no_traceback(
     assert "homing: interrupted (SIGTERM)" in err and "Traceback" not in err
     assert out == ""
     assert not [w for w in workers if _alive(w)]
+
+
+_STOP_IN_A_CALLBACK = r"""
+import os, signal, weakref
+from omnihoming import bench
+bench._worker_started()
+class Thing: pass
+def callback(_ref):
+    os.kill(os.getpid(), signal.SIGTERM)  # the stop arrives while a weakref's callback runs
+    for _ in range(1000): pass
+thing = Thing(); ref = weakref.ref(thing, callback)
+try:
+    del thing
+    for _ in range(10 ** 8): pass
+    print("not stopped")
+except bench._Stopped as exc:
+    print("stopped", exc.code)
+    os._exit(exc.code)
+"""
+
+
+def test_a_stop_that_lands_in_a_callback_still_ends_the_worker_and_prints_no_traceback():
+    # A callback (a weakref's, the garbage collector's) cannot raise: Python prints the stop as
+    # "Exception ignored in …" with a traceback and carries on. A worker's hook swallows it and
+    # sends the stop again a moment later, so the call outside the callback ends: exit 143
+    # (128 + SIGTERM), nothing on stderr. (Found in a fresh clone's CI: the bench stopped by
+    # SIGTERM showed a traceback from importlib's module lock callback.)
+    got = subprocess.run([sys.executable, "-c", _STOP_IN_A_CALLBACK], capture_output=True,
+                         text=True, timeout=120)
+    assert got.returncode == 128 + signal.SIGTERM, (got.stdout, got.stderr)
+    assert got.stdout.strip() == "stopped %d" % (128 + signal.SIGTERM)
+    assert "Traceback" not in got.stderr and got.stderr == ""

@@ -279,10 +279,26 @@ def _worker_started():
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     for sig in (signal.SIGTERM, signal.SIGHUP):
         signal.signal(sig, _worker_stop)
+    sys.unraisablehook = _worker_unraisable
 
 
 class _Stopped(SystemExit):
     """A worker told to stop (SIGTERM, SIGHUP)."""
+
+
+def _worker_unraisable(unraisable):
+    """A stop that landed in a callback Python cannot raise from (a weakref's, the garbage
+    collector's: "Exception ignored in …", with a traceback) is not printed: the stop signal is
+    armed again and sent once more a moment later, from another thread, so that it reaches the
+    call outside the callback and ends it there. Anything else goes to Python's own hook."""
+    if isinstance(unraisable.exc_value, _Stopped):
+        for sig in (signal.SIGTERM, signal.SIGHUP):
+            signal.signal(sig, _worker_stop)
+        again = threading.Timer(RESTOP_S, os.kill, (os.getpid(), unraisable.exc_value.code - 128))
+        again.daemon = True
+        again.start()
+        return
+    sys.__unraisablehook__(unraisable)
 
 
 def _worker_stop(signum, _frame):
@@ -309,6 +325,8 @@ def _call(fn, args):
     return value, (name, os.getpid(), t0, time.time(), time.process_time() - c0)
 
 
+#: How long after a stop swallowed by a callback it is sent again (s, ``_worker_unraisable``).
+RESTOP_S = 0.05
 #: How long stopped workers get to end (their ``finally`` blocks) before they are killed (s).
 STOP_WAIT_S = 2.0
 #: How long a killed worker, and then the executor's own thread, get to be gone (s): a bound that
