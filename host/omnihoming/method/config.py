@@ -184,7 +184,9 @@ class MethodConfig:
     #: rooms 350000 onwards (351013/0, furniture: a quarter turn on 3.5 pairs, σ_φ 4.4°, 1262 mm
     #: off with σ_v 109 mm). On the features' answers of ten ranges (325000, 335000, 340000–355000,
     #: 370000–385000; changed pairs and twins, 6,000 scans) the four with σ_φ of 3.5° or more
-    #: were all wrong (82–1262 mm off); the right ones (≤ 40 mm) had 3.1° at most.
+    #: were all wrong (82–1262 mm off); the right ones (≤ 40 mm) had 3.1° at most. Not asked of
+    #: a fit a prior turn joined (its σ₀ holds φ; with a 5° prior the bar refused 7 of 440, two
+    #: of them right).
     rot_max_sigma_few_deg: float = 3.5
     #: Two fitted φ farther apart than this are distinct explanations, degrees.
     rot_distinct_deg: float = 5.0
