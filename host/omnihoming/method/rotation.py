@@ -1629,7 +1629,9 @@ def _echo_pose(sc, rot, starts, fits, cfg, target_scan, current_scan):
             if cfg.echo_tie_spread and abs(wrap180(alt.phi_deg - chosen.phi_deg)) <= cfg.rot_distinct_deg:
                 tie = np.asarray(chosen.d_mm, float) - np.asarray(alt.d_mm, float)
                 figures["echo_tie_spread_mm"] = float(math.hypot(*tie))
-    if _alt_edges_lead(sc, chosen, alt, figures, cfg):
+    # the features' edges at the echoes' best: the checks below and the runner-up's read them
+    edges = float(_edge_check(sc.tgt, sc.cur, [chosen.phi_deg], [chosen.d_mm], cfg)[0])
+    if _alt_edges_lead(sc, chosen, edges, alt, figures, cfg):
         return _echo_refused(rot, "the range profiles lay their best pose (%.1f°, %.0f %% of the"
                              " echoes) ahead of the next (%.1f°, %.0f %%), but the next lines up"
                              " more of the features' edges" % (chosen.phi_deg, 100 * chosen.inliers,
@@ -1659,7 +1661,6 @@ def _echo_pose(sc, rot, starts, fits, cfg, target_scan, current_scan):
     # echo_alone_edges times where it is alone or outvoted (below) — must pass the choice's own
     # bar: evidence of rot_min_evidence, leading every distinct fit by rot_margin.
     pairs = at[1]["support"] if at is not None else 0.0
-    edges = float(_edge_check(sc.tgt, sc.cur, [chosen.phi_deg], [chosen.d_mm], cfg)[0])
     chance = _edge_chance(sc.tgt, sc.cur, cfg)
     figures["echo_feature_pairs"] = pairs
     figures["echo_edges_agreement"] = edges
@@ -1823,10 +1824,11 @@ def _edges_alone(sc, echo, echo_alt, edges, chance, lead, figures, cfg):
     return _alt_edges(sc, echo_alt, figures, cfg) < cfg.echo_edge_chance * chance
 
 
-def _alt_edges_lead(sc, chosen, alt, figures, cfg):
+def _alt_edges_lead(sc, chosen, edges, alt, figures, cfg):
     """True where the echoes' runner-up ``alt`` — another turn (farther than
     ``rot_distinct_deg``) that they lay nearly as well as their best ``chosen`` (within
-    ``echo_alone_margin``) — moves more of the features' edges into place than the best does, and
+    ``echo_alone_margin``) — moves more of the features' edges into place than the best does
+    (``edges``, its edge check), and
     at least ``echo_tiebreak_edges`` times as often as chance: the edges would break the tie for
     it. Neither the best's small lead nor two weak readings agreeing on it (``_corroborated``)
     outweigh that. Only with ``echo_runner_up_edges``; both edge checks kept among the
@@ -1836,9 +1838,8 @@ def _alt_edges_lead(sc, chosen, alt, figures, cfg):
             or chosen.inliers - alt.inliers >= cfg.echo_alone_margin):
         return False
     other = _alt_edges(sc, alt, figures, cfg)
-    mine = float(_edge_check(sc.tgt, sc.cur, [chosen.phi_deg], [chosen.d_mm], cfg)[0])
-    figures["echo_edges_agreement"] = mine
-    return other > mine and other >= cfg.echo_tiebreak_edges * _edge_chance(sc.tgt, sc.cur, cfg)
+    figures["echo_edges_agreement"] = edges
+    return other > edges and other >= cfg.echo_tiebreak_edges * _edge_chance(sc.tgt, sc.cur, cfg)
 
 
 def _alt_edges(sc, alt, figures, cfg):
