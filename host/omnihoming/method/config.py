@@ -217,6 +217,15 @@ class MethodConfig:
     #: development scenes (0.15, rot_min_pose), a lead of 10 five times rot_margin, and a rival peak
     #: of half the votes is one the vote cannot rank alone.
     rot_decisive_score: float = 0.5
+    #: The shortcut is first tried on a coarse vote (rotation._Votes.coarse): every
+    #: rot_vote_coarse_stride-th φ row of the vote counted, then the rows around those whose
+    #: count comes within this share of the best of them (rot_vote_coarse_share), each with its
+    #: exact score; the strong peaks' screening fits stop at rot_decisive_screen_tol_rad. Where
+    #: that does not answer, the whole vote is counted (the rows not counted yet) and the shortcut
+    #: tried as before, so that no other scene's estimate changes.
+    rot_vote_coarse_stride: int = 3
+    rot_vote_coarse_share: float = 0.35
+    rot_decisive_screen_tol_rad: float = 1e-3
     #: A fit's evidence is its support (consistent pairs) + this × its pose check (the share of
     #: echoes in [0, 1] that agree): on the development scenes a wrong pose collects 3–5 pairs by
     #: chance with 0.03–0.15 of the echoes, the true one 0.2–0.7 (docs/ROTATION.md) ...

@@ -133,6 +133,8 @@ def _peaks(score, step_deg, n_peaks, sep_deg):
         return []
     n = len(score)
     is_max = (score >= np.roll(score, 1)) & (score >= np.roll(score, -1))
+    if not np.isfinite(score).all():  # a partial score (``_Votes.coarse``): no peak where unknown
+        is_max &= np.isfinite(score)
     idx = np.nonzero(is_max)[0]
     idx = idx[np.argsort(score[idx])[::-1]]
     out, chosen = [], []
@@ -245,10 +247,65 @@ class _Votes:
     taken with it at once (``peaks``; the same figures whichever are taken together): a scene the
     strongest few already decide reads no other peak's."""
 
-    def __init__(self, cfg, score, best, k_phi, cells, lift, n_cells, cp, sp, pairs):
-        self.cfg, self.score, self.best, self.k_phi = cfg, score, best, k_phi
+    def __init__(self, cfg, raw, best, k_phi, cells, lift, n_cells, cp, sp, pairs, count):
+        self.cfg, self.raw, self.best, self.k_phi = cfg, raw, best, k_phi
         self.cells, self.lift, self.n_cells, self.cp, self.sp = cells, lift, n_cells, cp, sp
         self.pairs = pairs  # (ci, tj, px, py, qx, qy)
+        self._count = count  # counts φ rows into ``raw`` and ``best`` (``_count_votes``)
+        self.known = np.zeros(k_phi, bool)  # the rows counted
+        self.score = None
+        self._found = {}
+
+    def _rows(self, rows):
+        """Count the rows ``rows`` not counted yet."""
+        rows = np.asarray(rows, np.intp)
+        rows = rows[~self.known[rows]]
+        if len(rows):
+            self._count(rows)
+            self.known[rows] = True
+
+    def coarse(self):
+        """Every ``rot_vote_coarse_stride``-th φ row counted, then the rows between those whose
+        count is within ``rot_vote_coarse_share`` of their best and their neighbours: the scores
+        of the rows around those (count and both neighbours known) as ``complete`` gives them,
+        −inf elsewhere (no peak there). → whether the vote is whole."""
+        cfg, k_phi = self.cfg, self.k_phi
+        stride = cfg.rot_vote_coarse_stride
+        if stride <= 1 or k_phi < 3 * stride:
+            self.complete()
+            return True
+        rows = np.arange(0, k_phi, stride)
+        self._rows(rows)
+        got = self.raw[rows]
+        top = rows[got >= cfg.rot_vote_coarse_share * got.max()]
+        near = (top[:, None] + np.arange(1 - stride, stride)[None, :]).ravel() % k_phi
+        self._rows(np.unique(near))
+        known = self.known
+        if known.all():
+            self.complete()
+            return True
+        raw = self.raw
+        exact = known & np.roll(known, 1) & np.roll(known, -1)
+        self.score = np.where(exact, raw + 0.5 * (np.roll(raw, 1) + np.roll(raw, -1)), -np.inf)
+        self._found = {}
+        return False
+
+    def complete(self):
+        """Every φ row counted: each φ's score, its count and half of its two neighbours'."""
+        if self.score is not None and self.known.all():
+            return
+        self._rows(np.arange(self.k_phi))
+        raw, k_phi = self.raw, self.k_phi
+        # a landmark's pairs straddle two φ steps: the neighbours' votes count half (raw[k − 1] +
+        # raw[k + 1], circularly)
+        if k_phi >= 3:
+            side = np.empty(k_phi)
+            side[1:-1] = raw[:-2] + raw[2:]
+            side[0] = raw[-1] + raw[1]
+            side[-1] = raw[-2] + raw[0]
+        else:
+            side = np.roll(raw, 1) + np.roll(raw, -1)
+        self.score = raw + 0.5 * side
         self._found = {}
 
     def peaks(self, n_peaks, groups=None):
@@ -295,18 +352,19 @@ class _Votes:
             p._window = None
 
     @classmethod
-    def count(cls, tgt, cur, cfg):
-        """The vote of two scans' feature arrays, or None when no pair of features is alike."""
+    def count(cls, tgt, cur, cfg, whole=True):
+        """The vote of two scans' feature arrays, or None when no pair of features is alike;
+        ``whole`` false: no row counted yet (``coarse``, ``complete``)."""
         if len(tgt["theta_deg"]) == 0 or len(cur["theta_deg"]) == 0:
             return None
         ok, _ = admissible(cur, tgt, cfg, bearings=False)
         ci, tj = np.nonzero(ok)
         if len(ci) == 0:
             return None
-        return _count_votes(tgt, cur, cfg, ci, tj)
+        return _count_votes(tgt, cur, cfg, ci, tj, whole)
 
 
-def _count_votes(tgt, cur, cfg, ci, tj):
+def _count_votes(tgt, cur, cfg, ci, tj, whole=True):
     """``_Votes.count`` of the alike pairs (``ci``, ``tj``)."""
     tt = np.radians(tgt["theta_deg"][tj])
     px, py = tgt["r_mm"][tj] * np.cos(tt), tgt["r_mm"][tj] * np.sin(tt)
@@ -354,8 +412,8 @@ def _count_votes(tgt, cur, cfg, ci, tj):
     # where every window is empty the first true window, (0, 0), is first in both orders.
     w_g = n_cells + 1
     n_grid = w_g * w_g
-    best = np.empty(k_phi, np.int64)
-    score = np.empty(k_phi)
+    best = np.zeros(k_phi, np.int64)
+    raw = np.zeros(k_phi)
     small = np.int16 if len(ci) < 2 ** 15 else np.int32  # a window holds at most one vote per pair
     rows_max = min(_VOTE_CHUNK, k_phi)
     # the lanes of the cell indices: unsigned, 16 bits where every lifted cell and every flat index
@@ -369,52 +427,52 @@ def _count_votes(tgt, cur, cfg, ci, tj):
     n_q = len(ci)
     f_a, f_b = np.empty((rows_max, n_q)), np.empty((rows_max, n_q))
     box_all = np.empty(rows_max * n_grid, small)
-    for lo in range(0, k_phi, _VOTE_CHUNK):
-        hi = min(lo + _VOTE_CHUNK, k_phi)
-        k = hi - lo
-        # ``cells``' arithmetic, in buffers made once
-        c, s = cp[lo:hi], sp[lo:hi]
-        a, b = f_a[:k], f_b[:k]
-        np.multiply(c, qxs, out=a)
-        np.multiply(s, qys, out=b)
-        a -= b
-        np.subtract(pxs, a, out=a)
-        ix = a.astype(lane)
-        np.multiply(s, qxs, out=a)
-        np.multiply(c, qys, out=b)
-        a += b
-        np.subtract(pys, a, out=a)
-        iy = a.astype(lane)
-        ix -= lane(lift)
-        iy -= lane(lift)
-        np.minimum(ix, lane(n_cells), out=ix)
-        np.minimum(iy, lane(n_cells), out=iy)
-        ix *= lane(w_g)
-        ix += iy
-        ix += offsets[:k]
-        n_flat = k * n_grid
-        cnt = np.bincount(ix.ravel(), minlength=n_flat).astype(small)
-        pair = cnt[:-1] + cnt[1:]
-        box = box_all[:n_flat]
-        np.add(pair[:-w_g], pair[w_g:], out=box[:n_flat - 1 - w_g])
-        box[n_flat - 1 - w_g:] = 0
-        box *= valid[:n_flat]
-        box = box.reshape(k, n_grid)
-        j = box.argmax(axis=1)  # the first best window, in (b, c) order
-        score[lo:hi] = box[np.arange(k), j]
-        b_w, c_w = np.divmod(j, w_g)
-        best[lo:hi] = b_w * (n_cells - 1) + c_w
-    # a landmark's pairs straddle two φ steps: the neighbours' votes count half (score[k − 1] +
-    # score[k + 1], circularly)
-    if k_phi >= 3:
-        side = np.empty(k_phi)
-        side[1:-1] = score[:-2] + score[2:]
-        side[0] = score[-1] + score[1]
-        side[-1] = score[-2] + score[0]
-    else:
-        side = np.roll(score, 1) + np.roll(score, -1)
-    score = score + 0.5 * side
-    return _Votes(cfg, score, best, k_phi, cells, lift, n_cells, cp, sp, (ci, tj, px, py, qx, qy))
+
+    def count(rows):
+        """Each φ row's best window (its count into ``raw``, its index into ``best``) of the
+        rows ``rows`` (ascending indices), ``_VOTE_CHUNK`` at a time: each row's figures are its
+        own whichever rows are counted beside it."""
+        for lo in range(0, len(rows), _VOTE_CHUNK):
+            part = rows[lo:lo + _VOTE_CHUNK]
+            k = len(part)
+            # ``cells``' arithmetic, in buffers made once
+            c, s = cp[part], sp[part]
+            a, b = f_a[:k], f_b[:k]
+            np.multiply(c, qxs, out=a)
+            np.multiply(s, qys, out=b)
+            a -= b
+            np.subtract(pxs, a, out=a)
+            ix = a.astype(lane)
+            np.multiply(s, qxs, out=a)
+            np.multiply(c, qys, out=b)
+            a += b
+            np.subtract(pys, a, out=a)
+            iy = a.astype(lane)
+            ix -= lane(lift)
+            iy -= lane(lift)
+            np.minimum(ix, lane(n_cells), out=ix)
+            np.minimum(iy, lane(n_cells), out=iy)
+            ix *= lane(w_g)
+            ix += iy
+            ix += offsets[:k]
+            n_flat = k * n_grid
+            cnt = np.bincount(ix.ravel(), minlength=n_flat).astype(small)
+            pair = cnt[:-1] + cnt[1:]
+            box = box_all[:n_flat]
+            np.add(pair[:-w_g], pair[w_g:], out=box[:n_flat - 1 - w_g])
+            box[n_flat - 1 - w_g:] = 0
+            box *= valid[:n_flat]
+            box = box.reshape(k, n_grid)
+            j = box.argmax(axis=1)  # the first best window, in (b, c) order
+            raw[part] = box[np.arange(k), j]
+            b_w, c_w = np.divmod(j, w_g)
+            best[part] = b_w * (n_cells - 1) + c_w
+
+    votes = _Votes(cfg, raw, best, k_phi, cells, lift, n_cells, cp, sp, (ci, tj, px, py, qx, qy),
+                   count)
+    if whole:
+        votes.complete()
+    return votes
 
 
 def _one_to_one(ci, tj, vec, d):
@@ -565,7 +623,7 @@ def _fit(ft, fc, ic, it, phi, cfg, prior=None, settle=True):
     return _fit_many(ft, fc, [(ic, it, phi, prior)], cfg, settle)[0]
 
 
-def _fit_many(ft, fc, jobs, cfg, settle=True, warm=None):
+def _fit_many(ft, fc, jobs, cfg, settle=True, warm=None, tol=None):
     """``_fit`` of several jobs (ic, it, φ, prior) at once: [fit dict or None], in order.
 
     ``warm``: C − T (mm) near the solution for every job, each with δφ = 0 (the current features
@@ -641,7 +699,8 @@ def _fit_many(ft, fc, jobs, cfg, settle=True, warm=None):
     c_final = cfg.robust_c * cfg.rot_cov_scale
     # the cut-off anneals with the covariances of the start; then (``settle``) they follow φ to the
     # fixed point, at the final cut-off
-    tol = cfg.rot_settle_tol_rad if settle else cfg.rot_screen_tol_rad
+    if tol is None:
+        tol = cfg.rot_settle_tol_rad if settle else cfg.rot_screen_tol_rad
     phases = ([c_final * f for f in cfg.rot_anneal] + [c_final] * cfg.robust_iters,
               [c_final] * (cfg.robust_iters if settle else 0))
     if warm is not None:  # near the solution already: the last phase alone (``settle``: the second)
@@ -831,12 +890,12 @@ def _fit_pairs(sc, phi, ic, it, cfg, prior=None, settle=False):
     return _fit_jobs(sc, [(phi, ic, it, None)], cfg, prior, settle)[0]
 
 
-def _fit_jobs(sc, jobs, cfg, prior=None, settle=False, warm=None):
+def _fit_jobs(sc, jobs, cfg, prior=None, settle=False, warm=None, tol=None):
     """``_fit_pairs`` of several (φ, ic, it, matching's dropped pairs or None) at once (``_fit_many``):
     [(fitted φ, fit, pairs) or None], in order."""
     rel = [None if prior is None else (wrap180(prior[0] - phi), prior[1]) for phi, *_ in jobs]
     fits = _fit_many(sc.ft, sc.fc, [(ic, it, phi, r) for (phi, ic, it, _d), r in zip(jobs, rel)],
-                     cfg, settle, warm)
+                     cfg, settle, warm, tol)
     out = []
     for (phi, ic, it, drop), fit in zip(jobs, fits):
         if fit is not None and drop is not None:
@@ -1044,16 +1103,24 @@ def _hypotheses(sc, cfg, prior, peaks=None):
     return hyps
 
 
-def _first_fits(sc, hyps, cfg):
+def _first_fits(sc, hyps, cfg, tol=None):
     """Each hypothesis's first (screening) fit, from its voters, else matched at its φ: [(fitted φ,
-    fit, pairs) or None], in order (each fit its own whatever is fitted beside it)."""
+    fit, pairs) or None], in order (each fit its own whatever is fitted beside it); ``tol``: the
+    screening fits' tolerance (``rot_screen_tol_rad`` when None)."""
     jobs = [(h.phi, h.voters[0], h.voters[1], None)
             if h.voters is not None and len(h.voters[0]) >= 2 else _matched(sc, h.phi, cfg, h.d)
             for h in hyps]
-    return _fit_jobs(sc, jobs, cfg) if jobs else []
+    return _fit_jobs(sc, jobs, cfg, tol=tol) if jobs else []
 
 
-def _decisive(sc, peaks, cfg):
+def _strong_first(votes, cfg):
+    """The vote's ``rot_max_basins`` + 1 strongest peaks, the strong ones' windows read together,
+    the others' only if asked for (the same figures whichever are read together, ``_Votes.peaks``)."""
+    top = votes.peaks(cfg.rot_max_basins + 1)
+    return votes.peaks(cfg.rot_max_basins + 1, groups=max(1, len(_strong(top, cfg))))
+
+
+def _decisive(sc, peaks, cfg, tol=None):
     """A scene whose strongest vote peaks already tell: (``Rotation``, the strong peaks' first
     fits). The vote's strongest peaks (``_strong``) are fitted first; where the chosen one holds
     ``rot_decisive_pairs`` consistent pairs or more with a pose check (the edge check, without
@@ -1063,7 +1130,7 @@ def _decisive(sc, peaks, cfg):
     answer, without the weaker peaks' fits, the refining round or the range profiles' check
     (``estimate``). Otherwise (None, the fits): the whole estimate, those fits reused."""
     strong = _strong(peaks, cfg)
-    first = _first_fits(sc, strong, cfg)
+    first = _first_fits(sc, strong, cfg, tol)
     if cfg.rot_decisive_pairs <= 0 or not any(f is not None for f in first):
         return None, first
     if any(p.score >= cfg.rot_decisive_score for p in peaks[len(strong):]):
@@ -1216,15 +1283,22 @@ def estimate(target, current, cfg=DEFAULT, target_scan=None, current_scan=None, 
                 _pose_evidence(target_scan, current_scan, cfg))
     peaks, first = None, None
     if prior is None:
-        votes = _Votes.count(target, current, cfg)
+        votes = _Votes.count(target, current, cfg, whole=False)
         if votes is not None:
-            # the strong peaks' windows read together, the others' only if asked for (the same
-            # figures whichever are read together, ``_Votes.peaks``)
-            top = votes.peaks(cfg.rot_max_basins + 1)
-            rot, first = _decisive(sc, votes.peaks(cfg.rot_max_basins + 1,
-                                                   groups=max(1, len(_strong(top, cfg)))), cfg)
+            # first on the coarse vote, its strong peaks' screening fits stopped early
+            # (``rot_vote_coarse_stride``, ``rot_decisive_screen_tol_rad``); where that does not
+            # answer, on the whole vote as it always was
+            whole = votes.coarse()
+            rot, first = _decisive(sc, _strong_first(votes, cfg), cfg,
+                                   cfg.rot_decisive_screen_tol_rad)
             if rot is not None:
                 return rot
+            if not whole:
+                votes.complete()
+            if not whole or cfg.rot_decisive_screen_tol_rad != cfg.rot_screen_tol_rad:
+                rot, first = _decisive(sc, _strong_first(votes, cfg), cfg)
+                if rot is not None:
+                    return rot
         peaks = votes.peaks(_vote_peaks(cfg), groups=cfg.rot_max_basins) if votes is not None else []
     hyps = _hypotheses(sc, cfg, prior, peaks)
     none = unfixed("no feature of the current scan matches any of the target's (edge sign,"
