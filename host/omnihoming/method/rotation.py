@@ -562,40 +562,59 @@ class _Information:
         s_rt, s_rc, s_tt, s_tc = (np.asarray(x, float) for x in sig)
         ct, st = np.cos(tt), np.sin(tt)
         v0, v2 = s_rt * s_rt, np.radians(s_tt) ** 2
-        self.v1, self.v3 = s_rc * s_rc, np.radians(s_tc) ** 2
-        # the Jacobian's columns r_t and θ_t (fusion.pair_covariances): their terms of c00, c01, c11
-        self.t0 = (ct * ct * v0, ct * st * v0, st * st * v0)
+        v1, v3 = s_rc * s_rc, np.radians(s_tc) ** 2
+        # The entries are kept as rows (c00, c11, c01), each term of fusion.pair_covariances a
+        # row of one call: the Jacobian's columns r_t and θ_t (their terms, which do not depend on
+        # a, summed as pair_covariances sums them: r_t's + r_c's, then + θ_t's), r_c and θ_c.
+        # Column r_c is −u(a): its products are those of u(a) (a sign squared is exact); column θ_c
+        # is r_c·(sin a, −cos a): its c01 product is −(r_c sin a)(r_c cos a), added as the
+        # product with −v3 (the same number: a sign is exact).
+        self.t0 = np.stack([ct * ct * v0, st * st * v0, ct * st * v0])
         jx, jy = -rt * st, rt * ct
-        self.t2 = (jx * jx * v2, jx * jy * v2, jy * jy * v2)
-        self.rc, self.neg_rc = rc, -rc
+        self.t2 = np.stack([jx * jx * v2, jy * jy * v2, jx * jy * v2])
+        self.v1 = v1
+        self.v3 = np.stack([v3, v3, -v3])
+        self.rc = rc
         self.corr = cfg.robust_range_corr
         if self.corr:
-            self.ct, self.st, self.ct2, self.st2 = ct, st, 2.0 * ct, 2.0 * st
+            self.cst2 = np.stack([2.0 * ct, 2.0 * st])  # × (cos a, sin a): c00's and c11's terms
+            self.tsc = np.stack([ct, st])  # × (sin a, cos a): c01's
             self.v_corr = self.corr * s_rt * s_rc
         self.floor2 = cfg.robust_sigma_floor_mm ** 2
 
     def __call__(self, a_rad):
         tc = np.radians(np.degrees(a_rad))
-        cc, sc = np.cos(tc), np.sin(tc)
-        (a00, a01, a11), (b00, b01, b11) = self.t0, self.t2
-        jx, jy, v = -cc, -sc, self.v1  # column r_c
-        c00, c01, c11 = a00 + jx * jx * v, a01 + jx * jy * v, a11 + jy * jy * v
-        c00 += b00
-        c01 += b01
-        c11 += b11
-        jx, jy, v = self.rc * sc, self.neg_rc * cc, self.v3  # column θ_c
-        c00 += jx * jx * v
-        c01 += jx * jy * v
-        c11 += jy * jy * v
+        n = len(tc)
+        u = np.empty((2, n))
+        np.cos(tc, out=u[0])
+        np.sin(tc, out=u[1])
+        # column r_c: (cos² a, sin² a, cos a·sin a)·v1, on the start's terms, then θ_t's
+        c = np.empty((3, n))
+        np.multiply(u, u, out=c[:2])
+        np.multiply(u[0], u[1], out=c[2])
+        c *= self.v1
+        c += self.t0
+        c += self.t2
+        # column θ_c: ((r_c sin a)², (r_c cos a)², −(r_c sin a)(r_c cos a))·v3
+        q = u[::-1] * self.rc
+        p = np.empty((3, n))
+        np.multiply(q, q, out=p[:2])
+        np.multiply(q[0], q[1], out=p[2])
+        p *= self.v3
+        c += p
         if self.corr:
-            v = self.v_corr
-            c00 -= self.ct2 * cc * v
-            c01 -= (self.ct * sc + self.st * cc) * v
-            c11 -= self.st2 * sc * v
-        c00 += self.floor2
-        c11 += self.floor2
+            e = np.empty((3, n))
+            np.multiply(self.cst2, u, out=e[:2])  # 2·cos t·cos a, 2·sin t·sin a
+            g = self.tsc * u[::-1]  # cos t·sin a, sin t·cos a
+            np.add(g[0], g[1], out=e[2])
+            e *= self.v_corr
+            c -= e
+        c[:2] += self.floor2
+        c00, c11, c01 = c
         det = c00 * c11 - c01 ** 2
-        return c11 / det, -c01 / det, c00 / det
+        c /= det
+        np.negative(c[2], out=c[2])
+        return c[1], c[2], c[0]
 
 
 def joint_fit(tgt, cur_turned, ic, it, cfg=DEFAULT, prior=None, settle=True):
@@ -684,7 +703,8 @@ def _fit_many(ft, fc, jobs, cfg, settle=True, warm=None, tol=None):
         p[row, col] = v
         return p
 
-    PX, PY, RC, TC = padded(px), padded(py), padded(rc), padded(tcr)
+    PXY = np.stack([padded(px), padded(py)])
+    RC, TC = padded(rc), padded(tcr)
     # the pairs' information (l00, l01, l11) and room for each step's residuals
     # (``_gauss_newton_many``)
     work = np.zeros((5, h_n, m))
@@ -725,7 +745,7 @@ def _fit_many(ft, fc, jobs, cfg, settle=True, warm=None, tol=None):
                         if run[h]:
                             for k, v in enumerate(new):
                                 info[k][h, :ns[h]] = v[ends[h] - ns[h]:ends[h]]
-            steps = _gauss_newton_many(PX, PY, RC, TC, dphi, d, work, c, ns, run)
+            steps = _gauss_newton_many(PXY, RC, TC, dphi, d, work, c, ns, run)
             for h, step in enumerate(steps):
                 if step is None:
                     continue
@@ -756,9 +776,10 @@ def _fit_many(ft, fc, jobs, cfg, settle=True, warm=None, tol=None):
                 if abs(x[0]) < tol and math.hypot(x[1], x[2]) < 1e4 * tol and c == c_final:
                     run[h] = False
     # final weights and residuals at the solution
-    rw, m2, _mx, _my, rcca, rcsa = _biweights(PX, PY, RC, TC, dphi, d, info, c_final)
+    z = np.empty((3, h_n, m))
+    rw, m2 = _biweights(PXY, RC, TC, dphi, d, work, c_final, z)
     # (r_c·cos a, r_c·sin a at the solution, as the residuals' own: the same products)
-    off = np.hypot(PX - rcca - d[:, :1], PY - rcsa - d[:, 1:])
+    off = np.hypot(PXY[0] - z[0] - d[:, :1], PXY[1] - z[1] - d[:, 1:])
     jac = _DEG_JAC
     for h, k in enumerate(rows_of):
         if not alive[h]:
@@ -784,73 +805,61 @@ _DEG_JAC = np.diag([math.degrees(1.0), 1.0, 1.0])
 _DEG_JAC.flags.writeable = False
 
 
-def _biweights(px, py, rc, tc, dphi, d, info, c, out=None):
+def _biweights(pxy, rc, tc, dphi, d, work, c, z):
     """Element-wise part of a Gauss–Newton step for each row (a fit) of (fits × pairs) arrays, at
-    δφ = ``dphi`` (a column) and C − T = ``d`` (rows): (biweights, squared Mahalanobis residuals,
-    Mahalanobis residual vectors mx, my, r_c·cos a, r_c·sin a). Pair residual
-    e = P − r_c·u(a) − d, a = θ_c + δφ. ``out`` = (mx, my, r_c·sin a): arrays to write those
-    into. (Each value as the plain expressions give it, the temporaries reused: this runs at every
-    step of every fit.)"""
-    l00, l01, l11 = info
+    δφ = ``dphi`` (a column) and C − T = ``d`` (rows): (biweights, squared Mahalanobis residuals).
+    Pair residual e = P − r_c·u(a) − d, a = θ_c + δφ; ``pxy`` (2, fits, pairs): P's x and y.
+
+    ``work`` (5, fits, pairs): the pairs' information (l00, l01, l11, as ``_information`` gives
+    it), then the Mahalanobis residual vectors (mx, my), written here; ``z`` (3, fits, pairs):
+    r_c·cos a, r_c·sin a written here (the third row is the caller's). Each value as the plain
+    expressions of one pair give it — the x and y rows side by side in one call each, the
+    temporaries reused: this runs at every step of every fit."""
     a = tc + dphi
-    rcca = np.cos(a)
-    rcca *= rc
-    mx_o, my_o, rcsa_o = out if out is not None else (None, None, None)
-    rcsa = np.sin(a, out=a if rcsa_o is None else rcsa_o)
-    rcsa *= rc
-    rx = px - rcca
-    rx -= d[:, :1]
-    ry = py - rcsa
-    ry -= d[:, 1:]
-    mx = np.multiply(l00, rx, out=mx_o)
-    t = l01 * ry
-    mx += t
-    my = np.multiply(l01, rx, out=my_o)
-    np.multiply(l11, ry, out=t)
-    my += t
-    m2 = rx * mx
-    np.multiply(ry, my, out=t)
-    m2 += t
+    u = z[:2]
+    np.cos(a, out=u[0])
+    np.sin(a, out=u[1])
+    u *= rc
+    r = pxy - u
+    r -= d.T[:, :, None]
+    m = work[3:]
+    np.multiply(work[:2], r[0], out=m)  # l00·rx, l01·rx
+    m += work[1:3] * r[1]  # + l01·ry, l11·ry: mx, my
+    rm = r * m
+    m2 = np.add(rm[0], rm[1], out=r[0])
     # Tukey's biweight (1 − u²)² where u² < 1, else 0: 1 − u² > 0 exactly where u² < 1 (and fmax
     # takes a NaN, which fails u² < 1, to 0 as well)
-    w = np.multiply(m2, 1.0 / (c * c), out=rx)
+    w = np.multiply(m2, 1.0 / (c * c), out=rm[0])
     np.subtract(1.0, w, out=w)
     np.fmax(w, 0.0, out=w)
     np.square(w, out=w)
-    return w, m2, mx, my, rcca, rcsa
+    return w, m2
 
 
 _add_reduce = np.add.reduce
 
 
-def _gauss_newton_many(px, py, rc, tc, dphi, d, work, c, ns, run):
+def _gauss_newton_many(pxy, rc, tc, dphi, d, work, c, ns, run):
     """One biweighted Gauss–Newton step of (δφ, C − T) for each fit (row) that ``run`` marks: per
     fit (normal matrix N as nested lists, right side g, weights over its own pairs), else None.
     ∂e/∂δφ = r_c·(sin a, −cos a), ∂e/∂d = −I; each fit's sums over its own ``ns`` pairs.
 
     ``work`` (5, fits, pairs): the pairs' information (l00, l01, l11, as ``_information`` gives
-    it), then room for the step's Mahalanobis residuals. Each fit's nine dot products are taken in
-    two ``np.vecdot`` calls, which take each row's product as ``np.dot`` does (the same BLAS
-    ddot): the same sums, bit for bit, as nine ``np.dot`` calls."""
-    h_n, m = px.shape
-    info = work[0], work[1], work[2]
-    jac = np.empty((2, h_n, m))  # ∂e_x/∂δφ, ∂e_y/∂δφ: r_c·sin a, −r_c·cos a
-    w, _m2, mx, my, rcca, _rcsa = _biweights(px, py, rc, tc, dphi, d, info, c,
-                                             out=(work[3], work[4], jac[0]))
-    l00, l01, l11 = info
-    jx, jy = jac[0], np.negative(rcca, out=jac[1])
+    it), then room for the step's Mahalanobis residuals (``_biweights``). Each fit's nine dot
+    products are taken in two ``np.vecdot`` calls, which take each row's product as ``np.dot``
+    does (the same BLAS ddot): the same sums, bit for bit, as nine ``np.dot`` calls."""
+    _two, h_n, m = pxy.shape
+    z = np.empty((3, h_n, m))  # r_c·cos a, then ∂e_x/∂δφ, ∂e_y/∂δφ: r_c·sin a, −r_c·cos a
+    w, _m2 = _biweights(pxy, rc, tc, dphi, d, work, c, z)
+    jac = z[1:]
+    np.negative(z[0], out=z[2])
     # lhs[0] = w·k (k = Λ·∂e/∂δφ), lhs[1] = w·m (m = Λ·e), each against jac below
     lhs = np.empty((2, 2, h_n, m))
-    kx = np.multiply(l00, jx, out=lhs[0, 0])
-    t = l01 * jy
-    kx += t
-    ky = np.multiply(l01, jx, out=lhs[0, 1])
-    np.multiply(l11, jy, out=t)
-    ky += t
-    kx *= w
-    ky *= w
-    np.multiply(w, mx, out=lhs[1, 0])
-    np.multiply(w, my, out=lhs[1, 1])
+    k = lhs[0]
+    np.multiply(work[:2], jac[0], out=k)  # l00·jx, l01·jx
+    k += work[1:3] * jac[1]  # + l01·jy, l11·jy: kx, ky
+    k *= w
+    np.multiply(w, work[3:], out=lhs[1])
     vecdot, reduce = np.vecdot, _add_reduce
     out = []
     for h, n in enumerate(ns):
