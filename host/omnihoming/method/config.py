@@ -473,6 +473,12 @@ class MethodConfig:
     #: the confirmation base 270000): the price of a σ that covers both readings when nothing
     #: says which one is right.
     echo_disagreement_pairs: float = 1.5
+    #: Where the echoes fix the pose, the feature pairs' robust answer at that pose joins theirs
+    #: (mean weighted by information, ``solve._joined``) when it holds this many pairs or more,
+    #: the echoes' fit met no disagreement, and the two lie within echo_conflict_sigmas; 0: the
+    #: echoes' answer alone. Two readings of one C − T from independent measurements (the line
+    #: sensor's bearings, the sonar's ranges): PROVENANCE
+    echo_join_pairs: int = 2
     #: A pose the features fix on fewer than echo_refine_pairs pairs from which the echoes, laid
     #: from it, move to another rotation (beyond rot_distinct_deg) no farther than this (degrees)
     #: and lay echo_min_inliers or more there, not slid, leading the echoes' own distinct runner-up

@@ -306,8 +306,9 @@ def fuse(prep, l_pair, a_pair, l_sig, a_sig, cuts, details=True):
             _add_echo_disagreement(ans, rot.echo_reading, cfg)
         if rot.echo is not None:
             # the echoes fixed the pose where the features were too few: their C − T is the
-            # answer (its covariance holds φ's error); the pairs matched at it are listed
-            ans = dict(ans, **_echo_answer(rot.echo, cfg))
+            # answer (its covariance holds φ's error), joined by the pairs matched at it where
+            # the two readings agree (``_joined``); the pairs matched at it are listed
+            ans = dict(ans, **_joined(ans, rot.echo, cfg))
             rejected = [r for r in rejected if r["by"] == "rotation"]
     else:
         ans = fusion.fuse_paper(l_pair, a_pair, weights, l_sig, a_sig,
@@ -330,6 +331,8 @@ def fuse(prep, l_pair, a_pair, l_sig, a_sig, cuts, details=True):
     unc = {k: ans[k] for k in ("l_sigma_mm", "alpha_sigma_deg", "agreement", "pairs_used",
                                "pairs_effective")}
     unc["pairs_matched"] = n
+    if "joined" in ans:  # a pose the echoes fixed: did the pairs' answer join theirs?
+        unc["pairs_joined_echoes"] = ans["joined"]
     unc["rotation_sigma_deg"] = rot.sigma_deg
     l_mm, alpha, answerable, reason = ans["l_mm"], ans["alpha_deg"], ans["answerable"], ans["reason"]
     here = False
@@ -362,6 +365,43 @@ def _echo_answer(echo, cfg):
     l_mm, alpha, s_l, s_a = fusion.polar(echo.d_mm, echo.d_cov(cfg))
     return {"l_mm": l_mm, "alpha_deg": alpha, "l_sigma_mm": s_l, "alpha_sigma_deg": s_a,
             "answerable": True, "reason": None}
+
+
+def _joined(feat, echo, cfg):
+    """The answer of a pose the echoes fixed, joined by the feature pairs' robust answer at that
+    pose (``feat``) where the two are readings of one C − T: the pairs' answer holds at least
+    ``echo_join_pairs`` pairs, the echoes' fit met no disagreement of its own (a σ widened by
+    one, ``echofit.EchoFit.disagreement_mm``, says one of two readings is wrong, not which), and
+    the two lie within ``echo_conflict_sigmas`` of their combined covariance. Then the answer is
+    their mean weighted by information (each covariance's inverse) with that mean's covariance;
+    else the echoes' answer alone (``_echo_answer``). ``joined`` says which it is."""
+    ans = _echo_answer(echo, cfg)
+    ans["joined"] = False
+    if not cfg.echo_join_pairs or not feat.get("answerable") or feat.get("alpha_deg") is None or \
+            (feat.get("pairs_used") or 0) < cfg.echo_join_pairs or echo.disagreement_mm is not None:
+        return ans
+    x_f, cov_f = _cartesian(feat)
+    x_e, cov_e = np.asarray(echo.d_mm, float), echo.d_cov(cfg)
+    if echofit.conflict(x_f - x_e, cov_f + cov_e, cfg):
+        return ans
+    try:
+        info_f, info_e = np.linalg.inv(cov_f), np.linalg.inv(cov_e)
+        cov = np.linalg.inv(info_f + info_e)
+    except np.linalg.LinAlgError:
+        return ans
+    x = cov @ (info_f @ x_f + info_e @ x_e)
+    ans["l_mm"], ans["alpha_deg"], ans["l_sigma_mm"], ans["alpha_sigma_deg"] = fusion.polar(x, cov)
+    ans["joined"] = True
+    return ans
+
+
+def _cartesian(ans):
+    """A polar answer (l, α, σ_l, σ_α) as C − T (mm) and its 2 × 2 covariance: σ_l along the
+    vector, l·σ_α across it (``fusion.polar``'s inverse)."""
+    a = math.radians(ans["alpha_deg"])
+    u_r, u_t = np.array([math.cos(a), math.sin(a)]), np.array([-math.sin(a), math.cos(a)])
+    return (ans["l_mm"] * u_r, ans["l_sigma_mm"] ** 2 * np.outer(u_r, u_r)
+            + (ans["l_mm"] * math.radians(ans["alpha_sigma_deg"])) ** 2 * np.outer(u_t, u_t))
 
 
 def _echo_solution(mode, rot, cfg, cur, tgt):
@@ -397,11 +437,7 @@ def _add_echo_disagreement(ans, reading, cfg):
     ``rotation._disagreement``)."""
     if ans.get("l_sigma_mm") is None or ans.get("alpha_sigma_deg") is None or ans.get("alpha_deg") is None:
         return
-    a = math.radians(ans["alpha_deg"])
-    u_r, u_t = np.array([math.cos(a), math.sin(a)]), np.array([-math.sin(a), math.cos(a)])
-    x = ans["l_mm"] * u_r
-    cov = (ans["l_sigma_mm"] ** 2 * np.outer(u_r, u_r)
-           + (ans["l_mm"] * math.radians(ans["alpha_sigma_deg"])) ** 2 * np.outer(u_t, u_t))
+    x, cov = _cartesian(ans)
     diff = x - np.asarray(reading.d_mm, float)
     if echofit.conflict(diff, cov + reading.d_cov(cfg), cfg):
         _l, _a, ans["l_sigma_mm"], ans["alpha_sigma_deg"] = fusion.polar(x, cov + np.outer(diff, diff))
