@@ -53,7 +53,9 @@ def test_bad_input_is_refused_with_exit_2_naming_the_cause(tmp_path):
     cases = [(["nowhere.json"], "no such world file"),
              ([bad], "not valid JSON"),
              ([WORLDS / "sparse.json", "--out", WORLDS / "sparse.json"], "that is the world being changed"),
-             ([WORLDS / "sparse.json", "--out", tmp_path / "no" / "dir.json"], "cannot write")]
+             ([WORLDS / "sparse.json", "--out", tmp_path / "no" / "dir.json"], "cannot write"),
+             ([tmp_path], "not a world file (a directory"),
+             (["/dev/null"], "not a world file (a directory or a device")]
     empty = tmp_path / "empty.json"
     empty.write_text("{}")
     cases.append(([empty], "no walls or boxes"))

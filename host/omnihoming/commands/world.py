@@ -41,6 +41,8 @@ def run(args):
     src = Path(args.file)
     if not src.exists() and shipped_world(args.file) is not None:
         src = shipped_world(args.file)
+    if src.exists() and not src.is_file():
+        raise BadInput("%s: not a world file (a directory or a device, not a file)" % args.file)
     if not src.is_file():
         raise BadInput("%s: no such world file (or shipped world: default, sparse)" % args.file)
     out = Path(args.out) if args.out else Path("%s-%s-%d.json" % (src.stem, args.change, args.seed))
