@@ -477,7 +477,7 @@ def test_an_echoes_pose_no_feature_pair_confirms_must_lead_clearly():
     assert DEFAULT.echo_margin <= lead < DEFAULT.echo_alone_margin
     assert ev["echo_feature_pairs"] < DEFAULT.rot_min_pairs
     # (its edges, 2.5 × chance, are under echo_alone_edges too: that bar, checked first, refuses
-    # it as unconfirmed; with it off the lead's rule does)
+    # it as unconfirmed; with it off the rule of a lead under echo_alone_margin does)
     assert "is not one the features confirm" in sol.reason
     off = solve(sp.target, sp.current, "robust", cfg=DEFAULT.replace(echo_alone_edges=0.0))
     assert not off.answerable

@@ -964,7 +964,7 @@ def choose_answer(target_scan, current, free, guess, mode, tolerance_mm, remembe
 #: the edges of two scans too, less often than the truth. The right ones' better check was 0.14 in
 #: 2, 0.17 in 1 and 0.19 in 1, at least 0.20 in the other 14.
 #: The share was 0.5 (the echoes' own ``echo_min_inliers``) for those trials; the quarter turn laid
-#: 0.504, the right ones 0.52-0.81 (diag's replay of the rule on the captures of seeds 81, 91,
+#: 0.504, the right ones 0.52-0.81 (a replay of the rule on the captures of seeds 81, 91,
 #: 101 and 111: 0.58-0.75), so JOINT_MIN_SHARE 0.55 refuses it on a second axis. These bars are
 #: go's own, chosen on go's captures and trials (docs/CHANGED-WORLDS.md, "Evidence from two
 #: scans"), not the method's for one scan.

@@ -498,7 +498,7 @@ class MethodConfig:
     #: evidence that led); the one confident wrong answer of them (room 285007 pair 0, people: a
     #: quarter turn 1647 mm off, σ_v 7 mm) 2.6×: refused, and one right answer with it (189009/1,
     #: 2.9×; on ranges looked at after, 324003/3 at 2.4× and 234002/1 at 2.3×: one in four of the
-    #: band was confidently wrong). The lead's exception answered 15 pairs of the 17 ranges with 150000 and 210000
+    #: band was confidently wrong). This exception for a smaller lead answered 15 pairs of the 17 ranges with 150000 and 210000
     #: (0.7–21 mm, each within 2σ; leads 0.13–0.20, edges 4.4–23× chance, the runner-ups' 0–1.8×),
     #: none wrong; it kept 2 right ones refused (runner-ups' edges 2.7× and 3.5× chance).
     #: 0: off (echo_edge_chance for every pose, echo_alone_margin for every lead).
