@@ -154,10 +154,15 @@ def test_a_pose_fixed_on_few_pairs_is_laid_by_the_echoes_and_a_conflict_joins_it
     assert e1 < 0.5 * e0 and e1 < 2.0 * s1
     # the features' fit (3.8 pairs) is a second reading 33 mm away, within 3 of the two readings'
     # combined σ (the fit's own is large): no conflict, the echoes' σ stands; counted a conflict
-    # (echo_conflict_sigmas 0), the disagreement joins σ along its direction
+    # (echo_conflict_sigmas 0), the disagreement joins σ along its direction. (The pairs' answer
+    # does not join the echoes' there, conflicting too: both sides are compared with the
+    # echoes' C − T alone, echo_join_pairs 0.)
     dis = sol.rotation.evidence["echo_disagreement_mm"]
     assert dis > 10.0 and s1 < dis and sol.rotation.echo.disagreement_mm is None
-    strict = solve(sp.target, sp.current, "robust", cfg=DEFAULT.replace(echo_conflict_sigmas=0.0))
+    own = DEFAULT.replace(echo_join_pairs=0)
+    e1, s1 = _error_and_sigma(solve(sp.target, sp.current, "robust", cfg=own), sp)
+    assert s1 < dis
+    strict = solve(sp.target, sp.current, "robust", cfg=own.replace(echo_conflict_sigmas=0.0))
     e2, s2 = _error_and_sigma(strict, sp)
     assert e2 == pytest.approx(e1, abs=1e-6) and s2 >= dis > s1
 
@@ -522,7 +527,10 @@ def test_the_echoes_reading_of_the_position_joins_a_features_answers_sigma():
 def test_a_pose_of_many_pairs_is_refined_by_the_echoes_laid_from_it():
     # Development room 240009 pair 3 (people): the features fix φ on 9.8 pairs, their position 77 mm
     # off (σ_v 36 mm): a pair or two of a person pull it. The echoes laid from that pose keep its
-    # rotation, lay 51 % of the echoes, do not slide: their C − T is the answer, 7 mm off.
+    # rotation, lay 51 % of the echoes, do not slide: their C − T, 7 mm off, is the answer's
+    # reading; the 9 pairs matched at that pose (63 mm off) lie within 3σ of it and join it
+    # (docs/ROTATION.md, "One vector from both readings"), 21 mm off with σ_v 14 mm — a case
+    # where the pairs' answer pulls the position away, within its σ.
     sp = changed.room_changed_pairs(240009, [3], "people", "evaluation")[0]
     before = solve(sp.target, sp.current, "robust", cfg=DEFAULT.replace(echo_refine_all=False))
     err0, _sig0 = _error_and_sigma(before, sp)
@@ -532,4 +540,7 @@ def test_a_pose_of_many_pairs_is_refined_by_the_echoes_laid_from_it():
     assert sol.answerable and sol.rotation.echo is not None
     assert sol.rotation.evidence["echo_inliers"] >= DEFAULT.echo_min_inliers
     err, sig = _error_and_sigma(sol, sp)
-    assert err < 15.0 and err <= 2.0 * sig
+    assert err < 0.5 * err0 and err <= 2.0 * sig
+    assert sol.uncertainty["pairs_joined_echoes"] is True
+    alone = solve(sp.target, sp.current, "robust", cfg=DEFAULT.replace(echo_join_pairs=0))
+    assert _error_and_sigma(alone, sp)[0] < 15.0

@@ -244,7 +244,10 @@ def test_the_bench_pair_whose_edges_chose_between_two_positions_of_one_turn_says
     # the same wall. With the two positions' difference in σ the answer stands, within 2σ.
     from omnihoming.bench import core
     sp = core._light(core._render_room((20308, 300.0, 1500.0))[1])
-    before = solve(sp.target, sp.current, "robust", cfg=DEFAULT.replace(echo_tie_spread=False))
+    # (the feature pairs' answer joins an echoes' pose whose σ no disagreement widened, so
+    # before takes the echoes' C − T alone, as the answer with the spread does: echo_join_pairs 0)
+    before = solve(sp.target, sp.current, "robust",
+                   cfg=DEFAULT.replace(echo_tie_spread=False, echo_join_pairs=0))
     assert before.answerable and before.rotation.evidence.get("echo_edges_tiebreak") is True
     assert _confident_wrong(before, sp)
     sol = solve(sp.target, sp.current, "robust")

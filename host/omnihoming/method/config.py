@@ -477,7 +477,11 @@ class MethodConfig:
     #: (mean weighted by information, ``solve._joined``) when it holds this many pairs or more,
     #: the echoes' fit met no disagreement, and the two lie within echo_conflict_sigmas; 0: the
     #: echoes' answer alone. Two readings of one C − T from independent measurements (the line
-    #: sensor's bearings, the sonar's ranges): PROVENANCE
+    #: sensor's bearings, the sonar's ranges); two pairs are the fewest with a consensus. On fresh
+    #: rooms 450000 and 455000 onwards (changed and twins, 1,200 scans) the changed median 5.3 →
+    #: 4.9 and 5.5 → 5.1 mm, the twins' 4.9 → 4.2 and 4.7 → 4.5 mm, no answer added or lost, no
+    #: confident wrong answer; confirmed on 480000 and 485000 onwards (docs/ROTATION.md, "One
+    #: vector from both readings").
     echo_join_pairs: int = 2
     #: A pose the features fix on fewer than echo_refine_pairs pairs from which the echoes, laid
     #: from it, move to another rotation (beyond rot_distinct_deg) no farther than this (degrees)
