@@ -1,7 +1,7 @@
 """Where the echoes fix the pose, the feature pairs' robust answer at that pose joins the echoes'
 C − T when the two agree (``solve._joined``, ``echo_join_pairs``): the line sensor's bearings and
 the sonar's ranges are independent readings of one homing vector, so their mean weighted by
-information is better than either (docs/ROTATION.md, "Two readings of one vector"). Each
+information is better than either (docs/ROTATION.md, "One vector from both readings"). Each
 real case is a development room (rooms 400000 onwards and 345000 onwards, used before); "before"
 is the rule switched off (``echo_join_pairs`` 0)."""
 
