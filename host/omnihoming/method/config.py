@@ -482,6 +482,16 @@ class MethodConfig:
     #: the confirmation base 270000): the price of a σ that covers both readings when nothing
     #: says which one is right.
     echo_disagreement_pairs: float = 1.5
+    #: Where the echoes fix the pose, the feature pairs' robust answer at that pose joins theirs
+    #: (mean weighted by information, ``solve._joined``) when it holds this many pairs or more,
+    #: the echoes' fit met no disagreement, and the two lie within echo_conflict_sigmas; 0: the
+    #: echoes' answer alone. Two readings of one C − T from independent measurements (the line
+    #: sensor's bearings, the sonar's ranges); two pairs are the fewest with a consensus. On fresh
+    #: rooms 450000 and 455000 onwards (changed and twins, 1,200 scans) the changed median 5.3 →
+    #: 4.9 and 5.5 → 5.1 mm, the twins' 4.9 → 4.2 and 4.7 → 4.5 mm, no answer added or lost, no
+    #: confident wrong answer; confirmed on 480000 and 485000 onwards (docs/ROTATION.md, "One
+    #: vector from both readings").
+    echo_join_pairs: int = 2
     #: A pose the features fix on fewer than echo_refine_pairs pairs from which the echoes, laid
     #: from it, move to another rotation (beyond rot_distinct_deg) no farther than this (degrees)
     #: and lay echo_min_inliers or more there, not slid, leading the echoes' own distinct runner-up
@@ -507,7 +517,7 @@ class MethodConfig:
     #: evidence that led); the one confident wrong answer of them (room 285007 pair 0, people: a
     #: quarter turn 1647 mm off, σ_v 7 mm) 2.6×: refused, and one right answer with it (189009/1,
     #: 2.9×; on ranges looked at after, 324003/3 at 2.4× and 234002/1 at 2.3×: one in four of the
-    #: band was confidently wrong). The lead's exception answered 15 pairs of the 17 ranges with 150000 and 210000
+    #: band was confidently wrong). This exception for a smaller lead answered 15 pairs of the 17 ranges with 150000 and 210000
     #: (0.7–21 mm, each within 2σ; leads 0.13–0.20, edges 4.4–23× chance, the runner-ups' 0–1.8×),
     #: none wrong; it kept 2 right ones refused (runner-ups' edges 2.7× and 3.5× chance).
     #: 0: off (echo_edge_chance for every pose, echo_alone_margin for every lead).
