@@ -86,3 +86,31 @@ def test_scenes_that_do_not_decide_give_the_whole_estimates_answer_bit_for_bit()
         assert (a.fixed, a.phi_deg, a.sigma_deg, a.support, a.alternative_deg, a.reason) == (
             b.fixed, b.phi_deg, b.sigma_deg, b.support, b.alternative_deg, b.reason)
         assert a.evidence == b.evidence
+
+
+#: The shortcut tried on the whole vote only, its screening fits to rot_screen_tol_rad: the
+#: estimate as it was before the coarse vote (``rotation._Votes.coarse``).
+NO_COARSE = dataclasses.replace(DEFAULT, rot_vote_coarse_stride=1,
+                                rot_decisive_screen_tol_rad=DEFAULT.rot_screen_tol_rad)
+
+
+def test_the_shortcut_on_the_coarse_vote_gives_the_whole_votes_answer(turned_default_world):
+    sp = turned_default_world
+    coarse, whole = _estimate(sp, DEFAULT), _estimate(sp, NO_COARSE)
+    assert coarse.fixed and whole.fixed and coarse.support >= DEFAULT.rot_decisive_pairs
+    # the screening fits stop earlier, so the final fit starts elsewhere: the same fixed point
+    # within the settling tolerance (1e-5 rad = 0.0006°), far inside the fit's own σ
+    assert abs(wrap180(coarse.phi_deg - whole.phi_deg)) < 2e-3 < coarse.sigma_deg
+    np.testing.assert_allclose(coarse.translation_mm, whole.translation_mm, atol=0.1)
+    assert [a.tolist() for a in coarse.pairs] == [a.tolist() for a in whole.pairs]
+
+
+def test_scenes_the_coarse_vote_does_not_decide_are_estimated_as_without_it():
+    # sparse rooms: the shortcut fails on the coarse vote, and again on the whole one; the
+    # estimate from there is the one without the coarse vote, bit for bit
+    s = changed.named_set("sparse all")
+    for sp in changed.changed_scene_pairs("unchanged", 3, s.seed, s.rooms):
+        a, b = _estimate(sp, DEFAULT), _estimate(sp, NO_COARSE)
+        assert (a.fixed, a.phi_deg, a.sigma_deg, a.support, a.alternative_deg, a.reason) == (
+            b.fixed, b.phi_deg, b.sigma_deg, b.support, b.alternative_deg, b.reason)
+        assert a.evidence == b.evidence

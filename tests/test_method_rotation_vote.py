@@ -11,6 +11,7 @@ of rows counted at once (1, a number that does not divide the 180 rows, the defa
 once: the last takes the wider index lanes, since 180 grids of 42² cells exceed 16 bits).
 """
 
+import dataclasses
 import math
 
 import numpy as np
@@ -99,3 +100,35 @@ def test_the_scene_puts_votes_outside_the_grid_at_some_phi(scene):
         g = np.floor(np.stack([vx, vy]) / DEFAULT.rot_vote_cell_mm) + half - 1
         out += int(((g < 0) | (g >= 2 * half - 1)).any(axis=0).sum())
     assert 0 < out < 180 * len(ci)
+
+
+def test_the_coarse_vote_scores_the_rows_it_counts_as_the_whole_vote_does(scene):
+    # ``_Votes.coarse``: every third φ row, then the rows around those within
+    # rot_vote_coarse_share of their best; a row's score is the whole vote's wherever the row and
+    # both neighbours were counted, −inf (no peak) elsewhere; completing it gives the whole vote
+    tgt, cur, ci, tj, (score, best) = scene
+    # here every φ's best window holds a vote or more by chance, within the default share of the
+    # best every third row's (so the coarse vote counts them all: the whole vote); a share that
+    # only the cluster's rows reach counts a part
+    votes = rotation._count_votes(tgt, cur, DEFAULT, ci, tj, whole=False)
+    assert votes.coarse() and votes.score.tolist() == score.tolist()
+    cfg = dataclasses.replace(DEFAULT, rot_vote_coarse_share=0.7)
+    votes = rotation._count_votes(tgt, cur, cfg, ci, tj, whole=False)
+    assert not votes.coarse()
+    stride = cfg.rot_vote_coarse_stride
+    known = votes.known.copy()
+    assert known[::stride].all() and 60 <= known.sum() < 180
+    exact = known & np.roll(known, 1) & np.roll(known, -1)
+    assert votes.score[exact].tolist() == score[exact].tolist()
+    assert np.isneginf(votes.score[~exact]).all()
+    # the turn's cluster (64°, row 32: not a row of the stride) is among the rows scored, and the
+    # coarse vote's three strongest peaks are the whole vote's (64° and 176° tie at the top: as a
+    # set, the order of a tie is the sort's)
+    assert exact[32]
+    got = rotation._peaks(votes.score, 2.0, 3, cfg.rot_peak_sep_deg)
+    want = rotation._peaks(score, 2.0, 3, cfg.rot_peak_sep_deg)
+    assert sorted(got) == sorted(want) and (64.0, 1.0) in got
+    votes.complete()
+    assert votes.known.all()
+    assert votes.score.tolist() == score.tolist()
+    assert votes.best.tolist() == best.tolist()
