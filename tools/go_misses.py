@@ -30,9 +30,8 @@ capture's ``within_mm`` in at most ``max_scans`` scans), a class --
 
 the worlds that lose trials (a room where nothing answers loses every start far out), and two tables of where the loop looks when nothing answers. ``first scans``: every trial's first
 scan with no answer, solved again as ``home_to`` solves it, and the directions it could explore
-in against the true way home (the scan's frame): the loop's own choice (``suggested_heading``: the
-free direction ``likely_heading``, ``echo_heading`` and ``middle_heading`` vote for, as ``home_to``
-takes it; None where none is free, and the loop goes where the most room is), each of the three alone,
+in against the true way home (the scan's frame): the loop's own choice (``likely_heading``, else
+``echo_heading``, else ``middle_heading``, as ``home_to`` takes them), each of the three alone,
 and the freest direction (``explore_heading`` with no preference). ``second moves``: the trials
 whose first two scans had no answer: the second exploratory move made, the second scan's own
 choice with the way back allowed (``home_to`` keeps a move EXPLORE_AVOID_DEG off the way the last
@@ -356,8 +355,7 @@ def _scan_ways(job):
     likely = homing.likely_heading(target, current, sol, homing.DEFAULT_MODE)
     echo = homing.echo_heading(target, current, sol)
     middle = homing.middle_heading(current)
-    chain = homing.suggested_heading(current, [(likely, homing.SUGGEST_LIKELY_WEIGHT), (echo, 1.0),
-                                               (middle, 1.0)], homing.EXPLORE_MM)
+    chain = next((w for w in (likely, echo, middle) if w is not None), None)
     free = homing.explore_heading(current, homing.EXPLORE_MM)
     out = {"loop's choice": chain, "likely": likely, "echoes": echo, "middle": middle,
            "freest": None if free is None else free[0]}

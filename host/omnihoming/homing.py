@@ -229,18 +229,6 @@ EXPLORE_MIN_MM = 300.0
 #: EXPLORE_CLEAR_MM (the robot's radius, 100 mm, and room to spare); directions with no echo at
 #: all say nothing and are not taken.
 LIKELY_MIN_PAIRS = 2
-#: Those three ways vote (``suggested_heading``): the exploratory move goes along the free
-#: direction (SUGGEST_STEP_DEG apart) within SUGGEST_DEG of the most of them by weight — the
-#: likeliest rotation's SUGGEST_LIKELY_WEIGHT, the echoes' best pose's and the middle's 1 each —,
-#: of equal weight the one nearest them (least weighted squared angles); with none free within SUGGEST_DEG of any, the freest.
-#: The first in that order alone, where free, else the freest (as before), took a way within 30°
-#: of the true way home on 63 of the 161 first scans with no answer from 0.7 m and farther in go's
-#: trial captures (seeds 81-191; the method of main at 3b497fa; ``tools/go_misses.py capture``),
-#: more than 90° off on 47; the vote 75 and 42. Whether such a first move led home decided the
-#: run: 57 of 66 within 30° got home, 1 of 48 more than 90° off.
-SUGGEST_DEG = 30.0
-SUGGEST_STEP_DEG = 5.0
-SUGGEST_LIKELY_WEIGHT = 2.0
 EXPLORE_WINDOW_DEG = 15.0
 EXPLORE_CLEAR_MM = 250.0
 #: ... and it is not within EXPLORE_AVOID_DEG of the way back of the last exploratory move.
@@ -755,32 +743,6 @@ def likely_heading(target_scan, current, sol, mode):
             or (s.uncertainty.get("pairs_used") or 0) < LIKELY_MIN_PAIRS):
         return None
     return s.home_heading_deg % 360.0
-
-
-def suggested_heading(scan, ways, distance_mm, avoid_deg=None):
-    """Where a scan with no answer suggests exploring: ``ways`` are ``(heading_deg or None,
-    weight)`` (the scan's frame); of the directions SUGGEST_STEP_DEG apart that are free for a
-    move of ``distance_mm`` (every echo within EXPLORE_WINDOW_DEG farther than it plus
-    EXPLORE_CLEAR_MM, as ``explore_heading`` asks) and not within EXPLORE_AVOID_DEG of
-    ``avoid_deg``, the one within SUGGEST_DEG of the most weight of ``ways``; of equal weight the
-    one whose weighted sum of squared angles to them is least (the first such, from 0°). Its heading
-    (degrees), or None when no free direction lies within SUGGEST_DEG of any way."""
-    if not scan.ranges_mm:
-        return None
-    ways = [(float(h) % 360.0, float(w)) for h, w in ways if h is not None]
-    need = distance_mm + EXPLORE_CLEAR_MM
-    best = None
-    for k in range(int(round(360.0 / SUGGEST_STEP_DEG))):
-        theta = k * SUGGEST_STEP_DEG
-        if avoid_deg is not None and abs(wrap180(theta - avoid_deg)) < EXPLORE_AVOID_DEG:
-            continue
-        near = [(w, abs(wrap180(theta - h))) for h, w in ways if abs(wrap180(theta - h)) <= SUGGEST_DEG]
-        if not near or sonar_clear_mm(scan, theta, EXPLORE_WINDOW_DEG) < need:
-            continue
-        key = (sum(w for w, _ in near), -sum(w * o * o for w, o in near))
-        if best is None or key > best[0]:
-            best = (key, theta)
-    return None if best is None else best[1]
 
 
 def middle_heading(scan):
@@ -1339,16 +1301,11 @@ def home_to(dev, name, target_scan, mover, tolerance_mm=20.0, max_steps=8, mode=
                     prefer, distance = guess.home(explore_mm)
                     source = TOWARDS_DEAD_RECKONING
                 elif not sol.answerable:
-                    # the ways the scan suggests vote (``suggested_heading``); the step names the
-                    # heaviest of them within SUGGEST_DEG of the way taken
-                    ways = ((likely_heading(target_scan, current, sol, mode), SUGGEST_LIKELY_WEIGHT,
-                             TOWARDS_ROTATION),
-                            (echo_heading(target_scan, current, sol), 1.0, TOWARDS_ECHOES),
-                            (middle_heading(current), 1.0, TOWARDS_MIDDLE))
-                    prefer = suggested_heading(current, [(h, w) for h, w, _ in ways], distance, avoid)
-                    source = None if prefer is None else next(
-                        what for h, _, what in ways
-                        if h is not None and abs(wrap180(prefer - h)) <= SUGGEST_DEG)
+                    prefer, source = likely_heading(target_scan, current, sol, mode), TOWARDS_ROTATION
+                    if prefer is None:
+                        prefer, source = echo_heading(target_scan, current, sol), TOWARDS_ECHOES
+                    if prefer is None:
+                        prefer, source = middle_heading(current), TOWARDS_MIDDLE
                 way = explore_heading(current, distance, prefer_deg=prefer, avoid_deg=avoid)
                 if (source == TOWARDS_DEAD_RECKONING and way is not None
                         and abs(wrap180(way[0] - prefer)) > 1e-6):
