@@ -130,3 +130,32 @@ def test_an_answer_the_echoes_fixed_is_carried_by_them_not_by_its_pairs():
     assert not homing.supports(_echo_answer(8.0, 15.0), arriving=True)[0]
     # not weak: supported or not on its σ, never a short step on its pair count
     assert homing.weak_step(_echo_answer(600.0, 20.0, used=3)) is None
+
+
+def _features_answer(l_mm, used, laid, sigma_l=20.0):
+    ans = _answer(l_mm, used, sigma_l, 1.0, n_target=7)
+    if laid is not None:
+        ans.rotation.evidence["echo_laid_at_answer"] = laid
+    return ans
+
+
+def test_a_far_features_answer_of_few_pairs_the_echoes_do_not_lay_is_not_driven_on():
+    # FAR_FEW_PAIRS 8, FAR_MM 1000, FAR_MIN_LAID 0.2. The trials' case: 6 pairs, 1217 mm, the
+    # echoes laid from its pose 15 % -> doubtful (a move needs only 4 pairs and σ_l ≤ l / 2)
+    assert (homing.FAR_FEW_PAIRS, homing.FAR_MM, homing.FAR_MIN_LAID) == (8, 1000.0, 0.2)
+    ok, why = homing.supports(_features_answer(1217.0, 6, 0.15))
+    assert not ok and "15 %" in why and "6 matched pair(s)" in why and "1217 mm" in why
+    # each bound on its own side: 20 % laid, 9 pairs, 999 mm, or no share measured -> supported
+    assert homing.supports(_features_answer(1217.0, 6, 0.2)) == (True, None)
+    assert homing.supports(_features_answer(1217.0, 9, 0.15)) == (True, None)
+    assert homing.supports(_features_answer(999.0, 6, 0.15)) == (True, None)
+    assert homing.supports(_features_answer(1217.0, 6, None)) == (True, None)
+    # an answer the echoes fixed is laid by them by definition: the floor is not its
+    echoes = _echo_answer(1217.0, 20.0)
+    echoes.rotation.evidence["echo_laid_at_answer"] = 0.1
+    assert homing.far_unlaid(echoes) is None and homing.supports(echoes) == (True, None)
+    # nor a weak step: 3 pairs 1245 mm out laying 17 % (the trials' other wrong one, 324 mm off);
+    # laying 30 % it is one: σ_v = √(20² + (1245 · 0.01745)²) = 29.5 mm, l − σ_v = 1215 mm,
+    # capped at WEAK_STEP_MAX_MM
+    assert homing.weak_step(_features_answer(1245.0, 3, 0.17)) is None
+    assert homing.weak_step(_features_answer(1245.0, 3, 0.3)) == homing.WEAK_STEP_MAX_MM

@@ -522,6 +522,35 @@ def arrival_pairs(n_target):
     return min(ARRIVE_MIN_PAIRS, max(ARRIVE_MIN_PAIRS_FEW, math.ceil(ARRIVE_MIN_SHARE * n_target)))
 
 
+#: A features' answer (not one the echoes fixed) of at most FAR_FEW_PAIRS pairs that puts the
+#: place FAR_MM or more away is doubtful where the sonar's echoes, laid from its pose, lay less than
+#: FAR_MIN_LAID of them (the rotation's ``echo_laid_at_answer``; the method's own near check asks
+#: nothing of such a distance from about 1.6 m on, and at 1.2 m 12 %): not driven on, not even a
+#: weak step (``far_unlaid``). In the captures of go's trials (``tools/go_misses.py capture``: seeds
+#: 81-191 and 201-231, 16 sets of 60 starts; every scan solved again with the method of main at
+#: 3b497fa) 29 such answers claimed 1.0-2.0 m: the 27 within 50 mm of the truth laid 0.24 or more,
+#: the 2 wrong ones 0.15 (6 pairs, 1217 mm, 1436 mm off: a turn about 103° off that go drove
+#: 1127 mm on, seed 191 with world seed 296100) and 0.17 (3 pairs, 1245 mm, 324 mm off).
+FAR_FEW_PAIRS = 8
+FAR_MM = 1000.0
+FAR_MIN_LAID = 0.2
+
+
+def far_unlaid(sol):
+    """Why the features' answer ``sol`` is doubtful for the echoes it leaves unlaid (FAR_MIN_LAID:
+    few pairs, far, the echoes laid from its pose few), or None when that does not hold."""
+    if not sol.answerable or sol.l_mm is None or sol.l_mm < FAR_MM or echo_fixed(sol):
+        return None
+    used = sol.uncertainty.get("pairs_used") or 0
+    rot = getattr(sol, "rotation", None)
+    share = None if rot is None else rot.evidence.get("echo_laid_at_answer")
+    if used > FAR_FEW_PAIRS or share is None or share >= FAR_MIN_LAID:
+        return None
+    return ("the sonar's echoes lie only %.0f %% where the %d matched pair(s) put the robot, %.0f mm "
+            "from the place (so far on so few pairs %.0f %% are asked)" % (
+                100 * share, used, sol.l_mm, 100 * FAR_MIN_LAID))
+
+
 def supports(sol, arriving=False, confirmed=False):
     """``(True, None)`` when the solution's match supports moving on its answer (or, ``arriving``,
     ending the loop on it), else ``(False, why)``. An answer the echoes carry (``echo_carried``)
@@ -530,7 +559,11 @@ def supports(sol, arriving=False, confirmed=False):
     (``Guess.agrees``), so arrival asks the pairs a move does (MIN_PAIRS_USED) rather than
     ``arrival_pairs`` and a distance σ of at most ARRIVE_CONFIRMED_MAX_L_SIGMA_MM; a move a σ
     of at most that or half the distance; the echoes carry it on ECHO_CONFIRMED_MIN_PAIRS feature
-    pairs (``echo_carried``); the agreement limit holds as ever."""
+    pairs (``echo_carried``); the agreement limit holds as ever. A far features' answer of few
+    pairs whose pose the echoes do not lay is not supported (``far_unlaid``)."""
+    unlaid = far_unlaid(sol)
+    if unlaid is not None:
+        return False, unlaid
     unc = sol.uncertainty
     echoes = echo_carried(sol, confirmed)
     used = unc.get("pairs_used") or 0
@@ -591,8 +624,10 @@ def weak_step(sol):
     of at most MAX_SIGMA_FRACTION of the distance.
     The step is l − σ_v, at least l / 2 and at least NEAR_MM, at most WEAK_STEP_MAX_MM (σ_v =
     √(σ_l² + (l·σ_α)²), the answer's position σ); within NEAR_MM of the place the whole of l
-    (halving the way there would cost a scan for each halving)."""
-    if not sol.answerable or sol.l_mm is None or sol.home_heading_deg is None or echo_fixed(sol):
+    (halving the way there would cost a scan for each halving). Not where the echoes do not lay
+    its pose (``far_unlaid``)."""
+    if (not sol.answerable or sol.l_mm is None or sol.home_heading_deg is None or echo_fixed(sol)
+            or far_unlaid(sol) is not None):
         return None
     unc = sol.uncertainty
     used = unc.get("pairs_used") or 0
