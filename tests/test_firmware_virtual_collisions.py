@@ -55,6 +55,33 @@ def test_a_move_into_a_box_stops_outside_it_and_a_blocked_start_does_not_move():
     assert w.move(3474, 4434, 2600, 2700) == (3474, 4434, True)
 
 
+def test_a_bump_leaves_the_robot_where_it_fits_in_whole_mm():
+    # the board reports and keeps the robot's pose in whole mm (sensors.Rig): a stop a fraction of
+    # a mm from a turned box or a diagonal contact, rounded, could put the footprint into it, and
+    # from there no move goes anywhere (``move`` refuses a start that is not free). 300 random
+    # moves of 3 m in the default world (seeded): every bump's stop, rounded, fits, and the robot
+    # can drive back the way it came. Before the stop was made to fit, 19 of the 210 bumps here
+    # did not, and the robot stayed stuck for every move after.
+    import math
+    import random
+    w = _default()
+    rng = random.Random(1)
+    bumps = 0
+    for _ in range(300):
+        x0, y0 = rng.uniform(300, 5700), rng.uniform(300, 4700)
+        if not w.free(x0, y0):
+            continue
+        a = rng.uniform(0.0, 2.0 * math.pi)
+        x, y, bumped = w.move(x0, y0, x0 + 3000 * math.cos(a), y0 + 3000 * math.sin(a))
+        if not bumped:
+            continue
+        bumps += 1
+        xr, yr = round(x), round(y)
+        assert w.free(xr, yr), (x0, y0, x, y)
+        assert math.dist(w.move(xr, yr, x0, y0)[:2], (xr, yr)) >= min(1.0, math.dist((x0, y0), (x, y)) - 2.0)
+    assert bumps == 210
+
+
 @pytest.mark.slow
 def test_the_board_refuses_a_pose_in_a_box_and_bumps_under_micropython():
     # the firmware's Pose on the unix port: a refused set leaves the pose as it was; a move into

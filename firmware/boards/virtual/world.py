@@ -629,7 +629,10 @@ class World:
     def move(self, x0, y0, x1, y1, radius_mm=ROBOT_RADIUS_MM):
         """Drive the robot straight from (x0, y0) towards (x1, y1): ``(x, y, bumped)``, where it
         stops. ``bumped`` is True when it met a wall or box on the way (it stops at the contact,
-        within MOVE_REFINE_MM); from a pose that is not free it does not move at all.
+        within MOVE_REFINE_MM, and where it still fits once the board reports it in whole mm:
+        stopped a fraction of a mm from the contact, rounding could put the robot's footprint
+        into what it touched, and from a pose that is not free it does not move at all —
+        the robot would be stuck there for every move after).
         Probes every MOVE_PROBE_MM (floats; once per move, never per turntable step)."""
         if not self.free(x0, y0, radius_mm):
             return x0, y0, True
@@ -648,6 +651,11 @@ class World:
                         good = mid
                     else:
                         bad = mid
+                # back along the path, MOVE_REFINE_MM at a time, until the whole-mm pose fits
+                back = MOVE_REFINE_MM / length
+                while good > 0.0 and not self.free(round(x0 + good * dx), round(y0 + good * dy),
+                                                   radius_mm):
+                    good = max(0.0, good - back)
                 return x0 + good * dx, y0 + good * dy, True
             good = f
         return x1, y1, False
