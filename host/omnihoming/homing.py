@@ -242,8 +242,14 @@ EXPLORE_AVOID_DEG = 60.0
 #: way, else makes an exploratory move around it (``detour_heading``: the free way nearest the
 #: home direction), as far as its radius and BLOCKED_MARGIN_MM past where the obstacle may begin
 #: when that way is free.
+#: A robot that has just bumped touches what it bumped into, where it was driving (ahead, for a
+#: base that turns to drive): no move within BLOCKED_AHEAD_DEG of that way gets anywhere (its
+#: footprint would go further into the contact at once), so none is chosen — not a drive home,
+#: an exploratory move nor a way around. In go's trial captures (``tools/go_misses.py capture``,
+#: 18 sets of 60 starts, seeds 81-251) 35 moves after a bump went within 90° of the way it had
+#: been driving: 33 of them did not move at all. (It was 60°, for a drive home only.)
 BLOCKED_MARGIN_MM = 150.0
-BLOCKED_AHEAD_DEG = 60.0
+BLOCKED_AHEAD_DEG = 90.0
 #: The corridor a move sweeps: the robot's radius, CORRIDOR_MARGIN_MM (the sonar's range noise, a
 #: few mm, and room to spare) and, a distance a along the path, a·tan(CORRIDOR_SPREAD_DEG) (how
 #: far the robot's heading errors take it aside by then: the virtual robot's 1.5° turn and
@@ -704,7 +710,14 @@ def blocked_mm(scan, heading_deg, distance_mm):
     return float(along[hit].min()) if hit.any() else None
 
 
-def explore_heading(scan, distance_mm=EXPLORE_MM, prefer_deg=None, avoid_deg=None, among=None):
+def _touching(heading_deg, touching_deg):
+    """True when a move towards ``heading_deg`` would press into what the robot touches, towards
+    ``touching_deg`` (None: nothing): within BLOCKED_AHEAD_DEG of it."""
+    return touching_deg is not None and abs(wrap180(heading_deg - touching_deg)) < BLOCKED_AHEAD_DEG
+
+
+def explore_heading(scan, distance_mm=EXPLORE_MM, prefer_deg=None, avoid_deg=None, among=None,
+                    touching_deg=None):
     """Where a short exploratory move from the place of ``scan`` can go: ``(heading_deg,
     distance_mm)`` in the scan's frame, or None when the sonar shows no direction free.
 
@@ -713,16 +726,19 @@ def explore_heading(scan, distance_mm=EXPLORE_MM, prefer_deg=None, avoid_deg=Non
     ``prefer_deg`` (a doubtful answer's home direction) is taken when free; else the freest of
     ``among`` (default every 5°), none within EXPLORE_AVOID_DEG of ``avoid_deg``. When no direction
     is free that far, the freest one and what it leaves room for, if that is at least a third of
-    the move.
+    the move. Nothing within BLOCKED_AHEAD_DEG of ``touching_deg`` (where the robot just bumped
+    into something; None: nowhere) is taken.
     """
     if not scan.ranges_mm:
         return None
     need = distance_mm + EXPLORE_CLEAR_MM
-    if prefer_deg is not None and sonar_clear_mm(scan, prefer_deg, EXPLORE_WINDOW_DEG) >= need:
+    if (prefer_deg is not None and not _touching(prefer_deg, touching_deg)
+            and sonar_clear_mm(scan, prefer_deg, EXPLORE_WINDOW_DEG) >= need):
         return float(prefer_deg) % 360.0, float(distance_mm)
     cands = [(theta % 360.0, sonar_clear_mm(scan, theta, EXPLORE_WINDOW_DEG))
              for theta in (among if among is not None else [5.0 * k for k in range(72)])
-             if avoid_deg is None or abs(wrap180(theta - avoid_deg)) >= EXPLORE_AVOID_DEG]
+             if (avoid_deg is None or abs(wrap180(theta - avoid_deg)) >= EXPLORE_AVOID_DEG)
+             and not _touching(theta, touching_deg)]
     if not cands:
         return None
     top = max(c for _, c in cands)
@@ -748,15 +764,16 @@ def explore_heading(scan, distance_mm=EXPLORE_MM, prefer_deg=None, avoid_deg=Non
     return best[0], room
 
 
-def detour_heading(scan, home_deg, distance_mm, side=0):
+def detour_heading(scan, home_deg, distance_mm, side=0, touching_deg=None):
     """Around an obstacle in the way home: ``(heading_deg, distance_mm)``, the direction nearest
     ``home_deg`` (DETOUR_STEP_DEG apart, at most DETOUR_MAX_DEG off; on ``side`` only, +1 left
     and −1 right, when not 0) whose corridor is free for ``distance_mm`` (``blocked_mm``) and whose
-    sonar window shows the room an exploratory move needs (``explore_heading``); None when none is."""
+    sonar window shows the room an exploratory move needs (``explore_heading``), not within
+    BLOCKED_AHEAD_DEG of ``touching_deg`` (what the robot just bumped into); None when none is."""
     for k in range(1, int(DETOUR_MAX_DEG // DETOUR_STEP_DEG) + 1):
         for sign in ((side,) if side else (1, -1)):
             heading = (home_deg + sign * k * DETOUR_STEP_DEG) % 360.0
-            if blocked_mm(scan, heading, distance_mm) is None:
+            if not _touching(heading, touching_deg) and blocked_mm(scan, heading, distance_mm) is None:
                 way = explore_heading(scan, distance_mm, among=[heading])
                 if way is not None and way[1] >= distance_mm:
                     return way
@@ -1303,6 +1320,10 @@ def home_to(dev, name, target_scan, mover, tolerance_mm=20.0, max_steps=8, mode=
             else:
                 joint = None
         bumped_before = bool(steps) and steps[-1].bumped
+        # where the robot touches what it bumped into: ahead, for a base that turned to drive;
+        # else the way it drove (its frame did not turn)
+        touching = (None if not bumped_before else 0.0 if turns
+                    else float(steps[-1].turn_deg or 0.0) % 360.0)
         pose = current.true_pose()
         true_vector = scan_truth(target_scan, current)  # in the target scan's frame, as sol's
         truth = None if true_vector is None else true_vector[0]
@@ -1341,13 +1362,14 @@ def home_to(dev, name, target_scan, mover, tolerance_mm=20.0, max_steps=8, mode=
                         prefer, source = echo_heading(target_scan, current, sol), TOWARDS_ECHOES
                     if prefer is None:
                         prefer, source = middle_heading(current), TOWARDS_MIDDLE
-                way = explore_heading(current, distance, prefer_deg=prefer, avoid_deg=avoid)
+                way = explore_heading(current, distance, prefer_deg=prefer, avoid_deg=avoid,
+                                      touching_deg=touching)
                 if (source == TOWARDS_DEAD_RECKONING and way is not None
                         and abs(wrap180(way[0] - prefer)) > 1e-6):
                     # the way dead reckoning says is not free: round what stands in it (the
                     # free corridor nearest it) rather than go where the most room is — that
                     # way is known, not guessed
-                    around = detour_heading(current, prefer, distance)
+                    around = detour_heading(current, prefer, distance, touching_deg=touching)
                     if around is not None:
                         way, source = around, TOWARDS_AROUND
                 if way is not None:
@@ -1408,7 +1430,7 @@ def home_to(dev, name, target_scan, mover, tolerance_mm=20.0, max_steps=8, mode=
                 i, "not sure enough to arrive" if arriving else "a weak answer", why, distance,
                 sol.l_mm))
         wall = blocked_mm(current, sol.home_heading_deg, distance)
-        if wall is None and bumped_before and abs(wrap180(sol.home_heading_deg)) < BLOCKED_AHEAD_DEG:
+        if wall is None and _touching(sol.home_heading_deg, touching):
             wall = 0.0  # the obstacle just bumped into is ahead, whatever the sonar says
         if wall is not None:
             # something stands in the way home: up to it when that is most of the way, else around
@@ -1419,8 +1441,9 @@ def home_to(dev, name, target_scan, mover, tolerance_mm=20.0, max_steps=8, mode=
                 # taken before, once one is)
                 # far enough to pass it when the way there is free, else an exploratory move's
                 past = min(distance, max(explore_mm, wall + ROBOT_RADIUS_MM + BLOCKED_MARGIN_MM))
-                side = (detour_heading(current, sol.home_heading_deg, past, detour)
-                        or detour_heading(current, sol.home_heading_deg, explore_mm, detour))
+                side = (detour_heading(current, sol.home_heading_deg, past, detour, touching)
+                        or detour_heading(current, sol.home_heading_deg, explore_mm, detour,
+                                          touching))
                 if side is not None:
                     detour = 1 if wrap180(side[0] - sol.home_heading_deg) > 0 else -1
             if side is not None:
