@@ -530,9 +530,10 @@ def arrival_pairs(n_target):
 
 #: A features' answer (not one the echoes fixed) of at most FAR_FEW_PAIRS pairs that puts the
 #: place FAR_MM or more away is doubtful where the sonar's echoes, laid from its pose, lay less than
-#: FAR_MIN_LAID of them (the rotation's ``echo_laid_at_answer``; the method's own near check asks
-#: nothing of such a distance from about 1.6 m on, and at 1.2 m 12 %): not driven on, not even a
-#: weak step (``far_unlaid``). In the captures of go's trials (``tools/go_misses.py capture``: seeds
+#: FAR_MIN_LAID of them (the rotation's ``echo_laid_at_answer``, which the method measures where
+#: its own near check asks anything: 55 % less 35 % a metre, 12 % at 1.2 m, nothing from about
+#: 1.6 m on, where the floor then says nothing either): not driven on, not even a weak step
+#: (``far_unlaid``). In the captures of go's trials (``tools/go_misses.py capture``: seeds
 #: 81-191 and 201-231, 16 sets of 60 starts; every scan solved again with the method of main at
 #: 3b497fa) 29 such answers claimed 1.0-2.0 m: the 27 within 50 mm of the truth laid 0.24 or more,
 #: the 2 wrong ones 0.15 (6 pairs, 1217 mm, 1436 mm off: a turn about 103° off that go drove
