@@ -317,6 +317,11 @@ class MethodConfig:
     #: Besides the registration's poses, the features' this many best-supported fits (with
     #: rot_min_pairs or more) start a fit of the echoes too (a rectangular room's half turn).
     echo_feature_starts: int = 3
+    #: Where the fits from those starts leave the pose undecided (the best short of
+    #: echo_min_inliers or within echo_margin of a distinct one), each registration pose's φ is
+    #: fitted from its this many best translations (``rotation._more_translations``; 1: only the
+    #: best, as before).
+    echo_more_translations: int = 1
     #: A pose the features fix on fewer consistent pairs than this (but rot_few_pairs or more) is
     #: laid by the echoes from there, and their fit, when it lays echo_min_inliers and stays that
     #: explanation, gives the answer (docs/ROTATION.md). 6: in the sparse development rooms

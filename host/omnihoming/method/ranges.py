@@ -116,3 +116,44 @@ def register(target_scan, current_scan, cfg=DEFAULT, near_deg=None):
         top[k] = within[b]
     i, j = rows[best // n], best % n
     return phis, top / len(q), np.stack([shift[i], shift[j]], axis=1)
+
+
+def translations(target_scan, current_scan, phis_deg, k, sep_mm, cfg=DEFAULT):
+    """At each φ of ``phis_deg``, the ``k`` best translations by the echoes (``register``'s score
+    of every translation within reach): the score's local maxima, best first, each farther than
+    ``sep_mm`` from every better one kept — a list per φ of C − T (mm, (2,) each); None without
+    range profiles or echoes. Where people or a moved box stand, the best translation of the true
+    φ may be an alias of it along a wall and the truth's the second or third (``rotation``'s
+    echoes then fit these too)."""
+    got_t, got_c = echoes(target_scan), echoes(current_scan)
+    if got_t is None or got_c is None:
+        return None
+    p, q = got_t[1], got_c[1]
+    if len(p) == 0 or len(q) == 0:
+        return None
+    n, cell = cfg.rot_range_grid, cfg.rot_range_cell_mm
+    blur, shift, _rows, _inside = _grid(n, cell, cfg.rot_range_blur_cells, cfg.match_vote_reach_mm)
+    field = np.fft.rfft2(_raster(p[None], n, cell)[0]) * blur
+    reach = (shift[:, None] ** 2 + shift[None, :] ** 2) <= cfg.match_vote_reach_mm ** 2
+    out = []
+    for phi in phis_deg:
+        t = math.radians(float(phi))
+        c, s = math.cos(t), math.sin(t)
+        turned = np.stack([c * q[:, 0] - s * q[:, 1], s * q[:, 0] + c * q[:, 1]], axis=-1)
+        spec = field * np.conj(np.fft.rfft2(_raster(turned[None], n, cell)[0]))
+        score = np.fft.irfft2(spec, (n, n))
+        # a local maximum of the circular grid (the translations wrap as the transform does)
+        top = reach.copy()
+        for di, dj in ((-1, -1), (-1, 0), (-1, 1), (0, -1), (0, 1), (1, -1), (1, 0), (1, 1)):
+            top &= score >= np.roll(score, (di, dj), axis=(0, 1))
+        idx = np.flatnonzero(top)
+        idx = idx[np.argsort(-score.reshape(-1)[idx], kind="stable")]
+        got = []
+        for f in idx.tolist():
+            d = np.array([shift[f // n], shift[f % n]], float)
+            if all(math.hypot(*(d - e)) > sep_mm for e in got):
+                got.append(d)
+                if len(got) >= k:
+                    break
+        out.append(got)
+    return out

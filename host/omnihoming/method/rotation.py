@@ -1585,6 +1585,12 @@ def _echo_pose(sc, rot, starts, fits, cfg, target_scan, current_scan):
             + [(f[0], f[1]["d_mm"]) for f in held[:cfg.echo_feature_starts]]]
     rot.range_poses = _distinct_fits(echofit.ranked_all(each[:len(starts)]), cfg)
     chosen, alt = echofit.ranked([f for f in each if f is not None], cfg)
+    if not echofit.clear(chosen, alt, cfg):
+        more = _more_translations(sc, starts, cfg, target_scan, current_scan)
+        if more:
+            each += more
+            chosen, alt = echofit.ranked([f for f in each if f is not None], cfg)
+            rot.evidence["echo_more_starts"] = len(more)
     if chosen is None:
         return rot
     figures = dict(rot.evidence)
@@ -1749,6 +1755,27 @@ def _echo_pose(sc, rot, starts, fits, cfg, target_scan, current_scan):
     if "echo_tie_spread_mm" in figures:
         _tie_spread(chosen, alt)
     return _echo_rotation(sc, rot, chosen, alt, figures, cfg)
+
+
+def _more_translations(sc, starts, cfg, target_scan, current_scan):
+    """Where the echoes' fits from the registration's poses (``starts``) leave the pose undecided
+    (``echofit.clear`` not met): at each start's φ, the registration's next best translations
+    (``ranges.translations``: ``echo_more_translations`` in all, the best one's already fitted,
+    each farther than ``echo_distinct_mm`` from every better one) laid by the echoes too → their
+    fits (None where one did not converge). People and a moved box lay echoes of their own onto a
+    wall, so the best translation of the true φ may be an alias of it along the wall; the truth's
+    is then one of the next. [] with ``echo_more_translations`` 1 or less (no other start)."""
+    k = cfg.echo_more_translations
+    if k <= 1 or not starts:
+        return []
+    sep = cfg.echo_distinct_mm
+    got = ranges.translations(target_scan, current_scan, [h.phi for h in starts], k, sep, cfg)
+    if got is None:
+        return []
+    tc, cc = _clouds(sc, target_scan, current_scan, cfg)
+    # (the start's own translation, fitted already, and any within sep_mm of it left out)
+    return [echofit.fit(tc, cc, h.phi, d, cfg) for h, ds in zip(starts, got)
+            for d in [d for d in ds if math.hypot(*(d - h.d)) > sep][:k - 1]]
 
 
 def _pooled(sc, echo, cfg, kept, figures):
