@@ -148,3 +148,31 @@ def test_the_registrations_phi_lies_between_grid_steps_by_its_parabola():
     assert rotation._range_spread(reg, 13.0, DEFAULT) == pytest.approx(13.0 - 10.0 - 1.0 / 3.0, abs=1e-12)
     # nothing of the registration within rot_distinct_deg of a φ: no second reading
     assert rotation._range_spread((phis[:10], score[:10], np.zeros((10, 2))), 90.0, DEFAULT) is None
+
+
+@pytest.mark.parametrize("k", [0, 38])
+def test_a_phis_best_translations_start_with_the_registrations_and_lie_apart(sparse_pairs, k):
+    # The scan against itself rolled by k: at φ = k the best translation is none (the module
+    # docstring), the registration's own; the next ones are the score's other local maxima, each
+    # farther than the separation asked from every better one, at most as many as asked.
+    scan = sparse_pairs[0].target
+    cur = scenes.rolled_scan(scan, k)
+    phis, _score, ds = ranges.register(scan, cur)
+    at = int(round(k / (360.0 / len(phis)))) % len(phis)
+    got = ranges.translations(scan, cur, [phis[at]], 4, 300.0)
+    assert len(got) == 1
+    first, *rest = got[0]
+    assert np.all(first == ds[at]) and np.all(first == 0.0)
+    assert 1 <= len(rest) <= 3
+    kept = [first]
+    for d in rest:
+        assert all(math.hypot(*(d - e)) > 300.0 for e in kept)
+        # within the registration's reach, on its grid
+        assert math.hypot(*d) <= DEFAULT.match_vote_reach_mm
+        assert np.all(np.mod(d, DEFAULT.rot_range_cell_mm) == 0.0)
+        kept.append(d)
+
+
+def test_no_range_profile_gives_no_translations(sparse_pairs):
+    scan = sparse_pairs[0].target
+    assert ranges.translations(Scan(features=scan.features), scan, [0.0], 3, 300.0) is None

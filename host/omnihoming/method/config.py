@@ -557,6 +557,12 @@ class MethodConfig:
     #: twin (9.2 mm), 355000 1 (10.1 mm); 24 on the used ranges (6.4–30 mm), none wrong; rooms
     #: 370000 onwards, the confirmation: none.
     echo_pooled_inliers: float = 0.4
+    #: An echoes' best pose laying fewer than echo_min_inliers of the echoes but this share or
+    #: more is taken, no pair needed, where it puts the robot echo_far_mm or more from the place,
+    #: leads every distinct pose by echo_margin and its edges reach echo_alone_edges times chance
+    #: (``rotation._far_lead``; the checks after the echoes' margin still apply); 0: off.
+    echo_far_inliers: float = 0.0
+    echo_far_mm: float = 800.0
     #: Of two echoes' poses laid about alike (within echo_margin), the one the features confirm
     #: (echo_confirm_pairs pairs, edges echo_alone_edges times chance) where the other has fewer
     #: than echo_confirm_pairs pairs (``rotation._confirmed_of_two``; the runner-up too, where it

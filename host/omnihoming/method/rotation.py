@@ -1602,12 +1602,17 @@ def _echo_pose(sc, rot, starts, fits, cfg, target_scan, current_scan):
     kept = []  # the features' fit at the echoes' best, once made
     if not echofit.clear(chosen, alt, cfg):
         if chosen.inliers < cfg.echo_min_inliers:
-            if not _pooled(sc, chosen, cfg, kept, figures):
+            if _pooled(sc, chosen, cfg, kept, figures):
+                # the echoes' best pose, short of echo_min_inliers, and the features at it, each
+                # of which alone would confirm it, together fix it (the checks below still apply)
+                figures["echo_pooled"] = True
+            elif _far_lead(sc, chosen, alt, cfg, figures):
+                # far from the place, ahead of every other pose and lining up the edges (the
+                # checks below still apply)
+                figures["echo_far_lead"] = True
+            else:
                 return _echo_refused(rot, "the range profiles lay at best %.0f %% of the echoes onto"
                                      " each other (%.1f°)" % (100 * chosen.inliers, chosen.phi_deg))
-            # the echoes' best pose, short of echo_min_inliers, and the features at it, each of
-            # which alone would confirm it, together fix it (the checks below still apply)
-            figures["echo_pooled"] = True
         elif _corroborated(rot, chosen, alt, cfg):
             # the echoes' best pose is the features' best: two readings, each short of its own
             # margin, agree on one explanation (the checks below still apply)
@@ -1795,6 +1800,27 @@ def _pooled(sc, echo, cfg, kept, figures):
         return False
     edges = float(_edge_check(sc.tgt, sc.cur, [echo.phi_deg], [echo.d_mm], cfg)[0])
     figures["echo_pooled_edges"] = edges
+    return edges >= cfg.echo_alone_edges * _edge_chance(sc.tgt, sc.cur, cfg)
+
+
+def _far_lead(sc, echo, echo_alt, cfg, figures):
+    """The echoes' best pose ``echo`` lays fewer than ``echo_min_inliers`` of them but
+    ``echo_far_inliers`` or more, puts the robot ``echo_far_mm`` or more from the place, leads
+    every distinct pose (``echo_alt``) by ``echo_margin`` and its edges predict the other scan's
+    ``echo_alone_edges`` times as often as chance or more (no pair need be matched at it). From
+    a metre or more away each scan sees walls the other does not, and people or a moved box take
+    more of the echoes the two scans share, so the truth lays fewer of them than from near
+    (``echo_near_share_per_m``); the room's outline turned, which lays them nearly as well, is
+    what the lead and the edges keep out. The edge check kept among the figures
+    (``echo_far_edges``). Only with ``echo_far_inliers`` > 0."""
+    if cfg.echo_far_inliers <= 0 or echo.inliers < cfg.echo_far_inliers:
+        return False
+    if math.hypot(*echo.d_mm) < cfg.echo_far_mm:
+        return False
+    if echo.inliers - (echo_alt.inliers if echo_alt is not None else 0.0) < cfg.echo_margin:
+        return False
+    edges = float(_edge_check(sc.tgt, sc.cur, [echo.phi_deg], [echo.d_mm], cfg)[0])
+    figures["echo_far_edges"] = edges
     return edges >= cfg.echo_alone_edges * _edge_chance(sc.tgt, sc.cur, cfg)
 
 
