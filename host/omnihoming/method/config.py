@@ -321,7 +321,7 @@ class MethodConfig:
     #: echo_min_inliers or within echo_margin of a distinct one), each registration pose's φ is
     #: fitted from its this many best translations (``rotation._more_translations``; 1: only the
     #: best, as before).
-    echo_more_translations: int = 1
+    echo_more_translations: int = 3
     #: A pose the features fix on fewer consistent pairs than this (but rot_few_pairs or more) is
     #: laid by the echoes from there, and their fit, when it lays echo_min_inliers and stays that
     #: explanation, gives the answer (docs/ROTATION.md). 6: in the sparse development rooms
@@ -571,7 +571,7 @@ class MethodConfig:
     #: more is taken, no pair needed, where it puts the robot echo_far_mm or more from the place,
     #: leads every distinct pose by echo_margin and its edges reach echo_alone_edges times chance
     #: (``rotation._far_lead``; the checks after the echoes' margin still apply); 0: off.
-    echo_far_inliers: float = 0.0
+    echo_far_inliers: float = 0.35
     echo_far_mm: float = 800.0
     #: Of two echoes' poses laid about alike (within echo_margin), the one the features confirm
     #: (echo_confirm_pairs pairs, edges echo_alone_edges times chance) where the other has fewer
