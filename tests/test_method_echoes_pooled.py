@@ -22,21 +22,22 @@ def _error_and_sigma(sol, sp):
                                   sol.uncertainty.get("alpha_sigma_deg"))
 
 
-def _refused_then_answered(sp, off, words):
+def _refused_then_answered(sp, off, words, **also):
     """Refused with the rule off (``off``: the config's change), the reason saying ``words``;
-    answered with it from an echoes' pose: → the solve."""
-    before = solve(sp.target, sp.current, "robust", cfg=DEFAULT.replace(**off))
+    answered with it from an echoes' pose: → the solve (``also``: a change of the config for
+    both)."""
+    before = solve(sp.target, sp.current, "robust", cfg=DEFAULT.replace(**off, **also))
     assert not before.answerable
     assert words in before.reason
-    sol = solve(sp.target, sp.current, "robust")
+    sol = solve(sp.target, sp.current, "robust", cfg=DEFAULT.replace(**also))
     assert sol.answerable and sol.rotation.echo is not None
     return sol
 
 
-def _pooled_answer(sp):
+def _pooled_answer(sp, **also):
     """Refused with the rule off ("lay at best …"), answered with it from the echoes' pose,
     within 2σ_v and 40 mm of the truth: → the solve."""
-    sol = _refused_then_answered(sp, {"echo_pooled_inliers": 0.0}, "lay at best")
+    sol = _refused_then_answered(sp, {"echo_pooled_inliers": 0.0}, "lay at best", **also)
     ev = sol.rotation.evidence
     assert ev["echo_pooled"] is True
     assert DEFAULT.echo_pooled_inliers <= ev["echo_inliers"] < DEFAULT.echo_min_inliers
@@ -54,8 +55,11 @@ def test_people_take_the_echoes_and_the_features_at_the_pose_confirm_it():
     # own best (68.7°, 3.0 pairs) is a wrong rotation too weak to stand. At the echoes' pose
     # 3.9 pairs match and the edges predict the other scan's 26 % of the time where chance gives
     # 5.7 % (4.6×): refused before, now answered 9 mm off.
+    # With the registration's other translations fitted too (echo_more_translations) the
+    # echoes find a half turn laying more (80.8°, 48 %) and the pose is refused as undecided:
+    # the rule is measured here with the registration's best translation of each pose only.
     sp = changed.room_changed_pairs(345002, [0], "people", "evaluation")[0]
-    _pooled_answer(sp)
+    _pooled_answer(sp, echo_more_translations=1)
 
 
 def test_everything_changed_and_the_pose_the_features_name_is_the_echoes_best():
@@ -67,12 +71,14 @@ def test_everything_changed_and_the_pose_the_features_name_is_the_echoes_best():
 
 
 def test_an_echoes_pose_under_the_bar_with_no_pair_at_it_stays_refused():
-    # Room 184012 pair 1 (sparse, everything changed; a used development room): the echoes'
-    # best pose lays 48 % and its edges are 7× chance, but no feature pair matches at it — and
-    # it puts the robot 978 mm from where it is (φ within 0.4°, C − T along the room's long
-    # walls). The pairs are what the rule asks first: refused, as before.
+    # Room 184012 pair 1 (sparse, everything changed; a used development room), fitted from the
+    # registration's best translation of each pose only: the echoes' best pose lays 48 % and its
+    # edges are 7× chance, but no feature pair matches at it — and it puts the robot 978 mm from
+    # where it is (φ within 0.4°, C − T along the room's long walls). The pairs are what the rule
+    # asks first: refused. (With the registration's other translations fitted too, the truth's
+    # is among them and lays 66 %: test_method_echoes_far.py.)
     sp = changed.room_changed_pairs(184012, [1], "all", "sparse")[0]
-    sol = solve(sp.target, sp.current, "robust")
+    sol = solve(sp.target, sp.current, "robust", cfg=DEFAULT.replace(echo_more_translations=1))
     assert not sol.answerable
     assert "lay at best" in sol.reason
     ev = sol.rotation.evidence

@@ -320,7 +320,18 @@ class MethodConfig:
     #: Where the fits from those starts leave the pose undecided (the best short of
     #: echo_min_inliers or within echo_margin of a distinct one), each registration pose's φ is
     #: fitted from its this many best translations (``rotation._more_translations``; 1: only the
-    #: best, as before).
+    #: best). People and a moved box lay echoes onto a wall, and the best translation of the true
+    #: φ can be an alias of it along the wall: of the 30 unanswered scans of rooms 405000 onwards,
+    #: 16 had the truth's pose reached by the echoes' fit from a second to fourth local maximum of
+    #: the score at the true φ or at a registration pose's φ, not from the best.
+    #: Chosen (with echo_far_inliers) on the development rooms 430000, 435000 and 440000 onwards
+    #: (60 pairs a set, changed pairs and twins: 1,800 scans) with twenty used ranges 160000–405000
+    #: (12,000 scans); confirmed on 445000 onwards. Both rules together: 430000 12 → 12 changed
+    #: pairs unanswered, twins 5 → 5; 435000 30 → 28, 14 → 12; 440000 25 → 22, 11 → 11; 445000
+    #: (the confirmation) 13 → 13, 5 → 5, nothing changed; the used ranges 39 changed pairs and
+    #: 5 twins more answered, 3 and 1 fewer (half turns laying more found among the new starts:
+    #: an honest refusal). Every answer added 1–34 mm off (median 8.6), none confidently wrong.
+    #: Cost: about 12 more fits of the echoes and 6 score images, only on the undecided estimates.
     echo_more_translations: int = 3
     #: A pose the features fix on fewer consistent pairs than this (but rot_few_pairs or more) is
     #: laid by the echoes from there, and their fit, when it lays echo_min_inliers and stays that
@@ -570,7 +581,12 @@ class MethodConfig:
     #: An echoes' best pose laying fewer than echo_min_inliers of the echoes but this share or
     #: more is taken, no pair needed, where it puts the robot echo_far_mm or more from the place,
     #: leads every distinct pose by echo_margin and its edges reach echo_alone_edges times chance
-    #: (``rotation._far_lead``; the checks after the echoes' margin still apply); 0: off.
+    #: (``rotation._far_lead``; the checks after the echoes' margin still apply); 0: off. Chosen
+    #: with echo_more_translations, above: of the pairs refused for "lay at best" on the twenty used
+    #: ranges, 0.35–0.40 × a lead of 0.08–0.12 × edges 3–4 × chance held no pose more than 100 mm
+    #: off from 500 mm away; the wrong poses with such a lead and edges all said 47–497 mm (the
+    #: near check refuses most of them too), the distance kept at 800 mm for a margin (it costs
+    #: one right answer at 584 mm). It answers 22 of the 51 pairs added there (3–28 mm off).
     echo_far_inliers: float = 0.35
     echo_far_mm: float = 800.0
     #: Of two echoes' poses laid about alike (within echo_margin), the one the features confirm
