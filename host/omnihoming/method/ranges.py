@@ -73,11 +73,10 @@ def _grid(n, cell, blur_cells, reach_mm):
     return got
 
 
-def register(target_scan, current_scan, cfg=DEFAULT, near_deg=None):
-    """Every φ's best translation by the echoes: (φ grid (K,) degrees, score (K,) — the share of the
-    current echoes laid onto the target's, blurred —, C − T (K, 2) mm), or None without range
-    profiles or echoes. ``rotation`` picks its peaks. ``near_deg`` = (φ₀, reach): only the grid's φ
-    within reach of φ₀ (a check of a chosen pose costs a few of the 180 images)."""
+def _images(target_scan, current_scan, cfg):
+    """What ``register`` and ``translations`` start from: (the current echoes' points (m, 2), the
+    target's echo image blurred, as a spectrum (n, n // 2 + 1), the grid's cells a side and cell
+    size), or None without range profiles or echoes."""
     got_t, got_c = echoes(target_scan), echoes(current_scan)
     if got_t is None or got_c is None:
         return None
@@ -85,8 +84,20 @@ def register(target_scan, current_scan, cfg=DEFAULT, near_deg=None):
     if len(p) == 0 or len(q) == 0:
         return None
     n, cell = cfg.rot_range_grid, cfg.rot_range_cell_mm
-    blur, shift, rows, inside = _grid(n, cell, cfg.rot_range_blur_cells, cfg.match_vote_reach_mm)
-    field = np.fft.rfft2(_raster(p[None], n, cell)[0]) * blur
+    blur = _grid(n, cell, cfg.rot_range_blur_cells, cfg.match_vote_reach_mm)[0]
+    return q, np.fft.rfft2(_raster(p[None], n, cell)[0]) * blur, n, cell
+
+
+def register(target_scan, current_scan, cfg=DEFAULT, near_deg=None):
+    """Every φ's best translation by the echoes: (φ grid (K,) degrees, score (K,) — the share of the
+    current echoes laid onto the target's, blurred —, C − T (K, 2) mm), or None without range
+    profiles or echoes. ``rotation`` picks its peaks. ``near_deg`` = (φ₀, reach): only the grid's φ
+    within reach of φ₀ (a check of a chosen pose costs a few of the 180 images)."""
+    got = _images(target_scan, current_scan, cfg)
+    if got is None:
+        return None
+    q, field, n, cell = got
+    _blur, shift, rows, inside = _grid(n, cell, cfg.rot_range_blur_cells, cfg.match_vote_reach_mm)
     k_phi = int(round(360.0 / cfg.rot_range_step_deg))
     phis = np.arange(k_phi) * (360.0 / k_phi)
     if near_deg is not None:
@@ -125,15 +136,11 @@ def translations(target_scan, current_scan, phis_deg, k, sep_mm, cfg=DEFAULT):
     range profiles or echoes. Where people or a moved box stand, the best translation of the true
     φ may be an alias of it along a wall and the truth's the second or third (``rotation``'s
     echoes then fit these too)."""
-    got_t, got_c = echoes(target_scan), echoes(current_scan)
-    if got_t is None or got_c is None:
+    got = _images(target_scan, current_scan, cfg)
+    if got is None:
         return None
-    p, q = got_t[1], got_c[1]
-    if len(p) == 0 or len(q) == 0:
-        return None
-    n, cell = cfg.rot_range_grid, cfg.rot_range_cell_mm
-    blur, shift, _rows, _inside = _grid(n, cell, cfg.rot_range_blur_cells, cfg.match_vote_reach_mm)
-    field = np.fft.rfft2(_raster(p[None], n, cell)[0]) * blur
+    q, field, n, cell = got
+    shift = _grid(n, cell, cfg.rot_range_blur_cells, cfg.match_vote_reach_mm)[1]
     reach = (shift[:, None] ** 2 + shift[None, :] ** 2) <= cfg.match_vote_reach_mm ** 2
     out = []
     for phi in phis_deg:
