@@ -22,17 +22,19 @@ def _estimate_counting(monkeypatch, sp):
 def test_an_estimate_that_reads_the_echoes_twice_makes_each_scans_cloud_once(monkeypatch):
     # Room 153012 pair 1 (everything changed; the echoes' tests' development room): the features
     # fix a pose on 3.5 pairs, so the range profiles' whole registration and the echoes' fits run
-    # (``_echo_pose``), and then the echoes are laid from the features' pose (the check that
-    # refutes it): two reads of both clouds.
+    # (``_echo_pose``), they leave the pose undecided so the registration poses' next
+    # translations are fitted too (``_more_translations``), and then the echoes are laid from the
+    # features' pose (the check that refutes it): three reads of both clouds.
     sp = changed.room_changed_pairs(153012, [1], "all", "evaluation")[0]
     rot, made = _estimate_counting(monkeypatch, sp)
     assert [id(s) for s in made] == [id(sp.target), id(sp.current)]
-    assert "echo_left_deg" in rot.evidence  # the second read happened
+    assert rot.evidence["echo_more_starts"] > 0  # the second read happened
+    assert "echo_left_deg" in rot.evidence  # and the third
     # made anew at every read, the clouds give the same answer, figure for figure
     monkeypatch.setattr(rotation, "_clouds", lambda sc, t, c, cfg: (echofit.cloud(t, cfg),
                                                                      echofit.cloud(c, cfg)))
     again, made_again = _estimate_counting(monkeypatch, sp)
-    assert len(made_again) == 4
+    assert len(made_again) == 6
     assert (again.fixed, again.phi_deg, again.sigma_deg, again.reason) == (
         rot.fixed, rot.phi_deg, rot.sigma_deg, rot.reason)
     assert again.evidence == rot.evidence
