@@ -1,6 +1,8 @@
 """The virtual robot's footprint against the world: free poses, bumps, the room's inside
 (firmware/boards/virtual/world.py ``in_room`` / ``free`` / ``move``, sensors.Pose)."""
 
+import math
+import random
 from pathlib import Path
 
 import pytest
@@ -62,8 +64,6 @@ def test_a_bump_leaves_the_robot_where_it_fits_in_whole_mm():
     # moves of 3 m in the default world (seeded): every bump's stop, rounded, fits, and the robot
     # can drive back the way it came. Before the stop was made to fit, 19 of the 210 bumps here
     # did not, and the robot stayed stuck for every move after.
-    import math
-    import random
     w = _default()
     rng = random.Random(1)
     bumps = 0
