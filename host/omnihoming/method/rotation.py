@@ -133,6 +133,8 @@ def _peaks(score, step_deg, n_peaks, sep_deg):
         return []
     n = len(score)
     is_max = (score >= np.roll(score, 1)) & (score >= np.roll(score, -1))
+    if not np.isfinite(score).all():  # a partial score (``_Votes.coarse``): no peak where unknown
+        is_max &= np.isfinite(score)
     idx = np.nonzero(is_max)[0]
     idx = idx[np.argsort(score[idx])[::-1]]
     out, chosen = [], []
@@ -245,10 +247,65 @@ class _Votes:
     taken with it at once (``peaks``; the same figures whichever are taken together): a scene the
     strongest few already decide reads no other peak's."""
 
-    def __init__(self, cfg, score, best, k_phi, cells, lift, n_cells, cp, sp, pairs):
-        self.cfg, self.score, self.best, self.k_phi = cfg, score, best, k_phi
+    def __init__(self, cfg, raw, best, k_phi, cells, lift, n_cells, cp, sp, pairs, count):
+        self.cfg, self.raw, self.best, self.k_phi = cfg, raw, best, k_phi
         self.cells, self.lift, self.n_cells, self.cp, self.sp = cells, lift, n_cells, cp, sp
         self.pairs = pairs  # (ci, tj, px, py, qx, qy)
+        self._count = count  # counts φ rows into ``raw`` and ``best`` (``_count_votes``)
+        self.known = np.zeros(k_phi, bool)  # the rows counted
+        self.score = None
+        self._found = {}
+
+    def _rows(self, rows):
+        """Count the rows ``rows`` not counted yet."""
+        rows = np.asarray(rows, np.intp)
+        rows = rows[~self.known[rows]]
+        if len(rows):
+            self._count(rows)
+            self.known[rows] = True
+
+    def coarse(self):
+        """Every ``rot_vote_coarse_stride``-th φ row counted, then the rows between those whose
+        count is within ``rot_vote_coarse_share`` of their best and their neighbours: the scores
+        of the rows around those (count and both neighbours known) as ``complete`` gives them,
+        −inf elsewhere (no peak there). → whether the vote is whole."""
+        cfg, k_phi = self.cfg, self.k_phi
+        stride = cfg.rot_vote_coarse_stride
+        if stride <= 1 or k_phi < 3 * stride:
+            self.complete()
+            return True
+        rows = np.arange(0, k_phi, stride)
+        self._rows(rows)
+        got = self.raw[rows]
+        top = rows[got >= cfg.rot_vote_coarse_share * got.max()]
+        near = (top[:, None] + np.arange(1 - stride, stride)[None, :]).ravel() % k_phi
+        self._rows(np.unique(near))
+        known = self.known
+        if known.all():
+            self.complete()
+            return True
+        raw = self.raw
+        exact = known & np.roll(known, 1) & np.roll(known, -1)
+        self.score = np.where(exact, raw + 0.5 * (np.roll(raw, 1) + np.roll(raw, -1)), -np.inf)
+        self._found = {}
+        return False
+
+    def complete(self):
+        """Every φ row counted: each φ's score, its count and half of its two neighbours'."""
+        if self.score is not None and self.known.all():
+            return
+        self._rows(np.arange(self.k_phi))
+        raw, k_phi = self.raw, self.k_phi
+        # a landmark's pairs straddle two φ steps: the neighbours' votes count half (raw[k − 1] +
+        # raw[k + 1], circularly)
+        if k_phi >= 3:
+            side = np.empty(k_phi)
+            side[1:-1] = raw[:-2] + raw[2:]
+            side[0] = raw[-1] + raw[1]
+            side[-1] = raw[-2] + raw[0]
+        else:
+            side = np.roll(raw, 1) + np.roll(raw, -1)
+        self.score = raw + 0.5 * side
         self._found = {}
 
     def peaks(self, n_peaks, groups=None):
@@ -295,18 +352,19 @@ class _Votes:
             p._window = None
 
     @classmethod
-    def count(cls, tgt, cur, cfg):
-        """The vote of two scans' feature arrays, or None when no pair of features is alike."""
+    def count(cls, tgt, cur, cfg, whole=True):
+        """The vote of two scans' feature arrays, or None when no pair of features is alike;
+        ``whole`` false: no row counted yet (``coarse``, ``complete``)."""
         if len(tgt["theta_deg"]) == 0 or len(cur["theta_deg"]) == 0:
             return None
         ok, _ = admissible(cur, tgt, cfg, bearings=False)
         ci, tj = np.nonzero(ok)
         if len(ci) == 0:
             return None
-        return _count_votes(tgt, cur, cfg, ci, tj)
+        return _count_votes(tgt, cur, cfg, ci, tj, whole)
 
 
-def _count_votes(tgt, cur, cfg, ci, tj):
+def _count_votes(tgt, cur, cfg, ci, tj, whole=True):
     """``_Votes.count`` of the alike pairs (``ci``, ``tj``)."""
     tt = np.radians(tgt["theta_deg"][tj])
     px, py = tgt["r_mm"][tj] * np.cos(tt), tgt["r_mm"][tj] * np.sin(tt)
@@ -354,8 +412,8 @@ def _count_votes(tgt, cur, cfg, ci, tj):
     # where every window is empty the first true window, (0, 0), is first in both orders.
     w_g = n_cells + 1
     n_grid = w_g * w_g
-    best = np.empty(k_phi, np.int64)
-    score = np.empty(k_phi)
+    best = np.zeros(k_phi, np.int64)
+    raw = np.zeros(k_phi)
     small = np.int16 if len(ci) < 2 ** 15 else np.int32  # a window holds at most one vote per pair
     rows_max = min(_VOTE_CHUNK, k_phi)
     # the lanes of the cell indices: unsigned, 16 bits where every lifted cell and every flat index
@@ -369,52 +427,52 @@ def _count_votes(tgt, cur, cfg, ci, tj):
     n_q = len(ci)
     f_a, f_b = np.empty((rows_max, n_q)), np.empty((rows_max, n_q))
     box_all = np.empty(rows_max * n_grid, small)
-    for lo in range(0, k_phi, _VOTE_CHUNK):
-        hi = min(lo + _VOTE_CHUNK, k_phi)
-        k = hi - lo
-        # ``cells``' arithmetic, in buffers made once
-        c, s = cp[lo:hi], sp[lo:hi]
-        a, b = f_a[:k], f_b[:k]
-        np.multiply(c, qxs, out=a)
-        np.multiply(s, qys, out=b)
-        a -= b
-        np.subtract(pxs, a, out=a)
-        ix = a.astype(lane)
-        np.multiply(s, qxs, out=a)
-        np.multiply(c, qys, out=b)
-        a += b
-        np.subtract(pys, a, out=a)
-        iy = a.astype(lane)
-        ix -= lane(lift)
-        iy -= lane(lift)
-        np.minimum(ix, lane(n_cells), out=ix)
-        np.minimum(iy, lane(n_cells), out=iy)
-        ix *= lane(w_g)
-        ix += iy
-        ix += offsets[:k]
-        n_flat = k * n_grid
-        cnt = np.bincount(ix.ravel(), minlength=n_flat).astype(small)
-        pair = cnt[:-1] + cnt[1:]
-        box = box_all[:n_flat]
-        np.add(pair[:-w_g], pair[w_g:], out=box[:n_flat - 1 - w_g])
-        box[n_flat - 1 - w_g:] = 0
-        box *= valid[:n_flat]
-        box = box.reshape(k, n_grid)
-        j = box.argmax(axis=1)  # the first best window, in (b, c) order
-        score[lo:hi] = box[np.arange(k), j]
-        b_w, c_w = np.divmod(j, w_g)
-        best[lo:hi] = b_w * (n_cells - 1) + c_w
-    # a landmark's pairs straddle two φ steps: the neighbours' votes count half (score[k − 1] +
-    # score[k + 1], circularly)
-    if k_phi >= 3:
-        side = np.empty(k_phi)
-        side[1:-1] = score[:-2] + score[2:]
-        side[0] = score[-1] + score[1]
-        side[-1] = score[-2] + score[0]
-    else:
-        side = np.roll(score, 1) + np.roll(score, -1)
-    score = score + 0.5 * side
-    return _Votes(cfg, score, best, k_phi, cells, lift, n_cells, cp, sp, (ci, tj, px, py, qx, qy))
+
+    def count(rows):
+        """Each φ row's best window (its count into ``raw``, its index into ``best``) of the
+        rows ``rows`` (ascending indices), ``_VOTE_CHUNK`` at a time: each row's figures are its
+        own whichever rows are counted beside it."""
+        for lo in range(0, len(rows), _VOTE_CHUNK):
+            part = rows[lo:lo + _VOTE_CHUNK]
+            k = len(part)
+            # ``cells``' arithmetic, in buffers made once
+            c, s = cp[part], sp[part]
+            a, b = f_a[:k], f_b[:k]
+            np.multiply(c, qxs, out=a)
+            np.multiply(s, qys, out=b)
+            a -= b
+            np.subtract(pxs, a, out=a)
+            ix = a.astype(lane)
+            np.multiply(s, qxs, out=a)
+            np.multiply(c, qys, out=b)
+            a += b
+            np.subtract(pys, a, out=a)
+            iy = a.astype(lane)
+            ix -= lane(lift)
+            iy -= lane(lift)
+            np.minimum(ix, lane(n_cells), out=ix)
+            np.minimum(iy, lane(n_cells), out=iy)
+            ix *= lane(w_g)
+            ix += iy
+            ix += offsets[:k]
+            n_flat = k * n_grid
+            cnt = np.bincount(ix.ravel(), minlength=n_flat).astype(small)
+            pair = cnt[:-1] + cnt[1:]
+            box = box_all[:n_flat]
+            np.add(pair[:-w_g], pair[w_g:], out=box[:n_flat - 1 - w_g])
+            box[n_flat - 1 - w_g:] = 0
+            box *= valid[:n_flat]
+            box = box.reshape(k, n_grid)
+            j = box.argmax(axis=1)  # the first best window, in (b, c) order
+            raw[part] = box[np.arange(k), j]
+            b_w, c_w = np.divmod(j, w_g)
+            best[part] = b_w * (n_cells - 1) + c_w
+
+    votes = _Votes(cfg, raw, best, k_phi, cells, lift, n_cells, cp, sp, (ci, tj, px, py, qx, qy),
+                   count)
+    if whole:
+        votes.complete()
+    return votes
 
 
 def _one_to_one(ci, tj, vec, d):
@@ -504,40 +562,59 @@ class _Information:
         s_rt, s_rc, s_tt, s_tc = (np.asarray(x, float) for x in sig)
         ct, st = np.cos(tt), np.sin(tt)
         v0, v2 = s_rt * s_rt, np.radians(s_tt) ** 2
-        self.v1, self.v3 = s_rc * s_rc, np.radians(s_tc) ** 2
-        # the Jacobian's columns r_t and θ_t (fusion.pair_covariances): their terms of c00, c01, c11
-        self.t0 = (ct * ct * v0, ct * st * v0, st * st * v0)
+        v1, v3 = s_rc * s_rc, np.radians(s_tc) ** 2
+        # The entries are kept as rows (c00, c11, c01), each term of fusion.pair_covariances a
+        # row of one call: the Jacobian's columns r_t and θ_t (their terms, which do not depend on
+        # a, summed as pair_covariances sums them: r_t's + r_c's, then + θ_t's), r_c and θ_c.
+        # Column r_c is −u(a): its products are those of u(a) (a sign squared is exact); column θ_c
+        # is r_c·(sin a, −cos a): its c01 product is −(r_c sin a)(r_c cos a), added as the
+        # product with −v3 (the same number: a sign is exact).
+        self.t0 = np.stack([ct * ct * v0, st * st * v0, ct * st * v0])
         jx, jy = -rt * st, rt * ct
-        self.t2 = (jx * jx * v2, jx * jy * v2, jy * jy * v2)
-        self.rc, self.neg_rc = rc, -rc
+        self.t2 = np.stack([jx * jx * v2, jy * jy * v2, jx * jy * v2])
+        self.v1 = v1
+        self.v3 = np.stack([v3, v3, -v3])
+        self.rc = rc
         self.corr = cfg.robust_range_corr
         if self.corr:
-            self.ct, self.st, self.ct2, self.st2 = ct, st, 2.0 * ct, 2.0 * st
+            self.cst2 = np.stack([2.0 * ct, 2.0 * st])  # × (cos a, sin a): c00's and c11's terms
+            self.tsc = np.stack([ct, st])  # × (sin a, cos a): c01's
             self.v_corr = self.corr * s_rt * s_rc
         self.floor2 = cfg.robust_sigma_floor_mm ** 2
 
     def __call__(self, a_rad):
         tc = np.radians(np.degrees(a_rad))
-        cc, sc = np.cos(tc), np.sin(tc)
-        (a00, a01, a11), (b00, b01, b11) = self.t0, self.t2
-        jx, jy, v = -cc, -sc, self.v1  # column r_c
-        c00, c01, c11 = a00 + jx * jx * v, a01 + jx * jy * v, a11 + jy * jy * v
-        c00 += b00
-        c01 += b01
-        c11 += b11
-        jx, jy, v = self.rc * sc, self.neg_rc * cc, self.v3  # column θ_c
-        c00 += jx * jx * v
-        c01 += jx * jy * v
-        c11 += jy * jy * v
+        n = len(tc)
+        u = np.empty((2, n))
+        np.cos(tc, out=u[0])
+        np.sin(tc, out=u[1])
+        # column r_c: (cos² a, sin² a, cos a·sin a)·v1, on the start's terms, then θ_t's
+        c = np.empty((3, n))
+        np.multiply(u, u, out=c[:2])
+        np.multiply(u[0], u[1], out=c[2])
+        c *= self.v1
+        c += self.t0
+        c += self.t2
+        # column θ_c: ((r_c sin a)², (r_c cos a)², −(r_c sin a)(r_c cos a))·v3
+        q = u[::-1] * self.rc
+        p = np.empty((3, n))
+        np.multiply(q, q, out=p[:2])
+        np.multiply(q[0], q[1], out=p[2])
+        p *= self.v3
+        c += p
         if self.corr:
-            v = self.v_corr
-            c00 -= self.ct2 * cc * v
-            c01 -= (self.ct * sc + self.st * cc) * v
-            c11 -= self.st2 * sc * v
-        c00 += self.floor2
-        c11 += self.floor2
+            e = np.empty((3, n))
+            np.multiply(self.cst2, u, out=e[:2])  # 2·cos t·cos a, 2·sin t·sin a
+            g = self.tsc * u[::-1]  # cos t·sin a, sin t·cos a
+            np.add(g[0], g[1], out=e[2])
+            e *= self.v_corr
+            c -= e
+        c[:2] += self.floor2
+        c00, c11, c01 = c
         det = c00 * c11 - c01 ** 2
-        return c11 / det, -c01 / det, c00 / det
+        c /= det
+        np.negative(c[2], out=c[2])
+        return c[1], c[2], c[0]
 
 
 def joint_fit(tgt, cur_turned, ic, it, cfg=DEFAULT, prior=None, settle=True):
@@ -565,7 +642,7 @@ def _fit(ft, fc, ic, it, phi, cfg, prior=None, settle=True):
     return _fit_many(ft, fc, [(ic, it, phi, prior)], cfg, settle)[0]
 
 
-def _fit_many(ft, fc, jobs, cfg, settle=True, warm=None):
+def _fit_many(ft, fc, jobs, cfg, settle=True, warm=None, tol=None):
     """``_fit`` of several jobs (ic, it, φ, prior) at once: [fit dict or None], in order.
 
     ``warm``: C − T (mm) near the solution for every job, each with δφ = 0 (the current features
@@ -626,7 +703,8 @@ def _fit_many(ft, fc, jobs, cfg, settle=True, warm=None):
         p[row, col] = v
         return p
 
-    PX, PY, RC, TC = padded(px), padded(py), padded(rc), padded(tcr)
+    PXY = np.stack([padded(px), padded(py)])
+    RC, TC = padded(rc), padded(tcr)
     # the pairs' information (l00, l01, l11) and room for each step's residuals
     # (``_gauss_newton_many``)
     work = np.zeros((5, h_n, m))
@@ -641,7 +719,8 @@ def _fit_many(ft, fc, jobs, cfg, settle=True, warm=None):
     c_final = cfg.robust_c * cfg.rot_cov_scale
     # the cut-off anneals with the covariances of the start; then (``settle``) they follow φ to the
     # fixed point, at the final cut-off
-    tol = cfg.rot_settle_tol_rad if settle else cfg.rot_screen_tol_rad
+    if tol is None:
+        tol = cfg.rot_settle_tol_rad if settle else cfg.rot_screen_tol_rad
     phases = ([c_final * f for f in cfg.rot_anneal] + [c_final] * cfg.robust_iters,
               [c_final] * (cfg.robust_iters if settle else 0))
     if warm is not None:  # near the solution already: the last phase alone (``settle``: the second)
@@ -666,7 +745,7 @@ def _fit_many(ft, fc, jobs, cfg, settle=True, warm=None):
                         if run[h]:
                             for k, v in enumerate(new):
                                 info[k][h, :ns[h]] = v[ends[h] - ns[h]:ends[h]]
-            steps = _gauss_newton_many(PX, PY, RC, TC, dphi, d, work, c, ns, run)
+            steps = _gauss_newton_many(PXY, RC, TC, dphi, d, work, c, ns, run)
             for h, step in enumerate(steps):
                 if step is None:
                     continue
@@ -697,9 +776,10 @@ def _fit_many(ft, fc, jobs, cfg, settle=True, warm=None):
                 if abs(x[0]) < tol and math.hypot(x[1], x[2]) < 1e4 * tol and c == c_final:
                     run[h] = False
     # final weights and residuals at the solution
-    rw, m2, _mx, _my, rcca, rcsa = _biweights(PX, PY, RC, TC, dphi, d, info, c_final)
+    z = np.empty((3, h_n, m))
+    rw, m2 = _biweights(PXY, RC, TC, dphi, d, work, c_final, z)
     # (r_c·cos a, r_c·sin a at the solution, as the residuals' own: the same products)
-    off = np.hypot(PX - rcca - d[:, :1], PY - rcsa - d[:, 1:])
+    off = np.hypot(PXY[0] - z[0] - d[:, :1], PXY[1] - z[1] - d[:, 1:])
     jac = _DEG_JAC
     for h, k in enumerate(rows_of):
         if not alive[h]:
@@ -725,73 +805,61 @@ _DEG_JAC = np.diag([math.degrees(1.0), 1.0, 1.0])
 _DEG_JAC.flags.writeable = False
 
 
-def _biweights(px, py, rc, tc, dphi, d, info, c, out=None):
+def _biweights(pxy, rc, tc, dphi, d, work, c, z):
     """Element-wise part of a Gauss–Newton step for each row (a fit) of (fits × pairs) arrays, at
-    δφ = ``dphi`` (a column) and C − T = ``d`` (rows): (biweights, squared Mahalanobis residuals,
-    Mahalanobis residual vectors mx, my, r_c·cos a, r_c·sin a). Pair residual
-    e = P − r_c·u(a) − d, a = θ_c + δφ. ``out`` = (mx, my, r_c·sin a): arrays to write those
-    into. (Each value as the plain expressions give it, the temporaries reused: this runs at every
-    step of every fit.)"""
-    l00, l01, l11 = info
+    δφ = ``dphi`` (a column) and C − T = ``d`` (rows): (biweights, squared Mahalanobis residuals).
+    Pair residual e = P − r_c·u(a) − d, a = θ_c + δφ; ``pxy`` (2, fits, pairs): P's x and y.
+
+    ``work`` (5, fits, pairs): the pairs' information (l00, l01, l11, as ``_information`` gives
+    it), then the Mahalanobis residual vectors (mx, my), written here; ``z`` (3, fits, pairs):
+    r_c·cos a, r_c·sin a written here (the third row is the caller's). Each value as the plain
+    expressions of one pair give it — the x and y rows side by side in one call each, the
+    temporaries reused: this runs at every step of every fit."""
     a = tc + dphi
-    rcca = np.cos(a)
-    rcca *= rc
-    mx_o, my_o, rcsa_o = out if out is not None else (None, None, None)
-    rcsa = np.sin(a, out=a if rcsa_o is None else rcsa_o)
-    rcsa *= rc
-    rx = px - rcca
-    rx -= d[:, :1]
-    ry = py - rcsa
-    ry -= d[:, 1:]
-    mx = np.multiply(l00, rx, out=mx_o)
-    t = l01 * ry
-    mx += t
-    my = np.multiply(l01, rx, out=my_o)
-    np.multiply(l11, ry, out=t)
-    my += t
-    m2 = rx * mx
-    np.multiply(ry, my, out=t)
-    m2 += t
+    u = z[:2]
+    np.cos(a, out=u[0])
+    np.sin(a, out=u[1])
+    u *= rc
+    r = pxy - u
+    r -= d.T[:, :, None]
+    m = work[3:]
+    np.multiply(work[:2], r[0], out=m)  # l00·rx, l01·rx
+    m += work[1:3] * r[1]  # + l01·ry, l11·ry: mx, my
+    rm = r * m
+    m2 = np.add(rm[0], rm[1], out=r[0])
     # Tukey's biweight (1 − u²)² where u² < 1, else 0: 1 − u² > 0 exactly where u² < 1 (and fmax
     # takes a NaN, which fails u² < 1, to 0 as well)
-    w = np.multiply(m2, 1.0 / (c * c), out=rx)
+    w = np.multiply(m2, 1.0 / (c * c), out=rm[0])
     np.subtract(1.0, w, out=w)
     np.fmax(w, 0.0, out=w)
     np.square(w, out=w)
-    return w, m2, mx, my, rcca, rcsa
+    return w, m2
 
 
 _add_reduce = np.add.reduce
 
 
-def _gauss_newton_many(px, py, rc, tc, dphi, d, work, c, ns, run):
+def _gauss_newton_many(pxy, rc, tc, dphi, d, work, c, ns, run):
     """One biweighted Gauss–Newton step of (δφ, C − T) for each fit (row) that ``run`` marks: per
     fit (normal matrix N as nested lists, right side g, weights over its own pairs), else None.
     ∂e/∂δφ = r_c·(sin a, −cos a), ∂e/∂d = −I; each fit's sums over its own ``ns`` pairs.
 
     ``work`` (5, fits, pairs): the pairs' information (l00, l01, l11, as ``_information`` gives
-    it), then room for the step's Mahalanobis residuals. Each fit's nine dot products are taken in
-    two ``np.vecdot`` calls, which take each row's product as ``np.dot`` does (the same BLAS
-    ddot): the same sums, bit for bit, as nine ``np.dot`` calls."""
-    h_n, m = px.shape
-    info = work[0], work[1], work[2]
-    jac = np.empty((2, h_n, m))  # ∂e_x/∂δφ, ∂e_y/∂δφ: r_c·sin a, −r_c·cos a
-    w, _m2, mx, my, rcca, _rcsa = _biweights(px, py, rc, tc, dphi, d, info, c,
-                                             out=(work[3], work[4], jac[0]))
-    l00, l01, l11 = info
-    jx, jy = jac[0], np.negative(rcca, out=jac[1])
+    it), then room for the step's Mahalanobis residuals (``_biweights``). Each fit's nine dot
+    products are taken in two ``np.vecdot`` calls, which take each row's product as ``np.dot``
+    does (the same BLAS ddot): the same sums, bit for bit, as nine ``np.dot`` calls."""
+    _two, h_n, m = pxy.shape
+    z = np.empty((3, h_n, m))  # r_c·cos a, then ∂e_x/∂δφ, ∂e_y/∂δφ: r_c·sin a, −r_c·cos a
+    w, _m2 = _biweights(pxy, rc, tc, dphi, d, work, c, z)
+    jac = z[1:]
+    np.negative(z[0], out=z[2])
     # lhs[0] = w·k (k = Λ·∂e/∂δφ), lhs[1] = w·m (m = Λ·e), each against jac below
     lhs = np.empty((2, 2, h_n, m))
-    kx = np.multiply(l00, jx, out=lhs[0, 0])
-    t = l01 * jy
-    kx += t
-    ky = np.multiply(l01, jx, out=lhs[0, 1])
-    np.multiply(l11, jy, out=t)
-    ky += t
-    kx *= w
-    ky *= w
-    np.multiply(w, mx, out=lhs[1, 0])
-    np.multiply(w, my, out=lhs[1, 1])
+    k = lhs[0]
+    np.multiply(work[:2], jac[0], out=k)  # l00·jx, l01·jx
+    k += work[1:3] * jac[1]  # + l01·jy, l11·jy: kx, ky
+    k *= w
+    np.multiply(w, work[3:], out=lhs[1])
     vecdot, reduce = np.vecdot, _add_reduce
     out = []
     for h, n in enumerate(ns):
@@ -831,12 +899,12 @@ def _fit_pairs(sc, phi, ic, it, cfg, prior=None, settle=False):
     return _fit_jobs(sc, [(phi, ic, it, None)], cfg, prior, settle)[0]
 
 
-def _fit_jobs(sc, jobs, cfg, prior=None, settle=False, warm=None):
+def _fit_jobs(sc, jobs, cfg, prior=None, settle=False, warm=None, tol=None):
     """``_fit_pairs`` of several (φ, ic, it, matching's dropped pairs or None) at once (``_fit_many``):
     [(fitted φ, fit, pairs) or None], in order."""
     rel = [None if prior is None else (wrap180(prior[0] - phi), prior[1]) for phi, *_ in jobs]
     fits = _fit_many(sc.ft, sc.fc, [(ic, it, phi, r) for (phi, ic, it, _d), r in zip(jobs, rel)],
-                     cfg, settle, warm)
+                     cfg, settle, warm, tol)
     out = []
     for (phi, ic, it, drop), fit in zip(jobs, fits):
         if fit is not None and drop is not None:
@@ -1044,16 +1112,24 @@ def _hypotheses(sc, cfg, prior, peaks=None):
     return hyps
 
 
-def _first_fits(sc, hyps, cfg):
+def _first_fits(sc, hyps, cfg, tol=None):
     """Each hypothesis's first (screening) fit, from its voters, else matched at its φ: [(fitted φ,
-    fit, pairs) or None], in order (each fit its own whatever is fitted beside it)."""
+    fit, pairs) or None], in order (each fit its own whatever is fitted beside it); ``tol``: the
+    screening fits' tolerance (``rot_screen_tol_rad`` when None)."""
     jobs = [(h.phi, h.voters[0], h.voters[1], None)
             if h.voters is not None and len(h.voters[0]) >= 2 else _matched(sc, h.phi, cfg, h.d)
             for h in hyps]
-    return _fit_jobs(sc, jobs, cfg) if jobs else []
+    return _fit_jobs(sc, jobs, cfg, tol=tol) if jobs else []
 
 
-def _decisive(sc, peaks, cfg):
+def _strong_first(votes, cfg):
+    """The vote's ``rot_max_basins`` + 1 strongest peaks, the strong ones' windows read together,
+    the others' only if asked for (the same figures whichever are read together, ``_Votes.peaks``)."""
+    top = votes.peaks(cfg.rot_max_basins + 1)
+    return votes.peaks(cfg.rot_max_basins + 1, groups=max(1, len(_strong(top, cfg))))
+
+
+def _decisive(sc, peaks, cfg, tol=None):
     """A scene whose strongest vote peaks already tell: (``Rotation``, the strong peaks' first
     fits). The vote's strongest peaks (``_strong``) are fitted first; where the chosen one holds
     ``rot_decisive_pairs`` consistent pairs or more with a pose check (the edge check, without
@@ -1063,7 +1139,7 @@ def _decisive(sc, peaks, cfg):
     answer, without the weaker peaks' fits, the refining round or the range profiles' check
     (``estimate``). Otherwise (None, the fits): the whole estimate, those fits reused."""
     strong = _strong(peaks, cfg)
-    first = _first_fits(sc, strong, cfg)
+    first = _first_fits(sc, strong, cfg, tol)
     if cfg.rot_decisive_pairs <= 0 or not any(f is not None for f in first):
         return None, first
     if any(p.score >= cfg.rot_decisive_score for p in peaks[len(strong):]):
@@ -1216,15 +1292,22 @@ def estimate(target, current, cfg=DEFAULT, target_scan=None, current_scan=None, 
                 _pose_evidence(target_scan, current_scan, cfg))
     peaks, first = None, None
     if prior is None:
-        votes = _Votes.count(target, current, cfg)
+        votes = _Votes.count(target, current, cfg, whole=False)
         if votes is not None:
-            # the strong peaks' windows read together, the others' only if asked for (the same
-            # figures whichever are read together, ``_Votes.peaks``)
-            top = votes.peaks(cfg.rot_max_basins + 1)
-            rot, first = _decisive(sc, votes.peaks(cfg.rot_max_basins + 1,
-                                                   groups=max(1, len(_strong(top, cfg)))), cfg)
+            # first on the coarse vote, its strong peaks' screening fits stopped early
+            # (``rot_vote_coarse_stride``, ``rot_decisive_screen_tol_rad``); where that does not
+            # answer, on the whole vote as it always was
+            whole = votes.coarse()
+            rot, first = _decisive(sc, _strong_first(votes, cfg), cfg,
+                                   cfg.rot_decisive_screen_tol_rad)
             if rot is not None:
                 return rot
+            if not whole:
+                votes.complete()
+            if not whole or cfg.rot_decisive_screen_tol_rad != cfg.rot_screen_tol_rad:
+                rot, first = _decisive(sc, _strong_first(votes, cfg), cfg)
+                if rot is not None:
+                    return rot
         peaks = votes.peaks(_vote_peaks(cfg), groups=cfg.rot_max_basins) if votes is not None else []
     hyps = _hypotheses(sc, cfg, prior, peaks)
     none = unfixed("no feature of the current scan matches any of the target's (edge sign,"
