@@ -376,3 +376,43 @@ def test_the_loose_turn_bar_asks_nothing_of_a_turn_known_from_elsewhere():
     assert not refused.fixed and "fixes the rotation only to ±4.0°" in refused.reason
     kept = rotation._loose_turn(pose(), DEFAULT, prior=(30.0, 5.0))
     assert kept.fixed and kept.sigma_deg == 4.0
+
+
+def _twin(room, k, kind):
+    """The unchanged twin of a development pair (the same rooms and poses, nothing changed)."""
+    (_changed, twin), = changed.room_changed_pairs(room, [k], kind, "evaluation", unchanged=True)
+    return twin
+
+
+def test_a_pose_of_many_pairs_whose_echoes_lay_few_takes_their_reading_into_its_sigma():
+    # Two unchanged twins of development rooms (a hunt for confident wrong answers): the features
+    # fix the pose on 14.6 and 15.3 pairs — the shortcut's and the choice's many — with φ 0.9°
+    # and 1.2° off, the position 112 and 113 mm off while σ_v says 24–25 mm. Laid at that pose
+    # the echoes lay 0.44 and 0.48 (the right answers of 14–16 pairs on twelve ranges 0.45 and
+    # more, 0.86 at the median); fitted from it they move 127 and 102 mm, to the truth. Their
+    # C − T joins σ as a second reading: the answer stands, its σ_v covers its error.
+    for room, k, kind in ((496007, 3, "furniture"), (381002, 1, "furniture")):
+        sp = _twin(room, k, kind)
+        before = solve(sp.target, sp.current, "robust", cfg=DEFAULT.replace(echo_check_pairs=0.0))
+        assert _confident_wrong(before, sp)
+        sol = solve(sp.target, sp.current, "robust")
+        rot = sol.rotation
+        assert DEFAULT.rot_decisive_pairs <= rot.support < DEFAULT.echo_check_pairs
+        assert rot.echo is None and rot.echo_reading is not None
+        assert rot.evidence["echo_laid_decisive"] < DEFAULT.echo_check_laid
+        assert rot.evidence["echo_reading_mm"] > 90.0
+        assert (sol.l_mm, sol.alpha_deg) == (before.l_mm, before.alpha_deg)
+        assert not _confident_wrong(sol, sp)
+        err, sig = _error_and_sigma(sol, sp)
+        assert err <= 2.0 * sig
+
+
+def test_a_pose_of_more_pairs_than_the_check_asks_is_not_laid():
+    # The changed pair of 496007/3 (two boxes moved): 19 pairs, at or above echo_check_pairs
+    # (16; the right answers of 16 pairs or more on twelve ranges laid 0.556 at least): not
+    # checked, and its answer is 1 mm off.
+    (chg, _twin_sp), = changed.room_changed_pairs(496007, [3], "furniture", "evaluation",
+                                                 unchanged=True)
+    sol = solve(chg.target, chg.current, "robust")
+    assert sol.rotation.support >= DEFAULT.echo_check_pairs
+    assert "echo_laid_decisive" not in sol.rotation.evidence

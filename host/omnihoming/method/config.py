@@ -483,6 +483,19 @@ class MethodConfig:
     #: confident wrong answer; confirmed on 480000 and 485000 onwards (docs/ROTATION.md, "One
     #: vector from both readings").
     echo_join_pairs: int = 2
+    #: A pose the features fix on rot_decisive_pairs or more but fewer than echo_check_pairs is
+    #: checked by the echoes (``rotation._decisive_laid``): laid at it as it stands, and where
+    #: they lay fewer than echo_check_laid, fitted from it, their C − T a second reading whose
+    #: disagreement joins σ; echo_check_pairs 0: off. Found by a hunt for confident wrong answers
+    #: on fresh development rooms: 381002 pair 1's twin (15.3 pairs, φ 1.2° off, 113 mm off with
+    #: σ_v 25 mm) and 496007 pair 3's twin (14.6 pairs, φ 0.9° off, 112 mm off, σ_v 24 mm); the
+    #: echoes fitted from them move 102 and 127 mm, to within 14 and 1 mm of the truth. Of 1,677
+    #: such answers (support 14 or more) on twelve development ranges (325000–355000, 370000–
+    #: 385000 with 340000/350000, 415000, 490000, 495000), laid at the answer: the rights at
+    #: 14–16 pairs 0.446 at least (5 under 0.5, their echoes moving 8–18 mm), at 16–20 pairs 0.556,
+    #: at 20 or more 0.656; the two wrong 0.484 and 0.437.
+    echo_check_pairs: float = 16.0
+    echo_check_laid: float = 0.5
     #: A pose the features fix on fewer than echo_refine_pairs pairs from which the echoes, laid
     #: from it, move to another rotation (beyond rot_distinct_deg) no farther than this (degrees)
     #: and lay echo_min_inliers or more there, not slid, leading the echoes' own distinct runner-up

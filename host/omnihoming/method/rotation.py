@@ -1224,7 +1224,7 @@ def estimate(target, current, cfg=DEFAULT, target_scan=None, current_scan=None, 
             rot, first = _decisive(sc, votes.peaks(cfg.rot_max_basins + 1,
                                                    groups=max(1, len(_strong(top, cfg)))), cfg)
             if rot is not None:
-                return rot
+                return _decisive_laid(sc, rot, cfg, target_scan, current_scan)
         peaks = votes.peaks(_vote_peaks(cfg), groups=cfg.rot_max_basins) if votes is not None else []
     hyps = _hypotheses(sc, cfg, prior, peaks)
     none = unfixed("no feature of the current scan matches any of the target's (edge sign,"
@@ -1281,7 +1281,33 @@ def estimate(target, current, cfg=DEFAULT, target_scan=None, current_scan=None, 
         # on the development rooms none over 40 mm with or without the echoes —, and the
         # shortcut, ``_decisive``, has answered most of them already)
         rot = _echo_refined(sc, rot, cfg, target_scan, current_scan)
+    elif rot.fixed:
+        rot = _decisive_laid(sc, rot, cfg, target_scan, current_scan)
     return _near_check(sc, rot, cfg, target_scan, current_scan)
+
+
+def _decisive_laid(sc, rot, cfg, target_scan, current_scan):
+    """A pose the features fix on ``rot_decisive_pairs`` or more but fewer than
+    ``echo_check_pairs``, checked by the echoes: laid at it as it stands (``echofit.laid``);
+    where they lay fewer than ``echo_check_laid``, they are fitted from it and their C − T is a
+    second reading (``_echo_reading``), whose disagreement joins σ in robust solving. So many
+    pairs fix φ well, but a few of them on one side of the room can hold it a degree off, and the
+    position 100 mm off with it, while the fit's σ says a few centimetres: the echoes fitted from
+    there move to the truth. (The two clouds are made only for such a pose; the fit only where
+    the echoes lay so few.)"""
+    if (cfg.echo_check_pairs <= 0 or not rot.fixed or rot.support < cfg.rot_decisive_pairs
+            or rot.support >= cfg.echo_check_pairs or rot.translation_mm is None):
+        return rot
+    tc, cc = _clouds(sc, target_scan, current_scan, cfg)
+    if tc is None or cc is None:
+        return rot
+    d = np.asarray(rot.translation_mm, float)
+    share = echofit.laid(tc, cc, rot.phi_deg, d, cfg)
+    rot.evidence["echo_laid_decisive"] = share
+    if share >= cfg.echo_check_laid:
+        return rot
+    _echo_reading(rot, echofit.fit(tc, cc, rot.phi_deg, d, cfg), cfg, tc, cc)
+    return rot
 
 
 def _near_check(sc, rot, cfg, target_scan, current_scan, prior=None):
