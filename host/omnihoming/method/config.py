@@ -217,6 +217,15 @@ class MethodConfig:
     #: development scenes (0.15, rot_min_pose), a lead of 10 five times rot_margin, and a rival peak
     #: of half the votes is one the vote cannot rank alone.
     rot_decisive_score: float = 0.5
+    #: The shortcut is first tried on a coarse vote (rotation._Votes.coarse): every
+    #: rot_vote_coarse_stride-th φ row of the vote counted, then the rows around those whose
+    #: count comes within this share of the best of them (rot_vote_coarse_share), each with its
+    #: exact score; the strong peaks' screening fits stop at rot_decisive_screen_tol_rad. Where
+    #: that does not answer, the whole vote is counted (the rows not counted yet) and the shortcut
+    #: tried as before, so that no other scene's estimate changes.
+    rot_vote_coarse_stride: int = 3
+    rot_vote_coarse_share: float = 0.35
+    rot_decisive_screen_tol_rad: float = 1e-3
     #: A fit's evidence is its support (consistent pairs) + this × its pose check (the share of
     #: echoes in [0, 1] that agree): on the development scenes a wrong pose collects 3–5 pairs by
     #: chance with 0.03–0.15 of the echoes, the true one 0.2–0.7 (docs/ROTATION.md) ...
@@ -317,6 +326,22 @@ class MethodConfig:
     #: Besides the registration's poses, the features' this many best-supported fits (with
     #: rot_min_pairs or more) start a fit of the echoes too (a rectangular room's half turn).
     echo_feature_starts: int = 3
+    #: Where the fits from those starts leave the pose undecided (the best short of
+    #: echo_min_inliers or within echo_margin of a distinct one), each registration pose's φ is
+    #: fitted from its this many best translations (``rotation._more_translations``; 1: only the
+    #: best). People and a moved box lay echoes onto a wall, and the best translation of the true
+    #: φ can be an alias of it along the wall: of the 30 unanswered scans of rooms 405000 onwards,
+    #: 16 had the truth's pose reached by the echoes' fit from a second to fourth local maximum of
+    #: the score at the true φ or at a registration pose's φ, not from the best.
+    #: Chosen (with echo_far_inliers) on the development rooms 430000, 435000 and 440000 onwards
+    #: (60 pairs a set, changed pairs and twins: 1,800 scans) with twenty used ranges 160000–405000
+    #: (12,000 scans); confirmed on 445000 onwards. Both rules together: 430000 12 → 12 changed
+    #: pairs unanswered, twins 5 → 5; 435000 30 → 28, 14 → 12; 440000 25 → 22, 11 → 11; 445000
+    #: (the confirmation) 13 → 13, 5 → 5, nothing changed; the used ranges 39 changed pairs and
+    #: 5 twins more answered, 3 and 1 fewer (half turns laying more found among the new starts:
+    #: an honest refusal). Every answer added 1–34 mm off (median 8.6), none confidently wrong.
+    #: Cost: about 12 more fits of the echoes and 6 score images, only on the undecided estimates.
+    echo_more_translations: int = 3
     #: A pose the features fix on fewer consistent pairs than this (but rot_few_pairs or more) is
     #: laid by the echoes from there, and their fit, when it lays echo_min_inliers and stays that
     #: explanation, gives the answer (docs/ROTATION.md). 6: in the sparse development rooms
@@ -575,6 +600,17 @@ class MethodConfig:
     #: twin (9.2 mm), 355000 1 (10.1 mm); 24 on the used ranges (6.4–30 mm), none wrong; rooms
     #: 370000 onwards, the confirmation: none.
     echo_pooled_inliers: float = 0.4
+    #: An echoes' best pose laying fewer than echo_min_inliers of the echoes but this share or
+    #: more is taken, no pair needed, where it puts the robot echo_far_mm or more from the place,
+    #: leads every distinct pose by echo_margin and its edges reach echo_alone_edges times chance
+    #: (``rotation._far_lead``; the checks after the echoes' margin still apply); 0: off. Chosen
+    #: with echo_more_translations, above: of the pairs refused for "lay at best" on the twenty used
+    #: ranges, 0.35–0.40 × a lead of 0.08–0.12 × edges 3–4 × chance held no pose more than 100 mm
+    #: off from 500 mm away; the wrong poses with such a lead and edges all said 47–497 mm (the
+    #: near check refuses most of them too), the distance kept at 800 mm for a margin (it costs
+    #: one right answer at 584 mm). It answers 22 of the 51 pairs added there (3–28 mm off).
+    echo_far_inliers: float = 0.35
+    echo_far_mm: float = 800.0
     #: Of two echoes' poses laid about alike (within echo_margin), the one the features confirm
     #: (echo_confirm_pairs pairs, edges echo_alone_edges times chance) where the other has fewer
     #: than echo_confirm_pairs pairs (``rotation._confirmed_of_two``; the runner-up too, where it
