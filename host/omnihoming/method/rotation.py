@@ -1677,13 +1677,13 @@ def _echo_pose(sc, rot, starts, fits, cfg, target_scan, current_scan):
     """Where the features fix no φ or fix it on few pairs: every pose the registration proposed
     (``starts``) laid by the echoes point by point (``echofit``) — and, where those leave the pose
     undecided, each one's next translations too (``_more_translations``). When the best lays
-    enough of them and clearly leads every distinct one, and the features do not contradict it — its evidence as
-    the choice weighs it (the features' support at it plus ``rot_pose_weight`` × its pose check, or
-    a fit of ``fits`` that is the same explanation, if better) comes within ``rot_margin`` of every
-    distinct fit's of ``fits`` —, it fixes the pose: φ, and
-    C − T for robust solving, the features matched again at it (those that disagree set aside) and
-    their fit's C − T a second reading whose disagreement joins σ. Otherwise ``rot`` stands, the
-    echoes' figures added."""
+    enough of them and clearly leads every distinct one, and the features do not contradict it —
+    its evidence as the choice weighs it (the features' support at it plus ``rot_pose_weight`` ×
+    its pose check, or a fit of ``fits`` that is the same explanation, if better) comes within
+    ``rot_margin`` of every distinct fit's of ``fits`` —, it fixes the pose: φ, and C − T for
+    robust solving, the features matched again at it (those that disagree set aside) and their
+    fit's C − T a second reading whose disagreement joins σ. Otherwise ``rot`` stands, the echoes'
+    figures added."""
     tc, cc = _clouds(sc, target_scan, current_scan, cfg)
     if tc is None or cc is None:
         return rot
