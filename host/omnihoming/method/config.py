@@ -222,7 +222,12 @@ class MethodConfig:
     #: count comes within this share of the best of them (rot_vote_coarse_share), each with its
     #: exact score; the strong peaks' screening fits stop at rot_decisive_screen_tol_rad. Where
     #: that does not answer, the whole vote is counted (the rows not counted yet) and the shortcut
-    #: tried as before, so that no other scene's estimate changes.
+    #: tried as before, so that no other scene's estimate changes. Measured, not chosen on
+    #: answers (docs/ROTATION.md, "What it costs", the shortcut on a coarse vote): the bench's
+    #: timing pair counts 68 of the 180 rows; of the 341 pairs of tools/rotation_equivalence.py 67
+    #: answers move, φ by at most 0.0006° and none by more than 0.03 mm; per-pair robust answers
+    #: on the project's 220 and rooms 470000, 475000, 325000, 345000 and 400000 onwards (changed
+    #: pairs and twins) keep their unanswered, confident wrong and within-2σ counts.
     rot_vote_coarse_stride: int = 3
     rot_vote_coarse_share: float = 0.35
     rot_decisive_screen_tol_rad: float = 1e-3
