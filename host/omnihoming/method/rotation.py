@@ -233,6 +233,12 @@ def _vote(tgt, cur, cfg, n_peaks):
     return votes.peaks(n_peaks) if votes is not None else []
 
 
+def _scored(raw):
+    """Each φ row's score from the rows' counts: a landmark's pairs straddle two φ steps, so the
+    neighbours' votes count half (raw[k − 1] + raw[k + 1], circularly)."""
+    return raw + 0.5 * (np.roll(raw, 1) + np.roll(raw, -1))
+
+
 class _Votes:
     """The (φ, C − T) vote of two scans' features: each φ's score and best window, and its peaks.
 
@@ -284,9 +290,8 @@ class _Votes:
         if known.all():
             self.complete()
             return True
-        raw = self.raw
         exact = known & np.roll(known, 1) & np.roll(known, -1)
-        self.score = np.where(exact, raw + 0.5 * (np.roll(raw, 1) + np.roll(raw, -1)), -np.inf)
+        self.score = np.where(exact, _scored(self.raw), -np.inf)
         self._found = {}
         return False
 
@@ -295,17 +300,7 @@ class _Votes:
         if self.score is not None and self.known.all():
             return
         self._rows(np.arange(self.k_phi))
-        raw, k_phi = self.raw, self.k_phi
-        # a landmark's pairs straddle two φ steps: the neighbours' votes count half (raw[k − 1] +
-        # raw[k + 1], circularly)
-        if k_phi >= 3:
-            side = np.empty(k_phi)
-            side[1:-1] = raw[:-2] + raw[2:]
-            side[0] = raw[-1] + raw[1]
-            side[-1] = raw[-2] + raw[0]
-        else:
-            side = np.roll(raw, 1) + np.roll(raw, -1)
-        self.score = raw + 0.5 * side
+        self.score = _scored(self.raw)
         self._found = {}
 
     def peaks(self, n_peaks, groups=None):
