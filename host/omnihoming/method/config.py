@@ -616,6 +616,15 @@ class MethodConfig:
     #: one right answer at 584 mm). It answers 22 of the 51 pairs added there (3–28 mm off).
     echo_far_inliers: float = 0.35
     echo_far_mm: float = 800.0
+    #: ``echofit.seen_through``: a current reading runs on past a target point within
+    #: echo_ray_mm of its ray (or echo_ray_slope × the point's distance: the target's echoes lie a
+    #: degree apart) when it is echo_through_mm or more longer than that point is far.
+    echo_ray_mm: float = 60.0
+    echo_ray_slope: float = 0.035
+    echo_through_mm: float = 200.0
+    #: PLACEHOLDER net rule
+    echo_net_share: float = 0.0
+    echo_net_margin: float = 0.1
     #: Of two echoes' poses laid about alike (within echo_margin), the one the features confirm
     #: (echo_confirm_pairs pairs, edges echo_alone_edges times chance) where the other has fewer
     #: than echo_confirm_pairs pairs (``rotation._confirmed_of_two``; the runner-up too, where it

@@ -288,3 +288,29 @@ def clear(chosen, alternative, cfg=DEFAULT):
         return False
     lead = chosen.inliers - (alternative.inliers if alternative is not None else 0.0)
     return chosen.inliers >= cfg.echo_min_inliers and lead >= cfg.echo_margin
+
+
+def seen_through(tc, cc, phi_deg, d_mm, cfg=DEFAULT):
+    """The share of the current points that the pose (``phi_deg``, C − T = ``d_mm``) does not lay
+    onto the target's (``laid``'s pairing) and whose reading runs on past a surface the target
+    saw: along the current scanner's ray to the point, a target point lies within
+    ``echo_ray_mm`` (or ``echo_ray_slope`` × its distance) of the ray and ``echo_through_mm`` or
+    more nearer than the reading. A person or a box standing where the target saw nothing gives a
+    reading shorter than the target's surface behind it: that is no evidence against the pose,
+    only what changed. A reading that goes through where the target saw a wall is (but for a
+    thing taken away): the pose puts the current scanner somewhere the target's room is not."""
+    phi = math.radians(float(phi_deg))
+    c, s = math.cos(phi), math.sin(phi)
+    q = cc.points
+    rq = np.stack([c * q[:, 0] - s * q[:, 1], s * q[:, 0] + c * q[:, 1]], axis=1)
+    d = np.asarray(d_mm, float)
+    rho = np.sqrt((rq * rq).sum(axis=1))
+    u = rq / rho[:, None]
+    v = tc.points - d
+    along = u @ v.T  # (current, target): each target point's distance along each current ray
+    across = np.abs(u[:, :1] * v[None, :, 1] - u[:, 1:] * v[None, :, 0])
+    near = (along > 0) & (across < np.maximum(cfg.echo_ray_mm, cfg.echo_ray_slope * along))
+    first = np.where(near, along, np.inf).min(axis=1)
+    _e, _j, w = _system(tc, q, phi, d, cfg.echo_reach_mm[-1], cfg.echo_cut_mm[-1])
+    through = (w <= 0) & np.isfinite(first) & (rho > first + cfg.echo_through_mm)
+    return float(through.mean())

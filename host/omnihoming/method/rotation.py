@@ -1716,8 +1716,13 @@ def _echo_pose(sc, rot, starts, fits, cfg, target_scan, current_scan):
                 # checks below still apply)
                 figures["echo_far_lead"] = True
             else:
-                return _echo_refused(rot, "the range profiles lay at best %.0f %% of the echoes onto"
-                                     " each other (%.1f°)" % (100 * chosen.inliers, chosen.phi_deg))
+                net = _net_lead(rot, tc, cc, each, cfg, figures)
+                if net is None:
+                    return _echo_refused(rot, "the range profiles lay at best %.0f %% of the echoes"
+                                         " onto each other (%.1f°)" % (100 * chosen.inliers,
+                                                                       chosen.phi_deg))
+                kept.clear()  # (the features' fit _pooled made was at another pose)
+                chosen, alt = _net_chosen(net, figures)
         elif _corroborated(rot, chosen, alt, cfg):
             # the echoes' best pose is the features' best: two readings, each short of its own
             # margin, agree on one explanation (the checks below still apply)
@@ -1731,18 +1736,26 @@ def _echo_pose(sc, rot, starts, fits, cfg, target_scan, current_scan):
                 figures["echo_tie_spread_mm"] = float(math.hypot(*tie))
         else:
             one = _confirmed_of_two(sc, chosen, alt, cfg, kept, figures)
-            if one is None:
+            net = _net_lead(rot, tc, cc, each, cfg, figures) if one is None else None
+            if one is None and net is None:
                 return _echo_refused(rot, "the range profiles fit two poses about equally well (%.1f° with"
                                      " %.0f %% of the echoes, %.1f° with %.0f %%)" % (
                                          chosen.phi_deg, 100 * chosen.inliers, alt.phi_deg,
                                          100 * alt.inliers))
-            # of two poses the echoes lay alike, the features confirm one and not the other
-            figures["echo_confirmed_of_two"] = True
-            if one is alt:
-                chosen, alt = alt, chosen
-                figures.update({"echo_inliers": chosen.inliers, "echo_alternative_inliers": alt.inliers,
-                                "echo_alternative_deg": alt.phi_deg, "echo_deg": chosen.phi_deg})
-            if cfg.echo_tie_spread and abs(wrap180(alt.phi_deg - chosen.phi_deg)) <= cfg.rot_distinct_deg:
+            if net is not None:
+                # neither confirmed, but one pose leads the others net of what it sees through
+                kept.clear()
+                chosen, alt = _net_chosen(net, figures)
+            else:
+                # of two poses the echoes lay alike, the features confirm one and not the other
+                figures["echo_confirmed_of_two"] = True
+                if one is alt:
+                    chosen, alt = alt, chosen
+                    figures.update({"echo_inliers": chosen.inliers,
+                                    "echo_alternative_inliers": alt.inliers,
+                                    "echo_alternative_deg": alt.phi_deg, "echo_deg": chosen.phi_deg})
+            if (cfg.echo_tie_spread and alt is not None
+                    and abs(wrap180(alt.phi_deg - chosen.phi_deg)) <= cfg.rot_distinct_deg):
                 tie = np.asarray(chosen.d_mm, float) - np.asarray(alt.d_mm, float)
                 figures["echo_tie_spread_mm"] = float(math.hypot(*tie))
     # the features' edges at the echoes' best: the checks below and the runner-up's read them
@@ -1886,6 +1899,44 @@ def _more_translations(sc, starts, cfg, target_scan, current_scan):
     # (the start's own translation, fitted already, and any within sep_mm of it left out)
     return [echofit.fit(tc, cc, h.phi, d, cfg) for h, ds in zip(starts, got)
             for d in [d for d in ds if math.hypot(*(d - h.d)) > sep][:k - 1]]
+
+
+def _net_lead(rot, tc, cc, each, cfg, figures):
+    """Where the echoes leave the pose undecided and would be refused: each fitted pose's share
+    laid less the share it sees through what the target saw (``echofit.seen_through``) — its
+    net share. People and a moved box hide the walls behind them from the current scan: at the
+    truth their readings are short of the target's walls and count for nothing either way,
+    while a wrong pose puts readings past the target's walls too. The pose whose net share is
+    ``echo_net_share`` or more and leads every distinct pose's by ``echo_net_margin`` → (it, the
+    best distinct pose by the share laid, for the checks after), else None. Only with
+    ``echo_net_share`` > 0; the net shares kept among the figures (``echo_net``,
+    ``echo_net_alternative``). Not where the features fixed a pose (``rot``): it stands."""
+    if cfg.echo_net_share <= 0 or rot.fixed:
+        return None
+    fits = [f for f in each if f is not None]
+    if not fits:
+        return None
+    net = [f.inliers - echofit.seen_through(tc, cc, f.phi_deg, f.d_mm, cfg) for f in fits]
+    order = sorted(range(len(fits)), key=lambda i: -net[i])
+    best = fits[order[0]]
+    other = next((net[i] for i in order[1:] if echofit.distinct(fits[i], best, cfg)), 0.0)
+    figures["echo_net"] = net[order[0]]
+    figures["echo_net_alternative"] = other
+    if net[order[0]] < cfg.echo_net_share or net[order[0]] - other < cfg.echo_net_margin:
+        return None
+    alt = next((f for f in echofit.ranked_all(fits) if echofit.distinct(f, best, cfg)), None)
+    return best, alt
+
+
+def _net_chosen(net, figures):
+    """The pose ``_net_lead`` took and its runner-up, their figures kept as the echoes' own."""
+    chosen, alt = net
+    figures["echo_net_lead"] = True
+    figures.update({"echo_inliers": chosen.inliers,
+                    "echo_alternative_inliers": alt.inliers if alt is not None else 0.0,
+                    "echo_alternative_deg": alt.phi_deg if alt is not None else None,
+                    "echo_deg": chosen.phi_deg})
+    return chosen, alt
 
 
 def _pooled(sc, echo, cfg, kept, figures):
