@@ -526,6 +526,26 @@ class MethodConfig:
     #: at 20 or more 0.656; the two wrong 0.484 and 0.437.
     echo_check_pairs: float = 16.0
     echo_check_laid: float = 0.5
+    #: Where the echoes' pose corroborates the features' refused best explanation
+    #: (``rotation._corroborated``), the features' own fit is a second reading of C − T: where the
+    #: two disagree beyond their combined σ, the difference joins the answer's σ
+    #: (``rotation._corroborating_reading``). Found on a fresh development base (550000, light room
+    #: 552014 pair 0: features' φ 37.9°, echoes' 41.0°, the truth 38.7°; the echoes' C − T 118 mm
+    #: off with σ_v 25 mm, the features' 112 mm from it: now σ_v 115 mm). Answers nothing more or
+    #: less: σ only. @CORR@
+    echo_corroborated_reading: bool = True
+    #: A pose the features fix on fewer than rot_decisive_pairs whose echoes, laid from it, lay
+    #: fewer than echo_min_inliers: the range profiles' own registration over every φ is fitted
+    #: too, and where its best pose distinct from the features' lays this share more of the echoes
+    #: than the features' pose does, each net of what it reads through the target's surfaces
+    #: (``echofit.seen_through``), no rotation (``rotation._echoes_elsewhere``); 0: off. @ELSE@
+    echo_elsewhere_margin: float = 0.1
+    #: An echoes' pose chosen by the share it lays is refused where another fitted pose, distinct
+    #: from it, leads it by this share or more net of what each reads through the target's
+    #: surfaces (``rotation._net_behind``): the chosen's extra echoes are the room's outline
+    #: turned, read through walls the target saw. @NET@
+    echo_net_behind: bool = True
+    echo_net_behind_margin: float = 0.0
     #: A pose the features fix on fewer than echo_refine_pairs pairs from which the echoes, laid
     #: from it, move to another rotation (beyond rot_distinct_deg) no farther than this (degrees)
     #: and lay echo_min_inliers or more there, not slid, leading the echoes' own distinct runner-up

@@ -1528,6 +1528,9 @@ def _echo_refined(sc, rot, cfg, target_scan, current_scan):
             return followed
     if few and _echoes_leave(rot, got, cfg):
         return rot
+    if got.inliers < cfg.echo_min_inliers and _echoes_elsewhere(sc, rot, got, cfg, tc, cc,
+                                                               target_scan, current_scan):
+        return rot
     if got.inliers < cfg.echo_min_inliers or echofit.distinct(got, start, cfg):
         _echo_reading(rot, got, cfg, tc, cc)
         return rot
@@ -1544,6 +1547,45 @@ def _echo_refined(sc, rot, cfg, target_scan, current_scan):
     out = _echo_rotation(sc, rot, kept, None, dict(rot.evidence), cfg)
     out.sigma_deg = rot.sigma_deg
     return out
+
+
+def _echoes_elsewhere(sc, rot, got, cfg, tc, cc, target_scan, current_scan):
+    """The features' pose (``rot``, fewer than ``rot_decisive_pairs`` pairs) laid by the echoes
+    (``got``) lays fewer than ``echo_min_inliers`` of them: the range profiles' own registration
+    over every φ, its poses fitted by the echoes; where the best distinct from the features' pose
+    lays ``echo_elsewhere_margin`` more of them than ``got`` (net of what each reads through the
+    target's surfaces, ``echofit.seen_through``), the range profiles fit the room elsewhere and
+    ``rot`` is made unfixed, the reason saying so. → whether it was. The figures always
+    (``echo_elsewhere_inliers``, ``_deg``, ``_net``; ``echo_here_net``); the refusal only with
+    ``echo_elsewhere_margin`` > 0."""
+    if not rot.fixed or rot.support >= cfg.rot_decisive_pairs or sc.pose is None:
+        return False
+    reg = ranges.register(target_scan, current_scan, cfg)
+    starts = _range_hypotheses(reg, cfg)
+    fits = [echofit.fit(tc, cc, h.phi, h.d, cfg) for h in starts]
+    here = echofit.EchoFit(rot.phi_deg, np.asarray(rot.translation_mm, float), got.cov, got.inliers)
+    others = [f for f in fits if f is not None and echofit.distinct(f, here, cfg)
+              and echofit.distinct(f, got, cfg)]
+    if not others:
+        return False
+    best = max(others, key=lambda f: f.inliers)
+    best_net = best.inliers - echofit.seen_through(tc, cc, best.phi_deg, best.d_mm, cfg)
+    here_net = got.inliers - echofit.seen_through(tc, cc, got.phi_deg, got.d_mm, cfg)
+    ev = rot.evidence
+    ev["echo_elsewhere_inliers"] = best.inliers
+    ev["echo_elsewhere_deg"] = best.phi_deg
+    ev["echo_elsewhere_net"] = best_net
+    ev["echo_here_net"] = here_net
+    if cfg.echo_elsewhere_margin <= 0 or best_net - here_net < cfg.echo_elsewhere_margin:
+        return False
+    phi = rot.phi_deg
+    rot.fixed, rot.phi_deg, rot.sigma_deg, rot.pairs, rot.rejected = False, None, None, None, None
+    ev["chosen_deg"] = phi
+    rot.reason = ("the best explanation (%.1f°, %.1f consistent pairs) lays %.0f %% of the range"
+                  " profiles' echoes onto each other, another pose (%.1f°) %.0f %%: the features"
+                  " of so few pairs may be of things that moved" % (
+                      phi, rot.support, 100 * got.inliers, best.phi_deg, 100 * best.inliers))
+    return True
 
 
 def _echoes_follow(sc, rot, got, cfg, tc, cc):
@@ -1763,6 +1805,13 @@ def _echo_pose(sc, rot, starts, fits, cfg, target_scan, current_scan):
                     and abs(wrap180(alt.phi_deg - chosen.phi_deg)) <= cfg.rot_distinct_deg):
                 tie = np.asarray(chosen.d_mm, float) - np.asarray(alt.d_mm, float)
                 figures["echo_tie_spread_mm"] = float(math.hypot(*tie))
+    behind = _net_behind(tc, cc, chosen, each, cfg, figures)
+    if behind is not None:
+        return _echo_refused(rot, "the range profiles' best pose (%.1f°, %.0f %% of the echoes) reads"
+                             " %.0f %% of them through surfaces the target saw there; another pose"
+                             " (%.1f°) lays %.0f %% and reads through fewer" % (
+                                 chosen.phi_deg, 100 * chosen.inliers,
+                                 100 * figures["echo_through"], behind.phi_deg, 100 * behind.inliers))
     # the features' edges at the echoes' best: the checks below and the runner-up's read them
     edges = float(_edge_check(sc.tgt, sc.cur, [chosen.phi_deg], [chosen.d_mm], cfg)[0])
     if _alt_edges_lead(sc, chosen, edges, alt, figures, cfg):
@@ -1882,6 +1931,8 @@ def _echo_pose(sc, rot, starts, fits, cfg, target_scan, current_scan):
         _disagreement(chosen, at[1], figures, cfg)
     if "echo_tie_spread_mm" in figures:
         _tie_spread(chosen, alt)
+    if figures.get("echo_corroborated") and rot.fit is not None:
+        _corroborating_reading(chosen, rot.fit, figures, cfg)
     return _echo_rotation(sc, rot, chosen, alt, figures, cfg)
 
 
@@ -1931,6 +1982,33 @@ def _net_lead(rot, tc, cc, each, cfg, figures):
         return None
     alt = next((f for f in echofit.ranked_all(fits) if echofit.distinct(f, best, cfg)), None)
     return best, alt
+
+
+def _net_behind(tc, cc, chosen, each, cfg, figures):
+    """The echoes' chosen pose against the other fitted poses (``each``) net of what each reads
+    through the target's surfaces (``echofit.seen_through``): a pose distinct from ``chosen``
+    whose net share leads the chosen's by ``echo_net_behind_margin`` or more → that pose (the
+    chosen is refused: the echoes it lays beyond the others' are a room's outline turned, read
+    through walls the target saw), else None. Only poses laying more than the chosen's net share
+    can lead it, so only those are read. The figures: ``echo_through`` (the chosen's),
+    ``echo_net_other`` (the best distinct net share, or None where none could lead). Only with
+    ``echo_net_behind``; the figures always."""
+    through = echofit.seen_through(tc, cc, chosen.phi_deg, chosen.d_mm, cfg)
+    mine = chosen.inliers - through
+    figures["echo_through"] = through
+    best, best_net = None, None
+    for f in each:
+        if f is None or f.inliers <= mine or not echofit.distinct(f, chosen, cfg):
+            continue
+        net = f.inliers - echofit.seen_through(tc, cc, f.phi_deg, f.d_mm, cfg)
+        if best_net is None or net > best_net:
+            best, best_net = f, net
+    figures["echo_net_other"] = best_net
+    if best_net is not None:
+        figures["echo_net_other_deg"] = best.phi_deg
+    if cfg.echo_net_behind and best_net is not None and best_net - mine >= cfg.echo_net_behind_margin:
+        return best
+    return None
 
 
 def _net_chosen(net, figures):
@@ -2022,6 +2100,25 @@ def _tie_spread(chosen, alt):
     have = chosen.disagreement_mm
     if have is None or math.hypot(*tie) > math.hypot(*np.asarray(have, float)):
         chosen.disagreement_mm = tie
+
+
+def _corroborating_reading(chosen, fit, figures, cfg):
+    """The features' own best fit (``fit``), the same explanation as the echoes' pose ``chosen``
+    that it corroborates (``_corroborated``), is a second reading of C − T from the features'
+    bearings: where it differs from the echoes' by more than their combined σ allows
+    (``echofit.conflict``), the difference joins the chosen pose's σ along its direction (the
+    larger where another reading gave one already), as the features' fit at the echoes' pose
+    does (``_disagreement``). Each reading, short of its own margin, holds φ a few degrees off
+    the other's; the echoes' C − T turns with their φ. Only with ``echo_corroborated_reading``."""
+    diff = np.asarray(chosen.d_mm, float) - np.asarray(fit["d_mm"], float)
+    figures["echo_corroborated_mm"] = float(math.hypot(*diff))
+    if not cfg.echo_corroborated_reading:
+        return
+    both = chosen.d_cov(cfg) + np.asarray(fit["cov"], float)[1:, 1:] * cfg.rot_sigma_scale ** 2
+    have = chosen.disagreement_mm
+    if echofit.conflict(diff, both, cfg) and (
+            have is None or math.hypot(*diff) > math.hypot(*np.asarray(have, float))):
+        chosen.disagreement_mm = diff
 
 
 def _edges_alone(sc, echo, echo_alt, edges, chance, lead, figures, cfg):
