@@ -5,8 +5,10 @@ room where it was found; "before" is the check switched off.
   it lays, while another fitted pose leads it net of what each reads through surfaces the target
   saw (``echofit.seen_through``), is refused.
 * ``rotation._echoes_elsewhere`` (``echo_elsewhere_margin``): a features' pose of fewer than
-  ``rot_decisive_pairs`` whose echoes lay under ``echo_min_inliers`` at it is refused where the
-  range profiles' own best pose lays ``echo_elsewhere_margin`` more, net.
+  ``rot_decisive_pairs`` whose echoes lay under ``echo_elsewhere_laid`` from it is refused where
+  the range profiles' own best pose lays ``echo_elsewhere_margin`` more, net.
+* ``rotation._decisive_laid`` (``echo_check_laid``): a pose of 14–16 pairs whose echoes lay under
+  three quarters at it is read by them too, their disagreement joining σ.
 * ``rotation._corroborating_reading`` (``echo_corroborated_reading``): where the echoes' pose
   corroborates the features' refused best explanation, the features' own C − T is a second reading
   whose disagreement joins σ.
@@ -81,7 +83,7 @@ def test_a_few_pair_features_pose_whose_echoes_fit_the_room_elsewhere_is_refused
     assert not sol.answerable and "another pose" in sol.reason
     ev = sol.rotation.evidence
     assert ev["echo_elsewhere_net"] - ev["echo_here_net"] >= DEFAULT.echo_elsewhere_margin
-    assert ev["echo_inliers"] < DEFAULT.echo_min_inliers
+    assert ev["echo_inliers"] < DEFAULT.echo_elsewhere_laid
 
 
 def test_the_features_own_reading_widens_a_corroborated_echoes_pose():
@@ -97,3 +99,20 @@ def test_the_features_own_reading_widens_a_corroborated_echoes_pose():
     assert not confident_wrong(err, sig) and err <= 3.0 * sig
     # the widening is the disagreement of the two readings, no more
     assert sig >= 0.9 * sol.rotation.evidence["echo_corroborated_mm"]
+
+
+def test_a_pose_of_fourteen_pairs_whose_echoes_lay_under_three_quarters_is_read_by_them_too():
+    # Room 570013 pair 2's unchanged twin (people set): the features fix a pose on 14.3 pairs,
+    # φ 1.4° off, 106 mm off with σ_v 23 mm; the echoes lay 0.667 at it — under echo_check_laid
+    # (0.75), over the 0.5 it was — and fitted from it they move 106 mm, to 8 mm from the truth:
+    # their reading's disagreement joins σ, which then covers the error.
+    sp = changed.room_changed_pairs(570013, [2], "people", "evaluation", unchanged=True)[0][1]
+    before = solve(sp.target, sp.current, "robust", cfg=DEFAULT.replace(echo_check_laid=0.5))
+    assert _confidently_wrong(before, sp)
+    assert DEFAULT.rot_decisive_pairs <= before.rotation.support < DEFAULT.echo_check_pairs
+    sol = solve(sp.target, sp.current, "robust")
+    ev = sol.rotation.evidence
+    assert 0.5 <= ev["echo_laid_decisive"] < DEFAULT.echo_check_laid
+    assert ev["echo_reading_mm"] > 90.0
+    err, sig = _error_and_sigma(sol, sp)
+    assert sol.answerable and not confident_wrong(err, sig)

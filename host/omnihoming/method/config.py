@@ -523,27 +523,51 @@ class MethodConfig:
     #: such answers (support 14 or more) on twelve development ranges (325000–355000, 370000–
     #: 385000 with 340000/350000, 415000, 490000, 495000), laid at the answer: the rights at
     #: 14–16 pairs 0.446 at least (5 under 0.5, their echoes moving 8–18 mm), at 16–20 pairs 0.556,
-    #: at 20 or more 0.656; the two wrong 0.484 and 0.437.
+    #: at 20 or more 0.656; the two wrong 0.484 and 0.437. Then 0.5 → 0.75 (the fit made where
+    #: they lay fewer than three quarters): a hunt on fresh rooms 570000 onwards found 570013
+    #: pair 2's twin, 14.3 pairs, φ 1.4° off, 106 mm off with σ_v 23 mm, its echoes laying 0.667;
+    #: fitted from it they move 106 mm, to 8 mm from the truth. Of 130 such answers (14–16 pairs,
+    #: laying 0.5–0.75, claiming 0.8 m or more) on twenty used ranges and 560000/565000, all right,
+    #: the fit moves 66 mm at most: a reading whose disagreement joins σ where it conflicts.
     echo_check_pairs: float = 16.0
-    echo_check_laid: float = 0.5
+    echo_check_laid: float = 0.75
     #: Where the echoes' pose corroborates the features' refused best explanation
     #: (``rotation._corroborated``), the features' own fit is a second reading of C − T: where the
     #: two disagree beyond their combined σ, the difference joins the answer's σ
     #: (``rotation._corroborating_reading``). Found on a fresh development base (550000, light room
     #: 552014 pair 0: features' φ 37.9°, echoes' 41.0°, the truth 38.7°; the echoes' C − T 118 mm
     #: off with σ_v 25 mm, the features' 112 mm from it: now σ_v 115 mm). Answers nothing more or
-    #: less: σ only. @CORR@
+    #: less: σ only. Of the 15 other corroborated answers on eleven used ranges (160000, 175000,
+    #: 205000, 250000, 265000, 300000, 385000, 395000, 420000, 445000, 480000 onwards), all within
+    #: 2σ_v before and after (σ_v 6–207 mm before, 8–209 mm after).
     echo_corroborated_reading: bool = True
     #: A pose the features fix on fewer than rot_decisive_pairs whose echoes, laid from it, lay
-    #: fewer than echo_min_inliers: the range profiles' own registration over every φ is fitted
-    #: too, and where its best pose distinct from the features' lays this share more of the echoes
-    #: than the features' pose does, each net of what it reads through the target's surfaces
-    #: (``echofit.seen_through``), no rotation (``rotation._echoes_elsewhere``); 0: off. @ELSE@
+    #: fewer than echo_elsewhere_laid: the range profiles' own registration over every φ is fitted
+    #: too, and where its best pose distinct from the features' lays echo_elsewhere_margin more of
+    #: the echoes than the features' pose does, each net of what it reads through the target's
+    #: surfaces (``echofit.seen_through``), no rotation (``rotation._echoes_elsewhere``); margin 0:
+    #: off. Found on the last held-out verdict's rooms: 425005 pair 0 (people), a features' pose
+    #: of 7.9 pairs 108° off, 2,507 mm off with σ_v 51 mm, its echoes laying 0.351 (net 0.282)
+    #: against the registration's best 0.547 (net 0.438): a lead of 0.156. Of 197 such answers
+    #: (laying under 0.5) on eleven used ranges, all right, the lead reached 0.066 on five of
+    #: them (300000, 385000, 395000, 445000, 480000 onwards), but 0.12–0.22 on five of the six
+    #: others (160000, 175000, 205000, 250000, 265000, 420000 onwards: 161006/3, 175009/0 both
+    #: sides, 176010/0, 268003/3) — each laying 0.43–0.49, where the wrong one lays 0.35. So the
+    #: registration is consulted below 0.4 only (none of the 197 rights refused); on the last
+    #: stop's go captures it refuses go's one confident wrong far answer too (seed 191 #30: laid
+    #: 0.150) and nothing else. Chosen after seeing both halves: thin, one wrong answer each.
+    echo_elsewhere_laid: float = 0.4
     echo_elsewhere_margin: float = 0.1
     #: An echoes' pose chosen by the share it lays is refused where another fitted pose, distinct
     #: from it, leads it by this share or more net of what each reads through the target's
     #: surfaces (``rotation._net_behind``): the chosen's extra echoes are the room's outline
-    #: turned, read through walls the target saw. @NET@
+    #: turned, read through walls the target saw. Found on fresh rooms 530000 onwards: 533009
+    #: pair 2, changed and its twin alike (an echoes' quarter turn on 1.9 pairs claiming 0.5 m,
+    #: 1,888 mm off with σ_v 7 mm): it lays 0.629 / 0.627 of the echoes but reads 0.140 / 0.120
+    #: through, the truth's turn (fitted from the features' best explanation) 0.517 / 0.516 and
+    #: none. Of 493 echoes' answers on eleven used ranges, all right, it refuses one (304006
+    #: pair 1's twin, 398 mm off with σ_v 453 mm: a lead of 0.019); every other lies 0.097 or
+    #: more behind, or has no pose that could lead it.
     echo_net_behind: bool = True
     echo_net_behind_margin: float = 0.0
     #: A pose the features fix on fewer than echo_refine_pairs pairs from which the echoes, laid

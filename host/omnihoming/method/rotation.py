@@ -1528,8 +1528,8 @@ def _echo_refined(sc, rot, cfg, target_scan, current_scan):
             return followed
     if few and _echoes_leave(rot, got, cfg):
         return rot
-    if got.inliers < cfg.echo_min_inliers and _echoes_elsewhere(sc, rot, got, cfg, tc, cc,
-                                                               target_scan, current_scan):
+    if got.inliers < cfg.echo_elsewhere_laid and _echoes_elsewhere(sc, rot, got, cfg, tc, cc,
+                                                                  target_scan, current_scan):
         return rot
     if got.inliers < cfg.echo_min_inliers or echofit.distinct(got, start, cfg):
         _echo_reading(rot, got, cfg, tc, cc)
@@ -1551,7 +1551,7 @@ def _echo_refined(sc, rot, cfg, target_scan, current_scan):
 
 def _echoes_elsewhere(sc, rot, got, cfg, tc, cc, target_scan, current_scan):
     """The features' pose (``rot``, fewer than ``rot_decisive_pairs`` pairs) laid by the echoes
-    (``got``) lays fewer than ``echo_min_inliers`` of them: the range profiles' own registration
+    (``got``) lays fewer than ``echo_elsewhere_laid`` of them: the range profiles' own registration
     over every φ, its poses fitted by the echoes; where the best distinct from the features' pose
     lays ``echo_elsewhere_margin`` more of them than ``got`` (net of what each reads through the
     target's surfaces, ``echofit.seen_through``), the range profiles fit the room elsewhere and
