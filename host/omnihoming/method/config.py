@@ -625,6 +625,7 @@ class MethodConfig:
     #: PLACEHOLDER net rule
     echo_net_share: float = 0.0
     echo_net_margin: float = 0.1
+    echo_net_sigma_scale: float = 3.0
     #: Of two echoes' poses laid about alike (within echo_margin), the one the features confirm
     #: (echo_confirm_pairs pairs, edges echo_alone_edges times chance) where the other has fewer
     #: than echo_confirm_pairs pairs (``rotation._confirmed_of_two``; the runner-up too, where it

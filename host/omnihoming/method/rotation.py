@@ -1716,13 +1716,13 @@ def _echo_pose(sc, rot, starts, fits, cfg, target_scan, current_scan):
                 # checks below still apply)
                 figures["echo_far_lead"] = True
             else:
-                net = _net_lead(rot, tc, cc, each, cfg, figures)
+                net = _net_lead(sc, rot, tc, cc, each, cfg, figures)
                 if net is None:
                     return _echo_refused(rot, "the range profiles lay at best %.0f %% of the echoes"
                                          " onto each other (%.1f°)" % (100 * chosen.inliers,
                                                                        chosen.phi_deg))
-                kept.clear()  # (the features' fit _pooled made was at another pose)
-                chosen, alt = _net_chosen(net, figures)
+                kept[:] = [net[2]]  # (the features' fit _pooled made was at another pose)
+                chosen, alt = _net_chosen(net, figures, cfg)
         elif _corroborated(rot, chosen, alt, cfg):
             # the echoes' best pose is the features' best: two readings, each short of its own
             # margin, agree on one explanation (the checks below still apply)
@@ -1736,7 +1736,7 @@ def _echo_pose(sc, rot, starts, fits, cfg, target_scan, current_scan):
                 figures["echo_tie_spread_mm"] = float(math.hypot(*tie))
         else:
             one = _confirmed_of_two(sc, chosen, alt, cfg, kept, figures)
-            net = _net_lead(rot, tc, cc, each, cfg, figures) if one is None else None
+            net = _net_lead(sc, rot, tc, cc, each, cfg, figures) if one is None else None
             if one is None and net is None:
                 return _echo_refused(rot, "the range profiles fit two poses about equally well (%.1f° with"
                                      " %.0f %% of the echoes, %.1f° with %.0f %%)" % (
@@ -1744,8 +1744,8 @@ def _echo_pose(sc, rot, starts, fits, cfg, target_scan, current_scan):
                                          100 * alt.inliers))
             if net is not None:
                 # neither confirmed, but one pose leads the others net of what it sees through
-                kept.clear()
-                chosen, alt = _net_chosen(net, figures)
+                kept[:] = [net[2]]
+                chosen, alt = _net_chosen(net, figures, cfg)
             else:
                 # of two poses the echoes lay alike, the features confirm one and not the other
                 figures["echo_confirmed_of_two"] = True
@@ -1901,19 +1901,23 @@ def _more_translations(sc, starts, cfg, target_scan, current_scan):
             for d in [d for d in ds if math.hypot(*(d - h.d)) > sep][:k - 1]]
 
 
-def _net_lead(rot, tc, cc, each, cfg, figures):
+def _net_lead(sc, rot, tc, cc, each, cfg, figures):
     """Where the echoes leave the pose undecided and would be refused: each fitted pose's share
     laid less the share it sees through what the target saw (``echofit.seen_through``) — its
     net share. People and a moved box hide the walls behind them from the current scan: at the
     truth their readings are short of the target's walls and count for nothing either way,
     while a wrong pose puts readings past the target's walls too. The pose whose net share is
-    ``echo_net_share`` or more and leads every distinct pose's by ``echo_net_margin`` → (it, the
-    best distinct pose by the share laid, for the checks after), else None. Only with
+    ``echo_net_share`` or more and leads every distinct pose's by ``echo_net_margin``, with
+    ``rot_min_pairs`` consistent feature pairs or more at it, → (it, the best distinct pose by
+    the share laid, for the checks after, the features' fit at it), else None. Only with
     ``echo_net_share`` > 0; the net shares kept among the figures (``echo_net``,
     ``echo_net_alternative``). Not where the features fixed a pose (``rot``): it stands."""
     if cfg.echo_net_share <= 0 or rot.fixed:
         return None
-    fits = [f for f in each if f is not None]
+    # (a fit laying under echo_net_share − echo_net_margin can neither reach the share nor come
+    # within the margin of a pose that does: its net share is not needed)
+    fits = [f for f in each if f is not None
+            and f.inliers >= cfg.echo_net_share - cfg.echo_net_margin]
     if not fits:
         return None
     net = [f.inliers - echofit.seen_through(tc, cc, f.phi_deg, f.d_mm, cfg) for f in fits]
@@ -1924,13 +1928,25 @@ def _net_lead(rot, tc, cc, each, cfg, figures):
     figures["echo_net_alternative"] = other
     if net[order[0]] < cfg.echo_net_share or net[order[0]] - other < cfg.echo_net_margin:
         return None
-    alt = next((f for f in echofit.ranked_all(fits) if echofit.distinct(f, best, cfg)), None)
-    return best, alt
+    # a pose no feature pair confirms is the room's outline as often as the truth: on the
+    # development rooms a quarter turn of a sparse room so taken was 2.1 m off
+    at = _fit_at(sc, best.phi_deg, cfg, guide_mm=best.d_mm)
+    figures["echo_net_pairs"] = at[1]["support"] if at is not None else 0.0
+    if at is None or at[1]["support"] < cfg.rot_min_pairs:
+        return None
+    alt = next((f for f in echofit.ranked_all(each) if echofit.distinct(f, best, cfg)), None)
+    return best, alt, at
 
 
-def _net_chosen(net, figures):
-    """The pose ``_net_lead`` took and its runner-up, their figures kept as the echoes' own."""
-    chosen, alt = net
+def _net_chosen(net, figures, cfg):
+    """The pose ``_net_lead`` took and its runner-up, their figures kept as the echoes' own; the
+    pose's covariance × ``echo_net_sigma_scale``² (a copy: the fit itself is left as it was).
+    Such a pose lays under half of the echoes or about as many as another, and the residuals of
+    those it lays say less than they do where it leads clearly: on the development rooms its φ
+    erred by up to 3.4° where its σ said a few tenths."""
+    chosen, alt, _at = net
+    chosen = echofit.EchoFit(chosen.phi_deg, np.array(chosen.d_mm, float),
+                             chosen.cov * cfg.echo_net_sigma_scale ** 2, chosen.inliers)
     figures["echo_net_lead"] = True
     figures.update({"echo_inliers": chosen.inliers,
                     "echo_alternative_inliers": alt.inliers if alt is not None else 0.0,
