@@ -6,10 +6,10 @@ gives (a person or a moved box in front of a wall reads short of it). ``rotation
 (``echo_net_share``, ``echo_net_margin``): where the echoes would be refused — their best laying
 under ``echo_min_inliers``, or two poses laid about alike — and the features fixed no pose, the
 pose whose share laid less its share seen through (its net share) reaches ``echo_net_share`` and
-leads every distinct pose's by ``echo_net_margin`` is taken, and every check after applies.
-The rooms are development rooms (510000 and 520000 onwards); "before" is the rule switched off."""
-
-import math
+leads every distinct pose's by ``echo_net_margin``, with ``rot_min_pairs`` consistent feature
+pairs at it, is taken, its covariance × ``echo_net_sigma_scale``², and every check after applies.
+The rooms are development rooms (510000 and 170000 onwards); "before" is the rule switched
+off."""
 
 import numpy as np
 
@@ -101,7 +101,7 @@ def test_two_poses_laid_alike_one_of_them_seen_through_the_walls():
     # Room 514007 pair 1 (sparse, everything changed): the echoes lay 73 % at the truth's turn
     # and 65 % at a quarter turn, within echo_margin: two poses alike, no feature pair confirms
     # either. The quarter turn sees through the target's walls, the truth hardly: net 0.68
-    # against 0.57 — before refused, now 3 mm off.
+    # against 0.57, 2.0 feature pairs at the truth — before refused, now 1.5 mm off.
     _sol, ev = _refused_then_right(514007, 1, "all", "sparse", "fit two poses about equally well")
     assert ev["echo_inliers"] - ev["echo_alternative_inliers"] < DEFAULT.echo_margin
 
@@ -109,6 +109,24 @@ def test_two_poses_laid_alike_one_of_them_seen_through_the_walls():
 def test_a_pose_under_the_echoes_bar_whose_rivals_see_through_the_walls():
     # Room 514012 pair 2 (sparse, everything changed): the echoes' best lays 47 %, under
     # echo_min_inliers (people and the moved boxes take the rest); its rivals see through the
-    # target's walls: net 0.45 against 0.34 — before refused ("lay at best"), now 17 mm off.
+    # target's walls: net 0.45 against 0.34, 2.1 pairs at it — before refused ("lay at best"),
+    # now 17 mm off with σ_v 29 mm (10 mm without echo_net_sigma_scale).
     _sol, ev = _refused_then_right(514012, 2, "all", "sparse", "lay at best")
     assert ev["echo_inliers"] < DEFAULT.echo_min_inliers
+
+
+def test_a_net_lead_no_feature_pair_confirms_is_not_taken():
+    # Room 174005 pair 0 (sparse, everything changed): the echoes' best lays 46 % at 175.6°, a
+    # quarter turn of the room's outline (true 85.0°), and leads net 0.44 against 0.22 — but
+    # no feature pair lies at it. Taken, it was 2148 mm off with σ_v 10 mm; the pairs asked of
+    # the net pose (rot_min_pairs) keep it out, as they keep out 11 right answers with no pair
+    # on the development rooms.
+    sp = changed.room_changed_pairs(174005, [0], "all", "sparse")[0]
+    sol = solve(sp.target, sp.current, "robust")
+    assert not sol.answerable and "lay at best" in sol.reason
+    ev = sol.rotation.evidence
+    assert ev["echo_net"] >= DEFAULT.echo_net_share
+    assert ev["echo_net"] - ev["echo_net_alternative"] >= DEFAULT.echo_net_margin
+    assert ev["echo_net_pairs"] < DEFAULT.rot_min_pairs
+    assert "echo_net_lead" not in ev
+    assert abs(wrap180(ev["echo_deg"] - sp.truth_rotation_deg)) > 45.0

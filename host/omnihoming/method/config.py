@@ -622,8 +622,27 @@ class MethodConfig:
     echo_ray_mm: float = 60.0
     echo_ray_slope: float = 0.035
     echo_through_mm: float = 200.0
-    #: PLACEHOLDER net rule
-    echo_net_share: float = 0.0
+    #: Where the echoes would be refused (their best under echo_min_inliers, or two poses laid
+    #: alike) and the features fixed no pose, the echoes' pose whose net share — laid less seen
+    #: through (``echofit.seen_through``) — is this or more, leads every distinct pose's by
+    #: echo_net_margin and has rot_min_pairs consistent feature pairs at it is taken
+    #: (``rotation._net_lead``; every check after still applies), its covariance ×
+    #: echo_net_sigma_scale²; 0: off. People and a moved box read short of the walls they hide,
+    #: which is no evidence against the truth; what a wrong pose gives is readings running past the
+    #: target's walls (at the unanswered pairs' truth 0–5 % of the echoes, at the wrong poses
+    #: laying most 10–40 %; the diagnosis tool found the same on 420000, 425000, 560000 and
+    #: 565000: counting the short ones as laid or leaving them out helps the wrong poses more).
+    #: Chosen on the fresh development rooms 510000, 515000 and 520000 onwards (60 pairs a set,
+    #: changed pairs and twins: 1,800 scans) with twenty used ranges 160000–405000 (the 884 scans
+    #: of theirs unanswered) for wrong answers; confirmed on 525000 onwards. 0.3 × 0.1 without
+    #: the pairs answered 74 on the used ranges, one of them a sparse room's quarter turn with no
+    #: pair (174005/0, 2148 mm off, σ_v 10 mm, net 0.45 against 0.22): the pairs keep it out (and
+    #: 11 right ones with none). Without the scale 15 of the 80 answers added lay outside 2σ_v (up
+    #: to 4.2 σ_v: φ 1–4° off where σ_φ said a few tenths), with 3 none (err/σ_v at most 1.9). What it gives,
+    #: changed pairs unanswered before → after (twins): 510000 8 → 5 (6 → 6), 515000 14 → 14
+    #: (5 → 4), 520000 17 → 16 (7 → 6); the used ranges 36 changed pairs and 26 twins more; every
+    #: answer added 0.3–59 mm off, all within 2σ_v, none confidently wrong. CONFIRMATION_PLACEHOLDER
+    echo_net_share: float = 0.3
     echo_net_margin: float = 0.1
     echo_net_sigma_scale: float = 3.0
     #: Of two echoes' poses laid about alike (within echo_margin), the one the features confirm
