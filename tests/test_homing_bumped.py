@@ -32,3 +32,47 @@ def test_the_way_around_after_a_bump_is_the_nearest_one_that_leaves_the_contact(
     assert homing.detour_heading(_open(), 0.0, 700.0, touching_deg=0.0) == (90.0, 700.0)
     # on the right side only (side -1): 270°
     assert homing.detour_heading(_open(), 0.0, 700.0, side=-1, touching_deg=0.0) == (270.0, 700.0)
+
+
+def _open_behind():
+    """A room that shows the robot 400 mm of room every way but behind: readings of 3000 mm from
+    140° to 220°, 400 mm elsewhere (no way ahead or beside is free for a move of 300 mm or more:
+    a free window needs the move + EXPLORE_CLEAR_MM, 250 mm, beyond every echo in it)."""
+    return Scan(features=[], intensity_step_deg=0.1, range_step_deg=1.0,
+                ranges_mm=[3000 if 140 <= k <= 220 else 400 for k in range(360)], max_mm=10000)
+
+
+def test_pressed_against_it_the_way_around_is_looked_for_all_round():
+    assert homing.DETOUR_MAX_DEG == 105.0 and homing.BUMPED_DETOUR_MAX_DEG == 180.0
+    scan = _open_behind()
+    # home ahead (0°), touching ahead: 90° and 105° each side are not free (their windows hold the
+    # 400 mm readings), so within DETOUR_MAX_DEG there is no way around
+    assert homing.detour_heading(scan, 0.0, 700.0, touching_deg=0.0) is None
+    # all round, the nearest to home, left first: 150° is not free (its window, 135°-165°, holds
+    # the 400 mm readings at 135°-139°), 165° is (150°-180°: all 3000 mm; its corridor passes the
+    # 400 mm readings at 130° and below 229 mm or more aside, outside the 120 mm + 3 % spread)
+    assert homing.bumped_detour(scan, 0.0, 700.0, 0.0) == (165.0, 700.0)
+    # with nothing free for a whole move but room for EXPLORE_MIN_MM (300 mm): the same room with
+    # 560 mm behind (free for 300 + 250 mm, not for 700 + 250): that shorter move, the same way
+    short = Scan(features=[], intensity_step_deg=0.1, range_step_deg=1.0, max_mm=10000,
+                 ranges_mm=[560 if 140 <= k <= 220 else 400 for k in range(360)])
+    assert homing.bumped_detour(short, 0.0, 700.0, 0.0) == (165.0, 300.0)
+    # and none where no way is free even for that
+    assert homing.bumped_detour(_scan_all(400), 0.0, 700.0, 0.0) is None
+
+
+def _scan_all(mm):
+    return Scan(features=[], intensity_step_deg=0.1, range_step_deg=1.0, ranges_mm=[mm] * 360,
+                max_mm=10000)
+
+
+def test_a_way_home_pressing_into_the_contact_is_blocked_whatever_the_sonar_shows():
+    # the room open all round: the sonar shows every way free, yet 45° presses into a contact ahead
+    assert homing.way_blocked_mm(_open(), 45.0, 1500.0) is None
+    assert homing.way_blocked_mm(_open(), 45.0, 1500.0, touching_deg=0.0) == 0.0
+    # a wall the sonar shows 1000 mm ahead is not what stopped the robot: still 0
+    wall = _scan_all(1000)
+    assert homing.blocked_mm(wall, 45.0, 1500.0) is not None
+    assert homing.way_blocked_mm(wall, 45.0, 1500.0, touching_deg=0.0) == 0.0
+    # 90° and beyond leave the contact: the sonar's say again
+    assert homing.way_blocked_mm(_open(), 90.0, 1500.0, touching_deg=0.0) is None

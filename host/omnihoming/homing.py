@@ -266,8 +266,17 @@ CORRIDOR_SPREAD_DEG = 3.0
 SONAR_HALF_CONE_DEG = DEFAULT_CONFIG.fz_r_cone_deg / 2.0
 #: The way around (``detour_heading``): the direction nearest home, DETOUR_STEP_DEG apart and at
 #: most DETOUR_MAX_DEG off it, whose corridor is free for the move.
+#: Just after a bump with home ahead, every way within BLOCKED_AHEAD_DEG of ahead is closed, so of
+#: those DETOUR_MAX_DEG leaves only the four at 90° and 105° each side; where none of them is free
+#: (the robot pressed against a box beside a wall, or a walker's way), the way around is looked
+#: for all round (BUMPED_DETOUR_MAX_DEG: back the way it came too) and, when no way is free for a
+#: whole exploratory move, for a move of EXPLORE_MIN_MM: a scan from a step aside sees the way
+#: anew. In go's trial captures (seed 271 with world seed 296080, main at 93759b3) two runs
+#: stopped so, "blocked 0 mm ahead and no way around is free", with a right answer of 9 and of 1
+#: pair 1.2 and 0.9 m from the place and their explorations unused.
 DETOUR_STEP_DEG = 15.0
 DETOUR_MAX_DEG = 105.0
+BUMPED_DETOUR_MAX_DEG = 180.0
 
 #: The robot's footprint radius (mm): what a blocked way home must leave room for (the virtual
 #: robot's, ``boards/virtual/world.ROBOT_RADIUS_MM``).
@@ -765,20 +774,46 @@ def explore_heading(scan, distance_mm=EXPLORE_MM, prefer_deg=None, avoid_deg=Non
     return best[0], room
 
 
-def detour_heading(scan, home_deg, distance_mm, side=0, touching_deg=None):
+def detour_heading(scan, home_deg, distance_mm, side=0, touching_deg=None, max_deg=DETOUR_MAX_DEG):
     """Around an obstacle in the way home: ``(heading_deg, distance_mm)``, the direction nearest
-    ``home_deg`` (DETOUR_STEP_DEG apart, at most DETOUR_MAX_DEG off; on ``side`` only, +1 left
+    ``home_deg`` (DETOUR_STEP_DEG apart, at most ``max_deg`` off; on ``side`` only, +1 left
     and −1 right, when not 0) whose corridor is free for ``distance_mm`` (``blocked_mm``) and whose
     sonar window shows the room an exploratory move needs (``explore_heading``), not within
     BLOCKED_AHEAD_DEG of ``touching_deg`` (what the robot just bumped into); None when none is."""
-    for k in range(1, int(DETOUR_MAX_DEG // DETOUR_STEP_DEG) + 1):
+    tried = set()
+    for k in range(1, int(max_deg // DETOUR_STEP_DEG) + 1):
         for sign in ((side,) if side else (1, -1)):
             heading = (home_deg + sign * k * DETOUR_STEP_DEG) % 360.0
+            if round(heading, 6) in tried:
+                continue  # 180° off, reached from both sides
+            tried.add(round(heading, 6))
             if not _touching(heading, touching_deg) and blocked_mm(scan, heading, distance_mm) is None:
                 way = explore_heading(scan, distance_mm, among=[heading])
                 if way is not None and way[1] >= distance_mm:
                     return way
     return None
+
+
+def bumped_detour(scan, home_deg, explore_mm, touching_deg):
+    """The way around for a robot pressed against what it bumped into (``touching_deg``) when
+    ``detour_heading`` finds none within DETOUR_MAX_DEG of home: the nearest free one all round
+    (BUMPED_DETOUR_MAX_DEG) for ``explore_mm``, else for EXPLORE_MIN_MM (or ``explore_mm`` when
+    that is less); None when neither is free."""
+    for distance in (float(explore_mm), float(min(explore_mm, EXPLORE_MIN_MM))):
+        way = detour_heading(scan, home_deg, distance, 0, touching_deg, BUMPED_DETOUR_MAX_DEG)
+        if way is not None:
+            return way
+    return None
+
+
+def way_blocked_mm(scan, heading_deg, distance_mm, touching_deg=None):
+    """How far along ``heading_deg`` the way is blocked (``blocked_mm``; None: free), and 0 when
+    that way presses into what the robot just bumped into (``touching_deg``, ``_touching``),
+    whatever the sonar shows there: what stopped the robot may be nothing the sonar sees (a wall
+    it shows farther along is not what stopped it)."""
+    if _touching(heading_deg, touching_deg):
+        return 0.0
+    return blocked_mm(scan, heading_deg, distance_mm)
 
 
 def likely_heading(target_scan, current, sol, mode):
@@ -1430,9 +1465,7 @@ def home_to(dev, name, target_scan, mover, tolerance_mm=20.0, max_steps=8, mode=
             say("step %d: %s (%s): driving %.0f mm of %.0f, then a new scan" % (
                 i, "not sure enough to arrive" if arriving else "a weak answer", why, distance,
                 sol.l_mm))
-        wall = blocked_mm(current, sol.home_heading_deg, distance)
-        if wall is None and _touching(sol.home_heading_deg, touching):
-            wall = 0.0  # the obstacle just bumped into is ahead, whatever the sonar says
+        wall = way_blocked_mm(current, sol.home_heading_deg, distance, touching)
         if wall is not None:
             # something stands in the way home: up to it when that is most of the way, else around
             reach = wall - ROBOT_RADIUS_MM - BLOCKED_MARGIN_MM
@@ -1445,6 +1478,8 @@ def home_to(dev, name, target_scan, mover, tolerance_mm=20.0, max_steps=8, mode=
                 side = (detour_heading(current, sol.home_heading_deg, past, detour, touching)
                         or detour_heading(current, sol.home_heading_deg, explore_mm, detour,
                                           touching))
+                if side is None and touching is not None:
+                    side = bumped_detour(current, sol.home_heading_deg, explore_mm, touching)
                 if side is not None:
                     detour = 1 if wrap180(side[0] - sol.home_heading_deg) > 0 else -1
             if side is not None:
