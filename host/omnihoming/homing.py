@@ -315,6 +315,8 @@ class Step:
     #: the answer is the pose this scan's echoes and the scan before's, laid as one, give
     #: (``joint_answer``): the scan alone had none to drive on
     joint: bool = False
+    #: the step was driven on a tentative answer with the exploratory moves spent (``last_step``)
+    last_chance: bool = False
 
     @property
     def pose_mm(self):
@@ -326,7 +328,8 @@ class Step:
                "rotation_deg": _r(self.rotation_deg), "turn_deg": _r(self.turn_deg),
                "uncertainty": self.uncertainty, "moved_mm": _r(self.moved_mm), "bumped": self.bumped,
                "explore": self.explore, "doubt": self.doubt, "dead_reckoning": self.dead_reckoning,
-               "final": self.final, "explore_towards": self.explore_towards, "joint": self.joint}
+               "final": self.final, "explore_towards": self.explore_towards, "joint": self.joint,
+               "last_chance": self.last_chance}
         if self.pose is not None:
             out["pose"] = _pose_dict(self.pose)
             out["true_distance_mm"] = _r(self.true_error_mm)
@@ -1225,6 +1228,42 @@ def tentative(sol):
     return got
 
 
+#: The last chance: a run whose exploratory moves are spent (``explore_moves``) stops where it is
+#: unless its scan has something to drive on. A ``tentative`` answer (the echoes fixed its pose on
+#: fewer than ECHO_MIN_PAIRS feature pairs) of at least LAST_MIN_PAIRS pairs whose echoes' pose
+#: leads the next distinct one by LAST_MIN_LEAD of the echoes (the rotation's ``echo_inliers``
+#: less ``echo_alternative_inliers``) is then driven on for a step (``last_step``): l − σ_v, at
+#: least half of l (the whole of it within NEAR_MM), at most LAST_STEP_MAX_MM; a scan from there
+#: decides, and dead reckoning ties the two. Measured on the scans of go's trial captures (seeds
+#: 81-291, 30 sets of 60 starts; each solved again with the method of main at 500ef82): 161 such
+#: answers of 2 pairs at places with few features, 160 within 50 mm of the truth; the wrong one
+#: (seed 241, 287 mm, 1300 mm off) laid its echoes as well at another pose (a lead of 0.00;
+#: LAST_MIN_LEAD leaves out 6 right ones with it). With 1 pair 100 right, 7 wrong; with none 10
+#: and 6: not taken. Of the trials' misses it was the right answer of 3 runs at their third scan
+#: (0.42-0.83 m from the place), and of 9 in all the captures (0.42-2.4 m; within
+#: LAST_STEP_MAX_MM, 8).
+LAST_MIN_PAIRS = 2
+LAST_MIN_LEAD = 0.05
+LAST_STEP_MAX_MM = 1500.0
+
+
+def last_step(sol):
+    """The step (mm) a run whose exploratory moves are spent drives on ``sol`` (LAST_MIN_PAIRS),
+    or None when it is not such an answer: ``tentative``, at least LAST_MIN_PAIRS feature pairs
+    used, its echoes' pose ahead of the next by LAST_MIN_LEAD; l − σ_v, at least l / 2 and
+    ``min(l, NEAR_MM)``, at most LAST_STEP_MAX_MM."""
+    if tentative(sol) is None or (sol.uncertainty.get("pairs_used") or 0) < LAST_MIN_PAIRS:
+        return None
+    evidence = sol.rotation.evidence or {}
+    laid = evidence.get("echo_inliers")
+    if laid is None or laid - (evidence.get("echo_alternative_inliers") or 0.0) < LAST_MIN_LEAD:
+        return None
+    unc = sol.uncertainty
+    l_mm, s_l, s_a = float(sol.l_mm), unc.get("l_sigma_mm"), unc.get("alpha_sigma_deg")
+    across = l_mm * math.radians(s_a) if s_a is not None and math.isfinite(s_a) else 0.0
+    return min(LAST_STEP_MAX_MM, max(0.5 * l_mm, l_mm - math.hypot(s_l, across), min(l_mm, NEAR_MM)))
+
+
 def corroborating_pairs(sol):
     """The feature pairs that corroborate an answer the echoes fixed: those consistent with the
     echoes' pose itself (the rotation's ``echo_feature_pairs``), not a pair the solve at its φ
@@ -1379,6 +1418,13 @@ def home_to(dev, name, target_scan, mover, tolerance_mm=20.0, max_steps=8, mode=
             # within the tolerance, but not sure enough to arrive: the few mm it says, and a new
             # scan from there (an exploratory move would leave the place)
             weak = float(sol.l_mm)
+        spent = None
+        if (not ok and weak is None and explored >= explore_moves and i < max_steps
+                and check != "disagrees"):
+            # the exploratory moves are spent: a tentative answer the echoes lay clearly is the
+            # last chance (``last_step``)
+            spent = weak = last_step(sol)
+            step.last_chance = spent is not None
         if not ok and weak is None:
             step.doubt = why if joint_why is None else "%s; with the scan before: %s" % (why, joint_why)
             what = "no answer" if not sol.answerable else "lost"
@@ -1463,8 +1509,9 @@ def home_to(dev, name, target_scan, mover, tolerance_mm=20.0, max_steps=8, mode=
             step.doubt = why
             distance = weak
             say("step %d: %s (%s): driving %.0f mm of %.0f, then a new scan" % (
-                i, "not sure enough to arrive" if arriving else "a weak answer", why, distance,
-                sol.l_mm))
+                i, "not sure enough to arrive" if arriving else
+                "the exploratory moves are spent, on a tentative answer" if spent is not None else
+                "a weak answer", why, distance, sol.l_mm))
         wall = way_blocked_mm(current, sol.home_heading_deg, distance, touching)
         if wall is not None:
             # something stands in the way home: up to it when that is most of the way, else around
