@@ -76,3 +76,28 @@ def test_a_way_home_pressing_into_the_contact_is_blocked_whatever_the_sonar_show
     assert homing.way_blocked_mm(wall, 45.0, 1500.0, touching_deg=0.0) == 0.0
     # 90° and beyond leave the contact: the sonar's say again
     assert homing.way_blocked_mm(_open(), 90.0, 1500.0, touching_deg=0.0) is None
+
+
+def test_where_the_sonar_shows_what_it_touches_the_contact_is_there():
+    assert homing.CONTACT_MM == homing.ROBOT_RADIUS_MM + homing.CORRIDOR_MARGIN_MM == 120.0
+    # nothing within 120 mm: the contact is taken to be ahead (the way driven)
+    assert homing.contact_heading(_open(), 0.0) == 0.0
+    assert homing.contact_heading(_scan_all(400), 0.0) == 0.0
+    # a box grazed at the left side: the nearest echo, 95 mm at 86° (readings of 100 mm at
+    # 80°-92° around it), is within 120 mm and within 90° of ahead: the contact is at 86°
+    ranges = [3000] * 360
+    for k in range(80, 93):
+        ranges[k] = 100
+    ranges[86] = 95
+    grazed = Scan(features=[], intensity_step_deg=0.1, range_step_deg=1.0, ranges_mm=ranges,
+                  max_mm=10000)
+    assert homing.contact_heading(grazed, 0.0) == 86.0
+    # so a move at 115° (29° from it) presses into it, one at -5° (91° from it) does not
+    assert homing._touching(115.0, 86.0) and not homing._touching(355.0, 86.0)
+    # the same echo behind the way driven (a base that drove towards 200°: 86° is 114° from it) is
+    # not what stopped it: ahead, 200°
+    assert homing.contact_heading(grazed, 200.0) == 200.0
+    # nearer than the robot's radius plus the margin only: at 121 mm it says nothing
+    far = [121 if 80 <= k <= 92 else 3000 for k in range(360)]
+    assert homing.contact_heading(Scan(features=[], intensity_step_deg=0.1, range_step_deg=1.0,
+                                       ranges_mm=far, max_mm=10000), 0.0) == 0.0

@@ -729,6 +729,35 @@ def _touching(heading_deg, touching_deg):
     return touching_deg is not None and abs(wrap180(heading_deg - touching_deg)) < BLOCKED_AHEAD_DEG
 
 
+#: Where a robot that bumped touches what stopped it: anywhere within BLOCKED_AHEAD_DEG of the way
+#: it drove (a box's corner grazed at the side stops it as a wall ahead does). Where the sonar
+#: shows an echo within CONTACT_MM (the robot's radius and CORRIDOR_MARGIN_MM) in that half, the
+#: contact is at the nearest one's bearing; else (nothing the sonar sees: a walker's way, a thin
+#: edge) ahead (``contact_heading``). In go's trial captures (seeds 221, 261, 271, 281, 291 and
+#: 301; main at 3b497fa-500ef82) the scans after 11 bumps: where the nearest echo lay at 91-96 mm (5) its bearing was
+#: within 1-8° of the contact's true direction (the one that brings the robot nearest the
+#: obstacle), 27-88° off ahead; where it lay at 127 mm or more (6) the contact was not what the
+#: sonar showed (a walker's way, or a corner in no echo's cone). A move 27° from a contact at 88°,
+#: chosen as if it were ahead, went nowhere (seed 281, sparse-furniture).
+CONTACT_MM = ROBOT_RADIUS_MM + CORRIDOR_MARGIN_MM
+
+
+def contact_heading(scan, ahead_deg):
+    """Where the robot touches what it just bumped into (the scan's frame, degrees): the bearing of
+    the sonar's nearest echo when it lies within CONTACT_MM and within BLOCKED_AHEAD_DEG of
+    ``ahead_deg`` (the way it drove), else ``ahead_deg``."""
+    if not scan.ranges_mm:
+        return float(ahead_deg) % 360.0
+    r = np.asarray(scan.ranges_mm, float)
+    theta = np.arange(len(r)) * scan.range_step_deg
+    near = (r > 0) & (r <= CONTACT_MM) & (np.abs((theta - ahead_deg + 180.0) % 360.0 - 180.0)
+                                          < BLOCKED_AHEAD_DEG)
+    if not near.any():
+        return float(ahead_deg) % 360.0
+    k = np.flatnonzero(near)[np.argmin(r[near])]
+    return float(theta[k]) % 360.0
+
+
 def explore_heading(scan, distance_mm=EXPLORE_MM, prefer_deg=None, avoid_deg=None, among=None,
                     touching_deg=None):
     """Where a short exploratory move from the place of ``scan`` can go: ``(heading_deg,
@@ -1397,8 +1426,8 @@ def home_to(dev, name, target_scan, mover, tolerance_mm=20.0, max_steps=8, mode=
         bumped_before = bool(steps) and steps[-1].bumped
         # where the robot touches what it bumped into: ahead, for a base that turned to drive;
         # else the way it drove (its frame did not turn)
-        touching = (None if not bumped_before else 0.0 if turns
-                    else float(steps[-1].turn_deg or 0.0) % 360.0)
+        touching = (None if not bumped_before else contact_heading(
+            current, 0.0 if turns else float(steps[-1].turn_deg or 0.0) % 360.0))
         pose = current.true_pose()
         true_vector = scan_truth(target_scan, current)  # in the target scan's frame, as sol's
         truth = None if true_vector is None else true_vector[0]
