@@ -1,6 +1,8 @@
-"""After a bump the robot touches what it bumped into, the way it was driving: no move within
-BLOCKED_AHEAD_DEG (90°) of that way is chosen (``homing.explore_heading``,
-``homing.detour_heading``'s ``touching_deg``). Every expected heading follows from the rules'
+"""After a bump the robot touches what it bumped into, the way it was driving or where the sonar
+shows it (``homing.contact_heading``): no move within BLOCKED_AHEAD_DEG (90°) of it is chosen
+(``homing.explore_heading``, ``homing.detour_heading``'s ``touching_deg``), the way home that
+presses into it is blocked (``homing.way_blocked_mm``), and a way around with none free near home
+is looked for all round (``homing.wide_detour``). Every expected heading follows from the rules'
 definitions on a room open all round (every reading 3000 mm: free for any move)."""
 
 from omnihoming import homing
@@ -42,23 +44,27 @@ def _open_behind():
                 ranges_mm=[3000 if 140 <= k <= 220 else 400 for k in range(360)], max_mm=10000)
 
 
-def test_pressed_against_it_the_way_around_is_looked_for_all_round():
-    assert homing.DETOUR_MAX_DEG == 105.0 and homing.BUMPED_DETOUR_MAX_DEG == 180.0
+def test_with_no_way_around_near_home_it_is_looked_for_all_round():
+    assert homing.DETOUR_MAX_DEG == 105.0 and homing.WIDE_DETOUR_MAX_DEG == 180.0
     scan = _open_behind()
+    # untouched: no way within 105° of home (0°) is free (the 400 mm readings), 165° is the
+    # nearest free one all round (below)
+    assert homing.detour_heading(scan, 0.0, 700.0) is None
+    assert homing.wide_detour(scan, 0.0, 700.0) == (165.0, 700.0)
     # home ahead (0°), touching ahead: 90° and 105° each side are not free (their windows hold the
     # 400 mm readings), so within DETOUR_MAX_DEG there is no way around
     assert homing.detour_heading(scan, 0.0, 700.0, touching_deg=0.0) is None
     # all round, the nearest to home, left first: 150° is not free (its window, 135°-165°, holds
     # the 400 mm readings at 135°-139°), 165° is (150°-180°: all 3000 mm; its corridor passes the
     # 400 mm readings at 130° and below 229 mm or more aside, outside the 120 mm + 3 % spread)
-    assert homing.bumped_detour(scan, 0.0, 700.0, 0.0) == (165.0, 700.0)
+    assert homing.wide_detour(scan, 0.0, 700.0, 0.0) == (165.0, 700.0)
     # with nothing free for a whole move but room for EXPLORE_MIN_MM (300 mm): the same room with
     # 560 mm behind (free for 300 + 250 mm, not for 700 + 250): that shorter move, the same way
     short = Scan(features=[], intensity_step_deg=0.1, range_step_deg=1.0, max_mm=10000,
                  ranges_mm=[560 if 140 <= k <= 220 else 400 for k in range(360)])
-    assert homing.bumped_detour(short, 0.0, 700.0, 0.0) == (165.0, 300.0)
+    assert homing.wide_detour(short, 0.0, 700.0, 0.0) == (165.0, 300.0)
     # and none where no way is free even for that
-    assert homing.bumped_detour(_scan_all(400), 0.0, 700.0, 0.0) is None
+    assert homing.wide_detour(_scan_all(400), 0.0, 700.0, 0.0) is None
 
 
 def _scan_all(mm):

@@ -266,17 +266,18 @@ CORRIDOR_SPREAD_DEG = 3.0
 SONAR_HALF_CONE_DEG = DEFAULT_CONFIG.fz_r_cone_deg / 2.0
 #: The way around (``detour_heading``): the direction nearest home, DETOUR_STEP_DEG apart and at
 #: most DETOUR_MAX_DEG off it, whose corridor is free for the move.
-#: Just after a bump with home ahead, every way within BLOCKED_AHEAD_DEG of ahead is closed, so of
-#: those DETOUR_MAX_DEG leaves only the four at 90° and 105° each side; where none of them is free
-#: (the robot pressed against a box beside a wall, or a walker's way), the way around is looked
-#: for all round (BUMPED_DETOUR_MAX_DEG: back the way it came too) and, when no way is free for a
-#: whole exploratory move, for a move of EXPLORE_MIN_MM: a scan from a step aside sees the way
-#: anew. In go's trial captures (seed 271 with world seed 296080, main at 93759b3) two runs
-#: stopped so, "blocked 0 mm ahead and no way around is free", with a right answer of 9 and of 1
-#: pair 1.2 and 0.9 m from the place and their explorations unused.
+#: Where no way within DETOUR_MAX_DEG of home is free (a box beside a wall; just after a bump with
+#: home ahead, when every way within BLOCKED_AHEAD_DEG of the contact is closed and DETOUR_MAX_DEG
+#: leaves only the four at 90° and 105° each side), the way around is looked for all round
+#: (WIDE_DETOUR_MAX_DEG: back the way it came too) and, when no way is free for a whole exploratory
+#: move, for a move of EXPLORE_MIN_MM (``wide_detour``): a scan from a step aside sees the way
+#: anew. In go's trial captures three runs stopped "blocked ... and no way around is free" with a
+#: right answer and their explorations unused: seed 271 with world seed 296080 (main at 93759b3),
+#: just after bumps, with 9 and 1 pairs 1.2 and 0.9 m from the place, and seed 311 with 296140
+#: (main at 500ef82), on its first scan, with 3 pairs 1.1 m out, a person 103 mm ahead.
 DETOUR_STEP_DEG = 15.0
 DETOUR_MAX_DEG = 105.0
-BUMPED_DETOUR_MAX_DEG = 180.0
+WIDE_DETOUR_MAX_DEG = 180.0
 
 #: The robot's footprint radius (mm): what a blocked way home must leave room for (the virtual
 #: robot's, ``boards/virtual/world.ROBOT_RADIUS_MM``).
@@ -826,13 +827,13 @@ def detour_heading(scan, home_deg, distance_mm, side=0, touching_deg=None, max_d
     return None
 
 
-def bumped_detour(scan, home_deg, explore_mm, touching_deg):
-    """The way around for a robot pressed against what it bumped into (``touching_deg``) when
-    ``detour_heading`` finds none within DETOUR_MAX_DEG of home: the nearest free one all round
-    (BUMPED_DETOUR_MAX_DEG) for ``explore_mm``, else for EXPLORE_MIN_MM (or ``explore_mm`` when
-    that is less); None when neither is free."""
+def wide_detour(scan, home_deg, explore_mm, touching_deg=None):
+    """The way around an obstacle in the way home when ``detour_heading`` finds none within
+    DETOUR_MAX_DEG of home: the nearest free one all round (WIDE_DETOUR_MAX_DEG) for
+    ``explore_mm``, else for EXPLORE_MIN_MM (or ``explore_mm`` when that is less), none within
+    BLOCKED_AHEAD_DEG of ``touching_deg``; None when neither is free."""
     for distance in (float(explore_mm), float(min(explore_mm, EXPLORE_MIN_MM))):
-        way = detour_heading(scan, home_deg, distance, 0, touching_deg, BUMPED_DETOUR_MAX_DEG)
+        way = detour_heading(scan, home_deg, distance, 0, touching_deg, WIDE_DETOUR_MAX_DEG)
         if way is not None:
             return way
     return None
@@ -1554,8 +1555,9 @@ def home_to(dev, name, target_scan, mover, tolerance_mm=20.0, max_steps=8, mode=
                 side = (detour_heading(current, sol.home_heading_deg, past, detour, touching)
                         or detour_heading(current, sol.home_heading_deg, explore_mm, detour,
                                           touching))
-                if side is None and touching is not None:
-                    side = bumped_detour(current, sol.home_heading_deg, explore_mm, touching)
+                if side is None:
+                    # nothing free near home: all round, and shorter
+                    side = wide_detour(current, sol.home_heading_deg, explore_mm, touching)
                 if side is not None:
                     detour = 1 if wrap180(side[0] - sol.home_heading_deg) > 0 else -1
             if side is not None:
