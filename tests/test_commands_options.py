@@ -40,6 +40,21 @@ def test_a_value_that_still_looks_like_an_option_is_told_to_use_equals(capsys):
     assert _parse("record", "x", "--note=-hello").note == "-hello"
 
 
+@pytest.mark.parametrize("argv, said", [
+    (["where", "dock", "--bogus"],
+     "homing where: error: unrecognized arguments: --bogus (see 'homing where --help')"),
+    (["go", "dock", "x", "y"],
+     "homing go: error: unrecognized arguments: x y (see 'homing go --help')"),
+    (["--bogus"], "homing: error: unrecognized arguments: --bogus (see 'homing --help')"),
+])
+def test_an_unknown_option_is_refused_by_the_command_it_was_given_to(argv, said, capsys):
+    # argparse itself reports it from the top parser ("homing: error: ..."), which named
+    # neither the command nor the help that lists its options
+    with pytest.raises(SystemExit) as exit_:
+        cli.build_parser(argv[0]).parse_args(argv)
+    assert exit_.value.code == 2 and said in capsys.readouterr().err
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize("argv, said", [
     (["solve", "a", "b", "--rotation", "1e308"], "--rotation: 1e308 deg is too large: must be at most 360 deg"),

@@ -99,6 +99,15 @@ class Parser(argparse.ArgumentParser):
                         % match.group(1))
         self.exit(2, "%s: error: %s (see '%s --help')\n" % (self.prog, message, self.prog))
 
+    def parse_args(self, args=None, namespace=None):
+        # argparse reports an option no parser knows from the top, as "homing: error: …
+        # (see 'homing --help')"; the command's own parser names the command and its help.
+        parsed, extra = self.parse_known_args(args, namespace)
+        if extra:
+            command_parser = getattr(self, "command_parsers", {}).get(getattr(parsed, "command", None))
+            (command_parser or self).error("unrecognized arguments: %s" % " ".join(extra))
+        return parsed
+
 
 def build_parser(command=None):
     parser = Parser(
@@ -110,11 +119,13 @@ def build_parser(command=None):
     )
     parser.add_argument("--version", action="version", version="omnihoming %s" % __version__)
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+    parser.command_parsers = {}
     for name, (_module, help_text) in COMMANDS.items():
         p = sub.add_parser(name, help=help_text, description=help_text,
                            epilog="example%s:\n%s" % ("s" if len(EXAMPLES[name]) > 1 else "",
                                                        "\n".join("  $ " + e for e in EXAMPLES[name])),
                            formatter_class=argparse.RawDescriptionHelpFormatter)
+        parser.command_parsers[name] = p
         if name == command:
             _load(name).add_arguments(p)
     return parser
