@@ -79,7 +79,9 @@ def test_a_bump_leaves_the_robot_where_it_fits_in_whole_mm():
         xr, yr = round(x), round(y)
         assert w.free(xr, yr), (x0, y0, x, y)
         assert math.dist(w.move(xr, yr, x0, y0)[:2], (xr, yr)) >= min(1.0, math.dist((x0, y0), (x, y)) - 2.0)
-    assert bumps == 210
+    # enough bumps that the claim is tested (210 with this seed on the default world of now;
+    # an exact count would fail on any change to the room, not to the stop)
+    assert bumps >= 150
 
 
 @pytest.mark.slow
