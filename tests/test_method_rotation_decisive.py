@@ -116,3 +116,28 @@ def test_scenes_the_coarse_vote_does_not_decide_are_estimated_as_without_it():
         assert (a.fixed, a.phi_deg, a.sigma_deg, a.support, a.alternative_deg, a.reason) == (
             b.fixed, b.phi_deg, b.sigma_deg, b.support, b.alternative_deg, b.reason)
         assert a.evidence == b.evidence
+
+
+def test_a_coarse_attempt_that_cannot_answer_fits_nothing(monkeypatch):
+    # sparse rooms: no strong peak of the coarse vote has rot_decisive_pairs voters (a fit's
+    # support is a sum of biweights ≤ 1 over its voters, so none could reach the bar), so the
+    # coarse attempt fits nothing: every screening fit is the whole vote's (rot_screen_tol_rad)
+    s = changed.named_set("sparse all")
+    tols = []
+    real = rotation._first_fits
+
+    def counted(sc, hyps, cfg, tol=None):
+        tols.append(tol)
+        return real(sc, hyps, cfg, tol)
+
+    monkeypatch.setattr(rotation, "_first_fits", counted)
+    for sp in changed.changed_scene_pairs("unchanged", 3, s.seed, s.rooms):
+        votes = rotation._Votes.count(as_arrays(sp.target), as_arrays(sp.current), DEFAULT,
+                                      whole=False)
+        votes.coarse()
+        strong = rotation._strong(rotation._strong_first(votes, DEFAULT), DEFAULT)
+        assert strong and all(2 <= len(p.voters[0]) < DEFAULT.rot_decisive_pairs for p in strong)
+        del tols[:]
+        a, b = _estimate(sp, DEFAULT), _estimate(sp, NO_COARSE)
+        assert DEFAULT.rot_decisive_screen_tol_rad not in tols
+        assert a.support == b.support and a.phi_deg == b.phi_deg

@@ -1124,7 +1124,7 @@ def _strong_first(votes, cfg):
     return votes.peaks(cfg.rot_max_basins + 1, groups=max(1, len(_strong(top, cfg))))
 
 
-def _decisive(sc, peaks, cfg, tol=None):
+def _decisive(sc, peaks, cfg, tol=None, reused=True):
     """A scene whose strongest vote peaks already tell: (``Rotation``, the strong peaks' first
     fits). The vote's strongest peaks (``_strong``) are fitted first; where the chosen one holds
     ``rot_decisive_pairs`` consistent pairs or more with a pose check (the edge check, without
@@ -1132,8 +1132,18 @@ def _decisive(sc, peaks, cfg, tol=None):
     ``rot_decisive_margin`` and every other peak of the vote has less than
     ``rot_decisive_score`` of its votes, no weaker pose could come near it: its final fit is the
     answer, without the weaker peaks' fits, the refining round or the range profiles' check
-    (``estimate``). Otherwise (None, the fits): the whole estimate, those fits reused."""
+    (``estimate``). Otherwise (None, the fits): the whole estimate, those fits reused.
+
+    ``reused`` false: the caller drops the fits where this does not answer (a coarse attempt),
+    so where it cannot answer — a weaker peak at ``rot_decisive_score`` or more, or every strong
+    peak with fewer voters than ``rot_decisive_pairs`` (a fit's support, a sum of biweights of at
+    most 1 over its voters, cannot reach the bar) — nothing is fitted: (None, None)."""
     strong = _strong(peaks, cfg)
+    if not reused and (cfg.rot_decisive_pairs <= 0 or not strong
+                       or any(p.score >= cfg.rot_decisive_score for p in peaks[len(strong):])
+                       or all(p.voters is not None and 2 <= len(p.voters[0]) < cfg.rot_decisive_pairs
+                              for p in strong)):
+        return None, None
     first = _first_fits(sc, strong, cfg, tol)
     if cfg.rot_decisive_pairs <= 0 or not any(f is not None for f in first):
         return None, first
@@ -1293,13 +1303,14 @@ def estimate(target, current, cfg=DEFAULT, target_scan=None, current_scan=None, 
             # (``rot_vote_coarse_stride``, ``rot_decisive_screen_tol_rad``); where that does not
             # answer, on the whole vote as it always was
             whole = votes.coarse()
+            again = not whole or cfg.rot_decisive_screen_tol_rad != cfg.rot_screen_tol_rad
             rot, first = _decisive(sc, _strong_first(votes, cfg), cfg,
-                                   cfg.rot_decisive_screen_tol_rad)
+                                   cfg.rot_decisive_screen_tol_rad, reused=not again)
             if rot is not None:
                 return _decisive_laid(sc, rot, cfg, target_scan, current_scan)
             if not whole:
                 votes.complete()
-            if not whole or cfg.rot_decisive_screen_tol_rad != cfg.rot_screen_tol_rad:
+            if again:
                 rot, first = _decisive(sc, _strong_first(votes, cfg), cfg)
                 if rot is not None:
                     return _decisive_laid(sc, rot, cfg, target_scan, current_scan)
