@@ -1269,9 +1269,9 @@ def tentative(sol):
 #: answers of 2 pairs at places with few features, 160 within 50 mm of the truth; the wrong one
 #: (seed 241, 287 mm, 1300 mm off) laid its echoes as well at another pose (a lead of 0.00;
 #: LAST_MIN_LEAD leaves out 6 right ones with it). With 1 pair 100 right, 7 wrong; with none 10
-#: and 6: not taken. Of the trials' misses it was the right answer of 3 runs at their third scan
-#: (0.42-0.83 m from the place), and of 9 in all the captures (0.42-2.4 m; within
-#: LAST_STEP_MAX_MM, 8).
+#: and 6: not taken. It was the right answer of 9 runs' third scans in the captures (0.42-2.4 m
+#: from the place; 8 within LAST_STEP_MAX_MM), 2 of them misses of the final trials of seeds 261
+#: and 271 (0.42 and 0.83 m).
 LAST_MIN_PAIRS = 2
 LAST_MIN_LEAD = 0.05
 LAST_STEP_MAX_MM = 1500.0
@@ -1449,10 +1449,10 @@ def home_to(dev, name, target_scan, mover, tolerance_mm=20.0, max_steps=8, mode=
             # scan from there (an exploratory move would leave the place)
             weak = float(sol.l_mm)
         spent = None
-        if (not ok and weak is None and explored >= explore_moves and i < max_steps
+        if (not ok and weak is None and 0 < explore_moves <= explored and i < max_steps
                 and check != "disagrees"):
-            # the exploratory moves are spent: a tentative answer the echoes lay clearly is the
-            # last chance (``last_step``)
+            # the exploratory moves are spent (none allowed: stop at the first, as asked): a
+            # tentative answer the echoes lay clearly is the last chance (``last_step``)
             spent = weak = last_step(sol)
             step.last_chance = spent is not None
         if not ok and weak is None:
