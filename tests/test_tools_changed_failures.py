@@ -4,6 +4,7 @@ looks for must be words the rotation writes (a reworded reason would otherwise f
 or refused, and what the change took away, twin first."""
 
 import ast
+import json
 import importlib.util
 from pathlib import Path
 from types import SimpleNamespace
@@ -162,3 +163,71 @@ def test_answered_by_reads_markers_the_rotation_writes():
 def test_twin_failures_need_a_base(capsys):
     assert changed_failures.main(["--scans", ".", "--twin-failures"]) == 2
     assert "--twin-failures needs --base" in capsys.readouterr().err
+
+
+def test_answers_need_a_base(capsys):
+    assert changed_failures.main(["--scans", ".", "--answers", "a.jsonl"]) == 2
+    assert "--answers needs --base" in capsys.readouterr().err
+
+
+# --- --answers: every scan's answer, and the wrong ones against the rights of their way -------
+def test_every_answer_is_the_tables_answer():
+    # one pair a set on the held-out test's rooms (990000 onwards, docs/CHANGED-WORLDS.md): the
+    # records are those of the table the same run prints -- each set's one changed pair and its
+    # twin, answered where the table counts no unanswered, its error the set's median (one pair),
+    # confident wrong as the table counts it
+    got = changed_failures.run_base(990000, 1, answers=True)
+    answers = got["answers"]
+    assert len(answers) == 10
+    for name, row in got["table"].items():
+        if name == "all changed sets":
+            continue
+        for side, key in (("changed", "changed"), ("twin", "unchanged")):
+            mine = [a for a in answers if a["set"] == name and a["side"] == side]
+            assert len(mine) == 1
+            a, fig = mine[0], row[key]
+            assert a["answered"] == (fig["unanswered"] == 0)
+            assert a["confident_wrong"] == (fig["confident_wrong"] == 1)
+            if a["answered"]:
+                assert abs(a["err_mm"] - fig["pos_err_median_mm"]) <= 0.05
+                assert a["at_claim"]["claim_mm"] > 0 and a["answered_by"] is not None
+            else:
+                assert a["reason"]
+
+
+def _answer(way, err, sig, laid, support=5.0, wrong=None):
+    return {"answered": True, "answered_by": way, "err_mm": err, "sigma_v_mm": sig,
+            "confident_wrong": err > max(100.0, 3 * sig) if wrong is None else wrong,
+            "support": support, "evidence": {"evidence": 8.0, "alternative_evidence": 5.0},
+            "at_claim": {"echoes_laid": laid, "edges_x_chance": 4.0, "claim_mm": 1200.0},
+            "room": 1, "pair": 0, "side": "changed"}
+
+
+def test_contrast_counts_the_rights_a_floor_under_the_wrong_would_take():
+    way = "features + echoes' reading"
+    answers = [_answer(way, 2500.0, 50.0, 0.22),  # wrong: 2500 > max(100, 150)
+               _answer(way, 10.0, 20.0, 0.21), _answer(way, 20.0, 20.0, 0.30),
+               _answer(way, 5.0, 10.0, 0.60), _answer(way, 35.0, 30.0, 0.22),
+               _answer(way, 90.0, 40.0, 0.10),  # beyond fail_mm, not wrong: neither side
+               _answer("features", 5.0, 5.0, 0.05)]  # a way with no wrong answer: not listed
+    con = changed_failures.contrast(answers, fail_mm=40.0)
+    assert list(con) == [way]
+    c = con[way]
+    assert c["wrong"] == 1 and c["rights"] == 4
+    laid = c["figures"]["echoes laid at the claim"]
+    assert laid["wrong"] == [0.22]
+    # rights laid 0.21, 0.22, 0.30, 0.60: two at or under the wrong one's 0.22
+    assert laid["rights_beyond_worst"] == 2
+    assert (laid["rights_min"], laid["rights_median"], laid["rights_max"]) == (0.21, 0.26, 0.6)
+    # the claim is a "high" figure: every right one (1200 mm) at or over the wrong one's
+    assert c["figures"]["claim mm"]["rights_beyond_worst"] == 4
+
+
+def test_contrast_refuses_a_file_that_is_not_answers(tmp_path, capsys):
+    f = tmp_path / "x.jsonl"
+    f.write_text('{"failures": []}\n')
+    assert changed_failures.main(["--contrast", str(f)]) == 2
+    assert "not a saved --answers file" in capsys.readouterr().err
+    f.write_text(json.dumps(_answer("features", 5.0, 5.0, 0.5)) + "\n")
+    assert changed_failures.main(["--contrast", str(f)]) == 0
+    assert "no confident wrong answer in 1 answers" in capsys.readouterr().out

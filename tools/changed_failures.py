@@ -6,6 +6,8 @@ by more than a limit, diagnosed and sorted into classes.
     .venv/bin/python tools/changed_failures.py --classes f.json g.json  # the classes of saved runs
     .venv/bin/python tools/changed_failures.py --base 300000 --pairs 60 --twins  # and their twins
     .venv/bin/python tools/changed_failures.py --base 385000 --fail-mm 100 --twin-failures  # twins' own
+    .venv/bin/python tools/changed_failures.py --base 570000 --fail-mm 100 --answers a.jsonl  # and every answer
+    .venv/bin/python tools/changed_failures.py --contrast a.jsonl b.jsonl  # wrong ones against the rights
 
 ``--base ROOM``: the project's changed-world sets moved to the rooms from ROOM on
 (``evaluation.changed.rebased``; ``--pairs`` each), rendered and evaluated exactly as ``python -m
@@ -58,6 +60,15 @@ the pose it claims (``at_claim``: the features' edges there against chance,
 ``rotation.edges_at``, and the share of the echoes laid there, ``echofit.laid``): the figures
 that tell a class of wrong answers from the right answers of the same way.
 
+``--answers FILE`` (with ``--base``): every scan's answer, changed pairs and twins alike, one JSON
+line each (``answer_record``): answered or its reason, error, σ_v, confident wrong, which way the
+pose was fixed, the rotation's figures and what the answer rests on at its claim -- the right
+answers a wrong one is told apart from. At the end of the run, and for saved files with
+``--contrast FILE ...``, each way's confident wrong answers beside that way's right ones
+(``contrast``): for each telling figure the rights' lowest, tenth percentile, median and highest,
+and the wrong ones' own values, and how many rights lie at or beyond the wrong ones' worst -- a
+floor that would set the wrong ones apart, and what it would cost.
+
 The class (``failure_class``) of an unanswered pair is its refusal's class; of a wrong answer, "φ
 wrong" (more than ``rot_distinct_deg`` off) or "position wrong, φ right", each split by what
 answered (the features, or the echoes). ``--classes`` (and the end of every run) counts the
@@ -78,7 +89,7 @@ from pathlib import Path
 import numpy as np
 
 from omnihoming.evaluation import changed
-from omnihoming.evaluation.evaluate import confident_wrong, position_sigma_mm
+from omnihoming.evaluation.evaluate import confident_wrong, pair_rotation, position_sigma_mm
 from omnihoming.method import echofit
 from omnihoming.method import rotation as rotation_mod
 from omnihoming.method.config import DEFAULT
@@ -281,6 +292,101 @@ def failure_class(dg, cfg=DEFAULT):
     return "wrong: position wrong, φ right (%s)" % by
 
 
+# --- every answer, and the wrong ones against the rights of their way ---------------------------
+
+def answer_record(sp, rot, err, sig, cfg=DEFAULT):
+    """One scan's answer as ``--answers`` writes it: ``err`` the position error (inf: no
+    answer) and ``sig`` its σ_v (nan: none), as ``evaluate`` scores them; the rotation ``rot``
+    the one it answered with. Which way the pose was fixed (``answered_by``), the rotation's
+    figures (``EVIDENCE_KEYS``), the support, φ's error, and what the answer rests on at its claim
+    (``at_claim``)."""
+    answered = math.isfinite(err)
+    sigma = sig if sig is not None and math.isfinite(sig) else None
+    out = {"answered": answered, "err_mm": round(err, 1) if answered else None,
+           "sigma_v_mm": None if sigma is None or not answered else round(sigma, 1),
+           "confident_wrong": bool(answered and confident_wrong(err, sigma)),
+           "truth_l_mm": round(sp.truth_l_mm, 1), "answered_by": answered_by(rot, cfg),
+           "support": round(float(rot.support), 2),
+           "phi_err_deg": None if rot.phi_deg is None
+           else round(abs(wrap180(rot.phi_deg - sp.truth_rotation_deg)), 2),
+           "reason": None if answered else rot.reason,
+           "evidence": _figs(rot.evidence, EVIDENCE_KEYS)}
+    chosen = rot.evidence.get("chosen_deg")
+    out["chosen_err_deg"] = None if chosen is None else round(abs(wrap180(chosen - sp.truth_rotation_deg)), 2)
+    out["at_claim"] = at_claim(sp.target, sp.current, rot, cfg) if answered else None
+    return out
+
+
+def _lead(ev, key, alt):
+    a, b = ev.get(key), ev.get(alt)
+    return None if a is None else a - (b or 0.0)
+
+
+#: The figures ``contrast`` weighs, each read off an ``answer_record`` (None where it has none),
+#: and which way a wrong answer lies against the rights ("low": under them, as a floor would
+#: catch it; "high": over them).
+CONTRAST_FIGURES = (
+    ("support", "low", lambda a: a["support"]),
+    ("echoes laid at the claim", "low", lambda a: (a["at_claim"] or {}).get("echoes_laid")),
+    ("edges x chance at the claim", "low", lambda a: (a["at_claim"] or {}).get("edges_x_chance")),
+    ("evidence lead", "low", lambda a: _lead(a["evidence"], "evidence", "alternative_evidence")),
+    ("echoes' lead", "low", lambda a: _lead(a["evidence"], "echo_inliers", "echo_alternative_inliers")),
+    ("claim mm", "high", lambda a: (a["at_claim"] or {}).get("claim_mm")),
+)
+
+
+def contrast(answers, fail_mm=FAIL_MM):
+    """{way: {"rights", "wrong", figures}} over ``answer_record``s: for each way a pose was fixed
+    (``answered_by``) that has a confident wrong answer, the answers of that way that are right
+    (within ``fail_mm``) and each of the telling figures (``CONTRAST_FIGURES``): the rights' lowest,
+    tenth percentile, median and highest, the wrong ones' values, and how many rights lie at or
+    beyond the wrong ones' worst (at or under the highest wrong one for a "low" figure, at or over
+    the lowest for a "high" one) -- what a floor setting every wrong one apart would cost."""
+    ways = defaultdict(list)
+    for a in answers:
+        if a["answered"]:
+            ways[a["answered_by"]].append(a)
+    out = {}
+    for way, got in sorted(ways.items(), key=lambda kv: str(kv[0])):
+        wrong = [a for a in got if a["confident_wrong"]]
+        if not wrong:
+            continue
+        rights = [a for a in got if not a["confident_wrong"] and a["err_mm"] <= fail_mm]
+        figs = {}
+        for name, side, read in CONTRAST_FIGURES:
+            rv = sorted(v for v in (read(a) for a in rights) if v is not None)
+            wv = [read(a) for a in wrong]
+            known = [v for v in wv if v is not None]
+            if not known:
+                continue
+            worst = max(known) if side == "low" else min(known)
+            beyond = sum(1 for v in rv if (v <= worst if side == "low" else v >= worst))
+            figs[name] = {"wrong": [None if v is None else round(v, 3) for v in wv],
+                          "rights_min": round(rv[0], 3) if rv else None,
+                          "rights_p10": round(rv[int(0.1 * (len(rv) - 1))], 3) if rv else None,
+                          "rights_median": round(statistics.median(rv), 3) if rv else None,
+                          "rights_max": round(rv[-1], 3) if rv else None,
+                          "rights_beyond_worst": beyond, "side": side}
+        out[str(way)] = {"rights": len(rights), "wrong": len(wrong), "figures": figs,
+                         "wrong_answers": ["%s/%s %s" % (a.get("room"), a.get("pair"), a.get("side"))
+                                           for a in wrong]}
+    return out
+
+
+def format_contrast(con):
+    lines = ["| way | figure | wrong | rights: min, p10, median, max | rights at or beyond the wrong |",
+             "|---|---|---|---|---|"]
+    for way, c in con.items():
+        head = "%s (%d wrong: %s; %d right)" % (way, c["wrong"], ", ".join(c["wrong_answers"]), c["rights"])
+        for name, f in c["figures"].items():
+            lines.append("| %s | %s | %s | %s, %s, %s, %s | %d (%s) |" % (
+                head, name, ", ".join("-" if v is None else str(v) for v in f["wrong"]),
+                f["rights_min"], f["rights_p10"], f["rights_median"], f["rights_max"],
+                f["rights_beyond_worst"], "under" if f["side"] == "low" else "over"))
+            head = ""
+    return "\n".join(lines)
+
+
 # --- the changed-world sets ---------------------------------------------------------------------
 
 def _brief(dg):
@@ -314,10 +420,17 @@ def _job(args):
     (room, ks, kind, rooms, mode, cfg), fail_mm, set_name = args[:3]
     with_twins = len(args) > 3 and args[3]
     twin_failures = len(args) > 4 and args[4]
+    with_answers = len(args) > 5 and args[5]
     both = changed.room_changed_pairs(room, ks, kind, rooms, unchanged=True)
     ch, tw = changed.evaluate_twins(both, mode, cfg)
-    out = []
+    out, answers = [], []
     for i, (sp, twin) in enumerate(both):
+        if with_answers:
+            for side, p, e in (("changed", sp, ch), ("twin", twin, tw)):
+                a = answer_record(p, pair_rotation(p, cfg or DEFAULT), e[mode]["pos"][i],
+                                  e[mode]["pos_sigma"][i], cfg or DEFAULT)
+                a.update(side=side, set=set_name, room=room, pair=ks[i], kind=kind, rooms=rooms)
+                answers.append(a)
         t_err = tw[mode]["pos"][i]
         if twin_failures and not (math.isfinite(t_err) and t_err <= fail_mm):
             tdg = diagnose(twin.target, twin.current, twin.truth_l_mm, twin.truth_alpha_deg,
@@ -341,21 +454,26 @@ def _job(args):
             dg["twin"] = _brief(tdg)
             dg["took"] = took(sp, twin, dg, tdg)
         out.append(dg)
-    return ch, tw, out
+    return ch, tw, out, answers
 
 
 def run_base(base, pairs, workers=1, fail_mm=FAIL_MM, mode="robust", twins=False,
-             twin_failures=False):
+             twin_failures=False, answers=False):
+    """The changed sets from room ``base`` on, their failures diagnosed (module docstring); with
+    ``answers`` every scan's ``answer_record`` too (``"answers"``)."""
     chosen, jobs, owner = changed.table_jobs(mode, changed.rebased(base, pairs))
-    args = [(j, fail_mm, o, twins, twin_failures) for j, o in zip(jobs, owner)]
+    args = [(j, fail_mm, o, twins, twin_failures, answers) for j, o in zip(jobs, owner)]
     if workers > 1:
         with ProcessPoolExecutor(max_workers=workers) as ex:
             results = list(ex.map(_job, args, chunksize=4))
     else:
         results = [_job(a) for a in args]
-    table = changed.assemble_table(chosen, owner, [(c, t) for c, t, _ in results], mode)
-    return {"base": base, "pairs": pairs, "mode": mode, "fail_mm": fail_mm, "table": table,
-            "failures": [d for _, _, ds in results for d in ds]}
+    table = changed.assemble_table(chosen, owner, [(c, t) for c, t, _, _ in results], mode)
+    got = {"base": base, "pairs": pairs, "mode": mode, "fail_mm": fail_mm, "table": table,
+           "failures": [d for _, _, ds, _ in results for d in ds]}
+    if answers:
+        got["answers"] = [a for _, _, _, got_a in results for a in got_a]
+    return got
 
 
 def run_scans(folder, fail_mm=FAIL_MM):
@@ -439,6 +557,9 @@ def main(argv=None):
     g.add_argument("--scans", metavar="DIR", help="the cases tools/go_scans.py --dump wrote")
     g.add_argument("--classes", nargs="+", metavar="JSON",
                    help="count the classes of saved --json runs")
+    g.add_argument("--contrast", nargs="+", metavar="JSONL",
+                   help="each way's confident wrong answers against its right ones, from saved"
+                        " --answers files")
     p.add_argument("--pairs", type=int, default=60, help="--base: pairs per set (default 60)")
     p.add_argument("--workers", type=int, default=1, help="processes (default 1)")
     p.add_argument("--fail-mm", type=float, default=FAIL_MM,
@@ -448,12 +569,39 @@ def main(argv=None):
                         " what the change took away: features, pairs with φ given, echoes laid)")
     p.add_argument("--twin-failures", action="store_true",
                    help="--base: diagnose the unchanged twins that fail on their own too")
+    p.add_argument("--answers", metavar="FILE",
+                   help="--base: write every scan's answer (changed pairs and twins), one JSON line"
+                        " each, and end with each way's wrong answers against its right ones")
     p.add_argument("--json", action="store_true", help="print everything as JSON")
     args = p.parse_args(argv)
-    for flag, on in (("--twins", args.twins), ("--twin-failures", args.twin_failures)):
+    for flag, on in (("--twins", args.twins), ("--twin-failures", args.twin_failures),
+                     ("--answers", args.answers)):
         if on and args.base is None:
-            print("error: %s needs --base (the twins are rendered with the changed sets)" % flag,
+            print("error: %s needs --base (%s)" % (flag, "the answers are the changed sets' runs"
+                  if flag == "--answers" else "the twins are rendered with the changed sets"),
                   file=sys.stderr)
+            return 2
+    if args.contrast:
+        answers = []
+        for f in args.contrast:
+            try:
+                answers.extend(json.loads(line) for line in Path(f).read_text().splitlines() if line.strip())
+            except (OSError, ValueError) as exc:
+                print("error: %s: not a saved --answers file (%s)" % (f, exc), file=sys.stderr)
+                return 2
+        if any(not isinstance(a, dict) or "answered_by" not in a for a in answers):
+            print("error: %s: not a saved --answers file (a line without answered_by)"
+                  % " ".join(args.contrast), file=sys.stderr)
+            return 2
+        con = contrast(answers, args.fail_mm)
+        print(json.dumps({"contrast": con}) if args.json else (
+            format_contrast(con) if con else "no confident wrong answer in %d answers" % len(answers)))
+        return 0
+    if args.answers:
+        try:
+            Path(args.answers).write_text("")
+        except OSError as exc:
+            print("error: --answers %s: cannot write (%s)" % (args.answers, exc), file=sys.stderr)
             return 2
     if args.classes:
         fails = []
@@ -479,7 +627,11 @@ def main(argv=None):
             print("error: --pairs and --workers must be at least 1", file=sys.stderr)
             return 2
         got = run_base(args.base, args.pairs, args.workers, args.fail_mm, twins=args.twins,
-                       twin_failures=args.twin_failures)
+                       twin_failures=args.twin_failures, answers=bool(args.answers))
+    if args.answers:
+        answers = got.pop("answers")
+        Path(args.answers).write_text("".join(json.dumps(a) + "\n" for a in answers))
+        got["contrast"] = contrast(answers, args.fail_mm)
     got["classes"] = classes(got["failures"])
     if args.json:
         print(json.dumps(got))
@@ -487,6 +639,9 @@ def main(argv=None):
     if "table" in got:
         print(changed.format_table(got["table"]))
     print(format_classes(got["classes"]))
+    if "contrast" in got:
+        print()
+        print(format_contrast(got["contrast"]) if got["contrast"] else "no confident wrong answer")
     return 0
 
 
