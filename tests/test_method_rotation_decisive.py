@@ -77,6 +77,7 @@ def test_a_lead_below_the_decisive_margin_goes_the_whole_way(turned_default_worl
         b.phi_deg, b.sigma_deg, b.support, b.alternative_deg)
 
 
+@pytest.mark.slow  # estimates a set's scene pairs: 2-3 s
 def test_scenes_that_do_not_decide_give_the_whole_estimates_answer_bit_for_bit():
     # sparse rooms (few features, the echoes consulted): the shortcut's first fits are reused and
     # nothing else changes
@@ -107,6 +108,7 @@ def test_the_shortcut_on_the_coarse_vote_gives_the_whole_votes_answer(turned_def
     assert [a.tolist() for a in coarse.pairs] == [a.tolist() for a in whole.pairs]
 
 
+@pytest.mark.slow  # estimates a set's scene pairs: 2-3 s
 def test_scenes_the_coarse_vote_does_not_decide_are_estimated_as_without_it():
     # sparse rooms: the shortcut fails on the coarse vote, and again on the whole one; the
     # estimate from there is the one without the coarse vote, bit for bit
@@ -118,6 +120,7 @@ def test_scenes_the_coarse_vote_does_not_decide_are_estimated_as_without_it():
         assert a.evidence == b.evidence
 
 
+@pytest.mark.slow  # estimates a set's scene pairs: 2-3 s
 def test_a_coarse_attempt_that_cannot_answer_fits_nothing(monkeypatch):
     # sparse rooms: no strong peak of the coarse vote has rot_decisive_pairs voters (a fit's
     # support is a sum of biweights ≤ 1 over its voters, so none could reach the bar), so the

@@ -9,6 +9,8 @@ import importlib.util
 from pathlib import Path
 from types import SimpleNamespace
 
+import pytest
+
 import omnihoming.method.rotation as rotation
 
 REPO = Path(__file__).resolve().parents[1]
@@ -171,6 +173,7 @@ def test_answers_need_a_base(capsys):
 
 
 # --- --answers: every scan's answer, and the wrong ones against the rights of their way -------
+@pytest.mark.slow  # renders and solves ten scene pairs: 2.8 s
 def test_every_answer_is_the_tables_answer():
     # one pair a set on the held-out test's rooms (990000 onwards, docs/CHANGED-WORLDS.md): the
     # records are those of the table the same run prints -- each set's one changed pair and its
