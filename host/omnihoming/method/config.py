@@ -641,7 +641,8 @@ class MethodConfig:
     #: to 4.2 σ_v: φ 1–4° off where σ_φ said a few tenths), with 3 none (err/σ_v at most 1.9). What it gives,
     #: changed pairs unanswered before → after (twins): 510000 8 → 5 (6 → 6), 515000 14 → 14
     #: (5 → 4), 520000 17 → 16 (7 → 6); the used ranges 36 changed pairs and 26 twins more; every
-    #: answer added 0.3–59 mm off, all within 2σ_v, none confidently wrong. CONFIRMATION_PLACEHOLDER
+    #: answer added 0.3–59 mm off, all within 2σ_v, none confidently wrong; 525000 (the confirmation) 22 → 21
+    #: (12 → 12), the answer added 11 mm off.
     echo_net_share: float = 0.3
     echo_net_margin: float = 0.1
     echo_net_sigma_scale: float = 3.0
