@@ -266,8 +266,18 @@ CORRIDOR_SPREAD_DEG = 3.0
 SONAR_HALF_CONE_DEG = DEFAULT_CONFIG.fz_r_cone_deg / 2.0
 #: The way around (``detour_heading``): the direction nearest home, DETOUR_STEP_DEG apart and at
 #: most DETOUR_MAX_DEG off it, whose corridor is free for the move.
+#: Where no way within DETOUR_MAX_DEG of home is free (a box beside a wall; just after a bump with
+#: home ahead, when every way within BLOCKED_AHEAD_DEG of the contact is closed and DETOUR_MAX_DEG
+#: leaves only the four at 90° and 105° each side), the way around is looked for all round
+#: (WIDE_DETOUR_MAX_DEG: back the way it came too) and, when no way is free for a whole exploratory
+#: move, for a move of EXPLORE_MIN_MM (``wide_detour``): a scan from a step aside sees the way
+#: anew. In go's trial captures three runs stopped "blocked ... and no way around is free" with a
+#: right answer and their explorations unused: seed 271 with world seed 296080 (main at 93759b3),
+#: just after bumps, with 9 and 1 pairs 1.2 and 0.9 m from the place, and seed 311 with 296140
+#: (main at 500ef82), on its first scan, with 3 pairs 1.1 m out, a person 103 mm ahead.
 DETOUR_STEP_DEG = 15.0
 DETOUR_MAX_DEG = 105.0
+WIDE_DETOUR_MAX_DEG = 180.0
 
 #: The robot's footprint radius (mm): what a blocked way home must leave room for (the virtual
 #: robot's, ``boards/virtual/world.ROBOT_RADIUS_MM``).
@@ -306,6 +316,8 @@ class Step:
     #: the answer is the pose this scan's echoes and the scan before's, laid as one, give
     #: (``joint_answer``): the scan alone had none to drive on
     joint: bool = False
+    #: the step was driven on a tentative answer with the exploratory moves spent (``last_step``)
+    last_chance: bool = False
 
     @property
     def pose_mm(self):
@@ -317,7 +329,8 @@ class Step:
                "rotation_deg": _r(self.rotation_deg), "turn_deg": _r(self.turn_deg),
                "uncertainty": self.uncertainty, "moved_mm": _r(self.moved_mm), "bumped": self.bumped,
                "explore": self.explore, "doubt": self.doubt, "dead_reckoning": self.dead_reckoning,
-               "final": self.final, "explore_towards": self.explore_towards, "joint": self.joint}
+               "final": self.final, "explore_towards": self.explore_towards, "joint": self.joint,
+               "last_chance": self.last_chance}
         if self.pose is not None:
             out["pose"] = _pose_dict(self.pose)
             out["true_distance_mm"] = _r(self.true_error_mm)
@@ -717,6 +730,35 @@ def _touching(heading_deg, touching_deg):
     return touching_deg is not None and abs(wrap180(heading_deg - touching_deg)) < BLOCKED_AHEAD_DEG
 
 
+#: Where a robot that bumped touches what stopped it: anywhere within BLOCKED_AHEAD_DEG of the way
+#: it drove (a box's corner grazed at the side stops it as a wall ahead does). Where the sonar
+#: shows an echo within CONTACT_MM (the robot's radius and CORRIDOR_MARGIN_MM) in that half, the
+#: contact is at the nearest one's bearing; else (nothing the sonar sees: a walker's way, a thin
+#: edge) ahead (``contact_heading``). In go's trial captures (seeds 221, 261, 271, 281, 291 and
+#: 301; main at 3b497fa-500ef82) the scans after 11 bumps: where the nearest echo lay at 91-96 mm (5) its bearing was
+#: within 1-8° of the contact's true direction (the one that brings the robot nearest the
+#: obstacle), 27-88° off ahead; where it lay at 127 mm or more (6) the contact was not what the
+#: sonar showed (a walker's way, or a corner in no echo's cone). A move 27° from a contact at 88°,
+#: chosen as if it were ahead, went nowhere (seed 281, sparse-furniture).
+CONTACT_MM = ROBOT_RADIUS_MM + CORRIDOR_MARGIN_MM
+
+
+def contact_heading(scan, ahead_deg):
+    """Where the robot touches what it just bumped into (the scan's frame, degrees): the bearing of
+    the sonar's nearest echo when it lies within CONTACT_MM and within BLOCKED_AHEAD_DEG of
+    ``ahead_deg`` (the way it drove), else ``ahead_deg``."""
+    if not scan.ranges_mm:
+        return float(ahead_deg) % 360.0
+    r = np.asarray(scan.ranges_mm, float)
+    theta = np.arange(len(r)) * scan.range_step_deg
+    near = (r > 0) & (r <= CONTACT_MM) & (np.abs((theta - ahead_deg + 180.0) % 360.0 - 180.0)
+                                          < BLOCKED_AHEAD_DEG)
+    if not near.any():
+        return float(ahead_deg) % 360.0
+    k = np.flatnonzero(near)[np.argmin(r[near])]
+    return float(theta[k]) % 360.0
+
+
 def explore_heading(scan, distance_mm=EXPLORE_MM, prefer_deg=None, avoid_deg=None, among=None,
                     touching_deg=None):
     """Where a short exploratory move from the place of ``scan`` can go: ``(heading_deg,
@@ -765,20 +807,46 @@ def explore_heading(scan, distance_mm=EXPLORE_MM, prefer_deg=None, avoid_deg=Non
     return best[0], room
 
 
-def detour_heading(scan, home_deg, distance_mm, side=0, touching_deg=None):
+def detour_heading(scan, home_deg, distance_mm, side=0, touching_deg=None, max_deg=DETOUR_MAX_DEG):
     """Around an obstacle in the way home: ``(heading_deg, distance_mm)``, the direction nearest
-    ``home_deg`` (DETOUR_STEP_DEG apart, at most DETOUR_MAX_DEG off; on ``side`` only, +1 left
+    ``home_deg`` (DETOUR_STEP_DEG apart, at most ``max_deg`` off; on ``side`` only, +1 left
     and −1 right, when not 0) whose corridor is free for ``distance_mm`` (``blocked_mm``) and whose
     sonar window shows the room an exploratory move needs (``explore_heading``), not within
     BLOCKED_AHEAD_DEG of ``touching_deg`` (what the robot just bumped into); None when none is."""
-    for k in range(1, int(DETOUR_MAX_DEG // DETOUR_STEP_DEG) + 1):
+    tried = set()
+    for k in range(1, int(max_deg // DETOUR_STEP_DEG) + 1):
         for sign in ((side,) if side else (1, -1)):
             heading = (home_deg + sign * k * DETOUR_STEP_DEG) % 360.0
+            if round(heading, 6) in tried:
+                continue  # 180° off, reached from both sides
+            tried.add(round(heading, 6))
             if not _touching(heading, touching_deg) and blocked_mm(scan, heading, distance_mm) is None:
                 way = explore_heading(scan, distance_mm, among=[heading])
                 if way is not None and way[1] >= distance_mm:
                     return way
     return None
+
+
+def wide_detour(scan, home_deg, explore_mm, touching_deg=None):
+    """The way around an obstacle in the way home when ``detour_heading`` finds none within
+    DETOUR_MAX_DEG of home: the nearest free one all round (WIDE_DETOUR_MAX_DEG) for
+    ``explore_mm``, else for EXPLORE_MIN_MM (or ``explore_mm`` when that is less), none within
+    BLOCKED_AHEAD_DEG of ``touching_deg``; None when neither is free."""
+    for distance in (float(explore_mm), float(min(explore_mm, EXPLORE_MIN_MM))):
+        way = detour_heading(scan, home_deg, distance, 0, touching_deg, WIDE_DETOUR_MAX_DEG)
+        if way is not None:
+            return way
+    return None
+
+
+def way_blocked_mm(scan, heading_deg, distance_mm, touching_deg=None):
+    """How far along ``heading_deg`` the way is blocked (``blocked_mm``; None: free), and 0 when
+    that way presses into what the robot just bumped into (``touching_deg``, ``_touching``),
+    whatever the sonar shows there: what stopped the robot may be nothing the sonar sees (a wall
+    it shows farther along is not what stopped it)."""
+    if _touching(heading_deg, touching_deg):
+        return 0.0
+    return blocked_mm(scan, heading_deg, distance_mm)
 
 
 def likely_heading(target_scan, current, sol, mode):
@@ -1190,6 +1258,42 @@ def tentative(sol):
     return got
 
 
+#: The last chance: a run whose exploratory moves are spent (``explore_moves``) stops where it is
+#: unless its scan has something to drive on. A ``tentative`` answer (the echoes fixed its pose on
+#: fewer than ECHO_MIN_PAIRS feature pairs) of at least LAST_MIN_PAIRS pairs whose echoes' pose
+#: leads the next distinct one by LAST_MIN_LEAD of the echoes (the rotation's ``echo_inliers``
+#: less ``echo_alternative_inliers``) is then driven on for a step (``last_step``): l − σ_v, at
+#: least half of l (the whole of it within NEAR_MM), at most LAST_STEP_MAX_MM; a scan from there
+#: decides, and dead reckoning ties the two. Measured on the scans of go's trial captures (seeds
+#: 81-291, 30 sets of 60 starts; each solved again with the method of main at 500ef82): 161 such
+#: answers of 2 pairs at places with few features, 160 within 50 mm of the truth; the wrong one
+#: (seed 241, 287 mm, 1300 mm off) laid its echoes as well at another pose (a lead of 0.00;
+#: LAST_MIN_LEAD leaves out 6 right ones with it). With 1 pair 100 right, 7 wrong; with none 10
+#: and 6: not taken. It was the right answer of 9 runs' third scans in the captures (0.42-2.4 m
+#: from the place; 8 within LAST_STEP_MAX_MM), 2 of them misses of the final trials of seeds 261
+#: and 271 (0.42 and 0.83 m).
+LAST_MIN_PAIRS = 2
+LAST_MIN_LEAD = 0.05
+LAST_STEP_MAX_MM = 1500.0
+
+
+def last_step(sol):
+    """The step (mm) a run whose exploratory moves are spent drives on ``sol`` (LAST_MIN_PAIRS),
+    or None when it is not such an answer: ``tentative``, at least LAST_MIN_PAIRS feature pairs
+    used, its echoes' pose ahead of the next by LAST_MIN_LEAD; l − σ_v, at least l / 2 and
+    ``min(l, NEAR_MM)``, at most LAST_STEP_MAX_MM."""
+    if tentative(sol) is None or (sol.uncertainty.get("pairs_used") or 0) < LAST_MIN_PAIRS:
+        return None
+    evidence = sol.rotation.evidence or {}
+    laid = evidence.get("echo_inliers")
+    if laid is None or laid - (evidence.get("echo_alternative_inliers") or 0.0) < LAST_MIN_LEAD:
+        return None
+    unc = sol.uncertainty
+    l_mm, s_l, s_a = float(sol.l_mm), unc.get("l_sigma_mm"), unc.get("alpha_sigma_deg")
+    across = l_mm * math.radians(s_a) if s_a is not None and math.isfinite(s_a) else 0.0
+    return min(LAST_STEP_MAX_MM, max(0.5 * l_mm, l_mm - math.hypot(s_l, across), min(l_mm, NEAR_MM)))
+
+
 def corroborating_pairs(sol):
     """The feature pairs that corroborate an answer the echoes fixed: those consistent with the
     echoes' pose itself (the rotation's ``echo_feature_pairs``), not a pair the solve at its φ
@@ -1323,8 +1427,8 @@ def home_to(dev, name, target_scan, mover, tolerance_mm=20.0, max_steps=8, mode=
         bumped_before = bool(steps) and steps[-1].bumped
         # where the robot touches what it bumped into: ahead, for a base that turned to drive;
         # else the way it drove (its frame did not turn)
-        touching = (None if not bumped_before else 0.0 if turns
-                    else float(steps[-1].turn_deg or 0.0) % 360.0)
+        touching = (None if not bumped_before else contact_heading(
+            current, 0.0 if turns else float(steps[-1].turn_deg or 0.0) % 360.0))
         pose = current.true_pose()
         true_vector = scan_truth(target_scan, current)  # in the target scan's frame, as sol's
         truth = None if true_vector is None else true_vector[0]
@@ -1344,6 +1448,13 @@ def home_to(dev, name, target_scan, mover, tolerance_mm=20.0, max_steps=8, mode=
             # within the tolerance, but not sure enough to arrive: the few mm it says, and a new
             # scan from there (an exploratory move would leave the place)
             weak = float(sol.l_mm)
+        spent = None
+        if (not ok and weak is None and 0 < explore_moves <= explored and i < max_steps
+                and check != "disagrees"):
+            # the exploratory moves are spent (none allowed: stop at the first, as asked): a
+            # tentative answer the echoes lay clearly is the last chance (``last_step``)
+            spent = weak = last_step(sol)
+            step.last_chance = spent is not None
         if not ok and weak is None:
             step.doubt = why if joint_why is None else "%s; with the scan before: %s" % (why, joint_why)
             what = "no answer" if not sol.answerable else "lost"
@@ -1428,11 +1539,10 @@ def home_to(dev, name, target_scan, mover, tolerance_mm=20.0, max_steps=8, mode=
             step.doubt = why
             distance = weak
             say("step %d: %s (%s): driving %.0f mm of %.0f, then a new scan" % (
-                i, "not sure enough to arrive" if arriving else "a weak answer", why, distance,
-                sol.l_mm))
-        wall = blocked_mm(current, sol.home_heading_deg, distance)
-        if wall is None and _touching(sol.home_heading_deg, touching):
-            wall = 0.0  # the obstacle just bumped into is ahead, whatever the sonar says
+                i, "not sure enough to arrive" if arriving else
+                "the exploratory moves are spent, on a tentative answer" if spent is not None else
+                "a weak answer", why, distance, sol.l_mm))
+        wall = way_blocked_mm(current, sol.home_heading_deg, distance, touching)
         if wall is not None:
             # something stands in the way home: up to it when that is most of the way, else around
             reach = wall - ROBOT_RADIUS_MM - BLOCKED_MARGIN_MM
@@ -1445,6 +1555,9 @@ def home_to(dev, name, target_scan, mover, tolerance_mm=20.0, max_steps=8, mode=
                 side = (detour_heading(current, sol.home_heading_deg, past, detour, touching)
                         or detour_heading(current, sol.home_heading_deg, explore_mm, detour,
                                           touching))
+                if side is None:
+                    # nothing free near home: all round, and shorter
+                    side = wide_detour(current, sol.home_heading_deg, explore_mm, touching)
                 if side is not None:
                     detour = 1 if wrap180(side[0] - sol.home_heading_deg) > 0 else -1
             if side is not None:
