@@ -80,7 +80,7 @@ def test_a_few_pair_features_pose_whose_echoes_fit_the_room_elsewhere_is_refused
     assert before.rotation.echo is None and _confidently_wrong(before, sp)
     assert before.rotation.support < DEFAULT.rot_decisive_pairs
     sol = solve(sp.target, sp.current, "robust")
-    assert not sol.answerable and "another pose" in sol.reason
+    assert not sol.answerable and "fit the room elsewhere" in sol.reason
     ev = sol.rotation.evidence
     assert ev["echo_elsewhere_net"] - ev["echo_here_net"] >= DEFAULT.echo_elsewhere_margin
     assert ev["echo_inliers"] < DEFAULT.echo_elsewhere_laid

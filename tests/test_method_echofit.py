@@ -440,9 +440,12 @@ def _wrong_without(sp, echo_fixed, **rule_off):
     # reading: they refuse, or widen the σ of, some of the same answers — a pose at the wrong
     # place lays fewer echoes than its distance predicts, its two pairs read C − T elsewhere —,
     # and each rule is tested alone; so are the edge bar of an echoes' pose alone, echo_alone_edges,
-    # and of an echoes' pose that says near, echo_near_edges and echo_floor_edges)
+    # and of an echoes' pose that says near, echo_near_edges and echo_floor_edges; the checks
+    # against what the echoes read through the target's walls, echo_net_behind and
+    # echo_elsewhere_margin, refuse some of the same wrong poses)
     alone = DEFAULT.replace(echo_near_share=0.0, echo_disagreement_pairs=DEFAULT.rot_few_pairs,
-                            echo_alone_edges=0.0, echo_near_edges=0.0, echo_floor_edges=0.0)
+                            echo_alone_edges=0.0, echo_near_edges=0.0, echo_floor_edges=0.0,
+                            echo_net_behind=False, echo_elsewhere_margin=0.0)
     before = solve(sp.target, sp.current, "robust", cfg=alone.replace(**rule_off))
     assert before.answerable and (before.rotation.echo is not None) == echo_fixed
     assert _confident_wrong(before, sp)
@@ -460,6 +463,10 @@ def test_two_pairs_at_an_echoes_pose_do_not_confirm_it_where_its_edges_are_chanc
     got = changed.room_changed_pairs(room, [k], kind, "evaluation", unchanged=unchanged)[0]
     sp = got[1] if unchanged else got
     _before, sol = _wrong_without(sp, True, echo_confirm_pairs=DEFAULT.rot_min_pairs)
+    assert not sol.answerable and sol.rotation.echo is None
+    # (the light pair's pose also reads a third of its echoes through the target's walls, which
+    # refuses it first: the edge rule is asked with that check off)
+    sol = solve(sp.target, sp.current, "robust", cfg=DEFAULT.replace(echo_net_behind=False))
     assert not sol.answerable and sol.rotation.echo is None
     ev = sol.rotation.evidence
     assert DEFAULT.rot_min_pairs <= ev["echo_feature_pairs"] < DEFAULT.echo_confirm_pairs

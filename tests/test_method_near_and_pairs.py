@@ -302,8 +302,10 @@ def test_a_corroborated_echoes_pose_whose_runner_up_lines_up_more_edges_is_refus
     # — the truth — 6.3 ×: over echo_tiebreak_edges (3) and more than the best's, so the edges
     # would break the tie the other way; refused.
     sp = changed.room_changed_pairs(398000, [1], "all", "evaluation", unchanged=True)[0][1]
+    # (echo_net_behind off too: net of what each reads through the target's walls the truth
+    # leads, so that check refuses the quarter turn as well; each rule is tested alone)
     before = solve(sp.target, sp.current, "robust",
-                   cfg=DEFAULT.replace(echo_runner_up_edges=False))
+                   cfg=DEFAULT.replace(echo_runner_up_edges=False, echo_net_behind=False))
     assert before.answerable and before.rotation.evidence.get("echo_corroborated") is True
     assert _confident_wrong(before, sp)
     sol = solve(sp.target, sp.current, "robust")

@@ -114,6 +114,7 @@ _FEATURE_REASONS = (
     ("too few pairs to tell which is right", "few-pair pose: echoes prefer another rotation"),
     ("lays only", "few-pair pose: echoes lay under 30 %"),
     ("is not where the range", "few-pair pose: echoes leave it"),
+    ("fit the room elsewhere", "few-pair pose: echoes fit the room elsewhere"),
     ("fixes the rotation only to", "few-pair pose: a loose turn"),
 )
 _ECHO_REASONS = (
@@ -126,6 +127,7 @@ _ECHO_REASONS = (
     ("moves more of the edges into place", "echoes alone: runner-up's edges ahead"),
     ("nor does the features' best explanation name it", "echoes alone: lead under the bar"),
     ("but the next lines up more", "echoes: runner-up of another turn lines up more edges"),
+    ("through surfaces the target saw", "echoes: read through the target's walls"),
 )
 
 

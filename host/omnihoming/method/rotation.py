@@ -1593,9 +1593,11 @@ def _echoes_elsewhere(sc, rot, got, cfg, tc, cc, target_scan, current_scan):
     rot.fixed, rot.phi_deg, rot.sigma_deg, rot.pairs, rot.rejected = False, None, None, None, None
     ev["chosen_deg"] = phi
     rot.reason = ("the best explanation (%.1f°, %.1f consistent pairs) lays %.0f %% of the range"
-                  " profiles' echoes onto each other, another pose (%.1f°) %.0f %%: the features"
-                  " of so few pairs may be of things that moved" % (
-                      phi, rot.support, 100 * got.inliers, best.phi_deg, 100 * best.inliers))
+                  " profiles' echoes onto each other, and the range profiles fit the room elsewhere"
+                  " (%.1f°, %.0f %%, net of what each reads through the target's walls %.0f %%"
+                  " against %.0f %%): the features of so few pairs may be of things that moved" % (
+                      phi, rot.support, 100 * got.inliers, best.phi_deg, 100 * best.inliers,
+                      100 * best_net, 100 * here_net))
     return True
 
 
@@ -1816,13 +1818,6 @@ def _echo_pose(sc, rot, starts, fits, cfg, target_scan, current_scan):
                     and abs(wrap180(alt.phi_deg - chosen.phi_deg)) <= cfg.rot_distinct_deg):
                 tie = np.asarray(chosen.d_mm, float) - np.asarray(alt.d_mm, float)
                 figures["echo_tie_spread_mm"] = float(math.hypot(*tie))
-    behind = _net_behind(tc, cc, chosen, each, cfg, figures)
-    if behind is not None:
-        return _echo_refused(rot, "the range profiles' best pose (%.1f°, %.0f %% of the echoes) reads"
-                             " %.0f %% of them through surfaces the target saw there; another pose"
-                             " (%.1f°) lays %.0f %% and reads through fewer" % (
-                                 chosen.phi_deg, 100 * chosen.inliers,
-                                 100 * figures["echo_through"], behind.phi_deg, 100 * behind.inliers))
     # the features' edges at the echoes' best: the checks below and the runner-up's read them
     edges = float(_edge_check(sc.tgt, sc.cur, [chosen.phi_deg], [chosen.d_mm], cfg)[0])
     if _alt_edges_lead(sc, chosen, edges, alt, figures, cfg):
@@ -1830,6 +1825,13 @@ def _echo_pose(sc, rot, starts, fits, cfg, target_scan, current_scan):
                              " echoes) ahead of the next (%.1f°, %.0f %%), but the next lines up"
                              " more of the features' edges" % (chosen.phi_deg, 100 * chosen.inliers,
                                                                alt.phi_deg, 100 * alt.inliers))
+    behind = _net_behind(tc, cc, chosen, each, cfg, figures)
+    if behind is not None:
+        return _echo_refused(rot, "the range profiles' best pose (%.1f°, %.0f %% of the echoes) reads"
+                             " %.0f %% of them through surfaces the target saw there; another pose"
+                             " (%.1f°) lays %.0f %% and reads through fewer" % (
+                                 chosen.phi_deg, 100 * chosen.inliers,
+                                 100 * figures["echo_through"], behind.phi_deg, 100 * behind.inliers))
     at = kept[0] if kept else _fit_at(sc, chosen.phi_deg, cfg, guide_mm=chosen.d_mm)
     pose = float(sc.pose(chosen.phi_deg, chosen.d_mm)) if sc.pose is not None else 0.0
     mine = (at[1]["support"] if at is not None else 0.0) + cfg.rot_pose_weight * pose
