@@ -26,7 +26,10 @@ def _refused_then_answered(sp, off, words, **also):
     """Refused with the rule off (``off``: the config's change), the reason saying ``words``;
     answered with it from an echoes' pose: → the solve (``also``: a change of the config for
     both)."""
-    before = solve(sp.target, sp.current, "robust", cfg=DEFAULT.replace(**off, **also))
+    # (the echoes' net share, echo_net_share, off before too: where the rule tested is off it
+    # answers some of these pairs itself)
+    before = solve(sp.target, sp.current, "robust",
+                   cfg=DEFAULT.replace(**off, echo_net_share=0.0, **also))
     assert not before.answerable
     assert words in before.reason
     sol = solve(sp.target, sp.current, "robust", cfg=DEFAULT.replace(**also))

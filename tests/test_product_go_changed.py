@@ -107,7 +107,8 @@ def test_go_explores_on_a_doubtful_answer_and_explore_0_stops_at_it(tmp_path):
     result = json.loads(go.stdout)
     assert go.returncode == 0 and result["arrived"], go.stderr
     first = result["steps"][0]
-    assert first["explore"] and first["doubt"] and not first["answerable"]
+    # (no answer, or since the echoes' net share, echo_net_share, one too few pairs carry)
+    assert first["explore"] and first["doubt"]
     # no answer driven on before: towards home under the likeliest rotation, the echoes' best pose
     # or the middle of the room, or where the sonar shows the most room; the message says which
     assert first["explore_towards"] in homing_module.EXPLORE_TOWARDS[2:6]
@@ -120,7 +121,8 @@ def test_go_explores_on_a_doubtful_answer_and_explore_0_stops_at_it(tmp_path):
     assert stop.returncode == 3
     result = json.loads(stop.stdout)
     assert not result["arrived"] and result["explored"] == 0
-    assert result["reason"].startswith("no answer")
+    # (no answer, or one too few pairs carry to drive on)
+    assert result["reason"].startswith(("no answer", "lost: only")), result["reason"]
     assert result["steps"][0]["moved_mm"] == 0
 
 
