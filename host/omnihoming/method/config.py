@@ -165,6 +165,10 @@ class MethodConfig:
     #: more than 0.016 mm, and the changed-world tables (the project's sets, rooms 190000 and
     #: 280000) and the bench's turned figures are the same to the figure they are quoted to.
     rot_settle_tol_rad: float = 1e-5
+    #: The settling steps are Newton's on the biweighted objective (the weights' change with the
+    #: pose taken into the step, rotation._gauss_newton_many), where its matrix is positive
+    #: definite; else, and with this false, reweighting's (Gauss–Newton at fixed weights).
+    rot_settle_newton: bool = True
     #: The pairs' covariances (from their fuzzy spreads) understate the scatter of their vectors
     #: by about robust_sigma_scale; the joint fit's biweight cut-off is robust_c × this, so a pair
     #: counts as consistent out to robust_c of its real scatter.

@@ -740,11 +740,12 @@ def _fit_many(ft, fc, jobs, cfg, settle=True, warm=None, tol=None):
                         if run[h]:
                             for k, v in enumerate(new):
                                 info[k][h, :ns[h]] = v[ends[h] - ns[h]:ends[h]]
-            steps = _gauss_newton_many(PXY, RC, TC, dphi, d, work, c, ns, run)
+            steps = _gauss_newton_many(PXY, RC, TC, dphi, d, work, c, ns, run,
+                                       newton=follow and cfg.rot_settle_newton)
             for h, step in enumerate(steps):
                 if step is None:
                     continue
-                Nh, g, w = step
+                Nh, g, w, H = step
                 # no weight left: Σ w·l00 is a sum of w ≥ 0 times l00 > 0 (an information, its
                 # covariance floored), so it is 0 exactly where every w is (w.any(), cheaper): a
                 # w above 0 is at least (2⁻⁵³)² (1 − u² below 1 by an ulp or more), l00 far above
@@ -755,10 +756,17 @@ def _fit_many(ft, fc, jobs, cfg, settle=True, warm=None, tol=None):
                 if prior_info[h]:
                     Nh[0][0] += prior_info[h]
                     g[0] += prior_info[h] * (prior_rad[h] - delta[h])
+                    if H is not None:
+                        H[0][0] += prior_info[h]
                 if fixed[h]:  # φ held: the translation alone
                     Nh[0] = [1.0, 0.0, 0.0]
                     Nh[1][0] = Nh[2][0] = g[0] = 0.0
-                got = _solve3(Nh, g)
+                    if H is not None:
+                        H[0] = [1.0, 0.0, 0.0]
+                        H[1][0] = H[2][0] = 0.0
+                got = _newton_step(H, g) if H is not None else None
+                if got is None:
+                    got = _solve3(Nh, g)
                 if got is None:
                     alive[h] = run[h] = False
                     continue
@@ -834,7 +842,7 @@ def _biweights(pxy, rc, tc, dphi, d, work, c, z):
 _add_reduce = np.add.reduce
 
 
-def _gauss_newton_many(pxy, rc, tc, dphi, d, work, c, ns, run):
+def _gauss_newton_many(pxy, rc, tc, dphi, d, work, c, ns, run, newton=False):
     """One biweighted Gauss–Newton step of (δφ, C − T) for each fit (row) that ``run`` marks: per
     fit (normal matrix N as nested lists, right side g, weights over its own pairs), else None.
     ∂e/∂δφ = r_c·(sin a, −cos a), ∂e/∂d = −I; each fit's sums over its own ``ns`` pairs.
@@ -842,7 +850,13 @@ def _gauss_newton_many(pxy, rc, tc, dphi, d, work, c, ns, run):
     ``work`` (5, fits, pairs): the pairs' information (l00, l01, l11, as ``_information`` gives
     it), then room for the step's Mahalanobis residuals (``_biweights``). Each fit's nine dot
     products are taken in two ``np.vecdot`` calls, which take each row's product as ``np.dot``
-    does (the same BLAS ddot): the same sums, bit for bit, as nine ``np.dot`` calls."""
+    does (the same BLAS ddot): the same sums, bit for bit, as nine ``np.dot`` calls.
+
+    ``newton``: each fit's step also with Newton's matrix H of the biweighted objective
+    ½ Σ ρ(s), s = eᵀΛe, ρ' = w: H = N + Σ 2·w'(s)·v·vᵀ, v = Jᵀ·Λe, w'(s) = −2·√w / c² — the
+    weights' own change with the pose, which reweighting alone (N) leaves to the next step, so
+    that a pair the fit is pushing out leaves in one or two steps rather than ten (the fixed
+    point, Σ w·Jᵀ·Λe = 0, is the same). Returned as a fourth item (None without ``newton``)."""
     _two, h_n, m = pxy.shape
     z = np.empty((3, h_n, m))  # r_c·cos a, then ∂e_x/∂δφ, ∂e_y/∂δφ: r_c·sin a, −r_c·cos a
     w, _m2 = _biweights(pxy, rc, tc, dphi, d, work, c, z)
@@ -856,6 +870,15 @@ def _gauss_newton_many(pxy, rc, tc, dphi, d, work, c, ns, run):
     k *= w
     np.multiply(w, work[3:], out=lhs[1])
     vecdot, reduce = np.vecdot, _add_reduce
+    if newton:
+        # v = (m·j, −mx, −my) per pair, m = Λe; V holds (m·j, mx, my) and QV its q = 2·w' multiple
+        V = np.empty((3, h_n, m))
+        np.multiply(work[3], jac[0], out=V[0])
+        V[0] += work[4] * jac[1]
+        V[1:] = work[3:]
+        q = np.sqrt(w)
+        q *= -4.0 / (c * c)
+        QV = V * q
     out = []
     for h, n in enumerate(ns):
         if not run[h]:
@@ -868,9 +891,26 @@ def _gauss_newton_many(pxy, rc, tc, dphi, d, work, c, ns, run):
         (kjx, kjy), (mjx, mjy) = vecdot(lhs[:, :, h, :n], jac[None, :, h, :n]).tolist()
         s_kx, s_ky = reduce(lhs[0, :, h, :n], axis=1).tolist()  # Σ w·kx, Σ w·ky
         n01, n02 = -s_kx, -s_ky
+        H = None
+        if newton:
+            (e00, e01, e02), (_e10, e11, e12), (_e20, _e21, e22) = vecdot(
+                QV[:, None, h, :n], V[None, :, h, :n]).tolist()
+            # (the signs: v's last two entries are −mx, −my)
+            H = [[kjx + kjy + e00, n01 - e01, n02 - e02], [n01 - e01, n11 + e11, n12 + e12],
+                 [n02 - e02, n12 + e12, n22 + e22]]
         out.append(([[kjx + kjy, n01, n02], [n01, n11, n12], [n02, n12, n22]],
-                    [-(mjx + mjy), g1, g2], wh))
+                    [-(mjx + mjy), g1, g2], wh, H))
     return out
+
+
+def _newton_step(H, g):
+    """``_solve3`` with Newton's matrix H, or None where H is not positive definite (a pair's
+    falling weight outweighs what the rest hold: the reweighting step then)."""
+    (a, b, c), (_, e, f), (_, _, i) = H
+    if not (a > 0.0 and a * e - b * b > 0.0
+            and a * (e * i - f * f) + b * (c * f - b * i) + c * (b * f - c * e) > 0.0):
+        return None
+    return _solve3(H, g)
 
 
 def _solve3(N, g):
