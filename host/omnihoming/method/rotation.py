@@ -124,6 +124,13 @@ def _normalised(x):
     return x / s if s > 0 else None
 
 
+def _neighbours(x):
+    """Each entry's neighbours in a circular 1-D array: (x[k − 1], x[k + 1]) for every k, as
+    ``np.roll`` by 1 and by −1 gives them (two slices joined: roll's own overhead is most of its
+    cost on the vote's 180 rows)."""
+    return np.concatenate((x[-1:], x[:-1])), np.concatenate((x[1:], x[:1]))
+
+
 def _peaks(score, step_deg, n_peaks, sep_deg):
     """The ``n_peaks`` highest local maxima of a circular score, at least ``sep_deg`` apart:
     [(φ_deg, score / max score)]."""
@@ -132,7 +139,8 @@ def _peaks(score, step_deg, n_peaks, sep_deg):
     if not math.isfinite(top) or top <= 0:
         return []
     n = len(score)
-    is_max = (score >= np.roll(score, 1)) & (score >= np.roll(score, -1))
+    before, after = _neighbours(score)
+    is_max = (score >= before) & (score >= after)
     if not np.isfinite(score).all():  # a partial score (``_Votes.coarse``): no peak where unknown
         is_max &= np.isfinite(score)
     idx = np.nonzero(is_max)[0]
@@ -236,7 +244,8 @@ def _vote(tgt, cur, cfg, n_peaks):
 def _scored(raw):
     """Each φ row's score from the rows' counts: a landmark's pairs straddle two φ steps, so the
     neighbours' votes count half (raw[k − 1] + raw[k + 1], circularly)."""
-    return raw + 0.5 * (np.roll(raw, 1) + np.roll(raw, -1))
+    before, after = _neighbours(raw)
+    return raw + 0.5 * (before + after)
 
 
 class _Votes:
@@ -290,7 +299,8 @@ class _Votes:
         if known.all():
             self.complete()
             return True
-        exact = known & np.roll(known, 1) & np.roll(known, -1)
+        before, after = _neighbours(known)
+        exact = known & before & after
         self.score = np.where(exact, _scored(self.raw), -np.inf)
         self._found = {}
         return False
@@ -359,6 +369,40 @@ class _Votes:
         return _count_votes(tgt, cur, cfg, ci, tj, whole)
 
 
+_VOTE_GRIDS = {}
+
+
+def _turns(k_phi):
+    """The vote's φ grid (k_phi rows over the circle): cos and sin of each row's φ as columns
+    (k_phi, 1), computed once per grid (read-only)."""
+    got = _VOTE_GRIDS.get(("turns", k_phi))
+    if got is None:
+        phis = np.arange(k_phi) * (360.0 / k_phi)
+        got = np.cos(np.radians(phis))[:, None], np.sin(np.radians(phis))[:, None]
+        for a in got:
+            a.flags.writeable = False
+        _VOTE_GRIDS[("turns", k_phi)] = got
+    return got
+
+
+def _chunk_grids(rows_max, n_cells, small, lane):
+    """What a chunk of the vote's count adds to every vote's cell whatever the scans, computed
+    once per shape (read-only): each row's offset into the chunk's flat grids (rows_max, 1), and
+    which windows of the (n_cells + 1)² grid are true windows (1, else 0), flat over the rows."""
+    key = ("chunk", rows_max, n_cells, np.dtype(small).str, np.dtype(lane).str)
+    got = _VOTE_GRIDS.get(key)
+    if got is None:
+        w_g = n_cells + 1
+        offsets = (np.arange(rows_max, dtype=lane) * lane(w_g * w_g))[:, None]
+        valid = np.zeros((rows_max, w_g, w_g), small)
+        valid[:, :n_cells - 1, :n_cells - 1] = 1
+        got = offsets, valid.ravel()
+        for a in got:
+            a.flags.writeable = False
+        _VOTE_GRIDS[key] = got
+    return got
+
+
 def _count_votes(tgt, cur, cfg, ci, tj, whole=True):
     """``_Votes.count`` of the alike pairs (``ci``, ``tj``)."""
     tt = np.radians(tgt["theta_deg"][tj])
@@ -366,8 +410,7 @@ def _count_votes(tgt, cur, cfg, ci, tj, whole=True):
     tc = np.radians(cur["theta_deg"][ci])
     qx, qy = cur["r_mm"][ci] * np.cos(tc), cur["r_mm"][ci] * np.sin(tc)
     k_phi = int(round(360.0 / cfg.rot_hough_step_deg))
-    phis = np.arange(k_phi) * (360.0 / k_phi)
-    cp, sp = np.cos(np.radians(phis))[:, None], np.sin(np.radians(phis))[:, None]
+    cp, sp = _turns(k_phi)
     cell = cfg.rot_vote_cell_mm
     half = int(np.ceil(cfg.match_vote_reach_mm / cell)) + 1
     # A vote v = P − R(φ)·q, (k_phi, n) (u(θ_c + φ) = R(φ)·u(θ_c): no trigonometry per vote), lies
@@ -415,12 +458,11 @@ def _count_votes(tgt, cur, cfg, ci, tj, whole=True):
     # of a chunk's grids fits (it does for the default grid: lifted cells < 300, 20 × 42² < 2¹⁶)
     top = max(int(np.ceil(shift + 2.0 * cfg.match_r_max_mm * inv)) + 1, rows_max * n_grid)
     lane = np.uint16 if top < 2 ** 16 else np.uint32
-    offsets = (np.arange(rows_max, dtype=lane) * lane(n_grid))[:, None]
-    valid = np.zeros((rows_max, w_g, w_g), small)
-    valid[:, :n_cells - 1, :n_cells - 1] = 1
-    valid = valid.ravel()
+    offsets, valid = _chunk_grids(rows_max, n_cells, small, lane)
     n_q = len(ci)
     f_a, f_b = np.empty((rows_max, n_q)), np.empty((rows_max, n_q))
+    # the clamp's bound as a whole array (numpy's minimum against a scalar takes no vector loop)
+    cap = np.full((rows_max, n_q), n_cells, lane)
     box_all = np.empty(rows_max * n_grid, small)
 
     def count(rows):
@@ -445,8 +487,8 @@ def _count_votes(tgt, cur, cfg, ci, tj, whole=True):
             iy = a.astype(lane)
             ix -= lane(lift)
             iy -= lane(lift)
-            np.minimum(ix, lane(n_cells), out=ix)
-            np.minimum(iy, lane(n_cells), out=iy)
+            np.minimum(ix, cap[:k], out=ix)
+            np.minimum(iy, cap[:k], out=iy)
             ix *= lane(w_g)
             ix += iy
             ix += offsets[:k]
