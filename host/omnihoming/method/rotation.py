@@ -404,11 +404,14 @@ def _chunk_grids(rows_max, n_cells, small, lane):
 
 
 def _count_votes(tgt, cur, cfg, ci, tj, whole=True):
-    """``_Votes.count`` of the alike pairs (``ci``, ``tj``)."""
-    tt = np.radians(tgt["theta_deg"][tj])
-    px, py = tgt["r_mm"][tj] * np.cos(tt), tgt["r_mm"][tj] * np.sin(tt)
-    tc = np.radians(cur["theta_deg"][ci])
-    qx, qy = cur["r_mm"][ci] * np.cos(tc), cur["r_mm"][ci] * np.sin(tc)
+    """``_Votes.count`` of the alike pairs (``ci``, ``tj``). (Each pair's figures are its two
+    features', computed per feature and taken for each pair: the same numbers as per pair, at a
+    few dozen features' cost instead of several hundred pairs'.)"""
+    tt = np.radians(tgt["theta_deg"])
+    px_f, py_f = tgt["r_mm"] * np.cos(tt), tgt["r_mm"] * np.sin(tt)
+    tc = np.radians(cur["theta_deg"])
+    qx_f, qy_f = cur["r_mm"] * np.cos(tc), cur["r_mm"] * np.sin(tc)
+    px, py, qx, qy = px_f[tj], py_f[tj], qx_f[ci], qy_f[ci]
     k_phi = int(round(360.0 / cfg.rot_hough_step_deg))
     cp, sp = _turns(k_phi)
     cell = cfg.rot_vote_cell_mm
@@ -424,8 +427,8 @@ def _count_votes(tgt, cur, cfg, ci, tj, whole=True):
     n_cells = 2 * half - 1
     lift = int(np.ceil(2.0 * cfg.match_r_max_mm * inv)) + 2
     shift = lift + half - 1
-    qxs, qys = qx * inv, qy * inv
-    pxs, pys = px * inv + shift, py * inv + shift
+    qxs, qys = (qx_f * inv)[ci], (qy_f * inv)[ci]
+    pxs, pys = (px_f * inv + shift)[tj], (py_f * inv + shift)[tj]
 
     def cells(rows):
         """The votes' cells (ix, iy) (lifted: ``lift`` too high) at the φ rows ``rows``."""
