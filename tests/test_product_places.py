@@ -4,6 +4,7 @@ import json
 import os
 import re
 import signal
+import sqlite3
 import subprocess
 import sys
 import textwrap
@@ -11,6 +12,7 @@ import time
 
 import pytest
 
+from omnihoming import cli
 from omnihoming.errors import BadInput
 from omnihoming.places import PlaceLibrary, check_name
 
@@ -170,3 +172,31 @@ def test_check_new_refuses_a_recorded_name_and_accepts_a_new_one(tmp_path):
             lib.check_new("dock")
         lib.check_new("kitchen")  # no error, and nothing stored
         assert lib.names() == ["dock"]
+
+
+def test_places_names_a_row_whose_scan_has_a_bad_field_as_where_would(tmp_path, capsys):
+    # another tool wrote a scan that is a JSON object but no scan: 'places' checks each listed
+    # scan as where, go and locate read it (the scan file's checks), so the row is listed as
+    # damaged and named, with the field, not shown as a place of 0 features
+    db = tmp_path / "p.sqlite"
+    with PlaceLibrary(db) as lib:
+        lib.put("desk", _scan("d"))
+        lib.put("dock", _scan("k"))
+    con = sqlite3.connect(db)
+    with con:
+        con.execute("UPDATE places SET scan_json = ? WHERE name = 'dock'",
+                    (json.dumps({"format": "omniscan/1", "features": 5}),))
+    con.close()
+    assert cli.main(["places", "--db", str(db)]) == 0
+    out, err = capsys.readouterr()
+    rows = {line.split()[0]: line.split()[1] for line in out.splitlines()[1:]}
+    assert rows == {"desk": "4", "dock": "damaged"}
+    assert ("place 'dock' in %s is damaged: its scan: field 'features': expected a list, got int 5"
+            % db) in err
+    assert cli.main(["places", "--db", str(db), "--json"]) == 0
+    listed = {p["name"]: p for p in json.loads(capsys.readouterr().out)["places"]}
+    assert listed["dock"]["damage"] == "its scan: field 'features': expected a list, got int 5"
+    assert listed["desk"]["damage"] is None and listed["desk"]["features"] == 4
+    with PlaceLibrary(db, create=False) as lib:  # and where's read refuses it naming the same field
+        with pytest.raises(BadInput, match="place 'dock' in .*: field 'features': expected a list"):
+            lib.scan("dock")

@@ -35,6 +35,18 @@ def test_round_trip_keeps_every_field(tmp_path):
     assert again.features[0] == Feature(**FEATURE)
 
 
+def test_whole_numbers_written_as_floats_are_samples_and_feature_fields_are_floats():
+    # JSON writers that give every number a point (2000.0) write the same scan
+    doc = copy.deepcopy(DOC)
+    doc["intensity"]["samples"][3] = 2003.0
+    doc["range"]["samples_mm"] = [3000.0] * 360
+    doc["features"][0]["r_mm"] = 3410  # an int where a float is read
+    scan = parse_scan(doc)
+    assert scan.intensity == DOC["intensity"]["samples"] and scan.ranges_mm == [3000] * 360
+    assert all(type(v) is int for v in scan.intensity + scan.ranges_mm)
+    assert scan.features[0] == Feature(**FEATURE) and type(scan.features[0].r_mm) is float
+
+
 def test_unknown_keys_are_ignored():
     doc = copy.deepcopy(DOC)
     doc["future"] = {"x": 1}
@@ -82,6 +94,13 @@ MALFORMED = [
     (("features", 0, "g"), True, "features[0].g"),
     (("features", 0, "wm_deg"), 181, "features[0].wm_deg"),
     (("features", 0, "wc_deg"), "wide", "features[0].wc_deg"),
+    # a profile's samples are whole numbers within their range, the first one that is not named
+    (("intensity", "samples", 5), True, "intensity.samples[5]"),
+    (("intensity", "samples", 5), 2000.5, "intensity.samples[5]"),
+    (("intensity", "samples", 5), -1, "intensity.samples[5]"),
+    (("intensity", "samples", 5), 65536, "intensity.samples[5]"),
+    (("intensity", "samples", 5), 10 ** 400, "intensity.samples[5]"),
+    (("range", "samples_mm", 359), None, "range.samples_mm[359]"),
 ]
 
 

@@ -155,7 +155,9 @@ class _Checker:
             self.fail(where, "expected a list, got %s" % _kind(value))
         if len(value) != n:
             self.fail(where, "expected %d samples (360 / step), got %d" % (n, len(value)))
-        for i, v in enumerate(value):
+        if value and set(map(type, value)) == {int} and lo <= min(value) and max(value) <= hi:
+            return list(value)  # whole numbers in range, as every writer writes them: checked at C speed
+        for i, v in enumerate(value):  # else the first sample that is not, named
             self.number(v, "%s[%d]" % (where, i), lo=lo, hi=hi, integer=True)
         return [int(v) for v in value]
 
@@ -179,6 +181,10 @@ def _parse_feature(chk, raw, where, max_mm):
     }
     values = {}
     for name, (lo, hi) in bounds.items():
+        v = raw.get(name)
+        if type(v) in (int, float) and lo <= v <= hi:  # (finite bounds: nan and inf fail them)
+            values[name] = float(v)
+            continue
         if name not in raw:
             chk.fail("%s.%s" % (where, name), "missing")
         values[name] = chk.number(raw[name], "%s.%s" % (where, name), lo=lo, hi=hi)

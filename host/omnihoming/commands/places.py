@@ -5,6 +5,8 @@ so it stays quick with 10⁵ places: only the rows listed are read.
 """
 
 from omnihoming.commands import _common
+from omnihoming.errors import BadInput
+from omnihoming.scanfile import parse_scan
 
 DEFAULT_LIMIT = 100
 
@@ -37,13 +39,17 @@ def run(args):
         rows = []
         total = lib.count()
         for place in lib.list(limit=args.limit):
-            scan = {} if place.scan_damaged else place.scan_dict()
-            features, meta = scan.get("features"), scan.get("meta")
+            damage, scan = place.damage, None
+            if not place.scan_damaged:
+                try:  # checked as where, go and locate read it (a scan file's checks)
+                    scan = parse_scan(place.scan_dict(), path="its scan")
+                except BadInput as exc:
+                    damage = damage or str(exc)
             rows.append({"name": place.name,
-                         "features": len(features) if isinstance(features, list) else 0,
+                         "features": 0 if scan is None else len(scan.features),
                          "recorded": _recorded(place),
-                         "pose": meta.get("pose") if isinstance(meta, dict) else None,
-                         "note": place.note, "damage": place.damage})
+                         "pose": None if scan is None else scan.meta.get("pose"),
+                         "note": place.note, "damage": damage})
         path = lib.path
     for row in rows:
         if row["damage"]:
