@@ -124,6 +124,13 @@ def _normalised(x):
     return x / s if s > 0 else None
 
 
+def _neighbours(x):
+    """Each entry's neighbours in a circular 1-D array: (x[k − 1], x[k + 1]) for every k, as
+    ``np.roll`` by 1 and by −1 gives them (two slices joined: roll's own overhead is most of its
+    cost on the vote's 180 rows)."""
+    return np.concatenate((x[-1:], x[:-1])), np.concatenate((x[1:], x[:1]))
+
+
 def _peaks(score, step_deg, n_peaks, sep_deg):
     """The ``n_peaks`` highest local maxima of a circular score, at least ``sep_deg`` apart:
     [(φ_deg, score / max score)]."""
@@ -132,7 +139,8 @@ def _peaks(score, step_deg, n_peaks, sep_deg):
     if not math.isfinite(top) or top <= 0:
         return []
     n = len(score)
-    is_max = (score >= np.roll(score, 1)) & (score >= np.roll(score, -1))
+    before, after = _neighbours(score)
+    is_max = (score >= before) & (score >= after)
     if not np.isfinite(score).all():  # a partial score (``_Votes.coarse``): no peak where unknown
         is_max &= np.isfinite(score)
     idx = np.nonzero(is_max)[0]
@@ -236,7 +244,8 @@ def _vote(tgt, cur, cfg, n_peaks):
 def _scored(raw):
     """Each φ row's score from the rows' counts: a landmark's pairs straddle two φ steps, so the
     neighbours' votes count half (raw[k − 1] + raw[k + 1], circularly)."""
-    return raw + 0.5 * (np.roll(raw, 1) + np.roll(raw, -1))
+    before, after = _neighbours(raw)
+    return raw + 0.5 * (before + after)
 
 
 class _Votes:
@@ -290,7 +299,8 @@ class _Votes:
         if known.all():
             self.complete()
             return True
-        exact = known & np.roll(known, 1) & np.roll(known, -1)
+        before, after = _neighbours(known)
+        exact = known & before & after
         self.score = np.where(exact, _scored(self.raw), -np.inf)
         self._found = {}
         return False
@@ -359,15 +369,51 @@ class _Votes:
         return _count_votes(tgt, cur, cfg, ci, tj, whole)
 
 
+_VOTE_GRIDS = {}
+
+
+def _turns(k_phi):
+    """The vote's φ grid (k_phi rows over the circle): cos and sin of each row's φ as columns
+    (k_phi, 1), computed once per grid (read-only)."""
+    got = _VOTE_GRIDS.get(("turns", k_phi))
+    if got is None:
+        phis = np.arange(k_phi) * (360.0 / k_phi)
+        got = np.cos(np.radians(phis))[:, None], np.sin(np.radians(phis))[:, None]
+        for a in got:
+            a.flags.writeable = False
+        _VOTE_GRIDS[("turns", k_phi)] = got
+    return got
+
+
+def _chunk_grids(rows_max, n_cells, small, lane):
+    """What a chunk of the vote's count adds to every vote's cell whatever the scans, computed
+    once per shape (read-only): each row's offset into the chunk's flat grids (rows_max, 1), and
+    which windows of the (n_cells + 1)² grid are true windows (1, else 0), flat over the rows."""
+    key = ("chunk", rows_max, n_cells, np.dtype(small).str, np.dtype(lane).str)
+    got = _VOTE_GRIDS.get(key)
+    if got is None:
+        w_g = n_cells + 1
+        offsets = (np.arange(rows_max, dtype=lane) * lane(w_g * w_g))[:, None]
+        valid = np.zeros((rows_max, w_g, w_g), small)
+        valid[:, :n_cells - 1, :n_cells - 1] = 1
+        got = offsets, valid.ravel()
+        for a in got:
+            a.flags.writeable = False
+        _VOTE_GRIDS[key] = got
+    return got
+
+
 def _count_votes(tgt, cur, cfg, ci, tj, whole=True):
-    """``_Votes.count`` of the alike pairs (``ci``, ``tj``)."""
-    tt = np.radians(tgt["theta_deg"][tj])
-    px, py = tgt["r_mm"][tj] * np.cos(tt), tgt["r_mm"][tj] * np.sin(tt)
-    tc = np.radians(cur["theta_deg"][ci])
-    qx, qy = cur["r_mm"][ci] * np.cos(tc), cur["r_mm"][ci] * np.sin(tc)
+    """``_Votes.count`` of the alike pairs (``ci``, ``tj``). (Each pair's figures are its two
+    features', computed per feature and taken for each pair: the same numbers as per pair, at a
+    few dozen features' cost instead of several hundred pairs'.)"""
+    tt = np.radians(tgt["theta_deg"])
+    px_f, py_f = tgt["r_mm"] * np.cos(tt), tgt["r_mm"] * np.sin(tt)
+    tc = np.radians(cur["theta_deg"])
+    qx_f, qy_f = cur["r_mm"] * np.cos(tc), cur["r_mm"] * np.sin(tc)
+    px, py, qx, qy = px_f[tj], py_f[tj], qx_f[ci], qy_f[ci]
     k_phi = int(round(360.0 / cfg.rot_hough_step_deg))
-    phis = np.arange(k_phi) * (360.0 / k_phi)
-    cp, sp = np.cos(np.radians(phis))[:, None], np.sin(np.radians(phis))[:, None]
+    cp, sp = _turns(k_phi)
     cell = cfg.rot_vote_cell_mm
     half = int(np.ceil(cfg.match_vote_reach_mm / cell)) + 1
     # A vote v = P − R(φ)·q, (k_phi, n) (u(θ_c + φ) = R(φ)·u(θ_c): no trigonometry per vote), lies
@@ -381,8 +427,8 @@ def _count_votes(tgt, cur, cfg, ci, tj, whole=True):
     n_cells = 2 * half - 1
     lift = int(np.ceil(2.0 * cfg.match_r_max_mm * inv)) + 2
     shift = lift + half - 1
-    qxs, qys = qx * inv, qy * inv
-    pxs, pys = px * inv + shift, py * inv + shift
+    qxs, qys = (qx_f * inv)[ci], (qy_f * inv)[ci]
+    pxs, pys = (px_f * inv + shift)[tj], (py_f * inv + shift)[tj]
 
     def cells(rows):
         """The votes' cells (ix, iy) (lifted: ``lift`` too high) at the φ rows ``rows``."""
@@ -415,12 +461,11 @@ def _count_votes(tgt, cur, cfg, ci, tj, whole=True):
     # of a chunk's grids fits (it does for the default grid: lifted cells < 300, 20 × 42² < 2¹⁶)
     top = max(int(np.ceil(shift + 2.0 * cfg.match_r_max_mm * inv)) + 1, rows_max * n_grid)
     lane = np.uint16 if top < 2 ** 16 else np.uint32
-    offsets = (np.arange(rows_max, dtype=lane) * lane(n_grid))[:, None]
-    valid = np.zeros((rows_max, w_g, w_g), small)
-    valid[:, :n_cells - 1, :n_cells - 1] = 1
-    valid = valid.ravel()
+    offsets, valid = _chunk_grids(rows_max, n_cells, small, lane)
     n_q = len(ci)
     f_a, f_b = np.empty((rows_max, n_q)), np.empty((rows_max, n_q))
+    # the clamp's bound as a whole array (numpy's minimum against a scalar takes no vector loop)
+    cap = np.full((rows_max, n_q), n_cells, lane)
     box_all = np.empty(rows_max * n_grid, small)
 
     def count(rows):
@@ -445,8 +490,8 @@ def _count_votes(tgt, cur, cfg, ci, tj, whole=True):
             iy = a.astype(lane)
             ix -= lane(lift)
             iy -= lane(lift)
-            np.minimum(ix, lane(n_cells), out=ix)
-            np.minimum(iy, lane(n_cells), out=iy)
+            np.minimum(ix, cap[:k], out=ix)
+            np.minimum(iy, cap[:k], out=iy)
             ix *= lane(w_g)
             ix += iy
             ix += offsets[:k]
@@ -740,11 +785,12 @@ def _fit_many(ft, fc, jobs, cfg, settle=True, warm=None, tol=None):
                         if run[h]:
                             for k, v in enumerate(new):
                                 info[k][h, :ns[h]] = v[ends[h] - ns[h]:ends[h]]
-            steps = _gauss_newton_many(PXY, RC, TC, dphi, d, work, c, ns, run)
+            steps = _gauss_newton_many(PXY, RC, TC, dphi, d, work, c, ns, run,
+                                       newton=follow and cfg.rot_settle_newton)
             for h, step in enumerate(steps):
                 if step is None:
                     continue
-                Nh, g, w = step
+                Nh, g, w, H = step
                 # no weight left: Σ w·l00 is a sum of w ≥ 0 times l00 > 0 (an information, its
                 # covariance floored), so it is 0 exactly where every w is (w.any(), cheaper): a
                 # w above 0 is at least (2⁻⁵³)² (1 − u² below 1 by an ulp or more), l00 far above
@@ -755,10 +801,17 @@ def _fit_many(ft, fc, jobs, cfg, settle=True, warm=None, tol=None):
                 if prior_info[h]:
                     Nh[0][0] += prior_info[h]
                     g[0] += prior_info[h] * (prior_rad[h] - delta[h])
+                    if H is not None:
+                        H[0][0] += prior_info[h]
                 if fixed[h]:  # φ held: the translation alone
                     Nh[0] = [1.0, 0.0, 0.0]
                     Nh[1][0] = Nh[2][0] = g[0] = 0.0
-                got = _solve3(Nh, g)
+                    if H is not None:
+                        H[0] = [1.0, 0.0, 0.0]
+                        H[1][0] = H[2][0] = 0.0
+                got = _newton_step(H, g) if H is not None else None
+                if got is None:
+                    got = _solve3(Nh, g)
                 if got is None:
                     alive[h] = run[h] = False
                     continue
@@ -834,7 +887,7 @@ def _biweights(pxy, rc, tc, dphi, d, work, c, z):
 _add_reduce = np.add.reduce
 
 
-def _gauss_newton_many(pxy, rc, tc, dphi, d, work, c, ns, run):
+def _gauss_newton_many(pxy, rc, tc, dphi, d, work, c, ns, run, newton=False):
     """One biweighted Gauss–Newton step of (δφ, C − T) for each fit (row) that ``run`` marks: per
     fit (normal matrix N as nested lists, right side g, weights over its own pairs), else None.
     ∂e/∂δφ = r_c·(sin a, −cos a), ∂e/∂d = −I; each fit's sums over its own ``ns`` pairs.
@@ -842,7 +895,13 @@ def _gauss_newton_many(pxy, rc, tc, dphi, d, work, c, ns, run):
     ``work`` (5, fits, pairs): the pairs' information (l00, l01, l11, as ``_information`` gives
     it), then room for the step's Mahalanobis residuals (``_biweights``). Each fit's nine dot
     products are taken in two ``np.vecdot`` calls, which take each row's product as ``np.dot``
-    does (the same BLAS ddot): the same sums, bit for bit, as nine ``np.dot`` calls."""
+    does (the same BLAS ddot): the same sums, bit for bit, as nine ``np.dot`` calls.
+
+    ``newton``: each fit's step also with Newton's matrix H of the biweighted objective
+    ½ Σ ρ(s), s = eᵀΛe, ρ' = w: H = N + Σ 2·w'(s)·v·vᵀ, v = Jᵀ·Λe, w'(s) = −2·√w / c² — the
+    weights' own change with the pose, which reweighting alone (N) leaves to the next step, so
+    that a pair the fit is pushing out leaves in one or two steps rather than ten (the fixed
+    point, Σ w·Jᵀ·Λe = 0, is the same). Returned as a fourth item (None without ``newton``)."""
     _two, h_n, m = pxy.shape
     z = np.empty((3, h_n, m))  # r_c·cos a, then ∂e_x/∂δφ, ∂e_y/∂δφ: r_c·sin a, −r_c·cos a
     w, _m2 = _biweights(pxy, rc, tc, dphi, d, work, c, z)
@@ -856,6 +915,15 @@ def _gauss_newton_many(pxy, rc, tc, dphi, d, work, c, ns, run):
     k *= w
     np.multiply(w, work[3:], out=lhs[1])
     vecdot, reduce = np.vecdot, _add_reduce
+    if newton:
+        # v = (m·j, −mx, −my) per pair, m = Λe; V holds (m·j, mx, my) and QV its q = 2·w' multiple
+        V = np.empty((3, h_n, m))
+        np.multiply(work[3], jac[0], out=V[0])
+        V[0] += work[4] * jac[1]
+        V[1:] = work[3:]
+        q = np.sqrt(w)
+        q *= -4.0 / (c * c)
+        QV = V * q
     out = []
     for h, n in enumerate(ns):
         if not run[h]:
@@ -868,9 +936,26 @@ def _gauss_newton_many(pxy, rc, tc, dphi, d, work, c, ns, run):
         (kjx, kjy), (mjx, mjy) = vecdot(lhs[:, :, h, :n], jac[None, :, h, :n]).tolist()
         s_kx, s_ky = reduce(lhs[0, :, h, :n], axis=1).tolist()  # Σ w·kx, Σ w·ky
         n01, n02 = -s_kx, -s_ky
+        H = None
+        if newton:
+            (e00, e01, e02), (_e10, e11, e12), (_e20, _e21, e22) = vecdot(
+                QV[:, None, h, :n], V[None, :, h, :n]).tolist()
+            # (the signs: v's last two entries are −mx, −my)
+            H = [[kjx + kjy + e00, n01 - e01, n02 - e02], [n01 - e01, n11 + e11, n12 + e12],
+                 [n02 - e02, n12 + e12, n22 + e22]]
         out.append(([[kjx + kjy, n01, n02], [n01, n11, n12], [n02, n12, n22]],
-                    [-(mjx + mjy), g1, g2], wh))
+                    [-(mjx + mjy), g1, g2], wh, H))
     return out
+
+
+def _newton_step(H, g):
+    """``_solve3`` with Newton's matrix H, or None where H is not positive definite (a pair's
+    falling weight outweighs what the rest hold: the reweighting step then)."""
+    (a, b, c), (_, e, f), (_, _, i) = H
+    if not (a > 0.0 and a * e - b * b > 0.0
+            and a * (e * i - f * f) + b * (c * f - b * i) + c * (b * f - c * e) > 0.0):
+        return None
+    return _solve3(H, g)
 
 
 def _solve3(N, g):
