@@ -353,3 +353,13 @@ def test_where_dead_reckonings_way_is_not_free_the_loop_rounds_it(monkeypatch):
     moves, run = _run_after_a_cut_drive(monkeypatch, _room(ranges))
     assert moves[1] == pytest.approx((30.0, 300.0), abs=1e-6)
     assert run.steps[1].explore_towards == "around an obstacle"
+
+
+def test_with_dead_reckoning_a_doubtful_answer_nearer_than_the_move_is_explored_to():
+    # with a guess carried across the move (guided), the next answer is checked against it: an
+    # answer saying 31 mm is explored to, 31 mm, not the 120 mm a confirmation would need
+    assert homing.explore_distance(_answer(31.0, 0, 3.6, 6.3)) == 120.0
+    assert homing.explore_distance(_answer(31.0, 0, 3.6, 6.3), guided=True) == 31.0
+    # the same at 250 mm (farther than the 120 mm move) and far out: nothing changes
+    assert homing.explore_distance(_answer(250.0, 1, 5.0, 0.5), guided=True) == 120.0
+    assert homing.explore_distance(_answer(900.0, 1, 5.0, 0.5), guided=True) == 450.0

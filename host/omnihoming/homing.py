@@ -1326,14 +1326,21 @@ def confirms(remembered, sol):
                                     for g in remembered)
 
 
-def explore_distance(sol, explore_mm=EXPLORE_MM):
+def explore_distance(sol, explore_mm=EXPLORE_MM, guided=False):
     """How far an exploratory move on the doubtful answer ``sol`` goes (mm): ``explore_mm`` with
     no answer; towards a doubtful answer's home direction half the distance it says, but at least
     EXPLORE_MIN_MM and at most ``explore_mm``; within NEAR_MM of the place NEAR_EXPLORE_MM (a
-    full move would leave the place it nearly reached), or ``explore_mm`` when that is less."""
+    full move would leave the place it nearly reached), or ``explore_mm`` when that is less.
+    ``guided``: dead reckoning carries an answer driven on before across the move (``Guess``), so
+    the next scan's answer is checked against it rather than confirmed by a second tentative one
+    that must have travelled CONFIRM_MIN_TRAVEL_MM: a doubtful answer that says less than that
+    move is explored to, as far as it says. In go's trials (seed 271 with world seed 296080) a
+    doubtful answer of no pair said 31 mm, 26 mm from the truth, after a drive on the pose of two
+    scans: a move of 120 mm took the robot 89 mm past the place, and home cost a fifth scan."""
     if not sol.answerable or sol.l_mm is None:
         return float(explore_mm)
-    return _towards_mm(sol.l_mm, explore_mm)
+    far = _towards_mm(sol.l_mm, explore_mm)
+    return float(min(far, sol.l_mm)) if guided else far
 
 
 def _towards_mm(l_mm, explore_mm):
@@ -1462,7 +1469,8 @@ def home_to(dev, name, target_scan, mover, tolerance_mm=20.0, max_steps=8, mode=
             if explored < explore_moves and i < max_steps:
                 prefer = sol.home_heading_deg if sol.answerable else None
                 source = TOWARDS_DOUBTFUL
-                distance = explore_distance(sol, explore_mm)
+                distance = explore_distance(sol, explore_mm,
+                                            guided=guess is not None and check != "disagrees")
                 if not sol.answerable and guess is not None:
                     # where the answer driven on last, moved since, says home is: what the loop
                     # knows best
