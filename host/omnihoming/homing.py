@@ -193,11 +193,12 @@ EXPLORE_MM = 700.0
 #: answer's home direction; home under the likeliest rotation (``likely_heading``); under the
 #: echoes' best pose (``echo_heading``); the middle of the room (``middle_heading``); where the
 #: sonar shows the most room (the preferred way not free, or none); around an obstacle in the way
-#: home (``detour_heading``).
+#: home (``detour_heading``); with the exploratory moves spent, the tentative answer of the last
+#: chance (``last_step``).
 (TOWARDS_DEAD_RECKONING, TOWARDS_DOUBTFUL, TOWARDS_ROTATION, TOWARDS_ECHOES, TOWARDS_MIDDLE,
- TOWARDS_ROOM, TOWARDS_AROUND) = EXPLORE_TOWARDS = (
+ TOWARDS_ROOM, TOWARDS_AROUND, TOWARDS_TENTATIVE) = EXPLORE_TOWARDS = (
     "dead reckoning", "the doubtful answer", "the likeliest rotation", "the echoes' best pose",
-    "the middle of the room", "the most room", "around an obstacle")
+    "the middle of the room", "the most room", "around an obstacle", "the tentative answer")
 #: Near the place (an answer within NEAR_MM) a doubtful answer's exploratory move is
 #: NEAR_EXPLORE_MM: one the length of an exploratory move would leave the place it nearly reached.
 #: It is longer than the CONFIRM_MIN_TRAVEL_MM (100 mm) a later scan's answer must have travelled
@@ -311,7 +312,8 @@ class Step:
     dead_reckoning: str | None = None
     #: the move was the last, arrived on by dead reckoning (``final_move``): no scan after it
     final: bool = False
-    #: what an exploratory move went towards (``EXPLORE_TOWARDS``), None for any other step
+    #: what an exploratory move (or the last chance's step) went towards (``EXPLORE_TOWARDS``), None
+    #: for any other step
     explore_towards: str | None = None
     #: the answer is the pose this scan's echoes and the scan before's, laid as one, give
     #: (``joint_answer``): the scan alone had none to drive on
@@ -1258,30 +1260,33 @@ def tentative(sol):
     return got
 
 
-#: The last chance: a run whose exploratory moves are spent (``explore_moves``) stops where it is
-#: unless its scan has something to drive on. A ``tentative`` answer (the echoes fixed its pose on
-#: fewer than ECHO_MIN_PAIRS feature pairs) of at least LAST_MIN_PAIRS pairs whose echoes' pose
-#: leads the next distinct one by LAST_MIN_LEAD of the echoes (the rotation's ``echo_inliers``
-#: less ``echo_alternative_inliers``) is then driven on for a step (``last_step``): l − σ_v, at
-#: least half of l (the whole of it within NEAR_MM), at most LAST_STEP_MAX_MM; a scan from there
-#: decides, and dead reckoning ties the two. Measured on the scans of go's trial captures (seeds
-#: 81-291, 30 sets of 60 starts; each solved again with the method of main at 500ef82): 161 such
-#: answers of 2 pairs at places with few features, 160 within 50 mm of the truth; the wrong one
-#: (seed 241, 287 mm, 1300 mm off) laid its echoes as well at another pose (a lead of 0.00;
-#: LAST_MIN_LEAD leaves out 6 right ones with it). With 1 pair 100 right, 7 wrong; with none 10
-#: and 6: not taken. It was the right answer of 9 runs' third scans in the captures (0.42-2.4 m
-#: from the place; 8 within LAST_STEP_MAX_MM), 2 of them misses of the final trials of seeds 261
-#: and 271 (0.42 and 0.83 m).
+#: The last chance: a run whose exploratory moves are spent (``explore_moves``, when any were
+#: allowed) stops where it is unless its scan has something to drive on. Once in a run, a
+#: ``tentative`` answer (the echoes fixed its pose on fewer than ECHO_MIN_PAIRS feature pairs) of
+#: at least LAST_MIN_PAIRS pairs whose echoes' pose leads the next distinct one by LAST_MIN_LEAD
+#: of the echoes (the rotation's ``echo_inliers`` less ``echo_alternative_inliers``) is then
+#: explored towards (``last_step``): l − σ_v, at least half of l (the whole of it within
+#: NEAR_MM), and never farther than an exploratory move (``explore_mm``): not a long way on an
+#: answer the loop does not drive on otherwise. The answer is kept for dead reckoning, so the
+#: scan from there is checked against it, and the step counts as one driven on the answer. Chosen
+#: on the scans of go's trial captures (seeds 81-291, 30 sets of 60 starts; each solved again with
+#: the method of main at 500ef82): 161 such answers of 2 pairs at places with few features, 160
+#: within 50 mm of the truth; the wrong one (seed 241, 287 mm, 1300 mm off) laid its echoes as well
+#: at another pose (a lead of 0.00; LAST_MIN_LEAD leaves out 6 right ones with it). With 1 pair
+#: 100 right, 7 wrong; with none 10 and 6: not taken. It was the right answer of 9 runs' third
+#: scans in the captures (0.42-2.4 m from the place), 2 of them misses of the final trials of
+#: seeds 261 and 271 (0.42 and 0.83 m; at 0.83 m a step of 700 mm leaves 0.13 m for the fourth
+#: scan). Go's final trials of the evening of 2026-12-24 (fresh seeds 401-431) are the first run
+#: apart from those it was chosen on (docs/CHANGED-WORLDS.md, "The last chance").
 LAST_MIN_PAIRS = 2
 LAST_MIN_LEAD = 0.05
-LAST_STEP_MAX_MM = 1500.0
 
 
-def last_step(sol):
-    """The step (mm) a run whose exploratory moves are spent drives on ``sol`` (LAST_MIN_PAIRS),
+def last_step(sol, explore_mm=EXPLORE_MM):
+    """The step (mm) a run whose exploratory moves are spent takes towards ``sol`` (LAST_MIN_PAIRS),
     or None when it is not such an answer: ``tentative``, at least LAST_MIN_PAIRS feature pairs
     used, its echoes' pose ahead of the next by LAST_MIN_LEAD; l − σ_v, at least l / 2 and
-    ``min(l, NEAR_MM)``, at most LAST_STEP_MAX_MM."""
+    ``min(l, NEAR_MM)``, at most ``explore_mm``."""
     if tentative(sol) is None or (sol.uncertainty.get("pairs_used") or 0) < LAST_MIN_PAIRS:
         return None
     evidence = sol.rotation.evidence or {}
@@ -1291,7 +1296,8 @@ def last_step(sol):
     unc = sol.uncertainty
     l_mm, s_l, s_a = float(sol.l_mm), unc.get("l_sigma_mm"), unc.get("alpha_sigma_deg")
     across = l_mm * math.radians(s_a) if s_a is not None and math.isfinite(s_a) else 0.0
-    return min(LAST_STEP_MAX_MM, max(0.5 * l_mm, l_mm - math.hypot(s_l, across), min(l_mm, NEAR_MM)))
+    return float(min(explore_mm, max(0.5 * l_mm, l_mm - math.hypot(s_l, across),
+                                     min(l_mm, NEAR_MM))))
 
 
 def corroborating_pairs(sol):
@@ -1457,11 +1463,13 @@ def home_to(dev, name, target_scan, mover, tolerance_mm=20.0, max_steps=8, mode=
             weak = float(sol.l_mm)
         spent = None
         if (not ok and weak is None and 0 < explore_moves <= explored and i < max_steps
-                and check != "disagrees"):
+                and check != "disagrees" and not any(s.last_chance for s in steps)):
             # the exploratory moves are spent (none allowed: stop at the first, as asked): a
-            # tentative answer the echoes lay clearly is the last chance (``last_step``)
-            spent = weak = last_step(sol)
+            # tentative answer the echoes lay clearly is the last chance, once (``last_step``)
+            spent = weak = last_step(sol, explore_mm)
             step.last_chance = spent is not None
+            if spent is not None:
+                step.explore_towards = TOWARDS_TENTATIVE
         if not ok and weak is None:
             step.doubt = why if joint_why is None else "%s; with the scan before: %s" % (why, joint_why)
             what = "no answer" if not sol.answerable else "lost"
@@ -1546,10 +1554,14 @@ def home_to(dev, name, target_scan, mover, tolerance_mm=20.0, max_steps=8, mode=
             # within the tolerance, too uncertain to arrive on: the few mm it says)
             step.doubt = why
             distance = weak
-            say("step %d: %s (%s): driving %.0f mm of %.0f, then a new scan" % (
-                i, "not sure enough to arrive" if arriving else
-                "the exploratory moves are spent, on a tentative answer" if spent is not None else
-                "a weak answer", why, distance, sol.l_mm))
+            if spent is not None:
+                say("step %d: lost (%s): the exploratory moves are spent: the last chance, "
+                    "exploring %.0f mm of the %.0f it says towards %s, then a new scan" % (
+                        i, why, distance, sol.l_mm, TOWARDS_TENTATIVE))
+            else:
+                say("step %d: %s (%s): driving %.0f mm of %.0f, then a new scan" % (
+                    i, "not sure enough to arrive" if arriving else "a weak answer", why,
+                    distance, sol.l_mm))
         wall = way_blocked_mm(current, sol.home_heading_deg, distance, touching)
         if wall is not None:
             # something stands in the way home: up to it when that is most of the way, else around

@@ -205,8 +205,8 @@ def add_homing(p):
                         "make at most N exploratory moves in a run, each followed by a new "
                         "scan (which, with no answer alone, may answer with the scan before it: "
                         "their echoes laid together by the move), then stop (exit 3) -- after one "
-                        "last step on an echoes' answer of two feature pairs whose pose the echoes "
-                        "lay clearly, if there is one; 0: stop at the first (default: %d)"
+                        "last move towards an echoes' answer of two feature pairs whose pose the "
+                        "echoes lay clearly, if there is one; 0: stop at the first (default: %d)"
                         % EXPLORE_MOVES)
     p.add_argument("--explore-mm", type=number("--explore-mm", lo=50, hi=2000), default=EXPLORE_MM,
                    metavar="MM", help="length of an exploratory move (default: %g; 50 to 2000); "

@@ -8,8 +8,9 @@ person to make. A doubtful answer (none, or too uncertain to drive on) or a bloc
 never driven on: the robot makes an exploratory move (``--explore-mm``) and scans again, at
 most ``--explore N`` times in the run (docs/CHANGED-WORLDS.md); a scan after such a move that has
 no answer alone may answer with the scan before, their echoes laid together by the move (a
-``joint`` step); with the moves spent, one last step may be driven on an echoes' answer of two
-feature pairs whose pose the echoes lay clearly (a ``last_chance`` step). After a bump no move
+``joint`` step); with the moves spent, once in a run, an echoes' answer of two feature pairs whose
+pose the echoes lay clearly is explored towards, no farther than an exploratory move (a
+``last_chance`` step: the one doubtful answer a step is taken on). After a bump no move
 presses into what the robot touches. Exit 0 when arrived; 3 when the
 loop stopped without arriving (step limit, no answer, lost, blocked, not near); 5 when the drive
 command failed or timed out.
