@@ -16,6 +16,7 @@ from omnihoming import homing
 from omnihoming.method import echofit, rotation
 from omnihoming.method.solve import Solution
 from omnihoming.scanfile import Scan
+from test_homing_joint import _Mover  # records each move and drives it all, no bump
 
 
 def _echo_answer(l_mm, used=2, inliers=0.7, alternative=0.5, sigma_l=8.0, sigma_alpha=0.5,
@@ -68,19 +69,6 @@ def test_what_is_not_the_last_chance():
     assert homing.last_step(_echo_answer(834.0, used=3)) is None
     assert homing.last_step(_echo_answer(834.0, n_target=16)) is None
     assert homing.last_step(_echo_answer(834.0, sigma_l=420.0)) is None
-
-
-class _Mover:
-    """Records each move; every move goes the whole way, no bump."""
-
-    turns = True
-
-    def __init__(self):
-        self.moves = []
-
-    def move(self, heading_deg, distance_mm):
-        self.moves.append((heading_deg, distance_mm))
-        return homing.Moved(distance_mm)
 
 
 def _run(monkeypatch, answers, explore_moves=2, max_steps=5):
