@@ -12,6 +12,7 @@ The rooms are development rooms (510000 and 170000 onwards); "before" is the rul
 off."""
 
 import numpy as np
+import pytest
 
 from omnihoming.evaluation import changed
 from omnihoming.evaluation.evaluate import position_sigma_mm
@@ -97,6 +98,7 @@ def _refused_then_right(room, k, kind, rooms, why):
     return sol, ev
 
 
+@pytest.mark.slow  # renders and solves a development room's pair: 1-2 s
 def test_two_poses_laid_alike_one_of_them_seen_through_the_walls():
     # Room 514007 pair 1 (sparse, everything changed): the echoes lay 73 % at the truth's turn
     # and 65 % at a quarter turn, within echo_margin: two poses alike, no feature pair confirms
@@ -106,6 +108,7 @@ def test_two_poses_laid_alike_one_of_them_seen_through_the_walls():
     assert ev["echo_inliers"] - ev["echo_alternative_inliers"] < DEFAULT.echo_margin
 
 
+@pytest.mark.slow  # renders and solves a development room's pair: 1-2 s
 def test_a_pose_under_the_echoes_bar_whose_rivals_see_through_the_walls():
     # Room 514012 pair 2 (sparse, everything changed): the echoes' best lays 47 %, under
     # echo_min_inliers (people and the moved boxes take the rest); its rivals see through the
@@ -115,6 +118,7 @@ def test_a_pose_under_the_echoes_bar_whose_rivals_see_through_the_walls():
     assert ev["echo_inliers"] < DEFAULT.echo_min_inliers
 
 
+@pytest.mark.slow  # renders and solves a development room's pair: 1-2 s
 def test_a_net_lead_no_feature_pair_confirms_is_not_taken():
     # Room 174005 pair 0 (sparse, everything changed): the echoes' best lays 46 % at 175.6°, a
     # quarter turn of the room's outline (true 85.0°), and leads net 0.44 against 0.22 — but
