@@ -107,8 +107,9 @@ def test_go_explores_on_a_doubtful_answer_and_explore_0_stops_at_it(tmp_path):
     result = json.loads(go.stdout)
     assert go.returncode == 0 and result["arrived"], go.stderr
     first = result["steps"][0]
-    # (no answer, or since the echoes' net share, echo_net_share, one too few pairs carry)
-    assert first["explore"] and first["doubt"]
+    # (an answer too few pairs carry: the echoes' net share, echo_net_share, answers this scan;
+    # before it there was no answer)
+    assert first["explore"] and first["doubt"] and first["answerable"]
     # no answer driven on before: towards home under the likeliest rotation, the echoes' best pose
     # or the middle of the room, or where the sonar shows the most room; the message says which
     assert first["explore_towards"] in homing_module.EXPLORE_TOWARDS[2:6]
@@ -121,8 +122,9 @@ def test_go_explores_on_a_doubtful_answer_and_explore_0_stops_at_it(tmp_path):
     assert stop.returncode == 3
     result = json.loads(stop.stdout)
     assert not result["arrived"] and result["explored"] == 0
-    # (no answer, or one too few pairs carry to drive on)
-    assert result["reason"].startswith(("no answer", "lost: only")), result["reason"]
+    # (before the echoes' net share: "no answer")
+    assert result["reason"].startswith("lost: only 2 matched pair(s) carry the answer"), (
+        result["reason"])
     assert result["steps"][0]["moved_mm"] == 0
 
 

@@ -646,7 +646,9 @@ class MethodConfig:
     #: changed pairs unanswered before → after (twins): 510000 8 → 5 (6 → 6), 515000 14 → 14
     #: (5 → 4), 520000 17 → 16 (7 → 6); the used ranges 36 changed pairs and 26 twins more; every
     #: answer added 0.3–59 mm off, all within 2σ_v, none confidently wrong; 525000 (the confirmation) 22 → 21
-    #: (12 → 12), the answer added 11 mm off.
+    #: (12 → 12), the answer added 11 mm off — one answer: a thin confirmation of the margin and
+    #: of the scale. The diagnosis tool's replay on rooms nothing was chosen on (560000, 565000,
+    #: 420000, 425000 onwards; 110 scans unanswered) added 11, all within 2σ_v, none wrong.
     echo_net_share: float = 0.3
     echo_net_margin: float = 0.1
     echo_net_sigma_scale: float = 3.0
