@@ -120,13 +120,14 @@ def test_the_settling_fit_reaches_reweightings_fixed_point_in_fewer_steps(monkey
     newton, n_newton = settle(DEFAULT)
     plain, n_plain = settle(dataclasses.replace(DEFAULT, rot_settle_newton=False))
     # both run to a hundred thousand times finer a tolerance: the fixed point itself, the same
-    fine = dict(rot_settle_tol_rad=1e-10, robust_iters=500)
+    fine = dict(rot_settle_tol_rad=1e-10, rot_settle_newton_tol_rad=1e-10, robust_iters=500)
     exact, _ = settle(dataclasses.replace(DEFAULT, rot_settle_newton=False, **fine))
     exact_newton, _ = settle(dataclasses.replace(DEFAULT, **fine))
     assert len(job[1]) >= 14  # a pose of many pairs, as the shortcut answers
     assert abs(exact_newton[0] - exact[0]) < 1e-7
     np.testing.assert_allclose(exact_newton[1]["d_mm"], exact[1]["d_mm"], atol=1e-5)
-    # stopped at rot_settle_tol_rad (5.7e-4°): within a tenth of it, nearer than reweighting
+    # stopped (a Newton step under rot_settle_newton_tol_rad, a step under rot_settle_tol_rad,
+    # 5.7e-4°, for reweighting): within a tenth of the latter, nearer than reweighting
     # stops, and in fewer settling steps
     assert abs(newton[0] - exact[0]) < 6e-5 < abs(plain[0] - exact[0])
     np.testing.assert_allclose(newton[1]["d_mm"], exact[1]["d_mm"], atol=1e-3)

@@ -169,6 +169,10 @@ class MethodConfig:
     #: pose taken into the step, rotation._gauss_newton_many), where its matrix is positive
     #: definite; else, and with this false, reweighting's (Gauss–Newton at fixed weights).
     rot_settle_newton: bool = True
+    #: ... and a Newton step of less than this (radians; C − T less than 10⁴ × this in mm) ends
+    #: the settling fit: what it leaves is about its square (on the bench's timing pair steps of
+    #: 3.0·10⁻³, 3.9·10⁻⁴, 1.6·10⁻⁵, then 6·10⁻⁷ rad), far below rot_settle_tol_rad.
+    rot_settle_newton_tol_rad: float = 1e-4
     #: The pairs' covariances (from their fuzzy spreads) understate the scatter of their vectors
     #: by about robust_sigma_scale; the joint fit's biweight cut-off is robust_c × this, so a pair
     #: counts as consistent out to robust_c of its real scatter.

@@ -810,6 +810,8 @@ def _fit_many(ft, fc, jobs, cfg, settle=True, warm=None, tol=None):
                         H[0] = [1.0, 0.0, 0.0]
                         H[1][0] = H[2][0] = 0.0
                 got = _newton_step(H, g) if H is not None else None
+                # a Newton step leaves about the square of itself: it may stop at a larger one
+                stop = tol if got is None else max(tol, cfg.rot_settle_newton_tol_rad)
                 if got is None:
                     got = _solve3(Nh, g)
                 if got is None:
@@ -821,7 +823,7 @@ def _fit_many(ft, fc, jobs, cfg, settle=True, warm=None, tol=None):
                 dphi[h, 0] = delta[h]
                 d[h, 0] += x[1]
                 d[h, 1] += x[2]
-                if abs(x[0]) < tol and math.hypot(x[1], x[2]) < 1e4 * tol and c == c_final:
+                if abs(x[0]) < stop and math.hypot(x[1], x[2]) < 1e4 * stop and c == c_final:
                     run[h] = False
     # final weights and residuals at the solution
     z = np.empty((3, h_n, m))
