@@ -99,7 +99,9 @@ def test_two_echoes_poses_alike_are_told_apart_by_the_features_edges():
     # gets by chance; at the half turn under echo_edge_chance × chance. The features' edges break
     # the tie: the answer is the best's, 5 mm off, with the truth within 2σ.
     sp = changed.room_changed_pairs(169012, [0], "all", "sparse")[0]
-    before = solve(sp.target, sp.current, "robust", cfg=DEFAULT.replace(echo_tiebreak_edges=0.0))
+    # (the echoes' net share, echo_net_share, off before too: it takes the best here as well)
+    before = solve(sp.target, sp.current, "robust",
+                   cfg=DEFAULT.replace(echo_tiebreak_edges=0.0, echo_net_share=0.0))
     assert not before.answerable and "fit two poses about equally well" in before.reason
     sol = solve(sp.target, sp.current, "robust")
     assert sol.answerable and sol.rotation.echo is not None
@@ -302,8 +304,10 @@ def test_a_corroborated_echoes_pose_whose_runner_up_lines_up_more_edges_is_refus
     # — the truth — 6.3 ×: over echo_tiebreak_edges (3) and more than the best's, so the edges
     # would break the tie the other way; refused.
     sp = changed.room_changed_pairs(398000, [1], "all", "evaluation", unchanged=True)[0][1]
+    # (echo_net_behind off too: net of what each reads through the target's walls the truth
+    # leads, so that check refuses the quarter turn as well; each rule is tested alone)
     before = solve(sp.target, sp.current, "robust",
-                   cfg=DEFAULT.replace(echo_runner_up_edges=False))
+                   cfg=DEFAULT.replace(echo_runner_up_edges=False, echo_net_behind=False))
     assert before.answerable and before.rotation.evidence.get("echo_corroborated") is True
     assert _confident_wrong(before, sp)
     sol = solve(sp.target, sp.current, "robust")

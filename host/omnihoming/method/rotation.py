@@ -1626,6 +1626,9 @@ def _echo_refined(sc, rot, cfg, target_scan, current_scan):
             return followed
     if few and _echoes_leave(rot, got, cfg):
         return rot
+    if got.inliers < cfg.echo_elsewhere_laid and _echoes_elsewhere(sc, rot, got, cfg, tc, cc,
+                                                                  target_scan, current_scan):
+        return rot
     if got.inliers < cfg.echo_min_inliers or echofit.distinct(got, start, cfg):
         _echo_reading(rot, got, cfg, tc, cc)
         return rot
@@ -1642,6 +1645,47 @@ def _echo_refined(sc, rot, cfg, target_scan, current_scan):
     out = _echo_rotation(sc, rot, kept, None, dict(rot.evidence), cfg)
     out.sigma_deg = rot.sigma_deg
     return out
+
+
+def _echoes_elsewhere(sc, rot, got, cfg, tc, cc, target_scan, current_scan):
+    """The features' pose (``rot``, fewer than ``rot_decisive_pairs`` pairs) laid by the echoes
+    (``got``) lays fewer than ``echo_elsewhere_laid`` of them: the range profiles' own registration
+    over every φ, its poses fitted by the echoes; where the best distinct from the features' pose
+    lays ``echo_elsewhere_margin`` more of them than ``got`` (net of what each reads through the
+    target's surfaces, ``echofit.seen_through``), the range profiles fit the room elsewhere and
+    ``rot`` is made unfixed, the reason saying so. → whether it was. The figures always
+    (``echo_elsewhere_inliers``, ``_deg``, ``_net``; ``echo_here_net``); the refusal only with
+    ``echo_elsewhere_margin`` > 0."""
+    if not rot.fixed or rot.support >= cfg.rot_decisive_pairs or sc.pose is None:
+        return False
+    reg = ranges.register(target_scan, current_scan, cfg)
+    starts = _range_hypotheses(reg, cfg)
+    fits = [echofit.fit(tc, cc, h.phi, h.d, cfg) for h in starts]
+    here = echofit.EchoFit(rot.phi_deg, np.asarray(rot.translation_mm, float), got.cov, got.inliers)
+    others = [f for f in fits if f is not None and echofit.distinct(f, here, cfg)
+              and echofit.distinct(f, got, cfg)]
+    if not others:
+        return False
+    best = max(others, key=lambda f: f.inliers)
+    best_net = best.inliers - echofit.seen_through(tc, cc, best.phi_deg, best.d_mm, cfg)
+    here_net = got.inliers - echofit.seen_through(tc, cc, got.phi_deg, got.d_mm, cfg)
+    ev = rot.evidence
+    ev["echo_elsewhere_inliers"] = best.inliers
+    ev["echo_elsewhere_deg"] = best.phi_deg
+    ev["echo_elsewhere_net"] = best_net
+    ev["echo_here_net"] = here_net
+    if cfg.echo_elsewhere_margin <= 0 or best_net - here_net < cfg.echo_elsewhere_margin:
+        return False
+    phi = rot.phi_deg
+    rot.fixed, rot.phi_deg, rot.sigma_deg, rot.pairs, rot.rejected = False, None, None, None, None
+    ev["chosen_deg"] = phi
+    rot.reason = ("the best explanation (%.1f°, %.1f consistent pairs) lays %.0f %% of the range"
+                  " profiles' echoes onto each other, and the range profiles fit the room elsewhere"
+                  " (%.1f°, %.0f %%, net of what each reads through the target's walls %.0f %%"
+                  " against %.0f %%): the features of so few pairs may be of things that moved" % (
+                      phi, rot.support, 100 * got.inliers, best.phi_deg, 100 * best.inliers,
+                      100 * best_net, 100 * here_net))
+    return True
 
 
 def _echoes_follow(sc, rot, got, cfg, tc, cc):
@@ -1801,6 +1845,11 @@ def _echo_pose(sc, rot, starts, fits, cfg, target_scan, current_scan):
                     "echo_alternative_inliers": alt.inliers if alt is not None else 0.0,
                     "echo_alternative_deg": alt.phi_deg if alt is not None else None,
                     "echo_deg": chosen.phi_deg})
+    turned = [f for f in each if f is not None and abs(wrap180(f.phi_deg - chosen.phi_deg)) > cfg.rot_distinct_deg]
+    if turned:
+        best_turned = max(turned, key=lambda f: f.inliers)
+        figures["echo_turned_inliers"] = best_turned.inliers
+        figures["echo_turned_deg"] = best_turned.phi_deg
     rot.evidence = figures
     kept = []  # the features' fit at the echoes' best, once made
     if not echofit.clear(chosen, alt, cfg):
@@ -1814,8 +1863,13 @@ def _echo_pose(sc, rot, starts, fits, cfg, target_scan, current_scan):
                 # checks below still apply)
                 figures["echo_far_lead"] = True
             else:
-                return _echo_refused(rot, "the range profiles lay at best %.0f %% of the echoes onto"
-                                     " each other (%.1f°)" % (100 * chosen.inliers, chosen.phi_deg))
+                net = _net_lead(sc, rot, tc, cc, each, cfg, figures)
+                if net is None:
+                    return _echo_refused(rot, "the range profiles lay at best %.0f %% of the echoes"
+                                         " onto each other (%.1f°)" % (100 * chosen.inliers,
+                                                                       chosen.phi_deg))
+                kept[:] = [net[2]]  # (the features' fit _pooled made was at another pose)
+                chosen, alt = _net_chosen(net, figures, cfg)
         elif _corroborated(rot, chosen, alt, cfg):
             # the echoes' best pose is the features' best: two readings, each short of its own
             # margin, agree on one explanation (the checks below still apply)
@@ -1829,18 +1883,26 @@ def _echo_pose(sc, rot, starts, fits, cfg, target_scan, current_scan):
                 figures["echo_tie_spread_mm"] = float(math.hypot(*tie))
         else:
             one = _confirmed_of_two(sc, chosen, alt, cfg, kept, figures)
-            if one is None:
+            net = _net_lead(sc, rot, tc, cc, each, cfg, figures) if one is None else None
+            if one is None and net is None:
                 return _echo_refused(rot, "the range profiles fit two poses about equally well (%.1f° with"
                                      " %.0f %% of the echoes, %.1f° with %.0f %%)" % (
                                          chosen.phi_deg, 100 * chosen.inliers, alt.phi_deg,
                                          100 * alt.inliers))
-            # of two poses the echoes lay alike, the features confirm one and not the other
-            figures["echo_confirmed_of_two"] = True
-            if one is alt:
-                chosen, alt = alt, chosen
-                figures.update({"echo_inliers": chosen.inliers, "echo_alternative_inliers": alt.inliers,
-                                "echo_alternative_deg": alt.phi_deg, "echo_deg": chosen.phi_deg})
-            if cfg.echo_tie_spread and abs(wrap180(alt.phi_deg - chosen.phi_deg)) <= cfg.rot_distinct_deg:
+            if net is not None:
+                # neither confirmed, but one pose leads the others net of what it sees through
+                kept[:] = [net[2]]
+                chosen, alt = _net_chosen(net, figures, cfg)
+            else:
+                # of two poses the echoes lay alike, the features confirm one and not the other
+                figures["echo_confirmed_of_two"] = True
+                if one is alt:
+                    chosen, alt = alt, chosen
+                    figures.update({"echo_inliers": chosen.inliers,
+                                    "echo_alternative_inliers": alt.inliers,
+                                    "echo_alternative_deg": alt.phi_deg, "echo_deg": chosen.phi_deg})
+            if (cfg.echo_tie_spread and alt is not None
+                    and abs(wrap180(alt.phi_deg - chosen.phi_deg)) <= cfg.rot_distinct_deg):
                 tie = np.asarray(chosen.d_mm, float) - np.asarray(alt.d_mm, float)
                 figures["echo_tie_spread_mm"] = float(math.hypot(*tie))
     # the features' edges at the echoes' best: the checks below and the runner-up's read them
@@ -1850,6 +1912,13 @@ def _echo_pose(sc, rot, starts, fits, cfg, target_scan, current_scan):
                              " echoes) ahead of the next (%.1f°, %.0f %%), but the next lines up"
                              " more of the features' edges" % (chosen.phi_deg, 100 * chosen.inliers,
                                                                alt.phi_deg, 100 * alt.inliers))
+    behind = _net_behind(tc, cc, chosen, each, cfg, figures)
+    if behind is not None:
+        return _echo_refused(rot, "the range profiles' best pose (%.1f°, %.0f %% of the echoes) reads"
+                             " %.0f %% of them through surfaces the target saw there; another pose"
+                             " (%.1f°) lays %.0f %% and reads through fewer" % (
+                                 chosen.phi_deg, 100 * chosen.inliers,
+                                 100 * figures["echo_through"], behind.phi_deg, 100 * behind.inliers))
     at = kept[0] if kept else _fit_at(sc, chosen.phi_deg, cfg, guide_mm=chosen.d_mm)
     pose = float(sc.pose(chosen.phi_deg, chosen.d_mm)) if sc.pose is not None else 0.0
     mine = (at[1]["support"] if at is not None else 0.0) + cfg.rot_pose_weight * pose
@@ -1962,6 +2031,8 @@ def _echo_pose(sc, rot, starts, fits, cfg, target_scan, current_scan):
         _disagreement(chosen, at[1], figures, cfg)
     if "echo_tie_spread_mm" in figures:
         _tie_spread(chosen, alt)
+    if figures.get("echo_corroborated") and rot.fit is not None:
+        _corroborating_reading(chosen, rot.fit, figures, cfg)
     return _echo_rotation(sc, rot, chosen, alt, figures, cfg)
 
 
@@ -1984,6 +2055,87 @@ def _more_translations(sc, starts, cfg, target_scan, current_scan):
     # (the start's own translation, fitted already, and any within sep_mm of it left out)
     return [echofit.fit(tc, cc, h.phi, d, cfg) for h, ds in zip(starts, got)
             for d in [d for d in ds if math.hypot(*(d - h.d)) > sep][:k - 1]]
+
+
+def _net_lead(sc, rot, tc, cc, each, cfg, figures):
+    """Where the echoes leave the pose undecided and would be refused: each fitted pose's share
+    laid less the share it sees through what the target saw (``echofit.seen_through``) — its
+    net share. People and a moved box hide the walls behind them from the current scan: at the
+    truth their readings are short of the target's walls and count for nothing either way,
+    while a wrong pose puts readings past the target's walls too. The pose whose net share is
+    ``echo_net_share`` or more and leads every distinct pose's by ``echo_net_margin``, with
+    ``rot_min_pairs`` consistent feature pairs or more at it, → (it, the best distinct pose by
+    the share laid, for the checks after, the features' fit at it), else None. Only with
+    ``echo_net_share`` > 0; the net shares kept among the figures (``echo_net``,
+    ``echo_net_alternative``). Not where the features fixed a pose (``rot``): it stands."""
+    if cfg.echo_net_share <= 0 or rot.fixed:
+        return None
+    # (a fit laying under echo_net_share − echo_net_margin can neither reach the share nor come
+    # within the margin of a pose that does: its net share is not needed)
+    fits = [f for f in each if f is not None
+            and f.inliers >= cfg.echo_net_share - cfg.echo_net_margin]
+    if not fits:
+        return None
+    net = [f.inliers - echofit.seen_through(tc, cc, f.phi_deg, f.d_mm, cfg) for f in fits]
+    order = sorted(range(len(fits)), key=lambda i: -net[i])
+    best = fits[order[0]]
+    other = next((net[i] for i in order[1:] if echofit.distinct(fits[i], best, cfg)), 0.0)
+    figures["echo_net"] = net[order[0]]
+    figures["echo_net_alternative"] = other
+    if net[order[0]] < cfg.echo_net_share or net[order[0]] - other < cfg.echo_net_margin:
+        return None
+    # a pose no feature pair confirms is the room's outline as often as the truth: on the
+    # development rooms a quarter turn of a sparse room so taken was 2.1 m off
+    at = _fit_at(sc, best.phi_deg, cfg, guide_mm=best.d_mm)
+    figures["echo_net_pairs"] = at[1]["support"] if at is not None else 0.0
+    if at is None or at[1]["support"] < cfg.rot_min_pairs:
+        return None
+    alt = next((f for f in echofit.ranked_all(each) if echofit.distinct(f, best, cfg)), None)
+    return best, alt, at
+
+
+def _net_behind(tc, cc, chosen, each, cfg, figures):
+    """The echoes' chosen pose against the other fitted poses (``each``) net of what each reads
+    through the target's surfaces (``echofit.seen_through``): a pose distinct from ``chosen``
+    whose net share leads the chosen's by ``echo_net_behind_margin`` or more → that pose (the
+    chosen is refused: the echoes it lays beyond the others' are a room's outline turned, read
+    through walls the target saw), else None. Only poses laying more than the chosen's net share
+    can lead it, so only those are read. The figures: ``echo_through`` (the chosen's),
+    ``echo_net_other`` (the best distinct net share, or None where none could lead). Only with
+    ``echo_net_behind``; the figures always."""
+    through = echofit.seen_through(tc, cc, chosen.phi_deg, chosen.d_mm, cfg)
+    mine = chosen.inliers - through
+    figures["echo_through"] = through
+    best, best_net = None, None
+    for f in each:
+        if f is None or f.inliers <= mine or not echofit.distinct(f, chosen, cfg):
+            continue
+        net = f.inliers - echofit.seen_through(tc, cc, f.phi_deg, f.d_mm, cfg)
+        if best_net is None or net > best_net:
+            best, best_net = f, net
+    figures["echo_net_other"] = best_net
+    if best_net is not None:
+        figures["echo_net_other_deg"] = best.phi_deg
+    if cfg.echo_net_behind and best_net is not None and best_net - mine >= cfg.echo_net_behind_margin:
+        return best
+    return None
+
+
+def _net_chosen(net, figures, cfg):
+    """The pose ``_net_lead`` took and its runner-up, their figures kept as the echoes' own; the
+    pose's covariance × ``echo_net_sigma_scale``² (a copy: the fit itself is left as it was).
+    Such a pose lays under half of the echoes or about as many as another, and the residuals of
+    those it lays say less than they do where it leads clearly: on the development rooms its φ
+    erred by up to 3.4° where its σ said a few tenths."""
+    chosen, alt, _at = net
+    chosen = echofit.EchoFit(chosen.phi_deg, np.array(chosen.d_mm, float),
+                             chosen.cov * cfg.echo_net_sigma_scale ** 2, chosen.inliers)
+    figures["echo_net_lead"] = True
+    figures.update({"echo_inliers": chosen.inliers,
+                    "echo_alternative_inliers": alt.inliers if alt is not None else 0.0,
+                    "echo_alternative_deg": alt.phi_deg if alt is not None else None,
+                    "echo_deg": chosen.phi_deg})
+    return chosen, alt
 
 
 def _pooled(sc, echo, cfg, kept, figures):
@@ -2064,6 +2216,25 @@ def _tie_spread(chosen, alt):
     have = chosen.disagreement_mm
     if have is None or math.hypot(*tie) > math.hypot(*np.asarray(have, float)):
         chosen.disagreement_mm = tie
+
+
+def _corroborating_reading(chosen, fit, figures, cfg):
+    """The features' own best fit (``fit``), the same explanation as the echoes' pose ``chosen``
+    that it corroborates (``_corroborated``), is a second reading of C − T from the features'
+    bearings: where it differs from the echoes' by more than their combined σ allows
+    (``echofit.conflict``), the difference joins the chosen pose's σ along its direction (the
+    larger where another reading gave one already), as the features' fit at the echoes' pose
+    does (``_disagreement``). Each reading, short of its own margin, holds φ a few degrees off
+    the other's; the echoes' C − T turns with their φ. Only with ``echo_corroborated_reading``."""
+    diff = np.asarray(chosen.d_mm, float) - np.asarray(fit["d_mm"], float)
+    figures["echo_corroborated_mm"] = float(math.hypot(*diff))
+    if not cfg.echo_corroborated_reading:
+        return
+    both = chosen.d_cov(cfg) + np.asarray(fit["cov"], float)[1:, 1:] * cfg.rot_sigma_scale ** 2
+    have = chosen.disagreement_mm
+    if echofit.conflict(diff, both, cfg) and (
+            have is None or math.hypot(*diff) > math.hypot(*np.asarray(have, float))):
+        chosen.disagreement_mm = diff
 
 
 def _edges_alone(sc, echo, echo_alt, edges, chance, lead, figures, cfg):
