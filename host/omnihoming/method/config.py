@@ -167,7 +167,13 @@ class MethodConfig:
     rot_settle_tol_rad: float = 1e-5
     #: The settling steps are Newton's on the biweighted objective (the weights' change with the
     #: pose taken into the step, rotation._gauss_newton_many), where its matrix is positive
-    #: definite; else, and with this false, reweighting's (Gauss–Newton at fixed weights).
+    #: definite; else, and with this false, reweighting's (Gauss–Newton at fixed weights). The same
+    #: fixed point, in 4 steps instead of 10 on the bench's timing pair. Measured, not chosen on
+    #: answers (docs/ROTATION.md, "What it costs", Newton's steps to settle): of the 341 pairs of
+    #: tools/rotation_equivalence.py 281 answers move, φ by at most 0.038° and none by more than
+    #: 0.14 mm; per-pair robust answers on the project's 220 and rooms 550000, 555000, 325000,
+    #: 345000 and 400000 onwards (changed pairs and twins) keep their unanswered, confident wrong
+    #: and within-2σ counts.
     rot_settle_newton: bool = True
     #: ... and a Newton step of less than this (radians; C − T less than 10⁴ × this in mm) ends
     #: the settling fit: what it leaves is about its square (on the bench's timing pair steps of
