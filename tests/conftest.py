@@ -17,6 +17,7 @@ import numpy as np
 import pytest
 
 from omnihoming.errors import DeviceError
+from omnihoming.homing import Moved
 from omnihoming.method.geometry import wrap180
 from omnihoming.rig.virtual import micropython_exe as product_exe
 from omnihoming.scanfile import Feature
@@ -44,6 +45,21 @@ def good_vectors():
 
 #: The ``homing`` command line in a fresh process of this interpreter (for Popen).
 HOMING = [sys.executable, "-m", "omnihoming"]
+
+
+class RecordingMover:
+    """The robot's base in the go loop's branch tests: records each move (heading, distance) and
+    reports it driven the whole way, no bump; the first one only ``first_share`` of the way (a
+    drive cut short) when that is less than 1."""
+
+    turns = True
+
+    def __init__(self, first_share=1.0):
+        self.moves, self.first_share = [], first_share
+
+    def move(self, heading_deg, distance_mm):
+        self.moves.append((heading_deg, distance_mm))
+        return Moved(self.first_share * distance_mm if len(self.moves) == 1 else distance_mm)
 
 
 @functools.lru_cache(maxsize=None)

@@ -12,6 +12,7 @@ import math
 import numpy as np
 import pytest
 
+from conftest import RecordingMover
 from omnihoming import homing
 from omnihoming.method import echofit, rotation
 from omnihoming.method.solve import Solution
@@ -294,19 +295,6 @@ def test_the_way_home_under_the_echoes_best_pose_reuses_the_estimates_fits():
     assert homing.echo_heading(sp.target, sp.current, sol) == homing.echo_heading(sp.target, sp.current)
 
 
-class _Mover:
-    """Records each move; reports it driven ``share`` of the way (a drive cut short), no bump."""
-
-    turns = True
-
-    def __init__(self, share=1.0):
-        self.moves, self.share = [], share
-
-    def move(self, heading_deg, distance_mm):
-        self.moves.append((heading_deg, distance_mm))
-        return homing.Moved(self.share * distance_mm if len(self.moves) == 1 else distance_mm)
-
-
 def _room(ranges):
     from omnihoming.scanfile import Scan
     return Scan(features=[], intensity_step_deg=0.1, range_step_deg=1.0, ranges_mm=list(ranges),
@@ -326,7 +314,7 @@ def _run_after_a_cut_drive(monkeypatch, second_scan):
     monkeypatch.setattr(homing, "solve", lambda *a, **k: first if a[1] is not second_scan else none)
     monkeypatch.setattr(homing, "estimate_rotation", lambda *a, **k: None)
     dev = type("Dev", (), {"info": {"board": "none"}})()
-    mover = _Mover(share=0.4)
+    mover = RecordingMover(first_share=0.4)
     run = homing.home_to(dev, "home", _room([3000] * 360), mover, max_steps=3,
                          first_scan=_room([3000] * 360))
     return mover.moves, run

@@ -8,6 +8,7 @@ import math
 import numpy as np
 import pytest
 
+from conftest import RecordingMover
 from omnihoming import homing
 from omnihoming.method import echofit
 
@@ -168,19 +169,6 @@ def test_a_joint_pose_is_driven_on_only_when_it_leads_does_not_slide_and_both_sc
     assert not _joint(edges=(0.199, 0.199)).accepted()[0]
 
 
-class _Mover:
-    """Records each move (heading, distance) and drives it all, no bump."""
-
-    turns = True
-
-    def __init__(self):
-        self.moves = []
-
-    def move(self, heading_deg, distance_mm):
-        self.moves.append((heading_deg, distance_mm))
-        return homing.Moved(distance_mm)
-
-
 def _scan():
     from omnihoming.scanfile import Scan
     return Scan(features=[], intensity_step_deg=0.1, range_step_deg=1.0, ranges_mm=[3000] * 360,
@@ -214,7 +202,7 @@ def _two_scans(monkeypatch, joint):
     monkeypatch.setattr(homing, "echo_heading", lambda *a, **k: None)
     monkeypatch.setattr(homing, "joint_answer", lambda *a, **k: (joint, None if joint else "no"))
     dev = type("Dev", (), {"info": {"board": "none"}})()
-    mover = _Mover()
+    mover = RecordingMover()
     run = homing.home_to(dev, "home", _scan(), mover, max_steps=3, first_scan=_scan())
     return mover.moves, run
 

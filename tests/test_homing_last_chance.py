@@ -12,11 +12,11 @@ import math
 import numpy as np
 import pytest
 
+from conftest import RecordingMover
 from omnihoming import homing
 from omnihoming.method import echofit, rotation
 from omnihoming.method.solve import Solution
 from omnihoming.scanfile import Scan
-from test_homing_joint import _Mover  # records each move and drives it all, no bump
 
 
 def _echo_answer(l_mm, used=2, inliers=0.7, alternative=0.5, sigma_l=8.0, sigma_alpha=0.5,
@@ -88,7 +88,7 @@ def _run(monkeypatch, answers, explore_moves=2, max_steps=5):
     for name in ("likely_heading", "echo_heading", "middle_heading"):
         monkeypatch.setattr(homing, name, lambda *a, **k: None)
     dev = type("Dev", (), {"info": {"board": "none"}})()
-    mover = _Mover()
+    mover = RecordingMover()
     run = homing.home_to(dev, "home", scans[0], mover, max_steps=max_steps, first_scan=scans[0],
                          explore_moves=explore_moves)
     return mover.moves, run
