@@ -177,7 +177,10 @@ class MethodConfig:
     rot_settle_newton: bool = True
     #: ... and a Newton step of less than this (radians; C − T less than 10⁴ × this in mm) ends
     #: the settling fit: what it leaves is about its square (on the bench's timing pair steps of
-    #: 3.0·10⁻³, 3.9·10⁻⁴, 1.6·10⁻⁵, then 6·10⁻⁷ rad), far below rot_settle_tol_rad.
+    #: 3.0·10⁻³, 3.9·10⁻⁴, 1.6·10⁻⁵, then 6·10⁻⁷ rad), far below rot_settle_tol_rad. Measured,
+    #: not chosen on answers (docs/ROTATION.md, "What it costs", a Newton step ends sooner): of
+    #: the 341 pairs 76 answers move, φ by at most 0.0005° and none by more than 0.003 mm; the
+    #: same six sets' per-pair robust answers keep their counts and medians.
     rot_settle_newton_tol_rad: float = 1e-4
     #: The pairs' covariances (from their fuzzy spreads) understate the scatter of their vectors
     #: by about robust_sigma_scale; the joint fit's biweight cut-off is robust_c × this, so a pair
