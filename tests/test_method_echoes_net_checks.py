@@ -1,4 +1,4 @@
-"""Three checks that keep an answer from being sure where it should not be, each on the development
+"""Four checks that keep an answer from being sure where it should not be, each on the development
 room where it was found; "before" is the check switched off.
 
 * ``rotation._net_behind`` (``echo_net_behind``): an echoes' pose chosen by the share of the echoes
