@@ -107,3 +107,19 @@ def test_where_the_sonar_shows_what_it_touches_the_contact_is_there():
     far = [121 if 80 <= k <= 92 else 3000 for k in range(360)]
     assert homing.contact_heading(Scan(features=[], intensity_step_deg=0.1, range_step_deg=1.0,
                                        ranges_mm=far, max_mm=10000), 0.0) == 0.0
+
+
+def test_the_way_all_round_is_taken_only_where_the_loop_would_stop():
+    # The room of _open_behind: no way within 105° of home (0°) is free, 165° all round is. A
+    # drive of 1000 mm blocked wall_mm ahead leaves a reach of wall − ROBOT_RADIUS_MM (100) −
+    # BLOCKED_MARGIN_MM (150): at 350 mm ahead the reach is 100 mm = 0.1 of the drive, where the
+    # loop would stop — the way all round is taken; at 500 mm (reach 250 mm, a quarter) the loop
+    # drives up to it instead: no way around.
+    scan = _open_behind()
+    assert homing.ROBOT_RADIUS_MM + homing.BLOCKED_MARGIN_MM == 250.0
+    assert homing.way_around(scan, 0.0, 1000.0, 350.0, 700.0) == (165.0, 700.0)
+    assert homing.way_around(scan, 0.0, 1000.0, 500.0, 700.0) is None
+    # in the open room the nearest way near home is taken however far the obstacle (15° left,
+    # for the move past it: the wall + 250 mm, at least an exploratory move, at most the drive)
+    assert homing.way_around(_open(), 0.0, 1000.0, 500.0, 700.0) == (15.0, 750.0)
+    assert homing.way_around(_open(), 0.0, 1000.0, 350.0, 700.0) == (15.0, 700.0)

@@ -829,6 +829,25 @@ def detour_heading(scan, home_deg, distance_mm, side=0, touching_deg=None, max_d
     return None
 
 
+def way_around(scan, home_deg, distance_mm, wall_mm, explore_mm, side=0, touching_deg=None):
+    """The move round what blocks the way home ``wall_mm`` ahead of a drive of ``distance_mm``:
+    the way nearest home whose corridor is free (``detour_heading``; on ``side``, the side taken
+    before, once one is), far enough to pass the obstacle when the way there is free, else an
+    exploratory move's length; where none near home is free, the way all round
+    (``wide_detour``) — but only where the loop would otherwise stop, the obstacle within a
+    tenth of the drive (reach ≤ 0.1 of it): farther off, driving up to it and scanning again
+    keeps the explorations (in go's final trials on 2026-12-24 a run whose way home stood
+    blocked part of the way there spent both on turns of −128° and −164° all round, and
+    stopped blocked where driving up to it had got home). → (heading, mm) or None."""
+    past = min(distance_mm, max(explore_mm, wall_mm + ROBOT_RADIUS_MM + BLOCKED_MARGIN_MM))
+    way = (detour_heading(scan, home_deg, past, side, touching_deg)
+           or detour_heading(scan, home_deg, explore_mm, side, touching_deg))
+    reach = wall_mm - ROBOT_RADIUS_MM - BLOCKED_MARGIN_MM
+    if way is None and reach <= 0.1 * distance_mm:
+        way = wide_detour(scan, home_deg, explore_mm, touching_deg)
+    return way
+
+
 def wide_detour(scan, home_deg, explore_mm, touching_deg=None):
     """The way around an obstacle in the way home when ``detour_heading`` finds none within
     DETOUR_MAX_DEG of home: the nearest free one all round (WIDE_DETOUR_MAX_DEG) for
@@ -1568,16 +1587,8 @@ def home_to(dev, name, target_scan, mover, tolerance_mm=20.0, max_steps=8, mode=
             reach = wall - ROBOT_RADIUS_MM - BLOCKED_MARGIN_MM
             side = None
             if reach < 0.6 * distance and explored < explore_moves and i < max_steps:
-                # round the obstacle: the way nearest home whose corridor is free (on the side
-                # taken before, once one is)
-                # far enough to pass it when the way there is free, else an exploratory move's
-                past = min(distance, max(explore_mm, wall + ROBOT_RADIUS_MM + BLOCKED_MARGIN_MM))
-                side = (detour_heading(current, sol.home_heading_deg, past, detour, touching)
-                        or detour_heading(current, sol.home_heading_deg, explore_mm, detour,
-                                          touching))
-                if side is None:
-                    # nothing free near home: all round, and shorter
-                    side = wide_detour(current, sol.home_heading_deg, explore_mm, touching)
+                side = way_around(current, sol.home_heading_deg, distance, wall, explore_mm,
+                                  detour, touching)
                 if side is not None:
                     detour = 1 if wrap180(side[0] - sol.home_heading_deg) > 0 else -1
             if side is not None:
