@@ -1845,11 +1845,6 @@ def _echo_pose(sc, rot, starts, fits, cfg, target_scan, current_scan):
                     "echo_alternative_inliers": alt.inliers if alt is not None else 0.0,
                     "echo_alternative_deg": alt.phi_deg if alt is not None else None,
                     "echo_deg": chosen.phi_deg})
-    turned = [f for f in each if f is not None and abs(wrap180(f.phi_deg - chosen.phi_deg)) > cfg.rot_distinct_deg]
-    if turned:
-        best_turned = max(turned, key=lambda f: f.inliers)
-        figures["echo_turned_inliers"] = best_turned.inliers
-        figures["echo_turned_deg"] = best_turned.phi_deg
     rot.evidence = figures
     kept = []  # the features' fit at the echoes' best, once made
     if not echofit.clear(chosen, alt, cfg):
