@@ -314,3 +314,11 @@ def seen_through(tc, cc, phi_deg, d_mm, cfg=DEFAULT):
     _e, _j, w = _system(tc, q, phi, d, cfg.echo_reach_mm[-1], cfg.echo_cut_mm[-1])
     through = (w <= 0) & np.isfinite(first) & (rho > first + cfg.echo_through_mm)
     return float(through.mean())
+
+
+def net_share(tc, cc, fit, cfg=DEFAULT):
+    """A fitted pose's net share: the share of the current points it lays (``fit.inliers``) less
+    the share it reads through the target's surfaces (``seen_through``) — the echoes' evidence
+    for it with what a new obstacle hides counted for nothing and a reading past a wall the
+    target saw counted against it."""
+    return fit.inliers - seen_through(tc, cc, fit.phi_deg, fit.d_mm, cfg)

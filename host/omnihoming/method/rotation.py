@@ -1667,8 +1667,8 @@ def _echoes_elsewhere(sc, rot, got, cfg, tc, cc, target_scan, current_scan):
     if not others:
         return False
     best = max(others, key=lambda f: f.inliers)
-    best_net = best.inliers - echofit.seen_through(tc, cc, best.phi_deg, best.d_mm, cfg)
-    here_net = got.inliers - echofit.seen_through(tc, cc, got.phi_deg, got.d_mm, cfg)
+    best_net = echofit.net_share(tc, cc, best, cfg)
+    here_net = echofit.net_share(tc, cc, got, cfg)
     ev = rot.evidence
     ev["echo_elsewhere_inliers"] = best.inliers
     ev["echo_elsewhere_deg"] = best.phi_deg
@@ -2071,7 +2071,7 @@ def _net_lead(sc, rot, tc, cc, each, cfg, figures):
             and f.inliers >= cfg.echo_net_share - cfg.echo_net_margin]
     if not fits:
         return None
-    net = [f.inliers - echofit.seen_through(tc, cc, f.phi_deg, f.d_mm, cfg) for f in fits]
+    net = [echofit.net_share(tc, cc, f, cfg) for f in fits]
     order = sorted(range(len(fits)), key=lambda i: -net[i])
     best = fits[order[0]]
     other = next((net[i] for i in order[1:] if echofit.distinct(fits[i], best, cfg)), 0.0)
@@ -2105,7 +2105,7 @@ def _net_behind(tc, cc, chosen, each, cfg, figures):
     for f in each:
         if f is None or f.inliers <= mine or not echofit.distinct(f, chosen, cfg):
             continue
-        net = f.inliers - echofit.seen_through(tc, cc, f.phi_deg, f.d_mm, cfg)
+        net = echofit.net_share(tc, cc, f, cfg)
         if best_net is None or net > best_net:
             best, best_net = f, net
     figures["echo_net_other"] = best_net
