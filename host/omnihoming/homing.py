@@ -250,6 +250,11 @@ EXPLORE_AVOID_DEG = 60.0
 #: 18 sets of 60 starts, seeds 81-251) 35 moves after a bump went within 90° of the way it had
 #: been driving: 33 of them did not move at all. (It was 60°, for a drive home only.)
 BLOCKED_MARGIN_MM = 150.0
+#: Of the drive home, the share the obstacle leaves to drive up to (``reach_mm``) under which the
+#: loop goes round it instead (BLOCKED_ROUND_SHARE), and at or under which, with no way round, it
+#: stops: nothing worth driving is left (BLOCKED_STOP_SHARE).
+BLOCKED_ROUND_SHARE = 0.6
+BLOCKED_STOP_SHARE = 0.1
 BLOCKED_AHEAD_DEG = 90.0
 #: The corridor a move sweeps: the robot's radius, CORRIDOR_MARGIN_MM (the sonar's range noise, a
 #: few mm, and room to spare) and, a distance a along the path, a·tan(CORRIDOR_SPREAD_DEG) (how
@@ -829,21 +834,26 @@ def detour_heading(scan, home_deg, distance_mm, side=0, touching_deg=None, max_d
     return None
 
 
+def reach_mm(wall_mm):
+    """How far the robot may drive towards an obstacle ``wall_mm`` ahead: up to BLOCKED_MARGIN_MM
+    short of it, measured from the robot's front (ROBOT_RADIUS_MM)."""
+    return wall_mm - ROBOT_RADIUS_MM - BLOCKED_MARGIN_MM
+
+
 def way_around(scan, home_deg, distance_mm, wall_mm, explore_mm, side=0, touching_deg=None):
     """The move round what blocks the way home ``wall_mm`` ahead of a drive of ``distance_mm``:
     the way nearest home whose corridor is free (``detour_heading``; on ``side``, the side taken
     before, once one is), far enough to pass the obstacle when the way there is free, else an
     exploratory move's length; where none near home is free, the way all round
     (``wide_detour``) — but only where the loop would otherwise stop, the obstacle within a
-    tenth of the drive (reach ≤ 0.1 of it): farther off, driving up to it and scanning again
-    keeps the explorations (in go's final trials on 2026-12-24 a run whose way home stood
+    tenth of the drive (``reach_mm`` at most BLOCKED_STOP_SHARE of it): farther off, driving up
+    to it and scanning again keeps the explorations (in go's final trials on 2026-12-24 a run whose way home stood
     blocked part of the way there spent both on turns of −128° and −164° all round, and
     stopped blocked where driving up to it had got home). → (heading, mm) or None."""
     past = min(distance_mm, max(explore_mm, wall_mm + ROBOT_RADIUS_MM + BLOCKED_MARGIN_MM))
     way = (detour_heading(scan, home_deg, past, side, touching_deg)
            or detour_heading(scan, home_deg, explore_mm, side, touching_deg))
-    reach = wall_mm - ROBOT_RADIUS_MM - BLOCKED_MARGIN_MM
-    if way is None and reach <= 0.1 * distance_mm:
+    if way is None and reach_mm(wall_mm) <= BLOCKED_STOP_SHARE * distance_mm:
         way = wide_detour(scan, home_deg, explore_mm, touching_deg)
     return way
 
@@ -1584,9 +1594,9 @@ def home_to(dev, name, target_scan, mover, tolerance_mm=20.0, max_steps=8, mode=
         wall = way_blocked_mm(current, sol.home_heading_deg, distance, touching)
         if wall is not None:
             # something stands in the way home: up to it when that is most of the way, else around
-            reach = wall - ROBOT_RADIUS_MM - BLOCKED_MARGIN_MM
+            reach = reach_mm(wall)
             side = None
-            if reach < 0.6 * distance and explored < explore_moves and i < max_steps:
+            if reach < BLOCKED_ROUND_SHARE * distance and explored < explore_moves and i < max_steps:
                 side = way_around(current, sol.home_heading_deg, distance, wall, explore_mm,
                                   detour, touching)
                 if side is not None:
@@ -1606,7 +1616,7 @@ def home_to(dev, name, target_scan, mover, tolerance_mm=20.0, max_steps=8, mode=
                 explored += 1
                 avoid = 180.0
                 continue
-            if reach <= 0.1 * distance:
+            if reach <= BLOCKED_STOP_SHARE * distance:
                 why = "the way home is blocked %.0f mm ahead and %s" % (
                     wall, "no way around is free" if explored < explore_moves else
                     "%d exploratory move(s) did not get around it" % explored)
