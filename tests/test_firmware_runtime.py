@@ -494,15 +494,18 @@ def test_a_table_that_trails_its_steps_meets_the_mark_at_the_same_lag_homing_and
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("period, status", [(100_000, "ok"), (2, "fail")])
-def test_selftest_timing_fails_when_a_steps_work_outlasts_the_step(rig, period, status):
-    # the virtual board's read + step + index cost tens of µs of CPU on the unix port: far inside
-    # a 100 ms step (its simulated clock makes the long steps instant), far beyond a 2 µs one (the
-    # schedule could not keep up: a fail, not "ok"), whatever the machine's load
-    r = run_case(PROBE, "selftest_timing", period_us=period)
+@pytest.mark.parametrize("period, read_us, status", [(100_000, 0, "ok"), (20, 40, "fail")])
+def test_selftest_timing_fails_when_a_steps_work_outlasts_the_step(rig, period, read_us, status):
+    # the virtual board's read + step + index cost a few µs of CPU on the unix port (1-2 µs on a
+    # fast machine, tens under load): far inside a 100 ms step (its simulated clock makes the long
+    # steps instant). The failing case makes each read sleep 40 µs of the port's real clock, which
+    # the check reads, so a step's work is at least 40 µs against a 20 µs period whatever the
+    # machine's speed (the schedule could not keep up: a fail, not "ok")
+    r = run_case(PROBE, "selftest_timing", period_us=period, read_us=read_us)
     timing = [c for c in r["checks"] if c[0] == "timing"][0]
     assert timing[1] == status, timing
     f = r["figures"]
     assert f["step_period_us"] == period
     assert (f["step_work_us"] >= period) == (status == "fail")
+    assert f["step_work_us"] >= read_us
     assert "fail at 100 %" in timing[2]

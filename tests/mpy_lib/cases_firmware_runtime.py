@@ -99,12 +99,24 @@ def lagging_table():
     return {"lost": sc.figures()["lost_steps"], "homed_at": b.turntable.pos}
 
 
-def selftest_timing(period_us):
-    """selftest.checks of the virtual board with its step period set to ``period_us``."""
+def selftest_timing(period_us, read_us=0):
+    """selftest.checks of the virtual board with its step period set to ``period_us`` and, with
+    ``read_us``, each line read made that many real microseconds longer (a sleep on the unix port's
+    own clock, which the timing check reads: the work a step does, whatever the machine's speed)."""
+    import time
+
     import selftest
     from boards.virtual import hw
 
     hw.turntable.step_period_us = period_us
+    if read_us:
+        fast = hw.line.read
+
+        def slow_read():
+            time.sleep_us(read_us)
+            return fast()
+
+        hw.line.read = slow_read
     return selftest.checks(hw)
 
 
