@@ -234,3 +234,47 @@ def test_contrast_refuses_a_file_that_is_not_answers(tmp_path, capsys):
     f.write_text(json.dumps(_answer("features", 5.0, 5.0, 0.5)) + "\n")
     assert changed_failures.main(["--contrast", str(f)]) == 0
     assert "no confident wrong answer in 1 answers" in capsys.readouterr().out
+
+
+# --- the poses the estimate weighed, and what the truth would have scored ----------------------
+@pytest.mark.slow  # renders and diagnoses one scene pair: about a second
+def test_poses_score_the_truth_and_find_it_among_the_poses_weighed():
+    # the furniture set's first pair on the held-out test's rooms (990000 onwards): a room with
+    # features and echoes, answered right (within 40 mm), so the echoes' and the features' poses
+    # both hold the truth's explanation
+    import math
+    from omnihoming.evaluation import changed
+    from omnihoming.method.config import DEFAULT
+    s = changed.named_set("furniture")
+    room, ks = changed.room_jobs(1, 990000 + s.seed - changed.CHANGED_SEED, s.rooms)[0]
+    sp, _twin = changed.room_changed_pairs(room, ks[:1], s.kind, s.rooms, unchanged=True)[0]
+    dg = changed_failures.diagnose(sp.target, sp.current, sp.truth_l_mm, sp.truth_alpha_deg,
+                                   sp.truth_rotation_deg)
+    assert dg["answer"]["answerable"] and dg["answer"]["err_mm"] <= 40.0
+    po = dg["poses"]
+    # the truth scored at itself: no error by construction, a share laid in [0, 1], the net share
+    # (laid less read through) no more than the share laid
+    t = po["truth"]
+    assert t["phi_err_deg"] == 0.0 and t["d_err_mm"] == 0.0
+    assert 0.0 <= t["net"] <= t["laid"] <= 1.0 and t["fit_net"] <= t["fit_laid"]
+    # the echoes' poses the most laid first, the features' the most support first, and truth_among
+    # what the rows say
+    laid = [r["laid"] for r in po["echoes"]]
+    assert laid == sorted(laid, reverse=True) and all(r["net"] <= r["laid"] for r in po["echoes"])
+    sup = [r["support"] for r in po["features"]]
+    assert sup == sorted(sup, reverse=True)
+    assert po["truth_among"] == any(r["phi_err_deg"] <= DEFAULT.rot_distinct_deg
+                                    and r["d_err_mm"] <= DEFAULT.echo_distinct_mm for r in po["echoes"])
+    assert po["truth_among"] and po["truth_among_features"]
+    assert changed_failures._among(dg) == "both"
+    assert math.isfinite(t["edges_x_chance"])
+
+
+def test_among_names_where_the_truth_was():
+    def dg(e, f):
+        return {"poses": {"truth_among": e, "truth_among_features": f}}
+    assert [changed_failures._among(dg(e, f)) for e, f in
+            ((True, True), (True, False), (False, True), (False, False))] == [
+        "both", "echoes", "features", "neither"]
+    assert changed_failures._among({"poses": None}) == "not known"
+    assert changed_failures._among({}) == "not known"

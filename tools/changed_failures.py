@@ -35,6 +35,14 @@ place less the target's, and φ the current heading):
   slides (``echofit.slides``); and the same laid from the pose the method chose, when it chose one
   (``echo_from_chosen``: where it ends against the truth, how far it moved, whether it is a
   distinct explanation, ``echofit.distinct``);
+* the poses the estimate weighed and what the truth would have scored (``poses``): the
+  registration's poses laid by the echoes, each with its φ and C − T errors, the share laid, the
+  net share (``echofit.net_share``) and the edges at it against chance; the same at the true
+  pose, as it stands and fitted from it; the features' fitted hypotheses (``rotation.candidates``:
+  φ's error, support, pose and edge check); and whether the truth is among either (``truth_among``:
+  an echoes' pose within ``rot_distinct_deg`` and ``echo_distinct_mm`` of it;
+  ``truth_among_features``: a features' fit within ``rot_distinct_deg`` on ``rot_min_pairs`` or
+  more) -- an unanswered pair whose truth is among neither had no start there;
 * ``honest``: what an honest answer could have been built from: "features, given φ" (the given-φ
   answer within ``--fail-mm`` and within 2 σ_v), "echoes" (the echoes from the truth end within
   ``--fail-mm`` of it, lay at least ``echo_min_inliers`` and do not slide), both, or "none".
@@ -267,6 +275,7 @@ def diagnose(target, current, t_l, t_a, t_phi, fail_mm=FAIL_MM, cfg=DEFAULT):
                     "distinct": bool(echofit.distinct(g, start, cfg)),
                     "slides": bool(echofit.slides(tc, cc, g, cfg))}
     out["echo_from_truth"] = echo
+    out["poses"] = poses(target, current, rot, t_phi, d_true, cfg)
     honest = []
     gp = out["given_phi"]
     if gp["answerable"] and gp["err_mm"] <= fail_mm and gp.get("within_2sigma"):
@@ -278,6 +287,50 @@ def diagnose(target, current, t_l, t_a, t_phi, fail_mm=FAIL_MM, cfg=DEFAULT):
     out["honest"] = " and ".join(honest) or "none"
     out["class"] = failure_class(out, cfg)
     return out
+
+
+def _pose_row(target, current, tc, cc, phi, d, t_phi, d_true, cfg, inliers=None, net=None):
+    edges, chance = rotation_mod.edges_at(as_arrays(target), as_arrays(current), phi, d, cfg)
+    d = np.asarray(d, float)
+    return {"phi_deg": round(float(phi) % 360.0, 2), "phi_err_deg": round(abs(wrap180(phi - t_phi)), 2),
+            "d_err_mm": round(float(np.hypot(*(d - d_true))), 1),
+            "laid": round(float(echofit.laid(tc, cc, phi, d, cfg) if inliers is None else inliers), 3),
+            "net": None if net is None else round(float(net), 3),
+            "edges_x_chance": None if chance <= 0 else round(edges / chance, 2)}
+
+
+def poses(target, current, rot, t_phi, d_true, cfg=DEFAULT):
+    """The poses the estimate weighed and what the truth would have scored (None without echoes):
+    ``echoes``, the registration's poses laid by the echoes (``rot.range_poses`` where the
+    estimate fitted them, else ``rotation.echo_poses``), the most laid first, each with its φ and
+    C − T errors, the share laid, the net share (``echofit.net_share``) and the edges at it
+    against chance (``rotation.edges_at``); ``truth``, the same at the true pose as it stands and
+    fitted from it (``fit_laid``, ``fit_net``); ``truth_among``, whether one of the poses is the
+    truth's explanation (φ within ``rot_distinct_deg``, C − T within ``echo_distinct_mm``);
+    ``features``, the features' fitted hypotheses (``rotation.candidates``: φ error, support, pose
+    and edge check, whether the registration proposed it), and ``truth_among_features``, whether
+    one of them holds φ within ``rot_distinct_deg`` on ``rot_min_pairs`` or more."""
+    tc, cc = echofit.cloud(target, cfg), echofit.cloud(current, cfg)
+    if tc is None or cc is None:
+        return None
+    fitted = rot.range_poses if rot.range_poses is not None else rotation_mod.echo_poses(target, current, cfg)
+    rows = [_pose_row(target, current, tc, cc, f.phi_deg, f.d_mm, t_phi, d_true, cfg, f.inliers,
+                      echofit.net_share(tc, cc, f, cfg)) for f in fitted]
+    truth = _pose_row(target, current, tc, cc, t_phi, d_true, t_phi, d_true, cfg)
+    truth["net"] = round(truth["laid"] - echofit.seen_through(tc, cc, t_phi, d_true, cfg), 3)
+    f = echofit.fit(tc, cc, t_phi, d_true, cfg)
+    truth["fit_laid"] = None if f is None else round(f.inliers, 3)
+    truth["fit_net"] = None if f is None else round(echofit.net_share(tc, cc, f, cfg), 3)
+    feats = [{"phi_err_deg": round(abs(wrap180(phi - t_phi)), 2), "support": round(float(s), 2),
+              "pose": round(p, 3), "edges": round(e, 3), "from_ranges": bool(r)}
+             for phi, s, p, e, r in rotation_mod.candidates(as_arrays(target), as_arrays(current), cfg,
+                                                            target, current)]
+    return {"echoes": rows, "truth": truth,
+            "truth_among": any(r["phi_err_deg"] <= cfg.rot_distinct_deg
+                               and r["d_err_mm"] <= cfg.echo_distinct_mm for r in rows),
+            "features": sorted(feats, key=lambda r: -r["support"]),
+            "truth_among_features": any(r["phi_err_deg"] <= cfg.rot_distinct_deg
+                                        and r["support"] >= cfg.rot_min_pairs for r in feats)}
 
 
 def failure_class(dg, cfg=DEFAULT):
@@ -300,8 +353,8 @@ def answer_record(sp, rot, err, sig, cfg=DEFAULT):
     """One scan's answer as ``--answers`` writes it: ``err`` the position error (inf: no
     answer) and ``sig`` its σ_v (nan: none), as ``evaluate`` scores them; the rotation ``rot``
     the one it answered with. Which way the pose was fixed (``answered_by``), the rotation's
-    figures (``EVIDENCE_KEYS``), the support, φ's error, and what the answer rests on at its claim
-    (``at_claim``)."""
+    figures (``EVIDENCE_KEYS``), the support and the best distinct alternative's, φ's error, and
+    what the answer rests on at its claim (``at_claim``)."""
     answered = math.isfinite(err)
     sigma = sig if sig is not None and math.isfinite(sig) else None
     out = {"answered": answered, "err_mm": round(err, 1) if answered else None,
@@ -309,6 +362,7 @@ def answer_record(sp, rot, err, sig, cfg=DEFAULT):
            "confident_wrong": bool(answered and confident_wrong(err, sigma)),
            "truth_l_mm": round(sp.truth_l_mm, 1), "answered_by": answered_by(rot, cfg),
            "support": round(float(rot.support), 2),
+           "alternative_support": round(float(rot.alternative_support), 2),
            "phi_err_deg": None if rot.phi_deg is None
            else round(abs(wrap180(rot.phi_deg - sp.truth_rotation_deg)), 2),
            "reason": None if answered else rot.reason,
@@ -331,6 +385,8 @@ CONTRAST_FIGURES = (
     ("support", "low", lambda a: a["support"]),
     ("echoes laid at the claim", "low", lambda a: (a["at_claim"] or {}).get("echoes_laid")),
     ("edges x chance at the claim", "low", lambda a: (a["at_claim"] or {}).get("edges_x_chance")),
+    ("pairs lead", "low", lambda a: (None if a.get("alternative_support") is None
+                                     else a["support"] - a["alternative_support"])),
     ("evidence lead", "low", lambda a: _lead(a["evidence"], "evidence", "alternative_evidence")),
     ("echoes' lead", "low", lambda a: _lead(a["evidence"], "echo_inliers", "echo_alternative_inliers")),
     ("claim mm", "high", lambda a: (a["at_claim"] or {}).get("claim_mm")),
@@ -498,6 +554,16 @@ def _med(values):
     return None if not v else round(statistics.median(v), 2)
 
 
+def _among(dg):
+    """Where the truth was among the poses the estimate weighed (``poses``): "echoes", "features",
+    "both", "neither", or "not known" (a scan without range profiles, or a run saved before)."""
+    po = dg.get("poses")
+    if not po:
+        return "not known"
+    return {(True, True): "both", (True, False): "echoes", (False, True): "features",
+            (False, False): "neither"}[(bool(po["truth_among"]), bool(po["truth_among_features"]))]
+
+
 def classes(failures):
     """{class: {"n", "honest": Counter, "sets": Counter, medians of the telling figures}}, the
     biggest first."""
@@ -525,6 +591,7 @@ def classes(failures):
             "echo_truth_inliers_med": _med([(d["echo_from_truth"] or {}).get("inliers") for d in ds]),
             "echo_truth_err_med": _med([(d["echo_from_truth"] or {}).get("d_err_mm") for d in ds]),
             "echo_truth_slides": sum(1 for d in ds if (d["echo_from_truth"] or {}).get("slides")),
+            "truth_among": dict(Counter(_among(d) for d in ds)),
             "answer_err_med": _med([d["answer"].get("err_mm") for d in ds]),
             "confident_wrong": sum(1 for d in ds if d["answer"].get("confident_wrong")),
         }
@@ -534,11 +601,13 @@ def classes(failures):
 
 
 def format_classes(cls):
-    lines = ["| class | n | honest answer available | support (alt) | given φ: answered, pairs, err mm "
-             "| echoes from truth: laid, err mm, slides | conf. wrong |", "|---|---|---|---|---|---|---|"]
+    lines = ["| class | n | honest answer available | truth among the poses weighed | support (alt) "
+             "| given φ: answered, pairs, err mm | echoes from truth: laid, err mm, slides | conf. wrong |",
+             "|---|---|---|---|---|---|---|---|"]
     for name, c in cls.items():
-        lines.append("| %s | %d | %s | %s (%s) | %d, %s, %s | %s, %s, %d | %d |" % (
+        lines.append("| %s | %d | %s | %s | %s (%s) | %d, %s, %s | %s, %s, %d | %d |" % (
             name, c["n"], ", ".join("%s %d" % kv for kv in sorted(c["honest"].items())),
+            ", ".join("%s %d" % kv for kv in sorted(c.get("truth_among", {}).items())),
             c["support_med"], c["alt_support_med"], c["given_phi_answered"], c["given_phi_pairs_used_med"],
             c["given_phi_err_med"], c["echo_truth_inliers_med"], c["echo_truth_err_med"],
             c["echo_truth_slides"], c["confident_wrong"]))
