@@ -151,6 +151,14 @@ def test_answered_by_names_each_way_the_rotation_fixes_a_pose():
     bar = changed_failures.DEFAULT.rot_min_pairs
     assert by(_rot(echo=True, echo_evidence=5.0, echo_feature_pairs=bar)) == "echoes' pose, with pairs"
     assert by(_rot(echo=True, echo_evidence=5.0, echo_feature_pairs=bar - 0.1)) == "echoes' pose, no pair"
+    # the rules that take a pose the echoes alone do not fix (rotation._echo_pose's markers), with
+    # the pairs at it as above: a far lead with none is 764006/1's way (223 mm off, σ_v 10 mm)
+    assert by(_rot(echo=True, echo_evidence=5.0, echo_far_lead=True)) == "echoes' pose, far lead, no pair"
+    assert (by(_rot(echo=True, echo_evidence=5.0, echo_pooled=True, echo_feature_pairs=bar))
+            == "echoes' pose, pooled with the features, with pairs")
+    assert by(_rot(echo=True, echo_evidence=5.0, echo_net_lead=True)) == "echoes' pose, net lead, no pair"
+    assert (by(_rot(echo=True, echo_evidence=5.0, echo_confirmed_of_two=True))
+            == "echoes' pose, confirmed of two, no pair")
 
 
 def test_answered_by_reads_markers_the_rotation_writes():
@@ -158,7 +166,8 @@ def test_answered_by_reads_markers_the_rotation_writes():
     # answer "features" silently)
     texts = set(_texts())
     for key in ("echo_reading_mm", "echo_followed_from_deg", "echo_evidence", "features_rotation_deg",
-                "echo_corroborated", "echo_edges_tiebreak", "echo_feature_pairs"):
+                "echo_corroborated", "echo_edges_tiebreak", "echo_feature_pairs",
+                *(k for k, _name in changed_failures._ECHO_RULES)):
         assert key in texts, key
 
 

@@ -63,7 +63,9 @@ C − T; the echoes refining the features' pose (or, on many pairs, giving only 
 features' φ), following it to a nearby rotation, or fixing their own pose -- "with pairs" where
 the features hold ``rot_min_pairs`` or more there (the bar below which the rotation counts a pose
 as resting on the echoes alone, not ``echo_confirm_pairs``, which confirms one), else "no pair";
-corroborated by the features' best, or a tie the edges broke) and what the answer rests on at
+corroborated by the features' best, or a tie the edges broke; and, where the echoes alone do not
+fix it, the rule that took it: pooled with the features, a far lead, a net lead or confirmed of
+two) and what the answer rests on at
 the pose it claims (``at_claim``: the features' edges there against chance,
 ``rotation.edges_at``, and the share of the echoes laid there, ``echofit.laid``): the figures
 that tell a class of wrong answers from the right answers of the same way.
@@ -169,7 +171,8 @@ EVIDENCE_KEYS = ("evidence", "alternative_evidence", "pose_agreement", "edges_ag
                  "echo_feature_pairs", "echo_edges_agreement", "echo_edges_chance", "echo_evidence",
                  "echo_best_other_evidence", "echo_left_deg", "echo_slides", "range_spread_deg",
                  "near_spread_deg", "features_rotation_deg", "echo_corroborated", "echo_near_edges",
-                 "echo_near_edges_chance")
+                 "echo_near_edges_chance", "echo_pooled", "echo_far_lead", "echo_net_lead",
+                 "echo_confirmed_of_two", "echo_pooled_edges", "echo_far_edges", "echo_net")
 
 
 def answered_by(rot, cfg=DEFAULT):
@@ -192,7 +195,16 @@ def answered_by(rot, cfg=DEFAULT):
     if ev.get("echo_edges_tiebreak"):
         return "echoes' pose, edges broke a tie"
     pairs = ev.get("echo_feature_pairs") or 0.0
-    return "echoes' pose, %s" % ("with pairs" if pairs >= cfg.rot_min_pairs else "no pair")
+    held = "with pairs" if pairs >= cfg.rot_min_pairs else "no pair"
+    rule = next((name for key, name in _ECHO_RULES if ev.get(key)), None)
+    return "echoes' pose, %s" % (held if rule is None else "%s, %s" % (rule, held))
+
+
+#: The rules that take an echoes' pose the echoes alone do not fix (``rotation._echo_pose``'s
+#: markers: under ``echo_min_inliers``, or about as many laid as another pose), each the words
+#: ``answered_by`` names it by: the wrong answers of one rule are told from its own right ones.
+_ECHO_RULES = (("echo_pooled", "pooled with the features"), ("echo_far_lead", "far lead"),
+               ("echo_net_lead", "net lead"), ("echo_confirmed_of_two", "confirmed of two"))
 
 
 def at_claim(target, current, rot, cfg=DEFAULT):
