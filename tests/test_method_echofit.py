@@ -221,11 +221,12 @@ def test_an_echoes_pose_the_features_do_not_confirm_is_refused(room, k, kind):
     # test above.)
     sp = changed.room_changed_pairs(room, [k], kind, "evaluation")[0]
     # (echo_alone_margin off too: it refuses the first as well, no feature pair being at the pose;
-    # and echo_near_share_fitted: the first says 248 mm and lays 50 %, under the fitted bar)
+    # echo_near_share_fitted: the first says 248 mm and lays 50 %, under the fitted bar; and the
+    # half turn's check, rot_half_turn_pairs: the first's half turn keeps pairs of its own)
     before = solve(sp.target, sp.current, "robust",
                    cfg=DEFAULT.replace(echo_edge_chance=0.0, echo_alone_margin=0.0, echo_alone_edges=0.0,
                                        echo_near_edges=0.0, echo_floor_edges=0.0,
-                                       echo_near_share_fitted=0.0))
+                                       echo_near_share_fitted=0.0, rot_half_turn_pairs=0.0))
     assert before.answerable and before.rotation.echo is not None
     err, sig = _error_and_sigma(before, sp)
     assert err > 1000.0 and err > 3.0 * sig  # confidently wrong
@@ -360,7 +361,7 @@ def test_a_pose_of_few_pairs_the_echoes_leave_gives_no_answer(room, k, kind, roo
     sp = changed.room_changed_pairs(room, [k], kind, rooms)[0]
     before = solve(sp.target, sp.current, "robust",
                    cfg=DEFAULT.replace(echo_refine_refutes=False, echo_near_share=0.0,
-                                       echo_follow_deg=0.0))
+                                       echo_follow_deg=0.0, rot_half_turn_pairs=0.0))
     err, sig = _error_and_sigma(before, sp)
     assert before.answerable and before.rotation.echo is None and err > max(100.0, 3.0 * sig)
     assert before.rotation.support < DEFAULT.echo_refine_pairs

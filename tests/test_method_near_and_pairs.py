@@ -125,8 +125,11 @@ def test_an_echoes_pose_that_says_near_yet_moves_no_edge_into_place_is_refused()
     # 0.135 = 0.50 < 0.63), but at that pose the features' edges predict each other's not once
     # (chance: 4.8 %): from 135 mm the things that stayed would line up.
     sp = changed.room_changed_pairs(320001, [0], "people", "evaluation")[0]
+    # (the half turn's check, rot_half_turn_pairs, and the few pairs' edges, echo_few_pairs_edges
+    # — 2.4 pairs there, edges 0 × chance —, refuse it too: off with the two)
     before = solve(sp.target, sp.current, "robust",
-                   cfg=DEFAULT.replace(echo_near_edges=0.0, echo_floor_edges=0.0))
+                   cfg=DEFAULT.replace(echo_near_edges=0.0, echo_floor_edges=0.0, rot_half_turn_pairs=0.0,
+                                       echo_few_pairs_edges=False))
     assert before.answerable and before.rotation.echo is not None and _confident_wrong(before, sp)
     assert before.l_mm < DEFAULT.echo_near_edges_mm
     sol = solve(sp.target, sp.current, "robust")
@@ -145,7 +148,9 @@ def test_the_near_edges_bar_holds_just_under_its_multiple():
     assert not sol.answerable
     ratio = _edges_times_chance(sol.rotation.evidence)
     assert 2.5 < ratio < DEFAULT.echo_near_edges
-    lower = solve(sp.target, sp.current, "robust", cfg=DEFAULT.replace(echo_near_edges=2.5))
+    # (the half turn's check, rot_half_turn_pairs, refuses it too: off for the lower bar's answer)
+    lower = solve(sp.target, sp.current, "robust",
+                  cfg=DEFAULT.replace(echo_near_edges=2.5, rot_half_turn_pairs=0.0))
     assert lower.answerable and _confident_wrong(lower, sp)
 
 

@@ -113,6 +113,8 @@ FAIL_MM = 40.0
 #: (words the rotation's reason holds, class); the first that matches names it. An echoes'
 #: refusal follows the features' after "; " and is classed on its own (``reason_class``).
 _FEATURE_REASONS = (
+    ("half a turn away", "near few-pair pose: the half turn explains as well"),
+    ("too few to confirm it", "echoes' pose of few pairs: edges under the bar"),
     ("no feature of the current scan matches", "no feature alike"),
     ("too few matched pairs to fix", "too few pairs matched"),
     ("consistent matched pair(s): too few", "under 1.5 consistent pairs"),

@@ -776,6 +776,34 @@ class MethodConfig:
     #: from 3 at 350 mm to 1 at 700 mm five.
     echo_floor_edges: float = 1.0
     echo_floor_edges_mm: float = 800.0
+    #: A pose of fewer than rot_half_turn_pairs consistent pairs that puts the robot within
+    #: rot_half_turn_mm of the place is asked about the half turn: at φ + 180° (and
+    #: ± rot_half_turn_span_deg) the range profiles' rot_half_turn_starts best translations are
+    #: laid by the echoes, and where one of those poses keeps rot_min_pairs feature pairs of its
+    #: own (the same explanation: their C − T within echo_distinct_mm) and lines up as many of the
+    #: features' edges as the answer or keeps as many pairs, no rotation (``rotation._half_turn``;
+    #: 0 pairs: off). A room's outline turned by half a turn lays the echoes from near its middle,
+    #: and a few pairs matched by chance there name it. Found on a held-out verdict (rooms
+    #: 500000 onwards, 500012/1's twin: 4 pairs, 315 mm said, 984 mm off with σ_v 15 mm; the
+    #: half turn's second translation is the truth, 2.97 pairs, edges 4.9 × chance against the
+    #: answer's 3.8) and the diagnosis tool's hunts (463006/0's twin, 692000/0's twin). On the
+    #: 137 + 85 such answers of rooms 610000–629999 and 680000–684999 (changed pairs and twins),
+    #: all right, the half turn's best rival lined up at most 0.54 of the answer's edges with
+    #: fewer pairs: none refused (docs/ROTATION.md "What an answer claims against what else was read").
+    rot_half_turn_pairs: float = 6.0
+    rot_half_turn_mm: float = 800.0
+    rot_half_turn_span_deg: float = 4.0
+    rot_half_turn_starts: int = 6
+    #: An echoes' pose with rot_min_pairs to echo_confirm_pairs feature pairs at it whose edges
+    #: line up less often than echo_edge_chance times chance is refused even where its evidence
+    #: leads (``rotation._few_pairs_edges``; False: off): the evidence is the pairs plus
+    #: rot_pose_weight × the pose check, and the pose check reads the same range profiles the
+    #: echoes laid, so a lead built on it is the echoes' word twice, not the features'. Found by
+    #: the diagnosis tool's hunt on fresh rooms (682004/3's twin, light: a quarter turn with 2.5
+    #: pairs, edges 1.4 × chance, evidence 7.9 leading the features' best, the truth's turn, by
+    #: 2.4; 1182 mm off with σ_v 29 mm). Of the echoes' answers on rooms 610000–634999 and
+    #: 680000–699999 (changed pairs and twins, 5,400 scans) it is the only one it refuses.
+    echo_few_pairs_edges: bool = True
 
     #: The share of σ_φ added to every θ_c's spread (fuzzy and robust modes): a sweep chose 0.6 of
     #: the σ_φ of the time (1.7 × the fit's σ), i.e. 1.02 × the fit's σ, which is 0.93 of today's.

@@ -1497,6 +1497,8 @@ def _near_check(sc, rot, cfg, target_scan, current_scan, prior=None):
     (``_near_edges``)."""
     rot = _near_edges(sc, rot, cfg)
     rot = _loose_turn(rot, cfg, prior)
+    rot = _half_turn(sc, rot, cfg, target_scan, current_scan, prior)
+    rot = _few_pairs_edges(rot, cfg)
     if (cfg.echo_near_share <= 0 or cfg.echo_min_inliers <= 0 or not rot.fixed
             or rot.translation_mm is None or rot.support >= cfg.rot_decisive_pairs):
         return rot
@@ -1537,6 +1539,90 @@ def _loose_turn(rot, cfg, prior=None):
         "the best explanation (%.1f°, %.1f consistent pairs) fixes the rotation only to ±%.1f°:"
         " so few pairs that do not agree on one turn may be chance matches or things that moved"
         % (rot.phi_deg, rot.support, rot.sigma_deg)))
+
+
+def _half_turn(sc, rot, cfg, target_scan, current_scan, prior=None):
+    """A fixed pose of fewer than ``rot_half_turn_pairs`` consistent pairs that puts the robot
+    within ``rot_half_turn_mm`` of the place, asked about the half turn: at φ + 180° and
+    ± ``rot_half_turn_span_deg`` the range profiles' ``rot_half_turn_starts`` best translations
+    (``ranges.translations``) are laid by the echoes; where one of those poses, distinct from the
+    answer, keeps ``rot_min_pairs`` feature pairs of its own (their fit there the same
+    explanation, C − T within ``echo_distinct_mm``) and lines up at least as many of the
+    features' edges as the answer (``_edge_check``) or keeps at least as many pairs, the scans
+    are explained as well half a turn away and ``rot`` is made unfixed, the reason saying so. A
+    room's outline turned by half a turn lays the echoes from near its middle, and the few pairs
+    the answer rests on are what chance matches there give; the registration's own poses and the
+    vote may hold no pose of the true turn at all. The rival's figures are kept
+    (``half_turn_deg``, ``half_turn_pairs``, ``half_turn_edges``). Not where a ``prior`` turn
+    holds φ."""
+    if (cfg.rot_half_turn_pairs <= 0 or prior is not None or not rot.fixed or sc.pose is None
+            or rot.translation_mm is None or rot.support >= cfg.rot_half_turn_pairs):
+        return rot
+    d = np.asarray(rot.translation_mm, float)
+    if math.hypot(*d) >= cfg.rot_half_turn_mm:
+        return rot
+    tc, cc = _clouds(sc, target_scan, current_scan, cfg)
+    if tc is None or cc is None:
+        return rot
+    half = (float(rot.phi_deg) + 180.0) % 360.0
+    span = cfg.rot_half_turn_span_deg
+    phis = [half - span, half, half + span] if span > 0 else [half]
+    got = ranges.translations(target_scan, current_scan, phis, cfg.rot_half_turn_starts,
+                              cfg.echo_distinct_mm, cfg)
+    if not got:
+        return rot
+    here = echofit.EchoFit(float(rot.phi_deg), d, None, 0.0)
+    edges = float(_edge_check(sc.tgt, sc.cur, [float(rot.phi_deg)], [d], cfg)[0])
+    seen = []
+    for phi, ds in zip(phis, got):
+        for start in ds:
+            f = echofit.fit(tc, cc, phi, start, cfg)
+            if (f is None or not echofit.distinct(f, here, cfg)
+                    or any(not echofit.distinct(f, g, cfg) for g in seen)):
+                continue
+            seen.append(f)
+            at = _fit_at(sc, f.phi_deg, cfg, guide_mm=f.d_mm)
+            if at is None or at[1]["support"] < cfg.rot_min_pairs or math.hypot(
+                    *(np.asarray(at[1]["d_mm"], float) - f.d_mm)) > cfg.echo_distinct_mm:
+                continue
+            other = float(_edge_check(sc.tgt, sc.cur, [f.phi_deg], [f.d_mm], cfg)[0])
+            if other < edges and at[1]["support"] < rot.support:
+                continue
+            rot.evidence.update(half_turn_deg=f.phi_deg, half_turn_pairs=float(at[1]["support"]),
+                                half_turn_edges=other)
+            return _unfixed_near(rot, (
+                "the best explanation (%.1f°, %.1f consistent pairs) puts the robot %.0f mm from"
+                " the place, but half a turn away (%.1f°) the scans are explained as well: %.1f"
+                " consistent pairs and %.0f %% of the edges predicted, against %.0f %% (a room's"
+                " outline turned fits from near its middle)"
+                % (rot.phi_deg, rot.support, math.hypot(*d), f.phi_deg, at[1]["support"],
+                   100 * other, 100 * edges)))
+    return rot
+
+
+def _few_pairs_edges(rot, cfg):
+    """An echoes' pose (``_echo_pose``'s: not followed from the features' pose, not corroborated by
+    their best explanation) with ``rot_min_pairs`` to ``echo_confirm_pairs`` feature pairs at it
+    whose edges predict the other scan's fewer than ``echo_edge_chance`` times as often as chance
+    refused, whatever its evidence: that evidence adds ``rot_pose_weight`` × the pose check to the
+    pairs, and the pose check reads the same range profiles the echoes laid — a lead built on it
+    is the echoes' word twice. A quarter turn of the room's outline lays the echoes and collects a
+    pair or two by chance; what stayed in place does not line up there. Only with
+    ``echo_few_pairs_edges``."""
+    ev = rot.evidence
+    if (not cfg.echo_few_pairs_edges or not rot.fixed or rot.echo is None or "echo_evidence" not in ev
+            or ev.get("echo_followed_from_deg") is not None or ev.get("echo_corroborated")):
+        return rot
+    pairs, edges, chance = (ev.get("echo_feature_pairs"), ev.get("echo_edges_agreement"),
+                            ev.get("echo_edges_chance"))
+    if (pairs is None or edges is None or not chance or not cfg.rot_min_pairs <= pairs < cfg.echo_confirm_pairs
+            or edges >= cfg.echo_edge_chance * chance):
+        return rot
+    return _unfixed_near(rot, (
+        "the range profiles' best pose (%.1f°, %.0f %% of the echoes) keeps only %.1f consistent"
+        " feature pairs and lines up the features' edges %.1f times as often as chance: too few to"
+        " confirm it (a room's outline turned lays the echoes as well)"
+        % (rot.phi_deg, 100 * rot.echo.inliers, pairs, edges / chance)))
 
 
 def _unfixed_near(rot, reason):

@@ -1,0 +1,147 @@
+"""A room's outline turned lays the echoes as well as the truth: the half turn of a near pose of
+few pairs (``rotation._half_turn``) — where a pose half a turn away, laid by the echoes from the
+range profiles' translations, keeps feature pairs of its own and lines up as many edges or keeps
+as many pairs, no rotation —, and an echoes' pose of a pair or two whose edges line up under
+twice chance (``rotation._few_pairs_edges``), refused whatever its evidence."""
+
+import numpy as np
+import pytest
+
+from omnihoming.evaluation import changed
+from omnihoming.evaluation.evaluate import position_sigma_mm
+from omnihoming.method import rotation
+from omnihoming.method.config import DEFAULT
+from omnihoming.method.geometry import errors_vs_truth, wrap180
+from omnihoming.method.solve import solve
+
+
+def _error_and_sigma(sol, sp):
+    _dl, _da, err = errors_vs_truth(sol.l_mm, sol.alpha_deg or 0.0, sp.truth_l_mm, sp.truth_alpha_deg)
+    sig = position_sigma_mm(sol.l_mm, sol.uncertainty.get("l_sigma_mm"),
+                            sol.uncertainty.get("alpha_sigma_deg"))
+    return err, sig
+
+
+def _twin(room, k, kind):
+    """The unchanged twin of pair ``k`` of ``room`` (the evaluation's rooms)."""
+    return changed.room_changed_pairs(room, [k], kind, "evaluation", unchanged=True)[0][1]
+
+
+OFF = DEFAULT.replace(rot_half_turn_pairs=0.0)
+
+
+@pytest.mark.parametrize("room, k, kind", [(500012, 1, "people"), (692000, 0, "light")])
+def test_a_near_few_pair_pose_whose_half_turn_explains_as_well_gives_no_answer(room, k, kind):
+    # Unchanged twins of two fresh checks' rooms (500012/1: a held-out verdict's; 692000/0: a hunt
+    # on rooms never used before). The features fix a pose of 4.0 and 4.5 pairs 179° off that
+    # puts the robot 315 and 529 mm from the place, 1.1 and 1.4 m away in truth: off by 984 and
+    # 1286 mm with σ_v 15 and 51 mm (the room's outline, half turned, lays 66 % and 58 % of the
+    # echoes). Half a turn from it, the range profiles' second translation, laid by the echoes,
+    # is the truth: 3.0 and 5.5 pairs there, edges 4.9 and 4.3 × chance against the answer's
+    # 3.8 and 2.7.
+    sp = _twin(room, k, kind)
+    before = solve(sp.target, sp.current, "robust", cfg=OFF)
+    err, sig = _error_and_sigma(before, sp)
+    assert before.answerable and err > max(100.0, 3.0 * sig)
+    assert abs(wrap180(before.rotation_deg - sp.truth_rotation_deg)) > 170.0
+    assert before.rotation.support < DEFAULT.rot_half_turn_pairs and before.l_mm < DEFAULT.rot_half_turn_mm
+    sol = solve(sp.target, sp.current, "robust")
+    assert not sol.answerable
+    assert "half a turn away" in sol.reason
+    ev = sol.rotation.evidence
+    # the rival is the true turn (within rot_distinct_deg), with pairs of its own
+    assert abs(wrap180(ev["half_turn_deg"] - sp.truth_rotation_deg)) < DEFAULT.rot_distinct_deg
+    assert ev["half_turn_pairs"] >= DEFAULT.rot_min_pairs
+    assert "%.1f°" % ev["half_turn_deg"] in sol.reason
+
+
+def test_the_half_turn_with_more_pairs_and_fewer_edges_also_refuses():
+    # Room 463006 pair 0's twin (everything changed in the evaluation's rooms; a hunt's, used
+    # since): the features' half turn of 3.3 pairs claims 322 mm, 1603 mm off with σ_v 71 mm.
+    # Half a turn away the echoes' pose is the truth with 4.8 pairs, though it lines up fewer
+    # edges (9 % against 21 %): more pairs alone refuse.
+    sp = _twin(463006, 0, "all")
+    before = solve(sp.target, sp.current, "robust", cfg=OFF)
+    err, sig = _error_and_sigma(before, sp)
+    assert before.answerable and err > max(100.0, 3.0 * sig)
+    sol = solve(sp.target, sp.current, "robust")
+    assert not sol.answerable and "half a turn away" in sol.reason
+    ev = sol.rotation.evidence
+    assert ev["half_turn_pairs"] > before.rotation.support
+
+
+def test_a_right_near_answer_whose_half_turn_keeps_a_pair_or_two_stands():
+    # Room 618012 pair 2 (development rooms 615000 onwards, changed: everything at once): the
+    # echoes refine a features' pose of 5 pairs, 1.8 mm off. Half a turn away a pose keeps 1.9
+    # pairs by chance but lines up 0.54 of the answer's edges, the nearest any right answer of
+    # the 220 measured came: the answer stands, the same with the check on and off.
+    sp = changed.room_changed_pairs(618012, [2], "all", "evaluation")[0]
+    on, off = solve(sp.target, sp.current, "robust"), solve(sp.target, sp.current, "robust", cfg=OFF)
+    assert on.answerable and off.answerable
+    err, sig = _error_and_sigma(on, sp)
+    assert err < 40.0 and err <= 2.0 * sig
+    assert on.l_mm == off.l_mm and on.alpha_deg == off.alpha_deg
+    assert on.rotation.support < DEFAULT.rot_half_turn_pairs and on.l_mm < DEFAULT.rot_half_turn_mm
+    assert "half_turn_deg" not in on.rotation.evidence
+
+
+def test_the_check_asks_only_near_poses_of_few_pairs_without_a_prior():
+    # The early returns: a prior turn, a pose of rot_half_turn_pairs or more, one that says
+    # rot_half_turn_mm or more, or no range profiles leave the rotation as it was (no FFT, no fit).
+    rot = rotation.Rotation(phi_deg=10.0, sigma_deg=0.5, fixed=True, support=4.0,
+                            translation_mm=np.array([100.0, 0.0]))
+    sc = rotation._Scans(None, None, None, None, None)  # no range profiles: sc.pose is None
+    assert rotation._half_turn(sc, rot, DEFAULT, None, None) is rot and rot.fixed
+
+    class _Pose:  # a pose check that is never asked: every case below returns before
+        pose = object()
+
+    for r, prior in ((rot, (10.0, 1.0)),
+                     (rotation.Rotation(phi_deg=10.0, sigma_deg=0.5, fixed=True, support=6.0,
+                                        translation_mm=np.array([100.0, 0.0])), None),
+                     (rotation.Rotation(phi_deg=10.0, sigma_deg=0.5, fixed=True, support=4.0,
+                                        translation_mm=np.array([800.0, 0.0])), None),
+                     (rotation.Rotation(phi_deg=None, sigma_deg=None, fixed=False, support=4.0), None)):
+        got = rotation._half_turn(_Pose(), r, DEFAULT, None, None, prior)
+        assert got is r and got.fixed == r.fixed and "half_turn_deg" not in got.evidence
+
+
+def test_an_echoes_pose_of_two_pairs_whose_edges_stay_near_chance_is_refused_whatever_its_evidence():
+    # Room 682004 pair 3's twin (light; a hunt on rooms never used before): the echoes lay a
+    # quarter turn best (50 %, the next 45 %), 2.5 feature pairs at it and edges 1.4 × chance;
+    # its evidence (the pairs + 15 × the pose check, 7.9) leads the features' best explanation,
+    # the truth's turn, by 2.4, so the edge rule let it by: 1182 mm off with σ_v 29 mm.
+    sp = _twin(682004, 3, "light")
+    before = solve(sp.target, sp.current, "robust", cfg=DEFAULT.replace(echo_few_pairs_edges=False))
+    err, sig = _error_and_sigma(before, sp)
+    assert before.answerable and before.rotation.echo is not None and err > max(100.0, 3.0 * sig)
+    ev = before.rotation.evidence
+    assert DEFAULT.rot_min_pairs <= ev["echo_feature_pairs"] < DEFAULT.echo_confirm_pairs
+    assert ev["echo_edges_agreement"] < DEFAULT.echo_edge_chance * ev["echo_edges_chance"]
+    assert ev["echo_evidence"] >= ev["echo_best_other_evidence"] + DEFAULT.rot_margin  # it led
+    sol = solve(sp.target, sp.current, "robust")
+    assert not sol.answerable and "too few to confirm it" in sol.reason
+    assert "%.1f°" % before.rotation_deg in sol.reason
+
+
+def test_the_few_pairs_edges_check_leaves_other_poses_alone():
+    # Its bounds, on a rotation's figures alone: fewer than rot_min_pairs (the edge rule's own
+    # business), echo_confirm_pairs or more, edges at the bar, a corroborated or a followed pose,
+    # a features' pose: all stand.
+    def rot(**ev):
+        base = {"echo_evidence": 8.0, "echo_feature_pairs": 2.0, "echo_edges_agreement": 0.05,
+                "echo_edges_chance": 0.05}
+        base.update(ev)
+        return rotation.Rotation(phi_deg=10.0, sigma_deg=0.5, fixed=True, support=2.0,
+                                 evidence=base, echo=rotation.echofit.EchoFit(10.0, np.zeros(2), np.eye(3), 0.5),
+                                 translation_mm=np.zeros(2))
+    assert not rotation._few_pairs_edges(rot(), DEFAULT).fixed  # 2 pairs, edges 1 × chance
+    for ev in ({"echo_feature_pairs": DEFAULT.rot_min_pairs - 0.01},
+               {"echo_feature_pairs": DEFAULT.echo_confirm_pairs},
+               {"echo_edges_agreement": DEFAULT.echo_edge_chance * 0.05},
+               {"echo_corroborated": True}, {"echo_followed_from_deg": 12.0}):
+        assert rotation._few_pairs_edges(rot(**ev), DEFAULT).fixed, ev
+    features = rot()
+    features.echo = None
+    assert rotation._few_pairs_edges(features, DEFAULT).fixed
+    assert rotation._few_pairs_edges(rot(), DEFAULT.replace(echo_few_pairs_edges=False)).fixed
