@@ -91,7 +91,9 @@ def test_the_features_own_reading_widens_a_corroborated_echoes_pose():
     # (φ 41.0° and 37.9°, the truth 38.7°); the echoes' C − T is 118 mm off with σ_v 25 mm, the
     # features' own fit lies 112 mm from it: joined, σ_v covers the error.
     sp = changed.room_changed_pairs(552014, [0], "light", "evaluation")[0]
-    before = solve(sp.target, sp.current, "robust", cfg=DEFAULT.replace(echo_corroborated_reading=False))
+    # (the sectors' σ, echo_leave_sectors, widens it too: off with the reading)
+    before = solve(sp.target, sp.current, "robust",
+                   cfg=DEFAULT.replace(echo_corroborated_reading=False, echo_leave_sectors=0))
     assert before.rotation.evidence.get("echo_corroborated") and _confidently_wrong(before, sp)
     sol = solve(sp.target, sp.current, "robust")
     assert sol.answerable and sol.rotation.evidence["echo_corroborated"]

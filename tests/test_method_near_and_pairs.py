@@ -77,8 +77,10 @@ def test_two_pairs_at_an_echoes_pose_join_its_sigma_where_they_disagree():
     # echo_disagreement_pairs (1.5) pairs on, not only from rot_few_pairs (3), its difference joins
     # the answer's σ, which then covers the error. The answer itself (the echoes' C − T) is the same.
     sp = changed.room_changed_pairs(234007, [1], "all", "sparse")[0]
+    # (the sectors' σ, echo_leave_sectors, widens it too — without one sector the echoes move
+    # 83 mm, σ_l 7.6 → 41 mm —: off with the pairs' reading)
     before = solve(sp.target, sp.current, "robust",
-                   cfg=DEFAULT.replace(echo_disagreement_pairs=DEFAULT.rot_few_pairs))
+                   cfg=DEFAULT.replace(echo_disagreement_pairs=DEFAULT.rot_few_pairs, echo_leave_sectors=0))
     assert before.answerable and before.rotation.echo is not None and _confident_wrong(before, sp)
     sol = solve(sp.target, sp.current, "robust")
     assert (sol.l_mm, sol.alpha_deg) == (before.l_mm, before.alpha_deg)
@@ -125,11 +127,9 @@ def test_an_echoes_pose_that_says_near_yet_moves_no_edge_into_place_is_refused()
     # 0.135 = 0.50 < 0.63), but at that pose the features' edges predict each other's not once
     # (chance: 4.8 %): from 135 mm the things that stayed would line up.
     sp = changed.room_changed_pairs(320001, [0], "people", "evaluation")[0]
-    # (the half turn's check, rot_half_turn_pairs, and the few pairs' edges, echo_few_pairs_edges
-    # — 2.4 pairs there, edges 0 × chance —, refuse it too: off with the two)
+    # (the half turn's check, rot_half_turn_pairs, refuses it too: off with the two)
     before = solve(sp.target, sp.current, "robust",
-                   cfg=DEFAULT.replace(echo_near_edges=0.0, echo_floor_edges=0.0, rot_half_turn_pairs=0.0,
-                                       echo_few_pairs_edges=False))
+                   cfg=DEFAULT.replace(echo_near_edges=0.0, echo_floor_edges=0.0, rot_half_turn_pairs=0.0))
     assert before.answerable and before.rotation.echo is not None and _confident_wrong(before, sp)
     assert before.l_mm < DEFAULT.echo_near_edges_mm
     sol = solve(sp.target, sp.current, "robust")
@@ -291,7 +291,10 @@ def test_an_echoes_pose_that_says_near_asks_more_of_its_fitted_share():
     # 0.514, clears the near check's bar for a pose as it stands, 0.55 − 0.35 × 0.119 = 0.508, by
     # 0.006; an echoes' pose's bar is echo_near_share_fitted (0.05) higher.
     sp = changed.room_changed_pairs(389005, [1], "all", "sparse")[0]
-    before = solve(sp.target, sp.current, "robust", cfg=DEFAULT.replace(echo_near_share_fitted=0.0))
+    # (the sectors' σ, echo_leave_sectors, widens it too — one sector left out moves it 200 mm —:
+    # off with the fitted bar)
+    before = solve(sp.target, sp.current, "robust",
+                   cfg=DEFAULT.replace(echo_near_share_fitted=0.0, echo_leave_sectors=0))
     assert before.answerable and before.rotation.echo is not None and _confident_wrong(before, sp)
     l_m = before.l_mm / 1000.0
     bar = DEFAULT.echo_near_share - DEFAULT.echo_near_share_per_m * l_m

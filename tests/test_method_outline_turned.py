@@ -127,7 +127,9 @@ def test_an_echoes_pose_of_two_pairs_whose_edges_stay_near_chance_is_refused_wha
 def test_the_few_pairs_edges_check_leaves_other_poses_alone():
     # Its bounds, on a rotation's figures alone: fewer than rot_min_pairs (the edge rule's own
     # business), echo_confirm_pairs or more, edges at the bar, a corroborated or a followed pose,
-    # a features' pose: all stand.
+    # one whose features' best explanation, fixed or not, lies at the same turn (within
+    # rot_distinct_deg), a features' pose: all stand. The features' own pose at another turn
+    # does not save it.
     def rot(**ev):
         base = {"echo_evidence": 8.0, "echo_feature_pairs": 2.0, "echo_edges_agreement": 0.05,
                 "echo_edges_chance": 0.05}
@@ -139,9 +141,35 @@ def test_the_few_pairs_edges_check_leaves_other_poses_alone():
     for ev in ({"echo_feature_pairs": DEFAULT.rot_min_pairs - 0.01},
                {"echo_feature_pairs": DEFAULT.echo_confirm_pairs},
                {"echo_edges_agreement": DEFAULT.echo_edge_chance * 0.05},
-               {"echo_corroborated": True}, {"echo_followed_from_deg": 12.0}):
+               {"echo_corroborated": True}, {"echo_followed_from_deg": 12.0},
+               {"features_rotation_deg": 10.0 + DEFAULT.rot_distinct_deg},
+               {"chosen_deg": 10.0 - DEFAULT.rot_distinct_deg}):
         assert rotation._few_pairs_edges(rot(**ev), DEFAULT).fixed, ev
+    for ev in ({"features_rotation_deg": 10.0 + DEFAULT.rot_distinct_deg + 0.5},
+               {"chosen_deg": 100.0}):
+        assert not rotation._few_pairs_edges(rot(**ev), DEFAULT).fixed, ev
     features = rot()
     features.echo = None
     assert rotation._few_pairs_edges(features, DEFAULT).fixed
     assert rotation._few_pairs_edges(rot(), DEFAULT.replace(echo_few_pairs_edges=False)).fixed
+
+
+@pytest.mark.parametrize("room, k, key", [(714006, 1, "features_rotation_deg"), (639001, 3, "chosen_deg")])
+def test_an_echoes_pose_of_few_pairs_at_the_features_own_turn_stands_though_its_edges_do_not_line_up(
+        room, k, key):
+    # Two checks on rooms nothing was chosen on (sparse, changed: everything at once), for which
+    # the exemption was made (the second after the first): in 714006/1 the features fix 314.6° on
+    # 3 pairs, in 639001/3 their best explanation, 25.5° on 2.0 pairs, is refused; the echoes fix
+    # their own pose at the same turn (314.7°, 62 % laid, 2.5 pairs at it; 27.4°, 46 %, 2.0),
+    # whose edges line up 0 and 1.3 times as often as chance. Right: 23.8 and 16.1 mm off (σ_v
+    # 10 and 31 mm), φ 0.2° off. Two readings name the turn; refused, each would be an
+    # unanswered pair and no confident wrong one the less.
+    sp = changed.room_changed_pairs(room, [k], "all", "sparse")[0]
+    sol = solve(sp.target, sp.current, "robust")
+    assert sol.answerable and sol.rotation.echo is not None
+    ev = sol.rotation.evidence
+    assert DEFAULT.rot_min_pairs <= ev["echo_feature_pairs"] < DEFAULT.echo_confirm_pairs
+    assert ev["echo_edges_agreement"] < DEFAULT.echo_edge_chance * ev["echo_edges_chance"]
+    assert abs(wrap180(ev[key] - sol.rotation_deg)) <= DEFAULT.rot_distinct_deg
+    err, sig = _error_and_sigma(sol, sp)
+    assert err < 40.0 and abs(wrap180(sol.rotation_deg - sp.truth_rotation_deg)) < 1.0

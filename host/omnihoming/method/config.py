@@ -789,7 +789,9 @@ class MethodConfig:
     #: answer's 3.8) and the diagnosis tool's hunts (463006/0's twin, 692000/0's twin). On the
     #: 137 + 85 such answers of rooms 610000–629999 and 680000–684999 (changed pairs and twins),
     #: all right, the half turn's best rival lined up at most 0.54 of the answer's edges with
-    #: fewer pairs: none refused (docs/ROTATION.md "What an answer claims against what else was read").
+    #: fewer pairs: none refused; checked on rooms 710000–729999 and 635000–639999 (3,000 scans,
+    #: none chosen on): none refused (docs/ROTATION.md "What an answer claims against what else
+    #: was read").
     rot_half_turn_pairs: float = 6.0
     rot_half_turn_mm: float = 800.0
     rot_half_turn_span_deg: float = 4.0
@@ -802,8 +804,22 @@ class MethodConfig:
     #: the diagnosis tool's hunt on fresh rooms (682004/3's twin, light: a quarter turn with 2.5
     #: pairs, edges 1.4 × chance, evidence 7.9 leading the features' best, the truth's turn, by
     #: 2.4; 1182 mm off with σ_v 29 mm). Of the echoes' answers on rooms 610000–634999 and
-    #: 680000–699999 (changed pairs and twins, 5,400 scans) it is the only one it refuses.
+    #: 680000–699999 (changed pairs and twins, 5,400 scans) it is the only one it refuses. Not
+    #: where the features' best explanation lies at the same turn: fresh rooms 710000 and 635000
+    #: onwards each showed one right answer so refused (714006/1, 639001/3); on rooms 710000–729999
+    #: and 635000–639999 (3,000 scans) it then refuses none.
     echo_few_pairs_edges: bool = True
+    #: An echoes' pose where the features were too few (the echoes' own, or followed from the
+    #: features' pose) is fitted again without the current echoes of each of echo_leave_sectors
+    #: equal sectors of bearing; a fit that moves beyond the two fits' combined σ
+    #: (echo_conflict_sigmas) to where the features' edges line up at least as well joins σ with
+    #: its move (``rotation._sector_spread``; 0: off). Eight: 45° each, about a box's or a
+    #: person's width at 1–2 m; not tuned (one value tried). Found on room 714002 pair 0 (sparse,
+    #: changed: an echoes' pose 181 mm off with σ_v 11 mm, a moved box's sector moving it 187 mm
+    #: to the truth, edges 5.2 → 7.9 × chance); the edges' condition after rooms 720000–729999
+    #: (four right answers a sector held, edges falling without it): docs/ROTATION.md "What an
+    #: answer claims against what else was read".
+    echo_leave_sectors: int = 8
 
     #: The share of σ_φ added to every θ_c's spread (fuzzy and robust modes): a sweep chose 0.6 of
     #: the σ_φ of the time (1.7 × the fit's σ), i.e. 1.02 × the fit's σ, which is 0.93 of today's.

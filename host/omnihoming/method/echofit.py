@@ -216,6 +216,21 @@ def fit(tc, cc, phi_deg, d_mm, cfg=DEFAULT):
     return EchoFit(math.degrees(phi) % 360.0, d, cov, float(used.mean()))
 
 
+def left_out(cl, n):
+    """The cloud ``cl`` ``n`` times, each time without the points of one of ``n`` equal sectors of
+    bearing in its own frame (sector k: [k·360/n, (k+1)·360/n) degrees): [(k, cloud)], a sector
+    that holds no point skipped."""
+    b = np.degrees(np.arctan2(cl.points[:, 1], cl.points[:, 0])) % 360.0
+    k = np.minimum((b * n / 360.0).astype(int), n - 1)
+    out = []
+    for j in range(int(n)):
+        keep = k != j
+        if keep.all():
+            continue
+        out.append((j, Cloud(cl.points[keep], cl.normals[keep], cl.norms2[keep])))
+    return out
+
+
 def laid(tc, cc, phi_deg, d_mm, cfg=DEFAULT):
     """The share of the current points that the pose (``phi_deg``, C − T = ``d_mm``) lays onto the
     target's as it stands, not fitted (the last stage's reach and cut-off, as ``fit``'s

@@ -1499,6 +1499,14 @@ def _near_check(sc, rot, cfg, target_scan, current_scan, prior=None):
     rot = _loose_turn(rot, cfg, prior)
     rot = _half_turn(sc, rot, cfg, target_scan, current_scan, prior)
     rot = _few_pairs_edges(rot, cfg)
+    rot = _near_share(sc, rot, cfg, target_scan, current_scan)
+    _sector_spread(sc, rot, cfg, target_scan, current_scan)
+    return rot
+
+
+def _near_share(sc, rot, cfg, target_scan, current_scan):
+    """``_near_check``'s own rule (its docstring): a pose that says near and lays too few of the
+    echoes refused."""
     if (cfg.echo_near_share <= 0 or cfg.echo_min_inliers <= 0 or not rot.fixed
             or rot.translation_mm is None or rot.support >= cfg.rot_decisive_pairs):
         return rot
@@ -1523,6 +1531,51 @@ def _near_check(sc, rot, cfg, target_scan, current_scan, prior=None):
         " yet lays only %.0f %% of the range profiles' echoes onto each other: from so near they"
         " would lay %.0f %% or more (a room that repeats, or features of things that moved)"
         % (rot.phi_deg, rot.support, 1000.0 * l_m, 100 * share, 100 * bar)))
+
+
+def _sector_spread(sc, rot, cfg, target_scan, current_scan):
+    """An echoes' pose where the features were too few (``_echo_pose``'s own, or the echoes laid
+    from the features' pose followed to their own: its C − T the answer, not a refinement of a
+    features' pose of ``rot_few_pairs`` or more, whose pairs hold the position) fitted again
+    ``echo_leave_sectors`` times from where it stands, each time without the current echoes of
+    one sector of bearing (``echofit.left_out``). Where a fit without one sector lies farther
+    from the pose than their combined σ allows (``echofit.conflict``), the echoes of that sector
+    alone held the pose there: either a box that moved or a person, laid onto what stood before,
+    or the one surface that fixes the pose along a direction the rest leave loose. The features'
+    edges tell the two apart: where they line up at least as well at the fit without the sector
+    as at the pose (``_edge_check``), the sector's pull is in doubt and the largest such
+    difference joins the pose's σ along its direction (``EchoFit.disagreement_mm``, the larger
+    where another reading gave one already); where they line up worse there, the sector held the
+    truth. The figure: ``echo_sector_mm``, the largest move (mm), conflicting or not. 0: off."""
+    n = int(cfg.echo_leave_sectors)
+    ev = rot.evidence
+    if n < 2 or not rot.fixed or rot.echo is None or (
+            "echo_evidence" not in ev and ev.get("echo_followed_from_deg") is None):
+        return
+    tc, cc = _clouds(sc, target_scan, current_scan, cfg)
+    if tc is None or cc is None:
+        return
+    echo = rot.echo
+    here = np.asarray(echo.d_mm, float)
+    most, spread, edges = 0.0, None, None
+    for _k, part in echofit.left_out(cc, n):
+        f = echofit.fit(tc, part, echo.phi_deg, here, cfg)
+        if f is None:
+            continue
+        diff = np.asarray(f.d_mm, float) - here
+        size = float(math.hypot(*diff))
+        most = max(most, size)
+        if (not echofit.conflict(diff, echo.d_cov(cfg) + f.d_cov(cfg), cfg)
+                or (spread is not None and size <= math.hypot(*spread))):
+            continue
+        if edges is None:
+            edges = float(_edge_check(sc.tgt, sc.cur, [float(echo.phi_deg)], [here], cfg)[0])
+        if float(_edge_check(sc.tgt, sc.cur, [float(f.phi_deg)], [np.asarray(f.d_mm, float)], cfg)[0]) >= edges:
+            spread = diff
+    rot.evidence["echo_sector_mm"] = most
+    have = echo.disagreement_mm
+    if spread is not None and (have is None or math.hypot(*spread) > math.hypot(*np.asarray(have, float))):
+        echo.disagreement_mm = spread
 
 
 def _loose_turn(rot, cfg, prior=None):
@@ -1607,12 +1660,19 @@ def _few_pairs_edges(rot, cfg):
     refused, whatever its evidence: that evidence adds ``rot_pose_weight`` × the pose check to the
     pairs, and the pose check reads the same range profiles the echoes laid — a lead built on it
     is the echoes' word twice. A quarter turn of the room's outline lays the echoes and collects a
-    pair or two by chance; what stayed in place does not line up there. Only with
+    pair or two by chance; what stayed in place does not line up there. Not where the features'
+    own best explanation, fixed or not (``features_rotation_deg``, ``chosen_deg``), lies at the
+    same turn (within ``rot_distinct_deg``): two readings then name the turn, and in a sparse
+    room the edges of a right pose can line up no better than chance. Only with
     ``echo_few_pairs_edges``."""
     ev = rot.evidence
     if (not cfg.echo_few_pairs_edges or not rot.fixed or rot.echo is None or "echo_evidence" not in ev
             or ev.get("echo_followed_from_deg") is not None or ev.get("echo_corroborated")):
         return rot
+    for key in ("features_rotation_deg", "chosen_deg"):
+        own = ev.get(key)
+        if own is not None and abs(wrap180(own - rot.phi_deg)) <= cfg.rot_distinct_deg:
+            return rot
     pairs, edges, chance = (ev.get("echo_feature_pairs"), ev.get("echo_edges_agreement"),
                             ev.get("echo_edges_chance"))
     if (pairs is None or edges is None or not chance or not cfg.rot_min_pairs <= pairs < cfg.echo_confirm_pairs
