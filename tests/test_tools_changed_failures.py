@@ -171,6 +171,14 @@ def test_answered_by_reads_markers_the_rotation_writes():
         assert key in texts, key
 
 
+def test_every_figure_kept_is_one_the_rotation_writes():
+    # the records keep the rotation's figures by name (EVIDENCE_KEYS, and the contrast's sector
+    # move among them): a name rotation.py no longer writes would read None in every record
+    texts = set(_texts())
+    for key in changed_failures.EVIDENCE_KEYS:
+        assert key in texts, key
+
+
 def test_twin_failures_need_a_base(capsys):
     assert changed_failures.main(["--scans", ".", "--twin-failures"]) == 2
     assert "--twin-failures needs --base" in capsys.readouterr().err

@@ -174,7 +174,8 @@ EVIDENCE_KEYS = ("evidence", "alternative_evidence", "pose_agreement", "edges_ag
                  "echo_best_other_evidence", "echo_left_deg", "echo_slides", "range_spread_deg",
                  "near_spread_deg", "features_rotation_deg", "echo_corroborated", "echo_near_edges",
                  "echo_near_edges_chance", "echo_pooled", "echo_far_lead", "echo_net_lead",
-                 "echo_confirmed_of_two", "echo_pooled_edges", "echo_far_edges", "echo_net")
+                 "echo_confirmed_of_two", "echo_pooled_edges", "echo_far_edges", "echo_net",
+                 "echo_sector_mm")
 
 
 def answered_by(rot, cfg=DEFAULT):
@@ -404,6 +405,7 @@ CONTRAST_FIGURES = (
     ("evidence lead", "low", lambda a: _lead(a["evidence"], "evidence", "alternative_evidence")),
     ("echoes' lead", "low", lambda a: _lead(a["evidence"], "echo_inliers", "echo_alternative_inliers")),
     ("claim mm", "high", lambda a: (a["at_claim"] or {}).get("claim_mm")),
+    ("sector move mm", "high", lambda a: a["evidence"].get("echo_sector_mm")),
 )
 
 
