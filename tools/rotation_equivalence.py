@@ -7,7 +7,10 @@ covariances) must not change an answer. This tool records, on a fixed set of sce
 * the pairs: the bench's first 120 turned pairs (``bench.core``: ``BENCH_SEED``, the current place
   scanned at ``scenes.turned_headings``), the bench's timing pair (the one ``homing bench`` times,
   aligned, as it is timed) and the changed-world sets (``evaluation.changed.SETS``: every set whole,
-  220 pairs), each estimated from its scans with their profiles as ``homing solve`` runs it;
+  220 pairs), each estimated from its scans with their profiles as ``homing solve`` runs it; with
+  ``--base ROOM`` (repeatable) also those sets moved to the rooms from ROOM on
+  (``changed.rebased``, ``--pairs`` each, default 20), each changed pair with its unchanged twin
+  (group ``base``; the rooms kept for the verdict, ``changed.VERDICT_ROOMS``, are refused);
 * per pair: φ, σ_φ, fixed, the reason, support, the alternative and its support, the basins tried,
   every figure of the choice (evidence, pose and edge checks), the pairs kept and the pairs set
   aside (of the first 40 turned pairs also the estimate told the turn: the true φ held, and the
@@ -47,8 +50,9 @@ TURNED = 120
 PRIORS = 40
 
 
-def _scene_pairs(which):
-    """[(set, name, ScenePair)] of the compared sets (``which``: a subset of turned, timing, changed)."""
+def _scene_pairs(which, bases=(), n_base=20):
+    """[(set, name, ScenePair)] of the compared sets (``which``: a subset of turned, timing, changed, base;
+    ``bases``: the first rooms of rebased changed sets, ``n_base`` pairs a set, twins beside)."""
     from omnihoming.bench import cached
     from omnihoming.bench.core import BENCH_SEED, _timing_pair, _turned_pair
     from omnihoming.evaluation import changed, scenes
@@ -73,6 +77,14 @@ def _scene_pairs(which):
             got = cached("equivalence_changed", (s.name, s.pairs, s.seed, s.rooms),
                          lambda: [_light(sp) for sp in changed.set_pairs(s.name)])
             out += [("changed", "%s %d" % (s.name, k), sp) for k, sp in enumerate(got)]
+    for base in bases if "base" in which else ():
+        for s in changed.rebased(base, n_base):
+            got = cached("equivalence_rebased", (s.name, s.pairs, s.seed, s.rooms),
+                         lambda: [(_light(a), _light(b)) for a, b in changed.changed_scene_pairs(
+                             s.kind, s.pairs, s.seed, s.rooms, unchanged=True)])
+            for k, (sp, twin) in enumerate(got):
+                out += [("base", "%d %s %d" % (base, s.name, k), sp),
+                        ("base", "%d %s %d twin" % (base, s.name, k), twin)]
     return out
 
 
@@ -163,14 +175,32 @@ def main(argv=None):
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("action", choices=("record", "check"))
     ap.add_argument("file", help="the record (written by record, read by check)")
-    ap.add_argument("--sets", default="timing,turned,changed",
-                    help="which pairs: timing, turned, changed (comma-separated; default all)")
+    ap.add_argument("--sets", default="timing,turned,changed,base",
+                    help="which pairs: timing, turned, changed, base (the --base rooms';"
+                         " comma-separated; default all)")
+    ap.add_argument("--base", type=int, action="append", default=[], metavar="ROOM",
+                    help="record: also the changed sets moved to the rooms from ROOM on, each pair"
+                         " with its twin (repeatable)")
+    ap.add_argument("--pairs", type=int, default=20, help="--base: pairs per set (default 20)")
     args = ap.parse_args(argv)
     which = set(args.sets.split(","))
+    from omnihoming.evaluation import changed
+    from omnihoming.errors import BadInput
+
+    try:
+        for base in args.base:
+            changed.rebased(base, args.pairs)
+            lo, hi = changed.VERDICT_ROOMS
+            # the last set's rooms start 4000 on and hold at least one pair each
+            if base < hi and base + 4000 + 5 * args.pairs >= lo:
+                raise BadInput("rooms %d-%d are kept for the next held-out check" % (lo, hi - 1))
+    except BadInput as e:
+        print("rotation_equivalence: %s" % e, file=sys.stderr)
+        return 2
     t0 = time.perf_counter()
     scenes_file = args.file + ".scenes.pickle"
     if args.action == "record":
-        pairs = _scene_pairs(which)
+        pairs = _scene_pairs(which, args.base, args.pairs)
         with open(scenes_file, "wb") as fh:
             pickle.dump(pairs, fh, protocol=pickle.HIGHEST_PROTOCOL)
     else:
