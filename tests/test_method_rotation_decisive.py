@@ -144,3 +144,35 @@ def test_a_coarse_attempt_that_cannot_answer_fits_nothing(monkeypatch):
         a, b = _estimate(sp, DEFAULT), _estimate(sp, NO_COARSE)
         assert DEFAULT.rot_decisive_screen_tol_rad not in tols
         assert a.support == b.support and a.phi_deg == b.phi_deg
+
+
+def _garbage(fn):
+    """The objects that only the cyclic garbage collector frees after ``fn()`` (reference cycles)."""
+    import gc
+
+    gc.collect()
+    was = gc.isenabled()
+    gc.disable()
+    gc.set_debug(gc.DEBUG_SAVEALL)
+    try:
+        fn()
+        gc.collect()
+        return list(gc.garbage)
+    finally:
+        gc.set_debug(0)
+        gc.garbage.clear()
+        if was:
+            gc.enable()
+
+
+def test_an_estimate_leaves_no_reference_cycle(turned_default_world):
+    # A peak's group once held the peak itself, and the vote with its buffers (some 300 kB on the
+    # bench's timing pair, 32 objects): every estimate left them for the garbage collector, so the
+    # heap grew by that much an estimate until a collection freed it and the allocator gave the
+    # pages back (about 60 fresh pages an estimate). A decided scene, and a sparse one that goes
+    # the whole way (the echoes' fits, the registration).
+    sp = turned_default_world
+    assert _garbage(lambda: _estimate(sp, DEFAULT)) == []
+    s = changed.named_set("sparse all")
+    sparse = changed.changed_scene_pairs("unchanged", 1, s.seed, s.rooms)[0]
+    assert _garbage(lambda: _estimate(sparse, DEFAULT)) == []

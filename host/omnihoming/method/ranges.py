@@ -33,9 +33,29 @@ def echoes(scan):
     if scan is None or getattr(scan, "ranges_mm", None) is None:
         return None
     r = np.asarray(scan.ranges_mm, float)
-    th = np.radians(np.arange(len(r)) * scan.range_step_deg)
+    cos_th, sin_th = _bearings(len(r), scan.range_step_deg)
     ok = (r > 0) & (r < scan.max_mm)
-    return r, np.stack([r * np.cos(th), r * np.sin(th)], axis=1)[ok], ok
+    points = np.empty((len(r), 2))
+    np.multiply(r, cos_th, out=points[:, 0])
+    np.multiply(r, sin_th, out=points[:, 1])
+    return r, points[ok], ok
+
+
+_BEARINGS = {}
+
+
+def _bearings(n, step_deg):
+    """cos and sin of a profile's bins' bearings (``n`` bins ``step_deg`` apart), computed once per
+    profile shape (read-only)."""
+    key = (n, float(step_deg))
+    got = _BEARINGS.get(key)
+    if got is None:
+        th = np.radians(np.arange(n) * step_deg)
+        got = np.cos(th), np.sin(th)
+        for a in got:
+            a.setflags(write=False)
+        _BEARINGS[key] = got
+    return got
 
 
 def _raster(points, n, cell):

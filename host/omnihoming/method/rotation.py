@@ -39,6 +39,7 @@ more basin and one more equation in each fit within its reach; σ₀ = 0 holds �
 
 import itertools
 import math
+import weakref
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -204,7 +205,9 @@ class _Peak:
     score: float
     _d: np.ndarray | None
     _voters: tuple | None  # (current, target, vectors) of the votes in the peak's window
-    #: (the vote's ``_Votes``, the peaks taken with this one) until its window is read
+    #: (the vote's ``_Votes``, weak references to the peaks taken with this one) until its window
+    #: is read: weak, so that no peak and its group hold each other (and the vote, with its
+    #: buffers) in a cycle that only the garbage collector would free
     _window: tuple | None = None
 
     def _read(self):
@@ -294,7 +297,9 @@ class _Votes:
         got = self.raw[rows]
         top = rows[got >= cfg.rot_vote_coarse_share * got.max()]
         near = (top[:, None] + np.arange(1 - stride, stride)[None, :]).ravel() % k_phi
-        self._rows(np.unique(near))
+        mark = np.zeros(k_phi, bool)  # the rows near, once each and in order (np.unique's)
+        mark[near] = True
+        self._rows(np.flatnonzero(mark))
         known = self.known
         if known.all():
             self.complete()
@@ -323,14 +328,16 @@ class _Votes:
         out = [_Peak(phi, s, None, None) for phi, s in got]
         cut = len(out) if groups is None else min(groups, len(out))
         for part in (out[:cut], out[cut:]):
+            refs = [weakref.ref(p) for p in part]
             for p in part:
-                p._window = (self, part)
+                p._window = (self, refs)
         return out
 
     def windows(self, group):
         """Each peak's votes: those in its φ's best window (b, c) = cells b, b + 1 × c, c + 1 of
-        the counted grid, the peaks of ``group`` at once (their translations and votes set)."""
-        group = [p for p in group if p._window is not None]
+        the counted grid, the peaks of ``group`` (weak references) at once (their translations and
+        votes set)."""
+        group = [p for p in (r() for r in group) if p is not None and p._window is not None]
         if not group:
             return
         k_phi, n_cells, lift, cp, sp = self.k_phi, self.n_cells, self.lift, self.cp, self.sp
@@ -464,8 +471,18 @@ def _count_votes(tgt, cur, cfg, ci, tj, whole=True):
     offsets, valid = _chunk_grids(rows_max, n_cells, small, lane)
     n_q = len(ci)
     f_a, f_b = np.empty((rows_max, n_q)), np.empty((rows_max, n_q))
+    # the products' operands as whole (rows, votes) arrays: numpy takes a product of a column and a
+    # row through buffers that repeat each (about 3× the time of the same product of two whole
+    # arrays); the votes' figures repeated down the rows once, each chunk's cos and sin copied
+    # across them once (the same products, bit for bit)
+    t_qx, t_qy, t_px, t_py = (np.tile(v, (rows_max, 1)) for v in (qxs, qys, pxs, pys))
+    f_c, f_s = np.empty((rows_max, n_q)), np.empty((rows_max, n_q))
     # the clamp's bound as a whole array (numpy's minimum against a scalar takes no vector loop)
     cap = np.full((rows_max, n_q), n_cells, lane)
+    # the chunk's cell counts in ``small`` and their sums along the grid, in buffers made once (a
+    # fresh array of each per chunk is two allocations of 20 × 42² cells)
+    cnt_all = np.empty(rows_max * n_grid, small)
+    pair_all = np.empty(rows_max * n_grid, small)
     box_all = np.empty(rows_max * n_grid, small)
 
     def count(rows):
@@ -476,17 +493,20 @@ def _count_votes(tgt, cur, cfg, ci, tj, whole=True):
             part = rows[lo:lo + _VOTE_CHUNK]
             k = len(part)
             # ``cells``' arithmetic, in buffers made once
-            c, s = cp[part], sp[part]
+            c, s = f_c[:k], f_s[:k]
+            np.copyto(c, cp[part])
+            np.copyto(s, sp[part])
             a, b = f_a[:k], f_b[:k]
-            np.multiply(c, qxs, out=a)
-            np.multiply(s, qys, out=b)
+            qx_k, qy_k = t_qx[:k], t_qy[:k]
+            np.multiply(c, qx_k, out=a)
+            np.multiply(s, qy_k, out=b)
             a -= b
-            np.subtract(pxs, a, out=a)
+            np.subtract(t_px[:k], a, out=a)
             ix = a.astype(lane)
-            np.multiply(s, qxs, out=a)
-            np.multiply(c, qys, out=b)
+            np.multiply(s, qx_k, out=a)
+            np.multiply(c, qy_k, out=b)
             a += b
-            np.subtract(pys, a, out=a)
+            np.subtract(t_py[:k], a, out=a)
             iy = a.astype(lane)
             ix -= lane(lift)
             iy -= lane(lift)
@@ -496,8 +516,9 @@ def _count_votes(tgt, cur, cfg, ci, tj, whole=True):
             ix += iy
             ix += offsets[:k]
             n_flat = k * n_grid
-            cnt = np.bincount(ix.ravel(), minlength=n_flat).astype(small)
-            pair = cnt[:-1] + cnt[1:]
+            cnt = cnt_all[:n_flat]
+            np.copyto(cnt, np.bincount(ix.ravel(), minlength=n_flat), casting="unsafe")
+            pair = np.add(cnt[:-1], cnt[1:], out=pair_all[:n_flat - 1])
             box = box_all[:n_flat]
             np.add(pair[:-w_g], pair[w_g:], out=box[:n_flat - 1 - w_g])
             box[n_flat - 1 - w_g:] = 0
@@ -1025,26 +1046,27 @@ def _merge(fits, got, cfg):
 
 def _sonar_points(scan):
     """The scan's sonar echoes: (ranges, the echoes' points in its own frame (mm), has-echo mask,
-    echo count), or None."""
+    echo count, the points' x and y as rows (1, m), the ranges with 1 where no echo), or None."""
     got = ranges.echoes(scan)
     if got is None:
         return None
     r, points, ok = got
-    return r, points, ok, int(ok.sum())
+    return (r, points, ok, int(ok.sum()), points[:, 0][None, :].copy(), points[:, 1][None, :].copy(),
+            np.where(ok, r, 1.0))
 
 
 def _moved_agreement(src, dst, phis_deg, ds_mm, into_current, tol):
     """For each pose (φ_h, C − T = d_h): the share of ``dst``'s echoes that ``src``'s echoes, moved
     by the pose and seen from ``dst``'s place (the nearest per bin: occlusion), predict within
     ``tol`` in log range. All poses at once: an (H,) array."""
-    r_d, _p, ok_d, n_ok = dst
+    r_d, _p, ok_d, n_ok, _x, _y, r_safe = dst
     h = len(phis_deg)
     if not n_ok or h == 0:
         return np.zeros(h)
     t = np.radians(np.asarray(phis_deg, float))[:, None]
     c, s_ = np.cos(t), np.sin(t)
     d = np.asarray(ds_mm, float)
-    px, py = src[1][:, 0][None, :], src[1][:, 1][None, :]
+    px, py = src[4], src[5]
     if into_current:  # target points into the current frame: subtract d, turn by −φ
         x, y = px - d[:, :1], py - d[:, 1:]
         qx, qy = c * x + s_ * y, c * y - s_ * x
@@ -1056,8 +1078,8 @@ def _moved_agreement(src, dst, phis_deg, ds_mm, into_current, tol):
     np.minimum.at(pred, (k + n * np.arange(h)[:, None]).ravel(), np.hypot(qx, qy).ravel())
     pred = pred.reshape(h, n)
     m = ok_d[None, :] & np.isfinite(pred)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        agree = m & (np.abs(np.log(np.where(m, pred, 1.0) / np.where(ok_d, r_d, 1.0))) < tol)
+    # (the caller ignores divide and invalid: a point at the scanner predicts a range of 0)
+    agree = m & (np.abs(np.log(np.where(m, pred, 1.0) / r_safe)) < tol)
     return agree.sum(axis=1) / float(n_ok)
 
 
@@ -1075,8 +1097,9 @@ class _PoseCheck:
         if ok:
             ph = [phis[k] for k in ok]
             dd = np.array([ds[k] for k in ok], float).reshape(len(ok), 2)
-            out[ok] = 0.5 * (_moved_agreement(self.t, self.c, ph, dd, True, self.tol)
-                             + _moved_agreement(self.c, self.t, ph, dd, False, self.tol))
+            with np.errstate(divide="ignore", invalid="ignore"):
+                out[ok] = 0.5 * (_moved_agreement(self.t, self.c, ph, dd, True, self.tol)
+                                 + _moved_agreement(self.c, self.t, ph, dd, False, self.tol))
         return out
 
     def __call__(self, phi, d):
