@@ -173,3 +173,38 @@ def test_an_echoes_pose_of_few_pairs_at_the_features_own_turn_stands_though_its_
     assert abs(wrap180(ev[key] - sol.rotation_deg)) <= DEFAULT.rot_distinct_deg
     err, sig = _error_and_sigma(sol, sp)
     assert err < 40.0 and abs(wrap180(sol.rotation_deg - sp.truth_rotation_deg)) < 1.0
+
+
+def test_a_pose_the_net_share_took_whose_edges_stay_near_chance_is_refused_whatever_its_pairs():
+    # Room 635012 pair 3's twin (people, the room as it was; development rooms 635000 onwards):
+    # the echoes' pose taken by its net share (``_net_lead``) is a half turn, 254.5° against the
+    # truth's 74.3°, with 3.5 feature pairs at it and edges 1.1 × chance; it said 867 mm, 2,235 mm
+    # off with σ_v 115 mm (26 mm before the sectors' σ). The features' best explanation (266.4°)
+    # lies at another turn, so nothing names it but the echoes.
+    sp = _twin(635012, 3, "people")
+    before = solve(sp.target, sp.current, "robust", cfg=DEFAULT.replace(echo_net_lead_edges=False))
+    err, sig = _error_and_sigma(before, sp)
+    assert before.answerable and before.rotation.echo is not None and err > max(100.0, 3.0 * sig)
+    ev = before.rotation.evidence
+    assert ev["echo_net_lead"] and ev["echo_feature_pairs"] >= DEFAULT.echo_confirm_pairs
+    assert ev["echo_edges_agreement"] < DEFAULT.echo_edge_chance * ev["echo_edges_chance"]
+    assert abs(wrap180(before.rotation_deg - sp.truth_rotation_deg)) > 170.0
+    sol = solve(sp.target, sp.current, "robust")
+    assert not sol.answerable and "its pairs may be chance matches" in sol.reason
+
+
+def test_a_net_lead_pose_whose_edges_clear_the_bar_or_with_the_check_off_stands():
+    # Bounds of the net share's case, on a rotation's figures alone: 5 pairs, net lead, edges
+    # 1 × chance refused; at echo_edge_chance × chance, or with echo_net_lead_edges off, or
+    # without the net lead (5 pairs: not few), it stands.
+    def rot(**ev):
+        base = {"echo_evidence": 8.0, "echo_feature_pairs": 5.0, "echo_edges_agreement": 0.05,
+                "echo_edges_chance": 0.05, "echo_net_lead": True}
+        base.update(ev)
+        return rotation.Rotation(phi_deg=10.0, sigma_deg=0.5, fixed=True, support=5.0,
+                                 evidence=base, echo=rotation.echofit.EchoFit(10.0, np.zeros(2), np.eye(3), 0.5),
+                                 translation_mm=np.zeros(2))
+    assert not rotation._few_pairs_edges(rot(), DEFAULT).fixed
+    assert rotation._few_pairs_edges(rot(echo_edges_agreement=DEFAULT.echo_edge_chance * 0.05), DEFAULT).fixed
+    assert rotation._few_pairs_edges(rot(), DEFAULT.replace(echo_net_lead_edges=False)).fixed
+    assert rotation._few_pairs_edges(rot(echo_net_lead=None), DEFAULT).fixed

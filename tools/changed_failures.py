@@ -115,6 +115,7 @@ FAIL_MM = 40.0
 _FEATURE_REASONS = (
     ("half a turn away", "near few-pair pose: the half turn explains as well"),
     ("too few to confirm it", "echoes' pose of few pairs: edges under the bar"),
+    ("its pairs may be chance matches", "echoes' net lead: edges under the bar"),
     ("no feature of the current scan matches", "no feature alike"),
     ("too few matched pairs to fix", "too few pairs matched"),
     ("consistent matched pair(s): too few", "under 1.5 consistent pairs"),

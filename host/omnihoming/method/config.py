@@ -809,16 +809,21 @@ class MethodConfig:
     #: onwards each showed one right answer so refused (714006/1, 639001/3); on rooms 710000–729999
     #: and 635000–639999 (3,000 scans) it then refuses none.
     echo_few_pairs_edges: bool = True
-    #: An echoes' pose where the features were too few (the echoes' own, or followed from the
-    #: features' pose) is fitted again without the current echoes of each of echo_leave_sectors
-    #: equal sectors of bearing; a fit that moves beyond the two fits' combined σ
-    #: (echo_conflict_sigmas) to where the features' edges line up at least as well joins σ with
-    #: its move (``rotation._sector_spread``; 0: off). Eight: 45° each, about a box's or a
-    #: person's width at 1–2 m; not tuned (one value tried). Found on room 714002 pair 0 (sparse,
-    #: changed: an echoes' pose 181 mm off with σ_v 11 mm, a moved box's sector moving it 187 mm
-    #: to the truth, edges 5.2 → 7.9 × chance); the edges' condition after rooms 720000–729999
-    #: (four right answers a sector held, edges falling without it): docs/ROTATION.md "What an
-    #: answer claims against what else was read".
+    #: The same asked of a pose the net share took (``rotation._net_lead``), whatever its pairs
+    #: (``rotation._few_pairs_edges``; False: off): a go capture's (seed 501, trial 18, first
+    #: scan: 5 pairs, 84° off, edges 1.09 × chance, 1,766 mm off with σ_v 68 mm) and 635012/3's
+    #: twin (3.5 pairs, a half turn, edges 1.1 × chance, 2,235 mm off with σ_v 26 mm). The net
+    #: leads' right answers on rooms 760000–779999 lined up 2.4–6.7 × chance (16 answers).
+    echo_net_lead_edges: bool = True
+    #: An echoes' pose where the features were too few (the echoes' own, followed from the
+    #: features' pose, or a features' pose of fewer than echo_refine_pairs refined) is fitted
+    #: again without the current echoes of each of echo_leave_sectors equal sectors of bearing; a
+    #: fit that moves beyond the two fits' combined σ (echo_conflict_sigmas) joins σ with its
+    #: move (``rotation._sector_spread``; 0: off). Eight: 45° each, about a box's or a person's
+    #: width at 1–2 m; not tuned (one value tried). Found on room 714002 pair 0 (sparse, changed:
+    #: an echoes' pose 181 mm off with σ_v 11 mm, a moved box's sector moving it 187 mm to the
+    #: truth); its gate after rooms 720000 onwards (two refined poses of 10 and 12 pairs, right,
+    #: widened): docs/ROTATION.md "What an answer claims against what else was read".
     echo_leave_sectors: int = 8
 
     #: The share of σ_φ added to every θ_c's spread (fuzzy and robust modes): a sweep chose 0.6 of

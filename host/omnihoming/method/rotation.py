@@ -1557,30 +1557,29 @@ def _near_share(sc, rot, cfg, target_scan, current_scan):
 
 
 def _sector_spread(sc, rot, cfg, target_scan, current_scan):
-    """An echoes' pose where the features were too few (``_echo_pose``'s own, or the echoes laid
-    from the features' pose followed to their own: its C − T the answer, not a refinement of a
-    features' pose of ``rot_few_pairs`` or more, whose pairs hold the position) fitted again
-    ``echo_leave_sectors`` times from where it stands, each time without the current echoes of
-    one sector of bearing (``echofit.left_out``). Where a fit without one sector lies farther
+    """An echoes' pose where the features were too few — ``_echo_pose``'s own, the echoes laid
+    from the features' pose followed to their own, or a features' pose of fewer than
+    ``echo_refine_pairs`` they refined (not one of more, whose pairs hold the position) — fitted
+    again ``echo_leave_sectors`` times from where it stands, each time without the current echoes
+    of one sector of bearing (``echofit.left_out``). Where a fit without one sector lies farther
     from the pose than their combined σ allows (``echofit.conflict``), the echoes of that sector
-    alone held the pose there: either a box that moved or a person, laid onto what stood before,
-    or the one surface that fixes the pose along a direction the rest leave loose. The features'
-    edges tell the two apart: where they line up at least as well at the fit without the sector
-    as at the pose (``_edge_check``), the sector's pull is in doubt and the largest such
-    difference joins the pose's σ along its direction (``EchoFit.disagreement_mm``, the larger
-    where another reading gave one already); where they line up worse there, the sector held the
-    truth. The figure: ``echo_sector_mm``, the largest move (mm), conflicting or not. 0: off."""
+    alone held the pose there: a box that moved or a person, laid onto what stood before, or the
+    one surface that fixes the pose along a direction the rest leave loose — the echoes cannot
+    tell which, and the largest such difference joins the pose's σ along its direction
+    (``EchoFit.disagreement_mm``, the larger where another reading gave one already). The
+    figure: ``echo_sector_mm``, the largest move (mm), conflicting or not. 0: off."""
     n = int(cfg.echo_leave_sectors)
     ev = rot.evidence
     if n < 2 or not rot.fixed or rot.echo is None or (
-            "echo_evidence" not in ev and ev.get("echo_followed_from_deg") is None):
+            "echo_evidence" not in ev and ev.get("echo_followed_from_deg") is None
+            and rot.support >= cfg.echo_refine_pairs):
         return
     tc, cc = _clouds(sc, target_scan, current_scan, cfg)
     if tc is None or cc is None:
         return
     echo = rot.echo
     here = np.asarray(echo.d_mm, float)
-    most, spread, edges = 0.0, None, None
+    most, spread = 0.0, None
     for _k, part in echofit.left_out(cc, n):
         f = echofit.fit(tc, part, echo.phi_deg, here, cfg)
         if f is None:
@@ -1591,10 +1590,7 @@ def _sector_spread(sc, rot, cfg, target_scan, current_scan):
         if (not echofit.conflict(diff, echo.d_cov(cfg) + f.d_cov(cfg), cfg)
                 or (spread is not None and size <= math.hypot(*spread))):
             continue
-        if edges is None:
-            edges = float(_edge_check(sc.tgt, sc.cur, [float(echo.phi_deg)], [here], cfg)[0])
-        if float(_edge_check(sc.tgt, sc.cur, [float(f.phi_deg)], [np.asarray(f.d_mm, float)], cfg)[0]) >= edges:
-            spread = diff
+        spread = diff
     rot.evidence["echo_sector_mm"] = most
     have = echo.disagreement_mm
     if spread is not None and (have is None or math.hypot(*spread) > math.hypot(*np.asarray(have, float))):
@@ -1687,7 +1683,9 @@ def _few_pairs_edges(rot, cfg):
     own best explanation, fixed or not (``features_rotation_deg``, ``chosen_deg``), lies at the
     same turn (within ``rot_distinct_deg``): two readings then name the turn, and in a sparse
     room the edges of a right pose can line up no better than chance. Only with
-    ``echo_few_pairs_edges``."""
+    ``echo_few_pairs_edges``. With ``echo_net_lead_edges``, a pose the net share took
+    (``_net_lead``: ``echo_net_lead``) is asked the same whatever its pairs: its lead is the
+    echoes' alone, and its pairs at a quarter or half turn are chance matches too."""
     ev = rot.evidence
     if (not cfg.echo_few_pairs_edges or not rot.fixed or rot.echo is None or "echo_evidence" not in ev
             or ev.get("echo_followed_from_deg") is not None or ev.get("echo_corroborated")):
@@ -1698,14 +1696,22 @@ def _few_pairs_edges(rot, cfg):
             return rot
     pairs, edges, chance = (ev.get("echo_feature_pairs"), ev.get("echo_edges_agreement"),
                             ev.get("echo_edges_chance"))
-    if (pairs is None or edges is None or not chance or not cfg.rot_min_pairs <= pairs < cfg.echo_confirm_pairs
+    few = pairs is not None and cfg.rot_min_pairs <= pairs < cfg.echo_confirm_pairs
+    net = cfg.echo_net_lead_edges and ev.get("echo_net_lead") and pairs is not None
+    if (edges is None or not chance or not (few or net)
             or edges >= cfg.echo_edge_chance * chance):
         return rot
+    if few:
+        return _unfixed_near(rot, (
+            "the range profiles' best pose (%.1f°, %.0f %% of the echoes) keeps only %.1f consistent"
+            " feature pairs and lines up the features' edges %.1f times as often as chance: too few"
+            " to confirm it (a room's outline turned lays the echoes as well)"
+            % (rot.phi_deg, 100 * rot.echo.inliers, pairs, edges / chance)))
     return _unfixed_near(rot, (
-        "the range profiles' best pose (%.1f°, %.0f %% of the echoes) keeps only %.1f consistent"
-        " feature pairs and lines up the features' edges %.1f times as often as chance: too few to"
-        " confirm it (a room's outline turned lays the echoes as well)"
-        % (rot.phi_deg, 100 * rot.echo.inliers, pairs, edges / chance)))
+        "the range profiles' best pose net of what it reads through the target's walls (%.1f°,"
+        " %.0f %% of the echoes, %.1f consistent feature pairs) lines up the features' edges %.1f"
+        " times as often as chance: its pairs may be chance matches (a room's outline turned"
+        " lays the echoes as well)" % (rot.phi_deg, 100 * rot.echo.inliers, pairs, edges / chance)))
 
 
 def _unfixed_near(rot, reason):
