@@ -149,17 +149,20 @@ def test_go_in_changed_worlds_never_claims_a_false_arrival_nor_drives_on_a_confi
 
 def _driven_on_confident_wrong(result):
     """The steps of a ``go --json`` run that drove on an answer (not an exploratory move) whose
-    error against the truth exceeds max(100 mm, 3 σ_v), σ_v from its own l and α σ."""
+    error against the truth exceeds max(100 mm, 3 σ_v), σ_v from its own l and α σ; the last
+    chance on a remembered answer (``remembered_from``) drives on that step's answer."""
     bad = []
-    for s in result["steps"]:
-        if not s["moved_mm"] or s["explore"] or not s["answerable"] or s["alpha_deg"] is None:
+    by_number = {s["step"]: s for s in result["steps"]}
+    for move in result["steps"]:
+        s = by_number.get(move.get("remembered_from"), move)
+        if not move["moved_mm"] or move["explore"] or not s["answerable"] or s["alpha_deg"] is None:
             continue
         ax, ay = polar_to_xy(s["l_mm"], s["alpha_deg"])
         tx, ty = polar_to_xy(s["true_distance_mm"], s["true_alpha_deg"])
         unc = s["uncertainty"]
         sigma = position_sigma_mm(s["l_mm"], unc["l_sigma_mm"], unc["alpha_sigma_deg"])
         if confident_wrong(math.hypot(ax - tx, ay - ty), sigma):
-            bad.append(s["step"])
+            bad.append(move["step"])
     return bad
 
 

@@ -24,7 +24,8 @@ refuses — inside an obstacle or outside the room — is counted and drawn agai
 moves on doubtful answers, the same virtual differential-drive mover, motion errors at
 ``--motion-noise``, a fresh noise seed per trial). Per trial: scans, exploratory moves, bumps,
 arrived / lost / not near / not arrived, the true distance at the end, and the steps driven on a
-confident wrong answer (error > max(100 mm, 3 σ_v) against the truth, ``evaluation.evaluate``) and
+confident wrong answer (error > max(100 mm, 3 σ_v) against the truth, ``evaluation.evaluate``; the
+last chance on a remembered answer counts as driven on the answer of the scan it came from) and
 the steps driven on the pose two scans gave together (``joint``: ``homing.joint_answer``).
 The summary counts arrivals within ``--within`` mm in at most ``--scans`` scans, any arrival
 claimed farther than ``--within`` from the place (a false arrival) and the steps driven on a
@@ -86,13 +87,19 @@ def generated_worlds(n, folder, seed=GENERATED_SEED):
 
 
 def _driven_on_confident_wrong(result):
-    """The steps of a run that moved the robot on an answer that was confidently wrong."""
+    """The steps of a run that moved the robot on an answer that was confidently wrong: its own
+    answer, or for the last chance on a remembered answer (a step with ``remembered_from``) the
+    answer of the step that gave it, as that step's scan said it."""
     n = 0
-    for s in result.steps:
-        if not s.moved_mm or not s.answerable or s.true_error_mm is None or s.true_alpha_deg is None:
-            continue
-        if getattr(s, "explore", False):
+    by_number = {s.step: s for s in result.steps}
+    for move in result.steps:
+        s = move
+        if getattr(move, "remembered_from", None) is not None:
+            s = by_number.get(move.remembered_from, move)
+        elif getattr(s, "explore", False):
             continue  # a short exploratory move does not act on the answer's distance
+        if not move.moved_mm or not s.answerable or s.true_error_mm is None or s.true_alpha_deg is None:
+            continue
         ax, ay = polar_to_xy(s.l_mm, s.alpha_deg if s.alpha_deg is not None else s.true_alpha_deg)
         tx, ty = polar_to_xy(s.true_error_mm, s.true_alpha_deg)
         unc = s.uncertainty

@@ -323,8 +323,12 @@ class Step:
     #: the answer is the pose this scan's echoes and the scan before's, laid as one, give
     #: (``joint_answer``): the scan alone had none to drive on
     joint: bool = False
-    #: the step was driven on a tentative answer with the exploratory moves spent (``last_step``)
+    #: the step was driven on a tentative answer with the exploratory moves spent (``last_step``:
+    #: this scan's, or one remembered since, ``remembered_from``); not an exploratory move
     last_chance: bool = False
+    #: the step (its number) whose tentative answer, remembered since, the last chance was driven
+    #: on where this scan had no answer (``Guess.last_chance``); None for any other step
+    remembered_from: int | None = None
 
     @property
     def pose_mm(self):
@@ -337,7 +341,7 @@ class Step:
                "uncertainty": self.uncertainty, "moved_mm": _r(self.moved_mm), "bumped": self.bumped,
                "explore": self.explore, "doubt": self.doubt, "dead_reckoning": self.dead_reckoning,
                "final": self.final, "explore_towards": self.explore_towards, "joint": self.joint,
-               "last_chance": self.last_chance}
+               "last_chance": self.last_chance, "remembered_from": self.remembered_from}
         if self.pose is not None:
             out["pose"] = _pose_dict(self.pose)
             out["true_distance_mm"] = _r(self.true_error_mm)
@@ -587,7 +591,8 @@ def supports(sol, arriving=False, confirmed=False):
     ``arrival_pairs`` and a distance σ of at most ARRIVE_CONFIRMED_MAX_L_SIGMA_MM; a move a σ
     of at most that or half the distance; the echoes carry it on ECHO_CONFIRMED_MIN_PAIRS feature
     pairs (``echo_carried``); the agreement limit holds as ever. A far features' answer of few
-    pairs whose pose the echoes do not lay is not supported (``far_unlaid``)."""
+    pairs whose pose the echoes do not lay is not supported (``far_unlaid``), nor, unless
+    ``confirmed``, one whose pose the echoes fixed laying another about as well (``echoes_tied``)."""
     unlaid = far_unlaid(sol)
     if unlaid is not None:
         return False, unlaid
@@ -599,6 +604,9 @@ def supports(sol, arriving=False, confirmed=False):
     if used < need and not echoes:
         return False, "only %d matched pair(s) carry the answer (%s needs %d)" % (
             used, "arrival" if arriving else "a move", need)
+    close = None if confirmed else echoes_tied(sol)
+    if close is not None:
+        return False, close
     sigma = unc.get("l_sigma_mm")
     limit = ((ARRIVE_CONFIRMED_MAX_L_SIGMA_MM if confirmed else ARRIVE_MAX_L_SIGMA_MM) if arriving
              else MAX_SIGMA_FRACTION * sol.l_mm)
@@ -614,6 +622,37 @@ def supports(sol, arriving=False, confirmed=False):
         return False, "the matched pairs disagree (agreement %.2f, arrival needs %.2f)" % (
             agreement, ARRIVE_MIN_AGREEMENT)
     return True, None
+
+
+def echo_lead(sol):
+    """How far the pose the echoes fixed for ``sol`` leads the next distinct one they lay: the
+    rotation's ``echo_inliers`` less ``echo_alternative_inliers`` (shares of the echoes; none
+    fitted: 0); None where the estimate gave no share (no echoes' pose, or two scans' pose)."""
+    evidence = getattr(getattr(sol, "rotation", None), "evidence", None) or {}
+    laid = evidence.get("echo_inliers")
+    if not echo_fixed(sol) or laid is None:
+        return None
+    return float(laid) - float(evidence.get("echo_alternative_inliers") or 0.0)
+
+
+def echoes_tied(sol):
+    """Why an answer whose pose the echoes fixed is not driven on when they lay another pose about
+    as well — a lead under LAST_MIN_LEAD of the echoes (``echo_lead``), the last chance's own bar
+    —, or None. In go's trials (``tools/go_misses.py capture --trials 4 --generated 10 --seed 501``,
+    the shipped default-all world, 1.98 m out) such an answer of 4 feature pairs at a place of
+    28 features said 1343 mm, 1768 mm off with a σ_v of 68 mm: its echoes' pose laid 0.378 of the
+    echoes, another 0.346, and its features' edges no more than chance; the loop drove 1331 mm on
+    it. Of the other 168 answers driven on in the captures of seed 501 (the shipped worlds) and
+    of seeds 521 and 531 (world seeds 296210, 296220) whose pose the echoes fixed, none led by
+    less than 0.069 (one two scans confirmed; the others 0.12 or more)."""
+    lead = echo_lead(sol)
+    if lead is None or lead >= LAST_MIN_LEAD:
+        return None
+    evidence = sol.rotation.evidence
+    return ("the sonar's echoes lay another pose about as well as the answer's (%.0f %% and "
+            "%.0f %% of them; a lead of %.0f %% is asked)" % (
+                100 * evidence["echo_inliers"], 100 * (evidence.get("echo_alternative_inliers") or 0.0),
+                100 * LAST_MIN_LEAD))
 
 
 def echo_fixed(sol):
@@ -814,6 +853,20 @@ def explore_heading(scan, distance_mm=EXPLORE_MM, prefer_deg=None, avoid_deg=Non
     return best[0], room
 
 
+def shorter_way(scan, heading_deg, distance_mm, touching_deg=None):
+    """A move towards ``heading_deg`` (the last chance's way home, ``Guess.last_chance``) as far
+    as the sonar shows that way free, at most ``distance_mm``: ``(heading_deg, mm)``, the nearest
+    echo within EXPLORE_WINDOW_DEG less EXPLORE_CLEAR_MM (``explore_heading``'s own test of a free
+    way); None when that is less than EXPLORE_MIN_MM (or the whole move, when that is less), or
+    the way presses into what the robot touches (``_touching``): not elsewhere instead."""
+    if _touching(heading_deg, touching_deg):
+        return None
+    room = sonar_clear_mm(scan, heading_deg, EXPLORE_WINDOW_DEG) - EXPLORE_CLEAR_MM
+    if room < min(float(distance_mm), EXPLORE_MIN_MM):
+        return None
+    return float(heading_deg) % 360.0, float(min(float(distance_mm), room))
+
+
 def detour_heading(scan, home_deg, distance_mm, side=0, touching_deg=None, max_deg=DETOUR_MAX_DEG):
     """Around an obstacle in the way home: ``(heading_deg, distance_mm)``, the direction nearest
     ``home_deg`` (DETOUR_STEP_DEG apart, at most ``max_deg`` off; on ``side`` only, +1 left
@@ -965,6 +1018,8 @@ class Guess:
     cov: tuple  # (xx, xy, yy), mm²
     travelled_mm: float = 0.0  # how far the robot drove since the answer that made it
     pairs: float = 0.0  # the feature pairs that carry the answer that made it (``pairs_used``)
+    last: bool = False  # made by a tentative answer clear enough for the last chance (``last_step``)
+    step: int = 0  # the loop's step whose answer made it (0: not known)
 
     @classmethod
     def of(cls, sol):
@@ -995,7 +1050,7 @@ class Guess:
         return Guess((self.phi_deg + turn) % 360.0, math.hypot(self.phi_sigma_deg, s_turn),
                      self.x_mm + m * math.cos(way), self.y_mm + m * math.sin(way),
                      tuple(a + b for a, b in zip(self.cov, add)), self.travelled_mm + m,
-                     self.pairs)
+                     self.pairs, self.last, self.step)
 
     def home(self, explore_mm=EXPLORE_MM):
         """An exploratory move towards home as this guess says it lies, for a scan with no answer:
@@ -1003,6 +1058,14 @@ class Guess:
         as far as ``explore_distance`` goes towards a doubtful answer that says so)."""
         heading = (math.degrees(math.atan2(-self.y_mm, -self.x_mm)) - self.phi_deg) % 360.0
         return heading, _towards_mm(math.hypot(self.x_mm, self.y_mm), explore_mm)
+
+    def last_chance(self, explore_mm=EXPLORE_MM):
+        """The last chance's step towards home as this remembered guess says it lies (``last_step``'s
+        length, ``_last_mm``, with σ_v the guess's own, moved since: √(trace of its covariance)):
+        ``(heading_deg, distance_mm)`` in the current frame."""
+        heading, _ = self.home(explore_mm)
+        l_mm = math.hypot(self.x_mm, self.y_mm)
+        return heading, _last_mm(l_mm, math.sqrt(max(self.cov[0] + self.cov[2], 0.0)), explore_mm)
 
     def off(self, other):
         """(position difference mm, its size in joint σ, rotation difference deg, its joint σ)."""
@@ -1307,6 +1370,13 @@ def tentative(sol):
 #: seeds 261 and 271 (0.42 and 0.83 m; at 0.83 m a step of 700 mm leaves 0.13 m for the fourth
 #: scan). Go's final trials of the evening of 2026-12-24 (fresh seeds 401-431) are the first run
 #: apart from those it was chosen on (docs/CHANGED-WORLDS.md, "The last chance").
+#: Where the scan with the moves spent has no answer at all, and none was driven on before, the
+#: last chance is the latest such answer of an earlier scan of the run, remembered since and moved
+#: by the moves made since (``Guess.last_chance``: the same step, with σ_v the moved guess's own),
+#: as far as the sonar shows that way free (``shorter_way``); the step's ``remembered_from`` names
+#: the scan it came from. In go's trials (seed 531 with world seed 296220) a run whose second
+#: scan had such an answer (1273 mm, 10 mm off) and whose third had none stopped "no answer"
+#: 635 mm from the place; with it, it got home in 5 scans.
 LAST_MIN_PAIRS = 2
 LAST_MIN_LEAD = 0.05
 
@@ -1318,15 +1388,19 @@ def last_step(sol, explore_mm=EXPLORE_MM):
     ``min(l, NEAR_MM)``, at most ``explore_mm``."""
     if tentative(sol) is None or (sol.uncertainty.get("pairs_used") or 0) < LAST_MIN_PAIRS:
         return None
-    evidence = sol.rotation.evidence or {}
-    laid = evidence.get("echo_inliers")
-    if laid is None or laid - (evidence.get("echo_alternative_inliers") or 0.0) < LAST_MIN_LEAD:
+    lead = echo_lead(sol)
+    if lead is None or lead < LAST_MIN_LEAD:
         return None
     unc = sol.uncertainty
     l_mm, s_l, s_a = float(sol.l_mm), unc.get("l_sigma_mm"), unc.get("alpha_sigma_deg")
     across = l_mm * math.radians(s_a) if s_a is not None and math.isfinite(s_a) else 0.0
-    return float(min(explore_mm, max(0.5 * l_mm, l_mm - math.hypot(s_l, across),
-                                     min(l_mm, NEAR_MM))))
+    return _last_mm(l_mm, math.hypot(s_l, across), explore_mm)
+
+
+def _last_mm(l_mm, sigma_v_mm, explore_mm):
+    """The last chance's step (``last_step``) towards a home ``l_mm`` away known to ``sigma_v_mm``:
+    l − σ_v, at least l / 2 and ``min(l, NEAR_MM)``, at most ``explore_mm``."""
+    return float(min(explore_mm, max(0.5 * l_mm, l_mm - sigma_v_mm, min(l_mm, NEAR_MM))))
 
 
 def corroborating_pairs(sol):
@@ -1533,6 +1607,29 @@ def home_to(dev, name, target_scan, mover, tolerance_mm=20.0, max_steps=8, mode=
                     taken = prefer is not None and abs(wrap180(way[0] - prefer)) < 1e-6
                     taken = taken or source == TOWARDS_AROUND
                     step.explore_towards = source if taken else TOWARDS_ROOM
+            elif (i < max_steps and explore_moves > 0 and guess is None and not sol.answerable
+                  and not any(s.last_chance for s in steps)):
+                # the moves are spent and this scan has no answer: the last chance on a tentative
+                # answer remembered since, moved by the moves since (``Guess.last_chance``)
+                chance = next((g for g in reversed(remembered) if g.last), None)
+                if chance is not None:
+                    prefer, distance = chance.last_chance(explore_mm)
+                    way = shorter_way(current, prefer, distance, touching)
+                    if way is not None:
+                        step.last_chance, step.explore_towards = True, TOWARDS_TENTATIVE
+                        step.remembered_from = chance.step
+                        say("step %d: %s (%s)%s: the exploratory moves are spent: the last chance, "
+                            "exploring %.0f mm towards %s of step %d, remembered since, then a new "
+                            "scan" % (i, what, why, truth_text, way[1], TOWARDS_TENTATIVE, chance.step))
+                        step.turn_deg = turn_for(way[0])
+                        moved = mover.move(*way)
+                        step.moved_mm, step.bumped = moved.moved_mm, moved.bumped
+                        before = Before(current, free, way[0], moved.moved_mm, turns)
+                        # the remembered answer is driven on: the next scan is checked against it
+                        guess = chance.moved(way[0], moved.moved_mm, turns)
+                        remembered = []
+                        avoid = 180.0
+                        continue
             if way is None:
                 tried = "" if not explored else "; %d exploratory move(s) did not help" % explored
                 if explored < explore_moves and i < max_steps:
@@ -1556,6 +1653,8 @@ def home_to(dev, name, target_scan, mover, tolerance_mm=20.0, max_steps=8, mode=
             guess = (None if guess is None or check == "disagrees"
                      else guess.moved(heading, moved.moved_mm, turns))
             mine = tentative(sol)
+            if mine is not None:
+                mine.last, mine.step = last_step(sol, explore_mm) is not None, i
             remembered = [g.moved(heading, moved.moved_mm, turns)
                           for g in remembered + ([mine] if mine is not None else [])]
             explored += 1
