@@ -32,7 +32,9 @@ def echoes(scan):
     the scan carries no range profile."""
     if scan is None or getattr(scan, "ranges_mm", None) is None:
         return None
-    r = np.asarray(scan.ranges_mm, float)
+    got = scan.ranges_mm
+    # (a list, as a scan's file and the board give it, read by fromiter: the same floats)
+    r = np.fromiter(got, float, len(got)) if isinstance(got, list) else np.asarray(got, float)
     cos_th, sin_th = _bearings(len(r), scan.range_step_deg)
     ok = (r > 0) & (r < scan.max_mm)
     points = np.empty((len(r), 2))

@@ -144,8 +144,8 @@ def _peaks(score, step_deg, n_peaks, sep_deg):
     is_max = (score >= before) & (score >= after)
     if not np.isfinite(score).all():  # a partial score (``_Votes.coarse``): no peak where unknown
         is_max &= np.isfinite(score)
-    idx = np.nonzero(is_max)[0]
-    idx = idx[np.argsort(score[idx])[::-1]]
+    idx = is_max.nonzero()[0]
+    idx = idx[score[idx].argsort()[::-1]]
     out, chosen = [], []
     for k, s in zip(idx.tolist(), score[idx].tolist()):
         phi = (k * step_deg) % 360.0
@@ -299,7 +299,7 @@ class _Votes:
         near = (top[:, None] + np.arange(1 - stride, stride)[None, :]).ravel() % k_phi
         mark = np.zeros(k_phi, bool)  # the rows near, once each and in order (np.unique's)
         mark[near] = True
-        self._rows(np.flatnonzero(mark))
+        self._rows(mark.nonzero()[0])
         known = self.known
         if known.all():
             self.complete()
@@ -347,16 +347,19 @@ class _Votes:
         ix, iy = self.cells(ks)
         near = (((ix - (bx[:, None] + lift).astype(np.int32)).view(np.uint32) <= 1)
                 & ((iy - (by[:, None] + lift).astype(np.int32)).view(np.uint32) <= 1))
-        h, j = np.nonzero(near)
+        h, j = near.nonzero()
         c_h, s_h = cp[ks[h], 0], sp[ks[h], 0]
-        vec = np.stack([px[j] - (c_h * qx[j] - s_h * qy[j]), py[j] - (s_h * qx[j] + c_h * qy[j])],
-                       axis=1)
+        q_x, q_y = qx[j], qy[j]
+        vec = np.empty((len(j), 2))  # (numpy's own calls here: np.stack is a Python function)
+        np.subtract(px[j], c_h * q_x - s_h * q_y, out=vec[:, 0])
+        np.subtract(py[j], s_h * q_x + c_h * q_y, out=vec[:, 1])
         n_h = np.bincount(h, minlength=len(ks))
-        sums = np.stack([np.bincount(h, vec[:, 0], len(ks)), np.bincount(h, vec[:, 1], len(ks))],
-                        axis=1)
+        sums = np.empty((len(ks), 2))
+        sums[:, 0] = np.bincount(h, vec[:, 0], len(ks))
+        sums[:, 1] = np.bincount(h, vec[:, 1], len(ks))
         # the window's mean: the window is 300 mm wide, so no vote lies far from it
         means = sums / np.maximum(n_h, 1)[:, None]
-        ends = np.cumsum(n_h).tolist()
+        ends = n_h.cumsum().tolist()
         for k, p in enumerate(group):
             lo, hi = (ends[k - 1] if k else 0), ends[k]
             p._d = means[k] if hi > lo else None
@@ -370,7 +373,7 @@ class _Votes:
         if len(tgt["theta_deg"]) == 0 or len(cur["theta_deg"]) == 0:
             return None
         ok, _ = admissible(cur, tgt, cfg, bearings=False)
-        ci, tj = np.nonzero(ok)
+        ci, tj = ok.nonzero()
         if len(ci) == 0:
             return None
         return _count_votes(tgt, cur, cfg, ci, tj, whole)
@@ -475,10 +478,14 @@ def _count_votes(tgt, cur, cfg, ci, tj, whole=True):
     # row through buffers that repeat each (about 3× the time of the same product of two whole
     # arrays); the votes' figures repeated down the rows once, each chunk's cos and sin copied
     # across them once (the same products, bit for bit)
-    t_qx, t_qy, t_px, t_py = (np.tile(v, (rows_max, 1)) for v in (qxs, qys, pxs, pys))
+    tiles = np.empty((4, rows_max, n_q))
+    for k, v in enumerate((qxs, qys, pxs, pys)):
+        np.copyto(tiles[k], v)
+    t_qx, t_qy, t_px, t_py = tiles
     f_c, f_s = np.empty((rows_max, n_q)), np.empty((rows_max, n_q))
     # the clamp's bound as a whole array (numpy's minimum against a scalar takes no vector loop)
-    cap = np.full((rows_max, n_q), n_cells, lane)
+    cap = np.empty((rows_max, n_q), lane)
+    cap.fill(n_cells)
     # the chunk's cell counts in ``small`` and their sums along the grid, in buffers made once (a
     # fresh array of each per chunk is two allocations of 20 × 42² cells)
     cnt_all = np.empty(rows_max * n_grid, small)
@@ -542,7 +549,7 @@ def _one_to_one(ci, tj, vec, d):
     if len(ci) == 0:
         return ci, tj
     off = np.hypot(*(vec - d).T)
-    order = np.argsort(off, kind="stable")
+    order = off.argsort(kind="stable")
     seen_c, seen_t, keep = set(), set(), []
     cl, tl = ci.tolist(), tj.tolist()
     for k in order.tolist():
@@ -550,7 +557,8 @@ def _one_to_one(ci, tj, vec, d):
             seen_c.add(cl[k])
             seen_t.add(tl[k])
             keep.append(k)
-    keep = np.sort(np.asarray(keep, int))
+    keep = np.array(keep, int)
+    keep.sort()
     return ci[keep], tj[keep]
 
 
@@ -630,16 +638,17 @@ class _Information:
         # Column r_c is −u(a): its products are those of u(a) (a sign squared is exact); column θ_c
         # is r_c·(sin a, −cos a): its c01 product is −(r_c sin a)(r_c cos a), added as the
         # product with −v3 (the same number: a sign is exact).
-        self.t0 = np.stack([ct * ct * v0, st * st * v0, ct * st * v0])
+        # (rows of one array by np.array: np.stack is a Python function, the same copies)
+        self.t0 = np.array([ct * ct * v0, st * st * v0, ct * st * v0])
         jx, jy = -rt * st, rt * ct
-        self.t2 = np.stack([jx * jx * v2, jy * jy * v2, jx * jy * v2])
+        self.t2 = np.array([jx * jx * v2, jy * jy * v2, jx * jy * v2])
         self.v1 = v1
-        self.v3 = np.stack([v3, v3, -v3])
+        self.v3 = np.array([v3, v3, -v3])
         self.rc = rc
         self.corr = cfg.robust_range_corr
         if self.corr:
-            self.cst2 = np.stack([2.0 * ct, 2.0 * st])  # × (cos a, sin a): c00's and c11's terms
-            self.tsc = np.stack([ct, st])  # × (sin a, cos a): c01's
+            self.cst2 = np.array([2.0 * ct, 2.0 * st])  # × (cos a, sin a): c00's and c11's terms
+            self.tsc = np.array([ct, st])  # × (sin a, cos a): c01's
             self.v_corr = self.corr * s_rt * s_rc
         self.floor2 = cfg.robust_sigma_floor_mm ** 2
 
@@ -752,7 +761,9 @@ def _fit_many(ft, fc, jobs, cfg, settle=True, warm=None, tol=None):
     if warm is not None:
         d = np.array([np.asarray(warm[k], float) for k in rows_of])
     else:
-        start = np.stack([px - rc * np.cos(a), py - rc * np.sin(a)], axis=1)
+        start = np.empty((len(px), 2))
+        np.subtract(px, rc * np.cos(a), out=start[:, 0])
+        np.subtract(py, rc * np.sin(a), out=start[:, 1])
         d = np.array([geometric_median(start[e - n:e]) for n, e in zip(ns, ends)])
     dphi = np.array(delta)[:, None]
     full = min(ns) == m
@@ -764,7 +775,7 @@ def _fit_many(ft, fc, jobs, cfg, settle=True, warm=None, tol=None):
         p[row, col] = v
         return p
 
-    PXY = np.stack([padded(px), padded(py)])
+    PXY = np.array([padded(px), padded(py)])
     RC, TC = padded(rc), padded(tcr)
     # the pairs' information (l00, l01, l11) and room for each step's residuals
     # (``_gauss_newton_many``)
@@ -859,7 +870,7 @@ def _fit_many(ft, fc, jobs, cfg, settle=True, warm=None, tol=None):
         w_h = rw[h, :n]
         support = float(w_h.sum())
         dof = max(support - 3.0, 1.0)
-        chi2 = float(np.sum(w_h * m2[h, :n])) / dof
+        chi2 = float((w_h * m2[h, :n]).sum()) / dof
         got = _solve3(N[h], [0.0, 0.0, 0.0])
         if got is None:
             continue
@@ -1073,8 +1084,9 @@ def _moved_agreement(src, dst, phis_deg, ds_mm, into_current, tol):
     else:  # current points into the target frame: turn by φ, add d
         qx, qy = c * px - s_ * py + d[:, :1], s_ * px + c * py + d[:, 1:]
     n = len(r_d)
-    k = np.round(np.arctan2(qy, qx) * (n / (2.0 * math.pi))).astype(np.int64) % n
-    pred = np.full(h * n, np.inf)
+    k = (np.arctan2(qy, qx) * (n / (2.0 * math.pi))).round().astype(np.int64) % n
+    pred = np.empty(h * n)
+    pred.fill(np.inf)
     np.minimum.at(pred, (k + n * np.arange(h)[:, None]).ravel(), np.hypot(qx, qy).ravel())
     pred = pred.reshape(h, n)
     m = ok_d[None, :] & np.isfinite(pred)
@@ -1142,10 +1154,10 @@ def _edges_predicted(src, dst, phis_deg, ds_mm, into_current, tol_deg):
     # The circular gap |(θ_d − b + 180) % 360 − 180| < tol is taken only where it can hold: pairs of
     # the same sign whose x = θ_d − b (in (−180, 540): θ_d in [0, 360), b in [−180, 180]) lies
     # within tol (plus far more than the formula's rounding) of 0 or 360.
-    pd, ps = np.nonzero(same)
+    pd, ps = same.nonzero()
     x = th_d[pd][None, :] - bearing[:, ps]
     reach = tol_deg + 1e-6
-    hh, pp = np.nonzero((np.abs(x) < reach) | (np.abs(x - 360.0) < reach))
+    hh, pp = ((np.abs(x) < reach) | (np.abs(x - 360.0) < reach)).nonzero()
     gap = np.abs((th_d[pd[pp]] - bearing[hh, ps[pp]] + 180.0) % 360.0 - 180.0)
     hit = gap < tol_deg
     got = np.zeros((h, n_d), bool)
