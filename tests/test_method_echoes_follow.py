@@ -174,7 +174,10 @@ def test_a_confident_wrong_few_pair_pose_whose_echoes_go_to_the_truth_is_answere
     before = solve(sp.target, sp.current, "robust", cfg=plain)
     err, sig = _error_and_sigma(before, sp)
     assert before.answerable and before.rotation.echo is None and err > max(100.0, 3.0 * sig)
-    refused = solve(sp.target, sp.current, "robust", cfg=DEFAULT.replace(echo_follow_deg=0.0))
+    # (the echoes' search after the refusal, echo_after_refusal, off: it answers from the echoes'
+    # own pose too, 12.4 mm off with σ_v 8.3 mm)
+    refused = solve(sp.target, sp.current, "robust",
+                    cfg=DEFAULT.replace(echo_follow_deg=0.0, echo_after_refusal=False))
     assert not refused.answerable
     sol = solve(sp.target, sp.current, "robust")
     _right_echoes_answer(sol, sp, followed=True)

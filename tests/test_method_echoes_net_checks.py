@@ -79,11 +79,15 @@ def test_a_few_pair_features_pose_whose_echoes_fit_the_room_elsewhere_is_refused
     before = solve(sp.target, sp.current, "robust", cfg=DEFAULT.replace(echo_elsewhere_margin=0.0))
     assert before.rotation.echo is None and _confidently_wrong(before, sp)
     assert before.rotation.support < DEFAULT.rot_decisive_pairs
-    sol = solve(sp.target, sp.current, "robust")
+    # (the echoes' search after the refusal, echo_after_refusal, off for the figures: it refuses
+    # the echoes' own pose too — "not one the features support" —, their figures replacing these)
+    sol = solve(sp.target, sp.current, "robust", cfg=DEFAULT.replace(echo_after_refusal=False))
     assert not sol.answerable and "fit the room elsewhere" in sol.reason
     ev = sol.rotation.evidence
     assert ev["echo_elsewhere_net"] - ev["echo_here_net"] >= DEFAULT.echo_elsewhere_margin
     assert ev["echo_inliers"] < DEFAULT.echo_elsewhere_laid
+    after = solve(sp.target, sp.current, "robust")
+    assert not after.answerable and after.reason.startswith(sol.reason)
 
 
 def test_the_features_own_reading_widens_a_corroborated_echoes_pose():

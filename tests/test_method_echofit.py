@@ -288,10 +288,16 @@ def test_a_pose_of_few_pairs_the_echoes_refute_gives_no_answer():
     err, sig = _error_and_sigma(before, sp)
     assert before.answerable and err > max(100.0, 3.0 * sig)
     assert DEFAULT.rot_few_pairs <= before.rotation.support < DEFAULT.echo_refine_pairs
-    sol = solve(sp.target, sp.current, "robust")
+    # (the echoes' search after the refusal, echo_after_refusal, off: it finds the truth's turn,
+    # 12.9 mm off with σ_v 6.4 mm — right, though just beyond 2σ_v —, below)
+    sol = solve(sp.target, sp.current, "robust", cfg=DEFAULT.replace(echo_after_refusal=False))
     assert not sol.answerable
     assert sol.rotation.evidence["echo_inliers"] < DEFAULT.echo_confirm_inliers
     assert "range profiles' echoes" in sol.reason
+    after = solve(sp.target, sp.current, "robust")
+    assert after.answerable and after.rotation.evidence["echo_after_refusal"] is True
+    err, sig = _error_and_sigma(after, sp)
+    assert err < 40.0 and err <= 3.0 * sig
 
 
 @pytest.mark.parametrize("room, k, kind, rooms", [(144013, 2, "all", "sparse"), (140004, 1, "people", "evaluation")])

@@ -61,12 +61,16 @@ def test_a_pose_that_says_near_yet_lays_few_echoes_is_refused():
     sp = changed.room_changed_pairs(166014, [3], "furniture", "evaluation")[0]
     before = solve(sp.target, sp.current, "robust", cfg=DEFAULT.replace(echo_near_share=0.0))
     assert before.answerable and _confident_wrong(before, sp)
-    sol = solve(sp.target, sp.current, "robust")
+    # (the echoes' search after the refusal, echo_after_refusal, off: it answers from the echoes'
+    # own pose, 1302 mm with σ_v 1374 mm — not confidently wrong, below)
+    sol = solve(sp.target, sp.current, "robust", cfg=DEFAULT.replace(echo_after_refusal=False))
     assert not sol.answerable and sol.rotation.echo is None
     ev = sol.rotation.evidence
     bar = DEFAULT.echo_near_share - DEFAULT.echo_near_share_per_m * before.l_mm / 1000.0
     assert ev["echo_laid_at_answer"] < bar
     assert "puts the robot" in sol.reason and "from so near" in sol.reason
+    after = solve(sp.target, sp.current, "robust")
+    assert not after.answerable or not _confident_wrong(after, sp)
 
 
 def test_two_pairs_at_an_echoes_pose_join_its_sigma_where_they_disagree():

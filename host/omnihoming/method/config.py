@@ -436,6 +436,33 @@ class MethodConfig:
     #: rooms 150000 onwards it refuses the two confident wrong answers there (106° and 174° off,
     #: the echoes moving 8.4° and 24.5°) and no right answer; rooms 155000 onwards unchanged.
     echo_refine_refutes: bool = True
+    #: A features' pose of rot_few_pairs or more that a later check refuses (the echoes laid from
+    #: it refute it, its turn is loose, it lays fewer echoes than its distance predicts) leaves
+    #: the features fixing no φ: the echoes' own search then runs as where the features fix none
+    #: (``rotation._echoes_after_refusal``: the registration over every φ, ``_echo_pose`` with
+    #: every check of theirs, the near checks again); False: such a pose is no answer, as before
+    #: (the search ran only where the features fixed none or fewer than rot_few_pairs). Found on
+    #: rooms 730000 onwards (734000 pair 0, sparse: the features' 3.5 pairs fix φ only to ±25°,
+    #: the echoes lay 80 % at the truth). On the unanswered scans of rooms 730000 and 735000
+    #: onwards (46): 1 changed pair and 1 twin answered (2.4 and 12.5 mm off, within 2σ_v), none
+    #: wrong; on 740000 and 745000 onwards (51, nothing chosen on them): 2 changed pairs (3.1 and
+    #: 28.6 mm off, within 2σ_v), none wrong; on the project's sets (60 a set, 14): 1 (64272 pair
+    #: 1, 39.3 mm off with σ_v 12.4 mm: not within 2σ_v, not confidently wrong). With
+    #: echo_next_poses: docs/ROTATION.md "More of the echoes' search".
+    echo_after_refusal: bool = True
+    #: Where the echoes laid from the registration's rot_range_poses strongest poses lay under
+    #: echo_min_inliers at best, its next this many distinct φ are laid too
+    #: (``rotation._next_poses``); 0: off. People and a moved box take the truth's echoes, so its
+    #: φ can rank below the room's outline turned (room 733004 pair 2: the truth's φ the
+    #: registration's eighth, the six strongest 56–162° from it). Ten poses everywhere instead
+    #: (rot_range_poses 10) answered 4 more changed pairs of rooms 730000 and 735000 onwards, but
+    #: on 740000, 745000 and the project's sets refused three right answers the six had given (a
+    #: new runner-up laid nearly as well); only where the six lay too few, those stay answered.
+    #: Chosen after those rooms were seen; checked on rooms 650000 and 655000 onwards (with
+    #: echo_after_refusal, 1,200 scans: changed pairs unanswered 54 → 52, twins 23 → 22, 5–15 mm
+    #: off, each within 2σ_v; no confident wrong answer added, no answer moved). Four: the ten
+    #: tried. Measured on all seven ranges: docs/ROTATION.md "More of the echoes' search".
+    echo_next_poses: int = 4
     #: Where neither reading fixes the pose alone — the features' best explanation is refused for
     #: its margin or its evidence (held on rot_min_pairs or more and no fewer than its runner-up's,
     #: its pose check rot_min_pose or more), the echoes' best lays echo_min_inliers or more but leads its runner-up by less than

@@ -1475,7 +1475,7 @@ def estimate(target, current, cfg=DEFAULT, target_scan=None, current_scan=None, 
             rot.evidence["range_spread_deg"] = spread
             rot.sigma_deg = math.hypot(rot.sigma_deg, spread)
     if full and more and cfg.echo_min_inliers > 0:
-        rot = _echo_pose(sc, rot, more, fits, cfg, target_scan, current_scan)
+        rot = _echo_pose(sc, rot, more, fits, cfg, target_scan, current_scan, _next_poses(reg, more, cfg))
         if rot.fixed and rot.echo is None and rot.translation_mm is not None and cfg.echo_refine_refutes:
             # the features' pose of so few pairs stands: laid from it, do the echoes stay?
             tc, cc = _clouds(sc, target_scan, current_scan, cfg)
@@ -1494,7 +1494,36 @@ def estimate(target, current, cfg=DEFAULT, target_scan=None, current_scan=None, 
         rot = _echo_refined(sc, rot, cfg, target_scan, current_scan)
     elif rot.fixed:
         rot = _decisive_laid(sc, rot, cfg, target_scan, current_scan)
-    return _near_check(sc, rot, cfg, target_scan, current_scan)
+    rot = _near_check(sc, rot, cfg, target_scan, current_scan)
+    if not full:
+        rot = _echoes_after_refusal(sc, rot, fits, cfg, target_scan, current_scan)
+    return rot
+
+
+def _echoes_after_refusal(sc, rot, fits, cfg, target_scan, current_scan):
+    """A features' pose of ``rot_few_pairs`` or more that a later check refused (the echoes laid
+    from it refute it, ``_echo_refined``; its turn is loose, ``_loose_turn``; it lays fewer echoes
+    than its distance predicts, ``_near_check``) leaves the features fixing no φ, as where they
+    fix none: the range profiles' registration over every φ and the echoes' own pose
+    (``_echo_pose``, every check of theirs, then the near checks) — the search that runs where
+    the features fix none or fewer than ``rot_few_pairs`` pairs, which a pose of more pairs
+    skipped. ``rot`` as it is where the features' pose stands, or no refused pose was theirs
+    (``chosen_deg`` among the figures), or with ``echo_after_refusal`` off."""
+    if (not cfg.echo_after_refusal or rot.fixed or rot.evidence.get("chosen_deg") is None
+            or sc.pose is None or cfg.rot_range_poses <= 0 or cfg.echo_min_inliers <= 0):
+        return rot
+    reg = ranges.register(target_scan, current_scan, cfg)
+    more = _range_hypotheses(reg, cfg)
+    if not more:
+        return rot
+    fits = list(fits)
+    for got in _fit_hypotheses(sc, more, cfg):
+        _merge(fits, got, cfg)
+    rot.evidence["echo_after_refusal"] = True
+    got = _echo_pose(sc, rot, more, fits, cfg, target_scan, current_scan, _next_poses(reg, more, cfg))
+    if not got.fixed:
+        return got
+    return _near_check(sc, got, cfg, target_scan, current_scan)
 
 
 def _decisive_laid(sc, rot, cfg, target_scan, current_scan):
@@ -1997,7 +2026,17 @@ def _echo_rotation(sc, rot, chosen, alt, figures, cfg):
                     range_poses=rot.range_poses)
 
 
-def _echo_pose(sc, rot, starts, fits, cfg, target_scan, current_scan):
+def _next_poses(reg, starts, cfg):
+    """The registration's next ``echo_next_poses`` distinct φ after its ``rot_range_poses``
+    strongest (``starts``), each with its translation: where the echoes from the strongest lay
+    under ``echo_min_inliers`` at best, they are fitted too (``_echo_pose``). [] with
+    ``echo_next_poses`` 0."""
+    if cfg.echo_next_poses <= 0 or reg is None:
+        return []
+    return _range_hypotheses(reg, cfg, n=cfg.rot_range_poses + cfg.echo_next_poses)[len(starts):]
+
+
+def _echo_pose(sc, rot, starts, fits, cfg, target_scan, current_scan, next_poses=()):
     """Where the features fix no φ or fix it on few pairs: every pose the registration proposed
     (``starts``) laid by the echoes point by point (``echofit``) — and, where those leave the pose
     undecided, each one's next translations too (``_more_translations``). When the best lays
@@ -2019,6 +2058,12 @@ def _echo_pose(sc, rot, starts, fits, cfg, target_scan, current_scan):
             + [(f[0], f[1]["d_mm"]) for f in held[:cfg.echo_feature_starts]]]
     rot.range_poses = _distinct_fits(echofit.ranked_all(each[:len(starts)]), cfg)
     chosen, alt = echofit.ranked([f for f in each if f is not None], cfg)
+    if next_poses and (chosen is None or chosen.inliers < cfg.echo_min_inliers):
+        # none of the strongest poses lays enough of the echoes: people and a moved box take the
+        # truth's, so its φ can rank below the room's outline turned — the next poses too
+        each += [echofit.fit(tc, cc, h.phi, h.d, cfg) for h in next_poses]
+        chosen, alt = echofit.ranked([f for f in each if f is not None], cfg)
+        rot.evidence["echo_next_poses"] = len(next_poses)
     if not echofit.clear(chosen, alt, cfg):
         more = _more_translations(sc, starts, cfg, target_scan, current_scan)
         if more:
@@ -2537,10 +2582,10 @@ def _decide(sc, fits, cfg, prior, n_tried, warm=False):
     return _result(final if final is not None else chosen, alt, figures, cfg, prior, n_tried)
 
 
-def _range_hypotheses(reg, cfg, near=False):
+def _range_hypotheses(reg, cfg, near=False, n=None):
     """The poses the range profiles' registration proposes (``reg``: ``ranges.register``'s) as
-    hypotheses to fit: its strongest ``rot_range_poses`` distinct φ, each with its translation;
-    ``near``: the one best pose of a registration made near a chosen φ."""
+    hypotheses to fit: its strongest ``rot_range_poses`` distinct φ (or ``n``), each with its
+    translation; ``near``: the one best pose of a registration made near a chosen φ."""
     if reg is None:
         return []
     phis, score, ds = reg
@@ -2549,7 +2594,7 @@ def _range_hypotheses(reg, cfg, near=False):
         return [_Peak(float(phis[k]), 1.0, ds[k], None)]
     step = 360.0 / len(phis)
     out = []
-    for phi, share in _peaks(score, step, cfg.rot_range_poses, cfg.rot_peak_sep_deg):
+    for phi, share in _peaks(score, step, cfg.rot_range_poses if n is None else n, cfg.rot_peak_sep_deg):
         k = int(round(phi / step)) % len(phis)
         out.append(_Peak(phi, share, ds[k], None))
     return out
