@@ -159,6 +159,10 @@ def test_answered_by_names_each_way_the_rotation_fixes_a_pose():
     assert by(_rot(echo=True, echo_evidence=5.0, echo_net_lead=True)) == "echoes' pose, net lead, no pair"
     assert (by(_rot(echo=True, echo_evidence=5.0, echo_confirmed_of_two=True))
             == "echoes' pose, confirmed of two, no pair")
+    # rotation._echoes_after_refusal: the search that ran only because the features' pose was
+    # refused (734000/0's way, 2.4 mm off), its rule and pairs named as any echoes' pose's
+    assert (by(_rot(echo=True, echo_evidence=5.0, echo_after_refusal=True, echo_feature_pairs=bar))
+            == "echoes' pose, with pairs, after the features' pose was refused")
 
 
 def test_answered_by_reads_markers_the_rotation_writes():
@@ -166,7 +170,7 @@ def test_answered_by_reads_markers_the_rotation_writes():
     # answer "features" silently)
     texts = set(_texts())
     for key in ("echo_reading_mm", "echo_followed_from_deg", "echo_evidence", "features_rotation_deg",
-                "echo_corroborated", "echo_edges_tiebreak", "echo_feature_pairs",
+                "echo_corroborated", "echo_edges_tiebreak", "echo_feature_pairs", "echo_after_refusal",
                 *(k for k, _name in changed_failures._ECHO_RULES)):
         assert key in texts, key
 

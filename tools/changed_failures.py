@@ -65,7 +65,8 @@ the features hold ``rot_min_pairs`` or more there (the bar below which the rotat
 as resting on the echoes alone, not ``echo_confirm_pairs``, which confirms one), else "no pair";
 corroborated by the features' best, or a tie the edges broke; and, where the echoes alone do not
 fix it, the rule that took it: pooled with the features, a far lead, a net lead or confirmed of
-two) and what the answer rests on at
+two; each "after the features' pose was refused" where the echoes' search ran only because a
+later check refused the features' own pose) and what the answer rests on at
 the pose it claims (``at_claim``: the features' edges there against chance,
 ``rotation.edges_at``, and the share of the echoes laid there, ``echofit.laid``): the figures
 that tell a class of wrong answers from the right answers of the same way.
@@ -194,14 +195,16 @@ def answered_by(rot, cfg=DEFAULT):
         if feat is not None and rot.phi_deg is not None and abs(wrap180(rot.phi_deg - feat)) < 1e-9:
             return "echoes' C − T at the features' φ"  # (a pose of echo_refine_pairs or more)
         return "echoes refined"
+    # (``rotation._echoes_after_refusal``: the echoes' search after a features' pose was refused)
+    late = ", after the features' pose was refused" if ev.get("echo_after_refusal") else ""
     if ev.get("echo_corroborated"):
-        return "echoes' pose, corroborated"
+        return "echoes' pose, corroborated" + late
     if ev.get("echo_edges_tiebreak"):
-        return "echoes' pose, edges broke a tie"
+        return "echoes' pose, edges broke a tie" + late
     pairs = ev.get("echo_feature_pairs") or 0.0
     held = "with pairs" if pairs >= cfg.rot_min_pairs else "no pair"
     rule = next((name for key, name in _ECHO_RULES if ev.get(key)), None)
-    return "echoes' pose, %s" % (held if rule is None else "%s, %s" % (rule, held))
+    return "echoes' pose, %s" % (held if rule is None else "%s, %s" % (rule, held)) + late
 
 
 #: The rules that take an echoes' pose the echoes alone do not fix (``rotation._echo_pose``'s
