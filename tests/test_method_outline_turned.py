@@ -208,3 +208,17 @@ def test_a_net_lead_pose_whose_edges_clear_the_bar_or_with_the_check_off_stands(
     assert rotation._few_pairs_edges(rot(echo_edges_agreement=DEFAULT.echo_edge_chance * 0.05), DEFAULT).fixed
     assert rotation._few_pairs_edges(rot(), DEFAULT.replace(echo_net_lead_edges=False)).fixed
     assert rotation._few_pairs_edges(rot(echo_net_lead=None), DEFAULT).fixed
+
+
+def test_an_echoes_pose_on_no_pair_is_not_outnumbered_by_the_half_turns_chance_pairs():
+    # Room 633003 pair 3, changed (everything at once; development rooms of the rotation's
+    # checks, a check of these on them): the echoes fix a pose on no feature pair, 501 mm from the
+    # place, 6.2 mm off. Half a turn away a pose keeps 1.9 pairs — more than none — but lines up
+    # 3 % of the edges against the answer's 19 %: more pairs count only against an answer that
+    # holds rot_min_pairs, so it stands.
+    sp = changed.room_changed_pairs(633003, [3], "all", "evaluation")[0]
+    sol = solve(sp.target, sp.current, "robust")
+    assert sol.answerable and sol.rotation.echo is not None
+    assert sol.rotation.support < DEFAULT.rot_min_pairs and sol.l_mm < DEFAULT.rot_half_turn_mm
+    err, sig = _error_and_sigma(sol, sp)
+    assert err < 20.0 and err <= 2.0 * sig

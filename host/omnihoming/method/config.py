@@ -808,7 +808,8 @@ class MethodConfig:
     #: ± rot_half_turn_span_deg) the range profiles' rot_half_turn_starts best translations are
     #: laid by the echoes, and where one of those poses keeps rot_min_pairs feature pairs of its
     #: own (the same explanation: their C − T within echo_distinct_mm) and lines up as many of the
-    #: features' edges as the answer or keeps as many pairs, no rotation (``rotation._half_turn``;
+    #: features' edges as the answer or keeps as many pairs (an answer of rot_min_pairs or more:
+    #: 633003/3, an echoes' pose on no pair, 6 mm off), no rotation (``rotation._half_turn``;
     #: 0 pairs: off). A room's outline turned by half a turn lays the echoes from near its middle,
     #: and a few pairs matched by chance there name it. Found on a held-out verdict (rooms
     #: 500000 onwards, 500012/1's twin: 4 pairs, 315 mm said, 984 mm off with σ_v 15 mm; the

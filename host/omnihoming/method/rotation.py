@@ -1661,7 +1661,9 @@ def _half_turn(sc, rot, cfg, target_scan, current_scan, prior=None):
     (``ranges.translations``) are laid by the echoes; where one of those poses, distinct from the
     answer, keeps ``rot_min_pairs`` feature pairs of its own (their fit there the same
     explanation, C − T within ``echo_distinct_mm``) and lines up at least as many of the
-    features' edges as the answer (``_edge_check``) or keeps at least as many pairs, the scans
+    features' edges as the answer (``_edge_check``) or keeps at least as many pairs (where the
+    answer holds ``rot_min_pairs`` or more: an echoes' pose on no pair is not outnumbered by a
+    chance pair or two), the scans
     are explained as well half a turn away and ``rot`` is made unfixed, the reason saying so. A
     room's outline turned by half a turn lays the echoes from near its middle, and the few pairs
     the answer rests on are what chance matches there give; the registration's own poses and the
@@ -1699,7 +1701,7 @@ def _half_turn(sc, rot, cfg, target_scan, current_scan, prior=None):
                     *(np.asarray(at[1]["d_mm"], float) - f.d_mm)) > cfg.echo_distinct_mm:
                 continue
             other = float(_edge_check(sc.tgt, sc.cur, [f.phi_deg], [f.d_mm], cfg)[0])
-            if other < edges and at[1]["support"] < rot.support:
+            if other < edges and (rot.support < cfg.rot_min_pairs or at[1]["support"] < rot.support):
                 continue
             rot.evidence.update(half_turn_deg=f.phi_deg, half_turn_pairs=float(at[1]["support"]),
                                 half_turn_edges=other)
