@@ -92,3 +92,29 @@ def test_a_right_pose_that_one_sector_holds_keeps_its_answer_with_the_wider_sigm
     err, sig = _error_and_sigma(on, sp)
     _e, sig0 = _error_and_sigma(off, sp)
     assert err < 10.0 and sig0 < 10.0 and sig > 300.0
+
+
+def test_an_echoes_pose_whose_turn_lays_as_well_at_another_translation_says_so_in_its_sigma():
+    # Room 634012 pair 0, changed (sparse, everything at once; development rooms of the rotation's
+    # checks, where a check of these found it): the echoes fix the turn (0.7° off) 571 mm off with
+    # σ_v 10 mm; another of the range profiles' translations at that turn, fitted, lays 0.003
+    # more of the echoes and ends 10 mm from the truth. Its difference joins σ: 570 mm.
+    sp = changed.room_changed_pairs(634012, [0], "all", "sparse")[0]
+    before = solve(sp.target, sp.current, "robust", cfg=DEFAULT.replace(echo_tie_starts=0))
+    err0, sig0 = _error_and_sigma(before, sp)
+    assert before.answerable and before.rotation.echo is not None and confident_wrong(err0, sig0)
+    sol = solve(sp.target, sp.current, "robust")
+    err, sig = _error_and_sigma(sol, sp)
+    assert sol.answerable and not confident_wrong(err, sig) and err <= 2.0 * sig
+    assert abs(err - err0) < 1.0
+    assert sol.rotation.evidence["echo_translation_tie_mm"] > 500.0
+
+
+def test_a_right_echoes_pose_no_other_translation_ties_keeps_its_sigma():
+    # Room 714006 pair 1, changed (above): the best other translation at its turn lays 0.23 fewer
+    # of the echoes: no tie, σ as it was.
+    sp = changed.room_changed_pairs(714006, [1], "all", "sparse")[0]
+    on = solve(sp.target, sp.current, "robust")
+    off = solve(sp.target, sp.current, "robust", cfg=DEFAULT.replace(echo_tie_starts=0))
+    assert on.answerable and "echo_translation_tie_mm" not in on.rotation.evidence
+    assert on.uncertainty["l_sigma_mm"] == off.uncertainty["l_sigma_mm"]

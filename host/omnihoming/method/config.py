@@ -853,6 +853,15 @@ class MethodConfig:
     #: truth); its gate after rooms 720000 onwards (two refined poses of 10 and 12 pairs, right,
     #: widened): docs/ROTATION.md "What an answer claims against what else was read".
     echo_leave_sectors: int = 8
+    #: The same echoes' poses are asked whether another of the range profiles' echo_tie_starts
+    #: best translations at their turn lays the echoes as well: its difference joins σ
+    #: (``rotation._translation_tie``; 0: off). Six, as rot_half_turn_starts; no bar of its own
+    #: (as many echoes or more). Found on room 634012 pair 0 (sparse, changed; rooms 630000
+    #: onwards, a check): φ right, 571 mm off with σ_v 10 mm, the same turn's translation that
+    #: lays 0.003 more within 10 mm of the truth; the right answers asked then (six rooms) had
+    #: none laying within 0.098 (docs/ROTATION.md "What an answer claims against what else was
+    #: read").
+    echo_tie_starts: int = 6
 
     #: The share of σ_φ added to every θ_c's spread (fuzzy and robust modes): a sweep chose 0.6 of
     #: the σ_φ of the time (1.7 × the fit's σ), i.e. 1.02 × the fit's σ, which is 0.93 of today's.

@@ -1565,7 +1565,46 @@ def _near_check(sc, rot, cfg, target_scan, current_scan, prior=None):
     rot = _few_pairs_edges(rot, cfg)
     rot = _near_share(sc, rot, cfg, target_scan, current_scan)
     _sector_spread(sc, rot, cfg, target_scan, current_scan)
+    _translation_tie(sc, rot, cfg, target_scan, current_scan)
     return rot
+
+
+def _translation_tie(sc, rot, cfg, target_scan, current_scan):
+    """An echoes' pose (as ``_sector_spread`` asks) whose turn the range profiles also hold at
+    another translation that the echoes, fitted from it, lay at least as well as the pose: the
+    ``echo_tie_starts`` best translations at its φ (``ranges.translations``) fitted; the farthest
+    distinct one (``echofit.distinct``) laying as many or more joins σ along its direction
+    (``EchoFit.disagreement_mm``, the larger where another reading gave one already) — the
+    echoes hold the turn but not where along the room's repeat the robot is, as with a tie of
+    the registration's own poses (``_tie_spread``). 0 starts: off."""
+    ev = rot.evidence
+    if cfg.echo_tie_starts <= 0 or not rot.fixed or rot.echo is None or (
+            "echo_evidence" not in ev and ev.get("echo_followed_from_deg") is None
+            and rot.support >= cfg.echo_refine_pairs):
+        return
+    tc, cc = _clouds(sc, target_scan, current_scan, cfg)
+    if tc is None or cc is None:
+        return
+    echo = rot.echo
+    got = ranges.translations(target_scan, current_scan, [float(echo.phi_deg)], cfg.echo_tie_starts,
+                              cfg.echo_distinct_mm, cfg)
+    if not got:
+        return
+    here = np.asarray(echo.d_mm, float)
+    tie = None
+    for d in got[0]:
+        f = echofit.fit(tc, cc, echo.phi_deg, d, cfg)
+        if f is None or f.inliers < echo.inliers or not echofit.distinct(f, echo, cfg):
+            continue
+        diff = np.asarray(f.d_mm, float) - here
+        if tie is None or math.hypot(*diff) > math.hypot(*tie):
+            tie = diff
+    if tie is None:
+        return
+    ev["echo_translation_tie_mm"] = float(math.hypot(*tie))
+    have = echo.disagreement_mm
+    if have is None or math.hypot(*tie) > math.hypot(*np.asarray(have, float)):
+        echo.disagreement_mm = tie
 
 
 def _near_share(sc, rot, cfg, target_scan, current_scan):
