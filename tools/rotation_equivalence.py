@@ -25,6 +25,10 @@ exactly too.
     python tools/rotation_equivalence.py record before.json       # on the code as it was
     python tools/rotation_equivalence.py check before.json        # on the code as it is: exit 1
                                                                   # and the differences if any
+    python tools/rotation_equivalence.py record b.json --base 670000 --base 750000 --pairs 20
+
+Exit status: 0 when every pair agrees (or the record is written), 1 when some differ, 2 for bad
+input (a ``--base`` whose sets reach the verdict's rooms, a record whose scenes cannot be read).
 
 The reference can come from another checkout: ``PYTHONPATH=<that checkout>/host python
 tools/rotation_equivalence.py record …``. ``record`` keeps the scenes beside the record
