@@ -1577,10 +1577,7 @@ def _translation_tie(sc, rot, cfg, target_scan, current_scan):
     (``EchoFit.disagreement_mm``, the larger where another reading gave one already) — the
     echoes hold the turn but not where along the room's repeat the robot is, as with a tie of
     the registration's own poses (``_tie_spread``). 0 starts: off."""
-    ev = rot.evidence
-    if cfg.echo_tie_starts <= 0 or not rot.fixed or rot.echo is None or (
-            "echo_evidence" not in ev and ev.get("echo_followed_from_deg") is None
-            and rot.support >= cfg.echo_refine_pairs):
+    if cfg.echo_tie_starts <= 0 or not _echoes_too_few(rot, cfg):
         return
     tc, cc = _clouds(sc, target_scan, current_scan, cfg)
     if tc is None or cc is None:
@@ -1601,10 +1598,27 @@ def _translation_tie(sc, rot, cfg, target_scan, current_scan):
             tie = diff
     if tie is None:
         return
-    ev["echo_translation_tie_mm"] = float(math.hypot(*tie))
+    rot.evidence["echo_translation_tie_mm"] = float(math.hypot(*tie))
+    _widened(echo, tie)
+
+
+def _echoes_too_few(rot, cfg):
+    """Is ``rot`` an echoes' pose where the features were too few — ``_echo_pose``'s own, the
+    echoes laid from the features' pose followed to their own, or a features' pose of fewer than
+    ``echo_refine_pairs`` they refined — whose C − T the echoes alone hold
+    (``_sector_spread``, ``_translation_tie``)?"""
+    ev = rot.evidence
+    return rot.fixed and rot.echo is not None and (
+        "echo_evidence" in ev or ev.get("echo_followed_from_deg") is not None
+        or rot.support < cfg.echo_refine_pairs)
+
+
+def _widened(echo, diff):
+    """``diff`` (mm, (2,)) as the echoes' pose's disagreement (``EchoFit.disagreement_mm``) where
+    it is larger than the one it holds."""
     have = echo.disagreement_mm
-    if have is None or math.hypot(*tie) > math.hypot(*np.asarray(have, float)):
-        echo.disagreement_mm = tie
+    if have is None or math.hypot(*diff) > math.hypot(*np.asarray(have, float)):
+        echo.disagreement_mm = diff
 
 
 def _near_share(sc, rot, cfg, target_scan, current_scan):
@@ -1649,10 +1663,7 @@ def _sector_spread(sc, rot, cfg, target_scan, current_scan):
     (``EchoFit.disagreement_mm``, the larger where another reading gave one already). The
     figure: ``echo_sector_mm``, the largest move (mm), conflicting or not. 0: off."""
     n = int(cfg.echo_leave_sectors)
-    ev = rot.evidence
-    if n < 2 or not rot.fixed or rot.echo is None or (
-            "echo_evidence" not in ev and ev.get("echo_followed_from_deg") is None
-            and rot.support >= cfg.echo_refine_pairs):
+    if n < 2 or not _echoes_too_few(rot, cfg):
         return
     tc, cc = _clouds(sc, target_scan, current_scan, cfg)
     if tc is None or cc is None:
@@ -1672,9 +1683,8 @@ def _sector_spread(sc, rot, cfg, target_scan, current_scan):
             continue
         spread = diff
     rot.evidence["echo_sector_mm"] = most
-    have = echo.disagreement_mm
-    if spread is not None and (have is None or math.hypot(*spread) > math.hypot(*np.asarray(have, float))):
-        echo.disagreement_mm = spread
+    if spread is not None:
+        _widened(echo, spread)
 
 
 def _loose_turn(rot, cfg, prior=None):
