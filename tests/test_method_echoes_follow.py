@@ -111,14 +111,20 @@ def test_an_echoes_pose_alone_whose_edges_are_far_above_chance_and_the_runner_up
 def test_a_runner_up_whose_edges_stand_too_keeps_the_refusal():
     # Room 209005 pair 2: the echoes' best (217.4°, 70 %) leads a quarter turn (125.0°, 55 %) by
     # 0.16; its edges are 6.7× chance, but the runner-up's are 3.5× (over echo_edge_chance, 2):
-    # the edges do not tell the two apart, and the pose stays refused.
+    # the edges do not tell the two apart, and the pose stays refused — unless the line sensors
+    # do (echo_light_best, off here): they read the best alike and the quarter turn not, and
+    # the answer is the best's, 2.3 mm off with σ_v 4.3 mm.
     sp = changed.room_changed_pairs(209005, [2], "all", "sparse")[0]
-    sol = solve(sp.target, sp.current, "robust")
+    sol = solve(sp.target, sp.current, "robust", cfg=DEFAULT.replace(echo_light_best=0.0))
     assert not sol.answerable
     ev = sol.rotation.evidence
     assert ev["echo_alternative_edges_agreement"] >= DEFAULT.echo_edge_chance * ev["echo_edges_chance"]
     assert ev["echo_edges_agreement"] >= DEFAULT.echo_alone_edges * ev["echo_edges_chance"]
     assert "does not lead the next pose" in sol.reason
+    lit = solve(sp.target, sp.current, "robust")
+    assert lit.answerable and lit.rotation.evidence["echo_light_ok"] is True
+    err, sig = _error_and_sigma(lit, sp)
+    assert err < 40.0 and err <= 2.0 * sig
 
 
 def test_an_echoes_pose_alone_refused_where_the_runner_up_moves_the_edges_into_place():

@@ -1,5 +1,5 @@
-"""The echoes' search where the features cannot fix the pose: more of the registration's poses, and
-the search run after the features' own pose is refused.
+"""The echoes' search where the features cannot fix the pose: more of the registration's poses, the
+search run after the features' own pose is refused, and the light that stayed.
 
 * ``echo_next_poses``: where the echoes from the registration's ``rot_range_poses`` strongest
   poses lay under ``echo_min_inliers`` at best, its next poses are fitted too: in a changed room
@@ -7,6 +7,8 @@ the search run after the features' own pose is refused.
 * ``echo_after_refusal`` (``rotation._echoes_after_refusal``): a features' pose of
   ``rot_few_pairs`` or more that a later check refuses leaves the features fixing no φ, and the
   echoes' own search runs as where they fix none (before, a pose of three pairs or more skipped it).
+* ``echo_light_best`` (``rotation._light_agrees``): an echoes' pose they would refuse is taken
+  where the line sensors agree at it and disagree at every other turn laid about as well.
 
 The rooms are development rooms (730000 and 735000 onwards, where these were chosen); "before" is
 the rule switched off."""
@@ -63,3 +65,40 @@ def test_a_loose_features_turn_refused_then_the_echoes_search():
     sol = _refused_then_right(sp, DEFAULT.replace(echo_after_refusal=False), "fixes the rotation only to")
     assert sol.rotation.evidence["echo_after_refusal"] is True
     assert sol.rotation.evidence["echo_inliers"] >= DEFAULT.echo_min_inliers
+
+
+@pytest.mark.slow  # renders and solves a development room's pair: 1-2 s
+def test_two_poses_laid_alike_told_apart_by_the_light_that_stayed():
+    # Room 734002 pair 3 (sparse, everything changed): the echoes lay 67 % at the truth's turn and
+    # 58 % at its half turn (within echo_margin), no feature pair is alike at either (the light in
+    # the whole room changed), the net share does not lead by enough. The line sensors, read at
+    # the points each pose says are one surface, agree at the truth (r = 0.93) and disagree at
+    # the half turn (−0.45: walls of other albedos where the truth's were) — before refused, now
+    # 3.7 mm off with σ_v 8.3 mm.
+    sp = _scan_pair(734002, 3, "all", "sparse")
+    sol = _refused_then_right(sp, DEFAULT.replace(echo_light_best=0.0), "fit two poses about equally well")
+    ev = sol.rotation.evidence
+    assert ev["echo_light_tiebreak"] is True
+    assert ev["echo_light"] >= DEFAULT.echo_light_best
+    assert ev["echo_light_alternative"] < DEFAULT.echo_light_other
+
+
+def test_the_light_at_a_pose_reads_one_surface_in_both_scans():
+    # The same pair (734002/3): at the true pose the log intensities of what both scans see as
+    # one surface correlate (0.93 measured); at the echoes' half turn, laid nearly as well, walls
+    # of other albedos are put together (−0.45). Every intensity of one scan scaled: the same r.
+    import math
+
+    import numpy as np
+
+    from omnihoming.method import rotation
+    sp = _scan_pair(734002, 3, "all", "sparse")
+    a = math.radians(sp.truth_alpha_deg)
+    d = np.array([math.cos(a), math.sin(a)]) * sp.truth_l_mm
+    here = rotation._light_at(sp.target, sp.current, sp.truth_rotation_deg, d, DEFAULT)
+    half = [f for f in rotation.echo_poses(sp.target, sp.current)
+            if abs(wrap180(f.phi_deg - sp.truth_rotation_deg)) > 170.0][0]
+    there = rotation._light_at(sp.target, sp.current, half.phi_deg, half.d_mm, DEFAULT)
+    assert here > 0.8 and there < 0.0
+    sp.current.intensity = [1.3 * v for v in sp.current.intensity]
+    assert rotation._light_at(sp.target, sp.current, sp.truth_rotation_deg, d, DEFAULT) == pytest.approx(here)

@@ -310,10 +310,11 @@ def test_features_and_echoes_that_agree_fix_a_pose_neither_fixes_alone(room, k, 
     # reading alone refuses; both name one pose, and it is the true one.
     sp = changed.room_changed_pairs(room, [k], kind, rooms)[0]
     # (the features' edges break the echoes' tie in both too, echo_tiebreak_edges: off, to test
-    # the corroboration alone; so does the echoes' net share, echo_net_share)
+    # the corroboration alone; so do the echoes' net share, echo_net_share, and the line sensors'
+    # word, echo_light_best)
     alone = solve(sp.target, sp.current, "robust",
                   cfg=DEFAULT.replace(echo_corroborate=False, echo_tiebreak_edges=0.0,
-                                      echo_net_share=0.0))
+                                      echo_net_share=0.0, echo_light_best=0.0))
     assert not alone.answerable and "rotation" in alone.reason
     assert "about equally well" in alone.reason  # the echoes' own refusal, added to the features'
     sol = solve(sp.target, sp.current, "robust")

@@ -463,6 +463,25 @@ class MethodConfig:
     #: off, each within 2σ_v; no confident wrong answer added, no answer moved). Four: the ten
     #: tried. Measured on all seven ranges: docs/ROTATION.md "More of the echoes' search".
     echo_next_poses: int = 4
+    #: The line sensors' word on an echoes' pose the echoes would refuse (two poses laid alike,
+    #: no feature to confirm it, the features' best elsewhere, or alone without a lead):
+    #: ``rotation._light_at`` — the log intensities the two scans read where the pose says they
+    #: see one surface, correlated — of echo_light_best or more at the pose and under
+    #: echo_light_other at every pose of another turn laid within echo_alone_margin of it takes it
+    #: (``rotation._light_agrees``; every later check applies); 0: off. A room's outline turned
+    #: lays the echoes, but puts walls of other albedos where the truth's were; a light that
+    #: changed on one side moves part of the correlation, over the whole room hardly any. Found on
+    #: rooms 730000 onwards (734002 pair 3: 0.93 at the truth, −0.45 at the half turn laid 58 %
+    #: against 67 %); at the truth of ten refused pairs probed 0.60–0.96, at their half turns
+    #: mostly below 0, but some quarter turns 0.45–0.87 (so the best's bar and the rivals' both).
+    #: The bars are round figures, not tuned. On every unanswered scan of rooms 730000, 735000
+    #: (chosen on), 740000, 745000, 650000, 655000 and the project's sets at 60 a set (checked;
+    #: 178 scans, main at d83cbad): 2 changed pairs answered (3.7 and 13.3 mm off, within 2σ_v)
+    #: and one twin (735002/3's: φ 0.6° off, 355 mm off along a wall with σ_v 943 mm), no
+    #: confident wrong answer. Fewer than echo_light_min_points seen each way: no reading.
+    echo_light_best: float = 0.5
+    echo_light_other: float = 0.0
+    echo_light_min_points: int = 8
     #: Where neither reading fixes the pose alone — the features' best explanation is refused for
     #: its margin or its evidence (held on rot_min_pairs or more and no fewer than its runner-up's,
     #: its pose check rot_min_pose or more), the echoes' best lays echo_min_inliers or more but leads its runner-up by less than

@@ -2162,12 +2162,15 @@ def _echo_pose(sc, rot, starts, fits, cfg, target_scan, current_scan, next_poses
         else:
             one = _confirmed_of_two(sc, chosen, alt, cfg, kept, figures)
             net = _net_lead(sc, rot, tc, cc, each, cfg, figures) if one is None else None
-            if one is None and net is None:
+            if one is None and net is None and _light_agrees(target_scan, current_scan, chosen, each,
+                                                             cfg, figures):
+                figures["echo_light_tiebreak"] = True
+            elif one is None and net is None:
                 return _echo_refused(rot, "the range profiles fit two poses about equally well (%.1f° with"
                                      " %.0f %% of the echoes, %.1f° with %.0f %%)" % (
                                          chosen.phi_deg, 100 * chosen.inliers, alt.phi_deg,
                                          100 * alt.inliers))
-            if net is not None:
+            elif net is not None:
                 # neither confirmed, but one pose leads the others net of what it sees through
                 kept[:] = [net[2]]
                 chosen, alt = _net_chosen(net, figures, cfg)
@@ -2235,6 +2238,7 @@ def _echo_pose(sc, rot, starts, fits, cfg, target_scan, current_scan, next_poses
     # outline turned (a quarter turn seen from 1.3 m away), the features hold the truth.
     feat_deg = rot.evidence.get("chosen_deg")
     if (cfg.echo_features_contradict and not rot.fixed and feat_deg is not None
+            and not _light_agrees(target_scan, current_scan, chosen, each, cfg, figures)
             and pairs < cfg.rot_min_pairs
             and rot.support >= cfg.rot_min_pairs
             and rot.evidence.get("pose_agreement", 0.0) >= cfg.rot_min_pose
@@ -2269,6 +2273,7 @@ def _echo_pose(sc, rot, starts, fits, cfg, target_scan, current_scan, next_poses
     edge_bar = (max(cfg.echo_edge_chance, cfg.echo_alone_edges) if alone or outvoted
                 else cfg.echo_edge_chance)
     if (pairs < cfg.echo_confirm_pairs and edges < edge_bar * chance
+            and not _light_agrees(target_scan, current_scan, chosen, each, cfg, figures)
             and (mine < best_other + cfg.rot_margin or mine < cfg.rot_min_evidence)):
         return _echo_refused(rot, "the range profiles' best pose (%.1f°, %.0f %% of the echoes) is not"
                              " one the features confirm (%.1f consistent pairs, %.0f %% of the edges"
@@ -2291,6 +2296,7 @@ def _echo_pose(sc, rot, starts, fits, cfg, target_scan, current_scan, next_poses
                                  % (chosen.phi_deg, 100 * chosen.inliers, alt.phi_deg, 100 * alt.inliers,
                                     100 * other, 100 * edges))
     if (alone and lead < cfg.echo_alone_margin
+            and not _light_agrees(target_scan, current_scan, chosen, each, cfg, figures)
             and not _edges_alone(sc, chosen, alt, edges, chance, lead, figures, cfg)):
         return _echo_refused(rot, "no feature pair confirms the range profiles' best pose (%.1f°, %.0f %%"
                              " of the echoes) nor does the features' best explanation name it, and it"
@@ -2312,6 +2318,92 @@ def _echo_pose(sc, rot, starts, fits, cfg, target_scan, current_scan, next_poses
     if figures.get("echo_corroborated") and rot.fit is not None:
         _corroborating_reading(chosen, rot.fit, figures, cfg)
     return _echo_rotation(sc, rot, chosen, alt, figures, cfg)
+
+
+def _light_one_way(src, dst, phi_deg, d_mm, into_current, cfg):
+    """``_light_at`` one way: (Pearson's r of the log intensities, or None) over ``src``'s echoes
+    that ``dst`` sees at the pose."""
+    a, b = ranges.echoes(src), ranges.echoes(dst)
+    if a is None or b is None or getattr(src, "intensity", None) is None \
+            or getattr(dst, "intensity", None) is None:
+        return None
+    r_s, p_s, ok_s = a
+    r_d, _p, ok_d = b
+    th_s = (np.arange(len(r_s)) * src.range_step_deg)[ok_s]
+    t = math.radians(float(phi_deg))
+    c, s_ = math.cos(t), math.sin(t)
+    x, y = p_s[:, 0], p_s[:, 1]
+    if into_current:
+        x, y = x - d_mm[0], y - d_mm[1]
+        qx, qy = c * x + s_ * y, c * y - s_ * x
+    else:
+        qx, qy = c * x - s_ * y + d_mm[0], s_ * x + c * y + d_mm[1]
+    n = len(r_d)
+    bearing = np.degrees(np.arctan2(qy, qx)) % 360.0
+    k = np.round(bearing / dst.range_step_deg).astype(np.int64) % n
+    q = np.hypot(qx, qy)
+    order = np.lexsort((q, k))  # the nearest point of each bin first (occlusion)
+    first = np.ones(len(order), bool)
+    first[1:] = k[order][1:] != k[order][:-1]
+    ii = order[first]
+    kk = k[ii]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        seen = ok_d[kk] & (np.abs(np.log(q[ii] / np.where(ok_d[kk], r_d[kk], 1.0))) < cfg.rot_pose_tol)
+    if int(seen.sum()) < cfg.echo_light_min_points:
+        return None
+
+    def level(scan, deg):
+        v = np.asarray(scan.intensity, float)
+        step = scan.intensity_step_deg
+        w = int(round(0.5 / step))
+        at = np.round(np.asarray(deg) / step).astype(np.int64)
+        idx = (at[:, None] + np.arange(-w, w + 1)[None, :]) % len(v)
+        return np.log(np.maximum(v[idx].mean(axis=1), 1.0))
+
+    u, v = level(src, th_s[ii[seen]]), level(dst, bearing[ii[seen]])
+    if u.std() <= 0 or v.std() <= 0:
+        return None
+    return float(np.corrcoef(u, v)[0, 1])
+
+
+def _light_at(target_scan, current_scan, phi_deg, d_mm, cfg):
+    """How alike the two scans' line sensors read what the pose (φ, C − T) says is one surface:
+    each scan's echoes moved into the other's pose (the nearest per bin, seen where the other
+    reads the same range within ``rot_pose_tol``), the intensity at each one's bearing in both
+    scans (the mean of the 1° around it), the correlation of their logs, both ways
+    averaged (None where fewer than ``echo_light_min_points`` are seen either way). A light
+    changed over the whole room scales what each surface reflects alike and moves the
+    correlation little; a room's outline turned puts walls of other albedos where the truth's
+    were."""
+    d = np.asarray(d_mm, float)
+    got = [g for g in (_light_one_way(target_scan, current_scan, phi_deg, d, True, cfg),
+                       _light_one_way(current_scan, target_scan, phi_deg, d, False, cfg)) if g is not None]
+    return float(np.mean(got)) if got else None
+
+
+def _light_agrees(target_scan, current_scan, chosen, each, cfg, figures):
+    """The echoes' best pose ``chosen`` that they would refuse (a runner-up laid about as well, or
+    no feature to confirm it) is taken where the line sensors agree at it (``_light_at``
+    ``echo_light_best`` or more) and disagree at every pose of another turn (farther than
+    ``rot_distinct_deg``) laid within ``echo_alone_margin`` of it (under ``echo_light_other``):
+    the light that stayed says which of the room's outlines is the place. The figures kept
+    (``echo_light``, ``echo_light_alternative``, ``echo_light_ok``). Only with
+    ``echo_light_best`` > 0."""
+    if cfg.echo_light_best <= 0 or target_scan is None or current_scan is None:
+        return False
+    if "echo_light_ok" in figures:
+        return figures["echo_light_ok"]
+    here = _light_at(target_scan, current_scan, chosen.phi_deg, chosen.d_mm, cfg)
+    rivals = [f for f in each if f is not None
+              and abs(wrap180(f.phi_deg - chosen.phi_deg)) > cfg.rot_distinct_deg
+              and f.inliers >= chosen.inliers - cfg.echo_alone_margin]
+    other = [_light_at(target_scan, current_scan, f.phi_deg, f.d_mm, cfg) for f in rivals]
+    figures["echo_light"] = here
+    figures["echo_light_alternative"] = max((o for o in other if o is not None), default=None)
+    ok = (here is not None and here >= cfg.echo_light_best and bool(rivals)
+          and all(o is not None and o < cfg.echo_light_other for o in other))
+    figures["echo_light_ok"] = ok
+    return ok
 
 
 def _more_translations(sc, starts, cfg, target_scan, current_scan):
