@@ -10,10 +10,9 @@ import math
 import numpy as np
 
 from omnihoming.evaluation import changed
-from omnihoming.evaluation.evaluate import position_sigma_mm
+from omnihoming.evaluation.evaluate import error_and_sigma
 from omnihoming.method.config import DEFAULT
 from omnihoming.method.echofit import EchoFit
-from omnihoming.method.geometry import errors_vs_truth
 from omnihoming.method.solve import _joined, solve
 
 
@@ -77,12 +76,6 @@ def test_the_echoes_stand_alone_where_the_readings_do_not_join():
     assert got["joined"] is False and abs(got["l_mm"] - 1010.0) < 1e-9
 
 
-def _error_and_sigma(sol, sp):
-    _dl, _da, err = errors_vs_truth(sol.l_mm, sol.alpha_deg, sp.truth_l_mm, sp.truth_alpha_deg)
-    return err, position_sigma_mm(sol.l_mm, sol.uncertainty["l_sigma_mm"],
-                                  sol.uncertainty["alpha_sigma_deg"])
-
-
 def _joined_nearer(room, k, kind):
     """A pair the echoes fix: with the rule the pairs join and the answer is nearer the truth,
     within 2σ_v, its σ_v smaller than the echoes' alone."""
@@ -93,8 +86,8 @@ def _joined_nearer(room, k, kind):
     assert before.uncertainty["pairs_joined_echoes"] is False
     assert after.uncertainty["pairs_joined_echoes"] is True
     assert after.uncertainty["pairs_used"] >= DEFAULT.echo_join_pairs
-    e0, s0 = _error_and_sigma(before, sp)
-    e1, s1 = _error_and_sigma(after, sp)
+    e0, s0 = error_and_sigma(before, sp)
+    e1, s1 = error_and_sigma(after, sp)
     assert e1 < e0 and s1 < s0 and e1 <= 2.0 * s1
     return e0, e1
 

@@ -12,17 +12,10 @@ edges reach ``echo_alone_edges`` × chance. Each case is a development room (use
 import math
 
 from omnihoming.evaluation import changed
-from omnihoming.evaluation.evaluate import position_sigma_mm
+from omnihoming.evaluation.evaluate import error_and_sigma
 from omnihoming.method.config import DEFAULT
-from omnihoming.method.geometry import errors_vs_truth, wrap180
+from omnihoming.method.geometry import wrap180
 from omnihoming.method.solve import solve
-
-
-def _error_and_sigma(sol, sp):
-    """(position error, σ_v) of an answer against the pair's truth, mm."""
-    _dl, _da, err = errors_vs_truth(sol.l_mm, sol.alpha_deg, sp.truth_l_mm, sp.truth_alpha_deg)
-    return err, position_sigma_mm(sol.l_mm, sol.uncertainty.get("l_sigma_mm"),
-                                  sol.uncertainty.get("alpha_sigma_deg"))
 
 
 def _refused_then_right(sp, off):
@@ -33,7 +26,7 @@ def _refused_then_right(sp, off):
     assert not before.answerable and "lay at best" in before.reason
     sol = solve(sp.target, sp.current, "robust")
     assert sol.answerable and sol.rotation.echo is not None
-    err, sig = _error_and_sigma(sol, sp)
+    err, sig = error_and_sigma(sol, sp)
     assert err < 40.0 and err <= 2.0 * sig
     assert abs(wrap180(sol.rotation.phi_deg - sp.truth_rotation_deg)) < 1.0
     return sol

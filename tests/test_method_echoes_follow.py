@@ -6,17 +6,10 @@ by less than ``echo_alone_margin`` but whose edges, unlike the runner-up's, are 
 and 275000 onwards, sparse, everything changed); "before" is the rule switched off."""
 
 from omnihoming.evaluation import changed
-from omnihoming.evaluation.evaluate import position_sigma_mm
+from omnihoming.evaluation.evaluate import error_and_sigma
 from omnihoming.method.config import DEFAULT
-from omnihoming.method.geometry import errors_vs_truth, wrap180
+from omnihoming.method.geometry import wrap180
 from omnihoming.method.solve import solve
-
-
-def _error_and_sigma(sol, sp):
-    _dl, _da, err = errors_vs_truth(sol.l_mm, sol.alpha_deg or 0.0, sp.truth_l_mm, sp.truth_alpha_deg)
-    sig = position_sigma_mm(sol.l_mm, sol.uncertainty.get("l_sigma_mm"),
-                            sol.uncertainty.get("alpha_sigma_deg"))
-    return err, sig
 
 
 def _right_echoes_answer(sol, sp, followed=False):
@@ -24,7 +17,7 @@ def _right_echoes_answer(sol, sp, followed=False):
     within 2σ and 40 mm of the truth."""
     assert sol.answerable and sol.rotation.echo is not None
     assert ("echo_followed_from_deg" in sol.rotation.evidence) == followed
-    err, sig = _error_and_sigma(sol, sp)
+    err, sig = error_and_sigma(sol, sp)
     assert err <= 2.0 * sig and err < 40.0
 
 
@@ -42,7 +35,7 @@ def _wrong_then_refused(sp, **rule_off):
     with every rule it is refused: → that refused solve."""
     before = solve(sp.target, sp.current, "robust", cfg=DEFAULT.replace(**rule_off))
     assert before.answerable
-    err, sig = _error_and_sigma(before, sp)
+    err, sig = error_and_sigma(before, sp)
     assert err > max(100.0, 3.0 * sig)
     sol = solve(sp.target, sp.current, "robust")
     assert not sol.answerable
@@ -123,7 +116,7 @@ def test_a_runner_up_whose_edges_stand_too_keeps_the_refusal():
     assert "does not lead the next pose" in sol.reason
     lit = solve(sp.target, sp.current, "robust")
     assert lit.answerable and lit.rotation.evidence["echo_light_ok"] is True
-    err, sig = _error_and_sigma(lit, sp)
+    err, sig = error_and_sigma(lit, sp)
     assert err < 40.0 and err <= 2.0 * sig
 
 
@@ -178,7 +171,7 @@ def test_a_confident_wrong_few_pair_pose_whose_echoes_go_to_the_truth_is_answere
     sp = changed.room_changed_pairs(214013, [2], "all", "sparse")[0]
     plain = DEFAULT.replace(echo_refine_refutes=False, echo_near_share=0.0, echo_follow_deg=0.0)
     before = solve(sp.target, sp.current, "robust", cfg=plain)
-    err, sig = _error_and_sigma(before, sp)
+    err, sig = error_and_sigma(before, sp)
     assert before.answerable and before.rotation.echo is None and err > max(100.0, 3.0 * sig)
     # (the echoes' search after the refusal, echo_after_refusal, off: it answers from the echoes'
     # own pose too, 12.4 mm off with σ_v 8.3 mm)

@@ -17,24 +17,17 @@ room where it was found; "before" is the check switched off.
 import pytest
 
 from omnihoming.evaluation import changed
-from omnihoming.evaluation.evaluate import confident_wrong, position_sigma_mm
+from omnihoming.evaluation.evaluate import confident_wrong, error_and_sigma
 from omnihoming.method import echofit
 from omnihoming.method.config import DEFAULT
-from omnihoming.method.geometry import errors_vs_truth, wrap180
+from omnihoming.method.geometry import wrap180
 from omnihoming.method.solve import solve
 
 pytestmark = pytest.mark.slow
 
 
-def _error_and_sigma(sol, sp):
-    """(position error, σ_v) of an answer against the pair's truth, mm."""
-    _dl, _da, err = errors_vs_truth(sol.l_mm, sol.alpha_deg, sp.truth_l_mm, sp.truth_alpha_deg)
-    return err, position_sigma_mm(sol.l_mm, sol.uncertainty.get("l_sigma_mm"),
-                                  sol.uncertainty.get("alpha_sigma_deg"))
-
-
 def _confidently_wrong(sol, sp):
-    err, sig = _error_and_sigma(sol, sp)
+    err, sig = error_and_sigma(sol, sp)
     return sol.answerable and confident_wrong(err, sig)
 
 
@@ -101,7 +94,7 @@ def test_the_features_own_reading_widens_a_corroborated_echoes_pose():
     assert before.rotation.evidence.get("echo_corroborated") and _confidently_wrong(before, sp)
     sol = solve(sp.target, sp.current, "robust")
     assert sol.answerable and sol.rotation.evidence["echo_corroborated"]
-    err, sig = _error_and_sigma(sol, sp)
+    err, sig = error_and_sigma(sol, sp)
     assert not confident_wrong(err, sig) and err <= 3.0 * sig
     # the widening is the disagreement of the two readings, no more
     assert sig >= 0.9 * sol.rotation.evidence["echo_corroborated_mm"]
@@ -120,5 +113,5 @@ def test_a_pose_of_fourteen_pairs_whose_echoes_lay_under_three_quarters_is_read_
     ev = sol.rotation.evidence
     assert 0.5 <= ev["echo_laid_decisive"] < DEFAULT.echo_check_laid
     assert ev["echo_reading_mm"] > 90.0
-    err, sig = _error_and_sigma(sol, sp)
+    err, sig = error_and_sigma(sol, sp)
     assert sol.answerable and not confident_wrong(err, sig)

@@ -9,17 +9,10 @@ and 180000 onwards, used before); "before" is the rule switched off (``echo_pool
 ``echo_confirm_of_two`` False)."""
 
 from omnihoming.evaluation import changed
-from omnihoming.evaluation.evaluate import position_sigma_mm
+from omnihoming.evaluation.evaluate import error_and_sigma
 from omnihoming.method.config import DEFAULT
-from omnihoming.method.geometry import errors_vs_truth, wrap180
+from omnihoming.method.geometry import wrap180
 from omnihoming.method.solve import solve
-
-
-def _error_and_sigma(sol, sp):
-    """(position error, σ_v) of an answer against the pair's truth, mm."""
-    _dl, _da, err = errors_vs_truth(sol.l_mm, sol.alpha_deg, sp.truth_l_mm, sp.truth_alpha_deg)
-    return err, position_sigma_mm(sol.l_mm, sol.uncertainty.get("l_sigma_mm"),
-                                  sol.uncertainty.get("alpha_sigma_deg"))
 
 
 def _refused_then_answered(sp, off, words, **also):
@@ -46,7 +39,7 @@ def _pooled_answer(sp, **also):
     assert DEFAULT.echo_pooled_inliers <= ev["echo_inliers"] < DEFAULT.echo_min_inliers
     assert ev["echo_feature_pairs"] >= DEFAULT.echo_confirm_pairs
     assert ev["echo_pooled_edges"] >= DEFAULT.echo_alone_edges * ev["echo_edges_chance"]
-    err, sig = _error_and_sigma(sol, sp)
+    err, sig = error_and_sigma(sol, sp)
     assert err < 40.0 and err <= 2.0 * sig
     assert abs(wrap180(sol.rotation.phi_deg - sp.truth_rotation_deg)) < 1.0
     return sol
@@ -108,7 +101,7 @@ def test_of_two_poses_the_echoes_lay_alike_the_one_the_features_confirm():
     # within 2σ.
     _c, sp = changed.room_changed_pairs(173010, [0], "all", "evaluation", unchanged=True)[0]
     sol = _two_poses_refused_then(sp)
-    err, sig = _error_and_sigma(sol, sp)
+    err, sig = error_and_sigma(sol, sp)
     assert err < 40.0 and err <= 2.0 * sig
 
 
@@ -121,5 +114,5 @@ def test_the_runner_up_the_features_confirm_is_taken_over_the_best_they_do_not()
     sol = _two_poses_refused_then(sp)
     ev = sol.rotation.evidence
     assert ev["echo_inliers"] < ev["echo_alternative_inliers"]
-    err, sig = _error_and_sigma(sol, sp)
+    err, sig = error_and_sigma(sol, sp)
     assert err < 40.0 and err <= 3.0 * sig

@@ -5,18 +5,10 @@ the pose's σ with its move (``rotation._sector_spread``)."""
 import numpy as np
 
 from omnihoming.evaluation import changed
-from omnihoming.evaluation.evaluate import confident_wrong, position_sigma_mm
+from omnihoming.evaluation.evaluate import confident_wrong, error_and_sigma
 from omnihoming.method import echofit
 from omnihoming.method.config import DEFAULT
-from omnihoming.method.geometry import errors_vs_truth
 from omnihoming.method.solve import solve
-
-
-def _error_and_sigma(sol, sp):
-    _dl, _da, err = errors_vs_truth(sol.l_mm, sol.alpha_deg or 0.0, sp.truth_l_mm, sp.truth_alpha_deg)
-    sig = position_sigma_mm(sol.l_mm, sol.uncertainty.get("l_sigma_mm"),
-                            sol.uncertainty.get("alpha_sigma_deg"))
-    return err, sig
 
 
 def test_the_sectors_left_out_partition_the_cloud():
@@ -42,10 +34,10 @@ def test_an_echoes_pose_that_one_sector_holds_off_the_truth_says_so_in_its_sigma
     # and its move now joins σ.
     sp = changed.room_changed_pairs(714002, [0], "all", "sparse")[0]
     before = solve(sp.target, sp.current, "robust", cfg=DEFAULT.replace(echo_leave_sectors=0))
-    err0, sig0 = _error_and_sigma(before, sp)
+    err0, sig0 = error_and_sigma(before, sp)
     assert before.answerable and before.rotation.echo is not None and confident_wrong(err0, sig0)
     sol = solve(sp.target, sp.current, "robust")
-    err, sig = _error_and_sigma(sol, sp)
+    err, sig = error_and_sigma(sol, sp)
     assert sol.answerable and not confident_wrong(err, sig) and err <= 2.0 * sig
     assert abs(err - err0) < 1.0  # the answer as it was: only its σ says more
     assert sol.rotation.evidence["echo_sector_mm"] > 150.0
@@ -70,11 +62,11 @@ def test_a_refined_pose_of_few_pairs_that_one_sector_holds_says_so_in_its_sigma(
     # 1 mm from the truth): σ_v 343 mm. A features' pose of fewer than echo_refine_pairs is asked.
     sp = changed.room_changed_pairs(344008, [0], "all", "sparse")[0]
     before = solve(sp.target, sp.current, "robust", cfg=DEFAULT.replace(echo_leave_sectors=0))
-    err0, sig0 = _error_and_sigma(before, sp)
+    err0, sig0 = error_and_sigma(before, sp)
     assert before.answerable and confident_wrong(err0, sig0)
     assert before.rotation.support < DEFAULT.echo_refine_pairs and "echo_evidence" not in before.rotation.evidence
     sol = solve(sp.target, sp.current, "robust")
-    err, sig = _error_and_sigma(sol, sp)
+    err, sig = error_and_sigma(sol, sp)
     assert sol.answerable and not confident_wrong(err, sig) and err <= 2.0 * sig
 
 
@@ -89,8 +81,8 @@ def test_a_right_pose_that_one_sector_holds_keeps_its_answer_with_the_wider_sigm
     on = solve(sp.target, sp.current, "robust")
     off = solve(sp.target, sp.current, "robust", cfg=DEFAULT.replace(echo_leave_sectors=0))
     assert on.answerable and on.rotation.echo is not None and on.l_mm == off.l_mm
-    err, sig = _error_and_sigma(on, sp)
-    _e, sig0 = _error_and_sigma(off, sp)
+    err, sig = error_and_sigma(on, sp)
+    _e, sig0 = error_and_sigma(off, sp)
     assert err < 10.0 and sig0 < 10.0 and sig > 300.0
 
 
@@ -101,10 +93,10 @@ def test_an_echoes_pose_whose_turn_lays_as_well_at_another_translation_says_so_i
     # more of the echoes and ends 10 mm from the truth. Its difference joins σ: 570 mm.
     sp = changed.room_changed_pairs(634012, [0], "all", "sparse")[0]
     before = solve(sp.target, sp.current, "robust", cfg=DEFAULT.replace(echo_tie_starts=0))
-    err0, sig0 = _error_and_sigma(before, sp)
+    err0, sig0 = error_and_sigma(before, sp)
     assert before.answerable and before.rotation.echo is not None and confident_wrong(err0, sig0)
     sol = solve(sp.target, sp.current, "robust")
-    err, sig = _error_and_sigma(sol, sp)
+    err, sig = error_and_sigma(sol, sp)
     assert sol.answerable and not confident_wrong(err, sig) and err <= 2.0 * sig
     assert abs(err - err0) < 1.0
     assert sol.rotation.evidence["echo_translation_tie_mm"] > 500.0

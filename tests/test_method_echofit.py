@@ -18,6 +18,7 @@ import numpy as np
 import pytest
 
 from omnihoming.evaluation import changed
+from omnihoming.evaluation.evaluate import error_and_sigma
 from omnihoming.method import echofit, rotation
 from omnihoming.method.config import DEFAULT
 from omnihoming.method.geometry import wrap180
@@ -115,15 +116,6 @@ def sparse():
     return [changed.room_changed_pairs(room, [k], "all", "sparse")[0] for room, k in ((84000, 3), (84002, 1))]
 
 
-def _error_and_sigma(sol, sp):
-    tp, cp = sp.target.true_pose(), sp.current.true_pose()
-    a = math.radians(sol.alpha_deg)
-    x = np.array([math.cos(a), math.sin(a)]) * sol.l_mm
-    err = math.hypot(x[0] - (cp[0] - tp[0]), x[1] - (cp[1] - tp[1]))
-    sig = math.hypot(sol.uncertainty["l_sigma_mm"], sol.l_mm * math.radians(sol.uncertainty["alpha_sigma_deg"]))
-    return err, sig
-
-
 def test_the_echoes_fix_a_pose_no_feature_pair_does(sparse):
     sp = sparse[0]
     off = DEFAULT.replace(echo_min_inliers=0.0)  # the echoes' registration turned off
@@ -132,7 +124,7 @@ def test_the_echoes_fix_a_pose_no_feature_pair_does(sparse):
     sol = solve(sp.target, sp.current, "robust")
     assert sol.answerable and sol.rotation.echo is not None
     assert abs(wrap180(sol.rotation_deg - sp.truth_rotation_deg)) < 1.0
-    err, sig = _error_and_sigma(sol, sp)
+    err, sig = error_and_sigma(sol, sp)
     assert err < 30.0 and err < 3.0 * sig
     got = sol.to_json()["rotation"]
     assert got["echo_inliers"] >= DEFAULT.echo_min_inliers
@@ -149,8 +141,8 @@ def test_a_pose_fixed_on_few_pairs_is_laid_by_the_echoes_and_a_conflict_joins_it
     before = solve(sp.target, sp.current, "robust", cfg=off)
     sol = solve(sp.target, sp.current, "robust")
     assert before.answerable and sol.answerable and sol.rotation.echo is not None
-    e0, _s0 = _error_and_sigma(before, sp)
-    e1, s1 = _error_and_sigma(sol, sp)
+    e0, _s0 = error_and_sigma(before, sp)
+    e1, s1 = error_and_sigma(sol, sp)
     assert e1 < 0.5 * e0 and e1 < 2.0 * s1
     # the features' fit (3.8 pairs) is a second reading 33 mm away, within 3 of the two readings'
     # combined σ (the fit's own is large): no conflict, the echoes' σ stands; counted a conflict
@@ -160,10 +152,10 @@ def test_a_pose_fixed_on_few_pairs_is_laid_by_the_echoes_and_a_conflict_joins_it
     dis = sol.rotation.evidence["echo_disagreement_mm"]
     assert dis > 10.0 and s1 < dis and sol.rotation.echo.disagreement_mm is None
     own = DEFAULT.replace(echo_join_pairs=0)
-    e1, s1 = _error_and_sigma(solve(sp.target, sp.current, "robust", cfg=own), sp)
+    e1, s1 = error_and_sigma(solve(sp.target, sp.current, "robust", cfg=own), sp)
     assert s1 < dis
     strict = solve(sp.target, sp.current, "robust", cfg=own.replace(echo_conflict_sigmas=0.0))
-    e2, s2 = _error_and_sigma(strict, sp)
+    e2, s2 = error_and_sigma(strict, sp)
     assert e2 == pytest.approx(e1, abs=1e-6) and s2 >= dis > s1
 
 
@@ -186,7 +178,7 @@ def test_scans_without_one_feature_alike_are_still_registered_by_their_echoes():
     assert not alone.answerable and "no feature" in alone.reason
     sol = solve(sp.target, sp.current, "robust")
     assert sol.answerable and sol.rotation.echo is not None
-    err, sig = _error_and_sigma(sol, sp)
+    err, sig = error_and_sigma(sol, sp)
     assert err < 30.0 and err < 3.0 * sig
 
 
@@ -228,7 +220,7 @@ def test_an_echoes_pose_the_features_do_not_confirm_is_refused(room, k, kind):
                                        echo_near_edges=0.0, echo_floor_edges=0.0,
                                        echo_near_share_fitted=0.0, rot_half_turn_pairs=0.0))
     assert before.answerable and before.rotation.echo is not None
-    err, sig = _error_and_sigma(before, sp)
+    err, sig = error_and_sigma(before, sp)
     assert err > 1000.0 and err > 3.0 * sig  # confidently wrong
     assert abs(wrap180(before.rotation_deg - sp.truth_rotation_deg)) > 30.0
     sol = solve(sp.target, sp.current, "robust")
@@ -251,7 +243,7 @@ def test_an_echoes_pose_on_no_pair_whose_edges_agree_stands():
     got = sol.to_json()["rotation"]
     assert got["echo_feature_pairs"] < DEFAULT.rot_min_pairs
     assert got["echo_edges_agreement"] >= DEFAULT.echo_edge_chance * got["echo_edges_chance"]
-    err, sig = _error_and_sigma(sol, sp)
+    err, sig = error_and_sigma(sol, sp)
     assert err < 30.0 and err < 3.0 * sig
 
 
@@ -285,7 +277,7 @@ def test_a_pose_of_few_pairs_the_echoes_refute_gives_no_answer():
     before = solve(sp.target, sp.current, "robust",
                    cfg=DEFAULT.replace(echo_confirm_inliers=0.0, echo_reading_sigma=False,
                                        echo_near_share=0.0, rot_max_sigma_few_deg=0.0))
-    err, sig = _error_and_sigma(before, sp)
+    err, sig = error_and_sigma(before, sp)
     assert before.answerable and err > max(100.0, 3.0 * sig)
     assert DEFAULT.rot_few_pairs <= before.rotation.support < DEFAULT.echo_refine_pairs
     # (the echoes' search after the refusal, echo_after_refusal, off: it finds the truth's turn,
@@ -296,7 +288,7 @@ def test_a_pose_of_few_pairs_the_echoes_refute_gives_no_answer():
     assert "range profiles' echoes" in sol.reason
     after = solve(sp.target, sp.current, "robust")
     assert after.answerable and after.rotation.evidence["echo_after_refusal"] is True
-    err, sig = _error_and_sigma(after, sp)
+    err, sig = error_and_sigma(after, sp)
     assert err < 40.0 and err <= 3.0 * sig
 
 
@@ -324,7 +316,7 @@ def test_features_and_echoes_that_agree_fix_a_pose_neither_fixes_alone(room, k, 
     assert ev["echo_inliers"] - ev["echo_alternative_inliers"] < DEFAULT.echo_margin
     assert abs(wrap180(ev["chosen_deg"] - sol.rotation_deg)) <= DEFAULT.rot_distinct_deg
     assert abs(wrap180(sol.rotation_deg - sp.truth_rotation_deg)) < 3.0
-    err, sig = _error_and_sigma(sol, sp)
+    err, sig = error_and_sigma(sol, sp)
     assert err < 30.0 and err < 3.0 * sig
 
 
@@ -369,7 +361,7 @@ def test_a_pose_of_few_pairs_the_echoes_leave_gives_no_answer(room, k, kind, roo
     before = solve(sp.target, sp.current, "robust",
                    cfg=DEFAULT.replace(echo_refine_refutes=False, echo_near_share=0.0,
                                        echo_follow_deg=0.0, rot_half_turn_pairs=0.0))
-    err, sig = _error_and_sigma(before, sp)
+    err, sig = error_and_sigma(before, sp)
     assert before.answerable and before.rotation.echo is None and err > max(100.0, 3.0 * sig)
     assert before.rotation.support < DEFAULT.echo_refine_pairs
     sol = solve(sp.target, sp.current, "robust")
@@ -391,7 +383,7 @@ def test_the_features_best_explanation_contradicts_an_echoes_pose_on_no_pair():
     before = solve(sp.target, sp.current, "robust", cfg=DEFAULT.replace(echo_features_contradict=False,
                                                                      echo_near_edges=0.0,
                                                                      echo_floor_edges=0.0))
-    err, sig = _error_and_sigma(before, sp)
+    err, sig = error_and_sigma(before, sp)
     assert before.answerable and before.rotation.echo is not None and err > max(100.0, 3.0 * sig)
     assert abs(wrap180(before.rotation_deg - sp.truth_rotation_deg)) > 30.0
     sol = solve(sp.target, sp.current, "robust")
@@ -438,7 +430,7 @@ def test_the_echoes_choice_replayed_on_stored_fits_is_echofits_own():
 
 
 def _confident_wrong(sol, sp):
-    err, sig = _error_and_sigma(sol, sp)
+    err, sig = error_and_sigma(sol, sp)
     return err > max(100.0, 3.0 * sig)
 
 
@@ -529,8 +521,8 @@ def test_the_echoes_reading_of_the_position_joins_a_features_answers_sigma():
     before, sol = _wrong_without(sp, False, echo_reading_sigma=False)
     assert sol.answerable and sol.rotation.echo is None
     assert (sol.l_mm, sol.alpha_deg) == (before.l_mm, before.alpha_deg)  # the answer is the same
-    err, sig = _error_and_sigma(sol, sp)
-    _e0, sig0 = _error_and_sigma(before, sp)
+    err, sig = error_and_sigma(sol, sp)
+    _e0, sig0 = error_and_sigma(before, sp)
     reading = sol.rotation.evidence["echo_reading_mm"]
     assert reading > DEFAULT.echo_distinct_mm
     # the difference added along its direction: σ_v² grows by about |diff|² (closed form of the
@@ -549,14 +541,14 @@ def test_a_pose_of_many_pairs_is_refined_by_the_echoes_laid_from_it():
     # where the pairs' answer pulls the position away, within its σ.
     sp = changed.room_changed_pairs(240009, [3], "people", "evaluation")[0]
     before = solve(sp.target, sp.current, "robust", cfg=DEFAULT.replace(echo_refine_all=False))
-    err0, _sig0 = _error_and_sigma(before, sp)
+    err0, _sig0 = error_and_sigma(before, sp)
     assert before.answerable and before.rotation.echo is None and err0 > 60.0
     assert before.rotation.support >= DEFAULT.echo_refine_pairs
     sol = solve(sp.target, sp.current, "robust")
     assert sol.answerable and sol.rotation.echo is not None
     assert sol.rotation.evidence["echo_inliers"] >= DEFAULT.echo_min_inliers
-    err, sig = _error_and_sigma(sol, sp)
+    err, sig = error_and_sigma(sol, sp)
     assert err < 0.5 * err0 and err <= 2.0 * sig
     assert sol.uncertainty["pairs_joined_echoes"] is True
     alone = solve(sp.target, sp.current, "robust", cfg=DEFAULT.replace(echo_join_pairs=0))
-    assert _error_and_sigma(alone, sp)[0] < 15.0
+    assert error_and_sigma(alone, sp)[0] < 15.0

@@ -9,22 +9,14 @@ import math
 import numpy as np
 
 from omnihoming.evaluation import changed
-from omnihoming.evaluation.evaluate import position_sigma_mm
+from omnihoming.evaluation.evaluate import error_and_sigma
 from omnihoming.method import echofit
 from omnihoming.method.config import DEFAULT
-from omnihoming.method.geometry import errors_vs_truth
 from omnihoming.method.solve import solve
 
 
-def _error_and_sigma(sol, sp):
-    _dl, _da, err = errors_vs_truth(sol.l_mm, sol.alpha_deg or 0.0, sp.truth_l_mm, sp.truth_alpha_deg)
-    sig = position_sigma_mm(sol.l_mm, sol.uncertainty.get("l_sigma_mm"),
-                            sol.uncertainty.get("alpha_sigma_deg"))
-    return err, sig
-
-
 def _confident_wrong(sol, sp):
-    err, sig = _error_and_sigma(sol, sp)
+    err, sig = error_and_sigma(sol, sp)
     return err > max(100.0, 3.0 * sig)
 
 
@@ -90,8 +82,8 @@ def test_two_pairs_at_an_echoes_pose_join_its_sigma_where_they_disagree():
     assert (sol.l_mm, sol.alpha_deg) == (before.l_mm, before.alpha_deg)
     ev = sol.rotation.evidence
     assert DEFAULT.echo_disagreement_pairs <= ev["echo_feature_pairs"] < DEFAULT.rot_few_pairs
-    err, sig = _error_and_sigma(sol, sp)
-    _e0, sig0 = _error_and_sigma(before, sp)
+    err, sig = error_and_sigma(sol, sp)
+    _e0, sig0 = error_and_sigma(before, sp)
     assert not _confident_wrong(sol, sp) and err <= 2.0 * sig
     # the difference joined along its direction: σ_v² grows by about |diff|² ≈ (100 mm)²
     assert sig >= math.hypot(sig0, 0.8 * ev["echo_disagreement_mm"])
@@ -117,7 +109,7 @@ def test_two_echoes_poses_alike_are_told_apart_by_the_features_edges():
     assert ev["echo_inliers"] - ev["echo_alternative_inliers"] < DEFAULT.echo_margin
     assert ev["echo_feature_pairs"] >= DEFAULT.rot_min_pairs
     assert ev["echo_edges_agreement"] >= DEFAULT.echo_tiebreak_edges * ev["echo_edges_chance"]
-    err, sig = _error_and_sigma(sol, sp)
+    err, sig = error_and_sigma(sol, sp)
     assert err < 20.0 and err <= 2.0 * sig
 
 
@@ -168,7 +160,7 @@ def test_a_right_near_echoes_answer_keeps_its_edges_above_the_bar():
     assert sol.answerable and sol.rotation.echo is not None
     assert sol.l_mm < DEFAULT.echo_near_edges_mm
     assert _edges_times_chance(sol.rotation.evidence) >= DEFAULT.echo_near_edges
-    err, sig = _error_and_sigma(sol, sp)
+    err, sig = error_and_sigma(sol, sp)
     assert err < 40.0 and err <= 2.0 * sig
 
 
@@ -223,7 +215,7 @@ def test_a_right_echoes_answer_under_a_metre_with_few_edges_in_place_stands():
     assert DEFAULT.echo_near_edges_mm <= sol.l_mm < DEFAULT.echo_floor_edges_mm
     ratio = _edges_times_chance(sol.rotation.evidence)
     assert DEFAULT.echo_floor_edges <= ratio < 1.5
-    err, sig = _error_and_sigma(sol, sp)
+    err, sig = error_and_sigma(sol, sp)
     assert err < 40.0 and err <= 2.0 * sig
 
 
@@ -359,7 +351,7 @@ def test_an_echoes_pose_well_ahead_of_its_runner_up_stands_whatever_the_runner_u
     ev = sol.rotation.evidence
     assert ev["echo_inliers"] - ev["echo_alternative_inliers"] >= DEFAULT.echo_alone_margin
     assert ev["echo_alternative_edges_agreement"] > ev["echo_edges_agreement"]
-    err, sig = _error_and_sigma(sol, sp)
+    err, sig = error_and_sigma(sol, sp)
     assert err < 40.0 and err <= 2.0 * sig
 
 
@@ -376,7 +368,7 @@ def test_echoes_that_turn_a_few_degrees_from_a_few_pair_pose_and_lay_more_widen_
     assert (sol.l_mm, sol.alpha_deg) == (before.l_mm, before.alpha_deg)
     ev = sol.rotation.evidence
     assert DEFAULT.rot_distinct_deg < ev["echo_reading_turned_deg"] <= DEFAULT.echo_follow_deg
-    err, sig = _error_and_sigma(sol, sp)
+    err, sig = error_and_sigma(sol, sp)
     assert not _confident_wrong(sol, sp) and err <= 2.0 * sig
     assert sig >= 0.8 * ev["echo_reading_mm"]
 
@@ -420,7 +412,7 @@ def test_a_pose_of_many_pairs_whose_echoes_lay_few_takes_their_reading_into_its_
         assert rot.evidence["echo_reading_mm"] > 90.0
         assert (sol.l_mm, sol.alpha_deg) == (before.l_mm, before.alpha_deg)
         assert not _confident_wrong(sol, sp)
-        err, sig = _error_and_sigma(sol, sp)
+        err, sig = error_and_sigma(sol, sp)
         assert err <= 2.0 * sig
 
 

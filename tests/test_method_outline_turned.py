@@ -8,18 +8,11 @@ import numpy as np
 import pytest
 
 from omnihoming.evaluation import changed
-from omnihoming.evaluation.evaluate import position_sigma_mm
+from omnihoming.evaluation.evaluate import error_and_sigma
 from omnihoming.method import rotation
 from omnihoming.method.config import DEFAULT
-from omnihoming.method.geometry import errors_vs_truth, wrap180
+from omnihoming.method.geometry import wrap180
 from omnihoming.method.solve import solve
-
-
-def _error_and_sigma(sol, sp):
-    _dl, _da, err = errors_vs_truth(sol.l_mm, sol.alpha_deg or 0.0, sp.truth_l_mm, sp.truth_alpha_deg)
-    sig = position_sigma_mm(sol.l_mm, sol.uncertainty.get("l_sigma_mm"),
-                            sol.uncertainty.get("alpha_sigma_deg"))
-    return err, sig
 
 
 def _twin(room, k, kind):
@@ -41,7 +34,7 @@ def test_a_near_few_pair_pose_whose_half_turn_explains_as_well_gives_no_answer(r
     # 3.8 and 2.7.
     sp = _twin(room, k, kind)
     before = solve(sp.target, sp.current, "robust", cfg=OFF)
-    err, sig = _error_and_sigma(before, sp)
+    err, sig = error_and_sigma(before, sp)
     assert before.answerable and err > max(100.0, 3.0 * sig)
     assert abs(wrap180(before.rotation_deg - sp.truth_rotation_deg)) > 170.0
     assert before.rotation.support < DEFAULT.rot_half_turn_pairs and before.l_mm < DEFAULT.rot_half_turn_mm
@@ -62,7 +55,7 @@ def test_the_half_turn_with_more_pairs_and_fewer_edges_also_refuses():
     # edges (9 % against 21 %): more pairs alone refuse.
     sp = _twin(463006, 0, "all")
     before = solve(sp.target, sp.current, "robust", cfg=OFF)
-    err, sig = _error_and_sigma(before, sp)
+    err, sig = error_and_sigma(before, sp)
     assert before.answerable and err > max(100.0, 3.0 * sig)
     sol = solve(sp.target, sp.current, "robust")
     assert not sol.answerable and "half a turn away" in sol.reason
@@ -78,7 +71,7 @@ def test_a_right_near_answer_whose_half_turn_keeps_a_pair_or_two_stands():
     sp = changed.room_changed_pairs(618012, [2], "all", "evaluation")[0]
     on, off = solve(sp.target, sp.current, "robust"), solve(sp.target, sp.current, "robust", cfg=OFF)
     assert on.answerable and off.answerable
-    err, sig = _error_and_sigma(on, sp)
+    err, sig = error_and_sigma(on, sp)
     assert err < 40.0 and err <= 2.0 * sig
     assert on.l_mm == off.l_mm and on.alpha_deg == off.alpha_deg
     assert on.rotation.support < DEFAULT.rot_half_turn_pairs and on.l_mm < DEFAULT.rot_half_turn_mm
@@ -113,7 +106,7 @@ def test_an_echoes_pose_of_two_pairs_whose_edges_stay_near_chance_is_refused_wha
     # the truth's turn, by 2.4, so the edge rule let it by: 1182 mm off with σ_v 29 mm.
     sp = _twin(682004, 3, "light")
     before = solve(sp.target, sp.current, "robust", cfg=DEFAULT.replace(echo_few_pairs_edges=False))
-    err, sig = _error_and_sigma(before, sp)
+    err, sig = error_and_sigma(before, sp)
     assert before.answerable and before.rotation.echo is not None and err > max(100.0, 3.0 * sig)
     ev = before.rotation.evidence
     assert DEFAULT.rot_min_pairs <= ev["echo_feature_pairs"] < DEFAULT.echo_confirm_pairs
@@ -171,7 +164,7 @@ def test_an_echoes_pose_of_few_pairs_at_the_features_own_turn_stands_though_its_
     assert DEFAULT.rot_min_pairs <= ev["echo_feature_pairs"] < DEFAULT.echo_confirm_pairs
     assert ev["echo_edges_agreement"] < DEFAULT.echo_edge_chance * ev["echo_edges_chance"]
     assert abs(wrap180(ev[key] - sol.rotation_deg)) <= DEFAULT.rot_distinct_deg
-    err, sig = _error_and_sigma(sol, sp)
+    err, sig = error_and_sigma(sol, sp)
     assert err < 40.0 and abs(wrap180(sol.rotation_deg - sp.truth_rotation_deg)) < 1.0
 
 
@@ -183,7 +176,7 @@ def test_a_pose_the_net_share_took_whose_edges_stay_near_chance_is_refused_whate
     # lies at another turn, so nothing names it but the echoes.
     sp = _twin(635012, 3, "people")
     before = solve(sp.target, sp.current, "robust", cfg=DEFAULT.replace(echo_net_lead_edges=False))
-    err, sig = _error_and_sigma(before, sp)
+    err, sig = error_and_sigma(before, sp)
     assert before.answerable and before.rotation.echo is not None and err > max(100.0, 3.0 * sig)
     ev = before.rotation.evidence
     assert ev["echo_net_lead"] and ev["echo_feature_pairs"] >= DEFAULT.echo_confirm_pairs
@@ -220,5 +213,5 @@ def test_an_echoes_pose_on_no_pair_is_not_outnumbered_by_the_half_turns_chance_p
     sol = solve(sp.target, sp.current, "robust")
     assert sol.answerable and sol.rotation.echo is not None
     assert sol.rotation.support < DEFAULT.rot_min_pairs and sol.l_mm < DEFAULT.rot_half_turn_mm
-    err, sig = _error_and_sigma(sol, sp)
+    err, sig = error_and_sigma(sol, sp)
     assert err < 20.0 and err <= 2.0 * sig

@@ -85,6 +85,16 @@ def scored_answer(sol, sp):
     return sol.l_mm, sol.alpha_deg if sol.alpha_deg is not None else sp.truth_alpha_deg
 
 
+def error_and_sigma(sol, sp):
+    """(position error, σ_v) of an answerable solution against scene pair ``sp``'s truth, mm: the
+    error as the tables score it (``scored_answer``), σ_v as ``position_sigma_mm`` (None without a
+    distance σ)."""
+    l_mm, alpha_deg = scored_answer(sol, sp)
+    _dl, _da, err = errors_vs_truth(l_mm, alpha_deg, sp.truth_l_mm, sp.truth_alpha_deg)
+    return err, position_sigma_mm(sol.l_mm, sol.uncertainty.get("l_sigma_mm"),
+                                  sol.uncertainty.get("alpha_sigma_deg"))
+
+
 def evaluate(scene_pairs, modes=("fuzzy", "singleton", "measured", "robust"), baselines=True, cfg=None,
              compass=False, known=False):
     """Per-method error lists over scene pairs: {method: {"l": [...], "alpha": [...], "pos": [...],
