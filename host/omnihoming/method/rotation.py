@@ -583,6 +583,18 @@ def _feature_inputs(arrays, cfg):
     return fuzzify.centroid(r), fuzzify.sigma(r), fuzzify.centroid(th), fuzzify.sigma(th)
 
 
+#: The feature fields ``_feature_inputs`` reads.
+_INPUT_FIELDS = ("r_mm", "wc_deg", "wm_deg", "theta_deg", "g", "wsl_deg", "wsr_deg")
+
+
+def _both_inputs(tgt, cur, cfg):
+    """``_feature_inputs`` of both scans, taken in one pass over their features joined (each
+    feature's figures are its own, element by element): (target's, current's)."""
+    n = len(tgt["r_mm"])
+    got = _feature_inputs({k: np.concatenate((tgt[k], cur[k])) for k in _INPUT_FIELDS}, cfg)
+    return tuple(x[:n] for x in got), tuple(x[n:] for x in got)
+
+
 @dataclass
 class _Scans:
     """What the stages share: both scans' feature arrays and per-feature fuzzy inputs, and the
@@ -1066,6 +1078,37 @@ def _sonar_points(scan):
             np.where(ok, r, 1.0))
 
 
+def _echoes_moved(src, ds, into_current, c, s_, qx=None, qy=None):
+    """``src``'s echoes (``_sonar_points``) moved by each pose (φ_h, C − T = d_h, ``ds`` (H, 2)),
+    ``c``/``s_`` the poses' cos φ and sin φ as a column: their points (x, y) in the other place's
+    frame, (H, m) each — into ``qx``/``qy`` when given."""
+    px, py = src[4], src[5]
+    if into_current:  # target points into the current frame: subtract d, turn by −φ
+        x, y = px - ds[:, :1], py - ds[:, 1:]
+        qx = np.add(c * x, s_ * y, out=qx)
+        qy = np.subtract(c * y, s_ * x, out=qy)
+    else:  # current points into the target frame: turn by φ, add d
+        qx = np.add(c * px - s_ * py, ds[:, :1], out=qx)
+        qy = np.add(s_ * px + c * py, ds[:, 1:], out=qy)
+    return qx, qy
+
+
+def _echoes_agree(qx, qy, n, offset, ok_d, r_safe, tol):
+    """Which bins of a profile of ``n`` bins the moved echoes (``qx``, ``qy``, (H, m)) predict
+    within ``tol`` in log range (the nearest per bin: occlusion), each pose's bins at ``offset``
+    (an (H, m) or (H, 1) flat offset into the (H, width) answer, width = len(ok_d)); ``ok_d`` and
+    ``r_safe``: the bins' has-echo mask and ranges (1 where none), (width,). → (H, width) booleans."""
+    h, width = len(qx), len(ok_d)
+    k = (np.arctan2(qy, qx) * (n / (2.0 * math.pi))).round().astype(np.int64) % n
+    pred = np.empty(h * width)
+    pred.fill(np.inf)
+    np.minimum.at(pred, (k + offset).ravel(), np.hypot(qx, qy).ravel())
+    pred = pred.reshape(h, width)
+    m = ok_d[None, :] & np.isfinite(pred)
+    # (the caller ignores divide and invalid: a point at the scanner predicts a range of 0)
+    return m & (np.abs(np.log(np.where(m, pred, 1.0) / r_safe)) < tol)
+
+
 def _moved_agreement(src, dst, phis_deg, ds_mm, into_current, tol):
     """For each pose (φ_h, C − T = d_h): the share of ``dst``'s echoes that ``src``'s echoes, moved
     by the pose and seen from ``dst``'s place (the nearest per bin: occlusion), predict within
@@ -1075,32 +1118,27 @@ def _moved_agreement(src, dst, phis_deg, ds_mm, into_current, tol):
     if not n_ok or h == 0:
         return np.zeros(h)
     t = np.radians(np.asarray(phis_deg, float))[:, None]
-    c, s_ = np.cos(t), np.sin(t)
-    d = np.asarray(ds_mm, float)
-    px, py = src[4], src[5]
-    if into_current:  # target points into the current frame: subtract d, turn by −φ
-        x, y = px - d[:, :1], py - d[:, 1:]
-        qx, qy = c * x + s_ * y, c * y - s_ * x
-    else:  # current points into the target frame: turn by φ, add d
-        qx, qy = c * px - s_ * py + d[:, :1], s_ * px + c * py + d[:, 1:]
+    qx, qy = _echoes_moved(src, np.asarray(ds_mm, float), into_current, np.cos(t), np.sin(t))
     n = len(r_d)
-    k = (np.arctan2(qy, qx) * (n / (2.0 * math.pi))).round().astype(np.int64) % n
-    pred = np.empty(h * n)
-    pred.fill(np.inf)
-    np.minimum.at(pred, (k + n * np.arange(h)[:, None]).ravel(), np.hypot(qx, qy).ravel())
-    pred = pred.reshape(h, n)
-    m = ok_d[None, :] & np.isfinite(pred)
-    # (the caller ignores divide and invalid: a point at the scanner predicts a range of 0)
-    agree = m & (np.abs(np.log(np.where(m, pred, 1.0) / r_safe)) < tol)
+    agree = _echoes_agree(qx, qy, n, n * np.arange(h)[:, None], ok_d, r_safe, tol)
     return agree.sum(axis=1) / float(n_ok)
 
 
 class _PoseCheck:
     """(φ, C − T) ↦ how well the two range profiles agree once each is moved into the other's pose
-    (parallax included, unlike the profiles' correlation), in [0, 1]: the mean of both ways."""
+    (parallax included, unlike the profiles' correlation), in [0, 1]: the mean of both ways.
+
+    Where both profiles have echoes and as many bins, both ways are taken in one pass: the
+    target's echoes moved into the current place and the current's into the target place side by
+    side, each way's bins a block of one row per pose (the current's, then the target's), so that
+    each figure is the one that way gives alone (``_moved_agreement``)."""
 
     def __init__(self, t, c, tol):
         self.t, self.c, self.tol = t, c, tol
+        self.both = t[3] > 0 and c[3] > 0 and len(t[0]) == len(c[0])
+        if self.both:  # the two profiles' bins side by side: the current's, then the target's
+            self.ok_d = np.concatenate((c[2], t[2]))
+            self.r_safe = np.concatenate((c[6], t[6]))
 
     def many(self, phis, ds):
         """The agreement of several poses at once (an array); a pose without a translation: 0."""
@@ -1110,9 +1148,25 @@ class _PoseCheck:
             ph = [phis[k] for k in ok]
             dd = np.array([ds[k] for k in ok], float).reshape(len(ok), 2)
             with np.errstate(divide="ignore", invalid="ignore"):
-                out[ok] = 0.5 * (_moved_agreement(self.t, self.c, ph, dd, True, self.tol)
-                                 + _moved_agreement(self.c, self.t, ph, dd, False, self.tol))
+                out[ok] = (self._both(ph, dd) if self.both else
+                           0.5 * (_moved_agreement(self.t, self.c, ph, dd, True, self.tol)
+                                  + _moved_agreement(self.c, self.t, ph, dd, False, self.tol)))
         return out
+
+    def _both(self, phis, ds):
+        """``many``'s two ways in one pass (see the class)."""
+        t, c = self.t, self.c
+        h, m_t, n = len(phis), t[4].shape[1], len(t[0])
+        rad = np.radians(np.asarray(phis, float))[:, None]
+        cos, sin = np.cos(rad), np.sin(rad)
+        qx, qy = np.empty((h, m_t + c[4].shape[1])), np.empty((h, m_t + c[4].shape[1]))
+        _echoes_moved(t, ds, True, cos, sin, qx[:, :m_t], qy[:, :m_t])
+        _echoes_moved(c, ds, False, cos, sin, qx[:, m_t:], qy[:, m_t:])
+        offset = np.empty((h, qx.shape[1]), np.int64)
+        offset[:, :m_t] = 2 * n * np.arange(h)[:, None]
+        offset[:, m_t:] = offset[:, :1] + n
+        agree = _echoes_agree(qx, qy, n, offset, self.ok_d, self.r_safe, self.tol)
+        return 0.5 * (agree[:, :n].sum(axis=1) / float(c[3]) + agree[:, n:].sum(axis=1) / float(t[3]))
 
     def __call__(self, phi, d):
         return float(self.many([phi], [d])[0])
@@ -1126,49 +1180,91 @@ def _pose_evidence(target_scan, current_scan, cfg):
     return _PoseCheck(t, c, cfg.rot_pose_tol)
 
 
-def _edges_predicted(src, dst, phis_deg, ds_mm, into_current, tol_deg):
-    """For each pose (φ_h, C − T = d_h): the share of ``dst``'s edges that an edge of ``src`` of the
-    same sign, moved by the pose (its bearing and range), predicts within ``tol_deg``: an (H,)
-    array. Edge positions and signs, not intensities: light does not change them."""
+def _edges_moved(src, phis_deg, ds_mm, into_current, c, s_):
+    """``src``'s edges (with a range) moved by each pose (φ_h, C − T = d_h), ``c``/``s_`` the
+    poses' cos φ and sin φ as a column: (their bearings seen from the other place (H, n_src) in
+    degrees, the edges kept), or None where ``src`` has no edge with a range."""
     ok = src["r_mm"] > 0
-    n_d, h = len(dst["theta_deg"]), len(phis_deg)
-    if n_d == 0 or not ok.any() or h == 0:
-        return np.zeros(h)
+    if not ok.any():
+        return None
     th = np.radians(src["theta_deg"][ok])
     r = src["r_mm"][ok]
     x, y = (r * np.cos(th))[None, :], (r * np.sin(th))[None, :]
-    t = np.radians(np.asarray(phis_deg, float))[:, None]
-    c, s_ = np.cos(t), np.sin(t)
-    d = np.asarray(ds_mm, float).reshape(h, 2)
+    d = np.asarray(ds_mm, float).reshape(len(phis_deg), 2)
     if into_current:
         x, y = x - d[:, :1], y - d[:, 1:]
         qx, qy = c * x + s_ * y, c * y - s_ * x
     else:
         qx, qy = c * x - s_ * y + d[:, :1], s_ * x + c * y + d[:, 1:]
-    bearing = np.degrees(np.arctan2(qy, qx))  # (H, n_src)
-    th_d = dst["theta_deg"]
-    same = (dst["g"][:, None] > 0) == (src["g"][ok][None, :] > 0)
-    if not ((th_d >= 0.0) & (th_d < 360.0)).all():
-        gap = np.abs((th_d[None, :, None] - bearing[:, None, :] + 180.0) % 360.0 - 180.0)
-        return ((gap < tol_deg) & same[None, :, :]).any(axis=2).sum(axis=1) / float(n_d)
-    # The circular gap |(θ_d − b + 180) % 360 − 180| < tol is taken only where it can hold: pairs of
-    # the same sign whose x = θ_d − b (in (−180, 540): θ_d in [0, 360), b in [−180, 180]) lies
-    # within tol (plus far more than the formula's rounding) of 0 or 360.
+    return np.degrees(np.arctan2(qy, qx)), ok
+
+
+def _edges_hit(th_d, bearing, same, tol_deg):
+    """Which of the edges at bearings ``th_d`` (all in [0, 360)) an edge of ``bearing`` (H, n_src)
+    of the same sign (``same``, (n_dst, n_src)) predicts within ``tol_deg``: (H, n_dst) booleans.
+
+    The circular gap |(θ_d − b + 180) % 360 − 180| < tol is taken only where it can hold: pairs of
+    the same sign whose x = θ_d − b (in (−180, 540): θ_d in [0, 360), b in [−180, 180]) lies
+    within tol (plus far more than the formula's rounding) of 0 or 360."""
     pd, ps = same.nonzero()
     x = th_d[pd][None, :] - bearing[:, ps]
     reach = tol_deg + 1e-6
     hh, pp = ((np.abs(x) < reach) | (np.abs(x - 360.0) < reach)).nonzero()
     gap = np.abs((th_d[pd[pp]] - bearing[hh, ps[pp]] + 180.0) % 360.0 - 180.0)
     hit = gap < tol_deg
-    got = np.zeros((h, n_d), bool)
+    got = np.zeros((len(bearing), len(th_d)), bool)
     got[hh[hit], pd[pp[hit]]] = True
-    return got.sum(axis=1) / float(n_d)
+    return got
+
+
+def _edges_predicted(src, dst, phis_deg, ds_mm, into_current, tol_deg, moved=None):
+    """For each pose (φ_h, C − T = d_h): the share of ``dst``'s edges that an edge of ``src`` of the
+    same sign, moved by the pose (its bearing and range), predicts within ``tol_deg``: an (H,)
+    array. Edge positions and signs, not intensities: light does not change them. ``moved``:
+    ``_edges_moved`` of ``src`` at these poses, when taken already."""
+    n_d, h = len(dst["theta_deg"]), len(phis_deg)
+    if n_d == 0 or h == 0:
+        return np.zeros(h)
+    if moved is None:
+        t = np.radians(np.asarray(phis_deg, float))[:, None]
+        moved = _edges_moved(src, phis_deg, ds_mm, into_current, np.cos(t), np.sin(t))
+    if moved is None:
+        return np.zeros(h)
+    bearing, ok = moved
+    th_d = dst["theta_deg"]
+    same = (dst["g"][:, None] > 0) == (src["g"][ok][None, :] > 0)
+    if not ((th_d >= 0.0) & (th_d < 360.0)).all():
+        gap = np.abs((th_d[None, :, None] - bearing[:, None, :] + 180.0) % 360.0 - 180.0)
+        return ((gap < tol_deg) & same[None, :, :]).any(axis=2).sum(axis=1) / float(n_d)
+    return _edges_hit(th_d, bearing, same, tol_deg).sum(axis=1) / float(n_d)
 
 
 def _edge_check(tgt, cur, phis, ds, cfg):
-    """(φ, C − T) ↦ the share of edges the other scan's edges predict, the mean of both ways."""
-    return 0.5 * (_edges_predicted(tgt, cur, phis, ds, True, cfg.rot_edge_tol_deg)
-                  + _edges_predicted(cur, tgt, phis, ds, False, cfg.rot_edge_tol_deg))
+    """(φ, C − T) ↦ the share of edges the other scan's edges predict, the mean of both ways.
+
+    Both ways are taken in one pass where they can be (every bearing in [0, 360), edges with a
+    range on both sides): the target's edges moved into the current place and the current's
+    into the target place side by side as the columns of one array, each way's sign pairs a block
+    of its own, so that each figure is the one that way gives alone (``_edges_predicted``)."""
+    tol = cfg.rot_edge_tol_deg
+    h = len(phis)
+    t = np.radians(np.asarray(phis, float))[:, None]
+    c, s_ = np.cos(t), np.sin(t)
+    into = _edges_moved(tgt, phis, ds, True, c, s_) if h else None
+    back = _edges_moved(cur, phis, ds, False, c, s_) if h else None
+    th_c, th_t = cur["theta_deg"], tgt["theta_deg"]
+    n_c, n_t = len(th_c), len(th_t)
+    if (into is None or back is None or n_c == 0 or n_t == 0
+            or not ((th_c >= 0.0) & (th_c < 360.0)).all() or not ((th_t >= 0.0) & (th_t < 360.0)).all()):
+        return 0.5 * (_edges_predicted(tgt, cur, phis, ds, True, tol, into)
+                      + _edges_predicted(cur, tgt, phis, ds, False, tol, back))
+    (b_in, ok_t), (b_back, ok_c) = into, back
+    k_t = b_in.shape[1]
+    same = np.zeros((n_c + n_t, k_t + b_back.shape[1]), bool)
+    np.equal((cur["g"][:, None] > 0), (tgt["g"][ok_t][None, :] > 0), out=same[:n_c, :k_t])
+    np.equal((tgt["g"][:, None] > 0), (cur["g"][ok_c][None, :] > 0), out=same[n_c:, k_t:])
+    got = _edges_hit(np.concatenate((th_c, th_t)), np.concatenate((b_in, b_back), axis=1), same, tol)
+    return 0.5 * (got[:, :n_c].sum(axis=1) / float(n_c) + got[:, n_c:].sum(axis=1) / float(n_t))
 
 
 def _edge_chance(tgt, cur, cfg):
@@ -1382,7 +1478,7 @@ def candidates(target, current, cfg=DEFAULT, target_scan=None, current_scan=None
     (``tools/rotation_choice.py`` replays it with other constants). The fits of the poses the range
     profiles propose (``_range_hypotheses``; ``estimate`` adds them only when the features' alone
     do not fix φ) come last, marked True."""
-    sc = _Scans(target, current, _feature_inputs(target, cfg), _feature_inputs(current, cfg),
+    sc = _Scans(target, current, *_both_inputs(target, current, cfg),
                 _pose_evidence(target_scan, current_scan, cfg))
     hyps = _hypotheses(sc, cfg, None)
     fits = _fit_hypotheses(sc, hyps, cfg) if hyps else []
@@ -1415,7 +1511,7 @@ def estimate(target, current, cfg=DEFAULT, target_scan=None, current_scan=None, 
     known to be turned by φ₀, with the pairs the guided matching finds."""
     if prior is not None:
         prior = (float(prior[0]) % 360.0, max(float(prior[1]), 0.0))
-    sc = _Scans(target, current, _feature_inputs(target, cfg), _feature_inputs(current, cfg),
+    sc = _Scans(target, current, *_both_inputs(target, current, cfg),
                 _pose_evidence(target_scan, current_scan, cfg))
     peaks, first = None, None
     if prior is None:
