@@ -127,7 +127,8 @@ def test_an_echoes_pose_alone_refused_where_the_runner_up_moves_the_edges_into_p
     # answer was a quarter turn, 1791 mm off with σ_v 7.3 mm. The runner-up — the truth, 353.25° —
     # moves 39 % of the edges into place against the best's 9 % (chance 2.3 %): refused.
     _c, sp = changed.room_changed_pairs(169006, [0], "all", "sparse", unchanged=True)[0]
-    sol = _wrong_then_refused(sp, echo_alone_alt_edges=0.0)
+    # (with the outline's turns, rot_outline_pairs, off: the truth's quarter turn refuses it too)
+    sol = _wrong_then_refused(sp, echo_alone_alt_edges=0.0, rot_outline_pairs=0.0)
     ev = sol.rotation.evidence
     assert ev["echo_alternative_edges_agreement"] >= ev["echo_edges_agreement"]
     assert abs(wrap180(ev["echo_alternative_deg"] - sp.truth_rotation_deg)) < 1.0
@@ -155,8 +156,10 @@ def test_an_echoes_pose_alone_needs_its_edges_well_above_chance():
     # rot_margin). A pose alone now needs echo_alone_edges (3) × chance, else its evidence must
     # lead: refused.
     sp = changed.room_changed_pairs(285007, [0], "people", "evaluation")[0]
-    # (the half turn's check, rot_half_turn_pairs, refuses it too: off with the two)
-    sol = _wrong_then_refused(sp, echo_alone_edges=0.0, echo_near_edges=0.0, rot_half_turn_pairs=0.0)
+    # (the half turn's check, rot_half_turn_pairs, and the outline's turns, rot_outline_pairs,
+    # refuse it too: off with the two)
+    sol = _wrong_then_refused(sp, echo_alone_edges=0.0, echo_near_edges=0.0, rot_half_turn_pairs=0.0,
+                              rot_outline_pairs=0.0)
     ev = sol.rotation.evidence
     assert (DEFAULT.echo_edge_chance * ev["echo_edges_chance"] <= ev["echo_edges_agreement"]
             < DEFAULT.echo_alone_edges * ev["echo_edges_chance"])

@@ -3,6 +3,7 @@ current echoes (``echofit.left_out``), a fit that moves beyond the two fits' com
 the pose's σ with its move (``rotation._sector_spread``)."""
 
 import numpy as np
+import pytest
 
 from omnihoming.evaluation import changed
 from omnihoming.evaluation.evaluate import confident_wrong, error_and_sigma
@@ -68,6 +69,26 @@ def test_a_refined_pose_of_few_pairs_that_one_sector_holds_says_so_in_its_sigma(
     sol = solve(sp.target, sp.current, "robust")
     err, sig = error_and_sigma(sol, sp)
     assert sol.answerable and not confident_wrong(err, sig) and err <= 2.0 * sig
+
+
+@pytest.mark.parametrize("room, k, kind, rooms", [(609000, 1, "all", "sparse"), (762205, 0, "light", "evaluation")])
+def test_a_sector_that_moves_the_pose_beyond_two_sigmas_joins_its_sigma(room, k, kind, rooms):
+    # Room 609000 pair 1's twin (sparse; a held-out verdict's room, since used) and room 762205
+    # pair 0 (light; a hunt's, used): an echoes' pose on no pair, φ 2.5° off, 101.7 mm off with
+    # σ_v 30 mm; the echoes laid from a features' pose of 2 pairs followed 14.6° to their own,
+    # 108.4 mm off with σ_v 21 mm. Without one 45° sector of the current echoes the fit moves 79
+    # and 48 mm, 2.1 and 2.0 times the two fits' combined σ: under echo_conflict_sigmas (3), so
+    # σ stayed as it was and both answers were confidently wrong; past echo_sector_sigmas (2)
+    # the move joins σ (σ_v 85 and 52 mm) and the answers stay.
+    both = changed.room_changed_pairs(room, [k], kind, rooms, unchanged=True)[0]
+    sp = both[1] if room == 609000 else both[0]
+    before = solve(sp.target, sp.current, "robust", cfg=DEFAULT.replace(echo_sector_sigmas=3.0))
+    err0, sig0 = error_and_sigma(before, sp)
+    assert before.answerable and before.rotation.echo is not None and confident_wrong(err0, sig0)
+    sol = solve(sp.target, sp.current, "robust")
+    err, sig = error_and_sigma(sol, sp)
+    assert sol.answerable and not confident_wrong(err, sig) and sig > 1.5 * sig0
+    assert abs(err - err0) < 1.0  # the answer as it was: only its σ says more
 
 
 def test_a_right_pose_that_one_sector_holds_keeps_its_answer_with_the_wider_sigma():

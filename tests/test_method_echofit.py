@@ -214,11 +214,13 @@ def test_an_echoes_pose_the_features_do_not_confirm_is_refused(room, k, kind):
     sp = changed.room_changed_pairs(room, [k], kind, "evaluation")[0]
     # (echo_alone_margin off too: it refuses the first as well, no feature pair being at the pose;
     # echo_near_share_fitted: the first says 248 mm and lays 50 %, under the fitted bar; and the
-    # half turn's check, rot_half_turn_pairs: the first's half turn keeps pairs of its own)
+    # half turn's check, rot_half_turn_pairs: the first's half turn keeps pairs of its own; the
+    # outline's turns, rot_outline_pairs: a turn of it lines up more edges)
     before = solve(sp.target, sp.current, "robust",
                    cfg=DEFAULT.replace(echo_edge_chance=0.0, echo_alone_margin=0.0, echo_alone_edges=0.0,
                                        echo_near_edges=0.0, echo_floor_edges=0.0,
-                                       echo_near_share_fitted=0.0, rot_half_turn_pairs=0.0))
+                                       echo_near_share_fitted=0.0, rot_half_turn_pairs=0.0,
+                                       rot_outline_pairs=0.0))
     assert before.answerable and before.rotation.echo is not None
     err, sig = error_and_sigma(before, sp)
     assert err > 1000.0 and err > 3.0 * sig  # confidently wrong

@@ -2,7 +2,9 @@
 few pairs (``rotation._half_turn``) — where a pose half a turn away, laid by the echoes from the
 range profiles' translations, keeps feature pairs of its own and lines up as many edges or keeps
 as many pairs, no rotation —, and an echoes' pose of a pair or two whose edges line up under
-twice chance (``rotation._few_pairs_edges``), refused whatever its evidence."""
+twice chance (``rotation._few_pairs_edges``), refused whatever its evidence; and an echoes' own pose
+of a pair or two whose outline turned by a quarter or a half lays the echoes about as well and
+lines up more edges (``rotation._outline_turned``)."""
 
 import numpy as np
 import pytest
@@ -105,7 +107,10 @@ def test_an_echoes_pose_of_two_pairs_whose_edges_stay_near_chance_is_refused_wha
     # its evidence (the pairs + 15 × the pose check, 7.9) leads the features' best explanation,
     # the truth's turn, by 2.4, so the edge rule let it by: 1182 mm off with σ_v 29 mm.
     sp = _twin(682004, 3, "light")
-    before = solve(sp.target, sp.current, "robust", cfg=DEFAULT.replace(echo_few_pairs_edges=False))
+    # (the outline's turns, rot_outline_pairs, off too: its quarter turn back lays the echoes as
+    # well and lines up more edges)
+    before = solve(sp.target, sp.current, "robust",
+                   cfg=DEFAULT.replace(echo_few_pairs_edges=False, rot_outline_pairs=0.0))
     err, sig = error_and_sigma(before, sp)
     assert before.answerable and before.rotation.echo is not None and err > max(100.0, 3.0 * sig)
     ev = before.rotation.evidence
@@ -215,3 +220,45 @@ def test_an_echoes_pose_on_no_pair_is_not_outnumbered_by_the_half_turns_chance_p
     assert sol.rotation.support < DEFAULT.rot_min_pairs and sol.l_mm < DEFAULT.rot_half_turn_mm
     err, sig = error_and_sigma(sol, sp)
     assert err < 20.0 and err <= 2.0 * sig
+
+
+OUTLINE_OFF = DEFAULT.replace(rot_outline_pairs=0.0)
+
+
+@pytest.mark.parametrize("room, k", [(784812, 0), (779212, 3)])
+def test_an_echoes_pose_of_few_pairs_whose_outline_turned_lines_up_more_edges_gives_no_answer(room, k):
+    # Unchanged twins of a hunt's sparse rooms (rooms 780200 and 775200 onwards, used since): the
+    # echoes fix their own pose on no feature pair (784812/0: a far lead, 180° off, claiming
+    # 1,290 mm) and on 2 (779212/3: a tie the edges broke, 92° off, claiming 1,576 mm): 858 and
+    # 2,316 mm off with σ_v 10 and 124 mm. Half a turn from the first (the truth) and a quarter
+    # turn from the second, one of the range profiles' translations, laid by the echoes, lays
+    # 0.477 against 0.489 and 0.602 against 0.544 of them, and lines up 16 % of the features'
+    # edges against 6 %, and 25 % against 17 %.
+    sp = changed.room_changed_pairs(room, [k], "all", "sparse", unchanged=True)[0][1]
+    before = solve(sp.target, sp.current, "robust", cfg=OUTLINE_OFF)
+    err, sig = error_and_sigma(before, sp)
+    assert before.answerable and before.rotation.echo is not None and err > max(100.0, 3.0 * sig)
+    assert before.rotation.evidence["echo_feature_pairs"] < DEFAULT.rot_outline_pairs
+    assert abs(wrap180(before.rotation_deg - sp.truth_rotation_deg)) > 60.0
+    sol = solve(sp.target, sp.current, "robust")
+    assert not sol.answerable and "from itself turned" in sol.reason
+    ev = sol.rotation.evidence
+    assert ev["outline_turn_edges"] > ev["outline_edges"]
+    assert ev["outline_turn_laid"] >= DEFAULT.rot_outline_min_laid
+    assert abs(wrap180(ev["outline_turn_deg"] - before.rotation_deg)) > 60.0
+    assert "%.1f°" % ev["outline_turn_deg"] in sol.reason
+
+
+def test_an_echoes_pose_whose_outline_turned_lines_up_fewer_edges_stands():
+    # Room 776203 pair 0's twin (furniture; a hunt's room, used since): the echoes' pose, a tie the
+    # edges broke on 2 pairs, 18.8 mm off. A turn of the room's outline lays nearly as many of
+    # the echoes (0.548 against 0.551) but lines up fewer of the features' edges (12 % against
+    # 24 %): the answer stands, the same with the check on and off.
+    sp = _twin(776203, 0, "furniture")
+    on, off = solve(sp.target, sp.current, "robust"), solve(sp.target, sp.current, "robust", cfg=OUTLINE_OFF)
+    assert on.answerable and on.rotation.echo is not None
+    assert on.l_mm == off.l_mm and on.alpha_deg == off.alpha_deg
+    err, _sig = error_and_sigma(on, sp)
+    assert err < 40.0
+    ev = on.rotation.evidence
+    assert ev["outline_edges"] > 0.2 and "outline_turn_deg" not in ev

@@ -115,6 +115,7 @@ FAIL_MM = 40.0
 #: refusal follows the features' after "; " and is classed on its own (``reason_class``).
 _FEATURE_REASONS = (
     ("half a turn away", "near few-pair pose: the half turn explains as well"),
+    ("from itself turned", "echoes' pose of few pairs: the outline turned explains as well"),
     ("too few to confirm it", "echoes' pose of few pairs: edges under the bar"),
     ("its pairs may be chance matches", "echoes' net lead: edges under the bar"),
     ("no feature of the current scan matches", "no feature alike"),

@@ -843,6 +843,26 @@ class MethodConfig:
     rot_half_turn_mm: float = 800.0
     rot_half_turn_span_deg: float = 4.0
     rot_half_turn_starts: int = 6
+    #: An echoes' own pose with fewer than rot_outline_pairs feature pairs at it, near or far, is
+    #: asked about the room's outline turned: at φ + 90°, 180° and 270° the range profiles'
+    #: rot_half_turn_starts best translations are laid by the echoes, and where
+    #: one of those poses lays rot_outline_laid or more of the share the answer lays and lines up
+    #: more of the features' edges, no rotation (``rotation._outline_turned``; 0 pairs: off). A
+    #: rectangle's half turn and a square's quarter turn lay the echoes about as well from
+    #: anywhere in a sparse room, and a pair or two at either are chance matches (``_half_turn``
+    #: asks near poses only, and wants the rival's own pairs). Found on a hunt's sparse rooms
+    #: (bases 765200, 775200, 780200 and 780800, used): the twins of 779212/3, 779212/1 and
+    #: 784812/0, 0–2 pairs, 91–180° off, 858–2,316 mm off with σ_v 10–124 mm, their turned rivals
+    #: laying 0.48–0.77 (0.98–1.25 of the answer's share) and lining up 16–42 % of the edges
+    #: against 6–17 %. Three pairs: echo_confirm_pairs; 0.7 of the share: below the wrong ones'
+    #: rivals, above every right answer's rival that lined up more edges there (131 such answers
+    #: asked, at most 0.61 of its share); the floor of 0.4 after fresh rooms 853208/2's twin (a
+    #: right net lead laying 0.33, its rival 0.30 with more edges). A tie of the edges does not
+    #: refuse (769206/1, right: no edge at either). Measured: docs/ROTATION.md "What an answer
+    #: claims against what else was read".
+    rot_outline_pairs: float = 3.0
+    rot_outline_laid: float = 0.7
+    rot_outline_min_laid: float = 0.4
     #: An echoes' pose with rot_min_pairs to echo_confirm_pairs feature pairs at it whose edges
     #: line up less often than echo_edge_chance times chance is refused even where its evidence
     #: leads (``rotation._few_pairs_edges``; False: off): the evidence is the pairs plus
@@ -865,13 +885,21 @@ class MethodConfig:
     #: An echoes' pose where the features were too few (the echoes' own, followed from the
     #: features' pose, or a features' pose of fewer than echo_refine_pairs refined) is fitted
     #: again without the current echoes of each of echo_leave_sectors equal sectors of bearing; a
-    #: fit that moves beyond the two fits' combined σ (echo_conflict_sigmas) joins σ with its
+    #: fit that moves beyond the two fits' combined σ (echo_sector_sigmas) joins σ with its
     #: move (``rotation._sector_spread``; 0: off). Eight: 45° each, about a box's or a person's
     #: width at 1–2 m; not tuned (one value tried). Found on room 714002 pair 0 (sparse, changed:
     #: an echoes' pose 181 mm off with σ_v 11 mm, a moved box's sector moving it 187 mm to the
     #: truth); its gate after rooms 720000 onwards (two refined poses of 10 and 12 pairs, right,
     #: widened): docs/ROTATION.md "What an answer claims against what else was read".
     echo_leave_sectors: int = 8
+    #: ... and a sector's fit that moves beyond this many of the two fits' combined σ joins σ
+    #: (``rotation._sector_spread``; echo_conflict_sigmas, 3, before). The two fits share all
+    #: the echoes but one sector's, so their summed covariance overstates their difference's;
+    #: at 3 two confident wrong answers passed, the verdict's twin 609000/1 (a sector moving it
+    #: 79 mm, 2.1 σ; 101.7 mm off with σ_v 30 mm) and a hunt's 762205/0 (48 mm, 2.0 σ; 108 mm
+    #: off, σ_v 21 mm). Two, a round bar below both; it widens only σ, never an answer
+    #: (docs/ROTATION.md "What an answer claims against what else was read").
+    echo_sector_sigmas: float = 2.0
     #: The same echoes' poses are asked whether another of the range profiles' echo_tie_starts
     #: best translations at their turn lays the echoes as well: its difference joins σ
     #: (``rotation._translation_tie``; 0: off). Six, as rot_half_turn_starts; no bar of its own

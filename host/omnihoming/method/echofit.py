@@ -266,14 +266,15 @@ def distinct(a, b, cfg=DEFAULT):
             or math.hypot(*(a.d_mm - b.d_mm)) > cfg.echo_distinct_mm)
 
 
-def conflict(diff, cov, cfg=DEFAULT):
-    """Two readings of C − T ``diff`` apart disagree: by more than ``echo_conflict_sigmas`` of
-    their combined covariance ``cov`` (χ²; a singular ``cov`` cannot vouch for them: they do)."""
+def conflict(diff, cov, cfg=DEFAULT, sigmas=None):
+    """Two readings of C − T ``diff`` apart disagree: by more than ``sigmas`` (default
+    ``echo_conflict_sigmas``) of their combined covariance ``cov`` (χ²; a singular ``cov``
+    cannot vouch for them: they do)."""
     try:
         chi2 = float(diff @ np.linalg.solve(cov, diff))
     except np.linalg.LinAlgError:
         chi2 = math.inf
-    return chi2 > cfg.echo_conflict_sigmas ** 2
+    return chi2 > (cfg.echo_conflict_sigmas if sigmas is None else sigmas) ** 2
 
 
 def fitted(tc, cc, starts, cfg=DEFAULT):

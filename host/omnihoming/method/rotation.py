@@ -1659,6 +1659,7 @@ def _near_check(sc, rot, cfg, target_scan, current_scan, prior=None):
     rot = _loose_turn(rot, cfg, prior)
     rot = _half_turn(sc, rot, cfg, target_scan, current_scan, prior)
     rot = _few_pairs_edges(rot, cfg)
+    rot = _outline_turned(sc, rot, cfg, target_scan, current_scan, prior)
     rot = _near_share(sc, rot, cfg, target_scan, current_scan)
     _sector_spread(sc, rot, cfg, target_scan, current_scan)
     _translation_tie(sc, rot, cfg, target_scan, current_scan)
@@ -1774,7 +1775,7 @@ def _sector_spread(sc, rot, cfg, target_scan, current_scan):
         diff = np.asarray(f.d_mm, float) - here
         size = float(math.hypot(*diff))
         most = max(most, size)
-        if (not echofit.conflict(diff, echo.d_cov(cfg) + f.d_cov(cfg), cfg)
+        if (not echofit.conflict(diff, echo.d_cov(cfg) + f.d_cov(cfg), cfg, cfg.echo_sector_sigmas)
                 or (spread is not None and size <= math.hypot(*spread))):
             continue
         spread = diff
@@ -1797,6 +1798,21 @@ def _loose_turn(rot, cfg, prior=None):
         "the best explanation (%.1f°, %.1f consistent pairs) fixes the rotation only to ±%.1f°:"
         " so few pairs that do not agree on one turn may be chance matches or things that moved"
         % (rot.phi_deg, rot.support, rot.sigma_deg)))
+
+
+def _fits_from(tc, cc, phis, got, here, cfg):
+    """The echoes laid from each translation of ``got`` (``ranges.translations``' lists, one per
+    φ of ``phis``): each fit that converges, distinct from the pose ``here`` and from every one
+    before it (``echofit.distinct``), in order (``_half_turn``, ``_outline_turned``)."""
+    seen = []
+    for phi, ds in zip(phis, got):
+        for start in ds:
+            f = echofit.fit(tc, cc, phi, start, cfg)
+            if (f is None or not echofit.distinct(f, here, cfg)
+                    or any(not echofit.distinct(f, g, cfg) for g in seen)):
+                continue
+            seen.append(f)
+            yield f
 
 
 def _half_turn(sc, rot, cfg, target_scan, current_scan, prior=None):
@@ -1833,31 +1849,94 @@ def _half_turn(sc, rot, cfg, target_scan, current_scan, prior=None):
         return rot
     here = echofit.EchoFit(float(rot.phi_deg), d, None, 0.0)
     edges = float(_edge_check(sc.tgt, sc.cur, [float(rot.phi_deg)], [d], cfg)[0])
-    seen = []
-    for phi, ds in zip(phis, got):
-        for start in ds:
-            f = echofit.fit(tc, cc, phi, start, cfg)
-            if (f is None or not echofit.distinct(f, here, cfg)
-                    or any(not echofit.distinct(f, g, cfg) for g in seen)):
-                continue
-            seen.append(f)
-            at = _fit_at(sc, f.phi_deg, cfg, guide_mm=f.d_mm)
-            if at is None or at[1]["support"] < cfg.rot_min_pairs or math.hypot(
-                    *(np.asarray(at[1]["d_mm"], float) - f.d_mm)) > cfg.echo_distinct_mm:
-                continue
-            other = float(_edge_check(sc.tgt, sc.cur, [f.phi_deg], [f.d_mm], cfg)[0])
-            if other < edges and (rot.support < cfg.rot_min_pairs or at[1]["support"] < rot.support):
-                continue
-            rot.evidence.update(half_turn_deg=f.phi_deg, half_turn_pairs=float(at[1]["support"]),
-                                half_turn_edges=other)
-            return _unfixed_near(rot, (
-                "the best explanation (%.1f°, %.1f consistent pairs) puts the robot %.0f mm from"
-                " the place, but half a turn away (%.1f°) the scans are explained as well: %.1f"
-                " consistent pairs and %.0f %% of the edges predicted, against %.0f %% (a room's"
-                " outline turned fits from near its middle)"
-                % (rot.phi_deg, rot.support, math.hypot(*d), f.phi_deg, at[1]["support"],
-                   100 * other, 100 * edges)))
+    for f in _fits_from(tc, cc, phis, got, here, cfg):
+        at = _fit_at(sc, f.phi_deg, cfg, guide_mm=f.d_mm)
+        if at is None or at[1]["support"] < cfg.rot_min_pairs or math.hypot(
+                *(np.asarray(at[1]["d_mm"], float) - f.d_mm)) > cfg.echo_distinct_mm:
+            continue
+        other = float(_edge_check(sc.tgt, sc.cur, [f.phi_deg], [f.d_mm], cfg)[0])
+        if other < edges and (rot.support < cfg.rot_min_pairs or at[1]["support"] < rot.support):
+            continue
+        rot.evidence.update(half_turn_deg=f.phi_deg, half_turn_pairs=float(at[1]["support"]),
+                            half_turn_edges=other)
+        return _unfixed_near(rot, (
+            "the best explanation (%.1f°, %.1f consistent pairs) puts the robot %.0f mm from"
+            " the place, but half a turn away (%.1f°) the scans are explained as well: %.1f"
+            " consistent pairs and %.0f %% of the edges predicted, against %.0f %% (a room's"
+            " outline turned fits from near its middle)"
+            % (rot.phi_deg, rot.support, math.hypot(*d), f.phi_deg, at[1]["support"],
+               100 * other, 100 * edges)))
     return rot
+
+
+def _features_name_turn(rot, cfg):
+    """Does the features' own best explanation, fixed or not (``features_rotation_deg``,
+    ``chosen_deg``), lie at the echoes' pose's turn (within ``rot_distinct_deg``)? Two readings
+    then name the turn (``_few_pairs_edges``, ``_outline_turned``)."""
+    for key in ("features_rotation_deg", "chosen_deg"):
+        own = rot.evidence.get(key)
+        if own is not None and abs(wrap180(own - rot.phi_deg)) <= cfg.rot_distinct_deg:
+            return True
+    return False
+
+
+def _outline_turned(sc, rot, cfg, target_scan, current_scan, prior=None):
+    """An echoes' own pose (``_echo_pose``'s: not followed from the features' pose, not
+    corroborated by their best explanation) with fewer than ``rot_outline_pairs`` feature pairs
+    at it, near or far, asked about the room's outline turned: at φ + 90°, 180° and 270° the
+    range profiles' ``rot_half_turn_starts`` best translations (``ranges.translations``) are
+    laid by the echoes; where one of those poses, distinct from the answer, lays at least
+    ``rot_outline_laid`` times the share of the echoes the answer lays (``echofit.laid``) and
+    ``rot_outline_min_laid`` or more, and lines up more of the features' edges than the answer
+    (``_edge_check``; a tie names neither), the echoes cannot tell the room from itself turned
+    and the edges name the other, so ``rot`` is made unfixed, the reason saying so. A rectangle's half turn and a
+    square's quarter turn lay the echoes about as well; a pair or two at either are what chance
+    matches give, so unlike ``_half_turn`` the rival needs no pair of its own. The rival's
+    figures are kept (``outline_turn_deg``, ``outline_turn_laid``, ``outline_turn_edges``,
+    ``outline_edges``). Not where the features' own best explanation lies at the same turn
+    (``_features_name_turn``: in a sparse room a right pose's edges can line up no better than
+    chance), nor where a ``prior`` turn holds φ; 0 pairs: off."""
+    ev = rot.evidence
+    if (cfg.rot_outline_pairs <= 0 or prior is not None or not rot.fixed or sc.pose is None
+            or rot.echo is None or "echo_evidence" not in ev or rot.translation_mm is None
+            or ev.get("echo_followed_from_deg") is not None or ev.get("echo_corroborated")):
+        return rot
+    pairs = ev.get("echo_feature_pairs")
+    if pairs is None or pairs >= cfg.rot_outline_pairs or _features_name_turn(rot, cfg):
+        return rot
+    tc, cc = _clouds(sc, target_scan, current_scan, cfg)
+    if tc is None or cc is None:
+        return rot
+    d = np.asarray(rot.translation_mm, float)
+    here = echofit.EchoFit(float(rot.phi_deg), d, None, 0.0)
+    phis = [(float(rot.phi_deg) + turn) % 360.0 for turn in (90.0, 180.0, 270.0)]
+    got = ranges.translations(target_scan, current_scan, phis, cfg.rot_half_turn_starts,
+                              cfg.echo_distinct_mm, cfg)
+    if not got:
+        return rot
+    laid = echofit.laid(tc, cc, rot.phi_deg, d, cfg)
+    edges = float(_edge_check(sc.tgt, sc.cur, [float(rot.phi_deg)], [d], cfg)[0])
+    ev["outline_edges"] = edges
+    best = None
+    for f in _fits_from(tc, cc, phis, got, here, cfg):
+        if f.inliers < max(cfg.rot_outline_laid * laid, cfg.rot_outline_min_laid):
+            continue
+        other = float(_edge_check(sc.tgt, sc.cur, [f.phi_deg], [f.d_mm], cfg)[0])
+        if best is None or other > best[0]:
+            best = (other, f)
+    if best is None or best[0] <= edges:
+        return rot
+    other, f = best
+    ev.update(outline_turn_deg=f.phi_deg, outline_turn_edges=other,
+              outline_turn_laid=float(f.inliers))
+    return _unfixed_near(rot, (
+        "the range profiles' best pose (%.1f°, %.0f %% of the echoes, %.1f consistent feature"
+        " pairs) puts the robot %.0f mm from the place, but the room's outline turned by %.0f°"
+        " (%.1f°) lays %.0f %% of them too and lines up more of the features' edges (%.0f %%"
+        " against %.0f %%): the echoes cannot tell the room from itself turned"
+        % (rot.phi_deg, 100 * laid, pairs, math.hypot(*d),
+           abs(wrap180(f.phi_deg - rot.phi_deg)), f.phi_deg, 100 * f.inliers, 100 * other,
+           100 * edges)))
 
 
 def _few_pairs_edges(rot, cfg):
@@ -1878,10 +1957,8 @@ def _few_pairs_edges(rot, cfg):
     if (not cfg.echo_few_pairs_edges or not rot.fixed or rot.echo is None or "echo_evidence" not in ev
             or ev.get("echo_followed_from_deg") is not None or ev.get("echo_corroborated")):
         return rot
-    for key in ("features_rotation_deg", "chosen_deg"):
-        own = ev.get(key)
-        if own is not None and abs(wrap180(own - rot.phi_deg)) <= cfg.rot_distinct_deg:
-            return rot
+    if _features_name_turn(rot, cfg):
+        return rot
     pairs, edges, chance = (ev.get("echo_feature_pairs"), ev.get("echo_edges_agreement"),
                             ev.get("echo_edges_chance"))
     few = pairs is not None and cfg.rot_min_pairs <= pairs < cfg.echo_confirm_pairs
