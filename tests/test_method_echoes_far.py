@@ -60,7 +60,9 @@ def test_a_sparse_rooms_pose_along_its_long_walls_gives_way_to_the_truths_transl
 
 
 def _far_answer(sp):
-    sol = _refused_then_right(sp, {"echo_far_inliers": 0.0})
+    # (the light among poses laid alike, echo_light_under_best, would take the same pose where
+    # the far rule does not: both off for "before")
+    sol = _refused_then_right(sp, {"echo_far_inliers": 0.0, "echo_light_under_best": 0.0})
     ev = sol.rotation.evidence
     assert ev["echo_far_lead"] is True
     assert DEFAULT.echo_far_inliers <= ev["echo_inliers"] < DEFAULT.echo_min_inliers
@@ -94,11 +96,14 @@ def test_a_pose_under_the_far_distance_is_left_to_the_echoes_bar():
     # points ahead, edges 7× chance — but puts the robot 584 mm from the place, under echo_far_mm:
     # from that near the room's outline turned lays the echoes as well (the wrong poses so taken
     # on the development rooms said 47–497 mm), so the rule does not take it. With the distance
-    # asked of nobody it would be answered.
+    # asked of nobody it would be answered. (The light among poses laid alike answers it now —
+    # 0.83 at the pose, 27.5 mm off with σ_v 14.1 mm, main at 8dd7979 with that rule —, not the
+    # far rule: it is off here.)
     sp = changed.room_changed_pairs(209014, [2], "all", "sparse")[0]
-    sol = solve(sp.target, sp.current, "robust")
+    sol = solve(sp.target, sp.current, "robust", cfg=DEFAULT.replace(echo_light_under_best=0.0))
     assert not sol.answerable and "lay at best 43 %" in sol.reason
     assert "echo_far_lead" not in sol.rotation.evidence
-    near = solve(sp.target, sp.current, "robust", cfg=DEFAULT.replace(echo_far_mm=0.0))
+    near = solve(sp.target, sp.current, "robust",
+                 cfg=DEFAULT.replace(echo_far_mm=0.0, echo_light_under_best=0.0))
     assert near.answerable and near.rotation.evidence["echo_far_lead"] is True
     assert near.l_mm < DEFAULT.echo_far_mm

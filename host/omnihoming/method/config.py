@@ -482,6 +482,24 @@ class MethodConfig:
     echo_light_best: float = 0.5
     echo_light_other: float = 0.0
     echo_light_min_points: int = 8
+    #: The light among poses laid alike under the echoes' bar (``rotation._light_under_bar``;
+    #: docs/ROTATION.md "The light among poses laid alike"): where the echoes' best lays under
+    #: echo_min_inliers and no other rule takes it, of the poses laid within echo_margin of it
+    #: the one the line sensors read most alike (``_light_at``) is taken when it lays
+    #: echo_light_under_inliers or more, reads echo_light_under_best or more and every one of
+    #: them of another turn reads echo_light_under_gap less (every later check applies); 0: off.
+    #: People and a moved box take the truth's echoes, so it lays about as many as the room's
+    #: outline turned; the light tells them apart where walls of other albedos stand at the
+    #: outline. Chosen on rooms 790000, 795000 and 800000 onwards (60 pairs a set, 1,800 scans):
+    #: of 48 scans refused there for "lay at best", the pose the light picks was the truth in 17,
+    #: and in 8 of them (laying 0.40 or more) it read 0.80–0.98 with every other turn laid within
+    #: echo_margin 0.57 or more lower; no wrong pose laying 0.40 or more read 0.75. The round
+    #: figures between: 0.75 and a gap of 0.4 (two wrong quarter turns met since, 814004/0 and
+    #: 834012/1's twin, read 0.88 and 0.91 with a pose near the truth 0.25 and 0.26 lower: refused
+    #: by the gap). Looser (0.6, a gap of 0.2, laying 0.3) gave 814004/0 542 mm off with σ_v 12 mm.
+    echo_light_under_best: float = 0.75
+    echo_light_under_inliers: float = 0.4
+    echo_light_under_gap: float = 0.4
     #: Where neither reading fixes the pose alone — the features' best explanation is refused for
     #: its margin or its evidence (held on rot_min_pairs or more and no fewer than its runner-up's,
     #: its pose check rot_min_pose or more), the echoes' best lays echo_min_inliers or more but leads its runner-up by less than

@@ -2315,12 +2315,21 @@ def _echo_pose(sc, rot, starts, fits, cfg, target_scan, current_scan, next_poses
                 figures["echo_far_lead"] = True
             else:
                 net = _net_lead(sc, rot, tc, cc, each, cfg, figures)
-                if net is None:
+                if net is not None:
+                    kept[:] = [net[2]]  # (the features' fit _pooled made was at another pose)
+                    chosen, alt = _net_chosen(net, figures, cfg)
+                elif _light_under_bar(target_scan, current_scan, chosen, each, cfg, figures):
+                    # of the poses laid about as well, the one where the line sensors agree and
+                    # at no other turn (the checks below still apply)
+                    chosen, alt = figures.pop("echo_light_pick")
+                    figures.update({"echo_light_under_bar": True, "echo_inliers": chosen.inliers,
+                                    "echo_alternative_inliers": alt.inliers if alt is not None else 0.0,
+                                    "echo_alternative_deg": alt.phi_deg if alt is not None else None,
+                                    "echo_deg": chosen.phi_deg})
+                else:
                     return _echo_refused(rot, "the range profiles lay at best %.0f %% of the echoes"
                                          " onto each other (%.1f°)" % (100 * chosen.inliers,
                                                                        chosen.phi_deg))
-                kept[:] = [net[2]]  # (the features' fit _pooled made was at another pose)
-                chosen, alt = _net_chosen(net, figures, cfg)
         elif _corroborated(rot, chosen, alt, cfg):
             # the echoes' best pose is the features' best: two readings, each short of its own
             # margin, agree on one explanation (the checks below still apply)
@@ -2577,6 +2586,38 @@ def _light_agrees(target_scan, current_scan, chosen, each, cfg, figures):
           and all(o is not None and o < cfg.echo_light_other for o in other))
     figures["echo_light_ok"] = ok
     return ok
+
+
+def _light_under_bar(target_scan, current_scan, chosen, each, cfg, figures):
+    """Where the echoes' best pose ``chosen`` lays fewer than ``echo_min_inliers`` of them and no
+    other rule takes it: of the poses of ``each`` that lay within ``echo_margin`` of it, the one
+    where the line sensors agree most (``_light_at``), when it lays ``echo_light_under_inliers``
+    or more, reads ``echo_light_under_best`` or more and every one of them of another turn
+    (farther than ``rot_distinct_deg``) reads ``echo_light_under_gap`` less or under. People and a moved box take the truth's echoes, so it lays about as many as the
+    room's outline turned, but where the truth's surfaces stand its light is what the target
+    read; at the outline turned walls of other albedos stand there. True and the pick with its
+    best distinct runner-up (``figures["echo_light_pick"]``, and the pick's ``echo_light``,
+    ``echo_light_ok`` True: the later checks that yield to the light yield to it); False
+    otherwise. Only with ``echo_light_under_best`` > 0."""
+    if cfg.echo_light_under_best <= 0 or target_scan is None or current_scan is None:
+        return False
+    near = [f for f in each if f is not None and f.inliers >= chosen.inliers - cfg.echo_margin]
+    light = [_light_at(target_scan, current_scan, f.phi_deg, f.d_mm, cfg) for f in near]
+    if not near or any(v is None for v in light):
+        return False
+    k = int(np.argmax(light))
+    pick, best = near[k], light[k]
+    if best < cfg.echo_light_under_best or pick.inliers < cfg.echo_light_under_inliers:
+        return False
+    if any(v > best - cfg.echo_light_under_gap for f, v in zip(near, light)
+           if abs(wrap180(f.phi_deg - pick.phi_deg)) > cfg.rot_distinct_deg):
+        return False
+    rest = sorted((f for f in each if f is not None and f is not pick and echofit.distinct(f, pick, cfg)),
+                  key=lambda f: -f.inliers)
+    figures["echo_light_pick"] = (pick, rest[0] if rest else None)
+    figures["echo_light"] = best
+    figures["echo_light_ok"] = True
+    return True
 
 
 def _more_translations(sc, starts, cfg, target_scan, current_scan):
