@@ -11,33 +11,20 @@ laid alike")."""
 
 import pytest
 
-from omnihoming.evaluation import changed
-from omnihoming.evaluation.evaluate import error_and_sigma
+from test_method_echoes_search import _refused_then_right as _refused_then_right_by, _scan_pair
+
 from omnihoming.method.config import DEFAULT
-from omnihoming.method.geometry import wrap180
-from omnihoming.method.solve import solve
-
-
-def _scan_pair(room, k, kind, rooms, twin=False):
-    both = changed.room_changed_pairs(room, [k], kind, rooms, unchanged=True)[0]
-    return both[1] if twin else both[0]
 
 
 def _refused_then_right(sp):
     """Refused with the rule off for the echoes' share ("lay at best"); answered with the defaults
-    through the rule within 40 mm and 2σ_v of the truth (the evaluation's bar for a right
-    answer), φ within 1°: → the solve."""
-    before = solve(sp.target, sp.current, "robust", cfg=DEFAULT.replace(echo_light_under_best=0.0))
-    assert not before.answerable and "lay at best" in before.reason
-    sol = solve(sp.target, sp.current, "robust")
-    assert sol.answerable and sol.rotation.echo is not None
+    through the rule within 40 mm and 2σ_v of the truth, φ within 1° (the search's tests'
+    ``_refused_then_right``): → the solve."""
+    sol = _refused_then_right_by(sp, DEFAULT.replace(echo_light_under_best=0.0), "lay at best")
     ev = sol.rotation.evidence
     assert ev["echo_light_under_bar"] is True
     assert ev["echo_light"] >= DEFAULT.echo_light_under_best
     assert DEFAULT.echo_light_under_inliers <= ev["echo_inliers"] < DEFAULT.echo_min_inliers
-    err, sig = error_and_sigma(sol, sp)
-    assert err < 40.0 and err <= 2.0 * sig
-    assert abs(wrap180(sol.rotation.phi_deg - sp.truth_rotation_deg)) < 1.0
     return sol
 
 
