@@ -160,10 +160,20 @@ def test_where_an_answer_driven_on_predicts_an_echoes_answer_on_one_pair_carries
     assert not homing.supports(one)[0]
     assert homing.supports(one, confirmed=True) == (True, None)
     assert not homing.supports(_echo_answer(600.0, 110.0, 300.0, used=0), confirmed=True)[0]
-    # arrival on it too (σ_l ≤ ARRIVE_CONFIRMED_MAX_L_SIGMA_MM = 20 mm)
+    # but no arrival on it: that asks ECHO_CONFIRMED_ARRIVE_MIN_PAIRS = ECHO_MIN_PAIRS = 3 pairs
+    # (σ_l ≤ ARRIVE_CONFIRMED_MAX_L_SIGMA_MM = 20 mm), as an echoes' answer alone.
+    # go's final check of 2026-12-25 (seed 811, world seed 297010) had two arrivals on such answers
+    # of 1 pair, 4 and 9 mm said, 1958 mm from the place (a plain room's wrong pose, confirmed
+    # across a move and agreeing with dead reckoning); asked 2 pairs, they arrived a scan later on
+    # 2-pair answers, as far off
+    assert homing.ECHO_CONFIRMED_ARRIVE_MIN_PAIRS == homing.ECHO_MIN_PAIRS == 3
     near = _echo_answer(7.0, 110.0, 300.0, used=1, sigma_l=4.0)
     assert not homing.supports(near, arriving=True)[0]
-    assert homing.supports(near, arriving=True, confirmed=True) == (True, None)
+    assert not homing.supports(near, arriving=True, confirmed=True)[0]
+    assert homing.echo_carried(near, confirmed=True) and not homing.echo_carried(near, True, True)
+    assert not homing.supports(_echo_answer(7.0, 110.0, 300.0, used=2, sigma_l=4.0), True, True)[0]
+    three = _echo_answer(7.0, 110.0, 300.0, used=3, sigma_l=4.0)
+    assert homing.supports(three, arriving=True, confirmed=True) == (True, None)
 
 
 def test_a_pair_counts_for_a_confirmation_only_where_it_is_consistent_with_the_echoes_pose():
@@ -351,3 +361,68 @@ def test_with_dead_reckoning_a_doubtful_answer_nearer_than_the_move_is_explored_
     # the same at 250 mm (farther than the 120 mm move) and far out: nothing changes
     assert homing.explore_distance(_answer(250.0, 1, 5.0, 0.5), guided=True) == 120.0
     assert homing.explore_distance(_answer(900.0, 1, 5.0, 0.5), guided=True) == 450.0
+
+
+def _ahead_at(mm):
+    """1° sonar readings of 3000 mm all round but ``mm`` over ±10° ahead (an obstacle there)."""
+    return [mm if k <= 10 or k >= 350 else 3000 for k in range(360)]
+
+
+def _run_on_a_doubtful_answer(monkeypatch, ranges, max_steps=2):
+    """The loop's first scan (its sonar ``ranges``) answers 1500 mm with home straight ahead (0°)
+    on 2 pairs of a 30-feature place — a doubtful answer (a move needs 4) —, the second none;
+    two scans at most. → the mover's moves and the run (stand-ins for the solves and scans, as
+    ``_run_after_a_cut_drive``: the loop's branch, with expectations derived by hand)."""
+    first_scan, second_scan = _room(ranges), _room([3000] * 360)
+    doubtful = _answer(1500.0, 2, 20.0, 1.0, n_target=30, alpha=0.0, heading=0.0, phi=180.0)
+    none = Solution(mode="robust", l_mm=None, alpha_deg=None, home_heading_deg=None,
+                    answerable=False, reason="no rotation", uncertainty={})
+    monkeypatch.setattr(homing, "take_scan", lambda dev, raw=True: [second_scan])
+    monkeypatch.setattr(homing, "solve", lambda *a, **k: doubtful if a[1] is first_scan else none)
+    monkeypatch.setattr(homing, "estimate_rotation", lambda *a, **k: None)
+    monkeypatch.setattr(homing, "joint_answer", lambda *a, **k: (None, "no pose"))
+    dev = type("Dev", (), {"info": {"board": "none"}})()
+    mover = RecordingMover()
+    run = homing.home_to(dev, "home", _room([3000] * 360), mover, max_steps=max_steps,
+                         first_scan=first_scan)
+    return mover.moves, run
+
+
+def test_a_doubtful_answers_way_not_free_for_the_move_is_taken_as_far_as_it_is_free(monkeypatch):
+    # half the 1500 mm the doubtful answer says is 750, the move's 700 mm: the way ahead is free
+    # for it when every echo within 15° lies beyond 700 + 250 mm. Readings of 600 mm over ±10°
+    # ahead: not free. The loop used to take the most room instead — the middle of the longest
+    # run of 3000 mm readings, 180°: straight away from home, as in go's trials (seed 731 with
+    # world seed 296280, four runs whose right doubtful answers of 2-3 pairs were explored 54-152°
+    # off the way home, and missed). Now along it as far as the sonar shows it free: 600 - 250 =
+    # 350 mm (at least EXPLORE_MIN_MM)
+    moves, run = _run_on_a_doubtful_answer(monkeypatch, _ahead_at(600))
+    assert moves[0] == pytest.approx((0.0, 350.0), abs=1e-6)
+    assert run.steps[0].explore and run.steps[0].explore_towards == "the doubtful answer"
+    # the way free for the whole move: the whole move, as before
+    moves, run = _run_on_a_doubtful_answer(monkeypatch, [3000] * 360)
+    assert moves[0] == pytest.approx((0.0, 700.0), abs=1e-6)
+
+
+def test_a_doubtful_answers_way_blocked_near_is_rounded(monkeypatch):
+    # readings of 400 mm over ±10° ahead: along it leaves 400 - 250 = 150 mm, under
+    # EXPLORE_MIN_MM; so round it by the nearest free corridor (``detour_heading``, as dead
+    # reckoning's way is: 30°; at 15° the obstacle's edge, where the cones show ±3.25° of it not
+    # free, lies 400·sin 11.75° = 81 mm aside, inside the robot's corridor), not the most room
+    moves, run = _run_on_a_doubtful_answer(monkeypatch, _ahead_at(400))
+    assert moves[0] == pytest.approx((30.0, 700.0), abs=1e-6)
+    assert run.steps[0].explore_towards == "around an obstacle"
+
+
+def test_with_no_answer_after_a_doubtful_one_the_loop_explores_where_that_answer_says(monkeypatch):
+    # the doubtful answer (1500 mm, home straight ahead) explored 700 mm towards; the second scan
+    # has no answer, and the likeliest rotation would point 90° off: the loop explores where the
+    # doubtful answer, moved by the move (``Guess.moved``: straight ahead still, 800 mm left),
+    # says home is — half of it, 400 mm — before any guess (TOWARDS_EARLIER). In go's trials a
+    # run whose first scan's doubtful answer was right and whose second had none went 158° off
+    # home under the likeliest rotation (seed 731 with world seed 296280)
+    monkeypatch.setattr(homing, "likely_heading", lambda *a, **k: 90.0)
+    moves, run = _run_on_a_doubtful_answer(monkeypatch, [3000] * 360, max_steps=3)
+    assert moves[0] == pytest.approx((0.0, 700.0), abs=1e-6)
+    assert moves[1] == pytest.approx((0.0, 400.0), abs=1e-6)
+    assert run.steps[1].explore_towards == homing.TOWARDS_EARLIER == "an earlier doubtful answer"

@@ -51,10 +51,18 @@ def test_a_clear_tentative_answer_of_two_pairs_is_the_last_chance():
     assert homing.last_step(_echo_answer(834.0), 500.0) == 500.0
     # near the place (250 mm ≤ NEAR_MM): the whole of it
     assert homing.last_step(_echo_answer(250.0, sigma_l=30.0)) == pytest.approx(250.0)
+    # 400 mm, σ_l 150, σ_α 0.5°: σ_v = √(150² + 3.49²) = 150.04, l − σ_v = 249.96 < NEAR_MM: 300
+    assert homing.last_step(_echo_answer(400.0, sigma_l=150.0)) == pytest.approx(300.0)
     # a wide σ: 600 mm, σ_l 290 (under half of l, as a tentative answer asks), σ_α 30°:
-    # σ_v = √(290² + (600 · 0.5236)²) = √(84100 + 98696) = 427.6, l − σ_v = 172.4 < l / 2 = 300
-    # = NEAR_MM: 300
-    assert homing.last_step(_echo_answer(600.0, sigma_l=290.0, sigma_alpha=30.0)) == pytest.approx(300.0)
+    # σ_v = √(290² + (600 · 0.5236)²) = √(84100 + 98696) = 427.6, over half of l (300): no last
+    # chance (LAST_MAX_SIGMA_V_FRACTION; go's trials drove one on such an answer, 353 mm with σ_v
+    # 230 mm, 2.9 m from the truth); σ_α 5° (σ_v √(84100 + 52.36²) = 294.7 mm) is within it:
+    # l − σ_v = 305.3
+    assert homing.LAST_MAX_SIGMA_V_FRACTION == homing.MAX_SIGMA_FRACTION == 0.5
+    assert homing.last_step(_echo_answer(600.0, sigma_l=290.0, sigma_alpha=30.0)) is None
+    sigma_v = math.hypot(290.0, 600.0 * math.radians(5.0))
+    assert sigma_v == pytest.approx(294.7, abs=0.05)
+    assert homing.last_step(_echo_answer(600.0, sigma_l=290.0, sigma_alpha=5.0)) == pytest.approx(600.0 - sigma_v)
 
 
 def test_what_is_not_the_last_chance():
@@ -179,12 +187,16 @@ def test_the_shorter_way_goes_along_a_way_as_far_as_the_sonar_shows_it_free():
 def test_with_the_moves_spent_and_no_answer_the_last_chance_is_a_remembered_tentative_answer(monkeypatch):
     # the first scan's answer is tentative (the echoes' on 2 pairs: remembered, explored towards,
     # 834 / 2 = 417 mm towards its home, 350°); the next two scans have no answer: an exploratory
-    # move (700 mm where the most room is), then, the moves spent, the last chance on the
-    # remembered answer, moved by both moves (``_after``), for l − σ_v capped at 700 mm
+    # move towards home as that doubtful answer, moved by the move, says (``TOWARDS_EARLIER``:
+    # straight ahead after the turn of −10°, half the 417 mm left, at least EXPLORE_MIN_MM), then,
+    # the moves spent, the last chance on the remembered answer, moved by both moves
+    # (``_after``), for l − σ_v capped at 700 mm
     ans = _echo_answer(834.0)
     said = []
     moves, run = _run(monkeypatch, [ans, None, None, None], said=said)
-    assert [m[1] for m in moves[:2]] == [417.0, 700.0] and moves[0][0] == pytest.approx(350.0)
+    assert [m[1] for m in moves[:2]] == pytest.approx([417.0, 300.0]) and moves[0][0] == pytest.approx(350.0)
+    assert abs(homing.wrap180(moves[1][0])) < 1e-6
+    assert run.steps[1].explore_towards == homing.TOWARDS_EARLIER
     assert any(m.startswith("step 3: no answer") and "the last chance" in m
                and "the tentative answer of step 1, remembered since" in m for m in said), said
     phi, x, y = _after(300.0, *homing.polar_to_xy(834.0, 110.0), moves[:2])
@@ -218,22 +230,27 @@ def test_after_the_remembered_last_chance_arrival_needs_an_answer_that_agrees_wi
     # no answer, then a tentative answer 250 mm out (within NEAR_MM: explored towards for
     # NEAR_EXPLORE_MM, 120 mm), then no answer: the last chance on it, moved, the whole of what
     # is left (l ≤ NEAR_MM), which puts the robot at the place as the answer says. A fourth scan
-    # answering 5 mm (2 pairs: alone, never an arrival: ``arrival_pairs(7)`` = 4) arrives only
-    # when it agrees with where that remembered answer, moved, says the robot is — its rotation
-    # within 3σ + 3° of the moved one's (φ + the turns of the two moves made since)
+    # answering 5 mm (4 pairs, σ_l 15 mm: alone never an arrival, its σ_l over
+    # ARRIVE_MAX_L_SIGMA_MM, 10 mm; an echoes' answer of 2 pairs arrives on nothing,
+    # ECHO_CONFIRMED_ARRIVE_MIN_PAIRS) arrives only when it agrees with where that remembered
+    # answer, moved, says the robot is — its rotation within 3σ + 3° of the moved one's (φ + the
+    # turns of the two moves made since)
+    def here(phi):
+        return _echo_answer(5.0, used=4, sigma_l=15.0, sigma_alpha=2.0, alpha=40.0, phi=phi)
     first = _run(monkeypatch, [None, _near(250.0, 300.0), None, None])[0]
     assert first[1][1] == 120.0
     phi, x, y = _after(300.0, *homing.polar_to_xy(250.0, 40.0), first[1:2])
     assert first[2][1] == pytest.approx(math.hypot(x, y))
     phi, _, _ = _after(phi, x, y, first[2:3])
-    moves, run = _run(monkeypatch, [None, _near(250.0, 300.0), None, _near(5.0, phi % 360.0)])
+    moves, run = _run(monkeypatch, [None, _near(250.0, 300.0), None, here(phi % 360.0)])
     assert moves == first and run.steps[2].remembered_from == 2
     assert run.arrived and run.steps[3].dead_reckoning == "agrees"
-    assert homing.arrival_pairs(7) == 4 and not homing.supports(_near(5.0, phi), arriving=True)[0]
+    assert not homing.supports(here(phi), arriving=True)[0]
+    assert not homing.supports(_near(5.0, phi), arriving=True, confirmed=True)[0]
     # the same answer turned 90° from it does not agree: no arrival; the few mm it says and a
     # new scan (within the tolerance, too unsure to arrive on), which has no answer: the end
     moves, run = _run(monkeypatch, [None, _near(250.0, 300.0), None,
-                                    _near(5.0, (phi + 90.0) % 360.0), None])
+                                    here((phi + 90.0) % 360.0), None])
     assert not run.arrived and run.steps[3].dead_reckoning is None
     assert moves[:3] == first and moves[3][1] == pytest.approx(5.0) and len(moves) == 4
     assert run.reason.startswith("no answer")

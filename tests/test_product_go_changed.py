@@ -95,9 +95,9 @@ def test_a_blocked_way_is_where_the_sonar_does_not_show_the_robots_corridor_free
 
 def test_go_explores_on_a_doubtful_answer_and_explore_0_stops_at_it(tmp_path):
     # recorded in the sparse world; started 2.0 m away in its copy with the room's light changed:
-    # the first scan gives no answer (too little in common from there to fix the rotation); go
-    # explores (towards home under the rotation that explains the scans best, or the middle of the
-    # room) and gets home. With --explore 0 it stops there: exit 3.
+    # the first scan's answer is doubtful (too few pairs carry it); go explores (towards its home
+    # direction, or round what stands in that way) and gets home. With --explore 0 it stops
+    # there: exit 3.
     db = tmp_path / "places.sqlite"
     rec = e2e.homing("record", "home", "--world", WORLDS / "sparse.json", "--pose", "2300,2000,0",
                      db=db, check=False)
@@ -110,9 +110,10 @@ def test_go_explores_on_a_doubtful_answer_and_explore_0_stops_at_it(tmp_path):
     # (an answer too few pairs carry: the echoes' net share, echo_net_share, answers this scan;
     # before it there was no answer)
     assert first["explore"] and first["doubt"] and first["answerable"]
-    # no answer driven on before: towards home under the likeliest rotation, the echoes' best pose
-    # or the middle of the room, or where the sonar shows the most room; the message says which
-    assert first["explore_towards"] in homing_module.EXPLORE_TOWARDS[2:6]
+    # towards the doubtful answer's home direction: where the sonar does not show that way free,
+    # along it as far as it does, else round it by the free corridor nearest it (as here: "around
+    # an obstacle"; before, the most room); the message says which
+    assert first["explore_towards"] in (homing_module.TOWARDS_DOUBTFUL, homing_module.TOWARDS_AROUND)
     assert "(%s; 1 of at most" % first["explore_towards"] in go.stderr
     assert all(s["explore_towards"] is None for s in result["steps"] if not s["explore"])
     assert 0 < first["moved_mm"] <= homing_module.EXPLORE_MM * 1.1       # short: 3 % distance noise

@@ -162,6 +162,18 @@ CONFIRM_MIN_PAIRS = 1
 #: says the robot is (``supports``' ``confirmed``) is carried on ECHO_CONFIRMED_MIN_PAIRS feature
 #: pairs (the one scan solved with that answer's rotation as a prior too: it must not carry itself).
 ECHO_CONFIRMED_MIN_PAIRS = 1
+#: ... but not an arrival, which ends the run: that asks ECHO_CONFIRMED_ARRIVE_MIN_PAIRS, the
+#: ECHO_MIN_PAIRS an echoes' answer is carried on alone. In go's final check on 2026-12-25
+#: (``tools/go_misses.py capture --trials 4 --generated 10 --seed 811 --world-seed 297010``, main
+#: at 8dd7979, its loop and the loop after it alike) two runs in sparse-297015-light arrived
+#: 1958 mm from the place: an echoes' answer of 1 pair saying about 300 mm (1.7 m out), confirmed
+#: by the next (a plain room's wrong pose moves as the truth does), driven on, and the third
+#: scan's 1-pair answer of 4 and 9 mm agreeing with dead reckoning. With 2 pairs asked they
+#: arrived one scan later on 2-pair answers, 1957 and 1951 mm off. Of the arrivals on 1-2 pairs
+#: in go's captures of that day (seeds 701-751 and 801-831, two loops each) 7 were right (0-13 mm)
+#: and those 2 false; with the rule seed 811 had no false arrival, and the 7 right ones (seeds 721
+#: and 821, sparse rooms with everything changed) waited for 3 pairs: 6 of them missed, 1 late.
+ECHO_CONFIRMED_ARRIVE_MIN_PAIRS = ECHO_MIN_PAIRS
 #: ... from a scan at least CONFIRM_MIN_TRAVEL_MM (driven, by dead reckoning; the robot's own
 #: size) from the one that gave the remembered answer: in go's trials an exploratory move that
 #: bumped at once left the robot where it was, and its next scan gave the same wrong answer
@@ -196,9 +208,10 @@ EXPLORE_MM = 700.0
 #: home (``detour_heading``); with the exploratory moves spent, the tentative answer of the last
 #: chance (``last_step``).
 (TOWARDS_DEAD_RECKONING, TOWARDS_DOUBTFUL, TOWARDS_ROTATION, TOWARDS_ECHOES, TOWARDS_MIDDLE,
- TOWARDS_ROOM, TOWARDS_AROUND, TOWARDS_TENTATIVE) = EXPLORE_TOWARDS = (
+ TOWARDS_ROOM, TOWARDS_AROUND, TOWARDS_TENTATIVE, TOWARDS_EARLIER) = EXPLORE_TOWARDS = (
     "dead reckoning", "the doubtful answer", "the likeliest rotation", "the echoes' best pose",
-    "the middle of the room", "the most room", "around an obstacle", "the tentative answer")
+    "the middle of the room", "the most room", "around an obstacle", "the tentative answer",
+    "an earlier doubtful answer")
 #: Near the place (an answer within NEAR_MM) a doubtful answer's exploratory move is
 #: NEAR_EXPLORE_MM: one the length of an exploratory move would leave the place it nearly reached.
 #: It is longer than the CONFIRM_MIN_TRAVEL_MM (100 mm) a later scan's answer must have travelled
@@ -234,6 +247,27 @@ EXPLORE_WINDOW_DEG = 15.0
 EXPLORE_CLEAR_MM = 250.0
 #: ... and it is not within EXPLORE_AVOID_DEG of the way back of the last exploratory move.
 EXPLORE_AVOID_DEG = 60.0
+#: Where a way an answer gives (a doubtful answer's home direction, an earlier doubtful answer's
+#: moved since) is not free for the whole move, the move goes along it as far as the sonar shows
+#: it free (``shorter_way``: at least EXPLORE_MIN_MM), else round it by the free corridor nearest
+#: it (``detour_heading``, as dead reckoning's way is at once); only then the most room. A
+#: doubtful answer's direction is seldom wrong where its distance is in doubt: of the 98 doubtful
+#: answers explored towards in go's trial captures (``tools/go_misses.py capture --trials 4
+#: --generated 10``, seeds 701-751 with world seeds 296250-296300, main at 8dd7979), 96 pointed
+#: within 5° of the true way home (2: 83° and 173°, answers of 0 and 2 pairs 0.5-1 m off). Where
+#: the way was not free (12 of them) the loop had taken the most room, 14-162° off that way, and
+#: 5 of those 12 runs missed (3 stopped blocked after the detours, 2 with no answer).
+#: After an exploratory move on a doubtful answer, a later scan with no answer (and none driven
+#: on) is explored from where that answer, moved by the moves since, says home is
+#: (TOWARDS_EARLIER, ``Guess.home``: half the distance it says, as for a doubtful answer), before
+#: any guess: in the same captures a run whose first scan's doubtful answer was right (2 pairs,
+#: 11 mm off) and whose second scan had none went 158° off home under the likeliest rotation.
+#: With both, the six sets got 336 of 360 home against 331 with the loop before (seed 731: 58
+#: against 53; docs/CHANGED-WORLDS.md, "A doubtful answer's way"). A guess's way (the likeliest
+#: rotation's, the echoes' best pose's, the middle's) that is not free goes to the most room as
+#: before: taken as far as it is free, in four of those sets (seeds 701-731) it changed 9 runs,
+#: 1 home that had missed and 3 missed that had got home (in two of seed 701's the echoes' way lay
+#: 145-146° off home, the most room 0-1°).
 #: A move on a supported answer whose way is blocked — a place the sonar does not show free inside
 #: the corridor the robot would sweep, before its end (``blocked_mm``, CORRIDOR_MARGIN_MM below),
 #: or the last move bumped into something and home lies ahead again (within BLOCKED_AHEAD_DEG of
@@ -597,7 +631,7 @@ def supports(sol, arriving=False, confirmed=False):
     if unlaid is not None:
         return False, unlaid
     unc = sol.uncertainty
-    echoes = echo_carried(sol, confirmed)
+    echoes = echo_carried(sol, confirmed, arriving)
     used = unc.get("pairs_used") or 0
     need = (MIN_PAIRS_USED if confirmed or not arriving
             else arrival_pairs(sol.n_target))
@@ -663,12 +697,13 @@ def echo_fixed(sol):
     return rot is not None and getattr(rot, "echo", None) is not None
 
 
-def echo_carried(sol, confirmed=False):
+def echo_carried(sol, confirmed=False, arriving=False):
     """True when the echoes carry the answer (``supports`` asks no pair count of it): they fixed
     its pose (``echo_fixed``), at least ECHO_MIN_PAIRS feature pairs agree with it (``confirmed``
-    by dead reckoning: ECHO_CONFIRMED_MIN_PAIRS), and the place has few features (fewer than 16:
-    ``weak_pairs`` below MIN_PAIRS_USED)."""
-    need = ECHO_CONFIRMED_MIN_PAIRS if confirmed else ECHO_MIN_PAIRS
+    by dead reckoning: ECHO_CONFIRMED_MIN_PAIRS, ECHO_CONFIRMED_ARRIVE_MIN_PAIRS ``arriving``),
+    and the place has few features (fewer than 16: ``weak_pairs`` below MIN_PAIRS_USED)."""
+    need = ((ECHO_CONFIRMED_ARRIVE_MIN_PAIRS if arriving else ECHO_CONFIRMED_MIN_PAIRS)
+            if confirmed else ECHO_MIN_PAIRS)
     if not echo_fixed(sol) or (sol.uncertainty.get("pairs_used") or 0) < need:
         return False
     return weak_pairs(sol.n_target) < MIN_PAIRS_USED
@@ -1379,12 +1414,21 @@ def tentative(sol):
 #: 635 mm from the place; with it, it got home in 5 scans.
 LAST_MIN_PAIRS = 2
 LAST_MIN_LEAD = 0.05
+#: ... and its position σ_v (√(σ_l² + (l·σ_α)²)) within LAST_MAX_SIGMA_V_FRACTION of l, the share a
+#: move asks of the distance σ (MAX_SIGMA_FRACTION), across as well as along: tentative answers
+#: ask it of σ_l alone, and in go's trial captures of seeds 701-751 (world seeds 296250-296300)
+#: the one last chance taken, on the loop of main at 8dd7979 as on the loop after it, was a
+#: 2-pair answer at a place of fewer than 16 features (an evaluation room's) saying 353 mm with σ_l 122 mm
+#: and σ_α 31.7° (σ_v 230 mm, 0.65 of l) 2.9 m from the truth (seed 711, evaluation-296268-people,
+#: 2.5 m out): a step driven on a confident wrong answer. No other last chance was taken there.
+LAST_MAX_SIGMA_V_FRACTION = MAX_SIGMA_FRACTION
 
 
 def last_step(sol, explore_mm=EXPLORE_MM):
     """The step (mm) a run whose exploratory moves are spent takes towards ``sol`` (LAST_MIN_PAIRS),
     or None when it is not such an answer: ``tentative``, at least LAST_MIN_PAIRS feature pairs
-    used, its echoes' pose ahead of the next by LAST_MIN_LEAD; l − σ_v, at least l / 2 and
+    used, its echoes' pose ahead of the next by LAST_MIN_LEAD, its position σ_v within
+    MAX_SIGMA_FRACTION of l (LAST_MAX_SIGMA_V_FRACTION); l − σ_v, at least l / 2 and
     ``min(l, NEAR_MM)``, at most ``explore_mm``."""
     if tentative(sol) is None or (sol.uncertainty.get("pairs_used") or 0) < LAST_MIN_PAIRS:
         return None
@@ -1394,7 +1438,10 @@ def last_step(sol, explore_mm=EXPLORE_MM):
     unc = sol.uncertainty
     l_mm, s_l, s_a = float(sol.l_mm), unc.get("l_sigma_mm"), unc.get("alpha_sigma_deg")
     across = l_mm * math.radians(s_a) if s_a is not None and math.isfinite(s_a) else 0.0
-    return _last_mm(l_mm, math.hypot(s_l, across), explore_mm)
+    sigma_v = math.hypot(s_l, across)
+    if sigma_v > LAST_MAX_SIGMA_V_FRACTION * l_mm:
+        return None
+    return _last_mm(l_mm, sigma_v, explore_mm)
 
 
 def _last_mm(l_mm, sigma_v_mm, explore_mm):
@@ -1519,6 +1566,7 @@ def home_to(dev, name, target_scan, mover, tolerance_mm=20.0, max_steps=8, mode=
     detour = 0  # the side (+1 left, -1 right of the way home) a blocked way is being rounded on
     guess = None  # where the answer driven on last, moved by the moves since, says the robot is
     remembered = []  # tentative answers not driven on, moved by the exploratory moves since
+    hint = None  # the last doubtful answer explored on (a ``Guess``), moved by the moves since
     before = None  # the scan before this one and the move since (``Before``), or None
     for i in range(1, max_steps + 1):
         if i == 1 and first_scan is not None:
@@ -1587,6 +1635,11 @@ def home_to(dev, name, target_scan, mover, tolerance_mm=20.0, max_steps=8, mode=
                     # knows best
                     prefer, distance = guess.home(explore_mm)
                     source = TOWARDS_DEAD_RECKONING
+                elif not sol.answerable and hint is not None:
+                    # no answer here, none driven on: where an earlier scan's doubtful answer,
+                    # moved since, says home is (TOWARDS_EARLIER) — an answer's way, not a guess
+                    prefer, distance = hint.home(explore_mm)
+                    source = TOWARDS_EARLIER
                 elif not sol.answerable:
                     prefer, source = likely_heading(target_scan, current, sol, mode), TOWARDS_ROTATION
                     if prefer is None:
@@ -1595,11 +1648,19 @@ def home_to(dev, name, target_scan, mover, tolerance_mm=20.0, max_steps=8, mode=
                         prefer, source = middle_heading(current), TOWARDS_MIDDLE
                 way = explore_heading(current, distance, prefer_deg=prefer, avoid_deg=avoid,
                                       touching_deg=touching)
-                if (source == TOWARDS_DEAD_RECKONING and way is not None
-                        and abs(wrap180(way[0] - prefer)) > 1e-6):
-                    # the way dead reckoning says is not free: round what stands in it (the
-                    # free corridor nearest it) rather than go where the most room is — that
-                    # way is known, not guessed
+                along = way is not None and prefer is not None and abs(wrap180(way[0] - prefer)) < 1e-6
+                if prefer is not None and not along and source in (TOWARDS_DOUBTFUL, TOWARDS_EARLIER):
+                    # the way a doubtful answer says is not free for the whole move: along it as
+                    # far as the sonar shows it free (``shorter_way``) rather than where the most
+                    # room is — that way is an answer's, not guessed (the note after
+                    # EXPLORE_AVOID_DEG)
+                    way = shorter_way(current, prefer, distance, touching) or way
+                    along = way is not None and abs(wrap180(way[0] - prefer)) < 1e-6
+                if (source in (TOWARDS_DEAD_RECKONING, TOWARDS_DOUBTFUL, TOWARDS_EARLIER)
+                        and prefer is not None and way is not None and not along):
+                    # the way dead reckoning or a doubtful answer says is not free: round what
+                    # stands in it (the free corridor nearest it) rather than go where the most
+                    # room is
                     around = detour_heading(current, prefer, distance, touching_deg=touching)
                     if around is not None:
                         way, source = around, TOWARDS_AROUND
@@ -1657,11 +1718,15 @@ def home_to(dev, name, target_scan, mover, tolerance_mm=20.0, max_steps=8, mode=
                 mine.last, mine.step = last_step(sol, explore_mm) is not None, i
             remembered = [g.moved(heading, moved.moved_mm, turns)
                           for g in remembered + ([mine] if mine is not None else [])]
+            mine = Guess.of(sol) if sol.home_heading_deg is not None else None
+            hint = mine or hint
+            hint = None if hint is None else hint.moved(heading, moved.moved_mm, turns)
             explored += 1
             avoid = 180.0  # a robot that turned to drive has the way back behind it
             continue
         avoid = None
         remembered = []
+        hint = None
         if sol.home_heading_deg is not None:
             step.turn_deg = turn_for(sol.home_heading_deg)
         if sol.home_heading_deg is None:
