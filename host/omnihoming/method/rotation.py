@@ -1889,13 +1889,13 @@ def _outline_turned(sc, rot, cfg, target_scan, current_scan, prior=None):
     ``rot_outline_laid`` times the share of the echoes the answer lays (``echofit.laid``) and
     ``rot_outline_min_laid`` or more, and lines up more of the features' edges than the answer
     (``_edge_check``; a tie names neither), the echoes cannot tell the room from itself turned
-    and the edges name the other, so ``rot`` is made unfixed, the reason saying so. A rectangle's half turn and a
-    square's quarter turn lay the echoes about as well; a pair or two at either are what chance
-    matches give, so unlike ``_half_turn`` the rival needs no pair of its own. The rival's
-    figures are kept (``outline_turn_deg``, ``outline_turn_laid``, ``outline_turn_edges``,
-    ``outline_edges``). Not where the features' own best explanation lies at the same turn
-    (``_features_name_turn``: in a sparse room a right pose's edges can line up no better than
-    chance), nor where a ``prior`` turn holds φ; 0 pairs: off."""
+    and the edges name the other, so ``rot`` is made unfixed, the reason saying so. A
+    rectangle's half turn and a square's quarter turn lay the echoes about as well; a pair or
+    two at either are what chance matches give, so unlike ``_half_turn`` the rival needs no
+    pair of its own. The rival's figures are kept (``outline_turn_deg``, ``outline_turn_laid``,
+    ``outline_turn_edges``, ``outline_edges``). Not where the features' own best explanation
+    lies at the same turn (``_features_name_turn``: in a sparse room a right pose's edges can
+    line up no better than chance), nor where a ``prior`` turn holds φ; 0 pairs: off."""
     ev = rot.evidence
     if (cfg.rot_outline_pairs <= 0 or prior is not None or not rot.fixed or sc.pose is None
             or rot.echo is None or "echo_evidence" not in ev or rot.translation_mm is None
@@ -2318,10 +2318,11 @@ def _echo_pose(sc, rot, starts, fits, cfg, target_scan, current_scan, next_poses
                 if net is not None:
                     kept[:] = [net[2]]  # (the features' fit _pooled made was at another pose)
                     chosen, alt = _net_chosen(net, figures, cfg)
-                elif _light_under_bar(target_scan, current_scan, chosen, each, cfg, figures):
+                elif (pick := _light_under_bar(target_scan, current_scan, chosen, each, cfg,
+                                               figures)) is not None:
                     # of the poses laid about as well, the one where the line sensors agree and
                     # at no other turn (the checks below still apply)
-                    chosen, alt = figures.pop("echo_light_pick")
+                    chosen, alt = pick
                     figures.update({"echo_light_under_bar": True, "echo_inliers": chosen.inliers,
                                     "echo_alternative_inliers": alt.inliers if alt is not None else 0.0,
                                     "echo_alternative_deg": alt.phi_deg if alt is not None else None,
@@ -2593,31 +2594,31 @@ def _light_under_bar(target_scan, current_scan, chosen, each, cfg, figures):
     other rule takes it: of the poses of ``each`` that lay within ``echo_margin`` of it, the one
     where the line sensors agree most (``_light_at``), when it lays ``echo_light_under_inliers``
     or more, reads ``echo_light_under_best`` or more and every one of them of another turn
-    (farther than ``rot_distinct_deg``) reads ``echo_light_under_gap`` less or under. People and a moved box take the truth's echoes, so it lays about as many as the
-    room's outline turned, but where the truth's surfaces stand its light is what the target
-    read; at the outline turned walls of other albedos stand there. True and the pick with its
-    best distinct runner-up (``figures["echo_light_pick"]``, and the pick's ``echo_light``,
-    ``echo_light_ok`` True: the later checks that yield to the light yield to it); False
-    otherwise. Only with ``echo_light_under_best`` > 0."""
+    (farther than ``rot_distinct_deg``) reads ``echo_light_under_gap`` less or under. People
+    and a moved box take the truth's echoes, so it lays about as many as the room's outline
+    turned, but where the truth's surfaces stand its light is what the target read; at the
+    outline turned walls of other albedos stand there. → (the pick, its best distinct
+    runner-up or None), with the pick's ``echo_light`` and ``echo_light_ok`` True in
+    ``figures`` (the later checks that yield to the light yield to it); None otherwise. Only
+    with ``echo_light_under_best`` > 0."""
     if cfg.echo_light_under_best <= 0 or target_scan is None or current_scan is None:
-        return False
+        return None
     near = [f for f in each if f is not None and f.inliers >= chosen.inliers - cfg.echo_margin]
     light = [_light_at(target_scan, current_scan, f.phi_deg, f.d_mm, cfg) for f in near]
     if not near or any(v is None for v in light):
-        return False
+        return None
     k = int(np.argmax(light))
     pick, best = near[k], light[k]
     if best < cfg.echo_light_under_best or pick.inliers < cfg.echo_light_under_inliers:
-        return False
+        return None
     if any(v > best - cfg.echo_light_under_gap for f, v in zip(near, light)
            if abs(wrap180(f.phi_deg - pick.phi_deg)) > cfg.rot_distinct_deg):
-        return False
+        return None
     rest = sorted((f for f in each if f is not None and f is not pick and echofit.distinct(f, pick, cfg)),
                   key=lambda f: -f.inliers)
-    figures["echo_light_pick"] = (pick, rest[0] if rest else None)
     figures["echo_light"] = best
     figures["echo_light_ok"] = True
-    return True
+    return pick, (rest[0] if rest else None)
 
 
 def _more_translations(sc, starts, cfg, target_scan, current_scan):
