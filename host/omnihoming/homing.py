@@ -1718,8 +1718,8 @@ def home_to(dev, name, target_scan, mover, tolerance_mm=20.0, max_steps=8, mode=
                 mine.last, mine.step = last_step(sol, explore_mm) is not None, i
             remembered = [g.moved(heading, moved.moved_mm, turns)
                           for g in remembered + ([mine] if mine is not None else [])]
-            mine = Guess.of(sol) if sol.home_heading_deg is not None else None
-            hint = mine or hint
+            # this scan's doubtful answer, else the earlier one, moved by this move (TOWARDS_EARLIER)
+            hint = (Guess.of(sol) if sol.home_heading_deg is not None else None) or hint
             hint = None if hint is None else hint.moved(heading, moved.moved_mm, turns)
             explored += 1
             avoid = 180.0  # a robot that turned to drive has the way back behind it
