@@ -156,10 +156,10 @@ def test_an_echoes_pose_alone_needs_its_edges_well_above_chance():
     # rot_margin). A pose alone now needs echo_alone_edges (3) × chance, else its evidence must
     # lead: refused.
     sp = changed.room_changed_pairs(285007, [0], "people", "evaluation")[0]
-    # (the half turn's check, rot_half_turn_pairs, and the outline's turns, rot_outline_pairs,
-    # refuse it too: off with the two)
+    # (the half turn's check, rot_half_turn_pairs, the outline's turns, rot_outline_pairs, and the
+    # near pose's pairs and light, echo_near_pairs, refuse it too: off with the two)
     sol = _wrong_then_refused(sp, echo_alone_edges=0.0, echo_near_edges=0.0, rot_half_turn_pairs=0.0,
-                              rot_outline_pairs=0.0)
+                              rot_outline_pairs=0.0, echo_near_pairs=0.0)
     ev = sol.rotation.evidence
     assert (DEFAULT.echo_edge_chance * ev["echo_edges_chance"] <= ev["echo_edges_agreement"]
             < DEFAULT.echo_alone_edges * ev["echo_edges_chance"])

@@ -220,7 +220,7 @@ def test_an_echoes_pose_the_features_do_not_confirm_is_refused(room, k, kind):
                    cfg=DEFAULT.replace(echo_edge_chance=0.0, echo_alone_margin=0.0, echo_alone_edges=0.0,
                                        echo_near_edges=0.0, echo_floor_edges=0.0,
                                        echo_near_share_fitted=0.0, rot_half_turn_pairs=0.0,
-                                       rot_outline_pairs=0.0))
+                                       rot_outline_pairs=0.0, echo_near_pairs=0.0))
     assert before.answerable and before.rotation.echo is not None
     err, sig = error_and_sigma(before, sp)
     assert err > 1000.0 and err > 3.0 * sig  # confidently wrong
@@ -384,7 +384,8 @@ def test_the_features_best_explanation_contradicts_an_echoes_pose_on_no_pair():
     sp = changed.room_changed_pairs(212009, [2], "light", "evaluation")[0]
     before = solve(sp.target, sp.current, "robust", cfg=DEFAULT.replace(echo_features_contradict=False,
                                                                      echo_near_edges=0.0,
-                                                                     echo_floor_edges=0.0))
+                                                                     echo_floor_edges=0.0,
+                                                                     echo_near_pairs=0.0))
     err, sig = error_and_sigma(before, sp)
     assert before.answerable and before.rotation.echo is not None and err > max(100.0, 3.0 * sig)
     assert abs(wrap180(before.rotation_deg - sp.truth_rotation_deg)) > 30.0
@@ -443,12 +444,12 @@ def _wrong_without(sp, echo_fixed, **rule_off):
     # reading: they refuse, or widen the σ of, some of the same answers — a pose at the wrong
     # place lays fewer echoes than its distance predicts, its two pairs read C − T elsewhere —,
     # and each rule is tested alone; so are the edge bar of an echoes' pose alone, echo_alone_edges,
-    # and of an echoes' pose that says near, echo_near_edges and echo_floor_edges; the checks
-    # against what the echoes read through the target's walls, echo_net_behind and
-    # echo_elsewhere_margin, refuse some of the same wrong poses)
+    # and of an echoes' pose that says near, echo_near_edges, echo_floor_edges and
+    # echo_near_pairs; the checks against what the echoes read through the target's walls,
+    # echo_net_behind and echo_elsewhere_margin, refuse some of the same wrong poses)
     alone = DEFAULT.replace(echo_near_share=0.0, echo_disagreement_pairs=DEFAULT.rot_few_pairs,
                             echo_alone_edges=0.0, echo_near_edges=0.0, echo_floor_edges=0.0,
-                            echo_net_behind=False, echo_elsewhere_margin=0.0)
+                            echo_near_pairs=0.0, echo_net_behind=False, echo_elsewhere_margin=0.0)
     before = solve(sp.target, sp.current, "robust", cfg=alone.replace(**rule_off))
     assert before.answerable and (before.rotation.echo is not None) == echo_fixed
     assert _confident_wrong(before, sp)

@@ -124,9 +124,11 @@ def test_an_echoes_pose_that_says_near_yet_moves_no_edge_into_place_is_refused()
     # 0.135 = 0.50 < 0.63), but at that pose the features' edges predict each other's not once
     # (chance: 4.8 %): from 135 mm the things that stayed would line up.
     sp = changed.room_changed_pairs(320001, [0], "people", "evaluation")[0]
-    # (the half turn's check, rot_half_turn_pairs, refuses it too: off with the two)
+    # (the half turn's check, rot_half_turn_pairs, and the near pose's pairs and light,
+    # echo_near_pairs, refuse it too: off with the two)
     before = solve(sp.target, sp.current, "robust",
-                   cfg=DEFAULT.replace(echo_near_edges=0.0, echo_floor_edges=0.0, rot_half_turn_pairs=0.0))
+                   cfg=DEFAULT.replace(echo_near_edges=0.0, echo_floor_edges=0.0, rot_half_turn_pairs=0.0,
+                                       echo_near_pairs=0.0))
     assert before.answerable and before.rotation.echo is not None and _confident_wrong(before, sp)
     assert before.l_mm < DEFAULT.echo_near_edges_mm
     sol = solve(sp.target, sp.current, "robust")
@@ -145,9 +147,10 @@ def test_the_near_edges_bar_holds_just_under_its_multiple():
     assert not sol.answerable
     ratio = _edges_times_chance(sol.rotation.evidence)
     assert 2.5 < ratio < DEFAULT.echo_near_edges
-    # (the half turn's check, rot_half_turn_pairs, refuses it too: off for the lower bar's answer)
+    # (the half turn's check, rot_half_turn_pairs, and the near pose's pairs and light,
+    # echo_near_pairs, refuse it too: off for the lower bar's answer)
     lower = solve(sp.target, sp.current, "robust",
-                  cfg=DEFAULT.replace(echo_near_edges=2.5, rot_half_turn_pairs=0.0))
+                  cfg=DEFAULT.replace(echo_near_edges=2.5, rot_half_turn_pairs=0.0, echo_near_pairs=0.0))
     assert lower.answerable and _confident_wrong(lower, sp)
 
 
@@ -288,10 +291,11 @@ def test_an_echoes_pose_that_says_near_asks_more_of_its_fitted_share():
     # 0.514, clears the near check's bar for a pose as it stands, 0.55 − 0.35 × 0.119 = 0.508, by
     # 0.006; an echoes' pose's bar is echo_near_share_fitted (0.05) higher.
     sp = changed.room_changed_pairs(389005, [1], "all", "sparse")[0]
-    # (the sectors' σ, echo_leave_sectors, widens it too — one sector left out moves it 200 mm —:
-    # off with the fitted bar)
+    # (the sectors' σ, echo_leave_sectors, widens it too — one sector left out moves it 200 mm —,
+    # and the near pose's pairs and light, echo_near_pairs, refuse it: off with the fitted bar)
     before = solve(sp.target, sp.current, "robust",
-                   cfg=DEFAULT.replace(echo_near_share_fitted=0.0, echo_leave_sectors=0))
+                   cfg=DEFAULT.replace(echo_near_share_fitted=0.0, echo_leave_sectors=0,
+                                       echo_near_pairs=0.0))
     assert before.answerable and before.rotation.echo is not None and _confident_wrong(before, sp)
     l_m = before.l_mm / 1000.0
     bar = DEFAULT.echo_near_share - DEFAULT.echo_near_share_per_m * l_m

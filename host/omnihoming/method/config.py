@@ -829,6 +829,21 @@ class MethodConfig:
     #: for an echoes' pose alone) out to 350 mm.
     echo_near_edges: float = 3.0
     echo_near_edges_mm: float = 350.0
+    #: An echoes' own pose that puts the robot within echo_near_edges_mm of the place needs
+    #: echo_near_pairs feature pairs at it or the line sensors reading alike there (echo_near_light),
+    #: or no rotation (``rotation._near_pairs``; 0 pairs: off). A room laid out alike half a turn
+    #: about its middle lays the echoes from the place's reflection, turned by half a turn, as
+    #: well as from the place. Found on go's changed trials (seed 811, world seed 297010, sparse
+    #: room 297015 with one side's light changed: two steps driven on such answers, 21 and 161 mm
+    #: said, 1.9 m true, σ_v 5–10 mm). Of the 150 scans of those trials solved again the half
+    #: turn answered 10 (0–2.0 pairs, light 0.47–0.56), and 40 scans rendered near the
+    #: reflection all (0–2.7 pairs, light 0.45–0.64); the 28 right answers of go's trials there
+    #: on 1.9–3 pairs (seeds 801–831; 15 of them sparse room 297027's on 1.9–2.0) read
+    #: 0.90–1.00, the evaluation's three (rooms 940000–954014, 2.98–2.99 pairs) 0.84–0.94. Three pairs:
+    #: rot_outline_pairs; 0.75 between the two. Measured: docs/ROTATION.md "Checked against what
+    #: it rests on".
+    echo_near_pairs: float = 3.0
+    echo_near_light: float = 0.75
     #: Beyond echo_near_edges_mm and within echo_floor_edges_mm, an echoes' pose whose edges line
     #: up less often than echo_floor_edges times chance is refused the same way; 0: off. Found
     #: on a held-out verdict (rooms 350000–354999, 353010/3): an echoes' half turn refined from 6

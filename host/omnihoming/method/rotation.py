@@ -1661,6 +1661,7 @@ def _near_check(sc, rot, cfg, target_scan, current_scan, prior=None):
     rot = _few_pairs_edges(rot, cfg)
     rot = _outline_turned(sc, rot, cfg, target_scan, current_scan, prior)
     rot = _near_share(sc, rot, cfg, target_scan, current_scan)
+    rot = _near_pairs(rot, cfg, target_scan, current_scan, prior)
     _sector_spread(sc, rot, cfg, target_scan, current_scan)
     _translation_tie(sc, rot, cfg, target_scan, current_scan)
     return rot
@@ -2024,6 +2025,42 @@ def _near_edges(sc, rot, cfg):
         " yet there the features' edges line up only %.1f times as often as by chance: %s (the"
         " room's outline fits turned, the features do not)"
         % (rot.phi_deg, l_mm, edges / chance if chance > 0 else 0.0, why)))
+
+
+def _near_pairs(rot, cfg, target_scan, current_scan, prior=None):
+    """An echoes' own pose (``_echo_pose``'s) that puts the robot within ``echo_near_edges_mm`` of
+    the place on fewer than ``echo_near_pairs`` feature pairs (``echo_feature_pairs``) refused
+    unless the two line sensors read alike there (``_light_at`` ``echo_near_light`` or more; the
+    figure kept as ``echo_near_light``). From so near the room looks as it did: what stayed in
+    place is matched, or, where a sparse room's few edges give a pair or two, its surfaces read as
+    they did. A room laid out alike half a turn about its middle — a rectangle with its boxes at
+    about each other's reflection — lays the echoes from the place's reflection turned by half a
+    turn as well as from the place itself (better than the truth, seen from metres away, lays
+    them), its boxes alike give a pair or two there by chance and the edges' near check
+    (``_near_edges``, against chance) passes it where there are few edges; but walls and boxes of
+    other albedos stand where the place's were. Not where a ``prior`` turn holds φ; 0: off."""
+    ev = rot.evidence
+    if (cfg.echo_near_pairs <= 0 or prior is not None or not rot.fixed or rot.echo is None
+            or rot.translation_mm is None or "echo_evidence" not in ev):
+        return rot
+    pairs = ev.get("echo_feature_pairs")
+    d = np.asarray(rot.translation_mm, float)
+    l_mm = math.hypot(*d)
+    if pairs is None or pairs >= cfg.echo_near_pairs or l_mm >= cfg.echo_near_edges_mm:
+        return rot
+    light = None
+    if target_scan is not None and current_scan is not None:
+        light = _light_at(target_scan, current_scan, rot.phi_deg, d, cfg)
+    ev["echo_near_light"] = light
+    if light is not None and light >= cfg.echo_near_light:
+        return rot
+    return _unfixed_near(rot, (
+        "the range profiles' echoes lay best at %.1f°, which puts the robot %.0f mm from the place,"
+        " yet only %.1f consistent feature pairs stand there and the line sensors %s: from so"
+        " near what stayed in place would match (a room laid out alike half a turn about its"
+        " middle lays the echoes as well from the place's reflection)"
+        % (rot.phi_deg, l_mm, pairs, "do not read it alike" if light is None
+           else "read it alike only to %.2f" % light)))
 
 
 def _echo_refused(rot, why):
