@@ -311,7 +311,7 @@ def _room(ranges):
                 max_mm=10000)
 
 
-def _run_after_a_cut_drive(monkeypatch, second_scan):
+def _run_after_a_cut_drive(monkeypatch, second_scan, first_share=0.4):
     """The loop's first scan answers 1000 mm at α = 0° turned φ = 0° (8 pairs, σ_l 5 mm): home at
     α + 180° − φ = 180° in its frame; the drive there stops after 400 mm. The second scan
     (``second_scan``) gives no answer. → the mover's moves and the run. The solves, the scans and
@@ -324,7 +324,7 @@ def _run_after_a_cut_drive(monkeypatch, second_scan):
     monkeypatch.setattr(homing, "solve", lambda *a, **k: first if a[1] is not second_scan else none)
     monkeypatch.setattr(homing, "estimate_rotation", lambda *a, **k: None)
     dev = type("Dev", (), {"info": {"board": "none"}})()
-    mover = RecordingMover(first_share=0.4)
+    mover = RecordingMover(first_share=first_share)
     run = homing.home_to(dev, "home", _room([3000] * 360), mover, max_steps=3,
                          first_scan=_room([3000] * 360))
     return mover.moves, run
@@ -338,6 +338,26 @@ def test_with_no_answer_the_loop_explores_where_dead_reckoning_says_home_is(monk
     assert moves[0] == (180.0, 1000.0)
     assert moves[1] == pytest.approx((0.0, 300.0), abs=1e-6)
     assert run.steps[1].explore and run.steps[1].explore_towards == "dead reckoning"
+
+
+def test_with_no_answer_near_the_place_dead_reckoning_is_explored_to_not_past(monkeypatch):
+    # the drive there stops after 940 mm of the 1000: the answer, moved by it, puts the robot
+    # 60 mm out, home straight ahead. Dead reckoning carries that answer across the next move too
+    # (the next scan is checked against it), so the move goes the 60 mm it says, not the
+    # NEAR_EXPLORE_MM (120 mm) a move on an answer not driven on takes: go's trials (seed 921, world
+    # seed 296330: sparse-296337-all, trial 49; main at 9a1a15f) explored 121 mm where dead
+    # reckoning said 57 mm, and later 119 mm from 5 mm out, ending 114 mm from the place
+    moves, run = _run_after_a_cut_drive(monkeypatch, _room([3000] * 360), first_share=0.94)
+    assert moves[0] == (180.0, 1000.0)
+    assert moves[1] == pytest.approx((0.0, 60.0), abs=1e-6)
+    assert run.steps[1].explore_towards == "dead reckoning"
+    # Guess.home itself: guided, as far as it says within NEAR_EXPLORE_MM; beyond it, or not
+    # guided (an earlier doubtful answer's way), as before
+    g = homing.Guess(90.0, 1.0, -30.0, -40.0, (100.0, 0.0, 100.0))
+    assert g.home(guided=True)[1] == pytest.approx(50.0)
+    assert g.home()[1] == homing.NEAR_EXPLORE_MM
+    far = homing.Guess(90.0, 1.0, 1000.0, 0.0, (100.0, 0.0, 100.0))
+    assert far.home(guided=True) == pytest.approx((90.0, 500.0)) and far.home() == pytest.approx((90.0, 500.0))
 
 
 def test_where_dead_reckonings_way_is_not_free_the_loop_rounds_it(monkeypatch):

@@ -1087,12 +1087,17 @@ class Guess:
                      tuple(a + b for a, b in zip(self.cov, add)), self.travelled_mm + m,
                      self.pairs, self.last, self.step)
 
-    def home(self, explore_mm=EXPLORE_MM):
+    def home(self, explore_mm=EXPLORE_MM, guided=False):
         """An exploratory move towards home as this guess says it lies, for a scan with no answer:
         ``(heading_deg, distance_mm)`` in the current frame (the direction −(x, y) turned by −φ;
-        as far as ``explore_distance`` goes towards a doubtful answer that says so)."""
+        as far as ``explore_distance`` goes towards a doubtful answer that says so, ``guided``
+        included: the guess of an answer driven on is carried across the move and the next scan
+        is checked against it, so within NEAR_EXPLORE_MM of the place it goes as far as it says,
+        not past the place)."""
         heading = (math.degrees(math.atan2(-self.y_mm, -self.x_mm)) - self.phi_deg) % 360.0
-        return heading, _towards_mm(math.hypot(self.x_mm, self.y_mm), explore_mm)
+        l_mm = math.hypot(self.x_mm, self.y_mm)
+        far = _towards_mm(l_mm, explore_mm)
+        return heading, float(min(far, l_mm)) if guided else far
 
     def last_chance(self, explore_mm=EXPLORE_MM):
         """The last chance's step towards home as this remembered guess says it lies (``last_step``'s
@@ -1632,8 +1637,10 @@ def home_to(dev, name, target_scan, mover, tolerance_mm=20.0, max_steps=8, mode=
                                             guided=guess is not None and check != "disagrees")
                 if not sol.answerable and guess is not None:
                     # where the answer driven on last, moved since, says home is: what the loop
-                    # knows best
-                    prefer, distance = guess.home(explore_mm)
+                    # knows best; no farther than it says (the next scan is checked against it:
+                    # in go's trials, seed 921 with world seed 296330, sparse-296337-all, 120 mm
+                    # moves where it said 57 and 5 mm took a run 114 mm past the place)
+                    prefer, distance = guess.home(explore_mm, guided=True)
                     source = TOWARDS_DEAD_RECKONING
                 elif not sol.answerable and hint is not None:
                     # no answer here, none driven on: where an earlier scan's doubtful answer,
