@@ -10,6 +10,7 @@ import pytest
 from omnihoming.evaluation import scenes
 from omnihoming.method import rotation
 from omnihoming.method.config import DEFAULT
+from omnihoming.method.match import match
 from omnihoming.method.solve import as_arrays
 
 
@@ -132,3 +133,27 @@ def test_the_settling_fit_reaches_reweightings_fixed_point_in_fewer_steps(monkey
     assert abs(newton[0] - exact[0]) < 6e-5 < abs(plain[0] - exact[0])
     np.testing.assert_allclose(newton[1]["d_mm"], exact[1]["d_mm"], atol=1e-3)
     assert 0 < n_newton < n_plain
+
+
+@pytest.mark.parametrize("corr", [DEFAULT.robust_range_corr, 0.0])
+def test_the_fits_per_feature_terms_give_each_pairs_information_bit_for_bit(corr):
+    # ``_fit_terms`` (taken once per estimate) taken for each pair, then ``_Information.of``: the
+    # same numbers as ``_information`` (fusion.pair_covariances inverted) computed per pair, and P
+    # as the fit took it per pair (r̃_t·u(θ_t))
+    cfg = dataclasses.replace(DEFAULT, robust_range_corr=corr)
+    sp = scenes.default_world_pair(noise_seed=1)
+    tgt, cur = as_arrays(sp.target), as_arrays(sp.current)
+    ft, fc = rotation._both_inputs(tgt, cur, cfg)
+    ic, it = match(cur, tgt, cfg)
+    assert len(ic) >= 10
+    terms_t, terms_c = rotation._fit_terms(ft, fc, cfg)
+    tp, cq = terms_t[:, it], terms_c[:, ic]
+    a = np.radians(fc[2][ic] + 37.0)
+    got = rotation._Information.of(tp, cq, cfg)(a)
+    sig = (ft[1][it], fc[1][ic], ft[3][it], fc[3][ic])
+    want = rotation._information(ft[0][it], fc[0][ic], ft[2][it], a, sig, cfg)
+    assert [g.tolist() for g in got] == [w.tolist() for w in want]
+    ttr = np.radians(ft[2][it])
+    assert tp[0].tolist() == (ft[0][it] * np.cos(ttr)).tolist()
+    assert tp[1].tolist() == (ft[0][it] * np.sin(ttr)).tolist()
+    assert cq[0].tolist() == fc[0][ic].tolist() and cq[1].tolist() == fc[2][ic].tolist()

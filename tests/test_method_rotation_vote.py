@@ -57,6 +57,13 @@ def _plain_count(tgt, cur, ci, tj, cfg):
     return score, best
 
 
+def _windows(votes):
+    """The vote's best windows (b, c) as ``_plain_count`` numbers them, b·(n_cells − 1) + c: the
+    vote keeps each as its index b·W + c on its counted grid, W = n_cells + 1 wide."""
+    b, c = np.divmod(votes.best, votes.n_cells + 1)
+    return b * (votes.n_cells - 1) + c
+
+
 @pytest.fixture(scope="module")
 def scene():
     """A target and a current scan of 14 and 12 features, every pair voting: ranges 0.3–4.5 m, so
@@ -80,7 +87,7 @@ def test_the_chunked_count_equals_the_plain_count(scene, rows, monkeypatch):
     monkeypatch.setattr(rotation, "_VOTE_CHUNK", rows)
     votes = rotation._count_votes(tgt, cur, DEFAULT, ci, tj)
     assert votes.score.tolist() == score.tolist()
-    assert votes.best.tolist() == best.tolist()
+    assert _windows(votes).tolist() == best.tolist()
     # the scene is what the docstring says: the turn's cluster wins (five pairs in one window at
     # 64°, every other φ's best far below), and some φ's votes fall outside the grid
     k = int(np.argmax(votes.score))
@@ -131,4 +138,4 @@ def test_the_coarse_vote_scores_the_rows_it_counts_as_the_whole_vote_does(scene)
     votes.complete()
     assert votes.known.all()
     assert votes.score.tolist() == score.tolist()
-    assert votes.best.tolist() == best.tolist()
+    assert _windows(votes).tolist() == best.tolist()

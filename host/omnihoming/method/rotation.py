@@ -343,7 +343,7 @@ class _Votes:
         k_phi, n_cells, lift, cp, sp = self.k_phi, self.n_cells, self.lift, self.cp, self.sp
         ci, tj, px, py, qx, qy = self.pairs
         ks = np.array([int(round(p.phi * k_phi / 360.0)) % k_phi for p in group])
-        bx, by = np.divmod(self.best[ks], n_cells - 1)
+        bx, by = np.divmod(self.best[ks], n_cells + 1)
         ix, iy = self.cells(ks)
         near = (((ix - (bx[:, None] + lift).astype(np.int32)).view(np.uint32) <= 1)
                 & ((iy - (by[:, None] + lift).astype(np.int32)).view(np.uint32) <= 1))
@@ -531,10 +531,9 @@ def _count_votes(tgt, cur, cfg, ci, tj, whole=True):
             box[n_flat - 1 - w_g:] = 0
             box *= valid[:n_flat]
             box = box.reshape(k, n_grid)
-            j = box.argmax(axis=1)  # the first best window, in (b, c) order
-            raw[part] = box[np.arange(k), j]
-            b_w, c_w = np.divmod(j, w_g)
-            best[part] = b_w * (n_cells - 1) + c_w
+            # the first best window, in (b, c) order, as its index b·W + c on the counted grid
+            best[part] = box.argmax(axis=1)
+            raw[part] = box.max(axis=1)
 
     votes = _Votes(cfg, raw, best, k_phi, cells, lift, n_cells, cp, sp, (ci, tj, px, py, qx, qy),
                    count)
@@ -612,6 +611,8 @@ class _Scans:
     finals: list = field(default_factory=list)
     #: both scans' echo clouds (``echofit.cloud``; ``_clouds``), made at their first use
     clouds: tuple | None = None
+    #: the fits' per-feature terms (``_fit_terms``), made at the first fit
+    terms: tuple | None = None
 
 
 def _clouds(sc, target_scan, current_scan, cfg):
@@ -664,6 +665,23 @@ class _Information:
             self.v_corr = self.corr * s_rt * s_rc
         self.floor2 = cfg.robust_sigma_floor_mm ** 2
 
+    @classmethod
+    def of(cls, tp, cq, cfg):
+        """The same from the fits' per-feature terms (``_fit_terms``) taken for each pair: ``tp``
+        the target's rows, ``cq`` the current's (the same values as ``__init__`` computes per
+        pair: each term is its feature's, element by element)."""
+        self = cls.__new__(cls)
+        self.t0, self.t2 = tp[2:5], tp[5:8]
+        self.v1 = cq[2]
+        self.v3 = np.array([cq[3], cq[3], -cq[3]])
+        self.rc = cq[0]
+        self.corr = cfg.robust_range_corr
+        if self.corr:
+            self.cst2, self.tsc = tp[8:10], tp[10:12]
+            self.v_corr = tp[12] * cq[4]
+        self.floor2 = cfg.robust_sigma_floor_mm ** 2
+        return self
+
     def __call__(self, a_rad):
         tc = np.radians(np.degrees(a_rad))
         n = len(tc)
@@ -699,6 +717,24 @@ class _Information:
         return c[1], c[2], c[0]
 
 
+def _fit_terms(ft, fc, cfg):
+    """What the fits take of each feature whatever the pairs, computed once per estimate (``_Scans``)
+    and taken for each pair (element by element: the same numbers as computed per pair): the
+    target's rows (P = r̃_t·u(θ_t) as x and y, the terms of ``_Information`` that do not depend on
+    the current bearing: its ``t0`` and ``t2`` rows, 2·cos θ_t and 2·sin θ_t, cos θ_t and sin θ_t,
+    ρ·σ_rt) and the current's (r̃_c, θ_c in degrees, σ_rc², σ_θc² in radians², σ_rc)."""
+    rt, s_rt, tt_deg, s_tt = (np.asarray(x, float) for x in ft)
+    rc, s_rc, tc_deg, s_tc = (np.asarray(x, float) for x in fc)
+    tt = np.radians(tt_deg)
+    ct, st = np.cos(tt), np.sin(tt)
+    v0, v2 = s_rt * s_rt, np.radians(s_tt) ** 2
+    jx, jy = -rt * st, rt * ct  # (jy is P's x)
+    tgt = np.array([jy, rt * st, ct * ct * v0, st * st * v0, ct * st * v0, jx * jx * v2, jy * jy * v2,
+                    jx * jy * v2, 2.0 * ct, 2.0 * st, ct, st, cfg.robust_range_corr * s_rt])
+    cur = np.array([rc, tc_deg, s_rc * s_rc, np.radians(s_tc) ** 2, s_rc])
+    return tgt, cur
+
+
 def joint_fit(tgt, cur_turned, ic, it, cfg=DEFAULT, prior=None, settle=True):
     """Fit (δφ, C − T) over matched pairs of a turned current scan; → dict or None.
 
@@ -724,8 +760,9 @@ def _fit(ft, fc, ic, it, phi, cfg, prior=None, settle=True):
     return _fit_many(ft, fc, [(ic, it, phi, prior)], cfg, settle)[0]
 
 
-def _fit_many(ft, fc, jobs, cfg, settle=True, warm=None, tol=None):
-    """``_fit`` of several jobs (ic, it, φ, prior) at once: [fit dict or None], in order.
+def _fit_many(ft, fc, jobs, cfg, settle=True, warm=None, tol=None, terms=None):
+    """``_fit`` of several jobs (ic, it, φ, prior) at once: [fit dict or None], in order; ``terms``:
+    ``_fit_terms`` of ``ft`` and ``fc`` when taken already.
 
     ``warm``: C − T (mm) near the solution for every job, each with δφ = 0 (the current features
     turned by a fitted φ already): the fits start there, at the final cut-off — no annealing from
@@ -752,13 +789,11 @@ def _fit_many(ft, fc, jobs, cfg, settle=True, warm=None, tol=None):
         it = np.concatenate([np.asarray(jobs[k][1]) for k in rows_of])
         row = np.repeat(np.arange(h_n), ns)
         col = np.concatenate([np.arange(n) for n in ns])
-    rt, tt = ft[0][it], ft[2][it]
-    rc = fc[0][ic]
-    tc = fc[2][ic] + (float(jobs[rows_of[0]][2]) if one
-                      else np.repeat([float(jobs[k][2]) for k in rows_of], ns))
-    sig = (ft[1][it], fc[1][ic], ft[3][it], fc[3][ic])
-    ttr = np.radians(tt)
-    px, py = rt * np.cos(ttr), rt * np.sin(ttr)
+    tab_t, tab_c = _fit_terms(ft, fc, cfg) if terms is None else terms
+    tp, cq = tab_t[:, it], tab_c[:, ic]  # the pairs' terms (``_fit_terms``)
+    px, py, rc = tp[0], tp[1], cq[0]
+    tc = cq[1] + (float(jobs[rows_of[0]][2]) if one
+                  else np.repeat([float(jobs[k][2]) for k in rows_of], ns))
     priors = [jobs[k][3] for k in rows_of]
     fixed = [p is not None and p[1] <= 0.0 for p in priors]
     prior_rad = [math.radians(p[0]) if p is not None else 0.0 for p in priors]
@@ -787,15 +822,17 @@ def _fit_many(ft, fc, jobs, cfg, settle=True, warm=None, tol=None):
         p[row, col] = v
         return p
 
-    PXY = np.array([padded(px), padded(py)])
+    PXY = tp[:2].reshape(2, h_n, m) if full else np.array([padded(px), padded(py)])
     RC, TC = padded(rc), padded(tcr)
     # the pairs' information (l00, l01, l11) and room for each step's residuals
     # (``_gauss_newton_many``)
     work = np.zeros((5, h_n, m))
     info = work[:3]
+    # the pairs' information at any φ (``_Information``: the same numbers as ``_information``)
+    at = _Information.of(tp, cq, cfg)
     if warm is None or not settle:
         # (a warm settling fit takes them at its first step's φ, which is the start's: not here)
-        for k, v in enumerate(_information(rt, rc, tt, a, sig, cfg)):
+        for k, v in enumerate(at(a)):
             if one:
                 info[k] = v
             else:
@@ -809,7 +846,6 @@ def _fit_many(ft, fc, jobs, cfg, settle=True, warm=None, tol=None):
               [c_final] * (cfg.robust_iters if settle else 0))
     if warm is not None:  # near the solution already: the last phase alone (``settle``: the second)
         phases = ([], phases[1]) if settle else ([c_final] * cfg.robust_iters, [])
-    at = None  # the pairs' information at any φ (``_Information``), made when φ starts to move
     alive = [True] * h_n  # no fit has failed (no weight left, a singular system)
     N = [None] * h_n
     for follow, schedule in enumerate(phases):
@@ -818,8 +854,6 @@ def _fit_many(ft, fc, jobs, cfg, settle=True, warm=None, tol=None):
             if not any(run):
                 break
             if follow:
-                if at is None:
-                    at = _Information(rt, rc, tt, sig, cfg)
                 new = at(tcr + (delta[0] if h_n == 1 else np.repeat(delta, ns)))
                 if full and all(run):
                     for k, v in enumerate(new):
@@ -1029,8 +1063,10 @@ def _fit_jobs(sc, jobs, cfg, prior=None, settle=False, warm=None, tol=None):
     """``_fit_pairs`` of several (φ, ic, it, matching's dropped pairs or None) at once (``_fit_many``):
     [(fitted φ, fit, pairs) or None], in order."""
     rel = [None if prior is None else (wrap180(prior[0] - phi), prior[1]) for phi, *_ in jobs]
+    if sc.terms is None:
+        sc.terms = _fit_terms(sc.ft, sc.fc, cfg)
     fits = _fit_many(sc.ft, sc.fc, [(ic, it, phi, r) for (phi, ic, it, _d), r in zip(jobs, rel)],
-                     cfg, settle, warm, tol)
+                     cfg, settle, warm, tol, sc.terms)
     out = []
     for (phi, ic, it, drop), fit in zip(jobs, fits):
         if fit is not None and drop is not None:
@@ -1371,12 +1407,13 @@ def _decisive(sc, peaks, cfg, tol=None, reused=True):
     for got in first:
         if got is not None:
             _merge(fits, got, cfg)
-    chosen, _alt, figures = _choose(sc, fits, cfg)
-    check = figures.get("pose_agreement", figures["edges_agreement"])
+    # (with range profiles the pose check alone: the edge check weighs nothing there)
+    chosen, _alt, figures = _choose(sc, fits, cfg, edges=False)
+    check = figures["pose_agreement"] if sc.pose is not None else figures["edges_agreement"]
     if (chosen[1]["support"] < cfg.rot_decisive_pairs or check < cfg.rot_decisive_pose
             or figures["evidence"] - figures["alternative_evidence"] < cfg.rot_decisive_margin):
         return None, first
-    rot = _decide(sc, fits, cfg, None, len(strong), warm=True)
+    rot = _decide(sc, fits, cfg, None, len(strong), warm=True, edges=False)
     if not rot.fixed or rot.support < cfg.rot_decisive_pairs:
         return None, first
     return rot, first
@@ -1420,21 +1457,31 @@ def _checks(sc, phis, ds, cfg):
     return pose, _edge_check(sc.tgt, sc.cur, phis, ds, cfg)
 
 
-def _fit_checks(sc, fits, cfg):
+def _fit_checks(sc, fits, cfg, edges=True):
     """``_checks`` of the fits' poses, each fit's taken once per estimate (``_Scans.checked``): a
-    pose's checks are its own whatever others are checked beside it."""
-    known = {id(f): (p, e) for f, p, e in sc.checked}
+    pose's checks are its own whatever others are checked beside it. ``edges`` false (the scans
+    carry range profiles): the pose check alone, the edge check of a fit left for when it is
+    asked for (its figures are None)."""
+    known = {id(f): k for k, (f, _p, _e) in enumerate(sc.checked)}
     new = [f for f in fits if id(f) not in known]
     if new:
-        pose, edges = _checks(sc, [f[0] for f in new], [f[1]["d_mm"] for f in new], cfg)
-        for f, p, e in zip(new, pose.tolist(), edges.tolist()):
-            sc.checked.append((f, p, e))
-            known[id(f)] = (p, e)
-    return (np.array([known[id(f)][0] for f in fits], float),
-            np.array([known[id(f)][1] for f in fits], float))
+        pose = (sc.pose.many([f[0] for f in new], [f[1]["d_mm"] for f in new])
+                if sc.pose is not None else np.zeros(len(new)))
+        for f, p in zip(new, pose.tolist()):
+            known[id(f)] = len(sc.checked)
+            sc.checked.append((f, p, None))
+    lack = [f for f in fits if sc.checked[known[id(f)]][2] is None] if edges else []
+    if lack:
+        got = _edge_check(sc.tgt, sc.cur, [f[0] for f in lack], [f[1]["d_mm"] for f in lack], cfg)
+        for f, e in zip(lack, got.tolist()):
+            k = known[id(f)]
+            sc.checked[k] = sc.checked[k][:2] + (e,)
+    rows = [sc.checked[known[id(f)]] for f in fits]
+    return (np.array([p for _f, p, _e in rows], float),
+            np.array([np.nan if e is None else e for _f, _p, e in rows], float))
 
 
-def _choose(sc, fits, cfg):
+def _choose(sc, fits, cfg, edges=True):
     """Stage 3: (chosen fit, best distinct alternative or None, the choice's figures).
 
     Each fit's evidence is its support (consistent pairs, sum of biweights) plus
@@ -1446,13 +1493,18 @@ def _choose(sc, fits, cfg):
     distinct fit (farther than ``rot_distinct_deg``) is its alternative, and the difference of
     their evidence is the margin ``_result`` asks for. A fit near the chosen one (within
     ``rot_distinct_deg``) whose evidence comes within ``rot_margin`` of it is another fixed point
-    of other pairs about as well supported: their distance (``near_spread_deg``) joins σ_φ."""
-    pose, edges = _fit_checks(sc, fits, cfg)
+    of other pairs about as well supported: their distance (``near_spread_deg``) joins σ_φ.
+
+    ``edges`` false, where the scans carry range profiles (the edge check weighs nothing then):
+    no edge check, and no ``edges_agreement`` among the figures (``_decisive``)."""
+    edges_too = edges or sc.pose is None
+    pose, edges = _fit_checks(sc, fits, cfg, edges_too)
     # the edge check counts where there is no pose check (rot_edge_weight: the pose check reads
     # the same positions better)
     edge_w = cfg.rot_edge_weight if sc.pose is None else 0.0
-    evidence = [f[1]["support"] + cfg.rot_pose_weight * float(p) + edge_w * float(e)
-                for f, p, e in zip(fits, pose, edges)]
+    # (with no edge weight nothing is added: the edge check may not have been taken)
+    evidence = [f[1]["support"] + cfg.rot_pose_weight * float(p)
+                + (edge_w * float(e) if edge_w else 0.0) for f, p, e in zip(fits, pose, edges)]
     order = sorted(range(len(fits)), key=lambda k: (-evidence[k], fits[k][1]["chi2"]))
     k0 = order[0]
     k1 = next((k for k in order[1:] if abs(wrap180(fits[k][0] - fits[k0][0])) > cfg.rot_distinct_deg),
@@ -1463,9 +1515,10 @@ def _choose(sc, fits, cfg):
             if abs(wrap180(fits[k][0] - fits[k0][0])) <= cfg.rot_distinct_deg
             and evidence[k] > evidence[k0] - cfg.rot_margin]
     figures = {"evidence": evidence[k0], "alternative_evidence": evidence[k1] if k1 is not None else 0.0,
-               "near_spread_deg": max(near, default=0.0),
-               "edges_agreement": float(edges[k0]),
-               "alternative_edges_agreement": float(edges[k1]) if k1 is not None else None}
+               "near_spread_deg": max(near, default=0.0)}
+    if edges_too:
+        figures["edges_agreement"] = float(edges[k0])
+        figures["alternative_edges_agreement"] = float(edges[k1]) if k1 is not None else None
     if sc.pose is not None:
         figures["pose_agreement"] = float(pose[k0])
         figures["alternative_pose_agreement"] = float(pose[k1]) if k1 is not None else None
@@ -2960,12 +3013,13 @@ def _disagreement(echo, fit, figures, cfg):
         echo.disagreement_mm = diff
 
 
-def _decide(sc, fits, cfg, prior, n_tried, warm=False):
-    """Stage 3 on the fits: the choice, the chosen pose matched once more at its fitted pose and
-    fitted to its fixed point, and the ``Rotation`` (or why none)."""
+def _decide(sc, fits, cfg, prior, n_tried, warm=False, edges=True):
+    """Stage 3 on the fits: the choice (``edges``: as ``_choose`` takes it), the chosen pose
+    matched once more at its fitted pose and fitted to its fixed point, and the ``Rotation`` (or
+    why none)."""
     if not fits:
         return unfixed("too few matched pairs to fix the rotation", n_tried)
-    chosen, alt, figures = _choose(sc, fits, cfg)
+    chosen, alt, figures = _choose(sc, fits, cfg, edges)
     # the same fit chosen again (once the range profiles' poses have joined) has the same final fit
     final = next((got for f, pr, got in sc.finals if f is chosen and pr == prior), False)
     if final is False:
