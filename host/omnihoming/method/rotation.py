@@ -846,6 +846,7 @@ def _fit_many(ft, fc, jobs, cfg, settle=True, warm=None, tol=None, terms=None):
               [c_final] * (cfg.robust_iters if settle else 0))
     if warm is not None:  # near the solution already: the last phase alone (``settle``: the second)
         phases = ([], phases[1]) if settle else ([c_final] * cfg.robust_iters, [])
+    ws = _Step(PXY, RC, TC, work)  # the steps' arrays, made once
     alive = [True] * h_n  # no fit has failed (no weight left, a singular system)
     N = [None] * h_n
     for follow, schedule in enumerate(phases):
@@ -864,7 +865,7 @@ def _fit_many(ft, fc, jobs, cfg, settle=True, warm=None, tol=None, terms=None):
                             for k, v in enumerate(new):
                                 info[k][h, :ns[h]] = v[ends[h] - ns[h]:ends[h]]
             steps = _gauss_newton_many(PXY, RC, TC, dphi, d, work, c, ns, run,
-                                       newton=follow and cfg.rot_settle_newton)
+                                       newton=follow and cfg.rot_settle_newton, ws=ws)
             for h, step in enumerate(steps):
                 if step is None:
                     continue
@@ -904,10 +905,9 @@ def _fit_many(ft, fc, jobs, cfg, settle=True, warm=None, tol=None, terms=None):
                 if abs(x[0]) < stop and math.hypot(x[1], x[2]) < 1e4 * stop and c == c_final:
                     run[h] = False
     # final weights and residuals at the solution
-    z = np.empty((3, h_n, m))
-    rw, m2 = _biweights(PXY, RC, TC, dphi, d, work, c_final, z)
+    rw, m2 = _biweights(PXY, RC, TC, dphi, d, work, c_final, ws=ws)
     # (r_c·cos a, r_c·sin a at the solution, as the residuals' own: the same products)
-    off = np.hypot(PXY[0] - z[0] - d[:, :1], PXY[1] - z[1] - d[:, 1:])
+    off = np.hypot(PXY[0] - ws.z0 - d[:, :1], PXY[1] - ws.z1 - d[:, 1:])
     jac = _DEG_JAC
     for h, k in enumerate(rows_of):
         if not alive[h]:
@@ -933,31 +933,77 @@ _DEG_JAC = np.diag([math.degrees(1.0), 1.0, 1.0])
 _DEG_JAC.flags.writeable = False
 
 
-def _biweights(pxy, rc, tc, dphi, d, work, c, z):
+class _Step:
+    """The arrays a set of fits' Gauss–Newton steps write (``_biweights``, ``_gauss_newton_many``)
+    and the views of them those read, made once per set (``_fit_many``): each step writes them
+    whole, with the same products in the same order as into fresh ones — on a few dozen pairs
+    numpy's subscripts and allocations cost about what its arithmetic does."""
+
+    def __init__(self, pxy, rc, tc, work):
+        _two, h_n, m = pxy.shape
+        self.pxy, self.rc, self.tc, self.work = pxy, rc, tc, work
+        self.a = np.empty((h_n, m))
+        # r_c·cos a, r_c·sin a; then ∂e_x/∂δφ, ∂e_y/∂δφ: r_c·sin a, −r_c·cos a (z[1:])
+        self.z = z = np.empty((3, h_n, m))
+        self.u, self.jac, self.z0, self.z1, self.z2 = z[:2], z[1:], z[0], z[1], z[2]
+        self.r = r = np.empty((2, h_n, m))
+        self.r0, self.r1 = r[0], r[1]
+        self.rm = rm = np.empty((2, h_n, m))
+        self.rm0, self.rm1 = rm[0], rm[1]
+        self.l01, self.l12, self.mxy, self.mx, self.my = work[:2], work[1:3], work[3:], work[3], work[4]
+        self.t2 = np.empty((2, h_n, m))
+        self.t1 = np.empty((h_n, m))
+        # lhs[0] = w·k (k = Λ·∂e/∂δφ), lhs[1] = w·m (m = Λ·e)
+        self.lhs = lhs = np.empty((2, 2, h_n, m))
+        self.k, self.lhs1 = lhs[0], lhs[1]
+        self.V = V = np.empty((3, h_n, m))
+        self.V0, self.V12 = V[0], V[1:]
+        self.q = np.empty((h_n, m))
+        self.QV = np.empty((3, h_n, m))
+        self.d = self.dT = None
+        self.ns = self.rows = None
+
+    def fits(self, ns):
+        """Each fit's views over its own ``ns`` pairs (made once per ``ns``)."""
+        if self.ns != ns:
+            w, work, lhs, jac, QV, V = self.rm0, self.work, self.lhs, self.jac, self.QV, self.V
+            self.rows = [(w[h, :n], work[:, h, :n], lhs[:, :, h, :n], jac[None, :, h, :n],
+                          lhs[0, :, h, :n], QV[:, None, h, :n], V[None, :, h, :n])
+                         for h, n in enumerate(ns)]
+            self.ns = list(ns)
+        return self.rows
+
+
+def _biweights(pxy, rc, tc, dphi, d, work, c, z=None, ws=None):
     """Element-wise part of a Gauss–Newton step for each row (a fit) of (fits × pairs) arrays, at
     δφ = ``dphi`` (a column) and C − T = ``d`` (rows): (biweights, squared Mahalanobis residuals).
     Pair residual e = P − r_c·u(a) − d, a = θ_c + δφ; ``pxy`` (2, fits, pairs): P's x and y.
 
     ``work`` (5, fits, pairs): the pairs' information (l00, l01, l11, as ``_information`` gives
-    it), then the Mahalanobis residual vectors (mx, my), written here; ``z`` (3, fits, pairs):
-    r_c·cos a, r_c·sin a written here (the third row is the caller's). Each value as the plain
-    expressions of one pair give it — the x and y rows side by side in one call each, the
+    it), then the Mahalanobis residual vectors (mx, my), written here; r_c·cos a, r_c·sin a are
+    written into the first two rows of ``ws.z`` (``_Step`` of these arrays, made here when None;
+    the third row is the caller's), and both results are views of ``ws``'s arrays. Each value as
+    the plain expressions of one pair give it — the x and y rows side by side in one call each, the
     temporaries reused: this runs at every step of every fit."""
-    a = tc + dphi
-    u = z[:2]
-    np.cos(a, out=u[0])
-    np.sin(a, out=u[1])
+    if ws is None:
+        ws = _Step(pxy, rc, tc, work)
+    if ws.d is not d:
+        ws.d, ws.dT = d, d.T[:, :, None]
+    a = np.add(tc, dphi, out=ws.a)
+    u = ws.u
+    np.cos(a, out=ws.z0)
+    np.sin(a, out=ws.z1)
     u *= rc
-    r = pxy - u
-    r -= d.T[:, :, None]
-    m = work[3:]
-    np.multiply(work[:2], r[0], out=m)  # l00·rx, l01·rx
-    m += work[1:3] * r[1]  # + l01·ry, l11·ry: mx, my
-    rm = r * m
-    m2 = np.add(rm[0], rm[1], out=r[0])
+    r = np.subtract(pxy, u, out=ws.r)
+    r -= ws.dT
+    m = ws.mxy
+    np.multiply(ws.l01, ws.r0, out=m)  # l00·rx, l01·rx
+    m += np.multiply(ws.l12, ws.r1, out=ws.t2)  # + l01·ry, l11·ry: mx, my
+    np.multiply(r, m, out=ws.rm)
+    m2 = np.add(ws.rm0, ws.rm1, out=ws.r0)
     # Tukey's biweight (1 − u²)² where u² < 1, else 0: 1 − u² > 0 exactly where u² < 1 (and fmax
     # takes a NaN, which fails u² < 1, to 0 as well)
-    w = np.multiply(m2, 1.0 / (c * c), out=rm[0])
+    w = np.multiply(m2, 1.0 / (c * c), out=ws.rm0)
     np.subtract(1.0, w, out=w)
     np.fmax(w, 0.0, out=w)
     np.square(w, out=w)
@@ -967,7 +1013,7 @@ def _biweights(pxy, rc, tc, dphi, d, work, c, z):
 _add_reduce = np.add.reduce
 
 
-def _gauss_newton_many(pxy, rc, tc, dphi, d, work, c, ns, run, newton=False):
+def _gauss_newton_many(pxy, rc, tc, dphi, d, work, c, ns, run, newton=False, ws=None):
     """One biweighted Gauss–Newton step of (δφ, C − T) for each fit (row) that ``run`` marks: per
     fit (normal matrix N as nested lists, right side g, weights over its own pairs), else None.
     ∂e/∂δφ = r_c·(sin a, −cos a), ∂e/∂d = −I; each fit's sums over its own ``ns`` pairs.
@@ -975,51 +1021,49 @@ def _gauss_newton_many(pxy, rc, tc, dphi, d, work, c, ns, run, newton=False):
     ``work`` (5, fits, pairs): the pairs' information (l00, l01, l11, as ``_information`` gives
     it), then room for the step's Mahalanobis residuals (``_biweights``). Each fit's nine dot
     products are taken in two ``np.vecdot`` calls, which take each row's product as ``np.dot``
-    does (the same BLAS ddot): the same sums, bit for bit, as nine ``np.dot`` calls.
+    does (the same BLAS ddot): the same sums, bit for bit, as nine ``np.dot`` calls. ``ws``: the
+    ``_Step`` of these arrays (made here when None); the weights returned are views of its arrays,
+    which the next step overwrites.
 
     ``newton``: each fit's step also with Newton's matrix H of the biweighted objective
     ½ Σ ρ(s), s = eᵀΛe, ρ' = w: H = N + Σ 2·w'(s)·v·vᵀ, v = Jᵀ·Λe, w'(s) = −2·√w / c² — the
     weights' own change with the pose, which reweighting alone (N) leaves to the next step, so
     that a pair the fit is pushing out leaves in one or two steps rather than ten (the fixed
     point, Σ w·Jᵀ·Λe = 0, is the same). Returned as a fourth item (None without ``newton``)."""
-    _two, h_n, m = pxy.shape
-    z = np.empty((3, h_n, m))  # r_c·cos a, then ∂e_x/∂δφ, ∂e_y/∂δφ: r_c·sin a, −r_c·cos a
-    w, _m2 = _biweights(pxy, rc, tc, dphi, d, work, c, z)
-    jac = z[1:]
-    np.negative(z[0], out=z[2])
-    # lhs[0] = w·k (k = Λ·∂e/∂δφ), lhs[1] = w·m (m = Λ·e), each against jac below
-    lhs = np.empty((2, 2, h_n, m))
-    k = lhs[0]
-    np.multiply(work[:2], jac[0], out=k)  # l00·jx, l01·jx
-    k += work[1:3] * jac[1]  # + l01·jy, l11·jy: kx, ky
+    if ws is None:
+        ws = _Step(pxy, rc, tc, work)
+    w, _m2 = _biweights(pxy, rc, tc, dphi, d, work, c, ws=ws)
+    jac0, jac1 = ws.z1, ws.z2
+    np.negative(ws.z0, out=jac1)
+    k = ws.k
+    np.multiply(ws.l01, jac0, out=k)  # l00·jx, l01·jx
+    k += np.multiply(ws.l12, jac1, out=ws.t2)  # + l01·jy, l11·jy: kx, ky
     k *= w
-    np.multiply(w, work[3:], out=lhs[1])
+    np.multiply(w, ws.mxy, out=ws.lhs1)
     vecdot, reduce = np.vecdot, _add_reduce
     if newton:
         # v = (m·j, −mx, −my) per pair, m = Λe; V holds (m·j, mx, my) and QV its q = 2·w' multiple
-        V = np.empty((3, h_n, m))
-        np.multiply(work[3], jac[0], out=V[0])
-        V[0] += work[4] * jac[1]
-        V[1:] = work[3:]
-        q = np.sqrt(w)
+        V0 = ws.V0
+        np.multiply(ws.mx, jac0, out=V0)
+        V0 += np.multiply(ws.my, jac1, out=ws.t1)
+        np.copyto(ws.V12, ws.mxy)
+        q = np.sqrt(w, out=ws.q)
         q *= -4.0 / (c * c)
-        QV = V * q
+        np.multiply(ws.V, q, out=ws.QV)
     out = []
-    for h, n in enumerate(ns):
+    for h, (wh, work_h, lhs_h, jac_h, k_h, qv_h, v_h) in enumerate(ws.fits(ns)):
         if not run[h]:
             out.append(None)
             continue
-        wh = w[h, :n]
         # w·l00, w·l01, w·l11, w·mx, w·my
-        (n11, n12, n22, g1, g2) = vecdot(wh, work[:, h, :n]).tolist()
+        (n11, n12, n22, g1, g2) = vecdot(wh, work_h).tolist()
         # (w·kx)·jx, (w·ky)·jy; (w·mx)·jx, (w·my)·jy
-        (kjx, kjy), (mjx, mjy) = vecdot(lhs[:, :, h, :n], jac[None, :, h, :n]).tolist()
-        s_kx, s_ky = reduce(lhs[0, :, h, :n], axis=1).tolist()  # Σ w·kx, Σ w·ky
+        (kjx, kjy), (mjx, mjy) = vecdot(lhs_h, jac_h).tolist()
+        s_kx, s_ky = reduce(k_h, axis=1).tolist()  # Σ w·kx, Σ w·ky
         n01, n02 = -s_kx, -s_ky
         H = None
         if newton:
-            (e00, e01, e02), (_e10, e11, e12), (_e20, _e21, e22) = vecdot(
-                QV[:, None, h, :n], V[None, :, h, :n]).tolist()
+            (e00, e01, e02), (_e10, e11, e12), (_e20, _e21, e22) = vecdot(qv_h, v_h).tolist()
             # (the signs: v's last two entries are −mx, −my)
             H = [[kjx + kjy + e00, n01 - e01, n02 - e02], [n01 - e01, n11 + e11, n12 + e12],
                  [n02 - e02, n12 + e12, n22 + e22]]
