@@ -15,6 +15,7 @@ import pytest
 from conftest import RecordingMover
 from omnihoming import homing
 from omnihoming.method import echofit, rotation
+from omnihoming.method.config import DEFAULT as DEFAULT_CONFIG
 from omnihoming.method.solve import Solution
 
 
@@ -174,6 +175,32 @@ def test_where_an_answer_driven_on_predicts_an_echoes_answer_on_one_pair_carries
     assert not homing.supports(_echo_answer(7.0, 110.0, 300.0, used=2, sigma_l=4.0), True, True)[0]
     three = _echo_answer(7.0, 110.0, 300.0, used=3, sigma_l=4.0)
     assert homing.supports(three, arriving=True, confirmed=True) == (True, None)
+
+
+def test_an_echoes_answer_read_alike_by_the_light_arrives_on_one_pair_where_dead_reckoning_agrees():
+    # the method let it stand near the place on few pairs for its light (``rotation._near_pairs``
+    # kept ``echo_near_light``, 0.75 asked): with dead reckoning agreeing it arrives on the
+    # ECHO_CONFIRMED_MIN_PAIRS (1) it moves on. The right answers of 1-2 pairs at the place in go's
+    # trials (sparse-297027-all, seed 821, world seed 297020) read 0.90-1.00; the half turn from
+    # the place's reflection in sparse-297015-light (seed 811) 0.45-0.64, refused by the method
+    bar = DEFAULT_CONFIG.echo_near_light
+    assert bar == 0.75
+
+    def near(used, light):
+        ans = _echo_answer(7.0, 110.0, 300.0, used=used, sigma_l=4.0)
+        if light is not None:
+            ans.rotation.evidence["echo_near_light"] = light
+        return ans
+    assert homing.read_alike(near(1, 0.95)) and homing.read_alike(near(1, bar))
+    assert not homing.read_alike(near(1, 0.74)) and not homing.read_alike(near(1, None))
+    assert homing.supports(near(1, 0.95), arriving=True, confirmed=True) == (True, None)
+    assert homing.supports(near(2, 0.95), arriving=True, confirmed=True) == (True, None)
+    # not alone (dead reckoning must agree), nor on no pair, nor where the light was not read
+    # (the solve with dead reckoning's φ as a prior: the method does not check it) or read apart
+    assert not homing.supports(near(1, 0.95), arriving=True)[0]
+    assert not homing.supports(near(0, 0.95), arriving=True, confirmed=True)[0]
+    assert not homing.supports(near(2, None), arriving=True, confirmed=True)[0]
+    assert not homing.supports(near(2, 0.6), arriving=True, confirmed=True)[0]
 
 
 def test_a_pair_counts_for_a_confirmation_only_where_it_is_consistent_with_the_echoes_pose():

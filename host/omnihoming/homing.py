@@ -174,6 +174,15 @@ ECHO_CONFIRMED_MIN_PAIRS = 1
 #: and those 2 false; with the rule seed 811 had no false arrival, and the 7 right ones (seeds 721
 #: and 821, sparse rooms with everything changed) waited for 3 pairs: 6 of them missed, 1 late.
 ECHO_CONFIRMED_ARRIVE_MIN_PAIRS = ECHO_MIN_PAIRS
+#: ... unless the line sensors read the place alike (``read_alike``): then an echoes' answer that
+#: agrees with dead reckoning arrives on the ECHO_CONFIRMED_MIN_PAIRS it moves on. The method asks
+#: an echoes' own pose within 350 mm of the place on fewer than three pairs to read alike
+#: (``rotation._near_pairs``) or refuses it; a half turn from the place's reflection reads
+#: 0.45-0.64 (sparse-297015-light), the right answers of 1-2 pairs at the place 0.90-1.00
+#: (docs/ROTATION.md "Checked against what it rests on"). So the answer that arrives rests on
+#: three readings that do not share a cause: the echoes' pose, the light there, and where dead
+#: reckoning put the robot. The solve with dead reckoning's φ as a prior is not so checked
+#: (the method stands aside where a prior holds φ), and arrives on ECHO_CONFIRMED_ARRIVE_MIN_PAIRS.
 #: ... from a scan at least CONFIRM_MIN_TRAVEL_MM (driven, by dead reckoning; the robot's own
 #: size) from the one that gave the remembered answer: in go's trials an exploratory move that
 #: bumped at once left the robot where it was, and its next scan gave the same wrong answer
@@ -697,13 +706,25 @@ def echo_fixed(sol):
     return rot is not None and getattr(rot, "echo", None) is not None
 
 
+def read_alike(sol):
+    """True when the method's near check let an echoes' pose near the place stand on few feature
+    pairs for its light: the rotation's ``echo_near_light`` (the two line sensors' agreement
+    there, ``rotation._near_pairs``) at least the method's ``echo_near_light``. False where the
+    check did not run (farther out, three pairs or more, another kind of pose, or a solve with a
+    prior φ)."""
+    evidence = getattr(getattr(sol, "rotation", None), "evidence", None) or {}
+    light = evidence.get("echo_near_light")
+    return light is not None and light >= DEFAULT_CONFIG.echo_near_light
+
+
 def echo_carried(sol, confirmed=False, arriving=False):
     """True when the echoes carry the answer (``supports`` asks no pair count of it): they fixed
     its pose (``echo_fixed``), at least ECHO_MIN_PAIRS feature pairs agree with it (``confirmed``
-    by dead reckoning: ECHO_CONFIRMED_MIN_PAIRS, ECHO_CONFIRMED_ARRIVE_MIN_PAIRS ``arriving``),
+    by dead reckoning: ECHO_CONFIRMED_MIN_PAIRS, ECHO_CONFIRMED_ARRIVE_MIN_PAIRS ``arriving``
+    unless the line sensors read the place alike, ``read_alike``),
     and the place has few features (fewer than 16: ``weak_pairs`` below MIN_PAIRS_USED)."""
-    need = ((ECHO_CONFIRMED_ARRIVE_MIN_PAIRS if arriving else ECHO_CONFIRMED_MIN_PAIRS)
-            if confirmed else ECHO_MIN_PAIRS)
+    need = ((ECHO_CONFIRMED_ARRIVE_MIN_PAIRS if arriving and not read_alike(sol)
+             else ECHO_CONFIRMED_MIN_PAIRS) if confirmed else ECHO_MIN_PAIRS)
     if not echo_fixed(sol) or (sol.uncertainty.get("pairs_used") or 0) < need:
         return False
     return weak_pairs(sol.n_target) < MIN_PAIRS_USED
