@@ -203,6 +203,34 @@ def test_an_echoes_answer_read_alike_by_the_light_arrives_on_one_pair_where_dead
     assert not homing.supports(near(2, 0.6), arriving=True, confirmed=True)[0]
 
 
+def test_at_a_sparse_places_changed_room_the_method_reads_the_answer_alike_and_it_may_arrive():
+    # sparse room 297027 with everything changed (a world of go's changed trials,
+    # ``tools/go_trials.py --world-seed 297020``; seed 821's four runs there stopped at the place
+    # on 1-2 pairs before ``read_alike``): 11 mm from the place the echoes' own pose stands on
+    # 2.0 feature pairs because the line sensors read it alike (0.97 here); it arrives only
+    # where dead reckoning agrees
+    from omnihoming.evaluation.changes import changed_world
+    from omnihoming.evaluation.scenes import scan_at
+    from omnihoming.evaluation.worlds import random_scene
+    from omnihoming.fw import world as world_mod
+    from omnihoming.method.solve import solve
+
+    d, pairs = random_scene(297027, n_pairs=1, rooms="sparse")
+    place = pairs[0][0]
+    d["places"] = {"target": list(place)}
+    changed, _ = changed_world(d, "all", 297027, keep_clear=[place])
+    t = scan_at(world_mod.World.from_dict(d), place, noise_seed=1)
+    c = scan_at(world_mod.World.from_dict(changed), (place[0], place[1] + 12), noise_seed=5,
+                heading_deg=120.0)
+    sol = solve(t, c, "robust", details=False)
+    assert sol.answerable and homing.echo_fixed(sol) and abs(sol.l_mm - 12.0) < 5.0
+    assert sol.uncertainty["pairs_used"] == 2 and len(t.features) < 16
+    assert sol.rotation.evidence["echo_near_light"] >= DEFAULT_CONFIG.echo_near_light
+    assert homing.read_alike(sol)
+    assert homing.supports(sol, arriving=True, confirmed=True) == (True, None)
+    assert not homing.supports(sol, arriving=True)[0]
+
+
 def test_a_pair_counts_for_a_confirmation_only_where_it_is_consistent_with_the_echoes_pose():
     # the same poses again, each answer with one pair used by the solve at its φ. Where the
     # estimate counted the feature pairs consistent with the echoes' pose itself
