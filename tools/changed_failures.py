@@ -143,6 +143,7 @@ _ECHO_REASONS = (
     ("nor does the features' best explanation name it", "echoes alone: lead under the bar"),
     ("but the next lines up more", "echoes: runner-up of another turn lines up more edges"),
     ("through surfaces the target saw", "echoes: read through the target's walls"),
+    ("half a turn about its middle", "echoes: near pose on few pairs (the room's half turn)"),
 )
 
 
