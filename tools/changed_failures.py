@@ -114,6 +114,7 @@ FAIL_MM = 40.0
 #: (words the rotation's reason holds, class); the first that matches names it. An echoes'
 #: refusal follows the features' after "; " and is classed on its own (``reason_class``).
 _FEATURE_REASONS = (
+    ("from the place's reflection", "near echoes' pose of few pairs: the room alike half-turned"),
     ("half a turn away", "near few-pair pose: the half turn explains as well"),
     ("from itself turned", "echoes' pose of few pairs: the outline turned explains as well"),
     ("too few to confirm it", "echoes' pose of few pairs: edges under the bar"),
@@ -143,7 +144,6 @@ _ECHO_REASONS = (
     ("nor does the features' best explanation name it", "echoes alone: lead under the bar"),
     ("but the next lines up more", "echoes: runner-up of another turn lines up more edges"),
     ("through surfaces the target saw", "echoes: read through the target's walls"),
-    ("half a turn about its middle", "echoes: near pose on few pairs (the room's half turn)"),
 )
 
 
