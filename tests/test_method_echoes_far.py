@@ -60,9 +60,11 @@ def test_a_sparse_rooms_pose_along_its_long_walls_gives_way_to_the_truths_transl
 
 
 def _far_answer(sp):
-    # (the light among poses laid alike, echo_light_under_best, would take the same pose where
-    # the far rule does not: both off for "before")
-    sol = _refused_then_right(sp, {"echo_far_inliers": 0.0, "echo_light_under_best": 0.0})
+    # (the light among poses laid alike, echo_light_under_best, and the net share and the light
+    # together, echo_joint_margin, would take the same pose where the far rule does not: all off
+    # for "before")
+    sol = _refused_then_right(sp, {"echo_far_inliers": 0.0, "echo_light_under_best": 0.0,
+                                   "echo_joint_margin": 0.0})
     ev = sol.rotation.evidence
     assert ev["echo_far_lead"] is True
     assert DEFAULT.echo_far_inliers <= ev["echo_inliers"] < DEFAULT.echo_min_inliers
@@ -97,13 +99,13 @@ def test_a_pose_under_the_far_distance_is_left_to_the_echoes_bar():
     # from that near the room's outline turned lays the echoes as well (the wrong poses so taken
     # on the development rooms said 47–497 mm), so the rule does not take it. With the distance
     # asked of nobody it would be answered. (The light among poses laid alike answers it now —
-    # 0.83 at the pose, 27.5 mm off with σ_v 14.1 mm, main at 8dd7979 with that rule —, not the
-    # far rule: it is off here.)
+    # 0.83 at the pose, 27.5 mm off with σ_v 14.1 mm, main at 8dd7979 with that rule —, and so
+    # would the net share and the light together, not the far rule: both are off here.)
     sp = changed.room_changed_pairs(209014, [2], "all", "sparse")[0]
-    sol = solve(sp.target, sp.current, "robust", cfg=DEFAULT.replace(echo_light_under_best=0.0))
+    off = {"echo_light_under_best": 0.0, "echo_joint_margin": 0.0}
+    sol = solve(sp.target, sp.current, "robust", cfg=DEFAULT.replace(**off))
     assert not sol.answerable and "lay at best 43 %" in sol.reason
     assert "echo_far_lead" not in sol.rotation.evidence
-    near = solve(sp.target, sp.current, "robust",
-                 cfg=DEFAULT.replace(echo_far_mm=0.0, echo_light_under_best=0.0))
+    near = solve(sp.target, sp.current, "robust", cfg=DEFAULT.replace(echo_far_mm=0.0, **off))
     assert near.answerable and near.rotation.evidence["echo_far_lead"] is True
     assert near.l_mm < DEFAULT.echo_far_mm

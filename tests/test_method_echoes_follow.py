@@ -24,7 +24,8 @@ def _right_echoes_answer(sol, sp, followed=False):
 def _refused_without(sp, words, **rule_off):
     """The solve with a rule switched off (``rule_off``) refused with ``words`` in its reason
     (None: any); → the solve with every rule."""
-    before = solve(sp.target, sp.current, "robust", cfg=DEFAULT.replace(**rule_off))
+    # (the net share and the light together, echo_joint_margin, would answer some of them too)
+    before = solve(sp.target, sp.current, "robust", cfg=DEFAULT.replace(echo_joint_margin=0.0, **rule_off))
     assert not before.answerable
     assert words is None or words in before.reason
     return solve(sp.target, sp.current, "robust")
@@ -67,7 +68,9 @@ def test_echoes_followed_from_the_features_pose_where_no_pair_confirms_their_own
     # chance) refuses it now — the one right echoes' answer of 4,101 measured it costs (config.py)
     # —, so the follow is shown with the floor off.
     sp = changed.room_changed_pairs(279003, [0], "all", "sparse")[0]
-    floor_off = DEFAULT.replace(echo_floor_edges=0.0)
+    # (the net share and the light together, echo_joint_margin, would take the echoes' own
+    # pose, the same, before the follow: off)
+    floor_off = DEFAULT.replace(echo_floor_edges=0.0, echo_joint_margin=0.0)
     before = solve(sp.target, sp.current, "robust", cfg=floor_off.replace(echo_follow_deg=0.0))
     assert not before.answerable
     sol = solve(sp.target, sp.current, "robust", cfg=floor_off)
@@ -81,7 +84,8 @@ def test_echoes_followed_from_the_features_pose_where_no_pair_confirms_their_own
 def test_no_follow_beyond_its_reach():
     # The same pair with echo_follow_deg below the 10.5° the echoes moved: refused as before.
     sp = changed.room_changed_pairs(279003, [0], "all", "sparse")[0]
-    sol = solve(sp.target, sp.current, "robust", cfg=DEFAULT.replace(echo_follow_deg=10.0))
+    sol = solve(sp.target, sp.current, "robust",
+                cfg=DEFAULT.replace(echo_follow_deg=10.0, echo_joint_margin=0.0))
     assert not sol.answerable
     assert "is not where the range profiles fit" in sol.reason
 
@@ -108,7 +112,9 @@ def test_a_runner_up_whose_edges_stand_too_keeps_the_refusal():
     # do (echo_light_best, off here): they read the best alike and the quarter turn not, and
     # the answer is the best's, 2.3 mm off with σ_v 4.3 mm.
     sp = changed.room_changed_pairs(209005, [2], "all", "sparse")[0]
-    sol = solve(sp.target, sp.current, "robust", cfg=DEFAULT.replace(echo_light_best=0.0))
+    # (the net share and the light together, echo_joint_margin, read the light too: off)
+    sol = solve(sp.target, sp.current, "robust",
+                cfg=DEFAULT.replace(echo_light_best=0.0, echo_joint_margin=0.0))
     assert not sol.answerable
     ev = sol.rotation.evidence
     assert ev["echo_alternative_edges_agreement"] >= DEFAULT.echo_edge_chance * ev["echo_edges_chance"]

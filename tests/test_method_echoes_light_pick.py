@@ -20,7 +20,9 @@ def _refused_then_right(sp):
     """Refused with the rule off for the echoes' share ("lay at best"); answered with the defaults
     through the rule within 40 mm and 2σ_v of the truth, φ within 1° (the search's tests'
     ``_refused_then_right``): → the solve."""
-    sol = _refused_then_right_by(sp, DEFAULT.replace(echo_light_under_best=0.0), "lay at best")
+    # (the net share and the light together, echo_joint_margin, would take some of them: off)
+    sol = _refused_then_right_by(sp, DEFAULT.replace(echo_light_under_best=0.0, echo_joint_margin=0.0),
+                                 "lay at best")
     ev = sol.rotation.evidence
     assert ev["echo_light_under_bar"] is True
     assert ev["echo_light"] >= DEFAULT.echo_light_under_best

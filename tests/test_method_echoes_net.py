@@ -82,7 +82,9 @@ def _refused_then_right(room, k, kind, rooms, why):
     """Refused with the rule off for ``why``; answered with the defaults from the echoes' net
     lead, within 40 mm and 2σ_v of the truth, φ within 1°: → the solve."""
     sp = changed.room_changed_pairs(room, [k], kind, rooms)[0]
-    before = solve(sp.target, sp.current, "robust", cfg=DEFAULT.replace(echo_net_share=0.0))
+    # (the net share with the light, echo_joint_margin, would answer it too: off before)
+    before = solve(sp.target, sp.current, "robust",
+                   cfg=DEFAULT.replace(echo_net_share=0.0, echo_joint_margin=0.0))
     assert not before.answerable and why in before.reason
     sol = solve(sp.target, sp.current, "robust")
     assert sol.answerable and sol.rotation.echo is not None

@@ -19,10 +19,10 @@ def _refused_then_answered(sp, off, words, **also):
     """Refused with the rule off (``off``: the config's change), the reason saying ``words``;
     answered with it from an echoes' pose: → the solve (``also``: a change of the config for
     both)."""
-    # (the echoes' net share, echo_net_share, off before too: where the rule tested is off it
-    # answers some of these pairs itself)
+    # (the echoes' net share, echo_net_share, and it with the light, echo_joint_margin, off
+    # before too: where the rule tested is off they answer some of these pairs themselves)
     before = solve(sp.target, sp.current, "robust",
-                   cfg=DEFAULT.replace(**off, echo_net_share=0.0, **also))
+                   cfg=DEFAULT.replace(**off, echo_net_share=0.0, echo_joint_margin=0.0, **also))
     assert not before.answerable
     assert words in before.reason
     sol = solve(sp.target, sp.current, "robust", cfg=DEFAULT.replace(**also))

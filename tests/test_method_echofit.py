@@ -254,9 +254,11 @@ def test_when_the_echoes_cannot_tell_either_the_reason_says_so():
     # consistent pairs at best, and the echoes fit the pose and its half turn about as well (55 %
     # and 51 % of them: a margin under echo_margin): no answer, and the reason names both. The
     # features' best is the echoes' best, but their runner-up is the same half turn: both readings
-    # doubt the same pose, so together they do not tell either.
+    # doubt the same pose, so together they do not tell either. (What each reads through the
+    # target's walls and the light do: the net share and the light together answer it, 14.4 mm
+    # off with σ_v 32.8 mm — off here.)
     sp = changed.room_changed_pairs(84005, [2], "all", "sparse")[0]
-    sol = solve(sp.target, sp.current, "robust")
+    sol = solve(sp.target, sp.current, "robust", cfg=DEFAULT.replace(echo_joint_margin=0.0))
     assert not sol.answerable and sol.rotation.echo is None
     ev = sol.rotation.evidence
     assert DEFAULT.echo_min_inliers <= ev["echo_inliers"] < ev["echo_alternative_inliers"] + DEFAULT.echo_margin
@@ -305,10 +307,10 @@ def test_features_and_echoes_that_agree_fix_a_pose_neither_fixes_alone(room, k, 
     sp = changed.room_changed_pairs(room, [k], kind, rooms)[0]
     # (the features' edges break the echoes' tie in both too, echo_tiebreak_edges: off, to test
     # the corroboration alone; so do the echoes' net share, echo_net_share, and the line sensors'
-    # word, echo_light_best)
+    # word, echo_light_best, and the net share with the light, echo_joint_margin)
     alone = solve(sp.target, sp.current, "robust",
                   cfg=DEFAULT.replace(echo_corroborate=False, echo_tiebreak_edges=0.0,
-                                      echo_net_share=0.0, echo_light_best=0.0))
+                                      echo_net_share=0.0, echo_light_best=0.0, echo_joint_margin=0.0))
     assert not alone.answerable and "rotation" in alone.reason
     assert "about equally well" in alone.reason  # the echoes' own refusal, added to the features'
     sol = solve(sp.target, sp.current, "robust")

@@ -773,6 +773,29 @@ class MethodConfig:
     echo_net_share: float = 0.3
     echo_net_margin: float = 0.1
     echo_net_sigma_scale: float = 3.0
+    #: The echoes' net share and the light together (``rotation._net_and_light``,
+    #: ``_joint_pick``; docs/ROTATION.md "What the pose reads through and the light, together"):
+    #: where the echoes leave the pose undecided and every rule before would refuse it, each
+    #: fitted pose scored by its net share plus echo_joint_light × its line sensors' agreement,
+    #: the best taken when its net share is echo_joint_net or more, its light echo_joint_best or
+    #: more, its score leads every distinct pose's by echo_joint_margin, its pose check is
+    #: rot_min_pose or more, its edges line up echo_floor_edges times chance or more and each
+    #: place is in sight of the other at it (``rotation._in_sight``); every later check applies,
+    #: its covariance scaled as the net share's pick (echo_net_sigma_scale); not in the search
+    #: after a refused features' pose; margin 0: off. With echo_joint_checks the checks that
+    #: yield to the light, the net share's check and the outline's turns yield to the same score
+    #: too. Chosen on a table of every pose fitted on the refused changed pairs of rooms 790000,
+    #: 795000, 800000 and half of 805000 onwards (main at 9a1a15f): at these round figures the
+    #: score took the truth on 14, its basin fitted 5° off on one, and two wrong poses, both out
+    #: of each other's sight (the light weighed 0.5 took more wrong ones). The search after a
+    #: refusal left out for 351013/0 (a test's; 1294 mm off with σ_v 23 mm), the edges' floor
+    #: added for 910000's 914013/1 twin (2084 mm off, σ_v 171 mm, its edges at 0). Measured per
+    #: scan, off against on: docs/ROTATION.md.
+    echo_joint_light: float = 0.3
+    echo_joint_net: float = 0.25
+    echo_joint_best: float = 0.5
+    echo_joint_margin: float = 0.1
+    echo_joint_checks: bool = True
     #: Of two echoes' poses laid about alike (within echo_margin), the one the features confirm
     #: (echo_confirm_pairs pairs, edges echo_alone_edges times chance) where the other has fewer
     #: than echo_confirm_pairs pairs (``rotation._confirmed_of_two``; the runner-up too, where it

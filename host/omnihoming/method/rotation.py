@@ -2027,6 +2027,10 @@ def _outline_turned(sc, rot, cfg, target_scan, current_scan, prior=None):
     other, f = best
     ev.update(outline_turn_deg=f.phi_deg, outline_turn_edges=other,
               outline_turn_laid=float(f.inliers))
+    if (edges >= cfg.echo_floor_edges * _edge_chance(sc.tgt, sc.cur, cfg)
+            and _joint_leads(tc, cc, target_scan, current_scan, here, laid, f, cfg, ev)):
+        # (the answer's edges at least as often as chance, as ``_joint_pick`` asks)
+        return rot
     return _unfixed_near(rot, (
         "the range profiles' best pose (%.1f°, %.0f %% of the echoes, %.1f consistent feature"
         " pairs) puts the robot %.0f mm from the place, but the room's outline turned by %.0f°"
@@ -2461,6 +2465,10 @@ def _echo_pose(sc, rot, starts, fits, cfg, target_scan, current_scan, next_poses
                                     "echo_alternative_inliers": alt.inliers if alt is not None else 0.0,
                                     "echo_alternative_deg": alt.phi_deg if alt is not None else None,
                                     "echo_deg": chosen.phi_deg})
+                elif (pick := _net_and_light(sc, tc, cc, target_scan, current_scan, each,
+                                             cfg, figures)) is not None:
+                    # the pose that both what it sees through and the light favour
+                    chosen, alt = pick
                 else:
                     return _echo_refused(rot, "the range profiles lay at best %.0f %% of the echoes"
                                          " onto each other (%.1f°)" % (100 * chosen.inliers,
@@ -2482,6 +2490,9 @@ def _echo_pose(sc, rot, starts, fits, cfg, target_scan, current_scan, next_poses
             if one is None and net is None and _light_agrees(target_scan, current_scan, chosen, each,
                                                              cfg, figures):
                 figures["echo_light_tiebreak"] = True
+            elif one is None and net is None and (pick := _net_and_light(
+                    sc, tc, cc, target_scan, current_scan, each, cfg, figures)) is not None:
+                chosen, alt = pick
             elif one is None and net is None:
                 return _echo_refused(rot, "the range profiles fit two poses about equally well (%.1f° with"
                                      " %.0f %% of the echoes, %.1f° with %.0f %%)" % (
@@ -2511,7 +2522,9 @@ def _echo_pose(sc, rot, starts, fits, cfg, target_scan, current_scan, next_poses
                              " more of the features' edges" % (chosen.phi_deg, 100 * chosen.inliers,
                                                                alt.phi_deg, 100 * alt.inliers))
     behind = _net_behind(tc, cc, chosen, each, cfg, figures)
-    if behind is not None:
+    if behind is not None and not (figures.get("echo_joint_lead") or _joint_names(
+            sc, tc, cc, target_scan, current_scan, chosen, each, cfg, figures)):
+        # (a pose the net share and the light favour together has had the net share weighed)
         return _echo_refused(rot, "the range profiles' best pose (%.1f°, %.0f %% of the echoes) reads"
                              " %.0f %% of them through surfaces the target saw there; another pose"
                              " (%.1f°) lays %.0f %% and reads through fewer" % (
@@ -2556,6 +2569,7 @@ def _echo_pose(sc, rot, starts, fits, cfg, target_scan, current_scan, next_poses
     feat_deg = rot.evidence.get("chosen_deg")
     if (cfg.echo_features_contradict and not rot.fixed and feat_deg is not None
             and not _light_agrees(target_scan, current_scan, chosen, each, cfg, figures)
+            and not _joint_names(sc, tc, cc, target_scan, current_scan, chosen, each, cfg, figures)
             and pairs < cfg.rot_min_pairs
             and rot.support >= cfg.rot_min_pairs
             and rot.evidence.get("pose_agreement", 0.0) >= cfg.rot_min_pose
@@ -2591,6 +2605,7 @@ def _echo_pose(sc, rot, starts, fits, cfg, target_scan, current_scan, next_poses
                 else cfg.echo_edge_chance)
     if (pairs < cfg.echo_confirm_pairs and edges < edge_bar * chance
             and not _light_agrees(target_scan, current_scan, chosen, each, cfg, figures)
+            and not _joint_names(sc, tc, cc, target_scan, current_scan, chosen, each, cfg, figures)
             and (mine < best_other + cfg.rot_margin or mine < cfg.rot_min_evidence)):
         return _echo_refused(rot, "the range profiles' best pose (%.1f°, %.0f %% of the echoes) is not"
                              " one the features confirm (%.1f consistent pairs, %.0f %% of the edges"
@@ -2614,6 +2629,7 @@ def _echo_pose(sc, rot, starts, fits, cfg, target_scan, current_scan, next_poses
                                     100 * other, 100 * edges))
     if (alone and lead < cfg.echo_alone_margin
             and not _light_agrees(target_scan, current_scan, chosen, each, cfg, figures)
+            and not _joint_names(sc, tc, cc, target_scan, current_scan, chosen, each, cfg, figures)
             and not _edges_alone(sc, chosen, alt, edges, chance, lead, figures, cfg)):
         return _echo_refused(rot, "no feature pair confirms the range profiles' best pose (%.1f°, %.0f %%"
                              " of the echoes) nor does the features' best explanation name it, and it"
@@ -2753,6 +2769,139 @@ def _light_under_bar(target_scan, current_scan, chosen, each, cfg, figures):
     figures["echo_light"] = best
     figures["echo_light_ok"] = True
     return pick, (rest[0] if rest else None)
+
+
+def _joint_pick(sc, tc, cc, target_scan, current_scan, each, cfg, figures):
+    """Of the fitted poses ``each``, the one the echoes and the light favour together: each
+    scored by its net share (``echofit.net_share``: laid less read through what the target saw)
+    plus ``echo_joint_light`` × its line sensors' agreement (``_light_at``; 0 where too few
+    points are seen), the best when its net share is ``echo_joint_net`` or more, its light
+    ``echo_joint_best`` or more, its score leads every distinct pose's (``echofit.distinct``) by
+    ``echo_joint_margin``, its pose check is ``rot_min_pose`` or more, each place is in sight
+    of the other at it (``_in_sight``) and its edges line up ``echo_floor_edges`` times as often
+    as chance or more (``_edge_check``, ``_edge_chance``) → (the fit, its light), else None; the
+    figures kept (``echo_joint``, ``echo_joint_alternative``, ``echo_joint_pose``,
+    ``echo_joint_edges``). Only with ``echo_joint_margin`` > 0, and not in the echoes' search
+    after a refused features' pose (``_echoes_after_refusal``)."""
+    if (cfg.echo_joint_margin <= 0 or target_scan is None or current_scan is None
+            or figures.get("echo_after_refusal")):
+        # (after the features' pose was refused the echoes may lay that same pose, which the
+        # score does not weigh against what refused it: room 351013 pair 0, a quarter turn the
+        # features fixed on 3.5 pairs with σ_φ 4.4°, came back laid 45 % reading 0.67, 1294 mm
+        # off with σ_v 23 mm)
+        return None
+    fits = [f for f in each if f is not None]
+    if not fits:
+        return None
+    light = [_light_at(target_scan, current_scan, f.phi_deg, f.d_mm, cfg) for f in fits]
+    score = [echofit.net_share(tc, cc, f, cfg) + cfg.echo_joint_light * (v if v is not None else 0.0)
+             for f, v in zip(fits, light)]
+    k = int(np.argmax(score))
+    best, lit = fits[k], light[k]
+    other = max((s for f, s in zip(fits, score) if echofit.distinct(f, best, cfg)), default=None)
+    figures["echo_joint"] = score[k]
+    figures["echo_joint_alternative"] = other
+    if (lit is None or lit < cfg.echo_joint_best
+            or score[k] - cfg.echo_joint_light * lit < cfg.echo_joint_net
+            or (other is not None and score[k] - other < cfg.echo_joint_margin)):
+        return None
+    pose = float(sc.pose(best.phi_deg, best.d_mm)) if sc.pose is not None else 0.0
+    figures["echo_joint_pose"] = pose
+    if pose < cfg.rot_min_pose or not _in_sight(target_scan, current_scan, best.phi_deg, best.d_mm, cfg):
+        return None
+    # (a pose whose edges line up less often than chance has nothing of the features behind it:
+    # in a sparse room the right turn slid 2 m along its plain walls, 914013 pair 1's twin, laid
+    # 54 % reading 0.59 with no edge of either scan in place)
+    edges = float(_edge_check(sc.tgt, sc.cur, [best.phi_deg], [best.d_mm], cfg)[0])
+    chance = _edge_chance(sc.tgt, sc.cur, cfg)
+    figures["echo_joint_edges"] = edges
+    if edges < cfg.echo_floor_edges * chance:
+        return None
+    return best, lit
+
+
+def _net_and_light(sc, tc, cc, target_scan, current_scan, each, cfg, figures):
+    """Where the echoes leave the pose undecided and every rule before would refuse it: the pose
+    the echoes' net share and the light favour together (``_joint_pick``). Neither reading alone
+    separates the truth from the room's outline turned (a turned outline may read as little
+    through the walls, or its walls be of like albedo), but they fail on different poses: the
+    outline turned puts readings past the target's walls or walls of other albedos where the
+    truth's stood, seldom neither. → (the pick, its covariance × ``echo_net_sigma_scale``² as
+    ``_net_chosen``'s, the best distinct pose by the share laid), its figures kept
+    (``echo_joint_lead``, and ``echo_light_ok`` True: the later checks that yield to the light
+    yield to it); None otherwise."""
+    got = _joint_pick(sc, tc, cc, target_scan, current_scan, each, cfg, figures)
+    if got is None:
+        return None
+    best, lit = got
+    fits = [f for f in each if f is not None]
+    alt = next((f for f in echofit.ranked_all(fits) if echofit.distinct(f, best, cfg)), None)
+    chosen = echofit.EchoFit(best.phi_deg, np.array(best.d_mm, float),
+                             best.cov * cfg.echo_net_sigma_scale ** 2, best.inliers)
+    figures.update({"echo_joint_lead": True, "echo_light": lit, "echo_light_ok": True,
+                    "echo_inliers": chosen.inliers,
+                    "echo_alternative_inliers": alt.inliers if alt is not None else 0.0,
+                    "echo_alternative_deg": alt.phi_deg if alt is not None else None,
+                    "echo_deg": chosen.phi_deg})
+    return chosen, alt
+
+
+def _joint_names(sc, tc, cc, target_scan, current_scan, chosen, each, cfg, figures):
+    """Do the echoes and the light together (``_joint_pick``) favour the echoes' chosen pose
+    (the same explanation: not ``echofit.distinct``)? The checks that yield to the light
+    (``_light_agrees``) yield to this too. Only with ``echo_joint_checks``; kept among the
+    figures (``echo_joint_names``)."""
+    if not cfg.echo_joint_checks:
+        return False
+    if "echo_joint_names" not in figures:
+        got = _joint_pick(sc, tc, cc, target_scan, current_scan, each, cfg, figures)
+        figures["echo_joint_names"] = got is not None and not echofit.distinct(got[0], chosen, cfg)
+    return figures["echo_joint_names"]
+
+
+def _joint_leads(tc, cc, target_scan, current_scan, here, laid, rival, cfg, figures):
+    """Does the answer ``here`` (laying ``laid`` of the echoes) lead the pose ``rival`` as
+    ``_joint_pick`` weighs them — its net share plus ``echo_joint_light`` × its light leading
+    the rival's by ``echo_joint_margin``, its net share ``echo_joint_net`` or more, its light
+    ``echo_joint_best`` or more, each place in sight of the other? A check that would refuse it
+    for that rival (``_outline_turned``) yields. Only with ``echo_joint_checks`` and not after a
+    refused features' pose (as ``_joint_pick``); the two scores kept among the figures
+    (``outline_joint``, ``outline_joint_rival``)."""
+    if not cfg.echo_joint_checks or cfg.echo_joint_margin <= 0 or figures.get("echo_after_refusal"):
+        return False
+    lit = _light_at(target_scan, current_scan, here.phi_deg, here.d_mm, cfg)
+    if lit is None or lit < cfg.echo_joint_best:
+        return False
+    net = laid - echofit.seen_through(tc, cc, here.phi_deg, here.d_mm, cfg)
+    other = _light_at(target_scan, current_scan, rival.phi_deg, rival.d_mm, cfg)
+    theirs = echofit.net_share(tc, cc, rival, cfg) + cfg.echo_joint_light * (other or 0.0)
+    mine = net + cfg.echo_joint_light * lit
+    figures["outline_joint"], figures["outline_joint_rival"] = mine, theirs
+    return (net >= cfg.echo_joint_net and mine - theirs >= cfg.echo_joint_margin
+            and _in_sight(target_scan, current_scan, here.phi_deg, here.d_mm, cfg))
+
+
+def _in_sight(target_scan, current_scan, phi_deg, d_mm, cfg):
+    """Does the pose (φ, C − T) leave each place in sight of the other: the target's sonar,
+    toward where the pose puts the current place, reads no nearer than it (its farthest reading
+    within half a cone, ``fz_r_cone_deg``, of that bearing; none in range reads as far), and the
+    current's toward the target place the same? The truth passes but where a thing stands
+    between the two places; a room's outline turned often puts the robot beyond a wall."""
+    d = np.asarray(d_mm, float)
+    dist = float(math.hypot(*d))
+    toward_c = math.degrees(math.atan2(d[1], d[0]))
+    for scan, bearing in ((target_scan, toward_c), (current_scan, toward_c + 180.0 - float(phi_deg))):
+        got = ranges.echoes(scan)
+        if got is None:
+            return False
+        r, _p, ok = got
+        n, step = len(r), scan.range_step_deg
+        half = int(round(0.5 * cfg.fz_r_cone_deg / step))
+        at = int(round((bearing % 360.0) / step))
+        idx = np.arange(at - half, at + half + 1) % n
+        if not (np.where(ok[idx], r[idx], np.inf) >= dist).any():
+            return False
+    return True
 
 
 def _more_translations(sc, starts, cfg, target_scan, current_scan):
