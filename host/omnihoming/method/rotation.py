@@ -397,8 +397,9 @@ def _turns(k_phi):
 
 def _chunk_grids(rows_max, n_cells, small, lane):
     """What a chunk of the vote's count adds to every vote's cell whatever the scans, computed
-    once per shape (read-only): each row's offset into the chunk's flat grids (rows_max, 1), and
-    which windows of the (n_cells + 1)² grid are true windows (1, else 0), flat over the rows."""
+    once per shape (read-only): each row's offset into the chunk's flat grids (rows_max, 1), which
+    windows of the (n_cells + 1)² grid are true windows (1, else 0), flat over the rows, and the
+    rows' own indices (rows_max,)."""
     key = ("chunk", rows_max, n_cells, np.dtype(small).str, np.dtype(lane).str)
     got = _VOTE_GRIDS.get(key)
     if got is None:
@@ -406,7 +407,7 @@ def _chunk_grids(rows_max, n_cells, small, lane):
         offsets = (np.arange(rows_max, dtype=lane) * lane(w_g * w_g))[:, None]
         valid = np.zeros((rows_max, w_g, w_g), small)
         valid[:, :n_cells - 1, :n_cells - 1] = 1
-        got = offsets, valid.ravel()
+        got = offsets, valid.ravel(), np.arange(rows_max)
         for a in got:
             a.flags.writeable = False
         _VOTE_GRIDS[key] = got
@@ -471,21 +472,25 @@ def _count_votes(tgt, cur, cfg, ci, tj, whole=True):
     # of a chunk's grids fits (it does for the default grid: lifted cells < 300, 20 × 42² < 2¹⁶)
     top = max(int(np.ceil(shift + 2.0 * cfg.match_r_max_mm * inv)) + 1, rows_max * n_grid)
     lane = np.uint16 if top < 2 ** 16 else np.uint32
-    offsets, valid = _chunk_grids(rows_max, n_cells, small, lane)
+    offsets, valid, ar = _chunk_grids(rows_max, n_cells, small, lane)
     n_q = len(ci)
-    f_a, f_b = np.empty((rows_max, n_q)), np.empty((rows_max, n_q))
     # the products' operands as whole (rows, votes) arrays: numpy takes a product of a column and a
     # row through buffers that repeat each (about 3× the time of the same product of two whole
     # arrays); the votes' figures repeated down the rows once, each chunk's cos and sin copied
-    # across them once (the same products, bit for bit)
+    # across them once (the same products, bit for bit); x = c·q_x − s·q_y and y = s·q_x + c·q_y
+    # side by side, then P − both, truncated, lowered by ``lift`` and clamped in one call each (a
+    # product of a (2, rows, votes) array and a (rows, votes) one would take numpy's broadcasting
+    # loop, about 2.5× the instructions of two plain products)
     tiles = np.empty((4, rows_max, n_q))
     for k, v in enumerate((qxs, qys, pxs, pys)):
         np.copyto(tiles[k], v)
-    t_qx, t_qy, t_px, t_py = tiles
-    f_c, f_s = np.empty((rows_max, n_q)), np.empty((rows_max, n_q))
+    t_qx, t_qy, t_pxy = tiles[0], tiles[1], tiles[2:]
+    f_c, f_s, f_a, f_b = (np.empty((rows_max, n_q)) for _ in range(4))
+    f_xy = np.empty((2, rows_max, n_q))
     # the clamp's bound as a whole array (numpy's minimum against a scalar takes no vector loop)
-    cap = np.empty((rows_max, n_q), lane)
+    cap = np.empty((2, rows_max, n_q), lane)
     cap.fill(n_cells)
+    lift_l, w_l = lane(lift), lane(w_g)
     # the chunk's cell counts in ``small`` and their sums along the grid, in buffers made once (a
     # fresh array of each per chunk is two allocations of 20 × 42² cells)
     cnt_all = np.empty(rows_max * n_grid, small)
@@ -503,23 +508,20 @@ def _count_votes(tgt, cur, cfg, ci, tj, whole=True):
             c, s = f_c[:k], f_s[:k]
             np.copyto(c, cp[part])
             np.copyto(s, sp[part])
-            a, b = f_a[:k], f_b[:k]
+            a, b, xy = f_a[:k], f_b[:k], f_xy[:, :k]
             qx_k, qy_k = t_qx[:k], t_qy[:k]
             np.multiply(c, qx_k, out=a)
             np.multiply(s, qy_k, out=b)
-            a -= b
-            np.subtract(t_px[:k], a, out=a)
-            ix = a.astype(lane)
+            np.subtract(a, b, out=xy[0])
             np.multiply(s, qx_k, out=a)
             np.multiply(c, qy_k, out=b)
-            a += b
-            np.subtract(t_py[:k], a, out=a)
-            iy = a.astype(lane)
-            ix -= lane(lift)
-            iy -= lane(lift)
-            np.minimum(ix, cap[:k], out=ix)
-            np.minimum(iy, cap[:k], out=iy)
-            ix *= lane(w_g)
+            np.add(a, b, out=xy[1])
+            np.subtract(t_pxy[:, :k], xy, out=xy)
+            ixy = xy.astype(lane)
+            ixy -= lift_l
+            np.minimum(ixy, cap[:, :k], out=ixy)
+            ix, iy = ixy
+            ix *= w_l
             ix += iy
             ix += offsets[:k]
             n_flat = k * n_grid
@@ -532,8 +534,9 @@ def _count_votes(tgt, cur, cfg, ci, tj, whole=True):
             box *= valid[:n_flat]
             box = box.reshape(k, n_grid)
             # the first best window, in (b, c) order, as its index b·W + c on the counted grid
-            best[part] = box.argmax(axis=1)
-            raw[part] = box.max(axis=1)
+            at = box.argmax(axis=1)
+            best[part] = at
+            raw[part] = box[ar[:k], at]
 
     votes = _Votes(cfg, raw, best, k_phi, cells, lift, n_cells, cp, sp, (ci, tj, px, py, qx, qy),
                    count)
