@@ -2777,8 +2777,7 @@ def _light_under_bar(target_scan, current_scan, chosen, each, cfg, figures):
 def _joint_pick(sc, tc, cc, target_scan, current_scan, each, cfg, figures):
     """Of the fitted poses ``each``, the one the echoes and the light favour together: each
     scored by its net share (``echofit.net_share``: laid less read through what the target saw)
-    plus ``echo_joint_light`` × its line sensors' agreement (``_light_at``; 0 where too few
-    points are seen), the best when its net share is ``echo_joint_net`` or more, its light
+    plus ``echo_joint_light`` × its line sensors' agreement (``_joint_score``), the best when its net share is ``echo_joint_net`` or more, its light
     ``echo_joint_best`` or more, its score leads every distinct pose's (``echofit.distinct``) by
     ``echo_joint_margin``, its pose check is ``rot_min_pose`` or more, each place is in sight
     of the other at it (``_in_sight``) and its edges line up ``echo_floor_edges`` times as often
@@ -2796,9 +2795,7 @@ def _joint_pick(sc, tc, cc, target_scan, current_scan, each, cfg, figures):
     fits = [f for f in each if f is not None]
     if not fits:
         return None
-    light = [_light_at(target_scan, current_scan, f.phi_deg, f.d_mm, cfg) for f in fits]
-    score = [echofit.net_share(tc, cc, f, cfg) + cfg.echo_joint_light * (v if v is not None else 0.0)
-             for f, v in zip(fits, light)]
+    score, light = zip(*(_joint_score(tc, cc, target_scan, current_scan, f, cfg) for f in fits))
     k = int(np.argmax(score))
     best, lit = fits[k], light[k]
     other = max((s for f, s in zip(fits, score) if echofit.distinct(f, best, cfg)), default=None)
@@ -2821,6 +2818,15 @@ def _joint_pick(sc, tc, cc, target_scan, current_scan, each, cfg, figures):
     if edges < cfg.echo_floor_edges * chance:
         return None
     return best, lit
+
+
+def _joint_score(tc, cc, target_scan, current_scan, fit, cfg):
+    """A fitted pose's score as the echoes and the light weigh it together: its net share
+    (``echofit.net_share``) plus ``echo_joint_light`` × its line sensors' agreement (``_light_at``;
+    0 where too few points are seen) → (the score, the agreement or None)."""
+    light = _light_at(target_scan, current_scan, fit.phi_deg, fit.d_mm, cfg)
+    return (echofit.net_share(tc, cc, fit, cfg)
+            + cfg.echo_joint_light * (light if light is not None else 0.0)), light
 
 
 def _net_and_light(sc, tc, cc, target_scan, current_scan, each, cfg, figures):
@@ -2876,8 +2882,7 @@ def _joint_leads(tc, cc, target_scan, current_scan, here, laid, rival, cfg, figu
     if lit is None or lit < cfg.echo_joint_best:
         return False
     net = laid - echofit.seen_through(tc, cc, here.phi_deg, here.d_mm, cfg)
-    other = _light_at(target_scan, current_scan, rival.phi_deg, rival.d_mm, cfg)
-    theirs = echofit.net_share(tc, cc, rival, cfg) + cfg.echo_joint_light * (other or 0.0)
+    theirs, _ = _joint_score(tc, cc, target_scan, current_scan, rival, cfg)
     mine = net + cfg.echo_joint_light * lit
     figures["outline_joint"], figures["outline_joint_rival"] = mine, theirs
     return (net >= cfg.echo_joint_net and mine - theirs >= cfg.echo_joint_margin
