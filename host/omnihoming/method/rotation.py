@@ -232,9 +232,11 @@ class _Peak:
 
 
 #: φ rows of the vote counted at once (``_vote``). More rows a chunk are fewer numpy calls, but
-#: past 20 the chunk's cell counts (bincount's int64, 20 × 42² × 8 bytes = 282 kB) outgrow what
-#: the allocator hands back from its free lists in a process that holds many scenes (the bench's):
-#: at 24–36 rows an estimate of the bench's timing pair took 130–350 fresh pages, 1–2 ms.
+#: past 20 a chunk's arrays (the votes' float products, 20 × 519 × 8 bytes each on the bench's
+#: timing pair) outgrow what the allocator hands back from its free lists in a process that holds
+#: many scenes (the bench's): an estimate of the bench's timing pair took 130–350 fresh pages,
+#: 1–2 ms, at 24–36 rows when the cells were counted by bincount into int64 grids, and 351 and 424
+#: at 30 and 36 rows with them counted in place (2026-12-25, the 541 pairs' scenes held).
 _VOTE_CHUNK = 20
 
 
@@ -431,7 +433,7 @@ def _count_votes(tgt, cur, cfg, ci, tj, whole=True):
     # in the cell (floor(v_x / cell), floor(v_y / cell)); the cells −(half − 1) … half − 1 span
     # ±reach, and a vote beyond them counts for no window (in a grid clamped at ±half it would
     # fall in the ring around them, whose windows can never win). Window (b, c) holds the cells
-    # b − 1, b × c − 1, c: one bincount of the cells, then the 2×2 sums. The cells are counted in
+    # b − 1, b × c − 1, c: one count of the cells, then the 2×2 sums. The cells are counted in
     # cell units shifted by more than any vector's length (both ranges are below match_r_max_mm,
     # step 1), so that truncation is the floor and one unsigned comparison (or clamp) tests both ends.
     inv = 1.0 / cell
@@ -490,9 +492,12 @@ def _count_votes(tgt, cur, cfg, ci, tj, whole=True):
     # the clamp's bound as a whole array (numpy's minimum against a scalar takes no vector loop)
     cap = np.empty((2, rows_max, n_q), lane)
     cap.fill(n_cells)
-    lift_l, w_l = lane(lift), lane(w_g)
+    lift_l, w_l, one = lane(lift), lane(w_g), small(1)
     # the chunk's cell counts in ``small`` and their sums along the grid, in buffers made once (a
-    # fresh array of each per chunk is two allocations of 20 × 42² cells)
+    # fresh array of each per chunk is two allocations of 20 × 42² cells); the counts are added in
+    # place (``np.add.at`` with a ``small`` one: numpy's indexed loop), where bincount counted
+    # into a fresh int64 grid of 20 × 42² cells, zeroed, then cast into ``small`` — the same
+    # counts, without zeroing and casting four times the bytes
     cnt_all = np.empty(rows_max * n_grid, small)
     pair_all = np.empty(rows_max * n_grid, small)
     box_all = np.empty(rows_max * n_grid, small)
@@ -526,7 +531,8 @@ def _count_votes(tgt, cur, cfg, ci, tj, whole=True):
             ix += offsets[:k]
             n_flat = k * n_grid
             cnt = cnt_all[:n_flat]
-            np.copyto(cnt, np.bincount(ix.ravel(), minlength=n_flat), casting="unsafe")
+            cnt.fill(0)
+            np.add.at(cnt, ix.ravel(), one)
             pair = np.add(cnt[:-1], cnt[1:], out=pair_all[:n_flat - 1])
             box = box_all[:n_flat]
             np.add(pair[:-w_g], pair[w_g:], out=box[:n_flat - 1 - w_g])
@@ -793,7 +799,9 @@ def _fit_many(ft, fc, jobs, cfg, settle=True, warm=None, tol=None, terms=None):
         row = np.repeat(np.arange(h_n), ns)
         col = np.concatenate([np.arange(n) for n in ns])
     tab_t, tab_c = _fit_terms(ft, fc, cfg) if terms is None else terms
-    tp, cq = tab_t[:, it], tab_c[:, ic]  # the pairs' terms (``_fit_terms``)
+    # the pairs' terms (``_fit_terms``), each row contiguous (``take``: a subscript tab[:, it] lays
+    # them out pair by pair, so that every row the steps read is strided 13 values apart)
+    tp, cq = tab_t.take(it, axis=1), tab_c.take(ic, axis=1)
     px, py, rc = tp[0], tp[1], cq[0]
     tc = cq[1] + (float(jobs[rows_of[0]][2]) if one
                   else np.repeat([float(jobs[k][2]) for k in rows_of], ns))
