@@ -33,7 +33,8 @@ def _refused_then_right(sp, off):
 
 
 def _more_translations_answer(sp):
-    sol = _refused_then_right(sp, {"echo_more_translations": 1})
+    # (the wider search where the echoes would refuse, off too: its grid reaches the same pose)
+    sol = _refused_then_right(sp, {"echo_more_translations": 1, "echo_wide_phis": 0})
     ev = sol.rotation.evidence
     # the next translations were fitted, and the pose they found lays what the echoes ask alone
     assert ev["echo_more_starts"] > 0
@@ -89,7 +90,8 @@ def test_a_far_pose_found_among_the_next_translations_is_taken_under_the_bar():
     # chance: before (either rule off) refused, now 9 mm off.
     sp = changed.room_changed_pairs(439009, [1], "all", "sparse")[0]
     _far_answer(sp)
-    before = solve(sp.target, sp.current, "robust", cfg=DEFAULT.replace(echo_more_translations=1))
+    before = solve(sp.target, sp.current, "robust", cfg=DEFAULT.replace(echo_more_translations=1,
+                                                                         echo_wide_phis=0))
     assert not before.answerable and "lay at best 30 %" in before.reason
 
 

@@ -126,9 +126,11 @@ def test_a_net_lead_no_feature_pair_confirms_is_not_taken():
     # quarter turn of the room's outline (true 85.0°), and leads net 0.44 against 0.22 — but
     # no feature pair lies at it. Taken, it was 2148 mm off with σ_v 10 mm; the pairs asked of
     # the net pose (rot_min_pairs) keep it out, as they keep out 11 right answers with no pair
-    # on the development rooms.
+    # on the development rooms. (With the wider search where the echoes would refuse, its grid
+    # reaches the truth's pose, which the net share and the light then name: 6.6 mm off with
+    # σ_v 30.4 mm, main at 17c1b38 with it; the net lead is tested without it.)
     sp = changed.room_changed_pairs(174005, [0], "all", "sparse")[0]
-    sol = solve(sp.target, sp.current, "robust")
+    sol = solve(sp.target, sp.current, "robust", cfg=DEFAULT.replace(echo_wide_phis=0))
     assert not sol.answerable and "lay at best" in sol.reason
     ev = sol.rotation.evidence
     assert ev["echo_net"] >= DEFAULT.echo_net_share

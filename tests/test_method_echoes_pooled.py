@@ -74,7 +74,9 @@ def test_an_echoes_pose_under_the_bar_with_no_pair_at_it_stays_refused():
     # asks first: refused. (With the registration's other translations fitted too, the truth's
     # is among them and lays 66 %: test_method_echoes_far.py.)
     sp = changed.room_changed_pairs(184012, [1], "all", "sparse")[0]
-    sol = solve(sp.target, sp.current, "robust", cfg=DEFAULT.replace(echo_more_translations=1))
+    # (the wider search where the echoes would refuse, off too: its grid reaches the truth's pose)
+    sol = solve(sp.target, sp.current, "robust", cfg=DEFAULT.replace(echo_more_translations=1,
+                                                                     echo_wide_phis=0))
     assert not sol.answerable
     assert "lay at best" in sol.reason
     ev = sol.rotation.evidence

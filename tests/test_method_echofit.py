@@ -29,6 +29,12 @@ HALF = DEFAULT.fz_r_cone_deg / 2.0
 #: a few degrees of its foot is flat to the placing: it places those readings along the wall)
 NOISELESS = DEFAULT.replace(echo_noise_mm=0.0, echo_noise_rel=1e-8)
 
+# The wider search where the echoes would refuse and the two checks that yield to the net share and
+# the light, off: they answer some pairs these tests refuse for another rule's sake (right answers:
+# docs/ROTATION.md "A wider search where the echoes would refuse").
+_LIFTED_OFF = DEFAULT.replace(echo_wide_phis=0, echo_joint_bare_net=0.0, echo_joint_support=False)
+
+
 
 def _wall_profile(d_mm, step_deg=1.0, visible_deg=60.0):
     """The cone's reading of the wall x = d_mm every ``step_deg`` (the module docstring): the
@@ -361,14 +367,17 @@ def test_a_pose_of_few_pairs_the_echoes_leave_gives_no_answer(room, k, kind, roo
     # echoes' own end is not taken: 24.5° is beyond echo_follow_deg, and at 8.4° they lay fewer
     # than echo_min_inliers; a held-out check's room 214013 pair 2, whose echoes went to the
     # truth, is now answered from there: tests/test_method_echoes_follow.py.)
+    # (the wider search where the echoes would refuse and the two checks that yield to the net
+    # share and the light off in both: with them pair 1 is answered by the echoes' own pose, 30 mm
+    # off with σ_v 207 mm, main at 17c1b38 with them)
     sp = changed.room_changed_pairs(room, [k], kind, rooms)[0]
     before = solve(sp.target, sp.current, "robust",
-                   cfg=DEFAULT.replace(echo_refine_refutes=False, echo_near_share=0.0,
-                                       echo_follow_deg=0.0, rot_half_turn_pairs=0.0))
+                   cfg=_LIFTED_OFF.replace(echo_refine_refutes=False, echo_near_share=0.0,
+                                           echo_follow_deg=0.0, rot_half_turn_pairs=0.0))
     err, sig = error_and_sigma(before, sp)
     assert before.answerable and before.rotation.echo is None and err > max(100.0, 3.0 * sig)
     assert before.rotation.support < DEFAULT.echo_refine_pairs
-    sol = solve(sp.target, sp.current, "robust")
+    sol = solve(sp.target, sp.current, "robust", cfg=_LIFTED_OFF)
     assert not sol.answerable and sol.rotation.echo is None
     ev = sol.rotation.evidence
     assert ev["echo_left_deg"] > DEFAULT.rot_distinct_deg
@@ -507,8 +516,12 @@ def test_a_pose_of_two_pairs_the_echoes_lay_fewer_of_than_another_gives_no_answe
     # on 2.0 pairs (1468 mm off, σ_v 46 mm). The echoes' best fit is the truth (58 % of them), the
     # features' pose, laid from there, 57 %: too close for the echoes to fix either, but two pairs
     # leave no residual to say the features' pose is the better.
+    # (with the rules of _LIFTED_OFF the net share and the light name the truth: 22 mm off with
+    # σ_v 632 mm, main at 17c1b38 with them)
     sp = changed.room_changed_pairs(184007, [3], "all", "sparse")[0]
-    _before, sol = _wrong_without(sp, False, echo_prefer_best=False)
+    _wrong_without(sp, False, echo_prefer_best=False, echo_wide_phis=0, echo_joint_bare_net=0.0,
+                   echo_joint_support=False)
+    sol = solve(sp.target, sp.current, "robust", cfg=_LIFTED_OFF)
     assert not sol.answerable
     ev = sol.rotation.evidence
     assert ev["echo_at_features_inliers"] < ev["echo_inliers"]

@@ -4,7 +4,13 @@ is the one that making them anew at every read gives."""
 
 from omnihoming.evaluation import changed
 from omnihoming.method import echofit, rotation
+from omnihoming.method.config import DEFAULT
 from omnihoming.method.solve import estimate_rotation
+
+# (the wider search where the echoes would refuse and the two checks that yield to the net share
+# and the light off: with them room 153012 pair 1 is answered by the echoes' own pose, 30 mm off
+# with σ_v 207 mm, and the check of the features' pose that makes the third read does not run)
+_CFG = DEFAULT.replace(echo_wide_phis=0, echo_joint_bare_net=0.0, echo_joint_support=False)
 
 
 def _estimate_counting(monkeypatch, sp):
@@ -16,7 +22,7 @@ def _estimate_counting(monkeypatch, sp):
         return real(scan, cfg)
 
     monkeypatch.setattr(echofit, "cloud", cloud)
-    return estimate_rotation(sp.target, sp.current), made
+    return estimate_rotation(sp.target, sp.current, _CFG), made
 
 
 def test_an_estimate_that_reads_the_echoes_twice_makes_each_scans_cloud_once(monkeypatch):

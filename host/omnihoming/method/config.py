@@ -796,6 +796,34 @@ class MethodConfig:
     echo_joint_best: float = 0.5
     echo_joint_margin: float = 0.1
     echo_joint_checks: bool = True
+    #: The edges' floor of that score's pick yields where the pick's net share alone is that of a
+    #: clear pose (echo_min_inliers + echo_margin: 0.6; 0: never): a sparse room's plain walls give
+    #: no edge to line up, and the floor refused the truth laying 64–79 % there (rooms 870000
+    #: onwards, 874001 pair 2 and 874012 pair 3); the pose it was made on (914013 pair 1's twin)
+    #: laid 54 %. And with echo_joint_support the check that the features support the echoes'
+    #: pose yields to the score as the other checks do (869009 pair 3). Chosen on rooms 860000,
+    #: 865000 and 870000 onwards with the wider search below, checked on 875000, 1000000 and
+    #: 1005000 onwards (docs/ROTATION.md "A wider search where the echoes would refuse").
+    echo_joint_bare_net: float = 0.6
+    echo_joint_support: bool = True
+    #: Where the echoes' search leaves no pose it would take (every rule refuses it), each of the
+    #: echo_wide_phis turns laying the most echoes (distinct by rot_distinct_deg) is laid again from
+    #: a grid of translations echo_wide_step_mm apart within echo_wide_reach_mm of the place,
+    #: screened as the echo fit's first stage weighs a pose (``echofit.screened``), its
+    #: echo_wide_fits best (apart from each other and from the fits made by echo_distinct_mm)
+    #: fitted, and the search's rules weigh them with the rest (``rotation._wide_translations``,
+    #: docs/ROTATION.md "A wider search where the echoes would refuse"); echo_wide_phis 0: off.
+    #: The turns of the features' echo_feature_starts best-supported fits are laid so too. People
+    #: and a moved box take the registration's translation at the true turn elsewhere: on rooms
+    #: 860000 onwards the echoes' fit from starts 300–400 mm off the truth still converged to it
+    #: (its basin, the grid's step), and of seven refused scans whose truth no fit reached, the
+    #: registration's 15 best translations at the true turn held it in two; the grid's screened
+    #: four best held it in all seven. Chosen on rooms 860000, 865000 and 870000 onwards (main at
+    #: 17c1b38), checked on 875000, 1000000 and 1005000 onwards.
+    echo_wide_phis: int = 4
+    echo_wide_step_mm: float = 300.0
+    echo_wide_reach_mm: float = 2500.0
+    echo_wide_fits: int = 4
     #: Of two echoes' poses laid about alike (within echo_margin), the one the features confirm
     #: (echo_confirm_pairs pairs, edges echo_alone_edges times chance) where the other has fewer
     #: than echo_confirm_pairs pairs (``rotation._confirmed_of_two``; the runner-up too, where it

@@ -338,3 +338,24 @@ def net_share(tc, cc, fit, cfg=DEFAULT):
     for it with what a new obstacle hides counted for nothing and a reading past a wall the
     target saw counted against it."""
     return fit.inliers - seen_through(tc, cc, fit.phi_deg, fit.d_mm, cfg)
+
+
+def screened(tc, cc, phi_deg, ds_mm, cfg=DEFAULT):
+    """The current points laid onto the target's at φ from each C − T of ``ds_mm`` ((k, 2) mm),
+    not fitted, weighed as ``fit``'s first stage weighs them (its reach and cut-off: a pose some
+    300 mm off the truth still pairs its points there) → (k,) the biweights' sums. A coarse grid
+    of translations screened so, its best fitted, reaches basins the registration's translations
+    miss (``rotation._wide_translations``). (One translation at a time: pairing several at once
+    in one product cost more, 2–8 at a time 4–25 times as much on this machine.)"""
+    phi = math.radians(float(phi_deg))
+    reach, cut = cfg.echo_reach_mm[0], cfg.echo_cut_mm[0]
+    q = cc.points
+    c, s = math.cos(phi), math.sin(phi)
+    rq = np.stack([c * q[:, 0] - s * q[:, 1], s * q[:, 0] + c * q[:, 1]], axis=1)
+    out = []
+    for d in np.asarray(ds_mm, float).reshape(-1, 2):
+        x = rq + d
+        j, dist = _pairing(tc, x)
+        u = ((x - tc.points[j]) * tc.normals[j]).sum(axis=1) / cut
+        out.append(float(np.where((np.abs(u) < 1.0) & (dist < reach), (1.0 - u * u) ** 2, 0.0).sum()))
+    return np.array(out)

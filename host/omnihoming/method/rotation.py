@@ -37,6 +37,7 @@ A turn known from elsewhere (``estimate(…, prior=(φ₀, σ₀))``, ``homing s
 more basin and one more equation in each fit within its reach; σ₀ = 0 holds φ at φ₀.
 """
 
+import dataclasses
 import itertools
 import math
 import weakref
@@ -1679,7 +1680,11 @@ def estimate(target, current, cfg=DEFAULT, target_scan=None, current_scan=None, 
             rot.evidence["range_spread_deg"] = spread
             rot.sigma_deg = math.hypot(rot.sigma_deg, spread)
     if full and more and cfg.echo_min_inliers > 0:
-        rot = _echo_pose(sc, rot, more, fits, cfg, target_scan, current_scan, _next_poses(reg, more, cfg))
+        made, before = [], _copied(rot)
+        rot = _echo_pose(sc, rot, more, fits, cfg, target_scan, current_scan, _next_poses(reg, more, cfg),
+                         made=made)
+        if not rot.fixed and made:
+            rot = _wide_translations(sc, rot, before, more, fits, made[0], cfg, target_scan, current_scan)
         if rot.fixed and rot.echo is None and rot.translation_mm is not None and cfg.echo_refine_refutes:
             # the features' pose of so few pairs stands: laid from it, do the echoes stay?
             tc, cc = _clouds(sc, target_scan, current_scan, cfg)
@@ -2409,7 +2414,8 @@ def _next_poses(reg, starts, cfg):
     return _range_hypotheses(reg, cfg, n=cfg.rot_range_poses + cfg.echo_next_poses)[len(starts):]
 
 
-def _echo_pose(sc, rot, starts, fits, cfg, target_scan, current_scan, next_poses=()):
+def _echo_pose(sc, rot, starts, fits, cfg, target_scan, current_scan, next_poses=(), made=None,
+               given=None):
     """Where the features fix no φ or fix it on few pairs: every pose the registration proposed
     (``starts``) laid by the echoes point by point (``echofit``) — and, where those leave the pose
     undecided, each one's next translations too (``_more_translations``). When the best lays
@@ -2419,10 +2425,18 @@ def _echo_pose(sc, rot, starts, fits, cfg, target_scan, current_scan, next_poses
     ``rot_margin`` of every distinct fit's of ``fits`` —, it fixes the pose: φ, and C − T for
     robust solving, the features matched again at it (those that disagree set aside) and their
     fit's C − T a second reading whose disagreement joins σ. Otherwise ``rot`` stands, the echoes'
-    figures added."""
+    figures added.
+
+    ``made``: a list that gets the fits made (the one list, as it grows); ``given``: fits made
+    already (a ``made`` of before, with more) that stand for every one this search would make
+    (``_wide_translations``)."""
     tc, cc = _clouds(sc, target_scan, current_scan, cfg)
     if tc is None or cc is None:
         return rot
+    if given is not None:
+        each = list(given)
+        rot.range_poses = _distinct_fits(echofit.ranked_all(each[:len(starts)]), cfg)
+        return _echo_pose_of(sc, rot, fits, cfg, target_scan, current_scan, tc, cc, each)
     # the features' best-supported fits start a fit too: the echoes of a rectangular room fit half
     # a turn about as well as the truth, and the registration's poses may hold only one of the two
     held = sorted((f for f in fits if f[1]["support"] >= cfg.rot_min_pairs), key=lambda f: -f[1]["support"])
@@ -2430,6 +2444,8 @@ def _echo_pose(sc, rot, starts, fits, cfg, target_scan, current_scan, next_poses
     each = [echofit.fit(tc, cc, phi, d, cfg) for phi, d in [(h.phi, h.d) for h in starts]
             + [(f[0], f[1]["d_mm"]) for f in held[:cfg.echo_feature_starts]]]
     rot.range_poses = _distinct_fits(echofit.ranked_all(each[:len(starts)]), cfg)
+    if made is not None:
+        made.append(each)
     chosen, alt = echofit.ranked([f for f in each if f is not None], cfg)
     if next_poses and (chosen is None or chosen.inliers < cfg.echo_min_inliers):
         # none of the strongest poses lays enough of the echoes: people and a moved box take the
@@ -2443,6 +2459,12 @@ def _echo_pose(sc, rot, starts, fits, cfg, target_scan, current_scan, next_poses
             each += more
             chosen, alt = echofit.ranked([f for f in each if f is not None], cfg)
             rot.evidence["echo_more_starts"] = len(more)
+    return _echo_pose_of(sc, rot, fits, cfg, target_scan, current_scan, tc, cc, each)
+
+
+def _echo_pose_of(sc, rot, fits, cfg, target_scan, current_scan, tc, cc, each):
+    """``_echo_pose`` from its fits made (``each``): the choice among them and its checks."""
+    chosen, alt = echofit.ranked([f for f in each if f is not None], cfg)
     if chosen is None:
         return rot
     figures = dict(rot.evidence)
@@ -2555,7 +2577,8 @@ def _echo_pose(sc, rot, starts, fits, cfg, target_scan, current_scan, next_poses
                 mine = max(mine, ev)  # a fit of the features' that is the same explanation
     figures["echo_evidence"] = mine
     figures["echo_best_other_evidence"] = best_other
-    if mine < best_other - cfg.rot_margin:
+    if mine < best_other - cfg.rot_margin and not (cfg.echo_joint_support and _joint_names(
+            sc, tc, cc, target_scan, current_scan, chosen, each, cfg, figures)):
         return _echo_refused(rot, "the range profiles' best pose (%.1f°) is not one the features"
                              " support" % chosen.phi_deg)
     # The echoes and the pose check read the same range profiles, so the features' word is what
@@ -2662,6 +2685,73 @@ def _echo_pose(sc, rot, starts, fits, cfg, target_scan, current_scan, next_poses
     if figures.get("echo_corroborated") and rot.fit is not None:
         _corroborating_reading(chosen, rot.fit, figures, cfg)
     return _echo_rotation(sc, rot, chosen, alt, figures, cfg)
+
+
+def _copied(rot):
+    """``rot`` as it stands with a figures' dict of its own (the echoes' search adds to its
+    estimate's)."""
+    return dataclasses.replace(rot, evidence=dict(rot.evidence))
+
+
+def _wide_translations(sc, rot, before, starts, fits, each, cfg, target_scan, current_scan):
+    """Where the echoes' search (``_echo_pose``) refused every pose it fitted (``each``): at each
+    of the ``echo_wide_phis`` turns laying the most echoes (distinct by ``rot_distinct_deg``), and
+    at the turns of the features' ``echo_feature_starts`` best-supported fits, a
+    grid of C − T ``echo_wide_step_mm`` apart within ``echo_wide_reach_mm``, screened as the
+    echo fit's first stage weighs a pose (``echofit.screened``), and its ``echo_wide_fits`` best,
+    each farther than ``echo_distinct_mm`` from the better ones and from every fit made at that
+    turn, fitted; the search's choice and every one of its checks then run again on all the fits
+    (from ``before``, the estimate as the search found it). People and a moved box take the
+    registration's translations at the true turn elsewhere, and the echo fit reaches the truth
+    only from some 300–400 mm off. → the answer the search gives with them, else ``rot`` (its
+    reason). Only on an estimate the search refused: nothing it answered moves."""
+    if cfg.echo_wide_phis <= 0:
+        return rot
+    tc, cc = _clouds(sc, target_scan, current_scan, cfg)
+    fitted = echofit.ranked_all(each)
+    phis = []
+    for f in fitted:
+        if all(abs(wrap180(f.phi_deg - p)) > cfg.rot_distinct_deg for p in phis):
+            phis.append(f.phi_deg)
+        if len(phis) >= cfg.echo_wide_phis:
+            break
+    # and the turns of the features' best-supported fits (the search's own starts): a features'
+    # pose at the true turn may put the robot a metre off, and the echoes fitted from there stay
+    # in the basin of that wrong place (room 872009 pair 0: 1.8 m, the truth laying 66 %)
+    held = sorted((f for f in fits if f[1]["support"] >= cfg.rot_min_pairs), key=lambda f: -f[1]["support"])
+    for f in held[:cfg.echo_feature_starts]:
+        if all(abs(wrap180(f[0] - p)) > cfg.rot_distinct_deg for p in phis):
+            phis.append(float(f[0]))
+    step, reach = cfg.echo_wide_step_mm, cfg.echo_wide_reach_mm
+    axis = np.arange(-reach, reach + 0.5 * step, step)
+    gx, gy = np.meshgrid(axis, axis, indexing="ij")
+    grid = np.stack([gx.ravel(), gy.ravel()], axis=1)
+    grid = grid[(grid * grid).sum(axis=1) <= reach * reach]
+    sep = cfg.echo_distinct_mm
+    wide = []
+    for phi in phis:
+        score = echofit.screened(tc, cc, phi, grid, cfg)
+        there = [np.asarray(f.d_mm, float) for f in fitted
+                 if abs(wrap180(f.phi_deg - phi)) <= cfg.rot_distinct_deg]
+        picked = []
+        for k in np.argsort(-score, kind="stable"):
+            d = grid[k]
+            if all(math.hypot(*(d - e)) > sep for e in there + picked):
+                picked.append(d)
+            if len(picked) >= cfg.echo_wide_fits:
+                break
+        wide += [echofit.fit(tc, cc, phi, d, cfg) for d in picked]
+    if not any(f is not None for f in wide):
+        return rot
+    for key in ("echo_next_poses", "echo_more_starts"):  # (the search's own, made before)
+        if key in rot.evidence:
+            before.evidence[key] = rot.evidence[key]
+    got = _echo_pose(sc, before, starts, fits, cfg, target_scan, current_scan,
+                     given=list(each) + wide)
+    if not got.fixed:
+        return rot
+    got.evidence["echo_wide_starts"] = len(wide)
+    return got
 
 
 def _light_one_way(src, dst, phi_deg, d_mm, into_current, cfg):
@@ -2823,7 +2913,8 @@ def _joint_pick(sc, tc, cc, target_scan, current_scan, each, cfg, figures):
     edges = float(_edge_check(sc.tgt, sc.cur, [best.phi_deg], [best.d_mm], cfg)[0])
     chance = _edge_chance(sc.tgt, sc.cur, cfg)
     figures["echo_joint_edges"] = edges
-    if edges < cfg.echo_floor_edges * chance:
+    if edges < cfg.echo_floor_edges * chance and not (
+            cfg.echo_joint_bare_net > 0 and score[k] - cfg.echo_joint_light * lit >= cfg.echo_joint_bare_net):
         return None
     return best, lit
 
