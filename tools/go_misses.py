@@ -31,7 +31,7 @@ capture's ``within_mm`` in at most ``max_scans`` scans), a class --
 the worlds that lose trials (a room where nothing answers loses every start far out), and two tables of where the loop looks when nothing answers. ``first scans``: every trial's first
 scan with no answer, solved again as ``home_to`` solves it, and the directions it could explore
 in against the true way home (the scan's frame): the loop's own choice (``likely_heading``, else
-``echo_heading``, else ``middle_heading``, as ``home_to`` takes them), each of the three alone,
+``middle_heading``, else ``echo_heading``: ``homing.GUESS_ORDER``, as ``home_to`` takes them), each of the three alone,
 and the freest direction (``explore_heading`` with no preference). ``second moves``: the trials
 whose first two scans had no answer: the second exploratory move made, the second scan's own
 choice with the way back allowed (``home_to`` keeps a move EXPLORE_AVOID_DEG off the way the last
@@ -355,7 +355,8 @@ def _scan_ways(job):
     likely = homing.likely_heading(target, current, sol, homing.DEFAULT_MODE)
     echo = homing.echo_heading(target, current, sol)
     middle = homing.middle_heading(current)
-    chain = next((w for w in (likely, echo, middle) if w is not None), None)
+    ways = {homing.TOWARDS_ROTATION: likely, homing.TOWARDS_ECHOES: echo, homing.TOWARDS_MIDDLE: middle}
+    chain = next((ways[k] for k in homing.GUESS_ORDER if ways[k] is not None), None)
     free = homing.explore_heading(current, homing.EXPLORE_MM)
     out = {"loop's choice": chain, "likely": likely, "echoes": echo, "middle": middle,
            "freest": None if free is None else free[0]}

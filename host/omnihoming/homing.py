@@ -256,6 +256,17 @@ EXPLORE_WINDOW_DEG = 15.0
 EXPLORE_CLEAR_MM = 250.0
 #: ... and it is not within EXPLORE_AVOID_DEG of the way back of the last exploratory move.
 EXPLORE_AVOID_DEG = 60.0
+#: The guesses in the order the loop takes them (``guess_heading``): the likeliest rotation's
+#: home direction, else the middle of the room, else the echoes' best pose's (the echoes' came
+#: before the middle). On go's trial captures of 2026-12-25 (``tools/go_misses.py capture
+#: --trials 4 --generated 10``, seeds 1101, 1111, … 1171 with world seeds 296370, 296380, …
+#: 296440; main 17c1b38's loop), of the 76 first scans with no answer, within 30° of the true way
+#: home: the loop's way then 35 (more than 90° off 18), the echoes' best pose's 27 of 76 (19), the
+#: middle's 39 of 73 (16), the likeliest rotation's 22 of the 41 it has one for (9), and in this
+#: order 42 of 73 (15). The same eight sets run with it: 438 of 480 home against 436; on go's
+#: final check (seeds 1201-1231 with world seeds 297080-297110, nothing chosen on them) 219 of
+#: 240 either way, 3 runs changed (docs/CHANGED-WORLDS.md, "The middle before the echoes' pose").
+GUESS_ORDER = (TOWARDS_ROTATION, TOWARDS_MIDDLE, TOWARDS_ECHOES)
 #: Where a way an answer gives (a doubtful answer's home direction, an earlier doubtful answer's
 #: moved since) is not free for the whole move, the move goes along it as far as the sonar shows
 #: it free (``shorter_way``: at least EXPLORE_MIN_MM), else round it by the free corridor nearest
@@ -1020,6 +1031,23 @@ def middle_heading(scan):
     return math.degrees(math.atan2(y, x)) % 360.0
 
 
+def guess_heading(target_scan, current, sol, mode):
+    """Where a scan with no answer, and nothing remembered to go by, explores: ``(heading,
+    source)`` — home under the likeliest rotation (``likely_heading``), else the middle of the
+    room the sonar shows (``middle_heading``), else home under the echoes' best pose
+    (``echo_heading``); ``(None, TOWARDS_MIDDLE)`` when none gives a way (GUESS_ORDER)."""
+    for source in GUESS_ORDER:
+        if source == TOWARDS_ROTATION:
+            got = likely_heading(target_scan, current, sol, mode)
+        elif source == TOWARDS_MIDDLE:
+            got = middle_heading(current)
+        else:
+            got = echo_heading(target_scan, current, sol)
+        if got is not None:
+            return got, source
+    return None, TOWARDS_MIDDLE
+
+
 def echo_heading(target_scan, current, sol=None):
     """For a scan that fixed no pose: the direction home (the scan's frame, degrees) under the
     pose the echoes lay best (``rotation.echo_poses``' first: φ and C − T, so home lies along
@@ -1669,11 +1697,7 @@ def home_to(dev, name, target_scan, mover, tolerance_mm=20.0, max_steps=8, mode=
                     prefer, distance = hint.home(explore_mm)
                     source = TOWARDS_EARLIER
                 elif not sol.answerable:
-                    prefer, source = likely_heading(target_scan, current, sol, mode), TOWARDS_ROTATION
-                    if prefer is None:
-                        prefer, source = echo_heading(target_scan, current, sol), TOWARDS_ECHOES
-                    if prefer is None:
-                        prefer, source = middle_heading(current), TOWARDS_MIDDLE
+                    prefer, source = guess_heading(target_scan, current, sol, mode)
                 way = explore_heading(current, distance, prefer_deg=prefer, avoid_deg=avoid,
                                       touching_deg=touching)
                 along = way is not None and prefer is not None and abs(wrap180(way[0] - prefer)) < 1e-6
