@@ -114,6 +114,8 @@ FAIL_MM = 40.0
 #: (words the rotation's reason holds, class); the first that matches names it. An echoes'
 #: refusal follows the features' after "; " and is classed on its own (``reason_class``).
 _FEATURE_REASONS = (
+    ("the light names the half turn", "echoes' pose of few pairs: the half turn reads the light better"),
+    ("lays onto each other against each other", "echoes' pose of few pairs: the light reads it opposite"),
     ("from the place's reflection", "near echoes' pose of few pairs: the room alike half-turned"),
     ("half a turn away", "near few-pair pose: the half turn explains as well"),
     ("from itself turned", "echoes' pose of few pairs: the outline turned explains as well"),

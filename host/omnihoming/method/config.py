@@ -947,6 +947,30 @@ class MethodConfig:
     rot_outline_pairs: float = 3.0
     rot_outline_laid: float = 0.7
     rot_outline_min_laid: float = 0.4
+    #: The same echoes' own poses are asked the line sensors about the room's half turn: where
+    #: one of its poses (as ``_outline_turned`` finds them, laying rot_outline_laid of the share
+    #: and rot_outline_min_laid or more) reads alike (``_light_at``) rot_outline_light or more
+    #: above the answer, refused (``rotation._outline_light``; 0: off). Found on room 904007 pair
+    #: 2's twin (sparse, unchanged; the held-out verdict on rooms 900000 onwards): a half turn on
+    #: 1.9 pairs, 908 mm said, 2,199 mm off with σ_v 396 mm, laying 0.56 and lining up 0.35 of
+    #: the edges against the truth's 0.45 and 0.23 — the truth read 0.95, the answer 0.83. The
+    #: rival must also read echo_light_best or more (the bar of a pose the light takes): without
+    #: it three wrong answers other checks refuse were refused at rivals of 0.10–0.41. On rooms
+    #: 880000–935000 and 1,020,000–1,030,000 (4,200 scans, main 17c1b38) the 19 right answers
+    #: whose half turn was laid well enough to ask read 0.41 or more above their rivals; 0.05, a
+    #: round figure under 904007/2's 0.12.
+    rot_outline_light: float = 0.05
+    #: An echoes' own pose on fewer than rot_outline_pairs feature pairs whose line sensors read
+    #: what it lays onto each other under echo_light_floor is refused (``rotation._light_opposite``;
+    #: −1: off). Found on room 889007 pair 2 (sparse, changed; rooms 885000 onwards): a quarter
+    #: turn on no pair, 626 mm said, 2,018 mm off with σ_v 8 mm, reading −0.54 (the truth 0.62).
+    #: Of 498 right answers of that kind on fourteen bases (880000, 885000, 930000, 935000,
+    #: 1,020,000–1,035,000 on main 17c1b38; 940500, 945500, 950500 before) the lowest read −0.08
+    #: and −0.04 (1029003/3, 954505/1); the bench's aligned pair 20308/1 (φ right, 401 mm off
+    #: along a wall, σ covering it: "the bench pair whose edges chose") reads −0.34. −0.4, a
+    #: round figure under it. A light floor of 0.2 was tried before and not kept (docs/ROTATION.md
+    #: "Checked against what it rests on").
+    echo_light_floor: float = -0.4
     #: An echoes' pose with rot_min_pairs to echo_confirm_pairs feature pairs at it whose edges
     #: line up less often than echo_edge_chance times chance is refused even where its evidence
     #: leads (``rotation._few_pairs_edges``; False: off): the evidence is the pairs plus
@@ -993,6 +1017,20 @@ class MethodConfig:
     #: none laying within 0.098 (docs/ROTATION.md "What an answer claims against what else was
     #: read").
     echo_tie_starts: int = 6
+    #: An echoes' own pose on fewer than rot_outline_pairs feature pairs is fitted again from
+    #: translations slid every echo_probe_step_mm out to echo_probe_mm along its C − T and across
+    #: it, both ways — those that as they stand lay echo_probe_laid of its share or more: the
+    #: farthest fit at its turn laying as many joins σ (``rotation._translation_probe``; 0: off).
+    #: Found on room 904000 pair 0 (sparse, changed; the held-out verdict on rooms 900000
+    #: onwards): φ 0.6° off, 440 mm off with σ_v 33 mm, laying 0.56 against the truth's 0.60;
+    #: no start of the search or of ``_translation_tie`` lay in the truth's basin, the start
+    #: slid 400 mm across it did (laid 0.60 as it stood). A metre: the verdict's miss and half
+    #: again; steps of 200 mm, the basins there 300–700 mm wide. The screen at 0.8 of the share
+    #: keeps it to about 1 % of the estimate's CPU time (20 fits on every such pose: 28 %; rooms
+    #: 885000 onwards, 600 scans, ``process_time``), and still starts 904000/0's.
+    echo_probe_mm: float = 1000.0
+    echo_probe_step_mm: float = 200.0
+    echo_probe_laid: float = 0.8
 
     #: The share of σ_φ added to every θ_c's spread (fuzzy and robust modes): a sweep chose 0.6 of
     #: the σ_φ of the time (1.7 × the fit's σ), i.e. 1.02 × the fit's σ, which is 0.93 of today's.

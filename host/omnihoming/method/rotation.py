@@ -1775,8 +1775,11 @@ def _near_check(sc, rot, cfg, target_scan, current_scan, prior=None):
     rot = _outline_turned(sc, rot, cfg, target_scan, current_scan, prior)
     rot = _near_share(sc, rot, cfg, target_scan, current_scan)
     rot = _near_pairs(rot, cfg, target_scan, current_scan, prior)
+    rot = _outline_light(sc, rot, cfg, target_scan, current_scan, prior)
+    rot = _light_opposite(rot, cfg, target_scan, current_scan, prior)
     _sector_spread(sc, rot, cfg, target_scan, current_scan)
     _translation_tie(sc, rot, cfg, target_scan, current_scan)
+    _translation_probe(sc, rot, cfg, target_scan, current_scan)
     return rot
 
 
@@ -1798,18 +1801,66 @@ def _translation_tie(sc, rot, cfg, target_scan, current_scan):
                               cfg.echo_distinct_mm, cfg)
     if not got:
         return
+    tie = _farthest_tie(tc, cc, echo, got[0], cfg)
+    if tie is None:
+        return
+    rot.evidence["echo_translation_tie_mm"] = float(math.hypot(*tie))
+    _widened(echo, tie)
+
+
+def _farthest_tie(tc, cc, echo, starts, cfg, same_turn=False):
+    """Of the echoes fitted from each translation of ``starts`` at the echoes' pose ``echo``'s
+    φ, the difference (mm, (2,)) to the farthest fit distinct from it (``echofit.distinct``)
+    that lays as many of them or more — with ``same_turn``, only of fits that end within
+    ``rot_distinct_deg`` of its φ —, or None (``_translation_tie``, ``_translation_probe``)."""
     here = np.asarray(echo.d_mm, float)
     tie = None
-    for d in got[0]:
+    for d in starts:
         f = echofit.fit(tc, cc, echo.phi_deg, d, cfg)
         if f is None or f.inliers < echo.inliers or not echofit.distinct(f, echo, cfg):
+            continue
+        if same_turn and abs(wrap180(f.phi_deg - echo.phi_deg)) > cfg.rot_distinct_deg:
             continue
         diff = np.asarray(f.d_mm, float) - here
         if tie is None or math.hypot(*diff) > math.hypot(*tie):
             tie = diff
+    return tie
+
+
+def _translation_probe(sc, rot, cfg, target_scan, current_scan):
+    """An echoes' pose (as ``_sector_spread`` asks) fitted again from translations slid away from
+    it, along its C − T and across it, both ways, every ``echo_probe_step_mm`` out to
+    ``echo_probe_mm``: the farthest distinct fit at its turn that lays as many of the echoes or
+    more joins σ along its direction (``EchoFit.disagreement_mm``, the larger where another
+    reading gave one already; ``_farthest_tie``). The fit stops in the basin it starts in, and
+    the range profiles' best translations (``_translation_tie``) may hold none of another basin
+    along a room that repeats; the echoes then hold the turn and not how far along it the robot
+    stands. The figure: ``echo_probe_mm``, that difference's length. 0: off."""
+    if (cfg.echo_probe_mm <= 0 or cfg.echo_probe_step_mm <= 0 or not _echoes_too_few(rot, cfg)
+            or "echo_evidence" not in rot.evidence):
+        return
+    pairs = rot.evidence.get("echo_feature_pairs")
+    if pairs is None or pairs >= cfg.rot_outline_pairs:
+        return
+    echo = rot.echo
+    tc, cc = _clouds(sc, target_scan, current_scan, cfg)
+    if tc is None or cc is None:
+        return
+    here = np.asarray(echo.d_mm, float)
+    l_mm = math.hypot(*here)
+    along = here / l_mm if l_mm > 0 else np.array([1.0, 0.0])
+    across = np.array([-along[1], along[0]])
+    steps = np.arange(cfg.echo_probe_step_mm, cfg.echo_probe_mm + 0.5, cfg.echo_probe_step_mm)
+    starts = [here + sign * s * u for u in (along, across) for sign in (1.0, -1.0) for s in steps]
+    # (fitted only where the start as it stands already lays echo_probe_laid of the pose's share:
+    # a basin that lays as many is laid about as well from near it)
+    bar = cfg.echo_probe_laid * echo.inliers
+    starts = [d for d in starts if echofit.laid(tc, cc, echo.phi_deg, d, cfg) >= bar]
+    rot.evidence["echo_probe_starts"] = len(starts)
+    tie = _farthest_tie(tc, cc, echo, starts, cfg, same_turn=True)
     if tie is None:
         return
-    rot.evidence["echo_translation_tie_mm"] = float(math.hypot(*tie))
+    rot.evidence["echo_probe_mm"] = float(math.hypot(*tie))
     _widened(echo, tie)
 
 
@@ -1994,6 +2045,35 @@ def _features_name_turn(rot, cfg):
     return False
 
 
+def _outline_asked(sc, rot, cfg, target_scan, current_scan, prior, turns):
+    """What the outline's checks (``_outline_turned``, ``_outline_light``) ask of an echoes' own
+    pose (``_echo_pose``'s: not followed from the features' pose, not corroborated) of fewer
+    than ``rot_outline_pairs`` feature pairs whose turn the features' own best explanation does
+    not name (``_features_name_turn``), no ``prior`` holding φ: (both echo clouds, its C − T,
+    it as an ``EchoFit``, φ turned by each of ``turns`` degrees, the range profiles'
+    ``rot_half_turn_starts`` best translations at each, ``ranges.translations``), or None
+    where it is not asked or nothing is to be laid."""
+    ev = rot.evidence
+    if (cfg.rot_outline_pairs <= 0 or prior is not None or not rot.fixed or sc.pose is None
+            or rot.echo is None or "echo_evidence" not in ev or rot.translation_mm is None
+            or ev.get("echo_followed_from_deg") is not None or ev.get("echo_corroborated")):
+        return None
+    pairs = ev.get("echo_feature_pairs")
+    if pairs is None or pairs >= cfg.rot_outline_pairs or _features_name_turn(rot, cfg):
+        return None
+    tc, cc = _clouds(sc, target_scan, current_scan, cfg)
+    if tc is None or cc is None:
+        return None
+    d = np.asarray(rot.translation_mm, float)
+    here = echofit.EchoFit(float(rot.phi_deg), d, None, 0.0)
+    phis = [(float(rot.phi_deg) + turn) % 360.0 for turn in turns]
+    got = ranges.translations(target_scan, current_scan, phis, cfg.rot_half_turn_starts,
+                              cfg.echo_distinct_mm, cfg)
+    if not got:
+        return None
+    return tc, cc, d, here, phis, got
+
+
 def _outline_turned(sc, rot, cfg, target_scan, current_scan, prior=None):
     """An echoes' own pose (``_echo_pose``'s: not followed from the features' pose, not
     corroborated by their best explanation) with fewer than ``rot_outline_pairs`` feature pairs
@@ -2011,23 +2091,11 @@ def _outline_turned(sc, rot, cfg, target_scan, current_scan, prior=None):
     lies at the same turn (``_features_name_turn``: in a sparse room a right pose's edges can
     line up no better than chance), nor where a ``prior`` turn holds φ; 0 pairs: off."""
     ev = rot.evidence
-    if (cfg.rot_outline_pairs <= 0 or prior is not None or not rot.fixed or sc.pose is None
-            or rot.echo is None or "echo_evidence" not in ev or rot.translation_mm is None
-            or ev.get("echo_followed_from_deg") is not None or ev.get("echo_corroborated")):
+    asked = _outline_asked(sc, rot, cfg, target_scan, current_scan, prior, (90.0, 180.0, 270.0))
+    if asked is None:
         return rot
-    pairs = ev.get("echo_feature_pairs")
-    if pairs is None or pairs >= cfg.rot_outline_pairs or _features_name_turn(rot, cfg):
-        return rot
-    tc, cc = _clouds(sc, target_scan, current_scan, cfg)
-    if tc is None or cc is None:
-        return rot
-    d = np.asarray(rot.translation_mm, float)
-    here = echofit.EchoFit(float(rot.phi_deg), d, None, 0.0)
-    phis = [(float(rot.phi_deg) + turn) % 360.0 for turn in (90.0, 180.0, 270.0)]
-    got = ranges.translations(target_scan, current_scan, phis, cfg.rot_half_turn_starts,
-                              cfg.echo_distinct_mm, cfg)
-    if not got:
-        return rot
+    tc, cc, d, here, phis, got = asked
+    pairs = ev["echo_feature_pairs"]
     laid = echofit.laid(tc, cc, rot.phi_deg, d, cfg)
     edges = float(_edge_check(sc.tgt, sc.cur, [float(rot.phi_deg)], [d], cfg)[0])
     ev["outline_edges"] = edges
@@ -2055,6 +2123,82 @@ def _outline_turned(sc, rot, cfg, target_scan, current_scan, prior=None):
         % (rot.phi_deg, 100 * laid, pairs, math.hypot(*d),
            abs(wrap180(f.phi_deg - rot.phi_deg)), f.phi_deg, 100 * f.inliers, 100 * other,
            100 * edges)))
+
+
+def _outline_light(sc, rot, cfg, target_scan, current_scan, prior=None):
+    """An echoes' own pose (as ``_outline_turned`` asks) on fewer than ``rot_outline_pairs``
+    feature pairs, asked the line sensors about the room's half turn: at φ + 180° the range
+    profiles' ``rot_half_turn_starts`` best translations laid by the echoes (``_fits_from``);
+    where one of those poses lays at least ``rot_outline_laid`` times the share the answer lays
+    and ``rot_outline_min_laid`` or more, and the two line sensors read it alike
+    (``_light_at``) by ``rot_outline_light`` or more above the answer and ``echo_light_best``
+    or more (the bar of a pose the light takes, ``_light_agrees``), ``rot`` is made unfixed.
+    A room laid out alike half a turn about its middle lays the echoes as well both ways and
+    lines up the edges of its boxes alike both ways — the edges cannot name the turn there —,
+    but walls and boxes of other albedos stand where the place's were under the wrong one. The
+    figures: ``outline_light`` (the answer's), ``outline_light_turned`` and
+    ``outline_light_deg`` (the best-read rival's). Not where a ``prior`` turn holds φ, nor where
+    the features' own best explanation lies at the same turn; 0: off."""
+    ev = rot.evidence
+    if cfg.rot_outline_light <= 0 or target_scan is None or current_scan is None:
+        return rot
+    asked = _outline_asked(sc, rot, cfg, target_scan, current_scan, prior, (180.0,))
+    if asked is None:
+        return rot
+    tc, cc, d, here, phis, got = asked
+    pairs = ev["echo_feature_pairs"]
+    laid = echofit.laid(tc, cc, rot.phi_deg, d, cfg)
+    light = _light_at(target_scan, current_scan, rot.phi_deg, d, cfg)
+    ev["outline_light"] = light
+    best = None
+    for f in _fits_from(tc, cc, phis, got, here, cfg):
+        if (f.inliers < max(cfg.rot_outline_laid * laid, cfg.rot_outline_min_laid)
+                or abs(wrap180(f.phi_deg - rot.phi_deg)) <= 90.0):
+            continue
+        other = _light_at(target_scan, current_scan, f.phi_deg, f.d_mm, cfg)
+        if other is not None and (best is None or other > best[0]):
+            best = (other, f)
+    if best is None:
+        return rot
+    other, f = best
+    ev.update(outline_light_turned=other, outline_light_deg=f.phi_deg)
+    if light is None or other < max(light + cfg.rot_outline_light, cfg.echo_light_best):
+        return rot
+    return _unfixed_near(rot, (
+        "the range profiles' best pose (%.1f°, %.0f %% of the echoes, %.1f consistent feature"
+        " pairs) puts the robot %.0f mm from the place, but the room's half turn (%.1f°) lays"
+        " %.0f %% of them too and the line sensors read it alike to %.2f against %.2f: the light"
+        " names the half turn, not this pose"
+        % (rot.phi_deg, 100 * laid, pairs, math.hypot(*d), f.phi_deg, 100 * f.inliers, other,
+           light)))
+
+
+def _light_opposite(rot, cfg, target_scan, current_scan, prior=None):
+    """An echoes' own pose (``_echo_pose``'s) on fewer than ``rot_outline_pairs`` feature pairs
+    refused where the two line sensors read what it lays onto each other against each other:
+    ``_light_at`` under ``echo_light_floor``. A light changed over the room, people or a moved
+    box leave most surfaces reading as they did, so at the truth the reading stays positive or
+    near nothing; walls of other albedos laid onto each other by a pose of the wrong turn or
+    place read opposite. The figure: ``echo_light_at_answer``. Not where a ``prior`` turn holds
+    φ; −1 or less: off."""
+    ev = rot.evidence
+    if (cfg.echo_light_floor <= -1.0 or prior is not None or not rot.fixed or rot.echo is None
+            or "echo_evidence" not in ev or rot.translation_mm is None
+            or target_scan is None or current_scan is None):
+        return rot
+    pairs = ev.get("echo_feature_pairs")
+    if pairs is None or pairs >= cfg.rot_outline_pairs:
+        return rot
+    d = np.asarray(rot.translation_mm, float)
+    light = _light_at(target_scan, current_scan, rot.phi_deg, d, cfg)
+    ev["echo_light_at_answer"] = light
+    if light is None or light >= cfg.echo_light_floor:
+        return rot
+    return _unfixed_near(rot, (
+        "the range profiles' best pose (%.1f°, %.1f consistent feature pairs) puts the robot"
+        " %.0f mm from the place, but the line sensors read what it lays onto each other"
+        " against each other (%.2f): walls of other albedos, not the place's"
+        % (rot.phi_deg, pairs, math.hypot(*d), light)))
 
 
 def _few_pairs_edges(rot, cfg):
