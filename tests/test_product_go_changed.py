@@ -239,19 +239,21 @@ def test_go_explores_far_from_the_place_and_drives_only_on_a_confirmed_answer(tm
 
 
 @pytest.mark.slow
-def test_go_drives_on_the_pose_two_scans_give_together_when_neither_answers_alone():
+def test_go_gets_home_from_far_where_the_first_scan_fixes_no_rotation():
     # tools/go_trials.py changed --seed 81, the first world (sparse.json recorded, started in
     # sparse-people.json, people standing about): its 3rd start, 1.85 m from the place at heading
-    # 128.8°. The first scan fixes no rotation; the exploratory move's scan has no answer either;
-    # laid together by that move (homing.joint_pose), their echoes and both scans' features fix
-    # the pose, and go drives on it: home within 50 mm in at most 4 scans, no step on a confident
-    # wrong answer. Without the joint pose (``homing.joint_answer`` returning none) this start
-    # explores twice and stops with no answer after 3 scans, 1.90 m from the place.
+    # 128.8°. The first scan fixes no rotation, so go explores; the scan after the move answers
+    # alone since the checks that yield to the echoes' net share and the light (docs/ROTATION.md
+    # "A wider search where the echoes would refuse"; the same with the wider search itself
+    # off), and go drives on it: home within 50 mm in at most 4 scans, no step on a confident
+    # wrong answer. (Before them, this scan had no answer either and the two scans laid together
+    # by the move, ``homing.joint_pose``, fixed the pose; tests/test_homing_joint.py holds that
+    # rule on its own.)
     go_trials = _go_trials()
     summary = go_trials.run("changed", trials=3, seed=81, scans=4, say=lambda m: None,
                             worlds=[(WORLDS / "sparse.json", WORLDS / "sparse-people.json")])
     row = summary["trials_detail"][2]
     assert tuple(row["start"]) == (1855, 3795, 128.84)
     assert summary["false_arrivals"] == 0 and summary["steps_driven_on_confident_wrong"] == 0
-    assert row["joint"] >= 1
+    assert row["explored"] >= 1 and row["answered_any"]
     assert row["arrived"] and row["final_mm"] <= 50 and row["scans"] <= 4
