@@ -115,7 +115,8 @@ def _trials_in(home_world, start_world, n, lo, hi, rng, seed, noise, tolerance, 
 
     out = []
     refused = 0
-    lib = PlaceLibrary(Path(tempfile.mkdtemp(prefix="go-trials-")) / "places.sqlite")
+    lib_dir = tempfile.TemporaryDirectory(prefix="go-trials-")
+    lib = PlaceLibrary(Path(lib_dir.name) / "places.sqlite")
     home_board = VirtualBoard(world=home_world)
     try:
         with Device(home_board.start()) as dev:
@@ -176,6 +177,7 @@ def _trials_in(home_world, start_world, n, lo, hi, rng, seed, noise, tolerance, 
     finally:
         board.stop()
         lib.close()
+        lib_dir.cleanup()
     return out, refused
 
 
