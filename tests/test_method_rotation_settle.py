@@ -106,9 +106,9 @@ def test_the_settling_fit_reaches_reweightings_fixed_point_in_fewer_steps(monkey
     calls = []
     real = rotation._Information.__call__
 
-    def counted(self, a_rad):
+    def counted(self, a_rad, out=None):
         calls.append(1)
-        return real(self, a_rad)
+        return real(self, a_rad, out)
 
     monkeypatch.setattr(rotation._Information, "__call__", counted)
 

@@ -38,27 +38,35 @@ def feature_arrays(features):
     return {name: table[:, k] for k, name in enumerate(FIELDS)}
 
 
-def admissible(cur, tgt, cfg, theta_pred=None, r_pred=None, bearings=True):
+def appearance(cur, tgt, cfg):
+    """What steps 1–3 and 5 ask of each pair whatever the bearings and the predicted ranges:
+    (both ranges within reach and the gradients alike (steps 1, 2 and 5), |ΔI_l|, |ΔI_r|), each
+    (n_c, n_t) — ``admissible``'s own parts, taken once for several of its calls on the same
+    features (``alike``; the current's bearings may be turned between them)."""
+    ok = ((tgt["r_mm"] > 0) & (tgt["r_mm"] < cfg.match_r_max_mm))[None, :]  # step 1: r_t < 10 m
+    ok = ok & ((cur["r_mm"] > 0) & (cur["r_mm"] < cfg.match_r_max_mm))[:, None]  # step 5: r_c < 10 m
+    g_c = cur["g"][:, None]
+    g_t = tgt["g"][None, :]
+    ok &= (np.abs(g_c - g_t) < cfg.match_delta_g) & (g_c * g_t > 0)  # step 2
+    return (ok, np.abs(cur["i_l"][:, None] - tgt["i_l"][None, :]),
+            np.abs(cur["i_r"][:, None] - tgt["i_r"][None, :]))
+
+
+def admissible(cur, tgt, cfg, theta_pred=None, r_pred=None, bearings=True, alike=None):
     """Boolean (n_c, n_t) matrix of steps 1–3 and 5, and the |Δθ| used by step 4.
 
     ``bearings`` false leaves out step 1's bearing window (pairs alike in appearance at any
-    heading) and returns None for |Δθ|, which is then not computed."""
+    heading) and returns None for |Δθ|, which is then not computed. ``alike``: ``appearance`` of
+    these features, when taken already (the same matrix as without it)."""
     theta_t = tgt["theta_deg"] if theta_pred is None else theta_pred
     r_t_cmp = tgt["r_mm"] if r_pred is None else r_pred
-    ok = ((tgt["r_mm"] > 0) & (tgt["r_mm"] < cfg.match_r_max_mm))[None, :]  # step 1: r_t < 10 m
-    ok = ok & ((cur["r_mm"] > 0) & (cur["r_mm"] < cfg.match_r_max_mm))[:, None]  # step 5: r_c < 10 m
+    ok, d_il, d_ir = appearance(cur, tgt, cfg) if alike is None else alike
     dtheta = None
     if bearings:
         dtheta = np.abs(wrap180(cur["theta_deg"][:, None] - theta_t[None, :]))
         ok = ok & (dtheta <= cfg.match_dtheta_max_deg)  # step 1
-    g_c = cur["g"][:, None]
-    g_t = tgt["g"][None, :]
-    ok &= (np.abs(g_c - g_t) < cfg.match_delta_g) & (g_c * g_t > 0)  # step 2
-    cost = (np.abs(cur["r_mm"][:, None] - r_t_cmp[None, :]) / cfg.match_r_scale_mm
-            + np.abs(cur["i_l"][:, None] - tgt["i_l"][None, :])
-            + np.abs(cur["i_r"][:, None] - tgt["i_r"][None, :]))
-    ok &= cost < cfg.match_epsilon  # step 3
-    return ok, dtheta
+    cost = np.abs(cur["r_mm"][:, None] - r_t_cmp[None, :]) / cfg.match_r_scale_mm + d_il + d_ir
+    return ok & (cost < cfg.match_epsilon), dtheta  # step 3
 
 
 def _pick(ok, dtheta):
@@ -81,6 +89,9 @@ def _pick(ok, dtheta):
     return i[keep], j[keep]
 
 
+_add_reduce = np.add.reduce
+
+
 def geometric_median(points, iters=12, tol_mm=0.5):
     """Weiszfeld's geometric median of (n, 2) points: a 50%-breakdown consensus vector.
 
@@ -97,9 +108,13 @@ def geometric_median(points, iters=12, tol_mm=0.5):
         h = n // 2
         mx, my = srt[h] if n % 2 else (srt[h - 1] + srt[h]) / 2.0
     m = complex(mx, my)
+    # each step's arrays written into ones made once, w's sum as ``w.sum()`` takes it (the same
+    # pairwise sum, without the method's Python wrapper)
+    dz, w = np.empty(n, complex), np.empty(n)
     for _ in range(iters):
-        w = 1.0 / np.maximum(np.abs(z - m), 1e-6)
-        nxt = complex(np.dot(z, w) / w.sum())
+        np.abs(np.subtract(z, m, dz), w)
+        np.divide(1.0, np.maximum(w, 1e-6, w), w)
+        nxt = complex(np.dot(z, w) / _add_reduce(w))
         if abs(nxt - m) < tol_mm:
             m = nxt
             break
@@ -141,7 +156,7 @@ def vote_vector_mm(cur, tgt, ok, cfg=DEFAULT):
     return geometric_median(vec[near])
 
 
-def match(current, target, cfg=DEFAULT, guide_mm=None, dropped=False):
+def match(current, target, cfg=DEFAULT, guide_mm=None, dropped=False, alike=None):
     """Matched pairs as (current indices, target indices), int arrays of equal length.
 
     ``current`` and ``target`` are ``feature_arrays`` dicts (or lists of Features). With
@@ -150,25 +165,25 @@ def match(current, target, cfg=DEFAULT, guide_mm=None, dropped=False):
     vector C − T known from elsewhere: the rotation's joint fit), and pairs far from the consensus
     of the guided pairs are dropped. With ``dropped`` the answer is ((current, target), (current,
     target, off_mm)): the pairs, and the guided pairs dropped with how far each one's vector lies
-    from the consensus.
+    from the consensus. ``alike``: ``appearance`` of these features, when taken already.
     """
     none = np.zeros(0, int), np.zeros(0, int)
     if not dropped:
-        return _match(current, target, cfg, guide_mm)[0]
-    got, drop = _match(current, target, cfg, guide_mm)
+        return _match(current, target, cfg, guide_mm, alike)[0]
+    got, drop = _match(current, target, cfg, guide_mm, alike)
     return got, (drop if drop is not None else none + (np.zeros(0),))
 
 
-def _match(current, target, cfg, guide_mm):
+def _match(current, target, cfg, guide_mm, alike=None):
     """``match``'s pairs and its dropped pairs (current, target, off_mm) or None."""
     if not isinstance(current, dict):
         current = feature_arrays(current)
     if not isinstance(target, dict):
         target = feature_arrays(target)
     if cfg.match_consensus_tol_mm <= 0:
-        return _pick(*admissible(current, target, cfg)), None
+        return _pick(*admissible(current, target, cfg, alike=alike)), None
     if guide_mm is None:
-        d = vote_vector_mm(current, target, admissible(current, target, cfg)[0], cfg)
+        d = vote_vector_mm(current, target, admissible(current, target, cfg, alike=alike)[0], cfg)
     else:
         d = np.asarray(guide_mm, float)
     if d is None:
@@ -179,7 +194,7 @@ def _match(current, target, cfg, guide_mm):
     py = target["r_mm"] * np.sin(tt) - d[1]
     theta_pred = np.degrees(np.arctan2(py, px)) % 360.0
     r_pred = np.hypot(px, py)
-    ok2, dpred = admissible(current, target, cfg, theta_pred=theta_pred, r_pred=r_pred)
+    ok2, dpred = admissible(current, target, cfg, theta_pred=theta_pred, r_pred=r_pred, alike=alike)
     ok2 &= dpred <= cfg.match_guided_dtheta_deg
     ic2, it2 = _pick(ok2, dpred)
     if len(ic2) == 0:

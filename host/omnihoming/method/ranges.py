@@ -30,17 +30,26 @@ def echoes(scan):
     """The scan's sonar echoes: (every range (n,), the echoes' points in the scan's own frame (m, 2)
     mm, the has-echo mask (n,)) — no echo, and one at the sonar's maximum, is none —, or None when
     the scan carries no range profile."""
+    got = profile(scan)
+    if got is None:
+        return None
+    r, ok, cos_th, sin_th = got
+    points = np.empty((len(r), 2))
+    np.multiply(r, cos_th, out=points[:, 0])
+    np.multiply(r, sin_th, out=points[:, 1])
+    return r, points[ok], ok
+
+
+def profile(scan):
+    """What ``echoes`` reads of the scan: (every range (n,), the has-echo mask (n,), the bins'
+    cos and sin (read-only)), or None without a range profile."""
     if scan is None or getattr(scan, "ranges_mm", None) is None:
         return None
     got = scan.ranges_mm
     # (a list, as a scan's file and the board give it, read by fromiter: the same floats)
     r = np.fromiter(got, float, len(got)) if isinstance(got, list) else np.asarray(got, float)
     cos_th, sin_th = _bearings(len(r), scan.range_step_deg)
-    ok = (r > 0) & (r < scan.max_mm)
-    points = np.empty((len(r), 2))
-    np.multiply(r, cos_th, out=points[:, 0])
-    np.multiply(r, sin_th, out=points[:, 1])
-    return r, points[ok], ok
+    return r, (r > 0) & (r < scan.max_mm), cos_th, sin_th
 
 
 _BEARINGS = {}

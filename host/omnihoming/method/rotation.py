@@ -48,7 +48,7 @@ import numpy as np
 from omnihoming.method import echofit, fusion, fuzzify, ranges
 from omnihoming.method.config import DEFAULT
 from omnihoming.method.geometry import wrap180
-from omnihoming.method.match import admissible, geometric_median, match
+from omnihoming.method.match import admissible, appearance, geometric_median, match
 
 
 @dataclass
@@ -343,6 +343,9 @@ class _Votes:
         group = [p for p in (r() for r in group) if p is not None and p._window is not None]
         if not group:
             return
+        if len(group) == 1:
+            self._one_window(group[0])
+            return
         k_phi, n_cells, lift, cp, sp = self.k_phi, self.n_cells, self.lift, self.cp, self.sp
         ci, tj, px, py, qx, qy = self.pairs
         ks = np.array([int(round(p.phi * k_phi / 360.0)) % k_phi for p in group])
@@ -369,13 +372,39 @@ class _Votes:
             p._voters = (ci[j[lo:hi]], tj[j[lo:hi]], vec[lo:hi])
             p._window = None
 
+    def _one_window(self, p):
+        """``windows`` of one peak: the same figures, its row's numbers taken as numbers where
+        ``windows`` takes them as columns of its peaks' rows (a column broadcast costs numpy
+        about twice a number's)."""
+        k_phi, n_cells, lift = self.k_phi, self.n_cells, self.lift
+        ci, tj, px, py, qx, qy = self.pairs
+        k = int(round(p.phi * k_phi / 360.0)) % k_phi
+        bx, by = divmod(int(self.best[k]), n_cells + 1)
+        c, s = float(self.cp[k, 0]), float(self.sp[k, 0])
+        ix, iy = self.cells(None, (c, s))
+        j = (((ix - np.int32(bx + lift)).view(np.uint32) <= 1)
+             & ((iy - np.int32(by + lift)).view(np.uint32) <= 1)).nonzero()[0]
+        q_x, q_y = qx[j], qy[j]
+        n = len(j)
+        vec = np.empty((n, 2))
+        np.subtract(px[j], c * q_x - s * q_y, out=vec[:, 0])
+        np.subtract(py[j], s * q_x + c * q_y, out=vec[:, 1])
+        h = np.zeros(n, np.intp)
+        sums = np.empty((1, 2))
+        sums[:, 0] = np.bincount(h, vec[:, 0], 1)
+        sums[:, 1] = np.bincount(h, vec[:, 1], 1)
+        p._d = (sums / max(n, 1))[0] if n else None
+        p._voters = (ci[j], tj[j], vec)
+        p._window = None
+
     @classmethod
-    def count(cls, tgt, cur, cfg, whole=True):
+    def count(cls, tgt, cur, cfg, whole=True, alike=None):
         """The vote of two scans' feature arrays, or None when no pair of features is alike;
-        ``whole`` false: no row counted yet (``coarse``, ``complete``)."""
+        ``whole`` false: no row counted yet (``coarse``, ``complete``); ``alike``: their
+        ``match.appearance``, when taken already."""
         if len(tgt["theta_deg"]) == 0 or len(cur["theta_deg"]) == 0:
             return None
-        ok, _ = admissible(cur, tgt, cfg, bearings=False)
+        ok, _ = admissible(cur, tgt, cfg, bearings=False, alike=alike)
         ci, tj = ok.nonzero()
         if len(ci) == 0:
             return None
@@ -444,9 +473,10 @@ def _count_votes(tgt, cur, cfg, ci, tj, whole=True):
     qxs, qys = (qx_f * inv)[ci], (qy_f * inv)[ci]
     pxs, pys = (px_f * inv + shift)[tj], (py_f * inv + shift)[tj]
 
-    def cells(rows):
-        """The votes' cells (ix, iy) (lifted: ``lift`` too high) at the φ rows ``rows``."""
-        c, s = cp[rows], sp[rows]
+    def cells(rows, cs=None):
+        """The votes' cells (ix, iy) (lifted: ``lift`` too high) at the φ rows ``rows`` (``cs``:
+        one row's cos and sin as numbers, ``rows`` then unread)."""
+        c, s = (cp[rows], sp[rows]) if cs is None else cs
         ix = c * qxs
         ix -= s * qys
         np.subtract(pxs, ix, out=ix)
@@ -502,6 +532,9 @@ def _count_votes(tgt, cur, cfg, ci, tj, whole=True):
     cnt_all = np.empty(rows_max * n_grid, small)
     pair_all = np.empty(rows_max * n_grid, small)
     box_all = np.empty(rows_max * n_grid, small)
+    # the cells in their lanes (the cast of ``astype``, into a buffer made once)
+    ixy_all = np.empty((2, rows_max, n_q), lane)
+    mul, add, sub = np.multiply, np.add, np.subtract
 
     def count(rows):
         """Each φ row's best window (its count into ``raw``, its index into ``best``) of the
@@ -516,29 +549,30 @@ def _count_votes(tgt, cur, cfg, ci, tj, whole=True):
             np.copyto(s, sp[part])
             a, b, xy = f_a[:k], f_b[:k], f_xy[:, :k]
             qx_k, qy_k = t_qx[:k], t_qy[:k]
-            np.multiply(c, qx_k, out=a)
-            np.multiply(s, qy_k, out=b)
-            np.subtract(a, b, out=xy[0])
-            np.multiply(s, qx_k, out=a)
-            np.multiply(c, qy_k, out=b)
-            np.add(a, b, out=xy[1])
-            np.subtract(t_pxy[:, :k], xy, out=xy)
-            ixy = xy.astype(lane)
-            ixy -= lift_l
-            np.minimum(ixy, cap[:, :k], out=ixy)
+            mul(c, qx_k, a)
+            mul(s, qy_k, b)
+            sub(a, b, xy[0])
+            mul(s, qx_k, a)
+            mul(c, qy_k, b)
+            add(a, b, xy[1])
+            sub(t_pxy[:, :k], xy, xy)
+            ixy = ixy_all[:, :k]
+            np.copyto(ixy, xy, casting="unsafe")
+            sub(ixy, lift_l, ixy)
+            np.minimum(ixy, cap[:, :k], ixy)
             ix, iy = ixy
-            ix *= w_l
-            ix += iy
-            ix += offsets[:k]
+            mul(ix, w_l, ix)
+            add(ix, iy, ix)
+            add(ix, offsets[:k], ix)
             n_flat = k * n_grid
             cnt = cnt_all[:n_flat]
             cnt.fill(0)
             np.add.at(cnt, ix.ravel(), one)
-            pair = np.add(cnt[:-1], cnt[1:], out=pair_all[:n_flat - 1])
+            pair = add(cnt[:-1], cnt[1:], pair_all[:n_flat - 1])
             box = box_all[:n_flat]
-            np.add(pair[:-w_g], pair[w_g:], out=box[:n_flat - 1 - w_g])
+            add(pair[:-w_g], pair[w_g:], box[:n_flat - 1 - w_g])
             box[n_flat - 1 - w_g:] = 0
-            box *= valid[:n_flat]
+            mul(box, valid[:n_flat], box)
             box = box.reshape(k, n_grid)
             # the first best window, in (b, c) order, as its index b·W + c on the counted grid
             at = box.argmax(axis=1)
@@ -600,7 +634,12 @@ def _both_inputs(tgt, cur, cfg):
     """``_feature_inputs`` of both scans, taken in one pass over their features joined (each
     feature's figures are its own, element by element): (target's, current's)."""
     n = len(tgt["r_mm"])
-    got = _feature_inputs({k: np.concatenate((tgt[k], cur[k])) for k in _INPUT_FIELDS}, cfg)
+    # (the fields joined as the rows of one array: one allocation, not one concatenation a field)
+    both = np.empty((len(_INPUT_FIELDS), n + len(cur["r_mm"])))
+    for row, k in zip(both, _INPUT_FIELDS):
+        row[:n] = tgt[k]
+        row[n:] = cur[k]
+    got = _feature_inputs(dict(zip(_INPUT_FIELDS, both)), cfg)
     return tuple(x[:n] for x in got), tuple(x[n:] for x in got)
 
 
@@ -623,6 +662,16 @@ class _Scans:
     clouds: tuple | None = None
     #: the fits' per-feature terms (``_fit_terms``), made at the first fit
     terms: tuple | None = None
+    #: matching's steps of each pair of features that no turn changes (``match.appearance``),
+    #: made at their first use (``_alike``): the vote and every match at a turn read the same
+    alike: tuple | None = None
+
+
+def _alike(sc, cfg):
+    """``match.appearance`` of the two scans' features, made once per estimate (``_Scans.alike``)."""
+    if sc.alike is None:
+        sc.alike = appearance(sc.cur, sc.tgt, cfg)
+    return sc.alike
 
 
 def _clouds(sc, target_scan, current_scan, cfg):
@@ -692,39 +741,50 @@ class _Information:
         self.floor2 = cfg.robust_sigma_floor_mm ** 2
         return self
 
-    def __call__(self, a_rad):
+    def __call__(self, a_rad, out=None):
+        """(l00, l01, l11) at the current bearings ``a_rad``; ``out``: a (3, pairs) array to write
+        them into (then returned)."""
+        # (numpy's calls with their outputs in place of the operators' and of ``out=``: the same
+        # products, each call a little cheaper)
+        mul, add = np.multiply, np.add
         tc = np.radians(np.degrees(a_rad))
         n = len(tc)
         u = np.empty((2, n))
-        np.cos(tc, out=u[0])
-        np.sin(tc, out=u[1])
+        np.cos(tc, u[0])
+        np.sin(tc, u[1])
         # column r_c: (cos² a, sin² a, cos a·sin a)·v1, on the start's terms, then θ_t's
         c = np.empty((3, n))
-        np.multiply(u, u, out=c[:2])
-        np.multiply(u[0], u[1], out=c[2])
-        c *= self.v1
-        c += self.t0
-        c += self.t2
+        mul(u, u, c[:2])
+        mul(u[0], u[1], c[2])
+        mul(c, self.v1, c)
+        add(c, self.t0, c)
+        add(c, self.t2, c)
         # column θ_c: ((r_c sin a)², (r_c cos a)², −(r_c sin a)(r_c cos a))·v3
-        q = u[::-1] * self.rc
+        q = mul(u[::-1], self.rc)
         p = np.empty((3, n))
-        np.multiply(q, q, out=p[:2])
-        np.multiply(q[0], q[1], out=p[2])
-        p *= self.v3
-        c += p
+        mul(q, q, p[:2])
+        mul(q[0], q[1], p[2])
+        mul(p, self.v3, p)
+        add(c, p, c)
         if self.corr:
             e = np.empty((3, n))
-            np.multiply(self.cst2, u, out=e[:2])  # 2·cos t·cos a, 2·sin t·sin a
-            g = self.tsc * u[::-1]  # cos t·sin a, sin t·cos a
-            np.add(g[0], g[1], out=e[2])
-            e *= self.v_corr
-            c -= e
-        c[:2] += self.floor2
+            mul(self.cst2, u, e[:2])  # 2·cos t·cos a, 2·sin t·sin a
+            g = mul(self.tsc, u[::-1])  # cos t·sin a, sin t·cos a
+            add(g[0], g[1], e[2])
+            mul(e, self.v_corr, e)
+            np.subtract(c, e, c)
+        c2 = c[:2]
+        add(c2, self.floor2, c2)
         c00, c11, c01 = c
-        det = c00 * c11 - c01 ** 2
-        c /= det
-        np.negative(c[2], out=c[2])
-        return c[1], c[2], c[0]
+        det = np.subtract(mul(c00, c11), np.square(c01))
+        if out is None:
+            np.divide(c, det, c)
+            np.negative(c[2], c[2])
+            return c[1], c[2], c[0]
+        np.divide(c11, det, out[0])
+        np.negative(np.divide(c01, det, out[1]), out[1])
+        np.divide(c00, det, out[2])
+        return out
 
 
 def _fit_terms(ft, fc, cfg):
@@ -736,12 +796,23 @@ def _fit_terms(ft, fc, cfg):
     rt, s_rt, tt_deg, s_tt = (np.asarray(x, float) for x in ft)
     rc, s_rc, tc_deg, s_tc = (np.asarray(x, float) for x in fc)
     tt = np.radians(tt_deg)
-    ct, st = np.cos(tt), np.sin(tt)
-    v0, v2 = s_rt * s_rt, np.radians(s_tt) ** 2
-    jx, jy = -rt * st, rt * ct  # (jy is P's x)
-    tgt = np.array([jy, rt * st, ct * ct * v0, st * st * v0, ct * st * v0, jx * jx * v2, jy * jy * v2,
-                    jx * jy * v2, 2.0 * ct, 2.0 * st, ct, st, cfg.robust_range_corr * s_rt])
-    cur = np.array([rc, tc_deg, s_rc * s_rc, np.radians(s_tc) ** 2, s_rc])
+    # (each row computed into its place: the same products as the expressions of one feature)
+    mul = np.multiply
+    tgt = np.empty((13, len(rt)))
+    ct, st = np.cos(tt, tgt[10]), np.sin(tt, tgt[11])
+    v0, v2 = s_rt * s_rt, np.square(np.radians(s_tt))
+    jy, p_y = mul(rt, ct, tgt[0]), mul(rt, st, tgt[1])  # (jy is P's x)
+    jx = mul(-rt, st)
+    for k, (a, b, v) in enumerate(((ct, ct, v0), (st, st, v0), (ct, st, v0), (jx, jx, v2),
+                                   (jy, jy, v2), (jx, jy, v2)), 2):
+        mul(mul(a, b, tgt[k]), v, tgt[k])
+    mul(2.0, ct, tgt[8])
+    mul(2.0, st, tgt[9])
+    mul(cfg.robust_range_corr, s_rt, tgt[12])
+    cur = np.empty((5, len(rc)))
+    cur[0], cur[1], cur[4] = rc, tc_deg, s_rc
+    mul(s_rc, s_rc, cur[2])
+    np.square(np.radians(s_tc), cur[3])
     return tgt, cur
 
 
@@ -844,10 +915,10 @@ def _fit_many(ft, fc, jobs, cfg, settle=True, warm=None, tol=None, terms=None):
     at = _Information.of(tp, cq, cfg)
     if warm is None or not settle:
         # (a warm settling fit takes them at its first step's φ, which is the start's: not here)
-        for k, v in enumerate(at(a)):
-            if one:
-                info[k] = v
-            else:
+        if one:
+            at(a, info.reshape(3, m))  # (a view: ``work`` is contiguous)
+        else:
+            for k, v in enumerate(at(a)):
                 info[k][row, col] = v
     c_final = cfg.robust_c * cfg.rot_cov_scale
     # the cut-off anneals with the covariances of the start; then (``settle``) they follow φ to the
@@ -867,11 +938,11 @@ def _fit_many(ft, fc, jobs, cfg, settle=True, warm=None, tol=None, terms=None):
             if not any(run):
                 break
             if follow:
-                new = at(tcr + (delta[0] if h_n == 1 else np.repeat(delta, ns)))
+                a_h = tcr + (delta[0] if h_n == 1 else np.repeat(delta, ns))
                 if full and all(run):
-                    for k, v in enumerate(new):
-                        info[k] = v.reshape(h_n, m)
+                    at(a_h, info.reshape(3, h_n * m))  # (a view: ``work`` is contiguous)
                 else:
+                    new = at(a_h)
                     for h in range(h_n):
                         if run[h]:
                             for k, v in enumerate(new):
@@ -918,17 +989,18 @@ def _fit_many(ft, fc, jobs, cfg, settle=True, warm=None, tol=None, terms=None):
                     run[h] = False
     # final weights and residuals at the solution
     rw, m2 = _biweights(PXY, RC, TC, dphi, d, work, c_final, ws=ws)
-    # (r_c·cos a, r_c·sin a at the solution, as the residuals' own: the same products)
-    off = np.hypot(PXY[0] - ws.z0 - d[:, :1], PXY[1] - ws.z1 - d[:, 1:])
+    # (the residuals at the solution, as ``_biweights`` left them)
+    off = np.hypot(ws.r0, ws.r1)
     jac = _DEG_JAC
     for h, k in enumerate(rows_of):
         if not alive[h]:
             continue
         n = ns[h]
         w_h = rw[h, :n]
-        support = float(w_h.sum())
+        # (``sum``'s own reduction, without the method's Python wrapper: the same pairwise sums)
+        support = float(_add_reduce(w_h))
         dof = max(support - 3.0, 1.0)
-        chi2 = float((w_h * m2[h, :n]).sum()) / dof
+        chi2 = float(_add_reduce(w_h * m2[h, :n])) / dof
         got = _solve3(N[h], [0.0, 0.0, 0.0])
         if got is None:
             continue
@@ -955,6 +1027,10 @@ class _Step:
         _two, h_n, m = pxy.shape
         self.pxy, self.rc, self.tc, self.work = pxy, rc, tc, work
         self.a = np.empty((h_n, m))
+        # r_c for the x and y rows alike (a product of two arrays of one shape: numpy broadcasts
+        # one against another through its iterator, at about twice the cost on a few dozen pairs)
+        self.rc2 = np.empty((2, h_n, m))
+        np.copyto(self.rc2, rc)
         # r_c·cos a, r_c·sin a; then ∂e_x/∂δφ, ∂e_y/∂δφ: r_c·sin a, −r_c·cos a (z[1:])
         self.z = z = np.empty((3, h_n, m))
         self.u, self.jac, self.z0, self.z1, self.z2 = z[:2], z[1:], z[0], z[1], z[2]
@@ -962,6 +1038,7 @@ class _Step:
         self.r0, self.r1 = r[0], r[1]
         self.rm = rm = np.empty((2, h_n, m))
         self.rm0, self.rm1 = rm[0], rm[1]
+        self.m2 = np.empty((h_n, m))
         self.l01, self.l12, self.mxy, self.mx, self.my = work[:2], work[1:3], work[3:], work[3], work[4]
         self.t2 = np.empty((2, h_n, m))
         self.t1 = np.empty((h_n, m))
@@ -1001,24 +1078,27 @@ def _biweights(pxy, rc, tc, dphi, d, work, c, z=None, ws=None):
         ws = _Step(pxy, rc, tc, work)
     if ws.d is not d:
         ws.d, ws.dT = d, d.T[:, :, None]
-    a = np.add(tc, dphi, out=ws.a)
+    # (numpy's calls with their outputs in place of the operators' and of ``out=``: the same
+    # products, each call a little cheaper)
+    mul = np.multiply
+    a = np.add(tc, dphi, ws.a)
     u = ws.u
-    np.cos(a, out=ws.z0)
-    np.sin(a, out=ws.z1)
-    u *= rc
-    r = np.subtract(pxy, u, out=ws.r)
-    r -= ws.dT
+    np.cos(a, ws.z0)
+    np.sin(a, ws.z1)
+    mul(u, ws.rc2, u)
+    r = np.subtract(pxy, u, ws.r)
+    np.subtract(r, ws.dT, r)
     m = ws.mxy
-    np.multiply(ws.l01, ws.r0, out=m)  # l00·rx, l01·rx
-    m += np.multiply(ws.l12, ws.r1, out=ws.t2)  # + l01·ry, l11·ry: mx, my
-    np.multiply(r, m, out=ws.rm)
-    m2 = np.add(ws.rm0, ws.rm1, out=ws.r0)
+    mul(ws.l01, ws.r0, m)  # l00·rx, l01·rx
+    np.add(m, mul(ws.l12, ws.r1, ws.t2), m)  # + l01·ry, l11·ry: mx, my
+    mul(r, m, ws.rm)
+    m2 = np.add(ws.rm0, ws.rm1, ws.m2)
     # Tukey's biweight (1 − u²)² where u² < 1, else 0: 1 − u² > 0 exactly where u² < 1 (and fmax
     # takes a NaN, which fails u² < 1, to 0 as well)
-    w = np.multiply(m2, 1.0 / (c * c), out=ws.rm0)
-    np.subtract(1.0, w, out=w)
-    np.fmax(w, 0.0, out=w)
-    np.square(w, out=w)
+    w = mul(m2, 1.0 / (c * c), ws.rm0)
+    np.subtract(1.0, w, w)
+    np.fmax(w, 0.0, w)
+    np.square(w, w)
     return w, m2
 
 
@@ -1046,22 +1126,23 @@ def _gauss_newton_many(pxy, rc, tc, dphi, d, work, c, ns, run, newton=False, ws=
         ws = _Step(pxy, rc, tc, work)
     w, _m2 = _biweights(pxy, rc, tc, dphi, d, work, c, ws=ws)
     jac0, jac1 = ws.z1, ws.z2
-    np.negative(ws.z0, out=jac1)
+    mul, add = np.multiply, np.add
+    np.negative(ws.z0, jac1)
     k = ws.k
-    np.multiply(ws.l01, jac0, out=k)  # l00·jx, l01·jx
-    k += np.multiply(ws.l12, jac1, out=ws.t2)  # + l01·jy, l11·jy: kx, ky
-    k *= w
-    np.multiply(w, ws.mxy, out=ws.lhs1)
+    mul(ws.l01, jac0, k)  # l00·jx, l01·jx
+    add(k, mul(ws.l12, jac1, ws.t2), k)  # + l01·jy, l11·jy: kx, ky
+    mul(k, w, k)
+    mul(w, ws.mxy, ws.lhs1)
     vecdot, reduce = np.vecdot, _add_reduce
     if newton:
         # v = (m·j, −mx, −my) per pair, m = Λe; V holds (m·j, mx, my) and QV its q = 2·w' multiple
         V0 = ws.V0
-        np.multiply(ws.mx, jac0, out=V0)
-        V0 += np.multiply(ws.my, jac1, out=ws.t1)
+        mul(ws.mx, jac0, V0)
+        add(V0, mul(ws.my, jac1, ws.t1), V0)
         np.copyto(ws.V12, ws.mxy)
-        q = np.sqrt(w, out=ws.q)
-        q *= -4.0 / (c * c)
-        np.multiply(ws.V, q, out=ws.QV)
+        q = np.sqrt(w, ws.q)
+        mul(q, -4.0 / (c * c), q)
+        mul(ws.V, q, ws.QV)
     out = []
     for h, (wh, work_h, lhs_h, jac_h, k_h, qv_h, v_h) in enumerate(ws.fits(ns)):
         if not run[h]:
@@ -1134,7 +1215,8 @@ def _fit_jobs(sc, jobs, cfg, prior=None, settle=False, warm=None, tol=None):
 def _matched(sc, phi, cfg, guide_mm=None):
     """A ``_fit_jobs`` job: the current features turned by φ matched (guided by C − T =
     ``guide_mm`` when given)."""
-    (ic, it), drop = match(turn_features(sc.cur, phi), sc.tgt, cfg, guide_mm=guide_mm, dropped=True)
+    (ic, it), drop = match(turn_features(sc.cur, phi), sc.tgt, cfg, guide_mm=guide_mm, dropped=True,
+                           alike=_alike(sc, cfg))
     return phi, ic, it, drop
 
 
@@ -1160,28 +1242,36 @@ def _merge(fits, got, cfg):
 
 
 def _sonar_points(scan):
-    """The scan's sonar echoes: (ranges, the echoes' points in its own frame (mm), has-echo mask,
-    echo count, the points' x and y as rows (1, m), the ranges with 1 where no echo), or None."""
-    got = ranges.echoes(scan)
+    """The scan's sonar echoes: (ranges, None (where ``ranges.echoes`` has its points), has-echo
+    mask, echo count, the echoes' x and y in its own frame (mm) as rows (1, m), the ranges with 1
+    where no echo), or None. (The same x and y as ``ranges.echoes``' points, each taken as a row:
+    no copy of a column, and none picked out where every bin has its echo.)"""
+    got = ranges.profile(scan)
     if got is None:
         return None
-    r, points, ok = got
-    return (r, points, ok, int(ok.sum()), points[:, 0][None, :].copy(), points[:, 1][None, :].copy(),
-            np.where(ok, r, 1.0))
+    r, ok, cos_th, sin_th = got
+    n_ok = int(np.count_nonzero(ok))
+    x, y = np.multiply(r, cos_th), np.multiply(r, sin_th)
+    if n_ok < len(r):
+        x, y = x[ok], y[ok]
+    return r, None, ok, n_ok, x[None, :], y[None, :], np.where(ok, r, 1.0)
 
 
-def _echoes_moved(src, ds, into_current, c, s_, qx=None, qy=None):
+def _echoes_moved(src, ds, into_current, c, s_, qx=None, qy=None, dx=None, dy=None):
     """``src``'s echoes (``_sonar_points``) moved by each pose (φ_h, C − T = d_h, ``ds`` (H, 2)),
     ``c``/``s_`` the poses' cos φ and sin φ as a column: their points (x, y) in the other place's
-    frame, (H, m) each — into ``qx``/``qy`` when given."""
+    frame, (H, m) each — into ``qx``/``qy`` when given. ``dx``, ``dy``: d's columns (or, with
+    ``c`` and ``s_``, numbers for one pose), when taken already."""
     px, py = src[4], src[5]
+    if dx is None:
+        dx, dy = ds[:, :1], ds[:, 1:]
     if into_current:  # target points into the current frame: subtract d, turn by −φ
-        x, y = px - ds[:, :1], py - ds[:, 1:]
+        x, y = px - dx, py - dy
         qx = np.add(c * x, s_ * y, out=qx)
         qy = np.subtract(c * y, s_ * x, out=qy)
     else:  # current points into the target frame: turn by φ, add d
-        qx = np.add(c * px - s_ * py, ds[:, :1], out=qx)
-        qy = np.add(s_ * px + c * py, ds[:, 1:], out=qy)
+        qx = np.add(c * px - s_ * py, dx, out=qx)
+        qy = np.add(s_ * px + c * py, dy, out=qy)
     return qx, qy
 
 
@@ -1251,9 +1341,12 @@ class _PoseCheck:
         h, m_t, n = len(phis), t[4].shape[1], len(t[0])
         rad = np.radians(np.asarray(phis, float))[:, None]
         cos, sin = np.cos(rad), np.sin(rad)
+        dx, dy = ds[:, :1], ds[:, 1:]
+        if h == 1:  # one pose: its figures as numbers (a column broadcast costs numpy twice)
+            cos, sin, dx, dy = float(cos[0, 0]), float(sin[0, 0]), float(dx[0, 0]), float(dy[0, 0])
         qx, qy = np.empty((h, m_t + c[4].shape[1])), np.empty((h, m_t + c[4].shape[1]))
-        _echoes_moved(t, ds, True, cos, sin, qx[:, :m_t], qy[:, :m_t])
-        _echoes_moved(c, ds, False, cos, sin, qx[:, m_t:], qy[:, m_t:])
+        _echoes_moved(t, ds, True, cos, sin, qx[:, :m_t], qy[:, :m_t], dx, dy)
+        _echoes_moved(c, ds, False, cos, sin, qx[:, m_t:], qy[:, m_t:], dx, dy)
         offset = np.empty((h, qx.shape[1]), np.int64)
         offset[:, :m_t] = 2 * n * np.arange(h)[:, None]
         offset[:, m_t:] = offset[:, :1] + n
@@ -1464,12 +1557,13 @@ def _decisive(sc, peaks, cfg, tol=None, reused=True):
         if got is not None:
             _merge(fits, got, cfg)
     # (with range profiles the pose check alone: the edge check weighs nothing there)
-    chosen, _alt, figures = _choose(sc, fits, cfg, edges=False)
+    choice = _choose(sc, fits, cfg, edges=False)
+    chosen, _alt, figures = choice
     check = figures["pose_agreement"] if sc.pose is not None else figures["edges_agreement"]
     if (chosen[1]["support"] < cfg.rot_decisive_pairs or check < cfg.rot_decisive_pose
             or figures["evidence"] - figures["alternative_evidence"] < cfg.rot_decisive_margin):
         return None, first
-    rot = _decide(sc, fits, cfg, None, len(strong), warm=True, edges=False)
+    rot = _decide(sc, fits, cfg, None, len(strong), warm=True, edges=False, choice=choice)
     if not rot.fixed or rot.support < cfg.rot_decisive_pairs:
         return None, first
     return rot, first
@@ -1624,7 +1718,7 @@ def estimate(target, current, cfg=DEFAULT, target_scan=None, current_scan=None, 
                 _pose_evidence(target_scan, current_scan, cfg))
     peaks, first = None, None
     if prior is None:
-        votes = _Votes.count(target, current, cfg, whole=False)
+        votes = _Votes.count(target, current, cfg, whole=False, alike=_alike(sc, cfg))
         if votes is not None:
             # first on the coarse vote, its strong peaks' screening fits stopped early
             # (``rot_vote_coarse_stride``, ``rot_decisive_screen_tol_rad``); where that does not
@@ -2540,7 +2634,7 @@ def _echo_rotation(sc, rot, chosen, alt, figures, cfg):
     its C − T (those that disagree set aside), the features' own φ kept among the figures."""
     figures["features_rotation_deg"] = rot.phi_deg if rot.fixed else None
     (ic, it), drop = match(turn_features(sc.cur, chosen.phi_deg), sc.tgt, cfg, guide_mm=chosen.d_mm,
-                           dropped=True)
+                           dropped=True, alike=_alike(sc, cfg))
     return Rotation(phi_deg=chosen.phi_deg, sigma_deg=chosen.sigma_deg(cfg), fixed=True,
                     support=float(len(ic)), alternative_deg=alt.phi_deg if alt is not None else None,
                     candidates=rot.candidates, pairs=(ic, it), rejected=drop, evidence=figures,
@@ -3457,13 +3551,13 @@ def _disagreement(echo, fit, figures, cfg):
         echo.disagreement_mm = diff
 
 
-def _decide(sc, fits, cfg, prior, n_tried, warm=False, edges=True):
-    """Stage 3 on the fits: the choice (``edges``: as ``_choose`` takes it), the chosen pose
-    matched once more at its fitted pose and fitted to its fixed point, and the ``Rotation`` (or
-    why none)."""
+def _decide(sc, fits, cfg, prior, n_tried, warm=False, edges=True, choice=None):
+    """Stage 3 on the fits: the choice (``edges``: as ``_choose`` takes it; ``choice``: its
+    answer on these fits, when taken already), the chosen pose matched once more at its fitted
+    pose and fitted to its fixed point, and the ``Rotation`` (or why none)."""
     if not fits:
         return unfixed("too few matched pairs to fix the rotation", n_tried)
-    chosen, alt, figures = _choose(sc, fits, cfg, edges)
+    chosen, alt, figures = _choose(sc, fits, cfg, edges) if choice is None else choice
     # the same fit chosen again (once the range profiles' poses have joined) has the same final fit
     final = next((got for f, pr, got in sc.finals if f is chosen and pr == prior), False)
     if final is False:
