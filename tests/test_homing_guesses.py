@@ -11,11 +11,12 @@ from omnihoming.method.solve import Solution
 from omnihoming.scanfile import Scan
 
 
-def _run(monkeypatch, likely, middle, echoes):
+def _run(monkeypatch, likely, middle, echoes, scans=2):
     none = Solution(mode="robust", l_mm=None, alpha_deg=None, home_heading_deg=None,
                     answerable=False, reason="no rotation", uncertainty={})
+    max_steps = scans
     scans = [Scan(features=[], intensity_step_deg=0.1, range_step_deg=1.0, ranges_mm=[3000] * 360,
-                  max_mm=10000) for _ in range(2)]
+                  max_mm=10000) for _ in range(scans)]
     later = iter(scans[1:])
     monkeypatch.setattr(homing, "take_scan", lambda dev, raw=True: [next(later)])
     monkeypatch.setattr(homing, "solve", lambda target, current, **k: none)
@@ -26,7 +27,7 @@ def _run(monkeypatch, likely, middle, echoes):
     monkeypatch.setattr(homing, "echo_heading", lambda *a, **k: echoes)
     dev = type("Dev", (), {"info": {"board": "none"}})()
     mover = RecordingMover()
-    run = homing.home_to(dev, "home", scans[0], mover, max_steps=2, first_scan=scans[0])
+    run = homing.home_to(dev, "home", scans[0], mover, max_steps=max_steps, first_scan=scans[0])
     return mover.moves, run
 
 
@@ -51,3 +52,14 @@ def test_the_likeliest_rotation_goes_first_and_the_echoes_last(monkeypatch):
     # the one run of them, 180°)
     moves, run = _run(monkeypatch, likely=None, middle=None, echoes=None)
     assert run.steps[0].explore_towards == homing.TOWARDS_ROOM
+
+
+def test_after_an_exploratory_move_the_likeliest_rotation_is_not_a_guess(monkeypatch):
+    # two scans with no answer: the first explores towards the likeliest rotation's way (120°),
+    # the second towards the middle of the room (200°) though the likeliest rotation gives a way
+    # too (AFTER_MOVE_ORDER: on go's captures the likeliest rotation's way from a second scan
+    # with no answer led away more often than the middle's)
+    moves, run = _run(monkeypatch, likely=120.0, middle=200.0, echoes=30.0, scans=3)
+    assert [m[0] for m in moves] == [pytest.approx(120.0), pytest.approx(200.0)]
+    assert [s.explore_towards for s in run.steps[:2]] == [homing.TOWARDS_ROTATION,
+                                                           homing.TOWARDS_MIDDLE]

@@ -34,7 +34,7 @@ in against the true way home (the scan's frame): the loop's own choice (``likely
 ``middle_heading``, else ``echo_heading``: ``homing.GUESS_ORDER``, as ``home_to`` takes them), each of the three alone,
 and the freest direction (``explore_heading`` with no preference). ``second moves``: the trials
 whose first two scans had no answer: the second exploratory move made, the second scan's own
-choice with the way back allowed (``home_to`` keeps a move EXPLORE_AVOID_DEG off the way the last
+choice (``homing.AFTER_MOVE_ORDER``: the middle, else the echoes' best pose) with the way back allowed (``home_to`` keeps a move EXPLORE_AVOID_DEG off the way the last
 one came), whether that choice lay within it, and the way back itself. A direction "within 30°"
 points home; "> 90°" leads away. Both tables count directions, not arrivals: whether a move that
 way then answers needs the scan from there.
@@ -356,7 +356,8 @@ def _scan_ways(job):
     echo = homing.echo_heading(target, current, sol)
     middle = homing.middle_heading(current)
     ways = {homing.TOWARDS_ROTATION: likely, homing.TOWARDS_ECHOES: echo, homing.TOWARDS_MIDDLE: middle}
-    chain = next((ways[k] for k in homing.GUESS_ORDER if ways[k] is not None), None)
+    order = homing.GUESS_ORDER if back is None else homing.AFTER_MOVE_ORDER  # as home_to takes them
+    chain = next((ways[k] for k in order if ways[k] is not None), None)
     free = homing.explore_heading(current, homing.EXPLORE_MM)
     out = {"loop's choice": chain, "likely": likely, "echoes": echo, "middle": middle,
            "freest": None if free is None else free[0]}

@@ -267,6 +267,19 @@ EXPLORE_AVOID_DEG = 60.0
 #: final check (seeds 1201-1231 with world seeds 297080-297110, nothing chosen on them) 219 of
 #: 240 either way, 3 runs changed (docs/CHANGED-WORLDS.md, "The middle before the echoes' pose").
 GUESS_ORDER = (TOWARDS_ROTATION, TOWARDS_MIDDLE, TOWARDS_ECHOES)
+#: The guesses of a scan with no answer after an exploratory move (nothing driven on, no doubtful
+#: answer to go by): the middle of the room, else the echoes' best pose — not the likeliest
+#: rotation, whose way from a second scan leads away more often than the others'. On go's trial
+#: captures of development seeds (``tools/go_misses.py capture --trials 4 --generated 10``, seeds
+#: 1101-1171 with world seeds 296370-296440 on main 17c1b38, 1301-1331 with 296450-296480 on main
+#: 7436c46), of the 46 second scans with no answer after a first move on none, solved again: the
+#: way GUESS_ORDER takes (where the sonar shows it free, else the most room) lay within 30° of
+#: the true way home in 7 and more than 90° off in 20, this order's 10 and 15; the likeliest
+#: rotation's own way, where it has one of 2 pairs or more, 3 of 21 and 12 of 21, the middle's 13
+#: of 39 and 12 of 39 (on first scans the likeliest rotation's is the best of the three: the note
+#: before GUESS_ORDER). The trials: docs/CHANGED-WORLDS.md, "After a move, not the likeliest
+#: rotation".
+AFTER_MOVE_ORDER = (TOWARDS_MIDDLE, TOWARDS_ECHOES)
 #: Where a way an answer gives (a doubtful answer's home direction, an earlier doubtful answer's
 #: moved since) is not free for the whole move, the move goes along it as far as the sonar shows
 #: it free (``shorter_way``: at least EXPLORE_MIN_MM), else round it by the free corridor nearest
@@ -1031,12 +1044,13 @@ def middle_heading(scan):
     return math.degrees(math.atan2(y, x)) % 360.0
 
 
-def guess_heading(target_scan, current, sol, mode):
+def guess_heading(target_scan, current, sol, mode, order=GUESS_ORDER):
     """Where a scan with no answer, and nothing remembered to go by, explores: ``(heading,
     source)`` — home under the likeliest rotation (``likely_heading``), else the middle of the
     room the sonar shows (``middle_heading``), else home under the echoes' best pose
-    (``echo_heading``); ``(None, TOWARDS_MIDDLE)`` when none gives a way (GUESS_ORDER)."""
-    for source in GUESS_ORDER:
+    (``echo_heading``); ``(None, TOWARDS_MIDDLE)`` when none gives a way (GUESS_ORDER; ``order``
+    another order of them, or fewer: AFTER_MOVE_ORDER)."""
+    for source in order:
         if source == TOWARDS_ROTATION:
             got = likely_heading(target_scan, current, sol, mode)
         elif source == TOWARDS_MIDDLE:
@@ -1697,7 +1711,10 @@ def home_to(dev, name, target_scan, mover, tolerance_mm=20.0, max_steps=8, mode=
                     prefer, distance = hint.home(explore_mm)
                     source = TOWARDS_EARLIER
                 elif not sol.answerable:
-                    prefer, source = guess_heading(target_scan, current, sol, mode)
+                    # a guess; after an exploratory move not the likeliest rotation's
+                    # (AFTER_MOVE_ORDER)
+                    prefer, source = guess_heading(target_scan, current, sol, mode,
+                                                   AFTER_MOVE_ORDER if explored else GUESS_ORDER)
                 way = explore_heading(current, distance, prefer_deg=prefer, avoid_deg=avoid,
                                       touching_deg=touching)
                 along = way is not None and prefer is not None and abs(wrap180(way[0] - prefer)) < 1e-6
