@@ -74,18 +74,20 @@ def _pick(ok, dtheta):
     n_c, n_t = ok.shape
     if n_c == 0 or n_t == 0:
         return np.zeros(0, int), np.zeros(0, int)
+    # (the arrays' own methods where numpy's functions are Python wrappers of them)
     score = np.where(ok, dtheta, np.inf)
-    j = np.argmin(score, axis=1)  # step 4: nearest θ
+    j = score.argmin(axis=1)  # step 4: nearest θ
     best = score[np.arange(n_c), j]
-    i = np.nonzero(np.isfinite(best))[0]
+    i = np.isfinite(best).nonzero()[0]
     j = j[i]
     best = best[i]
     # One current feature per target feature: the nearer in θ keeps the target.
     order = np.lexsort((best, j))
     j_sorted = j[order]
     first = np.ones(len(order), bool)
-    first[1:] = j_sorted[1:] != j_sorted[:-1]
-    keep = np.sort(order[first])
+    np.not_equal(j_sorted[1:], j_sorted[:-1], first[1:])
+    keep = order[first]
+    keep.sort()
     return i[keep], j[keep]
 
 

@@ -137,14 +137,16 @@ def _peaks(score, step_deg, n_peaks, sep_deg):
     """The ``n_peaks`` highest local maxima of a circular score, at least ``sep_deg`` apart:
     [(φ_deg, score / max score)]."""
     score = np.asarray(score, float)
-    top = float(score.max())
+    # (``max`` and ``all`` as the reductions they are, without the methods' Python wrappers)
+    top = float(np.maximum.reduce(score))
     if not math.isfinite(top) or top <= 0:
         return []
     n = len(score)
     before, after = _neighbours(score)
     is_max = (score >= before) & (score >= after)
-    if not np.isfinite(score).all():  # a partial score (``_Votes.coarse``): no peak where unknown
-        is_max &= np.isfinite(score)
+    finite = np.isfinite(score)
+    if not np.logical_and.reduce(finite):  # a partial score (``_Votes.coarse``): no peak where unknown
+        is_max &= finite
     idx = is_max.nonzero()[0]
     idx = idx[score[idx].argsort()[::-1]]
     out, chosen = [], []
@@ -298,13 +300,13 @@ class _Votes:
         rows = np.arange(0, k_phi, stride)
         self._rows(rows)
         got = self.raw[rows]
-        top = rows[got >= cfg.rot_vote_coarse_share * got.max()]
+        top = rows[got >= cfg.rot_vote_coarse_share * np.maximum.reduce(got)]
         near = (top[:, None] + np.arange(1 - stride, stride)[None, :]).ravel() % k_phi
         mark = np.zeros(k_phi, bool)  # the rows near, once each and in order (np.unique's)
         mark[near] = True
         self._rows(mark.nonzero()[0])
         known = self.known
-        if known.all():
+        if np.logical_and.reduce(known):
             self.complete()
             return True
         before, after = _neighbours(known)
