@@ -54,7 +54,9 @@ def test_the_truth_under_two_wrong_poses_taken_for_its_net_share_and_light():
     # poses about equally well"), now 8.2 mm off with σ_v 31.8 mm, φ 0.2° off (main at 9a1a15f
     # with the rule).
     sp = _scan_pair(798006, 2, "all", "evaluation")
-    sol = _refused_then_right(sp, DEFAULT.replace(echo_joint_margin=0.0), "about equally well")
+    # (the light between two poses laid alike, echo_light_two_poses, takes the truth too: off)
+    sol = _refused_then_right(sp, DEFAULT.replace(echo_joint_margin=0.0, echo_light_two_poses=False),
+                              "about equally well")
     ev = sol.rotation.evidence
     assert ev["echo_joint_lead"] is True
     assert ev["echo_joint"] - ev["echo_joint_alternative"] >= DEFAULT.echo_joint_margin

@@ -19,10 +19,12 @@ def _refused_then_answered(sp, off, words, **also):
     """Refused with the rule off (``off``: the config's change), the reason saying ``words``;
     answered with it from an echoes' pose: → the solve (``also``: a change of the config for
     both)."""
-    # (the echoes' net share, echo_net_share, and it with the light, echo_joint_margin, off
-    # before too: where the rule tested is off they answer some of these pairs themselves)
+    # (the echoes' net share, echo_net_share, it with the light, echo_joint_margin, and the light
+    # between two poses laid alike, echo_light_two_poses, off before too: where the rule tested is
+    # off they answer some of these pairs themselves)
     before = solve(sp.target, sp.current, "robust",
-                   cfg=DEFAULT.replace(**off, echo_net_share=0.0, echo_joint_margin=0.0, **also))
+                   cfg=DEFAULT.replace(**off, echo_net_share=0.0, echo_joint_margin=0.0,
+                                       echo_light_two_poses=False, **also))
     assert not before.answerable
     assert words in before.reason
     sol = solve(sp.target, sp.current, "robust", cfg=DEFAULT.replace(**also))

@@ -76,8 +76,10 @@ def test_two_poses_laid_alike_told_apart_by_the_light_that_stayed():
     # the half turn (−0.45: walls of other albedos where the truth's were) — before refused, now
     # 3.7 mm off with σ_v 8.3 mm.
     sp = _scan_pair(734002, 3, "all", "sparse")
-    # (the net share and the light together, echo_joint_margin, read the light too: off before)
-    sol = _refused_then_right(sp, DEFAULT.replace(echo_light_best=0.0, echo_joint_margin=0.0),
+    # (the net share and the light together, echo_joint_margin, and the light between two poses
+    # laid alike, echo_light_two_poses, read the light too: off before)
+    sol = _refused_then_right(sp, DEFAULT.replace(echo_light_best=0.0, echo_joint_margin=0.0,
+                                                  echo_light_two_poses=False),
                               "fit two poses about equally well")
     ev = sol.rotation.evidence
     assert ev["echo_light_tiebreak"] is True

@@ -313,10 +313,12 @@ def test_features_and_echoes_that_agree_fix_a_pose_neither_fixes_alone(room, k, 
     sp = changed.room_changed_pairs(room, [k], kind, rooms)[0]
     # (the features' edges break the echoes' tie in both too, echo_tiebreak_edges: off, to test
     # the corroboration alone; so do the echoes' net share, echo_net_share, and the line sensors'
-    # word, echo_light_best, and the net share with the light, echo_joint_margin)
+    # word, echo_light_best and echo_light_two_poses, and the net share with the light,
+    # echo_joint_margin)
     alone = solve(sp.target, sp.current, "robust",
                   cfg=DEFAULT.replace(echo_corroborate=False, echo_tiebreak_edges=0.0,
-                                      echo_net_share=0.0, echo_light_best=0.0, echo_joint_margin=0.0))
+                                      echo_net_share=0.0, echo_light_best=0.0, echo_joint_margin=0.0,
+                                      echo_light_two_poses=False))
     assert not alone.answerable and "rotation" in alone.reason
     assert "about equally well" in alone.reason  # the echoes' own refusal, added to the features'
     sol = solve(sp.target, sp.current, "robust")

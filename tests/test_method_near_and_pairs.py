@@ -97,11 +97,12 @@ def test_two_echoes_poses_alike_are_told_apart_by_the_features_edges():
     # gets by chance; at the half turn under echo_edge_chance × chance. The features' edges break
     # the tie: the answer is the best's, 5 mm off, with the truth within 2σ.
     sp = changed.room_changed_pairs(169012, [0], "all", "sparse")[0]
-    # (the echoes' net share, echo_net_share, the line sensors' word, echo_light_best, and the two
-    # together, echo_joint_margin, off before too: each takes the best here as well)
+    # (the echoes' net share, echo_net_share, the line sensors' word, echo_light_best and
+    # echo_light_two_poses, and the two together, echo_joint_margin, off before too: each takes the
+    # best here as well)
     before = solve(sp.target, sp.current, "robust",
                    cfg=DEFAULT.replace(echo_tiebreak_edges=0.0, echo_net_share=0.0, echo_light_best=0.0,
-                                       echo_joint_margin=0.0))
+                                       echo_joint_margin=0.0, echo_light_two_poses=False))
     assert not before.answerable and "fit two poses about equally well" in before.reason
     sol = solve(sp.target, sp.current, "robust")
     assert sol.answerable and sol.rotation.echo is not None

@@ -500,6 +500,30 @@ class MethodConfig:
     echo_light_under_best: float = 0.75
     echo_light_under_inliers: float = 0.4
     echo_light_under_gap: float = 0.4
+    #: The same light where the echoes' best lays echo_min_inliers or more but a pose of another
+    #: turn lays within echo_margin of it and nothing else tells them apart ("two poses about
+    #: equally well"): the pose the light picks by those bars is taken, and the share it reads
+    #: through the target's surfaces does not refuse it (``rotation._net_behind``: in a changed
+    #: room the current scan sees past where a moved box stood, so the truth reads through and its
+    #: half turn need not); every other later check applies (``rotation._echo_pose``; False: off).
+    #: Found on the first scans of go's trials in sparse changed rooms (seeds 1201–1231, world
+    #: seeds 297080–297119, 240 scans: 33 unanswered, the truth among the fitted poses in 12):
+    #: 1201's trial 50, the truth laying 70.2 % and reading 0.99, its half turn 70.5 % reading
+    #: 0.48 and 12 % less through — now 7 mm off with σ_v 8 mm. No new bar: the light's of
+    #: echo_light_under_best and echo_light_under_gap. The net share's own case (533009/2, both
+    #: sides) stays refused. Measured: docs/ROTATION.md "The light between two poses laid alike".
+    echo_light_two_poses: bool = True
+    #: An echoes' pose of few pairs whose edges line up under echo_edge_chance times chance
+    #: (``rotation._few_pairs_edges``) is kept where the line sensors name it
+    #: (``rotation._light_names``: it reads echo_light_under_best or more and every pose of
+    #: another turn the registration proposed laid within echo_alone_margin of it reads
+    #: echo_light_under_gap less); the later checks apply (False: off). In a sparse room the
+    #: echoes' φ can be a degree or two off the truth's and the edges, read within
+    #: rot_edge_tol_deg, then miss: go's seed 1221, trial 52's first scan lays 75 % of the echoes
+    #: with no other turn within 29 %, its edges 2.0 times chance at the echoes' φ (1.4° off)
+    #: and 12 times at the truth's; the light reads 0.78. Now 13 mm off with σ_v 102 mm. The
+    #: rule's own case (682004/3's twin, a quarter turn on 2.5 pairs) reads −0.34: still refused.
+    echo_few_pairs_light: bool = True
     #: Where neither reading fixes the pose alone — the features' best explanation is refused for
     #: its margin or its evidence (held on rot_min_pairs or more and no fewer than its runner-up's,
     #: its pose check rot_min_pose or more), the echoes' best lays echo_min_inliers or more but leads its runner-up by less than

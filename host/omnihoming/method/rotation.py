@@ -1867,7 +1867,7 @@ def _near_check(sc, rot, cfg, target_scan, current_scan, prior=None):
     rot = _near_edges(sc, rot, cfg)
     rot = _loose_turn(rot, cfg, prior)
     rot = _half_turn(sc, rot, cfg, target_scan, current_scan, prior)
-    rot = _few_pairs_edges(rot, cfg)
+    rot = _few_pairs_edges(rot, cfg, target_scan, current_scan)
     rot = _outline_turned(sc, rot, cfg, target_scan, current_scan, prior)
     rot = _near_share(sc, rot, cfg, target_scan, current_scan)
     rot = _near_pairs(rot, cfg, target_scan, current_scan, prior)
@@ -2297,7 +2297,7 @@ def _light_opposite(rot, cfg, target_scan, current_scan, prior=None):
         % (rot.phi_deg, pairs, math.hypot(*d), light)))
 
 
-def _few_pairs_edges(rot, cfg):
+def _few_pairs_edges(rot, cfg, target_scan=None, current_scan=None):
     """An echoes' pose (``_echo_pose``'s: not followed from the features' pose, not corroborated by
     their best explanation) with ``rot_min_pairs`` to ``echo_confirm_pairs`` feature pairs at it
     whose edges predict the other scan's fewer than ``echo_edge_chance`` times as often as chance
@@ -2310,7 +2310,10 @@ def _few_pairs_edges(rot, cfg):
     room the edges of a right pose can line up no better than chance. Only with
     ``echo_few_pairs_edges``. With ``echo_net_lead_edges``, a pose the net share took
     (``_net_lead``: ``echo_net_lead``) is asked the same whatever its pairs: its lead is the
-    echoes' alone, and its pairs at a quarter or half turn are chance matches too."""
+    echoes' alone, and its pairs at a quarter or half turn are chance matches too. With
+    ``echo_few_pairs_light``, a pose of few pairs the line sensors name (``_light_names``) is
+    kept: the echoes' φ can lie a degree or two off the truth's, and the edges, read within
+    ``rot_edge_tol_deg``, then miss."""
     ev = rot.evidence
     if (not cfg.echo_few_pairs_edges or not rot.fixed or rot.echo is None or "echo_evidence" not in ev
             or ev.get("echo_followed_from_deg") is not None or ev.get("echo_corroborated")):
@@ -2324,6 +2327,8 @@ def _few_pairs_edges(rot, cfg):
     if (edges is None or not chance or not (few or net)
             or edges >= cfg.echo_edge_chance * chance):
         return rot
+    if few and cfg.echo_few_pairs_light and _light_names(rot, cfg, target_scan, current_scan):
+        return rot
     if few:
         return _unfixed_near(rot, (
             "the range profiles' best pose (%.1f°, %.0f %% of the echoes) keeps only %.1f consistent"
@@ -2335,6 +2340,28 @@ def _few_pairs_edges(rot, cfg):
         " %.0f %% of the echoes, %.1f consistent feature pairs) lines up the features' edges %.1f"
         " times as often as chance: its pairs may be chance matches (a room's outline turned"
         " lays the echoes as well)" % (rot.phi_deg, 100 * rot.echo.inliers, pairs, edges / chance)))
+
+
+def _light_names(rot, cfg, target_scan, current_scan):
+    """Whether the line sensors name the echoes' pose of ``rot``: they read it alike
+    (``_light_at``) to ``echo_light_under_best`` or more, and every pose the registration
+    proposed of another turn (``range_poses``, farther than ``rot_distinct_deg``) that lays
+    within ``echo_alone_margin`` of it reads ``echo_light_under_gap`` less or under (the figure
+    kept: ``echo_few_pairs_light``)."""
+    if target_scan is None or current_scan is None or rot.echo is None:
+        return False
+    d = np.asarray(rot.translation_mm, float)
+    here = _light_at(target_scan, current_scan, rot.phi_deg, d, cfg)
+    rot.evidence["echo_few_pairs_light"] = here
+    if here is None or here < cfg.echo_light_under_best:
+        return False
+    for f in rot.range_poses or ():
+        if (abs(wrap180(f.phi_deg - rot.phi_deg)) > cfg.rot_distinct_deg
+                and f.inliers >= rot.echo.inliers - cfg.echo_alone_margin):
+            other = _light_at(target_scan, current_scan, f.phi_deg, f.d_mm, cfg)
+            if other is None or other > here - cfg.echo_light_under_gap:
+                return False
+    return True
 
 
 def _unfixed_near(rot, reason):
@@ -2734,10 +2761,7 @@ def _echo_pose_of(sc, rot, fits, cfg, target_scan, current_scan, tc, cc, each):
                     # of the poses laid about as well, the one where the line sensors agree and
                     # at no other turn (the checks below still apply)
                     chosen, alt = pick
-                    figures.update({"echo_light_under_bar": True, "echo_inliers": chosen.inliers,
-                                    "echo_alternative_inliers": alt.inliers if alt is not None else 0.0,
-                                    "echo_alternative_deg": alt.phi_deg if alt is not None else None,
-                                    "echo_deg": chosen.phi_deg})
+                    _light_picked(figures, chosen, alt, "echo_light_under_bar")
                 elif (pick := _net_and_light(sc, tc, cc, target_scan, current_scan, each,
                                              cfg, figures)) is not None:
                     # the pose that both what it sees through and the light favour
@@ -2766,6 +2790,13 @@ def _echo_pose_of(sc, rot, fits, cfg, target_scan, current_scan, tc, cc, each):
             elif one is None and net is None and (pick := _net_and_light(
                     sc, tc, cc, target_scan, current_scan, each, cfg, figures)) is not None:
                 chosen, alt = pick
+            elif one is None and net is None and cfg.echo_light_two_poses and (
+                    pick := _light_under_bar(target_scan, current_scan, chosen, each, cfg,
+                                             figures)) is not None:
+                # of two poses laid alike, the one the line sensors read as the target did and
+                # no other turn does (``_light_under_bar``'s bars; the checks below still apply)
+                chosen, alt = pick
+                _light_picked(figures, chosen, alt, "echo_light_two_poses")
             elif one is None and net is None:
                 return _echo_refused(rot, "the range profiles fit two poses about equally well (%.1f° with"
                                      " %.0f %% of the echoes, %.1f° with %.0f %%)" % (
@@ -2795,9 +2826,11 @@ def _echo_pose_of(sc, rot, fits, cfg, target_scan, current_scan, tc, cc, each):
                              " more of the features' edges" % (chosen.phi_deg, 100 * chosen.inliers,
                                                                alt.phi_deg, 100 * alt.inliers))
     behind = _net_behind(tc, cc, chosen, each, cfg, figures)
-    if behind is not None and not (figures.get("echo_joint_lead") or _joint_names(
-            sc, tc, cc, target_scan, current_scan, chosen, each, cfg, figures)):
-        # (a pose the net share and the light favour together has had the net share weighed)
+    if behind is not None and not (figures.get("echo_joint_lead") or figures.get("echo_light_two_poses")
+                                   or _joint_names(sc, tc, cc, target_scan, current_scan, chosen,
+                                                   each, cfg, figures)):
+        # (a pose the net share and the light favour together has had the net share weighed; one
+        # the light took of two laid alike reads through where a moved box stood)
         return _echo_refused(rot, "the range profiles' best pose (%.1f°, %.0f %% of the echoes) reads"
                              " %.0f %% of them through surfaces the target saw there; another pose"
                              " (%.1f°) lays %.0f %% and reads through fewer" % (
@@ -3053,6 +3086,15 @@ def _light_at(target_scan, current_scan, phi_deg, d_mm, cfg):
     got = [g for g in (_light_one_way(target_scan, current_scan, phi_deg, d, True, cfg),
                        _light_one_way(current_scan, target_scan, phi_deg, d, False, cfg)) if g is not None]
     return float(np.mean(got)) if got else None
+
+
+def _light_picked(figures, chosen, alt, flag):
+    """The light's pick ``chosen`` (its runner-up ``alt`` or None) made the echoes' own figures,
+    ``flag`` set True."""
+    figures.update({flag: True, "echo_inliers": chosen.inliers,
+                    "echo_alternative_inliers": alt.inliers if alt is not None else 0.0,
+                    "echo_alternative_deg": alt.phi_deg if alt is not None else None,
+                    "echo_deg": chosen.phi_deg})
 
 
 def _light_agrees(target_scan, current_scan, chosen, each, cfg, figures):
