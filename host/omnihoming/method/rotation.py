@@ -803,7 +803,8 @@ def _fit_terms(ft, fc, cfg):
     tgt = np.empty((13, len(rt)))
     ct, st = np.cos(tt, tgt[10]), np.sin(tt, tgt[11])
     v0, v2 = s_rt * s_rt, np.square(np.radians(s_tt))
-    jy, p_y = mul(rt, ct, tgt[0]), mul(rt, st, tgt[1])  # (jy is P's x)
+    jy = mul(rt, ct, tgt[0])  # (jy is P's x)
+    mul(rt, st, tgt[1])  # (P's y)
     jx = mul(-rt, st)
     for k, (a, b, v) in enumerate(((ct, ct, v0), (st, st, v0), (ct, st, v0), (jx, jx, v2),
                                    (jy, jy, v2), (jx, jy, v2)), 2):
