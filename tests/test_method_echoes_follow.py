@@ -69,8 +69,9 @@ def test_echoes_followed_from_the_features_pose_where_no_pair_confirms_their_own
     # —, so the follow is shown with the floor off.
     sp = changed.room_changed_pairs(279003, [0], "all", "sparse")[0]
     # (the net share and the light together, echo_joint_margin, would take the echoes' own
-    # pose, the same, before the follow: off)
-    floor_off = DEFAULT.replace(echo_floor_edges=0.0, echo_joint_margin=0.0)
+    # pose, the same, before the follow: off; so is the near readings' check, which refuses it
+    # as the floor does: no pair, no edge, the features' evidence at it below another turn's)
+    floor_off = DEFAULT.replace(echo_floor_edges=0.0, echo_joint_margin=0.0, echo_near_readings_mm=0.0)
     before = solve(sp.target, sp.current, "robust", cfg=floor_off.replace(echo_follow_deg=0.0))
     assert not before.answerable
     sol = solve(sp.target, sp.current, "robust", cfg=floor_off)

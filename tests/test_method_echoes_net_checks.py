@@ -41,9 +41,11 @@ def test_an_echoes_quarter_turn_that_reads_through_the_targets_walls_is_refused(
     pair = changed.room_changed_pairs(533009, [2], "all", "evaluation", unchanged=True)[0]
     sp = pair[1] if unchanged else pair[0]
     # (the outline's turns, rot_outline_pairs, off too: in the changed pair the quarter turn back
-    # lays the echoes as well and lines up more edges, and refuses it as well)
+    # lays the echoes as well and lines up more edges, and refuses it as well; so does the near
+    # readings' check, echo_near_readings_mm, where it says under 700 mm)
     before = solve(sp.target, sp.current, "robust",
-                   cfg=DEFAULT.replace(echo_net_behind=False, rot_outline_pairs=0.0))
+                   cfg=DEFAULT.replace(echo_net_behind=False, rot_outline_pairs=0.0,
+                                       echo_near_readings_mm=0.0))
     assert before.rotation.echo is not None and _confidently_wrong(before, sp)
     sol = solve(sp.target, sp.current, "robust")
     assert not sol.answerable
@@ -60,7 +62,8 @@ def test_the_figure_is_what_the_echoes_read_through():
     # The chosen pose's echo_through is echofit.seen_through at that pose, a share in [0, 1].
     sp = changed.room_changed_pairs(533009, [2], "all", "evaluation")[0]
     sol = solve(sp.target, sp.current, "robust",
-                cfg=DEFAULT.replace(echo_net_behind=False, rot_outline_pairs=0.0))
+                cfg=DEFAULT.replace(echo_net_behind=False, rot_outline_pairs=0.0,
+                                    echo_near_readings_mm=0.0))
     tc, cc = echofit.cloud(sp.target, DEFAULT), echofit.cloud(sp.current, DEFAULT)
     ev = sol.rotation.evidence
     got = echofit.seen_through(tc, cc, sol.rotation.phi_deg, sol.rotation.translation_mm, DEFAULT)

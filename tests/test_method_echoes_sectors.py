@@ -111,12 +111,16 @@ def test_an_echoes_pose_whose_turn_lays_as_well_at_another_translation_says_so_i
     # Room 634012 pair 0, changed (sparse, everything at once; development rooms of the rotation's
     # checks, where a check of these found it): the echoes fix the turn (0.7° off) 571 mm off with
     # σ_v 10 mm; another of the range profiles' translations at that turn, fitted, lays 0.003
-    # more of the echoes and ends 10 mm from the truth. Its difference joins σ: 570 mm.
+    # more of the echoes and ends 10 mm from the truth. Its difference joins σ: 570 mm. (The near
+    # readings' check, echo_near_readings_mm, now refuses the pose outright — 2.0 pairs, edges
+    # 3.3 × chance, the features' evidence at it 5.7 against 6.1 at another turn —: off here.)
     sp = changed.room_changed_pairs(634012, [0], "all", "sparse")[0]
-    before = solve(sp.target, sp.current, "robust", cfg=DEFAULT.replace(echo_tie_starts=0))
+    own = DEFAULT.replace(echo_near_readings_mm=0.0)
+    before = solve(sp.target, sp.current, "robust", cfg=own.replace(echo_tie_starts=0))
     err0, sig0 = error_and_sigma(before, sp)
     assert before.answerable and before.rotation.echo is not None and confident_wrong(err0, sig0)
-    sol = solve(sp.target, sp.current, "robust")
+    assert not solve(sp.target, sp.current, "robust").answerable
+    sol = solve(sp.target, sp.current, "robust", cfg=own)
     err, sig = error_and_sigma(sol, sp)
     assert sol.answerable and not confident_wrong(err, sig) and err <= 2.0 * sig
     assert abs(err - err0) < 1.0

@@ -177,7 +177,10 @@ def test_an_echoes_pose_the_features_outvote_needs_its_edges_well_above_chance()
     # fit 174° away (8.0, 12° from the truth). Outvoted by the features, such a pose counts its
     # edges only from echo_alone_edges (3) × chance, as a pose with no pair at all does: refused.
     sp = changed.room_changed_pairs(315014, [1], "people", "evaluation")[0]
-    before = solve(sp.target, sp.current, "robust", cfg=DEFAULT.replace(echo_outvoted_edges=False))
+    # (the near readings' check, echo_near_readings_mm, refuses it as well: each rule is tested
+    # alone)
+    before = solve(sp.target, sp.current, "robust",
+                   cfg=DEFAULT.replace(echo_outvoted_edges=False, echo_near_readings_mm=0.0))
     assert before.answerable and before.rotation.echo is not None and _confident_wrong(before, sp)
     sol = solve(sp.target, sp.current, "robust")
     assert not sol.answerable and sol.rotation.echo is None
@@ -315,10 +318,12 @@ def test_a_corroborated_echoes_pose_whose_runner_up_lines_up_more_edges_is_refus
     # — the truth — 6.3 ×: over echo_tiebreak_edges (3) and more than the best's, so the edges
     # would break the tie the other way; refused.
     sp = changed.room_changed_pairs(398000, [1], "all", "evaluation", unchanged=True)[0][1]
-    # (echo_net_behind off too: net of what each reads through the target's walls the truth
-    # leads, so that check refuses the quarter turn as well; each rule is tested alone)
+    # (echo_net_behind and echo_near_readings_mm off too: net of what each reads through the
+    # target's walls the truth leads, and nothing but the echoes names the quarter turn under
+    # 700 mm, so those checks refuse it as well; each rule is tested alone)
     before = solve(sp.target, sp.current, "robust",
-                   cfg=DEFAULT.replace(echo_runner_up_edges=False, echo_net_behind=False))
+                   cfg=DEFAULT.replace(echo_runner_up_edges=False, echo_net_behind=False,
+                                       echo_near_readings_mm=0.0))
     assert before.answerable and before.rotation.evidence.get("echo_corroborated") is True
     assert _confident_wrong(before, sp)
     sol = solve(sp.target, sp.current, "robust")

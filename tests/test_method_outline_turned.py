@@ -108,9 +108,11 @@ def test_an_echoes_pose_of_two_pairs_whose_edges_stay_near_chance_is_refused_wha
     # the truth's turn, by 2.4, so the edge rule let it by: 1182 mm off with σ_v 29 mm.
     sp = _twin(682004, 3, "light")
     # (the outline's turns, rot_outline_pairs, off too: its quarter turn back lays the echoes as
-    # well and lines up more edges)
+    # well and lines up more edges; and the near readings' check, echo_near_readings_mm: it says
+    # under 700 mm and nothing but the echoes names it)
     before = solve(sp.target, sp.current, "robust",
-                   cfg=DEFAULT.replace(echo_few_pairs_edges=False, rot_outline_pairs=0.0))
+                   cfg=DEFAULT.replace(echo_few_pairs_edges=False, rot_outline_pairs=0.0,
+                                       echo_near_readings_mm=0.0))
     err, sig = error_and_sigma(before, sp)
     assert before.answerable and before.rotation.echo is not None and err > max(100.0, 3.0 * sig)
     ev = before.rotation.evidence

@@ -919,6 +919,45 @@ class MethodConfig:
     #: it rests on".
     echo_near_pairs: float = 3.0
     echo_near_light: float = 0.75
+    #: An echoes' own pose under a metre from the place on fewer than echo_near_pairs feature
+    #: pairs whose edges line up fewer than echo_near_readings_edges times as often as chance is
+    #: refused where the features' evidence at it is below another rotation's (within
+    #: echo_near_outvoted_mm), or where the features fit another rotation at all and the line
+    #: sensors read it alike to less than echo_near_readings_light (within echo_near_readings_mm)
+    #: (``rotation._near_readings``; 0 mm: off). Found on a wider check after a verdict (rooms
+    #: 1040000-1069999): 1052000/2 (light, and its twin: a quarter turn on no pair, 402 mm said,
+    #: 1,721 mm off with sigma_v 6.6 mm, edges 2.3 x chance, light 0.74 and 0.753, the features'
+    #: evidence at it 4.9 against 5.2 and 6.1 at another turn) and 1069013/3 (sparse, all: 2.0
+    #: pairs, 400 mm said, 1,273 mm off, edges 3.7 x, light 0.57); then on fresh rooms 1075000
+    #: and 1085000 onwards 1079007/2 (sparse, all: the right turn, the place 1.7 m off, 432 mm
+    #: said, edges 2.9 x, light 0.757) and 1088006/0 (all: a quarter turn, 706 mm said, 860 mm
+    #: off with sigma_v 8 mm, edges 2.4 x, light 0.78, outvoted 3.3 against 5.1). Over the
+    #: echoes' own answers of 14 used ranges and go's captures solved by mains of the day
+    #: (880000-950500, 1020000-1035000, seeds 801-921) and of rooms 1070000-1089999 and 1140000
+    #: onwards (1,375 answers): on under 3 pairs with edges under 4 x chance, outvoted under
+    #: 900 mm: those three confident wrong answers and no right one (from 926 mm on, right ones:
+    #: 884007/2, 938009/3, 954508/0): 800 mm. Not outvoted, under 700 mm: eight confident wrong
+    #: answers (also 949009/1, 1001014/3's twin, 55/0 of go's seed 811, 42/1 of seed 801: light
+    #: -0.09-0.757) and right ones reading 0.78-0.98, but one (1144009/1, sparse, all: light
+    #: 0.56, where the features fit no rotation at all: so the light is asked only where they
+    #: fit one); 0.77 between 0.757 and 0.78. From 720 mm on, right ones read less (934006/1:
+    #: light 0.68 at 742 mm): 700 mm. Right answers on a pair or two within 700 mm lined up
+    #: 4.4-4.9 x chance reading 0.64-0.74 (944510/2, 944003/2, 1039000/0, 934007/0, 884004/3):
+    #: 4. Measured on fresh rooms: docs/ROTATION.md "Checked against what it rests on".
+    echo_near_readings_mm: float = 700.0
+    echo_near_readings_edges: float = 4.0
+    echo_near_readings_light: float = 0.77
+    echo_near_outvoted_mm: float = 800.0
+    #: A pose the light took under the bar (``rotation._light_under_bar``) whose runner-up is
+    #: the same turn with C - T elsewhere has their difference join sigma
+    #: (``rotation._light_pick_tie``, as ``echo_tie_spread`` for the edges' tie-break). Found on
+    #: fresh rooms 1155000 onwards: 1159005/2 and its twin (sparse, everything changed: the turn
+    #: 0.6-3.8 deg off, the place 537 and 529 mm off with sigma_v 9 and 41 mm, 854-878 mm said;
+    #: the pick laid 0.42 and 0.41 of the echoes, its runner-up at the same turn 0.38 and 0.36).
+    #: On the 7,200 scans of rooms 1070000-1089999 and 1140000-1179999 it moved those two (sigma_v
+    #: 970 and 981 mm, 483 and 459 mm off) and five right answers (sigma_v 9-14 mm to 0.8-1.4 m):
+    #: docs/ROTATION.md "Checked against what it rests on".
+    echo_light_pick_tie: bool = True
     #: Beyond echo_near_edges_mm and within echo_floor_edges_mm, an echoes' pose whose edges line
     #: up less often than echo_floor_edges times chance is refused the same way; 0: off. Found
     #: on a held-out verdict (rooms 350000–354999, 353010/3): an echoes' half turn refined from 6

@@ -1872,6 +1872,7 @@ def _near_check(sc, rot, cfg, target_scan, current_scan, prior=None):
     rot = _outline_turned(sc, rot, cfg, target_scan, current_scan, prior)
     rot = _near_share(sc, rot, cfg, target_scan, current_scan)
     rot = _near_pairs(rot, cfg, target_scan, current_scan, prior)
+    rot = _near_readings(rot, cfg, target_scan, current_scan, prior)
     rot = _outline_light(sc, rot, cfg, target_scan, current_scan, prior)
     rot = _light_opposite(rot, cfg, target_scan, current_scan, prior)
     _sector_spread(sc, rot, cfg, target_scan, current_scan)
@@ -2448,6 +2449,55 @@ def _near_pairs(rot, cfg, target_scan, current_scan, prior=None):
            else "read it alike only to %.2f" % light)))
 
 
+def _near_readings(rot, cfg, target_scan, current_scan, prior=None):
+    """An echoes' own pose (``_echo_pose``'s) that puts the robot under a metre from the place
+    refused where nothing but the echoes names it: fewer than ``echo_near_pairs`` feature pairs
+    at it (``echo_feature_pairs``), its edges lining up fewer than ``echo_near_readings_edges``
+    times as often as chance (``echo_edges_agreement`` against ``echo_edges_chance``), and either
+    the features' evidence at it below another rotation's (``echo_evidence`` under
+    ``echo_best_other_evidence``), within ``echo_near_outvoted_mm``, or the features fitting
+    another rotation at all (``echo_best_other_evidence`` above 0) and the line sensors reading
+    it alike to less than ``echo_near_readings_light`` (``_light_at``; the figure kept as
+    ``echo_near_readings_light``), within ``echo_near_readings_mm``. From under a metre the room
+    looks much as it did, and a right answer is named by another reading: what stayed in place
+    is matched, lines up or reads as it did. The room's outline turned by a quarter or a half
+    lays the echoes and gets a pair or two, an edge or two and a light read half alike by
+    chance, while the features fit the truth's turn or another. Where they fit none at all (a
+    sparse room with everything changed, its light too) their silence and the light say
+    nothing. Beyond ``echo_near_edges_mm`` too (``_near_pairs`` asks the pairs or the light
+    alone within it). Without the line sensors' profiles only the features' evidence is asked;
+    not where a ``prior`` turn holds φ; 0 mm: off."""
+    ev = rot.evidence
+    if (cfg.echo_near_readings_mm <= 0 or prior is not None or not rot.fixed or rot.echo is None
+            or rot.translation_mm is None or "echo_evidence" not in ev):
+        return rot
+    pairs, edges, chance = (ev.get("echo_feature_pairs"), ev.get("echo_edges_agreement"),
+                            ev.get("echo_edges_chance"))
+    d = np.asarray(rot.translation_mm, float)
+    l_mm = math.hypot(*d)
+    if (pairs is None or edges is None or not chance or pairs >= cfg.echo_near_pairs
+            or l_mm >= max(cfg.echo_near_readings_mm, cfg.echo_near_outvoted_mm)
+            or edges >= cfg.echo_near_readings_edges * chance):
+        return rot
+    mine, other = ev.get("echo_evidence"), ev.get("echo_best_other_evidence")
+    if l_mm < cfg.echo_near_outvoted_mm and mine is not None and other is not None and mine < other:
+        why = "the features' evidence at it (%.1f) below another rotation's (%.1f)" % (mine, other)
+    elif (l_mm < cfg.echo_near_readings_mm and other is not None and other > 0.0
+          and target_scan is not None and current_scan is not None):
+        light = _light_at(target_scan, current_scan, rot.phi_deg, d, cfg)
+        ev["echo_near_readings_light"] = light
+        if light is None or light >= cfg.echo_near_readings_light:
+            return rot
+        why = "the line sensors reading it alike only to %.2f" % light
+    else:
+        return rot
+    return _unfixed_near(rot, (
+        "the range profiles' echoes lay best at %.1f°, which puts the robot %.0f mm from the place,"
+        " yet nothing else names that pose: %.1f consistent feature pairs, the features' edges"
+        " lined up %.1f times as often as by chance and %s (the room's outline turned lays the"
+        " echoes as well)" % (rot.phi_deg, l_mm, pairs, edges / chance, why)))
+
+
 def _echo_refused(rot, why):
     """``rot`` with why the echoes fix no pose either added to its reason, when it has one."""
     if not rot.fixed and rot.reason:
@@ -2763,6 +2813,7 @@ def _echo_pose_of(sc, rot, fits, cfg, target_scan, current_scan, tc, cc, each):
                     # at no other turn (the checks below still apply)
                     chosen, alt = pick
                     _light_picked(figures, chosen, alt, "echo_light_under_bar")
+                    _light_pick_tie(chosen, alt, figures, cfg)
                 elif (pick := _net_and_light(sc, tc, cc, target_scan, current_scan, each,
                                              cfg, figures)) is not None:
                     # the pose that both what it sees through and the light favour
@@ -3460,6 +3511,18 @@ def _confirmed_of_two(sc, echo, echo_alt, cfg, kept, figures):
             kept[:] = [at]
             return pose
     return None
+
+
+def _light_pick_tie(chosen, alt, figures, cfg):
+    """A pose the light took under the bar (``_light_under_bar``) whose runner-up is the same turn
+    (within ``rot_distinct_deg``) with C − T elsewhere: the light asks only that the other turns
+    read it less, so between two positions of one turn, each laying under half the echoes, it
+    chose on little. Their difference joins σ (``echo_tie_spread_mm``, ``_tie_spread``), as
+    where the edges chose between two such positions. Only with ``echo_light_pick_tie``."""
+    if (cfg.echo_light_pick_tie and alt is not None
+            and abs(wrap180(alt.phi_deg - chosen.phi_deg)) <= cfg.rot_distinct_deg):
+        tie = np.asarray(chosen.d_mm, float) - np.asarray(alt.d_mm, float)
+        figures["echo_tie_spread_mm"] = float(math.hypot(*tie))
 
 
 def _tie_spread(chosen, alt):

@@ -1,0 +1,101 @@
+"""An echoes' own pose under a metre from the place that nothing but the echoes names
+(``rotation._near_readings``): fewer than three feature pairs at it, its edges lining up under four
+times as often as chance and the line sensors reading it half alike — the room's outline turned
+by a quarter or a half, not the place."""
+
+import numpy as np
+import pytest
+
+from omnihoming.evaluation import changed
+from omnihoming.evaluation.evaluate import confident_wrong, error_and_sigma
+from omnihoming.method import rotation
+from omnihoming.method.config import DEFAULT
+from omnihoming.method.solve import solve
+
+OFF = DEFAULT.replace(echo_near_readings_mm=0.0)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("room, k, kind, rooms, twin", [
+    # Room 1052000 pair 2 and its twin (light, evaluation rooms; a wider check after the verdict
+    # on rooms 980000 onwards): a quarter turn on no feature pair, 402 mm said, 1,721 mm off with
+    # σ_v 6.6 mm; edges 2.3 × chance, light 0.74 and 0.753 at it, the features' evidence at it
+    # (4.9) below their fit of another rotation (5.2 and 6.1).
+    (1052000, 2, "light", "evaluation", False),
+    (1052000, 2, "light", "evaluation", True),
+    # Room 1069013 pair 3 (sparse, everything at once; the same check): φ 153° off on 2.0 pairs,
+    # 400 mm said, 1,273 mm off with σ_v 50 mm; edges 3.7 × chance, light 0.57, the features
+    # fitting another rotation (3.7 against 6.0 at it).
+    (1069013, 3, "all", "sparse", False),
+    # Fresh development rooms 1075000 and 1085000 onwards: 1079007 pair 2 (sparse, everything at
+    # once: the right turn on no pair, the place 1.7 m off, 432 mm said, σ_v 107 mm; edges
+    # 2.9 ×, light 0.757, the features fitting another rotation) and 1088006 pair 0 (everything
+    # at once: a quarter turn on no pair, 706 mm said, 860 mm off with σ_v 8 mm; edges 2.4 ×,
+    # light 0.78 as right answers read, the features' evidence at it 3.3 against 5.1 elsewhere).
+    (1079007, 2, "all", "sparse", False),
+    (1088006, 0, "all", "evaluation", False),
+])
+def test_an_echoes_pose_near_the_place_nothing_else_names_is_refused(room, k, kind, rooms, twin):
+    got = changed.room_changed_pairs(room, [k], kind, rooms, unchanged=twin)[0]
+    sp = got[1] if twin else got
+    before = solve(sp.target, sp.current, "robust", cfg=OFF)
+    assert before.answerable and before.rotation.echo is not None
+    assert confident_wrong(*error_and_sigma(before, sp))
+    assert before.l_mm < max(DEFAULT.echo_near_readings_mm, DEFAULT.echo_near_outvoted_mm)
+    sol = solve(sp.target, sp.current, "robust")
+    assert not sol.answerable and "nothing else names that pose" in sol.reason
+    ev = before.rotation.evidence
+    if ev["echo_evidence"] >= ev["echo_best_other_evidence"]:  # (1069013/3: not outvoted)
+        assert sol.rotation.evidence["echo_near_readings_light"] < DEFAULT.echo_near_readings_light
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("room, k", [
+    # Rooms 939009 pair 3 and 1089002 pair 0, changed (sparse, everything at once; development
+    # rooms 935000 and 1085000 onwards): echoes' poses on no pair, 608 and 438 mm said, 4-5 mm
+    # off, their edges 2.7 and 2.4 × chance, the features fitting another rotation (5.2 and 5.5
+    # against 7.3 and 10.4 at them) — but the line sensors read them alike to 0.86 and 0.80.
+    (939009, 3), (1089002, 0),
+])
+def test_a_right_near_echoes_pose_the_light_names_stands(room, k):
+    sp = changed.room_changed_pairs(room, [k], "all", "sparse")[0]
+    on, off = solve(sp.target, sp.current, "robust"), solve(sp.target, sp.current, "robust", cfg=OFF)
+    assert on.answerable and off.answerable and on.rotation.echo is not None
+    assert on.l_mm == off.l_mm and on.alpha_deg == off.alpha_deg
+    err, sig = error_and_sigma(on, sp)
+    assert err < 20.0 and not confident_wrong(err, sig)
+    assert on.l_mm < DEFAULT.echo_near_readings_mm
+    assert on.rotation.evidence["echo_near_readings_light"] >= DEFAULT.echo_near_readings_light
+
+
+def _rot(pairs=0.0, d=(400.0, 0.0), edges=0.1, chance=0.04, mine=6.0, other=3.0):
+    """A fixed echoes' own pose (``_echo_pose``'s figures) on ``pairs`` feature pairs at C − T
+    ``d``, its edges ``edges`` where chance gives ``chance``, the features' evidence at it
+    ``mine`` and at their best other rotation ``other``."""
+    return rotation.Rotation(phi_deg=10.0, sigma_deg=0.5, fixed=True, support=pairs,
+                             evidence={"echo_evidence": mine, "echo_feature_pairs": pairs,
+                                       "echo_edges_agreement": edges, "echo_edges_chance": chance,
+                                       "echo_best_other_evidence": other},
+                             echo=rotation.echofit.EchoFit(10.0, np.asarray(d), np.eye(3), 0.8),
+                             translation_mm=np.asarray(d))
+
+
+def test_what_the_check_asks():
+    # The features' evidence at it below another rotation's: refused, scans or not, out to
+    # echo_near_outvoted_mm; enough pairs, edges well above chance, a prior turn, off, or farther:
+    # it stands.
+    some = object()
+    assert not rotation._near_readings(_rot(mine=3.0, other=5.0), DEFAULT, None, None).fixed
+    far = (DEFAULT.echo_near_outvoted_mm - 1.0, 0.0)
+    assert not rotation._near_readings(_rot(mine=3.0, other=5.0, d=far), DEFAULT, None, None).fixed
+    assert rotation._near_readings(_rot(mine=3.0, other=5.0, d=(DEFAULT.echo_near_outvoted_mm, 0.0)),
+                                   DEFAULT, None, None).fixed
+    for kept in (_rot(mine=3.0, other=5.0, pairs=DEFAULT.echo_near_pairs),
+                 _rot(mine=3.0, other=5.0, edges=DEFAULT.echo_near_readings_edges * 0.04)):
+        assert rotation._near_readings(kept, DEFAULT, some, some).fixed
+    assert rotation._near_readings(_rot(mine=3.0, other=5.0), DEFAULT, some, some, prior=(10.0, 1.0)).fixed
+    assert rotation._near_readings(_rot(mine=3.0, other=5.0), OFF, some, some).fixed
+    # Not outvoted, the light is asked: without scans to read it from, or where the features fit
+    # no other rotation at all (``other`` 0), it stands
+    assert rotation._near_readings(_rot(), DEFAULT, None, None).fixed
+    assert rotation._near_readings(_rot(other=0.0), DEFAULT, some, some).fixed
