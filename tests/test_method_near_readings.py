@@ -82,16 +82,22 @@ def _rot(pairs=0.0, d=(400.0, 0.0), edges=0.1, chance=0.04, mine=6.0, other=3.0)
 
 def test_what_the_check_asks():
     # The features' evidence at it below another rotation's: refused, scans or not, out to
-    # echo_near_outvoted_mm; enough pairs, edges well above chance, a prior turn, off, or farther:
-    # it stands.
+    # echo_near_outvoted_mm, its edges under echo_near_outvoted_edges x chance (the verdict on
+    # rooms 1090000 onwards: 1091001/2, a quarter turn on no pair 508 mm said, 1,739 mm off with
+    # sigma_v 65 mm, its edges 0.1765 where chance gives 0.0406, 4.35 x, outvoted 5.8 against
+    # 7.3 — over the light's arm's bar of 4, under this one); enough pairs, edges lined up
+    # echo_near_outvoted_edges x chance (go's right answers narrowly outvoted: 12.2 and 14.0 x),
+    # a prior turn, off, or farther: it stands.
     some = object()
     assert not rotation._near_readings(_rot(mine=3.0, other=5.0), DEFAULT, None, None).fixed
     far = (DEFAULT.echo_near_outvoted_mm - 1.0, 0.0)
     assert not rotation._near_readings(_rot(mine=3.0, other=5.0, d=far), DEFAULT, None, None).fixed
+    lined_up = _rot(mine=5.8, other=7.3, edges=0.1765, chance=0.0406)
+    assert not rotation._near_readings(lined_up, DEFAULT, some, some).fixed
     assert rotation._near_readings(_rot(mine=3.0, other=5.0, d=(DEFAULT.echo_near_outvoted_mm, 0.0)),
                                    DEFAULT, None, None).fixed
     for kept in (_rot(mine=3.0, other=5.0, pairs=DEFAULT.echo_near_pairs),
-                 _rot(mine=3.0, other=5.0, edges=DEFAULT.echo_near_readings_edges * 0.04)):
+                 _rot(mine=3.0, other=5.0, edges=DEFAULT.echo_near_outvoted_edges * 0.04)):
         assert rotation._near_readings(kept, DEFAULT, some, some).fixed
     assert rotation._near_readings(_rot(mine=3.0, other=5.0), DEFAULT, some, some, prior=(10.0, 1.0)).fixed
     assert rotation._near_readings(_rot(mine=3.0, other=5.0), OFF, some, some).fixed
@@ -99,3 +105,7 @@ def test_what_the_check_asks():
     # no other rotation at all (``other`` 0), it stands
     assert rotation._near_readings(_rot(), DEFAULT, None, None).fixed
     assert rotation._near_readings(_rot(other=0.0), DEFAULT, some, some).fixed
+    # nor where its edges line up echo_near_readings_edges times as often as chance (the light is
+    # not read: ``some`` is no scan)
+    assert rotation._near_readings(_rot(edges=DEFAULT.echo_near_readings_edges * 0.04), DEFAULT,
+                                   some, some).fixed

@@ -948,6 +948,17 @@ class MethodConfig:
     echo_near_readings_edges: float = 4.0
     echo_near_readings_light: float = 0.77
     echo_near_outvoted_mm: float = 800.0
+    #: The outvoted arm of the near readings above asks its edges to line up fewer than
+    #: echo_near_outvoted_edges times as often as chance (the light's arm keeps
+    #: echo_near_readings_edges). Found on the verdict on rooms 1090000 onwards: 1091001/2
+    #: (furniture, and its twin: a quarter turn on no pair, 508 mm said, 1,739 mm off with sigma_v
+    #: 65 mm, edges 4.35 x chance, outvoted 5.8 against 7.3 in the changed pair). With no edges'
+    #: bar on this arm, rooms 1070000-1089999 and 1140000-1179999 (7,200 answers of main
+    #: 7436c46) hold no right answer it would refuse; bases 1180000, 1185000 and 1190000 (900
+    #: changed pairs and twins) no answer that moves; go's captures (1,229 scans of seeds
+    #: 1201-1231 and 1401-1431) two right answers, narrowly outvoted on 2.0 pairs with edges
+    #: 12.2 and 14.0 x chance, light 0.86 and 0.96: 8, between 4.35 and 12.2.
+    echo_near_outvoted_edges: float = 8.0
     #: A pose the light took under the bar (``rotation._light_under_bar``) whose runner-up is
     #: the same turn with C - T elsewhere has their difference join sigma
     #: (``rotation._light_pick_tie``, as ``echo_tie_spread`` for the edges' tie-break). Found on

@@ -2452,12 +2452,14 @@ def _near_pairs(rot, cfg, target_scan, current_scan, prior=None):
 def _near_readings(rot, cfg, target_scan, current_scan, prior=None):
     """An echoes' own pose (``_echo_pose``'s) that puts the robot under a metre from the place
     refused where nothing but the echoes names it: fewer than ``echo_near_pairs`` feature pairs
-    at it (``echo_feature_pairs``), its edges lining up fewer than ``echo_near_readings_edges``
-    times as often as chance (``echo_edges_agreement`` against ``echo_edges_chance``), and either
-    the features' evidence at it below another rotation's (``echo_evidence`` under
-    ``echo_best_other_evidence``), within ``echo_near_outvoted_mm``, or the features fitting
+    at it (``echo_feature_pairs``), and either the features' evidence at it below another
+    rotation's (``echo_evidence`` under ``echo_best_other_evidence``) with its edges lining up
+    fewer than ``echo_near_outvoted_edges`` times as often as chance (``echo_edges_agreement``
+    against ``echo_edges_chance``), within ``echo_near_outvoted_mm``, or its edges lining up
+    fewer than ``echo_near_readings_edges`` times as often as chance, the features fitting
     another rotation at all (``echo_best_other_evidence`` above 0) and the line sensors reading
-    it alike to less than ``echo_near_readings_light`` (``_light_at``; the figure kept as
+    it alike to less than
+    ``echo_near_readings_light`` (``_light_at``; the figure kept as
     ``echo_near_readings_light``), within ``echo_near_readings_mm``. From under a metre the room
     looks much as it did, and a right answer is named by another reading: what stayed in place
     is matched, lines up or reads as it did. The room's outline turned by a quarter or a half
@@ -2476,13 +2478,14 @@ def _near_readings(rot, cfg, target_scan, current_scan, prior=None):
     d = np.asarray(rot.translation_mm, float)
     l_mm = math.hypot(*d)
     if (pairs is None or edges is None or not chance or pairs >= cfg.echo_near_pairs
-            or l_mm >= max(cfg.echo_near_readings_mm, cfg.echo_near_outvoted_mm)
-            or edges >= cfg.echo_near_readings_edges * chance):
+            or l_mm >= max(cfg.echo_near_readings_mm, cfg.echo_near_outvoted_mm)):
         return rot
     mine, other = ev.get("echo_evidence"), ev.get("echo_best_other_evidence")
-    if l_mm < cfg.echo_near_outvoted_mm and mine is not None and other is not None and mine < other:
+    if (l_mm < cfg.echo_near_outvoted_mm and edges < cfg.echo_near_outvoted_edges * chance
+            and mine is not None and other is not None and mine < other):
         why = "the features' evidence at it (%.1f) below another rotation's (%.1f)" % (mine, other)
-    elif (l_mm < cfg.echo_near_readings_mm and other is not None and other > 0.0
+    elif (edges < cfg.echo_near_readings_edges * chance
+          and l_mm < cfg.echo_near_readings_mm and other is not None and other > 0.0
           and target_scan is not None and current_scan is not None):
         light = _light_at(target_scan, current_scan, rot.phi_deg, d, cfg)
         ev["echo_near_readings_light"] = light
