@@ -42,6 +42,7 @@ import itertools
 import math
 import weakref
 from dataclasses import dataclass, field
+from typing import NamedTuple
 
 import numpy as np
 
@@ -1244,11 +1245,21 @@ def _merge(fits, got, cfg):
 # --- 3. the choice -------------------------------------------------------------------------------
 
 
+class _Sonar(NamedTuple):
+    """A scan's sonar echoes (``_sonar_points``): its ranges, has-echo mask, echo count, the
+    echoes' x and y in its own frame (mm) as rows (1, m), the ranges with 1 where no echo."""
+    r: np.ndarray
+    ok: np.ndarray
+    n_ok: int
+    x: np.ndarray
+    y: np.ndarray
+    r_safe: np.ndarray
+
+
 def _sonar_points(scan):
-    """The scan's sonar echoes: (ranges, None (where ``ranges.echoes`` has its points), has-echo
-    mask, echo count, the echoes' x and y in its own frame (mm) as rows (1, m), the ranges with 1
-    where no echo), or None. (The same x and y as ``ranges.echoes``' points, each taken as a row:
-    no copy of a column, and none picked out where every bin has its echo.)"""
+    """The scan's sonar echoes (a ``_Sonar``), or None. (The same x and y as ``ranges.echoes``'
+    points, each taken as a row: no copy of a column, and none picked out where every bin has its
+    echo.)"""
     got = ranges.profile(scan)
     if got is None:
         return None
@@ -1257,7 +1268,7 @@ def _sonar_points(scan):
     x, y = np.multiply(r, cos_th), np.multiply(r, sin_th)
     if n_ok < len(r):
         x, y = x[ok], y[ok]
-    return r, None, ok, n_ok, x[None, :], y[None, :], np.where(ok, r, 1.0)
+    return _Sonar(r, ok, n_ok, x[None, :], y[None, :], np.where(ok, r, 1.0))
 
 
 def _echoes_moved(src, ds, into_current, c, s_, qx=None, qy=None, dx=None, dy=None):
@@ -1265,7 +1276,7 @@ def _echoes_moved(src, ds, into_current, c, s_, qx=None, qy=None, dx=None, dy=No
     ``c``/``s_`` the poses' cos φ and sin φ as a column: their points (x, y) in the other place's
     frame, (H, m) each — into ``qx``/``qy`` when given. ``dx``, ``dy``: d's columns (or, with
     ``c`` and ``s_``, numbers for one pose), when taken already."""
-    px, py = src[4], src[5]
+    px, py = src.x, src.y
     if dx is None:
         dx, dy = ds[:, :1], ds[:, 1:]
     if into_current:  # target points into the current frame: subtract d, turn by −φ
@@ -1298,7 +1309,7 @@ def _moved_agreement(src, dst, phis_deg, ds_mm, into_current, tol):
     """For each pose (φ_h, C − T = d_h): the share of ``dst``'s echoes that ``src``'s echoes, moved
     by the pose and seen from ``dst``'s place (the nearest per bin: occlusion), predict within
     ``tol`` in log range. All poses at once: an (H,) array."""
-    r_d, _p, ok_d, n_ok, _x, _y, r_safe = dst
+    r_d, ok_d, n_ok, _x, _y, r_safe = dst
     h = len(phis_deg)
     if not n_ok or h == 0:
         return np.zeros(h)
@@ -1320,10 +1331,10 @@ class _PoseCheck:
 
     def __init__(self, t, c, tol):
         self.t, self.c, self.tol = t, c, tol
-        self.both = t[3] > 0 and c[3] > 0 and len(t[0]) == len(c[0])
+        self.both = t.n_ok > 0 and c.n_ok > 0 and len(t.r) == len(c.r)
         if self.both:  # the two profiles' bins side by side: the current's, then the target's
-            self.ok_d = np.concatenate((c[2], t[2]))
-            self.r_safe = np.concatenate((c[6], t[6]))
+            self.ok_d = np.concatenate((c.ok, t.ok))
+            self.r_safe = np.concatenate((c.r_safe, t.r_safe))
 
     def many(self, phis, ds):
         """The agreement of several poses at once (an array); a pose without a translation: 0."""
@@ -1341,20 +1352,20 @@ class _PoseCheck:
     def _both(self, phis, ds):
         """``many``'s two ways in one pass (see the class)."""
         t, c = self.t, self.c
-        h, m_t, n = len(phis), t[4].shape[1], len(t[0])
+        h, m_t, n = len(phis), t.x.shape[1], len(t.r)
         rad = np.radians(np.asarray(phis, float))[:, None]
         cos, sin = np.cos(rad), np.sin(rad)
         dx, dy = ds[:, :1], ds[:, 1:]
         if h == 1:  # one pose: its figures as numbers (a column broadcast costs numpy twice)
             cos, sin, dx, dy = float(cos[0, 0]), float(sin[0, 0]), float(dx[0, 0]), float(dy[0, 0])
-        qx, qy = np.empty((h, m_t + c[4].shape[1])), np.empty((h, m_t + c[4].shape[1]))
+        qx, qy = np.empty((h, m_t + c.x.shape[1])), np.empty((h, m_t + c.x.shape[1]))
         _echoes_moved(t, ds, True, cos, sin, qx[:, :m_t], qy[:, :m_t], dx, dy)
         _echoes_moved(c, ds, False, cos, sin, qx[:, m_t:], qy[:, m_t:], dx, dy)
         offset = np.empty((h, qx.shape[1]), np.int64)
         offset[:, :m_t] = 2 * n * np.arange(h)[:, None]
         offset[:, m_t:] = offset[:, :1] + n
         agree = _echoes_agree(qx, qy, n, offset, self.ok_d, self.r_safe, self.tol)
-        return 0.5 * (agree[:, :n].sum(axis=1) / float(c[3]) + agree[:, n:].sum(axis=1) / float(t[3]))
+        return 0.5 * (agree[:, :n].sum(axis=1) / float(c.n_ok) + agree[:, n:].sum(axis=1) / float(t.n_ok))
 
     def __call__(self, phi, d):
         return float(self.many([phi], [d])[0])
