@@ -194,6 +194,20 @@ def run_case(probe, case, heap=None, stdin=None, timeout=120, **params):
     return json.loads(proc.stdout.decode().strip().splitlines()[-1])
 
 
+def solved_off_and_on(sp, off_cfg):
+    """A changed-world pair (``evaluation.changed``) solved robust with a check off (``off_cfg``,
+    the method's configuration with it disabled) and as the method stands: ``((before, its error,
+    its σ_v), (after, its error, its σ_v))``, the error and σ_v None where that solve gave no
+    answer."""
+    from omnihoming.evaluation.evaluate import error_and_sigma
+    from omnihoming.method.solve import solve
+
+    def scored(sol):
+        return (sol, *error_and_sigma(sol, sp)) if sol.answerable else (sol, None, None)
+    return (scored(solve(sp.target, sp.current, "robust", cfg=off_cfg)),
+            scored(solve(sp.target, sp.current, "robust")))
+
+
 @pytest.fixture
 def start_board(tmp_path):
     """``start_board(*options) -> (process, device)``: a ``homing board`` process in its own board

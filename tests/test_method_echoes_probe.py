@@ -3,6 +3,8 @@ slid away from it (``rotation._translation_probe``: a basin that lays as many of
 σ), and the room's half turn read by the line sensors (``rotation._outline_light``: refused where
 the half turn lays about as many echoes and reads alike clearly better)."""
 
+from conftest import solved_off_and_on
+
 from omnihoming.evaluation import changed
 from omnihoming.evaluation.evaluate import confident_wrong, error_and_sigma
 from omnihoming.method.config import DEFAULT
@@ -10,11 +12,8 @@ from omnihoming.method.solve import solve
 
 
 def _off_and_on(sp, **off):
-    """The pair solved robust with the check off (``off``) and as it stands: (before, its error
-    and σ_v, after, its error and σ_v)."""
-    before = solve(sp.target, sp.current, "robust", cfg=DEFAULT.replace(**off))
-    sol = solve(sp.target, sp.current, "robust")
-    return (before, *error_and_sigma(before, sp)), (sol, *error_and_sigma(sol, sp)) if sol.answerable else (sol, None, None)
+    """The pair solved robust with the check off (``off``) and as it stands."""
+    return solved_off_and_on(sp, DEFAULT.replace(**off))
 
 
 def test_an_echoes_pose_short_of_a_basin_that_lays_more_says_so_in_its_sigma():

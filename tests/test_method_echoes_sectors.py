@@ -4,6 +4,7 @@ the pose's σ with its move (``rotation._sector_spread``)."""
 
 import numpy as np
 import pytest
+from conftest import solved_off_and_on
 
 from omnihoming.evaluation import changed
 from omnihoming.evaluation.evaluate import confident_wrong, error_and_sigma
@@ -34,11 +35,8 @@ def test_an_echoes_pose_that_one_sector_holds_off_the_truth_says_so_in_its_sigma
     # stands at 122° — they move 187 mm (the other sectors 0–18 mm): that sector held the pose,
     # and its move now joins σ.
     sp = changed.room_changed_pairs(714002, [0], "all", "sparse")[0]
-    before = solve(sp.target, sp.current, "robust", cfg=DEFAULT.replace(echo_leave_sectors=0))
-    err0, sig0 = error_and_sigma(before, sp)
+    (before, err0, sig0), (sol, err, sig) = solved_off_and_on(sp, DEFAULT.replace(echo_leave_sectors=0))
     assert before.answerable and before.rotation.echo is not None and confident_wrong(err0, sig0)
-    sol = solve(sp.target, sp.current, "robust")
-    err, sig = error_and_sigma(sol, sp)
     assert sol.answerable and not confident_wrong(err, sig) and err <= 2.0 * sig
     assert abs(err - err0) < 1.0  # the answer as it was: only its σ says more
     assert sol.rotation.evidence["echo_sector_mm"] > 150.0
@@ -62,12 +60,9 @@ def test_a_refined_pose_of_few_pairs_that_one_sector_holds_says_so_in_its_sigma(
     # said, 341 mm off with σ_v 7 mm. Without the echoes of one 45° sector they move 343 mm (to
     # 1 mm from the truth): σ_v 343 mm. A features' pose of fewer than echo_refine_pairs is asked.
     sp = changed.room_changed_pairs(344008, [0], "all", "sparse")[0]
-    before = solve(sp.target, sp.current, "robust", cfg=DEFAULT.replace(echo_leave_sectors=0))
-    err0, sig0 = error_and_sigma(before, sp)
+    (before, err0, sig0), (sol, err, sig) = solved_off_and_on(sp, DEFAULT.replace(echo_leave_sectors=0))
     assert before.answerable and confident_wrong(err0, sig0)
     assert before.rotation.support < DEFAULT.echo_refine_pairs and "echo_evidence" not in before.rotation.evidence
-    sol = solve(sp.target, sp.current, "robust")
-    err, sig = error_and_sigma(sol, sp)
     assert sol.answerable and not confident_wrong(err, sig) and err <= 2.0 * sig
 
 
@@ -82,11 +77,8 @@ def test_a_sector_that_moves_the_pose_beyond_two_sigmas_joins_its_sigma(room, k,
     # the move joins σ (σ_v 85 and 52 mm) and the answers stay.
     both = changed.room_changed_pairs(room, [k], kind, rooms, unchanged=True)[0]
     sp = both[1] if room == 609000 else both[0]
-    before = solve(sp.target, sp.current, "robust", cfg=DEFAULT.replace(echo_sector_sigmas=3.0))
-    err0, sig0 = error_and_sigma(before, sp)
+    (before, err0, sig0), (sol, err, sig) = solved_off_and_on(sp, DEFAULT.replace(echo_sector_sigmas=3.0))
     assert before.answerable and before.rotation.echo is not None and confident_wrong(err0, sig0)
-    sol = solve(sp.target, sp.current, "robust")
-    err, sig = error_and_sigma(sol, sp)
     assert sol.answerable and not confident_wrong(err, sig) and sig > 1.5 * sig0
     assert abs(err - err0) < 1.0  # the answer as it was: only its σ says more
 
