@@ -231,6 +231,81 @@ def test_at_a_sparse_places_changed_room_the_method_reads_the_answer_alike_and_i
     assert not homing.supports(sol, arriving=True)[0]
 
 
+def _sparse_scans(room, kind, at, heading_deg, home=None):
+    """The place's scan of generated sparse ``room`` and one ``at`` (x, y) in the room changed by
+    ``kind`` (None: as it is; ``home``: the room's dict, to change it first)."""
+    from omnihoming.evaluation.changes import changed_world
+    from omnihoming.evaluation.scenes import scan_at
+    from omnihoming.evaluation.worlds import random_scene
+    from omnihoming.fw import world as world_mod
+
+    d, pairs = random_scene(room, n_pairs=1, rooms="sparse")
+    place = pairs[0][0]
+    d["places"] = {"target": list(place)}
+    if home is not None:
+        d = home(d)
+    there = d if kind is None else changed_world(d, kind, room, keep_clear=[place])[0]
+    t = scan_at(world_mod.World.from_dict(d), place, noise_seed=1)
+    c = scan_at(world_mod.World.from_dict(there), at(place, d), noise_seed=5,
+                heading_deg=heading_deg)
+    return t, c
+
+
+def test_where_the_line_sensors_read_the_place_alike_an_answer_on_no_pair_arrives_with_dead_reckoning():
+    # sparse room 297143 with its furniture moved (go's trials, ``tools/go_misses.py capture
+    # --seed 1421 --world-seed 297140``: its four runs drove to 6-16 mm from the place on answers
+    # dead reckoning confirmed, then spent their scans there, the echoes' answers on no pair):
+    # 14 mm from the place the echoes' own pose stands on no feature pair (the boxes moved), σ_l
+    # 2.7 mm, and the line sensors read it alike to 0.9999 (ARRIVE_ALIKE_LIGHT 0.998 asked)
+    from omnihoming.method.solve import solve
+
+    t, c = _sparse_scans(297143, "furniture", lambda p, d: (p[0], p[1] + 14), 120.0)
+    sol = solve(t, c, "robust", details=False)
+    assert sol.answerable and homing.echo_fixed(sol) and abs(sol.l_mm - 14.0) < 5.0
+    assert sol.uncertainty["pairs_used"] == 0 and sol.uncertainty["l_sigma_mm"] < 5.0
+    # the rules before: no arrival on no pair, confirmed or not
+    assert not homing.supports(sol, arriving=True, confirmed=True)[0]
+    assert homing.alike_arrival(t, c, sol)
+    here = homing.Guess.of(sol)
+    got = homing.choose_answer(t, c, sol, here, "robust", 20.0)
+    assert got[1:] == (True, True, None, "agrees")
+    # not alone (no dead reckoning), nor where dead reckoning puts the robot elsewhere
+    assert homing.choose_answer(t, c, sol, None, "robust", 20.0)[1:3] == (True, False)
+    away = dataclasses.replace(here, x_mm=here.x_mm + 300.0)
+    assert homing.choose_answer(t, c, sol, away, "robust", 20.0)[2] is False
+
+
+def test_a_half_turn_read_alike_by_the_light_does_not_arrive_on_no_pair():
+    # sparse room 297015 (rectangle, its two boxes at about each other's reflection through the
+    # room's middle), its walls' and boxes' albedos made point-symmetric, so that the light does
+    # not tell the place from its reflection turned half a turn: the robot stands at the
+    # reflection, facing the other way. The echoes' answer is the half turn, a few mm from the
+    # place it says (1.9 m off), on 3 feature pairs, and the line sensors read it alike to 0.98
+    # — under ARRIVE_ALIKE_LIGHT (the place itself reads 0.9996-1.0000 in go's trials)
+    from omnihoming.method.solve import solve
+
+    def symmetric(d):
+        for k, w in enumerate(d["walls"]):
+            w["albedo"] = (0.47, 0.673)[k % 2]
+        for b in d["boxes"]:
+            b["albedo"] = 0.8
+        return d
+
+    def reflection(place, d):
+        middle = np.mean([w["from"] for w in d["walls"]], axis=0)
+        return tuple(2.0 * middle - np.asarray(place))
+
+    t, c = _sparse_scans(297015, None, reflection, 180.0, home=symmetric)
+    sol = solve(t, c, "robust", details=False)
+    assert sol.answerable and homing.echo_fixed(sol) and sol.l_mm < 20.0
+    assert abs(sol.rotation_deg - 180.0) > 170.0  # the half turn: the truth is 180 deg
+    assert sol.rotation.translation_mm is not None
+    light = rotation._light_at(t, c, sol.rotation.phi_deg, sol.rotation.translation_mm,
+                               DEFAULT_CONFIG)
+    assert 0.95 < light < homing.ARRIVE_ALIKE_LIGHT
+    assert not homing.alike_arrival(t, c, sol)
+
+
 def test_a_pair_counts_for_a_confirmation_only_where_it_is_consistent_with_the_echoes_pose():
     # the same poses again, each answer with one pair used by the solve at its φ. Where the
     # estimate counted the feature pairs consistent with the echoes' pose itself

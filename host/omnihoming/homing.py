@@ -183,6 +183,22 @@ ECHO_CONFIRMED_ARRIVE_MIN_PAIRS = ECHO_MIN_PAIRS
 #: three readings that do not share a cause: the echoes' pose, the light there, and where dead
 #: reckoning put the robot. The solve with dead reckoning's φ as a prior is not so checked
 #: (the method stands aside where a prior holds φ), and arrives on ECHO_CONFIRMED_ARRIVE_MIN_PAIRS.
+#: ... and on no pair at all where they read it all but exactly alike (``alike_arrival``: the
+#: two line sensors' agreement at the echoes' pose, ``rotation._light_at``, at least
+#: ARRIVE_ALIKE_LIGHT), the distance σ within ARRIVE_CONFIRMED_MAX_L_SIGMA_MM as ever. A place
+#: whose boxes moved leaves no feature pair from the place itself: in go's final check of
+#: 2026-12-25 (``tools/go_misses.py capture --trials 4 --generated 10 --seed 1421 --world-seed
+#: 297140``, main at 7436c46) all four runs of sparse-297143-furniture drove to 6-16 mm from the
+#: place on answers dead reckoning confirmed, and their scans there answered 1-15 mm (0-3 mm off,
+#: σ_l 3 mm) on no pair, reading 0.9996-1.0000, and were never let arrive. The light names the
+#: pose of the room, not where within centimetres (80 mm from that place it still reads 0.9991):
+#: the distance is the echoes'. In the 240 captures of go's trials the steps that said under
+#: 50 mm with the robot farther were the half turns from the place's reflection in
+#: sparse-297015-light (1.9 m off, reading 0.45-0.64; the method now refuses them) and 21 from
+#: 50-57 mm (solved again on main a6943a4's method: 42-61 mm said, 1-9 mm off, 0.75-0.9993). In
+#: that room with its walls' and boxes' albedos made point-symmetric (a constructed adversary:
+#: the light cannot tell the place from its reflection turned) the half turn reads 0.980-0.982.
+ARRIVE_ALIKE_LIGHT = 0.998
 #: ... from a scan at least CONFIRM_MIN_TRAVEL_MM (driven, by dead reckoning; the robot's own
 #: size) from the one that gave the remembered answer: in go's trials an exploratory move that
 #: bumped at once left the robot where it was, and its next scan gave the same wrong answer
@@ -741,6 +757,24 @@ def read_alike(sol):
     return light is not None and light >= DEFAULT_CONFIG.echo_near_light
 
 
+def alike_arrival(target_scan, current, sol):
+    """True when ``sol``, an echoes' answer (``echo_fixed``) at a place with few features (fewer
+    than 16, as ``echo_carried``), may arrive on no feature pair where dead reckoning agrees: its
+    distance σ at most ARRIVE_CONFIRMED_MAX_L_SIGMA_MM and the two line sensors reading the place
+    alike at its pose (``rotation._light_at``) to at least ARRIVE_ALIKE_LIGHT. The solve with a
+    prior φ is not asked (its pose is dead reckoning's, not the scans')."""
+    rot = getattr(sol, "rotation", None)
+    if (not sol.answerable or not echo_fixed(sol) or rot.translation_mm is None
+            or weak_pairs(sol.n_target) >= MIN_PAIRS_USED):
+        return False
+    s_l = sol.uncertainty.get("l_sigma_mm")
+    if s_l is None or not math.isfinite(s_l) or s_l > ARRIVE_CONFIRMED_MAX_L_SIGMA_MM:
+        return False
+    light = rotation_mod._light_at(target_scan, current, rot.phi_deg, rot.translation_mm,
+                                   DEFAULT_CONFIG)
+    return light is not None and light >= ARRIVE_ALIKE_LIGHT
+
+
 def echo_carried(sol, confirmed=False, arriving=False):
     """True when the echoes carry the answer (``supports`` asks no pair count of it): they fixed
     its pose (``echo_fixed``), at least ECHO_MIN_PAIRS feature pairs agree with it (``confirmed``
@@ -1242,6 +1276,12 @@ def choose_answer(target_scan, current, free, guess, mode, tolerance_mm, remembe
         mine = Guess.of(s) if arr and not good and supports(s, True, confirmed=True)[0] else None
         if mine is not None and guess.agrees(mine):
             return s, True, True, None, "agrees"
+    # an arrival the echoes fixed on no pair, or too few, where the line sensors read the place
+    # all but exactly alike and the last move must have taken the robot: arrived
+    mine = (Guess.of(free) if arriving and not ok and alike_arrival(target_scan, current, free)
+            else None)
+    if mine is not None and guess.agrees(mine):
+        return free, True, True, None, "agrees"
     # a move the match supports only where the last move must have taken the robot (an answer
     # the echoes fixed on one feature pair; near the place a σ_l up to a confirmed arrival's)
     for s, (arr, good, _) in judged:
