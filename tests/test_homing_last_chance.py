@@ -221,6 +221,25 @@ def test_an_answer_no_tentative_answer_cleared_is_not_remembered_for_the_last_ch
     assert not run.arrived and run.reason.startswith("no answer")
 
 
+def test_a_remembered_answer_that_says_the_robot_is_at_the_place_is_no_last_chance(monkeypatch):
+    # the first scan's tentative answer says 415 mm: explored towards, EXPLORE_MIN_MM (300 mm,
+    # more than half of 415), then with no answer towards it again as it says, moved (115 mm
+    # left, within NEAR_MM: NEAR_EXPLORE_MM, 120 mm); with the moves spent and still no answer
+    # it says the robot is 5 mm from the place (the 120 mm overshoot), within the 20 mm
+    # tolerance: no last chance of 5 mm (go's trials, seed 1531 with world seed 297190,
+    # sparse-297193-furniture: such a step of 2.8 mm on an answer 1.65 m off), the run stops
+    moves, run = _run(monkeypatch, [_echo_answer(415.0), None, None, None])
+    assert [m[1] for m in moves] == pytest.approx([300.0, 120.0])
+    phi, x, y = _after(300.0, *homing.polar_to_xy(415.0, 110.0), moves)
+    assert math.hypot(x, y) == pytest.approx(5.0, abs=1e-6)
+    assert [s.last_chance for s in run.steps] == [False, False, False]
+    assert not run.arrived and run.reason.startswith("no answer")
+    # 100 mm more to go (515 mm said): the last chance as before, the whole of it (within NEAR_MM)
+    moves, run = _run(monkeypatch, [_echo_answer(515.0), None, None, None])
+    assert [s.last_chance for s in run.steps][:3] == [False, False, True]
+    assert moves[2][1] == pytest.approx(515.0 - sum(m[1] for m in moves[:2]), abs=1.0)
+
+
 def _near(l_mm, phi, alpha=40.0):
     """An echoes' answer near the place: 2 feature pairs, σ_l 3 mm, rotation ``phi``."""
     return _echo_answer(l_mm, sigma_l=3.0, sigma_alpha=2.0, alpha=alpha, phi=phi)

@@ -1530,6 +1530,14 @@ LAST_MIN_LEAD = 0.05
 #: and σ_α 31.7° (σ_v 230 mm, 0.65 of l) 2.9 m from the truth (seed 711, evaluation-296268-people,
 #: 2.5 m out): a step driven on a confident wrong answer. No other last chance was taken there.
 LAST_MAX_SIGMA_V_FRACTION = MAX_SIGMA_FRACTION
+#: A remembered answer that, moved since, puts the robot within the tolerance of the place is no
+#: last chance: it says the robot is there already, where the scan has no answer, and a move of
+#: a few mm changes nothing the scanner sees. In go's trials (``tools/go_misses.py capture
+#: --trials 4 --generated 10 --seed 1531 --world-seed 297190``, main a6943a4; sparse-297193-
+#: furniture, 1.5 m out) the first scan's answer of 2 pairs said 416 mm (1.65 m off, σ_l 7 mm),
+#: two exploratory moves went the 306 + 112 mm it said, and the last chance on it drove 2.8 mm:
+#: a step on a confident wrong answer, the run a miss either way. The one last chance of the 21 in
+#: go's captures of that day and the day before that moved less than 60 mm.
 
 
 def last_step(sol, explore_mm=EXPLORE_MM):
@@ -1782,6 +1790,11 @@ def home_to(dev, name, target_scan, mover, tolerance_mm=20.0, max_steps=8, mode=
                 # the moves are spent and this scan has no answer: the last chance on a tentative
                 # answer remembered since, moved by the moves since (``Guess.last_chance``)
                 chance = next((g for g in reversed(remembered) if g.last), None)
+                if chance is not None and math.hypot(chance.x_mm, chance.y_mm) <= tolerance_mm:
+                    # it says the robot is at the place already, where this scan has no answer:
+                    # a move within the tolerance changes nothing the scanner sees (the note
+                    # after LAST_MAX_SIGMA_V_FRACTION)
+                    chance = None
                 if chance is not None:
                     prefer, distance = chance.last_chance(explore_mm)
                     way = shorter_way(current, prefer, distance, touching)
