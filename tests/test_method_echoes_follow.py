@@ -34,7 +34,7 @@ def _refused_without(sp, words, **rule_off):
 def _wrong_then_refused(sp, **rule_off):
     """The solve with a rule switched off is confidently wrong (error beyond max(100 mm, 3σ_v));
     with every rule it is refused: → that refused solve."""
-    before = solve(sp.target, sp.current, "robust", cfg=DEFAULT.replace(**rule_off))
+    before = solve(sp.target, sp.current, "robust", cfg=DEFAULT.replace(**{"echo_near_contrary_edges": 0.0, **rule_off}))
     assert before.answerable
     err, sig = error_and_sigma(before, sp)
     assert err > max(100.0, 3.0 * sig)

@@ -45,7 +45,7 @@ def test_an_echoes_quarter_turn_that_reads_through_the_targets_walls_is_refused(
     # readings' check, echo_near_readings_mm, where it says under 700 mm)
     before = solve(sp.target, sp.current, "robust",
                    cfg=DEFAULT.replace(echo_net_behind=False, rot_outline_pairs=0.0,
-                                       echo_near_readings_mm=0.0))
+                                       echo_near_readings_mm=0.0, echo_near_contrary_edges=0.0))
     assert before.rotation.echo is not None and _confidently_wrong(before, sp)
     sol = solve(sp.target, sp.current, "robust")
     assert not sol.answerable
@@ -63,7 +63,7 @@ def test_the_figure_is_what_the_echoes_read_through():
     sp = changed.room_changed_pairs(533009, [2], "all", "evaluation")[0]
     sol = solve(sp.target, sp.current, "robust",
                 cfg=DEFAULT.replace(echo_net_behind=False, rot_outline_pairs=0.0,
-                                    echo_near_readings_mm=0.0))
+                                    echo_near_readings_mm=0.0, echo_near_contrary_edges=0.0))
     tc, cc = echofit.cloud(sp.target, DEFAULT), echofit.cloud(sp.current, DEFAULT)
     ev = sol.rotation.evidence
     got = echofit.seen_through(tc, cc, sol.rotation.phi_deg, sol.rotation.translation_mm, DEFAULT)

@@ -77,7 +77,10 @@ def test_an_echoes_pose_the_line_sensors_read_opposite_is_refused():
     # of the room's outline the checks try starts at the truth's translation. The line sensors
     # read what it lays onto each other at -0.54 (the truth 0.62): refused.
     sp = changed.room_changed_pairs(889007, [2], "all", "sparse")[0]
-    (before, err0, sig0), (sol, _e, _s) = _off_and_on(sp, echo_light_floor=-1.0)
+    # (the near pose the light reads contrary off too, echo_near_contrary_edges: it refuses it
+    # as well, after this check)
+    (before, err0, sig0), (sol, _e, _s) = _off_and_on(sp, echo_light_floor=-1.0,
+                                                      echo_near_contrary_edges=0.0)
     assert before.answerable and before.rotation.echo is not None and confident_wrong(err0, sig0)
     assert not sol.answerable and "against each other" in sol.reason
     assert sol.rotation.evidence["echo_light_at_answer"] < DEFAULT.echo_light_floor

@@ -375,7 +375,8 @@ def test_a_pose_of_few_pairs_the_echoes_leave_gives_no_answer(room, k, kind, roo
     sp = changed.room_changed_pairs(room, [k], kind, rooms)[0]
     before = solve(sp.target, sp.current, "robust",
                    cfg=_LIFTED_OFF.replace(echo_refine_refutes=False, echo_near_share=0.0,
-                                           echo_follow_deg=0.0, rot_half_turn_pairs=0.0))
+                                           echo_follow_deg=0.0, rot_half_turn_pairs=0.0,
+                                           echo_near_contrary_edges=0.0))
     err, sig = error_and_sigma(before, sp)
     assert before.answerable and before.rotation.echo is None and err > max(100.0, 3.0 * sig)
     assert before.rotation.support < DEFAULT.echo_refine_pairs
@@ -398,7 +399,8 @@ def test_the_features_best_explanation_contradicts_an_echoes_pose_on_no_pair():
     before = solve(sp.target, sp.current, "robust", cfg=DEFAULT.replace(echo_features_contradict=False,
                                                                      echo_near_edges=0.0,
                                                                      echo_floor_edges=0.0,
-                                                                     echo_near_pairs=0.0))
+                                                                     echo_near_pairs=0.0,
+                                                                     echo_near_contrary_edges=0.0))
     err, sig = error_and_sigma(before, sp)
     assert before.answerable and before.rotation.echo is not None and err > max(100.0, 3.0 * sig)
     assert abs(wrap180(before.rotation_deg - sp.truth_rotation_deg)) > 30.0
@@ -462,7 +464,8 @@ def _wrong_without(sp, echo_fixed, **rule_off):
     # echo_net_behind and echo_elsewhere_margin, refuse some of the same wrong poses)
     alone = DEFAULT.replace(echo_near_share=0.0, echo_disagreement_pairs=DEFAULT.rot_few_pairs,
                             echo_alone_edges=0.0, echo_near_edges=0.0, echo_floor_edges=0.0,
-                            echo_near_pairs=0.0, echo_net_behind=False, echo_elsewhere_margin=0.0)
+                            echo_near_pairs=0.0, echo_net_behind=False, echo_elsewhere_margin=0.0,
+                            echo_near_contrary_edges=0.0)
     before = solve(sp.target, sp.current, "robust", cfg=alone.replace(**rule_off))
     assert before.answerable and (before.rotation.echo is not None) == echo_fixed
     assert _confident_wrong(before, sp)

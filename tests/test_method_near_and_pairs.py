@@ -51,7 +51,8 @@ def test_a_pose_that_says_near_yet_lays_few_echoes_is_refused():
     # echoes laid at that pose lay 44 % of each other, where the right answers of the development
     # rooms laid 63 % or more already at 0.3–0.45 m. The bar at 83 mm: 0.55 − 0.35 × 0.083 = 0.521.
     sp = changed.room_changed_pairs(166014, [3], "furniture", "evaluation")[0]
-    before = solve(sp.target, sp.current, "robust", cfg=DEFAULT.replace(echo_near_share=0.0))
+    before = solve(sp.target, sp.current, "robust",
+                   cfg=DEFAULT.replace(echo_near_share=0.0, echo_near_contrary_edges=0.0))
     assert before.answerable and _confident_wrong(before, sp)
     # (the echoes' search after the refusal, echo_after_refusal, off: it answers from the echoes'
     # own pose, 1302 mm with σ_v 1374 mm — not confidently wrong, below)
@@ -180,7 +181,8 @@ def test_an_echoes_pose_the_features_outvote_needs_its_edges_well_above_chance()
     # (the near readings' check, echo_near_readings_mm, refuses it as well: each rule is tested
     # alone)
     before = solve(sp.target, sp.current, "robust",
-                   cfg=DEFAULT.replace(echo_outvoted_edges=False, echo_near_readings_mm=0.0))
+                   cfg=DEFAULT.replace(echo_outvoted_edges=False, echo_near_readings_mm=0.0,
+                                       echo_near_contrary_edges=0.0))
     assert before.answerable and before.rotation.echo is not None and _confident_wrong(before, sp)
     sol = solve(sp.target, sp.current, "robust")
     assert not sol.answerable and sol.rotation.echo is None
@@ -323,7 +325,7 @@ def test_a_corroborated_echoes_pose_whose_runner_up_lines_up_more_edges_is_refus
     # 700 mm, so those checks refuse it as well; each rule is tested alone)
     before = solve(sp.target, sp.current, "robust",
                    cfg=DEFAULT.replace(echo_runner_up_edges=False, echo_net_behind=False,
-                                       echo_near_readings_mm=0.0))
+                                       echo_near_readings_mm=0.0, echo_near_contrary_edges=0.0))
     assert before.answerable and before.rotation.evidence.get("echo_corroborated") is True
     assert _confident_wrong(before, sp)
     sol = solve(sp.target, sp.current, "robust")

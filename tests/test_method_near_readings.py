@@ -109,3 +109,56 @@ def test_what_the_check_asks():
     # not read: ``some`` is no scan)
     assert rotation._near_readings(_rot(edges=DEFAULT.echo_near_readings_edges * 0.04), DEFAULT,
                                    some, some).fixed
+
+
+
+NO_CONTRARY = DEFAULT.replace(echo_near_contrary_edges=0.0)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("room, k, kind, twin", [
+    # The twin of room 1091001 pair 2 (furniture, an evaluation room; the verdict on rooms
+    # 1090000 onwards): an echoes' quarter turn on no pair, 510 mm said, 1,740 mm off with σ_v
+    # 60 mm, not outvoted (6.0 against 4.6), its edges 4.57 × chance — over the light's arm's
+    # bar of 4 —, the line sensors reading it -0.39.
+    (1091001, 2, "furniture", True),
+    # Room 1283013 pair 3 (everything changed, an evaluation room; fresh rooms 1280000 onwards):
+    # a features' half turn on 3.5 pairs with the echoes' reading, 311 mm said, 1,102 mm off
+    # with σ_v 80 mm, its edges 2.97 × chance, the line sensors reading it -0.62.
+    (1283013, 3, "all", False),
+])
+def test_a_near_pose_the_light_reads_contrary_is_refused(room, k, kind, twin):
+    got = changed.room_changed_pairs(room, [k], kind, "evaluation", unchanged=twin)[0]
+    sp = got[1] if twin else got
+    before = solve(sp.target, sp.current, "robust", cfg=NO_CONTRARY)
+    assert before.answerable and before.l_mm < DEFAULT.echo_near_contrary_mm
+    assert confident_wrong(*error_and_sigma(before, sp))
+    sol = solve(sp.target, sp.current, "robust")
+    assert not sol.answerable and "read it contrary" in sol.reason
+    assert sol.rotation.evidence["near_contrary_light"] < DEFAULT.echo_near_contrary_light
+
+
+def _near(monkeypatch, light, edges, chance=0.04, pairs=2.0, d=(400.0, 0.0), cfg=DEFAULT, echoes=True):
+    """``_near_contrary`` on a fixed pose whose light reads ``light`` and edges ``edges`` where
+    chance gives ``chance`` (an echoes' own pose on ``pairs`` pairs, or a features' pose)."""
+    monkeypatch.setattr(rotation, "_light_at", lambda *a: light)
+    monkeypatch.setattr(rotation, "_edge_check", lambda *a: np.array([edges]))
+    monkeypatch.setattr(rotation, "_edge_chance", lambda *a: chance)
+    rot = _rot(pairs=pairs, d=d) if echoes else rotation.Rotation(
+        phi_deg=10.0, sigma_deg=0.5, fixed=True, support=pairs, translation_mm=np.asarray(d))
+    some = type("Scans", (), {"tgt": None, "cur": None})()
+    return rotation._near_contrary(some, rot, cfg, some, some).fixed
+
+
+def test_the_contrary_check_asks_the_light_and_the_edges(monkeypatch):
+    # light -0.39 with edges 4.57 x chance (1091001/2's twin), or -0.62 with 2.97 x on a
+    # features' pose of 3.5 pairs (1283013/3): refused; light 0.08 (1174013/1, a right answer
+    # on 2.7 pairs at 658 mm, edges 11.1 x), edges at the bar, rot_decisive_pairs pairs,
+    # echo_near_contrary_mm away, or off: it stands
+    assert not _near(monkeypatch, -0.39, 4.57 * 0.04)
+    assert not _near(monkeypatch, -0.62, 2.97 * 0.04, pairs=3.5, echoes=False)
+    assert _near(monkeypatch, 0.08, 4.57 * 0.04)
+    assert _near(monkeypatch, -0.39, DEFAULT.echo_near_contrary_edges * 0.04)
+    assert _near(monkeypatch, -0.62, 0.1, pairs=DEFAULT.rot_decisive_pairs, echoes=False)
+    assert _near(monkeypatch, -0.39, 0.1, d=(DEFAULT.echo_near_contrary_mm, 0.0))
+    assert _near(monkeypatch, -0.39, 0.1, cfg=NO_CONTRARY)

@@ -22,7 +22,9 @@ def _twin(room, k, kind):
     return changed.room_changed_pairs(room, [k], kind, "evaluation", unchanged=True)[0][1]
 
 
-OFF = DEFAULT.replace(rot_half_turn_pairs=0.0)
+# (the near pose the light reads contrary off too, echo_near_contrary_edges: it refuses some of
+# the same half turns)
+OFF = DEFAULT.replace(rot_half_turn_pairs=0.0, echo_near_contrary_edges=0.0)
 
 
 @pytest.mark.parametrize("room, k, kind", [(500012, 1, "people"), (692000, 0, "light")])
@@ -112,7 +114,7 @@ def test_an_echoes_pose_of_two_pairs_whose_edges_stay_near_chance_is_refused_wha
     # under 700 mm and nothing but the echoes names it)
     before = solve(sp.target, sp.current, "robust",
                    cfg=DEFAULT.replace(echo_few_pairs_edges=False, rot_outline_pairs=0.0,
-                                       echo_near_readings_mm=0.0))
+                                       echo_near_readings_mm=0.0, echo_near_contrary_edges=0.0))
     err, sig = error_and_sigma(before, sp)
     assert before.answerable and before.rotation.echo is not None and err > max(100.0, 3.0 * sig)
     ev = before.rotation.evidence

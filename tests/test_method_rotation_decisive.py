@@ -18,9 +18,10 @@ from omnihoming.method.solve import as_arrays
 #: refinement of a pose of echo_refine_pairs or more, which runs below rot_decisive_pairs only,
 #: and their check of a pose of more, below echo_check_pairs, are off in both: stages after the
 #: features' estimate, not part of what is compared.)
-# (echo_near_share off: its check skips poses of rot_decisive_pairs or more, which WHOLE sets to 0)
+# (echo_near_share and echo_near_contrary_edges off: their checks skip poses of rot_decisive_pairs
+# or more, which WHOLE sets to 0)
 SHORT = dataclasses.replace(DEFAULT, echo_refine_all=False, echo_near_share=0.0,
-                            echo_check_pairs=0.0)
+                            echo_check_pairs=0.0, echo_near_contrary_edges=0.0)
 WHOLE = dataclasses.replace(SHORT, rot_decisive_pairs=0.0)
 
 

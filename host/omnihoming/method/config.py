@@ -959,6 +959,25 @@ class MethodConfig:
     #: 1201-1231 and 1401-1431) two right answers, narrowly outvoted on 2.0 pairs with edges
     #: 12.2 and 14.0 x chance, light 0.86 and 0.96: 8, between 4.35 and 12.2.
     echo_near_outvoted_edges: float = 8.0
+    #: A pose (the features' or the echoes') under echo_near_contrary_mm from the place on fewer
+    #: than rot_decisive_pairs pairs (an echoes' own pose: its feature pairs) is refused where the
+    #: line sensors read it alike to less than echo_near_contrary_light (``_light_at``: contrary)
+    #: and its edges line up fewer than echo_near_contrary_edges times as often as chance
+    #: (``rotation._near_contrary``; 0 edges: off). Found on the twin of the verdict's 1091001/2
+    #: (furniture: an echoes' quarter turn on no pair, 510 mm said, 1,740 mm off with sigma_v
+    #: 60 mm, not outvoted, edges 4.57 x chance, light -0.39) and on fresh rooms 1280000 onwards,
+    #: 1283013/3 (all: a features' half turn on 3.5 pairs, 311 mm said, 1,102 mm off with
+    #: sigma_v 80 mm, edges 2.97 x, light -0.62). Over 12,000 scans (rooms 1070000-1089999 and
+    #: 1140000-1179999 on main 7436c46, 1250000-1289999 on main bf94993) no other answer reads
+    #: under -0.3; the two right ones under 0 stand at 726 mm (1089011/3: -0.24, edges 6.7 x) and
+    #: 1,117 mm (1159014/0: -0.22): 700 mm; within it the lowest right one reads 0.08 (1174013/1,
+    #: edges 11.1 x): 0, between -0.39 and 0.08. Right answers on a pair or two within 700 mm line
+    #: up 4.4-4.9 x chance reading 0.64-0.74 (``echo_near_readings_edges``' provenance): 8, as the
+    #: outvoted arm of the near readings. Measured: docs/ROTATION.md "Checked against what it
+    #: rests on".
+    echo_near_contrary_mm: float = 700.0
+    echo_near_contrary_light: float = 0.0
+    echo_near_contrary_edges: float = 8.0
     #: A pose the light took under the bar (``rotation._light_under_bar``) whose runner-up is
     #: the same turn with C - T elsewhere has their difference join sigma
     #: (``rotation._light_pick_tie``, as ``echo_tie_spread`` for the edges' tie-break). Found on
@@ -969,6 +988,17 @@ class MethodConfig:
     #: 970 and 981 mm, 483 and 459 mm off) and five right answers (sigma_v 9-14 mm to 0.8-1.4 m):
     #: docs/ROTATION.md "Checked against what it rests on".
     echo_light_pick_tie: bool = True
+    #: A fit of the features' own at an echoes' pose's turn with C - T farther than
+    #: echo_distinct_mm from it, on echo_same_turn_pairs pairs or more (more than the pose's) and
+    #: lining up at least as many of the edges, is a second reading whose difference joins sigma
+    #: (``rotation._same_turn_reading``; 0: off). Found on fresh rooms 1180000 onwards: 1183013/2
+    #: (all: the echoes' pose at the right turn on 2.975 pairs, 876 mm said, 307 mm off with
+    #: sigma_v 7 mm; the features' fit at the turn 5.76 pairs at the truth, edges 0.277 against
+    #: the pose's 0.128): sigma_v 311 mm. On fresh rooms 1250000-1289999 (2,400 changed pairs and
+    #: twins, main bf94993) such fits of 3.1-3.9 pairs stood 302-1,488 mm from seven right
+    #: echoes' poses (3-29 mm off), one of 5.49 pairs from 1277007/0 and its twin (397 mm off,
+    #: sigma_v 367 mm before, 419 after): 4.5, between 3.9 and 5.49.
+    echo_same_turn_pairs: float = 4.5
     #: Beyond echo_near_edges_mm and within echo_floor_edges_mm, an echoes' pose whose edges line
     #: up less often than echo_floor_edges times chance is refused the same way; 0: off. Found
     #: on a held-out verdict (rooms 350000–354999, 353010/3): an echoes' half turn refined from 6

@@ -1886,6 +1886,7 @@ def _near_check(sc, rot, cfg, target_scan, current_scan, prior=None):
     rot = _near_readings(rot, cfg, target_scan, current_scan, prior)
     rot = _outline_light(sc, rot, cfg, target_scan, current_scan, prior)
     rot = _light_opposite(rot, cfg, target_scan, current_scan, prior)
+    rot = _near_contrary(sc, rot, cfg, target_scan, current_scan, prior)
     _sector_spread(sc, rot, cfg, target_scan, current_scan)
     _translation_tie(sc, rot, cfg, target_scan, current_scan)
     _translation_probe(sc, rot, cfg, target_scan, current_scan)
@@ -2512,6 +2513,42 @@ def _near_readings(rot, cfg, target_scan, current_scan, prior=None):
         " echoes as well)" % (rot.phi_deg, l_mm, pairs, edges / chance, why)))
 
 
+def _near_contrary(sc, rot, cfg, target_scan, current_scan, prior=None):
+    """A pose under ``echo_near_contrary_mm`` from the place on fewer than ``rot_decisive_pairs``
+    pairs (an echoes' own pose: its ``echo_feature_pairs``) refused where the line sensors read
+    it contrary — alike to less than ``echo_near_contrary_light`` (``_light_at``: the two scans'
+    light across the field of view more unlike than alike; a pose unrelated to the scans reads
+    about 0) — and its edges line up fewer than ``echo_near_contrary_edges`` times as often as
+    chance (``_edge_check``, ``_edge_chance``). From so near what stayed in place reads as it
+    did, a changed lamp or a wall's light notwithstanding; the room's outline turned by a quarter
+    or a half lays the echoes, gets a pair or two by chance and an edge or two, and reads other
+    walls' light where the place's stood. The figure: ``near_contrary_light``. Not where a
+    ``prior`` turn holds φ; 0 edges: off."""
+    if (cfg.echo_near_contrary_edges <= 0 or prior is not None or not rot.fixed
+            or rot.translation_mm is None or target_scan is None or current_scan is None):
+        return rot
+    ev = rot.evidence
+    pairs = ev.get("echo_feature_pairs") if "echo_evidence" in ev else rot.support
+    d = np.asarray(rot.translation_mm, float)
+    l_mm = math.hypot(*d)
+    if pairs is None or pairs >= cfg.rot_decisive_pairs or l_mm >= cfg.echo_near_contrary_mm:
+        return rot
+    light = _light_at(target_scan, current_scan, rot.phi_deg, d, cfg)
+    ev["near_contrary_light"] = light
+    if light is None or light >= cfg.echo_near_contrary_light:
+        return rot
+    edges = float(_edge_check(sc.tgt, sc.cur, [float(rot.phi_deg)], [d], cfg)[0])
+    chance = _edge_chance(sc.tgt, sc.cur, cfg)
+    if edges >= cfg.echo_near_contrary_edges * chance:
+        return rot
+    return _unfixed_near(rot, (
+        "the best explanation (%.1f°, %.1f consistent pairs) puts the robot %.0f mm from the place,"
+        " yet the line sensors read it contrary (%.2f) and the features' edges line up only %.1f"
+        " times as often as by chance: from so near what stayed in place would read as it did (the"
+        " room's outline turned lays the echoes as well)"
+        % (rot.phi_deg, pairs, l_mm, light, edges / chance if chance > 0 else 0.0)))
+
+
 def _echo_refused(rot, why):
     """``rot`` with why the echoes fix no pose either added to its reason, when it has one."""
     if not rot.fixed and rot.reason:
@@ -3019,6 +3056,7 @@ def _echo_pose_of(sc, rot, fits, cfg, target_scan, current_scan, tc, cc, each):
         # (a fit of fewer than rot_few_pairs is a reading of this pose only where it is the same
         # explanation: C − T within echo_distinct_mm; farther, its pairs are chance matches)
         _disagreement(chosen, at[1], figures, cfg)
+    _same_turn_reading(sc, chosen, fits, pairs, edges, figures, cfg)
     if "echo_tie_spread_mm" in figures:
         _tie_spread(chosen, alt)
     if figures.get("echo_corroborated") and rot.fit is not None:
@@ -3660,6 +3698,42 @@ def _corroborated(rot, echo, echo_alt, cfg):
         return False  # both readings doubt the same other pose
     feat = echofit.EchoFit(float(phi), np.asarray(rot.translation_mm, float), echo.cov, echo.inliers)
     return echo.inliers >= cfg.echo_min_inliers and not echofit.distinct(echo, feat, cfg)
+
+
+def _same_turn_reading(sc, echo, fits, pairs, edges, figures, cfg):
+    """A fit of the features' own (``fits``) at the echoes' pose's turn (within
+    ``rot_distinct_deg``) with C − T elsewhere (farther than ``echo_distinct_mm``) that holds
+    ``echo_same_turn_pairs`` or more consistent pairs, more than the echoes' pose does
+    (``pairs``), and lines up at least as many of the features' edges as it (``edges``, its edge
+    check) is a second reading of where the robot stands at that turn: people and a moved box
+    take a third of the echoes, the rest lay the room's outline a few hundred millimetres along a
+    wall from the truth, and the features matched with no guide find the place. The echoes
+    cannot tell which, so the farthest such fit's difference joins the pose's σ along its
+    direction (``EchoFit.disagreement_mm``, the larger where another reading gave one already).
+    The figures: ``echo_same_turn_mm``, ``echo_same_turn_pairs`` and ``echo_same_turn_edges``,
+    that fit's distance, pairs and edge check. 0 pairs: off."""
+    if cfg.echo_same_turn_pairs <= 0 or not fits:
+        return
+    here = np.asarray(echo.d_mm, float)
+    tie, most, lined = None, 0.0, 0.0
+    for f in fits:
+        if abs(wrap180(f[0] - echo.phi_deg)) > cfg.rot_distinct_deg:
+            continue
+        n = f[1]["support"]
+        diff = here - np.asarray(f[1]["d_mm"], float)
+        if (n < cfg.echo_same_turn_pairs or n <= pairs
+                or math.hypot(*diff) <= cfg.echo_distinct_mm
+                or (tie is not None and math.hypot(*diff) <= math.hypot(*tie))):
+            continue
+        got = float(_edge_check(sc.tgt, sc.cur, [float(f[0])], [np.asarray(f[1]["d_mm"], float)], cfg)[0])
+        if got >= edges:
+            tie, most, lined = diff, n, got
+    if tie is None:
+        return
+    figures["echo_same_turn_mm"] = float(math.hypot(*tie))
+    figures["echo_same_turn_pairs"] = float(most)
+    figures["echo_same_turn_edges"] = lined
+    _widened(echo, tie)
 
 
 def _disagreement(echo, fit, figures, cfg):
