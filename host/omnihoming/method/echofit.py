@@ -306,6 +306,39 @@ def clear(chosen, alternative, cfg=DEFAULT):
     return chosen.inliers >= cfg.echo_min_inliers and lead >= cfg.echo_margin
 
 
+def screened_turns(tc, cc, phis_deg, ds_mm, cell_mm, cfg=DEFAULT):
+    """``screened`` at every turn of ``phis_deg`` and every C − T of ``ds_mm`` at once, each
+    current point paired with the target point nearest the middle of its ``cell_mm`` square (a
+    raster of the target's nearest points over the cloud and the first stage's reach about it),
+    not with its own nearest: → (turns, translations) the biweights' sums, near ``screened``'s (a
+    point is paired within some ``cell_mm`` of where it lies). A raster looked up costs little
+    beside a pairing per pose, so a search over every turn can afford it
+    (``rotation._wide_turns``)."""
+    reach, cut = cfg.echo_reach_mm[0], cfg.echo_cut_mm[0]
+    lo = tc.points.min(axis=0) - reach
+    shape = tuple(int(n) for n in np.ceil((tc.points.max(axis=0) + reach - lo) / cell_mm).astype(int) + 1)
+    ix, iy = np.meshgrid(np.arange(shape[0]), np.arange(shape[1]), indexing="ij")
+    middles = lo + (np.stack([ix.ravel(), iy.ravel()], axis=1) + 0.5) * cell_mm
+    nearest = np.concatenate([_pairing(tc, middles[k:k + 4096])[0]
+                              for k in range(0, len(middles), 4096)]).reshape(shape)
+    ds = np.asarray(ds_mm, float).reshape(-1, 2)
+    q = cc.points
+    out = np.zeros((len(phis_deg), len(ds)))
+    for a, phi_deg in enumerate(phis_deg):
+        phi = math.radians(float(phi_deg))
+        c, s = math.cos(phi), math.sin(phi)
+        rq = np.stack([c * q[:, 0] - s * q[:, 1], s * q[:, 0] + c * q[:, 1]], axis=1)
+        x = rq[None, :, :] + ds[:, None, :]
+        k = np.floor((x - lo) / cell_mm).astype(int)
+        inside = (k[..., 0] >= 0) & (k[..., 0] < shape[0]) & (k[..., 1] >= 0) & (k[..., 1] < shape[1])
+        j = nearest[np.clip(k[..., 0], 0, shape[0] - 1), np.clip(k[..., 1], 0, shape[1] - 1)]
+        gap = x - tc.points[j]
+        u = (gap * tc.normals[j]).sum(axis=2) / cut
+        near = inside & ((gap * gap).sum(axis=2) < reach * reach) & (np.abs(u) < 1.0)
+        out[a] = np.where(near, (1.0 - u * u) ** 2, 0.0).sum(axis=1)
+    return out
+
+
 def seen_through(tc, cc, phi_deg, d_mm, cfg=DEFAULT):
     """The share of the current points that the pose (``phi_deg``, C − T = ``d_mm``) does not lay
     onto the target's (``laid``'s pairing) and whose reading runs on past a surface the target

@@ -3100,10 +3100,8 @@ def _wide_translations(sc, rot, before, starts, fits, each, cfg, target_scan, cu
         if all(abs(wrap180(f[0] - p)) > cfg.rot_distinct_deg for p in phis):
             phis.append(float(f[0]))
     step, reach = cfg.echo_wide_step_mm, cfg.echo_wide_reach_mm
-    axis = np.arange(-reach, reach + 0.5 * step, step)
-    gx, gy = np.meshgrid(axis, axis, indexing="ij")
-    grid = np.stack([gx.ravel(), gy.ravel()], axis=1)
-    grid = grid[(grid * grid).sum(axis=1) <= reach * reach]
+    grid = _disc_grid(step, reach)
+    phis += _wide_turns(tc, cc, phis, cfg)
     sep = cfg.echo_distinct_mm
     wide = []
     for phi in phis:
@@ -3129,6 +3127,40 @@ def _wide_translations(sc, rot, before, starts, fits, each, cfg, target_scan, cu
         return rot
     got.evidence["echo_wide_starts"] = len(wide)
     return got
+
+
+def _disc_grid(step, reach):
+    """C − T on a square grid ``step`` mm apart within ``reach`` mm of the place, (k, 2)."""
+    axis = np.arange(-reach, reach + 0.5 * step, step)
+    gx, gy = np.meshgrid(axis, axis, indexing="ij")
+    grid = np.stack([gx.ravel(), gy.ravel()], axis=1)
+    return grid[(grid * grid).sum(axis=1) <= reach * reach]
+
+
+def _wide_turns(tc, cc, phis, cfg):
+    """More turns for the wider search (``_wide_translations``): every ``echo_wide_turn_step_deg``
+    screened over C − T ``echo_wide_turn_grid_mm`` apart within ``echo_wide_reach_mm``
+    (``echofit.screened_turns``, the raster's cells ``echo_wide_turn_cell_mm``), the
+    ``echo_wide_turns`` whose best translation weighs most, each a step or more from the turns
+    ``phis`` has and from each other (neighbours of one strong turn too: the grid's turns lie a
+    step apart, the truth's may lie between two). The registration's turns and the echoes' best fits
+    may all be the room's outline turned while the truth's turn lays more once its translation is
+    found (docs/ROTATION.md "Every turn where the echoes would refuse"). [] with
+    ``echo_wide_turns`` 0."""
+    if cfg.echo_wide_turns <= 0:
+        return []
+    step = cfg.echo_wide_turn_step_deg
+    turns = np.arange(0.0, 360.0, step)
+    grid = _disc_grid(cfg.echo_wide_turn_grid_mm, cfg.echo_wide_reach_mm)
+    best = echofit.screened_turns(tc, cc, turns, grid, cfg.echo_wide_turn_cell_mm, cfg).max(axis=1)
+    out = []
+    for k in np.argsort(-best, kind="stable"):
+        phi = float(turns[k])
+        if all(abs(wrap180(phi - p)) >= step for p in list(phis) + out):
+            out.append(phi)
+        if len(out) >= cfg.echo_wide_turns:
+            break
+    return out
 
 
 def _light_one_way(src, dst, phi_deg, d_mm, into_current, cfg):
