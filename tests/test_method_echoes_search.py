@@ -50,8 +50,10 @@ def test_the_truths_turn_ranked_eighth_by_the_registration():
     # from it the echoes lay 42 %, with 6.5 feature pairs and the edges 4.7 × chance at it — taken
     # as the echoes' best pose under their bar with the features at it (``echo_pooled_inliers``);
     # before refused, now 0.3 mm off with σ_v 11.7 mm.
+    # (Without the next poses the search of every turn, ``echo_wide_turns``, reaches the truth
+    # too — 2.0 mm off at bf94993 —, so both are off for "before".)
     sp = _scan_pair(733004, 2, "all", "evaluation")
-    sol = _refused_then_right(sp, DEFAULT.replace(echo_next_poses=0), "two rotations explain")
+    sol = _refused_then_right(sp, DEFAULT.replace(echo_next_poses=0, echo_wide_turns=0), "two rotations explain")
     assert sol.rotation.evidence["echo_next_poses"] == DEFAULT.echo_next_poses
 
 

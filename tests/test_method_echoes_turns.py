@@ -14,6 +14,7 @@ from test_method_echoes_wide import _refused_then_answered
 
 from omnihoming.method import echofit, rotation
 from omnihoming.method.config import DEFAULT
+from omnihoming.method.solve import solve
 
 
 def _square_room(shift=(0.0, 0.0)):
@@ -55,10 +56,24 @@ def test_the_turns_added_are_the_heaviest_apart_from_the_ones_searched():
 
 @pytest.mark.slow  # renders and solves a development room's pair: 3-6 s
 def test_the_truths_turn_reached_only_by_the_search_of_every_turn():
-    # Room 1224001 pair 2 (sparse, everything changed): the registration's turns and the echoes'
-    # fits lay two poses alike, neither the truth's; at the truth's turn, which only the search
-    # of every turn reaches, the echoes lay 56 % against 45 % elsewhere with the light 0.87.
-    # Before refused ("two rotations"), now 30.2 mm off with σ_v 49.0 mm, φ 0.97° off.
+    # Room 1224011 pair 0's twin (sparse): the registration's best turns are a half turn apart
+    # (159.0° laying 50 %, 337.7° 35 %), the truth's (27.6°) 130° from both, and the features
+    # match too few pairs. At the truth's turn, which only the search of every turn reaches, the
+    # echoes lay 52 % against 50.5 % elsewhere, the net share and the light naming it (0.68
+    # against 0.32). Before refused ("the next lines up more"), now 22.8 mm off with σ_v
+    # 22.4 mm, φ 0.94° off.
+    sp = _scan_pair(1224011, 0, "all", "sparse", twin=True)
+    sol = _refused_then_answered(sp, {"echo_wide_turns": 0}, "the next lines up more", 2.0)
+    assert sol.rotation.evidence["echo_wide_turns"] == DEFAULT.echo_wide_turns
+
+
+@pytest.mark.slow  # renders and solves a development room's pair: 3-6 s
+def test_the_other_turns_name_a_pose_of_their_own_not_one_refused_without_them():
+    # Room 1224001 pair 2 (sparse, everything changed): refused without the other turns ("two
+    # rotations"); with their fits weighed too the search's choice (30.2 mm off with σ_v
+    # 49.0 mm, met with another runner-up) is no pose of theirs alone — the way
+    # room 401007 pair 0's quarter turn came back 851 mm off with σ_v 15 mm —, so it stays
+    # refused.
     sp = _scan_pair(1224001, 2, "all", "sparse")
-    sol = _refused_then_answered(sp, {"echo_wide_turns": 0}, "two rotations", 2.0)
-    assert sol.rotation.evidence["echo_wide_starts"] > 0
+    sol = solve(sp.target, sp.current, "robust")
+    assert not sol.answerable and "two rotations" in sol.reason

@@ -852,14 +852,16 @@ class MethodConfig:
     #: every echo_wide_turn_step_deg turn screened over a grid of C − T echo_wide_turn_grid_mm
     #: apart within echo_wide_reach_mm (``echofit.screened_turns``, a raster of the target's
     #: nearest points in echo_wide_turn_cell_mm cells), and the echo_wide_turns whose best
-    #: translation weighs most searched as the others are; 0: off. In sparse rooms 1.2–2 m from
+    #: translation weighs most searched as the others are, an answer of theirs taken only where
+    #: it is a pose of theirs (none of the search's own turns); 0: off. In sparse rooms 1.2–2 m from
     #: home every turn the registration and the echoes' fits propose may be the room's outline
     #: turned: of go's 13 unanswered first and second scans of seed 1401 (main bf94993) a search
     #: of every turn put the truth first by 0.11–0.13 of the echoes in two no fit had reached.
     #: Chosen on rooms 1210000, 1215000 and 1220000 onwards (4, 8 and 36 tried: 1, 3 and 3
-    #: refusals answered, none wrong; 36 at twice the cost of 8), checked on 1225000,
-    #: 1230000 and 1235000 onwards (docs/ROTATION.md "Every turn where the echoes would
-    #: refuse"). The step: the echo fit's turn basin (of 84 changed pairs of those rooms whose
+    #: refusals answered, none wrong there; 36 at twice the cost of 8; held to a pose of their
+    #: own, 2 — development room 401007 pair 0 came back confidently wrong without it), checked
+    #: on 1225000, 1230000 and 1235000 onwards: changed pairs unanswered 48 → 43, twins 15 → 14,
+    #: none confidently wrong (docs/ROTATION.md "Every turn where the echoes would refuse"). The step: the echo fit's turn basin (of 84 changed pairs of those rooms whose
     #: truth lays 40 % or more, fitted from 5° off its turn 166 of 168 starts came back to it,
     #: from 300 mm off its place 250 of 252); the grid: about the screen's reach (600 mm); the
     #: cells: a tenth of the first stage's cut-off (400 mm).

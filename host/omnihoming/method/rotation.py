@@ -3080,8 +3080,12 @@ def _wide_translations(sc, rot, before, starts, fits, each, cfg, target_scan, cu
     turn, fitted; the search's choice and every one of its checks then run again on all the fits
     (from ``before``, the estimate as the search found it). People and a moved box take the
     registration's translations at the true turn elsewhere, and the echo fit reaches the truth
-    only from some 300–400 mm off. → the answer the search gives with them, else ``rot`` (its
-    reason). Only on an estimate the search refused: nothing it answered moves."""
+    only from some 300–400 mm off. Where that refuses, the ``echo_wide_turns`` turns of every
+    ``echo_wide_turn_step_deg`` whose screened best translation weighs most (``_wide_turns``) are
+    laid so too and the choice runs once more on all the fits, its
+    answer taken where it is a pose of those turns' fits and of none before. → the answer the
+    search gives with them, else ``rot`` (its reason). Only on an estimate the search refused:
+    nothing it answered moves."""
     if cfg.echo_wide_phis <= 0:
         return rot
     tc, cc = _clouds(sc, target_scan, current_scan, cfg)
@@ -3099,34 +3103,54 @@ def _wide_translations(sc, rot, before, starts, fits, each, cfg, target_scan, cu
     for f in held[:cfg.echo_feature_starts]:
         if all(abs(wrap180(f[0] - p)) > cfg.rot_distinct_deg for p in phis):
             phis.append(float(f[0]))
-    step, reach = cfg.echo_wide_step_mm, cfg.echo_wide_reach_mm
-    grid = _disc_grid(step, reach)
-    phis += _wide_turns(tc, cc, phis, cfg)
-    sep = cfg.echo_distinct_mm
-    wide = []
-    for phi in phis:
-        score = echofit.screened(tc, cc, phi, grid, cfg)
-        there = [np.asarray(f.d_mm, float) for f in fitted
-                 if abs(wrap180(f.phi_deg - phi)) <= cfg.rot_distinct_deg]
-        picked = []
-        for k in np.argsort(-score, kind="stable"):
-            d = grid[k]
-            if all(math.hypot(*(d - e)) > sep for e in there + picked):
-                picked.append(d)
-            if len(picked) >= cfg.echo_wide_fits:
-                break
-        wide += [echofit.fit(tc, cc, phi, d, cfg) for d in picked]
-    if not any(f is not None for f in wide):
+    grid = _disc_grid(cfg.echo_wide_step_mm, cfg.echo_wide_reach_mm)
+    extra = _wide_turns(tc, cc, phis, cfg)
+    wide = [f for phi in phis for f in _wide_fits(tc, cc, phi, grid, fitted, cfg)]
+    more = [f for phi in extra for f in _wide_fits(tc, cc, phi, grid, fitted, cfg)]
+    if not any(f is not None for f in wide + more):
         return rot
     for key in ("echo_next_poses", "echo_more_starts"):  # (the search's own, made before)
         if key in rot.evidence:
             before.evidence[key] = rot.evidence[key]
-    got = _echo_pose(sc, before, starts, fits, cfg, target_scan, current_scan,
-                     given=list(each) + wide)
-    if not got.fixed:
+    if any(f is not None for f in wide):
+        got = _echo_pose(sc, _copied(before) if extra else before, starts, fits, cfg, target_scan,
+                         current_scan, given=list(each) + wide)
+        if got.fixed:
+            got.evidence["echo_wide_starts"] = len(wide)
+            return got
+    if not any(f is not None for f in more):
         return rot
-    got.evidence["echo_wide_starts"] = len(wide)
+    # the other turns' fits may name a pose of their own, not reopen one refused without them:
+    # with more poses to weigh, a pose refused for its runner-up may meet another runner-up
+    # (room 401007 pair 0: the quarter turn refused because the truth's turn lines up more edges
+    # came back 851 mm off with σ_v 15 mm against a runner-up of one of the other turns)
+    got = _echo_pose(sc, before, starts, fits, cfg, target_scan, current_scan,
+                     given=list(each) + wide + more)
+    if (not got.fixed or got.echo is None
+            or all(echofit.distinct(got.echo, f, cfg) for f in more if f is not None)
+            or not all(echofit.distinct(got.echo, f, cfg) for f in list(each) + wide if f is not None)):
+        return rot
+    got.evidence["echo_wide_starts"] = len(wide) + len(more)
+    got.evidence["echo_wide_turns"] = len(extra)
     return got
+
+
+def _wide_fits(tc, cc, phi, grid, fitted, cfg):
+    """``_wide_translations`` at one turn: the grid screened (``echofit.screened``), its
+    ``echo_wide_fits`` best — each farther than ``echo_distinct_mm`` from the better ones and from
+    every fit of ``fitted`` at that turn — fitted (None where one did not converge)."""
+    sep = cfg.echo_distinct_mm
+    score = echofit.screened(tc, cc, phi, grid, cfg)
+    there = [np.asarray(f.d_mm, float) for f in fitted
+             if abs(wrap180(f.phi_deg - phi)) <= cfg.rot_distinct_deg]
+    picked = []
+    for k in np.argsort(-score, kind="stable"):
+        d = grid[k]
+        if all(math.hypot(*(d - e)) > sep for e in there + picked):
+            picked.append(d)
+        if len(picked) >= cfg.echo_wide_fits:
+            break
+    return [echofit.fit(tc, cc, phi, d, cfg) for d in picked]
 
 
 def _disc_grid(step, reach):
@@ -3145,7 +3169,8 @@ def _wide_turns(tc, cc, phis, cfg):
     ``phis`` has and from each other (neighbours of one strong turn too: the grid's turns lie a
     step apart, the truth's may lie between two). The registration's turns and the echoes' best fits
     may all be the room's outline turned while the truth's turn lays more once its translation is
-    found (docs/ROTATION.md "Every turn where the echoes would refuse"). [] with
+    found; their fits weigh in only where the search's own refuse, and name only a pose of
+    their own (docs/ROTATION.md "Every turn where the echoes would refuse"). [] with
     ``echo_wide_turns`` 0."""
     if cfg.echo_wide_turns <= 0:
         return []
