@@ -101,10 +101,10 @@ def test_the_light_at_a_pose_reads_one_surface_in_both_scans():
     sp = _scan_pair(734002, 3, "all", "sparse")
     a = math.radians(sp.truth_alpha_deg)
     d = np.array([math.cos(a), math.sin(a)]) * sp.truth_l_mm
-    here = rotation._light_at(sp.target, sp.current, sp.truth_rotation_deg, d, DEFAULT)
+    here = rotation.light_at(sp.target, sp.current, sp.truth_rotation_deg, d, DEFAULT)
     half = [f for f in rotation.echo_poses(sp.target, sp.current)
             if abs(wrap180(f.phi_deg - sp.truth_rotation_deg)) > 170.0][0]
-    there = rotation._light_at(sp.target, sp.current, half.phi_deg, half.d_mm, DEFAULT)
+    there = rotation.light_at(sp.target, sp.current, half.phi_deg, half.d_mm, DEFAULT)
     assert here > 0.8 and there < 0.0
     sp.current.intensity = [1.3 * v for v in sp.current.intensity]
-    assert rotation._light_at(sp.target, sp.current, sp.truth_rotation_deg, d, DEFAULT) == pytest.approx(here)
+    assert rotation.light_at(sp.target, sp.current, sp.truth_rotation_deg, d, DEFAULT) == pytest.approx(here)

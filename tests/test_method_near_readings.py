@@ -141,7 +141,7 @@ def test_a_near_pose_the_light_reads_contrary_is_refused(room, k, kind, twin):
 def _near(monkeypatch, light, edges, chance=0.04, pairs=2.0, d=(400.0, 0.0), cfg=DEFAULT, echoes=True):
     """``_near_contrary`` on a fixed pose whose light reads ``light`` and edges ``edges`` where
     chance gives ``chance`` (an echoes' own pose on ``pairs`` pairs, or a features' pose)."""
-    monkeypatch.setattr(rotation, "_light_at", lambda *a: light)
+    monkeypatch.setattr(rotation, "light_at", lambda *a: light)
     monkeypatch.setattr(rotation, "_edge_check", lambda *a: np.array([edges]))
     monkeypatch.setattr(rotation, "_edge_chance", lambda *a: chance)
     rot = _rot(pairs=pairs, d=d) if echoes else rotation.Rotation(

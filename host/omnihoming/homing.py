@@ -184,7 +184,7 @@ ECHO_CONFIRMED_ARRIVE_MIN_PAIRS = ECHO_MIN_PAIRS
 #: reckoning put the robot. The solve with dead reckoning's φ as a prior is not so checked
 #: (the method stands aside where a prior holds φ), and arrives on ECHO_CONFIRMED_ARRIVE_MIN_PAIRS.
 #: ... and on no pair at all where they read it all but exactly alike (``alike_arrival``: the
-#: two line sensors' agreement at the echoes' pose, ``rotation._light_at``, at least
+#: two line sensors' agreement at the echoes' pose, ``rotation.light_at``, at least
 #: ARRIVE_ALIKE_LIGHT), the distance σ within ARRIVE_CONFIRMED_MAX_L_SIGMA_MM as ever. A place
 #: whose boxes moved leaves no feature pair from the place itself: in go's final check of
 #: 2026-12-25 (``tools/go_misses.py capture --trials 4 --generated 10 --seed 1421 --world-seed
@@ -761,7 +761,7 @@ def alike_arrival(target_scan, current, sol):
     """True when ``sol``, an echoes' answer (``echo_fixed``) at a place with few features (fewer
     than 16, as ``echo_carried``), may arrive on no feature pair where dead reckoning agrees: its
     distance σ at most ARRIVE_CONFIRMED_MAX_L_SIGMA_MM and the two line sensors reading the place
-    alike at its pose (``rotation._light_at``) to at least ARRIVE_ALIKE_LIGHT. The solve with a
+    alike at its pose (``rotation.light_at``) to at least ARRIVE_ALIKE_LIGHT. The solve with a
     prior φ is not asked (its pose is dead reckoning's, not the scans')."""
     rot = getattr(sol, "rotation", None)
     if (not sol.answerable or not echo_fixed(sol) or rot.translation_mm is None
@@ -770,7 +770,7 @@ def alike_arrival(target_scan, current, sol):
     s_l = sol.uncertainty.get("l_sigma_mm")
     if s_l is None or not math.isfinite(s_l) or s_l > ARRIVE_CONFIRMED_MAX_L_SIGMA_MM:
         return False
-    light = rotation_mod._light_at(target_scan, current, rot.phi_deg, rot.translation_mm,
+    light = rotation_mod.light_at(target_scan, current, rot.phi_deg, rot.translation_mm,
                                    DEFAULT_CONFIG)
     return light is not None and light >= ARRIVE_ALIKE_LIGHT
 

@@ -465,7 +465,7 @@ class MethodConfig:
     echo_next_poses: int = 4
     #: The line sensors' word on an echoes' pose the echoes would refuse (two poses laid alike,
     #: no feature to confirm it, the features' best elsewhere, or alone without a lead):
-    #: ``rotation._light_at`` — the log intensities the two scans read where the pose says they
+    #: ``rotation.light_at`` — the log intensities the two scans read where the pose says they
     #: see one surface, correlated — of echo_light_best or more at the pose and under
     #: echo_light_other at every pose of another turn laid within echo_alone_margin of it takes it
     #: (``rotation._light_agrees``; every later check applies); 0: off. A room's outline turned
@@ -485,7 +485,7 @@ class MethodConfig:
     #: The light among poses laid alike under the echoes' bar (``rotation._light_under_bar``;
     #: docs/ROTATION.md "The light among poses laid alike"): where the echoes' best lays under
     #: echo_min_inliers and no other rule takes it, of the poses laid within echo_margin of it
-    #: the one the line sensors read most alike (``_light_at``) is taken when it lays
+    #: the one the line sensors read most alike (``light_at``) is taken when it lays
     #: echo_light_under_inliers or more, reads echo_light_under_best or more and every one of
     #: them of another turn reads echo_light_under_gap less (every later check applies); 0: off.
     #: People and a moved box take the truth's echoes, so it lays about as many as the room's
@@ -982,7 +982,7 @@ class MethodConfig:
     echo_near_outvoted_edges: float = 8.0
     #: A pose (the features' or the echoes') under echo_near_contrary_mm from the place on fewer
     #: than rot_decisive_pairs pairs (an echoes' own pose: its feature pairs) is refused where the
-    #: line sensors read it alike to less than echo_near_contrary_light (``_light_at``: contrary)
+    #: line sensors read it alike to less than echo_near_contrary_light (``light_at``: contrary)
     #: and its edges line up fewer than echo_near_contrary_edges times as often as chance
     #: (``rotation._near_contrary``; 0 edges: off). Found on the twin of the verdict's 1091001/2
     #: (furniture: an echoes' quarter turn on no pair, 510 mm said, 1,740 mm off with sigma_v
@@ -1074,7 +1074,7 @@ class MethodConfig:
     rot_outline_min_laid: float = 0.4
     #: The same echoes' own poses are asked the line sensors about the room's half turn: where
     #: one of its poses (as ``_outline_turned`` finds them, laying rot_outline_laid of the share
-    #: and rot_outline_min_laid or more) reads alike (``_light_at``) rot_outline_light or more
+    #: and rot_outline_min_laid or more) reads alike (``light_at``) rot_outline_light or more
     #: above the answer, refused (``rotation._outline_light``; 0: off). Found on room 904007 pair
     #: 2's twin (sparse, unchanged; the held-out verdict on rooms 900000 onwards): a half turn on
     #: 1.9 pairs, 908 mm said, 2,199 mm off with σ_v 396 mm, laying 0.56 and lining up 0.35 of

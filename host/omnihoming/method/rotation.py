@@ -2241,7 +2241,7 @@ def _outline_light(sc, rot, cfg, target_scan, current_scan, prior=None):
     profiles' ``rot_half_turn_starts`` best translations laid by the echoes (``_fits_from``);
     where one of those poses lays at least ``rot_outline_laid`` times the share the answer lays
     and ``rot_outline_min_laid`` or more, and the two line sensors read it alike
-    (``_light_at``) by ``rot_outline_light`` or more above the answer and ``echo_light_best``
+    (``light_at``) by ``rot_outline_light`` or more above the answer and ``echo_light_best``
     or more (the bar of a pose the light takes, ``_light_agrees``), ``rot`` is made unfixed.
     A room laid out alike half a turn about its middle lays the echoes as well both ways and
     lines up the edges of its boxes alike both ways — the edges cannot name the turn there —,
@@ -2258,14 +2258,14 @@ def _outline_light(sc, rot, cfg, target_scan, current_scan, prior=None):
     tc, cc, d, here, phis, got = asked
     pairs = ev["echo_feature_pairs"]
     laid = echofit.laid(tc, cc, rot.phi_deg, d, cfg)
-    light = _light_at(target_scan, current_scan, rot.phi_deg, d, cfg)
+    light = light_at(target_scan, current_scan, rot.phi_deg, d, cfg)
     ev["outline_light"] = light
     best = None
     for f in _fits_from(tc, cc, phis, got, here, cfg):
         if (f.inliers < max(cfg.rot_outline_laid * laid, cfg.rot_outline_min_laid)
                 or abs(wrap180(f.phi_deg - rot.phi_deg)) <= 90.0):
             continue
-        other = _light_at(target_scan, current_scan, f.phi_deg, f.d_mm, cfg)
+        other = light_at(target_scan, current_scan, f.phi_deg, f.d_mm, cfg)
         if other is not None and (best is None or other > best[0]):
             best = (other, f)
     if best is None:
@@ -2286,7 +2286,7 @@ def _outline_light(sc, rot, cfg, target_scan, current_scan, prior=None):
 def _light_opposite(rot, cfg, target_scan, current_scan, prior=None):
     """An echoes' own pose (``_echo_pose``'s) on fewer than ``rot_outline_pairs`` feature pairs
     refused where the two line sensors read what it lays onto each other against each other:
-    ``_light_at`` under ``echo_light_floor``. A light changed over the room, people or a moved
+    ``light_at`` under ``echo_light_floor``. A light changed over the room, people or a moved
     box leave most surfaces reading as they did, so at the truth the reading stays positive or
     near nothing; walls of other albedos laid onto each other by a pose of the wrong turn or
     place read opposite. The figure: ``echo_light_at_answer``. Not where a ``prior`` turn holds
@@ -2300,7 +2300,7 @@ def _light_opposite(rot, cfg, target_scan, current_scan, prior=None):
     if pairs is None or pairs >= cfg.rot_outline_pairs:
         return rot
     d = np.asarray(rot.translation_mm, float)
-    light = _light_at(target_scan, current_scan, rot.phi_deg, d, cfg)
+    light = light_at(target_scan, current_scan, rot.phi_deg, d, cfg)
     ev["echo_light_at_answer"] = light
     if light is None or light >= cfg.echo_light_floor:
         return rot
@@ -2358,21 +2358,21 @@ def _few_pairs_edges(rot, cfg, target_scan=None, current_scan=None):
 
 def _light_names(rot, cfg, target_scan, current_scan):
     """Whether the line sensors name the echoes' pose of ``rot``: they read it alike
-    (``_light_at``) to ``echo_light_under_best`` or more, and every pose the registration
+    (``light_at``) to ``echo_light_under_best`` or more, and every pose the registration
     proposed of another turn (``range_poses``, farther than ``rot_distinct_deg``) that lays
     within ``echo_alone_margin`` of it reads ``echo_light_under_gap`` less or under (the figure
     kept: ``echo_few_pairs_light``)."""
     if target_scan is None or current_scan is None or rot.echo is None:
         return False
     d = np.asarray(rot.translation_mm, float)
-    here = _light_at(target_scan, current_scan, rot.phi_deg, d, cfg)
+    here = light_at(target_scan, current_scan, rot.phi_deg, d, cfg)
     rot.evidence["echo_few_pairs_light"] = here
     if here is None or here < cfg.echo_light_under_best:
         return False
     for f in rot.range_poses or ():
         if (abs(wrap180(f.phi_deg - rot.phi_deg)) > cfg.rot_distinct_deg
                 and f.inliers >= rot.echo.inliers - cfg.echo_alone_margin):
-            other = _light_at(target_scan, current_scan, f.phi_deg, f.d_mm, cfg)
+            other = light_at(target_scan, current_scan, f.phi_deg, f.d_mm, cfg)
             if other is None or other > here - cfg.echo_light_under_gap:
                 return False
     return True
@@ -2428,7 +2428,7 @@ def _near_edges(sc, rot, cfg):
 def _near_pairs(rot, cfg, target_scan, current_scan, prior=None):
     """An echoes' own pose (``_echo_pose``'s) that puts the robot within ``echo_near_edges_mm`` of
     the place on fewer than ``echo_near_pairs`` feature pairs (``echo_feature_pairs``) refused
-    unless the two line sensors read alike there (``_light_at`` ``echo_near_light`` or more; the
+    unless the two line sensors read alike there (``light_at`` ``echo_near_light`` or more; the
     figure kept as ``echo_near_light``). From so near the room looks as it did: what stayed in
     place is matched, or, where a sparse room's few edges give a pair or two, its surfaces read as
     they did. A room laid out alike half a turn about its middle — a rectangle with its boxes at
@@ -2448,7 +2448,7 @@ def _near_pairs(rot, cfg, target_scan, current_scan, prior=None):
         return rot
     light = None
     if target_scan is not None and current_scan is not None:
-        light = _light_at(target_scan, current_scan, rot.phi_deg, d, cfg)
+        light = light_at(target_scan, current_scan, rot.phi_deg, d, cfg)
     ev["echo_near_light"] = light
     if light is not None and light >= cfg.echo_near_light:
         return rot
@@ -2471,7 +2471,7 @@ def _near_readings(rot, cfg, target_scan, current_scan, prior=None):
     fewer than ``echo_near_readings_edges`` times as often as chance, the features fitting
     another rotation at all (``echo_best_other_evidence`` above 0) and the line sensors reading
     it alike to less than
-    ``echo_near_readings_light`` (``_light_at``; the figure kept as
+    ``echo_near_readings_light`` (``light_at``; the figure kept as
     ``echo_near_readings_light``), within ``echo_near_readings_mm``. From under a metre the room
     looks much as it did, and a right answer is named by another reading: what stayed in place
     is matched, lines up or reads as it did. The room's outline turned by a quarter or a half
@@ -2499,7 +2499,7 @@ def _near_readings(rot, cfg, target_scan, current_scan, prior=None):
     elif (edges < cfg.echo_near_readings_edges * chance
           and l_mm < cfg.echo_near_readings_mm and other is not None and other > 0.0
           and target_scan is not None and current_scan is not None):
-        light = _light_at(target_scan, current_scan, rot.phi_deg, d, cfg)
+        light = light_at(target_scan, current_scan, rot.phi_deg, d, cfg)
         ev["echo_near_readings_light"] = light
         if light is None or light >= cfg.echo_near_readings_light:
             return rot
@@ -2516,7 +2516,7 @@ def _near_readings(rot, cfg, target_scan, current_scan, prior=None):
 def _near_contrary(sc, rot, cfg, target_scan, current_scan, prior=None):
     """A pose under ``echo_near_contrary_mm`` from the place on fewer than ``rot_decisive_pairs``
     pairs (an echoes' own pose: its ``echo_feature_pairs``) refused where the line sensors read
-    it contrary — alike to less than ``echo_near_contrary_light`` (``_light_at``: the two scans'
+    it contrary — alike to less than ``echo_near_contrary_light`` (``light_at``: the two scans'
     light across the field of view more unlike than alike; a pose unrelated to the scans reads
     about 0) — and its edges line up fewer than ``echo_near_contrary_edges`` times as often as
     chance (``_edge_check``, ``_edge_chance``). From so near what stayed in place reads as it
@@ -2533,7 +2533,7 @@ def _near_contrary(sc, rot, cfg, target_scan, current_scan, prior=None):
     l_mm = math.hypot(*d)
     if pairs is None or pairs >= cfg.rot_decisive_pairs or l_mm >= cfg.echo_near_contrary_mm:
         return rot
-    light = _light_at(target_scan, current_scan, rot.phi_deg, d, cfg)
+    light = light_at(target_scan, current_scan, rot.phi_deg, d, cfg)
     ev["near_contrary_light"] = light
     if light is None or light >= cfg.echo_near_contrary_light:
         return rot
@@ -3189,7 +3189,7 @@ def _wide_turns(tc, cc, phis, cfg):
 
 
 def _light_one_way(src, dst, phi_deg, d_mm, into_current, cfg):
-    """``_light_at`` one way: (Pearson's r of the log intensities, or None) over ``src``'s echoes
+    """``light_at`` one way: (Pearson's r of the log intensities, or None) over ``src``'s echoes
     that ``dst`` sees at the pose."""
     a, b = ranges.echoes(src), ranges.echoes(dst)
     if a is None or b is None or getattr(src, "intensity", None) is None \
@@ -3234,7 +3234,7 @@ def _light_one_way(src, dst, phi_deg, d_mm, into_current, cfg):
     return float(np.corrcoef(u, v)[0, 1])
 
 
-def _light_at(target_scan, current_scan, phi_deg, d_mm, cfg):
+def light_at(target_scan, current_scan, phi_deg, d_mm, cfg):
     """How alike the two scans' line sensors read what the pose (φ, C − T) says is one surface:
     each scan's echoes moved into the other's pose (the nearest per bin, seen where the other
     reads the same range within ``rot_pose_tol``), the intensity at each one's bearing in both
@@ -3260,7 +3260,7 @@ def _light_picked(figures, chosen, alt, flag):
 
 def _light_agrees(target_scan, current_scan, chosen, each, cfg, figures):
     """The echoes' best pose ``chosen`` that they would refuse (a runner-up laid about as well, or
-    no feature to confirm it) is taken where the line sensors agree at it (``_light_at``
+    no feature to confirm it) is taken where the line sensors agree at it (``light_at``
     ``echo_light_best`` or more) and disagree at every pose of another turn (farther than
     ``rot_distinct_deg``) laid within ``echo_alone_margin`` of it (under ``echo_light_other``):
     the light that stayed says which of the room's outlines is the place. The figures kept
@@ -3270,11 +3270,11 @@ def _light_agrees(target_scan, current_scan, chosen, each, cfg, figures):
         return False
     if "echo_light_ok" in figures:
         return figures["echo_light_ok"]
-    here = _light_at(target_scan, current_scan, chosen.phi_deg, chosen.d_mm, cfg)
+    here = light_at(target_scan, current_scan, chosen.phi_deg, chosen.d_mm, cfg)
     rivals = [f for f in each if f is not None
               and abs(wrap180(f.phi_deg - chosen.phi_deg)) > cfg.rot_distinct_deg
               and f.inliers >= chosen.inliers - cfg.echo_alone_margin]
-    other = [_light_at(target_scan, current_scan, f.phi_deg, f.d_mm, cfg) for f in rivals]
+    other = [light_at(target_scan, current_scan, f.phi_deg, f.d_mm, cfg) for f in rivals]
     figures["echo_light"] = here
     figures["echo_light_alternative"] = max((o for o in other if o is not None), default=None)
     ok = (here is not None and here >= cfg.echo_light_best and bool(rivals)
@@ -3286,7 +3286,7 @@ def _light_agrees(target_scan, current_scan, chosen, each, cfg, figures):
 def _light_under_bar(target_scan, current_scan, chosen, each, cfg, figures):
     """Where the echoes' best pose ``chosen`` lays fewer than ``echo_min_inliers`` of them and no
     other rule takes it: of the poses of ``each`` that lay within ``echo_margin`` of it, the one
-    where the line sensors agree most (``_light_at``), when it lays ``echo_light_under_inliers``
+    where the line sensors agree most (``light_at``), when it lays ``echo_light_under_inliers``
     or more, reads ``echo_light_under_best`` or more and every one of them of another turn
     (farther than ``rot_distinct_deg``) reads ``echo_light_under_gap`` less or under. People
     and a moved box take the truth's echoes, so it lays about as many as the room's outline
@@ -3298,7 +3298,7 @@ def _light_under_bar(target_scan, current_scan, chosen, each, cfg, figures):
     if cfg.echo_light_under_best <= 0 or target_scan is None or current_scan is None:
         return None
     near = [f for f in each if f is not None and f.inliers >= chosen.inliers - cfg.echo_margin]
-    light = [_light_at(target_scan, current_scan, f.phi_deg, f.d_mm, cfg) for f in near]
+    light = [light_at(target_scan, current_scan, f.phi_deg, f.d_mm, cfg) for f in near]
     if not near or any(v is None for v in light):
         return None
     k = int(np.argmax(light))
@@ -3364,9 +3364,9 @@ def _joint_pick(sc, tc, cc, target_scan, current_scan, each, cfg, figures):
 
 def _joint_score(tc, cc, target_scan, current_scan, fit, cfg):
     """A fitted pose's score as the echoes and the light weigh it together: its net share
-    (``echofit.net_share``) plus ``echo_joint_light`` × its line sensors' agreement (``_light_at``;
+    (``echofit.net_share``) plus ``echo_joint_light`` × its line sensors' agreement (``light_at``;
     0 where too few points are seen) → (the score, the agreement or None)."""
-    light = _light_at(target_scan, current_scan, fit.phi_deg, fit.d_mm, cfg)
+    light = light_at(target_scan, current_scan, fit.phi_deg, fit.d_mm, cfg)
     return (echofit.net_share(tc, cc, fit, cfg)
             + cfg.echo_joint_light * (light if light is not None else 0.0)), light
 
@@ -3420,7 +3420,7 @@ def _joint_leads(tc, cc, target_scan, current_scan, here, laid, rival, cfg, figu
     (``outline_joint``, ``outline_joint_rival``)."""
     if not cfg.echo_joint_checks or cfg.echo_joint_margin <= 0 or figures.get("echo_after_refusal"):
         return False
-    lit = _light_at(target_scan, current_scan, here.phi_deg, here.d_mm, cfg)
+    lit = light_at(target_scan, current_scan, here.phi_deg, here.d_mm, cfg)
     if lit is None or lit < cfg.echo_joint_best:
         return False
     net = laid - echofit.seen_through(tc, cc, here.phi_deg, here.d_mm, cfg)
