@@ -301,7 +301,7 @@ def test_a_half_turn_read_alike_by_the_light_does_not_arrive_on_no_pair():
     assert abs(sol.rotation_deg - 180.0) > 170.0  # the half turn: the truth is 180 deg
     assert sol.rotation.translation_mm is not None
     light = rotation.light_at(t, c, sol.rotation.phi_deg, sol.rotation.translation_mm,
-                               DEFAULT_CONFIG)
+                              DEFAULT_CONFIG)
     assert 0.95 < light < homing.ARRIVE_ALIKE_LIGHT
     assert not homing.alike_arrival(t, c, sol)
 

@@ -771,7 +771,7 @@ def alike_arrival(target_scan, current, sol):
     if s_l is None or not math.isfinite(s_l) or s_l > ARRIVE_CONFIRMED_MAX_L_SIGMA_MM:
         return False
     light = rotation_mod.light_at(target_scan, current, rot.phi_deg, rot.translation_mm,
-                                   DEFAULT_CONFIG)
+                                  DEFAULT_CONFIG)
     return light is not None and light >= ARRIVE_ALIKE_LIGHT
 
 
