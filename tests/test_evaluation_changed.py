@@ -174,6 +174,32 @@ def test_a_held_out_table_moves_every_set_to_other_rooms_keeping_its_kind_and_of
         changed.rebased(990000, pairs=0)
 
 
+def test_baseline_bounds_draw_the_pairs_in_their_band_and_leave_the_default_as_it_was():
+    # the far band (1.5–2.0 m, where go starts too) in one room of the changed sets' kind; None
+    # leaves random_scene's 300–1500 mm, the pairs of every table so far
+    far = changed.room_changed_pairs(1315000, [0, 1, 2, 3], "people", baselines=(1500.0, 2000.0))
+    assert len(far) == 4 and all(1500.0 - 0.2 <= sp.truth_l_mm <= 2000.0 + 0.2 for sp in far)
+    own = changed.room_changed_pairs(60260, [0], "people")[0]
+    again = changed.room_changed_pairs(60260, [0], "people", baselines=None)[0]
+    assert own.truth_l_mm == again.truth_l_mm and 300.0 - 0.2 <= own.truth_l_mm <= 1500.0 + 0.2
+    assert changed.room_jobs(8, 1315000, baselines=(1500.0, 2000.0))[0][0] == 1315000
+    moved = changed.rebased(1315000, 2, "1500:2000")
+    assert {s.baselines for s in moved} == {(1500.0, 2000.0)}
+    assert {s.baselines for s in changed.rebased(1315000, 2)} == {None}
+    _, jobs, _ = changed.table_jobs("robust", moved[:1])
+    assert [j[-1] for j in jobs] == [(1500.0, 2000.0)] * 2
+    for bad in ("2000:1500", "0:100", "1500", "a:b"):
+        with pytest.raises(BadInput, match="baselines must be"):
+            changed.baseline_bounds(bad)
+
+
+def test_baselines_on_the_command_line_need_a_base(capsys):
+    assert changed.main(["--baselines", "1500:2000", "--pairs", "1"]) == 2
+    assert "--baselines needs --base" in capsys.readouterr().err
+    assert changed.main(["--base", "1315000", "--baselines", "2:1", "--pairs", "1"]) == 2
+    assert "0 < LO <= HI" in capsys.readouterr().err
+
+
 def test_the_command_line_runs_a_held_out_table_on_the_rooms_it_names(capsys):
     # --base: the first room of the first set; --pairs: exactly that many pairs (not capped at the
     # set's own, as without --base), here one pair of the sparse set, whose rooms start at +4000

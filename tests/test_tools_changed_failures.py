@@ -193,6 +193,37 @@ def test_answers_need_a_base(capsys):
     assert "--answers needs --base" in capsys.readouterr().err
 
 
+def test_baselines_need_a_base_and_bounds_in_order(capsys):
+    assert changed_failures.main(["--scans", ".", "--baselines", "1500:2000"]) == 2
+    assert "--baselines needs --base" in capsys.readouterr().err
+    assert changed_failures.main(["--base", "1315000", "--baselines", "2000:1500"]) == 2
+    assert "0 < LO <= HI" in capsys.readouterr().err
+
+
+def test_bands_count_each_side_by_the_true_baseline(tmp_path, capsys):
+    # changed: 800 mm right, 1200 mm confident wrong (400 > max(100, 3 * 20)), 1700 mm unanswered
+    # and 1900 mm wide but honest (300 <= 2 * 200); twin: 1700 mm right
+    a = [dict(_answer("features", 10.0, 10.0, 0.5), truth_l_mm=800.0),
+         dict(_answer("features", 400.0, 20.0, 0.5), truth_l_mm=1200.0, room=7, pair=3),
+         {"answered": False, "answered_by": None, "err_mm": None, "sigma_v_mm": None,
+          "confident_wrong": False, "truth_l_mm": 1700.0, "side": "changed"},
+         dict(_answer("features", 300.0, 200.0, 0.5), truth_l_mm=1900.0),
+         dict(_answer("features", 5.0, 5.0, 0.5), truth_l_mm=1700.0, side="twin")]
+    got = changed_failures.bands(a)
+    ch = got["changed"]
+    assert list(ch) == ["0.3–1.0 m", "1.0–1.5 m", "1.5–2.0 m"]
+    assert ch["1.0–1.5 m"]["confident_wrong"] == 1
+    assert ch["1.0–1.5 m"]["confident_wrong_answers"] == ["7/3"]
+    far = ch["1.5–2.0 m"]
+    assert (far["scans"], far["unanswered"], far["within_2sigma"]) == (2, 1, 1.0)
+    assert far["median_mm"] is None          # of 300 and no answer (infinite): infinite
+    assert got["twin"]["1.5–2.0 m"]["median_mm"] == 5.0
+    f = tmp_path / "a.jsonl"
+    f.write_text("".join(json.dumps(x) + "\n" for x in a))
+    assert changed_failures.main(["--bands", str(f)]) == 0
+    assert "| changed | 1.5–2.0 m | 2 | 1 (50.0 %) | 0 | 100 % | — |" in capsys.readouterr().out
+
+
 # --- --answers: every scan's answer, and the wrong ones against the rights of their way -------
 @pytest.mark.slow  # renders and solves ten scene pairs: 2.8 s
 def test_every_answer_is_the_tables_answer():

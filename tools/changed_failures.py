@@ -8,6 +8,8 @@ by more than a limit, diagnosed and sorted into classes.
     .venv/bin/python tools/changed_failures.py --base 385000 --fail-mm 100 --twin-failures  # twins' own
     .venv/bin/python tools/changed_failures.py --base 570000 --fail-mm 100 --answers a.jsonl  # and every answer
     .venv/bin/python tools/changed_failures.py --contrast a.jsonl b.jsonl  # wrong ones against the rights
+    .venv/bin/python tools/changed_failures.py --base 1315000 --baselines 1500:2000 --answers a.jsonl
+    .venv/bin/python tools/changed_failures.py --bands a.jsonl b.jsonl  # the figures by baseline band
 
 ``--base ROOM``: the project's changed-world sets moved to the rooms from ROOM on
 (``evaluation.changed.rebased``; ``--pairs`` each), rendered and evaluated exactly as ``python -m
@@ -80,6 +82,12 @@ answers a wrong one is told apart from. At the end of the run, and for saved fil
 and the wrong ones' own values, and how many rights lie at or beyond the wrong ones' worst -- a
 floor that would set the wrong ones apart, and what it would cost.
 
+``--baselines LO:HI`` (with ``--base``): the pairs' baselines drawn in [LO, HI] mm
+(``changed.rebased``; default ``worlds.random_scene``'s 300–1500 mm). With ``--answers``, and for
+saved files with ``--bands FILE ...``, the figures by the true baseline's band (``bands``: 0.3–1.0,
+1.0–1.5, 1.5–2.0 m, ``BANDS_MM``), changed pairs and twins apart: the scans, the unanswered, the
+confident wrong, the share of the answers within 2 σ_v and the median error.
+
 The class (``failure_class``) of an unanswered pair is its refusal's class; of a wrong answer, "φ
 wrong" (more than ``rot_distinct_deg`` off) or "position wrong, φ right", each split by what
 answered (the features, or the echoes). ``--classes`` (and the end of every run) counts the
@@ -99,6 +107,7 @@ from pathlib import Path
 
 import numpy as np
 
+from omnihoming.errors import BadInput
 from omnihoming.evaluation import changed
 from omnihoming.evaluation.evaluate import confident_wrong, pair_rotation, position_sigma_mm
 from omnihoming.method import echofit
@@ -457,6 +466,53 @@ def contrast(answers, fail_mm=FAIL_MM):
     return out
 
 
+#: The baseline bands ``bands`` counts in: (name, from mm): the standard sets' near and far part
+#: (``random_scene``'s 300–1500 mm) and the far band ``go`` starts in too (each up to the next).
+BANDS_MM = (("0.3–1.0 m", 0.0), ("1.0–1.5 m", 1000.0), ("1.5–2.0 m", 1500.0))
+
+
+def _band(l_mm):
+    return [name for name, lo in BANDS_MM if l_mm >= lo][-1]
+
+
+def bands(answers):
+    """{side: {band: figures}} over ``answer_record``s: per side (changed, twin) and band of the
+    true baseline (``BANDS_MM``) the scans, the unanswered, the confident wrong, the share of the
+    answers within 2 σ_v (of those with a σ) and the median error (no answer counts as an
+    infinite error, as ``evaluate.summarise`` counts it; None when it is one)."""
+    groups = defaultdict(list)
+    for a in answers:
+        groups[(a.get("side") or "changed", _band(a["truth_l_mm"]))].append(a)
+    out = defaultdict(dict)
+    for (side, band), got in sorted(groups.items()):
+        errs = sorted(a["err_mm"] if a["answered"] else math.inf for a in got)
+        med = statistics.median(errs)
+        sig = [a for a in got if a["answered"] and a["sigma_v_mm"] is not None]
+        out[side][band] = {
+            "scans": len(got), "unanswered": sum(1 for a in got if not a["answered"]),
+            "confident_wrong": sum(1 for a in got if a["confident_wrong"]),
+            "within_2sigma": (None if not sig else
+                              round(sum(1 for a in sig if a["err_mm"] <= 2 * a["sigma_v_mm"]) / len(sig), 3)),
+            "median_mm": None if math.isinf(med) else round(med, 1),
+            "confident_wrong_answers": ["%s/%s" % (a.get("room"), a.get("pair")) for a in got
+                                        if a["confident_wrong"]]}
+    return dict(out)
+
+
+def format_bands(got):
+    lines = ["| side | baseline | scans | unanswered | conf. wrong | ≤2σ | median mm |",
+             "|---|---|---|---|---|---|---|"]
+    for side, rows in got.items():
+        for band, f in rows.items():
+            w2 = f["within_2sigma"]
+            lines.append("| %s | %s | %d | %d (%.1f %%) | %d%s | %s | %s |" % (
+                side, band, f["scans"], f["unanswered"], 100.0 * f["unanswered"] / f["scans"],
+                f["confident_wrong"], "".join(" " + w for w in f["confident_wrong_answers"]),
+                "—" if w2 is None else "%.0f %%" % (100 * w2),
+                "—" if f["median_mm"] is None else "%.1f" % f["median_mm"]))
+    return "\n".join(lines)
+
+
 def format_contrast(con):
     lines = ["| way | figure | wrong | rights: min, p10, median, max | rights at or beyond the wrong |",
              "|---|---|---|---|---|"]
@@ -501,11 +557,11 @@ def took(sp, twin, dg, tdg):
 def _job(args):
     """One table job (``changed.table_jobs``' tuple) with the failing changed pairs diagnosed:
     (changed errs, twin errs, [diagnosis])."""
-    (room, ks, kind, rooms, mode, cfg), fail_mm, set_name = args[:3]
+    (room, ks, kind, rooms, mode, cfg, baselines), fail_mm, set_name = args[:3]
     with_twins = len(args) > 3 and args[3]
     twin_failures = len(args) > 4 and args[4]
     with_answers = len(args) > 5 and args[5]
-    both = changed.room_changed_pairs(room, ks, kind, rooms, unchanged=True)
+    both = changed.room_changed_pairs(room, ks, kind, rooms, unchanged=True, baselines=baselines)
     ch, tw = changed.evaluate_twins(both, mode, cfg)
     out, answers = [], []
     for i, (sp, twin) in enumerate(both):
@@ -542,10 +598,11 @@ def _job(args):
 
 
 def run_base(base, pairs, workers=1, fail_mm=FAIL_MM, mode="robust", twins=False,
-             twin_failures=False, answers=False):
+             twin_failures=False, answers=False, baselines=None):
     """The changed sets from room ``base`` on, their failures diagnosed (module docstring); with
-    ``answers`` every scan's ``answer_record`` too (``"answers"``)."""
-    chosen, jobs, owner = changed.table_jobs(mode, changed.rebased(base, pairs))
+    ``answers`` every scan's ``answer_record`` too (``"answers"``); ``baselines``: (lo, hi) mm
+    the pairs' baselines are drawn in (None: ``random_scene``'s)."""
+    chosen, jobs, owner = changed.table_jobs(mode, changed.rebased(base, pairs, baselines))
     args = [(j, fail_mm, o, twins, twin_failures, answers) for j, o in zip(jobs, owner)]
     if workers > 1:
         with ProcessPoolExecutor(max_workers=workers) as ex:
@@ -553,7 +610,8 @@ def run_base(base, pairs, workers=1, fail_mm=FAIL_MM, mode="robust", twins=False
     else:
         results = [_job(a) for a in args]
     table = changed.assemble_table(chosen, owner, [(c, t) for c, t, _, _ in results], mode)
-    got = {"base": base, "pairs": pairs, "mode": mode, "fail_mm": fail_mm, "table": table,
+    got = {"base": base, "pairs": pairs, "baselines_mm": baselines, "mode": mode, "fail_mm": fail_mm,
+           "table": table,
            "failures": [d for _, _, ds, _ in results for d in ds]}
     if answers:
         got["answers"] = [a for _, _, _, got_a in results for a in got_a]
@@ -657,6 +715,9 @@ def main(argv=None):
     g.add_argument("--contrast", nargs="+", metavar="JSONL",
                    help="each way's confident wrong answers against its right ones, from saved"
                         " --answers files")
+    g.add_argument("--bands", nargs="+", metavar="JSONL",
+                   help="the figures by baseline band (0.3-1.0, 1.0-1.5, 1.5-2.0 m), from saved"
+                        " --answers files")
     p.add_argument("--pairs", type=int, default=60, help="--base: pairs per set (default 60)")
     p.add_argument("--workers", type=int, default=1, help="processes (default 1)")
     p.add_argument("--fail-mm", type=float, default=FAIL_MM,
@@ -669,18 +730,26 @@ def main(argv=None):
     p.add_argument("--answers", metavar="FILE",
                    help="--base: write every scan's answer (changed pairs and twins), one JSON line"
                         " each, and end with each way's wrong answers against its right ones")
+    p.add_argument("--baselines", metavar="LO:HI",
+                   help="--base: the pairs' baselines drawn in [LO, HI] mm (default 300:1500)")
     p.add_argument("--json", action="store_true", help="print everything as JSON")
     args = p.parse_args(argv)
     for flag, on in (("--twins", args.twins), ("--twin-failures", args.twin_failures),
-                     ("--answers", args.answers)):
+                     ("--answers", args.answers), ("--baselines", args.baselines)):
         if on and args.base is None:
-            print("error: %s needs --base (%s)" % (flag, "the answers are the changed sets' runs"
-                  if flag == "--answers" else "the twins are rendered with the changed sets"),
-                  file=sys.stderr)
+            why = {"--answers": "the answers are the changed sets' runs",
+                   "--baselines": "the bounds are the rendered sets' own"}.get(
+                       flag, "the twins are rendered with the changed sets")
+            print("error: %s needs --base (%s)" % (flag, why), file=sys.stderr)
             return 2
-    if args.contrast:
+    try:
+        baselines = changed.baseline_bounds(args.baselines)
+    except BadInput as exc:
+        print("error: %s" % exc, file=sys.stderr)
+        return 2
+    if args.contrast or args.bands:
         answers = []
-        for f in args.contrast:
+        for f in args.contrast or args.bands:
             try:
                 answers.extend(json.loads(line) for line in Path(f).read_text().splitlines() if line.strip())
             except (OSError, ValueError) as exc:
@@ -688,8 +757,12 @@ def main(argv=None):
                 return 2
         if any(not isinstance(a, dict) or "answered_by" not in a for a in answers):
             print("error: %s: not a saved --answers file (a line without answered_by)"
-                  % " ".join(args.contrast), file=sys.stderr)
+                  % " ".join(args.contrast or args.bands), file=sys.stderr)
             return 2
+        if args.bands:
+            got = bands(answers)
+            print(json.dumps({"bands": got}) if args.json else format_bands(got))
+            return 0
         con = contrast(answers, args.fail_mm)
         print(json.dumps({"contrast": con}) if args.json else (
             format_contrast(con) if con else "no confident wrong answer in %d answers" % len(answers)))
@@ -724,11 +797,13 @@ def main(argv=None):
             print("error: --pairs and --workers must be at least 1", file=sys.stderr)
             return 2
         got = run_base(args.base, args.pairs, args.workers, args.fail_mm, twins=args.twins,
-                       twin_failures=args.twin_failures, answers=bool(args.answers))
+                       twin_failures=args.twin_failures, answers=bool(args.answers),
+                       baselines=baselines)
     if args.answers:
         answers = got.pop("answers")
         Path(args.answers).write_text("".join(json.dumps(a) + "\n" for a in answers))
         got["contrast"] = contrast(answers, args.fail_mm)
+        got["bands"] = bands(answers)
     got["classes"] = classes(got["failures"])
     if args.json:
         print(json.dumps(got))
@@ -736,6 +811,9 @@ def main(argv=None):
     if "table" in got:
         print(changed.format_table(got["table"]))
     print(format_classes(got["classes"]))
+    if "bands" in got:
+        print()
+        print(format_bands(got["bands"]))
     if "contrast" in got:
         print()
         print(format_contrast(got["contrast"]) if got["contrast"] else "no confident wrong answer")

@@ -34,9 +34,11 @@ def _size(quick, full):
 
 def _evaluate(job):
     """``changed.evaluate_job``, its scans read from the cache when an earlier run rendered them."""
-    room, ks, kind, rooms, mode, cfg = job
-    both = cached("changed_twins", (room, tuple(ks), kind, rooms),
-                  lambda: changed.room_changed_pairs(room, ks, kind, rooms, unchanged=True))
+    room, ks, kind, rooms, mode, cfg, baselines = job
+    key = (room, tuple(ks), kind, rooms) + (() if baselines is None else (tuple(baselines),))
+    both = cached("changed_twins", key,
+                  lambda: changed.room_changed_pairs(room, ks, kind, rooms, unchanged=True,
+                                                     baselines=baselines))
     return changed.evaluate_twins(both, mode, cfg)
 
 

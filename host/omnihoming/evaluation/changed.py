@@ -34,6 +34,10 @@ share of the answers within 2 σ_v. From the command line::
     python -m omnihoming.evaluation.changed                     # the table, robust mode, all sets
     python -m omnihoming.evaluation.changed --mode fuzzy --sets people,light --pairs 20 --json
     python -m omnihoming.evaluation.changed --base 220000 --pairs 60  # held out: rooms 220000 on
+    python -m omnihoming.evaluation.changed --base 220000 --baselines 1500:2000  # the far band
+
+``--baselines LO:HI`` (mm): the place pairs' baselines drawn in [LO, HI] instead of
+``worlds.random_scene``'s 300–1500 mm (the same rooms, other pairs in them: a band's own check).
 """
 
 import argparse
@@ -63,13 +67,15 @@ CHANGED_SEED = 60260
 
 @dataclass(frozen=True)
 class ChangedSet:
-    """A named changed-world set: ``pairs`` pairs of ``kind`` in ``rooms`` rooms from ``seed``."""
+    """A named changed-world set: ``pairs`` pairs of ``kind`` in ``rooms`` rooms from ``seed``;
+    ``baselines``: (lo, hi) mm the pairs' baselines are drawn in (None: ``random_scene``'s)."""
 
     name: str
     kind: str
     rooms: str
     pairs: int
     seed: int
+    baselines: tuple = None
 
 
 #: The evaluation's changed-world sets, in the table's order: each kind alone and all at once in
@@ -98,16 +104,40 @@ def named_set(name):
 VERDICT_ROOMS = (1300000, 1310000)
 
 
-def rebased(base, pairs=None):
+def rebased(base, pairs=None, baselines=None):
     """The SETS with their rooms moved to start at ``base`` (each set keeps its offset from
     CHANGED_SEED, its kind and its kind of room) and, with ``pairs``, that many pairs each: the
-    same table on rooms the method was not chosen on (a held-out check)."""
+    same table on rooms the method was not chosen on (a held-out check). ``baselines``: (lo, hi)
+    mm the pairs' baselines are drawn in (``baseline_bounds``; None: ``random_scene``'s)."""
     if int(base) < 0:
         raise BadInput("the first room must be 0 or more (got %d)" % int(base))
     if pairs is not None and int(pairs) < 1:
         raise BadInput("--pairs must be at least 1")
+    bounds = baseline_bounds(baselines)
     return tuple(ChangedSet(s.name, s.kind, s.rooms, s.pairs if pairs is None else int(pairs),
-                            int(base) + s.seed - CHANGED_SEED) for s in SETS)
+                            int(base) + s.seed - CHANGED_SEED, bounds) for s in SETS)
+
+
+def baseline_bounds(spec):
+    """(lo, hi) mm from ``"LO:HI"`` or a pair (None stays None: ``random_scene``'s bounds);
+    BadInput unless 0 < LO ≤ HI."""
+    if spec is None:
+        return None
+    try:
+        lo, hi = (float(v) for v in (spec.split(":") if isinstance(spec, str) else spec))
+    except (TypeError, ValueError):
+        raise BadInput("baselines must be LO:HI in mm (got %r)" % (spec,)) from None
+    if not 0 < lo <= hi:
+        raise BadInput("baselines must be 0 < LO <= HI mm (got %g:%g)" % (lo, hi))
+    return lo, hi
+
+
+def _scene(room, rooms, baselines):
+    """``random_scene`` of ``room`` with PAIRS_PER_ROOM pairs, baselines in ``baselines``."""
+    if baselines is None:
+        return random_scene(room, n_pairs=PAIRS_PER_ROOM, rooms=rooms)
+    return random_scene(room, n_pairs=PAIRS_PER_ROOM, min_baseline_mm=baselines[0],
+                        max_baseline_mm=baselines[1], rooms=rooms)
 
 
 def pair_heading_deg(room, k):
@@ -121,13 +151,14 @@ def change_seed(room, k, kind):
     return ((room * 64 + k) * 8 + KINDS.index(kind) + 1) & 0x7FFFFFFF
 
 
-def room_jobs(n, seed, rooms="evaluation"):
-    """[(room, [pair indices])]: the rooms from ``seed`` on and their pairs, ``n`` pairs in all."""
+def room_jobs(n, seed, rooms="evaluation", baselines=None):
+    """[(room, [pair indices])]: the rooms from ``seed`` on and their pairs, ``n`` pairs in all
+    (``baselines``: (lo, hi) mm, as ``room_changed_pairs``)."""
     if rooms not in ROOM_MAKERS:
         raise BadInput("unknown kind of room %r (choose from %s)" % (rooms, ", ".join(ROOM_MAKERS)))
     out, left, room = [], int(n), int(seed)
     while left > 0:
-        _, places = random_scene(room, n_pairs=PAIRS_PER_ROOM, rooms=rooms)
+        _, places = _scene(room, rooms, baselines)
         ks = list(range(min(len(places), left)))
         if ks:
             out.append((room, ks))
@@ -136,13 +167,15 @@ def room_jobs(n, seed, rooms="evaluation"):
     return out
 
 
-def room_changed_pairs(room, ks, kind, rooms="evaluation", unchanged=False, keep_world=False):
+def room_changed_pairs(room, ks, kind, rooms="evaluation", unchanged=False, keep_world=False,
+                       baselines=None):
     """The changed ScenePairs of pairs ``ks`` of ``room`` (with ``unchanged``: (changed, twin)
     tuples). ``keep_world``: each pair keeps the world its current scan saw (the changed one; the
-    twin's is the room as it was)."""
+    twin's is the room as it was). ``baselines``: (lo, hi) mm the room's pairs' baselines are
+    drawn in (None: ``random_scene``'s 300–1500 mm; other bounds, other pairs)."""
     if kind != "unchanged" and kind not in KINDS:
         raise BadInput("unknown kind of change %r (choose from unchanged, %s)" % (kind, ", ".join(KINDS)))
-    d, places = random_scene(room, n_pairs=PAIRS_PER_ROOM, rooms=rooms)
+    d, places = _scene(room, rooms, baselines)
     w0 = world_mod.World.from_dict(d)
     out = []
     for k in ks:
@@ -193,8 +226,9 @@ def _render_job(job):
 def evaluate_job(job):
     """Pairs of one room of a set, rendered and evaluated (a worker's call): (changed errs, twin
     errs)."""
-    room, ks, kind, rooms, mode, cfg = job
-    return evaluate_twins(room_changed_pairs(room, ks, kind, rooms, unchanged=True), mode, cfg)
+    room, ks, kind, rooms, mode, cfg, baselines = job
+    return evaluate_twins(room_changed_pairs(room, ks, kind, rooms, unchanged=True,
+                                             baselines=baselines), mode, cfg)
 
 
 def evaluate_twins(both, mode, cfg=None):
@@ -223,9 +257,9 @@ def table_jobs(mode="robust", sets=None, n=None, cfg=None):
     jobs, owner = [], []
     for s in chosen:
         size = s.pairs if n is None else min(int(n), s.pairs)
-        for room, ks in room_jobs(size, s.seed, s.rooms):
+        for room, ks in room_jobs(size, s.seed, s.rooms, s.baselines):
             for k in ks:  # one pair a job: small calls spread evenly over a pool
-                jobs.append((room, [k], s.kind, s.rooms, mode, cfg))
+                jobs.append((room, [k], s.kind, s.rooms, mode, cfg, s.baselines))
                 owner.append(s.name)
     return chosen, jobs, owner
 
@@ -302,6 +336,9 @@ def main(argv=None):
                    help="a held-out check: the same sets on the rooms from ROOM on (each set keeps "
                         "its offset: people ROOM, furniture ROOM+1000, ...), --pairs pairs each "
                         "(default each set's own); choose rooms no other seed of the project uses")
+    p.add_argument("--baselines", metavar="LO:HI",
+                   help="with --base: the pairs' baselines drawn in [LO, HI] mm (default 300:1500,"
+                        " random_scene's): e.g. 1500:2000, the far band")
     p.add_argument("--json", action="store_true", help="print the table as JSON")
     args = p.parse_args(argv)
     try:
@@ -311,8 +348,11 @@ def main(argv=None):
         if args.pairs is not None and args.pairs < 1:
             raise BadInput("--pairs must be at least 1")
         n = args.pairs
+        if args.baselines is not None and args.base is None:
+            raise BadInput("--baselines needs --base (the project's sets keep their pairs; a"
+                           " band's pairs go in rooms of their own)")
         if args.base is not None:
-            moved = {s.name: s for s in rebased(args.base, args.pairs)}
+            moved = {s.name: s for s in rebased(args.base, args.pairs, args.baselines)}
             sets, n = [moved[name] for name in (sets or SET_NAMES)], None
         workers = args.workers or len(os.sched_getaffinity(0))
         t0 = time.perf_counter()
