@@ -127,6 +127,18 @@ class MethodConfig:
     #: answers lie within 2σ in l: without it the 95th percentile of |l − l_true| / σ_l was 2.34
     #: (4.6 before the two readings' correlation entered the pairs' covariances; docs/CALIBRATION.md).
     robust_sigma_scale: float = 1.2
+    #: A robust answer's position σ (σ_v = √(σ_l² + (l·σ_α)²)) is at least this share of its
+    #: distance (``solve._distance_floor``: σ_l and σ_α scaled alike up to it). Its error grows
+    #: with the distance (φ's error across, the ranges' along, what each scan sees that the other
+    #: does not) as the fits' own covariances do not: of the answers within 100 mm, the error's
+    #: median share of l is 0.66 % at 0.3–1.0 m, 0.63 % at 1.0–1.5 m and 0.73 % at 1.5–2.0 m, σ_v's
+    #: 1.00 %, 0.68 % and 0.62 %, so within 2σ_v fell to 94.7 % at 1.0–1.5 m and 88.2 % at
+    #: 1.5–2.0 m. Chosen on the used rooms 1070000–1089999 and 1140000–1179999 (7,200 scans, main
+    #: ceaf3a3's answers) and the far band of rooms 1315000 onwards (baselines 1.5–2.0 m): the round
+    #: share that brings both bands to 95 % or more (0.6 %: 96.3 % and 94.7 %; 0.8 %: 97.9 % and
+    #: 97.9 %; 0.3–1.0 m 98.5 → 98.9 %; the bands by the answer's own distance). σ only widens:
+    #: no answer moves, none is refused. docs/ROTATION.md, "An answer's σ at its distance". 0: none.
+    robust_sigma_per_distance: float = 0.008
 
     # --- rotation between the scans (beyond the paper; rotation.py, docs/ROTATION.md) -------------
     #: Basins: the (φ, C − T) vote's φ grid, degrees (a landmark 3 m away moves 52 mm for half a

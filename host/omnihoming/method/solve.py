@@ -310,6 +310,8 @@ def fuse(prep, l_pair, a_pair, l_sig, a_sig, cuts, details=True):
             # the two readings agree (``_joined``); the pairs matched at it are listed
             ans = dict(ans, **_joined(ans, rot.echo, cfg))
             rejected = [r for r in rejected if r["by"] == "rotation"]
+        if ans["answerable"]:
+            _distance_floor(ans, cfg)
     else:
         ans = fusion.fuse_paper(l_pair, a_pair, weights, l_sig, a_sig,
                                 spread_weights=(mode == "fuzzy" and cfg.fuse_spread_weights))
@@ -407,6 +409,7 @@ def _cartesian(ans):
 def _echo_solution(mode, rot, cfg, cur, tgt):
     """The robust answer of a pose the echoes fixed when no feature pair is left at it."""
     ans = _echo_answer(rot.echo, cfg)
+    _distance_floor(ans, cfg)
     unc = {"l_sigma_mm": ans["l_sigma_mm"], "alpha_sigma_deg": ans["alpha_sigma_deg"],
            "agreement": 0.0, "pairs_used": 0, "pairs_effective": 0.0, "pairs_matched": 0,
            "rotation_sigma_deg": rot.sigma_deg}
@@ -421,6 +424,29 @@ def _echo_solution(mode, rot, cfg, cur, tgt):
         home_heading_deg=None if alpha is None else (alpha + 180.0 - rot.phi_deg) % 360.0,
         answerable=True, reason=None, uncertainty=unc, n_current=len(cur["theta_deg"]),
         n_target=len(tgt["theta_deg"]), rotation=rot, here=here, rejected=rejected)
+
+
+def _distance_floor(ans, cfg):
+    """Raise a robust answer's position σ to ``robust_sigma_per_distance`` of its distance where
+    it is less: σ_l and σ_α (the arc l·σ_α) scaled alike, so σ_v = √(σ_l² + (l·σ_α)²) meets the
+    floor and the ellipse keeps its shape; an answer with no σ_α (no direction) raises σ_l
+    alone. The fits' covariances hold what the scans' noise explains, not the error that grows
+    with the distance (config's provenance); nothing but σ changes."""
+    f, l_mm, s_l = cfg.robust_sigma_per_distance, ans.get("l_mm"), ans.get("l_sigma_mm")
+    if not f or l_mm is None or s_l is None or not l_mm > 0:
+        return
+    s_a = ans.get("alpha_sigma_deg")
+    across = 0.0 if s_a is None else l_mm * math.radians(s_a)
+    sigma_v, floor = math.hypot(s_l, across), f * l_mm
+    if sigma_v >= floor:
+        return
+    if sigma_v > 0:
+        s_l, across = s_l * floor / sigma_v, across * floor / sigma_v
+    else:  # (no σ at all: the floor shared alike)
+        s_l, across = (floor / math.sqrt(2.0),) * 2 if s_a is not None else (floor, 0.0)
+    ans["l_sigma_mm"] = s_l
+    if s_a is not None:
+        ans["alpha_sigma_deg"] = min(math.degrees(across / l_mm), 180.0)
 
 
 def _rejected(current, target, off_mm, by):
