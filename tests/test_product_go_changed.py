@@ -197,20 +197,23 @@ def test_go_gets_home_in_the_sparse_world_with_everything_changed(tmp_path, star
 
 
 @pytest.mark.slow
-def test_go_gets_around_a_person_in_the_way_in_the_changed_default_world(tmp_path):
+def test_go_drives_round_a_person_in_the_way_in_the_changed_default_world(tmp_path):
     # recorded at the default world's place (2600, 2700); started 1.2 m away at (1576, 2059) in
     # its copy with people, moved boxes and a wall's light changed (default-all.json): a person
     # of radius 202 mm stands at (1934, 2589), 585 mm along the straight way home and 259 mm
     # beside it, where the robot (radius 100 mm) would hit them. go neither drives into them nor
-    # stops: it goes around by the free corridor nearest the way home, then home, within 50 mm
-    # in at most 4 scans, no bump, no step on a confident wrong answer.
+    # stops: its first answer (1209 mm, the truth 1208) is driven round them in one step, two
+    # legs (``homing.round_legs``: 200 mm 15° right of the way home, then home as the answer,
+    # moved by the first leg, says), and the second scan, 38 mm from the place, arrives by dead
+    # reckoning: home within 50 mm in 2 scans, no bump, no step on a confident wrong answer. (With
+    # the way round an exploratory move, main at 76107f8, it took 3 scans.)
     go, result = _go(tmp_path, "default.json", "2600,2700,0", "default-all.json", "1576,2059,12.43")
     assert go.returncode == 0 and result["arrived"], go.stderr
-    assert result["final_true_distance_mm"] <= 50 and result["scans"] <= 4
+    assert result["final_true_distance_mm"] <= 50 and result["scans"] <= 2
     assert result["bumps"] == 0
     first = result["steps"][0]
-    assert first["explore"] and first["doubt"].startswith("the way home is blocked")
-    assert first["explore_towards"] == "around an obstacle"
+    assert not first["explore"] and first["doubt"].startswith("the way home is blocked")
+    assert first["second_leg"] is not None and first["second_leg"]["moved_mm"] > 0
     assert _driven_on_confident_wrong(result) == []
 
 

@@ -412,6 +412,10 @@ class Step:
     #: the step (its number) whose tentative answer, remembered since, the last chance was driven
     #: on where this scan had no answer (``Guess.last_chance``); None for any other step
     remembered_from: int | None = None
+    #: the second leg of a step round what blocked the way home (``round_legs``): its turn, the
+    #: distance asked and driven; None for any other step (the step's own turn is the first leg's,
+    #: its moved_mm both legs')
+    second_leg: dict | None = None
 
     @property
     def pose_mm(self):
@@ -424,7 +428,8 @@ class Step:
                "uncertainty": self.uncertainty, "moved_mm": _r(self.moved_mm), "bumped": self.bumped,
                "explore": self.explore, "doubt": self.doubt, "dead_reckoning": self.dead_reckoning,
                "final": self.final, "explore_towards": self.explore_towards, "joint": self.joint,
-               "last_chance": self.last_chance, "remembered_from": self.remembered_from}
+               "last_chance": self.last_chance, "remembered_from": self.remembered_from,
+               "second_leg": self.second_leg}
         if self.pose is not None:
             out["pose"] = _pose_dict(self.pose)
             out["true_distance_mm"] = _r(self.true_error_mm)
@@ -1037,6 +1042,96 @@ def wide_detour(scan, home_deg, explore_mm, touching_deg=None):
     return None
 
 
+#: A supported answer whose way home is blocked is driven round what blocks it in one step, two
+#: legs (``round_legs``): the first towards a way DETOUR_STEP_DEG apart, at most DETOUR_MAX_DEG off
+#: home, ROUND_LEG_STEP_MM to ROUND_LEG_MAX_MM long, its corridor free (``blocked_mm``); the second
+#: from there to where the answer says home is, its corridor clear of every place the sonar does
+#: not show free from here up to ROUND_SHADOW_MM beyond (``clear_of``: what stops a reading is a
+#: surface there, and a box or person behind it as deep as the largest box's diagonal; beyond,
+#: what the sonar does not see is taken as free, as a bearing with no echo is by ``blocked_mm``)
+#: — the pair of the shortest way. The next scan is checked against the answer moved by both legs
+#: (dead reckoning), and arrival still needs a scan of its own; a bump on either leg stops the
+#: step there. The exploratory moves are kept for doubtful scans. Where no pair is clear the loop
+#: drives up to the obstacle or makes an exploratory move round it, as before. In go's final
+#: trials of 2026-12-25 (seeds 1601-1651 with world seeds 297520-297570, main 76107f8) 5 of the
+#: 25 misses stopped blocked, two with answers of 12 and 6 pairs on their first scan whose way
+#: round was an exploratory move 60° and 92° off home, one whose third scan (8 pairs) drove up to
+#: a box and whose fourth stopped at it.
+ROUND_LEG_STEP_MM = 100.0
+ROUND_LEG_MAX_MM = 1500.0
+ROUND_SHADOW_MM = 900.0
+
+
+def clear_of(scan, points_mm, free=None):
+    """Which of ``points_mm`` ((n, 2), the scan's frame, mm from the robot) lie clear of where a
+    surface may stand: nearer than ``free_range_mm`` along their bearing (``_BEARINGS``' grid; a
+    bearing no reading holds is free, as in ``blocked_mm``), or more than ROUND_SHADOW_MM beyond
+    it. A bool array; all False without a range profile."""
+    pts = np.asarray(points_mm, float).reshape(-1, 2)
+    if free is None:
+        free = free_range_mm(scan, _BEARINGS)
+    if free is None:
+        return np.zeros(len(pts), bool)
+    b = np.degrees(np.arctan2(pts[:, 1], pts[:, 0])) % 360.0
+    k = np.minimum((b / BLOCKED_BEARING_STEP_DEG).astype(int), len(_BEARINGS) - 1)
+    r = np.hypot(pts[:, 0], pts[:, 1])
+    return (r < free[k]) | (r > free[k] + ROUND_SHADOW_MM)
+
+
+def leg_free(scan, start_mm, end_mm, before_mm=0.0, free=None):
+    """True when the corridor of a drive from ``start_mm`` to ``end_mm`` (the scan's frame, mm from
+    the robot) lies clear of where a surface may stand (``clear_of``): ROBOT_RADIUS_MM +
+    CORRIDOR_MARGIN_MM + a·tan(CORRIDOR_SPREAD_DEG) each side of the path, a the distance driven
+    by then (``before_mm`` before this leg), up to ROBOT_RADIUS_MM past its end; sampled every
+    CORRIDOR_SAMPLE_MM along and across."""
+    p0, p1 = np.asarray(start_mm, float), np.asarray(end_mm, float)
+    length = float(np.hypot(*(p1 - p0)))
+    if length <= 0.0:
+        return True
+    u = (p1 - p0) / length
+    n = np.array([-u[1], u[0]])
+    t = np.arange(0.0, length + ROBOT_RADIUS_MM + 1e-9, CORRIDOR_SAMPLE_MM)
+    half = (ROBOT_RADIUS_MM + CORRIDOR_MARGIN_MM
+            + (before_mm + t) * math.tan(math.radians(CORRIDOR_SPREAD_DEG)))
+    s = np.linspace(-1.0, 1.0, 2 * int(math.ceil(half.max() / CORRIDOR_SAMPLE_MM)) + 1)
+    pts = (p0[None, None, :] + t[:, None, None] * u[None, None, :]
+           + (half[:, None] * s[None, :])[:, :, None] * n[None, None, :])
+    return bool(clear_of(scan, pts.reshape(-1, 2), free).all())
+
+
+#: How far apart ``leg_free`` samples a corridor (mm).
+CORRIDOR_SAMPLE_MM = 20.0
+
+
+def round_legs(scan, home_deg, distance_mm, touching_deg=None):
+    """The shortest way round what blocks the drive home (``home_deg``, ``distance_mm``; the
+    scan's frame) in two legs, each free (ROUND_LEG_STEP_MM and the note before it):
+    ``((heading_deg, mm), (heading_deg, mm))``, both headings in the scan's frame; None when no
+    pair is free. No first leg presses into what the robot touches (``touching_deg``)."""
+    free = free_range_mm(scan, _BEARINGS)
+    if free is None:
+        return None
+    home = np.array(polar_to_xy(float(distance_mm), float(home_deg)))
+    best = None
+    for k in range(1, int(DETOUR_MAX_DEG // DETOUR_STEP_DEG) + 1):
+        for sign in (1, -1):
+            heading = (home_deg + sign * k * DETOUR_STEP_DEG) % 360.0
+            if _touching(heading, touching_deg):
+                continue
+            for d1 in np.arange(ROUND_LEG_STEP_MM, ROUND_LEG_MAX_MM + 1e-9, ROUND_LEG_STEP_MM):
+                if blocked_mm(scan, heading, d1) is not None:
+                    break  # farther along this way is no freer
+                via = np.array(polar_to_xy(float(d1), heading))
+                d2 = float(np.hypot(*(home - via)))
+                total = float(d1) + d2
+                if best is not None and total >= best[0]:
+                    continue
+                if leg_free(scan, via, home, float(d1), free):
+                    second = math.degrees(math.atan2(*(home - via)[::-1])) % 360.0
+                    best = (total, (heading, float(d1)), (second, d2))
+    return None if best is None else best[1:]
+
+
 def way_blocked_mm(scan, heading_deg, distance_mm, touching_deg=None):
     """How far along ``heading_deg`` the way is blocked (``blocked_mm``; None: free), and 0 when
     that way presses into what the robot just bumped into (``touching_deg``, ``_touching``),
@@ -1184,6 +1279,12 @@ class Guess:
                      tuple(a + b for a, b in zip(self.cov, add)), self.travelled_mm + m,
                      self.pairs, self.last, self.step)
 
+    def way(self):
+        """Home as this guess says it lies: ``(heading_deg, distance_mm)`` in the current frame
+        (the direction −(x, y) turned by −φ)."""
+        return ((math.degrees(math.atan2(-self.y_mm, -self.x_mm)) - self.phi_deg) % 360.0,
+                math.hypot(self.x_mm, self.y_mm))
+
     def home(self, explore_mm=EXPLORE_MM, guided=False):
         """An exploratory move towards home as this guess says it lies, for a scan with no answer:
         ``(heading_deg, distance_mm)`` in the current frame (the direction −(x, y) turned by −φ;
@@ -1191,8 +1292,7 @@ class Guess:
         included: the guess of an answer driven on is carried across the move and the next scan
         is checked against it, so within NEAR_EXPLORE_MM of the place it goes as far as it says,
         not past the place)."""
-        heading = (math.degrees(math.atan2(-self.y_mm, -self.x_mm)) - self.phi_deg) % 360.0
-        l_mm = math.hypot(self.x_mm, self.y_mm)
+        heading, l_mm = self.way()
         far = _towards_mm(l_mm, explore_mm)
         return heading, float(min(far, l_mm)) if guided else far
 
@@ -1878,6 +1978,31 @@ def home_to(dev, name, target_scan, mover, tolerance_mm=20.0, max_steps=8, mode=
                     i, "not sure enough to arrive" if arriving else "a weak answer", why,
                     distance, sol.l_mm))
         wall = way_blocked_mm(current, sol.home_heading_deg, distance, touching)
+        legs = (round_legs(current, sol.home_heading_deg, distance, touching)
+                if wall is not None and weak is None and ok and mine is not None else None)
+        if legs is not None:
+            # something stands in the way home: round it in two legs, each free (``round_legs``),
+            # the second towards home as the answer, moved by the first, says
+            step.doubt = "the way home is blocked %.0f mm ahead" % wall
+            (h1, d1), (h2, d2) = legs
+            say("step %d: the way home is blocked %.0f mm ahead: round it, %.0f mm towards %.0f deg "
+                "and %.0f mm towards home, then a new scan" % (i, wall, d1, h1, d2))
+            step.turn_deg = turn_for(h1)
+            moved = mover.move(h1, d1)
+            step.moved_mm, step.bumped = moved.moved_mm, moved.bumped
+            guess = mine.moved(h1, moved.moved_mm, turns)
+            if not moved.bumped:
+                h2, d2 = guess.way()
+                step.second_leg = {"turn_deg": _r(turn_for(h2)), "distance_mm": _r(d2)}
+                moved = mover.move(h2, d2)
+                step.second_leg["moved_mm"] = _r(moved.moved_mm)
+                step.moved_mm += moved.moved_mm
+                step.bumped = moved.bumped
+                guess = guess.moved(h2, moved.moved_mm, turns)
+            if step.bumped:
+                say("step %d: bumped into an obstacle on the way round" % i)
+            before = None  # two moves: the joint answer ties one
+            continue
         if wall is not None:
             # something stands in the way home: up to it when that is most of the way, else around
             reach = reach_mm(wall)
