@@ -1056,7 +1056,12 @@ def wide_detour(scan, home_deg, explore_mm, touching_deg=None):
 #: trials of 2026-12-25 (seeds 1601-1651 with world seeds 297520-297570, main 76107f8) 5 of the
 #: 25 misses stopped blocked, two with answers of 12 and 6 pairs on their first scan whose way
 #: round was an exploratory move 60° and 92° off home, one whose third scan (8 pairs) drove up to
-#: a box and whose fourth stopped at it.
+#: a box and whose fourth stopped at it. With it, on development sets (``tools/go_misses.py capture
+#: --trials 4 --generated 10``, seeds 1701 and 1711 with world seeds 297200 and 297210, main
+#: 76107f8, the two loops in turn) 112 of 120 home against 109 (three runs the loop before left
+#: at an obstacle), and on seeds 1641 and 1651 (world seeds 297560 and 297570) 117 of 120 as before; 12
+#: such steps, 3 of them bumping on the second leg (into a walking person's way, which the virtual
+#: board blocks whole); no false arrival, no step on a confident wrong answer.
 ROUND_LEG_STEP_MM = 100.0
 ROUND_LEG_MAX_MM = 1500.0
 ROUND_SHADOW_MM = 900.0

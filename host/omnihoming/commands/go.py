@@ -4,10 +4,12 @@ Scan, solve, move, repeat until the estimated distance to NAME is within the tol
 scan's match supports it. The first scan is located first: when NAME is not near, ``go`` refuses
 (exit 3) naming the place that is. On a virtual board the simulated robot turns and drives (and
 bumps into what is in its way); on a real robot each move runs ``--drive`` or is printed for a
-person to make. A doubtful answer (none, or too uncertain to drive on) or a blocked way home is
-never driven on: the robot makes an exploratory move (``--explore-mm``) and scans again, at
-most ``--explore N`` times in the run (docs/CHANGED-WORLDS.md); a scan after such a move that has
-no answer alone may answer with the scan before, their echoes laid together by the move (a
+person to make. A doubtful answer (none, or too uncertain to drive on) is never driven on: the
+robot makes an exploratory move (``--explore-mm``) and scans again, at most ``--explore N``
+times in the run (docs/CHANGED-WORLDS.md); a supported answer whose way home is blocked is driven
+round what blocks it in two legs where the sonar shows such a way, else up to it or round it by
+an exploratory move; a scan after an exploratory move that
+has no answer alone may answer with the scan before, their echoes laid together by the move (a
 ``joint`` step); with the moves spent, once in a run, an echoes' answer of two feature pairs whose
 pose the echoes lay clearly is explored towards, no farther than an exploratory move (a
 ``last_chance`` step: the one doubtful answer a step is taken on). After a bump no move
