@@ -95,3 +95,20 @@ def test_a_right_echoes_pose_the_line_sensors_read_near_nothing_stands():
     err, sig = error_and_sigma(sol, sp)
     assert sol.answerable and err < 50.0
     assert DEFAULT.echo_light_floor < sol.rotation.evidence["echo_light_at_answer"] < 0.0
+
+
+def test_an_echoes_pose_followed_from_one_pair_whose_half_turn_the_light_reads_better_is_refused():
+    # Room 1384007 pair 2, changed (sparse, everything at once; fresh rooms 1380000 onwards,
+    # where it was met): the echoes followed from a features' pose of 1.0 pair (94.7°) to half
+    # a turn from the truth (φ 179.9° off), 1,527 mm said, 557 mm off with σ_v 10 mm. Half a
+    # turn away the truth lays more of the echoes (0.64 against 0.53) and the line sensors read
+    # it alike to 0.91 against the answer's 0.04: refused, and the echoes' search after the
+    # refusal finds the truth (11 mm off).
+    sp = changed.room_changed_pairs(1384007, [2], "all", "sparse")[0]
+    (before, err0, sig0), (sol, err, sig) = _off_and_on(sp, echo_followed_outline_pairs=0.0)
+    assert before.answerable and confident_wrong(err0, sig0)
+    assert before.rotation.evidence.get("echo_followed_from_deg") is not None
+    assert before.rotation.support < DEFAULT.echo_followed_outline_pairs
+    assert sol.answerable and not confident_wrong(err, sig) and err < 100.0
+    assert sol.rotation.evidence.get("echo_after_refusal")
+    assert abs((sol.rotation.phi_deg - before.rotation.phi_deg + 180.0) % 360.0 - 180.0) > 90.0

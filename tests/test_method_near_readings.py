@@ -138,16 +138,18 @@ def test_a_near_pose_the_light_reads_contrary_is_refused(room, k, kind, twin):
     assert sol.rotation.evidence["near_contrary_light"] < DEFAULT.echo_near_contrary_light
 
 
-def _near(monkeypatch, light, edges, chance=0.04, pairs=2.0, d=(400.0, 0.0), cfg=DEFAULT, echoes=True):
-    """``_near_contrary`` on a fixed pose whose light reads ``light`` and edges ``edges`` where
-    chance gives ``chance`` (an echoes' own pose on ``pairs`` pairs, or a features' pose)."""
+def _near(monkeypatch, light, edges, chance=0.04, pairs=2.0, d=(400.0, 0.0), cfg=DEFAULT, echoes=True,
+          check="_near_contrary", prior=None):
+    """``_near_contrary`` (or the ``check`` named) on a fixed pose whose light reads ``light`` and
+    edges ``edges`` where chance gives ``chance`` (an echoes' own pose on ``pairs`` pairs, or a
+    features' pose)."""
     monkeypatch.setattr(rotation, "light_at", lambda *a: light)
     monkeypatch.setattr(rotation, "_edge_check", lambda *a: np.array([edges]))
     monkeypatch.setattr(rotation, "_edge_chance", lambda *a: chance)
     rot = _rot(pairs=pairs, d=d) if echoes else rotation.Rotation(
         phi_deg=10.0, sigma_deg=0.5, fixed=True, support=pairs, translation_mm=np.asarray(d))
     some = type("Scans", (), {"tgt": None, "cur": None})()
-    return rotation._near_contrary(some, rot, cfg, some, some).fixed
+    return getattr(rotation, check)(some, rot, cfg, some, some, prior).fixed
 
 
 def test_the_contrary_check_asks_the_light_and_the_edges(monkeypatch):
@@ -162,3 +164,42 @@ def test_the_contrary_check_asks_the_light_and_the_edges(monkeypatch):
     assert _near(monkeypatch, -0.62, 0.1, pairs=DEFAULT.rot_decisive_pairs, echoes=False)
     assert _near(monkeypatch, -0.39, 0.1, d=(DEFAULT.echo_near_contrary_mm, 0.0))
     assert _near(monkeypatch, -0.39, 0.1, cfg=NO_CONTRARY)
+
+
+NO_FAR_CONTRARY = DEFAULT.replace(echo_far_contrary_light=-1.0)
+
+
+@pytest.mark.slow
+def test_a_far_pose_the_light_reads_plainly_contrary_is_refused():
+    # The twin of room 1290003 pair 0 (people, nothing changed, an evaluation room; the wider
+    # check after the verdict on rooms 1200000 onwards): the echoes followed from a features'
+    # pose of 3.0 pairs 12° off to the right turn, 835 mm said, 525 mm off with σ_v 5 mm, the
+    # line sensors reading it -0.86 (the truth 0.71), its edges 1.4 × chance.
+    sp = changed.room_changed_pairs(1290003, [0], "people", "evaluation", unchanged=True)[0][1]
+    before = solve(sp.target, sp.current, "robust", cfg=NO_FAR_CONTRARY)
+    assert before.answerable and before.l_mm >= DEFAULT.echo_near_contrary_mm
+    assert confident_wrong(*error_and_sigma(before, sp))
+    sol = solve(sp.target, sp.current, "robust")
+    assert not sol.answerable and "plainly contrary" in sol.reason
+    assert sol.rotation.evidence["far_contrary_light"] < DEFAULT.echo_far_contrary_light
+
+
+def _far(monkeypatch, light, edges, pairs=3.0, d=(0.0, 835.0), **kw):
+    """``_far_contrary`` on a fixed pose as ``_near`` builds it."""
+    return _near(monkeypatch, light, edges, pairs=pairs, d=d, check="_far_contrary", **kw)
+
+
+def test_the_far_contrary_check_asks_the_light_and_the_edges(monkeypatch):
+    # light -0.86 with edges 1.4 x chance (1290003/0's twin, a features' pose of 3.0 pairs the
+    # echoes followed) or -0.62 (1283013/3's reading, had it said 700 mm or more): refused; the
+    # lowest right answers beyond 700 mm read -0.24 and -0.22 (1089011/3, 1159014/0): they
+    # stand, as do edges at the bar, rot_decisive_pairs pairs, a pose under echo_near_contrary_mm
+    # (``_near_contrary``'s), a prior turn, and the check off
+    assert not _far(monkeypatch, -0.86, 1.4 * 0.04, echoes=False)
+    assert not _far(monkeypatch, -0.62, 2.97 * 0.04)
+    assert _far(monkeypatch, -0.24, 1.4 * 0.04)
+    assert _far(monkeypatch, -0.86, DEFAULT.echo_near_contrary_edges * 0.04)
+    assert _far(monkeypatch, -0.86, 0.1, pairs=DEFAULT.rot_decisive_pairs, echoes=False)
+    assert _far(monkeypatch, -0.86, 0.1, d=(DEFAULT.echo_near_contrary_mm - 1.0, 0.0))
+    assert _far(monkeypatch, -0.86, 0.1, cfg=NO_FAR_CONTRARY)
+    assert _far(monkeypatch, -0.86, 0.1, prior=(10.0, 1.0))

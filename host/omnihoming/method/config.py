@@ -1011,6 +1011,20 @@ class MethodConfig:
     echo_near_contrary_mm: float = 700.0
     echo_near_contrary_light: float = 0.0
     echo_near_contrary_edges: float = 8.0
+    #: A pose (the features' or the echoes') echo_near_contrary_mm or more from the place on fewer
+    #: than rot_decisive_pairs pairs is refused where the line sensors read it alike to less than
+    #: echo_far_contrary_light and its edges line up fewer than echo_near_contrary_edges times as
+    #: often as chance (``rotation._far_contrary``; -1: off). Found on the twin of room 1290003
+    #: pair 0 (people, nothing changed; the wider check after the verdict on rooms 1200000
+    #: onwards): the echoes followed from a features' pose of 3.0 pairs 12 deg off to the right
+    #: turn, 835 mm said, 525 mm off with sigma_v 5 mm, reading -0.86 (the truth 0.71), edges
+    #: 1.4 x chance. Of 12,740 answers replayed (rooms 1070000-1089999, 1140000-1179999 and
+    #: 1250000-1289999 on mains 7436c46/bf94993/ceaf3a3, go's 1,229 captured scans; 6,792 of them
+    #: at 700 mm or more) none reads under -0.3 save a confident wrong one (1283013/3, -0.62 at
+    #: 311 mm); the lowest right ones -0.24 (1089011/3, 726 mm) and -0.22 (1159014/0, 1,117 mm):
+    #: -0.5, a round figure between -0.24 and -0.62 (fresh rooms 1350000-1389999: 4,648 answers,
+    #: the lowest right one 0.06). Measured: docs/ROTATION.md "Checked against what it rests on".
+    echo_far_contrary_light: float = -0.5
     #: A pose the light took under the bar (``rotation._light_under_bar``) whose runner-up is
     #: the same turn with C - T elsewhere has their difference join sigma
     #: (``rotation._light_pick_tie``, as ``echo_tie_spread`` for the edges' tie-break). Found on
@@ -1108,6 +1122,17 @@ class MethodConfig:
     #: round figure under it. A light floor of 0.2 was tried before and not kept (docs/ROTATION.md
     #: "Checked against what it rests on").
     echo_light_floor: float = -0.4
+    #: An echoes' pose followed from a features' pose of fewer than echo_followed_outline_pairs
+    #: consistent pairs is asked the half turn's light as an echoes' own pose of fewer than
+    #: rot_outline_pairs is (``rotation._followed_light``; 0: off). Found on fresh rooms 1380000
+    #: onwards: 1384007/2 (sparse, everything changed): the echoes followed from a features' pose
+    #: of 1.0 pair to half a turn from the truth, 1,527 mm said, 557 mm off with sigma_v 10 mm,
+    #: the light reading 0.04 there and 0.91 at the truth, which lays more of the echoes (0.64
+    #: against 0.53). Answers of that kind are few: of some 15,000 answers replayed (rooms
+    #: 1070000-1089999, 1140000-1179999, 1250000-1289999, 1350000-1389999 and go's captures)
+    #: two rest on fewer than 3 pairs, that one and a right one reading 1.00; 3, as
+    #: rot_outline_pairs. Measured: docs/ROTATION.md "Checked against what it rests on".
+    echo_followed_outline_pairs: float = 3.0
     #: An echoes' pose with rot_min_pairs to echo_confirm_pairs feature pairs at it whose edges
     #: line up less often than echo_edge_chance times chance is refused even where its evidence
     #: leads (``rotation._few_pairs_edges``; False: off): the evidence is the pairs plus

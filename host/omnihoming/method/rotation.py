@@ -1885,8 +1885,10 @@ def _near_check(sc, rot, cfg, target_scan, current_scan, prior=None):
     rot = _near_pairs(rot, cfg, target_scan, current_scan, prior)
     rot = _near_readings(rot, cfg, target_scan, current_scan, prior)
     rot = _outline_light(sc, rot, cfg, target_scan, current_scan, prior)
+    rot = _followed_light(sc, rot, cfg, target_scan, current_scan, prior)
     rot = _light_opposite(rot, cfg, target_scan, current_scan, prior)
     rot = _near_contrary(sc, rot, cfg, target_scan, current_scan, prior)
+    rot = _far_contrary(sc, rot, cfg, target_scan, current_scan, prior)
     _sector_spread(sc, rot, cfg, target_scan, current_scan)
     _translation_tie(sc, rot, cfg, target_scan, current_scan)
     _translation_probe(sc, rot, cfg, target_scan, current_scan)
@@ -2155,21 +2157,27 @@ def _features_name_turn(rot, cfg):
     return False
 
 
-def _outline_asked(sc, rot, cfg, target_scan, current_scan, prior, turns):
+def _outline_asked(sc, rot, cfg, target_scan, current_scan, prior, turns, followed=False):
     """What the outline's checks (``_outline_turned``, ``_outline_light``) ask of an echoes' own
     pose (``_echo_pose``'s: not followed from the features' pose, not corroborated) of fewer
     than ``rot_outline_pairs`` feature pairs whose turn the features' own best explanation does
     not name (``_features_name_turn``), no ``prior`` holding φ: (both echo clouds, its C − T,
     it as an ``EchoFit``, φ turned by each of ``turns`` degrees, the range profiles'
     ``rot_half_turn_starts`` best translations at each, ``ranges.translations``), or None
-    where it is not asked or nothing is to be laid."""
+    where it is not asked or nothing is to be laid. With ``followed``: of an echoes' pose
+    followed from the features' pose of fewer than ``echo_followed_outline_pairs`` pairs
+    instead (``_followed_light``)."""
     ev = rot.evidence
-    if (cfg.rot_outline_pairs <= 0 or prior is not None or not rot.fixed or sc.pose is None
-            or rot.echo is None or "echo_evidence" not in ev or rot.translation_mm is None
-            or ev.get("echo_followed_from_deg") is not None or ev.get("echo_corroborated")):
+    if followed:
+        pairs, bar = rot.support, cfg.echo_followed_outline_pairs
+        own = ev.get("echo_followed_from_deg") is not None
+    else:
+        pairs, bar = ev.get("echo_feature_pairs"), cfg.rot_outline_pairs
+        own = "echo_evidence" in ev and ev.get("echo_followed_from_deg") is None
+    if (bar <= 0 or prior is not None or not rot.fixed or sc.pose is None or rot.echo is None
+            or not own or rot.translation_mm is None or ev.get("echo_corroborated")):
         return None
-    pairs = ev.get("echo_feature_pairs")
-    if pairs is None or pairs >= cfg.rot_outline_pairs or _features_name_turn(rot, cfg):
+    if pairs is None or pairs >= bar or _features_name_turn(rot, cfg):
         return None
     tc, cc = _clouds(sc, target_scan, current_scan, cfg)
     if tc is None or cc is None:
@@ -2235,7 +2243,7 @@ def _outline_turned(sc, rot, cfg, target_scan, current_scan, prior=None):
            100 * edges)))
 
 
-def _outline_light(sc, rot, cfg, target_scan, current_scan, prior=None):
+def _outline_light(sc, rot, cfg, target_scan, current_scan, prior=None, followed=False):
     """An echoes' own pose (as ``_outline_turned`` asks) on fewer than ``rot_outline_pairs``
     feature pairs, asked the line sensors about the room's half turn: at φ + 180° the range
     profiles' ``rot_half_turn_starts`` best translations laid by the echoes (``_fits_from``);
@@ -2248,15 +2256,16 @@ def _outline_light(sc, rot, cfg, target_scan, current_scan, prior=None):
     but walls and boxes of other albedos stand where the place's were under the wrong one. The
     figures: ``outline_light`` (the answer's), ``outline_light_turned`` and
     ``outline_light_deg`` (the best-read rival's). Not where a ``prior`` turn holds φ, nor where
-    the features' own best explanation lies at the same turn; 0: off."""
+    the features' own best explanation lies at the same turn; 0: off. With ``followed``: asked
+    of an echoes' pose followed from a features' pose of few pairs (``_followed_light``)."""
     ev = rot.evidence
     if cfg.rot_outline_light <= 0 or target_scan is None or current_scan is None:
         return rot
-    asked = _outline_asked(sc, rot, cfg, target_scan, current_scan, prior, (180.0,))
+    asked = _outline_asked(sc, rot, cfg, target_scan, current_scan, prior, (180.0,), followed)
     if asked is None:
         return rot
     tc, cc, d, here, phis, got = asked
-    pairs = ev["echo_feature_pairs"]
+    pairs = rot.support if followed else ev["echo_feature_pairs"]
     laid = echofit.laid(tc, cc, rot.phi_deg, d, cfg)
     light = light_at(target_scan, current_scan, rot.phi_deg, d, cfg)
     ev["outline_light"] = light
@@ -2281,6 +2290,17 @@ def _outline_light(sc, rot, cfg, target_scan, current_scan, prior=None):
         " names the half turn, not this pose"
         % (rot.phi_deg, 100 * laid, pairs, math.hypot(*d), f.phi_deg, 100 * f.inliers, other,
            light)))
+
+
+def _followed_light(sc, rot, cfg, target_scan, current_scan, prior=None):
+    """``_outline_light`` asked of an echoes' pose followed from the features' pose (their fit
+    moved from its turn to the echoes' own, ``echo_followed_from_deg``) where that pose holds
+    fewer than ``echo_followed_outline_pairs`` consistent pairs: a pair or two at a turn are
+    what chance matches give, so the echoes alone hold the pose as they hold their own, and a
+    room laid out alike half a turn about its middle lays them as well both ways while the line
+    sensors read the walls of other albedos under the wrong one. The figures as
+    ``_outline_light``'s. 0 pairs: off."""
+    return _outline_light(sc, rot, cfg, target_scan, current_scan, prior, followed=True)
 
 
 def _light_opposite(rot, cfg, target_scan, current_scan, prior=None):
@@ -2524,29 +2544,58 @@ def _near_contrary(sc, rot, cfg, target_scan, current_scan, prior=None):
     or a half lays the echoes, gets a pair or two by chance and an edge or two, and reads other
     walls' light where the place's stood. The figure: ``near_contrary_light``. Not where a
     ``prior`` turn holds φ; 0 edges: off."""
-    if (cfg.echo_near_contrary_edges <= 0 or prior is not None or not rot.fixed
-            or rot.translation_mm is None or target_scan is None or current_scan is None):
+    return _read_contrary(sc, rot, cfg, target_scan, current_scan, prior, far=False)
+
+
+def _read_contrary(sc, rot, cfg, target_scan, current_scan, prior, far):
+    """``_near_contrary`` (``far`` False: a pose under ``echo_near_contrary_mm``, the bar
+    ``echo_near_contrary_light``, the figure ``near_contrary_light``) and ``_far_contrary``
+    (``far``: at or beyond it, ``echo_far_contrary_light``, ``far_contrary_light``): a fixed pose
+    on fewer than ``rot_decisive_pairs`` pairs (an echoes' own pose: its ``echo_feature_pairs``)
+    made unfixed where the light reads under the bar and the edges line up fewer than
+    ``echo_near_contrary_edges`` times as often as chance; else ``rot`` as it stands."""
+    if (cfg.echo_near_contrary_edges <= 0 or (far and cfg.echo_far_contrary_light <= -1.0)
+            or prior is not None or not rot.fixed or rot.translation_mm is None
+            or target_scan is None or current_scan is None):
         return rot
     ev = rot.evidence
     pairs = ev.get("echo_feature_pairs") if "echo_evidence" in ev else rot.support
     d = np.asarray(rot.translation_mm, float)
     l_mm = math.hypot(*d)
-    if pairs is None or pairs >= cfg.rot_decisive_pairs or l_mm >= cfg.echo_near_contrary_mm:
+    if (pairs is None or pairs >= cfg.rot_decisive_pairs
+            or (l_mm >= cfg.echo_near_contrary_mm) != far):
         return rot
+    bar, key = ((cfg.echo_far_contrary_light, "far_contrary_light") if far
+                else (cfg.echo_near_contrary_light, "near_contrary_light"))
     light = light_at(target_scan, current_scan, rot.phi_deg, d, cfg)
-    ev["near_contrary_light"] = light
-    if light is None or light >= cfg.echo_near_contrary_light:
+    ev[key] = light
+    if light is None or light >= bar:
         return rot
     edges = float(_edge_check(sc.tgt, sc.cur, [float(rot.phi_deg)], [d], cfg)[0])
     chance = _edge_chance(sc.tgt, sc.cur, cfg)
     if edges >= cfg.echo_near_contrary_edges * chance:
         return rot
+    why = ("plainly contrary (%.2f) and the features' edges line up only %.1f times as often as by"
+           " chance: walls of other albedos laid onto each other, not the place's" if far else
+           "contrary (%.2f) and the features' edges line up only %.1f times as often as by chance:"
+           " from so near what stayed in place would read as it did (the room's outline turned"
+           " lays the echoes as well)") % (light, edges / chance if chance > 0 else 0.0)
     return _unfixed_near(rot, (
         "the best explanation (%.1f°, %.1f consistent pairs) puts the robot %.0f mm from the place,"
-        " yet the line sensors read it contrary (%.2f) and the features' edges line up only %.1f"
-        " times as often as by chance: from so near what stayed in place would read as it did (the"
-        " room's outline turned lays the echoes as well)"
-        % (rot.phi_deg, pairs, l_mm, light, edges / chance if chance > 0 else 0.0)))
+        " yet the line sensors read it %s" % (rot.phi_deg, pairs, l_mm, why)))
+
+
+def _far_contrary(sc, rot, cfg, target_scan, current_scan, prior=None):
+    """``_near_contrary``'s reading beyond its ``echo_near_contrary_mm``: a pose that far on fewer
+    than ``rot_decisive_pairs`` pairs (an echoes' own pose: its ``echo_feature_pairs``) refused
+    where the line sensors read it plainly contrary — alike to less than
+    ``echo_far_contrary_light`` (``light_at``) — and its edges line up fewer than
+    ``echo_near_contrary_edges`` times as often as chance. Farther off less of the room is seen
+    alike from both places and a right pose may read a little under nothing; one that lays
+    walls of other albedos onto each other — the echoes slid along the room's outline to where
+    people or moved things lay more of them — reads them against each other. The figure:
+    ``far_contrary_light``. Not where a ``prior`` turn holds φ; −1 or less (or 0 edges): off."""
+    return _read_contrary(sc, rot, cfg, target_scan, current_scan, prior, far=True)
 
 
 def _echo_refused(rot, why):
