@@ -101,7 +101,7 @@ def named_set(name):
 
 #: The rooms [first, end) kept for the next held-out verdict (docs/CHANGED-WORLDS.md, "Used
 #: ranges"): the development tools refuse to generate them, so nothing is chosen on them before.
-VERDICT_ROOMS = (1300000, 1310000)
+VERDICT_ROOMS = (1400000, 1410000)
 
 
 def rebased(base, pairs=None, baselines=None):
