@@ -120,9 +120,9 @@ def _compiled_parser(name):
     return parse
 
 
-# construct's compiled parsers: 3.3 MB/s (fig: link.decode_clean_MBps) of recorded scan stream with
+# construct's compiled parsers: 6.3 MB/s (fig: link.decode_clean_MBps) of recorded scan stream with
 # COBS, CRC and range checks included (`homing bench`, section `link`; the run of docs/figures.json),
-# 283x (fig: link.decode_clean_x_115200_baud) what a 115200-baud line carries: no second,
+# 550x (fig: link.decode_clean_x_115200_baud) what a 115200-baud line carries: no second,
 # hand-derived parser is needed.
 PARSERS = {name: _compiled_parser(name) for name in schema.PAYLOADS}
 
