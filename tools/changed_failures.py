@@ -128,6 +128,7 @@ _FEATURE_REASONS = (
     ("from the place's reflection", "near echoes' pose of few pairs: the room alike half-turned"),
     ("nothing else names that pose", "near echoes' pose of few pairs: nothing but the echoes names it"),
     ("read it contrary", "near few-pair pose: the light reads it contrary"),
+    ("read it plainly contrary", "far few-pair pose: the light reads it plainly contrary"),
     ("half a turn away", "near few-pair pose: the half turn explains as well"),
     ("from itself turned", "echoes' pose of few pairs: the outline turned explains as well"),
     ("too few to confirm it", "echoes' pose of few pairs: edges under the bar"),

@@ -2575,14 +2575,20 @@ def _read_contrary(sc, rot, cfg, target_scan, current_scan, prior, far):
     chance = _edge_chance(sc.tgt, sc.cur, cfg)
     if edges >= cfg.echo_near_contrary_edges * chance:
         return rot
-    why = ("plainly contrary (%.2f) and the features' edges line up only %.1f times as often as by"
-           " chance: walls of other albedos laid onto each other, not the place's" if far else
-           "contrary (%.2f) and the features' edges line up only %.1f times as often as by chance:"
-           " from so near what stayed in place would read as it did (the room's outline turned"
-           " lays the echoes as well)") % (light, edges / chance if chance > 0 else 0.0)
+    times = edges / chance if chance > 0 else 0.0
+    # (each reason written whole, so that tools/changed_failures.py names each by its own words)
+    if far:
+        return _unfixed_near(rot, (
+            "the best explanation (%.1f°, %.1f consistent pairs) puts the robot %.0f mm from the"
+            " place, yet the line sensors read it plainly contrary (%.2f) and the features' edges"
+            " line up only %.1f times as often as by chance: walls of other albedos laid onto each"
+            " other, not the place's" % (rot.phi_deg, pairs, l_mm, light, times)))
     return _unfixed_near(rot, (
-        "the best explanation (%.1f°, %.1f consistent pairs) puts the robot %.0f mm from the place,"
-        " yet the line sensors read it %s" % (rot.phi_deg, pairs, l_mm, why)))
+        "the best explanation (%.1f°, %.1f consistent pairs) puts the robot %.0f mm from the"
+        " place, yet the line sensors read it contrary (%.2f) and the features' edges line up only"
+        " %.1f times as often as by chance: from so near what stayed in place would read as it did"
+        " (the room's outline turned lays the echoes as well)" % (rot.phi_deg, pairs, l_mm, light,
+                                                                 times)))
 
 
 def _far_contrary(sc, rot, cfg, target_scan, current_scan, prior=None):
