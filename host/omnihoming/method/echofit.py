@@ -167,10 +167,15 @@ def _pairing(tc, x):
     return j, np.sqrt(np.maximum((x * x).sum(axis=1) + part[np.arange(len(x)), j], 0.0))
 
 
+def _turned(q, phi):
+    """The points ``q`` ((n, 2)) turned by ``phi`` radians about the scanner."""
+    c, s = math.cos(phi), math.sin(phi)
+    return np.stack([c * q[:, 0] - s * q[:, 1], s * q[:, 0] + c * q[:, 1]], axis=1)
+
+
 def _system(tc, q, phi, d, reach, cut):
     """Residuals along the normals, their Jacobian in (φ, C − T) and biweights at one pose."""
-    c, s = math.cos(phi), math.sin(phi)
-    rq = np.stack([c * q[:, 0] - s * q[:, 1], s * q[:, 0] + c * q[:, 1]], axis=1)
+    rq = _turned(q, phi)
     x = rq + d
     j, dist = _pairing(tc, x)
     nrm = tc.normals[j]
@@ -325,9 +330,7 @@ def screened_turns(tc, cc, phis_deg, ds_mm, cell_mm, cfg=DEFAULT):
     q = cc.points
     out = np.zeros((len(phis_deg), len(ds)))
     for a, phi_deg in enumerate(phis_deg):
-        phi = math.radians(float(phi_deg))
-        c, s = math.cos(phi), math.sin(phi)
-        rq = np.stack([c * q[:, 0] - s * q[:, 1], s * q[:, 0] + c * q[:, 1]], axis=1)
+        rq = _turned(q, math.radians(float(phi_deg)))
         x = rq[None, :, :] + ds[:, None, :]
         k = np.floor((x - lo) / cell_mm).astype(int)
         inside = (k[..., 0] >= 0) & (k[..., 0] < shape[0]) & (k[..., 1] >= 0) & (k[..., 1] < shape[1])
@@ -349,9 +352,8 @@ def seen_through(tc, cc, phi_deg, d_mm, cfg=DEFAULT):
     only what changed. A reading that goes through where the target saw a wall is (but for a
     thing taken away): the pose puts the current scanner somewhere the target's room is not."""
     phi = math.radians(float(phi_deg))
-    c, s = math.cos(phi), math.sin(phi)
     q = cc.points
-    rq = np.stack([c * q[:, 0] - s * q[:, 1], s * q[:, 0] + c * q[:, 1]], axis=1)
+    rq = _turned(q, phi)
     d = np.asarray(d_mm, float)
     rho = np.sqrt((rq * rq).sum(axis=1))
     u = rq / rho[:, None]
@@ -380,11 +382,9 @@ def screened(tc, cc, phi_deg, ds_mm, cfg=DEFAULT):
     of translations screened so, its best fitted, reaches basins the registration's translations
     miss (``rotation._wide_translations``). (One translation at a time: pairing several at once
     in one product cost more, 2–8 at a time 4–25 times as much on this machine.)"""
-    phi = math.radians(float(phi_deg))
     reach, cut = cfg.echo_reach_mm[0], cfg.echo_cut_mm[0]
     q = cc.points
-    c, s = math.cos(phi), math.sin(phi)
-    rq = np.stack([c * q[:, 0] - s * q[:, 1], s * q[:, 0] + c * q[:, 1]], axis=1)
+    rq = _turned(q, math.radians(float(phi_deg)))
     out = []
     for d in np.asarray(ds_mm, float).reshape(-1, 2):
         x = rq + d
